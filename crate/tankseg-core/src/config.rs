@@ -1,0 +1,283 @@
+//! Every tunable of the pipeline, in one place. Defaults are the paper's values where it gives one
+//! (cited as "paper:"); the rest are ours, each with why.
+//!
+//! Thresholds the paper gives as point counts (histogram peak heights of 500 points on ~10 M-point
+//! clouds) are scaled with the cloud: the threshold used is `min_peak_points × points_used /
+//! reference_points`, so a 1 M-point scan of the same tank needs 50 points per bin and a 30 M-point
+//! scan 1 500. Histogram counts of a given structure grow in proportion to the points of the whole
+//! scan, so this keeps the same structures above threshold at any density.
+
+use serde::{Deserialize, Serialize};
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Config {
+    /// Seed of every random choice (RANSAC); a fixed seed gives identical output on any thread count.
+    pub seed: u64,
+    pub preprocess: PreprocessConfig,
+    pub ransac: RansacConfig,
+    pub frame: FrameConfig,
+    pub hull: HullConfig,
+    pub hopper: HopperConfig,
+    pub webframes: WebframeConfig,
+    pub stringers: StringerConfig,
+    pub labels: LabelConfig,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Config {
+            seed: 0x7a5e6,
+            preprocess: PreprocessConfig::default(),
+            ransac: RansacConfig::default(),
+            frame: FrameConfig::default(),
+            hull: HullConfig::default(),
+            hopper: HopperConfig::default(),
+            webframes: WebframeConfig::default(),
+            stringers: StringerConfig::default(),
+            labels: LabelConfig::default(),
+        }
+    }
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PreprocessConfig {
+    /// Neighbours per point for outlier removal and normals. Paper: k = 50.
+    pub neighbours: usize,
+    /// A point is an outlier when its mean neighbour distance exceeds mean + this × σ. Paper: 3σ.
+    pub outlier_std_ratio: f32,
+    /// Fewest points left after preprocessing to attempt a segmentation at all (ours).
+    pub min_points: usize,
+}
+
+impl Default for PreprocessConfig {
+    fn default() -> Self {
+        PreprocessConfig { neighbours: 50, outlier_std_ratio: 3.0, min_points: 10_000 }
+    }
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RansacConfig {
+    /// Paper: "All RANSAC fits use an inlier distance threshold of 0.1 m".
+    pub inlier_distance_m: f32,
+    /// Hypotheses per fit. The paper's guided candidate sets are dominated by the target surface, so
+    /// few are needed (ours: 400 leaves a 1e-9 chance of missing a surface holding 20 % of them).
+    pub iterations: usize,
+    /// Hypotheses are scored on at most this many candidates; the winner is then refit on all (ours).
+    pub score_sample: usize,
+    /// Least-squares refits of the winner on its inliers (ours: spacing accuracy depends on it).
+    pub refits: usize,
+}
+
+impl Default for RansacConfig {
+    fn default() -> Self {
+        RansacConfig { inlier_distance_m: 0.1, iterations: 400, score_sample: 20_000, refits: 3 }
+    }
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FrameConfig {
+    /// Half height of the horizontal slice whose normals give the axes. Paper: ±0.5 m.
+    pub slice_half_height_m: f32,
+    /// Band inside the transverse extremity holding the outer side shell's candidates. Paper: 1 m.
+    pub shell_band_m: f32,
+    /// Normals within this angle of the outward direction are shell candidates (ours: the hull's 45°).
+    pub shell_normal_angle_deg: f32,
+}
+
+impl Default for FrameConfig {
+    fn default() -> Self {
+        FrameConfig { slice_half_height_m: 0.5, shell_band_m: 1.0, shell_normal_angle_deg: 45.0 }
+    }
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct HullConfig {
+    /// Candidates' normals within this angle of the expected hull normal. Paper: 45°.
+    pub normal_angle_deg: f32,
+    /// Candidates within this depth of the extremity along each direction. The paper gives no value
+    /// for the hull; it uses 1 m for the outer side shell, and so do we.
+    pub depth_m: f32,
+    /// The extremity is this quantile of positions along the direction, not the maximum, so a stray
+    /// point left by outlier removal cannot move it (ours).
+    pub extremity_quantile: f32,
+    /// Points within this distance of a hull plane or the hopper are removed before looking for
+    /// webframes and stringers; large enough to take the longitudinal stiffeners too. Paper: 0.8 m.
+    pub removal_distance_m: f32,
+}
+
+impl Default for HullConfig {
+    fn default() -> Self {
+        HullConfig { normal_angle_deg: 45.0, depth_m: 1.0, extremity_quantile: 0.999, removal_distance_m: 0.8 }
+    }
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct HopperConfig {
+    /// Paper: |nx| < 0.1.
+    pub max_abs_nx: f32,
+    /// Paper: |ny| < 0.9.
+    pub max_abs_ny: f32,
+    /// Paper: |nz| < 0.9.
+    pub max_abs_nz: f32,
+}
+
+impl Default for HopperConfig {
+    fn default() -> Self {
+        HopperConfig { max_abs_nx: 0.1, max_abs_ny: 0.9, max_abs_nz: 0.9 }
+    }
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct WebframeConfig {
+    /// Candidates within this distance below the deck plane. Paper: 1.5 m.
+    pub deck_band_m: f32,
+    /// Candidates within this half width of the tank's centre line. Paper: |y| < 0.5 m.
+    pub slice_half_width_m: f32,
+    /// Candidates' normals with |n·ex| above this. Paper: 0.8.
+    pub min_abs_nx: f32,
+    /// Histogram bins over the longitudinal extent. Paper: 100.
+    pub bins: usize,
+    /// Minimum peak height at `reference_points`, scaled with the cloud (see the module doc).
+    /// Paper: 500.
+    pub min_peak_points: f32,
+    /// Cloud size the paper's point-count thresholds refer to. Paper: "approximately 10 million".
+    pub reference_points: f32,
+    /// Peaks closer than this are one webframe (ours: webframes stand metres apart).
+    pub min_peak_distance_m: f32,
+    /// Points within this distance of a peak feed its plane fit. Paper: 1.0 m.
+    pub window_m: f32,
+    /// DBSCAN neighbourhood radius for the inlier refinement (the paper gives none; ours: several
+    /// point spacings of a sparse drone scan).
+    pub dbscan_eps_m: f32,
+    /// DBSCAN core-point neighbour count (ours).
+    pub dbscan_min_points: usize,
+    /// A webframe is a transverse ring frame: its largest cluster spans at least this fraction of the
+    /// tank's height and of its width (ours; real ring frames span the whole section).
+    pub min_span_fraction: f32,
+    /// Largest tilt of a webframe's normal from the longitudinal axis (ours).
+    pub max_tilt_deg: f32,
+}
+
+impl Default for WebframeConfig {
+    fn default() -> Self {
+        WebframeConfig {
+            deck_band_m: 1.5,
+            slice_half_width_m: 0.5,
+            min_abs_nx: 0.8,
+            bins: 100,
+            min_peak_points: 500.0,
+            reference_points: 10_000_000.0,
+            min_peak_distance_m: 1.5,
+            window_m: 1.0,
+            dbscan_eps_m: 0.3,
+            dbscan_min_points: 8,
+            min_span_fraction: 0.4,
+            max_tilt_deg: 10.0,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct StringerConfig {
+    /// Candidates' normals with |n·ez| above this. Paper: 0.8.
+    pub min_abs_nz: f32,
+    /// Candidates within this distance of the chosen wall. Paper: 4 m.
+    pub wall_band_m: f32,
+    /// Histogram bins over the vertical extent. Paper: 100.
+    pub bins: usize,
+    /// Minimum peak height at `reference_points`, scaled with the cloud. Paper: 500.
+    pub min_peak_points: f32,
+    /// Paper: minimum inter-peak distance 3 m.
+    pub min_peak_distance_m: f32,
+    /// Candidates within this distance of a peak feed its plane fit. Paper: 0.5 m.
+    pub window_m: f32,
+    /// Side of the square cells in which a deck's coverage is counted (ours): the plane fit prefers
+    /// the surface covering most of the deck's area over one that merely has most points, so the
+    /// many flanges and face plates at nearly the same height cannot outvote a sparsely seen deck.
+    pub coverage_cell_m: f32,
+    /// A stringer deck runs along its wall: its inliers cover at least this fraction of the wall's
+    /// length (ours; flanges of webframes and brackets are short).
+    pub min_length_fraction: f32,
+    /// A stringer deck is a platform: its inliers reach at least this far out from the wall (ours;
+    /// real decks are 1.5–3 m wide, knuckle and longitudinal flanges a fraction of a metre).
+    pub min_width_m: f32,
+    /// Largest tilt of a deck's normal from vertical (ours).
+    pub max_tilt_deg: f32,
+}
+
+impl Default for StringerConfig {
+    fn default() -> Self {
+        StringerConfig {
+            min_abs_nz: 0.8,
+            wall_band_m: 4.0,
+            bins: 100,
+            min_peak_points: 500.0,
+            min_peak_distance_m: 3.0,
+            window_m: 0.5,
+            coverage_cell_m: 0.5,
+            min_length_fraction: 0.5,
+            min_width_m: 1.0,
+            max_tilt_deg: 10.0,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LabelConfig {
+    /// A point belongs to a fitted structure within this distance of its plane (ours: wider than the
+    /// RANSAC inlier distance so that the noise tails and face plates are painted too).
+    pub distance_m: f32,
+    /// Cell size of the occupancy footprints that bound each structure's extent (ours).
+    pub footprint_cell_m: f32,
+    /// Hull points must have normals within this angle of the plate's: this keeps the webs of the
+    /// longitudinal stiffeners, which stand square to the plate, off the hull (ours).
+    pub hull_normal_angle_deg: f32,
+    /// Points this close to a hull plate that are on no other structure are its longitudinal
+    /// stiffeners (ours: T-profiles stand 0.2–0.5 m proud of the plate).
+    pub stiffener_depth_m: f32,
+}
+
+impl Default for LabelConfig {
+    fn default() -> Self {
+        LabelConfig { distance_m: 0.15, footprint_cell_m: 0.5, hull_normal_angle_deg: 60.0, stiffener_depth_m: 0.6 }
+    }
+}
+
+impl Config {
+    /// Checks values a hand-written config file could get wrong.
+    pub fn validate(&self) -> Result<(), String> {
+        let positive = [
+            ("ransac.inlier_distance_m", self.ransac.inlier_distance_m),
+            ("hull.depth_m", self.hull.depth_m),
+            ("hull.removal_distance_m", self.hull.removal_distance_m),
+            ("webframes.window_m", self.webframes.window_m),
+            ("webframes.dbscan_eps_m", self.webframes.dbscan_eps_m),
+            ("webframes.reference_points", self.webframes.reference_points),
+            ("stringers.window_m", self.stringers.window_m),
+            ("stringers.coverage_cell_m", self.stringers.coverage_cell_m),
+            ("labels.distance_m", self.labels.distance_m),
+            ("labels.footprint_cell_m", self.labels.footprint_cell_m),
+        ];
+        for (name, v) in positive {
+            if !(v > 0.0 && v.is_finite()) {
+                return Err(format!("{name} must be a positive number of metres (got {v})"));
+            }
+        }
+        if self.preprocess.neighbours < 3 {
+            return Err("preprocess.neighbours must be at least 3".into());
+        }
+        if self.ransac.iterations == 0 || self.webframes.bins < 3 || self.stringers.bins < 3 {
+            return Err("ransac.iterations must be positive and histogram bins at least 3".into());
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,22 @@
+//! What can go wrong in the pipeline, each with a message that tells the user what to do.
+
+use thiserror::Error;
+
+#[derive(Debug, Error)]
+pub enum TanksegError {
+    #[error("the scan has only {found} valid points; at least {needed} are needed to segment a tank")]
+    TooFewPoints { found: usize, needed: usize },
+    #[error(
+        "the cloud spans {extent_m:.0} m, far more than any cargo tank: it looks like it is in millimetres \
+         (or centimetres); convert it to metres and try again"
+    )]
+    WrongUnits { extent_m: f64 },
+    #[error("this does not look like a cargo tank: {reason}")]
+    NotATank { reason: String },
+    #[error("cancelled")]
+    Cancelled,
+    #[error("invalid configuration: {0}")]
+    Config(String),
+}
+
+pub type Result<T> = std::result::Result<T, TanksegError>;

@@ -1,0 +1,121 @@
+//! The extent of a fitted plate: which parts of its plane it actually covers, as an occupancy grid
+//! in the plane's own 2-D coordinates. Labels are assigned from planes *within* their footprints, so
+//! a webframe's plane does not paint the stringer decks it crosses, nor the bulkhead its own plane.
+
+use crate::geometry::Plane;
+use glam::{Vec2, Vec3};
+
+#[derive(Clone, Debug)]
+pub struct Footprint {
+    u: Vec3,
+    v: Vec3,
+    cell: f32,
+    min: (i32, i32),
+    size: (i32, i32),
+    occupied: Vec<bool>,
+}
+
+impl Footprint {
+    /// In-plane axes of `plane` (fixed by its normal, so any caller gets the same coordinates).
+    pub fn axes(plane: &Plane) -> (Vec3, Vec3) {
+        plane.normal.any_orthonormal_pair()
+    }
+
+    pub fn project(plane: &Plane, p: Vec3) -> Vec2 {
+        let (u, v) = Self::axes(plane);
+        Vec2::new(p.dot(u), p.dot(v))
+    }
+
+    /// The cells holding `support` points that are connected (8-neighbourhood) to a cell holding a
+    /// `seed` point, dilated by one cell. Seeds are a structure's verified inliers; support points are
+    /// every point on its plane, so the footprint reaches into the bands where detection did not look
+    /// (next to the hull) without jumping to unrelated coplanar parts.
+    pub fn grow(plane: &Plane, cell: f32, seeds: &[Vec3], support: &[Vec3]) -> Footprint {
+        let (u, v) = Self::axes(plane);
+        let to_cell = |p: &Vec3| ((p.dot(u) / cell).floor() as i32, (p.dot(v) / cell).floor() as i32);
+        let (mut lo, mut hi) = ((i32::MAX, i32::MAX), (i32::MIN, i32::MIN));
+        for c in seeds.iter().chain(support).map(to_cell) {
+            lo = (lo.0.min(c.0), lo.1.min(c.1));
+            hi = (hi.0.max(c.0), hi.1.max(c.1));
+        }
+        if seeds.is_empty() {
+            return Footprint { u, v, cell, min: (0, 0), size: (0, 0), occupied: Vec::new() };
+        }
+        let min = (lo.0 - 1, lo.1 - 1);
+        let size = (hi.0 - lo.0 + 3, hi.1 - lo.1 + 3);
+        let idx = |c: (i32, i32)| ((c.1 - min.1) * size.0 + (c.0 - min.0)) as usize;
+        let mut support_cells = vec![false; (size.0 * size.1) as usize];
+        for c in support.iter().chain(seeds).map(to_cell) {
+            support_cells[idx(c)] = true;
+        }
+        let mut reached = vec![false; support_cells.len()];
+        let mut stack: Vec<(i32, i32)> = Vec::new();
+        for c in seeds.iter().map(to_cell) {
+            if !reached[idx(c)] {
+                reached[idx(c)] = true;
+                stack.push(c);
+            }
+        }
+        while let Some(c) = stack.pop() {
+            for dx in -1..=1 {
+                for dy in -1..=1 {
+                    let n = (c.0 + dx, c.1 + dy);
+                    if n.0 < min.0 || n.1 < min.1 || n.0 >= min.0 + size.0 || n.1 >= min.1 + size.1 {
+                        continue;
+                    }
+                    let i = idx(n);
+                    if support_cells[i] && !reached[i] {
+                        reached[i] = true;
+                        stack.push(n);
+                    }
+                }
+            }
+        }
+        let mut occupied = reached.clone();
+        for y in 0..size.1 {
+            for x in 0..size.0 {
+                if reached[(y * size.0 + x) as usize] {
+                    for dy in -1..=1i32 {
+                        for dx in -1..=1i32 {
+                            let (nx, ny) = (x + dx, y + dy);
+                            if nx >= 0 && ny >= 0 && nx < size.0 && ny < size.1 {
+                                occupied[(ny * size.0 + nx) as usize] = true;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        Footprint { u, v, cell, min, size, occupied }
+    }
+
+    #[inline]
+    pub fn contains(&self, p: Vec3) -> bool {
+        let x = (p.dot(self.u) / self.cell).floor() as i32 - self.min.0;
+        let y = (p.dot(self.v) / self.cell).floor() as i32 - self.min.1;
+        x >= 0 && y >= 0 && x < self.size.0 && y < self.size.1 && self.occupied[(y * self.size.0 + x) as usize]
+    }
+
+    /// Area covered, m².
+    pub fn area_m2(&self) -> f32 {
+        self.occupied.iter().filter(|o| **o).count() as f32 * self.cell * self.cell
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grows_from_seeds_only_into_connected_support() {
+        let plane = Plane::from_point_normal(Vec3::ZERO, Vec3::Z);
+        let seeds: Vec<Vec3> = (0..10).map(|i| Vec3::new(i as f32 * 0.1, 0.0, 0.0)).collect();
+        let mut support: Vec<Vec3> = (0..40).map(|i| Vec3::new(0.0, i as f32 * 0.1, 0.0)).collect();
+        support.push(Vec3::new(20.0, 20.0, 0.0)); // coplanar but not connected
+        let f = Footprint::grow(&plane, 0.5, &seeds, &support);
+        assert!(f.contains(Vec3::new(0.0, 3.5, 0.0)));
+        assert!(f.contains(Vec3::new(0.5, 0.0, 0.0)));
+        assert!(!f.contains(Vec3::new(20.0, 20.0, 0.0)));
+        assert!(!f.contains(Vec3::new(5.0, 5.0, 0.0)));
+    }
+}

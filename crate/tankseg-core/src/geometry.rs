@@ -1,0 +1,228 @@
+//! Planes, least-squares fits and the small linear algebra the stages share.
+
+use glam::{DVec3, Vec3};
+use nalgebra::{Matrix3, SymmetricEigen};
+
+/// An oriented plane `normal · p + d = 0` with a unit normal.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Plane {
+    pub normal: Vec3,
+    pub d: f32,
+}
+
+impl Plane {
+    pub fn from_point_normal(point: Vec3, normal: Vec3) -> Self {
+        let normal = normal.normalize();
+        Plane { normal, d: -normal.dot(point) }
+    }
+
+    /// Plane through three points, `None` when they are (nearly) collinear.
+    pub fn from_points(a: Vec3, b: Vec3, c: Vec3) -> Option<Self> {
+        let n = (b - a).cross(c - a);
+        let len = n.length();
+        if !(len > 1e-6) {
+            return None;
+        }
+        Some(Plane::from_point_normal(a, n / len))
+    }
+
+    #[inline]
+    pub fn signed_distance(&self, p: Vec3) -> f32 {
+        self.normal.dot(p) + self.d
+    }
+
+    /// The same plane with its normal turned to point along `direction`'s side.
+    pub fn oriented_towards(self, direction: Vec3) -> Self {
+        if self.normal.dot(direction) < 0.0 {
+            Plane { normal: -self.normal, d: -self.d }
+        } else {
+            self
+        }
+    }
+
+    /// A point on the plane (the foot of the origin).
+    pub fn point(&self) -> Vec3 {
+        -self.d * self.normal
+    }
+
+    /// The angle between the two planes' normals, ignoring orientation, in degrees.
+    pub fn angle_to_deg(&self, normal: Vec3) -> f32 {
+        self.normal.dot(normal.normalize()).abs().min(1.0).acos().to_degrees()
+    }
+}
+
+/// Running first and second moments of a point set, in f64 so millions of points sum exactly enough.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Moments {
+    pub count: u64,
+    sum: DVec3,
+    /// xx, xy, xz, yy, yz, zz
+    sum_sq: [f64; 6],
+}
+
+impl Moments {
+    #[inline]
+    pub fn add(&mut self, p: Vec3) {
+        let p = p.as_dvec3();
+        self.count += 1;
+        self.sum += p;
+        self.sum_sq[0] += p.x * p.x;
+        self.sum_sq[1] += p.x * p.y;
+        self.sum_sq[2] += p.x * p.z;
+        self.sum_sq[3] += p.y * p.y;
+        self.sum_sq[4] += p.y * p.z;
+        self.sum_sq[5] += p.z * p.z;
+    }
+
+    pub fn merge(mut self, other: &Moments) -> Moments {
+        self.count += other.count;
+        self.sum += other.sum;
+        for (a, b) in self.sum_sq.iter_mut().zip(other.sum_sq) {
+            *a += b;
+        }
+        self
+    }
+
+    pub fn centroid(&self) -> DVec3 {
+        self.sum / self.count.max(1) as f64
+    }
+
+    /// The covariance matrix about the centroid.
+    pub fn covariance(&self) -> Matrix3<f64> {
+        let n = self.count.max(1) as f64;
+        let c = self.centroid();
+        let s = &self.sum_sq;
+        let xx = s[0] / n - c.x * c.x;
+        let xy = s[1] / n - c.x * c.y;
+        let xz = s[2] / n - c.x * c.z;
+        let yy = s[3] / n - c.y * c.y;
+        let yz = s[4] / n - c.y * c.z;
+        let zz = s[5] / n - c.z * c.z;
+        Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz)
+    }
+
+    /// The least-squares plane: through the centroid, normal along the smallest principal axis.
+    pub fn plane(&self) -> Option<Plane> {
+        if self.count < 3 {
+            return None;
+        }
+        let (vectors, _) = sorted_eigen(self.covariance());
+        let n = vectors[0];
+        let c = self.centroid();
+        let plane = Plane::from_point_normal(c.as_vec3(), n.as_vec3());
+        plane.normal.is_finite().then_some(plane)
+    }
+}
+
+/// Eigenvectors of a symmetric 3×3 matrix, sorted by ascending eigenvalue, with the eigenvalues.
+pub fn sorted_eigen(m: Matrix3<f64>) -> ([DVec3; 3], [f64; 3]) {
+    let eig = SymmetricEigen::new(m);
+    let mut order = [0usize, 1, 2];
+    order.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
+    let vec = |i: usize| {
+        let c = eig.eigenvectors.column(i);
+        DVec3::new(c[0], c[1], c[2])
+    };
+    (
+        [vec(order[0]), vec(order[1]), vec(order[2])],
+        [eig.eigenvalues[order[0]], eig.eigenvalues[order[1]], eig.eigenvalues[order[2]]],
+    )
+}
+
+/// Unit normal of a local neighbourhood from its covariance (smallest eigenvector), with a
+/// closed-form solver: this runs once per point, ten million times per scan.
+///
+/// Returns `None` for degenerate neighbourhoods (all points on a line or a single point).
+pub fn smallest_eigenvector(cov: [f32; 6]) -> Option<Vec3> {
+    // cov = [xx, xy, xz, yy, yz, zz]. Scale to unit magnitude for conditioning.
+    let [a00, a01, a02, a11, a12, a22] = cov.map(|v| v as f64);
+    let scale = a00.abs().max(a01.abs()).max(a02.abs()).max(a11.abs()).max(a12.abs()).max(a22.abs());
+    if !(scale > 0.0) {
+        return None;
+    }
+    let (a00, a01, a02, a11, a12, a22) =
+        (a00 / scale, a01 / scale, a02 / scale, a11 / scale, a12 / scale, a22 / scale);
+    // Smallest eigenvalue by the trigonometric solution of the characteristic cubic.
+    let q = (a00 + a11 + a22) / 3.0;
+    let p1 = a01 * a01 + a02 * a02 + a12 * a12;
+    let p2 = (a00 - q).powi(2) + (a11 - q).powi(2) + (a22 - q).powi(2) + 2.0 * p1;
+    let p = (p2 / 6.0).sqrt();
+    if p < 1e-12 {
+        return None; // isotropic: no preferred direction
+    }
+    let (b00, b11, b22) = ((a00 - q) / p, (a11 - q) / p, (a22 - q) / p);
+    let (b01, b02, b12) = (a01 / p, a02 / p, a12 / p);
+    let det_b = b00 * (b11 * b22 - b12 * b12) - b01 * (b01 * b22 - b12 * b02) + b02 * (b01 * b12 - b11 * b02);
+    let r = (det_b / 2.0).clamp(-1.0, 1.0);
+    let phi = r.acos() / 3.0;
+    let lambda_min = q + 2.0 * p * (phi + 2.0 * std::f64::consts::FRAC_PI_3).cos();
+    // Eigenvector: the largest cross product of two rows of (A - λI).
+    let r0 = DVec3::new(a00 - lambda_min, a01, a02);
+    let r1 = DVec3::new(a01, a11 - lambda_min, a12);
+    let r2 = DVec3::new(a02, a12, a22 - lambda_min);
+    let candidates = [r0.cross(r1), r0.cross(r2), r1.cross(r2)];
+    let best = candidates
+        .into_iter()
+        .max_by(|a, b| a.length_squared().total_cmp(&b.length_squared()))
+        .unwrap();
+    let len = best.length();
+    if !(len > 1e-12) {
+        return None;
+    }
+    Some((best / len).as_vec3())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn least_squares_plane_recovers_tilted_plane() {
+        let truth = Plane::from_point_normal(Vec3::new(1.0, 2.0, 3.0), Vec3::new(0.1, 0.2, 1.0));
+        let u = truth.normal.any_orthonormal_vector();
+        let v = truth.normal.cross(u);
+        let mut m = Moments::default();
+        for i in 0..20 {
+            for j in 0..20 {
+                m.add(truth.point() + u * i as f32 * 0.3 + v * j as f32 * 0.2);
+            }
+        }
+        let fit = m.plane().unwrap().oriented_towards(truth.normal);
+        assert!(fit.angle_to_deg(truth.normal) < 1e-3);
+        assert!((fit.d - truth.d).abs() < 1e-4);
+    }
+
+    #[test]
+    fn closed_form_eigenvector_matches_nalgebra() {
+        let cases = [
+            [2.0f32, 0.3, 0.1, 1.5, -0.2, 0.01],
+            [1.0, 0.0, 0.0, 1.0, 0.0, 0.0001],
+            [0.001, 0.0, 0.0, 1.0, 0.5, 1.0],
+        ];
+        for c in cases {
+            let n = smallest_eigenvector(c).unwrap();
+            let m = Matrix3::new(
+                c[0] as f64, c[1] as f64, c[2] as f64, c[1] as f64, c[3] as f64, c[4] as f64, c[2] as f64,
+                c[4] as f64, c[5] as f64,
+            );
+            let (v, _) = sorted_eigen(m);
+            assert!(n.as_dvec3().dot(v[0]).abs() > 0.9999, "{c:?}: {n} vs {}", v[0]);
+        }
+    }
+
+    #[test]
+    fn degenerate_neighbourhoods_have_no_normal() {
+        assert!(smallest_eigenvector([0.0; 6]).is_none());
+        assert!(smallest_eigenvector([1.0, 0.0, 0.0, 1.0, 0.0, 1.0]).is_none());
+    }
+}
+
+/// The `q` quantile (0..=1) of `values`, reordering them. NaN-free input expected.
+pub fn quantile(values: &mut [f32], q: f32) -> f32 {
+    if values.is_empty() {
+        return f32::NAN;
+    }
+    let k = ((values.len() - 1) as f32 * q.clamp(0.0, 1.0)).round() as usize;
+    let (_, v, _) = values.select_nth_unstable_by(k, f32::total_cmp);
+    *v
+}

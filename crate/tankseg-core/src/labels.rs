@@ -1,0 +1,121 @@
+//! Per-point labels from the fitted structures (contract codes). The paper's 0.8 m hull band is for
+//! detection only: here each point goes to the plate it lies on — within `labels.distance_m` of the
+//! plane and inside the plate's footprint — so a webframe keeps its points next to the hull and the
+//! labels match what a person would paint.
+
+use crate::config::Config;
+use crate::footprint::Footprint;
+use crate::geometry::Plane;
+use crate::progress::{Progress, Stage, WorkCounter};
+use crate::tank::{HullSurface, StringerDeck, Surface, TankCloud, Webframe};
+use glam::Vec3;
+use rayon::prelude::*;
+
+pub const OTHER: u8 = 0;
+pub const WEBFRAME: u8 = 8;
+pub const STRINGER_DECK: u8 = 9;
+pub const LONGITUDINAL: u8 = 10;
+pub const NOISE: u8 = 255;
+
+pub struct Labels {
+    /// Per input point, in input order.
+    pub label: Vec<u8>,
+    /// 1-based webframe or stringer index (0 elsewhere).
+    pub instance: Vec<u16>,
+}
+
+struct Structure {
+    label: u8,
+    instance: u16,
+    plane: Plane,
+    footprint: Footprint,
+    is_hull: bool,
+}
+
+/// Labels for `n_input` points; `used[i]` is the input index of tank-cloud point i, all other input
+/// points are noise (255).
+#[allow(clippy::too_many_arguments)]
+pub fn assign(
+    tank: &TankCloud,
+    used: &[u32],
+    n_input: usize,
+    hull: &[Option<Surface>; 7],
+    webframes: &[Webframe],
+    decks: &[StringerDeck],
+    cfg: &Config,
+    progress: &dyn Progress,
+) -> Option<Labels> {
+    let lc = &cfg.labels;
+    let cos_hull = lc.hull_normal_angle_deg.to_radians().cos();
+    let build = |label: u8, instance: u16, s: &Surface, is_hull: bool| {
+        let seeds: Vec<Vec3> = s.inliers.iter().map(|&i| tank.points[i as usize]).collect();
+        // Support: every point on the plane whose normal agrees with it.
+        let support: Vec<Vec3> = tank
+            .points
+            .par_iter()
+            .zip(&tank.normals)
+            .filter(|(p, n)| s.plane.signed_distance(**p).abs() <= lc.distance_m && n.dot(s.plane.normal).abs() > 0.8)
+            .map(|(p, _)| *p)
+            .collect();
+        let footprint = Footprint::grow(&s.plane, lc.footprint_cell_m, &seeds, &support);
+        Structure { label, instance, plane: s.plane, footprint, is_hull }
+    };
+    let mut structures: Vec<Structure> = Vec::new();
+    for h in HullSurface::ALL {
+        if let Some(s) = &hull[h.index()] {
+            structures.push(build(h.label(), 0, s, true));
+        }
+    }
+    for (k, w) in webframes.iter().enumerate() {
+        structures.push(build(WEBFRAME, k as u16 + 1, &w.surface, false));
+    }
+    for (k, d) in decks.iter().enumerate() {
+        structures.push(build(STRINGER_DECK, k as u16 + 1, &d.surface, false));
+    }
+
+    let counter = WorkCounter::new(progress, Stage::Labels, tank.len());
+    let per_point: Vec<(u8, u16)> = tank
+        .points
+        .par_iter()
+        .zip(&tank.normals)
+        .enumerate()
+        .map(|(i, (&p, &n))| {
+            if i % 65536 == 0 && !counter.add(65536) {
+                return (NOISE, 0);
+            }
+            let mut best: Option<(f32, &Structure)> = None;
+            let mut near_hull = false;
+            for s in &structures {
+                let d = s.plane.signed_distance(p);
+                let ad = d.abs();
+                if s.is_hull && d > 0.0 && d <= lc.stiffener_depth_m && s.footprint.contains(p) {
+                    near_hull = true;
+                }
+                if ad > lc.distance_m || best.is_some_and(|(bd, _)| bd <= ad) {
+                    continue;
+                }
+                if s.is_hull && n.dot(s.plane.normal).abs() < cos_hull {
+                    continue;
+                }
+                if s.footprint.contains(p) {
+                    best = Some((ad, s));
+                }
+            }
+            match best {
+                Some((_, s)) => (s.label, s.instance),
+                None if near_hull => (LONGITUDINAL, 0),
+                None => (OTHER, 0),
+            }
+        })
+        .collect();
+    if counter.cancelled() {
+        return None;
+    }
+    let mut label = vec![NOISE; n_input];
+    let mut instance = vec![0u16; n_input];
+    for (&u, &(l, k)) in used.iter().zip(&per_point) {
+        label[u as usize] = l;
+        instance[u as usize] = k;
+    }
+    Some(Labels { label, instance })
+}

@@ -1,0 +1,28 @@
+//! tankseg-core: geometry-driven semantic segmentation of LiDAR scans of cargo tanks, after
+//! "Semantic segmentation of cargo tank point clouds" (the paper in ../shared/seeds). No I/O, no
+//! browser, no rendering: the CLI and the web app both run this crate.
+//!
+//! The pipeline ([`pipeline::segment`]) is a list of stages, one file each under [`stages`], each
+//! with its paper section in its doc comment. All tunables are in [`config::Config`].
+
+pub mod config;
+pub mod dbscan;
+pub mod error;
+pub mod footprint;
+pub mod geometry;
+pub mod histogram;
+pub mod labels;
+pub mod neighbours;
+pub mod pipeline;
+pub mod progress;
+pub mod ransac;
+pub mod report;
+pub mod stages;
+pub mod tank;
+
+pub use config::Config;
+pub use error::{Result, TanksegError};
+pub use pipeline::{segment, Segmentation};
+pub use progress::{Progress, Silent, Stage};
+pub use report::Report;
+pub use tank::{Cloud, HullSurface, Side, TankFrame};

@@ -1,0 +1,96 @@
+//! Progress reporting and cancellation, shared by every stage and every front end.
+
+use serde::Serialize;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// The steps a user sees in a progress bar, in pipeline order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Stage {
+    Read,
+    /// The shared k-nearest-neighbour pass: statistical outlier removal and normals.
+    Neighbours,
+    Frame,
+    Hull,
+    Hopper,
+    Webframes,
+    Stringers,
+    Labels,
+    Write,
+}
+
+impl Stage {
+    pub fn name(self) -> &'static str {
+        match self {
+            Stage::Read => "reading",
+            Stage::Neighbours => "outliers + normals",
+            Stage::Frame => "tank frame",
+            Stage::Hull => "hull surfaces",
+            Stage::Hopper => "hopper plate",
+            Stage::Webframes => "webframes",
+            Stage::Stringers => "stringer decks",
+            Stage::Labels => "labels",
+            Stage::Write => "writing",
+        }
+    }
+}
+
+/// Receives progress; returning `false` asks the pipeline to stop (the browser's Cancel).
+pub trait Progress: Sync {
+    fn update(&self, stage: Stage, fraction: f32) -> bool;
+}
+
+impl<F: Fn(Stage, f32) -> bool + Sync> Progress for F {
+    fn update(&self, stage: Stage, fraction: f32) -> bool {
+        self(stage, fraction)
+    }
+}
+
+/// Progress that goes nowhere, for tests and library callers that do not care.
+pub struct Silent;
+
+impl Progress for Silent {
+    fn update(&self, _: Stage, _: f32) -> bool {
+        true
+    }
+}
+
+/// Counts work done from many rayon threads and forwards it to a [`Progress`] about every percent.
+pub struct WorkCounter<'a> {
+    progress: &'a dyn Progress,
+    stage: Stage,
+    total: usize,
+    done: AtomicUsize,
+    step: usize,
+    cancelled: std::sync::atomic::AtomicBool,
+}
+
+impl<'a> WorkCounter<'a> {
+    pub fn new(progress: &'a dyn Progress, stage: Stage, total: usize) -> Self {
+        WorkCounter {
+            progress,
+            stage,
+            total: total.max(1),
+            done: AtomicUsize::new(0),
+            step: (total / 100).max(1),
+            cancelled: Default::default(),
+        }
+    }
+
+    /// Adds `amount` units of work; returns `false` once the user has cancelled.
+    pub fn add(&self, amount: usize) -> bool {
+        let before = self.done.fetch_add(amount, Ordering::Relaxed);
+        let after = before + amount;
+        if before / self.step != after / self.step {
+            let keep_going = self.progress.update(self.stage, (after as f32 / self.total as f32).min(1.0));
+            if !keep_going {
+                self.cancelled.store(true, Ordering::Relaxed);
+            }
+        }
+        !self.cancelled.load(Ordering::Relaxed)
+    }
+
+    pub fn cancelled(&self) -> bool {
+        self.cancelled.load(Ordering::Relaxed)
+    }
+}

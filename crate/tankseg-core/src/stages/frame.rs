@@ -1,0 +1,122 @@
+//! Stage 2 — Tank coordinate frame (paper, Sec. II-B): PCA of the normal covariance on a horizontal
+//! slice gives the horizontal axes, the larger spatial extent is longitudinal, the hopper on its known
+//! side settles the 180° ambiguity, and a RANSAC fit of the outer side shell refines the transverse axis.
+
+use crate::config::Config;
+use crate::error::{Result, TanksegError};
+use crate::geometry::{quantile, sorted_eigen};
+use crate::ransac::{fit_plane, NormalConstraint, Scoring};
+use crate::stages::hopper;
+use crate::tank::{Side, TankCloud, TankFrame};
+use glam::{DVec3, Vec3};
+use nalgebra::Matrix3;
+use rayon::prelude::*;
+
+/// Plausible tank extents (m): smaller is a room or a box, larger is not a tank (or not in metres).
+const TANK_EXTENT_M: std::ops::RangeInclusive<f32> = 3.0..=150.0;
+/// On a horizontal slice through a tank, most normals are those of the vertical walls.
+const MIN_WALL_NORMAL_FRACTION: f32 = 0.5;
+
+pub struct FrameResult {
+    pub frame: TankFrame,
+    pub warnings: Vec<String>,
+}
+
+pub fn run(points: &[Vec3], normals: &[Vec3], side: Side, cfg: &Config) -> Result<FrameResult> {
+    let mut warnings = Vec::new();
+    let n = points.len();
+    let centroid = (points.par_iter().map(|p| p.as_dvec3()).sum::<DVec3>() / n as f64).as_vec3();
+
+    // 1) PCA of the normals on the slice around the centroid height.
+    let h = cfg.frame.slice_half_height_m;
+    let slice: Vec<usize> = (0..n).filter(|&i| (points[i].z - centroid.z).abs() <= h).collect();
+    if slice.len() < 100 {
+        return Err(TanksegError::NotATank {
+            reason: format!("only {} points lie within ±{h} m of the cloud's mid height", slice.len()),
+        });
+    }
+    let mut c = Matrix3::zeros();
+    for &i in &slice {
+        let v = normals[i].as_dvec3();
+        c += nalgebra::Vector3::new(v.x, v.y, v.z) * nalgebra::RowVector3::new(v.x, v.y, v.z);
+    }
+    c /= slice.len() as f64;
+    let walls = slice.iter().filter(|&&i| normals[i].z.abs() < 0.5).count() as f32 / slice.len() as f32;
+    if walls < MIN_WALL_NORMAL_FRACTION {
+        return Err(TanksegError::NotATank {
+            reason: format!(
+                "no dominant vertical walls: only {:.0} % of the normals at mid height are horizontal \
+                 (the cloud must be gravity-aligned, +z up, and scanned inside a tank)",
+                walls * 100.0
+            ),
+        });
+    }
+    let (vectors, _) = sorted_eigen(c);
+    let a = horizontal(vectors[2]);
+    let b = Vec3::Z.cross(a);
+
+    // The longitudinal axis is the one along which the cloud extends further.
+    let extent = |axis: Vec3| {
+        let mut v: Vec<f32> = points.iter().step_by((n / 200_000).max(1)).map(|p| p.dot(axis)).collect();
+        quantile(&mut v.clone(), 0.995) - quantile(&mut v, 0.005)
+    };
+    let (ea, eb) = (extent(a), extent(b));
+    let mut zs: Vec<f32> = points.iter().step_by((n / 200_000).max(1)).map(|p| p.z).collect();
+    let ez = quantile(&mut zs.clone(), 0.995) - quantile(&mut zs, 0.005);
+    for (name, e) in [("length", ea.max(eb)), ("width", ea.min(eb)), ("height", ez)] {
+        if !TANK_EXTENT_M.contains(&e) {
+            return Err(TanksegError::NotATank {
+                reason: format!(
+                    "its {name} is {e:.1} m; cargo tanks measure {}–{} m",
+                    TANK_EXTENT_M.start(),
+                    TANK_EXTENT_M.end()
+                ),
+            });
+        }
+    }
+    let mut frame = TankFrame::from_x_axis(centroid, if ea >= eb { a } else { b });
+
+    // 2) Disambiguation by the hopper: fit it on both sides and turn the frame if it is on the wrong one.
+    let prelim = TankCloud::new(&frame, points, normals);
+    let candidates = hopper::candidates(&prelim, &cfg.hopper, None);
+    match fit_plane(&prelim.points, &candidates, &cfg.ransac, None, Scoring::Inliers, cfg.seed ^ 0xf2a3e) {
+        Some(fit) => {
+            let mean_y = fit.inliers.iter().map(|&i| prelim.points[i as usize].y as f64).sum::<f64>()
+                / fit.inliers.len() as f64;
+            if (mean_y as f32).signum() != side.outer_sign() {
+                frame = frame.turned();
+            }
+        }
+        None => warnings.push(format!(
+            "the hopper plate was not found while orienting the tank frame, so the {} tank's fore and aft \
+             (and its two sides) may be swapped",
+            side.name()
+        )),
+    }
+
+    // 3) Refinement from the outer side shell.
+    let tank = TankCloud::new(&frame, points, normals);
+    let s = side.outer_sign();
+    let mut ys: Vec<f32> = tank.points.iter().step_by((n / 200_000).max(1)).map(|p| p.y * s).collect();
+    let extremity = quantile(&mut ys, cfg.hull.extremity_quantile);
+    let cos = cfg.frame.shell_normal_angle_deg.to_radians().cos();
+    let inward = Vec3::new(0.0, -s, 0.0);
+    let shell = tank.select(|p, nrm| p.y * s >= extremity - cfg.frame.shell_band_m && nrm.dot(inward) > cos);
+    let con = NormalConstraint { axis: Vec3::Y, max_angle_deg: cfg.frame.shell_normal_angle_deg };
+    match fit_plane(&tank.points, &shell, &cfg.ransac, Some(con), Scoring::Inliers, cfg.seed ^ 0x5e11) {
+        Some(fit) => {
+            // The shell's inward normal in the tank frame; y (toward port) is −s times it.
+            let ny = horizontal(fit.plane.oriented_towards(inward).normal.as_dvec3()) * -s;
+            let y_axis = frame.x_axis * ny.x + frame.y_axis * ny.y;
+            let x_axis = y_axis.cross(Vec3::Z).normalize();
+            frame = TankFrame::from_x_axis(centroid, x_axis);
+        }
+        None => warnings.push("the outer side shell was not found: the tank frame is the PCA estimate".into()),
+    }
+    Ok(FrameResult { frame, warnings })
+}
+
+fn horizontal(v: impl Into<DVec3>) -> Vec3 {
+    let v: DVec3 = v.into();
+    Vec3::new(v.x as f32, v.y as f32, 0.0).normalize()
+}

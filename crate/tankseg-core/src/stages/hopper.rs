@@ -1,0 +1,30 @@
+//! Stage 4 — Hopper plate (paper, Sec. II-D): the sloping plate joining the outer side shell to the
+//! bottom along the whole tank. Candidates lie below the centroid with normals in the yz-plane that are
+//! neither horizontal nor vertical (|nx| < 0.1, |ny| < 0.9, |nz| < 0.9, pointing up), on the tank's
+//! known side; a RANSAC plane fit recovers the plate. The same candidate rule, on both sides, orients
+//! the tank frame (Sec. II-B2).
+
+use crate::config::{Config, HopperConfig};
+use crate::ransac::{fit_plane, Scoring};
+use crate::tank::{Side, Surface, TankCloud};
+
+/// Hopper candidates in a (preliminary or final) tank frame; `side` restricts them to its half.
+pub fn candidates(tank: &TankCloud, cfg: &HopperConfig, side: Option<Side>) -> Vec<u32> {
+    let s = side.map(Side::outer_sign);
+    tank.select(|p, n| {
+        p.z < 0.0
+            && n.x.abs() < cfg.max_abs_nx
+            && n.y.abs() < cfg.max_abs_ny
+            && n.z.abs() < cfg.max_abs_nz
+            && n.z > 0.0
+            && s.is_none_or(|s| p.y * s > 0.0)
+    })
+}
+
+pub fn run(tank: &TankCloud, side: Side, cfg: &Config) -> Option<Surface> {
+    let cand = candidates(tank, &cfg.hopper, Some(side));
+    let fit = fit_plane(&tank.points, &cand, &cfg.ransac, None, Scoring::Inliers, cfg.seed ^ 0x4099e)?;
+    // Inward (up and away from the outer side).
+    let plane = fit.plane.oriented_towards(glam::Vec3::new(0.0, -side.outer_sign(), 1.0));
+    Some(Surface { plane, inliers: fit.inliers })
+}

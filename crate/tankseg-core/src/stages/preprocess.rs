@@ -1,0 +1,132 @@
+//! Stage 1 — Preprocessing (paper, Sec. II-A): drop invalid points, statistical outlier removal
+//! (k = 50, 3σ) and surface normals oriented toward the cloud centroid, so that they point inward;
+//! points without a valid normal are dropped too.
+
+use crate::config::PreprocessConfig;
+use crate::error::{Result, TanksegError};
+use crate::neighbours::neighbour_stats;
+use crate::progress::Progress;
+use crate::tank::Cloud;
+use glam::Vec3;
+use rayon::prelude::*;
+
+/// Clouds wider than this are not in metres (the largest cargo tanks are ~60 m).
+const MAX_EXTENT_M: f64 = 500.0;
+
+pub struct Preprocessed {
+    /// Input index of each kept point.
+    pub used: Vec<u32>,
+    pub points: Vec<Vec3>,
+    /// Unit normals, pointing into the tank.
+    pub normals: Vec<Vec3>,
+    pub dropped_invalid: usize,
+    pub dropped_outliers: usize,
+    pub dropped_no_normal: usize,
+}
+
+pub fn run(cloud: &Cloud, cfg: &PreprocessConfig, progress: &dyn Progress) -> Result<Preprocessed> {
+    let valid: Vec<u32> = (0..cloud.points.len() as u32)
+        .into_par_iter()
+        .filter(|&i| cloud.points[i as usize].is_finite())
+        .collect();
+    let dropped_invalid = cloud.points.len() - valid.len();
+    if valid.len() < cfg.min_points {
+        return Err(TanksegError::TooFewPoints { found: valid.len(), needed: cfg.min_points });
+    }
+    let points: Vec<Vec3> = valid.par_iter().map(|&i| cloud.points[i as usize]).collect();
+    check_units(&points)?;
+
+    let stats = neighbour_stats(&points, cfg.neighbours, progress).ok_or(TanksegError::Cancelled)?;
+    let n = points.len() as f64;
+    let mean = stats.mean_distance.par_iter().map(|&d| d as f64).sum::<f64>() / n;
+    let var = stats.mean_distance.par_iter().map(|&d| (d as f64 - mean).powi(2)).sum::<f64>() / n;
+    let limit = (mean + cfg.outlier_std_ratio as f64 * var.sqrt()) as f32;
+
+    let keep: Vec<(u32, bool)> = (0..points.len())
+        .into_par_iter()
+        .map(|j| {
+            let inlier = stats.mean_distance[j] <= limit;
+            (j as u32, inlier && stats.normals[j].is_finite())
+        })
+        .collect();
+    let dropped_outliers = stats.mean_distance.iter().filter(|&&d| d > limit).count();
+    let kept: Vec<u32> = keep.iter().filter(|k| k.1).map(|k| k.0).collect();
+    let dropped_no_normal = points.len() - dropped_outliers - kept.len();
+    if kept.len() < cfg.min_points {
+        return Err(TanksegError::TooFewPoints { found: kept.len(), needed: cfg.min_points });
+    }
+    Ok(Preprocessed {
+        used: kept.par_iter().map(|&j| valid[j as usize]).collect(),
+        points: kept.par_iter().map(|&j| points[j as usize]).collect(),
+        normals: kept.par_iter().map(|&j| stats.normals[j as usize]).collect(),
+        dropped_invalid,
+        dropped_outliers,
+        dropped_no_normal,
+    })
+}
+
+/// A cloud far larger than any tank is in the wrong unit; say so before spending time on it.
+fn check_units(points: &[Vec3]) -> Result<()> {
+    // Robust to a few far outliers: use the extent of the central 98 % along each axis.
+    let mut extent = 0f64;
+    for axis in 0..3 {
+        let mut v: Vec<f32> = points.iter().step_by((points.len() / 100_000).max(1)).map(|p| p[axis]).collect();
+        let lo = crate::geometry::quantile(&mut v, 0.01);
+        let hi = crate::geometry::quantile(&mut v, 0.99);
+        extent = extent.max((hi - lo) as f64);
+    }
+    if extent > MAX_EXTENT_M {
+        return Err(TanksegError::WrongUnits { extent_m: extent });
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::progress::Silent;
+
+    fn box_walls(scale: f32) -> Cloud {
+        let mut points = Vec::new();
+        for i in 0..120 {
+            for j in 0..120 {
+                let (u, v) = (i as f32 * 0.1 * scale, j as f32 * 0.1 * scale);
+                points.push(Vec3::new(u, v, 0.0));
+                points.push(Vec3::new(u, v, 12.0 * scale));
+            }
+        }
+        Cloud { offset: Default::default(), points }
+    }
+
+    #[test]
+    fn drops_nan_and_isolated_points_and_orients_normals() {
+        let mut cloud = box_walls(1.0);
+        cloud.points.push(Vec3::new(f32::NAN, 0.0, 0.0));
+        cloud.points.push(Vec3::new(0.0, f32::INFINITY, 0.0));
+        cloud.points.push(Vec3::new(6.0, 6.0, 6.0)); // isolated, mid-air
+        let cfg = PreprocessConfig { min_points: 100, ..Default::default() };
+        let out = run(&cloud, &cfg, &Silent).unwrap();
+        assert_eq!(out.dropped_invalid, 2);
+        assert!(out.dropped_outliers >= 1);
+        assert!(!out.points.iter().any(|p| (p.z - 6.0).abs() < 1.0));
+        for (p, n) in out.points.iter().zip(&out.normals) {
+            let inward = if p.z < 6.0 { 1.0 } else { -1.0 };
+            assert!((n.z - inward).abs() < 1e-3);
+        }
+    }
+
+    #[test]
+    fn millimetres_are_refused_with_a_hint() {
+        let err = run(&box_walls(1000.0), &PreprocessConfig { min_points: 100, ..Default::default() }, &Silent)
+            .err()
+            .unwrap();
+        assert!(err.to_string().contains("millimetres"), "{err}");
+    }
+
+    #[test]
+    fn too_few_points() {
+        let cloud = Cloud { offset: Default::default(), points: vec![Vec3::ZERO; 10] };
+        let err = run(&cloud, &PreprocessConfig::default(), &Silent).err().unwrap();
+        assert!(matches!(err, TanksegError::TooFewPoints { found: 10, .. }), "{err}");
+    }
+}

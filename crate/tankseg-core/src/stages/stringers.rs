@@ -1,0 +1,123 @@
+//! Stage 6 — Stringer decks (paper, Sec. II-F): what is left of the internals after the webframes,
+//! with vertical normals, near the one vertical hull wall that holds most such candidates, is binned
+//! along z; peaks at least 3 m apart seed RANSAC fits on the candidates within 0.5 m of them.
+//!
+//! Beyond the paper, because tanks are full of horizontal faces that are not decks (face plates of
+//! the bottom and deck transverses, brackets, knuckles, longitudinals):
+//! - the fit scores a plane by the area it covers (cells holding an inlier), not by its point count,
+//!   so a sparsely seen deck beats the dense flanges a few decimetres from it (the paper's 0.34 m
+//!   miss on a sparse top deck);
+//! - a peak only becomes a deck if its plate runs along most of the wall and reaches well out from it;
+//! - the 3 m minimum distance is applied among verified decks, so a rejected flange cannot suppress a
+//!   real deck next to it.
+
+use crate::config::Config;
+use crate::geometry::quantile;
+use crate::histogram::{suppress_close, Histogram};
+use crate::progress::{Progress, Stage};
+use crate::ransac::{fit_plane, NormalConstraint, Scoring};
+use crate::stages::webframes::{scaled_threshold, TankBox};
+use crate::tank::{HullSurface, StringerDeck, Surface, TankCloud};
+use glam::Vec3;
+
+/// Bin size along the wall for the length check, m.
+const LENGTH_BIN_M: f32 = 1.0;
+
+pub fn run(
+    tank: &TankCloud,
+    hull: &[Option<Surface>; 7],
+    remaining: &[u32],
+    cfg: &Config,
+    progress: &dyn Progress,
+    warnings: &mut Vec<String>,
+) -> Vec<StringerDeck> {
+    let s = &cfg.stringers;
+    let pts = &tank.points;
+    let candidates: Vec<u32> =
+        remaining.iter().copied().filter(|&i| tank.normals[i as usize].z.abs() > s.min_abs_nz).collect();
+
+    // The wall with the most candidates within the band.
+    let near = |wall: &Surface| -> Vec<u32> {
+        candidates
+            .iter()
+            .copied()
+            .filter(|&i| (0.0..=s.wall_band_m).contains(&wall.plane.signed_distance(pts[i as usize])))
+            .collect()
+    };
+    let Some((wall, wall_cands)) = HullSurface::WALLS
+        .iter()
+        .filter_map(|&w| hull[w.index()].as_ref().map(|surf| (w, near(surf))))
+        .max_by_key(|(w, c)| (c.len(), std::cmp::Reverse(*w as u8)))
+    else {
+        warnings.push("stringer decks not searched: no vertical hull wall was found".into());
+        return Vec::new();
+    };
+    let wall_plane = hull[wall.index()].as_ref().unwrap().plane;
+    let along = Vec3::Z.cross(wall_plane.normal).normalize();
+    let bounds = TankBox::new(tank, hull);
+    let wall_span = {
+        let ends = [bounds.min.dot(along), Vec3::new(bounds.max.x, bounds.min.y, 0.0).dot(along),
+                    Vec3::new(bounds.min.x, bounds.max.y, 0.0).dot(along), bounds.max.dot(along)];
+        let lo = ends.iter().copied().fold(f32::INFINITY, f32::min);
+        let hi = ends.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+        (lo, hi)
+    };
+
+    let hist = Histogram::new(wall_cands.iter().map(|&i| pts[i as usize].z), bounds.min.z, bounds.max.z, s.bins);
+    let threshold =
+        scaled_threshold(s.min_peak_points, cfg.webframes.reference_points, tank.len());
+    let peaks = hist.local_maxima(threshold);
+
+    let mut verified: Vec<(f32, f32, Surface)> = Vec::new();
+    for (k, &bin) in peaks.iter().enumerate() {
+        if !progress.update(Stage::Stringers, k as f32 / peaks.len() as f32) {
+            break;
+        }
+        let zp = hist.centre(bin);
+        let window: Vec<u32> =
+            wall_cands.iter().copied().filter(|&i| (pts[i as usize].z - zp).abs() <= s.window_m).collect();
+        let con = NormalConstraint { axis: Vec3::Z, max_angle_deg: s.max_tilt_deg };
+        let scoring = Scoring::Coverage { cell_m: s.coverage_cell_m };
+        let seed = cfg.seed ^ 0x57a1 ^ ((k as u64) << 24);
+        let Some(fit) = fit_plane(pts, &window, &cfg.ransac, Some(con), scoring, seed) else { continue };
+        // Along the wall: the share of its length holding inliers.
+        let bins = (((wall_span.1 - wall_span.0) / LENGTH_BIN_M).ceil() as usize).max(1);
+        let mut covered = vec![false; bins];
+        let mut out_from_wall: Vec<f32> = Vec::with_capacity(fit.inliers.len());
+        for &i in &fit.inliers {
+            let p = pts[i as usize];
+            let b = ((p.dot(along) - wall_span.0) / LENGTH_BIN_M).floor();
+            if b >= 0.0 && (b as usize) < bins {
+                covered[b as usize] = true;
+            }
+            out_from_wall.push(wall_plane.signed_distance(p));
+        }
+        let length_fraction = covered.iter().filter(|c| **c).count() as f32 / bins as f32;
+        let width = quantile(&mut out_from_wall, 0.9);
+        if length_fraction < s.min_length_fraction || width < s.min_width_m {
+            continue;
+        }
+        let plane = fit.plane.oriented_towards(Vec3::Z);
+        let z = -plane.d / plane.normal.z;
+        verified.push((z, length_fraction * fit.inliers.len() as f32, Surface { plane, inliers: fit.inliers }));
+    }
+    let kept = suppress_close(verified, s.min_peak_distance_m);
+
+    // Heights are read at one place for all decks: the middle of the chosen wall's candidates.
+    let (mut cx, mut cy) = (0f64, 0f64);
+    for &i in &wall_cands {
+        cx += pts[i as usize].x as f64;
+        cy += pts[i as usize].y as f64;
+    }
+    let n = wall_cands.len().max(1) as f64;
+    let (cx, cy) = ((cx / n) as f32, (cy / n) as f32);
+    let mut decks: Vec<StringerDeck> = kept
+        .into_iter()
+        .map(|(_, _, surface)| {
+            let p = surface.plane;
+            StringerDeck { z: -(p.d + p.normal.x * cx + p.normal.y * cy) / p.normal.z, surface }
+        })
+        .collect();
+    decks.sort_by(|a, b| b.z.total_cmp(&a.z)); // top first (contract)
+    decks
+}

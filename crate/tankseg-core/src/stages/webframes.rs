@@ -1,0 +1,199 @@
+//! Stage 5 — Webframes (paper, Sec. II-E): on the internals cloud (hull and hopper bands removed),
+//! points near the deck, on a narrow slice about the centre line, with normals along x, are binned
+//! along x; each histogram peak seeds a RANSAC fit on the internals within 1 m of it, and DBSCAN keeps
+//! the fit's largest connected part. The count follows from the peaks: no prior number is needed.
+//!
+//! Beyond the paper: a peak only becomes a webframe when its part spans a good share of the tank's
+//! section (ring frames span all of it), so a bracket or a manhole rim cannot pass as one.
+
+use crate::config::Config;
+use crate::dbscan::{dbscan, largest_cluster};
+use crate::footprint::Footprint;
+use crate::geometry::{quantile, Moments, Plane};
+use crate::histogram::{suppress_close, Histogram};
+use crate::progress::{Progress, Stage};
+use crate::ransac::{fit_plane, inliers_of, NormalConstraint, Scoring};
+use crate::tank::{HullSurface, Surface, TankCloud, Webframe};
+use glam::{Vec2, Vec3};
+
+/// The tank's box in the tank frame, from its hull planes where found, else from the points.
+#[derive(Clone, Copy, Debug)]
+pub struct TankBox {
+    pub min: Vec3,
+    pub max: Vec3,
+}
+
+impl TankBox {
+    pub fn new(tank: &TankCloud, hull: &[Option<Surface>; 7]) -> TankBox {
+        let stride = (tank.len() / 200_000).max(1);
+        let bound = |axis: usize, q: f32| {
+            let mut v: Vec<f32> = tank.points.iter().step_by(stride).map(|p| p[axis]).collect();
+            quantile(&mut v, q)
+        };
+        // Where a cardinal plane crosses its axis at the frame origin.
+        let plane_at = |s: HullSurface, axis: usize| {
+            hull[s.index()].as_ref().map(|h| -h.plane.d / h.plane.normal[axis]).filter(|v| v.is_finite())
+        };
+        let (outer, inner) = (plane_at(HullSurface::OuterSideShell, 1), plane_at(HullSurface::InnerSide, 1));
+        let (ylo, yhi) = match (outer, inner) {
+            (Some(a), Some(b)) => (a.min(b), a.max(b)),
+            _ => (bound(1, 0.001), bound(1, 0.999)),
+        };
+        TankBox {
+            min: Vec3::new(
+                plane_at(HullSurface::AftBulkhead, 0).unwrap_or_else(|| bound(0, 0.001)),
+                ylo,
+                plane_at(HullSurface::Bottom, 2).unwrap_or_else(|| bound(2, 0.001)),
+            ),
+            max: Vec3::new(
+                plane_at(HullSurface::ForeBulkhead, 0).unwrap_or_else(|| bound(0, 0.999)),
+                yhi,
+                plane_at(HullSurface::Deck, 2).unwrap_or_else(|| bound(2, 0.999)),
+            ),
+        }
+    }
+
+    pub fn size(&self) -> Vec3 {
+        self.max - self.min
+    }
+}
+
+/// Scales a peak-height threshold given at the paper's cloud size to this cloud (config module doc).
+pub fn scaled_threshold(min_peak_points: f32, reference_points: f32, points_used: usize) -> f32 {
+    (min_peak_points * points_used as f32 / reference_points).max(5.0)
+}
+
+pub struct WebframeResult {
+    pub webframes: Vec<Webframe>,
+    /// Internals with the webframes' points taken out, for the stringer stage.
+    pub remaining: Vec<u32>,
+}
+
+pub fn run(
+    tank: &TankCloud,
+    hull: &[Option<Surface>; 7],
+    internals: &[u32],
+    cfg: &Config,
+    progress: &dyn Progress,
+    warnings: &mut Vec<String>,
+) -> WebframeResult {
+    let w = &cfg.webframes;
+    let Some(deck) = hull[HullSurface::Deck.index()].as_ref() else {
+        warnings.push("webframes not searched: they are located from the deck, which was not found".into());
+        return WebframeResult { webframes: Vec::new(), remaining: internals.to_vec() };
+    };
+    let bounds = TankBox::new(tank, hull);
+    let centre_y = 0.5 * (bounds.min.y + bounds.max.y);
+    let pts = &tank.points;
+    let nrm = &tank.normals;
+    let near_deck: Vec<f32> = internals
+        .iter()
+        .map(|&i| i as usize)
+        .filter(|&i| {
+            let below_deck = deck.plane.signed_distance(pts[i]);
+            (0.0..=w.deck_band_m).contains(&below_deck)
+                && (pts[i].y - centre_y).abs() < w.slice_half_width_m
+                && nrm[i].x.abs() > w.min_abs_nx
+        })
+        .map(|i| pts[i].x)
+        .collect();
+    let hist = Histogram::new(near_deck.iter().copied(), bounds.min.x, bounds.max.x, w.bins);
+    let threshold = scaled_threshold(w.min_peak_points, w.reference_points, tank.len());
+    let peaks: Vec<(f32, f32, ())> =
+        hist.local_maxima(threshold).into_iter().map(|b| (hist.centre(b), hist.counts[b] as f32, ())).collect();
+    let peaks = suppress_close(peaks, w.min_peak_distance_m);
+
+    let mut found: Vec<(f32, Webframe)> = Vec::new();
+    for (k, &(xp, _, ())) in peaks.iter().enumerate() {
+        if !progress.update(Stage::Webframes, k as f32 / peaks.len() as f32) {
+            break;
+        }
+        let window: Vec<u32> = internals
+            .iter()
+            .copied()
+            .filter(|&i| (pts[i as usize].x - xp).abs() <= w.window_m && nrm[i as usize].x.abs() > w.min_abs_nx)
+            .collect();
+        let con = NormalConstraint { axis: Vec3::X, max_angle_deg: w.max_tilt_deg };
+        let seed = cfg.seed ^ 0x3eb0 ^ (k as u64) << 20;
+        let Some(fit) = fit_plane(pts, &window, &cfg.ransac, Some(con), Scoring::Inliers, seed) else { continue };
+        let Some(surface) = largest_part(pts, &window, fit.plane, cfg) else { continue };
+        let span = |axis: usize| {
+            let mut v: Vec<f32> = surface.inliers.iter().map(|&i| pts[i as usize][axis]).collect();
+            quantile(&mut v.clone(), 0.99) - quantile(&mut v, 0.01)
+        };
+        let size = bounds.size();
+        if span(1) < w.min_span_fraction * size.y || span(2) < w.min_span_fraction * size.z {
+            continue;
+        }
+        let score = surface.inliers.len() as f32;
+        found.push((score, Webframe { x: 0.0, surface }));
+    }
+    // Two peaks may have led to the same plate.
+    let found: Vec<(f32, f32, Webframe)> = found
+        .into_iter()
+        .map(|(score, wf)| (-wf.surface.plane.d / wf.surface.plane.normal.x, score, wf))
+        .collect();
+    let mut webframes: Vec<Webframe> =
+        suppress_close(found, w.min_peak_distance_m).into_iter().map(|(_, _, wf)| wf).collect();
+
+    // Positions are read where all webframes are: at the mean (y, z) of their parts.
+    let mut centre = Moments::default();
+    for wf in &webframes {
+        for &i in &wf.surface.inliers {
+            centre.add(pts[i as usize]);
+        }
+    }
+    let c = centre.centroid().as_vec3();
+    for wf in &mut webframes {
+        let p = wf.surface.plane.oriented_towards(Vec3::X);
+        wf.x = -(p.d + p.normal.y * c.y + p.normal.z * c.z) / p.normal.x;
+    }
+    webframes.sort_by(|a, b| a.x.total_cmp(&b.x));
+
+    let remaining = remove_members(pts, internals, webframes.iter().map(|w| &w.surface), cfg);
+    WebframeResult { webframes, remaining }
+}
+
+/// The largest connected part of a plane fit among `window`, refit by least squares (Sec. II-E3).
+pub fn largest_part(pts: &[Vec3], window: &[u32], plane: Plane, cfg: &Config) -> Option<Surface> {
+    let dist = cfg.ransac.inlier_distance_m;
+    let mut plane = plane;
+    let mut part = Vec::new();
+    for _ in 0..2 {
+        let inliers = inliers_of(pts, window, &plane, dist);
+        let flat: Vec<Vec2> = inliers.iter().map(|&i| Footprint::project(&plane, pts[i as usize])).collect();
+        let labels = dbscan(&flat, cfg.webframes.dbscan_eps_m, cfg.webframes.dbscan_min_points);
+        part = largest_cluster(&labels).into_iter().map(|j| inliers[j]).collect::<Vec<u32>>();
+        let mut m = Moments::default();
+        for &i in &part {
+            m.add(pts[i as usize]);
+        }
+        plane = m.plane()?.oriented_towards(plane.normal);
+    }
+    (part.len() >= 3).then_some(Surface { plane, inliers: part })
+}
+
+/// `internals` without the points on the given member plates (within the inlier distance, inside
+/// each plate's extent), as the paper removes each stage's inliers before the next.
+pub fn remove_members<'a>(
+    pts: &[Vec3],
+    internals: &[u32],
+    members: impl Iterator<Item = &'a Surface>,
+    cfg: &Config,
+) -> Vec<u32> {
+    let extents: Vec<(Plane, Footprint)> = members
+        .map(|s| {
+            let seeds: Vec<Vec3> = s.inliers.iter().map(|&i| pts[i as usize]).collect();
+            (s.plane, Footprint::grow(&s.plane, cfg.labels.footprint_cell_m, &seeds, &[]))
+        })
+        .collect();
+    let dist = cfg.ransac.inlier_distance_m;
+    internals
+        .iter()
+        .copied()
+        .filter(|&i| {
+            let p = pts[i as usize];
+            !extents.iter().any(|(pl, fp)| pl.signed_distance(p).abs() <= dist && fp.contains(p))
+        })
+        .collect()
+}

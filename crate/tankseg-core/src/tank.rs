@@ -1,0 +1,227 @@
+//! The tank's own vocabulary: sides, the tank-aligned frame, hull surfaces, webframes, stringer decks.
+
+use crate::footprint::Footprint;
+use crate::geometry::Plane;
+use glam::{DVec3, Vec3};
+use serde::{Deserialize, Serialize};
+
+/// Which side of the ship the tank is on; it decides where the hopper and the outer side shell are.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Side {
+    Port,
+    Starboard,
+}
+
+impl Side {
+    /// Sign of the tank frame's y (toward port) on which the outer side shell and the hopper lie.
+    pub fn outer_sign(self) -> f32 {
+        match self {
+            Side::Port => 1.0,
+            Side::Starboard => -1.0,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Side::Port => "port",
+            Side::Starboard => "starboard",
+        }
+    }
+}
+
+impl std::str::FromStr for Side {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.to_ascii_lowercase().as_str() {
+            "port" | "p" => Ok(Side::Port),
+            "starboard" | "stbd" | "s" => Ok(Side::Starboard),
+            other => Err(format!("unknown tank side '{other}': use 'port' or 'starboard'")),
+        }
+    }
+}
+
+/// A cloud in metres. Coordinates are stored in f32 relative to `offset` (f64), so scans in large
+/// world coordinates (UTM-like) keep millimetre precision.
+#[derive(Clone, Debug, Default)]
+pub struct Cloud {
+    pub offset: DVec3,
+    pub points: Vec<Vec3>,
+}
+
+/// The tank-aligned frame (ship convention): x toward the bow, y toward port, z up.
+#[derive(Clone, Copy, Debug)]
+pub struct TankFrame {
+    /// Origin in the cloud's local (offset-relative) coordinates.
+    pub origin: Vec3,
+    pub x_axis: Vec3,
+    pub y_axis: Vec3,
+}
+
+impl TankFrame {
+    pub const Z_AXIS: Vec3 = Vec3::Z;
+
+    /// A frame from a horizontal longitudinal axis; y follows as z × x (right-handed).
+    pub fn from_x_axis(origin: Vec3, x_axis: Vec3) -> TankFrame {
+        let x = Vec3::new(x_axis.x, x_axis.y, 0.0).normalize();
+        TankFrame { origin, x_axis: x, y_axis: Vec3::Z.cross(x) }
+    }
+
+    /// The same frame turned 180° about z (both horizontal axes flipped).
+    pub fn turned(self) -> TankFrame {
+        TankFrame { origin: self.origin, x_axis: -self.x_axis, y_axis: -self.y_axis }
+    }
+
+    #[inline]
+    pub fn to_tank(&self, p: Vec3) -> Vec3 {
+        let q = p - self.origin;
+        Vec3::new(q.dot(self.x_axis), q.dot(self.y_axis), q.z)
+    }
+
+    #[inline]
+    pub fn direction_to_tank(&self, n: Vec3) -> Vec3 {
+        Vec3::new(n.dot(self.x_axis), n.dot(self.y_axis), n.z)
+    }
+
+    /// A tank-frame plane in the input's coordinates `[a, b, c, d]` (f64, `offset` added back).
+    pub fn plane_to_input(&self, plane: &Plane, offset: DVec3) -> [f64; 4] {
+        let n = plane.normal.as_dvec3();
+        let world_n = (self.x_axis.as_dvec3() * n.x + self.y_axis.as_dvec3() * n.y + DVec3::Z * n.z).normalize();
+        let origin = offset + self.origin.as_dvec3();
+        [world_n.x, world_n.y, world_n.z, plane.d as f64 - world_n.dot(origin)]
+    }
+}
+
+/// The seven hull surfaces, with their label codes (contract: labels 1–7).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum HullSurface {
+    Bottom = 1,
+    Deck = 2,
+    OuterSideShell = 3,
+    InnerSide = 4,
+    ForeBulkhead = 5,
+    AftBulkhead = 6,
+    Hopper = 7,
+}
+
+impl HullSurface {
+    pub const ALL: [HullSurface; 7] = [
+        HullSurface::Bottom,
+        HullSurface::Deck,
+        HullSurface::OuterSideShell,
+        HullSurface::InnerSide,
+        HullSurface::ForeBulkhead,
+        HullSurface::AftBulkhead,
+        HullSurface::Hopper,
+    ];
+    /// The six fitted by guided RANSAC along the frame's cardinal directions (Sec. II-C).
+    pub const CARDINAL: [HullSurface; 6] = [
+        HullSurface::Bottom,
+        HullSurface::Deck,
+        HullSurface::OuterSideShell,
+        HullSurface::InnerSide,
+        HullSurface::ForeBulkhead,
+        HullSurface::AftBulkhead,
+    ];
+    /// The four walls stringer decks run along.
+    pub const WALLS: [HullSurface; 4] =
+        [HullSurface::ForeBulkhead, HullSurface::AftBulkhead, HullSurface::InnerSide, HullSurface::OuterSideShell];
+
+    /// The key in report.json.
+    pub fn key(self) -> &'static str {
+        match self {
+            HullSurface::Bottom => "bottom",
+            HullSurface::Deck => "deck",
+            HullSurface::OuterSideShell => "outer_side_shell",
+            HullSurface::InnerSide => "inner_side",
+            HullSurface::ForeBulkhead => "fore_bulkhead",
+            HullSurface::AftBulkhead => "aft_bulkhead",
+            HullSurface::Hopper => "hopper",
+        }
+    }
+
+    pub fn label(self) -> u8 {
+        self as u8
+    }
+
+    pub fn index(self) -> usize {
+        self as usize - 1
+    }
+
+    /// Outward direction of a cardinal surface in the tank frame (from the tank's inside toward it).
+    pub fn outward(self, side: Side) -> Vec3 {
+        let s = side.outer_sign();
+        match self {
+            HullSurface::Bottom => -Vec3::Z,
+            HullSurface::Deck => Vec3::Z,
+            HullSurface::OuterSideShell => Vec3::Y * s,
+            HullSurface::InnerSide => -Vec3::Y * s,
+            HullSurface::ForeBulkhead => Vec3::X,
+            HullSurface::AftBulkhead => -Vec3::X,
+            HullSurface::Hopper => Vec3::new(0.0, s, -1.0).normalize(),
+        }
+    }
+}
+
+/// A fitted plate: plane in the tank frame (normal toward the tank's inside for hull surfaces) and the
+/// indices (into the tank cloud) of its inliers.
+#[derive(Clone, Debug)]
+pub struct Surface {
+    pub plane: Plane,
+    pub inliers: Vec<u32>,
+}
+
+#[derive(Clone, Debug)]
+pub struct Webframe {
+    /// Position along the tank frame's x axis, m.
+    pub x: f32,
+    pub surface: Surface,
+}
+
+#[derive(Clone, Debug)]
+pub struct StringerDeck {
+    /// Height along the tank frame's z axis, m.
+    pub z: f32,
+    pub surface: Surface,
+}
+
+/// A structure's extent for labelling, built once its fit is final.
+#[derive(Clone, Debug)]
+pub struct Extent {
+    pub plane: Plane,
+    pub footprint: Footprint,
+}
+
+/// Points and inward normals expressed in a [`TankFrame`].
+#[derive(Clone, Debug, Default)]
+pub struct TankCloud {
+    pub points: Vec<Vec3>,
+    pub normals: Vec<Vec3>,
+}
+
+impl TankCloud {
+    pub fn new(frame: &TankFrame, points: &[Vec3], normals: &[Vec3]) -> TankCloud {
+        use rayon::prelude::*;
+        TankCloud {
+            points: points.par_iter().map(|p| frame.to_tank(*p)).collect(),
+            normals: normals.par_iter().map(|n| frame.direction_to_tank(*n)).collect(),
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty()
+    }
+
+    /// Indices of the points satisfying `keep(point, normal)`, in order.
+    pub fn select(&self, keep: impl Fn(Vec3, Vec3) -> bool + Sync) -> Vec<u32> {
+        use rayon::prelude::*;
+        (0..self.points.len() as u32)
+            .into_par_iter()
+            .filter(|&i| keep(self.points[i as usize], self.normals[i as usize]))
+            .collect()
+    }
+}
