@@ -1,1 +1,272 @@
-fn main(){}
+//! `tankseg`: segment cargo-tank scans, generate synthetic ones, benchmark the pipeline.
+
+mod bench;
+mod summary;
+
+use clap::{Args, Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+use tankseg_core::{Config, Progress, Side, Stage};
+use tankseg_synth::{Drift, ScanParams, TankLayout};
+
+#[derive(Parser)]
+#[command(name = "tankseg", version, about = "Semantic segmentation of LiDAR scans of ship cargo tanks")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Segment a scan: hull surfaces, webframes, stringer decks; print a summary, write report and labels.
+    Segment {
+        /// The scan (PLY).
+        scan: PathBuf,
+        /// Which side of the ship the tank is on: port or starboard.
+        #[arg(long)]
+        side: Side,
+        /// Write report.json (the output contract) here.
+        #[arg(long)]
+        report: Option<PathBuf>,
+        /// Write the per-point labels PLY here.
+        #[arg(long)]
+        labels: Option<PathBuf>,
+        /// Pipeline parameters (JSON; missing fields keep the paper's defaults).
+        #[arg(long)]
+        config: Option<PathBuf>,
+    },
+    /// Generate a synthetic drone scan of a cargo tank, with its exact truth.
+    Generate(GenerateArgs),
+    /// Time every stage on a generated scan (default 10 M points): medians and peak memory.
+    Bench {
+        #[arg(long, default_value_t = 10_000_000)]
+        points: usize,
+        #[arg(long, default_value_t = 3)]
+        runs: usize,
+        /// Benchmark this scan instead of a generated one (needs --side).
+        #[arg(long)]
+        scan: Option<PathBuf>,
+        #[arg(long, default_value = "starboard")]
+        side: Side,
+    },
+    /// Generate the built-in demo tank, segment it and compare with its truth.
+    Demo {
+        #[arg(long, default_value_t = 2_000_000)]
+        points: usize,
+        #[arg(long, default_value = "starboard")]
+        side: Side,
+    },
+}
+
+#[derive(Args)]
+struct GenerateArgs {
+    #[arg(long)]
+    side: Side,
+    #[arg(long, default_value_t = 1_000_000)]
+    points: usize,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    #[arg(long, default_value_t = 5)]
+    webframes: usize,
+    #[arg(long, default_value_t = 4.85)]
+    webframe_spacing: f32,
+    /// Stringer deck heights above the bottom, m, top first (e.g. 19.5,13.97,8.44,5.24).
+    #[arg(long, value_delimiter = ',')]
+    stringers: Option<Vec<f32>>,
+    /// Tank length, m (default: the webframes' span plus 2.8 m at each end).
+    #[arg(long)]
+    length: Option<f32>,
+    /// Range noise σ, m.
+    #[arg(long, default_value_t = 0.02)]
+    noise: f32,
+    /// Share of outlier points.
+    #[arg(long, default_value_t = 0.02)]
+    outliers: f32,
+    /// Odometry drift at the end of the flight: translation in m and yaw in degrees, e.g. 0.25,0.5.
+    #[arg(long, value_delimiter = ',', num_args = 2)]
+    drift: Option<Vec<f32>>,
+    /// Waviness of the plates, m.
+    #[arg(long, default_value_t = 0.0)]
+    waviness: f32,
+    /// Share of the top stringer deck's points kept (sparse coverage).
+    #[arg(long, default_value_t = 1.0)]
+    top_stringer_coverage: f32,
+    #[arg(long)]
+    out: PathBuf,
+    #[arg(long)]
+    truth: Option<PathBuf>,
+    #[arg(long)]
+    truth_labels: Option<PathBuf>,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Segment { scan, side, report, labels, config } => {
+            segment(&scan, side, report.as_deref(), labels.as_deref(), config.as_deref()).map(|_| ())
+        }
+        Command::Generate(args) => generate(args),
+        Command::Bench { points, runs, scan, side } => bench::run(points, runs, scan.as_deref(), side),
+        Command::Demo { points, side } => demo(points, side),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// A progress bar on stderr naming the current stage (hidden when stderr is not a terminal).
+pub struct Bar {
+    bar: ProgressBar,
+    stage: Mutex<Option<Stage>>,
+}
+
+impl Bar {
+    pub fn new() -> Bar {
+        let bar = ProgressBar::new(1000);
+        bar.set_style(
+            ProgressStyle::with_template("{spinner} {msg:>20} [{bar:40}] {percent:>3}% {elapsed}")
+                .unwrap()
+                .progress_chars("=> "),
+        );
+        Bar { bar, stage: Mutex::new(None) }
+    }
+
+    pub fn finish(&self) {
+        self.bar.finish_and_clear();
+    }
+}
+
+impl Progress for Bar {
+    fn update(&self, stage: Stage, fraction: f32) -> bool {
+        let mut current = self.stage.lock().unwrap();
+        if *current != Some(stage) {
+            *current = Some(stage);
+            self.bar.set_message(stage.name());
+        }
+        self.bar.set_position((fraction.clamp(0.0, 1.0) * 1000.0) as u64);
+        true
+    }
+}
+
+pub fn load_config(path: Option<&Path>) -> Result<Config, String> {
+    let Some(path) = path else { return Ok(Config::default()) };
+    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read the config {}: {e}", path.display()))?;
+    let cfg: Config =
+        serde_json::from_str(&text).map_err(|e| format!("bad config {}: {e}", path.display()))?;
+    cfg.validate().map_err(|e| format!("bad config {}: {e}", path.display()))?;
+    Ok(cfg)
+}
+
+pub struct Outcome {
+    pub segmentation: tankseg_core::Segmentation,
+    pub report: tankseg_core::Report,
+}
+
+pub fn segment(
+    scan: &Path,
+    side: Side,
+    report_path: Option<&Path>,
+    labels_path: Option<&Path>,
+    config: Option<&Path>,
+) -> Result<Outcome, String> {
+    let cfg = load_config(config)?;
+    let bar = Bar::new();
+    let t0 = Instant::now();
+    let cloud = tankseg_formats::ply::read_file(scan, &mut |bytes, _| {
+        let len = std::fs::metadata(scan).map(|m| m.len()).unwrap_or(1).max(1);
+        bar.update(Stage::Read, bytes as f32 / len as f32);
+    })
+    .map_err(|e| format!("{}: {e}", scan.display()))?;
+    let read_time = t0.elapsed();
+    let start = Instant::now();
+    let clock = move || start.elapsed();
+    let seg = tankseg_core::segment(&cloud, side, &cfg, &bar, &clock).map_err(|e| {
+        bar.finish();
+        format!("{}: {e}", scan.display())
+    })?;
+    let name = scan.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let t_write = Instant::now();
+    bar.update(Stage::Write, 0.0);
+    if let Some(path) = labels_path {
+        write_with(path, |w| {
+            tankseg_formats::ply::write_labels(w, cloud.offset, &cloud.points, &seg.labels.label, &seg.labels.instance)
+        })?;
+    }
+    let write_time = t_write.elapsed();
+    let report = seg.report(&name, &[("read", read_time), ("write", write_time)]);
+    if let Some(path) = report_path {
+        let json = serde_json::to_string_pretty(&report).expect("report serialises");
+        std::fs::write(path, json + "\n").map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    }
+    bar.finish();
+    summary::print(&report);
+    Ok(Outcome { segmentation: seg, report })
+}
+
+pub fn write_with(path: &Path, f: impl FnOnce(&mut dyn std::io::Write) -> std::io::Result<()>) -> Result<(), String> {
+    let file = std::fs::File::create(path).map_err(|e| format!("cannot create {}: {e}", path.display()))?;
+    let mut w = std::io::BufWriter::with_capacity(1 << 20, file);
+    f(&mut w).and_then(|_| std::io::Write::flush(&mut w)).map_err(|e| format!("cannot write {}: {e}", path.display()))
+}
+
+fn generate(a: GenerateArgs) -> Result<(), String> {
+    let mut layout = TankLayout { webframes: a.webframes, webframe_spacing_m: a.webframe_spacing, length_m: a.length, ..Default::default() };
+    if let Some(z) = a.stringers {
+        layout.stringer_heights_m = z;
+    }
+    let drift = a.drift.map(|d| Drift { translation_m: d[0], yaw_deg: d[1] }).unwrap_or_default();
+    let params = ScanParams {
+        points: a.points,
+        seed: a.seed,
+        range_noise_m: a.noise,
+        outlier_fraction: a.outliers,
+        waviness_m: a.waviness,
+        drift,
+        top_stringer_coverage: a.top_stringer_coverage,
+        random_pose: true,
+    };
+    let scan = tankseg_synth::generate(&layout, &params, a.side)?;
+    write_with(&a.out, |w| tankseg_formats::ply::write_points(w, Default::default(), &scan.points))?;
+    if let Some(p) = &a.truth {
+        let json = serde_json::to_string_pretty(&scan.truth).expect("truth serialises");
+        std::fs::write(p, json + "\n").map_err(|e| format!("cannot write {}: {e}", p.display()))?;
+    }
+    if let Some(p) = &a.truth_labels {
+        write_with(p, |w| tankseg_formats::ply::write_labels(w, Default::default(), &scan.points, &scan.labels, &scan.instances))?;
+    }
+    eprintln!(
+        "wrote {} points of a {} tank ({} webframes, {} stringer decks) to {}",
+        scan.points.len(),
+        a.side.name(),
+        layout.webframes,
+        layout.stringer_heights_m.len(),
+        a.out.display()
+    );
+    Ok(())
+}
+
+fn demo(points: usize, side: Side) -> Result<(), String> {
+    let layout = TankLayout::default();
+    let params = ScanParams { points, ..Default::default() };
+    eprintln!("generating the demo tank: {points} points, {} side…", side.name());
+    let scan = tankseg_synth::generate(&layout, &params, side)?;
+    let cloud = tankseg_core::Cloud { offset: Default::default(), points: scan.points };
+    let bar = Bar::new();
+    let start = Instant::now();
+    let clock = move || start.elapsed();
+    let seg = tankseg_core::segment(&cloud, side, &Config::default(), &bar, &clock).map_err(|e| e.to_string())?;
+    bar.finish();
+    let report = seg.report("demo tank", &[]);
+    summary::print(&report);
+    let fmt = |v: &[f64]| v.iter().map(|x| format!("{x:.2}")).collect::<Vec<_>>().join(", ");
+    println!("truth: webframe spacings {} m; stringer spacings {} m", fmt(&scan.truth.webframe_spacings), fmt(&scan.truth.stringer_spacings));
+    let _ = Duration::ZERO;
+    Ok(())
+}

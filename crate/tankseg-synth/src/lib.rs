@@ -1,0 +1,14 @@
+//! Synthetic scans of a mid-section cargo tank of a crude-oil tanker, as an inspection drone's LiDAR
+//! sees them, with exact ground truth. Pure computation (no file system, no OS threads required), so
+//! the browser can generate its demo tank.
+//!
+//! - [`layout`]: the tank's structure as a list of plates (hull, hopper, ring webframes with face plates
+//!   and manholes, stringer decks with openings, T-profile longitudinals, brackets, a knuckle shelf).
+//! - [`scan`]: ray casting from a drone trajectory (occlusion, density falling with range), range
+//!   noise, outliers, wavy plates, odometry drift, then a random yaw and offset.
+
+pub mod layout;
+pub mod scan;
+
+pub use layout::TankLayout;
+pub use scan::{generate, Drift, ScanParams, SynthScan, Truth};

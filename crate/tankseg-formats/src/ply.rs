@@ -1,0 +1,370 @@
+//! PLY: ascii and binary (little and big endian), float or double coordinates; other vertex
+//! properties are skipped, other elements (faces) ignored. And the contract's labelled PLY.
+
+use crate::{FormatError, ReadProgress};
+use glam::{DVec3, Vec3};
+use std::io::{BufRead, Write};
+use tankseg_core::Cloud;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Encoding {
+    Ascii,
+    BinaryLittle,
+    BinaryBig,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Scalar {
+    I8,
+    U8,
+    I16,
+    U16,
+    I32,
+    U32,
+    F32,
+    F64,
+}
+
+impl Scalar {
+    fn parse(s: &str) -> Option<Scalar> {
+        Some(match s {
+            "char" | "int8" => Scalar::I8,
+            "uchar" | "uint8" => Scalar::U8,
+            "short" | "int16" => Scalar::I16,
+            "ushort" | "uint16" => Scalar::U16,
+            "int" | "int32" => Scalar::I32,
+            "uint" | "uint32" => Scalar::U32,
+            "float" | "float32" => Scalar::F32,
+            "double" | "float64" => Scalar::F64,
+            _ => return None,
+        })
+    }
+
+    fn size(self) -> usize {
+        match self {
+            Scalar::I8 | Scalar::U8 => 1,
+            Scalar::I16 | Scalar::U16 => 2,
+            Scalar::I32 | Scalar::U32 | Scalar::F32 => 4,
+            Scalar::F64 => 8,
+        }
+    }
+
+    fn decode(self, b: &[u8], big: bool) -> f64 {
+        macro_rules! num {
+            ($t:ty, $n:expr) => {{
+                let a: [u8; $n] = b[..$n].try_into().unwrap();
+                (if big { <$t>::from_be_bytes(a) } else { <$t>::from_le_bytes(a) }) as f64
+            }};
+        }
+        match self {
+            Scalar::I8 => b[0] as i8 as f64,
+            Scalar::U8 => b[0] as f64,
+            Scalar::I16 => num!(i16, 2),
+            Scalar::U16 => num!(u16, 2),
+            Scalar::I32 => num!(i32, 4),
+            Scalar::U32 => num!(u32, 4),
+            Scalar::F32 => num!(f32, 4),
+            Scalar::F64 => num!(f64, 8),
+        }
+    }
+}
+
+#[derive(Debug)]
+struct Element {
+    name: String,
+    count: u64,
+    properties: Vec<(String, Property)>,
+}
+
+#[derive(Debug, Clone, Copy)]
+enum Property {
+    Scalar(Scalar),
+    /// Lists (face indices) are only allowed outside the vertex element.
+    List,
+}
+
+struct Header {
+    encoding: Encoding,
+    elements: Vec<Element>,
+    bytes: u64,
+}
+
+fn read_header(r: &mut dyn BufRead) -> Result<Header, FormatError> {
+    let mut line = Vec::new();
+    let mut bytes = 0u64;
+    let mut next_line = |r: &mut dyn BufRead, line: &mut Vec<u8>| -> Result<String, FormatError> {
+        line.clear();
+        let n = std::io::Read::take(&mut *r, 4096).read_until(b'\n', line)?;
+        if n == 0 {
+            return Err(FormatError::Header("the header ends before 'end_header'".into()));
+        }
+        bytes += n as u64;
+        String::from_utf8(line.clone())
+            .map(|s| s.trim_end_matches(['\r', '\n']).to_string())
+            .map_err(|_| FormatError::Header("the header is not text".into()))
+    };
+    if next_line(r, &mut line)?.trim() != "ply" {
+        return Err(FormatError::NotPly("it does not start with 'ply'".into()));
+    }
+    let mut encoding = None;
+    let mut elements: Vec<Element> = Vec::new();
+    loop {
+        let l = next_line(r, &mut line)?;
+        let words: Vec<&str> = l.split_whitespace().collect();
+        match words.as_slice() {
+            ["end_header"] => break,
+            ["format", f, _version] => {
+                encoding = Some(match *f {
+                    "ascii" => Encoding::Ascii,
+                    "binary_little_endian" => Encoding::BinaryLittle,
+                    "binary_big_endian" => Encoding::BinaryBig,
+                    other => return Err(FormatError::Header(format!("unknown format '{other}'"))),
+                })
+            }
+            ["comment", ..] | ["obj_info", ..] | [] => {}
+            ["element", name, count] => {
+                let count = count
+                    .parse::<u64>()
+                    .map_err(|_| FormatError::Header(format!("element '{name}' has a bad count '{count}'")))?;
+                elements.push(Element { name: name.to_string(), count, properties: Vec::new() });
+            }
+            ["property", "list", c, i, name] => {
+                let el = elements.last_mut().ok_or_else(|| FormatError::Header("property before any element".into()))?;
+                if Scalar::parse(c).is_none() || Scalar::parse(i).is_none() {
+                    return Err(FormatError::Header(format!("property '{name}' has an unknown type '{c} {i}'")));
+                }
+                el.properties.push((name.to_string(), Property::List));
+            }
+            ["property", t, name] => {
+                let el = elements.last_mut().ok_or_else(|| FormatError::Header("property before any element".into()))?;
+                let s = Scalar::parse(t)
+                    .ok_or_else(|| FormatError::Header(format!("property '{name}' has an unknown type '{t}'")))?;
+                el.properties.push((name.to_string(), Property::Scalar(s)));
+            }
+            _ => return Err(FormatError::Header(format!("cannot read the header line '{l}'"))),
+        }
+    }
+    let encoding = encoding.ok_or_else(|| FormatError::Header("no 'format' line".into()))?;
+    Ok(Header { encoding, elements, bytes })
+}
+
+/// Reads the vertices of a PLY file. `file_len` (if known) bounds allocations: a header claiming more
+/// points than the file can hold is reported as truncated instead of allocating for it.
+pub fn read(r: &mut dyn BufRead, file_len: Option<u64>, progress: ReadProgress) -> Result<Cloud, FormatError> {
+    let header = read_header(r)?;
+    let mut cloud = Cloud::default();
+    let mut offset: Option<DVec3> = None;
+    let mut bytes = header.bytes;
+    for el in &header.elements {
+        if el.name != "vertex" {
+            if cloud.points.is_empty() && header.elements.iter().any(|e| e.name == "vertex") {
+                // Elements before the vertices would have to be skipped; no writer we know does that.
+                return Err(FormatError::Header(format!("element '{}' comes before the vertices", el.name)));
+            }
+            break; // faces etc. after the vertices are ignored
+        }
+        let mut xyz = [usize::MAX; 3];
+        let mut layout = Vec::new(); // (byte offset, scalar) per scalar property
+        let mut stride = 0usize;
+        for (k, (name, prop)) in el.properties.iter().enumerate() {
+            let Property::Scalar(s) = prop else {
+                return Err(FormatError::Header(format!("the vertex property '{name}' is a list")));
+            };
+            if let Some(axis) = ["x", "y", "z"].iter().position(|a| a == name) {
+                xyz[axis] = k;
+            }
+            layout.push((stride, *s));
+            stride += s.size();
+        }
+        if xyz.contains(&usize::MAX) {
+            return Err(FormatError::Header("the vertices have no x, y and z properties".into()));
+        }
+        let bound = match (header.encoding, file_len) {
+            (Encoding::Ascii, Some(len)) => len / 6, // "0 0 0\n" at least
+            (_, Some(len)) => len / stride.max(1) as u64,
+            _ => u64::MAX,
+        };
+        cloud.points.reserve(el.count.min(bound).min(1 << 28) as usize);
+        let mut record = vec![0u8; stride];
+        let mut line = String::new();
+        let step = (el.count / 200).max(1);
+        for index in 0..el.count {
+            let p = match header.encoding {
+                Encoding::Ascii => {
+                    line.clear();
+                    let n = r.read_line(&mut line)?;
+                    if n == 0 {
+                        return Err(FormatError::Truncated { expected: el.count, found: index });
+                    }
+                    bytes += n as u64;
+                    let values: Vec<&str> = line.split_whitespace().collect();
+                    if values.len() < layout.len() {
+                        return Err(FormatError::Data {
+                            index,
+                            reason: format!("{} values on the line, {} expected", values.len(), layout.len()),
+                        });
+                    }
+                    let get = |k: usize| {
+                        values[k].parse::<f64>().map_err(|_| FormatError::Data {
+                            index,
+                            reason: format!("'{}' is not a number", values[k]),
+                        })
+                    };
+                    DVec3::new(get(xyz[0])?, get(xyz[1])?, get(xyz[2])?)
+                }
+                enc => {
+                    if let Err(e) = r.read_exact(&mut record) {
+                        return Err(match e.kind() {
+                            std::io::ErrorKind::UnexpectedEof => FormatError::Truncated { expected: el.count, found: index },
+                            _ => FormatError::Io(e),
+                        });
+                    }
+                    bytes += stride as u64;
+                    let big = enc == Encoding::BinaryBig;
+                    let get = |k: usize| layout[k].1.decode(&record[layout[k].0..], big);
+                    DVec3::new(get(xyz[0]), get(xyz[1]), get(xyz[2]))
+                }
+            };
+            // Keep precision for large world coordinates: store relative to the first finite point.
+            let o = *offset.get_or_insert_with(|| if p.is_finite() { p.round() } else { DVec3::ZERO });
+            cloud.points.push((p - o).as_vec3());
+            if index % step == 0 {
+                progress(bytes, index);
+            }
+        }
+        progress(bytes, el.count);
+    }
+    cloud.offset = offset.unwrap_or_default();
+    Ok(cloud)
+}
+
+/// Reads a PLY file from disk.
+pub fn read_file(path: &std::path::Path, progress: ReadProgress) -> Result<Cloud, FormatError> {
+    let file = std::fs::File::open(path)?;
+    let len = file.metadata().ok().map(|m| m.len());
+    read(&mut std::io::BufReader::with_capacity(1 << 20, file), len, progress)
+}
+
+/// Writes points (input coordinates) as binary little-endian `float x, y, z`.
+pub fn write_points(w: &mut dyn Write, offset: DVec3, points: &[Vec3]) -> std::io::Result<()> {
+    write!(w, "ply\nformat binary_little_endian 1.0\ncomment written by tankseg\nelement vertex {}\n", points.len())?;
+    write!(w, "property float x\nproperty float y\nproperty float z\nend_header\n")?;
+    let mut buf = Vec::with_capacity(12 * 65536);
+    for chunk in points.chunks(65536) {
+        buf.clear();
+        for p in chunk {
+            let q = offset + p.as_dvec3();
+            for c in [q.x as f32, q.y as f32, q.z as f32] {
+                buf.extend_from_slice(&c.to_le_bytes());
+            }
+        }
+        w.write_all(&buf)?;
+    }
+    Ok(())
+}
+
+/// The contract's labels PLY: one vertex per input point, input order,
+/// `float x, float y, float z, uchar label, ushort instance`.
+pub fn write_labels(
+    w: &mut dyn Write,
+    offset: DVec3,
+    points: &[Vec3],
+    labels: &[u8],
+    instances: &[u16],
+) -> std::io::Result<()> {
+    assert_eq!(points.len(), labels.len());
+    assert_eq!(points.len(), instances.len());
+    write!(w, "ply\nformat binary_little_endian 1.0\ncomment tankseg labels (see segmentation-output contract)\n")?;
+    write!(w, "element vertex {}\nproperty float x\nproperty float y\nproperty float z\n", points.len())?;
+    write!(w, "property uchar label\nproperty ushort instance\nend_header\n")?;
+    let mut buf = Vec::with_capacity(15 * 65536);
+    for start in (0..points.len()).step_by(65536) {
+        buf.clear();
+        let end = (start + 65536).min(points.len());
+        for i in start..end {
+            let q = offset + points[i].as_dvec3();
+            for c in [q.x as f32, q.y as f32, q.z as f32] {
+                buf.extend_from_slice(&c.to_le_bytes());
+            }
+            buf.push(labels[i]);
+            buf.extend_from_slice(&instances[i].to_le_bytes());
+        }
+        w.write_all(&buf)?;
+    }
+    Ok(())
+}
+
+/// Reads a labels PLY back: points (input coordinates), labels, instances.
+pub fn read_labels(r: &mut dyn BufRead) -> Result<(Vec<DVec3>, Vec<u8>, Vec<u16>), FormatError> {
+    let header = read_header(r)?;
+    let el = header.elements.first().filter(|e| e.name == "vertex").ok_or_else(|| FormatError::Header("no vertices".into()))?;
+    let names: Vec<&str> = el.properties.iter().map(|p| p.0.as_str()).collect();
+    if header.encoding != Encoding::BinaryLittle || names != ["x", "y", "z", "label", "instance"] {
+        return Err(FormatError::Header("not a tankseg labels PLY".into()));
+    }
+    let (mut pts, mut labels, mut inst) = (Vec::new(), Vec::new(), Vec::new());
+    let mut rec = [0u8; 15];
+    for index in 0..el.count {
+        r.read_exact(&mut rec).map_err(|_| FormatError::Truncated { expected: el.count, found: index })?;
+        let f = |k: usize| f32::from_le_bytes(rec[k..k + 4].try_into().unwrap()) as f64;
+        pts.push(DVec3::new(f(0), f(4), f(8)));
+        labels.push(rec[12]);
+        inst.push(u16::from_le_bytes([rec[13], rec[14]]));
+    }
+    Ok((pts, labels, inst))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn read_bytes(b: &[u8]) -> Result<Cloud, FormatError> {
+        read(&mut &b[..], Some(b.len() as u64), &mut |_, _| {})
+    }
+
+    #[test]
+    fn ascii_with_extra_properties_and_faces() {
+        let text = "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty uchar red\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n1 255 2 3\n4.5 0 5 6\n3 0 1 1\n";
+        let c = read_bytes(text.as_bytes()).unwrap();
+        let abs: Vec<DVec3> = c.points.iter().map(|p| c.offset + p.as_dvec3()).collect();
+        assert_eq!(abs, vec![DVec3::new(1.0, 2.0, 3.0), DVec3::new(4.5, 5.0, 6.0)]);
+    }
+
+    #[test]
+    fn binary_big_endian_doubles_keep_precision_far_from_origin() {
+        let mut b = b"ply\nformat binary_big_endian 1.0\nelement vertex 2\nproperty double x\nproperty double y\nproperty double z\nend_header\n".to_vec();
+        for v in [500000.125, 6000000.25, 10.5, 500001.0, 6000001.0, 11.0f64] {
+            b.extend_from_slice(&v.to_be_bytes());
+        }
+        let c = read_bytes(&b).unwrap();
+        let q = c.offset + c.points[0].as_dvec3();
+        assert!((q - DVec3::new(500000.125, 6000000.25, 10.5)).length() < 1e-6);
+    }
+
+    #[test]
+    fn round_trip_points_and_labels() {
+        let pts = vec![Vec3::new(1.0, 2.0, 3.0), Vec3::new(-4.0, 5.5, 0.25)];
+        let mut b = Vec::new();
+        write_points(&mut b, DVec3::new(100.0, 0.0, 0.0), &pts).unwrap();
+        let c = read_bytes(&b).unwrap();
+        assert_eq!(c.points.len(), 2);
+        assert!((c.offset + c.points[1].as_dvec3() - DVec3::new(96.0, 5.5, 0.25)).length() < 1e-5);
+        let mut b = Vec::new();
+        write_labels(&mut b, DVec3::ZERO, &pts, &[3, 255], &[0, 7]).unwrap();
+        let (p, l, i) = read_labels(&mut &b[..]).unwrap();
+        assert_eq!(p[1], DVec3::new(-4.0, 5.5, 0.25));
+        assert_eq!((l, i), (vec![3, 255], vec![0, 7]));
+    }
+
+    #[test]
+    fn bad_files_say_what_is_wrong() {
+        let msg = |b: &[u8]| read_bytes(b).err().unwrap().to_string();
+        assert!(msg(b"PK\x03\x04 zip").contains("not a PLY file"));
+        assert!(msg(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n").contains("ends before 'end_header'"));
+        assert!(msg(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty quaternion x\nend_header\n").contains("unknown type 'quaternion'"));
+        let truncated = b"ply\nformat binary_little_endian 1.0\nelement vertex 1000000000\nproperty float x\nproperty float y\nproperty float z\nend_header\n\0\0\0\0\0\0\0\0\0\0\0\0";
+        assert_eq!(msg(truncated), "the file is truncated: its header announces 1000000000 points but the data ends after 1");
+        assert!(msg(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nend_header\n1 2 zz\n").contains("'zz' is not a number"));
+        assert!(msg(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float a\nend_header\n1\n").contains("no x, y and z"));
+    }
+}

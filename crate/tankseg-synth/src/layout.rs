@@ -1,0 +1,415 @@
+//! The tank's structure in its own frame (x fore, y port, z up from the bottom, x = 0 mid-length,
+//! y = 0 on the centre line), as flat plates with holes.
+
+use glam::{Vec2, Vec3};
+use serde::{Deserialize, Serialize};
+use tankseg_core::tank::Side;
+
+/// Contract label codes used here.
+pub mod label {
+    pub const OTHER: u8 = 0;
+    pub const WEBFRAME: u8 = 8;
+    pub const STRINGER_DECK: u8 = 9;
+    pub const LONGITUDINAL: u8 = 10;
+}
+
+/// The shape of a tank. Defaults follow the paper's tanks: ~25 m long, five webframes 4.85 m apart,
+/// four stringer decks with spacings 5.53, 5.53 and 3.20 m.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default)]
+pub struct TankLayout {
+    /// Length between the bulkheads; `None`: the webframes' span plus `end_bay_m` at each end.
+    pub length_m: Option<f32>,
+    pub end_bay_m: f32,
+    pub width_m: f32,
+    pub height_m: f32,
+    pub hopper_height_m: f32,
+    pub hopper_width_m: f32,
+    pub webframes: usize,
+    pub webframe_spacing_m: f32,
+    /// Depth of the ring frame's deck transverse, side webs and hopper web (from the plate inward).
+    pub ring_depth_m: f32,
+    /// Depth of the bottom transverse.
+    pub bottom_transverse_depth_m: f32,
+    /// Width of the face plate (flange) along the ring's opening.
+    pub face_plate_width_m: f32,
+    /// Heights of the stringer decks above the bottom, top first.
+    pub stringer_heights_m: Vec<f32>,
+    pub stringer_width_m: f32,
+    pub stiffener_spacing_m: f32,
+    pub stiffener_depth_m: f32,
+    pub stiffener_flange_m: f32,
+}
+
+impl Default for TankLayout {
+    fn default() -> Self {
+        TankLayout {
+            length_m: None,
+            end_bay_m: 2.8,
+            width_m: 18.0,
+            height_m: 22.0,
+            hopper_height_m: 3.5,
+            hopper_width_m: 3.5,
+            webframes: 5,
+            webframe_spacing_m: 4.85,
+            ring_depth_m: 2.0,
+            bottom_transverse_depth_m: 2.5,
+            face_plate_width_m: 0.3,
+            stringer_heights_m: vec![19.5, 13.97, 8.44, 5.24],
+            stringer_width_m: 2.5,
+            stiffener_spacing_m: 0.8,
+            stiffener_depth_m: 0.3,
+            stiffener_flange_m: 0.1,
+        }
+    }
+}
+
+/// A convex polygon in a plate's (u, v) coordinates.
+#[derive(Clone, Debug)]
+pub struct Polygon(pub Vec<Vec2>);
+
+impl Polygon {
+    pub fn rect(u0: f32, v0: f32, u1: f32, v1: f32) -> Polygon {
+        Polygon(vec![Vec2::new(u0, v0), Vec2::new(u1, v0), Vec2::new(u1, v1), Vec2::new(u0, v1)])
+    }
+
+    pub fn ellipse(centre: Vec2, half: Vec2) -> Polygon {
+        Polygon(
+            (0..16)
+                .map(|k| {
+                    let a = k as f32 * std::f32::consts::TAU / 16.0;
+                    centre + Vec2::new(a.cos() * half.x, a.sin() * half.y)
+                })
+                .collect(),
+        )
+    }
+
+    pub fn contains(&self, p: Vec2) -> bool {
+        let n = self.0.len();
+        let mut sign = 0f32;
+        for i in 0..n {
+            let (a, b) = (self.0[i], self.0[(i + 1) % n]);
+            let c = (b - a).perp_dot(p - a);
+            if c != 0.0 {
+                if sign != 0.0 && c.signum() != sign {
+                    return false;
+                }
+                sign = c.signum();
+            }
+        }
+        true
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Shape {
+    Rect,
+    /// The right triangle with legs along u and v from the origin.
+    Triangle,
+}
+
+/// One flat plate: `origin + a·u + b·v` for `a ∈ [0, size.x]`, `b ∈ [0, size.y]`, minus holes.
+#[derive(Clone, Debug)]
+pub struct Plate {
+    pub origin: Vec3,
+    pub u: Vec3,
+    pub v: Vec3,
+    pub normal: Vec3,
+    pub size: Vec2,
+    pub shape: Shape,
+    pub holes: Vec<Polygon>,
+    pub label: u8,
+    pub instance: u16,
+}
+
+impl Plate {
+    pub fn new(origin: Vec3, u: Vec3, v: Vec3, size: Vec2, label: u8, instance: u16) -> Plate {
+        let (u, v) = (u.normalize(), v.normalize());
+        Plate { origin, u, v, normal: u.cross(v).normalize(), size, shape: Shape::Rect, holes: Vec::new(), label, instance }
+    }
+
+    fn with_holes(mut self, holes: Vec<Polygon>) -> Plate {
+        self.holes = holes;
+        self
+    }
+
+    /// Ray parameter of the hit, if the ray `p + t·d` meets the plate at `t_min < t < t_max`.
+    #[inline]
+    pub fn intersect(&self, p: Vec3, d: Vec3, t_min: f32, t_max: f32) -> Option<f32> {
+        let den = d.dot(self.normal);
+        if den.abs() < 1e-9 {
+            return None;
+        }
+        let t = (self.origin - p).dot(self.normal) / den;
+        if t <= t_min || t >= t_max {
+            return None;
+        }
+        let q = p + d * t - self.origin;
+        let (a, b) = (q.dot(self.u), q.dot(self.v));
+        if a < 0.0 || b < 0.0 || a > self.size.x || b > self.size.y {
+            return None;
+        }
+        if self.shape == Shape::Triangle && a / self.size.x + b / self.size.y > 1.0 {
+            return None;
+        }
+        let ab = Vec2::new(a, b);
+        if self.holes.iter().any(|h| h.contains(ab)) {
+            return None;
+        }
+        Some(t)
+    }
+}
+
+impl TankLayout {
+    pub fn length(&self) -> f32 {
+        self.length_m
+            .unwrap_or((self.webframes.max(1) - 1) as f32 * self.webframe_spacing_m + 2.0 * self.end_bay_m)
+    }
+
+    /// Webframe positions along x, aft to fore.
+    pub fn webframe_x(&self) -> Vec<f32> {
+        let n = self.webframes;
+        (0..n).map(|i| (i as f32 - (n as f32 - 1.0) / 2.0) * self.webframe_spacing_m).collect()
+    }
+
+    pub fn validate(&self) -> Result<(), String> {
+        let (l, w, h) = (self.length(), self.width_m, self.height_m);
+        if !(l > 4.0 && w > 4.0 && h > 4.0) {
+            return Err(format!("tank {l} × {w} × {h} m is too small"));
+        }
+        if let Some(&x) = self.webframe_x().last() {
+            if x + 1.5 > l / 2.0 {
+                return Err(format!("{} webframes {} m apart do not fit a {l} m tank", self.webframes, self.webframe_spacing_m));
+            }
+        }
+        for &z in &self.stringer_heights_m {
+            if z <= self.hopper_height_m + 0.5 || z >= h - 1.0 {
+                return Err(format!("stringer deck at {z} m is outside the walls above the hopper (up to {h} m)"));
+            }
+        }
+        if self.stringer_heights_m.windows(2).any(|p| p[0] <= p[1]) {
+            return Err("stringer heights must be listed top first, strictly decreasing".into());
+        }
+        if self.stringer_width_m * 2.0 + 2.0 > w {
+            return Err("stringer decks are too wide for the tank".into());
+        }
+        Ok(())
+    }
+
+    /// All plates of the tank for a tank on `side`.
+    pub fn plates(&self, side: Side) -> Vec<Plate> {
+        let s = side.outer_sign();
+        let (l, w, h) = (self.length(), self.width_m, self.height_m);
+        let (hl, hw) = (l / 2.0, w / 2.0);
+        let (x, y, z) = (Vec3::X, Vec3::Y, Vec3::Z);
+        let mut plates = Vec::new();
+
+        // Hull (labels 1–6) and hopper (7). Plates are full rectangles: what lies behind the hopper
+        // is never seen from inside the tank.
+        plates.push(Plate::new(Vec3::new(-hl, -hw, 0.0), x, y, Vec2::new(l, w), 1, 0));
+        plates.push(Plate::new(Vec3::new(-hl, -hw, h), x, y, Vec2::new(l, w), 2, 0));
+        plates.push(Plate::new(Vec3::new(-hl, s * hw, 0.0), x, z, Vec2::new(l, h), 3, 0));
+        plates.push(Plate::new(Vec3::new(-hl, -s * hw, 0.0), x, z, Vec2::new(l, h), 4, 0));
+        plates.push(Plate::new(Vec3::new(hl, -hw, 0.0), y, z, Vec2::new(w, h), 5, 0));
+        plates.push(Plate::new(Vec3::new(-hl, -hw, 0.0), y, z, Vec2::new(w, h), 6, 0));
+        let hop_bottom = Vec3::new(-hl, s * (hw - self.hopper_width_m), 0.0);
+        let hop_top = Vec3::new(-hl, s * hw, self.hopper_height_m);
+        let hop_dir = hop_top - hop_bottom;
+        plates.push(Plate::new(hop_bottom, x, hop_dir, Vec2::new(l, hop_dir.length()), 7, 0));
+        // Knuckle shelf where the hopper meets the side shell: horizontal, not a deck.
+        let shelf = 0.6;
+        let shelf_y = if s > 0.0 { hw - shelf } else { -hw };
+        plates.push(Plate::new(Vec3::new(-hl, shelf_y, self.hopper_height_m), x, y, Vec2::new(l, shelf), label::OTHER, 0));
+
+        self.longitudinals(side, &mut plates);
+        self.ring_frames(side, &mut plates);
+        self.stringer_decks(&mut plates);
+        plates
+    }
+
+    /// T-profile longitudinals on every hull plate: a web square to the plate and a flange.
+    fn longitudinals(&self, side: Side, plates: &mut Vec<Plate>) {
+        let s = side.outer_sign();
+        let (l, w, h) = (self.length(), self.width_m, self.height_m);
+        let (hl, hw) = (l / 2.0, w / 2.0);
+        let (dep, fl, sp) = (self.stiffener_depth_m, self.stiffener_flange_m, self.stiffener_spacing_m);
+        let mut t_profile = |root: Vec3, run: Vec3, run_len: f32, inward: Vec3| {
+            let across = run.cross(inward).normalize();
+            plates.push(Plate::new(root, run, inward, Vec2::new(run_len, dep), label::LONGITUDINAL, 0));
+            let f0 = root + inward * dep - across * (fl / 2.0);
+            plates.push(Plate::new(f0, run, across, Vec2::new(run_len, fl), label::LONGITUDINAL, 0));
+        };
+        let steps = |from: f32, to: f32| {
+            let n = ((to - from) / sp).floor() as i32;
+            (1..=n).map(move |k| from + k as f32 * sp)
+        };
+        let x0 = Vec3::new(-hl, 0.0, 0.0);
+        for zk in steps(self.hopper_height_m, h - 0.4) {
+            t_profile(x0 + Vec3::new(0.0, s * hw, zk), Vec3::X, l, Vec3::new(0.0, -s, 0.0));
+        }
+        for zk in steps(0.0, h - 0.4) {
+            t_profile(x0 + Vec3::new(0.0, -s * hw, zk), Vec3::X, l, Vec3::new(0.0, s, 0.0));
+        }
+        let bottom_from = -hw + if s < 0.0 { self.hopper_width_m } else { 0.0 };
+        let bottom_to = hw - if s > 0.0 { self.hopper_width_m } else { 0.0 };
+        for yk in steps(bottom_from, bottom_to - 0.2) {
+            t_profile(x0 + Vec3::new(0.0, yk, 0.0), Vec3::X, l, Vec3::Z);
+        }
+        for yk in steps(-hw, hw - 0.4) {
+            t_profile(x0 + Vec3::new(0.0, yk, h), Vec3::X, l, -Vec3::Z);
+        }
+        let hop_bottom = Vec3::new(-hl, s * (hw - self.hopper_width_m), 0.0);
+        let hop_dir = Vec3::new(0.0, s * self.hopper_width_m, self.hopper_height_m);
+        let hop_len = hop_dir.length();
+        let hop_in = Vec3::new(0.0, -s * self.hopper_height_m, self.hopper_width_m).normalize();
+        for t in steps(0.0, hop_len - 0.3) {
+            t_profile(hop_bottom + hop_dir / hop_len * t, Vec3::X, l, hop_in);
+        }
+        for yk in steps(-hw, hw - 0.4) {
+            t_profile(Vec3::new(hl, yk, 0.0), Vec3::Z, h, -Vec3::X);
+            t_profile(Vec3::new(-hl, yk, 0.0), Vec3::Z, h, Vec3::X);
+        }
+    }
+
+    /// The opening of a ring frame, as a convex polygon in the frame's (y + w/2, z) coordinates.
+    fn ring_opening(&self, side: Side) -> Polygon {
+        let s = side.outer_sign();
+        let (w, h) = (self.width_m, self.height_m);
+        let hw = w / 2.0;
+        let d = self.ring_depth_m;
+        let (db, hh, hwid) = (self.bottom_transverse_depth_m, self.hopper_height_m, self.hopper_width_m);
+        // In (y, z) for a starboard tank (hopper at −y); mirrored for port.
+        let knee = Vec2::new(-hw + hwid, 0.0);
+        let n_h = Vec2::new(hh, hwid).normalize();
+        let y_at_bottom = knee.x + (d - n_h.y * db) / n_h.x;
+        let z_at_side = (d - n_h.x * (-hw + d - knee.x)) / n_h.y;
+        let mut pts = vec![
+            Vec2::new(-hw + d, h - d),
+            Vec2::new(hw - d, h - d),
+            Vec2::new(hw - d, db),
+            Vec2::new(y_at_bottom.max(-hw + d), db),
+            Vec2::new(-hw + d, z_at_side.max(db)),
+        ];
+        for p in &mut pts {
+            if s > 0.0 {
+                p.x = -p.x;
+            }
+            p.x += hw;
+        }
+        Polygon(pts)
+    }
+
+    /// Ring webframes: a transverse plate with a large central opening and manholes, and a face plate
+    /// along the opening's edge. Brackets under the stringer decks between the frames.
+    fn ring_frames(&self, side: Side, plates: &mut Vec<Plate>) {
+        let (w, h) = (self.width_m, self.height_m);
+        let hw = w / 2.0;
+        let opening = self.ring_opening(side);
+        let d = self.ring_depth_m;
+        let manholes = vec![
+            Polygon::ellipse(Vec2::new(d / 2.0, h * 0.55), Vec2::new(0.3, 0.4)),
+            Polygon::ellipse(Vec2::new(w - d / 2.0, h * 0.55), Vec2::new(0.3, 0.4)),
+            Polygon::ellipse(Vec2::new(w * 0.5, self.bottom_transverse_depth_m * 0.45), Vec2::new(0.4, 0.3)),
+            Polygon::ellipse(Vec2::new(w * 0.3, self.bottom_transverse_depth_m * 0.45), Vec2::new(0.4, 0.3)),
+        ];
+        let xs = self.webframe_x();
+        for (i, &xw) in xs.iter().enumerate() {
+            let inst = i as u16 + 1;
+            let mut holes = vec![opening.clone()];
+            holes.extend(manholes.iter().cloned());
+            plates.push(
+                Plate::new(Vec3::new(xw, -hw, 0.0), Vec3::Y, Vec3::Z, Vec2::new(w, h), label::WEBFRAME, inst)
+                    .with_holes(holes),
+            );
+            let fw = self.face_plate_width_m;
+            let n = opening.0.len();
+            for k in 0..n {
+                let (a, b) = (opening.0[k], opening.0[(k + 1) % n]);
+                let start = Vec3::new(xw - fw / 2.0, a.x - hw, a.y);
+                let edge = Vec3::new(0.0, b.x - a.x, b.y - a.y);
+                plates.push(Plate::new(start, edge, Vec3::X, Vec2::new(edge.length(), fw), label::WEBFRAME, inst));
+            }
+        }
+        // Brackets: triangular vertical plates under each stringer deck, half-way between webframes.
+        let mut bays: Vec<f32> = xs.windows(2).map(|p| 0.5 * (p[0] + p[1])).collect();
+        if xs.len() < 2 {
+            bays.push(0.0);
+        }
+        for &zk in &self.stringer_heights_m {
+            for &xb in &bays {
+                for wall in [-1.0f32, 1.0] {
+                    let root = Vec3::new(xb, wall * hw, zk);
+                    let out = Vec3::new(0.0, -wall, 0.0);
+                    let mut p = Plate::new(root, out, -Vec3::Z, Vec2::new(self.stringer_width_m * 0.7, 1.2), label::OTHER, 0);
+                    p.shape = Shape::Triangle;
+                    plates.push(p);
+                }
+            }
+        }
+    }
+
+    /// Stringer decks along both long walls, with access openings.
+    fn stringer_decks(&self, plates: &mut Vec<Plate>) {
+        let l = self.length();
+        let (hl, hw) = (l / 2.0, self.width_m / 2.0);
+        let sw = self.stringer_width_m;
+        let openings: Vec<Polygon> = {
+            let mut v = Vec::new();
+            let mut a = 1.6;
+            while a + 1.2 < l {
+                v.push(Polygon::rect(a, sw * 0.35, a + 1.2, sw * 0.35 + 0.6));
+                a += 3.7;
+            }
+            v
+        };
+        for (k, &zk) in self.stringer_heights_m.iter().enumerate() {
+            for y0 in [-hw, hw - sw] {
+                plates.push(
+                    Plate::new(Vec3::new(-hl, y0, zk), Vec3::X, Vec3::Y, Vec2::new(l, sw), label::STRINGER_DECK, k as u16 + 1)
+                        .with_holes(if y0 < 0.0 { openings.clone() } else { flip(&openings, sw) }),
+                );
+            }
+        }
+    }
+}
+
+/// Openings mirrored across the deck's width (so they sit at the same distance from either wall).
+fn flip(openings: &[Polygon], width: f32) -> Vec<Polygon> {
+    openings.iter().map(|p| Polygon(p.0.iter().map(|q| Vec2::new(q.x, width - q.y)).collect())).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn polygon_and_plate_hits() {
+        let sq = Polygon::rect(0.0, 0.0, 1.0, 1.0);
+        assert!(sq.contains(Vec2::new(0.5, 0.5)));
+        assert!(!sq.contains(Vec2::new(1.5, 0.5)));
+        let plate = Plate::new(Vec3::ZERO, Vec3::X, Vec3::Y, Vec2::new(2.0, 2.0), 1, 0)
+            .with_holes(vec![Polygon::rect(0.5, 0.5, 1.0, 1.0)]);
+        assert_eq!(plate.intersect(Vec3::new(0.2, 0.2, 3.0), -Vec3::Z, 0.0, 100.0), Some(3.0));
+        assert_eq!(plate.intersect(Vec3::new(0.7, 0.7, 3.0), -Vec3::Z, 0.0, 100.0), None);
+        assert_eq!(plate.intersect(Vec3::new(3.0, 0.7, 3.0), -Vec3::Z, 0.0, 100.0), None);
+    }
+
+    #[test]
+    fn default_layout_is_the_papers_tank() {
+        let t = TankLayout::default();
+        assert!((t.length() - 25.0).abs() < 1e-4);
+        let x = t.webframe_x();
+        assert_eq!(x.len(), 5);
+        assert!((x[1] - x[0] - 4.85).abs() < 1e-5);
+        let dz: Vec<f32> = t.stringer_heights_m.windows(2).map(|p| p[0] - p[1]).collect();
+        assert!((dz[0] - 5.53).abs() < 1e-4 && (dz[1] - 5.53).abs() < 1e-4 && (dz[2] - 3.20).abs() < 1e-4);
+        t.validate().unwrap();
+        for side in [Side::Port, Side::Starboard] {
+            let opening = t.ring_opening(side);
+            // The opening leaves a ring: its centre is open, points next to the walls are not.
+            assert!(opening.contains(Vec2::new(t.width_m / 2.0, t.height_m / 2.0)));
+            assert!(!opening.contains(Vec2::new(0.5, t.height_m / 2.0)));
+            assert!(!opening.contains(Vec2::new(t.width_m - 0.5, 1.0)));
+        }
+    }
+}

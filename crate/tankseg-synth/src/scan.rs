@@ -1,0 +1,317 @@
+//! A drone's LiDAR scan of a [`TankLayout`]: ray casting from poses along a flight through the tank.
+
+use crate::layout::{Plate, TankLayout};
+use glam::{DVec3, Vec3};
+use rand_core::{RngCore, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use tankseg_core::tank::Side;
+
+/// Slow odometry drift: grows linearly over the flight to these values.
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize)]
+pub struct Drift {
+    pub translation_m: f32,
+    pub yaw_deg: f32,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default)]
+pub struct ScanParams {
+    pub points: usize,
+    pub seed: u64,
+    /// σ of the Gaussian range noise, m.
+    pub range_noise_m: f32,
+    /// Share of points that are outliers (mid-air returns, multipath).
+    pub outlier_fraction: f32,
+    /// Amplitude of the plates' waviness, m.
+    pub waviness_m: f32,
+    pub drift: Drift,
+    /// Share of the top stringer deck's hits kept (1 = normal coverage).
+    pub top_stringer_coverage: f32,
+    /// Random yaw and horizontal offset applied to the whole scan (the odometry's world frame).
+    pub random_pose: bool,
+}
+
+impl Default for ScanParams {
+    fn default() -> Self {
+        ScanParams {
+            points: 1_000_000,
+            seed: 1,
+            range_noise_m: 0.02,
+            outlier_fraction: 0.02,
+            waviness_m: 0.0,
+            drift: Drift::default(),
+            top_stringer_coverage: 1.0,
+            random_pose: true,
+        }
+    }
+}
+
+/// Exact truth of a scan, in the scan's (input) coordinates unless named "tank".
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Truth {
+    pub side: Side,
+    /// Tank frame of the truth: origin (bottom, mid-length, centre line) and axes, input coordinates.
+    pub origin: [f64; 3],
+    pub x_axis: [f64; 3],
+    pub y_axis: [f64; 3],
+    /// Hull planes `[a, b, c, d]` with normals into the tank, keyed as in report.json.
+    pub hull: Vec<(String, [f64; 4])>,
+    /// Webframe positions along the tank's x, aft to fore.
+    pub webframe_x: Vec<f64>,
+    pub webframe_spacings: Vec<f64>,
+    /// Stringer deck heights above the bottom, top first.
+    pub stringer_z: Vec<f64>,
+    pub stringer_spacings: Vec<f64>,
+    pub layout: TankLayout,
+    pub scan: ScanParams,
+}
+
+pub struct SynthScan {
+    pub points: Vec<Vec3>,
+    /// Contract label per point (255 = outlier).
+    pub labels: Vec<u8>,
+    pub instances: Vec<u16>,
+    pub truth: Truth,
+}
+
+/// Poses per scan: enough for a dense flight, each casting the same share of the rays.
+const POSES: usize = 720;
+
+/// Generates a scan. Deterministic for a given seed, whatever the thread count.
+pub fn generate(layout: &TankLayout, params: &ScanParams, side: Side) -> Result<SynthScan, String> {
+    layout.validate()?;
+    if params.points < 1000 {
+        return Err("a scan needs at least 1000 points".into());
+    }
+    if !(0.0..0.5).contains(&params.outlier_fraction) || !(0.0..=1.0).contains(&params.top_stringer_coverage) {
+        return Err("outlier fraction must be in [0, 0.5) and top stringer coverage in [0, 1]".into());
+    }
+    let plates = layout.plates(side);
+    let path = flight_path(layout);
+    let per_pose = params.points.div_ceil(POSES);
+    let (l, h) = (layout.length(), layout.height_m);
+    let top_deck = (!layout.stringer_heights_m.is_empty()).then_some(1u16);
+
+    let chunks: Vec<Vec<(Vec3, u8, u16)>> = (0..POSES)
+        .into_par_iter()
+        .map(|k| {
+            let mut rng = Pcg64Mcg::seed_from_u64(params.seed.wrapping_mul(0x2545_f491_4f6c_dd1d) ^ k as u64);
+            let s = k as f32 / (POSES - 1) as f32; // flight time, 0..1
+            let pose = point_on_path(&path, s);
+            let drift_t = drift_direction(params.seed) * params.drift.translation_m * s;
+            let drift_yaw = (params.drift.yaw_deg * s).to_radians();
+            let (sy, cy) = drift_yaw.sin_cos();
+            let drifted = |p: Vec3| Vec3::new(cy * p.x - sy * p.y, sy * p.x + cy * p.y, p.z) + drift_t;
+            let mut out = Vec::with_capacity(per_pose);
+            let mut tries = 0;
+            while out.len() < per_pose && tries < per_pose * 4 {
+                tries += 1;
+                if uniform(&mut rng) < params.outlier_fraction {
+                    out.push((drifted(outlier(&mut rng, pose, l, layout.width_m, h)), 255, 0));
+                    continue;
+                }
+                let d = random_direction(&mut rng);
+                let Some((t, plate)) = cast(&plates, pose, d) else { continue };
+                if plate.label == 9 && Some(plate.instance) == top_deck && uniform(&mut rng) >= params.top_stringer_coverage {
+                    continue;
+                }
+                let hit = pose + d * t;
+                let wave = waviness(hit, plate, params.waviness_m);
+                let noisy = pose + d * (t + gaussian(&mut rng) * params.range_noise_m) + plate.normal * wave;
+                out.push((drifted(noisy), plate.label, plate.instance));
+            }
+            out
+        })
+        .collect();
+
+    // The odometry's world frame: a random yaw and offset (gravity stays +z).
+    let mut rng = Pcg64Mcg::seed_from_u64(params.seed ^ 0x5eed);
+    let (yaw, offset) = if params.random_pose {
+        let yaw = uniform(&mut rng) as f64 * std::f64::consts::TAU;
+        let off = DVec3::new(uniform(&mut rng) as f64 * 200.0 - 100.0, uniform(&mut rng) as f64 * 200.0 - 100.0, uniform(&mut rng) as f64 * 4.0 - 2.0);
+        (yaw, off)
+    } else {
+        (0.0, DVec3::ZERO)
+    };
+    let (sy, cy) = yaw.sin_cos();
+    let to_input = |p: DVec3| DVec3::new(cy * p.x - sy * p.y, sy * p.x + cy * p.y, p.z) + offset;
+    let (mut points, mut labels, mut instances) = (Vec::new(), Vec::new(), Vec::new());
+    for (p, lab, inst) in chunks.into_iter().flatten().take(params.points) {
+        points.push(to_input(p.as_dvec3()).as_vec3());
+        labels.push(lab);
+        instances.push(inst);
+    }
+
+    let x_axis = [cy, sy, 0.0];
+    let y_axis = [-sy, cy, 0.0];
+    let plane = |normal_tank: DVec3, point_tank: DVec3| {
+        let n = DVec3::new(cy * normal_tank.x - sy * normal_tank.y, sy * normal_tank.x + cy * normal_tank.y, normal_tank.z);
+        let p = to_input(point_tank);
+        [n.x, n.y, n.z, -n.dot(p)]
+    };
+    let s = side.outer_sign() as f64;
+    let (hl, hw) = (l as f64 / 2.0, layout.width_m as f64 / 2.0);
+    let hop_in = DVec3::new(0.0, -s * layout.hopper_height_m as f64, layout.hopper_width_m as f64).normalize();
+    let hull = vec![
+        ("bottom".to_string(), plane(DVec3::Z, DVec3::ZERO)),
+        ("deck".to_string(), plane(-DVec3::Z, DVec3::new(0.0, 0.0, h as f64))),
+        ("outer_side_shell".to_string(), plane(DVec3::new(0.0, -s, 0.0), DVec3::new(0.0, s * hw, 0.0))),
+        ("inner_side".to_string(), plane(DVec3::new(0.0, s, 0.0), DVec3::new(0.0, -s * hw, 0.0))),
+        ("fore_bulkhead".to_string(), plane(-DVec3::X, DVec3::new(hl, 0.0, 0.0))),
+        ("aft_bulkhead".to_string(), plane(DVec3::X, DVec3::new(-hl, 0.0, 0.0))),
+        ("hopper".to_string(), plane(hop_in, DVec3::new(0.0, s * hw, layout.hopper_height_m as f64))),
+    ];
+    let webframe_x: Vec<f64> = layout.webframe_x().iter().map(|&x| x as f64).collect();
+    let stringer_z: Vec<f64> = layout.stringer_heights_m.iter().map(|&z| z as f64).collect();
+    let truth = Truth {
+        side,
+        origin: offset.to_array(),
+        x_axis,
+        y_axis,
+        hull,
+        webframe_spacings: webframe_x.windows(2).map(|p| p[1] - p[0]).collect(),
+        webframe_x,
+        stringer_spacings: stringer_z.windows(2).map(|p| p[0] - p[1]).collect(),
+        stringer_z,
+        layout: layout.clone(),
+        scan: params.clone(),
+    };
+    Ok(SynthScan { points, labels, instances, truth })
+}
+
+/// The nearest plate along the ray.
+fn cast(plates: &[Plate], p: Vec3, d: Vec3) -> Option<(f32, &Plate)> {
+    let mut best: Option<(f32, &Plate)> = None;
+    for plate in plates {
+        let t_max = best.map_or(200.0, |b| b.0);
+        if let Some(t) = plate.intersect(p, d, 0.05, t_max) {
+            best = Some((t, plate));
+        }
+    }
+    best
+}
+
+/// A lawn-mower flight through the webframes' openings: passes along the tank at several heights,
+/// alternating sides of the centre line, so every frame is seen many times over the flight.
+fn flight_path(layout: &TankLayout) -> Vec<Vec3> {
+    let l = layout.length();
+    let xa = -l / 2.0 + 1.2;
+    let xf = l / 2.0 - 1.2;
+    let lane = (layout.width_m / 2.0 - layout.ring_depth_m - 1.0).clamp(0.5, 2.5);
+    let lo = layout.bottom_transverse_depth_m + 1.0;
+    let hi = layout.height_m - layout.ring_depth_m - 1.0;
+    let levels = 5;
+    let mut path = Vec::new();
+    for k in 0..levels {
+        let z = lo + (hi - lo) * k as f32 / (levels - 1) as f32;
+        let (y0, y1) = if k % 2 == 0 { (-lane, lane) } else { (lane, -lane) };
+        path.push(Vec3::new(xa, y0, z));
+        path.push(Vec3::new(xf, y0, z));
+        path.push(Vec3::new(xf, y1, z));
+        path.push(Vec3::new(xa, y1, z));
+    }
+    path
+}
+
+/// The point at fraction `s` of the path's length.
+fn point_on_path(path: &[Vec3], s: f32) -> Vec3 {
+    let lengths: Vec<f32> = path.windows(2).map(|w| w[0].distance(w[1])).collect();
+    let mut remaining = s * lengths.iter().sum::<f32>();
+    for (w, len) in path.windows(2).zip(&lengths) {
+        if remaining <= *len {
+            return w[0].lerp(w[1], remaining / len.max(1e-6));
+        }
+        remaining -= len;
+    }
+    *path.last().unwrap()
+}
+
+fn drift_direction(seed: u64) -> Vec3 {
+    let mut rng = Pcg64Mcg::seed_from_u64(seed ^ 0xd21f7);
+    random_direction(&mut rng)
+}
+
+/// Plates are not perfectly flat: a gentle two-way ripple along their normal.
+fn waviness(hit: Vec3, plate: &Plate, amplitude: f32) -> f32 {
+    if amplitude == 0.0 {
+        return 0.0;
+    }
+    let q = hit - plate.origin;
+    let (a, b) = (q.dot(plate.u), q.dot(plate.v));
+    amplitude * (a * std::f32::consts::TAU / 3.7).sin() * (b * std::f32::consts::TAU / 2.9).cos()
+}
+
+/// A spurious return: mid-air (dust, multipath) somewhere between the drone and the walls.
+fn outlier(rng: &mut Pcg64Mcg, pose: Vec3, l: f32, w: f32, h: f32) -> Vec3 {
+    let target = Vec3::new((uniform(rng) - 0.5) * l, (uniform(rng) - 0.5) * w, uniform(rng) * h);
+    pose.lerp(target, 0.1 + 0.85 * uniform(rng))
+}
+
+fn uniform(rng: &mut Pcg64Mcg) -> f32 {
+    (rng.next_u32() >> 8) as f32 / (1u32 << 24) as f32
+}
+
+fn gaussian(rng: &mut Pcg64Mcg) -> f32 {
+    let u1 = uniform(rng).max(1e-7);
+    let u2 = uniform(rng);
+    (-2.0 * u1.ln()).sqrt() * (std::f32::consts::TAU * u2).cos()
+}
+
+fn random_direction(rng: &mut Pcg64Mcg) -> Vec3 {
+    let z = uniform(rng) * 2.0 - 1.0;
+    let a = uniform(rng) * std::f32::consts::TAU;
+    let r = (1.0 - z * z).max(0.0).sqrt();
+    Vec3::new(r * a.cos(), r * a.sin(), z)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn deterministic_and_labelled() {
+        let layout = TankLayout::default();
+        let params = ScanParams { points: 20_000, ..Default::default() };
+        let a = generate(&layout, &params, Side::Starboard).unwrap();
+        let b = generate(&layout, &params, Side::Starboard).unwrap();
+        assert_eq!(a.points.len(), 20_000);
+        assert_eq!(a.points, b.points);
+        for code in [1u8, 2, 3, 4, 5, 6, 7, 8, 9, 10, 255] {
+            assert!(a.labels.contains(&code), "no point labelled {code}");
+        }
+        let outliers = a.labels.iter().filter(|&&l| l == 255).count() as f32 / 20_000.0;
+        assert!((outliers - 0.02).abs() < 0.01);
+    }
+
+    #[test]
+    fn points_lie_on_their_truth_planes() {
+        let layout = TankLayout::default();
+        let params = ScanParams { points: 20_000, range_noise_m: 0.0, outlier_fraction: 0.0, ..Default::default() };
+        let scan = generate(&layout, &params, Side::Port).unwrap();
+        for (key, plane) in &scan.truth.hull {
+            let code = ["bottom", "deck", "outer_side_shell", "inner_side", "fore_bulkhead", "aft_bulkhead", "hopper"]
+                .iter()
+                .position(|k| k == key)
+                .unwrap() as u8
+                + 1;
+            let mut n = 0;
+            for (p, _) in scan.points.iter().zip(&scan.labels).filter(|(_, l)| **l == code) {
+                let p = p.as_dvec3();
+                let d = plane[0] * p.x + plane[1] * p.y + plane[2] * p.z + plane[3];
+                assert!(d.abs() < 1e-3, "{key}: {d}");
+                n += 1;
+            }
+            assert!(n > 50, "{key}: {n} points");
+        }
+    }
+
+    #[test]
+    fn bad_layouts_are_refused() {
+        let layout = TankLayout { webframes: 9, length_m: Some(20.0), ..Default::default() };
+        assert!(generate(&layout, &ScanParams::default(), Side::Port).is_err());
+        let layout = TankLayout { stringer_heights_m: vec![2.0], ..Default::default() };
+        assert!(generate(&layout, &ScanParams::default(), Side::Port).is_err());
+    }
+}
