@@ -36,32 +36,17 @@ pub fn run(
     let candidates: Vec<u32> =
         remaining.iter().copied().filter(|&i| tank.normals[i as usize].z.abs() > s.min_abs_nz).collect();
 
-    // The wall with the most candidates within the band.
-    let near = |wall: &Surface| -> Vec<u32> {
-        candidates
-            .iter()
-            .copied()
-            .filter(|&i| (0.0..=s.wall_band_m).contains(&wall.plane.signed_distance(pts[i as usize])))
-            .collect()
-    };
-    let Some((wall, wall_cands)) = HullSurface::WALLS
+    // Each found wall with its candidates within the band; the one with the most is searched.
+    let bounds = TankBox::new(tank, hull);
+    let walls: Vec<Wall> = HullSurface::WALLS
         .iter()
-        .filter_map(|&w| hull[w.index()].as_ref().map(|surf| (w, near(surf))))
-        .max_by_key(|(w, c)| (c.len(), std::cmp::Reverse(*w as u8)))
-    else {
+        .filter_map(|&w| hull[w.index()].as_ref().map(|surf| Wall::new(pts, &bounds, surf.plane, &candidates, s.wall_band_m)))
+        .collect();
+    let Some(wall) = walls.iter().max_by_key(|w| w.candidates.len()) else {
         warnings.push("stringer decks not searched: no vertical hull wall was found".into());
         return Vec::new();
     };
-    let wall_plane = hull[wall.index()].as_ref().unwrap().plane;
-    let along = Vec3::Z.cross(wall_plane.normal).normalize();
-    let bounds = TankBox::new(tank, hull);
-    let wall_span = {
-        let ends = [bounds.min.dot(along), Vec3::new(bounds.max.x, bounds.min.y, 0.0).dot(along),
-                    Vec3::new(bounds.min.x, bounds.max.y, 0.0).dot(along), bounds.max.dot(along)];
-        let lo = ends.iter().copied().fold(f32::INFINITY, f32::min);
-        let hi = ends.iter().copied().fold(f32::NEG_INFINITY, f32::max);
-        (lo, hi)
-    };
+    let wall_cands = &wall.candidates;
 
     let hist = Histogram::new(wall_cands.iter().map(|&i| pts[i as usize].z), bounds.min.z, bounds.max.z, s.bins);
     let threshold =
@@ -80,20 +65,7 @@ pub fn run(
         let scoring = Scoring::Coverage { cell_m: s.coverage_cell_m };
         let seed = cfg.seed ^ 0x57a1 ^ ((k as u64) << 24);
         let Some(fit) = fit_plane(pts, &window, &cfg.ransac, Some(con), scoring, seed) else { continue };
-        // Along the wall: the share of its length holding inliers.
-        let bins = (((wall_span.1 - wall_span.0) / LENGTH_BIN_M).ceil() as usize).max(1);
-        let mut covered = vec![false; bins];
-        let mut out_from_wall: Vec<f32> = Vec::with_capacity(fit.inliers.len());
-        for &i in &fit.inliers {
-            let p = pts[i as usize];
-            let b = ((p.dot(along) - wall_span.0) / LENGTH_BIN_M).floor();
-            if b >= 0.0 && (b as usize) < bins {
-                covered[b as usize] = true;
-            }
-            out_from_wall.push(wall_plane.signed_distance(p));
-        }
-        let length_fraction = covered.iter().filter(|c| **c).count() as f32 / bins as f32;
-        let width = quantile(&mut out_from_wall, 0.9);
+        let (length_fraction, width) = wall.deck_extent(pts, &fit.inliers);
         if length_fraction < s.min_length_fraction || width < s.min_width_m {
             continue;
         }
@@ -101,23 +73,79 @@ pub fn run(
         let z = -plane.d / plane.normal.z;
         verified.push((z, length_fraction * fit.inliers.len() as f32, Surface { plane, inliers: fit.inliers }));
     }
-    let kept = suppress_close(verified, s.min_peak_distance_m);
+    let mut kept = suppress_close(verified, s.min_peak_distance_m);
+
+    // A deck level runs along the other walls too: add its plate there wherever it is deck-like.
+    for (_, _, deck) in &mut kept {
+        for other in walls.iter().filter(|w| !std::ptr::eq(*w, wall)) {
+            let on_plane = crate::ransac::inliers_of(pts, &other.candidates, &deck.plane, cfg.ransac.inlier_distance_m);
+            let (length_fraction, width) = other.deck_extent(pts, &on_plane);
+            if length_fraction >= s.min_length_fraction && width >= s.min_width_m {
+                deck.inliers.extend(on_plane);
+            }
+        }
+        deck.inliers.sort_unstable();
+        deck.inliers.dedup(); // the walls' bands overlap in the corners
+    }
 
     // Heights are read at one place for all decks: the middle of the chosen wall's candidates.
     let (mut cx, mut cy) = (0f64, 0f64);
-    for &i in &wall_cands {
+    for &i in wall_cands {
         cx += pts[i as usize].x as f64;
         cy += pts[i as usize].y as f64;
     }
     let n = wall_cands.len().max(1) as f64;
     let (cx, cy) = ((cx / n) as f32, (cy / n) as f32);
-    let mut decks: Vec<StringerDeck> = kept
+    let decks: Vec<StringerDeck> = kept
         .into_iter()
         .map(|(_, _, surface)| {
             let p = surface.plane;
             StringerDeck { z: -(p.d + p.normal.x * cx + p.normal.y * cy) / p.normal.z, surface }
         })
+        .rev() // top first (contract)
         .collect();
-    decks.sort_by(|a, b| b.z.total_cmp(&a.z)); // top first (contract)
     decks
+}
+
+/// A vertical hull wall and the stringer candidates near it.
+struct Wall {
+    plane: crate::geometry::Plane,
+    /// Horizontal direction along the wall.
+    along: Vec3,
+    /// The wall's extent along `along`, m.
+    span: (f32, f32),
+    candidates: Vec<u32>,
+}
+
+impl Wall {
+    fn new(pts: &[Vec3], b: &TankBox, plane: crate::geometry::Plane, candidates: &[u32], band_m: f32) -> Wall {
+        let near: Vec<u32> = candidates
+            .iter()
+            .copied()
+            .filter(|&i| (0.0..=band_m).contains(&plane.signed_distance(pts[i as usize])))
+            .collect();
+        let along = Vec3::Z.cross(plane.normal).normalize();
+        let corners = [b.min, Vec3::new(b.max.x, b.min.y, 0.0), Vec3::new(b.min.x, b.max.y, 0.0), b.max];
+        let proj = corners.map(|c| Vec3::new(c.x, c.y, 0.0).dot(along));
+        let span = (proj.iter().copied().fold(f32::INFINITY, f32::min), proj.iter().copied().fold(f32::NEG_INFINITY, f32::max));
+        Wall { plane, along, span, candidates: near }
+    }
+
+    /// For a plate's points: the share of the wall's length they cover, and how far out from the
+    /// wall they reach (90th percentile), m.
+    fn deck_extent(&self, pts: &[Vec3], inliers: &[u32]) -> (f32, f32) {
+        let bins = (((self.span.1 - self.span.0) / LENGTH_BIN_M).ceil() as usize).max(1);
+        let mut covered = vec![false; bins];
+        let mut out_from_wall: Vec<f32> = Vec::with_capacity(inliers.len());
+        for &i in inliers {
+            let p = pts[i as usize];
+            let b = ((p.dot(self.along) - self.span.0) / LENGTH_BIN_M).floor();
+            if b >= 0.0 && (b as usize) < bins {
+                covered[b as usize] = true;
+            }
+            out_from_wall.push(self.plane.signed_distance(p));
+        }
+        let fraction = covered.iter().filter(|c| **c).count() as f32 / bins as f32;
+        (fraction, if out_from_wall.is_empty() { 0.0 } else { quantile(&mut out_from_wall, 0.9) })
+    }
 }

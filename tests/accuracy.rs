@@ -1,0 +1,53 @@
+//! The pipeline against exact truth on realistic synthetic tanks: hull 7/7 (normal ≤ 2°, offset
+//! ≤ 0.05 m), exact webframe and stringer counts, webframe spacing ≤ 0.01 m, stringer ≤ 0.03 m,
+//! labels mIoU ≥ 0.90 over classes 1–9.
+
+use tankseg_core::Side;
+use tankseg_synth::{Drift, ScanParams, TankLayout};
+use tankseg_tests::{check, run};
+
+fn params(points: usize, seed: u64) -> ScanParams {
+    ScanParams { points, seed, ..Default::default() }
+}
+
+#[test]
+fn paper_tank_starboard() {
+    check(&run(&TankLayout::default(), &params(1_500_000, 11), Side::Starboard), 0.01, 0.03, 0.90);
+}
+
+#[test]
+fn paper_tank_port() {
+    check(&run(&TankLayout::default(), &params(1_500_000, 12), Side::Port), 0.01, 0.03, 0.90);
+}
+
+#[test]
+fn six_webframes_three_stringers_noisy_with_outliers() {
+    let layout = TankLayout {
+        webframes: 6,
+        webframe_spacing_m: 4.0,
+        stringer_heights_m: vec![18.2, 12.6, 7.3],
+        ..Default::default()
+    };
+    let p = ScanParams { range_noise_m: 0.03, outlier_fraction: 0.04, ..params(1_500_000, 13) };
+    check(&run(&layout, &p, Side::Starboard), 0.01, 0.03, 0.90);
+}
+
+#[test]
+fn four_webframes_five_stringers_with_drift() {
+    let layout = TankLayout {
+        webframes: 4,
+        webframe_spacing_m: 5.3,
+        width_m: 20.0,
+        height_m: 24.0,
+        stringer_heights_m: vec![21.0, 17.4, 13.9, 10.1, 6.6],
+        ..Default::default()
+    };
+    let p = ScanParams { drift: Drift { translation_m: 0.1, yaw_deg: 0.2 }, ..params(1_500_000, 14) };
+    check(&run(&layout, &p, Side::Port), 0.01, 0.03, 0.90);
+}
+
+#[test]
+fn lowest_stringer_deck_high_above_the_bottom() {
+    let layout = TankLayout { stringer_heights_m: vec![19.4, 15.6, 11.8], ..Default::default() };
+    check(&run(&layout, &params(1_200_000, 15), Side::Starboard), 0.01, 0.03, 0.90);
+}
