@@ -86,7 +86,7 @@ struct GenerateArgs {
     #[arg(long, default_value_t = 0.02)]
     outliers: f32,
     /// Odometry drift at the end of the flight: translation in m and yaw in degrees, e.g. 0.25,0.5.
-    #[arg(long, value_delimiter = ',', num_args = 2)]
+    #[arg(long, value_delimiter = ',')]
     drift: Option<Vec<f32>>,
     /// Waviness of the plates, m.
     #[arg(long, default_value_t = 0.0)]
@@ -221,7 +221,11 @@ fn generate(a: GenerateArgs) -> Result<(), String> {
     if let Some(z) = a.stringers {
         layout.stringer_heights_m = z;
     }
-    let drift = a.drift.map(|d| Drift { translation_m: d[0], yaw_deg: d[1] }).unwrap_or_default();
+    let drift = match a.drift.as_deref() {
+        None => Drift::default(),
+        Some([t, yaw]) => Drift { translation_m: *t, yaw_deg: *yaw },
+        Some(_) => return Err("--drift takes two numbers: translation in m and yaw in degrees, e.g. 0.25,0.5".into()),
+    };
     let params = ScanParams {
         points: a.points,
         seed: a.seed,

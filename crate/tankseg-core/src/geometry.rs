@@ -132,8 +132,9 @@ pub fn sorted_eigen(m: Matrix3<f64>) -> ([DVec3; 3], [f64; 3]) {
 /// Unit normal of a local neighbourhood from its covariance (smallest eigenvector), with a
 /// closed-form solver: this runs once per point, ten million times per scan.
 ///
-/// Returns `None` for degenerate neighbourhoods (all points on a line or a single point).
-pub fn smallest_eigenvector(cov: [f32; 6]) -> Option<Vec3> {
+/// Returns the eigenvector and the surface variation λ_min / (λ0 + λ1 + λ2) (0 on a perfect plane,
+/// 1/3 for an isotropic blob), or `None` for degenerate neighbourhoods (a line or a single point).
+pub fn smallest_eigenvector(cov: [f32; 6]) -> Option<(Vec3, f32)> {
     // cov = [xx, xy, xz, yy, yz, zz]. Scale to unit magnitude for conditioning.
     let [a00, a01, a02, a11, a12, a22] = cov.map(|v| v as f64);
     let scale = a00.abs().max(a01.abs()).max(a02.abs()).max(a11.abs()).max(a12.abs()).max(a22.abs());
@@ -169,7 +170,8 @@ pub fn smallest_eigenvector(cov: [f32; 6]) -> Option<Vec3> {
     if !(len > 1e-12) {
         return None;
     }
-    Some((best / len).as_vec3())
+    let variation = (lambda_min / (3.0 * q)).clamp(0.0, 1.0 / 3.0) as f32;
+    Some(((best / len).as_vec3(), variation))
 }
 
 #[cfg(test)]
@@ -200,7 +202,7 @@ mod tests {
             [0.001, 0.0, 0.0, 1.0, 0.5, 1.0],
         ];
         for c in cases {
-            let n = smallest_eigenvector(c).unwrap();
+            let (n, _) = smallest_eigenvector(c).unwrap();
             let m = Matrix3::new(
                 c[0] as f64, c[1] as f64, c[2] as f64, c[1] as f64, c[3] as f64, c[4] as f64, c[2] as f64,
                 c[4] as f64, c[5] as f64,

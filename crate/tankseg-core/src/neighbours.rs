@@ -17,12 +17,19 @@ use std::collections::HashMap;
 /// The largest block radius searched, in cells. Points still short of k neighbours there are isolated
 /// by any standard; their missing neighbours count as lying at that radius.
 const MAX_RING: i32 = 3;
+/// See [`NeighbourStats::on_surface`]: a plane has variation 0, an isotropic blob 1/3.
+const PLANAR_VARIATION: f32 = 0.05;
+const PLANAR_OFFSET: f32 = 0.2;
 
-/// Per point: mean distance to its k nearest neighbours and the neighbourhood's unit normal
-/// (NaN where the neighbourhood is degenerate).
+/// Per point: mean distance to its k nearest neighbours, the neighbourhood's unit normal (NaN where
+/// the neighbourhood is degenerate), and whether the point lies on the plane its neighbours form.
 pub struct NeighbourStats {
     pub mean_distance: Vec<f32>,
     pub normals: Vec<Vec3>,
+    /// The neighbours are planar (surface variation below `PLANAR_VARIATION`) and the point sits on
+    /// their plane (off it by less than `PLANAR_OFFSET` of the mean neighbour distance): a sparse
+    /// stretch of a real surface rather than an isolated return.
+    pub on_surface: Vec<bool>,
     /// The grid cell size used, metres (reported for diagnostics).
     pub cell_size_m: f32,
 }
@@ -100,14 +107,14 @@ pub fn neighbour_stats(points: &[Vec3], k: usize, progress: &dyn Progress) -> Op
     let lookup: HashMap<CellKey, u32> = cells.iter().enumerate().map(|(ci, c)| (c.0, ci as u32)).collect();
     let counter = WorkCounter::new(progress, Stage::Neighbours, n);
 
-    let per_cell: Vec<Vec<(f32, Vec3)>> = cells
+    let per_cell: Vec<Vec<(f32, Vec3, bool)>> = cells
         .par_iter()
         .map(|&(ckey, s, e)| {
             if counter.cancelled() {
                 return Vec::new();
             }
             let c = [(ckey >> 42) as i32, ((ckey >> 21) & 0x1f_ffff) as i32, (ckey & 0x1f_ffff) as i32];
-            let mut out = vec![(f32::NAN, Vec3::NAN); (e - s) as usize];
+            let mut out = vec![(f32::NAN, Vec3::NAN, false); (e - s) as usize];
             let mut pending: Vec<usize> = (0..(e - s) as usize).collect();
             let mut block = Block::default();
             let mut scratch = (Vec::new(), Vec::new());
@@ -138,13 +145,15 @@ pub fn neighbour_stats(points: &[Vec3], k: usize, progress: &dyn Progress) -> Op
 
     let mut mean_distance = vec![0f32; n];
     let mut normals = vec![Vec3::NAN; n];
-    for (sorted_i, (md, normal)) in per_cell.into_iter().flatten().enumerate() {
+    let mut on_surface = vec![false; n];
+    for (sorted_i, (md, normal, planar)) in per_cell.into_iter().flatten().enumerate() {
         let orig = order[sorted_i].1 as usize;
         mean_distance[orig] = md;
+        on_surface[orig] = planar;
         // Orient toward the centroid: inside a tank that is the inward side of every wall.
         normals[orig] = if normal.dot(centroid - points[orig]) < 0.0 { -normal } else { normal };
     }
-    Some(NeighbourStats { mean_distance, normals, cell_size_m: cell })
+    Some(NeighbourStats { mean_distance, normals, on_surface, cell_size_m: cell })
 }
 
 /// The candidate points of one block of cells, as flat arrays.
@@ -196,7 +205,7 @@ impl Block {
         radius: f32,
         last: bool,
         (d2, sel): &mut (Vec<u32>, Vec<u32>),
-    ) -> Option<(f32, Vec3)> {
+    ) -> Option<(f32, Vec3, bool)> {
         d2.clear();
         // Squared distances as their IEEE bits: for non-negative floats the order is the same and
         // integer selection is faster.
@@ -212,7 +221,7 @@ impl Block {
         let available = d2.len() - 1;
         let found = k.min(available);
         if found == 0 {
-            return last.then_some((radius, Vec3::NAN));
+            return last.then_some((radius, Vec3::NAN, false));
         }
         sel.clear();
         sel.extend_from_slice(d2);
@@ -261,8 +270,12 @@ impl Block {
             sq[4] / t - m.y * m.z,
             sq[5] / t - m.z * m.z,
         ];
-        let normal = if taken >= 3 { smallest_eigenvector(cov).unwrap_or(Vec3::NAN) } else { Vec3::NAN };
-        Some((mean, normal))
+        let (normal, planar) = match smallest_eigenvector(cov).filter(|_| taken >= 3) {
+            // m is the neighbours' centroid relative to p: n·m is p's distance to their plane.
+            Some((n, variation)) => (n, variation < PLANAR_VARIATION && n.dot(m).abs() < PLANAR_OFFSET * mean),
+            None => (Vec3::NAN, false),
+        };
+        Some((mean, normal, planar))
     }
 }
 

@@ -19,11 +19,24 @@ pub enum Scoring {
     Coverage { cell_m: f32 },
 }
 
-/// Restricts hypotheses to normals within `max_angle_deg` of `axis` (either orientation).
+/// Restricts hypotheses to normals whose angle to `axis` (either orientation) is within
+/// `[min_angle_deg, max_angle_deg]`.
 #[derive(Clone, Copy, Debug)]
 pub struct NormalConstraint {
     pub axis: Vec3,
+    pub min_angle_deg: f32,
     pub max_angle_deg: f32,
+}
+
+impl NormalConstraint {
+    pub fn within(axis: Vec3, max_angle_deg: f32) -> Self {
+        NormalConstraint { axis, min_angle_deg: 0.0, max_angle_deg }
+    }
+
+    pub fn accepts(&self, normal: Vec3) -> bool {
+        let angle = normal.dot(self.axis).abs().min(1.0).acos().to_degrees();
+        angle >= self.min_angle_deg && angle <= self.max_angle_deg
+    }
 }
 
 #[derive(Clone, Debug)]
@@ -47,7 +60,7 @@ pub fn fit_plane(
     points: &[Vec3],
     candidates: &[u32],
     cfg: &RansacConfig,
-    constraint: Option<NormalConstraint>,
+    constraints: &[NormalConstraint],
     scoring: Scoring,
     seed: u64,
 ) -> Option<PlaneFit> {
@@ -65,15 +78,11 @@ pub fn fit_plane(
     } else {
         (0..cfg.score_sample).map(|_| points[pool[below(&mut rng, pool.len())] as usize]).collect()
     };
-    let cos_max = constraint.map(|c| c.max_angle_deg.to_radians().cos());
     let hypotheses: Vec<Plane> = (0..cfg.iterations)
         .filter_map(|_| {
             let (a, b, c) = (below(&mut rng, sample.len()), below(&mut rng, sample.len()), below(&mut rng, sample.len()));
             let plane = Plane::from_points(sample[a], sample[b], sample[c])?;
-            match (constraint, cos_max) {
-                (Some(con), Some(cos)) if plane.normal.dot(con.axis).abs() < cos => None,
-                _ => Some(plane),
-            }
+            constraints.iter().all(|c| c.accepts(plane.normal)).then_some(plane)
         })
         .collect();
     let dist = cfg.inlier_distance_m;
@@ -154,7 +163,7 @@ mod tests {
             pts.push(Vec3::new(f() * 10.0, f() * 10.0, f() * 10.0));
         }
         let all: Vec<u32> = (0..pts.len() as u32).collect();
-        let fit = fit_plane(&pts, &all, &RansacConfig::default(), None, Scoring::Inliers, 7).unwrap();
+        let fit = fit_plane(&pts, &all, &RansacConfig::default(), &[], Scoring::Inliers, 7).unwrap();
         let plane = fit.plane.oriented_towards(truth.normal);
         assert!(plane.angle_to_deg(truth.normal) < 0.3, "{plane:?}");
         assert!((plane.d - truth.d).abs() < 0.01);
@@ -176,7 +185,7 @@ mod tests {
             }
         }
         let all: Vec<u32> = (0..pts.len() as u32).collect();
-        let con = Some(NormalConstraint { axis: Vec3::Z, max_angle_deg: 10.0 });
+        let con = &[NormalConstraint::within(Vec3::Z, 10.0)];
         let cfg = RansacConfig::default();
         let by_count = fit_plane(&pts, &all, &cfg, con, Scoring::Inliers, 1).unwrap();
         assert!((by_count.plane.point().z - 0.4).abs() < 0.01);
@@ -189,8 +198,8 @@ mod tests {
         let pts: Vec<Vec3> = (0..5000).map(|i| Vec3::new((i % 71) as f32, (i % 53) as f32, ((i * 7) % 3) as f32 * 0.01)).collect();
         let all: Vec<u32> = (0..pts.len() as u32).collect();
         let cfg = RansacConfig::default();
-        let a = fit_plane(&pts, &all, &cfg, None, Scoring::Inliers, 3).unwrap();
-        let b = fit_plane(&pts, &all, &cfg, None, Scoring::Inliers, 3).unwrap();
+        let a = fit_plane(&pts, &all, &cfg, &[], Scoring::Inliers, 3).unwrap();
+        let b = fit_plane(&pts, &all, &cfg, &[], Scoring::Inliers, 3).unwrap();
         assert_eq!(a.plane, b.plane);
         assert_eq!(a.inliers, b.inliers);
     }

@@ -79,7 +79,7 @@ pub fn run(points: &[Vec3], normals: &[Vec3], side: Side, cfg: &Config) -> Resul
     // 2) Disambiguation by the hopper: fit it on both sides and turn the frame if it is on the wrong one.
     let prelim = TankCloud::new(&frame, points, normals);
     let candidates = hopper::candidates(&prelim, &cfg.hopper, None);
-    match fit_plane(&prelim.points, &candidates, &cfg.ransac, None, Scoring::Inliers, cfg.seed ^ 0xf2a3e) {
+    match fit_plane(&prelim.points, &candidates, &cfg.ransac, &hopper::constraints(&cfg.hopper), Scoring::Inliers, cfg.seed ^ 0xf2a3e) {
         Some(fit) => {
             let mean_y = fit.inliers.iter().map(|&i| prelim.points[i as usize].y as f64).sum::<f64>()
                 / fit.inliers.len() as f64;
@@ -102,8 +102,8 @@ pub fn run(points: &[Vec3], normals: &[Vec3], side: Side, cfg: &Config) -> Resul
     let cos = cfg.frame.shell_normal_angle_deg.to_radians().cos();
     let inward = Vec3::new(0.0, -s, 0.0);
     let shell = tank.select(|p, nrm| p.y * s >= extremity - cfg.frame.shell_band_m && nrm.dot(inward) > cos);
-    let con = NormalConstraint { axis: Vec3::Y, max_angle_deg: cfg.frame.shell_normal_angle_deg };
-    match fit_plane(&tank.points, &shell, &cfg.ransac, Some(con), Scoring::Inliers, cfg.seed ^ 0x5e11) {
+    let con = [NormalConstraint::within(Vec3::Y, cfg.frame.shell_normal_angle_deg)];
+    match fit_plane(&tank.points, &shell, &cfg.ransac, &con, Scoring::Inliers, cfg.seed ^ 0x5e11) {
         Some(fit) => {
             // The shell's inward normal in the tank frame; y (toward port) is −s times it.
             let ny = horizontal(fit.plane.oriented_towards(inward).normal.as_dvec3()) * -s;

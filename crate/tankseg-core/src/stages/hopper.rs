@@ -5,7 +5,7 @@
 //! the tank frame (Sec. II-B2).
 
 use crate::config::{Config, HopperConfig};
-use crate::ransac::{fit_plane, Scoring};
+use crate::ransac::{fit_plane, NormalConstraint, Scoring};
 use crate::tank::{Side, Surface, TankCloud};
 
 /// Hopper candidates in a (preliminary or final) tank frame; `side` restricts them to its half.
@@ -21,9 +21,20 @@ pub fn candidates(tank: &TankCloud, cfg: &HopperConfig, side: Option<Side>) -> V
     })
 }
 
+/// The plate itself obeys the candidates' rule: its normal is as far from vertical, and as close to
+/// the yz-plane, as the candidates' normals are allowed to be. Noisy normals of the bottom and the
+/// side shell pass the candidate rule by chance; this keeps RANSAC from fitting them.
+pub fn constraints(cfg: &HopperConfig) -> [NormalConstraint; 2] {
+    let deg = |c: f32| c.clamp(-1.0, 1.0).acos().to_degrees();
+    [
+        NormalConstraint { axis: glam::Vec3::Z, min_angle_deg: deg(cfg.max_abs_nz), max_angle_deg: 90.0 - deg(cfg.max_abs_ny) },
+        NormalConstraint { axis: glam::Vec3::X, min_angle_deg: deg(cfg.max_abs_nx), max_angle_deg: 90.0 },
+    ]
+}
+
 pub fn run(tank: &TankCloud, side: Side, cfg: &Config) -> Option<Surface> {
     let cand = candidates(tank, &cfg.hopper, Some(side));
-    let fit = fit_plane(&tank.points, &cand, &cfg.ransac, None, Scoring::Inliers, cfg.seed ^ 0x4099e)?;
+    let fit = fit_plane(&tank.points, &cand, &cfg.ransac, &constraints(&cfg.hopper), Scoring::Inliers, cfg.seed ^ 0x4099e)?;
     // Inward (up and away from the outer side).
     let plane = fit.plane.oriented_towards(glam::Vec3::new(0.0, -side.outer_sign(), 1.0));
     Some(Surface { plane, inliers: fit.inliers })

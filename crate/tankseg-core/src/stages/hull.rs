@@ -27,9 +27,9 @@ pub fn fit(tank: &TankCloud, surface: HullSurface, side: Side, cfg: &Config) -> 
     let extremity = quantile(&mut depth, cfg.hull.extremity_quantile);
     let cand: Vec<u32> =
         half.into_iter().filter(|&i| tank.points[i as usize].dot(out) >= extremity - cfg.hull.depth_m).collect();
-    let con = NormalConstraint { axis: out, max_angle_deg: cfg.hull.normal_angle_deg };
+    let con = [NormalConstraint::within(out, cfg.hull.normal_angle_deg)];
     let seed = cfg.seed ^ (0x4011 + surface as u64);
-    let fit = fit_plane(&tank.points, &cand, &cfg.ransac, Some(con), Scoring::Inliers, seed)
+    let fit = fit_plane(&tank.points, &cand, &cfg.ransac, &con, Scoring::Inliers, seed)
         .ok_or_else(|| format!("{}: no plane fits its {} candidates", surface.key(), cand.len()))?;
     Ok(Surface { plane: fit.plane.oriented_towards(-out), inliers: fit.inliers })
 }

@@ -1,6 +1,11 @@
 //! Stage 1 — Preprocessing (paper, Sec. II-A): drop invalid points, statistical outlier removal
 //! (k = 50, 3σ) and surface normals oriented toward the cloud centroid, so that they point inward;
 //! points without a valid normal are dropped too.
+//!
+//! One change to SOR: a point it flags is kept when it lies on the plane its neighbours form
+//! ([`crate::neighbours::NeighbourStats::on_surface`]). A plate the drone saw from afar or
+//! at a grazing angle is sparse, so its points have long neighbour distances; they are a surface,
+//! not noise, and removing them is how a sparsely seen top stringer deck gets lost.
 
 use crate::config::PreprocessConfig;
 use crate::error::{Result, TanksegError};
@@ -45,11 +50,13 @@ pub fn run(cloud: &Cloud, cfg: &PreprocessConfig, progress: &dyn Progress) -> Re
     let keep: Vec<(u32, bool)> = (0..points.len())
         .into_par_iter()
         .map(|j| {
-            let inlier = stats.mean_distance[j] <= limit;
+            // Paper's SOR, except that points on a sparsely seen plate are not noise.
+            let inlier = stats.mean_distance[j] <= limit || stats.on_surface[j];
             (j as u32, inlier && stats.normals[j].is_finite())
         })
         .collect();
-    let dropped_outliers = stats.mean_distance.iter().filter(|&&d| d > limit).count();
+    let dropped_outliers =
+        stats.mean_distance.iter().zip(&stats.on_surface).filter(|&(&d, &on)| d > limit && !on).count();
     let kept: Vec<u32> = keep.iter().filter(|k| k.1).map(|k| k.0).collect();
     let dropped_no_normal = points.len() - dropped_outliers - kept.len();
     if kept.len() < cfg.min_points {

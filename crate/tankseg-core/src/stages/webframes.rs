@@ -113,9 +113,9 @@ pub fn run(
             .copied()
             .filter(|&i| (pts[i as usize].x - xp).abs() <= w.window_m && nrm[i as usize].x.abs() > w.min_abs_nx)
             .collect();
-        let con = NormalConstraint { axis: Vec3::X, max_angle_deg: w.max_tilt_deg };
+        let con = [NormalConstraint::within(Vec3::X, w.max_tilt_deg)];
         let seed = cfg.seed ^ 0x3eb0 ^ (k as u64) << 20;
-        let Some(fit) = fit_plane(pts, &window, &cfg.ransac, Some(con), Scoring::Inliers, seed) else { continue };
+        let Some(fit) = fit_plane(pts, &window, &cfg.ransac, &con, Scoring::Inliers, seed) else { continue };
         let Some(surface) = largest_part(pts, &window, fit.plane, cfg) else { continue };
         let span = |axis: usize| {
             let mut v: Vec<f32> = surface.inliers.iter().map(|&i| pts[i as usize][axis]).collect();
