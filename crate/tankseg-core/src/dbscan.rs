@@ -8,12 +8,12 @@
 //! this is O(n) and gives the same largest cluster up to one cell along its edge.
 
 use glam::Vec2;
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 
 /// Cluster id per point (`None` = noise).
 pub fn dbscan(points: &[Vec2], eps: f32, min_points: usize) -> Vec<Option<u32>> {
     let key = |p: Vec2| ((p.x / eps).floor() as i32, (p.y / eps).floor() as i32);
-    let mut count: HashMap<(i32, i32), u32> = HashMap::new();
+    let mut count: HashMap<(i32, i32), u32> = HashMap::default();
     for p in points {
         *count.entry(key(*p)).or_default() += 1;
     }
@@ -22,7 +22,7 @@ pub fn dbscan(points: &[Vec2], eps: f32, min_points: usize) -> Vec<Option<u32>> 
     // Deterministic order: sorted cells.
     let mut cells: Vec<(i32, i32)> = count.keys().copied().collect();
     cells.sort_unstable();
-    let mut cluster: HashMap<(i32, i32), u32> = HashMap::new();
+    let mut cluster: HashMap<(i32, i32), u32> = HashMap::default();
     let mut next = 0u32;
     let mut stack = Vec::new();
     for &start in &cells {
@@ -49,7 +49,7 @@ pub fn dbscan(points: &[Vec2], eps: f32, min_points: usize) -> Vec<Option<u32>> 
 
 /// Indices of the members of the largest cluster.
 pub fn largest_cluster(labels: &[Option<u32>]) -> Vec<usize> {
-    let mut sizes: HashMap<u32, usize> = HashMap::new();
+    let mut sizes: HashMap<u32, usize> = HashMap::default();
     for l in labels.iter().flatten() {
         *sizes.entry(*l).or_default() += 1;
     }

@@ -12,7 +12,7 @@ use crate::geometry::smallest_eigenvector;
 use crate::progress::{Progress, Stage, WorkCounter};
 use glam::Vec3;
 use rayon::prelude::*;
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 
 /// The largest block radius searched, in cells. Points still short of k neighbours there are isolated
 /// by any standard; their missing neighbours count as lying at that radius.
@@ -51,7 +51,7 @@ fn key(c: [i32; 3]) -> CellKey {
 /// trial grid (points-weighted median occupancy), since drone scans vary a lot in density.
 fn choose_cell_size(points: &[Vec3], origin: Vec3, k: usize) -> f32 {
     const TRIAL_CELL_M: f32 = 0.25;
-    let mut counts: HashMap<CellKey, u32> = HashMap::new();
+    let mut counts: HashMap<CellKey, u32> = HashMap::default();
     let stride = (points.len() / 2_000_000).max(1);
     for p in points.iter().step_by(stride) {
         *counts.entry(key(cell_coords(*p, origin, 1.0 / TRIAL_CELL_M))).or_default() += 1;
@@ -117,15 +117,20 @@ pub fn neighbour_stats(points: &[Vec3], k: usize, progress: &dyn Progress) -> Op
             let mut out = vec![(f32::NAN, Vec3::NAN, false); (e - s) as usize];
             let mut pending: Vec<usize> = (0..(e - s) as usize).collect();
             let mut block = Block::default();
-            let mut scratch = (Vec::new(), Vec::new());
+            let mut scratch = Scratch::default();
             let mut ring = 1;
             while !pending.is_empty() {
                 block.gather(&sorted, &cells, &lookup, c, ring);
-                let radius = ring as f32 * cell;
                 let last = ring == MAX_RING;
                 pending.retain(|&j| {
-                    let i = s as usize + j;
-                    match block.query(i, sorted[i], k, radius, last, &mut scratch) {
+                    let p = sorted[s as usize + j];
+                    // Every point within this distance of p is in the block: p's distance to the
+                    // block's nearest face (at least ring × cell, as p is in the centre cell).
+                    let cell_lo = Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32);
+                    let lo = (cell_lo - ring as f32) * cell + origin;
+                    let hi = (cell_lo + (ring + 1) as f32) * cell + origin;
+                    let radius = (p - lo).min(hi - p).min_element().max(ring as f32 * cell);
+                    match block.query(j, p, k, radius, last, &mut scratch) {
                         Some(res) => {
                             out[j] = res;
                             false
@@ -159,10 +164,18 @@ pub fn neighbour_stats(points: &[Vec3], k: usize, progress: &dyn Progress) -> Op
 /// The candidate points of one block of cells, as flat arrays.
 #[derive(Default)]
 struct Block {
-    index: Vec<u32>,
     x: Vec<f32>,
     y: Vec<f32>,
     z: Vec<f32>,
+    /// Where the centre cell's points start in the block.
+    centre_start: usize,
+}
+
+/// Reused buffers of one thread's queries.
+#[derive(Default)]
+struct Scratch {
+    /// (squared distance bits, block index) of the candidates within the block's radius.
+    near: Vec<(u32, u32)>,
 }
 
 impl Block {
@@ -174,7 +187,6 @@ impl Block {
         c: [i32; 3],
         ring: i32,
     ) {
-        self.index.clear();
         self.x.clear();
         self.y.clear();
         self.z.clear();
@@ -182,10 +194,11 @@ impl Block {
             for dy in -ring..=ring {
                 for dz in -ring..=ring {
                     let Some(&ci) = lookup.get(&key([c[0] + dx, c[1] + dy, c[2] + dz])) else { continue };
+                    if (dx, dy, dz) == (0, 0, 0) {
+                        self.centre_start = self.x.len();
+                    }
                     let (_, s, e) = cells[ci as usize];
-                    for i in s..e {
-                        let p = sorted[i as usize];
-                        self.index.push(i);
+                    for p in &sorted[s as usize..e as usize] {
                         self.x.push(p.x);
                         self.y.push(p.y);
                         self.z.push(p.z);
@@ -195,60 +208,48 @@ impl Block {
         }
     }
 
-    /// The k nearest neighbours of point `self_index` among the block. `None` when the k-th distance
-    /// exceeds `radius` (the answer may not be exact) and this is not the last ring.
-    fn query(
-        &self,
-        self_index: usize,
-        p: Vec3,
-        k: usize,
-        radius: f32,
-        last: bool,
-        (d2, sel): &mut (Vec<u32>, Vec<u32>),
-    ) -> Option<(f32, Vec3, bool)> {
-        d2.clear();
-        // Squared distances as their IEEE bits: for non-negative floats the order is the same and
-        // integer selection is faster.
-        d2.extend(
-            self.x
-                .iter()
-                .zip(&self.y)
-                .zip(&self.z)
-                .map(|((x, y), z)| ((x - p.x).powi(2) + (y - p.y).powi(2) + (z - p.z).powi(2)).to_bits()),
-        );
-        let me = self.index.iter().position(|&i| i as usize == self_index).expect("point in its block");
-        d2[me] = u32::MAX; // never its own neighbour
-        let available = d2.len() - 1;
-        let found = k.min(available);
+    /// The k nearest neighbours of the centre cell's `j`-th point `p` among the block. `None` when
+    /// the k-th distance may exceed `radius` (the answer may not be exact) and this is not the last ring.
+    fn query(&self, j: usize, p: Vec3, k: usize, radius: f32, last: bool, s: &mut Scratch) -> Option<(f32, Vec3, bool)> {
+        let me = self.centre_start + j;
+        let n = self.x.len();
+        let found = k.min(n - 1);
         if found == 0 {
             return last.then_some((radius, Vec3::NAN, false));
         }
-        sel.clear();
-        sel.extend_from_slice(d2);
-        let (_, kth, _) = sel.select_nth_unstable(found - 1);
-        let kth_d2 = f32::from_bits(*kth);
-        if !last && (found < k || kth_d2 > radius * radius) {
-            return None;
+        // Only candidates within the block's radius can be exact answers: compact them, branch-free.
+        let r2 = radius * radius;
+        s.near.clear();
+        s.near.resize(n, (0, 0));
+        let mut m = 0usize;
+        for (i, ((x, y), z)) in self.x.iter().zip(&self.y).zip(&self.z).enumerate() {
+            let d2 = (x - p.x) * (x - p.x) + (y - p.y) * (y - p.y) + (z - p.z) * (z - p.z);
+            s.near[m] = (d2.to_bits(), i as u32);
+            m += (d2 <= r2 && i != me) as usize;
         }
-        // Mean distance and covariance over exactly `found` nearest (ties at the k-th broken by order).
-        let below = d2.iter().filter(|&&d| f32::from_bits(d) < kth_d2).count();
-        let mut ties_left = found - below;
+        if m < found {
+            if !last {
+                return None;
+            }
+            // Last ring: take the nearest available wherever they are.
+            m = 0;
+            for (i, ((x, y), z)) in self.x.iter().zip(&self.y).zip(&self.z).enumerate() {
+                let d2 = (x - p.x) * (x - p.x) + (y - p.y) * (y - p.y) + (z - p.z) * (z - p.z);
+                s.near[m] = (d2.to_bits(), i as u32);
+                m += (i != me) as usize;
+            }
+        }
+        let near = &mut s.near[..m];
+        // Non-negative floats order like their bits; ties broken by block order.
+        if found < m {
+            near.select_nth_unstable(found - 1);
+        }
         let mut sum_d = 0f32;
-        let mut taken = 0usize;
         let mut sum = Vec3::ZERO;
         let mut sq = [0f32; 6];
-        for (j, &d) in d2.iter().enumerate() {
-            let df = f32::from_bits(d);
-            let take = df < kth_d2 || (df == kth_d2 && ties_left > 0);
-            if !take {
-                continue;
-            }
-            if df == kth_d2 {
-                ties_left -= 1;
-            }
-            taken += 1;
-            sum_d += df.sqrt();
-            let q = Vec3::new(self.x[j], self.y[j], self.z[j]) - p;
+        for &(d2, i) in &near[..found] {
+            sum_d += f32::from_bits(d2).sqrt();
+            let q = Vec3::new(self.x[i as usize], self.y[i as usize], self.z[i as usize]) - p;
             sum += q;
             sq[0] += q.x * q.x;
             sq[1] += q.x * q.y;
@@ -257,10 +258,11 @@ impl Block {
             sq[4] += q.y * q.z;
             sq[5] += q.z * q.z;
         }
+        let taken = found;
         // Neighbours missing on the last ring count as lying at its radius: a lower bound that still
         // marks isolated points as outliers.
         let mean = (sum_d + (k - taken) as f32 * radius) / k as f32;
-        let t = taken.max(1) as f32;
+        let t = taken as f32;
         let m = sum / t;
         let cov = [
             sq[0] / t - m.x * m.x,

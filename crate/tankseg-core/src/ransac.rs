@@ -7,7 +7,7 @@ use glam::Vec3;
 use rand_core::{RngCore, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 use rayon::prelude::*;
-use std::collections::HashSet;
+use rustc_hash::FxHashSet as HashSet;
 
 /// What makes one hypothesis better than another.
 #[derive(Clone, Copy, Debug)]
@@ -110,7 +110,7 @@ pub fn fit_plane(
 /// At most a few candidates per cubic cell, so that every part of space is drawn from equally.
 fn spatially_even(points: &[Vec3], candidates: &[u32], cell_m: f32) -> Vec<u32> {
     const PER_CELL: u8 = 4;
-    let mut taken: std::collections::HashMap<(i32, i32, i32), u8> = Default::default();
+    let mut taken: rustc_hash::FxHashMap<(i32, i32, i32), u8> = Default::default();
     candidates
         .iter()
         .copied()
@@ -128,7 +128,7 @@ fn score(plane: &Plane, sample: &[Vec3], dist: f32, scoring: Scoring) -> (usize,
         Scoring::Inliers => (sample.iter().filter(|p| plane.signed_distance(**p).abs() <= dist).count(), 0),
         Scoring::Coverage { cell_m } => {
             let (u, v) = plane.normal.any_orthonormal_pair();
-            let mut cells = HashSet::new();
+            let mut cells = HashSet::default();
             let mut count = 0;
             for p in sample.iter().filter(|p| plane.signed_distance(**p).abs() <= dist) {
                 count += 1;

@@ -52,7 +52,6 @@ pub fn run(
     let threshold =
         scaled_threshold(s.min_peak_points, cfg.webframes.reference_points, tank.len());
     let peaks = hist.local_maxima(threshold);
-    if std::env::var("TANKSEG_DEBUG").is_ok() { eprintln!("DEBUG thr {threshold} wall cands {} peaks {:?}", wall_cands.len(), peaks.iter().map(|&b| (hist.centre(b), hist.counts[b])).collect::<Vec<_>>()); eprintln!("DEBUG hist {:?}", hist.counts); }
 
     let mut verified: Vec<(f32, f32, Surface)> = Vec::new();
     for (k, &bin) in peaks.iter().enumerate() {
@@ -67,7 +66,6 @@ pub fn run(
         let seed = cfg.seed ^ 0x57a1 ^ ((k as u64) << 24);
         let Some(fit) = fit_plane(pts, &window, &cfg.ransac, &con, scoring, seed) else { continue };
         let (length_fraction, width) = wall.deck_extent(pts, &fit.inliers);
-        if std::env::var("TANKSEG_DEBUG").is_ok() { eprintln!("DEBUG peak {zp}: window {} inliers {} z {} len {length_fraction} width {width}", window.len(), fit.inliers.len(), -fit.plane.d / fit.plane.normal.z); }
         if length_fraction < s.min_length_fraction || width < s.min_width_m {
             continue;
         }
