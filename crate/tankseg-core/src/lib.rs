@@ -19,6 +19,8 @@ pub mod ransac;
 pub mod report;
 pub mod stages;
 pub mod tank;
+#[cfg(test)]
+pub(crate) mod testing;
 
 pub use config::Config;
 pub use error::{Result, TanksegError};

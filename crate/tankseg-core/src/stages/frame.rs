@@ -120,3 +120,39 @@ fn horizontal(v: impl Into<DVec3>) -> Vec3 {
     let v: DVec3 = v.into();
     Vec3::new(v.x as f32, v.y as f32, 0.0).normalize()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testing::BoxTank;
+
+    fn rotate(v: Vec3, yaw: f32) -> Vec3 {
+        let (s, c) = yaw.sin_cos();
+        Vec3::new(c * v.x - s * v.y, s * v.x + c * v.y, v.z)
+    }
+
+    #[test]
+    fn recovers_axes_and_orientation_on_both_sides() {
+        for side in [Side::Starboard, Side::Port] {
+            for yaw in [0.3f32, 2.0, 4.0] {
+                let t = BoxTank { side, ..Default::default() }.cloud();
+                let offset = Vec3::new(50.0, -20.0, 3.0);
+                let pts: Vec<Vec3> = t.points.iter().map(|p| rotate(*p, yaw) + offset).collect();
+                let nrm: Vec<Vec3> = t.normals.iter().map(|n| rotate(*n, yaw)).collect();
+                let f = run(&pts, &nrm, side, &Config::default()).unwrap();
+                let x_true = rotate(Vec3::X, yaw);
+                assert!(f.frame.x_axis.dot(x_true) > 0.99999, "{side:?} yaw {yaw}: x {}", f.frame.x_axis);
+                assert!(f.frame.y_axis.dot(rotate(Vec3::Y, yaw)) > 0.99999);
+                assert!(f.warnings.is_empty(), "{:?}", f.warnings);
+            }
+        }
+    }
+
+    #[test]
+    fn a_single_floor_is_not_a_tank() {
+        let pts: Vec<Vec3> = (0..40_000).map(|i| Vec3::new((i % 200) as f32 * 0.1, (i / 200) as f32 * 0.1, 0.0)).collect();
+        let nrm = vec![Vec3::Z; pts.len()];
+        let err = run(&pts, &nrm, Side::Port, &Config::default()).err().unwrap();
+        assert!(err.to_string().contains("does not look like a cargo tank"), "{err}");
+    }
+}

@@ -39,3 +39,27 @@ pub fn run(tank: &TankCloud, side: Side, cfg: &Config) -> Option<Surface> {
     let plane = fit.plane.oriented_towards(glam::Vec3::new(0.0, -side.outer_sign(), 1.0));
     Some(Surface { plane, inliers: fit.inliers })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testing::BoxTank;
+    use glam::Vec3;
+
+    #[test]
+    fn finds_the_45_degree_plate_on_the_known_side_only() {
+        for side in [Side::Starboard, Side::Port] {
+            let tank = BoxTank { side, ..Default::default() };
+            let h = run(&tank.cloud(), side, &Config::default()).unwrap();
+            let s = side.outer_sign();
+            let expect = Vec3::new(0.0, -s, 1.0).normalize();
+            assert!(h.plane.normal.dot(expect) > 0.99999, "{side:?}: {:?}", h.plane);
+            // The plate passes through the bottom's corner at y = ±(w/2 − 3).
+            let corner = Vec3::new(0.0, s * (tank.width / 2.0 - 3.0), -tank.height / 2.0);
+            assert!(h.plane.signed_distance(corner).abs() < 1e-3);
+            // On the wrong side there is nothing to find.
+            let wrong = if side == Side::Port { Side::Starboard } else { Side::Port };
+            assert!(candidates(&tank.cloud(), &Config::default().hopper, Some(wrong)).is_empty());
+        }
+    }
+}

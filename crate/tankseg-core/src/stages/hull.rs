@@ -10,6 +10,31 @@ use crate::tank::{HullSurface, Side, Surface, TankCloud};
 
 /// Fewest candidates worth a fit: below this the scan does not cover the surface.
 const MIN_CANDIDATES: usize = 50;
+/// A hull surface spans the tank: its inliers fill at least this share of the 1 m cells of the
+/// cloud's extent in the plate's two directions. A row of face plates or flanges near the hull may
+/// reach across the tank, but fills far less.
+const MIN_COVERAGE: f32 = 0.3;
+
+/// Share of the 1 m cells of the cloud's extent (central 98 %) across direction `out` holding an inlier.
+fn coverage(tank: &TankCloud, out: glam::Vec3, inliers: &[u32]) -> f32 {
+    let axes: Vec<usize> = (0..3).filter(|&a| out[a] == 0.0).collect();
+    let stride = (tank.len() / 200_000).max(1);
+    let range = |a: usize| {
+        let mut v: Vec<f32> = tank.points.iter().step_by(stride).map(|p| p[a]).collect();
+        (quantile(&mut v.clone(), 0.01), quantile(&mut v, 0.99))
+    };
+    let (r0, r1) = (range(axes[0]), range(axes[1]));
+    let (n0, n1) = (((r0.1 - r0.0).ceil() as usize).max(1), ((r1.1 - r1.0).ceil() as usize).max(1));
+    let mut cells = vec![false; n0 * n1];
+    for &i in inliers {
+        let p = tank.points[i as usize];
+        let (c0, c1) = ((p[axes[0]] - r0.0).floor(), (p[axes[1]] - r1.0).floor());
+        if c0 >= 0.0 && c1 >= 0.0 && (c0 as usize) < n0 && (c1 as usize) < n1 {
+            cells[c1 as usize * n0 + c0 as usize] = true;
+        }
+    }
+    cells.iter().filter(|c| **c).count() as f32 / cells.len() as f32
+}
 
 /// One cardinal surface, or why it was not found.
 pub fn fit(tank: &TankCloud, surface: HullSurface, side: Side, cfg: &Config) -> Result<Surface, String> {
@@ -31,6 +56,15 @@ pub fn fit(tank: &TankCloud, surface: HullSurface, side: Side, cfg: &Config) -> 
     let seed = cfg.seed ^ (0x4011 + surface as u64);
     let fit = fit_plane(&tank.points, &cand, &cfg.ransac, &con, Scoring::Inliers, seed)
         .ok_or_else(|| format!("{}: no plane fits its {} candidates", surface.key(), cand.len()))?;
+    let coverage = coverage(tank, out, &fit.inliers);
+    if coverage < MIN_COVERAGE {
+        return Err(format!(
+            "{}: the best plane found covers only {:.0} % of the tank's extent ({} points); the scan may not cover it",
+            surface.key(),
+            coverage * 100.0,
+            fit.inliers.len()
+        ));
+    }
     Ok(Surface { plane: fit.plane.oriented_towards(-out), inliers: fit.inliers })
 }
 
@@ -44,4 +78,47 @@ pub fn run(tank: &TankCloud, side: Side, cfg: &Config, warnings: &mut Vec<String
         }
     }
     hull
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testing::BoxTank;
+    use glam::Vec3;
+
+    #[test]
+    fn six_planes_exactly_where_the_plates_are() {
+        let tank = BoxTank::default();
+        let cloud = tank.cloud();
+        let mut warnings = Vec::new();
+        let hull = run(&cloud, tank.side, &Config::default(), &mut warnings);
+        assert!(warnings.is_empty(), "{warnings:?}");
+        let expect = [
+            (HullSurface::Bottom, Vec3::Z, -tank.height / 2.0),
+            (HullSurface::Deck, -Vec3::Z, tank.height / 2.0),
+            (HullSurface::OuterSideShell, Vec3::Y, -tank.width / 2.0),
+            (HullSurface::InnerSide, -Vec3::Y, tank.width / 2.0),
+            (HullSurface::ForeBulkhead, -Vec3::X, tank.length / 2.0),
+            (HullSurface::AftBulkhead, Vec3::X, -tank.length / 2.0),
+        ];
+        for (s, inward, at) in expect {
+            let p = hull[s.index()].as_ref().unwrap().plane;
+            assert!(p.normal.dot(inward) > 0.99999, "{s:?} {:?}", p);
+            let on = inward.abs() * at;
+            assert!(p.signed_distance(on).abs() < 1e-3, "{s:?}: {:?}", p);
+        }
+    }
+
+    #[test]
+    fn a_missing_surface_is_reported_not_invented() {
+        let tank = BoxTank::default();
+        let mut cloud = tank.cloud();
+        let keep: Vec<usize> = (0..cloud.len()).filter(|&i| cloud.points[i].z < tank.height / 2.0 - 0.01).collect();
+        cloud = TankCloud {
+            points: keep.iter().map(|&i| cloud.points[i]).collect(),
+            normals: keep.iter().map(|&i| cloud.normals[i]).collect(),
+        };
+        let err = fit(&cloud, HullSurface::Deck, tank.side, &Config::default()).err().unwrap();
+        assert!(err.contains("deck"), "{err}");
+    }
 }

@@ -149,3 +149,57 @@ impl Wall {
         (fraction, if out_from_wall.is_empty() { 0.0 } else { quantile(&mut out_from_wall, 0.9) })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::progress::Silent;
+    use crate::stages::{hull, webframes};
+    use crate::testing::BoxTank;
+
+    fn decks(tank: &BoxTank) -> Vec<f32> {
+        let cloud = tank.cloud();
+        let cfg = Config::default();
+        let mut warnings = Vec::new();
+        let hull = hull::run(&cloud, tank.side, &cfg, &mut warnings);
+        let planes: Vec<_> = hull.iter().flatten().map(|s| s.plane).collect();
+        let internals = cloud.select(|p, _| planes.iter().all(|pl| pl.signed_distance(p).abs() > 0.8));
+        let wf = webframes::run(&cloud, &hull, &internals, &cfg, &Silent, &mut warnings);
+        run(&cloud, &hull, &wf.remaining, &cfg, &Silent, &mut warnings).iter().map(|d| d.z).collect()
+    }
+
+    #[test]
+    fn finds_every_deck_top_first() {
+        let z = decks(&BoxTank::default());
+        assert_eq!(z.len(), 3, "{z:?}");
+        for (g, e) in z.iter().zip([6.0, 1.0, -3.0]) {
+            assert!((g - e).abs() < 1e-3, "{z:?}");
+        }
+    }
+
+    #[test]
+    fn short_horizontal_faces_are_not_decks() {
+        // A deck that covers only a fifth of the tank's length (a landing, a bracket top) is rejected.
+        let mut tank = BoxTank { stringer_z: vec![4.0], ..Default::default() };
+        tank.length = 24.0;
+        let cloud_with_short = {
+            let mut c = tank.cloud();
+            for i in 0..30 {
+                for j in 0..15 {
+                    c.points.push(Vec3::new(i as f32 * 0.15, -tank.width / 2.0 + 0.9 + j as f32 * 0.15, -4.0));
+                    c.normals.push(Vec3::Z);
+                }
+            }
+            c
+        };
+        let cfg = Config::default();
+        let mut warnings = Vec::new();
+        let hull = hull::run(&cloud_with_short, tank.side, &cfg, &mut warnings);
+        let planes: Vec<_> = hull.iter().flatten().map(|s| s.plane).collect();
+        let internals = cloud_with_short.select(|p, _| planes.iter().all(|pl| pl.signed_distance(p).abs() > 0.8));
+        let found = run(&cloud_with_short, &hull, &internals, &cfg, &Silent, &mut warnings);
+        let z: Vec<f32> = found.iter().map(|d| d.z).collect();
+        assert_eq!(z.len(), 1, "{z:?}");
+        assert!((z[0] - 4.0).abs() < 1e-3);
+    }
+}

@@ -197,3 +197,39 @@ pub fn remove_members<'a>(
         })
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::progress::Silent;
+    use crate::stages::hull;
+    use crate::testing::BoxTank;
+
+    #[test]
+    fn finds_every_webframe_at_its_position_without_knowing_the_count() {
+        for xs in [vec![-6.0, -1.0, 4.0, 9.0], vec![-8.0, -3.5, 1.0, 5.5, 10.0], vec![0.5]] {
+            let tank = BoxTank { webframe_x: xs.clone(), ..Default::default() };
+            let cloud = tank.cloud();
+            let cfg = Config::default();
+            let mut warnings = Vec::new();
+            let hull = hull::run(&cloud, tank.side, &cfg, &mut warnings);
+            let planes: Vec<_> = hull.iter().flatten().map(|s| s.plane).collect();
+            let internals = cloud.select(|p, _| planes.iter().all(|pl| pl.signed_distance(p).abs() > 0.8));
+            let found = run(&cloud, &hull, &internals, &cfg, &Silent, &mut warnings);
+            let got: Vec<f32> = found.webframes.iter().map(|w| w.x).collect();
+            assert_eq!(got.len(), xs.len(), "{got:?} vs {xs:?}");
+            for (g, e) in got.iter().zip(&xs) {
+                assert!((g - e).abs() < 1e-3, "{got:?} vs {xs:?}");
+            }
+            // Their points are taken out of the internals for the stringer stage.
+            assert!(found.remaining.len() < internals.len());
+        }
+    }
+
+    #[test]
+    fn density_scaling_of_the_paper_threshold() {
+        assert_eq!(scaled_threshold(500.0, 10_000_000.0, 10_000_000), 500.0);
+        assert_eq!(scaled_threshold(500.0, 10_000_000.0, 1_000_000), 50.0);
+        assert_eq!(scaled_threshold(500.0, 10_000_000.0, 30_000_000), 1500.0);
+    }
+}

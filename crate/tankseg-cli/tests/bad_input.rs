@@ -1,0 +1,148 @@
+//! Every kind of bad input gets a clear message and a non-zero exit, never a panic.
+
+use glam::Vec3;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use tankseg_synth::{ScanParams, TankLayout};
+
+fn tankseg(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_tankseg")).args(args).output().expect("runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn write_ply(path: &Path, points: &[Vec3]) {
+    let mut f = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
+    tankseg_formats::ply::write_points(&mut f, Default::default(), points).unwrap();
+}
+
+fn small_tank(points: usize) -> Vec<Vec3> {
+    tankseg_synth::generate(&TankLayout::default(), &ScanParams { points, ..Default::default() }, tankseg_core::Side::Port)
+        .unwrap()
+        .points
+}
+
+fn failure(o: &Output) -> String {
+    assert!(!o.status.success(), "should fail: {}", stdout(o));
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(o));
+    let e = stderr(o);
+    assert!(!e.contains("panicked"), "{e}");
+    e
+}
+
+fn tmp(dir: &tempfile::TempDir, name: &str) -> PathBuf {
+    dir.path().join(name)
+}
+
+#[test]
+fn missing_file() {
+    let e = failure(&tankseg(&["segment", "/nonexistent/scan.ply", "--side", "port"]));
+    assert!(e.contains("/nonexistent/scan.ply: cannot read the file"), "{e}");
+}
+
+#[test]
+fn unknown_side() {
+    let e = stderr(&tankseg(&["segment", "x.ply", "--side", "portside"]));
+    assert!(e.contains("unknown tank side 'portside': use 'port' or 'starboard'"), "{e}");
+}
+
+#[test]
+fn truncated_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = tmp(&dir, "t.ply");
+    write_ply(&p, &small_tank(20_000));
+    let bytes = std::fs::read(&p).unwrap();
+    std::fs::write(&p, &bytes[..bytes.len() / 2]).unwrap();
+    let e = failure(&tankseg(&["segment", p.to_str().unwrap(), "--side", "port"]));
+    assert!(e.contains("the file is truncated: its header announces 20000 points but the data ends after"), "{e}");
+}
+
+#[test]
+fn too_few_points() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = tmp(&dir, "few.ply");
+    write_ply(&p, &small_tank(20_000)[..500]);
+    let e = failure(&tankseg(&["segment", p.to_str().unwrap(), "--side", "port"]));
+    assert!(e.contains("the scan has only 500 valid points; at least 10000 are needed"), "{e}");
+}
+
+#[test]
+fn millimetres() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = tmp(&dir, "mm.ply");
+    let pts: Vec<Vec3> = small_tank(30_000).iter().map(|p| *p * 1000.0).collect();
+    write_ply(&p, &pts);
+    let e = failure(&tankseg(&["segment", p.to_str().unwrap(), "--side", "port"]));
+    assert!(e.contains("it looks like it is in millimetres"), "{e}");
+}
+
+#[test]
+fn not_a_tank() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = tmp(&dir, "floor.ply");
+    // A flat floor with a few bumps: no walls.
+    let pts: Vec<Vec3> =
+        (0..40_000).map(|i| Vec3::new((i % 200) as f32 * 0.1, (i / 200) as f32 * 0.1, ((i % 7) as f32) * 0.003)).collect();
+    write_ply(&p, &pts);
+    let e = failure(&tankseg(&["segment", p.to_str().unwrap(), "--side", "starboard"]));
+    assert!(e.contains("this does not look like a cargo tank"), "{e}");
+}
+
+#[test]
+fn nan_points_are_dropped_with_a_warning_and_a_missing_deck_is_null() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = tmp(&dir, "nan.ply");
+    let mut pts = small_tank(300_000);
+    // No deck: drop everything 21 m above the bottom (the deck is at 22 m).
+    let zmin = pts.iter().map(|p| p.z).fold(f32::INFINITY, f32::min);
+    pts.retain(|p| p.z < zmin + 21.0);
+    pts[10] = Vec3::new(f32::NAN, 0.0, 0.0);
+    pts[20] = Vec3::new(0.0, f32::INFINITY, 0.0);
+    write_ply(&p, &pts);
+    let report = tmp(&dir, "r.json");
+    let o = tankseg(&["segment", p.to_str().unwrap(), "--side", "port", "--report", report.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(out.contains("warning: 2 points with NaN or infinite coordinates were dropped"), "{out}");
+    assert!(out.contains("deck              NOT FOUND"), "{out}");
+    let json = std::fs::read_to_string(&report).unwrap();
+    assert!(json.contains("\"deck\": null"), "{json}");
+    assert!(json.contains("hull surface not found — deck"), "{json}");
+}
+
+#[test]
+fn bad_config() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = tmp(&dir, "cfg.json");
+    std::fs::write(&cfg, r#"{"ransac": {"inlier_distance_m": -1}}"#).unwrap();
+    let e = failure(&tankseg(&["segment", "x.ply", "--side", "port", "--config", cfg.to_str().unwrap()]));
+    assert!(e.contains("ransac.inlier_distance_m must be a positive number"), "{e}");
+    std::fs::write(&cfg, r#"{"ransac": {"inliers": 3}}"#).unwrap();
+    let e = failure(&tankseg(&["segment", "x.ply", "--side", "port", "--config", cfg.to_str().unwrap()]));
+    assert!(e.contains("unknown field `inliers`"), "{e}");
+}
+
+#[test]
+fn labels_ply_follows_the_contract() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = tmp(&dir, "s.ply");
+    let pts = small_tank(200_000);
+    write_ply(&p, &pts);
+    let labels = tmp(&dir, "l.ply");
+    let o = tankseg(&["segment", p.to_str().unwrap(), "--side", "port", "--labels", labels.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (xyz, lab, inst) =
+        tankseg_formats::ply::read_labels(&mut std::io::BufReader::new(std::fs::File::open(&labels).unwrap())).unwrap();
+    assert_eq!(xyz.len(), pts.len());
+    assert!((xyz[123].as_vec3() - pts[123]).length() < 1e-3, "input order kept");
+    for code in 1..=9u8 {
+        assert!(lab.contains(&code), "label {code} present");
+    }
+    assert!(lab.iter().zip(&inst).all(|(&l, &i)| (l == 8 || l == 9) == (i > 0)));
+}
