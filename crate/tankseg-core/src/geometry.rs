@@ -83,6 +83,23 @@ impl Moments {
         self
     }
 
+    /// Moments of `points[indices]`, summed in fixed chunks so the result does not depend on the
+    /// number of threads.
+    pub fn of(points: &[Vec3], indices: &[u32]) -> Moments {
+        use rayon::prelude::*;
+        let parts: Vec<Moments> = indices
+            .par_chunks(1 << 16)
+            .map(|chunk| {
+                let mut m = Moments::default();
+                for &i in chunk {
+                    m.add(points[i as usize]);
+                }
+                m
+            })
+            .collect();
+        parts.iter().fold(Moments::default(), |acc, m| acc.merge(m))
+    }
+
     pub fn centroid(&self) -> DVec3 {
         self.sum / self.count.max(1) as f64
     }

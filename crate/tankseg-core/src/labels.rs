@@ -47,31 +47,44 @@ pub fn assign(
 ) -> Option<Labels> {
     let lc = &cfg.labels;
     let cos_hull = lc.hull_normal_angle_deg.to_radians().cos();
-    let build = |label: u8, instance: u16, s: &Surface, is_hull: bool| {
-        let seeds: Vec<Vec3> = s.inliers.iter().map(|&i| tank.points[i as usize]).collect();
-        // Support: every point on the plane whose normal agrees with it.
-        let support: Vec<Vec3> = tank
-            .points
-            .par_iter()
-            .zip(&tank.normals)
-            .filter(|(p, n)| s.plane.signed_distance(**p).abs() <= lc.distance_m && n.dot(s.plane.normal).abs() > 0.8)
-            .map(|(p, _)| *p)
-            .collect();
-        let footprint = Footprint::grow(&s.plane, lc.footprint_cell_m, &seeds, &support);
-        Structure { label, instance, plane: s.plane, footprint, is_hull }
-    };
-    let mut structures: Vec<Structure> = Vec::new();
+    let mut members: Vec<(u8, u16, &Surface, bool)> = Vec::new();
     for h in HullSurface::ALL {
         if let Some(s) = &hull[h.index()] {
-            structures.push(build(h.label(), 0, s, true));
+            members.push((h.label(), 0, s, true));
         }
     }
-    for (k, w) in webframes.iter().enumerate() {
-        structures.push(build(WEBFRAME, k as u16 + 1, &w.surface, false));
-    }
-    for (k, d) in decks.iter().enumerate() {
-        structures.push(build(STRINGER_DECK, k as u16 + 1, &d.surface, false));
-    }
+    members.extend(webframes.iter().enumerate().map(|(k, w)| (WEBFRAME, k as u16 + 1, &w.surface, false)));
+    members.extend(decks.iter().enumerate().map(|(k, d)| (STRINGER_DECK, k as u16 + 1, &d.surface, false)));
+
+    // Support of each footprint: every point on its plane whose normal agrees, in one pass.
+    let chunks: Vec<Vec<Vec<Vec3>>> = tank
+        .points
+        .par_chunks(1 << 16)
+        .zip(tank.normals.par_chunks(1 << 16))
+        .map(|(pc, nc)| {
+            let mut support = vec![Vec::new(); members.len()];
+            for (p, n) in pc.iter().zip(nc) {
+                for (k, m) in members.iter().enumerate() {
+                    let pl = &m.2.plane;
+                    if pl.signed_distance(*p).abs() <= lc.distance_m && n.dot(pl.normal).abs() > 0.8 {
+                        support[k].push(*p);
+                    }
+                }
+            }
+            support
+        })
+        .collect();
+    let structures: Vec<Structure> = members
+        .par_iter()
+        .enumerate()
+        .map(|(k, &(label, instance, s, is_hull))| {
+            let seeds: Vec<Vec3> = s.inliers.iter().map(|&i| tank.points[i as usize]).collect();
+            let support: Vec<Vec3> = chunks.iter().flat_map(|c| c[k].iter().copied()).collect();
+            let footprint = Footprint::grow(&s.plane, lc.footprint_cell_m, &seeds, &support);
+            Structure { label, instance, plane: s.plane, footprint, is_hull }
+        })
+        .collect();
+    drop(chunks);
 
     let counter = WorkCounter::new(progress, Stage::Labels, tank.len());
     let per_point: Vec<(u8, u16)> = tank

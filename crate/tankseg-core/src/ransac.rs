@@ -94,11 +94,7 @@ pub fn fit_plane(
     let mut plane = hypotheses[best.1 .0];
     let mut inliers = inliers_of(points, candidates, &plane, dist);
     for _ in 0..cfg.refits {
-        let mut m = Moments::default();
-        for &i in &inliers {
-            m.add(points[i as usize]);
-        }
-        match m.plane() {
+        match Moments::of(points, &inliers).plane() {
             Some(refit) => plane = refit.oriented_towards(plane.normal),
             None => break,
         }

@@ -22,7 +22,20 @@ pub struct FrameResult {
     pub warnings: Vec<String>,
 }
 
+/// The frame is estimated from at most this many points (an even subsample): the axes come from
+/// statistics and plane fits that millions of points already fix far beyond the scan's accuracy.
+const FRAME_POINTS: usize = 2_000_000;
+
 pub fn run(points: &[Vec3], normals: &[Vec3], side: Side, cfg: &Config) -> Result<FrameResult> {
+    let stride = points.len().div_ceil(FRAME_POINTS).max(1);
+    if stride > 1 {
+        let sub = |v: &[Vec3]| v.iter().step_by(stride).copied().collect::<Vec<_>>();
+        return estimate(&sub(points), &sub(normals), side, cfg);
+    }
+    estimate(points, normals, side, cfg)
+}
+
+fn estimate(points: &[Vec3], normals: &[Vec3], side: Side, cfg: &Config) -> Result<FrameResult> {
     let mut warnings = Vec::new();
     let n = points.len();
     let centroid = (points.par_iter().map(|p| p.as_dvec3()).sum::<DVec3>() / n as f64).as_vec3();

@@ -7,6 +7,7 @@ use crate::config::Config;
 use crate::geometry::quantile;
 use crate::ransac::{fit_plane, NormalConstraint, Scoring};
 use crate::tank::{HullSurface, Side, Surface, TankCloud};
+use rayon::prelude::*;
 
 /// Fewest candidates worth a fit: below this the scan does not cover the surface.
 const MIN_CANDIDATES: usize = 50;
@@ -48,10 +49,10 @@ pub fn fit(tank: &TankCloud, surface: HullSurface, side: Side, cfg: &Config) -> 
             half.len()
         ));
     }
-    let mut depth: Vec<f32> = half.iter().map(|&i| tank.points[i as usize].dot(out)).collect();
+    let mut depth: Vec<f32> = half.par_iter().map(|&i| tank.points[i as usize].dot(out)).collect();
     let extremity = quantile(&mut depth, cfg.hull.extremity_quantile);
     let cand: Vec<u32> =
-        half.into_iter().filter(|&i| tank.points[i as usize].dot(out) >= extremity - cfg.hull.depth_m).collect();
+        half.into_par_iter().filter(|&i| tank.points[i as usize].dot(out) >= extremity - cfg.hull.depth_m).collect();
     let con = [NormalConstraint::within(out, cfg.hull.normal_angle_deg)];
     let seed = cfg.seed ^ (0x4011 + surface as u64);
     let fit = fit_plane(&tank.points, &cand, &cfg.ransac, &con, Scoring::Inliers, seed)
@@ -71,8 +72,9 @@ pub fn fit(tank: &TankCloud, surface: HullSurface, side: Side, cfg: &Config) -> 
 /// All six cardinal surfaces; the array is indexed by [`HullSurface::index`] (hopper slot left empty).
 pub fn run(tank: &TankCloud, side: Side, cfg: &Config, warnings: &mut Vec<String>) -> [Option<Surface>; 7] {
     let mut hull: [Option<Surface>; 7] = Default::default();
-    for surface in HullSurface::CARDINAL {
-        match fit(tank, surface, side, cfg) {
+    let fits: Vec<_> = HullSurface::CARDINAL.par_iter().map(|&s| (s, fit(tank, s, side, cfg))).collect();
+    for (surface, result) in fits {
+        match result {
             Ok(s) => hull[surface.index()] = Some(s),
             Err(why) => warnings.push(format!("hull surface not found — {why}")),
         }

@@ -19,6 +19,7 @@ use crate::ransac::{fit_plane, NormalConstraint, Scoring};
 use crate::stages::webframes::{scaled_threshold, TankBox};
 use crate::tank::{HullSurface, StringerDeck, Surface, TankCloud};
 use glam::Vec3;
+use rayon::prelude::*;
 
 /// Bin size along the wall for the length check, m.
 const LENGTH_BIN_M: f32 = 1.0;
@@ -34,7 +35,7 @@ pub fn run(
     let s = &cfg.stringers;
     let pts = &tank.points;
     let candidates: Vec<u32> =
-        remaining.iter().copied().filter(|&i| tank.normals[i as usize].z.abs() > s.min_abs_nz).collect();
+        remaining.par_iter().copied().filter(|&i| tank.normals[i as usize].z.abs() > s.min_abs_nz).collect();
 
     // Each found wall with its candidates within the band; the one with the most is searched.
     let bounds = TankBox::new(tank, hull);
@@ -120,7 +121,7 @@ struct Wall {
 impl Wall {
     fn new(pts: &[Vec3], b: &TankBox, plane: crate::geometry::Plane, candidates: &[u32], band_m: f32) -> Wall {
         let near: Vec<u32> = candidates
-            .iter()
+            .par_iter()
             .copied()
             .filter(|&i| (0.0..=band_m).contains(&plane.signed_distance(pts[i as usize])))
             .collect();

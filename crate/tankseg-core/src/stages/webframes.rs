@@ -15,6 +15,7 @@ use crate::progress::{Progress, Stage};
 use crate::ransac::{fit_plane, inliers_of, NormalConstraint, Scoring};
 use crate::tank::{HullSurface, Surface, TankCloud, Webframe};
 use glam::{Vec2, Vec3};
+use rayon::prelude::*;
 
 /// The tank's box in the tank frame, from its hull planes where found, else from the points.
 #[derive(Clone, Copy, Debug)]
@@ -87,7 +88,7 @@ pub fn run(
     let pts = &tank.points;
     let nrm = &tank.normals;
     let near_deck: Vec<f32> = internals
-        .iter()
+        .par_iter()
         .map(|&i| i as usize)
         .filter(|&i| {
             let below_deck = deck.plane.signed_distance(pts[i]);
@@ -109,7 +110,7 @@ pub fn run(
             break;
         }
         let window: Vec<u32> = internals
-            .iter()
+            .par_iter()
             .copied()
             .filter(|&i| (pts[i as usize].x - xp).abs() <= w.window_m && nrm[i as usize].x.abs() > w.min_abs_nx)
             .collect();
@@ -164,11 +165,7 @@ pub fn largest_part(pts: &[Vec3], window: &[u32], plane: Plane, cfg: &Config) ->
         let flat: Vec<Vec2> = inliers.iter().map(|&i| Footprint::project(&plane, pts[i as usize])).collect();
         let labels = dbscan(&flat, cfg.webframes.dbscan_eps_m, cfg.webframes.dbscan_min_points);
         part = largest_cluster(&labels).into_iter().map(|j| inliers[j]).collect::<Vec<u32>>();
-        let mut m = Moments::default();
-        for &i in &part {
-            m.add(pts[i as usize]);
-        }
-        plane = m.plane()?.oriented_towards(plane.normal);
+        plane = Moments::of(pts, &part).plane()?.oriented_towards(plane.normal);
     }
     (part.len() >= 3).then_some(Surface { plane, inliers: part })
 }
@@ -189,7 +186,7 @@ pub fn remove_members<'a>(
         .collect();
     let dist = cfg.ransac.inlier_distance_m;
     internals
-        .iter()
+        .par_iter()
         .copied()
         .filter(|&i| {
             let p = pts[i as usize];
