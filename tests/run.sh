@@ -1,11 +1,20 @@
 #!/usr/bin/env bash
 # Every test of the project (the README's test command runs this through `npm test`).
-set -euo pipefail
+set -uo pipefail
 cd "$(dirname "$0")/.."
 # tankseg-core and tankseg-synth must also build for the browser.
 if ! rustup target list --installed | grep -qx wasm32-unknown-unknown; then
   echo "installing the wasm32-unknown-unknown target (once)…"
-  rustup target add wasm32-unknown-unknown
+  rustup target add wasm32-unknown-unknown || exit 1
 fi
-cargo test --release --workspace
+log=$(mktemp)
+cargo test --release --workspace 2>&1 | tee "$log"
+tests=${PIPESTATUS[0]}
 cargo check --release --target wasm32-unknown-unknown -p tankseg-core -p tankseg-synth
+wasm=$?
+passed=$(grep -oE 'test result: [A-Za-z]+\. [0-9]+ passed' "$log" | awk '{s += $4} END {print s + 0}')
+failed=$(grep -oE 'test result: [A-Za-z]+\. [0-9]+ passed; [0-9]+ failed' "$log" | awk '{s += $6} END {print s + 0}')
+rm -f "$log"
+[ "$wasm" -eq 0 ] || { echo "the wasm32 build of tankseg-core / tankseg-synth failed"; failed=$((failed + 1)); }
+echo "tests: $passed passed, $failed failed"
+[ "$tests" -eq 0 ] && [ "$wasm" -eq 0 ]
