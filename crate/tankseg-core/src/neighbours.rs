@@ -221,11 +221,13 @@ impl Block {
         let r2 = radius * radius;
         s.near.clear();
         s.near.resize(n, (0, 0));
+        // A plain slice, so the loop keeps its pointer and length in registers.
+        let near: &mut [(u32, u32)] = &mut s.near;
         let mut m = 0usize;
         for (i, ((x, y), z)) in self.x.iter().zip(&self.y).zip(&self.z).enumerate() {
             let d2 = (x - p.x) * (x - p.x) + (y - p.y) * (y - p.y) + (z - p.z) * (z - p.z);
-            s.near[m] = (d2.to_bits(), i as u32);
-            m += (d2 <= r2 && i != me) as usize;
+            near[m] = (d2.to_bits(), i as u32);
+            m += ((d2 <= r2) & (i != me)) as usize;
         }
         if m < found {
             if !last {
@@ -235,11 +237,11 @@ impl Block {
             m = 0;
             for (i, ((x, y), z)) in self.x.iter().zip(&self.y).zip(&self.z).enumerate() {
                 let d2 = (x - p.x) * (x - p.x) + (y - p.y) * (y - p.y) + (z - p.z) * (z - p.z);
-                s.near[m] = (d2.to_bits(), i as u32);
+                near[m] = (d2.to_bits(), i as u32);
                 m += (i != me) as usize;
             }
         }
-        let near = &mut s.near[..m];
+        let near = &mut near[..m];
         // Non-negative floats order like their bits; ties broken by block order.
         if found < m {
             near.select_nth_unstable(found - 1);
