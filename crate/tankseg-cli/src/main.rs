@@ -8,7 +8,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::Mutex;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 use tankseg_core::{Config, Progress, Side, Stage};
 use tankseg_synth::{Drift, ScanParams, TankLayout};
 
@@ -179,8 +179,8 @@ pub fn segment(
     let cfg = load_config(config)?;
     let bar = Bar::new();
     let t0 = Instant::now();
+    let len = std::fs::metadata(scan).map(|m| m.len()).unwrap_or(1).max(1);
     let cloud = tankseg_formats::ply::read_file(scan, &mut |bytes, _| {
-        let len = std::fs::metadata(scan).map(|m| m.len()).unwrap_or(1).max(1);
         bar.update(Stage::Read, bytes as f32 / len as f32);
     })
     .map_err(|e| format!("{}: {e}", scan.display()))?;
@@ -271,6 +271,5 @@ fn demo(points: usize, side: Side) -> Result<(), String> {
     summary::print(&report);
     let fmt = |v: &[f64]| v.iter().map(|x| format!("{x:.2}")).collect::<Vec<_>>().join(", ");
     println!("truth: webframe spacings {} m; stringer spacings {} m", fmt(&scan.truth.webframe_spacings), fmt(&scan.truth.stringer_spacings));
-    let _ = Duration::ZERO;
     Ok(())
 }

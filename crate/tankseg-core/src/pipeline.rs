@@ -72,9 +72,7 @@ pub fn segment(cloud: &Cloud, side: Side, cfg: &Config, progress: &dyn Progress,
     lap("hopper", &mut timings);
 
     check(Stage::Webframes, 0.0)?;
-    let removal = cfg.hull.removal_distance_m;
-    let planes: Vec<_> = hull.iter().flatten().map(|s| s.plane).collect();
-    let internals = tank.select(|p, _| planes.iter().all(|pl| pl.signed_distance(p).abs() > removal));
+    let internals = hull::internals(&tank, &hull, cfg);
     let wf = webframes::run(&tank, &hull, &internals, cfg, progress, &mut warnings);
     if wf.webframes.is_empty() {
         warnings.push("no webframes found".into());

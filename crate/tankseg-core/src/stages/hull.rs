@@ -69,6 +69,14 @@ pub fn fit(tank: &TankCloud, surface: HullSurface, side: Side, cfg: &Config) -> 
     Ok(Surface { plane: fit.plane.oriented_towards(-out), inliers: fit.inliers })
 }
 
+/// The internals cloud (Sec. II-E): the points farther than the removal distance (0.8 m) from every
+/// fitted hull plane and the hopper, which also takes the longitudinals on the plates.
+pub fn internals(tank: &TankCloud, hull: &[Option<Surface>; 7], cfg: &Config) -> Vec<u32> {
+    let removal = cfg.hull.removal_distance_m;
+    let planes: Vec<_> = hull.iter().flatten().map(|s| s.plane).collect();
+    tank.select(|p, _| planes.iter().all(|pl| pl.signed_distance(p).abs() > removal))
+}
+
 /// All six cardinal surfaces; the array is indexed by [`HullSurface::index`] (hopper slot left empty).
 pub fn run(tank: &TankCloud, side: Side, cfg: &Config, warnings: &mut Vec<String>) -> [Option<Surface>; 7] {
     let mut hull: [Option<Surface>; 7] = Default::default();

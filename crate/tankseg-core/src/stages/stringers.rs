@@ -163,8 +163,7 @@ mod tests {
         let cfg = Config::default();
         let mut warnings = Vec::new();
         let hull = hull::run(&cloud, tank.side, &cfg, &mut warnings);
-        let planes: Vec<_> = hull.iter().flatten().map(|s| s.plane).collect();
-        let internals = cloud.select(|p, _| planes.iter().all(|pl| pl.signed_distance(p).abs() > 0.8));
+        let internals = hull::internals(&cloud, &hull, &cfg);
         let wf = webframes::run(&cloud, &hull, &internals, &cfg, &Silent, &mut warnings);
         run(&cloud, &hull, &wf.remaining, &cfg, &Silent, &mut warnings).iter().map(|d| d.z).collect()
     }
@@ -196,8 +195,7 @@ mod tests {
         let cfg = Config::default();
         let mut warnings = Vec::new();
         let hull = hull::run(&cloud_with_short, tank.side, &cfg, &mut warnings);
-        let planes: Vec<_> = hull.iter().flatten().map(|s| s.plane).collect();
-        let internals = cloud_with_short.select(|p, _| planes.iter().all(|pl| pl.signed_distance(p).abs() > 0.8));
+        let internals = hull::internals(&cloud_with_short, &hull, &cfg);
         let found = run(&cloud_with_short, &hull, &internals, &cfg, &Silent, &mut warnings);
         let z: Vec<f32> = found.iter().map(|d| d.z).collect();
         assert_eq!(z.len(), 1, "{z:?}");

@@ -210,8 +210,7 @@ mod tests {
             let cfg = Config::default();
             let mut warnings = Vec::new();
             let hull = hull::run(&cloud, tank.side, &cfg, &mut warnings);
-            let planes: Vec<_> = hull.iter().flatten().map(|s| s.plane).collect();
-            let internals = cloud.select(|p, _| planes.iter().all(|pl| pl.signed_distance(p).abs() > 0.8));
+            let internals = hull::internals(&cloud, &hull, &cfg);
             let found = run(&cloud, &hull, &internals, &cfg, &Silent, &mut warnings);
             let got: Vec<f32> = found.webframes.iter().map(|w| w.x).collect();
             assert_eq!(got.len(), xs.len(), "{got:?} vs {xs:?}");
