@@ -2,27 +2,34 @@
 //! needs (the mean distance to the k nearest neighbours) and a surface normal (the smallest principal
 //! axis of the same k neighbours).
 //!
-//! The index is a hashed voxel grid, not a kd-tree: the points are sorted by cell so that every cell's
-//! candidates are gathered once into a contiguous buffer and shared by all its points, and the
-//! distance loop runs over flat arrays. The search is exact: a cell's block of (2r+1)³ cells holds
-//! every point within r cell sizes of any of its points, so a k-th distance within that radius is the
-//! true one; points for which it is not are searched again with a larger r (sparse regions, outliers).
+//! The index is a dense voxel grid, not a kd-tree: points are counting-sorted by cell with x running
+//! fastest, so a cube of cells is a few contiguous runs of points and a search reads flat arrays
+//! with no hashing and no copying. Cells are small (about half the typical k-th neighbour distance),
+//! and each point searches the cube of cells its previous neighbour in memory needed, so the cube
+//! stays tight around its own neighbourhood whatever the density.
+//!
+//! The search is exact: every point within the distance from p to the cube's nearest face is in the
+//! cube, so a k-th distance within it is the true one; otherwise the k-th distance found bounds the
+//! true one, and one more search with a cube that large settles it.
 
 use crate::geometry::smallest_eigenvector;
 use crate::progress::{Progress, Stage, WorkCounter};
-use glam::Vec3;
+use glam::{IVec3, Vec3};
 use rayon::prelude::*;
 use rustc_hash::FxHashMap as HashMap;
 
-/// The largest block radius searched, in cells. Points still short of k neighbours there are isolated
-/// by any standard; their missing neighbours count as lying at that radius.
-const MAX_RING: i32 = 3;
+/// Farthest a search reaches, m. A point with fewer than k neighbours within it is isolated by any
+/// standard; its missing neighbours count as lying at this distance.
+const MAX_REACH_M: f32 = 0.75;
+/// Upper bound on the grid's cells (4 bytes each), for clouds spread over a large volume.
+const MAX_CELLS: usize = 32_000_000;
 /// See [`NeighbourStats::on_surface`]: a plane has variation 0, an isotropic blob 1/3.
 const PLANAR_VARIATION: f32 = 0.05;
 const PLANAR_OFFSET: f32 = 0.2;
 
-/// Per point: mean distance to its k nearest neighbours, the neighbourhood's unit normal (NaN where
-/// the neighbourhood is degenerate), and whether the point lies on the plane its neighbours form.
+/// Per point: mean distance to its k nearest neighbours (infinite for points far outside the cloud's
+/// bulk), the neighbourhood's unit normal (NaN where the neighbourhood is degenerate), and whether
+/// the point lies on the plane its neighbours form.
 pub struct NeighbourStats {
     pub mean_distance: Vec<f32>,
     pub normals: Vec<Vec3>,
@@ -34,27 +41,17 @@ pub struct NeighbourStats {
     pub cell_size_m: f32,
 }
 
-type CellKey = u64;
+/// Mean neighbour distance, normal, on-surface flag.
+type Answer = (f32, Vec3, bool);
 
-fn cell_coords(p: Vec3, origin: Vec3, inv_cell: f32) -> [i32; 3] {
-    let q = (p - origin) * inv_cell;
-    [q.x.floor() as i32, q.y.floor() as i32, q.z.floor() as i32]
-}
-
-fn key(c: [i32; 3]) -> CellKey {
-    // 21 bits per axis; coordinates are non-negative and bounded by the caller.
-    ((c[0] as u64) << 42) | ((c[1] as u64) << 21) | (c[2] as u64)
-}
-
-/// Picks a cell size so that a typical point has about k neighbours within one cell size: then most
-/// points are answered from their 27-cell block. The typical density is measured, not assumed, on a
-/// trial grid (points-weighted median occupancy), since drone scans vary a lot in density.
-fn choose_cell_size(points: &[Vec3], origin: Vec3, k: usize) -> f32 {
+/// Picks the typical k-th neighbour distance: the points-weighted median density, measured on a
+/// trial grid (drone scans vary a lot in density), turned into the radius holding about k points.
+fn typical_kth_distance(points: &[Vec3], origin: Vec3, k: usize) -> f32 {
     const TRIAL_CELL_M: f32 = 0.25;
-    let mut counts: HashMap<CellKey, u32> = HashMap::default();
+    let mut counts: HashMap<IVec3, u32> = HashMap::default();
     let stride = (points.len() / 2_000_000).max(1);
     for p in points.iter().step_by(stride) {
-        *counts.entry(key(cell_coords(*p, origin, 1.0 / TRIAL_CELL_M))).or_default() += 1;
+        *counts.entry(((*p - origin) / TRIAL_CELL_M).floor().as_ivec3()).or_default() += 1;
     }
     let mut occupancy: Vec<u32> = counts.into_values().collect();
     occupancy.sort_unstable();
@@ -71,79 +68,90 @@ fn choose_cell_size(points: &[Vec3], origin: Vec3, k: usize) -> f32 {
     }
     // A surface crossing a cube covers ~1.3 of its face area on average.
     let density_per_m2 = (median as f32 * stride as f32) / (1.3 * TRIAL_CELL_M * TRIAL_CELL_M);
-    let radius = ((1.2 * (k + 1) as f32) / (std::f32::consts::PI * density_per_m2)).sqrt();
-    radius.clamp(0.01, 2.0)
+    (((k + 1) as f32) / (std::f32::consts::PI * density_per_m2)).sqrt().clamp(0.005, MAX_REACH_M)
+}
+
+/// The dense grid: `starts[c]..starts[c + 1]` are cell c's points in the sorted arrays.
+struct Grid {
+    origin: Vec3,
+    cell: f32,
+    dims: IVec3,
+    starts: Vec<u32>,
+}
+
+impl Grid {
+    fn coords(&self, p: Vec3) -> Option<IVec3> {
+        let c = ((p - self.origin) / self.cell).floor();
+        let inside = c.cmpge(Vec3::ZERO).all() && c.cmplt(self.dims.as_vec3()).all();
+        inside.then(|| c.as_ivec3())
+    }
+
+    #[inline]
+    fn index(&self, c: IVec3) -> usize {
+        ((c.z as usize * self.dims.y as usize) + c.y as usize) * self.dims.x as usize + c.x as usize
+    }
 }
 
 /// Computes [`NeighbourStats`] for every point. Deterministic whatever the thread count.
 pub fn neighbour_stats(points: &[Vec3], k: usize, progress: &dyn Progress) -> Option<NeighbourStats> {
     let n = points.len();
-    let (min, max) = points
-        .par_iter()
-        .fold(|| (Vec3::INFINITY, Vec3::NEG_INFINITY), |(a, b), p| (a.min(*p), b.max(*p)))
-        .reduce(|| (Vec3::INFINITY, Vec3::NEG_INFINITY), |(a, b), (c, d)| (a.min(c), b.max(d)));
-    let centroid = points.par_iter().map(|p| p.as_dvec3()).sum::<glam::DVec3>() / n.max(1) as f64;
-    let centroid = centroid.as_vec3();
-    let mut cell = choose_cell_size(points, min, k);
-    // Keep cell coordinates within 21 bits (with room for the search ring).
-    let extent = (max - min).max_element();
-    cell = cell.max(extent / ((1 << 20) as f32));
-    let origin = min - Vec3::splat(cell * (MAX_RING + 1) as f32);
-    let inv = 1.0 / cell;
+    let centroid = (points.par_iter().map(|p| p.as_dvec3()).sum::<glam::DVec3>() / n.max(1) as f64).as_vec3();
+    // The grid spans the cloud's bulk (a stray return a kilometre away must not blow it up).
+    let stride = (n / 500_000).max(1);
+    let bound = |axis: usize, q: f32| {
+        let mut v: Vec<f32> = points.iter().step_by(stride).map(|p| p[axis]).collect();
+        crate::geometry::quantile(&mut v, q)
+    };
+    let lo = Vec3::new(bound(0, 0.0005), bound(1, 0.0005), bound(2, 0.0005)) - MAX_REACH_M;
+    let hi = Vec3::new(bound(0, 0.9995), bound(1, 0.9995), bound(2, 0.9995)) + MAX_REACH_M;
+    let extent = (hi - lo).max(Vec3::splat(0.01));
+    let mut cell = 0.5 * typical_kth_distance(points, lo, k);
+    cell = cell.max((extent.x * extent.y * extent.z / MAX_CELLS as f32).cbrt());
+    let dims = (extent / cell).ceil().as_ivec3().max(IVec3::ONE);
+    let mut grid = Grid { origin: lo, cell, dims, starts: Vec::new() };
+    let cells = grid.index(dims - 1) + 1;
 
-    // Sort points by cell.
-    let mut order: Vec<(CellKey, u32)> =
-        points.par_iter().enumerate().map(|(i, p)| (key(cell_coords(*p, origin, inv)), i as u32)).collect();
-    order.par_sort_unstable();
-    let sorted: Vec<Vec3> = order.par_iter().map(|&(_, i)| points[i as usize]).collect();
-    let mut cells: Vec<(CellKey, u32, u32)> = Vec::new(); // key, start, end in `sorted`
-    let mut start = 0usize;
-    for i in 1..=n {
-        if i == n || order[i].0 != order[start].0 {
-            cells.push((order[start].0, start as u32, i as u32));
-            start = i;
-        }
+    // Counting sort by cell; points outside the grid go last, as isolated.
+    let cell_of: Vec<u32> =
+        points.par_iter().map(|p| grid.coords(*p).map_or(u32::MAX, |c| grid.index(c) as u32)).collect();
+    let mut starts = vec![0u32; cells + 2];
+    for &c in &cell_of {
+        starts[if c == u32::MAX { cells + 1 } else { c as usize + 1 }] += 1;
     }
-    let lookup: HashMap<CellKey, u32> = cells.iter().enumerate().map(|(ci, c)| (c.0, ci as u32)).collect();
-    let counter = WorkCounter::new(progress, Stage::Neighbours, n);
+    for c in 1..starts.len() {
+        starts[c] += starts[c - 1];
+    }
+    let mut next = starts.clone();
+    let mut order = vec![0u32; n];
+    for (i, &c) in cell_of.iter().enumerate() {
+        let slot = &mut next[if c == u32::MAX { cells } else { c as usize }];
+        order[*slot as usize] = i as u32;
+        *slot += 1;
+    }
+    drop(cell_of);
+    let inside = starts[cells] as usize;
+    starts.truncate(cells + 1);
+    grid.starts = starts;
+    let xs: Vec<f32> = order.par_iter().map(|&i| points[i as usize].x).collect();
+    let ys: Vec<f32> = order.par_iter().map(|&i| points[i as usize].y).collect();
+    let zs: Vec<f32> = order.par_iter().map(|&i| points[i as usize].z).collect();
+    let sorted = Sorted { x: &xs, y: &ys, z: &zs };
 
-    let per_cell: Vec<Vec<(f32, Vec3, bool)>> = cells
-        .par_iter()
-        .map(|&(ckey, s, e)| {
-            if counter.cancelled() {
-                return Vec::new();
-            }
-            let c = [(ckey >> 42) as i32, ((ckey >> 21) & 0x1f_ffff) as i32, (ckey & 0x1f_ffff) as i32];
-            let mut out = vec![(f32::NAN, Vec3::NAN, false); (e - s) as usize];
-            let mut pending: Vec<usize> = (0..(e - s) as usize).collect();
-            let mut block = Block::default();
-            let mut scratch = Scratch::default();
-            let mut ring = 1;
-            while !pending.is_empty() {
-                block.gather(&sorted, &cells, &lookup, c, ring);
-                let last = ring == MAX_RING;
-                pending.retain(|&j| {
-                    let p = sorted[s as usize + j];
-                    // Every point within this distance of p is in the block: p's distance to the
-                    // block's nearest face (at least ring × cell, as p is in the centre cell).
-                    let cell_lo = Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32);
-                    let lo = (cell_lo - ring as f32) * cell + origin;
-                    let hi = (cell_lo + (ring + 1) as f32) * cell + origin;
-                    let radius = (p - lo).min(hi - p).min_element().max(ring as f32 * cell);
-                    match block.query(j, p, k, radius, last, &mut scratch) {
-                        Some(res) => {
-                            out[j] = res;
-                            false
-                        }
-                        None => true,
-                    }
-                });
-                ring += 1;
-            }
-            counter.add((e - s) as usize);
-            out
-        })
-        .collect();
+    let counter = WorkCounter::new(progress, Stage::Neighbours, n);
+    let mut answers: Vec<Answer> = vec![(f32::INFINITY, Vec3::NAN, false); n];
+    answers[..inside].par_chunks_mut(4096).enumerate().for_each(|(chunk, out)| {
+        if counter.cancelled() {
+            return;
+        }
+        let mut scratch = Scratch { hint: 2.0 * cell, near: Vec::new(), rows: Vec::new() };
+        for (j, slot) in out.iter_mut().enumerate() {
+            let i = chunk * 4096 + j;
+            let p = Vec3::new(xs[i], ys[i], zs[i]);
+            let c = grid.coords(p).expect("sorted inside points are inside");
+            *slot = search(&grid, &sorted, i, p, c, k, &mut scratch);
+        }
+        counter.add(out.len());
+    });
     if counter.cancelled() {
         return None;
     }
@@ -151,8 +159,8 @@ pub fn neighbour_stats(points: &[Vec3], k: usize, progress: &dyn Progress) -> Op
     let mut mean_distance = vec![0f32; n];
     let mut normals = vec![Vec3::NAN; n];
     let mut on_surface = vec![false; n];
-    for (sorted_i, (md, normal, planar)) in per_cell.into_iter().flatten().enumerate() {
-        let orig = order[sorted_i].1 as usize;
+    for (&orig, &(md, normal, planar)) in order.iter().zip(&answers) {
+        let orig = orig as usize;
         mean_distance[orig] = md;
         on_surface[orig] = planar;
         // Orient toward the centroid: inside a tank that is the inward side of every wall.
@@ -161,125 +169,160 @@ pub fn neighbour_stats(points: &[Vec3], k: usize, progress: &dyn Progress) -> Op
     Some(NeighbourStats { mean_distance, normals, on_surface, cell_size_m: cell })
 }
 
-/// The candidate points of one block of cells, as flat arrays.
-#[derive(Default)]
-struct Block {
-    x: Vec<f32>,
-    y: Vec<f32>,
-    z: Vec<f32>,
-    /// Where the centre cell's points start in the block.
-    centre_start: usize,
+/// The points in grid order, as flat arrays.
+struct Sorted<'a> {
+    x: &'a [f32],
+    y: &'a [f32],
+    z: &'a [f32],
 }
 
-/// Reused buffers of one thread's queries.
-#[derive(Default)]
+/// Reused state of one thread's searches.
 struct Scratch {
-    /// (squared distance bits, block index) of the candidates within the block's radius.
+    /// The previous point's k-th distance: the next point, its neighbour in memory, needs about as
+    /// large a cube.
+    hint: f32,
+    /// (squared distance bits, sorted index) of the candidates.
     near: Vec<(u32, u32)>,
+    /// The current cube's runs of points.
+    rows: Vec<(u32, u32)>,
 }
 
-impl Block {
-    fn gather(
-        &mut self,
-        sorted: &[Vec3],
-        cells: &[(CellKey, u32, u32)],
-        lookup: &HashMap<CellKey, u32>,
-        c: [i32; 3],
-        ring: i32,
-    ) {
-        self.x.clear();
-        self.y.clear();
-        self.z.clear();
-        for dx in -ring..=ring {
-            for dy in -ring..=ring {
-                for dz in -ring..=ring {
-                    let Some(&ci) = lookup.get(&key([c[0] + dx, c[1] + dy, c[2] + dz])) else { continue };
-                    if (dx, dy, dz) == (0, 0, 0) {
-                        self.centre_start = self.x.len();
-                    }
-                    let (_, s, e) = cells[ci as usize];
-                    for p in &sorted[s as usize..e as usize] {
-                        self.x.push(p.x);
-                        self.y.push(p.y);
-                        self.z.push(p.z);
-                    }
+/// The first cut is this factor × the previous point's k-th distance.
+const HINT_MARGIN: f32 = 1.2;
+
+/// The k nearest neighbours of sorted point `i` at `p` in cell `c`, and what they say.
+fn search(grid: &Grid, pts: &Sorted, i: usize, p: Vec3, c: IVec3, k: usize, s: &mut Scratch) -> Answer {
+    let f = grid.cell;
+    let max_r = (MAX_REACH_M / f).ceil() as i32;
+    let mut r = ((s.hint / f).ceil() as i32).clamp(1, max_r);
+    loop {
+        let lo = (c - r).max(IVec3::ZERO);
+        let hi = (c + r).min(grid.dims - 1);
+        // Every point within `reach` of p is in the cube (a side clamped at the grid's edge has none
+        // beyond it).
+        let lo_face = grid.origin + lo.as_vec3() * f;
+        let hi_face = grid.origin + (hi + 1).as_vec3() * f;
+        let mut reach = MAX_REACH_M.max(r as f32 * f) * 4.0;
+        for a in 0..3 {
+            if c[a] - r >= 0 {
+                reach = reach.min(p[a] - lo_face[a]);
+            }
+            if c[a] + r < grid.dims[a] {
+                reach = reach.min(hi_face[a] - p[a]);
+            }
+        }
+        // The cube's rows of cells along x, each a contiguous run of points.
+        s.rows.clear();
+        for z in lo.z..=hi.z {
+            for y in lo.y..=hi.y {
+                let from = grid.starts[grid.index(IVec3::new(lo.x, y, z))] as usize;
+                let to = grid.starts[grid.index(IVec3::new(hi.x, y, z)) + 1] as usize;
+                if from < to {
+                    s.rows.push((from as u32, to as u32));
                 }
             }
         }
-    }
-
-    /// The k nearest neighbours of the centre cell's `j`-th point `p` among the block. `None` when
-    /// the k-th distance may exceed `radius` (the answer may not be exact) and this is not the last ring.
-    fn query(&self, j: usize, p: Vec3, k: usize, radius: f32, last: bool, s: &mut Scratch) -> Option<(f32, Vec3, bool)> {
-        let me = self.centre_start + j;
-        let n = self.x.len();
-        let found = k.min(n - 1);
-        if found == 0 {
-            return last.then_some((radius, Vec3::NAN, false));
-        }
-        // Only candidates within the block's radius can be exact answers: compact them, branch-free.
-        let r2 = radius * radius;
-        s.near.clear();
-        s.near.resize(n, (0, 0));
-        // A plain slice, so the loop keeps its pointer and length in registers.
+        let rows = s.rows.clone();
+        let total: usize = rows.iter().map(|&(a, b)| (b - a) as usize).sum();
+        s.near.resize(total.max(s.near.len()), (0, 0));
         let near: &mut [(u32, u32)] = &mut s.near;
+        let reach2 = reach * reach;
+        // First only the candidates a little beyond the previous point's k-th distance: few enough
+        // to select from cheaply (selection is branchy and costs far more per element than this pass).
+        let cut2 = (s.hint * HINT_MARGIN).powi(2).min(reach2);
         let mut m = 0usize;
-        for (i, ((x, y), z)) in self.x.iter().zip(&self.y).zip(&self.z).enumerate() {
-            let d2 = (x - p.x) * (x - p.x) + (y - p.y) * (y - p.y) + (z - p.z) * (z - p.z);
-            near[m] = (d2.to_bits(), i as u32);
-            m += ((d2 <= r2) & (i != me)) as usize;
-        }
-        if m < found {
-            if !last {
-                return None;
-            }
-            // Last ring: take the nearest available wherever they are.
-            m = 0;
-            for (i, ((x, y), z)) in self.x.iter().zip(&self.y).zip(&self.z).enumerate() {
-                let d2 = (x - p.x) * (x - p.x) + (y - p.y) * (y - p.y) + (z - p.z) * (z - p.z);
-                near[m] = (d2.to_bits(), i as u32);
-                m += (i != me) as usize;
+        for &(from, to) in &rows {
+            let (from, to) = (from as usize, to as usize);
+            let (xs, ys, zs) = (&pts.x[from..to], &pts.y[from..to], &pts.z[from..to]);
+            for t in 0..xs.len() {
+                let (dx, dy, dz) = (xs[t] - p.x, ys[t] - p.y, zs[t] - p.z);
+                let d2 = dx * dx + dy * dy + dz * dz;
+                near[m] = (d2.to_bits(), (from + t) as u32);
+                m += (d2 <= cut2) as usize;
             }
         }
-        let near = &mut near[..m];
-        // Non-negative floats order like their bits; ties broken by block order.
-        if found < m {
-            near.select_nth_unstable(found - 1);
+        // Never its own neighbour.
+        if let Some(me) = near[..m].iter().position(|&(_, j)| j as usize == i) {
+            near.swap(me, m - 1);
+            m -= 1;
         }
-        let mut sum_d = 0f32;
-        let mut sum = Vec3::ZERO;
-        let mut sq = [0f32; 6];
-        for &(d2, i) in &near[..found] {
-            sum_d += f32::from_bits(d2).sqrt();
-            let q = Vec3::new(self.x[i as usize], self.y[i as usize], self.z[i as usize]) - p;
-            sum += q;
-            sq[0] += q.x * q.x;
-            sq[1] += q.x * q.y;
-            sq[2] += q.x * q.z;
-            sq[3] += q.y * q.y;
-            sq[4] += q.y * q.z;
-            sq[5] += q.z * q.z;
+        let isolated = r >= max_r;
+        if m >= k {
+            let near = &mut near[..m];
+            if k < m {
+                near.select_nth_unstable(k - 1);
+            }
+            s.hint = near[..k].iter().map(|&(d, _)| f32::from_bits(d)).fold(0.0, f32::max).sqrt();
+            return describe(&near[..k], pts, p, k, reach);
         }
-        let taken = found;
-        // Neighbours missing on the last ring count as lying at its radius: a lower bound that still
-        // marks isolated points as outliers.
-        let mean = (sum_d + (k - taken) as f32 * radius) / k as f32;
-        let t = taken as f32;
-        let m = sum / t;
-        let cov = [
-            sq[0] / t - m.x * m.x,
-            sq[1] / t - m.x * m.y,
-            sq[2] / t - m.x * m.z,
-            sq[3] / t - m.y * m.y,
-            sq[4] / t - m.y * m.z,
-            sq[5] / t - m.z * m.z,
-        ];
-        let (normal, planar) = match smallest_eigenvector(cov).filter(|_| taken >= 3) {
-            // m is the neighbours' centroid relative to p: n·m is p's distance to their plane.
-            Some((n, variation)) => (n, variation < PLANAR_VARIATION && n.dot(m).abs() < PLANAR_OFFSET * mean),
-            None => (Vec3::NAN, false),
-        };
-        Some((mean, normal, planar))
+        if cut2 < reach2 || isolated {
+            // The hint was off (or the point is isolated): everything within reach, then select.
+            let mut taken = 0usize;
+            for &(from, to) in &rows {
+                let (from, to) = (from as usize, to as usize);
+                let (xs, ys, zs) = (&pts.x[from..to], &pts.y[from..to], &pts.z[from..to]);
+                for t in 0..xs.len() {
+                    let (dx, dy, dz) = (xs[t] - p.x, ys[t] - p.y, zs[t] - p.z);
+                    let d2 = dx * dx + dy * dy + dz * dz;
+                    near[taken] = (d2.to_bits(), (from + t) as u32);
+                    taken += ((d2 <= reach2) & (from + t != i)) as usize;
+                }
+            }
+            if taken >= k || isolated {
+                let near = &mut near[..taken];
+                let count = k.min(taken);
+                if count > 0 && count < taken {
+                    near.select_nth_unstable(count - 1);
+                }
+                if count > 0 {
+                    s.hint = near[..count].iter().map(|&(d, _)| f32::from_bits(d)).fold(0.0, f32::max).sqrt();
+                }
+                return describe(&near[..count], pts, p, k, reach.min(MAX_REACH_M));
+            }
+            m = taken;
+        }
+        // Fewer than k within reach: grow the cube (in big steps when nearly empty).
+        r = if m * 4 < k { r * 2 } else { r + 1 }.min(max_r);
+    }
+}
+
+/// Mean distance, normal and on-surface flag from the (up to k) nearest; missing neighbours (an
+/// isolated point) count as lying at `missing_at`: a lower bound that still marks it an outlier.
+fn describe(nearest: &[(u32, u32)], pts: &Sorted, p: Vec3, k: usize, missing_at: f32) -> Answer {
+    let taken = nearest.len().min(k);
+    let mut sum_d = 0f32;
+    let mut sum = Vec3::ZERO;
+    let mut sq = [0f32; 6];
+    for &(d2, j) in &nearest[..taken] {
+        sum_d += f32::from_bits(d2).sqrt();
+        let j = j as usize;
+        let q = Vec3::new(pts.x[j], pts.y[j], pts.z[j]) - p;
+        sum += q;
+        sq[0] += q.x * q.x;
+        sq[1] += q.x * q.y;
+        sq[2] += q.x * q.z;
+        sq[3] += q.y * q.y;
+        sq[4] += q.y * q.z;
+        sq[5] += q.z * q.z;
+    }
+    let mean = (sum_d + (k - taken) as f32 * missing_at) / k as f32;
+    if taken < 3 {
+        return (mean, Vec3::NAN, false);
+    }
+    let t = taken as f32;
+    let m = sum / t;
+    let cov = [
+        sq[0] / t - m.x * m.x,
+        sq[1] / t - m.x * m.y,
+        sq[2] / t - m.x * m.z,
+        sq[3] / t - m.y * m.y,
+        sq[4] / t - m.y * m.z,
+        sq[5] / t - m.z * m.z,
+    ];
+    match smallest_eigenvector(cov) {
+        // m is the neighbours' centroid relative to p: n·m is p's distance to their plane.
+        Some((n, variation)) => (mean, n, variation < PLANAR_VARIATION && n.dot(m).abs() < PLANAR_OFFSET * mean),
+        None => (mean, Vec3::NAN, false),
     }
 }
 

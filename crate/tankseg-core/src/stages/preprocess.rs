@@ -42,9 +42,11 @@ pub fn run(cloud: &Cloud, cfg: &PreprocessConfig, progress: &dyn Progress) -> Re
     check_units(&points)?;
 
     let stats = neighbour_stats(&points, cfg.neighbours, progress).ok_or(TanksegError::Cancelled)?;
-    let n = points.len() as f64;
-    let mean = stats.mean_distance.par_iter().map(|&d| d as f64).sum::<f64>() / n;
-    let var = stats.mean_distance.par_iter().map(|&d| (d as f64 - mean).powi(2)).sum::<f64>() / n;
+    // Statistics over the points with a finite distance (the others are far outside the cloud).
+    let finite: Vec<f64> = stats.mean_distance.iter().filter(|d| d.is_finite()).map(|&d| d as f64).collect();
+    let n = finite.len().max(1) as f64;
+    let mean = finite.iter().sum::<f64>() / n;
+    let var = finite.iter().map(|&d| (d - mean).powi(2)).sum::<f64>() / n;
     let limit = (mean + cfg.outlier_std_ratio as f64 * var.sqrt()) as f32;
 
     let keep: Vec<(u32, bool)> = (0..points.len())
