@@ -53,7 +53,11 @@ pub struct PreprocessConfig {
 
 impl Default for PreprocessConfig {
     fn default() -> Self {
-        PreprocessConfig { neighbours: 50, outlier_std_ratio: 3.0, min_points: 10_000 }
+        PreprocessConfig {
+            neighbours: 50,
+            outlier_std_ratio: 3.0,
+            min_points: 10_000,
+        }
     }
 }
 
@@ -73,7 +77,12 @@ pub struct RansacConfig {
 
 impl Default for RansacConfig {
     fn default() -> Self {
-        RansacConfig { inlier_distance_m: 0.1, iterations: 400, score_sample: 20_000, refits: 3 }
+        RansacConfig {
+            inlier_distance_m: 0.1,
+            iterations: 400,
+            score_sample: 20_000,
+            refits: 3,
+        }
     }
 }
 
@@ -90,7 +99,11 @@ pub struct FrameConfig {
 
 impl Default for FrameConfig {
     fn default() -> Self {
-        FrameConfig { slice_half_height_m: 0.5, shell_band_m: 1.0, shell_normal_angle_deg: 45.0 }
+        FrameConfig {
+            slice_half_height_m: 0.5,
+            shell_band_m: 1.0,
+            shell_normal_angle_deg: 45.0,
+        }
     }
 }
 
@@ -112,7 +125,12 @@ pub struct HullConfig {
 
 impl Default for HullConfig {
     fn default() -> Self {
-        HullConfig { normal_angle_deg: 45.0, depth_m: 1.0, extremity_quantile: 0.999, removal_distance_m: 0.8 }
+        HullConfig {
+            normal_angle_deg: 45.0,
+            depth_m: 1.0,
+            extremity_quantile: 0.999,
+            removal_distance_m: 0.8,
+        }
     }
 }
 
@@ -129,7 +147,11 @@ pub struct HopperConfig {
 
 impl Default for HopperConfig {
     fn default() -> Self {
-        HopperConfig { max_abs_nx: 0.1, max_abs_ny: 0.9, max_abs_nz: 0.9 }
+        HopperConfig {
+            max_abs_nx: 0.1,
+            max_abs_ny: 0.9,
+            max_abs_nz: 0.9,
+        }
     }
 }
 
@@ -248,7 +270,12 @@ pub struct LabelConfig {
 
 impl Default for LabelConfig {
     fn default() -> Self {
-        LabelConfig { distance_m: 0.15, footprint_cell_m: 0.5, hull_normal_angle_deg: 60.0, stiffener_depth_m: 0.6 }
+        LabelConfig {
+            distance_m: 0.15,
+            footprint_cell_m: 0.5,
+            hull_normal_angle_deg: 60.0,
+            stiffener_depth_m: 0.6,
+        }
     }
 }
 
@@ -261,7 +288,10 @@ impl Config {
             ("hull.removal_distance_m", self.hull.removal_distance_m),
             ("webframes.window_m", self.webframes.window_m),
             ("webframes.dbscan_eps_m", self.webframes.dbscan_eps_m),
-            ("webframes.reference_points", self.webframes.reference_points),
+            (
+                "webframes.reference_points",
+                self.webframes.reference_points,
+            ),
             ("stringers.window_m", self.stringers.window_m),
             ("stringers.coverage_cell_m", self.stringers.coverage_cell_m),
             ("labels.distance_m", self.labels.distance_m),
@@ -269,7 +299,9 @@ impl Config {
         ];
         for (name, v) in positive {
             if !(v > 0.0 && v.is_finite()) {
-                return Err(format!("{name} must be a positive number of metres (got {v})"));
+                return Err(format!(
+                    "{name} must be a positive number of metres (got {v})"
+                ));
             }
         }
         if self.preprocess.neighbours < 3 {

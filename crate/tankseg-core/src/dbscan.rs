@@ -17,8 +17,10 @@ pub fn dbscan(points: &[Vec2], eps: f32, min_points: usize) -> Vec<Option<u32>> 
     for p in points {
         *count.entry(key(*p)).or_default() += 1;
     }
-    let around = |c: (i32, i32)| (-1..=1).flat_map(move |dx| (-1..=1).map(move |dy| (c.0 + dx, c.1 + dy)));
-    let is_core = |c: (i32, i32)| around(c).filter_map(|n| count.get(&n)).sum::<u32>() as usize >= min_points;
+    let around =
+        |c: (i32, i32)| (-1..=1).flat_map(move |dx| (-1..=1).map(move |dy| (c.0 + dx, c.1 + dy)));
+    let is_core =
+        |c: (i32, i32)| around(c).filter_map(|n| count.get(&n)).sum::<u32>() as usize >= min_points;
     // Deterministic order: sorted cells.
     let mut cells: Vec<(i32, i32)> = count.keys().copied().collect();
     cells.sort_unstable();
@@ -44,7 +46,10 @@ pub fn dbscan(points: &[Vec2], eps: f32, min_points: usize) -> Vec<Option<u32>> 
         }
         next += 1;
     }
-    points.iter().map(|p| cluster.get(&key(*p)).copied()).collect()
+    points
+        .iter()
+        .map(|p| cluster.get(&key(*p)).copied())
+        .collect()
 }
 
 /// Indices of the members of the largest cluster.
@@ -53,10 +58,18 @@ pub fn largest_cluster(labels: &[Option<u32>]) -> Vec<usize> {
     for l in labels.iter().flatten() {
         *sizes.entry(*l).or_default() += 1;
     }
-    let Some((&best, _)) = sizes.iter().max_by_key(|(id, n)| (**n, std::cmp::Reverse(**id))) else {
+    let Some((&best, _)) = sizes
+        .iter()
+        .max_by_key(|(id, n)| (**n, std::cmp::Reverse(**id)))
+    else {
         return Vec::new();
     };
-    labels.iter().enumerate().filter(|(_, l)| **l == Some(best)).map(|(i, _)| i).collect()
+    labels
+        .iter()
+        .enumerate()
+        .filter(|(_, l)| **l == Some(best))
+        .map(|(i, _)| i)
+        .collect()
 }
 
 #[cfg(test)]

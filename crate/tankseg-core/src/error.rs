@@ -4,7 +4,9 @@ use thiserror::Error;
 
 #[derive(Debug, Error)]
 pub enum TanksegError {
-    #[error("the scan has only {found} valid points; at least {needed} are needed to segment a tank")]
+    #[error(
+        "the scan has only {found} valid points; at least {needed} are needed to segment a tank"
+    )]
     TooFewPoints { found: usize, needed: usize },
     #[error(
         "the cloud spans {extent_m:.0} m, far more than any cargo tank: it looks like it is in millimetres \

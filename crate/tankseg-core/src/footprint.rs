@@ -32,14 +32,26 @@ impl Footprint {
     /// (next to the hull) without jumping to unrelated coplanar parts.
     pub fn grow(plane: &Plane, cell: f32, seeds: &[Vec3], support: &[Vec3]) -> Footprint {
         let (u, v) = Self::axes(plane);
-        let to_cell = |p: &Vec3| ((p.dot(u) / cell).floor() as i32, (p.dot(v) / cell).floor() as i32);
+        let to_cell = |p: &Vec3| {
+            (
+                (p.dot(u) / cell).floor() as i32,
+                (p.dot(v) / cell).floor() as i32,
+            )
+        };
         let (mut lo, mut hi) = ((i32::MAX, i32::MAX), (i32::MIN, i32::MIN));
         for c in seeds.iter().chain(support).map(to_cell) {
             lo = (lo.0.min(c.0), lo.1.min(c.1));
             hi = (hi.0.max(c.0), hi.1.max(c.1));
         }
         if seeds.is_empty() {
-            return Footprint { u, v, cell, min: (0, 0), size: (0, 0), occupied: Vec::new() };
+            return Footprint {
+                u,
+                v,
+                cell,
+                min: (0, 0),
+                size: (0, 0),
+                occupied: Vec::new(),
+            };
         }
         let min = (lo.0 - 1, lo.1 - 1);
         let size = (hi.0 - lo.0 + 3, hi.1 - lo.1 + 3);
@@ -60,7 +72,8 @@ impl Footprint {
             for dx in -1..=1 {
                 for dy in -1..=1 {
                     let n = (c.0 + dx, c.1 + dy);
-                    if n.0 < min.0 || n.1 < min.1 || n.0 >= min.0 + size.0 || n.1 >= min.1 + size.1 {
+                    if n.0 < min.0 || n.1 < min.1 || n.0 >= min.0 + size.0 || n.1 >= min.1 + size.1
+                    {
                         continue;
                     }
                     let i = idx(n);
@@ -86,14 +99,25 @@ impl Footprint {
                 }
             }
         }
-        Footprint { u, v, cell, min, size, occupied }
+        Footprint {
+            u,
+            v,
+            cell,
+            min,
+            size,
+            occupied,
+        }
     }
 
     #[inline]
     pub fn contains(&self, p: Vec3) -> bool {
         let x = (p.dot(self.u) / self.cell).floor() as i32 - self.min.0;
         let y = (p.dot(self.v) / self.cell).floor() as i32 - self.min.1;
-        x >= 0 && y >= 0 && x < self.size.0 && y < self.size.1 && self.occupied[(y * self.size.0 + x) as usize]
+        x >= 0
+            && y >= 0
+            && x < self.size.0
+            && y < self.size.1
+            && self.occupied[(y * self.size.0 + x) as usize]
     }
 
     /// Area covered, m².
@@ -109,8 +133,12 @@ mod tests {
     #[test]
     fn grows_from_seeds_only_into_connected_support() {
         let plane = Plane::from_point_normal(Vec3::ZERO, Vec3::Z);
-        let seeds: Vec<Vec3> = (0..10).map(|i| Vec3::new(i as f32 * 0.1, 0.0, 0.0)).collect();
-        let mut support: Vec<Vec3> = (0..40).map(|i| Vec3::new(0.0, i as f32 * 0.1, 0.0)).collect();
+        let seeds: Vec<Vec3> = (0..10)
+            .map(|i| Vec3::new(i as f32 * 0.1, 0.0, 0.0))
+            .collect();
+        let mut support: Vec<Vec3> = (0..40)
+            .map(|i| Vec3::new(0.0, i as f32 * 0.1, 0.0))
+            .collect();
         support.push(Vec3::new(20.0, 20.0, 0.0)); // coplanar but not connected
         let f = Footprint::grow(&plane, 0.5, &seeds, &support);
         assert!(f.contains(Vec3::new(0.0, 3.5, 0.0)));

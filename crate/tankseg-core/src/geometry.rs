@@ -13,7 +13,10 @@ pub struct Plane {
 impl Plane {
     pub fn from_point_normal(point: Vec3, normal: Vec3) -> Self {
         let normal = normal.normalize();
-        Plane { normal, d: -normal.dot(point) }
+        Plane {
+            normal,
+            d: -normal.dot(point),
+        }
     }
 
     /// Plane through three points, `None` when they are (nearly) collinear.
@@ -34,7 +37,10 @@ impl Plane {
     /// The same plane with its normal turned to point along `direction`'s side.
     pub fn oriented_towards(self, direction: Vec3) -> Self {
         if self.normal.dot(direction) < 0.0 {
-            Plane { normal: -self.normal, d: -self.d }
+            Plane {
+                normal: -self.normal,
+                d: -self.d,
+            }
         } else {
             self
         }
@@ -47,7 +53,12 @@ impl Plane {
 
     /// The angle between the two planes' normals, ignoring orientation, in degrees.
     pub fn angle_to_deg(&self, normal: Vec3) -> f32 {
-        self.normal.dot(normal.normalize()).abs().min(1.0).acos().to_degrees()
+        self.normal
+            .dot(normal.normalize())
+            .abs()
+            .min(1.0)
+            .acos()
+            .to_degrees()
     }
 }
 
@@ -142,7 +153,11 @@ pub fn sorted_eigen(m: Matrix3<f64>) -> ([DVec3; 3], [f64; 3]) {
     };
     (
         [vec(order[0]), vec(order[1]), vec(order[2])],
-        [eig.eigenvalues[order[0]], eig.eigenvalues[order[1]], eig.eigenvalues[order[2]]],
+        [
+            eig.eigenvalues[order[0]],
+            eig.eigenvalues[order[1]],
+            eig.eigenvalues[order[2]],
+        ],
     )
 }
 
@@ -154,12 +169,24 @@ pub fn sorted_eigen(m: Matrix3<f64>) -> ([DVec3; 3], [f64; 3]) {
 pub fn smallest_eigenvector(cov: [f32; 6]) -> Option<(Vec3, f32)> {
     // cov = [xx, xy, xz, yy, yz, zz]. Scale to unit magnitude for conditioning.
     let [a00, a01, a02, a11, a12, a22] = cov.map(|v| v as f64);
-    let scale = a00.abs().max(a01.abs()).max(a02.abs()).max(a11.abs()).max(a12.abs()).max(a22.abs());
+    let scale = a00
+        .abs()
+        .max(a01.abs())
+        .max(a02.abs())
+        .max(a11.abs())
+        .max(a12.abs())
+        .max(a22.abs());
     if !(scale > 0.0) {
         return None;
     }
-    let (a00, a01, a02, a11, a12, a22) =
-        (a00 / scale, a01 / scale, a02 / scale, a11 / scale, a12 / scale, a22 / scale);
+    let (a00, a01, a02, a11, a12, a22) = (
+        a00 / scale,
+        a01 / scale,
+        a02 / scale,
+        a11 / scale,
+        a12 / scale,
+        a22 / scale,
+    );
     // Smallest eigenvalue by the trigonometric solution of the characteristic cubic.
     let q = (a00 + a11 + a22) / 3.0;
     let p1 = a01 * a01 + a02 * a02 + a12 * a12;
@@ -170,7 +197,8 @@ pub fn smallest_eigenvector(cov: [f32; 6]) -> Option<(Vec3, f32)> {
     }
     let (b00, b11, b22) = ((a00 - q) / p, (a11 - q) / p, (a22 - q) / p);
     let (b01, b02, b12) = (a01 / p, a02 / p, a12 / p);
-    let det_b = b00 * (b11 * b22 - b12 * b12) - b01 * (b01 * b22 - b12 * b02) + b02 * (b01 * b12 - b11 * b02);
+    let det_b = b00 * (b11 * b22 - b12 * b12) - b01 * (b01 * b22 - b12 * b02)
+        + b02 * (b01 * b12 - b11 * b02);
     let r = (det_b / 2.0).clamp(-1.0, 1.0);
     let phi = r.acos() / 3.0;
     let lambda_min = q + 2.0 * p * (phi + 2.0 * std::f64::consts::FRAC_PI_3).cos();
@@ -221,11 +249,22 @@ mod tests {
         for c in cases {
             let (n, _) = smallest_eigenvector(c).unwrap();
             let m = Matrix3::new(
-                c[0] as f64, c[1] as f64, c[2] as f64, c[1] as f64, c[3] as f64, c[4] as f64, c[2] as f64,
-                c[4] as f64, c[5] as f64,
+                c[0] as f64,
+                c[1] as f64,
+                c[2] as f64,
+                c[1] as f64,
+                c[3] as f64,
+                c[4] as f64,
+                c[2] as f64,
+                c[4] as f64,
+                c[5] as f64,
             );
             let (v, _) = sorted_eigen(m);
-            assert!(n.as_dvec3().dot(v[0]).abs() > 0.9999, "{c:?}: {n} vs {}", v[0]);
+            assert!(
+                n.as_dvec3().dot(v[0]).abs() > 0.9999,
+                "{c:?}: {n} vs {}",
+                v[0]
+            );
         }
     }
 

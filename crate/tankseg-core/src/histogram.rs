@@ -18,7 +18,11 @@ impl Histogram {
                 counts[b as usize] += 1;
             }
         }
-        Histogram { min, bin_width, counts }
+        Histogram {
+            min,
+            bin_width,
+            counts,
+        }
     }
 
     pub fn centre(&self, bin: usize) -> f32 {
@@ -68,7 +72,11 @@ mod tests {
 
     #[test]
     fn peaks_plateaus_and_threshold() {
-        let h = Histogram { min: 0.0, bin_width: 1.0, counts: vec![0, 5, 1, 7, 7, 7, 2, 9, 0, 3] };
+        let h = Histogram {
+            min: 0.0,
+            bin_width: 1.0,
+            counts: vec![0, 5, 1, 7, 7, 7, 2, 9, 0, 3],
+        };
         assert_eq!(h.local_maxima(4.0), vec![1, 4, 7]);
         assert_eq!(h.local_maxima(8.0), vec![7]);
         assert_eq!(h.local_maxima(0.0), vec![1, 4, 7, 9]);

@@ -53,8 +53,18 @@ pub fn assign(
             members.push((h.label(), 0, s, true));
         }
     }
-    members.extend(webframes.iter().enumerate().map(|(k, w)| (WEBFRAME, k as u16 + 1, &w.surface, false)));
-    members.extend(decks.iter().enumerate().map(|(k, d)| (STRINGER_DECK, k as u16 + 1, &d.surface, false)));
+    members.extend(
+        webframes
+            .iter()
+            .enumerate()
+            .map(|(k, w)| (WEBFRAME, k as u16 + 1, &w.surface, false)),
+    );
+    members.extend(
+        decks
+            .iter()
+            .enumerate()
+            .map(|(k, d)| (STRINGER_DECK, k as u16 + 1, &d.surface, false)),
+    );
 
     // Support of each footprint: every point on its plane whose normal agrees, in one pass.
     let chunks: Vec<Vec<Vec<Vec3>>> = tank
@@ -66,7 +76,8 @@ pub fn assign(
             for (p, n) in pc.iter().zip(nc) {
                 for (k, m) in members.iter().enumerate() {
                     let pl = &m.2.plane;
-                    if pl.signed_distance(*p).abs() <= lc.distance_m && n.dot(pl.normal).abs() > 0.8 {
+                    if pl.signed_distance(*p).abs() <= lc.distance_m && n.dot(pl.normal).abs() > 0.8
+                    {
                         support[k].push(*p);
                     }
                 }
@@ -81,7 +92,13 @@ pub fn assign(
             let seeds: Vec<Vec3> = s.inliers.iter().map(|&i| tank.points[i as usize]).collect();
             let support: Vec<Vec3> = chunks.iter().flat_map(|c| c[k].iter().copied()).collect();
             let footprint = Footprint::grow(&s.plane, lc.footprint_cell_m, &seeds, &support);
-            Structure { label, instance, plane: s.plane, footprint, is_hull }
+            Structure {
+                label,
+                instance,
+                plane: s.plane,
+                footprint,
+                is_hull,
+            }
         })
         .collect();
     drop(chunks);

@@ -51,7 +51,9 @@ fn typical_kth_distance(points: &[Vec3], origin: Vec3, k: usize) -> f32 {
     let mut counts: HashMap<IVec3, u32> = HashMap::default();
     let stride = (points.len() / 2_000_000).max(1);
     for p in points.iter().step_by(stride) {
-        *counts.entry(((*p - origin) / TRIAL_CELL_M).floor().as_ivec3()).or_default() += 1;
+        *counts
+            .entry(((*p - origin) / TRIAL_CELL_M).floor().as_ivec3())
+            .or_default() += 1;
     }
     let mut occupancy: Vec<u32> = counts.into_values().collect();
     occupancy.sort_unstable();
@@ -68,7 +70,9 @@ fn typical_kth_distance(points: &[Vec3], origin: Vec3, k: usize) -> f32 {
     }
     // A surface crossing a cube covers ~1.3 of its face area on average.
     let density_per_m2 = (median as f32 * stride as f32) / (1.3 * TRIAL_CELL_M * TRIAL_CELL_M);
-    (((k + 1) as f32) / (std::f32::consts::PI * density_per_m2)).sqrt().clamp(0.005, MAX_REACH_M)
+    (((k + 1) as f32) / (std::f32::consts::PI * density_per_m2))
+        .sqrt()
+        .clamp(0.005, MAX_REACH_M)
 }
 
 /// The dense grid: `starts[c]..starts[c + 1]` are cell c's points in the sorted arrays.
@@ -93,9 +97,14 @@ impl Grid {
 }
 
 /// Computes [`NeighbourStats`] for every point. Deterministic whatever the thread count.
-pub fn neighbour_stats(points: &[Vec3], k: usize, progress: &dyn Progress) -> Option<NeighbourStats> {
+pub fn neighbour_stats(
+    points: &[Vec3],
+    k: usize,
+    progress: &dyn Progress,
+) -> Option<NeighbourStats> {
     let n = points.len();
-    let centroid = (points.par_iter().map(|p| p.as_dvec3()).sum::<glam::DVec3>() / n.max(1) as f64).as_vec3();
+    let centroid =
+        (points.par_iter().map(|p| p.as_dvec3()).sum::<glam::DVec3>() / n.max(1) as f64).as_vec3();
     // The grid spans the cloud's bulk (a stray return a kilometre away must not blow it up).
     let stride = (n / 500_000).max(1);
     let bound = |axis: usize, q: f32| {
@@ -108,15 +117,26 @@ pub fn neighbour_stats(points: &[Vec3], k: usize, progress: &dyn Progress) -> Op
     let mut cell = 0.5 * typical_kth_distance(points, lo, k);
     cell = cell.max((extent.x * extent.y * extent.z / MAX_CELLS as f32).cbrt());
     let dims = (extent / cell).ceil().as_ivec3().max(IVec3::ONE);
-    let mut grid = Grid { origin: lo, cell, dims, starts: Vec::new() };
+    let mut grid = Grid {
+        origin: lo,
+        cell,
+        dims,
+        starts: Vec::new(),
+    };
     let cells = grid.index(dims - 1) + 1;
 
     // Counting sort by cell; points outside the grid go last, as isolated.
-    let cell_of: Vec<u32> =
-        points.par_iter().map(|p| grid.coords(*p).map_or(u32::MAX, |c| grid.index(c) as u32)).collect();
+    let cell_of: Vec<u32> = points
+        .par_iter()
+        .map(|p| grid.coords(*p).map_or(u32::MAX, |c| grid.index(c) as u32))
+        .collect();
     let mut starts = vec![0u32; cells + 2];
     for &c in &cell_of {
-        starts[if c == u32::MAX { cells + 1 } else { c as usize + 1 }] += 1;
+        starts[if c == u32::MAX {
+            cells + 1
+        } else {
+            c as usize + 1
+        }] += 1;
     }
     for c in 1..starts.len() {
         starts[c] += starts[c - 1];
@@ -135,23 +155,35 @@ pub fn neighbour_stats(points: &[Vec3], k: usize, progress: &dyn Progress) -> Op
     let xs: Vec<f32> = order.par_iter().map(|&i| points[i as usize].x).collect();
     let ys: Vec<f32> = order.par_iter().map(|&i| points[i as usize].y).collect();
     let zs: Vec<f32> = order.par_iter().map(|&i| points[i as usize].z).collect();
-    let sorted = Sorted { x: &xs, y: &ys, z: &zs };
+    let sorted = Sorted {
+        x: &xs,
+        y: &ys,
+        z: &zs,
+    };
 
     let counter = WorkCounter::new(progress, Stage::Neighbours, n);
     let mut answers: Vec<Answer> = vec![(f32::INFINITY, Vec3::NAN, false); n];
-    answers[..inside].par_chunks_mut(4096).enumerate().for_each(|(chunk, out)| {
-        if counter.cancelled() {
-            return;
-        }
-        let mut scratch = Scratch { hint: 2.0 * cell, near: Vec::new(), rows: Vec::new() };
-        for (j, slot) in out.iter_mut().enumerate() {
-            let i = chunk * 4096 + j;
-            let p = Vec3::new(xs[i], ys[i], zs[i]);
-            let c = grid.coords(p).expect("sorted inside points are inside");
-            *slot = search(&grid, &sorted, i, p, c, k, &mut scratch);
-        }
-        counter.add(out.len());
-    });
+    answers[..inside]
+        .par_chunks_mut(4096)
+        .enumerate()
+        .for_each(|(chunk, out)| {
+            if counter.cancelled() {
+                return;
+            }
+            let mut scratch = Scratch {
+                hint: 2.0 * cell,
+                near: Vec::new(),
+                cube: (IVec3::ONE, IVec3::ZERO),
+                rows: Vec::new(),
+            };
+            for (j, slot) in out.iter_mut().enumerate() {
+                let i = chunk * 4096 + j;
+                let p = Vec3::new(xs[i], ys[i], zs[i]);
+                let c = grid.coords(p).expect("sorted inside points are inside");
+                *slot = search(&grid, &sorted, i, p, c, k, &mut scratch);
+            }
+            counter.add(out.len());
+        });
     if counter.cancelled() {
         return None;
     }
@@ -164,9 +196,18 @@ pub fn neighbour_stats(points: &[Vec3], k: usize, progress: &dyn Progress) -> Op
         mean_distance[orig] = md;
         on_surface[orig] = planar;
         // Orient toward the centroid: inside a tank that is the inward side of every wall.
-        normals[orig] = if normal.dot(centroid - points[orig]) < 0.0 { -normal } else { normal };
+        normals[orig] = if normal.dot(centroid - points[orig]) < 0.0 {
+            -normal
+        } else {
+            normal
+        };
     }
-    Some(NeighbourStats { mean_distance, normals, on_surface, cell_size_m: cell })
+    Some(NeighbourStats {
+        mean_distance,
+        normals,
+        on_surface,
+        cell_size_m: cell,
+    })
 }
 
 /// The points in grid order, as flat arrays.
@@ -181,17 +222,42 @@ struct Scratch {
     /// The previous point's k-th distance: the next point, its neighbour in memory, needs about as
     /// large a cube.
     hint: f32,
-    /// (squared distance bits, sorted index) of the candidates.
-    near: Vec<(u32, u32)>,
-    /// The current cube's runs of points.
+    /// Candidates packed as `squared distance bits << 32 | sorted index`: non-negative floats order
+    /// like their bits, so one integer compare orders them (ties by index).
+    near: Vec<u64>,
+    /// The current cube (lowest and highest cell) and its runs of points.
+    cube: (IVec3, IVec3),
     rows: Vec<(u32, u32)>,
+}
+
+#[inline]
+fn pack(d2: f32, index: usize) -> u64 {
+    ((d2.to_bits() as u64) << 32) | index as u64
+}
+
+#[inline]
+fn distance2(e: u64) -> f32 {
+    f32::from_bits((e >> 32) as u32)
+}
+
+#[inline]
+fn index(e: u64) -> usize {
+    (e & 0xffff_ffff) as usize
 }
 
 /// The first cut is this factor × the previous point's k-th distance.
 const HINT_MARGIN: f32 = 1.2;
 
 /// The k nearest neighbours of sorted point `i` at `p` in cell `c`, and what they say.
-fn search(grid: &Grid, pts: &Sorted, i: usize, p: Vec3, c: IVec3, k: usize, s: &mut Scratch) -> Answer {
+fn search(
+    grid: &Grid,
+    pts: &Sorted,
+    i: usize,
+    p: Vec3,
+    c: IVec3,
+    k: usize,
+    s: &mut Scratch,
+) -> Answer {
     let f = grid.cell;
     let max_r = (MAX_REACH_M / f).ceil() as i32;
     let mut r = ((s.hint / f).ceil() as i32).clamp(1, max_r);
@@ -211,38 +277,42 @@ fn search(grid: &Grid, pts: &Sorted, i: usize, p: Vec3, c: IVec3, k: usize, s: &
                 reach = reach.min(hi_face[a] - p[a]);
             }
         }
-        // The cube's rows of cells along x, each a contiguous run of points.
-        s.rows.clear();
-        for z in lo.z..=hi.z {
-            for y in lo.y..=hi.y {
-                let from = grid.starts[grid.index(IVec3::new(lo.x, y, z))] as usize;
-                let to = grid.starts[grid.index(IVec3::new(hi.x, y, z)) + 1] as usize;
-                if from < to {
-                    s.rows.push((from as u32, to as u32));
+        // The cube's rows of cells along x, each a contiguous run of points (the previous point,
+        // usually in the same cell, often needed the very same cube).
+        if s.cube != (lo, hi) {
+            s.cube = (lo, hi);
+            s.rows.clear();
+            for z in lo.z..=hi.z {
+                for y in lo.y..=hi.y {
+                    let from = grid.starts[grid.index(IVec3::new(lo.x, y, z))] as usize;
+                    let to = grid.starts[grid.index(IVec3::new(hi.x, y, z)) + 1] as usize;
+                    if from < to {
+                        s.rows.push((from as u32, to as u32));
+                    }
                 }
             }
         }
-        let rows = s.rows.clone();
+        let rows = &s.rows;
         let total: usize = rows.iter().map(|&(a, b)| (b - a) as usize).sum();
-        s.near.resize(total.max(s.near.len()), (0, 0));
-        let near: &mut [(u32, u32)] = &mut s.near;
+        s.near.resize(total.max(s.near.len()), 0);
+        let near: &mut [u64] = &mut s.near;
         let reach2 = reach * reach;
         // First only the candidates a little beyond the previous point's k-th distance: few enough
         // to select from cheaply (selection is branchy and costs far more per element than this pass).
         let cut2 = (s.hint * HINT_MARGIN).powi(2).min(reach2);
         let mut m = 0usize;
-        for &(from, to) in &rows {
+        for &(from, to) in rows {
             let (from, to) = (from as usize, to as usize);
             let (xs, ys, zs) = (&pts.x[from..to], &pts.y[from..to], &pts.z[from..to]);
             for t in 0..xs.len() {
                 let (dx, dy, dz) = (xs[t] - p.x, ys[t] - p.y, zs[t] - p.z);
                 let d2 = dx * dx + dy * dy + dz * dz;
-                near[m] = (d2.to_bits(), (from + t) as u32);
+                near[m] = pack(d2, from + t);
                 m += (d2 <= cut2) as usize;
             }
         }
         // Never its own neighbour.
-        if let Some(me) = near[..m].iter().position(|&(_, j)| j as usize == i) {
+        if let Some(me) = near[..m].iter().position(|&e| index(e) == i) {
             near.swap(me, m - 1);
             m -= 1;
         }
@@ -252,19 +322,19 @@ fn search(grid: &Grid, pts: &Sorted, i: usize, p: Vec3, c: IVec3, k: usize, s: &
             if k < m {
                 near.select_nth_unstable(k - 1);
             }
-            s.hint = near[..k].iter().map(|&(d, _)| f32::from_bits(d)).fold(0.0, f32::max).sqrt();
+            s.hint = distance2(near[k - 1]).sqrt(); // the selection put the k-th last
             return describe(&near[..k], pts, p, k, reach);
         }
         if cut2 < reach2 || isolated {
             // The hint was off (or the point is isolated): everything within reach, then select.
             let mut taken = 0usize;
-            for &(from, to) in &rows {
+            for &(from, to) in rows {
                 let (from, to) = (from as usize, to as usize);
                 let (xs, ys, zs) = (&pts.x[from..to], &pts.y[from..to], &pts.z[from..to]);
                 for t in 0..xs.len() {
                     let (dx, dy, dz) = (xs[t] - p.x, ys[t] - p.y, zs[t] - p.z);
                     let d2 = dx * dx + dy * dy + dz * dz;
-                    near[taken] = (d2.to_bits(), (from + t) as u32);
+                    near[taken] = pack(d2, from + t);
                     taken += ((d2 <= reach2) & (from + t != i)) as usize;
                 }
             }
@@ -275,7 +345,11 @@ fn search(grid: &Grid, pts: &Sorted, i: usize, p: Vec3, c: IVec3, k: usize, s: &
                     near.select_nth_unstable(count - 1);
                 }
                 if count > 0 {
-                    s.hint = near[..count].iter().map(|&(d, _)| f32::from_bits(d)).fold(0.0, f32::max).sqrt();
+                    s.hint = near[..count]
+                        .iter()
+                        .map(|&e| distance2(e))
+                        .fold(0.0, f32::max)
+                        .sqrt();
                 }
                 return describe(&near[..count], pts, p, k, reach.min(MAX_REACH_M));
             }
@@ -288,14 +362,14 @@ fn search(grid: &Grid, pts: &Sorted, i: usize, p: Vec3, c: IVec3, k: usize, s: &
 
 /// Mean distance, normal and on-surface flag from the (up to k) nearest; missing neighbours (an
 /// isolated point) count as lying at `missing_at`: a lower bound that still marks it an outlier.
-fn describe(nearest: &[(u32, u32)], pts: &Sorted, p: Vec3, k: usize, missing_at: f32) -> Answer {
+fn describe(nearest: &[u64], pts: &Sorted, p: Vec3, k: usize, missing_at: f32) -> Answer {
     let taken = nearest.len().min(k);
     let mut sum_d = 0f32;
     let mut sum = Vec3::ZERO;
     let mut sq = [0f32; 6];
-    for &(d2, j) in &nearest[..taken] {
-        sum_d += f32::from_bits(d2).sqrt();
-        let j = j as usize;
+    for &e in &nearest[..taken] {
+        sum_d += distance2(e).sqrt();
+        let j = index(e);
         let q = Vec3::new(pts.x[j], pts.y[j], pts.z[j]) - p;
         sum += q;
         sq[0] += q.x * q.x;
@@ -321,7 +395,11 @@ fn describe(nearest: &[(u32, u32)], pts: &Sorted, p: Vec3, k: usize, missing_at:
     ];
     match smallest_eigenvector(cov) {
         // m is the neighbours' centroid relative to p: n·m is p's distance to their plane.
-        Some((n, variation)) => (mean, n, variation < PLANAR_VARIATION && n.dot(m).abs() < PLANAR_OFFSET * mean),
+        Some((n, variation)) => (
+            mean,
+            n,
+            variation < PLANAR_VARIATION && n.dot(m).abs() < PLANAR_OFFSET * mean,
+        ),
         None => (mean, Vec3::NAN, false),
     }
 }
@@ -332,8 +410,12 @@ mod tests {
     use crate::progress::Silent;
 
     fn brute_force_mean(points: &[Vec3], i: usize, k: usize) -> f32 {
-        let mut d: Vec<f32> =
-            points.iter().enumerate().filter(|&(j, _)| j != i).map(|(_, q)| q.distance(points[i])).collect();
+        let mut d: Vec<f32> = points
+            .iter()
+            .enumerate()
+            .filter(|&(j, _)| j != i)
+            .map(|(_, q)| q.distance(points[i]))
+            .collect();
         d.sort_by(f32::total_cmp);
         d[..k].iter().sum::<f32>() / k as f32
     }
@@ -343,7 +425,9 @@ mod tests {
         let mut pts = Vec::new();
         let mut s = 12345u64;
         let mut rnd = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (s >> 40) as f32 / (1u64 << 24) as f32
         };
         for _ in 0..4000 {
@@ -363,7 +447,10 @@ mod tests {
                 assert!(n.z.abs() > 0.99, "normal {n}");
             } else {
                 // Isolated points: a lower bound that still stands far above the surface points.
-                assert!(got <= expect + 1e-4 && got > 0.2, "outlier {i}: {got} vs {expect}");
+                assert!(
+                    got <= expect + 1e-4 && got > 0.2,
+                    "outlier {i}: {got} vs {expect}"
+                );
             }
         }
     }

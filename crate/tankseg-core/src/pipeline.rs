@@ -6,7 +6,9 @@ use crate::labels::{self, Labels};
 use crate::progress::{Progress, Stage};
 use crate::report::{FrameInfo, InputInfo, PlaneInfo, Report, StringerInfo, WebframeInfo};
 use crate::stages::{frame, hopper, hull, preprocess, stringers, webframes};
-use crate::tank::{Cloud, HullSurface, Side, StringerDeck, Surface, TankCloud, TankFrame, Webframe};
+use crate::tank::{
+    Cloud, HullSurface, Side, StringerDeck, Surface, TankCloud, TankFrame, Webframe,
+};
 use std::collections::BTreeMap;
 use std::time::Duration;
 
@@ -32,7 +34,13 @@ pub struct Segmentation {
 pub type Clock<'a> = &'a dyn Fn() -> Duration;
 
 /// Runs all stages. `progress` may cancel between and within stages.
-pub fn segment(cloud: &Cloud, side: Side, cfg: &Config, progress: &dyn Progress, clock: Clock) -> Result<Segmentation> {
+pub fn segment(
+    cloud: &Cloud,
+    side: Side,
+    cfg: &Config,
+    progress: &dyn Progress,
+    clock: Clock,
+) -> Result<Segmentation> {
     cfg.validate().map_err(TanksegError::Config)?;
     let mut timings = Vec::new();
     let mut t0 = clock();
@@ -41,13 +49,22 @@ pub fn segment(cloud: &Cloud, side: Side, cfg: &Config, progress: &dyn Progress,
         timings.push((key, t.saturating_sub(t0)));
         t0 = t;
     };
-    let check = |stage: Stage, f: f32| if progress.update(stage, f) { Ok(()) } else { Err(TanksegError::Cancelled) };
+    let check = |stage: Stage, f: f32| {
+        if progress.update(stage, f) {
+            Ok(())
+        } else {
+            Err(TanksegError::Cancelled)
+        }
+    };
     let mut warnings = Vec::new();
 
     check(Stage::Neighbours, 0.0)?;
     let pre = preprocess::run(cloud, &cfg.preprocess, progress)?;
     if pre.dropped_invalid > 0 {
-        warnings.push(format!("{} points with NaN or infinite coordinates were dropped", pre.dropped_invalid));
+        warnings.push(format!(
+            "{} points with NaN or infinite coordinates were dropped",
+            pre.dropped_invalid
+        ));
     }
     lap("preprocess", &mut timings);
 
@@ -87,8 +104,17 @@ pub fn segment(cloud: &Cloud, side: Side, cfg: &Config, progress: &dyn Progress,
     lap("stringers", &mut timings);
 
     check(Stage::Labels, 0.0)?;
-    let labels = labels::assign(&tank, &pre.used, cloud.points.len(), &hull, &wf.webframes, &decks, cfg, progress)
-        .ok_or(TanksegError::Cancelled)?;
+    let labels = labels::assign(
+        &tank,
+        &pre.used,
+        cloud.points.len(),
+        &hull,
+        &wf.webframes,
+        &decks,
+        cfg,
+        progress,
+    )
+    .ok_or(TanksegError::Cancelled)?;
     lap("labels", &mut timings);
 
     Ok(Segmentation {
@@ -112,11 +138,17 @@ impl Segmentation {
     }
 
     pub fn webframe_spacings(&self) -> Vec<f64> {
-        self.webframes.windows(2).map(|w| w[1].x as f64 - w[0].x as f64).collect()
+        self.webframes
+            .windows(2)
+            .map(|w| w[1].x as f64 - w[0].x as f64)
+            .collect()
     }
 
     pub fn stringer_spacings(&self) -> Vec<f64> {
-        self.stringer_decks.windows(2).map(|w| w[0].z as f64 - w[1].z as f64).collect()
+        self.stringer_decks
+            .windows(2)
+            .map(|w| w[0].z as f64 - w[1].z as f64)
+            .collect()
     }
 
     /// The contract's report; `extra_timings` (e.g. reading and writing, timed by the front end) are
@@ -129,7 +161,10 @@ impl Segmentation {
         let hull = HullSurface::ALL
             .iter()
             .map(|&h| {
-                let info = self.hull_surface(h).map(|s| PlaneInfo { plane: plane(s), inliers: s.inliers.len() });
+                let info = self.hull_surface(h).map(|s| PlaneInfo {
+                    plane: plane(s),
+                    inliers: s.inliers.len(),
+                });
                 (h.key().to_string(), info)
             })
             .collect();
@@ -147,18 +182,31 @@ impl Segmentation {
                 points_used: self.points_used,
                 side: self.side.name().to_string(),
             },
-            frame: FrameInfo { origin: origin.to_array(), x_axis: v(f.x_axis), y_axis: v(f.y_axis), z_axis: [0.0, 0.0, 1.0] },
+            frame: FrameInfo {
+                origin: origin.to_array(),
+                x_axis: v(f.x_axis),
+                y_axis: v(f.y_axis),
+                z_axis: [0.0, 0.0, 1.0],
+            },
             hull,
             webframes: self
                 .webframes
                 .iter()
-                .map(|w| WebframeInfo { x: w.x as f64, plane: plane(&w.surface), inliers: w.surface.inliers.len() })
+                .map(|w| WebframeInfo {
+                    x: w.x as f64,
+                    plane: plane(&w.surface),
+                    inliers: w.surface.inliers.len(),
+                })
                 .collect(),
             webframe_spacings: self.webframe_spacings(),
             stringer_decks: self
                 .stringer_decks
                 .iter()
-                .map(|d| StringerInfo { z: d.z as f64, plane: plane(&d.surface), inliers: d.surface.inliers.len() })
+                .map(|d| StringerInfo {
+                    z: d.z as f64,
+                    plane: plane(&d.surface),
+                    inliers: d.surface.inliers.len(),
+                })
                 .collect(),
             stringer_spacings: self.stringer_spacings(),
             warnings: self.warnings.clone(),

@@ -82,7 +82,9 @@ impl<'a> WorkCounter<'a> {
         let before = self.done.fetch_add(amount, Ordering::Relaxed);
         let after = before + amount;
         if before / self.step != after / self.step {
-            let keep_going = self.progress.update(self.stage, (after as f32 / self.total as f32).min(1.0));
+            let keep_going = self
+                .progress
+                .update(self.stage, (after as f32 / self.total as f32).min(1.0));
             if !keep_going {
                 self.cancelled.store(true, Ordering::Relaxed);
             }

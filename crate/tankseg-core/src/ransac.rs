@@ -30,7 +30,11 @@ pub struct NormalConstraint {
 
 impl NormalConstraint {
     pub fn within(axis: Vec3, max_angle_deg: f32) -> Self {
-        NormalConstraint { axis, min_angle_deg: 0.0, max_angle_deg }
+        NormalConstraint {
+            axis,
+            min_angle_deg: 0.0,
+            max_angle_deg,
+        }
     }
 
     pub fn accepts(&self, normal: Vec3) -> bool {
@@ -76,13 +80,22 @@ pub fn fit_plane(
     let sample: Vec<Vec3> = if pool.len() <= cfg.score_sample {
         pool.iter().map(|&i| points[i as usize]).collect()
     } else {
-        (0..cfg.score_sample).map(|_| points[pool[below(&mut rng, pool.len())] as usize]).collect()
+        (0..cfg.score_sample)
+            .map(|_| points[pool[below(&mut rng, pool.len())] as usize])
+            .collect()
     };
     let hypotheses: Vec<Plane> = (0..cfg.iterations)
         .filter_map(|_| {
-            let (a, b, c) = (below(&mut rng, sample.len()), below(&mut rng, sample.len()), below(&mut rng, sample.len()));
+            let (a, b, c) = (
+                below(&mut rng, sample.len()),
+                below(&mut rng, sample.len()),
+                below(&mut rng, sample.len()),
+            );
             let plane = Plane::from_points(sample[a], sample[b], sample[c])?;
-            constraints.iter().all(|c| c.accepts(plane.normal)).then_some(plane)
+            constraints
+                .iter()
+                .all(|c| c.accepts(plane.normal))
+                .then_some(plane)
         })
         .collect();
     let dist = cfg.inlier_distance_m;
@@ -121,14 +134,26 @@ fn spatially_even(points: &[Vec3], candidates: &[u32], cell_m: f32) -> Vec<u32> 
 
 fn score(plane: &Plane, sample: &[Vec3], dist: f32, scoring: Scoring) -> (usize, usize) {
     match scoring {
-        Scoring::Inliers => (sample.iter().filter(|p| plane.signed_distance(**p).abs() <= dist).count(), 0),
+        Scoring::Inliers => (
+            sample
+                .iter()
+                .filter(|p| plane.signed_distance(**p).abs() <= dist)
+                .count(),
+            0,
+        ),
         Scoring::Coverage { cell_m } => {
             let (u, v) = plane.normal.any_orthonormal_pair();
             let mut cells = HashSet::default();
             let mut count = 0;
-            for p in sample.iter().filter(|p| plane.signed_distance(**p).abs() <= dist) {
+            for p in sample
+                .iter()
+                .filter(|p| plane.signed_distance(**p).abs() <= dist)
+            {
                 count += 1;
-                cells.insert(((p.dot(u) / cell_m).floor() as i32, (p.dot(v) / cell_m).floor() as i32));
+                cells.insert((
+                    (p.dot(u) / cell_m).floor() as i32,
+                    (p.dot(v) / cell_m).floor() as i32,
+                ));
             }
             (cells.len(), count)
         }
@@ -137,7 +162,11 @@ fn score(plane: &Plane, sample: &[Vec3], dist: f32, scoring: Scoring) -> (usize,
 
 /// The candidates within `dist` of `plane`.
 pub fn inliers_of(points: &[Vec3], candidates: &[u32], plane: &Plane, dist: f32) -> Vec<u32> {
-    candidates.par_iter().copied().filter(|&i| plane.signed_distance(points[i as usize]).abs() <= dist).collect()
+    candidates
+        .par_iter()
+        .copied()
+        .filter(|&i| plane.signed_distance(points[i as usize]).abs() <= dist)
+        .collect()
 }
 
 #[cfg(test)]
@@ -152,14 +181,23 @@ mod tests {
         let mut f = || (r.next_u32() as f32 / u32::MAX as f32) - 0.5;
         for _ in 0..3000 {
             let (x, y) = (f() * 10.0, f() * 10.0);
-            let z = (-truth.d - truth.normal.x * x - truth.normal.y * y) / truth.normal.z + f() * 0.04;
+            let z =
+                (-truth.d - truth.normal.x * x - truth.normal.y * y) / truth.normal.z + f() * 0.04;
             pts.push(Vec3::new(x, y, z));
         }
         for _ in 0..2000 {
             pts.push(Vec3::new(f() * 10.0, f() * 10.0, f() * 10.0));
         }
         let all: Vec<u32> = (0..pts.len() as u32).collect();
-        let fit = fit_plane(&pts, &all, &RansacConfig::default(), &[], Scoring::Inliers, 7).unwrap();
+        let fit = fit_plane(
+            &pts,
+            &all,
+            &RansacConfig::default(),
+            &[],
+            Scoring::Inliers,
+            7,
+        )
+        .unwrap();
         let plane = fit.plane.oriented_towards(truth.normal);
         assert!(plane.angle_to_deg(truth.normal) < 0.3, "{plane:?}");
         assert!((plane.d - truth.d).abs() < 0.01);
@@ -185,13 +223,26 @@ mod tests {
         let cfg = RansacConfig::default();
         let by_count = fit_plane(&pts, &all, &cfg, con, Scoring::Inliers, 1).unwrap();
         assert!((by_count.plane.point().z - 0.4).abs() < 0.01);
-        let by_cover = fit_plane(&pts, &all, &cfg, con, Scoring::Coverage { cell_m: 0.5 }, 1).unwrap();
-        assert!(by_cover.plane.point().z.abs() < 0.01, "{:?}", by_cover.plane);
+        let by_cover =
+            fit_plane(&pts, &all, &cfg, con, Scoring::Coverage { cell_m: 0.5 }, 1).unwrap();
+        assert!(
+            by_cover.plane.point().z.abs() < 0.01,
+            "{:?}",
+            by_cover.plane
+        );
     }
 
     #[test]
     fn same_seed_same_plane() {
-        let pts: Vec<Vec3> = (0..5000).map(|i| Vec3::new((i % 71) as f32, (i % 53) as f32, ((i * 7) % 3) as f32 * 0.01)).collect();
+        let pts: Vec<Vec3> = (0..5000)
+            .map(|i| {
+                Vec3::new(
+                    (i % 71) as f32,
+                    (i % 53) as f32,
+                    ((i * 7) % 3) as f32 * 0.01,
+                )
+            })
+            .collect();
         let all: Vec<u32> = (0..pts.len() as u32).collect();
         let cfg = RansacConfig::default();
         let a = fit_plane(&pts, &all, &cfg, &[], Scoring::Inliers, 3).unwrap();

@@ -36,7 +36,9 @@ impl std::str::FromStr for Side {
         match s.to_ascii_lowercase().as_str() {
             "port" | "p" => Ok(Side::Port),
             "starboard" | "stbd" | "s" => Ok(Side::Starboard),
-            other => Err(format!("unknown tank side '{other}': use 'port' or 'starboard'")),
+            other => Err(format!(
+                "unknown tank side '{other}': use 'port' or 'starboard'"
+            )),
         }
     }
 }
@@ -64,12 +66,20 @@ impl TankFrame {
     /// A frame from a horizontal longitudinal axis; y follows as z × x (right-handed).
     pub fn from_x_axis(origin: Vec3, x_axis: Vec3) -> TankFrame {
         let x = Vec3::new(x_axis.x, x_axis.y, 0.0).normalize();
-        TankFrame { origin, x_axis: x, y_axis: Vec3::Z.cross(x) }
+        TankFrame {
+            origin,
+            x_axis: x,
+            y_axis: Vec3::Z.cross(x),
+        }
     }
 
     /// The same frame turned 180° about z (both horizontal axes flipped).
     pub fn turned(self) -> TankFrame {
-        TankFrame { origin: self.origin, x_axis: -self.x_axis, y_axis: -self.y_axis }
+        TankFrame {
+            origin: self.origin,
+            x_axis: -self.x_axis,
+            y_axis: -self.y_axis,
+        }
     }
 
     #[inline]
@@ -86,9 +96,16 @@ impl TankFrame {
     /// A tank-frame plane in the input's coordinates `[a, b, c, d]` (f64, `offset` added back).
     pub fn plane_to_input(&self, plane: &Plane, offset: DVec3) -> [f64; 4] {
         let n = plane.normal.as_dvec3();
-        let world_n = (self.x_axis.as_dvec3() * n.x + self.y_axis.as_dvec3() * n.y + DVec3::Z * n.z).normalize();
+        let world_n =
+            (self.x_axis.as_dvec3() * n.x + self.y_axis.as_dvec3() * n.y + DVec3::Z * n.z)
+                .normalize();
         let origin = offset + self.origin.as_dvec3();
-        [world_n.x, world_n.y, world_n.z, plane.d as f64 - world_n.dot(origin)]
+        [
+            world_n.x,
+            world_n.y,
+            world_n.z,
+            plane.d as f64 - world_n.dot(origin),
+        ]
     }
 }
 
@@ -124,8 +141,12 @@ impl HullSurface {
         HullSurface::AftBulkhead,
     ];
     /// The four walls stringer decks run along.
-    pub const WALLS: [HullSurface; 4] =
-        [HullSurface::ForeBulkhead, HullSurface::AftBulkhead, HullSurface::InnerSide, HullSurface::OuterSideShell];
+    pub const WALLS: [HullSurface; 4] = [
+        HullSurface::ForeBulkhead,
+        HullSurface::AftBulkhead,
+        HullSurface::InnerSide,
+        HullSurface::OuterSideShell,
+    ];
 
     /// The key in report.json.
     pub fn key(self) -> &'static str {
@@ -204,7 +225,10 @@ impl TankCloud {
         use rayon::prelude::*;
         TankCloud {
             points: points.par_iter().map(|p| frame.to_tank(*p)).collect(),
-            normals: normals.par_iter().map(|n| frame.direction_to_tank(*n)).collect(),
+            normals: normals
+                .par_iter()
+                .map(|n| frame.direction_to_tank(*n))
+                .collect(),
         }
     }
 

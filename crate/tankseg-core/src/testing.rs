@@ -39,7 +39,8 @@ impl BoxTank {
             let (nu, nv) = ((lu / step) as i32, (lv / step) as i32);
             for i in 0..=nu {
                 for j in 0..=nv {
-                    t.points.push(o + u * (i as f32 * step) + v * (j as f32 * step));
+                    t.points
+                        .push(o + u * (i as f32 * step) + v * (j as f32 * step));
                     t.normals.push(n);
                 }
             }
@@ -48,15 +49,71 @@ impl BoxTank {
         let (x, y, z) = (Vec3::X, Vec3::Y, Vec3::Z);
         // Bottom (minus the hopper's corner), deck, sides, bulkheads.
         let bottom_y0 = if s < 0.0 { -hw + hop } else { -hw };
-        plate(Vec3::new(-hl, bottom_y0, -hh), x, y, self.length, self.width - hop, z, &mut t);
-        plate(Vec3::new(-hl, -hw, hh), x, y, self.length, self.width, -z, &mut t);
-        plate(Vec3::new(-hl, s * hw, -hh + hop), x, z, self.length, self.height - hop, -y * s, &mut t);
-        plate(Vec3::new(-hl, -s * hw, -hh), x, z, self.length, self.height, y * s, &mut t);
-        plate(Vec3::new(hl, -hw, -hh), y, z, self.width, self.height, -x, &mut t);
-        plate(Vec3::new(-hl, -hw, -hh), y, z, self.width, self.height, x, &mut t);
+        plate(
+            Vec3::new(-hl, bottom_y0, -hh),
+            x,
+            y,
+            self.length,
+            self.width - hop,
+            z,
+            &mut t,
+        );
+        plate(
+            Vec3::new(-hl, -hw, hh),
+            x,
+            y,
+            self.length,
+            self.width,
+            -z,
+            &mut t,
+        );
+        plate(
+            Vec3::new(-hl, s * hw, -hh + hop),
+            x,
+            z,
+            self.length,
+            self.height - hop,
+            -y * s,
+            &mut t,
+        );
+        plate(
+            Vec3::new(-hl, -s * hw, -hh),
+            x,
+            z,
+            self.length,
+            self.height,
+            y * s,
+            &mut t,
+        );
+        plate(
+            Vec3::new(hl, -hw, -hh),
+            y,
+            z,
+            self.width,
+            self.height,
+            -x,
+            &mut t,
+        );
+        plate(
+            Vec3::new(-hl, -hw, -hh),
+            y,
+            z,
+            self.width,
+            self.height,
+            x,
+            &mut t,
+        );
         let hop_dir = Vec3::new(0.0, s, 1.0).normalize();
         let hop_n = Vec3::new(0.0, -s, 1.0).normalize();
-        plate(Vec3::new(-hl, s * (hw - hop), -hh), x, hop_dir, self.length, hop * 2f32.sqrt(), hop_n, &mut t);
+        plate(
+            Vec3::new(-hl, s * (hw - hop), -hh),
+            x,
+            hop_dir,
+            self.length,
+            hop * 2f32.sqrt(),
+            hop_n,
+            &mut t,
+        );
         // Webframes: ring plates 2.5 m deep along the deck, sides and bottom.
         for &xw in &self.webframe_x {
             let o = Vec3::new(xw, -hw, -hh);
@@ -64,7 +121,13 @@ impl BoxTank {
                 (o + z * (self.height - 2.5), y, z, self.width, 2.5),
                 (o, y, z, self.width, 2.5),
                 (o + z * 2.5, y, z, 2.5, self.height - 5.0),
-                (o + z * 2.5 + y * (self.width - 2.5), y, z, 2.5, self.height - 5.0),
+                (
+                    o + z * 2.5 + y * (self.width - 2.5),
+                    y,
+                    z,
+                    2.5,
+                    self.height - 5.0,
+                ),
             ] {
                 plate(o2, u, v, lu, lv, if xw < 0.0 { x } else { -x }, &mut t);
             }
@@ -72,7 +135,15 @@ impl BoxTank {
         // Stringer decks along both long walls, 2.5 m wide, seen from above.
         for &zs in &self.stringer_z {
             plate(Vec3::new(-hl, -hw, zs), x, y, self.length, 2.5, z, &mut t);
-            plate(Vec3::new(-hl, hw - 2.5, zs), x, y, self.length, 2.5, z, &mut t);
+            plate(
+                Vec3::new(-hl, hw - 2.5, zs),
+                x,
+                y,
+                self.length,
+                2.5,
+                z,
+                &mut t,
+            );
         }
         t
     }

@@ -42,10 +42,15 @@ fn estimate(points: &[Vec3], normals: &[Vec3], side: Side, cfg: &Config) -> Resu
 
     // 1) PCA of the normals on the slice around the centroid height.
     let h = cfg.frame.slice_half_height_m;
-    let slice: Vec<usize> = (0..n).filter(|&i| (points[i].z - centroid.z).abs() <= h).collect();
+    let slice: Vec<usize> = (0..n)
+        .filter(|&i| (points[i].z - centroid.z).abs() <= h)
+        .collect();
     if slice.len() < 100 {
         return Err(TanksegError::NotATank {
-            reason: format!("only {} points lie within ±{h} m of the cloud's mid height", slice.len()),
+            reason: format!(
+                "only {} points lie within ±{h} m of the cloud's mid height",
+                slice.len()
+            ),
         });
     }
     let mut c = Matrix3::zeros();
@@ -54,7 +59,8 @@ fn estimate(points: &[Vec3], normals: &[Vec3], side: Side, cfg: &Config) -> Resu
         c += nalgebra::Vector3::new(v.x, v.y, v.z) * nalgebra::RowVector3::new(v.x, v.y, v.z);
     }
     c /= slice.len() as f64;
-    let walls = slice.iter().filter(|&&i| normals[i].z.abs() < 0.5).count() as f32 / slice.len() as f32;
+    let walls =
+        slice.iter().filter(|&&i| normals[i].z.abs() < 0.5).count() as f32 / slice.len() as f32;
     if walls < MIN_WALL_NORMAL_FRACTION {
         return Err(TanksegError::NotATank {
             reason: format!(
@@ -70,13 +76,25 @@ fn estimate(points: &[Vec3], normals: &[Vec3], side: Side, cfg: &Config) -> Resu
 
     // The longitudinal axis is the one along which the cloud extends further.
     let extent = |axis: Vec3| {
-        let mut v: Vec<f32> = points.iter().step_by((n / 200_000).max(1)).map(|p| p.dot(axis)).collect();
+        let mut v: Vec<f32> = points
+            .iter()
+            .step_by((n / 200_000).max(1))
+            .map(|p| p.dot(axis))
+            .collect();
         quantile(&mut v.clone(), 0.995) - quantile(&mut v, 0.005)
     };
     let (ea, eb) = (extent(a), extent(b));
-    let mut zs: Vec<f32> = points.iter().step_by((n / 200_000).max(1)).map(|p| p.z).collect();
+    let mut zs: Vec<f32> = points
+        .iter()
+        .step_by((n / 200_000).max(1))
+        .map(|p| p.z)
+        .collect();
     let ez = quantile(&mut zs.clone(), 0.995) - quantile(&mut zs, 0.005);
-    for (name, e) in [("length", ea.max(eb)), ("width", ea.min(eb)), ("height", ez)] {
+    for (name, e) in [
+        ("length", ea.max(eb)),
+        ("width", ea.min(eb)),
+        ("height", ez),
+    ] {
         if !TANK_EXTENT_M.contains(&e) {
             return Err(TanksegError::NotATank {
                 reason: format!(
@@ -110,13 +128,29 @@ fn estimate(points: &[Vec3], normals: &[Vec3], side: Side, cfg: &Config) -> Resu
     // 3) Refinement from the outer side shell.
     let tank = TankCloud::new(&frame, points, normals);
     let s = side.outer_sign();
-    let mut ys: Vec<f32> = tank.points.iter().step_by((n / 200_000).max(1)).map(|p| p.y * s).collect();
+    let mut ys: Vec<f32> = tank
+        .points
+        .iter()
+        .step_by((n / 200_000).max(1))
+        .map(|p| p.y * s)
+        .collect();
     let extremity = quantile(&mut ys, cfg.hull.extremity_quantile);
     let cos = cfg.frame.shell_normal_angle_deg.to_radians().cos();
     let inward = Vec3::new(0.0, -s, 0.0);
-    let shell = tank.select(|p, nrm| p.y * s >= extremity - cfg.frame.shell_band_m && nrm.dot(inward) > cos);
-    let con = [NormalConstraint::within(Vec3::Y, cfg.frame.shell_normal_angle_deg)];
-    match fit_plane(&tank.points, &shell, &cfg.ransac, &con, Scoring::Inliers, cfg.seed ^ 0x5e11) {
+    let shell = tank
+        .select(|p, nrm| p.y * s >= extremity - cfg.frame.shell_band_m && nrm.dot(inward) > cos);
+    let con = [NormalConstraint::within(
+        Vec3::Y,
+        cfg.frame.shell_normal_angle_deg,
+    )];
+    match fit_plane(
+        &tank.points,
+        &shell,
+        &cfg.ransac,
+        &con,
+        Scoring::Inliers,
+        cfg.seed ^ 0x5e11,
+    ) {
         Some(fit) => {
             // The shell's inward normal in the tank frame; y (toward port) is −s times it.
             let ny = horizontal(fit.plane.oriented_towards(inward).normal.as_dvec3()) * -s;
@@ -124,7 +158,8 @@ fn estimate(points: &[Vec3], normals: &[Vec3], side: Side, cfg: &Config) -> Resu
             let x_axis = y_axis.cross(Vec3::Z).normalize();
             frame = TankFrame::from_x_axis(centroid, x_axis);
         }
-        None => warnings.push("the outer side shell was not found: the tank frame is the PCA estimate".into()),
+        None => warnings
+            .push("the outer side shell was not found: the tank frame is the PCA estimate".into()),
     }
     Ok(FrameResult { frame, warnings })
 }
@@ -148,13 +183,21 @@ mod tests {
     fn recovers_axes_and_orientation_on_both_sides() {
         for side in [Side::Starboard, Side::Port] {
             for yaw in [0.3f32, 2.0, 4.0] {
-                let t = BoxTank { side, ..Default::default() }.cloud();
+                let t = BoxTank {
+                    side,
+                    ..Default::default()
+                }
+                .cloud();
                 let offset = Vec3::new(50.0, -20.0, 3.0);
                 let pts: Vec<Vec3> = t.points.iter().map(|p| rotate(*p, yaw) + offset).collect();
                 let nrm: Vec<Vec3> = t.normals.iter().map(|n| rotate(*n, yaw)).collect();
                 let f = run(&pts, &nrm, side, &Config::default()).unwrap();
                 let x_true = rotate(Vec3::X, yaw);
-                assert!(f.frame.x_axis.dot(x_true) > 0.99999, "{side:?} yaw {yaw}: x {}", f.frame.x_axis);
+                assert!(
+                    f.frame.x_axis.dot(x_true) > 0.99999,
+                    "{side:?} yaw {yaw}: x {}",
+                    f.frame.x_axis
+                );
                 assert!(f.frame.y_axis.dot(rotate(Vec3::Y, yaw)) > 0.99999);
                 assert!(f.warnings.is_empty(), "{:?}", f.warnings);
             }
@@ -163,9 +206,16 @@ mod tests {
 
     #[test]
     fn a_single_floor_is_not_a_tank() {
-        let pts: Vec<Vec3> = (0..40_000).map(|i| Vec3::new((i % 200) as f32 * 0.1, (i / 200) as f32 * 0.1, 0.0)).collect();
+        let pts: Vec<Vec3> = (0..40_000)
+            .map(|i| Vec3::new((i % 200) as f32 * 0.1, (i / 200) as f32 * 0.1, 0.0))
+            .collect();
         let nrm = vec![Vec3::Z; pts.len()];
-        let err = run(&pts, &nrm, Side::Port, &Config::default()).err().unwrap();
-        assert!(err.to_string().contains("does not look like a cargo tank"), "{err}");
+        let err = run(&pts, &nrm, Side::Port, &Config::default())
+            .err()
+            .unwrap();
+        assert!(
+            err.to_string().contains("does not look like a cargo tank"),
+            "{err}"
+        );
     }
 }

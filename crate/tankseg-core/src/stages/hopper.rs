@@ -27,17 +27,37 @@ pub fn candidates(tank: &TankCloud, cfg: &HopperConfig, side: Option<Side>) -> V
 pub fn constraints(cfg: &HopperConfig) -> [NormalConstraint; 2] {
     let deg = |c: f32| c.clamp(-1.0, 1.0).acos().to_degrees();
     [
-        NormalConstraint { axis: glam::Vec3::Z, min_angle_deg: deg(cfg.max_abs_nz), max_angle_deg: 90.0 - deg(cfg.max_abs_ny) },
-        NormalConstraint { axis: glam::Vec3::X, min_angle_deg: deg(cfg.max_abs_nx), max_angle_deg: 90.0 },
+        NormalConstraint {
+            axis: glam::Vec3::Z,
+            min_angle_deg: deg(cfg.max_abs_nz),
+            max_angle_deg: 90.0 - deg(cfg.max_abs_ny),
+        },
+        NormalConstraint {
+            axis: glam::Vec3::X,
+            min_angle_deg: deg(cfg.max_abs_nx),
+            max_angle_deg: 90.0,
+        },
     ]
 }
 
 pub fn run(tank: &TankCloud, side: Side, cfg: &Config) -> Option<Surface> {
     let cand = candidates(tank, &cfg.hopper, Some(side));
-    let fit = fit_plane(&tank.points, &cand, &cfg.ransac, &constraints(&cfg.hopper), Scoring::Inliers, cfg.seed ^ 0x4099e)?;
+    let fit = fit_plane(
+        &tank.points,
+        &cand,
+        &cfg.ransac,
+        &constraints(&cfg.hopper),
+        Scoring::Inliers,
+        cfg.seed ^ 0x4099e,
+    )?;
     // Inward (up and away from the outer side).
-    let plane = fit.plane.oriented_towards(glam::Vec3::new(0.0, -side.outer_sign(), 1.0));
-    Some(Surface { plane, inliers: fit.inliers })
+    let plane = fit
+        .plane
+        .oriented_towards(glam::Vec3::new(0.0, -side.outer_sign(), 1.0));
+    Some(Surface {
+        plane,
+        inliers: fit.inliers,
+    })
 }
 
 #[cfg(test)]
@@ -49,16 +69,27 @@ mod tests {
     #[test]
     fn finds_the_45_degree_plate_on_the_known_side_only() {
         for side in [Side::Starboard, Side::Port] {
-            let tank = BoxTank { side, ..Default::default() };
+            let tank = BoxTank {
+                side,
+                ..Default::default()
+            };
             let h = run(&tank.cloud(), side, &Config::default()).unwrap();
             let s = side.outer_sign();
             let expect = Vec3::new(0.0, -s, 1.0).normalize();
-            assert!(h.plane.normal.dot(expect) > 0.99999, "{side:?}: {:?}", h.plane);
+            assert!(
+                h.plane.normal.dot(expect) > 0.99999,
+                "{side:?}: {:?}",
+                h.plane
+            );
             // The plate passes through the bottom's corner at y = ±(w/2 − 3).
             let corner = Vec3::new(0.0, s * (tank.width / 2.0 - 3.0), -tank.height / 2.0);
             assert!(h.plane.signed_distance(corner).abs() < 1e-3);
             // On the wrong side there is nothing to find.
-            let wrong = if side == Side::Port { Side::Starboard } else { Side::Port };
+            let wrong = if side == Side::Port {
+                Side::Starboard
+            } else {
+                Side::Port
+            };
             assert!(candidates(&tank.cloud(), &Config::default().hopper, Some(wrong)).is_empty());
         }
     }

@@ -25,7 +25,10 @@ fn coverage(tank: &TankCloud, out: glam::Vec3, inliers: &[u32]) -> f32 {
         (quantile(&mut v.clone(), 0.01), quantile(&mut v, 0.99))
     };
     let (r0, r1) = (range(axes[0]), range(axes[1]));
-    let (n0, n1) = (((r0.1 - r0.0).ceil() as usize).max(1), ((r1.1 - r1.0).ceil() as usize).max(1));
+    let (n0, n1) = (
+        ((r0.1 - r0.0).ceil() as usize).max(1),
+        ((r1.1 - r1.0).ceil() as usize).max(1),
+    );
     let mut cells = vec![false; n0 * n1];
     for &i in inliers {
         let p = tank.points[i as usize];
@@ -38,7 +41,12 @@ fn coverage(tank: &TankCloud, out: glam::Vec3, inliers: &[u32]) -> f32 {
 }
 
 /// One cardinal surface, or why it was not found.
-pub fn fit(tank: &TankCloud, surface: HullSurface, side: Side, cfg: &Config) -> Result<Surface, String> {
+pub fn fit(
+    tank: &TankCloud,
+    surface: HullSurface,
+    side: Side,
+    cfg: &Config,
+) -> Result<Surface, String> {
     let out = surface.outward(side);
     let cos = cfg.hull.normal_angle_deg.to_radians().cos();
     let half: Vec<u32> = tank.select(|p, n| p.dot(out) > 0.0 && n.dot(-out) > cos);
@@ -49,14 +57,32 @@ pub fn fit(tank: &TankCloud, surface: HullSurface, side: Side, cfg: &Config) -> 
             half.len()
         ));
     }
-    let mut depth: Vec<f32> = half.par_iter().map(|&i| tank.points[i as usize].dot(out)).collect();
+    let mut depth: Vec<f32> = half
+        .par_iter()
+        .map(|&i| tank.points[i as usize].dot(out))
+        .collect();
     let extremity = quantile(&mut depth, cfg.hull.extremity_quantile);
-    let cand: Vec<u32> =
-        half.into_par_iter().filter(|&i| tank.points[i as usize].dot(out) >= extremity - cfg.hull.depth_m).collect();
+    let cand: Vec<u32> = half
+        .into_par_iter()
+        .filter(|&i| tank.points[i as usize].dot(out) >= extremity - cfg.hull.depth_m)
+        .collect();
     let con = [NormalConstraint::within(out, cfg.hull.normal_angle_deg)];
     let seed = cfg.seed ^ (0x4011 + surface as u64);
-    let fit = fit_plane(&tank.points, &cand, &cfg.ransac, &con, Scoring::Inliers, seed)
-        .ok_or_else(|| format!("{}: no plane fits its {} candidates", surface.key(), cand.len()))?;
+    let fit = fit_plane(
+        &tank.points,
+        &cand,
+        &cfg.ransac,
+        &con,
+        Scoring::Inliers,
+        seed,
+    )
+    .ok_or_else(|| {
+        format!(
+            "{}: no plane fits its {} candidates",
+            surface.key(),
+            cand.len()
+        )
+    })?;
     let coverage = coverage(tank, out, &fit.inliers);
     if coverage < MIN_COVERAGE {
         return Err(format!(
@@ -66,7 +92,10 @@ pub fn fit(tank: &TankCloud, surface: HullSurface, side: Side, cfg: &Config) -> 
             fit.inliers.len()
         ));
     }
-    Ok(Surface { plane: fit.plane.oriented_towards(-out), inliers: fit.inliers })
+    Ok(Surface {
+        plane: fit.plane.oriented_towards(-out),
+        inliers: fit.inliers,
+    })
 }
 
 /// The internals cloud (Sec. II-E): the points farther than the removal distance (0.8 m) from every
@@ -74,13 +103,25 @@ pub fn fit(tank: &TankCloud, surface: HullSurface, side: Side, cfg: &Config) -> 
 pub fn internals(tank: &TankCloud, hull: &[Option<Surface>; 7], cfg: &Config) -> Vec<u32> {
     let removal = cfg.hull.removal_distance_m;
     let planes: Vec<_> = hull.iter().flatten().map(|s| s.plane).collect();
-    tank.select(|p, _| planes.iter().all(|pl| pl.signed_distance(p).abs() > removal))
+    tank.select(|p, _| {
+        planes
+            .iter()
+            .all(|pl| pl.signed_distance(p).abs() > removal)
+    })
 }
 
 /// All six cardinal surfaces; the array is indexed by [`HullSurface::index`] (hopper slot left empty).
-pub fn run(tank: &TankCloud, side: Side, cfg: &Config, warnings: &mut Vec<String>) -> [Option<Surface>; 7] {
+pub fn run(
+    tank: &TankCloud,
+    side: Side,
+    cfg: &Config,
+    warnings: &mut Vec<String>,
+) -> [Option<Surface>; 7] {
     let mut hull: [Option<Surface>; 7] = Default::default();
-    let fits: Vec<_> = HullSurface::CARDINAL.par_iter().map(|&s| (s, fit(tank, s, side, cfg))).collect();
+    let fits: Vec<_> = HullSurface::CARDINAL
+        .par_iter()
+        .map(|&s| (s, fit(tank, s, side, cfg)))
+        .collect();
     for (surface, result) in fits {
         match result {
             Ok(s) => hull[surface.index()] = Some(s),
@@ -123,12 +164,16 @@ mod tests {
     fn a_missing_surface_is_reported_not_invented() {
         let tank = BoxTank::default();
         let mut cloud = tank.cloud();
-        let keep: Vec<usize> = (0..cloud.len()).filter(|&i| cloud.points[i].z < tank.height / 2.0 - 0.01).collect();
+        let keep: Vec<usize> = (0..cloud.len())
+            .filter(|&i| cloud.points[i].z < tank.height / 2.0 - 0.01)
+            .collect();
         cloud = TankCloud {
             points: keep.iter().map(|&i| cloud.points[i]).collect(),
             normals: keep.iter().map(|&i| cloud.normals[i]).collect(),
         };
-        let err = fit(&cloud, HullSurface::Deck, tank.side, &Config::default()).err().unwrap();
+        let err = fit(&cloud, HullSurface::Deck, tank.side, &Config::default())
+            .err()
+            .unwrap();
         assert!(err.contains("deck"), "{err}");
     }
 }

@@ -36,14 +36,26 @@ pub fn run(cloud: &Cloud, cfg: &PreprocessConfig, progress: &dyn Progress) -> Re
         .collect();
     let dropped_invalid = cloud.points.len() - valid.len();
     if valid.len() < cfg.min_points {
-        return Err(TanksegError::TooFewPoints { found: valid.len(), needed: cfg.min_points });
+        return Err(TanksegError::TooFewPoints {
+            found: valid.len(),
+            needed: cfg.min_points,
+        });
     }
-    let points: Vec<Vec3> = valid.par_iter().map(|&i| cloud.points[i as usize]).collect();
+    let points: Vec<Vec3> = valid
+        .par_iter()
+        .map(|&i| cloud.points[i as usize])
+        .collect();
     check_units(&points)?;
 
-    let stats = neighbour_stats(&points, cfg.neighbours, progress).ok_or(TanksegError::Cancelled)?;
+    let stats =
+        neighbour_stats(&points, cfg.neighbours, progress).ok_or(TanksegError::Cancelled)?;
     // Statistics over the points with a finite distance (the others are far outside the cloud).
-    let finite: Vec<f64> = stats.mean_distance.iter().filter(|d| d.is_finite()).map(|&d| d as f64).collect();
+    let finite: Vec<f64> = stats
+        .mean_distance
+        .iter()
+        .filter(|d| d.is_finite())
+        .map(|&d| d as f64)
+        .collect();
     let n = finite.len().max(1) as f64;
     let mean = finite.iter().sum::<f64>() / n;
     let var = finite.iter().map(|&d| (d - mean).powi(2)).sum::<f64>() / n;
@@ -57,17 +69,27 @@ pub fn run(cloud: &Cloud, cfg: &PreprocessConfig, progress: &dyn Progress) -> Re
             (j as u32, inlier && stats.normals[j].is_finite())
         })
         .collect();
-    let dropped_outliers =
-        stats.mean_distance.iter().zip(&stats.on_surface).filter(|&(&d, &on)| d > limit && !on).count();
+    let dropped_outliers = stats
+        .mean_distance
+        .iter()
+        .zip(&stats.on_surface)
+        .filter(|&(&d, &on)| d > limit && !on)
+        .count();
     let kept: Vec<u32> = keep.iter().filter(|k| k.1).map(|k| k.0).collect();
     let dropped_no_normal = points.len() - dropped_outliers - kept.len();
     if kept.len() < cfg.min_points {
-        return Err(TanksegError::TooFewPoints { found: kept.len(), needed: cfg.min_points });
+        return Err(TanksegError::TooFewPoints {
+            found: kept.len(),
+            needed: cfg.min_points,
+        });
     }
     Ok(Preprocessed {
         used: kept.par_iter().map(|&j| valid[j as usize]).collect(),
         points: kept.par_iter().map(|&j| points[j as usize]).collect(),
-        normals: kept.par_iter().map(|&j| stats.normals[j as usize]).collect(),
+        normals: kept
+            .par_iter()
+            .map(|&j| stats.normals[j as usize])
+            .collect(),
         dropped_invalid,
         dropped_outliers,
         dropped_no_normal,
@@ -79,7 +101,11 @@ fn check_units(points: &[Vec3]) -> Result<()> {
     // Robust to a few far outliers: use the extent of the central 98 % along each axis.
     let mut extent = 0f64;
     for axis in 0..3 {
-        let mut v: Vec<f32> = points.iter().step_by((points.len() / 100_000).max(1)).map(|p| p[axis]).collect();
+        let mut v: Vec<f32> = points
+            .iter()
+            .step_by((points.len() / 100_000).max(1))
+            .map(|p| p[axis])
+            .collect();
         let lo = crate::geometry::quantile(&mut v, 0.01);
         let hi = crate::geometry::quantile(&mut v, 0.99);
         extent = extent.max((hi - lo) as f64);
@@ -104,7 +130,10 @@ mod tests {
                 points.push(Vec3::new(u, v, 12.0 * scale));
             }
         }
-        Cloud { offset: Default::default(), points }
+        Cloud {
+            offset: Default::default(),
+            points,
+        }
     }
 
     #[test]
@@ -113,7 +142,10 @@ mod tests {
         cloud.points.push(Vec3::new(f32::NAN, 0.0, 0.0));
         cloud.points.push(Vec3::new(0.0, f32::INFINITY, 0.0));
         cloud.points.push(Vec3::new(6.0, 6.0, 6.0)); // isolated, mid-air
-        let cfg = PreprocessConfig { min_points: 100, ..Default::default() };
+        let cfg = PreprocessConfig {
+            min_points: 100,
+            ..Default::default()
+        };
         let out = run(&cloud, &cfg, &Silent).unwrap();
         assert_eq!(out.dropped_invalid, 2);
         assert!(out.dropped_outliers >= 1);
@@ -126,16 +158,31 @@ mod tests {
 
     #[test]
     fn millimetres_are_refused_with_a_hint() {
-        let err = run(&box_walls(1000.0), &PreprocessConfig { min_points: 100, ..Default::default() }, &Silent)
-            .err()
-            .unwrap();
+        let err = run(
+            &box_walls(1000.0),
+            &PreprocessConfig {
+                min_points: 100,
+                ..Default::default()
+            },
+            &Silent,
+        )
+        .err()
+        .unwrap();
         assert!(err.to_string().contains("millimetres"), "{err}");
     }
 
     #[test]
     fn too_few_points() {
-        let cloud = Cloud { offset: Default::default(), points: vec![Vec3::ZERO; 10] };
-        let err = run(&cloud, &PreprocessConfig::default(), &Silent).err().unwrap();
-        assert!(matches!(err, TanksegError::TooFewPoints { found: 10, .. }), "{err}");
+        let cloud = Cloud {
+            offset: Default::default(),
+            points: vec![Vec3::ZERO; 10],
+        };
+        let err = run(&cloud, &PreprocessConfig::default(), &Silent)
+            .err()
+            .unwrap();
+        assert!(
+            matches!(err, TanksegError::TooFewPoints { found: 10, .. }),
+            "{err}"
+        );
     }
 }

@@ -34,14 +34,21 @@ pub fn run(
 ) -> Vec<StringerDeck> {
     let s = &cfg.stringers;
     let pts = &tank.points;
-    let candidates: Vec<u32> =
-        remaining.par_iter().copied().filter(|&i| tank.normals[i as usize].z.abs() > s.min_abs_nz).collect();
+    let candidates: Vec<u32> = remaining
+        .par_iter()
+        .copied()
+        .filter(|&i| tank.normals[i as usize].z.abs() > s.min_abs_nz)
+        .collect();
 
     // Each found wall with its candidates within the band; the one with the most is searched.
     let bounds = TankBox::new(tank, hull);
     let walls: Vec<Wall> = HullSurface::WALLS
         .iter()
-        .filter_map(|&w| hull[w.index()].as_ref().map(|surf| Wall::new(pts, &bounds, surf.plane, &candidates, s.wall_band_m)))
+        .filter_map(|&w| {
+            hull[w.index()]
+                .as_ref()
+                .map(|surf| Wall::new(pts, &bounds, surf.plane, &candidates, s.wall_band_m))
+        })
         .collect();
     let Some(wall) = walls.iter().max_by_key(|w| w.candidates.len()) else {
         warnings.push("stringer decks not searched: no vertical hull wall was found".into());
@@ -49,9 +56,17 @@ pub fn run(
     };
     let wall_cands = &wall.candidates;
 
-    let hist = Histogram::new(wall_cands.iter().map(|&i| pts[i as usize].z), bounds.min.z, bounds.max.z, s.bins);
-    let threshold =
-        scaled_threshold(s.min_peak_points, cfg.webframes.reference_points, tank.len());
+    let hist = Histogram::new(
+        wall_cands.iter().map(|&i| pts[i as usize].z),
+        bounds.min.z,
+        bounds.max.z,
+        s.bins,
+    );
+    let threshold = scaled_threshold(
+        s.min_peak_points,
+        cfg.webframes.reference_points,
+        tank.len(),
+    );
     let peaks = hist.local_maxima(threshold);
 
     let mut verified: Vec<(f32, f32, Surface)> = Vec::new();
@@ -60,26 +75,45 @@ pub fn run(
             break;
         }
         let zp = hist.centre(bin);
-        let window: Vec<u32> =
-            wall_cands.iter().copied().filter(|&i| (pts[i as usize].z - zp).abs() <= s.window_m).collect();
+        let window: Vec<u32> = wall_cands
+            .iter()
+            .copied()
+            .filter(|&i| (pts[i as usize].z - zp).abs() <= s.window_m)
+            .collect();
         let con = [NormalConstraint::within(Vec3::Z, s.max_tilt_deg)];
-        let scoring = Scoring::Coverage { cell_m: s.coverage_cell_m };
+        let scoring = Scoring::Coverage {
+            cell_m: s.coverage_cell_m,
+        };
         let seed = cfg.seed ^ 0x57a1 ^ ((k as u64) << 24);
-        let Some(fit) = fit_plane(pts, &window, &cfg.ransac, &con, scoring, seed) else { continue };
+        let Some(fit) = fit_plane(pts, &window, &cfg.ransac, &con, scoring, seed) else {
+            continue;
+        };
         let (length_fraction, width) = wall.deck_extent(pts, &fit.inliers);
         if length_fraction < s.min_length_fraction || width < s.min_width_m {
             continue;
         }
         let plane = fit.plane.oriented_towards(Vec3::Z);
         let z = -plane.d / plane.normal.z;
-        verified.push((z, length_fraction * fit.inliers.len() as f32, Surface { plane, inliers: fit.inliers }));
+        verified.push((
+            z,
+            length_fraction * fit.inliers.len() as f32,
+            Surface {
+                plane,
+                inliers: fit.inliers,
+            },
+        ));
     }
     let mut kept = suppress_close(verified, s.min_peak_distance_m);
 
     // A deck level runs along the other walls too: add its plate there wherever it is deck-like.
     for (_, _, deck) in &mut kept {
         for other in walls.iter().filter(|w| !std::ptr::eq(*w, wall)) {
-            let on_plane = crate::ransac::inliers_of(pts, &other.candidates, &deck.plane, cfg.ransac.inlier_distance_m);
+            let on_plane = crate::ransac::inliers_of(
+                pts,
+                &other.candidates,
+                &deck.plane,
+                cfg.ransac.inlier_distance_m,
+            );
             let (length_fraction, width) = other.deck_extent(pts, &on_plane);
             if length_fraction >= s.min_length_fraction && width >= s.min_width_m {
                 deck.inliers.extend(on_plane);
@@ -101,7 +135,10 @@ pub fn run(
         .into_iter()
         .map(|(_, _, surface)| {
             let p = surface.plane;
-            StringerDeck { z: -(p.d + p.normal.x * cx + p.normal.y * cy) / p.normal.z, surface }
+            StringerDeck {
+                z: -(p.d + p.normal.x * cx + p.normal.y * cy) / p.normal.z,
+                surface,
+            }
         })
         .rev() // top first (contract)
         .collect();
@@ -119,17 +156,36 @@ struct Wall {
 }
 
 impl Wall {
-    fn new(pts: &[Vec3], b: &TankBox, plane: crate::geometry::Plane, candidates: &[u32], band_m: f32) -> Wall {
+    fn new(
+        pts: &[Vec3],
+        b: &TankBox,
+        plane: crate::geometry::Plane,
+        candidates: &[u32],
+        band_m: f32,
+    ) -> Wall {
         let near: Vec<u32> = candidates
             .par_iter()
             .copied()
             .filter(|&i| (0.0..=band_m).contains(&plane.signed_distance(pts[i as usize])))
             .collect();
         let along = Vec3::Z.cross(plane.normal).normalize();
-        let corners = [b.min, Vec3::new(b.max.x, b.min.y, 0.0), Vec3::new(b.min.x, b.max.y, 0.0), b.max];
+        let corners = [
+            b.min,
+            Vec3::new(b.max.x, b.min.y, 0.0),
+            Vec3::new(b.min.x, b.max.y, 0.0),
+            b.max,
+        ];
         let proj = corners.map(|c| Vec3::new(c.x, c.y, 0.0).dot(along));
-        let span = (proj.iter().copied().fold(f32::INFINITY, f32::min), proj.iter().copied().fold(f32::NEG_INFINITY, f32::max));
-        Wall { plane, along, span, candidates: near }
+        let span = (
+            proj.iter().copied().fold(f32::INFINITY, f32::min),
+            proj.iter().copied().fold(f32::NEG_INFINITY, f32::max),
+        );
+        Wall {
+            plane,
+            along,
+            span,
+            candidates: near,
+        }
     }
 
     /// For a plate's points: the share of the wall's length they cover, and how far out from the
@@ -147,7 +203,14 @@ impl Wall {
             out_from_wall.push(self.plane.signed_distance(p));
         }
         let fraction = covered.iter().filter(|c| **c).count() as f32 / bins as f32;
-        (fraction, if out_from_wall.is_empty() { 0.0 } else { quantile(&mut out_from_wall, 0.9) })
+        (
+            fraction,
+            if out_from_wall.is_empty() {
+                0.0
+            } else {
+                quantile(&mut out_from_wall, 0.9)
+            },
+        )
     }
 }
 
@@ -165,7 +228,10 @@ mod tests {
         let hull = hull::run(&cloud, tank.side, &cfg, &mut warnings);
         let internals = hull::internals(&cloud, &hull, &cfg);
         let wf = webframes::run(&cloud, &hull, &internals, &cfg, &Silent, &mut warnings);
-        run(&cloud, &hull, &wf.remaining, &cfg, &Silent, &mut warnings).iter().map(|d| d.z).collect()
+        run(&cloud, &hull, &wf.remaining, &cfg, &Silent, &mut warnings)
+            .iter()
+            .map(|d| d.z)
+            .collect()
     }
 
     #[test]
@@ -180,13 +246,20 @@ mod tests {
     #[test]
     fn short_horizontal_faces_are_not_decks() {
         // A deck that covers only a fifth of the tank's length (a landing, a bracket top) is rejected.
-        let mut tank = BoxTank { stringer_z: vec![4.0], ..Default::default() };
+        let mut tank = BoxTank {
+            stringer_z: vec![4.0],
+            ..Default::default()
+        };
         tank.length = 24.0;
         let cloud_with_short = {
             let mut c = tank.cloud();
             for i in 0..30 {
                 for j in 0..15 {
-                    c.points.push(Vec3::new(i as f32 * 0.15, -tank.width / 2.0 + 0.9 + j as f32 * 0.15, -4.0));
+                    c.points.push(Vec3::new(
+                        i as f32 * 0.15,
+                        -tank.width / 2.0 + 0.9 + j as f32 * 0.15,
+                        -4.0,
+                    ));
                     c.normals.push(Vec3::Z);
                 }
             }
@@ -196,7 +269,14 @@ mod tests {
         let mut warnings = Vec::new();
         let hull = hull::run(&cloud_with_short, tank.side, &cfg, &mut warnings);
         let internals = hull::internals(&cloud_with_short, &hull, &cfg);
-        let found = run(&cloud_with_short, &hull, &internals, &cfg, &Silent, &mut warnings);
+        let found = run(
+            &cloud_with_short,
+            &hull,
+            &internals,
+            &cfg,
+            &Silent,
+            &mut warnings,
+        );
         let z: Vec<f32> = found.iter().map(|d| d.z).collect();
         assert_eq!(z.len(), 1, "{z:?}");
         assert!((z[0] - 4.0).abs() < 1e-3);

@@ -28,14 +28,25 @@ impl TankBox {
     pub fn new(tank: &TankCloud, hull: &[Option<Surface>; 7]) -> TankBox {
         let stride = (tank.len() / 200_000).max(1);
         let bound = |axis: usize, q: f32| {
-            let mut v: Vec<f32> = tank.points.iter().step_by(stride).map(|p| p[axis]).collect();
+            let mut v: Vec<f32> = tank
+                .points
+                .iter()
+                .step_by(stride)
+                .map(|p| p[axis])
+                .collect();
             quantile(&mut v, q)
         };
         // Where a cardinal plane crosses its axis at the frame origin.
         let plane_at = |s: HullSurface, axis: usize| {
-            hull[s.index()].as_ref().map(|h| -h.plane.d / h.plane.normal[axis]).filter(|v| v.is_finite())
+            hull[s.index()]
+                .as_ref()
+                .map(|h| -h.plane.d / h.plane.normal[axis])
+                .filter(|v| v.is_finite())
         };
-        let (outer, inner) = (plane_at(HullSurface::OuterSideShell, 1), plane_at(HullSurface::InnerSide, 1));
+        let (outer, inner) = (
+            plane_at(HullSurface::OuterSideShell, 1),
+            plane_at(HullSurface::InnerSide, 1),
+        );
         let (ylo, yhi) = match (outer, inner) {
             (Some(a), Some(b)) => (a.min(b), a.max(b)),
             _ => (bound(1, 0.001), bound(1, 0.999)),
@@ -80,8 +91,13 @@ pub fn run(
 ) -> WebframeResult {
     let w = &cfg.webframes;
     let Some(deck) = hull[HullSurface::Deck.index()].as_ref() else {
-        warnings.push("webframes not searched: they are located from the deck, which was not found".into());
-        return WebframeResult { webframes: Vec::new(), remaining: internals.to_vec() };
+        warnings.push(
+            "webframes not searched: they are located from the deck, which was not found".into(),
+        );
+        return WebframeResult {
+            webframes: Vec::new(),
+            remaining: internals.to_vec(),
+        };
     };
     let bounds = TankBox::new(tank, hull);
     let centre_y = 0.5 * (bounds.min.y + bounds.max.y);
@@ -98,10 +114,18 @@ pub fn run(
         })
         .map(|i| pts[i].x)
         .collect();
-    let hist = Histogram::new(near_deck.iter().copied(), bounds.min.x, bounds.max.x, w.bins);
+    let hist = Histogram::new(
+        near_deck.iter().copied(),
+        bounds.min.x,
+        bounds.max.x,
+        w.bins,
+    );
     let threshold = scaled_threshold(w.min_peak_points, w.reference_points, tank.len());
-    let peaks: Vec<(f32, f32, ())> =
-        hist.local_maxima(threshold).into_iter().map(|b| (hist.centre(b), hist.counts[b] as f32, ())).collect();
+    let peaks: Vec<(f32, f32, ())> = hist
+        .local_maxima(threshold)
+        .into_iter()
+        .map(|b| (hist.centre(b), hist.counts[b] as f32, ()))
+        .collect();
     let peaks = suppress_close(peaks, w.min_peak_distance_m);
 
     let mut found: Vec<(f32, Webframe)> = Vec::new();
@@ -112,14 +136,25 @@ pub fn run(
         let window: Vec<u32> = internals
             .par_iter()
             .copied()
-            .filter(|&i| (pts[i as usize].x - xp).abs() <= w.window_m && nrm[i as usize].x.abs() > w.min_abs_nx)
+            .filter(|&i| {
+                (pts[i as usize].x - xp).abs() <= w.window_m
+                    && nrm[i as usize].x.abs() > w.min_abs_nx
+            })
             .collect();
         let con = [NormalConstraint::within(Vec3::X, w.max_tilt_deg)];
         let seed = cfg.seed ^ 0x3eb0 ^ (k as u64) << 20;
-        let Some(fit) = fit_plane(pts, &window, &cfg.ransac, &con, Scoring::Inliers, seed) else { continue };
-        let Some(surface) = largest_part(pts, &window, fit.plane, cfg) else { continue };
+        let Some(fit) = fit_plane(pts, &window, &cfg.ransac, &con, Scoring::Inliers, seed) else {
+            continue;
+        };
+        let Some(surface) = largest_part(pts, &window, fit.plane, cfg) else {
+            continue;
+        };
         let span = |axis: usize| {
-            let mut v: Vec<f32> = surface.inliers.iter().map(|&i| pts[i as usize][axis]).collect();
+            let mut v: Vec<f32> = surface
+                .inliers
+                .iter()
+                .map(|&i| pts[i as usize][axis])
+                .collect();
             quantile(&mut v.clone(), 0.99) - quantile(&mut v, 0.01)
         };
         let size = bounds.size();
@@ -134,8 +169,10 @@ pub fn run(
         .into_iter()
         .map(|(score, wf)| (-wf.surface.plane.d / wf.surface.plane.normal.x, score, wf))
         .collect();
-    let mut webframes: Vec<Webframe> =
-        suppress_close(found, w.min_peak_distance_m).into_iter().map(|(_, _, wf)| wf).collect();
+    let mut webframes: Vec<Webframe> = suppress_close(found, w.min_peak_distance_m)
+        .into_iter()
+        .map(|(_, _, wf)| wf)
+        .collect();
 
     // Positions are read where all webframes are: at the mean (y, z) of their parts.
     let mut centre = Moments::default();
@@ -152,7 +189,10 @@ pub fn run(
     webframes.sort_by(|a, b| a.x.total_cmp(&b.x));
 
     let remaining = remove_members(pts, internals, webframes.iter().map(|w| &w.surface), cfg);
-    WebframeResult { webframes, remaining }
+    WebframeResult {
+        webframes,
+        remaining,
+    }
 }
 
 /// The largest connected part of a plane fit among `window`, refit by least squares (Sec. II-E3).
@@ -162,12 +202,27 @@ pub fn largest_part(pts: &[Vec3], window: &[u32], plane: Plane, cfg: &Config) ->
     let mut part = Vec::new();
     for _ in 0..2 {
         let inliers = inliers_of(pts, window, &plane, dist);
-        let flat: Vec<Vec2> = inliers.iter().map(|&i| Footprint::project(&plane, pts[i as usize])).collect();
-        let labels = dbscan(&flat, cfg.webframes.dbscan_eps_m, cfg.webframes.dbscan_min_points);
-        part = largest_cluster(&labels).into_iter().map(|j| inliers[j]).collect::<Vec<u32>>();
-        plane = Moments::of(pts, &part).plane()?.oriented_towards(plane.normal);
+        let flat: Vec<Vec2> = inliers
+            .iter()
+            .map(|&i| Footprint::project(&plane, pts[i as usize]))
+            .collect();
+        let labels = dbscan(
+            &flat,
+            cfg.webframes.dbscan_eps_m,
+            cfg.webframes.dbscan_min_points,
+        );
+        part = largest_cluster(&labels)
+            .into_iter()
+            .map(|j| inliers[j])
+            .collect::<Vec<u32>>();
+        plane = Moments::of(pts, &part)
+            .plane()?
+            .oriented_towards(plane.normal);
     }
-    (part.len() >= 3).then_some(Surface { plane, inliers: part })
+    (part.len() >= 3).then_some(Surface {
+        plane,
+        inliers: part,
+    })
 }
 
 /// `internals` without the points on the given member plates (within the inlier distance, inside
@@ -181,7 +236,10 @@ pub fn remove_members<'a>(
     let extents: Vec<(Plane, Footprint)> = members
         .map(|s| {
             let seeds: Vec<Vec3> = s.inliers.iter().map(|&i| pts[i as usize]).collect();
-            (s.plane, Footprint::grow(&s.plane, cfg.labels.footprint_cell_m, &seeds, &[]))
+            (
+                s.plane,
+                Footprint::grow(&s.plane, cfg.labels.footprint_cell_m, &seeds, &[]),
+            )
         })
         .collect();
     let dist = cfg.ransac.inlier_distance_m;
@@ -190,7 +248,9 @@ pub fn remove_members<'a>(
         .copied()
         .filter(|&i| {
             let p = pts[i as usize];
-            !extents.iter().any(|(pl, fp)| pl.signed_distance(p).abs() <= dist && fp.contains(p))
+            !extents
+                .iter()
+                .any(|(pl, fp)| pl.signed_distance(p).abs() <= dist && fp.contains(p))
         })
         .collect()
 }
@@ -204,8 +264,15 @@ mod tests {
 
     #[test]
     fn finds_every_webframe_at_its_position_without_knowing_the_count() {
-        for xs in [vec![-6.0, -1.0, 4.0, 9.0], vec![-8.0, -3.5, 1.0, 5.5, 10.0], vec![0.5]] {
-            let tank = BoxTank { webframe_x: xs.clone(), ..Default::default() };
+        for xs in [
+            vec![-6.0, -1.0, 4.0, 9.0],
+            vec![-8.0, -3.5, 1.0, 5.5, 10.0],
+            vec![0.5],
+        ] {
+            let tank = BoxTank {
+                webframe_x: xs.clone(),
+                ..Default::default()
+            };
             let cloud = tank.cloud();
             let cfg = Config::default();
             let mut warnings = Vec::new();
