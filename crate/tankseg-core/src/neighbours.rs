@@ -4,7 +4,7 @@
 //!
 //! The index is a dense voxel grid, not a kd-tree: points are counting-sorted by cell with x running
 //! fastest, so a cube of cells is a few contiguous runs of points and a search reads flat arrays
-//! with no hashing and no copying. Cells are small (about half the typical k-th neighbour distance),
+//! with no hashing and no copying. Cells are small (below the typical k-th neighbour distance),
 //! and each point searches the cube of cells its previous neighbour in memory needed, so the cube
 //! stays tight around its own neighbourhood whatever the density.
 //!
@@ -21,6 +21,9 @@ use rustc_hash::FxHashMap as HashMap;
 /// Farthest a search reaches, m. A point with fewer than k neighbours within it is isolated by any
 /// standard; its missing neighbours count as lying at this distance.
 const MAX_REACH_M: f32 = 0.75;
+/// Cell size as a share of the typical k-th neighbour distance (measured: 0.7–1.0 are equally
+/// fast; smaller cells mean more rows per cube, larger ones more candidates).
+const CELL_FACTOR: f32 = 0.8;
 /// Upper bound on the grid's cells (4 bytes each), for clouds spread over a large volume.
 const MAX_CELLS: usize = 32_000_000;
 /// See [`NeighbourStats::on_surface`]: a plane has variation 0, an isotropic blob 1/3.
@@ -114,7 +117,7 @@ pub fn neighbour_stats(
     let lo = Vec3::new(bound(0, 0.0005), bound(1, 0.0005), bound(2, 0.0005)) - MAX_REACH_M;
     let hi = Vec3::new(bound(0, 0.9995), bound(1, 0.9995), bound(2, 0.9995)) + MAX_REACH_M;
     let extent = (hi - lo).max(Vec3::splat(0.01));
-    let mut cell = 0.5 * typical_kth_distance(points, lo, k);
+    let mut cell = CELL_FACTOR * typical_kth_distance(points, lo, k);
     cell = cell.max((extent.x * extent.y * extent.z / MAX_CELLS as f32).cbrt());
     let dims = (extent / cell).ceil().as_ivec3().max(IVec3::ONE);
     let mut grid = Grid {
