@@ -51,3 +51,19 @@ fn lowest_stringer_deck_high_above_the_bottom() {
     let layout = TankLayout { stringer_heights_m: vec![19.4, 15.6, 11.8], ..Default::default() };
     check(&run(&layout, &params(1_200_000, 15), Side::Starboard), 0.01, 0.03, 0.90);
 }
+
+/// Three webframes in a tank wider than it is long: the extents alone would swap the axes (the
+/// paper assumes length > width); the hopper's direction tells them apart.
+#[test]
+fn short_wide_tank_three_webframes() {
+    let layout = TankLayout {
+        webframes: 3,
+        webframe_spacing_m: 4.0,
+        width_m: 23.6,
+        height_m: 23.7,
+        stringer_heights_m: vec![20.5, 17.2, 11.7, 7.3],
+        ..Default::default()
+    };
+    let p = ScanParams { outlier_fraction: 0.05, ..params(1_000_000, 16) };
+    check(&run(&layout, &p, Side::Port), 0.01, 0.03, 0.90);
+}

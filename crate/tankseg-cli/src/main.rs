@@ -79,6 +79,16 @@ struct GenerateArgs {
     /// Tank length, m (default: the webframes' span plus 2.8 m at each end).
     #[arg(long)]
     length: Option<f32>,
+    /// Tank width (between the side shells) and height (bottom to deck), m.
+    #[arg(long, default_value_t = 18.0)]
+    width: f32,
+    #[arg(long, default_value_t = 22.0)]
+    height: f32,
+    /// Hopper: how far it rises up the outer side and reaches in along the bottom, m.
+    #[arg(long, default_value_t = 3.5)]
+    hopper_height: f32,
+    #[arg(long, default_value_t = 3.5)]
+    hopper_width: f32,
     /// Range noise σ, m.
     #[arg(long, default_value_t = 0.02)]
     noise: f32,
@@ -217,7 +227,16 @@ pub fn write_with(path: &Path, f: impl FnOnce(&mut dyn std::io::Write) -> std::i
 }
 
 fn generate(a: GenerateArgs) -> Result<(), String> {
-    let mut layout = TankLayout { webframes: a.webframes, webframe_spacing_m: a.webframe_spacing, length_m: a.length, ..Default::default() };
+    let mut layout = TankLayout {
+        webframes: a.webframes,
+        webframe_spacing_m: a.webframe_spacing,
+        length_m: a.length,
+        width_m: a.width,
+        height_m: a.height,
+        hopper_height_m: a.hopper_height,
+        hopper_width_m: a.hopper_width,
+        ..Default::default()
+    };
     if let Some(z) = a.stringers {
         layout.stringer_heights_m = z;
     }

@@ -14,8 +14,10 @@ use rayon::prelude::*;
 
 /// Plausible tank extents (m): smaller is a room or a box, larger is not a tank (or not in metres).
 const TANK_EXTENT_M: std::ops::RangeInclusive<f32> = 3.0..=150.0;
-/// On a horizontal slice through a tank, most normals are those of the vertical walls.
-const MIN_WALL_NORMAL_FRACTION: f32 = 0.5;
+/// On a horizontal slice through a tank, many normals are those of the vertical walls (measured on
+/// synthetic tanks: 48–80 %, less where a stringer deck crosses the slice; a floor or a single
+/// wall gives next to none).
+const MIN_WALL_NORMAL_FRACTION: f32 = 0.25;
 
 pub struct FrameResult {
     pub frame: TankFrame,
@@ -53,9 +55,11 @@ fn estimate(points: &[Vec3], normals: &[Vec3], side: Side, cfg: &Config) -> Resu
             ),
         });
     }
+    // The paper's normal covariance, on the normals' horizontal parts: a stringer deck or a flange
+    // crossing the slice then adds nothing, instead of possibly out-weighing the walls.
     let mut c = Matrix3::zeros();
     for &i in &slice {
-        let v = normals[i].as_dvec3();
+        let v = normals[i].as_dvec3() * DVec3::new(1.0, 1.0, 0.0);
         c += nalgebra::Vector3::new(v.x, v.y, v.z) * nalgebra::RowVector3::new(v.x, v.y, v.z);
     }
     c /= slice.len() as f64;
@@ -105,16 +109,38 @@ fn estimate(points: &[Vec3], normals: &[Vec3], side: Side, cfg: &Config) -> Resu
             });
         }
     }
-    let mut frame = TankFrame::from_x_axis(centroid, if ea >= eb { a } else { b });
-
-    // 2) Disambiguation by the hopper: fit it on both sides and turn the frame if it is on the wrong one.
-    let prelim = TankCloud::new(&frame, points, normals);
-    let candidates = hopper::candidates(&prelim, &cfg.hopper, None);
-    match fit_plane(&prelim.points, &candidates, &cfg.ransac, &hopper::constraints(&cfg.hopper), Scoring::Inliers, cfg.seed ^ 0xf2a3e) {
-        Some(fit) => {
-            let mean_y = fit.inliers.iter().map(|&i| prelim.points[i as usize].y as f64).sum::<f64>()
-                / fit.inliers.len() as f64;
-            if (mean_y as f32).signum() != side.outer_sign() {
+    // 2) Disambiguation by the hopper: fit it on both sides and turn the frame if it is on the wrong
+    // one. The hopper also settles which axis is longitudinal when the extents mislead (a tank
+    // about as wide as it is long): it runs along the tank, so its normal has no x component, and
+    // with the axes swapped its candidates vanish.
+    let hopper_in = |x_axis: Vec3| {
+        let frame = TankFrame::from_x_axis(centroid, x_axis);
+        let prelim = TankCloud::new(&frame, points, normals);
+        // The side whose half holds the larger hopper fit is where the hopper is.
+        let found = [Side::Port, Side::Starboard]
+            .into_iter()
+            .filter_map(|on| hopper::fit(&prelim, on, cfg).map(|f| (f.inliers.len(), on.outer_sign())))
+            .max_by_key(|f| f.0);
+        (frame, found)
+    };
+    let (long, short) = if ea >= eb { (a, b) } else { (b, a) };
+    let (by_extent, hopper_long) = hopper_in(long);
+    let (by_hopper, hopper_short) = hopper_in(short);
+    let (mut frame, hopper) = match (hopper_long, hopper_short) {
+        (l, Some(s)) if l.is_none_or(|l| s.0 > 2 * l.0) => {
+            warnings.push(format!(
+                "the tank is longer across ({:.1} m) than along ({:.1} m) by its extents; the hopper's \
+                 direction was used to tell the longitudinal axis",
+                ea.max(eb),
+                ea.min(eb)
+            ));
+            (by_hopper, Some(s))
+        }
+        _ => (by_extent, hopper_long),
+    };
+    match hopper {
+        Some((_, found_on)) => {
+            if found_on != side.outer_sign() {
                 frame = frame.turned();
             }
         }

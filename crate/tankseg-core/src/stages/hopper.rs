@@ -1,63 +1,55 @@
 //! Stage 4 — Hopper plate (paper, Sec. II-D): the sloping plate joining the outer side shell to the
 //! bottom along the whole tank. Candidates lie below the centroid with normals in the yz-plane that are
 //! neither horizontal nor vertical (|nx| < 0.1, |ny| < 0.9, |nz| < 0.9, pointing up), on the tank's
-//! known side; a RANSAC plane fit recovers the plate. The same candidate rule, on both sides, orients
-//! the tank frame (Sec. II-B2).
+//! known side; a RANSAC plane fit recovers the plate. The same fit, tried on both sides, orients the
+//! tank frame (Sec. II-B2).
 
 use crate::config::{Config, HopperConfig};
-use crate::ransac::{fit_plane, NormalConstraint, Scoring};
+use crate::ransac::{fit_plane, NormalConstraint, PlaneFit, Scoring};
+use glam::Vec3;
 use crate::tank::{Side, Surface, TankCloud};
 
-/// Hopper candidates in a (preliminary or final) tank frame; `side` restricts them to its half.
-pub fn candidates(tank: &TankCloud, cfg: &HopperConfig, side: Option<Side>) -> Vec<u32> {
-    let s = side.map(Side::outer_sign);
+/// Hopper candidates in a (preliminary or final) tank frame, on `side`'s half.
+pub fn candidates(tank: &TankCloud, cfg: &HopperConfig, side: Side) -> Vec<u32> {
+    let s = side.outer_sign();
     tank.select(|p, n| {
         p.z < 0.0
             && n.x.abs() < cfg.max_abs_nx
             && n.y.abs() < cfg.max_abs_ny
             && n.z.abs() < cfg.max_abs_nz
             && n.z > 0.0
-            && s.is_none_or(|s| p.y * s > 0.0)
+            && p.y * s > 0.0
     })
 }
 
 /// The plate itself obeys the candidates' rule: its normal is as far from vertical, and as close to
-/// the yz-plane, as the candidates' normals are allowed to be. Noisy normals of the bottom and the
-/// side shell pass the candidate rule by chance; this keeps RANSAC from fitting them.
-pub fn constraints(cfg: &HopperConfig) -> [NormalConstraint; 2] {
+/// the yz-plane, as the candidates' normals may be. And it faces the tank: it slopes down toward
+/// the centre line, so its normal leans inward — the webs of the hopper's longitudinals, square to
+/// the plate and just as steep, lean outward. Noisy normals of the bottom, the side shell and those
+/// webs pass the candidate rule by chance; this keeps RANSAC from fitting them.
+pub fn constraints(cfg: &HopperConfig, side: Side) -> [NormalConstraint; 3] {
     let deg = |c: f32| c.clamp(-1.0, 1.0).acos().to_degrees();
+    let inward = Vec3::new(0.0, -side.outer_sign(), 1.0).normalize();
     [
-        NormalConstraint {
-            axis: glam::Vec3::Z,
-            min_angle_deg: deg(cfg.max_abs_nz),
-            max_angle_deg: 90.0 - deg(cfg.max_abs_ny),
-        },
-        NormalConstraint {
-            axis: glam::Vec3::X,
-            min_angle_deg: deg(cfg.max_abs_nx),
-            max_angle_deg: 90.0,
-        },
+        NormalConstraint { axis: Vec3::Z, min_angle_deg: deg(cfg.max_abs_nz), max_angle_deg: 90.0 - deg(cfg.max_abs_ny) },
+        NormalConstraint { axis: Vec3::X, min_angle_deg: deg(cfg.max_abs_nx), max_angle_deg: 90.0 },
+        // Within the band above, normals leaning inward are within 40° of 45°-inward; those leaning
+        // outward are at least 50° from it.
+        NormalConstraint::within(inward, 40.0),
     ]
 }
 
+/// The RANSAC fit of the hopper on `side`'s half of a (preliminary or final) tank frame.
+pub fn fit(tank: &TankCloud, side: Side, cfg: &Config) -> Option<PlaneFit> {
+    let cand = candidates(tank, &cfg.hopper, side);
+    let cons = constraints(&cfg.hopper, side);
+    fit_plane(&tank.points, &cand, &cfg.ransac, &cons, Scoring::Inliers, cfg.seed ^ 0x4099e)
+}
+
 pub fn run(tank: &TankCloud, side: Side, cfg: &Config) -> Option<Surface> {
-    let cand = candidates(tank, &cfg.hopper, Some(side));
-    let fit = fit_plane(
-        &tank.points,
-        &cand,
-        &cfg.ransac,
-        &constraints(&cfg.hopper),
-        Scoring::Inliers,
-        cfg.seed ^ 0x4099e,
-    )?;
-    // Inward (up and away from the outer side).
-    let plane = fit
-        .plane
-        .oriented_towards(glam::Vec3::new(0.0, -side.outer_sign(), 1.0));
-    Some(Surface {
-        plane,
-        inliers: fit.inliers,
-    })
+    let fit = fit(tank, side, cfg)?;
+    let plane = fit.plane.oriented_towards(Vec3::new(0.0, -side.outer_sign(), 1.0));
+    Some(Surface { plane, inliers: fit.inliers })
 }
 
 #[cfg(test)]
@@ -90,7 +82,7 @@ mod tests {
             } else {
                 Side::Port
             };
-            assert!(candidates(&tank.cloud(), &Config::default().hopper, Some(wrong)).is_empty());
+            assert!(candidates(&tank.cloud(), &Config::default().hopper, wrong).is_empty());
         }
     }
 }

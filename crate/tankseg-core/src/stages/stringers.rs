@@ -7,7 +7,8 @@
 //! - the fit scores a plane by the area it covers (cells holding an inlier), not by its point count,
 //!   so a sparsely seen deck beats the dense flanges a few decimetres from it (the paper's 0.34 m
 //!   miss on a sparse top deck);
-//! - a peak only becomes a deck if its plate runs along most of the wall and reaches well out from it;
+//! - a peak only becomes a deck if its plate runs along most of the wall, reaches well out from it,
+//!   and stands out of the slabs just above and below it (a plate, not scattered returns);
 //! - the 3 m minimum distance is applied among verified decks, so a rejected flange cannot suppress a
 //!   real deck next to it.
 
@@ -90,6 +91,18 @@ pub fn run(
         };
         let (length_fraction, width) = wall.deck_extent(pts, &fit.inliers);
         if length_fraction < s.min_length_fraction || width < s.min_width_m {
+            continue;
+        }
+        // A plate stands out of its surroundings: far more candidates on it than in the slabs just
+        // above and below. Scattered returns (outliers, noisy normals) that happen to line up pass
+        // the length and width tests, not this one.
+        let d = cfg.ransac.inlier_distance_m;
+        let beside = window
+            .iter()
+            .filter(|&&i| (d..=3.0 * d).contains(&fit.plane.signed_distance(pts[i as usize]).abs()))
+            .count();
+        let contrast = (fit.inliers.len() as f32 / (2.0 * d)) / ((beside.max(1)) as f32 / (4.0 * d));
+        if contrast < s.min_contrast {
             continue;
         }
         let plane = fit.plane.oriented_towards(Vec3::Z);
