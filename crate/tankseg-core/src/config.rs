@@ -137,8 +137,13 @@ impl Default for HullConfig {
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct HopperConfig {
-    /// Paper: |nx| < 0.1.
+    /// Candidates' normals: |nx| below this. Paper: 0.1. Ours 0.3: a hopper's normals are noisy (its
+    /// longitudinals stand 0.3 m proud every 0.8 m, inside a k = 50 neighbourhood), and with 0.1
+    /// whole hoppers lost nearly all their candidates; the plate itself must still satisfy 0.1
+    /// (`plate_max_abs_nx`).
     pub max_abs_nx: f32,
+    /// The fitted plate's normal: |nx| below this. Paper: 0.1 (its candidate rule).
+    pub plate_max_abs_nx: f32,
     /// Paper: |ny| < 0.9.
     pub max_abs_ny: f32,
     /// Paper: |nz| < 0.9.
@@ -148,7 +153,8 @@ pub struct HopperConfig {
 impl Default for HopperConfig {
     fn default() -> Self {
         HopperConfig {
-            max_abs_nx: 0.1,
+            max_abs_nx: 0.3,
+            plate_max_abs_nx: 0.1,
             max_abs_ny: 0.9,
             max_abs_nz: 0.9,
         }

@@ -1,15 +1,14 @@
-//! Stage 2 — Tank coordinate frame (paper, Sec. II-B): PCA of the normal covariance on a horizontal
-//! slice gives the horizontal axes, the larger spatial extent is longitudinal, the hopper on its known
+//! Stage 2 — Tank coordinate frame (paper, Sec. II-B): the normals of a horizontal slice give the
+//! horizontal axes (the paper's PCA, made robust to balanced walls: see [`wall_axis`]), the larger spatial extent is longitudinal, the hopper on its known
 //! side settles the 180° ambiguity, and a RANSAC fit of the outer side shell refines the transverse axis.
 
 use crate::config::Config;
 use crate::error::{Result, TanksegError};
-use crate::geometry::{quantile, sorted_eigen};
+use crate::geometry::quantile;
 use crate::ransac::{fit_plane, NormalConstraint, Scoring};
 use crate::stages::hopper;
 use crate::tank::{Side, TankCloud, TankFrame};
 use glam::{DVec3, Vec3};
-use nalgebra::Matrix3;
 use rayon::prelude::*;
 
 /// Plausible tank extents (m): smaller is a room or a box, larger is not a tank (or not in metres).
@@ -55,14 +54,6 @@ fn estimate(points: &[Vec3], normals: &[Vec3], side: Side, cfg: &Config) -> Resu
             ),
         });
     }
-    // The paper's normal covariance, on the normals' horizontal parts: a stringer deck or a flange
-    // crossing the slice then adds nothing, instead of possibly out-weighing the walls.
-    let mut c = Matrix3::zeros();
-    for &i in &slice {
-        let v = normals[i].as_dvec3() * DVec3::new(1.0, 1.0, 0.0);
-        c += nalgebra::Vector3::new(v.x, v.y, v.z) * nalgebra::RowVector3::new(v.x, v.y, v.z);
-    }
-    c /= slice.len() as f64;
     let walls =
         slice.iter().filter(|&&i| normals[i].z.abs() < 0.5).count() as f32 / slice.len() as f32;
     if walls < MIN_WALL_NORMAL_FRACTION {
@@ -74,8 +65,7 @@ fn estimate(points: &[Vec3], normals: &[Vec3], side: Side, cfg: &Config) -> Resu
             ),
         });
     }
-    let (vectors, _) = sorted_eigen(c);
-    let a = horizontal(vectors[2]);
+    let a = wall_axis(slice.iter().map(|&i| normals[i]));
     let b = Vec3::Z.cross(a);
 
     // The longitudinal axis is the one along which the cloud extends further.
@@ -188,6 +178,26 @@ fn estimate(points: &[Vec3], normals: &[Vec3], side: Side, cfg: &Config) -> Resu
             .push("the outer side shell was not found: the tank frame is the PCA estimate".into()),
     }
     Ok(FrameResult { frame, warnings })
+}
+
+/// One horizontal axis of the walls, from the normals of a horizontal slice. The paper takes the
+/// leading eigenvector of the normals' covariance; that is arbitrary when the two wall directions
+/// hold about as many normals (a tank about as long as it is wide, or one seen mostly end-on), so
+/// here the wall directions are averaged modulo 90°: each horizontal normal at angle θ votes
+/// (cos 4θ, sin 4θ), weighted by its horizontal length squared. Both wall directions agree on that
+/// vote, whatever their shares.
+fn wall_axis(normals: impl Iterator<Item = Vec3>) -> Vec3 {
+    let mut vote = glam::DVec2::ZERO;
+    for n in normals {
+        let h = glam::DVec2::new(n.x as f64, n.y as f64);
+        let w = h.length_squared();
+        if w > 1e-6 {
+            let theta = h.y.atan2(h.x);
+            vote += w * glam::DVec2::new((4.0 * theta).cos(), (4.0 * theta).sin());
+        }
+    }
+    let phi = vote.y.atan2(vote.x) / 4.0;
+    Vec3::new(phi.cos() as f32, phi.sin() as f32, 0.0)
 }
 
 fn horizontal(v: impl Into<DVec3>) -> Vec3 {

@@ -1,6 +1,7 @@
 //! Stage 4 — Hopper plate (paper, Sec. II-D): the sloping plate joining the outer side shell to the
-//! bottom along the whole tank. Candidates lie below the centroid with normals in the yz-plane that are
-//! neither horizontal nor vertical (|nx| < 0.1, |ny| < 0.9, |nz| < 0.9, pointing up), on the tank's
+//! bottom along the whole tank. Candidates lie below the centroid with normals near the yz-plane that
+//! are neither horizontal nor vertical (|nx| < 0.1 in the paper, 0.3 here — see the config —,
+//! |ny| < 0.9, |nz| < 0.9, pointing up), on the tank's
 //! known side; a RANSAC plane fit recovers the plate. The same fit, tried on both sides, orients the
 //! tank frame (Sec. II-B2).
 
@@ -32,7 +33,7 @@ pub fn constraints(cfg: &HopperConfig, side: Side) -> [NormalConstraint; 3] {
     let inward = Vec3::new(0.0, -side.outer_sign(), 1.0).normalize();
     [
         NormalConstraint { axis: Vec3::Z, min_angle_deg: deg(cfg.max_abs_nz), max_angle_deg: 90.0 - deg(cfg.max_abs_ny) },
-        NormalConstraint { axis: Vec3::X, min_angle_deg: deg(cfg.max_abs_nx), max_angle_deg: 90.0 },
+        NormalConstraint { axis: Vec3::X, min_angle_deg: deg(cfg.plate_max_abs_nx), max_angle_deg: 90.0 },
         // Within the band above, normals leaning inward are within 40° of 45°-inward; those leaning
         // outward are at least 50° from it.
         NormalConstraint::within(inward, 40.0),
