@@ -239,8 +239,8 @@ pub struct StringerConfig {
     pub min_width_m: f32,
     /// Largest tilt of a deck's normal from vertical (ours).
     pub max_tilt_deg: f32,
-    /// A deck's candidates per metre of thickness on its plane, over those in the slabs from one to
-    /// three inlier distances off it, at least this (ours: a plate gives tens, scattered returns ~1).
+    /// A deck's candidates per metre of thickness on its plane, over those in the slabs from two to
+    /// four inlier distances off it, at least this (ours: a plate gives tens, scattered returns ~1).
     pub min_contrast: f32,
 }
 
@@ -257,7 +257,7 @@ impl Default for StringerConfig {
             min_length_fraction: 0.5,
             min_width_m: 1.0,
             max_tilt_deg: 10.0,
-            min_contrast: 4.0,
+            min_contrast: 3.0,
         }
     }
 }

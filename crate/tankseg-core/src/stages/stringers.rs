@@ -70,7 +70,7 @@ pub fn run(
     );
     let peaks = hist.local_maxima(threshold);
 
-    let mut verified: Vec<(f32, f32, Surface)> = Vec::new();
+    let mut verified: Vec<(f32, f32, (f32, Surface))> = Vec::new();
     for (k, &bin) in peaks.iter().enumerate() {
         if !progress.update(Stage::Stringers, k as f32 / peaks.len() as f32) {
             break;
@@ -93,13 +93,14 @@ pub fn run(
         if length_fraction < s.min_length_fraction || width < s.min_width_m {
             continue;
         }
-        // A plate stands out of its surroundings: far more candidates on it than in the slabs just
-        // above and below. Scattered returns (outliers, noisy normals) that happen to line up pass
-        // the length and width tests, not this one.
+        // A plate stands out of its surroundings: far more candidates on it than in the slabs a
+        // little above and below (not right next to it: drift and waves blur a deck over ±0.15 m).
+        // Scattered returns (outliers, noisy normals) that happen to line up pass the length and
+        // width tests, not this one.
         let d = cfg.ransac.inlier_distance_m;
         let beside = window
             .iter()
-            .filter(|&&i| (d..=3.0 * d).contains(&fit.plane.signed_distance(pts[i as usize]).abs()))
+            .filter(|&&i| (2.0 * d..=4.0 * d).contains(&fit.plane.signed_distance(pts[i as usize]).abs()))
             .count();
         let contrast = (fit.inliers.len() as f32 / (2.0 * d)) / ((beside.max(1)) as f32 / (4.0 * d));
         if contrast < s.min_contrast {
@@ -107,16 +108,13 @@ pub fn run(
         }
         let plane = fit.plane.oriented_towards(Vec3::Z);
         let z = -plane.d / plane.normal.z;
-        verified.push((
-            z,
-            length_fraction * fit.inliers.len() as f32,
-            Surface {
-                plane,
-                inliers: fit.inliers,
-            },
-        ));
+        // Keyed by the peak's position: the paper's 3 m rule is about histogram peaks.
+        verified.push((zp, length_fraction * fit.inliers.len() as f32, (z, Surface { plane, inliers: fit.inliers })));
     }
-    let mut kept = suppress_close(verified, s.min_peak_distance_m);
+    let by_peak = suppress_close(verified, s.min_peak_distance_m);
+    // Two peaks may still have found the same plate.
+    let planes: Vec<(f32, f32, Surface)> = by_peak.into_iter().map(|(_, score, (z, deck))| (z, score, deck)).collect();
+    let mut kept = suppress_close(planes, 2.0 * s.window_m);
 
     // A deck level runs along the other walls too: add its plate there wherever it is deck-like.
     for (_, _, deck) in &mut kept {
