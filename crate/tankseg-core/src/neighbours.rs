@@ -25,7 +25,7 @@ const MAX_REACH_M: f32 = 0.75;
 /// fast; smaller cells mean more rows per cube, larger ones more candidates).
 const CELL_FACTOR: f32 = 0.8;
 /// Upper bound on the grid's cells (4 bytes each), for clouds spread over a large volume.
-const MAX_CELLS: usize = 32_000_000;
+const MAX_CELLS: usize = 64_000_000;
 /// See [`NeighbourStats::on_surface`]: a plane has variation 0, an isotropic blob 1/3.
 const PLANAR_VARIATION: f32 = 0.05;
 const PLANAR_OFFSET: f32 = 0.2;
@@ -33,7 +33,10 @@ const PLANAR_OFFSET: f32 = 0.2;
 /// Per point: mean distance to its k nearest neighbours (infinite for points far outside the cloud's
 /// bulk), the neighbourhood's unit normal (NaN where the neighbourhood is degenerate), and whether
 /// the point lies on the plane its neighbours form.
+/// All per-point vectors are in grid order: entry j is about input point `order[j]` (grid order keeps
+/// neighbours close in memory for every later stage too).
 pub struct NeighbourStats {
+    pub order: Vec<u32>,
     pub mean_distance: Vec<f32>,
     pub normals: Vec<Vec3>,
     /// The neighbours are planar (surface variation below `PLANAR_VARIATION`) and the point sits on
@@ -165,47 +168,38 @@ pub fn neighbour_stats(
     };
 
     let counter = WorkCounter::new(progress, Stage::Neighbours, n);
-    let mut answers: Vec<Answer> = vec![(f32::INFINITY, Vec3::NAN, false); n];
-    answers[..inside]
-        .par_chunks_mut(4096)
+    let mut mean_distance = vec![f32::INFINITY; n];
+    let mut normals = vec![Vec3::NAN; n];
+    let mut on_surface = vec![false; n];
+    const CHUNK: usize = 4096;
+    mean_distance[..inside]
+        .par_chunks_mut(CHUNK)
+        .zip(normals[..inside].par_chunks_mut(CHUNK))
+        .zip(on_surface[..inside].par_chunks_mut(CHUNK))
         .enumerate()
-        .for_each(|(chunk, out)| {
+        .for_each(|(chunk, ((md, nrm), flat))| {
             if counter.cancelled() {
                 return;
             }
-            let mut scratch = Scratch {
-                hint: 2.0 * cell,
-                near: Vec::new(),
-                cube: (IVec3::ONE, IVec3::ZERO),
-                rows: Vec::new(),
-            };
-            for (j, slot) in out.iter_mut().enumerate() {
-                let i = chunk * 4096 + j;
+            let mut scratch =
+                Scratch { hint: 2.0 * cell, near: Vec::new(), cube: (IVec3::ONE, IVec3::ZERO), rows: Vec::new() };
+            for j in 0..md.len() {
+                let i = chunk * CHUNK + j;
                 let p = Vec3::new(xs[i], ys[i], zs[i]);
                 let c = grid.coords(p).expect("sorted inside points are inside");
-                *slot = search(&grid, &sorted, i, p, c, k, &mut scratch);
+                let (mean, normal, planar) = search(&grid, &sorted, i, p, c, k, &mut scratch);
+                md[j] = mean;
+                flat[j] = planar;
+                // Orient toward the centroid: inside a tank that is the inward side of every wall.
+                nrm[j] = if normal.dot(centroid - p) < 0.0 { -normal } else { normal };
             }
-            counter.add(out.len());
+            counter.add(md.len());
         });
     if counter.cancelled() {
         return None;
     }
-
-    let mut mean_distance = vec![0f32; n];
-    let mut normals = vec![Vec3::NAN; n];
-    let mut on_surface = vec![false; n];
-    for (&orig, &(md, normal, planar)) in order.iter().zip(&answers) {
-        let orig = orig as usize;
-        mean_distance[orig] = md;
-        on_surface[orig] = planar;
-        // Orient toward the centroid: inside a tank that is the inward side of every wall.
-        normals[orig] = if normal.dot(centroid - points[orig]) < 0.0 {
-            -normal
-        } else {
-            normal
-        };
-    }
     Some(NeighbourStats {
+        order,
         mean_distance,
         normals,
         on_surface,
@@ -412,6 +406,15 @@ mod tests {
     use super::*;
     use crate::progress::Silent;
 
+    /// Position in grid order of each input point.
+    fn input_order(stats: &NeighbourStats) -> Vec<usize> {
+        let mut at = vec![0; stats.order.len()];
+        for (j, &i) in stats.order.iter().enumerate() {
+            at[i as usize] = j;
+        }
+        at
+    }
+
     fn brute_force_mean(points: &[Vec3], i: usize, k: usize) -> f32 {
         let mut d: Vec<f32> = points
             .iter()
@@ -441,12 +444,13 @@ mod tests {
         }
         let k = 20;
         let stats = neighbour_stats(&pts, k, &Silent).unwrap();
+        let at = input_order(&stats);
         for i in (0..pts.len()).step_by(37) {
             let expect = brute_force_mean(&pts, i, k);
-            let got = stats.mean_distance[i];
+            let got = stats.mean_distance[at[i]];
             if i < 4000 {
                 assert!((got - expect).abs() < 1e-4, "point {i}: {got} vs {expect}");
-                let n = stats.normals[i];
+                let n = stats.normals[at[i]];
                 assert!(n.z.abs() > 0.99, "normal {n}");
             } else {
                 // Isolated points: a lower bound that still stands far above the surface points.
@@ -470,7 +474,8 @@ mod tests {
             }
         }
         let stats = neighbour_stats(&pts, 10, &Silent).unwrap();
-        for (p, n) in pts.iter().zip(&stats.normals) {
+        for (&i, n) in stats.order.iter().zip(&stats.normals) {
+            let p = pts[i as usize];
             let expect = if p.x < 1.0 { 1.0 } else { -1.0 };
             assert!((n.x - expect).abs() < 1e-3, "{p} {n}");
         }

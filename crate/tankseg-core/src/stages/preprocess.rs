@@ -61,6 +61,7 @@ pub fn run(cloud: &Cloud, cfg: &PreprocessConfig, progress: &dyn Progress) -> Re
     let var = finite.iter().map(|&d| (d - mean).powi(2)).sum::<f64>() / n;
     let limit = (mean + cfg.outlier_std_ratio as f64 * var.sqrt()) as f32;
 
+    // Entry j of the statistics is about point `order[j]` (grid order, which the kept points keep).
     let keep: Vec<(u32, bool)> = (0..points.len())
         .into_par_iter()
         .map(|j| {
@@ -84,8 +85,8 @@ pub fn run(cloud: &Cloud, cfg: &PreprocessConfig, progress: &dyn Progress) -> Re
         });
     }
     Ok(Preprocessed {
-        used: kept.par_iter().map(|&j| valid[j as usize]).collect(),
-        points: kept.par_iter().map(|&j| points[j as usize]).collect(),
+        used: kept.par_iter().map(|&j| valid[stats.order[j as usize] as usize]).collect(),
+        points: kept.par_iter().map(|&j| points[stats.order[j as usize] as usize]).collect(),
         normals: kept
             .par_iter()
             .map(|&j| stats.normals[j as usize])
