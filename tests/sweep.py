@@ -1,0 +1,45 @@
+"""Robustness sweep: random tank layouts, densities, noise, outliers, drift, waviness and top-deck
+coverage, generated and segmented by the release binary, each checked against its truth (7/7 hull
+within 2 degrees, exact counts, spacing errors). Not part of `npm test` (minutes per dozen cases):
+    cargo build --release && python3 tests/sweep.py SEED CASES
+Failing cases are appended to /tmp/bad_cases.txt as `tankseg generate` arguments."""
+import json, os, subprocess, random, sys
+T=os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'target', 'release', 'tankseg')
+random.seed(int(sys.argv[1]) if len(sys.argv)>1 else 1)
+for case in range(int(sys.argv[2]) if len(sys.argv)>2 else 6):
+    side=random.choice(['port','starboard'])
+    h=random.uniform(18,28); w=random.uniform(14,26)
+    nw=random.randint(3,7); sp=random.uniform(3.5,5.5)
+    hh=random.uniform(2.5,5.0); hw=hh*random.uniform(0.6,1.6)
+    ns=random.randint(2,5)
+    top=h-random.uniform(2.0,3.5); low=hh+random.uniform(1.5,4)
+    gaps=[random.uniform(3.2,6) for _ in range(ns-1)]
+    while gaps and top-sum(gaps) < low: gaps.pop()
+    zs=[top]
+    for g in gaps: zs.append(zs[-1]-g)
+    noise=random.choice([0.01,0.02,0.03,0.05]); outl=random.choice([0.0,0.02,0.05])
+    pts=random.choice([400000,1000000,3000000])
+    drift=random.choice(['0,0','0.1,0.2','0.25,0.5']); cov=random.choice([1.0,1.0,0.1,0.05]); wav=random.choice([0,0.02])
+    args=[T,'generate','--side',side,'--points',str(pts),'--seed',str(case+7),'--webframes',str(nw),'--webframe-spacing',f'{sp:.3f}',
+          '--stringers',','.join(f'{z:.2f}' for z in zs),'--noise',str(noise),'--outliers',str(outl),'--width',f'{w:.2f}','--height',f'{h:.2f}',
+          '--hopper-height',f'{hh:.2f}','--hopper-width',f'{hw:.2f}','--drift',drift,'--top-stringer-coverage',str(cov),'--waviness',str(wav),'--out','/tmp/sw.ply','--truth','/tmp/sw.json']
+    g=subprocess.run(args,capture_output=True,text=True)
+    if g.returncode: print('GEN FAIL', g.stderr.strip()[:200]); continue
+    r=subprocess.run([T,'segment','/tmp/sw.ply','--side',side,'--report','/tmp/swr.json'],capture_output=True,text=True)
+    if r.returncode: print('SEG FAIL', r.stderr.strip()[:300]); continue
+    t=json.load(open('/tmp/sw.json')); rep=json.load(open('/tmp/swr.json'))
+    import math
+    bad_hull=[]
+    for key,tp in t['hull']:
+        fp=rep['hull'].get(key)
+        if not fp: bad_hull.append(key+':missing'); continue
+        fp=fp['plane']; c=sum(a*b for a,b in zip(tp[:3],fp[:3]))
+        ang=math.degrees(math.acos(max(-1,min(1,c))))
+        if ang>2: bad_hull.append(f'{key}:{ang:.1f}deg')
+    hull=7-len(bad_hull)
+    ws=rep['webframe_spacings']; ss=rep['stringer_spacings']
+    we = max([abs(a-b) for a,b in zip(ws,t['webframe_spacings'])] or [0]) if len(ws)==len(t['webframe_spacings']) else None
+    se = max([abs(a-b) for a,b in zip(ss,t['stringer_spacings'])] or [0]) if len(ss)==len(t['stringer_spacings']) else None
+    ok = hull==7 and we is not None and se is not None and we<=(0.02 if drift!='0,0' else 0.01) and se<=0.05
+    if not ok: open('/tmp/bad_cases.txt','a').write(' '.join(args[1:-4])+'\n')
+    print(('OK  ' if ok else 'BAD ')+f"{side} {pts} pts h={h:.1f} w={w:.1f} hop={hh:.1f}x{hw:.1f} wf={nw}@{sp:.2f} st={['%.1f'%z for z in zs]} noise={noise} outl={outl} drift={drift} cov={cov} wav={wav} | hull {hull}/7 wf {len(rep['webframes'])}/{len(t['webframe_x'])} err {we} st {len(rep['stringer_decks'])}/{len(t['stringer_z'])} err {se}" + ('' if ok else ' bad hull '+str(bad_hull)+' warnings: '+'; '.join(rep['warnings'])[:300]))
