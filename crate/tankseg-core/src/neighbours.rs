@@ -294,67 +294,52 @@ fn search(
         s.near.resize(total.max(s.near.len()), 0);
         let near: &mut [u64] = &mut s.near;
         let reach2 = reach * reach;
-        // First only the candidates a little beyond the previous point's k-th distance: few enough
-        // to select from cheaply (selection is branchy and costs far more per element than this pass).
-        let cut2 = (s.hint * HINT_MARGIN).powi(2).min(reach2);
-        let mut m = 0usize;
-        for &(from, to) in rows {
-            let (from, to) = (from as usize, to as usize);
-            let (xs, ys, zs) = (&pts.x[from..to], &pts.y[from..to], &pts.z[from..to]);
-            for t in 0..xs.len() {
-                let (dx, dy, dz) = (xs[t] - p.x, ys[t] - p.y, zs[t] - p.z);
-                let d2 = dx * dx + dy * dy + dz * dz;
-                near[m] = pack(d2, from + t);
-                m += (d2 <= cut2) as usize;
-            }
-        }
-        // Never its own neighbour.
-        if let Some(me) = near[..m].iter().position(|&e| index(e) == i) {
-            near.swap(me, m - 1);
-            m -= 1;
-        }
         let isolated = r >= max_r;
-        if m >= k {
-            let near = &mut near[..m];
-            if k < m {
-                near.select_nth_unstable(k - 1);
-            }
-            s.hint = distance2(near[k - 1]).sqrt(); // the selection put the k-th last
-            return describe(&near[..k], pts, p, k, reach);
+        // First only the candidates a little beyond the previous point's k-th distance: few enough
+        // to select from cheaply (selection is branchy and costs far more per element than this
+        // pass); if the hint was off, or the point is isolated, everything within reach.
+        let cut2 = (s.hint * HINT_MARGIN).powi(2).min(reach2);
+        let mut m = within(rows, pts, p, i, cut2, near);
+        if m < k && (cut2 < reach2 || isolated) {
+            m = within(rows, pts, p, i, reach2, near);
         }
-        if cut2 < reach2 || isolated {
-            // The hint was off (or the point is isolated): everything within reach, then select.
-            let mut taken = 0usize;
-            for &(from, to) in rows {
-                let (from, to) = (from as usize, to as usize);
-                let (xs, ys, zs) = (&pts.x[from..to], &pts.y[from..to], &pts.z[from..to]);
-                for t in 0..xs.len() {
-                    let (dx, dy, dz) = (xs[t] - p.x, ys[t] - p.y, zs[t] - p.z);
-                    let d2 = dx * dx + dy * dy + dz * dz;
-                    near[taken] = pack(d2, from + t);
-                    taken += ((d2 <= reach2) & (from + t != i)) as usize;
-                }
+        if m >= k || isolated {
+            let near = &mut near[..m];
+            let count = k.min(m);
+            if count > 0 && count < m {
+                near.select_nth_unstable(count - 1);
+                s.hint = distance2(near[count - 1]).sqrt(); // the selection put the k-th last
+            } else if count > 0 {
+                s.hint = near.iter().map(|&e| distance2(e)).fold(0.0, f32::max).sqrt();
             }
-            if taken >= k || isolated {
-                let near = &mut near[..taken];
-                let count = k.min(taken);
-                if count > 0 && count < taken {
-                    near.select_nth_unstable(count - 1);
-                }
-                if count > 0 {
-                    s.hint = near[..count]
-                        .iter()
-                        .map(|&e| distance2(e))
-                        .fold(0.0, f32::max)
-                        .sqrt();
-                }
-                return describe(&near[..count], pts, p, k, reach.min(MAX_REACH_M));
-            }
-            m = taken;
+            let missing_at = if m >= k { reach } else { reach.min(MAX_REACH_M) };
+            return describe(&near[..count], pts, p, k, missing_at);
         }
         // Fewer than k within reach: grow the cube (in big steps when nearly empty).
         r = if m * 4 < k { r * 2 } else { r + 1 }.min(max_r);
     }
+}
+
+/// Packs into `near` the candidates of `rows` within `cut2` (squared) of `p`, except `p` itself
+/// (sorted index `me`); returns how many.
+fn within(rows: &[(u32, u32)], pts: &Sorted, p: Vec3, me: usize, cut2: f32, near: &mut [u64]) -> usize {
+    let mut m = 0usize;
+    for &(from, to) in rows {
+        let (from, to) = (from as usize, to as usize);
+        let (xs, ys, zs) = (&pts.x[from..to], &pts.y[from..to], &pts.z[from..to]);
+        for t in 0..xs.len() {
+            let (dx, dy, dz) = (xs[t] - p.x, ys[t] - p.y, zs[t] - p.z);
+            let d2 = dx * dx + dy * dy + dz * dz;
+            near[m] = pack(d2, from + t);
+            m += (d2 <= cut2) as usize;
+        }
+    }
+    // Never its own neighbour (it is within any cut: its distance is 0).
+    if let Some(at) = near[..m].iter().position(|&e| index(e) == me) {
+        near.swap(at, m - 1);
+        m -= 1;
+    }
+    m
 }
 
 /// Mean distance, normal and on-surface flag from the (up to k) nearest; missing neighbours (an
