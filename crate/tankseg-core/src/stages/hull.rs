@@ -16,15 +16,21 @@ const MIN_CANDIDATES: usize = 50;
 /// reach across the tank, but fills far less.
 const MIN_COVERAGE: f32 = 0.3;
 
-/// Share of the 1 m cells of the cloud's extent (central 98 %) across direction `out` holding an inlier.
-fn coverage(tank: &TankCloud, out: glam::Vec3, inliers: &[u32]) -> f32 {
-    let axes: Vec<usize> = (0..3).filter(|&a| out[a] == 0.0).collect();
+/// The central 98 % of the cloud along each tank axis, m.
+pub type CloudExtent = [(f32, f32); 3];
+
+pub fn cloud_extent(tank: &TankCloud) -> CloudExtent {
     let stride = (tank.len() / 200_000).max(1);
-    let range = |a: usize| {
+    [0, 1, 2].map(|a| {
         let mut v: Vec<f32> = tank.points.iter().step_by(stride).map(|p| p[a]).collect();
         (quantile(&mut v.clone(), 0.01), quantile(&mut v, 0.99))
-    };
-    let (r0, r1) = (range(axes[0]), range(axes[1]));
+    })
+}
+
+/// Share of the 1 m cells of the cloud's extent across direction `out` holding an inlier.
+fn coverage(tank: &TankCloud, extent: &CloudExtent, out: glam::Vec3, inliers: &[u32]) -> f32 {
+    let axes: Vec<usize> = (0..3).filter(|&a| out[a] == 0.0).collect();
+    let (r0, r1) = (extent[axes[0]], extent[axes[1]]);
     let (n0, n1) = (
         ((r0.1 - r0.0).ceil() as usize).max(1),
         ((r1.1 - r1.0).ceil() as usize).max(1),
@@ -46,6 +52,7 @@ pub fn fit(
     surface: HullSurface,
     side: Side,
     cfg: &Config,
+    extent: &CloudExtent,
 ) -> Result<Surface, String> {
     let out = surface.outward(side);
     let cos = cfg.hull.normal_angle_deg.to_radians().cos();
@@ -83,7 +90,7 @@ pub fn fit(
             cand.len()
         )
     })?;
-    let coverage = coverage(tank, out, &fit.inliers);
+    let coverage = coverage(tank, extent, out, &fit.inliers);
     if coverage < MIN_COVERAGE {
         return Err(format!(
             "{}: the best plane found covers only {:.0} % of the tank's extent ({} points); the scan may not cover it",
@@ -118,9 +125,10 @@ pub fn run(
     warnings: &mut Vec<String>,
 ) -> [Option<Surface>; 7] {
     let mut hull: [Option<Surface>; 7] = Default::default();
+    let extent = cloud_extent(tank);
     let fits: Vec<_> = HullSurface::CARDINAL
         .par_iter()
-        .map(|&s| (s, fit(tank, s, side, cfg)))
+        .map(|&s| (s, fit(tank, s, side, cfg, &extent)))
         .collect();
     for (surface, result) in fits {
         match result {
@@ -171,7 +179,7 @@ mod tests {
             points: keep.iter().map(|&i| cloud.points[i]).collect(),
             normals: keep.iter().map(|&i| cloud.normals[i]).collect(),
         };
-        let err = fit(&cloud, HullSurface::Deck, tank.side, &Config::default())
+        let err = fit(&cloud, HullSurface::Deck, tank.side, &Config::default(), &cloud_extent(&cloud))
             .err()
             .unwrap();
         assert!(err.contains("deck"), "{err}");
