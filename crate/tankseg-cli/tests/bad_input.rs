@@ -146,3 +146,48 @@ fn labels_ply_follows_the_contract() {
     }
     assert!(lab.iter().zip(&inst).all(|(&l, &i)| (l == 8 || l == 9) == (i > 0)));
 }
+
+#[test]
+fn generate_writes_the_layout_asked_for_and_segment_recovers_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let (scan, truth, report) = (tmp(&dir, "g.ply"), tmp(&dir, "g.json"), tmp(&dir, "r.json"));
+    let o = tankseg(&[
+        "generate", "--side", "starboard", "--points", "400000", "--seed", "3", "--webframes", "4",
+        "--webframe-spacing", "4.2", "--stringers", "18,13,8.5", "--width", "20", "--height", "22",
+        "--out", scan.to_str().unwrap(), "--truth", truth.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let t: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&truth).unwrap()).unwrap();
+    let spacings: Vec<f64> = t["webframe_spacings"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    assert_eq!(spacings.len(), 3);
+    assert!(spacings.iter().all(|s| (s - 4.2).abs() < 1e-5), "{spacings:?}");
+    assert_eq!(t["layout"]["width_m"].as_f64(), Some(20.0));
+    let o = tankseg(&["segment", scan.to_str().unwrap(), "--side", "starboard", "--report", report.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let r = std::fs::read_to_string(&report).unwrap();
+    let out = stdout(&o);
+    assert!(out.contains("hull surfaces: 7/7 found"), "{out}");
+    assert!(out.contains("webframes: 4") && out.contains("spacings (m): 4.20, 4.20, 4.20"), "{out}");
+    assert!(out.contains("stringer decks: 3") && out.contains("spacings (m): 5.00, 4.50"), "{out}");
+    assert!(r.contains("\"timings_ms\"") && r.contains("\"read\""), "{r}");
+}
+
+#[test]
+fn bench_reports_medians_and_peak_memory() {
+    let dir = tempfile::tempdir().unwrap();
+    let scan = tmp(&dir, "b.ply");
+    write_ply(&scan, &small_tank(200_000));
+    let o = tankseg(&["bench", "--scan", scan.to_str().unwrap(), "--side", "port", "--runs", "2"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    for stage in ["read", "preprocess", "frame", "hull", "hopper", "webframes", "stringers", "labels", "write", "total"] {
+        assert!(out.contains(&format!("  {stage:<11} median")), "{stage}: {out}");
+    }
+    assert!(out.contains("peak RSS    median"), "{out}");
+}
+
+#[test]
+fn drift_takes_two_numbers() {
+    let e = failure(&tankseg(&["generate", "--side", "port", "--drift", "0.25", "--out", "/tmp/never.ply"]));
+    assert!(e.contains("--drift takes two numbers"), "{e}");
+}
