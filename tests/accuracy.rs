@@ -3,7 +3,7 @@
 //! labels mIoU ≥ 0.90 over classes 1–9.
 
 use tankseg_core::Side;
-use tankseg_synth::{Drift, ScanParams, TankLayout};
+use tankseg_synth::{Drift, ScanParams, StringerWalls, TankLayout};
 use tankseg_tests::{check, run};
 
 fn params(points: usize, seed: u64) -> ScanParams {
@@ -66,4 +66,18 @@ fn short_wide_tank_three_webframes() {
     };
     let p = ScanParams { outlier_fraction: 0.05, ..params(1_000_000, 16) };
     check(&run(&layout, &p, Side::Port), 0.01, 0.03, 0.90);
+}
+
+/// Stringer decks along the transverse bulkheads instead of the long walls.
+#[test]
+fn stringer_decks_on_the_bulkheads() {
+    let layout = TankLayout { stringer_walls: StringerWalls::Bulkheads, ..Default::default() };
+    check(&run(&layout, &params(1_200_000, 17), Side::Starboard), 0.01, 0.03, 0.90);
+}
+
+/// Stringer decks all round the tank.
+#[test]
+fn stringer_decks_on_all_four_walls() {
+    let layout = TankLayout { stringer_walls: StringerWalls::All, ..Default::default() };
+    check(&run(&layout, &params(1_200_000, 18), Side::Port), 0.01, 0.03, 0.90);
 }

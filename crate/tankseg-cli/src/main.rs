@@ -84,6 +84,9 @@ struct GenerateArgs {
     width: f32,
     #[arg(long, default_value_t = 22.0)]
     height: f32,
+    /// Walls the stringer decks run along: sides, bulkheads or all.
+    #[arg(long, default_value = "sides")]
+    stringer_walls: tankseg_synth::StringerWalls,
     /// Hopper: how far it rises up the outer side and reaches in along the bottom, m.
     #[arg(long, default_value_t = 3.5)]
     hopper_height: f32,
@@ -235,6 +238,7 @@ fn generate(a: GenerateArgs) -> Result<(), String> {
         height_m: a.height,
         hopper_height_m: a.hopper_height,
         hopper_width_m: a.hopper_width,
+        stringer_walls: a.stringer_walls,
         ..Default::default()
     };
     if let Some(z) = a.stringers {

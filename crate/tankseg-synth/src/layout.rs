@@ -36,6 +36,8 @@ pub struct TankLayout {
     /// Heights of the stringer decks above the bottom, top first.
     pub stringer_heights_m: Vec<f32>,
     pub stringer_width_m: f32,
+    /// Which walls the stringer decks run along.
+    pub stringer_walls: StringerWalls,
     pub stiffener_spacing_m: f32,
     pub stiffener_depth_m: f32,
     pub stiffener_flange_m: f32,
@@ -57,9 +59,32 @@ impl Default for TankLayout {
             face_plate_width_m: 0.3,
             stringer_heights_m: vec![19.5, 13.97, 8.44, 5.24],
             stringer_width_m: 2.5,
+            stringer_walls: StringerWalls::Sides,
             stiffener_spacing_m: 0.8,
             stiffener_depth_m: 0.3,
             stiffener_flange_m: 0.1,
+        }
+    }
+}
+
+/// The walls stringer decks run along: the two long walls (side shell and inner side), the two
+/// transverse bulkheads, or all four.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum StringerWalls {
+    Sides,
+    Bulkheads,
+    All,
+}
+
+impl std::str::FromStr for StringerWalls {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "sides" => Ok(StringerWalls::Sides),
+            "bulkheads" => Ok(StringerWalls::Bulkheads),
+            "all" => Ok(StringerWalls::All),
+            other => Err(format!("unknown stringer walls '{other}': use sides, bulkheads or all")),
         }
     }
 }
@@ -335,7 +360,8 @@ impl TankLayout {
         if xs.len() < 2 {
             bays.push(0.0);
         }
-        for &zk in &self.stringer_heights_m {
+        let deck_heights: &[f32] = if self.stringer_walls == StringerWalls::Bulkheads { &[] } else { &self.stringer_heights_m };
+        for &zk in deck_heights {
             for &xb in &bays {
                 for wall in [-1.0f32, 1.0] {
                     let root = Vec3::new(xb, wall * hw, zk);
@@ -353,29 +379,32 @@ impl TankLayout {
         let l = self.length();
         let (hl, hw) = (l / 2.0, self.width_m / 2.0);
         let sw = self.stringer_width_m;
-        let openings: Vec<Polygon> = {
+        // Access openings every 3.7 m along a deck of the given length, a third of the way out.
+        let openings = |length: f32| -> Vec<Polygon> {
             let mut v = Vec::new();
             let mut a = 1.6;
-            while a + 1.2 < l {
+            while a + 1.2 < length {
                 v.push(Polygon::rect(a, sw * 0.35, a + 1.2, sw * 0.35 + 0.6));
                 a += 3.7;
             }
             v
         };
+        let sides = self.stringer_walls != StringerWalls::Bulkheads;
+        let bulkheads = self.stringer_walls != StringerWalls::Sides;
         for (k, &zk) in self.stringer_heights_m.iter().enumerate() {
-            for y0 in [-hw, hw - sw] {
-                plates.push(
-                    Plate::new(Vec3::new(-hl, y0, zk), Vec3::X, Vec3::Y, Vec2::new(l, sw), label::STRINGER_DECK, k as u16 + 1)
-                        .with_holes(if y0 < 0.0 { openings.clone() } else { flip(&openings, sw) }),
-                );
+            let deck = |origin: Vec3, u: Vec3, v: Vec3, length: f32, holes: Vec<Polygon>| {
+                Plate::new(origin, u, v, Vec2::new(length, sw), label::STRINGER_DECK, k as u16 + 1).with_holes(holes)
+            };
+            if sides {
+                plates.push(deck(Vec3::new(-hl, -hw, zk), Vec3::X, Vec3::Y, l, openings(l)));
+                plates.push(deck(Vec3::new(-hl, hw, zk), Vec3::X, -Vec3::Y, l, openings(l)));
+            }
+            if bulkheads {
+                plates.push(deck(Vec3::new(-hl, -hw, zk), Vec3::Y, Vec3::X, self.width_m, openings(self.width_m)));
+                plates.push(deck(Vec3::new(hl, -hw, zk), Vec3::Y, -Vec3::X, self.width_m, openings(self.width_m)));
             }
         }
     }
-}
-
-/// Openings mirrored across the deck's width (so they sit at the same distance from either wall).
-fn flip(openings: &[Polygon], width: f32) -> Vec<Polygon> {
-    openings.iter().map(|p| Polygon(p.0.iter().map(|q| Vec2::new(q.x, width - q.y)).collect())).collect()
 }
 
 #[cfg(test)]

@@ -10,5 +10,5 @@
 pub mod layout;
 pub mod scan;
 
-pub use layout::TankLayout;
+pub use layout::{StringerWalls, TankLayout};
 pub use scan::{generate, Drift, ScanParams, SynthScan, Truth};

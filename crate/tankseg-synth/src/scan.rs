@@ -197,8 +197,10 @@ fn cast(plates: &[Plate], p: Vec3, d: Vec3) -> Option<(f32, &Plate)> {
 /// alternating sides of the centre line, so every frame is seen many times over the flight.
 fn flight_path(layout: &TankLayout) -> Vec<Vec3> {
     let l = layout.length();
-    let xa = -l / 2.0 + 1.2;
-    let xf = l / 2.0 - 1.2;
+    // Clear of the bulkheads, and of decks along them.
+    let end = if layout.stringer_walls == crate::layout::StringerWalls::Sides { 1.2 } else { layout.stringer_width_m + 0.8 };
+    let xa = -l / 2.0 + end;
+    let xf = l / 2.0 - end;
     let lane = (layout.width_m / 2.0 - layout.ring_depth_m - 1.0).clamp(0.5, 2.5);
     let lo = layout.bottom_transverse_depth_m + 1.0;
     let hi = layout.height_m - layout.ring_depth_m - 1.0;
