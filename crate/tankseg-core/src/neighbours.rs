@@ -55,7 +55,7 @@ type Answer = (f32, Vec3, bool);
 fn typical_kth_distance(points: &[Vec3], origin: Vec3, k: usize) -> f32 {
     const TRIAL_CELL_M: f32 = 0.25;
     let mut counts: HashMap<IVec3, u32> = HashMap::default();
-    let stride = (points.len() / 2_000_000).max(1);
+    let stride = (points.len() / 500_000).max(1);
     for p in points.iter().step_by(stride) {
         *counts
             .entry(((*p - origin) / TRIAL_CELL_M).floor().as_ivec3())
@@ -131,32 +131,61 @@ pub fn neighbour_stats(
     };
     let cells = grid.index(dims - 1) + 1;
 
-    // Counting sort by cell; points outside the grid go last, as isolated.
-    let cell_of: Vec<u32> = points
-        .par_iter()
-        .map(|p| grid.coords(*p).map_or(u32::MAX, |c| grid.index(c) as u32))
-        .collect();
-    let mut starts = vec![0u32; cells + 2];
+    // Counting sort by cell, in two levels so that every count array stays in cache: first by
+    // z slab (few buckets), then each slab by its cells, slabs in parallel. Points outside the
+    // grid go last, as isolated.
+    let slab_cells = (dims.x * dims.y) as usize;
+    let slabs = dims.z as usize;
+    let cell_of: Vec<u32> =
+        points.par_iter().map(|p| grid.coords(*p).map_or(u32::MAX, |c| grid.index(c) as u32)).collect();
+    let slab_of = |c: u32| if c == u32::MAX { slabs } else { c as usize / slab_cells };
+    let mut slab_start = vec![0usize; slabs + 2];
     for &c in &cell_of {
-        starts[if c == u32::MAX {
-            cells + 1
-        } else {
-            c as usize + 1
-        }] += 1;
+        slab_start[slab_of(c) + 1] += 1;
     }
-    for c in 1..starts.len() {
-        starts[c] += starts[c - 1];
+    for z in 1..slab_start.len() {
+        slab_start[z] += slab_start[z - 1];
     }
-    let mut next = starts.clone();
-    let mut order = vec![0u32; n];
+    let mut by_slab = vec![0u32; n];
+    let mut next = slab_start.clone();
     for (i, &c) in cell_of.iter().enumerate() {
-        let slot = &mut next[if c == u32::MAX { cells } else { c as usize }];
-        order[*slot as usize] = i as u32;
+        let slot = &mut next[slab_of(c)];
+        by_slab[*slot] = i as u32;
         *slot += 1;
     }
-    drop(cell_of);
-    let inside = starts[cells] as usize;
-    starts.truncate(cells + 1);
+    let inside = slab_start[slabs];
+    let mut order = vec![0u32; n];
+    order[inside..].copy_from_slice(&by_slab[inside..]);
+    let mut starts = vec![0u32; cells + 1];
+    starts[cells] = inside as u32;
+    // Each slab: its run of `order` and its cells' starts, disjoint slices, sorted in parallel.
+    let mut order_parts: Vec<&mut [u32]> = Vec::with_capacity(slabs);
+    let mut rest = &mut order[..inside];
+    for z in 0..slabs {
+        let (part, tail) = rest.split_at_mut(slab_start[z + 1] - slab_start[z]);
+        order_parts.push(part);
+        rest = tail;
+    }
+    starts[..cells].par_chunks_mut(slab_cells).zip(order_parts).enumerate().for_each(|(z, (st, out))| {
+        let members = &by_slab[slab_start[z]..slab_start[z + 1]];
+        let base = z * slab_cells;
+        let mut count = vec![0u32; slab_cells + 1];
+        for &i in members {
+            count[cell_of[i as usize] as usize - base + 1] += 1;
+        }
+        for c in 1..count.len() {
+            count[c] += count[c - 1];
+        }
+        for (c, s) in st.iter_mut().enumerate() {
+            *s = (slab_start[z] as u32) + count[c];
+        }
+        for &i in members {
+            let slot = &mut count[cell_of[i as usize] as usize - base];
+            out[*slot as usize] = i;
+            *slot += 1;
+        }
+    });
+    drop((cell_of, by_slab));
     grid.starts = starts;
     let xs: Vec<f32> = order.par_iter().map(|&i| points[i as usize].x).collect();
     let ys: Vec<f32> = order.par_iter().map(|&i| points[i as usize].y).collect();
