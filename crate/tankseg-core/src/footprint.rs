@@ -2,7 +2,7 @@
 //! in the plane's own 2-D coordinates. Labels are assigned from planes *within* their footprints, so
 //! a webframe's plane does not paint the stringer decks it crosses, nor the bulkhead its own plane.
 
-use crate::geometry::Plane;
+use crate::geometry::{floor_i32, Plane};
 use glam::{Vec2, Vec3};
 
 #[derive(Clone, Debug)]
@@ -34,8 +34,8 @@ impl Footprint {
         let (u, v) = Self::axes(plane);
         let to_cell = |p: &Vec3| {
             (
-                (p.dot(u) / cell).floor() as i32,
-                (p.dot(v) / cell).floor() as i32,
+                floor_i32(p.dot(u) / cell),
+                floor_i32(p.dot(v) / cell),
             )
         };
         let (mut lo, mut hi) = ((i32::MAX, i32::MAX), (i32::MIN, i32::MIN));
@@ -111,8 +111,8 @@ impl Footprint {
 
     #[inline]
     pub fn contains(&self, p: Vec3) -> bool {
-        let x = (p.dot(self.u) / self.cell).floor() as i32 - self.min.0;
-        let y = (p.dot(self.v) / self.cell).floor() as i32 - self.min.1;
+        let x = floor_i32(p.dot(self.u) / self.cell) - self.min.0;
+        let y = floor_i32(p.dot(self.v) / self.cell) - self.min.1;
         x >= 0
             && y >= 0
             && x < self.size.0

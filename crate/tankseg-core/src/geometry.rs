@@ -269,10 +269,25 @@ mod tests {
     }
 
     #[test]
+    fn fast_floor_matches_floor() {
+        for x in [-2.5f32, -2.0, -1e-7, 0.0, 1e-7, 0.999, 1.0, 3.7, -1e6, 1e6] {
+            assert_eq!(floor_i32(x), x.floor() as i32, "{x}");
+        }
+    }
+
+    #[test]
     fn degenerate_neighbourhoods_have_no_normal() {
         assert!(smallest_eigenvector([0.0; 6]).is_none());
         assert!(smallest_eigenvector([1.0, 0.0, 0.0, 1.0, 0.0, 1.0]).is_none());
     }
+}
+
+/// `x.floor() as i32` without the library call that `floor` costs on baseline x86-64 (it runs for
+/// every point in several stages). Saturates like `as`; NaN gives 0.
+#[inline]
+pub fn floor_i32(x: f32) -> i32 {
+    let t = x as i32;
+    t - (x < t as f32) as i32
 }
 
 /// The `q` quantile (0..=1) of `values`, reordering them. NaN-free input expected.

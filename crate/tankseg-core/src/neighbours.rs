@@ -12,7 +12,7 @@
 //! cube, so a k-th distance within it is the true one; otherwise the k-th distance found bounds the
 //! true one, and one more search with a cube that large settles it.
 
-use crate::geometry::smallest_eigenvector;
+use crate::geometry::{floor_i32, smallest_eigenvector};
 use crate::progress::{Progress, Stage, WorkCounter};
 use glam::{IVec3, Vec3};
 use rayon::prelude::*;
@@ -91,9 +91,10 @@ struct Grid {
 
 impl Grid {
     fn coords(&self, p: Vec3) -> Option<IVec3> {
-        let c = ((p - self.origin) / self.cell).floor();
-        let inside = c.cmpge(Vec3::ZERO).all() && c.cmplt(self.dims.as_vec3()).all();
-        inside.then(|| c.as_ivec3())
+        let q = (p - self.origin) / self.cell;
+        let c = IVec3::new(floor_i32(q.x), floor_i32(q.y), floor_i32(q.z));
+        let inside = c.cmpge(IVec3::ZERO).all() && c.cmplt(self.dims).all();
+        inside.then_some(c)
     }
 
     #[inline]

@@ -2,7 +2,7 @@
 //! scored on a sample, the winner refit by least squares on all its inliers.
 
 use crate::config::RansacConfig;
-use crate::geometry::{Moments, Plane};
+use crate::geometry::{floor_i32, Moments, Plane};
 use glam::Vec3;
 use rand_core::{RngCore, SeedableRng};
 use rand_pcg::Pcg64Mcg;
@@ -151,8 +151,8 @@ fn score(plane: &Plane, sample: &[Vec3], dist: f32, scoring: Scoring) -> (usize,
             {
                 count += 1;
                 cells.insert((
-                    (p.dot(u) / cell_m).floor() as i32,
-                    (p.dot(v) / cell_m).floor() as i32,
+                    floor_i32(p.dot(u) / cell_m),
+                    floor_i32(p.dot(v) / cell_m),
                 ));
             }
             (cells.len(), count)
