@@ -25,7 +25,7 @@ const MAX_REACH_M: f32 = 0.75;
 /// fast; smaller cells mean more rows per cube, larger ones more candidates).
 const CELL_FACTOR: f32 = 0.8;
 /// Upper bound on the grid's cells (4 bytes each), for clouds spread over a large volume.
-const MAX_CELLS: usize = 64_000_000;
+const MAX_CELLS: usize = 32_000_000;
 /// See [`NeighbourStats::on_surface`]: a plane has variation 0, an isotropic blob 1/3.
 const PLANAR_VARIATION: f32 = 0.05;
 const PLANAR_OFFSET: f32 = 0.2;
