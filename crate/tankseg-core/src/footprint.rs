@@ -119,11 +119,6 @@ impl Footprint {
             && y < self.size.1
             && self.occupied[(y * self.size.0 + x) as usize]
     }
-
-    /// Area covered, m².
-    pub fn area_m2(&self) -> f32 {
-        self.occupied.iter().filter(|o| **o).count() as f32 * self.cell * self.cell
-    }
 }
 
 #[cfg(test)]

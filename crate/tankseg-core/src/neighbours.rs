@@ -43,8 +43,6 @@ pub struct NeighbourStats {
     /// their plane (off it by less than `PLANAR_OFFSET` of the mean neighbour distance): a sparse
     /// stretch of a real surface rather than an isolated return.
     pub on_surface: Vec<bool>,
-    /// The grid cell size used, metres (reported for diagnostics).
-    pub cell_size_m: f32,
 }
 
 /// Mean neighbour distance, normal, on-surface flag.
@@ -233,7 +231,6 @@ pub fn neighbour_stats(
         mean_distance,
         normals,
         on_surface,
-        cell_size_m: cell,
     })
 }
 

@@ -1,6 +1,5 @@
 //! The tank's own vocabulary: sides, the tank-aligned frame, hull surfaces, webframes, stringer decks.
 
-use crate::footprint::Footprint;
 use crate::geometry::Plane;
 use glam::{DVec3, Vec3};
 use serde::{Deserialize, Serialize};
@@ -61,8 +60,6 @@ pub struct TankFrame {
 }
 
 impl TankFrame {
-    pub const Z_AXIS: Vec3 = Vec3::Z;
-
     /// A frame from a horizontal longitudinal axis; y follows as z × x (right-handed).
     pub fn from_x_axis(origin: Vec3, x_axis: Vec3) -> TankFrame {
         let x = Vec3::new(x_axis.x, x_axis.y, 0.0).normalize();
@@ -206,12 +203,6 @@ pub struct StringerDeck {
     pub surface: Surface,
 }
 
-/// A structure's extent for labelling, built once its fit is final.
-#[derive(Clone, Debug)]
-pub struct Extent {
-    pub plane: Plane,
-    pub footprint: Footprint,
-}
 
 /// Points and inward normals expressed in a [`TankFrame`].
 #[derive(Clone, Debug, Default)]
