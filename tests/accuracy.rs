@@ -7,17 +7,35 @@ use tankseg_synth::{Drift, ScanParams, StringerWalls, TankLayout};
 use tankseg_tests::{check, run};
 
 fn params(points: usize, seed: u64) -> ScanParams {
-    ScanParams { points, seed, ..Default::default() }
+    ScanParams {
+        points,
+        seed,
+        ..Default::default()
+    }
 }
 
 #[test]
 fn paper_tank_starboard() {
-    check(&run(&TankLayout::default(), &params(1_500_000, 11), Side::Starboard), 0.01, 0.03, 0.90);
+    check(
+        &run(
+            &TankLayout::default(),
+            &params(1_500_000, 11),
+            Side::Starboard,
+        ),
+        0.01,
+        0.03,
+        0.90,
+    );
 }
 
 #[test]
 fn paper_tank_port() {
-    check(&run(&TankLayout::default(), &params(1_500_000, 12), Side::Port), 0.01, 0.03, 0.90);
+    check(
+        &run(&TankLayout::default(), &params(1_500_000, 12), Side::Port),
+        0.01,
+        0.03,
+        0.90,
+    );
 }
 
 #[test]
@@ -28,7 +46,11 @@ fn six_webframes_three_stringers_noisy_with_outliers() {
         stringer_heights_m: vec![18.2, 12.6, 7.3],
         ..Default::default()
     };
-    let p = ScanParams { range_noise_m: 0.03, outlier_fraction: 0.04, ..params(1_500_000, 13) };
+    let p = ScanParams {
+        range_noise_m: 0.03,
+        outlier_fraction: 0.04,
+        ..params(1_500_000, 13)
+    };
     check(&run(&layout, &p, Side::Starboard), 0.01, 0.03, 0.90);
 }
 
@@ -42,14 +64,28 @@ fn four_webframes_five_stringers_with_drift() {
         stringer_heights_m: vec![21.0, 17.4, 13.9, 10.1, 6.6],
         ..Default::default()
     };
-    let p = ScanParams { drift: Drift { translation_m: 0.1, yaw_deg: 0.2 }, ..params(1_500_000, 14) };
+    let p = ScanParams {
+        drift: Drift {
+            translation_m: 0.1,
+            yaw_deg: 0.2,
+        },
+        ..params(1_500_000, 14)
+    };
     check(&run(&layout, &p, Side::Port), 0.01, 0.03, 0.90);
 }
 
 #[test]
 fn lowest_stringer_deck_high_above_the_bottom() {
-    let layout = TankLayout { stringer_heights_m: vec![19.4, 15.6, 11.8], ..Default::default() };
-    check(&run(&layout, &params(1_200_000, 15), Side::Starboard), 0.01, 0.03, 0.90);
+    let layout = TankLayout {
+        stringer_heights_m: vec![19.4, 15.6, 11.8],
+        ..Default::default()
+    };
+    check(
+        &run(&layout, &params(1_200_000, 15), Side::Starboard),
+        0.01,
+        0.03,
+        0.90,
+    );
 }
 
 /// Three webframes in a tank wider than it is long: the extents alone would swap the axes (the
@@ -64,20 +100,39 @@ fn short_wide_tank_three_webframes() {
         stringer_heights_m: vec![20.5, 17.2, 11.7, 7.3],
         ..Default::default()
     };
-    let p = ScanParams { outlier_fraction: 0.05, ..params(1_000_000, 16) };
+    let p = ScanParams {
+        outlier_fraction: 0.05,
+        ..params(1_000_000, 16)
+    };
     check(&run(&layout, &p, Side::Port), 0.01, 0.03, 0.90);
 }
 
 /// Stringer decks along the transverse bulkheads instead of the long walls.
 #[test]
 fn stringer_decks_on_the_bulkheads() {
-    let layout = TankLayout { stringer_walls: StringerWalls::Bulkheads, ..Default::default() };
-    check(&run(&layout, &params(1_200_000, 17), Side::Starboard), 0.01, 0.03, 0.90);
+    let layout = TankLayout {
+        stringer_walls: StringerWalls::Bulkheads,
+        ..Default::default()
+    };
+    check(
+        &run(&layout, &params(1_200_000, 17), Side::Starboard),
+        0.01,
+        0.03,
+        0.90,
+    );
 }
 
 /// Stringer decks all round the tank.
 #[test]
 fn stringer_decks_on_all_four_walls() {
-    let layout = TankLayout { stringer_walls: StringerWalls::All, ..Default::default() };
-    check(&run(&layout, &params(1_200_000, 18), Side::Port), 0.01, 0.03, 0.90);
+    let layout = TankLayout {
+        stringer_walls: StringerWalls::All,
+        ..Default::default()
+    };
+    check(
+        &run(&layout, &params(1_200_000, 18), Side::Port),
+        0.01,
+        0.03,
+        0.90,
+    );
 }

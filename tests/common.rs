@@ -13,14 +13,27 @@ pub struct Case {
 
 pub fn run(layout: &TankLayout, params: &ScanParams, side: Side) -> Case {
     let scan = tankseg_synth::generate(layout, params, side).expect("valid synthetic tank");
-    let cloud = tankseg_core::Cloud { offset: DVec3::ZERO, points: scan.points.clone() };
-    let seg = tankseg_core::segment(&cloud, side, &Config::default(), &Silent, &|| std::time::Duration::ZERO)
-        .expect("segmentation runs");
+    let cloud = tankseg_core::Cloud {
+        offset: DVec3::ZERO,
+        points: scan.points.clone(),
+    };
+    let seg = tankseg_core::segment(&cloud, side, &Config::default(), &Silent, &|| {
+        std::time::Duration::ZERO
+    })
+    .expect("segmentation runs");
     let report = seg.report("synthetic", &[]);
     Case { scan, seg, report }
 }
 
-const HULL_KEYS: [&str; 7] = ["bottom", "deck", "outer_side_shell", "inner_side", "fore_bulkhead", "aft_bulkhead", "hopper"];
+const HULL_KEYS: [&str; 7] = [
+    "bottom",
+    "deck",
+    "outer_side_shell",
+    "inner_side",
+    "fore_bulkhead",
+    "aft_bulkhead",
+    "hopper",
+];
 
 /// Per hull surface: (angle between fitted and true normal in degrees, mean offset of the true
 /// surface's points from the fitted plane in m). Panics naming any surface not found.
@@ -29,14 +42,30 @@ pub fn hull_errors(case: &Case) -> Vec<(&'static str, f64, f64)> {
         .iter()
         .enumerate()
         .map(|(k, &key)| {
-            let truth = case.scan.truth.hull.iter().find(|(n, _)| n == key).unwrap().1;
-            let fit = case.report.hull[key].as_ref().unwrap_or_else(|| panic!("{key} not found: {:?}", case.report.warnings)).plane;
+            let truth = case
+                .scan
+                .truth
+                .hull
+                .iter()
+                .find(|(n, _)| n == key)
+                .unwrap()
+                .1;
+            let fit = case.report.hull[key]
+                .as_ref()
+                .unwrap_or_else(|| panic!("{key} not found: {:?}", case.report.warnings))
+                .plane;
             let cos = truth[0] * fit[0] + truth[1] * fit[1] + truth[2] * fit[2];
             let angle = cos.abs().min(1.0).acos().to_degrees();
             assert!(cos > 0.0, "{key}: fitted normal points out of the tank");
             let code = k as u8 + 1;
             let (mut sum, mut n) = (0f64, 0usize);
-            for (p, _) in case.scan.points.iter().zip(&case.scan.labels).filter(|(_, l)| **l == code) {
+            for (p, _) in case
+                .scan
+                .points
+                .iter()
+                .zip(&case.scan.labels)
+                .filter(|(_, l)| **l == code)
+            {
                 let p = p.as_dvec3();
                 sum += fit[0] * p.x + fit[1] * p.y + fit[2] * p.z + fit[3];
                 n += 1;
@@ -48,8 +77,16 @@ pub fn hull_errors(case: &Case) -> Vec<(&'static str, f64, f64)> {
 
 /// Largest |found − true| over consecutive spacings; panics if the counts differ.
 pub fn spacing_error(found: &[f64], truth: &[f64], what: &str) -> f64 {
-    assert_eq!(found.len(), truth.len(), "{what}: found spacings {found:?}, true {truth:?}");
-    found.iter().zip(truth).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max)
+    assert_eq!(
+        found.len(),
+        truth.len(),
+        "{what}: found spacings {found:?}, true {truth:?}"
+    );
+    found
+        .iter()
+        .zip(truth)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max)
 }
 
 /// IoU per class 1..=9 of the pipeline's labels against the truth (all points count).
@@ -81,14 +118,39 @@ pub fn check(case: &Case, webframe_tol_m: f64, stringer_tol_m: f64, min_miou: f6
         assert!(angle <= 2.0, "{key}: normal off by {angle:.2}°");
         assert!(offset <= 0.05, "{key}: offset by {offset:.3} m");
     }
-    assert_eq!(r.webframes.len(), t.webframe_x.len(), "webframe count; warnings {:?}", r.warnings);
-    assert_eq!(r.stringer_decks.len(), t.stringer_z.len(), "stringer count: found z {:?}", r.stringer_decks.iter().map(|s| s.z).collect::<Vec<_>>());
+    assert_eq!(
+        r.webframes.len(),
+        t.webframe_x.len(),
+        "webframe count; warnings {:?}",
+        r.warnings
+    );
+    assert_eq!(
+        r.stringer_decks.len(),
+        t.stringer_z.len(),
+        "stringer count: found z {:?}",
+        r.stringer_decks.iter().map(|s| s.z).collect::<Vec<_>>()
+    );
     let we = spacing_error(&r.webframe_spacings, &t.webframe_spacings, "webframes");
-    assert!(we <= webframe_tol_m, "webframe spacing error {we:.4} m: {:?} vs {:?}", r.webframe_spacings, t.webframe_spacings);
+    assert!(
+        we <= webframe_tol_m,
+        "webframe spacing error {we:.4} m: {:?} vs {:?}",
+        r.webframe_spacings,
+        t.webframe_spacings
+    );
     let se = spacing_error(&r.stringer_spacings, &t.stringer_spacings, "stringers");
-    assert!(se <= stringer_tol_m, "stringer spacing error {se:.4} m: {:?} vs {:?}", r.stringer_spacings, t.stringer_spacings);
+    assert!(
+        se <= stringer_tol_m,
+        "stringer spacing error {se:.4} m: {:?} vs {:?}",
+        r.stringer_spacings,
+        t.stringer_spacings
+    );
     let iou = class_iou(case);
     let m = iou.iter().sum::<f64>() / 9.0;
-    assert!(m >= min_miou, "mIoU {m:.3} < {min_miou}: per class {iou:.3?}");
-    eprintln!("ok: webframe err {we:.4} m, stringer err {se:.4} m, mIoU {m:.3}, per class {iou:.3?}");
+    assert!(
+        m >= min_miou,
+        "mIoU {m:.3} < {min_miou}: per class {iou:.3?}"
+    );
+    eprintln!(
+        "ok: webframe err {we:.4} m, stringer err {se:.4} m, mIoU {m:.3}, per class {iou:.3?}"
+    );
 }

@@ -13,7 +13,11 @@ use tankseg_core::{Config, Progress, Side, Stage};
 use tankseg_synth::{Drift, ScanParams, TankLayout};
 
 #[derive(Parser)]
-#[command(name = "tankseg", version, about = "Semantic segmentation of LiDAR scans of ship cargo tanks")]
+#[command(
+    name = "tankseg",
+    version,
+    about = "Semantic segmentation of LiDAR scans of ship cargo tanks"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -118,11 +122,27 @@ struct GenerateArgs {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Segment { scan, side, report, labels, config } => {
-            segment(&scan, side, report.as_deref(), labels.as_deref(), config.as_deref()).map(|_| ())
-        }
+        Command::Segment {
+            scan,
+            side,
+            report,
+            labels,
+            config,
+        } => segment(
+            &scan,
+            side,
+            report.as_deref(),
+            labels.as_deref(),
+            config.as_deref(),
+        )
+        .map(|_| ()),
         Command::Generate(args) => generate(args),
-        Command::Bench { points, runs, scan, side } => bench::run(points, runs, scan.as_deref(), side),
+        Command::Bench {
+            points,
+            runs,
+            scan,
+            side,
+        } => bench::run(points, runs, scan.as_deref(), side),
         Command::Demo { points, side } => demo(points, side),
     };
     match result {
@@ -148,7 +168,10 @@ impl Bar {
                 .unwrap()
                 .progress_chars("=> "),
         );
-        Bar { bar, stage: Mutex::new(None) }
+        Bar {
+            bar,
+            stage: Mutex::new(None),
+        }
     }
 
     pub fn finish(&self) {
@@ -163,17 +186,22 @@ impl Progress for Bar {
             *current = Some(stage);
             self.bar.set_message(stage.name());
         }
-        self.bar.set_position((fraction.clamp(0.0, 1.0) * 1000.0) as u64);
+        self.bar
+            .set_position((fraction.clamp(0.0, 1.0) * 1000.0) as u64);
         true
     }
 }
 
 pub fn load_config(path: Option<&Path>) -> Result<Config, String> {
-    let Some(path) = path else { return Ok(Config::default()) };
-    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read the config {}: {e}", path.display()))?;
+    let Some(path) = path else {
+        return Ok(Config::default());
+    };
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("cannot read the config {}: {e}", path.display()))?;
     let cfg: Config =
         serde_json::from_str(&text).map_err(|e| format!("bad config {}: {e}", path.display()))?;
-    cfg.validate().map_err(|e| format!("bad config {}: {e}", path.display()))?;
+    cfg.validate()
+        .map_err(|e| format!("bad config {}: {e}", path.display()))?;
     Ok(cfg)
 }
 
@@ -204,29 +232,48 @@ pub fn segment(
         bar.finish();
         format!("{}: {e}", scan.display())
     })?;
-    let name = scan.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = scan
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let t_write = Instant::now();
     bar.update(Stage::Write, 0.0);
     if let Some(path) = labels_path {
         write_with(path, |w| {
-            tankseg_formats::ply::write_labels(w, cloud.offset, &cloud.points, &seg.labels.label, &seg.labels.instance)
+            tankseg_formats::ply::write_labels(
+                w,
+                cloud.offset,
+                &cloud.points,
+                &seg.labels.label,
+                &seg.labels.instance,
+            )
         })?;
     }
     let write_time = t_write.elapsed();
     let report = seg.report(&name, &[("read", read_time), ("write", write_time)]);
     if let Some(path) = report_path {
         let json = serde_json::to_string_pretty(&report).expect("report serialises");
-        std::fs::write(path, json + "\n").map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        std::fs::write(path, json + "\n")
+            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
     }
     bar.finish();
     summary::print(&report);
-    Ok(Outcome { segmentation: seg, report })
+    Ok(Outcome {
+        segmentation: seg,
+        report,
+    })
 }
 
-pub fn write_with(path: &Path, f: impl FnOnce(&mut dyn std::io::Write) -> std::io::Result<()>) -> Result<(), String> {
-    let file = std::fs::File::create(path).map_err(|e| format!("cannot create {}: {e}", path.display()))?;
+pub fn write_with(
+    path: &Path,
+    f: impl FnOnce(&mut dyn std::io::Write) -> std::io::Result<()>,
+) -> Result<(), String> {
+    let file = std::fs::File::create(path)
+        .map_err(|e| format!("cannot create {}: {e}", path.display()))?;
     let mut w = std::io::BufWriter::with_capacity(1 << 20, file);
-    f(&mut w).and_then(|_| std::io::Write::flush(&mut w)).map_err(|e| format!("cannot write {}: {e}", path.display()))
+    f(&mut w)
+        .and_then(|_| std::io::Write::flush(&mut w))
+        .map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
 
 fn generate(a: GenerateArgs) -> Result<(), String> {
@@ -246,8 +293,16 @@ fn generate(a: GenerateArgs) -> Result<(), String> {
     }
     let drift = match a.drift.as_deref() {
         None => Drift::default(),
-        Some([t, yaw]) => Drift { translation_m: *t, yaw_deg: *yaw },
-        Some(_) => return Err("--drift takes two numbers: translation in m and yaw in degrees, e.g. 0.25,0.5".into()),
+        Some([t, yaw]) => Drift {
+            translation_m: *t,
+            yaw_deg: *yaw,
+        },
+        Some(_) => {
+            return Err(
+                "--drift takes two numbers: translation in m and yaw in degrees, e.g. 0.25,0.5"
+                    .into(),
+            )
+        }
     };
     let params = ScanParams {
         points: a.points,
@@ -260,13 +315,23 @@ fn generate(a: GenerateArgs) -> Result<(), String> {
         random_pose: true,
     };
     let scan = tankseg_synth::generate(&layout, &params, a.side)?;
-    write_with(&a.out, |w| tankseg_formats::ply::write_points(w, Default::default(), &scan.points))?;
+    write_with(&a.out, |w| {
+        tankseg_formats::ply::write_points(w, Default::default(), &scan.points)
+    })?;
     if let Some(p) = &a.truth {
         let json = serde_json::to_string_pretty(&scan.truth).expect("truth serialises");
         std::fs::write(p, json + "\n").map_err(|e| format!("cannot write {}: {e}", p.display()))?;
     }
     if let Some(p) = &a.truth_labels {
-        write_with(p, |w| tankseg_formats::ply::write_labels(w, Default::default(), &scan.points, &scan.labels, &scan.instances))?;
+        write_with(p, |w| {
+            tankseg_formats::ply::write_labels(
+                w,
+                Default::default(),
+                &scan.points,
+                &scan.labels,
+                &scan.instances,
+            )
+        })?;
     }
     eprintln!(
         "wrote {} points of a {} tank ({} webframes, {} stringer decks) to {}",
@@ -281,18 +346,37 @@ fn generate(a: GenerateArgs) -> Result<(), String> {
 
 fn demo(points: usize, side: Side) -> Result<(), String> {
     let layout = TankLayout::default();
-    let params = ScanParams { points, ..Default::default() };
-    eprintln!("generating the demo tank: {points} points, {} side…", side.name());
+    let params = ScanParams {
+        points,
+        ..Default::default()
+    };
+    eprintln!(
+        "generating the demo tank: {points} points, {} side…",
+        side.name()
+    );
     let scan = tankseg_synth::generate(&layout, &params, side)?;
-    let cloud = tankseg_core::Cloud { offset: Default::default(), points: scan.points };
+    let cloud = tankseg_core::Cloud {
+        offset: Default::default(),
+        points: scan.points,
+    };
     let bar = Bar::new();
     let start = Instant::now();
     let clock = move || start.elapsed();
-    let seg = tankseg_core::segment(&cloud, side, &Config::default(), &bar, &clock).map_err(|e| e.to_string())?;
+    let seg = tankseg_core::segment(&cloud, side, &Config::default(), &bar, &clock)
+        .map_err(|e| e.to_string())?;
     bar.finish();
     let report = seg.report("demo tank", &[]);
     summary::print(&report);
-    let fmt = |v: &[f64]| v.iter().map(|x| format!("{x:.2}")).collect::<Vec<_>>().join(", ");
-    println!("truth: webframe spacings {} m; stringer spacings {} m", fmt(&scan.truth.webframe_spacings), fmt(&scan.truth.stringer_spacings));
+    let fmt = |v: &[f64]| {
+        v.iter()
+            .map(|x| format!("{x:.2}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    println!(
+        "truth: webframe spacings {} m; stringer spacings {} m",
+        fmt(&scan.truth.webframe_spacings),
+        fmt(&scan.truth.stringer_spacings)
+    );
     Ok(())
 }

@@ -9,7 +9,15 @@ pub fn print(r: &Report) {
     );
     let found = r.hull.values().filter(|v| v.is_some()).count();
     println!("hull surfaces: {found}/7 found");
-    for key in ["bottom", "deck", "outer_side_shell", "inner_side", "fore_bulkhead", "aft_bulkhead", "hopper"] {
+    for key in [
+        "bottom",
+        "deck",
+        "outer_side_shell",
+        "inner_side",
+        "fore_bulkhead",
+        "aft_bulkhead",
+        "hopper",
+    ] {
         match r.hull.get(key).and_then(|v| v.as_ref()) {
             Some(p) => println!(
                 "  {key:<17} normal ({:+.3}, {:+.3}, {:+.3})  d {:+.3}  {} inliers",
@@ -18,17 +26,41 @@ pub fn print(r: &Report) {
             None => println!("  {key:<17} NOT FOUND"),
         }
     }
-    let list = |v: &mut dyn Iterator<Item = f64>| v.map(|x| format!("{x:.2}")).collect::<Vec<_>>().join(", ");
+    let list = |v: &mut dyn Iterator<Item = f64>| {
+        v.map(|x| format!("{x:.2}")).collect::<Vec<_>>().join(", ")
+    };
     println!("webframes: {}", r.webframes.len());
-    println!("  x (m):        {}", list(&mut r.webframes.iter().map(|w| w.x)));
-    println!("  spacings (m): {}", list(&mut r.webframe_spacings.iter().copied()));
+    println!(
+        "  x (m):        {}",
+        list(&mut r.webframes.iter().map(|w| w.x))
+    );
+    println!(
+        "  spacings (m): {}",
+        list(&mut r.webframe_spacings.iter().copied())
+    );
     println!("stringer decks: {}", r.stringer_decks.len());
-    println!("  z (m):        {}", list(&mut r.stringer_decks.iter().map(|s| s.z)));
-    println!("  spacings (m): {}", list(&mut r.stringer_spacings.iter().copied()));
+    println!(
+        "  z (m):        {}",
+        list(&mut r.stringer_decks.iter().map(|s| s.z))
+    );
+    println!(
+        "  spacings (m): {}",
+        list(&mut r.stringer_spacings.iter().copied())
+    );
     for w in &r.warnings {
         println!("warning: {w}");
     }
-    let order = ["read", "preprocess", "frame", "hull", "hopper", "webframes", "stringers", "labels", "write"];
+    let order = [
+        "read",
+        "preprocess",
+        "frame",
+        "hull",
+        "hopper",
+        "webframes",
+        "stringers",
+        "labels",
+        "write",
+    ];
     let times: Vec<String> = order
         .iter()
         .filter_map(|k| r.timings_ms.get(*k).map(|t| format!("{k} {t:.0}")))

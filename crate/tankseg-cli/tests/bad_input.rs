@@ -6,7 +6,10 @@ use std::process::{Command, Output};
 use tankseg_synth::{ScanParams, TankLayout};
 
 fn tankseg(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_tankseg")).args(args).output().expect("runs")
+    Command::new(env!("CARGO_BIN_EXE_tankseg"))
+        .args(args)
+        .output()
+        .expect("runs")
 }
 
 fn stderr(o: &Output) -> String {
@@ -23,9 +26,16 @@ fn write_ply(path: &Path, points: &[Vec3]) {
 }
 
 fn small_tank(points: usize) -> Vec<Vec3> {
-    tankseg_synth::generate(&TankLayout::default(), &ScanParams { points, ..Default::default() }, tankseg_core::Side::Port)
-        .unwrap()
-        .points
+    tankseg_synth::generate(
+        &TankLayout::default(),
+        &ScanParams {
+            points,
+            ..Default::default()
+        },
+        tankseg_core::Side::Port,
+    )
+    .unwrap()
+    .points
 }
 
 fn failure(o: &Output) -> String {
@@ -42,14 +52,25 @@ fn tmp(dir: &tempfile::TempDir, name: &str) -> PathBuf {
 
 #[test]
 fn missing_file() {
-    let e = failure(&tankseg(&["segment", "/nonexistent/scan.ply", "--side", "port"]));
-    assert!(e.contains("/nonexistent/scan.ply: cannot read the file"), "{e}");
+    let e = failure(&tankseg(&[
+        "segment",
+        "/nonexistent/scan.ply",
+        "--side",
+        "port",
+    ]));
+    assert!(
+        e.contains("/nonexistent/scan.ply: cannot read the file"),
+        "{e}"
+    );
 }
 
 #[test]
 fn unknown_side() {
     let e = stderr(&tankseg(&["segment", "x.ply", "--side", "portside"]));
-    assert!(e.contains("unknown tank side 'portside': use 'port' or 'starboard'"), "{e}");
+    assert!(
+        e.contains("unknown tank side 'portside': use 'port' or 'starboard'"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -59,8 +80,18 @@ fn truncated_file() {
     write_ply(&p, &small_tank(20_000));
     let bytes = std::fs::read(&p).unwrap();
     std::fs::write(&p, &bytes[..bytes.len() / 2]).unwrap();
-    let e = failure(&tankseg(&["segment", p.to_str().unwrap(), "--side", "port"]));
-    assert!(e.contains("the file is truncated: its header announces 20000 points but the data ends after"), "{e}");
+    let e = failure(&tankseg(&[
+        "segment",
+        p.to_str().unwrap(),
+        "--side",
+        "port",
+    ]));
+    assert!(
+        e.contains(
+            "the file is truncated: its header announces 20000 points but the data ends after"
+        ),
+        "{e}"
+    );
 }
 
 #[test]
@@ -68,8 +99,16 @@ fn too_few_points() {
     let dir = tempfile::tempdir().unwrap();
     let p = tmp(&dir, "few.ply");
     write_ply(&p, &small_tank(20_000)[..500]);
-    let e = failure(&tankseg(&["segment", p.to_str().unwrap(), "--side", "port"]));
-    assert!(e.contains("the scan has only 500 valid points; at least 10000 are needed"), "{e}");
+    let e = failure(&tankseg(&[
+        "segment",
+        p.to_str().unwrap(),
+        "--side",
+        "port",
+    ]));
+    assert!(
+        e.contains("the scan has only 500 valid points; at least 10000 are needed"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -78,7 +117,12 @@ fn millimetres() {
     let p = tmp(&dir, "mm.ply");
     let pts: Vec<Vec3> = small_tank(30_000).iter().map(|p| *p * 1000.0).collect();
     write_ply(&p, &pts);
-    let e = failure(&tankseg(&["segment", p.to_str().unwrap(), "--side", "port"]));
+    let e = failure(&tankseg(&[
+        "segment",
+        p.to_str().unwrap(),
+        "--side",
+        "port",
+    ]));
     assert!(e.contains("it looks like it is in millimetres"), "{e}");
 }
 
@@ -87,10 +131,22 @@ fn not_a_tank() {
     let dir = tempfile::tempdir().unwrap();
     let p = tmp(&dir, "floor.ply");
     // A flat floor with a few bumps: no walls.
-    let pts: Vec<Vec3> =
-        (0..40_000).map(|i| Vec3::new((i % 200) as f32 * 0.1, (i / 200) as f32 * 0.1, ((i % 7) as f32) * 0.003)).collect();
+    let pts: Vec<Vec3> = (0..40_000)
+        .map(|i| {
+            Vec3::new(
+                (i % 200) as f32 * 0.1,
+                (i / 200) as f32 * 0.1,
+                ((i % 7) as f32) * 0.003,
+            )
+        })
+        .collect();
     write_ply(&p, &pts);
-    let e = failure(&tankseg(&["segment", p.to_str().unwrap(), "--side", "starboard"]));
+    let e = failure(&tankseg(&[
+        "segment",
+        p.to_str().unwrap(),
+        "--side",
+        "starboard",
+    ]));
     assert!(e.contains("this does not look like a cargo tank"), "{e}");
 }
 
@@ -106,10 +162,20 @@ fn nan_points_are_dropped_with_a_warning_and_a_missing_deck_is_null() {
     pts[20] = Vec3::new(0.0, f32::INFINITY, 0.0);
     write_ply(&p, &pts);
     let report = tmp(&dir, "r.json");
-    let o = tankseg(&["segment", p.to_str().unwrap(), "--side", "port", "--report", report.to_str().unwrap()]);
+    let o = tankseg(&[
+        "segment",
+        p.to_str().unwrap(),
+        "--side",
+        "port",
+        "--report",
+        report.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = stdout(&o);
-    assert!(out.contains("warning: 2 points with NaN or infinite coordinates were dropped"), "{out}");
+    assert!(
+        out.contains("warning: 2 points with NaN or infinite coordinates were dropped"),
+        "{out}"
+    );
     assert!(out.contains("deck              NOT FOUND"), "{out}");
     let json = std::fs::read_to_string(&report).unwrap();
     assert!(json.contains("\"deck\": null"), "{json}");
@@ -121,10 +187,27 @@ fn bad_config() {
     let dir = tempfile::tempdir().unwrap();
     let cfg = tmp(&dir, "cfg.json");
     std::fs::write(&cfg, r#"{"ransac": {"inlier_distance_m": -1}}"#).unwrap();
-    let e = failure(&tankseg(&["segment", "x.ply", "--side", "port", "--config", cfg.to_str().unwrap()]));
-    assert!(e.contains("ransac.inlier_distance_m must be a positive number"), "{e}");
+    let e = failure(&tankseg(&[
+        "segment",
+        "x.ply",
+        "--side",
+        "port",
+        "--config",
+        cfg.to_str().unwrap(),
+    ]));
+    assert!(
+        e.contains("ransac.inlier_distance_m must be a positive number"),
+        "{e}"
+    );
     std::fs::write(&cfg, r#"{"ransac": {"inliers": 3}}"#).unwrap();
-    let e = failure(&tankseg(&["segment", "x.ply", "--side", "port", "--config", cfg.to_str().unwrap()]));
+    let e = failure(&tankseg(&[
+        "segment",
+        "x.ply",
+        "--side",
+        "port",
+        "--config",
+        cfg.to_str().unwrap(),
+    ]));
     assert!(e.contains("unknown field `inliers`"), "{e}");
 }
 
@@ -135,16 +218,31 @@ fn labels_ply_follows_the_contract() {
     let pts = small_tank(200_000);
     write_ply(&p, &pts);
     let labels = tmp(&dir, "l.ply");
-    let o = tankseg(&["segment", p.to_str().unwrap(), "--side", "port", "--labels", labels.to_str().unwrap()]);
+    let o = tankseg(&[
+        "segment",
+        p.to_str().unwrap(),
+        "--side",
+        "port",
+        "--labels",
+        labels.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let (xyz, lab, inst) =
-        tankseg_formats::ply::read_labels(&mut std::io::BufReader::new(std::fs::File::open(&labels).unwrap())).unwrap();
+    let (xyz, lab, inst) = tankseg_formats::ply::read_labels(&mut std::io::BufReader::new(
+        std::fs::File::open(&labels).unwrap(),
+    ))
+    .unwrap();
     assert_eq!(xyz.len(), pts.len());
-    assert!((xyz[123].as_vec3() - pts[123]).length() < 1e-3, "input order kept");
+    assert!(
+        (xyz[123].as_vec3() - pts[123]).length() < 1e-3,
+        "input order kept"
+    );
     for code in 1..=9u8 {
         assert!(lab.contains(&code), "label {code} present");
     }
-    assert!(lab.iter().zip(&inst).all(|(&l, &i)| (l == 8 || l == 9) == (i > 0)));
+    assert!(lab
+        .iter()
+        .zip(&inst)
+        .all(|(&l, &i)| (l == 8 || l == 9) == (i > 0)));
 }
 
 #[test]
@@ -152,24 +250,67 @@ fn generate_writes_the_layout_asked_for_and_segment_recovers_it() {
     let dir = tempfile::tempdir().unwrap();
     let (scan, truth, report) = (tmp(&dir, "g.ply"), tmp(&dir, "g.json"), tmp(&dir, "r.json"));
     let o = tankseg(&[
-        "generate", "--side", "starboard", "--points", "400000", "--seed", "3", "--webframes", "4",
-        "--webframe-spacing", "4.2", "--stringers", "18,13,8.5", "--width", "20", "--height", "22",
-        "--out", scan.to_str().unwrap(), "--truth", truth.to_str().unwrap(),
+        "generate",
+        "--side",
+        "starboard",
+        "--points",
+        "400000",
+        "--seed",
+        "3",
+        "--webframes",
+        "4",
+        "--webframe-spacing",
+        "4.2",
+        "--stringers",
+        "18,13,8.5",
+        "--width",
+        "20",
+        "--height",
+        "22",
+        "--out",
+        scan.to_str().unwrap(),
+        "--truth",
+        truth.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let t: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&truth).unwrap()).unwrap();
-    let spacings: Vec<f64> = t["webframe_spacings"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    let t: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&truth).unwrap()).unwrap();
+    let spacings: Vec<f64> = t["webframe_spacings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
     assert_eq!(spacings.len(), 3);
-    assert!(spacings.iter().all(|s| (s - 4.2).abs() < 1e-5), "{spacings:?}");
+    assert!(
+        spacings.iter().all(|s| (s - 4.2).abs() < 1e-5),
+        "{spacings:?}"
+    );
     assert_eq!(t["layout"]["width_m"].as_f64(), Some(20.0));
-    let o = tankseg(&["segment", scan.to_str().unwrap(), "--side", "starboard", "--report", report.to_str().unwrap()]);
+    let o = tankseg(&[
+        "segment",
+        scan.to_str().unwrap(),
+        "--side",
+        "starboard",
+        "--report",
+        report.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let r = std::fs::read_to_string(&report).unwrap();
     let out = stdout(&o);
     assert!(out.contains("hull surfaces: 7/7 found"), "{out}");
-    assert!(out.contains("webframes: 4") && out.contains("spacings (m): 4.20, 4.20, 4.20"), "{out}");
-    assert!(out.contains("stringer decks: 3") && out.contains("spacings (m): 5.00, 4.50"), "{out}");
-    assert!(r.contains("\"timings_ms\"") && r.contains("\"read\""), "{r}");
+    assert!(
+        out.contains("webframes: 4") && out.contains("spacings (m): 4.20, 4.20, 4.20"),
+        "{out}"
+    );
+    assert!(
+        out.contains("stringer decks: 3") && out.contains("spacings (m): 5.00, 4.50"),
+        "{out}"
+    );
+    assert!(
+        r.contains("\"timings_ms\"") && r.contains("\"read\""),
+        "{r}"
+    );
 }
 
 #[test]
@@ -177,17 +318,47 @@ fn bench_reports_medians_and_peak_memory() {
     let dir = tempfile::tempdir().unwrap();
     let scan = tmp(&dir, "b.ply");
     write_ply(&scan, &small_tank(200_000));
-    let o = tankseg(&["bench", "--scan", scan.to_str().unwrap(), "--side", "port", "--runs", "2"]);
+    let o = tankseg(&[
+        "bench",
+        "--scan",
+        scan.to_str().unwrap(),
+        "--side",
+        "port",
+        "--runs",
+        "2",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = stdout(&o);
-    for stage in ["read", "preprocess", "frame", "hull", "hopper", "webframes", "stringers", "labels", "write", "total"] {
-        assert!(out.contains(&format!("  {stage:<11} median")), "{stage}: {out}");
+    for stage in [
+        "read",
+        "preprocess",
+        "frame",
+        "hull",
+        "hopper",
+        "webframes",
+        "stringers",
+        "labels",
+        "write",
+        "total",
+    ] {
+        assert!(
+            out.contains(&format!("  {stage:<11} median")),
+            "{stage}: {out}"
+        );
     }
     assert!(out.contains("peak RSS    median"), "{out}");
 }
 
 #[test]
 fn drift_takes_two_numbers() {
-    let e = failure(&tankseg(&["generate", "--side", "port", "--drift", "0.25", "--out", "/tmp/never.ply"]));
+    let e = failure(&tankseg(&[
+        "generate",
+        "--side",
+        "port",
+        "--drift",
+        "0.25",
+        "--out",
+        "/tmp/never.ply",
+    ]));
     assert!(e.contains("--drift takes two numbers"), "{e}");
 }

@@ -32,12 +32,7 @@ impl Footprint {
     /// (next to the hull) without jumping to unrelated coplanar parts.
     pub fn grow(plane: &Plane, cell: f32, seeds: &[Vec3], support: &[Vec3]) -> Footprint {
         let (u, v) = Self::axes(plane);
-        let to_cell = |p: &Vec3| {
-            (
-                floor_i32(p.dot(u) / cell),
-                floor_i32(p.dot(v) / cell),
-            )
-        };
+        let to_cell = |p: &Vec3| (floor_i32(p.dot(u) / cell), floor_i32(p.dot(v) / cell));
         let (mut lo, mut hi) = ((i32::MAX, i32::MAX), (i32::MIN, i32::MIN));
         for c in seeds.iter().chain(support).map(to_cell) {
             lo = (lo.0.min(c.0), lo.1.min(c.1));

@@ -13,6 +13,7 @@ pub mod geometry;
 pub mod histogram;
 pub mod labels;
 pub mod neighbours;
+pub mod outline;
 pub mod pipeline;
 pub mod progress;
 pub mod ransac;
@@ -24,6 +25,7 @@ pub(crate) mod testing;
 
 pub use config::Config;
 pub use error::{Result, TanksegError};
+pub use outline::Outline;
 pub use pipeline::{segment, Segmentation};
 pub use progress::{Progress, Silent, Stage};
 pub use report::Report;

@@ -135,9 +135,17 @@ pub fn neighbour_stats(
     // grid go last, as isolated.
     let slab_cells = (dims.x * dims.y) as usize;
     let slabs = dims.z as usize;
-    let cell_of: Vec<u32> =
-        points.par_iter().map(|p| grid.coords(*p).map_or(u32::MAX, |c| grid.index(c) as u32)).collect();
-    let slab_of = |c: u32| if c == u32::MAX { slabs } else { c as usize / slab_cells };
+    let cell_of: Vec<u32> = points
+        .par_iter()
+        .map(|p| grid.coords(*p).map_or(u32::MAX, |c| grid.index(c) as u32))
+        .collect();
+    let slab_of = |c: u32| {
+        if c == u32::MAX {
+            slabs
+        } else {
+            c as usize / slab_cells
+        }
+    };
     let mut slab_start = vec![0usize; slabs + 2];
     for &c in &cell_of {
         slab_start[slab_of(c) + 1] += 1;
@@ -165,25 +173,29 @@ pub fn neighbour_stats(
         order_parts.push(part);
         rest = tail;
     }
-    starts[..cells].par_chunks_mut(slab_cells).zip(order_parts).enumerate().for_each(|(z, (st, out))| {
-        let members = &by_slab[slab_start[z]..slab_start[z + 1]];
-        let base = z * slab_cells;
-        let mut count = vec![0u32; slab_cells + 1];
-        for &i in members {
-            count[cell_of[i as usize] as usize - base + 1] += 1;
-        }
-        for c in 1..count.len() {
-            count[c] += count[c - 1];
-        }
-        for (c, s) in st.iter_mut().enumerate() {
-            *s = (slab_start[z] as u32) + count[c];
-        }
-        for &i in members {
-            let slot = &mut count[cell_of[i as usize] as usize - base];
-            out[*slot as usize] = i;
-            *slot += 1;
-        }
-    });
+    starts[..cells]
+        .par_chunks_mut(slab_cells)
+        .zip(order_parts)
+        .enumerate()
+        .for_each(|(z, (st, out))| {
+            let members = &by_slab[slab_start[z]..slab_start[z + 1]];
+            let base = z * slab_cells;
+            let mut count = vec![0u32; slab_cells + 1];
+            for &i in members {
+                count[cell_of[i as usize] as usize - base + 1] += 1;
+            }
+            for c in 1..count.len() {
+                count[c] += count[c - 1];
+            }
+            for (c, s) in st.iter_mut().enumerate() {
+                *s = (slab_start[z] as u32) + count[c];
+            }
+            for &i in members {
+                let slot = &mut count[cell_of[i as usize] as usize - base];
+                out[*slot as usize] = i;
+                *slot += 1;
+            }
+        });
     drop((cell_of, by_slab));
     grid.starts = starts;
     let xs: Vec<f32> = order.par_iter().map(|&i| points[i as usize].x).collect();
@@ -209,8 +221,12 @@ pub fn neighbour_stats(
             if counter.cancelled() {
                 return;
             }
-            let mut scratch =
-                Scratch { hint: 2.0 * cell, near: Vec::new(), cube: (IVec3::ONE, IVec3::ZERO), rows: Vec::new() };
+            let mut scratch = Scratch {
+                hint: 2.0 * cell,
+                near: Vec::new(),
+                cube: (IVec3::ONE, IVec3::ZERO),
+                rows: Vec::new(),
+            };
             for j in 0..md.len() {
                 let i = chunk * CHUNK + j;
                 let p = Vec3::new(xs[i], ys[i], zs[i]);
@@ -219,7 +235,11 @@ pub fn neighbour_stats(
                 md[j] = mean;
                 flat[j] = planar;
                 // Orient toward the centroid: inside a tank that is the inward side of every wall.
-                nrm[j] = if normal.dot(centroid - p) < 0.0 { -normal } else { normal };
+                nrm[j] = if normal.dot(centroid - p) < 0.0 {
+                    -normal
+                } else {
+                    normal
+                };
             }
             counter.add(md.len());
         });
@@ -337,9 +357,17 @@ fn search(
                 near.select_nth_unstable(count - 1);
                 s.hint = distance2(near[count - 1]).sqrt(); // the selection put the k-th last
             } else if count > 0 {
-                s.hint = near.iter().map(|&e| distance2(e)).fold(0.0, f32::max).sqrt();
+                s.hint = near
+                    .iter()
+                    .map(|&e| distance2(e))
+                    .fold(0.0, f32::max)
+                    .sqrt();
             }
-            let missing_at = if m >= k { reach } else { reach.min(MAX_REACH_M) };
+            let missing_at = if m >= k {
+                reach
+            } else {
+                reach.min(MAX_REACH_M)
+            };
             return describe(&near[..count], pts, p, k, missing_at);
         }
         // Fewer than k within reach: grow the cube (in big steps when nearly empty).
@@ -349,7 +377,14 @@ fn search(
 
 /// Packs into `near` the candidates of `rows` within `cut2` (squared) of `p`, except `p` itself
 /// (sorted index `me`); returns how many.
-fn within(rows: &[(u32, u32)], pts: &Sorted, p: Vec3, me: usize, cut2: f32, near: &mut [u64]) -> usize {
+fn within(
+    rows: &[(u32, u32)],
+    pts: &Sorted,
+    p: Vec3,
+    me: usize,
+    cut2: f32,
+    near: &mut [u64],
+) -> usize {
     let mut m = 0usize;
     for &(from, to) in rows {
         let (from, to) = (from as usize, to as usize);

@@ -150,10 +150,7 @@ fn score(plane: &Plane, sample: &[Vec3], dist: f32, scoring: Scoring) -> (usize,
                 .filter(|p| plane.signed_distance(**p).abs() <= dist)
             {
                 count += 1;
-                cells.insert((
-                    floor_i32(p.dot(u) / cell_m),
-                    floor_i32(p.dot(v) / cell_m),
-                ));
+                cells.insert((floor_i32(p.dot(u) / cell_m), floor_i32(p.dot(v) / cell_m)));
             }
             (cells.len(), count)
         }

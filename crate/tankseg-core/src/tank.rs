@@ -203,7 +203,6 @@ pub struct StringerDeck {
     pub surface: Surface,
 }
 
-
 /// Points and inward normals expressed in a [`TankFrame`].
 #[derive(Clone, Debug, Default)]
 pub struct TankCloud {

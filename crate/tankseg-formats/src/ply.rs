@@ -53,7 +53,11 @@ impl Scalar {
         macro_rules! num {
             ($t:ty, $n:expr) => {{
                 let a: [u8; $n] = b[..$n].try_into().unwrap();
-                (if big { <$t>::from_be_bytes(a) } else { <$t>::from_le_bytes(a) }) as f64
+                (if big {
+                    <$t>::from_be_bytes(a)
+                } else {
+                    <$t>::from_le_bytes(a)
+                }) as f64
             }};
         }
         match self {
@@ -96,7 +100,9 @@ fn read_header(r: &mut dyn BufRead) -> Result<Header, FormatError> {
         line.clear();
         let n = std::io::Read::take(&mut *r, 4096).read_until(b'\n', line)?;
         if n == 0 {
-            return Err(FormatError::Header("the header ends before 'end_header'".into()));
+            return Err(FormatError::Header(
+                "the header ends before 'end_header'".into(),
+            ));
         }
         bytes += n as u64;
         String::from_utf8(line.clone())
@@ -123,34 +129,57 @@ fn read_header(r: &mut dyn BufRead) -> Result<Header, FormatError> {
             }
             ["comment", ..] | ["obj_info", ..] | [] => {}
             ["element", name, count] => {
-                let count = count
-                    .parse::<u64>()
-                    .map_err(|_| FormatError::Header(format!("element '{name}' has a bad count '{count}'")))?;
-                elements.push(Element { name: name.to_string(), count, properties: Vec::new() });
+                let count = count.parse::<u64>().map_err(|_| {
+                    FormatError::Header(format!("element '{name}' has a bad count '{count}'"))
+                })?;
+                elements.push(Element {
+                    name: name.to_string(),
+                    count,
+                    properties: Vec::new(),
+                });
             }
             ["property", "list", c, i, name] => {
-                let el = elements.last_mut().ok_or_else(|| FormatError::Header("property before any element".into()))?;
+                let el = elements
+                    .last_mut()
+                    .ok_or_else(|| FormatError::Header("property before any element".into()))?;
                 if Scalar::parse(c).is_none() || Scalar::parse(i).is_none() {
-                    return Err(FormatError::Header(format!("property '{name}' has an unknown type '{c} {i}'")));
+                    return Err(FormatError::Header(format!(
+                        "property '{name}' has an unknown type '{c} {i}'"
+                    )));
                 }
                 el.properties.push((name.to_string(), Property::List));
             }
             ["property", t, name] => {
-                let el = elements.last_mut().ok_or_else(|| FormatError::Header("property before any element".into()))?;
-                let s = Scalar::parse(t)
-                    .ok_or_else(|| FormatError::Header(format!("property '{name}' has an unknown type '{t}'")))?;
+                let el = elements
+                    .last_mut()
+                    .ok_or_else(|| FormatError::Header("property before any element".into()))?;
+                let s = Scalar::parse(t).ok_or_else(|| {
+                    FormatError::Header(format!("property '{name}' has an unknown type '{t}'"))
+                })?;
                 el.properties.push((name.to_string(), Property::Scalar(s)));
             }
-            _ => return Err(FormatError::Header(format!("cannot read the header line '{l}'"))),
+            _ => {
+                return Err(FormatError::Header(format!(
+                    "cannot read the header line '{l}'"
+                )))
+            }
         }
     }
     let encoding = encoding.ok_or_else(|| FormatError::Header("no 'format' line".into()))?;
-    Ok(Header { encoding, elements, bytes })
+    Ok(Header {
+        encoding,
+        elements,
+        bytes,
+    })
 }
 
 /// Reads the vertices of a PLY file. `file_len` (if known) bounds allocations: a header claiming more
 /// points than the file can hold is reported as truncated instead of allocating for it.
-pub fn read(r: &mut dyn BufRead, file_len: Option<u64>, progress: ReadProgress) -> Result<Cloud, FormatError> {
+pub fn read(
+    r: &mut dyn BufRead,
+    file_len: Option<u64>,
+    progress: ReadProgress,
+) -> Result<Cloud, FormatError> {
     let header = read_header(r)?;
     let mut cloud = Cloud::default();
     let mut offset: Option<DVec3> = None;
@@ -159,7 +188,10 @@ pub fn read(r: &mut dyn BufRead, file_len: Option<u64>, progress: ReadProgress) 
         if el.name != "vertex" {
             if cloud.points.is_empty() && header.elements.iter().any(|e| e.name == "vertex") {
                 // Elements before the vertices would have to be skipped; no writer we know does that.
-                return Err(FormatError::Header(format!("element '{}' comes before the vertices", el.name)));
+                return Err(FormatError::Header(format!(
+                    "element '{}' comes before the vertices",
+                    el.name
+                )));
             }
             break; // faces etc. after the vertices are ignored
         }
@@ -168,7 +200,9 @@ pub fn read(r: &mut dyn BufRead, file_len: Option<u64>, progress: ReadProgress) 
         let mut stride = 0usize;
         for (k, (name, prop)) in el.properties.iter().enumerate() {
             let Property::Scalar(s) = prop else {
-                return Err(FormatError::Header(format!("the vertex property '{name}' is a list")));
+                return Err(FormatError::Header(format!(
+                    "the vertex property '{name}' is a list"
+                )));
             };
             if let Some(axis) = ["x", "y", "z"].iter().position(|a| a == name) {
                 xyz[axis] = k;
@@ -177,14 +211,18 @@ pub fn read(r: &mut dyn BufRead, file_len: Option<u64>, progress: ReadProgress) 
             stride += s.size();
         }
         if xyz.contains(&usize::MAX) {
-            return Err(FormatError::Header("the vertices have no x, y and z properties".into()));
+            return Err(FormatError::Header(
+                "the vertices have no x, y and z properties".into(),
+            ));
         }
         let bound = match (header.encoding, file_len) {
             (Encoding::Ascii, Some(len)) => len / 6, // "0 0 0\n" at least
             (_, Some(len)) => len / stride.max(1) as u64,
             _ => u64::MAX,
         };
-        cloud.points.reserve(el.count.min(bound).min(1 << 28) as usize);
+        cloud
+            .points
+            .reserve(el.count.min(bound).min(1 << 28) as usize);
         let mut record = vec![0u8; stride];
         let mut line = String::new();
         let step = (el.count / 200).max(1);
@@ -194,14 +232,21 @@ pub fn read(r: &mut dyn BufRead, file_len: Option<u64>, progress: ReadProgress) 
                     line.clear();
                     let n = r.read_line(&mut line)?;
                     if n == 0 {
-                        return Err(FormatError::Truncated { expected: el.count, found: index });
+                        return Err(FormatError::Truncated {
+                            expected: el.count,
+                            found: index,
+                        });
                     }
                     bytes += n as u64;
                     let values: Vec<&str> = line.split_whitespace().collect();
                     if values.len() < layout.len() {
                         return Err(FormatError::Data {
                             index,
-                            reason: format!("{} values on the line, {} expected", values.len(), layout.len()),
+                            reason: format!(
+                                "{} values on the line, {} expected",
+                                values.len(),
+                                layout.len()
+                            ),
                         });
                     }
                     let get = |k: usize| {
@@ -215,7 +260,10 @@ pub fn read(r: &mut dyn BufRead, file_len: Option<u64>, progress: ReadProgress) 
                 enc => {
                     if let Err(e) = r.read_exact(&mut record) {
                         return Err(match e.kind() {
-                            std::io::ErrorKind::UnexpectedEof => FormatError::Truncated { expected: el.count, found: index },
+                            std::io::ErrorKind::UnexpectedEof => FormatError::Truncated {
+                                expected: el.count,
+                                found: index,
+                            },
                             _ => FormatError::Io(e),
                         });
                     }
@@ -226,7 +274,13 @@ pub fn read(r: &mut dyn BufRead, file_len: Option<u64>, progress: ReadProgress) 
                 }
             };
             // Keep precision for large world coordinates: store relative to the first finite point.
-            let o = *offset.get_or_insert_with(|| if p.is_finite() { p.round() } else { DVec3::ZERO });
+            let o = *offset.get_or_insert_with(|| {
+                if p.is_finite() {
+                    p.round()
+                } else {
+                    DVec3::ZERO
+                }
+            });
             cloud.points.push((p - o).as_vec3());
             if index % step == 0 {
                 progress(bytes, index);
@@ -242,13 +296,24 @@ pub fn read(r: &mut dyn BufRead, file_len: Option<u64>, progress: ReadProgress) 
 pub fn read_file(path: &std::path::Path, progress: ReadProgress) -> Result<Cloud, FormatError> {
     let file = std::fs::File::open(path)?;
     let len = file.metadata().ok().map(|m| m.len());
-    read(&mut std::io::BufReader::with_capacity(1 << 20, file), len, progress)
+    read(
+        &mut std::io::BufReader::with_capacity(1 << 20, file),
+        len,
+        progress,
+    )
 }
 
 /// Writes points (input coordinates) as binary little-endian `float x, y, z`.
 pub fn write_points(w: &mut dyn Write, offset: DVec3, points: &[Vec3]) -> std::io::Result<()> {
-    write!(w, "ply\nformat binary_little_endian 1.0\ncomment written by tankseg\nelement vertex {}\n", points.len())?;
-    write!(w, "property float x\nproperty float y\nproperty float z\nend_header\n")?;
+    write!(
+        w,
+        "ply\nformat binary_little_endian 1.0\ncomment written by tankseg\nelement vertex {}\n",
+        points.len()
+    )?;
+    write!(
+        w,
+        "property float x\nproperty float y\nproperty float z\nend_header\n"
+    )?;
     let mut buf = Vec::with_capacity(12 * 65536);
     for chunk in points.chunks(65536) {
         buf.clear();
@@ -275,8 +340,15 @@ pub fn write_labels(
     assert_eq!(points.len(), labels.len());
     assert_eq!(points.len(), instances.len());
     write!(w, "ply\nformat binary_little_endian 1.0\ncomment tankseg labels (see segmentation-output contract)\n")?;
-    write!(w, "element vertex {}\nproperty float x\nproperty float y\nproperty float z\n", points.len())?;
-    write!(w, "property uchar label\nproperty ushort instance\nend_header\n")?;
+    write!(
+        w,
+        "element vertex {}\nproperty float x\nproperty float y\nproperty float z\n",
+        points.len()
+    )?;
+    write!(
+        w,
+        "property uchar label\nproperty ushort instance\nend_header\n"
+    )?;
     let mut buf = Vec::with_capacity(15 * 65536);
     for start in (0..points.len()).step_by(65536) {
         buf.clear();
@@ -297,7 +369,11 @@ pub fn write_labels(
 /// Reads a labels PLY back: points (input coordinates), labels, instances.
 pub fn read_labels(r: &mut dyn BufRead) -> Result<(Vec<DVec3>, Vec<u8>, Vec<u16>), FormatError> {
     let header = read_header(r)?;
-    let el = header.elements.first().filter(|e| e.name == "vertex").ok_or_else(|| FormatError::Header("no vertices".into()))?;
+    let el = header
+        .elements
+        .first()
+        .filter(|e| e.name == "vertex")
+        .ok_or_else(|| FormatError::Header("no vertices".into()))?;
     let names: Vec<&str> = el.properties.iter().map(|p| p.0.as_str()).collect();
     if header.encoding != Encoding::BinaryLittle || names != ["x", "y", "z", "label", "instance"] {
         return Err(FormatError::Header("not a tankseg labels PLY".into()));
@@ -305,7 +381,10 @@ pub fn read_labels(r: &mut dyn BufRead) -> Result<(Vec<DVec3>, Vec<u8>, Vec<u16>
     let (mut pts, mut labels, mut inst) = (Vec::new(), Vec::new(), Vec::new());
     let mut rec = [0u8; 15];
     for index in 0..el.count {
-        r.read_exact(&mut rec).map_err(|_| FormatError::Truncated { expected: el.count, found: index })?;
+        r.read_exact(&mut rec).map_err(|_| FormatError::Truncated {
+            expected: el.count,
+            found: index,
+        })?;
         let f = |k: usize| f32::from_le_bytes(rec[k..k + 4].try_into().unwrap()) as f64;
         pts.push(DVec3::new(f(0), f(4), f(8)));
         labels.push(rec[12]);
@@ -327,7 +406,10 @@ mod tests {
         let text = "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty uchar red\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n1 255 2 3\n4.5 0 5 6\n3 0 1 1\n";
         let c = read_bytes(text.as_bytes()).unwrap();
         let abs: Vec<DVec3> = c.points.iter().map(|p| c.offset + p.as_dvec3()).collect();
-        assert_eq!(abs, vec![DVec3::new(1.0, 2.0, 3.0), DVec3::new(4.5, 5.0, 6.0)]);
+        assert_eq!(
+            abs,
+            vec![DVec3::new(1.0, 2.0, 3.0), DVec3::new(4.5, 5.0, 6.0)]
+        );
     }
 
     #[test]
@@ -360,11 +442,20 @@ mod tests {
     fn bad_files_say_what_is_wrong() {
         let msg = |b: &[u8]| read_bytes(b).err().unwrap().to_string();
         assert!(msg(b"PK\x03\x04 zip").contains("not a PLY file"));
-        assert!(msg(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n").contains("ends before 'end_header'"));
-        assert!(msg(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty quaternion x\nend_header\n").contains("unknown type 'quaternion'"));
+        assert!(
+            msg(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n")
+                .contains("ends before 'end_header'")
+        );
+        assert!(msg(
+            b"ply\nformat ascii 1.0\nelement vertex 1\nproperty quaternion x\nend_header\n"
+        )
+        .contains("unknown type 'quaternion'"));
         let truncated = b"ply\nformat binary_little_endian 1.0\nelement vertex 1000000000\nproperty float x\nproperty float y\nproperty float z\nend_header\n\0\0\0\0\0\0\0\0\0\0\0\0";
         assert_eq!(msg(truncated), "the file is truncated: its header announces 1000000000 points but the data ends after 1");
         assert!(msg(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nend_header\n1 2 zz\n").contains("'zz' is not a number"));
-        assert!(msg(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float a\nend_header\n1\n").contains("no x, y and z"));
+        assert!(
+            msg(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float a\nend_header\n1\n")
+                .contains("no x, y and z")
+        );
     }
 }

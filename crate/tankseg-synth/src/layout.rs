@@ -84,7 +84,9 @@ impl std::str::FromStr for StringerWalls {
             "sides" => Ok(StringerWalls::Sides),
             "bulkheads" => Ok(StringerWalls::Bulkheads),
             "all" => Ok(StringerWalls::All),
-            other => Err(format!("unknown stringer walls '{other}': use sides, bulkheads or all")),
+            other => Err(format!(
+                "unknown stringer walls '{other}': use sides, bulkheads or all"
+            )),
         }
     }
 }
@@ -95,7 +97,12 @@ pub struct Polygon(pub Vec<Vec2>);
 
 impl Polygon {
     pub fn rect(u0: f32, v0: f32, u1: f32, v1: f32) -> Polygon {
-        Polygon(vec![Vec2::new(u0, v0), Vec2::new(u1, v0), Vec2::new(u1, v1), Vec2::new(u0, v1)])
+        Polygon(vec![
+            Vec2::new(u0, v0),
+            Vec2::new(u1, v0),
+            Vec2::new(u1, v1),
+            Vec2::new(u0, v1),
+        ])
     }
 
     pub fn ellipse(centre: Vec2, half: Vec2) -> Polygon {
@@ -150,7 +157,17 @@ pub struct Plate {
 impl Plate {
     pub fn new(origin: Vec3, u: Vec3, v: Vec3, size: Vec2, label: u8, instance: u16) -> Plate {
         let (u, v) = (u.normalize(), v.normalize());
-        Plate { origin, u, v, normal: u.cross(v).normalize(), size, shape: Shape::Rect, holes: Vec::new(), label, instance }
+        Plate {
+            origin,
+            u,
+            v,
+            normal: u.cross(v).normalize(),
+            size,
+            shape: Shape::Rect,
+            holes: Vec::new(),
+            label,
+            instance,
+        }
     }
 
     fn with_holes(mut self, holes: Vec<Polygon>) -> Plate {
@@ -187,14 +204,17 @@ impl Plate {
 
 impl TankLayout {
     pub fn length(&self) -> f32 {
-        self.length_m
-            .unwrap_or((self.webframes.max(1) - 1) as f32 * self.webframe_spacing_m + 2.0 * self.end_bay_m)
+        self.length_m.unwrap_or(
+            (self.webframes.max(1) - 1) as f32 * self.webframe_spacing_m + 2.0 * self.end_bay_m,
+        )
     }
 
     /// Webframe positions along x, aft to fore.
     pub fn webframe_x(&self) -> Vec<f32> {
         let n = self.webframes;
-        (0..n).map(|i| (i as f32 - (n as f32 - 1.0) / 2.0) * self.webframe_spacing_m).collect()
+        (0..n)
+            .map(|i| (i as f32 - (n as f32 - 1.0) / 2.0) * self.webframe_spacing_m)
+            .collect()
     }
 
     pub fn validate(&self) -> Result<(), String> {
@@ -204,12 +224,17 @@ impl TankLayout {
         }
         if let Some(&x) = self.webframe_x().last() {
             if x + 1.5 > l / 2.0 {
-                return Err(format!("{} webframes {} m apart do not fit a {l} m tank", self.webframes, self.webframe_spacing_m));
+                return Err(format!(
+                    "{} webframes {} m apart do not fit a {l} m tank",
+                    self.webframes, self.webframe_spacing_m
+                ));
             }
         }
         for &z in &self.stringer_heights_m {
             if z <= self.hopper_height_m + 0.5 || z >= h - 1.0 {
-                return Err(format!("stringer deck at {z} m is outside the walls above the hopper (up to {h} m)"));
+                return Err(format!(
+                    "stringer deck at {z} m is outside the walls above the hopper (up to {h} m)"
+                ));
             }
         }
         if self.stringer_heights_m.windows(2).any(|p| p[0] <= p[1]) {
@@ -231,20 +256,76 @@ impl TankLayout {
 
         // Hull (labels 1–6) and hopper (7). Plates are full rectangles: what lies behind the hopper
         // is never seen from inside the tank.
-        plates.push(Plate::new(Vec3::new(-hl, -hw, 0.0), x, y, Vec2::new(l, w), 1, 0));
-        plates.push(Plate::new(Vec3::new(-hl, -hw, h), x, y, Vec2::new(l, w), 2, 0));
-        plates.push(Plate::new(Vec3::new(-hl, s * hw, 0.0), x, z, Vec2::new(l, h), 3, 0));
-        plates.push(Plate::new(Vec3::new(-hl, -s * hw, 0.0), x, z, Vec2::new(l, h), 4, 0));
-        plates.push(Plate::new(Vec3::new(hl, -hw, 0.0), y, z, Vec2::new(w, h), 5, 0));
-        plates.push(Plate::new(Vec3::new(-hl, -hw, 0.0), y, z, Vec2::new(w, h), 6, 0));
+        plates.push(Plate::new(
+            Vec3::new(-hl, -hw, 0.0),
+            x,
+            y,
+            Vec2::new(l, w),
+            1,
+            0,
+        ));
+        plates.push(Plate::new(
+            Vec3::new(-hl, -hw, h),
+            x,
+            y,
+            Vec2::new(l, w),
+            2,
+            0,
+        ));
+        plates.push(Plate::new(
+            Vec3::new(-hl, s * hw, 0.0),
+            x,
+            z,
+            Vec2::new(l, h),
+            3,
+            0,
+        ));
+        plates.push(Plate::new(
+            Vec3::new(-hl, -s * hw, 0.0),
+            x,
+            z,
+            Vec2::new(l, h),
+            4,
+            0,
+        ));
+        plates.push(Plate::new(
+            Vec3::new(hl, -hw, 0.0),
+            y,
+            z,
+            Vec2::new(w, h),
+            5,
+            0,
+        ));
+        plates.push(Plate::new(
+            Vec3::new(-hl, -hw, 0.0),
+            y,
+            z,
+            Vec2::new(w, h),
+            6,
+            0,
+        ));
         let hop_bottom = Vec3::new(-hl, s * (hw - self.hopper_width_m), 0.0);
         let hop_top = Vec3::new(-hl, s * hw, self.hopper_height_m);
         let hop_dir = hop_top - hop_bottom;
-        plates.push(Plate::new(hop_bottom, x, hop_dir, Vec2::new(l, hop_dir.length()), 7, 0));
+        plates.push(Plate::new(
+            hop_bottom,
+            x,
+            hop_dir,
+            Vec2::new(l, hop_dir.length()),
+            7,
+            0,
+        ));
         // Knuckle shelf where the hopper meets the side shell: horizontal, not a deck.
         let shelf = 0.6;
         let shelf_y = if s > 0.0 { hw - shelf } else { -hw };
-        plates.push(Plate::new(Vec3::new(-hl, shelf_y, self.hopper_height_m), x, y, Vec2::new(l, shelf), label::OTHER, 0));
+        plates.push(Plate::new(
+            Vec3::new(-hl, shelf_y, self.hopper_height_m),
+            x,
+            y,
+            Vec2::new(l, shelf),
+            label::OTHER,
+            0,
+        ));
 
         self.longitudinals(side, &mut plates);
         self.ring_frames(side, &mut plates);
@@ -257,12 +338,30 @@ impl TankLayout {
         let s = side.outer_sign();
         let (l, w, h) = (self.length(), self.width_m, self.height_m);
         let (hl, hw) = (l / 2.0, w / 2.0);
-        let (dep, fl, sp) = (self.stiffener_depth_m, self.stiffener_flange_m, self.stiffener_spacing_m);
+        let (dep, fl, sp) = (
+            self.stiffener_depth_m,
+            self.stiffener_flange_m,
+            self.stiffener_spacing_m,
+        );
         let mut t_profile = |root: Vec3, run: Vec3, run_len: f32, inward: Vec3| {
             let across = run.cross(inward).normalize();
-            plates.push(Plate::new(root, run, inward, Vec2::new(run_len, dep), label::LONGITUDINAL, 0));
+            plates.push(Plate::new(
+                root,
+                run,
+                inward,
+                Vec2::new(run_len, dep),
+                label::LONGITUDINAL,
+                0,
+            ));
             let f0 = root + inward * dep - across * (fl / 2.0);
-            plates.push(Plate::new(f0, run, across, Vec2::new(run_len, fl), label::LONGITUDINAL, 0));
+            plates.push(Plate::new(
+                f0,
+                run,
+                across,
+                Vec2::new(run_len, fl),
+                label::LONGITUDINAL,
+                0,
+            ));
         };
         let steps = |from: f32, to: f32| {
             let n = ((to - from) / sp).floor() as i32;
@@ -270,10 +369,20 @@ impl TankLayout {
         };
         let x0 = Vec3::new(-hl, 0.0, 0.0);
         for zk in steps(self.hopper_height_m, h - 0.4) {
-            t_profile(x0 + Vec3::new(0.0, s * hw, zk), Vec3::X, l, Vec3::new(0.0, -s, 0.0));
+            t_profile(
+                x0 + Vec3::new(0.0, s * hw, zk),
+                Vec3::X,
+                l,
+                Vec3::new(0.0, -s, 0.0),
+            );
         }
         for zk in steps(0.0, h - 0.4) {
-            t_profile(x0 + Vec3::new(0.0, -s * hw, zk), Vec3::X, l, Vec3::new(0.0, s, 0.0));
+            t_profile(
+                x0 + Vec3::new(0.0, -s * hw, zk),
+                Vec3::X,
+                l,
+                Vec3::new(0.0, s, 0.0),
+            );
         }
         let bottom_from = -hw + if s < 0.0 { self.hopper_width_m } else { 0.0 };
         let bottom_to = hw - if s > 0.0 { self.hopper_width_m } else { 0.0 };
@@ -302,7 +411,11 @@ impl TankLayout {
         let (w, h) = (self.width_m, self.height_m);
         let hw = w / 2.0;
         let d = self.ring_depth_m;
-        let (db, hh, hwid) = (self.bottom_transverse_depth_m, self.hopper_height_m, self.hopper_width_m);
+        let (db, hh, hwid) = (
+            self.bottom_transverse_depth_m,
+            self.hopper_height_m,
+            self.hopper_width_m,
+        );
         // In (y, z) for a starboard tank (hopper at −y); mirrored for port.
         let knee = Vec2::new(-hw + hwid, 0.0);
         let n_h = Vec2::new(hh, hwid).normalize();
@@ -334,8 +447,14 @@ impl TankLayout {
         let manholes = vec![
             Polygon::ellipse(Vec2::new(d / 2.0, h * 0.55), Vec2::new(0.3, 0.4)),
             Polygon::ellipse(Vec2::new(w - d / 2.0, h * 0.55), Vec2::new(0.3, 0.4)),
-            Polygon::ellipse(Vec2::new(w * 0.5, self.bottom_transverse_depth_m * 0.45), Vec2::new(0.4, 0.3)),
-            Polygon::ellipse(Vec2::new(w * 0.3, self.bottom_transverse_depth_m * 0.45), Vec2::new(0.4, 0.3)),
+            Polygon::ellipse(
+                Vec2::new(w * 0.5, self.bottom_transverse_depth_m * 0.45),
+                Vec2::new(0.4, 0.3),
+            ),
+            Polygon::ellipse(
+                Vec2::new(w * 0.3, self.bottom_transverse_depth_m * 0.45),
+                Vec2::new(0.4, 0.3),
+            ),
         ];
         let xs = self.webframe_x();
         for (i, &xw) in xs.iter().enumerate() {
@@ -343,8 +462,15 @@ impl TankLayout {
             let mut holes = vec![opening.clone()];
             holes.extend(manholes.iter().cloned());
             plates.push(
-                Plate::new(Vec3::new(xw, -hw, 0.0), Vec3::Y, Vec3::Z, Vec2::new(w, h), label::WEBFRAME, inst)
-                    .with_holes(holes),
+                Plate::new(
+                    Vec3::new(xw, -hw, 0.0),
+                    Vec3::Y,
+                    Vec3::Z,
+                    Vec2::new(w, h),
+                    label::WEBFRAME,
+                    inst,
+                )
+                .with_holes(holes),
             );
             let fw = self.face_plate_width_m;
             let n = opening.0.len();
@@ -352,7 +478,14 @@ impl TankLayout {
                 let (a, b) = (opening.0[k], opening.0[(k + 1) % n]);
                 let start = Vec3::new(xw - fw / 2.0, a.x - hw, a.y);
                 let edge = Vec3::new(0.0, b.x - a.x, b.y - a.y);
-                plates.push(Plate::new(start, edge, Vec3::X, Vec2::new(edge.length(), fw), label::WEBFRAME, inst));
+                plates.push(Plate::new(
+                    start,
+                    edge,
+                    Vec3::X,
+                    Vec2::new(edge.length(), fw),
+                    label::WEBFRAME,
+                    inst,
+                ));
             }
         }
         // Brackets: triangular vertical plates under each stringer deck, half-way between webframes.
@@ -360,13 +493,24 @@ impl TankLayout {
         if xs.len() < 2 {
             bays.push(0.0);
         }
-        let deck_heights: &[f32] = if self.stringer_walls == StringerWalls::Bulkheads { &[] } else { &self.stringer_heights_m };
+        let deck_heights: &[f32] = if self.stringer_walls == StringerWalls::Bulkheads {
+            &[]
+        } else {
+            &self.stringer_heights_m
+        };
         for &zk in deck_heights {
             for &xb in &bays {
                 for wall in [-1.0f32, 1.0] {
                     let root = Vec3::new(xb, wall * hw, zk);
                     let out = Vec3::new(0.0, -wall, 0.0);
-                    let mut p = Plate::new(root, out, -Vec3::Z, Vec2::new(self.stringer_width_m * 0.7, 1.2), label::OTHER, 0);
+                    let mut p = Plate::new(
+                        root,
+                        out,
+                        -Vec3::Z,
+                        Vec2::new(self.stringer_width_m * 0.7, 1.2),
+                        label::OTHER,
+                        0,
+                    );
                     p.shape = Shape::Triangle;
                     plates.push(p);
                 }
@@ -393,15 +537,47 @@ impl TankLayout {
         let bulkheads = self.stringer_walls != StringerWalls::Sides;
         for (k, &zk) in self.stringer_heights_m.iter().enumerate() {
             let deck = |origin: Vec3, u: Vec3, v: Vec3, length: f32, holes: Vec<Polygon>| {
-                Plate::new(origin, u, v, Vec2::new(length, sw), label::STRINGER_DECK, k as u16 + 1).with_holes(holes)
+                Plate::new(
+                    origin,
+                    u,
+                    v,
+                    Vec2::new(length, sw),
+                    label::STRINGER_DECK,
+                    k as u16 + 1,
+                )
+                .with_holes(holes)
             };
             if sides {
-                plates.push(deck(Vec3::new(-hl, -hw, zk), Vec3::X, Vec3::Y, l, openings(l)));
-                plates.push(deck(Vec3::new(-hl, hw, zk), Vec3::X, -Vec3::Y, l, openings(l)));
+                plates.push(deck(
+                    Vec3::new(-hl, -hw, zk),
+                    Vec3::X,
+                    Vec3::Y,
+                    l,
+                    openings(l),
+                ));
+                plates.push(deck(
+                    Vec3::new(-hl, hw, zk),
+                    Vec3::X,
+                    -Vec3::Y,
+                    l,
+                    openings(l),
+                ));
             }
             if bulkheads {
-                plates.push(deck(Vec3::new(-hl, -hw, zk), Vec3::Y, Vec3::X, self.width_m, openings(self.width_m)));
-                plates.push(deck(Vec3::new(hl, -hw, zk), Vec3::Y, -Vec3::X, self.width_m, openings(self.width_m)));
+                plates.push(deck(
+                    Vec3::new(-hl, -hw, zk),
+                    Vec3::Y,
+                    Vec3::X,
+                    self.width_m,
+                    openings(self.width_m),
+                ));
+                plates.push(deck(
+                    Vec3::new(hl, -hw, zk),
+                    Vec3::Y,
+                    -Vec3::X,
+                    self.width_m,
+                    openings(self.width_m),
+                ));
             }
         }
     }
@@ -418,9 +594,18 @@ mod tests {
         assert!(!sq.contains(Vec2::new(1.5, 0.5)));
         let plate = Plate::new(Vec3::ZERO, Vec3::X, Vec3::Y, Vec2::new(2.0, 2.0), 1, 0)
             .with_holes(vec![Polygon::rect(0.5, 0.5, 1.0, 1.0)]);
-        assert_eq!(plate.intersect(Vec3::new(0.2, 0.2, 3.0), -Vec3::Z, 0.0, 100.0), Some(3.0));
-        assert_eq!(plate.intersect(Vec3::new(0.7, 0.7, 3.0), -Vec3::Z, 0.0, 100.0), None);
-        assert_eq!(plate.intersect(Vec3::new(3.0, 0.7, 3.0), -Vec3::Z, 0.0, 100.0), None);
+        assert_eq!(
+            plate.intersect(Vec3::new(0.2, 0.2, 3.0), -Vec3::Z, 0.0, 100.0),
+            Some(3.0)
+        );
+        assert_eq!(
+            plate.intersect(Vec3::new(0.7, 0.7, 3.0), -Vec3::Z, 0.0, 100.0),
+            None
+        );
+        assert_eq!(
+            plate.intersect(Vec3::new(3.0, 0.7, 3.0), -Vec3::Z, 0.0, 100.0),
+            None
+        );
     }
 
     #[test]
@@ -430,8 +615,16 @@ mod tests {
         let x = t.webframe_x();
         assert_eq!(x.len(), 5);
         assert!((x[1] - x[0] - 4.85).abs() < 1e-5);
-        let dz: Vec<f32> = t.stringer_heights_m.windows(2).map(|p| p[0] - p[1]).collect();
-        assert!((dz[0] - 5.53).abs() < 1e-4 && (dz[1] - 5.53).abs() < 1e-4 && (dz[2] - 3.20).abs() < 1e-4);
+        let dz: Vec<f32> = t
+            .stringer_heights_m
+            .windows(2)
+            .map(|p| p[0] - p[1])
+            .collect();
+        assert!(
+            (dz[0] - 5.53).abs() < 1e-4
+                && (dz[1] - 5.53).abs() < 1e-4
+                && (dz[2] - 3.20).abs() < 1e-4
+        );
         t.validate().unwrap();
         for side in [Side::Port, Side::Starboard] {
             let opening = t.ring_opening(side);

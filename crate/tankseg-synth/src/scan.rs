@@ -85,8 +85,12 @@ pub fn generate(layout: &TankLayout, params: &ScanParams, side: Side) -> Result<
     if params.points < 1000 {
         return Err("a scan needs at least 1000 points".into());
     }
-    if !(0.0..0.5).contains(&params.outlier_fraction) || !(0.0..=1.0).contains(&params.top_stringer_coverage) {
-        return Err("outlier fraction must be in [0, 0.5) and top stringer coverage in [0, 1]".into());
+    if !(0.0..0.5).contains(&params.outlier_fraction)
+        || !(0.0..=1.0).contains(&params.top_stringer_coverage)
+    {
+        return Err(
+            "outlier fraction must be in [0, 0.5) and top stringer coverage in [0, 1]".into(),
+        );
     }
     let plates = layout.plates(side);
     let path = flight_path(layout);
@@ -97,29 +101,42 @@ pub fn generate(layout: &TankLayout, params: &ScanParams, side: Side) -> Result<
     let chunks: Vec<Vec<(Vec3, u8, u16)>> = (0..POSES)
         .into_par_iter()
         .map(|k| {
-            let mut rng = Pcg64Mcg::seed_from_u64(params.seed.wrapping_mul(0x2545_f491_4f6c_dd1d) ^ k as u64);
+            let mut rng =
+                Pcg64Mcg::seed_from_u64(params.seed.wrapping_mul(0x2545_f491_4f6c_dd1d) ^ k as u64);
             let s = k as f32 / (POSES - 1) as f32; // flight time, 0..1
             let pose = point_on_path(&path, s);
             let drift_t = drift_direction(params.seed) * params.drift.translation_m * s;
             let drift_yaw = (params.drift.yaw_deg * s).to_radians();
             let (sy, cy) = drift_yaw.sin_cos();
-            let drifted = |p: Vec3| Vec3::new(cy * p.x - sy * p.y, sy * p.x + cy * p.y, p.z) + drift_t;
+            let drifted =
+                |p: Vec3| Vec3::new(cy * p.x - sy * p.y, sy * p.x + cy * p.y, p.z) + drift_t;
             let mut out = Vec::with_capacity(per_pose);
             let mut tries = 0;
             while out.len() < per_pose && tries < per_pose * 4 {
                 tries += 1;
                 if uniform(&mut rng) < params.outlier_fraction {
-                    out.push((drifted(outlier(&mut rng, pose, l, layout.width_m, h)), 255, 0));
+                    out.push((
+                        drifted(outlier(&mut rng, pose, l, layout.width_m, h)),
+                        255,
+                        0,
+                    ));
                     continue;
                 }
                 let d = random_direction(&mut rng);
-                let Some((t, plate)) = cast(&plates, pose, d) else { continue };
-                if plate.label == 9 && Some(plate.instance) == top_deck && uniform(&mut rng) >= params.top_stringer_coverage {
+                let Some((t, plate)) = cast(&plates, pose, d) else {
+                    continue;
+                };
+                if plate.label == 9
+                    && Some(plate.instance) == top_deck
+                    && uniform(&mut rng) >= params.top_stringer_coverage
+                {
                     continue;
                 }
                 let hit = pose + d * t;
                 let wave = waviness(hit, plate, params.waviness_m);
-                let noisy = pose + d * (t + gaussian(&mut rng) * params.range_noise_m) + plate.normal * wave;
+                let noisy = pose
+                    + d * (t + gaussian(&mut rng) * params.range_noise_m)
+                    + plate.normal * wave;
                 out.push((drifted(noisy), plate.label, plate.instance));
             }
             out
@@ -130,7 +147,11 @@ pub fn generate(layout: &TankLayout, params: &ScanParams, side: Side) -> Result<
     let mut rng = Pcg64Mcg::seed_from_u64(params.seed ^ 0x5eed);
     let (yaw, offset) = if params.random_pose {
         let yaw = uniform(&mut rng) as f64 * std::f64::consts::TAU;
-        let off = DVec3::new(uniform(&mut rng) as f64 * 200.0 - 100.0, uniform(&mut rng) as f64 * 200.0 - 100.0, uniform(&mut rng) as f64 * 4.0 - 2.0);
+        let off = DVec3::new(
+            uniform(&mut rng) as f64 * 200.0 - 100.0,
+            uniform(&mut rng) as f64 * 200.0 - 100.0,
+            uniform(&mut rng) as f64 * 4.0 - 2.0,
+        );
         (yaw, off)
     } else {
         (0.0, DVec3::ZERO)
@@ -147,24 +168,58 @@ pub fn generate(layout: &TankLayout, params: &ScanParams, side: Side) -> Result<
     let x_axis = [cy, sy, 0.0];
     let y_axis = [-sy, cy, 0.0];
     let plane = |normal_tank: DVec3, point_tank: DVec3| {
-        let n = DVec3::new(cy * normal_tank.x - sy * normal_tank.y, sy * normal_tank.x + cy * normal_tank.y, normal_tank.z);
+        let n = DVec3::new(
+            cy * normal_tank.x - sy * normal_tank.y,
+            sy * normal_tank.x + cy * normal_tank.y,
+            normal_tank.z,
+        );
         let p = to_input(point_tank);
         [n.x, n.y, n.z, -n.dot(p)]
     };
     let s = side.outer_sign() as f64;
     let (hl, hw) = (l as f64 / 2.0, layout.width_m as f64 / 2.0);
-    let hop_in = DVec3::new(0.0, -s * layout.hopper_height_m as f64, layout.hopper_width_m as f64).normalize();
+    let hop_in = DVec3::new(
+        0.0,
+        -s * layout.hopper_height_m as f64,
+        layout.hopper_width_m as f64,
+    )
+    .normalize();
     let hull = vec![
         ("bottom".to_string(), plane(DVec3::Z, DVec3::ZERO)),
-        ("deck".to_string(), plane(-DVec3::Z, DVec3::new(0.0, 0.0, h as f64))),
-        ("outer_side_shell".to_string(), plane(DVec3::new(0.0, -s, 0.0), DVec3::new(0.0, s * hw, 0.0))),
-        ("inner_side".to_string(), plane(DVec3::new(0.0, s, 0.0), DVec3::new(0.0, -s * hw, 0.0))),
-        ("fore_bulkhead".to_string(), plane(-DVec3::X, DVec3::new(hl, 0.0, 0.0))),
-        ("aft_bulkhead".to_string(), plane(DVec3::X, DVec3::new(-hl, 0.0, 0.0))),
-        ("hopper".to_string(), plane(hop_in, DVec3::new(0.0, s * hw, layout.hopper_height_m as f64))),
+        (
+            "deck".to_string(),
+            plane(-DVec3::Z, DVec3::new(0.0, 0.0, h as f64)),
+        ),
+        (
+            "outer_side_shell".to_string(),
+            plane(DVec3::new(0.0, -s, 0.0), DVec3::new(0.0, s * hw, 0.0)),
+        ),
+        (
+            "inner_side".to_string(),
+            plane(DVec3::new(0.0, s, 0.0), DVec3::new(0.0, -s * hw, 0.0)),
+        ),
+        (
+            "fore_bulkhead".to_string(),
+            plane(-DVec3::X, DVec3::new(hl, 0.0, 0.0)),
+        ),
+        (
+            "aft_bulkhead".to_string(),
+            plane(DVec3::X, DVec3::new(-hl, 0.0, 0.0)),
+        ),
+        (
+            "hopper".to_string(),
+            plane(
+                hop_in,
+                DVec3::new(0.0, s * hw, layout.hopper_height_m as f64),
+            ),
+        ),
     ];
     let webframe_x: Vec<f64> = layout.webframe_x().iter().map(|&x| x as f64).collect();
-    let stringer_z: Vec<f64> = layout.stringer_heights_m.iter().map(|&z| z as f64).collect();
+    let stringer_z: Vec<f64> = layout
+        .stringer_heights_m
+        .iter()
+        .map(|&z| z as f64)
+        .collect();
     let truth = Truth {
         side,
         origin: offset.to_array(),
@@ -178,7 +233,12 @@ pub fn generate(layout: &TankLayout, params: &ScanParams, side: Side) -> Result<
         layout: layout.clone(),
         scan: params.clone(),
     };
-    Ok(SynthScan { points, labels, instances, truth })
+    Ok(SynthScan {
+        points,
+        labels,
+        instances,
+        truth,
+    })
 }
 
 /// The nearest plate along the ray.
@@ -198,7 +258,11 @@ fn cast(plates: &[Plate], p: Vec3, d: Vec3) -> Option<(f32, &Plate)> {
 fn flight_path(layout: &TankLayout) -> Vec<Vec3> {
     let l = layout.length();
     // Clear of the bulkheads, and of decks along them.
-    let end = if layout.stringer_walls == crate::layout::StringerWalls::Sides { 1.2 } else { layout.stringer_width_m + 0.8 };
+    let end = if layout.stringer_walls == crate::layout::StringerWalls::Sides {
+        1.2
+    } else {
+        layout.stringer_width_m + 0.8
+    };
     let xa = -l / 2.0 + end;
     let xf = l / 2.0 - end;
     let lane = (layout.width_m / 2.0 - layout.ring_depth_m - 1.0).clamp(0.5, 2.5);
@@ -208,7 +272,11 @@ fn flight_path(layout: &TankLayout) -> Vec<Vec3> {
     let mut path = Vec::new();
     for k in 0..levels {
         let z = lo + (hi - lo) * k as f32 / (levels - 1) as f32;
-        let (y0, y1) = if k % 2 == 0 { (-lane, lane) } else { (lane, -lane) };
+        let (y0, y1) = if k % 2 == 0 {
+            (-lane, lane)
+        } else {
+            (lane, -lane)
+        };
         path.push(Vec3::new(xa, y0, z));
         path.push(Vec3::new(xf, y0, z));
         path.push(Vec3::new(xf, y1, z));
@@ -247,7 +315,11 @@ fn waviness(hit: Vec3, plate: &Plate, amplitude: f32) -> f32 {
 
 /// A spurious return: mid-air (dust, multipath) somewhere between the drone and the walls.
 fn outlier(rng: &mut Pcg64Mcg, pose: Vec3, l: f32, w: f32, h: f32) -> Vec3 {
-    let target = Vec3::new((uniform(rng) - 0.5) * l, (uniform(rng) - 0.5) * w, uniform(rng) * h);
+    let target = Vec3::new(
+        (uniform(rng) - 0.5) * l,
+        (uniform(rng) - 0.5) * w,
+        uniform(rng) * h,
+    );
     pose.lerp(target, 0.1 + 0.85 * uniform(rng))
 }
 
@@ -275,7 +347,10 @@ mod tests {
     #[test]
     fn deterministic_and_labelled() {
         let layout = TankLayout::default();
-        let params = ScanParams { points: 20_000, ..Default::default() };
+        let params = ScanParams {
+            points: 20_000,
+            ..Default::default()
+        };
         let a = generate(&layout, &params, Side::Starboard).unwrap();
         let b = generate(&layout, &params, Side::Starboard).unwrap();
         assert_eq!(a.points.len(), 20_000);
@@ -290,16 +365,34 @@ mod tests {
     #[test]
     fn points_lie_on_their_truth_planes() {
         let layout = TankLayout::default();
-        let params = ScanParams { points: 20_000, range_noise_m: 0.0, outlier_fraction: 0.0, ..Default::default() };
+        let params = ScanParams {
+            points: 20_000,
+            range_noise_m: 0.0,
+            outlier_fraction: 0.0,
+            ..Default::default()
+        };
         let scan = generate(&layout, &params, Side::Port).unwrap();
         for (key, plane) in &scan.truth.hull {
-            let code = ["bottom", "deck", "outer_side_shell", "inner_side", "fore_bulkhead", "aft_bulkhead", "hopper"]
-                .iter()
-                .position(|k| k == key)
-                .unwrap() as u8
+            let code = [
+                "bottom",
+                "deck",
+                "outer_side_shell",
+                "inner_side",
+                "fore_bulkhead",
+                "aft_bulkhead",
+                "hopper",
+            ]
+            .iter()
+            .position(|k| k == key)
+            .unwrap() as u8
                 + 1;
             let mut n = 0;
-            for (p, _) in scan.points.iter().zip(&scan.labels).filter(|(_, l)| **l == code) {
+            for (p, _) in scan
+                .points
+                .iter()
+                .zip(&scan.labels)
+                .filter(|(_, l)| **l == code)
+            {
                 let p = p.as_dvec3();
                 let d = plane[0] * p.x + plane[1] * p.y + plane[2] * p.z + plane[3];
                 assert!(d.abs() < 1e-3, "{key}: {d}");
@@ -311,9 +404,16 @@ mod tests {
 
     #[test]
     fn bad_layouts_are_refused() {
-        let layout = TankLayout { webframes: 9, length_m: Some(20.0), ..Default::default() };
+        let layout = TankLayout {
+            webframes: 9,
+            length_m: Some(20.0),
+            ..Default::default()
+        };
         assert!(generate(&layout, &ScanParams::default(), Side::Port).is_err());
-        let layout = TankLayout { stringer_heights_m: vec![2.0], ..Default::default() };
+        let layout = TankLayout {
+            stringer_heights_m: vec![2.0],
+            ..Default::default()
+        };
         assert!(generate(&layout, &ScanParams::default(), Side::Port).is_err());
     }
 }

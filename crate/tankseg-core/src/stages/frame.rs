@@ -109,7 +109,9 @@ fn estimate(points: &[Vec3], normals: &[Vec3], side: Side, cfg: &Config) -> Resu
         // The side whose half holds the larger hopper fit is where the hopper is.
         let found = [Side::Port, Side::Starboard]
             .into_iter()
-            .filter_map(|on| hopper::fit(&prelim, on, cfg).map(|f| (f.inliers.len(), on.outer_sign())))
+            .filter_map(|on| {
+                hopper::fit(&prelim, on, cfg).map(|f| (f.inliers.len(), on.outer_sign()))
+            })
             .max_by_key(|f| f.0);
         (frame, found)
     };

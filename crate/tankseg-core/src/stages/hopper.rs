@@ -7,8 +7,8 @@
 
 use crate::config::{Config, HopperConfig};
 use crate::ransac::{fit_plane, NormalConstraint, PlaneFit, Scoring};
-use glam::Vec3;
 use crate::tank::{Side, Surface, TankCloud};
+use glam::Vec3;
 
 /// Hopper candidates in a (preliminary or final) tank frame, on `side`'s half.
 pub fn candidates(tank: &TankCloud, cfg: &HopperConfig, side: Side) -> Vec<u32> {
@@ -32,8 +32,16 @@ pub fn constraints(cfg: &HopperConfig, side: Side) -> [NormalConstraint; 3] {
     let deg = |c: f32| c.clamp(-1.0, 1.0).acos().to_degrees();
     let inward = Vec3::new(0.0, -side.outer_sign(), 1.0).normalize();
     [
-        NormalConstraint { axis: Vec3::Z, min_angle_deg: deg(cfg.max_abs_nz), max_angle_deg: 90.0 - deg(cfg.max_abs_ny) },
-        NormalConstraint { axis: Vec3::X, min_angle_deg: deg(cfg.plate_max_abs_nx), max_angle_deg: 90.0 },
+        NormalConstraint {
+            axis: Vec3::Z,
+            min_angle_deg: deg(cfg.max_abs_nz),
+            max_angle_deg: 90.0 - deg(cfg.max_abs_ny),
+        },
+        NormalConstraint {
+            axis: Vec3::X,
+            min_angle_deg: deg(cfg.plate_max_abs_nx),
+            max_angle_deg: 90.0,
+        },
         // Within the band above, normals leaning inward are within 40° of 45°-inward; those leaning
         // outward are at least 50° from it.
         NormalConstraint::within(inward, 40.0),
@@ -44,13 +52,25 @@ pub fn constraints(cfg: &HopperConfig, side: Side) -> [NormalConstraint; 3] {
 pub fn fit(tank: &TankCloud, side: Side, cfg: &Config) -> Option<PlaneFit> {
     let cand = candidates(tank, &cfg.hopper, side);
     let cons = constraints(&cfg.hopper, side);
-    fit_plane(&tank.points, &cand, &cfg.ransac, &cons, Scoring::Inliers, cfg.seed ^ 0x4099e)
+    fit_plane(
+        &tank.points,
+        &cand,
+        &cfg.ransac,
+        &cons,
+        Scoring::Inliers,
+        cfg.seed ^ 0x4099e,
+    )
 }
 
 pub fn run(tank: &TankCloud, side: Side, cfg: &Config) -> Option<Surface> {
     let fit = fit(tank, side, cfg)?;
-    let plane = fit.plane.oriented_towards(Vec3::new(0.0, -side.outer_sign(), 1.0));
-    Some(Surface { plane, inliers: fit.inliers })
+    let plane = fit
+        .plane
+        .oriented_towards(Vec3::new(0.0, -side.outer_sign(), 1.0));
+    Some(Surface {
+        plane,
+        inliers: fit.inliers,
+    })
 }
 
 #[cfg(test)]

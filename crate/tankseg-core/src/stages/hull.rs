@@ -179,9 +179,15 @@ mod tests {
             points: keep.iter().map(|&i| cloud.points[i]).collect(),
             normals: keep.iter().map(|&i| cloud.normals[i]).collect(),
         };
-        let err = fit(&cloud, HullSurface::Deck, tank.side, &Config::default(), &cloud_extent(&cloud))
-            .err()
-            .unwrap();
+        let err = fit(
+            &cloud,
+            HullSurface::Deck,
+            tank.side,
+            &Config::default(),
+            &cloud_extent(&cloud),
+        )
+        .err()
+        .unwrap();
         assert!(err.contains("deck"), "{err}");
     }
 }

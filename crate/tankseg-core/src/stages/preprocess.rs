@@ -85,8 +85,14 @@ pub fn run(cloud: &Cloud, cfg: &PreprocessConfig, progress: &dyn Progress) -> Re
         });
     }
     Ok(Preprocessed {
-        used: kept.par_iter().map(|&j| valid[stats.order[j as usize] as usize]).collect(),
-        points: kept.par_iter().map(|&j| points[stats.order[j as usize] as usize]).collect(),
+        used: kept
+            .par_iter()
+            .map(|&j| valid[stats.order[j as usize] as usize])
+            .collect(),
+        points: kept
+            .par_iter()
+            .map(|&j| points[stats.order[j as usize] as usize])
+            .collect(),
         normals: kept
             .par_iter()
             .map(|&j| stats.normals[j as usize])

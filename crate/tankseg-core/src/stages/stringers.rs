@@ -100,20 +100,36 @@ pub fn run(
         let d = cfg.ransac.inlier_distance_m;
         let beside = window
             .iter()
-            .filter(|&&i| (2.0 * d..=4.0 * d).contains(&fit.plane.signed_distance(pts[i as usize]).abs()))
+            .filter(|&&i| {
+                (2.0 * d..=4.0 * d).contains(&fit.plane.signed_distance(pts[i as usize]).abs())
+            })
             .count();
-        let contrast = (fit.inliers.len() as f32 / (2.0 * d)) / ((beside.max(1)) as f32 / (4.0 * d));
+        let contrast =
+            (fit.inliers.len() as f32 / (2.0 * d)) / ((beside.max(1)) as f32 / (4.0 * d));
         if contrast < s.min_contrast {
             continue;
         }
         let plane = fit.plane.oriented_towards(Vec3::Z);
         let z = -plane.d / plane.normal.z;
         // Keyed by the peak's position: the paper's 3 m rule is about histogram peaks.
-        verified.push((zp, length_fraction * fit.inliers.len() as f32, (z, Surface { plane, inliers: fit.inliers })));
+        verified.push((
+            zp,
+            length_fraction * fit.inliers.len() as f32,
+            (
+                z,
+                Surface {
+                    plane,
+                    inliers: fit.inliers,
+                },
+            ),
+        ));
     }
     let by_peak = suppress_close(verified, s.min_peak_distance_m);
     // Two peaks may still have found the same plate.
-    let planes: Vec<(f32, f32, Surface)> = by_peak.into_iter().map(|(_, score, (z, deck))| (z, score, deck)).collect();
+    let planes: Vec<(f32, f32, Surface)> = by_peak
+        .into_iter()
+        .map(|(_, score, (z, deck))| (z, score, deck))
+        .collect();
     let mut kept = suppress_close(planes, 2.0 * s.window_m);
 
     // A deck level runs along the other walls too: add its plate there wherever it is deck-like.

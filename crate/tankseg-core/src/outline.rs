@@ -1,0 +1,136 @@
+//! Outlines of the fitted structures, for drawing: each plate as the rectangle its labelled points
+//! cover, in its own plane. Front ends draw them over the cloud (the browser's "plane outlines").
+
+use crate::geometry::Plane;
+use crate::pipeline::Segmentation;
+use crate::tank::{Cloud, HullSurface};
+use glam::Vec3;
+
+/// One structure's rectangle: `label` and `instance` as in the per-point labels; `corners` in the
+/// cloud's local (offset-relative) coordinates, in order around the rectangle.
+#[derive(Clone, Debug)]
+pub struct Outline {
+    pub label: u8,
+    pub instance: u16,
+    pub corners: [Vec3; 4],
+}
+
+/// Below this many labelled points a structure has no meaningful extent to draw.
+const MIN_POINTS: usize = 10;
+
+impl Segmentation {
+    /// The outline of every hull surface, webframe and stringer deck found.
+    pub fn outlines(&self, cloud: &Cloud) -> Vec<Outline> {
+        let mut structures: Vec<(u8, u16, &Plane)> = HullSurface::ALL
+            .iter()
+            .filter_map(|&h| self.hull_surface(h).map(|s| (h.label(), 0, &s.plane)))
+            .collect();
+        structures.extend(
+            self.webframes
+                .iter()
+                .enumerate()
+                .map(|(i, w)| (8, i as u16 + 1, &w.surface.plane)),
+        );
+        structures.extend(
+            self.stringer_decks
+                .iter()
+                .enumerate()
+                .map(|(i, d)| (9, i as u16 + 1, &d.surface.plane)),
+        );
+
+        // One pass over the cloud: per structure, the extent of its points along two in-plane axes.
+        let axes: Vec<(Vec3, Vec3)> = structures
+            .iter()
+            .map(|(_, _, p)| in_plane_axes(p.normal))
+            .collect();
+        let index_of = |label: u8, instance: u16| {
+            structures
+                .iter()
+                .position(|s| s.0 == label && s.1 == instance)
+        };
+        let mut extent = vec![([f32::MAX; 2], [f32::MIN; 2], 0usize); structures.len()];
+        let mut last: Option<((u8, u16), Option<usize>)> = None;
+        for (i, p) in cloud.points.iter().enumerate() {
+            let key = (self.labels.label[i], self.labels.instance[i]);
+            if !(1..=9).contains(&key.0) {
+                continue;
+            }
+            let slot = match last {
+                Some((k, s)) if k == key => s,
+                _ => {
+                    let s = index_of(key.0, key.1);
+                    last = Some((key, s));
+                    s
+                }
+            };
+            let Some(s) = slot else { continue };
+            let t = self.frame.to_tank(*p);
+            let (u, v) = axes[s];
+            let e = &mut extent[s];
+            for (k, c) in [t.dot(u), t.dot(v)].into_iter().enumerate() {
+                e.0[k] = e.0[k].min(c);
+                e.1[k] = e.1[k].max(c);
+            }
+            e.2 += 1;
+        }
+        structures
+            .iter()
+            .zip(&axes)
+            .zip(&extent)
+            .filter(|(_, e)| e.2 >= MIN_POINTS)
+            .map(|(((label, instance, plane), &(u, v)), (lo, hi, _))| {
+                let on_plane = -plane.d * plane.normal;
+                let corner = |a: f32, b: f32| self.frame_to_local(on_plane + u * a + v * b);
+                Outline {
+                    label: *label,
+                    instance: *instance,
+                    corners: [
+                        corner(lo[0], lo[1]),
+                        corner(hi[0], lo[1]),
+                        corner(hi[0], hi[1]),
+                        corner(lo[0], hi[1]),
+                    ],
+                }
+            })
+            .collect()
+    }
+
+    fn frame_to_local(&self, t: Vec3) -> Vec3 {
+        self.frame.origin + self.frame.x_axis * t.x + self.frame.y_axis * t.y + Vec3::Z * t.z
+    }
+}
+
+/// Two unit axes spanning a plane (tank frame): x and y for near-horizontal plates, else the
+/// horizontal in-plane direction and the one up the plate.
+fn in_plane_axes(normal: Vec3) -> (Vec3, Vec3) {
+    if normal.z.abs() > 0.7 {
+        let u = (Vec3::X - normal * normal.x).normalize();
+        (u, normal.cross(u).normalize())
+    } else {
+        let u = Vec3::Z.cross(normal).normalize();
+        (u, normal.cross(u).normalize())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn axes_span_the_plane() {
+        for n in [
+            Vec3::Z,
+            Vec3::X,
+            Vec3::Y,
+            Vec3::new(0.0, 0.7, 0.7).normalize(),
+            Vec3::new(0.1, -0.99, 0.0).normalize(),
+        ] {
+            let (u, v) = in_plane_axes(n);
+            assert!(
+                u.dot(n).abs() < 1e-5 && v.dot(n).abs() < 1e-5 && u.dot(v).abs() < 1e-5,
+                "{n}"
+            );
+            assert!((u.length() - 1.0).abs() < 1e-5 && (v.length() - 1.0).abs() < 1e-5);
+        }
+    }
+}

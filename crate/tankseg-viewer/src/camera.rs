@@ -1,0 +1,164 @@
+//! The orbiting camera: around a target, +z always up (a tank is gravity-aligned), with views
+//! along the tank frame's axes.
+
+use glam::Vec3;
+use three_d::{degrees, Camera, Viewport};
+
+fn cg(v: Vec3) -> three_d::Vec3 {
+    three_d::vec3(v.x, v.y, v.z)
+}
+
+fn gl(v: three_d::Vec3) -> Vec3 {
+    Vec3::new(v.x, v.y, v.z)
+}
+
+pub struct OrbitCamera {
+    camera: Camera,
+    lo: Vec3,
+    hi: Vec3,
+    /// Tank frame origin and horizontal axes (local coordinates).
+    frame: (Vec3, Vec3, Vec3),
+}
+
+impl OrbitCamera {
+    pub fn new(viewport: Viewport) -> OrbitCamera {
+        let camera = Camera::new_perspective(
+            viewport,
+            three_d::vec3(30.0, -30.0, 20.0),
+            three_d::vec3(0.0, 0.0, 0.0),
+            three_d::vec3(0.0, 0.0, 1.0),
+            degrees(45.0),
+            0.1,
+            1000.0,
+        );
+        OrbitCamera {
+            camera,
+            lo: Vec3::splat(-10.0),
+            hi: Vec3::splat(10.0),
+            frame: (Vec3::ZERO, Vec3::X, Vec3::Y),
+        }
+    }
+
+    pub fn camera(&self) -> &Camera {
+        &self.camera
+    }
+
+    pub fn set_viewport(&mut self, viewport: Viewport) {
+        self.camera.set_viewport(viewport);
+    }
+
+    fn centre(&self) -> Vec3 {
+        (self.lo + self.hi) * 0.5
+    }
+
+    fn radius(&self) -> f32 {
+        ((self.hi - self.lo).length() * 0.5).max(1.0)
+    }
+
+    /// Frames the box `lo`–`hi` from an oblique view.
+    pub fn fit(&mut self, lo: Vec3, hi: Vec3) {
+        self.lo = lo;
+        self.hi = hi;
+        let c = self.centre();
+        self.frame = (c, Vec3::X, Vec3::Y);
+        self.look_from(Vec3::new(0.55, -0.65, 0.5).normalize());
+    }
+
+    pub fn set_tank_frame(&mut self, origin: Vec3, x_axis: Vec3, y_axis: Vec3) {
+        self.frame = (
+            origin,
+            x_axis.normalize_or(Vec3::X),
+            y_axis.normalize_or(Vec3::Y),
+        );
+    }
+
+    /// Places the camera on `direction` from the centre, far enough to see the whole cloud.
+    fn look_from(&mut self, direction: Vec3) {
+        let r = self.radius();
+        let distance = r / (22.5f32.to_radians().tan()) * 1.05;
+        let c = self.centre();
+        // Looking straight down, the tank's x axis is up on the screen.
+        let up = if direction.z.abs() > 0.99 {
+            self.frame.1
+        } else {
+            Vec3::Z
+        };
+        self.camera
+            .set_view(cg(c + direction * distance), cg(c), cg(up));
+        self.update_clip();
+    }
+
+    pub fn view(&mut self, name: &str) -> Result<(), String> {
+        let (_, x, y) = self.frame;
+        match name {
+            "reset" => self.look_from((x * -0.55 - y * 0.65 + Vec3::Z * 0.5).normalize()),
+            "top" => self.look_from(Vec3::Z),
+            "side" => self.look_from(-y),
+            "end" => self.look_from(-x),
+            other => return Err(format!("unknown view '{other}' (reset, top, side or end)")),
+        }
+        Ok(())
+    }
+
+    /// Orbits by a drag of `dx`, `dy` pixels (a full-height drag is half a turn).
+    pub fn orbit(&mut self, dx: f32, dy: f32, height_px: u32) {
+        let k = std::f32::consts::PI / height_px.max(1) as f32;
+        if gl(self.camera.up()).z < 0.99 {
+            // Leaving the top view: orbit about +z again.
+            let (p, t) = (self.camera.position(), self.camera.target());
+            self.camera.set_view(p, t, three_d::vec3(0.0, 0.0, 1.0));
+        }
+        let target = self.camera.target();
+        self.camera
+            .rotate_around_with_fixed_up(target, -dx * k, dy * k);
+        self.update_clip();
+    }
+
+    /// Moves the target with a drag, so the point under the cursor follows it.
+    pub fn pan(&mut self, dx: f32, dy: f32, height_px: u32) {
+        let distance = gl(self.camera.position() - self.camera.target()).length();
+        let metres_per_px = 2.0 * distance * 22.5f32.to_radians().tan() / height_px.max(1) as f32;
+        let right = gl(self.camera.right_direction()).normalize();
+        let up = gl(self.camera.up_orthogonal()).normalize();
+        let shift = (-right * dx + up * dy) * metres_per_px;
+        self.camera.translate(cg(shift));
+    }
+
+    /// Wheel zoom toward the target: each step 10 % closer (negative: farther).
+    pub fn zoom(&mut self, steps: f32) {
+        let (p, t) = (gl(self.camera.position()), gl(self.camera.target()));
+        let d = (p - t).length();
+        let new_d = (d * 0.9f32.powf(steps)).clamp(0.2, self.radius() * 20.0);
+        let dir = (p - t) / d.max(1e-6);
+        let up = self.camera.up();
+        self.camera.set_view(cg(t + dir * new_d), cg(t), up);
+        self.update_clip();
+    }
+
+    /// Near and far planes that keep the whole cloud in depth range from where the camera is.
+    fn update_clip(&mut self) {
+        let d = (gl(self.camera.position()) - self.centre()).length();
+        let r = self.radius();
+        self.camera
+            .set_perspective_projection(degrees(45.0), (d - 2.0 * r).max(0.05), d + 4.0 * r);
+    }
+
+    /// Heights of the cloud's lowest and highest points, for colouring by height.
+    pub fn height_range(&self) -> (f32, f32) {
+        (self.lo.z, self.hi.z)
+    }
+
+    /// Pixel position (origin top left, drawing-buffer pixels) and whether it is in view.
+    pub fn project(&self, p: Vec3) -> (f32, f32, bool) {
+        let clip = self.camera.projection() * self.camera.view() * cg(p).extend(1.0);
+        if clip.w <= 0.0 {
+            return (0.0, 0.0, false);
+        }
+        let ndc = Vec3::new(clip.x / clip.w, clip.y / clip.w, clip.z / clip.w);
+        let vp = self.camera.viewport();
+        let x = (ndc.x * 0.5 + 0.5) * vp.width as f32;
+        let y = (0.5 - ndc.y * 0.5) * vp.height as f32;
+        let visible = ndc.x.abs() <= 1.0 && ndc.y.abs() <= 1.0;
+        (x, y, visible)
+    }
+}

@@ -1,0 +1,197 @@
+//! The cloud as GL points: one vertex per point (position, label), coloured in the shader from the
+//! class palette or by height; hidden classes are moved out of the clip volume. The cutaway hides
+//! each hull plate while the camera is outside it, so the inside of the tank is seen from anywhere.
+
+use three_d::{Camera, Context, DepthTest, Program, RenderStates, VertexBuffer};
+use wasm_bindgen::JsError;
+
+/// Class slots: labels 0–10, then 11 for label 255 (noise).
+const SLOTS: usize = 12;
+
+const VERTEX: &str = r#"
+uniform mat4 view_projection;
+uniform float point_size;
+uniform uint hidden_mask;
+uniform vec3 palette[12];
+uniform bool by_height;
+uniform vec2 height_range;
+uniform vec3 eye;
+// Cutaway: hull plate k (label k + 1) is hidden while the eye is outside its plane (normal inward).
+uniform vec4 hull_planes[7];
+uniform bool cutaway;
+in vec3 position;
+in uint label;
+out vec3 colour;
+
+// A perceptual blue-to-red ramp for height.
+vec3 ramp(float t) {
+    t = clamp(t, 0.0, 1.0);
+    return clamp(vec3(1.5 - abs(4.0 * t - 3.0), 1.5 - abs(4.0 * t - 2.0), 1.5 - abs(4.0 * t - 1.0)), 0.0, 1.0);
+}
+
+void main() {
+    uint slot = label > 10u ? 11u : label;
+    bool cut = cutaway && slot >= 1u && slot <= 7u && dot(hull_planes[slot - 1u].xyz, eye) + hull_planes[slot - 1u].w < 0.0;
+    if (cut || ((hidden_mask >> slot) & 1u) == 1u) {
+        gl_Position = vec4(2.0, 2.0, 2.0, 1.0);
+        gl_PointSize = 0.0;
+        return;
+    }
+    gl_Position = view_projection * vec4(position, 1.0);
+    gl_PointSize = point_size;
+    colour = by_height
+        ? ramp((position.z - height_range.x) / max(height_range.y - height_range.x, 1e-3))
+        : palette[slot];
+}
+"#;
+
+const FRAGMENT: &str = r#"
+in vec3 colour;
+layout (location = 0) out vec4 out_colour;
+void main() {
+    out_colour = vec4(colour, 1.0);
+}
+"#;
+
+pub struct PointsLayer {
+    context: Context,
+    program: Program,
+    positions: VertexBuffer<[f32; 3]>,
+    labels: VertexBuffer<u8>,
+    count: u32,
+    palette: [three_d::Vec3; SLOTS],
+    pub hidden_mask: u32,
+    pub colour_by_height: bool,
+    pub point_size_px: f32,
+    /// Hull planes (local coordinates, normals toward the tank's inside), labels 1–7; none: no cutaway.
+    pub hull_planes: Option<[three_d::Vec4; 7]>,
+    pub cutaway: bool,
+}
+
+impl PointsLayer {
+    pub fn new(context: &Context) -> Result<PointsLayer, JsError> {
+        let program = Program::from_source(context, VERTEX, FRAGMENT)
+            .map_err(|e| JsError::new(&format!("the point shader did not compile: {e}")))?;
+        Ok(PointsLayer {
+            context: context.clone(),
+            program,
+            positions: VertexBuffer::new(context),
+            labels: VertexBuffer::new(context),
+            count: 0,
+            palette: [three_d::vec3(0.8, 0.8, 0.8); SLOTS],
+            hidden_mask: 0,
+            colour_by_height: false,
+            point_size_px: 2.0,
+            hull_planes: None,
+            cutaway: true,
+        })
+    }
+
+    pub fn set_palette(&mut self, rgb: &[u8]) {
+        for (slot, c) in self.palette.iter_mut().zip(rgb.chunks_exact(3)) {
+            *slot = three_d::vec3(
+                c[0] as f32 / 255.0,
+                c[1] as f32 / 255.0,
+                c[2] as f32 / 255.0,
+            );
+        }
+    }
+
+    /// Uploads the points in a shuffled order (a fixed permutation): any prefix is an even sample.
+    pub fn upload(&mut self, positions: &[f32], labels: &[u8]) {
+        let order = shuffled(labels.len());
+        let p: Vec<[f32; 3]> = order
+            .iter()
+            .map(|&i| {
+                let i = i as usize * 3;
+                [positions[i], positions[i + 1], positions[i + 2]]
+            })
+            .collect();
+        self.positions.fill(&p);
+        drop(p);
+        let l: Vec<u8> = order.iter().map(|&i| labels[i as usize]).collect();
+        self.labels.fill(&l);
+        self.count = labels.len() as u32;
+    }
+
+    pub fn draw(&self, camera: &Camera, z_lo: f32, z_hi: f32, budget: Option<u32>) {
+        if self.count == 0 {
+            return;
+        }
+        let count = budget.map_or(self.count, |b| b.min(self.count));
+        let p = &self.program;
+        p.use_uniform("view_projection", camera.projection() * camera.view());
+        p.use_uniform("point_size", self.point_size_px);
+        p.use_uniform("hidden_mask", self.hidden_mask);
+        p.use_uniform_array("palette", &self.palette);
+        p.use_uniform("by_height", if self.colour_by_height { 1i32 } else { 0 });
+        p.use_uniform("height_range", three_d::vec2(z_lo, z_hi));
+        p.use_uniform("eye", camera.position());
+        let planes = self
+            .hull_planes
+            .unwrap_or([three_d::vec4(0.0, 0.0, 0.0, 1.0); 7]);
+        p.use_uniform_array("hull_planes", &planes);
+        p.use_uniform(
+            "cutaway",
+            if self.cutaway && self.hull_planes.is_some() {
+                1i32
+            } else {
+                0
+            },
+        );
+        p.use_vertex_attribute("position", &self.positions);
+        p.use_vertex_attribute("label", &self.labels);
+        let states = RenderStates {
+            depth_test: DepthTest::Less,
+            ..Default::default()
+        };
+        p.draw_with(states, camera.viewport(), || unsafe {
+            use three_d::context::HasContext;
+            self.context
+                .draw_arrays(three_d::context::POINTS, 0, count as i32);
+        });
+    }
+}
+
+/// The bounding box of x, y, z triples.
+pub fn bounds(positions: &[f32]) -> (glam::Vec3, glam::Vec3) {
+    let mut lo = glam::Vec3::splat(f32::MAX);
+    let mut hi = glam::Vec3::splat(f32::MIN);
+    for p in positions.chunks_exact(3) {
+        let v = glam::Vec3::from_slice(p);
+        if v.is_finite() {
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+    }
+    if lo.x > hi.x {
+        (glam::Vec3::ZERO, glam::Vec3::ONE)
+    } else {
+        (lo, hi)
+    }
+}
+
+/// 0..n in a fixed pseudo-random order (Fisher–Yates with a 64-bit xorshift).
+fn shuffled(n: usize) -> Vec<u32> {
+    let mut order: Vec<u32> = (0..n as u32).collect();
+    let mut state = 0x9E37_79B9_7F4A_7C15u64;
+    for i in (1..n).rev() {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        let j = (state % (i as u64 + 1)) as usize;
+        order.swap(i, j);
+    }
+    order
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn shuffle_is_a_permutation() {
+        let mut o = super::shuffled(1000);
+        assert_ne!(o[..10], (0..10).collect::<Vec<u32>>()[..]);
+        o.sort();
+        assert_eq!(o, (0..1000).collect::<Vec<u32>>());
+    }
+}

@@ -1,0 +1,55 @@
+#!/usr/bin/env bash
+# Builds the browser app into dist/ (a static site any host can serve):
+#   dist/pkg/threads  compute module, threaded (nightly, atomics, shared memory, wasm-bindgen-rayon)
+#   dist/pkg/single   the same compute module on one thread (stable), for pages without isolation
+#   dist/pkg/viewer   the three-d renderer (stable, main thread)
+# On a fresh machine it first installs what it needs: the wasm targets, rust-src for nightly, and
+# the wasm-bindgen CLI matching Cargo.lock (cached in tools/, ignored by git).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+say() { echo "[build] $*" >&2; }
+
+for tc in stable nightly; do
+  if ! rustup +$tc target list --installed 2>/dev/null | grep -qx wasm32-unknown-unknown; then
+    say "installing the wasm32-unknown-unknown target for $tc (once)…"
+    rustup target add wasm32-unknown-unknown --toolchain $tc
+  fi
+done
+if ! rustup +nightly component list --installed 2>/dev/null | grep -q '^rust-src'; then
+  say "installing rust-src for nightly (once; the threaded build rebuilds std with atomics)…"
+  rustup component add rust-src --toolchain nightly
+fi
+say "nightly is $(rustc +nightly -V)"
+
+version=$(awk '/^name = "wasm-bindgen"$/ {getline; gsub(/version = |"/, ""); print; exit}' Cargo.lock)
+bindgen="tools/wasm-bindgen-$version/bin/wasm-bindgen"
+if [ ! -x "$bindgen" ]; then
+  say "installing wasm-bindgen-cli $version into tools/ (once, about 3 minutes)…"
+  cargo install wasm-bindgen-cli --version "$version" --root "tools/wasm-bindgen-$version"
+fi
+
+# Debug info is of no use in the page and triples link time.
+export CARGO_PROFILE_RELEASE_DEBUG=0
+say "building the viewer and the one-thread compute module (stable)…"
+cargo build --release --target wasm32-unknown-unknown -p tankseg-viewer -p tankseg-wasm
+
+say "building the threaded compute module (nightly)…"
+# The link arguments make the memory shared and importable, and export the TLS symbols
+# wasm-bindgen needs for threads; 4 GiB (the wasm32 maximum) so 10 M points fit with their index.
+threads_flags="-C target-feature=+atomics,+bulk-memory,+mutable-globals \
+ -C link-arg=--shared-memory -C link-arg=--import-memory -C link-arg=--max-memory=4294967296 \
+ -C link-arg=--export=__wasm_init_tls -C link-arg=--export=__tls_size \
+ -C link-arg=--export=__tls_align -C link-arg=--export=__tls_base"
+RUSTFLAGS="$threads_flags" cargo +nightly build --release --target wasm32-unknown-unknown \
+  -p tankseg-wasm --features threads -Z build-std=panic_abort,std --target-dir target/wasm-threads
+
+say "generating the JS bindings…"
+rm -rf dist && mkdir -p dist/pkg
+"$bindgen" --target web --remove-name-section --out-dir dist/pkg/single target/wasm32-unknown-unknown/release/tankseg_wasm.wasm
+"$bindgen" --target web --remove-name-section --out-dir dist/pkg/viewer target/wasm32-unknown-unknown/release/tankseg_viewer.wasm
+"$bindgen" --target web --remove-name-section --out-dir dist/pkg/threads target/wasm-threads/wasm32-unknown-unknown/release/tankseg_wasm.wasm
+grep -q 'shared: *true' dist/pkg/threads/tankseg_wasm.js \
+  || { say "the threaded module has no shared memory: check the link arguments"; exit 1; }
+cp index.html dist/
+cp -r web dist/web
+say "dist/ is ready ($(du -sh dist | cut -f1))"

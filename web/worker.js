@@ -1,0 +1,120 @@
+// The compute worker: loads tankseg's compute module (threaded when the page is cross-origin
+// isolated, else the one-thread build), then generates the demo tank or reads and segments a scan.
+//
+// page → worker: {type: 'demo', side, points, seed} | {type: 'segment', file, side} | {type: 'panic'}
+// worker → page: {type: 'ready', threaded, threads, why} | {type: 'progress', stage, fraction}
+//                | {type: 'result', ...arrays, report, outlines, truth} (arrays transferred)
+//                | {type: 'error', message} | {type: 'crash', message}
+
+let wasm = null;
+let busy = false;
+
+async function load() {
+  if (self.crossOriginIsolated) {
+    try {
+      const mod = await import('../pkg/threads/tankseg_wasm.js');
+      await mod.default();
+      await mod.initThreadPool(navigator.hardwareConcurrency || 2);
+      return { mod, why: '' };
+    } catch (e) {
+      const mod = await import('../pkg/single/tankseg_wasm.js');
+      await mod.default();
+      return { mod, why: `the threaded module failed to start (${e && e.message ? e.message : e})` };
+    }
+  }
+  const mod = await import('../pkg/single/tankseg_wasm.js');
+  await mod.default();
+  return {
+    mod,
+    why: 'the page is not cross-origin isolated (the server sends no COOP/COEP headers), so the browser allows no shared memory between threads',
+  };
+}
+
+const ready = load().then(({ mod, why }) => {
+  wasm = mod;
+  postMessage({ type: 'ready', threaded: mod.threaded(), threads: mod.thread_count(), why });
+}).catch((e) => {
+  postMessage({ type: 'crash', message: `the compute module could not be loaded: ${e && e.message ? e.message : e}` });
+});
+
+const progress = (stage, fraction) => postMessage({ type: 'progress', stage, fraction });
+
+/// A trap (panic, out of memory) leaves the module unusable: the page restarts this worker.
+function failure(e) {
+  const panic = wasm && wasm.take_panic_message();
+  if (panic) return { type: 'crash', message: `internal error: ${panic}` };
+  if (e instanceof WebAssembly.RuntimeError) {
+    return {
+      type: 'crash',
+      message: `the computation stopped (${e.message}); this usually means the browser ran out of memory for this scan`,
+    };
+  }
+  if (e instanceof RangeError) return { type: 'crash', message: `out of memory: ${e.message}` };
+  return { type: 'error', message: e && e.message ? e.message : String(e) };
+}
+
+function sleep(ms) {
+  return new Promise((r) => setTimeout(r, ms));
+}
+
+async function segment(scan, side) {
+  const job = wasm.start_segment(scan, side, '', progress);
+  // Threaded: the pipeline runs on the pool; poll its progress (the one-thread build is done here).
+  for (;;) {
+    const [stage, fraction, done] = job.status();
+    if (done) break;
+    const panic = wasm.take_panic_message();
+    if (panic) {
+      postMessage({ type: 'crash', message: `internal error: ${panic}` });
+      return;
+    }
+    progress(stage, fraction);
+    await sleep(100);
+  }
+  const r = job.take_result();
+  job.free();
+  const msg = {
+    type: 'result',
+    positions: r.positions(),
+    labels: r.labels(),
+    instances: r.instances(),
+    offset: r.offset(),
+    outlines: r.outlines(),
+    report: r.report_json(),
+    truth: r.truth_json() ?? null,
+  };
+  r.free();
+  postMessage(msg, [msg.positions.buffer, msg.labels.buffer, msg.instances.buffer, msg.outlines.buffer]);
+}
+
+function readFile(file) {
+  const reader = new FileReaderSync();
+  const slice = (offset, length) => new Uint8Array(reader.readAsArrayBuffer(file.slice(offset, offset + length)));
+  progress('reading', 0);
+  return wasm.read_scan(file.name, file.size, slice, progress);
+}
+
+onmessage = async (event) => {
+  await ready;
+  const m = event.data;
+  if (!wasm) return;
+  if (busy) {
+    postMessage({ type: 'error', message: 'a segmentation is already running' });
+    return;
+  }
+  busy = true;
+  try {
+    if (m.type === 'demo') {
+      progress('generating the demo tank', 0);
+      await segment(wasm.demo_scan(m.side, m.points, m.seed), m.side);
+    } else if (m.type === 'segment') {
+      await segment(readFile(m.file), m.side);
+    } else if (m.type === 'panic') {
+      wasm.panic_for_test();
+    }
+  } catch (e) {
+    postMessage(failure(e));
+  } finally {
+    busy = false;
+  }
+};
