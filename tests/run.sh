@@ -14,7 +14,21 @@ cargo check --release --target wasm32-unknown-unknown -p tankseg-core -p tankseg
 wasm=$?
 passed=$(grep -oE 'test result: [A-Za-z]+\. [0-9]+ passed' "$log" | awk '{s += $4} END {print s + 0}')
 failed=$(grep -oE 'test result: [A-Za-z]+\. [0-9]+ passed; [0-9]+ failed' "$log" | awk '{s += $6} END {print s + 0}')
+
+# The browser app in headless Chromium: build it, then drive it with playwright-core.
+browser=0
+if bash scripts/build.sh; then
+  [ -d node_modules/playwright-core ] || npm install --no-audit --no-fund
+  node --test --test-reporter=tap tests/browser/ 2>&1 | tee "$log"
+  browser=${PIPESTATUS[0]}
+  passed=$((passed + $(grep -oE '^# pass [0-9]+' "$log" | awk '{print $3}' | tail -1)))
+  failed=$((failed + $(grep -oE '^# fail [0-9]+' "$log" | awk '{print $3}' | tail -1)))
+else
+  echo "the browser app did not build"
+  browser=1
+  failed=$((failed + 1))
+fi
 rm -f "$log"
 [ "$wasm" -eq 0 ] || { echo "the wasm32 build of tankseg-core / tankseg-synth failed"; failed=$((failed + 1)); }
 echo "tests: $passed passed, $failed failed"
-[ "$tests" -eq 0 ] && [ "$wasm" -eq 0 ]
+[ "$tests" -eq 0 ] && [ "$wasm" -eq 0 ] && [ "$browser" -eq 0 ]

@@ -72,7 +72,8 @@ function onWorkerMessage(m) {
       badge.textContent = m.threaded ? `${m.threads} threads` : '1 thread';
       badge.dataset.threads = m.threads;
       badge.title = m.threaded ? 'The pipeline runs on rayon threads in Web Workers' : `One thread: ${m.why}`;
-      showNotice(m.threaded ? '' : `Running on one thread: ${m.why}. Segmentation is slower; results are the same.`);
+      $('thread-note').textContent = m.threaded ? '' : `Running on one thread: ${m.why}. Segmentation is slower; results are the same.`;
+      $('thread-note').hidden = m.threaded;
       setState(document.body.dataset.state === 'running' ? 'running' : 'idle');
       if (!result && !job) runDemo();
       else if (job && job.retry) post(job.retry);

@@ -99,7 +99,7 @@ impl PointsLayer {
 
     /// Uploads the points in a shuffled order (a fixed permutation): any prefix is an even sample.
     pub fn upload(&mut self, positions: &[f32], labels: &[u8]) {
-        let order = shuffled(labels.len());
+        let order = crate::order::shuffled(labels.len());
         let p: Vec<[f32; 3]> = order
             .iter()
             .map(|&i| {
@@ -168,30 +168,5 @@ pub fn bounds(positions: &[f32]) -> (glam::Vec3, glam::Vec3) {
         (glam::Vec3::ZERO, glam::Vec3::ONE)
     } else {
         (lo, hi)
-    }
-}
-
-/// 0..n in a fixed pseudo-random order (Fisher–Yates with a 64-bit xorshift).
-fn shuffled(n: usize) -> Vec<u32> {
-    let mut order: Vec<u32> = (0..n as u32).collect();
-    let mut state = 0x9E37_79B9_7F4A_7C15u64;
-    for i in (1..n).rev() {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        let j = (state % (i as u64 + 1)) as usize;
-        order.swap(i, j);
-    }
-    order
-}
-
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn shuffle_is_a_permutation() {
-        let mut o = super::shuffled(1000);
-        assert_ne!(o[..10], (0..10).collect::<Vec<u32>>()[..]);
-        o.sort();
-        assert_eq!(o, (0..1000).collect::<Vec<u32>>());
     }
 }

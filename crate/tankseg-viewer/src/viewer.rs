@@ -1,0 +1,222 @@
+//! The [`Viewer`] the page drives: a WebGL2 canvas, the cloud, the overlays, the camera.
+
+use crate::{camera, lines, points};
+
+use glam::DVec3;
+use three_d::{ClearState, Context, RenderTarget, Viewport};
+use wasm_bindgen::prelude::*;
+use wasm_bindgen::JsCast;
+use web_sys::HtmlCanvasElement;
+
+/// Points drawn while the camera moves, so that orbiting stays fluid on an ordinary laptop GPU.
+pub const MOVING_POINT_BUDGET: u32 = 2_000_000;
+
+/// The cloud as the user loaded it (input order), kept to write the labels PLY.
+struct CloudData {
+    offset: DVec3,
+    positions: Vec<f32>,
+    labels: Vec<u8>,
+    instances: Vec<u16>,
+}
+
+#[wasm_bindgen]
+pub struct Viewer {
+    context: Context,
+    camera: camera::OrbitCamera,
+    points: points::PointsLayer,
+    lines: lines::LinesLayer,
+    data: Option<CloudData>,
+    width: u32,
+    height: u32,
+}
+
+#[wasm_bindgen]
+impl Viewer {
+    /// A viewer drawing on `canvas` (WebGL2). `width`/`height` are the drawing buffer's pixels.
+    #[wasm_bindgen(constructor)]
+    pub fn new(canvas: HtmlCanvasElement) -> Result<Viewer, JsError> {
+        let options = js_sys::Object::new();
+        // The page reads pixels back (tests, screenshots); the cost is one buffer copy per frame.
+        js_sys::Reflect::set(&options, &"preserveDrawingBuffer".into(), &true.into())
+            .map_err(|_| JsError::new("cannot set WebGL options"))?;
+        let gl = canvas
+            .get_context_with_context_options("webgl2", &options)
+            .map_err(|_| JsError::new("this browser cannot create a WebGL2 context"))?
+            .ok_or_else(|| {
+                JsError::new("WebGL2 is not available in this browser (or it is disabled)")
+            })?
+            .dyn_into::<web_sys::WebGl2RenderingContext>()
+            .map_err(|_| JsError::new("the canvas did not give a WebGL2 context"))?;
+        let glow = three_d::context::Context::from_webgl2_context(gl);
+        let context = Context::from_gl_context(std::sync::Arc::new(glow))
+            .map_err(|e| JsError::new(&format!("cannot start WebGL2: {e}")))?;
+        let (width, height) = (canvas.width().max(1), canvas.height().max(1));
+        Ok(Viewer {
+            points: points::PointsLayer::new(&context)?,
+            lines: lines::LinesLayer::new(&context)?,
+            camera: camera::OrbitCamera::new(Viewport::new_at_origo(width, height)),
+            context,
+            data: None,
+            width,
+            height,
+        })
+    }
+
+    /// Shows a cloud: `positions` x, y, z per point relative to `offset` (input coordinates of the
+    /// local origin), with its labels and instances (contract codes). The view is reset to it.
+    pub fn set_cloud(
+        &mut self,
+        positions: Vec<f32>,
+        labels: Vec<u8>,
+        instances: Vec<u16>,
+        offset: Vec<f64>,
+    ) -> Result<(), JsError> {
+        let n = labels.len();
+        if positions.len() != 3 * n || instances.len() != n || offset.len() != 3 {
+            return Err(JsError::new(
+                "the cloud's arrays do not have matching lengths",
+            ));
+        }
+        let (lo, hi) = points::bounds(&positions);
+        self.points.upload(&positions, &labels);
+        self.camera.fit(lo, hi);
+        self.data = Some(CloudData {
+            offset: DVec3::from_slice(&offset),
+            positions,
+            labels,
+            instances,
+        });
+        Ok(())
+    }
+
+    /// The tank frame (local coordinates) the axis views look along.
+    pub fn set_tank_frame(&mut self, origin: Vec<f32>, x_axis: Vec<f32>, y_axis: Vec<f32>) {
+        let v = |a: &[f32]| glam::Vec3::new(a[0], a[1], a[2]);
+        if origin.len() == 3 && x_axis.len() == 3 && y_axis.len() == 3 {
+            self.camera
+                .set_tank_frame(v(&origin), v(&x_axis), v(&y_axis));
+        }
+    }
+
+    /// Hull planes for the cutaway: 7 × (a, b, c, d) in local coordinates with normals toward the
+    /// tank's inside, in label order (bottom … hopper); a zero normal marks a plate not found.
+    pub fn set_hull_planes(&mut self, planes: Vec<f32>) {
+        self.points.hull_planes = (planes.len() == 28).then(|| {
+            std::array::from_fn(|k| {
+                three_d::vec4(
+                    planes[4 * k],
+                    planes[4 * k + 1],
+                    planes[4 * k + 2],
+                    planes[4 * k + 3],
+                )
+            })
+        });
+    }
+
+    /// Hide each hull plate while the camera is outside it (see the points shader).
+    pub fn set_cutaway(&mut self, on: bool) {
+        self.points.cutaway = on;
+    }
+
+    /// Overlay lines: pairs of points (x, y, z local) and an RGB colour per line.
+    pub fn set_lines(&mut self, segments: Vec<f32>, colours: Vec<u8>) {
+        self.lines.upload(&segments, &colours);
+    }
+
+    /// RGB per class slot: labels 0–10, then slot 11 for 255 (noise).
+    pub fn set_palette(&mut self, rgb: Vec<u8>) {
+        self.points.set_palette(&rgb);
+    }
+
+    /// Bit `slot` set = the class is hidden (slots as in [`Viewer::set_palette`]).
+    pub fn set_hidden_mask(&mut self, mask: u32) {
+        self.points.hidden_mask = mask;
+    }
+
+    /// Colour by segment (false) or by height (true).
+    pub fn set_colour_by_height(&mut self, on: bool) {
+        self.points.colour_by_height = on;
+    }
+
+    /// Point size in CSS pixels; `pixel_ratio` is the device's.
+    pub fn set_point_size(&mut self, size: f32, pixel_ratio: f32) {
+        self.points.point_size_px = (size * pixel_ratio).clamp(1.0, 64.0);
+    }
+
+    pub fn resize(&mut self, width: u32, height: u32) {
+        self.width = width.max(1);
+        self.height = height.max(1);
+        self.camera
+            .set_viewport(Viewport::new_at_origo(self.width, self.height));
+    }
+
+    pub fn orbit(&mut self, dx_px: f32, dy_px: f32) {
+        self.camera.orbit(dx_px, dy_px, self.height);
+    }
+
+    pub fn pan(&mut self, dx_px: f32, dy_px: f32) {
+        self.camera.pan(dx_px, dy_px, self.height);
+    }
+
+    /// Zoom by wheel steps (positive: closer).
+    pub fn zoom(&mut self, steps: f32) {
+        self.camera.zoom(steps);
+    }
+
+    /// One of "reset", "top", "side", "end".
+    pub fn view(&mut self, name: &str) -> Result<(), JsError> {
+        self.camera.view(name).map_err(|e| JsError::new(&e))
+    }
+
+    /// Draws a frame; `moving` draws an even sample of at most [`MOVING_POINT_BUDGET`] points.
+    pub fn render(&mut self, moving: bool) {
+        let target = RenderTarget::screen(&self.context, self.width, self.height);
+        target.clear(ClearState::color_and_depth(0.06, 0.07, 0.09, 1.0, 1.0));
+        let camera = self.camera.camera();
+        let (z_lo, z_hi) = self.camera.height_range();
+        let budget = if moving {
+            Some(MOVING_POINT_BUDGET)
+        } else {
+            None
+        };
+        self.points.draw(camera, z_lo, z_hi, budget);
+        self.lines.draw(camera);
+    }
+
+    /// Screen positions (CSS pixels from the canvas's top left) of anchors given as x, y, z local:
+    /// x, y, and 1 if in front of the camera and inside the view (else 0), per anchor.
+    pub fn project(&self, anchors: Vec<f32>, css_scale: f32) -> Vec<f32> {
+        anchors
+            .chunks_exact(3)
+            .flat_map(|a| {
+                let (x, y, visible) = self.camera.project(glam::Vec3::new(a[0], a[1], a[2]));
+                [
+                    x / css_scale,
+                    y / css_scale,
+                    if visible { 1.0 } else { 0.0 },
+                ]
+            })
+            .collect()
+    }
+
+    /// The contract's labels PLY of the cloud shown (input order and coordinates).
+    pub fn labels_ply(&self) -> Result<Vec<u8>, JsError> {
+        let d = self
+            .data
+            .as_ref()
+            .ok_or_else(|| JsError::new("no segmented cloud to save"))?;
+        let points: Vec<glam::Vec3> = d
+            .positions
+            .chunks_exact(3)
+            .map(glam::Vec3::from_slice)
+            .collect();
+        let mut out = Vec::with_capacity(points.len() * 15 + 256);
+        tankseg_formats::ply::write_labels(&mut out, d.offset, &points, &d.labels, &d.instances)
+            .map_err(|e| JsError::new(&e.to_string()))?;
+        Ok(out)
+    }
+
+    pub fn point_count(&self) -> usize {
+        self.data.as_ref().map_or(0, |d| d.labels.len())
+    }
+}

@@ -1,0 +1,173 @@
+// The browser app in a real headless Chromium: what the page shows, against the generator's truth
+// and the native CLI's numbers on the same file.
+
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import { readFileSync, mkdirSync, writeFileSync } from 'node:fs';
+import { join } from 'node:path';
+import {
+  ROOT, serve, browser, openApp, waitForIdle, tableRows, shownSpacings, cli, tempDir, colourCounts, settle,
+} from './harness.mjs';
+import { CLASSES } from '../../web/classes.js';
+
+const ARTIFACTS = join(ROOT, 'target', 'browser-artifacts');
+let server;
+let context;
+let app; // the page with the demo tank, shared by the tests that follow it
+const dir = tempDir();
+
+before(async () => {
+  server = await serve();
+  context = await browser();
+  app = await openApp(context, server.url);
+});
+
+after(async () => {
+  await context?.close();
+  server?.close();
+});
+
+const colour = (name) => CLASSES.find((c) => c.name === name).colour;
+
+test('the demo tank is segmented on threads in a cross-origin isolated page, spacings as the truth', async () => {
+  const { page, errors } = app;
+  assert.equal(await page.evaluate(() => crossOriginIsolated), true);
+  const threads = Number(await page.getAttribute('#threads', 'data-threads'));
+  assert.ok(threads >= 2, `the worker reports ${threads} threads`);
+  assert.equal(await page.textContent('#hull-count'), '7/7');
+
+  // The truth of the same demo tank, from the same generator run natively.
+  const truthPath = join(dir, 'demo-truth.json');
+  const demo = await page.evaluate(() => import('./web/app.js').then((m) => m.DEMO));
+  cli('generate', '--side', 'starboard', '--points', String(demo.points), '--seed', String(demo.seed),
+    '--out', join(dir, 'demo.ply'), '--truth', truthPath);
+  const truth = JSON.parse(readFileSync(truthPath, 'utf8'));
+  const webframes = await shownSpacings(page, 'webframe-table');
+  const stringers = await shownSpacings(page, 'stringer-table');
+  assert.equal(webframes.length + 1, 5);
+  assert.equal(stringers.length + 1, 4);
+  webframes.forEach((s, i) => assert.ok(Math.abs(s - truth.webframe_spacings[i]) <= 0.01, `Δx${i + 1} ${s} vs ${truth.webframe_spacings[i]}`));
+  stringers.forEach((s, i) => assert.ok(Math.abs(s - truth.stringer_spacings[i]) <= 0.03, `Δz${i + 1} ${s} vs ${truth.stringer_spacings[i]}`));
+  // The dimension labels in the view carry the same numbers.
+  const dims = await page.$$eval('#labels .dim', (ds) => ds.map((d) => d.textContent));
+  assert.deepEqual(dims.filter((d) => d.startsWith('Δx')), webframes.map((s, i) => `Δx${i + 1} ${s.toFixed(2)} m`));
+  assert.equal(dims.filter((d) => d.startsWith('Δz')).length, 3);
+  assert.deepEqual(errors, []);
+
+  mkdirSync(ARTIFACTS, { recursive: true });
+  await settle(page);
+  await page.screenshot({ path: join(ARTIFACTS, 'app-demo-tank.png') });
+});
+
+test('the canvas draws the cloud in segment colours, and hiding a class removes its colour', async () => {
+  const { page } = app;
+  await settle(page);
+  const names = ['Webframe', 'Stringer deck', 'Bottom', 'Hopper plate', 'Fore bulkhead', 'Inner side'];
+  const before = await colourCounts(page, names.map(colour));
+  const present = names.filter((_, i) => before[i] > 200);
+  assert.ok(present.length >= 4, `segment colours drawn: ${JSON.stringify(Object.fromEntries(names.map((n, i) => [n, before[i]])))}`);
+  assert.ok(before[0] > 200, 'webframes are drawn');
+
+  await page.click('#legend button[data-slot="8"]');
+  await settle(page);
+  const hidden = await colourCounts(page, names.map(colour));
+  assert.equal(hidden[0], 0, 'no webframe colour once webframes are hidden');
+  assert.ok(hidden[1] > 0.5 * before[1], 'stringer decks still drawn');
+  assert.equal(await page.getAttribute('#legend button[data-slot="8"]', 'aria-pressed'), 'false');
+
+  await page.click('#legend button[data-slot="8"]');
+  await settle(page);
+  const shown = await colourCounts(page, [colour('Webframe')]);
+  assert.ok(shown[0] > 0.5 * before[0], 'webframes drawn again');
+});
+
+test('a PLY scan fed through the file input gives the same spacings as `tankseg segment`', async () => {
+  const { page } = app;
+  const scan = join(dir, 'port-tank.ply');
+  cli('generate', '--side', 'port', '--points', '600000', '--seed', '5', '--webframes', '4', '--webframe-spacing', '5.1',
+    '--stringers', '18.5,13.0,7.5', '--out', scan);
+  const reportPath = join(dir, 'port-report.json');
+  cli('segment', scan, '--side', 'port', '--report', reportPath);
+  const native = JSON.parse(readFileSync(reportPath, 'utf8'));
+
+  await page.selectOption('#side', 'port');
+  await page.setInputFiles('#file-input', scan);
+  await page.waitForFunction(() => document.getElementById('source').textContent.startsWith('port-tank.ply:'), null, { timeout: 180_000 });
+  await waitForIdle(page);
+  const webframes = await shownSpacings(page, 'webframe-table');
+  const stringers = await shownSpacings(page, 'stringer-table');
+  assert.equal(webframes.length, native.webframe_spacings.length);
+  assert.equal(stringers.length, native.stringer_spacings.length);
+  webframes.forEach((s, i) => assert.ok(Math.abs(s - native.webframe_spacings[i]) <= 0.002, `Δx${i + 1}: page ${s}, CLI ${native.webframe_spacings[i]}`));
+  stringers.forEach((s, i) => assert.ok(Math.abs(s - native.stringer_spacings[i]) <= 0.002, `Δz${i + 1}: page ${s}, CLI ${native.stringer_spacings[i]}`));
+  const shownX = (await tableRows(page, 'webframe-table')).map((r) => Number(r[1]));
+  shownX.forEach((x, i) => assert.ok(Math.abs(x - native.webframes[i].x) <= 0.002, `webframe ${i + 1} x: page ${x}, CLI ${native.webframes[i].x}`));
+
+  // The labels PLY the page writes is the contract's, and agrees with the CLI's point count.
+  const download = page.waitForEvent('download');
+  await page.click('#save-labels');
+  const file = await (await download).path();
+  const head = readFileSync(file).subarray(0, 400).toString('latin1');
+  assert.match(head, /element vertex (\d+)/);
+  assert.equal(Number(head.match(/element vertex (\d+)/)[1]), native.input.points_read);
+  assert.match(head, /property uchar label\nproperty ushort instance\nend_header/);
+});
+
+test('a bad file shows the reader’s message and keeps the previous result', async () => {
+  const { page } = app;
+  const before = await tableRows(page, 'webframe-table');
+  const bad = join(dir, 'broken.ply');
+  writeFileSync(bad, 'ply\nformat binary_little_endian 1.0\nelement vertex 1000000\nproperty float x\nproperty float y\nproperty float z\nend_header\n' + 'x'.repeat(1200));
+  await page.setInputFiles('#file-input', bad);
+  await page.waitForSelector('#error:not([hidden])', { timeout: 60_000 });
+  await waitForIdle(page);
+  const message = await page.textContent('#error-text');
+  assert.match(message, /broken\.ply/);
+  assert.match(message, /truncated/);
+  assert.deepEqual(await tableRows(page, 'webframe-table'), before);
+  assert.ok(await page.evaluate(() => window.tankseg.result.report.webframes.length) > 0);
+});
+
+test('Cancel stops a run at once and leaves the previous result; the next run works', async () => {
+  const { page } = app;
+  const before = await tableRows(page, 'webframe-table');
+  await page.selectOption('#side', 'starboard');
+  await page.setInputFiles('#file-input', join(dir, 'demo.ply'));
+  await page.waitForFunction(() => document.body.dataset.state === 'running');
+  await page.waitForTimeout(300);
+  await page.click('#cancel');
+  await waitForIdle(page, { timeout: 10_000 });
+  assert.match(await page.textContent('#notice'), /Cancelled/);
+  assert.deepEqual(await tableRows(page, 'webframe-table'), before);
+  // The restarted worker runs the next job.
+  await page.waitForFunction(() => window.tankseg.worker !== null);
+  await page.click('#run');
+  await page.waitForFunction(() => document.getElementById('source').textContent.startsWith('demo.ply:'), null, { timeout: 180_000 });
+  assert.equal((await tableRows(page, 'webframe-table')).length, 5);
+});
+
+test('a panic in the worker is reported, the worker restarted, the result kept', async () => {
+  const { page } = app;
+  const before = await tableRows(page, 'webframe-table');
+  await page.evaluate(() => window.tankseg.panic());
+  await page.waitForSelector('#error:not([hidden])');
+  assert.match(await page.textContent('#error-text'), /internal error: .*test panic requested by the page.*restarted/s);
+  assert.deepEqual(await tableRows(page, 'webframe-table'), before);
+  await page.waitForFunction(() => window.tankseg.worker !== null && window.tankseg.worker.threads >= 2);
+});
+
+test('without the isolation headers the app runs on one thread and says why', async () => {
+  const plain = await serve({ isolation: false });
+  try {
+    const { page, errors } = await openApp(context, plain.url);
+    assert.equal(await page.evaluate(() => crossOriginIsolated), false);
+    assert.equal(await page.textContent('#threads'), '1 thread');
+    assert.match(await page.textContent('#thread-note'), /one thread: the page is not cross-origin isolated/);
+    assert.equal((await tableRows(page, 'webframe-table')).length, 5);
+    assert.equal((await tableRows(page, 'stringer-table')).length, 4);
+    assert.deepEqual(errors, []);
+    await page.close();
+  } finally {
+    plain.close();
+  }
+});

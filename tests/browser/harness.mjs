@@ -1,0 +1,115 @@
+// Shared by the browser tests and the browser benchmark: serve dist/, drive Debian's Chromium
+// (headless, software WebGL) with playwright-core, and run the native CLI for comparisons.
+
+import { chromium } from 'playwright-core';
+import { spawn, execFileSync } from 'node:child_process';
+import { mkdtempSync, existsSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import { join, dirname } from 'node:path';
+import { fileURLToPath } from 'node:url';
+import net from 'node:net';
+
+export const ROOT = join(dirname(fileURLToPath(import.meta.url)), '..', '..');
+export const CLI = join(ROOT, 'target', 'release', 'tankseg');
+
+const CHROMIUM_ARGS = [
+  '--no-sandbox', '--disable-background-networking', '--disable-component-update', '--disable-sync',
+  '--no-first-run', '--disable-quic', '--use-angle=swiftshader', '--enable-unsafe-swiftshader',
+];
+
+function freePort() {
+  return new Promise((resolve, reject) => {
+    const s = net.createServer();
+    s.listen(0, '127.0.0.1', () => {
+      const { port } = s.address();
+      s.close(() => resolve(port));
+    });
+    s.on('error', reject);
+  });
+}
+
+/// Starts scripts/serve.py on a free port; resolves once it prints its URL.
+export async function serve({ isolation = true } = {}) {
+  if (!existsSync(join(ROOT, 'dist', 'index.html'))) throw new Error('dist/ is not built: run scripts/build.sh');
+  const port = await freePort();
+  const args = [join(ROOT, 'scripts', 'serve.py'), '--port', String(port)];
+  if (!isolation) args.push('--no-isolation');
+  const proc = spawn('python3', args, { stdio: ['ignore', 'pipe', 'inherit'] });
+  await new Promise((resolve, reject) => {
+    proc.stdout.on('data', (d) => { if (String(d).includes('served at')) resolve(); });
+    proc.on('exit', (code) => reject(new Error(`serve.py exited with ${code}`)));
+  });
+  return { url: `http://127.0.0.1:${port}/`, close: () => proc.kill() };
+}
+
+export async function browser() {
+  const profile = mkdtempSync(join(tmpdir(), 'tankseg-chromium-'));
+  return chromium.launchPersistentContext(profile, {
+    executablePath: process.env.CHROMIUM || '/usr/bin/chromium',
+    headless: true,
+    args: CHROMIUM_ARGS,
+    viewport: { width: 1280, height: 800 },
+    acceptDownloads: true,
+  });
+}
+
+/// Opens the app and waits until it has shown a result (the demo tank on first load).
+export async function openApp(context, url, { timeout = 180_000 } = {}) {
+  const page = await context.newPage();
+  const errors = [];
+  page.on('pageerror', (e) => errors.push(e.message));
+  await page.goto(url);
+  await waitForIdle(page, { timeout });
+  return { page, errors };
+}
+
+/// Waits for the page to finish the current run (a result or an error).
+export async function waitForIdle(page, { timeout = 180_000 } = {}) {
+  await page.waitForFunction(() => ['done', 'idle'].includes(document.body.dataset.state), null, { timeout, polling: 100 });
+}
+
+/// The numbers the page shows in a results table: one row per element, cells as text.
+export async function tableRows(page, id) {
+  return page.$$eval(`#${id} tbody tr`, (trs) => trs.map((tr) => [...tr.cells].map((td) => td.textContent)));
+}
+
+/// Spacings as shown in the page's tables ("Δx1 4.850" → 4.85).
+export async function shownSpacings(page, id) {
+  const rows = await tableRows(page, id);
+  return rows.slice(1).map((r) => Number(r[2].split(' ')[1]));
+}
+
+export function cli(...args) {
+  return execFileSync(CLI, args, { encoding: 'utf8', stdio: ['ignore', 'pipe', 'pipe'] });
+}
+
+export function tempDir() {
+  return mkdtempSync(join(tmpdir(), 'tankseg-browser-'));
+}
+
+/// Pixels of the 3D canvas (the drawing buffer is preserved) matching each colour exactly.
+export async function colourCounts(page, hexes) {
+  return page.evaluate((hexes) => {
+    const gl = document.getElementById('canvas');
+    const c = document.createElement('canvas');
+    c.width = gl.width;
+    c.height = gl.height;
+    const ctx = c.getContext('2d');
+    ctx.drawImage(gl, 0, 0);
+    const px = ctx.getImageData(0, 0, c.width, c.height).data;
+    const want = hexes.map((h) => [1, 3, 5].map((i) => parseInt(h.slice(i, i + 2), 16)));
+    const counts = new Array(hexes.length).fill(0);
+    for (let i = 0; i < px.length; i += 4) {
+      for (let k = 0; k < want.length; k++) {
+        const w = want[k];
+        if (Math.abs(px[i] - w[0]) <= 2 && Math.abs(px[i + 1] - w[1]) <= 2 && Math.abs(px[i + 2] - w[2]) <= 2) counts[k]++;
+      }
+    }
+    return counts;
+  }, hexes);
+}
+
+/// Waits for the view to have drawn a full frame after a change (two animation frames).
+export async function settle(page) {
+  await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(() => setTimeout(r, 300)))));
+}
