@@ -154,7 +154,7 @@ function onResult(m) {
   const counts = new Array(12).fill(0);
   for (const l of m.labels) counts[slotOf(l)]++;
   const outlines = parseOutlines(m.outlines);
-  result = { report, outlines, truth: m.truth ? JSON.parse(m.truth) : null, counts, name, offset: m.offset, elapsed };
+  result = { report, outlines, truth: m.truth ? JSON.parse(m.truth) : null, counts, name, offset: m.offset, elapsed, memoryBytes: m.memoryBytes };
   const local = (p) => p.map((v, i) => v - m.offset[i]);
   viewer.set_tank_frame(local(report.frame.origin), report.frame.x_axis, report.frame.y_axis);
   viewer.set_hull_planes(cutawayPlanes(report, m.offset));
@@ -244,6 +244,7 @@ function renderPanel() {
   const stages = ['read', 'preprocess', 'frame', 'hull', 'hopper', 'webframes', 'stringers', 'labels'];
   const rows = stages.filter((k) => k in r.timings_ms).map((k) => [k, `${(r.timings_ms[k] / 1000).toFixed(2)} s`]);
   rows.push(['total (in the page)', `${(result.elapsed / 1000).toFixed(2)} s`]);
+  if (result.memoryBytes) rows.push(['compute memory', `${(result.memoryBytes / 2 ** 20).toFixed(0)} MiB`]);
   fillRows($('timing-table'), rows);
   for (const id of ['copy-csv', 'save-report', 'save-labels']) $(id).disabled = false;
   // Dimension labels take the same colours as the deviation cells.

@@ -7,23 +7,24 @@
 //                | {type: 'error', message} | {type: 'crash', message}
 
 let wasm = null;
+let memory = null; // the module's WebAssembly.Memory (it only grows: its size is the peak)
 let busy = false;
 
 async function load() {
   if (self.crossOriginIsolated) {
     try {
       const mod = await import('../pkg/threads/tankseg_wasm.js');
-      await mod.default();
+      memory = (await mod.default()).memory;
       await mod.initThreadPool(navigator.hardwareConcurrency || 2);
       return { mod, why: '' };
     } catch (e) {
       const mod = await import('../pkg/single/tankseg_wasm.js');
-      await mod.default();
+      memory = (await mod.default()).memory;
       return { mod, why: `the threaded module failed to start (${e && e.message ? e.message : e})` };
     }
   }
   const mod = await import('../pkg/single/tankseg_wasm.js');
-  await mod.default();
+  memory = (await mod.default()).memory;
   return {
     mod,
     why: 'the page is not cross-origin isolated (the server sends no COOP/COEP headers), so the browser allows no shared memory between threads',
@@ -82,6 +83,7 @@ async function segment(scan, side) {
     outlines: r.outlines(),
     report: r.report_json(),
     truth: r.truth_json() ?? null,
+    memoryBytes: memory ? memory.buffer.byteLength : 0,
   };
   r.free();
   postMessage(msg, [msg.positions.buffer, msg.labels.buffer, msg.instances.buffer, msg.outlines.buffer]);

@@ -53,6 +53,9 @@ test('the demo tank is segmented on threads in a cross-origin isolated page, spa
   assert.deepEqual(dims.filter((d) => d.startsWith('Δx')), webframes.map((s, i) => `Δx${i + 1} ${s.toFixed(2)} m`));
   assert.equal(dims.filter((d) => d.startsWith('Δz')).length, 3);
   assert.deepEqual(errors, []);
+  const foreign = app.requests.filter((u) => !u.startsWith(server.url) && !u.startsWith('blob:') && !u.startsWith('data:'));
+  assert.deepEqual(foreign, [], 'no request leaves the page’s own origin');
+  assert.ok(app.requests.some((u) => u.endsWith('/pkg/threads/tankseg_wasm_bg.wasm')), 'the threaded module was loaded');
 
   mkdirSync(ARTIFACTS, { recursive: true });
   await settle(page);

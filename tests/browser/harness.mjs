@@ -57,10 +57,13 @@ export async function browser() {
 export async function openApp(context, url, { timeout = 180_000 } = {}) {
   const page = await context.newPage();
   const errors = [];
+  const requests = [];
   page.on('pageerror', (e) => errors.push(e.message));
+  // Every request, the workers' included (playwright reports them on the context).
+  context.on('request', (r) => requests.push(r.url()));
   await page.goto(url);
   await waitForIdle(page, { timeout });
-  return { page, errors };
+  return { page, errors, requests };
 }
 
 /// Waits for the page to finish the current run (a result or an error).

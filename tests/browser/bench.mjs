@@ -1,0 +1,72 @@
+// Browser benchmark (not a test): a generated scan (default 10 M points) segmented by the native CLI
+// and by the page (headless Chromium, file input), same file, same machine, same run.
+//   node tests/browser/bench.mjs [--points N] [--runs R] [--keep DIR]
+// Prints per-stage medians for both, the ratio browser / native, and the page's peak wasm memory.
+
+import { execFileSync } from 'node:child_process';
+import { readFileSync, existsSync, statSync } from 'node:fs';
+import { join } from 'node:path';
+import { serve, browser, openApp, waitForIdle, CLI, tempDir } from './harness.mjs';
+
+const arg = (name, d) => {
+  const i = process.argv.indexOf(`--${name}`);
+  return i > 0 ? process.argv[i + 1] : d;
+};
+const points = Number(arg('points', 10_000_000));
+const runs = Number(arg('runs', 3));
+const dir = arg('keep', tempDir());
+const scan = join(dir, `bench-${points}.ply`);
+const median = (v) => [...v].sort((a, b) => a - b)[Math.floor(v.length / 2)];
+
+if (!existsSync(scan)) {
+  console.error(`generating ${points} points into ${scan}…`);
+  execFileSync(CLI, ['generate', '--side', 'starboard', '--points', String(points), '--seed', '3', '--out', scan], { stdio: 'inherit' });
+}
+console.error(`scan: ${(statSync(scan).size / 1e6).toFixed(0)} MB`);
+
+const stages = ['read', 'preprocess', 'frame', 'hull', 'hopper', 'webframes', 'stringers', 'labels'];
+const native = [];
+for (let i = 0; i < runs; i++) {
+  const report = join(dir, 'native-report.json');
+  const t0 = performance.now();
+  execFileSync(CLI, ['segment', scan, '--side', 'starboard', '--report', report], { stdio: ['ignore', 'ignore', 'inherit'] });
+  const wall = performance.now() - t0;
+  native.push({ wall, ...JSON.parse(readFileSync(report, 'utf8')).timings_ms });
+  console.error(`native run ${i + 1}: ${(wall / 1000).toFixed(2)} s`);
+}
+
+const server = await serve();
+const context = await browser();
+const page_ = [];
+let memory = 0;
+try {
+  const { page } = await openApp(context, server.url);
+  for (let i = 0; i < runs; i++) {
+    await page.selectOption('#side', 'starboard');
+    const t0 = performance.now();
+    await page.setInputFiles('#file-input', scan);
+    await page.waitForFunction((name) => document.getElementById('source').textContent.startsWith(name) ||
+      !document.getElementById('error').hidden, `bench-${points}.ply:`, { timeout: 600_000, polling: 200 });
+    await waitForIdle(page);
+    const error = await page.$eval('#error', (e) => (e.hidden ? '' : e.textContent));
+    if (error) throw new Error(`the page failed: ${error}`);
+    const r = await page.evaluate(() => ({ elapsed: window.tankseg.result.elapsed, memoryBytes: window.tankseg.result.memoryBytes, timings: window.tankseg.result.report.timings_ms, threads: window.tankseg.worker.threads }));
+    page_.push({ wall: r.elapsed, ...r.timings });
+    memory = Math.max(memory, r.memoryBytes);
+    console.error(`browser run ${i + 1}: ${(r.elapsed / 1000).toFixed(2)} s in the page (${((performance.now() - t0) / 1000).toFixed(2)} s with the hand-over), ${r.threads} threads`);
+  }
+} finally {
+  await context.close();
+  server.close();
+}
+
+const row = (name, key) => {
+  const n = median(native.map((r) => r[key] ?? 0));
+  const b = median(page_.map((r) => r[key] ?? 0));
+  return `${name.padEnd(12)} ${n.toFixed(0).padStart(8)} ${b.toFixed(0).padStart(9)} ${n > 0 ? (b / n).toFixed(2).padStart(6) : '     -'}`;
+};
+console.log(`${points} points, median of ${runs} runs, ms (native = tankseg segment; browser = headless Chromium, file input)`);
+console.log(`${'stage'.padEnd(12)} ${'native'.padStart(8)} ${'browser'.padStart(9)} ${'ratio'.padStart(6)}`);
+for (const s of stages) console.log(row(s, s));
+console.log(row('total', 'wall'));
+console.log(`peak wasm memory in the page: ${(memory / 2 ** 20).toFixed(0)} MiB`);
