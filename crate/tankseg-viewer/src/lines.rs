@@ -14,14 +14,6 @@ void main() {
 }
 "#;
 
-const FRAGMENT: &str = r#"
-in vec3 colour;
-layout (location = 0) out vec4 out_colour;
-void main() {
-    out_colour = vec4(colour, 1.0);
-}
-"#;
-
 pub struct LinesLayer {
     context: Context,
     program: Program,
@@ -32,7 +24,7 @@ pub struct LinesLayer {
 
 impl LinesLayer {
     pub fn new(context: &Context) -> Result<LinesLayer, JsError> {
-        let program = Program::from_source(context, VERTEX, FRAGMENT)
+        let program = Program::from_source(context, VERTEX, crate::points::FLAT_FRAGMENT)
             .map_err(|e| JsError::new(&format!("the line shader did not compile: {e}")))?;
         Ok(LinesLayer {
             context: context.clone(),

@@ -45,7 +45,8 @@ void main() {
 }
 "#;
 
-const FRAGMENT: &str = r#"
+/// Both layers draw flat colours (no lighting: the palette's bytes reach the screen unchanged).
+pub const FLAT_FRAGMENT: &str = r#"
 in vec3 colour;
 layout (location = 0) out vec4 out_colour;
 void main() {
@@ -70,7 +71,7 @@ pub struct PointsLayer {
 
 impl PointsLayer {
     pub fn new(context: &Context) -> Result<PointsLayer, JsError> {
-        let program = Program::from_source(context, VERTEX, FRAGMENT)
+        let program = Program::from_source(context, VERTEX, FLAT_FRAGMENT)
             .map_err(|e| JsError::new(&format!("the point shader did not compile: {e}")))?;
         Ok(PointsLayer {
             context: context.clone(),
