@@ -71,14 +71,14 @@ test('the canvas draws the cloud in segment colours, and hiding a class removes 
   assert.ok(present.length >= 4, `segment colours drawn: ${JSON.stringify(Object.fromEntries(names.map((n, i) => [n, before[i]])))}`);
   assert.ok(before[0] > 200, 'webframes are drawn');
 
-  await page.click('#legend button[data-slot="8"]');
+  await page.click('#legend button[data-slot="8"]', { force: true });
   await settle(page);
   const hidden = await colourCounts(page, names.map(colour));
   assert.equal(hidden[0], 0, 'no webframe colour once webframes are hidden');
   assert.ok(hidden[1] > 0.5 * before[1], 'stringer decks still drawn');
   assert.equal(await page.getAttribute('#legend button[data-slot="8"]', 'aria-pressed'), 'false');
 
-  await page.click('#legend button[data-slot="8"]');
+  await page.click('#legend button[data-slot="8"]', { force: true });
   await settle(page);
   const shown = await colourCounts(page, [colour('Webframe')]);
   assert.ok(shown[0] > 0.5 * before[0], 'webframes drawn again');
@@ -108,7 +108,7 @@ test('a PLY scan fed through the file input gives the same spacings as `tankseg 
 
   // The labels PLY the page writes is the contract's, and agrees with the CLI's point count.
   const download = page.waitForEvent('download');
-  await page.click('#save-labels');
+  await page.click('#save-labels', { force: true });
   const file = await (await download).path();
   const head = readFileSync(file).subarray(0, 400).toString('latin1');
   assert.match(head, /element vertex (\d+)/);
@@ -134,18 +134,22 @@ test('a bad file shows the reader’s message and keeps the previous result', as
 test('Cancel stops a run at once and leaves the previous result; the next run works', async () => {
   const { page } = app;
   const before = await tableRows(page, 'webframe-table');
+  // Big enough that the run is still going when Cancel is pressed.
+  const scan = join(dir, 'cancel-me.ply');
+  cli('generate', '--side', 'starboard', '--points', '3000000', '--seed', '9', '--out', scan);
   await page.selectOption('#side', 'starboard');
-  await page.setInputFiles('#file-input', join(dir, 'demo.ply'));
-  await page.waitForFunction(() => document.body.dataset.state === 'running');
-  await page.waitForTimeout(300);
-  await page.click('#cancel');
+  await page.setInputFiles('#file-input', scan);
+  await page.waitForFunction(() => document.getElementById('progress-stage').textContent === 'outliers + normals');
+  // force: the view redraws 1 M points per frame in software here, so the page never looks "stable".
+  await page.click('#cancel', { force: true });
   await waitForIdle(page, { timeout: 10_000 });
   assert.match(await page.textContent('#notice'), /Cancelled/);
   assert.deepEqual(await tableRows(page, 'webframe-table'), before);
+  assert.doesNotMatch(await page.textContent('#source'), /^cancel-me\.ply:/);
   // The restarted worker runs the next job.
   await page.waitForFunction(() => window.tankseg.worker !== null);
-  await page.click('#run');
-  await page.waitForFunction(() => document.getElementById('source').textContent.startsWith('demo.ply:'), null, { timeout: 180_000 });
+  await page.click('#run', { force: true });
+  await page.waitForFunction(() => document.getElementById('source').textContent.startsWith('cancel-me.ply:'), null, { timeout: 180_000 });
   assert.equal((await tableRows(page, 'webframe-table')).length, 5);
 });
 
