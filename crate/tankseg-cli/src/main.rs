@@ -27,7 +27,7 @@ struct Cli {
 enum Command {
     /// Segment a scan: hull surfaces, webframes, stringer decks; print a summary, write report and labels.
     Segment {
-        /// The scan (PLY).
+        /// The scan: PLY, LAS/LAZ, E57, PCD or XYZ/CSV/TXT (detected from the content).
         scan: PathBuf,
         /// Which side of the ship the tank is on: port or starboard.
         #[arg(long)]
@@ -35,7 +35,8 @@ enum Command {
         /// Write report.json (the output contract) here.
         #[arg(long)]
         report: Option<PathBuf>,
-        /// Write the per-point labels PLY here.
+        /// Write the per-point labels here: `.ply` (the contract's labels PLY), or `.las` / `.laz`
+        /// (classification 64 + label, instance in the point source ID, segment colours in RGB).
         #[arg(long)]
         labels: Option<PathBuf>,
         /// Pipeline parameters (JSON; missing fields keep the paper's defaults).
@@ -44,6 +45,8 @@ enum Command {
     },
     /// Generate a synthetic drone scan of a cargo tank, with its exact truth.
     Generate(GenerateArgs),
+    /// Convert a scan to another format (by the output's extension: ply, las, laz, pcd, xyz, csv, e57).
+    Convert { input: PathBuf, output: PathBuf },
     /// Time every stage on a generated scan (default 10 M points): medians and peak memory.
     Bench {
         #[arg(long, default_value_t = 10_000_000)]
@@ -137,6 +140,7 @@ fn main() -> ExitCode {
         )
         .map(|_| ()),
         Command::Generate(args) => generate(args),
+        Command::Convert { input, output } => convert(&input, &output),
         Command::Bench {
             points,
             runs,
@@ -220,11 +224,7 @@ pub fn segment(
     let cfg = load_config(config)?;
     let bar = Bar::new();
     let t0 = Instant::now();
-    let len = std::fs::metadata(scan).map(|m| m.len()).unwrap_or(1).max(1);
-    let cloud = tankseg_formats::ply::read_file(scan, &mut |bytes, _| {
-        bar.update(Stage::Read, bytes as f32 / len as f32);
-    })
-    .map_err(|e| format!("{}: {e}", scan.display()))?;
+    let cloud = read_scan(scan, &bar)?;
     let read_time = t0.elapsed();
     let start = Instant::now();
     let clock = move || start.elapsed();
@@ -239,15 +239,7 @@ pub fn segment(
     let t_write = Instant::now();
     bar.update(Stage::Write, 0.0);
     if let Some(path) = labels_path {
-        write_with(path, |w| {
-            tankseg_formats::ply::write_labels(
-                w,
-                cloud.offset,
-                &cloud.points,
-                &seg.labels.label,
-                &seg.labels.instance,
-            )
-        })?;
+        write_labels(path, &cloud, &seg)?;
     }
     let write_time = t_write.elapsed();
     let report = seg.report(&name, &[("read", read_time), ("write", write_time)]);
@@ -262,6 +254,62 @@ pub fn segment(
         segmentation: seg,
         report,
     })
+}
+
+/// Reads a scan in any format, with the read stage on the progress bar.
+fn read_scan(scan: &Path, bar: &Bar) -> Result<tankseg_core::Cloud, String> {
+    let len = std::fs::metadata(scan).map(|m| m.len()).unwrap_or(1).max(1);
+    tankseg_formats::read_path(scan, &mut |bytes, _| {
+        bar.update(Stage::Read, bytes as f32 / len as f32);
+    })
+    .map_err(|e| format!("{}: {e}", scan.display()))
+}
+
+fn convert(input: &Path, output: &Path) -> Result<(), String> {
+    let bar = Bar::new();
+    let cloud = read_scan(input, &bar)?;
+    bar.finish();
+    let points: Vec<glam::DVec3> = cloud
+        .points
+        .iter()
+        .map(|p| cloud.offset + p.as_dvec3())
+        .collect();
+    tankseg_formats::write_path(output, &points)
+        .map_err(|e| format!("{}: {e}", output.display()))?;
+    eprintln!("wrote {} points to {}", points.len(), output.display());
+    Ok(())
+}
+
+fn write_labels(
+    path: &Path,
+    cloud: &tankseg_core::Cloud,
+    seg: &tankseg_core::Segmentation,
+) -> Result<(), String> {
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default();
+    let (labels, instances) = (&seg.labels.label, &seg.labels.instance);
+    match ext.as_str() {
+        "las" | "laz" => {
+            let file = std::fs::File::create(path)
+                .map_err(|e| format!("cannot create {}: {e}", path.display()))?;
+            let w = std::io::BufWriter::with_capacity(1 << 20, file);
+            tankseg_formats::las::write_labels(
+                w,
+                ext == "laz",
+                cloud.offset,
+                &cloud.points,
+                labels,
+                instances,
+            )
+            .and_then(|mut w| std::io::Write::flush(&mut w).map_err(Into::into))
+            .map_err(|e| format!("cannot write {}: {e}", path.display()))
+        }
+        _ => write_with(path, |w| {
+            tankseg_formats::ply::write_labels(w, cloud.offset, &cloud.points, labels, instances)
+        }),
+    }
 }
 
 pub fn write_with(

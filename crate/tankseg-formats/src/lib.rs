@@ -1,24 +1,278 @@
 //! Reading scans and writing results. Readers turn bytes into a [`tankseg_core::Cloud`] (metres,
-//! f32 relative to an f64 offset) and never panic on bad input: every failure is a [`FormatError`]
-//! saying what is wrong with the file.
+//! f32 relative to an f64 offset, so UTM-sized coordinates keep their precision) and never panic
+//! on bad input: every failure is a [`FormatError`] saying what is wrong with the file.
+//!
+//! [`read`] detects the format from the content (magic bytes), not the file name: PLY, LAS/LAZ,
+//! E57, PCD, XYZ/CSV/TXT. Readers stream: the file is never held whole next to the cloud.
 
+pub mod classes;
+pub mod e57;
+pub mod las;
+pub mod pcd;
 pub mod ply;
+pub mod xyz;
 
+use glam::DVec3;
+use std::io::{BufRead, BufReader, Read, Seek, SeekFrom};
+use tankseg_core::Cloud;
 use thiserror::Error;
 
 #[derive(Debug, Error)]
 pub enum FormatError {
     #[error("cannot read the file: {0}")]
     Io(#[from] std::io::Error),
+    #[error("{0}")]
+    Unknown(String),
     #[error("not a PLY file: {0}")]
     NotPly(String),
-    #[error("bad PLY header: {0}")]
-    Header(String),
+    #[error("bad {0} header: {1}")]
+    Header(&'static str, String),
     #[error("the file is truncated: its header announces {expected} points but the data ends after {found}")]
     Truncated { expected: u64, found: u64 },
-    #[error("bad PLY data at point {index}: {reason}")]
-    Data { index: u64, reason: String },
+    #[error("bad {format} data at point {index}: {reason}")]
+    Data {
+        format: &'static str,
+        index: u64,
+        reason: String,
+    },
+    #[error("{0}")]
+    Other(String),
 }
 
 /// Progress while reading: (bytes read, points read).
 pub type ReadProgress<'a> = &'a mut dyn FnMut(u64, u64);
+
+/// What a reader can read from: a file, or in the browser a `File` read in slices.
+/// (`Send + Sync + 'static` because the `las` crate's reader asks for it.)
+pub trait Source: Read + Seek + Send + Sync + 'static {}
+impl<T: Read + Seek + Send + Sync + 'static> Source for T {}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    Ply,
+    /// LAS or LAZ (the `las` crate reads both).
+    Las,
+    E57,
+    Pcd,
+    Xyz,
+}
+
+impl Format {
+    pub fn name(self) -> &'static str {
+        match self {
+            Format::Ply => "PLY",
+            Format::Las => "LAS/LAZ",
+            Format::E57 => "E57",
+            Format::Pcd => "PCD",
+            Format::Xyz => "XYZ/CSV",
+        }
+    }
+}
+
+/// The format of a file from its first bytes; `name` only words the message when nothing matches.
+pub fn detect(head: &[u8], name: &str) -> Result<Format, FormatError> {
+    if head.starts_with(b"ply") {
+        return Ok(Format::Ply);
+    }
+    if head.starts_with(b"LASF") {
+        return Ok(Format::Las);
+    }
+    if head.starts_with(b"ASTM-E57") {
+        return Ok(Format::E57);
+    }
+    let text = String::from_utf8_lossy(head);
+    let first = text
+        .lines()
+        .map(str::trim)
+        .find(|l| !l.is_empty())
+        .unwrap_or("");
+    if first.starts_with("# .PCD") || first.starts_with("VERSION") || first.starts_with("FIELDS") {
+        return Ok(Format::Pcd);
+    }
+    if xyz::looks_like_xyz(head) {
+        return Ok(Format::Xyz);
+    }
+    let ext = name
+        .rsplit_once('.')
+        .map(|(_, e)| e.to_ascii_lowercase())
+        .unwrap_or_default();
+    let expected = match ext.as_str() {
+        "ply" => Some("PLY (no 'ply' line at the start)"),
+        "las" | "laz" => Some("LAS/LAZ (no 'LASF' signature)"),
+        "e57" => Some("E57 (no 'ASTM-E57' signature)"),
+        "pcd" => Some("PCD (no 'VERSION' or 'FIELDS' header)"),
+        "xyz" | "csv" | "txt" | "pts" => Some("a text file of coordinates (no line of numbers)"),
+        _ => None,
+    };
+    Err(FormatError::Unknown(match expected {
+        Some(what) => format!("the file is named .{ext} but is not {what}"),
+        None => {
+            "not a point-cloud format tankseg reads (PLY, LAS/LAZ, E57, PCD, XYZ/CSV/TXT)".into()
+        }
+    }))
+}
+
+/// Reads a scan of `len` bytes in whichever format its content says.
+pub fn read(
+    mut source: impl Source,
+    len: u64,
+    name: &str,
+    progress: ReadProgress,
+) -> Result<Cloud, FormatError> {
+    let mut head = vec![0u8; 512];
+    let n = read_up_to(&mut source, &mut head)?;
+    head.truncate(n);
+    if n == 0 {
+        return Err(FormatError::Unknown("the file is empty".into()));
+    }
+    source.seek(SeekFrom::Start(0))?;
+    match detect(&head, name)? {
+        Format::Ply => ply::read(
+            &mut BufReader::with_capacity(1 << 20, source),
+            Some(len),
+            progress,
+        ),
+        Format::Las => las::read(source, len, progress),
+        Format::E57 => e57::read(source, len, progress),
+        Format::Pcd => pcd::read(
+            &mut BufReader::with_capacity(1 << 20, source),
+            len,
+            progress,
+        ),
+        Format::Xyz => xyz::read(&mut BufReader::with_capacity(1 << 20, source), progress),
+    }
+}
+
+/// Reads a scan from disk (any format [`read`] knows).
+pub fn read_path(path: &std::path::Path, progress: ReadProgress) -> Result<Cloud, FormatError> {
+    let file = std::fs::File::open(path)?;
+    let len = file.metadata()?.len();
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    read(file, len, &name, progress)
+}
+
+/// Writes points (input coordinates) in the format the path's extension names: `.ply` (binary),
+/// `.las`, `.laz`, `.pcd` (binary), `.xyz`/`.txt`/`.csv` (text) or `.e57`.
+pub fn write_path(path: &std::path::Path, points: &[DVec3]) -> Result<(), FormatError> {
+    use std::io::{BufWriter, Write};
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default();
+    let create = || std::fs::File::create(path).map(|f| BufWriter::with_capacity(1 << 20, f));
+    match ext.as_str() {
+        "ply" => {
+            let mut w = create()?;
+            let origin = points.first().copied().unwrap_or_default().round();
+            let local: Vec<glam::Vec3> = points.iter().map(|p| (*p - origin).as_vec3()).collect();
+            ply::write_points(&mut w, origin, &local)?;
+            w.flush()?;
+        }
+        "las" | "laz" => {
+            las::write_points(create()?, ext == "laz", points)?.flush()?;
+        }
+        "pcd" => {
+            let mut w = create()?;
+            pcd::write(&mut w, points, true)?;
+            w.flush()?;
+        }
+        "xyz" | "txt" | "csv" => {
+            let mut w = create()?;
+            let sep = if ext == "csv" { "," } else { " " };
+            for p in points {
+                writeln!(w, "{:.4}{sep}{:.4}{sep}{:.4}", p.x, p.y, p.z)?;
+            }
+            w.flush()?;
+        }
+        "e57" => {
+            let file = std::fs::OpenOptions::new()
+                .read(true)
+                .write(true)
+                .create(true)
+                .truncate(true)
+                .open(path)?;
+            e57::write(file, &[(points.to_vec(), [1.0, 0.0, 0.0, 0.0], [0.0; 3])])?;
+        }
+        other => {
+            return Err(FormatError::Unknown(format!(
+                "cannot write '.{other}': use .ply, .las, .laz, .pcd, .xyz, .csv or .e57"
+            )))
+        }
+    }
+    Ok(())
+}
+
+fn read_up_to(r: &mut impl Read, buf: &mut [u8]) -> std::io::Result<usize> {
+    let mut n = 0;
+    while n < buf.len() {
+        match r.read(&mut buf[n..])? {
+            0 => break,
+            k => n += k,
+        }
+    }
+    Ok(n)
+}
+
+/// Collects points given in input coordinates (f64) into a [`Cloud`]: relative to the first finite
+/// point (rounded), so large world coordinates keep their precision in f32.
+#[derive(Default)]
+pub(crate) struct CloudBuilder {
+    cloud: Cloud,
+    offset: Option<DVec3>,
+}
+
+impl CloudBuilder {
+    pub fn with_capacity(n: usize) -> CloudBuilder {
+        let mut b = CloudBuilder::default();
+        b.cloud.points.reserve(n);
+        b
+    }
+
+    #[inline]
+    pub fn push(&mut self, p: DVec3) {
+        let o = *self.offset.get_or_insert_with(|| {
+            if p.is_finite() {
+                p.round()
+            } else {
+                DVec3::ZERO
+            }
+        });
+        self.cloud.points.push((p - o).as_vec3());
+    }
+
+    pub fn len(&self) -> usize {
+        self.cloud.points.len()
+    }
+
+    pub fn finish(mut self) -> Cloud {
+        self.cloud.offset = self.offset.unwrap_or_default();
+        self.cloud
+    }
+}
+
+/// Counts the bytes a buffered reader hands out, for progress.
+pub(crate) struct Counted<'a, R: BufRead> {
+    pub inner: &'a mut R,
+    pub bytes: u64,
+}
+
+impl<R: BufRead> Read for Counted<'_, R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        self.bytes += n as u64;
+        Ok(n)
+    }
+}
+
+impl<R: BufRead> BufRead for Counted<'_, R> {
+    fn fill_buf(&mut self) -> std::io::Result<&[u8]> {
+        self.inner.fill_buf()
+    }
+    fn consume(&mut self, amount: usize) {
+        self.bytes += amount as u64;
+        self.inner.consume(amount)
+    }
+}

@@ -1,7 +1,7 @@
 //! PLY: ascii and binary (little and big endian), float or double coordinates; other vertex
 //! properties are skipped, other elements (faces) ignored. And the contract's labelled PLY.
 
-use crate::{FormatError, ReadProgress};
+use crate::{CloudBuilder, FormatError, ReadProgress};
 use glam::{DVec3, Vec3};
 use std::io::{BufRead, Write};
 use tankseg_core::Cloud;
@@ -101,13 +101,14 @@ fn read_header(r: &mut dyn BufRead) -> Result<Header, FormatError> {
         let n = std::io::Read::take(&mut *r, 4096).read_until(b'\n', line)?;
         if n == 0 {
             return Err(FormatError::Header(
+                "PLY",
                 "the header ends before 'end_header'".into(),
             ));
         }
         bytes += n as u64;
         String::from_utf8(line.clone())
             .map(|s| s.trim_end_matches(['\r', '\n']).to_string())
-            .map_err(|_| FormatError::Header("the header is not text".into()))
+            .map_err(|_| FormatError::Header("PLY", "the header is not text".into()))
     };
     if next_line(r, &mut line)?.trim() != "ply" {
         return Err(FormatError::NotPly("it does not start with 'ply'".into()));
@@ -124,13 +125,21 @@ fn read_header(r: &mut dyn BufRead) -> Result<Header, FormatError> {
                     "ascii" => Encoding::Ascii,
                     "binary_little_endian" => Encoding::BinaryLittle,
                     "binary_big_endian" => Encoding::BinaryBig,
-                    other => return Err(FormatError::Header(format!("unknown format '{other}'"))),
+                    other => {
+                        return Err(FormatError::Header(
+                            "PLY",
+                            format!("unknown format '{other}'"),
+                        ))
+                    }
                 })
             }
             ["comment", ..] | ["obj_info", ..] | [] => {}
             ["element", name, count] => {
                 let count = count.parse::<u64>().map_err(|_| {
-                    FormatError::Header(format!("element '{name}' has a bad count '{count}'"))
+                    FormatError::Header(
+                        "PLY",
+                        format!("element '{name}' has a bad count '{count}'"),
+                    )
                 })?;
                 elements.push(Element {
                     name: name.to_string(),
@@ -139,33 +148,38 @@ fn read_header(r: &mut dyn BufRead) -> Result<Header, FormatError> {
                 });
             }
             ["property", "list", c, i, name] => {
-                let el = elements
-                    .last_mut()
-                    .ok_or_else(|| FormatError::Header("property before any element".into()))?;
+                let el = elements.last_mut().ok_or_else(|| {
+                    FormatError::Header("PLY", "property before any element".into())
+                })?;
                 if Scalar::parse(c).is_none() || Scalar::parse(i).is_none() {
-                    return Err(FormatError::Header(format!(
-                        "property '{name}' has an unknown type '{c} {i}'"
-                    )));
+                    return Err(FormatError::Header(
+                        "PLY",
+                        format!("property '{name}' has an unknown type '{c} {i}'"),
+                    ));
                 }
                 el.properties.push((name.to_string(), Property::List));
             }
             ["property", t, name] => {
-                let el = elements
-                    .last_mut()
-                    .ok_or_else(|| FormatError::Header("property before any element".into()))?;
+                let el = elements.last_mut().ok_or_else(|| {
+                    FormatError::Header("PLY", "property before any element".into())
+                })?;
                 let s = Scalar::parse(t).ok_or_else(|| {
-                    FormatError::Header(format!("property '{name}' has an unknown type '{t}'"))
+                    FormatError::Header(
+                        "PLY",
+                        format!("property '{name}' has an unknown type '{t}'"),
+                    )
                 })?;
                 el.properties.push((name.to_string(), Property::Scalar(s)));
             }
             _ => {
-                return Err(FormatError::Header(format!(
-                    "cannot read the header line '{l}'"
-                )))
+                return Err(FormatError::Header(
+                    "PLY",
+                    format!("cannot read the header line '{l}'"),
+                ))
             }
         }
     }
-    let encoding = encoding.ok_or_else(|| FormatError::Header("no 'format' line".into()))?;
+    let encoding = encoding.ok_or_else(|| FormatError::Header("PLY", "no 'format' line".into()))?;
     Ok(Header {
         encoding,
         elements,
@@ -181,17 +195,16 @@ pub fn read(
     progress: ReadProgress,
 ) -> Result<Cloud, FormatError> {
     let header = read_header(r)?;
-    let mut cloud = Cloud::default();
-    let mut offset: Option<DVec3> = None;
+    let mut cloud = CloudBuilder::default();
     let mut bytes = header.bytes;
     for el in &header.elements {
         if el.name != "vertex" {
-            if cloud.points.is_empty() && header.elements.iter().any(|e| e.name == "vertex") {
+            if cloud.len() == 0 && header.elements.iter().any(|e| e.name == "vertex") {
                 // Elements before the vertices would have to be skipped; no writer we know does that.
-                return Err(FormatError::Header(format!(
-                    "element '{}' comes before the vertices",
-                    el.name
-                )));
+                return Err(FormatError::Header(
+                    "PLY",
+                    format!("element '{}' comes before the vertices", el.name),
+                ));
             }
             break; // faces etc. after the vertices are ignored
         }
@@ -200,9 +213,10 @@ pub fn read(
         let mut stride = 0usize;
         for (k, (name, prop)) in el.properties.iter().enumerate() {
             let Property::Scalar(s) = prop else {
-                return Err(FormatError::Header(format!(
-                    "the vertex property '{name}' is a list"
-                )));
+                return Err(FormatError::Header(
+                    "PLY",
+                    format!("the vertex property '{name}' is a list"),
+                ));
             };
             if let Some(axis) = ["x", "y", "z"].iter().position(|a| a == name) {
                 xyz[axis] = k;
@@ -212,6 +226,7 @@ pub fn read(
         }
         if xyz.contains(&usize::MAX) {
             return Err(FormatError::Header(
+                "PLY",
                 "the vertices have no x, y and z properties".into(),
             ));
         }
@@ -220,9 +235,7 @@ pub fn read(
             (_, Some(len)) => len / stride.max(1) as u64,
             _ => u64::MAX,
         };
-        cloud
-            .points
-            .reserve(el.count.min(bound).min(1 << 28) as usize);
+        cloud = CloudBuilder::with_capacity(el.count.min(bound).min(1 << 28) as usize);
         let mut record = vec![0u8; stride];
         let mut line = String::new();
         let step = (el.count / 200).max(1);
@@ -241,6 +254,7 @@ pub fn read(
                     let values: Vec<&str> = line.split_whitespace().collect();
                     if values.len() < layout.len() {
                         return Err(FormatError::Data {
+                            format: "PLY",
                             index,
                             reason: format!(
                                 "{} values on the line, {} expected",
@@ -251,6 +265,7 @@ pub fn read(
                     }
                     let get = |k: usize| {
                         values[k].parse::<f64>().map_err(|_| FormatError::Data {
+                            format: "PLY",
                             index,
                             reason: format!("'{}' is not a number", values[k]),
                         })
@@ -273,34 +288,14 @@ pub fn read(
                     DVec3::new(get(xyz[0]), get(xyz[1]), get(xyz[2]))
                 }
             };
-            // Keep precision for large world coordinates: store relative to the first finite point.
-            let o = *offset.get_or_insert_with(|| {
-                if p.is_finite() {
-                    p.round()
-                } else {
-                    DVec3::ZERO
-                }
-            });
-            cloud.points.push((p - o).as_vec3());
+            cloud.push(p);
             if index % step == 0 {
                 progress(bytes, index);
             }
         }
         progress(bytes, el.count);
     }
-    cloud.offset = offset.unwrap_or_default();
-    Ok(cloud)
-}
-
-/// Reads a PLY file from disk.
-pub fn read_file(path: &std::path::Path, progress: ReadProgress) -> Result<Cloud, FormatError> {
-    let file = std::fs::File::open(path)?;
-    let len = file.metadata().ok().map(|m| m.len());
-    read(
-        &mut std::io::BufReader::with_capacity(1 << 20, file),
-        len,
-        progress,
-    )
+    Ok(cloud.finish())
 }
 
 /// Writes points (input coordinates) as binary little-endian `float x, y, z`.
@@ -373,10 +368,13 @@ pub fn read_labels(r: &mut dyn BufRead) -> Result<(Vec<DVec3>, Vec<u8>, Vec<u16>
         .elements
         .first()
         .filter(|e| e.name == "vertex")
-        .ok_or_else(|| FormatError::Header("no vertices".into()))?;
+        .ok_or_else(|| FormatError::Header("PLY", "no vertices".into()))?;
     let names: Vec<&str> = el.properties.iter().map(|p| p.0.as_str()).collect();
     if header.encoding != Encoding::BinaryLittle || names != ["x", "y", "z", "label", "instance"] {
-        return Err(FormatError::Header("not a tankseg labels PLY".into()));
+        return Err(FormatError::Header(
+            "PLY",
+            "not a tankseg labels PLY".into(),
+        ));
     }
     let (mut pts, mut labels, mut inst) = (Vec::new(), Vec::new(), Vec::new());
     let mut rec = [0u8; 15];

@@ -10,7 +10,7 @@
 mod camera;
 #[cfg(target_arch = "wasm32")]
 mod lines;
-mod order;
+pub mod order;
 #[cfg(target_arch = "wasm32")]
 mod points;
 #[cfg(target_arch = "wasm32")]

@@ -108,7 +108,7 @@ pub fn demo_scan(side: &str, points: usize, seed: u32) -> Result<Scan, JsError> 
     })
 }
 
-/// Reads a PLY scan of `size` bytes through `read_slice(offset, length) -> Uint8Array` (the worker
+/// Reads a scan (any format `tankseg-formats` reads: PLY, LAS/LAZ, E57, PCD, XYZ) of `size` bytes through `read_slice(offset, length) -> Uint8Array` (the worker
 /// answers with `FileReaderSync` on a slice of the `File`: the file is never held whole).
 /// `progress("reading", fraction)` follows the bytes read.
 #[wasm_bindgen]
@@ -120,11 +120,11 @@ pub fn read_scan(
 ) -> Result<Scan, JsError> {
     let t0 = now_ms();
     let size = size as u64;
-    let mut file = reader::JsFile::new(read_slice, size);
+    let file = reader::WorkerFile(reader::JsFile::new(read_slice, size));
     let mut on_bytes = |bytes: u64, _points: u64| {
         report_progress(progress, Stage::Read, bytes as f32 / size.max(1) as f32)
     };
-    let cloud = tankseg_formats::ply::read(&mut file, Some(size), &mut on_bytes)
+    let cloud = tankseg_formats::read(file, size, name, &mut on_bytes)
         .map_err(|e| JsError::new(&format!("{name}: {e}")))?;
     Ok(Scan {
         name: name.to_string(),

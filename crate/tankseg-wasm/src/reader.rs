@@ -1,8 +1,9 @@
 //! A `File` read in slices from Rust: the worker passes `read_slice(offset, length)`, which answers
-//! synchronously (`FileReaderSync`), so the native PLY reader streams the file unchanged.
+//! synchronously (`FileReaderSync`), so the native readers stream the file unchanged (with seeks,
+//! which LAS and E57 need).
 
 use js_sys::{Function, Uint8Array};
-use std::io::{BufRead, Read};
+use std::io::{BufRead, Read, Seek, SeekFrom};
 use wasm_bindgen::JsValue;
 
 /// Bytes fetched from JS per call: large enough that the calls cost nothing, small next to the cloud.
@@ -71,5 +72,52 @@ impl BufRead for JsFile {
 
     fn consume(&mut self, amount: usize) {
         self.pos = (self.pos + amount).min(self.buf.len());
+    }
+}
+
+impl Seek for JsFile {
+    fn seek(&mut self, to: SeekFrom) -> std::io::Result<u64> {
+        let here = self.buf_start + self.pos as u64;
+        let target = match to {
+            SeekFrom::Start(p) => Some(p),
+            SeekFrom::Current(d) => here.checked_add_signed(d),
+            SeekFrom::End(d) => self.size.checked_add_signed(d),
+        }
+        .ok_or_else(|| {
+            std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                "seek before the start of the file",
+            )
+        })?;
+        let buffered = self.buf_start..self.buf_start + self.buf.len() as u64;
+        if buffered.contains(&target) {
+            self.pos = (target - self.buf_start) as usize;
+        } else {
+            self.buf_start = target;
+            self.buf.clear();
+            self.pos = 0;
+        }
+        Ok(target)
+    }
+}
+
+/// The `las` reader asks for `Send + Sync` sources.
+pub struct WorkerFile(pub JsFile);
+
+// SAFETY: a `WorkerFile` is created, used and dropped inside one call on the worker's own thread
+// (reading is synchronous, and LAZ is decompressed on the calling thread: the `laz-parallel`
+// feature is off), so the JS function in it is never touched from another thread.
+unsafe impl Send for WorkerFile {}
+unsafe impl Sync for WorkerFile {}
+
+impl Read for WorkerFile {
+    fn read(&mut self, out: &mut [u8]) -> std::io::Result<usize> {
+        self.0.read(out)
+    }
+}
+
+impl Seek for WorkerFile {
+    fn seek(&mut self, to: SeekFrom) -> std::io::Result<u64> {
+        self.0.seek(to)
     }
 }

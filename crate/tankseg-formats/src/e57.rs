@@ -1,0 +1,154 @@
+//! E57 (ASTM E2807) through the `e57` crate: every scan in the file, each with its pose applied;
+//! Cartesian or spherical coordinates (converted); points flagged invalid, or only a direction,
+//! are skipped — they have no position.
+
+use crate::{CloudBuilder, FormatError, ReadProgress, Source};
+use e57::{CartesianCoordinate, E57Reader};
+use glam::DVec3;
+use tankseg_core::Cloud;
+
+fn error(e: e57::Error) -> FormatError {
+    FormatError::Other(format!("bad E57 file: {e}"))
+}
+
+/// `len` (the file's size) turns points read into approximate bytes for the progress bar.
+pub fn read(source: impl Source, len: u64, progress: ReadProgress) -> Result<Cloud, FormatError> {
+    let mut reader = E57Reader::new(source).map_err(error)?;
+    let scans = reader.pointclouds();
+    if scans.is_empty() {
+        return Err(FormatError::Other(
+            "the E57 file holds no point cloud".into(),
+        ));
+    }
+    let total: u64 = scans.iter().map(|s| s.records).sum();
+    let mut cloud = CloudBuilder::with_capacity(total.min(1 << 28) as usize);
+    let mut seen = 0u64;
+    for scan in &scans {
+        let mut points = reader.pointcloud_simple(scan).map_err(error)?;
+        points.spherical_to_cartesian(true);
+        points.apply_pose(true);
+        for p in points {
+            let p = p.map_err(error)?;
+            if let CartesianCoordinate::Valid { x, y, z } = p.cartesian {
+                cloud.push(DVec3::new(x, y, z));
+            }
+            seen += 1;
+            if seen % 100_000 == 0 {
+                progress(
+                    (len as f64 * seen as f64 / total.max(1) as f64) as u64,
+                    seen,
+                );
+            }
+        }
+    }
+    progress(
+        (len as f64 * seen as f64 / total.max(1) as f64) as u64,
+        seen,
+    );
+    Ok(cloud.finish())
+}
+
+/// Writes scans (points in each scan's own frame, with its pose: rotation quaternion w, x, y, z
+/// and translation) as an E57 file of Cartesian doubles. For tests and fixtures.
+pub fn write<W: std::io::Read + std::io::Write + std::io::Seek>(
+    w: W,
+    scans: &[(Vec<DVec3>, [f64; 4], [f64; 3])],
+) -> Result<(), FormatError> {
+    use e57::{
+        Quaternion, Record, RecordDataType, RecordName, RecordValue, Transform, Translation,
+    };
+    let mut writer = e57::E57Writer::new(w, "tankseg-fixture").map_err(error)?;
+    for (i, (points, q, t)) in scans.iter().enumerate() {
+        let double = RecordDataType::Double {
+            min: None,
+            max: None,
+        };
+        let prototype = [
+            RecordName::CartesianX,
+            RecordName::CartesianY,
+            RecordName::CartesianZ,
+        ]
+        .into_iter()
+        .map(|name| Record {
+            name,
+            data_type: double.clone(),
+        })
+        .collect();
+        let mut pc = writer
+            .add_pointcloud(&format!("scan-{i}"), prototype)
+            .map_err(error)?;
+        pc.set_transform(Some(Transform {
+            rotation: Quaternion {
+                w: q[0],
+                x: q[1],
+                y: q[2],
+                z: q[3],
+            },
+            translation: Translation {
+                x: t[0],
+                y: t[1],
+                z: t[2],
+            },
+        }));
+        for p in points {
+            pc.add_point(vec![
+                RecordValue::Double(p.x),
+                RecordValue::Double(p.y),
+                RecordValue::Double(p.z),
+            ])
+            .map_err(error)?;
+        }
+        pc.finalize().map_err(error)?;
+    }
+    writer.finalize().map_err(error)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Cursor;
+
+    #[test]
+    fn every_scan_with_its_pose() {
+        let a: Vec<DVec3> = (0..500)
+            .map(|i| DVec3::new(i as f64 * 0.01, 0.0, 1.0))
+            .collect();
+        let b: Vec<DVec3> = (0..300)
+            .map(|i| DVec3::new(1.0, i as f64 * 0.01, 0.0))
+            .collect();
+        // Scan b turned 90° about z and moved 10 m along x.
+        let s = std::f64::consts::FRAC_1_SQRT_2;
+        let mut buf = Cursor::new(Vec::new());
+        write(
+            &mut buf,
+            &[
+                (a.clone(), [1.0, 0.0, 0.0, 0.0], [0.0; 3]),
+                (b, [s, 0.0, 0.0, s], [10.0, 0.0, 0.0]),
+            ],
+        )
+        .unwrap();
+        let cloud = crate::read(Cursor::new(buf.into_inner()), 0, "x.e57", &mut |_, _| {}).unwrap();
+        assert_eq!(cloud.points.len(), 800);
+        let p = |i: usize| cloud.offset + cloud.points[i].as_dvec3();
+        assert!((p(499) - a[499]).length() < 1e-5);
+        // b[299] = (1, 2.99, 0) → rotated (-2.99, 1, 0) → moved (7.01, 1, 0).
+        assert!(
+            (p(799) - DVec3::new(7.01, 1.0, 0.0)).length() < 1e-5,
+            "{}",
+            p(799)
+        );
+    }
+
+    #[test]
+    fn a_broken_page_is_an_error() {
+        let a: Vec<DVec3> = (0..5000)
+            .map(|i| DVec3::new(i as f64 * 0.01, 0.0, 1.0))
+            .collect();
+        let mut buf = Cursor::new(Vec::new());
+        write(&mut buf, &[(a, [1.0, 0.0, 0.0, 0.0], [0.0; 3])]).unwrap();
+        let mut bytes = buf.into_inner();
+        bytes[2000] ^= 0xff; // inside the first data page: its CRC no longer matches
+        let e = crate::read(Cursor::new(bytes), 0, "x.e57", &mut |_, _| {}).unwrap_err();
+        assert!(e.to_string().starts_with("bad E57 file"), "{e}");
+    }
+}

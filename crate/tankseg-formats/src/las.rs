@@ -1,0 +1,221 @@
+//! LAS 1.0–1.4 (point formats 0–10) and LAZ, through the `las` crate (with `laz`): scale and offset
+//! applied in f64, then recentred so UTM-sized coordinates keep their precision. And the labels
+//! as LAS/LAZ: classification from [`crate::classes::las_class`], the instance (webframe or
+//! stringer number) in the point source ID, the segment colour in RGB, so the result opens coloured
+//! in CloudCompare and Potree.
+
+use crate::classes::{colour, las_class};
+use crate::{CloudBuilder, FormatError, ReadProgress, Source};
+use glam::{DVec3, Vec3};
+use tankseg_core::Cloud;
+
+fn error(e: las::Error) -> FormatError {
+    match e {
+        las::Error::Io(io) if io.kind() == std::io::ErrorKind::UnexpectedEof => {
+            FormatError::Other("the LAS/LAZ file is truncated".into())
+        }
+        las::Error::Io(io) => FormatError::Io(io),
+        other => FormatError::Other(format!("bad LAS/LAZ file: {other}")),
+    }
+}
+
+const CHUNK: u64 = 65_536;
+
+/// `len` (the file's size) turns points read into approximate bytes for the progress bar.
+pub fn read(source: impl Source, len: u64, progress: ReadProgress) -> Result<Cloud, FormatError> {
+    let mut reader = las::Reader::new(source).map_err(error)?;
+    let expected = reader.header().number_of_points();
+    let mut cloud = CloudBuilder::with_capacity(expected.min(1 << 28) as usize);
+    let mut chunk = Vec::with_capacity(CHUNK as usize);
+    loop {
+        chunk.clear();
+        let n = match reader.read_points_into(CHUNK, &mut chunk) {
+            Ok(n) => n,
+            Err(e) => {
+                return Err(match error(e) {
+                    FormatError::Other(m) if m.contains("truncated") => FormatError::Truncated {
+                        expected,
+                        found: cloud.len() as u64,
+                    },
+                    e => e,
+                })
+            }
+        };
+        if n == 0 {
+            break;
+        }
+        for p in &chunk {
+            cloud.push(DVec3::new(p.x, p.y, p.z));
+        }
+        progress(
+            (len as f64 * cloud.len() as f64 / expected.max(1) as f64) as u64,
+            cloud.len() as u64,
+        );
+    }
+    if (cloud.len() as u64) < expected {
+        return Err(FormatError::Truncated {
+            expected,
+            found: cloud.len() as u64,
+        });
+    }
+    Ok(cloud.finish())
+}
+
+/// Writes the labels as LAS 1.4 point format 7 (LAZ when `compress`), coordinates to 0.1 mm;
+/// gives the writer back.
+pub fn write_labels<W: std::io::Write + std::io::Seek + Send + Sync + 'static>(
+    w: W,
+    compress: bool,
+    offset: DVec3,
+    points: &[Vec3],
+    labels: &[u8],
+    instances: &[u16],
+) -> Result<W, FormatError> {
+    let mut builder = las::Builder::from((1, 4));
+    builder.generating_software = format!("tankseg {}", env!("CARGO_PKG_VERSION"));
+    builder.point_format = las::point::Format::new(7).map_err(error)?;
+    builder.point_format.is_compressed = compress;
+    let t = |o: f64| las::Transform {
+        scale: 0.0001,
+        offset: o.round(),
+    };
+    builder.transforms = las::Vector {
+        x: t(offset.x),
+        y: t(offset.y),
+        z: t(offset.z),
+    };
+    let header = builder.into_header().map_err(error)?;
+    let mut writer = las::Writer::new(w, header).map_err(error)?;
+    for ((p, &label), &instance) in points.iter().zip(labels).zip(instances) {
+        let q = offset + p.as_dvec3();
+        let [r, g, b] = colour(label).map(|c| c as u16 * 257);
+        let point = las::Point {
+            x: q.x,
+            y: q.y,
+            z: q.z,
+            classification: las::point::Classification::new(las_class(label)).map_err(error)?,
+            point_source_id: instance,
+            color: Some(las::Color::new(r, g, b)),
+            // Point format 7 carries a GPS time; a segmentation has none to give.
+            gps_time: Some(0.0),
+            ..Default::default()
+        };
+        writer.write_point(point).map_err(error)?;
+    }
+    writer.into_inner().map_err(error)
+}
+
+/// Writes plain points as LAS 1.2 point format 0 (LAZ when `compress`), for tests and fixtures.
+pub fn write_points<W: std::io::Write + std::io::Seek + Send + Sync + 'static>(
+    w: W,
+    compress: bool,
+    points: &[DVec3],
+) -> Result<W, FormatError> {
+    let mut builder = las::Builder::from((1, 2));
+    builder.point_format.is_compressed = compress;
+    let first = points.first().copied().unwrap_or_default().round();
+    let t = |o: f64| las::Transform {
+        scale: 0.0001,
+        offset: o,
+    };
+    builder.transforms = las::Vector {
+        x: t(first.x),
+        y: t(first.y),
+        z: t(first.z),
+    };
+    let mut writer = las::Writer::new(w, builder.into_header().map_err(error)?).map_err(error)?;
+    for p in points {
+        writer
+            .write_point(las::Point {
+                x: p.x,
+                y: p.y,
+                z: p.z,
+                ..Default::default()
+            })
+            .map_err(error)?;
+    }
+    writer.into_inner().map_err(error)
+}
+
+/// Reads a labels LAS/LAZ back: points, labels, instances (tests and round trips).
+pub fn read_labels(source: impl Source) -> Result<(Vec<DVec3>, Vec<u8>, Vec<u16>), FormatError> {
+    let mut reader = las::Reader::new(source).map_err(error)?;
+    let (mut points, mut labels, mut instances) = (Vec::new(), Vec::new(), Vec::new());
+    for p in reader.points() {
+        let p = p.map_err(error)?;
+        points.push(DVec3::new(p.x, p.y, p.z));
+        labels.push(crate::classes::label_of_las_class(u8::from(p.classification)).unwrap_or(0));
+        instances.push(p.point_source_id);
+    }
+    Ok((points, labels, instances))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Cursor;
+
+    fn sample() -> (DVec3, Vec<Vec3>, Vec<u8>, Vec<u16>) {
+        let offset = DVec3::new(512_345.0, 6_123_456.0, 10.0);
+        let points: Vec<Vec3> = (0..5000)
+            .map(|i| Vec3::new(i as f32 * 0.01, (i % 7) as f32, -(i as f32) * 0.002))
+            .collect();
+        let labels: Vec<u8> = (0..5000).map(|i| [0, 1, 8, 9, 255, 10][i % 6]).collect();
+        let instances: Vec<u16> = (0..5000).map(|i| (i % 4) as u16).collect();
+        (offset, points, labels, instances)
+    }
+
+    #[test]
+    fn labels_round_trip_las_and_laz() {
+        let (offset, points, labels, instances) = sample();
+        for compress in [false, true] {
+            let bytes = write_labels(
+                Cursor::new(Vec::new()),
+                compress,
+                offset,
+                &points,
+                &labels,
+                &instances,
+            )
+            .unwrap()
+            .into_inner();
+            let (p, l, i) = read_labels(Cursor::new(bytes.clone())).unwrap();
+            assert_eq!(l, labels);
+            assert_eq!(i, instances);
+            for (a, b) in p.iter().zip(&points) {
+                assert!(
+                    (*a - (offset + b.as_dvec3())).abs().max_element() < 1e-4,
+                    "compress {compress}"
+                );
+            }
+            // Read as a scan too: UTM-sized coordinates come back to 0.1 mm.
+            let cloud = crate::read(Cursor::new(bytes), 0, "x.las", &mut |_, _| {}).unwrap();
+            assert_eq!(cloud.points.len(), points.len());
+            let back = cloud.offset + cloud.points[4321].as_dvec3();
+            assert!(
+                (back - (offset + points[4321].as_dvec3()))
+                    .abs()
+                    .max_element()
+                    < 2e-4
+            );
+        }
+    }
+
+    #[test]
+    fn truncated_laz_is_an_error() {
+        let pts: Vec<DVec3> = (0..100_000)
+            .map(|i| DVec3::new(i as f64 * 0.001, 1.0, 2.0))
+            .collect();
+        for compress in [false, true] {
+            let mut bytes = write_points(Cursor::new(Vec::new()), compress, &pts)
+                .unwrap()
+                .into_inner();
+            bytes.truncate(bytes.len() * 2 / 3);
+            let e = crate::read(Cursor::new(bytes), 0, "t.laz", &mut |_, _| {}).unwrap_err();
+            assert!(
+                e.to_string().contains("truncated") || e.to_string().contains("bad LAS/LAZ"),
+                "{e}"
+            );
+        }
+    }
+}
