@@ -25,21 +25,25 @@ const CHUNK: u64 = 65_536;
 pub fn read(source: impl Source, len: u64, progress: ReadProgress) -> Result<Cloud, FormatError> {
     let mut reader = las::Reader::new(source).map_err(error)?;
     let expected = reader.header().number_of_points();
+    let compressed = reader.header().point_format().is_compressed;
     let mut cloud = CloudBuilder::with_capacity(expected.min(1 << 28) as usize);
     let mut chunk = Vec::with_capacity(CHUNK as usize);
     loop {
         chunk.clear();
+        let found = cloud.len() as u64;
         let n = match reader.read_points_into(CHUNK, &mut chunk) {
             Ok(n) => n,
-            Err(e) => {
-                return Err(match error(e) {
-                    FormatError::Other(m) if m.contains("truncated") => FormatError::Truncated {
-                        expected,
-                        found: cloud.len() as u64,
-                    },
-                    e => e,
-                })
+            // A LAZ chunk that does not decode reads as an early end: say what it most likely is.
+            Err(e) if compressed => {
+                return Err(FormatError::Other(format!(
+                    "bad LAZ file: the compressed points cannot be decoded after point {found} of {expected} \
+                     ({e}); the file is damaged or truncated"
+                )))
             }
+            Err(las::Error::Io(io)) if io.kind() == std::io::ErrorKind::UnexpectedEof => {
+                return Err(FormatError::Truncated { expected, found })
+            }
+            Err(e) => return Err(error(e)),
         };
         if n == 0 {
             break;

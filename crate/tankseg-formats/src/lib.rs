@@ -126,21 +126,22 @@ pub fn read(
         return Err(FormatError::Unknown("the file is empty".into()));
     }
     source.seek(SeekFrom::Start(0))?;
-    match detect(&head, name)? {
-        Format::Ply => ply::read(
-            &mut BufReader::with_capacity(1 << 20, source),
-            Some(len),
-            progress,
-        ),
+    let format = detect(&head, name)?;
+    let buffered = |s| BufReader::with_capacity(1 << 20, s);
+    let cloud = match format {
+        Format::Ply => ply::read(&mut buffered(source), Some(len), progress),
         Format::Las => las::read(source, len, progress),
         Format::E57 => e57::read(source, len, progress),
-        Format::Pcd => pcd::read(
-            &mut BufReader::with_capacity(1 << 20, source),
-            len,
-            progress,
-        ),
-        Format::Xyz => xyz::read(&mut BufReader::with_capacity(1 << 20, source), progress),
+        Format::Pcd => pcd::read(&mut buffered(source), len, progress),
+        Format::Xyz => xyz::read(&mut buffered(source), progress),
+    }?;
+    if cloud.points.is_empty() {
+        return Err(FormatError::Other(format!(
+            "the {} file holds no points",
+            format.name()
+        )));
     }
+    Ok(cloud)
 }
 
 /// Reads a scan from disk (any format [`read`] knows).

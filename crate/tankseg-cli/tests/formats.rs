@@ -1,0 +1,139 @@
+//! Every scan format gives the same segmentation: one generated tank converted to each format with
+//! `tankseg convert`, segmented with `tankseg segment`, must give the PLY's spacings; the labels
+//! come back from LAS and LAZ as they were written.
+
+use std::path::Path;
+use std::process::Command;
+
+fn tankseg(args: &[&str]) -> String {
+    let o = Command::new(env!("CARGO_BIN_EXE_tankseg"))
+        .args(args)
+        .output()
+        .expect("runs");
+    assert!(
+        o.status.success(),
+        "tankseg {args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn spacings(report: &Path) -> (Vec<f64>, Vec<f64>) {
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(report).unwrap()).unwrap();
+    let list = |k: &str| {
+        r[k].as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect()
+    };
+    (list("webframe_spacings"), list("stringer_spacings"))
+}
+
+#[test]
+fn every_format_gives_the_same_spacings() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |name: &str| dir.path().join(name).to_string_lossy().into_owned();
+    tankseg(&[
+        "generate",
+        "--side",
+        "port",
+        "--points",
+        "600000",
+        "--seed",
+        "11",
+        "--out",
+        &p("tank.ply"),
+    ]);
+    tankseg(&[
+        "segment",
+        &p("tank.ply"),
+        "--side",
+        "port",
+        "--report",
+        &p("ply.json"),
+    ]);
+    let (wf, st) = spacings(Path::new(&p("ply.json")));
+    assert_eq!((wf.len(), st.len()), (4, 3));
+    // A wrong extension must not matter: the format is read from the content.
+    for out in [
+        "tank.las",
+        "tank.laz",
+        "tank.e57",
+        "tank.pcd",
+        "tank.xyz",
+        "tank.csv",
+        "las-named.ply",
+    ] {
+        let target = if out == "las-named.ply" {
+            p("tmp.las")
+        } else {
+            p(out)
+        };
+        tankseg(&["convert", &p("tank.ply"), &target]);
+        if out == "las-named.ply" {
+            std::fs::rename(&target, p(out)).unwrap();
+        }
+        let report = p(&format!("{out}.json"));
+        tankseg(&["segment", &p(out), "--side", "port", "--report", &report]);
+        let (w, s) = spacings(Path::new(&report));
+        assert_eq!((w.len(), s.len()), (wf.len(), st.len()), "{out}");
+        for (a, b) in w.iter().zip(&wf).chain(s.iter().zip(&st)) {
+            assert!(
+                (a - b).abs() < 0.002,
+                "{out}: spacing {a} vs {b} from the PLY"
+            );
+        }
+    }
+}
+
+#[test]
+fn labels_as_las_and_laz_match_the_labels_ply() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |name: &str| dir.path().join(name).to_string_lossy().into_owned();
+    tankseg(&[
+        "generate",
+        "--side",
+        "starboard",
+        "--points",
+        "400000",
+        "--seed",
+        "12",
+        "--out",
+        &p("tank.ply"),
+    ]);
+    tankseg(&[
+        "segment",
+        &p("tank.ply"),
+        "--side",
+        "starboard",
+        "--labels",
+        &p("labels.ply"),
+    ]);
+    let file = std::fs::File::open(p("labels.ply")).unwrap();
+    let (points, labels, instances) =
+        tankseg_formats::ply::read_labels(&mut std::io::BufReader::new(file)).unwrap();
+    assert!(labels.iter().any(|&l| l == 8) && labels.iter().any(|&l| l == 9));
+    for ext in ["las", "laz"] {
+        let out = p(&format!("labels.{ext}"));
+        tankseg(&[
+            "segment",
+            &p("tank.ply"),
+            "--side",
+            "starboard",
+            "--labels",
+            &out,
+        ]);
+        let (pts, lab, inst) =
+            tankseg_formats::las::read_labels(std::fs::File::open(&out).unwrap()).unwrap();
+        assert_eq!(lab, labels, "{ext}");
+        assert_eq!(inst, instances, "{ext}");
+        let worst = pts
+            .iter()
+            .zip(&points)
+            .map(|(a, b)| (*a - *b).abs().max_element())
+            .fold(0.0, f64::max);
+        assert!(worst < 1e-4, "{ext}: coordinates differ by {worst}");
+    }
+}
