@@ -2,8 +2,10 @@
 //! and peak resident memory per run.
 
 use crate::segment;
+use std::alloc::{GlobalAlloc, Layout, System};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 use tankseg_core::Side;
 use tankseg_synth::{ScanParams, TankLayout};
@@ -34,29 +36,115 @@ fn median(mut v: Vec<f64>) -> f64 {
     }
 }
 
-pub fn run(points: usize, runs: usize, scan: Option<&Path>, side: Side) -> Result<(), String> {
+fn bench_dir() -> Result<PathBuf, String> {
     let dir = std::env::temp_dir().join("tankseg-bench");
     std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
+    Ok(dir)
+}
+
+/// The generated demo-tank scan of `points` points (cached in the temp folder).
+fn generated_scan(points: usize, side: Side) -> Result<PathBuf, String> {
+    let p = bench_dir()?.join(format!("tank-{points}-{}.ply", side.name()));
+    if !p.exists() {
+        eprintln!("generating a {points}-point scan into {} …", p.display());
+        let params = ScanParams {
+            points,
+            ..Default::default()
+        };
+        let s = tankseg_synth::generate(&TankLayout::default(), &params, side)?;
+        crate::write_with(&p, |w| {
+            tankseg_formats::ply::write_points(w, Default::default(), &s.points)
+        })?;
+    }
+    Ok(p)
+}
+
+/// Counts heap bytes in use and their peak, so a reader's own memory is measured exactly (RSS
+/// cannot tell: the allocator keeps pages that earlier runs freed).
+pub struct CountingAllocator;
+
+static HEAP_NOW: AtomicUsize = AtomicUsize::new(0);
+static HEAP_PEAK: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for CountingAllocator {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        let p = unsafe { System.alloc(layout) };
+        if !p.is_null() {
+            let now = HEAP_NOW.fetch_add(layout.size(), Ordering::Relaxed) + layout.size();
+            HEAP_PEAK.fetch_max(now, Ordering::Relaxed);
+        }
+        p
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) };
+        HEAP_NOW.fetch_sub(layout.size(), Ordering::Relaxed);
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        let p = unsafe { System.realloc(ptr, layout, new_size) };
+        if !p.is_null() {
+            // Count the moment both blocks may exist, as a copying realloc has them.
+            let now = HEAP_NOW.fetch_add(new_size, Ordering::Relaxed) + new_size;
+            HEAP_PEAK.fetch_max(now, Ordering::Relaxed);
+            HEAP_NOW.fetch_sub(layout.size(), Ordering::Relaxed);
+        }
+        p
+    }
+}
+
+/// Reading throughput per format: the generated scan converted to each, read `runs` times; median
+/// MB/s, and the peak heap of the read over the decoded cloud's own size (12 bytes a point).
+pub fn formats(points: usize, runs: usize) -> Result<(), String> {
+    let ply = generated_scan(points, Side::Starboard)?;
+    let dir = bench_dir()?;
+    let cloud = tankseg_formats::read_path(&ply, &mut |_, _| {}).map_err(|e| e.to_string())?;
+    let world: Vec<glam::DVec3> = cloud
+        .points
+        .iter()
+        .map(|p| cloud.offset + p.as_dvec3())
+        .collect();
+    drop(cloud);
+    println!("\nreading {points} points, median of {} runs", runs.max(1));
+    println!(
+        "  {:<6} {:>9} {:>10} {:>9}  {}",
+        "format", "MB", "ms", "MB/s", "peak heap / decoded cloud"
+    );
+    for ext in ["ply", "las", "laz", "e57", "pcd", "xyz"] {
+        let path = if ext == "ply" {
+            ply.clone()
+        } else {
+            dir.join(format!("tank-{points}.{ext}"))
+        };
+        if !path.exists() {
+            eprintln!("writing {} …", path.display());
+            tankseg_formats::write_path(&path, &world).map_err(|e| e.to_string())?;
+        }
+        let mb = std::fs::metadata(&path).map_err(|e| e.to_string())?.len() as f64 / 1e6;
+        let (mut times, mut ratios) = (Vec::new(), Vec::new());
+        for _ in 0..runs.max(1) {
+            let before = HEAP_NOW.load(Ordering::Relaxed);
+            HEAP_PEAK.store(before, Ordering::Relaxed);
+            let t0 = Instant::now();
+            let cloud =
+                tankseg_formats::read_path(&path, &mut |_, _| {}).map_err(|e| e.to_string())?;
+            times.push(t0.elapsed().as_secs_f64() * 1000.0);
+            let decoded = (cloud.points.len() * 12) as f64;
+            ratios.push((HEAP_PEAK.load(Ordering::Relaxed) - before) as f64 / decoded);
+        }
+        let ms = median(times);
+        println!(
+            "  {ext:<6} {mb:>9.0} {ms:>10.0} {:>9.0}  {:.2}",
+            mb / (ms / 1000.0),
+            median(ratios)
+        );
+    }
+    Ok(())
+}
+
+pub fn run(points: usize, runs: usize, scan: Option<&Path>, side: Side) -> Result<(), String> {
+    let dir = bench_dir()?;
     let path: PathBuf = match scan {
         Some(p) => p.to_path_buf(),
-        None => {
-            let p = dir.join(format!("tank-{points}.ply"));
-            if !p.exists() {
-                eprintln!("generating a {points}-point scan into {} …", p.display());
-                let s = tankseg_synth::generate(
-                    &TankLayout::default(),
-                    &ScanParams {
-                        points,
-                        ..Default::default()
-                    },
-                    side,
-                )?;
-                crate::write_with(&p, |w| {
-                    tankseg_formats::ply::write_points(w, Default::default(), &s.points)
-                })?;
-            }
-            p
-        }
+        None => generated_scan(points, side)?,
     };
     let threads = rayon::current_num_threads();
     let mut stage_ms: BTreeMap<String, Vec<f64>> = BTreeMap::new();

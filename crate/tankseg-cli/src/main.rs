@@ -12,6 +12,9 @@ use std::time::Instant;
 use tankseg_core::{Config, Progress, Side, Stage};
 use tankseg_synth::{Drift, ScanParams, TankLayout};
 
+#[global_allocator]
+static ALLOCATOR: bench::CountingAllocator = bench::CountingAllocator;
+
 #[derive(Parser)]
 #[command(
     name = "tankseg",
@@ -58,6 +61,9 @@ enum Command {
         scan: Option<PathBuf>,
         #[arg(long, default_value = "starboard")]
         side: Side,
+        /// Time reading the scan in every format instead (throughput and memory per format).
+        #[arg(long)]
+        formats: bool,
     },
     /// Generate the built-in demo tank, segment it and compare with its truth.
     Demo {
@@ -146,7 +152,14 @@ fn main() -> ExitCode {
             runs,
             scan,
             side,
+            formats: false,
         } => bench::run(points, runs, scan.as_deref(), side),
+        Command::Bench {
+            points,
+            runs,
+            formats: true,
+            ..
+        } => bench::formats(points, runs),
         Command::Demo { points, side } => demo(points, side),
     };
     match result {

@@ -19,7 +19,8 @@ fn error(e: las::Error) -> FormatError {
     }
 }
 
-const CHUNK: u64 = 65_536;
+/// Points decoded at a time: a `las::Point` is ~100 bytes, so this is the reader's fixed ~1 MB.
+const CHUNK: u64 = 8192;
 
 /// `len` (the file's size) turns points read into approximate bytes for the progress bar.
 pub fn read(source: impl Source, len: u64, progress: ReadProgress) -> Result<Cloud, FormatError> {

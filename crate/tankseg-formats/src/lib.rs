@@ -130,10 +130,11 @@ pub fn read(
     let buffered = |s| BufReader::with_capacity(1 << 20, s);
     let cloud = match format {
         Format::Ply => ply::read(&mut buffered(source), Some(len), progress),
-        Format::Las => las::read(source, len, progress),
+        Format::Las => las::read(buffered(source), len, progress),
+        // The e57 crate reads whole pages itself (and seeks often: a buffer would only re-read).
         Format::E57 => e57::read(source, len, progress),
         Format::Pcd => pcd::read(&mut buffered(source), len, progress),
-        Format::Xyz => xyz::read(&mut buffered(source), progress),
+        Format::Xyz => xyz::read(&mut buffered(source), len, progress),
     }?;
     if cloud.points.is_empty() {
         return Err(FormatError::Other(format!(
@@ -246,6 +247,14 @@ impl CloudBuilder {
 
     pub fn len(&self) -> usize {
         self.cloud.points.len()
+    }
+
+    /// Makes room for about `total` points in all (no more than a file can plausibly hold).
+    pub fn reserve(&mut self, total: usize) {
+        let total = total.min(1 << 28);
+        self.cloud
+            .points
+            .reserve(total.saturating_sub(self.cloud.points.len()));
     }
 
     pub fn finish(mut self) -> Cloud {

@@ -43,7 +43,9 @@ pub fn looks_like_xyz(head: &[u8]) -> bool {
         .any(|l| coordinates(l).is_some())
 }
 
-pub fn read(r: &mut impl BufRead, progress: ReadProgress) -> Result<Cloud, FormatError> {
+/// `len` (the file's size, 0 if unknown) sizes the cloud once the first lines show how long a line
+/// is, so the point array is not regrown (and copied) as it fills.
+pub fn read(r: &mut impl BufRead, len: u64, progress: ReadProgress) -> Result<Cloud, FormatError> {
     let mut input = Counted { inner: r, bytes: 0 };
     let mut cloud = CloudBuilder::default();
     let mut line = String::new();
@@ -85,6 +87,10 @@ pub fn read(r: &mut impl BufRead, progress: ReadProgress) -> Result<Cloud, Forma
                 })
             }
         }
+        if cloud.len() == 1000 && len > 0 {
+            let bytes_per_point = input.bytes as f64 / 1000.0;
+            cloud.reserve((len as f64 / bytes_per_point * 1.05) as usize);
+        }
         if cloud.len() % 100_000 == 0 {
             progress(input.bytes, cloud.len() as u64);
         }
@@ -111,7 +117,7 @@ mod tests {
     use super::*;
 
     fn read_str(s: &str) -> Result<Cloud, FormatError> {
-        read(&mut s.as_bytes(), &mut |_, _| {})
+        read(&mut s.as_bytes(), s.len() as u64, &mut |_, _| {})
     }
 
     #[test]
