@@ -246,7 +246,7 @@ function renderPanel() {
   rows.push(['total (in the page)', `${(result.elapsed / 1000).toFixed(2)} s`]);
   if (result.memoryBytes) rows.push(['compute memory', `${(result.memoryBytes / 2 ** 20).toFixed(0)} MiB`]);
   fillRows($('timing-table'), rows);
-  for (const id of ['copy-csv', 'save-report', 'save-labels']) $(id).disabled = false;
+  for (const id of ['copy-csv', 'save-report', 'save-labels', 'save-laz']) $(id).disabled = false;
   // Dimension labels take the same colours as the deviation cells.
   for (const l of dims.labels) {
     const cad = l.kind === 'webframe' ? cadValue(cadW, l.index) : cadValue(cadS, l.index);
@@ -542,13 +542,15 @@ function bindPanel() {
   $('save-report').onclick = () => {
     download(`${baseName()}-report.json`, new Blob([JSON.stringify(result.report, null, 2) + '\n'], { type: 'application/json' }));
   };
-  $('save-labels').onclick = () => {
+  const saveLabels = (ext, write) => () => {
     try {
-      download(`${baseName()}-labels.ply`, new Blob([viewer.labels_ply()], { type: 'application/octet-stream' }));
+      download(`${baseName()}-labels.${ext}`, new Blob([write()], { type: 'application/octet-stream' }));
     } catch (e) {
-      showError(`cannot write the labels PLY: ${e.message || e}`);
+      showError(`cannot write the labels ${ext.toUpperCase()}: ${e.message || e}`);
     }
   };
+  $('save-labels').onclick = saveLabels('ply', () => viewer.labels_ply());
+  $('save-laz').onclick = saveLabels('laz', () => viewer.labels_laz());
 }
 
 async function main() {

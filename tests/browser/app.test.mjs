@@ -116,6 +116,30 @@ test('a PLY scan fed through the file input gives the same spacings as `tankseg 
   assert.match(head, /property uchar label\nproperty ushort instance\nend_header/);
 });
 
+test('LAZ and E57 scans open in the page with the PLY’s spacings; the labels LAZ download reads back', async () => {
+  const { page } = app;
+  const native = JSON.parse(readFileSync(join(dir, 'port-report.json'), 'utf8'));
+  for (const ext of ['laz', 'e57']) {
+    const file = join(dir, `port-tank.${ext}`);
+    cli('convert', join(dir, 'port-tank.ply'), file);
+    await page.selectOption('#side', 'port');
+    await page.setInputFiles('#file-input', file);
+    await page.waitForFunction((n) => document.getElementById('source').textContent.startsWith(n), `port-tank.${ext}:`, { timeout: 180_000 });
+    const webframes = await shownSpacings(page, 'webframe-table');
+    assert.equal(webframes.length, native.webframe_spacings.length, ext);
+    webframes.forEach((s, i) => assert.ok(Math.abs(s - native.webframe_spacings[i]) <= 0.002, `${ext} Δx${i + 1}: page ${s}, CLI ${native.webframe_spacings[i]}`));
+  }
+  const download = page.waitForEvent('download');
+  await page.click('#save-laz', { force: true });
+  const laz = await (await download).path();
+  const copy = join(dir, 'page-labels.laz');
+  writeFileSync(copy, readFileSync(laz));
+  // The CLI reads the page's LAZ back as a scan: every point is there.
+  cli('convert', copy, join(dir, 'page-labels.xyz'));
+  const lines = readFileSync(join(dir, 'page-labels.xyz'), 'utf8').trim().split('\n').length;
+  assert.equal(lines, native.input.points_read);
+});
+
 test('a bad file shows the reader’s message and keeps the previous result', async () => {
   const { page } = app;
   const before = await tableRows(page, 'webframe-table');

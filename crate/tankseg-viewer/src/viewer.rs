@@ -216,6 +216,24 @@ impl Viewer {
         Ok(out)
     }
 
+    /// The labels as LAZ (classification 64 + label, instance in the point source ID, segment
+    /// colours in RGB): opens coloured in CloudCompare and Potree.
+    pub fn labels_laz(&self) -> Result<Vec<u8>, JsError> {
+        let d = self
+            .data
+            .as_ref()
+            .ok_or_else(|| JsError::new("no segmented cloud to save"))?;
+        let points: Vec<glam::Vec3> = d
+            .positions
+            .chunks_exact(3)
+            .map(glam::Vec3::from_slice)
+            .collect();
+        let out = std::io::Cursor::new(Vec::with_capacity(points.len() * 4));
+        tankseg_formats::las::write_labels(out, true, d.offset, &points, &d.labels, &d.instances)
+            .map(|c| c.into_inner())
+            .map_err(|e| JsError::new(&e.to_string()))
+    }
+
     pub fn point_count(&self) -> usize {
         self.data.as_ref().map_or(0, |d| d.labels.len())
     }
