@@ -21,7 +21,8 @@ pub fn read(source: impl Source, len: u64, progress: ReadProgress) -> Result<Clo
         ));
     }
     let total: u64 = scans.iter().map(|s| s.records).sum();
-    let mut cloud = CloudBuilder::with_capacity(total.min(1 << 28) as usize);
+    // The header's record counts are claims: reserve no more than the file could plausibly hold.
+    let mut cloud = CloudBuilder::with_capacity(total.min(len / 4).min(1 << 28) as usize);
     let mut seen = 0u64;
     for scan in &scans {
         let mut points = reader.pointcloud_simple(scan).map_err(error)?;

@@ -26,8 +26,28 @@ const CHUNK: u64 = 8192;
 pub fn read(source: impl Source, len: u64, progress: ReadProgress) -> Result<Cloud, FormatError> {
     let mut reader = las::Reader::new(source).map_err(error)?;
     let expected = reader.header().number_of_points();
-    let compressed = reader.header().point_format().is_compressed;
-    let mut cloud = CloudBuilder::with_capacity(expected.min(1 << 28) as usize);
+    let format = reader.header().point_format();
+    let compressed = format.is_compressed;
+    // Never allocate from the header's claim alone: a LAS file holds at most len / record size
+    // points (LAZ compresses, to no less than about a byte a point).
+    let bound = if compressed {
+        len
+    } else {
+        let data_offset = reader
+            .header()
+            .clone()
+            .into_raw()
+            .map_or(0, |h| h.offset_to_point_data as u64);
+        let fits = len.saturating_sub(data_offset) / (format.len() as u64).max(1);
+        if fits < expected {
+            return Err(FormatError::Truncated {
+                expected,
+                found: fits,
+            });
+        }
+        fits
+    };
+    let mut cloud = CloudBuilder::with_capacity(expected.min(bound).min(1 << 28) as usize);
     let mut chunk = Vec::with_capacity(CHUNK as usize);
     loop {
         chunk.clear();
