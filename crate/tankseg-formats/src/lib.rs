@@ -286,3 +286,69 @@ impl<R: BufRead> BufRead for Counted<'_, R> {
         self.inner.consume(amount)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every writer's points read back equal (to the format's precision), with the same bounds.
+    #[test]
+    fn every_format_round_trips() {
+        let dir = std::env::temp_dir().join(format!("tankseg-roundtrip-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        // UTM-like coordinates: precision must survive the f32 storage.
+        let points: Vec<DVec3> = (0..3000)
+            .map(|i| {
+                DVec3::new(
+                    512_000.0 + i as f64 * 0.0125,
+                    6_100_000.0 - (i % 97) as f64 * 0.25,
+                    3.5 + (i % 13) as f64,
+                )
+            })
+            .collect();
+        for (ext, tolerance) in [
+            ("ply", 1e-5),
+            ("las", 1e-4),
+            ("laz", 1e-4),
+            ("e57", 1e-5),
+            ("pcd", 1e-5),
+            ("xyz", 1e-4),
+            ("csv", 1e-4),
+        ] {
+            // The cloud itself keeps f32 offsets from its origin: ~1e-6 m over a tank's size.
+            let path = dir.join(format!("points.{ext}"));
+            write_path(&path, &points).unwrap();
+            let cloud = read_path(&path, &mut |_, _| {}).unwrap();
+            assert_eq!(cloud.points.len(), points.len(), "{ext}");
+            let worst = cloud
+                .points
+                .iter()
+                .zip(&points)
+                .map(|(p, q)| (cloud.offset + p.as_dvec3() - *q).abs().max_element())
+                .fold(0.0, f64::max);
+            assert!(worst <= tolerance, "{ext}: off by {worst}");
+        }
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn detection_by_content() {
+        assert_eq!(
+            detect(b"ply\nformat ascii 1.0\n", "a.las").unwrap(),
+            Format::Ply
+        );
+        assert_eq!(detect(b"LASF\x00\x00", "a.ply").unwrap(), Format::Las);
+        assert_eq!(detect(b"ASTM-E57\x00", "scan").unwrap(), Format::E57);
+        assert_eq!(
+            detect(b"# .PCD v0.7\nVERSION 0.7\n", "x").unwrap(),
+            Format::Pcd
+        );
+        assert_eq!(detect(b"x,y,z\n1,2,3\n", "x.txt").unwrap(), Format::Xyz);
+        assert_eq!(
+            detect(b"\x89PNG\r\n\x1a\n", "photo.png")
+                .unwrap_err()
+                .to_string(),
+            "not a point-cloud format tankseg reads (PLY, LAS/LAZ, E57, PCD, XYZ/CSV/TXT)"
+        );
+    }
+}

@@ -362,7 +362,7 @@ fn lzf_decompress(input: &[u8], out_len: usize) -> Result<Vec<u8>, String> {
 /// Writes points as PCD `binary_compressed` (float x, y, z); with liblzf's literal-only encoding,
 /// which every LZF decoder reads. For tests and fixtures.
 pub fn write_compressed(w: &mut dyn std::io::Write, points: &[DVec3]) -> std::io::Result<()> {
-    write_header(w, points.len(), "binary_compressed")?;
+    write_header(w, points.len(), "binary_compressed", 4)?;
     let n = points.len();
     let mut soa = Vec::with_capacity(n * 12);
     for axis in 0..3 {
@@ -380,26 +380,43 @@ pub fn write_compressed(w: &mut dyn std::io::Write, points: &[DVec3]) -> std::io
     w.write_all(&packed)
 }
 
-/// Writes points as PCD `ascii` or `binary` (float x, y, z). For tests and fixtures.
+/// Writes points as PCD `ascii` or `binary`: x, y, z as `float`, or `double` when the coordinates
+/// are large enough (beyond ±10 km) that f32 would lose centimetres.
 pub fn write(w: &mut dyn std::io::Write, points: &[DVec3], binary: bool) -> std::io::Result<()> {
-    write_header(w, points.len(), if binary { "binary" } else { "ascii" })?;
+    let double = points.iter().any(|p| p.abs().max_element() > 1e4);
+    write_header(
+        w,
+        points.len(),
+        if binary { "binary" } else { "ascii" },
+        if double { 8 } else { 4 },
+    )?;
     for p in points {
-        if binary {
-            for c in p.to_array() {
-                w.write_all(&(c as f32).to_le_bytes())?;
-            }
-        } else {
-            writeln!(w, "{} {} {}", p.x as f32, p.y as f32, p.z as f32)?;
+        match (binary, double) {
+            (true, true) => p
+                .to_array()
+                .iter()
+                .try_for_each(|c| w.write_all(&c.to_le_bytes()))?,
+            (true, false) => p
+                .to_array()
+                .iter()
+                .try_for_each(|c| w.write_all(&(*c as f32).to_le_bytes()))?,
+            (false, true) => writeln!(w, "{} {} {}", p.x, p.y, p.z)?,
+            (false, false) => writeln!(w, "{} {} {}", p.x as f32, p.y as f32, p.z as f32)?,
         }
     }
     Ok(())
 }
 
-fn write_header(w: &mut dyn std::io::Write, n: usize, data: &str) -> std::io::Result<()> {
+fn write_header(
+    w: &mut dyn std::io::Write,
+    n: usize,
+    data: &str,
+    size: usize,
+) -> std::io::Result<()> {
     write!(
         w,
-        "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n\
-         WIDTH {n}\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS {n}\nDATA {data}\n"
+        "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\nFIELDS x y z\nSIZE {size} {size} {size}\n\
+         TYPE F F F\nCOUNT 1 1 1\nWIDTH {n}\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS {n}\nDATA {data}\n"
     )
 }
 

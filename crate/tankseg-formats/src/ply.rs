@@ -298,8 +298,16 @@ pub fn read(
     Ok(cloud.finish())
 }
 
-/// Writes points (input coordinates) as binary little-endian `float x, y, z`.
+/// Writes points (input coordinates) as binary little-endian x, y, z: `float`, or `double` when
+/// the coordinates are large enough (beyond ±10 km) that f32 would lose centimetres.
 pub fn write_points(w: &mut dyn Write, offset: DVec3, points: &[Vec3]) -> std::io::Result<()> {
+    let double = offset.abs().max_element()
+        + points
+            .iter()
+            .map(|p| p.abs().max_element())
+            .fold(0.0, f32::max) as f64
+        > 1e4;
+    let t = if double { "double" } else { "float" };
     write!(
         w,
         "ply\nformat binary_little_endian 1.0\ncomment written by tankseg\nelement vertex {}\n",
@@ -307,15 +315,19 @@ pub fn write_points(w: &mut dyn Write, offset: DVec3, points: &[Vec3]) -> std::i
     )?;
     write!(
         w,
-        "property float x\nproperty float y\nproperty float z\nend_header\n"
+        "property {t} x\nproperty {t} y\nproperty {t} z\nend_header\n"
     )?;
-    let mut buf = Vec::with_capacity(12 * 65536);
+    let mut buf = Vec::with_capacity(24 * 65536);
     for chunk in points.chunks(65536) {
         buf.clear();
         for p in chunk {
             let q = offset + p.as_dvec3();
-            for c in [q.x as f32, q.y as f32, q.z as f32] {
-                buf.extend_from_slice(&c.to_le_bytes());
+            for c in q.to_array() {
+                if double {
+                    buf.extend_from_slice(&c.to_le_bytes());
+                } else {
+                    buf.extend_from_slice(&(c as f32).to_le_bytes());
+                }
             }
         }
         w.write_all(&buf)?;
