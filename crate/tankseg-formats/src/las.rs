@@ -23,13 +23,17 @@ fn error(e: las::Error) -> FormatError {
 const CHUNK: u64 = 8192;
 
 /// `len` (the file's size) turns points read into approximate bytes for the progress bar.
-pub fn read(source: impl Source, len: u64, progress: ReadProgress) -> Result<Cloud, FormatError> {
+pub fn read(
+    mut source: impl Source,
+    len: u64,
+    progress: ReadProgress,
+) -> Result<Cloud, FormatError> {
+    check_header(&mut source, len)?;
     let mut reader = las::Reader::new(source).map_err(error)?;
     let expected = reader.header().number_of_points();
     let format = reader.header().point_format();
     let compressed = format.is_compressed;
-    // Never allocate from the header's claim alone: a LAS file holds at most len / record size
-    // points (LAZ compresses, to no less than about a byte a point).
+    // Never allocate from the header's claim alone (LAZ compresses, to no less than a byte a point).
     let bound = if compressed {
         len
     } else {
@@ -84,6 +88,38 @@ pub fn read(source: impl Source, len: u64, progress: ReadProgress) -> Result<Clo
         });
     }
     Ok(cloud.finish())
+}
+
+/// Checks the header's claims before the `las` crate computes with them (the end of the points,
+/// `count × record length`, overflows on a hostile header: found by fuzzing).
+fn check_header(source: &mut impl Source, len: u64) -> Result<(), FormatError> {
+    let raw = las::raw::Header::read_from(&mut *source).map_err(error)?;
+    source.seek(std::io::SeekFrom::Start(0))?;
+    let legacy = raw.number_of_point_records as u64;
+    let count = match raw.large_file {
+        Some(lf) if legacy == 0 => lf.number_of_point_records,
+        _ => legacy,
+    };
+    let compressed = raw.point_data_record_format & 0xC0 != 0;
+    let end = count
+        .checked_mul(raw.point_data_record_length as u64)
+        .and_then(|b| b.checked_add(raw.offset_to_point_data as u64));
+    match end {
+        None => Err(FormatError::Header(
+            "LAS",
+            format!(
+                "it announces {count} points of {} bytes: more than any file holds",
+                raw.point_data_record_length
+            ),
+        )),
+        Some(_) if compressed => Ok(()),
+        Some(end) if end > len => Err(FormatError::Truncated {
+            expected: count,
+            found: len.saturating_sub(raw.offset_to_point_data as u64)
+                / (raw.point_data_record_length as u64).max(1),
+        }),
+        Some(_) => Ok(()),
+    }
 }
 
 /// Writes the labels as LAS 1.4 point format 7 (LAZ when `compress`), coordinates to 0.1 mm;

@@ -5,6 +5,7 @@
 //! [`read`] detects the format from the content (magic bytes), not the file name: PLY, LAS/LAZ,
 //! E57, PCD, XYZ/CSV/TXT. Readers stream: the file is never held whole next to the cloud.
 
+pub mod bundle;
 pub mod classes;
 pub mod e57;
 pub mod las;

@@ -1,0 +1,323 @@
+//! The shared-results bundle (`*.tankseg`, format 1.0, documented in `docs/bundle-format.md`):
+//! a report, what the sender typed (title, vessel, tank, date, drawing values), the view, and the
+//! labelled cloud decimated to a point budget, quantised to 16 bits per axis and deflated.
+//!
+//! A bundle comes from someone else: every length and count is checked against the bytes that are
+//! really there before anything is allocated, and inflation is capped at the size the header
+//! announces.
+
+use crate::FormatError;
+use glam::{DVec3, Vec3};
+use serde::{Deserialize, Serialize};
+
+pub const MAGIC: &[u8; 8] = b"TANKSEG\0";
+pub const MAJOR: u16 = 1;
+pub const MINOR: u16 = 0;
+/// Largest metadata block a reader accepts (a report is a few kB).
+const MAX_META_BYTES: u64 = 16 << 20;
+/// Largest cloud a reader accepts: well above any budget the writer offers.
+pub const MAX_POINTS: u64 = 50_000_000;
+/// Bytes per point in the inflated payload: x, y, z (u16 each), label (u8), instance (u16).
+const BYTES_PER_POINT: u64 = 9;
+
+/// What the bundle says besides the points (stored as JSON).
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+#[serde(default)]
+pub struct Meta {
+    /// The contract's report.json, as the sender's tankseg wrote it.
+    pub report: serde_json::Value,
+    pub info: Info,
+    pub cad: Cad,
+    /// Camera as the sender left it, input coordinates: position, target, up.
+    pub view: Option<[[f64; 3]; 3]>,
+    pub cloud: CloudInfo,
+}
+
+/// Free text the sender typed; shown as text, never as markup.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+#[serde(default)]
+pub struct Info {
+    pub title: String,
+    pub vessel: String,
+    pub tank: String,
+    pub date: String,
+}
+
+/// Drawing values and tolerance, as typed in the page (text, so "4.85" stays "4.85").
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+#[serde(default)]
+pub struct Cad {
+    pub webframe_spacing_m: String,
+    pub stringer_spacings_m: String,
+    pub tolerance_m: String,
+}
+
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+#[serde(default)]
+pub struct CloudInfo {
+    /// Points in the bundle, and in the scan it was taken from.
+    pub points: u64,
+    pub source_points: u64,
+    /// Quantisation box, input coordinates.
+    pub lo: [f64; 3],
+    pub hi: [f64; 3],
+}
+
+/// A bundle in memory: points relative to `offset` (the box's low corner), input order kept.
+#[derive(Clone, Debug, Default)]
+pub struct Bundle {
+    pub meta: Meta,
+    pub offset: DVec3,
+    pub points: Vec<Vec3>,
+    pub labels: Vec<u8>,
+    pub instances: Vec<u16>,
+}
+
+/// Indices of an even sample of at most `budget` of `n` points, in input order (a fixed seed: the
+/// same scan always gives the same bundle).
+pub fn decimate(n: usize, budget: usize) -> Vec<u32> {
+    if budget >= n {
+        return (0..n as u32).collect();
+    }
+    let mut order: Vec<u32> = (0..n as u32).collect();
+    let mut state = 0x2545_F491_4F6C_DD1Du64;
+    for i in 0..budget {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        let j = i + (state % (n - i) as u64) as usize;
+        order.swap(i, j);
+    }
+    order.truncate(budget);
+    order.sort_unstable();
+    order
+}
+
+/// Writes a bundle of the points at `keep` (indices into the cloud; see [`decimate`]).
+#[allow(clippy::too_many_arguments)]
+pub fn write(
+    out: &mut Vec<u8>,
+    mut meta: Meta,
+    offset: DVec3,
+    points: &[Vec3],
+    labels: &[u8],
+    instances: &[u16],
+    keep: &[u32],
+) -> Result<(), FormatError> {
+    let world = |i: u32| offset + points[i as usize].as_dvec3();
+    let (mut lo, mut hi) = (DVec3::splat(f64::MAX), DVec3::splat(f64::MIN));
+    for &i in keep {
+        let p = world(i);
+        if p.is_finite() {
+            lo = lo.min(p);
+            hi = hi.max(p);
+        }
+    }
+    if lo.x > hi.x {
+        return Err(FormatError::Other(
+            "no valid point to put in the bundle".into(),
+        ));
+    }
+    let span = (hi - lo).max(DVec3::splat(1e-6));
+    let n = keep.len();
+    let mut raw = Vec::with_capacity(n * BYTES_PER_POINT as usize);
+    for axis in 0..3 {
+        for &i in keep {
+            let p = world(i);
+            let t = if p.is_finite() {
+                ((p[axis] - lo[axis]) / span[axis]).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            raw.extend_from_slice(&((t * 65535.0).round() as u16).to_le_bytes());
+        }
+    }
+    raw.extend(keep.iter().map(|&i| labels[i as usize]));
+    for &i in keep {
+        raw.extend_from_slice(&instances[i as usize].to_le_bytes());
+    }
+    meta.cloud = CloudInfo {
+        points: n as u64,
+        source_points: points.len() as u64,
+        lo: lo.to_array(),
+        hi: hi.to_array(),
+    };
+    let json = serde_json::to_vec(&meta)
+        .map_err(|e| FormatError::Other(format!("cannot encode the bundle: {e}")))?;
+    let payload = miniz_oxide::deflate::compress_to_vec(&raw, 6);
+    out.extend_from_slice(MAGIC);
+    out.extend_from_slice(&MAJOR.to_le_bytes());
+    out.extend_from_slice(&MINOR.to_le_bytes());
+    out.extend_from_slice(&(json.len() as u32).to_le_bytes());
+    out.extend_from_slice(&json);
+    out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+    out.extend_from_slice(&payload);
+    Ok(())
+}
+
+fn corrupt(what: impl Into<String>) -> FormatError {
+    FormatError::Other(format!("this .tankseg bundle is damaged: {}", what.into()))
+}
+
+/// Reads a bundle; refuses newer major versions and anything inconsistent, with a message.
+pub fn read(bytes: &[u8]) -> Result<Bundle, FormatError> {
+    if bytes.len() < 16 || &bytes[..8] != MAGIC {
+        return Err(FormatError::Other(
+            "not a tankseg bundle (no 'TANKSEG' signature)".into(),
+        ));
+    }
+    let major = u16::from_le_bytes([bytes[8], bytes[9]]);
+    let minor = u16::from_le_bytes([bytes[10], bytes[11]]);
+    if major > MAJOR {
+        return Err(FormatError::Other(format!(
+            "this bundle was written by a newer tankseg (bundle format {major}.{minor}); this viewer reads format {MAJOR}.x: update tankseg to open it"
+        )));
+    }
+    if major == 0 {
+        return Err(corrupt("its format version is 0.x"));
+    }
+    let meta_len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as u64;
+    let rest = bytes.len() as u64 - 16;
+    if meta_len > MAX_META_BYTES || meta_len + 8 > rest {
+        return Err(corrupt(format!(
+            "its header announces {meta_len} bytes of metadata, but only {rest} bytes follow"
+        )));
+    }
+    let meta_end = 16 + meta_len as usize;
+    let meta: Meta = serde_json::from_slice(&bytes[16..meta_end])
+        .map_err(|e| corrupt(format!("its metadata is not valid ({e})")))?;
+    let payload_len = u64::from_le_bytes(bytes[meta_end..meta_end + 8].try_into().unwrap());
+    let payload = &bytes[meta_end + 8..];
+    if payload_len != payload.len() as u64 {
+        return Err(corrupt(format!(
+            "it announces {payload_len} bytes of points but holds {} (truncated?)",
+            payload.len()
+        )));
+    }
+    let n = meta.cloud.points;
+    if n > MAX_POINTS {
+        return Err(corrupt(format!(
+            "it announces {n} points (at most {MAX_POINTS} are allowed)"
+        )));
+    }
+    let expected = (n * BYTES_PER_POINT) as usize;
+    let raw =
+        miniz_oxide::inflate::decompress_to_vec_with_limit(payload, expected).map_err(|_| {
+            corrupt(format!(
+                "its points do not unpack to the {n} points it announces"
+            ))
+        })?;
+    if raw.len() != expected {
+        return Err(corrupt(format!(
+            "its points unpack to {} bytes, {expected} expected for {n} points",
+            raw.len()
+        )));
+    }
+    let (lo, hi) = (
+        DVec3::from_array(meta.cloud.lo),
+        DVec3::from_array(meta.cloud.hi),
+    );
+    if !lo.is_finite() || !hi.is_finite() || hi.cmplt(lo).any() {
+        return Err(corrupt("its bounding box is not valid"));
+    }
+    let n = n as usize;
+    let q = |axis: usize, i: usize| {
+        u16::from_le_bytes([raw[2 * (axis * n + i)], raw[2 * (axis * n + i) + 1]]) as f64 / 65535.0
+    };
+    let span = hi - lo;
+    let points = (0..n)
+        .map(|i| (DVec3::new(q(0, i), q(1, i), q(2, i)) * span).as_vec3())
+        .collect();
+    let labels = raw[6 * n..7 * n].to_vec();
+    let instances = raw[7 * n..]
+        .chunks_exact(2)
+        .map(|c| u16::from_le_bytes([c[0], c[1]]))
+        .collect();
+    Ok(Bundle {
+        meta,
+        offset: lo,
+        points,
+        labels,
+        instances,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample() -> Vec<u8> {
+        let offset = DVec3::new(500_000.0, 6_000_000.0, 0.0);
+        let points: Vec<Vec3> = (0..10_000)
+            .map(|i| Vec3::new(i as f32 * 0.003, (i % 50) as f32 * 0.4, (i % 7) as f32))
+            .collect();
+        let labels: Vec<u8> = (0..10_000).map(|i| (i % 11) as u8).collect();
+        let instances: Vec<u16> = (0..10_000).map(|i| (i % 5) as u16).collect();
+        let mut meta = Meta::default();
+        meta.info.title = "<script>alert(1)</script>".into();
+        meta.cad.webframe_spacing_m = "4.85".into();
+        let keep = decimate(points.len(), 4000);
+        let mut out = Vec::new();
+        write(&mut out, meta, offset, &points, &labels, &instances, &keep).unwrap();
+        out
+    }
+
+    #[test]
+    fn round_trip_within_the_quantisation() {
+        let b = read(&sample()).unwrap();
+        assert_eq!(b.points.len(), 4000);
+        assert_eq!(b.meta.cloud.source_points, 10_000);
+        assert_eq!(b.meta.info.title, "<script>alert(1)</script>");
+        assert_eq!(b.meta.cad.webframe_spacing_m, "4.85");
+        // Point k of the bundle is input point keep[k]: label i % 11, x = 0.003 i.
+        let keep = decimate(10_000, 4000);
+        for (k, &i) in keep.iter().enumerate() {
+            assert_eq!(b.labels[k], (i % 11) as u8);
+            assert_eq!(b.instances[k], (i % 5) as u16);
+            let x = b.offset.x + b.points[k].x as f64;
+            assert!(
+                (x - (500_000.0 + i as f64 * 0.003)).abs() < 1e-3,
+                "quantised to 30 m / 65535"
+            );
+        }
+    }
+
+    #[test]
+    fn decimation_is_even_and_ordered() {
+        let keep = decimate(1_000_000, 100_000);
+        assert_eq!(keep.len(), 100_000);
+        assert!(keep.windows(2).all(|w| w[0] < w[1]));
+        let first_half = keep.iter().filter(|&&i| i < 500_000).count();
+        assert!((first_half as i64 - 50_000).abs() < 1000, "{first_half}");
+        assert_eq!(decimate(10, 20).len(), 10);
+    }
+
+    #[test]
+    fn hostile_bundles_are_refused_with_a_reason() {
+        let good = sample();
+        let msg = |b: &[u8]| read(b).unwrap_err().to_string();
+        assert!(msg(&good[..good.len() - 10]).contains("holds"), "truncated");
+        let mut newer = good.clone();
+        newer[8] = 2;
+        assert!(msg(&newer).contains("newer tankseg (bundle format 2.0)"));
+        assert!(msg(b"PK\x03\x04 a zip file, not ours").contains("not a tankseg bundle"));
+        let mut huge_meta = good.clone();
+        huge_meta[12..16].copy_from_slice(&u32::MAX.to_le_bytes());
+        assert!(msg(&huge_meta).contains("metadata"));
+        // Claims 49 M points: inflation stops at what is really there.
+        let b = read(&good).unwrap();
+        let mut meta = b.meta.clone();
+        meta.cloud.points = 49_000_000;
+        let json = serde_json::to_vec(&meta).unwrap();
+        let meta_len = u32::from_le_bytes(good[12..16].try_into().unwrap()) as usize;
+        let mut lying = good[..12].to_vec();
+        lying.extend_from_slice(&(json.len() as u32).to_le_bytes());
+        lying.extend_from_slice(&json);
+        lying.extend_from_slice(&good[16 + meta_len..]);
+        assert!(
+            msg(&lying).contains("unpack to 36000 bytes, 441000000 expected"),
+            "{}",
+            msg(&lying)
+        );
+    }
+}
