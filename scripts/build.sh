@@ -50,6 +50,17 @@ rm -rf dist && mkdir -p dist/pkg
 "$bindgen" --target web --remove-name-section --out-dir dist/pkg/threads target/wasm-threads/wasm32-unknown-unknown/release/tankseg_wasm.wasm
 grep -q 'shared: *true' dist/pkg/threads/tankseg_wasm.js \
   || { say "the threaded module has no shared memory: check the link arguments"; exit 1; }
-cp index.html dist/
+cp index.html manifest.webmanifest dist/
 cp -r web dist/web
+rm dist/web/sw.js
+# The service worker at the root (its scope is the whole app), with this build's file list and a
+# version that changes whenever any file does.
+files=$(cd dist && find . -type f ! -name '*.d.ts' | sed 's|^\./||' | sort)
+version=$(cd dist && echo "$files" | xargs sha256sum | sha256sum | cut -c1-16)
+list=$( (echo "./"; echo "$files") | python3 -c 'import json,sys; print(json.dumps([l.strip() for l in sys.stdin if l.strip()]))')
+python3 - "$version" "$list" <<'PY'
+import sys
+src = open('web/sw.js').read().replace("'%VERSION%'", repr(sys.argv[1])).replace('%FILES%', sys.argv[2])
+open('dist/sw.js', 'w').write(src)
+PY
 say "dist/ is ready ($(du -sh dist | cut -f1))"

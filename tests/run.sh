@@ -19,7 +19,8 @@ failed=$(grep -oE 'test result: [A-Za-z]+\. [0-9]+ passed; [0-9]+ failed' "$log"
 browser=0
 if bash scripts/build.sh; then
   [ -d node_modules/playwright-core ] || npm install --no-audit --no-fund
-  node --test --test-reporter=tap tests/browser/ 2>&1 | tee "$log"
+  # One file at a time: two Chromiums on two cores only make each other time out.
+  node --test --test-concurrency=1 --test-reporter=tap tests/browser/ 2>&1 | tee "$log"
   browser=${PIPESTATUS[0]}
   passed=$((passed + $(grep -oE '^# pass [0-9]+' "$log" | awk '{print $3}' | tail -1)))
   failed=$((failed + $(grep -oE '^# fail [0-9]+' "$log" | awk '{print $3}' | tail -1)))

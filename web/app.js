@@ -5,6 +5,7 @@
 import initViewer, { Viewer } from '../pkg/viewer/tankseg_viewer.js';
 import { CLASSES, rgb, slotOf } from './classes.js';
 import { dimensions, outlineLines, parseOutlines } from './overlays.js';
+import { isBundle, standaloneReport, fromBase64 } from './share.js';
 
 /// The demo tank: the generator's default layout, scanned with this many points (seed 1).
 export const DEMO = { points: 1_000_000, seed: 1 };
@@ -20,7 +21,8 @@ let worker = null;
 let workerInfo = null;
 let job = null; // {kind, name, started}
 let pendingFile = null;
-let result = null; // {report, outlines, truth, counts, name}
+let result = null; // {report, outlines, truth, counts, name, offset, ...}
+let readOnly = false;
 let hiddenMask = 1 << 11; // noise hidden by default
 let dims = { lines: [], labels: [] };
 
@@ -142,26 +144,35 @@ function onResult(m) {
   const elapsed = job ? performance.now() - job.started : 0;
   const name = job ? job.name : '';
   job = null;
-  let report;
   try {
-    report = JSON.parse(m.report);
+    const report = JSON.parse(m.report);
     viewer.set_cloud(m.positions, m.labels, m.instances, m.offset);
+    show({
+      report, name, offset: m.offset, labels: m.labels, outlines: parseOutlines(m.outlines),
+      truth: m.truth ? JSON.parse(m.truth) : null, elapsed, memoryBytes: m.memoryBytes,
+    });
   } catch (e) {
     setState('idle');
     showError(`cannot show the result: ${e.message || e}`);
-    return;
   }
+}
+
+/// Shows a result whose cloud the viewer already holds.
+function show(r) {
   const counts = new Array(12).fill(0);
-  for (const l of m.labels) counts[slotOf(l)]++;
-  const outlines = parseOutlines(m.outlines);
-  result = { report, outlines, truth: m.truth ? JSON.parse(m.truth) : null, counts, name, offset: m.offset, elapsed, memoryBytes: m.memoryBytes };
-  const local = (p) => p.map((v, i) => v - m.offset[i]);
+  for (const l of r.labels) counts[slotOf(l)]++;
+  result = { ...r, counts, labels: undefined };
+  const { report, offset } = r;
+  const local = (p) => p.map((v, i) => v - offset[i]);
   viewer.set_tank_frame(local(report.frame.origin), report.frame.x_axis, report.frame.y_axis);
-  viewer.set_hull_planes(cutawayPlanes(report, m.offset));
+  viewer.set_hull_planes(cutawayPlanes(report, offset));
   viewer.view('reset');
-  dims = dimensions(report, m.offset, outlines);
-  if (result.truth) prefillCadFromTruth(result.truth);
-  $('source').textContent = `${name}: ${report.input.points_read.toLocaleString('en')} points`;
+  if (r.view) viewer.set_camera_state(new Float32Array(r.view.flatMap((p, k) => (k < 2 ? local(p) : p))));
+  dims = dimensions(report, offset, r.outlines);
+  if (r.truth) prefillCadFromTruth(r.truth);
+  $('source').textContent = `${r.name}: ${report.input.points_read.toLocaleString('en')} points`
+    + (r.shownPoints && r.shownPoints < report.input.points_read ? ` (${r.shownPoints.toLocaleString('en')} shown)` : '');
+  $('outlines').disabled = !r.outlines.length;
   showNotice('');
   setState('done');
   updateLines();
@@ -169,6 +180,69 @@ function onResult(m) {
   renderPanel();
   renderLegend();
   requestRender();
+}
+
+// ---- sharing ------------------------------------------------------------------------------
+
+function bundleMeta() {
+  const cam = viewer.camera_state();
+  const o = result.offset;
+  const world = (k) => [0, 1, 2].map((i) => cam[3 * k + i] + (k < 2 ? o[i] : 0));
+  return {
+    report: result.report,
+    info: { title: $('share-name').value, vessel: $('share-vessel').value, tank: $('share-tank').value, date: $('share-date').value },
+    cad: { webframe_spacing_m: $('cad-webframe').value, stringer_spacings_m: $('cad-stringers').value, tolerance_m: $('cad-tolerance').value },
+    view: [world(0), world(1), world(2)],
+  };
+}
+
+function writeBundle() {
+  const budget = Math.max(10_000, Math.round(Number($('share-budget').value) || 2_000_000));
+  return viewer.write_bundle(JSON.stringify(bundleMeta()), budget);
+}
+
+function shareName() {
+  const t = [$('share-vessel').value, $('share-tank').value, $('share-name').value].filter(Boolean).join('-');
+  return (t || baseName()).replace(/[^\w.-]+/g, '_');
+}
+
+/// Opens a bundle read-only: no Run, no editing; the sender's text shown as text.
+function openBundle(bytes, name) {
+  let meta;
+  let offset;
+  try {
+    const [json, o] = viewer.open_bundle(bytes);
+    meta = JSON.parse(json);
+    offset = Array.from(o);
+  } catch (e) {
+    showError(`${name}: ${e.message || e}`);
+    return false;
+  }
+  enterReadOnly(meta);
+  const labels = viewer.labels();
+  show({ report: meta.report, name, offset, labels, outlines: [], truth: null, elapsed: 0, view: meta.view, shownPoints: meta.cloud.points });
+  return true;
+}
+
+function enterReadOnly(meta) {
+  readOnly = true;
+  document.body.dataset.readonly = 'true';
+  $('readonly').hidden = false;
+  const info = meta.info || {};
+  const line = [info.title, info.vessel, info.tank, info.date].filter(Boolean).join(' · ');
+  $('info').textContent = line; // text, never markup: a bundle is someone else's file
+  $('info').hidden = !line;
+  if (line) document.title = `${line} — tankseg`;
+  const cad = meta.cad || {};
+  $('cad-webframe').value = cad.webframe_spacing_m || '';
+  $('cad-stringers').value = cad.stringer_spacings_m || '';
+  $('cad-tolerance').value = cad.tolerance_m || '0.01';
+  for (const id of ['cad-webframe', 'cad-stringers', 'cad-tolerance']) $(id).readOnly = true;
+  $('cad-note').textContent = 'Drawing values as the sender entered them.';
+  if (worker) {
+    worker.terminate();
+    worker = null;
+  }
 }
 
 /// The hull planes in label order (1–7), local coordinates, normals toward the tank's inside
@@ -246,7 +320,7 @@ function renderPanel() {
   rows.push(['total (in the page)', `${(result.elapsed / 1000).toFixed(2)} s`]);
   if (result.memoryBytes) rows.push(['compute memory', `${(result.memoryBytes / 2 ** 20).toFixed(0)} MiB`]);
   fillRows($('timing-table'), rows);
-  for (const id of ['copy-csv', 'save-report', 'save-labels', 'save-laz']) $(id).disabled = false;
+  for (const id of ['copy-csv', 'save-report', 'save-labels', 'save-laz', 'share']) $(id).disabled = false;
   // Dimension labels take the same colours as the deviation cells.
   for (const l of dims.labels) {
     const cad = l.kind === 'webframe' ? cadValue(cadW, l.index) : cadValue(cadS, l.index);
@@ -476,8 +550,16 @@ function bindView() {
 
 // ---- files --------------------------------------------------------------------------------
 
-function chooseFile(file) {
+async function chooseFile(file) {
   if (!file) return;
+  if (await isBundle(file)) {
+    openBundle(new Uint8Array(await file.arrayBuffer()), file.name);
+    return;
+  }
+  if (readOnly) {
+    showError('This page shows a shared result (read-only): open tankseg itself to segment a scan.');
+    return;
+  }
   pendingFile = file;
   $('source').textContent = `${file.name} (${(file.size / 1e6).toFixed(1)} MB)`;
   runFile(file);
@@ -530,6 +612,22 @@ function bindPanel() {
       renderPanel();
     };
   }
+  $('share').onclick = () => $('share-dialog').showModal();
+  $('share-bundle').onclick = () => {
+    try {
+      download(`${shareName()}.tankseg`, new Blob([writeBundle()], { type: 'application/octet-stream' }));
+    } catch (e) {
+      showError(`cannot write the bundle: ${e.message || e}`);
+    }
+  };
+  $('share-html').onclick = async () => {
+    try {
+      const html = await standaloneReport(writeBundle(), $('info').textContent || [$('share-name').value, $('share-vessel').value, $('share-tank').value].filter(Boolean).join(' · '));
+      download(`${shareName()}.html`, html);
+    } catch (e) {
+      showError(`cannot export the report: ${e.message || e}`);
+    }
+  };
   $('copy-csv').onclick = async () => {
     try {
       await navigator.clipboard.writeText(csv());
@@ -553,12 +651,57 @@ function bindPanel() {
   $('save-laz').onclick = saveLabels('laz', () => viewer.labels_laz());
 }
 
+/// The service worker (sw.js) makes the app work offline and isolated on any host. A new version
+/// waits until the user reloads for it (one version's files at a time, never a mix).
+async function registerServiceWorker() {
+  if (!('serviceWorker' in navigator) || !/^https?:$/.test(location.protocol)) return;
+  let updating = false;
+  const offer = (waiting) => {
+    showNotice('A new version of tankseg is ready. ');
+    const b = document.createElement('button');
+    b.type = 'button';
+    b.textContent = 'Reload to update';
+    b.onclick = () => {
+      updating = true;
+      waiting.postMessage('activate-new-version');
+    };
+    $('notice').append(b);
+  };
+  try {
+    const reg = await navigator.serviceWorker.register('sw.js');
+    navigator.serviceWorker.addEventListener('controllerchange', () => { if (updating) location.reload(); });
+    if (reg.waiting && navigator.serviceWorker.controller) offer(reg.waiting);
+    reg.addEventListener('updatefound', () => {
+      const w = reg.installing;
+      w.addEventListener('statechange', () => {
+        if (w.state === 'installed' && navigator.serviceWorker.controller) offer(w);
+      });
+    });
+    // A host without the isolation headers: once the worker adds them, one reload gives threads.
+    if (!crossOriginIsolated && !navigator.serviceWorker.controller && !sessionStorage.getItem('tankseg.isolation-reload')) {
+      await navigator.serviceWorker.ready;
+      sessionStorage.setItem('tankseg.isolation-reload', '1');
+      location.reload();
+    }
+  } catch (e) {
+    console.warn('no service worker (the app will not work offline):', e);
+  }
+}
+
+/// The standalone report carries the viewer and the bundle inline (see share.js).
+function embedded() {
+  const wasm = document.getElementById('tankseg-viewer-wasm');
+  const bundle = document.getElementById('tankseg-bundle');
+  return wasm && bundle ? { wasm: fromBase64(wasm.textContent), bundle: fromBase64(bundle.textContent) } : null;
+}
+
 async function main() {
   setState('starting');
+  const inline = embedded();
   window.addEventListener('error', (e) => showError(`unexpected error: ${e.message}`));
   window.addEventListener('unhandledrejection', (e) => showError(`unexpected error: ${e.reason && e.reason.message ? e.reason.message : e.reason}`));
   try {
-    await initViewer();
+    await initViewer(inline ? { module_or_path: inline.wasm } : undefined);
     viewer = new Viewer($('canvas'));
   } catch (e) {
     showError(`the 3D view cannot start: ${e.message || e}. tankseg needs a browser with WebGL2.`);
@@ -570,9 +713,24 @@ async function main() {
   bindFiles();
   bindPanel();
   renderLegend();
-  startWorker();
   // For tests and scripting: the page's own state, read-only.
-  window.tankseg = { get result() { return result; }, get worker() { return workerInfo; }, panic: () => post({ type: 'panic' }) };
+  window.tankseg = { get result() { return result; }, get worker() { return workerInfo; }, get readOnly() { return readOnly; }, panic: () => post({ type: 'panic' }) };
+  if (inline) {
+    openBundle(inline.bundle, document.title);
+    return;
+  }
+  registerServiceWorker();
+  const url = new URLSearchParams(location.search).get('bundle');
+  if (url) {
+    try {
+      const r = await fetch(url);
+      if (!r.ok) throw new Error(`the server answered ${r.status}`);
+      if (openBundle(new Uint8Array(await r.arrayBuffer()), url.split('/').pop())) return;
+    } catch (e) {
+      showError(`cannot load the bundle ${url}: ${e.message || e}`);
+    }
+  }
+  if (!readOnly) startWorker();
 }
 
 main();

@@ -163,7 +163,7 @@ test('Cancel stops a run at once and leaves the previous result; the next run wo
   cli('generate', '--side', 'starboard', '--points', '3000000', '--seed', '9', '--out', scan);
   await page.selectOption('#side', 'starboard');
   await page.setInputFiles('#file-input', scan);
-  await page.waitForFunction(() => document.getElementById('progress-stage').textContent === 'outliers + normals');
+  await page.waitForFunction(() => document.getElementById('progress-stage').textContent === 'outliers + normals', null, { timeout: 120_000 });
   // force: the view redraws 1 M points per frame in software here, so the page never looks "stable".
   await page.click('#cancel', { force: true });
   await waitForIdle(page, { timeout: 10_000 });
@@ -187,18 +187,19 @@ test('a panic in the worker is reported, the worker restarted, the result kept',
   await page.waitForFunction(() => window.tankseg.worker !== null && window.tankseg.worker.threads >= 2);
 });
 
-test('without the isolation headers the app runs on one thread and says why', async () => {
+test('without the isolation headers (and no service worker) the app runs on one thread and says why', async () => {
   const plain = await serve({ isolation: false });
+  const noWorker = await browser({ serviceWorkers: 'block' });
   try {
-    const { page, errors } = await openApp(context, plain.url);
+    const { page, errors } = await openApp(noWorker, plain.url);
     assert.equal(await page.evaluate(() => crossOriginIsolated), false);
     assert.equal(await page.textContent('#threads'), '1 thread');
     assert.match(await page.textContent('#thread-note'), /one thread: the page is not cross-origin isolated/);
     assert.equal((await tableRows(page, 'webframe-table')).length, 5);
     assert.equal((await tableRows(page, 'stringer-table')).length, 4);
     assert.deepEqual(errors, []);
-    await page.close();
   } finally {
+    await noWorker.close();
     plain.close();
   }
 });

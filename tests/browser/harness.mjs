@@ -42,9 +42,11 @@ export async function serve({ isolation = true } = {}) {
   return { url: `http://127.0.0.1:${port}/`, close: () => proc.kill() };
 }
 
-export async function browser() {
+/// A fresh Chromium profile; `serviceWorkers: 'block'` keeps the app's service worker out.
+export async function browser({ serviceWorkers = 'allow' } = {}) {
   const profile = mkdtempSync(join(tmpdir(), 'tankseg-chromium-'));
   return chromium.launchPersistentContext(profile, {
+    serviceWorkers,
     executablePath: process.env.CHROMIUM || '/usr/bin/chromium',
     headless: true,
     args: CHROMIUM_ARGS,

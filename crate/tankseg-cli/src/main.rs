@@ -48,6 +48,8 @@ enum Command {
     },
     /// Generate a synthetic drone scan of a cargo tank, with its exact truth.
     Generate(GenerateArgs),
+    /// Segment a scan and write a results bundle (.tankseg) a ship owner can open in the page.
+    Share(ShareArgs),
     /// Convert a scan to another format (by the output's extension: ply, las, laz, pcd, xyz, csv, e57).
     Convert { input: PathBuf, output: PathBuf },
     /// Time every stage on a generated scan (default 10 M points): medians and peak memory.
@@ -72,6 +74,35 @@ enum Command {
         #[arg(long, default_value = "starboard")]
         side: Side,
     },
+}
+
+#[derive(Args)]
+struct ShareArgs {
+    scan: PathBuf,
+    #[arg(long)]
+    side: Side,
+    #[arg(long)]
+    out: PathBuf,
+    /// Points kept in the bundle (an even sample of the cloud).
+    #[arg(long, default_value_t = 2_000_000)]
+    points: usize,
+    #[arg(long, default_value = "")]
+    title: String,
+    #[arg(long, default_value = "")]
+    vessel: String,
+    #[arg(long, default_value = "")]
+    tank: String,
+    #[arg(long, default_value = "")]
+    date: String,
+    /// Drawing values: the webframe spacing, and the stringer spacings top first (m).
+    #[arg(long, default_value = "")]
+    cad_webframe: String,
+    #[arg(long, default_value = "")]
+    cad_stringers: String,
+    #[arg(long, default_value = "0.01")]
+    tolerance: String,
+    #[arg(long)]
+    config: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -147,6 +178,7 @@ fn main() -> ExitCode {
         .map(|_| ()),
         Command::Generate(args) => generate(args),
         Command::Convert { input, output } => convert(&input, &output),
+        Command::Share(args) => share(args),
         Command::Bench {
             points,
             runs,
@@ -276,6 +308,59 @@ fn read_scan(scan: &Path, bar: &Bar) -> Result<tankseg_core::Cloud, String> {
         bar.update(Stage::Read, bytes as f32 / len as f32);
     })
     .map_err(|e| format!("{}: {e}", scan.display()))
+}
+
+fn share(a: ShareArgs) -> Result<(), String> {
+    use tankseg_formats::bundle;
+    let cloud = read_scan(&a.scan, &Bar::new())?;
+    let cfg = load_config(a.config.as_deref())?;
+    let bar = Bar::new();
+    let start = Instant::now();
+    let seg = tankseg_core::segment(&cloud, a.side, &cfg, &bar, &move || start.elapsed())
+        .map_err(|e| format!("{}: {e}", a.scan.display()))?;
+    bar.finish();
+    let name = a
+        .scan
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let report = serde_json::to_value(seg.report(&name, &[])).expect("report serialises");
+    let meta = bundle::Meta {
+        report,
+        info: bundle::Info {
+            title: a.title,
+            vessel: a.vessel,
+            tank: a.tank,
+            date: a.date,
+        },
+        cad: bundle::Cad {
+            webframe_spacing_m: a.cad_webframe,
+            stringer_spacings_m: a.cad_stringers,
+            tolerance_m: a.tolerance,
+        },
+        ..Default::default()
+    };
+    let keep = bundle::decimate(cloud.points.len(), a.points);
+    let mut out = Vec::new();
+    bundle::write(
+        &mut out,
+        meta,
+        cloud.offset,
+        &cloud.points,
+        &seg.labels.label,
+        &seg.labels.instance,
+        &keep,
+    )
+    .map_err(|e| e.to_string())?;
+    std::fs::write(&a.out, &out).map_err(|e| format!("cannot write {}: {e}", a.out.display()))?;
+    eprintln!(
+        "wrote {} ({} of {} points, {:.1} MB)",
+        a.out.display(),
+        keep.len(),
+        cloud.points.len(),
+        out.len() as f64 / 1e6
+    );
+    Ok(())
 }
 
 fn convert(input: &Path, output: &Path) -> Result<(), String> {

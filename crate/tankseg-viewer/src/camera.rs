@@ -143,6 +143,23 @@ impl OrbitCamera {
             .set_perspective_projection(degrees(45.0), (d - 2.0 * r).max(0.05), d + 4.0 * r);
     }
 
+    /// Position, target and up.
+    pub fn state(&self) -> [Vec3; 3] {
+        [
+            gl(self.camera.position()),
+            gl(self.camera.target()),
+            gl(self.camera.up()),
+        ]
+    }
+
+    pub fn set_state(&mut self, [position, target, up]: [Vec3; 3]) {
+        if (position - target).length() > 1e-3 {
+            self.camera
+                .set_view(cg(position), cg(target), cg(up.normalize_or(Vec3::Z)));
+            self.update_clip();
+        }
+    }
+
     /// Heights of the cloud's lowest and highest points, for colouring by height.
     pub fn height_range(&self) -> (f32, f32) {
         (self.lo.z, self.hi.z)

@@ -234,6 +234,71 @@ impl Viewer {
             .map_err(|e| JsError::new(&e.to_string()))
     }
 
+    /// A results bundle (docs/bundle-format.md) of the cloud shown, decimated to `budget` points;
+    /// `meta_json` is the bundle's metadata (report, info, drawing values, view) as the page has it.
+    pub fn write_bundle(&self, meta_json: &str, budget: usize) -> Result<Vec<u8>, JsError> {
+        use tankseg_formats::bundle;
+        let d = self
+            .data
+            .as_ref()
+            .ok_or_else(|| JsError::new("no segmented cloud to share"))?;
+        let meta: bundle::Meta = serde_json::from_str(meta_json)
+            .map_err(|e| JsError::new(&format!("bad bundle metadata: {e}")))?;
+        let points: Vec<glam::Vec3> = d
+            .positions
+            .chunks_exact(3)
+            .map(glam::Vec3::from_slice)
+            .collect();
+        let keep = bundle::decimate(points.len(), budget.max(1));
+        let mut out = Vec::new();
+        bundle::write(
+            &mut out,
+            meta,
+            d.offset,
+            &points,
+            &d.labels,
+            &d.instances,
+            &keep,
+        )
+        .map_err(|e| JsError::new(&e.to_string()))?;
+        Ok(out)
+    }
+
+    /// Opens a results bundle: shows its cloud and gives back its metadata (JSON) and, in
+    /// `offset`, the input coordinates of the cloud's local origin.
+    pub fn open_bundle(&mut self, bytes: &[u8]) -> Result<js_sys::Array, JsError> {
+        let b = tankseg_formats::bundle::read(bytes).map_err(|e| JsError::new(&e.to_string()))?;
+        let positions: Vec<f32> = b.points.iter().flat_map(|p| p.to_array()).collect();
+        let meta = serde_json::to_string(&b.meta).expect("metadata serialises");
+        let offset = b.offset.to_array().to_vec();
+        self.set_cloud(positions, b.labels, b.instances, offset.clone())?;
+        let offset_js: js_sys::Array = offset.iter().map(|&v| JsValue::from_f64(v)).collect();
+        Ok(js_sys::Array::of2(&meta.into(), &offset_js))
+    }
+
+    /// Camera position, target and up (local coordinates), 9 numbers.
+    pub fn camera_state(&self) -> Vec<f32> {
+        self.camera
+            .state()
+            .iter()
+            .flat_map(|v| v.to_array())
+            .collect()
+    }
+
+    pub fn set_camera_state(&mut self, s: Vec<f32>) {
+        if s.len() == 9 && s.iter().all(|v| v.is_finite()) {
+            let v = |k: usize| glam::Vec3::new(s[k], s[k + 1], s[k + 2]);
+            self.camera.set_state([v(0), v(3), v(6)]);
+        }
+    }
+
+    /// The labels of the cloud shown (input order).
+    pub fn labels(&self) -> Vec<u8> {
+        self.data
+            .as_ref()
+            .map_or_else(Vec::new, |d| d.labels.clone())
+    }
+
     pub fn point_count(&self) -> usize {
         self.data.as_ref().map_or(0, |d| d.labels.len())
     }

@@ -1,0 +1,168 @@
+// Sharing and offline use in a real Chromium: the results bundle, the standalone HTML report (from
+// file://, network blocked), the service worker (offline reload, isolation on a header-less host),
+// and hostile bundles.
+
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import { readFileSync, writeFileSync } from 'node:fs';
+import { join } from 'node:path';
+import { pathToFileURL } from 'node:url';
+import { serve, browser, openApp, waitForIdle, tableRows, shownSpacings, tempDir, colourCounts, settle } from './harness.mjs';
+import { CLASSES } from '../../web/classes.js';
+
+const dir = tempDir();
+let server;
+let context;
+let app;
+let bundlePath;
+let htmlPath;
+const TITLE = '<img src=x onerror="window.__pwned=1"><script>window.__pwned=2</script>';
+
+before(async () => {
+  server = await serve();
+  context = await browser();
+  app = await openApp(context, server.url);
+});
+
+after(async () => {
+  await context?.close();
+  server?.close();
+});
+
+async function share(page, button) {
+  await page.click('#share', { force: true });
+  await page.fill('#share-name', TITLE);
+  await page.fill('#share-vessel', 'MT Example');
+  await page.fill('#share-tank', 'COT 3S');
+  await page.fill('#share-date', '2026-12-13');
+  await page.fill('#share-budget', '300000');
+  const download = page.waitForEvent('download');
+  await page.click(button, { force: true });
+  const path = await (await download).path();
+  await page.click('#share-dialog button[value="cancel"]', { force: true });
+  return path;
+}
+
+test('a bundle of the demo tank opens read-only in a fresh page with the same numbers', async () => {
+  const { page } = app;
+  const webframes = await shownSpacings(page, 'webframe-table');
+  const stringers = await shownSpacings(page, 'stringer-table');
+  bundlePath = join(dir, 'demo.tankseg');
+  writeFileSync(bundlePath, readFileSync(await share(page, '#share-bundle')));
+
+  const fresh = await context.newPage();
+  await fresh.goto(server.url);
+  await fresh.setInputFiles('#file-input', bundlePath);
+  await fresh.waitForFunction(() => window.tankseg && window.tankseg.readOnly && document.body.dataset.state === 'done');
+  assert.deepEqual(await shownSpacings(fresh, 'webframe-table'), webframes);
+  assert.deepEqual(await shownSpacings(fresh, 'stringer-table'), stringers);
+  assert.equal(await fresh.isVisible('#readonly'), true, 'read-only badge');
+  assert.equal(await fresh.isVisible('#run'), false, 'no Run button');
+  assert.equal(await fresh.isVisible('#open-label'), false, 'no Open button');
+  assert.equal(await fresh.getAttribute('#cad-webframe', 'readonly'), '');
+  // The sender's title is text: shown literally, nothing of it runs.
+  assert.equal(await fresh.textContent('#info'), `${TITLE} · MT Example · COT 3S · 2026-12-13`);
+  assert.equal(await fresh.evaluate(() => window.__pwned), undefined);
+  assert.match(await fresh.textContent('#source'), /300,000 shown/);
+  await fresh.close();
+});
+
+test('?bundle=URL opens the bundle read-only', async () => {
+  const fresh = await context.newPage();
+  // On the context: the app's service worker fetches it, out of a page route's sight.
+  const serveBundle = (r) => r.fulfill({ body: readFileSync(bundlePath), contentType: 'application/octet-stream' });
+  await context.route('**/shared/demo.tankseg', serveBundle);
+  await fresh.goto(`${server.url}?bundle=shared/demo.tankseg`);
+  await fresh.waitForFunction(() => window.tankseg && window.tankseg.readOnly && document.body.dataset.state === 'done');
+  assert.equal((await tableRows(fresh, 'webframe-table')).length, 5);
+  assert.equal(await fresh.evaluate(() => window.tankseg.worker), null, 'no compute worker in the viewer');
+  await fresh.close();
+  await context.unroute('**/shared/demo.tankseg', serveBundle);
+});
+
+test('hostile bundles give their messages and change nothing', async () => {
+  const { page } = app;
+  const good = readFileSync(bundlePath);
+  const before = await tableRows(page, 'webframe-table');
+  const cases = [
+    ['truncated.tankseg', good.subarray(0, good.length - 1000), /damaged: it announces \d+ bytes of points but holds \d+ \(truncated\?\)/],
+    ['newer.tankseg', Buffer.concat([good.subarray(0, 8), Buffer.from([9, 0]), good.subarray(10)]), /newer tankseg \(bundle format 9\.0\)/],
+    ['absurd.tankseg', Buffer.concat([good.subarray(0, 12), Buffer.from([0xff, 0xff, 0xff, 0x7f]), good.subarray(16)]), /announces 2147483647 bytes of metadata/],
+  ];
+  for (const [name, bytes, message] of cases) {
+    const path = join(dir, name);
+    writeFileSync(path, bytes);
+    await page.setInputFiles('#file-input', path);
+    await page.waitForSelector('#error:not([hidden])');
+    assert.match(await page.textContent('#error-text'), message, name);
+    assert.match(await page.textContent('#error-text'), new RegExp(name.replace('.', '\\.')));
+    await page.click('#error-close', { force: true });
+  }
+  assert.deepEqual(await tableRows(page, 'webframe-table'), before);
+  assert.equal(await page.evaluate(() => window.tankseg.readOnly), false);
+});
+
+test('the standalone report opens from file:// with no network: canvas, tables, header', async () => {
+  const { page } = app;
+  const webframes = await shownSpacings(page, 'webframe-table');
+  htmlPath = join(dir, 'report.html');
+  writeFileSync(htmlPath, readFileSync(await share(page, '#share-html')));
+  const size = readFileSync(htmlPath).length;
+  assert.ok(size < 25e6, `${size} bytes`);
+
+  const offline = await browser();
+  try {
+    const viewerPage = await offline.newPage();
+    const requests = [];
+    offline.on('request', (r) => requests.push(r.url()));
+    await offline.route(/^https?:/, (r) => r.abort());
+    const errors = [];
+    viewerPage.on('pageerror', (e) => errors.push(e.message));
+    await viewerPage.goto(pathToFileURL(htmlPath).href);
+    await viewerPage.waitForFunction(() => window.tankseg && document.body.dataset.state === 'done', null, { timeout: 120_000 });
+    assert.deepEqual(errors, []);
+    assert.deepEqual(await shownSpacings(viewerPage, 'webframe-table'), webframes);
+    assert.equal(await viewerPage.isVisible('#readonly'), true);
+    assert.equal(await viewerPage.textContent('#info'), `${TITLE} · MT Example · COT 3S · 2026-12-13`);
+    assert.equal(await viewerPage.evaluate(() => window.__pwned), undefined);
+    await settle(viewerPage);
+    const counts = await colourCounts(viewerPage, ['Webframe', 'Stringer deck'].map((n) => CLASSES.find((c) => c.name === n).colour));
+    assert.ok(counts.every((c) => c > 100), `segment colours drawn: ${counts}`);
+    const network = requests.filter((u) => !u.startsWith('file:') && !u.startsWith('blob:') && !u.startsWith('data:'));
+    assert.deepEqual(network, [], 'no request leaves the file');
+  } finally {
+    await offline.close();
+  }
+});
+
+test('offline: after one visit the app loads and segments the demo tank with the network off', async () => {
+  const ctx = await browser();
+  try {
+    const { page } = await openApp(ctx, server.url);
+    await page.evaluate(() => navigator.serviceWorker.ready);
+    await page.waitForFunction(() => navigator.serviceWorker.controller !== null);
+    await ctx.setOffline(true);
+    await page.reload();
+    await page.waitForFunction(() => window.tankseg && window.tankseg.result && document.body.dataset.state === 'done', null, { timeout: 180_000 });
+    assert.equal((await tableRows(page, 'webframe-table')).length, 5);
+    assert.equal(await page.textContent('#hull-count'), '7/7');
+  } finally {
+    await ctx.close();
+  }
+});
+
+test('on a host without isolation headers the service worker gives threads after one reload', async () => {
+  const plain = await serve({ isolation: false });
+  const ctx = await browser();
+  try {
+    const page = await ctx.newPage();
+    await page.goto(plain.url);
+    await page.waitForFunction(() => crossOriginIsolated && window.tankseg && window.tankseg.worker, null, { timeout: 120_000 });
+    await waitForIdle(page);
+    assert.ok(Number(await page.getAttribute('#threads', 'data-threads')) >= 2);
+    assert.equal((await tableRows(page, 'webframe-table')).length, 5);
+  } finally {
+    await ctx.close();
+    plain.close();
+  }
+});
