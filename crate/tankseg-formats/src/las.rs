@@ -94,6 +94,27 @@ pub fn read(
 /// `count × record length`, overflows on a hostile header: found by fuzzing).
 fn check_header(source: &mut impl Source, len: u64) -> Result<(), FormatError> {
     let raw = las::raw::Header::read_from(&mut *source).map_err(error)?;
+    // Extended VLRs carry 64-bit lengths the crate allocates before reading: walk them first.
+    if let Some(evlr) = &raw.evlr {
+        let mut at = evlr.start_of_first_evlr;
+        for k in 0..evlr.number_of_evlrs {
+            let mut head = [0u8; 60];
+            source.seek(std::io::SeekFrom::Start(at))?;
+            let length = match source.read_exact(&mut head) {
+                Ok(()) => u64::from_le_bytes(head[20..28].try_into().unwrap()),
+                Err(_) => u64::MAX,
+            };
+            match at.checked_add(60).and_then(|a| a.checked_add(length)) {
+                Some(end) if end <= len => at = end,
+                _ => {
+                    return Err(FormatError::Header(
+                        "LAS",
+                        format!("extended VLR {} runs past the end of the file", k + 1),
+                    ))
+                }
+            }
+        }
+    }
     source.seek(std::io::SeekFrom::Start(0))?;
     let legacy = raw.number_of_point_records as u64;
     let count = match raw.large_file {
