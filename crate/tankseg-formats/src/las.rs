@@ -90,21 +90,51 @@ pub fn read(
     Ok(cloud.finish())
 }
 
-/// Checks the header's claims before the `las` crate computes with them (the end of the points,
-/// `count × record length`, overflows on a hostile header: found by fuzzing).
+/// Checks the header's claims before the `las` crate computes or allocates with them (found by
+/// fuzzing: `count × record length` overflows, and an extended VLR's 64-bit length is allocated
+/// before it is read).
 fn check_header(source: &mut impl Source, len: u64) -> Result<(), FormatError> {
     let raw = las::raw::Header::read_from(&mut *source).map_err(error)?;
-    // Extended VLRs carry 64-bit lengths the crate allocates before reading: walk them first.
+    let legacy = raw.number_of_point_records as u64;
+    let count = match raw.large_file {
+        Some(lf) if legacy == 0 => lf.number_of_point_records,
+        _ => legacy,
+    };
+    let compressed = raw.point_data_record_format & 0xC0 != 0;
+    let record = raw.point_data_record_length as u64;
+    match count
+        .checked_mul(record)
+        .and_then(|b| b.checked_add(raw.offset_to_point_data as u64))
+    {
+        None => {
+            let why =
+                format!("it announces {count} points of {record} bytes: more than any file holds");
+            return Err(FormatError::Header("LAS", why));
+        }
+        Some(end) if end > len && !compressed => {
+            let found = len.saturating_sub(raw.offset_to_point_data as u64) / record.max(1);
+            return Err(FormatError::Truncated {
+                expected: count,
+                found,
+            });
+        }
+        Some(_) => {}
+    }
     if let Some(evlr) = &raw.evlr {
         let mut at = evlr.start_of_first_evlr;
         for k in 0..evlr.number_of_evlrs {
+            // Header: reserved, user ID, record ID, then the u64 length at byte 20; 60 bytes in all.
             let mut head = [0u8; 60];
-            source.seek(std::io::SeekFrom::Start(at))?;
-            let length = match source.read_exact(&mut head) {
-                Ok(()) => u64::from_le_bytes(head[20..28].try_into().unwrap()),
-                Err(_) => u64::MAX,
+            let length = if at.saturating_add(60) > len {
+                None
+            } else {
+                source.seek(std::io::SeekFrom::Start(at))?;
+                source
+                    .read_exact(&mut head)
+                    .ok()
+                    .map(|_| u64::from_le_bytes(head[20..28].try_into().unwrap()))
             };
-            match at.checked_add(60).and_then(|a| a.checked_add(length)) {
+            match length.and_then(|l| at.checked_add(60)?.checked_add(l)) {
                 Some(end) if end <= len => at = end,
                 _ => {
                     return Err(FormatError::Header(
@@ -116,31 +146,7 @@ fn check_header(source: &mut impl Source, len: u64) -> Result<(), FormatError> {
         }
     }
     source.seek(std::io::SeekFrom::Start(0))?;
-    let legacy = raw.number_of_point_records as u64;
-    let count = match raw.large_file {
-        Some(lf) if legacy == 0 => lf.number_of_point_records,
-        _ => legacy,
-    };
-    let compressed = raw.point_data_record_format & 0xC0 != 0;
-    let end = count
-        .checked_mul(raw.point_data_record_length as u64)
-        .and_then(|b| b.checked_add(raw.offset_to_point_data as u64));
-    match end {
-        None => Err(FormatError::Header(
-            "LAS",
-            format!(
-                "it announces {count} points of {} bytes: more than any file holds",
-                raw.point_data_record_length
-            ),
-        )),
-        Some(_) if compressed => Ok(()),
-        Some(end) if end > len => Err(FormatError::Truncated {
-            expected: count,
-            found: len.saturating_sub(raw.offset_to_point_data as u64)
-                / (raw.point_data_record_length as u64).max(1),
-        }),
-        Some(_) => Ok(()),
-    }
+    Ok(())
 }
 
 /// Writes the labels as LAS 1.4 point format 7 (LAZ when `compress`), coordinates to 0.1 mm;
