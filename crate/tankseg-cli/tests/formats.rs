@@ -137,3 +137,59 @@ fn labels_as_las_and_laz_match_the_labels_ply() {
         assert!(worst < 1e-4, "{ext}: coordinates differ by {worst}");
     }
 }
+
+#[test]
+fn share_writes_a_bundle_with_the_report_and_the_budget() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |name: &str| dir.path().join(name).to_string_lossy().into_owned();
+    tankseg(&[
+        "generate",
+        "--side",
+        "port",
+        "--points",
+        "500000",
+        "--seed",
+        "13",
+        "--out",
+        &p("tank.ply"),
+    ]);
+    tankseg(&[
+        "segment",
+        &p("tank.ply"),
+        "--side",
+        "port",
+        "--report",
+        &p("report.json"),
+    ]);
+    tankseg(&[
+        "share",
+        &p("tank.ply"),
+        "--side",
+        "port",
+        "--out",
+        &p("tank.tankseg"),
+        "--points",
+        "100000",
+        "--vessel",
+        "MT Example",
+        "--cad-webframe",
+        "4.85",
+    ]);
+    let b = tankseg_formats::bundle::read(&std::fs::read(p("tank.tankseg")).unwrap()).unwrap();
+    assert_eq!(b.points.len(), 100_000);
+    assert_eq!(b.meta.cloud.source_points, 500_000);
+    assert_eq!(b.meta.info.vessel, "MT Example");
+    assert_eq!(b.meta.cad.webframe_spacing_m, "4.85");
+    let (wf, st) = spacings(Path::new(&p("report.json")));
+    let from_bundle = |k: &str| -> Vec<f64> {
+        b.meta.report[k]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect()
+    };
+    assert_eq!(from_bundle("webframe_spacings"), wf);
+    assert_eq!(from_bundle("stringer_spacings"), st);
+    assert!(b.labels.iter().any(|&l| l == 8) && b.labels.iter().any(|&l| l == 9));
+}
