@@ -657,7 +657,9 @@ async function registerServiceWorker() {
   if (!('serviceWorker' in navigator) || !/^https?:$/.test(location.protocol)) return;
   let updating = false;
   const offer = (waiting) => {
-    showNotice('A new version of tankseg is ready. ');
+    const note = $('update-note');
+    note.textContent = 'A new version of tankseg is ready. ';
+    note.hidden = false;
     const b = document.createElement('button');
     b.type = 'button';
     b.textContent = 'Reload to update';
@@ -665,18 +667,18 @@ async function registerServiceWorker() {
       updating = true;
       waiting.postMessage('activate-new-version');
     };
-    $('notice').append(b);
+    note.append(b);
   };
   try {
     const reg = await navigator.serviceWorker.register('sw.js');
     navigator.serviceWorker.addEventListener('controllerchange', () => { if (updating) location.reload(); });
-    if (reg.waiting && navigator.serviceWorker.controller) offer(reg.waiting);
-    reg.addEventListener('updatefound', () => {
-      const w = reg.installing;
-      w.addEventListener('statechange', () => {
-        if (w.state === 'installed' && navigator.serviceWorker.controller) offer(w);
-      });
+    const track = (w) => w && w.addEventListener('statechange', () => {
+      if (w.state === 'installed' && navigator.serviceWorker.controller) offer(w);
     });
+    // The browser may have found the new version before this ran: waiting, or still installing.
+    if (reg.waiting && navigator.serviceWorker.controller) offer(reg.waiting);
+    track(reg.installing);
+    reg.addEventListener('updatefound', () => track(reg.installing));
     // A host without the isolation headers: once the worker adds them, one reload gives threads.
     if (!crossOriginIsolated && !navigator.serviceWorker.controller && !sessionStorage.getItem('tankseg.isolation-reload')) {
       await navigator.serviceWorker.ready;

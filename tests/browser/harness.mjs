@@ -29,10 +29,10 @@ function freePort() {
 }
 
 /// Starts scripts/serve.py on a free port; resolves once it prints its URL.
-export async function serve({ isolation = true } = {}) {
-  if (!existsSync(join(ROOT, 'dist', 'index.html'))) throw new Error('dist/ is not built: run scripts/build.sh');
+export async function serve({ isolation = true, root = join(ROOT, 'dist') } = {}) {
+  if (!existsSync(join(root, 'index.html'))) throw new Error(`${root} is not built: run scripts/build.sh`);
   const port = await freePort();
-  const args = [join(ROOT, 'scripts', 'serve.py'), '--port', String(port)];
+  const args = [join(ROOT, 'scripts', 'serve.py'), '--port', String(port), '--root', root];
   if (!isolation) args.push('--no-isolation');
   const proc = spawn('python3', args, { stdio: ['ignore', 'pipe', 'inherit'] });
   await new Promise((resolve, reject) => {

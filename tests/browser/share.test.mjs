@@ -4,10 +4,10 @@
 
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
-import { readFileSync, writeFileSync } from 'node:fs';
+import { readFileSync, writeFileSync, cpSync } from 'node:fs';
 import { join } from 'node:path';
 import { pathToFileURL } from 'node:url';
-import { serve, browser, openApp, waitForIdle, tableRows, shownSpacings, tempDir, colourCounts, settle } from './harness.mjs';
+import { ROOT, serve, browser, openApp, waitForIdle, tableRows, shownSpacings, tempDir, colourCounts, settle } from './harness.mjs';
 import { CLASSES } from '../../web/classes.js';
 
 const dir = tempDir();
@@ -164,5 +164,36 @@ test('on a host without isolation headers the service worker gives threads after
   } finally {
     await ctx.close();
     plain.close();
+  }
+});
+
+test('a new version replaces the cache only when the user reloads for it, and wholly', async () => {
+  // A copy of the site, so that a "new build" can be made of it.
+  const site = join(tempDir(), 'site');
+  cpSync(join(ROOT, 'dist'), site, { recursive: true });
+  const host = await serve({ root: site });
+  const ctx = await browser();
+  try {
+    const { page } = await openApp(ctx, host.url);
+    await page.waitForFunction(() => navigator.serviceWorker.controller !== null);
+    const oldCaches = await page.evaluate(() => caches.keys());
+    assert.equal(oldCaches.length, 1);
+    // The new build: a changed page and a service worker with a new version.
+    const sw = readFileSync(join(site, 'sw.js'), 'utf8');
+    writeFileSync(join(site, 'sw.js'), sw.replace(/const VERSION = '[^']+'/, "const VERSION = 'next-build'"));
+    writeFileSync(join(site, 'index.html'), readFileSync(join(site, 'index.html'), 'utf8').replace('<h1>tankseg</h1>', '<h1>tankseg next</h1>'));
+    await page.reload();
+    await waitForIdle(page);
+    // Still the old version, whole, until the user asks.
+    assert.equal(await page.textContent('h1'), 'tankseg');
+    await page.waitForSelector('#update-note button', { timeout: 60_000 });
+    assert.match(await page.textContent('#update-note'), /A new version of tankseg is ready/);
+    await Promise.all([page.waitForEvent('load'), page.click('#update-note button', { force: true })]);
+    await page.waitForFunction(() => document.querySelector('h1').textContent === 'tankseg next');
+    const caches = await page.evaluate(() => caches.keys());
+    assert.deepEqual(caches, ['tankseg-next-build']);
+  } finally {
+    await ctx.close();
+    host.close();
   }
 });
