@@ -199,17 +199,24 @@ impl Viewer {
             .collect()
     }
 
-    /// The contract's labels PLY of the cloud shown (input order and coordinates).
-    pub fn labels_ply(&self) -> Result<Vec<u8>, JsError> {
+    /// The cloud shown and its points as vectors (for the writers).
+    fn cloud(&self) -> Result<(&CloudData, Vec<glam::Vec3>), JsError> {
         let d = self
             .data
             .as_ref()
-            .ok_or_else(|| JsError::new("no segmented cloud to save"))?;
-        let points: Vec<glam::Vec3> = d
-            .positions
-            .chunks_exact(3)
-            .map(glam::Vec3::from_slice)
-            .collect();
+            .ok_or_else(|| JsError::new("no segmented cloud: segment a scan first"))?;
+        Ok((
+            d,
+            d.positions
+                .chunks_exact(3)
+                .map(glam::Vec3::from_slice)
+                .collect(),
+        ))
+    }
+
+    /// The contract's labels PLY of the cloud shown (input order and coordinates).
+    pub fn labels_ply(&self) -> Result<Vec<u8>, JsError> {
+        let (d, points) = self.cloud()?;
         let mut out = Vec::with_capacity(points.len() * 15 + 256);
         tankseg_formats::ply::write_labels(&mut out, d.offset, &points, &d.labels, &d.instances)
             .map_err(|e| JsError::new(&e.to_string()))?;
@@ -219,15 +226,7 @@ impl Viewer {
     /// The labels as LAZ (classification 64 + label, instance in the point source ID, segment
     /// colours in RGB): opens coloured in CloudCompare and Potree.
     pub fn labels_laz(&self) -> Result<Vec<u8>, JsError> {
-        let d = self
-            .data
-            .as_ref()
-            .ok_or_else(|| JsError::new("no segmented cloud to save"))?;
-        let points: Vec<glam::Vec3> = d
-            .positions
-            .chunks_exact(3)
-            .map(glam::Vec3::from_slice)
-            .collect();
+        let (d, points) = self.cloud()?;
         let out = std::io::Cursor::new(Vec::with_capacity(points.len() * 4));
         tankseg_formats::las::write_labels(out, true, d.offset, &points, &d.labels, &d.instances)
             .map(|c| c.into_inner())
@@ -238,17 +237,9 @@ impl Viewer {
     /// `meta_json` is the bundle's metadata (report, info, drawing values, view) as the page has it.
     pub fn write_bundle(&self, meta_json: &str, budget: usize) -> Result<Vec<u8>, JsError> {
         use tankseg_formats::bundle;
-        let d = self
-            .data
-            .as_ref()
-            .ok_or_else(|| JsError::new("no segmented cloud to share"))?;
+        let (d, points) = self.cloud()?;
         let meta: bundle::Meta = serde_json::from_str(meta_json)
             .map_err(|e| JsError::new(&format!("bad bundle metadata: {e}")))?;
-        let points: Vec<glam::Vec3> = d
-            .positions
-            .chunks_exact(3)
-            .map(glam::Vec3::from_slice)
-            .collect();
         let keep = bundle::decimate(points.len(), budget.max(1));
         let mut out = Vec::new();
         bundle::write(
