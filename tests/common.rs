@@ -13,10 +13,7 @@ pub struct Case {
 
 pub fn run(layout: &TankLayout, params: &ScanParams, side: Side) -> Case {
     let scan = tankseg_synth::generate(layout, params, side).expect("valid synthetic tank");
-    let cloud = tankseg_core::Cloud {
-        offset: DVec3::ZERO,
-        points: scan.points.clone(),
-    };
+    let cloud = tankseg_core::Cloud::new(DVec3::ZERO, scan.points.clone());
     let seg = tankseg_core::segment(&cloud, side, &Config::default(), &Silent, &|| {
         std::time::Duration::ZERO
     })

@@ -21,10 +21,10 @@ fn outlines_have_the_plates_sizes() {
         ..Default::default()
     };
     let case = run(&layout, &p, Side::Starboard);
-    let outlines = case.seg.outlines(&tankseg_core::Cloud {
-        offset: Default::default(),
-        points: case.scan.points.clone(),
-    });
+    let outlines = case.seg.outlines(&tankseg_core::Cloud::new(
+        Default::default(),
+        case.scan.points.clone(),
+    ));
     let length = layout.length();
     let find = |label: u8, instance: u16| {
         outlines

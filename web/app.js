@@ -150,6 +150,7 @@ function onResult(m) {
     show({
       report, name, offset: m.offset, labels: m.labels, outlines: parseOutlines(m.outlines),
       truth: m.truth ? JSON.parse(m.truth) : null, elapsed, memoryBytes: m.memoryBytes,
+      intensity: m.intensity, colour: m.colour,
     });
   } catch (e) {
     setState('idle');
@@ -173,12 +174,38 @@ function show(r) {
   $('source').textContent = `${r.name}: ${report.input.points_read.toLocaleString('en')} points`
     + (r.shownPoints && r.shownPoints < report.input.points_read ? ` (${r.shownPoints.toLocaleString('en')} shown)` : '');
   $('outlines').disabled = !r.outlines.length;
+  for (const o of $('colour-by').options) {
+    if (o.value === 'intensity') o.disabled = !r.intensity;
+    if (o.value === 'rgb') o.disabled = !r.colour;
+  }
+  if ($('colour-by').selectedOptions[0].disabled) $('colour-by').value = 'segment';
+  applyColouring();
   showNotice('');
   setState('done');
   updateLines();
   renderLabels();
   renderPanel();
   renderLegend();
+  requestRender();
+}
+
+/// Segment colours, height, or the scan's own intensity (as grey) or RGB.
+function applyColouring() {
+  const mode = $('colour-by').value;
+  try {
+    if (mode === 'intensity' && result && result.intensity) {
+      const v = result.intensity;
+      const grey = new Uint8Array(v.length * 3);
+      for (let i = 0; i < v.length; i++) grey[3 * i] = grey[3 * i + 1] = grey[3 * i + 2] = Math.round(v[i] * 255);
+      viewer.set_file_colours(grey);
+    } else if (mode === 'rgb' && result && result.colour) {
+      viewer.set_file_colours(result.colour);
+    }
+    viewer.set_colour_mode({ segment: 0, height: 1, intensity: 2, rgb: 2 }[mode] ?? 0);
+  } catch (e) {
+    showError(`cannot colour the points this way: ${e.message || e}`);
+    viewer.set_colour_mode(0);
+  }
   requestRender();
 }
 
@@ -533,10 +560,7 @@ function bindView() {
   };
   size.oninput = applySize;
   applySize();
-  $('by-height').onchange = (e) => {
-    viewer.set_colour_by_height(e.target.checked);
-    requestRender();
-  };
+  $('colour-by').onchange = applyColouring;
   $('cutaway').onchange = (e) => {
     viewer.set_cutaway(e.target.checked);
     requestRender();

@@ -83,10 +83,13 @@ async function segment(scan, side) {
     outlines: r.outlines(),
     report: r.report_json(),
     truth: r.truth_json() ?? null,
+    intensity: r.intensity() ?? null,
+    colour: r.colour() ?? null,
     memoryBytes: memory ? memory.buffer.byteLength : 0,
   };
   r.free();
-  postMessage(msg, [msg.positions.buffer, msg.labels.buffer, msg.instances.buffer, msg.outlines.buffer]);
+  const buffers = [msg.positions, msg.labels, msg.instances, msg.outlines, msg.intensity, msg.colour];
+  postMessage(msg, buffers.filter(Boolean).map((a) => a.buffer));
 }
 
 function readFile(file) {

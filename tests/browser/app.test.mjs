@@ -140,6 +140,43 @@ test('LAZ and E57 scans open in the page with the PLY’s spacings; the labels L
   assert.equal(lines, native.input.points_read);
 });
 
+test('the scan’s own intensity and RGB colour the view on request', async () => {
+  const { page } = app;
+  // The port tank as an ascii PLY with every point magenta and an intensity ramp.
+  cli('convert', join(dir, 'port-tank.ply'), join(dir, 'port-tank.xyz'));
+  const lines = readFileSync(join(dir, 'port-tank.xyz'), 'utf8').trim().split('\n');
+  const header = `ply\nformat ascii 1.0\nelement vertex ${lines.length}\nproperty double x\nproperty double y\nproperty double z\n`
+    + 'property uchar red\nproperty uchar green\nproperty uchar blue\nproperty float intensity\nend_header\n';
+  const body = lines.map((l, i) => `${l} 255 0 255 ${i % 1000}`).join('\n');
+  const file = join(dir, 'coloured.ply');
+  writeFileSync(file, header + body + '\n');
+  await page.selectOption('#side', 'port');
+  await page.setInputFiles('#file-input', file);
+  await page.waitForFunction(() => document.getElementById('source').textContent.startsWith('coloured.ply:'), null, { timeout: 180_000 });
+  const magenta = async () => (await colourCounts(page, ['#ff00ff']))[0];
+  await settle(page);
+  assert.equal(await magenta(), 0, 'segment colours first');
+  await page.selectOption('#colour-by', 'rgb');
+  await settle(page);
+  assert.ok(await magenta() > 1000, 'the scan’s RGB drawn');
+  await page.selectOption('#colour-by', 'intensity');
+  await settle(page);
+  assert.equal(await magenta(), 0);
+  const greys = await page.evaluate(() => {
+    const gl = document.getElementById('canvas');
+    const c = document.createElement('canvas');
+    [c.width, c.height] = [gl.width, gl.height];
+    const ctx = c.getContext('2d');
+    ctx.drawImage(gl, 0, 0);
+    const px = ctx.getImageData(0, 0, c.width, c.height).data;
+    const seen = new Set();
+    for (let i = 0; i < px.length; i += 4) if (px[i] === px[i + 1] && px[i] === px[i + 2] && px[i] > 30) seen.add(px[i]);
+    return seen.size;
+  });
+  assert.ok(greys > 50, `intensity drawn as a grey ramp (${greys} levels)`);
+  await page.selectOption('#colour-by', 'segment');
+});
+
 test('a bad file shows the reader’s message and keeps the previous result', async () => {
   const { page } = app;
   const before = await tableRows(page, 'webframe-table');

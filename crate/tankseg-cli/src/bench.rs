@@ -92,7 +92,8 @@ unsafe impl GlobalAlloc for CountingAllocator {
 }
 
 /// Reading throughput per format: the generated scan converted to each, read `runs` times; median
-/// MB/s, and the peak heap of the read over the decoded cloud's own size (12 bytes a point).
+/// MB/s, and the peak heap of the read over the decoded cloud's own size (12 bytes a point, plus
+/// the attributes the file carried).
 pub fn formats(points: usize, runs: usize) -> Result<(), String> {
     let ply = generated_scan(points, Side::Starboard)?;
     let dir = bench_dir()?;
@@ -127,7 +128,11 @@ pub fn formats(points: usize, runs: usize) -> Result<(), String> {
             let cloud =
                 tankseg_formats::read_path(&path, &mut |_, _| {}).map_err(|e| e.to_string())?;
             times.push(t0.elapsed().as_secs_f64() * 1000.0);
-            let decoded = (cloud.points.len() * 12) as f64;
+            let a = &cloud.attributes;
+            let decoded = (cloud.points.len() * 12
+                + a.intensity.as_ref().map_or(0, |v| v.len() * 4)
+                + a.colour.as_ref().map_or(0, |v| v.len() * 3)
+                + a.normals.as_ref().map_or(0, |v| v.len() * 12)) as f64;
             ratios.push((HEAP_PEAK.load(Ordering::Relaxed) - before) as f64 / decoded);
         }
         let ms = median(times);

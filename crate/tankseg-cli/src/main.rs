@@ -501,10 +501,7 @@ fn demo(points: usize, side: Side) -> Result<(), String> {
         side.name()
     );
     let scan = tankseg_synth::generate(&layout, &params, side)?;
-    let cloud = tankseg_core::Cloud {
-        offset: Default::default(),
-        points: scan.points,
-    };
+    let cloud = tankseg_core::Cloud::new(Default::default(), scan.points);
     let bar = Bar::new();
     let start = Instant::now();
     let clock = move || start.elapsed();

@@ -29,4 +29,4 @@ pub use outline::Outline;
 pub use pipeline::{segment, Segmentation};
 pub use progress::{Progress, Silent, Stage};
 pub use report::Report;
-pub use tank::{Cloud, HullSurface, Side, TankFrame};
+pub use tank::{Attributes, Cloud, HullSurface, Side, TankFrame};

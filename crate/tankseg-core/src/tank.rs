@@ -48,6 +48,31 @@ impl std::str::FromStr for Side {
 pub struct Cloud {
     pub offset: DVec3,
     pub points: Vec<Vec3>,
+    /// What the scan carried besides positions, point for point; the pipeline does not use it
+    /// (it fits its own normals), the views and writers do.
+    pub attributes: Attributes,
+}
+
+impl Cloud {
+    /// A cloud of bare positions (no attributes).
+    pub fn new(offset: DVec3, points: Vec<Vec3>) -> Cloud {
+        Cloud {
+            offset,
+            points,
+            attributes: Attributes::default(),
+        }
+    }
+}
+
+/// Per-point attributes a scan file may carry, each `None` when the file has none.
+#[derive(Clone, Debug, Default)]
+pub struct Attributes {
+    /// Return intensity scaled to 0–1 from the file's own range.
+    pub intensity: Option<Vec<f32>>,
+    /// sRGB colour.
+    pub colour: Option<Vec<[u8; 3]>>,
+    /// Normals as the file gave them.
+    pub normals: Option<Vec<Vec3>>,
 }
 
 /// The tank-aligned frame (ship convention): x toward the bow, y toward port, z up.

@@ -2,7 +2,7 @@
 //! Cartesian or spherical coordinates (converted); points flagged invalid, or only a direction,
 //! are skipped — they have no position.
 
-use crate::{CloudBuilder, FormatError, ReadProgress, Source};
+use crate::{CloudBuilder, FormatError, PointAttributes, ReadProgress, Source};
 use e57::{CartesianCoordinate, E57Reader};
 use glam::DVec3;
 use tankseg_core::Cloud;
@@ -23,15 +23,31 @@ pub fn read(source: impl Source, len: u64, progress: ReadProgress) -> Result<Clo
     let total: u64 = scans.iter().map(|s| s.records).sum();
     // The header's record counts are claims: reserve no more than the file could plausibly hold.
     let mut cloud = CloudBuilder::with_capacity(total.min(len / 4).min(1 << 28) as usize);
+    // Attributes only when every scan has them (they must stay point for point).
+    cloud.enable(
+        scans.iter().all(|s| s.has_intensity()),
+        scans.iter().all(|s| s.has_color()),
+        false,
+    );
     let mut seen = 0u64;
     for scan in &scans {
         let mut points = reader.pointcloud_simple(scan).map_err(error)?;
         points.spherical_to_cartesian(true);
         points.apply_pose(true);
+        points.normalize_color(true);
+        points.normalize_intensity(true);
         for p in points {
             let p = p.map_err(error)?;
             if let CartesianCoordinate::Valid { x, y, z } = p.cartesian {
-                cloud.push(DVec3::new(x, y, z));
+                let a = PointAttributes {
+                    intensity: p.intensity.unwrap_or(0.0),
+                    colour: p.color.map_or([0; 3], |c| {
+                        [c.red, c.green, c.blue]
+                            .map(|v| (v * 255.0).round().clamp(0.0, 255.0) as u8)
+                    }),
+                    ..Default::default()
+                };
+                cloud.push_with(DVec3::new(x, y, z), &a);
             }
             seen += 1;
             if seen % 100_000 == 0 {

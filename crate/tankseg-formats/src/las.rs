@@ -5,7 +5,7 @@
 //! in CloudCompare and Potree.
 
 use crate::classes::{colour, las_class};
-use crate::{CloudBuilder, FormatError, ReadProgress, Source};
+use crate::{CloudBuilder, FormatError, PointAttributes, ReadProgress, Source};
 use glam::{DVec3, Vec3};
 use tankseg_core::Cloud;
 
@@ -52,6 +52,8 @@ pub fn read(
         fits
     };
     let mut cloud = CloudBuilder::with_capacity(expected.min(bound).min(1 << 28) as usize);
+    cloud.enable(true, format.has_color, false);
+    let mut eight_bit_colour = None;
     let mut chunk = Vec::with_capacity(CHUNK as usize);
     loop {
         chunk.clear();
@@ -73,8 +75,28 @@ pub fn read(
         if n == 0 {
             break;
         }
+        if eight_bit_colour.is_none() {
+            // Many writers put 8-bit colours in LAS's 16-bit fields: the first chunk tells.
+            eight_bit_colour = Some(
+                chunk
+                    .iter()
+                    .filter_map(|p| p.color)
+                    .all(|c| c.red.max(c.green).max(c.blue) <= 255),
+            );
+        }
+        let shift = if eight_bit_colour == Some(true) { 0 } else { 8 };
         for p in &chunk {
-            cloud.push(DVec3::new(p.x, p.y, p.z));
+            let colour = p.color.map_or([0; 3], |c| {
+                [c.red, c.green, c.blue].map(|v| (v >> shift).min(255) as u8)
+            });
+            cloud.push_with(
+                DVec3::new(p.x, p.y, p.z),
+                &PointAttributes {
+                    intensity: p.intensity as f32,
+                    colour,
+                    ..Default::default()
+                },
+            );
         }
         progress(
             (len as f64 * cloud.len() as f64 / expected.max(1) as f64) as u64,

@@ -220,11 +220,20 @@ fn read_up_to(r: &mut impl Read, buf: &mut [u8]) -> std::io::Result<usize> {
 }
 
 /// Collects points given in input coordinates (f64) into a [`Cloud`]: relative to the first finite
-/// point (rounded), so large world coordinates keep their precision in f32.
+/// point (rounded), so large world coordinates keep their precision in f32. Attributes the
+/// reader enables ([`CloudBuilder::enable`]) are kept point for point.
 #[derive(Default)]
 pub(crate) struct CloudBuilder {
     cloud: Cloud,
     offset: Option<DVec3>,
+}
+
+/// One point's attributes, as a reader decoded them (intensity in the file's own units).
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct PointAttributes {
+    pub intensity: f32,
+    pub colour: [u8; 3],
+    pub normal: glam::Vec3,
 }
 
 impl CloudBuilder {
@@ -232,6 +241,15 @@ impl CloudBuilder {
         let mut b = CloudBuilder::default();
         b.cloud.points.reserve(n);
         b
+    }
+
+    /// Keeps these attributes for every point pushed with [`CloudBuilder::push_with`].
+    pub fn enable(&mut self, intensity: bool, colour: bool, normals: bool) {
+        let n = self.cloud.points.capacity();
+        let a = &mut self.cloud.attributes;
+        a.intensity = intensity.then(|| Vec::with_capacity(n));
+        a.colour = colour.then(|| Vec::with_capacity(n));
+        a.normals = normals.then(|| Vec::with_capacity(n));
     }
 
     #[inline]
@@ -246,20 +264,48 @@ impl CloudBuilder {
         self.cloud.points.push((p - o).as_vec3());
     }
 
+    #[inline]
+    pub fn push_with(&mut self, p: DVec3, a: &PointAttributes) {
+        self.push(p);
+        let attributes = &mut self.cloud.attributes;
+        if let Some(v) = &mut attributes.intensity {
+            v.push(a.intensity);
+        }
+        if let Some(v) = &mut attributes.colour {
+            v.push(a.colour);
+        }
+        if let Some(v) = &mut attributes.normals {
+            v.push(a.normal);
+        }
+    }
+
     pub fn len(&self) -> usize {
         self.cloud.points.len()
     }
 
     /// Makes room for about `total` points in all (no more than a file can plausibly hold).
     pub fn reserve(&mut self, total: usize) {
-        let total = total.min(1 << 28);
-        self.cloud
-            .points
-            .reserve(total.saturating_sub(self.cloud.points.len()));
+        let more = total.min(1 << 28).saturating_sub(self.cloud.points.len());
+        self.cloud.points.reserve(more);
     }
 
+    /// The cloud, its intensities scaled to 0–1 over their own range.
     pub fn finish(mut self) -> Cloud {
         self.cloud.offset = self.offset.unwrap_or_default();
+        if let Some(v) = &mut self.cloud.attributes.intensity {
+            let (lo, hi) = v
+                .iter()
+                .filter(|x| x.is_finite())
+                .fold((f32::MAX, f32::MIN), |(l, h), &x| (l.min(x), h.max(x)));
+            let span = if hi > lo { hi - lo } else { 1.0 };
+            for x in v.iter_mut() {
+                *x = if x.is_finite() && hi >= lo {
+                    (*x - lo) / span
+                } else {
+                    0.0
+                };
+            }
+        }
         self.cloud
     }
 }
@@ -330,6 +376,73 @@ mod tests {
             assert!(worst <= tolerance, "{ext}: off by {worst}");
         }
         std::fs::remove_dir_all(&dir).ok();
+    }
+
+    fn read_bytes(bytes: Vec<u8>, name: &str) -> Cloud {
+        let len = bytes.len() as u64;
+        read(std::io::Cursor::new(bytes), len, name, &mut |_, _| {}).unwrap()
+    }
+
+    #[test]
+    fn ply_attributes_intensity_colour_normals() {
+        let ascii = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n\
+                     property uchar intensity\nproperty uchar red\nproperty uchar green\nproperty uchar blue\n\
+                     property float nx\nproperty float ny\nproperty float nz\nend_header\n\
+                     0 0 0 10 255 0 0 0 0 1\n1 0 0 110 0 255 0 1 0 0\n2 0 0 60 1 2 3 0 1 0\n";
+        let c = read_bytes(ascii.as_bytes().to_vec(), "a.ply");
+        assert_eq!(c.attributes.intensity, Some(vec![0.0, 1.0, 0.5]));
+        assert_eq!(
+            c.attributes.colour,
+            Some(vec![[255, 0, 0], [0, 255, 0], [1, 2, 3]])
+        );
+        assert_eq!(c.attributes.normals.as_ref().unwrap()[1], glam::Vec3::X);
+        // 16-bit colours come down to 8 bits; a file without attributes has none.
+        let mut binary = b"ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty float x\nproperty float y\n\
+                           property float z\nproperty ushort red\nproperty ushort green\nproperty ushort blue\nend_header\n".to_vec();
+        for v in [1.0f32, 2.0, 3.0] {
+            binary.extend_from_slice(&v.to_le_bytes());
+        }
+        for v in [65535u16, 32896, 0] {
+            binary.extend_from_slice(&v.to_le_bytes());
+        }
+        let c = read_bytes(binary, "b.ply");
+        assert_eq!(c.attributes.colour, Some(vec![[255, 128, 0]]));
+        assert!(c.attributes.intensity.is_none() && c.attributes.normals.is_none());
+    }
+
+    #[test]
+    fn pcd_attributes_packed_rgb_intensity_normals() {
+        let packed = f32::from_bits(0x00_20_40_80);
+        let text = format!(
+            "VERSION 0.7\nFIELDS x y z rgb intensity normal_x normal_y normal_z\nSIZE 4 4 4 4 4 4 4 4\nTYPE F F F F F F F F\n\
+             COUNT 1 1 1 1 1 1 1 1\nWIDTH 2\nHEIGHT 1\nPOINTS 2\nDATA ascii\n1 2 3 {packed:e} 5 0 0 1\n4 5 6 {packed:e} 9 1 0 0\n"
+        );
+        let c = read_bytes(text.into_bytes(), "a.pcd");
+        assert_eq!(c.attributes.colour, Some(vec![[0x20, 0x40, 0x80]; 2]));
+        assert_eq!(c.attributes.intensity, Some(vec![0.0, 1.0]));
+        assert_eq!(c.attributes.normals.as_ref().unwrap()[0], glam::Vec3::Z);
+    }
+
+    #[test]
+    fn las_attributes_colour_and_intensity() {
+        // The labels writer stores the class colours as 16-bit RGB.
+        let points = vec![glam::Vec3::ZERO, glam::Vec3::X];
+        let bytes = las::write_labels(
+            std::io::Cursor::new(Vec::new()),
+            false,
+            DVec3::ZERO,
+            &points,
+            &[8, 9],
+            &[1, 1],
+        )
+        .unwrap()
+        .into_inner();
+        let c = read_bytes(bytes, "l.las");
+        assert_eq!(
+            c.attributes.colour,
+            Some(vec![classes::colour(8), classes::colour(9)])
+        );
+        assert_eq!(c.attributes.intensity.as_ref().map(Vec::len), Some(2));
     }
 
     #[test]

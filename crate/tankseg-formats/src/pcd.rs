@@ -2,7 +2,7 @@
 //! `binary_compressed` (LZF, fields stored one after the other). Fields other than x, y, z are
 //! skipped; `VIEWPOINT` is ignored, as PCL's own tools do.
 
-use crate::{CloudBuilder, Counted, FormatError, ReadProgress};
+use crate::{CloudBuilder, Counted, FormatError, PointAttributes, ReadProgress};
 use glam::DVec3;
 use std::io::{BufRead, Read};
 use tankseg_core::Cloud;
@@ -163,6 +163,53 @@ fn read_header(r: &mut impl BufRead) -> Result<Header, FormatError> {
     Err(bad("no DATA line in the first 64 lines"))
 }
 
+/// The fields that carry attributes: `intensity`, `rgb`/`rgba` (packed 8-bit colour in a float's
+/// or an integer's bits, as PCL writes it), `normal_x`/`_y`/`_z`.
+struct Attributes {
+    intensity: Option<usize>,
+    rgb: Option<usize>,
+    normal: Option<[usize; 3]>,
+}
+
+impl Attributes {
+    fn find(fields: &[Field]) -> Attributes {
+        let at = |n: &str| fields.iter().position(|f| f.name == n);
+        let normal = match (at("normal_x"), at("normal_y"), at("normal_z")) {
+            (Some(x), Some(y), Some(z)) => Some([x, y, z]),
+            _ => None,
+        };
+        Attributes {
+            intensity: at("intensity"),
+            rgb: at("rgb").or_else(|| at("rgba")),
+            normal,
+        }
+    }
+
+    fn decode(
+        &self,
+        fields: &[Field],
+        get: &mut dyn FnMut(usize) -> Result<f64, FormatError>,
+    ) -> Result<PointAttributes, FormatError> {
+        let mut a = PointAttributes::default();
+        if let Some(k) = self.intensity {
+            a.intensity = get(k)? as f32;
+        }
+        if let Some(k) = self.rgb {
+            let v = get(k)?;
+            let bits = if fields[k].kind == b'F' {
+                (v as f32).to_bits()
+            } else {
+                v as u32
+            };
+            a.colour = [(bits >> 16) as u8, (bits >> 8) as u8, bits as u8];
+        }
+        if let Some([x, y, z]) = self.normal {
+            a.normal = glam::Vec3::new(get(x)? as f32, get(y)? as f32, get(z)? as f32);
+        }
+        Ok(a)
+    }
+}
+
 pub fn read(
     r: &mut impl BufRead,
     file_len: u64,
@@ -171,6 +218,7 @@ pub fn read(
     let mut input = Counted { inner: r, bytes: 0 };
     let h = read_header(&mut input)?;
     let axis = |a: &str| h.fields.iter().position(|f| f.name == a);
+    let attrs = Attributes::find(&h.fields);
     let (Some(ix), Some(iy), Some(iz)) = (axis("x"), axis("y"), axis("z")) else {
         return Err(bad("the points have no x, y and z fields"));
     };
@@ -194,6 +242,11 @@ pub fn read(
         });
     }
     let mut cloud = CloudBuilder::with_capacity(h.points.min(bound).min(1 << 28) as usize);
+    cloud.enable(
+        attrs.intensity.is_some(),
+        attrs.rgb.is_some(),
+        attrs.normal.is_some(),
+    );
     let step = (h.points / 200).max(1);
     match h.data {
         Data::Ascii => {
@@ -230,7 +283,8 @@ pub fn read(
                         reason: format!("'{s}' is not a number"),
                     })
                 };
-                cloud.push(DVec3::new(get(ix)?, get(iy)?, get(iz)?));
+                let a = attrs.decode(&h.fields, &mut |k| get(k))?;
+                cloud.push_with(DVec3::new(get(ix)?, get(iy)?, get(iz)?), &a);
                 if index % step == 0 {
                     progress(input.bytes, index);
                 }
@@ -243,7 +297,8 @@ pub fn read(
                     .read_exact(&mut record)
                     .map_err(|e| truncated(e, h.points, index))?;
                 let get = |k: usize| h.fields[k].decode(&record[at[k]..]).unwrap_or(f64::NAN);
-                cloud.push(DVec3::new(get(ix), get(iy), get(iz)));
+                let a = attrs.decode(&h.fields, &mut |k| Ok(get(k)))?;
+                cloud.push_with(DVec3::new(get(ix), get(iy), get(iz)), &a);
                 if index % step == 0 {
                     progress(input.bytes, index);
                 }
@@ -289,7 +344,8 @@ pub fn read(
                     f.decode(&data[n * at[k] + i * f.size * f.count..])
                         .unwrap_or(f64::NAN)
                 };
-                cloud.push(DVec3::new(get(ix), get(iy), get(iz)));
+                let a = attrs.decode(&h.fields, &mut |k| Ok(get(k)))?;
+                cloud.push_with(DVec3::new(get(ix), get(iy), get(iz)), &a);
             }
         }
     }

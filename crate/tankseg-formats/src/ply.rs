@@ -1,7 +1,7 @@
 //! PLY: ascii and binary (little and big endian), float or double coordinates; other vertex
 //! properties are skipped, other elements (faces) ignored. And the contract's labelled PLY.
 
-use crate::{CloudBuilder, FormatError, ReadProgress};
+use crate::{CloudBuilder, FormatError, PointAttributes, ReadProgress};
 use glam::{DVec3, Vec3};
 use std::io::{BufRead, Write};
 use tankseg_core::Cloud;
@@ -187,6 +187,14 @@ fn read_header(r: &mut dyn BufRead) -> Result<Header, FormatError> {
     })
 }
 
+/// The scalar type of property `k`.
+fn layout_scalar(properties: &[(String, Property)], k: usize) -> Option<Scalar> {
+    match properties.get(k)? {
+        (_, Property::Scalar(s)) => Some(*s),
+        _ => None,
+    }
+}
+
 /// Reads the vertices of a PLY file. `file_len` (if known) bounds allocations: a header claiming more
 /// points than the file can hold is reported as truncated instead of allocating for it.
 pub fn read(
@@ -224,6 +232,50 @@ pub fn read(
             layout.push((stride, *s));
             stride += s.size();
         }
+        // The coordinates, then the attributes present: (property index, scalar) in `wanted`.
+        let find = |names: &[&str]| {
+            el.properties
+                .iter()
+                .position(|(n, _)| names.contains(&n.as_str()))
+        };
+        let mut wanted = xyz.to_vec();
+        let mut slot = |k: Option<usize>| {
+            k.map(|k| {
+                wanted.push(k);
+                wanted.len() - 1
+            })
+        };
+        let intensity = slot(find(&["intensity", "scalar_intensity", "reflectance"]));
+        let rgb: Option<[usize; 3]> = match (
+            find(&["red", "r", "diffuse_red"]),
+            find(&["green", "g", "diffuse_green"]),
+            find(&["blue", "b", "diffuse_blue"]),
+        ) {
+            (Some(r), Some(g), Some(b)) => Some([
+                slot(Some(r)).unwrap(),
+                slot(Some(g)).unwrap(),
+                slot(Some(b)).unwrap(),
+            ]),
+            _ => None,
+        };
+        let normal: Option<[usize; 3]> = match (
+            find(&["nx", "normal_x"]),
+            find(&["ny", "normal_y"]),
+            find(&["nz", "normal_z"]),
+        ) {
+            (Some(x), Some(y), Some(z)) => Some([
+                slot(Some(x)).unwrap(),
+                slot(Some(y)).unwrap(),
+                slot(Some(z)).unwrap(),
+            ]),
+            _ => None,
+        };
+        // Colours may be 8-bit, 16-bit or 0–1 floats.
+        let colour_scale = rgb.map_or(1.0, |c| match layout_scalar(&el.properties, wanted[c[0]]) {
+            Some(Scalar::U16) | Some(Scalar::I16) => 1.0 / 257.0,
+            Some(Scalar::F32) | Some(Scalar::F64) => 255.0,
+            _ => 1.0,
+        });
         if xyz.contains(&usize::MAX) {
             return Err(FormatError::Header(
                 "PLY",
@@ -236,11 +288,14 @@ pub fn read(
             _ => u64::MAX,
         };
         cloud = CloudBuilder::with_capacity(el.count.min(bound).min(1 << 28) as usize);
+        cloud.enable(intensity.is_some(), rgb.is_some(), normal.is_some());
+        let attributes = intensity.is_some() || rgb.is_some() || normal.is_some();
+        let mut vals = vec![0f64; wanted.len()];
         let mut record = vec![0u8; stride];
         let mut line = String::new();
         let step = (el.count / 200).max(1);
         for index in 0..el.count {
-            let p = match header.encoding {
+            match header.encoding {
                 Encoding::Ascii => {
                     line.clear();
                     let n = r.read_line(&mut line)?;
@@ -263,14 +318,13 @@ pub fn read(
                             ),
                         });
                     }
-                    let get = |k: usize| {
-                        values[k].parse::<f64>().map_err(|_| FormatError::Data {
+                    for (v, &k) in vals.iter_mut().zip(&wanted) {
+                        *v = values[k].parse::<f64>().map_err(|_| FormatError::Data {
                             format: "PLY",
                             index,
                             reason: format!("'{}' is not a number", values[k]),
-                        })
-                    };
-                    DVec3::new(get(xyz[0])?, get(xyz[1])?, get(xyz[2])?)
+                        })?;
+                    }
                 }
                 enc => {
                     if let Err(e) = r.read_exact(&mut record) {
@@ -284,11 +338,26 @@ pub fn read(
                     }
                     bytes += stride as u64;
                     let big = enc == Encoding::BinaryBig;
-                    let get = |k: usize| layout[k].1.decode(&record[layout[k].0..], big);
-                    DVec3::new(get(xyz[0]), get(xyz[1]), get(xyz[2]))
+                    for (v, &k) in vals.iter_mut().zip(&wanted) {
+                        *v = layout[k].1.decode(&record[layout[k].0..], big);
+                    }
                 }
-            };
-            cloud.push(p);
+            }
+            let p = DVec3::new(vals[0], vals[1], vals[2]);
+            if attributes {
+                let a = PointAttributes {
+                    intensity: intensity.map_or(0.0, |j| vals[j] as f32),
+                    colour: rgb.map_or([0; 3], |c| {
+                        c.map(|j| (vals[j] * colour_scale).round().clamp(0.0, 255.0) as u8)
+                    }),
+                    normal: normal.map_or(glam::Vec3::ZERO, |n| {
+                        glam::Vec3::new(vals[n[0]] as f32, vals[n[1]] as f32, vals[n[2]] as f32)
+                    }),
+                };
+                cloud.push_with(p, &a);
+            } else {
+                cloud.push(p);
+            }
             if index % step == 0 {
                 progress(bytes, index);
             }

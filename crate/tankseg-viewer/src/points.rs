@@ -13,7 +13,8 @@ uniform mat4 view_projection;
 uniform float point_size;
 uniform uint hidden_mask;
 uniform vec3 palette[12];
-uniform bool by_height;
+// 0: segment colours, 1: height, 2: the file's own colours (intensity or RGB).
+uniform int colour_mode;
 uniform vec2 height_range;
 uniform vec3 eye;
 // Cutaway: hull plate k (label k + 1) is hidden while the eye is outside its plane (normal inward).
@@ -21,6 +22,7 @@ uniform vec4 hull_planes[7];
 uniform bool cutaway;
 in vec3 position;
 in uint label;
+in uvec4 file_rgb;
 out vec3 colour;
 
 // A perceptual blue-to-red ramp for height.
@@ -39,9 +41,13 @@ void main() {
     }
     gl_Position = view_projection * vec4(position, 1.0);
     gl_PointSize = point_size;
-    colour = by_height
-        ? ramp((position.z - height_range.x) / max(height_range.y - height_range.x, 1e-3))
-        : palette[slot];
+    if (colour_mode == 1) {
+        colour = ramp((position.z - height_range.x) / max(height_range.y - height_range.x, 1e-3));
+    } else if (colour_mode == 2) {
+        colour = vec3(file_rgb.rgb) / 255.0;
+    } else {
+        colour = palette[slot];
+    }
 }
 "#;
 
@@ -59,10 +65,12 @@ pub struct PointsLayer {
     program: Program,
     positions: VertexBuffer<[f32; 3]>,
     labels: VertexBuffer<u8>,
+    file_colours: VertexBuffer<[u8; 4]>,
     count: u32,
     palette: [three_d::Vec3; SLOTS],
     pub hidden_mask: u32,
-    pub colour_by_height: bool,
+    /// 0: segment, 1: height, 2: file colours (see the shader).
+    pub colour_mode: i32,
     pub point_size_px: f32,
     /// Hull planes (local coordinates, normals toward the tank's inside), labels 1–7; none: no cutaway.
     pub hull_planes: Option<[three_d::Vec4; 7]>,
@@ -78,10 +86,11 @@ impl PointsLayer {
             program,
             positions: VertexBuffer::new(context),
             labels: VertexBuffer::new(context),
+            file_colours: VertexBuffer::new(context),
             count: 0,
             palette: [three_d::vec3(0.8, 0.8, 0.8); SLOTS],
             hidden_mask: 0,
-            colour_by_height: false,
+            colour_mode: 0,
             point_size_px: 2.0,
             hull_planes: None,
             cutaway: true,
@@ -113,6 +122,20 @@ impl PointsLayer {
         let l: Vec<u8> = order.iter().map(|&i| labels[i as usize]).collect();
         self.labels.fill(&l);
         self.count = labels.len() as u32;
+        self.file_colours = VertexBuffer::new(&self.context);
+    }
+
+    /// The file's own colours, RGB per point in input order (uploaded in the points' order).
+    pub fn upload_file_colours(&mut self, rgb: &[u8]) {
+        let order = crate::order::shuffled(self.count as usize);
+        let c: Vec<[u8; 4]> = order
+            .iter()
+            .map(|&i| {
+                let i = i as usize * 3;
+                [rgb[i], rgb[i + 1], rgb[i + 2], 255]
+            })
+            .collect();
+        self.file_colours.fill(&c);
     }
 
     pub fn draw(&self, camera: &Camera, z_lo: f32, z_hi: f32, budget: Option<u32>) {
@@ -125,7 +148,13 @@ impl PointsLayer {
         p.use_uniform("point_size", self.point_size_px);
         p.use_uniform("hidden_mask", self.hidden_mask);
         p.use_uniform_array("palette", &self.palette);
-        p.use_uniform("by_height", if self.colour_by_height { 1i32 } else { 0 });
+        let file_colours = self.file_colours.vertex_count() == self.count;
+        let mode = if self.colour_mode == 2 && !file_colours {
+            0
+        } else {
+            self.colour_mode
+        };
+        p.use_uniform("colour_mode", mode);
         p.use_uniform("height_range", three_d::vec2(z_lo, z_hi));
         p.use_uniform("eye", camera.position());
         let planes = self
@@ -142,6 +171,9 @@ impl PointsLayer {
         );
         p.use_vertex_attribute("position", &self.positions);
         p.use_vertex_attribute("label", &self.labels);
+        if file_colours {
+            p.use_vertex_attribute("file_rgb", &self.file_colours);
+        }
         let states = RenderStates {
             depth_test: DepthTest::Less,
             ..Default::default()

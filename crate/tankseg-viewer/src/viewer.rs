@@ -133,9 +133,19 @@ impl Viewer {
         self.points.hidden_mask = mask;
     }
 
-    /// Colour by segment (false) or by height (true).
-    pub fn set_colour_by_height(&mut self, on: bool) {
-        self.points.colour_by_height = on;
+    /// Colour by segment (0), by height (1), or by the file's own colours (2, once given with
+    /// [`Viewer::set_file_colours`]).
+    pub fn set_colour_mode(&mut self, mode: i32) {
+        self.points.colour_mode = mode.clamp(0, 2);
+    }
+
+    /// The file's own colours (intensity as grey, or RGB): 3 bytes per point, input order.
+    pub fn set_file_colours(&mut self, rgb: Vec<u8>) -> Result<(), JsError> {
+        if rgb.len() != 3 * self.point_count() {
+            return Err(JsError::new("the colours do not match the cloud's points"));
+        }
+        self.points.upload_file_colours(&rgb);
+        Ok(())
     }
 
     /// Point size in CSS pixels; `pixel_ratio` is the device's.

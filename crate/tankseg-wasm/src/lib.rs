@@ -99,10 +99,7 @@ pub fn demo_scan(side: &str, points: usize, seed: u32) -> Result<Scan, JsError> 
     let truth = serde_json::to_string(&scan.truth).expect("truth serialises");
     Ok(Scan {
         name: "demo tank".into(),
-        cloud: Cloud {
-            offset: DVec3::ZERO,
-            points: scan.points,
-        },
+        cloud: Cloud::new(DVec3::ZERO, scan.points),
         read_ms: now_ms() - t0,
         truth: Some(truth),
     })
@@ -286,6 +283,8 @@ pub struct SegmentResult {
     report: String,
     outlines: Vec<f32>,
     truth: Option<String>,
+    intensity: Option<Vec<f32>>,
+    colour: Option<Vec<u8>>,
 }
 
 impl SegmentResult {
@@ -314,6 +313,13 @@ impl SegmentResult {
             report: serde_json::to_string(&report).expect("report serialises"),
             outlines,
             truth: scan.truth.clone(),
+            intensity: scan.cloud.attributes.intensity.clone(),
+            colour: scan
+                .cloud
+                .attributes
+                .colour
+                .as_ref()
+                .map(|c| c.iter().flatten().copied().collect()),
         }
     }
 }
@@ -344,5 +350,13 @@ impl SegmentResult {
     }
     pub fn truth_json(&self) -> Option<String> {
         self.truth.clone()
+    }
+    /// The scan's intensity per point (0–1), when the file had it.
+    pub fn intensity(&self) -> Option<Float32Array> {
+        self.intensity.as_deref().map(Float32Array::from)
+    }
+    /// The scan's RGB per point (3 bytes), when the file had it.
+    pub fn colour(&self) -> Option<Uint8Array> {
+        self.colour.as_deref().map(Uint8Array::from)
     }
 }

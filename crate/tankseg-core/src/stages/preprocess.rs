@@ -137,10 +137,7 @@ mod tests {
                 points.push(Vec3::new(u, v, 12.0 * scale));
             }
         }
-        Cloud {
-            offset: Default::default(),
-            points,
-        }
+        Cloud::new(Default::default(), points)
     }
 
     #[test]
@@ -180,10 +177,7 @@ mod tests {
 
     #[test]
     fn too_few_points() {
-        let cloud = Cloud {
-            offset: Default::default(),
-            points: vec![Vec3::ZERO; 10],
-        };
+        let cloud = Cloud::new(Default::default(), vec![Vec3::ZERO; 10]);
         let err = run(&cloud, &PreprocessConfig::default(), &Silent)
             .err()
             .unwrap();
