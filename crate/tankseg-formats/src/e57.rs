@@ -162,6 +162,94 @@ mod tests {
         );
     }
 
+    /// Writes one scan with the given prototype and rows of values.
+    fn write_raw(prototype: Vec<e57::Record>, rows: &[Vec<e57::RecordValue>]) -> Vec<u8> {
+        let mut buf = Cursor::new(Vec::new());
+        let mut writer = e57::E57Writer::new(&mut buf, "test").unwrap();
+        let mut pc = writer.add_pointcloud("scan", prototype).unwrap();
+        for r in rows {
+            pc.add_point(r.clone()).unwrap();
+        }
+        pc.finalize().unwrap();
+        writer.finalize().unwrap();
+        drop(writer);
+        buf.into_inner()
+    }
+
+    fn read_bytes(bytes: Vec<u8>) -> Cloud {
+        let len = bytes.len() as u64;
+        crate::read(Cursor::new(bytes), len, "x.e57", &mut |_, _| {}).unwrap()
+    }
+
+    #[test]
+    fn spherical_coordinates_and_invalid_points() {
+        use e57::{Record, RecordDataType as T, RecordName as N, RecordValue as V};
+        let double = || T::Double {
+            min: None,
+            max: None,
+        };
+        let spherical = vec![
+            Record {
+                name: N::SphericalRange,
+                data_type: double(),
+            },
+            Record {
+                name: N::SphericalAzimuth,
+                data_type: double(),
+            },
+            Record {
+                name: N::SphericalElevation,
+                data_type: double(),
+            },
+        ];
+        let quarter = std::f64::consts::FRAC_PI_2;
+        let c = read_bytes(write_raw(
+            spherical,
+            &[
+                vec![V::Double(2.0), V::Double(quarter), V::Double(0.0)],
+                vec![V::Double(3.0), V::Double(0.0), V::Double(quarter)],
+            ],
+        ));
+        let p = |i: usize| c.offset + c.points[i].as_dvec3();
+        assert!(
+            (p(0) - DVec3::new(0.0, 2.0, 0.0)).length() < 1e-6,
+            "{}",
+            p(0)
+        );
+        assert!(
+            (p(1) - DVec3::new(0.0, 0.0, 3.0)).length() < 1e-6,
+            "{}",
+            p(1)
+        );
+
+        // cartesianInvalidState 2: the point has no position and is skipped; 0 is kept.
+        let mut cartesian: Vec<Record> = [N::CartesianX, N::CartesianY, N::CartesianZ]
+            .into_iter()
+            .map(|name| Record {
+                name,
+                data_type: double(),
+            })
+            .collect();
+        cartesian.push(Record {
+            name: N::CartesianInvalidState,
+            data_type: T::Integer { min: 0, max: 2 },
+        });
+        let row = |x: f64, state: i64| {
+            vec![
+                V::Double(x),
+                V::Double(0.0),
+                V::Double(0.0),
+                V::Integer(state),
+            ]
+        };
+        let rows: Vec<_> = (0..300)
+            .map(|i| row(i as f64, if i % 3 == 1 { 2 } else { 0 }))
+            .collect();
+        let c = read_bytes(write_raw(cartesian, &rows));
+        assert_eq!(c.points.len(), 200);
+        assert!(((c.offset + c.points[1].as_dvec3()).x - 2.0).abs() < 1e-9);
+    }
+
     #[test]
     fn a_broken_page_is_an_error() {
         let a: Vec<DVec3> = (0..5000)
