@@ -156,6 +156,7 @@ test('the scan’s own intensity and RGB colour the view on request', async () =
   const magenta = async () => (await colourCounts(page, ['#ff00ff']))[0];
   await settle(page);
   assert.equal(await magenta(), 0, 'segment colours first');
+  assert.ok((await colourCounts(page, [colour('Webframe')]))[0] > 100, 'and they are drawn');
   await page.selectOption('#colour-by', 'rgb');
   await settle(page);
   assert.ok(await magenta() > 1000, 'the scan’s RGB drawn');

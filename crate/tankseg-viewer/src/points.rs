@@ -22,7 +22,10 @@ uniform vec4 hull_planes[7];
 uniform bool cutaway;
 in vec3 position;
 in uint label;
+#ifdef FILE_COLOURS
+// Bound only in this variant: an integer attribute left unbound would fail every draw in WebGL2.
 in uvec4 file_rgb;
+#endif
 out vec3 colour;
 
 // A perceptual blue-to-red ramp for height.
@@ -44,7 +47,11 @@ void main() {
     if (colour_mode == 1) {
         colour = ramp((position.z - height_range.x) / max(height_range.y - height_range.x, 1e-3));
     } else if (colour_mode == 2) {
+#ifdef FILE_COLOURS
         colour = vec3(file_rgb.rgb) / 255.0;
+#else
+        colour = palette[slot];
+#endif
     } else {
         colour = palette[slot];
     }
@@ -63,6 +70,8 @@ void main() {
 pub struct PointsLayer {
     context: Context,
     program: Program,
+    /// The same shader reading the file's own colours (mode 2).
+    file_program: Program,
     positions: VertexBuffer<[f32; 3]>,
     labels: VertexBuffer<u8>,
     file_colours: VertexBuffer<[u8; 4]>,
@@ -79,11 +88,16 @@ pub struct PointsLayer {
 
 impl PointsLayer {
     pub fn new(context: &Context) -> Result<PointsLayer, JsError> {
-        let program = Program::from_source(context, VERTEX, FLAT_FRAGMENT)
-            .map_err(|e| JsError::new(&format!("the point shader did not compile: {e}")))?;
+        let compile = |source: &str| {
+            Program::from_source(context, source, FLAT_FRAGMENT)
+                .map_err(|e| JsError::new(&format!("the point shader did not compile: {e}")))
+        };
+        let program = compile(VERTEX)?;
+        let file_program = compile(&format!("#define FILE_COLOURS\n{VERTEX}"))?;
         Ok(PointsLayer {
             context: context.clone(),
             program,
+            file_program,
             positions: VertexBuffer::new(context),
             labels: VertexBuffer::new(context),
             file_colours: VertexBuffer::new(context),
@@ -143,12 +157,16 @@ impl PointsLayer {
             return;
         }
         let count = budget.map_or(self.count, |b| b.min(self.count));
-        let p = &self.program;
+        let file_colours = self.colour_mode == 2 && self.file_colours.vertex_count() == self.count;
+        let p = if file_colours {
+            &self.file_program
+        } else {
+            &self.program
+        };
         p.use_uniform("view_projection", camera.projection() * camera.view());
         p.use_uniform("point_size", self.point_size_px);
         p.use_uniform("hidden_mask", self.hidden_mask);
         p.use_uniform_array("palette", &self.palette);
-        let file_colours = self.file_colours.vertex_count() == self.count;
         let mode = if self.colour_mode == 2 && !file_colours {
             0
         } else {
