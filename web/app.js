@@ -740,7 +740,7 @@ async function main() {
   bindPanel();
   renderLegend();
   // For tests and scripting: the page's own state, read-only.
-  window.tankseg = { get result() { return result; }, get worker() { return workerInfo; }, get readOnly() { return readOnly; }, panic: () => post({ type: 'panic' }) };
+  window.tankseg = { get result() { return result; }, get worker() { return workerInfo; }, get readOnly() { return readOnly; }, panic: () => post({ type: 'panic' }), outOfMemory: () => post({ type: 'oom' }) };
   if (inline) {
     openBundle(inline.bundle, document.title);
     return;

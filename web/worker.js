@@ -1,7 +1,8 @@
 // The compute worker: loads tankseg's compute module (threaded when the page is cross-origin
 // isolated, else the one-thread build), then generates the demo tank or reads and segments a scan.
 //
-// page → worker: {type: 'demo', side, points, seed} | {type: 'segment', file, side} | {type: 'panic'}
+// page → worker: {type: 'demo', side, points, seed} | {type: 'segment', file, side}
+//                | {type: 'panic'} | {type: 'oom'} (the tests' failure drills)
 // worker → page: {type: 'ready', threaded, threads, why} | {type: 'progress', stage, fraction}
 //                | {type: 'result', ...arrays, report, outlines, truth} (arrays transferred)
 //                | {type: 'error', message} | {type: 'crash', message}
@@ -116,6 +117,17 @@ onmessage = async (event) => {
       await segment(readFile(m.file), m.side);
     } else if (m.type === 'panic') {
       wasm.panic_for_test();
+    } else if (m.type === 'oom') {
+      wasm.out_of_memory_for_test();
+      // Threaded: the failure happens on a pool thread; it is seen the way a job sees it.
+      for (let t = 0; t < 100; t++) {
+        const message = wasm.take_panic_message();
+        if (message) {
+          postMessage({ type: 'crash', message: `internal error: ${message}` });
+          break;
+        }
+        await sleep(50);
+      }
     }
   } catch (e) {
     postMessage(failure(e));

@@ -95,7 +95,7 @@ test('a PLY scan fed through the file input gives the same spacings as `tankseg 
 
   await page.selectOption('#side', 'port');
   await page.setInputFiles('#file-input', scan);
-  await page.waitForFunction(() => document.getElementById('source').textContent.startsWith('port-tank.ply:'), null, { timeout: 180_000 });
+  await page.waitForFunction(() => document.getElementById('source').textContent.startsWith('port-tank.ply:'), null, { timeout: 180_000, polling: 100 });
   await waitForIdle(page);
   const webframes = await shownSpacings(page, 'webframe-table');
   const stringers = await shownSpacings(page, 'stringer-table');
@@ -124,7 +124,7 @@ test('LAZ and E57 scans open in the page with the PLY’s spacings; the labels L
     cli('convert', join(dir, 'port-tank.ply'), file);
     await page.selectOption('#side', 'port');
     await page.setInputFiles('#file-input', file);
-    await page.waitForFunction((n) => document.getElementById('source').textContent.startsWith(n), `port-tank.${ext}:`, { timeout: 180_000 });
+    await page.waitForFunction((n) => document.getElementById('source').textContent.startsWith(n), `port-tank.${ext}:`, { timeout: 180_000, polling: 100 });
     const webframes = await shownSpacings(page, 'webframe-table');
     assert.equal(webframes.length, native.webframe_spacings.length, ext);
     webframes.forEach((s, i) => assert.ok(Math.abs(s - native.webframe_spacings[i]) <= 0.002, `${ext} Δx${i + 1}: page ${s}, CLI ${native.webframe_spacings[i]}`));
@@ -152,7 +152,7 @@ test('the scan’s own intensity and RGB colour the view on request', async () =
   writeFileSync(file, header + body + '\n');
   await page.selectOption('#side', 'port');
   await page.setInputFiles('#file-input', file);
-  await page.waitForFunction(() => document.getElementById('source').textContent.startsWith('coloured.ply:'), null, { timeout: 180_000 });
+  await page.waitForFunction(() => document.getElementById('source').textContent.startsWith('coloured.ply:'), null, { timeout: 180_000, polling: 100 });
   const magenta = async () => (await colourCounts(page, ['#ff00ff']))[0];
   await settle(page);
   assert.equal(await magenta(), 0, 'segment colours first');
@@ -201,7 +201,8 @@ test('Cancel stops a run at once and leaves the previous result; the next run wo
   cli('generate', '--side', 'starboard', '--points', '3000000', '--seed', '9', '--out', scan);
   await page.selectOption('#side', 'starboard');
   await page.setInputFiles('#file-input', scan);
-  await page.waitForFunction(() => document.getElementById('progress-stage').textContent === 'outliers + normals', null, { timeout: 120_000 });
+  // Polled on a timer: animation frames may be throttled while the page is busy.
+  await page.waitForFunction(() => document.getElementById('progress-stage').textContent === 'outliers + normals', null, { timeout: 120_000, polling: 50 });
   // force: the view redraws 1 M points per frame in software here, so the page never looks "stable".
   await page.click('#cancel', { force: true });
   await waitForIdle(page, { timeout: 10_000 });
@@ -209,9 +210,9 @@ test('Cancel stops a run at once and leaves the previous result; the next run wo
   assert.deepEqual(await tableRows(page, 'webframe-table'), before);
   assert.doesNotMatch(await page.textContent('#source'), /^cancel-me\.ply:/);
   // The restarted worker runs the next job.
-  await page.waitForFunction(() => window.tankseg.worker !== null);
+  await page.waitForFunction(() => window.tankseg.worker !== null, null, { polling: 100 });
   await page.click('#run', { force: true });
-  await page.waitForFunction(() => document.getElementById('source').textContent.startsWith('cancel-me.ply:'), null, { timeout: 180_000 });
+  await page.waitForFunction(() => document.getElementById('source').textContent.startsWith('cancel-me.ply:'), null, { timeout: 180_000, polling: 100 });
   assert.equal((await tableRows(page, 'webframe-table')).length, 5);
 });
 
@@ -222,7 +223,18 @@ test('a panic in the worker is reported, the worker restarted, the result kept',
   await page.waitForSelector('#error:not([hidden])');
   assert.match(await page.textContent('#error-text'), /internal error: .*test panic requested by the page.*restarted/s);
   assert.deepEqual(await tableRows(page, 'webframe-table'), before);
-  await page.waitForFunction(() => window.tankseg.worker !== null && window.tankseg.worker.threads >= 2);
+  await page.waitForFunction(() => window.tankseg.worker !== null && window.tankseg.worker.threads >= 2, null, { polling: 100 });
+});
+
+test('running out of memory on a pool thread is reported, not left hanging', async () => {
+  const { page } = app;
+  const before = await tableRows(page, 'webframe-table');
+  await page.click('#error-close', { force: true });
+  await page.evaluate(() => window.tankseg.outOfMemory());
+  await page.waitForFunction(() => document.getElementById('error-text').textContent.includes('out of memory'), null, { timeout: 20_000, polling: 100 });
+  assert.match(await page.textContent('#error-text'), /ran out of memory for this scan \(an allocation of 1611 MB failed\).*restarted/s);
+  assert.deepEqual(await tableRows(page, 'webframe-table'), before);
+  await page.waitForFunction(() => window.tankseg.worker !== null && window.tankseg.worker.threads >= 2, null, { polling: 100 });
 });
 
 test('without the isolation headers (and no service worker) the app runs on one thread and says why', async () => {

@@ -53,7 +53,7 @@ test('a bundle of the demo tank opens read-only in a fresh page with the same nu
   const fresh = await context.newPage();
   await fresh.goto(server.url);
   await fresh.setInputFiles('#file-input', bundlePath);
-  await fresh.waitForFunction(() => window.tankseg && window.tankseg.readOnly && document.body.dataset.state === 'done');
+  await fresh.waitForFunction(() => window.tankseg && window.tankseg.readOnly && document.body.dataset.state === 'done', null, { polling: 100 });
   assert.deepEqual(await shownSpacings(fresh, 'webframe-table'), webframes);
   assert.deepEqual(await shownSpacings(fresh, 'stringer-table'), stringers);
   assert.equal(await fresh.isVisible('#readonly'), true, 'read-only badge');
@@ -73,7 +73,7 @@ test('?bundle=URL opens the bundle read-only', async () => {
   const serveBundle = (r) => r.fulfill({ body: readFileSync(bundlePath), contentType: 'application/octet-stream' });
   await context.route('**/shared/demo.tankseg', serveBundle);
   await fresh.goto(`${server.url}?bundle=shared/demo.tankseg`);
-  await fresh.waitForFunction(() => window.tankseg && window.tankseg.readOnly && document.body.dataset.state === 'done');
+  await fresh.waitForFunction(() => window.tankseg && window.tankseg.readOnly && document.body.dataset.state === 'done', null, { polling: 100 });
   assert.equal((await tableRows(fresh, 'webframe-table')).length, 5);
   assert.equal(await fresh.evaluate(() => window.tankseg.worker), null, 'no compute worker in the viewer');
   await fresh.close();
@@ -119,7 +119,7 @@ test('the standalone report opens from file:// with no network: canvas, tables, 
     const errors = [];
     viewerPage.on('pageerror', (e) => errors.push(e.message));
     await viewerPage.goto(pathToFileURL(htmlPath).href);
-    await viewerPage.waitForFunction(() => window.tankseg && document.body.dataset.state === 'done', null, { timeout: 120_000 });
+    await viewerPage.waitForFunction(() => window.tankseg && document.body.dataset.state === 'done', null, { timeout: 120_000, polling: 100 });
     assert.deepEqual(errors, []);
     assert.deepEqual(await shownSpacings(viewerPage, 'webframe-table'), webframes);
     assert.equal(await viewerPage.isVisible('#readonly'), true);
@@ -140,10 +140,10 @@ test('offline: after one visit the app loads and segments the demo tank with the
   try {
     const { page } = await openApp(ctx, server.url);
     await page.evaluate(() => navigator.serviceWorker.ready);
-    await page.waitForFunction(() => navigator.serviceWorker.controller !== null);
+    await page.waitForFunction(() => navigator.serviceWorker.controller !== null, null, { polling: 100 });
     await ctx.setOffline(true);
     await page.reload();
-    await page.waitForFunction(() => window.tankseg && window.tankseg.result && document.body.dataset.state === 'done', null, { timeout: 180_000 });
+    await page.waitForFunction(() => window.tankseg && window.tankseg.result && document.body.dataset.state === 'done', null, { timeout: 180_000, polling: 100 });
     assert.equal((await tableRows(page, 'webframe-table')).length, 5);
     assert.equal(await page.textContent('#hull-count'), '7/7');
   } finally {
@@ -157,7 +157,7 @@ test('on a host without isolation headers the service worker gives threads after
   try {
     const page = await ctx.newPage();
     await page.goto(plain.url);
-    await page.waitForFunction(() => crossOriginIsolated && window.tankseg && window.tankseg.worker, null, { timeout: 120_000 });
+    await page.waitForFunction(() => crossOriginIsolated && window.tankseg && window.tankseg.worker, null, { timeout: 120_000, polling: 100 });
     await waitForIdle(page);
     assert.ok(Number(await page.getAttribute('#threads', 'data-threads')) >= 2);
     assert.equal((await tableRows(page, 'webframe-table')).length, 5);
@@ -175,7 +175,7 @@ test('a new version replaces the cache only when the user reloads for it, and wh
   const ctx = await browser();
   try {
     const { page } = await openApp(ctx, host.url);
-    await page.waitForFunction(() => navigator.serviceWorker.controller !== null);
+    await page.waitForFunction(() => navigator.serviceWorker.controller !== null, null, { polling: 100 });
     const oldCaches = await page.evaluate(() => caches.keys());
     assert.equal(oldCaches.length, 1);
     // The new build: a changed page and a service worker with a new version.
@@ -189,7 +189,7 @@ test('a new version replaces the cache only when the user reloads for it, and wh
     await page.waitForSelector('#update-note button', { timeout: 60_000 });
     assert.match(await page.textContent('#update-note'), /A new version of tankseg is ready/);
     await Promise.all([page.waitForEvent('load'), page.click('#update-note button', { force: true })]);
-    await page.waitForFunction(() => document.querySelector('h1').textContent === 'tankseg next');
+    await page.waitForFunction(() => document.querySelector('h1').textContent === 'tankseg next', null, { polling: 100 });
     const caches = await page.evaluate(() => caches.keys());
     assert.deepEqual(caches, ['tankseg-next-build']);
   } finally {

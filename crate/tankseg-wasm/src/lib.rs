@@ -8,6 +8,9 @@
 //! progress travels through atomics. The one-thread build runs it to the end inside
 //! [`start_segment`] and reports progress through the JS callback as it goes.
 
+// The threaded build is nightly anyway; the hook reports a failed allocation on a pool thread.
+#![cfg_attr(feature = "threads", feature(alloc_error_hook))]
+
 mod panic;
 mod reader;
 
