@@ -2,7 +2,7 @@
 //! against its exact truth.
 
 use glam::DVec3;
-use tankseg_core::{Config, Report, Segmentation, Side, Silent};
+use tankseg_core::{Config, HullSurface, Report, Segmentation, Side, Silent};
 use tankseg_synth::{ScanParams, SynthScan, TankLayout};
 
 pub struct Case {
@@ -22,23 +22,14 @@ pub fn run(layout: &TankLayout, params: &ScanParams, side: Side) -> Case {
     Case { scan, seg, report }
 }
 
-const HULL_KEYS: [&str; 7] = [
-    "bottom",
-    "deck",
-    "outer_side_shell",
-    "inner_side",
-    "fore_bulkhead",
-    "aft_bulkhead",
-    "hopper",
-];
-
 /// Per hull surface: (angle between fitted and true normal in degrees, mean offset of the true
 /// surface's points from the fitted plane in m). Panics naming any surface not found.
 pub fn hull_errors(case: &Case) -> Vec<(&'static str, f64, f64)> {
-    HULL_KEYS
+    HullSurface::ALL
         .iter()
         .enumerate()
-        .map(|(k, &key)| {
+        .map(|(k, h)| {
+            let key = h.key();
             let truth = case
                 .scan
                 .truth

@@ -3,7 +3,7 @@
 // the previous result in place.
 
 import initViewer, { Viewer } from '../pkg/viewer/tankseg_viewer.js';
-import { CLASSES, rgb, slotOf } from './classes.js';
+import { CLASSES, HULL_KEYS, rgb, slotOf } from './classes.js';
 import { dimensions, outlineLines, parseOutlines } from './overlays.js';
 import { isBundle, standaloneReport, fromBase64 } from './share.js';
 
@@ -275,9 +275,8 @@ function enterReadOnly(meta) {
 /// The hull planes in label order (1–7), local coordinates, normals toward the tank's inside
 /// (the frame origin, at the cloud's centre); a plate not found never hides anything.
 function cutawayPlanes(report, offset) {
-  const keys = ['bottom', 'deck', 'outer_side_shell', 'inner_side', 'fore_bulkhead', 'aft_bulkhead', 'hopper'];
   const inside = report.frame.origin.map((v, i) => v - offset[i]);
-  return new Float32Array(keys.flatMap((k) => {
+  return new Float32Array(HULL_KEYS.flatMap((k) => {
     const s = report.hull[k];
     if (!s) return [0, 0, 0, 1];
     const [a, b, c, d] = s.plane;
@@ -311,13 +310,10 @@ function renderPanel() {
   if (!result) return;
   const r = result.report;
   const tol = Number($('cad-tolerance').value) || 0.01;
-  const hullNames = {
-    bottom: 'Bottom', deck: 'Deck', outer_side_shell: 'Outer side shell', inner_side: 'Inner side',
-    fore_bulkhead: 'Fore bulkhead', aft_bulkhead: 'Aft bulkhead', hopper: 'Hopper plate',
-  };
   const found = Object.values(r.hull).filter(Boolean).length;
   $('hull-count').textContent = `${found}/7`;
-  fillRows($('hull-table'), Object.entries(hullNames).map(([k, label]) => {
+  fillRows($('hull-table'), HULL_KEYS.map((k, i) => {
+    const label = CLASSES[i + 1].name;
     const s = r.hull[k];
     return s ? [label, s.plane.map((v) => v.toFixed(3)).join(', '), s.inliers.toLocaleString('en')]
       : [label, { text: 'not found', cls: 'missing' }, '—'];

@@ -16,6 +16,9 @@ export const CLASSES = [
   { slot: 11, label: 255, name: 'Noise / removed', colour: '#4a4a55' },
 ];
 
+/// report.json's hull keys, in label order: key k is label k + 1 (its name is CLASSES[k + 1].name).
+export const HULL_KEYS = ['bottom', 'deck', 'outer_side_shell', 'inner_side', 'fore_bulkhead', 'aft_bulkhead', 'hopper'];
+
 export function rgb(hex) {
   return [1, 3, 5].map((i) => parseInt(hex.slice(i, i + 2), 16));
 }

@@ -6,7 +6,7 @@ import assert from 'node:assert/strict';
 import { readFileSync, mkdirSync, writeFileSync } from 'node:fs';
 import { join } from 'node:path';
 import {
-  ROOT, serve, browser, openApp, waitForIdle, tableRows, shownSpacings, cli, tempDir, colourCounts, settle,
+  ROOT, serve, browser, openApp, appSession, waitForIdle, tableRows, shownSpacings, cli, tempDir, colourCounts, settle,
 } from './harness.mjs';
 import { CLASSES } from '../../web/classes.js';
 
@@ -16,16 +16,12 @@ let context;
 let app; // the page with the demo tank, shared by the tests that follow it
 const dir = tempDir();
 
+let session;
 before(async () => {
-  server = await serve();
-  context = await browser();
-  app = await openApp(context, server.url);
+  session = await appSession();
+  ({ server, context, app } = session);
 });
-
-after(async () => {
-  await context?.close();
-  server?.close();
-});
+after(() => session?.close());
 
 const colour = (name) => CLASSES.find((c) => c.name === name).colour;
 

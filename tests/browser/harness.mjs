@@ -68,6 +68,18 @@ export async function openApp(context, url, { timeout = 180_000 } = {}) {
   return { page, errors, requests };
 }
 
+/// What a test file shares: the app served, a fresh browser, and a page with the demo tank segmented.
+export async function appSession() {
+  const server = await serve();
+  const context = await browser();
+  const app = await openApp(context, server.url);
+  const close = async () => {
+    await context.close();
+    server.close();
+  };
+  return { server, context, app, close };
+}
+
 /// Waits for the page to finish the current run (a result or an error).
 export async function waitForIdle(page, { timeout = 180_000 } = {}) {
   await page.waitForFunction(() => ['done', 'idle'].includes(document.body.dataset.state), null, { timeout, polling: 100 });

@@ -7,7 +7,7 @@ import assert from 'node:assert/strict';
 import { readFileSync, writeFileSync, cpSync } from 'node:fs';
 import { join } from 'node:path';
 import { pathToFileURL } from 'node:url';
-import { ROOT, serve, browser, openApp, waitForIdle, tableRows, shownSpacings, tempDir, colourCounts, settle } from './harness.mjs';
+import { ROOT, serve, browser, openApp, appSession, waitForIdle, tableRows, shownSpacings, tempDir, colourCounts, settle } from './harness.mjs';
 import { CLASSES } from '../../web/classes.js';
 
 const dir = tempDir();
@@ -18,16 +18,12 @@ let bundlePath;
 let htmlPath;
 const TITLE = '<img src=x onerror="window.__pwned=1"><script>window.__pwned=2</script>';
 
+let session;
 before(async () => {
-  server = await serve();
-  context = await browser();
-  app = await openApp(context, server.url);
+  session = await appSession();
+  ({ server, context, app } = session);
 });
-
-after(async () => {
-  await context?.close();
-  server?.close();
-});
+after(() => session?.close());
 
 async function share(page, button) {
   await page.click('#share', { force: true });

@@ -1,6 +1,7 @@
 //! The human summary printed after a segmentation.
 
-use tankseg_core::Report;
+use tankseg_core::report::TIMING_KEYS;
+use tankseg_core::{HullSurface, Report};
 
 pub fn print(r: &Report) {
     println!(
@@ -9,15 +10,7 @@ pub fn print(r: &Report) {
     );
     let found = r.hull.values().filter(|v| v.is_some()).count();
     println!("hull surfaces: {found}/7 found");
-    for key in [
-        "bottom",
-        "deck",
-        "outer_side_shell",
-        "inner_side",
-        "fore_bulkhead",
-        "aft_bulkhead",
-        "hopper",
-    ] {
+    for key in HullSurface::ALL.map(HullSurface::key) {
         match r.hull.get(key).and_then(|v| v.as_ref()) {
             Some(p) => println!(
                 "  {key:<17} normal ({:+.3}, {:+.3}, {:+.3})  d {:+.3}  {} inliers",
@@ -50,18 +43,7 @@ pub fn print(r: &Report) {
     for w in &r.warnings {
         println!("warning: {w}");
     }
-    let order = [
-        "read",
-        "preprocess",
-        "frame",
-        "hull",
-        "hopper",
-        "webframes",
-        "stringers",
-        "labels",
-        "write",
-    ];
-    let times: Vec<String> = order
+    let times: Vec<String> = TIMING_KEYS
         .iter()
         .filter_map(|k| r.timings_ms.get(*k).map(|t| format!("{k} {t:.0}")))
         .collect();

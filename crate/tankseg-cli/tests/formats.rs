@@ -18,6 +18,36 @@ fn tankseg(args: &[&str]) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()
 }
 
+/// A temporary folder holding `tank.ply`, a generated tank; `path(name)` names files beside it.
+struct Tank {
+    dir: tempfile::TempDir,
+}
+
+impl Tank {
+    fn generate(side: &str, points: usize, seed: u64) -> Tank {
+        let tank = Tank {
+            dir: tempfile::tempdir().unwrap(),
+        };
+        let (points, seed) = (points.to_string(), seed.to_string());
+        tankseg(&[
+            "generate",
+            "--side",
+            side,
+            "--points",
+            &points,
+            "--seed",
+            &seed,
+            "--out",
+            &tank.path("tank.ply"),
+        ]);
+        tank
+    }
+
+    fn path(&self, name: &str) -> String {
+        self.dir.path().join(name).to_string_lossy().into_owned()
+    }
+}
+
 fn spacings(report: &Path) -> (Vec<f64>, Vec<f64>) {
     let r: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(report).unwrap()).unwrap();
@@ -33,19 +63,8 @@ fn spacings(report: &Path) -> (Vec<f64>, Vec<f64>) {
 
 #[test]
 fn every_format_gives_the_same_spacings() {
-    let dir = tempfile::tempdir().unwrap();
-    let p = |name: &str| dir.path().join(name).to_string_lossy().into_owned();
-    tankseg(&[
-        "generate",
-        "--side",
-        "port",
-        "--points",
-        "600000",
-        "--seed",
-        "11",
-        "--out",
-        &p("tank.ply"),
-    ]);
+    let tank = Tank::generate("port", 600000, 11);
+    let p = |name: &str| tank.path(name);
     tankseg(&[
         "segment",
         &p("tank.ply"),
@@ -90,19 +109,8 @@ fn every_format_gives_the_same_spacings() {
 
 #[test]
 fn labels_as_las_and_laz_match_the_labels_ply() {
-    let dir = tempfile::tempdir().unwrap();
-    let p = |name: &str| dir.path().join(name).to_string_lossy().into_owned();
-    tankseg(&[
-        "generate",
-        "--side",
-        "starboard",
-        "--points",
-        "400000",
-        "--seed",
-        "12",
-        "--out",
-        &p("tank.ply"),
-    ]);
+    let tank = Tank::generate("starboard", 400000, 12);
+    let p = |name: &str| tank.path(name);
     tankseg(&[
         "segment",
         &p("tank.ply"),
@@ -140,19 +148,8 @@ fn labels_as_las_and_laz_match_the_labels_ply() {
 
 #[test]
 fn share_writes_a_bundle_with_the_report_and_the_budget() {
-    let dir = tempfile::tempdir().unwrap();
-    let p = |name: &str| dir.path().join(name).to_string_lossy().into_owned();
-    tankseg(&[
-        "generate",
-        "--side",
-        "port",
-        "--points",
-        "500000",
-        "--seed",
-        "13",
-        "--out",
-        &p("tank.ply"),
-    ]);
+    let tank = Tank::generate("port", 500000, 13);
+    let p = |name: &str| tank.path(name);
     tankseg(&[
         "segment",
         &p("tank.ply"),

@@ -20,6 +20,18 @@ pub enum Stage {
 }
 
 impl Stage {
+    pub const ALL: [Stage; 9] = [
+        Stage::Read,
+        Stage::Neighbours,
+        Stage::Frame,
+        Stage::Hull,
+        Stage::Hopper,
+        Stage::Webframes,
+        Stage::Stringers,
+        Stage::Labels,
+        Stage::Write,
+    ];
+
     pub fn name(self) -> &'static str {
         match self {
             Stage::Read => "reading",

@@ -3,6 +3,20 @@
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
+/// The keys of `timings_ms` in pipeline order: front ends time `read` and `write`, the pipeline
+/// the rest.
+pub const TIMING_KEYS: [&str; 9] = [
+    "read",
+    "preprocess",
+    "frame",
+    "hull",
+    "hopper",
+    "webframes",
+    "stringers",
+    "labels",
+    "write",
+];
+
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Report {
     pub tankseg_version: String,

@@ -171,6 +171,31 @@ fn check_header(source: &mut impl Source, len: u64) -> Result<(), FormatError> {
     Ok(())
 }
 
+/// A writer of `version` / point `format` (LAZ when `compress`) with coordinates to 0.1 mm around
+/// `origin`.
+fn writer<W: std::io::Write + std::io::Seek + Send + Sync + 'static>(
+    w: W,
+    version: (u8, u8),
+    format: u8,
+    compress: bool,
+    origin: DVec3,
+) -> Result<las::Writer<W>, FormatError> {
+    let mut builder = las::Builder::from(version);
+    builder.generating_software = format!("tankseg {}", env!("CARGO_PKG_VERSION"));
+    builder.point_format = las::point::Format::new(format).map_err(error)?;
+    builder.point_format.is_compressed = compress;
+    let t = |o: f64| las::Transform {
+        scale: 0.0001,
+        offset: o.round(),
+    };
+    builder.transforms = las::Vector {
+        x: t(origin.x),
+        y: t(origin.y),
+        z: t(origin.z),
+    };
+    las::Writer::new(w, builder.into_header().map_err(error)?).map_err(error)
+}
+
 /// Writes the labels as LAS 1.4 point format 7 (LAZ when `compress`), coordinates to 0.1 mm;
 /// gives the writer back.
 pub fn write_labels<W: std::io::Write + std::io::Seek + Send + Sync + 'static>(
@@ -181,21 +206,7 @@ pub fn write_labels<W: std::io::Write + std::io::Seek + Send + Sync + 'static>(
     labels: &[u8],
     instances: &[u16],
 ) -> Result<W, FormatError> {
-    let mut builder = las::Builder::from((1, 4));
-    builder.generating_software = format!("tankseg {}", env!("CARGO_PKG_VERSION"));
-    builder.point_format = las::point::Format::new(7).map_err(error)?;
-    builder.point_format.is_compressed = compress;
-    let t = |o: f64| las::Transform {
-        scale: 0.0001,
-        offset: o.round(),
-    };
-    builder.transforms = las::Vector {
-        x: t(offset.x),
-        y: t(offset.y),
-        z: t(offset.z),
-    };
-    let header = builder.into_header().map_err(error)?;
-    let mut writer = las::Writer::new(w, header).map_err(error)?;
+    let mut writer = writer(w, (1, 4), 7, compress, offset)?;
     for ((p, &label), &instance) in points.iter().zip(labels).zip(instances) {
         let q = offset + p.as_dvec3();
         let [r, g, b] = colour(label).map(|c| c as u16 * 257);
@@ -221,19 +232,13 @@ pub fn write_points<W: std::io::Write + std::io::Seek + Send + Sync + 'static>(
     compress: bool,
     points: &[DVec3],
 ) -> Result<W, FormatError> {
-    let mut builder = las::Builder::from((1, 2));
-    builder.point_format.is_compressed = compress;
-    let first = points.first().copied().unwrap_or_default().round();
-    let t = |o: f64| las::Transform {
-        scale: 0.0001,
-        offset: o,
-    };
-    builder.transforms = las::Vector {
-        x: t(first.x),
-        y: t(first.y),
-        z: t(first.z),
-    };
-    let mut writer = las::Writer::new(w, builder.into_header().map_err(error)?).map_err(error)?;
+    let mut writer = writer(
+        w,
+        (1, 2),
+        0,
+        compress,
+        points.first().copied().unwrap_or_default(),
+    )?;
     for p in points {
         writer
             .write_point(las::Point {

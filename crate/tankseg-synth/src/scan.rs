@@ -373,19 +373,11 @@ mod tests {
         };
         let scan = generate(&layout, &params, Side::Port).unwrap();
         for (key, plane) in &scan.truth.hull {
-            let code = [
-                "bottom",
-                "deck",
-                "outer_side_shell",
-                "inner_side",
-                "fore_bulkhead",
-                "aft_bulkhead",
-                "hopper",
-            ]
-            .iter()
-            .position(|k| k == key)
-            .unwrap() as u8
-                + 1;
+            let code = tankseg_core::HullSurface::ALL
+                .into_iter()
+                .find(|h| h.key() == key)
+                .unwrap()
+                .label();
             let mut n = 0;
             for (p, _) in scan
                 .points

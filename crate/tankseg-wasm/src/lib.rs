@@ -142,21 +142,9 @@ struct SharedProgress {
     fraction_bits: AtomicU32,
 }
 
-const STAGES: [Stage; 9] = [
-    Stage::Read,
-    Stage::Neighbours,
-    Stage::Frame,
-    Stage::Hull,
-    Stage::Hopper,
-    Stage::Webframes,
-    Stage::Stringers,
-    Stage::Labels,
-    Stage::Write,
-];
-
 impl Progress for SharedProgress {
     fn update(&self, stage: Stage, fraction: f32) -> bool {
-        let index = STAGES.iter().position(|&s| s == stage).unwrap_or(0);
+        let index = Stage::ALL.iter().position(|&s| s == stage).unwrap_or(0);
         self.stage.store(index as u32, Ordering::Relaxed);
         self.fraction_bits
             .store(fraction.to_bits(), Ordering::Relaxed);
@@ -175,7 +163,7 @@ pub struct Job {
 impl Job {
     /// `[stage name, fraction, done]`.
     pub fn status(&self) -> js_sys::Array {
-        let stage = STAGES[self.progress.stage.load(Ordering::Relaxed) as usize];
+        let stage = Stage::ALL[self.progress.stage.load(Ordering::Relaxed) as usize];
         let fraction = f32::from_bits(self.progress.fraction_bits.load(Ordering::Relaxed));
         let done = self.outcome.lock().map(|o| o.is_some()).unwrap_or(true);
         js_sys::Array::of3(
@@ -223,7 +211,7 @@ pub fn start_segment(
     };
     let (shared, outcome) = (job.progress.clone(), job.outcome.clone());
     let work = move |progress: &dyn Progress| {
-        let result = run(&scan, side, &cfg, progress);
+        let result = run(scan, side, &cfg, progress);
         *outcome
             .lock()
             .expect("no thread panics while holding the outcome") = Some(result);
@@ -263,7 +251,7 @@ impl Progress for OneThreadProgress {
 }
 
 fn run(
-    scan: &Scan,
+    scan: Scan,
     side: Side,
     cfg: &Config,
     progress: &dyn Progress,
@@ -279,19 +267,17 @@ fn run(
 /// report, and the outlines of the fitted plates.
 #[wasm_bindgen]
 pub struct SegmentResult {
-    offset: DVec3,
-    points: Vec<f32>,
+    /// The scan's cloud, moved here from the job (points and attributes are not copied).
+    cloud: Cloud,
     labels: Vec<u8>,
     instances: Vec<u16>,
     report: String,
     outlines: Vec<f32>,
     truth: Option<String>,
-    intensity: Option<Vec<f32>>,
-    colour: Option<Vec<u8>>,
 }
 
 impl SegmentResult {
-    fn new(scan: &Scan, seg: Segmentation) -> SegmentResult {
+    fn new(scan: Scan, seg: Segmentation) -> SegmentResult {
         let read = Duration::from_secs_f64(scan.read_ms.max(0.0) / 1000.0);
         let report = seg.report(&scan.name, &[("read", read)]);
         let outlines = seg
@@ -304,25 +290,12 @@ impl SegmentResult {
             })
             .collect();
         SegmentResult {
-            offset: scan.cloud.offset,
-            points: scan
-                .cloud
-                .points
-                .iter()
-                .flat_map(|p| p.to_array())
-                .collect(),
+            cloud: scan.cloud,
             labels: seg.labels.label,
             instances: seg.labels.instance,
             report: serde_json::to_string(&report).expect("report serialises"),
             outlines,
-            truth: scan.truth.clone(),
-            intensity: scan.cloud.attributes.intensity.clone(),
-            colour: scan
-                .cloud
-                .attributes
-                .colour
-                .as_ref()
-                .map(|c| c.iter().flatten().copied().collect()),
+            truth: scan.truth,
         }
     }
 }
@@ -331,7 +304,13 @@ impl SegmentResult {
 impl SegmentResult {
     /// x, y, z per point, f32, relative to [`SegmentResult::offset`] (input order).
     pub fn positions(&self) -> Float32Array {
-        Float32Array::from(&self.points[..])
+        let flat: Vec<f32> = self
+            .cloud
+            .points
+            .iter()
+            .flat_map(|p| p.to_array())
+            .collect();
+        Float32Array::from(&flat[..])
     }
     pub fn labels(&self) -> Uint8Array {
         Uint8Array::from(&self.labels[..])
@@ -341,7 +320,7 @@ impl SegmentResult {
     }
     /// The input coordinates of local (0, 0, 0).
     pub fn offset(&self) -> Vec<f64> {
-        self.offset.to_array().to_vec()
+        self.cloud.offset.to_array().to_vec()
     }
     /// report.json (the output contract).
     pub fn report_json(&self) -> String {
@@ -356,10 +335,17 @@ impl SegmentResult {
     }
     /// The scan's intensity per point (0–1), when the file had it.
     pub fn intensity(&self) -> Option<Float32Array> {
-        self.intensity.as_deref().map(Float32Array::from)
+        self.cloud
+            .attributes
+            .intensity
+            .as_deref()
+            .map(Float32Array::from)
     }
     /// The scan's RGB per point (3 bytes), when the file had it.
     pub fn colour(&self) -> Option<Uint8Array> {
-        self.colour.as_deref().map(Uint8Array::from)
+        let colour = self.cloud.attributes.colour.as_ref()?;
+        Some(Uint8Array::from(
+            &colour.iter().flatten().copied().collect::<Vec<u8>>()[..],
+        ))
     }
 }
