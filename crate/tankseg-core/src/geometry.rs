@@ -162,7 +162,7 @@ pub fn sorted_eigen(m: Matrix3<f64>) -> ([DVec3; 3], [f64; 3]) {
 }
 
 /// Unit normal of a local neighbourhood from its covariance (smallest eigenvector), with a
-/// closed-form solver: this runs once per point, ten million times per scan.
+/// direct solver: this runs once per point, ten million times per scan.
 ///
 /// Returns the eigenvector and the surface variation λ_min / (λ0 + λ1 + λ2) (0 on a perfect plane,
 /// 1/3 for an isotropic blob), or `None` for degenerate neighbourhoods (a line or a single point).
@@ -179,29 +179,42 @@ pub fn smallest_eigenvector(cov: [f32; 6]) -> Option<(Vec3, f32)> {
     if !(scale > 0.0) {
         return None;
     }
+    let inv = 1.0 / scale;
     let (a00, a01, a02, a11, a12, a22) = (
-        a00 / scale,
-        a01 / scale,
-        a02 / scale,
-        a11 / scale,
-        a12 / scale,
-        a22 / scale,
+        a00 * inv,
+        a01 * inv,
+        a02 * inv,
+        a11 * inv,
+        a12 * inv,
+        a22 * inv,
     );
-    // Smallest eigenvalue by the trigonometric solution of the characteristic cubic.
-    let q = (a00 + a11 + a22) / 3.0;
-    let p1 = a01 * a01 + a02 * a02 + a12 * a12;
-    let p2 = (a00 - q).powi(2) + (a11 - q).powi(2) + (a22 - q).powi(2) + 2.0 * p1;
-    let p = (p2 / 6.0).sqrt();
-    if p < 1e-12 {
+    // Smallest eigenvalue: Newton's method on the characteristic cubic from 0. The matrix is
+    // positive semi-definite, so 0 lies left of the smallest root, where the cubic rises and is
+    // concave: every step lands short of the root, never past it. On a planar neighbourhood the
+    // smallest root is far below the others and a few steps suffice; no trigonometry.
+    let c2 = a00 + a11 + a22;
+    let q = c2 / 3.0;
+    let spread = (a00 - q).powi(2) + (a11 - q).powi(2) + (a22 - q).powi(2)
+        + 2.0 * (a01 * a01 + a02 * a02 + a12 * a12);
+    if spread < 1e-24 {
         return None; // isotropic: no preferred direction
     }
-    let (b00, b11, b22) = ((a00 - q) / p, (a11 - q) / p, (a22 - q) / p);
-    let (b01, b02, b12) = (a01 / p, a02 / p, a12 / p);
-    let det_b = b00 * (b11 * b22 - b12 * b12) - b01 * (b01 * b22 - b12 * b02)
-        + b02 * (b01 * b12 - b11 * b02);
-    let r = (det_b / 2.0).clamp(-1.0, 1.0);
-    let phi = r.acos() / 3.0;
-    let lambda_min = q + 2.0 * p * (phi + 2.0 * std::f64::consts::FRAC_PI_3).cos();
+    let c1 = a00 * a11 + a00 * a22 + a11 * a22 - a01 * a01 - a02 * a02 - a12 * a12;
+    let c0 = a00 * (a11 * a22 - a12 * a12) - a01 * (a01 * a22 - a12 * a02)
+        + a02 * (a01 * a12 - a11 * a02);
+    let mut lambda_min = 0f64;
+    for _ in 0..64 {
+        let value = ((lambda_min - c2) * lambda_min + c1) * lambda_min - c0;
+        let slope = (3.0 * lambda_min - 2.0 * c2) * lambda_min + c1;
+        if !(slope > 1e-300) {
+            break;
+        }
+        let step = value / slope;
+        lambda_min -= step;
+        if step.abs() <= 1e-10 * c2 {
+            break;
+        }
+    }
     // Eigenvector: the largest cross product of two rows of (A - λI).
     let r0 = DVec3::new(a00 - lambda_min, a01, a02);
     let r1 = DVec3::new(a01, a11 - lambda_min, a12);
@@ -215,7 +228,7 @@ pub fn smallest_eigenvector(cov: [f32; 6]) -> Option<(Vec3, f32)> {
     if !(len > 1e-12) {
         return None;
     }
-    let variation = (lambda_min / (3.0 * q)).clamp(0.0, 1.0 / 3.0) as f32;
+    let variation = (lambda_min / c2).clamp(0.0, 1.0 / 3.0) as f32;
     Some(((best / len).as_vec3(), variation))
 }
 
@@ -245,9 +258,14 @@ mod tests {
             [2.0f32, 0.3, 0.1, 1.5, -0.2, 0.01],
             [1.0, 0.0, 0.0, 1.0, 0.0, 0.0001],
             [0.001, 0.0, 0.0, 1.0, 0.5, 1.0],
+            // A noisy plate seen at a slant, a stiffener's edge (two small eigenvalues), and a
+            // blob close to isotropic.
+            [0.0031, 0.0012, 0.0004, 0.0027, -0.0009, 0.0006],
+            [1.0, 0.0, 0.0, 0.002, 0.0005, 0.001],
+            [1.0, 0.01, -0.02, 0.98, 0.015, 0.95],
         ];
         for c in cases {
-            let (n, _) = smallest_eigenvector(c).unwrap();
+            let (n, variation) = smallest_eigenvector(c).unwrap();
             let m = Matrix3::new(
                 c[0] as f64,
                 c[1] as f64,
@@ -259,12 +277,14 @@ mod tests {
                 c[4] as f64,
                 c[5] as f64,
             );
-            let (v, _) = sorted_eigen(m);
+            let (v, values) = sorted_eigen(m);
             assert!(
                 n.as_dvec3().dot(v[0]).abs() > 0.9999,
                 "{c:?}: {n} vs {}",
                 v[0]
             );
+            let expect = (values[0] / values.iter().sum::<f64>()).clamp(0.0, 1.0 / 3.0);
+            assert!((variation as f64 - expect).abs() < 1e-6, "{c:?}: {variation} vs {expect}");
         }
     }
 

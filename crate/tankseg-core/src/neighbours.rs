@@ -3,18 +3,23 @@
 //! axis of the same k neighbours).
 //!
 //! The index is a dense voxel grid, not a kd-tree: points are counting-sorted by cell with x running
-//! fastest, so a cube of cells is a few contiguous runs of points and a search reads flat arrays
-//! with no hashing and no copying. Cells are small (below the typical k-th neighbour distance),
-//! and each point searches the cube of cells its previous neighbour in memory needed, so the cube
-//! stays tight around its own neighbourhood whatever the density.
+//! fastest, so a block of cells is a few contiguous runs of points and a search reads flat arrays
+//! with no hashing. Cells are about the typical k-th neighbour distance.
 //!
-//! The search is exact: every point within the distance from p to the cube's nearest face is in the
-//! cube, so a k-th distance within it is the true one; otherwise the k-th distance found bounds the
-//! true one, and one more search with a cube that large settles it.
+//! The points of one cell are searched together: the cell's candidates are the points within a
+//! radius R of the box around its points (R from the density around the cell), copied once into
+//! small arrays that every point of the cell then scans. For each point the k nearest are found
+//! without sorting, by counting candidates up to trial distances until exactly k lie within one;
+//! their distances, centroid and covariance are then sums masked by that distance. Every pass is a
+//! plain loop over a few hundred floats, four at a time.
+//!
+//! The search is exact: the candidates hold every point within R of each point of the cell, so a
+//! point with at least k of them within R has its true k nearest among them. The few with fewer are
+//! searched again with a larger R, up to [`MAX_REACH_M`].
 
 use crate::geometry::{floor_i32, smallest_eigenvector};
 use crate::progress::{Progress, Stage, WorkCounter};
-use glam::{IVec3, Vec3};
+use glam::{IVec3, Vec3, Vec4};
 use rayon::prelude::*;
 use rustc_hash::FxHashMap as HashMap;
 
@@ -44,9 +49,6 @@ pub struct NeighbourStats {
     /// stretch of a real surface rather than an isolated return.
     pub on_surface: Vec<bool>,
 }
-
-/// Mean neighbour distance, normal, on-surface flag.
-type Answer = (f32, Vec3, bool);
 
 /// Picks the typical k-th neighbour distance: the points-weighted median density, measured on a
 /// trial grid (drone scans vary a lot in density), turned into the radius holding about k points.
@@ -119,7 +121,8 @@ pub fn neighbour_stats(
     let lo = Vec3::new(bound(0, 0.0005), bound(1, 0.0005), bound(2, 0.0005)) - MAX_REACH_M;
     let hi = Vec3::new(bound(0, 0.9995), bound(1, 0.9995), bound(2, 0.9995)) + MAX_REACH_M;
     let extent = (hi - lo).max(Vec3::splat(0.01));
-    let mut cell = CELL_FACTOR * typical_kth_distance(points, lo, k);
+    let typical_kth = typical_kth_distance(points, lo, k);
+    let mut cell = CELL_FACTOR * typical_kth;
     cell = cell.max((extent.x * extent.y * extent.z / MAX_CELLS as f32).cbrt());
     let dims = (extent / cell).ceil().as_ivec3().max(IVec3::ONE);
     let mut grid = Grid {
@@ -211,38 +214,52 @@ pub fn neighbour_stats(
     let mut mean_distance = vec![f32::INFINITY; n];
     let mut normals = vec![Vec3::NAN; n];
     let mut on_surface = vec![false; n];
-    const CHUNK: usize = 4096;
-    mean_distance[..inside]
-        .par_chunks_mut(CHUNK)
-        .zip(normals[..inside].par_chunks_mut(CHUNK))
-        .zip(on_surface[..inside].par_chunks_mut(CHUNK))
-        .enumerate()
-        .for_each(|(chunk, ((md, nrm), flat))| {
-            if counter.cancelled() {
-                return;
+    // Work in chunks of whole cells (a cell's points are searched together), fixed by the data
+    // alone so that the result does not depend on the thread count.
+    let mut bounds = vec![0];
+    for nominal in (CHUNK..inside).step_by(CHUNK) {
+        let c = grid.coords(sorted.at(nominal)).expect("inside");
+        let start = grid.starts[grid.index(c)] as usize;
+        if start > *bounds.last().unwrap() {
+            bounds.push(start);
+        }
+    }
+    bounds.push(inside);
+    let mut parts = Vec::with_capacity(bounds.len());
+    let (mut md, mut nrm, mut flat) = (
+        &mut mean_distance[..inside],
+        &mut normals[..inside],
+        &mut on_surface[..inside],
+    );
+    for w in bounds.windows(2) {
+        let len = w[1] - w[0];
+        let (a, b) = std::mem::take(&mut md).split_at_mut(len);
+        let (c, d) = std::mem::take(&mut nrm).split_at_mut(len);
+        let (e, f) = std::mem::take(&mut flat).split_at_mut(len);
+        parts.push((w[0], Out { mean: a, normal: c, planar: e }));
+        (md, nrm, flat) = (b, d, f);
+    }
+    parts.into_par_iter().for_each(|(first, mut out)| {
+        if counter.cancelled() {
+            return;
+        }
+        let mut scratch = Scratch::default();
+        let end = first + out.mean.len();
+        let mut i = first;
+        while i < end {
+            let c = grid.coords(sorted.at(i)).expect("inside");
+            let to = grid.starts[grid.index(c) + 1] as usize;
+            search_cell(&grid, &sorted, c, i..to, k, &mut scratch, &mut out, first);
+            i = to;
+        }
+        for (j, n) in out.normal.iter_mut().enumerate() {
+            // Orient toward the centroid: inside a tank that is the inward side of every wall.
+            if n.dot(centroid - sorted.at(first + j)) < 0.0 {
+                *n = -*n;
             }
-            let mut scratch = Scratch {
-                hint: 2.0 * cell,
-                near: Vec::new(),
-                cube: (IVec3::ONE, IVec3::ZERO),
-                rows: Vec::new(),
-            };
-            for j in 0..md.len() {
-                let i = chunk * CHUNK + j;
-                let p = Vec3::new(xs[i], ys[i], zs[i]);
-                let c = grid.coords(p).expect("sorted inside points are inside");
-                let (mean, normal, planar) = search(&grid, &sorted, i, p, c, k, &mut scratch);
-                md[j] = mean;
-                flat[j] = planar;
-                // Orient toward the centroid: inside a tank that is the inward side of every wall.
-                nrm[j] = if normal.dot(centroid - p) < 0.0 {
-                    -normal
-                } else {
-                    normal
-                };
-            }
-            counter.add(md.len());
-        });
+        }
+        counter.add(out.mean.len());
+    });
     if counter.cancelled() {
         return None;
     }
@@ -254,6 +271,9 @@ pub fn neighbour_stats(
     })
 }
 
+/// Points per unit of parallel work.
+const CHUNK: usize = 8192;
+
 /// The points in grid order, as flat arrays.
 struct Sorted<'a> {
     x: &'a [f32],
@@ -261,173 +281,276 @@ struct Sorted<'a> {
     z: &'a [f32],
 }
 
+impl Sorted<'_> {
+    #[inline]
+    fn at(&self, i: usize) -> Vec3 {
+        Vec3::new(self.x[i], self.y[i], self.z[i])
+    }
+}
+
+/// One chunk's share of the per-point results.
+struct Out<'a> {
+    mean: &'a mut [f32],
+    normal: &'a mut [Vec3],
+    planar: &'a mut [bool],
+}
+
+/// A cell's search radius is this factor × the k-th distance its density suggests: large enough
+/// that few points need a second, wider search, small enough to keep the candidates few.
+const RADIUS_MARGIN: f32 = 1.1;
+
 /// Reused state of one thread's searches.
+#[derive(Default)]
 struct Scratch {
-    /// The previous point's k-th distance: the next point, its neighbour in memory, needs about as
-    /// large a cube.
-    hint: f32,
-    /// Candidates packed as `squared distance bits << 32 | sorted index`: non-negative floats order
-    /// like their bits, so one integer compare orders them (ties by index).
-    near: Vec<u64>,
-    /// The current cube (lowest and highest cell) and its runs of points.
-    cube: (IVec3, IVec3),
-    rows: Vec<(u32, u32)>,
+    /// The current cell's candidates, relative to its centre.
+    x: Vec<f32>,
+    y: Vec<f32>,
+    z: Vec<f32>,
+    /// Squared distance and distance of each candidate to the current point.
+    d2: Vec<f32>,
+    dist: Vec<f32>,
+    /// Candidates near the k-th distance, to be ordered, packed as `squared distance bits << 32 |
+    /// candidate`: non-negative floats order like their bits, so one integer compare orders them
+    /// (ties by index).
+    edge: Vec<u64>,
+    /// Points of the current cell still without an answer (sorted indices).
+    pending: Vec<usize>,
+    /// Runs of sorted points the current cell's candidates come from.
+    runs: Vec<(usize, usize)>,
 }
 
-#[inline]
-fn pack(d2: f32, index: usize) -> u64 {
-    ((d2.to_bits() as u64) << 32) | index as u64
-}
-
-#[inline]
-fn distance2(e: u64) -> f32 {
-    f32::from_bits((e >> 32) as u32)
-}
-
-#[inline]
-fn index(e: u64) -> usize {
-    (e & 0xffff_ffff) as usize
-}
-
-/// The first cut is this factor × the previous point's k-th distance.
-const HINT_MARGIN: f32 = 1.2;
-
-/// The k nearest neighbours of sorted point `i` at `p` in cell `c`, and what they say.
-fn search(
+/// Answers every point of cell `c` (sorted indices `points`), writing into `out` (whose first
+/// entry is sorted index `first`).
+///
+/// The cell's candidates are the points within the search radius R of the box around the cell's
+/// points: for each of them that holds every point within R. A point with at least k neighbours
+/// within R therefore has its exact k nearest among them; the others (rare) are searched again with
+/// a larger R, up to [`MAX_REACH_M`].
+#[allow(clippy::too_many_arguments)]
+fn search_cell(
     grid: &Grid,
     pts: &Sorted,
-    i: usize,
-    p: Vec3,
     c: IVec3,
+    points: std::ops::Range<usize>,
     k: usize,
     s: &mut Scratch,
-) -> Answer {
+    out: &mut Out,
+    first: usize,
+) {
     let f = grid.cell;
-    let max_r = (MAX_REACH_M / f).ceil() as i32;
-    let mut r = ((s.hint / f).ceil() as i32).clamp(1, max_r);
+    let centre = grid.origin + (c.as_vec3() + 0.5) * f;
+    let (mut lo, mut hi) = (Vec3::INFINITY, Vec3::NEG_INFINITY);
+    for i in points.clone() {
+        let p = pts.at(i) - centre;
+        lo = lo.min(p);
+        hi = hi.max(p);
+    }
+    let (box_centre, box_half) = ((lo + hi) * 0.5, (hi - lo) * 0.5);
+    s.pending.clear();
+    s.pending.extend(points.clone());
+    let mut radius = local_kth(grid, c, k) * RADIUS_MARGIN;
     loop {
-        let lo = (c - r).max(IVec3::ZERO);
-        let hi = (c + r).min(grid.dims - 1);
-        // Every point within `reach` of p is in the cube (a side clamped at the grid's edge has none
-        // beyond it).
-        let lo_face = grid.origin + lo.as_vec3() * f;
-        let hi_face = grid.origin + (hi + 1).as_vec3() * f;
-        let mut reach = MAX_REACH_M.max(r as f32 * f) * 4.0;
-        for a in 0..3 {
-            if c[a] - r >= 0 {
-                reach = reach.min(p[a] - lo_face[a]);
-            }
-            if c[a] + r < grid.dims[a] {
-                reach = reach.min(hi_face[a] - p[a]);
-            }
-        }
-        // The cube's rows of cells along x, each a contiguous run of points (the previous point,
-        // usually in the same cell, often needed the very same cube).
-        if s.cube != (lo, hi) {
-            s.cube = (lo, hi);
-            s.rows.clear();
-            for z in lo.z..=hi.z {
-                for y in lo.y..=hi.y {
-                    let from = grid.starts[grid.index(IVec3::new(lo.x, y, z))] as usize;
-                    let to = grid.starts[grid.index(IVec3::new(hi.x, y, z)) + 1] as usize;
-                    if from < to {
-                        s.rows.push((from as u32, to as u32));
-                    }
+        let base = gather(grid, pts, &points, centre, box_centre, box_half, radius, s);
+        let isolated = radius >= MAX_REACH_M;
+        let mut fewest = usize::MAX;
+        let mut still = 0;
+        for t in 0..s.pending.len() {
+            let i = s.pending[t];
+            let p = pts.at(i) - centre;
+            match answer(s, p, base + i - points.start, radius, k, isolated) {
+                Ok((mean, normal, planar)) => {
+                    out.mean[i - first] = mean;
+                    out.normal[i - first] = normal;
+                    out.planar[i - first] = planar;
+                }
+                Err(found) => {
+                    fewest = fewest.min(found);
+                    s.pending[still] = i;
+                    still += 1;
                 }
             }
         }
-        let rows = &s.rows;
-        let total: usize = rows.iter().map(|&(a, b)| (b - a) as usize).sum();
-        s.near.resize(total.max(s.near.len()), 0);
-        let near: &mut [u64] = &mut s.near;
-        let reach2 = reach * reach;
-        let isolated = r >= max_r;
-        // First only the candidates a little beyond the previous point's k-th distance: few enough
-        // to select from cheaply (selection is branchy and costs far more per element than this
-        // pass); if the hint was off, or the point is isolated, everything within reach.
-        let cut2 = (s.hint * HINT_MARGIN).powi(2).min(reach2);
-        let mut m = within(rows, pts, p, i, cut2, near);
-        if m < k && (cut2 < reach2 || isolated) {
-            m = within(rows, pts, p, i, reach2, near);
+        s.pending.truncate(still);
+        if s.pending.is_empty() {
+            break;
         }
-        if m >= k || isolated {
-            let near = &mut near[..m];
-            let count = k.min(m);
-            if count > 0 && count < m {
-                near.select_nth_unstable(count - 1);
-                s.hint = distance2(near[count - 1]).sqrt(); // the selection put the k-th last
-            } else if count > 0 {
-                s.hint = near
-                    .iter()
-                    .map(|&e| distance2(e))
-                    .fold(0.0, f32::max)
-                    .sqrt();
-            }
-            let missing_at = if m >= k {
-                reach
-            } else {
-                reach.min(MAX_REACH_M)
-            };
-            return describe(&near[..count], pts, p, k, missing_at);
-        }
-        // Fewer than k within reach: grow the cube (in big steps when nearly empty).
-        r = if m * 4 < k { r * 2 } else { r + 1 }.min(max_r);
+        // On a surface the count grows with the radius squared.
+        let grow = if fewest * 4 < k {
+            2.0
+        } else {
+            ((k as f32 / fewest as f32).sqrt() * RADIUS_MARGIN).max(1.2)
+        };
+        radius = (radius * grow).min(MAX_REACH_M);
     }
 }
 
-/// Packs into `near` the candidates of `rows` within `cut2` (squared) of `p`, except `p` itself
-/// (sorted index `me`); returns how many.
-fn within(
-    rows: &[(u32, u32)],
+/// The k-th neighbour distance the density around cell `c` suggests: its points and its neighbours'
+/// spread over a surface crossing them.
+fn local_kth(grid: &Grid, c: IVec3, k: usize) -> f32 {
+    let lo = (c - 1).max(IVec3::ZERO);
+    let hi = (c + 1).min(grid.dims - 1);
+    let mut count = 0;
+    for z in lo.z..=hi.z {
+        for y in lo.y..=hi.y {
+            count += grid.starts[grid.index(IVec3::new(hi.x, y, z)) + 1]
+                - grid.starts[grid.index(IVec3::new(lo.x, y, z))];
+        }
+    }
+    let area = 1.3 * (3.0 * grid.cell).powi(2);
+    let density_per_m2 = count as f32 / area;
+    (((k + 1) as f32) / (std::f32::consts::PI * density_per_m2))
+        .sqrt()
+        .min(MAX_REACH_M)
+}
+
+/// Collects into `s` the points within `radius` of the box (relative to the cell's centre); returns
+/// where the cell's own points start among them.
+#[allow(clippy::too_many_arguments)]
+fn gather(
+    grid: &Grid,
     pts: &Sorted,
+    own: &std::ops::Range<usize>,
+    centre: Vec3,
+    box_centre: Vec3,
+    box_half: Vec3,
+    radius: f32,
+    s: &mut Scratch,
+) -> usize {
+    // The cells that can hold a point within the radius of the box (with a margin for rounding).
+    let reach = box_half + radius + 1e-4;
+    let cell_of = |v: Vec3| ((v + centre - grid.origin) / grid.cell).floor().as_ivec3();
+    let lo = cell_of(box_centre - reach).max(IVec3::ZERO);
+    let hi = cell_of(box_centre + reach).min(grid.dims - 1);
+    s.runs.clear();
+    let mut total = 0;
+    for z in lo.z..=hi.z {
+        for y in lo.y..=hi.y {
+            let from = grid.starts[grid.index(IVec3::new(lo.x, y, z))] as usize;
+            let to = grid.starts[grid.index(IVec3::new(hi.x, y, z)) + 1] as usize;
+            if (from..to).contains(&own.start) {
+                // Split at the cell's own points, so that where they land is known.
+                s.runs.push((from, own.start));
+                s.runs.push((own.start, to));
+            } else if from < to {
+                s.runs.push((from, to));
+            }
+            total += to - from;
+        }
+    }
+    // Branch-free compaction: every candidate is written, the count moves on only for those kept.
+    s.x.resize(total + 1, 0.0);
+    s.y.resize(total + 1, 0.0);
+    s.z.resize(total + 1, 0.0);
+    let r2 = radius * radius;
+    let (mut m, mut base) = (0, 0);
+    for &(from, to) in &s.runs {
+        if from == own.start {
+            base = m;
+        }
+        for i in from..to {
+            let q = pts.at(i) - centre;
+            let d = ((q - box_centre).abs() - box_half).max(Vec3::ZERO);
+            s.x[m] = q.x;
+            s.y[m] = q.y;
+            s.z[m] = q.z;
+            m += (d.length_squared() <= r2) as usize;
+        }
+    }
+    s.x.truncate(m);
+    s.y.truncate(m);
+    s.z.truncate(m);
+    base
+}
+
+/// The answer for point `p` (relative to the cell's centre; candidate `me`): mean distance to its
+/// k nearest, normal and on-surface flag; or, if fewer than k candidates lie within
+/// `radius` and it is not yet `isolated`, how many do. An isolated point's missing neighbours count
+/// as lying at [`MAX_REACH_M`]: a lower bound that still marks it an outlier.
+///
+/// No sorting: the k nearest are the candidates up to a squared distance at which exactly k lie,
+/// found by counting (on a surface the count grows about linearly with it, so interpolation homes
+/// in quickly); the last few, between two counts, are ordered explicitly. Every pass over the
+/// candidates is a plain loop the compiler vectorises.
+fn answer(
+    s: &mut Scratch,
     p: Vec3,
     me: usize,
-    cut2: f32,
-    near: &mut [u64],
-) -> usize {
-    let mut m = 0usize;
-    for &(from, to) in rows {
-        let (from, to) = (from as usize, to as usize);
-        let (xs, ys, zs) = (&pts.x[from..to], &pts.y[from..to], &pts.z[from..to]);
-        for t in 0..xs.len() {
-            let (dx, dy, dz) = (xs[t] - p.x, ys[t] - p.y, zs[t] - p.z);
-            let d2 = dx * dx + dy * dy + dz * dz;
-            near[m] = pack(d2, from + t);
-            m += (d2 <= cut2) as usize;
+    radius: f32,
+    k: usize,
+    isolated: bool,
+) -> Result<(f32, Vec3, bool), usize> {
+    let n = s.x.len();
+    s.d2.resize(n, 0.0);
+    s.dist.resize(n, 0.0);
+    let r2 = radius * radius;
+    let mut within = 0u32;
+    let columns = s.x[..n].iter().zip(&s.y[..n]).zip(&s.z[..n]);
+    for ((d2, dist), ((&x, &y), &z)) in s.d2[..n].iter_mut().zip(&mut s.dist[..n]).zip(columns) {
+        let (dx, dy, dz) = (x - p.x, y - p.y, z - p.z);
+        *d2 = dx * dx + dy * dy + dz * dz;
+        *dist = d2.sqrt();
+        within += (*d2 <= r2) as u32;
+    }
+    // Never its own neighbour.
+    s.d2[me] = f32::INFINITY;
+    let within = within as usize - 1;
+    let d2 = &s.d2[..n];
+    let count = |t: f32| d2.iter().map(|&d| (d <= t) as u32).sum::<u32>() as usize;
+    if within < k && !isolated {
+        return Err(within);
+    }
+    // Bracket the k-th squared distance: up to `lo` lie fewer than k, up to `hi` at least k (or all
+    // there are, for an isolated point).
+    let take = k.min(within);
+    // Below every distance, duplicates (distance 0) included.
+    let (mut lo, mut below) = (-f32::MIN_POSITIVE, 0);
+    let (mut hi, mut up_to_hi) = (r2, within);
+    let mut counts = 0;
+    while up_to_hi > take && counts < MAX_COUNTS {
+        // Aim between the k-th and the next: the count is a staircase, its steps about evenly
+        // spaced on a surface.
+        let share = (take - below) as f32 + 0.5;
+        let mut guess = lo + (hi - lo) * share / (up_to_hi - below) as f32;
+        if !(guess > lo && guess < hi) {
+            guess = lo + (hi - lo) * 0.5;
+            if !(guess > lo && guess < hi) {
+                break; // ties at the k-th distance
+            }
+        }
+        let c = count(guess);
+        counts += 1;
+        if c < take {
+            (lo, below) = (guess, c);
+        } else {
+            (hi, up_to_hi) = (guess, c);
         }
     }
-    // Never its own neighbour (it is within any cut: its distance is 0).
-    if let Some(at) = near[..m].iter().position(|&e| index(e) == me) {
-        near.swap(at, m - 1);
-        m -= 1;
+    let sums = if up_to_hi == take {
+        Sums::within(s, hi)
+    } else {
+        // Rare (ties, or a count that would not settle): order those between the two counts.
+        s.edge.clear();
+        for (j, &d) in d2.iter().enumerate() {
+            if d > lo && d <= hi {
+                s.edge.push(((d.to_bits() as u64) << 32) | j as u64);
+            }
+        }
+        let need = take - below;
+        if need < s.edge.len() {
+            s.edge.select_nth_unstable(need - 1);
+        }
+        let mut sums = Sums::within(s, lo);
+        for &e in &s.edge[..need] {
+            sums.add_one(s, (e & 0xffff_ffff) as usize);
+        }
+        sums
+    };
+    let (sum_d, sum, sq) = sums.total();
+    let mean = (sum_d + (k - take) as f32 * MAX_REACH_M) / k as f32;
+    if take < 3 {
+        return Ok((mean, Vec3::NAN, false));
     }
-    m
-}
-
-/// Mean distance, normal and on-surface flag from the (up to k) nearest; missing neighbours (an
-/// isolated point) count as lying at `missing_at`: a lower bound that still marks it an outlier.
-fn describe(nearest: &[u64], pts: &Sorted, p: Vec3, k: usize, missing_at: f32) -> Answer {
-    let taken = nearest.len().min(k);
-    let mut sum_d = 0f32;
-    let mut sum = Vec3::ZERO;
-    let mut sq = [0f32; 6];
-    for &e in &nearest[..taken] {
-        sum_d += distance2(e).sqrt();
-        let j = index(e);
-        let q = Vec3::new(pts.x[j], pts.y[j], pts.z[j]) - p;
-        sum += q;
-        sq[0] += q.x * q.x;
-        sq[1] += q.x * q.y;
-        sq[2] += q.x * q.z;
-        sq[3] += q.y * q.y;
-        sq[4] += q.y * q.z;
-        sq[5] += q.z * q.z;
-    }
-    let mean = (sum_d + (k - taken) as f32 * missing_at) / k as f32;
-    if taken < 3 {
-        return (mean, Vec3::NAN, false);
-    }
-    let t = taken as f32;
+    let t = take as f32;
     let m = sum / t;
     let cov = [
         sq[0] / t - m.x * m.x,
@@ -437,14 +560,89 @@ fn describe(nearest: &[u64], pts: &Sorted, p: Vec3, k: usize, missing_at: f32) -
         sq[4] / t - m.y * m.z,
         sq[5] / t - m.z * m.z,
     ];
-    match smallest_eigenvector(cov) {
-        // m is the neighbours' centroid relative to p: n·m is p's distance to their plane.
+    let (normal, planar) = match smallest_eigenvector(cov) {
+        // m - p is the neighbours' centroid relative to p: its normal component is p's distance
+        // to their plane.
         Some((n, variation)) => (
-            mean,
             n,
-            variation < PLANAR_VARIATION && n.dot(m).abs() < PLANAR_OFFSET * mean,
+            variation < PLANAR_VARIATION && n.dot(m - p).abs() < PLANAR_OFFSET * mean,
         ),
-        None => (mean, Vec3::NAN, false),
+        None => (Vec3::NAN, false),
+    };
+    Ok((mean, normal, planar))
+}
+
+/// Counting passes allowed to find the k-th distance before the rest is ordered explicitly.
+const MAX_COUNTS: usize = 12;
+
+/// Sums over the taken neighbours (coordinates relative to the cell's centre): distances,
+/// coordinates and their products [xx, xy, xz, yy, yz, zz], four candidates at a time (glam's
+/// `Vec4` is a SIMD register where the target has one).
+#[derive(Default)]
+struct Sums {
+    d: Vec4,
+    c: [Vec4; 3],
+    sq: [Vec4; 6],
+}
+
+impl Sums {
+    /// Sums over every candidate within squared distance `t`.
+    fn within(s: &Scratch, t: f32) -> Sums {
+        let mut acc = Sums::default();
+        let n = s.x.len();
+        let whole = n - n % 4;
+        let t4 = Vec4::splat(t);
+        for j in (0..whole).step_by(4) {
+            let load = |v: &[f32]| Vec4::from_slice(&v[j..j + 4]);
+            let inside = load(&s.d2).cmple(t4);
+            let taken = |v: Vec4| Vec4::select(inside, v, Vec4::ZERO);
+            let (x, y, z) = (load(&s.x), load(&s.y), load(&s.z));
+            let (wx, wy, wz) = (taken(x), taken(y), taken(z));
+            acc.d += taken(load(&s.dist));
+            acc.c[0] += wx;
+            acc.c[1] += wy;
+            acc.c[2] += wz;
+            acc.sq[0] += wx * x;
+            acc.sq[1] += wx * y;
+            acc.sq[2] += wx * z;
+            acc.sq[3] += wy * y;
+            acc.sq[4] += wy * z;
+            acc.sq[5] += wz * z;
+        }
+        for j in whole..n {
+            if s.d2[j] <= t {
+                acc.add_one(s, j);
+            }
+        }
+        acc
+    }
+
+    /// Adds candidate `j`.
+    fn add_one(&mut self, s: &Scratch, j: usize) {
+        let (x, y, z) = (s.x[j], s.y[j], s.z[j]);
+        let one = |v: f32| Vec4::new(v, 0.0, 0.0, 0.0);
+        self.d += one(s.dist[j]);
+        self.c[0] += one(x);
+        self.c[1] += one(y);
+        self.c[2] += one(z);
+        self.sq[0] += one(x * x);
+        self.sq[1] += one(x * y);
+        self.sq[2] += one(x * z);
+        self.sq[3] += one(y * y);
+        self.sq[4] += one(y * z);
+        self.sq[5] += one(z * z);
+    }
+
+    fn total(&self) -> (f32, Vec3, [f32; 6]) {
+        (
+            self.d.element_sum(),
+            Vec3::new(
+                self.c[0].element_sum(),
+                self.c[1].element_sum(),
+                self.c[2].element_sum(),
+            ),
+            self.sq.map(Vec4::element_sum),
+        )
     }
 }
 
@@ -506,6 +704,58 @@ mod tests {
                     "outlier {i}: {got} vs {expect}"
                 );
             }
+        }
+    }
+
+    #[test]
+    fn matches_brute_force_at_a_corner_with_duplicates() {
+        // Two noisy plates meeting at a right angle, every tenth point scanned twice: the normals
+        // come from the same k nearest as brute force finds (duplicates are ties at distance 0).
+        let mut s = 987u64;
+        let mut rnd = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let mut pts = Vec::new();
+        for i in 0..6000 {
+            let (u, v, w) = (rnd() * 3.0, rnd() * 3.0, (rnd() - 0.5) * 0.01);
+            let p = if i % 2 == 0 {
+                Vec3::new(u, v, w)
+            } else {
+                Vec3::new(u, w, v)
+            };
+            pts.push(p);
+            if i % 10 == 0 {
+                pts.push(p);
+            }
+        }
+        let k = 30;
+        let stats = neighbour_stats(&pts, k, &Silent).unwrap();
+        let at = input_order(&stats);
+        for i in (0..pts.len()).step_by(13) {
+            let mut near: Vec<(f32, usize)> = (0..pts.len())
+                .filter(|&j| j != i)
+                .map(|j| (pts[j].distance_squared(pts[i]), j))
+                .collect();
+            near.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let near = &near[..k];
+            let mean = near.iter().map(|e| e.0.sqrt()).sum::<f32>() / k as f32;
+            let got = stats.mean_distance[at[i]];
+            assert!((got - mean).abs() < 1e-5, "point {i}: {got} vs {mean}");
+            let c = near.iter().map(|e| pts[e.1] - pts[i]).sum::<Vec3>() / k as f32;
+            let mut cov = [0f32; 6];
+            for e in near {
+                let q = pts[e.1] - pts[i] - c;
+                let terms = [q.x * q.x, q.x * q.y, q.x * q.z, q.y * q.y, q.y * q.z, q.z * q.z];
+                for (a, t) in cov.iter_mut().zip(terms) {
+                    *a += t / k as f32;
+                }
+            }
+            let expect = smallest_eigenvector(cov).unwrap().0;
+            let n = stats.normals[at[i]];
+            assert!(n.dot(expect).abs() > 0.9999, "point {i}: {n} vs {expect}");
         }
     }
 
