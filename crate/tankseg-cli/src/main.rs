@@ -159,7 +159,20 @@ struct GenerateArgs {
     truth_labels: Option<PathBuf>,
 }
 
+/// The pipeline allocates and frees arrays of tens of megabytes stage after stage. glibc maps each
+/// such block afresh and unmaps it when freed, so every stage pays the page faults again (measured:
+/// 5 % of a 10 M-point run). Serving them from the heap, which keeps freed memory, reuses the pages.
+fn keep_freed_memory() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: mallopt only sets allocator parameters; called before any thread starts.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_THRESHOLD, 1 << 30);
+        libc::mallopt(libc::M_TRIM_THRESHOLD, 1 << 30);
+    }
+}
+
 fn main() -> ExitCode {
+    keep_freed_memory();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Segment {

@@ -161,6 +161,10 @@ pub fn sorted_eigen(m: Matrix3<f64>) -> ([DVec3; 3], [f64; 3]) {
     )
 }
 
+/// Enough for any neighbourhood with a surface direction (quadratic convergence from the first
+/// step); only near-isotropic blobs, whose normal means nothing, would take more.
+const NEWTON_STEPS: usize = 24;
+
 /// Unit normal of a local neighbourhood from its covariance (smallest eigenvector), with a
 /// direct solver: this runs once per point, ten million times per scan.
 ///
@@ -203,7 +207,7 @@ pub fn smallest_eigenvector(cov: [f32; 6]) -> Option<(Vec3, f32)> {
     let c0 = a00 * (a11 * a22 - a12 * a12) - a01 * (a01 * a22 - a12 * a02)
         + a02 * (a01 * a12 - a11 * a02);
     let mut lambda_min = 0f64;
-    for _ in 0..64 {
+    for _ in 0..NEWTON_STEPS {
         let value = ((lambda_min - c2) * lambda_min + c1) * lambda_min - c0;
         let slope = (3.0 * lambda_min - 2.0 * c2) * lambda_min + c1;
         if !(slope > 1e-300) {
@@ -211,7 +215,7 @@ pub fn smallest_eigenvector(cov: [f32; 6]) -> Option<(Vec3, f32)> {
         }
         let step = value / slope;
         lambda_min -= step;
-        if step.abs() <= 1e-10 * c2 {
+        if step.abs() <= 1e-8 * c2 {
             break;
         }
     }

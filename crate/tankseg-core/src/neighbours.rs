@@ -138,28 +138,25 @@ pub fn neighbour_stats(
     // grid go last, as isolated.
     let slab_cells = (dims.x * dims.y) as usize;
     let slabs = dims.z as usize;
-    let cell_of: Vec<u32> = points
+    // Each point's cell and z slab (points outside the grid: cell u32::MAX, slab `slabs`).
+    let (cell_of, slab_of): (Vec<u32>, Vec<u32>) = points
         .par_iter()
-        .map(|p| grid.coords(*p).map_or(u32::MAX, |c| grid.index(c) as u32))
-        .collect();
-    let slab_of = |c: u32| {
-        if c == u32::MAX {
-            slabs
-        } else {
-            c as usize / slab_cells
-        }
-    };
+        .map(|p| match grid.coords(*p) {
+            Some(c) => (grid.index(c) as u32, c.z as u32),
+            None => (u32::MAX, slabs as u32),
+        })
+        .unzip();
     let mut slab_start = vec![0usize; slabs + 2];
-    for &c in &cell_of {
-        slab_start[slab_of(c) + 1] += 1;
+    for &z in &slab_of {
+        slab_start[z as usize + 1] += 1;
     }
     for z in 1..slab_start.len() {
         slab_start[z] += slab_start[z - 1];
     }
     let mut by_slab = vec![0u32; n];
     let mut next = slab_start.clone();
-    for (i, &c) in cell_of.iter().enumerate() {
-        let slot = &mut next[slab_of(c)];
+    for (i, &z) in slab_of.iter().enumerate() {
+        let slot = &mut next[z as usize];
         by_slab[*slot] = i as u32;
         *slot += 1;
     }
@@ -199,11 +196,20 @@ pub fn neighbour_stats(
                 *slot += 1;
             }
         });
-    drop((cell_of, by_slab));
+    drop((cell_of, slab_of, by_slab));
     grid.starts = starts;
-    let xs: Vec<f32> = order.par_iter().map(|&i| points[i as usize].x).collect();
-    let ys: Vec<f32> = order.par_iter().map(|&i| points[i as usize].y).collect();
-    let zs: Vec<f32> = order.par_iter().map(|&i| points[i as usize].z).collect();
+    let (mut xs, mut ys, mut zs) = (vec![0f32; n], vec![0f32; n], vec![0f32; n]);
+    const PART: usize = 1 << 16;
+    order
+        .par_chunks(PART)
+        .zip(xs.par_chunks_mut(PART))
+        .zip(ys.par_chunks_mut(PART).zip(zs.par_chunks_mut(PART)))
+        .for_each(|((order, x), (y, z))| {
+            for (j, &i) in order.iter().enumerate() {
+                let p = points[i as usize];
+                (x[j], y[j], z[j]) = (p.x, p.y, p.z);
+            }
+        });
     let sorted = Sorted {
         x: &xs,
         y: &ys,

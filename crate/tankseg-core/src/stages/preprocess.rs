@@ -30,6 +30,7 @@ pub struct Preprocessed {
 }
 
 pub fn run(cloud: &Cloud, cfg: &PreprocessConfig, progress: &dyn Progress) -> Result<Preprocessed> {
+    let t0=std::time::Instant::now();
     let valid: Vec<u32> = (0..cloud.points.len() as u32)
         .into_par_iter()
         .filter(|&i| cloud.points[i as usize].is_finite())
@@ -47,36 +48,33 @@ pub fn run(cloud: &Cloud, cfg: &PreprocessConfig, progress: &dyn Progress) -> Re
         .collect();
     check_units(&points)?;
 
+    eprintln!(" pre-valid {:?}", t0.elapsed());
     let stats =
         neighbour_stats(&points, cfg.neighbours, progress).ok_or(TanksegError::Cancelled)?;
+    eprintln!(" stats {:?}", t0.elapsed());
     // Statistics over the points with a finite distance (the others are far outside the cloud).
-    let finite: Vec<f64> = stats
+    let (count, sum, sum_sq) = stats
         .mean_distance
-        .iter()
+        .par_iter()
         .filter(|d| d.is_finite())
-        .map(|&d| d as f64)
-        .collect();
-    let n = finite.len().max(1) as f64;
-    let mean = finite.iter().sum::<f64>() / n;
-    let var = finite.iter().map(|&d| (d - mean).powi(2)).sum::<f64>() / n;
+        .map(|&d| (1usize, d as f64, (d as f64).powi(2)))
+        .reduce(|| (0, 0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1, a.2 + b.2));
+    let n = count.max(1) as f64;
+    let mean = sum / n;
+    let var = (sum_sq / n - mean * mean).max(0.0);
     let limit = (mean + cfg.outlier_std_ratio as f64 * var.sqrt()) as f32;
 
     // Entry j of the statistics is about point `order[j]` (grid order, which the kept points keep).
-    let keep: Vec<(u32, bool)> = (0..points.len())
+    // Paper's SOR, except that points on a sparsely seen plate are not noise.
+    let outlier = |j: usize| stats.mean_distance[j] > limit && !stats.on_surface[j];
+    let kept: Vec<u32> = (0..points.len() as u32)
         .into_par_iter()
-        .map(|j| {
-            // Paper's SOR, except that points on a sparsely seen plate are not noise.
-            let inlier = stats.mean_distance[j] <= limit || stats.on_surface[j];
-            (j as u32, inlier && stats.normals[j].is_finite())
-        })
+        .filter(|&j| !outlier(j as usize) && stats.normals[j as usize].is_finite())
         .collect();
-    let dropped_outliers = stats
-        .mean_distance
-        .iter()
-        .zip(&stats.on_surface)
-        .filter(|&(&d, &on)| d > limit && !on)
+    let dropped_outliers = (0..points.len())
+        .into_par_iter()
+        .filter(|&j| outlier(j))
         .count();
-    let kept: Vec<u32> = keep.iter().filter(|k| k.1).map(|k| k.0).collect();
     let dropped_no_normal = points.len() - dropped_outliers - kept.len();
     if kept.len() < cfg.min_points {
         return Err(TanksegError::TooFewPoints {
@@ -84,23 +82,26 @@ pub fn run(cloud: &Cloud, cfg: &PreprocessConfig, progress: &dyn Progress) -> Re
             needed: cfg.min_points,
         });
     }
-    Ok(Preprocessed {
-        used: kept
-            .par_iter()
-            .map(|&j| valid[stats.order[j as usize] as usize])
-            .collect(),
-        points: kept
-            .par_iter()
-            .map(|&j| points[stats.order[j as usize] as usize])
-            .collect(),
-        normals: kept
-            .par_iter()
-            .map(|&j| stats.normals[j as usize])
-            .collect(),
+    let mut out = Preprocessed {
+        used: vec![0; kept.len()],
+        points: vec![Vec3::ZERO; kept.len()],
+        normals: vec![Vec3::ZERO; kept.len()],
         dropped_invalid,
         dropped_outliers,
         dropped_no_normal,
-    })
+    };
+    const PART: usize = 1 << 16;
+    kept.par_chunks(PART)
+        .zip(out.used.par_chunks_mut(PART))
+        .zip(out.points.par_chunks_mut(PART))
+        .zip(out.normals.par_chunks_mut(PART))
+        .for_each(|(((kept, used), pts), nrm)| {
+            for (t, &j) in kept.iter().enumerate() {
+                let i = stats.order[j as usize] as usize;
+                (used[t], pts[t], nrm[t]) = (valid[i], points[i], stats.normals[j as usize]);
+            }
+        });
+    Ok(out)
 }
 
 /// A cloud far larger than any tank is in the wrong unit; say so before spending time on it.
