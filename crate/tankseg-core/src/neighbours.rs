@@ -345,17 +345,18 @@ fn search_cell(
 ) {
     let f = grid.cell;
     let centre = grid.origin + (c.as_vec3() + 0.5) * f;
-    let (mut lo, mut hi) = (Vec3::INFINITY, Vec3::NEG_INFINITY);
-    for i in points.clone() {
-        let p = pts.at(i) - centre;
-        lo = lo.min(p);
-        hi = hi.max(p);
-    }
-    let (box_centre, box_half) = ((lo + hi) * 0.5, (hi - lo) * 0.5);
     s.pending.clear();
     s.pending.extend(points.clone());
     let mut radius = local_kth(grid, c, k) * RADIUS_MARGIN;
     loop {
+        // The box around the points still to answer: a wider search for a few needs no more.
+        let (mut lo, mut hi) = (Vec3::INFINITY, Vec3::NEG_INFINITY);
+        for &i in &s.pending {
+            let p = pts.at(i) - centre;
+            lo = lo.min(p);
+            hi = hi.max(p);
+        }
+        let (box_centre, box_half) = ((lo + hi) * 0.5, (hi - lo) * 0.5);
         let base = gather(grid, pts, &points, centre, box_centre, box_half, radius, s);
         let isolated = radius >= MAX_REACH_M;
         let mut fewest = usize::MAX;
@@ -409,8 +410,8 @@ fn local_kth(grid: &Grid, c: IVec3, k: usize) -> f32 {
         .min(MAX_REACH_M)
 }
 
-/// Collects into `s` the points within `radius` of the box (relative to the cell's centre); returns
-/// where the cell's own points start among them.
+/// Collects into `s` the cell's own points and the points within `radius` of the box (relative to
+/// the cell's centre); returns where the cell's own points start among them.
 #[allow(clippy::too_many_arguments)]
 fn gather(
     grid: &Grid,
@@ -434,9 +435,10 @@ fn gather(
             let from = grid.starts[grid.index(IVec3::new(lo.x, y, z))] as usize;
             let to = grid.starts[grid.index(IVec3::new(hi.x, y, z)) + 1] as usize;
             if (from..to).contains(&own.start) {
-                // Split at the cell's own points, so that where they land is known.
+                // Split at the cell's own points, all kept, so that where they land is known.
                 s.runs.push((from, own.start));
-                s.runs.push((own.start, to));
+                s.runs.push((own.start, own.end));
+                s.runs.push((own.end, to));
             } else if from < to {
                 s.runs.push((from, to));
             }
@@ -450,8 +452,14 @@ fn gather(
     let r2 = radius * radius;
     let (mut m, mut base) = (0, 0);
     for &(from, to) in &s.runs {
-        if from == own.start {
+        if from == own.start && to == own.end {
             base = m;
+            for i in from..to {
+                let q = pts.at(i) - centre;
+                (s.x[m], s.y[m], s.z[m]) = (q.x, q.y, q.z);
+                m += 1;
+            }
+            continue;
         }
         for i in from..to {
             let q = pts.at(i) - centre;
