@@ -30,13 +30,16 @@ fi
 
 # Debug info is of no use in the page and triples link time.
 export CARGO_PROFILE_RELEASE_DEBUG=0
+# 128-bit SIMD (every current browser has it): glam's Vec4, which the neighbour search's inner
+# loops use, becomes one wasm SIMD register instead of four scalars.
+simd_flags="-C target-feature=+simd128"
 say "building the viewer and the one-thread compute module (stable)…"
-cargo build --release --target wasm32-unknown-unknown -p tankseg-viewer -p tankseg-wasm
+RUSTFLAGS="$simd_flags" cargo build --release --target wasm32-unknown-unknown -p tankseg-viewer -p tankseg-wasm
 
 say "building the threaded compute module (nightly)…"
 # The link arguments make the memory shared and importable, and export the TLS symbols
 # wasm-bindgen needs for threads; 4 GiB (the wasm32 maximum) so 10 M points fit with their index.
-threads_flags="-C target-feature=+atomics,+bulk-memory,+mutable-globals \
+threads_flags="$simd_flags -C target-feature=+atomics,+bulk-memory,+mutable-globals \
  -C link-arg=--shared-memory -C link-arg=--import-memory -C link-arg=--max-memory=4294967296 \
  -C link-arg=--export=__wasm_init_tls -C link-arg=--export=__tls_size \
  -C link-arg=--export=__tls_align -C link-arg=--export=__tls_base"

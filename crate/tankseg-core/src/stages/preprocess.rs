@@ -30,7 +30,6 @@ pub struct Preprocessed {
 }
 
 pub fn run(cloud: &Cloud, cfg: &PreprocessConfig, progress: &dyn Progress) -> Result<Preprocessed> {
-    let t0=std::time::Instant::now();
     let valid: Vec<u32> = (0..cloud.points.len() as u32)
         .into_par_iter()
         .filter(|&i| cloud.points[i as usize].is_finite())
@@ -48,17 +47,25 @@ pub fn run(cloud: &Cloud, cfg: &PreprocessConfig, progress: &dyn Progress) -> Re
         .collect();
     check_units(&points)?;
 
-    eprintln!(" pre-valid {:?}", t0.elapsed());
     let stats =
         neighbour_stats(&points, cfg.neighbours, progress).ok_or(TanksegError::Cancelled)?;
-    eprintln!(" stats {:?}", t0.elapsed());
     // Statistics over the points with a finite distance (the others are far outside the cloud).
-    let (count, sum, sum_sq) = stats
+    // Partial sums over fixed chunks, added in order: the same result whatever the thread count.
+    let partial: Vec<(usize, f64, f64)> = stats
         .mean_distance
-        .par_iter()
-        .filter(|d| d.is_finite())
-        .map(|&d| (1usize, d as f64, (d as f64).powi(2)))
-        .reduce(|| (0, 0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1, a.2 + b.2));
+        .par_chunks(1 << 16)
+        .map(|chunk| {
+            chunk
+                .iter()
+                .filter(|d| d.is_finite())
+                .fold((0, 0.0, 0.0), |(c, s, q), &d| {
+                    (c + 1, s + d as f64, q + (d as f64).powi(2))
+                })
+        })
+        .collect();
+    let (count, sum, sum_sq) = partial
+        .iter()
+        .fold((0, 0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1, a.2 + b.2));
     let n = count.max(1) as f64;
     let mean = sum / n;
     let var = (sum_sq / n - mean * mean).max(0.0);
