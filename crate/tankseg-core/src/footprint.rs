@@ -31,10 +31,30 @@ impl Footprint {
     /// every point on its plane, so the footprint reaches into the bands where detection did not look
     /// (next to the hull) without jumping to unrelated coplanar parts.
     pub fn grow(plane: &Plane, cell: f32, seeds: &[Vec3], support: &[Vec3]) -> Footprint {
+        let to_cell = Self::cells(plane, cell);
+        let seeds: Vec<(i32, i32)> = seeds.iter().map(|&p| to_cell(p)).collect();
+        let support: Vec<(i32, i32)> = support.iter().map(|&p| to_cell(p)).collect();
+        Self::grow_cells(plane, cell, &seeds, [support.as_slice()])
+    }
+
+    /// The footprint cell of a point, for [`Footprint::grow_cells`].
+    pub fn cells(plane: &Plane, cell: f32) -> impl Fn(Vec3) -> (i32, i32) {
         let (u, v) = Self::axes(plane);
-        let to_cell = |p: &Vec3| (floor_i32(p.dot(u) / cell), floor_i32(p.dot(v) / cell));
+        move |p| (floor_i32(p.dot(u) / cell), floor_i32(p.dot(v) / cell))
+    }
+
+    /// [`Footprint::grow`] from the cells of the seeds and of the support (in parts, as the
+    /// threads that found them left them).
+    pub fn grow_cells<'a>(
+        plane: &Plane,
+        cell: f32,
+        seeds: &[(i32, i32)],
+        support: impl IntoIterator<Item = &'a [(i32, i32)]> + Clone,
+    ) -> Footprint {
+        let (u, v) = Self::axes(plane);
+        let support = || support.clone().into_iter().flatten().copied();
         let (mut lo, mut hi) = ((i32::MAX, i32::MAX), (i32::MIN, i32::MIN));
-        for c in seeds.iter().chain(support).map(to_cell) {
+        for c in seeds.iter().copied().chain(support()) {
             lo = (lo.0.min(c.0), lo.1.min(c.1));
             hi = (hi.0.max(c.0), hi.1.max(c.1));
         }
@@ -52,12 +72,12 @@ impl Footprint {
         let size = (hi.0 - lo.0 + 3, hi.1 - lo.1 + 3);
         let idx = |c: (i32, i32)| ((c.1 - min.1) * size.0 + (c.0 - min.0)) as usize;
         let mut support_cells = vec![false; (size.0 * size.1) as usize];
-        for c in support.iter().chain(seeds).map(to_cell) {
+        for c in support().chain(seeds.iter().copied()) {
             support_cells[idx(c)] = true;
         }
         let mut reached = vec![false; support_cells.len()];
         let mut stack: Vec<(i32, i32)> = Vec::new();
-        for c in seeds.iter().map(to_cell) {
+        for &c in seeds {
             if !reached[idx(c)] {
                 reached[idx(c)] = true;
                 stack.push(c);

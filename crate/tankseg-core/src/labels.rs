@@ -8,7 +8,6 @@ use crate::footprint::Footprint;
 use crate::geometry::Plane;
 use crate::progress::{Progress, Stage, WorkCounter};
 use crate::tank::{HullSurface, StringerDeck, Surface, TankCloud, Webframe};
-use glam::Vec3;
 use rayon::prelude::*;
 
 pub const OTHER: u8 = 0;
@@ -66,8 +65,13 @@ pub fn assign(
             .map(|(k, d)| (STRINGER_DECK, k as u16 + 1, &d.surface, false)),
     );
 
-    // Support of each footprint: every point on its plane whose normal agrees, in one pass.
-    let chunks: Vec<Vec<Vec<Vec3>>> = tank
+    // Support of each footprint: the cells of every point on its plane whose normal agrees, in one
+    // pass.
+    let to_cell: Vec<_> = members
+        .iter()
+        .map(|m| Footprint::cells(&m.2.plane, lc.footprint_cell_m))
+        .collect();
+    let chunks: Vec<Vec<Vec<(i32, i32)>>> = tank
         .points
         .par_chunks(1 << 16)
         .zip(tank.normals.par_chunks(1 << 16))
@@ -78,7 +82,7 @@ pub fn assign(
                     let pl = &m.2.plane;
                     if pl.signed_distance(*p).abs() <= lc.distance_m && n.dot(pl.normal).abs() > 0.8
                     {
-                        support[k].push(*p);
+                        support[k].push(to_cell[k](*p));
                     }
                 }
             }
@@ -89,9 +93,13 @@ pub fn assign(
         .par_iter()
         .enumerate()
         .map(|(k, &(label, instance, s, is_hull))| {
-            let seeds: Vec<Vec3> = s.inliers.iter().map(|&i| tank.points[i as usize]).collect();
-            let support: Vec<Vec3> = chunks.iter().flat_map(|c| c[k].iter().copied()).collect();
-            let footprint = Footprint::grow(&s.plane, lc.footprint_cell_m, &seeds, &support);
+            let seeds: Vec<(i32, i32)> = s
+                .inliers
+                .iter()
+                .map(|&i| to_cell[k](tank.points[i as usize]))
+                .collect();
+            let support = chunks.iter().map(|c| c[k].as_slice());
+            let footprint = Footprint::grow_cells(&s.plane, lc.footprint_cell_m, &seeds, support);
             Structure {
                 label,
                 instance,
