@@ -19,7 +19,7 @@
 
 use crate::geometry::{floor_i32, smallest_eigenvector};
 use crate::progress::{Progress, Stage, WorkCounter};
-use glam::{IVec3, Vec3, Vec4};
+use glam::{IVec3, Vec3, Vec3A, Vec4};
 use rayon::prelude::*;
 use rustc_hash::FxHashMap as HashMap;
 
@@ -198,23 +198,8 @@ pub fn neighbour_stats(
         });
     drop((cell_of, slab_of, by_slab));
     grid.starts = starts;
-    let (mut xs, mut ys, mut zs) = (vec![0f32; n], vec![0f32; n], vec![0f32; n]);
-    const PART: usize = 1 << 16;
-    order
-        .par_chunks(PART)
-        .zip(xs.par_chunks_mut(PART))
-        .zip(ys.par_chunks_mut(PART).zip(zs.par_chunks_mut(PART)))
-        .for_each(|((order, x), (y, z))| {
-            for (j, &i) in order.iter().enumerate() {
-                let p = points[i as usize];
-                (x[j], y[j], z[j]) = (p.x, p.y, p.z);
-            }
-        });
-    let sorted = Sorted {
-        x: &xs,
-        y: &ys,
-        z: &zs,
-    };
+    let in_order: Vec<Vec3A> = order.par_iter().map(|&i| points[i as usize].into()).collect();
+    let sorted = Sorted(&in_order);
 
     let counter = WorkCounter::new(progress, Stage::Neighbours, n);
     let mut mean_distance = vec![f32::INFINITY; n];
@@ -280,17 +265,13 @@ pub fn neighbour_stats(
 /// Points per unit of parallel work.
 const CHUNK: usize = 8192;
 
-/// The points in grid order, as flat arrays.
-struct Sorted<'a> {
-    x: &'a [f32],
-    y: &'a [f32],
-    z: &'a [f32],
-}
+/// The points in grid order, as SIMD vectors (16 bytes each: one load per point in the gather).
+struct Sorted<'a>(&'a [Vec3A]);
 
 impl Sorted<'_> {
     #[inline]
     fn at(&self, i: usize) -> Vec3 {
-        Vec3::new(self.x[i], self.y[i], self.z[i])
+        self.0[i].into()
     }
 }
 
@@ -450,6 +431,8 @@ fn gather(
     s.y.resize(total + 1, 0.0);
     s.z.resize(total + 1, 0.0);
     let r2 = radius * radius;
+    let (centre_a, box_centre_a, box_half_a) =
+        (Vec3A::from(centre), Vec3A::from(box_centre), Vec3A::from(box_half));
     let (mut m, mut base) = (0, 0);
     for &(from, to) in &s.runs {
         if from == own.start && to == own.end {
@@ -461,9 +444,9 @@ fn gather(
             }
             continue;
         }
-        for i in from..to {
-            let q = pts.at(i) - centre;
-            let d = ((q - box_centre).abs() - box_half).max(Vec3::ZERO);
+        for &q in &pts.0[from..to] {
+            let q = q - centre_a;
+            let d = ((q - box_centre_a).abs() - box_half_a).max(Vec3A::ZERO);
             s.x[m] = q.x;
             s.y[m] = q.y;
             s.z[m] = q.z;
