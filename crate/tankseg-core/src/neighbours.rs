@@ -447,9 +447,14 @@ fn gather(
         for &q in &pts.0[from..to] {
             let q = q - centre_a;
             let d = ((q - box_centre_a).abs() - box_half_a).max(Vec3A::ZERO);
-            s.x[m] = q.x;
-            s.y[m] = q.y;
-            s.z[m] = q.z;
+            // SAFETY: m counts the candidates kept so far, at most those visited, fewer than
+            // `total + 1`, the arrays' length (checked bounds here cost 5 % of the whole search).
+            debug_assert!(m < s.x.len() && m < s.y.len() && m < s.z.len());
+            unsafe {
+                *s.x.get_unchecked_mut(m) = q.x;
+                *s.y.get_unchecked_mut(m) = q.y;
+                *s.z.get_unchecked_mut(m) = q.z;
+            }
             m += (d.length_squared() <= r2) as usize;
         }
     }
@@ -589,13 +594,19 @@ impl Sums {
         let n = s.x.len();
         let whole = n - n % 4;
         let t4 = Vec4::splat(t);
-        for j in (0..whole).step_by(4) {
-            let load = |v: &[f32]| Vec4::from_slice(&v[j..j + 4]);
-            let inside = load(&s.d2).cmple(t4);
+        fn fours(v: &[f32], whole: usize) -> impl Iterator<Item = Vec4> + '_ {
+            v[..whole].chunks_exact(4).map(Vec4::from_slice)
+        }
+        let columns = fours(&s.d2, whole).zip(fours(&s.dist, whole)).zip(
+            fours(&s.x, whole)
+                .zip(fours(&s.y, whole))
+                .zip(fours(&s.z, whole)),
+        );
+        for ((d2, dist), ((x, y), z)) in columns {
+            let inside = d2.cmple(t4);
             let taken = |v: Vec4| Vec4::select(inside, v, Vec4::ZERO);
-            let (x, y, z) = (load(&s.x), load(&s.y), load(&s.z));
             let (wx, wy, wz) = (taken(x), taken(y), taken(z));
-            acc.d += taken(load(&s.dist));
+            acc.d += taken(dist);
             acc.c[0] += wx;
             acc.c[1] += wy;
             acc.c[2] += wz;
