@@ -283,8 +283,9 @@ struct Out<'a> {
 }
 
 /// A cell's search radius is this factor × the k-th distance its density suggests: large enough
-/// that few points need a second, wider search, small enough to keep the candidates few.
-const RADIUS_MARGIN: f32 = 1.1;
+/// that few points need a second, wider search, small enough to keep the candidates few (measured
+/// on 10 M points: 1.0 is ~2 % faster than 1.1, 0.9 ~4 % slower).
+const RADIUS_MARGIN: f32 = 1.0;
 
 /// Reused state of one thread's searches.
 #[derive(Default)]
