@@ -114,12 +114,13 @@ pub fn neighbour_stats(
         (points.par_iter().map(|p| p.as_dvec3()).sum::<glam::DVec3>() / n.max(1) as f64).as_vec3();
     // The grid spans the cloud's bulk (a stray return a kilometre away must not blow it up).
     let stride = (n / 500_000).max(1);
-    let bound = |axis: usize, q: f32| {
+    let bounds = [0, 1, 2].map(|axis| {
         let mut v: Vec<f32> = points.iter().step_by(stride).map(|p| p[axis]).collect();
-        crate::geometry::quantile(&mut v, q)
-    };
-    let lo = Vec3::new(bound(0, 0.0005), bound(1, 0.0005), bound(2, 0.0005)) - MAX_REACH_M;
-    let hi = Vec3::new(bound(0, 0.9995), bound(1, 0.9995), bound(2, 0.9995)) + MAX_REACH_M;
+        let lo = crate::geometry::quantile(&mut v, 0.0005);
+        (lo, crate::geometry::quantile(&mut v, 0.9995))
+    });
+    let lo = Vec3::from(bounds.map(|b| b.0)) - MAX_REACH_M;
+    let hi = Vec3::from(bounds.map(|b| b.1)) + MAX_REACH_M;
     let extent = (hi - lo).max(Vec3::splat(0.01));
     let typical_kth = typical_kth_distance(points, lo, k);
     let mut cell = CELL_FACTOR * typical_kth;

@@ -30,25 +30,40 @@ pub struct Preprocessed {
 }
 
 pub fn run(cloud: &Cloud, cfg: &PreprocessConfig, progress: &dyn Progress) -> Result<Preprocessed> {
-    let valid: Vec<u32> = (0..cloud.points.len() as u32)
-        .into_par_iter()
-        .filter(|&i| cloud.points[i as usize].is_finite())
-        .collect();
-    let dropped_invalid = cloud.points.len() - valid.len();
-    if valid.len() < cfg.min_points {
+    // Input index of each valid point; none when all are (the usual case: no copy).
+    let valid: Option<Vec<u32>> = if cloud.points.par_iter().all(|p| p.is_finite()) {
+        None
+    } else {
+        Some(
+            (0..cloud.points.len() as u32)
+                .into_par_iter()
+                .filter(|&i| cloud.points[i as usize].is_finite())
+                .collect(),
+        )
+    };
+    let valid_len = valid.as_ref().map_or(cloud.points.len(), Vec::len);
+    let dropped_invalid = cloud.points.len() - valid_len;
+    if valid_len < cfg.min_points {
         return Err(TanksegError::TooFewPoints {
-            found: valid.len(),
+            found: valid_len,
             needed: cfg.min_points,
         });
     }
-    let points: Vec<Vec3> = valid
-        .par_iter()
-        .map(|&i| cloud.points[i as usize])
-        .collect();
-    check_units(&points)?;
+    let copied: Vec<Vec3>;
+    let points: &[Vec3] = match &valid {
+        None => &cloud.points,
+        Some(valid) => {
+            copied = valid
+                .par_iter()
+                .map(|&i| cloud.points[i as usize])
+                .collect();
+            &copied
+        }
+    };
+    check_units(points)?;
 
     let stats =
-        neighbour_stats(&points, cfg.neighbours, progress).ok_or(TanksegError::Cancelled)?;
+        neighbour_stats(points, cfg.neighbours, progress).ok_or(TanksegError::Cancelled)?;
     // Statistics over the points with a finite distance (the others are far outside the cloud).
     // Partial sums over fixed chunks, added in order: the same result whatever the thread count.
     let partial: Vec<(usize, f64, f64)> = stats
@@ -105,7 +120,8 @@ pub fn run(cloud: &Cloud, cfg: &PreprocessConfig, progress: &dyn Progress) -> Re
         .for_each(|(((kept, used), pts), nrm)| {
             for (t, &j) in kept.iter().enumerate() {
                 let i = stats.order[j as usize] as usize;
-                (used[t], pts[t], nrm[t]) = (valid[i], points[i], stats.normals[j as usize]);
+                let input = valid.as_ref().map_or(i as u32, |v| v[i]);
+                (used[t], pts[t], nrm[t]) = (input, points[i], stats.normals[j as usize]);
             }
         });
     Ok(out)
