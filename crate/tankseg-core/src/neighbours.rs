@@ -26,8 +26,9 @@ use rustc_hash::FxHashMap as HashMap;
 /// Farthest a search reaches, m. A point with fewer than k neighbours within it is isolated by any
 /// standard; its missing neighbours count as lying at this distance.
 const MAX_REACH_M: f32 = 0.75;
-/// Cell size as a share of the typical k-th neighbour distance (measured: 0.7–1.0 are equally
-/// fast; smaller cells mean more rows per cube, larger ones more candidates).
+/// Cell size as a share of the typical k-th neighbour distance: smaller cells gather candidates for
+/// fewer points at a time, larger ones gather more candidates per point (measured on 10 M points:
+/// 0.8, 1.2 and 1.5 equally fast).
 const CELL_FACTOR: f32 = 0.8;
 /// Upper bound on the grid's cells (4 bytes each), for clouds spread over a large volume.
 const MAX_CELLS: usize = 32_000_000;
@@ -74,11 +75,17 @@ fn typical_kth_distance(points: &[Vec3], origin: Vec3, k: usize) -> f32 {
             break;
         }
     }
-    // A surface crossing a cube covers ~1.3 of its face area on average.
-    let density_per_m2 = (median as f32 * stride as f32) / (1.3 * TRIAL_CELL_M * TRIAL_CELL_M);
+    kth_distance_on_surface(median as f32 * stride as f32, TRIAL_CELL_M, k).max(0.005)
+}
+
+/// The k-th neighbour distance on a surface that puts `count` points in a cube of `edge_m`: the
+/// radius of the disc holding k + 1 of them (a surface crossing a cube covers ~1.3 of its face
+/// area on average), at most [`MAX_REACH_M`].
+fn kth_distance_on_surface(count: f32, edge_m: f32, k: usize) -> f32 {
+    let density_per_m2 = count / (1.3 * edge_m * edge_m);
     (((k + 1) as f32) / (std::f32::consts::PI * density_per_m2))
         .sqrt()
-        .clamp(0.005, MAX_REACH_M)
+        .min(MAX_REACH_M)
 }
 
 /// The dense grid: `starts[c]..starts[c + 1]` are cell c's points in the sorted arrays.
@@ -122,8 +129,7 @@ pub fn neighbour_stats(
     let lo = Vec3::from(bounds.map(|b| b.0)) - MAX_REACH_M;
     let hi = Vec3::from(bounds.map(|b| b.1)) + MAX_REACH_M;
     let extent = (hi - lo).max(Vec3::splat(0.01));
-    let typical_kth = typical_kth_distance(points, lo, k);
-    let mut cell = CELL_FACTOR * typical_kth;
+    let mut cell = CELL_FACTOR * typical_kth_distance(points, lo, k);
     cell = cell.max((extent.x * extent.y * extent.z / MAX_CELLS as f32).cbrt());
     let dims = (extent / cell).ceil().as_ivec3().max(IVec3::ONE);
     let mut grid = Grid {
@@ -208,22 +214,22 @@ pub fn neighbour_stats(
     let mut on_surface = vec![false; n];
     // Work in chunks of whole cells (a cell's points are searched together), fixed by the data
     // alone so that the result does not depend on the thread count.
-    let mut bounds = vec![0];
+    let mut chunk_starts = vec![0];
     for nominal in (CHUNK..inside).step_by(CHUNK) {
         let c = grid.coords(sorted.at(nominal)).expect("inside");
         let start = grid.starts[grid.index(c)] as usize;
-        if start > *bounds.last().unwrap() {
-            bounds.push(start);
+        if start > *chunk_starts.last().unwrap() {
+            chunk_starts.push(start);
         }
     }
-    bounds.push(inside);
-    let mut parts = Vec::with_capacity(bounds.len());
+    chunk_starts.push(inside);
+    let mut parts = Vec::with_capacity(chunk_starts.len());
     let (mut md, mut nrm, mut flat) = (
         &mut mean_distance[..inside],
         &mut normals[..inside],
         &mut on_surface[..inside],
     );
-    for w in bounds.windows(2) {
+    for w in chunk_starts.windows(2) {
         let len = w[1] - w[0];
         let (a, b) = std::mem::take(&mut md).split_at_mut(len);
         let (c, d) = std::mem::take(&mut nrm).split_at_mut(len);
@@ -386,11 +392,7 @@ fn local_kth(grid: &Grid, c: IVec3, k: usize) -> f32 {
                 - grid.starts[grid.index(IVec3::new(lo.x, y, z))];
         }
     }
-    let area = 1.3 * (3.0 * grid.cell).powi(2);
-    let density_per_m2 = count as f32 / area;
-    (((k + 1) as f32) / (std::f32::consts::PI * density_per_m2))
-        .sqrt()
-        .min(MAX_REACH_M)
+    kth_distance_on_surface(count as f32, 3.0 * grid.cell, k)
 }
 
 /// Collects into `s` the cell's own points and the points within `radius` of the box (relative to
@@ -474,7 +476,7 @@ fn gather(
 /// No sorting: the k nearest are the candidates up to a squared distance at which exactly k lie,
 /// found by counting (on a surface the count grows about linearly with it, so interpolation homes
 /// in quickly); the last few, between two counts, are ordered explicitly. Every pass over the
-/// candidates is a plain loop the compiler vectorises.
+/// candidates is a plain loop over flat arrays, four candidates at a time.
 fn answer(
     s: &mut Scratch,
     p: Vec3,
@@ -607,17 +609,7 @@ impl Sums {
         for ((d2, dist), ((x, y), z)) in columns {
             let inside = d2.cmple(t4);
             let taken = |v: Vec4| Vec4::select(inside, v, Vec4::ZERO);
-            let (wx, wy, wz) = (taken(x), taken(y), taken(z));
-            acc.d += taken(dist);
-            acc.c[0] += wx;
-            acc.c[1] += wy;
-            acc.c[2] += wz;
-            acc.sq[0] += wx * x;
-            acc.sq[1] += wx * y;
-            acc.sq[2] += wx * z;
-            acc.sq[3] += wy * y;
-            acc.sq[4] += wy * z;
-            acc.sq[5] += wz * z;
+            acc.add(taken(dist), [taken(x), taken(y), taken(z)], [x, y, z]);
         }
         for j in whole..n {
             if s.d2[j] <= t {
@@ -627,20 +619,29 @@ impl Sums {
         acc
     }
 
+    /// Adds four candidates: distances and coordinates `taken` (zero for those not taken), times
+    /// the coordinates `q` for the products.
+    #[inline]
+    fn add(&mut self, dist: Vec4, taken: [Vec4; 3], q: [Vec4; 3]) {
+        let [wx, wy, wz] = taken;
+        let [x, y, z] = q;
+        self.d += dist;
+        self.c[0] += wx;
+        self.c[1] += wy;
+        self.c[2] += wz;
+        self.sq[0] += wx * x;
+        self.sq[1] += wx * y;
+        self.sq[2] += wx * z;
+        self.sq[3] += wy * y;
+        self.sq[4] += wy * z;
+        self.sq[5] += wz * z;
+    }
+
     /// Adds candidate `j`.
     fn add_one(&mut self, s: &Scratch, j: usize) {
-        let (x, y, z) = (s.x[j], s.y[j], s.z[j]);
         let one = |v: f32| Vec4::new(v, 0.0, 0.0, 0.0);
-        self.d += one(s.dist[j]);
-        self.c[0] += one(x);
-        self.c[1] += one(y);
-        self.c[2] += one(z);
-        self.sq[0] += one(x * x);
-        self.sq[1] += one(x * y);
-        self.sq[2] += one(x * z);
-        self.sq[3] += one(y * y);
-        self.sq[4] += one(y * z);
-        self.sq[5] += one(z * z);
+        let q = [one(s.x[j]), one(s.y[j]), one(s.z[j])];
+        self.add(one(s.dist[j]), q, q);
     }
 
     fn total(&self) -> (f32, Vec3, [f32; 6]) {
@@ -659,6 +660,7 @@ impl Sums {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::Moments;
     use crate::progress::Silent;
 
     /// Position in grid order of each input point.
@@ -670,27 +672,40 @@ mod tests {
         at
     }
 
+    /// The k nearest of point i (by index), by brute force.
+    fn brute_force_nearest(points: &[Vec3], i: usize, k: usize) -> Vec<u32> {
+        let mut near: Vec<u32> = (0..points.len() as u32).filter(|&j| j as usize != i).collect();
+        near.sort_by(|&a, &b| {
+            let d = |j: u32| points[j as usize].distance_squared(points[i]);
+            d(a).total_cmp(&d(b))
+        });
+        near.truncate(k);
+        near
+    }
+
     fn brute_force_mean(points: &[Vec3], i: usize, k: usize) -> f32 {
-        let mut d: Vec<f32> = points
-            .iter()
-            .enumerate()
-            .filter(|&(j, _)| j != i)
-            .map(|(_, q)| q.distance(points[i]))
-            .collect();
-        d.sort_by(f32::total_cmp);
-        d[..k].iter().sum::<f32>() / k as f32
+        let near = brute_force_nearest(points, i, k);
+        near.iter()
+            .map(|&j| points[j as usize].distance(points[i]))
+            .sum::<f32>()
+            / k as f32
+    }
+
+    /// Uniform numbers in [0, 1) from a fixed seed.
+    fn uniform(seed: u64) -> impl FnMut() -> f32 {
+        let mut s = seed;
+        move || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 40) as f32 / (1u64 << 24) as f32
+        }
     }
 
     #[test]
     fn matches_brute_force_on_a_noisy_plane_with_outliers() {
         let mut pts = Vec::new();
-        let mut s = 12345u64;
-        let mut rnd = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (s >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let mut rnd = uniform(12345);
         for _ in 0..4000 {
             pts.push(Vec3::new(rnd() * 4.0, rnd() * 4.0, rnd() * 0.01));
         }
@@ -721,13 +736,7 @@ mod tests {
     fn matches_brute_force_at_a_corner_with_duplicates() {
         // Two noisy plates meeting at a right angle, every tenth point scanned twice: the normals
         // come from the same k nearest as brute force finds (duplicates are ties at distance 0).
-        let mut s = 987u64;
-        let mut rnd = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (s >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let mut rnd = uniform(987);
         let mut pts = Vec::new();
         for i in 0..6000 {
             let (u, v, w) = (rnd() * 3.0, rnd() * 3.0, (rnd() - 0.5) * 0.01);
@@ -745,25 +754,10 @@ mod tests {
         let stats = neighbour_stats(&pts, k, &Silent).unwrap();
         let at = input_order(&stats);
         for i in (0..pts.len()).step_by(13) {
-            let mut near: Vec<(f32, usize)> = (0..pts.len())
-                .filter(|&j| j != i)
-                .map(|j| (pts[j].distance_squared(pts[i]), j))
-                .collect();
-            near.sort_by(|a, b| a.0.total_cmp(&b.0));
-            let near = &near[..k];
-            let mean = near.iter().map(|e| e.0.sqrt()).sum::<f32>() / k as f32;
-            let got = stats.mean_distance[at[i]];
+            let (mean, got) = (brute_force_mean(&pts, i, k), stats.mean_distance[at[i]]);
             assert!((got - mean).abs() < 1e-5, "point {i}: {got} vs {mean}");
-            let c = near.iter().map(|e| pts[e.1] - pts[i]).sum::<Vec3>() / k as f32;
-            let mut cov = [0f32; 6];
-            for e in near {
-                let q = pts[e.1] - pts[i] - c;
-                let terms = [q.x * q.x, q.x * q.y, q.x * q.z, q.y * q.y, q.y * q.z, q.z * q.z];
-                for (a, t) in cov.iter_mut().zip(terms) {
-                    *a += t / k as f32;
-                }
-            }
-            let expect = smallest_eigenvector(cov).unwrap().0;
+            let near = brute_force_nearest(&pts, i, k);
+            let expect = Moments::of(&pts, &near).plane().unwrap().normal;
             let n = stats.normals[at[i]];
             assert!(n.dot(expect).abs() > 0.9999, "point {i}: {n} vs {expect}");
         }
