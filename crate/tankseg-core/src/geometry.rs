@@ -198,7 +198,9 @@ pub fn smallest_eigenvector(cov: [f32; 6]) -> Option<(Vec3, f32)> {
     // smallest root is far below the others and a few steps suffice; no trigonometry.
     let c2 = a00 + a11 + a22;
     let q = c2 / 3.0;
-    let spread = (a00 - q).powi(2) + (a11 - q).powi(2) + (a22 - q).powi(2)
+    let spread = (a00 - q).powi(2)
+        + (a11 - q).powi(2)
+        + (a22 - q).powi(2)
         + 2.0 * (a01 * a01 + a02 * a02 + a12 * a12);
     if spread < 1e-24 {
         return None; // isotropic: no preferred direction
@@ -288,7 +290,10 @@ mod tests {
                 v[0]
             );
             let expect = (values[0] / values.iter().sum::<f64>()).clamp(0.0, 1.0 / 3.0);
-            assert!((variation as f64 - expect).abs() < 1e-6, "{c:?}: {variation} vs {expect}");
+            assert!(
+                (variation as f64 - expect).abs() < 1e-6,
+                "{c:?}: {variation} vs {expect}"
+            );
         }
     }
 

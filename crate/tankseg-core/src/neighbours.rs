@@ -205,7 +205,10 @@ pub fn neighbour_stats(
         });
     drop((cell_of, slab_of, by_slab));
     grid.starts = starts;
-    let in_order: Vec<Vec3A> = order.par_iter().map(|&i| points[i as usize].into()).collect();
+    let in_order: Vec<Vec3A> = order
+        .par_iter()
+        .map(|&i| points[i as usize].into())
+        .collect();
     let sorted = Sorted(&in_order);
 
     let counter = WorkCounter::new(progress, Stage::Neighbours, n);
@@ -234,7 +237,14 @@ pub fn neighbour_stats(
         let (a, b) = std::mem::take(&mut md).split_at_mut(len);
         let (c, d) = std::mem::take(&mut nrm).split_at_mut(len);
         let (e, f) = std::mem::take(&mut flat).split_at_mut(len);
-        parts.push((w[0], Out { mean: a, normal: c, planar: e }));
+        parts.push((
+            w[0],
+            Out {
+                mean: a,
+                normal: c,
+                planar: e,
+            },
+        ));
         (md, nrm, flat) = (b, d, f);
     }
     parts.into_par_iter().for_each(|(first, mut out)| {
@@ -435,8 +445,11 @@ fn gather(
     s.y.resize(total + 1, 0.0);
     s.z.resize(total + 1, 0.0);
     let r2 = radius * radius;
-    let (centre_a, box_centre_a, box_half_a) =
-        (Vec3A::from(centre), Vec3A::from(box_centre), Vec3A::from(box_half));
+    let (centre_a, box_centre_a, box_half_a) = (
+        Vec3A::from(centre),
+        Vec3A::from(box_centre),
+        Vec3A::from(box_half),
+    );
     let (mut m, mut base) = (0, 0);
     for &(from, to) in &s.runs {
         if from == own.start && to == own.end {
@@ -674,7 +687,9 @@ mod tests {
 
     /// The k nearest of point i (by index), by brute force.
     fn brute_force_nearest(points: &[Vec3], i: usize, k: usize) -> Vec<u32> {
-        let mut near: Vec<u32> = (0..points.len() as u32).filter(|&j| j as usize != i).collect();
+        let mut near: Vec<u32> = (0..points.len() as u32)
+            .filter(|&j| j as usize != i)
+            .collect();
         near.sort_by(|&a, &b| {
             let d = |j: u32| points[j as usize].distance_squared(points[i]);
             d(a).total_cmp(&d(b))

@@ -144,13 +144,7 @@ mod tests {
             ],
         )
         .unwrap();
-        let cloud = crate::read(
-            Cursor::new(buf.get_ref().clone()),
-            buf.get_ref().len() as u64,
-            "x.e57",
-            &mut |_, _| {},
-        )
-        .unwrap();
+        let cloud = crate::read_bytes(buf.get_ref(), "x.e57").unwrap();
         assert_eq!(cloud.points.len(), 800);
         let p = |i: usize| cloud.offset + cloud.points[i].as_dvec3();
         assert!((p(499) - a[499]).length() < 1e-5);
@@ -177,8 +171,7 @@ mod tests {
     }
 
     fn read_bytes(bytes: Vec<u8>) -> Cloud {
-        let len = bytes.len() as u64;
-        crate::read(Cursor::new(bytes), len, "x.e57", &mut |_, _| {}).unwrap()
+        crate::read_bytes(&bytes, "x.e57").unwrap()
     }
 
     #[test]
@@ -259,13 +252,7 @@ mod tests {
         write(&mut buf, &[(a, [1.0, 0.0, 0.0, 0.0], [0.0; 3])]).unwrap();
         let mut bytes = buf.into_inner();
         bytes[2000] ^= 0xff; // inside the first data page: its CRC no longer matches
-        let e = crate::read(
-            Cursor::new(bytes.clone()),
-            bytes.len() as u64,
-            "x.e57",
-            &mut |_, _| {},
-        )
-        .unwrap_err();
+        let e = crate::read_bytes(&bytes, "x.e57").unwrap_err();
         assert!(e.to_string().starts_with("bad E57 file"), "{e}");
     }
 }

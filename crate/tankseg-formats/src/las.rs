@@ -304,13 +304,7 @@ mod tests {
                 );
             }
             // Read as a scan too: UTM-sized coordinates come back to 0.1 mm.
-            let cloud = crate::read(
-                Cursor::new(bytes.clone()),
-                bytes.len() as u64,
-                "x.las",
-                &mut |_, _| {},
-            )
-            .unwrap();
+            let cloud = crate::read_bytes(&bytes, "x.las").unwrap();
             assert_eq!(cloud.points.len(), points.len());
             let back = cloud.offset + cloud.points[4321].as_dvec3();
             assert!(
@@ -332,13 +326,7 @@ mod tests {
                 .unwrap()
                 .into_inner();
             bytes.truncate(bytes.len() * 2 / 3);
-            let e = crate::read(
-                Cursor::new(bytes.clone()),
-                bytes.len() as u64,
-                "t.laz",
-                &mut |_, _| {},
-            )
-            .unwrap_err();
+            let e = crate::read_bytes(&bytes, "t.laz").unwrap_err();
             assert!(
                 e.to_string().contains("truncated") || e.to_string().contains("bad LAS/LAZ"),
                 "{e}"

@@ -334,6 +334,17 @@ impl<R: BufRead> BufRead for Counted<'_, R> {
     }
 }
 
+/// [`read`] on bytes in memory, for the readers' tests.
+#[cfg(test)]
+pub(crate) fn read_bytes(bytes: &[u8], name: &str) -> Result<Cloud, FormatError> {
+    read(
+        std::io::Cursor::new(bytes.to_vec()),
+        bytes.len() as u64,
+        name,
+        &mut |_, _| {},
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -378,18 +389,13 @@ mod tests {
         std::fs::remove_dir_all(&dir).ok();
     }
 
-    fn read_bytes(bytes: Vec<u8>, name: &str) -> Cloud {
-        let len = bytes.len() as u64;
-        read(std::io::Cursor::new(bytes), len, name, &mut |_, _| {}).unwrap()
-    }
-
     #[test]
     fn ply_attributes_intensity_colour_normals() {
         let ascii = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n\
                      property uchar intensity\nproperty uchar red\nproperty uchar green\nproperty uchar blue\n\
                      property float nx\nproperty float ny\nproperty float nz\nend_header\n\
                      0 0 0 10 255 0 0 0 0 1\n1 0 0 110 0 255 0 1 0 0\n2 0 0 60 1 2 3 0 1 0\n";
-        let c = read_bytes(ascii.as_bytes().to_vec(), "a.ply");
+        let c = read_bytes(ascii.as_bytes(), "a.ply").unwrap();
         assert_eq!(c.attributes.intensity, Some(vec![0.0, 1.0, 0.5]));
         assert_eq!(
             c.attributes.colour,
@@ -405,7 +411,7 @@ mod tests {
         for v in [65535u16, 32896, 0] {
             binary.extend_from_slice(&v.to_le_bytes());
         }
-        let c = read_bytes(binary, "b.ply");
+        let c = read_bytes(&binary, "b.ply").unwrap();
         assert_eq!(c.attributes.colour, Some(vec![[255, 128, 0]]));
         assert!(c.attributes.intensity.is_none() && c.attributes.normals.is_none());
     }
@@ -417,7 +423,7 @@ mod tests {
             "VERSION 0.7\nFIELDS x y z rgb intensity normal_x normal_y normal_z\nSIZE 4 4 4 4 4 4 4 4\nTYPE F F F F F F F F\n\
              COUNT 1 1 1 1 1 1 1 1\nWIDTH 2\nHEIGHT 1\nPOINTS 2\nDATA ascii\n1 2 3 {packed:e} 5 0 0 1\n4 5 6 {packed:e} 9 1 0 0\n"
         );
-        let c = read_bytes(text.into_bytes(), "a.pcd");
+        let c = read_bytes(text.as_bytes(), "a.pcd").unwrap();
         assert_eq!(c.attributes.colour, Some(vec![[0x20, 0x40, 0x80]; 2]));
         assert_eq!(c.attributes.intensity, Some(vec![0.0, 1.0]));
         assert_eq!(c.attributes.normals.as_ref().unwrap()[0], glam::Vec3::Z);
@@ -437,7 +443,7 @@ mod tests {
         )
         .unwrap()
         .into_inner();
-        let c = read_bytes(bytes, "l.las");
+        let c = read_bytes(&bytes, "l.las").unwrap();
         assert_eq!(
             c.attributes.colour,
             Some(vec![classes::colour(8), classes::colour(9)])

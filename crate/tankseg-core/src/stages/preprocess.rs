@@ -62,8 +62,7 @@ pub fn run(cloud: &Cloud, cfg: &PreprocessConfig, progress: &dyn Progress) -> Re
     };
     check_units(points)?;
 
-    let stats =
-        neighbour_stats(points, cfg.neighbours, progress).ok_or(TanksegError::Cancelled)?;
+    let stats = neighbour_stats(points, cfg.neighbours, progress).ok_or(TanksegError::Cancelled)?;
     // Statistics over the points with a finite distance (the others are far outside the cloud).
     // Partial sums over fixed chunks, added in order: the same result whatever the thread count.
     let partial: Vec<(usize, f64, f64)> = stats
