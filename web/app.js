@@ -726,7 +726,7 @@ async function main() {
     await initViewer(inline ? { module_or_path: inline.wasm } : undefined);
     viewer = new Viewer($('canvas'));
   } catch (e) {
-    showError(`the 3D view cannot start: ${e.message || e}. tankseg needs a browser with WebGL2.`);
+    showError(`the 3D view cannot start: ${e.message || e}. tankseg needs a current browser (WebGL2 and WebAssembly SIMD: Chrome/Edge 91, Firefox 89, Safari 16.4 or later).`);
     return;
   }
   viewer.set_palette(new Uint8Array(CLASSES.flatMap((c) => rgb(c.colour))));

@@ -36,7 +36,7 @@ const ready = load().then(({ mod, why }) => {
   wasm = mod;
   postMessage({ type: 'ready', threaded: mod.threaded(), threads: mod.thread_count(), why });
 }).catch((e) => {
-  postMessage({ type: 'crash', message: `the compute module could not be loaded: ${e && e.message ? e.message : e}` });
+  postMessage({ type: 'crash', message: `the compute module could not be loaded: ${e && e.message ? e.message : e} (it needs WebAssembly SIMD: Chrome/Edge 91, Firefox 89, Safari 16.4 or later)` });
 });
 
 const progress = (stage, fraction) => postMessage({ type: 'progress', stage, fraction });
