@@ -29,7 +29,7 @@ fn outlines_have_the_plates_sizes() {
     let find = |label: u8, instance: u16| {
         outlines
             .iter()
-            .find(|o| o.label == label && o.instance == instance)
+            .find(|o| o.class.code() == label && o.instance == instance)
             .unwrap_or_else(|| panic!("no outline for {label}/{instance}"))
     };
     let (long, short) = sides(&find(2, 0).corners);
@@ -48,16 +48,18 @@ fn outlines_have_the_plates_sizes() {
     }
     // Every corner lies on its structure's plane.
     for o in &outlines {
-        let plane = match o.label {
+        let plane = match o.class.code() {
             8 => &case.seg.webframes[o.instance as usize - 1].surface.plane,
             9 => {
                 &case.seg.stringer_decks[o.instance as usize - 1]
                     .surface
                     .plane
             }
-            l => {
-                &case.seg.hull[(l - 1) as usize]
-                    .as_ref()
+            _ => {
+                &case
+                    .seg
+                    .hull
+                    .get(o.class.hull_surface().expect("a hull class"))
                     .expect("hull surface found")
                     .plane
             }
@@ -67,7 +69,7 @@ fn outlines_have_the_plates_sizes() {
             assert!(
                 (plane.normal.dot(t) + plane.d).abs() < 1e-3,
                 "corner off the plane of {}/{}",
-                o.label,
+                o.class.key(),
                 o.instance
             );
         }

@@ -2,8 +2,7 @@
 // A result replaces the one on screen only when it is complete; errors, cancels and crashes leave
 // the previous result in place.
 
-import initViewer, { Viewer } from '../pkg/viewer/tankseg_viewer.js';
-import { CLASSES, HULL_KEYS, rgb, slotOf } from './classes.js';
+import initViewer, { Viewer, class_table, stage_table } from '../pkg/viewer/tankseg_viewer.js';
 import { dimensions, outlineLines, parseOutlines } from './overlays.js';
 import { isBundle, standaloneReport, fromBase64 } from './share.js';
 
@@ -11,6 +10,25 @@ import { isBundle, standaloneReport, fromBase64 } from './share.js';
 export const DEMO = { points: 1_000_000, seed: 1 };
 
 const $ = (id) => document.getElementById(id);
+
+// The contract's classes and the run's stages, from the viewer module (tankseg-core's tables),
+// once it is loaded.
+let CLASSES = [];
+let HULL = [];
+let STAGES = [];
+let slotOfCode = [];
+
+function loadTables() {
+  CLASSES = JSON.parse(class_table());
+  HULL = CLASSES.filter((c) => c.hull);
+  STAGES = JSON.parse(stage_table());
+  const noise = CLASSES.find((c) => c.key === 'noise').slot;
+  slotOfCode = Array.from({ length: 256 }, (_, code) => CLASSES.find((c) => c.code === code)?.slot ?? noise);
+}
+
+function rgb(hex) {
+  return [1, 3, 5].map((i) => parseInt(hex.slice(i, i + 2), 16));
+}
 const store = {
   get: (k, d) => localStorage.getItem(`tankseg.${k}`) ?? d,
   set: (k, v) => localStorage.setItem(`tankseg.${k}`, v),
@@ -23,7 +41,7 @@ let job = null; // {kind, name, started}
 let pendingFile = null;
 let result = null; // {report, outlines, truth, counts, name, offset, ...}
 let readOnly = false;
-let hiddenMask = 1 << 11; // noise hidden by default
+let hiddenMask = 0; // noise hidden once the class table is loaded
 let dims = { lines: [], labels: [] };
 
 // ---- state and messages -------------------------------------------------------------------
@@ -160,8 +178,8 @@ function onResult(m) {
 
 /// Shows a result whose cloud the viewer already holds.
 function show(r) {
-  const counts = new Array(12).fill(0);
-  for (const l of r.labels) counts[slotOf(l)]++;
+  const counts = new Array(CLASSES.length).fill(0);
+  for (const l of r.labels) counts[slotOfCode[l]]++;
   result = { ...r, counts, labels: undefined };
   const { report, offset } = r;
   const local = (p) => p.map((v, i) => v - offset[i]);
@@ -169,7 +187,7 @@ function show(r) {
   viewer.set_hull_planes(cutawayPlanes(report, offset));
   viewer.view('reset');
   if (r.view) viewer.set_camera_state(new Float32Array(r.view.flatMap((p, k) => (k < 2 ? local(p) : p))));
-  dims = dimensions(report, offset, r.outlines);
+  dims = dimensions(report, offset, r.outlines, CLASSES.find((c) => c.key === 'stringer_deck').code);
   if (r.truth) prefillCadFromTruth(r.truth);
   $('source').textContent = `${r.name}: ${report.input.points_read.toLocaleString('en')} points`
     + (r.shownPoints && r.shownPoints < report.input.points_read ? ` (${r.shownPoints.toLocaleString('en')} shown)` : '');
@@ -276,8 +294,8 @@ function enterReadOnly(meta) {
 /// (the frame origin, at the cloud's centre); a plate not found never hides anything.
 function cutawayPlanes(report, offset) {
   const inside = report.frame.origin.map((v, i) => v - offset[i]);
-  return new Float32Array(HULL_KEYS.flatMap((k) => {
-    const s = report.hull[k];
+  return new Float32Array(HULL.flatMap(({ key }) => {
+    const s = report.hull[key];
     if (!s) return [0, 0, 0, 1];
     const [a, b, c, d] = s.plane;
     const dl = d + a * offset[0] + b * offset[1] + c * offset[2];
@@ -312,9 +330,8 @@ function renderPanel() {
   const tol = Number($('cad-tolerance').value) || 0.01;
   const found = Object.values(r.hull).filter(Boolean).length;
   $('hull-count').textContent = `${found}/7`;
-  fillRows($('hull-table'), HULL_KEYS.map((k, i) => {
-    const label = CLASSES[i + 1].name;
-    const s = r.hull[k];
+  fillRows($('hull-table'), HULL.map(({ key, name: label }) => {
+    const s = r.hull[key];
     return s ? [label, s.plane.map((v) => v.toFixed(3)).join(', '), s.inliers.toLocaleString('en')]
       : [label, { text: 'not found', cls: 'missing' }, '—'];
   }));
@@ -338,8 +355,7 @@ function renderPanel() {
     const s = r.stringer_spacings[i - 1];
     return [String(i + 1), d.z.toFixed(3), i ? `Δz${i} ${s.toFixed(3)}` : '', i ? devCell(s, cadValue(cadS, i - 1)) : '', d.inliers.toLocaleString('en')];
   }));
-  const stages = ['read', 'preprocess', 'frame', 'hull', 'hopper', 'webframes', 'stringers', 'labels'];
-  const rows = stages.filter((k) => k in r.timings_ms).map((k) => [k, `${(r.timings_ms[k] / 1000).toFixed(2)} s`]);
+  const rows = STAGES.filter(({ key }) => key in r.timings_ms).map(({ key }) => [key, `${(r.timings_ms[key] / 1000).toFixed(2)} s`]);
   rows.push(['total (in the page)', `${(result.elapsed / 1000).toFixed(2)} s`]);
   if (result.memoryBytes) rows.push(['compute memory', `${(result.memoryBytes / 2 ** 20).toFixed(0)} MiB`]);
   fillRows($('timing-table'), rows);
@@ -369,7 +385,7 @@ function fillRows(table, rows) {
 }
 
 function renderLegend() {
-  const counts = result ? result.counts : new Array(12).fill(0);
+  const counts = result ? result.counts : new Array(CLASSES.length).fill(0);
   $('legend').replaceChildren(...CLASSES.map((c) => {
     const li = document.createElement('li');
     const b = document.createElement('button');
@@ -474,7 +490,7 @@ function updateLines() {
   };
   for (const l of dims.lines) add(l.a, l.b, colours[l.kind]);
   if ($('outlines').checked && result) {
-    for (const l of outlineLines(result.outlines)) add(l.a, l.b, rgb(CLASSES[slotOf(l.label)].colour));
+    for (const l of outlineLines(result.outlines)) add(l.a, l.b, rgb(CLASSES[slotOfCode[l.label]].colour));
   }
   viewer.set_lines(new Float32Array(segs), new Uint8Array(cols));
 }
@@ -725,18 +741,19 @@ async function main() {
   try {
     await initViewer(inline ? { module_or_path: inline.wasm } : undefined);
     viewer = new Viewer($('canvas'));
+    loadTables();
   } catch (e) {
     showError(`the 3D view cannot start: ${e.message || e}. tankseg needs a current browser (WebGL2 and WebAssembly SIMD: Chrome/Edge 91, Firefox 89, Safari 16.4 or later).`);
     return;
   }
-  viewer.set_palette(new Uint8Array(CLASSES.flatMap((c) => rgb(c.colour))));
+  hiddenMask = 1 << CLASSES.find((c) => c.key === 'noise').slot;
   viewer.set_hidden_mask(hiddenMask);
   bindView();
   bindFiles();
   bindPanel();
   renderLegend();
   // For tests and scripting: the page's own state, read-only.
-  window.tankseg = { get result() { return result; }, get worker() { return workerInfo; }, get readOnly() { return readOnly; }, panic: () => post({ type: 'panic' }), outOfMemory: () => post({ type: 'oom' }) };
+  window.tankseg = { classes: CLASSES, get result() { return result; }, get worker() { return workerInfo; }, get readOnly() { return readOnly; }, panic: () => post({ type: 'panic' }), outOfMemory: () => post({ type: 'oom' }) };
   if (inline) {
     openBundle(inline.bundle, document.title);
     return;

@@ -25,7 +25,8 @@ function frameOf(report) {
 }
 
 /// Spacing dimensions: `lines` (pairs of points, local), `labels` ({anchor, text, kind, index}).
-export function dimensions(report, offset, outlines) {
+/// `deckCode` is the stringer decks' label code (their outlines place the Δz dimensions).
+export function dimensions(report, offset, outlines, deckCode) {
   const at = frameOf(report);
   const local = (p) => [p[0] - offset[0], p[1] - offset[1], p[2] - offset[2]];
   const hull = report.hull;
@@ -55,7 +56,7 @@ export function dimensions(report, offset, outlines) {
   // Δz up the tank, over the stringer decks (their outlines say where they run), near the aft end.
   const decks = report.stringer_decks;
   if (decks.length) {
-    const deckCorners = outlines.filter((o) => o.label === 9).flatMap((o) => o.corners);
+    const deckCorners = outlines.filter((o) => o.label === deckCode).flatMap((o) => o.corners);
     let yDim = yMid;
     if (deckCorners.length) {
       const toTankY = (c) => (c[0] + offset[0] - origin[0]) * Y[0] + (c[1] + offset[1] - origin[1]) * Y[1];

@@ -14,7 +14,6 @@ export async function isBundle(file) {
 /// loaded from blob: URLs, with their imports pointed at each other).
 const MODULES = {
   app: 'web/app.js',
-  classes: 'web/classes.js',
   overlays: 'web/overlays.js',
   share: 'web/share.js',
   viewer: 'pkg/viewer/tankseg_viewer.js',
@@ -23,7 +22,6 @@ const MODULES = {
 /// What each module imports, as written in its source, and which module that is.
 const IMPORTS = [
   ['../pkg/viewer/tankseg_viewer.js', 'viewer'],
-  ['./classes.js', 'classes'],
   ['./overlays.js', 'overlays'],
   ['./share.js', 'share'],
 ];
@@ -71,7 +69,7 @@ export async function standaloneReport(bundleBytes, title) {
 const imports = ${JSON.stringify(IMPORTS)};
 const urls = {};
 // Leaves first: each module's imports are replaced by the blob URLs of the modules they name.
-for (const name of ['viewer', 'classes', 'overlays', 'share', 'app']) {
+for (const name of ['viewer', 'overlays', 'share', 'app']) {
   let src = document.getElementById('tankseg-module-' + name).textContent;
   for (const [spec, target] of imports) if (urls[target]) src = src.split("'" + spec + "'").join("'" + urls[target] + "'");
   urls[name] = URL.createObjectURL(new Blob([src], { type: 'text/javascript' }));

@@ -6,9 +6,8 @@ import assert from 'node:assert/strict';
 import { readFileSync, mkdirSync, writeFileSync } from 'node:fs';
 import { join } from 'node:path';
 import {
-  ROOT, serve, browser, openApp, appSession, waitForIdle, tableRows, shownSpacings, cli, tempDir, colourCounts, settle,
+  ROOT, serve, browser, openApp, appSession, waitForIdle, tableRows, shownSpacings, cli, tempDir, colourCounts, settle, legendColour,
 } from './harness.mjs';
-import { CLASSES } from '../../web/classes.js';
 
 const ARTIFACTS = join(ROOT, 'target', 'browser-artifacts');
 let server;
@@ -23,7 +22,6 @@ before(async () => {
 });
 after(() => session?.close());
 
-const colour = (name) => CLASSES.find((c) => c.name === name).colour;
 
 test('the demo tank is segmented on threads in a cross-origin isolated page, spacings as the truth', async () => {
   const { page, errors } = app;
@@ -62,21 +60,22 @@ test('the canvas draws the cloud in segment colours, and hiding a class removes 
   const { page } = app;
   await settle(page);
   const names = ['Webframe', 'Stringer deck', 'Bottom', 'Hopper plate', 'Fore bulkhead', 'Inner side'];
-  const before = await colourCounts(page, names.map(colour));
+  const colours = await Promise.all(names.map((n) => legendColour(page, n)));
+  const before = await colourCounts(page, colours);
   const present = names.filter((_, i) => before[i] > 200);
   assert.ok(present.length >= 4, `segment colours drawn: ${JSON.stringify(Object.fromEntries(names.map((n, i) => [n, before[i]])))}`);
   assert.ok(before[0] > 200, 'webframes are drawn');
 
   await page.click('#legend button[data-slot="8"]', { force: true });
   await settle(page);
-  const hidden = await colourCounts(page, names.map(colour));
+  const hidden = await colourCounts(page, colours);
   assert.equal(hidden[0], 0, 'no webframe colour once webframes are hidden');
   assert.ok(hidden[1] > 0.5 * before[1], 'stringer decks still drawn');
   assert.equal(await page.getAttribute('#legend button[data-slot="8"]', 'aria-pressed'), 'false');
 
   await page.click('#legend button[data-slot="8"]', { force: true });
   await settle(page);
-  const shown = await colourCounts(page, [colour('Webframe')]);
+  const shown = await colourCounts(page, [colours[0]]);
   assert.ok(shown[0] > 0.5 * before[0], 'webframes drawn again');
 });
 
@@ -152,7 +151,7 @@ test('the scan’s own intensity and RGB colour the view on request', async () =
   const magenta = async () => (await colourCounts(page, ['#ff00ff']))[0];
   await settle(page);
   assert.equal(await magenta(), 0, 'segment colours first');
-  assert.ok((await colourCounts(page, [colour('Webframe')]))[0] > 100, 'and they are drawn');
+  assert.ok((await colourCounts(page, [await legendColour(page, 'Webframe')]))[0] > 100, 'and they are drawn');
   await page.selectOption('#colour-by', 'rgb');
   await settle(page);
   assert.ok(await magenta() > 1000, 'the scan’s RGB drawn');

@@ -104,6 +104,11 @@ export function tempDir() {
   return mkdtempSync(join(tmpdir(), 'tankseg-browser-'));
 }
 
+/// The colour the page's legend shows for a class (`#rrggbb`), by its name.
+export async function legendColour(page, name) {
+  return page.$$eval('#legend button', (bs, name) => bs.find((b) => b.querySelector('.name').textContent === name)?.dataset.colour, name);
+}
+
 /// Pixels of the 3D canvas (the drawing buffer is preserved) matching each colour exactly.
 export async function colourCounts(page, hexes) {
   return page.evaluate((hexes) => {

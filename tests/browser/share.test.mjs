@@ -7,8 +7,7 @@ import assert from 'node:assert/strict';
 import { readFileSync, writeFileSync, cpSync } from 'node:fs';
 import { join } from 'node:path';
 import { pathToFileURL } from 'node:url';
-import { ROOT, serve, browser, openApp, appSession, waitForIdle, tableRows, shownSpacings, tempDir, colourCounts, settle } from './harness.mjs';
-import { CLASSES } from '../../web/classes.js';
+import { ROOT, serve, browser, openApp, appSession, waitForIdle, tableRows, shownSpacings, tempDir, colourCounts, settle, legendColour } from './harness.mjs';
 
 const dir = tempDir();
 let server;
@@ -122,7 +121,8 @@ test('the standalone report opens from file:// with no network: canvas, tables, 
     assert.equal(await viewerPage.textContent('#info'), `${TITLE} · MT Example · COT 3S · 2026-12-13`);
     assert.equal(await viewerPage.evaluate(() => window.__pwned), undefined);
     await settle(viewerPage);
-    const counts = await colourCounts(viewerPage, ['Webframe', 'Stringer deck'].map((n) => CLASSES.find((c) => c.name === n).colour));
+    const colours = await Promise.all(['Webframe', 'Stringer deck'].map((n) => legendColour(viewerPage, n)));
+    const counts = await colourCounts(viewerPage, colours);
     assert.ok(counts.every((c) => c > 100), `segment colours drawn: ${counts}`);
     const network = requests.filter((u) => !u.startsWith('file:') && !u.startsWith('blob:') && !u.startsWith('data:'));
     assert.deepEqual(network, [], 'no request leaves the file');

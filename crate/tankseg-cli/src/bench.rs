@@ -183,7 +183,7 @@ pub fn run(points: usize, runs: usize, scan: Option<&Path>, side: Side) -> Resul
         path.display(),
         runs.max(1)
     );
-    for k in tankseg_core::report::TIMING_KEYS {
+    for k in tankseg_core::Stage::ALL.map(tankseg_core::Stage::key) {
         if let Some(v) = stage_ms.get(k) {
             println!("  {k:<11} median {:>8.0} ms", median(v.clone()));
         }

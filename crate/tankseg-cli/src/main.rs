@@ -300,7 +300,10 @@ pub fn segment(
         write_labels(path, &cloud, &seg)?;
     }
     let write_time = t_write.elapsed();
-    let report = seg.report(&name, &[("read", read_time), ("write", write_time)]);
+    let report = seg.report(
+        &name,
+        &[(Stage::Read, read_time), (Stage::Write, write_time)],
+    );
     if let Some(path) = report_path {
         let json = serde_json::to_string_pretty(&report).expect("report serialises");
         std::fs::write(path, json + "\n")

@@ -1,7 +1,6 @@
 //! The human summary printed after a segmentation.
 
-use tankseg_core::report::TIMING_KEYS;
-use tankseg_core::{HullSurface, Report};
+use tankseg_core::{HullSurface, Report, Stage};
 
 pub fn print(r: &Report) {
     println!(
@@ -43,9 +42,10 @@ pub fn print(r: &Report) {
     for w in &r.warnings {
         println!("warning: {w}");
     }
-    let times: Vec<String> = TIMING_KEYS
+    let times: Vec<String> = Stage::ALL
         .iter()
-        .filter_map(|k| r.timings_ms.get(*k).map(|t| format!("{k} {t:.0}")))
+        .map(|s| s.key())
+        .filter_map(|k| r.timings_ms.get(k).map(|t| format!("{k} {t:.0}")))
         .collect();
     let total: f64 = r.timings_ms.values().sum();
     println!("time (ms): {}; total {total:.0}", times.join(", "));

@@ -5,7 +5,10 @@
 //! clouds) are scaled with the cloud: the threshold used is `min_peak_points × points_used /
 //! reference_points`, so a 1 M-point scan of the same tank needs 50 points per bin and a 30 M-point
 //! scan 1 500. Histogram counts of a given structure grow in proportion to the points of the whole
-//! scan, so this keeps the same structures above threshold at any density.
+//! scan, so this keeps the same structures above threshold at any density ([`PeakConfig`]).
+//!
+//! Not here: the neighbour search's speed constants (cell size, search radius margin), which
+//! change how fast the exact k-nearest search is, never its result.
 
 use serde::{Deserialize, Serialize};
 
@@ -14,6 +17,8 @@ use serde::{Deserialize, Serialize};
 pub struct Config {
     /// Seed of every random choice (RANSAC); a fixed seed gives identical output on any thread count.
     pub seed: u64,
+    /// Each guided fit draws from its own stream of `seed`.
+    pub streams: SeedStreams,
     pub preprocess: PreprocessConfig,
     pub ransac: RansacConfig,
     pub frame: FrameConfig,
@@ -21,6 +26,9 @@ pub struct Config {
     pub hopper: HopperConfig,
     pub webframes: WebframeConfig,
     pub stringers: StringerConfig,
+    /// How the paper's point-count thresholds scale with the cloud (shared by webframes and
+    /// stringer decks).
+    pub peaks: PeakConfig,
     pub labels: LabelConfig,
 }
 
@@ -28,6 +36,7 @@ impl Default for Config {
     fn default() -> Self {
         Config {
             seed: 0x7a5e6,
+            streams: SeedStreams::default(),
             preprocess: PreprocessConfig::default(),
             ransac: RansacConfig::default(),
             frame: FrameConfig::default(),
@@ -35,7 +44,33 @@ impl Default for Config {
             hopper: HopperConfig::default(),
             webframes: WebframeConfig::default(),
             stringers: StringerConfig::default(),
+            peaks: PeakConfig::default(),
             labels: LabelConfig::default(),
+        }
+    }
+}
+
+/// Salts that give each guided fit its own random stream of [`Config::seed`] (ours: any distinct
+/// values do; fits with several hypotheses sets also mix in their index).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SeedStreams {
+    pub shell: u64,
+    /// Plus the surface's label code.
+    pub hull: u64,
+    pub hopper: u64,
+    pub webframes: u64,
+    pub stringers: u64,
+}
+
+impl Default for SeedStreams {
+    fn default() -> Self {
+        SeedStreams {
+            shell: 0x5e11,
+            hull: 0x4011,
+            hopper: 0x4099e,
+            webframes: 0x3eb0,
+            stringers: 0x57a1,
         }
     }
 }
@@ -49,6 +84,9 @@ pub struct PreprocessConfig {
     pub outlier_std_ratio: f32,
     /// Fewest points left after preprocessing to attempt a segmentation at all (ours).
     pub min_points: usize,
+    /// A cloud wider than this (central 98 %) is not in metres (ours: the largest cargo tanks are
+    /// ~60 m).
+    pub max_extent_m: f32,
 }
 
 impl Default for PreprocessConfig {
@@ -57,6 +95,7 @@ impl Default for PreprocessConfig {
             neighbours: 50,
             outlier_std_ratio: 3.0,
             min_points: 10_000,
+            max_extent_m: 500.0,
         }
     }
 }
@@ -95,6 +134,24 @@ pub struct FrameConfig {
     pub shell_band_m: f32,
     /// Normals within this angle of the outward direction are shell candidates (ours: the hull's 45°).
     pub shell_normal_angle_deg: f32,
+    /// The frame is estimated on an even sample of at most this many points (ours): the axes come
+    /// from statistics and plane fits that millions of points fix far beyond the scan's accuracy.
+    pub max_points: usize,
+    /// Fewest points on the slice to estimate axes from (ours).
+    pub min_slice_points: usize,
+    /// A slice normal counts as a wall's when |nz| is below this (ours)...
+    pub wall_max_abs_nz: f32,
+    /// ...and a tank has at least this share of such normals at mid height (ours: measured on
+    /// synthetic tanks 48–80 %, less where a stringer deck crosses the slice; a floor or a single
+    /// wall gives next to none).
+    pub min_wall_normal_fraction: f32,
+    /// Plausible tank extents, m (ours): smaller is a room or a box, larger is not a tank (or not
+    /// in metres).
+    pub min_extent_m: f32,
+    pub max_extent_m: f32,
+    /// The hopper decides the longitudinal axis against the extents when its fit across holds more
+    /// than this many times the inliers of its fit along (ours).
+    pub hopper_axis_ratio: usize,
 }
 
 impl Default for FrameConfig {
@@ -103,6 +160,13 @@ impl Default for FrameConfig {
             slice_half_height_m: 0.5,
             shell_band_m: 1.0,
             shell_normal_angle_deg: 45.0,
+            max_points: 2_000_000,
+            min_slice_points: 100,
+            wall_max_abs_nz: 0.5,
+            min_wall_normal_fraction: 0.25,
+            min_extent_m: 3.0,
+            max_extent_m: 150.0,
+            hopper_axis_ratio: 2,
         }
     }
 }
@@ -121,6 +185,14 @@ pub struct HullConfig {
     /// Points within this distance of a hull plane or the hopper are removed before looking for
     /// webframes and stringers; large enough to take the longitudinal stiffeners too. Paper: 0.8 m.
     pub removal_distance_m: f32,
+    /// Fewest candidates worth a fit (ours): below this the scan does not cover the surface.
+    pub min_candidates: usize,
+    /// A hull surface spans the tank (ours): its inliers fill at least this share of the cells of
+    /// the cloud's extent in the plate's two directions. A row of face plates or flanges near the
+    /// hull may reach across the tank, but fills far less.
+    pub min_coverage: f32,
+    /// Side of those cells, m (ours).
+    pub coverage_cell_m: f32,
 }
 
 impl Default for HullConfig {
@@ -130,6 +202,9 @@ impl Default for HullConfig {
             depth_m: 1.0,
             extremity_quantile: 0.999,
             removal_distance_m: 0.8,
+            min_candidates: 50,
+            min_coverage: 0.3,
+            coverage_cell_m: 1.0,
         }
     }
 }
@@ -148,6 +223,10 @@ pub struct HopperConfig {
     pub max_abs_ny: f32,
     /// Paper: |nz| < 0.9.
     pub max_abs_nz: f32,
+    /// The plate faces the tank: its normal is within this angle of 45° inward (ours). Within the
+    /// band above, normals leaning inward are within 40° of it; the webs of the hopper's
+    /// longitudinals, leaning outward, at least 50°.
+    pub inward_max_angle_deg: f32,
 }
 
 impl Default for HopperConfig {
@@ -157,6 +236,7 @@ impl Default for HopperConfig {
             plate_max_abs_nx: 0.1,
             max_abs_ny: 0.9,
             max_abs_nz: 0.9,
+            inward_max_angle_deg: 40.0,
         }
     }
 }
@@ -172,11 +252,9 @@ pub struct WebframeConfig {
     pub min_abs_nx: f32,
     /// Histogram bins over the longitudinal extent. Paper: 100.
     pub bins: usize,
-    /// Minimum peak height at `reference_points`, scaled with the cloud (see the module doc).
-    /// Paper: 500.
+    /// Minimum peak height at `peaks.reference_points`, scaled with the cloud (see the module
+    /// doc). Paper: 500.
     pub min_peak_points: f32,
-    /// Cloud size the paper's point-count thresholds refer to. Paper: "approximately 10 million".
-    pub reference_points: f32,
     /// Peaks closer than this are one webframe (ours: webframes stand metres apart).
     pub min_peak_distance_m: f32,
     /// Points within this distance of a peak feed its plane fit. Paper: 1.0 m.
@@ -201,7 +279,6 @@ impl Default for WebframeConfig {
             min_abs_nx: 0.8,
             bins: 100,
             min_peak_points: 500.0,
-            reference_points: 10_000_000.0,
             min_peak_distance_m: 1.5,
             window_m: 1.0,
             dbscan_eps_m: 0.3,
@@ -221,7 +298,7 @@ pub struct StringerConfig {
     pub wall_band_m: f32,
     /// Histogram bins over the vertical extent. Paper: 100.
     pub bins: usize,
-    /// Minimum peak height at `reference_points`, scaled with the cloud. Paper: 500.
+    /// Minimum peak height at `peaks.reference_points`, scaled with the cloud. Paper: 500.
     pub min_peak_points: f32,
     /// Paper: minimum inter-peak distance 3 m.
     pub min_peak_distance_m: f32,
@@ -242,6 +319,8 @@ pub struct StringerConfig {
     /// A deck's candidates per metre of thickness on its plane, over those in the slabs from two to
     /// four inlier distances off it, at least this (ours: a plate gives tens, scattered returns ~1).
     pub min_contrast: f32,
+    /// Bins along the wall in which a deck's length is counted, m (ours).
+    pub length_bin_m: f32,
 }
 
 impl Default for StringerConfig {
@@ -258,6 +337,27 @@ impl Default for StringerConfig {
             min_width_m: 1.0,
             max_tilt_deg: 10.0,
             min_contrast: 3.0,
+            length_bin_m: 1.0,
+        }
+    }
+}
+
+/// The paper's histogram peak heights are point counts at its cloud size; see the module doc.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PeakConfig {
+    /// Cloud size the paper's point-count thresholds refer to. Paper: "approximately 10 million".
+    pub reference_points: f32,
+    /// A scaled peak height is never below this many points (ours: a tiny cloud's threshold would
+    /// otherwise fall to one or two points, and every stray bin would be a peak).
+    pub min_points: f32,
+}
+
+impl Default for PeakConfig {
+    fn default() -> Self {
+        PeakConfig {
+            reference_points: 10_000_000.0,
+            min_points: 5.0,
         }
     }
 }
@@ -276,6 +376,9 @@ pub struct LabelConfig {
     /// Points this close to a hull plate that are on no other structure are its longitudinal
     /// stiffeners (ours: T-profiles stand 0.2–0.5 m proud of the plate).
     pub stiffener_depth_m: f32,
+    /// A point supports a structure's footprint when it is on its plane and |n · plane normal|
+    /// exceeds this (ours: the normal within ~37° of the plate's).
+    pub support_min_abs_cos: f32,
 }
 
 impl Default for LabelConfig {
@@ -285,6 +388,7 @@ impl Default for LabelConfig {
             footprint_cell_m: 0.5,
             hull_normal_angle_deg: 60.0,
             stiffener_depth_m: 0.6,
+            support_min_abs_cos: 0.8,
         }
     }
 }
@@ -298,10 +402,9 @@ impl Config {
             ("hull.removal_distance_m", self.hull.removal_distance_m),
             ("webframes.window_m", self.webframes.window_m),
             ("webframes.dbscan_eps_m", self.webframes.dbscan_eps_m),
-            (
-                "webframes.reference_points",
-                self.webframes.reference_points,
-            ),
+            ("peaks.reference_points", self.peaks.reference_points),
+            ("hull.coverage_cell_m", self.hull.coverage_cell_m),
+            ("stringers.length_bin_m", self.stringers.length_bin_m),
             ("stringers.window_m", self.stringers.window_m),
             ("stringers.coverage_cell_m", self.stringers.coverage_cell_m),
             ("labels.distance_m", self.labels.distance_m),

@@ -328,3 +328,22 @@ pub fn quantile(values: &mut [f32], q: f32) -> f32 {
     let (_, v, _) = values.select_nth_unstable_by(k, f32::total_cmp);
     *v
 }
+
+/// Sample size for the bounds, extents and extremities stages read off a cloud: millions of
+/// points fix them far beyond a scan's accuracy, a few hundred thousand already do.
+pub const SAMPLE_POINTS: usize = 200_000;
+
+/// The quantiles `qs` of `value` over an even sample of `points` (every (n / `sample`)-th point).
+pub fn sampled_quantiles<const N: usize>(
+    points: &[Vec3],
+    sample: usize,
+    value: impl Fn(Vec3) -> f32,
+    qs: [f32; N],
+) -> [f32; N] {
+    let mut v: Vec<f32> = points
+        .iter()
+        .step_by((points.len() / sample.max(1)).max(1))
+        .map(|&p| value(p))
+        .collect();
+    qs.map(|q| quantile(&mut v, q))
+}

@@ -1,5 +1,13 @@
 //! 1-D histograms and peak finding, for locating webframes along x and stringer decks along z.
 
+use crate::config::PeakConfig;
+
+/// A peak-height threshold the paper gives at its cloud size, for a cloud of `points_used`
+/// points: scaled with the cloud (the config module says why), never below `peaks.min_points`.
+pub fn scaled_min_height(min_peak_points: f32, points_used: usize, peaks: &PeakConfig) -> f32 {
+    (min_peak_points * points_used as f32 / peaks.reference_points).max(peaks.min_points)
+}
+
 /// Equal-width bins over `[min, max]`.
 #[derive(Clone, Debug)]
 pub struct Histogram {
@@ -69,6 +77,14 @@ pub fn suppress_close<T>(mut items: Vec<(f32, f32, T)>, min_distance: f32) -> Ve
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn density_scaling_of_the_paper_threshold() {
+        let peaks = PeakConfig::default();
+        assert_eq!(scaled_min_height(500.0, 10_000_000, &peaks), 500.0);
+        assert_eq!(scaled_min_height(500.0, 1_000_000, &peaks), 50.0);
+        assert_eq!(scaled_min_height(500.0, 30_000_000, &peaks), 1500.0);
+    }
 
     #[test]
     fn peaks_plateaus_and_threshold() {

@@ -5,13 +5,13 @@
 //! The pipeline ([`pipeline::segment`]) is a list of stages, one file each under [`stages`], each
 //! with its paper section in its doc comment. All tunables are in [`config::Config`].
 
+pub mod class;
 pub mod config;
 pub mod dbscan;
 pub mod error;
 pub mod footprint;
 pub mod geometry;
 pub mod histogram;
-pub mod labels;
 pub mod neighbours;
 pub mod outline;
 pub mod pipeline;
@@ -23,10 +23,12 @@ pub mod tank;
 #[cfg(test)]
 pub(crate) mod testing;
 
+pub use class::Class;
 pub use config::Config;
 pub use error::{Result, TanksegError};
 pub use outline::Outline;
 pub use pipeline::{segment, Segmentation};
 pub use progress::{Progress, Silent, Stage};
 pub use report::Report;
-pub use tank::{Attributes, Cloud, HullSurface, Side, TankFrame};
+pub use stages::labels::Labels;
+pub use tank::{Attributes, Cloud, Hull, HullSurface, Side, TankFrame};

@@ -211,7 +211,7 @@ pub fn neighbour_stats(
         .collect();
     let sorted = Sorted(&in_order);
 
-    let counter = WorkCounter::new(progress, Stage::Neighbours, n);
+    let counter = WorkCounter::new(progress, Stage::Preprocess, n);
     let mut mean_distance = vec![f32::INFINITY; n];
     let mut normals = vec![Vec3::NAN; n];
     let mut on_surface = vec![false; n];

@@ -1,16 +1,17 @@
 //! Outlines of the fitted structures, for drawing: each plate as the rectangle its labelled points
 //! cover, in its own plane. Front ends draw them over the cloud (the browser's "plane outlines").
 
+use crate::class::Class;
 use crate::geometry::Plane;
 use crate::pipeline::Segmentation;
 use crate::tank::{Cloud, HullSurface};
 use glam::Vec3;
 
-/// One structure's rectangle: `label` and `instance` as in the per-point labels; `corners` in the
+/// One structure's rectangle: `class` and `instance` as in the per-point labels; `corners` in the
 /// cloud's local (offset-relative) coordinates, in order around the rectangle.
 #[derive(Clone, Debug)]
 pub struct Outline {
-    pub label: u8,
+    pub class: Class,
     pub instance: u16,
     pub corners: [Vec3; 4],
 }
@@ -21,21 +22,21 @@ const MIN_POINTS: usize = 10;
 impl Segmentation {
     /// The outline of every hull surface, webframe and stringer deck found.
     pub fn outlines(&self, cloud: &Cloud) -> Vec<Outline> {
-        let mut structures: Vec<(u8, u16, &Plane)> = HullSurface::ALL
+        let mut structures: Vec<(Class, u16, &Plane)> = HullSurface::ALL
             .iter()
-            .filter_map(|&h| self.hull_surface(h).map(|s| (h.label(), 0, &s.plane)))
+            .filter_map(|&h| self.hull.get(h).map(|s| (h.class(), 0, &s.plane)))
             .collect();
         structures.extend(
             self.webframes
                 .iter()
                 .enumerate()
-                .map(|(i, w)| (8, i as u16 + 1, &w.surface.plane)),
+                .map(|(i, w)| (Class::Webframe, i as u16 + 1, &w.surface.plane)),
         );
         structures.extend(
             self.stringer_decks
                 .iter()
                 .enumerate()
-                .map(|(i, d)| (9, i as u16 + 1, &d.surface.plane)),
+                .map(|(i, d)| (Class::StringerDeck, i as u16 + 1, &d.surface.plane)),
         );
 
         // One pass over the cloud: per structure, the extent of its points along two in-plane axes.
@@ -43,16 +44,16 @@ impl Segmentation {
             .iter()
             .map(|(_, _, p)| in_plane_axes(p.normal))
             .collect();
-        let index_of = |label: u8, instance: u16| {
+        let index_of = |code: u8, instance: u16| {
             structures
                 .iter()
-                .position(|s| s.0 == label && s.1 == instance)
+                .position(|s| s.0.code() == code && s.1 == instance)
         };
         let mut extent = vec![([f32::MAX; 2], [f32::MIN; 2], 0usize); structures.len()];
         let mut last: Option<((u8, u16), Option<usize>)> = None;
         for (i, p) in cloud.points.iter().enumerate() {
             let key = (self.labels.label[i], self.labels.instance[i]);
-            if !(1..=9).contains(&key.0) {
+            if !Class::from_code(key.0).is_some_and(Class::is_fitted_plate) {
                 continue;
             }
             let slot = match last {
@@ -78,11 +79,11 @@ impl Segmentation {
             .zip(&axes)
             .zip(&extent)
             .filter(|(_, e)| e.2 >= MIN_POINTS)
-            .map(|(((label, instance, plane), &(u, v)), (lo, hi, _))| {
+            .map(|(((class, instance, plane), &(u, v)), (lo, hi, _))| {
                 let on_plane = -plane.d * plane.normal;
                 let corner = |a: f32, b: f32| self.frame_to_local(on_plane + u * a + v * b);
                 Outline {
-                    label: *label,
+                    class: *class,
                     instance: *instance,
                     corners: [
                         corner(lo[0], lo[1]),

@@ -2,12 +2,12 @@
 
 use crate::config::Config;
 use crate::error::{Result, TanksegError};
-use crate::labels::{self, Labels};
 use crate::progress::{Progress, Stage};
 use crate::report::{FrameInfo, InputInfo, PlaneInfo, Report, StringerInfo, WebframeInfo};
-use crate::stages::{frame, hopper, hull, preprocess, stringers, webframes};
+use crate::stages::labels::{self, Labels};
+use crate::stages::{frame, hopper, hull, preprocess, stringers, webframes, Context};
 use crate::tank::{
-    Cloud, HullSurface, Side, StringerDeck, Surface, TankCloud, TankFrame, Webframe,
+    Cloud, Hull, HullSurface, Side, StringerDeck, Surface, TankCloud, TankFrame, Webframe,
 };
 use std::collections::BTreeMap;
 use std::time::Duration;
@@ -17,23 +17,23 @@ pub struct Segmentation {
     pub side: Side,
     pub offset: glam::DVec3,
     pub frame: TankFrame,
-    /// Indexed by [`HullSurface::index`].
-    pub hull: [Option<Surface>; 7],
+    pub hull: Hull,
     pub webframes: Vec<Webframe>,
     pub stringer_decks: Vec<StringerDeck>,
     pub labels: Labels,
     pub points_read: usize,
     pub points_used: usize,
     pub warnings: Vec<String>,
-    /// (stage key of the contract's `timings_ms`, duration), in order.
-    pub timings: Vec<(&'static str, Duration)>,
+    /// Time per stage, in order.
+    pub timings: Vec<(Stage, Duration)>,
 }
 
 /// A monotonic clock that also works in the browser (the front end passes one in); `None` means
 /// stages are not timed.
 pub type Clock<'a> = &'a dyn Fn() -> Duration;
 
-/// Runs all stages. `progress` may cancel between and within stages.
+/// Runs all stages, in order, each on what the ones before it produced. `progress` may cancel
+/// between and within stages.
 pub fn segment(
     cloud: &Cloud,
     side: Side,
@@ -42,101 +42,73 @@ pub fn segment(
     clock: Clock,
 ) -> Result<Segmentation> {
     cfg.validate().map_err(TanksegError::Config)?;
-    let mut timings = Vec::new();
-    let mut t0 = clock();
-    let mut lap = |key: &'static str, timings: &mut Vec<(&'static str, Duration)>| {
-        let t = clock();
-        timings.push((key, t.saturating_sub(t0)));
-        t0 = t;
+    let mut run = Stages {
+        ctx: Context::new(cfg, side, progress),
+        clock,
+        last: clock(),
+        timings: Vec::new(),
     };
-    let check = |stage: Stage, f: f32| {
-        if progress.update(stage, f) {
-            Ok(())
-        } else {
-            Err(TanksegError::Cancelled)
-        }
-    };
-    let mut warnings = Vec::new();
-
-    check(Stage::Neighbours, 0.0)?;
-    let pre = preprocess::run(cloud, &cfg.preprocess, progress)?;
-    if pre.dropped_invalid > 0 {
-        warnings.push(format!(
-            "{} points with NaN or infinite coordinates were dropped",
-            pre.dropped_invalid
-        ));
+    let pre = run.stage(Stage::Preprocess, |ctx| preprocess::run(ctx, cloud))?;
+    let (frame, tank) = run.stage(Stage::Frame, |ctx| {
+        let frame = frame::run(ctx, &pre.points, &pre.normals)?;
+        Ok((frame, TankCloud::new(&frame, &pre.points, &pre.normals)))
+    })?;
+    let mut hull = run.stage(Stage::Hull, |ctx| Ok(hull::run(ctx, &tank)))?;
+    if let Some(h) = run.stage(Stage::Hopper, |ctx| Ok(hopper::run(ctx, &tank)))? {
+        hull.set(HullSurface::Hopper, h);
     }
-    lap("preprocess", &mut timings);
-
-    check(Stage::Frame, 0.0)?;
-    let fr = frame::run(&pre.points, &pre.normals, side, cfg)?;
-    warnings.extend(fr.warnings);
-    let tank = TankCloud::new(&fr.frame, &pre.points, &pre.normals);
-    lap("frame", &mut timings);
-
-    check(Stage::Hull, 0.0)?;
-    let mut hull = hull::run(&tank, side, cfg, &mut warnings);
-    lap("hull", &mut timings);
-
-    check(Stage::Hopper, 0.0)?;
-    match hopper::run(&tank, side, cfg) {
-        Some(h) => hull[HullSurface::Hopper.index()] = Some(h),
-        None => warnings.push(format!(
-            "hull surface not found — hopper: no sloping plate below mid height on the {} side; is the tank side right?",
-            side.name()
-        )),
-    }
-    lap("hopper", &mut timings);
-
-    check(Stage::Webframes, 0.0)?;
-    let internals = hull::internals(&tank, &hull, cfg);
-    let wf = webframes::run(&tank, &hull, &internals, cfg, progress, &mut warnings);
-    if wf.webframes.is_empty() {
-        warnings.push("no webframes found".into());
-    }
-    lap("webframes", &mut timings);
-
-    check(Stage::Stringers, 0.0)?;
-    let decks = stringers::run(&tank, &hull, &wf.remaining, cfg, progress, &mut warnings);
-    if decks.is_empty() {
-        warnings.push("no stringer decks found".into());
-    }
-    lap("stringers", &mut timings);
-
-    check(Stage::Labels, 0.0)?;
-    let labels = labels::assign(
-        &tank,
-        &pre.used,
-        cloud.points.len(),
-        &hull,
-        &wf.webframes,
-        &decks,
-        cfg,
-        progress,
-    )
-    .ok_or(TanksegError::Cancelled)?;
-    lap("labels", &mut timings);
-
+    let wf = run.stage(Stage::Webframes, |ctx| webframes::run(ctx, &tank, &hull))?;
+    let decks = run.stage(Stage::Stringers, |ctx| {
+        stringers::run(ctx, &tank, &hull, &wf.remaining)
+    })?;
+    let labels = run.stage(Stage::Labels, |ctx| {
+        let found = labels::Found {
+            hull: &hull,
+            webframes: &wf.webframes,
+            decks: &decks,
+        };
+        labels::run(ctx, &tank, &pre.used, cloud.points.len(), found)
+    })?;
     Ok(Segmentation {
         side,
         offset: cloud.offset,
-        frame: fr.frame,
+        frame,
         hull,
         webframes: wf.webframes,
         stringer_decks: decks,
         labels,
         points_read: cloud.points.len(),
         points_used: pre.points.len(),
-        warnings,
-        timings,
+        warnings: run.ctx.into_warnings(),
+        timings: run.timings,
     })
 }
 
-impl Segmentation {
-    pub fn hull_surface(&self, s: HullSurface) -> Option<&Surface> {
-        self.hull[s.index()].as_ref()
-    }
+/// The stages' shared context, and the clock that times them.
+struct Stages<'a> {
+    ctx: Context<'a>,
+    clock: Clock<'a>,
+    last: Duration,
+    timings: Vec<(Stage, Duration)>,
+}
 
+impl<'a> Stages<'a> {
+    /// Runs one stage: announces it, runs it, times it.
+    fn stage<T>(
+        &mut self,
+        stage: Stage,
+        run: impl FnOnce(&mut Context<'a>) -> Result<T>,
+    ) -> Result<T> {
+        self.ctx.progress(stage, 0.0)?;
+        let out = run(&mut self.ctx)?;
+        let t = (self.clock)();
+        self.timings.push((stage, t.saturating_sub(self.last)));
+        self.last = t;
+        Ok(out)
+    }
+}
+
+impl Segmentation {
     pub fn webframe_spacings(&self) -> Vec<f64> {
         self.webframes
             .windows(2)
@@ -153,7 +125,7 @@ impl Segmentation {
 
     /// The contract's report; `extra_timings` (e.g. reading and writing, timed by the front end) are
     /// added to the pipeline's own.
-    pub fn report(&self, name: &str, extra_timings: &[(&str, Duration)]) -> Report {
+    pub fn report(&self, name: &str, extra_timings: &[(Stage, Duration)]) -> Report {
         let f = &self.frame;
         let plane = |s: &Surface| f.plane_to_input(&s.plane, self.offset);
         let v = |a: glam::Vec3| [a.x as f64, a.y as f64, a.z as f64];
@@ -161,7 +133,7 @@ impl Segmentation {
         let hull = HullSurface::ALL
             .iter()
             .map(|&h| {
-                let info = self.hull_surface(h).map(|s| PlaneInfo {
+                let info = self.hull.get(h).map(|s| PlaneInfo {
                     plane: plane(s),
                     inliers: s.inliers.len(),
                 });
@@ -172,7 +144,7 @@ impl Segmentation {
             .iter()
             .copied()
             .chain(self.timings.iter().copied())
-            .map(|(k, d)| (k.to_string(), d.as_secs_f64() * 1000.0))
+            .map(|(stage, d)| (stage.key().to_string(), d.as_secs_f64() * 1000.0))
             .collect::<BTreeMap<_, _>>();
         Report {
             tankseg_version: env!("CARGO_PKG_VERSION").to_string(),

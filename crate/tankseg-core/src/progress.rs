@@ -3,13 +3,14 @@
 use serde::Serialize;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-/// The steps a user sees in a progress bar, in pipeline order.
+/// The steps of a run, in order: what a progress bar names and what `timings_ms` times. The
+/// front ends time reading and writing, the pipeline the rest.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Stage {
     Read,
-    /// The shared k-nearest-neighbour pass: statistical outlier removal and normals.
-    Neighbours,
+    /// Preprocessing: the shared k-nearest-neighbour pass, statistical outlier removal and normals.
+    Preprocess,
     Frame,
     Hull,
     Hopper,
@@ -22,7 +23,7 @@ pub enum Stage {
 impl Stage {
     pub const ALL: [Stage; 9] = [
         Stage::Read,
-        Stage::Neighbours,
+        Stage::Preprocess,
         Stage::Frame,
         Stage::Hull,
         Stage::Hopper,
@@ -32,10 +33,31 @@ impl Stage {
         Stage::Write,
     ];
 
+    /// Position in [`Stage::ALL`].
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
+    /// The key in report.json's `timings_ms`.
+    pub fn key(self) -> &'static str {
+        match self {
+            Stage::Read => "read",
+            Stage::Preprocess => "preprocess",
+            Stage::Frame => "frame",
+            Stage::Hull => "hull",
+            Stage::Hopper => "hopper",
+            Stage::Webframes => "webframes",
+            Stage::Stringers => "stringers",
+            Stage::Labels => "labels",
+            Stage::Write => "write",
+        }
+    }
+
+    /// What a progress bar says while the stage runs.
     pub fn name(self) -> &'static str {
         match self {
             Stage::Read => "reading",
-            Stage::Neighbours => "outliers + normals",
+            Stage::Preprocess => "outliers + normals",
             Stage::Frame => "tank frame",
             Stage::Hull => "hull surfaces",
             Stage::Hopper => "hopper plate",
@@ -45,6 +67,24 @@ impl Stage {
             Stage::Write => "writing",
         }
     }
+
+    /// The table the page names stages and timings from (JSON through the wasm modules).
+    pub fn table() -> Vec<StageInfo> {
+        Stage::ALL
+            .iter()
+            .map(|s| StageInfo {
+                key: s.key(),
+                name: s.name(),
+            })
+            .collect()
+    }
+}
+
+/// One row of [`Stage::table`].
+#[derive(Clone, Debug, Serialize)]
+pub struct StageInfo {
+    pub key: &'static str,
+    pub name: &'static str,
 }
 
 /// Receives progress; returning `false` asks the pipeline to stop (the browser's Cancel).

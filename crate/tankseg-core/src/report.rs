@@ -3,20 +3,6 @@
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
-/// The keys of `timings_ms` in pipeline order: front ends time `read` and `write`, the pipeline
-/// the rest.
-pub const TIMING_KEYS: [&str; 9] = [
-    "read",
-    "preprocess",
-    "frame",
-    "hull",
-    "hopper",
-    "webframes",
-    "stringers",
-    "labels",
-    "write",
-];
-
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Report {
     pub tankseg_version: String,
@@ -30,6 +16,7 @@ pub struct Report {
     pub stringer_decks: Vec<StringerInfo>,
     pub stringer_spacings: Vec<f64>,
     pub warnings: Vec<String>,
+    /// Keyed by [`crate::Stage::key`].
     pub timings_ms: BTreeMap<String, f64>,
 }
 

@@ -1,6 +1,8 @@
-//! The tank's own vocabulary: sides, the tank-aligned frame, hull surfaces, webframes, stringer decks.
+//! The tank's own vocabulary: sides, the tank-aligned frame and box, hull surfaces, webframes,
+//! stringer decks.
 
-use crate::geometry::Plane;
+use crate::class::Class;
+use crate::geometry::{sampled_quantiles, Plane, SAMPLE_POINTS};
 use glam::{DVec3, Vec3};
 use serde::{Deserialize, Serialize};
 
@@ -131,16 +133,16 @@ impl TankFrame {
     }
 }
 
-/// The seven hull surfaces, with their label codes (contract: labels 1–7).
+/// The seven hull surfaces, in the contract's label order.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum HullSurface {
-    Bottom = 1,
-    Deck = 2,
-    OuterSideShell = 3,
-    InnerSide = 4,
-    ForeBulkhead = 5,
-    AftBulkhead = 6,
-    Hopper = 7,
+    Bottom,
+    Deck,
+    OuterSideShell,
+    InnerSide,
+    ForeBulkhead,
+    AftBulkhead,
+    Hopper,
 }
 
 impl HullSurface {
@@ -170,25 +172,27 @@ impl HullSurface {
         HullSurface::OuterSideShell,
     ];
 
-    /// The key in report.json.
-    pub fn key(self) -> &'static str {
+    /// The segment class of the surface's points.
+    pub fn class(self) -> Class {
         match self {
-            HullSurface::Bottom => "bottom",
-            HullSurface::Deck => "deck",
-            HullSurface::OuterSideShell => "outer_side_shell",
-            HullSurface::InnerSide => "inner_side",
-            HullSurface::ForeBulkhead => "fore_bulkhead",
-            HullSurface::AftBulkhead => "aft_bulkhead",
-            HullSurface::Hopper => "hopper",
+            HullSurface::Bottom => Class::Bottom,
+            HullSurface::Deck => Class::Deck,
+            HullSurface::OuterSideShell => Class::OuterSideShell,
+            HullSurface::InnerSide => Class::InnerSide,
+            HullSurface::ForeBulkhead => Class::ForeBulkhead,
+            HullSurface::AftBulkhead => Class::AftBulkhead,
+            HullSurface::Hopper => Class::Hopper,
         }
     }
 
-    pub fn label(self) -> u8 {
-        self as u8
+    /// The key in report.json.
+    pub fn key(self) -> &'static str {
+        self.class().key()
     }
 
+    /// Position in [`HullSurface::ALL`].
     pub fn index(self) -> usize {
-        self as usize - 1
+        self as usize
     }
 
     /// Outward direction of a cardinal surface in the tank frame (from the tank's inside toward it).
@@ -212,6 +216,77 @@ impl HullSurface {
 pub struct Surface {
     pub plane: Plane,
     pub inliers: Vec<u32>,
+}
+
+/// The hull surfaces found: one slot per [`HullSurface`], `None` where the surface was not found
+/// (a warning says why).
+#[derive(Clone, Debug, Default)]
+pub struct Hull([Option<Surface>; 7]);
+
+impl Hull {
+    pub fn get(&self, surface: HullSurface) -> Option<&Surface> {
+        self.0[surface.index()].as_ref()
+    }
+
+    pub fn set(&mut self, surface: HullSurface, found: Surface) {
+        self.0[surface.index()] = Some(found);
+    }
+
+    /// The surfaces found, in [`HullSurface::ALL`] order.
+    pub fn found(&self) -> impl Iterator<Item = (HullSurface, &Surface)> {
+        HullSurface::ALL
+            .into_iter()
+            .filter_map(|h| self.get(h).map(|s| (h, s)))
+    }
+
+    pub fn count(&self) -> usize {
+        self.found().count()
+    }
+}
+
+/// The tank's box in the tank frame: the hull planes where found, else the points' extent.
+#[derive(Clone, Copy, Debug)]
+pub struct TankBox {
+    pub min: Vec3,
+    pub max: Vec3,
+}
+
+impl TankBox {
+    pub fn new(tank: &TankCloud, hull: &Hull) -> TankBox {
+        let bounds = [0, 1, 2].map(|axis| {
+            sampled_quantiles(&tank.points, SAMPLE_POINTS, |p| p[axis], [0.001, 0.999])
+        });
+        // Where a cardinal plane crosses its axis at the frame origin.
+        let plane_at = |s: HullSurface, axis: usize| {
+            hull.get(s)
+                .map(|h| -h.plane.d / h.plane.normal[axis])
+                .filter(|v| v.is_finite())
+        };
+        let (outer, inner) = (
+            plane_at(HullSurface::OuterSideShell, 1),
+            plane_at(HullSurface::InnerSide, 1),
+        );
+        let (ylo, yhi) = match (outer, inner) {
+            (Some(a), Some(b)) => (a.min(b), a.max(b)),
+            _ => (bounds[1][0], bounds[1][1]),
+        };
+        TankBox {
+            min: Vec3::new(
+                plane_at(HullSurface::AftBulkhead, 0).unwrap_or(bounds[0][0]),
+                ylo,
+                plane_at(HullSurface::Bottom, 2).unwrap_or(bounds[2][0]),
+            ),
+            max: Vec3::new(
+                plane_at(HullSurface::ForeBulkhead, 0).unwrap_or(bounds[0][1]),
+                yhi,
+                plane_at(HullSurface::Deck, 2).unwrap_or(bounds[2][1]),
+            ),
+        }
+    }
+
+    pub fn size(&self) -> Vec3 {
+        self.max - self.min
+    }
 }
 
 #[derive(Clone, Debug)]

@@ -1,13 +1,12 @@
 //! LAS 1.0–1.4 (point formats 0–10) and LAZ, through the `las` crate (with `laz`): scale and offset
 //! applied in f64, then recentred so UTM-sized coordinates keep their precision. And the labels
-//! as LAS/LAZ: classification from [`crate::classes::las_class`], the instance (webframe or
+//! as LAS/LAZ: classification from [`Class::las_class`], the instance (webframe or
 //! stringer number) in the point source ID, the segment colour in RGB, so the result opens coloured
 //! in CloudCompare and Potree.
 
-use crate::classes::{colour, las_class};
 use crate::{CloudBuilder, FormatError, PointAttributes, ReadProgress, Source};
 use glam::{DVec3, Vec3};
-use tankseg_core::Cloud;
+use tankseg_core::{Class, Cloud};
 
 fn error(e: las::Error) -> FormatError {
     match e {
@@ -209,12 +208,14 @@ pub fn write_labels<W: std::io::Write + std::io::Seek + Send + Sync + 'static>(
     let mut writer = writer(w, (1, 4), 7, compress, offset)?;
     for ((p, &label), &instance) in points.iter().zip(labels).zip(instances) {
         let q = offset + p.as_dvec3();
-        let [r, g, b] = colour(label).map(|c| c as u16 * 257);
+        // A code outside the contract is written as noise.
+        let class = Class::from_code(label).unwrap_or(Class::Noise);
+        let [r, g, b] = class.colour().map(|c| c as u16 * 257);
         let point = las::Point {
             x: q.x,
             y: q.y,
             z: q.z,
-            classification: las::point::Classification::new(las_class(label)).map_err(error)?,
+            classification: las::point::Classification::new(class.las_class()).map_err(error)?,
             point_source_id: instance,
             color: Some(las::Color::new(r, g, b)),
             // Point format 7 carries a GPS time; a segmentation has none to give.
@@ -259,7 +260,8 @@ pub fn read_labels(source: impl Source) -> Result<(Vec<DVec3>, Vec<u8>, Vec<u16>
     for p in reader.points() {
         let p = p.map_err(error)?;
         points.push(DVec3::new(p.x, p.y, p.z));
-        labels.push(crate::classes::label_of_las_class(u8::from(p.classification)).unwrap_or(0));
+        let class = Class::from_las_class(u8::from(p.classification)).unwrap_or(Class::Other);
+        labels.push(class.code());
         instances.push(p.point_source_id);
     }
     Ok((points, labels, instances))

@@ -6,7 +6,6 @@
 //! E57, PCD, XYZ/CSV/TXT. Readers stream: the file is never held whole next to the cloud.
 
 pub mod bundle;
-pub mod classes;
 pub mod e57;
 pub mod las;
 pub mod pcd;
@@ -348,6 +347,7 @@ pub(crate) fn read_bytes(bytes: &[u8], name: &str) -> Result<Cloud, FormatError>
 #[cfg(test)]
 mod tests {
     use super::*;
+    use tankseg_core::Class;
 
     /// Every writer's points read back equal (to the format's precision), with the same bounds.
     #[test]
@@ -446,7 +446,7 @@ mod tests {
         let c = read_bytes(&bytes, "l.las").unwrap();
         assert_eq!(
             c.attributes.colour,
-            Some(vec![classes::colour(8), classes::colour(9)])
+            Some(vec![Class::Webframe.colour(), Class::StringerDeck.colour()])
         );
         assert_eq!(c.attributes.intensity.as_ref().map(Vec::len), Some(2));
     }

@@ -4,14 +4,7 @@
 use glam::{Vec2, Vec3};
 use serde::{Deserialize, Serialize};
 use tankseg_core::tank::Side;
-
-/// Contract label codes used here.
-pub mod label {
-    pub const OTHER: u8 = 0;
-    pub const WEBFRAME: u8 = 8;
-    pub const STRINGER_DECK: u8 = 9;
-    pub const LONGITUDINAL: u8 = 10;
-}
+use tankseg_core::Class;
 
 /// The shape of a tank. Defaults follow the paper's tanks: ~25 m long, five webframes 4.85 m apart,
 /// four stringer decks with spacings 5.53, 5.53 and 3.20 m.
@@ -150,12 +143,13 @@ pub struct Plate {
     pub size: Vec2,
     pub shape: Shape,
     pub holes: Vec<Polygon>,
-    pub label: u8,
+    /// The class the plate's points are labelled with.
+    pub class: Class,
     pub instance: u16,
 }
 
 impl Plate {
-    pub fn new(origin: Vec3, u: Vec3, v: Vec3, size: Vec2, label: u8, instance: u16) -> Plate {
+    pub fn new(origin: Vec3, u: Vec3, v: Vec3, size: Vec2, class: Class, instance: u16) -> Plate {
         let (u, v) = (u.normalize(), v.normalize());
         Plate {
             origin,
@@ -165,7 +159,7 @@ impl Plate {
             size,
             shape: Shape::Rect,
             holes: Vec::new(),
-            label,
+            class,
             instance,
         }
     }
@@ -254,14 +248,14 @@ impl TankLayout {
         let (x, y, z) = (Vec3::X, Vec3::Y, Vec3::Z);
         let mut plates = Vec::new();
 
-        // Hull (labels 1–6) and hopper (7). Plates are full rectangles: what lies behind the hopper
+        // Hull and hopper. Plates are full rectangles: what lies behind the hopper
         // is never seen from inside the tank.
         plates.push(Plate::new(
             Vec3::new(-hl, -hw, 0.0),
             x,
             y,
             Vec2::new(l, w),
-            1,
+            Class::Bottom,
             0,
         ));
         plates.push(Plate::new(
@@ -269,7 +263,7 @@ impl TankLayout {
             x,
             y,
             Vec2::new(l, w),
-            2,
+            Class::Deck,
             0,
         ));
         plates.push(Plate::new(
@@ -277,7 +271,7 @@ impl TankLayout {
             x,
             z,
             Vec2::new(l, h),
-            3,
+            Class::OuterSideShell,
             0,
         ));
         plates.push(Plate::new(
@@ -285,7 +279,7 @@ impl TankLayout {
             x,
             z,
             Vec2::new(l, h),
-            4,
+            Class::InnerSide,
             0,
         ));
         plates.push(Plate::new(
@@ -293,7 +287,7 @@ impl TankLayout {
             y,
             z,
             Vec2::new(w, h),
-            5,
+            Class::ForeBulkhead,
             0,
         ));
         plates.push(Plate::new(
@@ -301,7 +295,7 @@ impl TankLayout {
             y,
             z,
             Vec2::new(w, h),
-            6,
+            Class::AftBulkhead,
             0,
         ));
         let hop_bottom = Vec3::new(-hl, s * (hw - self.hopper_width_m), 0.0);
@@ -312,7 +306,7 @@ impl TankLayout {
             x,
             hop_dir,
             Vec2::new(l, hop_dir.length()),
-            7,
+            Class::Hopper,
             0,
         ));
         // Knuckle shelf where the hopper meets the side shell: horizontal, not a deck.
@@ -323,7 +317,7 @@ impl TankLayout {
             x,
             y,
             Vec2::new(l, shelf),
-            label::OTHER,
+            Class::Other,
             0,
         ));
 
@@ -350,7 +344,7 @@ impl TankLayout {
                 run,
                 inward,
                 Vec2::new(run_len, dep),
-                label::LONGITUDINAL,
+                Class::Stiffener,
                 0,
             ));
             let f0 = root + inward * dep - across * (fl / 2.0);
@@ -359,7 +353,7 @@ impl TankLayout {
                 run,
                 across,
                 Vec2::new(run_len, fl),
-                label::LONGITUDINAL,
+                Class::Stiffener,
                 0,
             ));
         };
@@ -467,7 +461,7 @@ impl TankLayout {
                     Vec3::Y,
                     Vec3::Z,
                     Vec2::new(w, h),
-                    label::WEBFRAME,
+                    Class::Webframe,
                     inst,
                 )
                 .with_holes(holes),
@@ -483,7 +477,7 @@ impl TankLayout {
                     edge,
                     Vec3::X,
                     Vec2::new(edge.length(), fw),
-                    label::WEBFRAME,
+                    Class::Webframe,
                     inst,
                 ));
             }
@@ -508,7 +502,7 @@ impl TankLayout {
                         out,
                         -Vec3::Z,
                         Vec2::new(self.stringer_width_m * 0.7, 1.2),
-                        label::OTHER,
+                        Class::Other,
                         0,
                     );
                     p.shape = Shape::Triangle;
@@ -542,7 +536,7 @@ impl TankLayout {
                     u,
                     v,
                     Vec2::new(length, sw),
-                    label::STRINGER_DECK,
+                    Class::StringerDeck,
                     k as u16 + 1,
                 )
                 .with_holes(holes)
@@ -592,8 +586,15 @@ mod tests {
         let sq = Polygon::rect(0.0, 0.0, 1.0, 1.0);
         assert!(sq.contains(Vec2::new(0.5, 0.5)));
         assert!(!sq.contains(Vec2::new(1.5, 0.5)));
-        let plate = Plate::new(Vec3::ZERO, Vec3::X, Vec3::Y, Vec2::new(2.0, 2.0), 1, 0)
-            .with_holes(vec![Polygon::rect(0.5, 0.5, 1.0, 1.0)]);
+        let plate = Plate::new(
+            Vec3::ZERO,
+            Vec3::X,
+            Vec3::Y,
+            Vec2::new(2.0, 2.0),
+            Class::Bottom,
+            0,
+        )
+        .with_holes(vec![Polygon::rect(0.5, 0.5, 1.0, 1.0)]);
         assert_eq!(
             plate.intersect(Vec3::new(0.2, 0.2, 3.0), -Vec3::Z, 0.0, 100.0),
             Some(3.0)

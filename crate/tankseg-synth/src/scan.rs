@@ -7,6 +7,7 @@ use rand_pcg::Pcg64Mcg;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use tankseg_core::tank::Side;
+use tankseg_core::Class;
 
 /// Slow odometry drift: grows linearly over the flight to these values.
 #[derive(Clone, Copy, Debug, Default, Serialize, Deserialize)]
@@ -70,7 +71,7 @@ pub struct Truth {
 
 pub struct SynthScan {
     pub points: Vec<Vec3>,
-    /// Contract label per point (255 = outlier).
+    /// Contract label per point ([`Class`] codes; outliers are noise).
     pub labels: Vec<u8>,
     pub instances: Vec<u16>,
     pub truth: Truth,
@@ -117,7 +118,7 @@ pub fn generate(layout: &TankLayout, params: &ScanParams, side: Side) -> Result<
                 if uniform(&mut rng) < params.outlier_fraction {
                     out.push((
                         drifted(outlier(&mut rng, pose, l, layout.width_m, h)),
-                        255,
+                        Class::Noise.code(),
                         0,
                     ));
                     continue;
@@ -126,7 +127,7 @@ pub fn generate(layout: &TankLayout, params: &ScanParams, side: Side) -> Result<
                 let Some((t, plate)) = cast(&plates, pose, d) else {
                     continue;
                 };
-                if plate.label == 9
+                if plate.class == Class::StringerDeck
                     && Some(plate.instance) == top_deck
                     && uniform(&mut rng) >= params.top_stringer_coverage
                 {
@@ -137,7 +138,7 @@ pub fn generate(layout: &TankLayout, params: &ScanParams, side: Side) -> Result<
                 let noisy = pose
                     + d * (t + gaussian(&mut rng) * params.range_noise_m)
                     + plate.normal * wave;
-                out.push((drifted(noisy), plate.label, plate.instance));
+                out.push((drifted(noisy), plate.class.code(), plate.instance));
             }
             out
         })
@@ -377,7 +378,8 @@ mod tests {
                 .into_iter()
                 .find(|h| h.key() == key)
                 .unwrap()
-                .label();
+                .class()
+                .code();
             let mut n = 0;
             for (p, _) in scan
                 .points

@@ -2,11 +2,12 @@
 //! class palette or by height; hidden classes are moved out of the clip volume. The cutaway hides
 //! each hull plate while the camera is outside it, so the inside of the tank is seen from anywhere.
 
+use tankseg_core::Class;
 use three_d::{Camera, Context, DepthTest, Program, RenderStates, VertexBuffer};
 use wasm_bindgen::JsError;
 
-/// Class slots: labels 0–10, then 11 for label 255 (noise).
-const SLOTS: usize = 12;
+/// Class slots ([`Class::slot`]): labels 0–10, then 11 for noise.
+const SLOTS: usize = Class::ALL.len();
 
 const VERTEX: &str = r#"
 uniform mat4 view_projection;
@@ -35,6 +36,7 @@ vec3 ramp(float t) {
 }
 
 void main() {
+    // Class::slot_of_code: codes 0–10 are their own slot, anything else is noise.
     uint slot = label > 10u ? 11u : label;
     bool cut = cutaway && slot >= 1u && slot <= 7u && dot(hull_planes[slot - 1u].xyz, eye) + hull_planes[slot - 1u].w < 0.0;
     if (cut || ((hidden_mask >> slot) & 1u) == 1u) {
@@ -102,23 +104,16 @@ impl PointsLayer {
             labels: VertexBuffer::new(context),
             file_colours: VertexBuffer::new(context),
             count: 0,
-            palette: [three_d::vec3(0.8, 0.8, 0.8); SLOTS],
+            palette: Class::ALL.map(|c| {
+                let [r, g, b] = c.colour().map(|v| v as f32 / 255.0);
+                three_d::vec3(r, g, b)
+            }),
             hidden_mask: 0,
             colour_mode: 0,
             point_size_px: 2.0,
             hull_planes: None,
             cutaway: true,
         })
-    }
-
-    pub fn set_palette(&mut self, rgb: &[u8]) {
-        for (slot, c) in self.palette.iter_mut().zip(rgb.chunks_exact(3)) {
-            *slot = three_d::vec3(
-                c[0] as f32 / 255.0,
-                c[1] as f32 / 255.0,
-                c[2] as f32 / 255.0,
-            );
-        }
     }
 
     /// Uploads the points in a shuffled order (a fixed permutation): any prefix is an even sample.

@@ -3,6 +3,7 @@
 use crate::{camera, lines, points};
 
 use glam::DVec3;
+use tankseg_core::{Class, Stage};
 use three_d::{ClearState, Context, RenderTarget, Viewport};
 use wasm_bindgen::prelude::*;
 use wasm_bindgen::JsCast;
@@ -17,6 +18,19 @@ struct CloudData {
     positions: Vec<f32>,
     labels: Vec<u8>,
     instances: Vec<u16>,
+}
+
+/// The contract's classes (`slot`, `code`, `key`, `name`, `colour`), JSON: the page's legend and
+/// tables name and colour them from here.
+#[wasm_bindgen]
+pub fn class_table() -> String {
+    serde_json::to_string(&Class::table()).expect("the table serialises")
+}
+
+/// The run's stages (`key` of `timings_ms`, `name` for progress), in order, JSON.
+#[wasm_bindgen]
+pub fn stage_table() -> String {
+    serde_json::to_string(&Stage::table()).expect("the table serialises")
 }
 
 #[wasm_bindgen]
@@ -123,12 +137,7 @@ impl Viewer {
         self.lines.upload(&segments, &colours);
     }
 
-    /// RGB per class slot: labels 0–10, then slot 11 for 255 (noise).
-    pub fn set_palette(&mut self, rgb: Vec<u8>) {
-        self.points.set_palette(&rgb);
-    }
-
-    /// Bit `slot` set = the class is hidden (slots as in [`Viewer::set_palette`]).
+    /// Bit `slot` set = the class is hidden (slots: [`Class::slot`]).
     pub fn set_hidden_mask(&mut self, mask: u32) {
         self.points.hidden_mask = mask;
     }

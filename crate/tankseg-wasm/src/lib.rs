@@ -144,8 +144,7 @@ struct SharedProgress {
 
 impl Progress for SharedProgress {
     fn update(&self, stage: Stage, fraction: f32) -> bool {
-        let index = Stage::ALL.iter().position(|&s| s == stage).unwrap_or(0);
-        self.stage.store(index as u32, Ordering::Relaxed);
+        self.stage.store(stage.index() as u32, Ordering::Relaxed);
         self.fraction_bits
             .store(fraction.to_bits(), Ordering::Relaxed);
         true
@@ -279,12 +278,12 @@ pub struct SegmentResult {
 impl SegmentResult {
     fn new(scan: Scan, seg: Segmentation) -> SegmentResult {
         let read = Duration::from_secs_f64(scan.read_ms.max(0.0) / 1000.0);
-        let report = seg.report(&scan.name, &[("read", read)]);
+        let report = seg.report(&scan.name, &[(Stage::Read, read)]);
         let outlines = seg
             .outlines(&scan.cloud)
             .iter()
             .flat_map(|o| {
-                let head = [o.label as f32, o.instance as f32];
+                let head = [o.class.code() as f32, o.instance as f32];
                 head.into_iter()
                     .chain(o.corners.iter().flat_map(|c| c.to_array()))
             })

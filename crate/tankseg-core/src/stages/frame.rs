@@ -2,51 +2,36 @@
 //! horizontal axes (the paper's PCA, made robust to balanced walls: see [`wall_axis`]), the larger spatial extent is longitudinal, the hopper on its known
 //! side settles the 180° ambiguity, and a RANSAC fit of the outer side shell refines the transverse axis.
 
-use crate::config::Config;
 use crate::error::{Result, TanksegError};
-use crate::geometry::quantile;
+use crate::geometry::{sampled_quantiles, SAMPLE_POINTS};
 use crate::ransac::{fit_plane, NormalConstraint, Scoring};
-use crate::stages::hopper;
+use crate::stages::{hopper, Context};
 use crate::tank::{Side, TankCloud, TankFrame};
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
 
-/// Plausible tank extents (m): smaller is a room or a box, larger is not a tank (or not in metres).
-const TANK_EXTENT_M: std::ops::RangeInclusive<f32> = 3.0..=150.0;
-/// On a horizontal slice through a tank, many normals are those of the vertical walls (measured on
-/// synthetic tanks: 48–80 %, less where a stringer deck crosses the slice; a floor or a single
-/// wall gives next to none).
-const MIN_WALL_NORMAL_FRACTION: f32 = 0.25;
-
-pub struct FrameResult {
-    pub frame: TankFrame,
-    pub warnings: Vec<String>,
-}
-
-/// The frame is estimated from at most this many points (an even subsample): the axes come from
-/// statistics and plane fits that millions of points already fix far beyond the scan's accuracy.
-const FRAME_POINTS: usize = 2_000_000;
-
-pub fn run(points: &[Vec3], normals: &[Vec3], side: Side, cfg: &Config) -> Result<FrameResult> {
-    let stride = points.len().div_ceil(FRAME_POINTS).max(1);
+/// The tank frame of the preprocessed points and their inward normals.
+pub fn run(ctx: &mut Context, points: &[Vec3], normals: &[Vec3]) -> Result<TankFrame> {
+    let stride = points.len().div_ceil(ctx.cfg.frame.max_points).max(1);
     if stride > 1 {
         let sub = |v: &[Vec3]| v.iter().step_by(stride).copied().collect::<Vec<_>>();
-        return estimate(&sub(points), &sub(normals), side, cfg);
+        return estimate(ctx, &sub(points), &sub(normals));
     }
-    estimate(points, normals, side, cfg)
+    estimate(ctx, points, normals)
 }
 
-fn estimate(points: &[Vec3], normals: &[Vec3], side: Side, cfg: &Config) -> Result<FrameResult> {
-    let mut warnings = Vec::new();
+fn estimate(ctx: &mut Context, points: &[Vec3], normals: &[Vec3]) -> Result<TankFrame> {
+    let (cfg, side) = (ctx.cfg, ctx.side);
+    let fc = &cfg.frame;
     let n = points.len();
     let centroid = (points.par_iter().map(|p| p.as_dvec3()).sum::<DVec3>() / n as f64).as_vec3();
 
     // 1) PCA of the normals on the slice around the centroid height.
-    let h = cfg.frame.slice_half_height_m;
+    let h = fc.slice_half_height_m;
     let slice: Vec<usize> = (0..n)
         .filter(|&i| (points[i].z - centroid.z).abs() <= h)
         .collect();
-    if slice.len() < 100 {
+    if slice.len() < fc.min_slice_points {
         return Err(TanksegError::NotATank {
             reason: format!(
                 "only {} points lie within ±{h} m of the cloud's mid height",
@@ -54,9 +39,12 @@ fn estimate(points: &[Vec3], normals: &[Vec3], side: Side, cfg: &Config) -> Resu
             ),
         });
     }
-    let walls =
-        slice.iter().filter(|&&i| normals[i].z.abs() < 0.5).count() as f32 / slice.len() as f32;
-    if walls < MIN_WALL_NORMAL_FRACTION {
+    let walls = slice
+        .iter()
+        .filter(|&&i| normals[i].z.abs() < fc.wall_max_abs_nz)
+        .count() as f32
+        / slice.len() as f32;
+    if walls < fc.min_wall_normal_fraction {
         return Err(TanksegError::NotATank {
             reason: format!(
                 "no dominant vertical walls: only {:.0} % of the normals at mid height are horizontal \
@@ -69,32 +57,25 @@ fn estimate(points: &[Vec3], normals: &[Vec3], side: Side, cfg: &Config) -> Resu
     let b = Vec3::Z.cross(a);
 
     // The longitudinal axis is the one along which the cloud extends further.
-    let extent = |axis: Vec3| {
-        let mut v: Vec<f32> = points
-            .iter()
-            .step_by((n / 200_000).max(1))
-            .map(|p| p.dot(axis))
-            .collect();
-        quantile(&mut v.clone(), 0.995) - quantile(&mut v, 0.005)
+    let extent = |value: &dyn Fn(Vec3) -> f32| {
+        let [hi, lo] = sampled_quantiles(points, SAMPLE_POINTS, value, [0.995, 0.005]);
+        hi - lo
     };
-    let (ea, eb) = (extent(a), extent(b));
-    let mut zs: Vec<f32> = points
-        .iter()
-        .step_by((n / 200_000).max(1))
-        .map(|p| p.z)
-        .collect();
-    let ez = quantile(&mut zs.clone(), 0.995) - quantile(&mut zs, 0.005);
+    let (ea, eb, ez) = (
+        extent(&|p| p.dot(a)),
+        extent(&|p| p.dot(b)),
+        extent(&|p| p.z),
+    );
     for (name, e) in [
         ("length", ea.max(eb)),
         ("width", ea.min(eb)),
         ("height", ez),
     ] {
-        if !TANK_EXTENT_M.contains(&e) {
+        if !(fc.min_extent_m..=fc.max_extent_m).contains(&e) {
             return Err(TanksegError::NotATank {
                 reason: format!(
                     "its {name} is {e:.1} m; cargo tanks measure {}–{} m",
-                    TANK_EXTENT_M.start(),
-                    TANK_EXTENT_M.end()
+                    fc.min_extent_m, fc.max_extent_m
                 ),
             });
         }
@@ -119,8 +100,8 @@ fn estimate(points: &[Vec3], normals: &[Vec3], side: Side, cfg: &Config) -> Resu
     let (by_extent, hopper_long) = hopper_in(long);
     let (by_hopper, hopper_short) = hopper_in(short);
     let (mut frame, hopper) = match (hopper_long, hopper_short) {
-        (l, Some(s)) if l.is_none_or(|l| s.0 > 2 * l.0) => {
-            warnings.push(format!(
+        (l, Some(s)) if l.is_none_or(|l| s.0 > fc.hopper_axis_ratio * l.0) => {
+            ctx.warn(format!(
                 "the tank is longer across ({:.1} m) than along ({:.1} m) by its extents; the hopper's \
                  direction was used to tell the longitudinal axis",
                 ea.max(eb),
@@ -136,7 +117,7 @@ fn estimate(points: &[Vec3], normals: &[Vec3], side: Side, cfg: &Config) -> Resu
                 frame = frame.turned();
             }
         }
-        None => warnings.push(format!(
+        None => ctx.warn(format!(
             "the hopper plate was not found while orienting the tank frame, so the {} tank's fore and aft \
              (and its two sides) may be swapped",
             side.name()
@@ -146,28 +127,24 @@ fn estimate(points: &[Vec3], normals: &[Vec3], side: Side, cfg: &Config) -> Resu
     // 3) Refinement from the outer side shell.
     let tank = TankCloud::new(&frame, points, normals);
     let s = side.outer_sign();
-    let mut ys: Vec<f32> = tank
-        .points
-        .iter()
-        .step_by((n / 200_000).max(1))
-        .map(|p| p.y * s)
-        .collect();
-    let extremity = quantile(&mut ys, cfg.hull.extremity_quantile);
-    let cos = cfg.frame.shell_normal_angle_deg.to_radians().cos();
+    let [extremity] = sampled_quantiles(
+        &tank.points,
+        SAMPLE_POINTS,
+        |p| p.y * s,
+        [cfg.hull.extremity_quantile],
+    );
+    let cos = fc.shell_normal_angle_deg.to_radians().cos();
     let inward = Vec3::new(0.0, -s, 0.0);
-    let shell = tank
-        .select(|p, nrm| p.y * s >= extremity - cfg.frame.shell_band_m && nrm.dot(inward) > cos);
-    let con = [NormalConstraint::within(
-        Vec3::Y,
-        cfg.frame.shell_normal_angle_deg,
-    )];
+    let shell =
+        tank.select(|p, nrm| p.y * s >= extremity - fc.shell_band_m && nrm.dot(inward) > cos);
+    let con = [NormalConstraint::within(Vec3::Y, fc.shell_normal_angle_deg)];
     match fit_plane(
         &tank.points,
         &shell,
         &cfg.ransac,
         &con,
         Scoring::Inliers,
-        cfg.seed ^ 0x5e11,
+        cfg.seed ^ cfg.streams.shell,
     ) {
         Some(fit) => {
             // The shell's inward normal in the tank frame; y (toward port) is −s times it.
@@ -176,10 +153,9 @@ fn estimate(points: &[Vec3], normals: &[Vec3], side: Side, cfg: &Config) -> Resu
             let x_axis = y_axis.cross(Vec3::Z).normalize();
             frame = TankFrame::from_x_axis(centroid, x_axis);
         }
-        None => warnings
-            .push("the outer side shell was not found: the tank frame is the PCA estimate".into()),
+        None => ctx.warn("the outer side shell was not found: the tank frame is the PCA estimate"),
     }
-    Ok(FrameResult { frame, warnings })
+    Ok(frame)
 }
 
 /// One horizontal axis of the walls, from the normals of a horizontal slice. The paper takes the
@@ -210,6 +186,8 @@ fn horizontal(v: impl Into<DVec3>) -> Vec3 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::config::Config;
+    use crate::progress::Silent;
     use crate::testing::BoxTank;
 
     fn rotate(v: Vec3, yaw: f32) -> Vec3 {
@@ -229,15 +207,17 @@ mod tests {
                 let offset = Vec3::new(50.0, -20.0, 3.0);
                 let pts: Vec<Vec3> = t.points.iter().map(|p| rotate(*p, yaw) + offset).collect();
                 let nrm: Vec<Vec3> = t.normals.iter().map(|n| rotate(*n, yaw)).collect();
-                let f = run(&pts, &nrm, side, &Config::default()).unwrap();
+                let cfg = Config::default();
+                let mut ctx = Context::new(&cfg, side, &Silent);
+                let frame = run(&mut ctx, &pts, &nrm).unwrap();
                 let x_true = rotate(Vec3::X, yaw);
                 assert!(
-                    f.frame.x_axis.dot(x_true) > 0.99999,
+                    frame.x_axis.dot(x_true) > 0.99999,
                     "{side:?} yaw {yaw}: x {}",
-                    f.frame.x_axis
+                    frame.x_axis
                 );
-                assert!(f.frame.y_axis.dot(rotate(Vec3::Y, yaw)) > 0.99999);
-                assert!(f.warnings.is_empty(), "{:?}", f.warnings);
+                assert!(frame.y_axis.dot(rotate(Vec3::Y, yaw)) > 0.99999);
+                assert!(ctx.warnings().is_empty(), "{:?}", ctx.warnings());
             }
         }
     }
@@ -248,7 +228,8 @@ mod tests {
             .map(|i| Vec3::new((i % 200) as f32 * 0.1, (i / 200) as f32 * 0.1, 0.0))
             .collect();
         let nrm = vec![Vec3::Z; pts.len()];
-        let err = run(&pts, &nrm, Side::Port, &Config::default())
+        let cfg = Config::default();
+        let err = run(&mut Context::new(&cfg, Side::Port, &Silent), &pts, &nrm)
             .err()
             .unwrap();
         assert!(

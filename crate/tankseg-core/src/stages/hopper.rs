@@ -7,6 +7,7 @@
 
 use crate::config::{Config, HopperConfig};
 use crate::ransac::{fit_plane, NormalConstraint, PlaneFit, Scoring};
+use crate::stages::{hull, Context};
 use crate::tank::{Side, Surface, TankCloud};
 use glam::Vec3;
 
@@ -42,9 +43,7 @@ pub fn constraints(cfg: &HopperConfig, side: Side) -> [NormalConstraint; 3] {
             min_angle_deg: deg(cfg.plate_max_abs_nx),
             max_angle_deg: 90.0,
         },
-        // Within the band above, normals leaning inward are within 40° of 45°-inward; those leaning
-        // outward are at least 50° from it.
-        NormalConstraint::within(inward, 40.0),
+        NormalConstraint::within(inward, cfg.inward_max_angle_deg),
     ]
 }
 
@@ -58,12 +57,20 @@ pub fn fit(tank: &TankCloud, side: Side, cfg: &Config) -> Option<PlaneFit> {
         &cfg.ransac,
         &cons,
         Scoring::Inliers,
-        cfg.seed ^ 0x4099e,
+        cfg.seed ^ cfg.streams.hopper,
     )
 }
 
-pub fn run(tank: &TankCloud, side: Side, cfg: &Config) -> Option<Surface> {
-    let fit = fit(tank, side, cfg)?;
+/// The hopper plate in the final tank frame, or a warning saying it was not found.
+pub fn run(ctx: &mut Context, tank: &TankCloud) -> Option<Surface> {
+    let side = ctx.side;
+    let Some(fit) = fit(tank, side, ctx.cfg) else {
+        ctx.warn(hull::not_found(&format!(
+            "hopper: no sloping plate below mid height on the {} side; is the tank side right?",
+            side.name()
+        )));
+        return None;
+    };
     let plane = fit
         .plane
         .oriented_towards(Vec3::new(0.0, -side.outer_sign(), 1.0));
@@ -76,6 +83,7 @@ pub fn run(tank: &TankCloud, side: Side, cfg: &Config) -> Option<Surface> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::progress::Silent;
     use crate::testing::BoxTank;
     use glam::Vec3;
 
@@ -86,7 +94,8 @@ mod tests {
                 side,
                 ..Default::default()
             };
-            let h = run(&tank.cloud(), side, &Config::default()).unwrap();
+            let cfg = Config::default();
+            let h = run(&mut Context::new(&cfg, side, &Silent), &tank.cloud()).unwrap();
             let s = side.outer_sign();
             let expect = Vec3::new(0.0, -s, 1.0).normalize();
             assert!(

@@ -4,41 +4,40 @@
 //! its direction avoids the order sensitivity of iterative fit-and-remove.
 
 use crate::config::Config;
-use crate::geometry::quantile;
+use crate::geometry::{quantile, sampled_quantiles, SAMPLE_POINTS};
 use crate::ransac::{fit_plane, NormalConstraint, Scoring};
-use crate::tank::{HullSurface, Side, Surface, TankCloud};
+use crate::stages::Context;
+use crate::tank::{Hull, HullSurface, Side, Surface, TankCloud};
 use rayon::prelude::*;
 
-/// Fewest candidates worth a fit: below this the scan does not cover the surface.
-const MIN_CANDIDATES: usize = 50;
-/// A hull surface spans the tank: its inliers fill at least this share of the 1 m cells of the
-/// cloud's extent in the plate's two directions. A row of face plates or flanges near the hull may
-/// reach across the tank, but fills far less.
-const MIN_COVERAGE: f32 = 0.3;
-
 /// The central 98 % of the cloud along each tank axis, m.
-pub type CloudExtent = [(f32, f32); 3];
+pub type CloudExtent = [[f32; 2]; 3];
 
 pub fn cloud_extent(tank: &TankCloud) -> CloudExtent {
-    let stride = (tank.len() / 200_000).max(1);
-    [0, 1, 2].map(|a| {
-        let mut v: Vec<f32> = tank.points.iter().step_by(stride).map(|p| p[a]).collect();
-        (quantile(&mut v.clone(), 0.01), quantile(&mut v, 0.99))
-    })
+    [0, 1, 2].map(|a| sampled_quantiles(&tank.points, SAMPLE_POINTS, |p| p[a], [0.01, 0.99]))
 }
 
-/// Share of the 1 m cells of the cloud's extent across direction `out` holding an inlier.
-fn coverage(tank: &TankCloud, extent: &CloudExtent, out: glam::Vec3, inliers: &[u32]) -> f32 {
+/// Share of the cells of the cloud's extent across direction `out` holding an inlier.
+fn coverage(
+    tank: &TankCloud,
+    extent: &CloudExtent,
+    out: glam::Vec3,
+    inliers: &[u32],
+    cell_m: f32,
+) -> f32 {
     let axes: Vec<usize> = (0..3).filter(|&a| out[a] == 0.0).collect();
     let (r0, r1) = (extent[axes[0]], extent[axes[1]]);
     let (n0, n1) = (
-        ((r0.1 - r0.0).ceil() as usize).max(1),
-        ((r1.1 - r1.0).ceil() as usize).max(1),
+        (((r0[1] - r0[0]) / cell_m).ceil() as usize).max(1),
+        (((r1[1] - r1[0]) / cell_m).ceil() as usize).max(1),
     );
     let mut cells = vec![false; n0 * n1];
     for &i in inliers {
         let p = tank.points[i as usize];
-        let (c0, c1) = ((p[axes[0]] - r0.0).floor(), (p[axes[1]] - r1.0).floor());
+        let (c0, c1) = (
+            ((p[axes[0]] - r0[0]) / cell_m).floor(),
+            ((p[axes[1]] - r1[0]) / cell_m).floor(),
+        );
         if c0 >= 0.0 && c1 >= 0.0 && (c0 as usize) < n0 && (c1 as usize) < n1 {
             cells[c1 as usize * n0 + c0 as usize] = true;
         }
@@ -57,7 +56,7 @@ pub fn fit(
     let out = surface.outward(side);
     let cos = cfg.hull.normal_angle_deg.to_radians().cos();
     let half: Vec<u32> = tank.select(|p, n| p.dot(out) > 0.0 && n.dot(-out) > cos);
-    if half.len() < MIN_CANDIDATES {
+    if half.len() < cfg.hull.min_candidates {
         return Err(format!(
             "{}: only {} points face it from inside the tank; the scan may not cover it",
             surface.key(),
@@ -74,7 +73,7 @@ pub fn fit(
         .filter(|&i| tank.points[i as usize].dot(out) >= extremity - cfg.hull.depth_m)
         .collect();
     let con = [NormalConstraint::within(out, cfg.hull.normal_angle_deg)];
-    let seed = cfg.seed ^ (0x4011 + surface as u64);
+    let seed = cfg.seed ^ (cfg.streams.hull + surface.class().code() as u64);
     let fit = fit_plane(
         &tank.points,
         &cand,
@@ -90,8 +89,8 @@ pub fn fit(
             cand.len()
         )
     })?;
-    let coverage = coverage(tank, extent, out, &fit.inliers);
-    if coverage < MIN_COVERAGE {
+    let coverage = coverage(tank, extent, out, &fit.inliers, cfg.hull.coverage_cell_m);
+    if coverage < cfg.hull.min_coverage {
         return Err(format!(
             "{}: the best plane found covers only {:.0} % of the tank's extent ({} points); the scan may not cover it",
             surface.key(),
@@ -107,9 +106,9 @@ pub fn fit(
 
 /// The internals cloud (Sec. II-E): the points farther than the removal distance (0.8 m) from every
 /// fitted hull plane and the hopper, which also takes the longitudinals on the plates.
-pub fn internals(tank: &TankCloud, hull: &[Option<Surface>; 7], cfg: &Config) -> Vec<u32> {
+pub fn internals(tank: &TankCloud, hull: &Hull, cfg: &Config) -> Vec<u32> {
     let removal = cfg.hull.removal_distance_m;
-    let planes: Vec<_> = hull.iter().flatten().map(|s| s.plane).collect();
+    let planes: Vec<_> = hull.found().map(|(_, s)| s.plane).collect();
     tank.select(|p, _| {
         planes
             .iter()
@@ -117,31 +116,33 @@ pub fn internals(tank: &TankCloud, hull: &[Option<Surface>; 7], cfg: &Config) ->
     })
 }
 
-/// All six cardinal surfaces; the array is indexed by [`HullSurface::index`] (hopper slot left empty).
-pub fn run(
-    tank: &TankCloud,
-    side: Side,
-    cfg: &Config,
-    warnings: &mut Vec<String>,
-) -> [Option<Surface>; 7] {
-    let mut hull: [Option<Surface>; 7] = Default::default();
+/// All six cardinal surfaces (the hopper is the next stage's); a warning for each one not found.
+pub fn run(ctx: &mut Context, tank: &TankCloud) -> Hull {
+    let mut hull = Hull::default();
     let extent = cloud_extent(tank);
+    let (side, cfg) = (ctx.side, ctx.cfg);
     let fits: Vec<_> = HullSurface::CARDINAL
         .par_iter()
         .map(|&s| (s, fit(tank, s, side, cfg, &extent)))
         .collect();
     for (surface, result) in fits {
         match result {
-            Ok(s) => hull[surface.index()] = Some(s),
-            Err(why) => warnings.push(format!("hull surface not found — {why}")),
+            Ok(s) => hull.set(surface, s),
+            Err(why) => ctx.warn(not_found(&why)),
         }
     }
     hull
 }
 
+/// The warning for a hull surface not found, `why` starting with its key.
+pub fn not_found(why: &str) -> String {
+    format!("hull surface not found — {why}")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::progress::Silent;
     use crate::testing::BoxTank;
     use glam::Vec3;
 
@@ -149,9 +150,10 @@ mod tests {
     fn six_planes_exactly_where_the_plates_are() {
         let tank = BoxTank::default();
         let cloud = tank.cloud();
-        let mut warnings = Vec::new();
-        let hull = run(&cloud, tank.side, &Config::default(), &mut warnings);
-        assert!(warnings.is_empty(), "{warnings:?}");
+        let cfg = Config::default();
+        let mut ctx = Context::new(&cfg, tank.side, &Silent);
+        let hull = run(&mut ctx, &cloud);
+        assert!(ctx.warnings().is_empty(), "{:?}", ctx.warnings());
         let expect = [
             (HullSurface::Bottom, Vec3::Z, -tank.height / 2.0),
             (HullSurface::Deck, -Vec3::Z, tank.height / 2.0),
@@ -161,7 +163,7 @@ mod tests {
             (HullSurface::AftBulkhead, Vec3::X, -tank.length / 2.0),
         ];
         for (s, inward, at) in expect {
-            let p = hull[s.index()].as_ref().unwrap().plane;
+            let p = hull.get(s).unwrap().plane;
             assert!(p.normal.dot(inward) > 0.99999, "{s:?} {:?}", p);
             let on = inward.abs() * at;
             assert!(p.signed_distance(on).abs() < 1e-3, "{s:?}: {:?}", p);

@@ -1,7 +1,67 @@
-//! The pipeline's six stages, in the paper's order (Sec. II-A to II-F).
+//! The pipeline's stages, in the paper's order (Sec. II-A to II-F), then the per-point labels.
+//!
+//! Every stage has the same shape: `run(ctx, input…) -> output`, where the [`Context`] carries
+//! what all of them share (the configuration, the tank side, progress and cancellation, the
+//! warnings), and the inputs are what earlier stages produced. [`crate::pipeline::segment`] calls
+//! them in order.
+
 pub mod frame;
 pub mod hopper;
 pub mod hull;
+pub mod labels;
 pub mod preprocess;
 pub mod stringers;
 pub mod webframes;
+
+use crate::config::Config;
+use crate::error::{Result, TanksegError};
+use crate::progress::{Progress, Stage};
+use crate::tank::Side;
+
+/// What every stage gets besides its input.
+pub struct Context<'a> {
+    pub cfg: &'a Config,
+    /// The tank's side (it decides where the hopper and the outer side shell are).
+    pub side: Side,
+    progress: &'a dyn Progress,
+    warnings: Vec<String>,
+}
+
+impl<'a> Context<'a> {
+    pub fn new(cfg: &'a Config, side: Side, progress: &'a dyn Progress) -> Context<'a> {
+        Context {
+            cfg,
+            side,
+            progress,
+            warnings: Vec::new(),
+        }
+    }
+
+    /// Something the user should know about the result (a surface not found, an assumption made).
+    pub fn warn(&mut self, message: impl Into<String>) {
+        self.warnings.push(message.into());
+    }
+
+    /// Reports how far `stage` has got; an error once the user has cancelled.
+    pub fn progress(&self, stage: Stage, fraction: f32) -> Result<()> {
+        if self.progress.update(stage, fraction) {
+            Ok(())
+        } else {
+            Err(TanksegError::Cancelled)
+        }
+    }
+
+    /// The progress sink itself, for work counted from many threads
+    /// ([`crate::progress::WorkCounter`]).
+    pub fn progress_sink(&self) -> &'a dyn Progress {
+        self.progress
+    }
+
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
+    pub fn into_warnings(self) -> Vec<String> {
+        self.warnings
+    }
+}

@@ -9,14 +9,12 @@
 
 use crate::config::PreprocessConfig;
 use crate::error::{Result, TanksegError};
+use crate::geometry::sampled_quantiles;
 use crate::neighbours::neighbour_stats;
-use crate::progress::Progress;
+use crate::stages::Context;
 use crate::tank::Cloud;
 use glam::Vec3;
 use rayon::prelude::*;
-
-/// Clouds wider than this are not in metres (the largest cargo tanks are ~60 m).
-const MAX_EXTENT_M: f64 = 500.0;
 
 pub struct Preprocessed {
     /// Input index of each kept point.
@@ -29,7 +27,8 @@ pub struct Preprocessed {
     pub dropped_no_normal: usize,
 }
 
-pub fn run(cloud: &Cloud, cfg: &PreprocessConfig, progress: &dyn Progress) -> Result<Preprocessed> {
+pub fn run(ctx: &mut Context, cloud: &Cloud) -> Result<Preprocessed> {
+    let cfg = &ctx.cfg.preprocess;
     // Input index of each valid point; none when all are (the usual case: no copy).
     let valid: Option<Vec<u32>> = if cloud.points.par_iter().all(|p| p.is_finite()) {
         None
@@ -60,9 +59,10 @@ pub fn run(cloud: &Cloud, cfg: &PreprocessConfig, progress: &dyn Progress) -> Re
             &copied
         }
     };
-    check_units(points)?;
+    check_units(points, cfg)?;
 
-    let stats = neighbour_stats(points, cfg.neighbours, progress).ok_or(TanksegError::Cancelled)?;
+    let stats = neighbour_stats(points, cfg.neighbours, ctx.progress_sink())
+        .ok_or(TanksegError::Cancelled)?;
     // Statistics over the points with a finite distance (the others are far outside the cloud).
     // Partial sums over fixed chunks, added in order: the same result whatever the thread count.
     let partial: Vec<(usize, f64, f64)> = stats
@@ -103,6 +103,11 @@ pub fn run(cloud: &Cloud, cfg: &PreprocessConfig, progress: &dyn Progress) -> Re
             needed: cfg.min_points,
         });
     }
+    if dropped_invalid > 0 {
+        ctx.warn(format!(
+            "{dropped_invalid} points with NaN or infinite coordinates were dropped"
+        ));
+    }
     let mut out = Preprocessed {
         used: vec![0; kept.len()],
         points: vec![Vec3::ZERO; kept.len()],
@@ -127,20 +132,14 @@ pub fn run(cloud: &Cloud, cfg: &PreprocessConfig, progress: &dyn Progress) -> Re
 }
 
 /// A cloud far larger than any tank is in the wrong unit; say so before spending time on it.
-fn check_units(points: &[Vec3]) -> Result<()> {
+fn check_units(points: &[Vec3], cfg: &PreprocessConfig) -> Result<()> {
     // Robust to a few far outliers: use the extent of the central 98 % along each axis.
     let mut extent = 0f64;
     for axis in 0..3 {
-        let mut v: Vec<f32> = points
-            .iter()
-            .step_by((points.len() / 100_000).max(1))
-            .map(|p| p[axis])
-            .collect();
-        let lo = crate::geometry::quantile(&mut v, 0.01);
-        let hi = crate::geometry::quantile(&mut v, 0.99);
+        let [lo, hi] = sampled_quantiles(points, 100_000, |p| p[axis], [0.01, 0.99]);
         extent = extent.max((hi - lo) as f64);
     }
-    if extent > MAX_EXTENT_M {
+    if extent > cfg.max_extent_m as f64 {
         return Err(TanksegError::WrongUnits { extent_m: extent });
     }
     Ok(())
@@ -149,7 +148,17 @@ fn check_units(points: &[Vec3]) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::config::Config;
     use crate::progress::Silent;
+    use crate::tank::Side;
+
+    fn preprocess(cloud: &Cloud, cfg: PreprocessConfig) -> Result<Preprocessed> {
+        let cfg = Config {
+            preprocess: cfg,
+            ..Default::default()
+        };
+        run(&mut Context::new(&cfg, Side::Port, &Silent), cloud)
+    }
 
     fn box_walls(scale: f32) -> Cloud {
         let mut points = Vec::new();
@@ -173,7 +182,7 @@ mod tests {
             min_points: 100,
             ..Default::default()
         };
-        let out = run(&cloud, &cfg, &Silent).unwrap();
+        let out = preprocess(&cloud, cfg).unwrap();
         assert_eq!(out.dropped_invalid, 2);
         assert!(out.dropped_outliers >= 1);
         assert!(!out.points.iter().any(|p| (p.z - 6.0).abs() < 1.0));
@@ -185,13 +194,12 @@ mod tests {
 
     #[test]
     fn millimetres_are_refused_with_a_hint() {
-        let err = run(
+        let err = preprocess(
             &box_walls(1000.0),
-            &PreprocessConfig {
+            PreprocessConfig {
                 min_points: 100,
                 ..Default::default()
             },
-            &Silent,
         )
         .err()
         .unwrap();
@@ -201,7 +209,7 @@ mod tests {
     #[test]
     fn too_few_points() {
         let cloud = Cloud::new(Default::default(), vec![Vec3::ZERO; 10]);
-        let err = run(&cloud, &PreprocessConfig::default(), &Silent)
+        let err = preprocess(&cloud, PreprocessConfig::default())
             .err()
             .unwrap();
         assert!(

@@ -12,27 +12,24 @@
 //! - the 3 m minimum distance is applied among verified decks, so a rejected flange cannot suppress a
 //!   real deck next to it.
 
-use crate::config::Config;
-use crate::geometry::quantile;
-use crate::histogram::{suppress_close, Histogram};
-use crate::progress::{Progress, Stage};
-use crate::ransac::{fit_plane, NormalConstraint, Scoring};
-use crate::stages::webframes::{scaled_threshold, TankBox};
-use crate::tank::{HullSurface, StringerDeck, Surface, TankCloud};
+use crate::error::Result;
+use crate::geometry::{quantile, Plane};
+use crate::histogram::{scaled_min_height, suppress_close, Histogram};
+use crate::progress::Stage;
+use crate::ransac::{fit_plane, inliers_of, NormalConstraint, Scoring};
+use crate::stages::Context;
+use crate::tank::{Hull, HullSurface, StringerDeck, Surface, TankBox, TankCloud};
 use glam::Vec3;
 use rayon::prelude::*;
 
-/// Bin size along the wall for the length check, m.
-const LENGTH_BIN_M: f32 = 1.0;
-
+/// Every stringer deck, top first, among `remaining` (the internals without the webframes).
 pub fn run(
+    ctx: &mut Context,
     tank: &TankCloud,
-    hull: &[Option<Surface>; 7],
+    hull: &Hull,
     remaining: &[u32],
-    cfg: &Config,
-    progress: &dyn Progress,
-    warnings: &mut Vec<String>,
-) -> Vec<StringerDeck> {
+) -> Result<Vec<StringerDeck>> {
+    let cfg = ctx.cfg;
     let s = &cfg.stringers;
     let pts = &tank.points;
     let candidates: Vec<u32> = remaining
@@ -46,14 +43,16 @@ pub fn run(
     let walls: Vec<Wall> = HullSurface::WALLS
         .iter()
         .filter_map(|&w| {
-            hull[w.index()]
-                .as_ref()
-                .map(|surf| Wall::new(pts, &bounds, surf.plane, &candidates, s.wall_band_m))
+            hull.get(w).map(|surf| {
+                let band = s.wall_band_m;
+                Wall::new(pts, &bounds, surf.plane, &candidates, band, s.length_bin_m)
+            })
         })
         .collect();
     let Some(wall) = walls.iter().max_by_key(|w| w.candidates.len()) else {
-        warnings.push("stringer decks not searched: no vertical hull wall was found".into());
-        return Vec::new();
+        ctx.warn("stringer decks not searched: no vertical hull wall was found");
+        ctx.warn(NONE_FOUND);
+        return Ok(Vec::new());
     };
     let wall_cands = &wall.candidates;
 
@@ -63,18 +62,12 @@ pub fn run(
         bounds.max.z,
         s.bins,
     );
-    let threshold = scaled_threshold(
-        s.min_peak_points,
-        cfg.webframes.reference_points,
-        tank.len(),
-    );
+    let threshold = scaled_min_height(s.min_peak_points, tank.len(), &cfg.peaks);
     let peaks = hist.local_maxima(threshold);
 
     let mut verified: Vec<(f32, f32, (f32, Surface))> = Vec::new();
     for (k, &bin) in peaks.iter().enumerate() {
-        if !progress.update(Stage::Stringers, k as f32 / peaks.len() as f32) {
-            break;
-        }
+        ctx.progress(Stage::Stringers, k as f32 / peaks.len() as f32)?;
         let zp = hist.centre(bin);
         let window: Vec<u32> = wall_cands
             .iter()
@@ -85,7 +78,7 @@ pub fn run(
         let scoring = Scoring::Coverage {
             cell_m: s.coverage_cell_m,
         };
-        let seed = cfg.seed ^ 0x57a1 ^ ((k as u64) << 24);
+        let seed = cfg.seed ^ cfg.streams.stringers ^ ((k as u64) << 24);
         let Some(fit) = fit_plane(pts, &window, &cfg.ransac, &con, scoring, seed) else {
             continue;
         };
@@ -135,7 +128,7 @@ pub fn run(
     // A deck level runs along the other walls too: add its plate there wherever it is deck-like.
     for (_, _, deck) in &mut kept {
         for other in walls.iter().filter(|w| !std::ptr::eq(*w, wall)) {
-            let on_plane = crate::ransac::inliers_of(
+            let on_plane = inliers_of(
                 pts,
                 &other.candidates,
                 &deck.plane,
@@ -169,16 +162,23 @@ pub fn run(
         })
         .rev() // top first (contract)
         .collect();
-    decks
+    if decks.is_empty() {
+        ctx.warn(NONE_FOUND);
+    }
+    Ok(decks)
 }
+
+const NONE_FOUND: &str = "no stringer decks found";
 
 /// A vertical hull wall and the stringer candidates near it.
 struct Wall {
-    plane: crate::geometry::Plane,
+    plane: Plane,
     /// Horizontal direction along the wall.
     along: Vec3,
     /// The wall's extent along `along`, m.
     span: (f32, f32),
+    /// Bin size along the wall for the length check, m.
+    length_bin_m: f32,
     candidates: Vec<u32>,
 }
 
@@ -186,9 +186,10 @@ impl Wall {
     fn new(
         pts: &[Vec3],
         b: &TankBox,
-        plane: crate::geometry::Plane,
+        plane: Plane,
         candidates: &[u32],
         band_m: f32,
+        length_bin_m: f32,
     ) -> Wall {
         let near: Vec<u32> = candidates
             .par_iter()
@@ -211,6 +212,7 @@ impl Wall {
             plane,
             along,
             span,
+            length_bin_m,
             candidates: near,
         }
     }
@@ -218,12 +220,12 @@ impl Wall {
     /// For a plate's points: the share of the wall's length they cover, and how far out from the
     /// wall they reach (90th percentile), m.
     fn deck_extent(&self, pts: &[Vec3], inliers: &[u32]) -> (f32, f32) {
-        let bins = (((self.span.1 - self.span.0) / LENGTH_BIN_M).ceil() as usize).max(1);
+        let bins = (((self.span.1 - self.span.0) / self.length_bin_m).ceil() as usize).max(1);
         let mut covered = vec![false; bins];
         let mut out_from_wall: Vec<f32> = Vec::with_capacity(inliers.len());
         for &i in inliers {
             let p = pts[i as usize];
-            let b = ((p.dot(self.along) - self.span.0) / LENGTH_BIN_M).floor();
+            let b = ((p.dot(self.along) - self.span.0) / self.length_bin_m).floor();
             if b >= 0.0 && (b as usize) < bins {
                 covered[b as usize] = true;
             }
@@ -244,6 +246,7 @@ impl Wall {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::config::Config;
     use crate::progress::Silent;
     use crate::stages::{hull, webframes};
     use crate::testing::BoxTank;
@@ -251,11 +254,11 @@ mod tests {
     fn decks(tank: &BoxTank) -> Vec<f32> {
         let cloud = tank.cloud();
         let cfg = Config::default();
-        let mut warnings = Vec::new();
-        let hull = hull::run(&cloud, tank.side, &cfg, &mut warnings);
-        let internals = hull::internals(&cloud, &hull, &cfg);
-        let wf = webframes::run(&cloud, &hull, &internals, &cfg, &Silent, &mut warnings);
-        run(&cloud, &hull, &wf.remaining, &cfg, &Silent, &mut warnings)
+        let mut ctx = Context::new(&cfg, tank.side, &Silent);
+        let hull = hull::run(&mut ctx, &cloud);
+        let wf = webframes::run(&mut ctx, &cloud, &hull).unwrap();
+        run(&mut ctx, &cloud, &hull, &wf.remaining)
+            .unwrap()
             .iter()
             .map(|d| d.z)
             .collect()
@@ -293,17 +296,10 @@ mod tests {
             c
         };
         let cfg = Config::default();
-        let mut warnings = Vec::new();
-        let hull = hull::run(&cloud_with_short, tank.side, &cfg, &mut warnings);
+        let mut ctx = Context::new(&cfg, tank.side, &Silent);
+        let hull = hull::run(&mut ctx, &cloud_with_short);
         let internals = hull::internals(&cloud_with_short, &hull, &cfg);
-        let found = run(
-            &cloud_with_short,
-            &hull,
-            &internals,
-            &cfg,
-            &Silent,
-            &mut warnings,
-        );
+        let found = run(&mut ctx, &cloud_with_short, &hull, &internals).unwrap();
         let z: Vec<f32> = found.iter().map(|d| d.z).collect();
         assert_eq!(z.len(), 1, "{z:?}");
         assert!((z[0] - 4.0).abs() < 1e-3);

@@ -8,72 +8,16 @@
 
 use crate::config::Config;
 use crate::dbscan::{dbscan, largest_cluster};
+use crate::error::Result;
 use crate::footprint::Footprint;
 use crate::geometry::{quantile, Moments, Plane};
-use crate::histogram::{suppress_close, Histogram};
-use crate::progress::{Progress, Stage};
+use crate::histogram::{scaled_min_height, suppress_close, Histogram};
+use crate::progress::Stage;
 use crate::ransac::{fit_plane, inliers_of, NormalConstraint, Scoring};
-use crate::tank::{HullSurface, Surface, TankCloud, Webframe};
+use crate::stages::{hull, Context};
+use crate::tank::{Hull, HullSurface, Surface, TankBox, TankCloud, Webframe};
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
-
-/// The tank's box in the tank frame, from its hull planes where found, else from the points.
-#[derive(Clone, Copy, Debug)]
-pub struct TankBox {
-    pub min: Vec3,
-    pub max: Vec3,
-}
-
-impl TankBox {
-    pub fn new(tank: &TankCloud, hull: &[Option<Surface>; 7]) -> TankBox {
-        let stride = (tank.len() / 200_000).max(1);
-        let bound = |axis: usize, q: f32| {
-            let mut v: Vec<f32> = tank
-                .points
-                .iter()
-                .step_by(stride)
-                .map(|p| p[axis])
-                .collect();
-            quantile(&mut v, q)
-        };
-        // Where a cardinal plane crosses its axis at the frame origin.
-        let plane_at = |s: HullSurface, axis: usize| {
-            hull[s.index()]
-                .as_ref()
-                .map(|h| -h.plane.d / h.plane.normal[axis])
-                .filter(|v| v.is_finite())
-        };
-        let (outer, inner) = (
-            plane_at(HullSurface::OuterSideShell, 1),
-            plane_at(HullSurface::InnerSide, 1),
-        );
-        let (ylo, yhi) = match (outer, inner) {
-            (Some(a), Some(b)) => (a.min(b), a.max(b)),
-            _ => (bound(1, 0.001), bound(1, 0.999)),
-        };
-        TankBox {
-            min: Vec3::new(
-                plane_at(HullSurface::AftBulkhead, 0).unwrap_or_else(|| bound(0, 0.001)),
-                ylo,
-                plane_at(HullSurface::Bottom, 2).unwrap_or_else(|| bound(2, 0.001)),
-            ),
-            max: Vec3::new(
-                plane_at(HullSurface::ForeBulkhead, 0).unwrap_or_else(|| bound(0, 0.999)),
-                yhi,
-                plane_at(HullSurface::Deck, 2).unwrap_or_else(|| bound(2, 0.999)),
-            ),
-        }
-    }
-
-    pub fn size(&self) -> Vec3 {
-        self.max - self.min
-    }
-}
-
-/// Scales a peak-height threshold given at the paper's cloud size to this cloud (config module doc).
-pub fn scaled_threshold(min_peak_points: f32, reference_points: f32, points_used: usize) -> f32 {
-    (min_peak_points * points_used as f32 / reference_points).max(5.0)
-}
 
 pub struct WebframeResult {
     pub webframes: Vec<Webframe>,
@@ -81,23 +25,18 @@ pub struct WebframeResult {
     pub remaining: Vec<u32>,
 }
 
-pub fn run(
-    tank: &TankCloud,
-    hull: &[Option<Surface>; 7],
-    internals: &[u32],
-    cfg: &Config,
-    progress: &dyn Progress,
-    warnings: &mut Vec<String>,
-) -> WebframeResult {
+/// Every webframe, aft to fore, and the internals cloud without them.
+pub fn run(ctx: &mut Context, tank: &TankCloud, hull: &Hull) -> Result<WebframeResult> {
+    let cfg = ctx.cfg;
     let w = &cfg.webframes;
-    let Some(deck) = hull[HullSurface::Deck.index()].as_ref() else {
-        warnings.push(
-            "webframes not searched: they are located from the deck, which was not found".into(),
-        );
-        return WebframeResult {
+    let internals = hull::internals(tank, hull, cfg);
+    let Some(deck) = hull.get(HullSurface::Deck) else {
+        ctx.warn("webframes not searched: they are located from the deck, which was not found");
+        ctx.warn(NONE_FOUND);
+        return Ok(WebframeResult {
             webframes: Vec::new(),
-            remaining: internals.to_vec(),
-        };
+            remaining: internals,
+        });
     };
     let bounds = TankBox::new(tank, hull);
     let centre_y = 0.5 * (bounds.min.y + bounds.max.y);
@@ -120,7 +59,7 @@ pub fn run(
         bounds.max.x,
         w.bins,
     );
-    let threshold = scaled_threshold(w.min_peak_points, w.reference_points, tank.len());
+    let threshold = scaled_min_height(w.min_peak_points, tank.len(), &cfg.peaks);
     let peaks: Vec<(f32, f32, ())> = hist
         .local_maxima(threshold)
         .into_iter()
@@ -130,9 +69,7 @@ pub fn run(
 
     let mut found: Vec<(f32, Webframe)> = Vec::new();
     for (k, &(xp, _, ())) in peaks.iter().enumerate() {
-        if !progress.update(Stage::Webframes, k as f32 / peaks.len() as f32) {
-            break;
-        }
+        ctx.progress(Stage::Webframes, k as f32 / peaks.len() as f32)?;
         let window: Vec<u32> = internals
             .par_iter()
             .copied()
@@ -142,7 +79,7 @@ pub fn run(
             })
             .collect();
         let con = [NormalConstraint::within(Vec3::X, w.max_tilt_deg)];
-        let seed = cfg.seed ^ 0x3eb0 ^ (k as u64) << 20;
+        let seed = cfg.seed ^ cfg.streams.webframes ^ (k as u64) << 20;
         let Some(fit) = fit_plane(pts, &window, &cfg.ransac, &con, Scoring::Inliers, seed) else {
             continue;
         };
@@ -188,12 +125,17 @@ pub fn run(
     }
     webframes.sort_by(|a, b| a.x.total_cmp(&b.x));
 
-    let remaining = remove_members(pts, internals, webframes.iter().map(|w| &w.surface), cfg);
-    WebframeResult {
+    let remaining = remove_members(pts, &internals, webframes.iter().map(|w| &w.surface), cfg);
+    if webframes.is_empty() {
+        ctx.warn(NONE_FOUND);
+    }
+    Ok(WebframeResult {
         webframes,
         remaining,
-    }
+    })
 }
+
+const NONE_FOUND: &str = "no webframes found";
 
 /// The largest connected part of a plane fit among `window`, refit by least squares (Sec. II-E3).
 pub fn largest_part(pts: &[Vec3], window: &[u32], plane: Plane, cfg: &Config) -> Option<Surface> {
@@ -259,7 +201,6 @@ pub fn remove_members<'a>(
 mod tests {
     use super::*;
     use crate::progress::Silent;
-    use crate::stages::hull;
     use crate::testing::BoxTank;
 
     #[test]
@@ -275,10 +216,10 @@ mod tests {
             };
             let cloud = tank.cloud();
             let cfg = Config::default();
-            let mut warnings = Vec::new();
-            let hull = hull::run(&cloud, tank.side, &cfg, &mut warnings);
+            let mut ctx = Context::new(&cfg, tank.side, &Silent);
+            let hull = hull::run(&mut ctx, &cloud);
             let internals = hull::internals(&cloud, &hull, &cfg);
-            let found = run(&cloud, &hull, &internals, &cfg, &Silent, &mut warnings);
+            let found = run(&mut ctx, &cloud, &hull).unwrap();
             let got: Vec<f32> = found.webframes.iter().map(|w| w.x).collect();
             assert_eq!(got.len(), xs.len(), "{got:?} vs {xs:?}");
             for (g, e) in got.iter().zip(&xs) {
@@ -287,12 +228,5 @@ mod tests {
             // Their points are taken out of the internals for the stringer stage.
             assert!(found.remaining.len() < internals.len());
         }
-    }
-
-    #[test]
-    fn density_scaling_of_the_paper_threshold() {
-        assert_eq!(scaled_threshold(500.0, 10_000_000.0, 10_000_000), 500.0);
-        assert_eq!(scaled_threshold(500.0, 10_000_000.0, 1_000_000), 50.0);
-        assert_eq!(scaled_threshold(500.0, 10_000_000.0, 30_000_000), 1500.0);
     }
 }

@@ -1,68 +1,69 @@
-//! Per-point labels from the fitted structures (contract codes). The paper's 0.8 m hull band is for
+//! Per-point labels from the fitted structures (contract codes), after the paper's six stages (it
+//! labels the detected inliers; here every point gets the structure it lies on). The paper's 0.8 m hull band is for
 //! detection only: here each point goes to the plate it lies on — within `labels.distance_m` of the
 //! plane and inside the plate's footprint — so a webframe keeps its points next to the hull and the
 //! labels match what a person would paint.
 
-use crate::config::Config;
+use crate::class::Class;
+use crate::error::{Result, TanksegError};
 use crate::footprint::Footprint;
 use crate::geometry::Plane;
-use crate::progress::{Progress, Stage, WorkCounter};
-use crate::tank::{HullSurface, StringerDeck, Surface, TankCloud, Webframe};
+use crate::progress::{Stage, WorkCounter};
+use crate::stages::Context;
+use crate::tank::{Hull, StringerDeck, Surface, TankCloud, Webframe};
 use rayon::prelude::*;
 
-pub const OTHER: u8 = 0;
-pub const WEBFRAME: u8 = 8;
-pub const STRINGER_DECK: u8 = 9;
-pub const LONGITUDINAL: u8 = 10;
-pub const NOISE: u8 = 255;
-
 pub struct Labels {
-    /// Per input point, in input order.
+    /// Per input point, in input order: [`Class`] codes.
     pub label: Vec<u8>,
     /// 1-based webframe or stringer index (0 elsewhere).
     pub instance: Vec<u16>,
 }
 
 struct Structure {
-    label: u8,
+    class: Class,
     instance: u16,
     plane: Plane,
     footprint: Footprint,
     is_hull: bool,
 }
 
+/// The structures found, as the labels stage takes them.
+pub struct Found<'a> {
+    pub hull: &'a Hull,
+    pub webframes: &'a [Webframe],
+    pub decks: &'a [StringerDeck],
+}
+
 /// Labels for `n_input` points; `used[i]` is the input index of tank-cloud point i, all other input
-/// points are noise (255).
-#[allow(clippy::too_many_arguments)]
-pub fn assign(
+/// points are noise.
+pub fn run(
+    ctx: &mut Context,
     tank: &TankCloud,
     used: &[u32],
     n_input: usize,
-    hull: &[Option<Surface>; 7],
-    webframes: &[Webframe],
-    decks: &[StringerDeck],
-    cfg: &Config,
-    progress: &dyn Progress,
-) -> Option<Labels> {
-    let lc = &cfg.labels;
+    found: Found,
+) -> Result<Labels> {
+    let lc = &ctx.cfg.labels;
     let cos_hull = lc.hull_normal_angle_deg.to_radians().cos();
-    let mut members: Vec<(u8, u16, &Surface, bool)> = Vec::new();
-    for h in HullSurface::ALL {
-        if let Some(s) = &hull[h.index()] {
-            members.push((h.label(), 0, s, true));
-        }
-    }
+    let mut members: Vec<(Class, u16, &Surface, bool)> = found
+        .hull
+        .found()
+        .map(|(h, s)| (h.class(), 0, s, true))
+        .collect();
     members.extend(
-        webframes
+        found
+            .webframes
             .iter()
             .enumerate()
-            .map(|(k, w)| (WEBFRAME, k as u16 + 1, &w.surface, false)),
+            .map(|(k, w)| (Class::Webframe, k as u16 + 1, &w.surface, false)),
     );
     members.extend(
-        decks
+        found
+            .decks
             .iter()
             .enumerate()
-            .map(|(k, d)| (STRINGER_DECK, k as u16 + 1, &d.surface, false)),
+            .map(|(k, d)| (Class::StringerDeck, k as u16 + 1, &d.surface, false)),
     );
 
     // Support of each footprint: the cells of every point on its plane whose normal agrees, in one
@@ -80,7 +81,8 @@ pub fn assign(
             for (p, n) in pc.iter().zip(nc) {
                 for (k, m) in members.iter().enumerate() {
                     let pl = &m.2.plane;
-                    if pl.signed_distance(*p).abs() <= lc.distance_m && n.dot(pl.normal).abs() > 0.8
+                    if pl.signed_distance(*p).abs() <= lc.distance_m
+                        && n.dot(pl.normal).abs() > lc.support_min_abs_cos
                     {
                         support[k].push(to_cell[k](*p));
                     }
@@ -92,7 +94,7 @@ pub fn assign(
     let structures: Vec<Structure> = members
         .par_iter()
         .enumerate()
-        .map(|(k, &(label, instance, s, is_hull))| {
+        .map(|(k, &(class, instance, s, is_hull))| {
             let seeds: Vec<(i32, i32)> = s
                 .inliers
                 .iter()
@@ -101,7 +103,7 @@ pub fn assign(
             let support = chunks.iter().map(|c| c[k].as_slice());
             let footprint = Footprint::grow_cells(&s.plane, lc.footprint_cell_m, &seeds, support);
             Structure {
-                label,
+                class,
                 instance,
                 plane: s.plane,
                 footprint,
@@ -111,7 +113,7 @@ pub fn assign(
         .collect();
     drop(chunks);
 
-    let counter = WorkCounter::new(progress, Stage::Labels, tank.len());
+    let counter = WorkCounter::new(ctx.progress_sink(), Stage::Labels, tank.len());
     let per_point: Vec<(u8, u16)> = tank
         .points
         .par_iter()
@@ -119,7 +121,7 @@ pub fn assign(
         .enumerate()
         .map(|(i, (&p, &n))| {
             if i % 65536 == 0 && !counter.add(65536) {
-                return (NOISE, 0);
+                return (Class::Noise.code(), 0);
             }
             let mut best: Option<(f32, &Structure)> = None;
             let mut near_hull = false;
@@ -140,20 +142,20 @@ pub fn assign(
                 }
             }
             match best {
-                Some((_, s)) => (s.label, s.instance),
-                None if near_hull => (LONGITUDINAL, 0),
-                None => (OTHER, 0),
+                Some((_, s)) => (s.class.code(), s.instance),
+                None if near_hull => (Class::Stiffener.code(), 0),
+                None => (Class::Other.code(), 0),
             }
         })
         .collect();
     if counter.cancelled() {
-        return None;
+        return Err(TanksegError::Cancelled);
     }
-    let mut label = vec![NOISE; n_input];
+    let mut label = vec![Class::Noise.code(); n_input];
     let mut instance = vec![0u16; n_input];
     for (&u, &(l, k)) in used.iter().zip(&per_point) {
         label[u as usize] = l;
         instance[u as usize] = k;
     }
-    Some(Labels { label, instance })
+    Ok(Labels { label, instance })
 }
