@@ -84,6 +84,16 @@ pub struct PreprocessConfig {
     pub outlier_std_ratio: f32,
     /// Fewest points left after preprocessing to attempt a segmentation at all (ours).
     pub min_points: usize,
+    /// Farthest a neighbour is looked for (ours): a point with fewer than k neighbours within it
+    /// is isolated by any standard, and its missing neighbours count as lying at this distance.
+    pub max_neighbour_distance_m: f32,
+    /// A point SOR flags is kept when it lies on a sparse surface (ours, see the stage's doc): its
+    /// neighbours are planar, surface variation λ_min / Σλ below this (a plane has 0, an isotropic
+    /// blob 1/3)...
+    pub sparse_surface_max_variation: f32,
+    /// ...and it sits on their plane, off it by less than this share of its mean neighbour
+    /// distance.
+    pub sparse_surface_max_offset: f32,
     /// A cloud wider than this (central 98 %) is not in metres (ours: the largest cargo tanks are
     /// ~60 m).
     pub max_extent_m: f32,
@@ -95,6 +105,9 @@ impl Default for PreprocessConfig {
             neighbours: 50,
             outlier_std_ratio: 3.0,
             min_points: 10_000,
+            max_neighbour_distance_m: 0.75,
+            sparse_surface_max_variation: 0.05,
+            sparse_surface_max_offset: 0.2,
             max_extent_m: 500.0,
         }
     }
@@ -405,6 +418,10 @@ impl Config {
             ("peaks.reference_points", self.peaks.reference_points),
             ("hull.coverage_cell_m", self.hull.coverage_cell_m),
             ("stringers.length_bin_m", self.stringers.length_bin_m),
+            (
+                "preprocess.max_neighbour_distance_m",
+                self.preprocess.max_neighbour_distance_m,
+            ),
             ("stringers.window_m", self.stringers.window_m),
             ("stringers.coverage_cell_m", self.stringers.coverage_cell_m),
             ("labels.distance_m", self.labels.distance_m),

@@ -3,14 +3,14 @@
 //! points without a valid normal are dropped too.
 //!
 //! One change to SOR: a point it flags is kept when it lies on the plane its neighbours form
-//! ([`crate::neighbours::NeighbourStats::on_surface`]). A plate the drone saw from afar or
-//! at a grazing angle is sparse, so its points have long neighbour distances; they are a surface,
-//! not noise, and removing them is how a sparsely seen top stringer deck gets lost.
+//! ([`on_sparse_surface`]). A plate the drone saw from afar or at a grazing angle is sparse, so its
+//! points have long neighbour distances; they are a surface, not noise, and removing them is how
+//! a sparsely seen top stringer deck gets lost.
 
 use crate::config::PreprocessConfig;
 use crate::error::{Result, TanksegError};
 use crate::geometry::sampled_quantiles;
-use crate::neighbours::neighbour_stats;
+use crate::neighbours::{neighbour_stats, Neighbourhood, Query};
 use crate::stages::Context;
 use crate::tank::Cloud;
 use glam::Vec3;
@@ -61,8 +61,14 @@ pub fn run(ctx: &mut Context, cloud: &Cloud) -> Result<Preprocessed> {
     };
     check_units(points, cfg)?;
 
-    let stats = neighbour_stats(points, cfg.neighbours, ctx.progress_sink())
-        .ok_or(TanksegError::Cancelled)?;
+    let on_surface = |n: &Neighbourhood| on_sparse_surface(n, cfg);
+    let query = Query {
+        k: cfg.neighbours,
+        reach_m: cfg.max_neighbour_distance_m,
+        on_surface: &on_surface,
+    };
+    let stats =
+        neighbour_stats(points, &query, ctx.progress_sink()).ok_or(TanksegError::Cancelled)?;
     // Statistics over the points with a finite distance (the others are far outside the cloud).
     // Partial sums over fixed chunks, added in order: the same result whatever the thread count.
     let partial: Vec<(usize, f64, f64)> = stats
@@ -117,6 +123,10 @@ pub fn run(ctx: &mut Context, cloud: &Cloud) -> Result<Preprocessed> {
         dropped_no_normal,
     };
     const PART: usize = 1 << 16;
+    // Normals point toward the centroid: inside a tank that is the inward side of every wall.
+    let centroid = (points.par_iter().map(|p| p.as_dvec3()).sum::<glam::DVec3>()
+        / points.len() as f64)
+        .as_vec3();
     kept.par_chunks(PART)
         .zip(out.used.par_chunks_mut(PART))
         .zip(out.points.par_chunks_mut(PART))
@@ -125,10 +135,19 @@ pub fn run(ctx: &mut Context, cloud: &Cloud) -> Result<Preprocessed> {
             for (t, &j) in kept.iter().enumerate() {
                 let i = stats.order[j as usize] as usize;
                 let input = valid.as_ref().map_or(i as u32, |v| v[i]);
-                (used[t], pts[t], nrm[t]) = (input, points[i], stats.normals[j as usize]);
+                let (p, n) = (points[i], stats.normals[j as usize]);
+                let inward = if n.dot(centroid - p) < 0.0 { -n } else { n };
+                (used[t], pts[t], nrm[t]) = (input, p, inward);
             }
         });
     Ok(out)
+}
+
+/// A point whose neighbours are planar and that sits on their plane: a sparse stretch of a real
+/// surface rather than an isolated return.
+fn on_sparse_surface(n: &Neighbourhood, cfg: &PreprocessConfig) -> bool {
+    n.surface_variation < cfg.sparse_surface_max_variation
+        && n.plane_offset_m < cfg.sparse_surface_max_offset * n.mean_distance
 }
 
 /// A cloud far larger than any tank is in the wrong unit; say so before spending time on it.
@@ -189,6 +208,30 @@ mod tests {
         for (p, n) in out.points.iter().zip(&out.normals) {
             let inward = if p.z < 6.0 { 1.0 } else { -1.0 };
             assert!((n.z - inward).abs() < 1e-3);
+        }
+    }
+
+    #[test]
+    fn normals_point_to_the_centroid() {
+        // Two parallel walls facing each other.
+        let mut pts = Vec::new();
+        for i in 0..60 {
+            for j in 0..60 {
+                let (u, v) = (i as f32 * 0.05, j as f32 * 0.05);
+                pts.push(Vec3::new(0.0, u, v));
+                pts.push(Vec3::new(5.0, u, v));
+            }
+        }
+        let cfg = PreprocessConfig {
+            neighbours: 10,
+            min_points: 100,
+            ..Default::default()
+        };
+        let out = preprocess(&Cloud::new(Default::default(), pts), cfg).unwrap();
+        assert!(out.points.len() > 7000);
+        for (p, n) in out.points.iter().zip(&out.normals) {
+            let expect = if p.x < 1.0 { 1.0 } else { -1.0 };
+            assert!((n.x - expect).abs() < 1e-3, "{p} {n}");
         }
     }
 

@@ -1,0 +1,209 @@
+//! Construction: the dense voxel grid the search reads. Points are counting-sorted by cell with x
+//! running fastest, so a block of cells is a few contiguous runs of points and a search reads
+//! flat arrays with no hashing. Cells are about the typical k-th neighbour distance.
+
+use crate::geometry::{floor_i32, sampled_quantiles};
+use glam::{IVec3, Vec3};
+use rayon::prelude::*;
+use rustc_hash::FxHashMap as HashMap;
+
+/// Cell size as a share of the typical k-th neighbour distance: smaller cells gather candidates for
+/// fewer points at a time, larger ones gather more candidates per point (measured on 10 M points:
+/// 0.8, 1.2 and 1.5 equally fast).
+const CELL_FACTOR: f32 = 0.8;
+/// Upper bound on the grid's cells (4 bytes each), for clouds spread over a large volume.
+const MAX_CELLS: usize = 32_000_000;
+
+/// The dense grid: `starts[c]..starts[c + 1]` are cell c's points in grid order.
+pub struct Grid {
+    pub origin: Vec3,
+    pub cell: f32,
+    pub dims: IVec3,
+    starts: Vec<u32>,
+}
+
+/// The grid and the order it puts the points in.
+pub struct Binned {
+    pub grid: Grid,
+    /// Input index of the point at each grid position.
+    pub order: Vec<u32>,
+    /// Points at grid positions `..inside` are in the grid; the rest lie far outside the cloud's
+    /// bulk.
+    pub inside: usize,
+}
+
+impl Grid {
+    /// Sorts `points` into a grid over their bulk, with a margin of `reach_m` (the farthest a
+    /// search looks); `k` sets the cell size.
+    pub fn sort(points: &[Vec3], k: usize, reach_m: f32) -> Binned {
+        let n = points.len();
+        // The grid spans the cloud's bulk (a stray return a kilometre away must not blow it up).
+        let bounds =
+            [0, 1, 2].map(|axis| sampled_quantiles(points, 500_000, |p| p[axis], [0.0005, 0.9995]));
+        let lo = Vec3::from(bounds.map(|b| b[0])) - reach_m;
+        let hi = Vec3::from(bounds.map(|b| b[1])) + reach_m;
+        let extent = (hi - lo).max(Vec3::splat(0.01));
+        let mut cell = CELL_FACTOR * typical_kth_distance(points, lo, k, reach_m);
+        cell = cell.max((extent.x * extent.y * extent.z / MAX_CELLS as f32).cbrt());
+        let dims = (extent / cell).ceil().as_ivec3().max(IVec3::ONE);
+        let mut grid = Grid {
+            origin: lo,
+            cell,
+            dims,
+            starts: Vec::new(),
+        };
+        let cells = grid.index(dims - 1) + 1;
+
+        // Counting sort by cell, in two levels so that every count array stays in cache: first by
+        // z slab (few buckets), then each slab by its cells, slabs in parallel. Points outside the
+        // grid go last, as isolated.
+        let slab_cells = (dims.x * dims.y) as usize;
+        let slabs = dims.z as usize;
+        // Each point's cell and z slab (points outside the grid: cell u32::MAX, slab `slabs`).
+        let (cell_of, slab_of): (Vec<u32>, Vec<u32>) = points
+            .par_iter()
+            .map(|p| match grid.coords(*p) {
+                Some(c) => (grid.index(c) as u32, c.z as u32),
+                None => (u32::MAX, slabs as u32),
+            })
+            .unzip();
+        let mut slab_start = vec![0usize; slabs + 2];
+        for &z in &slab_of {
+            slab_start[z as usize + 1] += 1;
+        }
+        for z in 1..slab_start.len() {
+            slab_start[z] += slab_start[z - 1];
+        }
+        let mut by_slab = vec![0u32; n];
+        let mut next = slab_start.clone();
+        for (i, &z) in slab_of.iter().enumerate() {
+            let slot = &mut next[z as usize];
+            by_slab[*slot] = i as u32;
+            *slot += 1;
+        }
+        let inside = slab_start[slabs];
+        let mut order = vec![0u32; n];
+        order[inside..].copy_from_slice(&by_slab[inside..]);
+        let mut starts = vec![0u32; cells + 1];
+        starts[cells] = inside as u32;
+        // Each slab: its run of `order` and its cells' starts, disjoint slices, sorted in parallel.
+        let mut order_parts: Vec<&mut [u32]> = Vec::with_capacity(slabs);
+        let mut rest = &mut order[..inside];
+        for z in 0..slabs {
+            let (part, tail) = rest.split_at_mut(slab_start[z + 1] - slab_start[z]);
+            order_parts.push(part);
+            rest = tail;
+        }
+        starts[..cells]
+            .par_chunks_mut(slab_cells)
+            .zip(order_parts)
+            .enumerate()
+            .for_each(|(z, (st, out))| {
+                let members = &by_slab[slab_start[z]..slab_start[z + 1]];
+                let base = z * slab_cells;
+                let mut count = vec![0u32; slab_cells + 1];
+                for &i in members {
+                    count[cell_of[i as usize] as usize - base + 1] += 1;
+                }
+                for c in 1..count.len() {
+                    count[c] += count[c - 1];
+                }
+                for (c, s) in st.iter_mut().enumerate() {
+                    *s = (slab_start[z] as u32) + count[c];
+                }
+                for &i in members {
+                    let slot = &mut count[cell_of[i as usize] as usize - base];
+                    out[*slot as usize] = i;
+                    *slot += 1;
+                }
+            });
+        grid.starts = starts;
+        Binned {
+            grid,
+            order,
+            inside,
+        }
+    }
+
+    /// The cell holding `p`, if the grid does.
+    pub fn coords(&self, p: Vec3) -> Option<IVec3> {
+        let q = (p - self.origin) / self.cell;
+        let c = IVec3::new(floor_i32(q.x), floor_i32(q.y), floor_i32(q.z));
+        let inside = c.cmpge(IVec3::ZERO).all() && c.cmplt(self.dims).all();
+        inside.then_some(c)
+    }
+
+    /// The cell of a point relative to the grid's origin, unclamped.
+    pub fn cell_of(&self, p: Vec3) -> IVec3 {
+        ((p - self.origin) / self.cell).floor().as_ivec3()
+    }
+
+    #[inline]
+    pub fn index(&self, c: IVec3) -> usize {
+        ((c.z as usize * self.dims.y as usize) + c.y as usize) * self.dims.x as usize + c.x as usize
+    }
+
+    /// Grid positions of the points of the cells from `lo.x` to `hi.x` on row (y, z): one run.
+    #[inline]
+    pub fn row(&self, lo_x: i32, hi_x: i32, y: i32, z: i32) -> std::ops::Range<usize> {
+        let from = self.starts[self.index(IVec3::new(lo_x, y, z))] as usize;
+        let to = self.starts[self.index(IVec3::new(hi_x, y, z)) + 1] as usize;
+        from..to
+    }
+
+    /// Grid positions of cell `c`'s points.
+    pub fn cell_points(&self, c: IVec3) -> std::ops::Range<usize> {
+        self.row(c.x, c.x, c.y, c.z)
+    }
+
+    /// The k-th neighbour distance the density around cell `c` suggests: its points and its
+    /// neighbours' spread over a surface crossing them.
+    pub fn local_kth(&self, c: IVec3, k: usize, reach_m: f32) -> f32 {
+        let lo = (c - 1).max(IVec3::ZERO);
+        let hi = (c + 1).min(self.dims - 1);
+        let mut count = 0;
+        for z in lo.z..=hi.z {
+            for y in lo.y..=hi.y {
+                count += self.row(lo.x, hi.x, y, z).len();
+            }
+        }
+        kth_distance_on_surface(count as f32, 3.0 * self.cell, k, reach_m)
+    }
+}
+
+/// Picks the typical k-th neighbour distance: the points-weighted median density, measured on a
+/// trial grid (drone scans vary a lot in density), turned into the radius holding about k points.
+fn typical_kth_distance(points: &[Vec3], origin: Vec3, k: usize, reach_m: f32) -> f32 {
+    const TRIAL_CELL_M: f32 = 0.25;
+    let mut counts: HashMap<IVec3, u32> = HashMap::default();
+    let stride = (points.len() / 500_000).max(1);
+    for p in points.iter().step_by(stride) {
+        *counts
+            .entry(((*p - origin) / TRIAL_CELL_M).floor().as_ivec3())
+            .or_default() += 1;
+    }
+    let mut occupancy: Vec<u32> = counts.into_values().collect();
+    occupancy.sort_unstable();
+    // Points-weighted median: the occupancy the middle point sits in.
+    let total: u64 = occupancy.iter().map(|&c| c as u64).sum();
+    let mut acc = 0u64;
+    let mut median = 1u32;
+    for &c in &occupancy {
+        acc += c as u64;
+        if acc * 2 >= total {
+            median = c;
+            break;
+        }
+    }
+    kth_distance_on_surface(median as f32 * stride as f32, TRIAL_CELL_M, k, reach_m).max(0.005)
+}
+
+/// The k-th neighbour distance on a surface that puts `count` points in a cube of `edge_m`: the
+/// radius of the disc holding k + 1 of them (a surface crossing a cube covers ~1.3 of its face
+/// area on average), at most `reach_m`.
+fn kth_distance_on_surface(count: f32, edge_m: f32, k: usize, reach_m: f32) -> f32 {
+    let density_per_m2 = count / (1.3 * edge_m * edge_m);
+    (((k + 1) as f32) / (std::f32::consts::PI * density_per_m2))
+        .sqrt()
+        .min(reach_m)
+}

@@ -1,0 +1,255 @@
+//! One k-nearest-neighbour pass over the whole cloud, giving both what statistical outlier removal
+//! needs (the mean distance to the k nearest neighbours) and a surface normal (the smallest principal
+//! axis of the same k neighbours). What the numbers mean for a tank (which way a normal points,
+//! which sparse points are a surface) is preprocessing's to say.
+//!
+//! In three parts, as a spatial index is usually split: [`grid`] builds the index (a dense voxel
+//! grid, counting-sorted), [`search`] answers the points of one cell at a time, [`sums`] turns a
+//! point's k nearest into its statistics.
+//!
+//! The search is exact: a cell's candidates hold every point within R of each point of the cell,
+//! so a point with at least k of them within R has its true k nearest among them. The few with
+//! fewer are searched again with a larger R, up to the query's reach.
+
+mod grid;
+mod search;
+mod sums;
+
+use crate::progress::{Progress, Stage, WorkCounter};
+use glam::{Vec3, Vec3A};
+use grid::Grid;
+use rayon::prelude::*;
+use search::{search_cell, Out, Points, Scratch};
+
+/// What is asked of the search.
+pub struct Query<'a> {
+    /// Neighbours per point.
+    pub k: usize,
+    /// Farthest a neighbour is looked for, m: a point with fewer than k within it has its missing
+    /// neighbours counted at this distance.
+    pub reach_m: f32,
+    /// The caller's test of a point's neighbourhood, kept per point as
+    /// [`NeighbourStats::on_surface`].
+    pub on_surface: &'a (dyn Fn(&Neighbourhood) -> bool + Sync),
+}
+
+/// What the search measured about one point's k nearest neighbours.
+#[derive(Clone, Copy, Debug)]
+pub struct Neighbourhood {
+    /// Mean distance to them, m.
+    pub mean_distance: f32,
+    /// Unit normal of their least-squares plane, either orientation (NaN where degenerate).
+    pub normal: Vec3,
+    /// λ_min / (λ0 + λ1 + λ2) of their covariance: 0 on a plane, 1/3 for an isotropic blob (NaN
+    /// where degenerate).
+    pub surface_variation: f32,
+    /// The point's distance from their plane, m (NaN where degenerate).
+    pub plane_offset_m: f32,
+}
+
+/// Per point: mean distance to its k nearest neighbours (infinite for points far outside the cloud's
+/// bulk), the neighbourhood's unit normal (NaN where the neighbourhood is degenerate), and the
+/// query's verdict on it. All per-point vectors are in grid order: entry j is about input point
+/// `order[j]` (grid order keeps neighbours close in memory for every later stage too).
+pub struct NeighbourStats {
+    pub order: Vec<u32>,
+    pub mean_distance: Vec<f32>,
+    pub normals: Vec<Vec3>,
+    pub on_surface: Vec<bool>,
+}
+
+/// Points per unit of parallel work.
+const CHUNK: usize = 8192;
+
+/// Computes [`NeighbourStats`] for every point; `None` if cancelled. Deterministic whatever the
+/// thread count.
+pub fn neighbour_stats(
+    points: &[Vec3],
+    query: &Query,
+    progress: &dyn Progress,
+) -> Option<NeighbourStats> {
+    let n = points.len();
+    let binned = Grid::sort(points, query.k, query.reach_m);
+    let (grid, order, inside) = (binned.grid, binned.order, binned.inside);
+    let in_order: Vec<Vec3A> = order
+        .par_iter()
+        .map(|&i| points[i as usize].into())
+        .collect();
+    let sorted = Points(&in_order);
+
+    let counter = WorkCounter::new(progress, Stage::Preprocess, n);
+    let mut mean_distance = vec![f32::INFINITY; n];
+    let mut normals = vec![Vec3::NAN; n];
+    let mut on_surface = vec![false; n];
+    // Work in chunks of whole cells (a cell's points are searched together), fixed by the data
+    // alone so that the result does not depend on the thread count.
+    let cell_at = |i: usize| grid.coords(sorted.at(i)).expect("inside");
+    let mut chunk_starts = vec![0];
+    for nominal in (CHUNK..inside).step_by(CHUNK) {
+        let start = grid.cell_points(cell_at(nominal)).start;
+        if start > *chunk_starts.last().unwrap() {
+            chunk_starts.push(start);
+        }
+    }
+    chunk_starts.push(inside);
+    let mut parts = Vec::with_capacity(chunk_starts.len());
+    let (mut md, mut nrm, mut flat) = (
+        &mut mean_distance[..inside],
+        &mut normals[..inside],
+        &mut on_surface[..inside],
+    );
+    for w in chunk_starts.windows(2) {
+        let len = w[1] - w[0];
+        let (a, b) = std::mem::take(&mut md).split_at_mut(len);
+        let (c, d) = std::mem::take(&mut nrm).split_at_mut(len);
+        let (e, f) = std::mem::take(&mut flat).split_at_mut(len);
+        parts.push(Out {
+            first: w[0],
+            mean: a,
+            normal: c,
+            on_surface: e,
+        });
+        (md, nrm, flat) = (b, d, f);
+    }
+    parts.into_par_iter().for_each(|mut out| {
+        if counter.cancelled() {
+            return;
+        }
+        let mut scratch = Scratch::default();
+        let end = out.first + out.mean.len();
+        let mut i = out.first;
+        while i < end {
+            let c = cell_at(i);
+            let to = grid.cell_points(c).end;
+            search_cell(&grid, &sorted, c, i..to, query, &mut scratch, &mut out);
+            i = to;
+        }
+        counter.add(out.mean.len());
+    });
+    if counter.cancelled() {
+        return None;
+    }
+    Some(NeighbourStats {
+        order,
+        mean_distance,
+        normals,
+        on_surface,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Moments;
+    use crate::progress::Silent;
+
+    fn query(k: usize) -> Query<'static> {
+        Query {
+            k,
+            reach_m: 0.75,
+            on_surface: &|_| false,
+        }
+    }
+
+    /// Position in grid order of each input point.
+    fn input_order(stats: &NeighbourStats) -> Vec<usize> {
+        let mut at = vec![0; stats.order.len()];
+        for (j, &i) in stats.order.iter().enumerate() {
+            at[i as usize] = j;
+        }
+        at
+    }
+
+    /// The k nearest of point i (by index), by brute force.
+    fn brute_force_nearest(points: &[Vec3], i: usize, k: usize) -> Vec<u32> {
+        let mut near: Vec<u32> = (0..points.len() as u32)
+            .filter(|&j| j as usize != i)
+            .collect();
+        near.sort_by(|&a, &b| {
+            let d = |j: u32| points[j as usize].distance_squared(points[i]);
+            d(a).total_cmp(&d(b))
+        });
+        near.truncate(k);
+        near
+    }
+
+    fn brute_force_mean(points: &[Vec3], i: usize, k: usize) -> f32 {
+        let near = brute_force_nearest(points, i, k);
+        near.iter()
+            .map(|&j| points[j as usize].distance(points[i]))
+            .sum::<f32>()
+            / k as f32
+    }
+
+    /// Uniform numbers in [0, 1) from a fixed seed.
+    fn uniform(seed: u64) -> impl FnMut() -> f32 {
+        let mut s = seed;
+        move || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 40) as f32 / (1u64 << 24) as f32
+        }
+    }
+
+    #[test]
+    fn matches_brute_force_on_a_noisy_plane_with_outliers() {
+        let mut pts = Vec::new();
+        let mut rnd = uniform(12345);
+        for _ in 0..4000 {
+            pts.push(Vec3::new(rnd() * 4.0, rnd() * 4.0, rnd() * 0.01));
+        }
+        for _ in 0..20 {
+            pts.push(Vec3::new(rnd() * 4.0, rnd() * 4.0, 1.0 + rnd() * 3.0));
+        }
+        let k = 20;
+        let stats = neighbour_stats(&pts, &query(k), &Silent).unwrap();
+        let at = input_order(&stats);
+        for i in (0..pts.len()).step_by(37) {
+            let expect = brute_force_mean(&pts, i, k);
+            let got = stats.mean_distance[at[i]];
+            if i < 4000 {
+                assert!((got - expect).abs() < 1e-4, "point {i}: {got} vs {expect}");
+                let n = stats.normals[at[i]];
+                assert!(n.z.abs() > 0.99, "normal {n}");
+            } else {
+                // Isolated points: a lower bound that still stands far above the surface points.
+                assert!(
+                    got <= expect + 1e-4 && got > 0.2,
+                    "outlier {i}: {got} vs {expect}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn matches_brute_force_at_a_corner_with_duplicates() {
+        // Two noisy plates meeting at a right angle, every tenth point scanned twice: the normals
+        // come from the same k nearest as brute force finds (duplicates are ties at distance 0).
+        let mut rnd = uniform(987);
+        let mut pts = Vec::new();
+        for i in 0..6000 {
+            let (u, v, w) = (rnd() * 3.0, rnd() * 3.0, (rnd() - 0.5) * 0.01);
+            let p = if i % 2 == 0 {
+                Vec3::new(u, v, w)
+            } else {
+                Vec3::new(u, w, v)
+            };
+            pts.push(p);
+            if i % 10 == 0 {
+                pts.push(p);
+            }
+        }
+        let k = 30;
+        let stats = neighbour_stats(&pts, &query(k), &Silent).unwrap();
+        let at = input_order(&stats);
+        for i in (0..pts.len()).step_by(13) {
+            let (mean, got) = (brute_force_mean(&pts, i, k), stats.mean_distance[at[i]]);
+            assert!((got - mean).abs() < 1e-5, "point {i}: {got} vs {mean}");
+            let near = brute_force_nearest(&pts, i, k);
+            let expect = Moments::of(&pts, &near).plane().unwrap().normal;
+            let n = stats.normals[at[i]];
+            assert!(n.dot(expect).abs() > 0.9999, "point {i}: {n} vs {expect}");
+        }
+    }
+}
