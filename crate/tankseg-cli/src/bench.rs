@@ -5,7 +5,7 @@ use crate::segment;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicIsize, Ordering};
 use std::time::Instant;
 use tankseg_core::Side;
 use tankseg_synth::{ScanParams, TankLayout};
@@ -60,32 +60,48 @@ fn generated_scan(points: usize, side: Side) -> Result<PathBuf, String> {
 }
 
 /// Counts heap bytes in use and their peak, so a reader's own memory is measured exactly (RSS
-/// cannot tell: the allocator keeps pages that earlier runs freed).
-pub struct CountingAllocator;
+/// cannot tell: the allocator keeps pages that earlier runs freed). It has to be the process's
+/// allocator, but it counts only while `bench --formats` measures a read.
+struct CountingAllocator;
 
-static HEAP_NOW: AtomicUsize = AtomicUsize::new(0);
-static HEAP_PEAK: AtomicUsize = AtomicUsize::new(0);
+#[global_allocator]
+static ALLOCATOR: CountingAllocator = CountingAllocator;
 
+static COUNTING: AtomicBool = AtomicBool::new(false);
+static HEAP_NOW: AtomicIsize = AtomicIsize::new(0);
+static HEAP_PEAK: AtomicIsize = AtomicIsize::new(0);
+
+fn count(grown: isize) {
+    if COUNTING.load(Ordering::Relaxed) {
+        let now = HEAP_NOW.fetch_add(grown, Ordering::Relaxed) + grown;
+        HEAP_PEAK.fetch_max(now, Ordering::Relaxed);
+    }
+}
+
+// SAFETY: every call goes to the system allocator with the caller's own arguments; the counting
+// beside it touches only atomics.
+#[allow(unsafe_code)]
 unsafe impl GlobalAlloc for CountingAllocator {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        // SAFETY: as the trait's contract, passed on.
         let p = unsafe { System.alloc(layout) };
         if !p.is_null() {
-            let now = HEAP_NOW.fetch_add(layout.size(), Ordering::Relaxed) + layout.size();
-            HEAP_PEAK.fetch_max(now, Ordering::Relaxed);
+            count(layout.size() as isize);
         }
         p
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: as the trait's contract, passed on.
         unsafe { System.dealloc(ptr, layout) };
-        HEAP_NOW.fetch_sub(layout.size(), Ordering::Relaxed);
+        count(-(layout.size() as isize));
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        // SAFETY: as the trait's contract, passed on.
         let p = unsafe { System.realloc(ptr, layout, new_size) };
         if !p.is_null() {
             // Count the moment both blocks may exist, as a copying realloc has them.
-            let now = HEAP_NOW.fetch_add(new_size, Ordering::Relaxed) + new_size;
-            HEAP_PEAK.fetch_max(now, Ordering::Relaxed);
-            HEAP_NOW.fetch_sub(layout.size(), Ordering::Relaxed);
+            count(new_size as isize);
+            count(-(layout.size() as isize));
         }
         p
     }
@@ -122,18 +138,21 @@ pub fn formats(points: usize, runs: usize) -> Result<(), String> {
         let mb = std::fs::metadata(&path).map_err(|e| e.to_string())?.len() as f64 / 1e6;
         let (mut times, mut ratios) = (Vec::new(), Vec::new());
         for _ in 0..runs.max(1) {
-            let before = HEAP_NOW.load(Ordering::Relaxed);
-            HEAP_PEAK.store(before, Ordering::Relaxed);
+            // Counted from zero: what the read allocates, less what it frees.
+            HEAP_NOW.store(0, Ordering::Relaxed);
+            HEAP_PEAK.store(0, Ordering::Relaxed);
+            COUNTING.store(true, Ordering::Relaxed);
             let t0 = Instant::now();
-            let cloud =
-                tankseg_formats::read_path(&path, &mut |_, _| {}).map_err(|e| e.to_string())?;
+            let read = tankseg_formats::read_path(&path, &mut |_, _| {});
             times.push(t0.elapsed().as_secs_f64() * 1000.0);
+            COUNTING.store(false, Ordering::Relaxed);
+            let cloud = read.map_err(|e| e.to_string())?;
             let a = &cloud.attributes;
             let decoded = (cloud.points.len() * 12
                 + a.intensity.as_ref().map_or(0, |v| v.len() * 4)
                 + a.colour.as_ref().map_or(0, |v| v.len() * 3)
                 + a.normals.as_ref().map_or(0, |v| v.len() * 12)) as f64;
-            ratios.push((HEAP_PEAK.load(Ordering::Relaxed) - before) as f64 / decoded);
+            ratios.push(HEAP_PEAK.load(Ordering::Relaxed) as f64 / decoded);
         }
         let ms = median(times);
         println!(

@@ -27,7 +27,7 @@ pub use class::Class;
 pub use config::Config;
 pub use error::{Result, TanksegError};
 pub use outline::Outline;
-pub use pipeline::{segment, Segmentation};
+pub use pipeline::{run, segment, Outcome, Scan, Segmentation};
 pub use progress::{Progress, Silent, Stage};
 pub use report::Report;
 pub use stages::labels::Labels;

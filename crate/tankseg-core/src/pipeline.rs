@@ -28,6 +28,43 @@ pub struct Segmentation {
     pub timings: Vec<(Stage, Duration)>,
 }
 
+/// A scan as a front end hands it over: the name the report gives it, its cloud, and how long
+/// reading (or generating) it took, if that is to be reported.
+pub struct Scan<'a> {
+    pub name: &'a str,
+    pub cloud: &'a Cloud,
+    pub read_time: Option<Duration>,
+}
+
+/// What a run gives a front end: everything found, and the contract's report of it.
+pub struct Outcome {
+    pub segmentation: Segmentation,
+    pub report: Report,
+}
+
+/// The frame every front end shares: segment the scan, then report it under its name with the
+/// time of every stage, reading included. A front end that writes files afterwards adds that time
+/// with [`Report::set_time`].
+pub fn run(
+    scan: &Scan,
+    side: Side,
+    cfg: &Config,
+    progress: &dyn Progress,
+    clock: Clock,
+) -> Result<Outcome> {
+    let segmentation = segment(scan.cloud, side, cfg, progress, clock)?;
+    let read: Vec<(Stage, Duration)> = scan
+        .read_time
+        .map(|t| (Stage::Read, t))
+        .into_iter()
+        .collect();
+    let report = segmentation.report(scan.name, &read);
+    Ok(Outcome {
+        segmentation,
+        report,
+    })
+}
+
 /// A monotonic clock that also works in the browser (the front end passes one in); `None` means
 /// stages are not timed.
 pub type Clock<'a> = &'a dyn Fn() -> Duration;

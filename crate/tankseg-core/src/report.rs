@@ -20,6 +20,14 @@ pub struct Report {
     pub timings_ms: BTreeMap<String, f64>,
 }
 
+impl Report {
+    /// Sets the time a stage took (a front end's own: writing the results).
+    pub fn set_time(&mut self, stage: crate::Stage, time: std::time::Duration) {
+        self.timings_ms
+            .insert(stage.key().to_string(), time.as_secs_f64() * 1000.0);
+    }
+}
+
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct InputInfo {
     pub name: String,

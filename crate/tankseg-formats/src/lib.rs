@@ -10,6 +10,7 @@ pub mod e57;
 pub mod las;
 pub mod pcd;
 pub mod ply;
+mod scalar;
 pub mod xyz;
 
 use glam::DVec3;
@@ -57,16 +58,105 @@ pub enum Format {
     Xyz,
 }
 
+/// What tankseg knows of a format besides its reader and writer (PDAL's reader info is the
+/// model): each fact is stated here once and every message and list is made from it.
+pub struct FormatInfo {
+    pub format: Format,
+    /// What messages call it.
+    pub name: &'static str,
+    /// The file extensions it is read and written under.
+    pub extensions: &'static [&'static str],
+    /// Extensions it is only read under.
+    pub also_reads: &'static [&'static str],
+    /// What a file of it is, for the message when a file named like one is not.
+    pub expected: &'static str,
+}
+
+/// Every format tankseg reads, in the order lists name them.
+pub const FORMATS: [FormatInfo; 5] = [
+    FormatInfo {
+        format: Format::Ply,
+        name: "PLY",
+        extensions: &["ply"],
+        also_reads: &[],
+        expected: "PLY (no 'ply' line at the start)",
+    },
+    FormatInfo {
+        format: Format::Las,
+        name: "LAS/LAZ",
+        extensions: &["las", "laz"],
+        also_reads: &[],
+        expected: "LAS/LAZ (no 'LASF' signature)",
+    },
+    FormatInfo {
+        format: Format::E57,
+        name: "E57",
+        extensions: &["e57"],
+        also_reads: &[],
+        expected: "E57 (no 'ASTM-E57' signature)",
+    },
+    FormatInfo {
+        format: Format::Pcd,
+        name: "PCD",
+        extensions: &["pcd"],
+        also_reads: &[],
+        expected: "PCD (no 'VERSION' or 'FIELDS' header)",
+    },
+    FormatInfo {
+        format: Format::Xyz,
+        name: "XYZ/CSV",
+        extensions: &["xyz", "csv", "txt"],
+        also_reads: &["pts"],
+        expected: "a text file of coordinates (no line of numbers)",
+    },
+];
+
 impl Format {
-    pub fn name(self) -> &'static str {
-        match self {
-            Format::Ply => "PLY",
-            Format::Las => "LAS/LAZ",
-            Format::E57 => "E57",
-            Format::Pcd => "PCD",
-            Format::Xyz => "XYZ/CSV",
-        }
+    pub fn info(self) -> &'static FormatInfo {
+        FORMATS
+            .iter()
+            .find(|f| f.format == self)
+            .expect("every format is listed")
     }
+
+    pub fn name(self) -> &'static str {
+        self.info().name
+    }
+
+    /// The format a file name's extension says (any case), if any.
+    pub fn by_extension(name: &str, reading: bool) -> Option<&'static FormatInfo> {
+        let ext = extension(name);
+        FORMATS.iter().find(|f| {
+            f.extensions.contains(&ext.as_str())
+                || (reading && f.also_reads.contains(&ext.as_str()))
+        })
+    }
+
+    /// The formats as a user reads them listed: "PLY, LAS/LAZ, E57, PCD, XYZ/CSV/TXT".
+    pub fn list() -> String {
+        FORMATS
+            .iter()
+            .map(|f| f.extensions.join("/").to_ascii_uppercase())
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
+    /// Every extension a scan may have, for a file picker: ".ply,.las,…".
+    pub fn accept() -> String {
+        FORMATS
+            .iter()
+            .flat_map(|f| f.extensions.iter().chain(f.also_reads))
+            .map(|e| format!(".{e}"))
+            .collect::<Vec<_>>()
+            .join(",")
+    }
+}
+
+/// A file name's extension, lower case ("" when it has none).
+fn extension(name: &str) -> String {
+    name.rsplit_once('.')
+        .map(|(_, e)| e.to_ascii_lowercase())
+        .unwrap_or_default()
 }
 
 /// The format of a file from its first bytes; `name` only words the message when nothing matches.
@@ -92,24 +182,19 @@ pub fn detect(head: &[u8], name: &str) -> Result<Format, FormatError> {
     if xyz::looks_like_xyz(head) {
         return Ok(Format::Xyz);
     }
-    let ext = name
-        .rsplit_once('.')
-        .map(|(_, e)| e.to_ascii_lowercase())
-        .unwrap_or_default();
-    let expected = match ext.as_str() {
-        "ply" => Some("PLY (no 'ply' line at the start)"),
-        "las" | "laz" => Some("LAS/LAZ (no 'LASF' signature)"),
-        "e57" => Some("E57 (no 'ASTM-E57' signature)"),
-        "pcd" => Some("PCD (no 'VERSION' or 'FIELDS' header)"),
-        "xyz" | "csv" | "txt" | "pts" => Some("a text file of coordinates (no line of numbers)"),
-        _ => None,
-    };
-    Err(FormatError::Unknown(match expected {
-        Some(what) => format!("the file is named .{ext} but is not {what}"),
-        None => {
-            "not a point-cloud format tankseg reads (PLY, LAS/LAZ, E57, PCD, XYZ/CSV/TXT)".into()
-        }
-    }))
+    Err(FormatError::Unknown(
+        match Format::by_extension(name, true) {
+            Some(f) => format!(
+                "the file is named .{} but is not {}",
+                extension(name),
+                f.expected
+            ),
+            None => format!(
+                "not a point-cloud format tankseg reads ({})",
+                Format::list()
+            ),
+        },
+    ))
 }
 
 /// Reads a scan of `len` bytes in whichever format its content says.
@@ -159,37 +244,52 @@ pub fn read_path(path: &std::path::Path, progress: ReadProgress) -> Result<Cloud
 /// Writes points (input coordinates) in the format the path's extension names: `.ply` (binary),
 /// `.las`, `.laz`, `.pcd` (binary), `.xyz`/`.txt`/`.csv` (text) or `.e57`.
 pub fn write_path(path: &std::path::Path, points: &[DVec3]) -> Result<(), FormatError> {
+    write_points_path(path, points).map_err(|e| match e {
+        // Said as what went wrong writing, not reading.
+        FormatError::Io(e) => FormatError::Other(e.to_string()),
+        e => e,
+    })
+}
+
+fn write_points_path(path: &std::path::Path, points: &[DVec3]) -> Result<(), FormatError> {
     use std::io::{BufWriter, Write};
-    let ext = path
-        .extension()
-        .map(|e| e.to_string_lossy().to_ascii_lowercase())
-        .unwrap_or_default();
+    let name = path.to_string_lossy();
     let create = || std::fs::File::create(path).map(|f| BufWriter::with_capacity(1 << 20, f));
-    match ext.as_str() {
-        "ply" => {
+    let Some(info) = Format::by_extension(&name, false) else {
+        let all: Vec<String> = FORMATS
+            .iter()
+            .flat_map(|f| f.extensions)
+            .map(|e| format!(".{e}"))
+            .collect();
+        let (last, rest) = all.split_last().expect("formats have extensions");
+        return Err(FormatError::Unknown(format!(
+            "cannot write '.{}': use {} or {last}",
+            extension(&name),
+            rest.join(", ")
+        )));
+    };
+    match info.format {
+        Format::Ply => {
             let mut w = create()?;
             let origin = points.first().copied().unwrap_or_default().round();
             let local: Vec<glam::Vec3> = points.iter().map(|p| (*p - origin).as_vec3()).collect();
             ply::write_points(&mut w, origin, &local)?;
             w.flush()?;
         }
-        "las" | "laz" => {
-            las::write_points(create()?, ext == "laz", points)?.flush()?;
+        Format::Las => {
+            las::write_points(create()?, extension(&name) == "laz", points)?.flush()?;
         }
-        "pcd" => {
+        Format::Pcd => {
             let mut w = create()?;
             pcd::write(&mut w, points, true)?;
             w.flush()?;
         }
-        "xyz" | "txt" | "csv" => {
+        Format::Xyz => {
             let mut w = create()?;
-            let sep = if ext == "csv" { "," } else { " " };
-            for p in points {
-                writeln!(w, "{:.4}{sep}{:.4}{sep}{:.4}", p.x, p.y, p.z)?;
-            }
+            xyz::write(&mut w, points, extension(&name) == "csv")?;
             w.flush()?;
         }
-        "e57" => {
+        Format::E57 => {
             let file = std::fs::OpenOptions::new()
                 .read(true)
                 .write(true)
@@ -198,13 +298,73 @@ pub fn write_path(path: &std::path::Path, points: &[DVec3]) -> Result<(), Format
                 .open(path)?;
             e57::write(file, &[(points.to_vec(), [1.0, 0.0, 0.0, 0.0], [0.0; 3])])?;
         }
-        other => {
-            return Err(FormatError::Unknown(format!(
-                "cannot write '.{other}': use .ply, .las, .laz, .pcd, .xyz, .csv or .e57"
-            )))
-        }
     }
     Ok(())
+}
+
+/// The files the per-point labels are written as: the contract's labels PLY, or LAS/LAZ
+/// (classification, instance in the point source ID, segment colours in RGB).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LabelsFormat {
+    Ply,
+    Las,
+    Laz,
+}
+
+impl LabelsFormat {
+    /// By a file name's extension.
+    pub fn of(name: &str) -> Result<LabelsFormat, FormatError> {
+        match extension(name).as_str() {
+            "ply" => Ok(LabelsFormat::Ply),
+            "las" => Ok(LabelsFormat::Las),
+            "laz" => Ok(LabelsFormat::Laz),
+            other => Err(FormatError::Unknown(format!(
+                "cannot write labels as '.{other}': use .ply, .las or .laz"
+            ))),
+        }
+    }
+}
+
+/// Writes per-point labels and instances (contract codes) with their points (relative to
+/// `offset`, input order); gives the writer back.
+pub fn write_labels<W: std::io::Write + Seek + Send + Sync + 'static>(
+    mut w: W,
+    format: LabelsFormat,
+    offset: DVec3,
+    points: &[glam::Vec3],
+    labels: &[u8],
+    instances: &[u16],
+) -> Result<W, FormatError> {
+    match format {
+        LabelsFormat::Ply => {
+            ply::write_labels(&mut w, offset, points, labels, instances)?;
+            Ok(w)
+        }
+        LabelsFormat::Las | LabelsFormat::Laz => las::write_labels(
+            w,
+            format == LabelsFormat::Laz,
+            offset,
+            points,
+            labels,
+            instances,
+        ),
+    }
+}
+
+/// [`write_labels`] to a file, the format by its extension.
+pub fn write_labels_path(
+    path: &std::path::Path,
+    offset: DVec3,
+    points: &[glam::Vec3],
+    labels: &[u8],
+    instances: &[u16],
+) -> Result<(), FormatError> {
+    let format = LabelsFormat::of(&path.to_string_lossy())?;
+    // Said as what went wrong writing, not reading.
+    let io = |e: std::io::Error| FormatError::Other(e.to_string());
+    let file = std::io::BufWriter::with_capacity(1 << 20, std::fs::File::create(path).map_err(io)?);
+    let mut w = write_labels(file, format, offset, points, labels, instances)?;
+    std::io::Write::flush(&mut w).map_err(io)
 }
 
 fn read_up_to(r: &mut impl Read, buf: &mut [u8]) -> std::io::Result<usize> {

@@ -2,12 +2,15 @@
 //! `binary_compressed` (LZF, fields stored one after the other). Fields other than x, y, z are
 //! skipped; `VIEWPOINT` is ignored, as PCL's own tools do.
 
+use crate::scalar::Scalar;
 use crate::{CloudBuilder, Counted, FormatError, PointAttributes, ReadProgress};
 use glam::DVec3;
 use std::io::{BufRead, Read};
 use tankseg_core::Cloud;
 
-const FORMAT: &str = "PCD";
+fn format() -> &'static str {
+    crate::Format::Pcd.name()
+}
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Data {
@@ -19,27 +22,37 @@ enum Data {
 #[derive(Debug)]
 struct Field {
     name: String,
-    size: usize,
-    kind: u8, // b'F', b'I' or b'U'
+    scalar: Scalar,
     count: usize,
 }
 
 impl Field {
-    fn decode(&self, b: &[u8]) -> Option<f64> {
-        Some(match (self.kind, self.size) {
-            (b'F', 4) => f32::from_le_bytes(b[..4].try_into().ok()?) as f64,
-            (b'F', 8) => f64::from_le_bytes(b[..8].try_into().ok()?),
-            (b'I', 1) => b[0] as i8 as f64,
-            (b'U', 1) => b[0] as f64,
-            (b'I', 2) => i16::from_le_bytes(b[..2].try_into().ok()?) as f64,
-            (b'U', 2) => u16::from_le_bytes(b[..2].try_into().ok()?) as f64,
-            (b'I', 4) => i32::from_le_bytes(b[..4].try_into().ok()?) as f64,
-            (b'U', 4) => u32::from_le_bytes(b[..4].try_into().ok()?) as f64,
-            (b'I', 8) => i64::from_le_bytes(b[..8].try_into().ok()?) as f64,
-            (b'U', 8) => u64::from_le_bytes(b[..8].try_into().ok()?) as f64,
-            _ => return None,
-        })
+    /// Bytes of the field in one record.
+    fn bytes(&self) -> usize {
+        self.scalar.size() * self.count
     }
+
+    /// Its (first) value at the start of `b`.
+    fn decode(&self, b: &[u8]) -> f64 {
+        self.scalar.decode(b, false)
+    }
+}
+
+/// A PCD field's TYPE (F, I or U) and SIZE (bytes) as a number type.
+fn scalar(kind: u8, size: usize) -> Option<Scalar> {
+    Some(match (kind, size) {
+        (b'F', 4) => Scalar::F32,
+        (b'F', 8) => Scalar::F64,
+        (b'I', 1) => Scalar::I8,
+        (b'U', 1) => Scalar::U8,
+        (b'I', 2) => Scalar::I16,
+        (b'U', 2) => Scalar::U16,
+        (b'I', 4) => Scalar::I32,
+        (b'U', 4) => Scalar::U32,
+        (b'I', 8) => Scalar::I64,
+        (b'U', 8) => Scalar::U64,
+        _ => return None,
+    })
 }
 
 struct Header {
@@ -49,7 +62,7 @@ struct Header {
 }
 
 fn bad(reason: impl Into<String>) -> FormatError {
-    FormatError::Header(FORMAT, reason.into())
+    FormatError::Header(format(), reason.into())
 }
 
 fn read_header(r: &mut impl BufRead) -> Result<Header, FormatError> {
@@ -127,28 +140,22 @@ fn read_header(r: &mut impl BufRead) -> Result<Header, FormatError> {
                     (None, Some(w), Some(h)) => w.saturating_mul(h),
                     _ => return Err(bad("neither POINTS nor WIDTH and HEIGHT")),
                 };
-                let fields: Vec<Field> = names
-                    .into_iter()
-                    .zip(sizes)
-                    .zip(kinds)
-                    .zip(counts)
-                    .map(|(((name, size), kind), count)| Field {
-                        name,
-                        size,
-                        kind,
-                        count,
-                    })
-                    .collect();
-                for f in &fields {
-                    if !matches!(f.kind, b'F' | b'I' | b'U')
-                        || ![1, 2, 4, 8].contains(&f.size)
-                        || f.count == 0
-                        || f.count > 1 << 16
-                    {
-                        return Err(bad(format!(
-                            "field '{}' has an unknown type {}{} × {}",
-                            f.name, f.kind as char, f.size, f.count
-                        )));
+                let mut fields = Vec::with_capacity(names.len());
+                for (((name, size), kind), count) in
+                    names.into_iter().zip(sizes).zip(kinds).zip(counts)
+                {
+                    match scalar(kind, size) {
+                        Some(scalar) if count > 0 && count <= 1 << 16 => fields.push(Field {
+                            name,
+                            scalar,
+                            count,
+                        }),
+                        _ => {
+                            return Err(bad(format!(
+                                "field '{name}' has an unknown type {}{size} × {count}",
+                                kind as char
+                            )))
+                        }
                     }
                 }
                 return Ok(Header {
@@ -196,7 +203,7 @@ impl Attributes {
         }
         if let Some(k) = self.rgb {
             let v = get(k)?;
-            let bits = if fields[k].kind == b'F' {
+            let bits = if fields[k].scalar.is_float() {
                 (v as f32).to_bits()
             } else {
                 v as u32
@@ -227,7 +234,7 @@ pub fn read(
     let mut stride = 0usize;
     for f in &h.fields {
         at.push(stride);
-        stride += f.size * f.count;
+        stride += f.bytes();
     }
     let remaining = file_len.saturating_sub(input.bytes);
     let bound = match h.data {
@@ -269,7 +276,7 @@ pub fn read(
                 let v: Vec<&str> = line.split_whitespace().collect();
                 let get = |k: usize| -> Result<f64, FormatError> {
                     let s = v.get(first[k]).ok_or_else(|| FormatError::Data {
-                        format: FORMAT,
+                        format: format(),
                         index,
                         reason: format!(
                             "{} values on the line, {values_per_line} expected",
@@ -278,7 +285,7 @@ pub fn read(
                     })?;
                     // PCL writes "nan" for missing points.
                     s.parse::<f64>().map_err(|_| FormatError::Data {
-                        format: FORMAT,
+                        format: format(),
                         index,
                         reason: format!("'{s}' is not a number"),
                     })
@@ -296,7 +303,7 @@ pub fn read(
                 input
                     .read_exact(&mut record)
                     .map_err(|e| truncated(e, h.points, index))?;
-                let get = |k: usize| h.fields[k].decode(&record[at[k]..]).unwrap_or(f64::NAN);
+                let get = |k: usize| h.fields[k].decode(&record[at[k]..]);
                 let a = attrs.decode(&h.fields, &mut |k| Ok(get(k)))?;
                 cloud.push_with(DVec3::new(get(ix), get(iy), get(iz)), &a);
                 if index % step == 0 {
@@ -330,7 +337,7 @@ pub fn read(
                 .map_err(|e| truncated(e, h.points, 0))?;
             let data = lzf_decompress(&packed, uncompressed as usize).map_err(|reason| {
                 FormatError::Data {
-                    format: FORMAT,
+                    format: format(),
                     index: 0,
                     reason,
                 }
@@ -341,8 +348,7 @@ pub fn read(
             for i in 0..n {
                 let get = |k: usize| {
                     let f = &h.fields[k];
-                    f.decode(&data[n * at[k] + i * f.size * f.count..])
-                        .unwrap_or(f64::NAN)
+                    f.decode(&data[n * at[k] + i * f.bytes()..])
                 };
                 let a = attrs.decode(&h.fields, &mut |k| Ok(get(k)))?;
                 cloud.push_with(DVec3::new(get(ix), get(iy), get(iz)), &a);

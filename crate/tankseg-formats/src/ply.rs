@@ -1,6 +1,7 @@
 //! PLY: ascii and binary (little and big endian), float or double coordinates; other vertex
 //! properties are skipped, other elements (faces) ignored. And the contract's labelled PLY.
 
+use crate::scalar::Scalar;
 use crate::{CloudBuilder, FormatError, PointAttributes, ReadProgress};
 use glam::{DVec3, Vec3};
 use std::io::{BufRead, Write};
@@ -13,64 +14,19 @@ enum Encoding {
     BinaryBig,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum Scalar {
-    I8,
-    U8,
-    I16,
-    U16,
-    I32,
-    U32,
-    F32,
-    F64,
-}
-
-impl Scalar {
-    fn parse(s: &str) -> Option<Scalar> {
-        Some(match s {
-            "char" | "int8" => Scalar::I8,
-            "uchar" | "uint8" => Scalar::U8,
-            "short" | "int16" => Scalar::I16,
-            "ushort" | "uint16" => Scalar::U16,
-            "int" | "int32" => Scalar::I32,
-            "uint" | "uint32" => Scalar::U32,
-            "float" | "float32" => Scalar::F32,
-            "double" | "float64" => Scalar::F64,
-            _ => return None,
-        })
-    }
-
-    fn size(self) -> usize {
-        match self {
-            Scalar::I8 | Scalar::U8 => 1,
-            Scalar::I16 | Scalar::U16 => 2,
-            Scalar::I32 | Scalar::U32 | Scalar::F32 => 4,
-            Scalar::F64 => 8,
-        }
-    }
-
-    fn decode(self, b: &[u8], big: bool) -> f64 {
-        macro_rules! num {
-            ($t:ty, $n:expr) => {{
-                let a: [u8; $n] = b[..$n].try_into().unwrap();
-                (if big {
-                    <$t>::from_be_bytes(a)
-                } else {
-                    <$t>::from_le_bytes(a)
-                }) as f64
-            }};
-        }
-        match self {
-            Scalar::I8 => b[0] as i8 as f64,
-            Scalar::U8 => b[0] as f64,
-            Scalar::I16 => num!(i16, 2),
-            Scalar::U16 => num!(u16, 2),
-            Scalar::I32 => num!(i32, 4),
-            Scalar::U32 => num!(u32, 4),
-            Scalar::F32 => num!(f32, 4),
-            Scalar::F64 => num!(f64, 8),
-        }
-    }
+/// A PLY property type by its name.
+fn scalar(name: &str) -> Option<Scalar> {
+    Some(match name {
+        "char" | "int8" => Scalar::I8,
+        "uchar" | "uint8" => Scalar::U8,
+        "short" | "int16" => Scalar::I16,
+        "ushort" | "uint16" => Scalar::U16,
+        "int" | "int32" => Scalar::I32,
+        "uint" | "uint32" => Scalar::U32,
+        "float" | "float32" => Scalar::F32,
+        "double" | "float64" => Scalar::F64,
+        _ => return None,
+    })
 }
 
 #[derive(Debug)]
@@ -151,7 +107,7 @@ fn read_header(r: &mut dyn BufRead) -> Result<Header, FormatError> {
                 let el = elements.last_mut().ok_or_else(|| {
                     FormatError::Header("PLY", "property before any element".into())
                 })?;
-                if Scalar::parse(c).is_none() || Scalar::parse(i).is_none() {
+                if scalar(c).is_none() || scalar(i).is_none() {
                     return Err(FormatError::Header(
                         "PLY",
                         format!("property '{name}' has an unknown type '{c} {i}'"),
@@ -163,7 +119,7 @@ fn read_header(r: &mut dyn BufRead) -> Result<Header, FormatError> {
                 let el = elements.last_mut().ok_or_else(|| {
                     FormatError::Header("PLY", "property before any element".into())
                 })?;
-                let s = Scalar::parse(t).ok_or_else(|| {
+                let s = scalar(t).ok_or_else(|| {
                     FormatError::Header(
                         "PLY",
                         format!("property '{name}' has an unknown type '{t}'"),

@@ -7,7 +7,9 @@ use glam::DVec3;
 use std::io::BufRead;
 use tankseg_core::Cloud;
 
-const FORMAT: &str = "XYZ/CSV";
+fn format() -> &'static str {
+    crate::Format::Xyz.name()
+}
 
 fn fields(line: &str) -> impl Iterator<Item = &str> {
     line.split(|c: char| c.is_whitespace() || c == ',' || c == ';')
@@ -55,7 +57,7 @@ pub fn read(r: &mut impl BufRead, len: u64, progress: ReadProgress) -> Result<Cl
         line.clear();
         let n = input.read_line(&mut line).map_err(|e| match e.kind() {
             std::io::ErrorKind::InvalidData => FormatError::Data {
-                format: FORMAT,
+                format: format(),
                 index: cloud.len() as u64,
                 reason: format!(
                     "line {} is not text (a binary file with a text extension?)",
@@ -78,7 +80,7 @@ pub fn read(r: &mut impl BufRead, len: u64, progress: ReadProgress) -> Result<Cl
             None if cloud.len() == 0 && header_lines < 20 => header_lines += 1,
             None => {
                 return Err(FormatError::Data {
-                    format: FORMAT,
+                    format: format(),
                     index: cloud.len() as u64,
                     reason: format!(
                         "line {line_no} does not start with three numbers: '{}'",
@@ -102,6 +104,15 @@ pub fn read(r: &mut impl BufRead, len: u64, progress: ReadProgress) -> Result<Cl
     }
     progress(input.bytes, cloud.len() as u64);
     Ok(cloud.finish())
+}
+
+/// Writes one point per line, space separated (comma separated for CSV), to 0.1 mm.
+pub fn write(w: &mut dyn std::io::Write, points: &[DVec3], csv: bool) -> std::io::Result<()> {
+    let sep = if csv { "," } else { " " };
+    for p in points {
+        writeln!(w, "{:.4}{sep}{:.4}{sep}{:.4}", p.x, p.y, p.z)?;
+    }
+    Ok(())
 }
 
 fn shorten(s: &str) -> String {

@@ -19,7 +19,7 @@ use js_sys::{Float32Array, Function, Uint16Array, Uint8Array};
 use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
-use tankseg_core::{Cloud, Config, Progress, Segmentation, Side, Stage};
+use tankseg_core::{Cloud, Config, Outcome, Progress, Side, Stage};
 use wasm_bindgen::prelude::*;
 
 #[cfg(feature = "threads")]
@@ -108,8 +108,9 @@ pub fn demo_scan(side: &str, points: usize, seed: u32) -> Result<Scan, JsError> 
     })
 }
 
-/// Reads a scan (any format `tankseg-formats` reads: PLY, LAS/LAZ, E57, PCD, XYZ) of `size` bytes through `read_slice(offset, length) -> Uint8Array` (the worker
-/// answers with `FileReaderSync` on a slice of the `File`: the file is never held whole).
+/// Reads a scan (any format `tankseg-formats` reads) of `size` bytes through
+/// `read_slice(offset, length) -> Uint8Array` (the worker answers with `FileReaderSync` on a slice
+/// of the `File`: the file is never held whole).
 /// `progress("reading", fraction)` follows the bytes read.
 #[wasm_bindgen]
 pub fn read_scan(
@@ -257,9 +258,14 @@ fn run(
 ) -> Result<SegmentResult, String> {
     let t0 = now_ms();
     let clock = move || Duration::from_secs_f64((now_ms() - t0).max(0.0) / 1000.0);
-    let seg = tankseg_core::segment(&scan.cloud, side, cfg, progress, &clock)
-        .map_err(|e| e.to_string())?;
-    Ok(SegmentResult::new(scan, seg))
+    let input = tankseg_core::Scan {
+        name: &scan.name,
+        cloud: &scan.cloud,
+        read_time: Some(Duration::from_secs_f64(scan.read_ms.max(0.0) / 1000.0)),
+    };
+    let outcome =
+        tankseg_core::run(&input, side, cfg, progress, &clock).map_err(|e| e.to_string())?;
+    Ok(SegmentResult::new(scan, outcome))
 }
 
 /// What the page gets back: the cloud with its labels (as arrays for the viewer), the contract's
@@ -276,9 +282,8 @@ pub struct SegmentResult {
 }
 
 impl SegmentResult {
-    fn new(scan: Scan, seg: Segmentation) -> SegmentResult {
-        let read = Duration::from_secs_f64(scan.read_ms.max(0.0) / 1000.0);
-        let report = seg.report(&scan.name, &[(Stage::Read, read)]);
+    fn new(scan: Scan, outcome: Outcome) -> SegmentResult {
+        let (seg, report) = (outcome.segmentation, outcome.report);
         let outlines = seg
             .outlines(&scan.cloud)
             .iter()

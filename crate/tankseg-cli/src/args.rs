@@ -1,0 +1,149 @@
+//! The command line's arguments (clap).
+
+use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
+use tankseg_core::Side;
+
+#[derive(Parser)]
+#[command(
+    name = "tankseg",
+    version,
+    about = "Semantic segmentation of LiDAR scans of ship cargo tanks"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand)]
+pub enum Command {
+    /// Segment a scan: hull surfaces, webframes, stringer decks; print a summary, write report and labels.
+    Segment {
+        #[arg(help = format!("The scan: {} (detected from the content)", tankseg_formats::Format::list()))]
+        scan: PathBuf,
+        /// Which side of the ship the tank is on: port or starboard.
+        #[arg(long)]
+        side: Side,
+        /// Write report.json (the output contract) here.
+        #[arg(long)]
+        report: Option<PathBuf>,
+        /// Write the per-point labels here: `.ply` (the contract's labels PLY), or `.las` / `.laz`
+        /// (classification 64 + label, instance in the point source ID, segment colours in RGB).
+        #[arg(long)]
+        labels: Option<PathBuf>,
+        /// Pipeline parameters (JSON; missing fields keep the paper's defaults).
+        #[arg(long)]
+        config: Option<PathBuf>,
+    },
+    /// Generate a synthetic drone scan of a cargo tank, with its exact truth.
+    Generate(GenerateArgs),
+    /// Segment a scan and write a results bundle (.tankseg) a ship owner can open in the page.
+    Share(ShareArgs),
+    /// Convert a scan to another format (by the output's extension).
+    Convert { input: PathBuf, output: PathBuf },
+    /// Time every stage on a generated scan (default 10 M points): medians and peak memory.
+    Bench {
+        #[arg(long, default_value_t = 10_000_000)]
+        points: usize,
+        #[arg(long, default_value_t = 3)]
+        runs: usize,
+        /// Benchmark this scan instead of a generated one (needs --side).
+        #[arg(long)]
+        scan: Option<PathBuf>,
+        #[arg(long, default_value = "starboard")]
+        side: Side,
+        /// Time reading the scan in every format instead (throughput and memory per format).
+        #[arg(long)]
+        formats: bool,
+    },
+    /// Generate the built-in demo tank, segment it and compare with its truth.
+    Demo {
+        #[arg(long, default_value_t = 2_000_000)]
+        points: usize,
+        #[arg(long, default_value = "starboard")]
+        side: Side,
+    },
+}
+
+#[derive(Args)]
+pub struct ShareArgs {
+    pub scan: PathBuf,
+    #[arg(long)]
+    pub side: Side,
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Points kept in the bundle (an even sample of the cloud).
+    #[arg(long, default_value_t = 2_000_000)]
+    pub points: usize,
+    #[arg(long, default_value = "")]
+    pub title: String,
+    #[arg(long, default_value = "")]
+    pub vessel: String,
+    #[arg(long, default_value = "")]
+    pub tank: String,
+    #[arg(long, default_value = "")]
+    pub date: String,
+    /// Drawing values: the webframe spacing, and the stringer spacings top first (m).
+    #[arg(long, default_value = "")]
+    pub cad_webframe: String,
+    #[arg(long, default_value = "")]
+    pub cad_stringers: String,
+    #[arg(long, default_value = "0.01")]
+    pub tolerance: String,
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+}
+
+#[derive(Args)]
+pub struct GenerateArgs {
+    #[arg(long)]
+    pub side: Side,
+    #[arg(long, default_value_t = 1_000_000)]
+    pub points: usize,
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    #[arg(long, default_value_t = 5)]
+    pub webframes: usize,
+    #[arg(long, default_value_t = 4.85)]
+    pub webframe_spacing: f32,
+    /// Stringer deck heights above the bottom, m, top first (e.g. 19.5,13.97,8.44,5.24).
+    #[arg(long, value_delimiter = ',')]
+    pub stringers: Option<Vec<f32>>,
+    /// Tank length, m (default: the webframes' span plus 2.8 m at each end).
+    #[arg(long)]
+    pub length: Option<f32>,
+    /// Tank width (between the side shells) and height (bottom to deck), m.
+    #[arg(long, default_value_t = 18.0)]
+    pub width: f32,
+    #[arg(long, default_value_t = 22.0)]
+    pub height: f32,
+    /// Walls the stringer decks run along: sides, bulkheads or all.
+    #[arg(long, default_value = "sides")]
+    pub stringer_walls: tankseg_synth::StringerWalls,
+    /// Hopper: how far it rises up the outer side and reaches in along the bottom, m.
+    #[arg(long, default_value_t = 3.5)]
+    pub hopper_height: f32,
+    #[arg(long, default_value_t = 3.5)]
+    pub hopper_width: f32,
+    /// Range noise σ, m.
+    #[arg(long, default_value_t = 0.02)]
+    pub noise: f32,
+    /// Share of outlier points.
+    #[arg(long, default_value_t = 0.02)]
+    pub outliers: f32,
+    /// Odometry drift at the end of the flight: translation in m and yaw in degrees, e.g. 0.25,0.5.
+    #[arg(long, value_delimiter = ',')]
+    pub drift: Option<Vec<f32>>,
+    /// Waviness of the plates, m.
+    #[arg(long, default_value_t = 0.0)]
+    pub waviness: f32,
+    /// Share of the top stringer deck's points kept (sparse coverage).
+    #[arg(long, default_value_t = 1.0)]
+    pub top_stringer_coverage: f32,
+    #[arg(long)]
+    pub out: PathBuf,
+    #[arg(long)]
+    pub truth: Option<PathBuf>,
+    #[arg(long)]
+    pub truth_labels: Option<PathBuf>,
+}
