@@ -2,7 +2,7 @@
 # Builds the browser app into dist/ (a static site any host can serve):
 #   dist/pkg/threads  compute module, threaded (nightly, atomics, shared memory, wasm-bindgen-rayon)
 #   dist/pkg/single   the same compute module on one thread (stable), for pages without isolation
-#   dist/pkg/viewer   the three-d renderer (stable, main thread)
+#   dist/pkg/page     the page module: the 3D view (three-d), tables and files (stable, main thread)
 # On a fresh machine it first installs what it needs: the wasm targets, rust-src for nightly, and
 # the wasm-bindgen CLI matching Cargo.lock (cached in tools/, ignored by git).
 set -euo pipefail
@@ -33,8 +33,8 @@ export CARGO_PROFILE_RELEASE_DEBUG=0
 # 128-bit SIMD (every current browser has it): glam's Vec4, which the neighbour search's inner
 # loops use, becomes one wasm SIMD register instead of four scalars.
 simd_flags="-C target-feature=+simd128"
-say "building the viewer and the one-thread compute module (stable)…"
-RUSTFLAGS="$simd_flags" cargo build --release --target wasm32-unknown-unknown -p tankseg-viewer -p tankseg-wasm
+say "building the page module and the one-thread compute module (stable)…"
+RUSTFLAGS="$simd_flags" cargo build --release --target wasm32-unknown-unknown -p tankseg-page -p tankseg-wasm
 
 say "building the threaded compute module (nightly)…"
 # The link arguments make the memory shared and importable, and export the TLS symbols
@@ -49,7 +49,7 @@ RUSTFLAGS="$threads_flags" cargo +nightly build --release --target wasm32-unknow
 say "generating the JS bindings…"
 rm -rf dist && mkdir -p dist/pkg
 "$bindgen" --target web --remove-name-section --out-dir dist/pkg/single target/wasm32-unknown-unknown/release/tankseg_wasm.wasm
-"$bindgen" --target web --remove-name-section --out-dir dist/pkg/viewer target/wasm32-unknown-unknown/release/tankseg_viewer.wasm
+"$bindgen" --target web --remove-name-section --out-dir dist/pkg/page target/wasm32-unknown-unknown/release/tankseg_page.wasm
 "$bindgen" --target web --remove-name-section --out-dir dist/pkg/threads target/wasm-threads/wasm32-unknown-unknown/release/tankseg_wasm.wasm
 grep -q 'shared: *true' dist/pkg/threads/tankseg_wasm.js \
   || { say "the threaded module has no shared memory: check the link arguments"; exit 1; }

@@ -21,10 +21,15 @@ fn outlines_have_the_plates_sizes() {
         ..Default::default()
     };
     let case = run(&layout, &p, Side::Starboard);
-    let outlines = case.seg.outlines(&tankseg_core::Cloud::new(
+    // As the viewer draws them: from the report and the labelled points.
+    let labels = &case.seg.labels;
+    let outlines = tankseg_core::outline::of_report(
+        &case.report,
         Default::default(),
-        case.scan.points.clone(),
-    ));
+        &case.scan.points,
+        &labels.label,
+        &labels.instance,
+    );
     let length = layout.length();
     let find = |label: u8, instance: u16| {
         outlines

@@ -1,6 +1,11 @@
-// Sharing results: the .tankseg bundle (docs/bundle-format.md; written and read by the viewer's
-// wasm) and the standalone HTML report, one file holding the page, the viewer and the bundle, that
-// opens from a double click with no network at all.
+// Sharing results: the .tankseg bundle (docs/bundle-format.md; written and read by the page
+// module), the read-only view of one, and the standalone HTML report, one file holding the page,
+// the page module and the bundle, that opens from a double click with no network at all.
+
+import { $, state, showError } from './state.js';
+import { show } from './results.js';
+import { baseName, download } from './panel.js';
+import { stopWorker } from './compute.js';
 
 export const BUNDLE_MAGIC = 'TANKSEG\0';
 
@@ -10,21 +15,12 @@ export async function isBundle(file) {
   return String.fromCharCode(...head) === BUNDLE_MAGIC;
 }
 
-/// The page's own files the report is built from (module sources are stored as text and
-/// loaded from blob: URLs, with their imports pointed at each other).
-const MODULES = {
-  app: 'web/app.js',
-  overlays: 'web/overlays.js',
-  share: 'web/share.js',
-  viewer: 'pkg/viewer/tankseg_viewer.js',
-};
-
-/// What each module imports, as written in its source, and which module that is.
-const IMPORTS = [
-  ['../pkg/viewer/tankseg_viewer.js', 'viewer'],
-  ['./overlays.js', 'overlays'],
-  ['./share.js', 'share'],
-];
+/// The page's own modules the report is built from, each imported as written in the others
+/// (`'./state.js'`, or the page module's path), leaves first: their sources are stored as text and
+/// loaded from blob: URLs, with their imports pointed at each other.
+const PAGE_MODULE = 'pkg/page/tankseg_page.js';
+const MODULES = [PAGE_MODULE, ...['state', 'view', 'panel', 'results', 'compute', 'share', 'input', 'offline', 'app'].map((m) => `web/${m}.js`)];
+const SPECIFIER = (path) => (path === PAGE_MODULE ? `../${path}` : `./${path.slice('web/'.length)}`);
 
 function base64(bytes) {
   let s = '';
@@ -52,36 +48,35 @@ function scriptSafe(text) {
 
 /// The standalone report: index.html with the styles, modules, viewer wasm and bundle inline, and a
 /// Content-Security-Policy that allows no network request at all.
-export async function standaloneReport(bundleBytes, title) {
+async function standaloneReport(bundleBytes, title) {
   const [html, css, wasm, ...sources] = await Promise.all([
     fetchText('index.html'),
     fetchText('web/style.css'),
-    fetch('pkg/viewer/tankseg_viewer_bg.wasm').then((r) => r.arrayBuffer()),
-    ...Object.values(MODULES).map(fetchText),
+    fetch('pkg/page/tankseg_page_bg.wasm').then((r) => r.arrayBuffer()),
+    ...MODULES.map(fetchText),
   ]);
-  const modules = Object.fromEntries(Object.keys(MODULES).map((k, i) => [k, sources[i]]));
   const csp = "default-src 'none'; script-src 'unsafe-inline' blob: 'wasm-unsafe-eval'; style-src 'unsafe-inline'; "
     + "img-src data: blob:; connect-src 'none'; worker-src 'none'; form-action 'none'; base-uri 'none'";
-  const stored = Object.entries(modules)
-    .map(([k, src]) => `<script type="text/plain" id="tankseg-module-${k}">${scriptSafe(src)}</script>`)
+  const stored = sources
+    .map((src, k) => `<script type="text/plain" id="tankseg-module-${k}">${scriptSafe(src)}</script>`)
     .join('\n');
   const boot = `<script type="module">
-const imports = ${JSON.stringify(IMPORTS)};
-const urls = {};
-// Leaves first: each module's imports are replaced by the blob URLs of the modules they name.
-for (const name of ['viewer', 'overlays', 'share', 'app']) {
-  let src = document.getElementById('tankseg-module-' + name).textContent;
-  for (const [spec, target] of imports) if (urls[target]) src = src.split("'" + spec + "'").join("'" + urls[target] + "'");
-  urls[name] = URL.createObjectURL(new Blob([src], { type: 'text/javascript' }));
-}
-import(urls.app);
+const specifiers = ${JSON.stringify(MODULES.map(SPECIFIER))};
+const urls = [];
+// Leaves first: each module's imports of the ones before it become their blob URLs.
+specifiers.forEach((_, k) => {
+  let src = document.getElementById('tankseg-module-' + k).textContent;
+  for (let j = 0; j < k; j++) src = src.split("'" + specifiers[j] + "'").join("'" + urls[j] + "'");
+  urls.push(URL.createObjectURL(new Blob([src], { type: 'text/javascript' })));
+});
+import(urls[urls.length - 1]);
 </script>`;
   const inline = [
     `<meta http-equiv="Content-Security-Policy" content="${csp}">`,
     `<style>${css}</style>`,
   ].join('\n');
   const data = [
-    `<script type="application/octet-stream" id="tankseg-viewer-wasm">${base64(new Uint8Array(wasm))}</script>`,
+    `<script type="application/octet-stream" id="tankseg-page-wasm">${base64(new Uint8Array(wasm))}</script>`,
     `<script type="application/octet-stream" id="tankseg-bundle">${base64(bundleBytes)}</script>`,
     stored,
     boot,
@@ -97,4 +92,89 @@ import(urls.app);
 
 function escapeHtml(text) {
   return String(text).replace(/[&<>"']/g, (c) => ({ '&': '&amp;', '<': '&lt;', '>': '&gt;', '"': '&quot;', "'": '&#39;' })[c]);
+}
+
+/// The bundle's metadata as the page has it: the report, what the sender typed, the drawing values
+/// and the camera.
+function bundleMeta() {
+  const cam = state.viewer.camera_state();
+  return {
+    report: state.result.report,
+    info: { title: $('share-name').value, vessel: $('share-vessel').value, tank: $('share-tank').value, date: $('share-date').value },
+    cad: { webframe_spacing_m: $('cad-webframe').value, stringer_spacings_m: $('cad-stringers').value, tolerance_m: $('cad-tolerance').value },
+    view: [0, 3, 6].map((k) => Array.from(cam.slice(k, k + 3))),
+  };
+}
+
+function writeBundle() {
+  const budget = Math.max(10_000, Math.round(Number($('share-budget').value) || 2_000_000));
+  return state.viewer.write_bundle(JSON.stringify(bundleMeta()), budget);
+}
+
+function shareName() {
+  const t = [$('share-vessel').value, $('share-tank').value, $('share-name').value].filter(Boolean).join('-');
+  return (t || baseName()).replace(/[^\w.-]+/g, '_');
+}
+
+/// Opens a bundle read-only: no Run, no editing; the sender's text shown as text.
+export function openBundle(bytes, name) {
+  let meta;
+  let offset;
+  try {
+    const [json, o] = state.viewer.open_bundle(bytes);
+    meta = JSON.parse(json);
+    offset = Array.from(o);
+  } catch (e) {
+    showError(`${name}: ${e.message || e}`);
+    return false;
+  }
+  enterReadOnly(meta);
+  const labels = state.viewer.labels();
+  show({ report: meta.report, name, offset, labels, truth: null, elapsed: 0, view: meta.view, shownPoints: meta.cloud.points });
+  return true;
+}
+
+function enterReadOnly(meta) {
+  state.readOnly = true;
+  document.body.dataset.readonly = 'true';
+  $('readonly').hidden = false;
+  const info = meta.info || {};
+  const line = [info.title, info.vessel, info.tank, info.date].filter(Boolean).join(' · ');
+  $('info').textContent = line; // text, never markup: a bundle is someone else's file
+  $('info').hidden = !line;
+  if (line) document.title = `${line} — tankseg`;
+  const cad = meta.cad || {};
+  $('cad-webframe').value = cad.webframe_spacing_m || '';
+  $('cad-stringers').value = cad.stringer_spacings_m || '';
+  $('cad-tolerance').value = cad.tolerance_m || '0.01';
+  for (const id of ['cad-webframe', 'cad-stringers', 'cad-tolerance']) $(id).readOnly = true;
+  $('cad-note').textContent = 'Drawing values as the sender entered them.';
+  stopWorker();
+}
+
+/// The share dialog: save a bundle, or export the standalone report.
+export function bindShare() {
+  $('share').onclick = () => $('share-dialog').showModal();
+  $('share-bundle').onclick = () => {
+    try {
+      download(`${shareName()}.tankseg`, new Blob([writeBundle()], { type: 'application/octet-stream' }));
+    } catch (e) {
+      showError(`cannot write the bundle: ${e.message || e}`);
+    }
+  };
+  $('share-html').onclick = async () => {
+    try {
+      const title = $('info').textContent || [$('share-name').value, $('share-vessel').value, $('share-tank').value].filter(Boolean).join(' · ');
+      download(`${shareName()}.html`, await standaloneReport(writeBundle(), title));
+    } catch (e) {
+      showError(`cannot export the report: ${e.message || e}`);
+    }
+  };
+}
+
+/// The standalone report carries the page module and the bundle inline (see standaloneReport).
+export function embedded() {
+  const wasm = document.getElementById('tankseg-page-wasm');
+  const bundle = document.getElementById('tankseg-bundle');
+  return wasm && bundle ? { wasm: fromBase64(wasm.textContent), bundle: fromBase64(bundle.textContent) } : null;
 }

@@ -4,7 +4,7 @@
 // page → worker: {type: 'demo', side, points, seed} | {type: 'segment', file, side}
 //                | {type: 'panic'} | {type: 'oom'} (the tests' failure drills)
 // worker → page: {type: 'ready', threaded, threads, why} | {type: 'progress', stage, fraction}
-//                | {type: 'result', ...arrays, report, outlines, truth} (arrays transferred)
+//                | {type: 'result', ...arrays, report, truth} (arrays transferred)
 //                | {type: 'error', message} | {type: 'crash', message}
 
 let wasm = null;
@@ -81,7 +81,6 @@ async function segment(scan, side) {
     labels: r.labels(),
     instances: r.instances(),
     offset: r.offset(),
-    outlines: r.outlines(),
     report: r.report_json(),
     truth: r.truth_json() ?? null,
     intensity: r.intensity() ?? null,
@@ -89,7 +88,7 @@ async function segment(scan, side) {
     memoryBytes: memory ? memory.buffer.byteLength : 0,
   };
   r.free();
-  const buffers = [msg.positions, msg.labels, msg.instances, msg.outlines, msg.intensity, msg.colour];
+  const buffers = [msg.positions, msg.labels, msg.instances, msg.intensity, msg.colour];
   postMessage(msg, buffers.filter(Boolean).map((a) => a.buffer));
 }
 

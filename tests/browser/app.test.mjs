@@ -79,6 +79,23 @@ test('the canvas draws the cloud in segment colours, and hiding a class removes 
   assert.ok(shown[0] > 0.5 * before[0], 'webframes drawn again');
 });
 
+test('dimensions seen end-on are hidden: the Top view hides Δz, the End view Δx', async () => {
+  const { page } = app;
+  const shown = () => page.$$eval('#labels .dim', (ds) => ds.filter((d) => !d.hidden).map((d) => d.textContent.slice(0, 2)));
+  const count = (labels, kind) => labels.filter((k) => k === kind).length;
+  for (const [view, hidden, kept] of [['top', 'Δz', 'Δx'], ['end', 'Δx', 'Δz']]) {
+    await page.click(`[data-view="${view}"]`, { force: true });
+    await settle(page);
+    const labels = await shown();
+    assert.equal(count(labels, hidden), 0, `${view}: ${labels}`);
+    assert.ok(count(labels, kept) >= 3, `${view}: ${labels}`);
+  }
+  await page.click('[data-view="reset"]', { force: true });
+  await settle(page);
+  const labels = await shown();
+  assert.ok(count(labels, 'Δx') >= 3 && count(labels, 'Δz') >= 2, `reset: ${labels}`);
+});
+
 test('a PLY scan fed through the file input gives the same spacings as `tankseg segment`', async () => {
   const { page } = app;
   const scan = join(dir, 'port-tank.ply');

@@ -59,6 +59,10 @@ test('a bundle of the demo tank opens read-only in a fresh page with the same nu
   assert.equal(await fresh.textContent('#info'), `${TITLE} · MT Example · COT 3S · 2026-12-13`);
   assert.equal(await fresh.evaluate(() => window.__pwned), undefined);
   assert.match(await fresh.textContent('#source'), /300,000 shown/);
+  // The viewer derives the overlays from the bundle's own cloud and report: dimensions and outlines.
+  const dims = await fresh.$$eval('#labels .dim', (ds) => ds.map((d) => d.textContent));
+  assert.deepEqual(dims.filter((d) => d.startsWith('Δx')), webframes.map((s, i) => `Δx${i + 1} ${s.toFixed(2)} m`));
+  assert.equal(await fresh.isDisabled('#outlines'), false, 'plate outlines to draw');
   await fresh.close();
 });
 

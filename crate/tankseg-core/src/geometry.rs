@@ -46,6 +46,28 @@ impl Plane {
         }
     }
 
+    /// A plane `[a, b, c, d]` in input coordinates (the report's) in a cloud's local coordinates
+    /// (input minus `offset`).
+    pub fn from_input(abcd: [f64; 4], offset: DVec3) -> Plane {
+        let n = DVec3::new(abcd[0], abcd[1], abcd[2]);
+        Plane {
+            normal: n.as_vec3().normalize(),
+            d: (abcd[3] + n.dot(offset)) as f32,
+        }
+    }
+
+    /// The same plane with `point` on its positive side.
+    pub fn oriented_towards_point(self, point: Vec3) -> Self {
+        if self.signed_distance(point) < 0.0 {
+            Plane {
+                normal: -self.normal,
+                d: -self.d,
+            }
+        } else {
+            self
+        }
+    }
+
     /// A point on the plane (the foot of the origin).
     pub fn point(&self) -> Vec3 {
         -self.d * self.normal

@@ -3,9 +3,8 @@
 
 use crate::class::Class;
 use crate::geometry::Plane;
-use crate::pipeline::Segmentation;
-use crate::tank::{Cloud, HullSurface};
-use glam::Vec3;
+use crate::report::Report;
+use glam::{DVec3, Vec3};
 
 /// One structure's rectangle: `class` and `instance` as in the per-point labels; `corners` in the
 /// cloud's local (offset-relative) coordinates, in order around the rectangle.
@@ -19,86 +18,81 @@ pub struct Outline {
 /// Below this many labelled points a structure has no meaningful extent to draw.
 const MIN_POINTS: usize = 10;
 
-impl Segmentation {
-    /// The outline of every hull surface, webframe and stringer deck found.
-    pub fn outlines(&self, cloud: &Cloud) -> Vec<Outline> {
-        let mut structures: Vec<(Class, u16, &Plane)> = HullSurface::ALL
-            .iter()
-            .filter_map(|&h| self.hull.get(h).map(|s| (h.class(), 0, &s.plane)))
-            .collect();
-        structures.extend(
-            self.webframes
-                .iter()
-                .enumerate()
-                .map(|(i, w)| (Class::Webframe, i as u16 + 1, &w.surface.plane)),
-        );
-        structures.extend(
-            self.stringer_decks
-                .iter()
-                .enumerate()
-                .map(|(i, d)| (Class::StringerDeck, i as u16 + 1, &d.surface.plane)),
-        );
+/// The outline of every plate `report` fitted, from its labelled points: `points` relative to
+/// `offset`, `labels` and `instances` per point (the contract's labels, any order, any subset of
+/// the cloud: a bundle's sample gives the same rectangles).
+pub fn of_report(
+    report: &Report,
+    offset: DVec3,
+    points: &[Vec3],
+    labels: &[u8],
+    instances: &[u16],
+) -> Vec<Outline> {
+    let frame = report.tank_frame(offset);
+    let structures: Vec<(Class, u16, Plane)> = report
+        .plates()
+        .into_iter()
+        .map(|(class, instance, p)| {
+            let tank = frame.plane_to_tank(&Plane::from_input(p, offset));
+            (class, instance, tank)
+        })
+        .collect();
 
-        // One pass over the cloud: per structure, the extent of its points along two in-plane axes.
-        let axes: Vec<(Vec3, Vec3)> = structures
-            .iter()
-            .map(|(_, _, p)| in_plane_axes(p.normal))
-            .collect();
-        let index_of = |code: u8, instance: u16| {
-            structures
-                .iter()
-                .position(|s| s.0.code() == code && s.1 == instance)
-        };
-        let mut extent = vec![([f32::MAX; 2], [f32::MIN; 2], 0usize); structures.len()];
-        let mut last: Option<((u8, u16), Option<usize>)> = None;
-        for (i, p) in cloud.points.iter().enumerate() {
-            let key = (self.labels.label[i], self.labels.instance[i]);
-            if !Class::from_code(key.0).is_some_and(Class::is_fitted_plate) {
-                continue;
-            }
-            let slot = match last {
-                Some((k, s)) if k == key => s,
-                _ => {
-                    let s = index_of(key.0, key.1);
-                    last = Some((key, s));
-                    s
-                }
-            };
-            let Some(s) = slot else { continue };
-            let t = self.frame.to_tank(*p);
-            let (u, v) = axes[s];
-            let e = &mut extent[s];
-            for (k, c) in [t.dot(u), t.dot(v)].into_iter().enumerate() {
-                e.0[k] = e.0[k].min(c);
-                e.1[k] = e.1[k].max(c);
-            }
-            e.2 += 1;
-        }
+    // One pass over the cloud: per structure, the extent of its points along two in-plane axes.
+    let axes: Vec<(Vec3, Vec3)> = structures
+        .iter()
+        .map(|(_, _, p)| in_plane_axes(p.normal))
+        .collect();
+    let index_of = |code: u8, instance: u16| {
         structures
             .iter()
-            .zip(&axes)
-            .zip(&extent)
-            .filter(|(_, e)| e.2 >= MIN_POINTS)
-            .map(|(((class, instance, plane), &(u, v)), (lo, hi, _))| {
-                let on_plane = -plane.d * plane.normal;
-                let corner = |a: f32, b: f32| self.frame_to_local(on_plane + u * a + v * b);
-                Outline {
-                    class: *class,
-                    instance: *instance,
-                    corners: [
-                        corner(lo[0], lo[1]),
-                        corner(hi[0], lo[1]),
-                        corner(hi[0], hi[1]),
-                        corner(lo[0], hi[1]),
-                    ],
-                }
-            })
-            .collect()
+            .position(|s| s.0.code() == code && s.1 == instance)
+    };
+    let mut extent = vec![([f32::MAX; 2], [f32::MIN; 2], 0usize); structures.len()];
+    let mut last: Option<((u8, u16), Option<usize>)> = None;
+    for ((p, &label), &instance) in points.iter().zip(labels).zip(instances) {
+        let key = (label, instance);
+        if !Class::from_code(label).is_some_and(Class::is_fitted_plate) {
+            continue;
+        }
+        let slot = match last {
+            Some((k, s)) if k == key => s,
+            _ => {
+                let s = index_of(key.0, key.1);
+                last = Some((key, s));
+                s
+            }
+        };
+        let Some(s) = slot else { continue };
+        let t = frame.to_tank(*p);
+        let (u, v) = axes[s];
+        let e = &mut extent[s];
+        for (k, c) in [t.dot(u), t.dot(v)].into_iter().enumerate() {
+            e.0[k] = e.0[k].min(c);
+            e.1[k] = e.1[k].max(c);
+        }
+        e.2 += 1;
     }
-
-    fn frame_to_local(&self, t: Vec3) -> Vec3 {
-        self.frame.origin + self.frame.x_axis * t.x + self.frame.y_axis * t.y + Vec3::Z * t.z
-    }
+    structures
+        .iter()
+        .zip(&axes)
+        .zip(&extent)
+        .filter(|(_, e)| e.2 >= MIN_POINTS)
+        .map(|(((class, instance, plane), &(u, v)), (lo, hi, _))| {
+            let on_plane = -plane.d * plane.normal;
+            let corner = |a: f32, b: f32| frame.to_local(on_plane + u * a + v * b);
+            Outline {
+                class: *class,
+                instance: *instance,
+                corners: [
+                    corner(lo[0], lo[1]),
+                    corner(hi[0], lo[1]),
+                    corner(hi[0], hi[1]),
+                    corner(lo[0], hi[1]),
+                ],
+            }
+        })
+        .collect()
 }
 
 /// Two unit axes spanning a plane (tank frame): x and y for near-horizontal plates, else the

@@ -21,6 +21,40 @@ pub struct Report {
 }
 
 impl Report {
+    /// The report's tank frame in a cloud's local coordinates (input minus `offset`).
+    pub fn tank_frame(&self, offset: glam::DVec3) -> crate::TankFrame {
+        let v = |a: [f64; 3]| glam::DVec3::from(a).as_vec3();
+        crate::TankFrame {
+            origin: (glam::DVec3::from(self.frame.origin) - offset).as_vec3(),
+            x_axis: v(self.frame.x_axis),
+            y_axis: v(self.frame.y_axis),
+        }
+    }
+
+    /// Every plate the report fitted, with its class and instance, plane in input coordinates:
+    /// the hull surfaces found, then the webframes and the stringer decks.
+    pub fn plates(&self) -> Vec<(crate::Class, u16, [f64; 4])> {
+        let hull = crate::HullSurface::ALL.iter().filter_map(|h| {
+            let found = self.hull.get(h.key())?.as_ref()?;
+            Some((h.class(), 0, found.plane))
+        });
+        let numbered = |class, planes: Vec<[f64; 4]>| {
+            planes
+                .into_iter()
+                .enumerate()
+                .map(move |(i, p)| (class, i as u16 + 1, p))
+        };
+        hull.chain(numbered(
+            crate::Class::Webframe,
+            self.webframes.iter().map(|w| w.plane).collect(),
+        ))
+        .chain(numbered(
+            crate::Class::StringerDeck,
+            self.stringer_decks.iter().map(|d| d.plane).collect(),
+        ))
+        .collect()
+    }
+
     /// Sets the time a stage took (a front end's own: writing the results).
     pub fn set_time(&mut self, stage: crate::Stage, time: std::time::Duration) {
         self.timings_ms

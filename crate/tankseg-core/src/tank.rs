@@ -117,6 +117,19 @@ impl TankFrame {
         Vec3::new(n.dot(self.x_axis), n.dot(self.y_axis), n.z)
     }
 
+    /// A plane in the cloud's local coordinates in the tank frame.
+    pub fn plane_to_tank(&self, local: &Plane) -> Plane {
+        Plane {
+            normal: self.direction_to_tank(local.normal),
+            d: local.d + local.normal.dot(self.origin),
+        }
+    }
+
+    /// A tank-frame point in the cloud's local coordinates.
+    pub fn to_local(&self, t: Vec3) -> Vec3 {
+        self.origin + self.x_axis * t.x + self.y_axis * t.y + Vec3::Z * t.z
+    }
+
     /// A tank-frame plane in the input's coordinates `[a, b, c, d]` (f64, `offset` added back).
     pub fn plane_to_input(&self, plane: &Plane, offset: DVec3) -> [f64; 4] {
         let n = plane.normal.as_dvec3();

@@ -1,6 +1,7 @@
 //! The orbiting camera: around a target, +z always up (a tank is gravity-aligned), with views
 //! along the tank frame's axes.
 
+use crate::View;
 use glam::Vec3;
 use three_d::{degrees, Camera, Viewport};
 
@@ -88,16 +89,14 @@ impl OrbitCamera {
         self.update_clip();
     }
 
-    pub fn view(&mut self, name: &str) -> Result<(), String> {
+    pub fn view(&mut self, view: View) {
         let (_, x, y) = self.frame;
-        match name {
-            "reset" => self.look_from((x * -0.55 - y * 0.65 + Vec3::Z * 0.5).normalize()),
-            "top" => self.look_from(Vec3::Z),
-            "side" => self.look_from(-y),
-            "end" => self.look_from(-x),
-            other => return Err(format!("unknown view '{other}' (reset, top, side or end)")),
+        match view {
+            View::Reset => self.look_from((x * -0.55 - y * 0.65 + Vec3::Z * 0.5).normalize()),
+            View::Top => self.look_from(Vec3::Z),
+            View::Side => self.look_from(-y),
+            View::End => self.look_from(-x),
         }
-        Ok(())
     }
 
     /// Orbits by a drag of `dx`, `dy` pixels (a full-height drag is half a turn).

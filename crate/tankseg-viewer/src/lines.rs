@@ -1,16 +1,25 @@
-//! Overlay lines (spacing dimensions, plate outlines): drawn over the cloud, never hidden by it.
+//! Overlay lines (spacing dimensions, plate outlines): drawn over the cloud, never hidden by it,
+//! blended by their alpha (dimensions fade out when seen end-on).
 
-use three_d::{Camera, Context, DepthTest, Program, RenderStates, VertexBuffer, WriteMask};
-use wasm_bindgen::JsError;
+use crate::scene::Lines;
+use three_d::{Blend, Camera, Context, DepthTest, Program, RenderStates, VertexBuffer, WriteMask};
 
 const VERTEX: &str = r#"
 uniform mat4 view_projection;
 in vec3 position;
-in vec4 rgb;
-out vec3 colour;
+in vec4 rgba;
+out vec4 colour;
 void main() {
     gl_Position = view_projection * vec4(position, 1.0);
-    colour = rgb.rgb;
+    colour = rgba;
+}
+"#;
+
+const FRAGMENT: &str = r#"
+in vec4 colour;
+layout (location = 0) out vec4 out_colour;
+void main() {
+    out_colour = colour;
 }
 "#;
 
@@ -23,9 +32,9 @@ pub struct LinesLayer {
 }
 
 impl LinesLayer {
-    pub fn new(context: &Context) -> Result<LinesLayer, JsError> {
-        let program = Program::from_source(context, VERTEX, crate::points::FLAT_FRAGMENT)
-            .map_err(|e| JsError::new(&format!("the line shader did not compile: {e}")))?;
+    pub fn new(context: &Context) -> Result<LinesLayer, String> {
+        let program = Program::from_source(context, VERTEX, FRAGMENT)
+            .map_err(|e| format!("the line shader did not compile: {e}"))?;
         Ok(LinesLayer {
             context: context.clone(),
             program,
@@ -35,28 +44,16 @@ impl LinesLayer {
         })
     }
 
-    /// `segments`: 6 floats per line (two points); `colours`: 3 bytes per line.
-    pub fn upload(&mut self, segments: &[f32], colours: &[u8]) {
-        let lines = (segments.len() / 6).min(colours.len() / 3);
-        let p: Vec<[f32; 3]> = segments[..lines * 6]
-            .chunks_exact(3)
-            .map(|c| [c[0], c[1], c[2]])
+    pub fn upload(&mut self, lines: &Lines) {
+        let p: Vec<[f32; 3]> = lines
+            .segments
+            .iter()
+            .flat_map(|s| s.map(|v| v.to_array()))
             .collect();
-        let c: Vec<[f32; 4]> = colours[..lines * 3]
-            .chunks_exact(3)
-            .flat_map(|c| {
-                let v = [
-                    c[0] as f32 / 255.0,
-                    c[1] as f32 / 255.0,
-                    c[2] as f32 / 255.0,
-                    1.0,
-                ];
-                [v, v]
-            })
-            .collect();
+        let c: Vec<[f32; 4]> = lines.colours.iter().flat_map(|&c| [c, c]).collect();
         self.positions.fill(&p);
         self.colours.fill(&c);
-        self.count = (lines * 2) as u32;
+        self.count = p.len() as u32;
     }
 
     pub fn draw(&self, camera: &Camera) {
@@ -66,16 +63,22 @@ impl LinesLayer {
         let p = &self.program;
         p.use_uniform("view_projection", camera.projection() * camera.view());
         p.use_vertex_attribute("position", &self.positions);
-        p.use_vertex_attribute("rgb", &self.colours);
+        p.use_vertex_attribute("rgba", &self.colours);
         let states = RenderStates {
             depth_test: DepthTest::Always,
             write_mask: WriteMask::COLOR,
+            blend: Blend::TRANSPARENCY,
             ..Default::default()
         };
-        p.draw_with(states, camera.viewport(), || unsafe {
+        p.draw_with(states, camera.viewport(), || {
             use three_d::context::HasContext;
-            self.context
-                .draw_arrays(three_d::context::LINES, 0, self.count as i32);
+            // SAFETY: both attributes are bound to buffers of `self.count` vertices, as uploaded
+            // together: the draw reads no vertex beyond them.
+            #[allow(unsafe_code)]
+            unsafe {
+                self.context
+                    .draw_arrays(three_d::context::LINES, 0, self.count as i32);
+            }
         });
     }
 }

@@ -2,9 +2,9 @@
 //! class palette or by height; hidden classes are moved out of the clip volume. The cutaway hides
 //! each hull plate while the camera is outside it, so the inside of the tank is seen from anywhere.
 
+use crate::ColourMode;
 use tankseg_core::Class;
 use three_d::{Camera, Context, DepthTest, Program, RenderStates, VertexBuffer};
-use wasm_bindgen::JsError;
 
 /// Class slots ([`Class::slot`]): labels 0–10, then 11 for noise.
 const SLOTS: usize = Class::ALL.len();
@@ -14,7 +14,7 @@ uniform mat4 view_projection;
 uniform float point_size;
 uniform uint hidden_mask;
 uniform vec3 palette[12];
-// 0: segment colours, 1: height, 2: the file's own colours (intensity or RGB).
+// ColourMode: 0 segment colours, 1 height, 2 the file's own colours (intensity or RGB).
 uniform int colour_mode;
 uniform vec2 height_range;
 uniform vec3 eye;
@@ -60,8 +60,8 @@ void main() {
 }
 "#;
 
-/// Both layers draw flat colours (no lighting: the palette's bytes reach the screen unchanged).
-pub const FLAT_FRAGMENT: &str = r#"
+/// Flat colours (no lighting: the palette's bytes reach the screen unchanged).
+const FLAT_FRAGMENT: &str = r#"
 in vec3 colour;
 layout (location = 0) out vec4 out_colour;
 void main() {
@@ -80,8 +80,7 @@ pub struct PointsLayer {
     count: u32,
     palette: [three_d::Vec3; SLOTS],
     pub hidden_mask: u32,
-    /// 0: segment, 1: height, 2: file colours (see the shader).
-    pub colour_mode: i32,
+    pub colour_mode: ColourMode,
     pub point_size_px: f32,
     /// Hull planes (local coordinates, normals toward the tank's inside), labels 1–7; none: no cutaway.
     pub hull_planes: Option<[three_d::Vec4; 7]>,
@@ -89,10 +88,10 @@ pub struct PointsLayer {
 }
 
 impl PointsLayer {
-    pub fn new(context: &Context) -> Result<PointsLayer, JsError> {
+    pub fn new(context: &Context) -> Result<PointsLayer, String> {
         let compile = |source: &str| {
             Program::from_source(context, source, FLAT_FRAGMENT)
-                .map_err(|e| JsError::new(&format!("the point shader did not compile: {e}")))
+                .map_err(|e| format!("the point shader did not compile: {e}"))
         };
         let program = compile(VERTEX)?;
         let file_program = compile(&format!("#define FILE_COLOURS\n{VERTEX}"))?;
@@ -109,11 +108,15 @@ impl PointsLayer {
                 three_d::vec3(r, g, b)
             }),
             hidden_mask: 0,
-            colour_mode: 0,
+            colour_mode: ColourMode::Segment,
             point_size_px: 2.0,
             hull_planes: None,
             cutaway: true,
         })
+    }
+
+    pub fn count(&self) -> usize {
+        self.count as usize
     }
 
     /// Uploads the points in a shuffled order (a fixed permutation): any prefix is an even sample.
@@ -152,7 +155,8 @@ impl PointsLayer {
             return;
         }
         let count = budget.map_or(self.count, |b| b.min(self.count));
-        let file_colours = self.colour_mode == 2 && self.file_colours.vertex_count() == self.count;
+        let file_colours =
+            self.colour_mode == ColourMode::File && self.file_colours.vertex_count() == self.count;
         let p = if file_colours {
             &self.file_program
         } else {
@@ -162,12 +166,11 @@ impl PointsLayer {
         p.use_uniform("point_size", self.point_size_px);
         p.use_uniform("hidden_mask", self.hidden_mask);
         p.use_uniform_array("palette", &self.palette);
-        let mode = if self.colour_mode == 2 && !file_colours {
-            0
-        } else {
-            self.colour_mode
+        let mode = match self.colour_mode {
+            ColourMode::File if !file_colours => ColourMode::Segment,
+            m => m,
         };
-        p.use_uniform("colour_mode", mode);
+        p.use_uniform("colour_mode", mode as i32);
         p.use_uniform("height_range", three_d::vec2(z_lo, z_hi));
         p.use_uniform("eye", camera.position());
         let planes = self
@@ -191,10 +194,16 @@ impl PointsLayer {
             depth_test: DepthTest::Less,
             ..Default::default()
         };
-        p.draw_with(states, camera.viewport(), || unsafe {
+        p.draw_with(states, camera.viewport(), || {
             use three_d::context::HasContext;
-            self.context
-                .draw_arrays(three_d::context::POINTS, 0, count as i32);
+            // SAFETY: the program is bound with every attribute the shader reads, each buffer
+            // holding `self.count` vertices, and `count` is at most that: the draw reads no
+            // vertex beyond the buffers.
+            #[allow(unsafe_code)]
+            unsafe {
+                self.context
+                    .draw_arrays(three_d::context::POINTS, 0, count as i32);
+            }
         });
     }
 }

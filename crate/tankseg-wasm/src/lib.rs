@@ -239,6 +239,7 @@ struct OneThreadProgress {
 // SAFETY: without the `threads` feature the module is built without atomics: there is one thread,
 // so the JS function is never touched from another.
 #[cfg(not(feature = "threads"))]
+#[allow(unsafe_code)]
 unsafe impl Sync for OneThreadProgress {}
 
 #[cfg(not(feature = "threads"))]
@@ -268,8 +269,8 @@ fn run(
     Ok(SegmentResult::new(scan, outcome))
 }
 
-/// What the page gets back: the cloud with its labels (as arrays for the viewer), the contract's
-/// report, and the outlines of the fitted plates.
+/// What the page gets back: the cloud with its labels (as arrays for the viewer) and the
+/// contract's report (the viewer derives everything it draws from these).
 #[wasm_bindgen]
 pub struct SegmentResult {
     /// The scan's cloud, moved here from the job (points and attributes are not copied).
@@ -277,28 +278,17 @@ pub struct SegmentResult {
     labels: Vec<u8>,
     instances: Vec<u16>,
     report: String,
-    outlines: Vec<f32>,
     truth: Option<String>,
 }
 
 impl SegmentResult {
     fn new(scan: Scan, outcome: Outcome) -> SegmentResult {
         let (seg, report) = (outcome.segmentation, outcome.report);
-        let outlines = seg
-            .outlines(&scan.cloud)
-            .iter()
-            .flat_map(|o| {
-                let head = [o.class.code() as f32, o.instance as f32];
-                head.into_iter()
-                    .chain(o.corners.iter().flat_map(|c| c.to_array()))
-            })
-            .collect();
         SegmentResult {
             cloud: scan.cloud,
             labels: seg.labels.label,
             instances: seg.labels.instance,
             report: serde_json::to_string(&report).expect("report serialises"),
-            outlines,
             truth: scan.truth,
         }
     }
@@ -329,10 +319,6 @@ impl SegmentResult {
     /// report.json (the output contract).
     pub fn report_json(&self) -> String {
         self.report.clone()
-    }
-    /// Per outline: label, instance, then four corners (x, y, z, local coordinates).
-    pub fn outlines(&self) -> Float32Array {
-        Float32Array::from(&self.outlines[..])
     }
     pub fn truth_json(&self) -> Option<String> {
         self.truth.clone()

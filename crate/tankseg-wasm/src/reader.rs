@@ -107,7 +107,10 @@ pub struct WorkerFile(pub JsFile);
 // SAFETY: a `WorkerFile` is created, used and dropped inside one call on the worker's own thread
 // (reading is synchronous, and LAZ is decompressed on the calling thread: the `laz-parallel`
 // feature is off), so the JS function in it is never touched from another thread.
+#[allow(unsafe_code)]
 unsafe impl Send for WorkerFile {}
+// SAFETY: as for `Send` just above: one thread only.
+#[allow(unsafe_code)]
 unsafe impl Sync for WorkerFile {}
 
 impl Read for WorkerFile {

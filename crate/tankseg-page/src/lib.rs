@@ -1,0 +1,52 @@
+//! tankseg's page module: the WebAssembly the page's main thread runs (the pipeline runs in the
+//! compute worker, `tankseg-wasm`). It holds the result on screen as a [`Scene`] and draws it with
+//! the viewer's renderer, writes the files a user downloads or shares from it (labels PLY/LAZ, the
+//! results bundle), opens bundles, and gives the page the contract's tables so that the JS holds
+//! no copy of them. The JS shell (`web/`) only wires the page to it.
+
+mod files;
+#[cfg(target_arch = "wasm32")]
+mod viewer;
+
+pub use files::{bundle_file, labels_file, open_bundle};
+#[cfg(target_arch = "wasm32")]
+pub use viewer::Viewer;
+
+use tankseg_core::{Class, Stage};
+use tankseg_viewer::scene::Scene;
+use wasm_bindgen::prelude::*;
+
+/// The contract's classes (`slot`, `code`, `key`, `name`, `colour`, `hull`), JSON: the page's
+/// legend and tables name and colour them from here.
+#[wasm_bindgen]
+pub fn class_table() -> String {
+    serde_json::to_string(&Class::table()).expect("the table serialises")
+}
+
+/// The run's stages (`key` of `timings_ms`, `name` for progress), in order, JSON.
+#[wasm_bindgen]
+pub fn stage_table() -> String {
+    serde_json::to_string(&Stage::table()).expect("the table serialises")
+}
+
+/// The extensions of every scan format tankseg reads, for the file picker (".ply,.las,…").
+#[wasm_bindgen]
+pub fn scan_accept() -> String {
+    tankseg_formats::Format::accept()
+}
+
+/// A scene from the worker's result: positions (x, y, z per point relative to `offset`, the input
+/// coordinates of the local origin), labels, instances and report.json.
+pub fn scene_of_result(
+    positions: Vec<f32>,
+    labels: Vec<u8>,
+    instances: Vec<u16>,
+    offset: &[f64],
+    report_json: &str,
+) -> Result<Scene, String> {
+    let report = serde_json::from_str(report_json).map_err(|e| format!("bad report: {e}"))?;
+    let offset: [f64; 3] = offset
+        .try_into()
+        .map_err(|_| "the offset must hold three numbers".to_string())?;
+    Scene::new(positions, labels, instances, offset.into(), report)
+}

@@ -1,0 +1,237 @@
+//! The [`Viewer`] the page drives: the result on screen (a [`Scene`]) and the renderer drawing it.
+
+use crate::files;
+use glam::Vec3;
+use tankseg_formats::{bundle, LabelsFormat};
+use tankseg_viewer::scene::Scene;
+use tankseg_viewer::{ColourMode, Renderer, View};
+use wasm_bindgen::prelude::*;
+use wasm_bindgen::JsCast;
+use web_sys::HtmlCanvasElement;
+
+fn js_error(e: impl std::fmt::Display) -> JsError {
+    JsError::new(&e.to_string())
+}
+
+#[wasm_bindgen]
+pub struct Viewer {
+    renderer: Renderer,
+    scene: Option<Scene>,
+}
+
+#[wasm_bindgen]
+impl Viewer {
+    /// A viewer drawing on `canvas` (WebGL2), sized to its drawing buffer.
+    #[wasm_bindgen(constructor)]
+    pub fn new(canvas: HtmlCanvasElement) -> Result<Viewer, JsError> {
+        let options = js_sys::Object::new();
+        // The page reads pixels back (tests, screenshots); the cost is one buffer copy per frame.
+        js_sys::Reflect::set(&options, &"preserveDrawingBuffer".into(), &true.into())
+            .map_err(|_| JsError::new("cannot set WebGL options"))?;
+        let gl = canvas
+            .get_context_with_context_options("webgl2", &options)
+            .map_err(|_| JsError::new("this browser cannot create a WebGL2 context"))?
+            .ok_or_else(|| {
+                JsError::new("WebGL2 is not available in this browser (or it is disabled)")
+            })?
+            .dyn_into::<web_sys::WebGl2RenderingContext>()
+            .map_err(|_| JsError::new("the canvas did not give a WebGL2 context"))?;
+        let renderer = Renderer::new(gl, canvas.width(), canvas.height()).map_err(js_error)?;
+        Ok(Viewer {
+            renderer,
+            scene: None,
+        })
+    }
+
+    /// Shows a segmentation: `positions` x, y, z per point relative to `offset` (input
+    /// coordinates of the local origin), labels and instances (contract codes), report.json. The
+    /// view is reset to it.
+    pub fn set_result(
+        &mut self,
+        positions: Vec<f32>,
+        labels: Vec<u8>,
+        instances: Vec<u16>,
+        offset: Vec<f64>,
+        report_json: &str,
+    ) -> Result<(), JsError> {
+        let scene = crate::scene_of_result(positions, labels, instances, &offset, report_json)
+            .map_err(js_error)?;
+        self.show(scene);
+        Ok(())
+    }
+
+    /// Opens a results bundle and shows it; gives back its metadata (JSON) and, in `offset`, the
+    /// input coordinates of the cloud's local origin.
+    pub fn open_bundle(&mut self, bytes: &[u8]) -> Result<js_sys::Array, JsError> {
+        let (scene, meta) = files::open_bundle(bytes).map_err(|e| JsError::new(&e))?;
+        let offset: js_sys::Array = scene
+            .offset()
+            .to_array()
+            .iter()
+            .map(|&v| JsValue::from_f64(v))
+            .collect();
+        self.show(scene);
+        let meta = serde_json::to_string(&meta).expect("metadata serialises");
+        Ok(js_sys::Array::of2(&meta.into(), &offset))
+    }
+
+    fn show(&mut self, scene: Scene) {
+        self.renderer.show(&scene);
+        self.scene = Some(scene);
+    }
+
+    /// The spacing dimensions' labels, JSON: `[{kind: "webframe" | "stringer", index, text}]`,
+    /// in the order of [`Viewer::label_positions`].
+    pub fn dimension_labels(&self) -> String {
+        let labels: Vec<serde_json::Value> = self
+            .scene()
+            .map(|s| s.dimension_labels())
+            .unwrap_or_default()
+            .iter()
+            .map(|l| serde_json::json!({"kind": l.kind.key(), "index": l.index, "text": l.text}))
+            .collect();
+        serde_json::Value::Array(labels).to_string()
+    }
+
+    /// Where each dimension label shows: x, y (CSS pixels from the canvas's top left) and its
+    /// opacity (0: behind the camera, outside the view, or its dimension seen end-on).
+    pub fn label_positions(&self, css_scale: f32) -> Vec<f32> {
+        let Some(scene) = self.scene() else {
+            return Vec::new();
+        };
+        let view = self.renderer.view_direction();
+        scene
+            .dimension_labels()
+            .iter()
+            .flat_map(|l| {
+                let (x, y, visible) = self.renderer.project(l.anchor, css_scale);
+                let opacity = if visible {
+                    scene.dimension_opacity(l.kind, view)
+                } else {
+                    0.0
+                };
+                [x, y, opacity]
+            })
+            .collect()
+    }
+
+    /// Whether the result has plate outlines to draw.
+    pub fn has_outlines(&self) -> bool {
+        self.scene().is_some_and(|s| !s.outlines().is_empty())
+    }
+
+    pub fn set_outlines(&mut self, on: bool) {
+        self.renderer.outlines = on;
+    }
+
+    /// Bit `slot` set = the class is hidden (slots as in the class table).
+    pub fn set_hidden_mask(&mut self, mask: u32) {
+        self.renderer.set_hidden_mask(mask);
+    }
+
+    pub fn set_colour_mode(&mut self, mode: ColourMode) {
+        self.renderer.set_colour_mode(mode);
+    }
+
+    /// The scan's own colours (intensity as grey, or RGB): 3 bytes per point, input order.
+    pub fn set_file_colours(&mut self, rgb: Vec<u8>) -> Result<(), JsError> {
+        self.renderer.set_file_colours(&rgb).map_err(js_error)
+    }
+
+    pub fn set_cutaway(&mut self, on: bool) {
+        self.renderer.set_cutaway(on);
+    }
+
+    /// Point size in CSS pixels; `pixel_ratio` is the device's.
+    pub fn set_point_size(&mut self, size: f32, pixel_ratio: f32) {
+        self.renderer.set_point_size(size, pixel_ratio);
+    }
+
+    pub fn resize(&mut self, width: u32, height: u32) {
+        self.renderer.resize(width, height);
+    }
+
+    pub fn orbit(&mut self, dx_px: f32, dy_px: f32) {
+        self.renderer.orbit(dx_px, dy_px);
+    }
+
+    pub fn pan(&mut self, dx_px: f32, dy_px: f32) {
+        self.renderer.pan(dx_px, dy_px);
+    }
+
+    /// Zoom by wheel steps (positive: closer).
+    pub fn zoom(&mut self, steps: f32) {
+        self.renderer.zoom(steps);
+    }
+
+    pub fn view(&mut self, view: View) {
+        self.renderer.view(view);
+    }
+
+    /// Draws a frame; `moving` draws an even sample of the points.
+    pub fn render(&mut self, moving: bool) {
+        self.renderer.render(self.scene.as_ref(), moving);
+    }
+
+    /// Camera position, target and up, in input coordinates: 9 numbers.
+    pub fn camera_state(&self) -> Vec<f64> {
+        let offset = self.scene().map_or(glam::DVec3::ZERO, Scene::offset);
+        let [p, t, up] = self.renderer.camera_state();
+        [offset + p.as_dvec3(), offset + t.as_dvec3(), up.as_dvec3()]
+            .iter()
+            .flat_map(|v| v.to_array())
+            .collect()
+    }
+
+    /// Sets the camera from [`Viewer::camera_state`]'s numbers.
+    pub fn set_camera_state(&mut self, s: Vec<f64>) {
+        if s.len() != 9 || !s.iter().all(|v| v.is_finite()) {
+            return;
+        }
+        let offset = self.scene().map_or(glam::DVec3::ZERO, Scene::offset);
+        let v = |k: usize| glam::DVec3::new(s[k], s[k + 1], s[k + 2]);
+        let local = |k: usize| (v(k) - offset).as_vec3();
+        let up: Vec3 = v(6).as_vec3();
+        self.renderer.set_camera_state([local(0), local(3), up]);
+    }
+
+    /// The contract's labels PLY of the result shown (input order and coordinates).
+    pub fn labels_ply(&self) -> Result<Vec<u8>, JsError> {
+        files::labels_file(self.shown()?, LabelsFormat::Ply).map_err(js_error)
+    }
+
+    /// The labels as LAZ (classification 64 + label, instance in the point source ID, segment
+    /// colours in RGB): opens coloured in CloudCompare and Potree.
+    pub fn labels_laz(&self) -> Result<Vec<u8>, JsError> {
+        files::labels_file(self.shown()?, LabelsFormat::Laz).map_err(js_error)
+    }
+
+    /// A results bundle (docs/bundle-format.md) of the result shown, decimated to `budget`
+    /// points; `meta_json` is its metadata (report, info, drawing values, view) as the page has
+    /// it.
+    pub fn write_bundle(&self, meta_json: &str, budget: usize) -> Result<Vec<u8>, JsError> {
+        let meta: bundle::Meta = serde_json::from_str(meta_json)
+            .map_err(|e| JsError::new(&format!("bad bundle metadata: {e}")))?;
+        files::bundle_file(self.shown()?, meta, budget).map_err(js_error)
+    }
+
+    /// The labels of the result shown (input order).
+    pub fn labels(&self) -> Vec<u8> {
+        self.scene().map_or_else(Vec::new, |s| s.labels().to_vec())
+    }
+
+    pub fn point_count(&self) -> usize {
+        self.scene().map_or(0, |s| s.labels().len())
+    }
+}
+
+impl Viewer {
+    fn scene(&self) -> Option<&Scene> {
+        self.scene.as_ref()
+    }
+
+    fn shown(&self) -> Result<&Scene, JsError> {
+        self.scene()
+            .ok_or_else(|| JsError::new("no segmented cloud: segment a scan first"))
+    }
+}

@@ -1,0 +1,173 @@
+//! The [`Renderer`]: draws a [`Scene`] on a WebGL2 canvas — the cloud, the overlays, the camera.
+
+use crate::scene::Scene;
+use crate::{camera, lines, points, MOVING_POINT_BUDGET};
+
+use glam::Vec3;
+use three_d::{ClearState, Context, RenderTarget, Viewport};
+use wasm_bindgen::prelude::wasm_bindgen;
+
+/// How the points are coloured.
+#[wasm_bindgen]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ColourMode {
+    /// By segment class (the legend's colours).
+    Segment = 0,
+    /// By height, blue to red.
+    Height = 1,
+    /// By the scan's own colours (intensity or RGB), once given with
+    /// [`Renderer::set_file_colours`].
+    File = 2,
+}
+
+/// Views along the tank frame's axes.
+#[wasm_bindgen]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum View {
+    /// Oblique, from aft and the outer side, above.
+    Reset = 0,
+    /// Straight down, the bow up the screen.
+    Top = 1,
+    /// From the outer side.
+    Side = 2,
+    /// From aft, along the tank.
+    End = 3,
+}
+
+pub struct Renderer {
+    context: Context,
+    camera: camera::OrbitCamera,
+    points: points::PointsLayer,
+    lines: lines::LinesLayer,
+    /// Draw every plate's outline.
+    pub outlines: bool,
+    width: u32,
+    height: u32,
+}
+
+impl Renderer {
+    /// A renderer on a WebGL2 context whose drawing buffer is `width` × `height` pixels.
+    pub fn new(
+        gl: web_sys::WebGl2RenderingContext,
+        width: u32,
+        height: u32,
+    ) -> Result<Renderer, String> {
+        let glow = three_d::context::Context::from_webgl2_context(gl);
+        let context = Context::from_gl_context(std::sync::Arc::new(glow))
+            .map_err(|e| format!("cannot start WebGL2: {e}"))?;
+        let (width, height) = (width.max(1), height.max(1));
+        Ok(Renderer {
+            points: points::PointsLayer::new(&context)?,
+            lines: lines::LinesLayer::new(&context)?,
+            camera: camera::OrbitCamera::new(Viewport::new_at_origo(width, height)),
+            context,
+            outlines: false,
+            width,
+            height,
+        })
+    }
+
+    /// Uploads a scene's cloud and points the camera at it, from the oblique view.
+    pub fn show(&mut self, scene: &Scene) {
+        let (lo, hi) = points::bounds(scene.positions());
+        self.points.upload(scene.positions(), scene.labels());
+        self.points.hull_planes = Some(scene.hull_planes().map(|p| match p {
+            Some(p) => three_d::vec4(p.normal.x, p.normal.y, p.normal.z, p.d),
+            // A plate not found never hides anything.
+            None => three_d::vec4(0.0, 0.0, 0.0, 1.0),
+        }));
+        self.camera.fit(lo, hi);
+        let f = scene.frame();
+        self.camera.set_tank_frame(f.origin, f.x_axis, f.y_axis);
+        self.camera.view(View::Reset);
+    }
+
+    /// The scan's own colours (intensity as grey, or RGB): 3 bytes per point, input order.
+    pub fn set_file_colours(&mut self, rgb: &[u8]) -> Result<(), String> {
+        if rgb.len() != 3 * self.points.count() {
+            return Err("the colours do not match the cloud's points".into());
+        }
+        self.points.upload_file_colours(rgb);
+        Ok(())
+    }
+
+    /// Bit `slot` set = the class is hidden (slots: `Class::slot`).
+    pub fn set_hidden_mask(&mut self, mask: u32) {
+        self.points.hidden_mask = mask;
+    }
+
+    pub fn set_colour_mode(&mut self, mode: ColourMode) {
+        self.points.colour_mode = mode;
+    }
+
+    /// Hide each hull plate while the camera is outside it (see the points shader).
+    pub fn set_cutaway(&mut self, on: bool) {
+        self.points.cutaway = on;
+    }
+
+    /// Point size in CSS pixels; `pixel_ratio` is the device's.
+    pub fn set_point_size(&mut self, size: f32, pixel_ratio: f32) {
+        self.points.point_size_px = (size * pixel_ratio).clamp(1.0, 64.0);
+    }
+
+    pub fn resize(&mut self, width: u32, height: u32) {
+        self.width = width.max(1);
+        self.height = height.max(1);
+        self.camera
+            .set_viewport(Viewport::new_at_origo(self.width, self.height));
+    }
+
+    pub fn orbit(&mut self, dx_px: f32, dy_px: f32) {
+        self.camera.orbit(dx_px, dy_px, self.height);
+    }
+
+    pub fn pan(&mut self, dx_px: f32, dy_px: f32) {
+        self.camera.pan(dx_px, dy_px, self.height);
+    }
+
+    /// Zoom by wheel steps (positive: closer).
+    pub fn zoom(&mut self, steps: f32) {
+        self.camera.zoom(steps);
+    }
+
+    pub fn view(&mut self, view: View) {
+        self.camera.view(view);
+    }
+
+    /// The direction the camera looks in (local coordinates, unit).
+    pub fn view_direction(&self) -> Vec3 {
+        let [position, target, _] = self.camera.state();
+        (target - position).normalize_or(Vec3::NEG_Z)
+    }
+
+    /// Draws a frame of `scene`; `moving` draws an even sample of at most
+    /// [`MOVING_POINT_BUDGET`] points.
+    pub fn render(&mut self, scene: Option<&Scene>, moving: bool) {
+        let target = RenderTarget::screen(&self.context, self.width, self.height);
+        target.clear(ClearState::color_and_depth(0.06, 0.07, 0.09, 1.0, 1.0));
+        let Some(scene) = scene else { return };
+        let camera = self.camera.camera();
+        let (z_lo, z_hi) = self.camera.height_range();
+        let budget = moving.then_some(MOVING_POINT_BUDGET);
+        self.points.draw(camera, z_lo, z_hi, budget);
+        self.lines
+            .upload(&scene.lines(self.view_direction(), self.outlines));
+        self.lines.draw(self.camera.camera());
+    }
+
+    /// Screen position (CSS pixels from the canvas's top left) of a local point, and whether it is
+    /// in front of the camera and inside the view.
+    pub fn project(&self, p: Vec3, css_scale: f32) -> (f32, f32, bool) {
+        let (x, y, visible) = self.camera.project(p);
+        (x / css_scale, y / css_scale, visible)
+    }
+
+    /// Camera position, target and up (local coordinates).
+    pub fn camera_state(&self) -> [Vec3; 3] {
+        self.camera.state()
+    }
+
+    pub fn set_camera_state(&mut self, state: [Vec3; 3]) {
+        self.camera.set_state(state);
+    }
+}

@@ -1,0 +1,106 @@
+// The compute worker (web/worker.js) and its protocol: starting it, runs (the demo tank or a
+// scan), progress, Cancel, and crashes (a panic or running out of memory restarts it).
+
+import { $, state, setStatus, showError, showNotice } from './state.js';
+import { onResult } from './results.js';
+
+/// The demo tank: the generator's default layout, scanned with this many points (seed 1).
+export const DEMO = { points: 1_000_000, seed: 1 };
+
+export function startWorker() {
+  state.workerInfo = null;
+  const worker = new Worker(new URL('./worker.js', import.meta.url), { type: 'module' });
+  worker.onmessage = (e) => onWorkerMessage(e.data);
+  worker.onerror = (e) => {
+    e.preventDefault();
+    restartAfterCrash(`the compute worker failed: ${e.message || 'unknown error'}`);
+  };
+  state.worker = worker;
+}
+
+/// The worker, if any, goes (the read-only viewer needs none).
+export function stopWorker() {
+  if (state.worker) state.worker.terminate();
+  state.worker = null;
+}
+
+function restartAfterCrash(message) {
+  showError(`${message}. The worker was restarted; the previous result is kept.`);
+  stopWorker();
+  state.job = null;
+  startWorker();
+  setStatus('idle');
+}
+
+function onWorkerMessage(m) {
+  switch (m.type) {
+    case 'ready': {
+      state.workerInfo = m;
+      const badge = $('threads');
+      badge.textContent = m.threaded ? `${m.threads} threads` : '1 thread';
+      badge.dataset.threads = m.threads;
+      badge.title = m.threaded ? 'The pipeline runs on rayon threads in Web Workers' : `One thread: ${m.why}`;
+      $('thread-note').textContent = m.threaded ? '' : `Running on one thread: ${m.why}. Segmentation is slower; results are the same.`;
+      $('thread-note').hidden = m.threaded;
+      setStatus(document.body.dataset.state === 'running' ? 'running' : 'idle');
+      if (!state.result && !state.job) runDemo();
+      else if (state.job && state.job.retry) post(state.job.retry);
+      break;
+    }
+    case 'progress':
+      onProgress(m.stage, m.fraction);
+      break;
+    case 'result':
+      onResult(m);
+      break;
+    case 'error':
+      state.job = null;
+      setStatus('idle');
+      showError(m.message);
+      break;
+    case 'crash':
+      restartAfterCrash(m.message);
+      break;
+  }
+}
+
+/// A message to the worker (the tests' failure drills use it too).
+export function post(message) {
+  state.worker.postMessage(message);
+}
+
+export function runDemo() {
+  const side = $('side').value;
+  begin({ kind: 'demo', name: 'demo tank' }, { type: 'demo', side, points: DEMO.points, seed: DEMO.seed });
+}
+
+export function runFile(file) {
+  begin({ kind: 'file', name: file.name }, { type: 'segment', file, side: $('side').value });
+}
+
+function begin(info, message) {
+  $('error').hidden = true;
+  state.job = { ...info, started: performance.now() };
+  onProgress(message.type === 'demo' ? 'generating the demo tank' : 'reading', 0);
+  setStatus('running');
+  if (state.workerInfo) post(message);
+  else state.job.retry = message; // sent once the worker is ready
+}
+
+export function cancel() {
+  if (!state.job) return;
+  // The pipeline runs inside the worker: stopping the worker is the one cancel that works at
+  // any moment, in both builds. The result on screen lives here and stays.
+  stopWorker();
+  state.job = null;
+  startWorker();
+  setStatus('idle');
+  showNotice('Cancelled. The previous result is still shown.');
+}
+
+function onProgress(stage, fraction) {
+  $('progress-stage').textContent = stage;
+  $('progress-pct').textContent = `${Math.round(Math.min(Math.max(fraction, 0), 1) * 100)} %`;
+  $('progress-bar').value = fraction;
+  if (state.job) $('progress-time').textContent = `${((performance.now() - state.job.started) / 1000).toFixed(1)} s`;
+}

@@ -1,0 +1,182 @@
+// The results panel: hull surfaces, webframe and stringer tables with their deviations from the
+// drawing values, timings, the legend, and the downloads (CSV, report.json, labels).
+
+import { $, state, store, showError, showNotice } from './state.js';
+import { renderLabels, requestRender } from './view.js';
+
+function numbers(text) {
+  return text.split(/[,;\s]+/).filter(Boolean).map(Number).filter((v) => Number.isFinite(v));
+}
+
+/// The drawing value for spacing i: one value applies to all, a list gives one per spacing.
+function cadValue(list, i) {
+  if (!list.length) return null;
+  return list.length === 1 ? list[0] : list[i] ?? null;
+}
+
+/// Every webframe and stringer deck of the report with its spacing to the one before, the drawing
+/// value and the deviation from it (null where there is none), and whether that is out of
+/// tolerance: the one place the tables, the CSV and the view's labels take them from.
+function spacingRows(report) {
+  const tolerance = Number($('cad-tolerance').value) || 0.01;
+  const rows = (kind, items, key, spacings, cad) => items.map((it, i) => {
+    const spacing = i ? spacings[i - 1] : null;
+    const drawing = i ? cadValue(cad, i - 1) : null;
+    const deviation = spacing != null && drawing != null ? spacing - drawing : null;
+    return { kind, index: i, position: it[key], spacing, drawing, deviation, out: deviation != null && Math.abs(deviation) > tolerance, inliers: it.inliers };
+  });
+  return {
+    webframe: rows('webframe', report.webframes, 'x', report.webframe_spacings, numbers($('cad-webframe').value)),
+    stringer: rows('stringer', report.stringer_decks, 'z', report.stringer_spacings, numbers($('cad-stringers').value)),
+  };
+}
+
+export function renderPanel() {
+  if (!state.result) return;
+  const r = state.result.report;
+  const found = Object.values(r.hull).filter(Boolean).length;
+  $('hull-count').textContent = `${found}/7`;
+  fillRows($('hull-table'), state.hull.map(({ key, name }) => {
+    const s = r.hull[key];
+    return s ? [name, s.plane.map((v) => v.toFixed(3)).join(', '), s.inliers.toLocaleString('en')]
+      : [name, { text: 'not found', cls: 'missing' }, '—'];
+  }));
+  $('warnings').replaceChildren(...r.warnings.map((w) => Object.assign(document.createElement('li'), { textContent: w })));
+
+  const rows = spacingRows(r);
+  const symbol = { webframe: 'Δx', stringer: 'Δz' };
+  const tableRow = (row) => [
+    String(row.index + 1),
+    row.position.toFixed(3),
+    row.index ? `${symbol[row.kind]}${row.index} ${row.spacing.toFixed(3)}` : '',
+    row.deviation == null ? '' : { text: `${row.deviation >= 0 ? '+' : ''}${row.deviation.toFixed(3)}`, cls: row.out ? 'out' : 'ok' },
+    row.inliers.toLocaleString('en'),
+  ];
+  $('webframe-count').textContent = `(${r.webframes.length})`;
+  fillRows($('webframe-table'), rows.webframe.map(tableRow));
+  $('stringer-count').textContent = `(${r.stringer_decks.length})`;
+  fillRows($('stringer-table'), rows.stringer.map(tableRow));
+
+  const timings = state.stages.filter(({ key }) => key in r.timings_ms).map(({ key }) => [key, `${(r.timings_ms[key] / 1000).toFixed(2)} s`]);
+  timings.push(['total (in the page)', `${(state.result.elapsed / 1000).toFixed(2)} s`]);
+  if (state.result.memoryBytes) timings.push(['compute memory', `${(state.result.memoryBytes / 2 ** 20).toFixed(0)} MiB`]);
+  fillRows($('timing-table'), timings);
+  for (const id of ['copy-csv', 'save-report', 'save-labels', 'save-laz', 'share']) $(id).disabled = false;
+  // The view's dimension labels take the same colours as the deviation cells (label i is spacing
+  // i, i.e. row i + 1).
+  for (const l of state.dimensions) l.out = rows[l.kind][l.index + 1]?.out ?? false;
+  renderLabels();
+}
+
+function fillRows(table, rows) {
+  table.tBodies[0].replaceChildren(...rows.map((cells) => {
+    const tr = document.createElement('tr');
+    for (const c of cells) {
+      const td = document.createElement('td');
+      if (typeof c === 'object' && c) {
+        td.textContent = c.text;
+        td.className = c.cls;
+      } else td.textContent = c;
+      tr.append(td);
+    }
+    return tr;
+  }));
+}
+
+export function renderLegend() {
+  const counts = state.result ? state.result.counts : new Array(state.classes.length).fill(0);
+  $('legend').replaceChildren(...state.classes.map((c) => {
+    const li = document.createElement('li');
+    const b = document.createElement('button');
+    b.type = 'button';
+    b.dataset.slot = c.slot;
+    b.dataset.colour = c.colour;
+    const hidden = (state.hiddenMask >> c.slot) & 1;
+    b.setAttribute('aria-pressed', hidden ? 'false' : 'true');
+    b.title = hidden ? `Show ${c.name}` : `Hide ${c.name}`;
+    b.innerHTML = '<span class="swatch"></span><span class="name"></span><span class="count"></span>';
+    b.querySelector('.swatch').style.background = c.colour;
+    b.querySelector('.name').textContent = c.name;
+    b.querySelector('.count').textContent = counts[c.slot].toLocaleString('en');
+    b.onclick = () => {
+      state.hiddenMask ^= 1 << c.slot;
+      state.viewer.set_hidden_mask(state.hiddenMask);
+      renderLegend();
+      requestRender();
+    };
+    li.append(b);
+    return li;
+  }));
+}
+
+function csv() {
+  const r = state.result.report;
+  const rows = [['kind', 'index', 'position_m', 'spacing_m', 'cad_m', 'deviation_m', 'inliers']];
+  const kinds = { webframe: 'webframe', stringer: 'stringer_deck' };
+  const spacings = spacingRows(r);
+  for (const kind of ['webframe', 'stringer']) {
+    for (const row of spacings[kind]) {
+      rows.push([kinds[kind], row.index + 1, row.position.toFixed(4), row.spacing == null ? '' : row.spacing.toFixed(4),
+        row.drawing == null ? '' : row.drawing, row.deviation == null ? '' : row.deviation.toFixed(4), row.inliers]);
+    }
+  }
+  for (const [k, s] of Object.entries(r.hull)) rows.push(['hull', k, '', '', '', '', s ? s.inliers : 'not found']);
+  return rows.map((row) => row.join(',')).join('\n') + '\n';
+}
+
+export function download(name, blob) {
+  const a = document.createElement('a');
+  a.href = URL.createObjectURL(blob);
+  a.download = name;
+  document.body.append(a);
+  a.click();
+  a.remove();
+  setTimeout(() => URL.revokeObjectURL(a.href), 10_000);
+}
+
+export function baseName() {
+  return (state.result.name || 'scan').replace(/\.[^.]+$/, '').replace(/[^\w.-]+/g, '_');
+}
+
+/// The demo's drawing values are the generator's exact truth (a user's own values stay).
+export function prefillCadFromTruth(truth) {
+  const w = truth.webframe_spacings;
+  if (!$('cad-webframe').value && w.length) $('cad-webframe').value = w[0].toFixed(2);
+  if (!$('cad-stringers').value && truth.stringer_spacings.length) {
+    $('cad-stringers').value = truth.stringer_spacings.map((s) => s.toFixed(2)).join(', ');
+  }
+  $('cad-note').textContent = 'Demo tank: the drawing values are the generator’s exact truth.';
+}
+
+/// The drawing values' inputs (remembered) and the downloads.
+export function bindPanel() {
+  for (const id of ['cad-webframe', 'cad-stringers', 'cad-tolerance']) {
+    const input = $(id);
+    input.value = store.get(id, input.value);
+    input.oninput = () => {
+      store.set(id, input.value);
+      renderPanel();
+    };
+  }
+  $('copy-csv').onclick = async () => {
+    try {
+      await navigator.clipboard.writeText(csv());
+      showNotice('The tables were copied as CSV.');
+    } catch {
+      download(`${baseName()}-spacings.csv`, new Blob([csv()], { type: 'text/csv' }));
+      showNotice('The clipboard is not available here: the CSV was downloaded instead.');
+    }
+  };
+  $('save-report').onclick = () => {
+    download(`${baseName()}-report.json`, new Blob([JSON.stringify(state.result.report, null, 2) + '\n'], { type: 'application/json' }));
+  };
+  const saveLabels = (ext, write) => () => {
+    try {
+      download(`${baseName()}-labels.${ext}`, new Blob([write()], { type: 'application/octet-stream' }));
+    } catch (e) {
+      showError(`cannot write the labels ${ext.toUpperCase()}: ${e.message || e}`);
+    }
+  };
+  $('save-labels').onclick = saveLabels('ply', () => state.viewer.labels_ply());
+  $('save-laz').onclick = saveLabels('laz', () => state.viewer.labels_laz());
+}

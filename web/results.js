@@ -1,0 +1,53 @@
+// The one way a result enters the page: from the compute worker, or from a bundle. A result
+// replaces the one on screen only when it is complete; errors, cancels and crashes leave the
+// previous one in place.
+
+import { $, state, setStatus, showError, showNotice } from './state.js';
+import { applyColouring, renderLabels, requestRender } from './view.js';
+import { prefillCadFromTruth, renderLegend, renderPanel } from './panel.js';
+
+/// The worker's result message: the viewer takes the cloud and the report, the page shows it.
+export function onResult(m) {
+  const elapsed = state.job ? performance.now() - state.job.started : 0;
+  const name = state.job ? state.job.name : '';
+  state.job = null;
+  try {
+    state.viewer.set_result(m.positions, m.labels, m.instances, m.offset, m.report);
+    show({
+      report: JSON.parse(m.report), name, offset: m.offset, labels: m.labels,
+      truth: m.truth ? JSON.parse(m.truth) : null, elapsed, memoryBytes: m.memoryBytes,
+      intensity: m.intensity, colour: m.colour,
+    });
+  } catch (e) {
+    setStatus('idle');
+    showError(`cannot show the result: ${e.message || e}`);
+  }
+}
+
+/// Shows a result whose cloud the viewer already holds; `view` is a camera to restore (input
+/// coordinates, as a bundle carries it).
+export function show(r) {
+  const { viewer } = state;
+  const counts = new Array(state.classes.length).fill(0);
+  for (const l of r.labels) counts[state.slotOfCode[l]]++;
+  state.result = { ...r, counts, labels: undefined, view: undefined };
+  if (r.view) viewer.set_camera_state(new Float64Array(r.view.flat()));
+  state.dimensions = JSON.parse(viewer.dimension_labels());
+  if (r.truth) prefillCadFromTruth(r.truth);
+  const { points_read: read } = r.report.input;
+  $('source').textContent = `${r.name}: ${read.toLocaleString('en')} points`
+    + (r.shownPoints && r.shownPoints < read ? ` (${r.shownPoints.toLocaleString('en')} shown)` : '');
+  $('outlines').disabled = !viewer.has_outlines();
+  for (const o of $('colour-by').options) {
+    if (o.value === 'intensity') o.disabled = !r.intensity;
+    if (o.value === 'rgb') o.disabled = !r.colour;
+  }
+  if ($('colour-by').selectedOptions[0].disabled) $('colour-by').value = 'segment';
+  applyColouring();
+  showNotice('');
+  setStatus('done');
+  renderLabels();
+  renderPanel();
+  renderLegend();
+  requestRender();
+}

@@ -1,0 +1,74 @@
+// The page's one state object, and the page-wide status (busy/idle, errors, notices). Every module
+// reads and changes the page's state here, nowhere else.
+
+export const $ = (id) => document.getElementById(id);
+
+/// Settings remembered between visits.
+export const store = {
+  get: (k, d) => localStorage.getItem(`tankseg.${k}`) ?? d,
+  set: (k, v) => localStorage.setItem(`tankseg.${k}`, v),
+};
+
+export const state = {
+  /// The page module (tankseg-page): its enums (View, ColourMode) and tables.
+  page: null,
+  /// Its Viewer: the result on screen and the 3D view of it.
+  viewer: null,
+  /// The contract's classes and the run's stages (from the page module), and a class slot per
+  /// label code.
+  classes: [],
+  hull: [],
+  stages: [],
+  slotOfCode: [],
+  /// The compute worker, what it said when ready ({threaded, threads, why}), and the run under
+  /// way ({kind, name, started, retry}).
+  worker: null,
+  workerInfo: null,
+  job: null,
+  /// The scan last opened, for Run.
+  pendingFile: null,
+  /// What is on screen: {report, name, offset, counts, truth, elapsed, memoryBytes, intensity,
+  /// colour, shownPoints}; it changes only when a new result is complete.
+  result: null,
+  /// A shared result is shown: no Run, no editing, no worker.
+  readOnly: false,
+  /// Classes hidden in the view (bit = class slot).
+  hiddenMask: 0,
+  /// The view's dimension labels ({kind, index, text}) and whether each is out of tolerance.
+  dimensions: [],
+  /// The render loop: a frame requested, the camera moving (a sample is drawn).
+  render: { requested: false, moving: false, timer: 0 },
+};
+
+/// Loads the tables from the page module.
+export function loadTables(page) {
+  state.page = page;
+  state.classes = JSON.parse(page.class_table());
+  state.hull = state.classes.filter((c) => c.hull);
+  state.stages = JSON.parse(page.stage_table());
+  const noise = classByKey('noise').slot;
+  state.slotOfCode = Array.from({ length: 256 }, (_, code) => state.classes.find((c) => c.code === code)?.slot ?? noise);
+}
+
+export function classByKey(key) {
+  return state.classes.find((c) => c.key === key);
+}
+
+/// The page's status: 'starting', 'idle', 'running' or 'done'.
+export function setStatus(s) {
+  document.body.dataset.state = s;
+  const running = s === 'running';
+  $('run').disabled = running || !state.workerInfo;
+  $('cancel').disabled = !running;
+  $('progress-box').hidden = !running;
+}
+
+export function showError(message) {
+  $('error-text').textContent = message;
+  $('error').hidden = false;
+}
+
+export function showNotice(message) {
+  $('notice').textContent = message;
+  $('notice').hidden = !message;
+}

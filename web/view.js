@@ -1,0 +1,157 @@
+// The 3D view: the render loop, camera input, colouring, and the dimension labels (page text over
+// the canvas, placed where the page module projects them).
+
+import { $, state, store, showError } from './state.js';
+
+/// Draws a frame at the next animation frame (once, however often asked).
+export function requestRender() {
+  const r = state.render;
+  if (r.requested) return;
+  r.requested = true;
+  requestAnimationFrame(() => {
+    r.requested = false;
+    resizeCanvas();
+    state.viewer.render(r.moving);
+    positionLabels();
+  });
+}
+
+/// Marks the camera as moving (a sample is drawn) until it rests for a moment.
+function motion() {
+  const r = state.render;
+  r.moving = true;
+  clearTimeout(r.timer);
+  r.timer = setTimeout(() => {
+    r.moving = false;
+    requestRender();
+  }, 200);
+  requestRender();
+}
+
+function resizeCanvas() {
+  const c = $('canvas');
+  const ratio = window.devicePixelRatio || 1;
+  const w = Math.max(1, Math.round(c.clientWidth * ratio));
+  const h = Math.max(1, Math.round(c.clientHeight * ratio));
+  if (c.width !== w || c.height !== h) {
+    c.width = w;
+    c.height = h;
+    state.viewer.resize(w, h);
+  }
+}
+
+/// Segment colours, height, or the scan's own intensity (as grey) or RGB.
+export function applyColouring() {
+  const { viewer, result } = state;
+  const { ColourMode } = state.page;
+  const mode = $('colour-by').value;
+  try {
+    if (mode === 'intensity' && result && result.intensity) {
+      const v = result.intensity;
+      const grey = new Uint8Array(v.length * 3);
+      for (let i = 0; i < v.length; i++) grey[3 * i] = grey[3 * i + 1] = grey[3 * i + 2] = Math.round(v[i] * 255);
+      viewer.set_file_colours(grey);
+    } else if (mode === 'rgb' && result && result.colour) {
+      viewer.set_file_colours(result.colour);
+    }
+    viewer.set_colour_mode({ segment: ColourMode.Segment, height: ColourMode.Height, intensity: ColourMode.File, rgb: ColourMode.File }[mode] ?? ColourMode.Segment);
+  } catch (e) {
+    showError(`cannot colour the points this way: ${e.message || e}`);
+    viewer.set_colour_mode(ColourMode.Segment);
+  }
+  requestRender();
+}
+
+/// The dimension labels of the result shown (their text and out-of-tolerance flags).
+export function renderLabels() {
+  $('labels').replaceChildren(...state.dimensions.map((l) => {
+    const d = document.createElement('div');
+    d.className = `dim ${l.kind}${l.out ? ' out' : ''}`;
+    d.textContent = l.text;
+    return d;
+  }));
+  positionLabels();
+}
+
+function positionLabels() {
+  if (!state.dimensions.length) return;
+  const xy = state.viewer.label_positions(window.devicePixelRatio || 1);
+  const nodes = $('labels').children;
+  for (let i = 0; i < nodes.length; i++) {
+    const [x, y, opacity] = [xy[3 * i], xy[3 * i + 1], xy[3 * i + 2]];
+    nodes[i].style.transform = `translate(${x.toFixed(1)}px, ${y.toFixed(1)}px) translate(-50%, -50%)`;
+    nodes[i].style.opacity = opacity.toFixed(2);
+    nodes[i].hidden = !(opacity > 0);
+  }
+}
+
+/// Camera input (drag, wheel, keys, the view buttons) and the view's controls.
+export function bindView() {
+  const { viewer } = state;
+  const c = $('canvas');
+  let drag = null;
+  c.addEventListener('pointerdown', (e) => {
+    drag = { x: e.clientX, y: e.clientY, pan: e.button === 2 || e.shiftKey || e.button === 1 };
+    c.setPointerCapture(e.pointerId);
+  });
+  c.addEventListener('pointermove', (e) => {
+    if (!drag) return;
+    const ratio = window.devicePixelRatio || 1;
+    const dx = (e.clientX - drag.x) * ratio;
+    const dy = (e.clientY - drag.y) * ratio;
+    drag.x = e.clientX;
+    drag.y = e.clientY;
+    if (drag.pan) viewer.pan(dx, dy);
+    else viewer.orbit(dx, dy);
+    motion();
+  });
+  const end = () => { drag = null; };
+  c.addEventListener('pointerup', end);
+  c.addEventListener('pointercancel', end);
+  c.addEventListener('contextmenu', (e) => e.preventDefault());
+  c.addEventListener('wheel', (e) => {
+    e.preventDefault();
+    viewer.zoom(-Math.sign(e.deltaY) * Math.min(3, Math.abs(e.deltaY) / 100 || 1));
+    motion();
+  }, { passive: false });
+  c.addEventListener('keydown', (e) => {
+    const step = 40;
+    const keys = {
+      ArrowLeft: () => viewer.orbit(-step, 0), ArrowRight: () => viewer.orbit(step, 0),
+      ArrowUp: () => viewer.orbit(0, -step), ArrowDown: () => viewer.orbit(0, step),
+      '+': () => viewer.zoom(1), '=': () => viewer.zoom(1), '-': () => viewer.zoom(-1),
+    };
+    if (keys[e.key]) {
+      e.preventDefault();
+      keys[e.key]();
+      motion();
+    }
+  });
+  const { View } = state.page;
+  const views = { reset: View.Reset, top: View.Top, side: View.Side, end: View.End };
+  for (const b of document.querySelectorAll('[data-view]')) {
+    b.onclick = () => {
+      viewer.view(views[b.dataset.view]);
+      requestRender();
+    };
+  }
+  const size = $('point-size');
+  size.value = store.get('pointSize', '2');
+  const applySize = () => {
+    viewer.set_point_size(Number(size.value), window.devicePixelRatio || 1);
+    store.set('pointSize', size.value);
+    requestRender();
+  };
+  size.oninput = applySize;
+  applySize();
+  $('colour-by').onchange = applyColouring;
+  $('cutaway').onchange = (e) => {
+    viewer.set_cutaway(e.target.checked);
+    requestRender();
+  };
+  $('outlines').onchange = (e) => {
+    viewer.set_outlines(e.target.checked);
+    requestRender();
+  };
+  new ResizeObserver(() => requestRender()).observe(c);
+}
