@@ -7,11 +7,20 @@ if ! rustup target list --installed | grep -qx wasm32-unknown-unknown; then
   echo "installing the wasm32-unknown-unknown target (once)…"
   rustup target add wasm32-unknown-unknown || exit 1
 fi
+if ! cargo clippy --version >/dev/null 2>&1; then
+  echo "installing clippy (once)…"
+  rustup component add clippy || exit 1
+fi
 log=$(mktemp)
 cargo test --release --workspace 2>&1 | tee "$log"
 tests=${PIPESTATUS[0]}
 cargo check --release --target wasm32-unknown-unknown -p tankseg-core -p tankseg-synth
 wasm=$?
+# House rules: clippy clean, native and the browser's modules (warnings are errors).
+cargo clippy --release --workspace --all-targets -- -D warnings
+clippy=$?
+RUSTFLAGS="-C target-feature=+simd128" cargo clippy --release --target wasm32-unknown-unknown \
+  -p tankseg-viewer -p tankseg-page -p tankseg-wasm -- -D warnings || clippy=1
 passed=$(grep -oE 'test result: [A-Za-z]+\. [0-9]+ passed' "$log" | awk '{s += $4} END {print s + 0}')
 failed=$(grep -oE 'test result: [A-Za-z]+\. [0-9]+ passed; [0-9]+ failed' "$log" | awk '{s += $6} END {print s + 0}')
 
@@ -31,5 +40,6 @@ else
 fi
 rm -f "$log"
 [ "$wasm" -eq 0 ] || { echo "the wasm32 build of tankseg-core / tankseg-synth failed"; failed=$((failed + 1)); }
+[ "$clippy" -eq 0 ] || { echo "clippy found warnings (see above)"; failed=$((failed + 1)); }
 echo "tests: $passed passed, $failed failed"
-[ "$tests" -eq 0 ] && [ "$wasm" -eq 0 ] && [ "$browser" -eq 0 ]
+[ "$tests" -eq 0 ] && [ "$wasm" -eq 0 ] && [ "$clippy" -eq 0 ] && [ "$browser" -eq 0 ]

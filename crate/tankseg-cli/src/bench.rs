@@ -121,10 +121,7 @@ pub fn formats(points: usize, runs: usize) -> Result<(), String> {
         .collect();
     drop(cloud);
     println!("\nreading {points} points, median of {} runs", runs.max(1));
-    println!(
-        "  {:<6} {:>9} {:>10} {:>9}  {}",
-        "format", "MB", "ms", "MB/s", "peak heap / decoded cloud"
-    );
+    println!("  format        MB         ms      MB/s  peak heap / decoded cloud");
     for ext in ["ply", "las", "laz", "e57", "pcd", "xyz"] {
         let path = if ext == "ply" {
             ply.clone()

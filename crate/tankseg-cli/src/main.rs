@@ -74,13 +74,13 @@ fn main() -> ExitCode {
 }
 
 /// A progress bar on stderr naming the current stage (hidden when stderr is not a terminal).
-pub struct Bar {
+struct Bar {
     bar: ProgressBar,
     stage: Mutex<Option<Stage>>,
 }
 
 impl Bar {
-    pub fn new() -> Bar {
+    fn new() -> Bar {
         let bar = ProgressBar::new(1000);
         bar.set_style(
             ProgressStyle::with_template("{spinner} {msg:>20} [{bar:40}] {percent:>3}% {elapsed}")
@@ -93,7 +93,7 @@ impl Bar {
         }
     }
 
-    pub fn finish(&self) {
+    fn finish(&self) {
         self.bar.finish_and_clear();
     }
 }

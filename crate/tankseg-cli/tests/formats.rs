@@ -122,7 +122,7 @@ fn labels_as_las_and_laz_match_the_labels_ply() {
     let file = std::fs::File::open(p("labels.ply")).unwrap();
     let (points, labels, instances) =
         tankseg_formats::ply::read_labels(&mut std::io::BufReader::new(file)).unwrap();
-    assert!(labels.iter().any(|&l| l == 8) && labels.iter().any(|&l| l == 9));
+    assert!(labels.contains(&8) && labels.contains(&9));
     for ext in ["las", "laz"] {
         let out = p(&format!("labels.{ext}"));
         tankseg(&[
@@ -188,5 +188,5 @@ fn share_writes_a_bundle_with_the_report_and_the_budget() {
     };
     assert_eq!(from_bundle("webframe_spacings"), wf);
     assert_eq!(from_bundle("stringer_spacings"), st);
-    assert!(b.labels.iter().any(|&l| l == 8) && b.labels.iter().any(|&l| l == 9));
+    assert!(b.labels.contains(&8) && b.labels.contains(&9));
 }

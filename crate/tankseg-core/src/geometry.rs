@@ -260,6 +260,43 @@ pub fn smallest_eigenvector(cov: [f32; 6]) -> Option<(Vec3, f32)> {
     Some(((best / len).as_vec3(), variation))
 }
 
+/// `x.floor() as i32` without the library call that `floor` costs on baseline x86-64 (it runs for
+/// every point in several stages). Saturates like `as`; NaN gives 0.
+#[inline]
+pub fn floor_i32(x: f32) -> i32 {
+    let t = x as i32;
+    t - (x < t as f32) as i32
+}
+
+/// The `q` quantile (0..=1) of `values`, reordering them. NaN-free input expected.
+pub fn quantile(values: &mut [f32], q: f32) -> f32 {
+    if values.is_empty() {
+        return f32::NAN;
+    }
+    let k = ((values.len() - 1) as f32 * q.clamp(0.0, 1.0)).round() as usize;
+    let (_, v, _) = values.select_nth_unstable_by(k, f32::total_cmp);
+    *v
+}
+
+/// Sample size for the bounds, extents and extremities stages read off a cloud: millions of
+/// points fix them far beyond a scan's accuracy, a few hundred thousand already do.
+pub const SAMPLE_POINTS: usize = 200_000;
+
+/// The quantiles `qs` of `value` over an even sample of `points` (every (n / `sample`)-th point).
+pub fn sampled_quantiles<const N: usize>(
+    points: &[Vec3],
+    sample: usize,
+    value: impl Fn(Vec3) -> f32,
+    qs: [f32; N],
+) -> [f32; N] {
+    let mut v: Vec<f32> = points
+        .iter()
+        .step_by((points.len() / sample.max(1)).max(1))
+        .map(|&p| value(p))
+        .collect();
+    qs.map(|q| quantile(&mut v, q))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -331,41 +368,4 @@ mod tests {
         assert!(smallest_eigenvector([0.0; 6]).is_none());
         assert!(smallest_eigenvector([1.0, 0.0, 0.0, 1.0, 0.0, 1.0]).is_none());
     }
-}
-
-/// `x.floor() as i32` without the library call that `floor` costs on baseline x86-64 (it runs for
-/// every point in several stages). Saturates like `as`; NaN gives 0.
-#[inline]
-pub fn floor_i32(x: f32) -> i32 {
-    let t = x as i32;
-    t - (x < t as f32) as i32
-}
-
-/// The `q` quantile (0..=1) of `values`, reordering them. NaN-free input expected.
-pub fn quantile(values: &mut [f32], q: f32) -> f32 {
-    if values.is_empty() {
-        return f32::NAN;
-    }
-    let k = ((values.len() - 1) as f32 * q.clamp(0.0, 1.0)).round() as usize;
-    let (_, v, _) = values.select_nth_unstable_by(k, f32::total_cmp);
-    *v
-}
-
-/// Sample size for the bounds, extents and extremities stages read off a cloud: millions of
-/// points fix them far beyond a scan's accuracy, a few hundred thousand already do.
-pub const SAMPLE_POINTS: usize = 200_000;
-
-/// The quantiles `qs` of `value` over an even sample of `points` (every (n / `sample`)-th point).
-pub fn sampled_quantiles<const N: usize>(
-    points: &[Vec3],
-    sample: usize,
-    value: impl Fn(Vec3) -> f32,
-    qs: [f32; N],
-) -> [f32; N] {
-    let mut v: Vec<f32> = points
-        .iter()
-        .step_by((points.len() / sample.max(1)).max(1))
-        .map(|&p| value(p))
-        .collect();
-    qs.map(|q| quantile(&mut v, q))
 }

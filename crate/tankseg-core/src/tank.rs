@@ -251,10 +251,6 @@ impl Hull {
             .into_iter()
             .filter_map(|h| self.get(h).map(|s| (h, s)))
     }
-
-    pub fn count(&self) -> usize {
-        self.found().count()
-    }
 }
 
 /// The tank's box in the tank frame: the hull planes where found, else the points' extent.

@@ -50,7 +50,7 @@ pub fn read(source: impl Source, len: u64, progress: ReadProgress) -> Result<Clo
                 cloud.push_with(DVec3::new(x, y, z), &a);
             }
             seen += 1;
-            if seen % 100_000 == 0 {
+            if seen.is_multiple_of(100_000) {
                 progress(
                     (len as f64 * seen as f64 / total.max(1) as f64) as u64,
                     seen,

@@ -254,7 +254,7 @@ pub fn write_points<W: std::io::Write + std::io::Seek + Send + Sync + 'static>(
 }
 
 /// Reads a labels LAS/LAZ back: points, labels, instances (tests and round trips).
-pub fn read_labels(source: impl Source) -> Result<(Vec<DVec3>, Vec<u8>, Vec<u16>), FormatError> {
+pub fn read_labels(source: impl Source) -> Result<crate::LabelledPoints, FormatError> {
     let mut reader = las::Reader::new(source).map_err(error)?;
     let (mut points, mut labels, mut instances) = (Vec::new(), Vec::new(), Vec::new());
     for p in reader.points() {

@@ -40,6 +40,9 @@ pub enum FormatError {
     Other(String),
 }
 
+/// A labels file read back: points (input coordinates), labels and instances, point for point.
+pub type LabelledPoints = (Vec<DVec3>, Vec<u8>, Vec<u16>);
+
 /// Progress while reading: (bytes read, points read).
 pub type ReadProgress<'a> = &'a mut dyn FnMut(u64, u64);
 

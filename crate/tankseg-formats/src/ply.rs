@@ -399,7 +399,7 @@ pub fn write_labels(
 }
 
 /// Reads a labels PLY back: points (input coordinates), labels, instances.
-pub fn read_labels(r: &mut dyn BufRead) -> Result<(Vec<DVec3>, Vec<u8>, Vec<u16>), FormatError> {
+pub fn read_labels(r: &mut dyn BufRead) -> Result<crate::LabelledPoints, FormatError> {
     let header = read_header(r)?;
     let el = header
         .elements

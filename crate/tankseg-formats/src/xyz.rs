@@ -31,7 +31,7 @@ fn is_comment(line: &str) -> bool {
 
 /// Whether the start of a file reads as text with a line of three numbers.
 pub fn looks_like_xyz(head: &[u8]) -> bool {
-    if head.iter().any(|&b| b == 0) {
+    if head.contains(&0) {
         return false;
     }
     let text = String::from_utf8_lossy(head);

@@ -246,58 +246,58 @@ impl TankLayout {
         let (l, w, h) = (self.length(), self.width_m, self.height_m);
         let (hl, hw) = (l / 2.0, w / 2.0);
         let (x, y, z) = (Vec3::X, Vec3::Y, Vec3::Z);
-        let mut plates = Vec::new();
-
         // Hull and hopper. Plates are full rectangles: what lies behind the hopper
         // is never seen from inside the tank.
-        plates.push(Plate::new(
-            Vec3::new(-hl, -hw, 0.0),
-            x,
-            y,
-            Vec2::new(l, w),
-            Class::Bottom,
-            0,
-        ));
-        plates.push(Plate::new(
-            Vec3::new(-hl, -hw, h),
-            x,
-            y,
-            Vec2::new(l, w),
-            Class::Deck,
-            0,
-        ));
-        plates.push(Plate::new(
-            Vec3::new(-hl, s * hw, 0.0),
-            x,
-            z,
-            Vec2::new(l, h),
-            Class::OuterSideShell,
-            0,
-        ));
-        plates.push(Plate::new(
-            Vec3::new(-hl, -s * hw, 0.0),
-            x,
-            z,
-            Vec2::new(l, h),
-            Class::InnerSide,
-            0,
-        ));
-        plates.push(Plate::new(
-            Vec3::new(hl, -hw, 0.0),
-            y,
-            z,
-            Vec2::new(w, h),
-            Class::ForeBulkhead,
-            0,
-        ));
-        plates.push(Plate::new(
-            Vec3::new(-hl, -hw, 0.0),
-            y,
-            z,
-            Vec2::new(w, h),
-            Class::AftBulkhead,
-            0,
-        ));
+        let mut plates = vec![
+            Plate::new(
+                Vec3::new(-hl, -hw, 0.0),
+                x,
+                y,
+                Vec2::new(l, w),
+                Class::Bottom,
+                0,
+            ),
+            Plate::new(
+                Vec3::new(-hl, -hw, h),
+                x,
+                y,
+                Vec2::new(l, w),
+                Class::Deck,
+                0,
+            ),
+            Plate::new(
+                Vec3::new(-hl, s * hw, 0.0),
+                x,
+                z,
+                Vec2::new(l, h),
+                Class::OuterSideShell,
+                0,
+            ),
+            Plate::new(
+                Vec3::new(-hl, -s * hw, 0.0),
+                x,
+                z,
+                Vec2::new(l, h),
+                Class::InnerSide,
+                0,
+            ),
+            Plate::new(
+                Vec3::new(hl, -hw, 0.0),
+                y,
+                z,
+                Vec2::new(w, h),
+                Class::ForeBulkhead,
+                0,
+            ),
+            Plate::new(
+                Vec3::new(-hl, -hw, 0.0),
+                y,
+                z,
+                Vec2::new(w, h),
+                Class::AftBulkhead,
+                0,
+            ),
+        ];
         let hop_bottom = Vec3::new(-hl, s * (hw - self.hopper_width_m), 0.0);
         let hop_top = Vec3::new(-hl, s * hw, self.hopper_height_m);
         let hop_dir = hop_top - hop_bottom;
@@ -438,7 +438,7 @@ impl TankLayout {
         let hw = w / 2.0;
         let opening = self.ring_opening(side);
         let d = self.ring_depth_m;
-        let manholes = vec![
+        let manholes = [
             Polygon::ellipse(Vec2::new(d / 2.0, h * 0.55), Vec2::new(0.3, 0.4)),
             Polygon::ellipse(Vec2::new(w - d / 2.0, h * 0.55), Vec2::new(0.3, 0.4)),
             Polygon::ellipse(

@@ -53,8 +53,11 @@ impl Renderer {
         height: u32,
     ) -> Result<Renderer, String> {
         let glow = three_d::context::Context::from_webgl2_context(gl);
-        let context = Context::from_gl_context(std::sync::Arc::new(glow))
-            .map_err(|e| format!("cannot start WebGL2: {e}"))?;
+        // three-d takes its GL context in an Arc; the page's module has one thread.
+        #[allow(clippy::arc_with_non_send_sync)]
+        let glow = std::sync::Arc::new(glow);
+        let context =
+            Context::from_gl_context(glow).map_err(|e| format!("cannot start WebGL2: {e}"))?;
         let (width, height) = (width.max(1), height.max(1));
         Ok(Renderer {
             points: points::PointsLayer::new(&context)?,
