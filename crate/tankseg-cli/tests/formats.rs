@@ -190,3 +190,49 @@ fn share_writes_a_bundle_with_the_report_and_the_budget() {
     assert_eq!(from_bundle("stringer_spacings"), st);
     assert!(b.labels.contains(&8) && b.labels.contains(&9));
 }
+
+/// A tank in UTM coordinates whose first point is NaN and with one point 10 000 km away gives the
+/// spacings of the same tank near the origin, in every format that carries doubles or scaled
+/// integers: the f32 offset comes from the points' median, not from the first point read.
+#[test]
+fn utm_coordinates_with_a_nan_first_point_and_a_far_outlier() {
+    let tank = Tank::generate("starboard", 400000, 21);
+    let p = |name: &str| tank.path(name);
+    // The tank as text to 0.1 mm, near the origin and shifted to UTM-sized coordinates.
+    tankseg(&["convert", &p("tank.ply"), &p("near.xyz")]);
+    let near = std::fs::read_to_string(p("near.xyz")).unwrap();
+    let (east, north) = (512_345.0, 6_198_765.0);
+    let mut far = String::from("nan nan nan\n");
+    for line in near.lines() {
+        let v: Vec<f64> = line.split(' ').map(|s| s.parse().unwrap()).collect();
+        far += &format!("{:.4} {:.4} {:.4}\n", v[0] + east, v[1] + north, v[2]);
+    }
+    far += &format!("{:.4} {:.4} 0\n", east + 1e7, north);
+    std::fs::write(p("far.xyz"), far).unwrap();
+    let segment = |file: &str| {
+        let report = p(&format!("{file}.json"));
+        let summary = tankseg(&[
+            "segment",
+            &p(file),
+            "--side",
+            "starboard",
+            "--report",
+            &report,
+        ]);
+        assert!(summary.contains("hull surfaces: 7/7"), "{file}: {summary}");
+        spacings(Path::new(&report))
+    };
+    let (wf, st) = segment("near.xyz");
+    assert_eq!((wf.len(), st.len()), (4, 3));
+    for ext in ["xyz", "ply", "las", "laz", "e57"] {
+        let file = format!("far.{ext}");
+        if ext != "xyz" {
+            tankseg(&["convert", &p("far.xyz"), &p(&file)]);
+        }
+        let (wf2, st2) = segment(&file);
+        assert_eq!((wf2.len(), st2.len()), (wf.len(), st.len()), "{ext}");
+        for (a, b) in wf.iter().chain(&st).zip(wf2.iter().chain(&st2)) {
+            assert!((a - b).abs() <= 0.001, "{ext}: {a} vs {b}");
+        }
+    }
+}

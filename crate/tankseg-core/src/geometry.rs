@@ -297,6 +297,29 @@ pub fn sampled_quantiles<const N: usize>(
     qs.map(|q| quantile(&mut v, q))
 }
 
+/// The mean of `value` over an even sample of `points` (every (n / `sample`)-th), leaving out the
+/// share `trim` at each end: the middle of a cloud that a few far outliers cannot move (and, unlike
+/// a median, between two walls rather than on one of them).
+pub fn sampled_trimmed_mean(
+    points: &[Vec3],
+    sample: usize,
+    value: impl Fn(Vec3) -> f32,
+    trim: f32,
+) -> f32 {
+    let mut v: Vec<f32> = points
+        .iter()
+        .step_by((points.len() / sample.max(1)).max(1))
+        .map(|&p| value(p))
+        .filter(|v| v.is_finite())
+        .collect();
+    let (lo, hi) = (quantile(&mut v, trim), quantile(&mut v, 1.0 - trim));
+    let (sum, n) = v
+        .iter()
+        .filter(|&&x| x >= lo && x <= hi)
+        .fold((0f64, 0usize), |(s, n), &x| (s + x as f64, n + 1));
+    (sum / n.max(1) as f64) as f32
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -170,21 +170,39 @@ fn check_header(source: &mut impl Source, len: u64) -> Result<(), FormatError> {
     Ok(())
 }
 
-/// A writer of `version` / point `format` (LAZ when `compress`) with coordinates to 0.1 mm around
-/// `origin`.
+/// The finest scale, from 0.1 mm up in steps of 1, 2, 5, at which coordinates up to `reach_m`
+/// from the offset fit LAS's 32-bit integers (a far outlier coarsens it rather than failing).
+fn scale_for(reach_m: f64) -> f64 {
+    let limit = 0.99 * i32::MAX as f64;
+    let mut decade = 1e-4;
+    loop {
+        for step in [1.0, 2.0, 5.0] {
+            let scale = decade * step;
+            if !(reach_m / scale >= limit) {
+                return scale;
+            }
+        }
+        decade *= 10.0;
+    }
+}
+
+/// A writer of `version` / point `format` (LAZ when `compress`) with coordinates around `origin`,
+/// to 0.1 mm unless points reach farther than that allows (`reach_m`).
 fn writer<W: std::io::Write + std::io::Seek + Send + Sync + 'static>(
     w: W,
     version: (u8, u8),
     format: u8,
     compress: bool,
     origin: DVec3,
+    reach_m: f64,
 ) -> Result<las::Writer<W>, FormatError> {
     let mut builder = las::Builder::from(version);
     builder.generating_software = format!("tankseg {}", env!("CARGO_PKG_VERSION"));
     builder.point_format = las::point::Format::new(format).map_err(error)?;
     builder.point_format.is_compressed = compress;
+    let scale = scale_for(reach_m);
     let t = |o: f64| las::Transform {
-        scale: 0.0001,
+        scale,
         offset: o.round(),
     };
     builder.transforms = las::Vector {
@@ -205,7 +223,13 @@ pub fn write_labels<W: std::io::Write + std::io::Seek + Send + Sync + 'static>(
     labels: &[u8],
     instances: &[u16],
 ) -> Result<W, FormatError> {
-    let mut writer = writer(w, (1, 4), 7, compress, offset)?;
+    let reach = points
+        .iter()
+        .filter(|p| p.is_finite())
+        .map(|p| p.abs().max_element() as f64)
+        .fold(0.0, f64::max)
+        + (offset - offset.round()).abs().max_element();
+    let mut writer = writer(w, (1, 4), 7, compress, offset, reach)?;
     for ((p, &label), &instance) in points.iter().zip(labels).zip(instances) {
         let q = offset + p.as_dvec3();
         // A code outside the contract is written as noise.
@@ -227,20 +251,21 @@ pub fn write_labels<W: std::io::Write + std::io::Seek + Send + Sync + 'static>(
     writer.into_inner().map_err(error)
 }
 
-/// Writes plain points as LAS 1.2 point format 0 (LAZ when `compress`), for tests and fixtures.
+/// Writes plain points as LAS 1.2 point format 0 (LAZ when `compress`): `tankseg convert`, tests
+/// and fixtures.
 pub fn write_points<W: std::io::Write + std::io::Seek + Send + Sync + 'static>(
     w: W,
     compress: bool,
     points: &[DVec3],
 ) -> Result<W, FormatError> {
-    let mut writer = writer(
-        w,
-        (1, 2),
-        0,
-        compress,
-        points.first().copied().unwrap_or_default(),
-    )?;
-    for p in points {
+    let origin = crate::robust_origin(points);
+    // LAS has no NaN: points without finite coordinates are left out.
+    let finite = || points.iter().filter(|p| p.is_finite());
+    let reach = finite()
+        .map(|p| (*p - origin.round()).abs().max_element())
+        .fold(0.0, f64::max);
+    let mut writer = writer(w, (1, 2), 0, compress, origin, reach)?;
+    for p in finite() {
         writer
             .write_point(las::Point {
                 x: p.x,

@@ -274,7 +274,7 @@ fn write_points_path(path: &std::path::Path, points: &[DVec3]) -> Result<(), For
     match info.format {
         Format::Ply => {
             let mut w = create()?;
-            let origin = points.first().copied().unwrap_or_default().round();
+            let origin = robust_origin(points);
             let local: Vec<glam::Vec3> = points.iter().map(|p| (*p - origin).as_vec3()).collect();
             ply::write_points(&mut w, origin, &local)?;
             w.flush()?;
@@ -381,14 +381,46 @@ fn read_up_to(r: &mut impl Read, buf: &mut [u8]) -> std::io::Result<usize> {
     Ok(n)
 }
 
-/// Collects points given in input coordinates (f64) into a [`Cloud`]: relative to the first finite
-/// point (rounded), so large world coordinates keep their precision in f32. Attributes the
-/// reader enables ([`CloudBuilder::enable`]) are kept point for point.
+/// Where a cloud in input coordinates is best kept relative to: the per-axis median of (an even
+/// sample of) its finite points, rounded to the metre. A NaN, an infinity or a far outlier
+/// anywhere, the first point included, does not move it; the origin when no point is finite.
+pub fn robust_origin(points: &[DVec3]) -> DVec3 {
+    const SAMPLE: usize = 4096;
+    let step = (points.len() / SAMPLE).max(1);
+    let finite: Vec<DVec3> = points
+        .iter()
+        .step_by(step)
+        .copied()
+        .filter(|p| p.is_finite())
+        .collect();
+    if finite.is_empty() {
+        return DVec3::ZERO;
+    }
+    let median = |axis: usize| {
+        let mut v: Vec<f64> = finite.iter().map(|p| p[axis]).collect();
+        let mid = v.len() / 2;
+        *v.select_nth_unstable_by(mid, f64::total_cmp).1
+    };
+    DVec3::new(median(0), median(1), median(2)).round()
+}
+
+/// Collects points given in input coordinates (f64) into a [`Cloud`]: relative to an offset chosen
+/// from the first few thousand finite points ([`robust_origin`]; the points before it is chosen
+/// wait in f64), so large world coordinates keep their precision in f32 whatever the first point
+/// is. Attributes the reader enables ([`CloudBuilder::enable`]) are kept point for point.
 #[derive(Default)]
 pub(crate) struct CloudBuilder {
     cloud: Cloud,
     offset: Option<DVec3>,
+    /// Points read before the offset is chosen, input coordinates.
+    pending: Vec<DVec3>,
+    finite_pending: usize,
 }
+
+/// The offset is chosen once this many finite points are read...
+const OFFSET_POINTS: usize = 4096;
+/// ...or this many points of any kind (a file that starts with a million invalid points).
+const MAX_PENDING: usize = 1 << 20;
 
 /// One point's attributes, as a reader decoded them (intensity in the file's own units).
 #[derive(Clone, Copy, Debug, Default)]
@@ -416,14 +448,29 @@ impl CloudBuilder {
 
     #[inline]
     pub fn push(&mut self, p: DVec3) {
-        let o = *self.offset.get_or_insert_with(|| {
-            if p.is_finite() {
-                p.round()
-            } else {
-                DVec3::ZERO
-            }
-        });
-        self.cloud.points.push((p - o).as_vec3());
+        match self.offset {
+            Some(o) => self.cloud.points.push((p - o).as_vec3()),
+            None => self.wait(p),
+        }
+    }
+
+    /// Keeps a point until the offset is chosen.
+    fn wait(&mut self, p: DVec3) {
+        self.pending.push(p);
+        self.finite_pending += p.is_finite() as usize;
+        if self.finite_pending >= OFFSET_POINTS || self.pending.len() >= MAX_PENDING {
+            self.settle();
+        }
+    }
+
+    /// Chooses the offset and stores the points that waited for it.
+    fn settle(&mut self) {
+        let o = robust_origin(&self.pending);
+        self.offset = Some(o);
+        let pending = std::mem::take(&mut self.pending);
+        self.cloud
+            .points
+            .extend(pending.iter().map(|&p| (p - o).as_vec3()));
     }
 
     #[inline]
@@ -442,17 +489,20 @@ impl CloudBuilder {
     }
 
     pub fn len(&self) -> usize {
-        self.cloud.points.len()
+        self.cloud.points.len() + self.pending.len()
     }
 
     /// Makes room for about `total` points in all (no more than a file can plausibly hold).
     pub fn reserve(&mut self, total: usize) {
-        let more = total.min(1 << 28).saturating_sub(self.cloud.points.len());
+        let more = total.min(1 << 28).saturating_sub(self.len());
         self.cloud.points.reserve(more);
     }
 
     /// The cloud, its intensities scaled to 0–1 over their own range.
     pub fn finish(mut self) -> Cloud {
+        if self.offset.is_none() {
+            self.settle();
+        }
         self.cloud.offset = self.offset.unwrap_or_default();
         if let Some(v) = &mut self.cloud.attributes.intensity {
             let (lo, hi) = v

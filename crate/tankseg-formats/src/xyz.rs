@@ -143,7 +143,8 @@ mod tests {
     #[test]
     fn large_coordinates_keep_precision() {
         let c = read_str("500000.125 6000000.250 12.5\n500001.125 6000001.250 13.5\n").unwrap();
-        assert_eq!(c.offset, DVec3::new(500000.0, 6000000.0, 13.0));
+        // The offset: the points' (upper) median, rounded.
+        assert_eq!(c.offset, DVec3::new(500001.0, 6000001.0, 14.0));
         assert_eq!(
             c.offset + c.points[1].as_dvec3(),
             DVec3::new(500001.125, 6000001.25, 13.5)

@@ -1,5 +1,6 @@
 //! Stage 1 — Preprocessing (paper, Sec. II-A): drop invalid points, statistical outlier removal
-//! (k = 50, 3σ) and surface normals oriented toward the cloud centroid, so that they point inward;
+//! (k = 50, 3σ) and surface normals oriented toward the cloud's middle (the paper's centroid; here
+//! a trimmed mean, which a far outlier cannot move), so that they point inward;
 //! points without a valid normal are dropped too.
 //!
 //! One change to SOR: a point it flags is kept when it lies on the plane its neighbours form
@@ -9,7 +10,7 @@
 
 use crate::config::PreprocessConfig;
 use crate::error::{Result, TanksegError};
-use crate::geometry::sampled_quantiles;
+use crate::geometry::{sampled_quantiles, sampled_trimmed_mean};
 use crate::neighbours::{neighbour_stats, Neighbourhood, Query};
 use crate::stages::Context;
 use crate::tank::Cloud;
@@ -123,10 +124,11 @@ pub fn run(ctx: &mut Context, cloud: &Cloud) -> Result<Preprocessed> {
         dropped_no_normal,
     };
     const PART: usize = 1 << 16;
-    // Normals point toward the centroid: inside a tank that is the inward side of every wall.
-    let centroid = (points.par_iter().map(|p| p.as_dvec3()).sum::<glam::DVec3>()
-        / points.len() as f64)
-        .as_vec3();
+    // Normals point toward the middle of the cloud: inside a tank that is the inward side of every
+    // wall. A trimmed mean, not the mean: one return kilometres away must not move it.
+    let centroid = Vec3::from(
+        [0, 1, 2].map(|axis| sampled_trimmed_mean(points, 500_000, |p| p[axis], 0.01)),
+    );
     kept.par_chunks(PART)
         .zip(out.used.par_chunks_mut(PART))
         .zip(out.points.par_chunks_mut(PART))
