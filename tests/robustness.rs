@@ -1,6 +1,8 @@
-//! Hard scans: a sparsely seen top deck, a rough flight, and determinism across thread counts.
+//! Hard scans: a sparsely seen top deck, a rough flight, determinism across thread counts, and
+//! degenerate points (copies, tight clusters) that must neither slow the search nor move a result.
 
-use tankseg_core::Side;
+use glam::{DVec3, Vec3};
+use tankseg_core::{Config, Side, Silent};
 use tankseg_synth::{Drift, ScanParams, TankLayout};
 use tankseg_tests::{check, run};
 
@@ -112,5 +114,72 @@ mod regressions {
             ..Default::default()
         };
         check(&run(&layout, &p, Side::Port), 0.01, 0.03, 0.85);
+    }
+}
+
+/// 100 000 copies of one point, or 100 000 points in one cubic millimetre, added to a tank: the
+/// same webframes and stringer decks as without them, and each copy labelled as the point it
+/// repeats. (The search once spent N² distances on N coincident points: 42 s for this tank.)
+#[test]
+fn copies_and_tight_clusters_change_nothing() {
+    let p = ScanParams {
+        points: 400_000,
+        seed: 24,
+        ..Default::default()
+    };
+    let clean = run(&TankLayout::default(), &p, Side::Starboard);
+    let mid = clean.scan.points[clean.scan.points.len() / 2];
+    let mut rnd = 0x9e37_79b9_7f4a_7c15u64;
+    let mut jitter = move || {
+        rnd ^= rnd << 13;
+        rnd ^= rnd >> 7;
+        rnd ^= rnd << 17;
+        (rnd >> 40) as f32 / (1u64 << 24) as f32 * 0.001
+    };
+    let copies: Vec<Vec3> = vec![mid; 100_000];
+    let cluster: Vec<Vec3> = (0..100_000)
+        .map(|_| mid + Vec3::new(jitter(), jitter(), jitter()))
+        .collect();
+    for (what, extra) in [("copies", copies), ("a 1 mm cluster", cluster)] {
+        let mut points = clean.scan.points.clone();
+        points.extend(&extra);
+        let cloud = tankseg_core::Cloud::new(DVec3::ZERO, points);
+        let seg = tankseg_core::segment(
+            &cloud,
+            Side::Starboard,
+            &Config::default(),
+            &Silent,
+            &|| std::time::Duration::ZERO,
+        )
+        .unwrap();
+        let r = seg.report("degenerate", &[]);
+        assert_eq!(r.webframes.len(), clean.report.webframes.len(), "{what}");
+        assert_eq!(
+            r.stringer_decks.len(),
+            clean.report.stringer_decks.len(),
+            "{what}"
+        );
+        let pairs = r
+            .webframe_spacings
+            .iter()
+            .zip(&clean.report.webframe_spacings)
+            .chain(
+                r.stringer_spacings
+                    .iter()
+                    .zip(&clean.report.stringer_spacings),
+            );
+        for (a, b) in pairs {
+            assert!((a - b).abs() < 0.002, "{what}: {a} vs {b}");
+        }
+        assert!(
+            r.warnings.iter().any(|w| w.contains("only repeat others")),
+            "{what}: {:?}",
+            r.warnings
+        );
+        // Copies of one point are labelled alike (the copies as the point they repeat).
+        if what == "copies" {
+            let added = &seg.labels.label[clean.scan.points.len()..];
+            assert!(added.iter().all(|&l| l == added[0]), "{what}");
+        }
     }
 }

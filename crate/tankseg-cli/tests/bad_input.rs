@@ -111,6 +111,25 @@ fn too_few_points() {
     );
 }
 
+/// Copies of one point are refused at once, saying what they are (they once cost the search N²
+/// distances: 41 s for 100 000 copies, 1 000 000 never finished).
+#[test]
+fn copies_of_one_point() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = tmp(&dir, "same.ply");
+    write_ply(&p, &vec![Vec3::new(1.0, 2.0, 3.0); 300_000]);
+    let e = failure(&tankseg(&[
+        "segment",
+        p.to_str().unwrap(),
+        "--side",
+        "port",
+    ]));
+    assert!(
+        e.contains("the scan has only 0 valid points (299949 more only repeat others"),
+        "{e}"
+    );
+}
+
 #[test]
 fn millimetres() {
     let dir = tempfile::tempdir().unwrap();

@@ -94,6 +94,11 @@ pub struct PreprocessConfig {
     /// ...and it sits on their plane, off it by less than this share of its mean neighbour
     /// distance.
     pub sparse_surface_max_offset: f32,
+    /// Points in one cube of this side coincide (ours: far below any scanner's range noise).
+    /// Beyond k + 1 of them the rest only repeat them: they are not searched (so that a million
+    /// copies of one point cannot cost a million squared distances) and take the labels of the
+    /// point they repeat. Real scans never pile 51 returns into a millimetre.
+    pub coincident_m: f32,
     /// A cloud wider than this (central 98 %) is not in metres (ours: the largest cargo tanks are
     /// ~60 m).
     pub max_extent_m: f32,
@@ -108,6 +113,7 @@ impl Default for PreprocessConfig {
             max_neighbour_distance_m: 0.75,
             sparse_surface_max_variation: 0.05,
             sparse_surface_max_offset: 0.2,
+            coincident_m: 0.001,
             max_extent_m: 500.0,
         }
     }
@@ -418,6 +424,7 @@ impl Config {
             ("peaks.reference_points", self.peaks.reference_points),
             ("hull.coverage_cell_m", self.hull.coverage_cell_m),
             ("stringers.length_bin_m", self.stringers.length_bin_m),
+            ("preprocess.coincident_m", self.preprocess.coincident_m),
             (
                 "preprocess.max_neighbour_distance_m",
                 self.preprocess.max_neighbour_distance_m,

@@ -5,9 +5,15 @@ use thiserror::Error;
 #[derive(Debug, Error)]
 pub enum TanksegError {
     #[error(
-        "the scan has only {found} valid points; at least {needed} are needed to segment a tank"
+        "the scan has only {found} valid points{}; at least {needed} are needed to segment a tank",
+        repeats(*.coincident)
     )]
-    TooFewPoints { found: usize, needed: usize },
+    TooFewPoints {
+        found: usize,
+        needed: usize,
+        /// Points left out as copies of others (see `neighbours`).
+        coincident: usize,
+    },
     #[error(
         "the cloud spans {extent_m:.0} m, far more than any cargo tank: it looks like it is in millimetres \
          (or centimetres); convert it to metres and try again"
@@ -22,3 +28,13 @@ pub enum TanksegError {
 }
 
 pub type Result<T> = std::result::Result<T, TanksegError>;
+
+fn repeats(coincident: usize) -> String {
+    if coincident == 0 {
+        String::new()
+    } else {
+        format!(
+            " ({coincident} more only repeat others: duplicates, or many points in one millimetre)"
+        )
+    }
+}

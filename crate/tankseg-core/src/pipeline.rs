@@ -104,7 +104,7 @@ pub fn segment(
             webframes: &wf.webframes,
             decks: &decks,
         };
-        labels::run(ctx, &tank, &pre.used, cloud.points.len(), found)
+        labels::run(ctx, &tank, &pre, cloud.points.len(), found)
     })?;
     Ok(Segmentation {
         side,

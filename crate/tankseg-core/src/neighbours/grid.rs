@@ -30,6 +30,8 @@ pub struct Binned {
     /// Points at grid positions `..inside` are in the grid; the rest lie far outside the cloud's
     /// bulk.
     pub inside: usize,
+    /// Points in the fullest cell.
+    pub densest: usize,
 }
 
 impl Grid {
@@ -94,6 +96,7 @@ impl Grid {
             order_parts.push(part);
             rest = tail;
         }
+        let densest = std::sync::atomic::AtomicUsize::new(0);
         starts[..cells]
             .par_chunks_mut(slab_cells)
             .zip(order_parts)
@@ -105,6 +108,8 @@ impl Grid {
                 for &i in members {
                     count[cell_of[i as usize] as usize - base + 1] += 1;
                 }
+                let fullest = count.iter().copied().max().unwrap_or(0) as usize;
+                densest.fetch_max(fullest, std::sync::atomic::Ordering::Relaxed);
                 for c in 1..count.len() {
                     count[c] += count[c - 1];
                 }
@@ -122,7 +127,20 @@ impl Grid {
             grid,
             order,
             inside,
+            densest: densest.into_inner(),
         }
+    }
+
+    /// Grid positions of the points of every cell holding more than `min` points.
+    pub fn cells_over(&self, min: usize) -> Vec<std::ops::Range<usize>> {
+        let cells = self.starts.len() - 1;
+        (0..cells)
+            .into_par_iter()
+            .filter_map(|c| {
+                let run = self.starts[c] as usize..self.starts[c + 1] as usize;
+                (run.len() > min).then_some(run)
+            })
+            .collect()
     }
 
     /// The cell holding `p`, if the grid does.

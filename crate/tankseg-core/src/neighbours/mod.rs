@@ -10,11 +10,17 @@
 //! The search is exact: a cell's candidates hold every point within R of each point of the cell,
 //! so a point with at least k of them within R has its true k nearest among them. The few with
 //! fewer are searched again with a larger R, up to the query's reach.
+//!
+//! Its work per point is bounded whatever the input: points that coincide (within the query's
+//! quantum, far below any scanner's range noise) beyond k + 1 of them are not searched; each takes
+//! the answer of the point it coincides with ([`NeighbourStats::copies`]). N copies of one point
+//! would otherwise cost N² distances.
 
 mod grid;
 mod search;
 mod sums;
 
+use crate::geometry::floor_i32;
 use crate::progress::{Progress, Stage, WorkCounter};
 use glam::{Vec3, Vec3A};
 use grid::Grid;
@@ -31,6 +37,8 @@ pub struct Query<'a> {
     /// The caller's test of a point's neighbourhood, kept per point as
     /// [`NeighbourStats::on_surface`].
     pub on_surface: &'a (dyn Fn(&Neighbourhood) -> bool + Sync),
+    /// Points in one cube of this side are coincident: beyond k + 1 of them, they are copies.
+    pub quantum_m: f32,
 }
 
 /// What the search measured about one point's k nearest neighbours.
@@ -56,6 +64,9 @@ pub struct NeighbourStats {
     pub mean_distance: Vec<f32>,
     pub normals: Vec<Vec3>,
     pub on_surface: Vec<bool>,
+    /// The points not searched, each with the point it coincides with (input indices): a copy's
+    /// neighbourhood is that point's.
+    pub copies: Vec<(u32, u32)>,
 }
 
 /// Points per unit of parallel work.
@@ -68,9 +79,25 @@ pub fn neighbour_stats(
     query: &Query,
     progress: &dyn Progress,
 ) -> Option<NeighbourStats> {
-    let n = points.len();
-    let binned = Grid::sort(points, query.k, query.reach_m);
+    let mut binned = Grid::sort(points, query.k, query.reach_m);
+    let copies = coincident(points, &binned, query);
+    if !copies.is_empty() {
+        // The grid again, of the points that are not copies.
+        let mut is_copy = vec![false; points.len()];
+        for &(c, _) in &copies {
+            is_copy[c as usize] = true;
+        }
+        let kept: Vec<u32> = (0..points.len() as u32)
+            .filter(|&i| !is_copy[i as usize])
+            .collect();
+        let subset: Vec<Vec3> = kept.iter().map(|&i| points[i as usize]).collect();
+        binned = Grid::sort(&subset, query.k, query.reach_m);
+        for j in &mut binned.order {
+            *j = kept[*j as usize];
+        }
+    }
     let (grid, order, inside) = (binned.grid, binned.order, binned.inside);
+    let n = order.len();
     let in_order: Vec<Vec3A> = order
         .par_iter()
         .map(|&i| points[i as usize].into())
@@ -134,7 +161,48 @@ pub fn neighbour_stats(
         mean_distance,
         normals,
         on_surface,
+        copies,
     })
+}
+
+/// Cells holding more points than this many times k + 1 are looked through for coincident
+/// points; below it a cell is searched as it is (the threshold only decides where to look: a cell
+/// with fewer points cannot make the search slow).
+const DENSE_CELL: usize = 2;
+
+/// The copies among `points`: in a cube of the query's quantum holding more than k + 1 points,
+/// every point after the first k + 1 (in input order), with the first (input indices). The k
+/// nearest of any point are the same with or without them, for a point's k nearest hold at most
+/// k of such a cube's points, all at one distance.
+fn coincident(points: &[Vec3], binned: &grid::Binned, query: &Query) -> Vec<(u32, u32)> {
+    let keep = query.k + 1;
+    if binned.densest <= DENSE_CELL * keep {
+        return Vec::new();
+    }
+    let q = query.quantum_m;
+    let cells = binned.grid.cells_over(DENSE_CELL * keep);
+    let mut copies: Vec<(u32, u32)> = cells
+        .into_par_iter()
+        .flat_map_iter(|run| {
+            let mut members: Vec<((i32, i32, i32), u32)> = binned.order[run]
+                .iter()
+                .map(|&i| {
+                    let c = points[i as usize] / q;
+                    let key = (floor_i32(c.x), floor_i32(c.y), floor_i32(c.z));
+                    (key, i)
+                })
+                .collect();
+            members.sort_unstable();
+            let mut found = Vec::new();
+            for group in members.chunk_by(|a, b| a.0 == b.0) {
+                let first = group[0].1;
+                found.extend(group.iter().skip(keep).map(|&(_, i)| (i, first)));
+            }
+            found
+        })
+        .collect();
+    copies.sort_unstable();
+    copies
 }
 
 #[cfg(test)]
@@ -148,6 +216,7 @@ mod tests {
             k,
             reach_m: 0.75,
             on_surface: &|_| false,
+            quantum_m: 0.001,
         }
     }
 
@@ -219,6 +288,31 @@ mod tests {
                     "outlier {i}: {got} vs {expect}"
                 );
             }
+        }
+    }
+
+    #[test]
+    fn copies_of_a_point_are_not_searched_and_change_no_answer() {
+        // A noisy plate with 500 copies of one of its points: the copies beyond k + 1 are left
+        // out of the search, and every point still gets its brute-force k nearest.
+        let mut rnd = uniform(4242);
+        let mut pts: Vec<Vec3> = (0..3000)
+            .map(|_| Vec3::new(rnd() * 3.0, rnd() * 3.0, rnd() * 0.01))
+            .collect();
+        let copied = pts[1234];
+        pts.extend(std::iter::repeat_n(copied, 500));
+        let k = 20;
+        let stats = neighbour_stats(&pts, &query(k), &Silent).unwrap();
+        assert_eq!(stats.copies.len(), 501 - (k + 1));
+        assert!(stats.copies.iter().all(|&(_, of)| pts[of as usize] == copied));
+        assert_eq!(stats.order.len() + stats.copies.len(), pts.len());
+        let mut at = vec![usize::MAX; pts.len()];
+        for (j, &i) in stats.order.iter().enumerate() {
+            at[i as usize] = j;
+        }
+        for i in (0..3000).step_by(29) {
+            let (expect, got) = (brute_force_mean(&pts, i, k), stats.mean_distance[at[i]]);
+            assert!((got - expect).abs() < 1e-5, "point {i}: {got} vs {expect}");
         }
     }
 

@@ -9,6 +9,7 @@ use crate::error::{Result, TanksegError};
 use crate::footprint::Footprint;
 use crate::geometry::Plane;
 use crate::progress::{Stage, WorkCounter};
+use crate::stages::preprocess::Preprocessed;
 use crate::stages::Context;
 use crate::tank::{Hull, StringerDeck, Surface, TankCloud, Webframe};
 use rayon::prelude::*;
@@ -35,12 +36,12 @@ pub struct Found<'a> {
     pub decks: &'a [StringerDeck],
 }
 
-/// Labels for `n_input` points; `used[i]` is the input index of tank-cloud point i, all other input
-/// points are noise.
+/// Labels for `n_input` points: tank-cloud point i is input point `pre.used[i]`; each of
+/// `pre.copies` is labelled as the point it repeats; all other input points are noise.
 pub fn run(
     ctx: &mut Context,
     tank: &TankCloud,
-    used: &[u32],
+    pre: &Preprocessed,
     n_input: usize,
     found: Found,
 ) -> Result<Labels> {
@@ -153,9 +154,13 @@ pub fn run(
     }
     let mut label = vec![Class::Noise.code(); n_input];
     let mut instance = vec![0u16; n_input];
-    for (&u, &(l, k)) in used.iter().zip(&per_point) {
+    for (&u, &(l, k)) in pre.used.iter().zip(&per_point) {
         label[u as usize] = l;
         instance[u as usize] = k;
+    }
+    for &(copy, of) in &pre.copies {
+        label[copy as usize] = label[of as usize];
+        instance[copy as usize] = instance[of as usize];
     }
     Ok(Labels { label, instance })
 }

@@ -20,6 +20,9 @@ use rayon::prelude::*;
 pub struct Preprocessed {
     /// Input index of each kept point.
     pub used: Vec<u32>,
+    /// Points that only repeat others (within `preprocess.coincident_m`, beyond k + 1 of them),
+    /// each with the point it repeats (input indices): not used, labelled as that point.
+    pub copies: Vec<(u32, u32)>,
     pub points: Vec<Vec3>,
     /// Unit normals, pointing into the tank.
     pub normals: Vec<Vec3>,
@@ -47,6 +50,7 @@ pub fn run(ctx: &mut Context, cloud: &Cloud) -> Result<Preprocessed> {
         return Err(TanksegError::TooFewPoints {
             found: valid_len,
             needed: cfg.min_points,
+            coincident: 0,
         });
     }
     let copied: Vec<Vec3>;
@@ -67,6 +71,7 @@ pub fn run(ctx: &mut Context, cloud: &Cloud) -> Result<Preprocessed> {
         k: cfg.neighbours,
         reach_m: cfg.max_neighbour_distance_m,
         on_surface: &on_surface,
+        quantum_m: cfg.coincident_m,
     };
     let stats =
         neighbour_stats(points, &query, ctx.progress_sink()).ok_or(TanksegError::Cancelled)?;
@@ -95,20 +100,37 @@ pub fn run(ctx: &mut Context, cloud: &Cloud) -> Result<Preprocessed> {
     // Entry j of the statistics is about point `order[j]` (grid order, which the kept points keep).
     // Paper's SOR, except that points on a sparsely seen plate are not noise.
     let outlier = |j: usize| stats.mean_distance[j] > limit && !stats.on_surface[j];
-    let kept: Vec<u32> = (0..points.len() as u32)
+    let searched = stats.order.len();
+    let kept: Vec<u32> = (0..searched as u32)
         .into_par_iter()
         .filter(|&j| !outlier(j as usize) && stats.normals[j as usize].is_finite())
         .collect();
-    let dropped_outliers = (0..points.len())
+    let dropped_outliers = (0..searched)
         .into_par_iter()
         .filter(|&j| outlier(j))
         .count();
-    let dropped_no_normal = points.len() - dropped_outliers - kept.len();
+    let dropped_no_normal = searched - dropped_outliers - kept.len();
     if kept.len() < cfg.min_points {
         return Err(TanksegError::TooFewPoints {
             found: kept.len(),
             needed: cfg.min_points,
+            coincident: stats.copies.len(),
         });
+    }
+    let input = |i: u32| valid.as_ref().map_or(i, |v| v[i as usize]);
+    let copies: Vec<(u32, u32)> = stats
+        .copies
+        .iter()
+        .map(|&(c, of)| (input(c), input(of)))
+        .collect();
+    if !copies.is_empty() {
+        ctx.warn(format!(
+            "{} points only repeat others (more than {} within {} mm of one another): each is \
+             labelled as the point it repeats",
+            copies.len(),
+            cfg.neighbours + 1,
+            cfg.coincident_m * 1000.0
+        ));
     }
     if dropped_invalid > 0 {
         ctx.warn(format!(
@@ -117,6 +139,7 @@ pub fn run(ctx: &mut Context, cloud: &Cloud) -> Result<Preprocessed> {
     }
     let mut out = Preprocessed {
         used: vec![0; kept.len()],
+        copies,
         points: vec![Vec3::ZERO; kept.len()],
         normals: vec![Vec3::ZERO; kept.len()],
         dropped_invalid,
@@ -126,9 +149,8 @@ pub fn run(ctx: &mut Context, cloud: &Cloud) -> Result<Preprocessed> {
     const PART: usize = 1 << 16;
     // Normals point toward the middle of the cloud: inside a tank that is the inward side of every
     // wall. A trimmed mean, not the mean: one return kilometres away must not move it.
-    let centroid = Vec3::from(
-        [0, 1, 2].map(|axis| sampled_trimmed_mean(points, 500_000, |p| p[axis], 0.01)),
-    );
+    let centroid =
+        Vec3::from([0, 1, 2].map(|axis| sampled_trimmed_mean(points, 500_000, |p| p[axis], 0.01)));
     kept.par_chunks(PART)
         .zip(out.used.par_chunks_mut(PART))
         .zip(out.points.par_chunks_mut(PART))
@@ -136,10 +158,9 @@ pub fn run(ctx: &mut Context, cloud: &Cloud) -> Result<Preprocessed> {
         .for_each(|(((kept, used), pts), nrm)| {
             for (t, &j) in kept.iter().enumerate() {
                 let i = stats.order[j as usize] as usize;
-                let input = valid.as_ref().map_or(i as u32, |v| v[i]);
                 let (p, n) = (points[i], stats.normals[j as usize]);
                 let inward = if n.dot(centroid - p) < 0.0 { -n } else { n };
-                (used[t], pts[t], nrm[t]) = (input, p, inward);
+                (used[t], pts[t], nrm[t]) = (input(i as u32), p, inward);
             }
         });
     Ok(out)
