@@ -11,7 +11,11 @@ fn every_malformed_file_gives_its_message() {
     let mut checked = 0;
     for line in expected.lines().filter(|l| !l.is_empty()) {
         let (file, want) = line.split_once('\t').expect("file<TAB>message");
-        let got = match tankseg_formats::read_path(&dir.join(file), &mut |_, _| {}) {
+        let got = match tankseg_formats::read_path(
+            &dir.join(file),
+            &Default::default(),
+            &mut |_, _| {},
+        ) {
             Ok(cloud) => format!("OK {} points", cloud.points.len()),
             Err(e) => e.to_string(),
         };

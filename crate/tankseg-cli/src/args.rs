@@ -34,13 +34,22 @@ pub enum Command {
         /// Pipeline parameters (JSON; missing fields keep the paper's defaults).
         #[arg(long)]
         config: Option<PathBuf>,
+        /// Most points to take on (default: what this machine's memory allows).
+        #[arg(long)]
+        max_points: Option<u64>,
     },
     /// Generate a synthetic drone scan of a cargo tank, with its exact truth.
     Generate(GenerateArgs),
     /// Segment a scan and write a results bundle (.tankseg) a ship owner can open in the page.
     Share(ShareArgs),
     /// Convert a scan to another format (by the output's extension).
-    Convert { input: PathBuf, output: PathBuf },
+    Convert {
+        input: PathBuf,
+        output: PathBuf,
+        /// Most points to read (default: what this machine's memory allows).
+        #[arg(long)]
+        max_points: Option<u64>,
+    },
     /// Time every stage on a generated scan (default 10 M points): medians and peak memory.
     Bench {
         #[arg(long, default_value_t = 10_000_000)]
@@ -92,6 +101,9 @@ pub struct ShareArgs {
     pub tolerance: String,
     #[arg(long)]
     pub config: Option<PathBuf>,
+    /// Most points to take on (default: what this machine's memory allows).
+    #[arg(long)]
+    pub max_points: Option<u64>,
 }
 
 #[derive(Args)]

@@ -113,7 +113,9 @@ unsafe impl GlobalAlloc for CountingAllocator {
 pub fn formats(points: usize, runs: usize) -> Result<(), String> {
     let ply = generated_scan(points, Side::Starboard)?;
     let dir = bench_dir()?;
-    let cloud = tankseg_formats::read_path(&ply, &mut |_, _| {}).map_err(|e| e.to_string())?;
+    let budget = crate::budget(None);
+    let cloud =
+        tankseg_formats::read_path(&ply, &budget, &mut |_, _| {}).map_err(|e| e.to_string())?;
     let world: Vec<glam::DVec3> = cloud
         .points
         .iter()
@@ -140,7 +142,7 @@ pub fn formats(points: usize, runs: usize) -> Result<(), String> {
             HEAP_PEAK.store(0, Ordering::Relaxed);
             COUNTING.store(true, Ordering::Relaxed);
             let t0 = Instant::now();
-            let read = tankseg_formats::read_path(&path, &mut |_, _| {});
+            let read = tankseg_formats::read_path(&path, &budget, &mut |_, _| {});
             times.push(t0.elapsed().as_secs_f64() * 1000.0);
             COUNTING.store(false, Ordering::Relaxed);
             let cloud = read.map_err(|e| e.to_string())?;
@@ -179,6 +181,7 @@ pub fn run(points: usize, runs: usize, scan: Option<&Path>, side: Side) -> Resul
             Some(&dir.join("report.json")),
             Some(&dir.join("labels.ply")),
             None,
+            &crate::budget(None),
         )?;
         let total = t0.elapsed().as_secs_f64() * 1000.0;
         for (k, v) in &out.report.timings_ms {

@@ -12,6 +12,7 @@ use std::process::ExitCode;
 use std::sync::Mutex;
 use std::time::Instant;
 use tankseg_core::{Cloud, Config, Outcome, Progress, Scan, Side, Stage};
+use tankseg_formats::Budget;
 use tankseg_synth::{Drift, ScanParams, TankLayout};
 
 /// The pipeline allocates and frees arrays of tens of megabytes stage after stage. glibc maps each
@@ -38,16 +39,22 @@ fn main() -> ExitCode {
             report,
             labels,
             config,
+            max_points,
         } => segment(
             &scan,
             side,
             report.as_deref(),
             labels.as_deref(),
             config.as_deref(),
+            &budget(max_points),
         )
         .map(|_| ()),
         Command::Generate(args) => generate(args),
-        Command::Convert { input, output } => convert(&input, &output),
+        Command::Convert {
+            input,
+            output,
+            max_points,
+        } => convert(&input, &output, &budget(max_points)),
         Command::Share(args) => share(args),
         Command::Bench {
             points,
@@ -124,6 +131,32 @@ pub fn load_config(path: Option<&Path>) -> Result<Config, String> {
     Ok(cfg)
 }
 
+/// How many points a run may take on: `--max-points`, else what this machine's memory allows.
+pub fn budget(max_points: Option<u64>) -> Budget {
+    match max_points {
+        Some(max_points) => Budget {
+            max_points,
+            hint: "raise --max-points if the machine has the memory, or thin the scan",
+        },
+        None => Budget {
+            max_points: machine_points(),
+            hint: "the default is what this machine's memory allows; --max-points N overrides it",
+        },
+    }
+}
+
+/// The points four fifths of this machine's memory can segment.
+fn machine_points() -> u64 {
+    let total_kib = std::fs::read_to_string("/proc/meminfo").ok().and_then(|m| {
+        let line = m.lines().find(|l| l.starts_with("MemTotal:"))?;
+        line.split_whitespace().nth(1)?.parse::<u64>().ok()
+    });
+    match total_kib {
+        Some(kib) => kib * 1024 / 5 * 4 / tankseg_core::PEAK_BYTES_PER_POINT,
+        None => Budget::default().max_points,
+    }
+}
+
 /// The name a scan's report gives it: its file name.
 fn display_name(path: &Path) -> String {
     path.file_name()
@@ -136,10 +169,11 @@ fn read_and_run(
     path: &Path,
     side: Side,
     cfg: &Config,
+    budget: &Budget,
     bar: &Bar,
 ) -> Result<(Cloud, Outcome), String> {
     let t0 = Instant::now();
-    let cloud = read_scan(path, bar)?;
+    let cloud = read_scan(path, budget, bar)?;
     let name = display_name(path);
     let scan = Scan {
         name: &name,
@@ -160,12 +194,14 @@ fn run_pipeline(scan: &Scan, side: Side, cfg: &Config, bar: &Bar) -> tankseg_cor
     tankseg_core::run(scan, side, cfg, bar, &clock)
 }
 
+/// Segments a scan, writing report.json and the labels where asked.
 pub fn segment(
     scan: &Path,
     side: Side,
     report_path: Option<&Path>,
     labels_path: Option<&Path>,
     config: Option<&Path>,
+    budget: &Budget,
 ) -> Result<Outcome, String> {
     let cfg = load_config(config)?;
     if let Some(path) = labels_path {
@@ -174,7 +210,7 @@ pub fn segment(
             .map_err(|e| format!("{}: {e}", path.display()))?;
     }
     let bar = Bar::new();
-    let (cloud, mut outcome) = read_and_run(scan, side, &cfg, &bar)?;
+    let (cloud, mut outcome) = read_and_run(scan, side, &cfg, budget, &bar)?;
     let t_write = Instant::now();
     bar.update(Stage::Write, 0.0);
     if let Some(path) = labels_path {
@@ -200,9 +236,9 @@ pub fn segment(
 }
 
 /// Reads a scan in any format, with the read stage on the progress bar.
-fn read_scan(scan: &Path, bar: &Bar) -> Result<Cloud, String> {
+fn read_scan(scan: &Path, budget: &Budget, bar: &Bar) -> Result<Cloud, String> {
     let len = std::fs::metadata(scan).map(|m| m.len()).unwrap_or(1).max(1);
-    tankseg_formats::read_path(scan, &mut |bytes, _| {
+    tankseg_formats::read_path(scan, budget, &mut |bytes, _| {
         bar.update(Stage::Read, bytes as f32 / len as f32);
     })
     .map_err(|e| format!("{}: {e}", scan.display()))
@@ -212,7 +248,7 @@ fn share(a: ShareArgs) -> Result<(), String> {
     use tankseg_formats::bundle;
     let cfg = load_config(a.config.as_deref())?;
     let bar = Bar::new();
-    let (cloud, outcome) = read_and_run(&a.scan, a.side, &cfg, &bar)?;
+    let (cloud, outcome) = read_and_run(&a.scan, a.side, &cfg, &budget(a.max_points), &bar)?;
     bar.finish();
     let report = serde_json::to_value(&outcome.report).expect("report serialises");
     let meta = bundle::Meta {
@@ -254,9 +290,9 @@ fn share(a: ShareArgs) -> Result<(), String> {
     Ok(())
 }
 
-fn convert(input: &Path, output: &Path) -> Result<(), String> {
+fn convert(input: &Path, output: &Path, budget: &Budget) -> Result<(), String> {
     let bar = Bar::new();
-    let cloud = read_scan(input, &bar)?;
+    let cloud = read_scan(input, budget, &bar)?;
     bar.finish();
     let points: Vec<glam::DVec3> = cloud
         .points

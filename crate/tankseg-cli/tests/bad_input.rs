@@ -130,6 +130,102 @@ fn copies_of_one_point() {
     );
 }
 
+/// Decompression bombs are refused from their headers, naming the expansion (a 1.8 MB LAZ once
+/// grew to 4.6 GB, a 12 MB compressed PCD to 2 GB).
+#[test]
+fn decompression_bombs() {
+    let dir = tempfile::tempdir().unwrap();
+    let same = vec![glam::DVec3::new(1.0, 2.0, 3.0); 200_000];
+    let laz = tmp(&dir, "bomb.laz");
+    tankseg_formats::write_path(&laz, &same).unwrap();
+    let e = failure(&tankseg(&[
+        "segment",
+        laz.to_str().unwrap(),
+        "--side",
+        "port",
+    ]));
+    assert!(
+        e.contains("bytes of points (") && e.contains("more than any point cloud compresses"),
+        "{e}"
+    );
+    let pcd = tmp(&dir, "bomb.pcd");
+    std::fs::write(&pcd, lzf_bomb(200_000)).unwrap();
+    let e = failure(&tankseg(&[
+        "convert",
+        pcd.to_str().unwrap(),
+        "/tmp/never.ply",
+    ]));
+    assert!(
+        e.contains("the PCD file's") && e.contains("more than any point cloud compresses"),
+        "{e}"
+    );
+}
+
+/// A binary_compressed PCD of `n` points (1, 1, 1) whose LZF stream is one 4-byte literal and then
+/// back-references of the longest kind: 264 bytes for every 3, the most LZF expands.
+fn lzf_bomb(n: usize) -> Vec<u8> {
+    let mut out = format!(
+        "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH {n}\nHEIGHT 1\n\
+         POINTS {n}\nDATA binary_compressed\n"
+    )
+    .into_bytes();
+    let one = 1.0f32.to_le_bytes();
+    let mut stream = vec![3u8];
+    stream.extend_from_slice(&one);
+    let mut left = 12 * n - 4;
+    while left > 0 {
+        // A back-reference copies 2 to 264 bytes from 4 back (one value); a lone byte is a literal.
+        if left == 1 {
+            stream.extend_from_slice(&[0, one[(12 * n - 1) % 4]]);
+            break;
+        }
+        let len = left.min(264);
+        if len < 9 {
+            stream.extend_from_slice(&[((len - 2) << 5) as u8, 3]);
+        } else {
+            stream.extend_from_slice(&[0xe0, (len - 9) as u8, 3]);
+        }
+        left -= len;
+    }
+    out.extend_from_slice(&(stream.len() as u32).to_le_bytes());
+    out.extend_from_slice(&((12 * n) as u32).to_le_bytes());
+    out.extend_from_slice(&stream);
+    out
+}
+
+/// A scan over the memory budget is refused before it is read, saying what it needs.
+#[test]
+fn over_the_point_budget() {
+    let dir = tempfile::tempdir().unwrap();
+    let ply = tmp(&dir, "tank.ply");
+    write_ply(&ply, &small_tank(20_000));
+    let args = [
+        "segment",
+        ply.to_str().unwrap(),
+        "--side",
+        "port",
+        "--max-points",
+        "5000",
+    ];
+    let e = failure(&tankseg(&args));
+    assert!(
+        e.contains("this scan holds 20000 points, more than the budget of 5000")
+            && e.contains("--max-points"),
+        "{e}"
+    );
+    // A text file has no count: reading stops at the budget.
+    let xyz = tmp(&dir, "tank.xyz");
+    tankseg(&["convert", ply.to_str().unwrap(), xyz.to_str().unwrap()]);
+    let e = failure(&tankseg(&[
+        "convert",
+        xyz.to_str().unwrap(),
+        "/tmp/never.las",
+        "--max-points",
+        "5000",
+    ]));
+    assert!(e.contains("this scan holds more than 5000 points"), "{e}");
+}
+
 #[test]
 fn millimetres() {
     let dir = tempfile::tempdir().unwrap();

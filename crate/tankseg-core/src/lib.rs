@@ -23,6 +23,10 @@ pub mod tank;
 #[cfg(test)]
 pub(crate) mod testing;
 
+/// Peak memory of a run per input point, bytes: what a memory budget allows (measured: 0.93 GB for
+/// 10 M points natively, 780 MiB in the page; rounded up).
+pub const PEAK_BYTES_PER_POINT: u64 = 100;
+
 pub use class::Class;
 pub use config::Config;
 pub use error::{Result, TanksegError};

@@ -2,7 +2,7 @@
 //! Cartesian or spherical coordinates (converted); points flagged invalid, or only a direction,
 //! are skipped — they have no position.
 
-use crate::{CloudBuilder, FormatError, PointAttributes, ReadProgress, Source};
+use crate::{Budget, CloudBuilder, FormatError, PointAttributes, ReadProgress, Source};
 use e57::{CartesianCoordinate, E57Reader};
 use glam::DVec3;
 use tankseg_core::Cloud;
@@ -12,7 +12,12 @@ fn error(e: e57::Error) -> FormatError {
 }
 
 /// `len` (the file's size) turns points read into approximate bytes for the progress bar.
-pub fn read(source: impl Source, len: u64, progress: ReadProgress) -> Result<Cloud, FormatError> {
+pub fn read(
+    source: impl Source,
+    len: u64,
+    budget: &Budget,
+    progress: ReadProgress,
+) -> Result<Cloud, FormatError> {
     let mut reader = E57Reader::new(source).map_err(error)?;
     let scans = reader.pointclouds();
     if scans.is_empty() {
@@ -21,6 +26,7 @@ pub fn read(source: impl Source, len: u64, progress: ReadProgress) -> Result<Clo
         ));
     }
     let total: u64 = scans.iter().map(|s| s.records).sum();
+    budget.check(total)?;
     // The header's record counts are claims: reserve no more than the file could plausibly hold.
     let mut cloud = CloudBuilder::with_capacity(total.min(len / 4).min(1 << 28) as usize);
     // Attributes only when every scan has them (they must stay point for point).

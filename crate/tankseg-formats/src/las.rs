@@ -4,7 +4,7 @@
 //! stringer number) in the point source ID, the segment colour in RGB, so the result opens coloured
 //! in CloudCompare and Potree.
 
-use crate::{CloudBuilder, FormatError, PointAttributes, ReadProgress, Source};
+use crate::{Budget, CloudBuilder, FormatError, PointAttributes, ReadProgress, Source};
 use glam::{DVec3, Vec3};
 use tankseg_core::{Class, Cloud};
 
@@ -25,6 +25,7 @@ const CHUNK: u64 = 8192;
 pub fn read(
     mut source: impl Source,
     len: u64,
+    budget: &Budget,
     progress: ReadProgress,
 ) -> Result<Cloud, FormatError> {
     check_header(&mut source, len)?;
@@ -32,8 +33,11 @@ pub fn read(
     let expected = reader.header().number_of_points();
     let format = reader.header().point_format();
     let compressed = format.is_compressed;
-    // Never allocate from the header's claim alone (LAZ compresses, to no less than a byte a point).
+    // Never allocate from the header's claim alone: LAZ compresses, but not without bound.
     let bound = if compressed {
+        let record = format.len() as u64;
+        // LASzip packs real scans 5–15×; a hundredfold is a bomb (or not a scan).
+        crate::check_expansion("LAZ", len, expected.saturating_mul(record), 100.0)?;
         len
     } else {
         let data_offset = reader
@@ -50,6 +54,7 @@ pub fn read(
         }
         fits
     };
+    budget.check(expected)?;
     let mut cloud = CloudBuilder::with_capacity(expected.min(bound).min(1 << 28) as usize);
     cloud.enable(true, format.has_color, false);
     let mut eight_bit_colour = None;

@@ -36,8 +36,108 @@ pub enum FormatError {
         index: u64,
         reason: String,
     },
+    #[error(
+        "this scan holds {}{points} points, more than the budget of {max_points} (segmenting takes about \
+         {} GB, the budget {} GB); {hint}",
+        if *.more { "more than " } else { "" },
+        gigabytes(*.points),
+        gigabytes(*.max_points)
+    )]
+    OverBudget {
+        points: u64,
+        /// `points` is where reading stopped (a text file says no count up front).
+        more: bool,
+        max_points: u64,
+        hint: &'static str,
+    },
+    #[error(
+        "the {format} file's {file_bytes} bytes announce {unpacked_bytes} bytes of points ({ratio:.0}× \
+         the file), more than any point cloud compresses: the file is damaged or was made to exhaust \
+         memory"
+    )]
+    Implausible {
+        format: &'static str,
+        file_bytes: u64,
+        unpacked_bytes: u64,
+        ratio: f64,
+    },
     #[error("{0}")]
     Other(String),
+}
+
+fn gigabytes(points: u64) -> String {
+    format!(
+        "{:.1}",
+        points as f64 * tankseg_core::PEAK_BYTES_PER_POINT as f64 / 1e9
+    )
+}
+
+/// How many points a read may hold: what the memory of the run that will segment them allows
+/// (`tankseg_core::PEAK_BYTES_PER_POINT` each). Readers refuse a file that announces more before
+/// allocating for it.
+#[derive(Clone, Copy, Debug)]
+pub struct Budget {
+    pub max_points: u64,
+    /// What the user can do about it, for the message.
+    pub hint: &'static str,
+}
+
+impl Default for Budget {
+    /// 100 M points (10 GB to segment).
+    fn default() -> Budget {
+        Budget {
+            max_points: 100_000_000,
+            hint: "thin the scan, or segment it on a machine with more memory",
+        }
+    }
+}
+
+impl Budget {
+    /// An error if a file announcing `points` points is over the budget.
+    pub fn check(&self, points: u64) -> Result<(), FormatError> {
+        if points <= self.max_points {
+            return Ok(());
+        }
+        Err(FormatError::OverBudget {
+            points,
+            more: false,
+            max_points: self.max_points,
+            hint: self.hint,
+        })
+    }
+
+    /// An error once a file without a count up front has given more than the budget.
+    pub fn check_read(&self, read: usize) -> Result<(), FormatError> {
+        if read as u64 <= self.max_points {
+            return Ok(());
+        }
+        Err(FormatError::OverBudget {
+            points: self.max_points,
+            more: true,
+            max_points: self.max_points,
+            hint: self.hint,
+        })
+    }
+}
+
+/// An error if `unpacked` bytes from `file` bytes is more than `max_ratio`, more than any point
+/// cloud compresses with the format's coder.
+pub(crate) fn check_expansion(
+    format: &'static str,
+    file: u64,
+    unpacked: u64,
+    max_ratio: f64,
+) -> Result<(), FormatError> {
+    let ratio = unpacked as f64 / file.max(1) as f64;
+    if ratio <= max_ratio {
+        return Ok(());
+    }
+    Err(FormatError::Implausible {
+        format,
+        file_bytes: file,
+        unpacked_bytes: unpacked,
+        ratio,
+    })
 }
 
 /// A labels file read back: points (input coordinates), labels and instances, point for point.
@@ -200,11 +300,12 @@ pub fn detect(head: &[u8], name: &str) -> Result<Format, FormatError> {
     ))
 }
 
-/// Reads a scan of `len` bytes in whichever format its content says.
+/// Reads a scan of `len` bytes in whichever format its content says, within `budget`.
 pub fn read(
     mut source: impl Source,
     len: u64,
     name: &str,
+    budget: &Budget,
     progress: ReadProgress,
 ) -> Result<Cloud, FormatError> {
     let mut head = vec![0u8; 512];
@@ -217,12 +318,12 @@ pub fn read(
     let format = detect(&head, name)?;
     let buffered = |s| BufReader::with_capacity(1 << 20, s);
     let cloud = match format {
-        Format::Ply => ply::read(&mut buffered(source), Some(len), progress),
-        Format::Las => las::read(buffered(source), len, progress),
+        Format::Ply => ply::read(&mut buffered(source), Some(len), budget, progress),
+        Format::Las => las::read(buffered(source), len, budget, progress),
         // The e57 crate reads whole pages itself (and seeks often: a buffer would only re-read).
-        Format::E57 => e57::read(source, len, progress),
-        Format::Pcd => pcd::read(&mut buffered(source), len, progress),
-        Format::Xyz => xyz::read(&mut buffered(source), len, progress),
+        Format::E57 => e57::read(source, len, budget, progress),
+        Format::Pcd => pcd::read(&mut buffered(source), len, budget, progress),
+        Format::Xyz => xyz::read(&mut buffered(source), len, budget, progress),
     }?;
     if cloud.points.is_empty() {
         return Err(FormatError::Other(format!(
@@ -233,15 +334,19 @@ pub fn read(
     Ok(cloud)
 }
 
-/// Reads a scan from disk (any format [`read`] knows).
-pub fn read_path(path: &std::path::Path, progress: ReadProgress) -> Result<Cloud, FormatError> {
+/// Reads a scan from disk (any format [`read`] knows), within `budget`.
+pub fn read_path(
+    path: &std::path::Path,
+    budget: &Budget,
+    progress: ReadProgress,
+) -> Result<Cloud, FormatError> {
     let file = std::fs::File::open(path)?;
     let len = file.metadata()?.len();
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    read(file, len, &name, progress)
+    read(file, len, &name, budget, progress)
 }
 
 /// Writes points (input coordinates) in the format the path's extension names: `.ply` (binary),
@@ -553,6 +658,7 @@ pub(crate) fn read_bytes(bytes: &[u8], name: &str) -> Result<Cloud, FormatError>
         std::io::Cursor::new(bytes.to_vec()),
         bytes.len() as u64,
         name,
+        &Budget::default(),
         &mut |_, _| {},
     )
 }
@@ -589,7 +695,7 @@ mod tests {
             // The cloud itself keeps f32 offsets from its origin: ~1e-6 m over a tank's size.
             let path = dir.join(format!("points.{ext}"));
             write_path(&path, &points).unwrap();
-            let cloud = read_path(&path, &mut |_, _| {}).unwrap();
+            let cloud = read_path(&path, &Budget::default(), &mut |_, _| {}).unwrap();
             assert_eq!(cloud.points.len(), points.len(), "{ext}");
             let worst = cloud
                 .points

@@ -3,7 +3,7 @@
 //! skipped; `VIEWPOINT` is ignored, as PCL's own tools do.
 
 use crate::scalar::Scalar;
-use crate::{CloudBuilder, Counted, FormatError, PointAttributes, ReadProgress};
+use crate::{Budget, CloudBuilder, Counted, FormatError, PointAttributes, ReadProgress};
 use glam::DVec3;
 use std::io::{BufRead, Read};
 use tankseg_core::Cloud;
@@ -220,6 +220,7 @@ impl Attributes {
 pub fn read(
     r: &mut impl BufRead,
     file_len: u64,
+    budget: &Budget,
     progress: ReadProgress,
 ) -> Result<Cloud, FormatError> {
     let mut input = Counted { inner: r, bytes: 0 };
@@ -248,6 +249,7 @@ pub fn read(
             found: bound,
         });
     }
+    budget.check(h.points.min(bound))?;
     let mut cloud = CloudBuilder::with_capacity(h.points.min(bound).min(1 << 28) as usize);
     cloud.enable(
         attrs.intensity.is_some(),
@@ -325,6 +327,8 @@ pub fn read(
                     h.points.saturating_mul(stride as u64)
                 )));
             }
+            // LZF packs point records 1–3×; its limit is about 90×, reached only by repeats.
+            crate::check_expansion(format(), compressed, uncompressed, 20.0)?;
             if compressed > file_len.saturating_sub(input.bytes) {
                 return Err(FormatError::Truncated {
                     expected: h.points,
@@ -494,7 +498,12 @@ mod tests {
 
     fn round_trip(bytes: Vec<u8>) -> Result<Cloud, FormatError> {
         let len = bytes.len() as u64;
-        read(&mut bytes.as_slice(), len, &mut |_, _| {})
+        read(
+            &mut bytes.as_slice(),
+            len,
+            &Budget::default(),
+            &mut |_, _| {},
+        )
     }
 
     #[test]

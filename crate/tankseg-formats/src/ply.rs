@@ -2,7 +2,7 @@
 //! properties are skipped, other elements (faces) ignored. And the contract's labelled PLY.
 
 use crate::scalar::Scalar;
-use crate::{CloudBuilder, FormatError, PointAttributes, ReadProgress};
+use crate::{Budget, CloudBuilder, FormatError, PointAttributes, ReadProgress};
 use glam::{DVec3, Vec3};
 use std::io::{BufRead, Write};
 use tankseg_core::Cloud;
@@ -156,6 +156,7 @@ fn layout_scalar(properties: &[(String, Property)], k: usize) -> Option<Scalar> 
 pub fn read(
     r: &mut dyn BufRead,
     file_len: Option<u64>,
+    budget: &Budget,
     progress: ReadProgress,
 ) -> Result<Cloud, FormatError> {
     let header = read_header(r)?;
@@ -243,6 +244,8 @@ pub fn read(
             (_, Some(len)) => len / stride.max(1) as u64,
             _ => u64::MAX,
         };
+        // A count beyond what the file holds is a truncated file, said when its data runs out.
+        budget.check(el.count.min(bound))?;
         cloud = CloudBuilder::with_capacity(el.count.min(bound).min(1 << 28) as usize);
         cloud.enable(intensity.is_some(), rgb.is_some(), normal.is_some());
         let attributes = intensity.is_some() || rgb.is_some() || normal.is_some();
@@ -433,7 +436,12 @@ mod tests {
     use super::*;
 
     fn read_bytes(b: &[u8]) -> Result<Cloud, FormatError> {
-        read(&mut &b[..], Some(b.len() as u64), &mut |_, _| {})
+        read(
+            &mut &b[..],
+            Some(b.len() as u64),
+            &Budget::default(),
+            &mut |_, _| {},
+        )
     }
 
     #[test]

@@ -2,7 +2,7 @@
 //! whitespace, commas or semicolons; header lines (any line before the first line of numbers) and
 //! `#` or `//` comments are skipped; further columns (intensity, colour) are ignored.
 
-use crate::{CloudBuilder, Counted, FormatError, ReadProgress};
+use crate::{Budget, CloudBuilder, Counted, FormatError, ReadProgress};
 use glam::DVec3;
 use std::io::BufRead;
 use tankseg_core::Cloud;
@@ -47,7 +47,12 @@ pub fn looks_like_xyz(head: &[u8]) -> bool {
 
 /// `len` (the file's size, 0 if unknown) sizes the cloud once the first lines show how long a line
 /// is, so the point array is not regrown (and copied) as it fills.
-pub fn read(r: &mut impl BufRead, len: u64, progress: ReadProgress) -> Result<Cloud, FormatError> {
+pub fn read(
+    r: &mut impl BufRead,
+    len: u64,
+    budget: &Budget,
+    progress: ReadProgress,
+) -> Result<Cloud, FormatError> {
     let mut input = Counted { inner: r, bytes: 0 };
     let mut cloud = CloudBuilder::default();
     let mut line = String::new();
@@ -75,7 +80,12 @@ pub fn read(r: &mut impl BufRead, len: u64, progress: ReadProgress) -> Result<Cl
             continue;
         }
         match coordinates(l) {
-            Some(p) => cloud.push(p),
+            Some(p) => {
+                cloud.push(p);
+                if cloud.len().is_multiple_of(4096) {
+                    budget.check_read(cloud.len())?;
+                }
+            }
             // Header lines come before the data only, and there are few of them.
             None if cloud.len() == 0 && header_lines < 20 => header_lines += 1,
             None => {
@@ -91,7 +101,8 @@ pub fn read(r: &mut impl BufRead, len: u64, progress: ReadProgress) -> Result<Cl
         }
         if cloud.len() == 1000 && len > 0 {
             let bytes_per_point = input.bytes as f64 / 1000.0;
-            cloud.reserve((len as f64 / bytes_per_point * 1.05) as usize);
+            let expected = (len as f64 / bytes_per_point * 1.05) as usize;
+            cloud.reserve(expected.min(budget.max_points as usize + 1));
         }
         if cloud.len() % 100_000 == 0 {
             progress(input.bytes, cloud.len() as u64);
@@ -128,7 +139,12 @@ mod tests {
     use super::*;
 
     fn read_str(s: &str) -> Result<Cloud, FormatError> {
-        read(&mut s.as_bytes(), s.len() as u64, &mut |_, _| {})
+        read(
+            &mut s.as_bytes(),
+            s.len() as u64,
+            &Budget::default(),
+            &mut |_, _| {},
+        )
     }
 
     #[test]

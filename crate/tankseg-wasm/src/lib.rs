@@ -108,6 +108,14 @@ pub fn demo_scan(side: &str, points: usize, seed: u32) -> Result<Scan, JsError> 
     })
 }
 
+/// The most points the page takes on: its compute module has at most 4 GiB (measured: 780 MiB at
+/// the peak for 10 M points).
+const PAGE_BUDGET: tankseg_formats::Budget = tankseg_formats::Budget {
+    max_points: 45_000_000,
+    hint: "the page's compute module holds at most 4 GiB: segment bigger scans with the tankseg \
+           command line, or thin the scan",
+};
+
 /// Reads a scan (any format `tankseg-formats` reads) of `size` bytes through
 /// `read_slice(offset, length) -> Uint8Array` (the worker answers with `FileReaderSync` on a slice
 /// of the `File`: the file is never held whole).
@@ -125,7 +133,7 @@ pub fn read_scan(
     let mut on_bytes = |bytes: u64, _points: u64| {
         report_progress(progress, Stage::Read, bytes as f32 / size.max(1) as f32)
     };
-    let cloud = tankseg_formats::read(file, size, name, &mut on_bytes)
+    let cloud = tankseg_formats::read(file, size, name, &PAGE_BUDGET, &mut on_bytes)
         .map_err(|e| JsError::new(&format!("{name}: {e}")))?;
     Ok(Scan {
         name: name.to_string(),

@@ -304,7 +304,10 @@ mod tests {
         let k = 20;
         let stats = neighbour_stats(&pts, &query(k), &Silent).unwrap();
         assert_eq!(stats.copies.len(), 501 - (k + 1));
-        assert!(stats.copies.iter().all(|&(_, of)| pts[of as usize] == copied));
+        assert!(stats
+            .copies
+            .iter()
+            .all(|&(_, of)| pts[of as usize] == copied));
         assert_eq!(stats.order.len() + stats.copies.len(), pts.len());
         let mut at = vec![usize::MAX; pts.len()];
         for (j, &i) in stats.order.iter().enumerate() {
