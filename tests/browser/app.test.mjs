@@ -205,6 +205,21 @@ test('a bad file shows the reader’s message and keeps the previous result', as
   assert.ok(await page.evaluate(() => window.tankseg.result.report.webframes.length) > 0);
 });
 
+test('a decompression bomb is refused in the page from its header, the previous result kept', async () => {
+  const { page } = app;
+  const before = await tableRows(page, 'webframe-table');
+  const xyz = join(dir, 'same.xyz');
+  writeFileSync(xyz, '1 2 3\n'.repeat(200_000));
+  const bomb = join(dir, 'bomb.laz');
+  cli('convert', xyz, bomb);
+  await page.click('#error-close', { force: true });
+  await page.setInputFiles('#file-input', bomb);
+  await page.waitForSelector('#error:not([hidden])', { timeout: 60_000 });
+  await waitForIdle(page);
+  assert.match(await page.textContent('#error-text'), /bomb\.laz: the LAZ file's \d+ bytes announce \d+ bytes of points \(\d+× the file\), more than any point cloud compresses/);
+  assert.deepEqual(await tableRows(page, 'webframe-table'), before);
+});
+
 test('Cancel stops a run at once and leaves the previous result; the next run works', async () => {
   const { page } = app;
   const before = await tableRows(page, 'webframe-table');

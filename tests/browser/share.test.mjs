@@ -88,6 +88,14 @@ test('hostile bundles give their messages and change nothing', async () => {
     ['newer.tankseg', Buffer.concat([good.subarray(0, 8), Buffer.from([9, 0]), good.subarray(10)]), /newer tankseg \(bundle format 9\.0\)/],
     ['absurd.tankseg', Buffer.concat([good.subarray(0, 12), Buffer.from([0xff, 0xff, 0xff, 0x7f]), good.subarray(16)]), /announces 2147483647 bytes of metadata/],
   ];
+  // A valid bundle whose report is no report: refused before the page turns read-only.
+  const m = good.readUInt32LE(12);
+  const meta = JSON.parse(good.subarray(16, 16 + m).toString('utf8'));
+  meta.report = {};
+  const json = Buffer.from(JSON.stringify(meta));
+  const length = Buffer.alloc(4);
+  length.writeUInt32LE(json.length);
+  cases.push(['no-report.tankseg', Buffer.concat([good.subarray(0, 12), length, json, good.subarray(16 + m)]), /the bundle's report is not one this tankseg reads/]);
   for (const [name, bytes, message] of cases) {
     const path = join(dir, name);
     writeFileSync(path, bytes);
