@@ -241,6 +241,85 @@ fn millimetres() {
     assert!(e.contains("it looks like it is in millimetres"), "{e}");
 }
 
+/// Uniform numbers in [0, 1) from a fixed seed.
+fn uniform(seed: u64) -> impl FnMut() -> f32 {
+    let mut s = seed;
+    move || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (s >> 40) as f32 / (1u64 << 24) as f32
+    }
+}
+
+/// Clouds that are not tanks are refused with the test that failed and its figure, or, where
+/// some of it is plates, reported honestly: no volume, sphere, pipe or terrain passes as a tank
+/// (a uniform box and a sphere once gave "hull surfaces: 7/7 found" with exit 0).
+#[test]
+fn shapes_that_are_not_tanks() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut r = uniform(31);
+    let box_volume: Vec<Vec3> = (0..300_000)
+        .map(|_| Vec3::new(r() * 30.0, r() * 20.0, r() * 25.0))
+        .collect();
+    let mut r = uniform(32);
+    let mut on_sphere = |radius: f32| {
+        let (z, t) = (r() * 2.0 - 1.0, r() * std::f32::consts::TAU);
+        let s = (1.0 - z * z).sqrt();
+        Vec3::new(s * t.cos(), s * t.sin(), z) * radius
+    };
+    let sphere: Vec<Vec3> = (0..300_000).map(|_| on_sphere(8.0)).collect();
+    let mut r = uniform(33);
+    let pipe: Vec<Vec3> = (0..300_000)
+        .map(|_| {
+            let t = r() * std::f32::consts::TAU;
+            Vec3::new(r() * 20.0, 3.0 * t.cos(), 3.0 * t.sin())
+        })
+        .collect();
+    let mut r = uniform(34);
+    let terrain: Vec<Vec3> = (0..300_000)
+        .map(|_| {
+            let (x, y) = (r() * 40.0, r() * 40.0);
+            Vec3::new(x, y, (x / 5.0).sin() * (y / 7.0).cos() * 2.0)
+        })
+        .collect();
+    for (name, cloud, expect) in [
+        ("box", box_volume, "none of its six hull surfaces is there — bottom: its best plane is no plate: it holds 3"),
+        ("sphere", sphere, "none of its six hull surfaces is there — bottom: the best plane found covers only"),
+        ("pipe", pipe, "none of its six hull surfaces is there — bottom: its best plane is no plate: it holds 4"),
+        ("terrain", terrain, "no dominant vertical walls: only 0 % of the normals at mid height are horizontal"),
+    ] {
+        let p = tmp(&dir, &format!("{name}.ply"));
+        write_ply(&p, &cloud);
+        let e = failure(&tankseg(&["segment", p.to_str().unwrap(), "--side", "port"]));
+        assert!(e.contains("this does not look like a cargo tank"), "{name}: {e}");
+        assert!(e.contains(expect), "{name}: {e}");
+    }
+    // Four bare walls are plates: they are reported, and what is not there says why.
+    let mut r = uniform(35);
+    let room: Vec<Vec3> = (0..300_000)
+        .map(|_| {
+            let (a, h) = (r(), r() * 8.0);
+            match (r() * 4.0) as u32 {
+                0 => Vec3::new(a * 20.0, 0.0, h),
+                1 => Vec3::new(a * 20.0, 12.0, h),
+                2 => Vec3::new(0.0, a * 12.0, h),
+                _ => Vec3::new(20.0, a * 12.0, h),
+            }
+        })
+        .collect();
+    let p = tmp(&dir, "room.ply");
+    write_ply(&p, &room);
+    let o = tankseg(&["segment", p.to_str().unwrap(), "--side", "port"]);
+    let out = stdout(&o);
+    assert!(out.contains("hull surfaces: 4/7 found"), "{out}");
+    assert!(
+        out.contains("bottom            NOT FOUND") && out.contains("deck              NOT FOUND"),
+        "{out}"
+    );
+    assert!(out.contains("warning: no webframes found"), "{out}");
+}
+
 #[test]
 fn not_a_tank() {
     let dir = tempfile::tempdir().unwrap();

@@ -212,6 +212,13 @@ pub struct HullConfig {
     pub min_coverage: f32,
     /// Side of those cells, m (ours).
     pub coverage_cell_m: f32,
+    /// A hull surface (and the hopper) is a plate: its plane holds at least this share of its
+    /// candidates... (ours: measured on generated tanks 0.59–1.0, with clutter and drift; a
+    /// uniform volume gives 0.32, a pipe 0.41, a sphere 0.2)
+    pub min_plate_share: f32,
+    /// ...or is this many times denser than the candidates 0.5–1 m off it (ours: generated tanks
+    /// 66 and far more, even with a second layer from drift; a uniform volume ≤ 16, a pipe ≤ 13).
+    pub min_plate_contrast: f32,
 }
 
 impl Default for HullConfig {
@@ -224,6 +231,8 @@ impl Default for HullConfig {
             min_candidates: 50,
             min_coverage: 0.3,
             coverage_cell_m: 1.0,
+            min_plate_share: 0.5,
+            min_plate_contrast: 40.0,
         }
     }
 }

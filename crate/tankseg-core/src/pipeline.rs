@@ -90,7 +90,7 @@ pub fn segment(
         let frame = frame::run(ctx, &pre.points, &pre.normals)?;
         Ok((frame, TankCloud::new(&frame, &pre.points, &pre.normals)))
     })?;
-    let mut hull = run.stage(Stage::Hull, |ctx| Ok(hull::run(ctx, &tank)))?;
+    let mut hull = run.stage(Stage::Hull, |ctx| hull::run(ctx, &tank))?;
     if let Some(h) = run.stage(Stage::Hopper, |ctx| Ok(hopper::run(ctx, &tank)))? {
         hull.set(HullSurface::Hopper, h);
     }

@@ -50,6 +50,41 @@ pub struct PlaneFit {
     pub inliers: Vec<u32>,
 }
 
+/// How a plane's candidates gather on it: a plate holds most of them within the inlier distance,
+/// and stands far out of the slabs some way off it; a volume or a curved surface does neither.
+#[derive(Clone, Copy, Debug)]
+pub struct Concentration {
+    /// Share of the candidates within the inlier distance `d`.
+    pub share: f32,
+    /// Their density per metre of thickness there, over that of the candidates 5 d to 10 d off the
+    /// plane on either side.
+    pub contrast: f32,
+}
+
+impl Concentration {
+    pub fn of(points: &[Vec3], candidates: &[u32], plane: &Plane, d: f32) -> Concentration {
+        let (on, off) = candidates
+            .par_iter()
+            .map(|&i| {
+                let a = plane.signed_distance(points[i as usize]).abs();
+                (
+                    (a <= d) as usize,
+                    (5.0 * d..=10.0 * d).contains(&a) as usize,
+                )
+            })
+            .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+        Concentration {
+            share: on as f32 / candidates.len().max(1) as f32,
+            contrast: (on as f32 / (2.0 * d)) / (off.max(1) as f32 / (10.0 * d)),
+        }
+    }
+
+    /// Whether it is a plate's: most candidates on it, or a dense layer in sparse surroundings.
+    pub fn is_plate(&self, min_share: f32, min_contrast: f32) -> bool {
+        self.share >= min_share || self.contrast >= min_contrast
+    }
+}
+
 pub fn rng(seed: u64, stream: u64) -> Pcg64Mcg {
     Pcg64Mcg::seed_from_u64(seed ^ stream.wrapping_mul(0x9e37_79b9_7f4a_7c15))
 }

@@ -71,6 +71,11 @@ pub fn run(ctx: &mut Context, tank: &TankCloud) -> Option<Surface> {
         )));
         return None;
     };
+    let cand = candidates(tank, &ctx.cfg.hopper, side);
+    if let Err(why) = hull::plate_test(tank, &cand, &fit.plane, ctx.cfg) {
+        ctx.warn(hull::not_found(&format!("hopper: {why}")));
+        return None;
+    }
     let plane = fit
         .plane
         .oriented_towards(Vec3::new(0.0, -side.outer_sign(), 1.0));

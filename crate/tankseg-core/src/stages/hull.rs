@@ -4,8 +4,9 @@
 //! its direction avoids the order sensitivity of iterative fit-and-remove.
 
 use crate::config::Config;
-use crate::geometry::{quantile, sampled_quantiles, SAMPLE_POINTS};
-use crate::ransac::{fit_plane, NormalConstraint, Scoring};
+use crate::error::{Result, TanksegError};
+use crate::geometry::{quantile, sampled_quantiles, Plane, SAMPLE_POINTS};
+use crate::ransac::{fit_plane, Concentration, NormalConstraint, Scoring};
 use crate::stages::Context;
 use crate::tank::{Hull, HullSurface, Side, Surface, TankCloud};
 use rayon::prelude::*;
@@ -52,7 +53,7 @@ pub fn fit(
     side: Side,
     cfg: &Config,
     extent: &CloudExtent,
-) -> Result<Surface, String> {
+) -> std::result::Result<Surface, String> {
     let out = surface.outward(side);
     let cos = cfg.hull.normal_angle_deg.to_radians().cos();
     let half: Vec<u32> = tank.select(|p, n| p.dot(out) > 0.0 && n.dot(-out) > cos);
@@ -98,6 +99,7 @@ pub fn fit(
             fit.inliers.len()
         ));
     }
+    plate_test(tank, &cand, &fit.plane, cfg).map_err(|why| format!("{}: {why}", surface.key()))?;
     Ok(Surface {
         plane: fit.plane.oriented_towards(-out),
         inliers: fit.inliers,
@@ -117,7 +119,8 @@ pub fn internals(tank: &TankCloud, hull: &Hull, cfg: &Config) -> Vec<u32> {
 }
 
 /// All six cardinal surfaces (the hopper is the next stage's); a warning for each one not found.
-pub fn run(ctx: &mut Context, tank: &TankCloud) -> Hull {
+/// A cloud with none of them is not a tank.
+pub fn run(ctx: &mut Context, tank: &TankCloud) -> Result<Hull> {
     let mut hull = Hull::default();
     let extent = cloud_extent(tank);
     let (side, cfg) = (ctx.side, ctx.cfg);
@@ -125,13 +128,54 @@ pub fn run(ctx: &mut Context, tank: &TankCloud) -> Hull {
         .par_iter()
         .map(|&s| (s, fit(tank, s, side, cfg, &extent)))
         .collect();
+    let mut reasons = Vec::new();
     for (surface, result) in fits {
         match result {
             Ok(s) => hull.set(surface, s),
-            Err(why) => ctx.warn(not_found(&why)),
+            Err(why) => reasons.push(why),
         }
     }
-    hull
+    if reasons.len() == HullSurface::CARDINAL.len() {
+        let others: Vec<&str> = reasons[1..]
+            .iter()
+            .filter_map(|r| r.split_once(':').map(|(key, _)| key))
+            .collect();
+        return Err(TanksegError::NotATank {
+            reason: format!(
+                "none of its six hull surfaces is there — {} (and no better for {})",
+                reasons[0],
+                others.join(", ")
+            ),
+        });
+    }
+    for why in reasons {
+        ctx.warn(not_found(&why));
+    }
+    Ok(hull)
+}
+
+/// Whether a fitted plane is a plate's (see [`Concentration`]), or why not.
+pub fn plate_test(
+    tank: &TankCloud,
+    candidates: &[u32],
+    plane: &Plane,
+    cfg: &Config,
+) -> std::result::Result<(), String> {
+    let c = Concentration::of(
+        &tank.points,
+        candidates,
+        plane,
+        cfg.ransac.inlier_distance_m,
+    );
+    if c.is_plate(cfg.hull.min_plate_share, cfg.hull.min_plate_contrast) {
+        return Ok(());
+    }
+    Err(format!(
+        "its best plane is no plate: it holds {:.0} % of the points facing that way (a plate most) and \
+         is only {:.0}× as dense as their layers 0.5–1 m off it; a volume or a curved surface",
+        c.share * 100.0,
+        c.contrast
+    ))
 }
 
 /// The warning for a hull surface not found, `why` starting with its key.
@@ -152,7 +196,7 @@ mod tests {
         let cloud = tank.cloud();
         let cfg = Config::default();
         let mut ctx = Context::new(&cfg, tank.side, &Silent);
-        let hull = run(&mut ctx, &cloud);
+        let hull = run(&mut ctx, &cloud).unwrap();
         assert!(ctx.warnings().is_empty(), "{:?}", ctx.warnings());
         let expect = [
             (HullSurface::Bottom, Vec3::Z, -tank.height / 2.0),

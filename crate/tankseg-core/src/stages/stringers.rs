@@ -255,7 +255,7 @@ mod tests {
         let cloud = tank.cloud();
         let cfg = Config::default();
         let mut ctx = Context::new(&cfg, tank.side, &Silent);
-        let hull = hull::run(&mut ctx, &cloud);
+        let hull = hull::run(&mut ctx, &cloud).unwrap();
         let wf = webframes::run(&mut ctx, &cloud, &hull).unwrap();
         run(&mut ctx, &cloud, &hull, &wf.remaining)
             .unwrap()
@@ -297,7 +297,7 @@ mod tests {
         };
         let cfg = Config::default();
         let mut ctx = Context::new(&cfg, tank.side, &Silent);
-        let hull = hull::run(&mut ctx, &cloud_with_short);
+        let hull = hull::run(&mut ctx, &cloud_with_short).unwrap();
         let internals = hull::internals(&cloud_with_short, &hull, &cfg);
         let found = run(&mut ctx, &cloud_with_short, &hull, &internals).unwrap();
         let z: Vec<f32> = found.iter().map(|d| d.z).collect();

@@ -217,7 +217,7 @@ mod tests {
             let cloud = tank.cloud();
             let cfg = Config::default();
             let mut ctx = Context::new(&cfg, tank.side, &Silent);
-            let hull = hull::run(&mut ctx, &cloud);
+            let hull = hull::run(&mut ctx, &cloud).unwrap();
             let internals = hull::internals(&cloud, &hull, &cfg);
             let found = run(&mut ctx, &cloud, &hull).unwrap();
             let got: Vec<f32> = found.webframes.iter().map(|w| w.x).collect();
