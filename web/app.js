@@ -14,7 +14,7 @@ import { $, state, loadTables, classByKey, setStatus, showError } from './state.
 import { bindView } from './view.js';
 import { bindPanel, renderLegend } from './panel.js';
 import { DEMO, post, startWorker } from './compute.js';
-import { bindShare, embedded, openBundle } from './share.js';
+import { bindShare, embedded, fetchBundle, openBundle } from './share.js';
 import { bindInput } from './input.js';
 import { registerServiceWorker } from './offline.js';
 
@@ -57,9 +57,7 @@ async function main() {
   const url = new URLSearchParams(location.search).get('bundle');
   if (url) {
     try {
-      const r = await fetch(url);
-      if (!r.ok) throw new Error(`the server answered ${r.status}`);
-      if (openBundle(new Uint8Array(await r.arrayBuffer()), url.split('/').pop())) return;
+      if (openBundle(await fetchBundle(url), url.split('/').pop())) return;
     } catch (e) {
       showError(`cannot load the bundle ${url}: ${e.message || e}`);
     }

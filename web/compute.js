@@ -1,7 +1,7 @@
 // The compute worker (web/worker.js) and its protocol: starting it, runs (the demo tank or a
 // scan), progress, Cancel, and crashes (a panic or running out of memory restarts it).
 
-import { $, state, setStatus, showError, showNotice } from './state.js';
+import { $, state, setStatus, showError, showNotice, showProgress } from './state.js';
 import { onResult } from './results.js';
 
 /// The demo tank: the generator's default layout, scanned with this many points (seed 1).
@@ -99,8 +99,5 @@ export function cancel() {
 }
 
 function onProgress(stage, fraction) {
-  $('progress-stage').textContent = stage;
-  $('progress-pct').textContent = `${Math.round(Math.min(Math.max(fraction, 0), 1) * 100)} %`;
-  $('progress-bar').value = fraction;
-  if (state.job) $('progress-time').textContent = `${((performance.now() - state.job.started) / 1000).toFixed(1)} s`;
+  showProgress(stage, fraction, state.job ? state.job.started : null);
 }

@@ -19,6 +19,13 @@ export async function registerServiceWorker() {
     };
     note.append(b);
   };
+  navigator.serviceWorker.addEventListener('message', (e) => {
+    if (e.data && e.data.type === 'close-other-tabs') {
+      updating = false;
+      const n = e.data.others;
+      $('update-note').firstChild.textContent = `A new version of tankseg is ready: close the other ${n} tankseg tab${n > 1 ? 's' : ''} first (each would keep running the old version), then `;
+    }
+  });
   try {
     const reg = await navigator.serviceWorker.register('sw.js');
     navigator.serviceWorker.addEventListener('controllerchange', () => { if (updating) location.reload(); });

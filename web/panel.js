@@ -121,7 +121,17 @@ function csv() {
     }
   }
   for (const [k, s] of Object.entries(r.hull)) rows.push(['hull', k, '', '', '', '', s ? s.inliers : 'not found']);
-  return rows.map((row) => row.join(',')).join('\n') + '\n';
+  return rows.map((row) => row.map(csvCell).join(',')).join('\n') + '\n';
+}
+
+/// One CSV cell, quoted; text that a spreadsheet would run as a formula (=, +, -, @, or a tab or
+/// carriage return first) starts with an apostrophe instead. A report's keys may come from someone
+/// else's bundle.
+function csvCell(value) {
+  let text = String(value);
+  const number = text.trim() !== '' && Number.isFinite(Number(text));
+  if (!number && /^[=+\-@\t\r]/.test(text)) text = `'${text}`;
+  return `"${text.replaceAll('"', '""')}"`;
 }
 
 export function download(name, blob) {
@@ -138,23 +148,46 @@ export function baseName() {
   return (state.result.name || 'scan').replace(/\.[^.]+$/, '').replace(/[^\w.-]+/g, '_');
 }
 
-/// The demo's drawing values are the generator's exact truth (a user's own values stay).
-export function prefillCadFromTruth(truth) {
-  const w = truth.webframe_spacings;
-  if (!$('cad-webframe').value && w.length) $('cad-webframe').value = w[0].toFixed(2);
-  if (!$('cad-stringers').value && truth.stringer_spacings.length) {
-    $('cad-stringers').value = truth.stringer_spacings.map((s) => s.toFixed(2)).join(', ');
+const DRAWING = ['cad-webframe', 'cad-stringers'];
+
+/// The drawing values a new result starts with: the demo's are the generator's exact truth (and
+/// say so); a user's scan starts with none, unless it is the same scan run again with values the
+/// user typed. Values the user did not type are never shared.
+export function drawingValuesFor(result, previous) {
+  const typed = DRAWING.some((id) => $(id).dataset.source === 'user');
+  if (result.truth) {
+    const { webframe_spacings: w, stringer_spacings: st } = result.truth;
+    $('cad-webframe').value = w.length ? w[0].toFixed(2) : '';
+    $('cad-stringers').value = st.map((v) => v.toFixed(2)).join(', ');
+    for (const id of DRAWING) $(id).dataset.source = 'truth';
+    $('cad-note').textContent = 'Demo tank: the drawing values are the generator’s exact truth.';
+  } else if (!(typed && previous && previous.name === result.name)) {
+    for (const id of DRAWING) {
+      $(id).value = '';
+      $(id).dataset.source = '';
+    }
+    $('cad-note').textContent = '';
   }
-  $('cad-note').textContent = 'Demo tank: the drawing values are the generator’s exact truth.';
 }
 
-/// The drawing values' inputs (remembered) and the downloads.
+/// The drawing values the user typed (the bundle's), empty for any they did not.
+export function typedDrawingValues() {
+  const typed = (id) => ($(id).dataset.source === 'user' ? $(id).value : '');
+  return { webframe_spacing_m: typed('cad-webframe'), stringer_spacings_m: typed('cad-stringers'), tolerance_m: $('cad-tolerance').value };
+}
+
+/// The drawing values' inputs (the tolerance remembered) and the downloads.
 export function bindPanel() {
-  for (const id of ['cad-webframe', 'cad-stringers', 'cad-tolerance']) {
-    const input = $(id);
-    input.value = store.get(id, input.value);
-    input.oninput = () => {
-      store.set(id, input.value);
+  const tolerance = $('cad-tolerance');
+  tolerance.value = store.get('cad-tolerance', tolerance.value);
+  tolerance.oninput = () => {
+    store.set('cad-tolerance', tolerance.value);
+    renderPanel();
+  };
+  for (const id of DRAWING) {
+    $(id).oninput = () => {
+      $(id).dataset.source = 'user';
+      $('cad-note').textContent = '';
       renderPanel();
     };
   }

@@ -4,7 +4,7 @@
 
 import { $, state, setStatus, showError, showNotice } from './state.js';
 import { applyColouring, renderLabels, requestRender } from './view.js';
-import { prefillCadFromTruth, renderLegend, renderPanel } from './panel.js';
+import { drawingValuesFor, renderLegend, renderPanel } from './panel.js';
 
 /// The worker's result message: the viewer takes the cloud and the report, the page shows it.
 export function onResult(m) {
@@ -30,10 +30,11 @@ export function show(r) {
   const { viewer } = state;
   const counts = new Array(state.classes.length).fill(0);
   for (const l of r.labels) counts[state.slotOfCode[l]]++;
+  const previous = state.result;
   state.result = { ...r, counts, labels: undefined, view: undefined };
+  if (!state.readOnly) drawingValuesFor(state.result, previous);
   if (r.view) viewer.set_camera_state(new Float64Array(r.view.flat()));
   state.dimensions = JSON.parse(viewer.dimension_labels());
-  if (r.truth) prefillCadFromTruth(r.truth);
   const { points_read: read } = r.report.input;
   $('source').textContent = `${r.name}: ${read.toLocaleString('en')} points`
     + (r.shownPoints && r.shownPoints < read ? ` (${r.shownPoints.toLocaleString('en')} shown)` : '');

@@ -2,9 +2,9 @@
 // module), the read-only view of one, and the standalone HTML report, one file holding the page,
 // the page module and the bundle, that opens from a double click with no network at all.
 
-import { $, state, showError } from './state.js';
+import { $, state, setStatus, showError, showProgress } from './state.js';
 import { show } from './results.js';
-import { baseName, download } from './panel.js';
+import { baseName, download, typedDrawingValues } from './panel.js';
 import { stopWorker } from './compute.js';
 
 export const BUNDLE_MAGIC = 'TANKSEG\0';
@@ -55,12 +55,10 @@ async function standaloneReport(bundleBytes, title) {
     fetch('pkg/page/tankseg_page_bg.wasm').then((r) => r.arrayBuffer()),
     ...MODULES.map(fetchText),
   ]);
-  const csp = "default-src 'none'; script-src 'unsafe-inline' blob: 'wasm-unsafe-eval'; style-src 'unsafe-inline'; "
-    + "img-src data: blob:; connect-src 'none'; worker-src 'none'; form-action 'none'; base-uri 'none'";
   const stored = sources
     .map((src, k) => `<script type="text/plain" id="tankseg-module-${k}">${scriptSafe(src)}</script>`)
     .join('\n');
-  const boot = `<script type="module">
+  const bootCode = `
 const specifiers = ${JSON.stringify(MODULES.map(SPECIFIER))};
 const urls = [];
 // Leaves first: each module's imports of the ones before it become their blob URLs.
@@ -70,7 +68,14 @@ specifiers.forEach((_, k) => {
   urls.push(URL.createObjectURL(new Blob([src], { type: 'text/javascript' })));
 });
 import(urls[urls.length - 1]);
-</script>`;
+`;
+  const boot = `<script type="module">${bootCode}</script>`;
+  // The one inline script that runs is allowed by its hash, nothing else inline; the modules come
+  // from the blob: URLs it makes. No request leaves the file.
+  const digest = await crypto.subtle.digest('SHA-256', new TextEncoder().encode(bootCode));
+  const csp = `default-src 'none'; script-src 'sha256-${base64(new Uint8Array(digest))}' blob: 'wasm-unsafe-eval'; `
+    + "style-src 'unsafe-inline'; img-src data: blob:; connect-src 'none'; worker-src 'none'; form-action 'none'; "
+    + "base-uri 'none'";
   const inline = [
     `<meta http-equiv="Content-Security-Policy" content="${csp}">`,
     `<style>${css}</style>`,
@@ -81,12 +86,14 @@ import(urls[urls.length - 1]);
     stored,
     boot,
   ].join('\n');
+  // Replaced by functions: a replacement string would read `$&` or `$'` in a title or a module's
+  // source as patterns.
   const page = html
-    .replace('<link rel="stylesheet" href="web/style.css">', inline)
+    .replace('<link rel="stylesheet" href="web/style.css">', () => inline)
     .replace('<link rel="manifest" href="manifest.webmanifest">', '')
     .replace('<script type="module" src="web/app.js"></script>', '')
-    .replace(/<title>[^<]*<\/title>/, `<title>${escapeHtml(title || 'tankseg report')}</title>`)
-    .replace('</body>', `${data}\n</body>`);
+    .replace(/<title>[^<]*<\/title>/, () => `<title>${escapeHtml(title || 'tankseg report')}</title>`)
+    .replace('</body>', () => `${data}\n</body>`);
   return new Blob([page], { type: 'text/html' });
 }
 
@@ -101,7 +108,7 @@ function bundleMeta() {
   return {
     report: state.result.report,
     info: { title: $('share-name').value, vessel: $('share-vessel').value, tank: $('share-tank').value, date: $('share-date').value },
-    cad: { webframe_spacing_m: $('cad-webframe').value, stringer_spacings_m: $('cad-stringers').value, tolerance_m: $('cad-tolerance').value },
+    cad: typedDrawingValues(),
     view: [0, 3, 6].map((k) => Array.from(cam.slice(k, k + 3))),
   };
 }
@@ -177,4 +184,48 @@ export function embedded() {
   const wasm = document.getElementById('tankseg-page-wasm');
   const bundle = document.getElementById('tankseg-bundle');
   return wasm && bundle ? { wasm: fromBase64(wasm.textContent), bundle: fromBase64(bundle.textContent) } : null;
+}
+
+/// The largest bundle `?bundle=` downloads (a 20 M-point bundle is about 130 MB).
+const MAX_BUNDLE_BYTES = 512 * 2 ** 20;
+
+/// The bundle a link names (`?bundle=URL`): from this site only, at most MAX_BUNDLE_BYTES, its
+/// download shown in the progress line.
+export async function fetchBundle(url) {
+  const target = new URL(url, location.href);
+  if (target.origin !== location.origin) {
+    throw new Error(`only bundles on this site open through ?bundle= (this one is on ${target.origin}): download it and drop it on the page`);
+  }
+  const started = performance.now();
+  setStatus('running');
+  try {
+    const r = await fetch(target);
+    if (!r.ok) throw new Error(`the server answered ${r.status}`);
+    const announced = Number(r.headers.get('content-length')) || 0;
+    const tooBig = (bytes) => new Error(`the bundle is ${(bytes / 2 ** 20).toFixed(0)} MiB or more; at most ${MAX_BUNDLE_BYTES / 2 ** 20} MiB open here`);
+    if (announced > MAX_BUNDLE_BYTES) throw tooBig(announced);
+    const reader = r.body.getReader();
+    const parts = [];
+    let received = 0;
+    for (;;) {
+      const { done, value } = await reader.read();
+      if (done) break;
+      received += value.length;
+      if (received > MAX_BUNDLE_BYTES) {
+        reader.cancel();
+        throw tooBig(received);
+      }
+      parts.push(value);
+      showProgress('downloading the bundle', announced ? received / announced : 0, started);
+    }
+    const bytes = new Uint8Array(received);
+    let at = 0;
+    for (const p of parts) {
+      bytes.set(p, at);
+      at += p.length;
+    }
+    return bytes;
+  } finally {
+    setStatus('idle');
+  }
 }

@@ -63,6 +63,14 @@ export function setStatus(s) {
   $('progress-box').hidden = !running;
 }
 
+/// The progress line: what runs, how far, for how long (since `started`, a performance.now()).
+export function showProgress(stage, fraction, started) {
+  $('progress-stage').textContent = stage;
+  $('progress-pct').textContent = `${Math.round(Math.min(Math.max(fraction, 0), 1) * 100)} %`;
+  $('progress-bar').value = fraction;
+  if (started != null) $('progress-time').textContent = `${((performance.now() - started) / 1000).toFixed(1)} s`;
+}
+
 export function showError(message) {
   $('error-text').textContent = message;
   $('error').hidden = false;

@@ -8,21 +8,32 @@
 
 const VERSION = '%VERSION%';
 const FILES = %FILES%;
-const CACHE = `tankseg-${VERSION}`;
+const PREFIX = 'tankseg-';
+const CACHE = `${PREFIX}${VERSION}`;
 
+// From the network itself (`cache: 'reload'`), never from the browser's HTTP cache, which may still
+// hold the previous version's files.
 self.addEventListener('install', (event) => {
-  event.waitUntil(caches.open(CACHE).then((c) => c.addAll(FILES)));
+  event.waitUntil(caches.open(CACHE).then((c) => c.addAll(FILES.map((f) => new Request(f, { cache: 'reload' })))));
 });
 
 self.addEventListener('activate', (event) => {
   event.waitUntil((async () => {
-    for (const key of await caches.keys()) if (key !== CACHE) await caches.delete(key);
+    // Only this app's older caches: other apps on the same origin keep theirs.
+    for (const key of await caches.keys()) if (key.startsWith(PREFIX) && key !== CACHE) await caches.delete(key);
     await self.clients.claim();
   })());
 });
 
+// The new version takes over only when one tab asks and it is the only one: a second tab would go
+// on running the old version's scripts with the new version's workers and wasm.
 self.addEventListener('message', (event) => {
-  if (event.data === 'activate-new-version') self.skipWaiting();
+  if (event.data !== 'activate-new-version') return;
+  event.waitUntil((async () => {
+    const tabs = await self.clients.matchAll({ type: 'window', includeUncontrolled: true });
+    if (tabs.length <= 1) await self.skipWaiting();
+    else event.source.postMessage({ type: 'close-other-tabs', others: tabs.length - 1 });
+  })());
 });
 
 function isolated(response) {

@@ -79,6 +79,25 @@ test('the canvas draws the cloud in segment colours, and hiding a class removes 
   assert.ok(shown[0] > 0.5 * before[0], 'webframes drawn again');
 });
 
+test('Copy as CSV gives the tables, every cell quoted', async () => {
+  const { page } = app;
+  await context.grantPermissions(['clipboard-read', 'clipboard-write'], { origin: new URL(server.url).origin });
+  await page.click('#copy-csv', { force: true });
+  await page.waitForFunction(() => document.getElementById('notice').textContent.includes('copied as CSV'), null, { polling: 100 });
+  const text = await page.evaluate(() => navigator.clipboard.readText());
+  const rows = text.trim().split('\n').map((line) => JSON.parse(`[${line}]`));
+  assert.deepEqual(rows[0], ['kind', 'index', 'position_m', 'spacing_m', 'cad_m', 'deviation_m', 'inliers']);
+  const table = await tableRows(page, 'webframe-table');
+  const webframes = rows.filter((r) => r[0] === 'webframe');
+  assert.equal(webframes.length, table.length);
+  webframes.forEach((r, i) => {
+    assert.equal(Number(r[2]).toFixed(3), table[i][1], `webframe ${i + 1} x`);
+    if (i) assert.equal(Number(r[3]).toFixed(3), table[i][2].split(' ')[1], `Δx${i}`);
+  });
+  assert.equal(rows.filter((r) => r[0] === 'stringer_deck').length, 4);
+  assert.equal(rows.filter((r) => r[0] === 'hull').length, 7);
+});
+
 test('dimensions seen end-on are hidden: the Top view hides Δz, the End view Δx', async () => {
   const { page } = app;
   const shown = () => page.$$eval('#labels .dim', (ds) => ds.filter((d) => !d.hidden).map((d) => d.textContent.slice(0, 2)));
@@ -126,6 +145,21 @@ test('a PLY scan fed through the file input gives the same spacings as `tankseg 
   assert.match(head, /element vertex (\d+)/);
   assert.equal(Number(head.match(/element vertex (\d+)/)[1]), native.input.points_read);
   assert.match(head, /property uchar label\nproperty ushort instance\nend_header/);
+});
+
+test('a user\'s scan starts with no drawing values: the demo\'s truth is not carried over', async () => {
+  const { page } = app;
+  // The page shows port-tank.ply now (the test before), opened after the demo tank.
+  assert.match(await page.textContent('#source'), /^port-tank\.ply:/);
+  assert.equal(await page.inputValue('#cad-webframe'), '');
+  assert.equal(await page.inputValue('#cad-stringers'), '');
+  assert.equal(await page.textContent('#cad-note'), '');
+  const deviations = (await tableRows(page, 'webframe-table')).map((r) => r[3]);
+  assert.deepEqual(deviations, deviations.map(() => ''), 'no deviation without drawing values');
+  // Typed values give deviations at once.
+  await page.fill('#cad-webframe', '5.1');
+  const typed = (await tableRows(page, 'webframe-table')).slice(1).map((r) => r[3]);
+  assert.ok(typed.every((d) => /^[+-]\d\.\d{3}$/.test(d)), `deviations: ${typed}`);
 });
 
 test('LAZ and E57 scans open in the page with the PLY’s spacings; the labels LAZ download reads back', async () => {

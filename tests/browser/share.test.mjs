@@ -15,7 +15,7 @@ let context;
 let app;
 let bundlePath;
 let htmlPath;
-const TITLE = '<img src=x onerror="window.__pwned=1"><script>window.__pwned=2</script>';
+const TITLE = '<img src=x onerror="window.__pwned=1"><script>window.__pwned=2</script> $& $` $\'';
 
 let session;
 before(async () => {
@@ -66,6 +66,28 @@ test('a bundle of the demo tank opens read-only in a fresh page with the same nu
   await fresh.close();
 });
 
+test('a bundle\'s text cannot become a spreadsheet formula in Copy as CSV', async () => {
+  const good = readFileSync(bundlePath);
+  const m = good.readUInt32LE(12);
+  const meta = JSON.parse(good.subarray(16, 16 + m).toString('utf8'));
+  meta.report.hull['=HYPERLINK("http://x.invalid","click")'] = null;
+  const json = Buffer.from(JSON.stringify(meta));
+  const length = Buffer.alloc(4);
+  length.writeUInt32LE(json.length);
+  const path = join(dir, 'formula.tankseg');
+  writeFileSync(path, Buffer.concat([good.subarray(0, 12), length, json, good.subarray(16 + m)]));
+  const fresh = await context.newPage();
+  await context.grantPermissions(['clipboard-read', 'clipboard-write'], { origin: new URL(server.url).origin });
+  await fresh.goto(server.url);
+  await fresh.setInputFiles('#file-input', path);
+  await fresh.waitForFunction(() => window.tankseg && window.tankseg.readOnly && document.body.dataset.state === 'done', null, { polling: 100 });
+  await fresh.click('#copy-csv', { force: true });
+  await fresh.waitForFunction(() => document.getElementById('notice').textContent.includes('copied as CSV'), null, { polling: 100 });
+  const text = await fresh.evaluate(() => navigator.clipboard.readText());
+  assert.match(text, /^"hull","'=HYPERLINK\(""http:\/\/x\.invalid"",""click""\)","","","","","not found"$/m);
+  await fresh.close();
+});
+
 test('?bundle=URL opens the bundle read-only', async () => {
   const fresh = await context.newPage();
   // On the context: the app's service worker fetches it, out of a page route's sight.
@@ -77,6 +99,16 @@ test('?bundle=URL opens the bundle read-only', async () => {
   assert.equal(await fresh.evaluate(() => window.tankseg.worker), null, 'no compute worker in the viewer');
   await fresh.close();
   await context.unroute('**/shared/demo.tankseg', serveBundle);
+  // A bundle on another site is not fetched: the page says why and runs as usual.
+  const other = await context.newPage();
+  const requests = [];
+  other.on('request', (r) => requests.push(r.url()));
+  await other.goto(`${server.url}?bundle=https://elsewhere.invalid/demo.tankseg`);
+  await other.waitForSelector('#error:not([hidden])');
+  assert.match(await other.textContent('#error-text'), /only bundles on this site open through \?bundle= \(this one is on https:\/\/elsewhere\.invalid\)/);
+  assert.equal(await other.evaluate(() => window.tankseg.readOnly), false);
+  assert.ok(!requests.some((u) => new URL(u).hostname === 'elsewhere.invalid'), 'never requested');
+  await other.close();
 });
 
 test('hostile bundles give their messages and change nothing', async () => {
@@ -116,6 +148,11 @@ test('the standalone report opens from file:// with no network: canvas, tables, 
   writeFileSync(htmlPath, readFileSync(await share(page, '#share-html')));
   const size = readFileSync(htmlPath).length;
   assert.ok(size < 25e6, `${size} bytes`);
+  const html = readFileSync(htmlPath, 'utf8');
+  // The title literally, `$&`, `` $` `` and `$'` included; no inline script runs but the one hashed.
+  const title = html.match(/<title>([^<]*)<\/title>/)[1];
+  assert.ok(title.includes("$&amp; $` $&#39;"), title);
+  assert.doesNotMatch(html.match(/Content-Security-Policy" content="([^"]*)"/)[1], /'unsafe-inline'[^;]*;\s*style-src|script-src[^;]*'unsafe-inline'/);
 
   const offline = await browser();
   try {
@@ -196,10 +233,19 @@ test('a new version replaces the cache only when the user reloads for it, and wh
     assert.equal(await page.textContent('h1'), 'tankseg');
     await page.waitForSelector('#update-note button', { timeout: 60_000 });
     assert.match(await page.textContent('#update-note'), /A new version of tankseg is ready/);
+    // Another app's cache on the same origin is not ours to delete.
+    await page.evaluate(() => caches.open('other-app').then((c) => c.put('/other', new Response('keep'))));
+    // With a second tab open, the update waits: that tab would run old scripts on new files.
+    const second = await ctx.newPage();
+    await second.goto(host.url);
+    await page.click('#update-note button', { force: true });
+    await page.waitForFunction(() => document.getElementById('update-note').textContent.includes('close the other 1 tankseg tab'), null, { polling: 100 });
+    assert.equal(await page.textContent('h1'), 'tankseg');
+    await second.close();
     await Promise.all([page.waitForEvent('load'), page.click('#update-note button', { force: true })]);
     await page.waitForFunction(() => document.querySelector('h1').textContent === 'tankseg next', null, { polling: 100 });
     const caches = await page.evaluate(() => caches.keys());
-    assert.deepEqual(caches, ['tankseg-next-build']);
+    assert.deepEqual(caches.sort(), ['other-app', 'tankseg-next-build']);
   } finally {
     await ctx.close();
     host.close();

@@ -3,6 +3,7 @@
 mod args;
 mod bench;
 mod summary;
+mod text;
 
 use args::{Cli, Command, GenerateArgs, ShareArgs};
 use clap::Parser;
@@ -74,7 +75,7 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e}");
+            eprintln!("error: {}", text::printable(&e));
             ExitCode::from(2)
         }
     }
@@ -282,7 +283,7 @@ fn share(a: ShareArgs) -> Result<(), String> {
     std::fs::write(&a.out, &out).map_err(|e| format!("cannot write {}: {e}", a.out.display()))?;
     eprintln!(
         "wrote {} ({} of {} points, {:.1} MB)",
-        a.out.display(),
+        text::printable(&a.out.display().to_string()),
         keep.len(),
         cloud.points.len(),
         out.len() as f64 / 1e6
@@ -301,7 +302,11 @@ fn convert(input: &Path, output: &Path, budget: &Budget) -> Result<(), String> {
         .collect();
     tankseg_formats::write_path(output, &points)
         .map_err(|e| format!("{}: {e}", output.display()))?;
-    eprintln!("wrote {} points to {}", points.len(), output.display());
+    eprintln!(
+        "wrote {} points to {}",
+        points.len(),
+        text::printable(&output.display().to_string())
+    );
     Ok(())
 }
 
@@ -380,7 +385,7 @@ fn generate(a: GenerateArgs) -> Result<(), String> {
         a.side.name(),
         layout.webframes,
         layout.stringer_heights_m.len(),
-        a.out.display()
+        text::printable(&a.out.display().to_string())
     );
     Ok(())
 }

@@ -1,11 +1,15 @@
 //! The human summary printed after a segmentation.
 
+use crate::text::printable;
 use tankseg_core::{HullSurface, Report, Stage};
 
 pub fn print(r: &Report) {
     println!(
         "{} ({} tank): {} points read, {} used",
-        r.input.name, r.input.side, r.input.points_read, r.input.points_used
+        printable(&r.input.name),
+        r.input.side,
+        r.input.points_read,
+        r.input.points_used
     );
     let found = r.hull.values().filter(|v| v.is_some()).count();
     println!("hull surfaces: {found}/7 found");
@@ -40,7 +44,7 @@ pub fn print(r: &Report) {
         list(&mut r.stringer_spacings.iter().copied())
     );
     for w in &r.warnings {
-        println!("warning: {w}");
+        println!("warning: {}", printable(w));
     }
     let times: Vec<String> = Stage::ALL
         .iter()

@@ -320,6 +320,27 @@ fn shapes_that_are_not_tanks() {
     assert!(out.contains("warning: no webframes found"), "{out}");
 }
 
+/// Text from a file reaches the terminal escaped: a PLY header's escape sequences (set the title,
+/// clear the screen) once went out raw.
+#[test]
+fn terminal_escapes_in_a_header_are_shown_escaped() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = tmp(&dir, "evil.ply");
+    let header = "ply\nformat ascii 1.0\nelement vertex 1\nproperty \u{1b}]0;pwned\u{7}\u{1b}[2J x\nend_header\n";
+    std::fs::write(&p, header).unwrap();
+    let e = failure(&tankseg(&[
+        "segment",
+        p.to_str().unwrap(),
+        "--side",
+        "port",
+    ]));
+    assert!(!e.chars().any(|c| c.is_control() && c != '\n'), "{e:?}");
+    assert!(
+        e.contains("unknown type '\\u{1b}]0;pwned\\u{7}\\u{1b}[2J'"),
+        "{e}"
+    );
+}
+
 #[test]
 fn not_a_tank() {
     let dir = tempfile::tempdir().unwrap();

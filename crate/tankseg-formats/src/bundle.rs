@@ -200,6 +200,8 @@ pub fn read(bytes: &[u8]) -> Result<Bundle, FormatError> {
             "it announces {n} points (at most {MAX_POINTS} are allowed)"
         )));
     }
+    // Quantised points deflate 1.5–3×: a far higher ratio is a bomb, refused before inflating.
+    crate::check_expansion("bundle", payload_len, n * BYTES_PER_POINT, 50.0)?;
     let expected = (n * BYTES_PER_POINT) as usize;
     let raw =
         miniz_oxide::inflate::decompress_to_vec_with_limit(payload, expected).map_err(|_| {
@@ -304,20 +306,30 @@ mod tests {
         let mut huge_meta = good.clone();
         huge_meta[12..16].copy_from_slice(&u32::MAX.to_le_bytes());
         assert!(msg(&huge_meta).contains("metadata"));
-        // Claims 49 M points: inflation stops at what is really there.
+        // A bundle that claims more points than it holds.
         let b = read(&good).unwrap();
-        let mut meta = b.meta.clone();
-        meta.cloud.points = 49_000_000;
-        let json = serde_json::to_vec(&meta).unwrap();
-        let meta_len = u32::from_le_bytes(good[12..16].try_into().unwrap()) as usize;
-        let mut lying = good[..12].to_vec();
-        lying.extend_from_slice(&(json.len() as u32).to_le_bytes());
-        lying.extend_from_slice(&json);
-        lying.extend_from_slice(&good[16 + meta_len..]);
-        assert!(
-            msg(&lying).contains("unpack to 36000 bytes, 441000000 expected"),
-            "{}",
+        let claiming = |points: u64| {
+            let mut meta = b.meta.clone();
+            meta.cloud.points = points;
+            let json = serde_json::to_vec(&meta).unwrap();
+            let meta_len = u32::from_le_bytes(good[12..16].try_into().unwrap()) as usize;
+            let mut lying = good[..12].to_vec();
+            lying.extend_from_slice(&(json.len() as u32).to_le_bytes());
+            lying.extend_from_slice(&json);
+            lying.extend_from_slice(&good[16 + meta_len..]);
             msg(&lying)
+        };
+        // 49 M points from a few kB: refused before inflating, naming the ratio.
+        let bomb = claiming(49_000_000);
+        assert!(
+            bomb.contains("announce 441000000 bytes of points") && bomb.contains("× the file"),
+            "{bomb}"
+        );
+        // Twice the points it holds: inflation stops at what is really there.
+        let lie = claiming(8_000);
+        assert!(
+            lie.contains("unpack to 36000 bytes, 72000 expected"),
+            "{lie}"
         );
     }
 }

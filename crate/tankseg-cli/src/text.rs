@@ -1,0 +1,30 @@
+//! Text from files (header lines, names) on the terminal: control characters are shown escaped,
+//! never sent raw, so a file cannot retitle the terminal, clear it or move its cursor.
+
+/// `s` with every control character (C0, DEL, C1) written as its `\u{…}` escape; tabs kept.
+pub fn printable(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        if c.is_control() && c != '\t' && c != '\n' {
+            out.extend(c.escape_unicode());
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn escapes_terminal_controls() {
+        let hostile = "bad header '\u{1b}]0;pwned\u{7}\u{1b}[2J' \u{9b}31m";
+        let shown = super::printable(hostile);
+        assert!(!shown.chars().any(|c| c.is_control()), "{shown}");
+        assert_eq!(
+            shown,
+            "bad header '\\u{1b}]0;pwned\\u{7}\\u{1b}[2J' \\u{9b}31m"
+        );
+        assert_eq!(super::printable("Δx1 4.85 m\ttab"), "Δx1 4.85 m\ttab");
+    }
+}
