@@ -2,7 +2,7 @@
 //! against its exact truth.
 
 use glam::DVec3;
-use tankseg_core::{Config, HullSurface, Report, Segmentation, Side, Silent};
+use tankseg_core::{Class, Config, HullSurface, Report, Segmentation, Side, Silent};
 use tankseg_synth::{ScanParams, SynthScan, TankLayout};
 
 pub struct Case {
@@ -11,9 +11,13 @@ pub struct Case {
     pub report: Report,
 }
 
+/// Every case's cloud lies here, UTM-like (on top of the generator's own random yaw and shift): the
+/// report's planes are checked in input coordinates far from the origin.
+pub const OFFSET: DVec3 = DVec3::new(512_000.0, 6_199_000.0, 12.0);
+
 pub fn run(layout: &TankLayout, params: &ScanParams, side: Side) -> Case {
     let scan = tankseg_synth::generate(layout, params, side).expect("valid synthetic tank");
-    let cloud = tankseg_core::Cloud::new(DVec3::ZERO, scan.points.clone());
+    let cloud = tankseg_core::Cloud::new(OFFSET, scan.points.clone());
     let seg = tankseg_core::segment(&cloud, side, &Config::default(), &Silent, &|| {
         std::time::Duration::ZERO
     })
@@ -30,14 +34,15 @@ pub fn hull_errors(case: &Case) -> Vec<(&'static str, f64, f64)> {
         .enumerate()
         .map(|(k, h)| {
             let key = h.key();
-            let truth = case
-                .scan
-                .truth
-                .hull
-                .iter()
-                .find(|(n, _)| n == key)
-                .unwrap()
-                .1;
+            let truth = shifted(
+                case.scan
+                    .truth
+                    .hull
+                    .iter()
+                    .find(|(n, _)| n == key)
+                    .unwrap()
+                    .1,
+            );
             let fit = case.report.hull[key]
                 .as_ref()
                 .unwrap_or_else(|| panic!("{key} not found: {:?}", case.report.warnings))
@@ -54,13 +59,78 @@ pub fn hull_errors(case: &Case) -> Vec<(&'static str, f64, f64)> {
                 .zip(&case.scan.labels)
                 .filter(|(_, l)| **l == code)
             {
-                let p = p.as_dvec3();
+                let p = OFFSET + p.as_dvec3();
                 sum += fit[0] * p.x + fit[1] * p.y + fit[2] * p.z + fit[3];
                 n += 1;
             }
             (key, angle, (sum / n as f64).abs())
         })
         .collect()
+}
+
+/// A truth plane (the generator's coordinates) in the case's input coordinates.
+fn shifted(p: [f64; 4]) -> [f64; 4] {
+    let n = DVec3::new(p[0], p[1], p[2]);
+    [p[0], p[1], p[2], p[3] - n.dot(OFFSET)]
+}
+
+/// Largest |found − true| over the positions, in the truth's own tank frame, of the reported
+/// webframes (along x, from mid-length) and stringer decks (up z, from the bottom): each reported
+/// plane, in input coordinates, met with the truth frame's axis.
+pub fn position_errors(case: &Case) -> (f64, f64) {
+    let t = &case.scan.truth;
+    let origin = OFFSET + DVec3::from(t.origin);
+    let along = |plane: [f64; 4], axis: DVec3| {
+        let n = DVec3::new(plane[0], plane[1], plane[2]);
+        -(n.dot(origin) + plane[3]) / n.dot(axis)
+    };
+    let worst = |found: Vec<f64>, truth: &[f64]| {
+        found
+            .iter()
+            .zip(truth)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max)
+    };
+    let x_axis = DVec3::from(t.x_axis);
+    let wf = case.report.webframes.iter().map(|w| along(w.plane, x_axis));
+    let st = case
+        .report
+        .stringer_decks
+        .iter()
+        .map(|d| along(d.plane, DVec3::Z));
+    (
+        worst(wf.collect(), &t.webframe_x),
+        worst(st.collect(), &t.stringer_z),
+    )
+}
+
+/// Checks that the labels' instance numbers follow the report's order: the points labelled
+/// webframe (or stringer deck) i are mostly the truth's webframe (deck) i.
+pub fn check_instances(case: &Case) {
+    let (labels, truth) = (&case.seg.labels, &case.scan);
+    for (class, count) in [
+        (Class::Webframe, case.report.webframes.len()),
+        (Class::StringerDeck, case.report.stringer_decks.len()),
+    ] {
+        for i in 1..=count as u16 {
+            let mut votes = std::collections::BTreeMap::<u16, usize>::new();
+            for k in 0..labels.label.len() {
+                if labels.label[k] == class.code()
+                    && labels.instance[k] == i
+                    && truth.labels[k] == class.code()
+                {
+                    *votes.entry(truth.instances[k]).or_default() += 1;
+                }
+            }
+            let majority = votes.iter().max_by_key(|(_, n)| **n).map(|(t, _)| *t);
+            assert_eq!(
+                majority,
+                Some(i),
+                "{} {i}: truth instances {votes:?}",
+                class.key()
+            );
+        }
+    }
 }
 
 /// Largest |found − true| over consecutive spacings; panics if the counts differ.
@@ -132,6 +202,18 @@ pub fn check(case: &Case, webframe_tol_m: f64, stringer_tol_m: f64, min_miou: f6
         r.stringer_spacings,
         t.stringer_spacings
     );
+    // Positions also carry the scan's drift (spacings do not): the odometry moved the whole cloud.
+    let drift = t.scan.drift.translation_m as f64;
+    let (wp, sp) = position_errors(case);
+    assert!(
+        wp <= webframe_tol_m + drift,
+        "webframe position error {wp:.4} m"
+    );
+    assert!(
+        sp <= stringer_tol_m + drift,
+        "stringer deck position error {sp:.4} m"
+    );
+    check_instances(case);
     let iou = class_iou(case);
     let m = iou.iter().sum::<f64>() / 9.0;
     assert!(
@@ -139,6 +221,6 @@ pub fn check(case: &Case, webframe_tol_m: f64, stringer_tol_m: f64, min_miou: f6
         "mIoU {m:.3} < {min_miou}: per class {iou:.3?}"
     );
     eprintln!(
-        "ok: webframe err {we:.4} m, stringer err {se:.4} m, mIoU {m:.3}, per class {iou:.3?}"
+        "ok: webframe err {we:.4} m (position {wp:.4}), stringer err {se:.4} m (position {sp:.4}), mIoU {m:.3}, per class {iou:.3?}"
     );
 }

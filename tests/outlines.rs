@@ -25,7 +25,7 @@ fn outlines_have_the_plates_sizes() {
     let labels = &case.seg.labels;
     let outlines = tankseg_core::outline::of_report(
         &case.report,
-        Default::default(),
+        tankseg_tests::OFFSET,
         &case.scan.points,
         &labels.label,
         &labels.instance,

@@ -11,6 +11,11 @@ if ! cargo clippy --version >/dev/null 2>&1; then
   echo "installing clippy (once)…"
   rustup component add clippy || exit 1
 fi
+# The labels LAS/LAZ are also read back by an independent reader, Python's laspy.
+if ! python3 -c "import laspy, lazrs" 2>/dev/null; then
+  echo "installing laspy (once)…"
+  python3 -m pip install --quiet "laspy[lazrs]" || exit 1
+fi
 log=$(mktemp)
 cargo test --release --workspace 2>&1 | tee "$log"
 tests=${PIPESTATUS[0]}

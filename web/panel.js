@@ -42,6 +42,7 @@ export function renderPanel() {
       : [name, { text: 'not found', cls: 'missing' }, '—'];
   }));
   $('warnings').replaceChildren(...r.warnings.map((w) => Object.assign(document.createElement('li'), { textContent: w })));
+  $('side-note').textContent = `Segmented as a ${r.input.side} tank. The side decides which long wall is the outer side shell and where the hopper is, and so which end is fore: a wrong side swaps fore and aft, and the two sides.`;
 
   const rows = spacingRows(r);
   const symbol = { webframe: 'Δx', stringer: 'Δz' };

@@ -115,6 +115,39 @@ test('dimensions seen end-on are hidden: the Top view hides Δz, the End view Δ
   assert.ok(count(labels, 'Δx') >= 3 && count(labels, 'Δz') >= 2, `reset: ${labels}`);
 });
 
+test('drawing values flag deviations in the tables and the view; report.json, cutaway and outlines do what they say', async () => {
+  const { page } = app;
+  // A drawing value 5 cm off: every Δx deviates by +0.050, red in the table and in the view.
+  await page.fill('#cad-webframe', '4.80');
+  const cells = await page.$$eval('#webframe-table tbody tr td:nth-child(4)', (tds) => tds.slice(1).map((td) => [td.textContent, td.className]));
+  assert.ok(cells.every(([t, cls]) => /^\+0\.0[45]\d$/.test(t) && cls === 'out'), JSON.stringify(cells));
+  assert.equal(await page.$$eval('#labels .dim.webframe.out', (ds) => ds.length), 4);
+  await page.fill('#cad-tolerance', '0.1');
+  assert.equal(await page.$$eval('#labels .dim.webframe.out', (ds) => ds.length), 0, 'within a 0.1 m tolerance');
+  await page.fill('#cad-tolerance', '0.01');
+  // The report.json download is the report the page shows.
+  const download = page.waitForEvent('download');
+  await page.click('#save-report', { force: true });
+  const saved = JSON.parse(readFileSync(await (await download).path(), 'utf8'));
+  assert.deepEqual(saved, await page.evaluate(() => JSON.parse(JSON.stringify(window.tankseg.result.report))));
+  // From the oblique view the camera is above the deck: the cutaway hides it, and shows it when off.
+  const deck = await legendColour(page, 'Deck');
+  await settle(page);
+  const [withCutaway] = await colourCounts(page, [deck]);
+  await page.uncheck('#cutaway');
+  await settle(page);
+  const [without] = await colourCounts(page, [deck]);
+  assert.ok(without > 2 * withCutaway + 1000, `deck pixels: ${withCutaway} with the cutaway, ${without} without`);
+  await page.check('#cutaway');
+  // Plane outlines draw each plate's rectangle in its colour, the hidden deck's too.
+  await page.check('#outlines');
+  await settle(page);
+  const [outlined] = await colourCounts(page, [deck]);
+  assert.ok(outlined > withCutaway + 100, `deck pixels: ${withCutaway} without outlines, ${outlined} with`);
+  await page.uncheck('#outlines');
+  await settle(page);
+});
+
 test('a PLY scan fed through the file input gives the same spacings as `tankseg segment`', async () => {
   const { page } = app;
   const scan = join(dir, 'port-tank.ply');

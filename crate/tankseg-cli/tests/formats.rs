@@ -236,3 +236,34 @@ fn utm_coordinates_with_a_nan_first_point_and_a_far_outlier() {
         }
     }
 }
+
+/// The labels LAS and LAZ read by an independent reader (Python's laspy, installed by
+/// tests/run.sh): classification, instance, colours and coordinates point for point with the
+/// labels PLY of the same run.
+#[test]
+fn labels_las_reads_back_in_laspy() {
+    let tank = Tank::generate("starboard", 300000, 31);
+    let p = |name: &str| tank.path(name);
+    for labels in ["labels.ply", "labels.las", "labels.laz"] {
+        tankseg(&[
+            "segment",
+            &p("tank.ply"),
+            "--side",
+            "starboard",
+            "--labels",
+            &p(labels),
+        ]);
+    }
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/las_check.py");
+    let o = Command::new("python3")
+        .args([script, &p("labels.ply"), &p("labels.las"), &p("labels.laz")])
+        .output()
+        .expect("python3 runs");
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{out}{} (laspy missing? python3 -m pip install 'laspy[lazrs]')",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(out.matches(": ok (").count(), 2, "{out}");
+}
