@@ -30,14 +30,14 @@ pub struct Binned {
     /// Points at grid positions `..inside` are in the grid; the rest lie far outside the cloud's
     /// bulk.
     pub inside: usize,
-    /// Points in the fullest cell.
-    pub densest: usize,
+    /// The cells holding more than the `dense` points asked for (cell indices, in order).
+    pub dense: Vec<usize>,
 }
 
 impl Grid {
     /// Sorts `points` into a grid over their bulk, with a margin of `reach_m` (the farthest a
-    /// search looks); `k` sets the cell size.
-    pub fn sort(points: &[Vec3], k: usize, reach_m: f32) -> Binned {
+    /// search looks); `k` sets the cell size. Cells holding more than `dense` points are listed.
+    pub fn sort(points: &[Vec3], k: usize, reach_m: f32, dense: usize) -> Binned {
         let n = points.len();
         // The grid spans the cloud's bulk (a stray return a kilometre away must not blow it up).
         let bounds =
@@ -96,20 +96,21 @@ impl Grid {
             order_parts.push(part);
             rest = tail;
         }
-        let densest = std::sync::atomic::AtomicUsize::new(0);
-        starts[..cells]
+        let dense_cells: Vec<Vec<usize>> = starts[..cells]
             .par_chunks_mut(slab_cells)
             .zip(order_parts)
             .enumerate()
-            .for_each(|(z, (st, out))| {
+            .map(|(z, (st, out))| {
                 let members = &by_slab[slab_start[z]..slab_start[z + 1]];
                 let base = z * slab_cells;
                 let mut count = vec![0u32; slab_cells + 1];
                 for &i in members {
                     count[cell_of[i as usize] as usize - base + 1] += 1;
                 }
-                let fullest = count.iter().copied().max().unwrap_or(0) as usize;
-                densest.fetch_max(fullest, std::sync::atomic::Ordering::Relaxed);
+                let full: Vec<usize> = (0..slab_cells)
+                    .filter(|&c| count[c + 1] as usize > dense)
+                    .map(|c| base + c)
+                    .collect();
                 for c in 1..count.len() {
                     count[c] += count[c - 1];
                 }
@@ -121,26 +122,21 @@ impl Grid {
                     out[*slot as usize] = i;
                     *slot += 1;
                 }
-            });
+                full
+            })
+            .collect();
         grid.starts = starts;
         Binned {
             grid,
             order,
             inside,
-            densest: densest.into_inner(),
+            dense: dense_cells.into_iter().flatten().collect(),
         }
     }
 
-    /// Grid positions of the points of every cell holding more than `min` points.
-    pub fn cells_over(&self, min: usize) -> Vec<std::ops::Range<usize>> {
-        let cells = self.starts.len() - 1;
-        (0..cells)
-            .into_par_iter()
-            .filter_map(|c| {
-                let run = self.starts[c] as usize..self.starts[c + 1] as usize;
-                (run.len() > min).then_some(run)
-            })
-            .collect()
+    /// Grid positions of cell `c`'s points, by its index.
+    pub fn points_of_cell(&self, c: usize) -> std::ops::Range<usize> {
+        self.starts[c] as usize..self.starts[c + 1] as usize
     }
 
     /// The cell holding `p`, if the grid does.

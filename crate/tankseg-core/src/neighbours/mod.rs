@@ -79,7 +79,8 @@ pub fn neighbour_stats(
     query: &Query,
     progress: &dyn Progress,
 ) -> Option<NeighbourStats> {
-    let mut binned = Grid::sort(points, query.k, query.reach_m);
+    let dense = DENSE_CELL * (query.k + 1);
+    let mut binned = Grid::sort(points, query.k, query.reach_m, dense);
     let copies = coincident(points, &binned, query);
     if !copies.is_empty() {
         // The grid again, of the points that are not copies.
@@ -91,7 +92,7 @@ pub fn neighbour_stats(
             .filter(|&i| !is_copy[i as usize])
             .collect();
         let subset: Vec<Vec3> = kept.iter().map(|&i| points[i as usize]).collect();
-        binned = Grid::sort(&subset, query.k, query.reach_m);
+        binned = Grid::sort(&subset, query.k, query.reach_m, dense);
         for j in &mut binned.order {
             *j = kept[*j as usize];
         }
@@ -176,14 +177,12 @@ const DENSE_CELL: usize = 2;
 /// k of such a cube's points, all at one distance.
 fn coincident(points: &[Vec3], binned: &grid::Binned, query: &Query) -> Vec<(u32, u32)> {
     let keep = query.k + 1;
-    if binned.densest <= DENSE_CELL * keep {
-        return Vec::new();
-    }
     let q = query.quantum_m;
-    let cells = binned.grid.cells_over(DENSE_CELL * keep);
-    let mut copies: Vec<(u32, u32)> = cells
-        .into_par_iter()
-        .flat_map_iter(|run| {
+    let mut copies: Vec<(u32, u32)> = binned
+        .dense
+        .par_iter()
+        .flat_map_iter(|&cell| {
+            let run = binned.grid.points_of_cell(cell);
             let mut members: Vec<((i32, i32, i32), u32)> = binned.order[run]
                 .iter()
                 .map(|&i| {

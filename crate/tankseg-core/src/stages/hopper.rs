@@ -49,11 +49,14 @@ pub fn constraints(cfg: &HopperConfig, side: Side) -> [NormalConstraint; 3] {
 
 /// The RANSAC fit of the hopper on `side`'s half of a (preliminary or final) tank frame.
 pub fn fit(tank: &TankCloud, side: Side, cfg: &Config) -> Option<PlaneFit> {
-    let cand = candidates(tank, &cfg.hopper, side);
+    fit_among(tank, &candidates(tank, &cfg.hopper, side), side, cfg)
+}
+
+fn fit_among(tank: &TankCloud, cand: &[u32], side: Side, cfg: &Config) -> Option<PlaneFit> {
     let cons = constraints(&cfg.hopper, side);
     fit_plane(
         &tank.points,
-        &cand,
+        cand,
         &cfg.ransac,
         &cons,
         Scoring::Inliers,
@@ -64,14 +67,14 @@ pub fn fit(tank: &TankCloud, side: Side, cfg: &Config) -> Option<PlaneFit> {
 /// The hopper plate in the final tank frame, or a warning saying it was not found.
 pub fn run(ctx: &mut Context, tank: &TankCloud) -> Option<Surface> {
     let side = ctx.side;
-    let Some(fit) = fit(tank, side, ctx.cfg) else {
+    let cand = candidates(tank, &ctx.cfg.hopper, side);
+    let Some(fit) = fit_among(tank, &cand, side, ctx.cfg) else {
         ctx.warn(hull::not_found(&format!(
             "hopper: no sloping plate below mid height on the {} side; is the tank side right?",
             side.name()
         )));
         return None;
     };
-    let cand = candidates(tank, &ctx.cfg.hopper, side);
     if let Err(why) = hull::plate_test(tank, &cand, &fit.plane, ctx.cfg) {
         ctx.warn(hull::not_found(&format!("hopper: {why}")));
         return None;
