@@ -147,10 +147,11 @@ pub fn spacing_error(found: &[f64], truth: &[f64], what: &str) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// IoU per class 1..=9 of the pipeline's labels against the truth (all points count).
+/// IoU per class 1..=10 (hull surfaces, webframes, stringer decks, stiffeners) of the pipeline's
+/// labels against the truth (all points count).
 pub fn class_iou(case: &Case) -> Vec<f64> {
     let (pred, truth) = (&case.seg.labels.label, &case.scan.labels);
-    (1u8..=9)
+    (1u8..=10)
         .map(|c| {
             let (mut inter, mut union) = (0usize, 0usize);
             for (&p, &t) in pred.iter().zip(truth) {
@@ -161,6 +162,29 @@ pub fn class_iou(case: &Case) -> Vec<f64> {
             inter as f64 / union.max(1) as f64
         })
         .collect()
+}
+
+/// Where each true class's points went: for every true class with points, the share given to each
+/// predicted class (largest first), as text for a failing assertion.
+pub fn confusion(case: &Case) -> String {
+    let (pred, truth) = (&case.seg.labels.label, &case.scan.labels);
+    let mut counts = std::collections::BTreeMap::<u8, std::collections::BTreeMap<u8, usize>>::new();
+    for (&p, &t) in pred.iter().zip(truth) {
+        *counts.entry(t).or_default().entry(p).or_default() += 1;
+    }
+    let mut out = String::new();
+    for (t, row) in counts {
+        let total: usize = row.values().sum();
+        let mut row: Vec<(u8, usize)> = row.into_iter().collect();
+        row.sort_by_key(|r| std::cmp::Reverse(r.1));
+        let cells: Vec<String> = row
+            .iter()
+            .take(5)
+            .map(|(p, n)| format!("{p}: {:.3}", *n as f64 / total as f64))
+            .collect();
+        out += &format!("\n  true {t} ({total} points) -> {}", cells.join(", "));
+    }
+    out
 }
 
 pub fn miou(case: &Case) -> f64 {
@@ -215,10 +239,11 @@ pub fn check(case: &Case, webframe_tol_m: f64, stringer_tol_m: f64, min_miou: f6
     );
     check_instances(case);
     let iou = class_iou(case);
-    let m = iou.iter().sum::<f64>() / 9.0;
+    let m = miou(case);
     assert!(
         m >= min_miou,
-        "mIoU {m:.3} < {min_miou}: per class {iou:.3?}"
+        "mIoU {m:.3} < {min_miou}: per class {iou:.3?}{}",
+        confusion(case)
     );
     eprintln!(
         "ok: webframe err {we:.4} m (position {wp:.4}), stringer err {se:.4} m (position {sp:.4}), mIoU {m:.3}, per class {iou:.3?}"

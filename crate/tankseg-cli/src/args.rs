@@ -129,9 +129,26 @@ pub struct GenerateArgs {
     pub width: f32,
     #[arg(long, default_value_t = 22.0)]
     pub height: f32,
-    /// Walls the stringer decks run along: sides, bulkheads or all.
+    /// Walls the stringer decks run along: sides, outer, inner, bulkheads or all.
     #[arg(long, default_value = "sides")]
     pub stringer_walls: tankseg_synth::StringerWalls,
+    /// Heights of the inner side's decks when they differ from --stringers, m, top first.
+    #[arg(long, value_delimiter = ',')]
+    pub inner_stringers: Option<Vec<f32>>,
+    /// How far the stringer decks reach out from their wall, m (default 2.5).
+    #[arg(long)]
+    pub stringer_width: Option<f32>,
+    /// Depth of the ring frames' webs from the plate inward, m (default 2.0).
+    #[arg(long)]
+    pub ring_depth: Option<f32>,
+    /// Width of the face plates on the rings' openings and the decks' free edges, m (default 0.3).
+    #[arg(long)]
+    pub face_plate: Option<f32>,
+    /// Longitudinals and bulkhead stiffeners: spacing and depth, m (defaults 0.8 and 0.3).
+    #[arg(long)]
+    pub stiffener_spacing: Option<f32>,
+    #[arg(long)]
+    pub stiffener_depth: Option<f32>,
     /// Hopper: how far it rises up the outer side and reaches in along the bottom, m.
     #[arg(long, default_value_t = 3.5)]
     pub hopper_height: f32,
@@ -152,6 +169,10 @@ pub struct GenerateArgs {
     /// Share of the top stringer deck's points kept (sparse coverage).
     #[arg(long, default_value_t = 1.0)]
     pub top_stringer_coverage: f32,
+    /// A patch the drone did not see, CLASS:X,Y,Z,R in the tank frame, m (repeatable), e.g.
+    /// inner_side:2,-9,12,1.3.
+    #[arg(long)]
+    pub unscanned: Vec<tankseg_synth::Unscanned>,
     #[arg(long)]
     pub out: PathBuf,
     #[arg(long)]

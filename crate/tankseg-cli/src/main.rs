@@ -337,6 +337,18 @@ fn generate(a: GenerateArgs) -> Result<(), String> {
     if let Some(z) = a.stringers {
         layout.stringer_heights_m = z;
     }
+    layout.inner_stringer_heights_m = a.inner_stringers;
+    for (value, field) in [
+        (a.stringer_width, &mut layout.stringer_width_m),
+        (a.ring_depth, &mut layout.ring_depth_m),
+        (a.face_plate, &mut layout.face_plate_width_m),
+        (a.stiffener_spacing, &mut layout.stiffener_spacing_m),
+        (a.stiffener_depth, &mut layout.stiffener_depth_m),
+    ] {
+        if let Some(v) = value {
+            *field = v;
+        }
+    }
     let drift = match a.drift.as_deref() {
         None => Drift::default(),
         Some([t, yaw]) => Drift {
@@ -359,6 +371,7 @@ fn generate(a: GenerateArgs) -> Result<(), String> {
         drift,
         top_stringer_coverage: a.top_stringer_coverage,
         random_pose: true,
+        unscanned: a.unscanned,
     };
     let scan = tankseg_synth::generate(&layout, &params, a.side)?;
     write_with(&a.out, |w| {
@@ -384,7 +397,7 @@ fn generate(a: GenerateArgs) -> Result<(), String> {
         scan.points.len(),
         a.side.name(),
         layout.webframes,
-        layout.stringer_heights_m.len(),
+        layout.stringer_levels().len(),
         text::printable(&a.out.display().to_string())
     );
     Ok(())

@@ -482,6 +482,18 @@ fn generate_writes_the_layout_asked_for_and_segment_recovers_it() {
         "20",
         "--height",
         "22",
+        "--stringer-width",
+        "1.6",
+        "--ring-depth",
+        "2.4",
+        "--face-plate",
+        "0.4",
+        "--stiffener-spacing",
+        "0.7",
+        "--stiffener-depth",
+        "0.35",
+        "--unscanned",
+        "inner_side:0,10,12,2",
         "--out",
         scan.to_str().unwrap(),
         "--truth",
@@ -502,6 +514,18 @@ fn generate_writes_the_layout_asked_for_and_segment_recovers_it() {
         "{spacings:?}"
     );
     assert_eq!(t["layout"]["width_m"].as_f64(), Some(20.0));
+    for (key, value) in [
+        ("stringer_width_m", 1.6),
+        ("ring_depth_m", 2.4),
+        ("face_plate_width_m", 0.4),
+        ("stiffener_spacing_m", 0.7),
+        ("stiffener_depth_m", 0.35),
+    ] {
+        let got = t["layout"][key].as_f64().unwrap();
+        assert!((got - value).abs() < 1e-6, "{key}: {got}");
+    }
+    assert_eq!(t["scan"]["unscanned"][0]["class"], "inner_side");
+    assert_eq!(t["scan"]["unscanned"][0]["radius_m"].as_f64(), Some(2.0));
     let o = tankseg(&[
         "segment",
         scan.to_str().unwrap(),

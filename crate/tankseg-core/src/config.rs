@@ -328,7 +328,8 @@ pub struct StringerConfig {
     pub bins: usize,
     /// Minimum peak height at `peaks.reference_points`, scaled with the cloud. Paper: 500.
     pub min_peak_points: f32,
-    /// Paper: minimum inter-peak distance 3 m.
+    /// Paper: minimum inter-peak distance 3 m. Ours: 2 m, applied among verified plates only (real
+    /// decks may be 2.5 m apart; the verification, not the distance, keeps flanges out).
     pub min_peak_distance_m: f32,
     /// Candidates within this distance of a peak feed its plane fit. Paper: 0.5 m.
     pub window_m: f32,
@@ -340,9 +341,12 @@ pub struct StringerConfig {
     /// length (ours; flanges of webframes and brackets are short).
     pub min_length_fraction: f32,
     /// A stringer deck is a platform: its inliers reach at least this far out from the wall (ours;
-    /// real decks are 1.5–3 m wide, knuckle and longitudinal flanges a fraction of a metre).
+    /// real decks are 1–3.5 m wide, the webs of longitudinals 0.2–0.5 m deep, the knuckle shelf
+    /// ~0.6 m; the 90th percentile of a 1 m deck's points is 0.9 m out).
     pub min_width_m: f32,
-    /// Largest tilt of a deck's normal from vertical (ours).
+    /// Largest tilt of a deck's normal from vertical (ours: decks are level with the bottom to a
+    /// fraction of a degree, while a steeper plane through a narrow deck and the webs of the
+    /// longitudinals beside it covers more cells).
     pub max_tilt_deg: f32,
     /// A deck's candidates per metre of thickness on its plane, over those in the slabs from two to
     /// four inlier distances off it, at least this (ours: a plate gives tens, scattered returns ~1).
@@ -358,12 +362,12 @@ impl Default for StringerConfig {
             wall_band_m: 4.0,
             bins: 100,
             min_peak_points: 500.0,
-            min_peak_distance_m: 3.0,
+            min_peak_distance_m: 2.0,
             window_m: 0.5,
             coverage_cell_m: 0.5,
             min_length_fraction: 0.5,
-            min_width_m: 1.0,
-            max_tilt_deg: 10.0,
+            min_width_m: 0.7,
+            max_tilt_deg: 3.0,
             min_contrast: 3.0,
             length_bin_m: 1.0,
         }
@@ -401,6 +405,20 @@ pub struct LabelConfig {
     /// Hull points must have normals within this angle of the plate's: this keeps the webs of the
     /// longitudinal stiffeners, which stand square to the plate, off the hull (ours).
     pub hull_normal_angle_deg: f32,
+    /// A hull plate's own points lie within this many σ of its plane, σ its inliers' measured
+    /// spread (ours: 3σ holds 99.7 % of Gaussian range noise).
+    pub hull_band_sigmas: f32,
+    /// The band is never narrower than this (ours: a few millimetres of plate thickness and
+    /// waviness a fit cannot follow).
+    pub hull_band_min_m: f32,
+    /// Beyond the band (up to `distance_m`) a point joins the hull only with a normal this close
+    /// to the plate's: there, stiffener webs near their roots have normals tilted by the corner
+    /// they stand in (ours).
+    pub hull_off_band_normal_angle_deg: f32,
+    /// A point standing square to a webframe or stringer deck within this distance of its plane
+    /// (and inside its footprint, away from the hull's stiffeners) is on its face plate (ours: face
+    /// plates are 0.15–0.6 m wide, centred on the web).
+    pub face_plate_reach_m: f32,
     /// Points this close to a hull plate that are on no other structure are its longitudinal
     /// stiffeners (ours: T-profiles stand 0.2–0.5 m proud of the plate).
     pub stiffener_depth_m: f32,
@@ -415,6 +433,10 @@ impl Default for LabelConfig {
             distance_m: 0.15,
             footprint_cell_m: 0.5,
             hull_normal_angle_deg: 60.0,
+            face_plate_reach_m: 0.35,
+            hull_band_sigmas: 3.0,
+            hull_band_min_m: 0.03,
+            hull_off_band_normal_angle_deg: 25.0,
             stiffener_depth_m: 0.6,
             support_min_abs_cos: 0.8,
         }
@@ -441,6 +463,9 @@ impl Config {
             ("stringers.window_m", self.stringers.window_m),
             ("stringers.coverage_cell_m", self.stringers.coverage_cell_m),
             ("labels.distance_m", self.labels.distance_m),
+            ("labels.face_plate_reach_m", self.labels.face_plate_reach_m),
+            ("labels.hull_band_sigmas", self.labels.hull_band_sigmas),
+            ("labels.hull_band_min_m", self.labels.hull_band_min_m),
             ("labels.footprint_cell_m", self.labels.footprint_cell_m),
         ];
         for (name, v) in positive {

@@ -96,7 +96,7 @@ pub fn segment(
     }
     let wf = run.stage(Stage::Webframes, |ctx| webframes::run(ctx, &tank, &hull))?;
     let decks = run.stage(Stage::Stringers, |ctx| {
-        stringers::run(ctx, &tank, &hull, &wf.remaining)
+        stringers::run(ctx, &tank, &hull, &wf)
     })?;
     let labels = run.stage(Stage::Labels, |ctx| {
         let found = labels::Found {

@@ -24,10 +24,14 @@ pub struct TankLayout {
     pub ring_depth_m: f32,
     /// Depth of the bottom transverse.
     pub bottom_transverse_depth_m: f32,
-    /// Width of the face plate (flange) along the ring's opening.
+    /// Width of the face plate (flange) along the ring's opening and on each stringer deck's free
+    /// edge, centred on the web.
     pub face_plate_width_m: f32,
     /// Heights of the stringer decks above the bottom, top first.
     pub stringer_heights_m: Vec<f32>,
+    /// Heights of the decks on the inner side when they differ from the outer side's (top first).
+    pub inner_stringer_heights_m: Option<Vec<f32>>,
+    /// How far a stringer deck reaches out from its wall.
     pub stringer_width_m: f32,
     /// Which walls the stringer decks run along.
     pub stringer_walls: StringerWalls,
@@ -51,6 +55,7 @@ impl Default for TankLayout {
             bottom_transverse_depth_m: 2.5,
             face_plate_width_m: 0.3,
             stringer_heights_m: vec![19.5, 13.97, 8.44, 5.24],
+            inner_stringer_heights_m: None,
             stringer_width_m: 2.5,
             stringer_walls: StringerWalls::Sides,
             stiffener_spacing_m: 0.8,
@@ -60,14 +65,37 @@ impl Default for TankLayout {
     }
 }
 
-/// The walls stringer decks run along: the two long walls (side shell and inner side), the two
-/// transverse bulkheads, or all four.
+/// The walls stringer decks run along: the two long walls (side shell and inner side), one of
+/// them, the two transverse bulkheads, or all four.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum StringerWalls {
     Sides,
+    /// The outer side shell only.
+    Outer,
+    /// The inner side only.
+    Inner,
     Bulkheads,
     All,
+}
+
+impl StringerWalls {
+    fn outer(self) -> bool {
+        matches!(
+            self,
+            StringerWalls::Sides | StringerWalls::Outer | StringerWalls::All
+        )
+    }
+    fn inner(self) -> bool {
+        matches!(
+            self,
+            StringerWalls::Sides | StringerWalls::Inner | StringerWalls::All
+        )
+    }
+    /// Whether decks run along the transverse bulkheads.
+    pub fn bulkheads(self) -> bool {
+        matches!(self, StringerWalls::Bulkheads | StringerWalls::All)
+    }
 }
 
 impl std::str::FromStr for StringerWalls {
@@ -75,10 +103,12 @@ impl std::str::FromStr for StringerWalls {
     fn from_str(s: &str) -> Result<Self, String> {
         match s {
             "sides" => Ok(StringerWalls::Sides),
+            "outer" => Ok(StringerWalls::Outer),
+            "inner" => Ok(StringerWalls::Inner),
             "bulkheads" => Ok(StringerWalls::Bulkheads),
             "all" => Ok(StringerWalls::All),
             other => Err(format!(
-                "unknown stringer walls '{other}': use sides, bulkheads or all"
+                "unknown stringer walls '{other}': use sides, outer, inner, bulkheads or all"
             )),
         }
     }
@@ -211,6 +241,46 @@ impl TankLayout {
             .collect()
     }
 
+    /// Heights of the decks on the walls `walls` asks for, top first: the outer side and bulkheads
+    /// use `stringer_heights_m`, the inner side its own heights where given.
+    fn deck_heights_on(&self, wall: Wall) -> &[f32] {
+        let w = self.stringer_walls;
+        let on = match wall {
+            Wall::Outer => w.outer(),
+            Wall::Inner => w.inner(),
+            Wall::Bulkheads => w.bulkheads(),
+        };
+        match (on, wall) {
+            (false, _) => &[],
+            (true, Wall::Inner) => self
+                .inner_stringer_heights_m
+                .as_deref()
+                .unwrap_or(&self.stringer_heights_m),
+            (true, _) => &self.stringer_heights_m,
+        }
+    }
+
+    /// Every distinct stringer deck height, top first: deck k (1-based instance) is at
+    /// `stringer_levels()[k - 1]`.
+    pub fn stringer_levels(&self) -> Vec<f32> {
+        let mut z: Vec<f32> = [Wall::Outer, Wall::Inner, Wall::Bulkheads]
+            .iter()
+            .flat_map(|&w| self.deck_heights_on(w).iter().copied())
+            .collect();
+        z.sort_by(|a, b| b.total_cmp(a));
+        z.dedup_by(|a, b| (*a - *b).abs() < 1e-3);
+        z
+    }
+
+    fn deck_instance(&self, z: f32) -> u16 {
+        let levels = self.stringer_levels();
+        levels
+            .iter()
+            .position(|&l| (l - z).abs() < 1e-3)
+            .unwrap_or(0) as u16
+            + 1
+    }
+
     pub fn validate(&self) -> Result<(), String> {
         let (l, w, h) = (self.length(), self.width_m, self.height_m);
         if !(l > 4.0 && w > 4.0 && h > 4.0) {
@@ -224,15 +294,34 @@ impl TankLayout {
                 ));
             }
         }
-        for &z in &self.stringer_heights_m {
+        let inner = self.inner_stringer_heights_m.as_deref().unwrap_or(&[]);
+        for &z in self.stringer_heights_m.iter().chain(inner) {
             if z <= self.hopper_height_m + 0.5 || z >= h - 1.0 {
                 return Err(format!(
                     "stringer deck at {z} m is outside the walls above the hopper (up to {h} m)"
                 ));
             }
         }
-        if self.stringer_heights_m.windows(2).any(|p| p[0] <= p[1]) {
+        if [&self.stringer_heights_m[..], inner]
+            .iter()
+            .any(|zs| zs.windows(2).any(|p| p[0] <= p[1]))
+        {
             return Err("stringer heights must be listed top first, strictly decreasing".into());
+        }
+        if self.inner_stringer_heights_m.is_some() && !self.stringer_walls.inner() {
+            return Err("inner stringer heights need decks on the inner side".into());
+        }
+        let sizes = [
+            ("ring depth", self.ring_depth_m, 0.3, w.min(h) / 2.0 - 1.0),
+            ("face plate width", self.face_plate_width_m, 0.0, 1.0),
+            ("stiffener spacing", self.stiffener_spacing_m, 0.2, 5.0),
+            ("stiffener depth", self.stiffener_depth_m, 0.0, 1.0),
+            ("stringer width", self.stringer_width_m, 0.3, w / 2.0),
+        ];
+        for (what, v, lo, hi) in sizes {
+            if !(v > lo && v < hi) {
+                return Err(format!("{what} {v} m: must be between {lo} and {hi} m"));
+            }
         }
         if self.stringer_width_m * 2.0 + 2.0 > w {
             return Err("stringer decks are too wide for the tank".into());
@@ -323,7 +412,7 @@ impl TankLayout {
 
         self.longitudinals(side, &mut plates);
         self.ring_frames(side, &mut plates);
-        self.stringer_decks(&mut plates);
+        self.stringer_decks(side, &mut plates);
         plates
     }
 
@@ -487,14 +576,11 @@ impl TankLayout {
         if xs.len() < 2 {
             bays.push(0.0);
         }
-        let deck_heights: &[f32] = if self.stringer_walls == StringerWalls::Bulkheads {
-            &[]
-        } else {
-            &self.stringer_heights_m
-        };
-        for &zk in deck_heights {
-            for &xb in &bays {
-                for wall in [-1.0f32, 1.0] {
+        let s = side.outer_sign();
+        for (wall, sign) in [(Wall::Outer, s), (Wall::Inner, -s)] {
+            for &zk in self.deck_heights_on(wall) {
+                for &xb in &bays {
+                    let wall = sign;
                     let root = Vec3::new(xb, wall * hw, zk);
                     let out = Vec3::new(0.0, -wall, 0.0);
                     let mut p = Plate::new(
@@ -512,11 +598,12 @@ impl TankLayout {
         }
     }
 
-    /// Stringer decks along both long walls, with access openings.
-    fn stringer_decks(&self, plates: &mut Vec<Plate>) {
+    /// Stringer decks along their walls, with access openings and a face plate on the free edge.
+    fn stringer_decks(&self, side: Side, plates: &mut Vec<Plate>) {
+        let s = side.outer_sign();
         let l = self.length();
         let (hl, hw) = (l / 2.0, self.width_m / 2.0);
-        let sw = self.stringer_width_m;
+        let (sw, fw) = (self.stringer_width_m, self.face_plate_width_m);
         // Access openings every 3.7 m along a deck of the given length, a third of the way out.
         let openings = |length: f32| -> Vec<Polygon> {
             let mut v = Vec::new();
@@ -527,54 +614,49 @@ impl TankLayout {
             }
             v
         };
-        let sides = self.stringer_walls != StringerWalls::Bulkheads;
-        let bulkheads = self.stringer_walls != StringerWalls::Sides;
-        for (k, &zk) in self.stringer_heights_m.iter().enumerate() {
-            let deck = |origin: Vec3, u: Vec3, v: Vec3, length: f32, holes: Vec<Polygon>| {
+        // A deck from `root` along `run` (its wall) for `length`, reaching out along `out`.
+        let mut deck = |root: Vec3, run: Vec3, out: Vec3, length: f32, z: f32| {
+            let instance = self.deck_instance(z);
+            let root = root + Vec3::Z * z;
+            plates.push(
                 Plate::new(
-                    origin,
-                    u,
-                    v,
+                    root,
+                    run,
+                    out,
                     Vec2::new(length, sw),
                     Class::StringerDeck,
-                    k as u16 + 1,
+                    instance,
                 )
-                .with_holes(holes)
-            };
-            if sides {
-                plates.push(deck(
-                    Vec3::new(-hl, -hw, zk),
-                    Vec3::X,
-                    Vec3::Y,
-                    l,
-                    openings(l),
-                ));
-                plates.push(deck(
-                    Vec3::new(-hl, hw, zk),
-                    Vec3::X,
-                    -Vec3::Y,
-                    l,
-                    openings(l),
-                ));
-            }
-            if bulkheads {
-                plates.push(deck(
-                    Vec3::new(-hl, -hw, zk),
-                    Vec3::Y,
-                    Vec3::X,
-                    self.width_m,
-                    openings(self.width_m),
-                ));
-                plates.push(deck(
-                    Vec3::new(hl, -hw, zk),
-                    Vec3::Y,
-                    -Vec3::X,
-                    self.width_m,
-                    openings(self.width_m),
-                ));
+                .with_holes(openings(length)),
+            );
+            plates.push(Plate::new(
+                root + out * sw - Vec3::Z * (fw / 2.0),
+                run,
+                Vec3::Z,
+                Vec2::new(length, fw),
+                Class::StringerDeck,
+                instance,
+            ));
+        };
+        for (wall, y) in [(Wall::Outer, s * hw), (Wall::Inner, -s * hw)] {
+            for &z in self.deck_heights_on(wall) {
+                let out = Vec3::new(0.0, -y.signum(), 0.0);
+                deck(Vec3::new(-hl, y, 0.0), Vec3::X, out, l, z);
             }
         }
+        for &z in self.deck_heights_on(Wall::Bulkheads) {
+            deck(Vec3::new(-hl, -hw, 0.0), Vec3::Y, Vec3::X, self.width_m, z);
+            deck(Vec3::new(hl, -hw, 0.0), Vec3::Y, -Vec3::X, self.width_m, z);
+        }
     }
+}
+
+/// A wall stringer decks run along.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Wall {
+    Outer,
+    Inner,
+    Bulkheads,
 }
 
 #[cfg(test)]

@@ -11,4 +11,4 @@ pub mod layout;
 pub mod scan;
 
 pub use layout::{StringerWalls, TankLayout};
-pub use scan::{generate, Drift, ScanParams, SynthScan, Truth};
+pub use scan::{generate, Drift, ScanParams, SynthScan, Truth, Unscanned};

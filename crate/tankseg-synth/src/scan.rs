@@ -32,6 +32,42 @@ pub struct ScanParams {
     pub top_stringer_coverage: f32,
     /// Random yaw and horizontal offset applied to the whole scan (the odometry's world frame).
     pub random_pose: bool,
+    /// Regions of plates the drone did not see.
+    pub unscanned: Vec<Unscanned>,
+}
+
+/// A patch of one structure left out of the scan: its points within `radius_m` of `centre_m` (tank
+/// frame) are never returned, as behind an obstruction the drone did not fly around.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Unscanned {
+    /// The structure's class key, as in report.json (`bottom`, `inner_side`, `webframe`, …).
+    pub class: String,
+    pub centre_m: [f32; 3],
+    pub radius_m: f32,
+}
+
+impl std::str::FromStr for Unscanned {
+    type Err = String;
+    /// `CLASS:X,Y,Z,R`, e.g. `inner_side:2.0,-9.0,12.0,1.3`.
+    fn from_str(s: &str) -> Result<Self, String> {
+        let usage = || format!("unscanned patch '{s}': use CLASS:X,Y,Z,R (tank frame, m)");
+        let (class, nums) = s.split_once(':').ok_or_else(usage)?;
+        if !Class::table().iter().any(|c| c.key == class) {
+            return Err(format!("unscanned patch: unknown class '{class}'"));
+        }
+        let v: Vec<f32> = nums
+            .split(',')
+            .map(|x| x.trim().parse().map_err(|_| usage()))
+            .collect::<Result<_, _>>()?;
+        match v[..] {
+            [x, y, z, r] if r > 0.0 => Ok(Unscanned {
+                class: class.to_string(),
+                centre_m: [x, y, z],
+                radius_m: r,
+            }),
+            _ => Err(usage()),
+        }
+    }
 }
 
 impl Default for ScanParams {
@@ -45,6 +81,7 @@ impl Default for ScanParams {
             drift: Drift::default(),
             top_stringer_coverage: 1.0,
             random_pose: true,
+            unscanned: Vec::new(),
         }
     }
 }
@@ -94,10 +131,22 @@ pub fn generate(layout: &TankLayout, params: &ScanParams, side: Side) -> Result<
         );
     }
     let plates = layout.plates(side);
+    let unscanned: Vec<(u8, Vec3, f32)> = params
+        .unscanned
+        .iter()
+        .map(|u| {
+            let code = Class::table()
+                .iter()
+                .find(|c| c.key == u.class)
+                .map(|c| c.code)
+                .ok_or_else(|| format!("unscanned patch: unknown class '{}'", u.class))?;
+            Ok((code, Vec3::from(u.centre_m), u.radius_m))
+        })
+        .collect::<Result<_, String>>()?;
     let path = flight_path(layout);
     let per_pose = params.points.div_ceil(POSES);
     let (l, h) = (layout.length(), layout.height_m);
-    let top_deck = (!layout.stringer_heights_m.is_empty()).then_some(1u16);
+    let top_deck = (!layout.stringer_levels().is_empty()).then_some(1u16);
 
     let chunks: Vec<Vec<(Vec3, u8, u16)>> = (0..POSES)
         .into_par_iter()
@@ -134,6 +183,12 @@ pub fn generate(layout: &TankLayout, params: &ScanParams, side: Side) -> Result<
                     continue;
                 }
                 let hit = pose + d * t;
+                if unscanned
+                    .iter()
+                    .any(|&(c, centre, r)| c == plate.class.code() && hit.distance(centre) < r)
+                {
+                    continue;
+                }
                 let wave = waviness(hit, plate, params.waviness_m);
                 let noisy = pose
                     + d * (t + gaussian(&mut rng) * params.range_noise_m)
@@ -216,11 +271,7 @@ pub fn generate(layout: &TankLayout, params: &ScanParams, side: Side) -> Result<
         ),
     ];
     let webframe_x: Vec<f64> = layout.webframe_x().iter().map(|&x| x as f64).collect();
-    let stringer_z: Vec<f64> = layout
-        .stringer_heights_m
-        .iter()
-        .map(|&z| z as f64)
-        .collect();
+    let stringer_z: Vec<f64> = layout.stringer_levels().iter().map(|&z| z as f64).collect();
     let truth = Truth {
         side,
         origin: offset.to_array(),
@@ -259,10 +310,10 @@ fn cast(plates: &[Plate], p: Vec3, d: Vec3) -> Option<(f32, &Plate)> {
 fn flight_path(layout: &TankLayout) -> Vec<Vec3> {
     let l = layout.length();
     // Clear of the bulkheads, and of decks along them.
-    let end = if layout.stringer_walls == crate::layout::StringerWalls::Sides {
-        1.2
-    } else {
+    let end = if layout.stringer_walls.bulkheads() {
         layout.stringer_width_m + 0.8
+    } else {
+        1.2
     };
     let xa = -l / 2.0 + end;
     let xf = l / 2.0 - end;
@@ -409,5 +460,91 @@ mod tests {
             ..Default::default()
         };
         assert!(generate(&layout, &ScanParams::default(), Side::Port).is_err());
+    }
+
+    /// In the tank frame (the generator's own, before the random pose).
+    fn tank_frame(scan: &SynthScan) -> Vec<Vec3> {
+        let o = DVec3::from(scan.truth.origin);
+        let (x, y) = (
+            DVec3::from(scan.truth.x_axis),
+            DVec3::from(scan.truth.y_axis),
+        );
+        scan.points
+            .iter()
+            .map(|p| {
+                let q = p.as_dvec3() - o;
+                Vec3::new(q.dot(x) as f32, q.dot(y) as f32, q.z as f32)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn unscanned_patches_hold_no_points_of_their_class() {
+        let layout = TankLayout::default();
+        let params = ScanParams {
+            points: 200_000,
+            outlier_fraction: 0.0,
+            range_noise_m: 0.0,
+            unscanned: vec!["bottom:2,1,0,3".parse().unwrap()],
+            ..Default::default()
+        };
+        let scan = generate(&layout, &params, Side::Starboard).unwrap();
+        let near = |p: &Vec3| p.distance(Vec3::new(2.0, 1.0, 0.0));
+        let pts = tank_frame(&scan);
+        let bottom = Class::Bottom.code();
+        let (inside, ring) = pts
+            .iter()
+            .zip(&scan.labels)
+            .filter(|(_, &l)| l == bottom)
+            .fold((0, 0), |(i, r), (p, _)| {
+                (
+                    i + (near(p) < 2.9) as usize,
+                    r + (3.1..4.0).contains(&near(p)) as usize,
+                )
+            });
+        assert_eq!(inside, 0);
+        assert!(ring > 100, "the bottom around the patch is scanned: {ring}");
+        assert!("bottom:1,2".parse::<crate::Unscanned>().is_err());
+        assert!("hull:1,2,3,4".parse::<crate::Unscanned>().is_err());
+    }
+
+    #[test]
+    fn decks_at_other_heights_per_wall_and_their_face_plates() {
+        let layout = TankLayout {
+            stringer_heights_m: vec![19.5, 13.97],
+            inner_stringer_heights_m: Some(vec![17.0]),
+            ..Default::default()
+        };
+        let params = ScanParams {
+            points: 200_000,
+            outlier_fraction: 0.0,
+            range_noise_m: 0.0,
+            ..Default::default()
+        };
+        let scan = generate(&layout, &params, Side::Starboard).unwrap();
+        assert_eq!(scan.truth.stringer_z.len(), 3);
+        assert!((scan.truth.stringer_z[1] - 17.0).abs() < 1e-5);
+        assert!((scan.truth.stringer_spacings[0] - 2.5).abs() < 1e-5);
+        let pts = tank_frame(&scan);
+        // Starboard: the outer side shell at -y, the inner side at +y.
+        let hw = layout.width_m / 2.0;
+        let mut free_edge = [0usize; 3];
+        for ((p, &l), &k) in pts.iter().zip(&scan.labels).zip(&scan.instances) {
+            if l != Class::StringerDeck.code() {
+                continue;
+            }
+            let z = scan.truth.stringer_z[k as usize - 1] as f32;
+            assert!((p.z - z).abs() <= 0.151, "deck {k} point at z {}", p.z);
+            let inner = k == 2;
+            assert_eq!(p.y > 0.0, inner, "deck {k} on the wrong wall");
+            // The face plate stands on the free edge, 2.5 m out.
+            if (p.y.abs() - (hw - layout.stringer_width_m)).abs() < 0.01 && (p.z - z).abs() > 0.02 {
+                free_edge[k as usize - 1] += 1;
+            }
+        }
+        assert!(
+            free_edge.iter().all(|&n| n > 5),
+            "face plate points per deck {free_edge:?}"
+        );
     }
 }

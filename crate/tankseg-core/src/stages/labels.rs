@@ -27,6 +27,9 @@ struct Structure {
     plane: Plane,
     footprint: Footprint,
     is_hull: bool,
+    /// For a hull plate: points within this distance of its plane are its own (with a loosely
+    /// agreeing normal); farther out they need a closely agreeing one.
+    band_m: f32,
 }
 
 /// The structures found, as the labels stage takes them.
@@ -47,6 +50,7 @@ pub fn run(
 ) -> Result<Labels> {
     let lc = &ctx.cfg.labels;
     let cos_hull = lc.hull_normal_angle_deg.to_radians().cos();
+    let cos_off_band = lc.hull_off_band_normal_angle_deg.to_radians().cos();
     let mut members: Vec<(Class, u16, &Surface, bool)> = found
         .hull
         .found()
@@ -103,12 +107,14 @@ pub fn run(
                 .collect();
             let support = chunks.iter().map(|c| c[k].as_slice());
             let footprint = Footprint::grow_cells(&s.plane, lc.footprint_cell_m, &seeds, support);
+            let band_m = (lc.hull_band_sigmas * residual_sigma(tank, s)).max(lc.hull_band_min_m);
             Structure {
                 class,
                 instance,
                 plane: s.plane,
                 footprint,
                 is_hull,
+                band_m,
             }
         })
         .collect();
@@ -126,26 +132,43 @@ pub fn run(
             }
             let mut best: Option<(f32, &Structure)> = None;
             let mut near_hull = false;
+            // The nearest member plate this point stands square to: its face plate, unless the
+            // point is a stiffener on a hull plate passing through the member.
+            let mut square_to: Option<(f32, &Structure)> = None;
             for s in &structures {
                 let d = s.plane.signed_distance(p);
                 let ad = d.abs();
                 if s.is_hull && d > 0.0 && d <= lc.stiffener_depth_m && s.footprint.contains(p) {
                     near_hull = true;
                 }
+                let cos = n.dot(s.plane.normal).abs();
+                if !s.is_hull && cos < cos_hull {
+                    if ad <= lc.face_plate_reach_m
+                        && square_to.is_none_or(|(sd, _)| ad < sd)
+                        && s.footprint.contains(p)
+                    {
+                        square_to = Some((ad, s));
+                    }
+                    continue;
+                }
                 if ad > lc.distance_m || best.is_some_and(|(bd, _)| bd <= ad) {
                     continue;
                 }
-                if s.is_hull && n.dot(s.plane.normal).abs() < cos_hull {
+                if s.is_hull && (cos < cos_hull || (ad > s.band_m && cos < cos_off_band)) {
                     continue;
                 }
                 if s.footprint.contains(p) {
                     best = Some((ad, s));
                 }
             }
-            match best {
-                Some((_, s)) => (s.class.code(), s.instance),
-                None if near_hull => (Class::Stiffener.code(), 0),
-                None => (Class::Other.code(), 0),
+            match (best, square_to) {
+                (Some((bd, _)), Some((sd, f))) if !near_hull && sd < bd => {
+                    (f.class.code(), f.instance)
+                }
+                (Some((_, s)), _) => (s.class.code(), s.instance),
+                (None, _) if near_hull => (Class::Stiffener.code(), 0),
+                (None, Some((_, f))) => (f.class.code(), f.instance),
+                (None, None) => (Class::Other.code(), 0),
             }
         })
         .collect();
@@ -163,4 +186,19 @@ pub fn run(
         instance[copy as usize] = instance[of as usize];
     }
     Ok(Labels { label, instance })
+}
+
+/// The spread σ of a surface's inliers about its plane, from their median absolute distance (which
+/// the stiffener roots among them do not pull far).
+fn residual_sigma(tank: &TankCloud, s: &Surface) -> f32 {
+    const SAMPLE: usize = 20_000;
+    let step = (s.inliers.len() / SAMPLE).max(1);
+    let mut d: Vec<f32> = s
+        .inliers
+        .iter()
+        .step_by(step)
+        .map(|&i| s.plane.signed_distance(tank.points[i as usize]).abs())
+        .collect();
+    // 1.4826 · MAD is σ for Gaussian residuals.
+    1.4826 * crate::geometry::quantile(&mut d, 0.5)
 }

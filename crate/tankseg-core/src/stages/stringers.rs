@@ -3,20 +3,26 @@
 //! along z; peaks at least 3 m apart seed RANSAC fits on the candidates within 0.5 m of them.
 //!
 //! Beyond the paper, because tanks are full of horizontal faces that are not decks (face plates of
-//! the bottom and deck transverses, brackets, knuckles, longitudinals):
+//! the bottom and deck transverses, brackets, knuckles, longitudinals), and decks differ:
+//! - every vertical wall is searched, not only the fullest: decks may run along one wall only, or
+//!   at other heights on each wall; levels found on several walls are one deck;
+//! - the horizontal faces in the walls' removal band come back as candidates (the band would take
+//!   all of a 1 m deck);
 //! - the fit scores a plane by the area it covers (cells holding an inlier), not by its point count,
 //!   so a sparsely seen deck beats the dense flanges a few decimetres from it (the paper's 0.34 m
 //!   miss on a sparse top deck);
-//! - a peak only becomes a deck if its plate runs along most of the wall, reaches well out from it,
-//!   and stands out of the slabs just above and below it (a plate, not scattered returns);
-//! - the 3 m minimum distance is applied among verified decks, so a rejected flange cannot suppress a
-//!   real deck next to it.
+//! - a peak only becomes a deck if its plate runs along most of the wall, is wide along most of
+//!   it, and stands out of the slabs just above and below it (a plate, not scattered returns);
+//! - the minimum distance (2 m, the paper's 3 m would merge decks 2.5 m apart) is applied among
+//!   verified decks, so a rejected flange cannot suppress a real deck next to it;
+//! - each deck's height is read in the middle of its own plate.
 
 use crate::error::Result;
-use crate::geometry::{quantile, Plane};
+use crate::geometry::{quantile, Moments, Plane};
 use crate::histogram::{scaled_min_height, suppress_close, Histogram};
 use crate::progress::Stage;
 use crate::ransac::{fit_plane, inliers_of, NormalConstraint, Scoring};
+use crate::stages::webframes::{self, WebframeResult};
 use crate::stages::Context;
 use crate::tank::{Hull, HullSurface, StringerDeck, Surface, TankBox, TankCloud};
 use glam::Vec3;
@@ -27,16 +33,23 @@ pub fn run(
     ctx: &mut Context,
     tank: &TankCloud,
     hull: &Hull,
-    remaining: &[u32],
+    webframes: &WebframeResult,
 ) -> Result<Vec<StringerDeck>> {
     let cfg = ctx.cfg;
     let s = &cfg.stringers;
     let pts = &tank.points;
-    let candidates: Vec<u32> = remaining
+    let candidates: Vec<u32> = webframes
+        .remaining
         .par_iter()
         .copied()
         .filter(|&i| tank.normals[i as usize].z.abs() > s.min_abs_nz)
         .collect();
+    // The hull's removal band (0.8 m) also takes the inner part of every deck, and nearly all of
+    // a narrow one: the horizontal faces in the walls' bands, off the wall plates themselves, are
+    // kept to measure and paint the decks (not to find them: the webs of the longitudinals are
+    // there, and a sparsely seen deck's fit would lean on them).
+    let members = webframes.webframes.iter().map(|w| &w.surface);
+    let in_band = webframes::remove_members(pts, &near_walls(tank, hull, cfg), members, cfg);
 
     // Each found wall with its candidates within the band; the one with the most is searched.
     let bounds = TankBox::new(tank, hull);
@@ -45,17 +58,110 @@ pub fn run(
         .filter_map(|&w| {
             hull.get(w).map(|surf| {
                 let band = s.wall_band_m;
-                Wall::new(pts, &bounds, surf.plane, &candidates, band, s.length_bin_m)
+                let near = (&candidates[..], &in_band[..]);
+                Wall::new(pts, &bounds, surf.plane, near, band, s.length_bin_m)
             })
         })
         .collect();
-    let Some(wall) = walls.iter().max_by_key(|w| w.candidates.len()) else {
+    if walls.is_empty() {
         ctx.warn("stringer decks not searched: no vertical hull wall was found");
         ctx.warn(NONE_FOUND);
         return Ok(Vec::new());
-    };
-    let wall_cands = &wall.candidates;
+    }
 
+    // Decks are searched along every wall: a deck may run along one wall only, or at other
+    // heights on the other wall. Walls are taken fullest first, so where two walls' decks share a
+    // level the better-seen wall's plane is kept, and the level's height is read there.
+    let mut order: Vec<usize> = (0..walls.len()).collect();
+    order.sort_by_key(|&k| std::cmp::Reverse(walls[k].candidates.len()));
+    // (the wall it was found on first, its plate, whether another wall's fit joined it)
+    let mut levels: Vec<(usize, Surface, bool)> = Vec::new();
+    for (n, &k) in order.iter().enumerate() {
+        let found = decks_along(ctx, tank, &bounds, &walls[k], n as u64, (n, order.len()))?;
+        // Each plane is read at its own wall: a deck seen on one wall says little of its tilt
+        // across the tank.
+        let height = |wall: usize, deck: &Surface| {
+            let (x, y) = walls[wall].middle;
+            height_at(&deck.plane, x, y)
+        };
+        for deck in found {
+            let z = height(k, &deck);
+            match levels
+                .iter_mut()
+                .find(|(w, l, _)| (height(*w, l) - z).abs() < 2.0 * s.window_m)
+            {
+                Some((_, level, joined)) => {
+                    *joined = true;
+                    // Seen on two walls: the plane through both, its tilt across the tank now
+                    // measured (from the points close to each wall's fit: a longitudinal's web a
+                    // few centimetres off the deck would pull a plain least-squares plane).
+                    let close = |s: &Surface| -> Vec<u32> {
+                        let d = 0.5 * cfg.ransac.inlier_distance_m;
+                        inliers_of(pts, &s.inliers, &s.plane, d)
+                    };
+                    let mut both = close(level);
+                    both.extend(close(&deck));
+                    if let Some(plane) = Moments::of(pts, &both).plane() {
+                        level.plane = plane.oriented_towards(Vec3::Z);
+                    }
+                    level.inliers.extend(deck.inliers);
+                }
+                None => levels.push((k, deck, false)),
+            }
+        }
+    }
+
+    // A deck level runs along the other walls too: add its plate there wherever it is deck-like.
+    for (_, deck, _) in &mut levels {
+        for other in &walls {
+            let d = cfg.ransac.inlier_distance_m;
+            let mut on_plane = inliers_of(pts, &other.candidates, &deck.plane, d);
+            on_plane.extend(inliers_of(pts, &other.in_band, &deck.plane, d));
+            let (length_fraction, width) = other.deck_extent(pts, &on_plane);
+            if length_fraction >= s.min_length_fraction && width >= s.min_width_m {
+                deck.inliers.extend(on_plane);
+            }
+        }
+        deck.inliers.sort_unstable();
+        deck.inliers.dedup(); // the walls' bands overlap in the corners, and walls share levels
+    }
+
+    // Heights are read in the middle of the wall each deck was found on: one place for all decks
+    // of a wall (their spacings share its small tilts), and not across the tank for a deck along
+    // one wall only.
+    let mut decks: Vec<StringerDeck> = levels
+        .into_iter()
+        .map(|(k, mut surface, joined)| {
+            let (x, y) = walls[k].middle;
+            if !joined {
+                surface.plane = level_across(&surface.plane, &walls[k].plane, x, y);
+            }
+            StringerDeck {
+                z: height_at(&surface.plane, x, y),
+                surface,
+            }
+        })
+        .collect();
+    decks.sort_by(|a, b| b.z.total_cmp(&a.z)); // top first (contract)
+    if decks.is_empty() {
+        ctx.warn(NONE_FOUND);
+    }
+    Ok(decks)
+}
+
+/// The verified decks along one wall, lowest first.
+fn decks_along(
+    ctx: &mut Context,
+    tank: &TankCloud,
+    bounds: &TankBox,
+    wall: &Wall,
+    wall_index: u64,
+    (done, walls): (usize, usize),
+) -> Result<Vec<Surface>> {
+    let cfg = ctx.cfg;
+    let s = &cfg.stringers;
+    let pts = &tank.points;
+    let wall_cands = &wall.candidates;
     let hist = Histogram::new(
         wall_cands.iter().map(|&i| pts[i as usize].z),
         bounds.min.z,
@@ -67,7 +173,10 @@ pub fn run(
 
     let mut verified: Vec<(f32, f32, (f32, Surface))> = Vec::new();
     for (k, &bin) in peaks.iter().enumerate() {
-        ctx.progress(Stage::Stringers, k as f32 / peaks.len() as f32)?;
+        ctx.progress(
+            Stage::Stringers,
+            (done as f32 + k as f32 / peaks.len() as f32) / walls as f32,
+        )?;
         let zp = hist.centre(bin);
         let window: Vec<u32> = wall_cands
             .iter()
@@ -78,11 +187,24 @@ pub fn run(
         let scoring = Scoring::Coverage {
             cell_m: s.coverage_cell_m,
         };
-        let seed = cfg.seed ^ cfg.streams.stringers ^ ((k as u64) << 24);
-        let Some(fit) = fit_plane(pts, &window, &cfg.ransac, &con, scoring, seed) else {
+        let seed = cfg.seed ^ cfg.streams.stringers ^ ((k as u64) << 24) ^ (wall_index << 40);
+        // The fit sees the plate's part in the band too: all that is there of a narrow deck.
+        let mut fit_window = window.clone();
+        fit_window.extend(
+            wall.in_band
+                .iter()
+                .filter(|&&i| (pts[i as usize].z - zp).abs() <= s.window_m),
+        );
+        let Some(fit) = fit_plane(pts, &fit_window, &cfg.ransac, &con, scoring, seed) else {
             continue;
         };
-        let (length_fraction, width) = wall.deck_extent(pts, &fit.inliers);
+        let d = cfg.ransac.inlier_distance_m;
+        // All of the plate in the band, beyond the fit's window.
+        let mut plate = fit.inliers.clone();
+        plate.extend(inliers_of(pts, &wall.in_band, &fit.plane, d));
+        plate.sort_unstable();
+        plate.dedup();
+        let (length_fraction, width) = wall.deck_extent(pts, &plate);
         if length_fraction < s.min_length_fraction || width < s.min_width_m {
             continue;
         }
@@ -90,7 +212,6 @@ pub fn run(
         // little above and below (not right next to it: drift and waves blur a deck over ±0.15 m).
         // Scattered returns (outliers, noisy normals) that happen to line up pass the length and
         // width tests, not this one.
-        let d = cfg.ransac.inlier_distance_m;
         let beside = window
             .iter()
             .filter(|&&i| {
@@ -103,19 +224,14 @@ pub fn run(
             continue;
         }
         let plane = fit.plane.oriented_towards(Vec3::Z);
-        let z = -plane.d / plane.normal.z;
+        let z = height_at(&plane, wall.middle.0, wall.middle.1);
         // Keyed by the peak's position: the paper's 3 m rule is about histogram peaks.
-        verified.push((
-            zp,
-            length_fraction * fit.inliers.len() as f32,
-            (
-                z,
-                Surface {
-                    plane,
-                    inliers: fit.inliers,
-                },
-            ),
-        ));
+        let score = length_fraction * fit.inliers.len() as f32;
+        let deck = Surface {
+            plane,
+            inliers: plate,
+        };
+        verified.push((zp, score, (z, deck)));
     }
     let by_peak = suppress_close(verified, s.min_peak_distance_m);
     // Two peaks may still have found the same plate.
@@ -123,49 +239,54 @@ pub fn run(
         .into_iter()
         .map(|(_, score, (z, deck))| (z, score, deck))
         .collect();
-    let mut kept = suppress_close(planes, 2.0 * s.window_m);
+    let decks = suppress_close(planes, 2.0 * s.window_m);
+    Ok(decks.into_iter().map(|(_, _, deck)| deck).collect())
+}
 
-    // A deck level runs along the other walls too: add its plate there wherever it is deck-like.
-    for (_, _, deck) in &mut kept {
-        for other in walls.iter().filter(|w| !std::ptr::eq(*w, wall)) {
-            let on_plane = inliers_of(
-                pts,
-                &other.candidates,
-                &deck.plane,
-                cfg.ransac.inlier_distance_m,
-            );
-            let (length_fraction, width) = other.deck_extent(pts, &on_plane);
-            if length_fraction >= s.min_length_fraction && width >= s.min_width_m {
-                deck.inliers.extend(on_plane);
-            }
-        }
-        deck.inliers.sort_unstable();
-        deck.inliers.dedup(); // the walls' bands overlap in the corners
+/// A deck plane found along one wall only, made level across that wall (keeping its height at
+/// (x, y) and its slope along the wall): a 1–3 m plate measures its own tilt across poorly, and
+/// the error grows with every metre the plane is carried across the tank; decks are level.
+fn level_across(deck: &Plane, wall: &Plane, x: f32, y: f32) -> Plane {
+    let across = Vec3::new(wall.normal.x, wall.normal.y, 0.0).normalize_or_zero();
+    let normal = (deck.normal - across * deck.normal.dot(across)).normalize_or_zero();
+    if normal == Vec3::ZERO {
+        return *deck;
     }
+    Plane::from_point_normal(Vec3::new(x, y, height_at(deck, x, y)), normal)
+}
 
-    // Heights are read at one place for all decks: the middle of the chosen wall's candidates.
-    let (mut cx, mut cy) = (0f64, 0f64);
-    for &i in wall_cands {
-        cx += pts[i as usize].x as f64;
-        cy += pts[i as usize].y as f64;
-    }
-    let n = wall_cands.len().max(1) as f64;
-    let (cx, cy) = ((cx / n) as f32, (cy / n) as f32);
-    let decks: Vec<StringerDeck> = kept
-        .into_iter()
-        .map(|(_, _, surface)| {
-            let p = surface.plane;
-            StringerDeck {
-                z: -(p.d + p.normal.x * cx + p.normal.y * cy) / p.normal.z,
-                surface,
-            }
-        })
-        .rev() // top first (contract)
+/// The height of a (near-horizontal) plane above (x, y).
+fn height_at(plane: &Plane, x: f32, y: f32) -> f32 {
+    -(plane.d + plane.normal.x * x + plane.normal.y * y) / plane.normal.z
+}
+
+/// Points with stringer candidates' normals in a vertical wall's removal band but off its plate,
+/// and outside the bands of the bottom, the deck and the hopper.
+fn near_walls(tank: &TankCloud, hull: &Hull, cfg: &crate::config::Config) -> Vec<u32> {
+    let min_abs_nz = cfg.stringers.min_abs_nz;
+    let removal = cfg.hull.removal_distance_m;
+    let off_plate = cfg.ransac.inlier_distance_m;
+    let walls: Vec<Plane> = HullSurface::WALLS
+        .iter()
+        .filter_map(|&w| hull.get(w).map(|s| s.plane))
         .collect();
-    if decks.is_empty() {
-        ctx.warn(NONE_FOUND);
-    }
-    Ok(decks)
+    let others: Vec<Plane> = hull
+        .found()
+        .filter(|(h, _)| !HullSurface::WALLS.contains(h))
+        .map(|(_, s)| s.plane)
+        .collect();
+    tank.select(|p, n| {
+        let in_band = |pl: &Plane| pl.signed_distance(p).abs() <= removal;
+        n.z.abs() > min_abs_nz
+            && walls.iter().any(|pl| {
+                let d = pl.signed_distance(p);
+                d > off_plate && d <= removal
+            })
+            && !walls
+                .iter()
+                .any(|pl| pl.signed_distance(p).abs() <= off_plate)
+            && !others.iter().any(in_band)
+    })
 }
 
 const NONE_FOUND: &str = "no stringer decks found";
@@ -180,6 +301,10 @@ struct Wall {
     /// Bin size along the wall for the length check, m.
     length_bin_m: f32,
     candidates: Vec<u32>,
+    /// Horizontal faces in the wall's removal band, off its plate.
+    in_band: Vec<u32>,
+    /// The middle (x, y) of the candidates, where heights are read.
+    middle: (f32, f32),
 }
 
 impl Wall {
@@ -187,15 +312,17 @@ impl Wall {
         pts: &[Vec3],
         b: &TankBox,
         plane: Plane,
-        candidates: &[u32],
+        (candidates, in_band): (&[u32], &[u32]),
         band_m: f32,
         length_bin_m: f32,
     ) -> Wall {
-        let near: Vec<u32> = candidates
-            .par_iter()
-            .copied()
-            .filter(|&i| (0.0..=band_m).contains(&plane.signed_distance(pts[i as usize])))
-            .collect();
+        let within = |list: &[u32], band_m: f32| -> Vec<u32> {
+            list.par_iter()
+                .copied()
+                .filter(|&i| (0.0..=band_m).contains(&plane.signed_distance(pts[i as usize])))
+                .collect()
+        };
+        let near = within(candidates, band_m);
         let along = Vec3::Z.cross(plane.normal).normalize();
         let corners = [
             b.min,
@@ -208,38 +335,51 @@ impl Wall {
             proj.iter().copied().fold(f32::INFINITY, f32::min),
             proj.iter().copied().fold(f32::NEG_INFINITY, f32::max),
         );
+        let (mut cx, mut cy) = (0f64, 0f64);
+        for &i in &near {
+            cx += pts[i as usize].x as f64;
+            cy += pts[i as usize].y as f64;
+        }
+        let n = near.len().max(1) as f64;
         Wall {
             plane,
             along,
             span,
             length_bin_m,
+            middle: ((cx / n) as f32, (cy / n) as f32),
+            in_band: within(in_band, band_m),
             candidates: near,
         }
     }
 
-    /// For a plate's points: the share of the wall's length they cover, and how far out from the
-    /// wall they reach (90th percentile), m.
+    /// For a plate's points: the share of the wall's length they cover, and how wide it is along
+    /// most of it (the median over the covered length of the span between its nearest and farthest
+    /// point from the wall), m. A deck reaches out all along its wall; the webs of longitudinals
+    /// are narrow, and so is a webframe's face plate parallel to a bulkhead, however long.
     fn deck_extent(&self, pts: &[Vec3], inliers: &[u32]) -> (f32, f32) {
         let bins = (((self.span.1 - self.span.0) / self.length_bin_m).ceil() as usize).max(1);
-        let mut covered = vec![false; bins];
-        let mut out_from_wall: Vec<f32> = Vec::with_capacity(inliers.len());
+        let mut reach = vec![(f32::INFINITY, f32::NEG_INFINITY); bins];
         for &i in inliers {
             let p = pts[i as usize];
             let b = ((p.dot(self.along) - self.span.0) / self.length_bin_m).floor();
             if b >= 0.0 && (b as usize) < bins {
-                covered[b as usize] = true;
+                let d = self.plane.signed_distance(p);
+                let r = &mut reach[b as usize];
+                *r = (r.0.min(d), r.1.max(d));
             }
-            out_from_wall.push(self.plane.signed_distance(p));
         }
-        let fraction = covered.iter().filter(|c| **c).count() as f32 / bins as f32;
-        (
-            fraction,
-            if out_from_wall.is_empty() {
-                0.0
-            } else {
-                quantile(&mut out_from_wall, 0.9)
-            },
-        )
+        let mut widths: Vec<f32> = reach
+            .into_iter()
+            .filter(|r| r.1 >= r.0)
+            .map(|r| r.1 - r.0)
+            .collect();
+        let fraction = widths.len() as f32 / bins as f32;
+        let width = if widths.is_empty() {
+            0.0
+        } else {
+            quantile(&mut widths, 0.5)
+        };
+        (fraction, width)
     }
 }
 
@@ -257,7 +397,7 @@ mod tests {
         let mut ctx = Context::new(&cfg, tank.side, &Silent);
         let hull = hull::run(&mut ctx, &cloud).unwrap();
         let wf = webframes::run(&mut ctx, &cloud, &hull).unwrap();
-        run(&mut ctx, &cloud, &hull, &wf.remaining)
+        run(&mut ctx, &cloud, &hull, &wf)
             .unwrap()
             .iter()
             .map(|d| d.z)
@@ -298,8 +438,11 @@ mod tests {
         let cfg = Config::default();
         let mut ctx = Context::new(&cfg, tank.side, &Silent);
         let hull = hull::run(&mut ctx, &cloud_with_short).unwrap();
-        let internals = hull::internals(&cloud_with_short, &hull, &cfg);
-        let found = run(&mut ctx, &cloud_with_short, &hull, &internals).unwrap();
+        let none = webframes::WebframeResult {
+            webframes: Vec::new(),
+            remaining: hull::internals(&cloud_with_short, &hull, &cfg),
+        };
+        let found = run(&mut ctx, &cloud_with_short, &hull, &none).unwrap();
         let z: Vec<f32> = found.iter().map(|d| d.z).collect();
         assert_eq!(z.len(), 1, "{z:?}");
         assert!((z[0] - 4.0).abs() < 1e-3);

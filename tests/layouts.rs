@@ -1,0 +1,145 @@
+//! Tanks our default layout does not make: each of the generator's structural constants varied on
+//! its own (deck width, the walls the decks run along and their heights on each, deck spacing, ring
+//! depth, stiffeners, face plates, unscanned patches of the hull, density). Every case must give
+//! the same accuracy as the paper's tank: 7/7 hull, exact counts, webframe spacing ≤ 0.01 m,
+//! stringer spacing ≤ 0.03 m, positions, instances, and labels mIoU over classes 1–10.
+
+use tankseg_core::Side;
+use tankseg_synth::{ScanParams, StringerWalls, TankLayout, Unscanned};
+use tankseg_tests::{check, run};
+
+fn params(points: usize, seed: u64) -> ScanParams {
+    ScanParams {
+        points,
+        seed,
+        ..Default::default()
+    }
+}
+
+fn check_layout(layout: TankLayout, seed: u64, side: Side, min_miou: f64) {
+    check(
+        &run(&layout, &params(1_200_000, seed), side),
+        0.01,
+        0.03,
+        min_miou,
+    );
+}
+
+/// 1 m decks: the hull's 0.8 m removal band takes nearly all of them.
+#[test]
+fn narrow_stringer_decks() {
+    let layout = TankLayout {
+        stringer_width_m: 1.0,
+        ..Default::default()
+    };
+    check_layout(layout, 31, Side::Starboard, 0.90);
+}
+
+#[test]
+fn wide_stringer_decks() {
+    let layout = TankLayout {
+        stringer_width_m: 3.5,
+        ..Default::default()
+    };
+    check_layout(layout, 32, Side::Port, 0.90);
+}
+
+/// Decks along the outer side shell only; the search must not insist on the fullest wall's twin.
+#[test]
+fn stringer_decks_on_one_wall() {
+    let layout = TankLayout {
+        stringer_walls: StringerWalls::Outer,
+        ..Default::default()
+    };
+    check_layout(layout, 33, Side::Port, 0.90);
+}
+
+/// The inner side's decks between the outer side's: six levels, each on one wall.
+#[test]
+fn stringer_decks_at_other_heights_on_each_wall() {
+    let layout = TankLayout {
+        stringer_heights_m: vec![19.5, 13.97, 8.44],
+        inner_stringer_heights_m: Some(vec![17.0, 11.0, 6.0]),
+        ..Default::default()
+    };
+    check_layout(layout, 34, Side::Starboard, 0.90);
+}
+
+/// Below the paper's 3 m minimum peak distance.
+#[test]
+fn stringer_decks_two_and_a_half_metres_apart() {
+    let layout = TankLayout {
+        stringer_heights_m: vec![19.5, 17.0, 14.5, 12.0, 9.5],
+        ..Default::default()
+    };
+    check_layout(layout, 35, Side::Port, 0.90);
+}
+
+/// Ring webs 3 m deep: deeper than the decks are wide (2.5 m), so the decks lie inside the rings.
+#[test]
+fn deep_ring_frames() {
+    let layout = TankLayout {
+        ring_depth_m: 3.0,
+        bottom_transverse_depth_m: 3.0,
+        ..Default::default()
+    };
+    check_layout(layout, 36, Side::Starboard, 0.90);
+}
+
+/// Deep, close longitudinals (0.5 m every 0.6 m) and shallow, sparse ones (0.15 m every 1.1 m).
+#[test]
+fn other_stiffeners() {
+    for (depth, spacing, seed) in [(0.5, 0.6, 37), (0.15, 1.1, 38)] {
+        let layout = TankLayout {
+            stiffener_depth_m: depth,
+            stiffener_spacing_m: spacing,
+            ..Default::default()
+        };
+        check_layout(layout, seed, Side::Port, 0.88);
+    }
+}
+
+/// Face plates 0.5 m wide on the rings and the decks' free edges, beyond the 0.15 m label band.
+#[test]
+fn wide_face_plates() {
+    let layout = TankLayout {
+        face_plate_width_m: 0.5,
+        ..Default::default()
+    };
+    check_layout(layout, 39, Side::Starboard, 0.90);
+}
+
+/// Patches of the bottom, the inner side and the fore bulkhead the drone did not see.
+#[test]
+fn partly_covered_hull_plates() {
+    let patch = |class: &str, centre_m: [f32; 3], radius_m: f32| Unscanned {
+        class: class.into(),
+        centre_m,
+        radius_m,
+    };
+    let p = ScanParams {
+        unscanned: vec![
+            patch("bottom", [3.0, 2.0, 0.0], 3.0),
+            patch("inner_side", [-4.0, 9.0, 11.0], 3.5),
+            patch("fore_bulkhead", [12.5, 0.0, 15.0], 4.0),
+        ],
+        ..params(1_200_000, 40)
+    };
+    check(
+        &run(&TankLayout::default(), &p, Side::Starboard),
+        0.01,
+        0.03,
+        0.90,
+    );
+}
+
+/// A denser scan (2 M points): thresholds scale with the density, results must not move.
+#[test]
+fn two_million_points() {
+    check(
+        &run(&TankLayout::default(), &params(2_000_000, 41), Side::Port),
+        0.01,
+        0.03,
+        0.90,
+    );
+}
