@@ -86,6 +86,25 @@ fn deep_ring_frames() {
     check_layout(layout, 36, Side::Starboard, 0.90);
 }
 
+/// Ring webs 1.5 m deep in a tank wider (25.9 m) than long, with a wide hopper: the hull's 0.8 m
+/// band leaves 0.7 m of each web, cut by every deck (2 of the 3 webframes were found before the
+/// frame was traced through the band).
+#[test]
+fn shallow_ring_frames_in_a_wide_tank() {
+    let layout = TankLayout {
+        webframes: 3,
+        webframe_spacing_m: 4.04,
+        width_m: 25.9,
+        height_m: 22.0,
+        hopper_height_m: 4.9,
+        hopper_width_m: 6.9,
+        ring_depth_m: 1.5,
+        stringer_heights_m: vec![18.45, 15.3, 9.3],
+        ..Default::default()
+    };
+    check_layout(layout, 42, Side::Port, 0.88);
+}
+
 /// Deep, close longitudinals (0.5 m every 0.6 m) and shallow, sparse ones (0.15 m every 1.1 m).
 #[test]
 fn other_stiffeners() {

@@ -185,6 +185,11 @@ impl HullSurface {
         HullSurface::OuterSideShell,
     ];
 
+    /// One of the four vertical [`HullSurface::WALLS`].
+    pub fn is_wall(self) -> bool {
+        Self::WALLS.contains(&self)
+    }
+
     /// The segment class of the surface's points.
     pub fn class(self) -> Class {
         match self {

@@ -9,6 +9,7 @@ use crate::geometry::{quantile, sampled_quantiles, Plane, SAMPLE_POINTS};
 use crate::ransac::{fit_plane, Concentration, NormalConstraint, Scoring};
 use crate::stages::Context;
 use crate::tank::{Hull, HullSurface, Side, Surface, TankCloud};
+use glam::Vec3;
 use rayon::prelude::*;
 
 /// The central 98 % of the cloud along each tank axis, m.
@@ -115,6 +116,37 @@ pub fn internals(tank: &TankCloud, hull: &Hull, cfg: &Config) -> Vec<u32> {
         planes
             .iter()
             .all(|pl| pl.signed_distance(p).abs() > removal)
+    })
+}
+
+/// Points in the removal band of the hull plates `near` names but off every plate (farther than
+/// the RANSAC inlier distance from each), outside the other plates' bands, with normals `keep`
+/// accepts: the parts of the internal structure that the band takes with the longitudinals (the
+/// roots of the webframes, the inner metre of every stringer deck).
+pub fn in_band(
+    tank: &TankCloud,
+    hull: &Hull,
+    cfg: &Config,
+    near: impl Fn(HullSurface) -> bool,
+    keep: impl Fn(Vec3) -> bool + Sync,
+) -> Vec<u32> {
+    let removal = cfg.hull.removal_distance_m;
+    let off_plate = cfg.ransac.inlier_distance_m;
+    let (mine, others): (Vec<_>, Vec<_>) = hull.found().partition(|(h, _)| near(*h));
+    let mine: Vec<Plane> = mine.into_iter().map(|(_, s)| s.plane).collect();
+    let others: Vec<Plane> = others.into_iter().map(|(_, s)| s.plane).collect();
+    tank.select(|p, n| {
+        keep(n)
+            && mine.iter().any(|pl| {
+                let d = pl.signed_distance(p);
+                d > off_plate && d <= removal
+            })
+            && !mine
+                .iter()
+                .any(|pl| pl.signed_distance(p).abs() <= off_plate)
+            && !others
+                .iter()
+                .any(|pl| pl.signed_distance(p).abs() <= removal)
     })
 }
 

@@ -23,7 +23,7 @@ use crate::histogram::{scaled_min_height, suppress_close, Histogram};
 use crate::progress::Stage;
 use crate::ransac::{fit_plane, inliers_of, NormalConstraint, Scoring};
 use crate::stages::webframes::{self, WebframeResult};
-use crate::stages::Context;
+use crate::stages::{hull, Context};
 use crate::tank::{Hull, HullSurface, StringerDeck, Surface, TankBox, TankCloud};
 use glam::Vec3;
 use rayon::prelude::*;
@@ -49,7 +49,11 @@ pub fn run(
     // kept to measure and paint the decks (not to find them: the webs of the longitudinals are
     // there, and a sparsely seen deck's fit would lean on them).
     let members = webframes.webframes.iter().map(|w| &w.surface);
-    let in_band = webframes::remove_members(pts, &near_walls(tank, hull, cfg), members, cfg);
+    let min_abs_nz = s.min_abs_nz;
+    let near_walls = hull::in_band(tank, hull, cfg, HullSurface::is_wall, |n| {
+        n.z.abs() > min_abs_nz
+    });
+    let in_band = webframes::remove_members(pts, &near_walls, members, cfg);
 
     // Each found wall with its candidates within the band; the one with the most is searched.
     let bounds = TankBox::new(tank, hull);
@@ -258,35 +262,6 @@ fn level_across(deck: &Plane, wall: &Plane, x: f32, y: f32) -> Plane {
 /// The height of a (near-horizontal) plane above (x, y).
 fn height_at(plane: &Plane, x: f32, y: f32) -> f32 {
     -(plane.d + plane.normal.x * x + plane.normal.y * y) / plane.normal.z
-}
-
-/// Points with stringer candidates' normals in a vertical wall's removal band but off its plate,
-/// and outside the bands of the bottom, the deck and the hopper.
-fn near_walls(tank: &TankCloud, hull: &Hull, cfg: &crate::config::Config) -> Vec<u32> {
-    let min_abs_nz = cfg.stringers.min_abs_nz;
-    let removal = cfg.hull.removal_distance_m;
-    let off_plate = cfg.ransac.inlier_distance_m;
-    let walls: Vec<Plane> = HullSurface::WALLS
-        .iter()
-        .filter_map(|&w| hull.get(w).map(|s| s.plane))
-        .collect();
-    let others: Vec<Plane> = hull
-        .found()
-        .filter(|(h, _)| !HullSurface::WALLS.contains(h))
-        .map(|(_, s)| s.plane)
-        .collect();
-    tank.select(|p, n| {
-        let in_band = |pl: &Plane| pl.signed_distance(p).abs() <= removal;
-        n.z.abs() > min_abs_nz
-            && walls.iter().any(|pl| {
-                let d = pl.signed_distance(p);
-                d > off_plate && d <= removal
-            })
-            && !walls
-                .iter()
-                .any(|pl| pl.signed_distance(p).abs() <= off_plate)
-            && !others.iter().any(in_band)
-    })
 }
 
 const NONE_FOUND: &str = "no stringer decks found";

@@ -4,7 +4,9 @@
 //! the fit's largest connected part. The count follows from the peaks: no prior number is needed.
 //!
 //! Beyond the paper: a peak only becomes a webframe when its part spans a good share of the tank's
-//! section (ring frames span all of it), so a bracket or a manhole rim cannot pass as one.
+//! section (ring frames span all of it), so a bracket or a manhole rim cannot pass as one; the
+//! part is traced through the hull's removal band too (off the plates), since the band takes all
+//! but 0.7 m of a 1.5 m deep ring's webs and the decks cut what is left.
 
 use crate::config::Config;
 use crate::dbscan::{dbscan, largest_cluster};
@@ -67,6 +69,9 @@ pub fn run(ctx: &mut Context, tank: &TankCloud, hull: &Hull) -> Result<WebframeR
         .collect();
     let peaks = suppress_close(peaks, w.min_peak_distance_m);
 
+    // The removal band takes a ring's roots on every plate, and all but 0.7 m of a 1.5 m deep
+    // ring's webs: the frame is traced through them (its fit still uses the internals alone).
+    let roots = hull::in_band(tank, hull, cfg, |_| true, |n| n.x.abs() > w.min_abs_nx);
     let mut found: Vec<(f32, Webframe)> = Vec::new();
     for (k, &(xp, _, ())) in peaks.iter().enumerate() {
         ctx.progress(Stage::Webframes, k as f32 / peaks.len() as f32)?;
@@ -83,7 +88,13 @@ pub fn run(ctx: &mut Context, tank: &TankCloud, hull: &Hull) -> Result<WebframeR
         let Some(fit) = fit_plane(pts, &window, &cfg.ransac, &con, Scoring::Inliers, seed) else {
             continue;
         };
-        let Some(surface) = largest_part(pts, &window, fit.plane, cfg) else {
+        let mut with_roots = window.clone();
+        with_roots.extend(
+            roots
+                .iter()
+                .filter(|&&i| (pts[i as usize].x - xp).abs() <= w.window_m),
+        );
+        let Some(surface) = largest_part(pts, &with_roots, fit.plane, cfg) else {
             continue;
         };
         let span = |axis: usize| {
