@@ -105,6 +105,28 @@ fn shallow_ring_frames_in_a_wide_tank() {
     check_layout(layout, 42, Side::Port, 0.88);
 }
 
+/// Decks on all four walls close to the end webframes (0.9 m), with 0.47 m face plates: the decks'
+/// face plates along the bulkheads face along x and outnumber the shallow rings' points in the
+/// end webframes' windows (4 of 6 webframes found before a failed fit was retried without them).
+#[test]
+fn bulkhead_deck_face_plates_beside_the_end_webframes() {
+    let layout = TankLayout {
+        webframes: 6,
+        webframe_spacing_m: 5.2,
+        width_m: 21.6,
+        height_m: 22.7,
+        hopper_height_m: 4.7,
+        hopper_width_m: 3.0,
+        ring_depth_m: 1.6,
+        face_plate_width_m: 0.47,
+        stringer_walls: StringerWalls::All,
+        stringer_width_m: 1.95,
+        stringer_heights_m: vec![20.6, 15.5, 11.7, 8.85],
+        ..Default::default()
+    };
+    check_layout(layout, 43, Side::Starboard, 0.88);
+}
+
 /// Deep, close longitudinals (0.5 m every 0.6 m) and shallow, sparse ones (0.15 m every 1.1 m).
 #[test]
 fn other_stiffeners() {

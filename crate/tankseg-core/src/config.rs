@@ -297,6 +297,9 @@ pub struct WebframeConfig {
     pub min_span_fraction: f32,
     /// Largest tilt of a webframe's normal from the longitudinal axis (ours).
     pub max_tilt_deg: f32,
+    /// Plane fits tried per peak, each without the previous fit's inliers, until one is a frame
+    /// (ours: the face plates of decks along a bulkhead can outnumber a shallow ring near it).
+    pub fits_per_peak: usize,
 }
 
 impl Default for WebframeConfig {
@@ -313,6 +316,7 @@ impl Default for WebframeConfig {
             dbscan_min_points: 8,
             min_span_fraction: 0.4,
             max_tilt_deg: 10.0,
+            fits_per_peak: 3,
         }
     }
 }
@@ -478,8 +482,12 @@ impl Config {
         if self.preprocess.neighbours < 3 {
             return Err("preprocess.neighbours must be at least 3".into());
         }
-        if self.ransac.iterations == 0 || self.webframes.bins < 3 || self.stringers.bins < 3 {
-            return Err("ransac.iterations must be positive and histogram bins at least 3".into());
+        if self.ransac.iterations == 0
+            || self.webframes.fits_per_peak == 0
+            || self.webframes.bins < 3
+            || self.stringers.bins < 3
+        {
+            return Err("ransac.iterations and webframes.fits_per_peak must be positive and histogram bins at least 3".into());
         }
         Ok(())
     }

@@ -6,7 +6,9 @@
 //! Beyond the paper: a peak only becomes a webframe when its part spans a good share of the tank's
 //! section (ring frames span all of it), so a bracket or a manhole rim cannot pass as one; the
 //! part is traced through the hull's removal band too (off the plates), since the band takes all
-//! but 0.7 m of a 1.5 m deep ring's webs and the decks cut what is left.
+//! but 0.7 m of a 1.5 m deep ring's webs and the decks cut what is left; a fit that is not a frame
+//! (the face plates of decks along a bulkhead, facing along x) is taken out of the window and the
+//! window fitted again.
 
 use crate::config::Config;
 use crate::dbscan::{dbscan, largest_cluster};
@@ -25,6 +27,21 @@ pub struct WebframeResult {
     pub webframes: Vec<Webframe>,
     /// Internals with the webframes' points taken out, for the stringer stage.
     pub remaining: Vec<u32>,
+}
+
+/// Whether a plate's points span at least `fraction` of the tank's width and height, as a ring
+/// frame spans all of its section (1 % quantiles: a few stray points do not count).
+fn spans_section(pts: &[Vec3], surface: &Surface, bounds: &TankBox, fraction: f32) -> bool {
+    let span = |axis: usize| {
+        let mut v: Vec<f32> = surface
+            .inliers
+            .iter()
+            .map(|&i| pts[i as usize][axis])
+            .collect();
+        quantile(&mut v.clone(), 0.99) - quantile(&mut v, 0.01)
+    };
+    let size = bounds.size();
+    span(1) >= fraction * size.y && span(2) >= fraction * size.z
 }
 
 /// Every webframe, aft to fore, and the internals cloud without them.
@@ -75,7 +92,7 @@ pub fn run(ctx: &mut Context, tank: &TankCloud, hull: &Hull) -> Result<WebframeR
     let mut found: Vec<(f32, Webframe)> = Vec::new();
     for (k, &(xp, _, ())) in peaks.iter().enumerate() {
         ctx.progress(Stage::Webframes, k as f32 / peaks.len() as f32)?;
-        let window: Vec<u32> = internals
+        let mut window: Vec<u32> = internals
             .par_iter()
             .copied()
             .filter(|&i| {
@@ -83,34 +100,40 @@ pub fn run(ctx: &mut Context, tank: &TankCloud, hull: &Hull) -> Result<WebframeR
                     && nrm[i as usize].x.abs() > w.min_abs_nx
             })
             .collect();
-        let con = [NormalConstraint::within(Vec3::X, w.max_tilt_deg)];
-        let seed = cfg.seed ^ cfg.streams.webframes ^ (k as u64) << 20;
-        let Some(fit) = fit_plane(pts, &window, &cfg.ransac, &con, Scoring::Inliers, seed) else {
-            continue;
-        };
-        let mut with_roots = window.clone();
-        with_roots.extend(
-            roots
+        let band: Vec<u32> = roots
+            .iter()
+            .copied()
+            .filter(|&i| (pts[i as usize].x - xp).abs() <= w.window_m)
+            .collect();
+        // A window may hold another plate facing along x with more points than the frame's (the
+        // face plates on the free edges of decks along a bulkhead): a fit that is not a frame is
+        // taken out and the window fitted again.
+        for attempt in 0..w.fits_per_peak {
+            let con = [NormalConstraint::within(Vec3::X, w.max_tilt_deg)];
+            let seed = cfg.seed ^ cfg.streams.webframes ^ (k as u64) << 20 ^ (attempt as u64) << 40;
+            let Some(fit) = fit_plane(pts, &window, &cfg.ransac, &con, Scoring::Inliers, seed)
+            else {
+                break;
+            };
+            let mut with_roots = window.clone();
+            with_roots.extend(&band);
+            let Some(surface) = largest_part(pts, &with_roots, fit.plane, cfg) else {
+                break;
+            };
+            if spans_section(pts, &surface, &bounds, w.min_span_fraction) {
+                let score = surface.inliers.len() as f32;
+                found.push((score, Webframe { x: 0.0, surface }));
+                break;
+            }
+            let off_fit: Vec<u32> = window
                 .iter()
-                .filter(|&&i| (pts[i as usize].x - xp).abs() <= w.window_m),
-        );
-        let Some(surface) = largest_part(pts, &with_roots, fit.plane, cfg) else {
-            continue;
-        };
-        let span = |axis: usize| {
-            let mut v: Vec<f32> = surface
-                .inliers
-                .iter()
-                .map(|&i| pts[i as usize][axis])
+                .copied()
+                .filter(|&i| {
+                    fit.plane.signed_distance(pts[i as usize]).abs() > cfg.ransac.inlier_distance_m
+                })
                 .collect();
-            quantile(&mut v.clone(), 0.99) - quantile(&mut v, 0.01)
-        };
-        let size = bounds.size();
-        if span(1) < w.min_span_fraction * size.y || span(2) < w.min_span_fraction * size.z {
-            continue;
+            window = off_fit;
         }
-        let score = surface.inliers.len() as f32;
-        found.push((score, Webframe { x: 0.0, surface }));
     }
     // Two peaks may have led to the same plate.
     let found: Vec<(f32, f32, Webframe)> = found
