@@ -451,7 +451,7 @@ fn labels_ply_follows_the_contract() {
         (xyz[123].as_vec3() - pts[123]).length() < 1e-3,
         "input order kept"
     );
-    for code in 1..=9u8 {
+    for code in 1..=10u8 {
         assert!(lab.contains(&code), "label {code} present");
     }
     assert!(lab
