@@ -139,11 +139,19 @@ test('drawing values flag deviations in the tables and the view; report.json, cu
   const [without] = await colourCounts(page, [deck]);
   assert.ok(without > 2 * withCutaway + 1000, `deck pixels: ${withCutaway} with the cutaway, ${without} without`);
   await page.check('#cutaway');
-  // Plane outlines draw each plate's rectangle in its colour, the hidden deck's too.
+  // Plane outlines draw each plate's rectangle in its colour, the cut-away deck's too; a hidden
+  // class's outlines go with its points (the walls' top edges, drawn on the deck's, are hidden
+  // here so that the deck's can be counted).
+  const walls = ['Outer side shell', 'Inner side', 'Fore bulkhead', 'Aft bulkhead'];
+  const wallColours = await Promise.all(walls.map((n) => legendColour(page, n)));
+  const legendButton = (name) => page.locator('#legend button', { hasText: name });
+  for (const name of walls) await legendButton(name).click({ force: true });
   await page.check('#outlines');
   await settle(page);
-  const [outlined] = await colourCounts(page, [deck]);
+  const [outlined, ...wallPixels] = await colourCounts(page, [deck, ...wallColours]);
   assert.ok(outlined > withCutaway + 100, `deck pixels: ${withCutaway} without outlines, ${outlined} with`);
+  assert.deepEqual(wallPixels, walls.map(() => 0), 'hidden walls: neither points nor outlines');
+  for (const name of walls) await legendButton(name).click({ force: true });
   await page.uncheck('#outlines');
   await settle(page);
 });

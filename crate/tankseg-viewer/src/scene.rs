@@ -180,8 +180,9 @@ impl Scene {
     }
 
     /// The overlay lines seen along `view_dir`: the dimensions (faded end-on) and, with
-    /// `outlines`, every plate's outline in its class colour.
-    pub fn lines(&self, view_dir: Vec3, outlines: bool) -> Lines {
+    /// `outlines`, the outline of every plate whose class is shown (bit `slot` of `hidden_mask`
+    /// clear), in its class colour.
+    pub fn lines(&self, view_dir: Vec3, outlines: bool, hidden_mask: u32) -> Lines {
         let mut out = Lines::default();
         let rgba = |rgb: [u8; 3], alpha: f32| {
             let [r, g, b] = rgb.map(|c| c as f32 / 255.0);
@@ -198,7 +199,8 @@ impl Scene {
             }
         }
         if outlines {
-            for o in &self.outlines {
+            let shown = |o: &&Outline| (hidden_mask >> o.class.slot()) & 1 == 0;
+            for o in self.outlines.iter().filter(shown) {
                 for k in 0..4 {
                     out.segments.push([o.corners[k], o.corners[(k + 1) % 4]]);
                     out.colours.push(rgba(o.class.colour(), 1.0));
@@ -490,9 +492,13 @@ mod tests {
         let half = s.dimension_opacity(DimensionKind::Webframe, tilted);
         assert!((half - 0.5).abs() < 0.01, "{half}");
         // End-on lines are not drawn; outlines only when asked for.
-        let top = s.lines(-Vec3::Z, false);
+        let top = s.lines(-Vec3::Z, false, 0);
         assert_eq!(top.segments.len(), 3, "two ticks and one Δx line");
-        assert_eq!(s.lines(-Vec3::Z, true).segments.len(), 3 + 4 * 4);
+        assert_eq!(s.lines(-Vec3::Z, true, 0).segments.len(), 3 + 4 * 4);
+        // A hidden class's outlines go with its points.
+        let hidden = 1 << s.outlines()[0].class.slot();
+        let shown = s.outlines().iter().filter(|o| o.class != s.outlines()[0].class).count();
+        assert_eq!(s.lines(-Vec3::Z, true, hidden).segments.len(), 3 + 4 * shown);
     }
 
     #[test]
