@@ -153,12 +153,11 @@ impl Renderer {
         let (z_lo, z_hi) = self.camera.height_range();
         let budget = moving.then_some(MOVING_POINT_BUDGET);
         self.points.draw(camera, z_lo, z_hi, budget);
-        self.lines
-            .upload(&scene.lines(
-                self.view_direction(),
-                self.outlines,
-                self.points.hidden_mask,
-            ));
+        self.lines.upload(&scene.lines(
+            self.view_direction(),
+            self.outlines,
+            self.points.hidden_mask,
+        ));
         self.lines.draw(self.camera.camera());
     }
 

@@ -497,8 +497,15 @@ mod tests {
         assert_eq!(s.lines(-Vec3::Z, true, 0).segments.len(), 3 + 4 * 4);
         // A hidden class's outlines go with its points.
         let hidden = 1 << s.outlines()[0].class.slot();
-        let shown = s.outlines().iter().filter(|o| o.class != s.outlines()[0].class).count();
-        assert_eq!(s.lines(-Vec3::Z, true, hidden).segments.len(), 3 + 4 * shown);
+        let shown = s
+            .outlines()
+            .iter()
+            .filter(|o| o.class != s.outlines()[0].class)
+            .count();
+        assert_eq!(
+            s.lines(-Vec3::Z, true, hidden).segments.len(),
+            3 + 4 * shown
+        );
     }
 
     #[test]
