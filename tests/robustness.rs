@@ -19,6 +19,37 @@ fn sparse_top_stringer_deck() {
     check(&case, 0.01, 0.05, 0.85);
 }
 
+/// A sparse top deck (10 % of the others' points) 0.21 m above the face plate of the deck
+/// transverse (rings 2.86 m deep): the fit drew the deck towards the face plate (spacing off by
+/// 0.21 m) until the webframes' face plates left the stringer search with their webframes.
+#[test]
+fn sparse_top_deck_beside_a_deck_transverse_face_plate() {
+    let layout = TankLayout {
+        webframes: 5,
+        webframe_spacing_m: 5.411,
+        width_m: 23.87,
+        height_m: 26.24,
+        hopper_height_m: 3.78,
+        hopper_width_m: 3.74,
+        stringer_heights_m: vec![23.59, 17.83],
+        stringer_walls: tankseg_synth::StringerWalls::All,
+        stringer_width_m: 2.07,
+        ring_depth_m: 2.86,
+        face_plate_width_m: 0.47,
+        stiffener_depth_m: 0.35,
+        stiffener_spacing_m: 1.08,
+        ..Default::default()
+    };
+    let p = ScanParams {
+        points: 1_000_000,
+        seed: 17,
+        outlier_fraction: 0.05,
+        top_stringer_coverage: 0.1,
+        ..Default::default()
+    };
+    check(&run(&layout, &p, Side::Starboard), 0.01, 0.05, 0.85);
+}
+
 #[test]
 fn rough_scan_noise_waves_drift_outliers() {
     let p = ScanParams {

@@ -53,7 +53,7 @@ pub fn run(
     let near_walls = hull::in_band(tank, hull, cfg, HullSurface::is_wall, |n| {
         n.z.abs() > min_abs_nz
     });
-    let in_band = webframes::remove_members(pts, &near_walls, members, cfg);
+    let in_band = webframes::remove_members(tank, &near_walls, members, cfg);
 
     // Each found wall with its candidates within the band; the one with the most is searched.
     let bounds = TankBox::new(tank, hull);

@@ -159,7 +159,7 @@ pub fn run(ctx: &mut Context, tank: &TankCloud, hull: &Hull) -> Result<WebframeR
     }
     webframes.sort_by(|a, b| a.x.total_cmp(&b.x));
 
-    let remaining = remove_members(pts, &internals, webframes.iter().map(|w| &w.surface), cfg);
+    let remaining = remove_members(tank, &internals, webframes.iter().map(|w| &w.surface), cfg);
     if webframes.is_empty() {
         ctx.warn(NONE_FOUND);
     }
@@ -202,13 +202,17 @@ pub fn largest_part(pts: &[Vec3], window: &[u32], plane: Plane, cfg: &Config) ->
 }
 
 /// `internals` without the points on the given member plates (within the inlier distance, inside
-/// each plate's extent), as the paper removes each stage's inliers before the next.
+/// each plate's extent), as the paper removes each stage's inliers before the next; and without
+/// their face plates (points standing square to a plate within `labels.face_plate_reach_m`): the
+/// horizontal face plate of a deck transverse, 0.2 m from a sparsely seen top deck, would
+/// otherwise draw that deck's fit towards it.
 pub fn remove_members<'a>(
-    pts: &[Vec3],
+    tank: &TankCloud,
     internals: &[u32],
     members: impl Iterator<Item = &'a Surface>,
     cfg: &Config,
 ) -> Vec<u32> {
+    let pts = &tank.points;
     let extents: Vec<(Plane, Footprint)> = members
         .map(|s| {
             let seeds: Vec<Vec3> = s.inliers.iter().map(|&i| pts[i as usize]).collect();
@@ -219,14 +223,18 @@ pub fn remove_members<'a>(
         })
         .collect();
     let dist = cfg.ransac.inlier_distance_m;
+    let reach = cfg.labels.face_plate_reach_m;
+    let square = cfg.labels.hull_normal_angle_deg.to_radians().cos();
     internals
         .par_iter()
         .copied()
         .filter(|&i| {
-            let p = pts[i as usize];
-            !extents
-                .iter()
-                .any(|(pl, fp)| pl.signed_distance(p).abs() <= dist && fp.contains(p))
+            let (p, n) = (pts[i as usize], tank.normals[i as usize]);
+            !extents.iter().any(|(pl, fp)| {
+                let d = pl.signed_distance(p).abs();
+                let on = d <= dist || (d <= reach && n.dot(pl.normal).abs() < square);
+                on && fp.contains(p)
+            })
         })
         .collect()
 }
