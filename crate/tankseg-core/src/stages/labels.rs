@@ -107,7 +107,11 @@ pub fn run(
                 .collect();
             let support = chunks.iter().map(|c| c[k].as_slice());
             let footprint = Footprint::grow_cells(&s.plane, lc.footprint_cell_m, &seeds, support);
-            let band_m = (lc.hull_band_sigmas * residual_sigma(tank, s)).max(lc.hull_band_min_m);
+            let band_m = if is_hull {
+                (lc.hull_band_sigmas * residual_sigma(tank, s)).max(lc.hull_band_min_m)
+            } else {
+                lc.distance_m // unused: members take any point on their plane
+            };
             Structure {
                 class,
                 instance,

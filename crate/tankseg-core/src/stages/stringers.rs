@@ -6,8 +6,8 @@
 //! the bottom and deck transverses, brackets, knuckles, longitudinals), and decks differ:
 //! - every vertical wall is searched, not only the fullest: decks may run along one wall only, or
 //!   at other heights on each wall; levels found on several walls are one deck;
-//! - the horizontal faces in the walls' removal band come back as candidates (the band would take
-//!   all of a 1 m deck);
+//! - the horizontal faces in the walls' removal band join each peak's fit and the deck's extent
+//!   (the band would take all of a 1 m deck); the peaks still come from the internals;
 //! - the fit scores a plane by the area it covers (cells holding an inlier), not by its point count,
 //!   so a sparsely seen deck beats the dense flanges a few decimetres from it (the paper's 0.34 m
 //!   miss on a sparse top deck);
@@ -15,7 +15,7 @@
 //!   it, and stands out of the slabs just above and below it (a plate, not scattered returns);
 //! - the minimum distance (2 m, the paper's 3 m would merge decks 2.5 m apart) is applied among
 //!   verified decks, so a rejected flange cannot suppress a real deck next to it;
-//! - each deck's height is read in the middle of its own plate.
+//! - each deck's height is read in the middle of the wall it was found on.
 
 use crate::error::Result;
 use crate::geometry::{quantile, Moments, Plane};
@@ -46,8 +46,8 @@ pub fn run(
         .collect();
     // The hull's removal band (0.8 m) also takes the inner part of every deck, and nearly all of
     // a narrow one: the horizontal faces in the walls' bands, off the wall plates themselves, are
-    // kept to measure and paint the decks (not to find them: the webs of the longitudinals are
-    // there, and a sparsely seen deck's fit would lean on them).
+    // kept to fit, measure and paint the decks (not to seed the peaks: the webs of the
+    // longitudinals are there, every 0.8 m up the walls).
     let members = webframes.webframes.iter().map(|w| &w.surface);
     let min_abs_nz = s.min_abs_nz;
     let near_walls = hull::in_band(tank, hull, cfg, HullSurface::is_wall, |n| {
@@ -55,7 +55,7 @@ pub fn run(
     });
     let in_band = webframes::remove_members(tank, &near_walls, members, cfg);
 
-    // Each found wall with its candidates within the band; the one with the most is searched.
+    // Each found wall with its candidates (and the band's faces) near it.
     let bounds = TankBox::new(tank, hull);
     let walls: Vec<Wall> = HullSurface::WALLS
         .iter()
