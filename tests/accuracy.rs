@@ -68,6 +68,7 @@ fn four_webframes_five_stringers_with_drift() {
         drift: Drift {
             translation_m: 0.1,
             yaw_deg: 0.2,
+            step_m: 0.0,
         },
         ..params(1_500_000, 14)
     };

@@ -60,6 +60,7 @@ fn rough_scan_noise_waves_drift_outliers() {
         drift: Drift {
             translation_m: 0.25,
             yaw_deg: 0.5,
+            step_m: 0.0,
         },
         outlier_fraction: 0.03,
         ..Default::default()
@@ -92,6 +93,15 @@ fn same_output_whatever_the_thread_count() {
     assert_eq!(a.report, b.report);
     assert_eq!(a.seg.labels.label, b.seg.labels.label);
     assert_eq!(a.seg.labels.instance, b.seg.labels.instance);
+    let bits = |c: &tankseg_tests::Case| -> Vec<u32> {
+        c.seg
+            .findings
+            .deviation
+            .iter()
+            .map(|d| d.to_bits())
+            .collect()
+    };
+    assert!(bits(&a) == bits(&b), "the deviation maps differ");
 }
 
 /// Layouts that broke earlier versions, found by a random sweep of layouts, noise and coverage.

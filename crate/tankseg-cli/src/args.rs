@@ -160,7 +160,8 @@ pub struct GenerateArgs {
     /// Share of outlier points.
     #[arg(long, default_value_t = 0.02)]
     pub outliers: f32,
-    /// Odometry drift at the end of the flight: translation in m and yaw in degrees, e.g. 0.25,0.5.
+    /// Odometry drift at the end of the flight: translation in m and yaw in degrees, e.g. 0.25,0.5;
+    /// a third number is a jump half-way through the flight, m (a failed loop closure).
     #[arg(long, value_delimiter = ',')]
     pub drift: Option<Vec<f32>>,
     /// Waviness of the plates, m.
@@ -173,6 +174,10 @@ pub struct GenerateArgs {
     /// inner_side:2,-9,12,1.3.
     #[arg(long)]
     pub unscanned: Vec<tankseg_synth::Unscanned>,
+    /// A dent (depth < 0) or bulge (> 0), CLASS:X,Y,Z,RADIUS,DEPTH in the tank frame, m, depth +
+    /// into the tank (repeatable), e.g. inner_side:2,9,6,0.8,-0.06.
+    #[arg(long)]
+    pub dent: Vec<tankseg_synth::Dent>,
     #[arg(long)]
     pub out: PathBuf,
     #[arg(long)]

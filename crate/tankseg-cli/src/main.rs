@@ -215,15 +215,14 @@ pub fn segment(
     let t_write = Instant::now();
     bar.update(Stage::Write, 0.0);
     if let Some(path) = labels_path {
-        let labels = &outcome.segmentation.labels;
-        tankseg_formats::write_labels_path(
-            path,
-            cloud.offset,
-            &cloud.points,
-            &labels.label,
-            &labels.instance,
-        )
-        .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        let s = &outcome.segmentation;
+        let per_point = tankseg_formats::PointLabels {
+            labels: &s.labels.label,
+            instances: &s.labels.instance,
+            deviation: Some(&s.findings.deviation),
+        };
+        tankseg_formats::write_labels_path(path, cloud.offset, &cloud.points, per_point)
+            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
     }
     outcome.report.set_time(Stage::Write, t_write.elapsed());
     if let Some(path) = report_path {
@@ -354,10 +353,16 @@ fn generate(a: GenerateArgs) -> Result<(), String> {
         Some([t, yaw]) => Drift {
             translation_m: *t,
             yaw_deg: *yaw,
+            step_m: 0.0,
+        },
+        Some([t, yaw, step]) => Drift {
+            translation_m: *t,
+            yaw_deg: *yaw,
+            step_m: *step,
         },
         Some(_) => {
             return Err(
-                "--drift takes two numbers: translation in m and yaw in degrees, e.g. 0.25,0.5"
+                "--drift takes two or three numbers: translation in m, yaw in degrees and a jump half-way in m, e.g. 0.25,0.5 or 0,0,0.25"
                     .into(),
             )
         }
@@ -372,6 +377,7 @@ fn generate(a: GenerateArgs) -> Result<(), String> {
         top_stringer_coverage: a.top_stringer_coverage,
         random_pose: true,
         unscanned: a.unscanned,
+        dents: a.dent,
     };
     let scan = tankseg_synth::generate(&layout, &params, a.side)?;
     write_with(&a.out, |w| {
@@ -389,6 +395,7 @@ fn generate(a: GenerateArgs) -> Result<(), String> {
                 &scan.points,
                 &scan.labels,
                 &scan.instances,
+                None,
             )
         })?;
     }

@@ -43,6 +43,7 @@ pub fn print(r: &Report) {
         "  spacings (m): {}",
         list(&mut r.stringer_spacings.iter().copied())
     );
+    findings(r);
     for w in &r.warnings {
         println!("warning: {}", printable(w));
     }
@@ -53,4 +54,45 @@ pub fn print(r: &Report) {
         .collect();
     let total: f64 = r.timings_ms.values().sum();
     println!("time (ms): {}; total {total:.0}", times.join(", "));
+}
+
+/// The findings in a few lines: how many deformations, how many beyond their limit, the worst
+/// three with their location; the largest unscanned holes.
+fn findings(r: &Report) {
+    let beyond = r.deformations.iter().filter(|d| d.exceeds_limit).count();
+    println!(
+        "deformations: {} found, {beyond} beyond the permissible limit",
+        r.deformations.len()
+    );
+    for d in r.deformations.iter().take(3) {
+        println!(
+            "  {:+.0} mm over {:.2} m² (limit {:.0} mm{}): {}",
+            d.depth_m * 1000.0,
+            d.area_m2,
+            d.limit_m * 1000.0,
+            if d.exceeds_limit { ", EXCEEDED" } else { "" },
+            printable(&d.location)
+        );
+    }
+    let mut holes: Vec<(&str, &tankseg_core::report::HoleInfo)> = r
+        .coverage
+        .iter()
+        .flat_map(|(k, c)| c.holes.iter().map(move |h| (k.as_str(), h)))
+        .collect();
+    holes.sort_by(|a, b| b.1.area_m2.total_cmp(&a.1.area_m2));
+    let covered: Vec<String> = HullSurface::ALL
+        .iter()
+        .filter_map(|h| {
+            let c = r.coverage.get(h.key())?;
+            Some(format!("{} {:.0} %", h.key(), c.covered_fraction * 100.0))
+        })
+        .collect();
+    println!(
+        "coverage: {}; {} unscanned holes of 0.5 m² or more",
+        covered.join(", "),
+        holes.len()
+    );
+    for (_, h) in holes.iter().take(3) {
+        println!("  {:.1} m²: {}", h.area_m2, printable(&h.location));
+    }
 }

@@ -30,6 +30,7 @@ pub struct Config {
     /// stringer decks).
     pub peaks: PeakConfig,
     pub labels: LabelConfig,
+    pub findings: FindingsConfig,
 }
 
 impl Default for Config {
@@ -46,6 +47,7 @@ impl Default for Config {
             stringers: StringerConfig::default(),
             peaks: PeakConfig::default(),
             labels: LabelConfig::default(),
+            findings: FindingsConfig::default(),
         }
     }
 }
@@ -447,6 +449,145 @@ impl Default for LabelConfig {
     }
 }
 
+/// The inspection findings (deviation map, deformations, coverage; not in the paper: all ours but
+/// the limits).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FindingsConfig {
+    /// A plate point counts for the deviation map when its normal is within this angle of the
+    /// plate's: face plates and stiffener webs stand square to it; the flank of a dent as deep as
+    /// a fifth of its radius leans ~30° (ours).
+    pub normal_angle_deg: f32,
+    /// Cell of the grid the undeformed reference surface is estimated on (ours: a few hundred
+    /// points per cell on a 10 M-point scan, well below the 1.5 m of a dent's radius).
+    pub reference_cell_m: f32,
+    /// First pass: the median of the cells within this radius. A dent of radius ≤ 1.5 m covers
+    /// less than a quarter of the window, so the median is not pulled by it (ours).
+    pub reference_radius_m: f32,
+    /// Second pass: the cells' own medians, bridged across those deviating from the first pass
+    /// and this margin around them (ours: the flank of a dent beyond the threshold).
+    pub exclusion_margin_m: f32,
+    /// Cell of the deformation grid (ours: resolves a 0.4 m dent); made coarser on sparse scans so
+    /// that a cell holds at least `min_cell_points` points.
+    pub cell_m: f32,
+    pub min_cell_points: usize,
+    /// Detection threshold: this many σ of the plate's cell deviations (ours: 3σ)…
+    pub detection_sigmas: f32,
+    /// …never below this (ours: the issue's 15 mm; the paper's scans have 2 cm range noise).
+    pub min_detection_m: f32,
+    /// A fixed threshold instead of the measured one, m.
+    pub detection_threshold_m: Option<f32>,
+    /// A deformation covers at least this area (ours: four 0.1 m cells).
+    pub min_area_m2: f32,
+    /// Permissible distortion per surface kind.
+    pub limits: DistortionLimits,
+    /// Cell of the coverage grid (ours).
+    pub coverage_cell_m: f32,
+    /// Unscanned regions of a surface from this area up are reported as holes (the issue's 0.5 m²).
+    pub min_hole_area_m2: f32,
+    /// Two layers of one plate at least this far apart, each ≥ 20 % of a cell's points, are a
+    /// double surface (registration drift) rather than noise (ours)…
+    pub double_min_separation_m: f32,
+    /// …and this many of the layers' own σ apart (ours: a single noisy layer split in two is ~2.7σ,
+    /// an evenly smeared one 3.5σ).
+    pub double_separation_sigmas: f32,
+    /// Double-surface regions from this area up are reported (ours).
+    pub double_min_area_m2: f32,
+}
+
+impl Default for FindingsConfig {
+    fn default() -> Self {
+        FindingsConfig {
+            normal_angle_deg: 35.0,
+            reference_cell_m: 0.5,
+            reference_radius_m: 3.0,
+            exclusion_margin_m: 0.5,
+            cell_m: 0.1,
+            min_cell_points: 6,
+            detection_sigmas: 3.0,
+            min_detection_m: 0.015,
+            detection_threshold_m: None,
+            min_area_m2: 0.04,
+            limits: DistortionLimits::default(),
+            coverage_cell_m: 0.25,
+            min_hole_area_m2: 0.5,
+            double_min_separation_m: 0.05,
+            double_separation_sigmas: 4.0,
+            double_min_area_m2: 1.0,
+        }
+    }
+}
+
+/// Permissible distortion (unfairness) of plating, m: by default the "limit" column of IACS
+/// Recommendation No. 47 (Shipbuilding and Repair Quality Standard), Part A, Table 6.9 "Fairness of
+/// plating between frames", as we read it — new-construction limits, the strictest published;
+/// surveyors set their class society's in-service criteria here (or in the page).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DistortionLimits {
+    /// Tank top (the cargo tank's bottom in a double hull): 8 mm.
+    pub bottom_m: f32,
+    /// Strength deck, parallel part: 8 mm.
+    pub deck_m: f32,
+    /// Shell plate, parallel part: 8 mm.
+    pub outer_side_shell_m: f32,
+    /// Longitudinal bulkhead: 8 mm.
+    pub inner_side_m: f32,
+    /// Transverse bulkheads: 8 mm.
+    pub bulkhead_m: f32,
+    /// Hopper plate (a tank boundary, as the bulkheads): 8 mm.
+    pub hopper_m: f32,
+    /// Interior members (web of girders): 7 mm.
+    pub webframe_m: f32,
+    /// Interior members: 7 mm.
+    pub stringer_deck_m: f32,
+}
+
+impl Default for DistortionLimits {
+    fn default() -> Self {
+        DistortionLimits {
+            bottom_m: 0.008,
+            deck_m: 0.008,
+            outer_side_shell_m: 0.008,
+            inner_side_m: 0.008,
+            bulkhead_m: 0.008,
+            hopper_m: 0.008,
+            webframe_m: 0.007,
+            stringer_deck_m: 0.007,
+        }
+    }
+}
+
+impl DistortionLimits {
+    /// The limit for a plate of `class`.
+    pub fn of(&self, class: crate::Class) -> f32 {
+        use crate::Class as C;
+        match class {
+            C::Bottom => self.bottom_m,
+            C::Deck => self.deck_m,
+            C::OuterSideShell => self.outer_side_shell_m,
+            C::InnerSide => self.inner_side_m,
+            C::ForeBulkhead | C::AftBulkhead => self.bulkhead_m,
+            C::Hopper => self.hopper_m,
+            C::Webframe => self.webframe_m,
+            _ => self.stringer_deck_m,
+        }
+    }
+
+    fn all(&self) -> [(&'static str, f32); 8] {
+        [
+            ("bottom_m", self.bottom_m),
+            ("deck_m", self.deck_m),
+            ("outer_side_shell_m", self.outer_side_shell_m),
+            ("inner_side_m", self.inner_side_m),
+            ("bulkhead_m", self.bulkhead_m),
+            ("hopper_m", self.hopper_m),
+            ("webframe_m", self.webframe_m),
+            ("stringer_deck_m", self.stringer_deck_m),
+        ]
+    }
+}
+
 impl Config {
     /// Checks values a hand-written config file could get wrong.
     pub fn validate(&self) -> Result<(), String> {
@@ -471,6 +612,33 @@ impl Config {
             ("labels.hull_band_sigmas", self.labels.hull_band_sigmas),
             ("labels.hull_band_min_m", self.labels.hull_band_min_m),
             ("labels.footprint_cell_m", self.labels.footprint_cell_m),
+            ("findings.reference_cell_m", self.findings.reference_cell_m),
+            (
+                "findings.reference_radius_m",
+                self.findings.reference_radius_m,
+            ),
+            ("findings.cell_m", self.findings.cell_m),
+            ("findings.detection_sigmas", self.findings.detection_sigmas),
+            ("findings.min_detection_m", self.findings.min_detection_m),
+            ("findings.min_area_m2", self.findings.min_area_m2),
+            ("findings.coverage_cell_m", self.findings.coverage_cell_m),
+            ("findings.min_hole_area_m2", self.findings.min_hole_area_m2),
+            (
+                "findings.double_min_separation_m",
+                self.findings.double_min_separation_m,
+            ),
+            (
+                "findings.double_separation_sigmas",
+                self.findings.double_separation_sigmas,
+            ),
+            (
+                "findings.double_min_area_m2",
+                self.findings.double_min_area_m2,
+            ),
+            (
+                "findings.detection_threshold_m",
+                self.findings.detection_threshold_m.unwrap_or(1.0),
+            ),
         ];
         for (name, v) in positive {
             if !(v > 0.0 && v.is_finite()) {
@@ -478,6 +646,20 @@ impl Config {
                     "{name} must be a positive number of metres (got {v})"
                 ));
             }
+        }
+        for (name, v) in self.findings.limits.all() {
+            if !(v > 0.0 && v.is_finite()) {
+                return Err(format!(
+                    "findings.limits.{name} must be a positive number of metres (got {v})"
+                ));
+            }
+        }
+        let f = &self.findings;
+        if !(f.normal_angle_deg > 0.0 && f.normal_angle_deg < 90.0)
+            || !(f.exclusion_margin_m >= 0.0)
+            || f.min_cell_points == 0
+        {
+            return Err("findings.normal_angle_deg must be in (0, 90), findings.exclusion_margin_m at least 0 and findings.min_cell_points positive".into());
         }
         if self.preprocess.neighbours < 3 {
             return Err("preprocess.neighbours must be at least 3".into());

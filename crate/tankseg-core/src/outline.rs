@@ -97,7 +97,7 @@ pub fn of_report(
 
 /// Two unit axes spanning a plane (tank frame): x and y for near-horizontal plates, else the
 /// horizontal in-plane direction and the one up the plate.
-fn in_plane_axes(normal: Vec3) -> (Vec3, Vec3) {
+pub(crate) fn in_plane_axes(normal: Vec3) -> (Vec3, Vec3) {
     if normal.z.abs() > 0.7 {
         let u = (Vec3::X - normal * normal.x).normalize();
         (u, normal.cross(u).normalize())

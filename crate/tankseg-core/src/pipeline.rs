@@ -3,7 +3,11 @@
 use crate::config::Config;
 use crate::error::{Result, TanksegError};
 use crate::progress::{Progress, Stage};
-use crate::report::{FrameInfo, InputInfo, PlaneInfo, Report, StringerInfo, WebframeInfo};
+use crate::report::{
+    CoverageInfo, DeformationInfo, FrameInfo, HoleInfo, InputInfo, PlaneInfo, Report,
+    ScanQualityInfo, StringerInfo, TankPosition, WebframeInfo,
+};
+use crate::stages::findings::{self, Findings};
 use crate::stages::labels::{self, Labels};
 use crate::stages::{frame, hopper, hull, preprocess, stringers, webframes, Context};
 use crate::tank::{
@@ -21,6 +25,7 @@ pub struct Segmentation {
     pub webframes: Vec<Webframe>,
     pub stringer_decks: Vec<StringerDeck>,
     pub labels: Labels,
+    pub findings: Findings,
     pub points_read: usize,
     pub points_used: usize,
     pub warnings: Vec<String>,
@@ -98,13 +103,16 @@ pub fn segment(
     let decks = run.stage(Stage::Stringers, |ctx| {
         stringers::run(ctx, &tank, &hull, &wf)
     })?;
+    let found = labels::Found {
+        hull: &hull,
+        webframes: &wf.webframes,
+        decks: &decks,
+    };
     let labels = run.stage(Stage::Labels, |ctx| {
-        let found = labels::Found {
-            hull: &hull,
-            webframes: &wf.webframes,
-            decks: &decks,
-        };
         labels::run(ctx, &tank, &pre, cloud.points.len(), found)
+    })?;
+    let findings = run.stage(Stage::Findings, |ctx| {
+        findings::run(ctx, &tank, &pre, &labels, found)
     })?;
     Ok(Segmentation {
         side,
@@ -114,11 +122,80 @@ pub fn segment(
         webframes: wf.webframes,
         stringer_decks: decks,
         labels,
+        findings,
         points_read: cloud.points.len(),
         points_used: pre.points.len(),
         warnings: run.ctx.into_warnings(),
         timings: run.timings,
     })
+}
+
+impl Segmentation {
+    /// A tank-frame point in input coordinates.
+    fn to_input(&self, p: glam::Vec3) -> [f64; 3] {
+        (self.offset + self.frame.to_local(p).as_dvec3()).to_array()
+    }
+
+    fn deformations_report(&self) -> Vec<DeformationInfo> {
+        self.findings
+            .deformations
+            .iter()
+            .map(|d| DeformationInfo {
+                surface: d.member.class.key().to_string(),
+                instance: (d.member.instance > 0).then_some(d.member.instance),
+                centre: self.to_input(d.centre),
+                depth_m: d.depth_m as f64,
+                area_m2: d.area_m2 as f64,
+                extent_m: d.extent_m.map(|e| e as f64),
+                tank_position: TankPosition::of(d.centre),
+                location: d.location.clone(),
+                limit_m: d.limit_m as f64,
+                exceeds_limit: d.exceeds_limit,
+                threshold_m: d.threshold_m as f64,
+            })
+            .collect()
+    }
+
+    fn coverage_report(&self) -> BTreeMap<String, CoverageInfo> {
+        self.findings
+            .coverage
+            .iter()
+            .map(|c| {
+                let holes = c
+                    .holes
+                    .iter()
+                    .map(|h| HoleInfo {
+                        centre: self.to_input(h.centre),
+                        area_m2: h.area_m2 as f64,
+                        tank_position: TankPosition::of(h.centre),
+                        location: h.location.clone(),
+                    })
+                    .collect();
+                let info = CoverageInfo {
+                    covered_fraction: c.covered_fraction as f64,
+                    holes,
+                };
+                (c.surface.key().to_string(), info)
+            })
+            .collect()
+    }
+
+    fn scan_quality_report(&self) -> Vec<ScanQualityInfo> {
+        self.findings
+            .double_surfaces
+            .iter()
+            .map(|d| ScanQualityInfo {
+                kind: "double_surface".to_string(),
+                surface: d.member.class.key().to_string(),
+                instance: (d.member.instance > 0).then_some(d.member.instance),
+                centre: self.to_input(d.centre),
+                separation_m: d.separation_m as f64,
+                area_m2: d.area_m2 as f64,
+                tank_position: TankPosition::of(d.centre),
+                location: d.location.clone(),
+            })
+            .collect()
+    }
 }
 
 /// The stages' shared context, and the clock that times them.
@@ -218,6 +295,9 @@ impl Segmentation {
                 })
                 .collect(),
             stringer_spacings: self.stringer_spacings(),
+            deformations: self.deformations_report(),
+            coverage: self.coverage_report(),
+            scan_quality: self.scan_quality_report(),
             warnings: self.warnings.clone(),
             timings_ms,
         }

@@ -17,11 +17,13 @@ pub enum Stage {
     Webframes,
     Stringers,
     Labels,
+    /// The inspection findings: deviation map, deformations, coverage.
+    Findings,
     Write,
 }
 
 impl Stage {
-    pub const ALL: [Stage; 9] = [
+    pub const ALL: [Stage; 10] = [
         Stage::Read,
         Stage::Preprocess,
         Stage::Frame,
@@ -30,6 +32,7 @@ impl Stage {
         Stage::Webframes,
         Stage::Stringers,
         Stage::Labels,
+        Stage::Findings,
         Stage::Write,
     ];
 
@@ -49,6 +52,7 @@ impl Stage {
             Stage::Webframes => "webframes",
             Stage::Stringers => "stringers",
             Stage::Labels => "labels",
+            Stage::Findings => "findings",
             Stage::Write => "write",
         }
     }
@@ -64,6 +68,7 @@ impl Stage {
             Stage::Webframes => "webframes",
             Stage::Stringers => "stringer decks",
             Stage::Labels => "labels",
+            Stage::Findings => "deformations + coverage",
             Stage::Write => "writing",
         }
     }

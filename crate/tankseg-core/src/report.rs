@@ -15,6 +15,16 @@ pub struct Report {
     pub webframe_spacings: Vec<f64>,
     pub stringer_decks: Vec<StringerInfo>,
     pub stringer_spacings: Vec<f64>,
+    /// Beyond the limit first, then deepest first (the contract's "Deformations and coverage";
+    /// reports written before it read as empty).
+    #[serde(default)]
+    pub deformations: Vec<DeformationInfo>,
+    /// Keyed as `hull`, one entry per surface found.
+    #[serde(default)]
+    pub coverage: BTreeMap<String, CoverageInfo>,
+    /// Where the scan itself is at fault (a plate scanned as two layers).
+    #[serde(default)]
+    pub scan_quality: Vec<ScanQualityInfo>,
     pub warnings: Vec<String>,
     /// Keyed by [`crate::Stage::key`].
     pub timings_ms: BTreeMap<String, f64>,
@@ -99,4 +109,70 @@ pub struct StringerInfo {
     pub z: f64,
     pub plane: [f64; 4],
     pub inliers: usize,
+}
+
+/// A position in the tank frame, as `webframes[].x` and `stringer_decks[].z`.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+pub struct TankPosition {
+    pub x_m: f64,
+    pub y_m: f64,
+    pub z_m: f64,
+}
+
+impl TankPosition {
+    pub fn of(p: glam::Vec3) -> TankPosition {
+        TankPosition {
+            x_m: p.x as f64,
+            y_m: p.y as f64,
+            z_m: p.z as f64,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct DeformationInfo {
+    /// A hull key, or `webframe` / `stringer_deck`.
+    pub surface: String,
+    /// 1-based, for webframes and stringer decks.
+    pub instance: Option<u16>,
+    /// The deepest point, input coordinates.
+    pub centre: [f64; 3],
+    /// Signed deviation there from the plate's undeformed shape, + towards the tank's interior.
+    pub depth_m: f64,
+    pub area_m2: f64,
+    pub extent_m: [f64; 2],
+    pub tank_position: TankPosition,
+    pub location: String,
+    pub limit_m: f64,
+    pub exceeds_limit: bool,
+    /// The plate's detection threshold (|deviation| beyond it makes the region), m.
+    pub threshold_m: f64,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct CoverageInfo {
+    pub covered_fraction: f64,
+    /// Largest first.
+    pub holes: Vec<HoleInfo>,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct HoleInfo {
+    pub centre: [f64; 3],
+    pub area_m2: f64,
+    pub tank_position: TankPosition,
+    pub location: String,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct ScanQualityInfo {
+    /// `double_surface`: the plate is scanned as two parallel layers.
+    pub kind: String,
+    pub surface: String,
+    pub instance: Option<u16>,
+    pub centre: [f64; 3],
+    pub separation_m: f64,
+    pub area_m2: f64,
+    pub tank_position: TankPosition,
+    pub location: String,
 }

@@ -191,20 +191,58 @@ fn scale_for(reach_m: f64) -> f64 {
     }
 }
 
-/// A writer of `version` / point `format` (LAZ when `compress`) with coordinates around `origin`,
-/// to 0.1 mm unless points reach farther than that allows (`reach_m`).
-fn writer<W: std::io::Write + std::io::Seek + Send + Sync + 'static>(
-    w: W,
+/// What a LAS writer is asked for: `version`, point `format` (LAZ when `compress`), and the extra
+/// bytes attributes every point carries (name, description; 32-bit floats).
+struct Layout<'a> {
     version: (u8, u8),
     format: u8,
     compress: bool,
+    extra_floats: &'a [(&'a str, &'a str)],
+}
+
+/// The Extra Bytes VLR (LAS 1.4 R15, record 4 of LASF_Spec) describing 32-bit float attributes
+/// with NaN as "no data".
+fn extra_bytes_vlr(floats: &[(&str, &str)]) -> las::Vlr {
+    const FLOAT: u8 = 9;
+    const NO_DATA_VALID: u8 = 1;
+    let mut data = Vec::with_capacity(192 * floats.len());
+    for (name, description) in floats {
+        let text = |s: &str, n: usize| {
+            let mut b = s.as_bytes()[..s.len().min(n - 1)].to_vec();
+            b.resize(n, 0);
+            b
+        };
+        data.extend_from_slice(&[0, 0, FLOAT, NO_DATA_VALID]);
+        data.extend(text(name, 32));
+        data.extend_from_slice(&[0; 4]);
+        data.extend_from_slice(&f64::NAN.to_le_bytes());
+        data.extend_from_slice(&[0; 16 + 24 * 4]); // no_data[1..], min, max, scale, offset
+        data.extend(text(description, 32));
+    }
+    las::Vlr {
+        user_id: "LASF_Spec".into(),
+        record_id: 4,
+        description: "Extra Bytes Record".into(),
+        data,
+    }
+}
+
+/// A writer of `layout` with coordinates around `origin`, to 0.1 mm unless points reach farther
+/// than that allows (`reach_m`).
+fn writer<W: std::io::Write + std::io::Seek + Send + Sync + 'static>(
+    w: W,
+    layout: Layout,
     origin: DVec3,
     reach_m: f64,
 ) -> Result<las::Writer<W>, FormatError> {
-    let mut builder = las::Builder::from(version);
+    let mut builder = las::Builder::from(layout.version);
     builder.generating_software = format!("tankseg {}", env!("CARGO_PKG_VERSION"));
-    builder.point_format = las::point::Format::new(format).map_err(error)?;
-    builder.point_format.is_compressed = compress;
+    builder.point_format = las::point::Format::new(layout.format).map_err(error)?;
+    builder.point_format.is_compressed = layout.compress;
+    if !layout.extra_floats.is_empty() {
+        builder.point_format.extra_bytes = 4 * layout.extra_floats.len() as u16;
+        builder.vlrs.push(extra_bytes_vlr(layout.extra_floats));
+    }
     let scale = scale_for(reach_m);
     let t = |o: f64| las::Transform {
         scale,
@@ -218,24 +256,38 @@ fn writer<W: std::io::Write + std::io::Seek + Send + Sync + 'static>(
     las::Writer::new(w, builder.into_header().map_err(error)?).map_err(error)
 }
 
-/// Writes the labels as LAS 1.4 point format 7 (LAZ when `compress`), coordinates to 0.1 mm;
-/// gives the writer back.
+/// Writes the labels as LAS 1.4 point format 7 (LAZ when `compress`), coordinates to 0.1 mm,
+/// the deviation (where given) as the extra bytes attribute `deviation`; gives the writer back.
 pub fn write_labels<W: std::io::Write + std::io::Seek + Send + Sync + 'static>(
     w: W,
     compress: bool,
     offset: DVec3,
     points: &[Vec3],
-    labels: &[u8],
-    instances: &[u16],
+    per_point: crate::PointLabels,
 ) -> Result<W, FormatError> {
+    let crate::PointLabels {
+        labels,
+        instances,
+        deviation,
+    } = per_point;
     let reach = points
         .iter()
         .filter(|p| p.is_finite())
         .map(|p| p.abs().max_element() as f64)
         .fold(0.0, f64::max)
         + (offset - offset.round()).abs().max_element();
-    let mut writer = writer(w, (1, 4), 7, compress, offset, reach)?;
-    for ((p, &label), &instance) in points.iter().zip(labels).zip(instances) {
+    let extra: &[(&str, &str)] = match deviation {
+        Some(_) => &[("deviation", "from the plate, m, + into tank")],
+        None => &[],
+    };
+    let layout = Layout {
+        version: (1, 4),
+        format: 7,
+        compress,
+        extra_floats: extra,
+    };
+    let mut writer = writer(w, layout, offset, reach)?;
+    for (i, ((p, &label), &instance)) in points.iter().zip(labels).zip(instances).enumerate() {
         let q = offset + p.as_dvec3();
         // A code outside the contract is written as noise.
         let class = Class::from_code(label).unwrap_or(Class::Noise);
@@ -249,6 +301,7 @@ pub fn write_labels<W: std::io::Write + std::io::Seek + Send + Sync + 'static>(
             color: Some(las::Color::new(r, g, b)),
             // Point format 7 carries a GPS time; a segmentation has none to give.
             gps_time: Some(0.0),
+            extra_bytes: deviation.map_or(Vec::new(), |d| d[i].to_le_bytes().to_vec()),
             ..Default::default()
         };
         writer.write_point(point).map_err(error)?;
@@ -269,7 +322,13 @@ pub fn write_points<W: std::io::Write + std::io::Seek + Send + Sync + 'static>(
     let reach = finite()
         .map(|p| (*p - origin.round()).abs().max_element())
         .fold(0.0, f64::max);
-    let mut writer = writer(w, (1, 2), 0, compress, origin, reach)?;
+    let layout = Layout {
+        version: (1, 2),
+        format: 0,
+        compress,
+        extra_floats: &[],
+    };
+    let mut writer = writer(w, layout, origin, reach)?;
     for p in finite() {
         writer
             .write_point(las::Point {

@@ -433,29 +433,37 @@ impl LabelsFormat {
     }
 }
 
-/// Writes per-point labels and instances (contract codes) with their points (relative to
-/// `offset`, input order); gives the writer back.
+/// Per-point results as the labels files carry them: contract codes, instances and, where the
+/// findings ran, the signed deviation from the plate (m, NaN off plates); input order.
+#[derive(Clone, Copy)]
+pub struct PointLabels<'a> {
+    pub labels: &'a [u8],
+    pub instances: &'a [u16],
+    pub deviation: Option<&'a [f32]>,
+}
+
+/// Writes per-point labels with their points (relative to `offset`, input order); gives the
+/// writer back.
 pub fn write_labels<W: std::io::Write + Seek + Send + Sync + 'static>(
     mut w: W,
     format: LabelsFormat,
     offset: DVec3,
     points: &[glam::Vec3],
-    labels: &[u8],
-    instances: &[u16],
+    per_point: PointLabels,
 ) -> Result<W, FormatError> {
     match format {
         LabelsFormat::Ply => {
-            ply::write_labels(&mut w, offset, points, labels, instances)?;
+            let PointLabels {
+                labels,
+                instances,
+                deviation,
+            } = per_point;
+            ply::write_labels(&mut w, offset, points, labels, instances, deviation)?;
             Ok(w)
         }
-        LabelsFormat::Las | LabelsFormat::Laz => las::write_labels(
-            w,
-            format == LabelsFormat::Laz,
-            offset,
-            points,
-            labels,
-            instances,
-        ),
+        LabelsFormat::Las | LabelsFormat::Laz => {
+            las::write_labels(w, format == LabelsFormat::Laz, offset, points, per_point)
+        }
     }
 }
 
@@ -464,14 +472,13 @@ pub fn write_labels_path(
     path: &std::path::Path,
     offset: DVec3,
     points: &[glam::Vec3],
-    labels: &[u8],
-    instances: &[u16],
+    per_point: PointLabels,
 ) -> Result<(), FormatError> {
     let format = LabelsFormat::of(&path.to_string_lossy())?;
     // Said as what went wrong writing, not reading.
     let io = |e: std::io::Error| FormatError::Other(e.to_string());
     let file = std::io::BufWriter::with_capacity(1 << 20, std::fs::File::create(path).map_err(io)?);
-    let mut w = write_labels(file, format, offset, points, labels, instances)?;
+    let mut w = write_labels(file, format, offset, points, per_point)?;
     std::io::Write::flush(&mut w).map_err(io)
 }
 

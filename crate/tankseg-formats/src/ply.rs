@@ -364,27 +364,31 @@ pub fn write_points(w: &mut dyn Write, offset: DVec3, points: &[Vec3]) -> std::i
 }
 
 /// The contract's labels PLY: one vertex per input point, input order,
-/// `float x, float y, float z, uchar label, ushort instance`.
+/// `float x, float y, float z, uchar label, ushort instance`, and with `deviation` a
+/// `float deviation` (m, NaN off the plates: CloudCompare shows it as a scalar field).
 pub fn write_labels(
     w: &mut dyn Write,
     offset: DVec3,
     points: &[Vec3],
     labels: &[u8],
     instances: &[u16],
+    deviation: Option<&[f32]>,
 ) -> std::io::Result<()> {
     assert_eq!(points.len(), labels.len());
     assert_eq!(points.len(), instances.len());
+    assert!(deviation.is_none_or(|d| d.len() == points.len()));
     write!(w, "ply\nformat binary_little_endian 1.0\ncomment tankseg labels (see segmentation-output contract)\n")?;
     write!(
         w,
         "element vertex {}\nproperty float x\nproperty float y\nproperty float z\n",
         points.len()
     )?;
-    write!(
-        w,
-        "property uchar label\nproperty ushort instance\nend_header\n"
-    )?;
-    let mut buf = Vec::with_capacity(15 * 65536);
+    write!(w, "property uchar label\nproperty ushort instance\n")?;
+    if deviation.is_some() {
+        write!(w, "property float deviation\n")?;
+    }
+    write!(w, "end_header\n")?;
+    let mut buf = Vec::with_capacity(19 * 65536);
     for start in (0..points.len()).step_by(65536) {
         buf.clear();
         let end = (start + 65536).min(points.len());
@@ -395,6 +399,9 @@ pub fn write_labels(
             }
             buf.push(labels[i]);
             buf.extend_from_slice(&instances[i].to_le_bytes());
+            if let Some(d) = deviation {
+                buf.extend_from_slice(&d[i].to_le_bytes());
+            }
         }
         w.write_all(&buf)?;
     }
@@ -410,16 +417,22 @@ pub fn read_labels(r: &mut dyn BufRead) -> Result<crate::LabelledPoints, FormatE
         .filter(|e| e.name == "vertex")
         .ok_or_else(|| FormatError::Header("PLY", "no vertices".into()))?;
     let names: Vec<&str> = el.properties.iter().map(|p| p.0.as_str()).collect();
-    if header.encoding != Encoding::BinaryLittle || names != ["x", "y", "z", "label", "instance"] {
+    const LABELS: [&str; 5] = ["x", "y", "z", "label", "instance"];
+    let with_deviation = names.len() == 6 && names[5] == "deviation";
+    if header.encoding != Encoding::BinaryLittle
+        || names[..names.len().min(5)] != LABELS
+        || !(names.len() == 5 || with_deviation)
+    {
         return Err(FormatError::Header(
             "PLY",
             "not a tankseg labels PLY".into(),
         ));
     }
     let (mut pts, mut labels, mut inst) = (Vec::new(), Vec::new(), Vec::new());
-    let mut rec = [0u8; 15];
+    let mut rec = [0u8; 19];
+    let rec = &mut rec[..if with_deviation { 19 } else { 15 }];
     for index in 0..el.count {
-        r.read_exact(&mut rec).map_err(|_| FormatError::Truncated {
+        r.read_exact(rec).map_err(|_| FormatError::Truncated {
             expected: el.count,
             found: index,
         })?;

@@ -14,8 +14,11 @@ pub fn labels_file(scene: &Scene, format: LabelsFormat) -> Result<Vec<u8>, Forma
         format,
         scene.offset(),
         scene.points(),
-        scene.labels(),
-        scene.instances(),
+        tankseg_formats::PointLabels {
+            labels: scene.labels(),
+            instances: scene.instances(),
+            deviation: scene.deviation(),
+        },
     )?;
     Ok(out.into_inner())
 }

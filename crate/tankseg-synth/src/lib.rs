@@ -5,10 +5,10 @@
 //! - [`layout`]: the tank's structure as a list of plates (hull, hopper, ring webframes with face plates
 //!   and manholes, stringer decks with openings, T-profile longitudinals, brackets, a knuckle shelf).
 //! - [`scan`]: ray casting from a drone trajectory (occlusion, density falling with range), range
-//!   noise, outliers, wavy plates, odometry drift, then a random yaw and offset.
+//!   noise, outliers, wavy plates, dents, odometry drift, then a random yaw and offset.
 
 pub mod layout;
 pub mod scan;
 
 pub use layout::{StringerWalls, TankLayout};
-pub use scan::{generate, Drift, ScanParams, SynthScan, Truth, Unscanned};
+pub use scan::{generate, Dent, Drift, ScanParams, SynthScan, Truth, Unscanned};

@@ -9,11 +9,15 @@ use serde::{Deserialize, Serialize};
 use tankseg_core::tank::Side;
 use tankseg_core::Class;
 
-/// Slow odometry drift: grows linearly over the flight to these values.
+/// Slow odometry drift: grows linearly over the flight to these values; and a jump half-way
+/// through (a failed loop closure), which leaves every plate seen in both halves as two layers.
 #[derive(Clone, Copy, Debug, Default, Serialize, Deserialize)]
+#[serde(default)]
 pub struct Drift {
     pub translation_m: f32,
     pub yaw_deg: f32,
+    /// Along the same direction as the translation.
+    pub step_m: f32,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -34,6 +38,72 @@ pub struct ScanParams {
     pub random_pose: bool,
     /// Regions of plates the drone did not see.
     pub unscanned: Vec<Unscanned>,
+    /// Local deformations of plates (dents, bulges).
+    pub dents: Vec<Dent>,
+}
+
+/// A dent (or bulge) in one structure's plate: within `radius_m` of `centre_m` (tank frame, on the
+/// plate) its points are moved along the plate's normal by `depth_m · (1 + cos(π r / radius_m)) / 2`
+/// (a smooth bell, `depth_m` at the centre, 0 at the rim), on top of waviness and noise. `depth_m`
+/// is signed as report.json's `depth_m`: + towards the tank's interior (for a webframe towards the
+/// bow, for a stringer deck up).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Dent {
+    /// The structure's class key, as in report.json (`bottom`, `inner_side`, `webframe`, …).
+    pub class: String,
+    pub centre_m: [f32; 3],
+    pub radius_m: f32,
+    pub depth_m: f32,
+}
+
+impl Dent {
+    fn displacement(&self, hit: Vec3) -> f32 {
+        let r = hit.distance(Vec3::from(self.centre_m));
+        if r >= self.radius_m {
+            return 0.0;
+        }
+        self.depth_m * 0.5 * (1.0 + (std::f32::consts::PI * r / self.radius_m).cos())
+    }
+}
+
+/// The numbers of `CLASS:a,b,…` after a known class key, or why not.
+fn class_and_numbers(s: &str, what: &str, usage: &str) -> Result<(String, Vec<f32>), String> {
+    let usage = || format!("{what} '{s}': use {usage} (tank frame, m)");
+    let (class, nums) = s.split_once(':').ok_or_else(usage)?;
+    if !Class::table().iter().any(|c| c.key == class) {
+        return Err(format!("{what}: unknown class '{class}'"));
+    }
+    let v = nums
+        .split(',')
+        .map(|x| {
+            x.trim()
+                .parse::<f32>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(usage)
+        })
+        .collect::<Result<_, _>>()?;
+    Ok((class.to_string(), v))
+}
+
+impl std::str::FromStr for Dent {
+    type Err = String;
+    /// `CLASS:X,Y,Z,R,DEPTH`, e.g. `inner_side:2.0,-9.0,12.0,0.8,-0.06`.
+    fn from_str(s: &str) -> Result<Self, String> {
+        const USAGE: &str = "CLASS:X,Y,Z,RADIUS,DEPTH";
+        let (class, v) = class_and_numbers(s, "dent", USAGE)?;
+        match v[..] {
+            [x, y, z, r, depth] if r > 0.0 && depth.abs() < r => Ok(Dent {
+                class,
+                centre_m: [x, y, z],
+                radius_m: r,
+                depth_m: depth,
+            }),
+            _ => Err(format!(
+                "dent '{s}': use {USAGE} (tank frame, m), radius positive and larger than the depth"
+            )),
+        }
+    }
 }
 
 /// A patch of one structure left out of the scan: its points within `radius_m` of `centre_m` (tank
@@ -50,22 +120,17 @@ impl std::str::FromStr for Unscanned {
     type Err = String;
     /// `CLASS:X,Y,Z,R`, e.g. `inner_side:2.0,-9.0,12.0,1.3`.
     fn from_str(s: &str) -> Result<Self, String> {
-        let usage = || format!("unscanned patch '{s}': use CLASS:X,Y,Z,R (tank frame, m)");
-        let (class, nums) = s.split_once(':').ok_or_else(usage)?;
-        if !Class::table().iter().any(|c| c.key == class) {
-            return Err(format!("unscanned patch: unknown class '{class}'"));
-        }
-        let v: Vec<f32> = nums
-            .split(',')
-            .map(|x| x.trim().parse().map_err(|_| usage()))
-            .collect::<Result<_, _>>()?;
+        const USAGE: &str = "CLASS:X,Y,Z,R";
+        let (class, v) = class_and_numbers(s, "unscanned patch", USAGE)?;
         match v[..] {
             [x, y, z, r] if r > 0.0 => Ok(Unscanned {
-                class: class.to_string(),
+                class,
                 centre_m: [x, y, z],
                 radius_m: r,
             }),
-            _ => Err(usage()),
+            _ => Err(format!(
+                "unscanned patch '{s}': use {USAGE} (tank frame, m)"
+            )),
         }
     }
 }
@@ -82,6 +147,7 @@ impl Default for ScanParams {
             top_stringer_coverage: 1.0,
             random_pose: true,
             unscanned: Vec::new(),
+            dents: Vec::new(),
         }
     }
 }
@@ -143,6 +209,19 @@ pub fn generate(layout: &TankLayout, params: &ScanParams, side: Side) -> Result<
             Ok((code, Vec3::from(u.centre_m), u.radius_m))
         })
         .collect::<Result<_, String>>()?;
+    let dents: Vec<(u8, &Dent)> = params
+        .dents
+        .iter()
+        .map(|d| {
+            let code = Class::table()
+                .iter()
+                .find(|c| c.key == d.class)
+                .map(|c| c.code)
+                .ok_or_else(|| format!("dent: unknown class '{}'", d.class))?;
+            Ok((code, d))
+        })
+        .collect::<Result<_, String>>()?;
+    let centre = Vec3::new(0.0, 0.0, layout.height_m / 2.0);
     let path = flight_path(layout);
     let per_pose = params.points.div_ceil(POSES);
     let (l, h) = (layout.length(), layout.height_m);
@@ -155,7 +234,8 @@ pub fn generate(layout: &TankLayout, params: &ScanParams, side: Side) -> Result<
                 Pcg64Mcg::seed_from_u64(params.seed.wrapping_mul(0x2545_f491_4f6c_dd1d) ^ k as u64);
             let s = k as f32 / (POSES - 1) as f32; // flight time, 0..1
             let pose = point_on_path(&path, s);
-            let drift_t = drift_direction(params.seed) * params.drift.translation_m * s;
+            let step = if s >= 0.5 { params.drift.step_m } else { 0.0 };
+            let drift_t = drift_direction(params.seed) * (params.drift.translation_m * s + step);
             let drift_yaw = (params.drift.yaw_deg * s).to_radians();
             let (sy, cy) = drift_yaw.sin_cos();
             let drifted =
@@ -189,10 +269,16 @@ pub fn generate(layout: &TankLayout, params: &ScanParams, side: Side) -> Result<
                 {
                     continue;
                 }
+                let dent: f32 = dents
+                    .iter()
+                    .filter(|(c, _)| *c == plate.class.code())
+                    .map(|(_, dent)| dent.displacement(hit))
+                    .sum();
                 let wave = waviness(hit, plate, params.waviness_m);
                 let noisy = pose
                     + d * (t + gaussian(&mut rng) * params.range_noise_m)
-                    + plate.normal * wave;
+                    + plate.normal * wave
+                    + inward(plate, centre) * dent;
                 out.push((drifted(noisy), plate.class.code(), plate.instance));
             }
             out
@@ -348,6 +434,21 @@ fn point_on_path(path: &[Vec3], s: f32) -> Vec3 {
         remaining -= len;
     }
     *path.last().unwrap()
+}
+
+/// The plate's normal signed as report.json's deviations: into the tank (towards `centre`) for
+/// hull plates, towards the bow for webframes, up for stringer decks.
+fn inward(plate: &Plate, centre: Vec3) -> Vec3 {
+    let towards = match plate.class {
+        Class::Webframe => Vec3::X,
+        Class::StringerDeck => Vec3::Z,
+        _ => centre - plate.origin,
+    };
+    if plate.normal.dot(towards) >= 0.0 {
+        plate.normal
+    } else {
+        -plate.normal
+    }
 }
 
 fn drift_direction(seed: u64) -> Vec3 {

@@ -72,6 +72,8 @@ pub struct Scene {
     positions: Vec<f32>,
     labels: Vec<u8>,
     instances: Vec<u16>,
+    /// Per point, the signed deviation from its plate (m, NaN off plates), where known.
+    deviation: Option<Vec<f32>>,
     report: Report,
     frame: TankFrame,
     /// In label order (bottom … hopper), local, normals toward the tank's inside.
@@ -109,6 +111,7 @@ impl Scene {
             positions,
             labels,
             instances,
+            deviation: None,
             report,
             frame,
             hull_planes,
@@ -137,6 +140,19 @@ impl Scene {
 
     pub fn instances(&self) -> &[u16] {
         &self.instances
+    }
+
+    /// Gives the scene its points' deviations (the findings' map, input order).
+    pub fn set_deviation(&mut self, deviation: Vec<f32>) -> Result<(), String> {
+        if deviation.len() != self.labels.len() {
+            return Err("the deviation map does not have one value per point".into());
+        }
+        self.deviation = Some(deviation);
+        Ok(())
+    }
+
+    pub fn deviation(&self) -> Option<&[f32]> {
+        self.deviation.as_deref()
     }
 
     pub fn report(&self) -> &Report {

@@ -33,6 +33,7 @@ struct Structure {
 }
 
 /// The structures found, as the labels stage takes them.
+#[derive(Clone, Copy)]
 pub struct Found<'a> {
     pub hull: &'a Hull,
     pub webframes: &'a [Webframe],

@@ -5,6 +5,7 @@
 //! warnings), and the inputs are what earlier stages produced. [`crate::pipeline::segment`] calls
 //! them in order.
 
+pub mod findings;
 pub mod frame;
 pub mod hopper;
 pub mod hull;

@@ -1,0 +1,387 @@
+//! Inspection findings, after the segmentation (not in the paper, which stops at the structure):
+//! how far each plate point deviates from its plate's undeformed shape, the deformations that
+//! exceed the detection threshold graded against the permissible distortion, the regions of each
+//! hull surface the drone did not see, and where drift has left a plate as two layers — each
+//! located in the tank's own structure (which bay between webframes, which band between stringer
+//! decks).
+//!
+//! The plate points are those the labels stage gave to the plate whose normals agree with it
+//! (face plates and stiffener webs stand square to it): a dent deeper than `labels.distance_m`
+//! (0.15 m) from the global plane is measured only as deep as its labelled points reach.
+//! Deviations are signed + towards the tank's interior (hull plates), the bow (webframes) or up
+//! (stringer decks). [`plate`] says what the reference surface removes and keeps.
+
+mod grid;
+mod plate;
+
+use crate::class::Class;
+use crate::error::{Result, TanksegError};
+use crate::geometry::Plane;
+use crate::progress::{Stage, WorkCounter};
+use crate::stages::labels::{Found, Labels};
+use crate::stages::preprocess::Preprocessed;
+use crate::stages::Context;
+use crate::tank::{HullSurface, TankCloud};
+use glam::Vec3;
+use plate::PlatePoints;
+use rayon::prelude::*;
+
+/// Everything found, tank frame.
+#[derive(Clone, Debug, Default)]
+pub struct Findings {
+    /// Per input point, in input order: the signed deviation from its plate's undeformed shape,
+    /// m; NaN for points not on a plate.
+    pub deviation: Vec<f32>,
+    /// Beyond the limit first, then deepest first.
+    pub deformations: Vec<Deformation>,
+    /// One per hull surface found, in [`HullSurface::ALL`] order.
+    pub coverage: Vec<Coverage>,
+    pub double_surfaces: Vec<DoubleSurface>,
+}
+
+/// The plate a finding is on: its class and, for webframes and stringer decks, its 1-based index.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Member {
+    pub class: Class,
+    pub instance: u16,
+}
+
+#[derive(Clone, Debug)]
+pub struct Deformation {
+    pub member: Member,
+    /// The deepest point, tank frame.
+    pub centre: Vec3,
+    pub depth_m: f32,
+    pub area_m2: f32,
+    /// Along the plate's two in-plane axes (x then y for horizontal plates, horizontal then up
+    /// for the others).
+    pub extent_m: [f32; 2],
+    pub location: String,
+    pub limit_m: f32,
+    pub exceeds_limit: bool,
+    /// The plate's detection threshold, m.
+    pub threshold_m: f32,
+}
+
+#[derive(Clone, Debug)]
+pub struct Coverage {
+    pub surface: HullSurface,
+    pub covered_fraction: f32,
+    /// Largest first.
+    pub holes: Vec<Hole>,
+}
+
+#[derive(Clone, Debug)]
+pub struct Hole {
+    pub centre: Vec3,
+    pub area_m2: f32,
+    pub location: String,
+}
+
+#[derive(Clone, Debug)]
+pub struct DoubleSurface {
+    pub member: Member,
+    pub centre: Vec3,
+    pub separation_m: f32,
+    pub area_m2: f32,
+    pub location: String,
+}
+
+/// The findings of every plate `found`; `labels` are the labels stage's (input order).
+pub fn run(
+    ctx: &mut Context,
+    tank: &TankCloud,
+    pre: &Preprocessed,
+    labels: &Labels,
+    found: Found,
+) -> Result<Findings> {
+    let cfg = &ctx.cfg.findings;
+    let members = members(&found);
+    let where_is = Locator::new(&found);
+    let min_cos = cfg.normal_angle_deg.to_radians().cos();
+
+    // The points of each plate, in one pass.
+    let slot_of = |m: Member| members.iter().position(|(k, _)| *k == m);
+    let hull_slot: Vec<Option<usize>> = (0..=Class::Hopper.code())
+        .map(|c| {
+            slot_of(Member {
+                class: Class::from_code(c).unwrap_or(Class::Other),
+                instance: 0,
+            })
+        })
+        .collect();
+    let chunks: Vec<Vec<Vec<u32>>> = (0..tank.len())
+        .into_par_iter()
+        .chunks(1 << 16)
+        .map(|chunk| {
+            let mut out = vec![Vec::new(); members.len()];
+            for i in chunk {
+                let u = pre.used[i] as usize;
+                let (code, instance) = (labels.label[u], labels.instance[u]);
+                let slot = match Class::from_code(code) {
+                    Some(Class::Webframe | Class::StringerDeck) => slot_of(Member {
+                        class: Class::from_code(code).unwrap(),
+                        instance,
+                    }),
+                    Some(c) if c.is_fitted_plate() => hull_slot[code as usize],
+                    _ => None,
+                };
+                if let Some(s) = slot {
+                    if tank.normals[i].dot(members[s].1.normal).abs() >= min_cos {
+                        out[s].push(i as u32);
+                    }
+                }
+            }
+            out
+        })
+        .collect();
+    let plates: Vec<(Member, PlatePoints)> = members
+        .iter()
+        .enumerate()
+        .map(|(s, &(member, plane))| {
+            let (u, v) = crate::outline::in_plane_axes(plane.normal);
+            let points = chunks.iter().flat_map(|c| c[s].iter().copied()).collect();
+            (
+                member,
+                PlatePoints {
+                    plane,
+                    u,
+                    v,
+                    points,
+                },
+            )
+        })
+        .collect();
+    drop(chunks);
+
+    let counter = WorkCounter::new(ctx.progress_sink(), Stage::Findings, plates.len());
+    let results: Vec<Option<plate::PlateFindings>> = plates
+        .par_iter()
+        .map(|(_, p)| {
+            let out = (!p.points.is_empty()).then(|| plate::analyse(p, &tank.points, cfg));
+            counter.add(1);
+            out
+        })
+        .collect();
+    if counter.cancelled() {
+        return Err(TanksegError::Cancelled);
+    }
+
+    let mut findings = Findings {
+        deviation: vec![f32::NAN; labels.label.len()],
+        ..Default::default()
+    };
+    for ((member, p), r) in plates.iter().zip(&results) {
+        let Some(r) = r else { continue };
+        for (&i, &dev) in p.points.iter().zip(&r.deviation) {
+            findings.deviation[pre.used[i as usize] as usize] = dev;
+        }
+        let limit_m = cfg.limits.of(member.class);
+        findings
+            .deformations
+            .extend(r.regions.iter().map(|g| Deformation {
+                member: *member,
+                centre: g.centre,
+                depth_m: g.depth_m,
+                area_m2: g.area_m2,
+                extent_m: g.extent_m,
+                location: where_is.words(*member, g.centre),
+                limit_m,
+                exceeds_limit: g.depth_m.abs() > limit_m,
+                threshold_m: r.threshold_m,
+            }));
+        findings
+            .double_surfaces
+            .extend(r.double_layers.iter().map(|l| DoubleSurface {
+                member: *member,
+                centre: l.centre,
+                separation_m: l.separation_m,
+                area_m2: l.area_m2,
+                location: where_is.words(*member, l.centre),
+            }));
+        if let Some(surface) = member.class.hull_surface() {
+            let mut holes: Vec<Hole> = r
+                .holes
+                .iter()
+                .map(|h| Hole {
+                    centre: h.centre,
+                    area_m2: h.area_m2,
+                    location: where_is.words(*member, h.centre),
+                })
+                .collect();
+            holes.sort_by(|a, b| b.area_m2.total_cmp(&a.area_m2));
+            findings.coverage.push(Coverage {
+                surface,
+                covered_fraction: r.covered_fraction,
+                holes,
+            });
+        }
+    }
+    for &(copy, of) in &pre.copies {
+        findings.deviation[copy as usize] = findings.deviation[of as usize];
+    }
+    findings.deformations.sort_by(|a, b| {
+        b.exceeds_limit
+            .cmp(&a.exceeds_limit)
+            .then(b.depth_m.abs().total_cmp(&a.depth_m.abs()))
+    });
+    // One warning per plate: drift doubles whole plates, in many pieces.
+    for (member, _) in &members {
+        let on: Vec<&DoubleSurface> = findings
+            .double_surfaces
+            .iter()
+            .filter(|d| d.member == *member)
+            .collect();
+        let Some(largest) = on.iter().max_by(|a, b| a.area_m2.total_cmp(&b.area_m2)) else {
+            continue;
+        };
+        let area: f32 = on.iter().map(|d| d.area_m2).sum();
+        ctx.warn(format!(
+            "scan quality: the {} is scanned as two layers {:.0} mm apart over {:.1} m² in {} \
+             region(s), the largest at {}: registration drift (a failed loop closure?); no \
+             deformations are reported there",
+            where_is.name(*member),
+            largest.separation_m * 1000.0,
+            area,
+            on.len(),
+            largest.location
+        ));
+    }
+    Ok(findings)
+}
+
+/// Every plate found, with its plane signed as the deviations are.
+fn members(found: &Found) -> Vec<(Member, Plane)> {
+    let oriented = |p: &Plane, towards: Vec3| {
+        if p.normal.dot(towards) >= 0.0 {
+            *p
+        } else {
+            Plane {
+                normal: -p.normal,
+                d: -p.d,
+            }
+        }
+    };
+    let hull = found.hull.found().map(|(h, s)| {
+        (
+            Member {
+                class: h.class(),
+                instance: 0,
+            },
+            s.plane,
+        )
+    });
+    let webframes = found.webframes.iter().enumerate().map(|(k, w)| {
+        let m = Member {
+            class: Class::Webframe,
+            instance: k as u16 + 1,
+        };
+        (m, oriented(&w.surface.plane, Vec3::X))
+    });
+    let decks = found.decks.iter().enumerate().map(|(k, d)| {
+        let m = Member {
+            class: Class::StringerDeck,
+            instance: k as u16 + 1,
+        };
+        (m, oriented(&d.surface.plane, Vec3::Z))
+    });
+    hull.chain(webframes).chain(decks).collect()
+}
+
+/// Says where a point is in the tank's structure.
+struct Locator {
+    webframe_x: Vec<f32>,
+    deck_z: Vec<f32>,
+}
+
+impl Locator {
+    fn new(found: &Found) -> Locator {
+        Locator {
+            webframe_x: found.webframes.iter().map(|w| w.x).collect(),
+            deck_z: found.decks.iter().map(|d| d.z).collect(),
+        }
+    }
+
+    /// "inner side", "webframe 2".
+    fn name(&self, member: Member) -> String {
+        match member.class {
+            Class::Webframe => format!("webframe {}", member.instance),
+            Class::StringerDeck => format!("stringer deck {}", member.instance),
+            c => c.name().to_lowercase(),
+        }
+    }
+
+    /// "inner side, bay between webframes 1 and 2, between stringer decks 2 and 3".
+    fn words(&self, member: Member, p: Vec3) -> String {
+        let mut words = vec![self.name(member)];
+        let bay = !matches!(
+            member.class,
+            Class::Webframe | Class::ForeBulkhead | Class::AftBulkhead
+        );
+        let horizontal = matches!(
+            member.class,
+            Class::Bottom | Class::Deck | Class::StringerDeck
+        );
+        if bay {
+            words.push(self.bay(p.x));
+        }
+        if horizontal {
+            words.push(format!("y {:+.2} m", p.y));
+        } else {
+            words.push(self.band(p.z));
+        }
+        words.join(", ")
+    }
+
+    fn bay(&self, x: f32) -> String {
+        let w = &self.webframe_x;
+        match w.iter().position(|&wx| wx > x) {
+            _ if w.is_empty() => format!("x {:+.2} m", x),
+            Some(0) => "aft of webframe 1".into(),
+            None => format!("fore of webframe {}", w.len()),
+            Some(k) => format!("bay between webframes {k} and {}", k + 1),
+        }
+    }
+
+    /// Decks are numbered top first.
+    fn band(&self, z: f32) -> String {
+        let d = &self.deck_z;
+        match d.iter().position(|&dz| dz < z) {
+            _ if d.is_empty() => format!("z {:.2} m", z),
+            Some(0) => "above stringer deck 1".into(),
+            None => format!("below stringer deck {}", d.len()),
+            Some(k) => format!("between stringer decks {k} and {}", k + 1),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn locations_name_the_bay_and_the_band() {
+        let at = Locator {
+            webframe_x: vec![-5.0, 0.0, 5.0],
+            deck_z: vec![15.0, 10.0],
+        };
+        let m = |class, instance| Member { class, instance };
+        let p = Vec3::new(2.0, -9.0, 12.0);
+        assert_eq!(
+            at.words(m(Class::InnerSide, 0), p),
+            "inner side, bay between webframes 2 and 3, between stringer decks 1 and 2"
+        );
+        assert_eq!(
+            at.words(m(Class::Webframe, 2), Vec3::new(0.0, 3.0, 16.0)),
+            "webframe 2, above stringer deck 1"
+        );
+        assert_eq!(
+            at.words(m(Class::Bottom, 0), Vec3::new(7.0, 1.5, 0.0)),
+            "bottom, fore of webframe 3, y +1.50 m"
+        );
+        assert_eq!(
+            at.words(m(Class::AftBulkhead, 0), Vec3::new(-9.0, 0.0, 2.0)),
+            "aft bulkhead, below stringer deck 2"
+        );
+    }
+}

@@ -1,0 +1,599 @@
+//! One plate's deviation map, deformations, double layers and coverage, in its own 2-D
+//! coordinates `(a, b)` along the axes `u`, `v` and its signed distance `d` along its normal.
+//!
+//! The undeformed reference is estimated on cells of `reference_cell_m` from their median
+//! distance, in two passes. First, the median of the cells within `reference_radius_m` (3 m),
+//! which a dent of radius ≤ 1.5 m does not pull; the points deviating from it beyond the
+//! detection threshold (on the finer deformation grid) mark the cells to leave out, with
+//! `exclusion_margin_m` around them. Second, the reference is every other cell's own median, and
+//! across the left-out cells a thin plate bent through the cells around them (biharmonic
+//! continuation). What it removes from the deviation: the plate's offset and tilt from the global
+//! fit, scan drift, and whatever shape stays within the threshold (long-wave waviness of
+//! centimetres over metres). What it keeps: local deformations beyond the threshold (up to ~1.5 m
+//! in radius), and the noise. Waviness under a large deformation cannot be told from it: the
+//! continuation bridges it, so its depth carries the waviness there (±1 cm for 1 cm waviness).
+
+use super::grid::Grid;
+use crate::config::FindingsConfig;
+use crate::geometry::{quantile, Plane};
+use glam::{Vec2, Vec3};
+use nalgebra::{Matrix6, Vector6};
+
+/// A plate with the points that lie on it (tank-cloud indices, tank frame).
+pub struct PlatePoints {
+    pub plane: Plane,
+    pub u: Vec3,
+    pub v: Vec3,
+    pub points: Vec<u32>,
+}
+
+/// A connected region deviating beyond the threshold.
+pub struct Region {
+    /// The deepest point, on the deformed plate (tank frame).
+    pub centre: Vec3,
+    pub depth_m: f32,
+    pub area_m2: f32,
+    pub extent_m: [f32; 2],
+}
+
+/// Where a plate is scanned as two layers.
+pub struct DoubleLayer {
+    pub centre: Vec3,
+    pub separation_m: f32,
+    pub area_m2: f32,
+}
+
+pub struct Hole {
+    pub centre: Vec3,
+    pub area_m2: f32,
+}
+
+pub struct PlateFindings {
+    /// Per point of [`PlatePoints::points`]: the signed deviation, m.
+    pub deviation: Vec<f32>,
+    pub regions: Vec<Region>,
+    pub double_layers: Vec<DoubleLayer>,
+    /// The fraction of the plate's outline (the convex hull of its scanned cells) with points.
+    pub covered_fraction: f32,
+    pub holes: Vec<Hole>,
+    /// The detection threshold applied, m.
+    pub threshold_m: f32,
+}
+
+/// Below this many points a cell's median is not used for the reference.
+const MIN_REFERENCE_POINTS: usize = 5;
+/// A cell tested for two layers holds at least this many points.
+const MIN_LAYER_TEST_POINTS: usize = 20;
+/// Each layer of a double surface holds at least this share of the cell's points.
+const MIN_LAYER_SHARE: f32 = 0.2;
+/// The depth of a region is read from a quadratic through at least this many points around its
+/// deepest cell.
+const MIN_FIT_POINTS: usize = 40;
+
+pub fn analyse(plate: &PlatePoints, tank_points: &[Vec3], cfg: &FindingsConfig) -> PlateFindings {
+    let pts: Vec<Vec3> = plate
+        .points
+        .iter()
+        .map(|&i| tank_points[i as usize])
+        .collect();
+    let uv: Vec<Vec2> = pts
+        .iter()
+        .map(|p| Vec2::new(p.dot(plate.u), p.dot(plate.v)))
+        .collect();
+    let d: Vec<f32> = pts
+        .iter()
+        .map(|&p| plate.plane.signed_distance(p))
+        .collect();
+    let coarse = Grid::covering(&uv, cfg.reference_cell_m);
+    let buckets = coarse.bucket(&uv);
+    let values = |k: usize| -> Vec<f32> { buckets.of(k).iter().map(|&i| d[i as usize]).collect() };
+
+    let mut median = vec![f32::NAN; coarse.len()];
+    let mut layers: Vec<Option<f32>> = vec![None; coarse.len()];
+    for (k, m) in median.iter_mut().enumerate() {
+        let n = buckets.of(k).len();
+        if n < MIN_REFERENCE_POINTS {
+            continue;
+        }
+        let mut v = values(k);
+        *m = quantile(&mut v, 0.5);
+        if n >= MIN_LAYER_TEST_POINTS {
+            layers[k] = two_layers(&mut v, cfg);
+        }
+    }
+    let double: Vec<bool> = layers.iter().map(Option::is_some).collect();
+    let usable = |k: usize| median[k].is_finite() && !double[k];
+
+    // Pass 1: a wide median.
+    let first: Vec<f32> = (0..coarse.len())
+        .map(|k| {
+            let mut near: Vec<f32> = coarse
+                .within(k, cfg.reference_radius_m)
+                .filter(|&n| usable(n))
+                .map(|n| median[n])
+                .collect();
+            if near.is_empty() {
+                f32::NAN
+            } else {
+                quantile(&mut near, 0.5)
+            }
+        })
+        .collect();
+    // Where the plate deviates from the wide median, on the fine grid: those cells, with a
+    // margin, are left out of the reference and bridged.
+    let fine = fine_grid(&coarse, &buckets, pts.len(), cfg);
+    let fine_buckets = fine.bucket(&uv);
+    // Where one layer thins out at the edge of a doubled region (1.5 m around it), the median
+    // jumps between the layers.
+    let masked_double = coarse.dilate(&double, 3);
+    let first_deviation: Vec<f32> = uv
+        .iter()
+        .zip(&d)
+        .map(|(&p, &dk)| dk - coarse.interpolate(&first, p))
+        .collect();
+    let first_cells = cell_medians(
+        &fine,
+        &fine_buckets,
+        &first_deviation,
+        |k| masked_double[coarse.cell_of(fine.centre(k))],
+        cfg,
+    );
+    let first_threshold = threshold(
+        first_cells
+            .iter()
+            .copied()
+            .filter(|v| v.is_finite())
+            .collect(),
+        cfg,
+    );
+    let mut deviating = vec![false; coarse.len()];
+    for cells in fine.regions(|k| first_cells[k].abs() > first_threshold, true) {
+        if cells.len() as f32 * fine.cell_area() >= cfg.min_area_m2 {
+            for k in cells {
+                deviating[coarse.cell_of(fine.centre(k))] = true;
+            }
+        }
+    }
+    let margin = (cfg.exclusion_margin_m / coarse.cell).ceil() as usize;
+    let excluded = coarse.dilate(&deviating, margin);
+
+    // Pass 2: the plate's own cells where it does not deviate, bridged smoothly (biharmonic)
+    // across where it does.
+    let known: Vec<bool> = (0..coarse.len())
+        .map(|k| usable(k) && !excluded[k])
+        .collect();
+    let mut reference: Vec<f32> = (0..coarse.len())
+        .map(|k| {
+            if known[k] {
+                median[k]
+            } else if median[k].is_finite() {
+                first[k]
+            } else {
+                f32::NAN
+            }
+        })
+        .collect();
+    bridge(&coarse, &known, &mut reference);
+    let deviation: Vec<f32> = uv
+        .iter()
+        .zip(&d)
+        .map(|(&p, &dk)| dk - coarse.interpolate(&reference, p))
+        .collect();
+
+    let cell_deviation = cell_medians(
+        &fine,
+        &fine_buckets,
+        &deviation,
+        |k| masked_double[coarse.cell_of(fine.centre(k))],
+        cfg,
+    );
+    let threshold_m = cfg.detection_threshold_m.unwrap_or_else(|| {
+        threshold(
+            cell_deviation
+                .iter()
+                .copied()
+                .filter(|v| v.is_finite())
+                .collect(),
+            cfg,
+        )
+    });
+    let on_plane = |a: f32, b: f32, off: f32| {
+        -plate.plane.d * plate.plane.normal + plate.u * a + plate.v * b + plate.plane.normal * off
+    };
+    let mut regions = Vec::new();
+    for sign in [1.0f32, -1.0] {
+        let beyond = |k: usize| cell_deviation[k] * sign > threshold_m;
+        for cells in fine.regions(beyond, true) {
+            let area_m2 = cells.len() as f32 * fine.cell_area();
+            let (lo, hi) = cells.iter().fold(
+                (Vec2::splat(f32::MAX), Vec2::splat(f32::MIN)),
+                |(lo, hi), &k| (lo.min(fine.centre(k)), hi.max(fine.centre(k))),
+            );
+            let extent = hi - lo + fine.cell;
+            // Broader than a stiffener's root, whose points can pull a row of cells: at least two
+            // cells thick on average across its longest extent.
+            if area_m2 < cfg.min_area_m2 || area_m2 / extent.max_element() < 2.0 * fine.cell {
+                continue;
+            }
+            // The centre: the cells weighted by how far beyond the threshold they are.
+            let (sum, weight) = cells.iter().fold((Vec2::ZERO, 0.0), |(s, w), &k| {
+                let e = cell_deviation[k] * sign - threshold_m;
+                (s + fine.centre(k) * e, w + e)
+            });
+            let centre = sum / weight.max(1e-9);
+            let (at, depth) = deepest(&fine_buckets, &fine, &uv, &deviation, centre, area_m2, sign);
+            regions.push(Region {
+                centre: on_plane(at.x, at.y, coarse.interpolate(&reference, at) + depth),
+                depth_m: depth,
+                area_m2,
+                extent_m: [extent.x, extent.y],
+            });
+        }
+    }
+
+    // A layer along a wall (a stiffener's web under a deck) is a strip; drift doubles areas.
+    let broad = coarse.erode(&double);
+    let double_layers = coarse
+        .regions(|k| double[k], true)
+        .into_iter()
+        .filter(|cells| {
+            cells.len() as f32 * coarse.cell_area() >= cfg.double_min_area_m2
+                && cells.iter().any(|&k| broad[k])
+        })
+        .map(|cells| {
+            let mut sep: Vec<f32> = cells.iter().filter_map(|&k| layers[k]).collect();
+            let centre = cells.iter().map(|&k| coarse.centre(k)).sum::<Vec2>() / cells.len() as f32;
+            DoubleLayer {
+                centre: on_plane(centre.x, centre.y, median[cells[0]]),
+                separation_m: quantile(&mut sep, 0.5),
+                area_m2: cells.len() as f32 * coarse.cell_area(),
+            }
+        })
+        .collect();
+
+    let (covered_fraction, holes) = coverage(&uv, cfg);
+    let holes = holes
+        .into_iter()
+        .map(|(c, area_m2)| Hole {
+            // No cell of a large hole has a reference: its centre is on the fitted plane.
+            centre: on_plane(
+                c.x,
+                c.y,
+                Some(coarse.interpolate(&reference, c))
+                    .filter(|v| v.is_finite())
+                    .unwrap_or(0.0),
+            ),
+            area_m2,
+        })
+        .collect();
+    PlateFindings {
+        deviation,
+        regions,
+        double_layers,
+        covered_fraction,
+        holes,
+        threshold_m,
+    }
+}
+
+/// `detection_sigmas` σ of `residuals` (from their median absolute deviation), never below
+/// `min_detection_m`.
+fn threshold(mut residuals: Vec<f32>, cfg: &FindingsConfig) -> f32 {
+    if residuals.is_empty() {
+        return cfg.min_detection_m;
+    }
+    let centre = quantile(&mut residuals, 0.5);
+    let mut spread: Vec<f32> = residuals.iter().map(|r| (r - centre).abs()).collect();
+    let sigma = 1.4826 * quantile(&mut spread, 0.5);
+    (cfg.detection_sigmas * sigma).max(cfg.min_detection_m)
+}
+
+/// The separation of two layers in a cell's distances, if they are two: the split of the sorted
+/// values with the largest between-layer variance (Otsu's), each side holding at least
+/// [`MIN_LAYER_SHARE`], the means far enough apart in metres and in the layers' own σ.
+fn two_layers(values: &mut [f32], cfg: &FindingsConfig) -> Option<f32> {
+    values.sort_unstable_by(f32::total_cmp);
+    let n = values.len();
+    let total: f64 = values.iter().map(|&v| v as f64).sum();
+    let total_sq: f64 = values.iter().map(|&v| (v as f64).powi(2)).sum();
+    let min_side = ((n as f32 * MIN_LAYER_SHARE).ceil() as usize).max(1);
+    let mut below = 0.0f64;
+    let mut best: Option<(f64, f64, f64)> = None; // (between-layer variance, mean low, mean high)
+    for k in 1..n {
+        below += values[k - 1] as f64;
+        if k < min_side || n - k < min_side {
+            continue;
+        }
+        let (lo, hi) = (below / k as f64, (total - below) / (n - k) as f64);
+        let between = (k * (n - k)) as f64 * (hi - lo).powi(2);
+        if best.is_none_or(|b| between > b.0) {
+            best = Some((between, lo, hi));
+        }
+    }
+    let (between, lo, hi) = best?;
+    let within_var = ((total_sq - total * total / n as f64) - between / n as f64) / n as f64;
+    let separation = (hi - lo) as f32;
+    let sigma = within_var.max(0.0).sqrt() as f32;
+    (separation >= cfg.double_min_separation_m
+        && separation >= cfg.double_separation_sigmas * sigma)
+        .then_some(separation)
+}
+
+/// The deformation grid: `cell_m`, coarser where the scan is sparse, so that a cell holds
+/// `min_cell_points` points on average.
+fn fine_grid(
+    coarse: &Grid,
+    buckets: &super::grid::Buckets,
+    points: usize,
+    cfg: &FindingsConfig,
+) -> Grid {
+    let scanned = (0..coarse.len())
+        .filter(|&k| !buckets.of(k).is_empty())
+        .count();
+    let density = points as f32 / (scanned as f32 * coarse.cell_area()).max(1e-6);
+    coarse.with_cell(
+        cfg.cell_m
+            .max((cfg.min_cell_points as f32 / density).sqrt()),
+    )
+}
+
+/// The median of `values` per cell of `grid` (NaN where a cell holds too few, or `masked`).
+fn cell_medians(
+    grid: &Grid,
+    buckets: &super::grid::Buckets,
+    values: &[f32],
+    masked: impl Fn(usize) -> bool,
+    cfg: &FindingsConfig,
+) -> Vec<f32> {
+    (0..grid.len())
+        .map(|k| {
+            let b = buckets.of(k);
+            if b.len() < cfg.min_cell_points.min(MIN_REFERENCE_POINTS) || masked(k) {
+                return f32::NAN;
+            }
+            let mut v: Vec<f32> = b.iter().map(|&i| values[i as usize]).collect();
+            quantile(&mut v, 0.5)
+        })
+        .collect()
+}
+
+/// Fills the finite cells of `values` that are not `known` with the smooth continuation of the
+/// known ones: Gauss–Seidel on the biharmonic equation (the shape of a thin plate bent through
+/// the known cells), the membrane (mean of the neighbours) where the 13-cell stencil leaves the
+/// plate.
+fn bridge(grid: &Grid, known: &[bool], values: &mut [f32]) {
+    const ITERATIONS: usize = 400;
+    let unknown: Vec<usize> = (0..grid.len())
+        .filter(|&k| !known[k] && values[k].is_finite())
+        .collect();
+    let (nx, ny) = (grid.nx as i64, grid.ny as i64);
+    let at = |v: &[f32], x: i64, y: i64| -> Option<f32> {
+        (x >= 0 && y >= 0 && x < nx && y < ny)
+            .then(|| v[(y * nx + x) as usize])
+            .filter(|v| v.is_finite())
+    };
+    for _ in 0..ITERATIONS {
+        for &k in &unknown {
+            let (x, y) = ((k % grid.nx) as i64, (k / grid.nx) as i64);
+            let ring = |offsets: [(i64, i64); 4]| -> Option<f32> {
+                offsets
+                    .iter()
+                    .map(|&(dx, dy)| at(values, x + dx, y + dy))
+                    .sum::<Option<f32>>()
+            };
+            let near = ring([(1, 0), (-1, 0), (0, 1), (0, -1)]);
+            let diagonal = ring([(1, 1), (1, -1), (-1, 1), (-1, -1)]);
+            let far = ring([(2, 0), (-2, 0), (0, 2), (0, -2)]);
+            values[k] = match (near, diagonal, far) {
+                (Some(n), Some(d), Some(f)) => (8.0 * n - 2.0 * d - f) / 20.0,
+                _ => {
+                    let n: Vec<f32> = [(1, 0), (-1, 0), (0, 1), (0, -1)]
+                        .iter()
+                        .filter_map(|&(dx, dy)| at(values, x + dx, y + dy))
+                        .collect();
+                    if n.is_empty() {
+                        values[k]
+                    } else {
+                        n.iter().sum::<f32>() / n.len() as f32
+                    }
+                }
+            };
+        }
+    }
+}
+
+/// Weighted least-squares quadratic through `(offset, value, weight)` samples.
+fn fit_quadratic(samples: impl Iterator<Item = (Vec2, f32, f32)>) -> Option<Vector6<f64>> {
+    let mut ata = Matrix6::<f64>::zeros();
+    let mut atb = Vector6::<f64>::zeros();
+    for (p, v, w) in samples {
+        let (a, b) = (p.x as f64, p.y as f64);
+        let row = Vector6::new(1.0, a, b, a * a, a * b, b * b);
+        ata += row * row.transpose() * w as f64;
+        atb += row * (v as f64 * w as f64);
+    }
+    ata.cholesky().map(|c| c.solve(&atb))
+}
+
+/// The deepest point of a region around its `centre`, and its deviation there: the extreme of a
+/// quadratic through the point deviations within a radius of half the region's (at least
+/// [`MIN_FIT_POINTS`] of them), or its value at the centre where the extreme falls farther out
+/// than half that radius.
+fn deepest(
+    buckets: &super::grid::Buckets,
+    grid: &Grid,
+    uv: &[Vec2],
+    deviation: &[f32],
+    centre: Vec2,
+    area_m2: f32,
+    sign: f32,
+) -> (Vec2, f32) {
+    let c = centre;
+    let cell = grid.cell_of(c);
+    let mut radius = (0.5 * (area_m2 / std::f32::consts::PI).sqrt()).clamp(grid.cell, 0.5);
+    let mut near: Vec<(Vec2, f32)>;
+    loop {
+        near = grid
+            .within(cell, radius + grid.cell)
+            .flat_map(|k| buckets.of(k))
+            .map(|&i| (uv[i as usize] - c, deviation[i as usize]))
+            .filter(|(p, _)| p.length() <= radius)
+            .collect();
+        if near.len() >= MIN_FIT_POINTS || radius >= 1.0 {
+            break;
+        }
+        radius *= 1.25;
+    }
+    let value = |q: &Vector6<f64>, p: Vec2| {
+        let (a, b) = (p.x as f64, p.y as f64);
+        (q[0] + q[1] * a + q[2] * b + q[3] * a * a + q[4] * a * b + q[5] * b * b) as f32
+    };
+    // Fitted twice, the second time without the points beyond 2.5σ of the first fit (stiffener
+    // roots, stray returns).
+    let mut weights = vec![1.0f32; near.len()];
+    let mut fit = None;
+    for _ in 0..2 {
+        let used = weights.iter().filter(|&&w| w > 0.0).count();
+        fit = (used >= 6)
+            .then(|| fit_quadratic(near.iter().zip(&weights).map(|(&(p, v), &w)| (p, v, w))))
+            .flatten();
+        let Some(q) = &fit else { break };
+        let r: Vec<f32> = near.iter().map(|&(p, v)| (v - value(q, p)).abs()).collect();
+        let sigma = 1.4826 * quantile(&mut r.clone(), 0.5);
+        for (w, r) in weights.iter_mut().zip(r) {
+            *w = if r <= 2.5 * sigma { 1.0 } else { 0.0 };
+        }
+    }
+    let Some(q) = fit else {
+        let mut v: Vec<f32> = near.iter().map(|&(_, v)| v).collect();
+        return (
+            c,
+            if v.is_empty() {
+                0.0
+            } else {
+                quantile(&mut v, 0.5)
+            },
+        );
+    };
+    let at = |p: Vec2| value(&q, p);
+    // The extreme: where the gradient vanishes, if the quadratic bends the region's way.
+    let (h11, h12, h22) = (2.0 * q[3], q[4], 2.0 * q[5]);
+    let det = h11 * h22 - h12 * h12;
+    if det > 0.0 && h11 * (sign as f64) < 0.0 {
+        let x = (-q[1] * h22 + q[2] * h12) / det;
+        let y = (-q[2] * h11 + q[1] * h12) / det;
+        let p = Vec2::new(x as f32, y as f32);
+        if p.length() <= 0.5 * radius {
+            return (c + p, at(p));
+        }
+    }
+    (c, at(Vec2::ZERO))
+}
+
+/// The covered fraction of the plate's outline, and its holes (centre, area): the outline is the
+/// convex hull of the cells holding points; a hole is a connected region of empty cells inside it
+/// of at least `min_hole_area_m2`.
+fn coverage(uv: &[Vec2], cfg: &FindingsConfig) -> (f32, Vec<(Vec2, f32)>) {
+    let grid = Grid::covering(uv, cfg.coverage_cell_m);
+    let mut occupied = vec![false; grid.len()];
+    for &p in uv {
+        occupied[grid.cell_of(p)] = true;
+    }
+    let corners: Vec<Vec2> = (0..grid.len())
+        .filter(|&k| occupied[k])
+        .flat_map(|k| {
+            let c = grid.centre(k);
+            let h = grid.cell * 0.5;
+            [(-h, -h), (h, -h), (h, h), (-h, h)].map(|(x, y)| c + Vec2::new(x, y))
+        })
+        .collect();
+    let hull = convex_hull(corners);
+    let inside: Vec<bool> = (0..grid.len())
+        .map(|k| contains(&hull, grid.centre(k)))
+        .collect();
+    let total = inside.iter().filter(|&&i| i).count();
+    let covered = (0..grid.len())
+        .filter(|&k| inside[k] && occupied[k])
+        .count();
+    let holes = grid
+        .regions(|k| inside[k] && !occupied[k], false)
+        .into_iter()
+        .map(|cells| {
+            let centre = cells.iter().map(|&k| grid.centre(k)).sum::<Vec2>() / cells.len() as f32;
+            (centre, cells.len() as f32 * grid.cell_area())
+        })
+        .filter(|&(_, area)| area >= cfg.min_hole_area_m2)
+        .collect();
+    (covered as f32 / total.max(1) as f32, holes)
+}
+
+/// Counter-clockwise convex hull (Andrew's monotone chain).
+fn convex_hull(mut p: Vec<Vec2>) -> Vec<Vec2> {
+    p.sort_unstable_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    p.dedup();
+    if p.len() < 3 {
+        return p;
+    }
+    let cross = |o: Vec2, a: Vec2, b: Vec2| (a - o).perp_dot(b - o);
+    let mut hull: Vec<Vec2> = Vec::with_capacity(2 * p.len());
+    for pass in 0..2 {
+        let start = hull.len();
+        let points: Box<dyn Iterator<Item = &Vec2>> = if pass == 0 {
+            Box::new(p.iter())
+        } else {
+            Box::new(p.iter().rev())
+        };
+        for &q in points {
+            while hull.len() >= start + 2
+                && cross(hull[hull.len() - 2], hull[hull.len() - 1], q) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(q);
+        }
+        hull.pop();
+    }
+    hull
+}
+
+fn contains(hull: &[Vec2], q: Vec2) -> bool {
+    hull.len() >= 3
+        && (0..hull.len())
+            .all(|i| (hull[(i + 1) % hull.len()] - hull[i]).perp_dot(q - hull[i]) >= 0.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn two_layers_are_told_from_one_noisy_or_smeared_layer() {
+        let cfg = FindingsConfig::default();
+        let noise = |i: usize| ((i * 7919) % 1000) as f32 / 1000.0 - 0.5; // uniform ±0.5
+        let mut double: Vec<f32> = (0..400)
+            .map(|i| noise(i) * 0.05 + if i % 2 == 0 { 0.0 } else { 0.25 })
+            .collect();
+        let sep = two_layers(&mut double, &cfg).expect("two layers");
+        assert!((sep - 0.25).abs() < 0.01, "{sep}");
+        let mut single: Vec<f32> = (0..400).map(|i| noise(i) * 0.07).collect();
+        assert_eq!(two_layers(&mut single, &cfg), None);
+        let mut smear: Vec<f32> = (0..400).map(|i| noise(i) * 0.25).collect();
+        assert_eq!(two_layers(&mut smear, &cfg), None);
+    }
+
+    #[test]
+    fn the_convex_hull_bounds_the_outline() {
+        let square = [
+            (0.0, 0.0),
+            (2.0, 0.0),
+            (2.0, 2.0),
+            (0.0, 2.0),
+            (1.0, 1.0),
+            (1.0, 0.0),
+        ];
+        let hull = convex_hull(square.iter().map(|&(x, y)| Vec2::new(x, y)).collect());
+        assert_eq!(hull.len(), 4);
+        assert!(contains(&hull, Vec2::new(1.5, 0.5)));
+        assert!(!contains(&hull, Vec2::new(2.5, 0.5)));
+    }
+}

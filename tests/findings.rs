@@ -1,0 +1,245 @@
+//! The inspection findings against the generator's truth: dents found on their surface with their
+//! depth and centre, no false ones on wavy, drifted plates, an unscanned patch reported as a hole,
+//! a failed loop closure reported as a double surface and not as dents.
+
+use glam::DVec3;
+use tankseg_core::report::DeformationInfo;
+use tankseg_core::Side;
+use tankseg_synth::{Dent, Drift, ScanParams, TankLayout, Truth};
+use tankseg_tests::{run, Case, OFFSET};
+
+fn params(points: usize, seed: u64) -> ScanParams {
+    ScanParams {
+        points,
+        seed,
+        ..Default::default()
+    }
+}
+
+/// A tank-frame point of the truth in the report's input coordinates.
+fn to_input(truth: &Truth, p: [f32; 3]) -> DVec3 {
+    let [x, y, z] = p.map(|c| c as f64);
+    DVec3::from(truth.origin)
+        + DVec3::from(truth.x_axis) * x
+        + DVec3::from(truth.y_axis) * y
+        + DVec3::Z * z
+        + OFFSET
+}
+
+fn deepest_false<'a>(case: &'a Case, dents: &[Dent]) -> Option<&'a DeformationInfo> {
+    let truth = &case.scan.truth;
+    case.report
+        .deformations
+        .iter()
+        .filter(|d| {
+            dents.iter().all(|t| {
+                (DVec3::from(d.centre) - to_input(truth, t.centre_m)).length()
+                    > t.radius_m as f64 + 0.5
+            })
+        })
+        .max_by(|a, b| a.depth_m.abs().total_cmp(&b.depth_m.abs()))
+}
+
+#[test]
+fn every_dent_is_found_on_its_plate_with_its_depth_and_centre() {
+    // Clear of the stringer decks (19.5, 13.97, 8.44, 5.24 m) and webframes (every 4.85 m).
+    let dents: Vec<Dent> = [
+        "inner_side:2,9,7,0.8,-0.06",
+        "bottom:-3,2,0,0.4,0.04",
+        "webframe:0,8,11,0.6,0.05",
+        "deck:5,-3,22,1.5,0.1",
+        "outer_side_shell:-6,-9,11,0.5,-0.045",
+        "fore_bulkhead:12.5,3,16,0.7,-0.05",
+        "stringer_deck:-2,-8,8.44,0.6,-0.05",
+    ]
+    .iter()
+    .map(|s| s.parse().unwrap())
+    .collect();
+    let p = ScanParams {
+        dents: dents.clone(),
+        drift: Drift {
+            translation_m: 0.05,
+            yaw_deg: 0.1,
+            step_m: 0.0,
+        },
+        ..params(3_000_000, 3)
+    };
+    let case = run(&TankLayout::default(), &p, Side::Starboard);
+    let truth = &case.scan.truth;
+    for dent in &dents {
+        let at = to_input(truth, dent.centre_m);
+        let found = case
+            .report
+            .deformations
+            .iter()
+            .filter(|d| d.surface == dent.class)
+            .min_by(|a, b| {
+                let da = (DVec3::from(a.centre) - at).length();
+                let db = (DVec3::from(b.centre) - at).length();
+                da.total_cmp(&db)
+            })
+            .unwrap_or_else(|| panic!("no deformation on the {}", dent.class));
+        let off = (DVec3::from(found.centre) - at).length();
+        let err = found.depth_m - dent.depth_m as f64;
+        println!(
+            "{:<16} depth {:+.3} found {:+.4} ({:+.1} mm), centre {off:.2} m off, {}",
+            dent.class,
+            dent.depth_m,
+            found.depth_m,
+            err * 1000.0,
+            found.location
+        );
+        assert!(off <= 0.2, "{}: centre {off:.2} m off", dent.class);
+        assert!(err.abs() <= 0.01, "{}: depth {err:+.4} m off", dent.class);
+        assert!(found.exceeds_limit && found.limit_m > 0.0);
+    }
+    let webframe = case
+        .report
+        .deformations
+        .iter()
+        .find(|d| d.surface == "webframe");
+    assert_eq!(
+        webframe.and_then(|d| d.instance),
+        Some(3),
+        "the dent is on the middle webframe"
+    );
+    let inner = case
+        .report
+        .deformations
+        .iter()
+        .find(|d| d.surface == "inner_side");
+    assert_eq!(
+        inner.map(|d| d.location.as_str()),
+        Some("inner side, bay between webframes 3 and 4, between stringer decks 3 and 4")
+    );
+    if let Some(f) = deepest_false(&case, &dents) {
+        assert!(f.depth_m.abs() < 0.035, "a false deformation: {f:?}");
+    }
+    // The limits order the list: beyond first, then deepest first.
+    let depths: Vec<f64> = case
+        .report
+        .deformations
+        .iter()
+        .map(|d| d.depth_m.abs())
+        .collect();
+    assert!(depths.windows(2).all(|w| w[0] >= w[1]), "{depths:?}");
+}
+
+#[test]
+fn wavy_drifted_plates_without_dents_show_no_deformation() {
+    for seed in [5, 8] {
+        let p = ScanParams {
+            waviness_m: 0.01,
+            drift: Drift {
+                translation_m: 0.05,
+                yaw_deg: 0.1,
+                step_m: 0.0,
+            },
+            ..params(2_000_000, seed)
+        };
+        let case = run(&TankLayout::default(), &p, Side::Starboard);
+        if let Some(f) = deepest_false(&case, &[]) {
+            println!("seed {seed}: deepest {:+.4} m at {}", f.depth_m, f.location);
+            assert!(f.depth_m.abs() < 0.035, "a false deformation: {f:?}");
+        }
+        assert!(
+            case.report.scan_quality.is_empty(),
+            "{:?}",
+            case.report.scan_quality
+        );
+        // The deviation map: plate points carry one, small on a plate without dents.
+        let dev: Vec<f32> = case
+            .seg
+            .findings
+            .deviation
+            .iter()
+            .copied()
+            .filter(|d| d.is_finite())
+            .collect();
+        assert!(
+            dev.len() > case.seg.points_used / 2,
+            "{} of {}",
+            dev.len(),
+            case.seg.points_used
+        );
+        let rms = (dev.iter().map(|d| (d * d) as f64).sum::<f64>() / dev.len() as f64).sqrt();
+        assert!(rms < 0.03, "rms deviation {rms:.4} m");
+    }
+}
+
+#[test]
+fn an_unscanned_patch_is_a_hole_with_its_area_and_place() {
+    // π · 1.26² = 5.0 m² of the inner side, between decks and webframes.
+    let p = ScanParams {
+        unscanned: vec!["inner_side:-2,9,11,1.26".parse().unwrap()],
+        waviness_m: 0.01,
+        ..params(2_000_000, 5)
+    };
+    let case = run(&TankLayout::default(), &p, Side::Starboard);
+    let at = to_input(&case.scan.truth, [-2.0, 9.0, 11.0]);
+    let coverage = &case.report.coverage["inner_side"];
+    let hole = coverage
+        .holes
+        .iter()
+        .min_by(|a, b| {
+            let da = (DVec3::from(a.centre) - at).length();
+            let db = (DVec3::from(b.centre) - at).length();
+            da.total_cmp(&db)
+        })
+        .expect("a hole");
+    let off = (DVec3::from(hole.centre) - at).length();
+    println!(
+        "hole {:.2} m² {off:.2} m off: {}",
+        hole.area_m2, hole.location
+    );
+    assert!(off <= 0.5, "hole centre {off:.2} m off");
+    assert!(
+        (hole.area_m2 / 5.0 - 1.0).abs() <= 0.3,
+        "hole of {:.2} m²",
+        hole.area_m2
+    );
+    assert_eq!(
+        hole.location,
+        "inner side, bay between webframes 2 and 3, between stringer decks 2 and 3"
+    );
+    assert!(coverage.covered_fraction < 1.0 && coverage.covered_fraction > 0.9);
+    assert_eq!(
+        case.report.coverage.len(),
+        7,
+        "one entry per hull surface found"
+    );
+}
+
+#[test]
+fn a_failed_loop_closure_is_a_double_surface_not_dents() {
+    let p = ScanParams {
+        drift: Drift {
+            translation_m: 0.0,
+            yaw_deg: 0.0,
+            step_m: 0.25,
+        },
+        ..params(2_000_000, 6)
+    };
+    let case = run(&TankLayout::default(), &p, Side::Starboard);
+    let q = &case.report.scan_quality;
+    assert!(!q.is_empty(), "no double surface reported");
+    for d in q {
+        assert!(
+            (0.05..=0.26).contains(&d.separation_m),
+            "{} layers {:.3} m apart",
+            d.surface,
+            d.separation_m
+        );
+    }
+    assert!(case
+        .report
+        .warnings
+        .iter()
+        .any(|w| w.contains("two layers")));
+    if let Some(f) = deepest_false(&case, &[]) {
+        assert!(
+            f.depth_m.abs() < 0.035,
+            "a false deformation from the drift: {f:?}"
+        );
+    }
+}
