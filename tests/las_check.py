@@ -1,6 +1,7 @@
 """An independent reader (laspy) on the labels LAS/LAZ tankseg writes: the classification is 64 +
 label (noise: ASPRS class 7), the point source ID the instance, the RGB the class colour (16-bit),
-point for point with the contract's labels PLY of the same run (its float coordinates to 0.2 mm).
+point for point with the contract's labels PLY of the same run (its float coordinates to 0.2 mm),
+and the extra-bytes attribute `deviation` equal to the PLY's `float deviation` (NaN where NaN).
     python3 tests/las_check.py labels.ply labels.las [labels.laz ...]
 Prints one line per file and exits 1 on the first disagreement."""
 import sys
@@ -17,14 +18,16 @@ def read_labels_ply(path):
     end = data.index(b'end_header\n') + len(b'end_header\n')
     header = data[:end].decode('ascii')
     count = int(next(l.split()[2] for l in header.splitlines() if l.startswith('element vertex')))
-    rec = np.dtype([('x', '<f4'), ('y', '<f4'), ('z', '<f4'), ('label', 'u1'), ('instance', '<u2')])
+    types = {'float': '<f4', 'uchar': 'u1', 'ushort': '<u2'}
+    rec = np.dtype([(l.split()[2], types[l.split()[1]]) for l in header.splitlines() if l.startswith('property')])
     v = np.frombuffer(data, dtype=rec, count=count, offset=end)
     xyz = np.stack([v['x'], v['y'], v['z']], axis=1).astype(np.float64)
-    return xyz, v['label'], v['instance']
+    deviation = v['deviation'] if 'deviation' in rec.names else None
+    return xyz, v['label'], v['instance'], deviation
 
 
 def main():
-    xyz, label, instance = read_labels_ply(sys.argv[1])
+    xyz, label, instance, deviation = read_labels_ply(sys.argv[1])
     expected_class = np.where(label == 255, 7, 64 + label.astype(np.int32))
     table = np.zeros((256, 3), dtype=np.int64)
     for code, c in COLOURS.items():
@@ -47,6 +50,11 @@ def main():
             worst = np.abs(got[finite] - xyz[finite]).max()
             if worst > 2e-4:
                 problems.append(f'coordinates off by {worst:.6f} m')
+            if deviation is not None:
+                if 'deviation' not in las.point_format.extra_dimension_names:
+                    problems.append('no extra-bytes deviation')
+                elif not np.array_equal(np.asarray(las['deviation']), deviation, equal_nan=True):
+                    problems.append('deviation is not the PLY\'s')
         print(f'{path}: {"; ".join(problems) if problems else "ok"} ({len(las.points)} points, LAS {las.header.version}, format {las.header.point_format.id})')
         if problems:
             sys.exit(1)

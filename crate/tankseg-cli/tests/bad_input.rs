@@ -589,7 +589,7 @@ fn bench_reports_medians_and_peak_memory() {
 }
 
 #[test]
-fn drift_takes_two_numbers() {
+fn drift_takes_two_or_three_numbers() {
     let e = failure(&tankseg(&[
         "generate",
         "--side",
@@ -599,5 +599,5 @@ fn drift_takes_two_numbers() {
         "--out",
         "/tmp/never.ply",
     ]));
-    assert!(e.contains("--drift takes two numbers"), "{e}");
+    assert!(e.contains("--drift takes two or three numbers"), "{e}");
 }

@@ -374,17 +374,47 @@ mod tests {
     #[test]
     fn labels_round_trip_las_and_laz() {
         let (offset, points, labels, instances) = sample();
+        let deviation: Vec<f32> = (0..5000)
+            .map(|i| {
+                if i % 3 == 0 {
+                    f32::NAN
+                } else {
+                    i as f32 * 1e-5
+                }
+            })
+            .collect();
         for compress in [false, true] {
+            let per_point = crate::PointLabels {
+                labels: &labels,
+                instances: &instances,
+                deviation: Some(&deviation),
+            };
             let bytes = write_labels(
                 Cursor::new(Vec::new()),
                 compress,
                 offset,
                 &points,
-                &labels,
-                &instances,
+                per_point,
             )
             .unwrap()
             .into_inner();
+            // The deviation, as the extra bytes every point carries.
+            let mut reader = las::Reader::new(Cursor::new(bytes.clone())).unwrap();
+            let vlr = reader
+                .header()
+                .vlrs()
+                .iter()
+                .find(|v| v.record_id == 4)
+                .unwrap();
+            assert_eq!(&vlr.data[4..13], b"deviation");
+            let back: Vec<f32> = reader
+                .points()
+                .map(|p| f32::from_le_bytes(p.unwrap().extra_bytes[..4].try_into().unwrap()))
+                .collect();
+            assert!(back
+                .iter()
+                .zip(&deviation)
+                .all(|(a, b)| a.to_bits() == b.to_bits()));
             let (p, l, i) = read_labels(Cursor::new(bytes.clone())).unwrap();
             assert_eq!(l, labels);
             assert_eq!(i, instances);

@@ -764,8 +764,11 @@ mod tests {
             false,
             DVec3::ZERO,
             &points,
-            &[8, 9],
-            &[1, 1],
+            PointLabels {
+                labels: &[8, 9],
+                instances: &[1, 1],
+                deviation: None,
+            },
         )
         .unwrap()
         .into_inner();

@@ -488,7 +488,7 @@ mod tests {
         assert_eq!(c.points.len(), 2);
         assert!((c.offset + c.points[1].as_dvec3() - DVec3::new(96.0, 5.5, 0.25)).length() < 1e-5);
         let mut b = Vec::new();
-        write_labels(&mut b, DVec3::ZERO, &pts, &[3, 255], &[0, 7]).unwrap();
+        write_labels(&mut b, DVec3::ZERO, &pts, &[3, 255], &[0, 7], None).unwrap();
         let (p, l, i) = read_labels(&mut &b[..]).unwrap();
         assert_eq!(p[1], DVec3::new(-4.0, 5.5, 0.25));
         assert_eq!((l, i), (vec![3, 255], vec![0, 7]));

@@ -417,6 +417,9 @@ mod tests {
                 })
                 .to_vec(),
             stringer_spacings: vec![3.0],
+            deformations: Vec::new(),
+            coverage: Default::default(),
+            scan_quality: Vec::new(),
             warnings: vec![],
             timings_ms: Default::default(),
         };
