@@ -655,9 +655,11 @@ impl Config {
             }
         }
         let f = &self.findings;
-        if !(f.normal_angle_deg > 0.0 && f.normal_angle_deg < 90.0)
-            || !(f.exclusion_margin_m >= 0.0)
-            || f.min_cell_points == 0
+        let sane = f.normal_angle_deg > 0.0
+            && f.normal_angle_deg < 90.0
+            && f.exclusion_margin_m >= 0.0
+            && f.min_cell_points > 0;
+        if !sane
         {
             return Err("findings.normal_angle_deg must be in (0, 90), findings.exclusion_margin_m at least 0 and findings.min_cell_points positive".into());
         }

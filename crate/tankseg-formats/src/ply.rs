@@ -385,9 +385,9 @@ pub fn write_labels(
     )?;
     write!(w, "property uchar label\nproperty ushort instance\n")?;
     if deviation.is_some() {
-        write!(w, "property float deviation\n")?;
+        writeln!(w, "property float deviation")?;
     }
-    write!(w, "end_header\n")?;
+    writeln!(w, "end_header")?;
     let mut buf = Vec::with_capacity(19 * 65536);
     for start in (0..points.len()).step_by(65536) {
         buf.clear();
