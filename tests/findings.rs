@@ -8,6 +8,13 @@ use tankseg_core::Side;
 use tankseg_synth::{Dent, Drift, ScanParams, TankLayout, Truth};
 use tankseg_tests::{run, Case, OFFSET};
 
+/// 5 cm and 0.1° over the flight.
+const MILD_DRIFT: Drift = Drift {
+    translation_m: 0.05,
+    yaw_deg: 0.1,
+    step_m: 0.0,
+};
+
 fn params(points: usize, seed: u64) -> ScanParams {
     ScanParams {
         points,
@@ -57,11 +64,7 @@ fn every_dent_is_found_on_its_plate_with_its_depth_and_centre() {
     .collect();
     let p = ScanParams {
         dents: dents.clone(),
-        drift: Drift {
-            translation_m: 0.05,
-            yaw_deg: 0.1,
-            step_m: 0.0,
-        },
+        drift: MILD_DRIFT,
         ..params(3_000_000, 3)
     };
     let case = run(&TankLayout::default(), &p, Side::Starboard);
@@ -130,11 +133,7 @@ fn wavy_drifted_plates_without_dents_show_no_deformation() {
     for seed in [5, 8] {
         let p = ScanParams {
             waviness_m: 0.01,
-            drift: Drift {
-                translation_m: 0.05,
-                yaw_deg: 0.1,
-                step_m: 0.0,
-            },
+            drift: MILD_DRIFT,
             ..params(2_000_000, seed)
         };
         let case = run(&TankLayout::default(), &p, Side::Starboard);

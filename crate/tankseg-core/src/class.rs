@@ -70,6 +70,11 @@ impl Class {
         Class::from_code(code).unwrap_or(Class::Noise).slot()
     }
 
+    /// The class whose [`Class::key`] is `key`.
+    pub fn from_key(key: &str) -> Option<Class> {
+        Class::ALL.iter().copied().find(|c| c.key() == key)
+    }
+
     /// The key in report.json (the hull's keys, and a deformation's `surface`).
     pub fn key(self) -> &'static str {
         match self {

@@ -659,8 +659,7 @@ impl Config {
             && f.normal_angle_deg < 90.0
             && f.exclusion_margin_m >= 0.0
             && f.min_cell_points > 0;
-        if !sane
-        {
+        if !sane {
             return Err("findings.normal_angle_deg must be in (0, 90), findings.exclusion_margin_m at least 0 and findings.min_cell_points positive".into());
         }
         if self.preprocess.neighbours < 3 {

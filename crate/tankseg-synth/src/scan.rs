@@ -66,13 +66,18 @@ impl Dent {
     }
 }
 
+/// The label code of a class key (`bottom`, `webframe`, …), or what is wrong with it.
+fn class_code(key: &str, what: &str) -> Result<u8, String> {
+    Class::from_key(key)
+        .map(Class::code)
+        .ok_or_else(|| format!("{what}: unknown class '{key}'"))
+}
+
 /// The numbers of `CLASS:a,b,…` after a known class key, or why not.
 fn class_and_numbers(s: &str, what: &str, usage: &str) -> Result<(String, Vec<f32>), String> {
     let usage = || format!("{what} '{s}': use {usage} (tank frame, m)");
     let (class, nums) = s.split_once(':').ok_or_else(usage)?;
-    if !Class::table().iter().any(|c| c.key == class) {
-        return Err(format!("{what}: unknown class '{class}'"));
-    }
+    class_code(class, what)?;
     let v = nums
         .split(',')
         .map(|x| {
@@ -201,25 +206,14 @@ pub fn generate(layout: &TankLayout, params: &ScanParams, side: Side) -> Result<
         .unscanned
         .iter()
         .map(|u| {
-            let code = Class::table()
-                .iter()
-                .find(|c| c.key == u.class)
-                .map(|c| c.code)
-                .ok_or_else(|| format!("unscanned patch: unknown class '{}'", u.class))?;
+            let code = class_code(&u.class, "unscanned patch")?;
             Ok((code, Vec3::from(u.centre_m), u.radius_m))
         })
         .collect::<Result<_, String>>()?;
     let dents: Vec<(u8, &Dent)> = params
         .dents
         .iter()
-        .map(|d| {
-            let code = Class::table()
-                .iter()
-                .find(|c| c.key == d.class)
-                .map(|c| c.code)
-                .ok_or_else(|| format!("dent: unknown class '{}'", d.class))?;
-            Ok((code, d))
-        })
+        .map(|d| Ok((class_code(&d.class, "dent")?, d)))
         .collect::<Result<_, String>>()?;
     let centre = Vec3::new(0.0, 0.0, layout.height_m / 2.0);
     let path = flight_path(layout);

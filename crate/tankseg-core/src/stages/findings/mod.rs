@@ -100,16 +100,13 @@ pub fn run(
     let where_is = Locator::new(&found);
     let min_cos = cfg.normal_angle_deg.to_radians().cos();
 
-    // The points of each plate, in one pass.
-    let slot_of = |m: Member| members.iter().position(|(k, _)| *k == m);
-    let hull_slot: Vec<Option<usize>> = (0..=Class::Hopper.code())
-        .map(|c| {
-            slot_of(Member {
-                class: Class::from_code(c).unwrap_or(Class::Other),
-                instance: 0,
-            })
-        })
-        .collect();
+    // The points of each plate, in one pass: the plate of a point by its label code and instance.
+    let mut slots: Vec<Vec<Option<usize>>> = vec![Vec::new(); Class::Stiffener.code() as usize];
+    for (s, (m, _)) in members.iter().enumerate() {
+        let by_instance = &mut slots[m.class.code() as usize];
+        by_instance.resize(by_instance.len().max(m.instance as usize + 1), None);
+        by_instance[m.instance as usize] = Some(s);
+    }
     let chunks: Vec<Vec<Vec<u32>>> = (0..tank.len())
         .into_par_iter()
         .chunks(1 << 16)
@@ -117,15 +114,11 @@ pub fn run(
             let mut out = vec![Vec::new(); members.len()];
             for i in chunk {
                 let u = pre.used[i] as usize;
-                let (code, instance) = (labels.label[u], labels.instance[u]);
-                let slot = match Class::from_code(code) {
-                    Some(Class::Webframe | Class::StringerDeck) => slot_of(Member {
-                        class: Class::from_code(code).unwrap(),
-                        instance,
-                    }),
-                    Some(c) if c.is_fitted_plate() => hull_slot[code as usize],
-                    _ => None,
-                };
+                let slot = slots
+                    .get(labels.label[u] as usize)
+                    .and_then(|by_instance| by_instance.get(labels.instance[u] as usize))
+                    .copied()
+                    .flatten();
                 if let Some(s) = slot {
                     if tank.normals[i].dot(members[s].1.normal).abs() >= min_cos {
                         out[s].push(i as u32);

@@ -126,18 +126,18 @@ pub fn analyse(plate: &PlatePoints, tank_points: &[Vec3], cfg: &FindingsConfig) 
     // Where one layer thins out at the edge of a doubled region (1.5 m around it), the median
     // jumps between the layers.
     let masked_double = coarse.dilate(&double, 3);
-    let first_deviation: Vec<f32> = uv
-        .iter()
-        .zip(&d)
-        .map(|(&p, &dk)| dk - coarse.interpolate(&first, p))
-        .collect();
-    let first_cells = cell_medians(
-        &fine,
-        &fine_buckets,
-        &first_deviation,
-        |k| masked_double[coarse.cell_of(fine.centre(k))],
-        cfg,
-    );
+    // Per point, the distance from a reference (per coarse cell); per fine cell, its median.
+    let deviation_from = |reference: &[f32]| -> Vec<f32> {
+        uv.iter()
+            .zip(&d)
+            .map(|(&p, &dk)| dk - coarse.interpolate(reference, p))
+            .collect()
+    };
+    let medians_of = |deviation: &[f32]| {
+        let masked = |k: usize| masked_double[coarse.cell_of(fine.centre(k))];
+        cell_medians(&fine, &fine_buckets, deviation, masked, cfg)
+    };
+    let first_cells = medians_of(&deviation_from(&first));
     let first_threshold = threshold(
         first_cells
             .iter()
@@ -174,19 +174,8 @@ pub fn analyse(plate: &PlatePoints, tank_points: &[Vec3], cfg: &FindingsConfig) 
         })
         .collect();
     bridge(&coarse, &known, &mut reference);
-    let deviation: Vec<f32> = uv
-        .iter()
-        .zip(&d)
-        .map(|(&p, &dk)| dk - coarse.interpolate(&reference, p))
-        .collect();
-
-    let cell_deviation = cell_medians(
-        &fine,
-        &fine_buckets,
-        &deviation,
-        |k| masked_double[coarse.cell_of(fine.centre(k))],
-        cfg,
-    );
+    let deviation = deviation_from(&reference);
+    let cell_deviation = medians_of(&deviation);
     let threshold_m = cfg.detection_threshold_m.unwrap_or_else(|| {
         threshold(
             cell_deviation
