@@ -47,6 +47,61 @@ fn deepest_false<'a>(case: &'a Case, dents: &[Dent]) -> Option<&'a DeformationIn
         .max_by(|a, b| a.depth_m.abs().total_cmp(&b.depth_m.abs()))
 }
 
+/// The deformation nearest `dent` on its plate, printed, its centre within `centre_m` and its
+/// depth within `depth_m` of the truth.
+fn nearest_on_its_plate<'a>(
+    case: &'a Case,
+    dent: &Dent,
+    centre_m: f64,
+    depth_m: f64,
+) -> &'a DeformationInfo {
+    let at = to_input(&case.scan.truth, dent.centre_m);
+    let found = case
+        .report
+        .deformations
+        .iter()
+        .filter(|d| d.surface == dent.class)
+        .min_by(|a, b| {
+            let da = (DVec3::from(a.centre) - at).length();
+            let db = (DVec3::from(b.centre) - at).length();
+            da.total_cmp(&db)
+        })
+        .unwrap_or_else(|| panic!("no deformation on the {}", dent.class));
+    let off = (DVec3::from(found.centre) - at).length();
+    let err = found.depth_m - dent.depth_m as f64;
+    println!(
+        "{:<16} depth {:+.3} found {:+.4} ({:+.1} mm), centre {off:.2} m off, {}",
+        dent.class,
+        dent.depth_m,
+        found.depth_m,
+        err * 1000.0,
+        found.location
+    );
+    assert!(off <= centre_m, "{}: centre {off:.2} m off", dent.class);
+    assert!(err.abs() <= depth_m, "{}: depth {err:+.4} m off", dent.class);
+    found
+}
+
+#[test]
+fn the_demo_tanks_dents_are_found_in_its_sparse_million_points() {
+    // 1 M points over ~3000 m² of structure: a 0.2 m deformation cell holds a handful of points,
+    // and stiffener flanges make stray two-layer cells that must not hide a dent.
+    for side in [Side::Starboard, Side::Port] {
+        let dents = Dent::demo(side);
+        let p = ScanParams {
+            dents: dents.clone(),
+            ..params(1_000_000, 1)
+        };
+        let case = run(&TankLayout::default(), &p, side);
+        for dent in &dents {
+            nearest_on_its_plate(&case, dent, 0.3, 0.015);
+        }
+        if let Some(f) = deepest_false(&case, &dents) {
+            assert!(f.depth_m.abs() < 0.035, "{side:?}: a false deformation: {f:?}");
+        }
+    }
+}
+
 #[test]
 fn every_dent_is_found_on_its_plate_with_its_depth_and_centre() {
     // Clear of the stringer decks (19.5, 13.97, 8.44, 5.24 m) and webframes (every 4.85 m).
@@ -68,32 +123,8 @@ fn every_dent_is_found_on_its_plate_with_its_depth_and_centre() {
         ..params(3_000_000, 3)
     };
     let case = run(&TankLayout::default(), &p, Side::Starboard);
-    let truth = &case.scan.truth;
     for dent in &dents {
-        let at = to_input(truth, dent.centre_m);
-        let found = case
-            .report
-            .deformations
-            .iter()
-            .filter(|d| d.surface == dent.class)
-            .min_by(|a, b| {
-                let da = (DVec3::from(a.centre) - at).length();
-                let db = (DVec3::from(b.centre) - at).length();
-                da.total_cmp(&db)
-            })
-            .unwrap_or_else(|| panic!("no deformation on the {}", dent.class));
-        let off = (DVec3::from(found.centre) - at).length();
-        let err = found.depth_m - dent.depth_m as f64;
-        println!(
-            "{:<16} depth {:+.3} found {:+.4} ({:+.1} mm), centre {off:.2} m off, {}",
-            dent.class,
-            dent.depth_m,
-            found.depth_m,
-            err * 1000.0,
-            found.location
-        );
-        assert!(off <= 0.2, "{}: centre {off:.2} m off", dent.class);
-        assert!(err.abs() <= 0.01, "{}: depth {err:+.4} m off", dent.class);
+        let found = nearest_on_its_plate(&case, dent, 0.2, 0.01);
         assert!(found.exceeds_limit && found.limit_m > 0.0);
     }
     let webframe = case

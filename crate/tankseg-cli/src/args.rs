@@ -178,6 +178,10 @@ pub struct GenerateArgs {
     /// into the tank (repeatable), e.g. inner_side:2,9,6,0.8,-0.06.
     #[arg(long)]
     pub dent: Vec<tankseg_synth::Dent>,
+    /// Add the page's demo tank's three dents (mirrored to --side): with the default layout,
+    /// --points 1000000 and --seed 1 this is the page's demo tank.
+    #[arg(long)]
+    pub demo_dents: bool,
     #[arg(long)]
     pub out: PathBuf,
     #[arg(long)]

@@ -377,7 +377,15 @@ fn generate(a: GenerateArgs) -> Result<(), String> {
         top_stringer_coverage: a.top_stringer_coverage,
         random_pose: true,
         unscanned: a.unscanned,
-        dents: a.dent,
+        dents: a
+            .dent
+            .into_iter()
+            .chain(if a.demo_dents {
+                tankseg_synth::Dent::demo(a.side)
+            } else {
+                Vec::new()
+            })
+            .collect(),
     };
     let scan = tankseg_synth::generate(&layout, &params, a.side)?;
     write_with(&a.out, |w| {
@@ -414,6 +422,7 @@ fn demo(points: usize, side: Side) -> Result<(), String> {
     let layout = TankLayout::default();
     let params = ScanParams {
         points,
+        dents: tankseg_synth::Dent::demo(side),
         ..Default::default()
     };
     eprintln!(
@@ -442,5 +451,16 @@ fn demo(points: usize, side: Side) -> Result<(), String> {
         fmt(&generated.truth.webframe_spacings),
         fmt(&generated.truth.stringer_spacings)
     );
+    for d in &generated.truth.scan.dents {
+        println!(
+            "truth: {} {:+.0} mm, radius {:.1} m, at ({:.1}, {:.1}, {:.1}) m in the tank frame",
+            d.class,
+            d.depth_m * 1000.0,
+            d.radius_m,
+            d.centre_m[0],
+            d.centre_m[1],
+            d.centre_m[2]
+        );
+    }
     Ok(())
 }

@@ -66,6 +66,27 @@ impl Dent {
     }
 }
 
+impl Dent {
+    /// The demo tank's damage (the default layout): a 60 mm dent in the inner side, a 50 mm bulge
+    /// in the middle webframe and a 50 mm dent in the bottom, clear of the stringer decks and
+    /// webframes, mirrored to the tank's `side` (the inner side is on the other side of a port
+    /// tank). Broad enough to be found in the demo's sparse 1 M points.
+    pub fn demo(side: Side) -> Vec<Dent> {
+        let inward = -side.outer_sign();
+        let dent = |class: &str, [x, y, z]: [f32; 3], radius_m, depth_m| Dent {
+            class: class.into(),
+            centre_m: [x, inward * y, z],
+            radius_m,
+            depth_m,
+        };
+        vec![
+            dent("inner_side", [2.0, 9.0, 7.0], 0.8, -0.06),
+            dent("webframe", [0.0, 8.0, 11.0], 0.6, 0.05),
+            dent("bottom", [-3.0, 2.0, 0.0], 1.0, -0.05),
+        ]
+    }
+}
+
 /// The label code of a class key (`bottom`, `webframe`, …), or what is wrong with it.
 fn class_code(key: &str, what: &str) -> Result<u8, String> {
     Class::from_key(key)

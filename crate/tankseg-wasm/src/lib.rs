@@ -86,8 +86,8 @@ fn report_progress(progress: &Function, stage: Stage, fraction: f32) {
     );
 }
 
-/// The built-in demo tank: the default layout (5 webframes 4.85 m apart, 4 stringer decks), scanned
-/// by `tankseg-synth` with `points` points.
+/// The built-in demo tank: the default layout (5 webframes 4.85 m apart, 4 stringer decks) with
+/// the demo's three dents (`Dent::demo`), scanned by `tankseg-synth` with `points` points.
 #[wasm_bindgen]
 pub fn demo_scan(side: &str, points: usize, seed: u32) -> Result<Scan, JsError> {
     let side = side_from(side)?;
@@ -96,6 +96,7 @@ pub fn demo_scan(side: &str, points: usize, seed: u32) -> Result<Scan, JsError> 
     let params = tankseg_synth::ScanParams {
         points,
         seed: seed as u64,
+        dents: tankseg_synth::Dent::demo(side),
         ..Default::default()
     };
     let scan = tankseg_synth::generate(&layout, &params, side).map_err(|e| JsError::new(&e))?;

@@ -64,6 +64,8 @@ pub struct PlateFindings {
 const MIN_REFERENCE_POINTS: usize = 5;
 /// A cell tested for two layers holds at least this many points.
 const MIN_LAYER_TEST_POINTS: usize = 20;
+/// Doubled patches of fewer cells are stray (a stiffener's flange in one cell).
+const MIN_DOUBLE_PATCH_CELLS: usize = 2;
 /// Each layer of a double surface holds at least this share of the cell's points.
 const MIN_LAYER_SHARE: f32 = 0.2;
 /// The depth of a region is read from a quadratic through at least this many points around its
@@ -123,9 +125,24 @@ pub fn analyse(plate: &PlatePoints, tank_points: &[Vec3], cfg: &FindingsConfig) 
     // margin, are left out of the reference and bridged.
     let fine = fine_grid(&coarse, &buckets, pts.len(), cfg);
     let fine_buckets = fine.bucket(&uv);
-    // Where one layer thins out at the edge of a doubled region (1.5 m around it), the median
-    // jumps between the layers.
-    let masked_double = coarse.dilate(&double, 3);
+    // A layer along a wall (a stiffener's web under a deck) is a strip, drift doubles areas:
+    // those are reported. Around any doubled patch bigger than a stray cell (a stiffener's flange
+    // seen in one cell), 1.5 m wide, the median jumps between the layers where one thins out: no
+    // deformation is read there.
+    let patches = coarse.regions(|k| double[k], true);
+    let mut doubled = vec![false; coarse.len()];
+    for &k in patches.iter().filter(|c| c.len() >= MIN_DOUBLE_PATCH_CELLS).flatten() {
+        doubled[k] = true;
+    }
+    let broad = coarse.erode(&double);
+    let double_regions: Vec<Vec<usize>> = patches
+        .into_iter()
+        .filter(|cells| {
+            cells.len() as f32 * coarse.cell_area() >= cfg.double_min_area_m2
+                && cells.iter().any(|&k| broad[k])
+        })
+        .collect();
+    let masked_double = coarse.dilate(&doubled, 3);
     // Per point, the distance from a reference (per coarse cell); per fine cell, its median.
     let deviation_from = |reference: &[f32]| -> Vec<f32> {
         uv.iter()
@@ -146,7 +163,21 @@ pub fn analyse(plate: &PlatePoints, tank_points: &[Vec3], cfg: &FindingsConfig) 
             .collect(),
         cfg,
     );
-    let mut deviating = vec![false; coarse.len()];
+    // On a sparse scan a fine cell holds a handful of points and a broad dent barely clears its
+    // threshold there, while each reference cell's median is ~10× steadier: a reference cell that
+    // deviates from the wide median beyond its own noise is left out too, or the reference would
+    // follow the dent.
+    let coarse_residual = |k: usize| median[k] - first[k];
+    let coarse_threshold = threshold(
+        (0..coarse.len())
+            .filter(|&k| usable(k) && first[k].is_finite())
+            .map(coarse_residual)
+            .collect(),
+        cfg,
+    );
+    let mut deviating: Vec<bool> = (0..coarse.len())
+        .map(|k| usable(k) && coarse_residual(k).abs() > coarse_threshold)
+        .collect();
     for cells in fine.regions(|k| first_cells[k].abs() > first_threshold, true) {
         if cells.len() as f32 * fine.cell_area() >= cfg.min_area_m2 {
             for k in cells {
@@ -220,15 +251,8 @@ pub fn analyse(plate: &PlatePoints, tank_points: &[Vec3], cfg: &FindingsConfig) 
         }
     }
 
-    // A layer along a wall (a stiffener's web under a deck) is a strip; drift doubles areas.
-    let broad = coarse.erode(&double);
-    let double_layers = coarse
-        .regions(|k| double[k], true)
+    let double_layers = double_regions
         .into_iter()
-        .filter(|cells| {
-            cells.len() as f32 * coarse.cell_area() >= cfg.double_min_area_m2
-                && cells.iter().any(|&k| broad[k])
-        })
         .map(|cells| {
             let mut sep: Vec<f32> = cells.iter().filter_map(|&k| layers[k]).collect();
             let centre = cells.iter().map(|&k| coarse.centre(k)).sum::<Vec2>() / cells.len() as f32;
