@@ -78,7 +78,11 @@ fn nearest_on_its_plate<'a>(
         found.location
     );
     assert!(off <= centre_m, "{}: centre {off:.2} m off", dent.class);
-    assert!(err.abs() <= depth_m, "{}: depth {err:+.4} m off", dent.class);
+    assert!(
+        err.abs() <= depth_m,
+        "{}: depth {err:+.4} m off",
+        dent.class
+    );
     found
 }
 
@@ -97,7 +101,10 @@ fn the_demo_tanks_dents_are_found_in_its_sparse_million_points() {
             nearest_on_its_plate(&case, dent, 0.3, 0.015);
         }
         if let Some(f) = deepest_false(&case, &dents) {
-            assert!(f.depth_m.abs() < 0.035, "{side:?}: a false deformation: {f:?}");
+            assert!(
+                f.depth_m.abs() < 0.035,
+                "{side:?}: a false deformation: {f:?}"
+            );
         }
     }
 }

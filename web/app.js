@@ -2,6 +2,7 @@
 // the page's parts to it and starts the compute worker. Each part is its own module:
 //   state.js    the one state object and the page's status
 //   view.js     the render loop, camera input, colouring, the dimension labels
+//   findings.js the deformations, coverage and scan quality, the limits
 //   panel.js    the results tables, the legend, CSV and downloads
 //   results.js  how a result enters the page (from the worker or a bundle)
 //   compute.js  the compute worker's protocol (worker.js runs the pipeline)
@@ -12,6 +13,7 @@
 import initPage, * as page from '../pkg/page/tankseg_page.js';
 import { $, state, loadTables, classByKey, setStatus, showError } from './state.js';
 import { bindView } from './view.js';
+import { bindFindings, loadLimits } from './findings.js';
 import { bindPanel, renderLegend } from './panel.js';
 import { DEMO, post, startWorker } from './compute.js';
 import { bindShare, embedded, fetchBundle, openBundle } from './share.js';
@@ -33,10 +35,12 @@ async function main() {
     return;
   }
   loadTables(page);
+  loadLimits(page);
   state.hiddenMask = 1 << classByKey('noise').slot; // noise hidden by default
   state.viewer.set_hidden_mask(state.hiddenMask);
   bindView();
   bindInput();
+  bindFindings();
   bindPanel();
   bindShare();
   renderLegend();
@@ -46,6 +50,8 @@ async function main() {
     get result() { return state.result; },
     get worker() { return state.workerInfo; },
     get readOnly() { return state.readOnly; },
+    /// Camera position, target and up, input coordinates (9 numbers).
+    camera: () => Array.from(state.viewer.camera_state()),
     panic: () => post({ type: 'panic' }),
     outOfMemory: () => post({ type: 'oom' }),
   };

@@ -3,6 +3,7 @@
 
 import { $, state, store, showError, showNotice } from './state.js';
 import { renderLabels, requestRender } from './view.js';
+import { findingsCsv } from './findings.js';
 
 function numbers(text) {
   return text.split(/[,;\s]+/).filter(Boolean).map(Number).filter((v) => Number.isFinite(v));
@@ -200,6 +201,9 @@ export function bindPanel() {
       download(`${baseName()}-spacings.csv`, new Blob([csv()], { type: 'text/csv' }));
       showNotice('The clipboard is not available here: the CSV was downloaded instead.');
     }
+  };
+  $('save-findings').onclick = () => {
+    download(`${baseName()}-findings.csv`, new Blob([findingsCsv(csvCell)], { type: 'text/csv' }));
   };
   $('save-report').onclick = () => {
     download(`${baseName()}-report.json`, new Blob([JSON.stringify(state.result.report, null, 2) + '\n'], { type: 'application/json' }));

@@ -5,6 +5,7 @@
 import { $, state, setStatus, showError, showNotice } from './state.js';
 import { applyColouring, renderLabels, requestRender } from './view.js';
 import { drawingValuesFor, renderLegend, renderPanel } from './panel.js';
+import { renderFindings } from './findings.js';
 
 /// The worker's result message: the viewer takes the cloud and the report, the page shows it.
 export function onResult(m) {
@@ -12,7 +13,7 @@ export function onResult(m) {
   const name = state.job ? state.job.name : '';
   state.job = null;
   try {
-    state.viewer.set_result(m.positions, m.labels, m.instances, m.offset, m.report);
+    state.viewer.set_result(m.positions, m.labels, m.instances, m.deviation ?? undefined, m.offset, m.report);
     show({
       report: JSON.parse(m.report), name, offset: m.offset, labels: m.labels,
       truth: m.truth ? JSON.parse(m.truth) : null, elapsed, memoryBytes: m.memoryBytes,
@@ -42,6 +43,7 @@ export function show(r) {
   for (const o of $('colour-by').options) {
     if (o.value === 'intensity') o.disabled = !r.intensity;
     if (o.value === 'rgb') o.disabled = !r.colour;
+    if (o.value === 'deviation') o.disabled = !viewer.has_deviation();
   }
   if ($('colour-by').selectedOptions[0].disabled) $('colour-by').value = 'segment';
   applyColouring();
@@ -49,6 +51,7 @@ export function show(r) {
   setStatus('done');
   renderLabels();
   renderPanel();
+  renderFindings();
   renderLegend();
   requestRender();
 }

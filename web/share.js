@@ -5,6 +5,7 @@
 import { $, state, setStatus, showError, showProgress } from './state.js';
 import { show } from './results.js';
 import { baseName, download, typedDrawingValues } from './panel.js';
+import { showSenderLimits, typedLimits } from './findings.js';
 import { stopWorker } from './compute.js';
 
 export const BUNDLE_MAGIC = 'TANKSEG\0';
@@ -19,7 +20,7 @@ export async function isBundle(file) {
 /// (`'./state.js'`, or the page module's path), leaves first: their sources are stored as text and
 /// loaded from blob: URLs, with their imports pointed at each other.
 const PAGE_MODULE = 'pkg/page/tankseg_page.js';
-const MODULES = [PAGE_MODULE, ...['state', 'view', 'panel', 'results', 'compute', 'share', 'input', 'offline', 'app'].map((m) => `web/${m}.js`)];
+const MODULES = [PAGE_MODULE, ...['state', 'view', 'findings', 'panel', 'results', 'compute', 'share', 'input', 'offline', 'app'].map((m) => `web/${m}.js`)];
 const SPECIFIER = (path) => (path === PAGE_MODULE ? `../${path}` : `./${path.slice('web/'.length)}`);
 
 function base64(bytes) {
@@ -109,6 +110,7 @@ function bundleMeta() {
     report: state.result.report,
     info: { title: $('share-name').value, vessel: $('share-vessel').value, tank: $('share-tank').value, date: $('share-date').value },
     cad: typedDrawingValues(),
+    limits: typedLimits(),
     view: [0, 3, 6].map((k) => Array.from(cam.slice(k, k + 3))),
   };
 }
@@ -156,6 +158,7 @@ function enterReadOnly(meta) {
   $('cad-tolerance').value = cad.tolerance_m || '0.01';
   for (const id of ['cad-webframe', 'cad-stringers', 'cad-tolerance']) $(id).readOnly = true;
   $('cad-note').textContent = 'Drawing values as the sender entered them.';
+  showSenderLimits(meta.limits);
   stopWorker();
 }
 

@@ -40,7 +40,8 @@ function resizeCanvas() {
   }
 }
 
-/// Segment colours, height, or the scan's own intensity (as grey) or RGB.
+/// Segment colours, height, the scan's own intensity (as grey) or RGB, or the deviation from the
+/// plates (with its legend).
 export function applyColouring() {
   const { viewer, result } = state;
   const { ColourMode } = state.page;
@@ -54,10 +55,14 @@ export function applyColouring() {
     } else if (mode === 'rgb' && result && result.colour) {
       viewer.set_file_colours(result.colour);
     }
-    viewer.set_colour_mode({ segment: ColourMode.Segment, height: ColourMode.Height, intensity: ColourMode.File, rgb: ColourMode.File }[mode] ?? ColourMode.Segment);
+    viewer.set_colour_mode({
+      segment: ColourMode.Segment, height: ColourMode.Height, intensity: ColourMode.File, rgb: ColourMode.File, deviation: ColourMode.Deviation,
+    }[mode] ?? ColourMode.Segment);
+    $('deviation-legend').hidden = mode !== 'deviation';
   } catch (e) {
     showError(`cannot colour the points this way: ${e.message || e}`);
     viewer.set_colour_mode(ColourMode.Segment);
+    $('deviation-legend').hidden = true;
   }
   requestRender();
 }

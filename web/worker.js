@@ -80,6 +80,7 @@ async function segment(scan, side) {
     positions: r.positions(),
     labels: r.labels(),
     instances: r.instances(),
+    deviation: r.deviation(),
     offset: r.offset(),
     report: r.report_json(),
     truth: r.truth_json() ?? null,
@@ -88,7 +89,7 @@ async function segment(scan, side) {
     memoryBytes: memory ? memory.buffer.byteLength : 0,
   };
   r.free();
-  const buffers = [msg.positions, msg.labels, msg.instances, msg.intensity, msg.colour];
+  const buffers = [msg.positions, msg.labels, msg.instances, msg.deviation, msg.intensity, msg.colour];
   postMessage(msg, buffers.filter(Boolean).map((a) => a.buffer));
 }
 

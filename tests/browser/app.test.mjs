@@ -33,7 +33,7 @@ test('the demo tank is segmented on threads in a cross-origin isolated page, spa
   // The truth of the same demo tank, from the same generator run natively.
   const truthPath = join(dir, 'demo-truth.json');
   const demo = await page.evaluate(() => import('./web/app.js').then((m) => m.DEMO));
-  cli('generate', '--side', 'starboard', '--points', String(demo.points), '--seed', String(demo.seed),
+  cli('generate', '--side', 'starboard', '--points', String(demo.points), '--seed', String(demo.seed), '--demo-dents',
     '--out', join(dir, 'demo.ply'), '--truth', truthPath);
   const truth = JSON.parse(readFileSync(truthPath, 'utf8'));
   const webframes = await shownSpacings(page, 'webframe-table');
@@ -54,6 +54,95 @@ test('the demo tank is segmented on threads in a cross-origin isolated page, spa
   mkdirSync(ARTIFACTS, { recursive: true });
   await settle(page);
   await page.screenshot({ path: join(ARTIFACTS, 'app-demo-tank.png') });
+});
+
+test('the demo tank\'s dents are in the findings, graded, flown to, marked, coloured by deviation and exported', async () => {
+  const { page } = app;
+  const { truth, report } = await page.evaluate(() => JSON.parse(JSON.stringify(window.tankseg.result)));
+  assert.equal(truth.scan.dents.length, 3);
+  // A tank-frame point of the truth in input coordinates (the demo's offset is zero).
+  const input = ([x, y, z]) => [0, 1, 2].map((k) => truth.origin[k] + truth.x_axis[k] * x + truth.y_axis[k] * y + (k === 2 ? z : 0));
+  const rows = await tableRows(page, 'deformation-table');
+  assert.equal(rows.length, report.deformations.length);
+  const dist = (a, b) => Math.hypot(...a.map((v, k) => v - b[k]));
+  const found = truth.scan.dents.map((dent) => {
+    const at = input(dent.centre_m);
+    const candidates = report.deformations.map((d, i) => ({ d, i })).filter(({ d }) => d.surface === dent.class);
+    assert.ok(candidates.length, `no deformation on the ${dent.class}`);
+    const best = candidates.reduce((a, b) => (dist(a.d.centre, at) <= dist(b.d.centre, at) ? a : b));
+    assert.ok(dist(best.d.centre, at) <= 0.3, `${dent.class}: ${dist(best.d.centre, at).toFixed(2)} m off`);
+    assert.ok(Math.abs(best.d.depth_m - dent.depth_m) <= 0.015, `${dent.class}: ${best.d.depth_m} vs ${dent.depth_m}`);
+    // The row says where, how deep, and that it is beyond the 7–8 mm default limit.
+    const [, where, depth, , limit] = rows[best.i];
+    assert.equal(where, best.d.location);
+    assert.equal(depth, `${best.d.depth_m >= 0 ? '+' : '−'}${Math.abs(best.d.depth_m * 1000).toFixed(0)}`);
+    assert.match(limit, /^[78] exceeded$/);
+    return { dent, ...best };
+  });
+  const inner = found.find((f) => f.dent.class === 'inner_side');
+  assert.match(inner.d.location, /^inner side, bay between webframes \d and \d, between stringer decks \d and \d$/);
+
+  // A limit the inner side's dent is within: graded within it, listed after those beyond.
+  await page.click('.limits summary');
+  await page.fill('#limit-inner_side_m', '100');
+  const regraded = await page.evaluate(() => window.tankseg.result.report.deformations.map((d) => [d.surface, d.exceeds_limit, d.limit_m]));
+  assert.deepEqual(regraded.at(-1), ['inner_side', false, 0.1]);
+  assert.match(await page.textContent('#deformation-count'), /\(3, 2 beyond the limit\)/);
+  assert.equal((await tableRows(page, 'deformation-table')).at(-1)[4], '100');
+  await page.fill('#limit-inner_side_m', '8');
+  assert.match(await page.textContent('#deformation-count'), /\(3, 3 beyond the limit\)/);
+
+  // Clicking the inner side's dent flies the camera to it, square to the plate, and rings it.
+  const marker = '#ff28dc';
+  await settle(page);
+  assert.equal((await colourCounts(page, [marker]))[0], 0, 'no mark before a click');
+  const index = (await page.evaluate(() => window.tankseg.result.report.deformations.findIndex((d) => d.surface === 'inner_side')));
+  await page.click(`#deformation-table tbody tr:nth-child(${index + 1})`);
+  const camera = await page.evaluate(() => window.tankseg.camera());
+  const centre = inner.d.centre;
+  assert.ok(dist(camera.slice(3, 6), centre) < 0.01, `camera target ${camera.slice(3, 6)} vs ${centre}`);
+  const eye = dist(camera.slice(0, 3), centre);
+  assert.ok(eye >= 2.9 && eye <= 8.1, `camera ${eye.toFixed(2)} m from the dent`);
+  assert.equal(await page.getAttribute(`#deformation-table tbody tr:nth-child(${index + 1})`, 'aria-selected'), 'true');
+  await settle(page);
+  assert.ok((await colourCounts(page, [marker]))[0] > 100, 'the dent is ringed');
+
+  // Deviation colours: the dent (60 mm away from the tank) is full blue at a 30 mm scale, white
+  // near zero around it, points off the plates grey; the legend says so in mm.
+  assert.equal(await page.isVisible('#deviation-legend'), false);
+  await page.selectOption('#colour-by', 'deviation');
+  await page.fill('#deviation-scale', '30');
+  await settle(page);
+  assert.equal(await page.isVisible('#deviation-legend'), true);
+  assert.equal(await page.textContent('#deviation-lo'), '−30 mm');
+  const [blue, red, grey, segment] = await colourCounts(page, ['#215bd9', '#d61f1f', '#6b6b6b', await legendColour(page, 'Inner side')]);
+  assert.ok(blue > 200, `full blue pixels: ${blue}`);
+  assert.ok(grey > 50, `grey off-plate points: ${grey}`);
+  assert.equal(segment, 0, 'no segment colours in the Deviation view');
+  // Inside the ring (the middle of the view) the dent: blue, hardly any red.
+  const [ringBlue, ringRed] = await colourCounts(page, ['#215bd9', '#d61f1f'], { centre: 0.25 });
+  assert.ok(ringBlue > 4 * ringRed + 20, `in the ring: blue ${ringBlue} vs red ${ringRed}`);
+  mkdirSync(ARTIFACTS, { recursive: true });
+  await page.screenshot({ path: join(ARTIFACTS, 'app-deviation.png') });
+  await page.selectOption('#colour-by', 'segment');
+  await page.click('[data-view="reset"]');
+
+  // The findings CSV: every deformation, hole and warning, numbers as the report's.
+  const download = page.waitForEvent('download');
+  await page.click('#save-findings', { force: true });
+  const csv = readFileSync(await (await download).path(), 'utf8').trim().split('\n').map((line) => JSON.parse(`[${line}]`));
+  assert.equal(csv[0][0], 'kind');
+  const deformations = csv.filter((r) => r[0] === 'deformation');
+  assert.equal(deformations.length, report.deformations.length);
+  const shown = await page.evaluate(() => window.tankseg.result.report.deformations);
+  deformations.forEach((r, i) => {
+    assert.equal(r[1], shown[i].surface);
+    assert.equal(Number(r[4]), Number((shown[i].depth_m * 1000).toFixed(1)));
+    assert.equal(r[8], String(shown[i].exceeds_limit));
+  });
+  const holes = Object.values(report.coverage).reduce((n, c) => n + c.holes.length, 0);
+  assert.equal(csv.filter((r) => r[0] === 'hole').length, holes);
+  assert.equal(csv.filter((r) => r[0] === 'coverage').length, Object.keys(report.coverage).length);
 });
 
 test('the canvas draws the cloud in segment colours, and hiding a class removes its colour', async () => {
@@ -185,7 +274,18 @@ test('a PLY scan fed through the file input gives the same spacings as `tankseg 
   const head = readFileSync(file).subarray(0, 400).toString('latin1');
   assert.match(head, /element vertex (\d+)/);
   assert.equal(Number(head.match(/element vertex (\d+)/)[1]), native.input.points_read);
-  assert.match(head, /property uchar label\nproperty ushort instance\nend_header/);
+  assert.match(head, /property uchar label\nproperty ushort instance\nproperty float deviation\nend_header/);
+  // The findings are the CLI's.
+  const shown = await page.evaluate(() => window.tankseg.result.report);
+  assert.equal(shown.deformations.length, native.deformations.length);
+  shown.deformations.forEach((d, i) => {
+    assert.equal(d.location, native.deformations[i].location);
+    assert.ok(Math.abs(d.depth_m - native.deformations[i].depth_m) <= 0.001, `${d.location}: ${d.depth_m} vs ${native.deformations[i].depth_m}`);
+  });
+  for (const [k, c] of Object.entries(native.coverage)) {
+    assert.ok(Math.abs(shown.coverage[k].covered_fraction - c.covered_fraction) <= 0.005, k);
+    assert.equal(shown.coverage[k].holes.length, c.holes.length, `${k}: holes`);
+  }
 });
 
 test('a user\'s scan starts with no drawing values: the demo\'s truth is not carried over', async () => {

@@ -109,9 +109,10 @@ export async function legendColour(page, name) {
   return page.$$eval('#legend button', (bs, name) => bs.find((b) => b.querySelector('.name').textContent === name)?.dataset.colour, name);
 }
 
-/// Pixels of the 3D canvas (the drawing buffer is preserved) matching each colour exactly.
-export async function colourCounts(page, hexes) {
-  return page.evaluate((hexes) => {
+/// Pixels of the 3D canvas (the drawing buffer is preserved) matching each colour exactly; with
+/// `centre`, only in the middle box of that share of the canvas's width and height.
+export async function colourCounts(page, hexes, { centre = 1 } = {}) {
+  return page.evaluate(([hexes, centre]) => {
     const gl = document.getElementById('canvas');
     const c = document.createElement('canvas');
     c.width = gl.width;
@@ -121,14 +122,20 @@ export async function colourCounts(page, hexes) {
     const px = ctx.getImageData(0, 0, c.width, c.height).data;
     const want = hexes.map((h) => [1, 3, 5].map((i) => parseInt(h.slice(i, i + 2), 16)));
     const counts = new Array(hexes.length).fill(0);
+    const inside = (i) => {
+      const x = (i / 4) % c.width;
+      const y = Math.floor(i / 4 / c.width);
+      return Math.abs(x / c.width - 0.5) <= centre / 2 && Math.abs(y / c.height - 0.5) <= centre / 2;
+    };
     for (let i = 0; i < px.length; i += 4) {
+      if (centre < 1 && !inside(i)) continue;
       for (let k = 0; k < want.length; k++) {
         const w = want[k];
         if (Math.abs(px[i] - w[0]) <= 2 && Math.abs(px[i + 1] - w[1]) <= 2 && Math.abs(px[i + 2] - w[2]) <= 2) counts[k]++;
       }
     }
     return counts;
-  }, hexes);
+  }, [hexes, centre]);
 }
 
 /// Waits for the view to have drawn a full frame after a change (two animation frames).

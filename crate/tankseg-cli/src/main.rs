@@ -276,6 +276,7 @@ fn share(a: ShareArgs) -> Result<(), String> {
         &cloud.points,
         &labels.label,
         &labels.instance,
+        Some(&outcome.segmentation.findings.deviation),
         &keep,
     )
     .map_err(|e| e.to_string())?;

@@ -559,31 +559,47 @@ impl Default for DistortionLimits {
 }
 
 impl DistortionLimits {
-    /// The limit for a plate of `class`.
+    /// The limit for a plate of `class` (the stringer decks' for any class no limit names).
     pub fn of(&self, class: crate::Class) -> f32 {
-        use crate::Class as C;
-        match class {
-            C::Bottom => self.bottom_m,
-            C::Deck => self.deck_m,
-            C::OuterSideShell => self.outer_side_shell_m,
-            C::InnerSide => self.inner_side_m,
-            C::ForeBulkhead | C::AftBulkhead => self.bulkhead_m,
-            C::Hopper => self.hopper_m,
-            C::Webframe => self.webframe_m,
-            _ => self.stringer_deck_m,
-        }
+        self.table()
+            .iter()
+            .find(|(_, _, classes, _)| classes.contains(&class))
+            .map_or(self.stringer_deck_m, |&(_, _, _, v)| v)
     }
 
-    fn all(&self) -> [(&'static str, f32); 8] {
+    /// Every limit: its key (the field), what it applies to in words, the classes it grades, and
+    /// its value, m. The page's limits inputs are made from this.
+    pub fn table(&self) -> [(&'static str, &'static str, &'static [crate::Class], f32); 8] {
+        use crate::Class as C;
         [
-            ("bottom_m", self.bottom_m),
-            ("deck_m", self.deck_m),
-            ("outer_side_shell_m", self.outer_side_shell_m),
-            ("inner_side_m", self.inner_side_m),
-            ("bulkhead_m", self.bulkhead_m),
-            ("hopper_m", self.hopper_m),
-            ("webframe_m", self.webframe_m),
-            ("stringer_deck_m", self.stringer_deck_m),
+            ("bottom_m", "Bottom (tank top)", &[C::Bottom], self.bottom_m),
+            ("deck_m", "Deck", &[C::Deck], self.deck_m),
+            (
+                "outer_side_shell_m",
+                "Outer side shell",
+                &[C::OuterSideShell],
+                self.outer_side_shell_m,
+            ),
+            (
+                "inner_side_m",
+                "Inner side (longitudinal bulkhead)",
+                &[C::InnerSide],
+                self.inner_side_m,
+            ),
+            (
+                "bulkhead_m",
+                "Transverse bulkheads",
+                &[C::ForeBulkhead, C::AftBulkhead],
+                self.bulkhead_m,
+            ),
+            ("hopper_m", "Hopper plate", &[C::Hopper], self.hopper_m),
+            ("webframe_m", "Webframes", &[C::Webframe], self.webframe_m),
+            (
+                "stringer_deck_m",
+                "Stringer decks",
+                &[C::StringerDeck],
+                self.stringer_deck_m,
+            ),
         ]
     }
 }
@@ -647,7 +663,7 @@ impl Config {
                 ));
             }
         }
-        for (name, v) in self.findings.limits.all() {
+        for (name, _, _, v) in self.findings.limits.table() {
             if !(v > 0.0 && v.is_finite()) {
                 return Err(format!(
                     "findings.limits.{name} must be a positive number of metres (got {v})"

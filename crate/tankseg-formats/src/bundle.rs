@@ -1,6 +1,7 @@
-//! The shared-results bundle (`*.tankseg`, format 1.0, documented in `docs/bundle-format.md`):
-//! a report, what the sender typed (title, vessel, tank, date, drawing values), the view, and the
-//! labelled cloud decimated to a point budget, quantised to 16 bits per axis and deflated.
+//! The shared-results bundle (`*.tankseg`, format 2.0, documented in `docs/bundle-format.md`):
+//! a report, what the sender typed (title, vessel, tank, date, drawing values, limits), the view,
+//! and the labelled cloud with its deviation map, decimated to a point budget, quantised (16 bits
+//! per axis, 0.1 mm deviation steps) and deflated. Format 1.x bundles (no deviation) still open.
 //!
 //! A bundle comes from someone else: every length and count is checked against the bytes that are
 //! really there before anything is allocated, and inflation is capped at the size the header
@@ -11,14 +12,25 @@ use glam::{DVec3, Vec3};
 use serde::{Deserialize, Serialize};
 
 pub const MAGIC: &[u8; 8] = b"TANKSEG\0";
-pub const MAJOR: u16 = 1;
+pub const MAJOR: u16 = 2;
 pub const MINOR: u16 = 0;
 /// Largest metadata block a reader accepts (a report is a few kB).
 const MAX_META_BYTES: u64 = 16 << 20;
 /// Largest cloud a reader accepts: well above any budget the writer offers.
 pub const MAX_POINTS: u64 = 50_000_000;
-/// Bytes per point in the inflated payload: x, y, z (u16 each), label (u8), instance (u16).
-const BYTES_PER_POINT: u64 = 9;
+/// Bytes per point in the inflated payload: x, y, z (u16 each), label (u8), instance (u16), and
+/// from format 2 the deviation (i16).
+const fn bytes_per_point(major: u16) -> u64 {
+    if major >= 2 {
+        11
+    } else {
+        9
+    }
+}
+/// The deviation's quantum, m: 0.1 mm, so ±3.27 m fit in an i16.
+pub const DEVIATION_STEP_M: f32 = 1e-4;
+/// The quantised deviation of a point on no plate.
+const NO_DEVIATION: i16 = i16::MIN;
 
 /// What the bundle says besides the points (stored as JSON).
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
@@ -28,6 +40,9 @@ pub struct Meta {
     pub report: serde_json::Value,
     pub info: Info,
     pub cad: Cad,
+    /// Permissible distortion limits as typed in the page, mm per limit key
+    /// (`DistortionLimits`'s fields): the sender's grading of the findings.
+    pub limits: std::collections::BTreeMap<String, String>,
     /// Camera as the sender left it, input coordinates: position, target, up.
     pub view: Option<[[f64; 3]; 3]>,
     pub cloud: CloudInfo,
@@ -71,6 +86,8 @@ pub struct Bundle {
     pub points: Vec<Vec3>,
     pub labels: Vec<u8>,
     pub instances: Vec<u16>,
+    /// Per point, the signed deviation from its plate, m (NaN off plates); none in a 1.x bundle.
+    pub deviation: Option<Vec<f32>>,
 }
 
 /// Indices of an even sample of at most `budget` of `n` points, in input order (a fixed seed: the
@@ -93,7 +110,8 @@ pub fn decimate(n: usize, budget: usize) -> Vec<u32> {
     order
 }
 
-/// Writes a bundle of the points at `keep` (indices into the cloud; see [`decimate`]).
+/// Writes a bundle of the points at `keep` (indices into the cloud; see [`decimate`]); without a
+/// deviation map every point is stored as on no plate.
 #[allow(clippy::too_many_arguments)]
 pub fn write(
     out: &mut Vec<u8>,
@@ -102,6 +120,7 @@ pub fn write(
     points: &[Vec3],
     labels: &[u8],
     instances: &[u16],
+    deviation: Option<&[f32]>,
     keep: &[u32],
 ) -> Result<(), FormatError> {
     let world = |i: u32| offset + points[i as usize].as_dvec3();
@@ -120,7 +139,7 @@ pub fn write(
     }
     let span = (hi - lo).max(DVec3::splat(1e-6));
     let n = keep.len();
-    let mut raw = Vec::with_capacity(n * BYTES_PER_POINT as usize);
+    let mut raw = Vec::with_capacity(n * bytes_per_point(MAJOR) as usize);
     for axis in 0..3 {
         for &i in keep {
             let p = world(i);
@@ -135,6 +154,15 @@ pub fn write(
     raw.extend(keep.iter().map(|&i| labels[i as usize]));
     for &i in keep {
         raw.extend_from_slice(&instances[i as usize].to_le_bytes());
+    }
+    for &i in keep {
+        let q = deviation
+            .map(|d| d[i as usize] / DEVIATION_STEP_M)
+            .filter(|q| q.is_finite())
+            .map_or(NO_DEVIATION, |q| {
+                q.round().clamp(NO_DEVIATION as f32 + 1.0, i16::MAX as f32) as i16
+            });
+        raw.extend_from_slice(&q.to_le_bytes());
     }
     meta.cloud = CloudInfo {
         points: n as u64,
@@ -201,8 +229,8 @@ pub fn read(bytes: &[u8]) -> Result<Bundle, FormatError> {
         )));
     }
     // Quantised points deflate 1.5–3×: a far higher ratio is a bomb, refused before inflating.
-    crate::check_expansion("bundle", payload_len, n * BYTES_PER_POINT, 50.0)?;
-    let expected = (n * BYTES_PER_POINT) as usize;
+    crate::check_expansion("bundle", payload_len, n * bytes_per_point(major), 50.0)?;
+    let expected = (n * bytes_per_point(major)) as usize;
     let raw =
         miniz_oxide::inflate::decompress_to_vec_with_limit(payload, expected).map_err(|_| {
             corrupt(format!(
@@ -231,16 +259,26 @@ pub fn read(bytes: &[u8]) -> Result<Bundle, FormatError> {
         .map(|i| (DVec3::new(q(0, i), q(1, i), q(2, i)) * span).as_vec3())
         .collect();
     let labels = raw[6 * n..7 * n].to_vec();
-    let instances = raw[7 * n..]
+    let instances = raw[7 * n..9 * n]
         .chunks_exact(2)
         .map(|c| u16::from_le_bytes([c[0], c[1]]))
         .collect();
+    let deviation = (major >= 2).then(|| {
+        raw[9 * n..]
+            .chunks_exact(2)
+            .map(|c| match i16::from_le_bytes([c[0], c[1]]) {
+                NO_DEVIATION => f32::NAN,
+                q => q as f32 * DEVIATION_STEP_M,
+            })
+            .collect()
+    });
     Ok(Bundle {
         meta,
         offset: lo,
         points,
         labels,
         instances,
+        deviation,
     })
 }
 
@@ -255,13 +293,33 @@ mod tests {
             .collect();
         let labels: Vec<u8> = (0..10_000).map(|i| (i % 11) as u8).collect();
         let instances: Vec<u16> = (0..10_000).map(|i| (i % 5) as u16).collect();
+        let deviation: Vec<f32> = (0..10_000).map(deviation_of).collect();
         let mut meta = Meta::default();
         meta.info.title = "<script>alert(1)</script>".into();
         meta.cad.webframe_spacing_m = "4.85".into();
         let keep = decimate(points.len(), 4000);
         let mut out = Vec::new();
-        write(&mut out, meta, offset, &points, &labels, &instances, &keep).unwrap();
+        write(
+            &mut out,
+            meta,
+            offset,
+            &points,
+            &labels,
+            &instances,
+            Some(&deviation),
+            &keep,
+        )
+        .unwrap();
         out
+    }
+
+    /// Point i's deviation in the sample: on no plate every seventh point, else up to ±0.1 m.
+    fn deviation_of(i: u32) -> f32 {
+        if i % 7 == 0 {
+            f32::NAN
+        } else {
+            (i as f32 * 0.37).sin() * 0.1
+        }
     }
 
     #[test]
@@ -276,12 +334,37 @@ mod tests {
         for (k, &i) in keep.iter().enumerate() {
             assert_eq!(b.labels[k], (i % 11) as u8);
             assert_eq!(b.instances[k], (i % 5) as u16);
+            let (d, truth) = (b.deviation.as_ref().unwrap()[k], deviation_of(i));
+            if truth.is_nan() {
+                assert!(d.is_nan());
+            } else {
+                assert!(
+                    (d - truth).abs() <= 0.5 * DEVIATION_STEP_M + 1e-6,
+                    "{d} vs {truth}"
+                );
+            }
             let x = b.offset.x + b.points[k].x as f64;
             assert!(
                 (x - (500_000.0 + i as f64 * 0.003)).abs() < 1e-3,
                 "quantised to 30 m / 65535"
             );
         }
+    }
+
+    #[test]
+    fn a_format_1_bundle_opens_without_deviations() {
+        // The same bundle as format 1.0 wrote it: no deviation array.
+        let good = sample();
+        let meta_end = 16 + u32::from_le_bytes(good[12..16].try_into().unwrap()) as usize;
+        let raw = miniz_oxide::inflate::decompress_to_vec(&good[meta_end + 8..]).unwrap();
+        let payload = miniz_oxide::deflate::compress_to_vec(&raw[..9 * 4000], 6);
+        let mut old = good[..meta_end].to_vec();
+        old[8..10].copy_from_slice(&1u16.to_le_bytes());
+        old.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+        old.extend_from_slice(&payload);
+        let (a, b) = (read(&old).unwrap(), read(&good).unwrap());
+        assert!(a.deviation.is_none());
+        assert_eq!((a.labels, a.instances), (b.labels, b.instances));
     }
 
     #[test]
@@ -300,8 +383,8 @@ mod tests {
         let msg = |b: &[u8]| read(b).unwrap_err().to_string();
         assert!(msg(&good[..good.len() - 10]).contains("holds"), "truncated");
         let mut newer = good.clone();
-        newer[8] = 2;
-        assert!(msg(&newer).contains("newer tankseg (bundle format 2.0)"));
+        newer[8] = 3;
+        assert!(msg(&newer).contains("newer tankseg (bundle format 3.0)"));
         assert!(msg(b"PK\x03\x04 a zip file, not ours").contains("not a tankseg bundle"));
         let mut huge_meta = good.clone();
         huge_meta[12..16].copy_from_slice(&u32::MAX.to_le_bytes());
@@ -322,13 +405,13 @@ mod tests {
         // 49 M points from a few kB: refused before inflating, naming the ratio.
         let bomb = claiming(49_000_000);
         assert!(
-            bomb.contains("announce 441000000 bytes of points") && bomb.contains("× the file"),
+            bomb.contains("announce 539000000 bytes of points") && bomb.contains("× the file"),
             "{bomb}"
         );
         // Twice the points it holds: inflation stops at what is really there.
         let lie = claiming(8_000);
         assert!(
-            lie.contains("unpack to 36000 bytes, 72000 expected"),
+            lie.contains("unpack to 44000 bytes, 88000 expected"),
             "{lie}"
         );
     }

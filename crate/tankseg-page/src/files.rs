@@ -38,6 +38,7 @@ pub fn bundle_file(
         scene.points(),
         scene.labels(),
         scene.instances(),
+        scene.deviation(),
         &keep,
     )?;
     Ok(out)
@@ -49,7 +50,10 @@ pub fn open_bundle(bytes: &[u8]) -> Result<(Scene, bundle::Meta), String> {
     let report = serde_json::from_value(b.meta.report.clone())
         .map_err(|e| format!("the bundle's report is not one this tankseg reads: {e}"))?;
     let positions: Vec<f32> = b.points.iter().flat_map(|p| p.to_array()).collect();
-    let scene = Scene::new(positions, b.labels, b.instances, b.offset, report)?;
+    let mut scene = Scene::new(positions, b.labels, b.instances, b.offset, report)?;
+    if let Some(d) = b.deviation {
+        scene.set_deviation(d)?;
+    }
     Ok((scene, b.meta))
 }
 
@@ -80,14 +84,18 @@ mod tests {
         .unwrap();
         let positions = cloud.points.iter().flat_map(|p| p.to_array()).collect();
         let labels = out.segmentation.labels;
-        Scene::new(
+        let mut scene = Scene::new(
             positions,
             labels.label,
             labels.instance,
             cloud.offset,
             out.report,
         )
-        .unwrap()
+        .unwrap();
+        scene
+            .set_deviation(out.segmentation.findings.deviation)
+            .unwrap();
+        scene
     }
 
     #[test]
@@ -115,6 +123,21 @@ mod tests {
         let bytes = bundle_file(&s, meta, 100_000).unwrap();
         let (opened, meta) = open_bundle(&bytes).unwrap();
         assert_eq!(meta.cloud.points, 100_000);
+        // The deviation map travels, to its 0.1 mm quantum, NaN off plates.
+        let keep = bundle::decimate(s.labels().len(), 100_000);
+        let (sent, got) = (s.deviation().unwrap(), opened.deviation().unwrap());
+        let on_plates = keep
+            .iter()
+            .filter(|&&i| sent[i as usize].is_finite())
+            .count();
+        assert!(on_plates > 30_000, "{on_plates} of the sample on plates");
+        for (k, &i) in keep.iter().enumerate() {
+            let (a, b) = (sent[i as usize], got[k]);
+            assert!(
+                a.is_nan() && b.is_nan() || (a - b).abs() <= 0.6e-4,
+                "{a} vs {b}"
+            );
+        }
         // (through JSON: equal to the last digit or two)
         let (a, b) = (opened.report(), s.report());
         assert_eq!(a.webframes.len(), b.webframes.len());

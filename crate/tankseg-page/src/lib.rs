@@ -35,12 +35,30 @@ pub fn scan_accept() -> String {
     tankseg_formats::Format::accept()
 }
 
+/// The permissible distortion limits (`key` as in the config's `findings.limits`, `name`, the
+/// report's `surfaces` it grades, the default `limit_m`), JSON: the page's limits inputs.
+#[wasm_bindgen]
+pub fn limit_table() -> String {
+    let limits = tankseg_core::config::DistortionLimits::default();
+    let rows: Vec<serde_json::Value> = limits
+        .table()
+        .iter()
+        .map(|(key, name, classes, limit_m)| {
+            let surfaces: Vec<&str> = classes.iter().map(|c| c.key()).collect();
+            serde_json::json!({"key": key, "name": name, "surfaces": surfaces, "limit_m": limit_m})
+        })
+        .collect();
+    serde_json::Value::Array(rows).to_string()
+}
+
 /// A scene from the worker's result: positions (x, y, z per point relative to `offset`, the input
-/// coordinates of the local origin), labels, instances and report.json.
+/// coordinates of the local origin), labels, instances, the deviation map (if any) and
+/// report.json.
 pub fn scene_of_result(
     positions: Vec<f32>,
     labels: Vec<u8>,
     instances: Vec<u16>,
+    deviation: Option<Vec<f32>>,
     offset: &[f64],
     report_json: &str,
 ) -> Result<Scene, String> {
@@ -48,5 +66,9 @@ pub fn scene_of_result(
     let offset: [f64; 3] = offset
         .try_into()
         .map_err(|_| "the offset must hold three numbers".to_string())?;
-    Scene::new(positions, labels, instances, offset.into(), report)
+    let mut scene = Scene::new(positions, labels, instances, offset.into(), report)?;
+    if let Some(d) = deviation {
+        scene.set_deviation(d)?;
+    }
+    Ok(scene)
 }

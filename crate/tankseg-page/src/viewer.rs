@@ -44,18 +44,26 @@ impl Viewer {
     }
 
     /// Shows a segmentation: `positions` x, y, z per point relative to `offset` (input
-    /// coordinates of the local origin), labels and instances (contract codes), report.json. The
-    /// view is reset to it.
+    /// coordinates of the local origin), labels and instances (contract codes), the deviation
+    /// from the plates (m, NaN off plates; may be absent), report.json. The view is reset to it.
     pub fn set_result(
         &mut self,
         positions: Vec<f32>,
         labels: Vec<u8>,
         instances: Vec<u16>,
+        deviation: Option<Vec<f32>>,
         offset: Vec<f64>,
         report_json: &str,
     ) -> Result<(), JsError> {
-        let scene = crate::scene_of_result(positions, labels, instances, &offset, report_json)
-            .map_err(js_error)?;
+        let scene = crate::scene_of_result(
+            positions,
+            labels,
+            instances,
+            deviation,
+            &offset,
+            report_json,
+        )
+        .map_err(js_error)?;
         self.show(scene);
         Ok(())
     }
@@ -131,6 +139,47 @@ impl Viewer {
 
     pub fn set_colour_mode(&mut self, mode: ColourMode) {
         self.renderer.set_colour_mode(mode);
+    }
+
+    /// Whether the result shown has a deviation map (the Deviation colours).
+    pub fn has_deviation(&self) -> bool {
+        self.scene().is_some_and(|s| s.deviation().is_some())
+    }
+
+    /// The deviation shown full blue or red, mm.
+    pub fn set_deviation_scale_mm(&mut self, mm: f32) {
+        self.renderer.set_deviation_scale(mm / 1000.0);
+    }
+
+    /// Flies to a finding on `surface` (a hull key, `webframe` or `stringer_deck`; `instance`
+    /// 1-based for those, else 0) at `x, y, z` (input coordinates), about `radius_m` across, and
+    /// marks it; false where the result has no such plate.
+    pub fn focus(
+        &mut self,
+        surface: &str,
+        instance: u16,
+        x: f64,
+        y: f64,
+        z: f64,
+        radius_m: f32,
+    ) -> bool {
+        let Some(scene) = self.scene.as_mut() else {
+            return false;
+        };
+        match scene.focus(surface, instance, glam::DVec3::new(x, y, z), radius_m) {
+            Some(camera) => {
+                self.renderer.set_camera_state(camera);
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// Removes the finding's mark.
+    pub fn clear_marker(&mut self) {
+        if let Some(s) = self.scene.as_mut() {
+            s.set_marker(None);
+        }
     }
 
     /// The scan's own colours (intensity as grey, or RGB): 3 bytes per point, input order.

@@ -1,5 +1,6 @@
 //! The cloud as GL points: one vertex per point (position, label), coloured in the shader from the
-//! class palette or by height; hidden classes are moved out of the clip volume. The cutaway hides
+//! class palette, by height, by the file's colours or by the deviation from the plate; hidden
+//! classes are moved out of the clip volume. The cutaway hides
 //! each hull plate while the camera is outside it, so the inside of the tank is seen from anywhere.
 
 use crate::ColourMode;
@@ -14,9 +15,12 @@ uniform mat4 view_projection;
 uniform float point_size;
 uniform uint hidden_mask;
 uniform vec3 palette[12];
-// ColourMode: 0 segment colours, 1 height, 2 the file's own colours (intensity or RGB).
+// ColourMode: 0 segment colours, 1 height, 2 the file's own colours (intensity or RGB),
+// 3 deviation from the plate.
 uniform int colour_mode;
 uniform vec2 height_range;
+// Deviation coloured full blue (away from the tank) or red (into it) at this many metres.
+uniform float deviation_scale;
 uniform vec3 eye;
 // Cutaway: hull plate k (label k + 1) is hidden while the eye is outside its plane (normal inward).
 uniform vec4 hull_planes[7];
@@ -26,6 +30,10 @@ in uint label;
 #ifdef FILE_COLOURS
 // Bound only in this variant: an integer attribute left unbound would fail every draw in WebGL2.
 in uvec4 file_rgb;
+#endif
+#ifdef DEVIATION
+// Metres; beyond 1e8: the point is on no plate.
+in float deviation;
 #endif
 out vec3 colour;
 
@@ -54,6 +62,16 @@ void main() {
 #else
         colour = palette[slot];
 #endif
+#ifdef DEVIATION
+    } else if (colour_mode == 3) {
+        if (abs(deviation) > 1e8) {
+            colour = vec3(0.42);
+        } else {
+            // Diverging: white at zero, blue away from the tank, red into it.
+            float t = clamp(deviation / deviation_scale, -1.0, 1.0);
+            colour = t < 0.0 ? mix(vec3(0.97), vec3(0.13, 0.36, 0.85), -t) : mix(vec3(0.97), vec3(0.84, 0.12, 0.12), t);
+        }
+#endif
     } else {
         colour = palette[slot];
     }
@@ -72,15 +90,19 @@ void main() {
 pub struct PointsLayer {
     context: Context,
     program: Program,
-    /// The same shader reading the file's own colours (mode 2).
+    /// The same shader reading the file's own colours (mode 2), and the deviations (mode 3).
     file_program: Program,
+    deviation_program: Program,
     positions: VertexBuffer<[f32; 3]>,
     labels: VertexBuffer<u8>,
     file_colours: VertexBuffer<[u8; 4]>,
+    deviation: VertexBuffer<f32>,
     count: u32,
     palette: [three_d::Vec3; SLOTS],
     pub hidden_mask: u32,
     pub colour_mode: ColourMode,
+    /// Deviation shown full blue or red, m.
+    pub deviation_scale_m: f32,
     pub point_size_px: f32,
     /// Hull planes (local coordinates, normals toward the tank's inside), labels 1–7; none: no cutaway.
     pub hull_planes: Option<[three_d::Vec4; 7]>,
@@ -95,13 +117,16 @@ impl PointsLayer {
         };
         let program = compile(VERTEX)?;
         let file_program = compile(&format!("#define FILE_COLOURS\n{VERTEX}"))?;
+        let deviation_program = compile(&format!("#define DEVIATION\n{VERTEX}"))?;
         Ok(PointsLayer {
             context: context.clone(),
             program,
             file_program,
+            deviation_program,
             positions: VertexBuffer::new(context),
             labels: VertexBuffer::new(context),
             file_colours: VertexBuffer::new(context),
+            deviation: VertexBuffer::new(context),
             count: 0,
             palette: Class::ALL.map(|c| {
                 let [r, g, b] = c.colour().map(|v| v as f32 / 255.0);
@@ -109,6 +134,7 @@ impl PointsLayer {
             }),
             hidden_mask: 0,
             colour_mode: ColourMode::Segment,
+            deviation_scale_m: 0.03,
             point_size_px: 2.0,
             hull_planes: None,
             cutaway: true,
@@ -135,6 +161,26 @@ impl PointsLayer {
         self.labels.fill(&l);
         self.count = labels.len() as u32;
         self.file_colours = VertexBuffer::new(&self.context);
+        self.deviation = VertexBuffer::new(&self.context);
+    }
+
+    /// The points' deviations, m per point in input order (NaN off plates), uploaded in the
+    /// points' order.
+    pub fn upload_deviation(&mut self, deviation: &[f32]) {
+        let order = crate::order::shuffled(self.count as usize);
+        // NaN reaching a shader is not reliably seen as NaN: off-plate points get a sentinel.
+        let d: Vec<f32> = order
+            .iter()
+            .map(|&i| {
+                let v = deviation[i as usize];
+                if v.is_finite() {
+                    v
+                } else {
+                    f32::MAX
+                }
+            })
+            .collect();
+        self.deviation.fill(&d);
     }
 
     /// The file's own colours, RGB per point in input order (uploaded in the points' order).
@@ -157,8 +203,12 @@ impl PointsLayer {
         let count = budget.map_or(self.count, |b| b.min(self.count));
         let file_colours =
             self.colour_mode == ColourMode::File && self.file_colours.vertex_count() == self.count;
+        let deviation = self.colour_mode == ColourMode::Deviation
+            && self.deviation.vertex_count() == self.count;
         let p = if file_colours {
             &self.file_program
+        } else if deviation {
+            &self.deviation_program
         } else {
             &self.program
         };
@@ -168,10 +218,14 @@ impl PointsLayer {
         p.use_uniform_array("palette", &self.palette);
         let mode = match self.colour_mode {
             ColourMode::File if !file_colours => ColourMode::Segment,
+            ColourMode::Deviation if !deviation => ColourMode::Segment,
             m => m,
         };
         p.use_uniform("colour_mode", mode as i32);
         p.use_uniform("height_range", three_d::vec2(z_lo, z_hi));
+        if deviation {
+            p.use_uniform("deviation_scale", self.deviation_scale_m.max(1e-4));
+        }
         p.use_uniform("eye", camera.position());
         let planes = self
             .hull_planes
@@ -189,6 +243,9 @@ impl PointsLayer {
         p.use_vertex_attribute("label", &self.labels);
         if file_colours {
             p.use_vertex_attribute("file_rgb", &self.file_colours);
+        }
+        if deviation {
+            p.use_vertex_attribute("deviation", &self.deviation);
         }
         let states = RenderStates {
             depth_test: DepthTest::Less,

@@ -18,6 +18,9 @@ pub enum ColourMode {
     /// By the scan's own colours (intensity or RGB), once given with
     /// [`Renderer::set_file_colours`].
     File = 2,
+    /// By the signed deviation from the plate (blue away from the tank, white, red into it; grey
+    /// off plates), once the scene has deviations.
+    Deviation = 3,
 }
 
 /// Views along the tank frame's axes.
@@ -83,6 +86,9 @@ impl Renderer {
         let f = scene.frame();
         self.camera.set_tank_frame(f.origin, f.x_axis, f.y_axis);
         self.camera.view(View::Reset);
+        if let Some(d) = scene.deviation() {
+            self.points.upload_deviation(d);
+        }
     }
 
     /// The scan's own colours (intensity as grey, or RGB): 3 bytes per point, input order.
@@ -92,6 +98,13 @@ impl Renderer {
         }
         self.points.upload_file_colours(rgb);
         Ok(())
+    }
+
+    /// The deviation shown full blue or red, m.
+    pub fn set_deviation_scale(&mut self, metres: f32) {
+        if metres.is_finite() && metres > 0.0 {
+            self.points.deviation_scale_m = metres;
+        }
     }
 
     /// Bit `slot` set = the class is hidden (slots: `Class::slot`).

@@ -58,6 +58,23 @@ struct Dimensions {
     lines: Vec<[Vec3; 2]>,
 }
 
+/// A finding marked in the view: a ring on its plate (local coordinates).
+#[derive(Clone, Copy, Debug)]
+pub struct Marker {
+    pub centre: Vec3,
+    /// The plate's unit normal, on the side the camera looks from.
+    pub normal: Vec3,
+    pub radius_m: f32,
+}
+
+/// How far from a finding the camera looks at it, m: close enough to see a 0.3 m dent, and under
+/// the next stringer deck up (3.2 m or more apart).
+const FOCUS_DISTANCE_M: (f32, f32) = (3.0, 8.0);
+/// Segments of the marker's ring.
+const MARKER_SEGMENTS: usize = 48;
+/// The marker's colour: no class colour is near it.
+const MARKER_RGB: [u8; 3] = [255, 40, 220];
+
 /// Overlay lines as the renderer takes them: pairs of points (local) and an RGBA colour per line.
 #[derive(Clone, Debug, Default)]
 pub struct Lines {
@@ -81,6 +98,7 @@ pub struct Scene {
     outlines: Vec<Outline>,
     dimensions: [Dimensions; 2],
     dimension_labels: Vec<DimensionLabel>,
+    marker: Option<Marker>,
 }
 
 impl Scene {
@@ -118,6 +136,7 @@ impl Scene {
             outlines,
             dimensions,
             dimension_labels,
+            marker: None,
         })
     }
 
@@ -153,6 +172,78 @@ impl Scene {
 
     pub fn deviation(&self) -> Option<&[f32]> {
         self.deviation.as_deref()
+    }
+
+    /// The unit normal of the plate `surface` (a hull key, `webframe` or `stringer_deck`, with its
+    /// 1-based `instance`) on the side a camera looks at it from, local: into the tank for a hull
+    /// surface, towards the tank's middle for a webframe, up for a stringer deck.
+    pub fn plate_normal(&self, surface: &str, instance: u16) -> Option<Vec3> {
+        let of_input = |plane: [f64; 4]| Plane::from_input(plane, self.offset);
+        let nth = |n: usize| (instance as usize).checked_sub(1).filter(|&i| i < n);
+        let plane = match Class::from_key(surface)? {
+            Class::Webframe => {
+                let w = &self.report.webframes[nth(self.report.webframes.len())?];
+                of_input(w.plane).oriented_towards_point(self.frame.origin)
+            }
+            Class::StringerDeck => {
+                let d = &self.report.stringer_decks[nth(self.report.stringer_decks.len())?];
+                let p = of_input(d.plane);
+                if p.normal.z < 0.0 {
+                    Plane {
+                        normal: -p.normal,
+                        d: -p.d,
+                    }
+                } else {
+                    p
+                }
+            }
+            c => {
+                let h = HullSurface::ALL.into_iter().find(|h| h.class() == c)?;
+                self.hull_planes[h.index()]?
+            }
+        };
+        Some(plane.normal)
+    }
+
+    /// Marks the finding on `surface` (see [`Scene::plate_normal`]) at `centre` (input
+    /// coordinates) about `radius_m` across, and gives the camera (position, target, up; local)
+    /// that looks at it square from the plate's open side; `None` for a plate the report lacks.
+    pub fn focus(
+        &mut self,
+        surface: &str,
+        instance: u16,
+        centre: DVec3,
+        radius_m: f32,
+    ) -> Option<[Vec3; 3]> {
+        let normal = self.plate_normal(surface, instance)?;
+        let centre = (centre - self.offset).as_vec3();
+        if !centre.is_finite() {
+            return None;
+        }
+        let radius_m = radius_m.clamp(0.3, 5.0);
+        self.marker = Some(Marker {
+            centre,
+            normal,
+            radius_m,
+        });
+        // The ring a fifth or so of the view's height, with the plate around it.
+        let distance = (7.0 * radius_m).clamp(FOCUS_DISTANCE_M.0, FOCUS_DISTANCE_M.1);
+        // Looking down on a deck or up at one, the bow is up the screen.
+        let up = if normal.z.abs() > 0.8 {
+            self.frame.x_axis
+        } else {
+            Vec3::Z
+        };
+        Some([centre + normal * distance, centre, up])
+    }
+
+    /// Marks a finding in the view (none: no mark).
+    pub fn set_marker(&mut self, marker: Option<Marker>) {
+        self.marker = marker;
+    }
+
+    pub fn marker(&self) -> Option<Marker> {
+        self.marker
     }
 
     pub fn report(&self) -> &Report {
@@ -213,6 +304,21 @@ impl Scene {
                     d.lines.len(),
                 ));
             }
+        }
+        if let Some(m) = self.marker {
+            // A ring a little off the plate on the camera's side, so the plate does not hide it.
+            let (a, b) = m.normal.any_orthonormal_pair();
+            let at = |k: usize| {
+                let t = k as f32 / MARKER_SEGMENTS as f32 * std::f32::consts::TAU;
+                m.centre + m.normal * 0.03 + (a * t.cos() + b * t.sin()) * m.radius_m
+            };
+            for k in 0..MARKER_SEGMENTS {
+                out.segments.push([at(k), at(k + 1)]);
+                out.colours.push(rgba(MARKER_RGB, 1.0));
+            }
+            out.segments
+                .push([m.centre, m.centre + m.normal * m.radius_m.max(0.5)]);
+            out.colours.push(rgba(MARKER_RGB, 1.0));
         }
         if outlines {
             let shown = |o: &&Outline| (hidden_mask >> o.class.slot()) & 1 == 0;
@@ -525,6 +631,43 @@ mod tests {
             s.lines(-Vec3::Z, true, hidden).segments.len(),
             3 + 4 * shown
         );
+    }
+
+    #[test]
+    fn a_finding_is_seen_square_from_the_open_side_of_its_plate() {
+        let mut s = scene();
+        let (offset, frame) = (s.offset(), s.frame().clone());
+        let input = |t: Vec3| offset + frame.to_local(t).as_dvec3();
+        // On the outer side shell (tank-frame y = -5): the camera inside the tank, in front of it.
+        let at = input(Vec3::new(3.0, -5.0, 1.0));
+        let [eye, target, up] = s.focus("outer_side_shell", 0, at, 0.6).unwrap();
+        let (eye, target) = (s.frame().to_tank(eye), s.frame().to_tank(target));
+        assert!(
+            (target - Vec3::new(3.0, -5.0, 1.0)).length() < 1e-3,
+            "{target}"
+        );
+        assert!((eye - Vec3::new(3.0, -0.8, 1.0)).length() < 1e-3, "{eye}");
+        assert_eq!(up, Vec3::Z);
+        let m = s.marker().unwrap();
+        assert!((m.radius_m - 0.6).abs() < 1e-6);
+        let with = s.lines(Vec3::Y, false, 0).segments.len();
+        s.set_marker(None);
+        assert_eq!(
+            with - s.lines(Vec3::Y, false, 0).segments.len(),
+            MARKER_SEGMENTS + 1
+        );
+        // Stringer deck 2 (z = -1): looked at from above, the bow up the screen.
+        let at = input(Vec3::new(0.0, -4.0, -1.0));
+        let [eye, _, up] = s.focus("stringer_deck", 2, at, 0.2).unwrap();
+        let eye = s.frame().to_tank(eye);
+        assert!((eye - Vec3::new(0.0, -4.0, 2.0)).length() < 1e-3, "{eye}");
+        assert!((up - s.frame().x_axis).length() < 1e-6);
+        // A plate the report does not have: nothing marked.
+        s.set_marker(None);
+        assert!(s.focus("hopper", 0, at, 1.0).is_none());
+        assert!(s.focus("webframe", 3, at, 1.0).is_none());
+        assert!(s.focus("webframe", 0, at, 1.0).is_none());
+        assert!(s.marker().is_none());
     }
 
     #[test]

@@ -286,6 +286,8 @@ pub struct SegmentResult {
     cloud: Cloud,
     labels: Vec<u8>,
     instances: Vec<u16>,
+    /// The findings' deviation map (m, NaN off plates), input order.
+    deviation: Vec<f32>,
     report: String,
     truth: Option<String>,
 }
@@ -297,6 +299,7 @@ impl SegmentResult {
             cloud: scan.cloud,
             labels: seg.labels.label,
             instances: seg.labels.instance,
+            deviation: seg.findings.deviation,
             report: serde_json::to_string(&report).expect("report serialises"),
             truth: scan.truth,
         }
@@ -320,6 +323,11 @@ impl SegmentResult {
     }
     pub fn instances(&self) -> Uint16Array {
         Uint16Array::from(&self.instances[..])
+    }
+
+    /// Per point, the signed deviation from its plate, m (NaN off plates), input order.
+    pub fn deviation(&self) -> Float32Array {
+        Float32Array::from(&self.deviation[..])
     }
     /// The input coordinates of local (0, 0, 0).
     pub fn offset(&self) -> Vec<f64> {

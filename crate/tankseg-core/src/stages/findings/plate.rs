@@ -131,7 +131,11 @@ pub fn analyse(plate: &PlatePoints, tank_points: &[Vec3], cfg: &FindingsConfig) 
     // deformation is read there.
     let patches = coarse.regions(|k| double[k], true);
     let mut doubled = vec![false; coarse.len()];
-    for &k in patches.iter().filter(|c| c.len() >= MIN_DOUBLE_PATCH_CELLS).flatten() {
+    for &k in patches
+        .iter()
+        .filter(|c| c.len() >= MIN_DOUBLE_PATCH_CELLS)
+        .flatten()
+    {
         doubled[k] = true;
     }
     let broad = coarse.erode(&double);

@@ -1,0 +1,211 @@
+// The inspection findings: deformations graded against the permissible distortion limits (editable,
+// remembered, carried by bundles), coverage and its holes, scan-quality warnings; clicking one
+// flies the camera to it and marks it; the findings CSV. The report's deformations are regraded
+// here whenever the limits change, so the table, report.json, the CSV and a bundle agree.
+
+import { $, state, store } from './state.js';
+import { requestRender } from './view.js';
+
+/// The limits table from the page module: [{key, name, surfaces, limit_m}].
+let limitTable = [];
+
+export function loadLimits(page) {
+  limitTable = JSON.parse(page.limit_table());
+}
+
+const mm = (m) => (m * 1000).toFixed(0);
+const signedMm = (m) => `${m >= 0 ? '+' : '−'}${Math.abs(m * 1000).toFixed(0)}`;
+
+/// The limit input's value for each limit key, m (the default where the input is not a positive
+/// number).
+function limits() {
+  return Object.fromEntries(limitTable.map((l) => {
+    const v = Number($(`limit-${l.key}`)?.value);
+    return [l.key, Number.isFinite(v) && v > 0 ? v / 1000 : l.limit_m];
+  }));
+}
+
+function limitFor(surface, values) {
+  const row = limitTable.find((l) => l.surfaces.includes(surface));
+  return row ? values[row.key] : null;
+}
+
+/// Grades the report's deformations against the limits as typed, in the report's own order:
+/// beyond the limit first, then the deepest.
+export function regrade(report) {
+  const values = limits();
+  for (const d of report.deformations) {
+    const limit = limitFor(d.surface, values);
+    if (limit != null) {
+      d.limit_m = limit;
+      d.exceeds_limit = Math.abs(d.depth_m) > limit;
+    }
+  }
+  report.deformations.sort((a, b) => (b.exceeds_limit - a.exceeds_limit) || (Math.abs(b.depth_m) - Math.abs(a.depth_m)));
+}
+
+/// The limits as typed (mm, text), for a bundle.
+export function typedLimits() {
+  return Object.fromEntries(limitTable.map((l) => [l.key, $(`limit-${l.key}`).value]));
+}
+
+/// A bundle's limits: shown, read-only.
+export function showSenderLimits(sent) {
+  for (const l of limitTable) {
+    const input = $(`limit-${l.key}`);
+    input.value = sent && sent[l.key] ? sent[l.key] : mm(l.limit_m);
+    input.readOnly = true;
+  }
+  $('limit-note').textContent = 'Limits as the sender graded the findings.';
+}
+
+function surfaceName(key) {
+  return state.classes.find((c) => c.key === key)?.name ?? key;
+}
+
+/// Every hole of every surface, largest first, with its surface.
+function holes(report) {
+  return Object.entries(report.coverage)
+    .flatMap(([surface, c]) => c.holes.map((h) => ({ ...h, surface })))
+    .sort((a, b) => b.area_m2 - a.area_m2);
+}
+
+/// Rows of a findings table, each a button-like row that flies to its finding.
+function fill(table, items, cells, focusOf) {
+  table.tBodies[0].replaceChildren(...items.map((item, i) => {
+    const tr = document.createElement('tr');
+    for (const c of cells(item, i)) {
+      const td = document.createElement('td');
+      if (typeof c === 'object') {
+        td.textContent = c.text;
+        td.className = c.cls || '';
+      } else td.textContent = c;
+      tr.append(td);
+    }
+    const target = focusOf(item);
+    if (!target) return tr;
+    tr.dataset.focus = '';
+    tr.tabIndex = 0;
+    tr.title = 'Show it in the view';
+    tr.setAttribute('aria-selected', 'false');
+    const go = () => focus(tr, target);
+    tr.onclick = go;
+    tr.onkeydown = (e) => {
+      if (e.key === 'Enter' || e.key === ' ') {
+        e.preventDefault();
+        go();
+      }
+    };
+    return tr;
+  }));
+}
+
+/// Flies the camera to a finding ({surface, instance, centre, radius_m}) and marks it.
+function focus(row, t) {
+  const ok = state.viewer.focus(t.surface, t.instance || 0, t.centre[0], t.centre[1], t.centre[2], t.radius_m);
+  for (const r of document.querySelectorAll('.findings tr[aria-selected="true"]')) r.setAttribute('aria-selected', 'false');
+  if (ok) row.setAttribute('aria-selected', 'true');
+  requestRender();
+}
+
+export function renderFindings() {
+  if (!state.result) return;
+  const r = state.result.report;
+  regrade(r);
+  const defs = r.deformations;
+  const beyond = defs.filter((d) => d.exceeds_limit).length;
+  $('deformation-count').textContent = `(${defs.length}${beyond ? `, ${beyond} beyond the limit` : ''})`;
+  fill($('deformation-table'), defs, (d, i) => [
+    String(i + 1),
+    { text: d.location, cls: 'where' },
+    { text: signedMm(d.depth_m), cls: d.exceeds_limit ? 'out' : 'ok' },
+    d.area_m2.toFixed(2),
+    { text: `${mm(d.limit_m)}${d.exceeds_limit ? ' exceeded' : ''}`, cls: d.exceeds_limit ? 'out' : 'ok' },
+  ], (d) => ({ surface: d.surface, instance: d.instance, centre: d.centre, radius_m: 0.5 * Math.max(...d.extent_m) + 0.15 }));
+  $('deformation-note').textContent = (defs.length
+    ? 'Depth: + into the tank (webframes: towards the bow, stringer decks: up). Click one to see it. '
+    : 'No deformation found on any plate. ')
+    + 'A deformation is where a plate deviates from its undeformed shape beyond its detection threshold: 3σ of the scan’s noise on that plate, at least 15 mm.';
+
+  const all = holes(r);
+  $('hole-count').textContent = `(${all.length} holes)`;
+  fill($('coverage-table'), state.hull.filter((h) => r.coverage[h.key]), (h) => {
+    const c = r.coverage[h.key];
+    return [h.name, `${(c.covered_fraction * 100).toFixed(0)} %`, String(c.holes.length), c.holes.length ? c.holes[0].area_m2.toFixed(1) : '—'];
+  }, (h) => {
+    const biggest = r.coverage[h.key].holes[0];
+    return biggest ? { surface: h.key, centre: biggest.centre, radius_m: Math.sqrt(biggest.area_m2 / Math.PI) } : null;
+  });
+  const shown = all.slice(0, HOLES_LISTED);
+  fill($('hole-table'), shown, (h, i) => [String(i + 1), { text: h.location, cls: 'where' }, h.area_m2.toFixed(1)],
+    (h) => ({ surface: h.surface, centre: h.centre, radius_m: Math.sqrt(h.area_m2 / Math.PI) }));
+  const q = r.scan_quality;
+  $('quality-count').textContent = `(${q.length})`;
+  $('quality-list').replaceChildren(...(q.length ? q : [null]).map((w) => {
+    const li = document.createElement('li');
+    li.textContent = w
+      ? `${w.location}: the plate is scanned as two layers ${mm(w.separation_m)} mm apart over ${w.area_m2.toFixed(1)} m² (registration drift?); no deformation is read there.`
+      : 'No double surfaces: the scan’s registration holds.';
+    li.className = w ? '' : 'hint';
+    return li;
+  }));
+  $('save-findings').disabled = false;
+}
+
+/// Holes listed by name (the coverage table counts them all; the CSV has every one).
+const HOLES_LISTED = 12;
+
+export function findingsCsv(cell) {
+  const r = state.result.report;
+  const rows = [['kind', 'surface', 'instance', 'location', 'depth_mm', 'area_m2', 'extent_m', 'limit_mm', 'exceeds_limit',
+    'separation_mm', 'covered_percent', 'x', 'y', 'z', 'tank_x_m', 'tank_y_m', 'tank_z_m']];
+  const at = (f) => [...f.centre.map((v) => v.toFixed(3)), f.tank_position.x_m.toFixed(3), f.tank_position.y_m.toFixed(3), f.tank_position.z_m.toFixed(3)];
+  for (const d of r.deformations) {
+    rows.push(['deformation', d.surface, d.instance ?? '', d.location, (d.depth_m * 1000).toFixed(1), d.area_m2.toFixed(3),
+      d.extent_m.map((v) => v.toFixed(2)).join(' x '), (d.limit_m * 1000).toFixed(1), d.exceeds_limit, '', '', ...at(d)]);
+  }
+  for (const [surface, c] of Object.entries(r.coverage)) {
+    rows.push(['coverage', surface, '', surfaceName(surface), '', '', '', '', '', '', (c.covered_fraction * 100).toFixed(1), '', '', '', '', '', '']);
+  }
+  for (const h of holes(r)) {
+    rows.push(['hole', h.surface, '', h.location, '', h.area_m2.toFixed(2), '', '', '', '', '', ...at(h)]);
+  }
+  for (const w of r.scan_quality) {
+    rows.push([w.kind, w.surface, w.instance ?? '', w.location, '', w.area_m2.toFixed(2), '', '', '', (w.separation_m * 1000).toFixed(1), '', ...at(w)]);
+  }
+  return rows.map((row) => row.map(cell).join(',')).join('\n') + '\n';
+}
+
+/// The limits' inputs (remembered between visits) and the deviation legend's scale.
+export function bindFindings() {
+  $('limit-inputs').replaceChildren(...limitTable.map((l) => {
+    const label = document.createElement('label');
+    label.textContent = l.name;
+    const input = document.createElement('input');
+    input.id = `limit-${l.key}`;
+    input.inputMode = 'decimal';
+    input.value = store.get(`limit.${l.key}`, mm(l.limit_m));
+    input.oninput = () => {
+      store.set(`limit.${l.key}`, input.value);
+      renderFindings();
+    };
+    label.append(input);
+    return label;
+  }));
+  const scale = $('deviation-scale');
+  scale.value = store.get('deviationScale', scale.value);
+  scale.oninput = () => {
+    store.set('deviationScale', scale.value);
+    applyDeviationScale();
+  };
+  applyDeviationScale();
+}
+
+function applyDeviationScale() {
+  const v = Number($('deviation-scale').value);
+  const scale = Number.isFinite(v) && v > 0 ? v : 30;
+  $('deviation-lo').textContent = `−${scale} mm`;
+  $('deviation-hi').textContent = `+${scale} mm`;
+  state.viewer.set_deviation_scale_mm(scale);
+  requestRender();
+}
