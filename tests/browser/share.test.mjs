@@ -42,8 +42,14 @@ test('a bundle of the demo tank opens read-only in a fresh page with the same nu
   const { page } = app;
   const webframes = await shownSpacings(page, 'webframe-table');
   const stringers = await shownSpacings(page, 'stringer-table');
+  // The sender grades the inner side against a 100 mm limit: the owner sees that grading.
+  await page.click('.limits summary');
+  await page.fill('#limit-inner_side_m', '100');
+  const findings = await tableRows(page, 'deformation-table');
+  assert.ok(findings.length >= 3 && findings.at(-1)[4] === '100', JSON.stringify(findings));
   bundlePath = join(dir, 'demo.tankseg');
   writeFileSync(bundlePath, readFileSync(await share(page, '#share-bundle')));
+  await page.fill('#limit-inner_side_m', '8');
 
   const fresh = await context.newPage();
   await fresh.goto(server.url);
@@ -63,6 +69,15 @@ test('a bundle of the demo tank opens read-only in a fresh page with the same nu
   const dims = await fresh.$$eval('#labels .dim', (ds) => ds.map((d) => d.textContent));
   assert.deepEqual(dims.filter((d) => d.startsWith('Δx')), webframes.map((s, i) => `Δx${i + 1} ${s.toFixed(2)} m`));
   assert.equal(await fresh.isDisabled('#outlines'), false, 'plate outlines to draw');
+  // The findings as the sender graded them, and the deviation map to colour by.
+  assert.deepEqual(await tableRows(fresh, 'deformation-table'), findings);
+  assert.equal(await fresh.inputValue('#limit-inner_side_m'), '100');
+  assert.equal(await fresh.getAttribute('#limit-inner_side_m', 'readonly'), '');
+  assert.equal(await fresh.isDisabled('#colour-by option[value="deviation"]'), false);
+  await fresh.selectOption('#colour-by', 'deviation');
+  await settle(fresh);
+  const [blue, red, grey] = await colourCounts(fresh, ['#215bd9', '#d61f1f', '#6b6b6b']);
+  assert.ok(grey > 100 && blue + red > 20, `deviation colours: blue ${blue}, red ${red}, grey ${grey}`);
   await fresh.close();
 });
 
@@ -166,6 +181,8 @@ test('the standalone report opens from file:// with no network: canvas, tables, 
     await viewerPage.waitForFunction(() => window.tankseg && document.body.dataset.state === 'done', null, { timeout: 120_000, polling: 100 });
     assert.deepEqual(errors, []);
     assert.deepEqual(await shownSpacings(viewerPage, 'webframe-table'), webframes);
+    assert.deepEqual(await tableRows(viewerPage, 'deformation-table'), await tableRows(page, 'deformation-table'));
+    assert.equal(await viewerPage.isDisabled('#colour-by option[value="deviation"]'), false);
     assert.equal(await viewerPage.isVisible('#readonly'), true);
     assert.equal(await viewerPage.textContent('#info'), `${TITLE} · MT Example · COT 3S · 2026-12-13`);
     assert.equal(await viewerPage.evaluate(() => window.__pwned), undefined);
