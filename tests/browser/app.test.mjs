@@ -122,8 +122,17 @@ test('the demo tank\'s dents are in the findings, graded, flown to, marked, colo
   // Inside the ring (the middle of the view) the dent: blue, hardly any red.
   const [ringBlue, ringRed] = await colourCounts(page, ['#215bd9', '#d61f1f'], { centre: 0.25 });
   assert.ok(ringBlue > 4 * ringRed + 20, `in the ring: blue ${ringBlue} vs red ${ringRed}`);
+  // The README's picture of it, with points big enough to see the dent.
+  const pointSize = (v) => page.evaluate((v) => {
+    const s = document.getElementById('point-size');
+    s.value = v;
+    s.dispatchEvent(new Event('input'));
+  }, v);
+  await pointSize('4');
+  await settle(page);
   mkdirSync(ARTIFACTS, { recursive: true });
   await page.screenshot({ path: join(ARTIFACTS, 'app-deviation.png') });
+  await pointSize('2');
   await page.selectOption('#colour-by', 'segment');
   await page.click('[data-view="reset"]');
 

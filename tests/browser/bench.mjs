@@ -24,7 +24,7 @@ if (!existsSync(scan)) {
 }
 console.error(`scan: ${(statSync(scan).size / 1e6).toFixed(0)} MB`);
 
-const stages = ['read', 'preprocess', 'frame', 'hull', 'hopper', 'webframes', 'stringers', 'labels'];
+const stages = ['read', 'preprocess', 'frame', 'hull', 'hopper', 'webframes', 'stringers', 'labels', 'findings'];
 const native = [];
 for (let i = 0; i < runs; i++) {
   const report = join(dir, 'native-report.json');

@@ -315,7 +315,7 @@ mod tests {
 
     /// Point i's deviation in the sample: on no plate every seventh point, else up to ±0.1 m.
     fn deviation_of(i: u32) -> f32 {
-        if i % 7 == 0 {
+        if i.is_multiple_of(7) {
             f32::NAN
         } else {
             (i as f32 * 0.37).sin() * 0.1

@@ -636,7 +636,7 @@ mod tests {
     #[test]
     fn a_finding_is_seen_square_from_the_open_side_of_its_plate() {
         let mut s = scene();
-        let (offset, frame) = (s.offset(), s.frame().clone());
+        let (offset, frame) = (s.offset(), *s.frame());
         let input = |t: Vec3| offset + frame.to_local(t).as_dvec3();
         // On the outer side shell (tank-frame y = -5): the camera inside the tank, in front of it.
         let at = input(Vec3::new(3.0, -5.0, 1.0));
