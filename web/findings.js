@@ -5,6 +5,7 @@
 
 import { $, state, store } from './state.js';
 import { requestRender } from './view.js';
+import { baseName, csvText, download, fillRows } from './panel.js';
 
 /// The limits table from the page module: [{key, name, surfaces, limit_m}].
 let limitTable = [];
@@ -16,13 +17,20 @@ export function loadLimits(page) {
 const mm = (m) => (m * 1000).toFixed(0);
 const signedMm = (m) => `${m >= 0 ? '+' : '−'}${Math.abs(m * 1000).toFixed(0)}`;
 
-/// The limit input's value for each limit key, m (the default where the input is not a positive
-/// number).
+/// The limit input's value for each limit key, m: the default where the input is not a positive
+/// number (the input shows it is not, and the note says which value grades).
 function limits() {
-  return Object.fromEntries(limitTable.map((l) => {
-    const v = Number($(`limit-${l.key}`)?.value);
-    return [l.key, Number.isFinite(v) && v > 0 ? v / 1000 : l.limit_m];
+  const bad = [];
+  const values = Object.fromEntries(limitTable.map((l) => {
+    const input = $(`limit-${l.key}`);
+    const v = Number(input.value);
+    const ok = input.value.trim() !== '' && Number.isFinite(v) && v > 0;
+    input.classList.toggle('invalid', !ok);
+    if (!ok) bad.push(`${l.name}: not a positive number of mm, ${mm(l.limit_m)} mm is used`);
+    return [l.key, ok ? v / 1000 : l.limit_m];
   }));
+  $('limit-error').textContent = bad.join('; ');
+  return values;
 }
 
 function limitFor(surface, values) {
@@ -70,20 +78,13 @@ function holes(report) {
     .sort((a, b) => b.area_m2 - a.area_m2);
 }
 
-/// Rows of a findings table, each a button-like row that flies to its finding.
+/// A findings table: each row whose finding has a place (`focusOf`) flies the camera to it on a
+/// click or Enter.
 function fill(table, items, cells, focusOf) {
-  table.tBodies[0].replaceChildren(...items.map((item, i) => {
-    const tr = document.createElement('tr');
-    for (const c of cells(item, i)) {
-      const td = document.createElement('td');
-      if (typeof c === 'object') {
-        td.textContent = c.text;
-        td.className = c.cls || '';
-      } else td.textContent = c;
-      tr.append(td);
-    }
-    const target = focusOf(item);
-    if (!target) return tr;
+  fillRows(table, items.map(cells));
+  [...table.tBodies[0].rows].forEach((tr, i) => {
+    const target = focusOf(items[i]);
+    if (!target) return;
     tr.dataset.focus = '';
     tr.tabIndex = 0;
     tr.title = 'Show it in the view';
@@ -96,8 +97,7 @@ function fill(table, items, cells, focusOf) {
         go();
       }
     };
-    return tr;
-  }));
+  });
 }
 
 /// Flies the camera to a finding ({surface, instance, centre, radius_m}) and marks it.
@@ -155,7 +155,7 @@ export function renderFindings() {
 /// Holes listed by name (the coverage table counts them all; the CSV has every one).
 const HOLES_LISTED = 12;
 
-export function findingsCsv(cell) {
+function findingsCsv() {
   const r = state.result.report;
   const rows = [['kind', 'surface', 'instance', 'location', 'depth_mm', 'area_m2', 'extent_m', 'limit_mm', 'exceeds_limit',
     'separation_mm', 'covered_percent', 'x', 'y', 'z', 'tank_x_m', 'tank_y_m', 'tank_z_m']];
@@ -173,7 +173,7 @@ export function findingsCsv(cell) {
   for (const w of r.scan_quality) {
     rows.push([w.kind, w.surface, w.instance ?? '', w.location, '', w.area_m2.toFixed(2), '', '', '', (w.separation_m * 1000).toFixed(1), '', ...at(w)]);
   }
-  return rows.map((row) => row.map(cell).join(',')).join('\n') + '\n';
+  return csvText(rows);
 }
 
 /// The limits' inputs (remembered between visits) and the deviation legend's scale.
@@ -192,6 +192,9 @@ export function bindFindings() {
     label.append(input);
     return label;
   }));
+  $('save-findings').onclick = () => {
+    download(`${baseName()}-findings.csv`, new Blob([findingsCsv()], { type: 'text/csv' }));
+  };
   const scale = $('deviation-scale');
   scale.value = store.get('deviationScale', scale.value);
   scale.oninput = () => {

@@ -3,7 +3,6 @@
 
 import { $, state, store, showError, showNotice } from './state.js';
 import { renderLabels, requestRender } from './view.js';
-import { findingsCsv } from './findings.js';
 
 function numbers(text) {
   return text.split(/[,;\s]+/).filter(Boolean).map(Number).filter((v) => Number.isFinite(v));
@@ -70,7 +69,8 @@ export function renderPanel() {
   renderLabels();
 }
 
-function fillRows(table, rows) {
+/// A table's body from rows of cells: text, or {text, cls}.
+export function fillRows(table, rows) {
   table.tBodies[0].replaceChildren(...rows.map((cells) => {
     const tr = document.createElement('tr');
     for (const c of cells) {
@@ -123,6 +123,11 @@ function csv() {
     }
   }
   for (const [k, s] of Object.entries(r.hull)) rows.push(['hull', k, '', '', '', '', s ? s.inliers : 'not found']);
+  return csvText(rows);
+}
+
+/// Rows of cells as CSV text, every cell quoted (see csvCell).
+export function csvText(rows) {
   return rows.map((row) => row.map(csvCell).join(',')).join('\n') + '\n';
 }
 
@@ -201,9 +206,6 @@ export function bindPanel() {
       download(`${baseName()}-spacings.csv`, new Blob([csv()], { type: 'text/csv' }));
       showNotice('The clipboard is not available here: the CSV was downloaded instead.');
     }
-  };
-  $('save-findings').onclick = () => {
-    download(`${baseName()}-findings.csv`, new Blob([findingsCsv(csvCell)], { type: 'text/csv' }));
   };
   $('save-report').onclick = () => {
     download(`${baseName()}-report.json`, new Blob([JSON.stringify(state.result.report, null, 2) + '\n'], { type: 'application/json' }));

@@ -20,7 +20,7 @@ export async function isBundle(file) {
 /// (`'./state.js'`, or the page module's path), leaves first: their sources are stored as text and
 /// loaded from blob: URLs, with their imports pointed at each other.
 const PAGE_MODULE = 'pkg/page/tankseg_page.js';
-const MODULES = [PAGE_MODULE, ...['state', 'view', 'findings', 'panel', 'results', 'compute', 'share', 'input', 'offline', 'app'].map((m) => `web/${m}.js`)];
+const MODULES = [PAGE_MODULE, ...['state', 'view', 'panel', 'findings', 'results', 'compute', 'share', 'input', 'offline', 'app'].map((m) => `web/${m}.js`)];
 const SPECIFIER = (path) => (path === PAGE_MODULE ? `../${path}` : `./${path.slice('web/'.length)}`);
 
 function base64(bytes) {

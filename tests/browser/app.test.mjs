@@ -89,7 +89,13 @@ test('the demo tank\'s dents are in the findings, graded, flown to, marked, colo
   assert.deepEqual(regraded.at(-1), ['inner_side', false, 0.1]);
   assert.match(await page.textContent('#deformation-count'), /\(3, 2 beyond the limit\)/);
   assert.equal((await tableRows(page, 'deformation-table')).at(-1)[4], '100');
+  // Not a number: said so, and graded against the default.
+  await page.fill('#limit-inner_side_m', 'abc');
+  assert.match(await page.textContent('#limit-error'), /Inner side \(longitudinal bulkhead\): not a positive number of mm, 8 mm is used/);
+  assert.equal(await page.getAttribute('#limit-inner_side_m', 'class'), 'invalid');
+  assert.match(await page.textContent('#deformation-count'), /\(3, 3 beyond the limit\)/);
   await page.fill('#limit-inner_side_m', '8');
+  assert.equal(await page.textContent('#limit-error'), '');
   assert.match(await page.textContent('#deformation-count'), /\(3, 3 beyond the limit\)/);
 
   // Clicking the inner side's dent flies the camera to it, square to the plate, and rings it.

@@ -180,29 +180,22 @@ impl Scene {
     pub fn plate_normal(&self, surface: &str, instance: u16) -> Option<Vec3> {
         let of_input = |plane: [f64; 4]| Plane::from_input(plane, self.offset);
         let nth = |n: usize| (instance as usize).checked_sub(1).filter(|&i| i < n);
-        let plane = match Class::from_key(surface)? {
+        match Class::from_key(surface)? {
             Class::Webframe => {
                 let w = &self.report.webframes[nth(self.report.webframes.len())?];
-                of_input(w.plane).oriented_towards_point(self.frame.origin)
+                Some(
+                    of_input(w.plane)
+                        .oriented_towards_point(self.frame.origin)
+                        .normal,
+                )
             }
             Class::StringerDeck => {
                 let d = &self.report.stringer_decks[nth(self.report.stringer_decks.len())?];
-                let p = of_input(d.plane);
-                if p.normal.z < 0.0 {
-                    Plane {
-                        normal: -p.normal,
-                        d: -p.d,
-                    }
-                } else {
-                    p
-                }
+                let n = of_input(d.plane).normal;
+                Some(if n.z < 0.0 { -n } else { n })
             }
-            c => {
-                let h = HullSurface::ALL.into_iter().find(|h| h.class() == c)?;
-                self.hull_planes[h.index()]?
-            }
-        };
-        Some(plane.normal)
+            c => Some(self.hull_planes[c.hull_surface()?.index()]?.normal),
+        }
     }
 
     /// Marks the finding on `surface` (see [`Scene::plate_normal`]) at `centre` (input
