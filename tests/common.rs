@@ -16,12 +16,15 @@ pub struct Case {
 pub const OFFSET: DVec3 = DVec3::new(512_000.0, 6_199_000.0, 12.0);
 
 pub fn run(layout: &TankLayout, params: &ScanParams, side: Side) -> Case {
+    run_with(layout, params, side, &Config::default())
+}
+
+/// [`run`] with another configuration.
+pub fn run_with(layout: &TankLayout, params: &ScanParams, side: Side, cfg: &Config) -> Case {
     let scan = tankseg_synth::generate(layout, params, side).expect("valid synthetic tank");
     let cloud = tankseg_core::Cloud::new(OFFSET, scan.points.clone());
-    let seg = tankseg_core::segment(&cloud, side, &Config::default(), &Silent, &|| {
-        std::time::Duration::ZERO
-    })
-    .expect("segmentation runs");
+    let seg = tankseg_core::segment(&cloud, side, cfg, &Silent, &|| std::time::Duration::ZERO)
+        .expect("segmentation runs");
     let report = seg.report("synthetic", &[]);
     Case { scan, seg, report }
 }

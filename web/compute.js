@@ -78,7 +78,16 @@ export function runFile(file) {
   begin({ kind: 'file', name: file.name }, { type: 'segment', file, side: $('side').value });
 }
 
+/// The pipeline's configuration from the address: `?segment-points=N` segments at most N points
+/// whole (bigger scans are segmented on an even sample of N, then every point labelled); the page
+/// caps it at what its memory holds.
+function configJson() {
+  const n = Number(new URLSearchParams(location.search).get('segment-points'));
+  return Number.isInteger(n) && n > 0 ? JSON.stringify({ sampling: { max_points: n } }) : '';
+}
+
 function begin(info, message) {
+  message.config = configJson();
   $('error').hidden = true;
   state.job = { ...info, started: performance.now() };
   onProgress(message.type === 'demo' ? 'generating the demo tank' : 'reading', 0);

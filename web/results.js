@@ -36,9 +36,10 @@ export function show(r) {
   if (!state.readOnly) drawingValuesFor(state.result, previous);
   if (r.view) viewer.set_camera_state(new Float64Array(r.view.flat()));
   state.dimensions = JSON.parse(viewer.dimension_labels());
-  const { points_read: read } = r.report.input;
+  const { points_read: read, sampled, points_segmented: segmented } = r.report.input;
   $('source').textContent = `${r.name}: ${read.toLocaleString('en')} points`
-    + (r.shownPoints && r.shownPoints < read ? ` (${r.shownPoints.toLocaleString('en')} shown)` : '');
+    + (r.shownPoints && r.shownPoints < read ? ` (${r.shownPoints.toLocaleString('en')} shown)` : '')
+    + (sampled ? `; above the point budget: an even sample of ${segmented.toLocaleString('en')} segmented, every point labelled` : '');
   $('outlines').disabled = !viewer.has_outlines();
   for (const o of $('colour-by').options) {
     if (o.value === 'intensity') o.disabled = !r.intensity;

@@ -1,7 +1,7 @@
 // The compute worker: loads tankseg's compute module (threaded when the page is cross-origin
 // isolated, else the one-thread build), then generates the demo tank or reads and segments a scan.
 //
-// page → worker: {type: 'demo', side, points, seed} | {type: 'segment', file, side}
+// page → worker: {type: 'demo', side, points, seed, config} | {type: 'segment', file, side, config}
 //                | {type: 'panic'} | {type: 'oom'} (the tests' failure drills)
 // worker → page: {type: 'ready', threaded, threads, why} | {type: 'progress', stage, fraction}
 //                | {type: 'result', ...arrays, report, truth} (arrays transferred)
@@ -59,8 +59,8 @@ function sleep(ms) {
   return new Promise((r) => setTimeout(r, ms));
 }
 
-async function segment(scan, side) {
-  const job = wasm.start_segment(scan, side, '', progress);
+async function segment(scan, side, config) {
+  const job = wasm.start_segment(scan, side, config || '', progress);
   // Threaded: the pipeline runs on the pool; poll its progress (the one-thread build is done here).
   for (;;) {
     const [stage, fraction, done] = job.status();
@@ -112,9 +112,9 @@ onmessage = async (event) => {
   try {
     if (m.type === 'demo') {
       progress('generating the demo tank', 0);
-      await segment(wasm.demo_scan(m.side, m.points, m.seed), m.side);
+      await segment(wasm.demo_scan(m.side, m.points, m.seed), m.side, m.config);
     } else if (m.type === 'segment') {
-      await segment(readFile(m.file), m.side);
+      await segment(readFile(m.file), m.side, m.config);
     } else if (m.type === 'panic') {
       wasm.panic_for_test();
     } else if (m.type === 'oom') {

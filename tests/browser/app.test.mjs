@@ -303,6 +303,47 @@ test('a PLY scan fed through the file input gives the same spacings as `tankseg 
   }
 });
 
+test('above the point budget (?segment-points) the page segments an even sample and labels every point, as the CLI does', async () => {
+  const budget = 300_000;
+  const { page, errors } = await openApp(context, `${server.url}?segment-points=${budget}`);
+  try {
+    const demo = await page.evaluate(() => import('./web/app.js').then((m) => m.DEMO));
+    const shown = await page.evaluate(() => {
+      const r = window.tankseg.result;
+      return { input: r.report.input, labelled: r.counts.reduce((a, b) => a + b, 0) };
+    });
+    assert.equal(shown.input.sampled, true);
+    assert.equal(shown.input.points_read, demo.points);
+    assert.ok(Math.abs(shown.input.points_segmented - budget) <= budget * 0.01, `${shown.input.points_segmented} segmented`);
+    assert.equal(shown.labelled, demo.points, 'every point has a label');
+    assert.ok(shown.input.points_used > 0.9 * demo.points, `${shown.input.points_used} points used`);
+    assert.match(await page.textContent('#source'), new RegExp(`an even sample of ${budget.toLocaleString('en').slice(0, 3)}.* segmented, every point labelled`));
+
+    // The CLI on the same tank with the same budget: the same sample, the same structures.
+    const scan = join(dir, 'demo-sampled.ply');
+    const truthPath = join(dir, 'demo-sampled-truth.json');
+    cli('generate', '--side', 'starboard', '--points', String(demo.points), '--seed', String(demo.seed), '--demo-dents',
+      '--out', scan, '--truth', truthPath);
+    const config = join(dir, 'sampled.json');
+    writeFileSync(config, JSON.stringify({ sampling: { max_points: budget } }));
+    const reportPath = join(dir, 'sampled-report.json');
+    cli('segment', scan, '--side', 'starboard', '--config', config, '--report', reportPath);
+    const native = JSON.parse(readFileSync(reportPath, 'utf8'));
+    assert.equal(native.input.points_segmented, shown.input.points_segmented);
+    const truth = JSON.parse(readFileSync(truthPath, 'utf8'));
+    const webframes = await shownSpacings(page, 'webframe-table');
+    assert.equal(webframes.length, truth.webframe_spacings.length);
+    webframes.forEach((x, i) => {
+      assert.ok(Math.abs(x - native.webframe_spacings[i]) <= 0.002, `Δx${i + 1}: page ${x}, CLI ${native.webframe_spacings[i]}`);
+      assert.ok(Math.abs(x - truth.webframe_spacings[i]) <= 0.01, `Δx${i + 1}: page ${x}, truth ${truth.webframe_spacings[i]}`);
+    });
+    assert.equal((await shownSpacings(page, 'stringer-table')).length, truth.stringer_spacings.length);
+    assert.deepEqual(errors, []);
+  } finally {
+    await page.close();
+  }
+});
+
 test('a user\'s scan starts with no drawing values: the demo\'s truth is not carried over', async () => {
   const { page } = app;
   // The page shows port-tank.ply now (the test before), opened after the demo tank.

@@ -11,6 +11,12 @@ pub fn print(r: &Report) {
         r.input.points_read,
         r.input.points_used
     );
+    if r.input.sampled {
+        println!(
+            "  above the point budget: segmented an even sample of {} points, then labelled every point",
+            r.input.points_segmented
+        );
+    }
     let found = r.hull.values().filter(|v| v.is_some()).count();
     println!("hull surfaces: {found}/7 found");
     for key in HullSurface::ALL.map(HullSurface::key) {

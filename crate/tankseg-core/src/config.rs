@@ -31,6 +31,7 @@ pub struct Config {
     pub peaks: PeakConfig,
     pub labels: LabelConfig,
     pub findings: FindingsConfig,
+    pub sampling: SamplingConfig,
 }
 
 impl Default for Config {
@@ -48,6 +49,7 @@ impl Default for Config {
             peaks: PeakConfig::default(),
             labels: LabelConfig::default(),
             findings: FindingsConfig::default(),
+            sampling: SamplingConfig::default(),
         }
     }
 }
@@ -400,6 +402,25 @@ impl Default for PeakConfig {
     }
 }
 
+/// Scans of more points than `max_points` are segmented on an even random sample of that many,
+/// then every point is labelled from the structures found ([`crate::stages::sample`]). Ours: the
+/// paper's scans are ~10 M points; a sample of that size keeps its density, and the neighbour
+/// search and memory grow faster than the points beyond it. Front ends lower it to what their
+/// memory holds.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SamplingConfig {
+    pub max_points: usize,
+}
+
+impl Default for SamplingConfig {
+    fn default() -> Self {
+        SamplingConfig {
+            max_points: 12_000_000,
+        }
+    }
+}
+
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct LabelConfig {
@@ -677,6 +698,12 @@ impl Config {
             && f.min_cell_points > 0;
         if !sane {
             return Err("findings.normal_angle_deg must be in (0, 90), findings.exclusion_margin_m at least 0 and findings.min_cell_points positive".into());
+        }
+        if self.sampling.max_points < self.preprocess.min_points {
+            return Err(format!(
+                "sampling.max_points must be at least preprocess.min_points ({})",
+                self.preprocess.min_points
+            ));
         }
         if self.preprocess.neighbours < 3 {
             return Err("preprocess.neighbours must be at least 3".into());

@@ -8,8 +8,9 @@ use crate::report::{
     ScanQualityInfo, StringerInfo, TankPosition, WebframeInfo,
 };
 use crate::stages::findings::{self, Findings};
-use crate::stages::labels::{self, Labels};
-use crate::stages::{frame, hopper, hull, preprocess, stringers, webframes, Context};
+use crate::stages::labels::{self, Labeller, Labels};
+use crate::stages::preprocess::Preprocessed;
+use crate::stages::{frame, hopper, hull, preprocess, sample, stringers, webframes, Context};
 use crate::tank::{
     Cloud, Hull, HullSurface, Side, StringerDeck, Surface, TankCloud, TankFrame, Webframe,
 };
@@ -28,6 +29,9 @@ pub struct Segmentation {
     pub findings: Findings,
     pub points_read: usize,
     pub points_used: usize,
+    /// The sample's size, when the cloud was above `sampling.max_points` and a sample of it was
+    /// segmented; `None` when every point was.
+    pub points_segmented: Option<usize>,
     pub warnings: Vec<String>,
     /// Time per stage, in order.
     pub timings: Vec<(Stage, Duration)>,
@@ -75,7 +79,8 @@ pub fn run(
 pub type Clock<'a> = &'a dyn Fn() -> Duration;
 
 /// Runs all stages, in order, each on what the ones before it produced. `progress` may cancel
-/// between and within stages.
+/// between and within stages. A cloud of more than `sampling.max_points` points is segmented on
+/// an even sample of that many, and every point labelled afterwards ([`sample`]).
 pub fn segment(
     cloud: &Cloud,
     side: Side,
@@ -90,44 +95,76 @@ pub fn segment(
         last: clock(),
         timings: Vec::new(),
     };
-    let pre = run.stage(Stage::Preprocess, |ctx| preprocess::run(ctx, cloud))?;
-    let (frame, tank) = run.stage(Stage::Frame, |ctx| {
-        let frame = frame::run(ctx, &pre.points, &pre.normals)?;
-        Ok((frame, TankCloud::new(&frame, &pre.points, &pre.normals)))
-    })?;
-    let mut hull = run.stage(Stage::Hull, |ctx| hull::run(ctx, &tank))?;
-    if let Some(h) = run.stage(Stage::Hopper, |ctx| Ok(hopper::run(ctx, &tank)))? {
-        hull.set(HullSurface::Hopper, h);
+    let max_points = cfg.sampling.max_points;
+    if cloud.points.len() <= max_points {
+        let s = run.segment(cloud)?;
+        return Ok(Segmentation {
+            side,
+            offset: cloud.offset,
+            frame: s.frame,
+            hull: s.hull,
+            webframes: s.webframes,
+            stringer_decks: s.decks,
+            labels: s.labels,
+            findings: s.findings,
+            points_read: cloud.points.len(),
+            points_used: s.pre.points.len(),
+            points_segmented: None,
+            warnings: run.ctx.into_warnings(),
+            timings: run.timings,
+        });
     }
-    let wf = run.stage(Stage::Webframes, |ctx| webframes::run(ctx, &tank, &hull))?;
-    let decks = run.stage(Stage::Stringers, |ctx| {
-        stringers::run(ctx, &tank, &hull, &wf)
+    let sample = run.stage(Stage::Sample, |_| Ok(sample::take(cloud, max_points)))?;
+    let s = run.segment(&sample.cloud)?;
+    let all = run.stage(Stage::LabelAll, |ctx| {
+        let fitted = sample::Fitted {
+            frame: &s.frame,
+            tank: &s.tank,
+            pre: &s.pre,
+            labeller: &s.labeller,
+            labels: &s.labels,
+            deviation: &s.findings.deviation,
+            found: labels::Found {
+                hull: &s.hull,
+                webframes: &s.webframes,
+                decks: &s.decks,
+            },
+        };
+        sample::label_all(ctx, cloud, &sample, &fitted)
     })?;
-    let found = labels::Found {
-        hull: &hull,
-        webframes: &wf.webframes,
-        decks: &decks,
-    };
-    let labels = run.stage(Stage::Labels, |ctx| {
-        labels::run(ctx, &tank, &pre, cloud.points.len(), found)
-    })?;
-    let findings = run.stage(Stage::Findings, |ctx| {
-        findings::run(ctx, &tank, &pre, &labels, found)
-    })?;
+    let points_segmented = sample.of.len();
+    drop(sample);
     Ok(Segmentation {
         side,
         offset: cloud.offset,
-        frame,
-        hull,
-        webframes: wf.webframes,
-        stringer_decks: decks,
-        labels,
-        findings,
+        frame: s.frame,
+        hull: s.hull,
+        webframes: s.webframes,
+        stringer_decks: s.decks,
+        labels: all.labels,
+        findings: Findings {
+            deviation: all.deviation,
+            ..s.findings
+        },
         points_read: cloud.points.len(),
-        points_used: pre.points.len(),
+        points_used: all.used,
+        points_segmented: Some(points_segmented),
         warnings: run.ctx.into_warnings(),
         timings: run.timings,
     })
+}
+
+/// What the stages found in the cloud they segmented, and what they found it from.
+struct Segmented {
+    pre: Preprocessed,
+    frame: TankFrame,
+    tank: TankCloud,
+    hull: Hull,
+    webframes: Vec<Webframe>,
+    decks: Vec<StringerDeck>,
+    labeller: Labeller,
+    labels: Labels,
+    findings: Findings,
 }
 
 impl Segmentation {
@@ -207,6 +244,47 @@ struct Stages<'a> {
 }
 
 impl<'a> Stages<'a> {
+    /// The paper's stages, then the labels and the findings, on `cloud`.
+    fn segment(&mut self, cloud: &Cloud) -> Result<Segmented> {
+        let pre = self.stage(Stage::Preprocess, |ctx| preprocess::run(ctx, cloud))?;
+        let (frame, tank) = self.stage(Stage::Frame, |ctx| {
+            let frame = frame::run(ctx, &pre.points, &pre.normals)?;
+            Ok((frame, TankCloud::new(&frame, &pre.points, &pre.normals)))
+        })?;
+        let mut hull = self.stage(Stage::Hull, |ctx| hull::run(ctx, &tank))?;
+        if let Some(h) = self.stage(Stage::Hopper, |ctx| Ok(hopper::run(ctx, &tank)))? {
+            hull.set(HullSurface::Hopper, h);
+        }
+        let wf = self.stage(Stage::Webframes, |ctx| webframes::run(ctx, &tank, &hull))?;
+        let decks = self.stage(Stage::Stringers, |ctx| {
+            stringers::run(ctx, &tank, &hull, &wf)
+        })?;
+        let found = labels::Found {
+            hull: &hull,
+            webframes: &wf.webframes,
+            decks: &decks,
+        };
+        let (labeller, labels) = self.stage(Stage::Labels, |ctx| {
+            let labeller = Labeller::new(ctx, &tank, found);
+            let labels = labels::run(ctx, &tank, &pre, cloud.points.len(), &labeller)?;
+            Ok((labeller, labels))
+        })?;
+        let findings = self.stage(Stage::Findings, |ctx| {
+            findings::run(ctx, &tank, &pre, &labels, found)
+        })?;
+        Ok(Segmented {
+            pre,
+            frame,
+            tank,
+            hull,
+            webframes: wf.webframes,
+            decks,
+            labeller,
+            labels,
+            findings,
+        })
+    }
+
     /// Runs one stage: announces it, runs it, times it.
     fn stage<T>(
         &mut self,
@@ -266,6 +344,8 @@ impl Segmentation {
                 name: name.to_string(),
                 points_read: self.points_read,
                 points_used: self.points_used,
+                points_segmented: self.points_segmented.unwrap_or(self.points_read),
+                sampled: self.points_segmented.is_some(),
                 side: self.side.name().to_string(),
             },
             frame: FrameInfo {

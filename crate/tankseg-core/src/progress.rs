@@ -9,6 +9,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 #[serde(rename_all = "snake_case")]
 pub enum Stage {
     Read,
+    /// A scan above the point budget: the even sample the stages segment.
+    Sample,
     /// Preprocessing: the shared k-nearest-neighbour pass, statistical outlier removal and normals.
     Preprocess,
     Frame,
@@ -19,12 +21,15 @@ pub enum Stage {
     Labels,
     /// The inspection findings: deviation map, deformations, coverage.
     Findings,
+    /// A sampled scan: every point labelled from the structures the sample gave.
+    LabelAll,
     Write,
 }
 
 impl Stage {
-    pub const ALL: [Stage; 10] = [
+    pub const ALL: [Stage; 12] = [
         Stage::Read,
+        Stage::Sample,
         Stage::Preprocess,
         Stage::Frame,
         Stage::Hull,
@@ -33,6 +38,7 @@ impl Stage {
         Stage::Stringers,
         Stage::Labels,
         Stage::Findings,
+        Stage::LabelAll,
         Stage::Write,
     ];
 
@@ -45,6 +51,7 @@ impl Stage {
     pub fn key(self) -> &'static str {
         match self {
             Stage::Read => "read",
+            Stage::Sample => "sample",
             Stage::Preprocess => "preprocess",
             Stage::Frame => "frame",
             Stage::Hull => "hull",
@@ -53,6 +60,7 @@ impl Stage {
             Stage::Stringers => "stringers",
             Stage::Labels => "labels",
             Stage::Findings => "findings",
+            Stage::LabelAll => "label_all",
             Stage::Write => "write",
         }
     }
@@ -61,6 +69,7 @@ impl Stage {
     pub fn name(self) -> &'static str {
         match self {
             Stage::Read => "reading",
+            Stage::Sample => "sampling",
             Stage::Preprocess => "outliers + normals",
             Stage::Frame => "tank frame",
             Stage::Hull => "hull surfaces",
@@ -69,6 +78,7 @@ impl Stage {
             Stage::Stringers => "stringer decks",
             Stage::Labels => "labels",
             Stage::Findings => "deformations + coverage",
+            Stage::LabelAll => "labelling every point",
             Stage::Write => "writing",
         }
     }

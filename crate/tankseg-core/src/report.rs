@@ -78,6 +78,12 @@ pub struct InputInfo {
     pub points_read: usize,
     pub points_used: usize,
     pub side: String,
+    /// The points the stages segmented: all of them, or for a scan above the point budget
+    /// (`sampled`) an even sample, from whose structures every point was then labelled.
+    #[serde(default)]
+    pub points_segmented: usize,
+    #[serde(default)]
+    pub sampled: bool,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]

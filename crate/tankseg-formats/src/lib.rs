@@ -40,14 +40,15 @@ pub enum FormatError {
         "this scan holds {}{points} points, more than the budget of {max_points} (segmenting takes about \
          {} GB, the budget {} GB); {hint}",
         if *.more { "more than " } else { "" },
-        gigabytes(*.points),
-        gigabytes(*.max_points)
+        gigabytes(*.points, *.max_segmented),
+        gigabytes(*.max_points, *.max_segmented)
     )]
     OverBudget {
         points: u64,
         /// `points` is where reading stopped (a text file says no count up front).
         more: bool,
         max_points: u64,
+        max_segmented: u64,
         hint: &'static str,
     },
     #[error(
@@ -65,28 +66,31 @@ pub enum FormatError {
     Other(String),
 }
 
-fn gigabytes(points: u64) -> String {
+fn gigabytes(points: u64, max_segmented: u64) -> String {
     format!(
         "{:.1}",
-        points as f64 * tankseg_core::PEAK_BYTES_PER_POINT as f64 / 1e9
+        tankseg_core::bytes_needed(points, max_segmented) as f64 / 1e9
     )
 }
 
 /// How many points a read may hold: what the memory of the run that will segment them allows
-/// (`tankseg_core::PEAK_BYTES_PER_POINT` each). Readers refuse a file that announces more before
-/// allocating for it.
+/// ([`tankseg_core::bytes_needed`]: a full run on up to `max_segmented` points, a sample of that
+/// many beyond). Readers refuse a file that announces more before allocating for it.
 #[derive(Clone, Copy, Debug)]
 pub struct Budget {
     pub max_points: u64,
+    /// The run's `sampling.max_points`, for the memory the message names.
+    pub max_segmented: u64,
     /// What the user can do about it, for the message.
     pub hint: &'static str,
 }
 
 impl Default for Budget {
-    /// 100 M points (10 GB to segment).
+    /// 100 M points (a 12 M-point sample segmented, 2.4 GB held).
     fn default() -> Budget {
         Budget {
             max_points: 100_000_000,
+            max_segmented: tankseg_core::config::SamplingConfig::default().max_points as u64,
             hint: "thin the scan, or segment it on a machine with more memory",
         }
     }
@@ -102,6 +106,7 @@ impl Budget {
             points,
             more: false,
             max_points: self.max_points,
+            max_segmented: self.max_segmented,
             hint: self.hint,
         })
     }
@@ -115,6 +120,7 @@ impl Budget {
             points: self.max_points,
             more: true,
             max_points: self.max_points,
+            max_segmented: self.max_segmented,
             hint: self.hint,
         })
     }

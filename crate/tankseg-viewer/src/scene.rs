@@ -492,6 +492,8 @@ mod tests {
                 points_read: 0,
                 points_used: 0,
                 side: "starboard".into(),
+                points_segmented: 0,
+                sampled: false,
             },
             frame: FrameInfo {
                 origin: origin.to_array(),

@@ -109,13 +109,24 @@ pub fn demo_scan(side: &str, points: usize, seed: u32) -> Result<Scan, JsError> 
     })
 }
 
-/// The most points the page takes on: its compute module has at most 4 GiB (measured: 780 MiB at
-/// the peak for 10 M points).
-const PAGE_BUDGET: tankseg_formats::Budget = tankseg_formats::Budget {
-    max_points: 45_000_000,
-    hint: "the page's compute module holds at most 4 GiB: segment bigger scans with the tankseg \
-           command line, or thin the scan",
-};
+/// The most points the page segments whole: scans above it are segmented on a sample of this many
+/// (measured: 840 MiB at the peak for 10 M points whole).
+const PAGE_MAX_SEGMENTED: usize = 8_000_000;
+
+/// The memory the page's compute module may fill: 3 GiB of its 4 GiB, the rest for the reader's
+/// buffers and what a file carries besides positions and colours.
+const PAGE_MEMORY_BYTES: u64 = 3 << 30;
+
+/// The most points the page takes on (about 100 M).
+fn page_budget() -> tankseg_formats::Budget {
+    let max_segmented = PAGE_MAX_SEGMENTED as u64;
+    tankseg_formats::Budget {
+        max_points: tankseg_core::points_within(PAGE_MEMORY_BYTES, max_segmented),
+        max_segmented,
+        hint: "the page's compute module holds at most 4 GiB: segment bigger scans with the \
+               tankseg command line, or thin the scan",
+    }
+}
 
 /// Reads a scan (any format `tankseg-formats` reads) of `size` bytes through
 /// `read_slice(offset, length) -> Uint8Array` (the worker answers with `FileReaderSync` on a slice
@@ -134,7 +145,7 @@ pub fn read_scan(
     let mut on_bytes = |bytes: u64, _points: u64| {
         report_progress(progress, Stage::Read, bytes as f32 / size.max(1) as f32)
     };
-    let cloud = tankseg_formats::read(file, size, name, &PAGE_BUDGET, &mut on_bytes)
+    let cloud = tankseg_formats::read(file, size, name, &page_budget(), &mut on_bytes)
         .map_err(|e| JsError::new(&format!("{name}: {e}")))?;
     Ok(Scan {
         name: name.to_string(),
@@ -208,12 +219,13 @@ pub fn start_segment(
     progress: Function,
 ) -> Result<Job, JsError> {
     let side = side_from(side)?;
-    let cfg: Config = if config_json.trim().is_empty() {
+    let mut cfg: Config = if config_json.trim().is_empty() {
         Config::default()
     } else {
         serde_json::from_str(config_json)
             .map_err(|e| JsError::new(&format!("bad configuration: {e}")))?
     };
+    cfg.sampling.max_points = cfg.sampling.max_points.min(PAGE_MAX_SEGMENTED);
     let job = Job {
         progress: Arc::default(),
         outcome: Arc::default(),
@@ -310,13 +322,8 @@ impl SegmentResult {
 impl SegmentResult {
     /// x, y, z per point, f32, relative to [`SegmentResult::offset`] (input order).
     pub fn positions(&self) -> Float32Array {
-        let flat: Vec<f32> = self
-            .cloud
-            .points
-            .iter()
-            .flat_map(|p| p.to_array())
-            .collect();
-        Float32Array::from(&flat[..])
+        // Copied once, into JS: no flat copy in the module's memory (1.2 GB at 100 M points).
+        Float32Array::from(bytemuck::cast_slice::<_, f32>(&self.cloud.points))
     }
     pub fn labels(&self) -> Uint8Array {
         Uint8Array::from(&self.labels[..])
@@ -351,8 +358,6 @@ impl SegmentResult {
     /// The scan's RGB per point (3 bytes), when the file had it.
     pub fn colour(&self) -> Option<Uint8Array> {
         let colour = self.cloud.attributes.colour.as_ref()?;
-        Some(Uint8Array::from(
-            &colour.iter().flatten().copied().collect::<Vec<u8>>()[..],
-        ))
+        Some(Uint8Array::from(bytemuck::cast_slice::<_, u8>(colour)))
     }
 }

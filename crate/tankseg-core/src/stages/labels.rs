@@ -12,6 +12,7 @@ use crate::progress::{Stage, WorkCounter};
 use crate::stages::preprocess::Preprocessed;
 use crate::stages::Context;
 use crate::tank::{Hull, StringerDeck, Surface, TankCloud, Webframe};
+use glam::Vec3;
 use rayon::prelude::*;
 
 pub struct Labels {
@@ -47,84 +48,8 @@ pub fn run(
     tank: &TankCloud,
     pre: &Preprocessed,
     n_input: usize,
-    found: Found,
+    labeller: &Labeller,
 ) -> Result<Labels> {
-    let lc = &ctx.cfg.labels;
-    let cos_hull = lc.hull_normal_angle_deg.to_radians().cos();
-    let cos_off_band = lc.hull_off_band_normal_angle_deg.to_radians().cos();
-    let mut members: Vec<(Class, u16, &Surface, bool)> = found
-        .hull
-        .found()
-        .map(|(h, s)| (h.class(), 0, s, true))
-        .collect();
-    members.extend(
-        found
-            .webframes
-            .iter()
-            .enumerate()
-            .map(|(k, w)| (Class::Webframe, k as u16 + 1, &w.surface, false)),
-    );
-    members.extend(
-        found
-            .decks
-            .iter()
-            .enumerate()
-            .map(|(k, d)| (Class::StringerDeck, k as u16 + 1, &d.surface, false)),
-    );
-
-    // Support of each footprint: the cells of every point on its plane whose normal agrees, in one
-    // pass.
-    let to_cell: Vec<_> = members
-        .iter()
-        .map(|m| Footprint::cells(&m.2.plane, lc.footprint_cell_m))
-        .collect();
-    let chunks: Vec<Vec<Vec<(i32, i32)>>> = tank
-        .points
-        .par_chunks(1 << 16)
-        .zip(tank.normals.par_chunks(1 << 16))
-        .map(|(pc, nc)| {
-            let mut support = vec![Vec::new(); members.len()];
-            for (p, n) in pc.iter().zip(nc) {
-                for (k, m) in members.iter().enumerate() {
-                    let pl = &m.2.plane;
-                    if pl.signed_distance(*p).abs() <= lc.distance_m
-                        && n.dot(pl.normal).abs() > lc.support_min_abs_cos
-                    {
-                        support[k].push(to_cell[k](*p));
-                    }
-                }
-            }
-            support
-        })
-        .collect();
-    let structures: Vec<Structure> = members
-        .par_iter()
-        .enumerate()
-        .map(|(k, &(class, instance, s, is_hull))| {
-            let seeds: Vec<(i32, i32)> = s
-                .inliers
-                .iter()
-                .map(|&i| to_cell[k](tank.points[i as usize]))
-                .collect();
-            let support = chunks.iter().map(|c| c[k].as_slice());
-            let footprint = Footprint::grow_cells(&s.plane, lc.footprint_cell_m, &seeds, support);
-            let band_m = if is_hull {
-                (lc.hull_band_sigmas * residual_sigma(tank, s)).max(lc.hull_band_min_m)
-            } else {
-                lc.distance_m // unused: members take any point on their plane
-            };
-            Structure {
-                class,
-                instance,
-                plane: s.plane,
-                footprint,
-                is_hull,
-                band_m,
-            }
-        })
-        .collect();
-    drop(chunks);
-
     let counter = WorkCounter::new(ctx.progress_sink(), Stage::Labels, tank.len());
     let per_point: Vec<(u8, u16)> = tank
         .points
@@ -135,46 +60,7 @@ pub fn run(
             if i % 65536 == 0 && !counter.add(65536) {
                 return (Class::Noise.code(), 0);
             }
-            let mut best: Option<(f32, &Structure)> = None;
-            let mut near_hull = false;
-            // The nearest member plate this point stands square to: its face plate, unless the
-            // point is a stiffener on a hull plate passing through the member.
-            let mut square_to: Option<(f32, &Structure)> = None;
-            for s in &structures {
-                let d = s.plane.signed_distance(p);
-                let ad = d.abs();
-                if s.is_hull && d > 0.0 && d <= lc.stiffener_depth_m && s.footprint.contains(p) {
-                    near_hull = true;
-                }
-                let cos = n.dot(s.plane.normal).abs();
-                if !s.is_hull && cos < cos_hull {
-                    if ad <= lc.face_plate_reach_m
-                        && square_to.is_none_or(|(sd, _)| ad < sd)
-                        && s.footprint.contains(p)
-                    {
-                        square_to = Some((ad, s));
-                    }
-                    continue;
-                }
-                if ad > lc.distance_m || best.is_some_and(|(bd, _)| bd <= ad) {
-                    continue;
-                }
-                if s.is_hull && (cos < cos_hull || (ad > s.band_m && cos < cos_off_band)) {
-                    continue;
-                }
-                if s.footprint.contains(p) {
-                    best = Some((ad, s));
-                }
-            }
-            match (best, square_to) {
-                (Some((bd, _)), Some((sd, f))) if !near_hull && sd < bd => {
-                    (f.class.code(), f.instance)
-                }
-                (Some((_, s)), _) => (s.class.code(), s.instance),
-                (None, _) if near_hull => (Class::Stiffener.code(), 0),
-                (None, Some((_, f))) => (f.class.code(), f.instance),
-                (None, None) => (Class::Other.code(), 0),
-            }
+            labeller.label(p, n)
         })
         .collect();
     if counter.cancelled() {
@@ -191,6 +77,146 @@ pub fn run(
         instance[copy as usize] = instance[of as usize];
     }
     Ok(Labels { label, instance })
+}
+
+/// The structures found, ready to label any point from its position and normal (tank frame):
+/// built once from the segmented points, then asked point by point.
+pub struct Labeller {
+    structures: Vec<Structure>,
+    distance_m: f32,
+    stiffener_depth_m: f32,
+    face_plate_reach_m: f32,
+    cos_hull: f32,
+    cos_off_band: f32,
+}
+
+impl Labeller {
+    /// Grows each member's footprint over the points of `tank` on its plane.
+    pub fn new(ctx: &Context, tank: &TankCloud, found: Found) -> Labeller {
+        let lc = &ctx.cfg.labels;
+        let mut members: Vec<(Class, u16, &Surface, bool)> = found
+            .hull
+            .found()
+            .map(|(h, s)| (h.class(), 0, s, true))
+            .collect();
+        members.extend(
+            found
+                .webframes
+                .iter()
+                .enumerate()
+                .map(|(k, w)| (Class::Webframe, k as u16 + 1, &w.surface, false)),
+        );
+        members.extend(
+            found
+                .decks
+                .iter()
+                .enumerate()
+                .map(|(k, d)| (Class::StringerDeck, k as u16 + 1, &d.surface, false)),
+        );
+
+        // Support of each footprint: the cells of every point on its plane whose normal agrees,
+        // in one pass.
+        let to_cell: Vec<_> = members
+            .iter()
+            .map(|m| Footprint::cells(&m.2.plane, lc.footprint_cell_m))
+            .collect();
+        let chunks: Vec<Vec<Vec<(i32, i32)>>> = tank
+            .points
+            .par_chunks(1 << 16)
+            .zip(tank.normals.par_chunks(1 << 16))
+            .map(|(pc, nc)| {
+                let mut support = vec![Vec::new(); members.len()];
+                for (p, n) in pc.iter().zip(nc) {
+                    for (k, m) in members.iter().enumerate() {
+                        let pl = &m.2.plane;
+                        if pl.signed_distance(*p).abs() <= lc.distance_m
+                            && n.dot(pl.normal).abs() > lc.support_min_abs_cos
+                        {
+                            support[k].push(to_cell[k](*p));
+                        }
+                    }
+                }
+                support
+            })
+            .collect();
+        let structures: Vec<Structure> = members
+            .par_iter()
+            .enumerate()
+            .map(|(k, &(class, instance, s, is_hull))| {
+                let seeds: Vec<(i32, i32)> = s
+                    .inliers
+                    .iter()
+                    .map(|&i| to_cell[k](tank.points[i as usize]))
+                    .collect();
+                let support = chunks.iter().map(|c| c[k].as_slice());
+                let footprint =
+                    Footprint::grow_cells(&s.plane, lc.footprint_cell_m, &seeds, support);
+                let band_m = if is_hull {
+                    (lc.hull_band_sigmas * residual_sigma(tank, s)).max(lc.hull_band_min_m)
+                } else {
+                    lc.distance_m // unused: members take any point on their plane
+                };
+                Structure {
+                    class,
+                    instance,
+                    plane: s.plane,
+                    footprint,
+                    is_hull,
+                    band_m,
+                }
+            })
+            .collect();
+        Labeller {
+            structures,
+            distance_m: lc.distance_m,
+            stiffener_depth_m: lc.stiffener_depth_m,
+            face_plate_reach_m: lc.face_plate_reach_m,
+            cos_hull: lc.hull_normal_angle_deg.to_radians().cos(),
+            cos_off_band: lc.hull_off_band_normal_angle_deg.to_radians().cos(),
+        }
+    }
+
+    /// The class code and instance of a point at `p` with unit normal `n` (tank frame).
+    pub fn label(&self, p: Vec3, n: Vec3) -> (u8, u16) {
+        let mut best: Option<(f32, &Structure)> = None;
+        let mut near_hull = false;
+        // The nearest member plate this point stands square to: its face plate, unless the
+        // point is a stiffener on a hull plate passing through the member.
+        let mut square_to: Option<(f32, &Structure)> = None;
+        for s in &self.structures {
+            let d = s.plane.signed_distance(p);
+            let ad = d.abs();
+            if s.is_hull && d > 0.0 && d <= self.stiffener_depth_m && s.footprint.contains(p) {
+                near_hull = true;
+            }
+            let cos = n.dot(s.plane.normal).abs();
+            if !s.is_hull && cos < self.cos_hull {
+                if ad <= self.face_plate_reach_m
+                    && square_to.is_none_or(|(sd, _)| ad < sd)
+                    && s.footprint.contains(p)
+                {
+                    square_to = Some((ad, s));
+                }
+                continue;
+            }
+            if ad > self.distance_m || best.is_some_and(|(bd, _)| bd <= ad) {
+                continue;
+            }
+            if s.is_hull && (cos < self.cos_hull || (ad > s.band_m && cos < self.cos_off_band)) {
+                continue;
+            }
+            if s.footprint.contains(p) {
+                best = Some((ad, s));
+            }
+        }
+        match (best, square_to) {
+            (Some((bd, _)), Some((sd, f))) if !near_hull && sd < bd => (f.class.code(), f.instance),
+            (Some((_, s)), _) => (s.class.code(), s.instance),
+            (None, _) if near_hull => (Class::Stiffener.code(), 0),
+            (None, Some((_, f))) => (f.class.code(), f.instance),
+            (None, None) => (Class::Other.code(), 0),
+        }
+    }
 }
 
 /// The spread σ of a surface's inliers about its plane, from their median absolute distance (which

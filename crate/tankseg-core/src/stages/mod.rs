@@ -11,6 +11,7 @@ pub mod hopper;
 pub mod hull;
 pub mod labels;
 pub mod preprocess;
+pub mod sample;
 pub mod stringers;
 pub mod webframes;
 

@@ -26,6 +26,8 @@ pub struct Preprocessed {
     pub points: Vec<Vec3>,
     /// Unit normals, pointing into the tank.
     pub normals: Vec<Vec3>,
+    /// Mean distance to the k nearest neighbours, m (the SOR statistic).
+    pub mean_distance: Vec<f32>,
     pub dropped_invalid: usize,
     pub dropped_outliers: usize,
     pub dropped_no_normal: usize,
@@ -142,6 +144,10 @@ pub fn run(ctx: &mut Context, cloud: &Cloud) -> Result<Preprocessed> {
         copies,
         points: vec![Vec3::ZERO; kept.len()],
         normals: vec![Vec3::ZERO; kept.len()],
+        mean_distance: kept
+            .par_iter()
+            .map(|&j| stats.mean_distance[j as usize])
+            .collect(),
         dropped_invalid,
         dropped_outliers,
         dropped_no_normal,

@@ -244,7 +244,7 @@ pub fn run(
 }
 
 /// Every plate found, with its plane signed as the deviations are.
-fn members(found: &Found) -> Vec<(Member, Plane)> {
+pub(crate) fn members(found: &Found) -> Vec<(Member, Plane)> {
     let oriented = |p: &Plane, towards: Vec3| {
         if p.normal.dot(towards) >= 0.0 {
             *p
