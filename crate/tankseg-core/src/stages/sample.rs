@@ -91,7 +91,9 @@ pub fn label_all(
     let mut label = vec![noise; n];
     let mut instance = vec![0u16; n];
     let mut deviation = vec![f32::NAN; n];
-    const CHUNK: usize = 1 << 16;
+    // Chunks of a million points, each labelled in cell order: the queries' grid cells and
+    // footprints then stay in cache (a scan's points come in any order).
+    const CHUNK: usize = 1 << 20;
     let counter = WorkCounter::new(ctx.progress_sink(), Stage::LabelAll, n);
     label
         .par_chunks_mut(CHUNK)
@@ -99,11 +101,9 @@ pub fn label_all(
         .zip(deviation.par_chunks_mut(CHUNK))
         .enumerate()
         .for_each(|(c, ((label, instance), deviation))| {
-            if !counter.add(label.len()) {
-                return;
-            }
             let start = c * CHUNK;
             let mut s = sample.of.partition_point(|&i| (i as usize) < start);
+            let mut queries: Vec<(u64, u32, Vec3)> = Vec::with_capacity(label.len());
             for k in 0..label.len() {
                 let i = start + k;
                 if sample.of.get(s) == Some(&(i as u32)) {
@@ -111,13 +111,17 @@ pub fn label_all(
                     instance[k] = fitted.labels.instance[s];
                     deviation[k] = fitted.deviation[s];
                     s += 1;
-                    continue;
+                } else if cloud.points[i].is_finite() {
+                    let p = fitted.frame.to_tank(cloud.points[i]);
+                    queries.push((packed(cell_of(p, grid.cell_m)), k as u32, p));
                 }
-                let p = cloud.points[i];
-                if !p.is_finite() {
-                    continue;
+            }
+            queries.sort_unstable_by_key(|q| q.0);
+            for (done, &(_, k, p)) in queries.iter().enumerate() {
+                if done % 65536 == 0 && !counter.add(65536) {
+                    return;
                 }
-                let p = fitted.frame.to_tank(p);
+                let k = k as usize;
                 let Some(q) = grid.nearest(p) else { continue };
                 let (l, m) = fitted.labeller.label(p, q.normal);
                 label[k] = l;
@@ -291,12 +295,18 @@ fn cell_of(p: Vec3, cell_m: f32) -> IVec3 {
     (p / cell_m).floor().as_ivec3()
 }
 
-/// A cell's hash key: 21 bits an axis, mixed (the map's hash would otherwise bin by the low bits,
-/// one axis). Cells that share a key only add candidates to a query (every candidate is
-/// measured), never a wrong answer.
+/// A cell's coordinates, 21 bits an axis: ordered by z, then y, then x (neighbouring rows of
+/// cells sort near one another).
+fn packed(c: IVec3) -> u64 {
+    let b = |v: i32| (v as u64 ^ 0x10_0000) & 0x1f_ffff;
+    b(c.x) | b(c.y) << 21 | b(c.z) << 42
+}
+
+/// A cell's hash key, mixed (the map's hash would otherwise bin by the low bits, one axis). Cells
+/// that share a key only add candidates to a query (every candidate is measured), never a wrong
+/// answer.
 fn key(c: IVec3) -> u64 {
-    let b = |v: i32| (v as u64) & 0x1f_ffff;
-    mix(b(c.x) | b(c.y) << 21 | b(c.z) << 42)
+    mix(packed(c))
 }
 
 /// A cell size giving about [`POINTS_PER_CELL`] points per occupied cell. Measured on an even
