@@ -96,44 +96,39 @@ pub fn segment(
         timings: Vec::new(),
     };
     let max_points = cfg.sampling.max_points;
-    if cloud.points.len() <= max_points {
-        let s = run.segment(cloud)?;
-        return Ok(Segmentation {
-            side,
-            offset: cloud.offset,
-            frame: s.frame,
-            hull: s.hull,
-            webframes: s.webframes,
-            stringer_decks: s.decks,
-            labels: s.labels,
-            findings: s.findings,
-            points_read: cloud.points.len(),
-            points_used: s.pre.points.len(),
-            points_segmented: None,
-            warnings: run.ctx.into_warnings(),
-            timings: run.timings,
-        });
-    }
-    let sample = run.stage(Stage::Sample, |_| Ok(sample::take(cloud, max_points)))?;
-    let s = run.segment(&sample.cloud)?;
-    let all = run.stage(Stage::LabelAll, |ctx| {
-        let fitted = sample::Fitted {
-            frame: &s.frame,
-            tank: &s.tank,
-            pre: &s.pre,
-            labeller: &s.labeller,
-            labels: &s.labels,
-            deviation: &s.findings.deviation,
-            found: labels::Found {
-                hull: &s.hull,
-                webframes: &s.webframes,
-                decks: &s.decks,
-            },
+    let (s, labels, findings, points_used, points_segmented) = if cloud.points.len() <= max_points {
+        let mut s = run.segment(cloud)?;
+        let (labels, findings) = (
+            std::mem::take(&mut s.labels),
+            std::mem::take(&mut s.findings),
+        );
+        let used = s.pre.points.len();
+        (s, labels, findings, used, None)
+    } else {
+        let sample = run.stage(Stage::Sample, |_| Ok(sample::take(cloud, max_points)))?;
+        let mut s = run.segment(&sample.cloud)?;
+        let all = run.stage(Stage::LabelAll, |ctx| {
+            let fitted = sample::Fitted {
+                frame: &s.frame,
+                tank: &s.tank,
+                pre: &s.pre,
+                labeller: &s.labeller,
+                labels: &s.labels,
+                deviation: &s.findings.deviation,
+                found: labels::Found {
+                    hull: &s.hull,
+                    webframes: &s.webframes,
+                    decks: &s.decks,
+                },
+            };
+            sample::label_all(ctx, cloud, &sample, &fitted)
+        })?;
+        let findings = Findings {
+            deviation: all.deviation,
+            ..std::mem::take(&mut s.findings)
         };
-        sample::label_all(ctx, cloud, &sample, &fitted)
-    })?;
-    let points_segmented = sample.of.len();
-    drop(sample);
+        (s, all.labels, findings, all.used, Some(sample.of.len()))
+    };
     Ok(Segmentation {
         side,
         offset: cloud.offset,
@@ -141,14 +136,11 @@ pub fn segment(
         hull: s.hull,
         webframes: s.webframes,
         stringer_decks: s.decks,
-        labels: all.labels,
-        findings: Findings {
-            deviation: all.deviation,
-            ..s.findings
-        },
+        labels,
+        findings,
         points_read: cloud.points.len(),
-        points_used: all.used,
-        points_segmented: Some(points_segmented),
+        points_used,
+        points_segmented,
         warnings: run.ctx.into_warnings(),
         timings: run.timings,
     })

@@ -15,6 +15,7 @@ use crate::tank::{Hull, StringerDeck, Surface, TankCloud, Webframe};
 use glam::Vec3;
 use rayon::prelude::*;
 
+#[derive(Default)]
 pub struct Labels {
     /// Per input point, in input order: [`Class`] codes.
     pub label: Vec<u8>,
