@@ -18,8 +18,176 @@ fn error(e: las::Error) -> FormatError {
     }
 }
 
-/// Points decoded at a time: a `las::Point` is ~100 bytes, so this is the reader's fixed ~1 MB.
-const CHUNK: u64 = 8192;
+fn laz_error(e: laz::LasZipError) -> FormatError {
+    match e {
+        laz::LasZipError::IoError(io) => error(las::Error::Io(io)),
+        other => FormatError::Other(format!("bad LAZ file: {other}")),
+    }
+}
+
+/// Bytes of point records read at a time from a LAS file (a LAZ file decodes a few chunks per
+/// thread at a time): far less than the cloud they fill.
+const BLOCK_BYTES: usize = 32 << 20;
+
+/// The largest LAZ chunk decoded in parallel (its records' bytes): LASzip writes 50 000 points a
+/// chunk (~2 MB); a bigger claim is decoded one point at a time instead of allocated for.
+const MAX_CHUNK_BYTES: u64 = 64 << 20;
+
+/// Where a point record (LAS 1.4 R15, tables 7–17) holds what a scan needs: X, Y, Z as scaled
+/// 32-bit integers from byte 0, the intensity at 12, and RGB right after the GPS time in the
+/// formats that have it. Read straight from the bytes, a column at a time: the `las` crate's
+/// per-point `Point` (every field of every format, ~120 bytes) cost more than decoding the LAZ.
+struct RecordLayout {
+    len: usize,
+    colour_at: Option<usize>,
+    scale: DVec3,
+    offset: DVec3,
+}
+
+impl RecordLayout {
+    fn of(header: &las::Header) -> RecordLayout {
+        let f = header.point_format();
+        let gps = if f.has_gps_time { 8 } else { 0 };
+        let base = if f.is_extended { 30 } else { 20 + gps };
+        let t = header.transforms();
+        RecordLayout {
+            len: f.len() as usize,
+            colour_at: f.has_color.then_some(base),
+            scale: DVec3::new(t.x.scale, t.y.scale, t.z.scale),
+            offset: DVec3::new(t.x.offset, t.y.offset, t.z.offset),
+        }
+    }
+
+    fn field<const N: usize>(record: &[u8], at: usize) -> [u8; N] {
+        record[at..at + N].try_into().expect("within the record")
+    }
+
+    fn position(&self, record: &[u8]) -> DVec3 {
+        let c = |at| i32::from_le_bytes(Self::field(record, at)) as f64;
+        DVec3::new(c(0), c(4), c(8)) * self.scale + self.offset
+    }
+
+    fn intensity(&self, record: &[u8]) -> u16 {
+        u16::from_le_bytes(Self::field(record, 12))
+    }
+
+    fn colour(&self, record: &[u8]) -> Option<[u16; 3]> {
+        let at = self.colour_at?;
+        Some([0, 2, 4].map(|k| u16::from_le_bytes(Self::field(record, at + k))))
+    }
+}
+
+/// The point records, a block at a time: as stored (LAS), or decompressed (LAZ), chunks in
+/// parallel where the file has a sound chunk table.
+enum Records<'a, S: Source> {
+    Plain(&'a mut S),
+    Laz(Box<laz::LasZipDecompressor<'a, &'a mut S>>),
+    /// With the points in the file's largest chunk.
+    ParallelLaz(laz::ParLasZipDecompressor<&'a mut S>, usize),
+}
+
+impl<'a, S: Source> Records<'a, S> {
+    /// At the first record (`data_start`, after the offset to the LAZ chunk table if any).
+    fn new(
+        source: &'a mut S,
+        header: &las::Header,
+        data_start: u64,
+        len: u64,
+    ) -> Result<Records<'a, S>, FormatError> {
+        source.seek(std::io::SeekFrom::Start(data_start))?;
+        if !header.point_format().is_compressed {
+            return Ok(Records::Plain(source));
+        }
+        let vlr = header.laz_vlr().map_err(error)?;
+        // The decoder asserts on this; a file may claim anything.
+        if vlr.items_size() != header.point_format().len() as u64 {
+            return Err(FormatError::Header(
+                "LAZ",
+                format!(
+                    "its compressed points are {} bytes, its header says {}",
+                    vlr.items_size(),
+                    header.point_format().len()
+                ),
+            ));
+        }
+        if let Some(chunk_points) = sound_chunk_table(source, &vlr, header, data_start, len)? {
+            source.seek(std::io::SeekFrom::Start(data_start))?;
+            return laz::ParLasZipDecompressor::new(source, vlr)
+                .map(|d| Records::ParallelLaz(d, chunk_points.max(1) as usize))
+                .map_err(laz_error);
+        }
+        source.seek(std::io::SeekFrom::Start(data_start))?;
+        laz::LasZipDecompressor::new(source, vlr)
+            .map(|d| Records::Laz(Box::new(d)))
+            .map_err(laz_error)
+    }
+
+    /// Fills `out` with whole records; `Err` holds why not (end of file, a chunk that does not
+    /// decode).
+    fn fill(&mut self, out: &mut [u8]) -> Result<(), String> {
+        match self {
+            Records::Plain(source) => source.read_exact(out).map_err(|e| e.to_string()),
+            Records::Laz(d) => d.decompress_many(out).map_err(|e| e.to_string()),
+            Records::ParallelLaz(d, _) => d.decompress_many(out).map_err(|e| e.to_string()),
+        }
+    }
+
+    /// Records a block holds: with LAZ chunks in parallel, a few chunks for every thread.
+    fn block_records(&self, layout: &RecordLayout) -> usize {
+        match self {
+            Records::ParallelLaz(_, chunk_points) => 4 * rayon::current_num_threads() * chunk_points,
+            _ => BLOCK_BYTES / layout.len.max(1),
+        }
+    }
+}
+
+/// The points in a LAZ file's largest chunk, if its chunk table is there and believable, so that
+/// its chunks can be decoded in parallel (a file streamed out without one, or truncated before
+/// it, is decoded in sequence).
+/// A table claiming more chunks than the file has points or bytes is refused before the `laz`
+/// crate allocates for it.
+fn sound_chunk_table<S: Source>(
+    source: &mut S,
+    vlr: &laz::LazVlr,
+    header: &las::Header,
+    data_start: u64,
+    len: u64,
+) -> Result<Option<u64>, FormatError> {
+    use std::io::SeekFrom;
+    let mut word = [0u8; 8];
+    source.seek(SeekFrom::Start(data_start))?;
+    source.read_exact(&mut word)?;
+    let mut at = i64::from_le_bytes(word);
+    // A writer that could not seek back leaves the offset at the end of the file instead.
+    if at <= data_start as i64 && len >= 8 {
+        source.seek(SeekFrom::Start(len - 8))?;
+        source.read_exact(&mut word)?;
+        at = i64::from_le_bytes(word);
+    }
+    if at <= data_start as i64 || at as u64 + 8 > len {
+        return Ok(None);
+    }
+    source.seek(SeekFrom::Start(at as u64 + 4))?;
+    source.read_exact(&mut word[..4])?;
+    let chunks = u32::from_le_bytes(word[..4].try_into().unwrap()) as u64;
+    let points = header.number_of_points();
+    if chunks > points.max(1) || chunks > len {
+        return Err(FormatError::Header(
+            "LAZ",
+            format!("its chunk table claims {chunks} chunks for {points} points"),
+        ));
+    }
+    source.seek(SeekFrom::Start(data_start))?;
+    let Ok(table) = laz::laszip::ChunkTable::read_from(&mut *source, vlr) else {
+        return Ok(None);
+    };
+    let entries: &[laz::laszip::ChunkTableEntry] = table.as_ref();
+    let bytes: u64 = entries.iter().map(|e| e.byte_count).sum();
+    let record = header.point_format().len() as u64;
+    let biggest = entries.iter().map(|e| e.point_count).max().unwrap_or(0);
+    Ok((bytes <= len - data_start && biggest.saturating_mul(record) <= MAX_CHUNK_BYTES)
+        .then_some(biggest))
+}
 
 /// `len` (the file's size) turns points read into approximate bytes for the progress bar.
 pub fn read(
@@ -29,74 +197,70 @@ pub fn read(
     progress: ReadProgress,
 ) -> Result<Cloud, FormatError> {
     check_header(&mut source, len)?;
-    let mut reader = las::Reader::new(source).map_err(error)?;
-    let expected = reader.header().number_of_points();
-    let format = reader.header().point_format();
+    let header = las::Header::new(&mut source).map_err(error)?;
+    let expected = header.number_of_points();
+    let format = header.point_format();
     let compressed = format.is_compressed;
+    let data_start = header
+        .clone()
+        .into_raw()
+        .map_or(0, |h| h.offset_to_point_data as u64);
     // Never allocate from the header's claim alone: LAZ compresses, but not without bound.
-    let bound = if compressed {
+    if compressed {
         let record = format.len() as u64;
         // LASzip packs real scans 5–15×; a hundredfold is a bomb (or not a scan).
         crate::check_expansion("LAZ", len, expected.saturating_mul(record), 100.0)?;
-        len
     } else {
-        let data_offset = reader
-            .header()
-            .clone()
-            .into_raw()
-            .map_or(0, |h| h.offset_to_point_data as u64);
-        let fits = len.saturating_sub(data_offset) / (format.len() as u64).max(1);
+        let fits = len.saturating_sub(data_start) / (format.len() as u64).max(1);
         if fits < expected {
             return Err(FormatError::Truncated {
                 expected,
                 found: fits,
             });
         }
-        fits
-    };
+    }
     budget.check(expected)?;
-    let mut cloud = CloudBuilder::with_capacity(expected.min(bound).min(1 << 28) as usize);
-    cloud.enable(true, format.has_color, false);
+    let layout = RecordLayout::of(&header);
+    let mut records = Records::new(&mut source, &header, data_start, len)?;
+    let mut cloud = CloudBuilder::with_capacity(expected.min(len).min(1 << 28) as usize);
+    cloud.enable(true, layout.colour_at.is_some(), false);
+    let block_records = records.block_records(&layout).max(1);
+    let mut block = Vec::new();
     let mut eight_bit_colour = None;
-    let mut chunk = Vec::with_capacity(CHUNK as usize);
-    loop {
-        chunk.clear();
+    while (cloud.len() as u64) < expected {
         let found = cloud.len() as u64;
-        let n = match reader.read_points_into(CHUNK, &mut chunk) {
-            Ok(n) => n,
-            // A LAZ chunk that does not decode reads as an early end: say what it most likely is.
-            Err(e) if compressed => {
-                return Err(FormatError::Other(format!(
-                    "bad LAZ file: the compressed points cannot be decoded after point {found} of {expected} \
-                     ({e}); the file is damaged or truncated"
-                )))
-            }
-            Err(las::Error::Io(io)) if io.kind() == std::io::ErrorKind::UnexpectedEof => {
-                return Err(FormatError::Truncated { expected, found })
-            }
-            Err(e) => return Err(error(e)),
-        };
-        if n == 0 {
-            break;
-        }
-        if eight_bit_colour.is_none() {
-            // Many writers put 8-bit colours in LAS's 16-bit fields: the first chunk tells.
-            eight_bit_colour = Some(
-                chunk
-                    .iter()
-                    .filter_map(|p| p.color)
-                    .all(|c| c.red.max(c.green).max(c.blue) <= 255),
-            );
-        }
-        let shift = if eight_bit_colour == Some(true) { 0 } else { 8 };
-        for p in &chunk {
-            let colour = p.color.map_or([0; 3], |c| {
-                [c.red, c.green, c.blue].map(|v| (v >> shift).min(255) as u8)
+        let n = (expected - found).min(block_records as u64) as usize;
+        block.resize(n * layout.len, 0);
+        if let Err(why) = records.fill(&mut block) {
+            return Err(if compressed {
+                // A LAZ chunk that does not decode reads as an early end: say what it most likely is.
+                FormatError::Other(format!(
+                    "bad LAZ file: points {}–{} of {expected} cannot be decoded ({why}); the file \
+                     is damaged or truncated",
+                    found + 1,
+                    found + n as u64
+                ))
+            } else {
+                FormatError::Truncated { expected, found }
             });
+        }
+        let block = block.chunks_exact(layout.len);
+        // Many writers put 8-bit colours in LAS's 16-bit fields: the first block tells.
+        let eight_bit = *eight_bit_colour.get_or_insert_with(|| {
+            block
+                .clone()
+                .filter_map(|r| layout.colour(r))
+                .all(|c| c.into_iter().max().unwrap_or(0) <= 255)
+        });
+        let shift = if eight_bit { 0 } else { 8 };
+        for r in block {
+            let colour = layout
+                .colour(r)
+                .map_or([0; 3], |c| c.map(|v| (v >> shift).min(255) as u8));
             cloud.push_with(
-                DVec3::new(p.x, p.y, p.z),
+                layout.position(r),
                 &PointAttributes {
-                    intensity: p.intensity as f32,
+                    intensity: layout.intensity(r) as f32,
                     colour,
                     ..Default::default()
                 },
@@ -106,12 +270,6 @@ pub fn read(
             (len as f64 * cloud.len() as f64 / expected.max(1) as f64) as u64,
             cloud.len() as u64,
         );
-    }
-    if (cloud.len() as u64) < expected {
-        return Err(FormatError::Truncated {
-            expected,
-            found: cloud.len() as u64,
-        });
     }
     Ok(cloud.finish())
 }
@@ -286,13 +444,14 @@ pub fn write_labels<W: std::io::Write + std::io::Seek + Send + Sync + 'static>(
         compress,
         extra_floats: extra,
     };
-    let mut writer = writer(w, layout, offset, reach)?;
-    for (i, ((p, &label), &instance)) in points.iter().zip(labels).zip(instances).enumerate() {
+    let writer = writer(w, layout, offset, reach)?;
+    let records = points.iter().zip(labels).zip(instances).enumerate();
+    let points = records.map(|(i, ((p, &label), &instance))| {
         let q = offset + p.as_dvec3();
         // A code outside the contract is written as noise.
         let class = Class::from_code(label).unwrap_or(Class::Noise);
         let [r, g, b] = class.colour().map(|c| c as u16 * 257);
-        let point = las::Point {
+        Ok(las::Point {
             x: q.x,
             y: q.y,
             z: q.z,
@@ -303,8 +462,27 @@ pub fn write_labels<W: std::io::Write + std::io::Seek + Send + Sync + 'static>(
             gps_time: Some(0.0),
             extra_bytes: deviation.map_or(Vec::new(), |d| d[i].to_le_bytes().to_vec()),
             ..Default::default()
-        };
-        writer.write_point(point).map_err(error)?;
+        })
+    });
+    write_batched(writer, points)
+}
+
+/// Hands the points to the writer a few LAZ chunks per thread at a time, which its parallel
+/// compressor packs at once (point by point, it packs one chunk at a time on one thread).
+fn write_batched<W: std::io::Write + std::io::Seek + Send + Sync + 'static>(
+    mut writer: las::Writer<W>,
+    points: impl Iterator<Item = Result<las::Point, FormatError>>,
+) -> Result<W, FormatError> {
+    const LASZIP_CHUNK_POINTS: usize = 50_000;
+    let batch_points = 4 * rayon::current_num_threads() * LASZIP_CHUNK_POINTS;
+    let mut batch = Vec::with_capacity(batch_points);
+    let mut points = points.peekable();
+    while points.peek().is_some() {
+        batch.clear();
+        for p in points.by_ref().take(batch_points) {
+            batch.push(p?);
+        }
+        writer.write_points(&batch).map_err(error)?;
     }
     writer.into_inner().map_err(error)
 }
@@ -328,18 +506,16 @@ pub fn write_points<W: std::io::Write + std::io::Seek + Send + Sync + 'static>(
         compress,
         extra_floats: &[],
     };
-    let mut writer = writer(w, layout, origin, reach)?;
-    for p in finite() {
-        writer
-            .write_point(las::Point {
-                x: p.x,
-                y: p.y,
-                z: p.z,
-                ..Default::default()
-            })
-            .map_err(error)?;
-    }
-    writer.into_inner().map_err(error)
+    let writer = writer(w, layout, origin, reach)?;
+    let points = finite().map(|p| {
+        Ok(las::Point {
+            x: p.x,
+            y: p.y,
+            z: p.z,
+            ..Default::default()
+        })
+    });
+    write_batched(writer, points)
 }
 
 /// Reads a labels LAS/LAZ back: points, labels, instances (tests and round trips).
@@ -437,15 +613,114 @@ mod tests {
         }
     }
 
+    /// The columns read straight from the records match the `las` crate's own points, in every
+    /// layout a scan comes in (GPS time or not, colour or not, legacy or extended), LAS and LAZ;
+    /// and a LAZ of several chunks is decoded on the parallel path.
+    #[test]
+    fn records_read_as_the_las_crate_reads_them() {
+        let n = 120_000; // three LASzip chunks
+        for format in [0, 1, 2, 3, 6, 7, 8] {
+            for compress in [false, true] {
+                let mut builder = las::Builder::from((1, 4));
+                builder.point_format = las::point::Format::new(format).unwrap();
+                builder.point_format.is_compressed = compress;
+                builder.transforms = las::Vector {
+                    x: las::Transform { scale: 0.001, offset: 500_000.0 },
+                    y: las::Transform { scale: 0.001, offset: 6_200_000.0 },
+                    z: las::Transform { scale: 0.001, offset: 0.0 },
+                };
+                let header = builder.into_header().unwrap();
+                let mut writer = las::Writer::new(Cursor::new(Vec::new()), header).unwrap();
+                let points: Vec<las::Point> = (0..n)
+                    .map(|i| {
+                        let f = |k: f64| (i as f64 * k).fract() * 20.0;
+                        let fmt = las::point::Format::new(format).unwrap();
+                        las::Point {
+                            x: 500_000.0 + f(0.618_034),
+                            y: 6_200_000.0 + f(0.414_214),
+                            z: f(0.732_051),
+                            intensity: (i * 7 % 65_536) as u16,
+                            gps_time: fmt.has_gps_time.then_some(i as f64),
+                            color: fmt
+                                .has_color
+                                .then(|| las::Color::new(i as u16, (i * 3) as u16, 40_000)),
+                            nir: fmt.has_nir.then_some(7),
+                            ..Default::default()
+                        }
+                    })
+                    .collect();
+                writer.write_points(&points).unwrap();
+                let bytes = writer.into_inner().unwrap().into_inner();
+                if compress {
+                    let mut source = Cursor::new(bytes.clone());
+                    let header = las::Header::new(&mut source).unwrap();
+                    let start = header.clone().into_raw().unwrap().offset_to_point_data as u64;
+                    let records =
+                        Records::new(&mut source, &header, start, bytes.len() as u64).unwrap();
+                    assert!(matches!(records, Records::ParallelLaz(..)), "format {format}");
+                }
+                let cloud = crate::read_bytes(&bytes, "t.las").unwrap();
+                let back: Vec<las::Point> = las::Reader::new(Cursor::new(bytes))
+                    .unwrap()
+                    .points()
+                    .map(Result::unwrap)
+                    .collect();
+                assert_eq!(cloud.points.len(), back.len());
+                // Intensities come scaled to 0–1 over their own range.
+                let lo = back.iter().map(|p| p.intensity).min().unwrap() as f32;
+                let hi = back.iter().map(|p| p.intensity).max().unwrap() as f32;
+                for (k, p) in back.iter().enumerate() {
+                    let q = cloud.offset + cloud.points[k].as_dvec3();
+                    let d = (q - DVec3::new(p.x, p.y, p.z)).abs().max_element();
+                    assert!(d < 1e-5, "format {format} point {k}: {d} m");
+                    let intensity = cloud.attributes.intensity.as_ref().unwrap()[k];
+                    let want = (p.intensity as f32 - lo) / (hi - lo);
+                    assert!((intensity - want).abs() < 1e-6, "format {format} point {k}");
+                    match (p.color, &cloud.attributes.colour) {
+                        (Some(c), Some(colour)) => {
+                            assert_eq!(colour[k], [c.red, c.green, c.blue].map(|v| (v >> 8) as u8))
+                        }
+                        (None, None) => {}
+                        other => panic!("format {format}: colour {other:?}"),
+                    }
+                }
+            }
+        }
+    }
+
+    /// A chunk table that claims four billion chunks is refused before anything is allocated
+    /// for it.
+    #[test]
+    fn chunk_table_claims_are_checked() {
+        let pts: Vec<DVec3> = (0..60_000)
+            .map(|i| DVec3::new((i as f64 * 0.618_034).fract() * 9.0, 1.0, i as f64 * 1e-4))
+            .collect();
+        let mut bytes = write_points(Cursor::new(Vec::new()), true, &pts)
+            .unwrap()
+            .into_inner();
+        let header = las::Header::new(Cursor::new(&bytes)).unwrap();
+        let start = header.into_raw().unwrap().offset_to_point_data as usize;
+        let table = i64::from_le_bytes(bytes[start..start + 8].try_into().unwrap()) as usize;
+        bytes[table + 4..table + 8].copy_from_slice(&u32::MAX.to_le_bytes());
+        let e = crate::read_bytes(&bytes, "t.laz").unwrap_err().to_string();
+        assert!(e.contains("chunk table claims 4294967295 chunks for 60000 points"), "{e}");
+    }
+
     #[test]
     fn truncated_laz_is_an_error() {
+        // Scattered like a scan, so that LAZ packs it no more than a scan (a line of points packs
+        // a thousandfold, which the bomb check refuses before the truncation is seen).
         let pts: Vec<DVec3> = (0..100_000)
-            .map(|i| DVec3::new(i as f64 * 0.001, 1.0, 2.0))
+            .map(|i| {
+                let f = |k: f64| (i as f64 * k).fract() * 10.0;
+                DVec3::new(f(0.618_034), f(0.414_214), f(0.732_051))
+            })
             .collect();
         for compress in [false, true] {
             let mut bytes = write_points(Cursor::new(Vec::new()), compress, &pts)
                 .unwrap()
                 .into_inner();
+            eprintln!("LEN {compress} {}", bytes.len());
             bytes.truncate(bytes.len() * 2 / 3);
             let e = crate::read_bytes(&bytes, "t.laz").unwrap_err();
             assert!(
