@@ -12,7 +12,7 @@
 
 import initPage, * as page from '../pkg/page/tankseg_page.js';
 import { $, state, loadTables, classByKey, setStatus, showError } from './state.js';
-import { bindView } from './view.js';
+import { bindView, requestRender } from './view.js';
 import { bindFindings, loadLimits } from './findings.js';
 import { bindPanel, renderLegend } from './panel.js';
 import { DEMO, post, startWorker } from './compute.js';
@@ -30,6 +30,9 @@ async function main() {
   try {
     await initPage(inline ? { module_or_path: inline.wasm } : undefined);
     state.viewer = new page.Viewer($('canvas'));
+    // `?gpu-points=N`: hold at most N points on the GPU (the default comes from the device).
+    const gpuPoints = Number(new URLSearchParams(location.search).get('gpu-points'));
+    if (Number.isInteger(gpuPoints) && gpuPoints > 0) state.viewer.set_point_budget(gpuPoints);
   } catch (e) {
     showError(`the 3D view cannot start: ${e.message || e}. tankseg needs a current browser (WebGL2 and WebAssembly SIMD: Chrome/Edge 91, Firefox 89, Safari 16.4 or later).`);
     return;
@@ -52,6 +55,10 @@ async function main() {
     get readOnly() { return state.readOnly; },
     /// Camera position, target and up, input coordinates (9 numbers).
     camera: () => Array.from(state.viewer.camera_state()),
+    /// The points on the GPU now, and whether the level of detail chose them.
+    drawn: () => ({ points: state.viewer.drawn_points(), lod: state.viewer.level_of_detail() }),
+    /// Holds at most `n` points on the GPU from now on (the result shown is uploaded again).
+    pointBudget: (n) => { state.viewer.set_point_budget(n); requestRender(); },
     panic: () => post({ type: 'panic' }),
     outOfMemory: () => post({ type: 'oom' }),
   };

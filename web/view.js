@@ -13,7 +13,19 @@ export function requestRender() {
     resizeCanvas();
     state.viewer.render(r.moving);
     positionLabels();
+    showDrawn();
   });
+}
+
+/// Says how many points are drawn when the cloud is over the GPU point budget.
+function showDrawn() {
+  const v = state.viewer;
+  const el = $('drawn');
+  el.hidden = !v.level_of_detail();
+  if (el.hidden) return;
+  const n = (x) => x.toLocaleString('en-US').replace(/,/g, ' ');
+  el.textContent = `${n(v.drawn_points())} of ${n(v.point_count())} points drawn `
+    + `(GPU budget ${n(v.point_budget())}): the nearest at full density`;
 }
 
 /// Marks the camera as moving (a sample is drawn) until it rests for a moment.

@@ -303,9 +303,10 @@ test('a PLY scan fed through the file input gives the same spacings as `tankseg 
   }
 });
 
-test('above the point budget (?segment-points) the page segments an even sample and labels every point, as the CLI does', async () => {
+test('above the point budget (?segment-points) the page segments an even sample and labels every point, as the CLI does; above the GPU budget (?gpu-points) the view draws its level of detail', async () => {
   const budget = 300_000;
-  const { page, errors } = await openApp(context, `${server.url}?segment-points=${budget}`);
+  const gpu = 150_000;
+  const { page, errors } = await openApp(context, `${server.url}?segment-points=${budget}&gpu-points=${gpu}`);
   try {
     const demo = await page.evaluate(() => import('./web/app.js').then((m) => m.DEMO));
     const shown = await page.evaluate(() => {
@@ -338,6 +339,33 @@ test('above the point budget (?segment-points) the page segments an even sample 
       assert.ok(Math.abs(x - truth.webframe_spacings[i]) <= 0.01, `Δx${i + 1}: page ${x}, truth ${truth.webframe_spacings[i]}`);
     });
     assert.equal((await shownSpacings(page, 'stringer-table')).length, truth.stringer_spacings.length);
+
+    // The view holds at most the GPU budget, and says so.
+    await settle(page);
+    const atStart = await page.evaluate(() => window.tankseg.drawn());
+    assert.equal(atStart.lod, true);
+    assert.ok(atStart.points <= gpu && atStart.points > 0.95 * gpu, `${atStart.points} points drawn`);
+    assert.match(await page.textContent('#drawn'), new RegExp(`^${atStart.points.toLocaleString('en-US').replace(/,/g, ' ')} of ${demo.points.toLocaleString('en-US').replace(/,/g, ' ')} points drawn`));
+    // Flown to a dent (a few metres from its plate), at rest, a new selection: the plate in the
+    // middle of the view as dense as the whole cloud draws it (farther plates are sparser).
+    await page.click('#deformation-table tbody tr:nth-child(1)', { force: true });
+    await settle(page);
+    await settle(page);
+    const near = await page.evaluate(() => window.tankseg.drawn());
+    assert.ok(near.lod && near.points <= gpu, `${near.points} points drawn close up`);
+    // Pixels of the webframe colour in the middle fifth of the view: the dent's webframe, square
+    // to the camera.
+    const webframe = await legendColour(page, 'Webframe');
+    const covered = async () => (await colourCounts(page, [webframe], { centre: 0.2 }))[0];
+    const lodCover = await covered();
+    await page.evaluate((n) => window.tankseg.pointBudget(n), demo.points);
+    await settle(page);
+    const whole = await page.evaluate(() => window.tankseg.drawn());
+    assert.deepEqual(whole, { points: demo.points, lod: false });
+    assert.equal(await page.isHidden('#drawn'), true);
+    const wholeCover = await covered();
+    assert.ok(wholeCover > 1000, `the whole cloud draws ${wholeCover} webframe pixels in the middle`);
+    assert.ok(lodCover >= 0.95 * wholeCover, `the level of detail draws ${lodCover} webframe pixels in the middle, the whole cloud ${wholeCover}`);
     assert.deepEqual(errors, []);
   } finally {
     await page.close();

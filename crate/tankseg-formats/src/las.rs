@@ -135,7 +135,9 @@ impl<'a, S: Source> Records<'a, S> {
     /// Records a block holds: with LAZ chunks in parallel, a few chunks for every thread.
     fn block_records(&self, layout: &RecordLayout) -> usize {
         match self {
-            Records::ParallelLaz(_, chunk_points) => 4 * rayon::current_num_threads() * chunk_points,
+            Records::ParallelLaz(_, chunk_points) => {
+                4 * rayon::current_num_threads() * chunk_points
+            }
             _ => BLOCK_BYTES / layout.len.max(1),
         }
     }
@@ -185,8 +187,10 @@ fn sound_chunk_table<S: Source>(
     let bytes: u64 = entries.iter().map(|e| e.byte_count).sum();
     let record = header.point_format().len() as u64;
     let biggest = entries.iter().map(|e| e.point_count).max().unwrap_or(0);
-    Ok((bytes <= len - data_start && biggest.saturating_mul(record) <= MAX_CHUNK_BYTES)
-        .then_some(biggest))
+    Ok(
+        (bytes <= len - data_start && biggest.saturating_mul(record) <= MAX_CHUNK_BYTES)
+            .then_some(biggest),
+    )
 }
 
 /// `len` (the file's size) turns points read into approximate bytes for the progress bar.
@@ -625,9 +629,18 @@ mod tests {
                 builder.point_format = las::point::Format::new(format).unwrap();
                 builder.point_format.is_compressed = compress;
                 builder.transforms = las::Vector {
-                    x: las::Transform { scale: 0.001, offset: 500_000.0 },
-                    y: las::Transform { scale: 0.001, offset: 6_200_000.0 },
-                    z: las::Transform { scale: 0.001, offset: 0.0 },
+                    x: las::Transform {
+                        scale: 0.001,
+                        offset: 500_000.0,
+                    },
+                    y: las::Transform {
+                        scale: 0.001,
+                        offset: 6_200_000.0,
+                    },
+                    z: las::Transform {
+                        scale: 0.001,
+                        offset: 0.0,
+                    },
                 };
                 let header = builder.into_header().unwrap();
                 let mut writer = las::Writer::new(Cursor::new(Vec::new()), header).unwrap();
@@ -657,7 +670,10 @@ mod tests {
                     let start = header.clone().into_raw().unwrap().offset_to_point_data as u64;
                     let records =
                         Records::new(&mut source, &header, start, bytes.len() as u64).unwrap();
-                    assert!(matches!(records, Records::ParallelLaz(..)), "format {format}");
+                    assert!(
+                        matches!(records, Records::ParallelLaz(..)),
+                        "format {format}"
+                    );
                 }
                 let cloud = crate::read_bytes(&bytes, "t.las").unwrap();
                 let back: Vec<las::Point> = las::Reader::new(Cursor::new(bytes))
@@ -703,7 +719,10 @@ mod tests {
         let table = i64::from_le_bytes(bytes[start..start + 8].try_into().unwrap()) as usize;
         bytes[table + 4..table + 8].copy_from_slice(&u32::MAX.to_le_bytes());
         let e = crate::read_bytes(&bytes, "t.laz").unwrap_err().to_string();
-        assert!(e.contains("chunk table claims 4294967295 chunks for 60000 points"), "{e}");
+        assert!(
+            e.contains("chunk table claims 4294967295 chunks for 60000 points"),
+            "{e}"
+        );
     }
 
     #[test]

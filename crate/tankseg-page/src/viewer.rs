@@ -36,7 +36,14 @@ impl Viewer {
             })?
             .dyn_into::<web_sys::WebGl2RenderingContext>()
             .map_err(|_| JsError::new("the canvas did not give a WebGL2 context"))?;
-        let renderer = Renderer::new(gl, canvas.width(), canvas.height()).map_err(js_error)?;
+        let software = is_software(&gl);
+        let mut renderer = Renderer::new(gl, canvas.width(), canvas.height()).map_err(js_error)?;
+        let budget = if software {
+            tankseg_viewer::SOFTWARE_POINT_BUDGET
+        } else {
+            tankseg_viewer::DEFAULT_POINT_BUDGET
+        };
+        renderer.set_point_budget(budget, None);
         Ok(Viewer {
             renderer,
             scene: None,
@@ -184,7 +191,7 @@ impl Viewer {
 
     /// The scan's own colours (intensity as grey, or RGB): 3 bytes per point, input order.
     pub fn set_file_colours(&mut self, rgb: Vec<u8>) -> Result<(), JsError> {
-        self.renderer.set_file_colours(&rgb).map_err(js_error)
+        self.renderer.set_file_colours(rgb).map_err(js_error)
     }
 
     pub fn set_cutaway(&mut self, on: bool) {
@@ -264,6 +271,27 @@ impl Viewer {
         files::bundle_file(self.shown()?, meta, budget).map_err(js_error)
     }
 
+    /// Points the GPU holds at most (chosen from the device: fewer with a software renderer).
+    pub fn point_budget(&self) -> u32 {
+        self.renderer.point_budget()
+    }
+
+    /// The result shown (if any) is uploaded again under the new budget; the camera stays.
+    pub fn set_point_budget(&mut self, points: u32) {
+        self.renderer.set_point_budget(points, self.scene.as_ref());
+    }
+
+    /// The points on the GPU now: all of the result's, or, for a cloud over the budget, the level
+    /// of detail's selection for the camera's last rest.
+    pub fn drawn_points(&self) -> usize {
+        self.renderer.drawn_points().0
+    }
+
+    /// Whether the result is over the point budget and drawn through its level of detail.
+    pub fn level_of_detail(&self) -> bool {
+        self.renderer.drawn_points().1
+    }
+
     /// The labels of the result shown (input order).
     pub fn labels(&self) -> Vec<u8> {
         self.scene().map_or_else(Vec::new, |s| s.labels().to_vec())
@@ -283,4 +311,26 @@ impl Viewer {
         self.scene()
             .ok_or_else(|| JsError::new("no segmented cloud: segment a scan first"))
     }
+}
+
+/// Whether WebGL runs on the CPU (SwiftShader, llvmpipe), by the renderer's name.
+fn is_software(gl: &web_sys::WebGl2RenderingContext) -> bool {
+    /// `WEBGL_debug_renderer_info`'s UNMASKED_RENDERER_WEBGL.
+    const UNMASKED_RENDERER: u32 = 0x9246;
+    let unmasked = gl
+        .get_extension("WEBGL_debug_renderer_info")
+        .ok()
+        .flatten()
+        .and_then(|_| gl.get_parameter(UNMASKED_RENDERER).ok());
+    let name = unmasked
+        .or_else(|| {
+            gl.get_parameter(web_sys::WebGl2RenderingContext::RENDERER)
+                .ok()
+        })
+        .and_then(|v| v.as_string())
+        .unwrap_or_default()
+        .to_lowercase();
+    ["swiftshader", "llvmpipe", "software", "softpipe"]
+        .iter()
+        .any(|s| name.contains(s))
 }

@@ -5,6 +5,9 @@ use crate::View;
 use glam::Vec3;
 use three_d::{degrees, Camera, Viewport};
 
+/// The vertical field of view.
+pub const FIELD_OF_VIEW_DEG: f32 = 45.0;
+
 fn cg(v: Vec3) -> three_d::Vec3 {
     three_d::vec3(v.x, v.y, v.z)
 }
@@ -28,7 +31,7 @@ impl OrbitCamera {
             three_d::vec3(30.0, -30.0, 20.0),
             three_d::vec3(0.0, 0.0, 0.0),
             three_d::vec3(0.0, 0.0, 1.0),
-            degrees(45.0),
+            degrees(FIELD_OF_VIEW_DEG),
             0.1,
             1000.0,
         );
@@ -138,8 +141,11 @@ impl OrbitCamera {
     fn update_clip(&mut self) {
         let d = (gl(self.camera.position()) - self.centre()).length();
         let r = self.radius();
-        self.camera
-            .set_perspective_projection(degrees(45.0), (d - 2.0 * r).max(0.05), d + 4.0 * r);
+        self.camera.set_perspective_projection(
+            degrees(FIELD_OF_VIEW_DEG),
+            (d - 2.0 * r).max(0.05),
+            d + 4.0 * r,
+        );
     }
 
     /// Position, target and up.

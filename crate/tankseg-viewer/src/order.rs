@@ -1,17 +1,31 @@
 //! The order points are uploaded in: shuffled, so that any prefix is an even sample of the cloud
 //! (the view draws a prefix while the camera moves).
 
-/// 0..n in a fixed pseudo-random order (Fisher–Yates with a 64-bit xorshift).
+/// Fisher–Yates with a 64-bit xorshift from a fixed seed: the same order on every run.
+pub struct Shuffler(u64);
+
+impl Default for Shuffler {
+    fn default() -> Shuffler {
+        Shuffler(0x9E37_79B9_7F4A_7C15)
+    }
+}
+
+impl Shuffler {
+    pub fn shuffle(&mut self, v: &mut [u32]) {
+        for i in (1..v.len()).rev() {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            let j = (self.0 % (i as u64 + 1)) as usize;
+            v.swap(i, j);
+        }
+    }
+}
+
+/// 0..n in a fixed pseudo-random order.
 pub fn shuffled(n: usize) -> Vec<u32> {
     let mut order: Vec<u32> = (0..n as u32).collect();
-    let mut state = 0x9E37_79B9_7F4A_7C15u64;
-    for i in (1..n).rev() {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        let j = (state % (i as u64 + 1)) as usize;
-        order.swap(i, j);
-    }
+    Shuffler::default().shuffle(&mut order);
     order
 }
 

@@ -3,9 +3,19 @@
 //! classes are moved out of the clip volume. The cutaway hides
 //! each hull plate while the camera is outside it, so the inside of the tank is seen from anywhere.
 
+use crate::lod::{Eye, Lod};
 use crate::ColourMode;
 use tankseg_core::Class;
 use three_d::{Camera, Context, DepthTest, Program, RenderStates, VertexBuffer};
+
+/// What the layer draws, per point in input order.
+#[derive(Clone, Copy)]
+pub struct Cloud<'a> {
+    pub positions: &'a [f32],
+    pub labels: &'a [u8],
+    /// m, NaN off plates.
+    pub deviation: Option<&'a [f32]>,
+}
 
 /// Class slots ([`Class::slot`]): labels 0–10, then 11 for noise.
 const SLOTS: usize = Class::ALL.len();
@@ -97,7 +107,15 @@ pub struct PointsLayer {
     labels: VertexBuffer<u8>,
     file_colours: VertexBuffer<[u8; 4]>,
     deviation: VertexBuffer<f32>,
-    count: u32,
+    /// Point indices (input order) on the GPU, in their GPU order (shuffled).
+    shown: Vec<u32>,
+    total: usize,
+    lod: Option<Lod>,
+    /// The eye of the level of detail's last selection.
+    selected_from: Option<Eye>,
+    file_rgb: Option<Vec<u8>>,
+    /// Points the GPU holds at most.
+    pub budget: u32,
     palette: [three_d::Vec3; SLOTS],
     pub hidden_mask: u32,
     pub colour_mode: ColourMode,
@@ -127,7 +145,12 @@ impl PointsLayer {
             labels: VertexBuffer::new(context),
             file_colours: VertexBuffer::new(context),
             deviation: VertexBuffer::new(context),
-            count: 0,
+            shown: Vec::new(),
+            total: 0,
+            lod: None,
+            selected_from: None,
+            file_rgb: None,
+            budget: crate::DEFAULT_POINT_BUDGET,
             palette: Class::ALL.map(|c| {
                 let [r, g, b] = c.colour().map(|v| v as f32 / 255.0);
                 three_d::vec3(r, g, b)
@@ -141,52 +164,108 @@ impl PointsLayer {
         })
     }
 
-    pub fn count(&self) -> usize {
-        self.count as usize
+    /// The cloud's points (what the view may draw).
+    pub fn total(&self) -> usize {
+        self.total
     }
 
-    /// Uploads the points in a shuffled order (a fixed permutation): any prefix is an even sample.
-    pub fn upload(&mut self, positions: &[f32], labels: &[u8]) {
-        let order = crate::order::shuffled(labels.len());
-        let p: Vec<[f32; 3]> = order
+    /// The points on the GPU: all of them, or the level of detail's last selection.
+    pub fn drawn(&self) -> usize {
+        self.shown.len()
+    }
+
+    /// Whether the cloud is over the budget, drawn through its level of detail.
+    pub fn has_lod(&self) -> bool {
+        self.lod.is_some()
+    }
+
+    /// A new budget, the cloud (if any) uploaded again under it (the file's colours kept).
+    pub fn set_budget(&mut self, points: u32, cloud: Option<Cloud>) {
+        self.budget = points.max(1);
+        if let Some(cloud) = cloud {
+            let rgb = self.file_rgb.take();
+            self.upload(cloud);
+            if let Some(rgb) = rgb {
+                self.upload_file_colours(rgb);
+            }
+        }
+    }
+
+    /// Takes a new cloud: within the budget it goes to the GPU whole, in a shuffled order (a
+    /// fixed permutation: any prefix is an even sample); over it, its level of detail is built
+    /// and [`PointsLayer::refresh`] uploads a selection.
+    pub fn upload(&mut self, cloud: Cloud) {
+        self.total = cloud.labels.len();
+        self.file_rgb = None;
+        self.selected_from = None;
+        if self.total <= self.budget as usize {
+            self.lod = None;
+            self.shown = crate::order::shuffled(self.total);
+            self.fill(cloud);
+        } else {
+            self.lod = Some(Lod::new(cloud.positions));
+            self.shown.clear();
+        }
+    }
+
+    /// Over the budget, selects the points to draw from `eye` (where it moved since the last
+    /// selection) and uploads them.
+    pub fn refresh(&mut self, eye: Eye, cloud: Cloud) {
+        let Some(lod) = &self.lod else { return };
+        if self.selected_from == Some(eye) {
+            return;
+        }
+        self.shown = lod.select(&eye, self.budget as usize);
+        self.selected_from = Some(eye);
+        self.fill(cloud);
+    }
+
+    /// Uploads the shown points' positions, labels, deviations and file colours.
+    fn fill(&mut self, cloud: Cloud) {
+        let shown = &self.shown;
+        let p: Vec<[f32; 3]> = shown
             .iter()
             .map(|&i| {
                 let i = i as usize * 3;
-                [positions[i], positions[i + 1], positions[i + 2]]
+                [
+                    cloud.positions[i],
+                    cloud.positions[i + 1],
+                    cloud.positions[i + 2],
+                ]
             })
             .collect();
         self.positions.fill(&p);
         drop(p);
-        let l: Vec<u8> = order.iter().map(|&i| labels[i as usize]).collect();
+        let l: Vec<u8> = shown.iter().map(|&i| cloud.labels[i as usize]).collect();
         self.labels.fill(&l);
-        self.count = labels.len() as u32;
-        self.file_colours = VertexBuffer::new(&self.context);
+        drop(l);
         self.deviation = VertexBuffer::new(&self.context);
+        if let Some(deviation) = cloud.deviation {
+            // NaN reaching a shader is not reliably seen as NaN: off-plate points get a sentinel.
+            let d: Vec<f32> = shown
+                .iter()
+                .map(|&i| {
+                    Some(deviation[i as usize])
+                        .filter(|v| v.is_finite())
+                        .unwrap_or(f32::MAX)
+                })
+                .collect();
+            self.deviation.fill(&d);
+        }
+        self.fill_file_colours();
     }
 
-    /// The points' deviations, m per point in input order (NaN off plates), uploaded in the
-    /// points' order.
-    pub fn upload_deviation(&mut self, deviation: &[f32]) {
-        let order = crate::order::shuffled(self.count as usize);
-        // NaN reaching a shader is not reliably seen as NaN: off-plate points get a sentinel.
-        let d: Vec<f32> = order
-            .iter()
-            .map(|&i| {
-                let v = deviation[i as usize];
-                if v.is_finite() {
-                    v
-                } else {
-                    f32::MAX
-                }
-            })
-            .collect();
-        self.deviation.fill(&d);
+    /// The file's own colours, RGB per point in input order (kept, to go with every selection).
+    pub fn upload_file_colours(&mut self, rgb: Vec<u8>) {
+        self.file_rgb = Some(rgb);
+        self.fill_file_colours();
     }
 
-    /// The file's own colours, RGB per point in input order (uploaded in the points' order).
-    pub fn upload_file_colours(&mut self, rgb: &[u8]) {
-        let order = crate::order::shuffled(self.count as usize);
-        let c: Vec<[u8; 4]> = order
+    fn fill_file_colours(&mut self) {
+        self.file_colours = VertexBuffer::new(&self.context);
+        let Some(rgb) = &self.file_rgb else { return };
+        let c: Vec<[u8; 4]> = self
+            .shown
             .iter()
             .map(|&i| {
                 let i = i as usize * 3;
@@ -197,14 +276,15 @@ impl PointsLayer {
     }
 
     pub fn draw(&self, camera: &Camera, z_lo: f32, z_hi: f32, budget: Option<u32>) {
-        if self.count == 0 {
+        let shown = self.shown.len() as u32;
+        if shown == 0 {
             return;
         }
-        let count = budget.map_or(self.count, |b| b.min(self.count));
+        let count = budget.map_or(shown, |b| b.min(shown));
         let file_colours =
-            self.colour_mode == ColourMode::File && self.file_colours.vertex_count() == self.count;
-        let deviation = self.colour_mode == ColourMode::Deviation
-            && self.deviation.vertex_count() == self.count;
+            self.colour_mode == ColourMode::File && self.file_colours.vertex_count() == shown;
+        let deviation =
+            self.colour_mode == ColourMode::Deviation && self.deviation.vertex_count() == shown;
         let p = if file_colours {
             &self.file_program
         } else if deviation {
@@ -254,7 +334,7 @@ impl PointsLayer {
         p.draw_with(states, camera.viewport(), || {
             use three_d::context::HasContext;
             // SAFETY: the program is bound with every attribute the shader reads, each buffer
-            // holding `self.count` vertices, and `count` is at most that: the draw reads no
+            // holding `shown` vertices, and `count` is at most that: the draw reads no
             // vertex beyond the buffers.
             #[allow(unsafe_code)]
             unsafe {
@@ -262,23 +342,5 @@ impl PointsLayer {
                     .draw_arrays(three_d::context::POINTS, 0, count as i32);
             }
         });
-    }
-}
-
-/// The bounding box of x, y, z triples.
-pub fn bounds(positions: &[f32]) -> (glam::Vec3, glam::Vec3) {
-    let mut lo = glam::Vec3::splat(f32::MAX);
-    let mut hi = glam::Vec3::splat(f32::MIN);
-    for p in positions.chunks_exact(3) {
-        let v = glam::Vec3::from_slice(p);
-        if v.is_finite() {
-            lo = lo.min(v);
-            hi = hi.max(v);
-        }
-    }
-    if lo.x > hi.x {
-        (glam::Vec3::ZERO, glam::Vec3::ONE)
-    } else {
-        (lo, hi)
     }
 }

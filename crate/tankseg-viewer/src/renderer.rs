@@ -1,5 +1,6 @@
 //! The [`Renderer`]: draws a [`Scene`] on a WebGL2 canvas — the cloud, the overlays, the camera.
 
+use crate::lod::Eye;
 use crate::scene::Scene;
 use crate::{camera, lines, points, MOVING_POINT_BUDGET};
 
@@ -75,8 +76,8 @@ impl Renderer {
 
     /// Uploads a scene's cloud and points the camera at it, from the oblique view.
     pub fn show(&mut self, scene: &Scene) {
-        let (lo, hi) = points::bounds(scene.positions());
-        self.points.upload(scene.positions(), scene.labels());
+        let (lo, hi) = crate::bounds(scene.positions());
+        self.points.upload(cloud_of(scene));
         self.points.hull_planes = Some(scene.hull_planes().map(|p| match p {
             Some(p) => three_d::vec4(p.normal.x, p.normal.y, p.normal.z, p.d),
             // A plate not found never hides anything.
@@ -86,14 +87,26 @@ impl Renderer {
         let f = scene.frame();
         self.camera.set_tank_frame(f.origin, f.x_axis, f.y_axis);
         self.camera.view(View::Reset);
-        if let Some(d) = scene.deviation() {
-            self.points.upload_deviation(d);
-        }
+    }
+
+    /// Points the GPU holds at most; `scene` (the one shown, if any) is uploaded again under it.
+    pub fn set_point_budget(&mut self, points: u32, scene: Option<&Scene>) {
+        self.points.set_budget(points, scene.map(cloud_of));
+    }
+
+    pub fn point_budget(&self) -> u32 {
+        self.points.budget
+    }
+
+    /// The points on the GPU (all, or the level of detail's selection) and whether the cloud is
+    /// drawn through its level of detail.
+    pub fn drawn_points(&self) -> (usize, bool) {
+        (self.points.drawn(), self.points.has_lod())
     }
 
     /// The scan's own colours (intensity as grey, or RGB): 3 bytes per point, input order.
-    pub fn set_file_colours(&mut self, rgb: &[u8]) -> Result<(), String> {
-        if rgb.len() != 3 * self.points.count() {
+    pub fn set_file_colours(&mut self, rgb: Vec<u8>) -> Result<(), String> {
+        if rgb.len() != 3 * self.points.total() {
             return Err("the colours do not match the cloud's points".into());
         }
         self.points.upload_file_colours(rgb);
@@ -157,11 +170,15 @@ impl Renderer {
     }
 
     /// Draws a frame of `scene`; `moving` draws an even sample of at most
-    /// [`MOVING_POINT_BUDGET`] points.
+    /// [`MOVING_POINT_BUDGET`] points. At rest, a cloud over the budget is drawn from a selection
+    /// made for where the camera now is.
     pub fn render(&mut self, scene: Option<&Scene>, moving: bool) {
         let target = RenderTarget::screen(&self.context, self.width, self.height);
         target.clear(ClearState::color_and_depth(0.06, 0.07, 0.09, 1.0, 1.0));
         let Some(scene) = scene else { return };
+        if !moving {
+            self.points.refresh(self.eye(), cloud_of(scene));
+        }
         let camera = self.camera.camera();
         let (z_lo, z_hi) = self.camera.height_range();
         let budget = moving.then_some(MOVING_POINT_BUDGET);
@@ -172,6 +189,19 @@ impl Renderer {
             self.points.hidden_mask,
         ));
         self.lines.draw(self.camera.camera());
+    }
+
+    /// The camera for the level of detail: where it is, where it looks, how wide it sees.
+    fn eye(&self) -> Eye {
+        let [position, ..] = self.camera.state();
+        let aspect = self.width as f32 / self.height as f32;
+        Eye {
+            position,
+            forward: self.view_direction(),
+            half_angle_rad: ((camera::FIELD_OF_VIEW_DEG / 2.0).to_radians().tan()
+                * (1.0 + aspect * aspect).sqrt())
+            .atan(),
+        }
     }
 
     /// Screen position (CSS pixels from the canvas's top left) of a local point, and whether it is
@@ -188,5 +218,13 @@ impl Renderer {
 
     pub fn set_camera_state(&mut self, state: [Vec3; 3]) {
         self.camera.set_state(state);
+    }
+}
+
+fn cloud_of(scene: &Scene) -> points::Cloud<'_> {
+    points::Cloud {
+        positions: scene.positions(),
+        labels: scene.labels(),
+        deviation: scene.deviation(),
     }
 }
