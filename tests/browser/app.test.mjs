@@ -306,6 +306,9 @@ test('a PLY scan fed through the file input gives the same spacings as `tankseg 
 test('above the point budget (?segment-points) the page segments an even sample and labels every point, as the CLI does; above the GPU budget (?gpu-points) the view draws its level of detail', async () => {
   const budget = 300_000;
   const gpu = 150_000;
+  // The demo is generated for the side last chosen (an earlier test chose port): this test flies
+  // to a dent the starboard demo's 300 000-point sample finds.
+  await app.page.evaluate(() => localStorage.setItem('tankseg.side', 'starboard'));
   const { page, errors } = await openApp(context, `${server.url}?segment-points=${budget}&gpu-points=${gpu}`);
   try {
     const demo = await page.evaluate(() => import('./web/app.js').then((m) => m.DEMO));
