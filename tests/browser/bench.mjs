@@ -1,6 +1,6 @@
 // Browser benchmark (not a test): a generated scan (default 10 M points) segmented by the native CLI
 // and by the page (headless Chromium, file input), same file, same machine, same run.
-//   node tests/browser/bench.mjs [--points N] [--runs R] [--keep DIR]
+//   node tests/browser/bench.mjs [--points N] [--runs R] [--format ply|laz] [--keep DIR]
 // Prints per-stage medians for both, the ratio browser / native, and the page's peak wasm memory.
 
 import { execFileSync } from 'node:child_process';
@@ -14,17 +14,20 @@ const arg = (name, d) => {
 };
 const points = Number(arg('points', 10_000_000));
 const runs = Number(arg('runs', 3));
+const format = arg('format', 'ply');
 const dir = arg('keep', tempDir());
-const scan = join(dir, `bench-${points}.ply`);
+const ply = join(dir, `bench-${points}.ply`);
+const scan = join(dir, `bench-${points}.${format}`);
 const median = (v) => [...v].sort((a, b) => a - b)[Math.floor(v.length / 2)];
 
-if (!existsSync(scan)) {
-  console.error(`generating ${points} points into ${scan}…`);
-  execFileSync(CLI, ['generate', '--side', 'starboard', '--points', String(points), '--seed', '3', '--out', scan], { stdio: 'inherit' });
+if (!existsSync(ply)) {
+  console.error(`generating ${points} points into ${ply}…`);
+  execFileSync(CLI, ['generate', '--side', 'starboard', '--points', String(points), '--seed', '3', '--out', ply], { stdio: 'inherit' });
 }
+if (!existsSync(scan)) execFileSync(CLI, ['convert', ply, scan], { stdio: 'inherit' });
 console.error(`scan: ${(statSync(scan).size / 1e6).toFixed(0)} MB`);
 
-const stages = ['read', 'preprocess', 'frame', 'hull', 'hopper', 'webframes', 'stringers', 'labels', 'findings'];
+const stages = ['read', 'sample', 'preprocess', 'frame', 'hull', 'hopper', 'webframes', 'stringers', 'labels', 'findings', 'label_all'];
 const native = [];
 for (let i = 0; i < runs; i++) {
   const report = join(dir, 'native-report.json');
@@ -46,7 +49,7 @@ try {
     const t0 = performance.now();
     await page.setInputFiles('#file-input', scan);
     await page.waitForFunction((name) => document.getElementById('source').textContent.startsWith(name) ||
-      !document.getElementById('error').hidden, `bench-${points}.ply:`, { timeout: 600_000, polling: 200 });
+      !document.getElementById('error').hidden, `bench-${points}.${format}:`, { timeout: 600_000, polling: 200 });
     await waitForIdle(page);
     const error = await page.$eval('#error', (e) => (e.hidden ? '' : e.textContent));
     if (error) throw new Error(`the page failed: ${error}`);

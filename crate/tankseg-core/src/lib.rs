@@ -53,6 +53,16 @@ pub fn points_within(bytes: u64, max_segmented: u64) -> u64 {
     }
 }
 
+/// The most of `points` that `bytes` of memory let a run segment, the rest labelled from their
+/// structures: all of them where they fit whole.
+pub fn max_segmented_within(bytes: u64, points: u64) -> u64 {
+    if points.saturating_mul(PEAK_BYTES_PER_POINT) <= bytes {
+        points
+    } else {
+        bytes.saturating_sub(points.saturating_mul(HELD_BYTES_PER_POINT)) / PEAK_BYTES_PER_POINT
+    }
+}
+
 pub use class::Class;
 pub use config::Config;
 pub use error::{Result, TanksegError};
@@ -62,3 +72,21 @@ pub use progress::{Progress, Silent, Stage};
 pub use report::Report;
 pub use stages::labels::Labels;
 pub use tank::{Attributes, Cloud, Hull, HullSurface, Side, TankFrame};
+
+#[cfg(test)]
+mod memory_tests {
+    use super::*;
+
+    #[test]
+    fn the_largest_sample_within_a_budget() {
+        let gib3 = 3u64 << 30;
+        // A 10 M-point scan fits whole; a 100 M one is segmented on ~8 M, within the budget.
+        assert_eq!(max_segmented_within(gib3, 10_000_000), 10_000_000);
+        let s = max_segmented_within(gib3, 100_000_000);
+        assert!((8_000_000..8_300_000).contains(&s), "{s}");
+        assert!(bytes_needed(100_000_000, s) <= gib3);
+        assert!(bytes_needed(100_000_000, s + 1000) > gib3);
+        // Past what the budget holds at all: nothing to segment.
+        assert_eq!(max_segmented_within(gib3, 200_000_000), 0);
+    }
+}

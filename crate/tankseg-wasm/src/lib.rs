@@ -109,8 +109,9 @@ pub fn demo_scan(side: &str, points: usize, seed: u32) -> Result<Scan, JsError> 
     })
 }
 
-/// The most points the page segments whole: scans above it are segmented on a sample of this many
-/// (measured: 840 MiB at the peak for 10 M points whole).
+/// The sample the page's largest scan (~100 M points) is segmented on, in its memory budget
+/// (measured: 840 MiB at the peak for 10 M points whole). A smaller scan is segmented on as many
+/// points as the budget allows ([`tankseg_core::max_segmented_within`]): a 10 M scan whole.
 const PAGE_MAX_SEGMENTED: usize = 8_000_000;
 
 /// The memory the page's compute module may fill: 3 GiB of its 4 GiB, the rest for the reader's
@@ -225,7 +226,12 @@ pub fn start_segment(
         serde_json::from_str(config_json)
             .map_err(|e| JsError::new(&format!("bad configuration: {e}")))?
     };
-    cfg.sampling.max_points = cfg.sampling.max_points.min(PAGE_MAX_SEGMENTED);
+    let points = scan.cloud.points.len() as u64;
+    let within = tankseg_core::max_segmented_within(PAGE_MEMORY_BYTES, points);
+    cfg.sampling.max_points = cfg
+        .sampling
+        .max_points
+        .min(within.max(PAGE_MAX_SEGMENTED as u64) as usize);
     let job = Job {
         progress: Arc::default(),
         outcome: Arc::default(),
