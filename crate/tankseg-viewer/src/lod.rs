@@ -60,17 +60,27 @@ pub struct Lod {
     cells: Vec<Cell>,
 }
 
+/// The cells' edge and how many there are along each axis, for a box of `extent`.
+fn grid(extent: Vec3) -> (f32, glam::UVec3) {
+    let extent = extent.max(Vec3::splat(1e-3));
+    let mut edge = (extent.x * extent.y * extent.z / TARGET_CELLS).cbrt();
+    // A flat or thin cloud has more cells across its box than its volume says: coarser cells
+    // until the count is near the target.
+    loop {
+        let dims = (extent / edge).ceil().max(Vec3::ONE).as_uvec3();
+        if dims.as_dvec3().element_product() <= 2.0 * TARGET_CELLS as f64 {
+            return (edge, dims);
+        }
+        edge *= 1.25;
+    }
+}
+
 impl Lod {
     /// `positions`: x, y, z per point.
     pub fn new(positions: &[f32]) -> Lod {
         let points = || positions.chunks_exact(3).map(Vec3::from_slice);
         let (lo, hi) = crate::bounds(positions);
-        let extent = (hi - lo).max(Vec3::splat(1e-3));
-        let edge = (extent.x * extent.y * extent.z / TARGET_CELLS)
-            .cbrt()
-            // A flat or thin cloud: never more cells along one axis than the target.
-            .max(extent.max_element() / TARGET_CELLS);
-        let dims = (extent / edge).ceil().max(Vec3::ONE).as_uvec3();
+        let (edge, dims) = grid(hi - lo);
         let cell_of = |p: Vec3| -> Option<usize> {
             if !p.is_finite() {
                 return None;
@@ -239,6 +249,23 @@ mod tests {
         let mut all = lod.select(&looking_along_x(Vec3::new(5.0, 5.0, 5.0)), usize::MAX);
         all.sort_unstable();
         assert_eq!(all, (1..(p.len() / 3) as u32).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn a_flat_cloud_gets_no_more_cells_than_a_solid_one() {
+        // A 10 km square, flat: by its volume alone, its cells would be 1.5 m and 47 M of them.
+        for extent in [
+            Vec3::new(1e4, 1e4, 0.0),
+            Vec3::new(1e7, 20.0, 25.0),
+            Vec3::new(40.0, 20.0, 25.0),
+        ] {
+            let (_, dims) = grid(extent);
+            let cells = dims.as_dvec3().element_product();
+            assert!(
+                cells <= 2.0 * TARGET_CELLS as f64 && cells >= 0.3 * TARGET_CELLS as f64,
+                "{extent}: {dims}"
+            );
+        }
     }
 
     #[test]
