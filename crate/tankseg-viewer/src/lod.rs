@@ -60,6 +60,31 @@ pub struct Lod {
     cells: Vec<Cell>,
 }
 
+/// The box of all but the farthest 0.1 % of the points on each side of each axis (from a sample
+/// of at most ~65 000): a far outlier would stretch the grid over empty space and leave the tank
+/// in a few cells. Points outside go to the box's edge cells.
+fn robust_bounds(positions: &[f32]) -> (Vec3, Vec3) {
+    let n = positions.len() / 3;
+    let step = (n / 65_536).max(1);
+    let sample: Vec<Vec3> = positions
+        .chunks_exact(3)
+        .step_by(step)
+        .map(Vec3::from_slice)
+        .filter(|p| p.is_finite())
+        .collect();
+    if sample.is_empty() {
+        return (Vec3::ZERO, Vec3::ONE);
+    }
+    let cut = sample.len() / 1000;
+    let axis = |k: usize| {
+        let mut v: Vec<f32> = sample.iter().map(|p| p[k]).collect();
+        v.sort_unstable_by(f32::total_cmp);
+        (v[cut], v[v.len() - 1 - cut])
+    };
+    let [(x0, x1), (y0, y1), (z0, z1)] = [0, 1, 2].map(axis);
+    (Vec3::new(x0, y0, z0), Vec3::new(x1, y1, z1))
+}
+
 /// The cells' edge and how many there are along each axis, for a box of `extent`.
 fn grid(extent: Vec3) -> (f32, glam::UVec3) {
     let extent = extent.max(Vec3::splat(1e-3));
@@ -79,7 +104,7 @@ impl Lod {
     /// `positions`: x, y, z per point.
     pub fn new(positions: &[f32]) -> Lod {
         let points = || positions.chunks_exact(3).map(Vec3::from_slice);
-        let (lo, hi) = crate::bounds(positions);
+        let (lo, hi) = robust_bounds(positions);
         let (edge, dims) = grid(hi - lo);
         let cell_of = |p: Vec3| -> Option<usize> {
             if !p.is_finite() {
@@ -266,6 +291,17 @@ mod tests {
                 "{extent}: {dims}"
             );
         }
+    }
+
+    #[test]
+    fn a_far_outlier_does_not_stretch_the_grid() {
+        let mut p = box_cloud();
+        p.extend([1e7, 0.0, 0.0]);
+        let (lo, hi) = robust_bounds(&p);
+        assert!(hi.x < 41.0 && lo.x > -1.0, "{lo} {hi}");
+        // The outlier is still drawn, from an edge cell.
+        let lod = Lod::new(&p);
+        assert_eq!(lod.len(), p.len() / 3);
     }
 
     #[test]
