@@ -452,6 +452,13 @@ pub struct LabelConfig {
     /// A point supports a structure's footprint when it is on its plane and |n · plane normal|
     /// exceeds this (ours: the normal within ~37° of the plate's).
     pub support_min_abs_cos: f32,
+    /// The webs of the stiffeners are traced on each hull plate from their points above the
+    /// plate's band, in strips along the webs this wide (ours: a fifth of the 0.5–0.9 m between
+    /// stiffeners, so one strip sees one web)...
+    pub stiffener_trace_width_m: f32,
+    /// ...and this long, each strip's web taken as straight (ours: webs are straight for metres,
+    /// and a web seen at a grazing angle has only a few points per metre).
+    pub stiffener_trace_length_m: f32,
 }
 
 impl Default for LabelConfig {
@@ -466,6 +473,8 @@ impl Default for LabelConfig {
             hull_off_band_normal_angle_deg: 25.0,
             stiffener_depth_m: 0.6,
             support_min_abs_cos: 0.8,
+            stiffener_trace_width_m: 0.1,
+            stiffener_trace_length_m: 2.0,
         }
     }
 }
@@ -649,6 +658,14 @@ impl Config {
             ("labels.hull_band_sigmas", self.labels.hull_band_sigmas),
             ("labels.hull_band_min_m", self.labels.hull_band_min_m),
             ("labels.footprint_cell_m", self.labels.footprint_cell_m),
+            (
+                "labels.stiffener_trace_width_m",
+                self.labels.stiffener_trace_width_m,
+            ),
+            (
+                "labels.stiffener_trace_length_m",
+                self.labels.stiffener_trace_length_m,
+            ),
             ("findings.reference_cell_m", self.findings.reference_cell_m),
             (
                 "findings.reference_radius_m",

@@ -19,6 +19,7 @@ pub mod progress;
 pub mod ransac;
 pub mod report;
 pub mod stages;
+pub mod stiffener_webs;
 pub mod tank;
 #[cfg(test)]
 pub(crate) mod testing;

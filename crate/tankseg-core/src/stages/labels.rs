@@ -11,6 +11,7 @@ use crate::geometry::Plane;
 use crate::progress::{Stage, WorkCounter};
 use crate::stages::preprocess::Preprocessed;
 use crate::stages::Context;
+use crate::stiffener_webs::{StiffenerWebs, StripSize, WebSamples};
 use crate::tank::{Hull, StringerDeck, Surface, TankCloud, Webframe};
 use glam::Vec3;
 use rayon::prelude::*;
@@ -32,6 +33,8 @@ struct Structure {
     /// For a hull plate: points within this distance of its plane are its own (with a loosely
     /// agreeing normal); farther out they need a closely agreeing one.
     band_m: f32,
+    /// For a hull plate: where its stiffeners' webs stand on it (empty until traced).
+    webs: Option<StiffenerWebs>,
 }
 
 /// The structures found, as the labels stage takes them.
@@ -164,16 +167,69 @@ impl Labeller {
                     footprint,
                     is_hull,
                     band_m,
+                    webs: None,
                 }
             })
             .collect();
-        Labeller {
+        let mut labeller = Labeller {
             structures,
             distance_m: lc.distance_m,
             stiffener_depth_m: lc.stiffener_depth_m,
             face_plate_reach_m: lc.face_plate_reach_m,
             cos_hull: lc.hull_normal_angle_deg.to_radians().cos(),
             cos_off_band: lc.hull_off_band_normal_angle_deg.to_radians().cos(),
+        };
+        labeller.trace_stiffener_webs(
+            tank,
+            StripSize {
+                width_m: lc.stiffener_trace_width_m,
+                length_m: lc.stiffener_trace_length_m,
+            },
+        );
+        labeller
+    }
+
+    /// Traces each hull plate's stiffener webs from the points this labeller already calls
+    /// stiffener above the plate's band, with normals square to the plate; and the plate's own
+    /// level from its points with normals along its own.
+    fn trace_stiffener_webs(&mut self, tank: &TankCloud, strip: StripSize) {
+        let hull: Vec<usize> = (0..self.structures.len())
+            .filter(|&k| self.structures[k].is_hull)
+            .collect();
+        let this = &*self;
+        let samples = tank
+            .points
+            .par_chunks(1 << 16)
+            .zip(tank.normals.par_chunks(1 << 16))
+            .map(|(pc, nc)| {
+                let mut parts = vec![WebSamples::default(); hull.len()];
+                for (&p, &n) in pc.iter().zip(nc) {
+                    for (part, &k) in parts.iter_mut().zip(&hull) {
+                        let s = &this.structures[k];
+                        let d = s.plane.signed_distance(p);
+                        if d.abs() > this.stiffener_depth_m || !s.footprint.contains(p) {
+                            continue;
+                        }
+                        let square = n.dot(s.plane.normal).abs() < this.cos_off_band;
+                        if !square && d.abs() <= this.distance_m {
+                            part.add_plate_point(&s.plane, p, d);
+                        } else if square
+                            && d > s.band_m
+                            && this.label(p, n).0 == Class::Stiffener.code()
+                        {
+                            part.add(&s.plane, p, n);
+                        }
+                    }
+                }
+                parts
+            })
+            .reduce(
+                || vec![WebSamples::default(); hull.len()],
+                |a, b| a.into_iter().zip(b).map(|(a, b)| a.merge(b)).collect(),
+            );
+        for (part, k) in samples.into_iter().zip(hull) {
+            let s = &mut self.structures[k];
+            s.webs = Some(part.finish(&s.plane, strip));
         }
     }
 
@@ -181,6 +237,9 @@ impl Labeller {
     pub fn label(&self, p: Vec3, n: Vec3) -> (u8, u16) {
         let mut best: Option<(f32, &Structure)> = None;
         let mut near_hull = false;
+        // In-plane distance to the nearest stiffener web traced on a hull plate this point stands
+        // in front of.
+        let mut web_m = f32::INFINITY;
         // The nearest member plate this point stands square to: its face plate, unless the
         // point is a stiffener on a hull plate passing through the member.
         let mut square_to: Option<(f32, &Structure)> = None;
@@ -189,6 +248,9 @@ impl Labeller {
             let ad = d.abs();
             if s.is_hull && d > 0.0 && d <= self.stiffener_depth_m && s.footprint.contains(p) {
                 near_hull = true;
+                if let Some(e) = s.webs.as_ref().and_then(|w| w.distance(p)) {
+                    web_m = web_m.min(e);
+                }
             }
             let cos = n.dot(s.plane.normal).abs();
             if !s.is_hull && cos < self.cos_hull {
@@ -211,6 +273,18 @@ impl Labeller {
             }
         }
         match (best, square_to) {
+            // Nearer a stiffener's web than the plate it was given: the web's root in front of a
+            // hull plate (measured from the plate's own level there, which a dent lifts), or where
+            // the stiffener passes through a webframe or stringer deck.
+            (Some((bd, s)), _)
+                if web_m < bd
+                    && (!s.is_hull
+                        || s.webs
+                            .as_ref()
+                            .is_some_and(|w| web_m < s.plane.signed_distance(p) - w.level(p))) =>
+            {
+                (Class::Stiffener.code(), 0)
+            }
             (Some((bd, _)), Some((sd, f))) if !near_hull && sd < bd => (f.class.code(), f.instance),
             (Some((_, s)), _) => (s.class.code(), s.instance),
             (None, _) if near_hull => (Class::Stiffener.code(), 0),

@@ -1,0 +1,284 @@
+//! Where a hull plate's stiffeners meet it: each web's trace on the plate, in the plate's 2-D
+//! coordinates. Next to the plate, distance to the plane alone cannot tell a web's root from the
+//! plate (both lie within its noise band, and the estimated normals there blend the two), nor a
+//! shallow stiffener's flange from a plate dented by as much; with the traces known, such a point
+//! goes to whichever is nearer, the plate or the web.
+//!
+//! The stiffeners of one plate run parallel (longitudinals along the ship, vertical stiffeners on a
+//! bulkhead): their direction is found from all the web points together, then each web's trace
+//! from the points in a long, narrow strip along that direction, so that a web seen by a few
+//! points per metre (at a grazing angle, or in a sample) is still traced.
+
+use crate::footprint::Footprint;
+use crate::geometry::{floor_i32, Plane};
+use glam::{Vec2, Vec3};
+use std::collections::HashMap;
+
+/// Web normals are binned by their in-plane angle (mod 180°) in steps of this many degrees.
+const ANGLE_BIN_DEG: f32 = 5.0;
+/// A web point belongs to a direction when its in-plane normal is within this of it.
+const ANGLE_TOLERANCE_DEG: f32 = 15.0;
+/// A second direction of stiffeners on the same plate counts when it holds this share of the
+/// first's web points (stiffeners crossing, e.g. a bulkhead's horizontal and vertical ones).
+const SECOND_DIRECTION_SHARE: f32 = 0.25;
+/// A strip's trace is used only from this many web points (fewer give no reliable position).
+const MIN_SAMPLES: u32 = 4;
+/// The plate's own level (its mean distance from the plane) is taken in cells this size: under a
+/// dent's radius (0.3 m and more), so a dent lifts the level with it.
+const LEVEL_CELL_M: f32 = 0.2;
+
+/// The stiffener webs of one plate: for each direction, the web traces by strip.
+#[derive(Clone, Debug)]
+pub struct StiffenerWebs {
+    u: Vec3,
+    v: Vec3,
+    strip: StripSize,
+    directions: Vec<Direction>,
+    /// Mean distance of the plate's points from its plane, by cell of `LEVEL_CELL_M`.
+    level: HashMap<(i32, i32), f32>,
+}
+
+#[derive(Clone, Debug)]
+struct Direction {
+    /// The webs' normal in the plate's coordinates (the traces run square to it).
+    across: Vec2,
+    /// Mean offset (along `across`) of the web points in each strip, keyed by (across, along) index.
+    traces: HashMap<(i32, i32), f32>,
+}
+
+/// Web points of one plate (on a stiffener, above the plate's band, normal square to the plate), in
+/// any order, from any thread: merge the parts, then [`WebSamples::finish`].
+#[derive(Clone, Default)]
+pub struct WebSamples {
+    /// In-plane position and in-plane normal (not normalised: its length says how square to the
+    /// plate the point's normal stands).
+    points: Vec<(Vec2, Vec2)>,
+    /// Sum and count of the plate points' distances from the plane, by level cell.
+    level: HashMap<(i32, i32), (f32, u32)>,
+}
+
+/// The sizes of a trace's strips, across and along the webs.
+#[derive(Clone, Copy, Debug)]
+pub struct StripSize {
+    pub width_m: f32,
+    pub length_m: f32,
+}
+
+impl WebSamples {
+    pub fn add(&mut self, plane: &Plane, p: Vec3, n: Vec3) {
+        let (u, v) = Footprint::axes(plane);
+        self.points
+            .push((Vec2::new(p.dot(u), p.dot(v)), Vec2::new(n.dot(u), n.dot(v))));
+    }
+
+    /// A point of the plate itself, `d` from its plane.
+    pub fn add_plate_point(&mut self, plane: &Plane, p: Vec3, d: f32) {
+        let (u, v) = Footprint::axes(plane);
+        let s = self.level.entry(level_cell(u, v, p)).or_default();
+        s.0 += d;
+        s.1 += 1;
+    }
+
+    pub fn merge(mut self, mut other: WebSamples) -> WebSamples {
+        self.points.append(&mut other.points);
+        for (key, (sum, n)) in other.level {
+            let s = self.level.entry(key).or_default();
+            s.0 += sum;
+            s.1 += n;
+        }
+        self
+    }
+
+    /// The plate's web directions, then a trace per strip holding enough of their points.
+    pub fn finish(self, plane: &Plane, strip: StripSize) -> StiffenerWebs {
+        let bins = (180.0 / ANGLE_BIN_DEG).round() as usize;
+        let angle_deg = |m: Vec2| m.y.atan2(m.x).to_degrees().rem_euclid(180.0);
+        let bin_of = |a: f32| ((a / ANGLE_BIN_DEG) as usize).min(bins - 1);
+        let mut histogram = vec![0f32; bins];
+        for &(_, m) in &self.points {
+            histogram[bin_of(angle_deg(m))] += m.length_squared();
+        }
+        // Each bin with its neighbours, as the angle of a direction falls across bin edges.
+        let smoothed: Vec<f32> = (0..bins)
+            .map(|b| histogram[(b + bins - 1) % bins] + histogram[b] + histogram[(b + 1) % bins])
+            .collect();
+        let mut peaks: Vec<usize> = Vec::new();
+        let mut order: Vec<usize> = (0..bins).collect();
+        order.sort_by(|&a, &b| smoothed[b].total_cmp(&smoothed[a]));
+        for b in order {
+            let far_from_peaks = peaks.iter().all(|&p| {
+                let gap = (b as f32 - p as f32).abs() * ANGLE_BIN_DEG;
+                gap.min(180.0 - gap) > 2.0 * ANGLE_TOLERANCE_DEG
+            });
+            let strong = peaks.first().map_or(smoothed[b] > 0.0, |&p| {
+                smoothed[b] >= SECOND_DIRECTION_SHARE * smoothed[p]
+            });
+            if !strong || peaks.len() == 2 {
+                break;
+            }
+            if far_from_peaks {
+                peaks.push(b);
+            }
+        }
+        let cos_tolerance = ANGLE_TOLERANCE_DEG.to_radians().cos();
+        let directions = peaks
+            .into_iter()
+            .map(|b| {
+                // The weighted mean angle of the peak's three bins (doubled, as angles mod 180°).
+                let mut sum = Vec2::ZERO;
+                for &(_, m) in &self.points {
+                    let a = angle_deg(m);
+                    let gap = (a - (b as f32 + 0.5) * ANGLE_BIN_DEG).abs();
+                    if gap.min(180.0 - gap) <= 1.5 * ANGLE_BIN_DEG {
+                        let doubled = (2.0 * a).to_radians();
+                        sum += m.length_squared() * Vec2::new(doubled.cos(), doubled.sin());
+                    }
+                }
+                let angle = 0.5 * sum.y.atan2(sum.x);
+                let across = Vec2::new(angle.cos(), angle.sin());
+                let along = across.perp();
+                let mut strips: HashMap<(i32, i32), (u32, f32)> = HashMap::new();
+                for &(q, m) in &self.points {
+                    let len = m.length();
+                    if len == 0.0 || (m.dot(across) / len).abs() < cos_tolerance {
+                        continue;
+                    }
+                    let a = q.dot(across);
+                    let key = (
+                        floor_i32(a / strip.width_m),
+                        floor_i32(q.dot(along) / strip.length_m),
+                    );
+                    let s = strips.entry(key).or_default();
+                    s.0 += 1;
+                    s.1 += a;
+                }
+                let traces = strips
+                    .into_iter()
+                    .filter(|(_, (n, _))| *n >= MIN_SAMPLES)
+                    .map(|(key, (n, sum))| (key, sum / n as f32))
+                    .collect();
+                Direction { across, traces }
+            })
+            .collect();
+        let (u, v) = Footprint::axes(plane);
+        let level = self
+            .level
+            .into_iter()
+            .map(|(key, (sum, n))| (key, sum / n as f32))
+            .collect();
+        StiffenerWebs {
+            u,
+            v,
+            strip,
+            directions,
+            level,
+        }
+    }
+}
+
+fn level_cell(u: Vec3, v: Vec3, p: Vec3) -> (i32, i32) {
+    (
+        floor_i32(p.dot(u) / LEVEL_CELL_M),
+        floor_i32(p.dot(v) / LEVEL_CELL_M),
+    )
+}
+
+impl StiffenerWebs {
+    /// The plate's own level around `p`: its points' mean distance from the plane there (0 where
+    /// none were seen).
+    pub fn level(&self, p: Vec3) -> f32 {
+        self.level
+            .get(&level_cell(self.u, self.v, p))
+            .copied()
+            .unwrap_or(0.0)
+    }
+
+    /// In-plane distance from `p` to the nearest web trace in its strip or the strips beside it;
+    /// None where no web was seen.
+    pub fn distance(&self, p: Vec3) -> Option<f32> {
+        let (q, strip) = (Vec2::new(p.dot(self.u), p.dot(self.v)), self.strip);
+        let mut nearest: Option<f32> = None;
+        for d in &self.directions {
+            let a = q.dot(d.across);
+            let (ia, il) = (
+                floor_i32(a / strip.width_m),
+                floor_i32(q.dot(d.across.perp()) / strip.length_m),
+            );
+            for da in -1..=1 {
+                if let Some(offset) = d.traces.get(&(ia + da, il)) {
+                    let e = (a - offset).abs();
+                    nearest = Some(nearest.map_or(e, |n| n.min(e)));
+                }
+            }
+        }
+        nearest
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const STRIP: StripSize = StripSize {
+        width_m: 0.1,
+        length_m: 2.0,
+    };
+
+    fn plate() -> Plane {
+        Plane::from_point_normal(Vec3::ZERO, Vec3::Z)
+    }
+
+    fn distance(webs: &StiffenerWebs, x: f32, y: f32) -> Option<f32> {
+        webs.distance(Vec3::new(x, y, 0.01))
+    }
+
+    /// Webs standing on the plate z = 0 along x at y = 0.4 and y = 1.2, sparsely seen: each is
+    /// traced where it stands, and nowhere else.
+    #[test]
+    fn webs_are_traced_where_they_stand() {
+        let mut samples = WebSamples::default();
+        for i in 0..200 {
+            let x = i as f32 * 0.05;
+            let z = 0.05 + (i % 10) as f32 * 0.02;
+            let wobble = ((i * 7919) % 11) as f32 * 0.001 - 0.005;
+            // Normals tilted towards the plate near the root still point across the web in-plane.
+            let n = Vec3::new(0.0, 1.0, 0.3).normalize();
+            for y in [0.4, 1.2] {
+                samples.add(&plate(), Vec3::new(x, y + wobble, z), n);
+            }
+        }
+        let webs = samples.finish(&plate(), STRIP);
+        for y in [0.4, 1.2] {
+            let e = distance(&webs, 5.0, y + 0.03).expect("a trace next to the web");
+            assert!(
+                (e - 0.03).abs() < 0.004,
+                "distance {e} beside the web at {y}"
+            );
+        }
+        assert!(distance(&webs, 5.0, 0.8).is_none(), "no trace between webs");
+        assert!(
+            distance(&webs, 14.0, 0.4).is_none(),
+            "no trace beyond the web's end"
+        );
+    }
+
+    /// Stiffeners crossing at right angles are both traced; scattered plate-like normals are not.
+    #[test]
+    fn crossing_stiffeners_are_both_traced() {
+        let mut samples = WebSamples::default();
+        for i in 0..100 {
+            let t = i as f32 * 0.02;
+            samples.add(&plate(), Vec3::new(t, 0.5, 0.1), Vec3::Y);
+            samples.add(&plate(), Vec3::new(0.5, t, 0.1), Vec3::X);
+        }
+        let webs = samples.finish(&plate(), STRIP);
+        assert!(distance(&webs, 1.5, 0.52).is_some_and(|e| (e - 0.02).abs() < 1e-3));
+        assert!(distance(&webs, 0.47, 1.5).is_some_and(|e| (e - 0.03).abs() < 1e-3));
+    }
+
+    #[test]
+    fn no_web_points_no_traces() {
+        let webs = WebSamples::default().finish(&plate(), STRIP);
+        assert!(distance(&webs, 0.0, 0.0).is_none());
+    }
+}
