@@ -12,7 +12,7 @@
 use crate::footprint::Footprint;
 use crate::geometry::{floor_i32, Plane};
 use glam::{Vec2, Vec3};
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 
 /// Web normals are binned by their in-plane angle (mod 180°) in steps of this many degrees.
 const ANGLE_BIN_DEG: f32 = 5.0;
@@ -137,7 +137,7 @@ impl WebSamples {
                 let angle = 0.5 * sum.y.atan2(sum.x);
                 let across = Vec2::new(angle.cos(), angle.sin());
                 let along = across.perp();
-                let mut strips: HashMap<(i32, i32), (u32, f32)> = HashMap::new();
+                let mut strips: HashMap<(i32, i32), (u32, f32)> = HashMap::default();
                 for &(q, m) in &self.points {
                     let len = m.length();
                     if len == 0.0 || (m.dot(across) / len).abs() < cos_tolerance {

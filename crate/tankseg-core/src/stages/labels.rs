@@ -233,24 +233,33 @@ impl Labeller {
         }
     }
 
+    /// In-plane distance from `p` to the nearest stiffener web traced on the hull plates in
+    /// `plates` (a bit per structure index).
+    fn nearest_web_m(&self, p: Vec3, plates: u8) -> f32 {
+        self.structures
+            .iter()
+            .take(u8::BITS as usize)
+            .enumerate()
+            .filter(|(k, _)| plates & (1 << k) != 0)
+            .filter_map(|(_, s)| s.webs.as_ref()?.distance(p))
+            .fold(f32::INFINITY, f32::min)
+    }
+
     /// The class code and instance of a point at `p` with unit normal `n` (tank frame).
     pub fn label(&self, p: Vec3, n: Vec3) -> (u8, u16) {
         let mut best: Option<(f32, &Structure)> = None;
         let mut near_hull = false;
-        // In-plane distance to the nearest stiffener web traced on a hull plate this point stands
-        // in front of.
-        let mut web_m = f32::INFINITY;
+        // The hull plates this point stands in front of (a bit per index: the hull comes first).
+        let mut in_front_of = 0u8;
         // The nearest member plate this point stands square to: its face plate, unless the
         // point is a stiffener on a hull plate passing through the member.
         let mut square_to: Option<(f32, &Structure)> = None;
-        for s in &self.structures {
+        for (k, s) in self.structures.iter().enumerate() {
             let d = s.plane.signed_distance(p);
             let ad = d.abs();
             if s.is_hull && d > 0.0 && d <= self.stiffener_depth_m && s.footprint.contains(p) {
                 near_hull = true;
-                if let Some(e) = s.webs.as_ref().and_then(|w| w.distance(p)) {
-                    web_m = web_m.min(e);
-                }
+                in_front_of |= 1 << k;
             }
             let cos = n.dot(s.plane.normal).abs();
             if !s.is_hull && cos < self.cos_hull {
@@ -277,11 +286,14 @@ impl Labeller {
             // hull plate (measured from the plate's own level there, which a dent lifts), or where
             // the stiffener passes through a webframe or stringer deck.
             (Some((bd, s)), _)
-                if web_m < bd
-                    && (!s.is_hull
-                        || s.webs
-                            .as_ref()
-                            .is_some_and(|w| web_m < s.plane.signed_distance(p) - w.level(p))) =>
+                if near_hull && {
+                    let from_plate = match (&s.webs, s.is_hull) {
+                        (Some(w), true) => bd.min(s.plane.signed_distance(p) - w.level(p)),
+                        (None, true) => 0.0,
+                        (_, false) => bd,
+                    };
+                    from_plate > 0.0 && self.nearest_web_m(p, in_front_of) < from_plate
+                } =>
             {
                 (Class::Stiffener.code(), 0)
             }
