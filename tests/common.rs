@@ -241,6 +241,17 @@ pub fn check(case: &Case, webframe_tol_m: f64, stringer_tol_m: f64, min_miou: f6
         "stringer deck position error {sp:.4} m"
     );
     check_instances(case);
+    // The contract's other structure (brackets under the decks, the knuckle shelf) is not a
+    // deck's face plate: the brackets stand square to the deck, but away from its free edge.
+    let (pred, truth) = (&case.seg.labels.label, &case.scan.labels);
+    let other = truth.iter().filter(|&&t| t == Class::Other.code()).count();
+    let as_deck = (pred.iter().zip(truth))
+        .filter(|(&p, &t)| t == Class::Other.code() && p == Class::StringerDeck.code())
+        .count();
+    assert!(
+        as_deck as f64 <= 0.2 * other as f64,
+        "{as_deck} of {other} points of other structure painted stringer deck"
+    );
     let iou = class_iou(case);
     let m = miou(case);
     assert!(

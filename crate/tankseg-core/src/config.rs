@@ -446,6 +446,11 @@ pub struct LabelConfig {
     /// (and inside its footprint, away from the hull's stiffeners) is on its face plate (ours: face
     /// plates are 0.15–0.6 m wide, centred on the web).
     pub face_plate_reach_m: f32,
+    /// A stringer deck's face plate stands on its free edge: this far across it, on one side, the
+    /// deck's footprint ends (ours: beyond the footprint's margin, up to ~2 m where its 0.5 m cells
+    /// lie diagonal to the edge; a bracket under the deck has the deck on both sides, as decks run
+    /// for metres along their walls).
+    pub face_plate_edge_probe_m: f32,
     /// Points this close to a hull plate that are on no other structure are its longitudinal
     /// stiffeners (ours: T-profiles stand 0.2–0.5 m proud of the plate).
     pub stiffener_depth_m: f32,
@@ -468,6 +473,7 @@ impl Default for LabelConfig {
             footprint_cell_m: 0.5,
             hull_normal_angle_deg: 60.0,
             face_plate_reach_m: 0.35,
+            face_plate_edge_probe_m: 2.5,
             hull_band_sigmas: 3.0,
             hull_band_min_m: 0.03,
             hull_off_band_normal_angle_deg: 25.0,
@@ -655,6 +661,10 @@ impl Config {
             ("stringers.coverage_cell_m", self.stringers.coverage_cell_m),
             ("labels.distance_m", self.labels.distance_m),
             ("labels.face_plate_reach_m", self.labels.face_plate_reach_m),
+            (
+                "labels.face_plate_edge_probe_m",
+                self.labels.face_plate_edge_probe_m,
+            ),
             ("labels.hull_band_sigmas", self.labels.hull_band_sigmas),
             ("labels.hull_band_min_m", self.labels.hull_band_min_m),
             ("labels.footprint_cell_m", self.labels.footprint_cell_m),

@@ -90,6 +90,7 @@ pub struct Labeller {
     distance_m: f32,
     stiffener_depth_m: f32,
     face_plate_reach_m: f32,
+    face_plate_edge_probe_m: f32,
     cos_hull: f32,
     cos_off_band: f32,
 }
@@ -176,6 +177,7 @@ impl Labeller {
             distance_m: lc.distance_m,
             stiffener_depth_m: lc.stiffener_depth_m,
             face_plate_reach_m: lc.face_plate_reach_m,
+            face_plate_edge_probe_m: lc.face_plate_edge_probe_m,
             cos_hull: lc.hull_normal_angle_deg.to_radians().cos(),
             cos_off_band: lc.hull_off_band_normal_angle_deg.to_radians().cos(),
         };
@@ -233,6 +235,20 @@ impl Labeller {
         }
     }
 
+    /// Whether a point at `p` with normal `n`, standing square to stringer deck `s`, is on its free
+    /// edge, as the deck's face plate is: across the point, on one side, the deck ends. A bracket
+    /// under the deck, or a webframe crossing it, has the deck on both sides. (Not asked of a
+    /// webframe: near the corners of its opening, the footprint's coarse cells fill the opening
+    /// as far as a probe reaches, and its face plates are told by distance alone.)
+    fn on_free_edge(&self, s: &Structure, p: Vec3, n: Vec3) -> bool {
+        if s.class != Class::StringerDeck {
+            return true;
+        }
+        let across = (n - s.plane.normal * n.dot(s.plane.normal)).normalize_or_zero();
+        let probe = across * self.face_plate_edge_probe_m;
+        !s.footprint.contains(p + probe) || !s.footprint.contains(p - probe)
+    }
+
     /// In-plane distance from `p` to the nearest stiffener web traced on the hull plates in
     /// `plates` (a bit per structure index).
     fn nearest_web_m(&self, p: Vec3, plates: u8) -> f32 {
@@ -266,6 +282,7 @@ impl Labeller {
                 if ad <= self.face_plate_reach_m
                     && square_to.is_none_or(|(sd, _)| ad < sd)
                     && s.footprint.contains(p)
+                    && self.on_free_edge(s, p, n)
                 {
                     square_to = Some((ad, s));
                 }
