@@ -303,6 +303,19 @@ test('a PLY scan fed through the file input gives the same spacings as `tankseg 
   }
 });
 
+/// The RGB of one pixel of the 3D canvas (the drawing buffer is preserved).
+function canvasPixel(page, x, y) {
+  return page.evaluate(([x, y]) => {
+    const gl = document.getElementById('canvas');
+    const c = document.createElement('canvas');
+    c.width = gl.width;
+    c.height = gl.height;
+    const ctx = c.getContext('2d');
+    ctx.drawImage(gl, 0, 0);
+    return Array.from(ctx.getImageData(x, y, 1, 1).data.slice(0, 3));
+  }, [x, y]);
+}
+
 test('above the point budget (?segment-points) the page segments an even sample and labels every point, as the CLI does; above the GPU budget (?gpu-points) the view draws its level of detail', async () => {
   const budget = 300_000;
   const gpu = 150_000;
@@ -351,15 +364,29 @@ test('above the point budget (?segment-points) the page segments an even sample 
     assert.match(await page.textContent('#drawn'), new RegExp(`^${atStart.points.toLocaleString('en-US').replace(/,/g, ' ')} of ${demo.points.toLocaleString('en-US').replace(/,/g, ' ')} points drawn`));
     // Flown to a dent (a few metres from its plate), at rest, a new selection: the plate in the
     // middle of the view as dense as the whole cloud draws it (farther plates are sparser).
+    // The background, from the corner of the whole tank's view.
+    const background = await canvasPixel(page, 2, 2);
     await page.click('#deformation-table tbody tr:nth-child(1)', { force: true });
     await settle(page);
     await settle(page);
     const near = await page.evaluate(() => window.tankseg.drawn());
     assert.ok(near.lod && near.points <= gpu, `${near.points} points drawn close up`);
-    // Pixels of the webframe colour in the middle fifth of the view: the dent's webframe, square
-    // to the camera.
-    const webframe = await legendColour(page, 'Webframe');
-    const covered = async () => (await colourCounts(page, [webframe], { centre: 0.2 }))[0];
+    // Pixels in the middle fifth of the view that the drawn points cover (not the background).
+    const covered = () => page.evaluate((bg) => {
+      const gl = document.getElementById('canvas');
+      const c = document.createElement('canvas');
+      c.width = gl.width;
+      c.height = gl.height;
+      const ctx = c.getContext('2d');
+      ctx.drawImage(gl, 0, 0);
+      const [x0, y0] = [Math.round(0.4 * c.width), Math.round(0.4 * c.height)];
+      const px = ctx.getImageData(x0, y0, Math.round(0.2 * c.width), Math.round(0.2 * c.height)).data;
+      let n = 0;
+      for (let i = 0; i < px.length; i += 4) {
+        if (Math.abs(px[i] - bg[0]) + Math.abs(px[i + 1] - bg[1]) + Math.abs(px[i + 2] - bg[2]) > 12) n++;
+      }
+      return n;
+    }, background);
     const lodCover = await covered();
     await page.evaluate((n) => window.tankseg.pointBudget(n), demo.points);
     await settle(page);
@@ -367,8 +394,8 @@ test('above the point budget (?segment-points) the page segments an even sample 
     assert.deepEqual(whole, { points: demo.points, lod: false });
     assert.equal(await page.isHidden('#drawn'), true);
     const wholeCover = await covered();
-    assert.ok(wholeCover > 1000, `the whole cloud draws ${wholeCover} webframe pixels in the middle`);
-    assert.ok(lodCover >= 0.95 * wholeCover, `the level of detail draws ${lodCover} webframe pixels in the middle, the whole cloud ${wholeCover}`);
+    assert.ok(wholeCover > 1000, `the whole cloud covers ${wholeCover} pixels in the middle`);
+    assert.ok(lodCover >= 0.95 * wholeCover, `the level of detail covers ${lodCover} pixels in the middle, the whole cloud ${wholeCover}`);
     assert.deepEqual(errors, []);
   } finally {
     await page.close();
