@@ -303,7 +303,7 @@ test('a PLY scan fed through the file input gives the same spacings as `tankseg 
   }
 });
 
-/// The RGB of one pixel of the 3D canvas (the drawing buffer is preserved).
+/// The colour (#rrggbb) of one pixel of the 3D canvas (the drawing buffer is preserved).
 function canvasPixel(page, x, y) {
   return page.evaluate(([x, y]) => {
     const gl = document.getElementById('canvas');
@@ -312,7 +312,8 @@ function canvasPixel(page, x, y) {
     c.height = gl.height;
     const ctx = c.getContext('2d');
     ctx.drawImage(gl, 0, 0);
-    return Array.from(ctx.getImageData(x, y, 1, 1).data.slice(0, 3));
+    const [r, g, b] = ctx.getImageData(x, y, 1, 1).data;
+    return `#${[r, g, b].map((v) => v.toString(16).padStart(2, '0')).join('')}`;
   }, [x, y]);
 }
 
@@ -372,21 +373,7 @@ test('above the point budget (?segment-points) the page segments an even sample 
     const near = await page.evaluate(() => window.tankseg.drawn());
     assert.ok(near.lod && near.points <= gpu, `${near.points} points drawn close up`);
     // Pixels in the middle fifth of the view that the drawn points cover (not the background).
-    const covered = () => page.evaluate((bg) => {
-      const gl = document.getElementById('canvas');
-      const c = document.createElement('canvas');
-      c.width = gl.width;
-      c.height = gl.height;
-      const ctx = c.getContext('2d');
-      ctx.drawImage(gl, 0, 0);
-      const [x0, y0] = [Math.round(0.4 * c.width), Math.round(0.4 * c.height)];
-      const px = ctx.getImageData(x0, y0, Math.round(0.2 * c.width), Math.round(0.2 * c.height)).data;
-      let n = 0;
-      for (let i = 0; i < px.length; i += 4) {
-        if (Math.abs(px[i] - bg[0]) + Math.abs(px[i + 1] - bg[1]) + Math.abs(px[i + 2] - bg[2]) > 12) n++;
-      }
-      return n;
-    }, background);
+    const covered = () => colourCounts(page, [background], { centre: 0.2, unlike: true });
     const lodCover = await covered();
     await page.evaluate((n) => window.tankseg.pointBudget(n), demo.points);
     await settle(page);

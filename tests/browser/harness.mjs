@@ -110,9 +110,10 @@ export async function legendColour(page, name) {
 }
 
 /// Pixels of the 3D canvas (the drawing buffer is preserved) matching each colour exactly; with
-/// `centre`, only in the middle box of that share of the canvas's width and height.
-export async function colourCounts(page, hexes, { centre = 1 } = {}) {
-  return page.evaluate(([hexes, centre]) => {
+/// `centre`, only in the middle box of that share of the canvas's width and height. With `unlike`,
+/// one count: the pixels matching none of the colours.
+export async function colourCounts(page, hexes, { centre = 1, unlike = false } = {}) {
+  return page.evaluate(([hexes, centre, unlike]) => {
     const gl = document.getElementById('canvas');
     const c = document.createElement('canvas');
     c.width = gl.width;
@@ -127,15 +128,21 @@ export async function colourCounts(page, hexes, { centre = 1 } = {}) {
       const y = Math.floor(i / 4 / c.width);
       return Math.abs(x / c.width - 0.5) <= centre / 2 && Math.abs(y / c.height - 0.5) <= centre / 2;
     };
+    let none = 0;
     for (let i = 0; i < px.length; i += 4) {
       if (centre < 1 && !inside(i)) continue;
+      let matched = false;
       for (let k = 0; k < want.length; k++) {
         const w = want[k];
-        if (Math.abs(px[i] - w[0]) <= 2 && Math.abs(px[i + 1] - w[1]) <= 2 && Math.abs(px[i + 2] - w[2]) <= 2) counts[k]++;
+        if (Math.abs(px[i] - w[0]) <= 2 && Math.abs(px[i + 1] - w[1]) <= 2 && Math.abs(px[i + 2] - w[2]) <= 2) {
+          counts[k]++;
+          matched = true;
+        }
       }
+      if (!matched) none++;
     }
-    return counts;
-  }, [hexes, centre]);
+    return unlike ? none : counts;
+  }, [hexes, centre, unlike]);
 }
 
 /// Waits for the view to have drawn a full frame after a change (two animation frames).
