@@ -355,6 +355,7 @@ fn scale_for(reach_m: f64) -> f64 {
 
 /// What a LAS writer is asked for: `version`, point `format` (LAZ when `compress`), and the extra
 /// bytes attributes every point carries (name, description; 32-bit floats).
+#[derive(Clone, Copy)]
 struct Layout<'a> {
     version: (u8, u8),
     format: u8,
@@ -389,14 +390,40 @@ fn extra_bytes_vlr(floats: &[(&str, &str)]) -> las::Vlr {
     }
 }
 
-/// A writer of `layout` with coordinates around `origin`, to 0.1 mm unless points reach farther
-/// than that allows (`reach_m`).
-fn writer<W: std::io::Write + std::io::Seek + Send + Sync + 'static>(
-    w: W,
-    layout: Layout,
-    origin: DVec3,
-    reach_m: f64,
-) -> Result<las::Writer<W>, FormatError> {
+/// Where LAS stores a point's coordinates: 32-bit integers, in steps of `scale` from `offset`.
+#[derive(Clone, Copy)]
+struct Quantizer {
+    scale: f64,
+    offset: DVec3,
+}
+
+impl Quantizer {
+    /// About `origin` rounded to the metre, to 0.1 mm unless points reach farther than that
+    /// allows (`reach_m`).
+    fn around(origin: DVec3, reach_m: f64) -> Quantizer {
+        Quantizer {
+            scale: scale_for(reach_m),
+            offset: origin.round(),
+        }
+    }
+
+    /// The integers of `p`; None where they would not fit.
+    fn ints(&self, p: DVec3) -> Option<[i32; 3]> {
+        let q = ((p - self.offset) / self.scale).round();
+        let range = i32::MIN as f64..=i32::MAX as f64;
+        q.to_array()
+            .iter()
+            .all(|c| range.contains(c))
+            .then(|| q.to_array().map(|c| c as i32))
+    }
+
+    fn position(&self, ints: [i32; 3]) -> DVec3 {
+        DVec3::from_array(ints.map(f64::from)) * self.scale + self.offset
+    }
+}
+
+/// The header of `layout` with coordinates as `q` stores them, its counts and bounds still zero.
+fn header(layout: Layout, q: Quantizer) -> Result<las::Header, FormatError> {
     let mut builder = las::Builder::from(layout.version);
     builder.generating_software = format!("tankseg {}", env!("CARGO_PKG_VERSION"));
     builder.point_format = las::point::Format::new(layout.format).map_err(error)?;
@@ -405,22 +432,142 @@ fn writer<W: std::io::Write + std::io::Seek + Send + Sync + 'static>(
         builder.point_format.extra_bytes = 4 * layout.extra_floats.len() as u16;
         builder.vlrs.push(extra_bytes_vlr(layout.extra_floats));
     }
-    let scale = scale_for(reach_m);
-    let t = |o: f64| las::Transform {
-        scale,
-        offset: o.round(),
+    let t = |offset: f64| las::Transform {
+        scale: q.scale,
+        offset,
     };
     builder.transforms = las::Vector {
-        x: t(origin.x),
-        y: t(origin.y),
-        z: t(origin.z),
+        x: t(q.offset.x),
+        y: t(q.offset.y),
+        z: t(q.offset.z),
     };
-    las::Writer::new(w, builder.into_header().map_err(error)?).map_err(error)
+    let mut header = builder.into_header().map_err(error)?;
+    if layout.compress {
+        header.add_laz_vlr().map_err(error)?;
+    }
+    Ok(header)
+}
+
+/// Where point records go: into the file as they are (LAS), or through the `laz` crate's parallel
+/// compressor (LAZ).
+enum RecordSink<W: std::io::Write + std::io::Seek + Send + Sync> {
+    Plain(W),
+    Laz(laz::ParLasZipCompressor<W>),
+}
+
+/// LASzip's chunk: the compressor packs each of a batch's chunks on its own thread.
+const LASZIP_CHUNK_POINTS: usize = 50_000;
+
+/// Writes `n` point records of `layout` with coordinates `position(i)` (one that is not finite is
+/// stored as the offset, as the `las` crate stores it, and left out of the bounds) and the rest
+/// of each record, from byte 12, filled by `rest(i, bytes)`. The records are built as bytes on
+/// every core, a few LAZ chunks per thread at a time, then written or compressed; the header's
+/// counts and bounds last. (The `las` crate's writer builds a `Point` per point on one thread,
+/// which cost more than compressing them.) Gives the writer back at the file's start.
+fn write_records<W: std::io::Write + std::io::Seek + Send + Sync>(
+    mut w: W,
+    layout: Layout,
+    q: Quantizer,
+    n: usize,
+    position: impl Fn(usize) -> DVec3 + Sync,
+    rest: impl Fn(usize, &mut [u8]) + Sync,
+) -> Result<W, FormatError> {
+    use rayon::prelude::*;
+    use std::io::SeekFrom;
+    const BLOCK_RECORDS: usize = 4096;
+    let header = header(layout, q)?;
+    let start = w.stream_position()?;
+    header.write_to(&mut w).map_err(error)?;
+    let len = header.point_format().len() as usize;
+    let mut sink = match layout.compress {
+        true => {
+            let vlr = header.laz_vlr().map_err(error)?;
+            RecordSink::Laz(laz::ParLasZipCompressor::new(w, vlr).map_err(laz_error)?)
+        }
+        false => RecordSink::Plain(w),
+    };
+    let empty = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+    let union = |a: (DVec3, DVec3), b: (DVec3, DVec3)| (a.0.min(b.0), a.1.max(b.1));
+    let mut bounds = empty;
+    let batch = 4 * rayon::current_num_threads() * LASZIP_CHUNK_POINTS;
+    let mut bytes = Vec::new();
+    for first in (0..n).step_by(batch) {
+        bytes.clear();
+        bytes.resize(batch.min(n - first) * len, 0);
+        let part = bytes
+            .par_chunks_mut(BLOCK_RECORDS * len)
+            .enumerate()
+            .map(|(b, block)| {
+                let mut bounds = empty;
+                for (j, record) in block.chunks_exact_mut(len).enumerate() {
+                    let i = first + b * BLOCK_RECORDS + j;
+                    let p = position(i);
+                    let ints = match p.is_finite() {
+                        true => q.ints(p).ok_or(i)?,
+                        false => [0; 3],
+                    };
+                    for (k, c) in ints.iter().enumerate() {
+                        record[4 * k..4 * k + 4].copy_from_slice(&c.to_le_bytes());
+                    }
+                    rest(i, &mut record[12..]);
+                    if p.is_finite() {
+                        let at = q.position(ints);
+                        bounds = union(bounds, (at, at));
+                    }
+                }
+                Ok::<_, usize>(bounds)
+            })
+            .try_reduce(|| empty, |a, b| Ok(union(a, b)))
+            .map_err(|i| {
+                FormatError::Other(format!(
+                    "point {i} lies beyond the reach of LAS's 32-bit coordinates at {} m",
+                    q.scale
+                ))
+            })?;
+        bounds = union(bounds, part);
+        match &mut sink {
+            RecordSink::Plain(w) => w.write_all(&bytes)?,
+            RecordSink::Laz(c) => c.compress_many(&bytes)?,
+        }
+    }
+    let mut w = match sink {
+        RecordSink::Plain(w) => w,
+        RecordSink::Laz(mut c) => {
+            c.done().map_err(laz_error)?;
+            c.into_inner()
+        }
+    };
+    let end = w.stream_position()?;
+    let mut raw = header.into_raw().map_err(error)?;
+    let count = n as u64;
+    // LAS 1.4 keeps the legacy count 0 for the extended formats; 1.2 has only the legacy one.
+    raw.number_of_point_records = match layout.format >= 6 {
+        true => 0,
+        false => u32::try_from(n).map_err(|_| {
+            FormatError::Other(format!("{n} points are more than LAS 1.2 can hold"))
+        })?,
+    };
+    if let Some(large) = raw.large_file.as_mut() {
+        large.number_of_point_records = count;
+    }
+    if let Some(evlr) = raw.evlr.as_mut() {
+        evlr.start_of_first_evlr = end;
+    }
+    let (min, max) = match bounds.0.is_finite() {
+        true => bounds,
+        false => (DVec3::ZERO, DVec3::ZERO),
+    };
+    (raw.min_x, raw.min_y, raw.min_z) = (min.x, min.y, min.z);
+    (raw.max_x, raw.max_y, raw.max_z) = (max.x, max.y, max.z);
+    w.seek(SeekFrom::Start(start))?;
+    raw.write_to(&mut w).map_err(error)?;
+    w.seek(SeekFrom::Start(start))?;
+    Ok(w)
 }
 
 /// Writes the labels as LAS 1.4 point format 7 (LAZ when `compress`), coordinates to 0.1 mm,
 /// the deviation (where given) as the extra bytes attribute `deviation`; gives the writer back.
-pub fn write_labels<W: std::io::Write + std::io::Seek + Send + Sync + 'static>(
+pub fn write_labels<W: std::io::Write + std::io::Seek + Send + Sync>(
     w: W,
     compress: bool,
     offset: DVec3,
@@ -448,60 +595,42 @@ pub fn write_labels<W: std::io::Write + std::io::Seek + Send + Sync + 'static>(
         compress,
         extra_floats: extra,
     };
-    let writer = writer(w, layout, offset, reach)?;
-    let records = points.iter().zip(labels).zip(instances).enumerate();
-    let points = records.map(|(i, ((p, &label), &instance))| {
-        let q = offset + p.as_dvec3();
+    // Point format 7 from byte 12 (LAS 1.4 R15, table 12): intensity, return and flag bytes, the
+    // class at 16, user data, scan angle, the source ID at 20, the GPS time (a segmentation has
+    // none: 0), RGB at 30, then the extra bytes.
+    let rest = |i: usize, r: &mut [u8]| {
         // A code outside the contract is written as noise.
-        let class = Class::from_code(label).unwrap_or(Class::Noise);
-        let [r, g, b] = class.colour().map(|c| c as u16 * 257);
-        Ok(las::Point {
-            x: q.x,
-            y: q.y,
-            z: q.z,
-            classification: las::point::Classification::new(class.las_class()).map_err(error)?,
-            point_source_id: instance,
-            color: Some(las::Color::new(r, g, b)),
-            // Point format 7 carries a GPS time; a segmentation has none to give.
-            gps_time: Some(0.0),
-            extra_bytes: deviation.map_or(Vec::new(), |d| d[i].to_le_bytes().to_vec()),
-            ..Default::default()
-        })
-    });
-    write_batched(writer, points)
-}
-
-/// Hands the points to the writer a few LAZ chunks per thread at a time, which its parallel
-/// compressor packs at once (point by point, it packs one chunk at a time on one thread).
-fn write_batched<W: std::io::Write + std::io::Seek + Send + Sync + 'static>(
-    mut writer: las::Writer<W>,
-    points: impl Iterator<Item = Result<las::Point, FormatError>>,
-) -> Result<W, FormatError> {
-    const LASZIP_CHUNK_POINTS: usize = 50_000;
-    let batch_points = 4 * rayon::current_num_threads() * LASZIP_CHUNK_POINTS;
-    let mut batch = Vec::with_capacity(batch_points);
-    let mut points = points.peekable();
-    while points.peek().is_some() {
-        batch.clear();
-        for p in points.by_ref().take(batch_points) {
-            batch.push(p?);
+        let class = Class::from_code(labels[i]).unwrap_or(Class::Noise);
+        r[16 - 12] = class.las_class();
+        r[20 - 12..22 - 12].copy_from_slice(&instances[i].to_le_bytes());
+        for (k, c) in class.colour().into_iter().enumerate() {
+            let at = 30 - 12 + 2 * k;
+            r[at..at + 2].copy_from_slice(&(c as u16 * 257).to_le_bytes());
         }
-        writer.write_points(&batch).map_err(error)?;
-    }
-    writer.into_inner().map_err(error)
+        if let Some(d) = deviation {
+            r[36 - 12..40 - 12].copy_from_slice(&d[i].to_le_bytes());
+        }
+    };
+    let q = Quantizer::around(offset, reach);
+    let position = |i: usize| offset + points[i].as_dvec3();
+    write_records(w, layout, q, points.len(), position, rest)
 }
 
 /// Writes plain points as LAS 1.2 point format 0 (LAZ when `compress`): `tankseg convert`, tests
 /// and fixtures.
-pub fn write_points<W: std::io::Write + std::io::Seek + Send + Sync + 'static>(
+pub fn write_points<W: std::io::Write + std::io::Seek + Send + Sync>(
     w: W,
     compress: bool,
     points: &[DVec3],
 ) -> Result<W, FormatError> {
     let origin = crate::robust_origin(points);
     // LAS has no NaN: points without finite coordinates are left out.
-    let finite = || points.iter().filter(|p| p.is_finite());
-    let reach = finite()
+    let finite: std::borrow::Cow<[DVec3]> = match points.iter().all(|p| p.is_finite()) {
+        true => points.into(),
+        false => points.iter().copied().filter(|p| p.is_finite()).collect(),
+    };
+    let reach = finite
+        .iter()
         .map(|p| (*p - origin.round()).abs().max_element())
         .fold(0.0, f64::max);
     let layout = Layout {
@@ -510,16 +639,10 @@ pub fn write_points<W: std::io::Write + std::io::Seek + Send + Sync + 'static>(
         compress,
         extra_floats: &[],
     };
-    let writer = writer(w, layout, origin, reach)?;
-    let points = finite().map(|p| {
-        Ok(las::Point {
-            x: p.x,
-            y: p.y,
-            z: p.z,
-            ..Default::default()
-        })
-    });
-    write_batched(writer, points)
+    let q = Quantizer::around(origin, reach);
+    // Point format 0 holds nothing else a bare point has: the rest stays 0.
+    let position = |i: usize| finite[i];
+    write_records(w, layout, q, finite.len(), position, |_, _| {})
 }
 
 /// Reads a labels LAS/LAZ back: points, labels, instances (tests and round trips).
@@ -614,6 +737,77 @@ mod tests {
                     .max_element()
                     < 2e-4
             );
+        }
+    }
+
+    /// A labels LAZ of several chunks, written a batch at a time on every core, reads back in the
+    /// `las` crate as it was written: count, bounds, class, source ID, colour, deviation.
+    #[test]
+    fn labels_of_many_chunks_read_back_in_the_las_crate() {
+        let n = 130_001;
+        let offset = DVec3::new(500_000.5, 6_200_000.0, -3.0);
+        let points: Vec<Vec3> = (0..n)
+            .map(|i| {
+                let f = |k: f64| ((i as f64 * k).fract() * 30.0 - 5.0) as f32;
+                Vec3::new(f(0.618_034), f(0.414_214), f(0.732_051))
+            })
+            .collect();
+        let labels: Vec<u8> = (0..n).map(|i| [1, 8, 9, 10, 0, 255][i % 6]).collect();
+        let instances: Vec<u16> = (0..n).map(|i| (i % 11) as u16).collect();
+        let deviation: Vec<f32> = (0..n).map(|i| i as f32 * -1e-6).collect();
+        for compress in [false, true] {
+            let per_point = crate::PointLabels {
+                labels: &labels,
+                instances: &instances,
+                deviation: Some(&deviation),
+            };
+            let bytes = write_labels(
+                Cursor::new(Vec::new()),
+                compress,
+                offset,
+                &points,
+                per_point,
+            )
+            .unwrap()
+            .into_inner();
+            let mut reader = las::Reader::new(Cursor::new(bytes)).unwrap();
+            let header = reader.header().clone();
+            assert_eq!(header.number_of_points(), n as u64);
+            let back: Vec<las::Point> = reader.points().map(Result::unwrap).collect();
+            assert_eq!(back.len(), n);
+            let b = header.bounds();
+            let lo = back
+                .iter()
+                .fold(DVec3::INFINITY, |m, p| m.min(DVec3::new(p.x, p.y, p.z)));
+            let hi = back
+                .iter()
+                .fold(DVec3::NEG_INFINITY, |m, p| m.max(DVec3::new(p.x, p.y, p.z)));
+            assert!(
+                (DVec3::new(b.min.x, b.min.y, b.min.z) - lo)
+                    .abs()
+                    .max_element()
+                    < 1e-9
+            );
+            assert!(
+                (DVec3::new(b.max.x, b.max.y, b.max.z) - hi)
+                    .abs()
+                    .max_element()
+                    < 1e-9
+            );
+            for (i, p) in back.iter().enumerate().step_by(997) {
+                let want = offset + points[i].as_dvec3();
+                assert!((DVec3::new(p.x, p.y, p.z) - want).abs().max_element() <= 5e-5);
+                let class = Class::from_code(labels[i]).unwrap();
+                assert_eq!(u8::from(p.classification), class.las_class(), "point {i}");
+                assert_eq!(p.point_source_id, instances[i]);
+                let c = p.color.unwrap();
+                assert_eq!(
+                    [c.red, c.green, c.blue],
+                    class.colour().map(|v| v as u16 * 257)
+                );
+                assert_eq!(p.extra_bytes, deviation[i].to_le_bytes());
+                assert_eq!(p.gps_time, Some(0.0));
+            }
         }
     }
 
@@ -739,7 +933,6 @@ mod tests {
             let mut bytes = write_points(Cursor::new(Vec::new()), compress, &pts)
                 .unwrap()
                 .into_inner();
-            eprintln!("LEN {compress} {}", bytes.len());
             bytes.truncate(bytes.len() * 2 / 3);
             let e = crate::read_bytes(&bytes, "t.laz").unwrap_err();
             assert!(
