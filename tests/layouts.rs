@@ -128,9 +128,9 @@ fn bulkhead_deck_face_plates_beside_the_end_webframes() {
 }
 
 /// Deep, close longitudinals (0.5 m every 0.6 m) and shallow, sparse ones (0.15 m every 1.1 m).
-/// The shallow ones hold the mIoU lower (0.930 seen, their own IoU 0.73): on the long plates their
-/// webs are seen by few points behind the flange, and the flange stands 0.15 m proud, where a
-/// dented plate's points may be too, so it is painted hull where no web was traced.
+/// The shallow ones' flange stands within the label distance of the plate, where only its height
+/// above the plate's own level tells it from the plate; their roots hold the mIoU a little lower
+/// (0.946 seen, their own IoU 0.80): on the long plates few points see the web behind the flange.
 #[test]
 fn other_stiffeners() {
     for (depth, spacing, seed) in [(0.5, 0.6, 37), (0.15, 1.1, 38)] {
@@ -139,7 +139,7 @@ fn other_stiffeners() {
             stiffener_spacing_m: spacing,
             ..Default::default()
         };
-        check_layout(layout, seed, Side::Port, 0.92);
+        check_layout(layout, seed, Side::Port, 0.94);
     }
 }
 

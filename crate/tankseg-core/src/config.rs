@@ -464,6 +464,11 @@ pub struct LabelConfig {
     /// ...and this long, each strip's web taken as straight (ours: webs are straight for metres,
     /// and a web seen at a grazing angle has only a few points per metre).
     pub stiffener_trace_length_m: f32,
+    /// A point standing proud of its hull plate's own level there (the plate's mean, which a dent
+    /// lifts with it) by more than this many of the plate's bands is not the plate: it is a
+    /// stiffener's flange (ours: 2 × the 3σ band, so a plate point needs a 6σ error to leave; a
+    /// shallow stiffener's flange stands within `distance_m` of the plane).
+    pub flange_min_height_bands: f32,
 }
 
 impl Default for LabelConfig {
@@ -481,6 +486,7 @@ impl Default for LabelConfig {
             support_min_abs_cos: 0.8,
             stiffener_trace_width_m: 0.1,
             stiffener_trace_length_m: 2.0,
+            flange_min_height_bands: 2.0,
         }
     }
 }
@@ -675,6 +681,10 @@ impl Config {
             (
                 "labels.stiffener_trace_length_m",
                 self.labels.stiffener_trace_length_m,
+            ),
+            (
+                "labels.flange_min_height_bands",
+                self.labels.flange_min_height_bands,
             ),
             ("findings.reference_cell_m", self.findings.reference_cell_m),
             (

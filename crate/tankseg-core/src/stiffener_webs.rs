@@ -53,8 +53,52 @@ pub struct WebSamples {
     /// In-plane position and in-plane normal (not normalised: its length says how square to the
     /// plate the point's normal stands).
     points: Vec<(Vec2, Vec2)>,
-    /// Sum and count of the plate points' distances from the plane, by level cell.
-    level: HashMap<(i32, i32), (f32, u32)>,
+    level: LevelSums,
+}
+
+/// Sum and count of a plate's points' distances from its plane, by level cell.
+#[derive(Clone, Default)]
+pub struct LevelSums(HashMap<(i32, i32), (f32, u32)>);
+
+/// What each thread of a pass over the points gathers, merged at the end.
+pub trait Mergeable: Clone + Default + Send {
+    fn merge(self, other: Self) -> Self;
+}
+
+impl Mergeable for LevelSums {
+    fn merge(mut self, other: LevelSums) -> LevelSums {
+        for (key, (sum, n)) in other.0 {
+            let s = self.0.entry(key).or_default();
+            s.0 += sum;
+            s.1 += n;
+        }
+        self
+    }
+}
+
+impl Mergeable for WebSamples {
+    fn merge(mut self, mut other: WebSamples) -> WebSamples {
+        self.points.append(&mut other.points);
+        self.level = self.level.merge(other.level);
+        self
+    }
+}
+
+impl LevelSums {
+    /// A point of the plate at `p`, `d` from its plane.
+    pub fn add(&mut self, plane: &Plane, p: Vec3, d: f32) {
+        let (u, v) = Footprint::axes(plane);
+        let s = self.0.entry(level_cell(u, v, p)).or_default();
+        s.0 += d;
+        s.1 += 1;
+    }
+
+    fn means(self) -> HashMap<(i32, i32), f32> {
+        self.0
+            .into_iter()
+            .map(|(key, (sum, n))| (key, sum / n as f32))
+            .collect()
+    }
 }
 
 /// The sizes of a trace's strips, across and along the webs.
@@ -73,20 +117,7 @@ impl WebSamples {
 
     /// A point of the plate itself, `d` from its plane.
     pub fn add_plate_point(&mut self, plane: &Plane, p: Vec3, d: f32) {
-        let (u, v) = Footprint::axes(plane);
-        let s = self.level.entry(level_cell(u, v, p)).or_default();
-        s.0 += d;
-        s.1 += 1;
-    }
-
-    pub fn merge(mut self, mut other: WebSamples) -> WebSamples {
-        self.points.append(&mut other.points);
-        for (key, (sum, n)) in other.level {
-            let s = self.level.entry(key).or_default();
-            s.0 += sum;
-            s.1 += n;
-        }
-        self
+        self.level.add(plane, p, d);
     }
 
     /// The plate's web directions, then a trace per strip holding enough of their points.
@@ -161,17 +192,12 @@ impl WebSamples {
             })
             .collect();
         let (u, v) = Footprint::axes(plane);
-        let level = self
-            .level
-            .into_iter()
-            .map(|(key, (sum, n))| (key, sum / n as f32))
-            .collect();
         StiffenerWebs {
             u,
             v,
             strip,
             directions,
-            level,
+            level: self.level.means(),
         }
     }
 }
@@ -191,6 +217,12 @@ impl StiffenerWebs {
             .get(&level_cell(self.u, self.v, p))
             .copied()
             .unwrap_or(0.0)
+    }
+
+    /// Takes the plate's level from `sums` instead (a second pass that leaves out what stands
+    /// proud of the first level: a flange at a shallow stiffener's depth).
+    pub fn set_level(&mut self, sums: LevelSums) {
+        self.level = sums.means();
     }
 
     /// In-plane distance from `p` to the nearest web trace in its strip or the strips beside it;

@@ -11,7 +11,7 @@ use crate::geometry::Plane;
 use crate::progress::{Stage, WorkCounter};
 use crate::stages::preprocess::Preprocessed;
 use crate::stages::Context;
-use crate::stiffener_webs::{StiffenerWebs, StripSize, WebSamples};
+use crate::stiffener_webs::{LevelSums, Mergeable, StiffenerWebs, StripSize, WebSamples};
 use crate::tank::{Hull, StringerDeck, Surface, TankCloud, Webframe};
 use glam::Vec3;
 use rayon::prelude::*;
@@ -91,6 +91,7 @@ pub struct Labeller {
     stiffener_depth_m: f32,
     face_plate_reach_m: f32,
     face_plate_edge_probe_m: f32,
+    flange_min_height_bands: f32,
     cos_hull: f32,
     cos_off_band: f32,
 }
@@ -178,6 +179,7 @@ impl Labeller {
             stiffener_depth_m: lc.stiffener_depth_m,
             face_plate_reach_m: lc.face_plate_reach_m,
             face_plate_edge_probe_m: lc.face_plate_edge_probe_m,
+            flange_min_height_bands: lc.flange_min_height_bands,
             cos_hull: lc.hull_normal_angle_deg.to_radians().cos(),
             cos_off_band: lc.hull_off_band_normal_angle_deg.to_radians().cos(),
         };
@@ -193,46 +195,71 @@ impl Labeller {
 
     /// Traces each hull plate's stiffener webs from the points this labeller already calls
     /// stiffener above the plate's band, with normals square to the plate; and the plate's own
-    /// level from its points with normals along its own.
+    /// level from its points with normals along its own, in two passes: a mean by cell, then a
+    /// mean of the points within the band above it, which leaves out a shallow stiffener's flange
+    /// (a dent lifts the first level with it, so its points stay in).
     fn trace_stiffener_webs(&mut self, tank: &TankCloud, strip: StripSize) {
+        let samples = self.per_hull_plate(tank, |part: &mut WebSamples, s, p, n, d| {
+            if d.abs() > self.stiffener_depth_m || !s.footprint.contains(p) {
+                return;
+            }
+            let square = n.dot(s.plane.normal).abs() < self.cos_off_band;
+            if !square && d.abs() <= self.distance_m {
+                part.add_plate_point(&s.plane, p, d);
+            } else if square && d > s.band_m && self.label(p, n).0 == Class::Stiffener.code() {
+                part.add(&s.plane, p, n);
+            }
+        });
+        for (part, k) in samples {
+            let s = &mut self.structures[k];
+            s.webs = Some(part.finish(&s.plane, strip));
+        }
+        let levels = self.per_hull_plate(tank, |part: &mut LevelSums, s, p, n, d| {
+            let on_level = |w: &StiffenerWebs| d <= w.level(p) + s.band_m;
+            if d.abs() <= self.distance_m
+                && n.dot(s.plane.normal).abs() >= self.cos_off_band
+                && s.footprint.contains(p)
+                && s.webs.as_ref().is_some_and(on_level)
+            {
+                part.add(&s.plane, p, d);
+            }
+        });
+        for (part, k) in levels {
+            if let Some(w) = self.structures[k].webs.as_mut() {
+                w.set_level(part);
+            }
+        }
+    }
+
+    /// One parallel pass over `tank`: `visit(part, plate, p, n, d)` for every point and hull
+    /// plate, `d` the point's signed distance from it; the parts merged, with each plate's index.
+    fn per_hull_plate<T: Mergeable>(
+        &self,
+        tank: &TankCloud,
+        visit: impl Fn(&mut T, &Structure, Vec3, Vec3, f32) + Sync,
+    ) -> Vec<(T, usize)> {
         let hull: Vec<usize> = (0..self.structures.len())
             .filter(|&k| self.structures[k].is_hull)
             .collect();
-        let this = &*self;
-        let samples = tank
+        let parts = tank
             .points
             .par_chunks(1 << 16)
             .zip(tank.normals.par_chunks(1 << 16))
             .map(|(pc, nc)| {
-                let mut parts = vec![WebSamples::default(); hull.len()];
+                let mut parts = vec![T::default(); hull.len()];
                 for (&p, &n) in pc.iter().zip(nc) {
                     for (part, &k) in parts.iter_mut().zip(&hull) {
-                        let s = &this.structures[k];
-                        let d = s.plane.signed_distance(p);
-                        if d.abs() > this.stiffener_depth_m || !s.footprint.contains(p) {
-                            continue;
-                        }
-                        let square = n.dot(s.plane.normal).abs() < this.cos_off_band;
-                        if !square && d.abs() <= this.distance_m {
-                            part.add_plate_point(&s.plane, p, d);
-                        } else if square
-                            && d > s.band_m
-                            && this.label(p, n).0 == Class::Stiffener.code()
-                        {
-                            part.add(&s.plane, p, n);
-                        }
+                        let s = &self.structures[k];
+                        visit(part, s, p, n, s.plane.signed_distance(p));
                     }
                 }
                 parts
             })
             .reduce(
-                || vec![WebSamples::default(); hull.len()],
+                || vec![T::default(); hull.len()],
                 |a, b| a.into_iter().zip(b).map(|(a, b)| a.merge(b)).collect(),
             );
-        for (part, k) in samples.into_iter().zip(hull) {
-            let s = &mut self.structures[k];
-            s.webs = Some(part.finish(&s.plane, strip));
-        }
+        parts.into_iter().zip(hull).collect()
     }
 
     /// Whether a point at `p` with normal `n`, standing square to stringer deck `s`, is on its free
@@ -311,6 +338,16 @@ impl Labeller {
                     };
                     from_plate > 0.0 && self.nearest_web_m(p, in_front_of) < from_plate
                 } =>
+            {
+                (Class::Stiffener.code(), 0)
+            }
+            // Standing proud of the plate's own level there, in front of it: a flange.
+            (Some((_, s)), _)
+                if near_hull
+                    && s.webs.as_ref().is_some_and(|w| {
+                        s.plane.signed_distance(p) - w.level(p)
+                            > self.flange_min_height_bands * s.band_m
+                    }) =>
             {
                 (Class::Stiffener.code(), 0)
             }
