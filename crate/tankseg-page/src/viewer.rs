@@ -284,12 +284,12 @@ impl Viewer {
     /// The points on the GPU now: all of the result's, or, for a cloud over the budget, the level
     /// of detail's selection for the camera's last rest.
     pub fn drawn_points(&self) -> usize {
-        self.renderer.drawn_points().0
+        self.renderer.drawn_points()
     }
 
     /// Whether the result is over the point budget and drawn through its level of detail.
     pub fn level_of_detail(&self) -> bool {
-        self.renderer.drawn_points().1
+        self.renderer.has_level_of_detail()
     }
 
     /// The labels of the result shown (input order).

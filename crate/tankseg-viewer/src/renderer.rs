@@ -98,10 +98,14 @@ impl Renderer {
         self.points.budget
     }
 
-    /// The points on the GPU (all, or the level of detail's selection) and whether the cloud is
-    /// drawn through its level of detail.
-    pub fn drawn_points(&self) -> (usize, bool) {
-        (self.points.drawn(), self.points.has_lod())
+    /// The points on the GPU: all, or the level of detail's selection.
+    pub fn drawn_points(&self) -> usize {
+        self.points.drawn()
+    }
+
+    /// Whether the cloud is drawn through its level of detail.
+    pub fn has_level_of_detail(&self) -> bool {
+        self.points.has_lod()
     }
 
     /// The scan's own colours (intensity as grey, or RGB): 3 bytes per point, input order.
