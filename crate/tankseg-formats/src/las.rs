@@ -674,6 +674,25 @@ mod tests {
         (offset, points, labels, instances)
     }
 
+    /// The labels LAS (LAZ when `compress`) of these points, with a deviation for each.
+    fn labels_bytes(
+        compress: bool,
+        offset: DVec3,
+        points: &[Vec3],
+        labels: &[u8],
+        instances: &[u16],
+        deviation: &[f32],
+    ) -> Vec<u8> {
+        let per_point = crate::PointLabels {
+            labels,
+            instances,
+            deviation: Some(deviation),
+        };
+        write_labels(Cursor::new(Vec::new()), compress, offset, points, per_point)
+            .unwrap()
+            .into_inner()
+    }
+
     #[test]
     fn labels_round_trip_las_and_laz() {
         let (offset, points, labels, instances) = sample();
@@ -687,20 +706,7 @@ mod tests {
             })
             .collect();
         for compress in [false, true] {
-            let per_point = crate::PointLabels {
-                labels: &labels,
-                instances: &instances,
-                deviation: Some(&deviation),
-            };
-            let bytes = write_labels(
-                Cursor::new(Vec::new()),
-                compress,
-                offset,
-                &points,
-                per_point,
-            )
-            .unwrap()
-            .into_inner();
+            let bytes = labels_bytes(compress, offset, &points, &labels, &instances, &deviation);
             // The deviation, as the extra bytes every point carries.
             let mut reader = las::Reader::new(Cursor::new(bytes.clone())).unwrap();
             let vlr = reader
@@ -756,20 +762,7 @@ mod tests {
         let instances: Vec<u16> = (0..n).map(|i| (i % 11) as u16).collect();
         let deviation: Vec<f32> = (0..n).map(|i| i as f32 * -1e-6).collect();
         for compress in [false, true] {
-            let per_point = crate::PointLabels {
-                labels: &labels,
-                instances: &instances,
-                deviation: Some(&deviation),
-            };
-            let bytes = write_labels(
-                Cursor::new(Vec::new()),
-                compress,
-                offset,
-                &points,
-                per_point,
-            )
-            .unwrap()
-            .into_inner();
+            let bytes = labels_bytes(compress, offset, &points, &labels, &instances, &deviation);
             let mut reader = las::Reader::new(Cursor::new(bytes)).unwrap();
             let header = reader.header().clone();
             assert_eq!(header.number_of_points(), n as u64);
