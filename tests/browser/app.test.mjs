@@ -6,7 +6,7 @@ import assert from 'node:assert/strict';
 import { readFileSync, mkdirSync, writeFileSync } from 'node:fs';
 import { join } from 'node:path';
 import {
-  ROOT, serve, browser, openApp, appSession, waitForIdle, tableRows, shownSpacings, cli, tempDir, colourCounts, settle, legendColour,
+  ROOT, serve, browser, openApp, appSession, waitForIdle, tableRows, shownSpacings, cli, tempDir, colourCounts, canvasPixel, settle, legendColour,
 } from './harness.mjs';
 
 const ARTIFACTS = join(ROOT, 'target', 'browser-artifacts');
@@ -302,20 +302,6 @@ test('a PLY scan fed through the file input gives the same spacings as `tankseg 
     assert.equal(shown.coverage[k].holes.length, c.holes.length, `${k}: holes`);
   }
 });
-
-/// The colour (#rrggbb) of one pixel of the 3D canvas (the drawing buffer is preserved).
-function canvasPixel(page, x, y) {
-  return page.evaluate(([x, y]) => {
-    const gl = document.getElementById('canvas');
-    const c = document.createElement('canvas');
-    c.width = gl.width;
-    c.height = gl.height;
-    const ctx = c.getContext('2d');
-    ctx.drawImage(gl, 0, 0);
-    const [r, g, b] = ctx.getImageData(x, y, 1, 1).data;
-    return `#${[r, g, b].map((v) => v.toString(16).padStart(2, '0')).join('')}`;
-  }, [x, y]);
-}
 
 test('above the point budget (?segment-points) the page segments an even sample and labels every point, as the CLI does; above the GPU budget (?gpu-points) the view draws its level of detail', async () => {
   const budget = 300_000;

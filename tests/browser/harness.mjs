@@ -109,24 +109,43 @@ export async function legendColour(page, name) {
   return page.$$eval('#legend button', (bs, name) => bs.find((b) => b.querySelector('.name').textContent === name)?.dataset.colour, name);
 }
 
-/// Pixels of the 3D canvas (the drawing buffer is preserved) matching each colour exactly; with
-/// `centre`, only in the middle box of that share of the canvas's width and height. With `unlike`,
-/// one count: the pixels matching none of the colours.
-export async function colourCounts(page, hexes, { centre = 1, unlike = false } = {}) {
-  return page.evaluate(([hexes, centre, unlike]) => {
+/// Copies the 3D canvas's pixels (the drawing buffer is preserved) to `window.canvasSnapshot`
+/// ({ px: RGBA bytes, width, height }), for the readers below.
+async function snapshotCanvas(page) {
+  await page.evaluate(() => {
     const gl = document.getElementById('canvas');
     const c = document.createElement('canvas');
     c.width = gl.width;
     c.height = gl.height;
     const ctx = c.getContext('2d');
     ctx.drawImage(gl, 0, 0);
-    const px = ctx.getImageData(0, 0, c.width, c.height).data;
+    window.canvasSnapshot = { px: ctx.getImageData(0, 0, c.width, c.height).data, width: c.width, height: c.height };
+  });
+}
+
+/// The colour (#rrggbb) of one pixel of the 3D canvas.
+export async function canvasPixel(page, x, y) {
+  await snapshotCanvas(page);
+  return page.evaluate(([x, y]) => {
+    const { px, width } = window.canvasSnapshot;
+    const i = 4 * (y * width + x);
+    return `#${[px[i], px[i + 1], px[i + 2]].map((v) => v.toString(16).padStart(2, '0')).join('')}`;
+  }, [x, y]);
+}
+
+/// Pixels of the 3D canvas matching each colour exactly; with `centre`, only in the middle box of
+/// that share of the canvas's width and height. With `unlike`, one count: the pixels matching
+/// none of the colours.
+export async function colourCounts(page, hexes, { centre = 1, unlike = false } = {}) {
+  await snapshotCanvas(page);
+  return page.evaluate(([hexes, centre, unlike]) => {
+    const { px, width, height } = window.canvasSnapshot;
     const want = hexes.map((h) => [1, 3, 5].map((i) => parseInt(h.slice(i, i + 2), 16)));
     const counts = new Array(hexes.length).fill(0);
     const inside = (i) => {
-      const x = (i / 4) % c.width;
-      const y = Math.floor(i / 4 / c.width);
-      return Math.abs(x / c.width - 0.5) <= centre / 2 && Math.abs(y / c.height - 0.5) <= centre / 2;
+      const x = (i / 4) % width;
+      const y = Math.floor(i / 4 / width);
+      return Math.abs(x / width - 0.5) <= centre / 2 && Math.abs(y / height - 0.5) <= centre / 2;
     };
     let none = 0;
     for (let i = 0; i < px.length; i += 4) {
