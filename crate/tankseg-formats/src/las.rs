@@ -6,6 +6,7 @@
 
 use crate::{Budget, CloudBuilder, FormatError, PointAttributes, ReadProgress, Source};
 use glam::{DVec3, Vec3};
+use rayon::prelude::*;
 use tankseg_core::{Class, Cloud};
 
 fn error(e: las::Error) -> FormatError {
@@ -28,6 +29,9 @@ fn laz_error(e: laz::LasZipError) -> FormatError {
 /// Bytes of point records read at a time from a LAS file (a LAZ file decodes a few chunks per
 /// thread at a time): far less than the cloud they fill.
 const BLOCK_BYTES: usize = 32 << 20;
+
+/// Records decoded at a time: their decoded points (48 bytes each) stay within a few MB.
+const DECODE_RECORDS: usize = 1 << 16;
 
 /// The largest LAZ chunk decoded in parallel (its records' bytes): LASzip writes 50 000 points a
 /// chunk (~2 MB); a bigger claim is decoded one point at a time instead of allocated for.
@@ -248,27 +252,31 @@ pub fn read(
                 FormatError::Truncated { expected, found }
             });
         }
-        let block = block.chunks_exact(layout.len);
         // Many writers put 8-bit colours in LAS's 16-bit fields: the first block tells.
         let eight_bit = *eight_bit_colour.get_or_insert_with(|| {
             block
-                .clone()
+                .chunks_exact(layout.len)
                 .filter_map(|r| layout.colour(r))
                 .all(|c| c.into_iter().max().unwrap_or(0) <= 255)
         });
         let shift = if eight_bit { 0 } else { 8 };
-        for r in block {
-            let colour = layout
-                .colour(r)
-                .map_or([0; 3], |c| c.map(|v| (v >> shift).min(255) as u8));
-            cloud.push_with(
-                layout.position(r),
-                &PointAttributes {
-                    intensity: layout.intensity(r) as f32,
-                    colour,
-                    ..Default::default()
-                },
-            );
+        // Decoded on every core, in parts of a few MB (a whole block's would take 2.4× its bytes).
+        for part in block.chunks(DECODE_RECORDS * layout.len) {
+            let decoded: Vec<(DVec3, PointAttributes)> = part
+                .par_chunks_exact(layout.len)
+                .map(|r| {
+                    let colour = layout
+                        .colour(r)
+                        .map_or([0; 3], |c| c.map(|v| (v >> shift).min(255) as u8));
+                    let a = PointAttributes {
+                        intensity: layout.intensity(r) as f32,
+                        colour,
+                        ..Default::default()
+                    };
+                    (layout.position(r), a)
+                })
+                .collect();
+            cloud.push_all_with(&decoded);
         }
         progress(
             (len as f64 * cloud.len() as f64 / expected.max(1) as f64) as u64,
@@ -472,7 +480,6 @@ fn write_records<W: std::io::Write + std::io::Seek + Send + Sync>(
     position: impl Fn(usize) -> DVec3 + Sync,
     rest: impl Fn(usize, &mut [u8]) + Sync,
 ) -> Result<W, FormatError> {
-    use rayon::prelude::*;
     use std::io::SeekFrom;
     const BLOCK_RECORDS: usize = 4096;
     let header = header(layout, q)?;

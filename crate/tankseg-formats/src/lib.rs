@@ -488,7 +488,7 @@ pub fn write_labels_path(
     std::io::Write::flush(&mut w).map_err(io)
 }
 
-fn read_up_to(r: &mut impl Read, buf: &mut [u8]) -> std::io::Result<usize> {
+fn read_up_to(r: &mut (impl Read + ?Sized), buf: &mut [u8]) -> std::io::Result<usize> {
     let mut n = 0;
     while n < buf.len() {
         match r.read(&mut buf[n..])? {
@@ -572,6 +572,19 @@ impl CloudBuilder {
         }
     }
 
+    /// [`CloudBuilder::push`] for each of `points`, in order.
+    pub fn push_all(&mut self, points: impl IntoIterator<Item = DVec3>) {
+        let mut points = points.into_iter();
+        while self.offset.is_none() {
+            let Some(p) = points.next() else {
+                return;
+            };
+            self.wait(p);
+        }
+        let o = self.offset.expect("settled just above");
+        self.cloud.points.extend(points.map(|p| (p - o).as_vec3()));
+    }
+
     /// Keeps a point until the offset is chosen.
     fn wait(&mut self, p: DVec3) {
         self.pending.push(p);
@@ -593,16 +606,21 @@ impl CloudBuilder {
 
     #[inline]
     pub fn push_with(&mut self, p: DVec3, a: &PointAttributes) {
-        self.push(p);
+        self.push_all_with(&[(p, *a)]);
+    }
+
+    /// [`CloudBuilder::push_with`] for each of `points`, in order, a column at a time.
+    pub fn push_all_with(&mut self, points: &[(DVec3, PointAttributes)]) {
+        self.push_all(points.iter().map(|&(p, _)| p));
         let attributes = &mut self.cloud.attributes;
         if let Some(v) = &mut attributes.intensity {
-            v.push(a.intensity);
+            v.extend(points.iter().map(|(_, a)| a.intensity));
         }
         if let Some(v) = &mut attributes.colour {
-            v.push(a.colour);
+            v.extend(points.iter().map(|(_, a)| a.colour));
         }
         if let Some(v) = &mut attributes.normals {
-            v.push(a.normal);
+            v.extend(points.iter().map(|(_, a)| a.normal));
         }
     }
 

@@ -1,11 +1,18 @@
 //! PLY: ascii and binary (little and big endian), float or double coordinates; other vertex
 //! properties are skipped, other elements (faces) ignored. And the contract's labelled PLY.
 
-use crate::scalar::Scalar;
+use crate::scalar::{Decoder, Scalar};
 use crate::{Budget, CloudBuilder, FormatError, PointAttributes, ReadProgress};
 use glam::{DVec3, Vec3};
+use rayon::prelude::*;
 use std::io::{BufRead, Write};
 use tankseg_core::Cloud;
+
+/// Binary vertex records read and decoded at a time (a few MB: the block's records are decoded on
+/// every core).
+const BLOCK_RECORDS: usize = 1 << 16;
+/// The most properties a vertex is read for: x, y, z, intensity, colour and normal.
+const MAX_WANTED: usize = 10;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Encoding {
@@ -249,75 +256,129 @@ pub fn read(
         cloud = CloudBuilder::with_capacity(el.count.min(bound).min(1 << 28) as usize);
         cloud.enable(intensity.is_some(), rgb.is_some(), normal.is_some());
         let attributes = intensity.is_some() || rgb.is_some() || normal.is_some();
-        let mut vals = vec![0f64; wanted.len()];
-        let mut record = vec![0u8; stride];
-        let mut line = String::new();
-        let step = (el.count / 200).max(1);
-        for index in 0..el.count {
-            match header.encoding {
-                Encoding::Ascii => {
-                    line.clear();
-                    let n = r.read_line(&mut line)?;
-                    if n == 0 {
-                        return Err(FormatError::Truncated {
-                            expected: el.count,
-                            found: index,
-                        });
-                    }
-                    bytes += n as u64;
-                    let values: Vec<&str> = line.split_whitespace().collect();
-                    if values.len() < layout.len() {
-                        return Err(FormatError::Data {
-                            format: "PLY",
-                            index,
-                            reason: format!(
-                                "{} values on the line, {} expected",
-                                values.len(),
-                                layout.len()
-                            ),
-                        });
-                    }
-                    for (v, &k) in vals.iter_mut().zip(&wanted) {
-                        *v = values[k].parse::<f64>().map_err(|_| FormatError::Data {
-                            format: "PLY",
-                            index,
-                            reason: format!("'{}' is not a number", values[k]),
-                        })?;
-                    }
-                }
-                enc => {
-                    if let Err(e) = r.read_exact(&mut record) {
-                        return Err(match e.kind() {
-                            std::io::ErrorKind::UnexpectedEof => FormatError::Truncated {
-                                expected: el.count,
-                                found: index,
-                            },
-                            _ => FormatError::Io(e),
-                        });
-                    }
-                    bytes += stride as u64;
-                    let big = enc == Encoding::BinaryBig;
-                    for (v, &k) in vals.iter_mut().zip(&wanted) {
-                        *v = layout[k].1.decode(&record[layout[k].0..], big);
-                    }
-                }
-            }
+        // One record's wanted values (in `wanted`'s order) as a point and its attributes.
+        let point = |vals: &[f64]| {
             let p = DVec3::new(vals[0], vals[1], vals[2]);
-            if attributes {
-                let a = PointAttributes {
-                    intensity: intensity.map_or(0.0, |j| vals[j] as f32),
-                    colour: rgb.map_or([0; 3], |c| {
-                        c.map(|j| (vals[j] * colour_scale).round().clamp(0.0, 255.0) as u8)
-                    }),
-                    normal: normal.map_or(glam::Vec3::ZERO, |n| {
-                        glam::Vec3::new(vals[n[0]] as f32, vals[n[1]] as f32, vals[n[2]] as f32)
-                    }),
-                };
-                cloud.push_with(p, &a);
-            } else {
-                cloud.push(p);
+            let a = PointAttributes {
+                intensity: intensity.map_or(0.0, |j| vals[j] as f32),
+                colour: rgb.map_or([0; 3], |c| {
+                    c.map(|j| (vals[j] * colour_scale).round().clamp(0.0, 255.0) as u8)
+                }),
+                normal: normal.map_or(glam::Vec3::ZERO, |n| {
+                    glam::Vec3::new(vals[n[0]] as f32, vals[n[1]] as f32, vals[n[2]] as f32)
+                }),
+            };
+            (p, a)
+        };
+        if header.encoding == Encoding::Ascii {
+            let mut vals = vec![0f64; wanted.len()];
+            let mut line = String::new();
+            let step = (el.count / 200).max(1);
+            for index in 0..el.count {
+                line.clear();
+                let n = r.read_line(&mut line)?;
+                if n == 0 {
+                    return Err(FormatError::Truncated {
+                        expected: el.count,
+                        found: index,
+                    });
+                }
+                bytes += n as u64;
+                let values: Vec<&str> = line.split_whitespace().collect();
+                if values.len() < layout.len() {
+                    return Err(FormatError::Data {
+                        format: "PLY",
+                        index,
+                        reason: format!(
+                            "{} values on the line, {} expected",
+                            values.len(),
+                            layout.len()
+                        ),
+                    });
+                }
+                for (v, &k) in vals.iter_mut().zip(&wanted) {
+                    *v = values[k].parse::<f64>().map_err(|_| FormatError::Data {
+                        format: "PLY",
+                        index,
+                        reason: format!("'{}' is not a number", values[k]),
+                    })?;
+                }
+                let (p, a) = point(&vals);
+                if attributes {
+                    cloud.push_with(p, &a);
+                } else {
+                    cloud.push(p);
+                }
+                if index % step == 0 {
+                    progress(bytes, index);
+                }
             }
-            if index % step == 0 {
+        } else {
+            // Binary records a block at a time, each block's records decoded on every core.
+            let big = header.encoding == Encoding::BinaryBig;
+            let fields: Vec<(usize, Decoder)> = wanted
+                .iter()
+                .map(|&k| (layout[k].0, layout[k].1.decoder(big)))
+                .collect();
+            let value = |record: &[u8], j: usize| {
+                let (at, decode) = fields[j];
+                decode(&record[at..])
+            };
+            let coordinates =
+                |record: &[u8]| DVec3::new(value(record, 0), value(record, 1), value(record, 2));
+            let xyz_at = xyz.map(|k| layout[k].0);
+            let mut block = vec![0u8; BLOCK_RECORDS * stride];
+            let mut index = 0u64;
+            while index < el.count {
+                let n = (el.count - index).min(BLOCK_RECORDS as u64) as usize;
+                let want = n * stride;
+                let got = crate::read_up_to(r, &mut block[..want])?;
+                if got < want {
+                    return Err(FormatError::Truncated {
+                        expected: el.count,
+                        found: index + (got / stride) as u64,
+                    });
+                }
+                // x, y and z are in every record: `stride` is at least 3.
+                let records = block[..want].par_chunks(stride);
+                if attributes {
+                    let decoded: Vec<(DVec3, PointAttributes)> = records
+                        .map(|record| {
+                            let mut vals = [0f64; MAX_WANTED];
+                            for (j, v) in vals[..fields.len()].iter_mut().enumerate() {
+                                *v = value(record, j);
+                            }
+                            point(&vals[..fields.len()])
+                        })
+                        .collect();
+                    cloud.push_all_with(&decoded);
+                } else {
+                    // The usual layouts (x, y, z all little-endian floats, or all doubles) without
+                    // a call per value: it is most of the read in the page.
+                    macro_rules! all_le {
+                        ($t:ty) => {
+                            records
+                                .map(|r| {
+                                    DVec3::from(xyz_at.map(|a| {
+                                        let b = r[a..a + size_of::<$t>()].try_into();
+                                        <$t>::from_le_bytes(b.expect("inside the record")) as f64
+                                    }))
+                                })
+                                .collect()
+                        };
+                    }
+                    let all = |s: Scalar| !big && xyz.iter().all(|&k| layout[k].1 == s);
+                    let decoded: Vec<DVec3> = if all(Scalar::F32) {
+                        all_le!(f32)
+                    } else if all(Scalar::F64) {
+                        all_le!(f64)
+                    } else {
+                        records.map(coordinates).collect()
+                    };
+                    cloud.push_all(decoded);
+                }
+                bytes += want as u64;
+                index += n as u64;
                 progress(bytes, index);
             }
         }
@@ -492,6 +553,60 @@ mod tests {
         let (p, l, i) = read_labels(&mut &b[..]).unwrap();
         assert_eq!(p[1], DVec3::new(-4.0, 5.5, 0.25));
         assert_eq!((l, i), (vec![3, 255], vec![0, 7]));
+    }
+
+    /// Binary records over several blocks, each layout's decoder: floats (the fast path), doubles
+    /// next to a float (the general one), and attributes; a file cut inside a later block says
+    /// how many whole records it holds.
+    #[test]
+    fn binary_records_over_several_blocks() {
+        let n = BLOCK_RECORDS + 3;
+        let point = |i: usize| DVec3::new(i as f64 * 0.25, -(i as f64), 7.0);
+        let header = |props: &str| {
+            format!("ply\nformat binary_little_endian 1.0\nelement vertex {n}\n{props}end_header\n")
+        };
+        let mut floats =
+            header("property float x\nproperty float y\nproperty float z\n").into_bytes();
+        let mut mixed = header(
+            "property double x\nproperty float y\nproperty double z\nproperty ushort intensity\n\
+             property uchar red\nproperty uchar green\nproperty uchar blue\n",
+        )
+        .into_bytes();
+        for i in 0..n {
+            let p = point(i);
+            for v in [p.x, p.y, p.z] {
+                floats.extend_from_slice(&(v as f32).to_le_bytes());
+            }
+            mixed.extend_from_slice(&p.x.to_le_bytes());
+            mixed.extend_from_slice(&(p.y as f32).to_le_bytes());
+            mixed.extend_from_slice(&p.z.to_le_bytes());
+            mixed.extend_from_slice(&(i as u16).to_le_bytes());
+            mixed.extend_from_slice(&[(i % 256) as u8, 1, 2]);
+        }
+        for bytes in [&floats, &mixed] {
+            let c = read_bytes(bytes).unwrap();
+            assert_eq!(c.points.len(), n);
+            for i in [0, 1, BLOCK_RECORDS - 1, BLOCK_RECORDS, n - 1] {
+                let q = c.offset + c.points[i].as_dvec3();
+                assert!((q - point(i)).length() < 1e-3, "point {i}: {q}");
+            }
+        }
+        let c = read_bytes(&mixed).unwrap();
+        let colour = c.attributes.colour.as_ref().expect("colours read");
+        assert_eq!(
+            colour[BLOCK_RECORDS + 1],
+            [((BLOCK_RECORDS + 1) % 256) as u8, 1, 2]
+        );
+        let intensity = c.attributes.intensity.as_ref().expect("intensities read");
+        // Scaled over their range, 0–65535 (the u16 wraps after the first block).
+        assert_eq!((intensity[0], intensity[BLOCK_RECORDS - 1]), (0.0, 1.0));
+        assert!((intensity[n - 1] - 2.0 / 65535.0).abs() < 1e-7);
+        let cut = &floats[..floats.len() - 12 - 5];
+        let e = read_bytes(cut).unwrap_err().to_string();
+        assert!(
+            e.ends_with(&format!("the data ends after {}", n - 2)),
+            "{e}"
+        );
     }
 
     #[test]

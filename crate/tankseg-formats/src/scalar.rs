@@ -1,6 +1,9 @@
 //! Binary numbers as point-cloud files store them: PLY's property types and PCD's TYPE and SIZE
 //! pairs name the same few integers and floats.
 
+/// Decodes one value at the start of a slice (see [`Scalar::decoder`]).
+pub(crate) type Decoder = fn(&[u8]) -> f64;
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) enum Scalar {
     I8,
@@ -31,19 +34,32 @@ impl Scalar {
 
     /// The value at the start of `b` (which holds at least [`Scalar::size`] bytes).
     pub fn decode(self, b: &[u8], big_endian: bool) -> f64 {
+        self.decoder(big_endian)(b)
+    }
+
+    /// The function that decodes this type in this byte order: chosen once per file, so that a
+    /// reader's per-record loop makes no decision per value.
+    pub fn decoder(self, big_endian: bool) -> Decoder {
         macro_rules! num {
             ($t:ty, $n:expr) => {{
-                let a: [u8; $n] = b[..$n].try_into().expect("the caller sized the record");
-                (if big_endian {
-                    <$t>::from_be_bytes(a)
+                fn le(b: &[u8]) -> f64 {
+                    let a: [u8; $n] = b[..$n].try_into().expect("the caller sized the record");
+                    <$t>::from_le_bytes(a) as f64
+                }
+                fn be(b: &[u8]) -> f64 {
+                    let a: [u8; $n] = b[..$n].try_into().expect("the caller sized the record");
+                    <$t>::from_be_bytes(a) as f64
+                }
+                if big_endian {
+                    be
                 } else {
-                    <$t>::from_le_bytes(a)
-                }) as f64
+                    le
+                }
             }};
         }
         match self {
-            Scalar::I8 => b[0] as i8 as f64,
-            Scalar::U8 => b[0] as f64,
+            Scalar::I8 => |b| b[0] as i8 as f64,
+            Scalar::U8 => |b| b[0] as f64,
             Scalar::I16 => num!(i16, 2),
             Scalar::U16 => num!(u16, 2),
             Scalar::I32 => num!(i32, 4),

@@ -4,7 +4,7 @@
 
 use js_sys::{Function, Uint8Array};
 use std::io::{BufRead, Read, Seek, SeekFrom};
-use wasm_bindgen::JsValue;
+use wasm_bindgen::{JsCast, JsValue};
 
 /// Bytes fetched from JS per call: large enough that the calls cost nothing, small next to the cloud.
 const SLICE_BYTES: usize = 16 << 20;
@@ -62,7 +62,10 @@ impl BufRead for JsFile {
                     .map_err(|e| {
                         std::io::Error::other(format!("the browser could not read the file: {e:?}"))
                     })?;
-                let bytes = Uint8Array::new(&bytes);
+                // The worker hands a view of the slice it read: copied once, into `buf`.
+                let bytes: Uint8Array = bytes.dyn_into().map_err(|v| {
+                    std::io::Error::other(format!("the browser read no bytes: {v:?}"))
+                })?;
                 self.buf.resize(bytes.length() as usize, 0);
                 bytes.copy_to(&mut self.buf);
             }
