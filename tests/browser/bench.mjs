@@ -1,7 +1,8 @@
 // Browser benchmark (not a test): a generated scan (default 10 M points) segmented by the native CLI
 // and by the page (headless Chromium, file input), same file, same machine, same run.
 //   node tests/browser/bench.mjs [--points N] [--runs R] [--format ply|laz] [--keep DIR]
-// Prints per-stage medians for both, the ratio browser / native, and the page's peak wasm memory.
+// Prints per-stage medians for both, the ratio browser / native (of the medians, and run by run:
+// the two alternate), and the page's peak wasm memory.
 
 import { execFileSync } from 'node:child_process';
 import { readFileSync, existsSync, statSync } from 'node:fs';
@@ -28,23 +29,22 @@ if (!existsSync(scan)) execFileSync(CLI, ['convert', ply, scan], { stdio: 'inher
 console.error(`scan: ${(statSync(scan).size / 1e6).toFixed(0)} MB`);
 
 const stages = ['read', 'sample', 'preprocess', 'frame', 'hull', 'hopper', 'webframes', 'stringers', 'labels', 'findings', 'label_all'];
-const native = [];
-for (let i = 0; i < runs; i++) {
-  const report = join(dir, 'native-report.json');
-  const t0 = performance.now();
-  execFileSync(CLI, ['segment', scan, '--side', 'starboard', '--report', report], { stdio: ['ignore', 'ignore', 'inherit'] });
-  const wall = performance.now() - t0;
-  native.push({ wall, ...JSON.parse(readFileSync(report, 'utf8')).timings_ms });
-  console.error(`native run ${i + 1}: ${(wall / 1000).toFixed(2)} s`);
-}
-
 const server = await serve();
 const context = await browser();
+const native = [];
 const page_ = [];
 let memory = 0;
 try {
   const { page } = await openApp(context, server.url);
+  // Native and page runs alternate, so that a machine whose speed drifts (a shared virtual
+  // machine's does) weighs on both alike.
   for (let i = 0; i < runs; i++) {
+    const report = join(dir, 'native-report.json');
+    const n0 = performance.now();
+    execFileSync(CLI, ['segment', scan, '--side', 'starboard', '--report', report], { stdio: ['ignore', 'ignore', 'inherit'] });
+    const nativeWall = performance.now() - n0;
+    native.push({ wall: nativeWall, ...JSON.parse(readFileSync(report, 'utf8')).timings_ms });
+    console.error(`native run ${i + 1}: ${(nativeWall / 1000).toFixed(2)} s`);
     await page.selectOption('#side', 'starboard');
     const t0 = performance.now();
     await page.setInputFiles('#file-input', scan);
@@ -72,4 +72,6 @@ console.log(`${points} points, median of ${runs} runs, ms (native = tankseg segm
 console.log(`${'stage'.padEnd(12)} ${'native'.padStart(8)} ${'browser'.padStart(9)} ${'ratio'.padStart(6)}`);
 for (const s of stages) console.log(row(s, s));
 console.log(row('total', 'wall'));
+const ratios = page_.map((b, i) => b.wall / native[i].wall);
+console.log(`page / native, run by run: ${ratios.map((r) => r.toFixed(2)).join(', ')} (median ${median(ratios).toFixed(2)})`);
 console.log(`peak wasm memory in the page: ${(memory / 2 ** 20).toFixed(0)} MiB`);
