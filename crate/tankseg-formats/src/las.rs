@@ -4,7 +4,9 @@
 //! stringer number) in the point source ID, the segment colour in RGB, so the result opens coloured
 //! in CloudCompare and Potree.
 
-use crate::{Budget, CloudBuilder, FormatError, PointAttributes, ReadProgress, Source};
+use crate::{
+    Budget, CloudBuilder, FormatError, PointAttributes, ReadProgress, Source, DECODE_RECORDS,
+};
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
 use tankseg_core::{Class, Cloud};
@@ -29,9 +31,6 @@ fn laz_error(e: laz::LasZipError) -> FormatError {
 /// Bytes of point records read at a time from a LAS file (a LAZ file decodes a few chunks per
 /// thread at a time): far less than the cloud they fill.
 const BLOCK_BYTES: usize = 32 << 20;
-
-/// Records decoded at a time: their decoded points (48 bytes each) stay within a few MB.
-const DECODE_RECORDS: usize = 1 << 16;
 
 /// The largest LAZ chunk decoded in parallel (its records' bytes): LASzip writes 50 000 points a
 /// chunk (~2 MB); a bigger claim is decoded one point at a time instead of allocated for.

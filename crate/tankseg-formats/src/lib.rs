@@ -488,6 +488,10 @@ pub fn write_labels_path(
     std::io::Write::flush(&mut w).map_err(io)
 }
 
+/// Binary records decoded at a time, on every core: their decoded points (up to 48 bytes each)
+/// stay within a few MB.
+pub(crate) const DECODE_RECORDS: usize = 1 << 16;
+
 fn read_up_to(r: &mut (impl Read + ?Sized), buf: &mut [u8]) -> std::io::Result<usize> {
     let mut n = 0;
     while n < buf.len() {

@@ -2,15 +2,12 @@
 //! properties are skipped, other elements (faces) ignored. And the contract's labelled PLY.
 
 use crate::scalar::{Decoder, Scalar};
-use crate::{Budget, CloudBuilder, FormatError, PointAttributes, ReadProgress};
+use crate::{Budget, CloudBuilder, FormatError, PointAttributes, ReadProgress, DECODE_RECORDS};
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
 use std::io::{BufRead, Write};
 use tankseg_core::Cloud;
 
-/// Binary vertex records read and decoded at a time (a few MB: the block's records are decoded on
-/// every core).
-const BLOCK_RECORDS: usize = 1 << 16;
 /// The most properties a vertex is read for: x, y, z, intensity, colour and normal.
 const MAX_WANTED: usize = 10;
 
@@ -304,11 +301,7 @@ pub fn read(
                     })?;
                 }
                 let (p, a) = point(&vals);
-                if attributes {
-                    cloud.push_with(p, &a);
-                } else {
-                    cloud.push(p);
-                }
+                cloud.push_with(p, &a); // keeps only the attributes enabled
                 if index % step == 0 {
                     progress(bytes, index);
                 }
@@ -327,10 +320,13 @@ pub fn read(
             let coordinates =
                 |record: &[u8]| DVec3::new(value(record, 0), value(record, 1), value(record, 2));
             let xyz_at = xyz.map(|k| layout[k].0);
-            let mut block = vec![0u8; BLOCK_RECORDS * stride];
+            // The one type of x, y and z when they share it, little-endian.
+            let xyz_le =
+                Some(layout[xyz[0]].1).filter(|&s| !big && xyz.iter().all(|&k| layout[k].1 == s));
+            let mut block = vec![0u8; DECODE_RECORDS * stride];
             let mut index = 0u64;
             while index < el.count {
-                let n = (el.count - index).min(BLOCK_RECORDS as u64) as usize;
+                let n = (el.count - index).min(DECODE_RECORDS as u64) as usize;
                 let want = n * stride;
                 let got = crate::read_up_to(r, &mut block[..want])?;
                 if got < want {
@@ -367,13 +363,10 @@ pub fn read(
                                 .collect()
                         };
                     }
-                    let all = |s: Scalar| !big && xyz.iter().all(|&k| layout[k].1 == s);
-                    let decoded: Vec<DVec3> = if all(Scalar::F32) {
-                        all_le!(f32)
-                    } else if all(Scalar::F64) {
-                        all_le!(f64)
-                    } else {
-                        records.map(coordinates).collect()
+                    let decoded: Vec<DVec3> = match xyz_le {
+                        Some(Scalar::F32) => all_le!(f32),
+                        Some(Scalar::F64) => all_le!(f64),
+                        _ => records.map(coordinates).collect(),
                     };
                     cloud.push_all(decoded);
                 }
@@ -560,7 +553,7 @@ mod tests {
     /// how many whole records it holds.
     #[test]
     fn binary_records_over_several_blocks() {
-        let n = BLOCK_RECORDS + 3;
+        let n = DECODE_RECORDS + 3;
         let point = |i: usize| DVec3::new(i as f64 * 0.25, -(i as f64), 7.0);
         let header = |props: &str| {
             format!("ply\nformat binary_little_endian 1.0\nelement vertex {n}\n{props}end_header\n")
@@ -586,7 +579,7 @@ mod tests {
         for bytes in [&floats, &mixed] {
             let c = read_bytes(bytes).unwrap();
             assert_eq!(c.points.len(), n);
-            for i in [0, 1, BLOCK_RECORDS - 1, BLOCK_RECORDS, n - 1] {
+            for i in [0, 1, DECODE_RECORDS - 1, DECODE_RECORDS, n - 1] {
                 let q = c.offset + c.points[i].as_dvec3();
                 assert!((q - point(i)).length() < 1e-3, "point {i}: {q}");
             }
@@ -594,12 +587,12 @@ mod tests {
         let c = read_bytes(&mixed).unwrap();
         let colour = c.attributes.colour.as_ref().expect("colours read");
         assert_eq!(
-            colour[BLOCK_RECORDS + 1],
-            [((BLOCK_RECORDS + 1) % 256) as u8, 1, 2]
+            colour[DECODE_RECORDS + 1],
+            [((DECODE_RECORDS + 1) % 256) as u8, 1, 2]
         );
         let intensity = c.attributes.intensity.as_ref().expect("intensities read");
         // Scaled over their range, 0–65535 (the u16 wraps after the first block).
-        assert_eq!((intensity[0], intensity[BLOCK_RECORDS - 1]), (0.0, 1.0));
+        assert_eq!((intensity[0], intensity[DECODE_RECORDS - 1]), (0.0, 1.0));
         assert!((intensity[n - 1] - 2.0 / 65535.0).abs() < 1e-7);
         let cut = &floats[..floats.len() - 12 - 5];
         let e = read_bytes(cut).unwrap_err().to_string();

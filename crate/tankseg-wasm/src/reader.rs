@@ -107,9 +107,10 @@ impl Seek for JsFile {
 /// The `las` reader asks for `Send + Sync` sources.
 pub struct WorkerFile(pub JsFile);
 
-// SAFETY: a `WorkerFile` is created, used and dropped inside one call on the worker's own thread
-// (reading is synchronous, and LAZ is decompressed on the calling thread: the `laz-parallel`
-// feature is off), so the JS function in it is never touched from another thread.
+// SAFETY: a `WorkerFile` is created, used and dropped inside one call on the worker's own thread.
+// Reading is synchronous, and every reader reads its source on the calling thread: what goes to
+// the rayon pool (LAZ chunks, blocks of PLY and LAS records) is bytes already read. So the JS
+// function in it is never touched from another thread.
 #[allow(unsafe_code)]
 unsafe impl Send for WorkerFile {}
 // SAFETY: as for `Send` just above: one thread only.
