@@ -23,6 +23,10 @@ const ANGLE_TOLERANCE_DEG: f32 = 15.0;
 const SECOND_DIRECTION_SHARE: f32 = 0.25;
 /// A strip's trace is used only from this many web points (fewer give no reliable position).
 const MIN_SAMPLES: u32 = 4;
+/// A trace's window moves to the mean of its points at most this many times, or until it moves
+/// less than `MEAN_SHIFT_SETTLED_M`.
+const MEAN_SHIFT_STEPS: usize = 8;
+const MEAN_SHIFT_SETTLED_M: f32 = 0.001;
 /// The plate's own level (its mean distance from the plane) is taken in cells this size: under a
 /// dent's radius (0.3 m and more), so a dent lifts the level with it.
 const LEVEL_CELL_M: f32 = 0.2;
@@ -168,26 +172,32 @@ impl WebSamples {
                 let angle = 0.5 * sum.y.atan2(sum.x);
                 let across = Vec2::new(angle.cos(), angle.sin());
                 let along = across.perp();
-                let mut strips: HashMap<(i32, i32), (u32, f32)> = HashMap::default();
+                // Each strip along the webs: its points' offsets across them, sorted.
+                let mut strips: HashMap<i32, Vec<f32>> = HashMap::default();
                 for &(q, m) in &self.points {
                     let len = m.length();
                     if len == 0.0 || (m.dot(across) / len).abs() < cos_tolerance {
                         continue;
                     }
-                    let a = q.dot(across);
-                    let key = (
-                        floor_i32(a / strip.width_m),
-                        floor_i32(q.dot(along) / strip.length_m),
-                    );
-                    let s = strips.entry(key).or_default();
-                    s.0 += 1;
-                    s.1 += a;
+                    let along_index = floor_i32(q.dot(along) / strip.length_m);
+                    strips.entry(along_index).or_default().push(q.dot(across));
                 }
-                let traces = strips
-                    .into_iter()
-                    .filter(|(_, (n, _))| *n >= MIN_SAMPLES)
-                    .map(|(key, (n, sum))| (key, sum / n as f32))
-                    .collect();
+                let mut traces = HashMap::default();
+                for (along_index, mut offsets) in strips {
+                    offsets.sort_by(f32::total_cmp);
+                    for (offset, n) in web_centres(&offsets, strip.width_m) {
+                        let key = (floor_i32(offset / strip.width_m), along_index);
+                        traces
+                            .entry(key)
+                            .and_modify(|t: &mut (f32, u32)| {
+                                if n > t.1 {
+                                    *t = (offset, n)
+                                }
+                            })
+                            .or_insert((offset, n));
+                    }
+                }
+                let traces = traces.into_iter().map(|(k, (o, _))| (k, o)).collect();
                 Direction { across, traces }
             })
             .collect();
@@ -200,6 +210,54 @@ impl WebSamples {
             level: self.level.means(),
         }
     }
+}
+
+/// The webs' centres among `offsets` (sorted, across the webs, in m) and each one's number of
+/// points: a window `width_m` wide started on every `width_m` bin holding enough points, moved to
+/// the mean of the points inside it until it settles (a web's points, spread by the noise, often
+/// straddle a bin edge: the mean of each bin alone would put a trace on either side of the web,
+/// each off by a share of the noise), and the windows that settled on the same web kept once.
+fn web_centres(offsets: &[f32], width_m: f32) -> Vec<(f32, u32)> {
+    let half = 0.5 * width_m;
+    let window = |centre: f32| {
+        let lo = offsets.partition_point(|&a| a < centre - half);
+        let hi = offsets.partition_point(|&a| a <= centre + half);
+        &offsets[lo..hi]
+    };
+    let mut centres: Vec<(f32, u32)> = Vec::new();
+    let mut start = 0;
+    while start < offsets.len() {
+        let bin = floor_i32(offsets[start] / width_m);
+        let end = start + offsets[start..].partition_point(|&a| floor_i32(a / width_m) == bin);
+        let (seed, count) = (&offsets[start..end], end - start);
+        start = end;
+        if count < MIN_SAMPLES as usize {
+            continue;
+        }
+        let mut centre = seed.iter().sum::<f32>() / count as f32;
+        for _ in 0..MEAN_SHIFT_STEPS {
+            let inside = window(centre);
+            if inside.is_empty() {
+                break;
+            }
+            let mean = inside.iter().sum::<f32>() / inside.len() as f32;
+            let settled = (mean - centre).abs() < MEAN_SHIFT_SETTLED_M;
+            centre = mean;
+            if settled {
+                break;
+            }
+        }
+        let n = window(centre).len() as u32;
+        if n < MIN_SAMPLES {
+            continue;
+        }
+        match centres.iter_mut().find(|c| (c.0 - centre).abs() < half) {
+            Some(same) if n > same.1 => *same = (centre, n),
+            Some(_) => {}
+            None => centres.push((centre, n)),
+        }
+    }
+    centres
 }
 
 fn level_cell(u: Vec3, v: Vec3, p: Vec3) -> (i32, i32) {
@@ -292,6 +350,23 @@ mod tests {
             distance(&webs, 14.0, 0.4).is_none(),
             "no trace beyond the web's end"
         );
+    }
+
+    /// A web on a strip edge, its points spread ±4 cm across it by the noise: one trace at the web
+    /// itself, not one in each strip beside it (each bin's mean alone is 2 cm to its side).
+    #[test]
+    fn a_noisy_web_across_a_strip_edge_is_traced_once_where_it_stands() {
+        let mut samples = WebSamples::default();
+        for i in 0..400 {
+            let spread = ((i * 7919) % 81) as f32 * 0.001 - 0.04;
+            let p = Vec3::new(i as f32 * 0.005, 0.4 + spread, 0.1);
+            samples.add(&plate(), p, Vec3::Y);
+        }
+        let webs = samples.finish(&plate(), STRIP);
+        for y in [0.34, 0.46] {
+            let e = distance(&webs, 1.0, y).expect("a trace beside the web");
+            assert!((e - 0.06).abs() < 0.003, "distance {e} at y = {y}");
+        }
     }
 
     /// Stiffeners crossing at right angles are both traced; scattered plate-like normals are not.
