@@ -1,6 +1,6 @@
 //! The pipeline against exact truth on realistic synthetic tanks: hull 7/7 (normal ≤ 2°, offset
 //! ≤ 0.05 m), exact webframe and stringer counts, webframe spacing ≤ 0.01 m, stringer ≤ 0.03 m,
-//! labels mIoU ≥ 0.94 over classes 1–10.
+//! labels mIoU ≥ 0.95 over classes 1–10.
 
 use tankseg_core::Side;
 use tankseg_synth::{Drift, ScanParams, StringerWalls, TankLayout};
@@ -24,7 +24,7 @@ fn paper_tank_starboard() {
         ),
         0.01,
         0.03,
-        0.94,
+        0.95,
     );
 }
 
@@ -34,7 +34,7 @@ fn paper_tank_port() {
         &run(&TankLayout::default(), &params(1_500_000, 12), Side::Port),
         0.01,
         0.03,
-        0.94,
+        0.95,
     );
 }
 
@@ -51,7 +51,7 @@ fn six_webframes_three_stringers_noisy_with_outliers() {
         outlier_fraction: 0.04,
         ..params(1_500_000, 13)
     };
-    check(&run(&layout, &p, Side::Starboard), 0.01, 0.03, 0.94);
+    check(&run(&layout, &p, Side::Starboard), 0.01, 0.03, 0.95);
 }
 
 #[test]
@@ -72,7 +72,7 @@ fn four_webframes_five_stringers_with_drift() {
         },
         ..params(1_500_000, 14)
     };
-    check(&run(&layout, &p, Side::Port), 0.01, 0.03, 0.94);
+    check(&run(&layout, &p, Side::Port), 0.01, 0.03, 0.95);
 }
 
 #[test]
@@ -85,7 +85,7 @@ fn lowest_stringer_deck_high_above_the_bottom() {
         &run(&layout, &params(1_200_000, 15), Side::Starboard),
         0.01,
         0.03,
-        0.94,
+        0.95,
     );
 }
 
@@ -105,7 +105,7 @@ fn short_wide_tank_three_webframes() {
         outlier_fraction: 0.05,
         ..params(1_000_000, 16)
     };
-    check(&run(&layout, &p, Side::Port), 0.01, 0.03, 0.94);
+    check(&run(&layout, &p, Side::Port), 0.01, 0.03, 0.95);
 }
 
 /// Stringer decks along the transverse bulkheads instead of the long walls.
@@ -119,7 +119,7 @@ fn stringer_decks_on_the_bulkheads() {
         &run(&layout, &params(1_200_000, 17), Side::Starboard),
         0.01,
         0.03,
-        0.94,
+        0.95,
     );
 }
 
@@ -134,6 +134,6 @@ fn stringer_decks_on_all_four_walls() {
         &run(&layout, &params(1_200_000, 18), Side::Port),
         0.01,
         0.03,
-        0.94,
+        0.95,
     );
 }

@@ -32,7 +32,7 @@ fn narrow_stringer_decks() {
         stringer_width_m: 1.0,
         ..Default::default()
     };
-    check_layout(layout, 31, Side::Starboard, 0.94);
+    check_layout(layout, 31, Side::Starboard, 0.95);
 }
 
 #[test]
@@ -41,7 +41,7 @@ fn wide_stringer_decks() {
         stringer_width_m: 3.5,
         ..Default::default()
     };
-    check_layout(layout, 32, Side::Port, 0.94);
+    check_layout(layout, 32, Side::Port, 0.95);
 }
 
 /// Decks along the outer side shell only; the search must not insist on the fullest wall's twin.
@@ -51,7 +51,7 @@ fn stringer_decks_on_one_wall() {
         stringer_walls: StringerWalls::Outer,
         ..Default::default()
     };
-    check_layout(layout, 33, Side::Port, 0.94);
+    check_layout(layout, 33, Side::Port, 0.95);
 }
 
 /// The inner side's decks between the outer side's: six levels, each on one wall.
@@ -62,7 +62,7 @@ fn stringer_decks_at_other_heights_on_each_wall() {
         inner_stringer_heights_m: Some(vec![17.0, 11.0, 6.0]),
         ..Default::default()
     };
-    check_layout(layout, 34, Side::Starboard, 0.94);
+    check_layout(layout, 34, Side::Starboard, 0.95);
 }
 
 /// Below the paper's 3 m minimum peak distance.
@@ -72,7 +72,7 @@ fn stringer_decks_two_and_a_half_metres_apart() {
         stringer_heights_m: vec![19.5, 17.0, 14.5, 12.0, 9.5],
         ..Default::default()
     };
-    check_layout(layout, 35, Side::Port, 0.94);
+    check_layout(layout, 35, Side::Port, 0.95);
 }
 
 /// Ring webs 3 m deep: deeper than the decks are wide (2.5 m), so the decks lie inside the rings.
@@ -83,7 +83,7 @@ fn deep_ring_frames() {
         bottom_transverse_depth_m: 3.0,
         ..Default::default()
     };
-    check_layout(layout, 36, Side::Starboard, 0.94);
+    check_layout(layout, 36, Side::Starboard, 0.95);
 }
 
 /// Ring webs 1.5 m deep in a tank wider (25.9 m) than long, with a wide hopper: the hull's 0.8 m
@@ -102,7 +102,7 @@ fn shallow_ring_frames_in_a_wide_tank() {
         stringer_heights_m: vec![18.45, 15.3, 9.3],
         ..Default::default()
     };
-    check_layout(layout, 42, Side::Port, 0.94);
+    check_layout(layout, 42, Side::Port, 0.95);
 }
 
 /// Decks on all four walls close to the end webframes (0.9 m), with 0.47 m face plates: the decks'
@@ -124,13 +124,14 @@ fn bulkhead_deck_face_plates_beside_the_end_webframes() {
         stringer_heights_m: vec![20.6, 15.5, 11.7, 8.85],
         ..Default::default()
     };
-    check_layout(layout, 43, Side::Starboard, 0.94);
+    check_layout(layout, 43, Side::Starboard, 0.95);
 }
 
 /// Deep, close longitudinals (0.5 m every 0.6 m) and shallow, sparse ones (0.15 m every 1.1 m).
 /// The shallow ones' flange stands within the label distance of the plate, where only its height
-/// above the plate's own level tells it from the plate; their roots hold the mIoU a little lower
-/// (0.946 seen, their own IoU 0.80): on the long plates few points see the web behind the flange.
+/// above the plate's own level tells it from the plate; their webs, seen by few points behind the
+/// flange and with normals blended with plate and flange, hold the mIoU lowest of all layouts
+/// (0.952 seen, their own IoU 0.83).
 #[test]
 fn other_stiffeners() {
     for (depth, spacing, seed) in [(0.5, 0.6, 37), (0.15, 1.1, 38)] {
@@ -139,7 +140,7 @@ fn other_stiffeners() {
             stiffener_spacing_m: spacing,
             ..Default::default()
         };
-        check_layout(layout, seed, Side::Port, 0.94);
+        check_layout(layout, seed, Side::Port, 0.95);
     }
 }
 
@@ -150,7 +151,7 @@ fn wide_face_plates() {
         face_plate_width_m: 0.5,
         ..Default::default()
     };
-    check_layout(layout, 39, Side::Starboard, 0.94);
+    check_layout(layout, 39, Side::Starboard, 0.95);
 }
 
 /// Patches of the bottom, the inner side and the fore bulkhead the drone did not see.
@@ -173,7 +174,7 @@ fn partly_covered_hull_plates() {
         &run(&TankLayout::default(), &p, Side::Starboard),
         0.01,
         0.03,
-        0.94,
+        0.95,
     );
 }
 
@@ -184,6 +185,6 @@ fn two_million_points() {
         &run(&TankLayout::default(), &params(2_000_000, 41), Side::Port),
         0.01,
         0.03,
-        0.94,
+        0.95,
     );
 }

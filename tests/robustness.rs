@@ -69,7 +69,7 @@ fn rough_scan_noise_waves_drift_outliers() {
         &run(&TankLayout::default(), &p, Side::Port),
         0.02,
         0.05,
-        0.80,
+        0.85,
     );
 }
 

@@ -464,6 +464,11 @@ pub struct LabelConfig {
     /// ...and this long, each strip's web taken as straight (ours: webs are straight for metres,
     /// and a web seen at a grazing angle has only a few points per metre).
     pub stiffener_trace_length_m: f32,
+    /// A point above a hull plate's band traces a web when its normal leans at least this far off
+    /// the plate's (ours: a plate's own normals lean a few degrees at most; a shallow stiffener's
+    /// web, within a neighbourhood of its plate and flange, leans less than the 25° off the band
+    /// that would make it a stiffener point, yet its in-plane lean still points across the web).
+    pub stiffener_web_min_tilt_deg: f32,
     /// A point standing proud of its hull plate's own level there (the plate's mean, which a dent
     /// lifts with it) by more than this many of the plate's bands is not the plate: it is a
     /// stiffener's flange (ours: 2 × the 3σ band, so a plate point needs a 6σ error to leave; a
@@ -486,6 +491,7 @@ impl Default for LabelConfig {
             support_min_abs_cos: 0.8,
             stiffener_trace_width_m: 0.1,
             stiffener_trace_length_m: 2.0,
+            stiffener_web_min_tilt_deg: 10.0,
             flange_min_height_bands: 2.0,
         }
     }

@@ -54,9 +54,9 @@ struct Direction {
 /// any order, from any thread: merge the parts, then [`WebSamples::finish`].
 #[derive(Clone, Default)]
 pub struct WebSamples {
-    /// In-plane position and in-plane normal (not normalised: its length says how square to the
-    /// plate the point's normal stands).
-    points: Vec<(Vec2, Vec2)>,
+    /// In-plane position, in-plane normal (not normalised: its length says how square to the
+    /// plate the point's normal stands) and distance from the plane.
+    points: Vec<(Vec2, Vec2, f32)>,
     level: LevelSums,
 }
 
@@ -113,10 +113,14 @@ pub struct StripSize {
 }
 
 impl WebSamples {
-    pub fn add(&mut self, plane: &Plane, p: Vec3, n: Vec3) {
+    /// A point that may be a web's, at `p` with normal `n`, `d` from the plane.
+    pub fn add(&mut self, plane: &Plane, p: Vec3, n: Vec3, d: f32) {
         let (u, v) = Footprint::axes(plane);
-        self.points
-            .push((Vec2::new(p.dot(u), p.dot(v)), Vec2::new(n.dot(u), n.dot(v))));
+        self.points.push((
+            Vec2::new(p.dot(u), p.dot(v)),
+            Vec2::new(n.dot(u), n.dot(v)),
+            d,
+        ));
     }
 
     /// A point of the plate itself, `d` from its plane.
@@ -124,13 +128,21 @@ impl WebSamples {
         self.level.add(plane, p, d);
     }
 
-    /// The plate's web directions, then a trace per strip holding enough of their points.
-    pub fn finish(self, plane: &Plane, strip: StripSize) -> StiffenerWebs {
+    /// The plate's web directions, then a trace per strip holding enough of their points: of the
+    /// points standing more than `band_m` above the plate's level where they stand (a dent or a
+    /// bulge, whose flanks lean as a web's normals do, lifts the level with it).
+    pub fn finish(self, plane: &Plane, strip: StripSize, band_m: f32) -> StiffenerWebs {
+        let level = self.level.means();
+        let cell = |q: Vec2| (floor_i32(q.x / LEVEL_CELL_M), floor_i32(q.y / LEVEL_CELL_M));
+        let points: Vec<(Vec2, Vec2)> = (self.points.into_iter())
+            .filter(|&(q, _, d)| d - level.get(&cell(q)).copied().unwrap_or(0.0) > band_m)
+            .map(|(q, m, _)| (q, m))
+            .collect();
         let bins = (180.0 / ANGLE_BIN_DEG).round() as usize;
         let angle_deg = |m: Vec2| m.y.atan2(m.x).to_degrees().rem_euclid(180.0);
         let bin_of = |a: f32| ((a / ANGLE_BIN_DEG) as usize).min(bins - 1);
         let mut histogram = vec![0f32; bins];
-        for &(_, m) in &self.points {
+        for &(_, m) in &points {
             histogram[bin_of(angle_deg(m))] += m.length_squared();
         }
         // Each bin with its neighbours, as the angle of a direction falls across bin edges.
@@ -161,7 +173,7 @@ impl WebSamples {
             .map(|b| {
                 // The weighted mean angle of the peak's three bins (doubled, as angles mod 180°).
                 let mut sum = Vec2::ZERO;
-                for &(_, m) in &self.points {
+                for &(_, m) in &points {
                     let a = angle_deg(m);
                     let gap = (a - (b as f32 + 0.5) * ANGLE_BIN_DEG).abs();
                     if gap.min(180.0 - gap) <= 1.5 * ANGLE_BIN_DEG {
@@ -174,7 +186,7 @@ impl WebSamples {
                 let along = across.perp();
                 // Each strip along the webs: its points' offsets across them, sorted.
                 let mut strips: HashMap<i32, Vec<f32>> = HashMap::default();
-                for &(q, m) in &self.points {
+                for &(q, m) in &points {
                     let len = m.length();
                     if len == 0.0 || (m.dot(across) / len).abs() < cos_tolerance {
                         continue;
@@ -207,7 +219,7 @@ impl WebSamples {
             v,
             strip,
             directions,
-            level: self.level.means(),
+            level,
         }
     }
 }
@@ -314,6 +326,9 @@ mod tests {
         length_m: 2.0,
     };
 
+    /// The plate's band: every web point in these tests stands above it.
+    const BAND_M: f32 = 0.03;
+
     fn plate() -> Plane {
         Plane::from_point_normal(Vec3::ZERO, Vec3::Z)
     }
@@ -334,10 +349,10 @@ mod tests {
             // Normals tilted towards the plate near the root still point across the web in-plane.
             let n = Vec3::new(0.0, 1.0, 0.3).normalize();
             for y in [0.4, 1.2] {
-                samples.add(&plate(), Vec3::new(x, y + wobble, z), n);
+                samples.add(&plate(), Vec3::new(x, y + wobble, z), n, z);
             }
         }
-        let webs = samples.finish(&plate(), STRIP);
+        let webs = samples.finish(&plate(), STRIP, BAND_M);
         for y in [0.4, 1.2] {
             let e = distance(&webs, 5.0, y + 0.03).expect("a trace next to the web");
             assert!(
@@ -360,9 +375,9 @@ mod tests {
         for i in 0..400 {
             let spread = ((i * 7919) % 81) as f32 * 0.001 - 0.04;
             let p = Vec3::new(i as f32 * 0.005, 0.4 + spread, 0.1);
-            samples.add(&plate(), p, Vec3::Y);
+            samples.add(&plate(), p, Vec3::Y, p.z);
         }
-        let webs = samples.finish(&plate(), STRIP);
+        let webs = samples.finish(&plate(), STRIP, BAND_M);
         for y in [0.34, 0.46] {
             let e = distance(&webs, 1.0, y).expect("a trace beside the web");
             assert!((e - 0.06).abs() < 0.003, "distance {e} at y = {y}");
@@ -375,17 +390,17 @@ mod tests {
         let mut samples = WebSamples::default();
         for i in 0..100 {
             let t = i as f32 * 0.02;
-            samples.add(&plate(), Vec3::new(t, 0.5, 0.1), Vec3::Y);
-            samples.add(&plate(), Vec3::new(0.5, t, 0.1), Vec3::X);
+            samples.add(&plate(), Vec3::new(t, 0.5, 0.1), Vec3::Y, 0.1);
+            samples.add(&plate(), Vec3::new(0.5, t, 0.1), Vec3::X, 0.1);
         }
-        let webs = samples.finish(&plate(), STRIP);
+        let webs = samples.finish(&plate(), STRIP, BAND_M);
         assert!(distance(&webs, 1.5, 0.52).is_some_and(|e| (e - 0.02).abs() < 1e-3));
         assert!(distance(&webs, 0.47, 1.5).is_some_and(|e| (e - 0.03).abs() < 1e-3));
     }
 
     #[test]
     fn no_web_points_no_traces() {
-        let webs = WebSamples::default().finish(&plate(), STRIP);
+        let webs = WebSamples::default().finish(&plate(), STRIP, BAND_M);
         assert!(distance(&webs, 0.0, 0.0).is_none());
     }
 }

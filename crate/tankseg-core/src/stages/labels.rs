@@ -94,6 +94,7 @@ pub struct Labeller {
     flange_min_height_bands: f32,
     cos_hull: f32,
     cos_off_band: f32,
+    cos_web_tilt: f32,
 }
 
 impl Labeller {
@@ -182,6 +183,7 @@ impl Labeller {
             flange_min_height_bands: lc.flange_min_height_bands,
             cos_hull: lc.hull_normal_angle_deg.to_radians().cos(),
             cos_off_band: lc.hull_off_band_normal_angle_deg.to_radians().cos(),
+            cos_web_tilt: lc.stiffener_web_min_tilt_deg.to_radians().cos(),
         };
         labeller.trace_stiffener_webs(
             tank,
@@ -193,26 +195,33 @@ impl Labeller {
         labeller
     }
 
-    /// Traces each hull plate's stiffener webs from the points this labeller already calls
-    /// stiffener above the plate's band, with normals square to the plate; and the plate's own
-    /// level from its points with normals along its own, in two passes: a mean by cell, then a
-    /// mean of the points within the band above it, which leaves out a shallow stiffener's flange
-    /// (a dent lifts the first level with it, so its points stay in).
+    /// Traces each hull plate's stiffener webs from the points above the plate's band that this
+    /// labeller calls stiffener or the plate itself, with normals leaning off the plate's (a
+    /// shallow web's normals, blended with its plate and flange, lean too little to call it
+    /// stiffener, but point across it); and the plate's own level from its points with normals
+    /// along its own, in two passes: a mean by cell, then a mean of the points within the band
+    /// above it, which leaves out a shallow stiffener's flange (a dent lifts the first level with
+    /// it, so its points stay in).
     fn trace_stiffener_webs(&mut self, tank: &TankCloud, strip: StripSize) {
         let samples = self.per_hull_plate(tank, |part: &mut WebSamples, s, p, n, d| {
             if d.abs() > self.stiffener_depth_m || !s.footprint.contains(p) {
                 return;
             }
-            let square = n.dot(s.plane.normal).abs() < self.cos_off_band;
-            if !square && d.abs() <= self.distance_m {
+            let cos = n.dot(s.plane.normal).abs();
+            if cos >= self.cos_off_band && d.abs() <= self.distance_m {
                 part.add_plate_point(&s.plane, p, d);
-            } else if square && d > s.band_m && self.label(p, n).0 == Class::Stiffener.code() {
-                part.add(&s.plane, p, n);
+            }
+            // Above the band, not on another member: a web, once its normal leans.
+            if cos < self.cos_web_tilt && d > s.band_m {
+                let l = self.label(p, n).0;
+                if l == Class::Stiffener.code() || l == s.class.code() {
+                    part.add(&s.plane, p, n, d);
+                }
             }
         });
         for (part, k) in samples {
             let s = &mut self.structures[k];
-            s.webs = Some(part.finish(&s.plane, strip));
+            s.webs = Some(part.finish(&s.plane, strip, s.band_m));
         }
         let levels = self.per_hull_plate(tank, |part: &mut LevelSums, s, p, n, d| {
             let on_level = |w: &StiffenerWebs| d <= w.level(p) + s.band_m;

@@ -234,9 +234,10 @@ pub fn analyse(plate: &PlatePoints, tank_points: &[Vec3], cfg: &FindingsConfig) 
                 |(lo, hi), &k| (lo.min(fine.centre(k)), hi.max(fine.centre(k))),
             );
             let extent = hi - lo + fine.cell;
-            // Broader than a stiffener's root, whose points can pull a row of cells: at least two
-            // cells thick on average across its longest extent.
-            if area_m2 < cfg.min_area_m2 || area_m2 / extent.max_element() < 2.0 * fine.cell {
+            // Broader than a stiffener's root, whose points can pull a row of cells: at least one
+            // and a half cells thick on average across its longest extent (a small dent's five
+            // cells in a cross, three across, are 1.67).
+            if area_m2 < cfg.min_area_m2 || area_m2 / extent.max_element() < 1.5 * fine.cell {
                 continue;
             }
             // The centre: the cells weighted by how far beyond the threshold they are.
