@@ -133,9 +133,10 @@ impl WebSamples {
     /// bulge, whose flanks lean as a web's normals do, lifts the level with it).
     pub fn finish(self, plane: &Plane, strip: StripSize, band_m: f32) -> StiffenerWebs {
         let level = self.level.means();
-        let cell = |q: Vec2| (floor_i32(q.x / LEVEL_CELL_M), floor_i32(q.y / LEVEL_CELL_M));
         let points: Vec<(Vec2, Vec2)> = (self.points.into_iter())
-            .filter(|&(q, _, d)| d - level.get(&cell(q)).copied().unwrap_or(0.0) > band_m)
+            .filter(|&(q, _, d)| {
+                d - level.get(&level_cell_in_plane(q)).copied().unwrap_or(0.0) > band_m
+            })
             .map(|(q, m, _)| (q, m))
             .collect();
         let bins = (180.0 / ANGLE_BIN_DEG).round() as usize;
@@ -273,10 +274,12 @@ fn web_centres(offsets: &[f32], width_m: f32) -> Vec<(f32, u32)> {
 }
 
 fn level_cell(u: Vec3, v: Vec3, p: Vec3) -> (i32, i32) {
-    (
-        floor_i32(p.dot(u) / LEVEL_CELL_M),
-        floor_i32(p.dot(v) / LEVEL_CELL_M),
-    )
+    level_cell_in_plane(Vec2::new(p.dot(u), p.dot(v)))
+}
+
+/// [`level_cell`] of a point given by its in-plane coordinates.
+fn level_cell_in_plane(q: Vec2) -> (i32, i32) {
+    (floor_i32(q.x / LEVEL_CELL_M), floor_i32(q.y / LEVEL_CELL_M))
 }
 
 impl StiffenerWebs {
