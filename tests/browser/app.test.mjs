@@ -349,11 +349,12 @@ test('above the point budget (?segment-points) the page segments an even sample 
     assert.equal(atStart.lod, true);
     assert.ok(atStart.points <= gpu && atStart.points > 0.95 * gpu, `${atStart.points} points drawn`);
     assert.match(await page.textContent('#drawn'), new RegExp(`^${atStart.points.toLocaleString('en-US').replace(/,/g, ' ')} of ${demo.points.toLocaleString('en-US').replace(/,/g, ' ')} points drawn`));
-    // Flown to a dent (a few metres from its plate), at rest, a new selection: the plate in the
-    // middle of the view as dense as the whole cloud draws it (farther plates are sparser).
+    // Flown to the bottom's dent (a few metres from its plate), at rest, a new selection: the
+    // plate in the middle of the view as dense as the whole cloud draws it (farther plates are
+    // sparser; a webframe's dent is seen through the ring's opening, the plates beyond it far).
     // The background, from the corner of the whole tank's view.
     const background = await canvasPixel(page, 2, 2);
-    await page.click('#deformation-table tbody tr:nth-child(1)', { force: true });
+    await page.click('#deformation-table tbody tr:has-text("bottom")', { force: true });
     await settle(page);
     await settle(page);
     const near = await page.evaluate(() => window.tankseg.drawn());
