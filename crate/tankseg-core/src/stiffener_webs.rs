@@ -198,6 +198,8 @@ impl WebSamples {
                 let mut traces = HashMap::default();
                 for (along_index, mut offsets) in strips {
                     offsets.sort_by(f32::total_cmp);
+                    // Centres lie half a strip apart at least, so two can share a strip's
+                    // key: the better seen is kept.
                     for (offset, n) in web_centres(&offsets, strip.width_m) {
                         let key = (floor_i32(offset / strip.width_m), along_index);
                         traces
@@ -242,25 +244,26 @@ fn web_centres(offsets: &[f32], width_m: f32) -> Vec<(f32, u32)> {
     while start < offsets.len() {
         let bin = floor_i32(offsets[start] / width_m);
         let end = start + offsets[start..].partition_point(|&a| floor_i32(a / width_m) == bin);
-        let (seed, count) = (&offsets[start..end], end - start);
+        let seed = &offsets[start..end];
         start = end;
-        if count < MIN_SAMPLES as usize {
+        if seed.len() < MIN_SAMPLES as usize {
             continue;
         }
-        let mut centre = seed.iter().sum::<f32>() / count as f32;
+        let mut centre = mean(seed);
+        let mut inside = window(centre);
         for _ in 0..MEAN_SHIFT_STEPS {
-            let inside = window(centre);
             if inside.is_empty() {
                 break;
             }
-            let mean = inside.iter().sum::<f32>() / inside.len() as f32;
-            let settled = (mean - centre).abs() < MEAN_SHIFT_SETTLED_M;
-            centre = mean;
+            let moved_to = mean(inside);
+            let settled = (moved_to - centre).abs() < MEAN_SHIFT_SETTLED_M;
+            centre = moved_to;
+            inside = window(centre);
             if settled {
                 break;
             }
         }
-        let n = window(centre).len() as u32;
+        let n = inside.len() as u32;
         if n < MIN_SAMPLES {
             continue;
         }
@@ -271,6 +274,10 @@ fn web_centres(offsets: &[f32], width_m: f32) -> Vec<(f32, u32)> {
         }
     }
     centres
+}
+
+fn mean(values: &[f32]) -> f32 {
+    values.iter().sum::<f32>() / values.len() as f32
 }
 
 fn level_cell(u: Vec3, v: Vec3, p: Vec3) -> (i32, i32) {
