@@ -39,7 +39,18 @@ const ready = load().then(({ mod, why }) => {
   postMessage({ type: 'crash', message: `the compute module could not be loaded: ${e && e.message ? e.message : e} (it needs WebAssembly SIMD: Chrome/Edge 91, Firefox 89, Safari 16.4 or later)` });
 });
 
-const progress = (stage, fraction) => postMessage({ type: 'progress', stage, fraction });
+// Every progress message repaints the page, and where WebGL runs in software (no GPU, a virtual
+// machine, a remote desktop) each repaint composites the whole view on the CPU: at 10 per second
+// that took an eighth of a 2-core machine from the pipeline. So a stage's start and end are
+// posted at once, the steps between at most twice a second.
+const PROGRESS_INTERVAL_MS = 500;
+let shown = { stage: '', at: -Infinity };
+function progress(stage, fraction) {
+  const now = performance.now();
+  if (stage === shown.stage && fraction > 0 && fraction < 1 && now - shown.at < PROGRESS_INTERVAL_MS) return;
+  shown = { stage, at: now };
+  postMessage({ type: 'progress', stage, fraction });
+}
 
 /// A trap (panic, out of memory) leaves the module unusable: the page restarts this worker.
 function failure(e) {

@@ -5,7 +5,7 @@
 // the two alternate), and the page's peak wasm memory.
 
 import { execFileSync } from 'node:child_process';
-import { readFileSync, existsSync, statSync } from 'node:fs';
+import { readFileSync, readdirSync, existsSync, statSync } from 'node:fs';
 import { join } from 'node:path';
 import { serve, browser, openApp, waitForIdle, CLI, tempDir } from './harness.mjs';
 
@@ -28,6 +28,35 @@ if (!existsSync(ply)) {
 if (!existsSync(scan)) execFileSync(CLI, ['convert', ply, scan], { stdio: 'inherit' });
 console.error(`scan: ${(statSync(scan).size / 1e6).toFixed(0)} MB`);
 
+/// CPU seconds used so far by every Chromium process (Linux /proc; null elsewhere).
+function chromiumCpuSeconds() {
+  if (!existsSync('/proc/self/stat')) return null;
+  let ticks = 0;
+  for (const pid of readdirSync('/proc')) {
+    if (!/^\d+$/.test(pid)) continue;
+    try {
+      if (!readFileSync(`/proc/${pid}/cmdline`, 'utf8').includes('chromium')) continue;
+      const stat = readFileSync(`/proc/${pid}/stat`, 'utf8');
+      const fields = stat.slice(stat.lastIndexOf(')') + 2).split(' ');
+      ticks += Number(fields[11]) + Number(fields[12]); // utime + stime
+    } catch { /* the process has gone */ }
+  }
+  return ticks / 100; // USER_HZ
+}
+
+/// Waits until the browser is idle: after a result the page still draws it (for seconds where
+/// WebGL runs in software), and a native run started meanwhile would share the cores with it.
+async function browserQuiet() {
+  const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+  if (chromiumCpuSeconds() === null) return sleep(10_000);
+  let calm = 0;
+  for (let waited = 0; calm < 2 && waited < 120_000; waited += 500) {
+    const before = chromiumCpuSeconds();
+    await sleep(500);
+    calm = chromiumCpuSeconds() - before < 0.05 ? calm + 1 : 0;
+  }
+}
+
 const stages = ['read', 'sample', 'preprocess', 'frame', 'hull', 'hopper', 'webframes', 'stringers', 'labels', 'findings', 'label_all'];
 const server = await serve();
 const context = await browser();
@@ -36,8 +65,9 @@ const page_ = [];
 let memory = 0;
 try {
   const { page } = await openApp(context, server.url);
+  await browserQuiet();
   // Native and page runs alternate, so that a machine whose speed drifts (a shared virtual
-  // machine's does) weighs on both alike.
+  // machine's does) weighs on both alike. Each native run waits for the page to be idle.
   for (let i = 0; i < runs; i++) {
     const report = join(dir, 'native-report.json');
     const n0 = performance.now();
@@ -57,6 +87,7 @@ try {
     page_.push({ wall: r.elapsed, ...r.timings });
     memory = Math.max(memory, r.memoryBytes);
     console.error(`browser run ${i + 1}: ${(r.elapsed / 1000).toFixed(2)} s in the page (${((performance.now() - t0) / 1000).toFixed(2)} s with the hand-over), ${r.threads} threads`);
+    await browserQuiet();
   }
 } finally {
   await context.close();
