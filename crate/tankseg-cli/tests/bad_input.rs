@@ -424,6 +424,21 @@ fn bad_config() {
         cfg.to_str().unwrap(),
     ]));
     assert!(e.contains("unknown field `inliers`"), "{e}");
+    std::fs::write(&cfg, r#"{"labels": {"stiffener_web_min_tilt_deg": 95}}"#).unwrap();
+    let e = failure(&tankseg(&[
+        "segment",
+        "x.ply",
+        "--side",
+        "port",
+        "--config",
+        cfg.to_str().unwrap(),
+    ]));
+    assert!(
+        e.contains(
+            "labels.stiffener_web_min_tilt_deg must be an angle between 0 and 90 degrees (got 95)"
+        ),
+        "{e}"
+    );
 }
 
 #[test]

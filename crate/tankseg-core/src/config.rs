@@ -734,13 +734,44 @@ impl Config {
                 ));
             }
         }
+        // Every angle is between two directions of a plate or a member: one outside (0°, 90°)
+        // (or NaN, which every comparison fails) would silently keep or drop every point.
+        let angles = [
+            (
+                "frame.shell_normal_angle_deg",
+                self.frame.shell_normal_angle_deg,
+            ),
+            ("hull.normal_angle_deg", self.hull.normal_angle_deg),
+            (
+                "hopper.inward_max_angle_deg",
+                self.hopper.inward_max_angle_deg,
+            ),
+            ("webframes.max_tilt_deg", self.webframes.max_tilt_deg),
+            ("stringers.max_tilt_deg", self.stringers.max_tilt_deg),
+            (
+                "labels.hull_normal_angle_deg",
+                self.labels.hull_normal_angle_deg,
+            ),
+            (
+                "labels.hull_off_band_normal_angle_deg",
+                self.labels.hull_off_band_normal_angle_deg,
+            ),
+            (
+                "labels.stiffener_web_min_tilt_deg",
+                self.labels.stiffener_web_min_tilt_deg,
+            ),
+            ("findings.normal_angle_deg", self.findings.normal_angle_deg),
+        ];
+        for (name, v) in angles {
+            if !(v > 0.0 && v < 90.0) {
+                return Err(format!(
+                    "{name} must be an angle between 0 and 90 degrees (got {v})"
+                ));
+            }
+        }
         let f = &self.findings;
-        let sane = f.normal_angle_deg > 0.0
-            && f.normal_angle_deg < 90.0
-            && f.exclusion_margin_m >= 0.0
-            && f.min_cell_points > 0;
-        if !sane {
-            return Err("findings.normal_angle_deg must be in (0, 90), findings.exclusion_margin_m at least 0 and findings.min_cell_points positive".into());
+        if !(f.exclusion_margin_m >= 0.0 && f.min_cell_points > 0) {
+            return Err("findings.exclusion_margin_m must be at least 0 and findings.min_cell_points positive".into());
         }
         if self.sampling.max_points < self.preprocess.min_points {
             return Err(format!(
@@ -759,5 +790,37 @@ impl Config {
             return Err("ransac.iterations and webframes.fits_per_peak must be positive and histogram bins at least 3".into());
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Config;
+
+    /// Where in a config one parameter lives.
+    type Field = fn(&mut Config) -> &mut f32;
+
+    #[test]
+    fn an_angle_outside_0_to_90_degrees_or_nan_is_refused_by_name() {
+        assert_eq!(Config::default().validate(), Ok(()));
+        let setters: [(&str, Field); 3] = [
+            ("frame.shell_normal_angle_deg", |c| {
+                &mut c.frame.shell_normal_angle_deg
+            }),
+            ("labels.stiffener_web_min_tilt_deg", |c| {
+                &mut c.labels.stiffener_web_min_tilt_deg
+            }),
+            ("findings.normal_angle_deg", |c| {
+                &mut c.findings.normal_angle_deg
+            }),
+        ];
+        for (name, at) in setters {
+            for bad in [f32::NAN, 0.0, 90.0, -10.0] {
+                let mut cfg = Config::default();
+                *at(&mut cfg) = bad;
+                let e = cfg.validate().unwrap_err();
+                assert!(e.starts_with(&format!("{name} must be an angle")), "{e}");
+            }
+        }
     }
 }
