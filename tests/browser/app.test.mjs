@@ -349,27 +349,43 @@ test('above the point budget (?segment-points) the page segments an even sample 
     assert.equal(atStart.lod, true);
     assert.ok(atStart.points <= gpu && atStart.points > 0.95 * gpu, `${atStart.points} points drawn`);
     assert.match(await page.textContent('#drawn'), new RegExp(`^${atStart.points.toLocaleString('en-US').replace(/,/g, ' ')} of ${demo.points.toLocaleString('en-US').replace(/,/g, ' ')} points drawn`));
-    // Flown to the bottom's dent (a few metres from its plate), at rest, a new selection: the
-    // plate in the middle of the view as dense as the whole cloud draws it (farther plates are
-    // sparser; a webframe's dent is seen through the ring's opening, the plates beyond it far).
-    // The background, from the corner of the whole tank's view.
+    // Flown to each dent found (a few metres from its member), at rest, a new selection: the
+    // dented member itself as dense as the whole cloud draws it. The plates beyond it are drawn
+    // sparser, and a webframe's dent is seen through the ring's opening, so around a webframe's
+    // dent only the member is compared; the bottom's plate fills the middle of the view, so there
+    // every pixel is.
     const background = await canvasPixel(page, 2, 2);
-    await page.click('#deformation-table tbody tr:has-text("bottom")', { force: true });
-    await settle(page);
-    await settle(page);
-    const near = await page.evaluate(() => window.tankseg.drawn());
-    assert.ok(near.lod && near.points <= gpu, `${near.points} points drawn close up`);
-    // Pixels in the middle fifth of the view that the drawn points cover (not the background).
-    const covered = () => colourCounts(page, [background], { centre: 0.2, unlike: true });
-    const lodCover = await covered();
-    await page.evaluate((n) => window.tankseg.pointBudget(n), demo.points);
-    await settle(page);
-    const whole = await page.evaluate(() => window.tankseg.drawn());
-    assert.deepEqual(whole, { points: demo.points, lod: false });
-    assert.equal(await page.isHidden('#drawn'), true);
-    const wholeCover = await covered();
-    assert.ok(wholeCover > 1000, `the whole cloud covers ${wholeCover} pixels in the middle`);
-    assert.ok(lodCover >= 0.95 * wholeCover, `the level of detail covers ${lodCover} pixels in the middle, the whole cloud ${wholeCover}`);
+    const classes = await page.evaluate(() => import('./web/state.js').then((m) => m.state.classes));
+    const dents = await page.evaluate(() => window.tankseg.result.report.deformations.map((d) => ({ surface: d.surface, location: d.location })));
+    assert.ok(dents.some((d) => d.surface === 'bottom'), `the bottom's dent is found: ${JSON.stringify(dents)}`);
+    // Pixels in the middle fifth of the view: of the dented member's colour, and of anything drawn.
+    const middle = async (colour) => ({
+      member: (await colourCounts(page, [colour], { centre: 0.2 }))[0],
+      any: await colourCounts(page, [background], { centre: 0.2, unlike: true }),
+    });
+    for (const dent of dents) {
+      const colour = classes.find((c) => c.key === dent.surface).colour;
+      await page.evaluate((n) => window.tankseg.pointBudget(n), gpu);
+      await page.click(`#deformation-table tbody tr:has-text("${dent.location}")`, { force: true });
+      await settle(page);
+      await settle(page);
+      const near = await page.evaluate(() => window.tankseg.drawn());
+      assert.ok(near.lod && near.points <= gpu, `${near.points} points drawn close up`);
+      const lod = await middle(colour);
+      await page.evaluate((n) => window.tankseg.pointBudget(n), demo.points);
+      await settle(page);
+      const whole = await page.evaluate(() => window.tankseg.drawn());
+      assert.deepEqual(whole, { points: demo.points, lod: false });
+      assert.equal(await page.isHidden('#drawn'), true);
+      const all = await middle(colour);
+      const at = `flown to ${dent.location}`;
+      assert.ok(all.member > 200, `${at}: the whole cloud draws the member on ${all.member} pixels in the middle`);
+      assert.ok(lod.member >= 0.95 * all.member, `${at}: the level of detail draws the member on ${lod.member} pixels in the middle, the whole cloud on ${all.member}`);
+      if (dent.surface === 'bottom') {
+        assert.ok(all.any > 1000, `${at}: the whole cloud covers ${all.any} pixels in the middle`);
+        assert.ok(lod.any >= 0.95 * all.any, `${at}: the level of detail covers ${lod.any} pixels in the middle, the whole cloud ${all.any}`);
+      }
+    }
     assert.deepEqual(errors, []);
   } finally {
     await page.close();
