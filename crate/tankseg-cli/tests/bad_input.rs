@@ -401,38 +401,25 @@ fn nan_points_are_dropped_with_a_warning_and_a_missing_deck_is_null() {
 fn bad_config() {
     let dir = tempfile::tempdir().unwrap();
     let cfg = tmp(&dir, "cfg.json");
-    std::fs::write(&cfg, r#"{"ransac": {"inlier_distance_m": -1}}"#).unwrap();
-    let e = failure(&tankseg(&[
-        "segment",
-        "x.ply",
-        "--side",
-        "port",
-        "--config",
-        cfg.to_str().unwrap(),
-    ]));
+    let refusal = |json: &str| {
+        std::fs::write(&cfg, json).unwrap();
+        failure(&tankseg(&[
+            "segment",
+            "x.ply",
+            "--side",
+            "port",
+            "--config",
+            cfg.to_str().unwrap(),
+        ]))
+    };
+    let e = refusal(r#"{"ransac": {"inlier_distance_m": -1}}"#);
     assert!(
         e.contains("ransac.inlier_distance_m must be a positive number"),
         "{e}"
     );
-    std::fs::write(&cfg, r#"{"ransac": {"inliers": 3}}"#).unwrap();
-    let e = failure(&tankseg(&[
-        "segment",
-        "x.ply",
-        "--side",
-        "port",
-        "--config",
-        cfg.to_str().unwrap(),
-    ]));
+    let e = refusal(r#"{"ransac": {"inliers": 3}}"#);
     assert!(e.contains("unknown field `inliers`"), "{e}");
-    std::fs::write(&cfg, r#"{"labels": {"stiffener_web_min_tilt_deg": 95}}"#).unwrap();
-    let e = failure(&tankseg(&[
-        "segment",
-        "x.ply",
-        "--side",
-        "port",
-        "--config",
-        cfg.to_str().unwrap(),
-    ]));
+    let e = refusal(r#"{"labels": {"stiffener_web_min_tilt_deg": 95}}"#);
     assert!(
         e.contains(
             "labels.stiffener_web_min_tilt_deg must be an angle between 0 and 90 degrees (got 95)"
