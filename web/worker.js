@@ -42,13 +42,14 @@ const ready = load().then(({ mod, why }) => {
 // Every progress message repaints the page, and where WebGL runs in software (no GPU, a virtual
 // machine, a remote desktop) each repaint composites the whole view on the CPU: at 10 per second
 // that took an eighth of a 2-core machine from the pipeline. So a stage's start and end are
-// posted at once, the steps between at most twice a second.
+// posted at once, anything else at most twice a second.
 const PROGRESS_INTERVAL_MS = 500;
-let shown = { stage: '', at: -Infinity };
+let shown = { stage: '', fraction: 0, at: -Infinity };
 function progress(stage, fraction) {
   const now = performance.now();
-  if (stage === shown.stage && fraction > 0 && fraction < 1 && now - shown.at < PROGRESS_INTERVAL_MS) return;
-  shown = { stage, at: now };
+  const news = stage !== shown.stage || (fraction >= 1 && shown.fraction < 1);
+  if (!news && now - shown.at < PROGRESS_INTERVAL_MS) return;
+  shown = { stage, fraction, at: now };
   postMessage({ type: 'progress', stage, fraction });
 }
 
