@@ -358,30 +358,32 @@ test('above the point budget (?segment-points) the page segments an even sample 
     const classes = await page.evaluate(() => import('./web/state.js').then((m) => m.state.classes));
     const dents = await page.evaluate(() => window.tankseg.result.report.deformations.map((d) => ({ surface: d.surface, location: d.location })));
     assert.ok(dents.some((d) => d.surface === 'bottom'), `the bottom's dent is found: ${JSON.stringify(dents)}`);
-    // Pixels in the middle fifth of the view: of the dented member's colour, and of anything drawn.
-    const middle = async (colour) => ({
+    // Pixels in the middle fifth of the view: of the dented member's colour, and, where its plate
+    // fills the middle, of anything drawn (each count reads the whole canvas back).
+    const middle = async (colour, fills) => ({
       member: (await colourCounts(page, [colour], { centre: 0.2 }))[0],
-      any: await colourCounts(page, [background], { centre: 0.2, unlike: true }),
+      any: fills ? await colourCounts(page, [background], { centre: 0.2, unlike: true }) : null,
     });
     for (const dent of dents) {
       const colour = classes.find((c) => c.key === dent.surface).colour;
+      const fills = dent.surface === 'bottom';
       await page.evaluate((n) => window.tankseg.pointBudget(n), gpu);
       await page.click(`#deformation-table tbody tr:has-text("${dent.location}")`, { force: true });
       await settle(page);
       await settle(page);
       const near = await page.evaluate(() => window.tankseg.drawn());
       assert.ok(near.lod && near.points <= gpu, `${near.points} points drawn close up`);
-      const lod = await middle(colour);
+      const lod = await middle(colour, fills);
       await page.evaluate((n) => window.tankseg.pointBudget(n), demo.points);
       await settle(page);
       const whole = await page.evaluate(() => window.tankseg.drawn());
       assert.deepEqual(whole, { points: demo.points, lod: false });
       assert.equal(await page.isHidden('#drawn'), true);
-      const all = await middle(colour);
+      const all = await middle(colour, fills);
       const at = `flown to ${dent.location}`;
       assert.ok(all.member > 200, `${at}: the whole cloud draws the member on ${all.member} pixels in the middle`);
       assert.ok(lod.member >= 0.95 * all.member, `${at}: the level of detail draws the member on ${lod.member} pixels in the middle, the whole cloud on ${all.member}`);
-      if (dent.surface === 'bottom') {
+      if (fills) {
         assert.ok(all.any > 1000, `${at}: the whole cloud covers ${all.any} pixels in the middle`);
         assert.ok(lod.any >= 0.95 * all.any, `${at}: the level of detail covers ${lod.any} pixels in the middle, the whole cloud ${all.any}`);
       }
