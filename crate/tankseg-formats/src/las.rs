@@ -231,15 +231,17 @@ pub fn read(
     let mut records = Records::new(&mut source, &header, data_start, len)?;
     let mut cloud = CloudBuilder::with_capacity(expected.min(len).min(1 << 28) as usize);
     cloud.enable(true, layout.colour_at.is_some(), false);
-    let block_records = records.block_records(&layout).max(1);
-    let mut block = Vec::new();
-    let mut eight_bit_colour = None;
-    while (cloud.len() as u64) < expected {
-        let found = cloud.len() as u64;
-        let n = (expected - found).min(block_records as u64) as usize;
+    let block_records = records.block_records(&layout).max(1) as u64;
+    // Block `k + 1` is decoded while block `k` is taken onto the cloud: on 2 cores, taking a
+    // block in between left one core idle for an eighth of the time.
+    let decode = |records: &mut Records<'_, _>, block: &mut Vec<u8>, found: u64| {
+        let n = (expected - found).min(block_records) as usize;
         block.resize(n * layout.len, 0);
-        if let Err(why) = records.fill(&mut block) {
-            return Err(if compressed {
+        if n == 0 {
+            return Ok(());
+        }
+        records.fill(block).map_err(|why| {
+            if compressed {
                 // A LAZ chunk that does not decode reads as an early end: say what it most likely is.
                 FormatError::Other(format!(
                     "bad LAZ file: points {}–{} of {expected} cannot be decoded ({why}); the file \
@@ -249,40 +251,61 @@ pub fn read(
                 ))
             } else {
                 FormatError::Truncated { expected, found }
-            });
-        }
-        // Many writers put 8-bit colours in LAS's 16-bit fields: the first block tells.
-        let eight_bit = *eight_bit_colour.get_or_insert_with(|| {
-            block
-                .chunks_exact(layout.len)
-                .filter_map(|r| layout.colour(r))
-                .all(|c| c.into_iter().max().unwrap_or(0) <= 255)
-        });
-        let shift = if eight_bit { 0 } else { 8 };
-        // Decoded on every core, in parts of a few MB (a whole block's would take 2.4× its bytes).
-        for part in block.chunks(DECODE_RECORDS * layout.len) {
-            let decoded: Vec<(DVec3, PointAttributes)> = part
-                .par_chunks_exact(layout.len)
-                .map(|r| {
-                    let colour = layout
-                        .colour(r)
-                        .map_or([0; 3], |c| c.map(|v| (v >> shift).min(255) as u8));
-                    let a = PointAttributes {
-                        intensity: layout.intensity(r) as f32,
-                        colour,
-                        ..Default::default()
-                    };
-                    (layout.position(r), a)
-                })
-                .collect();
-            cloud.push_all_with(&decoded);
-        }
+            }
+        })
+    };
+    let (mut block, mut next) = (Vec::new(), Vec::new());
+    decode(&mut records, &mut block, 0)?;
+    let mut eight_bit_colour = None;
+    while !block.is_empty() {
+        let decoded = cloud.len() as u64 + (block.len() / layout.len) as u64;
+        let (filled, ()) = rayon::join(
+            || decode(&mut records, &mut next, decoded),
+            || take_records(&block, &layout, &mut eight_bit_colour, &mut cloud),
+        );
+        filled?;
+        std::mem::swap(&mut block, &mut next);
         progress(
             (len as f64 * cloud.len() as f64 / expected.max(1) as f64) as u64,
             cloud.len() as u64,
         );
     }
     Ok(cloud.finish())
+}
+
+/// Puts a block of point records onto the cloud, decoded on every core in parts of a few MB (a
+/// whole block's would take 2.4× its bytes).
+fn take_records(
+    block: &[u8],
+    layout: &RecordLayout,
+    eight_bit_colour: &mut Option<bool>,
+    cloud: &mut CloudBuilder,
+) {
+    // Many writers put 8-bit colours in LAS's 16-bit fields: the first block tells.
+    let eight_bit = *eight_bit_colour.get_or_insert_with(|| {
+        block
+            .chunks_exact(layout.len)
+            .filter_map(|r| layout.colour(r))
+            .all(|c| c.into_iter().max().unwrap_or(0) <= 255)
+    });
+    let shift = if eight_bit { 0 } else { 8 };
+    for part in block.chunks(DECODE_RECORDS * layout.len) {
+        let decoded: Vec<(DVec3, PointAttributes)> = part
+            .par_chunks_exact(layout.len)
+            .map(|r| {
+                let colour = layout
+                    .colour(r)
+                    .map_or([0; 3], |c| c.map(|v| (v >> shift).min(255) as u8));
+                let a = PointAttributes {
+                    intensity: layout.intensity(r) as f32,
+                    colour,
+                    ..Default::default()
+                };
+                (layout.position(r), a)
+            })
+            .collect();
+        cloud.push_all_with(&decoded);
+    }
 }
 
 /// Checks the header's claims before the `las` crate computes or allocates with them (found by
