@@ -36,6 +36,18 @@ const BLOCK_BYTES: usize = 32 << 20;
 /// chunk (~2 MB); a bigger claim is decoded one point at a time instead of allocated for.
 const MAX_CHUNK_BYTES: u64 = 64 << 20;
 
+/// The fields of a LAZ record [`RecordLayout`] reads: x, y (and the returns, which the rest is
+/// predicted from), z, intensity, RGB. LAS 1.4's point formats 6–10 store each field in its own
+/// layer, and the layers of the others (classification, flags, scan angle, user data, point source,
+/// GPS time, NIR, waveform, extra bytes) are skipped, not decoded; formats 0–5 code all fields in
+/// one stream and decode it whole.
+const NEEDED_FIELDS: laz::DecompressionSelection = laz::DecompressionSelection(
+    laz::DecompressionSelection::XY_RETURNS_CHANNEL
+        | laz::DecompressionSelection::Z
+        | laz::DecompressionSelection::INTENSITY
+        | laz::DecompressionSelection::RGB,
+);
+
 /// Where a point record (LAS 1.4 R15, tables 7–17) holds what a scan needs: X, Y, Z as scaled
 /// 32-bit integers from byte 0, the intensity at 12, and RGB right after the GPS time in the
 /// formats that have it. Read straight from the bytes, a column at a time: the `las` crate's
@@ -115,12 +127,12 @@ impl<'a, S: Source> Records<'a, S> {
         }
         if let Some(chunk_points) = sound_chunk_table(source, &vlr, header, data_start, len)? {
             source.seek(std::io::SeekFrom::Start(data_start))?;
-            return laz::ParLasZipDecompressor::new(source, vlr)
+            return laz::ParLasZipDecompressor::selective(source, vlr, NEEDED_FIELDS)
                 .map(|d| Records::ParallelLaz(d, chunk_points.max(1) as usize))
                 .map_err(laz_error);
         }
         source.seek(std::io::SeekFrom::Start(data_start))?;
-        laz::LasZipDecompressor::new(source, vlr)
+        laz::LasZipDecompressor::selective(source, vlr, NEEDED_FIELDS)
             .map(|d| Records::Laz(Box::new(d)))
             .map_err(laz_error)
     }
@@ -874,6 +886,18 @@ mod tests {
                                 .has_color
                                 .then(|| las::Color::new(i as u16, (i * 3) as u16, 40_000)),
                             nir: fmt.has_nir.then_some(7),
+                            // Fields the reader does not keep vary too: in formats 6–10 their
+                            // layers are skipped, and x, y, z must not depend on them.
+                            return_number: (i % 3 + 1) as u8,
+                            number_of_returns: 3,
+                            classification: las::point::Classification::new(
+                                [1, 2, 5, 6, 9, 18][i % 6],
+                            )
+                            .unwrap(),
+                            scan_angle: (i % 90) as f32 - 45.0,
+                            user_data: (i % 251) as u8,
+                            point_source_id: (i / 1000) as u16,
+                            is_synthetic: i % 5 == 0,
                             ..Default::default()
                         }
                     })
