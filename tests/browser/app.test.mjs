@@ -555,6 +555,22 @@ test('without the isolation headers (and no service worker) the app runs on one 
     assert.match(await page.textContent('#thread-note'), /one thread: the page is not cross-origin isolated/);
     assert.equal((await tableRows(page, 'webframe-table')).length, 5);
     assert.equal((await tableRows(page, 'stringer-table')).length, 4);
+    // A LAZ of several blocks of chunks: on one thread the next block is read while the last
+    // is taken, in turn.
+    const ply = join(dir, 'one-thread.ply');
+    const laz = join(dir, 'one-thread.laz');
+    cli('generate', '--side', 'port', '--points', '300000', '--seed', '7', '--webframes', '4', '--out', ply);
+    cli('convert', ply, laz);
+    const reportPath = join(dir, 'one-thread-report.json');
+    cli('segment', laz, '--side', 'port', '--report', reportPath);
+    const native = JSON.parse(readFileSync(reportPath, 'utf8'));
+    await page.selectOption('#side', 'port');
+    await page.setInputFiles('#file-input', laz);
+    await page.waitForFunction(() => document.getElementById('source').textContent.startsWith('one-thread.laz:'), null, { timeout: 180_000, polling: 100 });
+    assert.match(await page.textContent('#source'), new RegExp(`^one-thread\\.laz: ${native.input.points_read.toLocaleString('en')} points`));
+    const webframes = await shownSpacings(page, 'webframe-table');
+    assert.equal(webframes.length, native.webframe_spacings.length);
+    webframes.forEach((s, i) => assert.ok(Math.abs(s - native.webframe_spacings[i]) <= 0.002, `Δx${i + 1}: page ${s}, CLI ${native.webframe_spacings[i]}`));
     assert.deepEqual(errors, []);
   } finally {
     await noWorker.close();

@@ -244,8 +244,8 @@ pub fn read(
     let mut cloud = CloudBuilder::with_capacity(expected.min(len).min(1 << 28) as usize);
     cloud.enable(true, layout.colour_at.is_some(), false);
     let block_records = records.block_records(&layout).max(1) as u64;
-    // Block `k + 1` is decoded while block `k` is taken onto the cloud: on 2 cores, taking a
-    // block in between left one core idle for an eighth of the time.
+    // Block `k + 1` is read and decoded while block `k` is taken onto the cloud: on 2 cores,
+    // taking a block in between left one core idle for an eighth of the time.
     let decode = |records: &mut Records<'_, _>, block: &mut Vec<u8>, found: u64| {
         let n = (expected - found).min(block_records) as usize;
         block.resize(n * layout.len, 0);
@@ -271,11 +271,12 @@ pub fn read(
     let mut eight_bit_colour = None;
     while !block.is_empty() {
         let decoded = cloud.len() as u64 + (block.len() / layout.len) as u64;
-        let (filled, ()) = rayon::join(
-            || decode(&mut records, &mut next, decoded),
-            || take_records(&block, &layout, &mut eight_bit_colour, &mut cloud),
-        );
-        filled?;
+        // The file is read on this thread (in the page, only the thread that opened it can),
+        // the block taken on the pool meanwhile.
+        rayon::in_place_scope(|scope| {
+            scope.spawn(|_| take_records(&block, &layout, &mut eight_bit_colour, &mut cloud));
+            decode(&mut records, &mut next, decoded)
+        })?;
         std::mem::swap(&mut block, &mut next);
         progress(
             (len as f64 * cloud.len() as f64 / expected.max(1) as f64) as u64,
@@ -946,6 +947,61 @@ mod tests {
 
     /// A chunk table that claims four billion chunks is refused before anything is allocated
     /// for it.
+    /// A file that may be read only on the thread that opened it, as a `File` in the page.
+    struct OpenedHere {
+        bytes: Cursor<Vec<u8>>,
+        thread: std::thread::ThreadId,
+    }
+
+    impl OpenedHere {
+        fn check(&self) -> std::io::Result<()> {
+            match std::thread::current().id() == self.thread {
+                true => Ok(()),
+                false => Err(std::io::Error::other("read on another thread")),
+            }
+        }
+    }
+
+    impl std::io::Read for OpenedHere {
+        fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+            self.check()?;
+            self.bytes.read(buf)
+        }
+    }
+
+    impl std::io::Seek for OpenedHere {
+        fn seek(&mut self, to: std::io::SeekFrom) -> std::io::Result<u64> {
+            self.check()?;
+            self.bytes.seek(to)
+        }
+    }
+
+    #[test]
+    fn las_and_laz_are_read_on_the_calling_thread_only() {
+        // More than one block of LASzip's 50 000-point chunks, whatever the pool's size.
+        let n = (4 * rayon::current_num_threads() + 1) * 50_000 + 7;
+        let points: Vec<DVec3> = (0..n)
+            .map(|i| {
+                let f = |k: f64| (i as f64 * k).fract() * 20.0;
+                DVec3::new(f(0.618_034), f(0.414_214), f(0.732_051))
+            })
+            .collect();
+        for compress in [false, true] {
+            let bytes = write_points(Cursor::new(Vec::new()), compress, &points)
+                .unwrap()
+                .into_inner();
+            let len = bytes.len() as u64;
+            let source = OpenedHere {
+                bytes: Cursor::new(bytes),
+                thread: std::thread::current().id(),
+            };
+            let cloud = read(source, len, &Budget::default(), &mut |_, _| {}).unwrap();
+            assert_eq!(cloud.points.len(), n);
+            let last = cloud.offset + cloud.points[n - 1].as_dvec3();
+            assert!((last - points[n - 1]).length() < 1e-3, "{last}");
+        }
+    }
+
     #[test]
     fn chunk_table_claims_are_checked() {
         let pts: Vec<DVec3> = (0..60_000)
