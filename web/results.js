@@ -15,7 +15,7 @@ export function onResult(m) {
   try {
     state.viewer.set_result(m.positions, m.labels, m.instances, m.deviation ?? undefined, m.offset, m.report);
     show({
-      report: JSON.parse(m.report), name, offset: m.offset, labels: m.labels,
+      report: JSON.parse(m.report), name, offset: m.offset,
       truth: m.truth ? JSON.parse(m.truth) : null, elapsed, memoryBytes: m.memoryBytes,
       intensity: m.intensity, colour: m.colour,
     });
@@ -30,9 +30,9 @@ export function onResult(m) {
 export function show(r) {
   const { viewer } = state;
   const counts = new Array(state.classes.length).fill(0);
-  for (const l of r.labels) counts[state.slotOfCode[l]]++;
+  viewer.label_counts().forEach((n, code) => { if (n) counts[state.slotOfCode[code]] += n; });
   const previous = state.result;
-  state.result = { ...r, counts, labels: undefined, view: undefined };
+  state.result = { ...r, counts, view: undefined };
   if (!state.readOnly) drawingValuesFor(state.result, previous);
   if (r.view) viewer.set_camera_state(new Float64Array(r.view.flat()));
   state.dimensions = JSON.parse(viewer.dimension_labels());

@@ -138,8 +138,7 @@ export function openBundle(bytes, name) {
     return false;
   }
   enterReadOnly(meta);
-  const labels = state.viewer.labels();
-  show({ report: meta.report, name, offset, labels, truth: null, elapsed: 0, view: meta.view, shownPoints: meta.cloud.points });
+  show({ report: meta.report, name, offset, truth: null, elapsed: 0, view: meta.view, shownPoints: meta.cloud.points });
   return true;
 }
 

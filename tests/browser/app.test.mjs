@@ -290,6 +290,20 @@ test('a PLY scan fed through the file input gives the same spacings as `tankseg 
   assert.match(head, /element vertex (\d+)/);
   assert.equal(Number(head.match(/element vertex (\d+)/)[1]), native.input.points_read);
   assert.match(head, /property uchar label\nproperty ushort instance\nproperty float deviation\nend_header/);
+  // The legend's counts are the file's, class by class.
+  const bytes = readFileSync(file);
+  const body = bytes.indexOf('end_header\n') + 'end_header\n'.length;
+  const props = [...head.matchAll(/property (\w+) (\w+)/g)].map((m) => ({ type: m[1], name: m[2] }));
+  const size = { float: 4, double: 8, uchar: 1, ushort: 2, int: 4, uint: 4 };
+  const stride = props.reduce((n, p) => n + size[p.type], 0);
+  const at = props.slice(0, props.findIndex((p) => p.name === 'label')).reduce((n, p) => n + size[p.type], 0);
+  const inFile = new Map();
+  for (let i = 0; i < native.input.points_read; i++) {
+    const code = bytes[body + i * stride + at];
+    inFile.set(code, (inFile.get(code) ?? 0) + 1);
+  }
+  const inLegend = await page.$$eval('#legend button .count', (es) => es.map((e) => Number(e.textContent.replace(/,/g, ''))));
+  assert.deepEqual(inLegend.filter((n) => n > 0).sort((a, b) => a - b), [...inFile.values()].sort((a, b) => a - b));
   // The findings are the CLI's.
   const shown = await page.evaluate(() => window.tankseg.result.report);
   assert.equal(shown.deformations.length, native.deformations.length);

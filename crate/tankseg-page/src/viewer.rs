@@ -292,9 +292,14 @@ impl Viewer {
         self.renderer.has_level_of_detail()
     }
 
-    /// The labels of the result shown (input order).
-    pub fn labels(&self) -> Vec<u8> {
-        self.scene().map_or_else(Vec::new, |s| s.labels().to_vec())
+    /// How many points of the result shown carry each label, by contract code (256 entries):
+    /// the legend's counts, without a pass over every label in JS (1.3 s at 100 M points).
+    pub fn label_counts(&self) -> Vec<u32> {
+        let mut counts = vec![0u32; 256];
+        for &l in self.scene().map_or(&[][..], |s| s.labels()) {
+            counts[l as usize] += 1;
+        }
+        counts
     }
 
     pub fn point_count(&self) -> usize {

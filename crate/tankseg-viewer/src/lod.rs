@@ -106,11 +106,12 @@ impl Lod {
         let points = || positions.chunks_exact(3).map(Vec3::from_slice);
         let (lo, hi) = robust_bounds(positions);
         let (edge, dims) = grid(hi - lo);
+        let per_edge = 1.0 / edge;
         let cell_of = |p: Vec3| -> Option<usize> {
             if !p.is_finite() {
                 return None;
             }
-            let c = ((p - lo) / edge).as_uvec3().min(dims - 1);
+            let c = ((p - lo) * per_edge).as_uvec3().min(dims - 1);
             Some(((c.z * dims.y + c.y) * dims.x + c.x) as usize)
         };
         // Counting sort by cell.
