@@ -43,27 +43,22 @@ pub fn of_report(
         .iter()
         .map(|(_, _, p)| in_plane_axes(p.normal))
         .collect();
-    let index_of = |code: u8, instance: u16| {
-        structures
-            .iter()
-            .position(|s| s.0.code() == code && s.1 == instance)
-    };
-    let mut extent = vec![([f32::MAX; 2], [f32::MIN; 2], 0usize); structures.len()];
-    let mut last: Option<((u8, u16), Option<usize>)> = None;
-    for ((p, &label), &instance) in points.iter().zip(labels).zip(instances) {
-        let key = (label, instance);
-        if !Class::from_code(label).is_some_and(Class::is_fitted_plate) {
-            continue;
+    // Each point's structure by a table lookup, label then instance: scan order alternates
+    // between plates, and a search per point was most of this pass.
+    let mut slot_of: Vec<Vec<Option<usize>>> = vec![Vec::new(); 256];
+    for (s, (class, instance, _)) in structures.iter().enumerate() {
+        let slots = &mut slot_of[class.code() as usize];
+        let i = *instance as usize;
+        if slots.len() <= i {
+            slots.resize(i + 1, None);
         }
-        let slot = match last {
-            Some((k, s)) if k == key => s,
-            _ => {
-                let s = index_of(key.0, key.1);
-                last = Some((key, s));
-                s
-            }
+        slots[i] = Some(s);
+    }
+    let mut extent = vec![([f32::MAX; 2], [f32::MIN; 2], 0usize); structures.len()];
+    for ((p, &label), &instance) in points.iter().zip(labels).zip(instances) {
+        let Some(&Some(s)) = slot_of[label as usize].get(instance as usize) else {
+            continue;
         };
-        let Some(s) = slot else { continue };
         let t = frame.to_tank(*p);
         let (u, v) = axes[s];
         let e = &mut extent[s];
