@@ -244,8 +244,8 @@ pub fn read(
     let mut cloud = CloudBuilder::with_capacity(expected.min(len).min(1 << 28) as usize);
     cloud.enable(true, layout.colour_at.is_some(), false);
     let block_records = records.block_records(&layout).max(1) as u64;
-    // Block `k + 1` is read and decoded while block `k` is taken onto the cloud: on 2 cores,
-    // taking a block in between left one core idle for an eighth of the time.
+    // Block `k + 1` is read and decoded while block `k` is taken onto the cloud: taken in
+    // between, a 10 M-point LAZ kept 1.72 of 2 cores busy, overlapped 1.85.
     let decode = |records: &mut Records<'_, _>, block: &mut Vec<u8>, found: u64| {
         let n = (expected - found).min(block_records) as usize;
         block.resize(n * layout.len, 0);
@@ -945,8 +945,6 @@ mod tests {
         }
     }
 
-    /// A chunk table that claims four billion chunks is refused before anything is allocated
-    /// for it.
     /// A file that may be read only on the thread that opened it, as a `File` in the page.
     struct OpenedHere {
         bytes: Cursor<Vec<u8>>,
@@ -1002,6 +1000,8 @@ mod tests {
         }
     }
 
+    /// A chunk table that claims four billion chunks is refused before anything is allocated
+    /// for it.
     #[test]
     fn chunk_table_claims_are_checked() {
         let pts: Vec<DVec3> = (0..60_000)
