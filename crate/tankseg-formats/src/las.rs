@@ -125,7 +125,11 @@ impl<'a, S: Source> Records<'a, S> {
                 ),
             ));
         }
-        if let Some(chunk_points) = sound_chunk_table(source, &vlr, header, data_start, len)? {
+        let table = match point_wise(header) {
+            true => None,
+            false => sound_chunk_table(source, &vlr, header, data_start, len)?,
+        };
+        if let Some(chunk_points) = table {
             source.seek(std::io::SeekFrom::Start(data_start))?;
             return laz::ParLasZipDecompressor::selective(source, vlr, NEEDED_FIELDS)
                 .map(|d| Records::ParallelLaz(d, chunk_points.max(1) as usize))
@@ -158,9 +162,21 @@ impl<'a, S: Source> Records<'a, S> {
     }
 }
 
+/// Whether a LAZ file is compressed point by point, in no chunks (LASzip before 2.0): it has no
+/// chunk table, nor the offset to one before its points, so its first point must not be read as
+/// that offset. The `laz` crate keeps the compressor private; it is the VLR's first two bytes.
+fn point_wise(header: &las::Header) -> bool {
+    header
+        .vlrs()
+        .iter()
+        .chain(header.evlrs())
+        .find(|v| v.user_id == laz::LazVlr::USER_ID && v.record_id == laz::LazVlr::RECORD_ID)
+        .and_then(|v| v.data.get(..2))
+        .is_some_and(|c| u16::from_le_bytes([c[0], c[1]]) == 1)
+}
+
 /// The points in a LAZ file's largest chunk, if its chunk table is there and believable, so that
-/// its chunks can be decoded in parallel (a file streamed out without one, or truncated before
-/// it, is decoded in sequence).
+/// its chunks can be decoded in parallel (one whose chunks are too big is decoded in sequence).
 /// A table claiming more chunks than the file has points or bytes is refused before the `laz`
 /// crate allocates for it.
 fn sound_chunk_table<S: Source>(
@@ -997,6 +1013,72 @@ mod tests {
             assert_eq!(cloud.points.len(), n);
             let last = cloud.offset + cloud.points[n - 1].as_dvec3();
             assert!((last - points[n - 1]).length() < 1e-3, "{last}");
+        }
+    }
+
+    #[test]
+    fn point_wise_laz_is_read_in_sequence() {
+        // LASzip before 2.0 wrote one stream of points: a one-chunk file's stream, without the
+        // chunk table or the offset to it before the points, and the compressor set to 1.
+        let n = 5_000;
+        let mut builder = las::Builder::from((1, 2));
+        builder.point_format = las::point::Format::new(0).unwrap();
+        builder.point_format.is_compressed = true;
+        let t = |offset| las::Transform {
+            scale: 0.001,
+            offset,
+        };
+        builder.transforms = las::Vector {
+            x: t(500_000.0),
+            y: t(6_200_000.0),
+            z: t(0.0),
+        };
+        // Its first point's X, Y (100 000 and 0), read as an offset to a chunk table, point past
+        // the points, where a claim of four billion chunks is put below.
+        let points: Vec<DVec3> = (0..n)
+            .map(|i| {
+                let f = |k: f64| (i as f64 * k).fract() * 20.0;
+                match i {
+                    0 => DVec3::new(500_100.0, 6_200_000.0, 1.0),
+                    _ => DVec3::new(500_000.0 + f(0.618_034), 6_200_000.0 + f(0.414_214), f(0.7)),
+                }
+            })
+            .collect();
+        let mut writer =
+            las::Writer::new(Cursor::new(Vec::new()), builder.into_header().unwrap()).unwrap();
+        for p in &points {
+            let point = las::Point {
+                x: p.x,
+                y: p.y,
+                z: p.z,
+                ..Default::default()
+            };
+            writer.write_point(point).unwrap();
+        }
+        let mut bytes = writer.into_inner().unwrap().into_inner();
+        let header = las::Header::new(&mut Cursor::new(&bytes)).unwrap();
+        let start = header.clone().into_raw().unwrap().offset_to_point_data as usize;
+        let vlr = bytes
+            .windows(14)
+            .position(|w| w == b"laszip encoded")
+            .unwrap();
+        bytes[vlr + 52..vlr + 54].copy_from_slice(&1u16.to_le_bytes());
+        bytes.drain(start..start + 8);
+        assert!(bytes.len() < 100_000);
+        bytes.resize(100_004, 0);
+        bytes.extend(u32::MAX.to_le_bytes());
+
+        let mut source = Cursor::new(bytes.clone());
+        let header = las::Header::new(&mut source).unwrap();
+        let records = Records::new(&mut source, &header, start as u64, bytes.len() as u64);
+        assert!(matches!(records, Ok(Records::Laz(_))));
+        let cloud = crate::read_bytes(&bytes, "old.laz").unwrap();
+        assert_eq!(cloud.points.len(), n);
+        for (k, p) in points.iter().enumerate() {
+            let d = (cloud.offset + cloud.points[k].as_dvec3() - *p)
+                .abs()
+                .max_element();
+            assert!(d < 1e-3, "point {k}: {d} m");
         }
     }
 
