@@ -637,6 +637,10 @@ pub fn write_labels<W: std::io::Write + std::io::Seek + Send + Sync>(
         instances,
         deviation,
     } = per_point;
+    // As the labels PLY: one of each per point, checked before a byte is written.
+    assert_eq!(points.len(), labels.len());
+    assert_eq!(points.len(), instances.len());
+    assert!(deviation.is_none_or(|d| d.len() == points.len()));
     let reach = points
         .iter()
         .filter(|p| p.is_finite())
