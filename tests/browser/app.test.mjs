@@ -7,6 +7,7 @@ import { readFileSync, mkdirSync, writeFileSync } from 'node:fs';
 import { join } from 'node:path';
 import {
   ROOT, serve, browser, openApp, appSession, waitForIdle, tableRows, shownSpacings, cli, tempDir, colourCounts, canvasPixel, settle, legendColour,
+  openScan,
 } from './harness.mjs';
 
 const ARTIFACTS = join(ROOT, 'target', 'browser-artifacts');
@@ -21,6 +22,13 @@ before(async () => {
   ({ server, context, app } = session);
 });
 after(() => session?.close());
+
+/// The spacings the page shows in table `id` are the CLI's `native` ones, within 2 mm.
+async function assertSpacings(page, id, native, what) {
+  const shown = await shownSpacings(page, id);
+  assert.equal(shown.length, native.length, what);
+  shown.forEach((s, i) => assert.ok(Math.abs(s - native[i]) <= 0.002, `${what} ${i + 1}: page ${s}, CLI ${native[i]}`));
+}
 
 
 test('the demo tank is segmented on threads in a cross-origin isolated page, spacings as the truth', async () => {
@@ -269,16 +277,10 @@ test('a PLY scan fed through the file input gives the same spacings as `tankseg 
   cli('segment', scan, '--side', 'port', '--report', reportPath);
   const native = JSON.parse(readFileSync(reportPath, 'utf8'));
 
-  await page.selectOption('#side', 'port');
-  await page.setInputFiles('#file-input', scan);
-  await page.waitForFunction(() => document.getElementById('source').textContent.startsWith('port-tank.ply:'), null, { timeout: 180_000, polling: 100 });
+  await openScan(page, scan, 'port');
   await waitForIdle(page);
-  const webframes = await shownSpacings(page, 'webframe-table');
-  const stringers = await shownSpacings(page, 'stringer-table');
-  assert.equal(webframes.length, native.webframe_spacings.length);
-  assert.equal(stringers.length, native.stringer_spacings.length);
-  webframes.forEach((s, i) => assert.ok(Math.abs(s - native.webframe_spacings[i]) <= 0.002, `Δx${i + 1}: page ${s}, CLI ${native.webframe_spacings[i]}`));
-  stringers.forEach((s, i) => assert.ok(Math.abs(s - native.stringer_spacings[i]) <= 0.002, `Δz${i + 1}: page ${s}, CLI ${native.stringer_spacings[i]}`));
+  await assertSpacings(page, 'webframe-table', native.webframe_spacings, 'Δx');
+  await assertSpacings(page, 'stringer-table', native.stringer_spacings, 'Δz');
   const shownX = (await tableRows(page, 'webframe-table')).map((r) => Number(r[1]));
   shownX.forEach((x, i) => assert.ok(Math.abs(x - native.webframes[i].x) <= 0.002, `webframe ${i + 1} x: page ${x}, CLI ${native.webframes[i].x}`));
 
@@ -429,12 +431,8 @@ test('LAZ and E57 scans open in the page with the PLY’s spacings; the labels L
   for (const ext of ['laz', 'e57']) {
     const file = join(dir, `port-tank.${ext}`);
     cli('convert', join(dir, 'port-tank.ply'), file);
-    await page.selectOption('#side', 'port');
-    await page.setInputFiles('#file-input', file);
-    await page.waitForFunction((n) => document.getElementById('source').textContent.startsWith(n), `port-tank.${ext}:`, { timeout: 180_000, polling: 100 });
-    const webframes = await shownSpacings(page, 'webframe-table');
-    assert.equal(webframes.length, native.webframe_spacings.length, ext);
-    webframes.forEach((s, i) => assert.ok(Math.abs(s - native.webframe_spacings[i]) <= 0.002, `${ext} Δx${i + 1}: page ${s}, CLI ${native.webframe_spacings[i]}`));
+    await openScan(page, file, 'port');
+    await assertSpacings(page, 'webframe-table', native.webframe_spacings, `${ext} Δx`);
   }
   const download = page.waitForEvent('download');
   await page.click('#save-laz', { force: true });
@@ -457,9 +455,7 @@ test('the scan’s own intensity and RGB colour the view on request', async () =
   const body = lines.map((l, i) => `${l} 255 0 255 ${i % 1000}`).join('\n');
   const file = join(dir, 'coloured.ply');
   writeFileSync(file, header + body + '\n');
-  await page.selectOption('#side', 'port');
-  await page.setInputFiles('#file-input', file);
-  await page.waitForFunction(() => document.getElementById('source').textContent.startsWith('coloured.ply:'), null, { timeout: 180_000, polling: 100 });
+  await openScan(page, file, 'port');
   const magenta = async () => (await colourCounts(page, ['#ff00ff']))[0];
   await settle(page);
   assert.equal(await magenta(), 0, 'segment colours first');
@@ -578,13 +574,9 @@ test('without the isolation headers (and no service worker) the app runs on one 
     const reportPath = join(dir, 'one-thread-report.json');
     cli('segment', laz, '--side', 'port', '--report', reportPath);
     const native = JSON.parse(readFileSync(reportPath, 'utf8'));
-    await page.selectOption('#side', 'port');
-    await page.setInputFiles('#file-input', laz);
-    await page.waitForFunction(() => document.getElementById('source').textContent.startsWith('one-thread.laz:'), null, { timeout: 180_000, polling: 100 });
+    await openScan(page, laz, 'port');
     assert.match(await page.textContent('#source'), new RegExp(`^one-thread\\.laz: ${native.input.points_read.toLocaleString('en')} points`));
-    const webframes = await shownSpacings(page, 'webframe-table');
-    assert.equal(webframes.length, native.webframe_spacings.length);
-    webframes.forEach((s, i) => assert.ok(Math.abs(s - native.webframe_spacings[i]) <= 0.002, `Δx${i + 1}: page ${s}, CLI ${native.webframe_spacings[i]}`));
+    await assertSpacings(page, 'webframe-table', native.webframe_spacings, 'Δx');
     assert.deepEqual(errors, []);
   } finally {
     await noWorker.close();

@@ -5,7 +5,7 @@ import { chromium } from 'playwright-core';
 import { spawn, execFileSync } from 'node:child_process';
 import { mkdtempSync, existsSync } from 'node:fs';
 import { tmpdir } from 'node:os';
-import { join, dirname } from 'node:path';
+import { join, dirname, basename } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import net from 'node:net';
 
@@ -94,6 +94,13 @@ export async function tableRows(page, id) {
 export async function shownSpacings(page, id) {
   const rows = await tableRows(page, id);
   return rows.slice(1).map((r) => Number(r[2].split(' ')[1]));
+}
+
+/// Opens `file` through the file input as the `side` tank and waits until the page shows it.
+export async function openScan(page, file, side) {
+  await page.selectOption('#side', side);
+  await page.setInputFiles('#file-input', file);
+  await page.waitForFunction((n) => document.getElementById('source').textContent.startsWith(n), `${basename(file)}:`, { timeout: 180_000, polling: 100 });
 }
 
 export function cli(...args) {
