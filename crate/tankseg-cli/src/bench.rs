@@ -1,6 +1,7 @@
 //! `tankseg bench`: end-to-end timing (read, all stages, write report and labels), medians over runs,
 //! and peak resident memory per run.
 
+use crate::failure::Failure;
 use crate::segment;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::collections::BTreeMap;
@@ -36,14 +37,14 @@ fn median(mut v: Vec<f64>) -> f64 {
     }
 }
 
-fn bench_dir() -> Result<PathBuf, String> {
+fn bench_dir() -> Result<PathBuf, Failure> {
     let dir = std::env::temp_dir().join("tankseg-bench");
-    std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
+    std::fs::create_dir_all(&dir).map_err(|e| Failure::writing(&dir, e))?;
     Ok(dir)
 }
 
 /// The generated demo-tank scan of `points` points (cached in the temp folder).
-fn generated_scan(points: usize, side: Side) -> Result<PathBuf, String> {
+fn generated_scan(points: usize, side: Side) -> Result<PathBuf, Failure> {
     let p = bench_dir()?.join(format!("tank-{points}-{}.ply", side.name()));
     if !p.exists() {
         eprintln!("generating a {points}-point scan into {} …", p.display());
@@ -110,12 +111,12 @@ unsafe impl GlobalAlloc for CountingAllocator {
 /// Reading throughput per format: the generated scan converted to each, read `runs` times; median
 /// MB/s, and the peak heap of the read over the decoded cloud's own size (12 bytes a point, plus
 /// the attributes the file carried).
-pub fn formats(points: usize, runs: usize) -> Result<(), String> {
+pub fn formats(points: usize, runs: usize) -> Result<(), Failure> {
     let ply = generated_scan(points, Side::Starboard)?;
     let dir = bench_dir()?;
-    let budget = crate::budget(None);
-    let cloud =
-        tankseg_formats::read_path(&ply, &budget, &mut |_, _| {}).map_err(|e| e.to_string())?;
+    let budget = crate::budget(None, &tankseg_core::Config::default());
+    let cloud = tankseg_formats::read_path(&ply, &budget, &mut |_, _| {})
+        .map_err(|e| Failure::Internal(e.to_string()))?;
     let world: Vec<glam::DVec3> = cloud
         .points
         .iter()
@@ -132,9 +133,13 @@ pub fn formats(points: usize, runs: usize) -> Result<(), String> {
         };
         if !path.exists() {
             eprintln!("writing {} …", path.display());
-            tankseg_formats::write_path(&path, &world).map_err(|e| e.to_string())?;
+            tankseg_formats::write_path(&path, &world)
+                .map_err(|e| Failure::Internal(e.to_string()))?;
         }
-        let mb = std::fs::metadata(&path).map_err(|e| e.to_string())?.len() as f64 / 1e6;
+        let mb = std::fs::metadata(&path)
+            .map_err(|e| Failure::Internal(e.to_string()))?
+            .len() as f64
+            / 1e6;
         let (mut times, mut ratios) = (Vec::new(), Vec::new());
         for _ in 0..runs.max(1) {
             // Counted from zero: what the read allocates, less what it frees.
@@ -145,7 +150,7 @@ pub fn formats(points: usize, runs: usize) -> Result<(), String> {
             let read = tankseg_formats::read_path(&path, &budget, &mut |_, _| {});
             times.push(t0.elapsed().as_secs_f64() * 1000.0);
             COUNTING.store(false, Ordering::Relaxed);
-            let cloud = read.map_err(|e| e.to_string())?;
+            let cloud = read.map_err(|e| Failure::Internal(e.to_string()))?;
             let a = &cloud.attributes;
             let decoded = (cloud.points.len() * 12
                 + a.intensity.as_ref().map_or(0, |v| v.len() * 4)
@@ -163,7 +168,7 @@ pub fn formats(points: usize, runs: usize) -> Result<(), String> {
     Ok(())
 }
 
-pub fn run(points: usize, runs: usize, scan: Option<&Path>, side: Side) -> Result<(), String> {
+pub fn run(points: usize, runs: usize, scan: Option<&Path>, side: Side) -> Result<(), Failure> {
     let dir = bench_dir()?;
     let path: PathBuf = match scan {
         Some(p) => p.to_path_buf(),
@@ -181,7 +186,7 @@ pub fn run(points: usize, runs: usize, scan: Option<&Path>, side: Side) -> Resul
             Some(&dir.join("report.json")),
             Some(&dir.join("labels.ply")),
             None,
-            &crate::budget(None),
+            None,
         )?;
         let total = t0.elapsed().as_secs_f64() * 1000.0;
         for (k, v) in &out.report.timings_ms {

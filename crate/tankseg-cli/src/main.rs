@@ -2,12 +2,16 @@
 
 mod args;
 mod bench;
+mod failure;
+mod output;
 mod summary;
 mod text;
 
 use args::{Cli, Command, GenerateArgs, ShareArgs};
 use clap::Parser;
+use failure::Failure;
 use indicatif::{ProgressBar, ProgressStyle};
+use output::Output;
 use std::path::Path;
 use std::process::ExitCode;
 use std::sync::Mutex;
@@ -33,7 +37,60 @@ fn keep_freed_memory() {
 fn main() -> ExitCode {
     keep_freed_memory();
     let cli = Cli::parse();
-    let result = match cli.command {
+    match guarded(|| run(cli)) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {}", text::printable(e.message()));
+            ExitCode::from(e.code())
+        }
+    }
+}
+
+/// Runs a command; a panic in it is a bug, reported as one (exit 70), not with Rust's default
+/// message and exit 101.
+fn guarded(
+    command: impl FnOnce() -> Result<(), Failure> + std::panic::UnwindSafe,
+) -> Result<(), Failure> {
+    let last_panic = catch_panics();
+    std::panic::catch_unwind(command).unwrap_or_else(|_| {
+        let what = last_panic.lock().map(|p| p.clone()).unwrap_or_default();
+        Err(Failure::Internal(format!(
+            "internal error: {what}. This is a bug in tankseg {}: please report it, with the \
+             input that caused it if you can",
+            env!("CARGO_PKG_VERSION")
+        )))
+    })
+}
+
+/// The panic hook: it keeps the message and place for [`guarded`]'s report (the default hook
+/// runs too when RUST_BACKTRACE asks for a backtrace).
+fn catch_panics() -> &'static Mutex<String> {
+    static LAST: Mutex<String> = Mutex::new(String::new());
+    let default = std::panic::take_hook();
+    let backtrace = std::env::var_os("RUST_BACKTRACE").is_some_and(|v| v != "0");
+    std::panic::set_hook(Box::new(move |info| {
+        let message = info
+            .payload()
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| info.payload().downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "a panic".into());
+        let at = info
+            .location()
+            .map(|l| format!(" at {}:{}", l.file(), l.line()))
+            .unwrap_or_default();
+        if let Ok(mut last) = LAST.lock() {
+            *last = format!("{message}{at}");
+        }
+        if backtrace {
+            default(info);
+        }
+    }));
+    &LAST
+}
+
+fn run(cli: Cli) -> Result<(), Failure> {
+    match cli.command {
         Command::Segment {
             scan,
             side,
@@ -47,7 +104,7 @@ fn main() -> ExitCode {
             report.as_deref(),
             labels.as_deref(),
             config.as_deref(),
-            &budget(max_points),
+            max_points,
         )
         .map(|_| ()),
         Command::Generate(args) => generate(args),
@@ -55,7 +112,7 @@ fn main() -> ExitCode {
             input,
             output,
             max_points,
-        } => convert(&input, &output, &budget(max_points)),
+        } => convert(&input, &output, &budget(max_points, &Config::default())),
         Command::Share(args) => share(args),
         Command::Bench {
             points,
@@ -71,13 +128,6 @@ fn main() -> ExitCode {
             ..
         } => bench::formats(points, runs),
         Command::Demo { points, side } => demo(points, side),
-    };
-    match result {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("error: {}", text::printable(&e));
-            ExitCode::from(2)
-        }
     }
 }
 
@@ -119,7 +169,7 @@ impl Progress for Bar {
     }
 }
 
-pub fn load_config(path: Option<&Path>) -> Result<Config, String> {
+pub fn load_config(path: Option<&Path>) -> Result<Config, Failure> {
     let Some(path) = path else {
         return Ok(Config::default());
     };
@@ -134,8 +184,8 @@ pub fn load_config(path: Option<&Path>) -> Result<Config, String> {
 
 /// How many points a run may take on: `--max-points`, else what this machine's memory allows
 /// (scans above the default `sampling.max_points` are segmented on a sample of that many).
-pub fn budget(max_points: Option<u64>) -> Budget {
-    let max_segmented = Budget::default().max_segmented;
+pub fn budget(max_points: Option<u64>, cfg: &Config) -> Budget {
+    let max_segmented = cfg.sampling.max_points as u64;
     match max_points {
         Some(max_points) => Budget {
             max_points,
@@ -176,7 +226,7 @@ fn read_and_run(
     cfg: &Config,
     budget: &Budget,
     bar: &Bar,
-) -> Result<(Cloud, Outcome), String> {
+) -> Result<(Cloud, Outcome), Failure> {
     let t0 = Instant::now();
     let cloud = read_scan(path, budget, bar)?;
     let name = display_name(path);
@@ -187,7 +237,7 @@ fn read_and_run(
     };
     let outcome = run_pipeline(&scan, side, cfg, bar).map_err(|e| {
         bar.finish();
-        format!("{}: {e}", path.display())
+        Failure::segmenting(path, e)
     })?;
     Ok((cloud, outcome))
 }
@@ -206,33 +256,50 @@ pub fn segment(
     report_path: Option<&Path>,
     labels_path: Option<&Path>,
     config: Option<&Path>,
-    budget: &Budget,
-) -> Result<Outcome, String> {
+    max_points: Option<u64>,
+) -> Result<Outcome, Failure> {
     let cfg = load_config(config)?;
-    if let Some(path) = labels_path {
-        // Before the work, not after it.
-        tankseg_formats::LabelsFormat::of(&path.to_string_lossy())
-            .map_err(|e| format!("{}: {e}", path.display()))?;
-    }
+    let budget = &budget(max_points, &cfg);
+    // Every output checked and opened before the work, not after it.
+    let labels_out = match labels_path {
+        Some(path) => {
+            tankseg_formats::LabelsFormat::of(&path.to_string_lossy())
+                .map_err(|e| Failure::Output(format!("{}: {e}", path.display())))?;
+            Some(Output::create(path, &[scan], &[])?)
+        }
+        None => None,
+    };
+    let report_out = match report_path {
+        Some(path) => Some(Output::create(path, &[scan], labels_path.as_slice())?),
+        None => None,
+    };
     let bar = Bar::new();
     let (cloud, mut outcome) = read_and_run(scan, side, &cfg, budget, &bar)?;
     let t_write = Instant::now();
     bar.update(Stage::Write, 0.0);
-    if let Some(path) = labels_path {
+    if let Some(out) = labels_out {
         let s = &outcome.segmentation;
         let per_point = tankseg_formats::PointLabels {
             labels: &s.labels.label,
             instances: &s.labels.instance,
             deviation: Some(&s.findings.deviation),
         };
-        tankseg_formats::write_labels_path(path, cloud.offset, &cloud.points, per_point)
-            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        let name = out.path().to_string_lossy().into_owned();
+        let written = out.write(|file| {
+            tankseg_formats::write_labels_to(file, &name, cloud.offset, &cloud.points, per_point)
+        })?;
+        if written.moved_to_reach > 0 {
+            outcome.report.warnings.push(format!(
+                "{} points lie too far from the scan for LAS's coordinates: in the labels file \
+                 they are stored at the edge of its reach, classified noise",
+                written.moved_to_reach
+            ));
+        }
     }
     outcome.report.set_time(Stage::Write, t_write.elapsed());
-    if let Some(path) = report_path {
+    if let Some(out) = report_out {
         let json = serde_json::to_string_pretty(&outcome.report).expect("report serialises");
-        std::fs::write(path, json + "\n")
-            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        out.write_bytes((json + "\n").as_bytes())?;
     }
     bar.finish();
     summary::print(&outcome.report);
@@ -240,19 +307,20 @@ pub fn segment(
 }
 
 /// Reads a scan in any format, with the read stage on the progress bar.
-fn read_scan(scan: &Path, budget: &Budget, bar: &Bar) -> Result<Cloud, String> {
+fn read_scan(scan: &Path, budget: &Budget, bar: &Bar) -> Result<Cloud, Failure> {
     let len = std::fs::metadata(scan).map(|m| m.len()).unwrap_or(1).max(1);
     tankseg_formats::read_path(scan, budget, &mut |bytes, _| {
         bar.update(Stage::Read, bytes as f32 / len as f32);
     })
-    .map_err(|e| format!("{}: {e}", scan.display()))
+    .map_err(|e| Failure::reading(scan, e))
 }
 
-fn share(a: ShareArgs) -> Result<(), String> {
+fn share(a: ShareArgs) -> Result<(), Failure> {
     use tankseg_formats::bundle;
     let cfg = load_config(a.config.as_deref())?;
+    let out = Output::create(&a.out, &[&a.scan], &[])?;
     let bar = Bar::new();
-    let (cloud, outcome) = read_and_run(&a.scan, a.side, &cfg, &budget(a.max_points), &bar)?;
+    let (cloud, outcome) = read_and_run(&a.scan, a.side, &cfg, &budget(a.max_points, &cfg), &bar)?;
     bar.finish();
     let report = serde_json::to_value(&outcome.report).expect("report serialises");
     let meta = bundle::Meta {
@@ -272,9 +340,9 @@ fn share(a: ShareArgs) -> Result<(), String> {
     };
     let keep = bundle::decimate(cloud.points.len(), a.points);
     let labels = &outcome.segmentation.labels;
-    let mut out = Vec::new();
+    let mut bytes = Vec::new();
     bundle::write(
-        &mut out,
+        &mut bytes,
         meta,
         cloud.offset,
         &cloud.points,
@@ -283,19 +351,23 @@ fn share(a: ShareArgs) -> Result<(), String> {
         Some(&outcome.segmentation.findings.deviation),
         &keep,
     )
-    .map_err(|e| e.to_string())?;
-    std::fs::write(&a.out, &out).map_err(|e| format!("cannot write {}: {e}", a.out.display()))?;
+    .map_err(|e| Failure::writing(&a.out, e))?;
+    out.write_bytes(&bytes)?;
     eprintln!(
         "wrote {} ({} of {} points, {:.1} MB)",
         text::printable(&a.out.display().to_string()),
         keep.len(),
         cloud.points.len(),
-        out.len() as f64 / 1e6
+        bytes.len() as f64 / 1e6
     );
     Ok(())
 }
 
-fn convert(input: &Path, output: &Path, budget: &Budget) -> Result<(), String> {
+fn convert(input: &Path, output: &Path, budget: &Budget) -> Result<(), Failure> {
+    let name = output.to_string_lossy().into_owned();
+    tankseg_formats::point_format_of(&name)
+        .map_err(|e| Failure::Output(format!("{}: {e}", output.display())))?;
+    let out = Output::create(output, &[input], &[])?;
     let bar = Bar::new();
     let cloud = read_scan(input, budget, &bar)?;
     bar.finish();
@@ -304,29 +376,25 @@ fn convert(input: &Path, output: &Path, budget: &Budget) -> Result<(), String> {
         .iter()
         .map(|p| cloud.offset + p.as_dvec3())
         .collect();
-    tankseg_formats::write_path(output, &points)
-        .map_err(|e| format!("{}: {e}", output.display()))?;
+    let written = out.write(|file| tankseg_formats::write_points_to(file, &name, &points))?;
     eprintln!(
-        "wrote {} points to {}",
-        points.len(),
-        text::printable(&output.display().to_string())
+        "wrote {} points to {}{}",
+        written.points,
+        text::printable(&output.display().to_string()),
+        written.left_out()
     );
     Ok(())
 }
 
+/// Writes a file whole through a buffer (see [`Output`]).
 pub fn write_with(
     path: &Path,
     f: impl FnOnce(&mut dyn std::io::Write) -> std::io::Result<()>,
-) -> Result<(), String> {
-    let file = std::fs::File::create(path)
-        .map_err(|e| format!("cannot create {}: {e}", path.display()))?;
-    let mut w = std::io::BufWriter::with_capacity(1 << 20, file);
-    f(&mut w)
-        .and_then(|_| std::io::Write::flush(&mut w))
-        .map_err(|e| format!("cannot write {}: {e}", path.display()))
+) -> Result<(), Failure> {
+    Output::create(path, &[], &[])?.write_buffered(f)
 }
 
-fn generate(a: GenerateArgs) -> Result<(), String> {
+fn generate(a: GenerateArgs) -> Result<(), Failure> {
     let mut layout = TankLayout {
         webframes: a.webframes,
         webframe_spacing_m: a.webframe_spacing,
@@ -392,16 +460,34 @@ fn generate(a: GenerateArgs) -> Result<(), String> {
             })
             .collect(),
     };
+    let truths: Vec<&Path> = [&a.truth, &a.truth_labels]
+        .into_iter()
+        .flatten()
+        .map(|p| p.as_path())
+        .collect();
+    let out = Output::create(&a.out, &[], &truths)?;
+    let truth_out = match &a.truth {
+        Some(p) => Some(Output::create(
+            p,
+            &[],
+            a.truth_labels.as_deref().as_slice(),
+        )?),
+        None => None,
+    };
+    let truth_labels_out = match &a.truth_labels {
+        Some(p) => Some(Output::create(p, &[], &[])?),
+        None => None,
+    };
     let scan = tankseg_synth::generate(&layout, &params, a.side)?;
-    write_with(&a.out, |w| {
+    out.write_buffered(|w| {
         tankseg_formats::ply::write_points(w, Default::default(), &scan.points)
     })?;
-    if let Some(p) = &a.truth {
+    if let Some(out) = truth_out {
         let json = serde_json::to_string_pretty(&scan.truth).expect("truth serialises");
-        std::fs::write(p, json + "\n").map_err(|e| format!("cannot write {}: {e}", p.display()))?;
+        out.write_bytes((json + "\n").as_bytes())?;
     }
-    if let Some(p) = &a.truth_labels {
-        write_with(p, |w| {
+    if let Some(out) = truth_labels_out {
+        out.write_buffered(|w| {
             tankseg_formats::ply::write_labels(
                 w,
                 Default::default(),
@@ -423,7 +509,7 @@ fn generate(a: GenerateArgs) -> Result<(), String> {
     Ok(())
 }
 
-fn demo(points: usize, side: Side) -> Result<(), String> {
+fn demo(points: usize, side: Side) -> Result<(), Failure> {
     let layout = TankLayout::default();
     let params = ScanParams {
         points,
@@ -442,7 +528,8 @@ fn demo(points: usize, side: Side) -> Result<(), String> {
         read_time: None,
     };
     let bar = Bar::new();
-    let outcome = run_pipeline(&scan, side, &Config::default(), &bar).map_err(|e| e.to_string())?;
+    let outcome = run_pipeline(&scan, side, &Config::default(), &bar)
+        .map_err(|e| Failure::Internal(format!("the demo tank: {e}")))?;
     bar.finish();
     summary::print(&outcome.report);
     let fmt = |v: &[f64]| {
@@ -468,4 +555,22 @@ fn demo(points: usize, side: Side) -> Result<(), String> {
         );
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_panic_is_reported_as_an_internal_error() {
+        let e = guarded(|| panic!("min > max")).err().unwrap();
+        assert_eq!(e.code(), 70);
+        assert!(
+            e.message().starts_with("internal error: min > max at "),
+            "{}",
+            e.message()
+        );
+        assert!(e.message().contains("please report it"), "{}", e.message());
+        assert!(guarded(|| Ok(())).is_ok());
+    }
 }

@@ -38,9 +38,15 @@ fn small_tank(points: usize) -> Vec<Vec3> {
     .points
 }
 
+/// The message of a run refused as unusable input (exit 2).
 fn failure(o: &Output) -> String {
+    failure_with(o, 2)
+}
+
+/// The message of a run that failed with the exit `code` the contract gives its kind of failure.
+fn failure_with(o: &Output, code: i32) -> String {
     assert!(!o.status.success(), "should fail: {}", stdout(o));
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(o));
+    assert_eq!(o.status.code(), Some(code), "{}", stderr(o));
     let e = stderr(o);
     assert!(!e.contains("panicked"), "{e}");
     e
@@ -207,7 +213,7 @@ fn over_the_point_budget() {
         "--max-points",
         "5000",
     ];
-    let e = failure(&tankseg(&args));
+    let e = failure_with(&tankseg(&args), 4);
     assert!(
         e.contains("this scan holds 20000 points, more than the budget of 5000")
             && e.contains("--max-points"),
@@ -216,13 +222,18 @@ fn over_the_point_budget() {
     // A text file has no count: reading stops at the budget.
     let xyz = tmp(&dir, "tank.xyz");
     tankseg(&["convert", ply.to_str().unwrap(), xyz.to_str().unwrap()]);
-    let e = failure(&tankseg(&[
-        "convert",
-        xyz.to_str().unwrap(),
-        "/tmp/never.las",
-        "--max-points",
-        "5000",
-    ]));
+    let never = tmp(&dir, "never.las");
+    let e = failure_with(
+        &tankseg(&[
+            "convert",
+            xyz.to_str().unwrap(),
+            never.to_str().unwrap(),
+            "--max-points",
+            "5000",
+        ]),
+        4,
+    );
+    assert!(!never.exists(), "nothing is left under the output's name");
     assert!(e.contains("this scan holds more than 5000 points"), "{e}");
 }
 
@@ -295,7 +306,8 @@ fn shapes_that_are_not_tanks() {
         assert!(e.contains("this does not look like a cargo tank"), "{name}: {e}");
         assert!(e.contains(expect), "{name}: {e}");
     }
-    // Four bare walls are plates: they are reported, and what is not there says why.
+    // Four bare walls are plates, but a box of walls with no hopper, webframe or stringer deck
+    // in it is a room, not a tank (PCL's office scans were once taken for 6/7 and 3/7 tanks).
     let mut r = uniform(35);
     let room: Vec<Vec3> = (0..300_000)
         .map(|_| {
@@ -310,14 +322,16 @@ fn shapes_that_are_not_tanks() {
         .collect();
     let p = tmp(&dir, "room.ply");
     write_ply(&p, &room);
-    let o = tankseg(&["segment", p.to_str().unwrap(), "--side", "port"]);
-    let out = stdout(&o);
-    assert!(out.contains("hull surfaces: 4/7 found"), "{out}");
+    let e = failure(&tankseg(&[
+        "segment",
+        p.to_str().unwrap(),
+        "--side",
+        "port",
+    ]));
     assert!(
-        out.contains("bottom            NOT FOUND") && out.contains("deck              NOT FOUND"),
-        "{out}"
+        e.contains("it looks like a room or a box: 4 of its walls were found, but no hopper plate, no webframe and no stringer deck"),
+        "{e}"
     );
-    assert!(out.contains("warning: no webframes found"), "{out}");
 }
 
 /// Text from a file reaches the terminal escaped: a PLY header's escape sequences (set the title,
@@ -602,4 +616,102 @@ fn drift_takes_two_or_three_numbers() {
         "/tmp/never.ply",
     ]));
     assert!(e.contains("--drift takes two or three numbers"), "{e}");
+}
+
+/// An output never replaces the scan or another output, and a folder that does not exist is
+/// said before the work (exit 3); nothing partial is left under an output's name.
+#[test]
+fn outputs_never_overwrite_the_input_and_are_checked_first() {
+    let dir = tempfile::tempdir().unwrap();
+    let scan = tmp(&dir, "x.ply");
+    write_ply(&scan, &small_tank(20_000));
+    let before = std::fs::read(&scan).unwrap();
+    let s = scan.to_str().unwrap();
+    let both = tmp(&dir, "both.ply");
+    let r = both.to_str().unwrap();
+    let spelled = format!("{}/./x.ply", dir.path().display());
+    for (args, expect) in [
+        (
+            vec!["--labels", s],
+            "x.ply is the input scan: an output must not be written over it",
+        ),
+        (vec!["--report", &spelled], "x.ply is the input scan"),
+        (
+            vec!["--report", r, "--labels", r],
+            "is named for two outputs (report and labels must differ)",
+        ),
+        (
+            vec!["--labels", "/nonexistent/folder/l.ply"],
+            "the folder /nonexistent/folder does not exist",
+        ),
+        (vec!["--labels", "l.txt"], "cannot write labels as '.txt'"),
+    ] {
+        let mut all = vec!["segment", s, "--side", "port"];
+        all.extend(args);
+        let e = failure_with(&tankseg(&all), 3);
+        assert!(e.contains(expect), "{all:?}: {e}");
+    }
+    assert_eq!(
+        std::fs::read(&scan).unwrap(),
+        before,
+        "the scan is untouched"
+    );
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        1,
+        "no output, temporary or not, was left"
+    );
+    let e = failure_with(&tankseg(&["convert", s, s]), 3);
+    assert!(e.contains("is the input scan"), "{e}");
+    let e = failure_with(&tankseg(&["convert", s, "out.docx"]), 3);
+    assert!(e.contains("cannot write '.docx'"), "{e}");
+}
+
+/// `convert` says what it left out: points with NaN coordinates, and a stray too far for LAS's
+/// 32-bit coordinates at 0.1 mm (one point 10⁹ m away once coarsened the whole file to 0.5 m,
+/// and the scan re-read found 2 of 7 hull surfaces, with exit 0).
+#[test]
+fn convert_says_what_it_left_out_and_keeps_the_precision() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut points = small_tank(20_000);
+    points.extend([
+        Vec3::NAN,
+        Vec3::new(0.0, f32::NAN, 1.0),
+        Vec3::new(1e9, 0.0, 0.0),
+    ]);
+    let ply = tmp(&dir, "strays.ply");
+    write_ply(&ply, &points);
+    let las = tmp(&dir, "strays.las");
+    let o = tankseg(&["convert", ply.to_str().unwrap(), las.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains(&format!(
+            "wrote 20000 points to {} (left out: 2 with NaN or infinite coordinates; 1 too far \
+             from the rest for the format's coordinates)",
+            las.display()
+        )),
+        "{}",
+        stderr(&o)
+    );
+    let cloud = tankseg_formats::read_path(&las, &Default::default(), &mut |_, _| {}).unwrap();
+    assert_eq!(cloud.points.len(), 20_000);
+    let worst = cloud
+        .points
+        .iter()
+        .zip(&points)
+        .map(|(p, q)| {
+            (cloud.offset + p.as_dvec3() - q.as_dvec3())
+                .abs()
+                .max_element()
+        })
+        .fold(0.0, f64::max);
+    assert!(worst < 2e-4, "stored to {worst} m");
+    let xyz = tmp(&dir, "strays.xyz");
+    let o = tankseg(&["convert", ply.to_str().unwrap(), xyz.to_str().unwrap()]);
+    assert!(
+        stderr(&o).contains("wrote 20001 points to")
+            && stderr(&o).contains("(left out: 2 with NaN or infinite coordinates)"),
+        "{}",
+        stderr(&o)
+    );
 }

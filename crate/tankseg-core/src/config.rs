@@ -103,9 +103,13 @@ pub struct PreprocessConfig {
     /// copies of one point cannot cost a million squared distances) and take the labels of the
     /// point they repeat. Real scans never pile 51 returns into a millimetre.
     pub coincident_m: f32,
-    /// A cloud wider than this (central 98 %) is not in metres (ours: the largest cargo tanks are
-    /// ~60 m).
+    /// A cloud whose bulk (central 90 % on each axis) is wider than this is not in metres (ours:
+    /// the largest cargo tanks are ~60 m).
     pub max_extent_m: f32,
+    /// A point farther outside the bulk than this share of its largest side (plus
+    /// `max_neighbour_distance_m`) is a stray and left out (ours: a tank's own points lie within
+    /// a few metres of its bulk, strays from reflections or bad exports hundreds of metres off).
+    pub stray_margin: f32,
 }
 
 impl Default for PreprocessConfig {
@@ -119,6 +123,7 @@ impl Default for PreprocessConfig {
             sparse_surface_max_offset: 0.2,
             coincident_m: 0.001,
             max_extent_m: 500.0,
+            stray_margin: 0.5,
         }
     }
 }
@@ -223,6 +228,10 @@ pub struct HullConfig {
     /// ...or is this many times denser than the candidates 0.5–1 m off it (ours: generated tanks
     /// 66 and far more, even with a second layer from drift; a uniform volume ≤ 16, a pipe ≤ 13).
     pub min_plate_contrast: f32,
+    /// A fitted hull plane more than this off its cardinal direction of the tank frame is not a
+    /// hull plate (ours: a tank's plates are square to within a degree or two, drift adds
+    /// about as much; a room's wall 20° off is not a bulkhead, and an unlevelled scan is said).
+    pub max_tilt_deg: f32,
 }
 
 impl Default for HullConfig {
@@ -237,6 +246,7 @@ impl Default for HullConfig {
             coverage_cell_m: 1.0,
             min_plate_share: 0.5,
             min_plate_contrast: 40.0,
+            max_tilt_deg: 10.0,
         }
     }
 }
@@ -259,6 +269,10 @@ pub struct HopperConfig {
     /// band above, normals leaning inward are within 40° of it; the webs of the hopper's
     /// longitudinals, leaning outward, at least 50°.
     pub inward_max_angle_deg: f32,
+    /// The plate's inliers span at least this much across its slope (central 90 %, ours:
+    /// hoppers rise 2–6 m; the blended normals along a room's floor-to-wall corner make a strip
+    /// one neighbourhood wide).
+    pub min_width_m: f32,
 }
 
 impl Default for HopperConfig {
@@ -269,6 +283,7 @@ impl Default for HopperConfig {
             max_abs_ny: 0.9,
             max_abs_nz: 0.9,
             inward_max_angle_deg: 40.0,
+            min_width_m: 1.0,
         }
     }
 }
@@ -665,6 +680,8 @@ impl Config {
             ("hull.coverage_cell_m", self.hull.coverage_cell_m),
             ("stringers.length_bin_m", self.stringers.length_bin_m),
             ("preprocess.coincident_m", self.preprocess.coincident_m),
+            ("preprocess.stray_margin", self.preprocess.stray_margin),
+            ("hopper.min_width_m", self.hopper.min_width_m),
             (
                 "preprocess.max_neighbour_distance_m",
                 self.preprocess.max_neighbour_distance_m,
@@ -742,6 +759,7 @@ impl Config {
                 self.frame.shell_normal_angle_deg,
             ),
             ("hull.normal_angle_deg", self.hull.normal_angle_deg),
+            ("hull.max_tilt_deg", self.hull.max_tilt_deg),
             (
                 "hopper.inward_max_angle_deg",
                 self.hopper.inward_max_angle_deg,

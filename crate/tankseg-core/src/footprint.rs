@@ -4,16 +4,30 @@
 
 use crate::geometry::{floor_i32, Plane};
 use glam::{Vec2, Vec3};
+use rustc_hash::FxHashSet;
 
 #[derive(Clone, Debug)]
 pub struct Footprint {
     u: Vec3,
     v: Vec3,
     cell: f32,
-    min: (i32, i32),
-    size: (i32, i32),
-    occupied: Vec<bool>,
+    cells: Cells,
 }
+
+/// The occupied cells: a bitmap over their bounds, or, where the bounds are far larger than the
+/// cells in them (coplanar points kilometres apart), the set of cells.
+#[derive(Clone, Debug)]
+enum Cells {
+    Dense {
+        min: (i32, i32),
+        size: (i32, i32),
+        occupied: Vec<bool>,
+    },
+    Sparse(FxHashSet<(i32, i32)>),
+}
+
+/// Most cells a footprint's bitmap spans (16 MB): a plate of 1000 m × 1000 m at 0.25 m.
+const MAX_DENSE_CELLS: i64 = 16 << 20;
 
 impl Footprint {
     /// In-plane axes of `plane` (fixed by its normal, so any caller gets the same coordinates).
@@ -53,23 +67,22 @@ impl Footprint {
     ) -> Footprint {
         let (u, v) = Self::axes(plane);
         let support = || support.clone().into_iter().flatten().copied();
+        let footprint = |cells| Footprint { u, v, cell, cells };
+        if seeds.is_empty() {
+            return footprint(Cells::Sparse(FxHashSet::default()));
+        }
         let (mut lo, mut hi) = ((i32::MAX, i32::MAX), (i32::MIN, i32::MIN));
         for c in seeds.iter().copied().chain(support()) {
             lo = (lo.0.min(c.0), lo.1.min(c.1));
             hi = (hi.0.max(c.0), hi.1.max(c.1));
         }
-        if seeds.is_empty() {
-            return Footprint {
-                u,
-                v,
-                cell,
-                min: (0, 0),
-                size: (0, 0),
-                occupied: Vec::new(),
-            };
+        // One cell of margin for the dilation; i64, as the bounds may span all of i32.
+        let size = (hi.0 as i64 - lo.0 as i64 + 3, hi.1 as i64 - lo.1 as i64 + 3);
+        if size.0 * size.1 > MAX_DENSE_CELLS {
+            return footprint(Cells::Sparse(grow_sparse(seeds, support())));
         }
         let min = (lo.0 - 1, lo.1 - 1);
-        let size = (hi.0 - lo.0 + 3, hi.1 - lo.1 + 3);
+        let size = (size.0 as i32, size.1 as i32);
         let idx = |c: (i32, i32)| ((c.1 - min.1) * size.0 + (c.0 - min.0)) as usize;
         let mut support_cells = vec![false; (size.0 * size.1) as usize];
         for c in support().chain(seeds.iter().copied()) {
@@ -84,18 +97,14 @@ impl Footprint {
             }
         }
         while let Some(c) = stack.pop() {
-            for dx in -1..=1 {
-                for dy in -1..=1 {
-                    let n = (c.0 + dx, c.1 + dy);
-                    if n.0 < min.0 || n.1 < min.1 || n.0 >= min.0 + size.0 || n.1 >= min.1 + size.1
-                    {
-                        continue;
-                    }
-                    let i = idx(n);
-                    if support_cells[i] && !reached[i] {
-                        reached[i] = true;
-                        stack.push(n);
-                    }
+            for n in around(c) {
+                if n.0 < min.0 || n.1 < min.1 || n.0 >= min.0 + size.0 || n.1 >= min.1 + size.1 {
+                    continue;
+                }
+                let i = idx(n);
+                if support_cells[i] && !reached[i] {
+                    reached[i] = true;
+                    stack.push(n);
                 }
             }
         }
@@ -103,37 +112,68 @@ impl Footprint {
         for y in 0..size.1 {
             for x in 0..size.0 {
                 if reached[(y * size.0 + x) as usize] {
-                    for dy in -1..=1i32 {
-                        for dx in -1..=1i32 {
-                            let (nx, ny) = (x + dx, y + dy);
-                            if nx >= 0 && ny >= 0 && nx < size.0 && ny < size.1 {
-                                occupied[(ny * size.0 + nx) as usize] = true;
-                            }
+                    for (nx, ny) in around((x, y)) {
+                        if nx >= 0 && ny >= 0 && nx < size.0 && ny < size.1 {
+                            occupied[(ny * size.0 + nx) as usize] = true;
                         }
                     }
                 }
             }
         }
-        Footprint {
-            u,
-            v,
-            cell,
+        footprint(Cells::Dense {
             min,
             size,
             occupied,
-        }
+        })
     }
 
     #[inline]
     pub fn contains(&self, p: Vec3) -> bool {
-        let x = floor_i32(p.dot(self.u) / self.cell) - self.min.0;
-        let y = floor_i32(p.dot(self.v) / self.cell) - self.min.1;
-        x >= 0
-            && y >= 0
-            && x < self.size.0
-            && y < self.size.1
-            && self.occupied[(y * self.size.0 + x) as usize]
+        let c = (
+            floor_i32(p.dot(self.u) / self.cell),
+            floor_i32(p.dot(self.v) / self.cell),
+        );
+        match &self.cells {
+            Cells::Dense {
+                min,
+                size,
+                occupied,
+            } => {
+                let (x, y) = (c.0 as i64 - min.0 as i64, c.1 as i64 - min.1 as i64);
+                x >= 0
+                    && y >= 0
+                    && x < size.0 as i64
+                    && y < size.1 as i64
+                    && occupied[(y * size.0 as i64 + x) as usize]
+            }
+            Cells::Sparse(cells) => cells.contains(&c),
+        }
     }
+}
+
+/// A cell and its eight neighbours (saturating at i32's ends).
+fn around(c: (i32, i32)) -> impl Iterator<Item = (i32, i32)> {
+    (-1..=1).flat_map(move |dy| {
+        (-1..=1).map(move |dx| (c.0.saturating_add(dx), c.1.saturating_add(dy)))
+    })
+}
+
+/// [`Footprint::grow_cells`] on a set of cells: memory in the number of cells, not their bounds.
+fn grow_sparse(
+    seeds: &[(i32, i32)],
+    support: impl Iterator<Item = (i32, i32)>,
+) -> FxHashSet<(i32, i32)> {
+    let support: FxHashSet<(i32, i32)> = support.chain(seeds.iter().copied()).collect();
+    let mut reached: FxHashSet<(i32, i32)> = seeds.iter().copied().collect();
+    let mut stack: Vec<(i32, i32)> = reached.iter().copied().collect();
+    while let Some(c) = stack.pop() {
+        for n in around(c) {
+            if support.contains(&n) && reached.insert(n) {
+                stack.push(n);
+            }
+        }
+    }
+    reached.iter().flat_map(|&c| around(c)).collect()
 }
 
 #[cfg(test)]
@@ -155,5 +195,23 @@ mod tests {
         assert!(f.contains(Vec3::new(0.5, 0.0, 0.0)));
         assert!(!f.contains(Vec3::new(20.0, 20.0, 0.0)));
         assert!(!f.contains(Vec3::new(5.0, 5.0, 0.0)));
+    }
+
+    /// Coplanar support 30 km away (or at i32's ends) spans more cells than memory holds: the
+    /// footprint keeps the cells it reaches, not their bounds.
+    #[test]
+    fn far_coplanar_points_cost_no_more_than_their_cells() {
+        let plane = Plane::from_point_normal(Vec3::ZERO, Vec3::Z);
+        let seeds: Vec<Vec3> = (0..10)
+            .map(|i| Vec3::new(i as f32 * 0.1, 0.0, 0.0))
+            .collect();
+        for far in [30_000.0, 1e12, -3e38] {
+            let support = vec![Vec3::new(far, far, 0.0), Vec3::new(0.0, 0.3, 0.0)];
+            let f = Footprint::grow(&plane, 0.25, &seeds, &support);
+            assert!(f.contains(Vec3::new(0.5, 0.0, 0.0)), "{far}");
+            assert!(f.contains(Vec3::new(0.0, 0.3, 0.0)), "{far}");
+            assert!(!f.contains(Vec3::new(far, far, 0.0)), "{far}");
+            assert!(matches!(f.cells, Cells::Sparse(_)), "{far}");
+        }
     }
 }

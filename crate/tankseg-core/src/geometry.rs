@@ -297,6 +297,50 @@ pub fn sampled_quantiles<const N: usize>(
     qs.map(|q| quantile(&mut v, q))
 }
 
+/// Where the bulk of a cloud lies: per axis, the central 90 % of an even sample of its finite
+/// points. Up to 5 % of the points on each side may be anywhere (strays kilometres away, a stuck
+/// return) without moving it: the units check measures it, and strays are told by it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bulk {
+    pub lo: Vec3,
+    pub hi: Vec3,
+}
+
+impl Bulk {
+    /// The quantiles the bulk spans.
+    pub const QUANTILES: [f32; 2] = [0.05, 0.95];
+
+    /// The bulk of `points`' finite points; `None` if there are none.
+    pub fn of(points: &[Vec3]) -> Option<Bulk> {
+        let finite: Vec<Vec3> = points
+            .iter()
+            .step_by((points.len() / SAMPLE_POINTS).max(1))
+            .copied()
+            .filter(|p| p.is_finite())
+            .collect();
+        if finite.is_empty() {
+            return None;
+        }
+        let q =
+            [0, 1, 2].map(|a| sampled_quantiles(&finite, SAMPLE_POINTS, |p| p[a], Self::QUANTILES));
+        Some(Bulk {
+            lo: Vec3::from(q.map(|b| b[0])),
+            hi: Vec3::from(q.map(|b| b[1])),
+        })
+    }
+
+    /// Its largest side, m.
+    pub fn extent(&self) -> f32 {
+        (self.hi - self.lo).max_element()
+    }
+
+    /// Whether `p` lies within `margin_m` of it on every axis.
+    #[inline]
+    pub fn holds(&self, p: Vec3, margin_m: f32) -> bool {
+        p.cmpge(self.lo - margin_m).all() && p.cmple(self.hi + margin_m).all()
+    }
+}
+
 /// The mean of `value` over an even sample of `points` (every (n / `sample`)-th), leaving out the
 /// share `trim` at each end: the middle of a cloud that a few far outliers cannot move (and, unlike
 /// a median, between two walls rather than on one of them).

@@ -251,6 +251,7 @@ impl<'a> Stages<'a> {
         let decks = self.stage(Stage::Stringers, |ctx| {
             stringers::run(ctx, &tank, &hull, &wf)
         })?;
+        hull::not_a_room(&hull, wf.webframes.len(), decks.len())?;
         let found = labels::Found {
             hull: &hull,
             webframes: &wf.webframes,

@@ -479,6 +479,17 @@ impl Quantizer {
     fn position(&self, ints: [i32; 3]) -> DVec3 {
         DVec3::from_array(ints.map(f64::from)) * self.scale + self.offset
     }
+
+    /// The storable position nearest `p` (finite): each coordinate clamped to the integers' range.
+    fn nearest(&self, p: DVec3) -> DVec3 {
+        let q = ((p - self.offset) / self.scale).round();
+        let (lo, hi) = (i32::MIN as f64 + 1.0, i32::MAX as f64 - 1.0);
+        self.position(
+            q.clamp(DVec3::splat(lo), DVec3::splat(hi))
+                .to_array()
+                .map(|c| c as i32),
+        )
+    }
 }
 
 /// The header of `layout` with coordinates as `q` stores them, its counts and bounds still zero.
@@ -623,15 +634,29 @@ fn write_records<W: std::io::Write + std::io::Seek + Send + Sync>(
     Ok(w)
 }
 
+/// How far from the offset a file's coordinates must reach: the cloud's bulk (`points` relative
+/// to the offset, NaN allowed) widened by its own largest side and a kilometre. Every point of a
+/// scan lies there; a stray beyond it must not coarsen the whole file's scale (one point 10⁹ m
+/// away once stored every other at 0.5 m).
+fn reach_of(points: &[Vec3], offset_rounding: f64) -> f64 {
+    let Some(bulk) = tankseg_core::geometry::Bulk::of(points) else {
+        return 1.0;
+    };
+    let far = bulk.lo.abs().max(bulk.hi.abs()).max_element() as f64;
+    far + bulk.extent() as f64 + 1000.0 + offset_rounding
+}
+
 /// Writes the labels as LAS 1.4 point format 7 (LAZ when `compress`), coordinates to 0.1 mm,
-/// the deviation (where given) as the extra bytes attribute `deviation`; gives the writer back.
+/// the deviation (where given) as the extra bytes attribute `deviation`; gives the writer back,
+/// with the number of points too far from the scan for LAS's coordinates (see [`reach_of`]):
+/// they keep their place in the file, stored at the edge of its reach and classified noise.
 pub fn write_labels<W: std::io::Write + std::io::Seek + Send + Sync>(
     w: W,
     compress: bool,
     offset: DVec3,
     points: &[Vec3],
     per_point: crate::PointLabels,
-) -> Result<W, FormatError> {
+) -> Result<(W, usize), FormatError> {
     let crate::PointLabels {
         labels,
         instances,
@@ -641,12 +666,16 @@ pub fn write_labels<W: std::io::Write + std::io::Seek + Send + Sync>(
     assert_eq!(points.len(), labels.len());
     assert_eq!(points.len(), instances.len());
     assert!(deviation.is_none_or(|d| d.len() == points.len()));
-    let reach = points
-        .iter()
-        .filter(|p| p.is_finite())
-        .map(|p| p.abs().max_element() as f64)
-        .fold(0.0, f64::max)
-        + (offset - offset.round()).abs().max_element();
+    let q = Quantizer::around(
+        offset,
+        reach_of(points, (offset - offset.round()).abs().max_element()),
+    );
+    let position = |i: usize| offset + points[i].as_dvec3();
+    let placed = |i: usize| !position(i).is_finite() || q.ints(position(i)).is_some();
+    let moved = (0..points.len())
+        .into_par_iter()
+        .filter(|&i| !placed(i))
+        .count();
     let extra: &[(&str, &str)] = match deviation {
         Some(_) => &[("deviation", "from the plate, m, + into tank")],
         None => &[],
@@ -661,8 +690,11 @@ pub fn write_labels<W: std::io::Write + std::io::Seek + Send + Sync>(
     // class at 16, user data, scan angle, the source ID at 20, the GPS time (a segmentation has
     // none: 0), RGB at 30, then the extra bytes.
     let rest = |i: usize, r: &mut [u8]| {
-        // A code outside the contract is written as noise.
-        let class = Class::from_code(labels[i]).unwrap_or(Class::Noise);
+        // A code outside the contract, or a point moved to the edge, is written as noise.
+        let class = match placed(i) {
+            true => Class::from_code(labels[i]).unwrap_or(Class::Noise),
+            false => Class::Noise,
+        };
         r[16 - 12] = class.las_class();
         r[20 - 12..22 - 12].copy_from_slice(&instances[i].to_le_bytes());
         for (k, c) in class.colour().into_iter().enumerate() {
@@ -673,38 +705,50 @@ pub fn write_labels<W: std::io::Write + std::io::Seek + Send + Sync>(
             r[36 - 12..40 - 12].copy_from_slice(&d[i].to_le_bytes());
         }
     };
-    let q = Quantizer::around(offset, reach);
-    let position = |i: usize| offset + points[i].as_dvec3();
-    write_records(w, layout, q, points.len(), position, rest)
+    let stored = |i: usize| match placed(i) {
+        true => position(i),
+        false => q.nearest(position(i)),
+    };
+    let w = write_records(w, layout, q, points.len(), stored, rest)?;
+    Ok((w, moved))
 }
 
 /// Writes plain points as LAS 1.2 point format 0 (LAZ when `compress`): `tankseg convert`, tests
-/// and fixtures.
+/// and fixtures. Points without finite coordinates, or too far from the scan for LAS's
+/// coordinates (see [`reach_of`]), are left out: gives the writer back with how many were too far.
 pub fn write_points<W: std::io::Write + std::io::Seek + Send + Sync>(
     w: W,
     compress: bool,
     points: &[DVec3],
-) -> Result<W, FormatError> {
-    let origin = crate::robust_origin(points);
-    // LAS has no NaN: points without finite coordinates are left out.
-    let finite: std::borrow::Cow<[DVec3]> = match points.iter().all(|p| p.is_finite()) {
-        true => points.into(),
-        false => points.iter().copied().filter(|p| p.is_finite()).collect(),
-    };
-    let reach = finite
+) -> Result<(W, usize), FormatError> {
+    let origin = crate::robust_origin(points).round();
+    let step = (points.len() / tankseg_core::geometry::SAMPLE_POINTS).max(1);
+    let sample: Vec<Vec3> = points
         .iter()
-        .map(|p| (*p - origin.round()).abs().max_element())
-        .fold(0.0, f64::max);
+        .step_by(step)
+        .map(|p| (*p - origin).as_vec3())
+        .collect();
+    let q = Quantizer::around(origin, reach_of(&sample, 0.0));
+    // `ints` is None for a point without finite coordinates too.
+    let placed = |p: &DVec3| q.ints(*p).is_some();
+    let kept: std::borrow::Cow<[DVec3]> = match points.par_iter().all(placed) {
+        true => points.into(),
+        false => points.iter().copied().filter(placed).collect(),
+    };
+    let far = points
+        .par_iter()
+        .filter(|p| p.is_finite() && !placed(p))
+        .count();
     let layout = Layout {
         version: (1, 2),
         format: 0,
         compress,
         extra_floats: &[],
     };
-    let q = Quantizer::around(origin, reach);
     // Point format 0 holds nothing else a bare point has: the rest stays 0.
-    let position = |i: usize| finite[i];
-    write_records(w, layout, q, finite.len(), position, |_, _| {})
+    let position = |i: usize| kept[i];
+    let w = write_records(w, layout, q, kept.len(), position, |_, _| {})?;
+    Ok((w, far))
 }
 
 /// Reads a labels LAS/LAZ back: points, labels, instances (tests and round trips).
@@ -752,7 +796,33 @@ mod tests {
         };
         write_labels(Cursor::new(Vec::new()), compress, offset, points, per_point)
             .unwrap()
+            .0
             .into_inner()
+    }
+
+    /// One stray 10⁹ m away keeps the file at 0.1 mm: in the labels, point for point, it is stored
+    /// at the edge of LAS's reach as noise and counted.
+    #[test]
+    fn a_far_stray_does_not_coarsen_the_labels() {
+        let (offset, mut points, mut labels, mut instances) = sample();
+        points.push(Vec3::new(1e9, 0.0, 0.0));
+        labels.push(1);
+        instances.push(0);
+        let per_point = crate::PointLabels {
+            labels: &labels,
+            instances: &instances,
+            deviation: None,
+        };
+        let (w, moved) =
+            write_labels(Cursor::new(Vec::new()), true, offset, &points, per_point).unwrap();
+        assert_eq!(moved, 1);
+        let (p, l, _) = read_labels(Cursor::new(w.into_inner())).unwrap();
+        assert_eq!(p.len(), points.len());
+        assert_eq!(*l.last().unwrap(), Class::Noise.code());
+        assert_eq!(&l[..l.len() - 1], &labels[..labels.len() - 1]);
+        for (a, b) in p.iter().zip(&points).take(points.len() - 1) {
+            assert!((*a - (offset + b.as_dvec3())).abs().max_element() < 1e-4);
+        }
     }
 
     #[test]
@@ -1007,6 +1077,7 @@ mod tests {
         for compress in [false, true] {
             let bytes = write_points(Cursor::new(Vec::new()), compress, &points)
                 .unwrap()
+                .0
                 .into_inner();
             let len = bytes.len() as u64;
             let source = OpenedHere {
@@ -1095,6 +1166,7 @@ mod tests {
             .collect();
         let mut bytes = write_points(Cursor::new(Vec::new()), true, &pts)
             .unwrap()
+            .0
             .into_inner();
         let header = las::Header::new(Cursor::new(&bytes)).unwrap();
         let start = header.into_raw().unwrap().offset_to_point_data as usize;
@@ -1120,6 +1192,7 @@ mod tests {
         for compress in [false, true] {
             let mut bytes = write_points(Cursor::new(Vec::new()), compress, &pts)
                 .unwrap()
+                .0
                 .into_inner();
             bytes.truncate(bytes.len() * 2 / 3);
             let e = crate::read_bytes(&bytes, "t.laz").unwrap_err();

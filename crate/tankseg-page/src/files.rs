@@ -9,7 +9,7 @@ use tankseg_viewer::scene::Scene;
 pub fn labels_file(scene: &Scene, format: LabelsFormat) -> Result<Vec<u8>, FormatError> {
     let n = scene.labels().len();
     let out = std::io::Cursor::new(Vec::with_capacity(n * 15 + 256));
-    let out = tankseg_formats::write_labels(
+    let (out, _) = tankseg_formats::write_labels(
         out,
         format,
         scene.offset(),

@@ -6,8 +6,11 @@
 //!   and manholes, stringer decks with openings, T-profile longitudinals, brackets, a knuckle shelf).
 //! - [`scan`]: ray casting from a drone trajectory (occlusion, density falling with range), range
 //!   noise, outliers, wavy plates, dents, odometry drift, then a random yaw and offset.
+//! - [`perturb`]: what flights and exporters do to a scan afterwards (tilts, units, crops, strays,
+//!   NaN points, copies), tanks drawn at random, and clouds that are not tanks, for the tests.
 
 pub mod layout;
+pub mod perturb;
 pub mod scan;
 
 pub use layout::{StringerWalls, TankLayout};

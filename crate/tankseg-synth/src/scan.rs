@@ -491,7 +491,7 @@ fn outlier(rng: &mut Pcg64Mcg, pose: Vec3, l: f32, w: f32, h: f32) -> Vec3 {
     pose.lerp(target, 0.1 + 0.85 * uniform(rng))
 }
 
-fn uniform(rng: &mut Pcg64Mcg) -> f32 {
+pub(crate) fn uniform(rng: &mut Pcg64Mcg) -> f32 {
     (rng.next_u32() >> 8) as f32 / (1u32 << 24) as f32
 }
 
@@ -501,7 +501,7 @@ fn gaussian(rng: &mut Pcg64Mcg) -> f32 {
     (-2.0 * u1.ln()).sqrt() * (std::f32::consts::TAU * u2).cos()
 }
 
-fn random_direction(rng: &mut Pcg64Mcg) -> Vec3 {
+pub(crate) fn random_direction(rng: &mut Pcg64Mcg) -> Vec3 {
     let z = uniform(rng) * 2.0 - 1.0;
     let a = uniform(rng) * std::f32::consts::TAU;
     let r = (1.0 - z * z).max(0.0).sqrt();

@@ -44,9 +44,12 @@ impl Grid {
             [0, 1, 2].map(|axis| sampled_quantiles(points, 500_000, |p| p[axis], [0.0005, 0.9995]));
         let lo = Vec3::from(bounds.map(|b| b[0])) - reach_m;
         let hi = Vec3::from(bounds.map(|b| b[1])) + reach_m;
-        let extent = (hi - lo).max(Vec3::splat(0.01));
-        let mut cell = CELL_FACTOR * typical_kth_distance(points, lo, k, reach_m);
-        cell = cell.max((extent.x * extent.y * extent.z / MAX_CELLS as f32).cbrt());
+        // Finite even for points at ±f32::MAX.
+        let extent = (hi - lo).clamp(Vec3::splat(0.01), Vec3::splat(1e30));
+        let cell = grid_cell(
+            CELL_FACTOR * typical_kth_distance(points, lo, k, reach_m),
+            extent,
+        );
         let dims = (extent / cell).ceil().as_ivec3().max(IVec3::ONE);
         let mut grid = Grid {
             origin: lo,
@@ -185,6 +188,18 @@ impl Grid {
     }
 }
 
+/// The cell edge: `wanted`, or larger where that many cells would exceed [`MAX_CELLS`]. Counted
+/// per axis in f64: a thin extent (1e12 m × 20 m × 1 cm) passes a volume bound while one axis
+/// alone would need more cells than an i32 holds.
+fn grid_cell(wanted: f32, extent: Vec3) -> f32 {
+    let e = extent.as_dvec3();
+    let mut cell = (wanted as f64).max((e.x * e.y * e.z / MAX_CELLS as f64).cbrt());
+    while (e / cell).ceil().max(glam::DVec3::ONE).element_product() > MAX_CELLS as f64 {
+        cell *= 1.25;
+    }
+    cell as f32
+}
+
 /// Picks the typical k-th neighbour distance: the points-weighted median density, measured on a
 /// trial grid (drone scans vary a lot in density), turned into the radius holding about k points.
 fn typical_kth_distance(points: &[Vec3], origin: Vec3, k: usize, reach_m: f32) -> f32 {
@@ -220,4 +235,41 @@ fn kth_distance_on_surface(count: f32, edge_m: f32, k: usize, reach_m: f32) -> f
     (((k + 1) as f32) / (std::f32::consts::PI * density_per_m2))
         .sqrt()
         .min(reach_m)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Strays at ±1e12 m along one axis of a flat patch: the cell count is capped per axis, not
+    /// only by volume (the volume bound let one axis ask for more cells than an i32 holds, and the
+    /// grid then asked for 8.4 GB).
+    #[test]
+    fn a_thin_extent_with_far_strays_stays_within_the_cell_cap() {
+        let mut points: Vec<Vec3> = (0..20_000)
+            .map(|i| Vec3::new((i % 200) as f32 * 0.1, (i / 200) as f32 * 0.1, 0.0))
+            .collect();
+        for i in 0..40 {
+            let far = if i % 2 == 0 { 1e12 } else { -1e12 };
+            points.push(Vec3::new(far, 5.0, 0.0));
+        }
+        let binned = Grid::sort(&points, 10, 0.75, usize::MAX);
+        let d = binned.grid.dims.as_dvec3();
+        assert!(
+            d.x * d.y * d.z <= MAX_CELLS as f64 * 1.01,
+            "{}",
+            binned.grid.dims
+        );
+        assert_eq!(binned.order.len(), points.len());
+    }
+
+    #[test]
+    fn the_cell_grows_until_every_axis_fits() {
+        let extent = Vec3::new(2e12, 20.0, 0.01);
+        let cell = grid_cell(0.05, extent);
+        let d = (extent.as_dvec3() / cell as f64).ceil();
+        assert!(d.x * d.y.max(1.0) * d.z.max(1.0) <= MAX_CELLS as f64);
+        // An ordinary tank keeps the cell asked for.
+        assert_eq!(grid_cell(0.3, Vec3::new(40.0, 20.0, 25.0)), 0.3);
+    }
 }

@@ -6,6 +6,7 @@
 //! tank frame (Sec. II-B2).
 
 use crate::config::{Config, HopperConfig};
+use crate::geometry::{sampled_quantiles, Bulk, SAMPLE_POINTS};
 use crate::ransac::{fit_plane, NormalConstraint, PlaneFit, Scoring};
 use crate::stages::{hull, Context};
 use crate::tank::{Side, Surface, TankCloud};
@@ -77,6 +78,24 @@ pub fn run(ctx: &mut Context, tank: &TankCloud) -> Option<Surface> {
     };
     if let Err(why) = hull::plate_test(tank, &cand, &fit.plane, ctx.cfg) {
         ctx.warn(hull::not_found(&format!("hopper: {why}")));
+        return None;
+    }
+    let across = fit.plane.normal.cross(Vec3::X).normalize_or_zero();
+    let [lo, hi] = sampled_quantiles(
+        &fit.inliers
+            .iter()
+            .map(|&i| tank.points[i as usize])
+            .collect::<Vec<_>>(),
+        SAMPLE_POINTS,
+        |p| p.dot(across),
+        Bulk::QUANTILES,
+    );
+    let width_m = hi - lo;
+    if !(width_m >= ctx.cfg.hopper.min_width_m) {
+        ctx.warn(hull::not_found(&format!(
+            "hopper: the best sloping plane is a strip {width_m:.1} m wide ({} points), not a plate",
+            fit.inliers.len()
+        )));
         return None;
     }
     let plane = fit

@@ -101,6 +101,23 @@ pub fn fit(
         ));
     }
     plate_test(tank, &cand, &fit.plane, cfg).map_err(|why| format!("{}: {why}", surface.key()))?;
+    let tilt_deg = fit
+        .plane
+        .normal
+        .dot(-out)
+        .abs()
+        .min(1.0)
+        .acos()
+        .to_degrees();
+    if tilt_deg > cfg.hull.max_tilt_deg {
+        return Err(format!(
+            "{}: the best plane found stands {tilt_deg:.0}° off square to the tank ({} points), \
+             more than a hull plate ({:.0}°); a wall at an angle, or a scan that is not levelled",
+            surface.key(),
+            fit.inliers.len(),
+            cfg.hull.max_tilt_deg
+        ));
+    }
     Ok(Surface {
         plane: fit.plane.oriented_towards(-out),
         inliers: fit.inliers,
@@ -184,6 +201,21 @@ pub fn run(ctx: &mut Context, tank: &TankCloud) -> Result<Hull> {
         ctx.warn(not_found(&why));
     }
     Ok(hull)
+}
+
+/// A box of walls with nothing of a tank inside (a room, a hold, a container) is not a cargo
+/// tank: refused once no hopper, no webframe and no stringer deck was found in it.
+pub fn not_a_room(hull: &Hull, webframes: usize, decks: usize) -> Result<()> {
+    if hull.get(HullSurface::Hopper).is_some() || webframes > 0 || decks > 0 {
+        return Ok(());
+    }
+    Err(TanksegError::NotATank {
+        reason: format!(
+            "it looks like a room or a box: {} of its walls were found, but no hopper plate, no \
+             webframe and no stringer deck (a cargo tank has all three)",
+            hull.found().count()
+        ),
+    })
 }
 
 /// Whether a fitted plane is a plate's (see [`Concentration`]), or why not.

@@ -10,7 +10,7 @@
 
 use crate::config::PreprocessConfig;
 use crate::error::{Result, TanksegError};
-use crate::geometry::{sampled_quantiles, sampled_trimmed_mean};
+use crate::geometry::{sampled_trimmed_mean, Bulk};
 use crate::neighbours::{neighbour_stats, Neighbourhood, Query};
 use crate::stages::Context;
 use crate::tank::Cloud;
@@ -29,31 +29,44 @@ pub struct Preprocessed {
     /// Mean distance to the k nearest neighbours, m (the SOR statistic).
     pub mean_distance: Vec<f32>,
     pub dropped_invalid: usize,
+    /// Finite points far outside the cloud's bulk (see `preprocess.stray_margin`).
+    pub dropped_strays: usize,
     pub dropped_outliers: usize,
     pub dropped_no_normal: usize,
 }
 
 pub fn run(ctx: &mut Context, cloud: &Cloud) -> Result<Preprocessed> {
     let cfg = &ctx.cfg.preprocess;
-    // Input index of each valid point; none when all are (the usual case: no copy).
-    let valid: Option<Vec<u32>> = if cloud.points.par_iter().all(|p| p.is_finite()) {
+    let too_few = |found: usize| TanksegError::TooFewPoints {
+        found,
+        needed: cfg.min_points,
+        coincident: 0,
+    };
+    let Some(bulk) = Bulk::of(&cloud.points) else {
+        return Err(too_few(0));
+    };
+    check_units(&bulk, cfg)?;
+    // Strays far outside the bulk (a reflection kilometres away, an exporter's bad points) are
+    // left out before the neighbour search: its grid spans what it is given, and a few points
+    // 10 km off would make its cells tens of metres wide and the search quadratic.
+    let margin_m = cfg.stray_margin * bulk.extent() + cfg.max_neighbour_distance_m;
+    let usable = |p: Vec3| p.is_finite() && bulk.holds(p, margin_m);
+    // Input index of each usable point; none when all are (the usual case: no copy).
+    let valid: Option<Vec<u32>> = if cloud.points.par_iter().all(|&p| usable(p)) {
         None
     } else {
         Some(
             (0..cloud.points.len() as u32)
                 .into_par_iter()
-                .filter(|&i| cloud.points[i as usize].is_finite())
+                .filter(|&i| usable(cloud.points[i as usize]))
                 .collect(),
         )
     };
     let valid_len = valid.as_ref().map_or(cloud.points.len(), Vec::len);
-    let dropped_invalid = cloud.points.len() - valid_len;
+    let dropped_invalid = cloud.points.par_iter().filter(|p| !p.is_finite()).count();
+    let dropped_strays = cloud.points.len() - valid_len - dropped_invalid;
     if valid_len < cfg.min_points {
-        return Err(TanksegError::TooFewPoints {
-            found: valid_len,
-            needed: cfg.min_points,
-            coincident: 0,
-        });
+        return Err(too_few(valid_len));
     }
     let copied: Vec<Vec3>;
     let points: &[Vec3] = match &valid {
@@ -66,7 +79,19 @@ pub fn run(ctx: &mut Context, cloud: &Cloud) -> Result<Preprocessed> {
             &copied
         }
     };
-    check_units(points, cfg)?;
+    if dropped_strays > 0 {
+        let farthest = cloud
+            .points
+            .par_iter()
+            .filter(|p| p.is_finite())
+            .map(|&p| (bulk.lo - p).max(p - bulk.hi).max_element())
+            .reduce(|| 0.0, f32::max);
+        ctx.warn(format!(
+            "{dropped_strays} points lie far outside the scan (more than {margin_m:.0} m beyond its \
+             bulk, the farthest {}): left out as strays, labelled noise",
+            distance_words(farthest)
+        ));
+    }
 
     let on_surface = |n: &Neighbourhood| on_sparse_surface(n, cfg);
     let query = Query {
@@ -149,6 +174,7 @@ pub fn run(ctx: &mut Context, cloud: &Cloud) -> Result<Preprocessed> {
             .map(|&j| stats.mean_distance[j as usize])
             .collect(),
         dropped_invalid,
+        dropped_strays,
         dropped_outliers,
         dropped_no_normal,
     };
@@ -180,17 +206,21 @@ fn on_sparse_surface(n: &Neighbourhood, cfg: &PreprocessConfig) -> bool {
 }
 
 /// A cloud far larger than any tank is in the wrong unit; say so before spending time on it.
-fn check_units(points: &[Vec3], cfg: &PreprocessConfig) -> Result<()> {
-    // Robust to a few far outliers: use the extent of the central 98 % along each axis.
-    let mut extent = 0f64;
-    for axis in 0..3 {
-        let [lo, hi] = sampled_quantiles(points, 100_000, |p| p[axis], [0.01, 0.99]);
-        extent = extent.max((hi - lo) as f64);
-    }
+fn check_units(bulk: &Bulk, cfg: &PreprocessConfig) -> Result<()> {
+    let extent = bulk.extent() as f64;
     if extent > cfg.max_extent_m as f64 {
         return Err(TanksegError::WrongUnits { extent_m: extent });
     }
     Ok(())
+}
+
+/// "1.2 km", "350 m".
+fn distance_words(m: f32) -> String {
+    if m >= 1000.0 {
+        format!("{:.1} km", m / 1000.0)
+    } else {
+        format!("{m:.0} m")
+    }
 }
 
 #[cfg(test)]
@@ -262,6 +292,46 @@ mod tests {
             let expect = if p.x < 1.0 { 1.0 } else { -1.0 };
             assert!((n.x - expect).abs() < 1e-3, "{p} {n}");
         }
+    }
+
+    /// 0.3 % of the points 9–10 km away on each side pass the units check (the bulk is the
+    /// box's), and are left out before the neighbour search: its grid spans the box alone (they
+    /// once stretched it to 63 m cells, and the search went quadratic: 1.9 s → 196 s).
+    #[test]
+    fn far_strays_are_left_out_and_said() {
+        let mut cloud = box_walls(1.0);
+        let n = cloud.points.len();
+        let strays = n * 3 / 1000;
+        for i in 0..strays {
+            let d = 9000.0 + 1000.0 * i as f32 / (strays - 1) as f32;
+            let axis = i % 3;
+            let mut p = Vec3::splat(6.0);
+            p[axis] = if i % 2 == 0 { d } else { -d };
+            cloud.points.push(p);
+        }
+        let cfg = PreprocessConfig {
+            min_points: 100,
+            ..Default::default()
+        };
+        let config = Config {
+            preprocess: cfg,
+            ..Default::default()
+        };
+        let mut ctx = Context::new(&config, Side::Port, &Silent);
+        let out = run(&mut ctx, &cloud).unwrap();
+        assert_eq!(out.dropped_strays, strays);
+        assert_eq!(
+            out.points.len() + out.dropped_outliers + out.dropped_no_normal,
+            n
+        );
+        let warnings = ctx.into_warnings();
+        assert!(
+            warnings.iter().any(
+                |w| w.starts_with(&format!("{strays} points lie far outside"))
+                    && w.contains("the farthest 10.0 km")
+            ),
+            "{warnings:?}"
+        );
     }
 
     #[test]

@@ -448,7 +448,11 @@ fn deepest(
 ) -> (Vec2, f32) {
     let c = centre;
     let cell = grid.cell_of(c);
-    let mut radius = (0.5 * (area_m2 / std::f32::consts::PI).sqrt()).clamp(grid.cell, 0.5);
+    // At least a cell, at most 0.5 m: a sparse scan's cells can be coarser than that, and then
+    // the cell wins.
+    let mut radius = (0.5 * (area_m2 / std::f32::consts::PI).sqrt())
+        .min(0.5)
+        .max(grid.cell);
     let mut near: Vec<(Vec2, f32)>;
     loop {
         near = grid

@@ -1,0 +1,176 @@
+//! Every cloud gets a result or a clear error: no panic, no hang, no runaway memory. The inputs
+//! are drawn from the space real flights and exporters hand over (`tankseg_synth::perturb`):
+//! random tanks with harmless and harmful changes, clouds that are not tanks, and the decoder of
+//! the pipeline's fuzz target (`fuzz/fuzz_targets/segment.rs`) on pseudo-random bytes, a short
+//! pass of it.
+
+use glam::Vec3;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use tankseg_core::{Cloud, Config, Segmentation, Side, Silent, TanksegError};
+use tankseg_synth::perturb::{degenerate, random_layout, Degenerate, FuzzCase, Perturbation};
+use tankseg_synth::ScanParams;
+use tankseg_tests::OFFSET;
+
+/// The pipeline's answer, or the message of its panic.
+fn segment(points: Vec<Vec3>, side: Side) -> Result<tankseg_core::Result<Segmentation>, String> {
+    let cloud = Cloud::new(OFFSET, points);
+    catch_unwind(AssertUnwindSafe(|| {
+        tankseg_core::segment(&cloud, side, &Config::default(), &Silent, &|| {
+            std::time::Duration::ZERO
+        })
+    }))
+    .map_err(|e| {
+        e.downcast_ref::<String>()
+            .cloned()
+            .or_else(|| e.downcast_ref::<&str>().map(|s| s.to_string()))
+            .unwrap_or_default()
+    })
+}
+
+/// A one-line account of an answer, for failure lists.
+fn describe(r: &Result<tankseg_core::Result<Segmentation>, String>) -> String {
+    match r {
+        Err(panic) => format!("PANIC: {panic}"),
+        Ok(Err(e)) => format!("error: {e}"),
+        Ok(Ok(s)) => format!(
+            "{}/7 hull surfaces, {} webframes, {} stringer decks",
+            s.hull.found().count(),
+            s.webframes.len(),
+            s.stringer_decks.len()
+        ),
+    }
+}
+
+/// Deterministic pseudo-random bytes (xorshift), for the fuzz target's decoder.
+fn bytes(seed: u64, n: usize) -> Vec<u8> {
+    let mut x = seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1;
+    (0..n)
+        .map(|_| {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x as u8
+        })
+        .collect()
+}
+
+#[test]
+fn clouds_that_are_not_tanks_get_a_clear_error() {
+    let mut wrong = Vec::new();
+    for shape in Degenerate::ALL {
+        for n in [0, 1, 50, 5_000, 40_000] {
+            let r = segment(degenerate(shape, n, 1), Side::Port);
+            let refused = matches!(
+                &r,
+                Ok(Err(TanksegError::TooFewPoints { .. }
+                    | TanksegError::NotATank { .. }
+                    | TanksegError::WrongUnits { .. }))
+            );
+            if !refused {
+                wrong.push(format!("{shape:?} of {n} points: {}", describe(&r)));
+            }
+        }
+    }
+    assert!(wrong.is_empty(), "{wrong:#?}");
+}
+
+/// Tanks drawn at random, each with changes that leave the tank as it is (a yaw, strays from
+/// 100 m to 10¹² m, NaN points, a stuck return, thinning, a shuffled order): every member the
+/// truth has is found.
+#[test]
+fn random_tanks_with_harmless_changes_are_found_whole() {
+    let mut wrong = Vec::new();
+    for seed in 0..6u64 {
+        let layout = random_layout(seed);
+        let params = ScanParams {
+            points: 700_000,
+            seed,
+            random_pose: true,
+            ..Default::default()
+        };
+        let side = if seed % 2 == 0 {
+            Side::Port
+        } else {
+            Side::Starboard
+        };
+        let scan = tankseg_synth::generate(&layout, &params, side).unwrap();
+        let far = 10f32.powi(2 + 2 * seed as i32);
+        let change = Perturbation {
+            yaw_deg: 47.0 * seed as f32,
+            strays: vec![(scan.points.len() / 300, far), (3, 1e12)],
+            nan_share: 0.02 * (seed % 3) as f32,
+            copies: 5_000 * (seed % 2) as usize,
+            thin: 1 + (seed % 2) as usize,
+            shuffle: seed % 3 == 1,
+            ..Default::default()
+        };
+        assert!(change.keeps_the_tank());
+        let r = segment(change.apply(&scan.points, seed), side);
+        let t = &scan.truth;
+        let whole = matches!(&r, Ok(Ok(s)) if s.hull.found().count() == 7
+            && s.webframes.len() == t.webframe_x.len()
+            && s.stringer_decks.len() == t.stringer_z.len());
+        if !whole {
+            wrong.push(format!(
+                "seed {seed} ({} webframes, {} decks; {change:?}): {}",
+                t.webframe_x.len(),
+                t.stringer_z.len(),
+                describe(&r)
+            ));
+        }
+    }
+    assert!(wrong.is_empty(), "{wrong:#?}");
+}
+
+/// A short pass of the pipeline's fuzz target: small tanks tilted, in other units, cropped,
+/// thinned, with strays, NaN points and copies, and raw coordinates. Any answer but a panic.
+#[test]
+fn the_fuzz_targets_inputs_never_panic() {
+    let mut panics = Vec::new();
+    for seed in 0..24u64 {
+        let case = FuzzCase::from_bytes(&bytes(seed, 96));
+        let Ok((points, side)) = case.cloud() else {
+            continue;
+        };
+        let r = segment(points, side);
+        if r.is_err() {
+            panics.push(format!("bytes of seed {seed}: {}", describe(&r)));
+        }
+    }
+    for seed in 0..8u64 {
+        // Raw coordinates: any f32 bit pattern, NaN and ±infinity included.
+        let mut raw = bytes(seed, 1 + 12 * 12_000);
+        raw[0] = 1;
+        let (points, side) = FuzzCase::from_bytes(&raw).cloud().unwrap();
+        let r = segment(points, side);
+        if r.is_err() {
+            panics.push(format!("raw of seed {seed}: {}", describe(&r)));
+        }
+    }
+    assert!(panics.is_empty(), "{panics:#?}");
+}
+
+/// Small ordinary scans (50–150 k points, the paper's tank): the findings' sparse cells once made
+/// a clamp's bounds cross (4 of 9 panicked, "min > max"). Each gives a result.
+#[test]
+fn small_scans_give_a_result() {
+    let mut wrong = Vec::new();
+    for seed in 1..=9u64 {
+        let params = ScanParams {
+            points: 50_000 + 12_500 * (seed as usize - 1),
+            seed,
+            random_pose: true,
+            ..Default::default()
+        };
+        let scan = tankseg_synth::generate(&Default::default(), &params, Side::Port).unwrap();
+        let r = segment(scan.points, Side::Port);
+        if !matches!(r, Ok(Ok(_))) {
+            wrong.push(format!(
+                "seed {seed}, {} points: {}",
+                params.points,
+                describe(&r)
+            ));
+        }
+    }
+    assert!(wrong.is_empty(), "{wrong:#?}");
+}
