@@ -195,10 +195,44 @@ pub fn miou(case: &Case) -> f64 {
     iou.iter().sum::<f64>() / iou.len() as f64
 }
 
+/// Every member's id with its confidence and doubts, where it is doubtful (below 0.5).
+pub fn doubtful(case: &Case) -> Vec<String> {
+    let r = &case.report;
+    let hull = r
+        .hull
+        .iter()
+        .filter_map(|(k, v)| v.as_ref().map(|p| (k.clone(), &p.confidence)));
+    let webframes = r.webframes.iter().map(|w| (w.id.clone(), &w.confidence));
+    let decks = r
+        .stringer_decks
+        .iter()
+        .map(|d| (d.id.clone(), &d.confidence));
+    hull.chain(webframes)
+        .chain(decks)
+        .filter(|(_, c)| c.value < 0.5)
+        .map(|(id, c)| format!("{id} {:.2}: {:?}", c.value, c.doubts))
+        .collect()
+}
+
+/// What the truth says must be doubted: a top deck seen with 5 % of its returns or fewer (with
+/// 10 % it may be). Every other member found on a generated tank is where the truth has it, so
+/// none may look doubtful (a doubt that fires on right answers tells the user nothing).
+pub fn check_confidence(case: &Case) {
+    let coverage = case.scan.truth.scan.top_stringer_coverage;
+    let (top, others): (Vec<String>, Vec<String>) = doubtful(case)
+        .into_iter()
+        .partition(|d| coverage <= 0.1 && d.starts_with("stringer_deck:1 "));
+    assert!(others.is_empty(), "doubted though right: {others:#?}");
+    if coverage <= 0.05 {
+        assert_eq!(top.len(), 1, "the sparse top deck must look doubtful");
+    }
+}
+
 /// All of the accuracy requirements for one case, with the tolerances given.
 pub fn check(case: &Case, webframe_tol_m: f64, stringer_tol_m: f64, min_miou: f64) {
     let r = &case.report;
     let t = &case.scan.truth;
+    check_confidence(case);
     for (key, angle, offset) in hull_errors(case) {
         assert!(angle <= 2.0, "{key}: normal off by {angle:.2}°");
         assert!(offset <= 0.05, "{key}: offset by {offset:.3} m");

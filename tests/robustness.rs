@@ -224,3 +224,168 @@ fn copies_and_tight_clusters_change_nothing() {
         }
     }
 }
+
+/// Top decks seen with 2 % of their returns, 2–3 m below the deck, in tanks of other sizes: one
+/// was lost (3 of 4 decks, no warning) and others placed on the web of the longitudinal beside
+/// them, 0.09–0.23 m off. Each is found within 0.05 m, and marked doubtful for its few points.
+#[test]
+fn thin_top_decks_are_found_and_doubted() {
+    let tanks = [
+        (
+            15.34,
+            24.47,
+            4.03,
+            3.01,
+            6,
+            5.026,
+            vec![21.87, 17.98, 14.67, 10.41],
+            444,
+            Side::Starboard,
+        ),
+        (
+            15.73,
+            21.49,
+            3.91,
+            3.85,
+            5,
+            3.408,
+            vec![18.56, 15.59, 12.44, 6.98],
+            481,
+            Side::Port,
+        ),
+    ];
+    for (
+        width_m,
+        height_m,
+        hopper_height_m,
+        hopper_width_m,
+        webframes,
+        spacing,
+        decks,
+        seed,
+        side,
+    ) in tanks
+    {
+        let layout = TankLayout {
+            width_m,
+            height_m,
+            hopper_height_m,
+            hopper_width_m,
+            webframes,
+            webframe_spacing_m: spacing,
+            stringer_heights_m: decks,
+            ..Default::default()
+        };
+        let p = ScanParams {
+            points: 1_500_000,
+            seed,
+            top_stringer_coverage: 0.02,
+            ..Default::default()
+        };
+        let case = run(&layout, &p, side);
+        check(&case, 0.01, 0.05, 0.85);
+        let top = &case.report.stringer_decks[0].confidence;
+        assert!(
+            top.value < 0.5
+                && top.doubts[0]
+                    .starts_with("fewer than 10 % of the median stringer deck's points"),
+            "{top:?}"
+        );
+    }
+}
+
+/// A webframe the drone did not see is not invented, and not forgotten either: the others'
+/// spacing expects it, and the report says where.
+#[test]
+fn a_webframe_not_seen_is_said_where_the_spacing_expects_it() {
+    let layout = TankLayout::default();
+    let p = ScanParams {
+        points: 1_500_000,
+        seed: 5,
+        ..Default::default()
+    };
+    let scan = tankseg_synth::generate(&layout, &p, Side::Port).unwrap();
+    // Webframe 3's points gone, as if hidden from the whole flight.
+    let webframe = tankseg_core::Class::Webframe.code();
+    let seen: Vec<Vec3> = (0..scan.points.len())
+        .filter(|&i| !(scan.labels[i] == webframe && scan.instances[i] == 3))
+        .map(|i| scan.points[i])
+        .collect();
+    let cloud = tankseg_core::Cloud::new(DVec3::ZERO, seen);
+    let seg = tankseg_core::segment(&cloud, Side::Port, &Config::default(), &Silent, &|| {
+        std::time::Duration::ZERO
+    })
+    .unwrap();
+    let r = seg.report("missing webframe", &[]);
+    assert_eq!(r.webframes.len(), 4, "{:?}", r.webframe_spacings);
+    let expected: Vec<_> = r
+        .unconfirmed
+        .iter()
+        .filter(|u| u.kind == "webframe")
+        .collect();
+    assert_eq!(expected.len(), 1, "{:#?}", r.unconfirmed);
+    let u = expected[0];
+    assert!(
+        u.why
+            .starts_with("expected from the other webframes' spacing (4.85 m)"),
+        "{}",
+        u.why
+    );
+    // Where the truth has it, from the aft bulkhead.
+    let truth_from_aft = (layout.webframe_x()[2] + layout.length() / 2.0) as f64;
+    let found = u.x_from_aft_m.unwrap();
+    assert!(
+        (found - truth_from_aft).abs() < 0.05,
+        "{found} vs {truth_from_aft}"
+    );
+}
+
+/// A top deck seen along a third of the tank only is not taken for a deck (it could be a bracket
+/// run), but it is not passed over either: the report says a deck-like peak was there, at its
+/// height above the bottom, and why it was not confirmed.
+#[test]
+fn a_deck_seen_along_a_third_of_the_tank_is_said_not_confirmed() {
+    let layout = TankLayout::default();
+    let p = ScanParams {
+        points: 1_500_000,
+        seed: 6,
+        ..Default::default()
+    };
+    let scan = tankseg_synth::generate(&layout, &p, Side::Starboard).unwrap();
+    let t = &scan.truth;
+    let (origin, x_axis) = (DVec3::from(t.origin), DVec3::from(t.x_axis));
+    let deck = tankseg_core::Class::StringerDeck.code();
+    let aft_third = -layout.length() as f64 / 2.0 + layout.length() as f64 / 3.0;
+    let seen: Vec<Vec3> = (0..scan.points.len())
+        .filter(|&i| {
+            let x = (scan.points[i].as_dvec3() - origin).dot(x_axis);
+            !(scan.labels[i] == deck && scan.instances[i] == 1 && x > aft_third)
+        })
+        .map(|i| scan.points[i])
+        .collect();
+    let cloud = tankseg_core::Cloud::new(DVec3::ZERO, seen);
+    let seg = tankseg_core::segment(
+        &cloud,
+        Side::Starboard,
+        &Config::default(),
+        &Silent,
+        &|| std::time::Duration::ZERO,
+    )
+    .unwrap();
+    let r = seg.report("a third of the top deck", &[]);
+    assert_eq!(r.stringer_decks.len(), 3, "{:?}", r.stringer_spacings);
+    let said: Vec<_> = r
+        .unconfirmed
+        .iter()
+        .filter(|u| u.kind == "stringer_deck")
+        .collect();
+    assert_eq!(said.len(), 1, "{:#?}", r.unconfirmed);
+    let u = said[0];
+    assert!((u.z_from_bottom_m.unwrap() - 19.5).abs() < 0.3, "{u:?}");
+    assert!(
+        u.why
+            .contains("of the wall's length (a deck runs along at least 50 %)"),
+        "{}",
+        u.why
+    );
+}

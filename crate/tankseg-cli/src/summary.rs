@@ -36,6 +36,12 @@ pub fn print(r: &Report) {
         "  x (m):        {}",
         list(&mut r.webframes.iter().map(|w| w.x))
     );
+    if r.webframes.iter().any(|w| w.x_from_aft_m.is_some()) {
+        println!(
+            "  from aft (m): {}",
+            list(&mut r.webframes.iter().filter_map(|w| w.x_from_aft_m))
+        );
+    }
     println!(
         "  spacings (m): {}",
         list(&mut r.webframe_spacings.iter().copied())
@@ -45,10 +51,17 @@ pub fn print(r: &Report) {
         "  z (m):        {}",
         list(&mut r.stringer_decks.iter().map(|s| s.z))
     );
+    if r.stringer_decks.iter().any(|d| d.z_from_bottom_m.is_some()) {
+        println!(
+            "  above bottom: {}",
+            list(&mut r.stringer_decks.iter().filter_map(|d| d.z_from_bottom_m))
+        );
+    }
     println!(
         "  spacings (m): {}",
         list(&mut r.stringer_spacings.iter().copied())
     );
+    doubts(r);
     findings(r);
     for w in &r.warnings {
         println!("warning: {}", printable(w));
@@ -60,6 +73,46 @@ pub fn print(r: &Report) {
         .collect();
     let total: f64 = r.timings_ms.values().sum();
     println!("time (ms): {}; total {total:.0}", times.join(", "));
+}
+
+/// Every member with a doubt, the doubtful ones (confidence below 0.5) marked, and what was
+/// considered and not confirmed.
+fn doubts(r: &Report) {
+    let hull = HullSurface::ALL.iter().filter_map(|h| {
+        let p = r.hull.get(h.key())?.as_ref()?;
+        Some((h.key().to_string(), &p.confidence))
+    });
+    let webframes = r.webframes.iter().map(|w| (w.id.clone(), &w.confidence));
+    let decks = r
+        .stringer_decks
+        .iter()
+        .map(|d| (d.id.clone(), &d.confidence));
+    let doubted: Vec<_> = hull
+        .chain(webframes)
+        .chain(decks)
+        .filter(|(_, c)| !c.doubts.is_empty())
+        .collect();
+    if !doubted.is_empty() {
+        println!("doubts (below 0.5: do not rely on it without looking):");
+    }
+    for (id, c) in doubted {
+        let mark = if c.value < 0.5 { "DOUBTFUL " } else { "" };
+        println!(
+            "  {mark}{id} (confidence {:.2}): {}",
+            c.value,
+            printable(&c.doubts.join("; "))
+        );
+    }
+    for u in &r.unconfirmed {
+        let at = match (u.x_from_aft_m, u.x, u.z_from_bottom_m, u.z) {
+            (Some(x), _, _, _) => format!("{x:.2} m from the aft bulkhead"),
+            (None, Some(x), _, _) => format!("x {x:.2} m"),
+            (_, _, Some(z), _) => format!("{z:.2} m above the bottom"),
+            (_, _, None, Some(z)) => format!("z {z:.2} m"),
+            _ => String::new(),
+        };
+        println!("  not confirmed: {} at {at}: {}", u.kind, printable(&u.why));
+    }
 }
 
 /// The findings in a few lines: how many deformations, how many beyond their limit, the worst

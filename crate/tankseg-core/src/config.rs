@@ -32,6 +32,7 @@ pub struct Config {
     pub labels: LabelConfig,
     pub findings: FindingsConfig,
     pub sampling: SamplingConfig,
+    pub confidence: ConfidenceConfig,
 }
 
 impl Default for Config {
@@ -50,6 +51,7 @@ impl Default for Config {
             labels: LabelConfig::default(),
             findings: FindingsConfig::default(),
             sampling: SamplingConfig::default(),
+            confidence: ConfidenceConfig::default(),
         }
     }
 }
@@ -351,6 +353,11 @@ pub struct StringerConfig {
     pub bins: usize,
     /// Minimum peak height at `peaks.reference_points`, scaled with the cloud. Paper: 500.
     pub min_peak_points: f32,
+    /// Peaks down to this share of that height are tried too (ours: a top deck the drone saw
+    /// from afar keeps a few per cent of its returns, and its peak falls below the paper's
+    /// height; the verification, not the height, tells a deck, and the confidence says it is
+    /// thinly seen).
+    pub weak_peak_share: f32,
     /// Paper: minimum inter-peak distance 3 m. Ours: 2 m, applied among verified plates only (real
     /// decks may be 2.5 m apart; the verification, not the distance, keeps flanges out).
     pub min_peak_distance_m: f32,
@@ -367,6 +374,11 @@ pub struct StringerConfig {
     /// real decks are 1–3.5 m wide, the webs of longitudinals 0.2–0.5 m deep, the knuckle shelf
     /// ~0.6 m; the 90th percentile of a 1 m deck's points is 0.9 m out).
     pub min_width_m: f32,
+    /// A deck's plane is fitted on its points at least this far out from the wall, where it has
+    /// them (ours: the webs of the longitudinals stand 0.2–0.5 m out of the wall every 0.7–0.9 m
+    /// up it, decks reach 1–3.5 m; a sparsely seen deck's fit was drawn to the web next to it,
+    /// 0.1–0.25 m off).
+    pub clear_of_wall_m: f32,
     /// Largest tilt of a deck's normal from vertical (ours: decks are level with the bottom to a
     /// fraction of a degree, while a steeper plane through a narrow deck and the webs of the
     /// longitudinals beside it covers more cells).
@@ -385,6 +397,8 @@ impl Default for StringerConfig {
             wall_band_m: 4.0,
             bins: 100,
             min_peak_points: 500.0,
+            weak_peak_share: 0.2,
+            clear_of_wall_m: 0.5,
             min_peak_distance_m: 2.0,
             window_m: 0.5,
             coverage_cell_m: 0.5,
@@ -413,6 +427,49 @@ impl Default for PeakConfig {
         PeakConfig {
             reference_points: 10_000_000.0,
             min_points: 5.0,
+        }
+    }
+}
+
+/// When a member found is doubted (`crate::confidence`): every rule compares it with its peers in
+/// the same scan (ours, all of them: there is no paper figure for this).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ConfidenceConfig {
+    /// A member holding less than this share of what its peers hold (points for its area, for
+    /// the hull; the median member's points, for webframes and decks) is placed from too few
+    /// points to rely on.
+    pub few_points_share: f32,
+    /// Below this share it is sparse: doubted, less strongly.
+    pub sparse_points_share: f32,
+    /// A hull plate with less of its outline scanned than this is doubted.
+    pub min_covered_fraction: f32,
+    /// A member standing more than this off square to the tank (level, for decks) is doubted
+    /// (webframes and decks are fitted within 10–15°; real ones are square within a degree).
+    pub max_tilt_deg: f32,
+    /// A hull plate whose points scatter about its plane more than this many times the median
+    /// plate's, and by more than `min_scatter_m`, is doubted.
+    pub max_scatter_ratio: f32,
+    pub min_scatter_m: f32,
+    /// A webframe whose points span less than this share of the tank's section is doubted (ring
+    /// frames span all of it).
+    pub min_section_span: f32,
+    /// A webframe spacing farther than this from the median spacing doubts both its webframes
+    /// (the paper's spacings agree with the drawing within 0.01 m).
+    pub spacing_tolerance_m: f32,
+}
+
+impl Default for ConfidenceConfig {
+    fn default() -> Self {
+        ConfidenceConfig {
+            few_points_share: 0.1,
+            sparse_points_share: 0.3,
+            min_covered_fraction: 0.6,
+            max_tilt_deg: 2.0,
+            max_scatter_ratio: 2.0,
+            min_scatter_m: 0.02,
+            min_section_span: 0.6,
+            spacing_tolerance_m: 0.015,
         }
     }
 }
@@ -682,6 +739,33 @@ impl Config {
             ("preprocess.coincident_m", self.preprocess.coincident_m),
             ("preprocess.stray_margin", self.preprocess.stray_margin),
             ("hopper.min_width_m", self.hopper.min_width_m),
+            ("stringers.weak_peak_share", self.stringers.weak_peak_share),
+            ("stringers.clear_of_wall_m", self.stringers.clear_of_wall_m),
+            (
+                "confidence.few_points_share",
+                self.confidence.few_points_share,
+            ),
+            (
+                "confidence.sparse_points_share",
+                self.confidence.sparse_points_share,
+            ),
+            (
+                "confidence.min_covered_fraction",
+                self.confidence.min_covered_fraction,
+            ),
+            (
+                "confidence.max_scatter_ratio",
+                self.confidence.max_scatter_ratio,
+            ),
+            ("confidence.min_scatter_m", self.confidence.min_scatter_m),
+            (
+                "confidence.min_section_span",
+                self.confidence.min_section_span,
+            ),
+            (
+                "confidence.spacing_tolerance_m",
+                self.confidence.spacing_tolerance_m,
+            ),
             (
                 "preprocess.max_neighbour_distance_m",
                 self.preprocess.max_neighbour_distance_m,
@@ -760,6 +844,7 @@ impl Config {
             ),
             ("hull.normal_angle_deg", self.hull.normal_angle_deg),
             ("hull.max_tilt_deg", self.hull.max_tilt_deg),
+            ("confidence.max_tilt_deg", self.confidence.max_tilt_deg),
             (
                 "hopper.inward_max_angle_deg",
                 self.hopper.inward_max_angle_deg,

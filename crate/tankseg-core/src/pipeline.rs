@@ -1,11 +1,12 @@
 //! The whole method, stage after stage, from a cloud to a [`Segmentation`].
 
+use crate::confidence::{self, Assessment, MemberKind};
 use crate::config::Config;
 use crate::error::{Result, TanksegError};
 use crate::progress::{Progress, Stage};
 use crate::report::{
     CoverageInfo, DeformationInfo, FrameInfo, HoleInfo, InputInfo, PlaneInfo, Report,
-    ScanQualityInfo, StringerInfo, TankPosition, WebframeInfo,
+    ScanQualityInfo, StringerInfo, TankPosition, UnconfirmedInfo, WebframeInfo,
 };
 use crate::stages::findings::{self, Findings};
 use crate::stages::labels::{self, Labeller, Labels};
@@ -27,6 +28,8 @@ pub struct Segmentation {
     pub stringer_decks: Vec<StringerDeck>,
     pub labels: Labels,
     pub findings: Findings,
+    /// How far each member found can be relied on, and what was not confirmed.
+    pub assessment: Assessment,
     pub points_read: usize,
     pub points_used: usize,
     /// The sample's size, when the cloud was above `sampling.max_points` and a sample of it was
@@ -138,6 +141,7 @@ pub fn segment(
         stringer_decks: s.decks,
         labels,
         findings,
+        assessment: s.assessment,
         points_read: cloud.points.len(),
         points_used,
         points_segmented,
@@ -157,6 +161,7 @@ struct Segmented {
     labeller: Labeller,
     labels: Labels,
     findings: Findings,
+    assessment: Assessment,
 }
 
 impl Segmentation {
@@ -265,6 +270,18 @@ impl<'a> Stages<'a> {
         let findings = self.stage(Stage::Findings, |ctx| {
             findings::run(ctx, &tank, &pre, &labels, found)
         })?;
+        let candidates = self.ctx.take_unconfirmed();
+        let assessment = confidence::assess(
+            &confidence::Found {
+                tank: &tank,
+                hull: &hull,
+                webframes: &wf.webframes,
+                decks: &decks,
+                coverage: &findings.coverage,
+            },
+            candidates,
+            &self.ctx.cfg.confidence,
+        );
         Ok(Segmented {
             pre,
             frame,
@@ -275,6 +292,7 @@ impl<'a> Stages<'a> {
             labeller,
             labels,
             findings,
+            assessment,
         })
     }
 
@@ -293,7 +311,48 @@ impl<'a> Stages<'a> {
     }
 }
 
+/// Where positions are measured from in the ship's terms: the aft bulkhead (along the tank) and
+/// the bottom (up), in the tank frame, where they were found (read at the frame's origin).
+struct Datum {
+    aft_x: Option<f32>,
+    bottom_z: Option<f32>,
+}
+
+impl Datum {
+    /// The warnings for a datum missing where positions need it.
+    fn missing(&self, along: bool, up: bool) -> Vec<String> {
+        let mut out = Vec::new();
+        if along && self.aft_x.is_none() {
+            out.push(
+                "positions along the tank are not given from the aft bulkhead (x_from_aft_m is \
+                 null): it was not found"
+                    .to_string(),
+            );
+        }
+        if up && self.bottom_z.is_none() {
+            out.push(
+                "heights are not given from the bottom (z_from_bottom_m is null): it was not found"
+                    .to_string(),
+            );
+        }
+        out
+    }
+}
+
 impl Segmentation {
+    fn datum(&self) -> Datum {
+        let crossing = |h: HullSurface, axis: usize| {
+            self.hull
+                .get(h)
+                .map(|s| -s.plane.d / s.plane.normal[axis])
+                .filter(|v| v.is_finite())
+        };
+        Datum {
+            aft_x: crossing(HullSurface::AftBulkhead, 0),
+            bottom_z: crossing(HullSurface::Bottom, 2),
+        }
+    }
+
     pub fn webframe_spacings(&self) -> Vec<f64> {
         self.webframes
             .windows(2)
@@ -315,16 +374,27 @@ impl Segmentation {
         let plane = |s: &Surface| f.plane_to_input(&s.plane, self.offset);
         let v = |a: glam::Vec3| [a.x as f64, a.y as f64, a.z as f64];
         let origin = self.offset + f.origin.as_dvec3();
+        let a = &self.assessment;
         let hull = HullSurface::ALL
             .iter()
             .map(|&h| {
                 let info = self.hull.get(h).map(|s| PlaneInfo {
                     plane: plane(s),
                     inliers: s.inliers.len(),
+                    confidence: a.hull[h.index()]
+                        .as_ref()
+                        .map(Into::into)
+                        .unwrap_or_default(),
                 });
                 (h.key().to_string(), info)
             })
             .collect();
+        let datum = self.datum();
+        let round_mm = |v: f32| (v as f64 * 1000.0).round() / 1000.0;
+        let from_aft = |x: f32| datum.aft_x.map(|a| round_mm(x - a));
+        let from_bottom = |z: f32| datum.bottom_z.map(|b| round_mm(z - b));
+        let mut warnings = self.warnings.clone();
+        warnings.extend(datum.missing(!self.webframes.is_empty(), !self.stringer_decks.is_empty()));
         let timings_ms = extra_timings
             .iter()
             .copied()
@@ -351,27 +421,52 @@ impl Segmentation {
             webframes: self
                 .webframes
                 .iter()
-                .map(|w| WebframeInfo {
+                .zip(&a.webframes)
+                .enumerate()
+                .map(|(i, (w, c))| WebframeInfo {
+                    id: format!("webframe:{}", i + 1),
                     x: w.x as f64,
+                    x_from_aft_m: from_aft(w.x),
                     plane: plane(&w.surface),
                     inliers: w.surface.inliers.len(),
+                    confidence: c.into(),
                 })
                 .collect(),
             webframe_spacings: self.webframe_spacings(),
             stringer_decks: self
                 .stringer_decks
                 .iter()
-                .map(|d| StringerInfo {
+                .zip(&a.decks)
+                .enumerate()
+                .map(|(i, (d, c))| StringerInfo {
+                    id: format!("stringer_deck:{}", i + 1),
                     z: d.z as f64,
+                    z_from_bottom_m: from_bottom(d.z),
                     plane: plane(&d.surface),
                     inliers: d.surface.inliers.len(),
+                    confidence: c.into(),
                 })
                 .collect(),
             stringer_spacings: self.stringer_spacings(),
             deformations: self.deformations_report(),
             coverage: self.coverage_report(),
             scan_quality: self.scan_quality_report(),
-            warnings: self.warnings.clone(),
+            unconfirmed: a
+                .unconfirmed
+                .iter()
+                .map(|u| {
+                    let along = u.kind == MemberKind::Webframe;
+                    UnconfirmedInfo {
+                        kind: u.kind.key().to_string(),
+                        x: along.then(|| round_mm(u.at_m)),
+                        x_from_aft_m: from_aft(u.at_m).filter(|_| along),
+                        z: (!along).then(|| round_mm(u.at_m)),
+                        z_from_bottom_m: from_bottom(u.at_m).filter(|_| !along),
+                        why: u.why.clone(),
+                    }
+                })
+                .collect(),
+            warnings,
             timings_ms,
         }
     }

@@ -25,6 +25,10 @@ pub struct Report {
     /// Where the scan itself is at fault (a plate scanned as two layers).
     #[serde(default)]
     pub scan_quality: Vec<ScanQualityInfo>,
+    /// Members considered and not confirmed: histogram peaks that did not verify, webframes the
+    /// others' spacing expects where none was found.
+    #[serde(default)]
+    pub unconfirmed: Vec<UnconfirmedInfo>,
     pub warnings: Vec<String>,
     /// Keyed by [`crate::Stage::key`].
     pub timings_ms: BTreeMap<String, f64>,
@@ -99,22 +103,85 @@ pub struct PlaneInfo {
     /// `[a, b, c, d]`, unit normal, in input coordinates; hull normals point into the tank.
     pub plane: [f64; 4],
     pub inliers: usize,
+    #[serde(default)]
+    pub confidence: ConfidenceInfo,
+}
+
+/// How far a member can be relied on (`crate::confidence`): below 0.5, not without looking.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct ConfidenceInfo {
+    pub value: f64,
+    pub doubts: Vec<String>,
+}
+
+/// Reports written before confidence was assessed carry none: nothing was doubted.
+impl Default for ConfidenceInfo {
+    fn default() -> ConfidenceInfo {
+        ConfidenceInfo {
+            value: 1.0,
+            doubts: Vec::new(),
+        }
+    }
+}
+
+impl From<&crate::confidence::Confidence> for ConfidenceInfo {
+    fn from(c: &crate::confidence::Confidence) -> ConfidenceInfo {
+        ConfidenceInfo {
+            // Two decimals: the doubts carry the figures.
+            value: (c.value as f64 * 100.0).round() / 100.0,
+            doubts: c.doubts.clone(),
+        }
+    }
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct WebframeInfo {
+    /// `webframe:N`, N as the labels' instance.
+    #[serde(default)]
+    pub id: String,
     /// Along `frame.x_axis` from `frame.origin`, m.
     pub x: f64,
+    /// Along `frame.x_axis` from the aft bulkhead's plane, m (`null` without it).
+    #[serde(default)]
+    pub x_from_aft_m: Option<f64>,
     pub plane: [f64; 4],
     pub inliers: usize,
+    #[serde(default)]
+    pub confidence: ConfidenceInfo,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct StringerInfo {
+    /// `stringer_deck:N`, N as the labels' instance.
+    #[serde(default)]
+    pub id: String,
     /// Along `frame.z_axis` from `frame.origin`, m.
     pub z: f64,
+    /// Up from the bottom's plane, m (`null` without it).
+    #[serde(default)]
+    pub z_from_bottom_m: Option<f64>,
     pub plane: [f64; 4],
     pub inliers: usize,
+    #[serde(default)]
+    pub confidence: ConfidenceInfo,
+}
+
+/// A member considered and not confirmed.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct UnconfirmedInfo {
+    /// `webframe` or `stringer_deck`.
+    pub kind: String,
+    /// Webframes: along `frame.x_axis` from `frame.origin` and from the aft bulkhead, m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub x: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub x_from_aft_m: Option<f64>,
+    /// Stringer decks: along `frame.z_axis` from `frame.origin` and up from the bottom, m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub z: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub z_from_bottom_m: Option<f64>,
+    pub why: String,
 }
 
 /// A position in the tank frame, as `webframes[].x` and `stringer_decks[].z`.

@@ -459,6 +459,7 @@ mod tests {
             Some(PlaneInfo {
                 plane: plane(n, t),
                 inliers: 1000,
+                confidence: Default::default(),
             })
         };
         let hull = [
@@ -504,23 +505,30 @@ mod tests {
             hull,
             webframes: [-2.5, 2.5]
                 .map(|wx| WebframeInfo {
+                    id: String::new(),
                     x: wx,
+                    x_from_aft_m: None,
                     plane: plane(DVec3::X, DVec3::new(wx, 0.0, 0.0)),
                     inliers: 100,
+                    confidence: Default::default(),
                 })
                 .to_vec(),
             webframe_spacings: vec![5.0],
             stringer_decks: [2.0, -1.0]
                 .map(|z| StringerInfo {
+                    id: String::new(),
                     z,
+                    z_from_bottom_m: None,
                     plane: plane(DVec3::Z, DVec3::new(0.0, 0.0, z)),
                     inliers: 100,
+                    confidence: Default::default(),
                 })
                 .to_vec(),
             stringer_spacings: vec![3.0],
             deformations: Vec::new(),
             coverage: Default::default(),
             scan_quality: Vec::new(),
+            unconfirmed: Vec::new(),
             warnings: vec![],
             timings_ms: Default::default(),
         };

@@ -15,6 +15,7 @@ pub mod sample;
 pub mod stringers;
 pub mod webframes;
 
+use crate::confidence::{MemberKind, Unconfirmed};
 use crate::config::Config;
 use crate::error::{Result, TanksegError};
 use crate::progress::{Progress, Stage};
@@ -27,6 +28,7 @@ pub struct Context<'a> {
     pub side: Side,
     progress: &'a dyn Progress,
     warnings: Vec<String>,
+    unconfirmed: Vec<Unconfirmed>,
 }
 
 impl<'a> Context<'a> {
@@ -36,6 +38,7 @@ impl<'a> Context<'a> {
             side,
             progress,
             warnings: Vec::new(),
+            unconfirmed: Vec::new(),
         }
     }
 
@@ -61,6 +64,16 @@ impl<'a> Context<'a> {
 
     pub fn warnings(&self) -> &[String] {
         &self.warnings
+    }
+
+    /// Says a member was considered and not confirmed (a peak that did not verify).
+    pub fn unconfirmed(&mut self, kind: MemberKind, at_m: f32, why: String) {
+        self.unconfirmed.push(Unconfirmed { kind, at_m, why });
+    }
+
+    /// The members not confirmed so far, taken out.
+    pub fn take_unconfirmed(&mut self) -> Vec<Unconfirmed> {
+        std::mem::take(&mut self.unconfirmed)
     }
 
     pub fn into_warnings(self) -> Vec<String> {

@@ -17,6 +17,7 @@
 //!   verified decks, so a rejected flange cannot suppress a real deck next to it;
 //! - each deck's height is read in the middle of the wall it was found on.
 
+use crate::confidence::MemberKind;
 use crate::error::Result;
 use crate::geometry::{quantile, Moments, Plane};
 use crate::histogram::{scaled_min_height, suppress_close, Histogram};
@@ -80,8 +81,11 @@ pub fn run(
     order.sort_by_key(|&k| std::cmp::Reverse(walls[k].candidates.len()));
     // (the wall it was found on first, its plate, whether another wall's fit joined it)
     let mut levels: Vec<(usize, Surface, bool)> = Vec::new();
+    let mut rejected: Vec<Rejected> = Vec::new();
     for (n, &k) in order.iter().enumerate() {
-        let found = decks_along(ctx, tank, &bounds, &walls[k], n as u64, (n, order.len()))?;
+        let (found, not_decks) =
+            decks_along(ctx, tank, &bounds, &walls[k], n as u64, (n, order.len()))?;
+        rejected.extend(not_decks);
         // Each plane is read at its own wall: a deck seen on one wall says little of its tilt
         // across the tank.
         let height = |wall: usize, deck: &Surface| {
@@ -150,10 +154,11 @@ pub fn run(
     if decks.is_empty() {
         ctx.warn(NONE_FOUND);
     }
+    say_unconfirmed(ctx, rejected, &decks);
     Ok(decks)
 }
 
-/// The verified decks along one wall, lowest first.
+/// The verified decks along one wall, lowest first, and the peaks that did not verify.
 fn decks_along(
     ctx: &mut Context,
     tank: &TankCloud,
@@ -161,7 +166,7 @@ fn decks_along(
     wall: &Wall,
     wall_index: u64,
     (done, walls): (usize, usize),
-) -> Result<Vec<Surface>> {
+) -> Result<(Vec<Surface>, Vec<Rejected>)> {
     let cfg = ctx.cfg;
     let s = &cfg.stringers;
     let pts = &tank.points;
@@ -173,9 +178,10 @@ fn decks_along(
         s.bins,
     );
     let threshold = scaled_min_height(s.min_peak_points, tank.len(), &cfg.peaks);
-    let peaks = hist.local_maxima(threshold);
+    let peaks = hist.local_maxima(threshold * s.weak_peak_share);
 
     let mut verified: Vec<(f32, f32, (f32, Surface))> = Vec::new();
+    let mut rejected = Vec::new();
     for (k, &bin) in peaks.iter().enumerate() {
         ctx.progress(
             Stage::Stringers,
@@ -199,7 +205,20 @@ fn decks_along(
                 .iter()
                 .filter(|&&i| (pts[i as usize].z - zp).abs() <= s.window_m),
         );
-        let Some(fit) = fit_plane(pts, &fit_window, &cfg.ransac, &con, scoring, seed) else {
+        let mut reject =
+            |why: String, points: usize| rejected.push(Rejected { z: zp, points, why });
+        // Beyond the longitudinals' webs where the window has enough there, else all of it.
+        let clear: Vec<u32> = fit_window
+            .iter()
+            .copied()
+            .filter(|&i| wall.plane.signed_distance(pts[i as usize]) >= s.clear_of_wall_m)
+            .collect();
+        let fit_on = match clear.len() >= MIN_CLEAR_POINTS {
+            true => &clear,
+            false => &fit_window,
+        };
+        let Some(fit) = fit_plane(pts, fit_on, &cfg.ransac, &con, scoring, seed) else {
+            reject("no level plane fits the points around it".into(), 0);
             continue;
         };
         let d = cfg.ransac.inlier_distance_m;
@@ -209,9 +228,25 @@ fn decks_along(
         plate.sort_unstable();
         plate.dedup();
         let (length_fraction, width) = wall.deck_extent(pts, &plate);
-        if length_fraction < s.min_length_fraction || width < s.min_width_m {
+        // Too narrow for a deck whatever its length: a face plate or a web, not deck-like, so
+        // not said as an unconfirmed deck (the bottom transverses' face plates would be, in
+        // every tank).
+        if width < s.min_width_m {
             continue;
         }
+        if length_fraction < s.min_length_fraction {
+            reject(
+                format!(
+                    "its plate runs along {:.0} % of the wall's length (a deck runs along at \
+                     least {:.0} %)",
+                    100.0 * length_fraction,
+                    100.0 * s.min_length_fraction
+                ),
+                plate.len(),
+            );
+            continue;
+        }
+
         // A plate stands out of its surroundings: far more candidates on it than in the slabs a
         // little above and below (not right next to it: drift and waves blur a deck over ±0.15 m).
         // Scattered returns (outliers, noisy normals) that happen to line up pass the length and
@@ -225,6 +260,14 @@ fn decks_along(
         let contrast =
             (fit.inliers.len() as f32 / (2.0 * d)) / ((beside.max(1)) as f32 / (4.0 * d));
         if contrast < s.min_contrast {
+            reject(
+                format!(
+                    "its plane is only {contrast:.1}× as dense as the slabs just above and below \
+                     it (a plate stands out {:.0}×): scattered returns",
+                    s.min_contrast
+                ),
+                plate.len(),
+            );
             continue;
         }
         let plane = fit.plane.oriented_towards(Vec3::Z);
@@ -244,7 +287,53 @@ fn decks_along(
         .map(|(_, score, (z, deck))| (z, score, deck))
         .collect();
     let decks = suppress_close(planes, 2.0 * s.window_m);
-    Ok(decks.into_iter().map(|(_, _, deck)| deck).collect())
+    Ok((
+        decks.into_iter().map(|(_, _, deck)| deck).collect(),
+        rejected,
+    ))
+}
+
+/// A peak along a wall that did not verify as a deck.
+struct Rejected {
+    z: f32,
+    /// The points of its best plate (0 when none fitted).
+    points: usize,
+    why: String,
+}
+
+/// The peaks no deck stands at (a wall's peak at a level another wall confirmed is that deck),
+/// one per level, strongest first: each says why it was not confirmed and what share of a
+/// confirmed deck's points its plate holds.
+fn say_unconfirmed(ctx: &mut Context, mut rejected: Vec<Rejected>, decks: &[StringerDeck]) {
+    let near = 2.0 * ctx.cfg.stringers.window_m;
+    let mut counts: Vec<f32> = decks
+        .iter()
+        .map(|d| d.surface.inliers.len() as f32)
+        .collect();
+    let typical = crate::geometry::quantile(&mut counts, 0.5);
+    // A plate of a few stray points is no deck missed; without a confirmed deck, any peak is said.
+    let enough = |r: &Rejected| !typical.is_finite() || r.points as f32 >= MIN_SHARE_SAID * typical;
+    rejected.retain(|r| enough(r) && decks.iter().all(|d| (d.z - r.z).abs() > near));
+    rejected.sort_by_key(|r| std::cmp::Reverse(r.points));
+    let mut said: Vec<f32> = Vec::new();
+    for r in rejected {
+        if said.iter().any(|&z| (z - r.z).abs() <= near) {
+            continue;
+        }
+        said.push(r.z);
+        let share = match typical.is_finite() && r.points > 0 {
+            true => format!(
+                ", {:.0} % of a confirmed deck's points",
+                100.0 * r.points as f32 / typical
+            ),
+            false => String::new(),
+        };
+        ctx.unconfirmed(
+            MemberKind::StringerDeck,
+            r.z,
+            format!("a deck-like peak was not confirmed{share}: {}", r.why),
+        );
+    }
 }
 
 /// A deck plane found along one wall only, made level across that wall (keeping its height at
@@ -265,6 +354,13 @@ fn height_at(plane: &Plane, x: f32, y: f32) -> f32 {
 }
 
 const NONE_FOUND: &str = "no stringer decks found";
+
+/// An unconfirmed peak is said when its plate holds at least this share of a confirmed deck's
+/// points (a top deck seen with 2 % of its returns holds about that).
+const MIN_SHARE_SAID: f32 = 0.015;
+
+/// Fewest points beyond the longitudinals' webs to fit a deck on them alone.
+const MIN_CLEAR_POINTS: usize = 50;
 
 /// A vertical hull wall and the stringer candidates near it.
 struct Wall {

@@ -10,6 +10,7 @@
 //! (the face plates of decks along a bulkhead, facing along x) is taken out of the window and the
 //! window fitted again.
 
+use crate::confidence::MemberKind;
 use crate::config::Config;
 use crate::dbscan::{dbscan, largest_cluster};
 use crate::error::Result;
@@ -90,7 +91,10 @@ pub fn run(ctx: &mut Context, tank: &TankCloud, hull: &Hull) -> Result<WebframeR
     // ring's webs: the frame is traced through them (its fit still uses the internals alone).
     let roots = hull::in_band(tank, hull, cfg, |_| true, |n| n.x.abs() > w.min_abs_nx);
     let mut found: Vec<(f32, Webframe)> = Vec::new();
-    for (k, &(xp, _, ())) in peaks.iter().enumerate() {
+    // The peaks that gave no webframe, with why (said as unconfirmed unless a webframe stands there).
+    let mut rejected: Vec<(f32, f32, String)> = Vec::new();
+    for (k, &(xp, height, ())) in peaks.iter().enumerate() {
+        let mut why = "no plane facing along the tank fits the points around it".to_string();
         ctx.progress(Stage::Webframes, k as f32 / peaks.len() as f32)?;
         let mut window: Vec<u32> = internals
             .par_iter()
@@ -123,8 +127,14 @@ pub fn run(ctx: &mut Context, tank: &TankCloud, hull: &Hull) -> Result<WebframeR
             if spans_section(pts, &surface, &bounds, w.min_span_fraction) {
                 let score = surface.inliers.len() as f32;
                 found.push((score, Webframe { x: 0.0, surface }));
+                why.clear();
                 break;
             }
+            why = format!(
+                "its best plane spans less than {:.0} % of the tank's width and height (a ring \
+                 frame spans all of it): a bracket, a manhole rim or a face plate",
+                100.0 * w.min_span_fraction
+            );
             let off_fit: Vec<u32> = window
                 .iter()
                 .copied()
@@ -133,6 +143,9 @@ pub fn run(ctx: &mut Context, tank: &TankCloud, hull: &Hull) -> Result<WebframeR
                 })
                 .collect();
             window = off_fit;
+        }
+        if !why.is_empty() {
+            rejected.push((xp, height, why));
         }
     }
     // Two peaks may have led to the same plate.
@@ -158,6 +171,24 @@ pub fn run(ctx: &mut Context, tank: &TankCloud, hull: &Hull) -> Result<WebframeR
         wf.x = -(p.d + p.normal.y * c.y + p.normal.z * c.z) / p.normal.x;
     }
     webframes.sort_by(|a, b| a.x.total_cmp(&b.x));
+    let mut heights: Vec<f32> = peaks.iter().map(|p| p.1).collect();
+    let typical = quantile(&mut heights, 0.5);
+    for (xp, height, why) in rejected {
+        if webframes
+            .iter()
+            .all(|wf| (wf.x - xp).abs() > w.min_peak_distance_m)
+        {
+            ctx.unconfirmed(
+                MemberKind::Webframe,
+                xp,
+                format!(
+                    "a webframe-like peak ({:.0} % of the median peak's points) was not confirmed: \
+                     {why}",
+                    100.0 * height / typical
+                ),
+            );
+        }
+    }
 
     let remaining = remove_members(tank, &internals, webframes.iter().map(|w| &w.surface), cfg);
     if webframes.is_empty() {
