@@ -23,7 +23,7 @@ function spacingRows(report) {
     const spacing = i ? spacings[i - 1] : null;
     const drawing = i ? cadValue(cad, i - 1) : null;
     const deviation = spacing != null && drawing != null ? spacing - drawing : null;
-    return { kind, index: i, position: it[key], spacing, drawing, deviation, out: deviation != null && Math.abs(deviation) > tolerance, inliers: it.inliers };
+    return { kind, index: i, position: it[key], spacing, drawing, deviation, out: deviation != null && Math.abs(deviation) > tolerance, inliers: it.inliers, confidence: it.confidence };
   });
   return {
     webframe: rows('webframe', report.webframes, 'x', report.webframe_spacings, numbers($('cad-webframe').value)),
@@ -38,10 +38,11 @@ export function renderPanel() {
   $('hull-count').textContent = `${found}/7`;
   fillRows($('hull-table'), state.hull.map(({ key, name }) => {
     const s = r.hull[key];
-    return s ? [name, s.plane.map((v) => v.toFixed(3)).join(', '), s.inliers.toLocaleString('en')]
-      : [name, { text: 'not found', cls: 'missing' }, '—'];
+    return s ? [name, s.plane.map((v) => v.toFixed(3)).join(', '), s.inliers.toLocaleString('en'), confidenceCell(s.confidence)]
+      : [name, { text: 'not found', cls: 'missing' }, '—', ''];
   }));
   $('warnings').replaceChildren(...r.warnings.map((w) => Object.assign(document.createElement('li'), { textContent: w })));
+  $('doubts').replaceChildren(...doubts(r).map((d) => Object.assign(document.createElement('li'), { textContent: d })));
   $('side-note').textContent = `Segmented as a ${r.input.side} tank. The side decides which long wall is the outer side shell and where the hopper is, and so which end is fore: a wrong side swaps fore and aft, and the two sides.`;
 
   const rows = spacingRows(r);
@@ -52,6 +53,7 @@ export function renderPanel() {
     row.index ? `${symbol[row.kind]}${row.index} ${row.spacing.toFixed(3)}` : '',
     row.deviation == null ? '' : { text: `${row.deviation >= 0 ? '+' : ''}${row.deviation.toFixed(3)}`, cls: row.out ? 'out' : 'ok' },
     row.inliers.toLocaleString('en'),
+    confidenceCell(row.confidence),
   ];
   $('webframe-count').textContent = `(${r.webframes.length})`;
   fillRows($('webframe-table'), rows.webframe.map(tableRow));
@@ -69,7 +71,37 @@ export function renderPanel() {
   renderLabels();
 }
 
-/// A table's body from rows of cells: text, or {text, cls}.
+/// Below this a member is not to be relied on without looking (report.json's `confidence`).
+const RELIABLE = 0.5;
+
+/// A member's confidence as a cell: its value, "doubtful" below 0.5, its doubts on hover.
+function confidenceCell(c) {
+  if (!c) return '';
+  const doubtful = c.value < RELIABLE;
+  return { text: `${c.value.toFixed(2)}${doubtful ? ' doubtful' : ''}`, cls: doubtful ? 'out' : '', title: c.doubts.join('; ') };
+}
+
+/// Every member with a doubt (the doubtful ones first), then what was considered and not
+/// confirmed, as lines of the panel.
+function doubts(r) {
+  const names = Object.fromEntries(state.hull.map(({ key, name }) => [key, name]));
+  const members = [
+    ...state.hull.filter(({ key }) => r.hull[key]).map(({ key }) => [names[key], r.hull[key].confidence]),
+    ...r.webframes.map((w, i) => [`webframe ${i + 1}`, w.confidence]),
+    ...r.stringer_decks.map((d, i) => [`stringer deck ${i + 1}`, d.confidence]),
+  ].filter(([, c]) => c && c.doubts.length);
+  members.sort((a, b) => a[1].value - b[1].value);
+  const lines = members.map(([name, c]) => `${c.value < RELIABLE ? 'Doubtful: ' : ''}${name} (confidence ${c.value.toFixed(2)}): ${c.doubts.join('; ')}`);
+  for (const u of r.unconfirmed ?? []) {
+    const at = u.x_from_aft_m != null ? `${u.x_from_aft_m.toFixed(2)} m from the aft bulkhead`
+      : u.z_from_bottom_m != null ? `${u.z_from_bottom_m.toFixed(2)} m above the bottom`
+        : u.x != null ? `x ${u.x.toFixed(2)} m` : `z ${u.z.toFixed(2)} m`;
+    lines.push(`Not confirmed: a ${u.kind.replace('_', ' ')} at ${at}: ${u.why}`);
+  }
+  return lines;
+}
+
+/// A table's body from rows of cells: text, or {text, cls, title}.
 export function fillRows(table, rows) {
   table.tBodies[0].replaceChildren(...rows.map((cells) => {
     const tr = document.createElement('tr');
@@ -78,6 +110,7 @@ export function fillRows(table, rows) {
       if (typeof c === 'object' && c) {
         td.textContent = c.text;
         td.className = c.cls;
+        if (c.title) td.title = c.title;
       } else td.textContent = c;
       tr.append(td);
     }
@@ -113,17 +146,23 @@ export function renderLegend() {
 
 function csv() {
   const r = state.result.report;
-  const rows = [['kind', 'index', 'position_m', 'spacing_m', 'cad_m', 'deviation_m', 'inliers']];
+  const rows = [['kind', 'index', 'position_m', 'spacing_m', 'cad_m', 'deviation_m', 'inliers', 'confidence', 'doubts']];
   const kinds = { webframe: 'webframe', stringer: 'stringer_deck' };
   const spacings = spacingRows(r);
   for (const kind of ['webframe', 'stringer']) {
     for (const row of spacings[kind]) {
       rows.push([kinds[kind], row.index + 1, row.position.toFixed(4), row.spacing == null ? '' : row.spacing.toFixed(4),
-        row.drawing == null ? '' : row.drawing, row.deviation == null ? '' : row.deviation.toFixed(4), row.inliers]);
+        row.drawing == null ? '' : row.drawing, row.deviation == null ? '' : row.deviation.toFixed(4), row.inliers,
+        ...confidenceCsv(row.confidence)]);
     }
   }
-  for (const [k, s] of Object.entries(r.hull)) rows.push(['hull', k, '', '', '', '', s ? s.inliers : 'not found']);
+  for (const [k, s] of Object.entries(r.hull)) rows.push(['hull', k, '', '', '', '', s ? s.inliers : 'not found', ...confidenceCsv(s?.confidence)]);
   return csvText(rows);
+}
+
+/// A member's confidence and its doubts, as two CSV cells.
+function confidenceCsv(c) {
+  return c ? [c.value, c.doubts.join('; ')] : ['', ''];
 }
 
 /// Rows of cells as CSV text, every cell quoted (see csvCell).

@@ -198,7 +198,7 @@ test('Copy as CSV gives the tables, every cell quoted', async () => {
   await page.waitForFunction(() => document.getElementById('notice').textContent.includes('copied as CSV'), null, { polling: 100 });
   const text = await page.evaluate(() => navigator.clipboard.readText());
   const rows = text.trim().split('\n').map((line) => JSON.parse(`[${line}]`));
-  assert.deepEqual(rows[0], ['kind', 'index', 'position_m', 'spacing_m', 'cad_m', 'deviation_m', 'inliers']);
+  assert.deepEqual(rows[0], ['kind', 'index', 'position_m', 'spacing_m', 'cad_m', 'deviation_m', 'inliers', 'confidence', 'doubts']);
   const table = await tableRows(page, 'webframe-table');
   const webframes = rows.filter((r) => r[0] === 'webframe');
   assert.equal(webframes.length, table.length);
@@ -266,6 +266,30 @@ test('drawing values flag deviations in the tables and the view; report.json, cu
   for (const name of walls) await legendButton(name).click({ force: true });
   await page.uncheck('#outlines');
   await settle(page);
+});
+
+test('a thinly seen top deck is found and shown doubtful, as the CLI says; the demo tank has no doubtful member', async () => {
+  const { page } = app;
+  const doubtfulCells = (id) => page.$$eval(`#${id} tbody tr td:last-child`, (tds) => tds.map((td) => [td.textContent, td.className, td.title]));
+  for (const id of ['hull-table', 'webframe-table', 'stringer-table']) {
+    assert.ok((await doubtfulCells(id)).every(([t]) => !t.includes('doubtful')), `demo ${id}`);
+  }
+  const scan = join(dir, 'thin-top-deck.ply');
+  cli('generate', '--side', 'starboard', '--points', '1000000', '--seed', '3', '--top-stringer-coverage', '0.02', '--out', scan);
+  const reportPath = join(dir, 'thin-report.json');
+  cli('segment', scan, '--side', 'starboard', '--report', reportPath);
+  const native = JSON.parse(readFileSync(reportPath, 'utf8'));
+  assert.ok(native.stringer_decks[0].confidence.value < 0.5, JSON.stringify(native.stringer_decks[0].confidence));
+  await openScan(page, scan, 'starboard');
+  await waitForIdle(page);
+  await assertSpacings(page, 'stringer-table', native.stringer_spacings, 'Δz');
+  const decks = await doubtfulCells('stringer-table');
+  assert.equal(decks[0][0], `${native.stringer_decks[0].confidence.value.toFixed(2)} doubtful`);
+  assert.equal(decks[0][1], 'out');
+  assert.equal(decks[0][2], native.stringer_decks[0].confidence.doubts.join('; '));
+  assert.ok(decks.slice(1).every(([t]) => !t.includes('doubtful')), JSON.stringify(decks));
+  const doubts = await page.$$eval('#doubts li', (lis) => lis.map((li) => li.textContent));
+  assert.ok(doubts[0].startsWith('Doubtful: stringer deck 1 (confidence '), JSON.stringify(doubts));
 });
 
 test('a PLY scan fed through the file input gives the same spacings as `tankseg segment`', async () => {

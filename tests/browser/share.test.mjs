@@ -99,7 +99,7 @@ test('a bundle\'s text cannot become a spreadsheet formula in Copy as CSV', asyn
   await fresh.click('#copy-csv', { force: true });
   await fresh.waitForFunction(() => document.getElementById('notice').textContent.includes('copied as CSV'), null, { polling: 100 });
   const text = await fresh.evaluate(() => navigator.clipboard.readText());
-  assert.match(text, /^"hull","'=HYPERLINK\(""http:\/\/x\.invalid"",""click""\)","","","","","not found"$/m);
+  assert.match(text, /^"hull","'=HYPERLINK\(""http:\/\/x\.invalid"",""click""\)","","","","","not found","",""$/m);
   await fresh.close();
 });
 
