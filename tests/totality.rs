@@ -124,10 +124,15 @@ fn random_tanks_with_harmless_changes_are_found_whole() {
 
 /// A short pass of the pipeline's fuzz target: small tanks tilted, in other units, cropped,
 /// thinned, with strays, NaN points and copies, and raw coordinates. Any answer but a panic.
+/// `TANKSEG_FUZZ_CASES=N` runs N tank cases (24 by default) for a longer hunt.
 #[test]
 fn the_fuzz_targets_inputs_never_panic() {
+    let cases: u64 = std::env::var("TANKSEG_FUZZ_CASES")
+        .ok()
+        .and_then(|n| n.parse().ok())
+        .unwrap_or(24);
     let mut panics = Vec::new();
-    for seed in 0..24u64 {
+    for seed in 0..cases {
         let case = FuzzCase::from_bytes(&bytes(seed, 96));
         let Ok((points, side)) = case.cloud() else {
             continue;

@@ -329,7 +329,7 @@ fn shapes_that_are_not_tanks() {
         "port",
     ]));
     assert!(
-        e.contains("it looks like a room or a box: 4 of its walls were found, but no hopper plate, no webframe and no stringer deck"),
+        e.contains("it looks like a room or a box: 4 of its six walls were found, no hopper plate, but no webframe and no stringer deck"),
         "{e}"
     );
 }

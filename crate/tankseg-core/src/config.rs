@@ -275,6 +275,10 @@ pub struct HopperConfig {
     /// hoppers rise 2–6 m; the blended normals along a room's floor-to-wall corner make a strip
     /// one neighbourhood wide).
     pub min_width_m: f32,
+    /// ...and along at least this share of the tank's length (central 90 %, ours: the paper's
+    /// hopper spans the full longitudinal length; a slope a few metres long is a bracket, a
+    /// chute, or a room's furniture).
+    pub min_length_share: f32,
 }
 
 impl Default for HopperConfig {
@@ -286,6 +290,7 @@ impl Default for HopperConfig {
             max_abs_nz: 0.9,
             inward_max_angle_deg: 40.0,
             min_width_m: 1.0,
+            min_length_share: 0.5,
         }
     }
 }
@@ -739,6 +744,7 @@ impl Config {
             ("preprocess.coincident_m", self.preprocess.coincident_m),
             ("preprocess.stray_margin", self.preprocess.stray_margin),
             ("hopper.min_width_m", self.hopper.min_width_m),
+            ("hopper.min_length_share", self.hopper.min_length_share),
             ("stringers.weak_peak_share", self.stringers.weak_peak_share),
             ("stringers.clear_of_wall_m", self.stringers.clear_of_wall_m),
             (

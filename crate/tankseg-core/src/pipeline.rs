@@ -249,7 +249,7 @@ impl<'a> Stages<'a> {
             Ok((frame, TankCloud::new(&frame, &pre.points, &pre.normals)))
         })?;
         let mut hull = self.stage(Stage::Hull, |ctx| hull::run(ctx, &tank))?;
-        if let Some(h) = self.stage(Stage::Hopper, |ctx| Ok(hopper::run(ctx, &tank)))? {
+        if let Some(h) = self.stage(Stage::Hopper, |ctx| Ok(hopper::run(ctx, &tank, &hull)))? {
             hull.set(HullSurface::Hopper, h);
         }
         let wf = self.stage(Stage::Webframes, |ctx| webframes::run(ctx, &tank, &hull))?;

@@ -9,7 +9,7 @@ use crate::config::{Config, HopperConfig};
 use crate::geometry::{sampled_quantiles, Bulk, SAMPLE_POINTS};
 use crate::ransac::{fit_plane, NormalConstraint, PlaneFit, Scoring};
 use crate::stages::{hull, Context};
-use crate::tank::{Side, Surface, TankCloud};
+use crate::tank::{Hull, Side, Surface, TankBox, TankCloud};
 use glam::Vec3;
 
 /// Hopper candidates in a (preliminary or final) tank frame, on `side`'s half.
@@ -66,7 +66,7 @@ fn fit_among(tank: &TankCloud, cand: &[u32], side: Side, cfg: &Config) -> Option
 }
 
 /// The hopper plate in the final tank frame, or a warning saying it was not found.
-pub fn run(ctx: &mut Context, tank: &TankCloud) -> Option<Surface> {
+pub fn run(ctx: &mut Context, tank: &TankCloud, hull: &Hull) -> Option<Surface> {
     let side = ctx.side;
     let cand = candidates(tank, &ctx.cfg.hopper, side);
     let Some(fit) = fit_among(tank, &cand, side, ctx.cfg) else {
@@ -80,20 +80,32 @@ pub fn run(ctx: &mut Context, tank: &TankCloud) -> Option<Surface> {
         ctx.warn(hull::not_found(&format!("hopper: {why}")));
         return None;
     }
-    let across = fit.plane.normal.cross(Vec3::X).normalize_or_zero();
-    let [lo, hi] = sampled_quantiles(
-        &fit.inliers
-            .iter()
-            .map(|&i| tank.points[i as usize])
-            .collect::<Vec<_>>(),
-        SAMPLE_POINTS,
-        |p| p.dot(across),
-        Bulk::QUANTILES,
-    );
-    let width_m = hi - lo;
-    if !(width_m >= ctx.cfg.hopper.min_width_m) {
+    let inliers: Vec<Vec3> = fit
+        .inliers
+        .iter()
+        .map(|&i| tank.points[i as usize])
+        .collect();
+    let extent = |along: Vec3| {
+        let [lo, hi] =
+            sampled_quantiles(&inliers, SAMPLE_POINTS, |p| p.dot(along), Bulk::QUANTILES);
+        hi - lo
+    };
+    let width_m = extent(fit.plane.normal.cross(Vec3::X).normalize_or_zero());
+    let length_m = extent(Vec3::X);
+    let tank_length_m = TankBox::new(tank, hull).size().x;
+    let cfg = &ctx.cfg.hopper;
+    let not_a_plate = if !(width_m >= cfg.min_width_m) {
+        Some(format!("a strip {width_m:.1} m wide"))
+    } else if !(length_m >= cfg.min_length_share * tank_length_m) {
+        Some(format!(
+            "{length_m:.1} m long in a {tank_length_m:.1} m tank (a hopper runs along it)"
+        ))
+    } else {
+        None
+    };
+    if let Some(what) = not_a_plate {
         ctx.warn(hull::not_found(&format!(
-            "hopper: the best sloping plane is a strip {width_m:.1} m wide ({} points), not a plate",
+            "hopper: the best sloping plane is {what} ({} points), not the hopper plate",
             fit.inliers.len()
         )));
         return None;
@@ -122,7 +134,12 @@ mod tests {
                 ..Default::default()
             };
             let cfg = Config::default();
-            let h = run(&mut Context::new(&cfg, side, &Silent), &tank.cloud()).unwrap();
+            let h = run(
+                &mut Context::new(&cfg, side, &Silent),
+                &tank.cloud(),
+                &Hull::default(),
+            )
+            .unwrap();
             let s = side.outer_sign();
             let expect = Vec3::new(0.0, -s, 1.0).normalize();
             assert!(

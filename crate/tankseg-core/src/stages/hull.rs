@@ -204,16 +204,23 @@ pub fn run(ctx: &mut Context, tank: &TankCloud) -> Result<Hull> {
 }
 
 /// A box of walls with nothing of a tank inside (a room, a hold, a container) is not a cargo
-/// tank: refused once no hopper, no webframe and no stringer deck was found in it.
+/// tank: refused once no webframe and no stringer deck was found in it, and no hopper either, or
+/// fewer than five of the six cardinal plates (a sloping plane in a partial box of walls is a
+/// ramp, a roof light or furniture as easily as a hopper).
 pub fn not_a_room(hull: &Hull, webframes: usize, decks: usize) -> Result<()> {
-    if hull.get(HullSurface::Hopper).is_some() || webframes > 0 || decks > 0 {
+    let walls = hull
+        .found()
+        .filter(|(h, _)| *h != HullSurface::Hopper)
+        .count();
+    let hopper = hull.get(HullSurface::Hopper).is_some();
+    if webframes > 0 || decks > 0 || (hopper && walls >= 5) {
         return Ok(());
     }
     Err(TanksegError::NotATank {
         reason: format!(
-            "it looks like a room or a box: {} of its walls were found, but no hopper plate, no \
-             webframe and no stringer deck (a cargo tank has all three)",
-            hull.found().count()
+            "it looks like a room or a box: {walls} of its six walls were found{}, but no webframe \
+             and no stringer deck (a cargo tank has both)",
+            if hopper { " and a sloping plane" } else { ", no hopper plate" }
         ),
     })
 }

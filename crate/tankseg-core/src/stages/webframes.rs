@@ -124,6 +124,16 @@ pub fn run(ctx: &mut Context, tank: &TankCloud, hull: &Hull) -> Result<WebframeR
             let Some(surface) = largest_part(pts, &with_roots, fit.plane, cfg) else {
                 break;
             };
+            // The refit on the frame's part may lean further than the fit's constraint allowed.
+            let tilt_deg = surface.plane.normal.x.abs().min(1.0).acos().to_degrees();
+            if tilt_deg > w.max_tilt_deg {
+                why = format!(
+                    "its plane stands {tilt_deg:.0}° off square to the tank (a webframe within \
+                     {:.0}°)",
+                    w.max_tilt_deg
+                );
+                break;
+            }
             if spans_section(pts, &surface, &bounds, w.min_span_fraction) {
                 let score = surface.inliers.len() as f32;
                 found.push((score, Webframe { x: 0.0, surface }));
