@@ -492,6 +492,16 @@ pub fn write_labels_path(
 /// stay within a few MB.
 pub(crate) const DECODE_RECORDS: usize = 1 << 16;
 
+/// The most bytes of binary records read at a time: a header may declare records of any width
+/// (200 000 properties a vertex made a block of [`DECODE_RECORDS`] 105 GB).
+const DECODE_BYTES: usize = 16 << 20;
+
+/// Records of `stride` bytes a block holds: [`DECODE_RECORDS`], fewer when they are wide, at
+/// least one.
+pub(crate) fn block_records(stride: usize) -> usize {
+    (DECODE_BYTES / stride.max(1)).clamp(1, DECODE_RECORDS)
+}
+
 fn read_up_to(r: &mut (impl Read + ?Sized), buf: &mut [u8]) -> std::io::Result<usize> {
     let mut n = 0;
     while n < buf.len() {
@@ -696,6 +706,48 @@ pub(crate) fn read_bytes(bytes: &[u8], name: &str) -> Result<Cloud, FormatError>
         &Budget::default(),
         &mut |_, _| {},
     )
+}
+
+/// Runs a test's `body` in a child process (this test binary, running only `test`, the test's
+/// path in the crate) whose heap is capped at `max_mb` and its time at a minute: a reader that
+/// regresses to allocating without bound, or to looping, fails the test instead of taking the
+/// machine down. The cap is enforced on Unix (`ulimit -d`; on Linux it counts every private
+/// mapping); elsewhere the body runs in place.
+#[cfg(test)]
+pub(crate) fn bounded(test: &str, max_mb: u64, body: impl FnOnce()) {
+    const CHILD: &str = "TANKSEG_BOUNDED_TEST";
+    if !cfg!(unix) || std::env::var(CHILD).is_ok_and(|t| t == test) {
+        return body();
+    }
+    let mut child = std::process::Command::new("sh")
+        .arg("-c")
+        .arg(format!("ulimit -d {} && exec \"$0\" \"$@\"", max_mb << 10))
+        .arg(std::env::current_exe().unwrap())
+        .args([test, "--exact", "--test-threads=1", "--nocapture"])
+        .env(CHILD, test)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed().as_secs() >= 60 {
+            child.kill().ok();
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let out = child.wait_with_output().unwrap();
+    let said = |b: &[u8]| String::from_utf8_lossy(b).into_owned();
+    let stdout = said(&out.stdout);
+    // "1 passed": the filter found the test (a misspelt name runs none, and passes).
+    assert!(
+        out.status.success() && stdout.contains("1 passed"),
+        "{test} within {max_mb} MB and a minute: {} after {:.1} s\n{stdout}{}",
+        out.status,
+        start.elapsed().as_secs_f64(),
+        said(&out.stderr)
+    );
 }
 
 #[cfg(test)]

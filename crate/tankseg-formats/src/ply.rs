@@ -2,7 +2,7 @@
 //! properties are skipped, other elements (faces) ignored. And the contract's labelled PLY.
 
 use crate::scalar::{Decoder, Scalar};
-use crate::{Budget, CloudBuilder, FormatError, PointAttributes, ReadProgress, DECODE_RECORDS};
+use crate::{Budget, CloudBuilder, FormatError, PointAttributes, ReadProgress};
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
 use std::io::{BufRead, Write};
@@ -323,10 +323,15 @@ pub fn read(
             // The one type of x, y and z when they share it, little-endian.
             let xyz_le =
                 Some(layout[xyz[0]].1).filter(|&s| !big && xyz.iter().all(|&k| layout[k].1 == s));
-            let mut block = vec![0u8; DECODE_RECORDS * stride];
+            // No more than the file holds (`bound` records; one record is smaller than the
+            // header that declares it).
+            let per_block = (crate::block_records(stride) as u64)
+                .min(el.count.min(bound))
+                .max(1);
+            let mut block = vec![0u8; per_block as usize * stride];
             let mut index = 0u64;
             while index < el.count {
-                let n = (el.count - index).min(DECODE_RECORDS as u64) as usize;
+                let n = (el.count - index).min(per_block) as usize;
                 let want = n * stride;
                 let got = crate::read_up_to(r, &mut block[..want])?;
                 if got < want {
@@ -501,6 +506,7 @@ pub fn read_labels(r: &mut dyn BufRead) -> Result<crate::LabelledPoints, FormatE
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::DECODE_RECORDS;
 
     fn read_bytes(b: &[u8]) -> Result<Cloud, FormatError> {
         read(
@@ -600,6 +606,37 @@ mod tests {
             e.ends_with(&format!("the data ends after {}", n - 2)),
             "{e}"
         );
+    }
+
+    /// Records so wide that a block of [`DECODE_RECORDS`] would not fit in memory (200 000
+    /// properties a vertex: 52 GB, which aborted) are read a few at a time, over several blocks.
+    #[test]
+    fn wide_records_a_few_at_a_time() {
+        crate::bounded("ply::tests::wide_records_a_few_at_a_time", 512, || {
+            const EXTRA: usize = 200_000;
+            let n = 30;
+            let mut b = format!(
+                "ply\nformat binary_little_endian 1.0\nelement vertex {n}\n\
+                 property float x\nproperty float y\nproperty float z\n"
+            );
+            for k in 0..EXTRA {
+                b += &format!("property float p{k}\n");
+            }
+            b += "end_header\n";
+            let mut b = b.into_bytes();
+            let point = |i: usize| DVec3::new(i as f64, -(i as f64), 0.5);
+            for i in 0..n {
+                for v in point(i).to_array() {
+                    b.extend_from_slice(&(v as f32).to_le_bytes());
+                }
+                b.resize(b.len() + 4 * EXTRA, 0);
+            }
+            let c = read_bytes(&b).unwrap();
+            assert_eq!(c.points.len(), n);
+            for (i, p) in c.points.iter().enumerate() {
+                assert_eq!(c.offset + p.as_dvec3(), point(i));
+            }
+        });
     }
 
     #[test]
