@@ -256,6 +256,10 @@ pub fn read(
         attrs.rgb.is_some(),
         attrs.normal.is_some(),
     );
+    if h.points == 0 {
+        // Nothing to read, and no record buffer: a header may declare records of 300 MB.
+        return Ok(cloud.finish());
+    }
     let step = (h.points / 200).max(1);
     match h.data {
         Data::Ascii => {
@@ -534,6 +538,25 @@ mod tests {
         assert!(lzf_decompress(&[(1 << 5) as u8, 9], 3)
             .unwrap_err()
             .contains("before the start"));
+    }
+
+    /// A header declaring records of 300 MB (600 fields of 65 536 doubles) and no points
+    /// allocates nothing for them (it allocated one record).
+    #[test]
+    fn no_points_allocate_no_record() {
+        crate::bounded("pcd::tests::no_points_allocate_no_record", 128, || {
+            let wide = |one: &str| format!(" {one}").repeat(600);
+            let header = format!(
+                "VERSION 0.7\nFIELDS x y z{}\nSIZE 4 4 4{}\nTYPE F F F{}\nCOUNT 1 1 1{}\n\
+                 WIDTH 0\nHEIGHT 1\nPOINTS 0\nDATA binary\n",
+                wide("w"),
+                wide("8"),
+                wide("F"),
+                wide("65536")
+            );
+            let e = crate::read_bytes(header.as_bytes(), "w.pcd").unwrap_err();
+            assert_eq!(e.to_string(), "the PCD file holds no points");
+        });
     }
 
     #[test]
