@@ -502,6 +502,34 @@ pub(crate) fn block_records(stride: usize) -> usize {
     (DECODE_BYTES / stride.max(1)).clamp(1, DECODE_RECORDS)
 }
 
+/// Parses a text record's values: the whitespace-separated tokens at `picks` ((token index,
+/// slot), in token order) into `out[slot]`, taken one by one off the line, never collected (a
+/// 40 MB line made a list of 357 MB). The line must hold `required` values at least;
+/// `expected` is the count the message names. `Err` says what is wrong with the line.
+pub(crate) fn text_values(
+    line: &str,
+    picks: &[(usize, usize)],
+    required: usize,
+    expected: usize,
+    out: &mut [f64],
+) -> Result<(), String> {
+    let needed = picks.last().map_or(0, |&(k, _)| k + 1).max(required);
+    let mut picks = picks.iter().peekable();
+    let mut found = 0;
+    for (k, token) in line.split_whitespace().take(needed).enumerate() {
+        found = k + 1;
+        while let Some(&(_, slot)) = picks.next_if(|&&(at, _)| at == k) {
+            out[slot] = token
+                .parse()
+                .map_err(|_| format!("'{token}' is not a number"))?;
+        }
+    }
+    if found < needed {
+        return Err(format!("{found} values on the line, {expected} expected"));
+    }
+    Ok(())
+}
+
 fn read_up_to(r: &mut (impl Read + ?Sized), buf: &mut [u8]) -> std::io::Result<usize> {
     let mut n = 0;
     while n < buf.len() {
@@ -858,6 +886,38 @@ mod tests {
             Some(vec![Class::Webframe.colour(), Class::StringerDeck.colour()])
         );
         assert_eq!(c.attributes.intensity.as_ref().map(Vec::len), Some(2));
+    }
+
+    /// A text line of ten million values (20 MB) costs about its length: its values are taken
+    /// one at a time. The read, the text included, fits in 80 MB; it is held to 192 (the PLY and
+    /// PCD readers listed the values, 16 bytes each, and needed over 300; XYZ took them one at a
+    /// time already).
+    #[test]
+    fn a_long_line_costs_its_length() {
+        bounded("tests::a_long_line_costs_its_length", 192, || {
+            const ZEROS: usize = 10_000_000;
+            let ply = "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\n\
+                       property float y\nproperty float z\nend_header\n";
+            let pcd = "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n\
+                       WIDTH 2\nHEIGHT 1\nPOINTS 2\nDATA ascii\n";
+            for (name, header) in [("l.ply", ply), ("l.pcd", pcd), ("l.xyz", "")] {
+                let mut text = String::with_capacity(header.len() + 2 * ZEROS + 20);
+                text += header;
+                text += "1 2 3";
+                (0..ZEROS).for_each(|_| text += " 0");
+                text += "\n4 5 6\n";
+                let len = text.len() as u64;
+                let source = std::io::Cursor::new(text.into_bytes());
+                let cloud = read(source, len, name, &Budget::default(), &mut |_, _| {}).unwrap();
+                let points: Vec<DVec3> = cloud
+                    .points
+                    .iter()
+                    .map(|p| cloud.offset + p.as_dvec3())
+                    .collect();
+                let want = [DVec3::new(1.0, 2.0, 3.0), DVec3::new(4.0, 5.0, 6.0)];
+                assert_eq!(points, want, "{name}");
+            }
+        });
     }
 
     #[test]

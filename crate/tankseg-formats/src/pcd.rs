@@ -192,6 +192,14 @@ impl Attributes {
         }
     }
 
+    /// The fields they are read from.
+    fn fields(&self) -> impl Iterator<Item = usize> {
+        self.intensity
+            .into_iter()
+            .chain(self.rgb)
+            .chain(self.normal.into_iter().flatten())
+    }
+
     fn decode(
         &self,
         fields: &[Field],
@@ -270,6 +278,15 @@ pub fn read(
                 first.push(values_per_line);
                 values_per_line += f.count;
             }
+            // (value index, field) of the fields read, in the order a line gives them.
+            let mut picks: Vec<(usize, usize)> = [ix, iy, iz]
+                .into_iter()
+                .chain(attrs.fields())
+                .map(|k| (first[k], k))
+                .collect();
+            picks.sort_unstable();
+            picks.dedup();
+            let mut vals = vec![0f64; h.fields.len()];
             let mut line = String::new();
             for index in 0..h.points {
                 line.clear();
@@ -279,25 +296,16 @@ pub fn read(
                         found: index,
                     });
                 }
-                let v: Vec<&str> = line.split_whitespace().collect();
-                let get = |k: usize| -> Result<f64, FormatError> {
-                    let s = v.get(first[k]).ok_or_else(|| FormatError::Data {
+                // PCL writes "nan" for missing points: it parses.
+                crate::text_values(&line, &picks, 0, values_per_line, &mut vals).map_err(
+                    |reason| FormatError::Data {
                         format: format(),
                         index,
-                        reason: format!(
-                            "{} values on the line, {values_per_line} expected",
-                            v.len()
-                        ),
-                    })?;
-                    // PCL writes "nan" for missing points.
-                    s.parse::<f64>().map_err(|_| FormatError::Data {
-                        format: format(),
-                        index,
-                        reason: format!("'{s}' is not a number"),
-                    })
-                };
-                let a = attrs.decode(&h.fields, &mut |k| get(k))?;
-                cloud.push_with(DVec3::new(get(ix)?, get(iy)?, get(iz)?), &a);
+                        reason,
+                    },
+                )?;
+                let a = attrs.decode(&h.fields, &mut |k| Ok(vals[k]))?;
+                cloud.push_with(DVec3::new(vals[ix], vals[iy], vals[iz]), &a);
                 if index % step == 0 {
                     progress(input.bytes, index);
                 }
@@ -577,6 +585,16 @@ mod tests {
             e.to_string()
                 .contains("FIELDS, SIZE, TYPE and COUNT disagree"),
             "{e}"
+        );
+        let e = round_trip(
+            b"VERSION 0.7\nFIELDS x y intensity z\nSIZE 4 4 4 4\nTYPE F F F F\nCOUNT 1 1 2 1\n\
+              POINTS 2\nDATA ascii\n1 2 3 4 5\n1 2 3 4\n"
+                .to_vec(),
+        )
+        .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "bad PCD data at point 1: 4 values on the line, 5 expected"
         );
         let mut out = Vec::new();
         write_compressed(&mut out, &pts()).unwrap();

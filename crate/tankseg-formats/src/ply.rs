@@ -269,6 +269,9 @@ pub fn read(
         };
         if header.encoding == Encoding::Ascii {
             let mut vals = vec![0f64; wanted.len()];
+            // (property, slot in `wanted`) in the order the line gives them.
+            let mut picks: Vec<(usize, usize)> = wanted.iter().copied().zip(0..).collect();
+            picks.sort_unstable();
             let mut line = String::new();
             let step = (el.count / 200).max(1);
             for index in 0..el.count {
@@ -281,25 +284,13 @@ pub fn read(
                     });
                 }
                 bytes += n as u64;
-                let values: Vec<&str> = line.split_whitespace().collect();
-                if values.len() < layout.len() {
-                    return Err(FormatError::Data {
+                crate::text_values(&line, &picks, layout.len(), layout.len(), &mut vals).map_err(
+                    |reason| FormatError::Data {
                         format: "PLY",
                         index,
-                        reason: format!(
-                            "{} values on the line, {} expected",
-                            values.len(),
-                            layout.len()
-                        ),
-                    });
-                }
-                for (v, &k) in vals.iter_mut().zip(&wanted) {
-                    *v = values[k].parse::<f64>().map_err(|_| FormatError::Data {
-                        format: "PLY",
-                        index,
-                        reason: format!("'{}' is not a number", values[k]),
-                    })?;
-                }
+                        reason,
+                    },
+                )?;
                 let (p, a) = point(&vals);
                 cloud.push_with(p, &a); // keeps only the attributes enabled
                 if index % step == 0 {
@@ -654,6 +645,7 @@ mod tests {
         let truncated = b"ply\nformat binary_little_endian 1.0\nelement vertex 1000000000\nproperty float x\nproperty float y\nproperty float z\nend_header\n\0\0\0\0\0\0\0\0\0\0\0\0";
         assert_eq!(msg(truncated), "the file is truncated: its header announces 1000000000 points but the data ends after 1");
         assert!(msg(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nend_header\n1 2 zz\n").contains("'zz' is not a number"));
+        assert!(msg(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nproperty float w\nend_header\n1 2 3\n").ends_with("point 0: 3 values on the line, 4 expected"));
         assert!(
             msg(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float a\nend_header\n1\n")
                 .contains("no x, y and z")
