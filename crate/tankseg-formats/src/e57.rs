@@ -3,28 +3,94 @@
 //! are skipped — they have no position.
 
 use crate::{Budget, CloudBuilder, FormatError, PointAttributes, ReadProgress, Source};
-use e57::{CartesianCoordinate, E57Reader};
+use e57::{CartesianCoordinate, E57Reader, PointCloud, RecordDataType};
 use glam::DVec3;
+use std::io::SeekFrom;
 use tankseg_core::Cloud;
 
 fn error(e: e57::Error) -> FormatError {
     FormatError::Other(format!("bad E57 file: {e}"))
 }
 
+/// The most a scan's values may unpack to, against its binary section's bytes: each unpacks to
+/// 8 bytes (an f64 or i64 in the `e57` crate), and scanners store them as doubles (1×), floats
+/// (2×) or scaled integers of 12–24 bits (3–5×), a few fixed ones (0 bits) at most beside them.
+const MAX_EXPANSION: f64 = 100.0;
+
+/// Refuses a scan the `e57` crate cannot read in memory linear in the file: one whose values
+/// all take 0 bits (integers whose minimum is their maximum: the crate cannot count its records
+/// off the data and fills its queues without end), or one announcing more records than its
+/// binary section could plausibly hold.
+fn check_scans(
+    source: &mut impl Source,
+    len: u64,
+    page: u64,
+    scans: &[PointCloud],
+) -> Result<(), FormatError> {
+    let fixed = |t: &RecordDataType| match *t {
+        RecordDataType::ScaledInteger { min, max, .. } | RecordDataType::Integer { min, max } => {
+            min == max
+        }
+        _ => false,
+    };
+    for (k, scan) in scans.iter().enumerate() {
+        if scan.records > 0 && scan.prototype.iter().all(|r| fixed(&r.data_type)) {
+            return Err(FormatError::Other(format!(
+                "bad E57 file: every value of scan {} takes 0 bits (each type's minimum is \
+                 its maximum), so its data cannot say how many records it holds",
+                k + 1
+            )));
+        }
+        // A section the file does not hold is left to the crate to report.
+        if let Ok(section) = section_length(source, page, scan.file_offset) {
+            let unpacked = scan.records.saturating_mul(8 * scan.prototype.len() as u64);
+            crate::check_expansion("E57", section.min(len), unpacked, MAX_EXPANSION)?;
+        }
+    }
+    Ok(())
+}
+
+/// The logical length of the binary section whose header is at physical offset `at` (its
+/// second field), read across the checksums that end every page of `page` bytes.
+fn section_length(source: &mut impl Source, page: u64, at: u64) -> std::io::Result<u64> {
+    // The crate opened the file: `page` is more than the checksum's 4 bytes.
+    let payload = page - 4;
+    // As the crate maps a physical offset to a logical one.
+    let mut logical = at - at / page * 4;
+    let mut header = [0u8; 16];
+    let mut done = 0;
+    while done < header.len() {
+        let n = ((payload - logical % payload) as usize).min(header.len() - done);
+        source.seek(SeekFrom::Start(
+            logical / payload * page + logical % payload,
+        ))?;
+        source.read_exact(&mut header[done..done + n])?;
+        done += n;
+        logical += n as u64;
+    }
+    Ok(u64::from_le_bytes(header[8..].try_into().expect("8 bytes")))
+}
+
 /// `len` (the file's size) turns points read into approximate bytes for the progress bar.
 pub fn read(
-    source: impl Source,
+    mut source: impl Source,
     len: u64,
     budget: &Budget,
     progress: ReadProgress,
 ) -> Result<Cloud, FormatError> {
-    let mut reader = E57Reader::new(source).map_err(error)?;
-    let scans = reader.pointclouds();
+    // Opened twice: the scans' sections are checked in the file before the crate reads them.
+    let (scans, page) = {
+        let reader = E57Reader::new(&mut source).map_err(error)?;
+        (reader.pointclouds(), reader.header().page_size)
+    };
     if scans.is_empty() {
         return Err(FormatError::Other(
             "the E57 file holds no point cloud".into(),
         ));
     }
+    check_scans(&mut source, len, page, &scans)?;
+    source.seek(SeekFrom::Start(0))?;
+    let mut reader = E57Reader::new(source).map_err(error)?;
     let total: u64 = scans.iter().map(|s| s.records).sum();
     budget.check(total)?;
     // The header's record counts are claims: reserve no more than the file could plausibly hold.
@@ -164,6 +230,15 @@ mod tests {
 
     /// Writes one scan with the given prototype and rows of values.
     fn write_raw(prototype: Vec<e57::Record>, rows: &[Vec<e57::RecordValue>]) -> Vec<u8> {
+        write_edited(prototype, rows, |xml| xml)
+    }
+
+    /// [`write_raw`], its XML (which describes the scan) edited before it is written.
+    fn write_edited(
+        prototype: Vec<e57::Record>,
+        rows: &[Vec<e57::RecordValue>],
+        edit: impl Fn(String) -> String,
+    ) -> Vec<u8> {
         let mut buf = Cursor::new(Vec::new());
         let mut writer = e57::E57Writer::new(&mut buf, "test").unwrap();
         let mut pc = writer.add_pointcloud("scan", prototype).unwrap();
@@ -171,9 +246,71 @@ mod tests {
             pc.add_point(r.clone()).unwrap();
         }
         pc.finalize().unwrap();
-        writer.finalize().unwrap();
+        writer.finalize_customized_xml(|xml| Ok(edit(xml))).unwrap();
         drop(writer);
         buf.into_inner()
+    }
+
+    /// x, y and z as the given type, and `n` rows of `value` for each.
+    fn xyz_scan(
+        data_type: e57::RecordDataType,
+        value: e57::RecordValue,
+        n: usize,
+    ) -> (Vec<e57::Record>, Vec<Vec<e57::RecordValue>>) {
+        use e57::RecordName as N;
+        let prototype = [N::CartesianX, N::CartesianY, N::CartesianZ]
+            .into_iter()
+            .map(|name| e57::Record {
+                name,
+                data_type: data_type.clone(),
+            })
+            .collect();
+        (prototype, vec![vec![value; 3]; n])
+    }
+
+    /// x, y and z as integers whose minimum is their maximum take 0 bits each: the `e57` crate,
+    /// unable to count records off the data, filled its queues without end (8.9 GB, and on).
+    /// Refused; written as 1-bit integers, the XML then made them 0-bit.
+    #[test]
+    fn values_of_0_bits_are_refused() {
+        crate::bounded("e57::tests::values_of_0_bits_are_refused", 256, || {
+            let one_bit = e57::RecordDataType::ScaledInteger {
+                min: 0,
+                max: 1,
+                scale: 0.001,
+                offset: 0.0,
+            };
+            let (prototype, rows) = xyz_scan(one_bit, e57::RecordValue::ScaledInteger(0), 100);
+            let bytes = write_edited(prototype, &rows, |xml| {
+                assert_eq!(xml.matches("maximum=\"1\"").count(), 3);
+                xml.replace("maximum=\"1\"", "maximum=\"0\"")
+            });
+            let e = crate::read_bytes(&bytes, "x.e57").unwrap_err().to_string();
+            assert!(e.contains("every value of scan 1 takes 0 bits"), "{e}");
+        });
+    }
+
+    /// A scan announcing 50 M points of three doubles (1.2 GB) from a binary section of 24 KB
+    /// is refused before it is read, naming the ratio.
+    #[test]
+    fn an_implausible_record_count_is_refused() {
+        let double = e57::RecordDataType::Double {
+            min: None,
+            max: None,
+        };
+        let (prototype, rows) = xyz_scan(double.clone(), e57::RecordValue::Double(1.5), 1000);
+        let bytes = write_edited(prototype, &rows, |xml| {
+            assert!(xml.contains("recordCount=\"1000\""));
+            xml.replace("recordCount=\"1000\"", "recordCount=\"50000000\"")
+        });
+        let e = crate::read_bytes(&bytes, "x.e57").unwrap_err().to_string();
+        assert!(
+            e.starts_with("the E57 file's 24") && e.contains("announce 1200000000 bytes"),
+            "{e}"
+        );
+        // As written, the count is what the section holds.
+        let (prototype, rows) = xyz_scan(double, e57::RecordValue::Double(1.5), 1000);
+        assert_eq!(read_bytes(write_raw(prototype, &rows)).points.len(), 1000);
     }
 
     fn read_bytes(bytes: Vec<u8>) -> Cloud {
