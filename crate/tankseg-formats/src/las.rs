@@ -28,6 +28,19 @@ fn laz_error(e: laz::LasZipError) -> FormatError {
     }
 }
 
+/// Runs a call into the `laz` crate, a panic in it (it indexes and asserts on what it reads)
+/// turned into an error that names it. Natively only: a wasm build aborts on a panic, and the
+/// page's hook reports it.
+fn laz_call<T>(call: impl FnOnce() -> T) -> Result<T, FormatError> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(call)).map_err(|panic| {
+        let message = match panic.downcast_ref::<&str>() {
+            Some(s) => s.to_string(),
+            None => panic.downcast_ref::<String>().cloned().unwrap_or_default(),
+        };
+        FormatError::Other(format!("the LAZ decoder failed on this file: {message}"))
+    })
+}
+
 /// Bytes of point records read at a time from a LAS file (a LAZ file decodes a few chunks per
 /// thread at a time): far less than the cloud they fill.
 const BLOCK_BYTES: usize = 32 << 20;
@@ -113,7 +126,7 @@ impl<'a, S: Source> Records<'a, S> {
         if !header.point_format().is_compressed {
             return Ok(Records::Plain(source));
         }
-        let vlr = header.laz_vlr().map_err(error)?;
+        let vlr = laz_call(|| header.laz_vlr())?.map_err(error)?;
         // The decoder asserts on this; a file may claim anything.
         if vlr.items_size() != header.point_format().len() as u64 {
             return Err(FormatError::Header(
@@ -131,23 +144,25 @@ impl<'a, S: Source> Records<'a, S> {
         };
         if let Some(chunk_points) = table {
             source.seek(std::io::SeekFrom::Start(data_start))?;
-            return laz::ParLasZipDecompressor::selective(source, vlr, NEEDED_FIELDS)
+            return laz_call(|| laz::ParLasZipDecompressor::selective(source, vlr, NEEDED_FIELDS))?
                 .map(|d| Records::ParallelLaz(d, chunk_points.max(1) as usize))
                 .map_err(laz_error);
         }
         source.seek(std::io::SeekFrom::Start(data_start))?;
-        laz::LasZipDecompressor::selective(source, vlr, NEEDED_FIELDS)
+        laz_call(|| laz::LasZipDecompressor::selective(source, vlr, NEEDED_FIELDS))?
             .map(|d| Records::Laz(Box::new(d)))
             .map_err(laz_error)
     }
 
-    /// Fills `out` with whole records; `Err` holds why not (end of file, a chunk that does not
-    /// decode).
-    fn fill(&mut self, out: &mut [u8]) -> Result<(), String> {
+    /// Fills `out` with whole records: `Ok(Err(why))` where they are not there (the file ends,
+    /// a chunk does not decode), `Err` where the decoder failed.
+    fn fill(&mut self, out: &mut [u8]) -> Result<Result<(), String>, FormatError> {
         match self {
-            Records::Plain(source) => source.read_exact(out).map_err(|e| e.to_string()),
-            Records::Laz(d) => d.decompress_many(out).map_err(|e| e.to_string()),
-            Records::ParallelLaz(d, _) => d.decompress_many(out).map_err(|e| e.to_string()),
+            Records::Plain(source) => Ok(source.read_exact(out).map_err(|e| e.to_string())),
+            Records::Laz(d) => laz_call(|| d.decompress_many(out).map_err(|e| e.to_string())),
+            Records::ParallelLaz(d, _) => {
+                laz_call(|| d.decompress_many(out).map_err(|e| e.to_string()))
+            }
         }
     }
 
@@ -211,7 +226,7 @@ fn sound_chunk_table<S: Source>(
         ));
     }
     source.seek(SeekFrom::Start(data_start))?;
-    let Ok(table) = laz::laszip::ChunkTable::read_from(&mut *source, vlr) else {
+    let Ok(table) = laz_call(|| laz::laszip::ChunkTable::read_from(&mut *source, vlr))? else {
         return Ok(None);
     };
     let entries: &[laz::laszip::ChunkTableEntry] = table.as_ref();
@@ -268,7 +283,7 @@ pub fn read(
         if n == 0 {
             return Ok(());
         }
-        records.fill(block).map_err(|why| {
+        records.fill(block)?.map_err(|why| {
             if compressed {
                 // A LAZ chunk that does not decode reads as an early end: say what it most likely is.
                 FormatError::Other(format!(
@@ -1107,16 +1122,59 @@ mod tests {
         );
     }
 
-    #[test]
-    fn truncated_laz_is_an_error() {
-        // Scattered like a scan, so that LAZ packs it no more than a scan (a line of points packs
-        // a thousandfold, which the bomb check refuses before the truncation is seen).
-        let pts: Vec<DVec3> = (0..100_000)
+    /// Points scattered like a scan's, so that LAZ packs them no more than a scan (a line of
+    /// points packs a thousandfold, which the bomb check refuses).
+    fn scattered(n: usize) -> Vec<DVec3> {
+        (0..n)
             .map(|i| {
                 let f = |k: f64| (i as f64 * k).fract() * 10.0;
                 DVec3::new(f(0.618_034), f(0.414_214), f(0.732_051))
             })
-            .collect();
+            .collect()
+    }
+
+    /// A panic in the `laz` crate becomes an error naming it. Here: variable-size chunks
+    /// whose table lists one chunk of the two (its byte count too large to decode it in
+    /// parallel): read in sequence, `laz` indexed the table past its end after the first chunk.
+    #[test]
+    fn a_panic_in_the_laz_decoder_is_an_error() {
+        let mut bytes = write_points(Cursor::new(Vec::new()), true, &scattered(50_001))
+            .unwrap()
+            .into_inner();
+        let header = las::Header::new(Cursor::new(&bytes)).unwrap();
+        let start = header.into_raw().unwrap().offset_to_point_data as usize;
+        let table = i64::from_le_bytes(bytes[start..start + 8].try_into().unwrap()) as usize;
+        // The LASzip VLR: its user ID 2 bytes into its header, its record length 20, its data
+        // 54; the data's bytes 12–15, the chunk size, 0: variable-size chunks.
+        let head = bytes
+            .windows(14)
+            .position(|w| w == b"laszip encoded")
+            .unwrap()
+            - 2;
+        let length = u16::from_le_bytes([bytes[head + 20], bytes[head + 21]]) as usize;
+        let data = head + 54;
+        bytes[data + 12..data + 16].copy_from_slice(&0u32.to_le_bytes());
+        let laz_vlr = laz::LazVlr::from_buffer(&bytes[data..data + length]).unwrap();
+        assert!(laz_vlr.uses_variable_size_chunks());
+        let mut entries = laz::laszip::ChunkTable::with_capacity(1);
+        entries.push(laz::laszip::ChunkTableEntry {
+            point_count: 50_000,
+            byte_count: 10 * bytes.len() as u64,
+        });
+        bytes.truncate(table);
+        entries.write_to(&mut bytes, &laz_vlr).unwrap();
+        let e = crate::read_bytes(&bytes, "t.laz").unwrap_err().to_string();
+        assert_eq!(
+            e,
+            "the LAZ decoder failed on this file: index out of bounds: the len is 1 but the \
+             index is 1"
+        );
+    }
+
+    #[test]
+    fn truncated_laz_is_an_error() {
+        // Truncated, not refused as a bomb first.
+        let pts = scattered(100_000);
         for compress in [false, true] {
             let mut bytes = write_points(Cursor::new(Vec::new()), compress, &pts)
                 .unwrap()
