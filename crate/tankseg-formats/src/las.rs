@@ -126,7 +126,7 @@ impl<'a, S: Source> Records<'a, S> {
         if !header.point_format().is_compressed {
             return Ok(Records::Plain(source));
         }
-        let vlr = laz_call(|| header.laz_vlr())?.map_err(error)?;
+        let vlr = laz_vlr(header)?;
         // The decoder asserts on this; a file may claim anything.
         if vlr.items_size() != header.point_format().len() as u64 {
             return Err(FormatError::Header(
@@ -177,17 +177,39 @@ impl<'a, S: Source> Records<'a, S> {
     }
 }
 
-/// Whether a LAZ file is compressed point by point, in no chunks (LASzip before 2.0): it has no
-/// chunk table, nor the offset to one before its points, so its first point must not be read as
-/// that offset. The `laz` crate keeps the compressor private; it is the VLR's first two bytes.
-fn point_wise(header: &las::Header) -> bool {
+/// The LASzip VLR's record data.
+fn laszip_data(header: &las::Header) -> Option<&[u8]> {
     header
         .vlrs()
         .iter()
         .chain(header.evlrs())
         .find(|v| v.user_id == laz::LazVlr::USER_ID && v.record_id == laz::LazVlr::RECORD_ID)
-        .and_then(|v| v.data.get(..2))
+        .map(|v| v.data.as_slice())
+}
+
+/// Whether a LAZ file is compressed point by point, in no chunks (LASzip before 2.0): it has no
+/// chunk table, nor the offset to one before its points, so its first point must not be read as
+/// that offset. The `laz` crate keeps the compressor private; it is the VLR's first two bytes.
+fn point_wise(header: &las::Header) -> bool {
+    laszip_data(header)
+        .and_then(|d| d.get(..2))
         .is_some_and(|c| u16::from_le_bytes([c[0], c[1]]) == 1)
+}
+
+/// The LASzip VLR as the decoders are to read it. A point-wise stream has no chunks, and its
+/// writers left the chunk size (the record data's bytes 12–15) 0, which `laz` reads as
+/// variable-size chunks and then panics for want of a chunk table ("Variable-size chunks, but no
+/// chunk table"): it is read as LASzip's fixed size instead, which point-wise decoding ignores.
+fn laz_vlr(header: &las::Header) -> Result<laz::LazVlr, FormatError> {
+    let vlr = laz_call(|| header.laz_vlr())?.map_err(error)?;
+    if !(point_wise(header) && vlr.uses_variable_size_chunks()) {
+        return Ok(vlr);
+    }
+    let mut data = laszip_data(header).unwrap_or_default().to_vec();
+    if let Some(size) = data.get_mut(12..16) {
+        size.copy_from_slice(&(LASZIP_CHUNK_POINTS as u32).to_le_bytes());
+    }
+    laz_call(|| laz::LazVlr::from_buffer(data))?.map_err(laz_error)
 }
 
 /// The points in a LAZ file's largest chunk, if its chunk table is there and believable, so that
@@ -1087,17 +1109,24 @@ mod tests {
         bytes.resize(100_004, 0);
         bytes.extend(u32::MAX.to_le_bytes());
 
-        let mut source = Cursor::new(bytes.clone());
-        let header = las::Header::new(&mut source).unwrap();
-        let records = Records::new(&mut source, &header, start as u64, bytes.len() as u64);
-        assert!(matches!(records, Ok(Records::Laz(_))));
-        let cloud = crate::read_bytes(&bytes, "old.laz").unwrap();
-        assert_eq!(cloud.points.len(), n);
-        for (k, p) in points.iter().enumerate() {
-            let d = (cloud.offset + cloud.points[k].as_dvec3() - *p)
-                .abs()
-                .max_element();
-            assert!(d < 1e-3, "point {k}: {d} m");
+        // With the chunk size as the las crate wrote it (50 000), and 0 as LASzip before 2.0
+        // wrote it, which `laz` reads as variable-size chunks (and panicked on, finding no table).
+        for chunk_size in [None, Some(0u32)] {
+            if let Some(size) = chunk_size {
+                bytes[vlr + 64..vlr + 68].copy_from_slice(&size.to_le_bytes());
+            }
+            let mut source = Cursor::new(bytes.clone());
+            let header = las::Header::new(&mut source).unwrap();
+            let records = Records::new(&mut source, &header, start as u64, bytes.len() as u64);
+            assert!(matches!(records, Ok(Records::Laz(_))));
+            let cloud = crate::read_bytes(&bytes, "old.laz").unwrap();
+            assert_eq!(cloud.points.len(), n);
+            for (k, p) in points.iter().enumerate() {
+                let d = (cloud.offset + cloud.points[k].as_dvec3() - *p)
+                    .abs()
+                    .max_element();
+                assert!(d < 1e-3, "chunk size {chunk_size:?}, point {k}: {d} m");
+            }
         }
     }
 
