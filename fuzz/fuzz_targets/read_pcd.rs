@@ -1,15 +1,6 @@
 //! The reader behind 'pcd' files: every input starts with the format's signature, so the fuzzer
 //! spends its time inside that reader. An error is fine, a panic or abort is a bug.
 #![no_main]
-/// Small enough that a decompression bomb is refused, not allocated.
-const BUDGET: tankseg_formats::Budget = tankseg_formats::Budget {
-    max_points: 1 << 20,
-    hint: "",
-};
+mod common;
 
-libfuzzer_sys::fuzz_target!(|data: &[u8]| {
-    let mut bytes = b"VERSION 0.7\\n".to_vec();
-    bytes.extend_from_slice(data);
-    let len = bytes.len() as u64;
-    let _ = tankseg_formats::read(std::io::Cursor::new(bytes), len, "fuzz.pcd", &BUDGET, &mut |_, _| {});
-});
+libfuzzer_sys::fuzz_target!(|data: &[u8]| common::read_as(b"VERSION 0.7\n", "fuzz.pcd", data));
