@@ -142,6 +142,10 @@ impl<'a, S: Source> Records<'a, S> {
             true => None,
             false => sound_chunk_table(source, &vlr, header, data_start, len)?,
         };
+        if table.is_none() {
+            let points = header.number_of_points();
+            check_layers(source, &vlr, data_start, len, points, None)?;
+        }
         if let Some(chunk_points) = table {
             source.seek(std::io::SeekFrom::Start(data_start))?;
             return laz_call(|| laz::ParLasZipDecompressor::selective(source, vlr, NEEDED_FIELDS))?
@@ -255,10 +259,102 @@ fn sound_chunk_table<S: Source>(
     let bytes: u64 = entries.iter().map(|e| e.byte_count).sum();
     let record = header.point_format().len() as u64;
     let biggest = entries.iter().map(|e| e.point_count).max().unwrap_or(0);
-    Ok(
-        (bytes <= len - data_start && biggest.saturating_mul(record) <= MAX_CHUNK_BYTES)
-            .then_some(biggest),
-    )
+    if bytes > len - data_start || biggest.saturating_mul(record) > MAX_CHUNK_BYTES {
+        return Ok(None);
+    }
+    check_layers(source, vlr, data_start, len, points, Some(entries))?;
+    Ok(Some(biggest))
+}
+
+/// Layers a chunk of LAS 1.4's layered LAZ (point formats 6–10, items of version 3) holds for
+/// `item`, each with its byte count in the chunk's head (laz's v3 decompressors): the point's
+/// nine (returns and x, y; z; classification; flags; intensity; scan angle; user data; point
+/// source; GPS time), RGB and a wave packet one, RGB and NIR two, extra bytes one a byte.
+fn layers(item: &laz::LazItem) -> u64 {
+    use laz::LazItemType as T;
+    match item.item_type() {
+        _ if item.version() != 3 => 0,
+        T::Point14 => 9,
+        T::RGB14 | T::WavePacket14 => 1,
+        T::RGBNIR14 => 2,
+        T::Byte14(n) => n as u64,
+        _ => 0,
+    }
+}
+
+/// Checks the heads of a layered LAZ's chunks against the file before `laz` allocates for them:
+/// it sizes each layer's buffer from the byte count the chunk's head gives it, and fills it
+/// before reading into it, so one count of 4 GB made a 490 KB file take 4.2 GB. A chunk is its
+/// first point as is, its point count, its layers' byte counts, its layers; it starts after the
+/// offset to the chunk table, and where the last ends (decoded in sequence) or where the table
+/// says (in parallel: each is cut to its table's byte count). Read in one pass forward: a seek
+/// would refill the reader's buffer for every chunk.
+fn check_layers<S: Source>(
+    source: &mut S,
+    vlr: &laz::LazVlr,
+    data_start: u64,
+    len: u64,
+    points: u64,
+    table: Option<&[laz::laszip::ChunkTableEntry]>,
+) -> Result<(), FormatError> {
+    let layers: u64 = vlr.items().iter().map(layers).sum();
+    if layers == 0 {
+        return Ok(());
+    }
+    let mut head = vec![0u8; 4 + 4 * layers as usize];
+    let before = vlr.items_size() + head.len() as u64;
+    let skip = |source: &mut S, n: u64| {
+        let mut part = std::io::Read::take(&mut *source, n);
+        std::io::copy(&mut part, &mut std::io::sink()).is_ok_and(|done| done == n)
+    };
+    let (mut at, mut read) = (data_start + 8, 0);
+    source.seek(std::io::SeekFrom::Start(at))?;
+    for k in 0.. {
+        let room = match table {
+            Some(entries) => match entries.get(k) {
+                Some(entry) => entry.byte_count,
+                None => break,
+            },
+            // After the last, the chunk table or extended VLRs.
+            None if read >= points => break,
+            None => len.saturating_sub(at),
+        };
+        if room < before {
+            // A table's chunk too short for its head fails in laz; the next is checked.
+            if table.is_none() || !skip(source, room) {
+                break;
+            }
+            at += room;
+            continue;
+        }
+        // Where the file ends, laz says it is truncated.
+        if !skip(source, vlr.items_size()) || source.read_exact(&mut head).is_err() {
+            break;
+        }
+        let layer_bytes: u64 = head[4..]
+            .chunks_exact(4)
+            .map(|w| u32::from_le_bytes(w.try_into().expect("4 bytes")) as u64)
+            .sum();
+        if layer_bytes > room - before {
+            return Err(FormatError::Other(format!(
+                "bad LAZ file: chunk {} claims {layer_bytes} bytes of layers, more than the {} \
+                 it can hold",
+                k + 1,
+                room - before
+            )));
+        }
+        read += u32::from_le_bytes(head[..4].try_into().expect("4 bytes")) as u64;
+        let length = if table.is_some() {
+            room
+        } else {
+            before + layer_bytes
+        };
+        if !skip(source, length - before) {
+            break;
+        }
+        at += length;
+    }
+    Ok(())
 }
 
 /// `len` (the file's size) turns points read into approximate bytes for the progress bar.
@@ -1198,6 +1294,48 @@ mod tests {
             "the LAZ decoder failed on this file: index out of bounds: the len is 1 but the \
              index is 1"
         );
+    }
+
+    /// A layered LAZ (LAS 1.4's point formats 6–10) whose chunk claims a layer of 4 GB is
+    /// refused from the chunk's head, decoded in parallel or in sequence: `laz` allocated and
+    /// filled the layer before reading into it (a 490 KB file took 4.2 GB and 9 s).
+    #[test]
+    fn layer_claims_are_checked() {
+        crate::bounded("las::tests::layer_claims_are_checked", 512, || {
+            let n = 120_000;
+            let points: Vec<Vec3> = scattered(n).iter().map(|p| p.as_vec3()).collect();
+            let (labels, instances, deviation) = (vec![1; n], vec![0; n], vec![0.0; n]);
+            let mut bytes =
+                labels_bytes(true, DVec3::ZERO, &points, &labels, &instances, &deviation);
+            let header = las::Header::new(Cursor::new(&bytes)).unwrap();
+            let (record, vlr) = (header.point_format().len() as usize, header.laz_vlr());
+            let start = header.into_raw().unwrap().offset_to_point_data as usize;
+            // The first chunk's head: its first point, its point count, its layers' byte counts
+            // (z's second).
+            let z = start + 8 + record + 4 + 4;
+            bytes[z..z + 4].copy_from_slice(&0xFFFF_FF00u32.to_le_bytes());
+            let refused = |bytes: &[u8]| {
+                let e = crate::read_bytes(bytes, "l.laz").unwrap_err().to_string();
+                assert!(e.starts_with("bad LAZ file: chunk 1 claims 4295"), "{e}");
+            };
+            refused(&bytes);
+            // The chunk table's byte counts made too large to decode the chunks in parallel.
+            let vlr = vlr.unwrap();
+            let mut source = Cursor::new(&bytes);
+            source.set_position(start as u64);
+            let table = laz::laszip::ChunkTable::read_from(&mut source, &vlr).unwrap();
+            let mut entries = laz::laszip::ChunkTable::with_capacity(table.len());
+            for entry in &table {
+                entries.push(laz::laszip::ChunkTableEntry {
+                    byte_count: 100 * entry.byte_count,
+                    ..*entry
+                });
+            }
+            let at = i64::from_le_bytes(bytes[start..start + 8].try_into().unwrap()) as usize;
+            bytes.truncate(at);
+            entries.write_to(&mut bytes, &vlr).unwrap();
+            refused(&bytes);
+        });
     }
 
     #[test]
