@@ -739,8 +739,8 @@ pub(crate) fn read_bytes(bytes: &[u8], name: &str) -> Result<Cloud, FormatError>
 /// Runs a test's `body` in a child process (this test binary, running only `test`, the test's
 /// path in the crate) whose heap is capped at `max_mb` and its time at a minute: a reader that
 /// regresses to allocating without bound, or to looping, fails the test instead of taking the
-/// machine down. The cap is enforced on Unix (`ulimit -d`; on Linux it counts every private
-/// mapping); elsewhere the body runs in place.
+/// machine down. The cap is `ulimit -d`, which Linux (since 4.7) applies to every private
+/// writable mapping, large allocations included; off Unix the body runs in place.
 #[cfg(test)]
 pub(crate) fn bounded(test: &str, max_mb: u64, body: impl FnOnce()) {
     const CHILD: &str = "TANKSEG_BOUNDED_TEST";
