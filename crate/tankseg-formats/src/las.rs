@@ -28,6 +28,19 @@ fn laz_error(e: laz::LasZipError) -> FormatError {
     }
 }
 
+/// Runs a call into the `laz` crate, a panic in it (it indexes and asserts on what it reads)
+/// turned into an error that names it. Natively only: a wasm build aborts on a panic, and the
+/// page's hook reports it.
+fn laz_call<T>(call: impl FnOnce() -> T) -> Result<T, FormatError> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(call)).map_err(|panic| {
+        let message = match panic.downcast_ref::<&str>() {
+            Some(s) => s.to_string(),
+            None => panic.downcast_ref::<String>().cloned().unwrap_or_default(),
+        };
+        FormatError::Other(format!("the LAZ decoder failed on this file: {message}"))
+    })
+}
+
 /// Bytes of point records read at a time from a LAS file (a LAZ file decodes a few chunks per
 /// thread at a time): far less than the cloud they fill.
 const BLOCK_BYTES: usize = 32 << 20;
@@ -113,7 +126,7 @@ impl<'a, S: Source> Records<'a, S> {
         if !header.point_format().is_compressed {
             return Ok(Records::Plain(source));
         }
-        let vlr = header.laz_vlr().map_err(error)?;
+        let vlr = laz_vlr(header)?;
         // The decoder asserts on this; a file may claim anything.
         if vlr.items_size() != header.point_format().len() as u64 {
             return Err(FormatError::Header(
@@ -129,25 +142,31 @@ impl<'a, S: Source> Records<'a, S> {
             true => None,
             false => sound_chunk_table(source, &vlr, header, data_start, len)?,
         };
+        if table.is_none() {
+            let points = header.number_of_points();
+            check_layers(source, &vlr, data_start, len, points, None)?;
+        }
         if let Some(chunk_points) = table {
             source.seek(std::io::SeekFrom::Start(data_start))?;
-            return laz::ParLasZipDecompressor::selective(source, vlr, NEEDED_FIELDS)
+            return laz_call(|| laz::ParLasZipDecompressor::selective(source, vlr, NEEDED_FIELDS))?
                 .map(|d| Records::ParallelLaz(d, chunk_points.max(1) as usize))
                 .map_err(laz_error);
         }
         source.seek(std::io::SeekFrom::Start(data_start))?;
-        laz::LasZipDecompressor::selective(source, vlr, NEEDED_FIELDS)
+        laz_call(|| laz::LasZipDecompressor::selective(source, vlr, NEEDED_FIELDS))?
             .map(|d| Records::Laz(Box::new(d)))
             .map_err(laz_error)
     }
 
-    /// Fills `out` with whole records; `Err` holds why not (end of file, a chunk that does not
-    /// decode).
-    fn fill(&mut self, out: &mut [u8]) -> Result<(), String> {
+    /// Fills `out` with whole records: `Ok(Err(why))` where they are not there (the file ends,
+    /// a chunk does not decode), `Err` where the decoder failed.
+    fn fill(&mut self, out: &mut [u8]) -> Result<Result<(), String>, FormatError> {
         match self {
-            Records::Plain(source) => source.read_exact(out).map_err(|e| e.to_string()),
-            Records::Laz(d) => d.decompress_many(out).map_err(|e| e.to_string()),
-            Records::ParallelLaz(d, _) => d.decompress_many(out).map_err(|e| e.to_string()),
+            Records::Plain(source) => Ok(source.read_exact(out).map_err(|e| e.to_string())),
+            Records::Laz(d) => laz_call(|| d.decompress_many(out).map_err(|e| e.to_string())),
+            Records::ParallelLaz(d, _) => {
+                laz_call(|| d.decompress_many(out).map_err(|e| e.to_string()))
+            }
         }
     }
 
@@ -162,17 +181,39 @@ impl<'a, S: Source> Records<'a, S> {
     }
 }
 
-/// Whether a LAZ file is compressed point by point, in no chunks (LASzip before 2.0): it has no
-/// chunk table, nor the offset to one before its points, so its first point must not be read as
-/// that offset. The `laz` crate keeps the compressor private; it is the VLR's first two bytes.
-fn point_wise(header: &las::Header) -> bool {
+/// The LASzip VLR's record data.
+fn laszip_data(header: &las::Header) -> Option<&[u8]> {
     header
         .vlrs()
         .iter()
         .chain(header.evlrs())
         .find(|v| v.user_id == laz::LazVlr::USER_ID && v.record_id == laz::LazVlr::RECORD_ID)
-        .and_then(|v| v.data.get(..2))
+        .map(|v| v.data.as_slice())
+}
+
+/// Whether a LAZ file is compressed point by point, in no chunks (LASzip before 2.0): it has no
+/// chunk table, nor the offset to one before its points, so its first point must not be read as
+/// that offset. The `laz` crate keeps the compressor private; it is the VLR's first two bytes.
+fn point_wise(header: &las::Header) -> bool {
+    laszip_data(header)
+        .and_then(|d| d.get(..2))
         .is_some_and(|c| u16::from_le_bytes([c[0], c[1]]) == 1)
+}
+
+/// The LASzip VLR as the decoders are to read it. A point-wise stream has no chunks, and its
+/// writers left the chunk size (the record data's bytes 12–15) 0, which `laz` reads as
+/// variable-size chunks and then panics for want of a chunk table ("Variable-size chunks, but no
+/// chunk table"): it is read as LASzip's fixed size instead, which point-wise decoding ignores.
+fn laz_vlr(header: &las::Header) -> Result<laz::LazVlr, FormatError> {
+    let vlr = laz_call(|| header.laz_vlr())?.map_err(error)?;
+    if !(point_wise(header) && vlr.uses_variable_size_chunks()) {
+        return Ok(vlr);
+    }
+    let mut data = laszip_data(header).unwrap_or_default().to_vec();
+    if let Some(size) = data.get_mut(12..16) {
+        size.copy_from_slice(&(LASZIP_CHUNK_POINTS as u32).to_le_bytes());
+    }
+    laz_call(|| laz::LazVlr::from_buffer(data))?.map_err(laz_error)
 }
 
 /// The points in a LAZ file's largest chunk, if its chunk table is there and believable, so that
@@ -211,17 +252,109 @@ fn sound_chunk_table<S: Source>(
         ));
     }
     source.seek(SeekFrom::Start(data_start))?;
-    let Ok(table) = laz::laszip::ChunkTable::read_from(&mut *source, vlr) else {
+    let Ok(table) = laz_call(|| laz::laszip::ChunkTable::read_from(&mut *source, vlr))? else {
         return Ok(None);
     };
     let entries: &[laz::laszip::ChunkTableEntry] = table.as_ref();
     let bytes: u64 = entries.iter().map(|e| e.byte_count).sum();
     let record = header.point_format().len() as u64;
     let biggest = entries.iter().map(|e| e.point_count).max().unwrap_or(0);
-    Ok(
-        (bytes <= len - data_start && biggest.saturating_mul(record) <= MAX_CHUNK_BYTES)
-            .then_some(biggest),
-    )
+    if bytes > len - data_start || biggest.saturating_mul(record) > MAX_CHUNK_BYTES {
+        return Ok(None);
+    }
+    check_layers(source, vlr, data_start, len, points, Some(entries))?;
+    Ok(Some(biggest))
+}
+
+/// Layers a chunk of LAS 1.4's layered LAZ (point formats 6–10, items of version 3) holds for
+/// `item`, each with its byte count in the chunk's head (laz's v3 decompressors): the point's
+/// nine (returns and x, y; z; classification; flags; intensity; scan angle; user data; point
+/// source; GPS time), RGB and a wave packet one, RGB and NIR two, extra bytes one a byte.
+fn layers(item: &laz::LazItem) -> u64 {
+    use laz::LazItemType as T;
+    match item.item_type() {
+        _ if item.version() != 3 => 0,
+        T::Point14 => 9,
+        T::RGB14 | T::WavePacket14 => 1,
+        T::RGBNIR14 => 2,
+        T::Byte14(n) => n as u64,
+        _ => 0,
+    }
+}
+
+/// Checks the heads of a layered LAZ's chunks against the file before `laz` allocates for them:
+/// it sizes each layer's buffer from the byte count the chunk's head gives it, and fills it
+/// before reading into it, so one count of 4 GB made a 490 KB file take 4.2 GB. A chunk is its
+/// first point as is, its point count, its layers' byte counts, its layers; it starts after the
+/// offset to the chunk table, and where the last ends (decoded in sequence) or where the table
+/// says (in parallel: each is cut to its table's byte count). Read in one pass forward: a seek
+/// would refill the reader's buffer for every chunk.
+fn check_layers<S: Source>(
+    source: &mut S,
+    vlr: &laz::LazVlr,
+    data_start: u64,
+    len: u64,
+    points: u64,
+    table: Option<&[laz::laszip::ChunkTableEntry]>,
+) -> Result<(), FormatError> {
+    let layers: u64 = vlr.items().iter().map(layers).sum();
+    if layers == 0 {
+        return Ok(());
+    }
+    let mut head = vec![0u8; 4 + 4 * layers as usize];
+    let before = vlr.items_size() + head.len() as u64;
+    let skip = |source: &mut S, n: u64| {
+        let mut part = std::io::Read::take(&mut *source, n);
+        std::io::copy(&mut part, &mut std::io::sink()).is_ok_and(|done| done == n)
+    };
+    let (mut at, mut read) = (data_start + 8, 0);
+    source.seek(std::io::SeekFrom::Start(at))?;
+    for k in 0.. {
+        let room = match table {
+            Some(entries) => match entries.get(k) {
+                Some(entry) => entry.byte_count,
+                None => break,
+            },
+            // After the last, the chunk table or extended VLRs.
+            None if read >= points => break,
+            None => len.saturating_sub(at),
+        };
+        if room < before {
+            // A table's chunk too short for its head fails in laz; the next is checked.
+            if table.is_none() || !skip(source, room) {
+                break;
+            }
+            at += room;
+            continue;
+        }
+        // Where the file ends, laz says it is truncated.
+        if !skip(source, vlr.items_size()) || source.read_exact(&mut head).is_err() {
+            break;
+        }
+        let layer_bytes: u64 = head[4..]
+            .chunks_exact(4)
+            .map(|w| u32::from_le_bytes(w.try_into().expect("4 bytes")) as u64)
+            .sum();
+        if layer_bytes > room - before {
+            return Err(FormatError::Other(format!(
+                "bad LAZ file: chunk {} claims {layer_bytes} bytes of layers, more than the {} \
+                 it can hold",
+                k + 1,
+                room - before
+            )));
+        }
+        read += u32::from_le_bytes(head[..4].try_into().expect("4 bytes")) as u64;
+        let length = if table.is_some() {
+            room
+        } else {
+            before + layer_bytes
+        };
+        if !skip(source, length - before) {
+            break;
+        }
+        at += length;
+    }
+    Ok(())
 }
 
 /// `len` (the file's size) turns points read into approximate bytes for the progress bar.
@@ -268,7 +401,7 @@ pub fn read(
         if n == 0 {
             return Ok(());
         }
-        records.fill(block).map_err(|why| {
+        records.fill(block)?.map_err(|why| {
             if compressed {
                 // A LAZ chunk that does not decode reads as an early end: say what it most likely is.
                 FormatError::Other(format!(
@@ -1143,17 +1276,24 @@ mod tests {
         bytes.resize(100_004, 0);
         bytes.extend(u32::MAX.to_le_bytes());
 
-        let mut source = Cursor::new(bytes.clone());
-        let header = las::Header::new(&mut source).unwrap();
-        let records = Records::new(&mut source, &header, start as u64, bytes.len() as u64);
-        assert!(matches!(records, Ok(Records::Laz(_))));
-        let cloud = crate::read_bytes(&bytes, "old.laz").unwrap();
-        assert_eq!(cloud.points.len(), n);
-        for (k, p) in points.iter().enumerate() {
-            let d = (cloud.offset + cloud.points[k].as_dvec3() - *p)
-                .abs()
-                .max_element();
-            assert!(d < 1e-3, "point {k}: {d} m");
+        // With the chunk size as the las crate wrote it (50 000), and 0 as LASzip before 2.0
+        // wrote it, which `laz` reads as variable-size chunks (and panicked on, finding no table).
+        for chunk_size in [None, Some(0u32)] {
+            if let Some(size) = chunk_size {
+                bytes[vlr + 64..vlr + 68].copy_from_slice(&size.to_le_bytes());
+            }
+            let mut source = Cursor::new(bytes.clone());
+            let header = las::Header::new(&mut source).unwrap();
+            let records = Records::new(&mut source, &header, start as u64, bytes.len() as u64);
+            assert!(matches!(records, Ok(Records::Laz(_))));
+            let cloud = crate::read_bytes(&bytes, "old.laz").unwrap();
+            assert_eq!(cloud.points.len(), n);
+            for (k, p) in points.iter().enumerate() {
+                let d = (cloud.offset + cloud.points[k].as_dvec3() - *p)
+                    .abs()
+                    .max_element();
+                assert!(d < 1e-3, "chunk size {chunk_size:?}, point {k}: {d} m");
+            }
         }
     }
 
@@ -1179,16 +1319,101 @@ mod tests {
         );
     }
 
-    #[test]
-    fn truncated_laz_is_an_error() {
-        // Scattered like a scan, so that LAZ packs it no more than a scan (a line of points packs
-        // a thousandfold, which the bomb check refuses before the truncation is seen).
-        let pts: Vec<DVec3> = (0..100_000)
+    /// Points scattered like a scan's, so that LAZ packs them no more than a scan (a line of
+    /// points packs a thousandfold, which the bomb check refuses).
+    fn scattered(n: usize) -> Vec<DVec3> {
+        (0..n)
             .map(|i| {
                 let f = |k: f64| (i as f64 * k).fract() * 10.0;
                 DVec3::new(f(0.618_034), f(0.414_214), f(0.732_051))
             })
-            .collect();
+            .collect()
+    }
+
+    /// A panic in the `laz` crate becomes an error naming it. Here: variable-size chunks
+    /// whose table lists one chunk of the two (its byte count too large to decode it in
+    /// parallel): read in sequence, `laz` indexed the table past its end after the first chunk.
+    #[test]
+    fn a_panic_in_the_laz_decoder_is_an_error() {
+        let mut bytes = write_points(Cursor::new(Vec::new()), true, &scattered(50_001))
+            .unwrap()
+            .into_inner();
+        let header = las::Header::new(Cursor::new(&bytes)).unwrap();
+        let start = header.into_raw().unwrap().offset_to_point_data as usize;
+        let table = i64::from_le_bytes(bytes[start..start + 8].try_into().unwrap()) as usize;
+        // The LASzip VLR: its user ID 2 bytes into its header, its record length 20, its data
+        // 54; the data's bytes 12–15, the chunk size, 0: variable-size chunks.
+        let head = bytes
+            .windows(14)
+            .position(|w| w == b"laszip encoded")
+            .unwrap()
+            - 2;
+        let length = u16::from_le_bytes([bytes[head + 20], bytes[head + 21]]) as usize;
+        let data = head + 54;
+        bytes[data + 12..data + 16].copy_from_slice(&0u32.to_le_bytes());
+        let laz_vlr = laz::LazVlr::from_buffer(&bytes[data..data + length]).unwrap();
+        assert!(laz_vlr.uses_variable_size_chunks());
+        let mut entries = laz::laszip::ChunkTable::with_capacity(1);
+        entries.push(laz::laszip::ChunkTableEntry {
+            point_count: 50_000,
+            byte_count: 10 * bytes.len() as u64,
+        });
+        bytes.truncate(table);
+        entries.write_to(&mut bytes, &laz_vlr).unwrap();
+        let e = crate::read_bytes(&bytes, "t.laz").unwrap_err().to_string();
+        assert_eq!(
+            e,
+            "the LAZ decoder failed on this file: index out of bounds: the len is 1 but the \
+             index is 1"
+        );
+    }
+
+    /// A layered LAZ (LAS 1.4's point formats 6–10) whose chunk claims a layer of 4 GB is
+    /// refused from the chunk's head, decoded in parallel or in sequence: `laz` allocated and
+    /// filled the layer before reading into it (a 490 KB file took 4.2 GB and 9 s).
+    #[test]
+    fn layer_claims_are_checked() {
+        crate::bounded("las::tests::layer_claims_are_checked", 512, || {
+            let n = 120_000;
+            let points: Vec<Vec3> = scattered(n).iter().map(|p| p.as_vec3()).collect();
+            let (labels, instances, deviation) = (vec![1; n], vec![0; n], vec![0.0; n]);
+            let mut bytes =
+                labels_bytes(true, DVec3::ZERO, &points, &labels, &instances, &deviation);
+            let header = las::Header::new(Cursor::new(&bytes)).unwrap();
+            let (record, vlr) = (header.point_format().len() as usize, header.laz_vlr());
+            let start = header.into_raw().unwrap().offset_to_point_data as usize;
+            // The first chunk's head: its first point, its point count, its layers' byte counts
+            // (z's second).
+            let z = start + 8 + record + 4 + 4;
+            bytes[z..z + 4].copy_from_slice(&0xFFFF_FF00u32.to_le_bytes());
+            let refused = |bytes: &[u8]| {
+                let e = crate::read_bytes(bytes, "l.laz").unwrap_err().to_string();
+                assert!(e.starts_with("bad LAZ file: chunk 1 claims 4295"), "{e}");
+            };
+            refused(&bytes);
+            // The chunk table's byte counts made too large to decode the chunks in parallel.
+            let vlr = vlr.unwrap();
+            let mut source = Cursor::new(&bytes);
+            source.set_position(start as u64);
+            let table = laz::laszip::ChunkTable::read_from(&mut source, &vlr).unwrap();
+            let mut entries = laz::laszip::ChunkTable::with_capacity(table.len());
+            for entry in &table {
+                entries.push(laz::laszip::ChunkTableEntry {
+                    byte_count: 100 * entry.byte_count,
+                    ..*entry
+                });
+            }
+            let at = i64::from_le_bytes(bytes[start..start + 8].try_into().unwrap()) as usize;
+            bytes.truncate(at);
+            entries.write_to(&mut bytes, &vlr).unwrap();
+            refused(&bytes);
+        });
+    }
+
+    #[test]
+    fn truncated_laz_is_an_error() {
+        // Truncated, not refused as a bomb first.
+        let pts = scattered(100_000);
         for compress in [false, true] {
             let mut bytes = write_points(Cursor::new(Vec::new()), compress, &pts)
                 .unwrap()

@@ -192,6 +192,14 @@ impl Attributes {
         }
     }
 
+    /// The fields they are read from.
+    fn fields(&self) -> impl Iterator<Item = usize> {
+        self.intensity
+            .into_iter()
+            .chain(self.rgb)
+            .chain(self.normal.into_iter().flatten())
+    }
+
     fn decode(
         &self,
         fields: &[Field],
@@ -256,6 +264,10 @@ pub fn read(
         attrs.rgb.is_some(),
         attrs.normal.is_some(),
     );
+    if h.points == 0 {
+        // Nothing to read, and no record buffer: a header may declare records of 300 MB.
+        return Ok(cloud.finish());
+    }
     let step = (h.points / 200).max(1);
     match h.data {
         Data::Ascii => {
@@ -266,6 +278,15 @@ pub fn read(
                 first.push(values_per_line);
                 values_per_line += f.count;
             }
+            // (value index, field) of the fields read, in the order a line gives them.
+            let mut picks: Vec<(usize, usize)> = [ix, iy, iz]
+                .into_iter()
+                .chain(attrs.fields())
+                .map(|k| (first[k], k))
+                .collect();
+            picks.sort_unstable();
+            picks.dedup();
+            let mut vals = vec![0f64; h.fields.len()];
             let mut line = String::new();
             for index in 0..h.points {
                 line.clear();
@@ -275,25 +296,16 @@ pub fn read(
                         found: index,
                     });
                 }
-                let v: Vec<&str> = line.split_whitespace().collect();
-                let get = |k: usize| -> Result<f64, FormatError> {
-                    let s = v.get(first[k]).ok_or_else(|| FormatError::Data {
+                // PCL writes "nan" for missing points: it parses.
+                crate::text_values(&line, &picks, 0, values_per_line, &mut vals).map_err(
+                    |reason| FormatError::Data {
                         format: format(),
                         index,
-                        reason: format!(
-                            "{} values on the line, {values_per_line} expected",
-                            v.len()
-                        ),
-                    })?;
-                    // PCL writes "nan" for missing points.
-                    s.parse::<f64>().map_err(|_| FormatError::Data {
-                        format: format(),
-                        index,
-                        reason: format!("'{s}' is not a number"),
-                    })
-                };
-                let a = attrs.decode(&h.fields, &mut |k| get(k))?;
-                cloud.push_with(DVec3::new(get(ix)?, get(iy)?, get(iz)?), &a);
+                        reason,
+                    },
+                )?;
+                let a = attrs.decode(&h.fields, &mut |k| Ok(vals[k]))?;
+                cloud.push_with(DVec3::new(vals[ix], vals[iy], vals[iz]), &a);
                 if index % step == 0 {
                     progress(input.bytes, index);
                 }
@@ -536,6 +548,25 @@ mod tests {
             .contains("before the start"));
     }
 
+    /// A header declaring records of 300 MB (600 fields of 65 536 doubles) and no points
+    /// allocates nothing for them (it allocated one record).
+    #[test]
+    fn no_points_allocate_no_record() {
+        crate::bounded("pcd::tests::no_points_allocate_no_record", 128, || {
+            let wide = |one: &str| format!(" {one}").repeat(600);
+            let header = format!(
+                "VERSION 0.7\nFIELDS x y z{}\nSIZE 4 4 4{}\nTYPE F F F{}\nCOUNT 1 1 1{}\n\
+                 WIDTH 0\nHEIGHT 1\nPOINTS 0\nDATA binary\n",
+                wide("w"),
+                wide("8"),
+                wide("F"),
+                wide("65536")
+            );
+            let e = crate::read_bytes(header.as_bytes(), "w.pcd").unwrap_err();
+            assert_eq!(e.to_string(), "the PCD file holds no points");
+        });
+    }
+
     #[test]
     fn bad_files_say_why() {
         let mut out = Vec::new();
@@ -554,6 +585,16 @@ mod tests {
             e.to_string()
                 .contains("FIELDS, SIZE, TYPE and COUNT disagree"),
             "{e}"
+        );
+        let e = round_trip(
+            b"VERSION 0.7\nFIELDS x y intensity z\nSIZE 4 4 4 4\nTYPE F F F F\nCOUNT 1 1 2 1\n\
+              POINTS 2\nDATA ascii\n1 2 3 4 5\n1 2 3 4\n"
+                .to_vec(),
+        )
+        .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "bad PCD data at point 1: 4 values on the line, 5 expected"
         );
         let mut out = Vec::new();
         write_compressed(&mut out, &pts()).unwrap();

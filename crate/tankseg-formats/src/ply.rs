@@ -2,7 +2,7 @@
 //! properties are skipped, other elements (faces) ignored. And the contract's labelled PLY.
 
 use crate::scalar::{Decoder, Scalar};
-use crate::{Budget, CloudBuilder, FormatError, PointAttributes, ReadProgress, DECODE_RECORDS};
+use crate::{Budget, CloudBuilder, FormatError, PointAttributes, ReadProgress};
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
 use std::io::{BufRead, Write};
@@ -269,6 +269,9 @@ pub fn read(
         };
         if header.encoding == Encoding::Ascii {
             let mut vals = vec![0f64; wanted.len()];
+            // (property, slot in `wanted`) in the order the line gives them.
+            let mut picks: Vec<(usize, usize)> = wanted.iter().copied().zip(0..).collect();
+            picks.sort_unstable();
             let mut line = String::new();
             let step = (el.count / 200).max(1);
             for index in 0..el.count {
@@ -281,25 +284,13 @@ pub fn read(
                     });
                 }
                 bytes += n as u64;
-                let values: Vec<&str> = line.split_whitespace().collect();
-                if values.len() < layout.len() {
-                    return Err(FormatError::Data {
+                crate::text_values(&line, &picks, layout.len(), layout.len(), &mut vals).map_err(
+                    |reason| FormatError::Data {
                         format: "PLY",
                         index,
-                        reason: format!(
-                            "{} values on the line, {} expected",
-                            values.len(),
-                            layout.len()
-                        ),
-                    });
-                }
-                for (v, &k) in vals.iter_mut().zip(&wanted) {
-                    *v = values[k].parse::<f64>().map_err(|_| FormatError::Data {
-                        format: "PLY",
-                        index,
-                        reason: format!("'{}' is not a number", values[k]),
-                    })?;
-                }
+                        reason,
+                    },
+                )?;
                 let (p, a) = point(&vals);
                 cloud.push_with(p, &a); // keeps only the attributes enabled
                 if index % step == 0 {
@@ -323,10 +314,15 @@ pub fn read(
             // The one type of x, y and z when they share it, little-endian.
             let xyz_le =
                 Some(layout[xyz[0]].1).filter(|&s| !big && xyz.iter().all(|&k| layout[k].1 == s));
-            let mut block = vec![0u8; DECODE_RECORDS * stride];
+            // No more than the file holds (`bound` records; one record is smaller than the
+            // header that declares it).
+            let per_block = (crate::block_records(stride) as u64)
+                .min(el.count.min(bound))
+                .max(1);
+            let mut block = vec![0u8; per_block as usize * stride];
             let mut index = 0u64;
             while index < el.count {
-                let n = (el.count - index).min(DECODE_RECORDS as u64) as usize;
+                let n = (el.count - index).min(per_block) as usize;
                 let want = n * stride;
                 let got = crate::read_up_to(r, &mut block[..want])?;
                 if got < want {
@@ -501,6 +497,7 @@ pub fn read_labels(r: &mut dyn BufRead) -> Result<crate::LabelledPoints, FormatE
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::DECODE_RECORDS;
 
     fn read_bytes(b: &[u8]) -> Result<Cloud, FormatError> {
         read(
@@ -602,6 +599,37 @@ mod tests {
         );
     }
 
+    /// Records so wide that a block of [`DECODE_RECORDS`] would not fit in memory (200 000
+    /// properties a vertex: 52 GB, which aborted) are read a few at a time, over several blocks.
+    #[test]
+    fn wide_records_a_few_at_a_time() {
+        crate::bounded("ply::tests::wide_records_a_few_at_a_time", 512, || {
+            const EXTRA: usize = 200_000;
+            let n = 30;
+            let mut b = format!(
+                "ply\nformat binary_little_endian 1.0\nelement vertex {n}\n\
+                 property float x\nproperty float y\nproperty float z\n"
+            );
+            for k in 0..EXTRA {
+                b += &format!("property float p{k}\n");
+            }
+            b += "end_header\n";
+            let mut b = b.into_bytes();
+            let point = |i: usize| DVec3::new(i as f64, -(i as f64), 0.5);
+            for i in 0..n {
+                for v in point(i).to_array() {
+                    b.extend_from_slice(&(v as f32).to_le_bytes());
+                }
+                b.resize(b.len() + 4 * EXTRA, 0);
+            }
+            let c = read_bytes(&b).unwrap();
+            assert_eq!(c.points.len(), n);
+            for (i, p) in c.points.iter().enumerate() {
+                assert_eq!(c.offset + p.as_dvec3(), point(i));
+            }
+        });
+    }
+
     #[test]
     fn bad_files_say_what_is_wrong() {
         let msg = |b: &[u8]| read_bytes(b).err().unwrap().to_string();
@@ -617,6 +645,7 @@ mod tests {
         let truncated = b"ply\nformat binary_little_endian 1.0\nelement vertex 1000000000\nproperty float x\nproperty float y\nproperty float z\nend_header\n\0\0\0\0\0\0\0\0\0\0\0\0";
         assert_eq!(msg(truncated), "the file is truncated: its header announces 1000000000 points but the data ends after 1");
         assert!(msg(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nend_header\n1 2 zz\n").contains("'zz' is not a number"));
+        assert!(msg(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nproperty float w\nend_header\n1 2 3\n").ends_with("point 0: 3 values on the line, 4 expected"));
         assert!(
             msg(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float a\nend_header\n1\n")
                 .contains("no x, y and z")
