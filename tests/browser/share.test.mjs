@@ -24,6 +24,17 @@ before(async () => {
 });
 after(() => session?.close());
 
+/// A copy of a bundle with its metadata changed by `edit`.
+function rewrite(bundle, edit) {
+  const m = bundle.readUInt32LE(12);
+  const meta = JSON.parse(bundle.subarray(16, 16 + m).toString('utf8'));
+  edit(meta);
+  const json = Buffer.from(JSON.stringify(meta));
+  const head = Buffer.from(bundle.subarray(0, 16));
+  head.writeUInt32LE(json.length, 12);
+  return Buffer.concat([head, json, bundle.subarray(16 + m)]);
+}
+
 async function share(page, button) {
   await page.click('#share', { force: true });
   await page.fill('#share-name', TITLE);
@@ -82,15 +93,8 @@ test('a bundle of the demo tank opens read-only in a fresh page with the same nu
 });
 
 test('a bundle\'s text cannot become a spreadsheet formula in Copy as CSV', async () => {
-  const good = readFileSync(bundlePath);
-  const m = good.readUInt32LE(12);
-  const meta = JSON.parse(good.subarray(16, 16 + m).toString('utf8'));
-  meta.report.hull['=HYPERLINK("http://x.invalid","click")'] = null;
-  const json = Buffer.from(JSON.stringify(meta));
-  const length = Buffer.alloc(4);
-  length.writeUInt32LE(json.length);
   const path = join(dir, 'formula.tankseg');
-  writeFileSync(path, Buffer.concat([good.subarray(0, 12), length, json, good.subarray(16 + m)]));
+  writeFileSync(path, rewrite(readFileSync(bundlePath), (meta) => { meta.report.hull['=HYPERLINK("http://x.invalid","click")'] = null; }));
   const fresh = await context.newPage();
   await context.grantPermissions(['clipboard-read', 'clipboard-write'], { origin: new URL(server.url).origin });
   await fresh.goto(server.url);
@@ -136,13 +140,7 @@ test('hostile bundles give their messages and change nothing', async () => {
     ['absurd.tankseg', Buffer.concat([good.subarray(0, 12), Buffer.from([0xff, 0xff, 0xff, 0x7f]), good.subarray(16)]), /announces 2147483647 bytes of metadata/],
   ];
   // A valid bundle whose report is no report: refused before the page turns read-only.
-  const m = good.readUInt32LE(12);
-  const meta = JSON.parse(good.subarray(16, 16 + m).toString('utf8'));
-  meta.report = {};
-  const json = Buffer.from(JSON.stringify(meta));
-  const length = Buffer.alloc(4);
-  length.writeUInt32LE(json.length);
-  cases.push(['no-report.tankseg', Buffer.concat([good.subarray(0, 12), length, json, good.subarray(16 + m)]), /the bundle's report is not one this tankseg reads/]);
+  cases.push(['no-report.tankseg', rewrite(good, (meta) => { meta.report = {}; }), /the bundle's report is not one this tankseg reads/]);
   for (const [name, bytes, message] of cases) {
     const path = join(dir, name);
     writeFileSync(path, bytes);
