@@ -8,27 +8,36 @@ import { onResult } from './results.js';
 export const DEMO = { points: 1_000_000, seed: 1 };
 
 export function startWorker() {
-  state.workerInfo = null;
   const worker = new Worker(new URL('./worker.js', import.meta.url), { type: 'module' });
-  worker.onmessage = (e) => onWorkerMessage(e.data);
+  // A stopped worker's last messages may still come in: only the current worker's count.
+  worker.onmessage = (e) => {
+    if (state.worker === worker) onWorkerMessage(e.data);
+  };
   worker.onerror = (e) => {
     e.preventDefault();
-    restartAfterCrash(`the compute worker failed: ${e.message || 'unknown error'}`);
+    if (state.worker === worker) restartAfterCrash(`the compute worker failed: ${e.message || 'unknown error'}`);
   };
   state.worker = worker;
 }
 
-/// The worker, if any, goes (the read-only viewer needs none).
+/// The worker, if any, goes, and the run under way with it (the read-only viewer needs none).
 export function stopWorker() {
   if (state.worker) state.worker.terminate();
   state.worker = null;
+  state.workerInfo = null;
+  state.job = null;
+}
+
+/// The pipeline runs inside the worker: a fresh worker is the one way to stop a run at any
+/// moment, in both builds. The result on screen lives here and stays.
+function restartWorker() {
+  stopWorker();
+  startWorker();
 }
 
 function restartAfterCrash(message) {
   showError(`${message}. The worker was restarted; the previous result is kept.`);
-  stopWorker();
-  state.job = null;
-  startWorker();
+  restartWorker();
   setStatus('idle');
 }
 
@@ -89,6 +98,8 @@ function configJson() {
 function begin(info, message) {
   message.config = configJson();
   $('error').hidden = true;
+  // One run at a time: the one under way stops, or its result would come in under this one's name.
+  if (state.job) restartWorker();
   state.job = { ...info, started: performance.now() };
   onProgress(message.type === 'demo' ? 'generating the demo tank' : 'reading', 0);
   setStatus('running');
@@ -98,11 +109,7 @@ function begin(info, message) {
 
 export function cancel() {
   if (!state.job) return;
-  // The pipeline runs inside the worker: stopping the worker is the one cancel that works at
-  // any moment, in both builds. The result on screen lives here and stays.
-  stopWorker();
-  state.job = null;
-  startWorker();
+  restartWorker();
   setStatus('idle');
   showNotice('Cancelled. The previous result is still shown.');
 }

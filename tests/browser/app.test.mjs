@@ -534,6 +534,48 @@ test('Cancel stops a run at once and leaves the previous result; the next run wo
   assert.equal((await tableRows(page, 'webframe-table')).length, 5);
 });
 
+test('a scan opened while another runs (the demo\'s run on load first) stops that run: the page ends showing the last scan, under its name', async () => {
+  const first = join(dir, 'first.ply');
+  cli('generate', '--side', 'starboard', '--points', '2000000', '--seed', '12', '--out', first);
+  const last = join(dir, 'last.ply');
+  cli('generate', '--side', 'port', '--points', '400000', '--seed', '11', '--webframes', '4', '--webframe-spacing', '5.3', '--out', last);
+  const reportPath = join(dir, 'last-report.json');
+  cli('segment', last, '--side', 'port', '--report', reportPath);
+  const native = JSON.parse(readFileSync(reportPath, 'utf8'));
+  const page = await context.newPage();
+  try {
+    // Every text the source line shows, from the page's start.
+    await page.addInitScript(() => {
+      window.sourcesShown = [];
+      document.addEventListener('DOMContentLoaded', () => {
+        const source = document.getElementById('source');
+        new MutationObserver(() => window.sourcesShown.push(source.textContent)).observe(source, { childList: true, characterData: true, subtree: true });
+      });
+    });
+    await page.goto(server.url);
+    const running = () => page.evaluate(() => document.body.dataset.state);
+    await page.waitForFunction(() => document.body.dataset.state === 'running', null, { timeout: 120_000, polling: 50 });
+    await page.selectOption('#side', 'starboard');
+    assert.equal(await running(), 'running', 'the demo still runs');
+    await page.setInputFiles('#file-input', first);
+    await page.waitForFunction(() => document.getElementById('progress-stage').textContent === 'outliers + normals', null, { timeout: 120_000, polling: 50 });
+    await page.selectOption('#side', 'port');
+    assert.equal(await running(), 'running', 'first.ply still runs');
+    await page.setInputFiles('#file-input', last);
+    await waitForIdle(page);
+    assert.match(await page.textContent('#source'), /^last\.ply: 400,000 points/);
+    await assertSpacings(page, 'webframe-table', native.webframe_spacings, 'Δx');
+    await assertSpacings(page, 'stringer-table', native.stringer_spacings, 'Δz');
+    assert.match(await page.textContent('#side-note'), /^Segmented as a port tank/);
+    assert.equal(await page.isVisible('#error'), false, await page.textContent('#error-text'));
+    // No other result was ever shown: not the demo's, not first.ply's, none without a name.
+    const results = (await page.evaluate(() => window.sourcesShown)).filter((s) => s.includes(': '));
+    assert.ok(results.length > 0 && results.every((s) => s.startsWith('last.ply: ')), JSON.stringify(results));
+  } finally {
+    await page.close();
+  }
+});
+
 test('a panic in the worker is reported, the worker restarted, the result kept', async () => {
   const { page } = app;
   const before = await tableRows(page, 'webframe-table');
