@@ -125,18 +125,21 @@ function shareName() {
   return (t || baseName()).replace(/[^\w.-]+/g, '_');
 }
 
-/// Opens a bundle read-only: no Run, no editing; the sender's text shown as text.
+/// Opens a bundle read-only: no Run, no editing; the sender's text shown as text. The bundle is
+/// read and checked whole before the page changes: a refused one leaves everything as it was.
 export function openBundle(bytes, name) {
-  let meta;
-  let offset;
+  let opened;
   try {
-    const [json, o] = state.viewer.open_bundle(bytes);
-    meta = JSON.parse(json);
-    offset = Array.from(o);
+    opened = state.page.read_bundle(bytes);
   } catch (e) {
     showError(`${name}: ${e.message || e}`);
     return false;
   }
+  const meta = JSON.parse(opened.meta_json());
+  const offset = Array.from(opened.offset());
+  // The run under way stops first: its result would come in over the bundle.
+  stopWorker();
+  state.viewer.show_bundle(opened);
   enterReadOnly(meta);
   show({ report: meta.report, name, offset, truth: null, elapsed: 0, view: meta.view, shownPoints: meta.cloud.points });
   return true;
@@ -158,7 +161,6 @@ function enterReadOnly(meta) {
   for (const id of ['cad-webframe', 'cad-stringers', 'cad-tolerance']) $(id).readOnly = true;
   $('cad-note').textContent = 'Drawing values as the sender entered them.';
   showSenderLimits(meta.limits);
-  stopWorker();
 }
 
 /// The share dialog: save a bundle, or export the standalone report.

@@ -7,6 +7,7 @@ import assert from 'node:assert/strict';
 import { readFileSync, writeFileSync, cpSync } from 'node:fs';
 import { join } from 'node:path';
 import { pathToFileURL } from 'node:url';
+import { deflateRawSync, inflateRawSync } from 'node:zlib';
 import { ROOT, serve, browser, openApp, appSession, waitForIdle, tableRows, shownSpacings, tempDir, colourCounts, settle, legendColour } from './harness.mjs';
 
 const dir = tempDir();
@@ -24,15 +25,24 @@ before(async () => {
 });
 after(() => session?.close());
 
-/// A copy of a bundle with its metadata changed by `edit`.
-function rewrite(bundle, edit) {
+/// A copy of a bundle with its metadata changed by `edit`; with `formatOne`, as format 1.0 wrote
+/// it (docs/bundle-format.md: no deviation array in the points).
+function rewrite(bundle, edit, { formatOne = false } = {}) {
   const m = bundle.readUInt32LE(12);
   const meta = JSON.parse(bundle.subarray(16, 16 + m).toString('utf8'));
   edit(meta);
   const json = Buffer.from(JSON.stringify(meta));
   const head = Buffer.from(bundle.subarray(0, 16));
   head.writeUInt32LE(json.length, 12);
-  return Buffer.concat([head, json, bundle.subarray(16 + m)]);
+  let points = bundle.subarray(16 + m);
+  if (formatOne) {
+    head.writeUInt16LE(1, 8);
+    const payload = deflateRawSync(inflateRawSync(points.subarray(8)).subarray(0, 9 * meta.cloud.points));
+    points = Buffer.alloc(8 + payload.length);
+    points.writeBigUInt64LE(BigInt(payload.length));
+    payload.copy(points, 8);
+  }
+  return Buffer.concat([head, json, points]);
 }
 
 async function share(page, button) {
@@ -152,6 +162,68 @@ test('hostile bundles give their messages and change nothing', async () => {
   }
   assert.deepEqual(await tableRows(page, 'webframe-table'), before);
   assert.equal(await page.evaluate(() => window.tankseg.readOnly), false);
+});
+
+/// What the page shows of its result, everything a refused bundle must leave as it was.
+function shownResult(page) {
+  return page.evaluate(() => {
+    const text = (id) => document.getElementById(id).textContent;
+    const rows = (id) => [...document.querySelectorAll(`#${id} tbody tr`)].map((tr) => tr.textContent);
+    return {
+      source: text('source'),
+      tables: ['hull-table', 'webframe-table', 'stringer-table', 'deformation-table', 'coverage-table'].map(rows),
+      cad: ['cad-webframe', 'cad-stringers', 'cad-tolerance'].map((id) => document.getElementById(id).value),
+      readOnly: window.tankseg.readOnly,
+      worker: window.tankseg.worker !== null,
+      camera: window.tankseg.camera(),
+      drawn: window.tankseg.drawn(),
+      report: JSON.stringify(window.tankseg.result.report),
+    };
+  });
+}
+
+test('a format 1.x bundle opens whole, without findings; one whose findings are malformed is refused whole', async () => {
+  // As tankseg before the findings wrote it: no deformations, coverage, scan quality or limits.
+  const old = (meta) => {
+    for (const k of ['deformations', 'coverage', 'scan_quality']) delete meta.report[k];
+    delete meta.limits;
+  };
+  const good = readFileSync(bundlePath);
+  const { page } = app;
+  const before = await shownResult(page);
+  const malformed = join(dir, 'malformed-findings.tankseg');
+  writeFileSync(malformed, rewrite(good, (meta) => {
+    old(meta);
+    meta.report.deformations = [{ surface: 'bottom', depth_m: 'deep' }];
+  }, { formatOne: true }));
+  await page.setInputFiles('#file-input', malformed);
+  await page.waitForSelector('#error:not([hidden])');
+  assert.match(await page.textContent('#error-text'), /^malformed-findings\.tankseg: the bundle's report is not one this tankseg reads/);
+  await settle(page);
+  assert.deepEqual(await shownResult(page), before);
+  await page.click('#error-close', { force: true });
+
+  const path = join(dir, 'format-1.tankseg');
+  writeFileSync(path, rewrite(good, old, { formatOne: true }));
+  const fresh = await context.newPage();
+  const errors = [];
+  fresh.on('pageerror', (e) => errors.push(e.message));
+  try {
+    await fresh.goto(server.url);
+    await waitForIdle(fresh);
+    await fresh.setInputFiles('#file-input', path);
+    await fresh.waitForFunction(() => window.tankseg.readOnly && document.body.dataset.state === 'done', null, { polling: 100 });
+    assert.match(await fresh.textContent('#source'), /^format-1\.tankseg: /);
+    assert.deepEqual(await shownSpacings(fresh, 'webframe-table'), await shownSpacings(page, 'webframe-table'));
+    assert.equal(await fresh.textContent('#deformation-count'), '(0)');
+    assert.equal(await fresh.textContent('#hole-count'), '(0 holes)');
+    // (isDisabled on an option asks its select)
+    assert.equal(await fresh.$eval('#colour-by option[value="deviation"]', (o) => o.disabled), true, 'no deviation map in 1.x');
+    assert.equal(await fresh.isVisible('#error'), false, await fresh.textContent('#error-text'));
+    assert.deepEqual(errors, []);
+  } finally {
+    await fresh.close();
+  }
 });
 
 test('the standalone report opens from file:// with no network: canvas, tables, header', async () => {

@@ -44,16 +44,20 @@ pub fn bundle_file(
     Ok(out)
 }
 
-/// A bundle's scene and metadata. A bundle is someone else's file: every failure is a message.
+/// A bundle's scene and metadata, read and checked whole. A bundle is someone else's file: every
+/// failure is a message. The metadata's report is the scene's, as this tankseg reads it: every
+/// field there, those a 1.x bundle lacks (the findings) at their defaults, so that the page
+/// finds nothing missing once it has started to show it.
 pub fn open_bundle(bytes: &[u8]) -> Result<(Scene, bundle::Meta), String> {
-    let b = bundle::read(bytes).map_err(|e| e.to_string())?;
-    let report = serde_json::from_value(b.meta.report.clone())
+    let mut b = bundle::read(bytes).map_err(|e| e.to_string())?;
+    let report = serde_json::from_value(std::mem::take(&mut b.meta.report))
         .map_err(|e| format!("the bundle's report is not one this tankseg reads: {e}"))?;
     let positions: Vec<f32> = b.points.iter().flat_map(|p| p.to_array()).collect();
     let mut scene = Scene::new(positions, b.labels, b.instances, b.offset, report)?;
     if let Some(d) = b.deviation {
         scene.set_deviation(d)?;
     }
+    b.meta.report = serde_json::to_value(scene.report()).expect("a report serialises");
     Ok((scene, b.meta))
 }
 
@@ -164,5 +168,23 @@ mod tests {
         .unwrap();
         let err = open_bundle(&bad).err().unwrap();
         assert!(err.contains("report is not one"), "{err}");
+        // A report from before the findings (format 1.x) opens with them empty, there for the page.
+        let mut old = serde_json::to_value(s.report()).unwrap();
+        for key in ["deformations", "coverage", "scan_quality"] {
+            old.as_object_mut().unwrap().remove(key);
+        }
+        let old = bundle_file(
+            &s,
+            bundle::Meta {
+                report: old,
+                ..Default::default()
+            },
+            1000,
+        )
+        .unwrap();
+        let report = open_bundle(&old).unwrap().1.report;
+        assert_eq!(report["deformations"], serde_json::json!([]));
+        assert_eq!(report["coverage"], serde_json::json!({}));
+        assert_eq!(report["scan_quality"], serde_json::json!([]));
     }
 }

@@ -10,7 +10,7 @@ mod viewer;
 
 pub use files::{bundle_file, labels_file, open_bundle};
 #[cfg(target_arch = "wasm32")]
-pub use viewer::Viewer;
+pub use viewer::{read_bundle, OpenedBundle, Viewer};
 
 use tankseg_core::{Class, Stage};
 use tankseg_viewer::scene::Scene;

@@ -75,19 +75,9 @@ impl Viewer {
         Ok(())
     }
 
-    /// Opens a results bundle and shows it; gives back its metadata (JSON) and, in `offset`, the
-    /// input coordinates of the cloud's local origin.
-    pub fn open_bundle(&mut self, bytes: &[u8]) -> Result<js_sys::Array, JsError> {
-        let (scene, meta) = files::open_bundle(bytes).map_err(|e| JsError::new(&e))?;
-        let offset: js_sys::Array = scene
-            .offset()
-            .to_array()
-            .iter()
-            .map(|&v| JsValue::from_f64(v))
-            .collect();
-        self.show(scene);
-        let meta = serde_json::to_string(&meta).expect("metadata serialises");
-        Ok(js_sys::Array::of2(&meta.into(), &offset))
+    /// Shows a bundle [`read_bundle`] opened (the object is used up).
+    pub fn show_bundle(&mut self, bundle: OpenedBundle) {
+        self.show(bundle.scene);
     }
 
     fn show(&mut self, scene: Scene) {
@@ -316,6 +306,36 @@ impl Viewer {
         self.scene()
             .ok_or_else(|| JsError::new("no segmented cloud: segment a scan first"))
     }
+}
+
+/// A results bundle read and checked whole, its scene built, not shown yet: the page may still ask
+/// the user, and a refused bundle has changed nothing.
+#[wasm_bindgen]
+pub struct OpenedBundle {
+    scene: Scene,
+    meta: String,
+}
+
+#[wasm_bindgen]
+impl OpenedBundle {
+    /// The metadata, JSON, its report as the scene reads it (see [`files::open_bundle`]).
+    pub fn meta_json(&self) -> String {
+        self.meta.clone()
+    }
+
+    /// The input coordinates of the cloud's local origin.
+    pub fn offset(&self) -> Vec<f64> {
+        self.scene.offset().to_array().to_vec()
+    }
+}
+
+/// Opens a results bundle; every failure is a message, and nothing is shown (see
+/// [`Viewer::show_bundle`]).
+#[wasm_bindgen]
+pub fn read_bundle(bytes: &[u8]) -> Result<OpenedBundle, JsError> {
+    let (scene, meta) = files::open_bundle(bytes).map_err(|e| JsError::new(&e))?;
+    let meta = serde_json::to_string(&meta).expect("metadata serialises");
+    Ok(OpenedBundle { scene, meta })
 }
 
 /// Whether WebGL runs on the CPU (SwiftShader, llvmpipe), by the renderer's name.
