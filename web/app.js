@@ -70,7 +70,7 @@ async function main() {
   const url = new URLSearchParams(location.search).get('bundle');
   if (url) {
     try {
-      if (openBundle(await fetchBundle(url), url.split('/').pop())) return;
+      if (await openBundle(await fetchBundle(url), url.split('/').pop())) return;
     } catch (e) {
       showError(`cannot load the bundle ${url}: ${e.message || e}`);
     }

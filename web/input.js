@@ -8,7 +8,7 @@ import { isBundle, openBundle } from './share.js';
 async function chooseFile(file) {
   if (!file) return;
   if (await isBundle(file)) {
-    openBundle(new Uint8Array(await file.arrayBuffer()), file.name);
+    await openBundle(new Uint8Array(await file.arrayBuffer()), file.name);
     return;
   }
   if (state.readOnly) {

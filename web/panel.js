@@ -161,7 +161,7 @@ const DRAWING = ['cad-webframe', 'cad-stringers'];
 /// say so); a user's scan starts with none, unless it is the same scan run again with values the
 /// user typed. Values the user did not type are never shared.
 export function drawingValuesFor(result, previous) {
-  const typed = DRAWING.some((id) => $(id).dataset.source === 'user');
+  const typed = drawingValuesTyped();
   if (result.truth) {
     const { webframe_spacings: w, stringer_spacings: st } = result.truth;
     $('cad-webframe').value = w.length ? w[0].toFixed(2) : '';
@@ -175,6 +175,11 @@ export function drawingValuesFor(result, previous) {
     }
     $('cad-note').textContent = '';
   }
+}
+
+/// Whether the drawing values shown are the user's own, typed.
+export function drawingValuesTyped() {
+  return DRAWING.some((id) => $(id).dataset.source === 'user');
 }
 
 /// The drawing values the user typed (the bundle's), empty for any they did not.

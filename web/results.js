@@ -10,12 +10,12 @@ import { renderFindings } from './findings.js';
 /// The worker's result message: the viewer takes the cloud and the report, the page shows it.
 export function onResult(m) {
   const elapsed = state.job ? performance.now() - state.job.started : 0;
-  const name = state.job ? state.job.name : '';
+  const { name, kind } = state.job ?? { name: '', kind: 'demo' };
   state.job = null;
   try {
     state.viewer.set_result(m.positions, m.labels, m.instances, m.deviation ?? undefined, m.offset, m.report);
     show({
-      report: JSON.parse(m.report), name, offset: m.offset,
+      report: JSON.parse(m.report), name, kind, offset: m.offset,
       truth: m.truth ? JSON.parse(m.truth) : null, elapsed, memoryBytes: m.memoryBytes,
       intensity: m.intensity, colour: m.colour,
     });

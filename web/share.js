@@ -4,7 +4,7 @@
 
 import { $, state, setStatus, showError, showProgress } from './state.js';
 import { show } from './results.js';
-import { baseName, download, typedDrawingValues } from './panel.js';
+import { baseName, download, drawingValuesTyped, typedDrawingValues } from './panel.js';
 import { showSenderLimits, typedLimits } from './findings.js';
 import { stopWorker } from './compute.js';
 
@@ -125,14 +125,51 @@ function shareName() {
   return (t || baseName()).replace(/[^\w.-]+/g, '_');
 }
 
+/// What of the user's own a bundle would replace, in words (null for nothing: the demo tank, a
+/// shared result): a run of their scan under way, its result, drawing values they typed.
+function ownWork() {
+  if (state.readOnly) return null;
+  const own = [];
+  if (state.result && state.result.kind === 'file') own.push(`your result of ${state.result.name}`);
+  if (state.job && state.job.kind === 'file') own.push(`the run of ${state.job.name} under way (it stops)`);
+  if (drawingValuesTyped()) own.push('the drawing values you typed');
+  return own.length ? own.join(', ') : null;
+}
+
+/// Asks whether the shared result may replace the user's own (`own`, in words); resolves to the
+/// answer.
+function confirmReplace(name, own) {
+  const dialog = $('replace-dialog');
+  $('replace-text').textContent = `${name} opens read-only in place of ${own}, which would be gone: `
+    + 'to keep them, choose Keep mine and save them first (Share… writes a bundle), or open the shared result in another tab.';
+  dialog.showModal();
+  // The answer from the buttons themselves (or Escape): Chromium fires the dialog's close event
+  // with the next animation frame, which a page may not draw for a while (seen headless).
+  return new Promise((resolve) => {
+    const answer = (open) => () => {
+      dialog.close();
+      resolve(open);
+    };
+    $('replace-open').onclick = answer(true);
+    $('replace-keep').onclick = answer(false);
+    dialog.oncancel = answer(false);
+  });
+}
+
 /// Opens a bundle read-only: no Run, no editing; the sender's text shown as text. The bundle is
 /// read and checked whole before the page changes: a refused one leaves everything as it was.
-export function openBundle(bytes, name) {
+/// Over the user's own result the page asks first.
+export async function openBundle(bytes, name) {
   let opened;
   try {
     opened = state.page.read_bundle(bytes);
   } catch (e) {
     showError(`${name}: ${e.message || e}`);
+    return false;
+  }
+  const own = ownWork();
+  if (own && !(await confirmReplace(name, own))) {
+    opened.free();
     return false;
   }
   const meta = JSON.parse(opened.meta_json());
@@ -141,7 +178,7 @@ export function openBundle(bytes, name) {
   stopWorker();
   state.viewer.show_bundle(opened);
   enterReadOnly(meta);
-  show({ report: meta.report, name, offset, truth: null, elapsed: 0, view: meta.view, shownPoints: meta.cloud.points });
+  show({ report: meta.report, name, kind: 'bundle', offset, truth: null, elapsed: 0, view: meta.view, shownPoints: meta.cloud.points });
   return true;
 }
 

@@ -27,8 +27,9 @@ export const state = {
   job: null,
   /// The scan last opened, for Run.
   pendingFile: null,
-  /// What is on screen: {report, name, offset, counts, truth, elapsed, memoryBytes, intensity,
-  /// colour, shownPoints}; it changes only when a new result is complete.
+  /// What is on screen: {report, name, kind ('demo', 'file' or 'bundle'), offset, counts, truth,
+  /// elapsed, memoryBytes, intensity, colour, shownPoints}; it changes only when a new result is
+  /// complete.
   result: null,
   /// A shared result is shown: no Run, no editing, no worker.
   readOnly: false,

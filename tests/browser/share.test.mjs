@@ -8,7 +8,10 @@ import { readFileSync, writeFileSync, cpSync } from 'node:fs';
 import { join } from 'node:path';
 import { pathToFileURL } from 'node:url';
 import { deflateRawSync, inflateRawSync } from 'node:zlib';
-import { ROOT, serve, browser, openApp, appSession, waitForIdle, tableRows, shownSpacings, tempDir, colourCounts, settle, legendColour } from './harness.mjs';
+import {
+  ROOT, serve, browser, openApp, appSession, waitForIdle, tableRows, shownSpacings, tempDir, colourCounts, settle, legendColour,
+  cli, openScan,
+} from './harness.mjs';
 
 const dir = tempDir();
 let server;
@@ -223,6 +226,44 @@ test('a format 1.x bundle opens whole, without findings; one whose findings are 
     assert.deepEqual(errors, []);
   } finally {
     await fresh.close();
+  }
+});
+
+test('a bundle opened over the user\'s own result asks first: kept, the result and typed values stay; opened, the run under way stops', async () => {
+  const scan = join(dir, 'own.ply');
+  cli('generate', '--side', 'port', '--points', '300000', '--seed', '4', '--webframes', '4', '--webframe-spacing', '5.1', '--out', scan);
+  const big = join(dir, 'own-big.ply');
+  cli('generate', '--side', 'starboard', '--points', '2000000', '--seed', '6', '--out', big);
+  const page = await context.newPage();
+  try {
+    await page.goto(server.url);
+    await waitForIdle(page);
+    await openScan(page, scan, 'port');
+    await waitForIdle(page);
+    await page.fill('#cad-webframe', '5.1');
+    const before = await shownResult(page);
+    await page.setInputFiles('#file-input', bundlePath);
+    await page.waitForSelector('#replace-dialog[open]');
+    assert.match(await page.textContent('#replace-text'), /demo\.tankseg.*own\.ply.*drawing values you typed/s);
+    await page.click('#replace-keep');
+    await page.waitForSelector('#replace-dialog', { state: 'hidden' });
+    assert.deepEqual(await shownResult(page), before);
+
+    // Opened while a scan of the user's runs: the run stops, its result never comes.
+    await page.setInputFiles('#file-input', big);
+    await page.waitForFunction(() => document.getElementById('progress-stage').textContent === 'outliers + normals', null, { timeout: 120_000, polling: 50 });
+    await page.setInputFiles('#file-input', bundlePath);
+    await page.waitForSelector('#replace-dialog[open]');
+    assert.match(await page.textContent('#replace-text'), /own-big\.ply/);
+    await page.click('#replace-open');
+    await page.waitForFunction(() => window.tankseg.readOnly && document.body.dataset.state === 'done', null, { polling: 100 });
+    assert.match(await page.textContent('#source'), /^demo\.tankseg: /);
+    assert.equal(await page.evaluate(() => window.tankseg.worker), null, 'no compute worker');
+    assert.equal(await page.isVisible('#cancel'), false);
+    await page.waitForTimeout(3000);
+    assert.match(await page.textContent('#source'), /^demo\.tankseg: /);
+  } finally {
+    await page.close();
   }
 });
 
