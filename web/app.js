@@ -29,6 +29,7 @@ async function main() {
   window.addEventListener('unhandledrejection', (e) => showError(`unexpected error: ${e.reason && e.reason.message ? e.reason.message : e.reason}`));
   try {
     await initPage(inline ? { module_or_path: inline.wasm } : undefined);
+    loadTables(page);
     state.viewer = new page.Viewer($('canvas'));
     // `?gpu-points=N`: hold at most N points on the GPU (the default comes from the device).
     const gpuPoints = Number(new URLSearchParams(location.search).get('gpu-points'));
@@ -37,7 +38,6 @@ async function main() {
     showError(`the 3D view cannot start: ${e.message || e}. tankseg needs a current browser (WebGL2 and WebAssembly SIMD: Chrome/Edge 91, Firefox 89, Safari 16.4 or later).`);
     return;
   }
-  loadTables(page);
   loadLimits(page);
   state.hiddenMask = 1 << classByKey('noise').slot; // noise hidden by default
   state.viewer.set_hidden_mask(state.hiddenMask);
@@ -60,6 +60,7 @@ async function main() {
     /// Holds at most `n` points on the GPU from now on (the result shown is uploaded again).
     pointBudget: (n) => { state.viewer.set_point_budget(n); requestRender(); },
     panic: () => post({ type: 'panic' }),
+    pagePanic: () => page.panic_for_test(),
     outOfMemory: () => post({ type: 'oom' }),
   };
   if (inline) {

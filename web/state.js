@@ -33,6 +33,9 @@ export const state = {
   result: null,
   /// A shared result is shown: no Run, no editing, no worker.
   readOnly: false,
+  /// The message of a panic in the page module: the call under way aborted and left the module as
+  /// it stood, so nothing the page does from then on can be trusted (see showError).
+  pagePanic: null,
   /// Classes hidden in the view (bit = class slot).
   hiddenMask: 0,
   /// The view's dimension labels ({kind, index, text}) and whether each is out of tolerance.
@@ -72,8 +75,13 @@ export function showProgress(stage, fraction, started) {
   if (started != null) $('progress-time').textContent = `${((performance.now() - started) / 1000).toFixed(1)} s`;
 }
 
+/// The error banner. Whatever failed, a panic in the page module is what it says from then on:
+/// the failures after it follow from it.
 export function showError(message) {
-  $('error-text').textContent = message;
+  state.pagePanic ??= state.page?.take_panic_message() ?? null;
+  $('error-text').textContent = state.pagePanic
+    ? `internal error in the page: ${state.pagePanic}. The view and the downloads cannot go on: reload the page.`
+    : message;
   $('error').hidden = false;
 }
 

@@ -586,6 +586,23 @@ test('a panic in the worker is reported, the worker restarted, the result kept',
   await page.waitForFunction(() => window.tankseg.worker !== null && window.tankseg.worker.threads >= 2, null, { polling: 100 });
 });
 
+test('a panic in the page module (main thread) is reported with its message, and stays reported', async () => {
+  const { page } = await openApp(context, server.url);
+  try {
+    // In an animation frame, as the render loop calls the page module.
+    await page.evaluate(() => requestAnimationFrame(() => window.tankseg.pagePanic()));
+    await page.waitForSelector('#error:not([hidden])');
+    const reported = /internal error in the page: .*test panic requested by the page.*reload the page/s;
+    assert.match(await page.textContent('#error-text'), reported);
+    // A later failure (the module is not used again after an abort) does not hide it.
+    await page.evaluate(() => setTimeout(() => { throw new Error('a later failure'); }));
+    await page.waitForTimeout(500);
+    assert.match(await page.textContent('#error-text'), reported);
+  } finally {
+    await page.close();
+  }
+});
+
 test('running out of memory on a pool thread is reported, not left hanging', async () => {
   const { page } = app;
   const before = await tableRows(page, 'webframe-table');

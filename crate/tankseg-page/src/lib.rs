@@ -16,6 +16,15 @@ use tankseg_core::{Class, Stage};
 use tankseg_viewer::scene::Scene;
 use wasm_bindgen::prelude::*;
 
+pub use tankseg_panic::{panic_for_test, take_panic_message};
+
+/// Installs the hook that keeps a panic's message: the page reports it in its banner instead of
+/// leaving a dead view (see `tankseg_panic`).
+#[wasm_bindgen(start)]
+pub fn start() {
+    tankseg_panic::install();
+}
+
 /// The contract's classes (`slot`, `code`, `key`, `name`, `colour`, `hull`), JSON: the page's
 /// legend and tables name and colour them from here.
 #[wasm_bindgen]

@@ -8,10 +8,6 @@
 //! progress travels through atomics. The one-thread build runs it to the end inside
 //! [`start_segment`] and reports progress through the JS callback as it goes.
 
-// The threaded build is nightly anyway; the hook reports a failed allocation on a pool thread.
-#![cfg_attr(feature = "threads", feature(alloc_error_hook))]
-
-mod panic;
 mod reader;
 
 use glam::DVec3;
@@ -25,12 +21,25 @@ use wasm_bindgen::prelude::*;
 #[cfg(feature = "threads")]
 pub use wasm_bindgen_rayon::init_thread_pool;
 
-pub use panic::take_panic_message;
+pub use tankseg_panic::{panic_for_test, take_panic_message};
 
-/// Installs the panic hook that keeps the panic's message for the page (see [`panic`]).
+/// Installs the hooks that keep a panic's message, or a failed allocation's size, for the page
+/// (see `tankseg_panic`).
 #[wasm_bindgen(start)]
 pub fn start() {
-    panic::install();
+    tankseg_panic::install();
+}
+
+/// Tests the out-of-memory path from the page: an allocation failure on a pool thread (threaded
+/// build) or on the worker's own thread.
+#[wasm_bindgen]
+pub fn out_of_memory_for_test() {
+    let fail =
+        || std::alloc::handle_alloc_error(std::alloc::Layout::from_size_align(3 << 29, 8).unwrap());
+    #[cfg(feature = "threads")]
+    rayon::spawn(fail);
+    #[cfg(not(feature = "threads"))]
+    fail();
 }
 
 /// Whether this is the threaded build.
