@@ -231,7 +231,9 @@ export function embedded() {
 const MAX_BUNDLE_BYTES = 512 * 2 ** 20;
 
 /// The bundle a link names (`?bundle=URL`): from this site only, at most MAX_BUNDLE_BYTES, its
-/// download shown in the progress line.
+/// download shown in the progress line. No redirect is followed: one may lead off this site, and
+/// the page cannot tell where a response came from once the service worker has passed it on (a
+/// response it makes has the request's URL).
 export async function fetchBundle(url) {
   const target = new URL(url, location.href);
   if (target.origin !== location.origin) {
@@ -240,7 +242,8 @@ export async function fetchBundle(url) {
   const started = performance.now();
   setStatus('running');
   try {
-    const r = await fetch(target);
+    const r = await fetch(target, { redirect: 'manual' });
+    if (r.type === 'opaqueredirect') throw new Error('the server redirected it elsewhere; a link must name the bundle itself, on this site');
     if (!r.ok) throw new Error(`the server answered ${r.status}`);
     const announced = Number(r.headers.get('content-length')) || 0;
     const tooBig = (bytes) => new Error(`the bundle is ${(bytes / 2 ** 20).toFixed(0)} MiB or more; at most ${MAX_BUNDLE_BYTES / 2 ** 20} MiB open here`);

@@ -5,6 +5,7 @@
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import { readFileSync, writeFileSync, cpSync } from 'node:fs';
+import { createServer } from 'node:http';
 import { join } from 'node:path';
 import { pathToFileURL } from 'node:url';
 import { deflateRawSync, inflateRawSync } from 'node:zlib';
@@ -141,6 +142,34 @@ test('?bundle=URL opens the bundle read-only', async () => {
   assert.equal(await other.evaluate(() => window.tankseg.readOnly), false);
   assert.ok(!requests.some((u) => new URL(u).hostname === 'elsewhere.invalid'), 'never requested');
   await other.close();
+});
+
+test('?bundle= refuses a redirect, never following it to another site', async () => {
+  // Another origin that would hand the bundle to anyone (CORS and CORP open).
+  let asked = 0;
+  const elsewhere = createServer((req, res) => {
+    asked++;
+    res.writeHead(200, { 'access-control-allow-origin': '*', 'cross-origin-resource-policy': 'cross-origin', 'content-type': 'application/octet-stream' });
+    res.end(readFileSync(bundlePath));
+  });
+  await new Promise((resolve) => elsewhere.listen(0, '127.0.0.1', resolve));
+  const target = `http://127.0.0.1:${elsewhere.address().port}/demo.tankseg`;
+  // On the context: the service worker's fetch is redirected too.
+  const redirect = (r) => r.fulfill({ status: 302, headers: { location: target } });
+  await context.route('**/moved/demo.tankseg', redirect);
+  const page = await context.newPage();
+  try {
+    await page.goto(`${server.url}?bundle=moved/demo.tankseg`);
+    await page.waitForSelector('#error:not([hidden])');
+    assert.match(await page.textContent('#error-text'), /cannot load the bundle moved\/demo\.tankseg: the server redirected it elsewhere/);
+    await waitForIdle(page);
+    assert.equal(await page.evaluate(() => window.tankseg.readOnly), false);
+    assert.equal(asked, 0, 'the other site was never asked');
+  } finally {
+    await page.close();
+    await context.unroute('**/moved/demo.tankseg', redirect);
+    elsewhere.close();
+  }
 });
 
 test('hostile bundles give their messages and change nothing', async () => {
