@@ -25,14 +25,25 @@ self.addEventListener('activate', (event) => {
   })());
 });
 
-// The new version takes over only when one tab asks and it is the only one: a second tab would go
-// on running the old version's scripts with the new version's workers and wasm.
+// The app's page, whatever its query (`?bundle=`): a window showing it is a tankseg tab. Other
+// windows of the origin (another app's pages) run none of tankseg's scripts.
+const APP_PAGES = ['./', 'index.html'].map((p) => new URL(p, self.location).href);
+function isTanksegTab(client) {
+  const url = new URL(client.url);
+  url.search = '';
+  url.hash = '';
+  return APP_PAGES.includes(url.href);
+}
+
+// The new version takes over only when one tab asks and it is the only tankseg tab: a second one
+// would go on running the old version's scripts with the new version's workers and wasm.
 self.addEventListener('message', (event) => {
   if (event.data !== 'activate-new-version') return;
   event.waitUntil((async () => {
-    const tabs = await self.clients.matchAll({ type: 'window', includeUncontrolled: true });
-    if (tabs.length <= 1) await self.skipWaiting();
-    else event.source.postMessage({ type: 'close-other-tabs', others: tabs.length - 1 });
+    const windows = await self.clients.matchAll({ type: 'window', includeUncontrolled: true });
+    const others = windows.filter((c) => c.id !== event.source.id && isTanksegTab(c)).length;
+    if (others === 0) await self.skipWaiting();
+    else event.source.postMessage({ type: 'close-other-tabs', others });
   })());
 });
 

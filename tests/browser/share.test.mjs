@@ -392,11 +392,15 @@ test('a new version replaces the cache only when the user reloads for it, and wh
     assert.match(await page.textContent('#update-note'), /A new version of tankseg is ready/);
     // Another app's cache on the same origin is not ours to delete.
     await page.evaluate(() => caches.open('other-app').then((c) => c.put('/other', new Response('keep'))));
-    // With a second tab open, the update waits: that tab would run old scripts on new files.
+    // With a second tab open, the update waits: that tab would run old scripts on new files. A
+    // window of another app on the same origin is not a tankseg tab: it counts for nothing.
+    writeFileSync(join(site, 'other.html'), '<!doctype html><title>another app</title><p>another app');
+    const otherApp = await ctx.newPage();
+    await otherApp.goto(`${host.url}other.html`);
     const second = await ctx.newPage();
-    await second.goto(host.url);
+    await second.goto(`${host.url}?segment-points=200000`);
     await page.click('#update-note button', { force: true });
-    await page.waitForFunction(() => document.getElementById('update-note').textContent.includes('close the other 1 tankseg tab'), null, { polling: 100 });
+    await page.waitForFunction(() => document.getElementById('update-note').textContent.includes('close the other 1 tankseg tab first'), null, { polling: 100 });
     assert.equal(await page.textContent('h1'), 'tankseg');
     await second.close();
     await Promise.all([page.waitForEvent('load'), page.click('#update-note button', { force: true })]);
