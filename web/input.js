@@ -28,6 +28,8 @@ export function bindInput() {
     chooseFile(e.target.files[0]);
     e.target.value = '';
   };
+  // A file chosen while the page was starting (the button is there before the page module is).
+  if (input.files.length) input.onchange({ target: input });
   $('open-label').onkeydown = (e) => {
     if (e.key === 'Enter' || e.key === ' ') {
       e.preventDefault();

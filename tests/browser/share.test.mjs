@@ -121,6 +121,25 @@ test('a bundle\'s text cannot become a spreadsheet formula in Copy as CSV', asyn
   await fresh.close();
 });
 
+test('a file chosen while the page is still starting opens once it has started', async () => {
+  const ctx = await browser({ serviceWorkers: 'block' });
+  try {
+    const page = await ctx.newPage();
+    // The page module comes late: the file is chosen before the page can take it.
+    await page.route('**/tankseg_page_bg.wasm', async (r) => {
+      await new Promise((resolve) => setTimeout(resolve, 3000));
+      await r.continue();
+    });
+    await page.goto(server.url);
+    assert.equal(await page.evaluate(() => window.tankseg), undefined, 'not started yet');
+    await page.setInputFiles('#file-input', bundlePath);
+    await page.waitForFunction(() => window.tankseg && window.tankseg.readOnly && document.body.dataset.state === 'done', null, { timeout: 60_000, polling: 100 });
+    assert.match(await page.textContent('#source'), /^demo\.tankseg: /);
+  } finally {
+    await ctx.close();
+  }
+});
+
 test('?bundle=URL opens the bundle read-only', async () => {
   const fresh = await context.newPage();
   // On the context: the app's service worker fetches it, out of a page route's sight.
