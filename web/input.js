@@ -8,7 +8,7 @@ import { isBundle, openBundle } from './share.js';
 async function chooseFile(file) {
   if (!file) return;
   if (await isBundle(file)) {
-    openBundle(new Uint8Array(await file.arrayBuffer()), file.name);
+    await openBundle(new Uint8Array(await file.arrayBuffer()), file.name);
     return;
   }
   if (state.readOnly) {
@@ -28,6 +28,8 @@ export function bindInput() {
     chooseFile(e.target.files[0]);
     e.target.value = '';
   };
+  // A file chosen while the page was starting (the button is there before the page module is).
+  if (input.files.length) input.onchange({ target: input });
   $('open-label').onkeydown = (e) => {
     if (e.key === 'Enter' || e.key === ' ') {
       e.preventDefault();

@@ -4,7 +4,7 @@
 
 import { $, state, setStatus, showError, showProgress } from './state.js';
 import { show } from './results.js';
-import { baseName, download, typedDrawingValues } from './panel.js';
+import { baseName, download, drawingValuesTyped, typedDrawingValues } from './panel.js';
 import { showSenderLimits, typedLimits } from './findings.js';
 import { stopWorker } from './compute.js';
 
@@ -125,20 +125,60 @@ function shareName() {
   return (t || baseName()).replace(/[^\w.-]+/g, '_');
 }
 
-/// Opens a bundle read-only: no Run, no editing; the sender's text shown as text.
-export function openBundle(bytes, name) {
-  let meta;
-  let offset;
+/// What of the user's own a bundle would replace, in words (null for nothing: the demo tank, a
+/// shared result): a run of their scan under way, its result, drawing values they typed.
+function ownWork() {
+  if (state.readOnly) return null;
+  const own = [];
+  if (state.result && state.result.kind === 'file') own.push(`your result of ${state.result.name}`);
+  if (state.job && state.job.kind === 'file') own.push(`the run of ${state.job.name} under way (it stops)`);
+  if (drawingValuesTyped()) own.push('the drawing values you typed');
+  return own.length ? own.join(', ') : null;
+}
+
+/// Asks whether the shared result may replace the user's own (`own`, in words); resolves to the
+/// answer.
+function confirmReplace(name, own) {
+  const dialog = $('replace-dialog');
+  $('replace-text').textContent = `${name} opens read-only in place of ${own}, which would be gone: `
+    + 'to keep them, choose Keep mine and save them first (Share… writes a bundle), or open the shared result in another tab.';
+  dialog.showModal();
+  // The answer from the buttons themselves (or Escape): Chromium fires the dialog's close event
+  // with the next animation frame, which a page may not draw for a while (seen headless).
+  return new Promise((resolve) => {
+    const answer = (open) => () => {
+      dialog.close();
+      resolve(open);
+    };
+    $('replace-open').onclick = answer(true);
+    $('replace-keep').onclick = answer(false);
+    dialog.oncancel = answer(false);
+  });
+}
+
+/// Opens a bundle read-only: no Run, no editing; the sender's text shown as text. The bundle is
+/// read and checked whole before the page changes: a refused one leaves everything as it was.
+/// Over the user's own result the page asks first.
+export async function openBundle(bytes, name) {
+  let opened;
   try {
-    const [json, o] = state.viewer.open_bundle(bytes);
-    meta = JSON.parse(json);
-    offset = Array.from(o);
+    opened = state.page.read_bundle(bytes);
   } catch (e) {
     showError(`${name}: ${e.message || e}`);
     return false;
   }
+  const own = ownWork();
+  if (own && !(await confirmReplace(name, own))) {
+    opened.free();
+    return false;
+  }
+  const meta = JSON.parse(opened.meta_json());
+  const offset = Array.from(opened.offset());
+  // The run under way stops first: its result would come in over the bundle.
+  stopWorker();
+  state.viewer.show_bundle(opened);
   enterReadOnly(meta);
-  show({ report: meta.report, name, offset, truth: null, elapsed: 0, view: meta.view, shownPoints: meta.cloud.points });
+  show({ report: meta.report, name, kind: 'bundle', offset, truth: null, elapsed: 0, view: meta.view, shownPoints: meta.cloud.points });
   return true;
 }
 
@@ -158,7 +198,6 @@ function enterReadOnly(meta) {
   for (const id of ['cad-webframe', 'cad-stringers', 'cad-tolerance']) $(id).readOnly = true;
   $('cad-note').textContent = 'Drawing values as the sender entered them.';
   showSenderLimits(meta.limits);
-  stopWorker();
 }
 
 /// The share dialog: save a bundle, or export the standalone report.
@@ -192,7 +231,9 @@ export function embedded() {
 const MAX_BUNDLE_BYTES = 512 * 2 ** 20;
 
 /// The bundle a link names (`?bundle=URL`): from this site only, at most MAX_BUNDLE_BYTES, its
-/// download shown in the progress line.
+/// download shown in the progress line. No redirect is followed: one may lead off this site, and
+/// the page cannot tell where a response came from once the service worker has passed it on (a
+/// response it makes has the request's URL).
 export async function fetchBundle(url) {
   const target = new URL(url, location.href);
   if (target.origin !== location.origin) {
@@ -201,7 +242,8 @@ export async function fetchBundle(url) {
   const started = performance.now();
   setStatus('running');
   try {
-    const r = await fetch(target);
+    const r = await fetch(target, { redirect: 'manual' });
+    if (r.type === 'opaqueredirect') throw new Error('the server redirected it elsewhere; a link must name the bundle itself, on this site');
     if (!r.ok) throw new Error(`the server answered ${r.status}`);
     const announced = Number(r.headers.get('content-length')) || 0;
     const tooBig = (bytes) => new Error(`the bundle is ${(bytes / 2 ** 20).toFixed(0)} MiB or more; at most ${MAX_BUNDLE_BYTES / 2 ** 20} MiB open here`);

@@ -5,9 +5,14 @@
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import { readFileSync, writeFileSync, cpSync } from 'node:fs';
+import { createServer } from 'node:http';
 import { join } from 'node:path';
 import { pathToFileURL } from 'node:url';
-import { ROOT, serve, browser, openApp, appSession, waitForIdle, tableRows, shownSpacings, tempDir, colourCounts, settle, legendColour } from './harness.mjs';
+import { deflateRawSync, inflateRawSync } from 'node:zlib';
+import {
+  ROOT, serve, browser, openApp, appSession, waitForIdle, tableRows, shownSpacings, tempDir, colourCounts, settle, legendColour,
+  cli, openScan,
+} from './harness.mjs';
 
 const dir = tempDir();
 let server;
@@ -23,6 +28,26 @@ before(async () => {
   ({ server, context, app } = session);
 });
 after(() => session?.close());
+
+/// A copy of a bundle with its metadata changed by `edit`; with `formatOne`, as format 1.0 wrote
+/// it (docs/bundle-format.md: no deviation array in the points).
+function rewrite(bundle, edit, { formatOne = false } = {}) {
+  const m = bundle.readUInt32LE(12);
+  const meta = JSON.parse(bundle.subarray(16, 16 + m).toString('utf8'));
+  edit(meta);
+  const json = Buffer.from(JSON.stringify(meta));
+  const head = Buffer.from(bundle.subarray(0, 16));
+  head.writeUInt32LE(json.length, 12);
+  let points = bundle.subarray(16 + m);
+  if (formatOne) {
+    head.writeUInt16LE(1, 8);
+    const payload = deflateRawSync(inflateRawSync(points.subarray(8)).subarray(0, 9 * meta.cloud.points));
+    points = Buffer.alloc(8 + payload.length);
+    points.writeBigUInt64LE(BigInt(payload.length));
+    payload.copy(points, 8);
+  }
+  return Buffer.concat([head, json, points]);
+}
 
 async function share(page, button) {
   await page.click('#share', { force: true });
@@ -82,15 +107,8 @@ test('a bundle of the demo tank opens read-only in a fresh page with the same nu
 });
 
 test('a bundle\'s text cannot become a spreadsheet formula in Copy as CSV', async () => {
-  const good = readFileSync(bundlePath);
-  const m = good.readUInt32LE(12);
-  const meta = JSON.parse(good.subarray(16, 16 + m).toString('utf8'));
-  meta.report.hull['=HYPERLINK("http://x.invalid","click")'] = null;
-  const json = Buffer.from(JSON.stringify(meta));
-  const length = Buffer.alloc(4);
-  length.writeUInt32LE(json.length);
   const path = join(dir, 'formula.tankseg');
-  writeFileSync(path, Buffer.concat([good.subarray(0, 12), length, json, good.subarray(16 + m)]));
+  writeFileSync(path, rewrite(readFileSync(bundlePath), (meta) => { meta.report.hull['=HYPERLINK("http://x.invalid","click")'] = null; }));
   const fresh = await context.newPage();
   await context.grantPermissions(['clipboard-read', 'clipboard-write'], { origin: new URL(server.url).origin });
   await fresh.goto(server.url);
@@ -101,6 +119,25 @@ test('a bundle\'s text cannot become a spreadsheet formula in Copy as CSV', asyn
   const text = await fresh.evaluate(() => navigator.clipboard.readText());
   assert.match(text, /^"hull","'=HYPERLINK\(""http:\/\/x\.invalid"",""click""\)","","","","","not found","",""$/m);
   await fresh.close();
+});
+
+test('a file chosen while the page is still starting opens once it has started', async () => {
+  const ctx = await browser({ serviceWorkers: 'block' });
+  try {
+    const page = await ctx.newPage();
+    // The page module comes late: the file is chosen before the page can take it.
+    await page.route('**/tankseg_page_bg.wasm', async (r) => {
+      await new Promise((resolve) => setTimeout(resolve, 3000));
+      await r.continue();
+    });
+    await page.goto(server.url);
+    assert.equal(await page.evaluate(() => window.tankseg), undefined, 'not started yet');
+    await page.setInputFiles('#file-input', bundlePath);
+    await page.waitForFunction(() => window.tankseg && window.tankseg.readOnly && document.body.dataset.state === 'done', null, { timeout: 60_000, polling: 100 });
+    assert.match(await page.textContent('#source'), /^demo\.tankseg: /);
+  } finally {
+    await ctx.close();
+  }
 });
 
 test('?bundle=URL opens the bundle read-only', async () => {
@@ -126,6 +163,34 @@ test('?bundle=URL opens the bundle read-only', async () => {
   await other.close();
 });
 
+test('?bundle= refuses a redirect, never following it to another site', async () => {
+  // Another origin that would hand the bundle to anyone (CORS and CORP open).
+  let asked = 0;
+  const elsewhere = createServer((req, res) => {
+    asked++;
+    res.writeHead(200, { 'access-control-allow-origin': '*', 'cross-origin-resource-policy': 'cross-origin', 'content-type': 'application/octet-stream' });
+    res.end(readFileSync(bundlePath));
+  });
+  await new Promise((resolve) => elsewhere.listen(0, '127.0.0.1', resolve));
+  const target = `http://127.0.0.1:${elsewhere.address().port}/demo.tankseg`;
+  // On the context: the service worker's fetch is redirected too.
+  const redirect = (r) => r.fulfill({ status: 302, headers: { location: target } });
+  await context.route('**/moved/demo.tankseg', redirect);
+  const page = await context.newPage();
+  try {
+    await page.goto(`${server.url}?bundle=moved/demo.tankseg`);
+    await page.waitForSelector('#error:not([hidden])');
+    assert.match(await page.textContent('#error-text'), /cannot load the bundle moved\/demo\.tankseg: the server redirected it elsewhere/);
+    await waitForIdle(page);
+    assert.equal(await page.evaluate(() => window.tankseg.readOnly), false);
+    assert.equal(asked, 0, 'the other site was never asked');
+  } finally {
+    await page.close();
+    await context.unroute('**/moved/demo.tankseg', redirect);
+    elsewhere.close();
+  }
+});
+
 test('hostile bundles give their messages and change nothing', async () => {
   const { page } = app;
   const good = readFileSync(bundlePath);
@@ -136,13 +201,7 @@ test('hostile bundles give their messages and change nothing', async () => {
     ['absurd.tankseg', Buffer.concat([good.subarray(0, 12), Buffer.from([0xff, 0xff, 0xff, 0x7f]), good.subarray(16)]), /announces 2147483647 bytes of metadata/],
   ];
   // A valid bundle whose report is no report: refused before the page turns read-only.
-  const m = good.readUInt32LE(12);
-  const meta = JSON.parse(good.subarray(16, 16 + m).toString('utf8'));
-  meta.report = {};
-  const json = Buffer.from(JSON.stringify(meta));
-  const length = Buffer.alloc(4);
-  length.writeUInt32LE(json.length);
-  cases.push(['no-report.tankseg', Buffer.concat([good.subarray(0, 12), length, json, good.subarray(16 + m)]), /the bundle's report is not one this tankseg reads/]);
+  cases.push(['no-report.tankseg', rewrite(good, (meta) => { meta.report = {}; }), /the bundle's report is not one this tankseg reads/]);
   for (const [name, bytes, message] of cases) {
     const path = join(dir, name);
     writeFileSync(path, bytes);
@@ -154,6 +213,106 @@ test('hostile bundles give their messages and change nothing', async () => {
   }
   assert.deepEqual(await tableRows(page, 'webframe-table'), before);
   assert.equal(await page.evaluate(() => window.tankseg.readOnly), false);
+});
+
+/// What the page shows of its result, everything a refused bundle must leave as it was.
+function shownResult(page) {
+  return page.evaluate(() => {
+    const text = (id) => document.getElementById(id).textContent;
+    const rows = (id) => [...document.querySelectorAll(`#${id} tbody tr`)].map((tr) => tr.textContent);
+    return {
+      source: text('source'),
+      tables: ['hull-table', 'webframe-table', 'stringer-table', 'deformation-table', 'coverage-table'].map(rows),
+      cad: ['cad-webframe', 'cad-stringers', 'cad-tolerance'].map((id) => document.getElementById(id).value),
+      readOnly: window.tankseg.readOnly,
+      worker: window.tankseg.worker !== null,
+      camera: window.tankseg.camera(),
+      drawn: window.tankseg.drawn(),
+      report: JSON.stringify(window.tankseg.result.report),
+    };
+  });
+}
+
+test('a format 1.x bundle opens whole, without findings; one whose findings are malformed is refused whole', async () => {
+  // As tankseg before the findings wrote it: no deformations, coverage, scan quality or limits.
+  const old = (meta) => {
+    for (const k of ['deformations', 'coverage', 'scan_quality']) delete meta.report[k];
+    delete meta.limits;
+  };
+  const good = readFileSync(bundlePath);
+  const { page } = app;
+  const before = await shownResult(page);
+  const malformed = join(dir, 'malformed-findings.tankseg');
+  writeFileSync(malformed, rewrite(good, (meta) => {
+    old(meta);
+    meta.report.deformations = [{ surface: 'bottom', depth_m: 'deep' }];
+  }, { formatOne: true }));
+  await page.setInputFiles('#file-input', malformed);
+  await page.waitForSelector('#error:not([hidden])');
+  assert.match(await page.textContent('#error-text'), /^malformed-findings\.tankseg: the bundle's report is not one this tankseg reads/);
+  await settle(page);
+  assert.deepEqual(await shownResult(page), before);
+  await page.click('#error-close', { force: true });
+
+  const path = join(dir, 'format-1.tankseg');
+  writeFileSync(path, rewrite(good, old, { formatOne: true }));
+  const fresh = await context.newPage();
+  const errors = [];
+  fresh.on('pageerror', (e) => errors.push(e.message));
+  try {
+    await fresh.goto(server.url);
+    await waitForIdle(fresh);
+    await fresh.setInputFiles('#file-input', path);
+    await fresh.waitForFunction(() => window.tankseg.readOnly && document.body.dataset.state === 'done', null, { polling: 100 });
+    assert.match(await fresh.textContent('#source'), /^format-1\.tankseg: /);
+    assert.deepEqual(await shownSpacings(fresh, 'webframe-table'), await shownSpacings(page, 'webframe-table'));
+    assert.equal(await fresh.textContent('#deformation-count'), '(0)');
+    assert.equal(await fresh.textContent('#hole-count'), '(0 holes)');
+    // (isDisabled on an option asks its select)
+    assert.equal(await fresh.$eval('#colour-by option[value="deviation"]', (o) => o.disabled), true, 'no deviation map in 1.x');
+    assert.equal(await fresh.isVisible('#error'), false, await fresh.textContent('#error-text'));
+    assert.deepEqual(errors, []);
+  } finally {
+    await fresh.close();
+  }
+});
+
+test('a bundle opened over the user\'s own result asks first: kept, the result and typed values stay; opened, the run under way stops', async () => {
+  const scan = join(dir, 'own.ply');
+  cli('generate', '--side', 'port', '--points', '300000', '--seed', '4', '--webframes', '4', '--webframe-spacing', '5.1', '--out', scan);
+  const big = join(dir, 'own-big.ply');
+  cli('generate', '--side', 'starboard', '--points', '2000000', '--seed', '6', '--out', big);
+  const page = await context.newPage();
+  try {
+    await page.goto(server.url);
+    await waitForIdle(page);
+    await openScan(page, scan, 'port');
+    await waitForIdle(page);
+    await page.fill('#cad-webframe', '5.1');
+    const before = await shownResult(page);
+    await page.setInputFiles('#file-input', bundlePath);
+    await page.waitForSelector('#replace-dialog[open]');
+    assert.match(await page.textContent('#replace-text'), /demo\.tankseg.*own\.ply.*drawing values you typed/s);
+    await page.click('#replace-keep');
+    await page.waitForSelector('#replace-dialog', { state: 'hidden' });
+    assert.deepEqual(await shownResult(page), before);
+
+    // Opened while a scan of the user's runs: the run stops, its result never comes.
+    await page.setInputFiles('#file-input', big);
+    await page.waitForFunction(() => document.getElementById('progress-stage').textContent === 'outliers + normals', null, { timeout: 120_000, polling: 50 });
+    await page.setInputFiles('#file-input', bundlePath);
+    await page.waitForSelector('#replace-dialog[open]');
+    assert.match(await page.textContent('#replace-text'), /own-big\.ply/);
+    await page.click('#replace-open');
+    await page.waitForFunction(() => window.tankseg.readOnly && document.body.dataset.state === 'done', null, { polling: 100 });
+    assert.match(await page.textContent('#source'), /^demo\.tankseg: /);
+    assert.equal(await page.evaluate(() => window.tankseg.worker), null, 'no compute worker');
+    assert.equal(await page.isVisible('#cancel'), false);
+    await page.waitForTimeout(3000);
+    assert.match(await page.textContent('#source'), /^demo\.tankseg: /);
+  } finally {
+    await page.close();
+  }
 });
 
 test('the standalone report opens from file:// with no network: canvas, tables, header', async () => {
@@ -252,11 +411,15 @@ test('a new version replaces the cache only when the user reloads for it, and wh
     assert.match(await page.textContent('#update-note'), /A new version of tankseg is ready/);
     // Another app's cache on the same origin is not ours to delete.
     await page.evaluate(() => caches.open('other-app').then((c) => c.put('/other', new Response('keep'))));
-    // With a second tab open, the update waits: that tab would run old scripts on new files.
+    // With a second tab open, the update waits: that tab would run old scripts on new files. A
+    // window of another app on the same origin is not a tankseg tab: it counts for nothing.
+    writeFileSync(join(site, 'other.html'), '<!doctype html><title>another app</title><p>another app');
+    const otherApp = await ctx.newPage();
+    await otherApp.goto(`${host.url}other.html`);
     const second = await ctx.newPage();
-    await second.goto(host.url);
+    await second.goto(`${host.url}?segment-points=200000`);
     await page.click('#update-note button', { force: true });
-    await page.waitForFunction(() => document.getElementById('update-note').textContent.includes('close the other 1 tankseg tab'), null, { polling: 100 });
+    await page.waitForFunction(() => document.getElementById('update-note').textContent.includes('close the other 1 tankseg tab first'), null, { polling: 100 });
     assert.equal(await page.textContent('h1'), 'tankseg');
     await second.close();
     await Promise.all([page.waitForEvent('load'), page.click('#update-note button', { force: true })]);
