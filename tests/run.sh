@@ -21,6 +21,8 @@ cargo test --release --workspace 2>&1 | tee "$log"
 tests=${PIPESTATUS[0]}
 cargo check --release --target wasm32-unknown-unknown -p tankseg-core -p tankseg-synth
 wasm=$?
+# The fuzz targets (not in the workspace: cargo fuzz builds them with nightly) must still build.
+cargo check --release --manifest-path fuzz/Cargo.toml || wasm=1
 # House rules: clippy clean, native and the browser's modules (warnings are errors).
 cargo clippy --release --workspace --all-targets -- -D warnings
 clippy=$?
@@ -44,7 +46,7 @@ else
   failed=$((failed + 1))
 fi
 rm -f "$log"
-[ "$wasm" -eq 0 ] || { echo "the wasm32 build of tankseg-core / tankseg-synth failed"; failed=$((failed + 1)); }
+[ "$wasm" -eq 0 ] || { echo "the wasm32 build of tankseg-core / tankseg-synth, or the fuzz targets' build, failed"; failed=$((failed + 1)); }
 [ "$clippy" -eq 0 ] || { echo "clippy found warnings (see above)"; failed=$((failed + 1)); }
 echo "tests: $passed passed, $failed failed"
 [ "$tests" -eq 0 ] && [ "$wasm" -eq 0 ] && [ "$clippy" -eq 0 ] && [ "$browser" -eq 0 ]
