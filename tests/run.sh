@@ -27,7 +27,7 @@ cargo check --release --manifest-path fuzz/Cargo.toml || wasm=1
 cargo clippy --release --workspace --all-targets -- -D warnings
 clippy=$?
 RUSTFLAGS="-C target-feature=+simd128" cargo clippy --release --target wasm32-unknown-unknown \
-  -p tankseg-viewer -p tankseg-page -p tankseg-wasm -- -D warnings || clippy=1
+  -p tankseg-viewer -p tankseg-page -p tankseg-wasm -p tankseg-panic -- -D warnings || clippy=1
 passed=$(grep -oE 'test result: [A-Za-z]+\. [0-9]+ passed' "$log" | awk '{s += $4} END {print s + 0}')
 failed=$(grep -oE 'test result: [A-Za-z]+\. [0-9]+ passed; [0-9]+ failed' "$log" | awk '{s += $6} END {print s + 0}')
 

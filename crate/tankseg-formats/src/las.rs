@@ -1337,6 +1337,7 @@ mod tests {
     fn a_panic_in_the_laz_decoder_is_an_error() {
         let mut bytes = write_points(Cursor::new(Vec::new()), true, &scattered(50_001))
             .unwrap()
+            .0
             .into_inner();
         let header = las::Header::new(Cursor::new(&bytes)).unwrap();
         let start = header.into_raw().unwrap().offset_to_point_data as usize;
