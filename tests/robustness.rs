@@ -294,29 +294,41 @@ fn thin_top_decks_are_found_and_doubted() {
     }
 }
 
+/// The default tank scanned with `seed`, without the points `hidden` picks (index into the
+/// scan, whose truth it may read), segmented: its report.
+fn segment_without(
+    seed: u64,
+    side: Side,
+    hidden: impl Fn(&tankseg_synth::SynthScan, usize) -> bool,
+) -> tankseg_core::Report {
+    let p = ScanParams {
+        points: 1_500_000,
+        seed,
+        ..Default::default()
+    };
+    let scan = tankseg_synth::generate(&TankLayout::default(), &p, side).unwrap();
+    let seen: Vec<Vec3> = (0..scan.points.len())
+        .filter(|&i| !hidden(&scan, i))
+        .map(|i| scan.points[i])
+        .collect();
+    let cloud = tankseg_core::Cloud::new(DVec3::ZERO, seen);
+    let seg = tankseg_core::segment(&cloud, side, &Config::default(), &Silent, &|| {
+        std::time::Duration::ZERO
+    })
+    .unwrap();
+    seg.report("partly seen", &[])
+}
+
 /// A webframe the drone did not see is not invented, and not forgotten either: the others'
 /// spacing expects it, and the report says where.
 #[test]
 fn a_webframe_not_seen_is_said_where_the_spacing_expects_it() {
     let layout = TankLayout::default();
-    let p = ScanParams {
-        points: 1_500_000,
-        seed: 5,
-        ..Default::default()
-    };
-    let scan = tankseg_synth::generate(&layout, &p, Side::Port).unwrap();
     // Webframe 3's points gone, as if hidden from the whole flight.
     let webframe = tankseg_core::Class::Webframe.code();
-    let seen: Vec<Vec3> = (0..scan.points.len())
-        .filter(|&i| !(scan.labels[i] == webframe && scan.instances[i] == 3))
-        .map(|i| scan.points[i])
-        .collect();
-    let cloud = tankseg_core::Cloud::new(DVec3::ZERO, seen);
-    let seg = tankseg_core::segment(&cloud, Side::Port, &Config::default(), &Silent, &|| {
-        std::time::Duration::ZERO
-    })
-    .unwrap();
-    let r = seg.report("missing webframe", &[]);
+    let r = segment_without(5, Side::Port, |scan, i| {
+        scan.labels[i] == webframe && scan.instances[i] == 3
+    });
     assert_eq!(r.webframes.len(), 4, "{:?}", r.webframe_spacings);
     let expected: Vec<_> = r
         .unconfirmed
@@ -346,33 +358,13 @@ fn a_webframe_not_seen_is_said_where_the_spacing_expects_it() {
 #[test]
 fn a_deck_seen_along_a_third_of_the_tank_is_said_not_confirmed() {
     let layout = TankLayout::default();
-    let p = ScanParams {
-        points: 1_500_000,
-        seed: 6,
-        ..Default::default()
-    };
-    let scan = tankseg_synth::generate(&layout, &p, Side::Starboard).unwrap();
-    let t = &scan.truth;
-    let (origin, x_axis) = (DVec3::from(t.origin), DVec3::from(t.x_axis));
     let deck = tankseg_core::Class::StringerDeck.code();
     let aft_third = -layout.length() as f64 / 2.0 + layout.length() as f64 / 3.0;
-    let seen: Vec<Vec3> = (0..scan.points.len())
-        .filter(|&i| {
-            let x = (scan.points[i].as_dvec3() - origin).dot(x_axis);
-            !(scan.labels[i] == deck && scan.instances[i] == 1 && x > aft_third)
-        })
-        .map(|i| scan.points[i])
-        .collect();
-    let cloud = tankseg_core::Cloud::new(DVec3::ZERO, seen);
-    let seg = tankseg_core::segment(
-        &cloud,
-        Side::Starboard,
-        &Config::default(),
-        &Silent,
-        &|| std::time::Duration::ZERO,
-    )
-    .unwrap();
-    let r = seg.report("a third of the top deck", &[]);
+    let r = segment_without(6, Side::Starboard, |scan, i| {
+        let t = &scan.truth;
+        let x = (scan.points[i].as_dvec3() - DVec3::from(t.origin)).dot(DVec3::from(t.x_axis));
+        scan.labels[i] == deck && scan.instances[i] == 1 && x > aft_third
+    });
     assert_eq!(r.stringer_decks.len(), 3, "{:?}", r.stringer_spacings);
     let said: Vec<_> = r
         .unconfirmed
