@@ -172,22 +172,18 @@ fn hull(found: &Found, bounds: &TankBox, cfg: &ConfidenceConfig) -> [Option<Conf
 /// misplaced, or the drawing says why).
 fn webframes(found: &Found, bounds: &TankBox, cfg: &ConfidenceConfig) -> Vec<Confidence> {
     let wf = found.webframes;
-    let mut counts: Vec<f32> = wf.iter().map(|w| w.surface.inliers.len() as f32).collect();
-    let typical = quantile(&mut counts, 0.5);
-    let spacings: Vec<f32> = wf.windows(2).map(|p| p[1].x - p[0].x).collect();
-    let mut sorted = spacings.clone();
-    let step = quantile(&mut sorted, 0.5);
+    let typical = median_points(wf.iter().map(|w| &w.surface));
+    let (spacings, step) = spacings(wf);
     let mut out: Vec<Confidence> = wf
         .iter()
         .map(|w| {
-            let mut c = Confidence::default();
-            points_doubt(
-                &mut c,
-                w.surface.inliers.len() as f32 / typical,
+            let mut c = peer_doubts(
+                &w.surface,
+                typical,
                 "the median webframe's points",
+                Vec3::X,
                 cfg,
             );
-            tilt_doubt(&mut c, &w.surface.plane, Vec3::X, cfg);
             let span = section_span(found.tank, &w.surface, bounds);
             if span < cfg.min_section_span {
                 c.doubt(
@@ -226,12 +222,10 @@ fn webframes(found: &Found, bounds: &TankBox, cfg: &ConfidenceConfig) -> Vec<Con
 /// Webframes the others' even spacing expects between two found ones that stand two or more
 /// spacings apart.
 fn missing_webframes(wf: &[Webframe]) -> Vec<Unconfirmed> {
-    let spacings: Vec<f32> = wf.windows(2).map(|p| p[1].x - p[0].x).collect();
+    let (spacings, step) = spacings(wf);
     if spacings.len() < 2 {
         return Vec::new();
     }
-    let mut sorted = spacings.clone();
-    let step = quantile(&mut sorted, 0.5);
     let mut out = Vec::new();
     for (i, &s) in spacings.iter().enumerate() {
         let Some(n) = gap_of(s, step) else { continue };
@@ -260,27 +254,48 @@ fn gap_of(s: f32, step: f32) -> Option<usize> {
 /// The stringer decks: points against the median deck's (a sparsely seen deck is placed from few
 /// points, and its height is the first to go wrong), and tilt from level.
 fn decks(found: &Found, cfg: &ConfidenceConfig) -> Vec<Confidence> {
-    let mut counts: Vec<f32> = found
-        .decks
-        .iter()
-        .map(|d| d.surface.inliers.len() as f32)
-        .collect();
-    let typical = quantile(&mut counts, 0.5);
+    let typical = median_points(found.decks.iter().map(|d| &d.surface));
     found
         .decks
         .iter()
         .map(|d| {
-            let mut c = Confidence::default();
-            points_doubt(
-                &mut c,
-                d.surface.inliers.len() as f32 / typical,
+            peer_doubts(
+                &d.surface,
+                typical,
                 "the median stringer deck's points",
+                Vec3::Z,
                 cfg,
-            );
-            tilt_doubt(&mut c, &d.surface.plane, Vec3::Z, cfg);
-            c
+            )
         })
         .collect()
+}
+
+/// The webframes' spacings, and their median (NaN without any).
+fn spacings(wf: &[Webframe]) -> (Vec<f32>, f32) {
+    let spacings: Vec<f32> = wf.windows(2).map(|p| p[1].x - p[0].x).collect();
+    let step = quantile(&mut spacings.clone(), 0.5);
+    (spacings, step)
+}
+
+/// The median member's points.
+fn median_points<'a>(members: impl Iterator<Item = &'a Surface>) -> f32 {
+    let mut counts: Vec<f32> = members.map(|s| s.inliers.len() as f32).collect();
+    quantile(&mut counts, 0.5)
+}
+
+/// What a webframe or a deck is doubted for against its peers: its points against the median
+/// member's (`typical`; `of_what` says whose), and its squareness to `square`.
+fn peer_doubts(
+    s: &Surface,
+    typical: f32,
+    of_what: &str,
+    square: Vec3,
+    cfg: &ConfidenceConfig,
+) -> Confidence {
+    let mut c = Confidence::default();
+    points_doubt(&mut c, s.inliers.len() as f32 / typical, of_what, cfg);
+    tilt_doubt(&mut c, &s.plane, square, cfg);
+    c
 }
 
 /// A doubt for a member holding `ratio` of what its peers hold (`of_what` says what).
