@@ -1,12 +1,14 @@
 //! The inspection findings against the generator's truth: dents found on their surface with their
 //! depth and centre, no false ones on wavy, drifted plates, an unscanned patch reported as a hole,
-//! a failed loop closure reported as a double surface and not as dents.
+//! a failed loop closure reported as a double surface and not as dents; no deformation on noisy,
+//! drifted tanks without dents, each dent's depth within its stated uncertainty, a plate too noisy
+//! for its limit said so, holes only where the plates can be.
 
 use glam::DVec3;
 use tankseg_core::report::DeformationInfo;
-use tankseg_core::Side;
+use tankseg_core::{Config, Side};
 use tankseg_synth::{Dent, Drift, ScanParams, TankLayout, Truth};
-use tankseg_tests::{run, Case, OFFSET};
+use tankseg_tests::{run, run_with, Case, OFFSET};
 
 /// 5 cm and 0.1° over the flight.
 const MILD_DRIFT: Drift = Drift {
@@ -278,5 +280,180 @@ fn a_failed_loop_closure_is_a_double_surface_not_dents() {
             f.depth_m.abs() < 0.035,
             "a false deformation from the drift: {f:?}"
         );
+    }
+}
+
+/// The reproducers: without dents, 2 cm range noise with 1 cm waviness and 0.1 m / 0.2°
+/// of drift (3 false deformations on the outer side shell under stringer deck 2 before, +46 mm
+/// the deepest: that bay is seen only through the slot between the deck and a longitudinal, from
+/// the first half of the flight, ~4 cm off the plate seen from the rest of it), and 5 cm with
+/// 0.25 m / 0.5° (42 before, up to 164 mm, on the free edges of webframes and stringer decks where
+/// their face plates' points pass for the plate's). No deformation is reported: one that did not
+/// clear its level of detection is not reported at all, verifiable or not.
+#[test]
+fn noisy_drifted_tanks_without_dents_show_no_deformation() {
+    for (noise, translation_m, yaw_deg) in [(0.02, 0.1, 0.2), (0.05, 0.25, 0.5)] {
+        let p = ScanParams {
+            range_noise_m: noise,
+            waviness_m: 0.01,
+            drift: Drift {
+                translation_m,
+                yaw_deg,
+                step_m: 0.0,
+            },
+            ..params(3_000_000, 4)
+        };
+        let case = run(&TankLayout::default(), &p, Side::Port);
+        let found = &case.report.deformations;
+        println!(
+            "{noise} m noise, {translation_m} m drift: {} deformations",
+            found.len()
+        );
+        assert!(
+            found.is_empty(),
+            "{} false deformations at {noise} m noise, the deepest {:?}",
+            found.len(),
+            found.first()
+        );
+    }
+}
+
+/// Dents at least three times the level of detection the report states at them, on six kinds of
+/// plate of a wavy, mildly drifted tank: each found, its depth within the ± it states, beyond its
+/// limit; nothing else.
+#[test]
+fn dents_beyond_three_levels_of_detection_are_found_within_their_uncertainty() {
+    // Clear of the stringer decks, webframes and longitudinals.
+    let dents: Vec<Dent> = [
+        "inner_side:3,9,10,0.9,-0.1",
+        "bottom:-7,-1.9,0,1.0,0.08",
+        "deck:-2.4,4.2,22,1.2,-0.09",
+        "aft_bulkhead:-12.5,-1.4,12,0.8,0.07",
+        "webframe:-4.85,7.9,16.5,0.6,0.07",
+        "outer_side_shell:6,-9,16.7,0.8,-0.1",
+    ]
+    .iter()
+    .map(|s| s.parse().unwrap())
+    .collect();
+    let p = ScanParams {
+        dents: dents.clone(),
+        waviness_m: 0.01,
+        drift: MILD_DRIFT,
+        ..params(3_000_000, 11)
+    };
+    let case = run(&TankLayout::default(), &p, Side::Starboard);
+    for dent in &dents {
+        let found = nearest_on_its_plate(&case, dent, 0.2, f64::INFINITY);
+        let (lod, u) = (found.level_of_detection_m, found.depth_uncertainty_m);
+        let err = found.depth_m - dent.depth_m as f64;
+        println!(
+            "  level of detection {:.1} mm ({:.1}x), depth {:+.1} mm of ± {:.1} mm",
+            lod * 1000.0,
+            dent.depth_m.abs() as f64 / lod,
+            err * 1000.0,
+            u * 1000.0
+        );
+        assert!(
+            lod > 0.0 && 3.0 * lod <= dent.depth_m.abs() as f64,
+            "{}: the dent is not three levels of detection deep ({lod:.4} m)",
+            dent.class
+        );
+        assert!(
+            err.abs() <= u,
+            "{}: depth {err:+.4} m off, outside its ± {u:.4} m",
+            dent.class
+        );
+        assert!(found.exceeds_limit && found.verifiable, "{found:?}");
+    }
+    if let Some(f) = deepest_false(&case, &dents) {
+        panic!("a false deformation: {f:?}");
+    }
+}
+
+/// 5 cm range noise: the plates' level of detection (~3–4 cm) is above a 2 cm limit on the bottom
+/// and the new-construction 7–8 mm elsewhere, and the report says they cannot be verified there;
+/// a 100 mm dent on an inner side whose limit is 100 mm is found, and its grade cannot be
+/// verified either way (the limit lies within its depth's ±), not "exceeded".
+#[test]
+fn a_plate_too_noisy_for_its_limit_cannot_be_verified() {
+    let dent: Dent = "inner_side:3,9,10,1.0,-0.1".parse().unwrap();
+    let p = ScanParams {
+        range_noise_m: 0.05,
+        dents: vec![dent.clone()],
+        ..params(2_000_000, 13)
+    };
+    let mut cfg = Config::default();
+    cfg.findings.limits.inner_side_m = 0.1;
+    cfg.findings.limits.bottom_m = 0.02;
+    let case = run_with(&TankLayout::default(), &p, Side::Starboard, &cfg);
+    let found = nearest_on_its_plate(&case, &dent, 0.3, f64::INFINITY);
+    let u = found.depth_uncertainty_m;
+    assert!(
+        !found.verifiable && !found.exceeds_limit,
+        "graded against a limit within its ± {u:.3} m: {found:?}"
+    );
+    assert!((found.depth_m.abs() - found.limit_m).abs() <= u);
+    let warning = case
+        .report
+        .warnings
+        .iter()
+        .find(|w| w.contains("cannot be verified"))
+        .expect("a warning that the grades cannot be verified");
+    println!("{warning}");
+    assert!(warning.contains("bottom ") && warning.contains("(limit 20 mm)"));
+    assert!(
+        !warning.contains("inner side"),
+        "the inner side can be graded at 100 mm"
+    );
+}
+
+/// Where a hull plate can be: inside every other hull plate's true plane. The holes were cut by
+/// the convex hull of the scanned cells alone, whose half-cell corners reach past a plate's true
+/// edge: before, on the shallow-stiffener tank an aft bulkhead hole of 4.4 m² lay 0.09 m behind
+/// the inner side, and on the demo tank a bottom hole of 1.3 m² behind the fore bulkhead.
+#[test]
+fn holes_lie_within_the_plates_true_outlines() {
+    let shallow = TankLayout {
+        stiffener_depth_m: 0.15,
+        stiffener_spacing_m: 1.1,
+        ..Default::default()
+    };
+    let demo = ScanParams {
+        dents: Dent::demo(Side::Starboard),
+        ..params(1_000_000, 1)
+    };
+    for (layout, p) in [
+        (shallow, params(1_200_000, 38)),
+        (TankLayout::default(), demo),
+    ] {
+        let case = run(&layout, &p, Side::Starboard);
+        let truth = &case.scan.truth;
+        let inside = |key: &str, c: DVec3| {
+            truth
+                .hull
+                .iter()
+                .filter(|(k, _)| k != key)
+                .map(|(k, pl)| {
+                    let q = c - OFFSET;
+                    (k, pl[0] * q.x + pl[1] * q.y + pl[2] * q.z + pl[3])
+                })
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .unwrap()
+        };
+        let mut holes = 0;
+        for (key, coverage) in &case.report.coverage {
+            for h in &coverage.holes {
+                let (by, d) = inside(key, DVec3::from(h.centre));
+                assert!(
+                    d >= -0.03,
+                    "a {:.2} m² hole of the {key} lies {:.2} m behind the {by}: {}",
+                    h.area_m2,
+                    -d,
+                    h.location
+                );
+                holes += 1;
+            }
+        }
+        println!("{holes} holes, all within the true outlines");
     }
 }

@@ -45,8 +45,13 @@ export function regrade(report) {
   for (const d of report.deformations) {
     const limit = limitFor(d.surface, values);
     if (limit != null) {
+      // At 95 %, as the pipeline grades: beyond where even its depth less its ± is, verifiable
+      // unless the limit lies within its depth ± (reports before the ± read as exact).
+      const depth = Math.abs(d.depth_m);
+      const u = d.depth_uncertainty_m ?? 0;
       d.limit_m = limit;
-      d.exceeds_limit = Math.abs(d.depth_m) > limit;
+      d.exceeds_limit = depth - u > limit;
+      d.verifiable = d.exceeds_limit || depth + u <= limit;
     }
   }
   report.deformations.sort((a, b) => (b.exceeds_limit - a.exceeds_limit) || (Math.abs(b.depth_m) - Math.abs(a.depth_m)));
@@ -114,18 +119,23 @@ export function renderFindings() {
   regrade(r);
   const defs = r.deformations;
   const beyond = defs.filter((d) => d.exceeds_limit).length;
-  $('deformation-count').textContent = `(${defs.length}${beyond ? `, ${beyond} beyond the limit` : ''})`;
+  const unverified = defs.filter((d) => d.verifiable === false).length;
+  $('deformation-count').textContent = `(${defs.length}${beyond ? `, ${beyond} beyond the limit` : ''}`
+    + `${unverified ? `, ${unverified} cannot be verified` : ''})`;
+  const grade = (d) => (d.exceeds_limit ? 'out' : d.verifiable === false ? 'doubt' : 'ok');
   fill($('deformation-table'), defs, (d, i) => [
     String(i + 1),
     { text: d.location, cls: 'where' },
-    { text: signedMm(d.depth_m), cls: d.exceeds_limit ? 'out' : 'ok' },
+    { text: signedMm(d.depth_m), cls: grade(d) },
+    d.depth_uncertainty_m ? mm(d.depth_uncertainty_m) : '—',
     d.area_m2.toFixed(2),
-    { text: `${mm(d.limit_m)}${d.exceeds_limit ? ' exceeded' : ''}`, cls: d.exceeds_limit ? 'out' : 'ok' },
+    { text: `${mm(d.limit_m)}${d.exceeds_limit ? ' exceeded' : d.verifiable === false ? ' cannot be verified' : ''}`, cls: grade(d) },
   ], (d) => ({ surface: d.surface, instance: d.instance, centre: d.centre, radius_m: 0.5 * Math.max(...d.extent_m) + 0.15 }));
   $('deformation-note').textContent = (defs.length
     ? 'Depth: + into the tank (webframes: towards the bow, stringer decks: up). Click one to see it. '
     : 'No deformation found on any plate. ')
-    + 'A deformation is where a plate deviates from its undeformed shape beyond its detection threshold: 3σ of the scan’s noise on that plate, at least 15 mm.';
+    + 'A deformation is where a plate deviates from its undeformed shape beyond its detection threshold (3σ of the scan’s noise on that plate, at least 15 mm) and its depth clears the 95 % level of detection there. '
+    + '± is the depth’s 95 % uncertainty; “exceeded” holds with it, “cannot be verified” where the limit lies within it.';
 
   const all = holes(r);
   $('hole-count').textContent = `(${all.length} holes)`;
@@ -158,20 +168,22 @@ const HOLES_LISTED = 12;
 function findingsCsv() {
   const r = state.result.report;
   const rows = [['kind', 'surface', 'instance', 'location', 'depth_mm', 'area_m2', 'extent_m', 'limit_mm', 'exceeds_limit',
-    'separation_mm', 'covered_percent', 'x', 'y', 'z', 'tank_x_m', 'tank_y_m', 'tank_z_m']];
+    'separation_mm', 'depth_uncertainty_mm', 'level_of_detection_mm', 'verifiable', 'member', 'covered_percent', 'x', 'y', 'z', 'tank_x_m', 'tank_y_m', 'tank_z_m']];
   const at = (f) => [...f.centre.map((v) => v.toFixed(3)), f.tank_position.x_m.toFixed(3), f.tank_position.y_m.toFixed(3), f.tank_position.z_m.toFixed(3)];
   for (const d of r.deformations) {
     rows.push(['deformation', d.surface, d.instance ?? '', d.location, (d.depth_m * 1000).toFixed(1), d.area_m2.toFixed(3),
-      d.extent_m.map((v) => v.toFixed(2)).join(' x '), (d.limit_m * 1000).toFixed(1), d.exceeds_limit, '', '', ...at(d)]);
+      d.extent_m.map((v) => v.toFixed(2)).join(' x '), (d.limit_m * 1000).toFixed(1), d.exceeds_limit, '',
+      ...[d.depth_uncertainty_m, d.level_of_detection_m].map((v) => (v ? (v * 1000).toFixed(1) : '')), d.verifiable ?? '', d.member ?? '',
+      '', ...at(d)]);
   }
   for (const [surface, c] of Object.entries(r.coverage)) {
-    rows.push(['coverage', surface, '', surfaceName(surface), '', '', '', '', '', '', (c.covered_fraction * 100).toFixed(1), '', '', '', '', '', '']);
+    rows.push(['coverage', surface, '', surfaceName(surface), '', '', '', '', '', '', '', '', '', '', (c.covered_fraction * 100).toFixed(1), '', '', '', '', '', '']);
   }
   for (const h of holes(r)) {
-    rows.push(['hole', h.surface, '', h.location, '', h.area_m2.toFixed(2), '', '', '', '', '', ...at(h)]);
+    rows.push(['hole', h.surface, '', h.location, '', h.area_m2.toFixed(2), '', '', '', '', '', '', '', '', '', ...at(h)]);
   }
   for (const w of r.scan_quality) {
-    rows.push([w.kind, w.surface, w.instance ?? '', w.location, '', w.area_m2.toFixed(2), '', '', '', (w.separation_m * 1000).toFixed(1), '', ...at(w)]);
+    rows.push([w.kind, w.surface, w.instance ?? '', w.location, '', w.area_m2.toFixed(2), '', '', '', (w.separation_m * 1000).toFixed(1), '', '', '', '', '', ...at(w)]);
   }
   return csvText(rows);
 }

@@ -81,9 +81,13 @@ test('the demo tank\'s dents are in the findings, graded, flown to, marked, colo
     assert.ok(dist(best.d.centre, at) <= 0.3, `${dent.class}: ${dist(best.d.centre, at).toFixed(2)} m off`);
     assert.ok(Math.abs(best.d.depth_m - dent.depth_m) <= 0.015, `${dent.class}: ${best.d.depth_m} vs ${dent.depth_m}`);
     // The row says where, how deep, and that it is beyond the 7–8 mm default limit.
-    const [, where, depth, , limit] = rows[best.i];
+    const [, where, depth, plusMinus, , limit] = rows[best.i];
     assert.equal(where, best.d.location);
     assert.equal(depth, `${best.d.depth_m >= 0 ? '+' : '−'}${Math.abs(best.d.depth_m * 1000).toFixed(0)}`);
+    // Its 95 % ± as the report states it, and the dent's true depth within it.
+    assert.ok(best.d.depth_uncertainty_m > 0 && best.d.depth_uncertainty_m < Math.abs(dent.depth_m) / 2, JSON.stringify(best.d));
+    assert.equal(plusMinus, (best.d.depth_uncertainty_m * 1000).toFixed(0));
+    assert.ok(Math.abs(best.d.depth_m - dent.depth_m) <= best.d.depth_uncertainty_m, `${dent.class}: ${best.d.depth_m} ± ${best.d.depth_uncertainty_m} vs ${dent.depth_m}`);
     assert.match(limit, /^[78] exceeded$/);
     return { dent, ...best };
   });
@@ -96,7 +100,15 @@ test('the demo tank\'s dents are in the findings, graded, flown to, marked, colo
   const regraded = await page.evaluate(() => window.tankseg.result.report.deformations.map((d) => [d.surface, d.exceeds_limit, d.limit_m]));
   assert.deepEqual(regraded.at(-1), ['inner_side', false, 0.1]);
   assert.match(await page.textContent('#deformation-count'), /\(3, 2 beyond the limit\)/);
-  assert.equal((await tableRows(page, 'deformation-table')).at(-1)[4], '100');
+  assert.equal((await tableRows(page, 'deformation-table')).at(-1)[5], '100');
+  // A limit within the dent's depth ± (its depth less a millimetre): neither beyond nor within
+  // at 95 %, said so.
+  const innerMm = Math.abs(inner.d.depth_m * 1000) - 1;
+  await page.fill('#limit-inner_side_m', String(innerMm));
+  assert.match(await page.textContent('#deformation-count'), /\(3, 2 beyond the limit, 1 cannot be verified\)/);
+  const unverified = (await tableRows(page, 'deformation-table')).find((r) => r[1] === inner.d.location);
+  assert.equal(unverified[5], `${innerMm.toFixed(0)} cannot be verified`);
+  await page.fill('#limit-inner_side_m', '100');
   // Not a number: said so, and graded against the default.
   await page.fill('#limit-inner_side_m', 'abc');
   assert.match(await page.textContent('#limit-error'), /Inner side \(longitudinal bulkhead\): not a positive number of mm, 8 mm is used/);
@@ -162,6 +174,10 @@ test('the demo tank\'s dents are in the findings, graded, flown to, marked, colo
     assert.equal(r[1], shown[i].surface);
     assert.equal(Number(r[4]), Number((shown[i].depth_m * 1000).toFixed(1)));
     assert.equal(r[8], String(shown[i].exceeds_limit));
+    assert.equal(Number(r[10]), Number((shown[i].depth_uncertainty_m * 1000).toFixed(1)));
+    assert.equal(r[12], String(shown[i].verifiable));
+    assert.equal(r[13], shown[i].member);
+    assert.equal(r[13], shown[i].instance ? `${shown[i].surface}:${shown[i].instance}` : shown[i].surface);
   });
   const holes = Object.values(report.coverage).reduce((n, c) => n + c.holes.length, 0);
   assert.equal(csv.filter((r) => r[0] === 'hole').length, holes);

@@ -115,21 +115,35 @@ fn doubts(r: &Report) {
     }
 }
 
-/// The findings in a few lines: how many deformations, how many beyond their limit, the worst
-/// three with their location; the largest unscanned holes.
+/// The findings in a few lines: how many deformations, how many beyond their limit and how many
+/// the measurement cannot grade, the worst three with their depth ± at 95 % and location; the
+/// largest unscanned holes.
 fn findings(r: &Report) {
     let beyond = r.deformations.iter().filter(|d| d.exceeds_limit).count();
+    let unverified = r.deformations.iter().filter(|d| !d.verifiable).count();
     println!(
-        "deformations: {} found, {beyond} beyond the permissible limit",
-        r.deformations.len()
+        "deformations: {} found, {beyond} beyond the permissible limit{}",
+        r.deformations.len(),
+        if unverified > 0 {
+            format!(", {unverified} that cannot be verified against it")
+        } else {
+            String::new()
+        }
     );
     for d in r.deformations.iter().take(3) {
+        let grade = if d.exceeds_limit {
+            ", EXCEEDED"
+        } else if !d.verifiable {
+            ", cannot be verified"
+        } else {
+            ""
+        };
         println!(
-            "  {:+.0} mm over {:.2} m² (limit {:.0} mm{}): {}",
+            "  {:+.0} ± {:.0} mm over {:.2} m² (limit {:.0} mm{grade}): {}",
             d.depth_m * 1000.0,
+            d.depth_uncertainty_m * 1000.0,
             d.area_m2,
             d.limit_m * 1000.0,
-            if d.exceeds_limit { ", EXCEEDED" } else { "" },
             printable(&d.location)
         );
     }

@@ -604,12 +604,21 @@ pub struct FindingsConfig {
     pub detection_threshold_m: Option<f32>,
     /// A deformation covers at least this area (ours: four 0.1 m cells).
     pub min_area_m2: f32,
+    /// No deformation is read this close to a cell where a quarter of the plate's points face
+    /// another way: another structure stands there (a free edge's face plate, half its 0.3 m off
+    /// the plate; a wall's longitudinals under a deck) and mixes its points into the cells (ours:
+    /// a 0.1–0.2 m cell and the noise around it).
+    pub edge_margin_m: f32,
     /// Permissible distortion per surface kind.
     pub limits: DistortionLimits,
     /// Cell of the coverage grid (ours).
     pub coverage_cell_m: f32,
     /// Unscanned regions of a surface from this area up are reported as holes (the 0.5 m²).
     pub min_hole_area_m2: f32,
+    /// A point sees its plate's plating when it lies no farther than this in front of the plate's
+    /// reference (ours: a stiffener's flange stands its depth, 0.15–0.3 m, off the plate; the
+    /// plating behind it is not seen).
+    pub plating_band_m: f32,
     /// Two layers of one plate at least this far apart, each ≥ 20 % of a cell's points, are a
     /// double surface (registration drift) rather than noise (ours)…
     pub double_min_separation_m: f32,
@@ -633,9 +642,11 @@ impl Default for FindingsConfig {
             min_detection_m: 0.015,
             detection_threshold_m: None,
             min_area_m2: 0.04,
+            edge_margin_m: 0.2,
             limits: DistortionLimits::default(),
             coverage_cell_m: 0.25,
             min_hole_area_m2: 0.5,
+            plating_band_m: 0.1,
             double_min_separation_m: 0.05,
             double_separation_sigmas: 4.0,
             double_min_area_m2: 1.0,
@@ -808,8 +819,10 @@ impl Config {
             ("findings.detection_sigmas", self.findings.detection_sigmas),
             ("findings.min_detection_m", self.findings.min_detection_m),
             ("findings.min_area_m2", self.findings.min_area_m2),
+            ("findings.edge_margin_m", self.findings.edge_margin_m),
             ("findings.coverage_cell_m", self.findings.coverage_cell_m),
             ("findings.min_hole_area_m2", self.findings.min_hole_area_m2),
+            ("findings.plating_band_m", self.findings.plating_band_m),
             (
                 "findings.double_min_separation_m",
                 self.findings.double_min_separation_m,

@@ -175,6 +175,7 @@ impl Segmentation {
             .deformations
             .iter()
             .map(|d| DeformationInfo {
+                member: d.member.id(),
                 surface: d.member.class.key().to_string(),
                 instance: (d.member.instance > 0).then_some(d.member.instance),
                 centre: self.to_input(d.centre),
@@ -185,7 +186,10 @@ impl Segmentation {
                 location: d.location.clone(),
                 limit_m: d.limit_m as f64,
                 exceeds_limit: d.exceeds_limit,
+                verifiable: d.verifiable,
                 threshold_m: d.threshold_m as f64,
+                level_of_detection_m: d.level_of_detection_m as f64,
+                depth_uncertainty_m: d.depth_uncertainty_m as f64,
             })
             .collect()
     }

@@ -204,6 +204,9 @@ impl TankPosition {
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct DeformationInfo {
+    /// The member's id (`inner_side`, `webframe:3`, …); empty in reports written before it.
+    #[serde(default)]
+    pub member: String,
     /// A hull key, or `webframe` / `stringer_deck`.
     pub surface: String,
     /// 1-based, for webframes and stringer decks.
@@ -217,9 +220,27 @@ pub struct DeformationInfo {
     pub tank_position: TankPosition,
     pub location: String,
     pub limit_m: f64,
+    /// Beyond the limit at 95 %: |depth_m| − depth_uncertainty_m exceeds limit_m.
     pub exceeds_limit: bool,
+    /// Whether the measurement grades it against its limit: false where the limit lies within
+    /// depth_m ± depth_uncertainty_m, so neither "exceeded" nor "within" holds at 95 % ("cannot be
+    /// verified here"). Reports written before it read as graded.
+    #[serde(default = "graded")]
+    pub verifiable: bool,
     /// The plate's detection threshold (|deviation| beyond it makes the region), m.
     pub threshold_m: f64,
+    /// The plate's 95 % level of detection at the deepest point (M3C2's LoD95: the cell's and the
+    /// reference's standard errors and the scan's registration smear), m; the region's cells clear
+    /// it. 0 in reports written before it was measured.
+    #[serde(default)]
+    pub level_of_detection_m: f64,
+    /// ± of depth_m at 95 %, m (0 in reports written before it was measured).
+    #[serde(default)]
+    pub depth_uncertainty_m: f64,
+}
+
+fn graded() -> bool {
+    true
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]

@@ -12,6 +12,7 @@
 //! (stringer decks). [`plate`] says what the reference surface removes and keeps.
 
 mod grid;
+mod lod;
 mod plate;
 
 use crate::class::Class;
@@ -23,7 +24,7 @@ use crate::stages::preprocess::Preprocessed;
 use crate::stages::Context;
 use crate::tank::{HullSurface, TankCloud};
 use glam::Vec3;
-use plate::PlatePoints;
+use plate::{HalfPlane, PlatePoints};
 use rayon::prelude::*;
 
 /// Everything found, tank frame.
@@ -46,6 +47,17 @@ pub struct Member {
     pub instance: u16,
 }
 
+impl Member {
+    /// Its id in the report: the hull key, or `webframe:3` / `stringer_deck:2` (1-based).
+    pub fn id(&self) -> String {
+        if self.instance > 0 {
+            format!("{}:{}", self.class.key(), self.instance)
+        } else {
+            self.class.key().to_string()
+        }
+    }
+}
+
 #[derive(Clone, Debug)]
 pub struct Deformation {
     pub member: Member,
@@ -58,9 +70,18 @@ pub struct Deformation {
     pub extent_m: [f32; 2],
     pub location: String,
     pub limit_m: f32,
+    /// Beyond the limit at 95 %: |depth| − its uncertainty exceeds it.
     pub exceeds_limit: bool,
+    /// Whether the measurement grades it: false where the limit lies within its depth ± the
+    /// uncertainty (neither beyond nor within can be said at 95 %).
+    pub verifiable: bool,
     /// The plate's detection threshold, m.
     pub threshold_m: f32,
+    /// The 95 % level of detection at the deepest point, m: the deformation is reported because
+    /// its cells' medians clear it (and the threshold).
+    pub level_of_detection_m: f32,
+    /// ± of `depth_m` at 95 %, m.
+    pub depth_uncertainty_m: f32,
 }
 
 #[derive(Clone, Debug)]
@@ -95,7 +116,8 @@ pub fn run(
     labels: &Labels,
     found: Found,
 ) -> Result<Findings> {
-    let cfg = &ctx.cfg.findings;
+    let config = ctx.cfg;
+    let cfg = &config.findings;
     let members = members(&found);
     let where_is = Locator::new(&found);
     let min_cos = cfg.normal_angle_deg.to_radians().cos();
@@ -107,11 +129,13 @@ pub fn run(
         by_instance.resize(by_instance.len().max(m.instance as usize + 1), None);
         by_instance[m.instance as usize] = Some(s);
     }
-    let chunks: Vec<Vec<Vec<u32>>> = (0..tank.len())
+    // Per chunk and plate: the points facing the plate's way, and those facing another.
+    type Split = Vec<(Vec<u32>, Vec<u32>)>;
+    let chunks: Vec<Split> = (0..tank.len())
         .into_par_iter()
         .chunks(1 << 16)
         .map(|chunk| {
-            let mut out = vec![Vec::new(); members.len()];
+            let mut out = vec![(Vec::new(), Vec::new()); members.len()];
             for i in chunk {
                 let u = pre.used[i] as usize;
                 let slot = slots
@@ -121,7 +145,9 @@ pub fn run(
                     .flatten();
                 if let Some(s) = slot {
                     if tank.normals[i].dot(members[s].1.normal).abs() >= min_cos {
-                        out[s].push(i as u32);
+                        out[s].0.push(i as u32);
+                    } else {
+                        out[s].1.push(i as u32);
                     }
                 }
             }
@@ -133,7 +159,19 @@ pub fn run(
         .enumerate()
         .map(|(s, &(member, plane))| {
             let (u, v) = crate::outline::in_plane_axes(plane.normal);
-            let points = chunks.iter().flat_map(|c| c[s].iter().copied()).collect();
+            let points = chunks.iter().flat_map(|c| c[s].0.iter().copied()).collect();
+            let facing_away = chunks.iter().flat_map(|c| c[s].1.iter().copied()).collect();
+            // A hull plate ends where its neighbours' planes cut it (the hopper cuts the bottom
+            // and the outer side shell; bulkheads, deck and bottom the walls).
+            let outline = if member.class.hull_surface().is_some() {
+                members
+                    .iter()
+                    .filter(|(m, _)| *m != member && m.class.hull_surface().is_some())
+                    .filter_map(|(_, other)| HalfPlane::of(other, &plane, u, v))
+                    .collect()
+            } else {
+                Vec::new()
+            };
             (
                 member,
                 PlatePoints {
@@ -141,6 +179,8 @@ pub fn run(
                     u,
                     v,
                     points,
+                    facing_away,
+                    outline,
                 },
             )
         })
@@ -164,15 +204,18 @@ pub fn run(
         deviation: vec![f32::NAN; labels.label.len()],
         ..Default::default()
     };
+    // The plates whose level of detection is above their limit, each said once.
+    let mut too_noisy = Vec::new();
     for ((member, p), r) in plates.iter().zip(&results) {
         let Some(r) = r else { continue };
         for (&i, &dev) in p.points.iter().zip(&r.deviation) {
             findings.deviation[pre.used[i as usize] as usize] = dev;
         }
         let limit_m = cfg.limits.of(member.class);
-        findings
-            .deformations
-            .extend(r.regions.iter().map(|g| Deformation {
+        findings.deformations.extend(r.regions.iter().map(|g| {
+            let (depth, u) = (g.depth_m.abs(), g.depth_uncertainty_m);
+            let exceeds_limit = depth - u > limit_m;
+            Deformation {
                 member: *member,
                 centre: g.centre,
                 depth_m: g.depth_m,
@@ -180,9 +223,21 @@ pub fn run(
                 extent_m: g.extent_m,
                 location: where_is.words(*member, g.centre),
                 limit_m,
-                exceeds_limit: g.depth_m.abs() > limit_m,
+                exceeds_limit,
+                verifiable: exceeds_limit || depth + u <= limit_m,
                 threshold_m: r.threshold_m,
-            }));
+                level_of_detection_m: g.level_of_detection_m,
+                depth_uncertainty_m: u,
+            }
+        }));
+        if r.level_of_detection_m > limit_m {
+            too_noisy.push(format!(
+                "{} {:.0} mm (limit {:.0} mm)",
+                where_is.name(*member),
+                r.level_of_detection_m * 1000.0,
+                limit_m * 1000.0
+            ));
+        }
         findings
             .double_surfaces
             .extend(r.double_layers.iter().map(|l| DoubleSurface {
@@ -218,6 +273,14 @@ pub fn run(
             .cmp(&a.exceeds_limit)
             .then(b.depth_m.abs().total_cmp(&a.depth_m.abs()))
     });
+    if !too_noisy.is_empty() {
+        ctx.warn(format!(
+            "level of detection (95 %) above the permissible distortion: that these plates are \
+             within their limits cannot be verified here, and deformations shallower than their \
+             level are not seen: {}",
+            too_noisy.join(", ")
+        ));
+    }
     // One warning per plate: drift doubles whole plates, in many pieces.
     for (member, _) in &members {
         let on: Vec<&DoubleSurface> = findings

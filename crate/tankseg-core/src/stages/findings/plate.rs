@@ -14,6 +14,7 @@
 //! continuation bridges it, so its depth carries the waviness there (±1 cm for 1 cm waviness).
 
 use super::grid::Grid;
+use super::lod::{self, Uncertainty, MEDIAN_SE, Z95};
 use crate::config::FindingsConfig;
 use crate::geometry::{quantile, Plane};
 use glam::{Vec2, Vec3};
@@ -24,7 +25,42 @@ pub struct PlatePoints {
     pub plane: Plane,
     pub u: Vec3,
     pub v: Vec3,
+    /// Labelled as the plate, with normals along its own.
     pub points: Vec<u32>,
+    /// Labelled as the plate, with normals facing another way (a face plate's, a stiffener's, or
+    /// the plate's own where its neighbours blend another surface into their normals).
+    pub facing_away: Vec<u32>,
+    /// Where the plate can be: its neighbouring plates' planes as half-planes in its own
+    /// coordinates (empty for plates whose outline is not cut).
+    pub outline: Vec<HalfPlane>,
+}
+
+/// `normal · (a, b) + offset ≥ 0` in a plate's coordinates: the side of a neighbouring plate's
+/// plane the plate lies on.
+#[derive(Clone, Copy, Debug)]
+pub struct HalfPlane {
+    pub normal: Vec2,
+    pub offset: f32,
+}
+
+impl HalfPlane {
+    /// The half-plane of `plane` on `plate` (both tank frame; `u`, `v` the plate's axes),
+    /// inside where `plane`'s signed distance is positive; `None` where the planes are parallel.
+    pub fn of(plane: &Plane, on: &Plane, u: Vec3, v: Vec3) -> Option<HalfPlane> {
+        let normal = Vec2::new(plane.normal.dot(u), plane.normal.dot(v));
+        let length = normal.length();
+        (length > 0.1).then(|| {
+            let origin = -on.d * on.normal;
+            HalfPlane {
+                normal: normal / length,
+                offset: plane.signed_distance(origin) / length,
+            }
+        })
+    }
+
+    fn distance(&self, p: Vec2) -> f32 {
+        self.normal.dot(p) + self.offset
+    }
 }
 
 /// A connected region deviating beyond the threshold.
@@ -34,6 +70,10 @@ pub struct Region {
     pub depth_m: f32,
     pub area_m2: f32,
     pub extent_m: [f32; 2],
+    /// The 95 % level of detection at the deepest point, m.
+    pub level_of_detection_m: f32,
+    /// ± of `depth_m` at 95 %, m.
+    pub depth_uncertainty_m: f32,
 }
 
 /// Where a plate is scanned as two layers.
@@ -58,6 +98,9 @@ pub struct PlateFindings {
     pub holes: Vec<Hole>,
     /// The detection threshold applied, m.
     pub threshold_m: f32,
+    /// The plate's typical 95 % level of detection (the median over its cells), m; NaN without
+    /// any cell to measure.
+    pub level_of_detection_m: f32,
 }
 
 /// Below this many points a cell's median is not used for the reference.
@@ -71,6 +114,16 @@ const MIN_LAYER_SHARE: f32 = 0.2;
 /// The depth of a region is read from a quadratic through at least this many points around its
 /// deepest cell.
 const MIN_FIT_POINTS: usize = 40;
+/// A region's depth fit is repeated at up to about this many places where the plate does not
+/// deviate, and counts their scatter with at least this many.
+const CALIBRATION_FITS: usize = 48;
+const MIN_CALIBRATION_FITS: usize = 12;
+/// A region's depth clears its level of detection by this many of its standard errors to be
+/// reported.
+const DETECTION_SE: f32 = 3.0;
+/// A cell where more than this share of the plate's points face another way holds another
+/// structure's points (within a plate, noise leaves ~0 facing away; a face plate's cell ~0.5–1).
+const MAX_AWAY_SHARE: f32 = 0.25;
 
 pub fn analyse(plate: &PlatePoints, tank_points: &[Vec3], cfg: &FindingsConfig) -> PlateFindings {
     let pts: Vec<Vec3> = plate
@@ -221,12 +274,69 @@ pub fn analyse(plate: &PlatePoints, tank_points: &[Vec3], cfg: &FindingsConfig) 
             cfg,
         )
     });
+    let unc = Uncertainty::measure(&lod::Inputs {
+        coarse: &coarse,
+        buckets: &buckets,
+        known: &known,
+        median: &median,
+        reference: &reference,
+        fine: &fine,
+        fine_buckets: &fine_buckets,
+        deviation: &deviation,
+        cell_deviation: &cell_deviation,
+    });
+    // A cell is beyond where its median clears the plate's threshold, clear of the plate's edges
+    // where another structure stands; a region of them is a deformation where its depth clears
+    // the level of detection there.
+    let away: Vec<Vec3> = plate
+        .facing_away
+        .iter()
+        .map(|&i| tank_points[i as usize])
+        .collect();
+    let away_uv: Vec<Vec2> = away
+        .iter()
+        .map(|p| Vec2::new(p.dot(plate.u), p.dot(plate.v)))
+        .collect();
+    let away_d: Vec<f32> = away
+        .iter()
+        .map(|&p| plate.plane.signed_distance(p))
+        .collect();
+    let edge = edges(&fine, &fine_buckets, &away_uv, cfg);
+    let limit = |k: usize| {
+        if edge[k] {
+            f32::INFINITY
+        } else {
+            threshold_m
+        }
+    };
+    // Where the fit that gives a region its depth is repeated to see how far it strays on the
+    // plate where nothing deviates: cells of reference cells that are the reference themselves,
+    // well inside their limit, spread evenly over the plate.
+    let calm: Vec<Vec2> = {
+        let all: Vec<usize> = (0..fine.len())
+            .filter(|&k| {
+                cell_deviation[k].abs() < threshold_m
+                    && !edge[k]
+                    && known[coarse.cell_of(fine.centre(k))]
+            })
+            .collect();
+        let step = (all.len() / CALIBRATION_FITS).max(1);
+        all.iter().step_by(step).map(|&k| fine.centre(k)).collect()
+    };
     let on_plane = |a: f32, b: f32, off: f32| {
         -plate.plane.d * plate.plane.normal + plate.u * a + plate.v * b + plate.plane.normal * off
     };
+    let around = Around {
+        buckets: &fine_buckets,
+        grid: &fine,
+        uv: &uv,
+        deviation: &deviation,
+    };
     let mut regions = Vec::new();
+    // The calibration's scatter by fit radius (in quarter cells).
+    let mut calibration: std::collections::HashMap<u32, f32> = Default::default();
     for sign in [1.0f32, -1.0] {
-        let beyond = |k: usize| cell_deviation[k] * sign > threshold_m;
+        let beyond = |k: usize| cell_deviation[k] * sign > limit(k);
         for cells in fine.regions(beyond, true) {
             let area_m2 = cells.len() as f32 * fine.cell_area();
             let (lo, hi) = cells.iter().fold(
@@ -242,16 +352,62 @@ pub fn analyse(plate: &PlatePoints, tank_points: &[Vec3], cfg: &FindingsConfig) 
             }
             // The centre: the cells weighted by how far beyond the threshold they are.
             let (sum, weight) = cells.iter().fold((Vec2::ZERO, 0.0), |(s, w), &k| {
-                let e = cell_deviation[k] * sign - threshold_m;
+                let e = cell_deviation[k] * sign - limit(k);
                 (s + fine.centre(k) * e, w + e)
             });
             let centre = sum / weight.max(1e-9);
-            let (at, depth) = deepest(&fine_buckets, &fine, &uv, &deviation, centre, area_m2, sign);
+            let (at, depth, fit_se, radius) = deepest(&around, centre, area_m2, sign);
+            // The level of detection where the deepest point is (the region's median where its
+            // cell has none).
+            let level_of_detection_m = Some(unc.lod[fine.cell_of(at)])
+                .filter(|v| v.is_finite())
+                .unwrap_or_else(|| {
+                    let mut v: Vec<f32> = cells.iter().map(|&k| unc.lod[k]).collect();
+                    quantile(&mut v, 0.5)
+                });
+            let reference_se = Some(unc.reference_se[coarse.cell_of(at)])
+                .filter(|v| v.is_finite())
+                .unwrap_or(0.0);
+            // Reported only where its depth clears the level of detection there by
+            // [`DETECTION_SE`] of its own standard errors (the registration term is in the level
+            // once): a plate holds hundreds of candidate regions, and at 1.96 a few of them would
+            // clear it by chance.
+            let clears = |fit_se: f32| {
+                let depth_se = (fit_se * fit_se + reference_se * reference_se).sqrt();
+                (depth.abs() - DETECTION_SE * depth_se > level_of_detection_m).then_some(depth_se)
+            };
+            if clears(fit_se).is_none() {
+                continue;
+            }
+            // The fit's own standard error assumes independent residuals; where they are not
+            // (passes offset by drift, stiffener roots, waviness at the fit's scale) the same fit
+            // strays farther on the plate where nothing deviates.
+            let key = (radius / fine.cell * 4.0).round() as u32;
+            let strays = *calibration.entry(key).or_insert_with(|| {
+                let mut s: Vec<f32> = calm
+                    .iter()
+                    .filter_map(|&c| Some(local_fit(&around, c, radius)?.q[0] as f32))
+                    .collect();
+                if s.len() < MIN_CALIBRATION_FITS {
+                    return 0.0;
+                }
+                let m = quantile(&mut s, 0.5);
+                for v in s.iter_mut() {
+                    *v = (*v - m).abs();
+                }
+                1.4826 * quantile(&mut s, 0.5)
+            });
+            let Some(depth_se) = clears(fit_se.max(strays)) else {
+                continue;
+            };
+            let depth_uncertainty_m = Z95 * depth_se + unc.registration_m;
             regions.push(Region {
                 centre: on_plane(at.x, at.y, coarse.interpolate(&reference, at) + depth),
                 depth_m: depth,
                 area_m2,
                 extent_m: [extent.x, extent.y],
+                level_of_detection_m,
+                depth_uncertainty_m,
             });
         }
     }
@@ -269,7 +425,42 @@ pub fn analyse(plate: &PlatePoints, tank_points: &[Vec3], cfg: &FindingsConfig) 
         })
         .collect();
 
-    let (covered_fraction, holes) = coverage(&uv, cfg);
+    // What the scan saw of the plating: its points on the plate, facing its way or not (a
+    // point's normal bends near a stiffener's root), but not those standing off it beyond the
+    // plating band (a stiffener's flange).
+    // (In front of the reference where there is one, of the plane where not.)
+    let off = |deviation: f32, d: f32| if deviation.is_finite() { deviation } else { d };
+    let facing = uv
+        .iter()
+        .zip(deviation.iter().zip(&d))
+        .map(|(&p, (&dev, &d))| (p, off(dev, d)));
+    let away = away_uv
+        .iter()
+        .zip(&away_d)
+        .map(|(&p, &d)| (p, off(d - coarse.interpolate(&reference, p), d)));
+    let seen: Vec<Vec2> = facing
+        .chain(away)
+        .filter(|&(_, off)| off <= cfg.plating_band_m)
+        .map(|(p, _)| p)
+        .collect();
+    // The neighbours' planes, each signed so that the plate's points lie on its inner side.
+    let outline: Vec<HalfPlane> = plate
+        .outline
+        .iter()
+        .map(|h| {
+            let step = (uv.len() / 4096).max(1);
+            let mut inside: Vec<f32> = uv.iter().step_by(step).map(|&p| h.distance(p)).collect();
+            if quantile(&mut inside, 0.5) < 0.0 {
+                HalfPlane {
+                    normal: -h.normal,
+                    offset: -h.offset,
+                }
+            } else {
+                *h
+            }
+        })
+        .collect();
+    let (covered_fraction, holes) = coverage(&seen, &outline, cfg);
     let holes = holes
         .into_iter()
         .map(|(c, area_m2)| Hole {
@@ -291,6 +482,7 @@ pub fn analyse(plate: &PlatePoints, tank_points: &[Vec3], cfg: &FindingsConfig) 
         covered_fraction,
         holes,
         threshold_m,
+        level_of_detection_m: unc.typical_m,
     }
 }
 
@@ -420,8 +612,11 @@ fn bridge(grid: &Grid, known: &[bool], values: &mut [f32]) {
     }
 }
 
-/// Weighted least-squares quadratic through `(offset, value, weight)` samples.
-fn fit_quadratic(samples: impl Iterator<Item = (Vec2, f32, f32)>) -> Option<Vector6<f64>> {
+/// Weighted least-squares quadratic through `(offset, value, weight)` samples: its coefficients
+/// and the inverse of the normal matrix (the coefficients' covariance per unit variance).
+fn fit_quadratic(
+    samples: impl Iterator<Item = (Vec2, f32, f32)>,
+) -> Option<(Vector6<f64>, Matrix6<f64>)> {
     let mut ata = Matrix6::<f64>::zeros();
     let mut atb = Vector6::<f64>::zeros();
     for (p, v, w) in samples {
@@ -430,74 +625,123 @@ fn fit_quadratic(samples: impl Iterator<Item = (Vec2, f32, f32)>) -> Option<Vect
         ata += row * row.transpose() * w as f64;
         atb += row * (v as f64 * w as f64);
     }
-    ata.cholesky().map(|c| c.solve(&atb))
+    ata.cholesky().map(|c| (c.solve(&atb), c.inverse()))
 }
 
-/// The deepest point of a region around its `centre`, and its deviation there: the extreme of a
-/// quadratic through the point deviations within a radius of half the region's (at least
-/// [`MIN_FIT_POINTS`] of them), or its value at the centre where the extreme falls farther out
-/// than half that radius.
-fn deepest(
-    buckets: &super::grid::Buckets,
-    grid: &Grid,
-    uv: &[Vec2],
-    deviation: &[f32],
-    centre: Vec2,
-    area_m2: f32,
-    sign: f32,
-) -> (Vec2, f32) {
-    let c = centre;
+/// The quadratic's terms at `p`.
+fn quadratic_row(p: Vec2) -> Vector6<f64> {
+    let (a, b) = (p.x as f64, p.y as f64);
+    Vector6::new(1.0, a, b, a * a, a * b, b * b)
+}
+
+/// A quadratic through the point deviations around a place: its coefficients (in offsets from
+/// the place), their covariance per unit variance, the residuals' robust σ and the radius used.
+struct LocalFit {
+    q: Vector6<f64>,
+    inverse: Matrix6<f64>,
+    sigma: f32,
+}
+
+/// What a local fit is made from: the deformation grid's points and their deviations.
+#[derive(Clone, Copy)]
+struct Around<'a> {
+    buckets: &'a super::grid::Buckets,
+    grid: &'a Grid,
+    uv: &'a [Vec2],
+    deviation: &'a [f32],
+}
+
+/// The points within `radius` of `c` (grown by a quarter at a time, up to 1 m, until there are
+/// [`MIN_FIT_POINTS`]), as offsets from `c` with their deviations; and the radius.
+fn near_points(at: &Around, c: Vec2, mut radius: f32) -> (Vec<(Vec2, f32)>, f32) {
+    let Around {
+        buckets,
+        grid,
+        uv,
+        deviation,
+    } = *at;
     let cell = grid.cell_of(c);
-    // At least a cell, at most 0.5 m: a sparse scan's cells can be coarser than that, and then
-    // the cell wins.
-    let mut radius = (0.5 * (area_m2 / std::f32::consts::PI).sqrt())
-        .min(0.5)
-        .max(grid.cell);
-    let mut near: Vec<(Vec2, f32)>;
     loop {
-        near = grid
+        let near: Vec<(Vec2, f32)> = grid
             .within(cell, radius + grid.cell)
             .flat_map(|k| buckets.of(k))
             .map(|&i| (uv[i as usize] - c, deviation[i as usize]))
             .filter(|(p, _)| p.length() <= radius)
             .collect();
         if near.len() >= MIN_FIT_POINTS || radius >= 1.0 {
-            break;
+            return (near, radius);
         }
         radius *= 1.25;
     }
-    let value = |q: &Vector6<f64>, p: Vec2| {
-        let (a, b) = (p.x as f64, p.y as f64);
-        (q[0] + q[1] * a + q[2] * b + q[3] * a * a + q[4] * a * b + q[5] * b * b) as f32
-    };
-    // Fitted twice, the second time without the points beyond 2.5σ of the first fit (stiffener
-    // roots, stray returns).
+}
+
+/// The quadratic through `near`, fitted twice, the second time without the points beyond 2.5σ
+/// of the first fit (stiffener roots, stray returns).
+fn fit_near(near: &[(Vec2, f32)]) -> Option<LocalFit> {
+    let value = |q: &Vector6<f64>, p: Vec2| q.dot(&quadratic_row(p)) as f32;
     let mut weights = vec![1.0f32; near.len()];
     let mut fit = None;
     for _ in 0..2 {
         let used = weights.iter().filter(|&&w| w > 0.0).count();
-        fit = (used >= 6)
+        let (q, inverse) = (used >= 6)
             .then(|| fit_quadratic(near.iter().zip(&weights).map(|(&(p, v), &w)| (p, v, w))))
-            .flatten();
-        let Some(q) = &fit else { break };
-        let r: Vec<f32> = near.iter().map(|&(p, v)| (v - value(q, p)).abs()).collect();
+            .flatten()?;
+        let r: Vec<f32> = near
+            .iter()
+            .map(|&(p, v)| (v - value(&q, p)).abs())
+            .collect();
         let sigma = 1.4826 * quantile(&mut r.clone(), 0.5);
         for (w, r) in weights.iter_mut().zip(r) {
             *w = if r <= 2.5 * sigma { 1.0 } else { 0.0 };
         }
+        // The residuals of a fit are smaller than the noise by its six terms' share.
+        let dof = (used as f32 / (used as f32 - 6.0).max(1.0)).sqrt();
+        fit = Some(LocalFit {
+            q,
+            inverse,
+            sigma: sigma * dof,
+        });
     }
-    let Some(q) = fit else {
+    fit
+}
+
+/// [`fit_near`] of the points around `c` within `radius` (grown as [`near_points`] does).
+fn local_fit(at: &Around, c: Vec2, radius: f32) -> Option<LocalFit> {
+    fit_near(&near_points(at, c, radius).0)
+}
+
+/// The deepest point of a region around its `centre`, its deviation there, that value's
+/// standard error and the radius fitted: the extreme of a quadratic through the point deviations
+/// within a radius of half the region's (at least [`MIN_FIT_POINTS`] of them), or its value at
+/// the centre where the extreme falls farther out than half that radius. The standard error is
+/// the fit's at that point (the residuals' robust σ through the inverse normal matrix), or the
+/// median's where nothing could be fitted.
+fn deepest(around: &Around, centre: Vec2, area_m2: f32, sign: f32) -> (Vec2, f32, f32, f32) {
+    let c = centre;
+    // At least a cell, at most 0.5 m: a sparse scan's cells can be coarser than that, and then
+    // the cell wins.
+    let radius = (0.5 * (area_m2 / std::f32::consts::PI).sqrt())
+        .min(0.5)
+        .max(around.grid.cell);
+    let (near, radius) = near_points(around, c, radius);
+    let Some(LocalFit { q, inverse, sigma }) = fit_near(&near) else {
         let mut v: Vec<f32> = near.iter().map(|&(_, v)| v).collect();
-        return (
-            c,
-            if v.is_empty() {
-                0.0
-            } else {
-                quantile(&mut v, 0.5)
-            },
-        );
+        if v.is_empty() {
+            return (c, 0.0, f32::INFINITY, radius);
+        }
+        let n = v.len() as f32;
+        let median = quantile(&mut v, 0.5);
+        for x in v.iter_mut() {
+            *x = (*x - median).abs();
+        }
+        let se = MEDIAN_SE * 1.4826 * quantile(&mut v, 0.5) / n.sqrt();
+        return (c, median, se, radius);
     };
-    let at = |p: Vec2| value(&q, p);
+    let at = |p: Vec2| {
+        let row = quadratic_row(p);
+        let se = (sigma as f64) * row.dot(&(inverse * row)).max(0.0).sqrt();
+        (c + p, q.dot(&row) as f32, se as f32, radius)
+    };
     // The extreme: where the gradient vanishes, if the quadratic bends the region's way.
     let (h11, h12, h22) = (2.0 * q[3], q[4], 2.0 * q[5]);
     let det = h11 * h22 - h12 * h12;
@@ -506,19 +750,85 @@ fn deepest(
         let y = (-q[2] * h11 + q[1] * h12) / det;
         let p = Vec2::new(x as f32, y as f32);
         if p.length() <= 0.5 * radius {
-            return (c + p, at(p));
+            return at(p);
         }
     }
-    (c, at(Vec2::ZERO))
+    at(Vec2::ZERO)
+}
+
+/// Per deformation cell: whether it lies within `edge_margin_m` of the plate's edge where
+/// another structure stands on it: a cell where more than [`MAX_AWAY_SHARE`] of the plate's
+/// points face another way, next to where the plate's own points end (a free edge's face plate,
+/// half its width off the plate; a neighbouring plate at a corner), or the end of the plate's
+/// points altogether (a deck's wall, whose longitudinal may run just under the deck, parallel to
+/// it). The points there that face the plate's way are the other structure's too, where range
+/// noise bends their normals or the structure is parallel: the cells' medians are a mixture, not
+/// the plate. (A stiffener's web root within the plate mixes in too, but the plate goes on around
+/// it.)
+fn edges(
+    fine: &Grid,
+    buckets: &super::grid::Buckets,
+    away: &[Vec2],
+    cfg: &FindingsConfig,
+) -> Vec<bool> {
+    /// "Next to": within this many cells.
+    const NEXT_TO: f32 = 2.0;
+    let mut facing_away = vec![0u32; fine.len()];
+    for &p in away {
+        facing_away[fine.cell_of(p)] += 1;
+    }
+    // Where the plate's points end: cells without any, most of their neighbours without any
+    // either (or beyond the grid); not the odd empty cell along a stiffener's shadow.
+    let none = |x: i64, y: i64| {
+        x < 0
+            || y < 0
+            || x >= fine.nx as i64
+            || y >= fine.ny as i64
+            || buckets.of(y as usize * fine.nx + x as usize).is_empty()
+    };
+    let empty: Vec<bool> = (0..fine.len())
+        .map(|k| {
+            let (x, y) = ((k % fine.nx) as i64, (k / fine.nx) as i64);
+            let around = (-1..=1)
+                .flat_map(|dy| (-1..=1).map(move |dx| (dx, dy)))
+                .filter(|&(dx, dy)| (dx, dy) != (0, 0) && none(x + dx, y + dy))
+                .count();
+            none(x, y) && around >= 4
+        })
+        .collect();
+    let to_empty = lod::distance_to(fine, &empty);
+    let mixture: Vec<bool> = (0..fine.len())
+        .map(|k| {
+            let away = facing_away[k] as f32;
+            away > MAX_AWAY_SHARE * (away + buckets.of(k).len() as f32)
+        })
+        .collect();
+    let seeds: Vec<bool> = (0..fine.len())
+        .map(|k| {
+            let (x, y) = ((k % fine.nx) as f32, (k / fine.nx) as f32);
+            // The grid's own border: beyond it the plate has no points.
+            let border = (x + 1.0)
+                .min(y + 1.0)
+                .min(fine.nx as f32 - x)
+                .min(fine.ny as f32 - y);
+            // Where the plate's points end altogether it meets the structure it stands on (a
+            // deck's wall, whose longitudinal may run just under it, parallel).
+            border <= 1.0 || (mixture[k] && to_empty[k].min(border) <= NEXT_TO)
+        })
+        .collect();
+    let distance = lod::distance_to(fine, &seeds);
+    let margin = cfg.edge_margin_m / fine.cell;
+    distance.iter().map(|&d| d <= margin).collect()
 }
 
 /// The covered fraction of the plate's outline, and its holes (centre, area): the outline is the
-/// convex hull of the cells holding points; a hole is a connected region of empty cells inside it
-/// of at least `min_hole_area_m2`.
-fn coverage(uv: &[Vec2], cfg: &FindingsConfig) -> (f32, Vec<(Vec2, f32)>) {
-    let grid = Grid::covering(uv, cfg.coverage_cell_m);
+/// convex hull of the cells holding points of `seen`, cut by the neighbouring plates' planes
+/// (`outline`: no hole lies beyond where the plate can be, behind the hopper, say); a hole is a
+/// connected region of empty cells inside it of at least `min_hole_area_m2`.
+fn coverage(seen: &[Vec2], outline: &[HalfPlane], cfg: &FindingsConfig) -> (f32, Vec<(Vec2, f32)>) {
+    let grid = Grid::covering(seen, cfg.coverage_cell_m);
     let mut occupied = vec![false; grid.len()];
-    for &p in uv {
+    for &p in seen {
         occupied[grid.cell_of(p)] = true;
     }
     let corners: Vec<Vec2> = (0..grid.len())
@@ -531,7 +841,10 @@ fn coverage(uv: &[Vec2], cfg: &FindingsConfig) -> (f32, Vec<(Vec2, f32)>) {
         .collect();
     let hull = convex_hull(corners);
     let inside: Vec<bool> = (0..grid.len())
-        .map(|k| contains(&hull, grid.centre(k)))
+        .map(|k| {
+            let c = grid.centre(k);
+            contains(&hull, c) && outline.iter().all(|h| h.distance(c) >= 0.0)
+        })
         .collect();
     let total = inside.iter().filter(|&&i| i).count();
     let covered = (0..grid.len())

@@ -1,0 +1,377 @@
+//! How far a plate's deviations can be trusted: the 95 % level of detection of every deformation
+//! cell, after M3C2's (Lague, Brodu & Leroux 2013: LoD95 = 1.96 · (√(σ₁²/n₁ + σ₂²/n₂) + reg)),
+//! with the plate's undeformed reference as the second cloud.
+//!
+//! - The cell's own standard error: its median of n points has 1.2533 · σ/√n, σ the points'
+//!   robust spread around their cells' medians, pooled over the 3 × 3 cells around (a handful of
+//!   points per cell says little of their spread; a face plate's or a stiffener's points mixed
+//!   into the cells widen it).
+//! - The reference's: a reference cell's median has its own standard error; across a left-out
+//!   (bridged) region the reference is a continuation, as uncertain as the plate's shape is
+//!   unpredictable over that distance: the spread of half the second differences of the known
+//!   reference cells at that lag (waviness of 1 cm over 3 m gives ~1 cm at 1.5 m).
+//! - Registration: drift moves the plate between the passes that saw it, so each point's
+//!   distance carries the offset of its moment in the flight. Mixed over the flight the offsets
+//!   smear the plate's distances flat-topped; a cell seen only at one end of the flight (behind an
+//!   occluding deck, say) is offset from the mixture by up to the smear's half-width, however many
+//!   points it holds. A uniform smear of σᵤ has a fourth cumulant of −1.2 σᵤ⁴, Gaussian noise
+//!   none: σᵤ comes from the plate's pooled fourth cumulant, and its half-width √3 σᵤ is added, as
+//!   M3C2 adds the registration error.
+
+use super::grid::{Buckets, Grid};
+use crate::geometry::quantile;
+
+/// Two-sided 95 % of a normal distribution.
+pub const Z95: f32 = 1.96;
+/// The standard error of the median of n normal values is this × σ/√n (√(π/2)).
+pub const MEDIAN_SE: f32 = 1.2533;
+/// A reference cell counts for the registration smear with this many points (its fourth moment
+/// needs them).
+const MIN_SMEAR_POINTS: usize = 60;
+/// A registration smear is taken where the plate's mean excess kurtosis lies this many of its
+/// standard errors below zero.
+const SMEAR_SIGNIFICANCE: f64 = 3.0;
+/// A lag's second differences count with this many pairs.
+const MIN_LAG_PAIRS: usize = 20;
+
+/// The plate's statistics the level of detection is made of.
+pub struct Uncertainty {
+    /// Per reference cell: the standard error of the reference there, m (NaN where it has none).
+    pub reference_se: Vec<f32>,
+    /// Per deformation cell: its 95 % level of detection, m (NaN where it has no median).
+    pub lod: Vec<f32>,
+    /// The registration term added to every level of detection, m.
+    pub registration_m: f32,
+    /// The median of `lod` over the plate's cells, m (NaN without any).
+    pub typical_m: f32,
+}
+
+/// What the level of detection is measured from.
+pub struct Inputs<'a> {
+    pub coarse: &'a Grid,
+    pub buckets: &'a Buckets,
+    /// Per reference cell: used as the reference itself (not left out, not bridged).
+    pub known: &'a [bool],
+    /// Per reference cell: its median distance and the reference there.
+    pub median: &'a [f32],
+    pub reference: &'a [f32],
+    pub fine: &'a Grid,
+    pub fine_buckets: &'a Buckets,
+    /// Per point: its deviation from the reference.
+    pub deviation: &'a [f32],
+    /// Per deformation cell: the median deviation (NaN where too few points or masked).
+    pub cell_deviation: &'a [f32],
+}
+
+/// The median of `values` (the mean of the middle two for an even count), reordering them.
+fn median(values: &mut [f32]) -> f32 {
+    let n = values.len();
+    if n == 0 {
+        return f32::NAN;
+    }
+    let (lower, upper, _) = values.select_nth_unstable_by(n / 2, f32::total_cmp);
+    let upper = *upper;
+    if n % 2 == 1 {
+        upper
+    } else {
+        let lower = lower.iter().copied().fold(f32::MIN, f32::max);
+        0.5 * (lower + upper)
+    }
+}
+
+/// The robust σ of `values` around their median (median absolute deviation × 1.4826), corrected
+/// for the median being their own (about 1 − 0.9/n of σ for a few normal values).
+fn spread_about_median(values: &mut [f32]) -> f32 {
+    let n = values.len();
+    if n < 2 {
+        return f32::NAN;
+    }
+    let m = median(values);
+    for v in values.iter_mut() {
+        *v = (*v - m).abs();
+    }
+    1.4826 * median(values) / (1.0 - 0.9 / n as f32)
+}
+
+impl Uncertainty {
+    pub fn measure(x: &Inputs) -> Uncertainty {
+        let coarse = x.coarse;
+        // Per reference cell, its own standard error where it is the reference.
+        let mut values = Vec::new();
+        let own_se: Vec<f32> = (0..coarse.len())
+            .map(|k| {
+                let b = x.buckets.of(k);
+                if !x.known[k] || b.len() < 2 {
+                    return f32::NAN;
+                }
+                values.clear();
+                values.extend(b.iter().map(|&i| x.deviation[i as usize]));
+                MEDIAN_SE * spread_about_median(&mut values) / (b.len() as f32).sqrt()
+            })
+            .collect();
+        let mut known_se: Vec<f32> = own_se.iter().copied().filter(|v| v.is_finite()).collect();
+        let typical_se = quantile(&mut known_se, 0.5);
+        let registration_m = 3f32.sqrt() * smear(x);
+        let lags = bridge_sigma(coarse, x.known, x.median);
+        let distance = distance_to(coarse, x.known);
+        let reference_se: Vec<f32> = (0..coarse.len())
+            .map(|k| {
+                if x.known[k] {
+                    own_se[k]
+                } else if x.reference[k].is_finite() && distance[k].is_finite() {
+                    let lag = (distance[k].ceil() as usize).clamp(1, lags.len().max(1));
+                    let bridge = lags.get(lag - 1).copied().unwrap_or(f32::INFINITY);
+                    (typical_se.max(0.0).powi(2) + bridge * bridge).sqrt()
+                } else {
+                    f32::NAN
+                }
+            })
+            .collect();
+
+        // Per deformation cell: the spread of its points around its median, pooled over the
+        // 3 × 3 cells around, weighted by their points.
+        let fine = x.fine;
+        let own_spread: Vec<f32> = (0..fine.len())
+            .map(|k| {
+                if !x.cell_deviation[k].is_finite() {
+                    return f32::NAN;
+                }
+                values.clear();
+                values.extend(
+                    x.fine_buckets
+                        .of(k)
+                        .iter()
+                        .map(|&i| x.deviation[i as usize]),
+                );
+                spread_about_median(&mut values)
+            })
+            .collect();
+        let lod: Vec<f32> = (0..fine.len())
+            .map(|k| {
+                if !x.cell_deviation[k].is_finite() {
+                    return f32::NAN;
+                }
+                let (sum, weight) = fine
+                    .within(k, 1.5 * fine.cell)
+                    .filter(|&j| own_spread[j].is_finite())
+                    .fold((0.0, 0.0), |(s, w), j| {
+                        let n = x.fine_buckets.of(j).len() as f32;
+                        (s + own_spread[j] * n, w + n)
+                    });
+                let sigma = sum / weight;
+                let n = x.fine_buckets.of(k).len() as f32;
+                let cell_se = MEDIAN_SE * sigma / n.sqrt();
+                let ref_se = reference_se[coarse.cell_of(fine.centre(k))];
+                let ref_se = if ref_se.is_finite() {
+                    ref_se
+                } else {
+                    typical_se
+                };
+                Z95 * (cell_se * cell_se + ref_se * ref_se).sqrt() + registration_m
+            })
+            .collect();
+        let mut finite: Vec<f32> = lod.iter().copied().filter(|v| v.is_finite()).collect();
+        Uncertainty {
+            reference_se,
+            typical_m: quantile(&mut finite, 0.5),
+            lod,
+            registration_m,
+        }
+    }
+}
+
+/// σᵤ of the registration smear: from the fourth cumulant of the deviations in the known
+/// reference cells (unbiased k-statistics, each cell's points trimmed at 4 σ of its own), pooled
+/// over the plate; 0 unless the distances are flat-topped beyond doubt (the cells' mean excess
+/// kurtosis below zero by [`SMEAR_SIGNIFICANCE`] of its standard error: near zero the fourth
+/// root would turn the estimate's noise into centimetres).
+fn smear(x: &Inputs) -> f32 {
+    let (mut k4_sum, mut weight) = (0.0f64, 0.0f64);
+    let mut excess = Vec::new();
+    let mut values = Vec::new();
+    for k in 0..x.coarse.len() {
+        let b = x.buckets.of(k);
+        if !x.known[k] || b.len() < MIN_SMEAR_POINTS {
+            continue;
+        }
+        values.clear();
+        values.extend(b.iter().map(|&i| x.deviation[i as usize]));
+        let mut scratch = values.clone();
+        let centre = median(&mut scratch);
+        let sigma = spread_about_median(&mut scratch);
+        values.retain(|&v| (v - centre).abs() <= 4.0 * sigma);
+        let n = values.len();
+        if n < MIN_SMEAR_POINTS {
+            continue;
+        }
+        let mean = values.iter().map(|&v| v as f64).sum::<f64>() / n as f64;
+        let (m2, m4) = values.iter().fold((0.0, 0.0), |(m2, m4), &v| {
+            let e = v as f64 - mean;
+            (m2 + e * e, m4 + e.powi(4))
+        });
+        let nf = n as f64;
+        let (m2, m4) = (m2 / nf, m4 / nf);
+        let k2 = m2 * nf / (nf - 1.0);
+        let k4 = nf * nf * ((nf + 1.0) * m4 - 3.0 * (nf - 1.0) * m2 * m2)
+            / ((nf - 1.0) * (nf - 2.0) * (nf - 3.0));
+        if k2 > 0.0 {
+            excess.push(k4 / (k2 * k2));
+        }
+        k4_sum += k4 * nf;
+        weight += nf;
+    }
+    if excess.len() < 2 || weight == 0.0 {
+        return 0.0;
+    }
+    let cells = excess.len() as f64;
+    let mean = excess.iter().sum::<f64>() / cells;
+    let variance = excess.iter().map(|e| (e - mean).powi(2)).sum::<f64>() / (cells - 1.0);
+    if mean + SMEAR_SIGNIFICANCE * (variance / cells).sqrt() >= 0.0 {
+        return 0.0;
+    }
+    let k4 = k4_sum / weight;
+    ((-k4).max(0.0) / 1.2).powf(0.25) as f32
+}
+
+/// Per lag of 1, 2, … reference cells (up to 6): how far the known reference departs from the
+/// straight line through the cells that lag away on either side (the robust σ of half their
+/// second differences, along both axes), never less at a longer lag.
+fn bridge_sigma(grid: &Grid, known: &[bool], median: &[f32]) -> Vec<f32> {
+    const MAX_LAG: usize = 6;
+    let at = |x: usize, y: usize| {
+        let k = y * grid.nx + x;
+        (known[k] && median[k].is_finite()).then(|| median[k])
+    };
+    let mut out: Vec<f32> = Vec::new();
+    for lag in 1..=MAX_LAG {
+        let mut half_second = Vec::new();
+        for y in 0..grid.ny {
+            for x in 0..grid.nx {
+                let Some(c) = at(x, y) else { continue };
+                if x >= lag && x + lag < grid.nx {
+                    if let (Some(a), Some(b)) = (at(x - lag, y), at(x + lag, y)) {
+                        half_second.push(0.5 * (a + b) - c);
+                    }
+                }
+                if y >= lag && y + lag < grid.ny {
+                    if let (Some(a), Some(b)) = (at(x, y - lag), at(x, y + lag)) {
+                        half_second.push(0.5 * (a + b) - c);
+                    }
+                }
+            }
+        }
+        if half_second.len() < MIN_LAG_PAIRS {
+            break;
+        }
+        let sigma = 1.4826 * {
+            let m = quantile(&mut half_second, 0.5);
+            let mut dev: Vec<f32> = half_second.iter().map(|v| (v - m).abs()).collect();
+            quantile(&mut dev, 0.5)
+        };
+        let floor = out.last().copied().unwrap_or(0.0);
+        out.push(sigma.max(floor));
+    }
+    out
+}
+
+/// Per cell: the distance to the nearest `known` cell, in cells (two-pass chamfer, 1 and √2);
+/// infinite without any.
+pub fn distance_to(grid: &Grid, known: &[bool]) -> Vec<f32> {
+    let (nx, ny) = (grid.nx, grid.ny);
+    let mut d: Vec<f32> = known
+        .iter()
+        .map(|&k| if k { 0.0 } else { f32::INFINITY })
+        .collect();
+    let diagonal = std::f32::consts::SQRT_2;
+    for y in 0..ny {
+        for x in 0..nx {
+            let k = y * nx + x;
+            let mut v = d[k];
+            if x > 0 {
+                v = v.min(d[k - 1] + 1.0);
+            }
+            if y > 0 {
+                v = v.min(d[k - nx] + 1.0);
+                if x > 0 {
+                    v = v.min(d[k - nx - 1] + diagonal);
+                }
+                if x + 1 < nx {
+                    v = v.min(d[k - nx + 1] + diagonal);
+                }
+            }
+            d[k] = v;
+        }
+    }
+    for y in (0..ny).rev() {
+        for x in (0..nx).rev() {
+            let k = y * nx + x;
+            let mut v = d[k];
+            if x + 1 < nx {
+                v = v.min(d[k + 1] + 1.0);
+            }
+            if y + 1 < ny {
+                v = v.min(d[k + nx] + 1.0);
+                if x + 1 < nx {
+                    v = v.min(d[k + nx + 1] + diagonal);
+                }
+                if x > 0 {
+                    v = v.min(d[k + nx - 1] + diagonal);
+                }
+            }
+            d[k] = v;
+        }
+    }
+    d
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec2;
+
+    #[test]
+    fn the_spread_of_a_few_values_is_not_underestimated() {
+        // 1000 cells of 6 normal values (Box–Muller from a fixed sequence): the corrected MAD
+        // averages σ within 5 %.
+        let mut state = 12345u64;
+        let mut uniform = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((state >> 40) as f32 + 0.5) / (1u64 << 24) as f32
+        };
+        let mut sum = 0.0;
+        for _ in 0..1000 {
+            let mut v: Vec<f32> = (0..6)
+                .map(|_| {
+                    let (a, b) = (uniform(), uniform());
+                    (-2.0 * a.ln()).sqrt() * (std::f32::consts::TAU * b).cos()
+                })
+                .collect();
+            sum += spread_about_median(&mut v);
+        }
+        assert!((sum / 1000.0 - 1.0).abs() < 0.05, "{}", sum / 1000.0);
+    }
+
+    #[test]
+    fn distances_to_known_cells_and_bridge_lags() {
+        let g = Grid::covering(&[Vec2::ZERO, Vec2::new(4.9, 4.9)], 1.0);
+        assert_eq!((g.nx, g.ny), (5, 5));
+        let known: Vec<bool> = (0..g.len()).map(|k| k % 5 == 0).collect();
+        let d = distance_to(&g, &known);
+        assert_eq!(d[4], 4.0);
+        assert_eq!(d[22], 2.0);
+        // A plane is predicted exactly at every lag; a ripple is not.
+        let all = vec![true; g.len()];
+        let plane: Vec<f32> = (0..g.len()).map(|k| g.centre(k).x * 0.01).collect();
+        assert!(bridge_sigma(&g, &all, &plane).iter().all(|&s| s < 1e-6));
+        let ripple: Vec<f32> = (0..g.len())
+            .map(|k| {
+                let c = g.centre(k);
+                0.01 * (1.3 * c.x + 0.7 * c.y).sin()
+            })
+            .collect();
+        let lags = bridge_sigma(&g, &all, &ripple);
+        assert!(lags[0] > 0.002, "{lags:?}");
+    }
+}
