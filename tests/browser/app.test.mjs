@@ -360,10 +360,12 @@ test('a PLY scan fed through the file input gives the same spacings as `tankseg 
 });
 
 test('above the point budget (?segment-points) the page segments an even sample and labels every point, as the CLI does; above the GPU budget (?gpu-points) the view draws its level of detail', async () => {
-  const budget = 300_000;
+  // A sample dense enough that the bottom's 50 mm dent clears its level of detection (at 300 000
+  // points only the webframe's does).
+  const budget = 400_000;
   const gpu = 150_000;
   // The demo is generated for the side last chosen (an earlier test chose port): this test flies
-  // to a dent the starboard demo's 300 000-point sample finds.
+  // to a dent the starboard demo's 400 000-point sample finds.
   await app.page.evaluate(() => localStorage.setItem('tankseg.side', 'starboard'));
   const { page, errors } = await openApp(context, `${server.url}?segment-points=${budget}&gpu-points=${gpu}`);
   try {
@@ -437,7 +439,9 @@ test('above the point budget (?segment-points) the page segments an even sample 
       assert.equal(await page.isHidden('#drawn'), true);
       const all = await middle(colour, fills);
       const at = `flown to ${dent.location}`;
-      assert.ok(all.member > 200, `${at}: the whole cloud draws the member on ${all.member} pixels in the middle`);
+      // Enough of the member's pixels for a 5 % shortfall to show (the inner side, seen past the
+      // stringer decks' edges, fills less of the middle than the bottom or a webframe).
+      assert.ok(all.member > 100, `${at}: the whole cloud draws the member on ${all.member} pixels in the middle`);
       assert.ok(lod.member >= 0.95 * all.member, `${at}: the level of detail draws the member on ${lod.member} pixels in the middle, the whole cloud on ${all.member}`);
       if (fills) {
         assert.ok(all.any > 1000, `${at}: the whole cloud covers ${all.any} pixels in the middle`);
