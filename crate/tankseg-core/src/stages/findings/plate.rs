@@ -35,6 +35,23 @@ pub struct PlatePoints {
     pub outline: Vec<HalfPlane>,
 }
 
+impl PlatePoints {
+    /// The points `indices` in the plate's coordinates: in-plane (u, v), and signed distance from
+    /// its plane.
+    fn project(&self, indices: &[u32], tank_points: &[Vec3]) -> (Vec<Vec2>, Vec<f32>) {
+        indices
+            .iter()
+            .map(|&i| {
+                let p = tank_points[i as usize];
+                (
+                    Vec2::new(p.dot(self.u), p.dot(self.v)),
+                    self.plane.signed_distance(p),
+                )
+            })
+            .unzip()
+    }
+}
+
 /// `normal · (a, b) + offset ≥ 0` in a plate's coordinates: the side of a neighbouring plate's
 /// plane the plate lies on.
 #[derive(Clone, Copy, Debug)]
@@ -126,19 +143,7 @@ const DETECTION_SE: f32 = 3.0;
 const MAX_AWAY_SHARE: f32 = 0.25;
 
 pub fn analyse(plate: &PlatePoints, tank_points: &[Vec3], cfg: &FindingsConfig) -> PlateFindings {
-    let pts: Vec<Vec3> = plate
-        .points
-        .iter()
-        .map(|&i| tank_points[i as usize])
-        .collect();
-    let uv: Vec<Vec2> = pts
-        .iter()
-        .map(|p| Vec2::new(p.dot(plate.u), p.dot(plate.v)))
-        .collect();
-    let d: Vec<f32> = pts
-        .iter()
-        .map(|&p| plate.plane.signed_distance(p))
-        .collect();
+    let (uv, d) = plate.project(&plate.points, tank_points);
     let coarse = Grid::covering(&uv, cfg.reference_cell_m);
     let buckets = coarse.bucket(&uv);
     let values = |k: usize| -> Vec<f32> { buckets.of(k).iter().map(|&i| d[i as usize]).collect() };
@@ -176,7 +181,7 @@ pub fn analyse(plate: &PlatePoints, tank_points: &[Vec3], cfg: &FindingsConfig) 
         .collect();
     // Where the plate deviates from the wide median, on the fine grid: those cells, with a
     // margin, are left out of the reference and bridged.
-    let fine = fine_grid(&coarse, &buckets, pts.len(), cfg);
+    let fine = fine_grid(&coarse, &buckets, uv.len(), cfg);
     let fine_buckets = fine.bucket(&uv);
     // A layer along a wall (a stiffener's web under a deck) is a strip, drift doubles areas:
     // those are reported. Around any doubled patch bigger than a stray cell (a stiffener's flange
@@ -288,19 +293,7 @@ pub fn analyse(plate: &PlatePoints, tank_points: &[Vec3], cfg: &FindingsConfig) 
     // A cell is beyond where its median clears the plate's threshold, clear of the plate's edges
     // where another structure stands; a region of them is a deformation where its depth clears
     // the level of detection there.
-    let away: Vec<Vec3> = plate
-        .facing_away
-        .iter()
-        .map(|&i| tank_points[i as usize])
-        .collect();
-    let away_uv: Vec<Vec2> = away
-        .iter()
-        .map(|p| Vec2::new(p.dot(plate.u), p.dot(plate.v)))
-        .collect();
-    let away_d: Vec<f32> = away
-        .iter()
-        .map(|&p| plate.plane.signed_distance(p))
-        .collect();
+    let (away_uv, away_d) = plate.project(&plate.facing_away, tank_points);
     let edge = edges(&fine, &fine_buckets, &away_uv, cfg);
     let limit = |k: usize| {
         if edge[k] {
