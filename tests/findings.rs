@@ -7,6 +7,7 @@
 use glam::DVec3;
 use tankseg_core::report::DeformationInfo;
 use tankseg_core::{Config, Side};
+use tankseg_synth::perturb::random_layout;
 use tankseg_synth::{Dent, Drift, ScanParams, TankLayout, Truth};
 use tankseg_tests::{run, run_with, Case, OFFSET};
 
@@ -456,4 +457,135 @@ fn holes_lie_within_the_plates_true_outlines() {
         }
         println!("{holes} holes, all within the true outlines");
     }
+}
+
+/// A wall's longitudinals run parallel to the stringer decks at whatever height a deck meets
+/// them: with 0.45 m deep T-profiles every 0.6 m, one stands 6 cm above the bottom deck along the
+/// outer side shell and hides the deck behind its web. Before, that read as two "+64 mm" bulges
+/// 0.3 m from the wall, each "exceeded" (found by a helper hunting false findings). No
+/// deformation is read there, and the dents clear of the walls are still found.
+#[test]
+fn a_longitudinal_just_above_a_stringer_deck_is_not_a_bulge() {
+    let layout = TankLayout {
+        webframes: 7,
+        webframe_spacing_m: 3.8,
+        width_m: 16.0,
+        stiffener_spacing_m: 0.6,
+        stiffener_depth_m: 0.45,
+        ..Default::default()
+    };
+    let dents: Vec<Dent> = ["inner_side:1.9,8,17,0.9,-0.08", "deck:-1.9,-3,22,1.0,-0.06"]
+        .iter()
+        .map(|s| s.parse().unwrap())
+        .collect();
+    for dents in [Vec::new(), dents] {
+        let p = ScanParams {
+            dents: dents.clone(),
+            waviness_m: 0.005,
+            drift: Drift {
+                translation_m: 0.1,
+                yaw_deg: 0.2,
+                step_m: 0.0,
+            },
+            ..params(2_500_000, 24)
+        };
+        let case = run(&layout, &p, Side::Starboard);
+        for dent in &dents {
+            let found = nearest_on_its_plate(&case, dent, 0.3, f64::INFINITY);
+            assert!(
+                (found.depth_m - dent.depth_m as f64).abs() <= found.depth_uncertainty_m,
+                "{found:?}"
+            );
+        }
+        if let Some(f) = deepest_false(&case, &dents) {
+            panic!("a false deformation: {f:?}");
+        }
+    }
+}
+
+/// Dent-free tanks drawn at random (`perturb::random_layout`: other widths, heights, hoppers,
+/// ring depths, face plates, stiffener depths and spacings, deck heights wherever they fall among
+/// the longitudinals), at a random pose, 1–5 cm range noise, some waviness and drift: found
+/// whole, with no deformation on any. Seeds 115 and 130 put a deck transverse's face plate 4–7 cm
+/// above the top stringer deck, which read as a +32 mm and a +34 mm bulge beyond the deck's free
+/// edge before `findings.stringer_deck_min_width_m`. `TANKSEG_FINDINGS_CASES` runs more than the
+/// suite's four from seed 100, or from `TANKSEG_FINDINGS_FIRST` (70 seeds from 100 pass).
+#[test]
+fn random_dent_free_tanks_show_no_deformation() {
+    let var = |name: &str, default: u64| {
+        std::env::var(name)
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(default)
+    };
+    let (first, cases) = (
+        var("TANKSEG_FINDINGS_FIRST", 100),
+        var("TANKSEG_FINDINGS_CASES", 4),
+    );
+    let mut wrong = Vec::new();
+    for seed in [115, 130].into_iter().chain(first..first + cases) {
+        let p = ScanParams {
+            range_noise_m: 0.01 + 0.01 * (seed % 5) as f32,
+            waviness_m: 0.005 * (seed % 3) as f32,
+            drift: Drift {
+                translation_m: 0.05 * (seed % 3) as f32,
+                yaw_deg: 0.1 * (seed % 3) as f32,
+                step_m: 0.0,
+            },
+            random_pose: true,
+            ..params(1_500_000, seed)
+        };
+        let side = if seed % 2 == 0 {
+            Side::Port
+        } else {
+            Side::Starboard
+        };
+        let case = run(&random_layout(seed), &p, side);
+        // "No deformation" means something only on a tank found whole.
+        let missing: Vec<_> = case
+            .report
+            .hull
+            .iter()
+            .filter(|(_, h)| h.is_none())
+            .collect();
+        assert!(missing.is_empty(), "seed {seed}: {missing:?} not found");
+        assert_eq!(
+            case.report.coverage.len(),
+            7,
+            "seed {seed}: every surface graded"
+        );
+        assert_eq!(
+            (
+                case.report.webframes.len(),
+                case.report.stringer_decks.len()
+            ),
+            (
+                case.scan.truth.webframe_x.len(),
+                case.scan.truth.stringer_z.len()
+            ),
+            "seed {seed}: members found"
+        );
+        let found = &case.report.deformations;
+        println!(
+            "seed {seed}: {:.0} mm noise, {:.2} m drift: {} deformations",
+            1000.0 * p.range_noise_m,
+            p.drift.translation_m,
+            found.len()
+        );
+        if let Some(f) = found.first() {
+            // Where it is in the generator's own frame, and on what layout: enough to rebuild it.
+            let t = &case.scan.truth;
+            let c = DVec3::from(f.centre) - OFFSET - DVec3::from(t.origin);
+            wrong.push(format!(
+                "seed {seed}: {} of them, the first at x {:.2} y {:.2} z {:.2} m (truth frame): \
+                 {f:?}\n  {:?}",
+                found.len(),
+                c.dot(DVec3::from(t.x_axis)),
+                c.dot(DVec3::from(t.y_axis)),
+                c.z,
+                t.layout
+            ));
+        }
+    }
+    assert!(wrong.is_empty(), "{}", wrong.join("\n"));
 }

@@ -24,7 +24,7 @@ use crate::stages::preprocess::Preprocessed;
 use crate::stages::Context;
 use crate::tank::{HullSurface, TankCloud};
 use glam::Vec3;
-use plate::{HalfPlane, PlatePoints};
+use plate::{Ends, HalfPlane, PlatePoints};
 use rayon::prelude::*;
 
 /// Everything found, tank frame.
@@ -181,6 +181,17 @@ pub fn run(
                     points,
                     facing_away,
                     outline,
+                    ends: if member.class == Class::StringerDeck {
+                        Ends {
+                            margin_m: cfg.stringer_deck_wall_margin_m,
+                            min_width_m: cfg.stringer_deck_min_width_m,
+                        }
+                    } else {
+                        Ends {
+                            margin_m: cfg.edge_margin_m,
+                            min_width_m: 0.0,
+                        }
+                    },
                 },
             )
         })

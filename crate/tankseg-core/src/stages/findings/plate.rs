@@ -33,6 +33,18 @@ pub struct PlatePoints {
     /// Where the plate can be: its neighbouring plates' planes as half-planes in its own
     /// coordinates (empty for plates whose outline is not cut).
     pub outline: Vec<HalfPlane>,
+    pub ends: Ends,
+}
+
+/// Where no deformation is read, besides next to another structure standing on the plate.
+#[derive(Clone, Copy, Debug)]
+pub struct Ends {
+    /// Within this of the border of the plate's points (the structure it stands on), m; never
+    /// less than `edge_margin_m`.
+    pub margin_m: f32,
+    /// In parts of the plate's points narrower than this, m (0: everywhere): a strip of another
+    /// member, parallel to the plate and close to its plane, not the plate.
+    pub min_width_m: f32,
 }
 
 impl PlatePoints {
@@ -294,7 +306,7 @@ pub fn analyse(plate: &PlatePoints, tank_points: &[Vec3], cfg: &FindingsConfig) 
     // where another structure stands; a region of them is a deformation where its depth clears
     // the level of detection there.
     let (away_uv, away_d) = plate.project(&plate.facing_away, tank_points);
-    let edge = edges(&fine, &fine_buckets, &away_uv, cfg);
+    let edge = edges(&fine, &fine_buckets, &away_uv, plate.ends, cfg);
     let limit = |k: usize| {
         if edge[k] {
             f32::INFINITY
@@ -752,16 +764,16 @@ fn deepest(around: &Around, centre: Vec2, area_m2: f32, sign: f32) -> (Vec2, f32
 /// Per deformation cell: whether it lies within `edge_margin_m` of the plate's edge where
 /// another structure stands on it: a cell where more than [`MAX_AWAY_SHARE`] of the plate's
 /// points face another way, next to where the plate's own points end (a free edge's face plate,
-/// half its width off the plate; a neighbouring plate at a corner), or the end of the plate's
-/// points altogether (a deck's wall, whose longitudinal may run just under the deck, parallel to
-/// it). The points there that face the plate's way are the other structure's too, where range
-/// noise bends their normals or the structure is parallel: the cells' medians are a mixture, not
-/// the plate. (A stiffener's web root within the plate mixes in too, but the plate goes on around
-/// it.)
+/// half its width off the plate; a neighbouring plate at a corner); or near where the plate's
+/// points end, as `ends` says. The points there that face the plate's way are the other
+/// structure's too, where range noise bends their normals or the structure is parallel: the
+/// cells' medians are a mixture, not the plate. (A stiffener's web root within the plate mixes in
+/// too, but the plate goes on around it.)
 fn edges(
     fine: &Grid,
     buckets: &super::grid::Buckets,
     away: &[Vec2],
+    ends: Ends,
     cfg: &FindingsConfig,
 ) -> Vec<bool> {
     /// "Next to": within this many cells.
@@ -796,22 +808,41 @@ fn edges(
             away > MAX_AWAY_SHARE * (away + buckets.of(k).len() as f32)
         })
         .collect();
-    let seeds: Vec<bool> = (0..fine.len())
+    // The grid's own border: beyond it the plate has no points.
+    let border: Vec<f32> = (0..fine.len())
         .map(|k| {
             let (x, y) = ((k % fine.nx) as f32, (k / fine.nx) as f32);
-            // The grid's own border: beyond it the plate has no points.
-            let border = (x + 1.0)
+            (x + 1.0)
                 .min(y + 1.0)
                 .min(fine.nx as f32 - x)
-                .min(fine.ny as f32 - y);
-            // Where the plate's points end altogether it meets the structure it stands on (a
-            // deck's wall, whose longitudinal may run just under it, parallel).
-            border <= 1.0 || (mixture[k] && to_empty[k].min(border) <= NEXT_TO)
+                .min(fine.ny as f32 - y)
         })
         .collect();
-    let distance = lod::distance_to(fine, &seeds);
-    let margin = cfg.edge_margin_m / fine.cell;
-    distance.iter().map(|&d| d <= margin).collect()
+    // Where the plate's points end altogether it meets the structure it stands on.
+    let at_border: Vec<bool> = border.iter().map(|&b| b <= 1.0).collect();
+    // Its wide parts: the cells within half the width of a cell that far from any end (an
+    // opening: erosion, then dilation, beyond the grid counting as empty).
+    let half_width = 0.5 * ends.min_width_m / fine.cell;
+    let core: Vec<bool> = (0..fine.len())
+        .map(|k| !empty[k] && to_empty[k].min(border[k]) > half_width)
+        .collect();
+    let narrow = lod::distance_to(fine, &core)
+        .into_iter()
+        .map(|d| ends.min_width_m > 0.0 && d > half_width);
+    let mixed: Vec<bool> = (0..fine.len())
+        .map(|k| mixture[k] && to_empty[k].min(border[k]) <= NEXT_TO)
+        .collect();
+    let within = |seeds: &[bool], margin_m: f32| {
+        let margin = margin_m / fine.cell;
+        lod::distance_to(fine, seeds)
+            .into_iter()
+            .map(move |d| d <= margin)
+    };
+    within(&at_border, ends.margin_m.max(cfg.edge_margin_m))
+        .zip(within(&mixed, cfg.edge_margin_m))
+        .zip(narrow)
+        .map(|((a, b), c)| a || b || c)
+        .collect()
 }
 
 /// The covered fraction of the plate's outline, and its holes (centre, area): the outline is the
