@@ -298,7 +298,10 @@ impl TankLayout {
         for &z in self.stringer_heights_m.iter().chain(inner) {
             if z <= self.hopper_height_m + 0.5 || z >= h - 1.0 {
                 return Err(format!(
-                    "stringer deck at {z} m is outside the walls above the hopper (up to {h} m)"
+                    "stringer deck at {z} m is not between {} m (0.5 m above the hopper) and {} m \
+                     (1 m under the deck)",
+                    self.hopper_height_m + 0.5,
+                    h - 1.0
                 ));
             }
         }
