@@ -476,6 +476,41 @@ fn labels_ply_follows_the_contract() {
         .all(|(&l, &i)| (l == 8 || l == 9) == (i > 0)));
 }
 
+/// A dent or unscanned patch placed off every plate of its class changed nothing, and the truth
+/// still listed it: a port tank's inner side is at y −9 m, a starboard tank's at +9 m.
+#[test]
+fn generate_refuses_a_dent_or_patch_on_no_plate() {
+    let dir = tempfile::tempdir().unwrap();
+    let scan = tmp(&dir, "scan.ply");
+    let generate = |side: &str, what: &str, value: &str| {
+        tankseg(&[
+            "generate",
+            "--side",
+            side,
+            "--points",
+            "20000",
+            what,
+            value,
+            "--out",
+            scan.to_str().unwrap(),
+        ])
+    };
+    for (what, value) in [
+        ("--dent", "inner_side:2,9,7,0.8,-0.06"),
+        ("--unscanned", "inner_side:2,9,7,1.0"),
+    ] {
+        let e = failure(&generate("port", what, value));
+        assert!(
+            e.contains("is not on any inner_side plate of this port tank"),
+            "{e}"
+        );
+        let o = generate("starboard", what, value);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let e = failure(&generate("port", "--dent", "webframe:1,0,11,0.6,0.05"));
+    assert!(e.contains("not on any webframe plate"), "{e}");
+}
+
 #[test]
 fn generate_writes_the_layout_asked_for_and_segment_recovers_it() {
     let dir = tempfile::tempdir().unwrap();

@@ -210,6 +210,9 @@ pub struct SynthScan {
 const POSES: usize = 720;
 
 /// Generates a scan. Deterministic for a given seed, whatever the thread count.
+/// How close to a plate of its class a dent's or unscanned patch's centre must lie, m.
+const PLACED_WITHIN_M: f32 = 0.5;
+
 pub fn generate(layout: &TankLayout, params: &ScanParams, side: Side) -> Result<SynthScan, String> {
     layout.validate()?;
     if params.points < 1000 {
@@ -223,18 +226,39 @@ pub fn generate(layout: &TankLayout, params: &ScanParams, side: Side) -> Result<
         );
     }
     let plates = layout.plates(side);
+    // A dent or patch off its plate would change nothing, and the truth would hold one that is
+    // not in the scan.
+    let on_a_plate = |what: &str, class: &str, centre: [f32; 3]| {
+        let code = class_code(class, what)?;
+        let c = Vec3::from(centre);
+        let reach = PLACED_WITHIN_M;
+        if plates.iter().any(|p| {
+            p.class.code() == code
+                && p.intersect(c + p.normal * reach, -p.normal, 0.0, 2.0 * reach)
+                    .is_some()
+        }) {
+            Ok(code)
+        } else {
+            Err(format!(
+                "the {what} at {centre:?} is not on any {class} plate of this {} tank: its centre \
+                 must lie within {reach} m of one (tank frame, m: x along the tank, y across it, z \
+                 up from the bottom)",
+                side.name()
+            ))
+        }
+    };
     let unscanned: Vec<(u8, Vec3, f32)> = params
         .unscanned
         .iter()
         .map(|u| {
-            let code = class_code(&u.class, "unscanned patch")?;
+            let code = on_a_plate("unscanned patch", &u.class, u.centre_m)?;
             Ok((code, Vec3::from(u.centre_m), u.radius_m))
         })
         .collect::<Result<_, String>>()?;
     let dents: Vec<(u8, &Dent)> = params
         .dents
         .iter()
-        .map(|d| Ok((class_code(&d.class, "dent")?, d)))
+        .map(|d| Ok((on_a_plate("dent", &d.class, d.centre_m)?, d)))
         .collect::<Result<_, String>>()?;
     let centre = Vec3::new(0.0, 0.0, layout.height_m / 2.0);
     let path = flight_path(layout);
