@@ -503,12 +503,88 @@ fn a_longitudinal_just_above_a_stringer_deck_is_not_a_bulge() {
     }
 }
 
+/// A deck transverse's face plate a few centimetres above the top stringer deck is labelled the
+/// deck's (within the labels' distance of its plane) and runs across the tank: on the paper's tank
+/// with the top deck at 19.95 m instead of 19.5 (5 cm under the face plate), it read as 4 bulges of
+/// +29 to +34 mm beyond the deck's free edge, each "exceeded", and with 1 cm noise at 19.96 m as
+/// 11 (found by a helper trying such heights). No deformation is read on a strip of the deck's
+/// points narrower than a deck.
+#[test]
+fn a_face_plate_just_above_the_top_stringer_deck_is_not_a_bulge() {
+    for (top_m, noise_m, seed) in [(19.95, 0.02, 1), (19.96, 0.01, 1), (19.95, 0.02, 2)] {
+        let layout = TankLayout {
+            stringer_heights_m: vec![top_m, 13.97, 8.44, 5.24],
+            ..Default::default()
+        };
+        let p = ScanParams {
+            range_noise_m: noise_m,
+            ..params(2_000_000, seed)
+        };
+        let case = run(&layout, &p, Side::Starboard);
+        assert_eq!(case.report.stringer_decks.len(), 4);
+        if let Some(f) = case.report.deformations.first() {
+            panic!("top deck at {top_m} m: a false deformation: {f:?}");
+        }
+    }
+}
+
+/// On the paper's tank a longitudinal of the outer side shell runs 7 cm under stringer deck 2
+/// (13.97 m): the cells along the wall read as two layers, and the 1.5 m masked around any
+/// doubled patch blinded the 2.5 m deck across most of its width: 50–80 mm dents 1–2.3 m from the
+/// wall were missed without a word. Now they are found within their ±, or, where a dent runs on
+/// into where nothing is read, its depth is said to be of the part measured.
+#[test]
+fn a_dent_on_a_deck_beside_a_longitudinal_is_found() {
+    let dents: Vec<Dent> = [
+        "stringer_deck:-2,-8,13.97,0.6,-0.05",
+        "stringer_deck:6.5,-7.3,13.97,0.4,-0.06",
+        "stringer_deck:2.5,-7.75,13.97,0.4,0.06",
+    ]
+    .iter()
+    .map(|s| s.parse().unwrap())
+    .collect();
+    let p = ScanParams {
+        dents: dents.clone(),
+        ..params(2_000_000, 1)
+    };
+    let case = run(&TankLayout::default(), &p, Side::Starboard);
+    for dent in &dents {
+        let found = nearest_on_its_plate(&case, dent, 0.2, f64::INFINITY);
+        assert!(
+            (found.depth_m - dent.depth_m as f64).abs() <= found.depth_uncertainty_m,
+            "{found:?}"
+        );
+    }
+    // Crossing the deck's free edge (2.5 m from the wall) it is cut off where the free edge's face
+    // plate stands: measured shallower, and said so.
+    let across: Dent = "stringer_deck:-1,-7,13.97,0.8,-0.08".parse().unwrap();
+    let p = ScanParams {
+        dents: vec![across.clone()],
+        ..params(2_000_000, 1)
+    };
+    let case = run(&TankLayout::default(), &p, Side::Starboard);
+    let found = nearest_on_its_plate(&case, &across, 0.3, f64::INFINITY);
+    let within = (found.depth_m - across.depth_m as f64).abs() <= found.depth_uncertainty_m;
+    let doubted = case
+        .report
+        .warnings
+        .iter()
+        .any(|w| w.contains("may be deeper") && w.contains(&found.location));
+    assert!(within || doubted, "{found:?}: wrong and not doubted");
+    if doubted {
+        assert!(
+            !found.verifiable || found.exceeds_limit,
+            "cut off, yet within: {found:?}"
+        );
+    }
+}
+
 /// Dent-free tanks drawn at random (`perturb::random_layout`: other widths, heights, hoppers,
 /// ring depths, face plates, stiffener depths and spacings, deck heights wherever they fall among
 /// the longitudinals), at a random pose, 1–5 cm range noise, some waviness and drift: found
 /// whole, with no deformation on any. Seeds 115 and 130 put a deck transverse's face plate 4–7 cm
 /// above the top stringer deck, which read as a +32 mm and a +34 mm bulge beyond the deck's free
-/// edge before `findings.stringer_deck_min_width_m`. `TANKSEG_FINDINGS_CASES` runs more than the
+/// edge before `findings.stringer_deck_open_area_m2`. `TANKSEG_FINDINGS_CASES` runs more than the
 /// suite's four from seed 100, or from `TANKSEG_FINDINGS_FIRST` (70 seeds from 100 pass).
 #[test]
 fn random_dent_free_tanks_show_no_deformation() {

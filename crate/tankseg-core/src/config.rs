@@ -609,18 +609,24 @@ pub struct FindingsConfig {
     /// the plate; a wall's longitudinals under a deck) and mixes its points into the cells (ours:
     /// a 0.1–0.2 m cell and the noise around it).
     pub edge_margin_m: f32,
-    /// A stringer deck's cells this close to where its points end (its wall, its ends) read no
-    /// deformation: the wall's longitudinals run parallel to the deck at whatever height the deck
-    /// meets them, and one just above or under it hides the deck behind its web (ours: webs
+    /// A stringer deck's cells this close to its wall and its ends (the border of its points)
+    /// read no deformation: a wall's longitudinals run parallel to the deck at whatever height the
+    /// deck meets them, and one just above or under it hides the deck behind its web (ours: webs
     /// 0.2–0.5 m deep, as `stringers.clear_of_wall_m`; a 0.45 m web 6 cm above a deck read as a
     /// +64 mm bulge along it).
     pub stringer_deck_wall_margin_m: f32,
-    /// Parts of a stringer deck's points narrower than this read no deformation: not the deck
-    /// (1.5 m wide or more) but a strip of another member parallel to it and within the labels'
-    /// distance of its plane, as a deck transverse's face plate just above it, which grows the
-    /// deck's footprint across the tank (ours: face plates up to 0.4 m wide; one 7 cm above a
-    /// deck read as a +32 mm bulge 0.3 m beyond the deck's free edge).
+    /// Parts of a stringer deck's points narrower than this between where the deck ends (the
+    /// border of its points and its open regions, `stringer_deck_open_area_m2`) read no
+    /// deformation: not the deck (1.5 m wide or more) but a strip of another member parallel to
+    /// it, as a deck transverse's face plate a few centimetres above it, labelled the deck's and
+    /// running across the tank (ours: face plates 0.15–0.8 m wide and the noise around them; 5–7 cm
+    /// above a deck they read as bulges of 17–44 mm beyond its free edge).
     pub stringer_deck_min_width_m: f32,
+    /// Empty regions among a stringer deck's points from this area up are where the deck ends
+    /// (beyond its free edge, between the webframes' face plates that cross the tank above it),
+    /// not holes in it (the shadow of a bracket, an unscanned patch), m² (ours: the shadows
+    /// between a deck's brackets are ~1 m²; the tank's middle between two webframes is tens).
+    pub stringer_deck_open_area_m2: f32,
     /// Permissible distortion per surface kind.
     pub limits: DistortionLimits,
     /// Cell of the coverage grid (ours).
@@ -656,7 +662,8 @@ impl Default for FindingsConfig {
             min_area_m2: 0.04,
             edge_margin_m: 0.2,
             stringer_deck_wall_margin_m: 0.5,
-            stringer_deck_min_width_m: 0.5,
+            stringer_deck_min_width_m: 1.0,
+            stringer_deck_open_area_m2: 4.0,
             limits: DistortionLimits::default(),
             coverage_cell_m: 0.25,
             min_hole_area_m2: 0.5,
@@ -841,6 +848,10 @@ impl Config {
             (
                 "findings.stringer_deck_min_width_m",
                 self.findings.stringer_deck_min_width_m,
+            ),
+            (
+                "findings.stringer_deck_open_area_m2",
+                self.findings.stringer_deck_open_area_m2,
             ),
             ("findings.coverage_cell_m", self.findings.coverage_cell_m),
             ("findings.min_hole_area_m2", self.findings.min_hole_area_m2),

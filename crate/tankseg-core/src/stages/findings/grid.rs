@@ -113,7 +113,7 @@ impl Grid {
     }
 
     /// The neighbours of cell `k`: 4 or, with `diagonal`, 8.
-    fn neighbours(&self, k: usize, diagonal: bool) -> impl Iterator<Item = usize> + '_ {
+    pub fn neighbours(&self, k: usize, diagonal: bool) -> impl Iterator<Item = usize> + '_ {
         const ALL: [(i64, i64); 8] = [
             (1, 0),
             (-1, 0),

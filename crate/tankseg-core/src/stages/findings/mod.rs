@@ -24,7 +24,7 @@ use crate::stages::preprocess::Preprocessed;
 use crate::stages::Context;
 use crate::tank::{HullSurface, TankCloud};
 use glam::Vec3;
-use plate::{Ends, HalfPlane, PlatePoints};
+use plate::{Ends, HalfPlane, Open, PlatePoints};
 use rayon::prelude::*;
 
 /// Everything found, tank frame.
@@ -184,12 +184,15 @@ pub fn run(
                     ends: if member.class == Class::StringerDeck {
                         Ends {
                             margin_m: cfg.stringer_deck_wall_margin_m,
-                            min_width_m: cfg.stringer_deck_min_width_m,
+                            open: Some(Open {
+                                area_m2: cfg.stringer_deck_open_area_m2,
+                                min_width_m: cfg.stringer_deck_min_width_m,
+                            }),
                         }
                     } else {
                         Ends {
                             margin_m: cfg.edge_margin_m,
-                            min_width_m: 0.0,
+                            open: None,
                         }
                     },
                 },
@@ -217,6 +220,7 @@ pub fn run(
     };
     // The plates whose level of detection is above their limit, each said once.
     let mut too_noisy = Vec::new();
+    let mut cut_off = Vec::new();
     for ((member, p), r) in plates.iter().zip(&results) {
         let Some(r) = r else { continue };
         for (&i, &dev) in p.points.iter().zip(&r.deviation) {
@@ -226,6 +230,13 @@ pub fn run(
         findings.deformations.extend(r.regions.iter().map(|g| {
             let (depth, u) = (g.depth_m.abs(), g.depth_uncertainty_m);
             let exceeds_limit = depth - u > limit_m;
+            if g.cut_off {
+                cut_off.push(format!(
+                    "{:+.0} mm at {}",
+                    g.depth_m * 1000.0,
+                    where_is.words(*member, g.centre)
+                ));
+            }
             Deformation {
                 member: *member,
                 centre: g.centre,
@@ -235,7 +246,8 @@ pub fn run(
                 location: where_is.words(*member, g.centre),
                 limit_m,
                 exceeds_limit,
-                verifiable: exceeds_limit || depth + u <= limit_m,
+                // Cut off, it may be deeper than measured: beyond the limit still holds.
+                verifiable: exceeds_limit || (!g.cut_off && depth + u <= limit_m),
                 threshold_m: r.threshold_m,
                 level_of_detection_m: g.level_of_detection_m,
                 depth_uncertainty_m: u,
@@ -284,6 +296,15 @@ pub fn run(
             .cmp(&a.exceeds_limit)
             .then(b.depth_m.abs().total_cmp(&a.depth_m.abs()))
     });
+    if !cut_off.is_empty() {
+        ctx.warn(format!(
+            "deformations that run on to where no deformation is read (next to another structure \
+             standing on the plate, within {:.1} m of a stringer deck's wall), so they may be \
+             deeper and larger than measured, and 'within the limit' cannot be said: {}",
+            cfg.stringer_deck_wall_margin_m,
+            cut_off.join("; ")
+        ));
+    }
     if !too_noisy.is_empty() {
         ctx.warn(format!(
             "level of detection (95 %) above the permissible distortion: that these plates are \

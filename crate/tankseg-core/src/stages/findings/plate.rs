@@ -42,8 +42,16 @@ pub struct Ends {
     /// Within this of the border of the plate's points (the structure it stands on), m; never
     /// less than `edge_margin_m`.
     pub margin_m: f32,
-    /// In parts of the plate's points narrower than this, m (0: everywhere): a strip of another
-    /// member, parallel to the plate and close to its plane, not the plate.
+    /// A stringer deck's: where it is narrower than a deck between where its points end. (A hull
+    /// plate's holes are unscanned plating, measured up to their rims.)
+    pub open: Option<Open>,
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct Open {
+    /// Empty regions of the plate's points of at least this area are where it ends, m².
+    pub area_m2: f32,
+    /// Parts narrower than this between its ends are not the plate, m.
     pub min_width_m: f32,
 }
 
@@ -103,6 +111,9 @@ pub struct Region {
     pub level_of_detection_m: f32,
     /// ± of `depth_m` at 95 %, m.
     pub depth_uncertainty_m: f32,
+    /// Whether it runs on into cells where no deformation is read (next to another structure, a
+    /// deck's end): its depth and area are of the part measured, and it may be deeper.
+    pub cut_off: bool,
 }
 
 /// Where a plate is scanned as two layers.
@@ -195,11 +206,17 @@ pub fn analyse(plate: &PlatePoints, tank_points: &[Vec3], cfg: &FindingsConfig) 
     // margin, are left out of the reference and bridged.
     let fine = fine_grid(&coarse, &buckets, uv.len(), cfg);
     let fine_buckets = fine.bucket(&uv);
+    let (away_uv, away_d) = plate.project(&plate.facing_away, tank_points);
+    let edge = edges(&fine, &fine_buckets, &away_uv, plate.ends, cfg);
     // A layer along a wall (a stiffener's web under a deck) is a strip, drift doubles areas:
     // those are reported. Around any doubled patch bigger than a stray cell (a stiffener's flange
     // seen in one cell), 1.5 m wide, the median jumps between the layers where one thins out: no
     // deformation is read there.
-    let patches = coarse.regions(|k| double[k], true);
+    // On a stringer deck, a layer where no deformation is read anyway is the structure that
+    // stands there (a wall's longitudinal a few centimetres off the deck), not drift: masking
+    // 1.5 m around it would blind the deck across most of its width.
+    let explained = |k: usize| plate.ends.open.is_some() && edge[fine.cell_of(coarse.centre(k))];
+    let patches = coarse.regions(|k| double[k] && !explained(k), true);
     let mut doubled = vec![false; coarse.len()];
     for &k in patches
         .iter()
@@ -305,8 +322,6 @@ pub fn analyse(plate: &PlatePoints, tank_points: &[Vec3], cfg: &FindingsConfig) 
     // A cell is beyond where its median clears the plate's threshold, clear of the plate's edges
     // where another structure stands; a region of them is a deformation where its depth clears
     // the level of detection there.
-    let (away_uv, away_d) = plate.project(&plate.facing_away, tank_points);
-    let edge = edges(&fine, &fine_buckets, &away_uv, plate.ends, cfg);
     let limit = |k: usize| {
         if edge[k] {
             f32::INFINITY
@@ -406,6 +421,10 @@ pub fn analyse(plate: &PlatePoints, tank_points: &[Vec3], cfg: &FindingsConfig) 
                 continue;
             };
             let depth_uncertainty_m = Z95 * depth_se + unc.registration_m;
+            let cut_off = cells.iter().any(|&k| {
+                fine.neighbours(k, true)
+                    .any(|n| edge[n] && cell_deviation[n] * sign > threshold_m)
+            });
             regions.push(Region {
                 centre: on_plane(at.x, at.y, coarse.interpolate(&reference, at) + depth),
                 depth_m: depth,
@@ -413,6 +432,7 @@ pub fn analyse(plate: &PlatePoints, tank_points: &[Vec3], cfg: &FindingsConfig) 
                 extent_m: [extent.x, extent.y],
                 level_of_detection_m,
                 depth_uncertainty_m,
+                cut_off,
             });
         }
     }
@@ -820,15 +840,33 @@ fn edges(
         .collect();
     // Where the plate's points end altogether it meets the structure it stands on.
     let at_border: Vec<bool> = border.iter().map(|&b| b <= 1.0).collect();
-    // Its wide parts: the cells within half the width of a cell that far from any end (an
-    // opening: erosion, then dilation, beyond the grid counting as empty).
-    let half_width = 0.5 * ends.min_width_m / fine.cell;
-    let core: Vec<bool> = (0..fine.len())
-        .map(|k| !empty[k] && to_empty[k].min(border[k]) > half_width)
-        .collect();
-    let narrow = lod::distance_to(fine, &core)
-        .into_iter()
-        .map(|d| ends.min_width_m > 0.0 && d > half_width);
+    // With `ends.open`, the parts narrower than the plate between where its points end (its
+    // border, its open regions): an opening, erosion then dilation, by half that width.
+    let narrow: Vec<bool> = match ends.open {
+        None => vec![false; fine.len()],
+        Some(open) => {
+            let mut open_region = vec![false; fine.len()];
+            let min_cells = (open.area_m2 / fine.cell_area()).ceil() as usize;
+            for region in fine.regions(|k| empty[k], false) {
+                if region.len() >= min_cells {
+                    for k in region {
+                        open_region[k] = true;
+                    }
+                }
+            }
+            let half = 0.5 * open.min_width_m / fine.cell;
+            let core: Vec<bool> = lod::distance_to(fine, &open_region)
+                .into_iter()
+                .zip(&border)
+                .zip(&empty)
+                .map(|((d, &b), &e)| !e && d.min(b) > half)
+                .collect();
+            lod::distance_to(fine, &core)
+                .into_iter()
+                .map(|d| d > half)
+                .collect()
+        }
+    };
     let mixed: Vec<bool> = (0..fine.len())
         .map(|k| mixture[k] && to_empty[k].min(border[k]) <= NEXT_TO)
         .collect();
