@@ -77,8 +77,8 @@ pub fn run(
     })
 }
 
-/// A monotonic clock that also works in the browser (the front end passes one in); `None` means
-/// stages are not timed.
+/// A monotonic clock that also works in the browser: the front end passes one in (`Instant`
+/// natively, `Date.now()` in the worker); one that always says zero leaves the stages untimed.
 pub type Clock<'a> = &'a dyn Fn() -> Duration;
 
 /// Runs all stages, in order, each on what the ones before it produced. `progress` may cancel
