@@ -48,22 +48,35 @@ fn coverage(
 }
 
 /// One cardinal surface, or why it was not found.
+/// Why a hull surface was not found.
+#[derive(Clone, Debug)]
+pub struct NotFound {
+    pub surface: HullSurface,
+    pub why: String,
+}
+
+impl std::fmt::Display for NotFound {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}: {}", self.surface.key(), self.why)
+    }
+}
+
 pub fn fit(
     tank: &TankCloud,
     surface: HullSurface,
     side: Side,
     cfg: &Config,
     extent: &CloudExtent,
-) -> std::result::Result<Surface, String> {
+) -> std::result::Result<Surface, NotFound> {
+    let not_found = |why: String| NotFound { surface, why };
     let out = surface.outward(side);
     let cos = cfg.hull.normal_angle_deg.to_radians().cos();
     let half: Vec<u32> = tank.select(|p, n| p.dot(out) > 0.0 && n.dot(-out) > cos);
     if half.len() < cfg.hull.min_candidates {
-        return Err(format!(
-            "{}: only {} points face it from inside the tank; the scan may not cover it",
-            surface.key(),
+        return Err(not_found(format!(
+            "only {} points face it from inside the tank; the scan may not cover it",
             half.len()
-        ));
+        )));
     }
     let mut depth: Vec<f32> = half
         .par_iter()
@@ -84,23 +97,17 @@ pub fn fit(
         Scoring::Inliers,
         seed,
     )
-    .ok_or_else(|| {
-        format!(
-            "{}: no plane fits its {} candidates",
-            surface.key(),
-            cand.len()
-        )
-    })?;
+    .ok_or_else(|| not_found(format!("no plane fits its {} candidates", cand.len())))?;
     let coverage = coverage(tank, extent, out, &fit.inliers, cfg.hull.coverage_cell_m);
     if coverage < cfg.hull.min_coverage {
-        return Err(format!(
-            "{}: the best plane found covers only {:.0} % of the tank's extent ({} points); the scan may not cover it",
-            surface.key(),
+        return Err(not_found(format!(
+            "the best plane found covers only {:.0} % of the tank's extent ({} points); the scan \
+             may not cover it",
             coverage * 100.0,
             fit.inliers.len()
-        ));
+        )));
     }
-    plate_test(tank, &cand, &fit.plane, cfg).map_err(|why| format!("{}: {why}", surface.key()))?;
+    plate_test(tank, &cand, &fit.plane, cfg).map_err(not_found)?;
     let tilt_deg = fit
         .plane
         .normal
@@ -110,13 +117,12 @@ pub fn fit(
         .acos()
         .to_degrees();
     if tilt_deg > cfg.hull.max_tilt_deg {
-        return Err(format!(
-            "{}: the best plane found stands {tilt_deg:.0}° off square to the tank ({} points), \
-             more than a hull plate ({:.0}°); a wall at an angle, or a scan that is not levelled",
-            surface.key(),
+        return Err(not_found(format!(
+            "the best plane found stands {tilt_deg:.0}° off square to the tank ({} points), more \
+             than a hull plate ({:.0}°); a wall at an angle, or a scan that is not levelled",
             fit.inliers.len(),
             cfg.hull.max_tilt_deg
-        ));
+        )));
     }
     Ok(Surface {
         plane: fit.plane.oriented_towards(-out),
@@ -185,10 +191,7 @@ pub fn run(ctx: &mut Context, tank: &TankCloud) -> Result<Hull> {
         }
     }
     if reasons.len() == HullSurface::CARDINAL.len() {
-        let others: Vec<&str> = reasons[1..]
-            .iter()
-            .filter_map(|r| r.split_once(':').map(|(key, _)| key))
-            .collect();
+        let others: Vec<&str> = reasons[1..].iter().map(|r| r.surface.key()).collect();
         return Err(TanksegError::NotATank {
             reason: format!(
                 "none of its six hull surfaces is there — {} (and no better for {})",
@@ -198,7 +201,7 @@ pub fn run(ctx: &mut Context, tank: &TankCloud) -> Result<Hull> {
         });
     }
     for why in reasons {
-        ctx.warn(not_found(&why));
+        ctx.warn(not_found(&why.to_string()));
     }
     Ok(hull)
 }
@@ -305,6 +308,6 @@ mod tests {
         )
         .err()
         .unwrap();
-        assert!(err.contains("deck"), "{err}");
+        assert_eq!(err.surface, HullSurface::Deck, "{err}");
     }
 }
