@@ -175,7 +175,8 @@ pub struct GenerateArgs {
     #[arg(long)]
     pub unscanned: Vec<tankseg_synth::Unscanned>,
     /// A dent (depth < 0) or bulge (> 0), CLASS:X,Y,Z,RADIUS,DEPTH in the tank frame, m, depth +
-    /// into the tank (repeatable), e.g. inner_side:2,9,6,0.8,-0.06.
+    /// into the tank (repeatable), e.g. inner_side:2,9,6,0.8,-0.06 (a starboard tank's inner side is
+    /// at y +9 m, a port tank's at -9 m).
     #[arg(long)]
     pub dent: Vec<tankseg_synth::Dent>,
     /// Add the page's demo tank's three dents (mirrored to --side): with the default layout,
