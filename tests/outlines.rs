@@ -34,7 +34,7 @@ fn outlines_have_the_plates_sizes() {
     let find = |label: u8, instance: u16| {
         outlines
             .iter()
-            .find(|o| o.class.code() == label && o.instance == instance)
+            .find(|o| o.member.class.code() == label && o.member.instance == instance)
             .unwrap_or_else(|| panic!("no outline for {label}/{instance}"))
     };
     let (long, short) = sides(&find(2, 0).corners);
@@ -53,10 +53,14 @@ fn outlines_have_the_plates_sizes() {
     }
     // Every corner lies on its structure's plane.
     for o in &outlines {
-        let plane = match o.class.code() {
-            8 => &case.seg.webframes[o.instance as usize - 1].surface.plane,
+        let plane = match o.member.class.code() {
+            8 => {
+                &case.seg.webframes[o.member.instance as usize - 1]
+                    .surface
+                    .plane
+            }
             9 => {
-                &case.seg.stringer_decks[o.instance as usize - 1]
+                &case.seg.stringer_decks[o.member.instance as usize - 1]
                     .surface
                     .plane
             }
@@ -64,7 +68,7 @@ fn outlines_have_the_plates_sizes() {
                 &case
                     .seg
                     .hull
-                    .get(o.class.hull_surface().expect("a hull class"))
+                    .get(o.member.class.hull_surface().expect("a hull class"))
                     .expect("hull surface found")
                     .plane
             }
@@ -74,8 +78,8 @@ fn outlines_have_the_plates_sizes() {
             assert!(
                 (plane.normal.dot(t) + plane.d).abs() < 1e-3,
                 "corner off the plane of {}/{}",
-                o.class.key(),
-                o.instance
+                o.member.class.key(),
+                o.member.instance
             );
         }
     }

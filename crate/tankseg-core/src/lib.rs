@@ -13,6 +13,7 @@ pub mod error;
 pub mod footprint;
 pub mod geometry;
 pub mod histogram;
+pub mod member;
 pub mod neighbours;
 pub mod outline;
 pub mod pipeline;
@@ -68,6 +69,7 @@ pub fn max_segmented_within(bytes: u64, points: u64) -> u64 {
 pub use class::Class;
 pub use config::Config;
 pub use error::{Result, TanksegError};
+pub use member::Member;
 pub use outline::Outline;
 pub use pipeline::{run, segment, Outcome, Scan, Segmentation};
 pub use progress::{Progress, Silent, Stage};

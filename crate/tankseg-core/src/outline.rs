@@ -1,17 +1,16 @@
 //! Outlines of the fitted structures, for drawing: each plate as the rectangle its labelled points
 //! cover, in its own plane. Front ends draw them over the cloud (the browser's "plane outlines").
 
-use crate::class::Class;
 use crate::geometry::Plane;
+use crate::member::{Member, MemberIndex};
 use crate::report::Report;
 use glam::{DVec3, Vec3};
 
-/// One structure's rectangle: `class` and `instance` as in the per-point labels; `corners` in the
-/// cloud's local (offset-relative) coordinates, in order around the rectangle.
+/// One structure's rectangle: its member, as in the per-point labels; `corners` in the cloud's
+/// local (offset-relative) coordinates, in order around the rectangle.
 #[derive(Clone, Debug)]
 pub struct Outline {
-    pub class: Class,
-    pub instance: u16,
+    pub member: Member,
     pub corners: [Vec3; 4],
 }
 
@@ -29,34 +28,21 @@ pub fn of_report(
     instances: &[u16],
 ) -> Vec<Outline> {
     let frame = report.tank_frame(offset);
-    let structures: Vec<(Class, u16, Plane)> = report
+    let structures: Vec<(Member, Plane)> = report
         .plates()
         .into_iter()
-        .map(|(class, instance, p)| {
-            let tank = frame.plane_to_tank(&Plane::from_input(p, offset));
-            (class, instance, tank)
-        })
+        .map(|(member, p)| (member, frame.plane_to_tank(&Plane::from_input(p, offset))))
         .collect();
 
     // One pass over the cloud: per structure, the extent of its points along two in-plane axes.
     let axes: Vec<(Vec3, Vec3)> = structures
         .iter()
-        .map(|(_, _, p)| in_plane_axes(p.normal))
+        .map(|(_, p)| in_plane_axes(p.normal))
         .collect();
-    // Each point's structure by a table lookup, label then instance: scan order alternates
-    // between plates, and a search per point was most of this pass.
-    let mut slot_of: Vec<Vec<Option<usize>>> = vec![Vec::new(); 256];
-    for (s, (class, instance, _)) in structures.iter().enumerate() {
-        let slots = &mut slot_of[class.code() as usize];
-        let i = *instance as usize;
-        if slots.len() <= i {
-            slots.resize(i + 1, None);
-        }
-        slots[i] = Some(s);
-    }
+    let slot_of = MemberIndex::new(structures.iter().enumerate().map(|(s, (m, _))| (*m, s)));
     let mut extent = vec![([f32::MAX; 2], [f32::MIN; 2], 0usize); structures.len()];
     for ((p, &label), &instance) in points.iter().zip(labels).zip(instances) {
-        let Some(&Some(s)) = slot_of[label as usize].get(instance as usize) else {
+        let Some(&s) = slot_of.get(label, instance) else {
             continue;
         };
         let t = frame.to_tank(*p);
@@ -73,12 +59,11 @@ pub fn of_report(
         .zip(&axes)
         .zip(&extent)
         .filter(|(_, e)| e.2 >= MIN_POINTS)
-        .map(|(((class, instance, plane), &(u, v)), (lo, hi, _))| {
+        .map(|(((member, plane), &(u, v)), (lo, hi, _))| {
             let on_plane = -plane.d * plane.normal;
             let corner = |a: f32, b: f32| frame.to_local(on_plane + u * a + v * b);
             Outline {
-                class: *class,
-                instance: *instance,
+                member: *member,
                 corners: [
                     corner(lo[0], lo[1]),
                     corner(hi[0], lo[1]),

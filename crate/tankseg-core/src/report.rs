@@ -45,18 +45,19 @@ impl Report {
         }
     }
 
-    /// Every plate the report fitted, with its class and instance, plane in input coordinates:
-    /// the hull surfaces found, then the webframes and the stringer decks.
-    pub fn plates(&self) -> Vec<(crate::Class, u16, [f64; 4])> {
+    /// Every plate the report fitted, with its member, plane in input coordinates: the hull
+    /// surfaces found, then the webframes and the stringer decks.
+    pub fn plates(&self) -> Vec<(crate::Member, [f64; 4])> {
+        use crate::Member;
         let hull = crate::HullSurface::ALL.iter().filter_map(|h| {
             let found = self.hull.get(h.key())?.as_ref()?;
-            Some((h.class(), 0, found.plane))
+            Some((Member::hull(h.class()), found.plane))
         });
         let numbered = |class, planes: Vec<[f64; 4]>| {
             planes
                 .into_iter()
                 .enumerate()
-                .map(move |(i, p)| (class, i as u16 + 1, p))
+                .map(move |(i, p)| (Member::numbered(class, i), p))
         };
         hull.chain(numbered(
             crate::Class::Webframe,

@@ -314,11 +314,11 @@ impl Scene {
             out.colours.push(rgba(MARKER_RGB, 1.0));
         }
         if outlines {
-            let shown = |o: &&Outline| (hidden_mask >> o.class.slot()) & 1 == 0;
+            let shown = |o: &&Outline| (hidden_mask >> o.member.class.slot()) & 1 == 0;
             for o in self.outlines.iter().filter(shown) {
                 for k in 0..4 {
                     out.segments.push([o.corners[k], o.corners[(k + 1) % 4]]);
-                    out.colours.push(rgba(o.class.colour(), 1.0));
+                    out.colours.push(rgba(o.member.class.colour(), 1.0));
                 }
             }
         }
@@ -369,7 +369,7 @@ fn dimensions(
     let decks = &report.stringer_decks;
     let deck_corners: Vec<f32> = outlines
         .iter()
-        .filter(|o| o.class == Class::StringerDeck)
+        .filter(|o| o.member.class == Class::StringerDeck)
         .flat_map(|o| o.corners.map(|c| frame.to_tank(c).y))
         .collect();
     let y_dim = if deck_corners.is_empty() {
@@ -585,7 +585,7 @@ mod tests {
         let deck = s
             .outlines()
             .iter()
-            .find(|o| o.class == Class::StringerDeck && o.instance == 1)
+            .find(|o| o.member.class == Class::StringerDeck && o.member.instance == 1)
             .unwrap();
         for c in deck.corners {
             let t = s.frame().to_tank(c);
@@ -624,11 +624,11 @@ mod tests {
         assert_eq!(top.segments.len(), 3, "two ticks and one Δx line");
         assert_eq!(s.lines(-Vec3::Z, true, 0).segments.len(), 3 + 4 * 4);
         // A hidden class's outlines go with its points.
-        let hidden = 1 << s.outlines()[0].class.slot();
+        let hidden = 1 << s.outlines()[0].member.class.slot();
         let shown = s
             .outlines()
             .iter()
-            .filter(|o| o.class != s.outlines()[0].class)
+            .filter(|o| o.member.class != s.outlines()[0].member.class)
             .count();
         assert_eq!(
             s.lines(-Vec3::Z, true, hidden).segments.len(),

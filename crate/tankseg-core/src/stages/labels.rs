@@ -8,6 +8,7 @@ use crate::class::Class;
 use crate::error::{Result, TanksegError};
 use crate::footprint::Footprint;
 use crate::geometry::Plane;
+use crate::member::Member;
 use crate::progress::{Stage, WorkCounter};
 use crate::stages::preprocess::Preprocessed;
 use crate::stages::Context;
@@ -101,31 +102,31 @@ impl Labeller {
     /// Grows each member's footprint over the points of `tank` on its plane.
     pub fn new(ctx: &Context, tank: &TankCloud, found: Found) -> Labeller {
         let lc = &ctx.cfg.labels;
-        let mut members: Vec<(Class, u16, &Surface, bool)> = found
+        let mut members: Vec<(Member, &Surface)> = found
             .hull
             .found()
-            .map(|(h, s)| (h.class(), 0, s, true))
+            .map(|(h, s)| (Member::hull(h.class()), s))
             .collect();
         members.extend(
             found
                 .webframes
                 .iter()
                 .enumerate()
-                .map(|(k, w)| (Class::Webframe, k as u16 + 1, &w.surface, false)),
+                .map(|(k, w)| (Member::numbered(Class::Webframe, k), &w.surface)),
         );
         members.extend(
             found
                 .decks
                 .iter()
                 .enumerate()
-                .map(|(k, d)| (Class::StringerDeck, k as u16 + 1, &d.surface, false)),
+                .map(|(k, d)| (Member::numbered(Class::StringerDeck, k), &d.surface)),
         );
 
         // Support of each footprint: the cells of every point on its plane whose normal agrees,
         // in one pass.
         let to_cell: Vec<_> = members
             .iter()
-            .map(|m| Footprint::cells(&m.2.plane, lc.footprint_cell_m))
+            .map(|m| Footprint::cells(&m.1.plane, lc.footprint_cell_m))
             .collect();
         let chunks: Vec<Vec<Vec<(i32, i32)>>> = tank
             .points
@@ -135,7 +136,7 @@ impl Labeller {
                 let mut support = vec![Vec::new(); members.len()];
                 for (p, n) in pc.iter().zip(nc) {
                     for (k, m) in members.iter().enumerate() {
-                        let pl = &m.2.plane;
+                        let pl = &m.1.plane;
                         if pl.signed_distance(*p).abs() <= lc.distance_m
                             && n.dot(pl.normal).abs() > lc.support_min_abs_cos
                         {
@@ -149,7 +150,9 @@ impl Labeller {
         let structures: Vec<Structure> = members
             .par_iter()
             .enumerate()
-            .map(|(k, &(class, instance, s, is_hull))| {
+            .map(|(k, &(member, s))| {
+                let Member { class, instance } = member;
+                let is_hull = class.hull_surface().is_some();
                 let seeds: Vec<(i32, i32)> = s
                     .inliers
                     .iter()

@@ -9,6 +9,7 @@
 use crate::class::Class;
 use crate::error::{Result, TanksegError};
 use crate::geometry::Plane;
+use crate::member::MemberIndex;
 use crate::progress::{Stage, WorkCounter};
 use crate::stages::findings;
 use crate::stages::labels::{Found, Labeller, Labels};
@@ -85,7 +86,8 @@ pub fn label_all(
     fitted: &Fitted,
 ) -> Result<AllPoints> {
     let n = cloud.points.len();
-    let planes = PlateIndex::new(&fitted.found);
+    // The plane of each plate, signed as its deviations are.
+    let planes = MemberIndex::new(findings::members(&fitted.found));
     let grid = NearestGrid::new(fitted, &planes);
     let noise = Class::Noise.code();
     let mut label = vec![noise; n];
@@ -145,25 +147,6 @@ pub fn label_all(
     })
 }
 
-/// The plane of each plate, signed as its deviations are, by label code and instance.
-struct PlateIndex(Vec<Vec<Option<Plane>>>);
-
-impl PlateIndex {
-    fn new(found: &Found) -> PlateIndex {
-        let mut slots: Vec<Vec<Option<Plane>>> = vec![Vec::new(); Class::Stiffener.code() as usize];
-        for (m, plane) in findings::members(found) {
-            let by_instance = &mut slots[m.class.code() as usize];
-            by_instance.resize(by_instance.len().max(m.instance as usize + 1), None);
-            by_instance[m.instance as usize] = Some(plane);
-        }
-        PlateIndex(slots)
-    }
-
-    fn get(&self, code: u8, instance: u16) -> Option<&Plane> {
-        self.0.get(code as usize)?.get(instance as usize)?.as_ref()
-    }
-}
-
 /// A segmented sample point, with what the points nearest to it take from it.
 struct Segmented {
     normal: Vec3,
@@ -194,7 +177,7 @@ struct NearestGrid {
 const POINTS_PER_CELL: f32 = 12.0;
 
 impl NearestGrid {
-    fn new(fitted: &Fitted, planes: &PlateIndex) -> NearestGrid {
+    fn new(fitted: &Fitted, planes: &MemberIndex<Plane>) -> NearestGrid {
         let tank = fitted.tank;
         let cell_m = cell_size(&tank.points);
         let mut keyed: Vec<(u64, u32)> = tank

@@ -18,6 +18,7 @@ mod plate;
 use crate::class::Class;
 use crate::error::{Result, TanksegError};
 use crate::geometry::Plane;
+use crate::member::{Member, MemberIndex};
 use crate::progress::{Stage, WorkCounter};
 use crate::stages::labels::{Found, Labels};
 use crate::stages::preprocess::Preprocessed;
@@ -38,24 +39,6 @@ pub struct Findings {
     /// One per hull surface found, in [`HullSurface::ALL`] order.
     pub coverage: Vec<Coverage>,
     pub double_surfaces: Vec<DoubleSurface>,
-}
-
-/// The plate a finding is on: its class and, for webframes and stringer decks, its 1-based index.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Member {
-    pub class: Class,
-    pub instance: u16,
-}
-
-impl Member {
-    /// Its id in the report: the hull key, or `webframe:3` / `stringer_deck:2` (1-based).
-    pub fn id(&self) -> String {
-        if self.instance > 0 {
-            format!("{}:{}", self.class.key(), self.instance)
-        } else {
-            self.class.key().to_string()
-        }
-    }
 }
 
 #[derive(Clone, Debug)]
@@ -123,12 +106,7 @@ pub fn run(
     let min_cos = cfg.normal_angle_deg.to_radians().cos();
 
     // The points of each plate, in one pass: the plate of a point by its label code and instance.
-    let mut slots: Vec<Vec<Option<usize>>> = vec![Vec::new(); Class::Stiffener.code() as usize];
-    for (s, (m, _)) in members.iter().enumerate() {
-        let by_instance = &mut slots[m.class.code() as usize];
-        by_instance.resize(by_instance.len().max(m.instance as usize + 1), None);
-        by_instance[m.instance as usize] = Some(s);
-    }
+    let slots = MemberIndex::new(members.iter().enumerate().map(|(s, (m, _))| (*m, s)));
     // Per chunk and plate: the points facing the plate's way, and those facing another.
     type Split = Vec<(Vec<u32>, Vec<u32>)>;
     let chunks: Vec<Split> = (0..tank.len())
@@ -138,12 +116,7 @@ pub fn run(
             let mut out = vec![(Vec::new(), Vec::new()); members.len()];
             for i in chunk {
                 let u = pre.used[i] as usize;
-                let slot = slots
-                    .get(labels.label[u] as usize)
-                    .and_then(|by_instance| by_instance.get(labels.instance[u] as usize))
-                    .copied()
-                    .flatten();
-                if let Some(s) = slot {
+                if let Some(&s) = slots.get(labels.label[u], labels.instance[u]) {
                     if tank.normals[i].dot(members[s].1.normal).abs() >= min_cos {
                         out[s].0.push(i as u32);
                     } else {
@@ -350,27 +323,16 @@ pub(crate) fn members(found: &Found) -> Vec<(Member, Plane)> {
             }
         }
     };
-    let hull = found.hull.found().map(|(h, s)| {
-        (
-            Member {
-                class: h.class(),
-                instance: 0,
-            },
-            s.plane,
-        )
-    });
+    let hull = found
+        .hull
+        .found()
+        .map(|(h, s)| (Member::hull(h.class()), s.plane));
     let webframes = found.webframes.iter().enumerate().map(|(k, w)| {
-        let m = Member {
-            class: Class::Webframe,
-            instance: k as u16 + 1,
-        };
+        let m = Member::numbered(Class::Webframe, k);
         (m, oriented(&w.surface.plane, Vec3::X))
     });
     let decks = found.decks.iter().enumerate().map(|(k, d)| {
-        let m = Member {
-            class: Class::StringerDeck,
-            instance: k as u16 + 1,
-        };
+        let m = Member::numbered(Class::StringerDeck, k);
         (m, oriented(&d.surface.plane, Vec3::Z))
     });
     hull.chain(webframes).chain(decks).collect()
