@@ -2,7 +2,9 @@
 //! under a temporary name in its folder before the work starts (so a missing or read-only folder,
 //! or an output naming the scan, is said before minutes of segmenting, not after), filled, then
 //! renamed over its name; if anything fails on the way the temporary file is removed and whatever
-//! was under the name before stays as it was.
+//! was under the name before stays as it was. A device, FIFO or socket (`/dev/null`,
+//! `/dev/stdout`) is written straight to: a file renamed over it would replace it (as root,
+//! `--report /dev/null` once turned the machine's /dev/null into a regular file).
 
 use crate::failure::Failure;
 use std::fs::File;
@@ -10,7 +12,8 @@ use std::path::{Path, PathBuf};
 
 pub struct Output {
     path: PathBuf,
-    tmp: PathBuf,
+    /// The temporary file renamed over `path` once written; `None` for a special file.
+    tmp: Option<PathBuf>,
     file: Option<File>,
     done: bool,
 }
@@ -28,8 +31,9 @@ impl Output {
                 )));
             }
         }
+        let special = special_file(path);
         for other in others {
-            if same_file(path, other) {
+            if same_file(path, other) && !special {
                 return Err(Failure::Output(format!(
                     "{shown} is named for two outputs (report and labels must differ)"
                 )));
@@ -53,6 +57,18 @@ impl Output {
                 folder.display()
             )));
         }
+        if special {
+            let file = std::fs::OpenOptions::new()
+                .write(true)
+                .open(path)
+                .map_err(|e| Failure::writing(path, e))?;
+            return Ok(Output {
+                path: path.to_path_buf(),
+                tmp: None,
+                file: Some(file),
+                done: false,
+            });
+        }
         let tmp = folder.join(format!(
             ".{}.tankseg-{}.part",
             name.to_string_lossy(),
@@ -66,7 +82,7 @@ impl Output {
             .map_err(|e| Failure::writing(path, e))?;
         Ok(Output {
             path: path.to_path_buf(),
-            tmp,
+            tmp: Some(tmp),
             file: Some(file),
             done: false,
         })
@@ -83,7 +99,9 @@ impl Output {
     ) -> Result<T, Failure> {
         let file = self.file.take().expect("written once");
         let out = write(file).map_err(|e| Failure::writing(&self.path, e))?;
-        std::fs::rename(&self.tmp, &self.path).map_err(|e| Failure::writing(&self.path, e))?;
+        if let Some(tmp) = &self.tmp {
+            std::fs::rename(tmp, &self.path).map_err(|e| Failure::writing(&self.path, e))?;
+        }
         self.done = true;
         Ok(out)
     }
@@ -110,9 +128,16 @@ impl Drop for Output {
     fn drop(&mut self) {
         if !self.done {
             self.file.take();
-            let _ = std::fs::remove_file(&self.tmp);
+            if let Some(tmp) = &self.tmp {
+                let _ = std::fs::remove_file(tmp);
+            }
         }
     }
+}
+
+/// Whether `path` is a device, FIFO or socket: something that is not replaced by a file.
+fn special_file(path: &Path) -> bool {
+    std::fs::metadata(path).is_ok_and(|m| !m.is_file() && !m.is_dir())
 }
 
 /// Whether two paths name the same file: the same file on disk where both exist (links
@@ -172,5 +197,23 @@ mod tests {
             .unwrap();
         assert_eq!(std::fs::read(&report).unwrap(), b"new");
         assert_eq!(std::fs::read(&scan).unwrap(), b"scan");
+    }
+
+    /// `--report /dev/null` (and both outputs there) writes to the device and leaves it one.
+    #[cfg(unix)]
+    #[test]
+    fn a_device_is_written_to_not_replaced() {
+        use std::os::unix::fs::FileTypeExt;
+        let null = Path::new("/dev/null");
+        let out = Output::create(null, &[], &[null]).unwrap();
+        out.write_bytes(b"report").unwrap();
+        let kind = std::fs::metadata(null).unwrap().file_type();
+        assert!(kind.is_char_device(), "/dev/null is no longer a device");
+        let left = std::fs::read_dir("/dev").unwrap().flatten().any(|e| {
+            e.file_name()
+                .to_string_lossy()
+                .starts_with(".null.tankseg-")
+        });
+        assert!(!left, "a temporary file was left in /dev");
     }
 }
