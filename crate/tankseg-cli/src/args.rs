@@ -65,9 +65,9 @@ pub enum Command {
         #[arg(long)]
         formats: bool,
     },
-    /// Generate the built-in demo tank, segment it and compare with its truth.
+    /// Generate the built-in demo tank (the page's), segment it and compare with its truth.
     Demo {
-        #[arg(long, default_value_t = 2_000_000)]
+        #[arg(long, default_value_t = tankseg_synth::DEMO_POINTS)]
         points: usize,
         #[arg(long, default_value = "starboard")]
         side: Side,

@@ -511,11 +511,7 @@ fn generate(a: GenerateArgs) -> Result<(), Failure> {
 
 fn demo(points: usize, side: Side) -> Result<(), Failure> {
     let layout = TankLayout::default();
-    let params = ScanParams {
-        points,
-        dents: tankseg_synth::Dent::demo(side),
-        ..Default::default()
-    };
+    let params = tankseg_synth::demo_params(side, points, tankseg_synth::DEMO_SEED);
     eprintln!(
         "generating the demo tank: {points} points, {} side…",
         side.name()

@@ -14,4 +14,7 @@ pub mod perturb;
 pub mod scan;
 
 pub use layout::{StringerWalls, TankLayout};
-pub use scan::{generate, Dent, Drift, ScanParams, SynthScan, Truth, Unscanned};
+pub use scan::{
+    demo_params, generate, Dent, Drift, ScanParams, SynthScan, Truth, Unscanned, DEMO_POINTS,
+    DEMO_SEED,
+};

@@ -87,6 +87,22 @@ impl Dent {
     }
 }
 
+/// The built-in demo tank, defined once for the page, `tankseg demo` and `tankseg generate
+/// --demo-dents`: the default layout (the paper's tank) with [`Dent::demo`]'s three dents, scanned
+/// with [`DEMO_POINTS`] points from seed [`DEMO_SEED`] unless asked otherwise.
+pub fn demo_params(side: Side, points: usize, seed: u64) -> ScanParams {
+    ScanParams {
+        points,
+        seed,
+        dents: Dent::demo(side),
+        ..Default::default()
+    }
+}
+
+/// The page's demo tank's points: sparse, as a quick flight's, and quick to segment.
+pub const DEMO_POINTS: usize = 1_000_000;
+pub const DEMO_SEED: u64 = 1;
+
 /// The label code of a class key (`bottom`, `webframe`, …), or what is wrong with it.
 fn class_code(key: &str, what: &str) -> Result<u8, String> {
     Class::from_key(key)

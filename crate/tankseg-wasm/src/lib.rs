@@ -102,12 +102,7 @@ pub fn demo_scan(side: &str, points: usize, seed: u32) -> Result<Scan, JsError> 
     let side = side_from(side)?;
     let t0 = now_ms();
     let layout = tankseg_synth::TankLayout::default();
-    let params = tankseg_synth::ScanParams {
-        points,
-        seed: seed as u64,
-        dents: tankseg_synth::Dent::demo(side),
-        ..Default::default()
-    };
+    let params = tankseg_synth::demo_params(side, points, seed as u64);
     let scan = tankseg_synth::generate(&layout, &params, side).map_err(|e| JsError::new(&e))?;
     let truth = serde_json::to_string(&scan.truth).expect("truth serialises");
     Ok(Scan {
