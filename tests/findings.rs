@@ -26,6 +26,11 @@ fn params(points: usize, seed: u64) -> ScanParams {
     }
 }
 
+/// Dents from their `CLASS:X,Y,Z,RADIUS,DEPTH` specs (as `tankseg generate --dent` takes them).
+fn dents(specs: &[&str]) -> Vec<Dent> {
+    specs.iter().map(|s| s.parse().unwrap()).collect()
+}
+
 /// A tank-frame point of the truth in the report's input coordinates.
 fn to_input(truth: &Truth, p: [f32; 3]) -> DVec3 {
     let [x, y, z] = p.map(|c| c as f64);
@@ -115,7 +120,7 @@ fn the_demo_tanks_dents_are_found_in_its_sparse_million_points() {
 #[test]
 fn every_dent_is_found_on_its_plate_with_its_depth_and_centre() {
     // Clear of the stringer decks (19.5, 13.97, 8.44, 5.24 m) and webframes (every 4.85 m).
-    let dents: Vec<Dent> = [
+    let dents = dents(&[
         "inner_side:2,9,7,0.8,-0.06",
         "bottom:-3,2,0,0.4,0.04",
         "webframe:0,8,11,0.6,0.05",
@@ -123,10 +128,7 @@ fn every_dent_is_found_on_its_plate_with_its_depth_and_centre() {
         "outer_side_shell:-6,-9,11,0.5,-0.045",
         "fore_bulkhead:12.5,3,16,0.7,-0.05",
         "stringer_deck:-2,-8,8.44,0.6,-0.05",
-    ]
-    .iter()
-    .map(|s| s.parse().unwrap())
-    .collect();
+    ]);
     let p = ScanParams {
         dents: dents.clone(),
         drift: MILD_DRIFT,
@@ -325,17 +327,14 @@ fn noisy_drifted_tanks_without_dents_show_no_deformation() {
 #[test]
 fn dents_beyond_three_levels_of_detection_are_found_within_their_uncertainty() {
     // Clear of the stringer decks, webframes and longitudinals.
-    let dents: Vec<Dent> = [
+    let dents = dents(&[
         "inner_side:3,9,10,0.9,-0.1",
         "bottom:-7,-1.9,0,1.0,0.08",
         "deck:-2.4,4.2,22,1.2,-0.09",
         "aft_bulkhead:-12.5,-1.4,12,0.8,0.07",
         "webframe:-4.85,7.9,16.5,0.6,0.07",
         "outer_side_shell:6,-9,16.7,0.8,-0.1",
-    ]
-    .iter()
-    .map(|s| s.parse().unwrap())
-    .collect();
+    ]);
     let p = ScanParams {
         dents: dents.clone(),
         waviness_m: 0.01,
@@ -474,10 +473,7 @@ fn a_longitudinal_just_above_a_stringer_deck_is_not_a_bulge() {
         stiffener_depth_m: 0.45,
         ..Default::default()
     };
-    let dents: Vec<Dent> = ["inner_side:1.9,8,17,0.9,-0.08", "deck:-1.9,-3,22,1.0,-0.06"]
-        .iter()
-        .map(|s| s.parse().unwrap())
-        .collect();
+    let dents = dents(&["inner_side:1.9,8,17,0.9,-0.08", "deck:-1.9,-3,22,1.0,-0.06"]);
     for dents in [Vec::new(), dents] {
         let p = ScanParams {
             dents: dents.clone(),
@@ -535,14 +531,11 @@ fn a_face_plate_just_above_the_top_stringer_deck_is_not_a_bulge() {
 /// into where nothing is read, its depth is said to be of the part measured.
 #[test]
 fn a_dent_on_a_deck_beside_a_longitudinal_is_found() {
-    let dents: Vec<Dent> = [
+    let dents = dents(&[
         "stringer_deck:-2,-8,13.97,0.6,-0.05",
         "stringer_deck:6.5,-7.3,13.97,0.4,-0.06",
         "stringer_deck:2.5,-7.75,13.97,0.4,0.06",
-    ]
-    .iter()
-    .map(|s| s.parse().unwrap())
-    .collect();
+    ]);
     let p = ScanParams {
         dents: dents.clone(),
         ..params(2_000_000, 1)

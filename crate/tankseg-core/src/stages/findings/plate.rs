@@ -39,8 +39,8 @@ pub struct PlatePoints {
 /// Where no deformation is read, besides next to another structure standing on the plate.
 #[derive(Clone, Copy, Debug)]
 pub struct Ends {
-    /// Within this of the border of the plate's points (the structure it stands on), m; never
-    /// less than `edge_margin_m`.
+    /// Within this of the border of the plate's points (the structure it stands on), m; at least
+    /// `edge_margin_m`.
     pub margin_m: f32,
     /// A stringer deck's: where it is narrower than a deck between where its points end. (A hull
     /// plate's holes are unscanned plating, measured up to their rims.)
@@ -867,20 +867,28 @@ fn edges(
                 .collect()
         }
     };
-    let mixed: Vec<bool> = (0..fine.len())
-        .map(|k| mixture[k] && to_empty[k].min(border[k]) <= NEXT_TO)
+    // Next to another structure or the border, within `edge_margin_m`; a wider margin at the
+    // border (a stringer deck's) takes a second distance field.
+    let next_to: Vec<bool> = (0..fine.len())
+        .map(|k| at_border[k] || (mixture[k] && to_empty[k].min(border[k]) <= NEXT_TO))
         .collect();
-    let within = |seeds: &[bool], margin_m: f32| {
+    let within = |seeds: &[bool], margin_m: f32| -> Vec<bool> {
         let margin = margin_m / fine.cell;
         lod::distance_to(fine, seeds)
             .into_iter()
-            .map(move |d| d <= margin)
+            .map(|d| d <= margin)
+            .collect()
     };
-    within(&at_border, ends.margin_m.max(cfg.edge_margin_m))
-        .zip(within(&mixed, cfg.edge_margin_m))
-        .zip(narrow)
-        .map(|((a, b), c)| a || b || c)
-        .collect()
+    let mut edge = within(&next_to, cfg.edge_margin_m);
+    if ends.margin_m > cfg.edge_margin_m {
+        for (e, w) in edge.iter_mut().zip(within(&at_border, ends.margin_m)) {
+            *e |= w;
+        }
+    }
+    for (e, n) in edge.iter_mut().zip(narrow) {
+        *e |= n;
+    }
+    edge
 }
 
 /// The covered fraction of the plate's outline, and its holes (centre, area): the outline is the
