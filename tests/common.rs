@@ -1,8 +1,11 @@
 //! Helpers for the end-to-end tests: run a synthetic tank through the pipeline and score the result
 //! against its exact truth.
 
+pub mod bound;
+
+use bound::Deadline;
 use glam::DVec3;
-use tankseg_core::{Class, Config, HullSurface, Report, Segmentation, Side, Silent};
+use tankseg_core::{Class, Cloud, Config, HullSurface, Report, Segmentation, Side, Silent};
 use tankseg_synth::{ScanParams, SynthScan, TankLayout};
 
 pub struct Case {
@@ -23,10 +26,18 @@ pub fn run(layout: &TankLayout, params: &ScanParams, side: Side) -> Case {
 pub fn run_with(layout: &TankLayout, params: &ScanParams, side: Side, cfg: &Config) -> Case {
     let scan = tankseg_synth::generate(layout, params, side).expect("valid synthetic tank");
     let cloud = tankseg_core::Cloud::new(OFFSET, scan.points.clone());
-    let seg = tankseg_core::segment(&cloud, side, cfg, &Silent, &|| std::time::Duration::ZERO)
-        .expect("segmentation runs");
+    let seg = segment(&cloud, side, cfg).expect("segmentation runs");
     let report = seg.report("synthetic", &[]);
     Case { scan, seg, report }
+}
+
+/// The pipeline on `cloud`, within the bound [`Deadline::for_points`] gives its size.
+pub fn segment(cloud: &Cloud, side: Side, cfg: &Config) -> tankseg_core::Result<Segmentation> {
+    let _bound = Deadline::for_points(
+        format!("segmenting {} points", cloud.points.len()),
+        cloud.points.len(),
+    );
+    tankseg_core::segment(cloud, side, cfg, &Silent, &|| std::time::Duration::ZERO)
 }
 
 /// Per hull surface: (angle between fitted and true normal in degrees, mean offset of the true

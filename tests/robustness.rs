@@ -2,9 +2,9 @@
 //! degenerate points (copies, tight clusters) that must neither slow the search nor move a result.
 
 use glam::{DVec3, Vec3};
-use tankseg_core::{Config, Side, Silent};
+use tankseg_core::{Config, Side};
 use tankseg_synth::{Drift, ScanParams, TankLayout};
-use tankseg_tests::{check, run};
+use tankseg_tests::{check, run, segment};
 
 /// The paper missed this case by 0.34 m (V1S, ∆z1); we must stay within 0.05 m.
 #[test]
@@ -185,14 +185,7 @@ fn copies_and_tight_clusters_change_nothing() {
         let mut points = clean.scan.points.clone();
         points.extend(&extra);
         let cloud = tankseg_core::Cloud::new(DVec3::ZERO, points);
-        let seg = tankseg_core::segment(
-            &cloud,
-            Side::Starboard,
-            &Config::default(),
-            &Silent,
-            &|| std::time::Duration::ZERO,
-        )
-        .unwrap();
+        let seg = segment(&cloud, Side::Starboard, &Config::default()).unwrap();
         let r = seg.report("degenerate", &[]);
         assert_eq!(r.webframes.len(), clean.report.webframes.len(), "{what}");
         assert_eq!(
@@ -312,10 +305,7 @@ fn segment_without(
         .map(|i| scan.points[i])
         .collect();
     let cloud = tankseg_core::Cloud::new(DVec3::ZERO, seen);
-    let seg = tankseg_core::segment(&cloud, side, &Config::default(), &Silent, &|| {
-        std::time::Duration::ZERO
-    })
-    .unwrap();
+    let seg = segment(&cloud, side, &Config::default()).unwrap();
     seg.report("partly seen", &[])
 }
 

@@ -1,13 +1,17 @@
 """Robustness sweep: random tank layouts (deck widths, the walls the decks run along and their
 heights on each, ring depths, stiffeners, face plates), densities, noise, outliers, drift, waviness,
 top-deck coverage and unscanned hull patches, generated and segmented by the release binary, each
-checked against its truth (7/7 hull within 2 degrees, exact counts, spacing errors). Not part of
-`npm test` (minutes per dozen cases):
+checked against its truth (7/7 hull within 2 degrees, exact counts, spacing errors). Part of
+`npm run test:full`, not of `npm test` (minutes per dozen cases):
     cargo build --release && python3 tests/sweep.py SEED CASES [--big]
---big also draws 10 M and 30 M points. Failing cases are appended to /tmp/bad_cases.txt as
-`tankseg generate` arguments."""
-import json, os, subprocess, random, sys
-T=os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'target', 'release', 'tankseg')
+--big also draws 10 M and 30 M points. The binary is $TANKSEG_CLI, else target/release/tankseg.
+Failing cases are appended to /tmp/bad_cases.txt as `tankseg generate` arguments; the exit status
+is 1 when any case failed."""
+import json, os, subprocess, random, sys, tempfile
+T=os.environ.get('TANKSEG_CLI') or os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'target', 'release', 'tankseg')
+work=tempfile.mkdtemp(prefix='tankseg-sweep-')
+SCAN,TRUTH,REPORT=(os.path.join(work,n) for n in ('sw.ply','sw.json','swr.json'))
+failed=0
 random.seed(int(sys.argv[1]) if len(sys.argv)>1 else 1)
 big='--big' in sys.argv
 sys.argv=[a for a in sys.argv if a!='--big']
@@ -38,12 +42,12 @@ for case in range(int(sys.argv[2]) if len(sys.argv)>2 else 6):
     drift=random.choice(['0,0','0.1,0.2','0.25,0.5']); cov=random.choice([1.0,1.0,0.1,0.05]); wav=random.choice([0,0.02])
     args=[T,'generate','--side',side,'--points',str(pts),'--seed',str(case+7),'--webframes',str(nw),'--webframe-spacing',f'{sp:.3f}',
           '--stringers',','.join(f'{z:.2f}' for z in zs),'--noise',str(noise),'--outliers',str(outl),'--width',f'{w:.2f}','--height',f'{h:.2f}',
-          '--hopper-height',f'{hh:.2f}','--hopper-width',f'{hw:.2f}','--drift',drift,'--top-stringer-coverage',str(cov),'--waviness',str(wav)]+extra+['--out','/tmp/sw.ply','--truth','/tmp/sw.json']
+          '--hopper-height',f'{hh:.2f}','--hopper-width',f'{hw:.2f}','--drift',drift,'--top-stringer-coverage',str(cov),'--waviness',str(wav)]+extra+['--out',SCAN,'--truth',TRUTH]
     g=subprocess.run(args,capture_output=True,text=True)
-    if g.returncode: print('GEN FAIL', g.stderr.strip()[:200]); continue
-    r=subprocess.run([T,'segment','/tmp/sw.ply','--side',side,'--report','/tmp/swr.json'],capture_output=True,text=True)
-    if r.returncode: print('SEG FAIL', r.stderr.strip()[:300]); continue
-    t=json.load(open('/tmp/sw.json')); rep=json.load(open('/tmp/swr.json'))
+    if g.returncode: print('GEN FAIL', g.stderr.strip()[:200]); failed+=1; continue
+    r=subprocess.run([T,'segment',SCAN,'--side',side,'--report',REPORT],capture_output=True,text=True)
+    if r.returncode: print('SEG FAIL', r.stderr.strip()[:300]); failed+=1; continue
+    t=json.load(open(TRUTH)); rep=json.load(open(REPORT))
     import math
     bad_hull=[]
     for key,tp in t['hull']:
@@ -57,5 +61,10 @@ for case in range(int(sys.argv[2]) if len(sys.argv)>2 else 6):
     we = max([abs(a-b) for a,b in zip(ws,t['webframe_spacings'])] or [0]) if len(ws)==len(t['webframe_spacings']) else None
     se = max([abs(a-b) for a,b in zip(ss,t['stringer_spacings'])] or [0]) if len(ss)==len(t['stringer_spacings']) else None
     ok = hull==7 and we is not None and se is not None and we<=(0.02 if drift!='0,0' else 0.01) and se<=0.05
-    if not ok: open('/tmp/bad_cases.txt','a').write(' '.join(args[1:-4])+'\n')
+    if not ok: open('/tmp/bad_cases.txt','a').write(' '.join(args[1:-4])+'\n'); failed+=1
     print(('OK  ' if ok else 'BAD ')+f"{side} {pts} pts walls={walls} sw={sw:.1f} ring={ring:.1f} face={face:.2f} stiff={stiff_d:.2f}@{stiff_s:.2f} h={h:.1f} w={w:.1f} hop={hh:.1f}x{hw:.1f} wf={nw}@{sp:.2f} st={['%.1f'%z for z in zs]} noise={noise} outl={outl} drift={drift} cov={cov} wav={wav} | hull {hull}/7 wf {len(rep['webframes'])}/{len(t['webframe_x'])} err {we} st {len(rep['stringer_decks'])}/{len(t['stringer_z'])} err {se}" + ('' if ok else ' bad hull '+str(bad_hull)+' warnings: '+'; '.join(rep['warnings'])[:300]))
+for f in (SCAN,TRUTH,REPORT):
+    if os.path.exists(f): os.remove(f)
+os.rmdir(work)
+print(f'sweep: {failed} case(s) failed')
+sys.exit(1 if failed else 0)

@@ -6,7 +6,7 @@
 
 use glam::Vec3;
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use tankseg_core::{Cloud, Config, Segmentation, Side, Silent, TanksegError};
+use tankseg_core::{Cloud, Config, Segmentation, Side, TanksegError};
 use tankseg_synth::perturb::{degenerate, random_layout, Degenerate, FuzzCase, Perturbation};
 use tankseg_synth::ScanParams;
 use tankseg_tests::OFFSET;
@@ -15,9 +15,7 @@ use tankseg_tests::OFFSET;
 fn segment(points: Vec<Vec3>, side: Side) -> Result<tankseg_core::Result<Segmentation>, String> {
     let cloud = Cloud::new(OFFSET, points);
     catch_unwind(AssertUnwindSafe(|| {
-        tankseg_core::segment(&cloud, side, &Config::default(), &Silent, &|| {
-            std::time::Duration::ZERO
-        })
+        tankseg_tests::segment(&cloud, side, &Config::default())
     }))
     .map_err(|e| {
         e.downcast_ref::<String>()

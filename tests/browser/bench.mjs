@@ -1,8 +1,10 @@
 // Browser benchmark (not a test): a generated scan (default 10 M points) segmented by the native CLI
 // and by the page (headless Chromium, file input), same file, same machine, same run.
 //   node tests/browser/bench.mjs [--points N] [--runs R] [--format ply|laz] [--keep DIR]
+//                                [--max-ratio R] [--max-memory-mib M]
 // Prints per-stage medians for both, the ratio browser / native (of the medians, and run by run:
-// the two alternate), and the page's peak wasm memory.
+// the two alternate), and the page's peak wasm memory. With --max-ratio or --max-memory-mib it is
+// a gate (`npm run test:full`): it exits 1 when the median ratio or the peak memory is above.
 
 import { execFileSync } from 'node:child_process';
 import { readFileSync, readdirSync, existsSync, statSync } from 'node:fs';
@@ -106,3 +108,12 @@ console.log(row('total', 'wall'));
 const ratios = page_.map((b, i) => b.wall / native[i].wall);
 console.log(`page / native, run by run: ${ratios.map((r) => r.toFixed(2)).join(', ')} (median ${median(ratios).toFixed(2)})`);
 console.log(`peak wasm memory in the page: ${(memory / 2 ** 20).toFixed(0)} MiB`);
+const gates = [];
+const maxRatio = arg('max-ratio', null);
+if (maxRatio !== null && median(ratios) > Number(maxRatio)) gates.push(`the median page / native ratio ${median(ratios).toFixed(2)} is over --max-ratio ${maxRatio}`);
+const maxMemory = arg('max-memory-mib', null);
+if (maxMemory !== null && memory / 2 ** 20 > Number(maxMemory)) gates.push(`the page's peak memory ${(memory / 2 ** 20).toFixed(0)} MiB is over --max-memory-mib ${maxMemory}`);
+if (gates.length) {
+  console.error(`benchmark gate: ${gates.join('; ')}`);
+  process.exit(1);
+}

@@ -10,7 +10,8 @@ import { fileURLToPath } from 'node:url';
 import net from 'node:net';
 
 export const ROOT = join(dirname(fileURLToPath(import.meta.url)), '..', '..');
-export const CLI = join(ROOT, 'target', 'release', 'tankseg');
+// tests/run.sh names the build it tested ($TANKSEG_CLI); by hand, the release build.
+export const CLI = process.env.TANKSEG_CLI || join(ROOT, 'target', 'release', 'tankseg');
 
 const CHROMIUM_ARGS = [
   '--no-sandbox', '--disable-background-networking', '--disable-component-update', '--disable-sync',

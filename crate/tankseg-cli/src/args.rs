@@ -64,6 +64,12 @@ pub enum Command {
         /// Time reading the scan in every format instead (throughput and memory per format).
         #[arg(long)]
         formats: bool,
+        /// Fail (exit 4) when the median end-to-end time is above this, s: a gate on speed.
+        #[arg(long)]
+        max_seconds: Option<f64>,
+        /// Fail (exit 4) when the median peak RSS is above this, GB: a gate on memory.
+        #[arg(long)]
+        max_rss_gb: Option<f64>,
     },
     /// Generate the built-in demo tank (the page's), segment it and compare with its truth.
     Demo {

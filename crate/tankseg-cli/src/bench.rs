@@ -168,7 +168,45 @@ pub fn formats(points: usize, runs: usize) -> Result<(), Failure> {
     Ok(())
 }
 
-pub fn run(points: usize, runs: usize, scan: Option<&Path>, side: Side) -> Result<(), Failure> {
+/// What a benchmark measured: medians over its runs.
+pub struct Medians {
+    pub total_s: f64,
+    pub peak_rss_gb: f64,
+}
+
+impl Medians {
+    /// The gates `--max-seconds` and `--max-rss-gb`: over either is a failure (exit 4, a budget).
+    pub fn within(&self, max_seconds: Option<f64>, max_rss_gb: Option<f64>) -> Result<(), Failure> {
+        let mut over = Vec::new();
+        if let Some(max) = max_seconds.filter(|&max| self.total_s > max) {
+            over.push(format!(
+                "the median end-to-end time {:.2} s is over --max-seconds {max}",
+                self.total_s
+            ));
+        }
+        if let Some(max) = max_rss_gb.filter(|&max| self.peak_rss_gb > max) {
+            over.push(format!(
+                "the median peak RSS {:.2} GB is over --max-rss-gb {max}",
+                self.peak_rss_gb
+            ));
+        }
+        if over.is_empty() {
+            Ok(())
+        } else {
+            Err(Failure::Budget(format!(
+                "benchmark gate: {}",
+                over.join("; ")
+            )))
+        }
+    }
+}
+
+pub fn run(
+    points: usize,
+    runs: usize,
+    scan: Option<&Path>,
+    side: Side,
+) -> Result<Medians, Failure> {
     let dir = bench_dir()?;
     let path: PathBuf = match scan {
         Some(p) => p.to_path_buf(),
@@ -212,15 +250,19 @@ pub fn run(points: usize, runs: usize, scan: Option<&Path>, side: Side) -> Resul
             println!("  {k:<11} median {:>8.0} ms", median(v.clone()));
         }
     }
+    let medians = Medians {
+        total_s: median(totals) / 1000.0,
+        peak_rss_gb: median(peaks.clone()),
+    };
     println!(
         "  {:<11} median {:>8.0} ms (end to end: read, all stages, write report and labels)",
         "total",
-        median(totals)
+        medians.total_s * 1000.0
     );
     println!(
         "  peak RSS    median {:.2} GB, max {:.2} GB",
-        median(peaks.clone()),
+        medians.peak_rss_gb,
         peaks.iter().cloned().fold(0.0, f64::max)
     );
-    Ok(())
+    Ok(medians)
 }

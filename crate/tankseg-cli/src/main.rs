@@ -120,7 +120,10 @@ fn run(cli: Cli) -> Result<(), Failure> {
             scan,
             side,
             formats: false,
-        } => bench::run(points, runs, scan.as_deref(), side),
+            max_seconds,
+            max_rss_gb,
+        } => bench::run(points, runs, scan.as_deref(), side)
+            .and_then(|m| m.within(max_seconds, max_rss_gb)),
         Command::Bench {
             points,
             runs,

@@ -3,13 +3,16 @@
 use glam::Vec3;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+use std::time::Duration;
 use tankseg_synth::{ScanParams, TankLayout};
+use tankseg_tests::bound::output_within;
 
+/// Every command here takes seconds at most: two minutes is a hang.
 fn tankseg(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_tankseg"))
-        .args(args)
-        .output()
-        .expect("runs")
+    output_within(
+        Command::new(env!("CARGO_BIN_EXE_tankseg")).args(args),
+        Duration::from_secs(120),
+    )
 }
 
 fn stderr(o: &Output) -> String {
@@ -637,6 +640,22 @@ fn bench_reports_medians_and_peak_memory() {
         );
     }
     assert!(out.contains("peak RSS    median"), "{out}");
+    // The gates of `npm run test:full`: over one is a budget failure naming the figure and its gate.
+    let gated = |gate: &[&str]| {
+        let mut args = vec!["bench", "--scan", scan.to_str().unwrap(), "--side", "port"];
+        args.extend_from_slice(gate);
+        tankseg(&args)
+    };
+    let e = failure_with(&gated(&["--max-seconds", "0.001"]), 4);
+    assert!(
+        e.contains("benchmark gate: the median end-to-end time")
+            && e.contains("is over --max-seconds 0.001"),
+        "{e}"
+    );
+    let e = failure_with(&gated(&["--max-rss-gb", "0.0001"]), 4);
+    assert!(e.contains("GB is over --max-rss-gb 0.0001"), "{e}");
+    let o = gated(&["--max-seconds", "600", "--max-rss-gb", "100"]);
+    assert!(o.status.success(), "{}", stderr(&o));
 }
 
 #[test]

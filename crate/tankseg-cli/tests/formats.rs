@@ -4,12 +4,15 @@
 
 use std::path::Path;
 use std::process::Command;
+use std::time::Duration;
+use tankseg_tests::bound::output_within;
 
+/// Every command here takes seconds at most: two minutes is a hang.
 fn tankseg(args: &[&str]) -> String {
-    let o = Command::new(env!("CARGO_BIN_EXE_tankseg"))
-        .args(args)
-        .output()
-        .expect("runs");
+    let o = output_within(
+        Command::new(env!("CARGO_BIN_EXE_tankseg")).args(args),
+        Duration::from_secs(120),
+    );
     assert!(
         o.status.success(),
         "tankseg {args:?}: {}",
