@@ -1,10 +1,9 @@
-//! The pipeline against exact truth on realistic synthetic tanks: hull 7/7 (normal ≤ 2°, offset
-//! ≤ 0.05 m), exact webframe and stringer counts, webframe spacing ≤ 0.01 m, stringer ≤ 0.03 m,
-//! labels mIoU ≥ 0.95 over classes 1–10.
+//! The pipeline against exact truth on realistic synthetic tanks: hull 7/7, exact webframe and
+//! stringer counts, spacings, positions, instances and labels within [`Tolerances::REALISTIC`].
 
 use tankseg_core::Side;
 use tankseg_synth::{Drift, ScanParams, StringerWalls, TankLayout};
-use tankseg_tests::{check, run};
+use tankseg_tests::{check, run, Tolerances};
 
 fn params(points: usize, seed: u64) -> ScanParams {
     ScanParams {
@@ -22,9 +21,7 @@ fn paper_tank_starboard() {
             &params(1_500_000, 11),
             Side::Starboard,
         ),
-        0.01,
-        0.03,
-        0.95,
+        Tolerances::REALISTIC,
     );
 }
 
@@ -32,9 +29,7 @@ fn paper_tank_starboard() {
 fn paper_tank_port() {
     check(
         &run(&TankLayout::default(), &params(1_500_000, 12), Side::Port),
-        0.01,
-        0.03,
-        0.95,
+        Tolerances::REALISTIC,
     );
 }
 
@@ -51,7 +46,7 @@ fn six_webframes_three_stringers_noisy_with_outliers() {
         outlier_fraction: 0.04,
         ..params(1_500_000, 13)
     };
-    check(&run(&layout, &p, Side::Starboard), 0.01, 0.03, 0.95);
+    check(&run(&layout, &p, Side::Starboard), Tolerances::REALISTIC);
 }
 
 #[test]
@@ -72,7 +67,7 @@ fn four_webframes_five_stringers_with_drift() {
         },
         ..params(1_500_000, 14)
     };
-    check(&run(&layout, &p, Side::Port), 0.01, 0.03, 0.95);
+    check(&run(&layout, &p, Side::Port), Tolerances::REALISTIC);
 }
 
 #[test]
@@ -83,9 +78,7 @@ fn lowest_stringer_deck_high_above_the_bottom() {
     };
     check(
         &run(&layout, &params(1_200_000, 15), Side::Starboard),
-        0.01,
-        0.03,
-        0.95,
+        Tolerances::REALISTIC,
     );
 }
 
@@ -105,7 +98,7 @@ fn short_wide_tank_three_webframes() {
         outlier_fraction: 0.05,
         ..params(1_000_000, 16)
     };
-    check(&run(&layout, &p, Side::Port), 0.01, 0.03, 0.95);
+    check(&run(&layout, &p, Side::Port), Tolerances::REALISTIC);
 }
 
 /// Stringer decks along the transverse bulkheads instead of the long walls.
@@ -117,9 +110,7 @@ fn stringer_decks_on_the_bulkheads() {
     };
     check(
         &run(&layout, &params(1_200_000, 17), Side::Starboard),
-        0.01,
-        0.03,
-        0.95,
+        Tolerances::REALISTIC,
     );
 }
 
@@ -132,8 +123,6 @@ fn stringer_decks_on_all_four_walls() {
     };
     check(
         &run(&layout, &params(1_200_000, 18), Side::Port),
-        0.01,
-        0.03,
-        0.95,
+        Tolerances::REALISTIC,
     );
 }

@@ -25,6 +25,11 @@ pub fn run(layout: &TankLayout, params: &ScanParams, side: Side) -> Case {
 /// [`run`] with another configuration.
 pub fn run_with(layout: &TankLayout, params: &ScanParams, side: Side, cfg: &Config) -> Case {
     let scan = tankseg_synth::generate(layout, params, side).expect("valid synthetic tank");
+    run_scan(scan, side, cfg)
+}
+
+/// [`run_with`] on a scan generated already (one scan, segmented in two ways).
+pub fn run_scan(scan: SynthScan, side: Side, cfg: &Config) -> Case {
     let cloud = tankseg_core::Cloud::new(OFFSET, scan.points.clone());
     let seg = segment(&cloud, side, cfg).expect("segmentation runs");
     let report = seg.report("synthetic", &[]);
@@ -40,23 +45,18 @@ pub fn segment(cloud: &Cloud, side: Side, cfg: &Config) -> tankseg_core::Result<
     tankseg_core::segment(cloud, side, cfg, &Silent, &|| std::time::Duration::ZERO)
 }
 
-/// Per hull surface: (angle between fitted and true normal in degrees, mean offset of the true
-/// surface's points from the fitted plane in m). Panics naming any surface not found.
+/// Per hull surface: the angle between the fitted and the true normal in degrees, and how far the
+/// fitted plane lies from the true plate, m: the largest distance from the fitted plane of the true
+/// plate's corners, less what the scan's drift moved that corner (the fit sees drifted points).
+/// Panics naming any surface not found.
 pub fn hull_errors(case: &Case) -> Vec<(&'static str, f64, f64)> {
+    let t = &case.scan.truth;
+    let plates = t.layout.plates(t.side);
     HullSurface::ALL
         .iter()
-        .enumerate()
-        .map(|(k, h)| {
+        .map(|h| {
             let key = h.key();
-            let truth = shifted(
-                case.scan
-                    .truth
-                    .hull
-                    .iter()
-                    .find(|(n, _)| n == key)
-                    .unwrap()
-                    .1,
-            );
+            let truth = t.hull.iter().find(|(n, _)| n == key).unwrap().1;
             let fit = case.report.hull[key]
                 .as_ref()
                 .unwrap_or_else(|| panic!("{key} not found: {:?}", case.report.warnings))
@@ -64,28 +64,40 @@ pub fn hull_errors(case: &Case) -> Vec<(&'static str, f64, f64)> {
             let cos = truth[0] * fit[0] + truth[1] * fit[1] + truth[2] * fit[2];
             let angle = cos.abs().min(1.0).acos().to_degrees();
             assert!(cos > 0.0, "{key}: fitted normal points out of the tank");
-            let code = k as u8 + 1;
-            let (mut sum, mut n) = (0f64, 0usize);
-            for (p, _) in case
-                .scan
-                .points
+            let corners = plates
                 .iter()
-                .zip(&case.scan.labels)
-                .filter(|(_, l)| **l == code)
-            {
-                let p = OFFSET + p.as_dvec3();
-                sum += fit[0] * p.x + fit[1] * p.y + fit[2] * p.z + fit[3];
-                n += 1;
-            }
-            (key, angle, (sum / n as f64).abs())
+                .filter(|p| p.class == h.class())
+                .flat_map(|p| {
+                    let (u, v) = (p.u * p.size.x, p.v * p.size.y);
+                    [p.origin, p.origin + u, p.origin + v, p.origin + u + v]
+                });
+            let worst = corners
+                .map(|c| {
+                    let c = c.as_dvec3();
+                    let at = OFFSET + tank_to_input(t, c);
+                    let off = fit[0] * at.x + fit[1] * at.y + fit[2] * at.z + fit[3];
+                    (off.abs() - drift_at(t, c)).max(0.0)
+                })
+                .fold(0.0, f64::max);
+            (key, angle, worst)
         })
         .collect()
 }
 
-/// A truth plane (the generator's coordinates) in the case's input coordinates.
-fn shifted(p: [f64; 4]) -> [f64; 4] {
-    let n = DVec3::new(p[0], p[1], p[2]);
-    [p[0], p[1], p[2], p[3] - n.dot(OFFSET)]
+/// A point of the truth's tank frame in the scan's coordinates (before [`OFFSET`]).
+pub fn tank_to_input(t: &tankseg_synth::Truth, p: DVec3) -> DVec3 {
+    DVec3::from(t.origin)
+        + p.x * DVec3::from(t.x_axis)
+        + p.y * DVec3::from(t.y_axis)
+        + p.z * DVec3::Z
+}
+
+/// The most the scan's odometry drift moved a point at `p` (tank frame): its translation and step,
+/// and its yaw about the tank frame's vertical axis.
+pub fn drift_at(t: &tankseg_synth::Truth, p: DVec3) -> f64 {
+    let d = &t.scan.drift;
+    (d.translation_m + d.step_m) as f64
+        + (d.yaw_deg as f64).to_radians().abs() * p.truncate().length()
 }
 
 /// Largest |found − true| over the positions, in the truth's own tank frame, of the reported
@@ -239,14 +251,58 @@ pub fn check_confidence(case: &Case) {
     }
 }
 
-/// All of the accuracy requirements for one case, with the tolerances given.
-pub fn check(case: &Case, webframe_tol_m: f64, stringer_tol_m: f64, min_miou: f64) {
+/// What a case must achieve against its truth. Each bound is about twice the worst seen on the
+/// last run (the README's accuracy table has both), so a regression fails while the noise of
+/// another seed does not; the paper's own figure (webframe spacing within 0.01 m) is far looser.
+#[derive(Clone, Copy, Debug)]
+pub struct Tolerances {
+    /// Fitted hull normals against the true ones, beyond the scan's yaw drift, degrees.
+    pub normal_deg: f64,
+    /// Fitted hull planes at the true plates' corners, beyond what the drift moved them, m.
+    pub plate_m: f64,
+    /// Webframe and stringer deck spacings against the truth, m (positions also carry the drift).
+    pub webframe_m: f64,
+    pub stringer_m: f64,
+    /// Labels: the mean IoU over classes 1–10, and a floor for each class: hull plates and
+    /// webframes (1–8), stringer decks (9), stiffeners (10).
+    pub miou: f64,
+    pub plate_iou: f64,
+    pub deck_iou: f64,
+    pub stiffener_iou: f64,
+}
+
+impl Tolerances {
+    /// Realistic scans: 1–2 M points, 2–3 cm noise, outliers, drift to 0.1 m (seen on 21 tanks:
+    /// normals within 0.16°, corners within 7 mm, spacings within 0.0009 / 0.0032 m, mIoU
+    /// 0.952–0.967, classes 1–8 ≥ 0.945, decks ≥ 0.875, stiffeners ≥ 0.828).
+    pub const REALISTIC: Tolerances = Tolerances {
+        normal_deg: 0.3,
+        plate_m: 0.015,
+        webframe_m: 0.002,
+        stringer_m: 0.006,
+        miou: 0.95,
+        plate_iou: 0.92,
+        deck_iou: 0.85,
+        stiffener_iou: 0.78,
+    };
+}
+
+/// All of the accuracy requirements for one case, with the tolerances given.
+pub fn check(case: &Case, tol: Tolerances) {
     let r = &case.report;
     let t = &case.scan.truth;
     check_confidence(case);
-    for (key, angle, offset) in hull_errors(case) {
-        assert!(angle <= 2.0, "{key}: normal off by {angle:.2}°");
-        assert!(offset <= 0.05, "{key}: offset by {offset:.3} m");
+    let hull = hull_errors(case);
+    let yaw_drift = t.scan.drift.yaw_deg.abs() as f64;
+    for &(key, angle, offset) in &hull {
+        assert!(
+            angle <= tol.normal_deg + yaw_drift,
+            "{key}: normal off by {angle:.3}°"
+        );
+        assert!(
+            offset <= tol.plate_m,
+            "{key}: plate corners off by {offset:.4} m"
+        );
     }
     assert_eq!(
         r.webframes.len(),
@@ -262,14 +318,14 @@ pub fn check(case: &Case, webframe_tol_m: f64, stringer_tol_m: f64, min_miou: f6
     );
     let we = spacing_error(&r.webframe_spacings, &t.webframe_spacings, "webframes");
     assert!(
-        we <= webframe_tol_m,
+        we <= tol.webframe_m,
         "webframe spacing error {we:.4} m: {:?} vs {:?}",
         r.webframe_spacings,
         t.webframe_spacings
     );
     let se = spacing_error(&r.stringer_spacings, &t.stringer_spacings, "stringers");
     assert!(
-        se <= stringer_tol_m,
+        se <= tol.stringer_m,
         "stringer spacing error {se:.4} m: {:?} vs {:?}",
         r.stringer_spacings,
         t.stringer_spacings
@@ -278,11 +334,11 @@ pub fn check(case: &Case, webframe_tol_m: f64, stringer_tol_m: f64, min_miou: f6
     let drift = t.scan.drift.translation_m as f64;
     let (wp, sp) = position_errors(case);
     assert!(
-        wp <= webframe_tol_m + drift,
+        wp <= tol.webframe_m + drift,
         "webframe position error {wp:.4} m"
     );
     assert!(
-        sp <= stringer_tol_m + drift,
+        sp <= tol.stringer_m + drift,
         "stringer deck position error {sp:.4} m"
     );
     check_instances(case);
@@ -300,11 +356,28 @@ pub fn check(case: &Case, webframe_tol_m: f64, stringer_tol_m: f64, min_miou: f6
     let iou = class_iou(case);
     let m = miou(case);
     assert!(
-        m >= min_miou,
-        "mIoU {m:.3} < {min_miou}: per class {iou:.3?}{}",
+        m >= tol.miou,
+        "mIoU {m:.3} < {}: per class {iou:.3?}{}",
+        tol.miou,
         confusion(case)
     );
+    for (k, &v) in iou.iter().enumerate() {
+        let class = Class::from_code(k as u8 + 1).unwrap();
+        let floor = match class {
+            Class::StringerDeck => tol.deck_iou,
+            Class::Stiffener => tol.stiffener_iou,
+            _ => tol.plate_iou,
+        };
+        assert!(
+            v >= floor,
+            "{} IoU {v:.3} < {floor}: per class {iou:.3?}{}",
+            class.key(),
+            confusion(case)
+        );
+    }
+    let worst_angle = hull.iter().map(|h| h.1).fold(0.0, f64::max);
+    let worst_corner = hull.iter().map(|h| h.2).fold(0.0, f64::max);
     eprintln!(
-        "ok: webframe err {we:.4} m (position {wp:.4}), stringer err {se:.4} m (position {sp:.4}), mIoU {m:.3}, per class {iou:.3?}"
+        "ok: hull normals within {worst_angle:.3}°, corners within {worst_corner:.4} m; webframe err {we:.4} m (position {wp:.4}), stringer err {se:.4} m (position {sp:.4}), mIoU {m:.3}, per class {iou:.3?}"
     );
 }

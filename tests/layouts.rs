@@ -1,12 +1,12 @@
 //! Tanks our default layout does not make: each of the generator's structural constants varied on
 //! its own (deck width, the walls the decks run along and their heights on each, deck spacing, ring
 //! depth, stiffeners, face plates, unscanned patches of the hull, density). Every case must give
-//! the same accuracy as the paper's tank: 7/7 hull, exact counts, webframe spacing ≤ 0.01 m,
-//! stringer spacing ≤ 0.03 m, positions, instances, and labels mIoU over classes 1–10.
+//! the same accuracy as the paper's tank: 7/7 hull, exact counts, spacings, positions, instances
+//! and labels within [`Tolerances::REALISTIC`].
 
 use tankseg_core::Side;
 use tankseg_synth::{ScanParams, StringerWalls, TankLayout, Unscanned};
-use tankseg_tests::{check, run};
+use tankseg_tests::{check, run, Tolerances};
 
 fn params(points: usize, seed: u64) -> ScanParams {
     ScanParams {
@@ -16,12 +16,10 @@ fn params(points: usize, seed: u64) -> ScanParams {
     }
 }
 
-fn check_layout(layout: TankLayout, seed: u64, side: Side, min_miou: f64) {
+fn check_layout(layout: TankLayout, seed: u64, side: Side) {
     check(
         &run(&layout, &params(1_200_000, seed), side),
-        0.01,
-        0.03,
-        min_miou,
+        Tolerances::REALISTIC,
     );
 }
 
@@ -32,7 +30,7 @@ fn narrow_stringer_decks() {
         stringer_width_m: 1.0,
         ..Default::default()
     };
-    check_layout(layout, 31, Side::Starboard, 0.95);
+    check_layout(layout, 31, Side::Starboard);
 }
 
 #[test]
@@ -41,7 +39,7 @@ fn wide_stringer_decks() {
         stringer_width_m: 3.5,
         ..Default::default()
     };
-    check_layout(layout, 32, Side::Port, 0.95);
+    check_layout(layout, 32, Side::Port);
 }
 
 /// Decks along the outer side shell only; the search must not insist on the fullest wall's twin.
@@ -51,7 +49,7 @@ fn stringer_decks_on_one_wall() {
         stringer_walls: StringerWalls::Outer,
         ..Default::default()
     };
-    check_layout(layout, 33, Side::Port, 0.95);
+    check_layout(layout, 33, Side::Port);
 }
 
 /// The inner side's decks between the outer side's: six levels, each on one wall.
@@ -62,7 +60,7 @@ fn stringer_decks_at_other_heights_on_each_wall() {
         inner_stringer_heights_m: Some(vec![17.0, 11.0, 6.0]),
         ..Default::default()
     };
-    check_layout(layout, 34, Side::Starboard, 0.95);
+    check_layout(layout, 34, Side::Starboard);
 }
 
 /// Below the paper's 3 m minimum peak distance.
@@ -72,7 +70,7 @@ fn stringer_decks_two_and_a_half_metres_apart() {
         stringer_heights_m: vec![19.5, 17.0, 14.5, 12.0, 9.5],
         ..Default::default()
     };
-    check_layout(layout, 35, Side::Port, 0.95);
+    check_layout(layout, 35, Side::Port);
 }
 
 /// Ring webs 3 m deep: deeper than the decks are wide (2.5 m), so the decks lie inside the rings.
@@ -83,7 +81,7 @@ fn deep_ring_frames() {
         bottom_transverse_depth_m: 3.0,
         ..Default::default()
     };
-    check_layout(layout, 36, Side::Starboard, 0.95);
+    check_layout(layout, 36, Side::Starboard);
 }
 
 /// Ring webs 1.5 m deep in a tank wider (25.9 m) than long, with a wide hopper: the hull's 0.8 m
@@ -102,7 +100,7 @@ fn shallow_ring_frames_in_a_wide_tank() {
         stringer_heights_m: vec![18.45, 15.3, 9.3],
         ..Default::default()
     };
-    check_layout(layout, 42, Side::Port, 0.95);
+    check_layout(layout, 42, Side::Port);
 }
 
 /// Decks on all four walls close to the end webframes (0.9 m), with 0.47 m face plates: the decks'
@@ -124,7 +122,7 @@ fn bulkhead_deck_face_plates_beside_the_end_webframes() {
         stringer_heights_m: vec![20.6, 15.5, 11.7, 8.85],
         ..Default::default()
     };
-    check_layout(layout, 43, Side::Starboard, 0.95);
+    check_layout(layout, 43, Side::Starboard);
 }
 
 /// Deep, close longitudinals (0.5 m every 0.6 m) and shallow, sparse ones (0.15 m every 1.1 m).
@@ -140,7 +138,7 @@ fn other_stiffeners() {
             stiffener_spacing_m: spacing,
             ..Default::default()
         };
-        check_layout(layout, seed, Side::Port, 0.95);
+        check_layout(layout, seed, Side::Port);
     }
 }
 
@@ -151,7 +149,7 @@ fn wide_face_plates() {
         face_plate_width_m: 0.5,
         ..Default::default()
     };
-    check_layout(layout, 39, Side::Starboard, 0.95);
+    check_layout(layout, 39, Side::Starboard);
 }
 
 /// Patches of the bottom, the inner side and the fore bulkhead the drone did not see.
@@ -172,9 +170,7 @@ fn partly_covered_hull_plates() {
     };
     check(
         &run(&TankLayout::default(), &p, Side::Starboard),
-        0.01,
-        0.03,
-        0.95,
+        Tolerances::REALISTIC,
     );
 }
 
@@ -183,8 +179,6 @@ fn partly_covered_hull_plates() {
 fn two_million_points() {
     check(
         &run(&TankLayout::default(), &params(2_000_000, 41), Side::Port),
-        0.01,
-        0.03,
-        0.95,
+        Tolerances::REALISTIC,
     );
 }

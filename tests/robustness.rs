@@ -4,9 +4,18 @@
 use glam::{DVec3, Vec3};
 use tankseg_core::{Config, Side};
 use tankseg_synth::{Drift, ScanParams, TankLayout};
-use tankseg_tests::{check, run, segment};
+use tankseg_tests::{check, run, segment, Tolerances};
 
-/// The paper missed this case by 0.34 m (V1S, ∆z1); we must stay within 0.05 m.
+/// A noisier scan (5 cm): labels a little below the realistic tanks' (mIoU 0.935 seen, hull plates
+/// ≥ 0.925, the stiffeners 0.876), spacings as good.
+const NOISY: Tolerances = Tolerances {
+    miou: 0.92,
+    plate_iou: 0.9,
+    stiffener_iou: 0.8,
+    ..Tolerances::REALISTIC
+};
+
+/// The paper missed this case by 0.34 m (V1S, ∆z1).
 #[test]
 fn sparse_top_stringer_deck() {
     let p = ScanParams {
@@ -16,7 +25,7 @@ fn sparse_top_stringer_deck() {
         ..Default::default()
     };
     let case = run(&TankLayout::default(), &p, Side::Starboard);
-    check(&case, 0.01, 0.05, 0.85);
+    check(&case, Tolerances::REALISTIC);
 }
 
 /// A sparse top deck (10 % of the others' points) 0.21 m above the face plate of the deck
@@ -47,7 +56,7 @@ fn sparse_top_deck_beside_a_deck_transverse_face_plate() {
         top_stringer_coverage: 0.1,
         ..Default::default()
     };
-    check(&run(&layout, &p, Side::Starboard), 0.01, 0.05, 0.85);
+    check(&run(&layout, &p, Side::Starboard), Tolerances::REALISTIC);
 }
 
 #[test]
@@ -65,12 +74,18 @@ fn rough_scan_noise_waves_drift_outliers() {
         outlier_fraction: 0.03,
         ..Default::default()
     };
-    check(
-        &run(&TankLayout::default(), &p, Side::Port),
-        0.02,
-        0.05,
-        0.85,
-    );
+    // Seen: spacings within 0.0006 / 0.0022 m, mIoU 0.899 (the bulkheads 0.881, the stiffeners
+    // 0.796, the decks 0.922).
+    let rough = Tolerances {
+        webframe_m: 0.002,
+        stringer_m: 0.005,
+        miou: 0.88,
+        plate_iou: 0.86,
+        deck_iou: 0.88,
+        stiffener_iou: 0.75,
+        ..Tolerances::REALISTIC
+    };
+    check(&run(&TankLayout::default(), &p, Side::Port), rough);
 }
 
 #[test]
@@ -129,7 +144,7 @@ mod regressions {
             waviness_m: 0.02,
             ..Default::default()
         };
-        check(&run(&layout, &p, Side::Port), 0.01, 0.03, 0.85);
+        check(&run(&layout, &p, Side::Port), Tolerances::REALISTIC);
     }
 
     /// Noisy normals let the webs of the hopper's longitudinals (as steep as the hopper, facing
@@ -154,7 +169,7 @@ mod regressions {
             outlier_fraction: 0.05,
             ..Default::default()
         };
-        check(&run(&layout, &p, Side::Port), 0.01, 0.03, 0.85);
+        check(&run(&layout, &p, Side::Port), NOISY);
     }
 }
 
@@ -276,7 +291,7 @@ fn thin_top_decks_are_found_and_doubted() {
             ..Default::default()
         };
         let case = run(&layout, &p, side);
-        check(&case, 0.01, 0.05, 0.85);
+        check(&case, Tolerances::REALISTIC);
         let top = &case.report.stringer_decks[0].confidence;
         assert!(
             top.value < 0.5

@@ -6,7 +6,7 @@
 use glam::DVec3;
 use tankseg_core::{Config, Side};
 use tankseg_synth::{Dent, ScanParams, TankLayout};
-use tankseg_tests::{miou, run_with, Case, OFFSET};
+use tankseg_tests::{miou, run_scan, run_with, Case, OFFSET};
 
 fn max_difference(a: &[f64], b: &[f64], what: &str) -> f64 {
     assert_eq!(a.len(), b.len(), "{what}: {a:?} against {b:?}");
@@ -37,7 +37,8 @@ fn a_scan_above_the_budget_is_segmented_on_a_sample_and_every_point_labelled() {
         ..Default::default()
     };
     let layout = TankLayout::default();
-    let whole = run_with(&layout, &params, side, &Config::default());
+    let scan = tankseg_synth::generate(&layout, &params, side).expect("valid synthetic tank");
+    let whole = run_scan(scan.clone(), side, &Config::default());
     // The same tank scanned with as many points as the sample: what the sampled path must match.
     let small_params = ScanParams {
         points: 1_000_000,
@@ -46,7 +47,7 @@ fn a_scan_above_the_budget_is_segmented_on_a_sample_and_every_point_labelled() {
     let small = run_with(&layout, &small_params, side, &Config::default());
     let mut cfg = Config::default();
     cfg.sampling.max_points = 1_000_000;
-    let sampled = run_with(&layout, &params, side, &cfg);
+    let sampled = run_scan(scan, side, &cfg);
 
     let (w, s) = (&whole.report, &sampled.report);
     assert!(!w.input.sampled && w.input.points_segmented == 3_000_000);
