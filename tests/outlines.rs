@@ -1,7 +1,8 @@
 //! Plate outlines (drawn by the browser's "plane outlines"): each fitted structure's rectangle must
 //! match the plate's true size.
 
-use tankseg_core::Side;
+use glam::DVec3;
+use tankseg_core::{Class, Side};
 use tankseg_synth::{ScanParams, TankLayout};
 use tankseg_tests::run;
 
@@ -87,4 +88,57 @@ fn outlines_have_the_plates_sizes() {
         outlines.len(),
         7 + layout.webframes + layout.stringer_heights_m.len()
     );
+
+    // Every corner against the truth (0.07 m seen): the outline's extent, in the truth's tank frame, against the
+    // true structure's along the plate's two in-plane axes (x, y for decks; y, z for webframes).
+    let t = &case.scan.truth;
+    let plates = layout.plates(Side::Starboard);
+    let to_tank = |c: DVec3| {
+        let q = c - DVec3::from(t.origin);
+        DVec3::new(
+            q.dot(DVec3::from(t.x_axis)),
+            q.dot(DVec3::from(t.y_axis)),
+            q.z,
+        )
+    };
+    let mut worst = 0f64;
+    for o in &outlines {
+        let (class, instance) = (o.member.class, o.member.instance);
+        let axes: [usize; 2] = match class {
+            Class::Deck | Class::StringerDeck => [0, 1],
+            Class::Webframe => [1, 2],
+            _ => continue,
+        };
+        let (lo, hi) = extent(
+            plates
+                .iter()
+                .filter(|p| p.class == class && p.instance == instance)
+                .flat_map(|p| {
+                    let (u, v) = (p.u * p.size.x, p.v * p.size.y);
+                    [p.origin, p.origin + u, p.origin + v, p.origin + u + v].map(|c| c.as_dvec3())
+                }),
+        );
+        let (olo, ohi) = extent(o.corners.iter().map(|c| to_tank(c.as_dvec3())));
+        for a in axes {
+            let off = (olo[a] - lo[a]).abs().max((ohi[a] - hi[a]).abs());
+            worst = worst.max(off);
+            assert!(
+                off <= 0.15,
+                "{} {instance}: outline {:.2}..{:.2} against the true {:.2}..{:.2} along axis {a}",
+                class.key(),
+                olo[a],
+                ohi[a],
+                lo[a],
+                hi[a]
+            );
+        }
+    }
+    eprintln!("outline edges within {worst:.3} m of the true structures'");
+}
+
+/// The smallest box holding `points`.
+fn extent(points: impl Iterator<Item = DVec3>) -> (DVec3, DVec3) {
+    points.fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), p| {
+        (lo.min(p), hi.max(p))
+    })
 }

@@ -184,7 +184,8 @@ fn copies_and_tight_clusters_change_nothing() {
         ..Default::default()
     };
     let clean = run(&TankLayout::default(), &p, Side::Starboard);
-    let mid = clean.scan.points[clean.scan.points.len() / 2];
+    let original = clean.scan.points.len() / 2;
+    let mid = clean.scan.points[original];
     let mut rnd = 0x9e37_79b9_7f4a_7c15u64;
     let mut jitter = move || {
         rnd ^= rnd << 13;
@@ -225,10 +226,24 @@ fn copies_and_tight_clusters_change_nothing() {
             "{what}: {:?}",
             r.warnings
         );
-        // Copies of one point are labelled alike (the copies as the point they repeat).
+        // Each copy is labelled as the point it repeats, class and instance, and that point as
+        // without the copies.
         if what == "copies" {
-            let added = &seg.labels.label[clean.scan.points.len()..];
-            assert!(added.iter().all(|&l| l == added[0]), "{what}");
+            let l = &seg.labels;
+            let (class, instance) = (l.label[original], l.instance[original]);
+            assert_eq!(
+                (class, instance),
+                (
+                    clean.seg.labels.label[original],
+                    clean.seg.labels.instance[original]
+                ),
+                "{what}: the original point's label moved"
+            );
+            let n = clean.scan.points.len();
+            assert!(
+                (n..l.label.len()).all(|i| l.label[i] == class && l.instance[i] == instance),
+                "{what}: a copy labelled otherwise than the point it repeats ({class}, {instance})"
+            );
         }
     }
 }

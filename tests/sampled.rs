@@ -70,12 +70,19 @@ fn a_scan_above_the_budget_is_segmented_on_a_sample_and_every_point_labelled() {
         let wf = max_difference(&s.webframe_spacings, &other.webframe_spacings, "webframes");
         let st = max_difference(&s.stringer_spacings, &other.stringer_spacings, "stringers");
         println!("spacings against the {name}'s: webframes {wf:.4} m, stringer decks {st:.4} m");
-        assert!(wf <= 0.005 && st <= 0.005);
+        // 0.0003 m seen.
+        assert!(wf <= 0.001 && st <= 0.001);
     }
+    // Against the truth, as the whole scans' accuracy tests ask (Tolerances::REALISTIC).
+    let tol = tankseg_tests::Tolerances::REALISTIC;
     let wf_truth = max_difference(&s.webframe_spacings, &truth.webframe_spacings, "truth");
+    let st_truth = max_difference(&s.stringer_spacings, &truth.stringer_spacings, "truth");
+    println!(
+        "spacings against the truth: webframes {wf_truth:.4} m, stringer decks {st_truth:.4} m"
+    );
     assert!(
-        wf_truth <= 0.01,
-        "webframe spacings {wf_truth:.4} m off the truth"
+        wf_truth <= tol.webframe_m && st_truth <= tol.stringer_m,
+        "spacings {wf_truth:.4} / {st_truth:.4} m off the truth"
     );
 
     // Labels as good against the truth, every point of the scan counted.
@@ -133,6 +140,7 @@ fn a_scan_above_the_budget_is_segmented_on_a_sample_and_every_point_labelled() {
             (cw - at).length(),
             (cs - at).length()
         );
-        assert!((ds - dw).abs() <= 0.01 && (cs - cw).length() <= 0.3);
+        // Seen: depths within 7.4 mm of each other, centres within 0.05 m.
+        assert!((ds - dw).abs() <= 0.01 && (cs - cw).length() <= 0.15);
     }
 }

@@ -214,6 +214,7 @@ pub struct Truth {
     pub scan: ScanParams,
 }
 
+#[derive(Clone)]
 pub struct SynthScan {
     pub points: Vec<Vec3>,
     /// Contract label per point ([`Class`] codes; outliers are noise).
@@ -225,10 +226,10 @@ pub struct SynthScan {
 /// Poses per scan: enough for a dense flight, each casting the same share of the rays.
 const POSES: usize = 720;
 
-/// Generates a scan. Deterministic for a given seed, whatever the thread count.
 /// How close to a plate of its class a dent's or unscanned patch's centre must lie, m.
 const PLACED_WITHIN_M: f32 = 0.5;
 
+/// Generates a scan. Deterministic for a given seed, whatever the thread count.
 pub fn generate(layout: &TankLayout, params: &ScanParams, side: Side) -> Result<SynthScan, String> {
     layout.validate()?;
     if params.points < 1000 {
