@@ -106,7 +106,8 @@ fn the_demo_tanks_dents_are_found_in_its_sparse_million_points() {
         };
         let case = run(&TankLayout::default(), &p, side);
         for dent in &dents {
-            nearest_on_its_plate(&case, dent, 0.3, 0.015);
+            // Seen: centres within 0.09 m, depths within 12 mm.
+            nearest_on_its_plate(&case, dent, 0.2, 0.015);
         }
         if let Some(f) = deepest_false(&case, &dents) {
             assert!(
@@ -134,10 +135,27 @@ fn every_dent_is_found_on_its_plate_with_its_depth_and_centre() {
         drift: MILD_DRIFT,
         ..params(3_000_000, 3)
     };
-    let case = run(&TankLayout::default(), &p, Side::Starboard);
+    // The inner side held to a 100 mm limit, beyond its 60 mm dent: that dent must then come
+    // after the shallower ones beyond theirs.
+    let mut cfg = Config::default();
+    cfg.findings.limits.inner_side_m = 0.1;
+    let case = run_with(&TankLayout::default(), &p, Side::Starboard, &cfg);
     for dent in &dents {
-        let found = nearest_on_its_plate(&case, dent, 0.2, 0.01);
-        assert!(found.exceeds_limit && found.limit_m > 0.0);
+        // Seen: centres within 0.08 m, depths within 8.7 mm.
+        let found = nearest_on_its_plate(&case, dent, 0.15, 0.01);
+        // The limit of its kind of plate: 8 mm for the hull's, 7 mm for interior members.
+        let limit = match dent.class.as_str() {
+            "inner_side" => 0.1,
+            "webframe" | "stringer_deck" => 0.007,
+            _ => 0.008,
+        };
+        assert!(
+            (found.limit_m - limit).abs() < 1e-6,
+            "{}: limit {} m",
+            dent.class,
+            found.limit_m
+        );
+        assert_eq!(found.exceeds_limit, dent.class != "inner_side", "{found:?}");
     }
     let webframe = case
         .report
@@ -162,13 +180,23 @@ fn every_dent_is_found_on_its_plate_with_its_depth_and_centre() {
         assert!(f.depth_m.abs() < 0.035, "a false deformation: {f:?}");
     }
     // The limits order the list: beyond first, then deepest first.
-    let depths: Vec<f64> = case
+    let order: Vec<(bool, f64)> = case
         .report
         .deformations
         .iter()
-        .map(|d| d.depth_m.abs())
+        .map(|d| (d.exceeds_limit, d.depth_m.abs()))
         .collect();
-    assert!(depths.windows(2).all(|w| w[0] >= w[1]), "{depths:?}");
+    assert!(
+        order
+            .windows(2)
+            .all(|w| w[0].0 > w[1].0 || (w[0].0 == w[1].0 && w[0].1 >= w[1].1)),
+        "{order:?}"
+    );
+    let inner = order.iter().position(|&(beyond, _)| !beyond);
+    assert!(
+        inner.is_some_and(|i| order[..i].iter().any(|&(_, d)| d < 0.06)),
+        "the inner side's dent, below its limit, is not after shallower ones beyond theirs: {order:?}"
+    );
 }
 
 #[test]
@@ -205,6 +233,7 @@ fn wavy_drifted_plates_without_dents_show_no_deformation() {
             case.seg.points_used
         );
         let rms = (dev.iter().map(|d| (d * d) as f64).sum::<f64>() / dev.len() as f64).sqrt();
+        println!("seed {seed}: rms deviation {rms:.4} m");
         assert!(rms < 0.03, "rms deviation {rms:.4} m");
     }
 }
@@ -236,7 +265,8 @@ fn an_unscanned_patch_is_a_hole_with_its_area_and_place() {
     );
     assert!(off <= 0.5, "hole centre {off:.2} m off");
     assert!(
-        (hole.area_m2 / 5.0 - 1.0).abs() <= 0.3,
+        // 4.94 m² seen (3.81 m² before the rim cells counted).
+        (hole.area_m2 / 5.0 - 1.0).abs() <= 0.1,
         "hole of {:.2} m²",
         hole.area_m2
     );

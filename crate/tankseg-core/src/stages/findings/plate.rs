@@ -894,7 +894,9 @@ fn edges(
 /// The covered fraction of the plate's outline, and its holes (centre, area): the outline is the
 /// convex hull of the cells holding points of `seen`, cut by the neighbouring plates' planes
 /// (`outline`: no hole lies beyond where the plate can be, behind the hopper, say); a hole is a
-/// connected region of empty cells inside it of at least `min_hole_area_m2`.
+/// connected region of empty cells inside it of at least `min_hole_area_m2`. Its rim cells hold
+/// points, yet are on average half in the hole: each contributes half a cell per edge it shares
+/// with the hole. (The empty cells alone fell 24 % short of a 5 m² patch's area.)
 fn coverage(seen: &[Vec2], outline: &[HalfPlane], cfg: &FindingsConfig) -> (f32, Vec<(Vec2, f32)>) {
     let grid = Grid::covering(seen, cfg.coverage_cell_m);
     let mut occupied = vec![false; grid.len()];
@@ -925,9 +927,21 @@ fn coverage(seen: &[Vec2], outline: &[HalfPlane], cfg: &FindingsConfig) -> (f32,
         .into_iter()
         .map(|cells| {
             let centre = cells.iter().map(|&k| grid.centre(k)).sum::<Vec2>() / cells.len() as f32;
-            (centre, cells.len() as f32 * grid.cell_area())
+            let rim_edges = cells
+                .iter()
+                .flat_map(|&k| grid.neighbours(k, false))
+                .filter(|&n| inside[n] && occupied[n])
+                .count();
+            let empty = cells.len() as f32 * grid.cell_area();
+            (
+                centre,
+                empty,
+                empty + 0.5 * rim_edges as f32 * grid.cell_area(),
+            )
         })
-        .filter(|&(_, area)| area >= cfg.min_hole_area_m2)
+        // What is surely unseen must reach the minimum, not what the rim adds.
+        .filter(|&(_, empty, _)| empty >= cfg.min_hole_area_m2)
+        .map(|(centre, _, area)| (centre, area))
         .collect();
     (covered as f32 / total.max(1) as f32, holes)
 }
