@@ -199,6 +199,36 @@ fn every_dent_is_found_on_its_plate_with_its_depth_and_centre() {
     );
 }
 
+/// Damage is not always the smooth bell of the other tests: flat-floored, lopsided and creased
+/// dents, where those clear of the structure above stand in the every-dent test, each found on its
+/// plate with its depth (the deepest point's) and centre, beyond its limit; nothing else.
+#[test]
+fn dents_of_other_shapes_are_found_with_their_depth_and_centre() {
+    let dents = dents(&[
+        "inner_side:2,9,7,0.9,-0.06,flat",
+        "bottom:-3,2,0,1.0,0.05,skewed",
+        "deck:7.3,-3,22,1.2,0.08,crease",
+        "outer_side_shell:-6,-9,11,0.6,-0.05,flat",
+        "webframe:0,8,11,0.7,0.05,skewed",
+        "fore_bulkhead:12.5,3,16,0.9,-0.06,crease",
+    ]);
+    let p = ScanParams {
+        dents: dents.clone(),
+        drift: MILD_DRIFT,
+        ..params(3_000_000, 6)
+    };
+    let case = run(&TankLayout::default(), &p, Side::Starboard);
+    for dent in &dents {
+        // Seen: centres within 0.10 m, depths within 11 mm (a crease's sharp floor reads 7–11 mm
+        // shallow: the fit of a 0.2 m cell averages across its V).
+        let found = nearest_on_its_plate(&case, dent, 0.2, 0.02);
+        assert!(found.exceeds_limit, "{found:?}");
+    }
+    if let Some(f) = deepest_false(&case, &dents) {
+        assert!(f.depth_m.abs() < 0.035, "a false deformation: {f:?}");
+    }
+}
+
 #[test]
 fn wavy_drifted_plates_without_dents_show_no_deformation() {
     for seed in [5, 8] {

@@ -180,9 +180,10 @@ pub struct GenerateArgs {
     /// inner_side:2,-9,12,1.3.
     #[arg(long)]
     pub unscanned: Vec<tankseg_synth::Unscanned>,
-    /// A dent (depth < 0) or bulge (> 0), CLASS:X,Y,Z,RADIUS,DEPTH in the tank frame, m, depth +
-    /// into the tank (repeatable), e.g. inner_side:2,9,6,0.8,-0.06 (a starboard tank's inner side is
-    /// at y +9 m, a port tank's at -9 m).
+    /// A dent (depth < 0) or bulge (> 0), CLASS:X,Y,Z,RADIUS,DEPTH[,SHAPE] in the tank frame, m,
+    /// depth + into the tank (repeatable), e.g. inner_side:2,9,6,0.8,-0.06 (a starboard tank's
+    /// inner side is at y +9 m, a port tank's at -9 m). SHAPE: bell (the default), flat (a flat
+    /// floor), skewed (lopsided), crease (a V-shaped fold).
     #[arg(long)]
     pub dent: Vec<tankseg_synth::Dent>,
     /// Add the page's demo tank's three dents (mirrored to --side): with the default layout,

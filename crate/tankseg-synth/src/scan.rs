@@ -43,10 +43,10 @@ pub struct ScanParams {
 }
 
 /// A dent (or bulge) in one structure's plate: within `radius_m` of `centre_m` (tank frame, on the
-/// plate) its points are moved along the plate's normal by `depth_m · (1 + cos(π r / radius_m)) / 2`
-/// (a smooth bell, `depth_m` at the centre, 0 at the rim), on top of waviness and noise. `depth_m`
-/// is signed as report.json's `depth_m`: + towards the tank's interior (for a webframe towards the
-/// bow, for a stringer deck up).
+/// plate) its points are moved along the plate's normal by up to `depth_m`, in the profile its
+/// [`DentShape`] gives, on top of waviness and noise. `depth_m` is signed as report.json's
+/// `depth_m`: + towards the tank's interior (for a webframe towards the bow, for a stringer deck
+/// up).
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Dent {
     /// The structure's class key, as in report.json (`bottom`, `inner_side`, `webframe`, …).
@@ -54,15 +54,79 @@ pub struct Dent {
     pub centre_m: [f32; 3],
     pub radius_m: f32,
     pub depth_m: f32,
+    #[serde(default)]
+    pub shape: DentShape,
+}
+
+/// How a dent's depth falls from its deepest point to its rim. Real damage is seldom the smooth
+/// bell a detector might assume: contact damage leaves flat floors, creases and lopsided dents.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DentShape {
+    /// `depth_m · (1 + cos(π r / radius_m)) / 2`: deepest at the centre, 0 at the rim.
+    #[default]
+    Bell,
+    /// Flat-bottomed: the full depth within half the radius, then a bell's fall to the rim.
+    Flat,
+    /// Lopsided: steep towards the plate's −u axis (half the radius), gentle towards +u (the whole
+    /// radius), 0.7 of the radius wide along v; deepest at the centre.
+    Skewed,
+    /// A crease: a fold along the plate's v axis, 2 radii long, V-shaped across (a third of the
+    /// radius to either side), deepest along its middle.
+    Crease,
+}
+
+impl DentShape {
+    pub const ALL: [DentShape; 4] = [
+        DentShape::Bell,
+        DentShape::Flat,
+        DentShape::Skewed,
+        DentShape::Crease,
+    ];
+
+    pub fn key(self) -> &'static str {
+        match self {
+            DentShape::Bell => "bell",
+            DentShape::Flat => "flat",
+            DentShape::Skewed => "skewed",
+            DentShape::Crease => "crease",
+        }
+    }
+}
+
+/// `(1 + cos(π t)) / 2` for `t` in [0, 1], 0 beyond: 1 at 0, falling smoothly to 0 at 1.
+fn bell(t: f32) -> f32 {
+    if t >= 1.0 {
+        0.0
+    } else {
+        0.5 * (1.0 + (std::f32::consts::PI * t).cos())
+    }
 }
 
 impl Dent {
-    fn displacement(&self, hit: Vec3) -> f32 {
-        let r = hit.distance(Vec3::from(self.centre_m));
-        if r >= self.radius_m {
+    /// How far the dent moves a point of `plate` at `hit` (tank frame) along the plate's normal.
+    fn displacement(&self, hit: Vec3, plate: &Plate) -> f32 {
+        let q = hit - Vec3::from(self.centre_m);
+        let (r, a, b) = (q.length(), q.dot(plate.u), q.dot(plate.v));
+        // The in-plane profiles reach only the plates the dent was placed on, not every parallel
+        // plate of its class (the other webframes).
+        if q.dot(plate.normal).abs() >= PLACED_WITHIN_M {
             return 0.0;
         }
-        self.depth_m * 0.5 * (1.0 + (std::f32::consts::PI * r / self.radius_m).cos())
+        let radius = self.radius_m;
+        let profile = match self.shape {
+            DentShape::Bell => bell(r / radius),
+            DentShape::Flat => bell(((r - 0.5 * radius) / (0.5 * radius)).max(0.0)),
+            DentShape::Skewed => {
+                let along = if a >= 0.0 { radius } else { 0.5 * radius };
+                bell(((a / along).powi(2) + (b / (0.7 * radius)).powi(2)).sqrt())
+            }
+            DentShape::Crease => {
+                let across = radius / 3.0;
+                (1.0 - a.abs() / across).max(0.0) * bell(b.abs() / radius)
+            }
+        };
+        self.depth_m * profile
     }
 }
 
@@ -78,6 +142,7 @@ impl Dent {
             centre_m: [x, inward * y, z],
             radius_m,
             depth_m,
+            shape: DentShape::Bell,
         };
         vec![
             dent("inner_side", [2.0, 9.0, 7.0], 0.8, -0.06),
@@ -130,16 +195,30 @@ fn class_and_numbers(s: &str, what: &str, usage: &str) -> Result<(String, Vec<f3
 
 impl std::str::FromStr for Dent {
     type Err = String;
-    /// `CLASS:X,Y,Z,R,DEPTH`, e.g. `inner_side:2.0,-9.0,12.0,0.8,-0.06`.
+    /// `CLASS:X,Y,Z,R,DEPTH[,SHAPE]`, e.g. `inner_side:2.0,-9.0,12.0,0.8,-0.06` or
+    /// `deck:5,-3,22,1.2,0.08,crease` (shapes: bell, the default, flat, skewed, crease).
     fn from_str(s: &str) -> Result<Self, String> {
-        const USAGE: &str = "CLASS:X,Y,Z,RADIUS,DEPTH";
-        let (class, v) = class_and_numbers(s, "dent", USAGE)?;
+        const USAGE: &str = "CLASS:X,Y,Z,RADIUS,DEPTH[,bell|flat|skewed|crease]";
+        let (numbers, shape) = match s.rsplit_once(',') {
+            Some((head, last)) if last.trim().parse::<f32>().is_err() => {
+                let shape = DentShape::ALL
+                    .into_iter()
+                    .find(|k| k.key() == last.trim())
+                    .ok_or_else(|| {
+                        format!("dent '{s}': unknown shape '{}'; use {USAGE}", last.trim())
+                    })?;
+                (head, shape)
+            }
+            _ => (s, DentShape::Bell),
+        };
+        let (class, v) = class_and_numbers(numbers, "dent", USAGE)?;
         match v[..] {
             [x, y, z, r, depth] if r > 0.0 && depth.abs() < r => Ok(Dent {
                 class,
                 centre_m: [x, y, z],
                 radius_m: r,
                 depth_m: depth,
+                shape,
             }),
             _ => Err(format!(
                 "dent '{s}': use {USAGE} (tank frame, m), radius positive and larger than the depth"
@@ -328,7 +407,7 @@ pub fn generate(layout: &TankLayout, params: &ScanParams, side: Side) -> Result<
                 let dent: f32 = dents
                     .iter()
                     .filter(|(c, _)| *c == plate.class.code())
-                    .map(|(_, dent)| dent.displacement(hit))
+                    .map(|(_, dent)| dent.displacement(hit, plate))
                     .sum();
                 let wave = waviness(hit, plate, params.waviness_m);
                 let noisy = pose
@@ -602,6 +681,93 @@ mod tests {
             }
             assert!(n > 50, "{key}: {n} points");
         }
+    }
+
+    /// The webs of the webframes and the plates of the stringer decks lie on their truth planes
+    /// (x = webframe_x in the tank frame, z = stringer_z): what the accuracy tests measure against.
+    #[test]
+    fn webframe_and_deck_points_lie_on_their_truth_planes() {
+        let layout = TankLayout::default();
+        let params = ScanParams {
+            points: 200_000,
+            range_noise_m: 0.0,
+            outlier_fraction: 0.0,
+            ..Default::default()
+        };
+        let scan = generate(&layout, &params, Side::Starboard).unwrap();
+        let t = &scan.truth;
+        let pts = tank_frame(&scan);
+        let (mut web, mut deck) = (
+            vec![0usize; t.webframe_x.len()],
+            vec![0usize; t.stringer_z.len()],
+        );
+        for ((p, &l), &k) in pts.iter().zip(&scan.labels).zip(&scan.instances) {
+            let k = k as usize;
+            if l == Class::Webframe.code() && (p.x - t.webframe_x[k - 1] as f32).abs() < 1e-3 {
+                web[k - 1] += 1;
+            }
+            if l == Class::StringerDeck.code() && (p.z - t.stringer_z[k - 1] as f32).abs() < 1e-3 {
+                deck[k - 1] += 1;
+            }
+        }
+        // Most of each member's points are on its plane (the rest on its face plates).
+        let count = |class: Class, k: usize| {
+            (scan.labels.iter().zip(&scan.instances))
+                .filter(|(&l, &i)| l == class.code() && i as usize == k)
+                .count()
+        };
+        for (i, &n) in web.iter().enumerate() {
+            let all = count(Class::Webframe, i + 1);
+            assert!(
+                n as f64 > 0.7 * all as f64,
+                "webframe {}: {n} of {all} on x = {}",
+                i + 1,
+                t.webframe_x[i]
+            );
+        }
+        for (i, &n) in deck.iter().enumerate() {
+            let all = count(Class::StringerDeck, i + 1);
+            assert!(
+                n as f64 > 0.7 * all as f64,
+                "deck {}: {n} of {all} on z = {}",
+                i + 1,
+                t.stringer_z[i]
+            );
+        }
+    }
+
+    #[test]
+    fn dent_shapes_have_their_profiles() {
+        let plate = TankLayout::default()
+            .plates(Side::Starboard)
+            .into_iter()
+            .find(|p| p.class == Class::Bottom)
+            .unwrap();
+        let (u, v) = (plate.u, plate.v);
+        let at = |shape: &str, q: Vec3| {
+            let d: Dent = format!("bottom:0,0,0,1,-0.1{shape}").parse().unwrap();
+            d.displacement(q, &plate)
+        };
+        let close = |a: f32, b: f32| (a - b).abs() < 1e-5;
+        for shape in ["", ",bell", ",flat", ",skewed", ",crease"] {
+            assert!(close(at(shape, Vec3::ZERO), -0.1), "{shape} at its centre");
+            assert!(
+                close(at(shape, 1.01 * u), 0.0) && close(at(shape, 1.01 * v), 0.0),
+                "{shape} beyond its rim"
+            );
+        }
+        assert!(close(at("", 0.5 * u), -0.05));
+        assert!(close(at(",flat", 0.45 * u), -0.1) && close(at(",flat", 0.75 * v), -0.05));
+        assert!(close(at(",skewed", -0.5 * u), 0.0) && close(at(",skewed", 0.5 * u), -0.05));
+        assert!(close(at(",skewed", 0.35 * v), -0.05));
+        assert!(close(at(",crease", u / 3.0), 0.0) && close(at(",crease", u / 6.0), -0.05));
+        assert!(close(at(",crease", 0.5 * v), -0.05));
+        // Not on a parallel plate of the class a metre away (the next webframe).
+        assert!(close(at(",skewed", plate.normal), 0.0) && close(at(",crease", plate.normal), 0.0));
+        assert!("bottom:0,0,0,1,-0.1,round"
+            .parse::<Dent>()
+            .unwrap_err()
+            .contains("unknown shape 'round'"));
     }
 
     #[test]
