@@ -126,3 +126,19 @@ fn stringer_decks_on_all_four_walls() {
         Tolerances::REALISTIC,
     );
 }
+
+/// Plates 15 mm thick (interior members seen on both faces) and a scanner that reads 8 mm long:
+/// the hull planes are the inner faces, the spacings those of the mid-planes.
+#[test]
+fn thick_plates_and_a_range_bias() {
+    let p = ScanParams {
+        plate_thickness_m: 0.015,
+        range_bias_m: 0.008,
+        waviness_m: 0.005,
+        ..params(1_200_000, 19)
+    };
+    check(
+        &run(&TankLayout::default(), &p, Side::Starboard),
+        Tolerances::REALISTIC,
+    );
+}

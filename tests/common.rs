@@ -71,10 +71,13 @@ pub fn hull_errors(case: &Case) -> Vec<(&'static str, f64, f64)> {
                     let (u, v) = (p.u * p.size.x, p.v * p.size.y);
                     [p.origin, p.origin + u, p.origin + v, p.origin + u + v]
                 });
+            let n = DVec3::new(truth[0], truth[1], truth[2]);
             let worst = corners
                 .map(|c| {
                     let c = c.as_dvec3();
-                    let at = OFFSET + tank_to_input(t, c);
+                    // Onto the true plane: the face seen, where the plate has a thickness.
+                    let mid = tank_to_input(t, c);
+                    let at = OFFSET + mid - n * (n.dot(mid) + truth[3]);
                     let off = fit[0] * at.x + fit[1] * at.y + fit[2] * at.z + fit[3];
                     (off.abs() - drift_at(t, c)).max(0.0)
                 })

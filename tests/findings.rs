@@ -382,8 +382,9 @@ fn noisy_drifted_tanks_without_dents_show_no_deformation() {
 }
 
 /// Dents at least three times the level of detection the report states at them, on six kinds of
-/// plate of a wavy, mildly drifted tank: each found, its depth within the ± it states, beyond its
-/// limit; nothing else.
+/// plate of a wavy, mildly drifted tank, flown three times: each found, beyond its limit, nothing
+/// else; and their depths within the ± they state as a 95 % interval is: of the 18, at most one
+/// outside it (a calibrated interval leaves one in twenty out), none beyond 1.5 times it.
 #[test]
 fn dents_beyond_three_levels_of_detection_are_found_within_their_uncertainty() {
     // Clear of the stringer decks, webframes and longitudinals.
@@ -395,39 +396,44 @@ fn dents_beyond_three_levels_of_detection_are_found_within_their_uncertainty() {
         "webframe:-4.85,7.9,16.5,0.6,0.07",
         "outer_side_shell:6,-9,16.7,0.8,-0.1",
     ]);
-    let p = ScanParams {
-        dents: dents.clone(),
-        waviness_m: 0.01,
-        drift: MILD_DRIFT,
-        ..params(3_000_000, 11)
-    };
-    let case = run(&TankLayout::default(), &p, Side::Starboard);
-    for dent in &dents {
-        let found = nearest_on_its_plate(&case, dent, 0.2, f64::INFINITY);
-        let (lod, u) = (found.level_of_detection_m, found.depth_uncertainty_m);
-        let err = found.depth_m - dent.depth_m as f64;
-        println!(
-            "  level of detection {:.1} mm ({:.1}x), depth {:+.1} mm of ± {:.1} mm",
-            lod * 1000.0,
-            dent.depth_m.abs() as f64 / lod,
-            err * 1000.0,
-            u * 1000.0
-        );
-        assert!(
-            lod > 0.0 && 3.0 * lod <= dent.depth_m.abs() as f64,
-            "{}: the dent is not three levels of detection deep ({lod:.4} m)",
-            dent.class
-        );
-        assert!(
-            err.abs() <= u,
-            "{}: depth {err:+.4} m off, outside its ± {u:.4} m",
-            dent.class
-        );
-        assert!(found.exceeds_limit && found.verifiable, "{found:?}");
+    let mut ratios = Vec::new();
+    for seed in [11, 12, 13] {
+        let p = ScanParams {
+            dents: dents.clone(),
+            waviness_m: 0.01,
+            drift: MILD_DRIFT,
+            ..params(3_000_000, seed)
+        };
+        let case = run(&TankLayout::default(), &p, Side::Starboard);
+        for dent in &dents {
+            let found = nearest_on_its_plate(&case, dent, 0.2, f64::INFINITY);
+            let (lod, u) = (found.level_of_detection_m, found.depth_uncertainty_m);
+            let err = found.depth_m - dent.depth_m as f64;
+            println!(
+                "  level of detection {:.1} mm ({:.1}x), depth {:+.1} mm of ± {:.1} mm",
+                lod * 1000.0,
+                dent.depth_m.abs() as f64 / lod,
+                err * 1000.0,
+                u * 1000.0
+            );
+            assert!(
+                lod > 0.0 && 3.0 * lod <= dent.depth_m.abs() as f64,
+                "{}: the dent is not three levels of detection deep ({lod:.4} m)",
+                dent.class
+            );
+            assert!(found.exceeds_limit && found.verifiable, "{found:?}");
+            ratios.push((err.abs() / u, format!("seed {seed}, {}", dent.class)));
+        }
+        if let Some(f) = deepest_false(&case, &dents) {
+            panic!("seed {seed}: a false deformation: {f:?}");
+        }
     }
-    if let Some(f) = deepest_false(&case, &dents) {
-        panic!("a false deformation: {f:?}");
-    }
+    let outside: Vec<_> = ratios.iter().filter(|(r, _)| *r > 1.0).collect();
+    println!("outside their ±: {outside:?}");
+    assert!(
+        outside.len() <= 1 && outside.iter().all(|(r, _)| *r <= 1.5),
+        "depths outside their ± (error / ±): {outside:?}"
+    );
 }
 
 /// 5 cm range noise: the plates' level of detection (~3–4 cm) is above a 2 cm limit on the bottom

@@ -173,6 +173,12 @@ pub struct GenerateArgs {
     /// Waviness of the plates, m.
     #[arg(long, default_value_t = 0.0)]
     pub waviness: f32,
+    /// Plate thickness, m: each face seen lies half of it off the plate's mid-plane.
+    #[arg(long, default_value_t = 0.0)]
+    pub plate_thickness: f32,
+    /// A systematic range error, m: every return this much farther along its ray.
+    #[arg(long, default_value_t = 0.0)]
+    pub range_bias: f32,
     /// Share of the top stringer deck's points kept (sparse coverage).
     #[arg(long, default_value_t = 1.0)]
     pub top_stringer_coverage: f32,

@@ -449,6 +449,8 @@ fn generate(a: GenerateArgs) -> Result<(), Failure> {
         range_noise_m: a.noise,
         outlier_fraction: a.outliers,
         waviness_m: a.waviness,
+        plate_thickness_m: a.plate_thickness,
+        range_bias_m: a.range_bias,
         drift,
         top_stringer_coverage: a.top_stringer_coverage,
         random_pose: true,

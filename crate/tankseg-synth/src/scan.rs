@@ -29,8 +29,16 @@ pub struct ScanParams {
     pub range_noise_m: f32,
     /// Share of points that are outliers (mid-air returns, multipath).
     pub outlier_fraction: f32,
-    /// Amplitude of the plates' waviness, m.
+    /// Amplitude of the plates' waviness, m: each plate its own two ripples (wavelengths,
+    /// directions and phases of its own), the same in every flight of the tank.
     pub waviness_m: f32,
+    /// Plate thickness, m: each face seen is half of it off the plate's mid-plane, towards the
+    /// drone. Interior members seen from both sides show two faces; the hull shows its inner face
+    /// (the truth's hull planes are those faces).
+    pub plate_thickness_m: f32,
+    /// A systematic range error, m (a scanner's calibration or its reading of dark, wet steel):
+    /// every return lies this much farther along its ray, whatever its angle to the plate.
+    pub range_bias_m: f32,
     pub drift: Drift,
     /// Share of the top stringer deck's hits kept (1 = normal coverage).
     pub top_stringer_coverage: f32,
@@ -264,6 +272,8 @@ impl Default for ScanParams {
             range_noise_m: 0.02,
             outlier_fraction: 0.02,
             waviness_m: 0.0,
+            plate_thickness_m: 0.0,
+            range_bias_m: 0.0,
             drift: Drift::default(),
             top_stringer_coverage: 1.0,
             random_pose: true,
@@ -410,9 +420,15 @@ pub fn generate(layout: &TankLayout, params: &ScanParams, side: Side) -> Result<
                     .map(|(_, dent)| dent.displacement(hit, plate))
                     .sum();
                 let wave = waviness(hit, plate, params.waviness_m);
+                let towards_drone = if plate.normal.dot(d) < 0.0 {
+                    plate.normal
+                } else {
+                    -plate.normal
+                };
                 let noisy = pose
-                    + d * (t + gaussian(&mut rng) * params.range_noise_m)
+                    + d * (t + params.range_bias_m + gaussian(&mut rng) * params.range_noise_m)
                     + plate.normal * wave
+                    + towards_drone * (0.5 * params.plate_thickness_m)
                     + inward(plate, centre) * dent;
                 out.push((drifted(noisy), plate.class.code(), plate.instance));
             }
@@ -444,7 +460,11 @@ pub fn generate(layout: &TankLayout, params: &ScanParams, side: Side) -> Result<
 
     let x_axis = [cy, sy, 0.0];
     let y_axis = [-sy, cy, 0.0];
+    // A hull plate is seen from inside the tank: its truth is the inner face, half the plate's
+    // thickness in from the mid-plane the layout gives.
+    let face = 0.5 * params.plate_thickness_m as f64;
     let plane = |normal_tank: DVec3, point_tank: DVec3| {
+        let point_tank = point_tank + normal_tank * face;
         let n = DVec3::new(
             cy * normal_tank.x - sy * normal_tank.y,
             sy * normal_tank.x + cy * normal_tank.y,
@@ -591,14 +611,33 @@ fn drift_direction(seed: u64) -> Vec3 {
     random_direction(&mut rng)
 }
 
-/// Plates are not perfectly flat: a gentle two-way ripple along their normal.
+/// Plates are not perfectly flat: two gentle ripples along their normal, a long one (2.5–6 m,
+/// 0.7 of the amplitude) and a short one (0.8–2 m, 0.3), each with a direction, wavelengths and
+/// phases of its own on every plate. A method tuned to one known ripple would not see others.
 fn waviness(hit: Vec3, plate: &Plate, amplitude: f32) -> f32 {
     if amplitude == 0.0 {
         return 0.0;
     }
+    // The plate's own: from what it is and where, not from the flight's seed.
+    let key = (plate.class.code() as u64) << 48
+        ^ (plate.instance as u64) << 32
+        ^ plate.origin.x.to_bits() as u64
+        ^ (plate.origin.y.to_bits() as u64).rotate_left(11)
+        ^ (plate.origin.z.to_bits() as u64).rotate_left(22);
+    let mut rng = Pcg64Mcg::seed_from_u64(key);
     let q = hit - plate.origin;
     let (a, b) = (q.dot(plate.u), q.dot(plate.v));
-    amplitude * (a * std::f32::consts::TAU / 3.7).sin() * (b * std::f32::consts::TAU / 2.9).cos()
+    let tau = std::f32::consts::TAU;
+    let mut wave = 0.0;
+    for (share, shortest, longest) in [(0.7, 2.5, 6.0), (0.3, 0.8, 2.0)] {
+        let length = shortest + (longest - shortest) * uniform(&mut rng);
+        let (sin, cos) = (uniform(&mut rng) * tau).sin_cos();
+        let (along, across) = (a * cos + b * sin, b * cos - a * sin);
+        let (p1, p2) = (uniform(&mut rng) * tau, uniform(&mut rng) * tau);
+        wave +=
+            share * (along * tau / length + p1).sin() * (across * tau / (1.3 * length) + p2).cos();
+    }
+    amplitude * wave
 }
 
 /// A spurious return: mid-air (dust, multipath) somewhere between the drone and the walls.
@@ -653,13 +692,71 @@ mod tests {
     #[test]
     fn points_lie_on_their_truth_planes() {
         let layout = TankLayout::default();
+        for thickness in [0.0, 0.02] {
+            let params = ScanParams {
+                points: 20_000,
+                range_noise_m: 0.0,
+                outlier_fraction: 0.0,
+                plate_thickness_m: thickness,
+                ..Default::default()
+            };
+            hull_points_on_truth_planes(&generate(&layout, &params, Side::Port).unwrap());
+        }
+    }
+
+    /// Plates with a thickness show a face to either side of their mid-plane (a webframe both),
+    /// and a range bias moves every point along its ray.
+    #[test]
+    fn thick_plates_show_their_faces_and_a_range_bias_moves_points_along_their_rays() {
+        let layout = TankLayout::default();
         let params = ScanParams {
-            points: 20_000,
+            points: 100_000,
             range_noise_m: 0.0,
             outlier_fraction: 0.0,
+            plate_thickness_m: 0.02,
             ..Default::default()
         };
-        let scan = generate(&layout, &params, Side::Port).unwrap();
+        let scan = generate(&layout, &params, Side::Starboard).unwrap();
+        let pts = tank_frame(&scan);
+        let (mut fore, mut aft) = (0, 0);
+        for ((p, &l), &k) in pts.iter().zip(&scan.labels).zip(&scan.instances) {
+            if l == Class::Webframe.code() {
+                let off = p.x - scan.truth.webframe_x[k as usize - 1] as f32;
+                fore += ((off - 0.01).abs() < 1e-3) as usize;
+                aft += ((off + 0.01).abs() < 1e-3) as usize;
+            }
+        }
+        assert!(
+            fore > 200 && aft > 200,
+            "webframe faces: {fore} fore, {aft} aft"
+        );
+        let biased = ScanParams {
+            plate_thickness_m: 0.0,
+            range_bias_m: 0.05,
+            ..params.clone()
+        };
+        let plain = ScanParams {
+            plate_thickness_m: 0.0,
+            ..params
+        };
+        let (a, b) = (
+            generate(&layout, &biased, Side::Starboard).unwrap(),
+            generate(&layout, &plain, Side::Starboard).unwrap(),
+        );
+        let moved: Vec<f32> = a
+            .points
+            .iter()
+            .zip(&b.points)
+            .map(|(p, q)| p.distance(*q))
+            .collect();
+        assert!(
+            moved.iter().all(|&m| (m - 0.05).abs() < 1e-3),
+            "{:?}",
+            &moved[..5]
+        );
+    }
+
+    fn hull_points_on_truth_planes(scan: &SynthScan) {
         for (key, plane) in &scan.truth.hull {
             let code = tankseg_core::HullSurface::ALL
                 .into_iter()
