@@ -189,7 +189,7 @@ fn every_dent_is_found_on_its_plate_with_its_depth_and_centre() {
     assert!(
         order
             .windows(2)
-            .all(|w| w[0].0 > w[1].0 || (w[0].0 == w[1].0 && w[0].1 >= w[1].1)),
+            .all(|w| (w[0].0 && !w[1].0) || (w[0].0 == w[1].0 && w[0].1 >= w[1].1)),
         "{order:?}"
     );
     let inner = order.iter().position(|&(beyond, _)| !beyond);
