@@ -222,6 +222,38 @@ fn over_the_point_budget() {
             && e.contains("--max-points"),
         "{e}"
     );
+    // A header announcing 50 M points against a budget of 20 M: refused from the header, with
+    // the memory model's figures (a sample segmented, every point labelled). The file is as long
+    // as its header says, sparse: nothing of it is read.
+    let big = tmp(&dir, "big.ply");
+    let header = "ply\nformat binary_little_endian 1.0\nelement vertex 50000000\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
+    std::fs::write(&big, header).unwrap();
+    let f = std::fs::OpenOptions::new().write(true).open(&big).unwrap();
+    f.set_len(header.len() as u64 + 50_000_000 * 12).unwrap();
+    let e = failure_with(
+        &tankseg(&[
+            "segment",
+            big.to_str().unwrap(),
+            "--side",
+            "port",
+            "--max-points",
+            "20000000",
+        ]),
+        4,
+    );
+    let sample = tankseg_core::Config::default().sampling.max_points as u64;
+    let gb = |points: u64| {
+        format!(
+            "{:.1}",
+            tankseg_core::bytes_needed(points, sample) as f64 / 1e9
+        )
+    };
+    let expected = format!(
+        "this scan holds 50000000 points, more than the budget of 20000000 (segmenting takes about {} GB, the budget {} GB)",
+        gb(50_000_000),
+        gb(20_000_000)
+    );
+    assert!(e.contains(&expected), "{e}\nexpected: {expected}");
     // A text file has no count: reading stops at the budget.
     let xyz = tmp(&dir, "tank.xyz");
     tankseg(&["convert", ply.to_str().unwrap(), xyz.to_str().unwrap()]);
@@ -356,6 +388,49 @@ fn terminal_escapes_in_a_header_are_shown_escaped() {
         e.contains("unknown type '\\u{1b}]0;pwned\\u{7}\\u{1b}[2J'"),
         "{e}"
     );
+}
+
+/// A file's name reaches the terminal escaped too (a name may hold any byte but '/' and NUL).
+#[test]
+fn control_characters_in_a_file_name_are_shown_escaped() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = tmp(&dir, "scan\u{1b}[2J\u{7}.ply");
+    std::fs::write(&p, "not a scan").unwrap();
+    let e = failure(&tankseg(&[
+        "segment",
+        p.to_str().unwrap(),
+        "--side",
+        "port",
+    ]));
+    assert!(!e.chars().any(|c| c.is_control() && c != '\n'), "{e:?}");
+    assert!(e.contains("scan\\u{1b}[2J\\u{7}.ply"), "{e}");
+}
+
+/// A file that cannot be read (no permission) names the file and why; a folder given as a scan too.
+#[test]
+fn unreadable_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let e = failure(&tankseg(&[
+        "segment",
+        dir.path().to_str().unwrap(),
+        "--side",
+        "port",
+    ]));
+    assert!(e.contains(dir.path().to_str().unwrap()), "{e}");
+    let p = tmp(&dir, "locked.ply");
+    write_ply(&p, &small_tank(2_000));
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o000)).unwrap();
+    // Root reads it anyway: then there is nothing to refuse.
+    if std::fs::read(&p).is_err() {
+        let e = failure(&tankseg(&[
+            "segment",
+            p.to_str().unwrap(),
+            "--side",
+            "port",
+        ]));
+        assert!(e.contains("locked.ply: cannot read the file"), "{e}");
+    }
 }
 
 #[test]
@@ -717,6 +792,26 @@ fn outputs_never_overwrite_the_input_and_are_checked_first() {
     );
     let e = failure_with(&tankseg(&["convert", s, s]), 3);
     assert!(e.contains("is the input scan"), "{e}");
+    // Refused before the work starts: a cloud that is not a tank (segmenting it would fail with
+    // exit 2) gets the output's refusal.
+    let ball = tmp(&dir, "ball.ply");
+    write_ply(
+        &ball,
+        &tankseg_synth::perturb::degenerate(tankseg_synth::perturb::Degenerate::Blob, 20_000, 1),
+    );
+    let out = tmp(&dir, "l.txt");
+    let e = failure_with(
+        &tankseg(&[
+            "segment",
+            ball.to_str().unwrap(),
+            "--side",
+            "port",
+            "--labels",
+            out.to_str().unwrap(),
+        ]),
+        3,
+    );
+    assert!(e.contains("cannot write labels as '.txt'"), "{e}");
     let e = failure_with(&tankseg(&["convert", s, "out.docx"]), 3);
     assert!(e.contains("cannot write '.docx'"), "{e}");
 }
@@ -768,4 +863,27 @@ fn convert_says_what_it_left_out_and_keeps_the_precision() {
         "{}",
         stderr(&o)
     );
+}
+
+/// The memory model the budgets rest on (`tankseg_core::PEAK_BYTES_PER_POINT`): a run on 3 M
+/// points peaks within it, with 64 MB for the program itself (0.32 GB seen, the model's 0.30 GB
+/// plus the program). Were the pipeline to need more, a budget would let a machine run out.
+#[test]
+fn a_run_peaks_within_the_memory_model() {
+    let dir = tempfile::tempdir().unwrap();
+    let scan = tmp(&dir, "m.ply");
+    write_ply(&scan, &small_tank(3_000_000));
+    let gate = (3_000_000 * tankseg_core::PEAK_BYTES_PER_POINT + 64_000_000) as f64 / 1e9;
+    let o = tankseg(&[
+        "bench",
+        "--scan",
+        scan.to_str().unwrap(),
+        "--side",
+        "port",
+        "--runs",
+        "1",
+        "--max-rss-gb",
+        &gate.to_string(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
 }
