@@ -12,7 +12,7 @@
 
 import initPage, * as page from '../pkg/page/tankseg_page.js';
 import { $, state, loadTables, classByKey, setStatus, showError } from './state.js';
-import { bindView, requestRender } from './view.js';
+import { bindView, frameAtRest, requestRender } from './view.js';
 import { bindFindings, loadLimits } from './findings.js';
 import { bindPanel, renderLegend } from './panel.js';
 import { DEMO, post, startWorker } from './compute.js';
@@ -57,6 +57,8 @@ async function main() {
     camera: () => Array.from(state.viewer.camera_state()),
     /// The points on the GPU now, and whether the level of detail chose them.
     drawn: () => ({ points: state.viewer.drawn_points(), lod: state.viewer.level_of_detail() }),
+    /// A promise of the next whole frame drawn with the camera at rest.
+    frameAtRest,
     /// Holds at most `n` points on the GPU from now on (the result shown is uploaded again).
     pointBudget: (n) => { state.viewer.set_point_budget(n); requestRender(); },
     panic: () => post({ type: 'panic' }),

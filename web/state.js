@@ -40,8 +40,9 @@ export const state = {
   hiddenMask: 0,
   /// The view's dimension labels ({kind, index, text}) and whether each is out of tolerance.
   dimensions: [],
-  /// The render loop: a frame requested, the camera moving (a sample is drawn).
-  render: { requested: false, moving: false, timer: 0 },
+  /// The render loop: a frame requested, the camera moving (a sample is drawn), and who waits
+  /// for the next frame drawn at rest.
+  render: { requested: false, moving: false, timer: 0, atRest: [] },
 };
 
 /// Loads the tables from the page module.

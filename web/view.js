@@ -14,6 +14,16 @@ export function requestRender() {
     state.viewer.render(r.moving);
     positionLabels();
     showDrawn();
+    if (!r.moving) r.atRest.splice(0).forEach((resolve) => resolve());
+  });
+}
+
+/// Resolves once the view has drawn a whole frame (the camera at rest, every point the budget
+/// allows) after this call: what a snapshot or a test waits for, rather than a guess of time.
+export function frameAtRest() {
+  return new Promise((resolve) => {
+    state.render.atRest.push(resolve);
+    requestRender();
   });
 }
 

@@ -4,6 +4,7 @@
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import { readFileSync, mkdirSync, writeFileSync } from 'node:fs';
+import { execFileSync } from 'node:child_process';
 import { join } from 'node:path';
 import {
   ROOT, serve, browser, openApp, appSession, waitForIdle, tableRows, shownSpacings, cli, tempDir, colourCounts, canvasPixel, settle, legendColour,
@@ -53,7 +54,7 @@ test('the demo tank is segmented on threads in a cross-origin isolated page, spa
   // The dimension labels in the view carry the same numbers.
   const dims = await page.$$eval('#labels .dim', (ds) => ds.map((d) => d.textContent));
   assert.deepEqual(dims.filter((d) => d.startsWith('Δx')), webframes.map((s, i) => `Δx${i + 1} ${s.toFixed(2)} m`));
-  assert.equal(dims.filter((d) => d.startsWith('Δz')).length, 3);
+  assert.deepEqual(dims.filter((d) => d.startsWith('Δz')), stringers.map((s, i) => `Δz${i + 1} ${s.toFixed(2)} m`));
   assert.deepEqual(errors, []);
   const foreign = app.requests.filter((u) => !u.startsWith(server.url) && !u.startsWith('blob:') && !u.startsWith('data:'));
   assert.deepEqual(foreign, [], 'no request leaves the page’s own origin');
@@ -323,6 +324,9 @@ test('a PLY scan fed through the file input gives the same spacings as `tankseg 
   await assertSpacings(page, 'stringer-table', native.stringer_spacings, 'Δz');
   const shownX = (await tableRows(page, 'webframe-table')).map((r) => Number(r[1]));
   shownX.forEach((x, i) => assert.ok(Math.abs(x - native.webframes[i].x) <= 0.002, `webframe ${i + 1} x: page ${x}, CLI ${native.webframes[i].x}`));
+  const shownZ = (await tableRows(page, 'stringer-table')).map((r) => Number(r[1]));
+  assert.equal(shownZ.length, native.stringer_decks.length);
+  shownZ.forEach((z, i) => assert.ok(Math.abs(z - native.stringer_decks[i].z) <= 0.002, `stringer deck ${i + 1} z: page ${z}, CLI ${native.stringer_decks[i].z}`));
 
   // The labels PLY the page writes is the contract's, and agrees with the CLI's point count.
   const download = page.waitForEvent('download');
@@ -487,6 +491,13 @@ test('LAZ and E57 scans open in the page with the PLY’s spacings; the labels L
   cli('convert', copy, join(dir, 'page-labels.xyz'));
   const lines = readFileSync(join(dir, 'page-labels.xyz'), 'utf8').trim().split('\n').length;
   assert.equal(lines, native.input.points_read);
+  // And an independent reader (laspy) finds in it, point for point, the labels, instances,
+  // colours and deviations of the page's labels PLY of the same result.
+  const plyDownload = page.waitForEvent('download');
+  await page.click('#save-labels', { force: true });
+  const ply = join(dir, 'page-labels.ply');
+  writeFileSync(ply, readFileSync(await (await plyDownload).path()));
+  execFileSync('python3', [join(ROOT, 'tests', 'las_check.py'), ply, copy], { stdio: ['ignore', 'inherit', 'inherit'] });
 });
 
 test('the scan’s own intensity and RGB colour the view on request', async () => {
@@ -565,9 +576,18 @@ test('Cancel stops a run at once and leaves the previous result; the next run wo
   await page.setInputFiles('#file-input', scan);
   // Polled on a timer: animation frames may be throttled while the page is busy.
   await page.waitForFunction(() => document.getElementById('progress-stage').textContent === 'outliers + normals', null, { timeout: 120_000, polling: 50 });
+  // "At once" is a bound on work, not on this machine's speed: after Cancel no later stage of the
+  // run starts (the page records every stage it shows).
+  await page.evaluate(() => {
+    window.stagesAfterCancel = [];
+    new MutationObserver(() => window.stagesAfterCancel.push(document.getElementById('progress-stage').textContent))
+      .observe(document.getElementById('progress-stage'), { childList: true, characterData: true, subtree: true });
+  });
   // force: the view redraws 1 M points per frame in software here, so the page never looks "stable".
   await page.click('#cancel', { force: true });
-  await waitForIdle(page, { timeout: 10_000 });
+  await waitForIdle(page, { timeout: 120_000 });
+  const later = await page.evaluate(() => window.stagesAfterCancel.filter((s) => s && s !== 'outliers + normals'));
+  assert.deepEqual(later, [], 'stages shown after Cancel');
   assert.match(await page.textContent('#notice'), /Cancelled/);
   assert.deepEqual(await tableRows(page, 'webframe-table'), before);
   assert.doesNotMatch(await page.textContent('#source'), /^cancel-me\.ply:/);
@@ -652,7 +672,8 @@ test('running out of memory on a pool thread is reported, not left hanging', asy
   const before = await tableRows(page, 'webframe-table');
   await page.click('#error-close', { force: true });
   await page.evaluate(() => window.tankseg.outOfMemory());
-  await page.waitForFunction(() => document.getElementById('error-text').textContent.includes('out of memory'), null, { timeout: 20_000, polling: 100 });
+  // A generous bound: the failed allocation is the worker's first act, and a hang never ends.
+  await page.waitForFunction(() => document.getElementById('error-text').textContent.includes('out of memory'), null, { timeout: 120_000, polling: 100 });
   assert.match(await page.textContent('#error-text'), /ran out of memory for this scan \(an allocation of 1611 MB failed\).*restarted/s);
   assert.deepEqual(await tableRows(page, 'webframe-table'), before);
   await page.waitForFunction(() => window.tankseg.worker !== null && window.tankseg.worker.threads >= 2, null, { polling: 100 });

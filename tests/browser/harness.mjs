@@ -172,7 +172,8 @@ export async function colourCounts(page, hexes, { centre = 1, unlike = false } =
   }, [hexes, centre, unlike]);
 }
 
-/// Waits for the view to have drawn a full frame after a change (two animation frames).
+/// Waits for the view to have drawn a whole frame at rest after a change (the page's own signal,
+/// not a guess of time), and for that frame to be presented (one animation frame more).
 export async function settle(page) {
-  await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(() => setTimeout(r, 300)))));
+  await page.evaluate(() => window.tankseg.frameAtRest().then(() => new Promise((r) => requestAnimationFrame(() => r()))));
 }

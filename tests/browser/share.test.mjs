@@ -6,6 +6,7 @@ import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import { readFileSync, writeFileSync, cpSync } from 'node:fs';
 import { createServer } from 'node:http';
+import { createHash } from 'node:crypto';
 import { join } from 'node:path';
 import { pathToFileURL } from 'node:url';
 import { deflateRawSync, inflateRawSync } from 'node:zlib';
@@ -33,7 +34,7 @@ after(() => session?.close());
 /// it (docs/bundle-format.md: no deviation array in the points).
 function rewrite(bundle, edit, { formatOne = false } = {}) {
   const m = bundle.readUInt32LE(12);
-  const meta = JSON.parse(bundle.subarray(16, 16 + m).toString('utf8'));
+  const meta = bundleMetadata(bundle);
   edit(meta);
   const json = Buffer.from(JSON.stringify(meta));
   const head = Buffer.from(bundle.subarray(0, 16));
@@ -47,6 +48,11 @@ function rewrite(bundle, edit, { formatOne = false } = {}) {
     payload.copy(points, 8);
   }
   return Buffer.concat([head, json, points]);
+}
+
+/// The metadata of a bundle (docs/bundle-format.md): its JSON after the 16-byte head.
+function bundleMetadata(bundle) {
+  return JSON.parse(bundle.subarray(16, 16 + bundle.readUInt32LE(12)).toString('utf8'));
 }
 
 async function share(page, button) {
@@ -75,6 +81,12 @@ test('a bundle of the demo tank opens read-only in a fresh page with the same nu
   bundlePath = join(dir, 'demo.tankseg');
   writeFileSync(bundlePath, readFileSync(await share(page, '#share-bundle')));
   await page.fill('#limit-inner_side_m', '8');
+  // The page shows the demo's truth as drawing values, but the bundle carries only what the sender
+  // typed: none here.
+  assert.notEqual(await page.inputValue('#cad-webframe'), '', 'the demo shows drawing values');
+  const sent = bundleMetadata(readFileSync(bundlePath));
+  assert.equal(sent.cad.webframe_spacing_m, '');
+  assert.equal(sent.cad.stringer_spacings_m, '');
 
   const fresh = await context.newPage();
   await fresh.goto(server.url);
@@ -108,7 +120,9 @@ test('a bundle of the demo tank opens read-only in a fresh page with the same nu
 
 test('a bundle\'s text cannot become a spreadsheet formula in Copy as CSV', async () => {
   const path = join(dir, 'formula.tankseg');
-  writeFileSync(path, rewrite(readFileSync(bundlePath), (meta) => { meta.report.hull['=HYPERLINK("http://x.invalid","click")'] = null; }));
+  // Every character a spreadsheet starts a formula with: = + - @ (and a tab or return first).
+  const formulas = ['=HYPERLINK("http://x.invalid","click")', '+cmd|\' /C calc\'!A0', '-2+3', '@SUM(A1)', '\t=1', '\r=1'];
+  writeFileSync(path, rewrite(readFileSync(bundlePath), (meta) => { for (const f of formulas) meta.report.hull[f] = null; }));
   const fresh = await context.newPage();
   await context.grantPermissions(['clipboard-read', 'clipboard-write'], { origin: new URL(server.url).origin });
   await fresh.goto(server.url);
@@ -118,6 +132,10 @@ test('a bundle\'s text cannot become a spreadsheet formula in Copy as CSV', asyn
   await fresh.waitForFunction(() => document.getElementById('notice').textContent.includes('copied as CSV'), null, { polling: 100 });
   const text = await fresh.evaluate(() => navigator.clipboard.readText());
   assert.match(text, /^"hull","'=HYPERLINK\(""http:\/\/x\.invalid"",""click""\)","","","","","not found","",""$/m);
+  for (const f of formulas.slice(1)) {
+    const cell = `"'${f.replaceAll('"', '""')}"`;
+    assert.ok(text.includes(`"hull",${cell},`), `${JSON.stringify(f)} not quoted as text: ${text.split('\n').filter((l) => l.startsWith('"hull"')).join(' | ')}`);
+  }
   await fresh.close();
 });
 
@@ -151,6 +169,16 @@ test('?bundle=URL opens the bundle read-only', async () => {
   assert.equal(await fresh.evaluate(() => window.tankseg.worker), null, 'no compute worker in the viewer');
   await fresh.close();
   await context.unroute('**/shared/demo.tankseg', serveBundle);
+  // A download announcing more than 512 MiB is refused from its header, before any of it is read.
+  const huge = (r) => r.fulfill({ status: 200, headers: { 'content-type': 'application/octet-stream', 'content-length': String(600 * 2 ** 20) }, body: Buffer.alloc(1024) });
+  await context.route('**/shared/huge.tankseg', huge);
+  const capped = await context.newPage();
+  await capped.goto(`${server.url}?bundle=shared/huge.tankseg`);
+  await capped.waitForSelector('#error:not([hidden])');
+  assert.match(await capped.textContent('#error-text'), /the bundle is 600 MiB or more; at most 512 MiB open here/);
+  assert.equal(await capped.evaluate(() => window.tankseg.readOnly), false);
+  await capped.close();
+  await context.unroute('**/shared/huge.tankseg', huge);
   // A bundle on another site is not fetched: the page says why and runs as usual.
   const other = await context.newPage();
   const requests = [];
@@ -296,6 +324,10 @@ test('a bundle opened over the user\'s own result asks first: kept, the result a
     await page.click('#replace-keep');
     await page.waitForSelector('#replace-dialog', { state: 'hidden' });
     assert.deepEqual(await shownResult(page), before);
+    // What the user typed travels in a bundle they share, and only that.
+    const typed = bundleMetadata(readFileSync(await share(page, '#share-bundle')));
+    assert.equal(typed.cad.webframe_spacing_m, '5.1');
+    assert.equal(typed.cad.stringer_spacings_m, '');
 
     // Opened while a scan of the user's runs: the run stops, its result never comes.
     await page.setInputFiles('#file-input', big);
@@ -326,7 +358,12 @@ test('the standalone report opens from file:// with no network: canvas, tables, 
   // The title literally, `$&`, `` $` `` and `$'` included; no inline script runs but the one hashed.
   const title = html.match(/<title>([^<]*)<\/title>/)[1];
   assert.ok(title.includes("$&amp; $` $&#39;"), title);
-  assert.doesNotMatch(html.match(/Content-Security-Policy" content="([^"]*)"/)[1], /'unsafe-inline'[^;]*;\s*style-src|script-src[^;]*'unsafe-inline'/);
+  const csp = html.match(/Content-Security-Policy" content="([^"]*)"/)[1];
+  assert.doesNotMatch(csp, /'unsafe-inline'[^;]*;\s*style-src|script-src[^;]*'unsafe-inline'/);
+  // Nothing is fetched from the file (no network for a report), and the one script allowed to run
+  // inline is the one the file holds: its hash is the policy's.
+  assert.match(csp, /(^|; )connect-src 'none'(;|$)/);
+  const allowed = csp.match(/script-src 'sha256-([^']+)'/)[1];
 
   const offline = await browser();
   try {
@@ -339,6 +376,11 @@ test('the standalone report opens from file:// with no network: canvas, tables, 
     await viewerPage.goto(pathToFileURL(htmlPath).href);
     await viewerPage.waitForFunction(() => window.tankseg && document.body.dataset.state === 'done', null, { timeout: 120_000, polling: 100 });
     assert.deepEqual(errors, []);
+    // The document's one script that runs (the rest are data: text/plain, octet-stream) is the
+    // one whose hash the policy allows.
+    const running = await viewerPage.$$eval('script', (ss) => ss.filter((e) => !['text/plain', 'application/octet-stream'].includes(e.type)).map((e) => e.textContent));
+    assert.equal(running.length, 1, 'one script runs');
+    assert.equal(createHash('sha256').update(running[0], 'utf8').digest('base64'), allowed);
     assert.deepEqual(await shownSpacings(viewerPage, 'webframe-table'), webframes);
     assert.deepEqual(await tableRows(viewerPage, 'deformation-table'), await tableRows(page, 'deformation-table'));
     assert.equal(await viewerPage.isDisabled('#colour-by option[value="deviation"]'), false);
