@@ -317,6 +317,58 @@ mod tests {
         crate::read_bytes(&bytes, "x.e57").unwrap()
     }
 
+    /// Intensity (as a scanner's 12-bit integers) and colour (8-bit per channel) come with the
+    /// points: intensity scaled to 0–1 over the range the file declares, colour as stored.
+    #[test]
+    fn intensity_and_colour() {
+        use e57::{Record, RecordDataType as T, RecordName as N, RecordValue as V};
+        let double = T::Double {
+            min: None,
+            max: None,
+        };
+        let channel = T::Integer { min: 0, max: 255 };
+        let mut prototype: Vec<Record> = [N::CartesianX, N::CartesianY, N::CartesianZ]
+            .into_iter()
+            .map(|name| Record {
+                name,
+                data_type: double.clone(),
+            })
+            .collect();
+        prototype.push(Record {
+            name: N::Intensity,
+            data_type: T::Integer { min: 0, max: 4095 },
+        });
+        for name in [N::ColorRed, N::ColorGreen, N::ColorBlue] {
+            prototype.push(Record {
+                name,
+                data_type: channel.clone(),
+            });
+        }
+        let rows: Vec<Vec<V>> = (0..4)
+            .map(|i| {
+                vec![
+                    V::Double(i as f64),
+                    V::Double(2.0),
+                    V::Double(3.0),
+                    V::Integer([0, 4095, 1365, 2730][i]),
+                    V::Integer([255, 0, 10, 200][i]),
+                    V::Integer([0, 255, 20, 100][i]),
+                    V::Integer([0, 0, 30, 50][i]),
+                ]
+            })
+            .collect();
+        let cloud = read_bytes(write_raw(prototype, &rows));
+        assert_eq!(cloud.points.len(), 4);
+        let intensity = cloud.attributes.intensity.as_ref().expect("intensity read");
+        for (got, want) in intensity.iter().zip([0.0, 1.0, 1.0 / 3.0, 2.0 / 3.0]) {
+            assert!((got - want).abs() < 1e-3, "{intensity:?}");
+        }
+        assert_eq!(
+            cloud.attributes.colour,
+            Some(vec![[255, 0, 0], [0, 255, 0], [10, 20, 30], [200, 100, 50]])
+        );
+    }
+
     #[test]
     fn spherical_coordinates_and_invalid_points() {
         use e57::{Record, RecordDataType as T, RecordName as N, RecordValue as V};

@@ -1072,62 +1072,104 @@ mod tests {
     /// The columns read straight from the records match the `las` crate's own points, in every
     /// layout a scan comes in (GPS time or not, colour or not, legacy or extended), LAS and LAZ;
     /// and a LAZ of several chunks is decoded on the parallel path.
+    /// A LAS (or LAZ) file of `n` points as the `las` crate writes it: version `version`, point
+    /// format `format`, every field varied (the ones the reader skips too), UTM-sized.
+    fn las_crate_file(version: (u8, u8), format: u8, compress: bool, n: usize) -> Vec<u8> {
+        let mut builder = las::Builder::from(version);
+        builder.point_format = las::point::Format::new(format).unwrap();
+        builder.point_format.is_compressed = compress;
+        builder.transforms = las::Vector {
+            x: las::Transform {
+                scale: 0.001,
+                offset: 500_000.0,
+            },
+            y: las::Transform {
+                scale: 0.001,
+                offset: 6_200_000.0,
+            },
+            z: las::Transform {
+                scale: 0.001,
+                offset: 0.0,
+            },
+        };
+        let header = builder.into_header().unwrap();
+        let fmt = header.point_format().clone();
+        let mut writer = las::Writer::new(Cursor::new(Vec::new()), header).unwrap();
+        let points: Vec<las::Point> = (0..n)
+            .map(|i| {
+                let f = |k: f64| (i as f64 * k).fract() * 20.0;
+                las::Point {
+                    x: 500_000.0 + f(0.618_034),
+                    y: 6_200_000.0 + f(0.414_214),
+                    z: f(0.732_051),
+                    intensity: (i * 7 % 65_536) as u16,
+                    gps_time: fmt.has_gps_time.then_some(i as f64),
+                    color: fmt
+                        .has_color
+                        .then(|| las::Color::new(i as u16, (i * 3) as u16, 40_000)),
+                    nir: fmt.has_nir.then_some(7),
+                    waveform: fmt.has_waveform.then(|| las::raw::point::Waveform {
+                        wave_packet_descriptor_index: 1,
+                        byte_offset_to_waveform_data: i as u64 * 64,
+                        waveform_packet_size_in_bytes: 64,
+                        return_point_waveform_location: 0.5,
+                        x_t: 0.1,
+                        y_t: 0.2,
+                        z_t: -0.3,
+                    }),
+                    // Fields the reader does not keep vary too: in formats 6–10 their layers are
+                    // skipped, and x, y, z must not depend on them.
+                    return_number: (i % 3 + 1) as u8,
+                    number_of_returns: 3,
+                    classification: las::point::Classification::new([1, 2, 5, 6, 9, 18][i % 6])
+                        .unwrap(),
+                    scan_angle: (i % 90) as f32 - 45.0,
+                    user_data: (i % 251) as u8,
+                    point_source_id: (i / 1000) as u16,
+                    is_synthetic: i % 5 == 0,
+                    ..Default::default()
+                }
+            })
+            .collect();
+        writer.write_points(&points).unwrap();
+        writer.into_inner().unwrap().into_inner()
+    }
+
+    /// `bytes` read here give the `las` crate's points: coordinates to 0.01 mm, intensities
+    /// scaled to 0–1 over their own range, colours to 8 bits.
+    fn assert_read_as_the_las_crate_reads(bytes: &[u8], what: &str) {
+        let cloud = crate::read_bytes(bytes, "t.las").unwrap_or_else(|e| panic!("{what}: {e}"));
+        let back: Vec<las::Point> = las::Reader::new(Cursor::new(bytes.to_vec()))
+            .unwrap()
+            .points()
+            .map(Result::unwrap)
+            .collect();
+        assert_eq!(cloud.points.len(), back.len(), "{what}");
+        let lo = back.iter().map(|p| p.intensity).min().unwrap() as f32;
+        let hi = back.iter().map(|p| p.intensity).max().unwrap() as f32;
+        for (k, p) in back.iter().enumerate() {
+            let q = cloud.offset + cloud.points[k].as_dvec3();
+            let d = (q - DVec3::new(p.x, p.y, p.z)).abs().max_element();
+            assert!(d < 1e-5, "{what} point {k}: {d} m");
+            let intensity = cloud.attributes.intensity.as_ref().unwrap()[k];
+            let want = (p.intensity as f32 - lo) / (hi - lo);
+            assert!((intensity - want).abs() < 1e-6, "{what} point {k}");
+            match (p.color, &cloud.attributes.colour) {
+                (Some(c), Some(colour)) => {
+                    assert_eq!(colour[k], [c.red, c.green, c.blue].map(|v| (v >> 8) as u8))
+                }
+                (None, None) => {}
+                other => panic!("{what}: colour {other:?}"),
+            }
+        }
+    }
+
     #[test]
     fn records_read_as_the_las_crate_reads_them() {
         let n = 120_000; // three LASzip chunks
         for format in [0, 1, 2, 3, 6, 7, 8] {
             for compress in [false, true] {
-                let mut builder = las::Builder::from((1, 4));
-                builder.point_format = las::point::Format::new(format).unwrap();
-                builder.point_format.is_compressed = compress;
-                builder.transforms = las::Vector {
-                    x: las::Transform {
-                        scale: 0.001,
-                        offset: 500_000.0,
-                    },
-                    y: las::Transform {
-                        scale: 0.001,
-                        offset: 6_200_000.0,
-                    },
-                    z: las::Transform {
-                        scale: 0.001,
-                        offset: 0.0,
-                    },
-                };
-                let header = builder.into_header().unwrap();
-                let mut writer = las::Writer::new(Cursor::new(Vec::new()), header).unwrap();
-                let points: Vec<las::Point> = (0..n)
-                    .map(|i| {
-                        let f = |k: f64| (i as f64 * k).fract() * 20.0;
-                        let fmt = las::point::Format::new(format).unwrap();
-                        las::Point {
-                            x: 500_000.0 + f(0.618_034),
-                            y: 6_200_000.0 + f(0.414_214),
-                            z: f(0.732_051),
-                            intensity: (i * 7 % 65_536) as u16,
-                            gps_time: fmt.has_gps_time.then_some(i as f64),
-                            color: fmt
-                                .has_color
-                                .then(|| las::Color::new(i as u16, (i * 3) as u16, 40_000)),
-                            nir: fmt.has_nir.then_some(7),
-                            // Fields the reader does not keep vary too: in formats 6–10 their
-                            // layers are skipped, and x, y, z must not depend on them.
-                            return_number: (i % 3 + 1) as u8,
-                            number_of_returns: 3,
-                            classification: las::point::Classification::new(
-                                [1, 2, 5, 6, 9, 18][i % 6],
-                            )
-                            .unwrap(),
-                            scan_angle: (i % 90) as f32 - 45.0,
-                            user_data: (i % 251) as u8,
-                            point_source_id: (i / 1000) as u16,
-                            is_synthetic: i % 5 == 0,
-                            ..Default::default()
-                        }
-                    })
-                    .collect();
-                writer.write_points(&points).unwrap();
-                let bytes = writer.into_inner().unwrap().into_inner();
+                let bytes = las_crate_file((1, 4), format, compress, n);
                 if compress {
                     let mut source = Cursor::new(bytes.clone());
                     let header = las::Header::new(&mut source).unwrap();
@@ -1139,31 +1181,32 @@ mod tests {
                         "format {format}"
                     );
                 }
-                let cloud = crate::read_bytes(&bytes, "t.las").unwrap();
-                let back: Vec<las::Point> = las::Reader::new(Cursor::new(bytes))
-                    .unwrap()
-                    .points()
-                    .map(Result::unwrap)
-                    .collect();
-                assert_eq!(cloud.points.len(), back.len());
-                // Intensities come scaled to 0–1 over their own range.
-                let lo = back.iter().map(|p| p.intensity).min().unwrap() as f32;
-                let hi = back.iter().map(|p| p.intensity).max().unwrap() as f32;
-                for (k, p) in back.iter().enumerate() {
-                    let q = cloud.offset + cloud.points[k].as_dvec3();
-                    let d = (q - DVec3::new(p.x, p.y, p.z)).abs().max_element();
-                    assert!(d < 1e-5, "format {format} point {k}: {d} m");
-                    let intensity = cloud.attributes.intensity.as_ref().unwrap()[k];
-                    let want = (p.intensity as f32 - lo) / (hi - lo);
-                    assert!((intensity - want).abs() < 1e-6, "format {format} point {k}");
-                    match (p.color, &cloud.attributes.colour) {
-                        (Some(c), Some(colour)) => {
-                            assert_eq!(colour[k], [c.red, c.green, c.blue].map(|v| (v >> 8) as u8))
-                        }
-                        (None, None) => {}
-                        other => panic!("format {format}: colour {other:?}"),
-                    }
-                }
+                assert_read_as_the_las_crate_reads(
+                    &bytes,
+                    &format!("LAZ {compress} format {format}"),
+                );
+            }
+        }
+    }
+
+    /// Every version from 1.0 to 1.4 with every point format it defines (the waveform formats 4,
+    /// 5, 9 and 10 included; LAS 1.0 and 1.1 have 0 and 1, 1.2 adds 2 and 3, 1.3 4 and 5, 1.4
+    /// 6 to 10), read as the `las` crate reads them.
+    #[test]
+    fn every_version_and_point_format() {
+        for (version, formats) in [
+            ((1, 0), 0..=1),
+            ((1, 1), 0..=1),
+            ((1, 2), 0..=3),
+            ((1, 3), 0..=5),
+            ((1, 4), 0..=10),
+        ] {
+            for format in formats {
+                let bytes = las_crate_file(version, format, false, 5_000);
+                assert_read_as_the_las_crate_reads(
+                    &bytes,
+                    &format!("LAS {}.{} format {format}", version.0, version.1),
+                );
             }
         }
     }

@@ -11,6 +11,7 @@ pub mod las;
 pub mod pcd;
 pub mod ply;
 mod scalar;
+pub mod sliced;
 pub mod xyz;
 
 use glam::DVec3;
@@ -939,6 +940,15 @@ mod tests {
         let c = read_bytes(&binary, "b.ply").unwrap();
         assert_eq!(c.attributes.colour, Some(vec![[255, 128, 0]]));
         assert!(c.attributes.intensity.is_none() && c.attributes.normals.is_none());
+        // Float colours (Open3D, some photogrammetry tools) are 0–1.
+        let floats = "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\n\
+                      property float red\nproperty float green\nproperty float blue\nend_header\n\
+                      0 0 0 1.0 0.5 0.0\n1 0 0 0.2 0.4 1\n";
+        let c = read_bytes(floats.as_bytes(), "f.ply").unwrap();
+        assert_eq!(
+            c.attributes.colour,
+            Some(vec![[255, 128, 0], [51, 102, 255]])
+        );
     }
 
     #[test]
@@ -952,6 +962,38 @@ mod tests {
         assert_eq!(c.attributes.colour, Some(vec![[0x20, 0x40, 0x80]; 2]));
         assert_eq!(c.attributes.intensity, Some(vec![0.0, 1.0]));
         assert_eq!(c.attributes.normals.as_ref().unwrap()[0], glam::Vec3::Z);
+        // PCL's rgba: an unsigned 32-bit 0xAARRGGBB, alpha ignored.
+        let rgba =
+            "VERSION 0.7\nFIELDS x y z rgba\nSIZE 4 4 4 4\nTYPE F F F U\nCOUNT 1 1 1 1\nWIDTH 2\n\
+                    HEIGHT 1\nPOINTS 2\nDATA ascii\n1 2 3 4280303744\n4 5 6 2147483903\n";
+        let c = read_bytes(rgba.as_bytes(), "b.pcd").unwrap();
+        assert_eq!(
+            c.attributes.colour,
+            Some(vec![[0x20, 0x40, 0x80], [0x00, 0x00, 0xff]])
+        );
+    }
+
+    /// An organised cloud (a depth camera's or a scanner's grid, HEIGHT > 1): the grid's cells
+    /// with no return hold NaN; the points are the cells that hold one.
+    #[test]
+    fn pcd_organised_cloud() {
+        let text = "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 3\nHEIGHT 2\n\
+                    VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 6\nDATA ascii\n1 2 3\nnan nan nan\n4 5 6\n7 8 9\nnan nan nan\n10 11 12\n";
+        let c = read_bytes(text.as_bytes(), "o.pcd").unwrap();
+        let finite: Vec<DVec3> = (0..c.points.len())
+            .map(|i| c.offset + c.points[i].as_dvec3())
+            .filter(|p| p.is_finite())
+            .collect();
+        assert_eq!(
+            finite,
+            [
+                [1.0, 2.0, 3.0],
+                [4.0, 5.0, 6.0],
+                [7.0, 8.0, 9.0],
+                [10.0, 11.0, 12.0]
+            ]
+            .map(DVec3::from)
+        );
     }
 
     #[test]

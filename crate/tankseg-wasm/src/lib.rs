@@ -146,7 +146,7 @@ pub fn read_scan(
 ) -> Result<Scan, JsError> {
     let t0 = now_ms();
     let size = size as u64;
-    let file = reader::WorkerFile(reader::JsFile::new(read_slice, size));
+    let file = reader::WorkerFile(reader::js_file(read_slice, size));
     let mut on_bytes = |bytes: u64, _points: u64| {
         report_progress(progress, Stage::Read, bytes as f32 / size.max(1) as f32)
     };
