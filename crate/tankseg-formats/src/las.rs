@@ -1093,7 +1093,7 @@ mod tests {
             },
         };
         let header = builder.into_header().unwrap();
-        let fmt = header.point_format().clone();
+        let fmt = *header.point_format();
         let mut writer = las::Writer::new(Cursor::new(Vec::new()), header).unwrap();
         let points: Vec<las::Point> = (0..n)
             .map(|i| {
