@@ -386,3 +386,130 @@ fn residual_sigma(tank: &TankCloud, s: &Surface) -> f32 {
     // 1.4826 · MAD is σ for Gaussian residuals.
     1.4826 * crate::geometry::quantile(&mut d, 0.5)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Config;
+    use crate::progress::Silent;
+    use crate::stages::{hull, stringers, webframes};
+    use crate::tank::Side;
+    use crate::testing::BoxTank;
+
+    /// The constructed box tank through the stages to its labeller, and the cloud it was made of.
+    fn labeller() -> (Labeller, TankCloud) {
+        let tank = BoxTank::default();
+        let cloud = tank.cloud();
+        let cfg = Config::default();
+        let mut ctx = Context::new(&cfg, tank.side, &Silent);
+        let hull = hull::run(&mut ctx, &cloud).unwrap();
+        let wf = webframes::run(&mut ctx, &cloud, &hull).unwrap();
+        let decks = stringers::run(&mut ctx, &cloud, &hull, &wf).unwrap();
+        assert_eq!((wf.webframes.len(), decks.len()), (4, 3));
+        let found = Found {
+            hull: &hull,
+            webframes: &wf.webframes,
+            decks: &decks,
+        };
+        (Labeller::new(&ctx, &cloud, found), cloud)
+    }
+
+    /// Points on each kind of structure take it (members by their number: webframes aft to fore,
+    /// decks top first); a stiffener's web in front of a plate, leaning off it, is a stiffener;
+    /// what lies on none is other structure.
+    #[test]
+    fn a_point_takes_the_structure_it_lies_on() {
+        let (l, _) = labeller();
+        let cases = [
+            ("bottom", Vec3::new(0.0, 0.0, -10.0), Vec3::Z, (1, 0)),
+            ("deck", Vec3::new(0.0, 0.0, 10.0), -Vec3::Z, (2, 0)),
+            (
+                "webframe 1's deck transverse",
+                Vec3::new(-6.0, 0.0, 8.5),
+                Vec3::X,
+                (8, 1),
+            ),
+            (
+                "webframe 3's bottom transverse",
+                Vec3::new(4.0, 0.0, -9.0),
+                -Vec3::X,
+                (8, 3),
+            ),
+            (
+                "the middle stringer deck",
+                Vec3::new(2.0, -7.0, 1.0),
+                Vec3::Z,
+                (9, 2),
+            ),
+            (
+                "a web 0.1 m above the bottom",
+                Vec3::new(1.5, 0.0, -9.9),
+                Vec3::new(0.94, 0.0, 0.34),
+                (10, 0),
+            ),
+            (
+                "mid-air between webframes",
+                Vec3::new(1.5, 0.0, 0.0),
+                Vec3::X,
+                (0, 0),
+            ),
+            (
+                "outside the tank",
+                Vec3::new(0.0, 0.0, -13.0),
+                Vec3::Z,
+                (0, 0),
+            ),
+        ];
+        for (what, p, n, want) in cases {
+            assert_eq!(l.label(p, n.normalize()), want, "{what}");
+        }
+    }
+
+    /// Every point gets its label in input order; a copy left out of the neighbour search takes
+    /// the label of the point it repeats, and what the search did not keep is noise.
+    #[test]
+    fn copies_take_the_label_of_the_point_they_repeat() {
+        let (l, cloud) = labeller();
+        let cfg = Config::default();
+        let mut ctx = Context::new(&cfg, Side::Starboard, &Silent);
+        // Input: the cloud's points at even indices, a copy of each of the first ten at odd
+        // indices, and one point the search dropped at the end.
+        let n = cloud.len();
+        let used: Vec<u32> = (0..n as u32).map(|i| 2 * i).collect();
+        let copies: Vec<(u32, u32)> = (0..10).map(|i| (2 * i + 1, 2 * i)).collect();
+        let pre = Preprocessed {
+            used,
+            copies,
+            points: Vec::new(),
+            normals: Vec::new(),
+            mean_distance: Vec::new(),
+            dropped_invalid: 0,
+            dropped_strays: 0,
+            dropped_outliers: 1,
+            dropped_no_normal: 0,
+        };
+        let n_input = 2 * n + 1;
+        let labels = run(&mut ctx, &cloud, &pre, n_input, &l).unwrap();
+        for i in 0..n {
+            let want = l.label(cloud.points[i], cloud.normals[i]);
+            assert_eq!(
+                (labels.label[2 * i], labels.instance[2 * i]),
+                want,
+                "point {i}"
+            );
+        }
+        for (copy, of) in &pre.copies {
+            let (c, o) = (*copy as usize, *of as usize);
+            assert_eq!(
+                (labels.label[c], labels.instance[c]),
+                (labels.label[o], labels.instance[o])
+            );
+        }
+        assert_eq!(labels.label[n_input - 1], Class::Noise.code());
+        assert_eq!(
+            labels.label[21],
+            Class::Noise.code(),
+            "neither kept nor a copy"
+        );
+    }
+}

@@ -179,9 +179,26 @@ const POINTS_PER_CELL: f32 = 12.0;
 impl NearestGrid {
     fn new(fitted: &Fitted, planes: &MemberIndex<Plane>) -> NearestGrid {
         let tank = fitted.tank;
-        let cell_m = cell_size(&tank.points);
-        let mut keyed: Vec<(u64, u32)> = tank
-            .points
+        NearestGrid::build(&tank.points, |t| {
+            let u = fitted.pre.used[t] as usize;
+            let (label, instance) = (fitted.labels.label[u], fitted.labels.instance[u]);
+            let deviation_base = planes.get(label, instance).map_or(f32::NAN, |plane| {
+                fitted.deviation[u] - plane.signed_distance(tank.points[t])
+            });
+            Segmented {
+                reach_m: fitted.pre.mean_distance[t],
+                normal: tank.normals[t],
+                label,
+                instance,
+                deviation_base,
+            }
+        })
+    }
+
+    /// The grid of `positions`, point `t` carrying `segmented(t)`.
+    fn build(positions: &[Vec3], segmented: impl Fn(usize) -> Segmented + Sync) -> NearestGrid {
+        let cell_m = cell_size(positions);
+        let mut keyed: Vec<(u64, u32)> = positions
             .par_iter()
             .enumerate()
             .map(|(i, &p)| (key(cell_of(p, cell_m)), i as u32))
@@ -194,32 +211,16 @@ impl NearestGrid {
             cells.insert(run[0].0, (start as u32, end as u32));
             start = end;
         }
-        let points = keyed
-            .par_iter()
-            .map(|&(_, t)| {
-                let t = t as usize;
-                let u = fitted.pre.used[t] as usize;
-                let (label, instance) = (fitted.labels.label[u], fitted.labels.instance[u]);
-                let position = tank.points[t];
-                let deviation_base = planes.get(label, instance).map_or(f32::NAN, |plane| {
-                    fitted.deviation[u] - plane.signed_distance(position)
-                });
-                Segmented {
-                    reach_m: fitted.pre.mean_distance[t],
-                    normal: tank.normals[t],
-                    label,
-                    instance,
-                    deviation_base,
-                }
-            })
-            .collect();
         NearestGrid {
             cell_m,
             positions: keyed
                 .par_iter()
-                .map(|&(_, t)| tank.points[t as usize])
+                .map(|&(_, t)| positions[t as usize])
                 .collect(),
-            points,
+            points: keyed
+                .par_iter()
+                .map(|&(_, t)| segmented(t as usize))
+                .collect(),
             cells,
         }
     }
@@ -317,4 +318,89 @@ fn cell_size(points: &[Vec3]) -> f32 {
         }
     }
     cell_m
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Points a few centimetres apart on three plates, as a segmented tank's are.
+    fn plates(n: usize) -> Vec<Vec3> {
+        (0..n)
+            .map(|i| {
+                let f = |k: f32| (i as f32 * k).fract() * 20.0;
+                match i % 3 {
+                    0 => Vec3::new(f(0.618_034), f(0.414_214), 0.0),
+                    1 => Vec3::new(f(0.618_034), 0.0, f(0.732_051)),
+                    _ => Vec3::new(5.0, f(0.414_214), f(0.732_051)),
+                }
+            })
+            .collect()
+    }
+
+    /// The sample keeps `max_points` of the finite points, within a percent, evenly over the
+    /// file's order, in ascending input order; the same every time.
+    #[test]
+    fn a_sample_is_even_and_the_same_every_time() {
+        let mut points = plates(400_000);
+        for p in points.iter_mut().step_by(101) {
+            *p = Vec3::NAN;
+        }
+        let cloud = Cloud::new(glam::DVec3::new(5e5, 6e6, 0.0), points);
+        let s = take(&cloud, 100_000);
+        let finite = cloud.points.iter().filter(|p| p.is_finite()).count();
+        assert!(
+            (s.of.len() as f64 / 100_000.0 - 1.0).abs() < 0.01,
+            "{}",
+            s.of.len()
+        );
+        assert!(s.of.windows(2).all(|w| w[0] < w[1]));
+        assert!(s.of.iter().all(|&i| cloud.points[i as usize].is_finite()));
+        assert_eq!(s.cloud.offset, cloud.offset);
+        // Each quarter of the file keeps its share.
+        for q in 0..4u32 {
+            let kept = s.of.iter().filter(|&&i| i / 100_000 == q).count();
+            assert!(
+                (kept as f64 / 25_000.0 - 1.0).abs() < 0.03,
+                "quarter {q}: {kept}"
+            );
+        }
+        assert_eq!(take(&cloud, 100_000).of, s.of);
+        // At or above the cloud's size, every finite point.
+        assert_eq!(take(&cloud, finite).of.len(), finite);
+    }
+
+    /// The nearest point as a search of every point finds it, for queries within a cell's width
+    /// of a point (the grid's promise); about a dozen points per occupied cell.
+    #[test]
+    fn the_nearest_point_is_the_nearest() {
+        let points = plates(60_000);
+        let grid = NearestGrid::build(&points, |_| Segmented {
+            normal: Vec3::Z,
+            label: 0,
+            instance: 0,
+            deviation_base: 0.0,
+            reach_m: f32::INFINITY,
+        });
+        let per_cell = points.len() as f32 / grid.cells.len() as f32;
+        assert!((6.0..=24.0).contains(&per_cell), "{per_cell} points a cell");
+        let mut checked = 0;
+        for i in 0..2_000 {
+            let f = |k: f32| (i as f32 * k).fract();
+            let q = points[i * 29] + (Vec3::new(f(0.31), f(0.57), f(0.83)) - 0.5) * grid.cell_m;
+            let (d2, j) = grid.nearest_within(q).expect("a point near");
+            let best = points
+                .iter()
+                .map(|p| p.distance_squared(q))
+                .fold(f32::INFINITY, f32::min);
+            if best.sqrt() <= grid.cell_m {
+                assert_eq!(d2, best, "query {q}");
+                assert_eq!(grid.positions[j].distance_squared(q), best);
+                checked += 1;
+            }
+        }
+        assert!(checked > 1_500, "{checked}");
+        // Far from every point: nothing within a cell's reach.
+        assert!(grid.nearest_within(Vec3::new(50.0, 50.0, 50.0)).is_none());
+    }
 }

@@ -1000,6 +1000,121 @@ mod tests {
         assert_eq!(two_layers(&mut smear, &cfg), None);
     }
 
+    /// A 10 × 8 m plate (z = 0, normal +z) sampled every 4 cm with 4 mm Gaussian-like noise, less
+    /// the points within `gap` of a centre, with a bell dent of `depth` and 0.8 m radius at
+    /// (3, 4) where `depth` is not 0.
+    fn plate(depth: f32, gap: Option<(Vec2, f32)>) -> (PlatePoints, Vec<Vec3>, FindingsConfig) {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut uniform = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let mut points = Vec::new();
+        for i in 0..250 {
+            for j in 0..200 {
+                let q = Vec2::new(i as f32 * 0.04, j as f32 * 0.04);
+                if gap.is_some_and(|(c, r)| q.distance(c) < r) {
+                    continue;
+                }
+                // The sum of four uniforms: near enough Gaussian, σ 4 mm.
+                let noise = (0..4).map(|_| uniform() - 0.5).sum::<f32>() * 0.004 * 3f32.sqrt();
+                let r = q.distance(Vec2::new(3.0, 4.0));
+                let dent = if r < 0.8 {
+                    depth * 0.5 * (1.0 + (std::f32::consts::PI * r / 0.8).cos())
+                } else {
+                    0.0
+                };
+                points.push(Vec3::new(q.x, q.y, dent + noise));
+            }
+        }
+        let cfg = FindingsConfig::default();
+        let p = PlatePoints {
+            plane: Plane::from_point_normal(Vec3::ZERO, Vec3::Z),
+            u: Vec3::X,
+            v: Vec3::Y,
+            points: (0..points.len() as u32).collect(),
+            facing_away: Vec::new(),
+            outline: Vec::new(),
+            ends: Ends {
+                margin_m: cfg.edge_margin_m,
+                open: None,
+            },
+        };
+        (p, points, cfg)
+    }
+
+    /// A flat plate: no deformation, the deviation the noise, the plate whole.
+    #[test]
+    fn a_flat_plate_shows_its_noise_and_nothing_else() {
+        let (p, points, cfg) = plate(0.0, None);
+        let f = analyse(&p, &points, &cfg);
+        assert!(f.regions.is_empty() && f.double_layers.is_empty() && f.holes.is_empty());
+        let dev: Vec<f32> = f
+            .deviation
+            .iter()
+            .copied()
+            .filter(|d| d.is_finite())
+            .collect();
+        assert!(dev.len() > points.len() * 9 / 10);
+        let rms = (dev.iter().map(|d| d * d).sum::<f32>() / dev.len() as f32).sqrt();
+        assert!((0.003..0.006).contains(&rms), "rms {rms}");
+        assert!(f.covered_fraction > 0.99);
+        assert!(f.level_of_detection_m > 0.0 && f.level_of_detection_m < 0.01);
+    }
+
+    /// A 30 mm dent: one region, its depth within its stated ±, its deepest point at the dent's
+    /// centre, beyond the level of detection it states.
+    #[test]
+    fn a_dent_is_found_with_its_depth_and_centre() {
+        let (p, points, cfg) = plate(-0.03, None);
+        let f = analyse(&p, &points, &cfg);
+        assert_eq!(
+            f.regions.len(),
+            1,
+            "{:?}",
+            f.regions.iter().map(|r| r.depth_m).collect::<Vec<_>>()
+        );
+        let r = &f.regions[0];
+        assert!(
+            (r.depth_m + 0.03).abs() <= r.depth_uncertainty_m,
+            "depth {} ± {}",
+            r.depth_m,
+            r.depth_uncertainty_m
+        );
+        assert!(
+            r.centre.truncate().distance(Vec2::new(3.0, 4.0)) < 0.1,
+            "{}",
+            r.centre
+        );
+        assert!(r.depth_m.abs() > r.level_of_detection_m && !r.cut_off);
+    }
+
+    /// An unscanned disk of 1 m radius: a hole of its area (π m², its rim cells counting half)
+    /// at its place, and the covered fraction less that share of the plate.
+    #[test]
+    fn a_hole_is_measured_up_to_its_rim() {
+        let c = Vec2::new(6.0, 3.0);
+        let (p, points, cfg) = plate(0.0, Some((c, 1.0)));
+        let f = analyse(&p, &points, &cfg);
+        assert_eq!(f.holes.len(), 1);
+        let h = &f.holes[0];
+        assert!(
+            (h.area_m2 / std::f32::consts::PI - 1.0).abs() < 0.08,
+            "{} m²",
+            h.area_m2
+        );
+        assert!(h.centre.truncate().distance(c) < 0.1, "{}", h.centre);
+        let share = 1.0 - std::f32::consts::PI / 80.0;
+        assert!(
+            (f.covered_fraction - share).abs() < 0.02,
+            "{}",
+            f.covered_fraction
+        );
+        assert!(f.regions.is_empty());
+    }
+
     #[test]
     fn the_convex_hull_bounds_the_outline() {
         let square = [
