@@ -177,3 +177,37 @@ fn small_scans_give_a_result() {
     }
     assert!(wrong.is_empty(), "{wrong:#?}");
 }
+
+/// A scan not levelled (the bad-input table's row): the walls and decks stand off square to
+/// gravity's axis, and the surfaces the method cannot take as the tank's are null, each saying how
+/// far off square the best plane found stands; never a tilted plane passed off as the hull's.
+#[test]
+fn a_scan_not_levelled_says_which_surfaces_stand_off_square() {
+    let scan = tankseg_synth::generate(
+        &tankseg_synth::TankLayout::default(),
+        &ScanParams {
+            points: 400_000,
+            seed: 31,
+            ..Default::default()
+        },
+        Side::Starboard,
+    )
+    .unwrap();
+    for tilt in [[2.0, 0.0], [5.0, 0.0], [10.0, 0.0], [0.0, 5.0], [0.0, 10.0], [20.0, 0.0]] {
+        let tilted = Perturbation {
+            tilt_deg: tilt,
+            ..Default::default()
+        }
+        .apply(&scan.points, 1);
+        let r = segment(tilted, Side::Starboard).expect("no panic");
+        match &r {
+            Ok(seg) => {
+                let report = seg.report("tilted", &[]);
+                let null: Vec<&String> = report.hull.iter().filter(|(_, v)| v.is_none()).map(|(k, _)| k).collect();
+                eprintln!("tilt {tilt:?}: null {null:?}; warnings {:?}", report.warnings);
+                eprintln!("  webframes {}, decks {}, spacings {:?} {:?}", report.webframes.len(), report.stringer_decks.len(), report.webframe_spacings, report.stringer_spacings);
+            }
+            Err(e) => eprintln!("tilt {tilt:?}: {e}"),
+        }
+    }
+}

@@ -309,14 +309,24 @@ test('a thinly seen top deck is found and shown doubtful, as the CLI says; the d
   assert.ok(doubts[0].startsWith('Doubtful: stringer deck 1 (confidence '), JSON.stringify(doubts));
 });
 
+/// A port tank of another layout, generated once for the tests that open it, and the CLI's report
+/// of it: each test that needs it asks, so that any of them runs alone.
+let portTankMade;
+function portTank() {
+  if (!portTankMade) {
+    const scan = join(dir, 'port-tank.ply');
+    cli('generate', '--side', 'port', '--points', '600000', '--seed', '5', '--webframes', '4', '--webframe-spacing', '5.1',
+      '--stringers', '18.5,13.0,7.5', '--out', scan);
+    const reportPath = join(dir, 'port-report.json');
+    cli('segment', scan, '--side', 'port', '--report', reportPath);
+    portTankMade = { scan, native: JSON.parse(readFileSync(reportPath, 'utf8')) };
+  }
+  return portTankMade;
+}
+
 test('a PLY scan fed through the file input gives the same spacings as `tankseg segment`', async () => {
   const { page } = app;
-  const scan = join(dir, 'port-tank.ply');
-  cli('generate', '--side', 'port', '--points', '600000', '--seed', '5', '--webframes', '4', '--webframe-spacing', '5.1',
-    '--stringers', '18.5,13.0,7.5', '--out', scan);
-  const reportPath = join(dir, 'port-report.json');
-  cli('segment', scan, '--side', 'port', '--report', reportPath);
-  const native = JSON.parse(readFileSync(reportPath, 'utf8'));
+  const { scan, native } = portTank();
 
   await openScan(page, scan, 'port');
   await waitForIdle(page);
@@ -459,8 +469,19 @@ test('above the point budget (?segment-points) the page segments an even sample 
 });
 
 test('a user\'s scan starts with no drawing values: the demo\'s truth is not carried over', async () => {
-  const { page } = app;
-  // The page shows port-tank.ply now (the test before), opened after the demo tank.
+  // A fresh page: the demo tank, then the user's scan.
+  const { page } = await openApp(context, server.url);
+  try {
+    assert.notEqual(await page.inputValue('#cad-webframe'), '', 'the demo shows its truth');
+    await openScan(page, portTank().scan, 'port');
+    await waitForIdle(page);
+    await userScanHasNoDrawingValues(page);
+  } finally {
+    await page.close();
+  }
+});
+
+async function userScanHasNoDrawingValues(page) {
   assert.match(await page.textContent('#source'), /^port-tank\.ply:/);
   assert.equal(await page.inputValue('#cad-webframe'), '');
   assert.equal(await page.inputValue('#cad-stringers'), '');
@@ -471,14 +492,14 @@ test('a user\'s scan starts with no drawing values: the demo\'s truth is not car
   await page.fill('#cad-webframe', '5.1');
   const typed = (await tableRows(page, 'webframe-table')).slice(1).map((r) => r[3]);
   assert.ok(typed.every((d) => /^[+-]\d\.\d{3}$/.test(d)), `deviations: ${typed}`);
-});
+}
 
 test('LAZ and E57 scans open in the page with the PLY’s spacings; the labels LAZ download reads back', async () => {
   const { page } = app;
-  const native = JSON.parse(readFileSync(join(dir, 'port-report.json'), 'utf8'));
+  const { scan, native } = portTank();
   for (const ext of ['laz', 'e57']) {
     const file = join(dir, `port-tank.${ext}`);
-    cli('convert', join(dir, 'port-tank.ply'), file);
+    cli('convert', scan, file);
     await openScan(page, file, 'port');
     await assertSpacings(page, 'webframe-table', native.webframe_spacings, `${ext} Δx`);
   }
@@ -658,9 +679,12 @@ test('a panic in the page module (main thread) is reported with its message, and
     await page.waitForSelector('#error:not([hidden])');
     const reported = /internal error in the page: .*test panic requested by the page.*reload the page/s;
     assert.match(await page.textContent('#error-text'), reported);
-    // A later failure (the module is not used again after an abort) does not hide it.
-    await page.evaluate(() => setTimeout(() => { throw new Error('a later failure'); }));
-    await page.waitForTimeout(500);
+    // A later failure (the module is not used again after an abort) does not hide it: once the
+    // page's own error handler (registered first) has seen it.
+    await page.evaluate(() => new Promise((resolve) => {
+      window.addEventListener('error', () => setTimeout(resolve, 0), { once: true });
+      setTimeout(() => { throw new Error('a later failure'); });
+    }));
     assert.match(await page.textContent('#error-text'), reported);
   } finally {
     await page.close();
@@ -670,7 +694,8 @@ test('a panic in the page module (main thread) is reported with its message, and
 test('running out of memory on a pool thread is reported, not left hanging', async () => {
   const { page } = app;
   const before = await tableRows(page, 'webframe-table');
-  await page.click('#error-close', { force: true });
+  // An error an earlier test left is closed first, so that this one's is the one read.
+  if (await page.isVisible('#error')) await page.click('#error-close', { force: true });
   await page.evaluate(() => window.tankseg.outOfMemory());
   // A generous bound: the failed allocation is the worker's first act, and a hang never ends.
   await page.waitForFunction(() => document.getElementById('error-text').textContent.includes('out of memory'), null, { timeout: 120_000, polling: 100 });

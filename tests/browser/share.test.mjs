@@ -55,13 +55,13 @@ function bundleMetadata(bundle) {
   return JSON.parse(bundle.subarray(16, 16 + bundle.readUInt32LE(12)).toString('utf8'));
 }
 
-async function share(page, button) {
+async function share(page, button, points = 300_000) {
   await page.click('#share', { force: true });
   await page.fill('#share-name', TITLE);
   await page.fill('#share-vessel', 'MT Example');
   await page.fill('#share-tank', 'COT 3S');
   await page.fill('#share-date', '2026-12-13');
-  await page.fill('#share-budget', '300000');
+  await page.fill('#share-budget', String(points));
   const download = page.waitForEvent('download');
   await page.click(button, { force: true });
   const path = await (await download).path();
@@ -352,8 +352,13 @@ test('the standalone report opens from file:// with no network: canvas, tables, 
   const webframes = await shownSpacings(page, 'webframe-table');
   htmlPath = join(dir, 'report.html');
   writeFileSync(htmlPath, readFileSync(await share(page, '#share-html')));
+  // Its size as the README states it: about 22 MB at 2 M points (within 15 %), from the sizes at
+  // 300 000 and 100 000 points (the demo tank holds only 1 M).
   const size = readFileSync(htmlPath).length;
-  assert.ok(size < 25e6, `${size} bytes`);
+  const smaller = readFileSync(await share(page, '#share-html', 100_000)).length;
+  const perPoint = (size - smaller) / 200_000;
+  const at2M = size + perPoint * 1_700_000;
+  assert.ok(Math.abs(at2M / 22e6 - 1) <= 0.15, `${(at2M / 1e6).toFixed(1)} MB at 2 M points (${size} bytes at 300 000, ${smaller} at 100 000)`);
   const html = readFileSync(htmlPath, 'utf8');
   // The title literally, `$&`, `` $` `` and `$'` included; no inline script runs but the one hashed.
   const title = html.match(/<title>([^<]*)<\/title>/)[1];
