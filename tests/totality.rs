@@ -178,11 +178,12 @@ fn small_scans_give_a_result() {
     assert!(wrong.is_empty(), "{wrong:#?}");
 }
 
-/// A scan not levelled (the bad-input table's row): the walls and decks stand off square to
-/// gravity's axis, and the surfaces the method cannot take as the tank's are null, each saying how
-/// far off square the best plane found stands; never a tilted plane passed off as the hull's.
+/// A scan not levelled (the bad-input table's row): tilted up to 12° about any horizontal axis,
+/// it is levelled on its decks and bottom and gives the level scan's structures and spacings,
+/// saying how far it was tilted; tilted 20°, it is refused naming the angle. (Before, a 5° tilt
+/// gave webframe spacings 13 mm long and eight stringer decks for four, with exit 0.)
 #[test]
-fn a_scan_not_levelled_says_which_surfaces_stand_off_square() {
+fn a_scan_not_levelled_is_levelled_or_refused_naming_the_tilt() {
     let scan = tankseg_synth::generate(
         &tankseg_synth::TankLayout::default(),
         &ScanParams {
@@ -193,21 +194,138 @@ fn a_scan_not_levelled_says_which_surfaces_stand_off_square() {
         Side::Starboard,
     )
     .unwrap();
-    for tilt in [[2.0, 0.0], [5.0, 0.0], [10.0, 0.0], [0.0, 5.0], [0.0, 10.0], [20.0, 0.0]] {
+    let report = |points: Vec<Vec3>| {
+        segment(points, Side::Starboard)
+            .expect("no panic")
+            .map(|seg| seg.report("tilted", &[]))
+    };
+    let level = report(scan.points.clone()).unwrap();
+    for tilt in [
+        [3.0, 0.0],
+        [0.0, 5.0],
+        [12.0, 0.0],
+        [0.0, -12.0],
+        [6.0, 6.0],
+        [20.0, 0.0],
+    ] {
         let tilted = Perturbation {
             tilt_deg: tilt,
             ..Default::default()
         }
         .apply(&scan.points, 1);
-        let r = segment(tilted, Side::Starboard).expect("no panic");
-        match &r {
-            Ok(seg) => {
-                let report = seg.report("tilted", &[]);
-                let null: Vec<&String> = report.hull.iter().filter(|(_, v)| v.is_none()).map(|(k, _)| k).collect();
-                eprintln!("tilt {tilt:?}: null {null:?}; warnings {:?}", report.warnings);
-                eprintln!("  webframes {}, decks {}, spacings {:?} {:?}", report.webframes.len(), report.stringer_decks.len(), report.webframe_spacings, report.stringer_spacings);
+        let angle = {
+            let r = glam::Mat3::from_rotation_y(tilt[1].to_radians())
+                * glam::Mat3::from_rotation_x(tilt[0].to_radians());
+            (r * Vec3::Z).angle_between(Vec3::Z).to_degrees()
+        };
+        match report(tilted) {
+            Ok(r) => {
+                eprintln!(
+                    "tilt {tilt:?}: levelled {:.3}° of {angle:.3}°",
+                    r.input.levelled_deg
+                );
+                assert!(angle <= 15.0, "tilt {tilt:?} ({angle:.1}°) was not refused");
+                assert!(
+                    (r.input.levelled_deg - angle as f64).abs() < 0.1,
+                    "tilt {tilt:?}: levelled {}° of {angle}°",
+                    r.input.levelled_deg
+                );
+                // The warning names the angle (to a tenth, as estimated).
+                let said = r.warnings.iter().find_map(|w| {
+                    let rest =
+                        w.strip_prefix("the scan was not level: its decks and bottom stood ")?;
+                    rest.split('°').next()?.parse::<f32>().ok()
+                });
+                assert!(
+                    said.is_some_and(|a| (a - angle).abs() <= 0.15),
+                    "tilt {tilt:?}: {:?}",
+                    r.warnings
+                );
+                assert_eq!(
+                    r.hull.values().filter(|v| v.is_some()).count(),
+                    7,
+                    "tilt {tilt:?}: {:?}",
+                    r.warnings
+                );
+                for (what, got, want) in [
+                    ("webframe", &r.webframe_spacings, &level.webframe_spacings),
+                    ("stringer", &r.stringer_spacings, &level.stringer_spacings),
+                ] {
+                    assert_eq!(
+                        got.len(),
+                        want.len(),
+                        "tilt {tilt:?}: {what} spacings {got:?} against {want:?}"
+                    );
+                    for (a, b) in got.iter().zip(want) {
+                        assert!(
+                            (a - b).abs() <= 0.002,
+                            "tilt {tilt:?}: {what} spacings {got:?} against {want:?}"
+                        );
+                    }
+                }
             }
-            Err(e) => eprintln!("tilt {tilt:?}: {e}"),
+            Err(e) => {
+                assert!(angle > 15.0, "tilt {tilt:?} ({angle:.1}°): {e}");
+                assert!(
+                    e.to_string()
+                        .contains(&format!("tilted {angle:.1}° from level")),
+                    "{e}"
+                );
+            }
         }
     }
+}
+
+/// A wall at an angle (the bad-input table's row): the inner side's points turned 20° about a
+/// vertical axis through the wall. That surface is null, saying how far off square the best plane
+/// found stands; the rest of the tank is found.
+#[test]
+fn a_wall_at_an_angle_is_null_saying_how_far_off_square() {
+    let scan = tankseg_synth::generate(
+        &tankseg_synth::TankLayout::default(),
+        &ScanParams {
+            points: 400_000,
+            seed: 32,
+            ..Default::default()
+        },
+        Side::Starboard,
+    )
+    .unwrap();
+    let inner = tankseg_core::Class::InnerSide.code();
+    let wall: Vec<Vec3> = (0..scan.points.len())
+        .filter(|&i| scan.labels[i] == inner)
+        .map(|i| scan.points[i])
+        .collect();
+    let centre = wall.iter().sum::<Vec3>() / wall.len() as f32;
+    let turn = glam::Mat3::from_rotation_z(20f32.to_radians());
+    let points: Vec<Vec3> = (0..scan.points.len())
+        .map(|i| {
+            let p = scan.points[i];
+            if scan.labels[i] == inner {
+                centre + turn * (p - centre)
+            } else {
+                p
+            }
+        })
+        .collect();
+    let report = segment(points, Side::Starboard)
+        .expect("no panic")
+        .expect("a result")
+        .report("turned wall", &[]);
+    assert!(
+        report.hull["inner_side"].is_none(),
+        "{:?}",
+        report.hull["inner_side"]
+    );
+    let why = report
+        .warnings
+        .iter()
+        .find(|w| w.contains("inner_side"))
+        .unwrap_or_else(|| panic!("{:?}", report.warnings));
+    assert!(why.contains("off square to the tank"), "{why}");
+    assert!(
+        report.hull.values().filter(|v| v.is_some()).count() >= 5,
+        "{:?}",
+        report.warnings
+    );
 }

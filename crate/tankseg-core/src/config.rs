@@ -67,6 +67,8 @@ pub struct SeedStreams {
     pub hopper: u64,
     pub webframes: u64,
     pub stringers: u64,
+    /// The largest horizontal plate, which levels a tilted scan.
+    pub level: u64,
 }
 
 impl Default for SeedStreams {
@@ -77,6 +79,7 @@ impl Default for SeedStreams {
             hopper: 0x4099e,
             webframes: 0x3eb0,
             stringers: 0x57a1,
+            level: 0x1e7e1,
         }
     }
 }
@@ -182,6 +185,13 @@ pub struct FrameConfig {
     /// The hopper decides the longitudinal axis against the extents when its fit across holds more
     /// than this many times the inliers of its fit along (ours).
     pub hopper_axis_ratio: usize,
+    /// A scan whose decks stand more than this off level is levelled first, and says so (ours:
+    /// a drone's levelling is good to a few tenths of a degree, and below this the plane fits
+    /// take the tilt in their stride).
+    pub level_min_tilt_deg: f32,
+    /// ...and one tilted more than this is refused, naming the angle (ours: beyond it the decks'
+    /// and walls' normals no longer tell up from across reliably).
+    pub level_max_tilt_deg: f32,
 }
 
 impl Default for FrameConfig {
@@ -197,6 +207,8 @@ impl Default for FrameConfig {
             min_extent_m: 3.0,
             max_extent_m: 150.0,
             hopper_axis_ratio: 2,
+            level_min_tilt_deg: 0.5,
+            level_max_tilt_deg: 15.0,
         }
     }
 }
@@ -894,6 +906,8 @@ impl Config {
                 "frame.shell_normal_angle_deg",
                 self.frame.shell_normal_angle_deg,
             ),
+            ("frame.level_min_tilt_deg", self.frame.level_min_tilt_deg),
+            ("frame.level_max_tilt_deg", self.frame.level_max_tilt_deg),
             ("hull.normal_angle_deg", self.hull.normal_angle_deg),
             ("hull.max_tilt_deg", self.hull.max_tilt_deg),
             ("confidence.max_tilt_deg", self.confidence.max_tilt_deg),

@@ -23,6 +23,8 @@ pub struct Segmentation {
     pub side: Side,
     pub offset: glam::DVec3,
     pub frame: TankFrame,
+    /// How far the scan was tilted from level, and levelled, degrees (0: it was level).
+    pub levelled_deg: f32,
     pub hull: Hull,
     pub webframes: Vec<Webframe>,
     pub stringer_decks: Vec<StringerDeck>,
@@ -136,6 +138,7 @@ pub fn segment(
         side,
         offset: cloud.offset,
         frame: s.frame,
+        levelled_deg: s.levelled_deg,
         hull: s.hull,
         webframes: s.webframes,
         stringer_decks: s.decks,
@@ -154,6 +157,7 @@ pub fn segment(
 struct Segmented {
     pre: Preprocessed,
     frame: TankFrame,
+    levelled_deg: f32,
     tank: TankCloud,
     hull: Hull,
     webframes: Vec<Webframe>,
@@ -248,9 +252,13 @@ impl<'a> Stages<'a> {
     /// The paper's stages, then the labels and the findings, on `cloud`.
     fn segment(&mut self, cloud: &Cloud) -> Result<Segmented> {
         let pre = self.stage(Stage::Preprocess, |ctx| preprocess::run(ctx, cloud))?;
-        let (frame, tank) = self.stage(Stage::Frame, |ctx| {
-            let frame = frame::run(ctx, &pre.points, &pre.normals)?;
-            Ok((frame, TankCloud::new(&frame, &pre.points, &pre.normals)))
+        let (frame, levelled_deg, tank) = self.stage(Stage::Frame, |ctx| {
+            let (frame, levelled_deg) = frame::run(ctx, &pre.points, &pre.normals)?;
+            Ok((
+                frame,
+                levelled_deg,
+                TankCloud::new(&frame, &pre.points, &pre.normals),
+            ))
         })?;
         let mut hull = self.stage(Stage::Hull, |ctx| hull::run(ctx, &tank))?;
         if let Some(h) = self.stage(Stage::Hopper, |ctx| Ok(hopper::run(ctx, &tank, &hull)))? {
@@ -289,6 +297,7 @@ impl<'a> Stages<'a> {
         Ok(Segmented {
             pre,
             frame,
+            levelled_deg,
             tank,
             hull,
             webframes: wf.webframes,
@@ -412,6 +421,7 @@ impl Segmentation {
                 points_read: self.points_read,
                 points_used: self.points_used,
                 points_segmented: self.points_segmented.unwrap_or(self.points_read),
+                levelled_deg: self.levelled_deg as f64,
                 sampled: self.points_segmented.is_some(),
                 side: self.side.name().to_string(),
             },
@@ -419,7 +429,7 @@ impl Segmentation {
                 origin: origin.to_array(),
                 x_axis: v(f.x_axis),
                 y_axis: v(f.y_axis),
-                z_axis: [0.0, 0.0, 1.0],
+                z_axis: v(f.z_axis),
             },
             hull,
             webframes: self

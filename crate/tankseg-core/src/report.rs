@@ -42,6 +42,7 @@ impl Report {
             origin: (glam::DVec3::from(self.frame.origin) - offset).as_vec3(),
             x_axis: v(self.frame.x_axis),
             y_axis: v(self.frame.y_axis),
+            z_axis: v(self.frame.z_axis),
         }
     }
 
@@ -89,6 +90,10 @@ pub struct InputInfo {
     pub points_segmented: usize,
     #[serde(default)]
     pub sampled: bool,
+    /// How far the scan stood off level and was levelled before the stages, degrees (0: it was
+    /// level, within `frame.level_min_tilt_deg`).
+    #[serde(default)]
+    pub levelled_deg: f64,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]

@@ -77,44 +77,60 @@ pub struct Attributes {
     pub normals: Option<Vec<Vec3>>,
 }
 
-/// The tank-aligned frame (ship convention): x toward the bow, y toward port, z up.
+/// The tank-aligned frame (ship convention): x toward the bow, y toward port, z up. Up is the
+/// scan's vertical as the frame stage found it: the input's z, or for a scan that was not levelled
+/// the normal of its decks.
 #[derive(Clone, Copy, Debug)]
 pub struct TankFrame {
     /// Origin in the cloud's local (offset-relative) coordinates.
     pub origin: Vec3,
     pub x_axis: Vec3,
     pub y_axis: Vec3,
+    pub z_axis: Vec3,
 }
 
 impl TankFrame {
-    /// A frame from a horizontal longitudinal axis; y follows as z × x (right-handed).
+    /// A frame from a horizontal longitudinal axis, the input's z up; y follows as z × x
+    /// (right-handed).
     pub fn from_x_axis(origin: Vec3, x_axis: Vec3) -> TankFrame {
         let x = Vec3::new(x_axis.x, x_axis.y, 0.0).normalize();
         TankFrame {
             origin,
             x_axis: x,
             y_axis: Vec3::Z.cross(x),
+            z_axis: Vec3::Z,
         }
     }
 
-    /// The same frame turned 180° about z (both horizontal axes flipped).
+    /// The same frame turned 180° about its z (both horizontal axes flipped).
     pub fn turned(self) -> TankFrame {
         TankFrame {
-            origin: self.origin,
             x_axis: -self.x_axis,
             y_axis: -self.y_axis,
+            ..self
+        }
+    }
+
+    /// The frame with its origin and axes turned by `r` (about the local coordinates' origin): a
+    /// frame found in levelled coordinates, brought back to the scan's own.
+    pub fn rotated(self, r: glam::Quat) -> TankFrame {
+        TankFrame {
+            origin: r * self.origin,
+            x_axis: (r * self.x_axis).normalize(),
+            y_axis: (r * self.y_axis).normalize(),
+            z_axis: (r * self.z_axis).normalize(),
         }
     }
 
     #[inline]
     pub fn to_tank(&self, p: Vec3) -> Vec3 {
         let q = p - self.origin;
-        Vec3::new(q.dot(self.x_axis), q.dot(self.y_axis), q.z)
+        Vec3::new(q.dot(self.x_axis), q.dot(self.y_axis), q.dot(self.z_axis))
     }
 
     #[inline]
     pub fn direction_to_tank(&self, n: Vec3) -> Vec3 {
-        Vec3::new(n.dot(self.x_axis), n.dot(self.y_axis), n.z)
+        Vec3::new(n.dot(self.x_axis), n.dot(self.y_axis), n.dot(self.z_axis))
     }
 
     /// A plane in the cloud's local coordinates in the tank frame.
@@ -125,17 +141,19 @@ impl TankFrame {
         }
     }
 
+    /// A tank-frame direction in the cloud's local coordinates.
+    pub fn direction_to_local(&self, t: Vec3) -> Vec3 {
+        self.x_axis * t.x + self.y_axis * t.y + self.z_axis * t.z
+    }
+
     /// A tank-frame point in the cloud's local coordinates.
     pub fn to_local(&self, t: Vec3) -> Vec3 {
-        self.origin + self.x_axis * t.x + self.y_axis * t.y + Vec3::Z * t.z
+        self.origin + self.direction_to_local(t)
     }
 
     /// A tank-frame plane in the input's coordinates `[a, b, c, d]` (f64, `offset` added back).
     pub fn plane_to_input(&self, plane: &Plane, offset: DVec3) -> [f64; 4] {
-        let n = plane.normal.as_dvec3();
-        let world_n =
-            (self.x_axis.as_dvec3() * n.x + self.y_axis.as_dvec3() * n.y + DVec3::Z * n.z)
-                .normalize();
+        let world_n = self.direction_to_local(plane.normal).as_dvec3().normalize();
         let origin = offset + self.origin.as_dvec3();
         [
             world_n.x,

@@ -20,8 +20,8 @@ pub struct OrbitCamera {
     camera: Camera,
     lo: Vec3,
     hi: Vec3,
-    /// Tank frame origin and horizontal axes (local coordinates).
-    frame: (Vec3, Vec3, Vec3),
+    /// Tank frame origin, horizontal axes and up (local coordinates).
+    frame: (Vec3, Vec3, Vec3, Vec3),
 }
 
 impl OrbitCamera {
@@ -39,7 +39,7 @@ impl OrbitCamera {
             camera,
             lo: Vec3::splat(-10.0),
             hi: Vec3::splat(10.0),
-            frame: (Vec3::ZERO, Vec3::X, Vec3::Y),
+            frame: (Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::Z),
         }
     }
 
@@ -64,16 +64,13 @@ impl OrbitCamera {
         self.lo = lo;
         self.hi = hi;
         let c = self.centre();
-        self.frame = (c, Vec3::X, Vec3::Y);
+        self.frame = (c, Vec3::X, Vec3::Y, Vec3::Z);
         self.look_from(Vec3::new(0.55, -0.65, 0.5).normalize());
     }
 
     pub fn set_tank_frame(&mut self, origin: Vec3, x_axis: Vec3, y_axis: Vec3) {
-        self.frame = (
-            origin,
-            x_axis.normalize_or(Vec3::X),
-            y_axis.normalize_or(Vec3::Y),
-        );
+        let (x, y) = (x_axis.normalize_or(Vec3::X), y_axis.normalize_or(Vec3::Y));
+        self.frame = (origin, x, y, x.cross(y).normalize_or(Vec3::Z));
     }
 
     /// Places the camera on `direction` from the centre, far enough to see the whole cloud.
@@ -82,10 +79,10 @@ impl OrbitCamera {
         let distance = r / (22.5f32.to_radians().tan()) * 1.05;
         let c = self.centre();
         // Looking straight down, the tank's x axis is up on the screen.
-        let up = if direction.z.abs() > 0.99 {
+        let up = if direction.dot(self.frame.3).abs() > 0.99 {
             self.frame.1
         } else {
-            Vec3::Z
+            self.frame.3
         };
         self.camera
             .set_view(cg(c + direction * distance), cg(c), cg(up));
@@ -93,10 +90,10 @@ impl OrbitCamera {
     }
 
     pub fn view(&mut self, view: View) {
-        let (_, x, y) = self.frame;
+        let (_, x, y, z) = self.frame;
         match view {
-            View::Reset => self.look_from((x * -0.55 - y * 0.65 + Vec3::Z * 0.5).normalize()),
-            View::Top => self.look_from(Vec3::Z),
+            View::Reset => self.look_from((x * -0.55 - y * 0.65 + z * 0.5).normalize()),
+            View::Top => self.look_from(z),
             View::Side => self.look_from(-y),
             View::End => self.look_from(-x),
         }
@@ -105,10 +102,11 @@ impl OrbitCamera {
     /// Orbits by a drag of `dx`, `dy` pixels (a full-height drag is half a turn).
     pub fn orbit(&mut self, dx: f32, dy: f32, height_px: u32) {
         let k = std::f32::consts::PI / height_px.max(1) as f32;
-        if gl(self.camera.up()).z < 0.99 {
-            // Leaving the top view: orbit about +z again.
+        let z = self.frame.3;
+        if gl(self.camera.up()).dot(z) < 0.99 {
+            // Leaving the top view: orbit about the tank's up again.
             let (p, t) = (self.camera.position(), self.camera.target());
-            self.camera.set_view(p, t, three_d::vec3(0.0, 0.0, 1.0));
+            self.camera.set_view(p, t, cg(z));
         }
         let target = self.camera.target();
         self.camera

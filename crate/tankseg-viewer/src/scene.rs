@@ -222,10 +222,10 @@ impl Scene {
         // The ring a fifth or so of the view's height, with the plate around it.
         let distance = (7.0 * radius_m).clamp(FOCUS_DISTANCE_M.0, FOCUS_DISTANCE_M.1);
         // Looking down on a deck or up at one, the bow is up the screen.
-        let up = if normal.z.abs() > 0.8 {
+        let up = if normal.dot(self.frame.z_axis).abs() > 0.8 {
             self.frame.x_axis
         } else {
-            Vec3::Z
+            self.frame.z_axis
         };
         Some([centre + normal * distance, centre, up])
     }
@@ -399,7 +399,7 @@ fn dimensions(
         },
         Dimensions {
             kind: DimensionKind::Stringer,
-            along: Vec3::Z,
+            along: frame.z_axis,
             lines: stringer_lines,
         },
     ];
@@ -495,6 +495,7 @@ mod tests {
                 side: "starboard".into(),
                 points_segmented: 0,
                 sampled: false,
+                levelled_deg: 0.0,
             },
             frame: FrameInfo {
                 origin: origin.to_array(),

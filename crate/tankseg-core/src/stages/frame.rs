@@ -2,6 +2,7 @@
 //! horizontal axes (the paper's PCA, made robust to balanced walls: see [`wall_axis`]), the larger spatial extent is longitudinal, the hopper on its known
 //! side settles the 180° ambiguity, and a RANSAC fit of the outer side shell refines the transverse axis.
 
+use crate::config::Config;
 use crate::error::{Result, TanksegError};
 use crate::geometry::{sampled_quantiles, SAMPLE_POINTS};
 use crate::ransac::{fit_plane, NormalConstraint, Scoring};
@@ -10,14 +11,86 @@ use crate::tank::{Side, TankCloud, TankFrame};
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
 
-/// The tank frame of the preprocessed points and their inward normals.
-pub fn run(ctx: &mut Context, points: &[Vec3], normals: &[Vec3]) -> Result<TankFrame> {
-    let stride = points.len().div_ceil(ctx.cfg.frame.max_points).max(1);
-    if stride > 1 {
-        let sub = |v: &[Vec3]| v.iter().step_by(stride).copied().collect::<Vec<_>>();
-        return estimate(ctx, &sub(points), &sub(normals));
+/// The tank frame of the preprocessed points and their inward normals, and how far the scan was
+/// levelled to find it (degrees; 0 for a level scan).
+pub fn run(ctx: &mut Context, points: &[Vec3], normals: &[Vec3]) -> Result<(TankFrame, f32)> {
+    let fc = &ctx.cfg.frame;
+    let stride = points.len().div_ceil(fc.max_points).max(1);
+    let sub = |v: &[Vec3]| v.iter().step_by(stride).copied().collect::<Vec<_>>();
+    let (mut points, mut normals) = (sub(points), sub(normals));
+    // Not in the paper, whose scans are levelled: a scan tilted by a few degrees would have its
+    // walls' slice cut at a slant and its decks fail their fits' normal constraints. Without a
+    // horizontal plate to level on (walls alone), the scan is taken as it is: the frame's own
+    // checks then say what the cloud is.
+    let Some(up) = up_axis(ctx.cfg, &points, &normals) else {
+        return Ok((estimate(ctx, &points, &normals)?, 0.0));
+    };
+    let tilt_deg = up.angle_between(Vec3::Z).to_degrees();
+    if tilt_deg > fc.level_max_tilt_deg {
+        return Err(TanksegError::NotATank {
+            reason: format!(
+                "the scan is tilted {tilt_deg:.1}° from level (the normal of its decks and bottom), \
+                 more than the {}° it levels: level it, +z up, and open it again",
+                fc.level_max_tilt_deg
+            ),
+        });
     }
-    estimate(ctx, points, normals)
+    if tilt_deg <= fc.level_min_tilt_deg {
+        return Ok((estimate(ctx, &points, &normals)?, 0.0));
+    }
+    ctx.warn(format!(
+        "the scan was not level: its decks and bottom stood {tilt_deg:.1}° off the horizontal, \
+         and it was levelled on them (positions are along the levelled tank's axes)"
+    ));
+    let level = glam::Quat::from_rotation_arc(up, Vec3::Z);
+    points.par_iter_mut().for_each(|p| *p = level * *p);
+    normals.par_iter_mut().for_each(|n| *n = level * *n);
+    Ok((
+        estimate(ctx, &points, &normals)?.rotated(level.inverse()),
+        tilt_deg,
+    ))
+}
+
+/// The scan's up: the normal of its largest horizontal plate (the bottom or the deck), found
+/// among the points whose normals lie near the mean direction of the horizontal plates' normals.
+/// That mean, sign-aligned, is taken in a cone narrowing around it so that the hopper's and the
+/// walls' normals fall out; it is a few tenths of a degree off (normals bend at plates' edges, and
+/// the hopper is on one side), so the plane fit settles it. `None` where no plate lies within 30°
+/// of the input's vertical.
+fn up_axis(cfg: &Config, points: &[Vec3], normals: &[Vec3]) -> Option<Vec3> {
+    const CONES_DEG: [f32; 2] = [30.0, 12.0];
+    /// The plate's candidates: normals within this of the mean, and the fit's constraint.
+    const PLATE_CONE_DEG: f32 = 10.0;
+    /// Fewest normals a cone's mean is taken from.
+    const MIN_NORMALS: usize = 100;
+    let mut up = Vec3::Z;
+    for cone in CONES_DEG {
+        let cos = cone.to_radians().cos();
+        let (sum, count) = normals
+            .par_iter()
+            .filter_map(|n| {
+                let c = n.dot(up);
+                (c.abs() >= cos).then_some((n.as_dvec3() * c.signum() as f64, 1usize))
+            })
+            .reduce(|| (DVec3::ZERO, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+        if count < MIN_NORMALS {
+            return None;
+        }
+        up = sum.normalize().as_vec3();
+    }
+    let cos = PLATE_CONE_DEG.to_radians().cos();
+    let candidates: Vec<u32> = (0..normals.len() as u32)
+        .filter(|&i| normals[i as usize].dot(up).abs() >= cos)
+        .collect();
+    let plate = fit_plane(
+        points,
+        &candidates,
+        &cfg.ransac,
+        &[NormalConstraint::within(up, PLATE_CONE_DEG)],
+        Scoring::Inliers,
+        cfg.seed ^ cfg.streams.level,
+    );
+    Some(plate.map_or(up, |f| f.plane.oriented_towards(up).normal))
 }
 
 fn estimate(ctx: &mut Context, points: &[Vec3], normals: &[Vec3]) -> Result<TankFrame> {
@@ -209,7 +282,8 @@ mod tests {
                 let nrm: Vec<Vec3> = t.normals.iter().map(|n| rotate(*n, yaw)).collect();
                 let cfg = Config::default();
                 let mut ctx = Context::new(&cfg, side, &Silent);
-                let frame = run(&mut ctx, &pts, &nrm).unwrap();
+                let (frame, levelled) = run(&mut ctx, &pts, &nrm).unwrap();
+                assert_eq!(levelled, 0.0);
                 let x_true = rotate(Vec3::X, yaw);
                 assert!(
                     frame.x_axis.dot(x_true) > 0.99999,
@@ -218,6 +292,56 @@ mod tests {
                 );
                 assert!(frame.y_axis.dot(rotate(Vec3::Y, yaw)) > 0.99999);
                 assert!(ctx.warnings().is_empty(), "{:?}", ctx.warnings());
+            }
+        }
+    }
+
+    /// A scan not levelled, tilted up to 12° about any horizontal axis: levelled on its decks and
+    /// bottom, saying how far, its frame the tank's own; tilted 20°, refused naming the angle.
+    #[test]
+    fn a_tilted_scan_is_levelled_or_refused() {
+        let t = BoxTank::default().cloud();
+        for (tilt_deg, about) in [
+            (3.0f32, Vec3::X),
+            (12.0, Vec3::Y),
+            (8.0, Vec3::new(1.0, 1.0, 0.0)),
+            (20.0, Vec3::X),
+        ] {
+            let r = glam::Quat::from_axis_angle(about.normalize(), tilt_deg.to_radians())
+                * glam::Quat::from_rotation_z(0.7);
+            let pts: Vec<Vec3> = t.points.iter().map(|p| r * *p).collect();
+            let nrm: Vec<Vec3> = t.normals.iter().map(|n| r * *n).collect();
+            let cfg = Config::default();
+            let mut ctx = Context::new(&cfg, Side::Starboard, &Silent);
+            match run(&mut ctx, &pts, &nrm) {
+                Ok((frame, levelled)) => {
+                    assert!(
+                        (levelled - tilt_deg).abs() < 0.05,
+                        "{tilt_deg}°: levelled {levelled}°"
+                    );
+                    for (axis, want) in [
+                        (frame.x_axis, Vec3::X),
+                        (frame.y_axis, Vec3::Y),
+                        (frame.z_axis, Vec3::Z),
+                    ] {
+                        assert!(
+                            axis.dot(r * want) > 0.99999,
+                            "{tilt_deg}°: {axis} against {}",
+                            r * want
+                        );
+                    }
+                    assert!(
+                        ctx.warnings().iter().any(
+                            |w| w.contains(&format!("stood {tilt_deg:.1}° off the horizontal"))
+                        ),
+                        "{:?}",
+                        ctx.warnings()
+                    );
+                }
+                Err(e) => {
+                    assert_eq!(tilt_deg, 20.0, "{e}");
+                    assert!(e.to_string().contains("tilted 20.0° from level"), "{e}");
+                }
             }
         }
     }

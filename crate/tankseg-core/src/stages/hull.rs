@@ -84,11 +84,20 @@ pub fn fit(
         .collect();
     let extremity = quantile(&mut depth, cfg.hull.extremity_quantile);
     let cand: Vec<u32> = half
-        .into_par_iter()
+        .par_iter()
+        .copied()
         .filter(|&i| tank.points[i as usize].dot(out) >= extremity - cfg.hull.depth_m)
         .collect();
     let con = [NormalConstraint::within(out, cfg.hull.normal_angle_deg)];
     let seed = cfg.seed ^ (cfg.streams.hull + surface.class().code() as u64);
+    let tilt_of = |plane: &Plane| plane.normal.dot(-out).abs().min(1.0).acos().to_degrees();
+    let off_square = |tilt_deg: f32, inliers: usize| {
+        not_found(format!(
+            "the best plane found stands {tilt_deg:.0}° off square to the tank ({inliers} points), \
+             more than a hull plate ({:.0}°); a wall at an angle, or a scan that is not levelled",
+            cfg.hull.max_tilt_deg
+        ))
+    };
     let fit = fit_plane(
         &tank.points,
         &cand,
@@ -100,6 +109,24 @@ pub fn fit(
     .ok_or_else(|| not_found(format!("no plane fits its {} candidates", cand.len())))?;
     let coverage = coverage(tank, extent, out, &fit.inliers, cfg.hull.coverage_cell_m);
     if coverage < cfg.hull.min_coverage {
+        // A wall at an angle runs out of the band at the extremity: among all the points facing
+        // this way, a plate that covers the tank but stands off square says why.
+        let slanted = fit_plane(
+            &tank.points,
+            &half,
+            &cfg.ransac,
+            &con,
+            Scoring::Inliers,
+            seed,
+        )
+        .filter(|f| {
+            tilt_of(&f.plane) > cfg.hull.max_tilt_deg
+                && self::coverage(tank, extent, out, &f.inliers, cfg.hull.coverage_cell_m)
+                    >= cfg.hull.min_coverage
+        });
+        if let Some(f) = slanted {
+            return Err(off_square(tilt_of(&f.plane), f.inliers.len()));
+        }
         return Err(not_found(format!(
             "the best plane found covers only {:.0} % of the tank's extent ({} points); the scan \
              may not cover it",
@@ -108,21 +135,9 @@ pub fn fit(
         )));
     }
     plate_test(tank, &cand, &fit.plane, cfg).map_err(not_found)?;
-    let tilt_deg = fit
-        .plane
-        .normal
-        .dot(-out)
-        .abs()
-        .min(1.0)
-        .acos()
-        .to_degrees();
+    let tilt_deg = tilt_of(&fit.plane);
     if tilt_deg > cfg.hull.max_tilt_deg {
-        return Err(not_found(format!(
-            "the best plane found stands {tilt_deg:.0}° off square to the tank ({} points), more \
-             than a hull plate ({:.0}°); a wall at an angle, or a scan that is not levelled",
-            fit.inliers.len(),
-            cfg.hull.max_tilt_deg
-        )));
+        return Err(off_square(tilt_deg, fit.inliers.len()));
     }
     Ok(Surface {
         plane: fit.plane.oriented_towards(-out),
