@@ -25,7 +25,11 @@ impl Deadline {
                 .wait_timeout_while(lock.lock().unwrap(), limit, |finished| !*finished)
                 .unwrap();
             if !*finished && timeout.timed_out() {
-                eprintln!(
+                // Past the test harness's capture (which `eprintln!` would write into, and which
+                // exiting loses).
+                use std::io::Write;
+                let _ = writeln!(
+                    std::io::stderr(),
                     "{what}: still running after {limit:?}, its bound; failing the test binary"
                 );
                 std::process::exit(1);
@@ -96,6 +100,41 @@ fn drain(mut r: impl std::io::Read + Send + 'static) -> std::thread::JoinHandle<
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Set in the child that [`a_deadline_past_its_bound_fails_the_binary`] runs.
+    const CHILD: &str = "TANKSEG_DEADLINE_CHILD";
+
+    /// In the child only: a test that overruns its deadline.
+    #[test]
+    fn overrunning_child() {
+        if std::env::var_os(CHILD).is_some() {
+            let _bound = Deadline::new("the overrunning child", Duration::from_millis(100));
+            std::thread::sleep(Duration::from_secs(20));
+        }
+    }
+
+    #[test]
+    fn a_deadline_past_its_bound_fails_the_binary() {
+        let exe = std::env::current_exe().unwrap();
+        let o = output_within(
+            Command::new(exe)
+                .args([
+                    "--exact",
+                    "bound::tests::overrunning_child",
+                    "--test-threads=1",
+                ])
+                .env(CHILD, "1"),
+            Duration::from_secs(15),
+        );
+        assert_eq!(o.status.code(), Some(1));
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            e.contains("the overrunning child: still running after 100ms, its bound"),
+            "{e}"
+        );
+        // Within its bound, a deadline changes nothing.
+        let _bound = Deadline::new("a quick test", Duration::from_secs(5));
+    }
 
     #[test]
     fn a_command_past_its_bound_is_killed_and_fails() {
