@@ -178,22 +178,28 @@ fn small_scans_give_a_result() {
     assert!(wrong.is_empty(), "{wrong:#?}");
 }
 
+/// The paper's tank, starboard, scanned with `points` points from `seed`.
+fn paper_tank(points: usize, seed: u64) -> tankseg_synth::SynthScan {
+    let params = ScanParams {
+        points,
+        seed,
+        ..Default::default()
+    };
+    tankseg_synth::generate(
+        &tankseg_synth::TankLayout::default(),
+        &params,
+        Side::Starboard,
+    )
+    .unwrap()
+}
+
 /// A scan not levelled (the bad-input table's row): tilted up to 12° about any horizontal axis,
 /// it is levelled on its decks and bottom and gives the level scan's structures and spacings,
 /// saying how far it was tilted; tilted 20°, it is refused naming the angle. (Before, a 5° tilt
 /// gave webframe spacings 13 mm long and eight stringer decks for four, with exit 0.)
 #[test]
 fn a_scan_not_levelled_is_levelled_or_refused_naming_the_tilt() {
-    let scan = tankseg_synth::generate(
-        &tankseg_synth::TankLayout::default(),
-        &ScanParams {
-            points: 400_000,
-            seed: 31,
-            ..Default::default()
-        },
-        Side::Starboard,
-    )
-    .unwrap();
+    let scan = paper_tank(400_000, 31);
     let report = |points: Vec<Vec3>| {
         segment(points, Side::Starboard)
             .expect("no panic")
@@ -281,16 +287,7 @@ fn a_scan_not_levelled_is_levelled_or_refused_naming_the_tilt() {
 /// found stands; the rest of the tank is found.
 #[test]
 fn a_wall_at_an_angle_is_null_saying_how_far_off_square() {
-    let scan = tankseg_synth::generate(
-        &tankseg_synth::TankLayout::default(),
-        &ScanParams {
-            points: 400_000,
-            seed: 32,
-            ..Default::default()
-        },
-        Side::Starboard,
-    )
-    .unwrap();
+    let scan = paper_tank(400_000, 32);
     let inner = tankseg_core::Class::InnerSide.code();
     let wall: Vec<Vec3> = (0..scan.points.len())
         .filter(|&i| scan.labels[i] == inner)

@@ -377,17 +377,23 @@ fn terminal_escapes_in_a_header_are_shown_escaped() {
     let p = tmp(&dir, "evil.ply");
     let header = "ply\nformat ascii 1.0\nelement vertex 1\nproperty \u{1b}]0;pwned\u{7}\u{1b}[2J x\nend_header\n";
     std::fs::write(&p, header).unwrap();
-    let e = failure(&tankseg(&[
-        "segment",
-        p.to_str().unwrap(),
-        "--side",
-        "port",
-    ]));
-    assert!(!e.chars().any(|c| c.is_control() && c != '\n'), "{e:?}");
+    let e = refused_without_control_characters(&p);
     assert!(
         e.contains("unknown type '\\u{1b}]0;pwned\\u{7}\\u{1b}[2J'"),
         "{e}"
     );
+}
+
+/// The message of `segment` refusing `scan`, which holds no raw control character.
+fn refused_without_control_characters(scan: &Path) -> String {
+    let e = failure(&tankseg(&[
+        "segment",
+        scan.to_str().unwrap(),
+        "--side",
+        "port",
+    ]));
+    assert!(!e.chars().any(|c| c.is_control() && c != '\n'), "{e:?}");
+    e
 }
 
 /// A file's name reaches the terminal escaped too (a name may hold any byte but '/' and NUL).
@@ -396,13 +402,7 @@ fn control_characters_in_a_file_name_are_shown_escaped() {
     let dir = tempfile::tempdir().unwrap();
     let p = tmp(&dir, "scan\u{1b}[2J\u{7}.ply");
     std::fs::write(&p, "not a scan").unwrap();
-    let e = failure(&tankseg(&[
-        "segment",
-        p.to_str().unwrap(),
-        "--side",
-        "port",
-    ]));
-    assert!(!e.chars().any(|c| c.is_control() && c != '\n'), "{e:?}");
+    let e = refused_without_control_characters(&p);
     assert!(e.contains("scan\\u{1b}[2J\\u{7}.ply"), "{e}");
 }
 
