@@ -15,12 +15,10 @@ import { $, state, loadTables, classByKey, setStatus, showError } from './state.
 import { bindView, frameAtRest, requestRender } from './view.js';
 import { bindFindings, loadLimits } from './findings.js';
 import { bindPanel, renderLegend } from './panel.js';
-import { DEMO, post, startWorker } from './compute.js';
+import { post, startWorker } from './compute.js';
 import { bindShare, embedded, fetchBundle, openBundle } from './share.js';
 import { bindInput } from './input.js';
 import { registerServiceWorker } from './offline.js';
-
-export { DEMO };
 
 async function main() {
   setStatus('starting');
@@ -53,6 +51,8 @@ async function main() {
     get result() { return state.result; },
     get worker() { return state.workerInfo; },
     get readOnly() { return state.readOnly; },
+    /// The demo tank's points and seed (the page module's).
+    get demo() { return state.demo; },
     /// Camera position, target and up, input coordinates (9 numbers).
     camera: () => Array.from(state.viewer.camera_state()),
     /// The points on the GPU now, and whether the level of detail chose them.

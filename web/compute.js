@@ -5,7 +5,6 @@ import { $, state, setStatus, showError, showNotice, showProgress } from './stat
 import { onResult } from './results.js';
 
 /// The demo tank: the generator's default layout, scanned with this many points (seed 1).
-export const DEMO = { points: 1_000_000, seed: 1 };
 
 export function startWorker() {
   const worker = new Worker(new URL('./worker.js', import.meta.url), { type: 'module' });
@@ -80,7 +79,7 @@ export function post(message) {
 
 export function runDemo() {
   const side = $('side').value;
-  begin({ kind: 'demo', name: 'demo tank' }, { type: 'demo', side, points: DEMO.points, seed: DEMO.seed });
+  begin({ kind: 'demo', name: 'demo tank' }, { type: 'demo', side, points: state.demo.points, seed: state.demo.seed });
 }
 
 export function runFile(file) {

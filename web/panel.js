@@ -35,7 +35,7 @@ export function renderPanel() {
   if (!state.result) return;
   const r = state.result.report;
   const found = Object.values(r.hull).filter(Boolean).length;
-  $('hull-count').textContent = `${found}/7`;
+  $('hull-count').textContent = `${found}/${state.hull.length}`;
   fillRows($('hull-table'), state.hull.map(({ key, name }) => {
     const s = r.hull[key];
     return s ? [name, s.plane.map((v) => v.toFixed(3)).join(', '), s.inliers.toLocaleString('en'), confidenceCell(s.confidence)]

@@ -8,12 +8,9 @@ import { baseName, download, drawingValuesTyped, typedDrawingValues } from './pa
 import { showSenderLimits, typedLimits } from './findings.js';
 import { stopWorker } from './compute.js';
 
-export const BUNDLE_MAGIC = 'TANKSEG\0';
-
 /// Whether a file starts like a bundle (checked before it would go to the scan readers).
 export async function isBundle(file) {
-  const head = new Uint8Array(await file.slice(0, 8).arrayBuffer());
-  return String.fromCharCode(...head) === BUNDLE_MAGIC;
+  return state.page.is_bundle(new Uint8Array(await file.slice(0, 16).arrayBuffer()));
 }
 
 /// The page's own modules the report is built from, each imported as written in the others

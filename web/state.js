@@ -14,12 +14,13 @@ export const state = {
   page: null,
   /// Its Viewer: the result on screen and the 3D view of it.
   viewer: null,
-  /// The contract's classes and the run's stages (from the page module), and a class slot per
-  /// label code.
+  /// The contract's classes and the run's stages (from the page module), a class slot per label
+  /// code, and the demo tank ({points, seed}).
   classes: [],
   hull: [],
   stages: [],
   slotOfCode: [],
+  demo: null,
   /// The compute worker, what it said when ready ({threaded, threads, why}), and the run under
   /// way ({kind, name, started, retry}).
   worker: null,
@@ -51,6 +52,7 @@ export function loadTables(page) {
   state.classes = JSON.parse(page.class_table());
   state.hull = state.classes.filter((c) => c.hull);
   state.stages = JSON.parse(page.stage_table());
+  state.demo = JSON.parse(page.demo_tank());
   const noise = classByKey('noise').slot;
   state.slotOfCode = Array.from({ length: 256 }, (_, code) => state.classes.find((c) => c.code === code)?.slot ?? noise);
 }

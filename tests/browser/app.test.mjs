@@ -41,7 +41,7 @@ test('the demo tank is segmented on threads in a cross-origin isolated page, spa
 
   // The truth of the same demo tank, from the same generator run natively.
   const truthPath = join(dir, 'demo-truth.json');
-  const demo = await page.evaluate(() => import('./web/app.js').then((m) => m.DEMO));
+  const demo = await page.evaluate(() => window.tankseg.demo);
   cli('generate', '--side', 'starboard', '--points', String(demo.points), '--seed', String(demo.seed), '--demo-dents',
     '--out', join(dir, 'demo.ply'), '--truth', truthPath);
   const truth = JSON.parse(readFileSync(truthPath, 'utf8'));
@@ -383,7 +383,7 @@ test('above the point budget (?segment-points) the page segments an even sample 
   await app.page.evaluate(() => localStorage.setItem('tankseg.side', 'starboard'));
   const { page, errors } = await openApp(context, `${server.url}?segment-points=${budget}&gpu-points=${gpu}`);
   try {
-    const demo = await page.evaluate(() => import('./web/app.js').then((m) => m.DEMO));
+    const demo = await page.evaluate(() => window.tankseg.demo);
     const shown = await page.evaluate(() => {
       const r = window.tankseg.result;
       return { input: r.report.input, labelled: r.counts.reduce((a, b) => a + b, 0) };

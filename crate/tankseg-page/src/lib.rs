@@ -32,6 +32,19 @@ pub fn class_table() -> String {
     serde_json::to_string(&Class::table()).expect("the table serialises")
 }
 
+/// The page's demo tank (`tankseg_synth::demo_params`): its points and seed, JSON.
+#[wasm_bindgen]
+pub fn demo_tank() -> String {
+    serde_json::json!({"points": tankseg_synth::DEMO_POINTS, "seed": tankseg_synth::DEMO_SEED})
+        .to_string()
+}
+
+/// Whether a file starting with `head` is a results bundle (its magic, docs/bundle-format.md).
+#[wasm_bindgen]
+pub fn is_bundle(head: &[u8]) -> bool {
+    head.starts_with(tankseg_formats::bundle::MAGIC)
+}
+
 /// The run's stages (`key` of `timings_ms`, `name` for progress), in order, JSON.
 #[wasm_bindgen]
 pub fn stage_table() -> String {
