@@ -20,20 +20,41 @@ pub struct Cloud<'a> {
 /// Class slots ([`Class::slot`]): labels 0–10, then 11 for noise.
 const SLOTS: usize = Class::ALL.len();
 
+/// The shader's constants, from the types they stand for: the palette's slots, the noise slot and
+/// the last other label code ([`Class::slot_of_code`]), the hull plates' labels (1 to their count),
+/// and the colour modes ([`ColourMode`]).
+fn shader_constants() -> String {
+    let last_code = Class::ALL
+        .iter()
+        .filter(|&&c| c != Class::Noise)
+        .map(|c| c.code())
+        .max()
+        .unwrap_or(0);
+    format!(
+        "#define SLOTS {SLOTS}\n#define NOISE_SLOT {}u\n#define LAST_CODE {last_code}u\n\
+         #define HULL_PLATES {}\n#define MODE_HEIGHT {}\n#define MODE_FILE {}\n#define MODE_DEVIATION {}\n",
+        Class::Noise.slot(),
+        tankseg_core::HullSurface::ALL.len(),
+        ColourMode::Height as i32,
+        ColourMode::File as i32,
+        ColourMode::Deviation as i32,
+    )
+}
+
 const VERTEX: &str = r#"
 uniform mat4 view_projection;
 uniform float point_size;
 uniform uint hidden_mask;
-uniform vec3 palette[12];
-// ColourMode: 0 segment colours, 1 height, 2 the file's own colours (intensity or RGB),
-// 3 deviation from the plate.
+uniform vec3 palette[SLOTS];
+// ColourMode: segment colours, height, the file's own colours (intensity or RGB), deviation from
+// the plate.
 uniform int colour_mode;
 uniform vec2 height_range;
 // Deviation coloured full blue (away from the tank) or red (into it) at this many metres.
 uniform float deviation_scale;
 uniform vec3 eye;
 // Cutaway: hull plate k (label k + 1) is hidden while the eye is outside its plane (normal inward).
-uniform vec4 hull_planes[7];
+uniform vec4 hull_planes[HULL_PLATES];
 uniform bool cutaway;
 in vec3 position;
 in uint label;
@@ -54,9 +75,9 @@ vec3 ramp(float t) {
 }
 
 void main() {
-    // Class::slot_of_code: codes 0–10 are their own slot, anything else is noise.
-    uint slot = label > 10u ? 11u : label;
-    bool cut = cutaway && slot >= 1u && slot <= 7u && dot(hull_planes[slot - 1u].xyz, eye) + hull_planes[slot - 1u].w < 0.0;
+    // Class::slot_of_code: codes up to the last are their own slot, anything else is noise.
+    uint slot = label > LAST_CODE ? NOISE_SLOT : label;
+    bool cut = cutaway && slot >= 1u && slot <= uint(HULL_PLATES) && dot(hull_planes[slot - 1u].xyz, eye) + hull_planes[slot - 1u].w < 0.0;
     if (cut || ((hidden_mask >> slot) & 1u) == 1u) {
         gl_Position = vec4(2.0, 2.0, 2.0, 1.0);
         gl_PointSize = 0.0;
@@ -64,16 +85,16 @@ void main() {
     }
     gl_Position = view_projection * vec4(position, 1.0);
     gl_PointSize = point_size;
-    if (colour_mode == 1) {
+    if (colour_mode == MODE_HEIGHT) {
         colour = ramp((position.z - height_range.x) / max(height_range.y - height_range.x, 1e-3));
-    } else if (colour_mode == 2) {
+    } else if (colour_mode == MODE_FILE) {
 #ifdef FILE_COLOURS
         colour = vec3(file_rgb.rgb) / 255.0;
 #else
         colour = palette[slot];
 #endif
 #ifdef DEVIATION
-    } else if (colour_mode == 3) {
+    } else if (colour_mode == MODE_DEVIATION) {
         if (abs(deviation) > 1e8) {
             colour = vec3(0.42);
         } else {
@@ -133,9 +154,10 @@ impl PointsLayer {
             Program::from_source(context, source, FLAT_FRAGMENT)
                 .map_err(|e| format!("the point shader did not compile: {e}"))
         };
-        let program = compile(VERTEX)?;
-        let file_program = compile(&format!("#define FILE_COLOURS\n{VERTEX}"))?;
-        let deviation_program = compile(&format!("#define DEVIATION\n{VERTEX}"))?;
+        let constants = shader_constants();
+        let program = compile(&format!("{constants}{VERTEX}"))?;
+        let file_program = compile(&format!("{constants}#define FILE_COLOURS\n{VERTEX}"))?;
+        let deviation_program = compile(&format!("{constants}#define DEVIATION\n{VERTEX}"))?;
         Ok(PointsLayer {
             context: context.clone(),
             program,
