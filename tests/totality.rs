@@ -213,17 +213,16 @@ fn a_scan_not_levelled_is_levelled_or_refused_naming_the_tilt() {
         [0.0, -12.0],
         [6.0, 6.0],
         [20.0, 0.0],
+        [60.0, 0.0],
     ] {
         let tilted = Perturbation {
             tilt_deg: tilt,
             ..Default::default()
         }
         .apply(&scan.points, 1);
-        let angle = {
-            let r = glam::Mat3::from_rotation_y(tilt[1].to_radians())
-                * glam::Mat3::from_rotation_x(tilt[0].to_radians());
-            (r * Vec3::Z).angle_between(Vec3::Z).to_degrees()
-        };
+        let r = glam::Mat3::from_rotation_y(tilt[1].to_radians())
+            * glam::Mat3::from_rotation_x(tilt[0].to_radians());
+        let angle = (r * Vec3::Z).angle_between(Vec3::Z).to_degrees();
         match report(tilted) {
             Ok(r) => {
                 eprintln!(
@@ -272,11 +271,24 @@ fn a_scan_not_levelled_is_levelled_or_refused_naming_the_tilt() {
             }
             Err(e) => {
                 assert!(angle > 15.0, "tilt {tilt:?} ({angle:.1}°): {e}");
+                // Tilted far, the flattest large plate may be a wall or the hopper: the message
+                // says how far that one stands off (over 15°), and where the decks are still the
+                // flattest, the tilt itself.
+                let e = e.to_string();
+                let said: f32 = e
+                    .split("the flattest of its large plates stands ")
+                    .nth(1)
+                    .and_then(|rest| rest.split('°').next())
+                    .and_then(|a| a.parse().ok())
+                    .unwrap_or_else(|| panic!("{e}"));
                 assert!(
-                    e.to_string()
-                        .contains(&format!("tilted {angle:.1}° from level")),
+                    e.contains("off the horizontal, more than the 15° tankseg levels"),
                     "{e}"
                 );
+                assert!(said > 15.0 && said <= angle + 0.15, "{e}");
+                if angle < 30.0 {
+                    assert!((said - angle).abs() <= 0.15, "{e}");
+                }
             }
         }
     }

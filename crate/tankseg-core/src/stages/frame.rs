@@ -25,12 +25,14 @@ pub fn run(ctx: &mut Context, points: &[Vec3], normals: &[Vec3]) -> Result<(Tank
     let Some(up) = up_axis(ctx.cfg, &points, &normals) else {
         return Ok((estimate(ctx, &points, &normals)?, 0.0));
     };
-    let tilt_deg = up.angle_between(Vec3::Z).to_degrees();
+    // To the tenth the messages give it, so that what is said and what is done agree at the limit.
+    let tilt_deg = (up.angle_between(Vec3::Z).to_degrees() * 10.0).round() / 10.0;
     if tilt_deg > fc.level_max_tilt_deg {
+        // The flattest large plate may be a wall of a tank tilted far more: say what was seen.
         return Err(TanksegError::NotATank {
             reason: format!(
-                "the scan is tilted {tilt_deg:.1}° from level (the normal of its decks and bottom), \
-                 more than the {}° it levels: level it, +z up, and open it again",
+                "the scan is not level: the flattest of its large plates stands {tilt_deg:.1}° off \
+                 the horizontal, more than the {}° tankseg levels; level it, +z up, and open it again",
                 fc.level_max_tilt_deg
             ),
         });
@@ -340,7 +342,12 @@ mod tests {
                 }
                 Err(e) => {
                     assert_eq!(tilt_deg, 20.0, "{e}");
-                    assert!(e.to_string().contains("tilted 20.0° from level"), "{e}");
+                    assert!(
+                        e.to_string().contains(
+                            "the flattest of its large plates stands 20.0° off the horizontal"
+                        ),
+                        "{e}"
+                    );
                 }
             }
         }
