@@ -197,6 +197,26 @@ fn every_dent_is_found_on_its_plate_with_its_depth_and_centre() {
         inner.is_some_and(|i| order[..i].iter().any(|&(_, d)| d < 0.06)),
         "the inner side's dent, below its limit, is not after shallower ones beyond theirs: {order:?}"
     );
+    // Regraded against the default limits (what the page does when its limits change), the
+    // inner side's dent is beyond its 8 mm too, and the list is the depth order.
+    let mut regraded = case.report.clone();
+    regraded.regrade(&Default::default());
+    let inner = regraded
+        .deformations
+        .iter()
+        .find(|d| d.surface == "inner_side")
+        .unwrap();
+    assert!(
+        inner.exceeds_limit && (inner.limit_m - 0.008).abs() < 1e-9,
+        "{inner:?}"
+    );
+    assert!(regraded.deformations.iter().all(|d| d.exceeds_limit));
+    let depths: Vec<f64> = regraded
+        .deformations
+        .iter()
+        .map(|d| d.depth_m.abs())
+        .collect();
+    assert!(depths.windows(2).all(|w| w[0] >= w[1]), "{depths:?}");
 }
 
 /// Damage is not always the smooth bell of the other tests: flat-floored, lopsided and creased

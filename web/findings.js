@@ -33,28 +33,11 @@ function limits() {
   return values;
 }
 
-function limitFor(surface, values) {
-  const row = limitTable.find((l) => l.surfaces.includes(surface));
-  return row ? values[row.key] : null;
-}
-
-/// Grades the report's deformations against the limits as typed, in the report's own order:
-/// beyond the limit first, then the deepest.
+/// Grades the report's deformations against the limits as typed: the page module grades them by
+/// the pipeline's own rule (a cut-off deformation, which may be deeper, never "within"), in its
+/// order (beyond the limit first, then the deepest).
 export function regrade(report) {
-  const values = limits();
-  for (const d of report.deformations) {
-    const limit = limitFor(d.surface, values);
-    if (limit != null) {
-      // At 95 %, as the pipeline grades: beyond where even its depth less its ± is, verifiable
-      // unless the limit lies within its depth ± (reports before the ± read as exact).
-      const depth = Math.abs(d.depth_m);
-      const u = d.depth_uncertainty_m ?? 0;
-      d.limit_m = limit;
-      d.exceeds_limit = depth - u > limit;
-      d.verifiable = d.exceeds_limit || depth + u <= limit;
-    }
-  }
-  report.deformations.sort((a, b) => (b.exceeds_limit - a.exceeds_limit) || (Math.abs(b.depth_m) - Math.abs(a.depth_m)));
+  report.deformations = JSON.parse(state.page.regrade(JSON.stringify(report), JSON.stringify(limits())));
 }
 
 /// The limits as typed (mm, text), for a bundle.

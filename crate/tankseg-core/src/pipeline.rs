@@ -194,6 +194,7 @@ impl Segmentation {
                 threshold_m: d.threshold_m as f64,
                 level_of_detection_m: d.level_of_detection_m as f64,
                 depth_uncertainty_m: d.depth_uncertainty_m as f64,
+                cut_off: d.cut_off,
             })
             .collect()
     }

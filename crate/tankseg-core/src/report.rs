@@ -35,6 +35,26 @@ pub struct Report {
 }
 
 impl Report {
+    /// The deformations graded against `limits` instead (the page's limits inputs), by the
+    /// pipeline's own rule, and in its order: beyond the limit first, then the deepest. A
+    /// deformation on a surface no limit names keeps its grade.
+    pub fn regrade(&mut self, limits: &crate::config::DistortionLimits) {
+        use crate::stages::findings::Grade;
+        for d in &mut self.deformations {
+            let Some(class) = crate::Class::from_key(&d.surface) else {
+                continue;
+            };
+            let limit_m = limits.of(class) as f64;
+            let grade = Grade::of(d.depth_m, d.depth_uncertainty_m, d.cut_off, limit_m);
+            d.limit_m = limit_m;
+            d.exceeds_limit = grade.exceeds_limit;
+            d.verifiable = grade.verifiable;
+        }
+        self.deformations.sort_by(|a, b| {
+            Grade::order((a.exceeds_limit, a.depth_m), (b.exceeds_limit, b.depth_m))
+        });
+    }
+
     /// The report's tank frame in a cloud's local coordinates (input minus `offset`).
     pub fn tank_frame(&self, offset: glam::DVec3) -> crate::TankFrame {
         let v = |a: [f64; 3]| glam::DVec3::from(a).as_vec3();
@@ -243,6 +263,10 @@ pub struct DeformationInfo {
     /// ± of depth_m at 95 %, m (0 in reports written before it was measured).
     #[serde(default)]
     pub depth_uncertainty_m: f64,
+    /// It runs on to where no deformation is read (next to another structure, a deck's end): its
+    /// depth is of the part measured, and it may be deeper (false in reports written before it).
+    #[serde(default)]
+    pub cut_off: bool,
 }
 
 fn graded() -> bool {

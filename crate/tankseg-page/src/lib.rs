@@ -45,6 +45,19 @@ pub fn is_bundle(head: &[u8]) -> bool {
     head.starts_with(tankseg_formats::bundle::MAGIC)
 }
 
+/// report.json's deformations graded against `limits_json` (the config's `findings.limits`: a
+/// limit in metres per key) by the pipeline's own rule and in its order (`Report::regrade`), JSON:
+/// the page grades with it whenever its limits inputs change.
+#[wasm_bindgen]
+pub fn regrade(report_json: &str, limits_json: &str) -> Result<String, JsError> {
+    let mut report: tankseg_core::Report = serde_json::from_str(report_json)
+        .map_err(|e| JsError::new(&format!("the report cannot be graded: {e}")))?;
+    let limits: tankseg_core::config::DistortionLimits = serde_json::from_str(limits_json)
+        .map_err(|e| JsError::new(&format!("the limits cannot be read: {e}")))?;
+    report.regrade(&limits);
+    Ok(serde_json::to_string(&report.deformations).expect("deformations serialise"))
+}
+
 /// The run's stages (`key` of `timings_ms`, `name` for progress), in order, JSON.
 #[wasm_bindgen]
 pub fn stage_table() -> String {

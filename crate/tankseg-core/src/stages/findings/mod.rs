@@ -65,6 +65,35 @@ pub struct Deformation {
     pub level_of_detection_m: f32,
     /// ± of `depth_m` at 95 %, m.
     pub depth_uncertainty_m: f32,
+    /// It runs on to where no deformation is read: it may be deeper than measured.
+    pub cut_off: bool,
+}
+
+/// A deformation graded against its limit at 95 %: the one rule, for the pipeline and for a
+/// report regraded against other limits (the page's limits inputs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Grade {
+    /// Beyond the limit even less its ±.
+    pub exceeds_limit: bool,
+    /// Beyond, or within even with its ± (a cut-off one, which may be deeper than measured,
+    /// only beyond): otherwise the limit lies within its ± and it "cannot be verified".
+    pub verifiable: bool,
+}
+
+impl Grade {
+    pub fn of(depth_m: f64, uncertainty_m: f64, cut_off: bool, limit_m: f64) -> Grade {
+        let depth = depth_m.abs();
+        let exceeds_limit = depth - uncertainty_m > limit_m;
+        Grade {
+            exceeds_limit,
+            verifiable: exceeds_limit || (!cut_off && depth + uncertainty_m <= limit_m),
+        }
+    }
+
+    /// The findings' order, (beyond the limit, depth) each: beyond first, then the deepest.
+    pub fn order(a: (bool, f64), b: (bool, f64)) -> std::cmp::Ordering {
+        b.0.cmp(&a.0).then(b.1.abs().total_cmp(&a.1.abs()))
+    }
 }
 
 #[derive(Clone, Debug)]
@@ -201,8 +230,8 @@ pub fn run(
         }
         let limit_m = cfg.limits.of(member.class);
         findings.deformations.extend(r.regions.iter().map(|g| {
-            let (depth, u) = (g.depth_m.abs(), g.depth_uncertainty_m);
-            let exceeds_limit = depth - u > limit_m;
+            let u = g.depth_uncertainty_m;
+            let grade = Grade::of(g.depth_m as f64, u as f64, g.cut_off, limit_m as f64);
             if g.cut_off {
                 cut_off.push(format!(
                     "{:+.0} mm at {}",
@@ -218,9 +247,9 @@ pub fn run(
                 extent_m: g.extent_m,
                 location: where_is.words(*member, g.centre),
                 limit_m,
-                exceeds_limit,
-                // Cut off, it may be deeper than measured: beyond the limit still holds.
-                verifiable: exceeds_limit || (!g.cut_off && depth + u <= limit_m),
+                exceeds_limit: grade.exceeds_limit,
+                verifiable: grade.verifiable,
+                cut_off: g.cut_off,
                 threshold_m: r.threshold_m,
                 level_of_detection_m: g.level_of_detection_m,
                 depth_uncertainty_m: u,
@@ -265,9 +294,10 @@ pub fn run(
         findings.deviation[copy as usize] = findings.deviation[of as usize];
     }
     findings.deformations.sort_by(|a, b| {
-        b.exceeds_limit
-            .cmp(&a.exceeds_limit)
-            .then(b.depth_m.abs().total_cmp(&a.depth_m.abs()))
+        Grade::order(
+            (a.exceeds_limit, a.depth_m as f64),
+            (b.exceeds_limit, b.depth_m as f64),
+        )
     });
     if !cut_off.is_empty() {
         ctx.warn(format!(
@@ -408,6 +438,28 @@ impl Locator {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Beyond at 95 %, within at 95 %, and neither (the limit inside the ±); cut off, a
+    /// deformation may be deeper: never "within", still "beyond".
+    #[test]
+    fn a_grade_holds_at_95_percent() {
+        let g = |depth, u, cut_off| Grade::of(depth, u, cut_off, 0.008);
+        let grade = |exceeds_limit, verifiable| Grade {
+            exceeds_limit,
+            verifiable,
+        };
+        assert_eq!(g(-0.02, 0.005, false), grade(true, true));
+        assert_eq!(g(0.004, 0.003, false), grade(false, true));
+        assert_eq!(g(0.007, 0.003, false), grade(false, false));
+        assert_eq!(g(0.004, 0.003, true), grade(false, false));
+        assert_eq!(g(0.02, 0.005, true), grade(true, true));
+        let mut v = [(false, -0.05), (true, 0.01), (true, -0.03), (false, 0.06)];
+        v.sort_by(|&a, &b| Grade::order(a, b));
+        assert_eq!(
+            v,
+            [(true, -0.03), (true, 0.01), (false, 0.06), (false, -0.05)]
+        );
+    }
 
     #[test]
     fn locations_name_the_bay_and_the_band() {
