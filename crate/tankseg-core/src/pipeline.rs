@@ -188,7 +188,7 @@ impl Segmentation {
                 extent_m: d.extent_m.map(|e| e as f64),
                 tank_position: TankPosition::of(d.centre),
                 location: d.location.clone(),
-                limit_m: d.limit_m as f64,
+                limit_m: crate::report::limit_in_metres(d.limit_m),
                 exceeds_limit: d.exceeds_limit,
                 verifiable: d.verifiable,
                 threshold_m: d.threshold_m as f64,

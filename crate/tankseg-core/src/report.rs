@@ -44,7 +44,7 @@ impl Report {
             let Some(class) = crate::Class::from_key(&d.surface) else {
                 continue;
             };
-            let limit_m = limits.of(class) as f64;
+            let limit_m = limit_in_metres(limits.of(class));
             let grade = Grade::of(d.depth_m, d.depth_uncertainty_m, d.cut_off, limit_m);
             d.limit_m = limit_m;
             d.exceeds_limit = grade.exceeds_limit;
@@ -271,6 +271,11 @@ pub struct DeformationInfo {
 
 fn graded() -> bool {
     true
+}
+
+/// A limit as its user wrote it: 0.1 m, not the 0.10000000149 of its f32 widened.
+pub fn limit_in_metres(limit_m: f32) -> f64 {
+    limit_m.to_string().parse().unwrap_or(limit_m as f64)
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
