@@ -89,12 +89,7 @@ fn truncated_file() {
     write_ply(&p, &small_tank(20_000));
     let bytes = std::fs::read(&p).unwrap();
     std::fs::write(&p, &bytes[..bytes.len() / 2]).unwrap();
-    let e = failure(&tankseg(&[
-        "segment",
-        p.to_str().unwrap(),
-        "--side",
-        "port",
-    ]));
+    let e = segment_refused(&p);
     assert!(
         e.contains(
             "the file is truncated: its header announces 20000 points but the data ends after"
@@ -108,12 +103,7 @@ fn too_few_points() {
     let dir = tempfile::tempdir().unwrap();
     let p = tmp(&dir, "few.ply");
     write_ply(&p, &small_tank(20_000)[..500]);
-    let e = failure(&tankseg(&[
-        "segment",
-        p.to_str().unwrap(),
-        "--side",
-        "port",
-    ]));
+    let e = segment_refused(&p);
     assert!(
         e.contains("the scan has only 500 valid points; at least 10000 are needed"),
         "{e}"
@@ -127,12 +117,7 @@ fn copies_of_one_point() {
     let dir = tempfile::tempdir().unwrap();
     let p = tmp(&dir, "same.ply");
     write_ply(&p, &vec![Vec3::new(1.0, 2.0, 3.0); 300_000]);
-    let e = failure(&tankseg(&[
-        "segment",
-        p.to_str().unwrap(),
-        "--side",
-        "port",
-    ]));
+    let e = segment_refused(&p);
     assert!(
         e.contains("the scan has only 0 valid points (299949 more only repeat others"),
         "{e}"
@@ -147,12 +132,7 @@ fn decompression_bombs() {
     let same = vec![glam::DVec3::new(1.0, 2.0, 3.0); 200_000];
     let laz = tmp(&dir, "bomb.laz");
     tankseg_formats::write_path(&laz, &same).unwrap();
-    let e = failure(&tankseg(&[
-        "segment",
-        laz.to_str().unwrap(),
-        "--side",
-        "port",
-    ]));
+    let e = segment_refused(&laz);
     assert!(
         e.contains("bytes of points (") && e.contains("more than any point cloud compresses"),
         "{e}"
@@ -278,12 +258,7 @@ fn millimetres() {
     let p = tmp(&dir, "mm.ply");
     let pts: Vec<Vec3> = small_tank(30_000).iter().map(|p| *p * 1000.0).collect();
     write_ply(&p, &pts);
-    let e = failure(&tankseg(&[
-        "segment",
-        p.to_str().unwrap(),
-        "--side",
-        "port",
-    ]));
+    let e = segment_refused(&p);
     assert!(e.contains("it looks like it is in millimetres"), "{e}");
 }
 
@@ -357,12 +332,7 @@ fn shapes_that_are_not_tanks() {
         .collect();
     let p = tmp(&dir, "room.ply");
     write_ply(&p, &room);
-    let e = failure(&tankseg(&[
-        "segment",
-        p.to_str().unwrap(),
-        "--side",
-        "port",
-    ]));
+    let e = segment_refused(&p);
     assert!(
         e.contains("it looks like a room or a box: 4 of its six walls were found, no hopper plate, but no webframe and no stringer deck"),
         "{e}"
@@ -384,14 +354,19 @@ fn terminal_escapes_in_a_header_are_shown_escaped() {
     );
 }
 
-/// The message of `segment` refusing `scan`, which holds no raw control character.
-fn refused_without_control_characters(scan: &Path) -> String {
-    let e = failure(&tankseg(&[
+/// The message of `segment` (a port tank) refusing `scan` as unusable input.
+fn segment_refused(scan: &Path) -> String {
+    failure(&tankseg(&[
         "segment",
         scan.to_str().unwrap(),
         "--side",
         "port",
-    ]));
+    ]))
+}
+
+/// The message of `segment` refusing `scan`, which holds no raw control character.
+fn refused_without_control_characters(scan: &Path) -> String {
+    let e = segment_refused(scan);
     assert!(!e.chars().any(|c| c.is_control() && c != '\n'), "{e:?}");
     e
 }
@@ -423,12 +398,7 @@ fn unreadable_file() {
     std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o000)).unwrap();
     // Root reads it anyway: then there is nothing to refuse.
     if std::fs::read(&p).is_err() {
-        let e = failure(&tankseg(&[
-            "segment",
-            p.to_str().unwrap(),
-            "--side",
-            "port",
-        ]));
+        let e = segment_refused(&p);
         assert!(e.contains("locked.ply: cannot read the file"), "{e}");
     }
 }
