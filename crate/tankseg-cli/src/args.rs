@@ -71,6 +71,13 @@ pub enum Command {
         #[arg(long)]
         max_rss_gb: Option<f64>,
     },
+    /// List every pipeline parameter a --config file may set: its key, default, bound and what
+    /// it does (with the source of its default).
+    Config {
+        /// Write the defaults as a config file instead (JSON), to copy and edit.
+        #[arg(long)]
+        json: bool,
+    },
     /// Generate the built-in demo tank (the page's), segment it and compare with its truth.
     Demo {
         #[arg(long, default_value_t = tankseg_synth::DEMO_POINTS)]

@@ -114,6 +114,10 @@ fn run(cli: Cli) -> Result<(), Failure> {
             max_points,
         } => convert(&input, &output, &budget(max_points, &Config::default())),
         Command::Share(args) => share(args),
+        Command::Config { json } => {
+            print_config(json);
+            Ok(())
+        }
         Command::Bench {
             points,
             runs,
@@ -183,6 +187,26 @@ pub fn load_config(path: Option<&Path>) -> Result<Config, Failure> {
     cfg.validate()
         .map_err(|e| format!("bad config {}: {e}", path.display()))?;
     Ok(cfg)
+}
+
+/// `tankseg config`: the parameters, each with its default and bound over its description; or
+/// the defaults as a config file. A reader that stops early (`| head`) ends it quietly.
+fn print_config(json: bool) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    let _ = (|| -> std::io::Result<()> {
+        if json {
+            let defaults = serde_json::to_string_pretty(&Config::default()).expect("serialises");
+            return writeln!(out, "{defaults}");
+        }
+        for p in Config::parameters() {
+            writeln!(out, "{} = {}    ({})", p.key, p.default, p.bound.describe(&p.key))?;
+            for line in text::wrapped(&p.description, 92) {
+                writeln!(out, "    {line}")?;
+            }
+        }
+        Ok(())
+    })();
 }
 
 /// How many points a run may take on: `--max-points`, else what this machine's memory allows

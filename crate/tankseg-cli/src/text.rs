@@ -14,8 +14,32 @@ pub fn printable(s: &str) -> String {
     out
 }
 
+/// `s` in lines of at most `width` characters, broken between words (a longer word stands alone).
+pub fn wrapped(s: &str, width: usize) -> Vec<String> {
+    let mut lines: Vec<String> = Vec::new();
+    for word in s.split_whitespace() {
+        match lines.last_mut() {
+            Some(line) if line.chars().count() + 1 + word.chars().count() <= width => {
+                line.push(' ');
+                line.push_str(word);
+            }
+            _ => lines.push(word.to_string()),
+        }
+    }
+    lines
+}
+
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn wraps_between_words() {
+        assert_eq!(
+            super::wrapped("a bb ccc dddd  eeeee", 6),
+            ["a bb", "ccc", "dddd", "eeeee"]
+        );
+        assert!(super::wrapped(" ", 6).is_empty());
+    }
+
     #[test]
     fn escapes_terminal_controls() {
         let hostile = "bad header '\u{1b}]0;pwned\u{7}\u{1b}[2J' \u{9b}31m";

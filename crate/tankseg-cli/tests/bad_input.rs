@@ -490,6 +490,45 @@ fn bad_config() {
     );
 }
 
+/// `tankseg config` lists each parameter with its default and bound, and `--json` writes a config
+/// file that loads back as it is (the run goes on to the scan, which is missing here).
+#[test]
+fn the_config_command_lists_the_parameters_and_writes_a_file_that_loads() {
+    let o = tankseg(&["config"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let list = stdout(&o);
+    for line in [
+        "ransac.inlier_distance_m = 0.1    (a positive number of metres)",
+        "webframes.bins = 100    (a whole number of at least 3)",
+        "findings.min_area_m2 = 0.04    (a positive number of square metres)",
+        "findings.detection_threshold_m = null    (a positive number of metres)",
+        "findings.statistics.bridge_iterations = 400    (a whole number of at least 1)",
+        "labels.stiffener_webs.second_direction_share = 0.25    (a share above 0 and at most 1)",
+    ] {
+        assert!(list.lines().any(|l| l == line), "{line} not in:\n{list}");
+    }
+    assert!(list.contains("Paper: \"All RANSAC fits use an inlier distance threshold of 0.1 m\""));
+    let o = tankseg(&["config", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let json: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(json["preprocess"]["neighbours"], 50);
+    assert_eq!(json["findings"]["limits"]["webframe_m"].as_f64().unwrap() as f32, 0.007);
+    let keys = list.lines().filter(|l| !l.starts_with(' ')).count();
+    assert!(keys > 150, "{keys} parameters listed");
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = tmp(&dir, "cfg.json");
+    std::fs::write(&cfg, stdout(&o)).unwrap();
+    let e = failure(&tankseg(&[
+        "segment",
+        "missing.ply",
+        "--side",
+        "port",
+        "--config",
+        cfg.to_str().unwrap(),
+    ]));
+    assert!(e.contains("missing.ply: cannot read the file"), "{e}");
+}
+
 #[test]
 fn labels_ply_follows_the_contract() {
     let dir = tempfile::tempdir().unwrap();

@@ -24,7 +24,7 @@ pub enum TanksegError {
     #[error("cancelled")]
     Cancelled,
     #[error("invalid configuration: {0}")]
-    Config(String),
+    Config(#[from] crate::config::ConfigError),
 }
 
 pub type Result<T> = std::result::Result<T, TanksegError>;

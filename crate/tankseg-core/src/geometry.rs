@@ -265,7 +265,7 @@ pub fn smallest_eigenvector(cov: [f32; 6]) -> Option<(Vec3, f32)> {
 #[inline]
 pub fn floor_i32(x: f32) -> i32 {
     let t = x as i32;
-    t - (x < t as f32) as i32
+    t.saturating_sub((x < t as f32) as i32)
 }
 
 /// The `q` quantile (0..=1) of `values`, reordering them. NaN-free input expected.

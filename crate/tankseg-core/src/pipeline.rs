@@ -2,7 +2,7 @@
 
 use crate::confidence::{self, Assessment, MemberKind};
 use crate::config::Config;
-use crate::error::{Result, TanksegError};
+use crate::error::Result;
 use crate::progress::{Progress, Stage};
 use crate::report::{
     CoverageInfo, DeformationInfo, FrameInfo, HoleInfo, InputInfo, PlaneInfo, Report,
@@ -93,7 +93,7 @@ pub fn segment(
     progress: &dyn Progress,
     clock: Clock,
 ) -> Result<Segmentation> {
-    cfg.validate().map_err(TanksegError::Config)?;
+    cfg.validate()?;
     let mut run = Stages {
         ctx: Context::new(cfg, side, progress),
         clock,

@@ -9,36 +9,20 @@
 //! from the points in a long, narrow strip along that direction, so that a web seen by a few
 //! points per metre (at a grazing angle, or in a sample) is still traced.
 
+use crate::config::StiffenerWebConfig;
 use crate::footprint::Footprint;
 use crate::geometry::{floor_i32, Plane};
 use glam::{Vec2, Vec3};
 use rustc_hash::FxHashMap as HashMap;
-
-/// Web normals are binned by their in-plane angle (mod 180°) in steps of this many degrees.
-const ANGLE_BIN_DEG: f32 = 5.0;
-/// A web point belongs to a direction when its in-plane normal is within this of it.
-const ANGLE_TOLERANCE_DEG: f32 = 15.0;
-/// A second direction of stiffeners on the same plate counts when it holds this share of the
-/// first's web points (stiffeners crossing, e.g. a bulkhead's horizontal and vertical ones).
-const SECOND_DIRECTION_SHARE: f32 = 0.25;
-/// A strip's trace is used only from this many web points (fewer give no reliable position).
-const MIN_SAMPLES: u32 = 4;
-/// A trace's window moves to the mean of its points at most this many times, or until it moves
-/// less than `MEAN_SHIFT_SETTLED_M`.
-const MEAN_SHIFT_STEPS: usize = 8;
-const MEAN_SHIFT_SETTLED_M: f32 = 0.001;
-/// The plate's own level (its mean distance from the plane) is taken in cells this size: under a
-/// dent's radius (0.3 m and more), so a dent lifts the level with it.
-const LEVEL_CELL_M: f32 = 0.2;
 
 /// The stiffener webs of one plate: for each direction, the web traces by strip.
 #[derive(Clone, Debug)]
 pub struct StiffenerWebs {
     u: Vec3,
     v: Vec3,
-    strip: StripSize,
+    cfg: StiffenerWebConfig,
     directions: Vec<Direction>,
-    /// Mean distance of the plate's points from its plane, by cell of `LEVEL_CELL_M`.
+    /// Mean distance of the plate's points from its plane, by cell of `level_cell_m`.
     level: HashMap<(i32, i32), f32>,
 }
 
@@ -90,9 +74,9 @@ impl Mergeable for WebSamples {
 
 impl LevelSums {
     /// A point of the plate at `p`, `d` from its plane.
-    pub fn add(&mut self, plane: &Plane, p: Vec3, d: f32) {
+    pub fn add(&mut self, plane: &Plane, p: Vec3, d: f32, cfg: &StiffenerWebConfig) {
         let (u, v) = Footprint::axes(plane);
-        let s = self.0.entry(level_cell(u, v, p)).or_default();
+        let s = self.0.entry(level_cell(u, v, p, cfg)).or_default();
         s.0 += d;
         s.1 += 1;
     }
@@ -103,13 +87,6 @@ impl LevelSums {
             .map(|(key, (sum, n))| (key, sum / n as f32))
             .collect()
     }
-}
-
-/// The sizes of a trace's strips, across and along the webs.
-#[derive(Clone, Copy, Debug)]
-pub struct StripSize {
-    pub width_m: f32,
-    pub length_m: f32,
 }
 
 impl WebSamples {
@@ -124,24 +101,24 @@ impl WebSamples {
     }
 
     /// A point of the plate itself, `d` from its plane.
-    pub fn add_plate_point(&mut self, plane: &Plane, p: Vec3, d: f32) {
-        self.level.add(plane, p, d);
+    pub fn add_plate_point(&mut self, plane: &Plane, p: Vec3, d: f32, cfg: &StiffenerWebConfig) {
+        self.level.add(plane, p, d, cfg);
     }
 
     /// The plate's web directions, then a trace per strip holding enough of their points: of the
     /// points standing more than `band_m` above the plate's level where they stand (a dent or a
     /// bulge, whose flanks lean as a web's normals do, lifts the level with it).
-    pub fn finish(self, plane: &Plane, strip: StripSize, band_m: f32) -> StiffenerWebs {
+    pub fn finish(self, plane: &Plane, cfg: &StiffenerWebConfig, band_m: f32) -> StiffenerWebs {
         let level = self.level.means();
         let points: Vec<(Vec2, Vec2)> = (self.points.into_iter())
             .filter(|&(q, _, d)| {
-                d - level.get(&level_cell_in_plane(q)).copied().unwrap_or(0.0) > band_m
+                d - level.get(&level_cell_in_plane(q, cfg)).copied().unwrap_or(0.0) > band_m
             })
             .map(|(q, m, _)| (q, m))
             .collect();
-        let bins = (180.0 / ANGLE_BIN_DEG).round() as usize;
+        let bins = (180.0 / cfg.angle_bin_deg).round() as usize;
         let angle_deg = |m: Vec2| m.y.atan2(m.x).to_degrees().rem_euclid(180.0);
-        let bin_of = |a: f32| ((a / ANGLE_BIN_DEG) as usize).min(bins - 1);
+        let bin_of = |a: f32| ((a / cfg.angle_bin_deg) as usize).min(bins - 1);
         let mut histogram = vec![0f32; bins];
         for &(_, m) in &points {
             histogram[bin_of(angle_deg(m))] += m.length_squared();
@@ -155,11 +132,11 @@ impl WebSamples {
         order.sort_by(|&a, &b| smoothed[b].total_cmp(&smoothed[a]));
         for b in order {
             let far_from_peaks = peaks.iter().all(|&p| {
-                let gap = (b as f32 - p as f32).abs() * ANGLE_BIN_DEG;
-                gap.min(180.0 - gap) > 2.0 * ANGLE_TOLERANCE_DEG
+                let gap = (b as f32 - p as f32).abs() * cfg.angle_bin_deg;
+                gap.min(180.0 - gap) > 2.0 * cfg.angle_tolerance_deg
             });
             let strong = peaks.first().map_or(smoothed[b] > 0.0, |&p| {
-                smoothed[b] >= SECOND_DIRECTION_SHARE * smoothed[p]
+                smoothed[b] >= cfg.second_direction_share * smoothed[p]
             });
             if !strong || peaks.len() == 2 {
                 break;
@@ -168,7 +145,7 @@ impl WebSamples {
                 peaks.push(b);
             }
         }
-        let cos_tolerance = ANGLE_TOLERANCE_DEG.to_radians().cos();
+        let cos_tolerance = cfg.angle_tolerance_deg.to_radians().cos();
         let directions = peaks
             .into_iter()
             .map(|b| {
@@ -176,8 +153,8 @@ impl WebSamples {
                 let mut sum = Vec2::ZERO;
                 for &(_, m) in &points {
                     let a = angle_deg(m);
-                    let gap = (a - (b as f32 + 0.5) * ANGLE_BIN_DEG).abs();
-                    if gap.min(180.0 - gap) <= 1.5 * ANGLE_BIN_DEG {
+                    let gap = (a - (b as f32 + 0.5) * cfg.angle_bin_deg).abs();
+                    if gap.min(180.0 - gap) <= 1.5 * cfg.angle_bin_deg {
                         let doubled = (2.0 * a).to_radians();
                         sum += m.length_squared() * Vec2::new(doubled.cos(), doubled.sin());
                     }
@@ -192,7 +169,7 @@ impl WebSamples {
                     if len == 0.0 || (m.dot(across) / len).abs() < cos_tolerance {
                         continue;
                     }
-                    let along_index = floor_i32(q.dot(along) / strip.length_m);
+                    let along_index = floor_i32(q.dot(along) / cfg.strip_length_m);
                     strips.entry(along_index).or_default().push(q.dot(across));
                 }
                 let mut traces = HashMap::default();
@@ -200,8 +177,8 @@ impl WebSamples {
                     offsets.sort_by(f32::total_cmp);
                     // Centres lie half a strip apart at least, so two can share a strip's
                     // key: the better seen is kept.
-                    for (offset, n) in web_centres(&offsets, strip.width_m) {
-                        let key = (floor_i32(offset / strip.width_m), along_index);
+                    for (offset, n) in web_centres(&offsets, cfg) {
+                        let key = (floor_i32(offset / cfg.strip_width_m), along_index);
                         traces
                             .entry(key)
                             .and_modify(|t: &mut (f32, u32)| {
@@ -220,7 +197,7 @@ impl WebSamples {
         StiffenerWebs {
             u,
             v,
-            strip,
+            cfg: *cfg,
             directions,
             level,
         }
@@ -232,7 +209,8 @@ impl WebSamples {
 /// the mean of the points inside it until it settles (a web's points, spread by the noise, often
 /// straddle a bin edge: the mean of each bin alone would put a trace on either side of the web,
 /// each off by a share of the noise), and the windows that settled on the same web kept once.
-fn web_centres(offsets: &[f32], width_m: f32) -> Vec<(f32, u32)> {
+fn web_centres(offsets: &[f32], cfg: &StiffenerWebConfig) -> Vec<(f32, u32)> {
+    let width_m = cfg.strip_width_m;
     let half = 0.5 * width_m;
     let window = |centre: f32| {
         let lo = offsets.partition_point(|&a| a < centre - half);
@@ -246,17 +224,17 @@ fn web_centres(offsets: &[f32], width_m: f32) -> Vec<(f32, u32)> {
         let end = start + offsets[start..].partition_point(|&a| floor_i32(a / width_m) == bin);
         let seed = &offsets[start..end];
         start = end;
-        if seed.len() < MIN_SAMPLES as usize {
+        if seed.len() < cfg.min_trace_points as usize {
             continue;
         }
         let mut centre = mean(seed);
         let mut inside = window(centre);
-        for _ in 0..MEAN_SHIFT_STEPS {
+        for _ in 0..cfg.mean_shift_steps {
             if inside.is_empty() {
                 break;
             }
             let moved_to = mean(inside);
-            let settled = (moved_to - centre).abs() < MEAN_SHIFT_SETTLED_M;
+            let settled = (moved_to - centre).abs() < cfg.mean_shift_settled_m;
             centre = moved_to;
             inside = window(centre);
             if settled {
@@ -264,7 +242,7 @@ fn web_centres(offsets: &[f32], width_m: f32) -> Vec<(f32, u32)> {
             }
         }
         let n = inside.len() as u32;
-        if n < MIN_SAMPLES {
+        if n < cfg.min_trace_points {
             continue;
         }
         match centres.iter_mut().find(|c| (c.0 - centre).abs() < half) {
@@ -280,13 +258,14 @@ fn mean(values: &[f32]) -> f32 {
     values.iter().sum::<f32>() / values.len() as f32
 }
 
-fn level_cell(u: Vec3, v: Vec3, p: Vec3) -> (i32, i32) {
-    level_cell_in_plane(Vec2::new(p.dot(u), p.dot(v)))
+fn level_cell(u: Vec3, v: Vec3, p: Vec3, cfg: &StiffenerWebConfig) -> (i32, i32) {
+    level_cell_in_plane(Vec2::new(p.dot(u), p.dot(v)), cfg)
 }
 
 /// [`level_cell`] of a point given by its in-plane coordinates.
-fn level_cell_in_plane(q: Vec2) -> (i32, i32) {
-    (floor_i32(q.x / LEVEL_CELL_M), floor_i32(q.y / LEVEL_CELL_M))
+fn level_cell_in_plane(q: Vec2, cfg: &StiffenerWebConfig) -> (i32, i32) {
+    let cell_m = cfg.level_cell_m;
+    (floor_i32(q.x / cell_m), floor_i32(q.y / cell_m))
 }
 
 impl StiffenerWebs {
@@ -294,7 +273,7 @@ impl StiffenerWebs {
     /// none were seen).
     pub fn level(&self, p: Vec3) -> f32 {
         self.level
-            .get(&level_cell(self.u, self.v, p))
+            .get(&level_cell(self.u, self.v, p, &self.cfg))
             .copied()
             .unwrap_or(0.0)
     }
@@ -308,13 +287,13 @@ impl StiffenerWebs {
     /// In-plane distance from `p` to the nearest web trace in its strip or the strips beside it;
     /// None where no web was seen.
     pub fn distance(&self, p: Vec3) -> Option<f32> {
-        let (q, strip) = (Vec2::new(p.dot(self.u), p.dot(self.v)), self.strip);
+        let (q, cfg) = (Vec2::new(p.dot(self.u), p.dot(self.v)), &self.cfg);
         let mut nearest: Option<f32> = None;
         for d in &self.directions {
             let a = q.dot(d.across);
             let (ia, il) = (
-                floor_i32(a / strip.width_m),
-                floor_i32(q.dot(d.across.perp()) / strip.length_m),
+                floor_i32(a / cfg.strip_width_m),
+                floor_i32(q.dot(d.across.perp()) / cfg.strip_length_m),
             );
             for da in -1..=1 {
                 if let Some(offset) = d.traces.get(&(ia + da, il)) {
@@ -331,10 +310,6 @@ impl StiffenerWebs {
 mod tests {
     use super::*;
 
-    const STRIP: StripSize = StripSize {
-        width_m: 0.1,
-        length_m: 2.0,
-    };
 
     /// The plate's band: every web point in these tests stands above it.
     const BAND_M: f32 = 0.03;
@@ -362,7 +337,7 @@ mod tests {
                 samples.add(&plate(), Vec3::new(x, y + wobble, z), n, z);
             }
         }
-        let webs = samples.finish(&plate(), STRIP, BAND_M);
+        let webs = samples.finish(&plate(), &StiffenerWebConfig::default(), BAND_M);
         for y in [0.4, 1.2] {
             let e = distance(&webs, 5.0, y + 0.03).expect("a trace next to the web");
             assert!(
@@ -387,7 +362,7 @@ mod tests {
             let p = Vec3::new(i as f32 * 0.005, 0.4 + spread, 0.1);
             samples.add(&plate(), p, Vec3::Y, p.z);
         }
-        let webs = samples.finish(&plate(), STRIP, BAND_M);
+        let webs = samples.finish(&plate(), &StiffenerWebConfig::default(), BAND_M);
         for y in [0.34, 0.46] {
             let e = distance(&webs, 1.0, y).expect("a trace beside the web");
             assert!((e - 0.06).abs() < 0.003, "distance {e} at y = {y}");
@@ -403,14 +378,14 @@ mod tests {
             samples.add(&plate(), Vec3::new(t, 0.5, 0.1), Vec3::Y, 0.1);
             samples.add(&plate(), Vec3::new(0.5, t, 0.1), Vec3::X, 0.1);
         }
-        let webs = samples.finish(&plate(), STRIP, BAND_M);
+        let webs = samples.finish(&plate(), &StiffenerWebConfig::default(), BAND_M);
         assert!(distance(&webs, 1.5, 0.52).is_some_and(|e| (e - 0.02).abs() < 1e-3));
         assert!(distance(&webs, 0.47, 1.5).is_some_and(|e| (e - 0.03).abs() < 1e-3));
     }
 
     #[test]
     fn no_web_points_no_traces() {
-        let webs = WebSamples::default().finish(&plate(), STRIP, BAND_M);
+        let webs = WebSamples::default().finish(&plate(), &StiffenerWebConfig::default(), BAND_M);
         assert!(distance(&webs, 0.0, 0.0).is_none());
     }
 }

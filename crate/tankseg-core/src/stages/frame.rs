@@ -57,16 +57,12 @@ pub fn run(ctx: &mut Context, points: &[Vec3], normals: &[Vec3]) -> Result<(Tank
 /// among the points whose normals lie near the mean direction of the horizontal plates' normals.
 /// That mean, sign-aligned, is taken in a cone narrowing around it so that the hopper's and the
 /// walls' normals fall out; it is a few tenths of a degree off (normals bend at plates' edges, and
-/// the hopper is on one side), so the plane fit settles it. `None` where no plate lies within 30°
-/// of the input's vertical.
+/// the hopper is on one side), so the plane fit settles it. `None` where no plate lies within
+/// `frame.level_search_cone_deg` of the input's vertical.
 fn up_axis(cfg: &Config, points: &[Vec3], normals: &[Vec3]) -> Option<Vec3> {
-    const CONES_DEG: [f32; 2] = [30.0, 12.0];
-    /// The plate's candidates: normals within this of the mean, and the fit's constraint.
-    const PLATE_CONE_DEG: f32 = 10.0;
-    /// Fewest normals a cone's mean is taken from.
-    const MIN_NORMALS: usize = 100;
+    let f = &cfg.frame;
     let mut up = Vec3::Z;
-    for cone in CONES_DEG {
+    for cone in [f.level_search_cone_deg, f.level_narrow_cone_deg] {
         let cos = cone.to_radians().cos();
         let (sum, count) = normals
             .par_iter()
@@ -75,12 +71,12 @@ fn up_axis(cfg: &Config, points: &[Vec3], normals: &[Vec3]) -> Option<Vec3> {
                 (c.abs() >= cos).then_some((n.as_dvec3() * c.signum() as f64, 1usize))
             })
             .reduce(|| (DVec3::ZERO, 0), |a, b| (a.0 + b.0, a.1 + b.1));
-        if count < MIN_NORMALS {
+        if count < f.level_min_normals {
             return None;
         }
         up = sum.normalize().as_vec3();
     }
-    let cos = PLATE_CONE_DEG.to_radians().cos();
+    let cos = f.level_plate_cone_deg.to_radians().cos();
     let candidates: Vec<u32> = (0..normals.len() as u32)
         .filter(|&i| normals[i as usize].dot(up).abs() >= cos)
         .collect();
@@ -88,7 +84,7 @@ fn up_axis(cfg: &Config, points: &[Vec3], normals: &[Vec3]) -> Option<Vec3> {
         points,
         &candidates,
         &cfg.ransac,
-        &[NormalConstraint::within(up, PLATE_CONE_DEG)],
+        &[NormalConstraint::within(up, f.level_plate_cone_deg)],
         Scoring::Inliers,
         cfg.seed ^ cfg.streams.level,
     );

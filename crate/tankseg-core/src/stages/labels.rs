@@ -12,7 +12,8 @@ use crate::member::Member;
 use crate::progress::{Stage, WorkCounter};
 use crate::stages::preprocess::Preprocessed;
 use crate::stages::Context;
-use crate::stiffener_webs::{LevelSums, Mergeable, StiffenerWebs, StripSize, WebSamples};
+use crate::config::StiffenerWebConfig;
+use crate::stiffener_webs::{LevelSums, Mergeable, StiffenerWebs, WebSamples};
 use crate::tank::{Hull, StringerDeck, Surface, TankCloud, Webframe};
 use glam::Vec3;
 use rayon::prelude::*;
@@ -188,13 +189,7 @@ impl Labeller {
             cos_off_band: lc.hull_off_band_normal_angle_deg.to_radians().cos(),
             cos_web_tilt: lc.stiffener_web_min_tilt_deg.to_radians().cos(),
         };
-        labeller.trace_stiffener_webs(
-            tank,
-            StripSize {
-                width_m: lc.stiffener_trace_width_m,
-                length_m: lc.stiffener_trace_length_m,
-            },
-        );
+        labeller.trace_stiffener_webs(tank, &lc.stiffener_webs);
         labeller
     }
 
@@ -205,14 +200,14 @@ impl Labeller {
     /// along its own, in two passes: a mean by cell, then a mean of the points within the band
     /// above it, which leaves out a shallow stiffener's flange (a dent lifts the first level with
     /// it, so its points stay in).
-    fn trace_stiffener_webs(&mut self, tank: &TankCloud, strip: StripSize) {
+    fn trace_stiffener_webs(&mut self, tank: &TankCloud, cfg: &StiffenerWebConfig) {
         let samples = self.per_hull_plate(tank, |part: &mut WebSamples, s, p, n, d| {
             if d.abs() > self.stiffener_depth_m || !s.footprint.contains(p) {
                 return;
             }
             let cos = n.dot(s.plane.normal).abs();
             if cos >= self.cos_off_band && d.abs() <= self.distance_m {
-                part.add_plate_point(&s.plane, p, d);
+                part.add_plate_point(&s.plane, p, d, cfg);
             }
             // Above the band, not on another member: a web, once its normal leans.
             if cos < self.cos_web_tilt && d > s.band_m {
@@ -224,7 +219,7 @@ impl Labeller {
         });
         for (part, k) in samples {
             let s = &mut self.structures[k];
-            s.webs = Some(part.finish(&s.plane, strip, s.band_m));
+            s.webs = Some(part.finish(&s.plane, cfg, s.band_m));
         }
         let levels = self.per_hull_plate(tank, |part: &mut LevelSums, s, p, n, d| {
             let on_level = |w: &StiffenerWebs| d <= w.level(p) + s.band_m;
@@ -233,7 +228,7 @@ impl Labeller {
                 && s.footprint.contains(p)
                 && s.webs.as_ref().is_some_and(on_level)
             {
-                part.add(&s.plane, p, d);
+                part.add(&s.plane, p, d, cfg);
             }
         });
         for (part, k) in levels {

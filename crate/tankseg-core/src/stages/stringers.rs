@@ -213,7 +213,7 @@ fn decks_along(
             .copied()
             .filter(|&i| wall.plane.signed_distance(pts[i as usize]) >= s.clear_of_wall_m)
             .collect();
-        let fit_on = match clear.len() >= MIN_CLEAR_POINTS {
+        let fit_on = match clear.len() >= s.clear_min_points {
             true => &clear,
             false => &fit_window,
         };
@@ -312,7 +312,7 @@ fn say_unconfirmed(ctx: &mut Context, mut rejected: Vec<Rejected>, decks: &[Stri
         .collect();
     let typical = crate::geometry::quantile(&mut counts, 0.5);
     // A plate of a few stray points is no deck missed; without a confirmed deck, any peak is said.
-    let enough = |r: &Rejected| !typical.is_finite() || r.points as f32 >= MIN_SHARE_SAID * typical;
+    let enough = |r: &Rejected| !typical.is_finite() || r.points as f32 >= ctx.cfg.stringers.unconfirmed_min_share * typical;
     rejected.retain(|r| enough(r) && decks.iter().all(|d| (d.z - r.z).abs() > near));
     rejected.sort_by_key(|r| std::cmp::Reverse(r.points));
     let mut said: Vec<f32> = Vec::new();
@@ -354,13 +354,6 @@ fn height_at(plane: &Plane, x: f32, y: f32) -> f32 {
 }
 
 const NONE_FOUND: &str = "no stringer decks found";
-
-/// An unconfirmed peak is said when its plate holds at least this share of a confirmed deck's
-/// points (a top deck seen with 2 % of its returns holds about that).
-const MIN_SHARE_SAID: f32 = 0.015;
-
-/// Fewest points beyond the longitudinals' webs to fit a deck on them alone.
-const MIN_CLEAR_POINTS: usize = 50;
 
 /// A vertical hull wall and the stringer candidates near it.
 struct Wall {

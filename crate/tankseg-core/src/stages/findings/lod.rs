@@ -19,21 +19,13 @@
 //!   M3C2 adds the registration error.
 
 use super::grid::{Buckets, Grid};
+use crate::config::StatisticsConfig;
 use crate::geometry::quantile;
 
 /// Two-sided 95 % of a normal distribution.
 pub const Z95: f32 = 1.96;
 /// The standard error of the median of n normal values is this × σ/√n (√(π/2)).
 pub const MEDIAN_SE: f32 = 1.2533;
-/// A reference cell counts for the registration smear with this many points (its fourth moment
-/// needs them).
-const MIN_SMEAR_POINTS: usize = 60;
-/// A registration smear is taken where the plate's mean excess kurtosis lies this many of its
-/// standard errors below zero.
-const SMEAR_SIGNIFICANCE: f64 = 3.0;
-/// A lag's second differences count with this many pairs.
-const MIN_LAG_PAIRS: usize = 20;
-
 /// The plate's statistics the level of detection is made of.
 pub struct Uncertainty {
     /// Per reference cell: the standard error of the reference there, m (NaN where it has none).
@@ -61,6 +53,7 @@ pub struct Inputs<'a> {
     pub deviation: &'a [f32],
     /// Per deformation cell: the median deviation (NaN where too few points or masked).
     pub cell_deviation: &'a [f32],
+    pub cfg: &'a StatisticsConfig,
 }
 
 /// The median of `values` (the mean of the middle two for an even count), reordering them.
@@ -112,7 +105,7 @@ impl Uncertainty {
         let mut known_se: Vec<f32> = own_se.iter().copied().filter(|v| v.is_finite()).collect();
         let typical_se = quantile(&mut known_se, 0.5);
         let registration_m = 3f32.sqrt() * smear(x);
-        let lags = bridge_sigma(coarse, x.known, x.median);
+        let lags = bridge_sigma(coarse, x.known, x.median, x.cfg);
         let distance = distance_to(coarse, x.known);
         let reference_se: Vec<f32> = (0..coarse.len())
             .map(|k| {
@@ -183,7 +176,7 @@ impl Uncertainty {
 /// σᵤ of the registration smear: from the fourth cumulant of the deviations in the known
 /// reference cells (unbiased k-statistics, each cell's points trimmed at 4 σ of its own), pooled
 /// over the plate; 0 unless the distances are flat-topped beyond doubt (the cells' mean excess
-/// kurtosis below zero by [`SMEAR_SIGNIFICANCE`] of its standard error: near zero the fourth
+/// kurtosis below zero by `statistics.smear_significance` of its standard error: near zero the fourth
 /// root would turn the estimate's noise into centimetres).
 fn smear(x: &Inputs) -> f32 {
     let (mut k4_sum, mut weight) = (0.0f64, 0.0f64);
@@ -191,7 +184,7 @@ fn smear(x: &Inputs) -> f32 {
     let mut values = Vec::new();
     for k in 0..x.coarse.len() {
         let b = x.buckets.of(k);
-        if !x.known[k] || b.len() < MIN_SMEAR_POINTS {
+        if !x.known[k] || b.len() < x.cfg.smear_min_points {
             continue;
         }
         values.clear();
@@ -201,7 +194,7 @@ fn smear(x: &Inputs) -> f32 {
         let sigma = spread_about_median(&mut scratch);
         values.retain(|&v| (v - centre).abs() <= 4.0 * sigma);
         let n = values.len();
-        if n < MIN_SMEAR_POINTS {
+        if n < x.cfg.smear_min_points {
             continue;
         }
         let mean = values.iter().map(|&v| v as f64).sum::<f64>() / n as f64;
@@ -226,7 +219,7 @@ fn smear(x: &Inputs) -> f32 {
     let cells = excess.len() as f64;
     let mean = excess.iter().sum::<f64>() / cells;
     let variance = excess.iter().map(|e| (e - mean).powi(2)).sum::<f64>() / (cells - 1.0);
-    if mean + SMEAR_SIGNIFICANCE * (variance / cells).sqrt() >= 0.0 {
+    if mean + x.cfg.smear_significance as f64 * (variance / cells).sqrt() >= 0.0 {
         return 0.0;
     }
     let k4 = k4_sum / weight;
@@ -236,14 +229,13 @@ fn smear(x: &Inputs) -> f32 {
 /// Per lag of 1, 2, … reference cells (up to 6): how far the known reference departs from the
 /// straight line through the cells that lag away on either side (the robust σ of half their
 /// second differences, along both axes), never less at a longer lag.
-fn bridge_sigma(grid: &Grid, known: &[bool], median: &[f32]) -> Vec<f32> {
-    const MAX_LAG: usize = 6;
+fn bridge_sigma(grid: &Grid, known: &[bool], median: &[f32], cfg: &StatisticsConfig) -> Vec<f32> {
     let at = |x: usize, y: usize| {
         let k = y * grid.nx + x;
         (known[k] && median[k].is_finite()).then(|| median[k])
     };
     let mut out: Vec<f32> = Vec::new();
-    for lag in 1..=MAX_LAG {
+    for lag in 1..=cfg.max_lag_cells {
         let mut half_second = Vec::new();
         for y in 0..grid.ny {
             for x in 0..grid.nx {
@@ -260,7 +252,7 @@ fn bridge_sigma(grid: &Grid, known: &[bool], median: &[f32]) -> Vec<f32> {
                 }
             }
         }
-        if half_second.len() < MIN_LAG_PAIRS {
+        if half_second.len() < cfg.lag_min_pairs {
             break;
         }
         let sigma = 1.4826 * {
@@ -364,14 +356,14 @@ mod tests {
         // A plane is predicted exactly at every lag; a ripple is not.
         let all = vec![true; g.len()];
         let plane: Vec<f32> = (0..g.len()).map(|k| g.centre(k).x * 0.01).collect();
-        assert!(bridge_sigma(&g, &all, &plane).iter().all(|&s| s < 1e-6));
+        assert!(bridge_sigma(&g, &all, &plane, &StatisticsConfig::default()).iter().all(|&s| s < 1e-6));
         let ripple: Vec<f32> = (0..g.len())
             .map(|k| {
                 let c = g.centre(k);
                 0.01 * (1.3 * c.x + 0.7 * c.y).sin()
             })
             .collect();
-        let lags = bridge_sigma(&g, &all, &ripple);
+        let lags = bridge_sigma(&g, &all, &ripple, &StatisticsConfig::default());
         assert!(lags[0] > 0.002, "{lags:?}");
     }
 }

@@ -143,28 +143,6 @@ pub struct PlateFindings {
     pub level_of_detection_m: f32,
 }
 
-/// Below this many points a cell's median is not used for the reference.
-const MIN_REFERENCE_POINTS: usize = 5;
-/// A cell tested for two layers holds at least this many points.
-const MIN_LAYER_TEST_POINTS: usize = 20;
-/// Doubled patches of fewer cells are stray (a stiffener's flange in one cell).
-const MIN_DOUBLE_PATCH_CELLS: usize = 2;
-/// Each layer of a double surface holds at least this share of the cell's points.
-const MIN_LAYER_SHARE: f32 = 0.2;
-/// The depth of a region is read from a quadratic through at least this many points around its
-/// deepest cell.
-const MIN_FIT_POINTS: usize = 40;
-/// A region's depth fit is repeated at up to about this many places where the plate does not
-/// deviate, and counts their scatter with at least this many.
-const CALIBRATION_FITS: usize = 48;
-const MIN_CALIBRATION_FITS: usize = 12;
-/// A region's depth clears its level of detection by this many of its standard errors to be
-/// reported.
-const DETECTION_SE: f32 = 3.0;
-/// A cell where more than this share of the plate's points face another way holds another
-/// structure's points (within a plate, noise leaves ~0 facing away; a face plate's cell ~0.5–1).
-const MAX_AWAY_SHARE: f32 = 0.25;
-
 pub fn analyse(plate: &PlatePoints, tank_points: &[Vec3], cfg: &FindingsConfig) -> PlateFindings {
     let (uv, d) = plate.project(&plate.points, tank_points);
     let coarse = Grid::covering(&uv, cfg.reference_cell_m);
@@ -175,12 +153,12 @@ pub fn analyse(plate: &PlatePoints, tank_points: &[Vec3], cfg: &FindingsConfig) 
     let mut layers: Vec<Option<f32>> = vec![None; coarse.len()];
     for (k, m) in median.iter_mut().enumerate() {
         let n = buckets.of(k).len();
-        if n < MIN_REFERENCE_POINTS {
+        if n < cfg.statistics.reference_min_points {
             continue;
         }
         let mut v = values(k);
         *m = quantile(&mut v, 0.5);
-        if n >= MIN_LAYER_TEST_POINTS {
+        if n >= cfg.statistics.layer_test_min_points {
             layers[k] = two_layers(&mut v, cfg);
         }
     }
@@ -220,7 +198,7 @@ pub fn analyse(plate: &PlatePoints, tank_points: &[Vec3], cfg: &FindingsConfig) 
     let mut doubled = vec![false; coarse.len()];
     for &k in patches
         .iter()
-        .filter(|c| c.len() >= MIN_DOUBLE_PATCH_CELLS)
+        .filter(|c| c.len() >= cfg.statistics.double_min_patch_cells)
         .flatten()
     {
         doubled[k] = true;
@@ -295,7 +273,7 @@ pub fn analyse(plate: &PlatePoints, tank_points: &[Vec3], cfg: &FindingsConfig) 
             }
         })
         .collect();
-    bridge(&coarse, &known, &mut reference);
+    bridge(&coarse, &known, &mut reference, cfg.statistics.bridge_iterations);
     let deviation = deviation_from(&reference);
     let cell_deviation = medians_of(&deviation);
     let threshold_m = cfg.detection_threshold_m.unwrap_or_else(|| {
@@ -318,6 +296,7 @@ pub fn analyse(plate: &PlatePoints, tank_points: &[Vec3], cfg: &FindingsConfig) 
         fine_buckets: &fine_buckets,
         deviation: &deviation,
         cell_deviation: &cell_deviation,
+        cfg: &cfg.statistics,
     });
     // A cell is beyond where its median clears the plate's threshold, clear of the plate's edges
     // where another structure stands; a region of them is a deformation where its depth clears
@@ -340,7 +319,7 @@ pub fn analyse(plate: &PlatePoints, tank_points: &[Vec3], cfg: &FindingsConfig) 
                     && known[coarse.cell_of(fine.centre(k))]
             })
             .collect();
-        let step = (all.len() / CALIBRATION_FITS).max(1);
+        let step = (all.len() / cfg.statistics.calibration_fits).max(1);
         all.iter().step_by(step).map(|&k| fine.centre(k)).collect()
     };
     let on_plane = |a: f32, b: f32, off: f32| {
@@ -351,6 +330,7 @@ pub fn analyse(plate: &PlatePoints, tank_points: &[Vec3], cfg: &FindingsConfig) 
         grid: &fine,
         uv: &uv,
         deviation: &deviation,
+        min_points: cfg.statistics.depth_fit_min_points,
     };
     let mut regions = Vec::new();
     // The calibration's scatter by fit radius (in quarter cells).
@@ -389,12 +369,12 @@ pub fn analyse(plate: &PlatePoints, tank_points: &[Vec3], cfg: &FindingsConfig) 
                 .filter(|v| v.is_finite())
                 .unwrap_or(0.0);
             // Reported only where its depth clears the level of detection there by
-            // [`DETECTION_SE`] of its own standard errors (the registration term is in the level
+            // `statistics.detection_standard_errors` of its own standard errors (the registration term is in the level
             // once): a plate holds hundreds of candidate regions, and at 1.96 a few of them would
             // clear it by chance.
             let clears = |fit_se: f32| {
                 let depth_se = (fit_se * fit_se + reference_se * reference_se).sqrt();
-                (depth.abs() - DETECTION_SE * depth_se > level_of_detection_m).then_some(depth_se)
+                (depth.abs() - cfg.statistics.detection_standard_errors * depth_se > level_of_detection_m).then_some(depth_se)
             };
             if clears(fit_se).is_none() {
                 continue;
@@ -408,7 +388,7 @@ pub fn analyse(plate: &PlatePoints, tank_points: &[Vec3], cfg: &FindingsConfig) 
                     .iter()
                     .filter_map(|&c| Some(local_fit(&around, c, radius)?.q[0] as f32))
                     .collect();
-                if s.len() < MIN_CALIBRATION_FITS {
+                if s.len() < cfg.statistics.min_calibration_fits {
                     return 0.0;
                 }
                 let m = quantile(&mut s, 0.5);
@@ -525,13 +505,13 @@ fn threshold(mut residuals: Vec<f32>, cfg: &FindingsConfig) -> f32 {
 
 /// The separation of two layers in a cell's distances, if they are two: the split of the sorted
 /// values with the largest between-layer variance (Otsu's), each side holding at least
-/// [`MIN_LAYER_SHARE`], the means far enough apart in metres and in the layers' own σ.
+/// `statistics.min_layer_share`, the means far enough apart in metres and in the layers' own σ.
 fn two_layers(values: &mut [f32], cfg: &FindingsConfig) -> Option<f32> {
     values.sort_unstable_by(f32::total_cmp);
     let n = values.len();
     let total: f64 = values.iter().map(|&v| v as f64).sum();
     let total_sq: f64 = values.iter().map(|&v| (v as f64).powi(2)).sum();
-    let min_side = ((n as f32 * MIN_LAYER_SHARE).ceil() as usize).max(1);
+    let min_side = ((n as f32 * cfg.statistics.min_layer_share).ceil() as usize).max(1);
     let mut below = 0.0f64;
     let mut best: Option<(f64, f64, f64)> = None; // (between-layer variance, mean low, mean high)
     for k in 1..n {
@@ -583,7 +563,7 @@ fn cell_medians(
     (0..grid.len())
         .map(|k| {
             let b = buckets.of(k);
-            if b.len() < cfg.min_cell_points.min(MIN_REFERENCE_POINTS) || masked(k) {
+            if b.len() < cfg.min_cell_points.min(cfg.statistics.reference_min_points) || masked(k) {
                 return f32::NAN;
             }
             let mut v: Vec<f32> = b.iter().map(|&i| values[i as usize]).collect();
@@ -596,8 +576,7 @@ fn cell_medians(
 /// known ones: Gauss–Seidel on the biharmonic equation (the shape of a thin plate bent through
 /// the known cells), the membrane (mean of the neighbours) where the 13-cell stencil leaves the
 /// plate.
-fn bridge(grid: &Grid, known: &[bool], values: &mut [f32]) {
-    const ITERATIONS: usize = 400;
+fn bridge(grid: &Grid, known: &[bool], values: &mut [f32], iterations: usize) {
     let unknown: Vec<usize> = (0..grid.len())
         .filter(|&k| !known[k] && values[k].is_finite())
         .collect();
@@ -607,7 +586,7 @@ fn bridge(grid: &Grid, known: &[bool], values: &mut [f32]) {
             .then(|| v[(y * nx + x) as usize])
             .filter(|v| v.is_finite())
     };
-    for _ in 0..ITERATIONS {
+    for _ in 0..iterations {
         for &k in &unknown {
             let (x, y) = ((k % grid.nx) as i64, (k / grid.nx) as i64);
             let ring = |offsets: [(i64, i64); 4]| -> Option<f32> {
@@ -674,16 +653,19 @@ struct Around<'a> {
     grid: &'a Grid,
     uv: &'a [Vec2],
     deviation: &'a [f32],
+    /// A local fit takes at least this many points.
+    min_points: usize,
 }
 
 /// The points within `radius` of `c` (grown by a quarter at a time, up to 1 m, until there are
-/// [`MIN_FIT_POINTS`]), as offsets from `c` with their deviations; and the radius.
+/// `statistics.depth_fit_min_points`), as offsets from `c` with their deviations; and the radius.
 fn near_points(at: &Around, c: Vec2, mut radius: f32) -> (Vec<(Vec2, f32)>, f32) {
     let Around {
         buckets,
         grid,
         uv,
         deviation,
+        ..
     } = *at;
     let cell = grid.cell_of(c);
     loop {
@@ -693,7 +675,7 @@ fn near_points(at: &Around, c: Vec2, mut radius: f32) -> (Vec<(Vec2, f32)>, f32)
             .map(|&i| (uv[i as usize] - c, deviation[i as usize]))
             .filter(|(p, _)| p.length() <= radius)
             .collect();
-        if near.len() >= MIN_FIT_POINTS || radius >= 1.0 {
+        if near.len() >= at.min_points || radius >= 1.0 {
             return (near, radius);
         }
         radius *= 1.25;
@@ -737,7 +719,7 @@ fn local_fit(at: &Around, c: Vec2, radius: f32) -> Option<LocalFit> {
 
 /// The deepest point of a region around its `centre`, its deviation there, that value's
 /// standard error and the radius fitted: the extreme of a quadratic through the point deviations
-/// within a radius of half the region's (at least [`MIN_FIT_POINTS`] of them), or its value at
+/// within a radius of half the region's (at least `statistics.depth_fit_min_points` of them), or its value at
 /// the centre where the extreme falls farther out than half that radius. The standard error is
 /// the fit's at that point (the residuals' robust σ through the inverse normal matrix), or the
 /// median's where nothing could be fitted.
@@ -782,7 +764,7 @@ fn deepest(around: &Around, centre: Vec2, area_m2: f32, sign: f32) -> (Vec2, f32
 }
 
 /// Per deformation cell: whether it lies within `edge_margin_m` of the plate's edge where
-/// another structure stands on it: a cell where more than [`MAX_AWAY_SHARE`] of the plate's
+/// another structure stands on it: a cell where more than `statistics.max_away_share` of the plate's
 /// points face another way, next to where the plate's own points end (a free edge's face plate,
 /// half its width off the plate; a neighbouring plate at a corner); or near where the plate's
 /// points end, as `ends` says. The points there that face the plate's way are the other
@@ -796,8 +778,6 @@ fn edges(
     ends: Ends,
     cfg: &FindingsConfig,
 ) -> Vec<bool> {
-    /// "Next to": within this many cells.
-    const NEXT_TO: f32 = 2.0;
     let mut facing_away = vec![0u32; fine.len()];
     for &p in away {
         facing_away[fine.cell_of(p)] += 1;
@@ -825,7 +805,7 @@ fn edges(
     let mixture: Vec<bool> = (0..fine.len())
         .map(|k| {
             let away = facing_away[k] as f32;
-            away > MAX_AWAY_SHARE * (away + buckets.of(k).len() as f32)
+            away > cfg.statistics.max_away_share * (away + buckets.of(k).len() as f32)
         })
         .collect();
     // The grid's own border: beyond it the plate has no points.
@@ -870,7 +850,7 @@ fn edges(
     // Next to another structure or the border, within `edge_margin_m`; a wider margin at the
     // border (a stringer deck's) takes a second distance field.
     let next_to: Vec<bool> = (0..fine.len())
-        .map(|k| at_border[k] || (mixture[k] && to_empty[k].min(border[k]) <= NEXT_TO))
+        .map(|k| at_border[k] || (mixture[k] && to_empty[k].min(border[k]) <= cfg.statistics.edge_reach_cells))
         .collect();
     let within = |seeds: &[bool], margin_m: f32| -> Vec<bool> {
         let margin = margin_m / fine.cell;
