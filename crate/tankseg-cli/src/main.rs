@@ -200,7 +200,13 @@ fn print_config(json: bool) {
             return writeln!(out, "{defaults}");
         }
         for p in Config::parameters() {
-            writeln!(out, "{} = {}    ({})", p.key, p.default, p.bound.describe(&p.key))?;
+            writeln!(
+                out,
+                "{} = {}    ({})",
+                p.key,
+                p.default,
+                p.bound.describe(&p.key)
+            )?;
             for line in text::wrapped(&p.description, 92) {
                 writeln!(out, "    {line}")?;
             }
@@ -368,17 +374,16 @@ fn share(a: ShareArgs) -> Result<(), Failure> {
     let keep = bundle::decimate(cloud.points.len(), a.points);
     let labels = &outcome.segmentation.labels;
     let mut bytes = Vec::new();
-    bundle::write(
-        &mut bytes,
-        meta,
-        cloud.offset,
-        &cloud.points,
-        &labels.label,
-        &labels.instance,
-        Some(&outcome.segmentation.findings.deviation),
-        &keep,
-    )
-    .map_err(|e| Failure::writing(&a.out, e))?;
+    let labelled = tankseg_formats::Labelled {
+        offset: cloud.offset,
+        points: &cloud.points,
+        per_point: tankseg_formats::PointLabels {
+            labels: &labels.label,
+            instances: &labels.instance,
+            deviation: Some(&outcome.segmentation.findings.deviation),
+        },
+    };
+    bundle::write(&mut bytes, meta, labelled, &keep).map_err(|e| Failure::writing(&a.out, e))?;
     out.write_bytes(&bytes)?;
     eprintln!(
         "wrote {} ({} of {} points, {:.1} MB)",

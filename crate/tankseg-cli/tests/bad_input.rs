@@ -512,7 +512,10 @@ fn the_config_command_lists_the_parameters_and_writes_a_file_that_loads() {
     assert!(o.status.success(), "{}", stderr(&o));
     let json: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
     assert_eq!(json["preprocess"]["neighbours"], 50);
-    assert_eq!(json["findings"]["limits"]["webframe_m"].as_f64().unwrap() as f32, 0.007);
+    assert_eq!(
+        json["findings"]["limits"]["webframe_m"].as_f64().unwrap() as f32,
+        0.007
+    );
     let keys = list.lines().filter(|l| !l.starts_with(' ')).count();
     assert!(keys > 150, "{keys} parameters listed");
     let dir = tempfile::tempdir().unwrap();

@@ -297,9 +297,41 @@ pub fn sampled_quantiles<const N: usize>(
     qs.map(|q| quantile(&mut v, q))
 }
 
-/// Where the bulk of a cloud lies: per axis, the central 90 % of an even sample of its finite
-/// points. Up to 5 % of the points on each side may be anywhere (strays kilometres away, a stuck
-/// return) without moving it: the units check measures it, and strays are told by it.
+/// How much of a cloud's tails a robust extent leaves out, on each side: one of two, so that
+/// every stage that measures a cloud measures it the same way.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Tails {
+    /// 5 %: the bulk, what the cloud is. Up to 5 % of the points on each side may be anywhere
+    /// (strays kilometres away, a stuck return) without moving it: the units check measures it,
+    /// strays are told by it, a plate's width and length are read from it.
+    Bulk,
+    /// 0.1 %: where its points lie, the last few strays aside. Boxes and grids that must hold
+    /// the points (the neighbour grid, the tank's box, the hull's coverage cells, the frame's
+    /// extents) span it.
+    Span,
+}
+
+impl Tails {
+    fn quantiles(self) -> [f32; 2] {
+        match self {
+            Tails::Bulk => [0.05, 0.95],
+            Tails::Span => [0.001, 0.999],
+        }
+    }
+}
+
+/// The robust extent `[lo, hi]` of `value` over `points` (an even sample of [`SAMPLE_POINTS`]).
+pub fn robust_extent(points: &[Vec3], value: impl Fn(Vec3) -> f32, tails: Tails) -> [f32; 2] {
+    sampled_quantiles(points, SAMPLE_POINTS, value, tails.quantiles())
+}
+
+/// [`robust_extent`] along each axis: the box's low and high corners.
+pub fn robust_box(points: &[Vec3], tails: Tails) -> (Vec3, Vec3) {
+    let e = [0, 1, 2].map(|a| robust_extent(points, |p| p[a], tails));
+    (Vec3::from(e.map(|b| b[0])), Vec3::from(e.map(|b| b[1])))
+}
+
+/// Where the bulk of a cloud lies: per axis, its [`Tails::Bulk`] extent over its finite points.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Bulk {
     pub lo: Vec3,
@@ -307,9 +339,6 @@ pub struct Bulk {
 }
 
 impl Bulk {
-    /// The quantiles the bulk spans.
-    pub const QUANTILES: [f32; 2] = [0.05, 0.95];
-
     /// The bulk of `points`' finite points; `None` if there are none.
     pub fn of(points: &[Vec3]) -> Option<Bulk> {
         let finite: Vec<Vec3> = points
@@ -321,12 +350,8 @@ impl Bulk {
         if finite.is_empty() {
             return None;
         }
-        let q =
-            [0, 1, 2].map(|a| sampled_quantiles(&finite, SAMPLE_POINTS, |p| p[a], Self::QUANTILES));
-        Some(Bulk {
-            lo: Vec3::from(q.map(|b| b[0])),
-            hi: Vec3::from(q.map(|b| b[1])),
-        })
+        let (lo, hi) = robust_box(&finite, Tails::Bulk);
+        Some(Bulk { lo, hi })
     }
 
     /// Its largest side, m.

@@ -112,7 +112,11 @@ impl WebSamples {
         let level = self.level.means();
         let points: Vec<(Vec2, Vec2)> = (self.points.into_iter())
             .filter(|&(q, _, d)| {
-                d - level.get(&level_cell_in_plane(q, cfg)).copied().unwrap_or(0.0) > band_m
+                d - level
+                    .get(&level_cell_in_plane(q, cfg))
+                    .copied()
+                    .unwrap_or(0.0)
+                    > band_m
             })
             .map(|(q, m, _)| (q, m))
             .collect();
@@ -309,7 +313,6 @@ impl StiffenerWebs {
 #[cfg(test)]
 mod tests {
     use super::*;
-
 
     /// The plate's band: every web point in these tests stands above it.
     const BAND_M: f32 = 0.03;

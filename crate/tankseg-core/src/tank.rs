@@ -2,7 +2,7 @@
 //! stringer decks.
 
 use crate::class::Class;
-use crate::geometry::{sampled_quantiles, Plane, SAMPLE_POINTS};
+use crate::geometry::{robust_extent, Plane, Tails};
 use glam::{DVec3, Vec3};
 use serde::{Deserialize, Serialize};
 
@@ -285,9 +285,7 @@ pub struct TankBox {
 
 impl TankBox {
     pub fn new(tank: &TankCloud, hull: &Hull) -> TankBox {
-        let bounds = [0, 1, 2].map(|axis| {
-            sampled_quantiles(&tank.points, SAMPLE_POINTS, |p| p[axis], [0.001, 0.999])
-        });
+        let bounds = [0, 1, 2].map(|axis| robust_extent(&tank.points, |p| p[axis], Tails::Span));
         // Where a cardinal plane crosses its axis at the frame origin.
         let plane_at = |s: HullSurface, axis: usize| {
             hull.get(s)

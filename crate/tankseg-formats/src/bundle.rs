@@ -7,7 +7,7 @@
 //! really there before anything is allocated, and inflation is capped at the size the header
 //! announces.
 
-use crate::FormatError;
+use crate::{FormatError, Labelled, PointLabels};
 use glam::{DVec3, Vec3};
 use serde::{Deserialize, Serialize};
 
@@ -110,19 +110,24 @@ pub fn decimate(n: usize, budget: usize) -> Vec<u32> {
     order
 }
 
-/// Writes a bundle of the points at `keep` (indices into the cloud; see [`decimate`]); without a
-/// deviation map every point is stored as on no plate.
-#[allow(clippy::too_many_arguments)]
+/// Writes a bundle of `cloud`'s points at `keep` (indices into the cloud; see [`decimate`]);
+/// without a deviation map every point is stored as on no plate.
 pub fn write(
     out: &mut Vec<u8>,
     mut meta: Meta,
-    offset: DVec3,
-    points: &[Vec3],
-    labels: &[u8],
-    instances: &[u16],
-    deviation: Option<&[f32]>,
+    cloud: Labelled,
     keep: &[u32],
 ) -> Result<(), FormatError> {
+    let Labelled {
+        offset,
+        points,
+        per_point:
+            PointLabels {
+                labels,
+                instances,
+                deviation,
+            },
+    } = cloud;
     let world = |i: u32| offset + points[i as usize].as_dvec3();
     let (mut lo, mut hi) = (DVec3::splat(f64::MAX), DVec3::splat(f64::MIN));
     for &i in keep {
@@ -299,17 +304,16 @@ mod tests {
         meta.cad.webframe_spacing_m = "4.85".into();
         let keep = decimate(points.len(), 4000);
         let mut out = Vec::new();
-        write(
-            &mut out,
-            meta,
+        let cloud = Labelled {
             offset,
-            &points,
-            &labels,
-            &instances,
-            Some(&deviation),
-            &keep,
-        )
-        .unwrap();
+            points: &points,
+            per_point: PointLabels {
+                labels: &labels,
+                instances: &instances,
+                deviation: Some(&deviation),
+            },
+        };
+        write(&mut out, meta, cloud, &keep).unwrap();
         out
     }
 

@@ -1,7 +1,7 @@
 //! The files of the result on screen: what the page downloads and shares, and the bundles it
 //! opens.
 
-use tankseg_formats::{bundle, FormatError, LabelsFormat};
+use tankseg_formats::{bundle, FormatError, Labelled, LabelsFormat, PointLabels};
 use tankseg_viewer::scene::Scene;
 
 /// The scene's labels as a file (input order and coordinates): the contract's labels PLY, or
@@ -14,13 +14,22 @@ pub fn labels_file(scene: &Scene, format: LabelsFormat) -> Result<Vec<u8>, Forma
         format,
         scene.offset(),
         scene.points(),
-        tankseg_formats::PointLabels {
+        labelled(scene).per_point,
+    )?;
+    Ok(out.into_inner())
+}
+
+/// The scene's cloud and labels, as the writers take them.
+fn labelled(scene: &Scene) -> Labelled<'_> {
+    Labelled {
+        offset: scene.offset(),
+        points: scene.points(),
+        per_point: PointLabels {
             labels: scene.labels(),
             instances: scene.instances(),
             deviation: scene.deviation(),
         },
-    )?;
-    Ok(out.into_inner())
+    }
 }
 
 /// A results bundle (docs/bundle-format.md) of the scene, decimated to `budget` points.
@@ -31,16 +40,7 @@ pub fn bundle_file(
 ) -> Result<Vec<u8>, FormatError> {
     let keep = bundle::decimate(scene.labels().len(), budget.max(1));
     let mut out = Vec::new();
-    bundle::write(
-        &mut out,
-        meta,
-        scene.offset(),
-        scene.points(),
-        scene.labels(),
-        scene.instances(),
-        scene.deviation(),
-        &keep,
-    )?;
+    bundle::write(&mut out, meta, labelled(scene), &keep)?;
     Ok(out)
 }
 

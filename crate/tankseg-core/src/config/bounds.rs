@@ -70,7 +70,11 @@ pub struct ConfigError {
 
 impl fmt::Display for ConfigError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{} must be {} (got {})", self.key, self.must_be, self.got)
+        write!(
+            f,
+            "{} must be {} (got {})",
+            self.key, self.must_be, self.got
+        )
     }
 }
 
@@ -218,9 +222,5 @@ pub(crate) use section;
 
 /// A doc comment's lines as one paragraph.
 pub fn doc_text(lines: &[&str]) -> String {
-    lines
-        .iter()
-        .map(|l| l.trim())
-        .collect::<Vec<_>>()
-        .join(" ")
+    lines.iter().map(|l| l.trim()).collect::<Vec<_>>().join(" ")
 }

@@ -148,7 +148,6 @@ impl DistortionLimits {
     }
 }
 
-
 section! {
     /// The counts and levels the findings' statistics rest on: how many points or cells make an
     /// estimate, and how far it must clear its uncertainty (ours, all of them).

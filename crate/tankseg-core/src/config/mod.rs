@@ -176,7 +176,11 @@ mod tests {
             }
         }
         let mut file = Vec::new();
-        leaves(&serde_json::to_value(Config::default()).unwrap(), "", &mut file);
+        leaves(
+            &serde_json::to_value(Config::default()).unwrap(),
+            "",
+            &mut file,
+        );
         let mut declared: Vec<String> = Config::parameters().into_iter().map(|p| p.key).collect();
         file.sort();
         declared.sort();

@@ -325,7 +325,6 @@ section! {
     }
 }
 
-
 section! {
     /// How a hull plate's stiffener webs are traced ([`crate::stiffener_webs`]; ours, all of them).
     #[derive(Copy)]

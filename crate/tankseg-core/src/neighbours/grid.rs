@@ -2,7 +2,7 @@
 //! running fastest, so a block of cells is a few contiguous runs of points and a search reads
 //! flat arrays with no hashing. Cells are about the typical k-th neighbour distance.
 
-use crate::geometry::{floor_i32, sampled_quantiles};
+use crate::geometry::{floor_i32, robust_box, Tails};
 use glam::{IVec3, Vec3};
 use rayon::prelude::*;
 use rustc_hash::FxHashMap as HashMap;
@@ -39,11 +39,10 @@ impl Grid {
     /// search looks); `k` sets the cell size. Cells holding more than `dense` points are listed.
     pub fn sort(points: &[Vec3], k: usize, reach_m: f32, dense: usize) -> Binned {
         let n = points.len();
-        // The grid spans the cloud's bulk (a stray return a kilometre away must not blow it up).
-        let bounds =
-            [0, 1, 2].map(|axis| sampled_quantiles(points, 500_000, |p| p[axis], [0.0005, 0.9995]));
-        let lo = Vec3::from(bounds.map(|b| b[0])) - reach_m;
-        let hi = Vec3::from(bounds.map(|b| b[1])) + reach_m;
+        // The grid spans the cloud's robust span (a stray return a kilometre away must not blow
+        // it up).
+        let (lo, hi) = robust_box(points, Tails::Span);
+        let (lo, hi) = (lo - reach_m, hi + reach_m);
         // Finite even for points at ±f32::MAX.
         let extent = (hi - lo).clamp(Vec3::splat(0.01), Vec3::splat(1e30));
         let cell = grid_cell(

@@ -4,7 +4,7 @@
 
 use crate::config::Config;
 use crate::error::{Result, TanksegError};
-use crate::geometry::{sampled_quantiles, SAMPLE_POINTS};
+use crate::geometry::{robust_extent, sampled_quantiles, Tails, SAMPLE_POINTS};
 use crate::ransac::{fit_plane, NormalConstraint, Scoring};
 use crate::stages::{hopper, Context};
 use crate::tank::{Side, TankCloud, TankFrame};
@@ -129,7 +129,7 @@ fn estimate(ctx: &mut Context, points: &[Vec3], normals: &[Vec3]) -> Result<Tank
 
     // The longitudinal axis is the one along which the cloud extends further.
     let extent = |value: &dyn Fn(Vec3) -> f32| {
-        let [hi, lo] = sampled_quantiles(points, SAMPLE_POINTS, value, [0.995, 0.005]);
+        let [lo, hi] = robust_extent(points, value, Tails::Span);
         hi - lo
     };
     let (ea, eb, ez) = (

@@ -6,7 +6,7 @@
 //! tank frame (Sec. II-B2).
 
 use crate::config::{Config, HopperConfig};
-use crate::geometry::{sampled_quantiles, Bulk, SAMPLE_POINTS};
+use crate::geometry::{robust_extent, Tails};
 use crate::ransac::{fit_plane, NormalConstraint, PlaneFit, Scoring};
 use crate::stages::{hull, Context};
 use crate::tank::{Hull, Side, Surface, TankBox, TankCloud};
@@ -86,8 +86,7 @@ pub fn run(ctx: &mut Context, tank: &TankCloud, hull: &Hull) -> Option<Surface> 
         .map(|&i| tank.points[i as usize])
         .collect();
     let extent = |along: Vec3| {
-        let [lo, hi] =
-            sampled_quantiles(&inliers, SAMPLE_POINTS, |p| p.dot(along), Bulk::QUANTILES);
+        let [lo, hi] = robust_extent(&inliers, |p| p.dot(along), Tails::Bulk);
         hi - lo
     };
     let width_m = extent(fit.plane.normal.cross(Vec3::X).normalize_or_zero());

@@ -5,18 +5,18 @@
 
 use crate::config::Config;
 use crate::error::{Result, TanksegError};
-use crate::geometry::{quantile, sampled_quantiles, Plane, SAMPLE_POINTS};
+use crate::geometry::{quantile, robust_extent, Plane, Tails};
 use crate::ransac::{fit_plane, Concentration, NormalConstraint, Scoring};
 use crate::stages::Context;
 use crate::tank::{Hull, HullSurface, Side, Surface, TankCloud};
 use glam::Vec3;
 use rayon::prelude::*;
 
-/// The central 98 % of the cloud along each tank axis, m.
+/// The cloud's robust span along each tank axis, m.
 pub type CloudExtent = [[f32; 2]; 3];
 
 pub fn cloud_extent(tank: &TankCloud) -> CloudExtent {
-    [0, 1, 2].map(|a| sampled_quantiles(&tank.points, SAMPLE_POINTS, |p| p[a], [0.01, 0.99]))
+    [0, 1, 2].map(|a| robust_extent(&tank.points, |p| p[a], Tails::Span))
 }
 
 /// Share of the cells of the cloud's extent across direction `out` holding an inlier.

@@ -5,6 +5,7 @@
 //! labels match what a person would paint.
 
 use crate::class::Class;
+use crate::config::StiffenerWebConfig;
 use crate::error::{Result, TanksegError};
 use crate::footprint::Footprint;
 use crate::geometry::Plane;
@@ -12,7 +13,6 @@ use crate::member::Member;
 use crate::progress::{Stage, WorkCounter};
 use crate::stages::preprocess::Preprocessed;
 use crate::stages::Context;
-use crate::config::StiffenerWebConfig;
 use crate::stiffener_webs::{LevelSums, Mergeable, StiffenerWebs, WebSamples};
 use crate::tank::{Hull, StringerDeck, Surface, TankCloud, Webframe};
 use glam::Vec3;

@@ -312,7 +312,9 @@ fn say_unconfirmed(ctx: &mut Context, mut rejected: Vec<Rejected>, decks: &[Stri
         .collect();
     let typical = crate::geometry::quantile(&mut counts, 0.5);
     // A plate of a few stray points is no deck missed; without a confirmed deck, any peak is said.
-    let enough = |r: &Rejected| !typical.is_finite() || r.points as f32 >= ctx.cfg.stringers.unconfirmed_min_share * typical;
+    let enough = |r: &Rejected| {
+        !typical.is_finite() || r.points as f32 >= ctx.cfg.stringers.unconfirmed_min_share * typical
+    };
     rejected.retain(|r| enough(r) && decks.iter().all(|d| (d.z - r.z).abs() > near));
     rejected.sort_by_key(|r| std::cmp::Reverse(r.points));
     let mut said: Vec<f32> = Vec::new();

@@ -356,7 +356,9 @@ mod tests {
         // A plane is predicted exactly at every lag; a ripple is not.
         let all = vec![true; g.len()];
         let plane: Vec<f32> = (0..g.len()).map(|k| g.centre(k).x * 0.01).collect();
-        assert!(bridge_sigma(&g, &all, &plane, &StatisticsConfig::default()).iter().all(|&s| s < 1e-6));
+        assert!(bridge_sigma(&g, &all, &plane, &StatisticsConfig::default())
+            .iter()
+            .all(|&s| s < 1e-6));
         let ripple: Vec<f32> = (0..g.len())
             .map(|k| {
                 let c = g.centre(k);
