@@ -172,6 +172,48 @@ impl Grid {
         self.row(c.x, c.x, c.y, c.z)
     }
 
+    /// The grid position of the point of `sorted` (the points in grid order) nearest to `p`, with
+    /// its squared distance, among the 27 cells around `p`: exact where that point lies within a
+    /// cell's width of `p`. A neighbouring cell is searched only if it is nearer than the nearest
+    /// point yet.
+    pub fn nearest(&self, sorted: &[Vec3], p: Vec3) -> Option<(f32, usize)> {
+        let q = (p - self.origin) / self.cell;
+        let c = IVec3::new(floor_i32(q.x), floor_i32(q.y), floor_i32(q.z));
+        let mut best: Option<(f32, usize)> = None;
+        let scan = |c: IVec3, best: &mut Option<(f32, usize)>| {
+            if c.cmplt(IVec3::ZERO).any() || c.cmpge(self.dims).any() {
+                return;
+            }
+            for j in self.cell_points(c) {
+                let d2 = sorted[j].distance_squared(p);
+                if best.is_none_or(|(b2, _)| d2 < b2) {
+                    *best = Some((d2, j));
+                }
+            }
+        };
+        scan(c, &mut best);
+        let f = q - c.as_vec3();
+        let gap = |d: i32, f: f32| match d {
+            -1 => f * self.cell,
+            1 => (1.0 - f) * self.cell,
+            _ => 0.0,
+        };
+        for dz in -1..=1 {
+            for dy in -1..=1 {
+                for dx in -1..=1 {
+                    if (dx, dy, dz) == (0, 0, 0) {
+                        continue;
+                    }
+                    let near2 = gap(dx, f.x).powi(2) + gap(dy, f.y).powi(2) + gap(dz, f.z).powi(2);
+                    if best.is_none_or(|(d2, _)| near2 < d2) {
+                        scan(c + IVec3::new(dx, dy, dz), &mut best);
+                    }
+                }
+            }
+        }
+        best
+    }
+
     /// The k-th neighbour distance the density around cell `c` suggests: its points and its
     /// neighbours' spread over a surface crossing them.
     pub fn local_kth(&self, c: IVec3, k: usize, reach_m: f32) -> f32 {

@@ -5,7 +5,9 @@
 //!
 //! In three parts, as a spatial index is usually split: [`grid`] builds the index (a dense voxel
 //! grid, counting-sorted), [`search`] answers the points of one cell at a time, [`sums`] turns a
-//! point's k nearest into its statistics.
+//! point's k nearest into its statistics. The same grid answers the other query the pipeline makes,
+//! the nearest point to a point of another cloud ([`NearestIndex`], for labelling every point of a
+//! scan from its segmented sample).
 //!
 //! The search is exact: a cell's candidates hold every point within R of each point of the cell,
 //! so a point with at least k of them within R has its true k nearest among them. The few with
@@ -67,6 +69,52 @@ pub struct NeighbourStats {
     /// The points not searched, each with the point it coincides with (input indices): a copy's
     /// neighbourhood is that point's.
     pub copies: Vec<(u32, u32)>,
+}
+
+/// Points indexed for nearest-point queries from anywhere (the points of another cloud): the
+/// grid the k-nearest search reads, over the same cells, its points kept in grid order.
+pub struct NearestIndex {
+    grid: Grid,
+    sorted: Vec<Vec3>,
+    /// Input index of the point at each grid position.
+    pub order: Vec<u32>,
+}
+
+impl NearestIndex {
+    /// The index of `points`, its cells sized for the k-nearest search of `k` within `reach_m`
+    /// (about ten points to a cell of a surface at k = 50).
+    pub fn new(points: &[Vec3], k: usize, reach_m: f32) -> NearestIndex {
+        let binned = Grid::sort(points, k, reach_m, usize::MAX);
+        let sorted = binned
+            .order
+            .par_iter()
+            .map(|&i| points[i as usize])
+            .collect();
+        NearestIndex {
+            grid: binned.grid,
+            sorted,
+            order: binned.order,
+        }
+    }
+
+    /// The grid position of the point nearest to `p` and its squared distance, if one lies in the
+    /// cells around `p` (exact within a cell's width of it).
+    pub fn nearest(&self, p: Vec3) -> Option<(f32, usize)> {
+        self.grid.nearest(&self.sorted, p)
+    }
+
+    /// Where `p` falls in the grid's order of cells (queries made in this order read the index's
+    /// memory in runs).
+    pub fn cell_order(&self, p: Vec3) -> usize {
+        self.grid
+            .coords(p)
+            .map_or(usize::MAX, |c| self.grid.index(c))
+    }
+
+    /// The side of a cell, m: the distance within which a nearest point is found exactly.
+    pub fn cell_m(&self) -> f32 {
+        self.grid.cell
+    }
 }
 
 /// Points per unit of parallel work.
