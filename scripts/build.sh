@@ -56,6 +56,21 @@ grep -q 'shared: *true' dist/pkg/threads/tankseg_wasm.js \
 cp index.html manifest.webmanifest dist/
 cp -r web dist/web
 rm dist/web/sw.js
+# The page's own modules in the order the standalone report loads them (web/share.js): app.js and
+# what it imports, leaves first, read from their import lines.
+python3 - <<'PY'
+import json, re
+order, seen = [], set()
+def visit(name):
+    if name in seen:
+        return
+    seen.add(name)
+    for dep in re.findall(r"^import .* from '\./([\w-]+)\.js';$", open(f'web/{name}.js').read(), re.M):
+        visit(dep)
+    order.append(f'web/{name}.js')
+visit('app')
+json.dump(order, open('dist/web/modules.json', 'w'))
+PY
 # The service worker at the root (its scope is the whole app), with this build's file list and a
 # version that changes whenever any file does.
 files=$(cd dist && find . -type f ! -name '*.d.ts' | sed 's|^\./||' | sort)

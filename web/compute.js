@@ -50,7 +50,7 @@ function onWorkerMessage(m) {
       badge.title = m.threaded ? 'The pipeline runs on rayon threads in Web Workers' : `One thread: ${m.why}`;
       $('thread-note').textContent = m.threaded ? '' : `Running on one thread: ${m.why}. Segmentation is slower; results are the same.`;
       $('thread-note').hidden = m.threaded;
-      setStatus(document.body.dataset.state === 'running' ? 'running' : 'idle');
+      setStatus(state.status === 'running' ? 'running' : 'idle');
       if (!state.result && !state.job) runDemo();
       else if (state.job && state.job.retry) post(state.job.retry);
       break;

@@ -1,17 +1,14 @@
 // The inspection findings: deformations graded against the permissible distortion limits (editable,
 // remembered, carried by bundles), coverage and its holes, scan-quality warnings; clicking one
-// flies the camera to it and marks it; the findings CSV. The report's deformations are regraded
-// here whenever the limits change, so the table, report.json, the CSV and a bundle agree.
+// flies the camera to it and marks it; the findings CSV. The viewer's report is regraded whenever
+// the limits change, so the table, report.json, the CSV and a bundle agree.
 
 import { $, state, store } from './state.js';
 import { requestRender } from './view.js';
 import { baseName, csvText, download, fillRows } from './panel.js';
 
-/// The limits table from the page module: [{key, name, surfaces, limit_m}].
-let limitTable = [];
-
 export function loadLimits(page) {
-  limitTable = JSON.parse(page.limit_table());
+  state.limits = JSON.parse(page.limit_table());
 }
 
 const mm = (m) => (m * 1000).toFixed(0);
@@ -21,7 +18,7 @@ const signedMm = (m) => `${m >= 0 ? '+' : '−'}${Math.abs(m * 1000).toFixed(0)}
 /// number (the input shows it is not, and the note says which value grades).
 function limits() {
   const bad = [];
-  const values = Object.fromEntries(limitTable.map((l) => {
+  const values = Object.fromEntries(state.limits.map((l) => {
     const input = $(`limit-${l.key}`);
     const v = Number(input.value);
     const ok = input.value.trim() !== '' && Number.isFinite(v) && v > 0;
@@ -33,21 +30,21 @@ function limits() {
   return values;
 }
 
-/// Grades the report's deformations against the limits as typed: the page module grades them by
+/// Grades the report's deformations against the limits as typed: the viewer grades its report by
 /// the pipeline's own rule (a cut-off deformation, which may be deeper, never "within"), in its
 /// order (beyond the limit first, then the deepest).
-export function regrade(report) {
-  report.deformations = JSON.parse(state.page.regrade(JSON.stringify(report), JSON.stringify(limits())));
+function regrade() {
+  state.viewer.regrade(JSON.stringify(limits()));
 }
 
 /// The limits as typed (mm, text), for a bundle.
 export function typedLimits() {
-  return Object.fromEntries(limitTable.map((l) => [l.key, $(`limit-${l.key}`).value]));
+  return Object.fromEntries(state.limits.map((l) => [l.key, $(`limit-${l.key}`).value]));
 }
 
 /// A bundle's limits: shown, read-only.
 export function showSenderLimits(sent) {
-  for (const l of limitTable) {
+  for (const l of state.limits) {
     const input = $(`limit-${l.key}`);
     input.value = sent && sent[l.key] ? sent[l.key] : mm(l.limit_m);
     input.readOnly = true;
@@ -98,8 +95,9 @@ function focus(row, t) {
 
 export function renderFindings() {
   if (!state.result) return;
+  regrade();
   const r = state.result.report;
-  regrade(r);
+  const rule = state.detectionRule;
   const defs = r.deformations;
   const beyond = defs.filter((d) => d.exceeds_limit).length;
   const unverified = defs.filter((d) => d.verifiable === false).length;
@@ -117,7 +115,7 @@ export function renderFindings() {
   $('deformation-note').textContent = (defs.length
     ? 'Depth: + into the tank (webframes: towards the bow, stringer decks: up). Click one to see it. '
     : 'No deformation found on any plate. ')
-    + 'A deformation is where a plate deviates from its undeformed shape beyond its detection threshold (3σ of the scan’s noise on that plate, at least 15 mm) and its depth clears the 95 % level of detection there. '
+    + `A deformation is where a plate deviates from its undeformed shape beyond its detection threshold (${rule.detection_sigmas}σ of the scan’s noise on that plate, at least ${mm(rule.min_detection_m)} mm) and its depth clears the 95 % level of detection there. `
     + '± is the depth’s 95 % uncertainty; “exceeded” holds with it, “cannot be verified” where the limit lies within it.';
 
   const all = holes(r);
@@ -173,7 +171,7 @@ function findingsCsv() {
 
 /// The limits' inputs (remembered between visits) and the deviation legend's scale.
 export function bindFindings() {
-  $('limit-inputs').replaceChildren(...limitTable.map((l) => {
+  $('limit-inputs').replaceChildren(...state.limits.map((l) => {
     const label = document.createElement('label');
     label.textContent = l.name;
     const input = document.createElement('input');

@@ -46,11 +46,10 @@ export function renderPanel() {
   $('side-note').textContent = `Segmented as a ${r.input.side} tank. The side decides which long wall is the outer side shell and where the hopper is, and so which end is fore: a wrong side swaps fore and aft, and the two sides.`;
 
   const rows = spacingRows(r);
-  const symbol = { webframe: 'Δx', stringer: 'Δz' };
   const tableRow = (row) => [
     String(row.index + 1),
     row.position.toFixed(3),
-    row.index ? `${symbol[row.kind]}${row.index} ${row.spacing.toFixed(3)}` : '',
+    row.index ? `${state.spacingSymbols[row.kind]}${row.index} ${row.spacing.toFixed(3)}` : '',
     row.deviation == null ? '' : { text: `${row.deviation >= 0 ? '+' : ''}${row.deviation.toFixed(3)}`, cls: row.out ? 'out' : 'ok' },
     row.inliers.toLocaleString('en'),
     confidenceCell(row.confidence),
@@ -205,12 +204,12 @@ export function drawingValuesFor(result, previous) {
     const { webframe_spacings: w, stringer_spacings: st } = result.truth;
     $('cad-webframe').value = w.length ? w[0].toFixed(2) : '';
     $('cad-stringers').value = st.map((v) => v.toFixed(2)).join(', ');
-    for (const id of DRAWING) $(id).dataset.source = 'truth';
+    for (const id of DRAWING) state.drawingSource[id] = 'truth';
     $('cad-note').textContent = 'Demo tank: the drawing values are the generator’s exact truth.';
   } else if (!(typed && previous && previous.name === result.name)) {
     for (const id of DRAWING) {
       $(id).value = '';
-      $(id).dataset.source = '';
+      delete state.drawingSource[id];
     }
     $('cad-note').textContent = '';
   }
@@ -218,12 +217,12 @@ export function drawingValuesFor(result, previous) {
 
 /// Whether the drawing values shown are the user's own, typed.
 export function drawingValuesTyped() {
-  return DRAWING.some((id) => $(id).dataset.source === 'user');
+  return DRAWING.some((id) => state.drawingSource[id] === 'user');
 }
 
 /// The drawing values the user typed (the bundle's), empty for any they did not.
 export function typedDrawingValues() {
-  const typed = (id) => ($(id).dataset.source === 'user' ? $(id).value : '');
+  const typed = (id) => (state.drawingSource[id] === 'user' ? $(id).value : '');
   return { webframe_spacing_m: typed('cad-webframe'), stringer_spacings_m: typed('cad-stringers'), tolerance_m: $('cad-tolerance').value };
 }
 
@@ -237,7 +236,7 @@ export function bindPanel() {
   };
   for (const id of DRAWING) {
     $(id).oninput = () => {
-      $(id).dataset.source = 'user';
+      state.drawingSource[id] = 'user';
       $('cad-note').textContent = '';
       renderPanel();
     };

@@ -2,7 +2,7 @@
 // replaces the one on screen only when it is complete; errors, cancels and crashes leave the
 // previous one in place.
 
-import { $, state, setStatus, showError, showNotice } from './state.js';
+import { $, state, setResult, setStatus, showError, showNotice } from './state.js';
 import { applyColouring, renderLabels, requestRender } from './view.js';
 import { drawingValuesFor, renderLegend, renderPanel } from './panel.js';
 import { renderFindings } from './findings.js';
@@ -15,7 +15,7 @@ export function onResult(m) {
   try {
     state.viewer.set_result(m.positions, m.labels, m.instances, m.deviation ?? undefined, m.offset, m.report);
     show({
-      report: JSON.parse(m.report), name, kind, offset: m.offset,
+      name, kind, offset: m.offset,
       truth: m.truth ? JSON.parse(m.truth) : null, elapsed, memoryBytes: m.memoryBytes,
       intensity: m.intensity, colour: m.colour,
     });
@@ -32,11 +32,11 @@ export function show(r) {
   const counts = new Array(state.classes.length).fill(0);
   viewer.label_counts().forEach((n, code) => { if (n) counts[state.slotOfCode[code]] += n; });
   const previous = state.result;
-  state.result = { ...r, counts, view: undefined };
+  setResult({ ...r, counts, view: undefined });
   if (!state.readOnly) drawingValuesFor(state.result, previous);
   if (r.view) viewer.set_camera_state(new Float64Array(r.view.flat()));
   state.dimensions = JSON.parse(viewer.dimension_labels());
-  const { points_read: read, sampled, points_segmented: segmented } = r.report.input;
+  const { points_read: read, sampled, points_segmented: segmented } = state.result.report.input;
   $('source').textContent = `${r.name}: ${read.toLocaleString('en')} points`
     + (r.shownPoints && r.shownPoints < read ? ` (${r.shownPoints.toLocaleString('en')} shown)` : '')
     + (sampled ? `; above the point budget: an even sample of ${segmented.toLocaleString('en')} segmented, every point labelled` : '');

@@ -14,10 +14,10 @@ export async function isBundle(file) {
 }
 
 /// The page's own modules the report is built from, each imported as written in the others
-/// (`'./state.js'`, or the page module's path), leaves first: their sources are stored as text and
-/// loaded from blob: URLs, with their imports pointed at each other.
+/// (`'./state.js'`, or the page module's path), leaves first (the build lists them, from their
+/// imports, in web/modules.json): their sources are stored as text and loaded from blob: URLs,
+/// with their imports pointed at each other.
 const PAGE_MODULE = 'pkg/page/tankseg_page.js';
-const MODULES = [PAGE_MODULE, ...['state', 'view', 'panel', 'findings', 'results', 'compute', 'share', 'input', 'offline', 'app'].map((m) => `web/${m}.js`)];
 const SPECIFIER = (path) => (path === PAGE_MODULE ? `../${path}` : `./${path.slice('web/'.length)}`);
 
 function base64(bytes) {
@@ -47,6 +47,7 @@ function scriptSafe(text) {
 /// The standalone report: index.html with the styles, modules, viewer wasm and bundle inline, and a
 /// Content-Security-Policy that allows no network request at all.
 async function standaloneReport(bundleBytes, title) {
+  const MODULES = [PAGE_MODULE, ...JSON.parse(await fetchText('web/modules.json'))];
   const [html, css, wasm, ...sources] = await Promise.all([
     fetchText('index.html'),
     fetchText('web/style.css'),
@@ -99,12 +100,11 @@ function escapeHtml(text) {
   return String(text).replace(/[&<>"']/g, (c) => ({ '&': '&amp;', '<': '&lt;', '>': '&gt;', '"': '&quot;', "'": '&#39;' })[c]);
 }
 
-/// The bundle's metadata as the page has it: the report, what the sender typed, the drawing values
-/// and the camera.
+/// The bundle's metadata as the page has it: what the sender typed, the drawing values and the
+/// camera (the viewer adds its report).
 function bundleMeta() {
   const cam = state.viewer.camera_state();
   return {
-    report: state.result.report,
     info: { title: $('share-name').value, vessel: $('share-vessel').value, tank: $('share-tank').value, date: $('share-date').value },
     cad: typedDrawingValues(),
     limits: typedLimits(),
@@ -175,7 +175,7 @@ export async function openBundle(bytes, name) {
   stopWorker();
   state.viewer.show_bundle(opened);
   enterReadOnly(meta);
-  show({ report: meta.report, name, kind: 'bundle', offset, truth: null, elapsed: 0, view: meta.view, shownPoints: meta.cloud.points });
+  show({ name, kind: 'bundle', offset, truth: null, elapsed: 0, view: meta.view, shownPoints: meta.cloud.points });
   return true;
 }
 

@@ -1,5 +1,7 @@
-// The page's one state object, and the page-wide status (busy/idle, errors, notices). Every module
-// reads and changes the page's state here, nowhere else.
+// The page's one state object, and the page-wide status (busy/idle, errors, notices). The page's
+// modules keep their state here, no module variables beside it; the results themselves (the
+// report, its grading) live in the page module's Viewer, and the state asks it for them. The
+// DOM's data attributes only mirror this state for the style sheet and the tests.
 
 export const $ = (id) => document.getElementById(id);
 
@@ -21,6 +23,10 @@ export const state = {
   stages: [],
   slotOfCode: [],
   demo: null,
+  /// The spacings' symbols by kind ({webframe: 'Δx', stringer: 'Δz'}) and the rule deformations
+  /// are found by ({detection_sigmas, min_detection_m}), from the page module.
+  spacingSymbols: {},
+  detectionRule: null,
   /// The compute worker, what it said when ready ({threaded, threads, why}), and the run under
   /// way ({kind, name, started, retry}).
   worker: null,
@@ -28,9 +34,16 @@ export const state = {
   job: null,
   /// The scan last opened, for Run.
   pendingFile: null,
-  /// What is on screen: {report, name, kind ('demo', 'file' or 'bundle'), offset, counts, truth,
-  /// elapsed, memoryBytes, intensity, colour, shownPoints}; it changes only when a new result is
-  /// complete.
+  /// The page's status: 'starting', 'idle', 'running' or 'done' (see setStatus).
+  status: 'starting',
+  /// The permissible distortion limits (from the page module): [{key, name, surfaces, limit_m}].
+  limits: [],
+  /// Where each drawing value shown comes from, by input id: 'truth' (the demo's generator),
+  /// 'user' (typed) or absent.
+  drawingSource: {},
+  /// What is on screen: {name, kind ('demo', 'file' or 'bundle'), offset, counts, truth, elapsed,
+  /// memoryBytes, intensity, colour, shownPoints}, and its `report`, read from the viewer each
+  /// time (see setResult); it changes only when a new result is complete.
   result: null,
   /// A shared result is shown: no Run, no editing, no worker.
   readOnly: false,
@@ -53,8 +66,17 @@ export function loadTables(page) {
   state.hull = state.classes.filter((c) => c.hull);
   state.stages = JSON.parse(page.stage_table());
   state.demo = JSON.parse(page.demo_tank());
+  state.spacingSymbols = JSON.parse(page.spacing_symbols());
+  state.detectionRule = JSON.parse(page.detection_rule());
   const noise = classByKey('noise').slot;
   state.slotOfCode = Array.from({ length: 256 }, (_, code) => state.classes.find((c) => c.code === code)?.slot ?? noise);
+}
+
+/// Puts `r` on screen as the result; its `report` is the viewer's, as graded last: the page keeps
+/// no copy of it.
+export function setResult(r) {
+  state.result = r;
+  Object.defineProperty(r, 'report', { get: () => JSON.parse(state.viewer.report_json()), enumerable: true });
 }
 
 export function classByKey(key) {
@@ -63,6 +85,7 @@ export function classByKey(key) {
 
 /// The page's status: 'starting', 'idle', 'running' or 'done'.
 export function setStatus(s) {
+  state.status = s;
   document.body.dataset.state = s;
   const running = s === 'running';
   $('run').disabled = running || !state.workerInfo;

@@ -307,7 +307,7 @@ fn shapes_that_are_not_tanks() {
     for (name, cloud, expect) in [
         ("box", box_volume, "none of its six hull surfaces is there — bottom: its best plane is no plate: it holds 3"),
         ("sphere", sphere, "none of its six hull surfaces is there — bottom: the best plane found covers only"),
-        ("pipe", pipe, "none of its six hull surfaces is there — bottom: its best plane is no plate: it holds 4"),
+        ("pipe", pipe, "none of its six hull surfaces is there — bottom: the best plane found covers only 29 %"),
         ("terrain", terrain, "no dominant vertical walls: only 0 % of the normals at mid height are horizontal"),
     ] {
         let p = tmp(&dir, &format!("{name}.ply"));

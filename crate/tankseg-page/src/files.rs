@@ -32,12 +32,17 @@ fn labelled(scene: &Scene) -> Labelled<'_> {
     }
 }
 
-/// A results bundle (docs/bundle-format.md) of the scene, decimated to `budget` points.
+/// A results bundle (docs/bundle-format.md) of the scene, decimated to `budget` points: its report
+/// is the scene's, whatever `meta` held.
 pub fn bundle_file(
     scene: &Scene,
     meta: bundle::Meta,
     budget: usize,
 ) -> Result<Vec<u8>, FormatError> {
+    let meta = bundle::Meta {
+        report: serde_json::to_value(scene.report()).expect("a report serialises"),
+        ..meta
+    };
     let keep = bundle::decimate(scene.labels().len(), budget.max(1));
     let mut out = Vec::new();
     bundle::write(&mut out, meta, labelled(scene), &keep)?;
@@ -120,11 +125,7 @@ mod tests {
     #[test]
     fn a_bundle_opens_as_the_same_scene() {
         let s = scene();
-        let meta = bundle::Meta {
-            report: serde_json::to_value(s.report()).unwrap(),
-            ..Default::default()
-        };
-        let bytes = bundle_file(&s, meta, 100_000).unwrap();
+        let bytes = bundle_file(&s, bundle::Meta::default(), 100_000).unwrap();
         let (opened, meta) = open_bundle(&bytes).unwrap();
         assert_eq!(meta.cloud.points, 100_000);
         // The deviation map travels, to its 0.1 mm quantum, NaN off plates.
@@ -157,15 +158,18 @@ mod tests {
             assert!(d < 0.2, "{a:?} vs {b:?}: {d} m apart");
         }
         // A bundle whose report is not a report is refused with a reason.
-        let bad = bundle_file(
-            &s,
-            bundle::Meta {
-                report: serde_json::json!({"hull": 3}),
+        // (a bundle another writer made, its report whatever it wrote)
+        let with_report = |report: serde_json::Value| {
+            let mut out = Vec::new();
+            let meta = bundle::Meta {
+                report,
                 ..Default::default()
-            },
-            1000,
-        )
-        .unwrap();
+            };
+            let keep = bundle::decimate(s.labels().len(), 1000);
+            bundle::write(&mut out, meta, labelled(&s), &keep).unwrap();
+            out
+        };
+        let bad = with_report(serde_json::json!({"hull": 3}));
         let err = open_bundle(&bad).err().unwrap();
         assert!(err.contains("report is not one"), "{err}");
         // A report from before the findings (format 1.x) opens with them empty, there for the page.
@@ -173,15 +177,7 @@ mod tests {
         for key in ["deformations", "coverage", "scan_quality"] {
             old.as_object_mut().unwrap().remove(key);
         }
-        let old = bundle_file(
-            &s,
-            bundle::Meta {
-                report: old,
-                ..Default::default()
-            },
-            1000,
-        )
-        .unwrap();
+        let old = with_report(old);
         let report = open_bundle(&old).unwrap().1.report;
         assert_eq!(report["deformations"], serde_json::json!([]));
         assert_eq!(report["coverage"], serde_json::json!({}));

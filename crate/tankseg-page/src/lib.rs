@@ -13,7 +13,7 @@ pub use files::{bundle_file, labels_file, open_bundle};
 pub use viewer::{read_bundle, OpenedBundle, Viewer};
 
 use tankseg_core::{Class, Stage};
-use tankseg_viewer::scene::Scene;
+use tankseg_viewer::scene::{DimensionKind, Scene};
 use wasm_bindgen::prelude::*;
 
 pub use tankseg_panic::{panic_for_test, take_panic_message};
@@ -45,19 +45,6 @@ pub fn is_bundle(head: &[u8]) -> bool {
     head.starts_with(tankseg_formats::bundle::MAGIC)
 }
 
-/// report.json's deformations graded against `limits_json` (the config's `findings.limits`: a
-/// limit in metres per key) by the pipeline's own rule and in its order (`Report::regrade`), JSON:
-/// the page grades with it whenever its limits inputs change.
-#[wasm_bindgen]
-pub fn regrade(report_json: &str, limits_json: &str) -> Result<String, JsError> {
-    let mut report: tankseg_core::Report = serde_json::from_str(report_json)
-        .map_err(|e| JsError::new(&format!("the report cannot be graded: {e}")))?;
-    let limits: tankseg_core::config::DistortionLimits = serde_json::from_str(limits_json)
-        .map_err(|e| JsError::new(&format!("the limits cannot be read: {e}")))?;
-    report.regrade(&limits);
-    Ok(serde_json::to_string(&report.deformations).expect("deformations serialise"))
-}
-
 /// The run's stages (`key` of `timings_ms`, `name` for progress), in order, JSON.
 #[wasm_bindgen]
 pub fn stage_table() -> String {
@@ -84,6 +71,26 @@ pub fn limit_table() -> String {
         })
         .collect();
     serde_json::Value::Array(rows).to_string()
+}
+
+/// The spacings' symbols by kind (`{"webframe": "Δx", "stringer": "Δz"}`), JSON, as the view's
+/// dimensions write them.
+#[wasm_bindgen]
+pub fn spacing_symbols() -> String {
+    let symbols: serde_json::Map<String, serde_json::Value> = DimensionKind::ALL
+        .iter()
+        .map(|k| (k.key().to_string(), k.symbol().into()))
+        .collect();
+    serde_json::Value::Object(symbols).to_string()
+}
+
+/// The rule a deformation is found by, with the defaults the page runs on (`detection_sigmas`,
+/// `min_detection_m` of the config's findings), JSON: the findings' note says it.
+#[wasm_bindgen]
+pub fn detection_rule() -> String {
+    let f = tankseg_core::config::FindingsConfig::default();
+    serde_json::json!({"detection_sigmas": f.detection_sigmas, "min_detection_m": f.min_detection_m})
+        .to_string()
 }
 
 /// A scene from the worker's result: positions (x, y, z per point relative to `offset`, the input

@@ -252,9 +252,28 @@ impl Viewer {
         files::labels_file(self.shown()?, LabelsFormat::Laz).map_err(js_error)
     }
 
+    /// report.json of the result shown, as graded last (JSON): the page's one report; its tables
+    /// are filled from it, and it is what report.json and bundles carry.
+    pub fn report_json(&self) -> Result<String, JsError> {
+        Ok(serde_json::to_string(self.shown()?.report()).expect("a report serialises"))
+    }
+
+    /// Grades the deformations of the result shown against `limits_json` (the config's
+    /// `findings.limits`: a limit in metres per key), by the pipeline's own rule and in its order.
+    pub fn regrade(&mut self, limits_json: &str) -> Result<(), JsError> {
+        let limits: tankseg_core::config::DistortionLimits = serde_json::from_str(limits_json)
+            .map_err(|e| JsError::new(&format!("the limits cannot be read: {e}")))?;
+        let scene = self
+            .scene
+            .as_mut()
+            .ok_or_else(|| JsError::new("no segmented cloud: segment a scan first"))?;
+        scene.regrade(&limits);
+        Ok(())
+    }
+
     /// A results bundle (docs/bundle-format.md) of the result shown, decimated to `budget`
-    /// points; `meta_json` is its metadata (report, info, drawing values, view) as the page has
-    /// it.
+    /// points, carrying its report; `meta_json` is the rest of its metadata (info, drawing values,
+    /// view) as the page has it.
     pub fn write_bundle(&self, meta_json: &str, budget: usize) -> Result<Vec<u8>, JsError> {
         let meta: bundle::Meta = serde_json::from_str(meta_json)
             .map_err(|e| JsError::new(&format!("bad bundle metadata: {e}")))?;

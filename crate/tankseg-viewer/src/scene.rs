@@ -24,10 +24,20 @@ pub enum DimensionKind {
 }
 
 impl DimensionKind {
+    pub const ALL: [DimensionKind; 2] = [DimensionKind::Webframe, DimensionKind::Stringer];
+
     pub fn key(self) -> &'static str {
         match self {
             DimensionKind::Webframe => "webframe",
             DimensionKind::Stringer => "stringer",
+        }
+    }
+
+    /// The symbol a spacing of this kind is written with, in the view and the tables.
+    pub fn symbol(self) -> &'static str {
+        match self {
+            DimensionKind::Webframe => "Δx",
+            DimensionKind::Stringer => "Δz",
         }
     }
 
@@ -243,6 +253,12 @@ impl Scene {
         &self.report
     }
 
+    /// Grades the report's deformations against `limits` (the pipeline's rule, [`Report::regrade`]):
+    /// the report shown is the one graded, written to report.json and to a bundle.
+    pub fn regrade(&mut self, limits: &tankseg_core::config::DistortionLimits) {
+        self.report.regrade(limits);
+    }
+
     /// The tank frame in local coordinates.
     pub fn frame(&self) -> &TankFrame {
         &self.frame
@@ -415,10 +431,7 @@ fn chain(
     at: impl Fn(f32, f32) -> Vec3,
     labels: &mut Vec<DimensionLabel>,
 ) -> Vec<[Vec3; 2]> {
-    let symbol = match kind {
-        DimensionKind::Webframe => "Δx",
-        DimensionKind::Stringer => "Δz",
-    };
+    let symbol = kind.symbol();
     let mut lines = Vec::new();
     for (i, &p) in positions.iter().enumerate() {
         lines.push([at(p, -TICK_M), at(p, TICK_M)]);

@@ -33,7 +33,7 @@ pub(super) fn seen(
     let away = away_uv
         .iter()
         .zip(away_d)
-        .map(|(&p, &d)| (p, off(d - coarse.interpolate(&reference, p), d)));
+        .map(|(&p, &d)| (p, off(d - coarse.interpolate(reference, p), d)));
     let seen: Vec<Vec2> = facing
         .chain(away)
         .filter(|&(_, off)| off <= cfg.plating_band_m)
@@ -64,7 +64,7 @@ pub(super) fn seen(
             centre: plate.on_plane(
                 c.x,
                 c.y,
-                Some(coarse.interpolate(&reference, c))
+                Some(coarse.interpolate(reference, c))
                     .filter(|v| v.is_finite())
                     .unwrap_or(0.0),
             ),

@@ -128,7 +128,7 @@ pub(super) fn deformations(
                     .any(|n| edge[n] && cell_deviation[n] * sign > threshold_m)
             });
             regions.push(Region {
-                centre: plate.on_plane(at.x, at.y, coarse.interpolate(&reference, at) + depth),
+                centre: plate.on_plane(at.x, at.y, coarse.interpolate(reference, at) + depth),
                 depth_m: depth,
                 area_m2,
                 extent_m: [extent.x, extent.y],
