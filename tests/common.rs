@@ -227,7 +227,7 @@ pub fn doubtful(case: &Case) -> Vec<String> {
     let hull = r
         .hull
         .iter()
-        .filter_map(|(k, v)| v.as_ref().map(|p| (k.clone(), &p.confidence)));
+        .filter_map(|(k, v)| v.as_ref().map(|p| (k.key().to_string(), &p.confidence)));
     let webframes = r.webframes.iter().map(|w| (w.id.clone(), &w.confidence));
     let decks = r
         .stringer_decks

@@ -529,7 +529,7 @@ fn holes_lie_within_the_plates_true_outlines() {
         let mut holes = 0;
         for (key, coverage) in &case.report.coverage {
             for h in &coverage.holes {
-                let (by, d) = inside(key, DVec3::from(h.centre));
+                let (by, d) = inside(key.key(), DVec3::from(h.centre));
                 assert!(
                     d >= -0.03,
                     "a {:.2} m² hole of the {key} lies {:.2} m behind the {by}: {}",

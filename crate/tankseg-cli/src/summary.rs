@@ -150,7 +150,7 @@ fn findings(r: &Report) {
     let mut holes: Vec<(&str, &tankseg_core::report::HoleInfo)> = r
         .coverage
         .iter()
-        .flat_map(|(k, c)| c.holes.iter().map(move |h| (k.as_str(), h)))
+        .flat_map(|(k, c)| c.holes.iter().map(move |h| (k.key(), h)))
         .collect();
     holes.sort_by(|a, b| b.1.area_m2.total_cmp(&a.1.area_m2));
     let covered: Vec<String> = HullSurface::ALL

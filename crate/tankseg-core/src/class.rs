@@ -174,6 +174,53 @@ impl Class {
     }
 }
 
+/// Serialises a type by its `key()` and reads it back by its `from_key`, as report.json writes it;
+/// displays it as its key, and lets it be compared with it (`d.surface == "inner_side"`).
+macro_rules! by_key {
+    ($t:ty, $what:literal) => {
+        impl serde::Serialize for $t {
+            fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+                s.serialize_str(self.key())
+            }
+        }
+
+        impl<'de> serde::Deserialize<'de> for $t {
+            fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+                let key = String::deserialize(d)?;
+                <$t>::from_key(&key)
+                    .ok_or_else(|| serde::de::Error::custom(format!("unknown {} `{key}`", $what)))
+            }
+        }
+
+        impl std::fmt::Display for $t {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(self.key())
+            }
+        }
+
+        impl PartialEq<str> for $t {
+            fn eq(&self, key: &str) -> bool {
+                self.key() == key
+            }
+        }
+
+        impl PartialEq<&str> for $t {
+            fn eq(&self, key: &&str) -> bool {
+                self.key() == *key
+            }
+        }
+
+        impl PartialEq<String> for $t {
+            fn eq(&self, key: &String) -> bool {
+                self.key() == key
+            }
+        }
+    };
+}
+pub(crate) use by_key;
+
+by_key!(Class, "class");
+
 /// One row of [`Class::table`].
 #[derive(Clone, Debug, Serialize)]
 pub struct ClassInfo {
@@ -213,5 +260,37 @@ mod tests {
             assert_eq!(h.key(), h.class().key());
         }
         assert_eq!(Class::Webframe.hull_surface(), None);
+    }
+
+    /// Classes and hull surfaces are written and read by their keys, as report.json has them, in
+    /// maps too (ordered by key), and a key no class has is refused naming it.
+    #[test]
+    fn keys_are_what_report_json_writes_and_reads() {
+        use crate::HullSurface;
+        use std::collections::BTreeMap;
+        assert_eq!(
+            serde_json::to_string(&Class::StringerDeck).unwrap(),
+            "\"stringer_deck\""
+        );
+        let map: BTreeMap<HullSurface, u8> = HullSurface::ALL.iter().map(|&h| (h, 1)).collect();
+        let json = serde_json::to_string(&map).unwrap();
+        assert!(
+            json.starts_with("{\"aft_bulkhead\":1,\"bottom\":1,"),
+            "{json}"
+        );
+        let back: BTreeMap<HullSurface, u8> = serde_json::from_str(&json).unwrap();
+        assert_eq!(back, map);
+        assert_eq!(back["inner_side"], 1);
+        for c in Class::ALL {
+            let json = serde_json::to_string(&c).unwrap();
+            assert_eq!(serde_json::from_str::<Class>(&json).unwrap(), c);
+            assert!(c == c.key());
+            assert_eq!(format!("{c}"), c.key());
+        }
+        let e = serde_json::from_str::<HullSurface>("\"webframe\"").unwrap_err();
+        assert!(
+            e.to_string().contains("unknown hull surface `webframe`"),
+            "{e}"
+        );
     }
 }

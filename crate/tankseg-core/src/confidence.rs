@@ -13,6 +13,7 @@ use crate::config::ConfidenceConfig;
 use crate::geometry::{quantile, Plane};
 use crate::stages::findings::Coverage;
 use crate::tank::{Hull, HullSurface, StringerDeck, Surface, TankBox, TankCloud, Webframe};
+use crate::Class;
 use glam::Vec3;
 
 /// A member's confidence: 1 with no doubt, each doubt lowering it by its factor.
@@ -45,27 +46,12 @@ impl Confidence {
     }
 }
 
-/// Kinds of member a peak or a pattern can suggest.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum MemberKind {
-    Webframe,
-    StringerDeck,
-}
-
-impl MemberKind {
-    pub fn key(self) -> &'static str {
-        match self {
-            MemberKind::Webframe => "webframe",
-            MemberKind::StringerDeck => "stringer_deck",
-        }
-    }
-}
-
 /// A member considered and not confirmed: a histogram peak that did not verify, or a member the
 /// others' spacing expects where none was found.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Unconfirmed {
-    pub kind: MemberKind,
+    /// [`Class::Webframe`] or [`Class::StringerDeck`].
+    pub kind: Class,
     /// Along the tank frame's x (webframes) or z (stringer decks), m.
     pub at_m: f32,
     pub why: String,
@@ -231,7 +217,7 @@ fn missing_webframes(wf: &[Webframe]) -> Vec<Unconfirmed> {
         let Some(n) = gap_of(s, step) else { continue };
         for k in 1..n {
             out.push(Unconfirmed {
-                kind: MemberKind::Webframe,
+                kind: Class::Webframe,
                 at_m: wf[i].x + s * k as f32 / n as f32,
                 why: format!(
                     "expected from the other webframes' spacing ({step:.2} m): webframes {} and \

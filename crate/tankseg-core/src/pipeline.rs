@@ -1,6 +1,6 @@
 //! The whole method, stage after stage, from a cloud to a [`Segmentation`].
 
-use crate::confidence::{self, Assessment, MemberKind};
+use crate::confidence::{self, Assessment};
 use crate::config::Config;
 use crate::error::Result;
 use crate::progress::{Progress, Stage};
@@ -15,6 +15,7 @@ use crate::stages::{frame, hopper, hull, preprocess, sample, stringers, webframe
 use crate::tank::{
     Cloud, Hull, HullSurface, Side, StringerDeck, Surface, TankCloud, TankFrame, Webframe,
 };
+use crate::Class;
 use std::collections::BTreeMap;
 use std::time::Duration;
 
@@ -180,7 +181,7 @@ impl Segmentation {
             .iter()
             .map(|d| DeformationInfo {
                 member: d.member.id(),
-                surface: d.member.class.key().to_string(),
+                surface: d.member.class,
                 instance: (d.member.instance > 0).then_some(d.member.instance),
                 centre: self.to_input(d.centre),
                 depth_m: d.depth_m as f64,
@@ -199,7 +200,7 @@ impl Segmentation {
             .collect()
     }
 
-    fn coverage_report(&self) -> BTreeMap<String, CoverageInfo> {
+    fn coverage_report(&self) -> BTreeMap<HullSurface, CoverageInfo> {
         self.findings
             .coverage
             .iter()
@@ -218,7 +219,7 @@ impl Segmentation {
                     covered_fraction: c.covered_fraction as f64,
                     holes,
                 };
-                (c.surface.key().to_string(), info)
+                (c.surface, info)
             })
             .collect()
     }
@@ -229,7 +230,7 @@ impl Segmentation {
             .iter()
             .map(|d| ScanQualityInfo {
                 kind: "double_surface".to_string(),
-                surface: d.member.class.key().to_string(),
+                surface: d.member.class,
                 instance: (d.member.instance > 0).then_some(d.member.instance),
                 centre: self.to_input(d.centre),
                 separation_m: d.separation_m as f64,
@@ -400,7 +401,7 @@ impl Segmentation {
                         .map(Into::into)
                         .unwrap_or_default(),
                 });
-                (h.key().to_string(), info)
+                (h, info)
             })
             .collect();
         let datum = self.datum();
@@ -424,7 +425,7 @@ impl Segmentation {
                 points_segmented: self.points_segmented.unwrap_or(self.points_read),
                 levelled_deg: self.levelled_deg as f64,
                 sampled: self.points_segmented.is_some(),
-                side: self.side.name().to_string(),
+                side: self.side,
             },
             frame: FrameInfo {
                 origin: origin.to_array(),
@@ -470,9 +471,9 @@ impl Segmentation {
                 .unconfirmed
                 .iter()
                 .map(|u| {
-                    let along = u.kind == MemberKind::Webframe;
+                    let along = u.kind == Class::Webframe;
                     UnconfirmedInfo {
-                        kind: u.kind.key().to_string(),
+                        kind: u.kind,
                         x: along.then(|| round_mm(u.at_m)),
                         x_from_aft_m: from_aft(u.at_m).filter(|_| along),
                         z: (!along).then(|| round_mm(u.at_m)),

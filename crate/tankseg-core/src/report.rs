@@ -1,5 +1,6 @@
 //! `report.json`, exactly as ../shared/contracts/segmentation-output.md fixes it.
 
+use crate::{Class, HullSurface, Side};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -10,7 +11,7 @@ pub struct Report {
     pub frame: FrameInfo,
     /// Keys: bottom, deck, outer_side_shell, inner_side, fore_bulkhead, aft_bulkhead, hopper;
     /// `null` when not found (a warning says why).
-    pub hull: BTreeMap<String, Option<PlaneInfo>>,
+    pub hull: BTreeMap<HullSurface, Option<PlaneInfo>>,
     pub webframes: Vec<WebframeInfo>,
     pub webframe_spacings: Vec<f64>,
     pub stringer_decks: Vec<StringerInfo>,
@@ -21,7 +22,7 @@ pub struct Report {
     pub deformations: Vec<DeformationInfo>,
     /// Keyed as `hull`, one entry per surface found.
     #[serde(default)]
-    pub coverage: BTreeMap<String, CoverageInfo>,
+    pub coverage: BTreeMap<HullSurface, CoverageInfo>,
     /// Where the scan itself is at fault (a plate scanned as two layers).
     #[serde(default)]
     pub scan_quality: Vec<ScanQualityInfo>,
@@ -41,10 +42,7 @@ impl Report {
     pub fn regrade(&mut self, limits: &crate::config::DistortionLimits) {
         use crate::stages::findings::Grade;
         for d in &mut self.deformations {
-            let Some(class) = crate::Class::from_key(&d.surface) else {
-                continue;
-            };
-            let limit_m = limit_in_metres(limits.of(class));
+            let limit_m = limit_in_metres(limits.of(d.surface));
             let grade = Grade::of(d.depth_m, d.depth_uncertainty_m, d.cut_off, limit_m);
             d.limit_m = limit_m;
             d.exceeds_limit = grade.exceeds_limit;
@@ -71,7 +69,7 @@ impl Report {
     pub fn plates(&self) -> Vec<(crate::Member, [f64; 4])> {
         use crate::Member;
         let hull = crate::HullSurface::ALL.iter().filter_map(|h| {
-            let found = self.hull.get(h.key())?.as_ref()?;
+            let found = self.hull.get(h)?.as_ref()?;
             Some((Member::hull(h.class()), found.plane))
         });
         let numbered = |class, planes: Vec<[f64; 4]>| {
@@ -103,7 +101,7 @@ pub struct InputInfo {
     pub name: String,
     pub points_read: usize,
     pub points_used: usize,
-    pub side: String,
+    pub side: Side,
     /// The points the stages segmented: all of them, or for a scan above the point budget
     /// (`sampled`) an even sample, from whose structures every point was then labelled.
     #[serde(default)]
@@ -196,7 +194,7 @@ pub struct StringerInfo {
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct UnconfirmedInfo {
     /// `webframe` or `stringer_deck`.
-    pub kind: String,
+    pub kind: Class,
     /// Webframes: along `frame.x_axis` from `frame.origin` and from the aft bulkhead, m.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub x: Option<f64>,
@@ -234,7 +232,7 @@ pub struct DeformationInfo {
     #[serde(default)]
     pub member: String,
     /// A hull key, or `webframe` / `stringer_deck`.
-    pub surface: String,
+    pub surface: Class,
     /// 1-based, for webframes and stringer decks.
     pub instance: Option<u16>,
     /// The deepest point, input coordinates.
@@ -297,7 +295,7 @@ pub struct HoleInfo {
 pub struct ScanQualityInfo {
     /// `double_surface`: the plate is scanned as two parallel layers.
     pub kind: String,
-    pub surface: String,
+    pub surface: Class,
     pub instance: Option<u16>,
     pub centre: [f64; 3],
     pub separation_m: f64,

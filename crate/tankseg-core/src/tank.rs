@@ -14,6 +14,12 @@ pub enum Side {
     Starboard,
 }
 
+impl std::fmt::Display for Side {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 impl Side {
     /// Sign of the tank frame's y (toward port) on which the outer side shell and the hopper lie.
     pub fn outer_sign(self) -> f32 {
@@ -164,8 +170,9 @@ impl TankFrame {
     }
 }
 
-/// The seven hull surfaces, in the contract's label order.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+/// The seven hull surfaces, in the contract's label order. Written in report.json by its
+/// [`HullSurface::key`], and ordered, hashed and looked up (`hull["bottom"]`) by it too.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum HullSurface {
     Bottom,
     Deck,
@@ -226,6 +233,11 @@ impl HullSurface {
         self.class().key()
     }
 
+    /// The surface whose [`HullSurface::key`] is `key`.
+    pub fn from_key(key: &str) -> Option<HullSurface> {
+        Self::ALL.into_iter().find(|h| h.key() == key)
+    }
+
     /// Position in [`HullSurface::ALL`].
     pub fn index(self) -> usize {
         self as usize
@@ -243,6 +255,32 @@ impl HullSurface {
             HullSurface::AftBulkhead => -Vec3::X,
             HullSurface::Hopper => Vec3::new(0.0, s, -1.0).normalize(),
         }
+    }
+}
+
+crate::class::by_key!(HullSurface, "hull surface");
+
+impl Ord for HullSurface {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.key().cmp(other.key())
+    }
+}
+
+impl PartialOrd for HullSurface {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl std::hash::Hash for HullSurface {
+    fn hash<H: std::hash::Hasher>(&self, state: &mut H) {
+        self.key().hash(state);
+    }
+}
+
+impl std::borrow::Borrow<str> for HullSurface {
+    fn borrow(&self) -> &str {
+        self.key()
     }
 }
 

@@ -452,6 +452,7 @@ fn chain(
 mod tests {
     use super::*;
     use tankseg_core::report::{FrameInfo, InputInfo, PlaneInfo, StringerInfo, WebframeInfo};
+    use tankseg_core::{HullSurface, Side};
 
     /// A 20 × 10 × 8 m box tank turned 30° about z and shifted far from the origin, two webframes
     /// and two decks along the side walls, and a cloud of points on its decks and webframes.
@@ -497,7 +498,7 @@ mod tests {
             ("hopper", None),
         ]
         .into_iter()
-        .map(|(k, v)| (k.to_string(), v))
+        .map(|(k, v)| (HullSurface::from_key(k).unwrap(), v))
         .collect();
         let report = Report {
             tankseg_version: "test".into(),
@@ -505,7 +506,7 @@ mod tests {
                 name: "box".into(),
                 points_read: 0,
                 points_used: 0,
-                side: "starboard".into(),
+                side: Side::Starboard,
                 points_segmented: 0,
                 sampled: false,
                 levelled_deg: 0.0,

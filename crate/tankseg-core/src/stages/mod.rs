@@ -15,11 +15,12 @@ pub mod sample;
 pub mod stringers;
 pub mod webframes;
 
-use crate::confidence::{MemberKind, Unconfirmed};
+use crate::confidence::Unconfirmed;
 use crate::config::Config;
 use crate::error::{Result, TanksegError};
 use crate::progress::{Progress, Stage};
 use crate::tank::Side;
+use crate::Class;
 
 /// What every stage gets besides its input.
 pub struct Context<'a> {
@@ -67,7 +68,7 @@ impl<'a> Context<'a> {
     }
 
     /// Says a member was considered and not confirmed (a peak that did not verify).
-    pub fn unconfirmed(&mut self, kind: MemberKind, at_m: f32, why: String) {
+    pub fn unconfirmed(&mut self, kind: Class, at_m: f32, why: String) {
         self.unconfirmed.push(Unconfirmed { kind, at_m, why });
     }
 

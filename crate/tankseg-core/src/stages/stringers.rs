@@ -17,7 +17,6 @@
 //!   verified decks, so a rejected flange cannot suppress a real deck next to it;
 //! - each deck's height is read in the middle of the wall it was found on.
 
-use crate::confidence::MemberKind;
 use crate::error::Result;
 use crate::geometry::{quantile, Moments, Plane};
 use crate::histogram::{scaled_min_height, suppress_close, Histogram};
@@ -26,6 +25,7 @@ use crate::ransac::{fit_plane, inliers_of, NormalConstraint, Scoring};
 use crate::stages::webframes::{self, WebframeResult};
 use crate::stages::{hull, Context};
 use crate::tank::{Hull, HullSurface, StringerDeck, Surface, TankBox, TankCloud};
+use crate::Class;
 use glam::Vec3;
 use rayon::prelude::*;
 
@@ -331,7 +331,7 @@ fn say_unconfirmed(ctx: &mut Context, mut rejected: Vec<Rejected>, decks: &[Stri
             false => String::new(),
         };
         ctx.unconfirmed(
-            MemberKind::StringerDeck,
+            Class::StringerDeck,
             r.z,
             format!("a deck-like peak was not confirmed{share}: {}", r.why),
         );

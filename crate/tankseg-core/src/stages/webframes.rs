@@ -10,7 +10,6 @@
 //! (the face plates of decks along a bulkhead, facing along x) is taken out of the window and the
 //! window fitted again.
 
-use crate::confidence::MemberKind;
 use crate::config::Config;
 use crate::dbscan::{dbscan, largest_cluster};
 use crate::error::Result;
@@ -21,6 +20,7 @@ use crate::progress::Stage;
 use crate::ransac::{fit_plane, inliers_of, NormalConstraint, Scoring};
 use crate::stages::{hull, Context};
 use crate::tank::{Hull, HullSurface, Surface, TankBox, TankCloud, Webframe};
+use crate::Class;
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
@@ -189,7 +189,7 @@ pub fn run(ctx: &mut Context, tank: &TankCloud, hull: &Hull) -> Result<WebframeR
             .all(|wf| (wf.x - xp).abs() > w.min_peak_distance_m)
         {
             ctx.unconfirmed(
-                MemberKind::Webframe,
+                Class::Webframe,
                 xp,
                 format!(
                     "a webframe-like peak ({:.0} % of the median peak's points) was not confirmed: \
