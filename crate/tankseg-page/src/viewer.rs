@@ -1,7 +1,6 @@
 //! The [`Viewer`] the page drives: the result on screen (a [`Scene`]) and the renderer drawing it.
 
 use crate::files;
-use glam::Vec3;
 use tankseg_formats::{bundle, LabelsFormat};
 use tankseg_viewer::scene::Scene;
 use tankseg_viewer::{ColourMode, Renderer, View};
@@ -104,20 +103,8 @@ impl Viewer {
         let Some(scene) = self.scene() else {
             return Vec::new();
         };
-        let view = self.renderer.view_direction();
-        scene
-            .dimension_labels()
-            .iter()
-            .flat_map(|l| {
-                let (x, y, visible) = self.renderer.project(l.anchor, css_scale);
-                let opacity = if visible {
-                    scene.dimension_opacity(l.kind, view)
-                } else {
-                    0.0
-                };
-                [x, y, opacity]
-            })
-            .collect()
+        let project = |p| self.renderer.project(p, css_scale);
+        scene.label_positions(project, self.renderer.view_direction())
     }
 
     /// Whether the result has plate outlines to draw.
@@ -221,24 +208,24 @@ impl Viewer {
 
     /// Camera position, target and up, in input coordinates: 9 numbers.
     pub fn camera_state(&self) -> Vec<f64> {
-        let offset = self.scene().map_or(glam::DVec3::ZERO, Scene::offset);
-        let [p, t, up] = self.renderer.camera_state();
-        [offset + p.as_dvec3(), offset + t.as_dvec3(), up.as_dvec3()]
-            .iter()
-            .flat_map(|v| v.to_array())
-            .collect()
+        let local = self.renderer.camera_state();
+        let input = match self.scene() {
+            Some(scene) => scene.camera_in_input(local),
+            None => local.map(|v| v.as_dvec3()),
+        };
+        input.iter().flat_map(|v| v.to_array()).collect()
     }
 
-    /// Sets the camera from [`Viewer::camera_state`]'s numbers.
+    /// Sets the camera from [`Viewer::camera_state`]'s numbers (ignored unless nine finite ones,
+    /// with a result shown).
     pub fn set_camera_state(&mut self, s: Vec<f64>) {
-        if s.len() != 9 || !s.iter().all(|v| v.is_finite()) {
+        let (Some(scene), Ok(s)) = (self.scene(), <[f64; 9]>::try_from(s)) else {
             return;
-        }
-        let offset = self.scene().map_or(glam::DVec3::ZERO, Scene::offset);
+        };
         let v = |k: usize| glam::DVec3::new(s[k], s[k + 1], s[k + 2]);
-        let local = |k: usize| (v(k) - offset).as_vec3();
-        let up: Vec3 = v(6).as_vec3();
-        self.renderer.set_camera_state([local(0), local(3), up]);
+        if let Some(local) = scene.camera_from_input([v(0), v(3), v(6)]) {
+            self.renderer.set_camera_state(local);
+        }
     }
 
     /// The contract's labels PLY of the result shown (input order and coordinates).

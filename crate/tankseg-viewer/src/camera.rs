@@ -1,7 +1,6 @@
 //! The orbiting camera: around a target, +z always up (a tank is gravity-aligned), with views
 //! along the tank frame's axes.
 
-use crate::View;
 use glam::Vec3;
 use three_d::{degrees, Camera, Viewport};
 
@@ -14,6 +13,20 @@ fn cg(v: Vec3) -> three_d::Vec3 {
 
 fn gl(v: three_d::Vec3) -> Vec3 {
     Vec3::new(v.x, v.y, v.z)
+}
+
+/// Views along the tank frame's axes.
+#[cfg_attr(target_arch = "wasm32", wasm_bindgen::prelude::wasm_bindgen)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum View {
+    /// Oblique, from aft and the outer side, above.
+    Reset = 0,
+    /// Straight down, the bow up the screen.
+    Top = 1,
+    /// From the outer side.
+    Side = 2,
+    /// From aft, along the tank.
+    End = 3,
 }
 
 pub struct OrbitCamera {
@@ -180,5 +193,93 @@ impl OrbitCamera {
         let y = (0.5 - ndc.y * 0.5) * vp.height as f32;
         let visible = ndc.x.abs() <= 1.0 && ndc.y.abs() <= 1.0;
         (x, y, visible)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn camera() -> OrbitCamera {
+        let mut c = OrbitCamera::new(Viewport::new_at_origo(800, 600));
+        c.fit(Vec3::new(-10.0, -5.0, 0.0), Vec3::new(10.0, 5.0, 8.0));
+        c
+    }
+
+    /// Fitted to a box, every corner of it is in view and its centre mid-screen.
+    #[test]
+    fn a_fitted_box_is_all_in_view() {
+        let c = camera();
+        for k in 0..8 {
+            let corner = Vec3::new(
+                if k & 1 == 0 { -10.0 } else { 10.0 },
+                if k & 2 == 0 { -5.0 } else { 5.0 },
+                if k & 4 == 0 { 0.0 } else { 8.0 },
+            );
+            assert!(c.project(corner).2, "corner {corner} out of view");
+        }
+        let (x, y, visible) = c.project(Vec3::new(0.0, 0.0, 4.0));
+        assert!(
+            visible && (x - 400.0).abs() < 1.0 && (y - 300.0).abs() < 1.0,
+            "{x}, {y}"
+        );
+        // Behind the camera: not in view.
+        let [eye, target, _] = c.state();
+        assert!(!c.project(eye + (eye - target)).2);
+    }
+
+    /// From the top the bow is up the screen; from the side and the end the tank's up is.
+    #[test]
+    fn views_look_along_the_tank_frame() {
+        let mut c = camera();
+        c.view(View::Top);
+        let (_, y_fore, _) = c.project(Vec3::new(5.0, 0.0, 4.0));
+        let (_, y_aft, _) = c.project(Vec3::new(-5.0, 0.0, 4.0));
+        assert!(
+            y_fore < y_aft,
+            "the bow is up the screen: {y_fore} vs {y_aft}"
+        );
+        for view in [View::Side, View::End, View::Reset] {
+            c.view(view);
+            let (_, y_high, _) = c.project(Vec3::new(0.0, 0.0, 8.0));
+            let (_, y_low, _) = c.project(Vec3::new(0.0, 0.0, 0.0));
+            assert!(y_high < y_low, "{view:?}: up is up");
+        }
+        c.view(View::Side);
+        let [eye, target, _] = c.state();
+        assert!((eye - target).normalize().dot(-Vec3::Y) > 0.999);
+    }
+
+    /// Orbiting keeps the distance and the tank's up; zooming moves a tenth closer a step, never
+    /// nearer than 0.2 m; a state set is the state read, and a degenerate one is ignored.
+    #[test]
+    fn orbit_zoom_and_state() {
+        let mut c = camera();
+        let distance = |c: &OrbitCamera| {
+            let [eye, target, _] = c.state();
+            (eye - target).length()
+        };
+        let d0 = distance(&c);
+        c.orbit(200.0, 50.0, 600);
+        assert!((distance(&c) - d0).abs() < 1e-3 * d0);
+        assert!(c.state()[2].dot(Vec3::Z) > 0.999);
+        c.zoom(1.0);
+        assert!((distance(&c) - 0.9 * d0).abs() < 1e-3 * d0);
+        c.zoom(200.0);
+        assert!((distance(&c) - 0.2).abs() < 1e-4);
+        let s = [
+            Vec3::new(3.0, -20.0, 6.0),
+            Vec3::new(0.0, 0.0, 4.0),
+            Vec3::Z,
+        ];
+        c.set_state(s);
+        for (a, b) in c.state().iter().zip(&s) {
+            assert!((*a - *b).length() < 1e-4, "{a} vs {b}");
+        }
+        c.set_state([Vec3::ONE, Vec3::ONE, Vec3::Z]);
+        assert!(
+            (c.state()[0] - s[0]).length() < 1e-4,
+            "a camera at its target is ignored"
+        );
     }
 }

@@ -13,9 +13,9 @@ pub mod lod;
 pub mod order;
 pub mod scene;
 
-// Everything that touches WebGL exists only in the wasm build; the rest is tested natively.
-#[cfg(target_arch = "wasm32")]
-mod camera;
+// Everything that touches WebGL exists only in the wasm build; the rest (the camera too) is tested
+// natively.
+pub mod camera;
 #[cfg(target_arch = "wasm32")]
 mod lines;
 #[cfg(target_arch = "wasm32")]
@@ -23,8 +23,9 @@ mod points;
 #[cfg(target_arch = "wasm32")]
 mod renderer;
 
+pub use camera::View;
 #[cfg(target_arch = "wasm32")]
-pub use renderer::{ColourMode, Renderer, View};
+pub use renderer::{ColourMode, Renderer};
 
 /// Points drawn while the camera moves, so that orbiting stays fluid on an ordinary laptop GPU.
 pub const MOVING_POINT_BUDGET: u32 = 2_000_000;

@@ -1,8 +1,9 @@
 //! The [`Renderer`]: draws a [`Scene`] on a WebGL2 canvas — the cloud, the overlays, the camera.
 
+use crate::camera::{self, View};
 use crate::lod::Eye;
 use crate::scene::Scene;
-use crate::{camera, lines, points, MOVING_POINT_BUDGET};
+use crate::{lines, points, MOVING_POINT_BUDGET};
 
 use glam::Vec3;
 use three_d::{ClearState, Context, RenderTarget, Viewport};
@@ -22,20 +23,6 @@ pub enum ColourMode {
     /// By the signed deviation from the plate (blue away from the tank, white, red into it; grey
     /// off plates), once the scene has deviations.
     Deviation = 3,
-}
-
-/// Views along the tank frame's axes.
-#[wasm_bindgen]
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum View {
-    /// Oblique, from aft and the outer side, above.
-    Reset = 0,
-    /// Straight down, the bow up the screen.
-    Top = 1,
-    /// From the outer side.
-    Side = 2,
-    /// From aft, along the tank.
-    End = 3,
 }
 
 pub struct Renderer {

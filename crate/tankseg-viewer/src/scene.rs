@@ -279,6 +279,47 @@ impl Scene {
 
     /// How much of a kind of dimension shows when the camera looks along `view_dir` (local): 0
     /// seen end-on, 1 from the side.
+    /// Where each dimension label shows: x, y and its opacity, three numbers a label, in the
+    /// order of [`Scene::dimension_labels`]. `project` gives a local point's screen position and
+    /// whether it is in view; a label out of view, or whose dimension is seen end-on along
+    /// `view_dir`, has opacity 0.
+    pub fn label_positions(
+        &self,
+        project: impl Fn(Vec3) -> (f32, f32, bool),
+        view_dir: Vec3,
+    ) -> Vec<f32> {
+        self.dimension_labels()
+            .iter()
+            .flat_map(|l| {
+                let (x, y, visible) = project(l.anchor);
+                let opacity = if visible {
+                    self.dimension_opacity(l.kind, view_dir)
+                } else {
+                    0.0
+                };
+                [x, y, opacity]
+            })
+            .collect()
+    }
+
+    /// A camera (position, target, up; local coordinates) in input coordinates.
+    pub fn camera_in_input(&self, [position, target, up]: [Vec3; 3]) -> [DVec3; 3] {
+        let o = self.offset;
+        [
+            o + position.as_dvec3(),
+            o + target.as_dvec3(),
+            up.as_dvec3(),
+        ]
+    }
+
+    /// A camera given in input coordinates (a bundle's) in local ones; `None` unless every number
+    /// is finite.
+    pub fn camera_from_input(&self, [position, target, up]: [DVec3; 3]) -> Option<[Vec3; 3]> {
+        let finite = [position, target, up].iter().all(|v| v.is_finite());
+        let local = |v: DVec3| (v - self.offset).as_vec3();
+        finite.then(|| [local(position), local(target), up.as_vec3()])
+    }
+
     pub fn dimension_opacity(&self, kind: DimensionKind, view_dir: Vec3) -> f32 {
         let along = self
             .dimensions
@@ -649,6 +690,44 @@ mod tests {
             s.lines(-Vec3::Z, true, hidden).segments.len(),
             3 + 4 * shown
         );
+    }
+
+    /// The labels the page places over the view: seen from above, the Δx label on screen and
+    /// whole, the Δz one (end-on) faded out; behind the camera, none.
+    #[test]
+    fn dimension_labels_are_placed_through_the_camera() {
+        use crate::camera::{OrbitCamera, View};
+        let s = scene();
+        let mut camera = OrbitCamera::new(three_d::Viewport::new_at_origo(800, 600));
+        let (lo, hi) = crate::bounds(s.positions());
+        camera.fit(lo, hi);
+        camera.set_tank_frame(s.frame().origin, s.frame().x_axis, s.frame().y_axis);
+        camera.view(View::Top);
+        let [eye, target, _] = camera.state();
+        let at = s.label_positions(|p| camera.project(p), (target - eye).normalize());
+        assert_eq!(at.len(), 6);
+        let (x, y, opacity) = (at[0], at[1], at[2]);
+        assert!(
+            (0.0..=800.0).contains(&x) && (0.0..=600.0).contains(&y),
+            "{x}, {y}"
+        );
+        assert_eq!(opacity, 1.0);
+        assert_eq!(at[5], 0.0, "Δz end-on from above");
+        let hidden = s.label_positions(|_| (0.0, 0.0, false), Vec3::X);
+        assert!(hidden.chunks(3).all(|l| l[2] == 0.0));
+    }
+
+    /// A camera in input coordinates (as a bundle carries it) and back is the same camera; one
+    /// with a number not finite is refused.
+    #[test]
+    fn cameras_travel_in_input_coordinates() {
+        let s = scene();
+        let local = [Vec3::new(1.0, -2.0, 3.0), Vec3::new(0.5, 0.0, 0.0), Vec3::Z];
+        let input = s.camera_in_input(local);
+        assert_eq!(input[0], s.offset() + DVec3::new(1.0, -2.0, 3.0));
+        assert_eq!(input[2], DVec3::Z);
+        assert_eq!(s.camera_from_input(input), Some(local));
+        assert_eq!(s.camera_from_input([DVec3::NAN, input[1], input[2]]), None);
     }
 
     #[test]
