@@ -122,7 +122,12 @@ test('a bundle\'s text cannot become a spreadsheet formula in Copy as CSV', asyn
   const path = join(dir, 'formula.tankseg');
   // Every character a spreadsheet starts a formula with: = + - @ (and a tab or return first).
   const formulas = ['=HYPERLINK("http://x.invalid","click")', '+cmd|\' /C calc\'!A0', '-2+3', '@SUM(A1)', '\t=1', '\r=1'];
-  writeFileSync(path, rewrite(readFileSync(bundlePath), (meta) => { for (const f of formulas) meta.report.hull[f] = null; }));
+  // In the report's free text: a hull plate's doubts (its keys are the contract's, refused
+  // otherwise: see the hostile bundles).
+  const keys = ['aft_bulkhead', 'bottom', 'deck', 'fore_bulkhead', 'hopper', 'inner_side'];
+  writeFileSync(path, rewrite(readFileSync(bundlePath), (meta) => {
+    formulas.forEach((f, k) => { meta.report.hull[keys[k]].confidence.doubts = [f]; });
+  }));
   const fresh = await context.newPage();
   await context.grantPermissions(['clipboard-read', 'clipboard-write'], { origin: new URL(server.url).origin });
   await fresh.goto(server.url);
@@ -131,11 +136,11 @@ test('a bundle\'s text cannot become a spreadsheet formula in Copy as CSV', asyn
   await fresh.click('#copy-csv', { force: true });
   await fresh.waitForFunction(() => document.getElementById('notice').textContent.includes('copied as CSV'), null, { polling: 100 });
   const text = await fresh.evaluate(() => navigator.clipboard.readText());
-  assert.match(text, /^"hull","'=HYPERLINK\(""http:\/\/x\.invalid"",""click""\)","","","","","not found","",""$/m);
-  for (const f of formulas.slice(1)) {
+  assert.match(text, /^"hull","aft_bulkhead","","","","","\d+","[\d.]+","'=HYPERLINK\(""http:\/\/x\.invalid"",""click""\)"$/m);
+  formulas.forEach((f, k) => {
     const cell = `"'${f.replaceAll('"', '""')}"`;
-    assert.ok(text.includes(`"hull",${cell},`), `${JSON.stringify(f)} not quoted as text: ${text.split('\n').filter((l) => l.startsWith('"hull"')).join(' | ')}`);
-  }
+    assert.ok(text.includes(`"hull","${keys[k]}",`) && text.includes(`,${cell}\n`), `${JSON.stringify(f)} not quoted as text: ${text.split('\n').filter((l) => l.startsWith('"hull"')).join(' | ')}`);
+  });
   await fresh.close();
 });
 
@@ -230,6 +235,9 @@ test('hostile bundles give their messages and change nothing', async () => {
   ];
   // A valid bundle whose report is no report: refused before the page turns read-only.
   cases.push(['no-report.tankseg', rewrite(good, (meta) => { meta.report = {}; }), /the bundle's report is not one this tankseg reads/]);
+  // A hull key the contract does not have (text that would be a formula in a spreadsheet).
+  cases.push(['formula-key.tankseg', rewrite(good, (meta) => { meta.report.hull['=HYPERLINK("x")'] = null; }),
+    /the bundle's report is not one this tankseg reads: unknown hull surface `=HYPERLINK\("x"\)`/]);
   for (const [name, bytes, message] of cases) {
     const path = join(dir, name);
     writeFileSync(path, bytes);

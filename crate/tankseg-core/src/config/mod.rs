@@ -93,35 +93,31 @@ impl Config {
     /// must agree with each other.
     pub fn validate(&self) -> Result<(), ConfigError> {
         self.check("", Bound::Section)?;
-        let at_least = |key: &str, v: f64, min_key: &str, min: f64| {
-            if v >= min {
-                Ok(())
-            } else {
-                Err(ConfigError {
+        // (key, value) at least (key, value).
+        let pairs = [
+            (
+                ("sampling.max_points", self.sampling.max_points as f64),
+                ("preprocess.min_points", self.preprocess.min_points as f64),
+            ),
+            (
+                ("frame.max_extent_m", self.frame.max_extent_m as f64),
+                ("frame.min_extent_m", self.frame.min_extent_m as f64),
+            ),
+            (
+                ("frame.level_max_tilt_deg", self.frame.level_max_tilt_deg as f64),
+                ("frame.level_min_tilt_deg", self.frame.level_min_tilt_deg as f64),
+            ),
+        ];
+        for ((key, v), (min_key, min)) in pairs {
+            if v < min {
+                return Err(ConfigError {
                     key: key.into(),
                     must_be: format!("at least {min_key} ({min})"),
                     got: v.to_string(),
-                })
+                });
             }
-        };
-        at_least(
-            "sampling.max_points",
-            self.sampling.max_points as f64,
-            "preprocess.min_points",
-            self.preprocess.min_points as f64,
-        )?;
-        at_least(
-            "frame.max_extent_m",
-            self.frame.max_extent_m as f64,
-            "frame.min_extent_m",
-            self.frame.min_extent_m as f64,
-        )?;
-        at_least(
-            "frame.level_max_tilt_deg",
-            self.frame.level_max_tilt_deg as f64,
-            "frame.level_min_tilt_deg",
-            self.frame.level_min_tilt_deg as f64,
-        )
+        }
+        Ok(())
     }
 
     /// Every tunable, by its key in a config file, with its default, bound and description.
