@@ -177,8 +177,55 @@ pub fn read(
             }
             break; // faces etc. after the vertices are ignored
         }
+        let v = Vertices::of(el)?;
+        let bound = match (header.encoding, file_len) {
+            (Encoding::Ascii, Some(len)) => len / 6, // "0 0 0\n" at least
+            (_, Some(len)) => len / v.stride.max(1) as u64,
+            _ => u64::MAX,
+        };
+        // A count beyond what the file holds is a truncated file, said when its data runs out.
+        budget.check(el.count.min(bound))?;
+        cloud = CloudBuilder::with_capacity(el.count.min(bound).min(1 << 28) as usize);
+        cloud.enable(v.intensity.is_some(), v.rgb.is_some(), v.normal.is_some());
+        let mut records = Records {
+            r: &mut *r,
+            count: el.count,
+            bytes: &mut bytes,
+            progress: &mut *progress,
+        };
+        if header.encoding == Encoding::Ascii {
+            records.ascii(&v, &mut cloud)?;
+        } else {
+            let big = header.encoding == Encoding::BinaryBig;
+            records.binary(&v, big, bound, &mut cloud)?;
+        }
+        progress(bytes, el.count);
+    }
+    Ok(cloud.finish())
+}
+
+/// Where a vertex record holds what a scan needs: the coordinates, then the attributes present,
+/// as properties of the record (`wanted`, in that order) and their slots in it.
+struct Vertices {
+    /// (byte offset, scalar) per property (binary records).
+    layout: Vec<(usize, Scalar)>,
+    stride: usize,
+    /// The property index of x, y and z.
+    xyz: [usize; 3],
+    /// The properties read: x, y, z, then the attributes'.
+    wanted: Vec<usize>,
+    /// Slots in `wanted` of the intensity, the colour and the normal, where the vertices have them.
+    intensity: Option<usize>,
+    rgb: Option<[usize; 3]>,
+    normal: Option<[usize; 3]>,
+    /// Colours may be 8-bit, 16-bit or 0–1 floats: the factor to 8 bits.
+    colour_scale: f64,
+}
+
+impl Vertices {
+    fn of(el: &Element) -> Result<Vertices, FormatError> {
         let mut xyz = [usize::MAX; 3];
-        let mut layout = Vec::new(); // (byte offset, scalar) per scalar property
+        let mut layout = Vec::new();
         let mut stride = 0usize;
         for (k, (name, prop)) in el.properties.iter().enumerate() {
             let Property::Scalar(s) = prop else {
@@ -193,187 +240,200 @@ pub fn read(
             layout.push((stride, *s));
             stride += s.size();
         }
-        // The coordinates, then the attributes present: (property index, scalar) in `wanted`.
-        let find = |names: &[&str]| {
-            el.properties
-                .iter()
-                .position(|(n, _)| names.contains(&n.as_str()))
-        };
-        let mut wanted = xyz.to_vec();
-        let mut slot = |k: Option<usize>| {
-            k.map(|k| {
-                wanted.push(k);
-                wanted.len() - 1
-            })
-        };
-        let intensity = slot(find(&["intensity", "scalar_intensity", "reflectance"]));
-        let rgb: Option<[usize; 3]> = match (
-            find(&["red", "r", "diffuse_red"]),
-            find(&["green", "g", "diffuse_green"]),
-            find(&["blue", "b", "diffuse_blue"]),
-        ) {
-            (Some(r), Some(g), Some(b)) => Some([
-                slot(Some(r)).unwrap(),
-                slot(Some(g)).unwrap(),
-                slot(Some(b)).unwrap(),
-            ]),
-            _ => None,
-        };
-        let normal: Option<[usize; 3]> = match (
-            find(&["nx", "normal_x"]),
-            find(&["ny", "normal_y"]),
-            find(&["nz", "normal_z"]),
-        ) {
-            (Some(x), Some(y), Some(z)) => Some([
-                slot(Some(x)).unwrap(),
-                slot(Some(y)).unwrap(),
-                slot(Some(z)).unwrap(),
-            ]),
-            _ => None,
-        };
-        // Colours may be 8-bit, 16-bit or 0–1 floats.
-        let colour_scale = rgb.map_or(1.0, |c| match layout_scalar(&el.properties, wanted[c[0]]) {
-            Some(Scalar::U16) | Some(Scalar::I16) => 1.0 / 257.0,
-            Some(Scalar::F32) | Some(Scalar::F64) => 255.0,
-            _ => 1.0,
-        });
         if xyz.contains(&usize::MAX) {
             return Err(FormatError::Header(
                 "PLY",
                 "the vertices have no x, y and z properties".into(),
             ));
         }
-        let bound = match (header.encoding, file_len) {
-            (Encoding::Ascii, Some(len)) => len / 6, // "0 0 0\n" at least
-            (_, Some(len)) => len / stride.max(1) as u64,
-            _ => u64::MAX,
-        };
-        // A count beyond what the file holds is a truncated file, said when its data runs out.
-        budget.check(el.count.min(bound))?;
-        cloud = CloudBuilder::with_capacity(el.count.min(bound).min(1 << 28) as usize);
-        cloud.enable(intensity.is_some(), rgb.is_some(), normal.is_some());
-        let attributes = intensity.is_some() || rgb.is_some() || normal.is_some();
-        // One record's wanted values (in `wanted`'s order) as a point and its attributes.
-        let point = |vals: &[f64]| {
-            let p = DVec3::new(vals[0], vals[1], vals[2]);
-            let a = PointAttributes {
-                intensity: intensity.map_or(0.0, |j| vals[j] as f32),
-                colour: rgb.map_or([0; 3], |c| {
-                    c.map(|j| (vals[j] * colour_scale).round().clamp(0.0, 255.0) as u8)
-                }),
-                normal: normal.map_or(glam::Vec3::ZERO, |n| {
-                    glam::Vec3::new(vals[n[0]] as f32, vals[n[1]] as f32, vals[n[2]] as f32)
-                }),
-            };
-            (p, a)
-        };
-        if header.encoding == Encoding::Ascii {
-            let mut vals = vec![0f64; wanted.len()];
-            // (property, slot in `wanted`) in the order the line gives them.
-            let mut picks: Vec<(usize, usize)> = wanted.iter().copied().zip(0..).collect();
-            picks.sort_unstable();
-            let mut line = String::new();
-            let step = (el.count / 200).max(1);
-            for index in 0..el.count {
-                line.clear();
-                let n = r.read_line(&mut line)?;
-                if n == 0 {
-                    return Err(FormatError::Truncated {
-                        expected: el.count,
-                        found: index,
-                    });
-                }
-                bytes += n as u64;
-                crate::text_values(&line, &picks, layout.len(), layout.len(), &mut vals).map_err(
-                    |reason| FormatError::Data {
-                        format: "PLY",
-                        index,
-                        reason,
-                    },
-                )?;
-                let (p, a) = point(&vals);
-                cloud.push_with(p, &a); // keeps only the attributes enabled
-                if index % step == 0 {
-                    progress(bytes, index);
-                }
-            }
-        } else {
-            // Binary records a block at a time, each block's records decoded on every core.
-            let big = header.encoding == Encoding::BinaryBig;
-            let fields: Vec<(usize, Decoder)> = wanted
+        let find = |names: &[&str]| {
+            el.properties
                 .iter()
-                .map(|&k| (layout[k].0, layout[k].1.decoder(big)))
-                .collect();
-            let value = |record: &[u8], j: usize| {
-                let (at, decode) = fields[j];
-                decode(&record[at..])
-            };
-            let coordinates =
-                |record: &[u8]| DVec3::new(value(record, 0), value(record, 1), value(record, 2));
-            let xyz_at = xyz.map(|k| layout[k].0);
-            // The one type of x, y and z when they share it, little-endian.
-            let xyz_le =
-                Some(layout[xyz[0]].1).filter(|&s| !big && xyz.iter().all(|&k| layout[k].1 == s));
-            // No more than the file holds (`bound` records; one record is smaller than the
-            // header that declares it).
-            let per_block = (crate::block_records(stride) as u64)
-                .min(el.count.min(bound))
-                .max(1);
-            let mut block = vec![0u8; per_block as usize * stride];
-            let mut index = 0u64;
-            while index < el.count {
-                let n = (el.count - index).min(per_block) as usize;
-                let want = n * stride;
-                let got = crate::read_up_to(r, &mut block[..want])?;
-                if got < want {
-                    return Err(FormatError::Truncated {
-                        expected: el.count,
-                        found: index + (got / stride) as u64,
-                    });
-                }
-                // x, y and z are in every record: `stride` is at least 3.
-                let records = block[..want].par_chunks(stride);
-                if attributes {
-                    let decoded: Vec<(DVec3, PointAttributes)> = records
-                        .map(|record| {
-                            let mut vals = [0f64; MAX_WANTED];
-                            for (j, v) in vals[..fields.len()].iter_mut().enumerate() {
-                                *v = value(record, j);
-                            }
-                            point(&vals[..fields.len()])
-                        })
-                        .collect();
-                    cloud.push_all_with(&decoded);
-                } else {
-                    // The usual layouts (x, y, z all little-endian floats, or all doubles) without
-                    // a call per value: it is most of the read in the page.
-                    macro_rules! all_le {
-                        ($t:ty) => {
-                            records
-                                .map(|r| {
-                                    DVec3::from(xyz_at.map(|a| {
-                                        let b = r[a..a + size_of::<$t>()].try_into();
-                                        <$t>::from_le_bytes(b.expect("inside the record")) as f64
-                                    }))
-                                })
-                                .collect()
-                        };
-                    }
-                    let decoded: Vec<DVec3> = match xyz_le {
-                        Some(Scalar::F32) => all_le!(f32),
-                        Some(Scalar::F64) => all_le!(f64),
-                        _ => records.map(coordinates).collect(),
-                    };
-                    cloud.push_all(decoded);
-                }
-                bytes += want as u64;
-                index += n as u64;
-                progress(bytes, index);
+                .position(|(n, _)| names.contains(&n.as_str()))
+        };
+        let mut wanted = xyz.to_vec();
+        let mut slot = |k: usize| {
+            wanted.push(k);
+            wanted.len() - 1
+        };
+        let intensity = find(&["intensity", "scalar_intensity", "reflectance"]).map(&mut slot);
+        let mut triple = |names: [&[&str]; 3]| match names.map(find) {
+            [Some(a), Some(b), Some(c)] => Some([slot(a), slot(b), slot(c)]),
+            _ => None,
+        };
+        let rgb = triple([
+            &["red", "r", "diffuse_red"],
+            &["green", "g", "diffuse_green"],
+            &["blue", "b", "diffuse_blue"],
+        ]);
+        let normal = triple([
+            &["nx", "normal_x"],
+            &["ny", "normal_y"],
+            &["nz", "normal_z"],
+        ]);
+        let colour_scale = rgb.map_or(1.0, |c| match layout_scalar(&el.properties, wanted[c[0]]) {
+            Some(Scalar::U16) | Some(Scalar::I16) => 1.0 / 257.0,
+            Some(Scalar::F32) | Some(Scalar::F64) => 255.0,
+            _ => 1.0,
+        });
+        Ok(Vertices {
+            layout,
+            stride,
+            xyz,
+            wanted,
+            intensity,
+            rgb,
+            normal,
+            colour_scale,
+        })
+    }
+
+    fn has_attributes(&self) -> bool {
+        self.intensity.is_some() || self.rgb.is_some() || self.normal.is_some()
+    }
+
+    /// One record's wanted values (in `wanted`'s order) as a point and its attributes.
+    fn point(&self, vals: &[f64]) -> (DVec3, PointAttributes) {
+        let p = DVec3::new(vals[0], vals[1], vals[2]);
+        let a = PointAttributes {
+            intensity: self.intensity.map_or(0.0, |j| vals[j] as f32),
+            colour: self.rgb.map_or([0; 3], |c| {
+                c.map(|j| (vals[j] * self.colour_scale).round().clamp(0.0, 255.0) as u8)
+            }),
+            normal: self.normal.map_or(Vec3::ZERO, |n| {
+                Vec3::new(vals[n[0]] as f32, vals[n[1]] as f32, vals[n[2]] as f32)
+            }),
+        };
+        (p, a)
+    }
+}
+
+/// The vertex records being read: `count` of them from `r`, the bytes read so far.
+struct Records<'a> {
+    r: &'a mut dyn BufRead,
+    count: u64,
+    bytes: &'a mut u64,
+    progress: ReadProgress<'a>,
+}
+
+impl Records<'_> {
+    /// Text records, a line each, their values taken off the line one by one.
+    fn ascii(&mut self, v: &Vertices, cloud: &mut CloudBuilder) -> Result<(), FormatError> {
+        let mut vals = vec![0f64; v.wanted.len()];
+        // (property, slot in `wanted`) in the order the line gives them.
+        let mut picks: Vec<(usize, usize)> = v.wanted.iter().copied().zip(0..).collect();
+        picks.sort_unstable();
+        let properties = v.layout.len();
+        let mut line = String::new();
+        let step = (self.count / 200).max(1);
+        for index in 0..self.count {
+            line.clear();
+            let n = self.r.read_line(&mut line)?;
+            if n == 0 {
+                return Err(FormatError::Truncated {
+                    expected: self.count,
+                    found: index,
+                });
+            }
+            *self.bytes += n as u64;
+            crate::text_values(&line, &picks, properties, properties, &mut vals).map_err(
+                |reason| FormatError::Data {
+                    format: "PLY",
+                    index,
+                    reason,
+                },
+            )?;
+            let (p, a) = v.point(&vals);
+            cloud.push_with(p, &a); // keeps only the attributes enabled
+            if index % step == 0 {
+                (self.progress)(*self.bytes, index);
             }
         }
-        progress(bytes, el.count);
+        Ok(())
     }
-    Ok(cloud.finish())
+
+    /// Binary records a block at a time, each block's records decoded on every core; no more at
+    /// a time than the file holds (`bound` records: one record is smaller than the header that
+    /// declares it).
+    fn binary(
+        &mut self,
+        v: &Vertices,
+        big: bool,
+        bound: u64,
+        cloud: &mut CloudBuilder,
+    ) -> Result<(), FormatError> {
+        let (layout, stride, xyz) = (&v.layout, v.stride, v.xyz);
+        let fields: Vec<(usize, Decoder)> = v
+            .wanted
+            .iter()
+            .map(|&k| (layout[k].0, layout[k].1.decoder(big)))
+            .collect();
+        let value = |record: &[u8], j: usize| {
+            let (at, decode) = fields[j];
+            decode(&record[at..])
+        };
+        let coordinates =
+            |record: &[u8]| DVec3::new(value(record, 0), value(record, 1), value(record, 2));
+        let xyz_at = xyz.map(|k| layout[k].0);
+        // The one type of x, y and z when they share it, little-endian.
+        let xyz_le =
+            Some(layout[xyz[0]].1).filter(|&s| !big && xyz.iter().all(|&k| layout[k].1 == s));
+        let per_block = (crate::block_records(stride) as u64)
+            .min(self.count.min(bound))
+            .max(1);
+        let mut block = vec![0u8; per_block as usize * stride];
+        let mut index = 0u64;
+        while index < self.count {
+            let n = (self.count - index).min(per_block) as usize;
+            let want = n * stride;
+            let got = crate::read_up_to(self.r, &mut block[..want])?;
+            if got < want {
+                return Err(FormatError::Truncated {
+                    expected: self.count,
+                    found: index + (got / stride) as u64,
+                });
+            }
+            // x, y and z are in every record: `stride` is at least 3.
+            let records = block[..want].par_chunks(stride);
+            if v.has_attributes() {
+                let decoded: Vec<(DVec3, PointAttributes)> = records
+                    .map(|record| {
+                        let mut vals = [0f64; MAX_WANTED];
+                        for (j, val) in vals[..fields.len()].iter_mut().enumerate() {
+                            *val = value(record, j);
+                        }
+                        v.point(&vals[..fields.len()])
+                    })
+                    .collect();
+                cloud.push_all_with(&decoded);
+            } else {
+                // The usual layouts (x, y, z all little-endian floats, or all doubles) without
+                // a call per value: it is most of the read in the page.
+                macro_rules! all_le {
+                    ($t:ty) => {
+                        records
+                            .map(|r| {
+                                DVec3::from(xyz_at.map(|a| {
+                                    let b = r[a..a + size_of::<$t>()].try_into();
+                                    <$t>::from_le_bytes(b.expect("inside the record")) as f64
+                                }))
+                            })
+                            .collect()
+                    };
+                }
+                let decoded: Vec<DVec3> = match xyz_le {
+                    Some(Scalar::F32) => all_le!(f32),
+                    Some(Scalar::F64) => all_le!(f64),
+                    _ => records.map(coordinates).collect(),
+                };
+                cloud.push_all(decoded);
+            }
+            *self.bytes += want as u64;
+            index += n as u64;
+            (self.progress)(*self.bytes, index);
+        }
+        Ok(())
+    }
 }
 
 /// Writes points (input coordinates) as binary little-endian x, y, z: `float`, or `double` when

@@ -104,8 +104,14 @@ impl Config {
                 ("frame.min_extent_m", self.frame.min_extent_m as f64),
             ),
             (
-                ("frame.level_max_tilt_deg", self.frame.level_max_tilt_deg as f64),
-                ("frame.level_min_tilt_deg", self.frame.level_min_tilt_deg as f64),
+                (
+                    "frame.level_max_tilt_deg",
+                    self.frame.level_max_tilt_deg as f64,
+                ),
+                (
+                    "frame.level_min_tilt_deg",
+                    self.frame.level_min_tilt_deg as f64,
+                ),
             ),
         ];
         for ((key, v), (min_key, min)) in pairs {
