@@ -1,8 +1,9 @@
 //! Stage 2 — Tank coordinate frame (paper, Sec. II-B): the normals of a horizontal slice give the
-//! horizontal axes (the paper's PCA, made robust to balanced walls: see [`wall_axis`]), the larger spatial extent is longitudinal, the hopper on its known
-//! side settles the 180° ambiguity, and a RANSAC fit of the outer side shell refines the transverse axis.
+//! horizontal axes (the paper's PCA, made robust to balanced walls: see [`wall_axis`]), the larger
+//! spatial extent is longitudinal, the hopper on its known side settles the 180° ambiguity, and a
+//! RANSAC fit of the outer side shell refines the transverse axis.
 
-use crate::config::Config;
+use crate::config::{Config, FrameConfig};
 use crate::error::{Result, TanksegError};
 use crate::geometry::{robust_extent, sampled_quantiles, Tails, SAMPLE_POINTS};
 use crate::ransac::{fit_plane, NormalConstraint, Scoring};
@@ -92,12 +93,30 @@ fn up_axis(cfg: &Config, points: &[Vec3], normals: &[Vec3]) -> Option<Vec3> {
 }
 
 fn estimate(ctx: &mut Context, points: &[Vec3], normals: &[Vec3]) -> Result<TankFrame> {
-    let (cfg, side) = (ctx.cfg, ctx.side);
-    let fc = &cfg.frame;
     let n = points.len();
     let centroid = (points.par_iter().map(|p| p.as_dvec3()).sum::<DVec3>() / n as f64).as_vec3();
+    let axes = horizontal_axes(&ctx.cfg.frame, points, normals, centroid)?;
+    let frame = oriented_by_hopper(ctx, points, normals, centroid, axes);
+    Ok(refined_by_shell(ctx, points, normals, centroid, frame))
+}
 
-    // 1) PCA of the normals on the slice around the centroid height.
+/// The walls' two horizontal axes and the cloud's extents along them.
+struct Axes {
+    a: Vec3,
+    b: Vec3,
+    extent_a_m: f32,
+    extent_b_m: f32,
+}
+
+/// Step 1: PCA of the normals on the slice around the centroid height; the cloud must extend like a
+/// tank along them and up.
+fn horizontal_axes(
+    fc: &FrameConfig,
+    points: &[Vec3],
+    normals: &[Vec3],
+    centroid: Vec3,
+) -> Result<Axes> {
+    let n = points.len();
     let h = fc.slice_half_height_m;
     let slice: Vec<usize> = (0..n)
         .filter(|&i| (points[i].z - centroid.z).abs() <= h)
@@ -151,10 +170,33 @@ fn estimate(ctx: &mut Context, points: &[Vec3], normals: &[Vec3]) -> Result<Tank
             });
         }
     }
-    // 2) Disambiguation by the hopper: fit it on both sides and turn the frame if it is on the wrong
-    // one. The hopper also settles which axis is longitudinal when the extents mislead (a tank
-    // about as wide as it is long): it runs along the tank, so its normal has no x component, and
-    // with the axes swapped its candidates vanish.
+    Ok(Axes {
+        a,
+        b,
+        extent_a_m: ea,
+        extent_b_m: eb,
+    })
+}
+
+/// Step 2: disambiguation by the hopper: fit it on both sides and turn the frame if it is on the wrong
+/// one. The hopper also settles which axis is longitudinal when the extents mislead (a tank about
+/// as wide as it is long): it runs along the tank, so its normal has no x component, and with the
+/// axes swapped its candidates vanish.
+fn oriented_by_hopper(
+    ctx: &mut Context,
+    points: &[Vec3],
+    normals: &[Vec3],
+    centroid: Vec3,
+    axes: Axes,
+) -> TankFrame {
+    let (cfg, side) = (ctx.cfg, ctx.side);
+    let fc = &cfg.frame;
+    let Axes {
+        a,
+        b,
+        extent_a_m: ea,
+        extent_b_m: eb,
+    } = axes;
     let hopper_in = |x_axis: Vec3| {
         let frame = TankFrame::from_x_axis(centroid, x_axis);
         let prelim = TankCloud::new(&frame, points, normals);
@@ -195,7 +237,19 @@ fn estimate(ctx: &mut Context, points: &[Vec3], normals: &[Vec3]) -> Result<Tank
         )),
     }
 
-    // 3) Refinement from the outer side shell.
+    frame
+}
+
+/// Step 3: refinement from the outer side shell: its normal gives the tank's y axis.
+fn refined_by_shell(
+    ctx: &mut Context,
+    points: &[Vec3],
+    normals: &[Vec3],
+    centroid: Vec3,
+    mut frame: TankFrame,
+) -> TankFrame {
+    let (cfg, side) = (ctx.cfg, ctx.side);
+    let fc = &cfg.frame;
     let tank = TankCloud::new(&frame, points, normals);
     let s = side.outer_sign();
     let [extremity] = sampled_quantiles(
@@ -226,7 +280,7 @@ fn estimate(ctx: &mut Context, points: &[Vec3], normals: &[Vec3]) -> Result<Tank
         }
         None => ctx.warn("the outer side shell was not found: the tank frame is the PCA estimate"),
     }
-    Ok(frame)
+    frame
 }
 
 /// One horizontal axis of the walls, from the normals of a horizontal slice. The paper takes the

@@ -46,22 +46,7 @@ pub fn run(ctx: &mut Context, cloud: &Cloud) -> Result<Preprocessed> {
         return Err(too_few(0));
     };
     check_units(&bulk, cfg)?;
-    // Strays far outside the bulk (a reflection kilometres away, an exporter's bad points) are
-    // left out before the neighbour search: its grid spans what it is given, and a few points
-    // 10 km off would make its cells tens of metres wide and the search quadratic.
-    let margin_m = cfg.stray_margin * bulk.extent() + cfg.max_neighbour_distance_m;
-    let usable = |p: Vec3| p.is_finite() && bulk.holds(p, margin_m);
-    // Input index of each usable point; none when all are (the usual case: no copy).
-    let valid: Option<Vec<u32>> = if cloud.points.par_iter().all(|&p| usable(p)) {
-        None
-    } else {
-        Some(
-            (0..cloud.points.len() as u32)
-                .into_par_iter()
-                .filter(|&i| usable(cloud.points[i as usize]))
-                .collect(),
-        )
-    };
+    let (valid, margin_m) = usable_points(cloud, &bulk, cfg);
     let valid_len = valid.as_ref().map_or(cloud.points.len(), Vec::len);
     let dropped_invalid = cloud.points.par_iter().filter(|p| !p.is_finite()).count();
     let dropped_strays = cloud.points.len() - valid_len - dropped_invalid;
@@ -102,27 +87,7 @@ pub fn run(ctx: &mut Context, cloud: &Cloud) -> Result<Preprocessed> {
     };
     let stats =
         neighbour_stats(points, &query, ctx.progress_sink()).ok_or(TanksegError::Cancelled)?;
-    // Statistics over the points with a finite distance (the others are far outside the cloud).
-    // Partial sums over fixed chunks, added in order: the same result whatever the thread count.
-    let partial: Vec<(usize, f64, f64)> = stats
-        .mean_distance
-        .par_chunks(1 << 16)
-        .map(|chunk| {
-            chunk
-                .iter()
-                .filter(|d| d.is_finite())
-                .fold((0, 0.0, 0.0), |(c, s, q), &d| {
-                    (c + 1, s + d as f64, q + (d as f64).powi(2))
-                })
-        })
-        .collect();
-    let (count, sum, sum_sq) = partial
-        .iter()
-        .fold((0, 0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1, a.2 + b.2));
-    let n = count.max(1) as f64;
-    let mean = sum / n;
-    let var = (sum_sq / n - mean * mean).max(0.0);
-    let limit = (mean + cfg.outlier_std_ratio as f64 * var.sqrt()) as f32;
+    let limit = sor_limit(&stats.mean_distance, cfg.outlier_std_ratio);
 
     // Entry j of the statistics is about point `order[j]` (grid order, which the kept points keep).
     // Paper's SOR, except that points on a sparsely seen plate are not noise.
@@ -196,6 +161,51 @@ pub fn run(ctx: &mut Context, cloud: &Cloud) -> Result<Preprocessed> {
             }
         });
     Ok(out)
+}
+
+/// The points the neighbour search is given, by input index (`None` when all are, the usual
+/// case: no copy), and the margin beyond the bulk past which a point is a stray. Strays far
+/// outside the bulk (a reflection kilometres away, an exporter's bad points) are left out before
+/// the search: its grid spans what it is given, and a few points 10 km off would make its cells
+/// tens of metres wide and the search quadratic.
+fn usable_points(cloud: &Cloud, bulk: &Bulk, cfg: &PreprocessConfig) -> (Option<Vec<u32>>, f32) {
+    let margin_m = cfg.stray_margin * bulk.extent() + cfg.max_neighbour_distance_m;
+    let usable = |p: Vec3| p.is_finite() && bulk.holds(p, margin_m);
+    let valid: Option<Vec<u32>> = if cloud.points.par_iter().all(|&p| usable(p)) {
+        None
+    } else {
+        Some(
+            (0..cloud.points.len() as u32)
+                .into_par_iter()
+                .filter(|&i| usable(cloud.points[i as usize]))
+                .collect(),
+        )
+    };
+    (valid, margin_m)
+}
+
+/// Statistical outlier removal's limit (the paper's): the mean of the points' mean neighbour
+/// distances plus `std_ratio` of their σ, over the finite ones (the others are far outside the
+/// cloud). Partial sums over fixed chunks, added in order: the same whatever the thread count.
+fn sor_limit(mean_distance: &[f32], std_ratio: f32) -> f32 {
+    let partial: Vec<(usize, f64, f64)> = mean_distance
+        .par_chunks(1 << 16)
+        .map(|chunk| {
+            chunk
+                .iter()
+                .filter(|d| d.is_finite())
+                .fold((0, 0.0, 0.0), |(c, s, q), &d| {
+                    (c + 1, s + d as f64, q + (d as f64).powi(2))
+                })
+        })
+        .collect();
+    let (count, sum, sum_sq) = partial
+        .iter()
+        .fold((0, 0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1, a.2 + b.2));
+    let n = count.max(1) as f64;
+    let mean = sum / n;
+    let var = (sum_sq / n - mean * mean).max(0.0);
+    (mean + std_ratio as f64 * var.sqrt()) as f32
 }
 
 /// A point whose neighbours are planar and that sits on their plane: a sparse stretch of a real

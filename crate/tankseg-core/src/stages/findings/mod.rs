@@ -16,6 +16,7 @@ mod lod;
 mod plate;
 
 use crate::class::Class;
+use crate::config::FindingsConfig;
 use crate::error::{Result, TanksegError};
 use crate::geometry::Plane;
 use crate::member::{Member, MemberIndex};
@@ -132,76 +133,8 @@ pub fn run(
     let cfg = &config.findings;
     let members = members(&found);
     let where_is = Locator::new(&found);
-    let min_cos = cfg.normal_angle_deg.to_radians().cos();
 
-    // The points of each plate, in one pass: the plate of a point by its label code and instance.
-    let slots = MemberIndex::new(members.iter().enumerate().map(|(s, (m, _))| (*m, s)));
-    // Per chunk and plate: the points facing the plate's way, and those facing another.
-    type Split = Vec<(Vec<u32>, Vec<u32>)>;
-    let chunks: Vec<Split> = (0..tank.len())
-        .into_par_iter()
-        .chunks(1 << 16)
-        .map(|chunk| {
-            let mut out = vec![(Vec::new(), Vec::new()); members.len()];
-            for i in chunk {
-                let u = pre.used[i] as usize;
-                if let Some(&s) = slots.get(labels.label[u], labels.instance[u]) {
-                    if tank.normals[i].dot(members[s].1.normal).abs() >= min_cos {
-                        out[s].0.push(i as u32);
-                    } else {
-                        out[s].1.push(i as u32);
-                    }
-                }
-            }
-            out
-        })
-        .collect();
-    let plates: Vec<(Member, PlatePoints)> = members
-        .iter()
-        .enumerate()
-        .map(|(s, &(member, plane))| {
-            let (u, v) = crate::outline::in_plane_axes(plane.normal);
-            let points = chunks.iter().flat_map(|c| c[s].0.iter().copied()).collect();
-            let facing_away = chunks.iter().flat_map(|c| c[s].1.iter().copied()).collect();
-            // A hull plate ends where its neighbours' planes cut it (the hopper cuts the bottom
-            // and the outer side shell; bulkheads, deck and bottom the walls).
-            let outline = if member.class.hull_surface().is_some() {
-                members
-                    .iter()
-                    .filter(|(m, _)| *m != member && m.class.hull_surface().is_some())
-                    .filter_map(|(_, other)| HalfPlane::of(other, &plane, u, v))
-                    .collect()
-            } else {
-                Vec::new()
-            };
-            (
-                member,
-                PlatePoints {
-                    plane,
-                    u,
-                    v,
-                    points,
-                    facing_away,
-                    outline,
-                    ends: if member.class == Class::StringerDeck {
-                        Ends {
-                            margin_m: cfg.stringer_deck_wall_margin_m,
-                            open: Some(Open {
-                                area_m2: cfg.stringer_deck_open_area_m2,
-                                min_width_m: cfg.stringer_deck_min_width_m,
-                            }),
-                        }
-                    } else {
-                        Ends {
-                            margin_m: cfg.edge_margin_m,
-                            open: None,
-                        }
-                    },
-                },
-            )
-        })
-        .collect();
-    drop(chunks);
+    let plates = plate_points(tank, pre, labels, &members, cfg);
 
     let counter = WorkCounter::new(ctx.progress_sink(), Stage::Findings, plates.len());
     let results: Vec<Option<plate::PlateFindings>> = plates
@@ -299,6 +232,100 @@ pub fn run(
             (b.exceeds_limit, b.depth_m as f64),
         )
     });
+    warn(ctx, &members, &findings, &cut_off, &too_noisy, &where_is);
+    Ok(findings)
+}
+
+/// The points of each plate, in one pass (the plate of a point by its label code and instance):
+/// those facing the plate's way and those facing another, with where the plate ends.
+fn plate_points(
+    tank: &TankCloud,
+    pre: &Preprocessed,
+    labels: &Labels,
+    members: &[(Member, Plane)],
+    cfg: &FindingsConfig,
+) -> Vec<(Member, PlatePoints)> {
+    let min_cos = cfg.normal_angle_deg.to_radians().cos();
+    let slots = MemberIndex::new(members.iter().enumerate().map(|(s, (m, _))| (*m, s)));
+    // Per chunk and plate: the points facing the plate's way, and those facing another.
+    type Split = Vec<(Vec<u32>, Vec<u32>)>;
+    let chunks: Vec<Split> = (0..tank.len())
+        .into_par_iter()
+        .chunks(1 << 16)
+        .map(|chunk| {
+            let mut out = vec![(Vec::new(), Vec::new()); members.len()];
+            for i in chunk {
+                let u = pre.used[i] as usize;
+                if let Some(&s) = slots.get(labels.label[u], labels.instance[u]) {
+                    if tank.normals[i].dot(members[s].1.normal).abs() >= min_cos {
+                        out[s].0.push(i as u32);
+                    } else {
+                        out[s].1.push(i as u32);
+                    }
+                }
+            }
+            out
+        })
+        .collect();
+    let plates: Vec<(Member, PlatePoints)> = members
+        .iter()
+        .enumerate()
+        .map(|(s, &(member, plane))| {
+            let (u, v) = crate::outline::in_plane_axes(plane.normal);
+            let points = chunks.iter().flat_map(|c| c[s].0.iter().copied()).collect();
+            let facing_away = chunks.iter().flat_map(|c| c[s].1.iter().copied()).collect();
+            // A hull plate ends where its neighbours' planes cut it (the hopper cuts the bottom
+            // and the outer side shell; bulkheads, deck and bottom the walls).
+            let outline = if member.class.hull_surface().is_some() {
+                members
+                    .iter()
+                    .filter(|(m, _)| *m != member && m.class.hull_surface().is_some())
+                    .filter_map(|(_, other)| HalfPlane::of(other, &plane, u, v))
+                    .collect()
+            } else {
+                Vec::new()
+            };
+            (
+                member,
+                PlatePoints {
+                    plane,
+                    u,
+                    v,
+                    points,
+                    facing_away,
+                    outline,
+                    ends: if member.class == Class::StringerDeck {
+                        Ends {
+                            margin_m: cfg.stringer_deck_wall_margin_m,
+                            open: Some(Open {
+                                area_m2: cfg.stringer_deck_open_area_m2,
+                                min_width_m: cfg.stringer_deck_min_width_m,
+                            }),
+                        }
+                    } else {
+                        Ends {
+                            margin_m: cfg.edge_margin_m,
+                            open: None,
+                        }
+                    },
+                },
+            )
+        })
+        .collect();
+    plates
+}
+
+/// The findings' warnings: deformations cut off, plates too noisy for their limit, and one per
+/// plate scanned as two layers (drift doubles whole plates, in many pieces).
+fn warn(
+    ctx: &mut Context,
+    members: &[(Member, Plane)],
+    findings: &Findings,
+    cut_off: &[String],
+    too_noisy: &[String],
+    where_is: &Locator,
+) {
+    let cfg = &ctx.cfg.findings;
     if !cut_off.is_empty() {
         ctx.warn(format!(
             "deformations that run on to where no deformation is read (next to another structure \
@@ -316,8 +343,7 @@ pub fn run(
             too_noisy.join(", ")
         ));
     }
-    // One warning per plate: drift doubles whole plates, in many pieces.
-    for (member, _) in &members {
+    for (member, _) in members {
         let on: Vec<&DoubleSurface> = findings
             .double_surfaces
             .iter()
@@ -338,7 +364,6 @@ pub fn run(
             largest.location
         ));
     }
-    Ok(findings)
 }
 
 /// Every plate found, with its plane signed as the deviations are.
