@@ -22,8 +22,47 @@ pub struct FormatInfo {
     pub extensions: &'static [&'static str],
     /// Extensions it is only read under.
     pub also_reads: &'static [&'static str],
+    /// How a file of it is told from its content.
+    pub signature: Signature,
+}
+
+/// How a format is told from a file's first bytes, in [`FORMATS`]' order.
+#[derive(Clone, Copy, Debug)]
+pub enum Signature {
+    /// The file starts with these bytes.
+    Magic(&'static str),
+    /// Its first non-empty line starts with one of these words.
+    FirstLine(&'static [&'static str]),
+    /// Its first lines are rows of numbers ([`xyz::looks_like_xyz`]).
+    Rows,
+}
+
+impl Signature {
+    fn matches(self, head: &[u8]) -> bool {
+        match self {
+            Signature::Magic(m) => head.starts_with(m.as_bytes()),
+            Signature::FirstLine(words) => {
+                let text = String::from_utf8_lossy(head);
+                let first = text.lines().map(str::trim).find(|l| !l.is_empty());
+                first.is_some_and(|l| words.iter().any(|w| l.starts_with(w)))
+            }
+            Signature::Rows => xyz::looks_like_xyz(head),
+        }
+    }
+}
+
+impl FormatInfo {
     /// What a file of it is, for the message when a file named like one is not.
-    pub expected: &'static str,
+    pub fn expected(&self) -> String {
+        match self.signature {
+            Signature::Magic(m) => format!("{} (no '{m}' signature)", self.name),
+            Signature::FirstLine(words) => {
+                let words: Vec<String> = words.iter().map(|w| format!("'{w}'")).collect();
+                format!("{} (no {} header)", self.name, words.join(" or "))
+            }
+            Signature::Rows => "a text file of coordinates (no line of numbers)".into(),
+        }
+    }
 }
 
 /// Every format tankseg reads, in the order lists name them.
@@ -33,35 +72,35 @@ pub const FORMATS: [FormatInfo; 5] = [
         name: "PLY",
         extensions: &["ply"],
         also_reads: &[],
-        expected: "PLY (no 'ply' line at the start)",
+        signature: Signature::Magic("ply"),
     },
     FormatInfo {
         format: Format::Las,
         name: "LAS/LAZ",
         extensions: &["las", "laz"],
         also_reads: &[],
-        expected: "LAS/LAZ (no 'LASF' signature)",
+        signature: Signature::Magic("LASF"),
     },
     FormatInfo {
         format: Format::E57,
         name: "E57",
         extensions: &["e57"],
         also_reads: &[],
-        expected: "E57 (no 'ASTM-E57' signature)",
+        signature: Signature::Magic("ASTM-E57"),
     },
     FormatInfo {
         format: Format::Pcd,
         name: "PCD",
         extensions: &["pcd"],
         also_reads: &[],
-        expected: "PCD (no 'VERSION' or 'FIELDS' header)",
+        signature: Signature::FirstLine(&["# .PCD", "VERSION", "FIELDS"]),
     },
     FormatInfo {
         format: Format::Xyz,
         name: "XYZ/CSV",
         extensions: &["xyz", "csv", "txt"],
         also_reads: &["pts"],
-        expected: "a text file of coordinates (no line of numbers)",
+        signature: Signature::Rows,
     },
 ];
 
@@ -115,33 +154,15 @@ pub(crate) fn extension(name: &str) -> String {
 
 /// The format of a file from its first bytes; `name` only words the message when nothing matches.
 pub fn detect(head: &[u8], name: &str) -> Result<Format, FormatError> {
-    if head.starts_with(b"ply") {
-        return Ok(Format::Ply);
-    }
-    if head.starts_with(b"LASF") {
-        return Ok(Format::Las);
-    }
-    if head.starts_with(b"ASTM-E57") {
-        return Ok(Format::E57);
-    }
-    let text = String::from_utf8_lossy(head);
-    let first = text
-        .lines()
-        .map(str::trim)
-        .find(|l| !l.is_empty())
-        .unwrap_or("");
-    if first.starts_with("# .PCD") || first.starts_with("VERSION") || first.starts_with("FIELDS") {
-        return Ok(Format::Pcd);
-    }
-    if xyz::looks_like_xyz(head) {
-        return Ok(Format::Xyz);
+    if let Some(f) = FORMATS.iter().find(|f| f.signature.matches(head)) {
+        return Ok(f.format);
     }
     Err(FormatError::Unknown(
         match Format::by_extension(name, true) {
             Some(f) => format!(
                 "the file is named .{} but is not {}",
                 extension(name),
-                f.expected
+                f.expected()
             ),
             None => format!(
                 "not a point-cloud format tankseg reads ({})",

@@ -350,5 +350,21 @@ mod tests {
                 .to_string(),
             "not a point-cloud format tankseg reads (PLY, LAS/LAZ, E57, PCD, XYZ/CSV/TXT)"
         );
+        // Named like a format it is not: the signature it lacks, from FORMATS.
+        let named = |name: &str| detect(b"\x89PNG\r\n", name).unwrap_err().to_string();
+        assert_eq!(
+            named("a.ply"),
+            "the file is named .ply but is not PLY (no 'ply' signature)"
+        );
+        assert_eq!(
+            named("b.PCD"),
+            "the file is named .pcd but is not PCD (no '# .PCD' or 'VERSION' or 'FIELDS' header)"
+        );
+        assert_eq!(
+            named("c.pts"),
+            "the file is named .pts but is not a text file of coordinates (no line of numbers)"
+        );
+        // A PCD header without its comment line is still one.
+        assert_eq!(detect(b"\n  FIELDS x y z\n", "x").unwrap(), Format::Pcd);
     }
 }
