@@ -114,7 +114,7 @@ unsafe impl GlobalAlloc for CountingAllocator {
 pub fn formats(points: usize, runs: usize) -> Result<(), Failure> {
     let ply = generated_scan(points, Side::Starboard)?;
     let dir = bench_dir()?;
-    let budget = crate::budget(None, &tankseg_core::Config::default());
+    let budget = crate::budget::budget(None, &tankseg_core::Config::default());
     let cloud = tankseg_formats::read_path(&ply, &budget, &mut |_, _| {})
         .map_err(|e| Failure::Internal(e.to_string()))?;
     let world: Vec<glam::DVec3> = cloud

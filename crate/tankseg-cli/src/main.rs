@@ -1,16 +1,23 @@
 //! `tankseg`: segment cargo-tank scans, generate synthetic ones, benchmark the pipeline.
 
 mod args;
+mod bar;
 mod bench;
+mod budget;
+mod config;
 mod failure;
+mod generate;
 mod output;
 mod summary;
 mod text;
 
-use args::{Cli, Command, GenerateArgs, ShareArgs};
+use args::{Cli, Command, ShareArgs};
+use bar::Bar;
+use budget::budget;
 use clap::Parser;
+use config::{load_config, print_config};
 use failure::Failure;
-use indicatif::{ProgressBar, ProgressStyle};
+use generate::{demo, generate};
 use output::Output;
 use std::path::Path;
 use std::process::ExitCode;
@@ -18,7 +25,6 @@ use std::sync::Mutex;
 use std::time::Instant;
 use tankseg_core::{Cloud, Config, Outcome, Progress, Scan, Side, Stage};
 use tankseg_formats::Budget;
-use tankseg_synth::{Drift, ScanParams, TankLayout};
 
 /// The pipeline allocates and frees arrays of tens of megabytes stage after stage. glibc maps each
 /// such block afresh and unmaps it when freed, so every stage pays the page faults again (measured:
@@ -135,113 +141,6 @@ fn run(cli: Cli) -> Result<(), Failure> {
             ..
         } => bench::formats(points, runs),
         Command::Demo { points, side } => demo(points, side),
-    }
-}
-
-/// A progress bar on stderr naming the current stage (hidden when stderr is not a terminal).
-struct Bar {
-    bar: ProgressBar,
-    stage: Mutex<Option<Stage>>,
-}
-
-impl Bar {
-    fn new() -> Bar {
-        let bar = ProgressBar::new(1000);
-        bar.set_style(
-            ProgressStyle::with_template("{spinner} {msg:>20} [{bar:40}] {percent:>3}% {elapsed}")
-                .unwrap()
-                .progress_chars("=> "),
-        );
-        Bar {
-            bar,
-            stage: Mutex::new(None),
-        }
-    }
-
-    fn finish(&self) {
-        self.bar.finish_and_clear();
-    }
-}
-
-impl Progress for Bar {
-    fn update(&self, stage: Stage, fraction: f32) -> bool {
-        let mut current = self.stage.lock().unwrap();
-        if *current != Some(stage) {
-            *current = Some(stage);
-            self.bar.set_message(stage.name());
-        }
-        self.bar
-            .set_position((fraction.clamp(0.0, 1.0) * 1000.0) as u64);
-        true
-    }
-}
-
-pub fn load_config(path: Option<&Path>) -> Result<Config, Failure> {
-    let Some(path) = path else {
-        return Ok(Config::default());
-    };
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("cannot read the config {}: {e}", path.display()))?;
-    let cfg: Config =
-        serde_json::from_str(&text).map_err(|e| format!("bad config {}: {e}", path.display()))?;
-    cfg.validate()
-        .map_err(|e| format!("bad config {}: {e}", path.display()))?;
-    Ok(cfg)
-}
-
-/// `tankseg config`: the parameters, each with its default and bound over its description; or
-/// the defaults as a config file. A reader that stops early (`| head`) ends it quietly.
-fn print_config(json: bool) {
-    use std::io::Write;
-    let mut out = std::io::stdout().lock();
-    let _ = (|| -> std::io::Result<()> {
-        if json {
-            let defaults = serde_json::to_string_pretty(&Config::default()).expect("serialises");
-            return writeln!(out, "{defaults}");
-        }
-        for p in Config::parameters() {
-            writeln!(
-                out,
-                "{} = {}    ({})",
-                p.key,
-                p.default,
-                p.bound.describe(&p.key)
-            )?;
-            for line in text::wrapped(&p.description, 92) {
-                writeln!(out, "    {line}")?;
-            }
-        }
-        Ok(())
-    })();
-}
-
-/// How many points a run may take on: `--max-points`, else what this machine's memory allows
-/// (scans above the default `sampling.max_points` are segmented on a sample of that many).
-pub fn budget(max_points: Option<u64>, cfg: &Config) -> Budget {
-    let max_segmented = cfg.sampling.max_points as u64;
-    match max_points {
-        Some(max_points) => Budget {
-            max_points,
-            max_segmented,
-            hint: "raise --max-points if the machine has the memory, or thin the scan",
-        },
-        None => Budget {
-            max_points: machine_points(max_segmented),
-            max_segmented,
-            hint: "the default is what this machine's memory allows; --max-points N overrides it",
-        },
-    }
-}
-
-/// The points four fifths of this machine's memory take on.
-fn machine_points(max_segmented: u64) -> u64 {
-    let total_kib = std::fs::read_to_string("/proc/meminfo").ok().and_then(|m| {
-        let line = m.lines().find(|l| l.starts_with("MemTotal:"))?;
-        line.split_whitespace().nth(1)?.parse::<u64>().ok()
-    });
-    match total_kib {
-        Some(kib) => tankseg_core::points_within(kib * 1024 / 5 * 4, max_segmented),
-        None => Budget::default().max_points,
     }
 }
 
@@ -424,167 +323,6 @@ pub fn write_with(
     f: impl FnOnce(&mut dyn std::io::Write) -> std::io::Result<()>,
 ) -> Result<(), Failure> {
     Output::create(path, &[], &[])?.write_buffered(f)
-}
-
-fn generate(a: GenerateArgs) -> Result<(), Failure> {
-    let mut layout = TankLayout {
-        webframes: a.webframes,
-        webframe_spacing_m: a.webframe_spacing,
-        length_m: a.length,
-        width_m: a.width,
-        height_m: a.height,
-        hopper_height_m: a.hopper_height,
-        hopper_width_m: a.hopper_width,
-        stringer_walls: a.stringer_walls,
-        ..Default::default()
-    };
-    if let Some(z) = a.stringers {
-        layout.stringer_heights_m = z;
-    }
-    layout.inner_stringer_heights_m = a.inner_stringers;
-    for (value, field) in [
-        (a.stringer_width, &mut layout.stringer_width_m),
-        (a.ring_depth, &mut layout.ring_depth_m),
-        (a.face_plate, &mut layout.face_plate_width_m),
-        (a.stiffener_spacing, &mut layout.stiffener_spacing_m),
-        (a.stiffener_depth, &mut layout.stiffener_depth_m),
-    ] {
-        if let Some(v) = value {
-            *field = v;
-        }
-    }
-    let drift = match a.drift.as_deref() {
-        None => Drift::default(),
-        Some([t, yaw]) => Drift {
-            translation_m: *t,
-            yaw_deg: *yaw,
-            step_m: 0.0,
-        },
-        Some([t, yaw, step]) => Drift {
-            translation_m: *t,
-            yaw_deg: *yaw,
-            step_m: *step,
-        },
-        Some(_) => {
-            return Err(
-                "--drift takes two or three numbers: translation in m, yaw in degrees and a jump half-way in m, e.g. 0.25,0.5 or 0,0,0.25"
-                    .into(),
-            )
-        }
-    };
-    let params = ScanParams {
-        points: a.points,
-        seed: a.seed,
-        range_noise_m: a.noise,
-        outlier_fraction: a.outliers,
-        waviness_m: a.waviness,
-        plate_thickness_m: a.plate_thickness,
-        range_bias_m: a.range_bias,
-        drift,
-        top_stringer_coverage: a.top_stringer_coverage,
-        random_pose: true,
-        unscanned: a.unscanned,
-        dents: a
-            .dent
-            .into_iter()
-            .chain(if a.demo_dents {
-                tankseg_synth::Dent::demo(a.side)
-            } else {
-                Vec::new()
-            })
-            .collect(),
-    };
-    let truths: Vec<&Path> = [&a.truth, &a.truth_labels]
-        .into_iter()
-        .flatten()
-        .map(|p| p.as_path())
-        .collect();
-    let out = Output::create(&a.out, &[], &truths)?;
-    let truth_out = match &a.truth {
-        Some(p) => Some(Output::create(
-            p,
-            &[],
-            a.truth_labels.as_deref().as_slice(),
-        )?),
-        None => None,
-    };
-    let truth_labels_out = match &a.truth_labels {
-        Some(p) => Some(Output::create(p, &[], &[])?),
-        None => None,
-    };
-    let scan = tankseg_synth::generate(&layout, &params, a.side)?;
-    out.write_buffered(|w| {
-        tankseg_formats::ply::write_points(w, Default::default(), &scan.points)
-    })?;
-    if let Some(out) = truth_out {
-        let json = serde_json::to_string_pretty(&scan.truth).expect("truth serialises");
-        out.write_bytes((json + "\n").as_bytes())?;
-    }
-    if let Some(out) = truth_labels_out {
-        out.write_buffered(|w| {
-            tankseg_formats::ply::write_labels(
-                w,
-                Default::default(),
-                &scan.points,
-                &scan.labels,
-                &scan.instances,
-                None,
-            )
-        })?;
-    }
-    eprintln!(
-        "wrote {} points of a {} tank ({} webframes, {} stringer decks) to {}",
-        scan.points.len(),
-        a.side.name(),
-        layout.webframes,
-        layout.stringer_levels().len(),
-        text::printable(&a.out.display().to_string())
-    );
-    Ok(())
-}
-
-fn demo(points: usize, side: Side) -> Result<(), Failure> {
-    let layout = TankLayout::default();
-    let params = tankseg_synth::demo_params(side, points, tankseg_synth::DEMO_SEED);
-    eprintln!(
-        "generating the demo tank: {points} points, {} side…",
-        side.name()
-    );
-    let generated = tankseg_synth::generate(&layout, &params, side)?;
-    let cloud = Cloud::new(Default::default(), generated.points);
-    let scan = Scan {
-        name: "demo tank",
-        cloud: &cloud,
-        read_time: None,
-    };
-    let bar = Bar::new();
-    let outcome = run_pipeline(&scan, side, &Config::default(), &bar)
-        .map_err(|e| Failure::Internal(format!("the demo tank: {e}")))?;
-    bar.finish();
-    summary::print(&outcome.report);
-    let fmt = |v: &[f64]| {
-        v.iter()
-            .map(|x| format!("{x:.2}"))
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
-    println!(
-        "truth: webframe spacings {} m; stringer spacings {} m",
-        fmt(&generated.truth.webframe_spacings),
-        fmt(&generated.truth.stringer_spacings)
-    );
-    for d in &generated.truth.scan.dents {
-        println!(
-            "truth: {} {:+.0} mm, radius {:.1} m, at ({:.1}, {:.1}, {:.1}) m in the tank frame",
-            d.class,
-            d.depth_m * 1000.0,
-            d.radius_m,
-            d.centre_m[0],
-            d.centre_m[1],
-            d.centre_m[2]
-        );
-    }
-    Ok(())
 }
 
 #[cfg(test)]
