@@ -294,6 +294,72 @@ fn a_scan_not_levelled_is_levelled_or_refused_naming_the_tilt() {
     }
 }
 
+/// A scan another way up (a Y-up export, one upside down, one on its end) is turned +z up and
+/// says so, and gives the spacings the scan gives the right way up (issue 29 §2: taken +z up, a
+/// Y-up tank gave 3/7 hull surfaces and an upside-down one no hopper, with exit 0). Also tilted
+/// 5° off its other axis, as an export seldom is exactly square.
+#[test]
+fn a_scan_another_way_up_is_turned_and_says_so() {
+    let scan = paper_tank(400_000, 31);
+    let report = |points: Vec<Vec3>| {
+        segment(points, Side::Starboard)
+            .expect("no panic")
+            .map(|seg| seg.report("turned", &[]))
+            .expect("a result")
+    };
+    let level = report(scan.points.clone());
+    assert_eq!(level.input.up, tankseg_core::Axis::Z);
+    assert!(!level.warnings.iter().any(|w| w.contains("not +z up")));
+    let d = |deg: f32| deg.to_radians();
+    for (name, turn, up) in [
+        ("Y-up", glam::Mat3::from_rotation_x(d(-90.0)), "y"),
+        ("-Y up", glam::Mat3::from_rotation_x(d(90.0)), "-y"),
+        ("upside down", glam::Mat3::from_rotation_x(d(180.0)), "-z"),
+        ("X-up", glam::Mat3::from_rotation_y(d(90.0)), "x"),
+        (
+            "Y-up, 5° off",
+            glam::Mat3::from_rotation_z(d(5.0)) * glam::Mat3::from_rotation_x(d(-90.0)),
+            "y",
+        ),
+    ] {
+        let turned: Vec<Vec3> = scan.points.iter().map(|&p| turn * p).collect();
+        let r = report(turned);
+        assert_eq!(r.input.up.key(), up, "{name}: {:?}", r.warnings);
+        assert!(
+            r.warnings
+                .iter()
+                .any(|w| w.starts_with("the scan is not +z up")),
+            "{name}: {:?}",
+            r.warnings
+        );
+        assert_eq!(
+            r.hull.values().filter(|v| v.is_some()).count(),
+            7,
+            "{name}: {:?}",
+            r.warnings
+        );
+        for (what, got, want) in [
+            ("webframe", &r.webframe_spacings, &level.webframe_spacings),
+            ("stringer", &r.stringer_spacings, &level.stringer_spacings),
+        ] {
+            assert_eq!(
+                got.len(),
+                want.len(),
+                "{name}: {what} {got:?} against {want:?}"
+            );
+            for (a, b) in got.iter().zip(want) {
+                assert!(
+                    (a - b).abs() <= 0.002,
+                    "{name}: {what} {got:?} against {want:?}"
+                );
+            }
+        }
+        // The report's up is the input's: the frame's z axis is the turned +z.
+        let z = glam::DVec3::from(r.frame.z_axis).as_vec3();
+        assert!(z.dot(turn * Vec3::Z) > 0.999, "{name}: z axis {z}");
+    }
+}
+
 /// A wall at an angle (the bad-input table's row): the inner side's points turned 20° about a
 /// vertical axis through the wall. That surface is null, saying how far off square the best plane
 /// found stands; the rest of the tank is found.

@@ -31,12 +31,8 @@ pub enum Command {
         /// (classification 64 + label, instance in the point source ID, segment colours in RGB).
         #[arg(long)]
         labels: Option<PathBuf>,
-        /// Pipeline parameters (JSON; missing fields keep the paper's defaults).
-        #[arg(long)]
-        config: Option<PathBuf>,
-        /// Most points to take on (default: what this machine's memory allows).
-        #[arg(long)]
-        max_points: Option<u64>,
+        #[command(flatten)]
+        run: RunArgs,
     },
     /// Generate a synthetic drone scan of a cargo tank, with its exact truth.
     Generate(GenerateArgs),
@@ -112,11 +108,44 @@ pub struct ShareArgs {
     pub cad_stringers: String,
     #[arg(long, default_value = "0.01")]
     pub tolerance: String,
+    #[command(flatten)]
+    pub run: RunArgs,
+}
+
+/// How a scan is segmented: the pipeline's parameters, which way is up, how many points.
+#[derive(Args, Clone, Debug, Default)]
+pub struct RunArgs {
+    /// Pipeline parameters (JSON; missing fields keep the paper's defaults; `tankseg config`
+    /// lists them).
     #[arg(long)]
     pub config: Option<PathBuf>,
+    /// Which axis of the scan is up: auto (found from the structure, +z unless the scan is a
+    /// whole tank only another way up), or z, -z, y, -y, x, -x.
+    #[arg(long, default_value = "auto")]
+    pub up: Up,
     /// Most points to take on (default: what this machine's memory allows).
     #[arg(long)]
     pub max_points: Option<u64>,
+}
+
+/// `--up`: an input axis, or `auto` (none given).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Up(pub Option<tankseg_core::Axis>);
+
+impl std::str::FromStr for Up {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Up, String> {
+        if s == "auto" {
+            return Ok(Up(None));
+        }
+        tankseg_core::Axis::from_key(s)
+            .map(|a| Up(Some(a)))
+            .ok_or_else(|| {
+                let keys: Vec<&str> = tankseg_core::Axis::ALL.iter().map(|a| a.key()).collect();
+                format!("'{s}' is no axis: auto, {}", keys.join(", "))
+            })
+    }
 }
 
 #[derive(Args)]

@@ -223,8 +223,7 @@ pub fn run(
             side,
             Some(&dir.join("report.json")),
             Some(&dir.join("labels.ply")),
-            None,
-            None,
+            &crate::args::RunArgs::default(),
         )?;
         let total = t0.elapsed().as_secs_f64() * 1000.0;
         for (k, v) in &out.report.timings_ms {

@@ -1,15 +1,25 @@
 //! `--config` files and `tankseg config`.
 
+use crate::args::RunArgs;
 use crate::failure::Failure;
 use crate::text;
 use std::path::Path;
 use tankseg_core::Config;
 
-/// The config a `--config` file gives (the defaults without one), checked against its bounds.
-pub fn load_config(path: Option<&Path>) -> Result<Config, Failure> {
-    let Some(path) = path else {
-        return Ok(Config::default());
+/// The config a run's `--config` file gives (the defaults without one), checked against its
+/// bounds, with `--up` where given.
+pub fn load_config(run: &RunArgs) -> Result<Config, Failure> {
+    let mut cfg = match &run.config {
+        Some(path) => read_config(path)?,
+        None => Config::default(),
     };
+    if let Some(up) = run.up.0 {
+        cfg.frame.up = Some(up);
+    }
+    Ok(cfg)
+}
+
+fn read_config(path: &Path) -> Result<Config, Failure> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| format!("cannot read the config {}: {e}", path.display()))?;
     let cfg: Config =

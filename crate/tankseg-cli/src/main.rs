@@ -11,7 +11,7 @@ mod output;
 mod summary;
 mod text;
 
-use args::{Cli, Command, ShareArgs};
+use args::{Cli, Command, RunArgs, ShareArgs};
 use bar::Bar;
 use budget::budget;
 use clap::Parser;
@@ -102,17 +102,8 @@ fn run(cli: Cli) -> Result<(), Failure> {
             side,
             report,
             labels,
-            config,
-            max_points,
-        } => segment(
-            &scan,
-            side,
-            report.as_deref(),
-            labels.as_deref(),
-            config.as_deref(),
-            max_points,
-        )
-        .map(|_| ()),
+            run,
+        } => segment(&scan, side, report.as_deref(), labels.as_deref(), &run).map(|_| ()),
         Command::Generate(args) => generate(args),
         Command::Convert {
             input,
@@ -187,11 +178,10 @@ pub fn segment(
     side: Side,
     report_path: Option<&Path>,
     labels_path: Option<&Path>,
-    config: Option<&Path>,
-    max_points: Option<u64>,
+    run: &RunArgs,
 ) -> Result<Outcome, Failure> {
-    let cfg = load_config(config)?;
-    let budget = &budget(max_points, &cfg);
+    let cfg = load_config(run)?;
+    let budget = &budget(run.max_points, &cfg);
     // Every output checked and opened before the work, not after it.
     let labels_out = match labels_path {
         Some(path) => {
@@ -249,10 +239,11 @@ fn read_scan(scan: &Path, budget: &Budget, bar: &Bar) -> Result<Cloud, Failure> 
 
 fn share(a: ShareArgs) -> Result<(), Failure> {
     use tankseg_formats::bundle;
-    let cfg = load_config(a.config.as_deref())?;
+    let cfg = load_config(&a.run)?;
     let out = Output::create(&a.out, &[&a.scan], &[])?;
     let bar = Bar::new();
-    let (cloud, outcome) = read_and_run(&a.scan, a.side, &cfg, &budget(a.max_points, &cfg), &bar)?;
+    let (cloud, outcome) =
+        read_and_run(&a.scan, a.side, &cfg, &budget(a.run.max_points, &cfg), &bar)?;
     bar.finish();
     let report = serde_json::to_value(&outcome.report).expect("report serialises");
     let meta = bundle::Meta {

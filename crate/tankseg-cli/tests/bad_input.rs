@@ -82,6 +82,28 @@ fn unknown_side() {
     );
 }
 
+/// `--up` takes an axis or auto, and says which when given something else; a config's own
+/// `frame.up` is an axis too.
+#[test]
+fn unknown_up_axis() {
+    let o = tankseg(&["segment", "x.ply", "--side", "port", "--up", "w"]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(e.contains("'w' is no axis: auto, z, -z, y, -y, x, -x"), "{e}");
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = tmp(&dir, "cfg.json");
+    std::fs::write(&cfg, r#"{"frame": {"up": "up"}}"#).unwrap();
+    let e = failure(&tankseg(&[
+        "segment",
+        "x.ply",
+        "--side",
+        "port",
+        "--config",
+        cfg.to_str().unwrap(),
+    ]));
+    assert!(e.contains("unknown axis `up`"), "{e}");
+}
+
 #[test]
 fn truncated_file() {
     let dir = tempfile::tempdir().unwrap();

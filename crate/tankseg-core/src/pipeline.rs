@@ -11,9 +11,9 @@ use crate::report::{
 use crate::stages::findings::{self, Findings};
 use crate::stages::labels::{self, Labeller, Labels};
 use crate::stages::preprocess::Preprocessed;
-use crate::stages::{frame, hopper, hull, preprocess, sample, stringers, webframes, Context};
+use crate::stages::{frame, hopper, hull, preprocess, sample, stringers, up, webframes, Context};
 use crate::tank::{
-    Cloud, Hull, HullSurface, Side, StringerDeck, Surface, TankCloud, TankFrame, Webframe,
+    Axis, Cloud, Hull, HullSurface, Side, StringerDeck, Surface, TankCloud, TankFrame, Webframe,
 };
 use crate::Class;
 use std::collections::BTreeMap;
@@ -26,6 +26,8 @@ pub struct Segmentation {
     pub frame: TankFrame,
     /// How far the scan was tilted from level, and levelled, degrees (0: it was level).
     pub levelled_deg: f32,
+    /// The input axis taken as up ([`stages::up`]).
+    pub up: Axis,
     pub hull: Hull,
     pub webframes: Vec<Webframe>,
     pub stringer_decks: Vec<StringerDeck>,
@@ -140,6 +142,7 @@ pub fn segment(
         offset: cloud.offset,
         frame: s.frame,
         levelled_deg: s.levelled_deg,
+        up: s.up,
         hull: s.hull,
         webframes: s.webframes,
         stringer_decks: s.decks,
@@ -159,6 +162,7 @@ struct Segmented {
     pre: Preprocessed,
     frame: TankFrame,
     levelled_deg: f32,
+    up: Axis,
     tank: TankCloud,
     hull: Hull,
     webframes: Vec<Webframe>,
@@ -254,11 +258,13 @@ impl<'a> Stages<'a> {
     /// The paper's stages, then the labels and the findings, on `cloud`.
     fn segment(&mut self, cloud: &Cloud) -> Result<Segmented> {
         let pre = self.stage(Stage::Preprocess, |ctx| preprocess::run(ctx, cloud))?;
-        let (frame, levelled_deg, tank) = self.stage(Stage::Frame, |ctx| {
-            let (frame, levelled_deg) = frame::run(ctx, &pre.points, &pre.normals)?;
+        let (frame, levelled_deg, up, tank) = self.stage(Stage::Frame, |ctx| {
+            let up = up::run(ctx, &pre.points, &pre.normals);
+            let (frame, levelled_deg) = frame::run(ctx, &pre.points, &pre.normals, up.turn_up())?;
             Ok((
                 frame,
                 levelled_deg,
+                up,
                 TankCloud::new(&frame, &pre.points, &pre.normals),
             ))
         })?;
@@ -300,6 +306,7 @@ impl<'a> Stages<'a> {
             pre,
             frame,
             levelled_deg,
+            up,
             tank,
             hull,
             webframes: wf.webframes,
@@ -424,6 +431,7 @@ impl Segmentation {
                 points_used: self.points_used,
                 points_segmented: self.points_segmented.unwrap_or(self.points_read),
                 levelled_deg: self.levelled_deg as f64,
+                up: self.up,
                 sampled: self.points_segmented.is_some(),
                 side: self.side,
             },

@@ -1,6 +1,6 @@
 //! `report.json`, exactly as ../shared/contracts/segmentation-output.md fixes it.
 
-use crate::{Class, HullSurface, Side};
+use crate::{Axis, Class, HullSurface, Side};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -112,6 +112,14 @@ pub struct InputInfo {
     /// level, within `frame.level_min_tilt_deg`).
     #[serde(default)]
     pub levelled_deg: f64,
+    /// The input axis taken as up (`"z"` for a gravity-aligned scan; reports written before it
+    /// read as `"z"`).
+    #[serde(default = "z_up")]
+    pub up: Axis,
+}
+
+fn z_up() -> Axis {
+    Axis::Z
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]

@@ -170,6 +170,63 @@ impl TankFrame {
     }
 }
 
+/// An axis of the input's coordinates, either way: which one is up (report.json `input.up`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Axis {
+    X,
+    NegX,
+    Y,
+    NegY,
+    Z,
+    NegZ,
+}
+
+impl Axis {
+    /// +z (as the paper's scans are) first: the order the up axis is looked for in.
+    pub const ALL: [Axis; 6] = [
+        Axis::Z,
+        Axis::NegZ,
+        Axis::Y,
+        Axis::NegY,
+        Axis::X,
+        Axis::NegX,
+    ];
+
+    pub fn key(self) -> &'static str {
+        match self {
+            Axis::X => "x",
+            Axis::NegX => "-x",
+            Axis::Y => "y",
+            Axis::NegY => "-y",
+            Axis::Z => "z",
+            Axis::NegZ => "-z",
+        }
+    }
+
+    pub fn from_key(key: &str) -> Option<Axis> {
+        Self::ALL.into_iter().find(|a| a.key() == key)
+    }
+
+    pub fn vector(self) -> Vec3 {
+        match self {
+            Axis::X => Vec3::X,
+            Axis::NegX => -Vec3::X,
+            Axis::Y => Vec3::Y,
+            Axis::NegY => -Vec3::Y,
+            Axis::Z => Vec3::Z,
+            Axis::NegZ => -Vec3::Z,
+        }
+    }
+
+    /// The rotation that stands this axis up (+z), the tank's horizontal turned as little as
+    /// possible.
+    pub fn turn_up(self) -> glam::Quat {
+        glam::Quat::from_rotation_arc(self.vector(), Vec3::Z)
+    }
+}
+
+crate::class::by_key!(Axis, "axis");
+
 /// The seven hull surfaces, in the contract's label order. Written in report.json by its
 /// [`HullSurface::key`], and ordered, hashed and looked up (`hull["bottom"]`) by it too.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -551,6 +551,7 @@ mod tests {
                 points_segmented: 0,
                 sampled: false,
                 levelled_deg: 0.0,
+                up: tankseg_core::Axis::Z,
             },
             frame: FrameInfo {
                 origin: origin.to_array(),

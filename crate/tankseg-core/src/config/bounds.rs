@@ -142,6 +142,22 @@ impl Tunable for Option<f32> {
     }
 }
 
+/// An optional axis (`frame.up`): any, or absent (found from the structure).
+impl Tunable for Option<crate::Axis> {
+    fn check(&self, _: &str, _: Bound) -> Result<(), ConfigError> {
+        Ok(())
+    }
+
+    fn parameters(&self, key: &str, bound: Bound, description: &str, out: &mut Vec<Parameter>) {
+        out.push(Parameter {
+            key: key.into(),
+            default: self.map_or("null".into(), |a| format!("\"{a}\"")),
+            bound,
+            description: description.into(),
+        });
+    }
+}
+
 /// The path of `field` in `section` ("" at the top).
 pub fn key_of(section: &str, field: &str) -> String {
     if section.is_empty() {

@@ -94,6 +94,13 @@ section! {
         level_plate_cone_deg: f32 = 10.0, Angle;
         /// Fewest normals a cone's mean is taken from (ours).
         level_min_normals: usize = 100, AtLeast(1);
+        /// Which input axis is up: "z", "-z", "y", "-y", "x" or "-x"; null (the default) finds it
+        /// from the structure: +z unless the scan is a whole tank only another way up (ours: many
+        /// exporters write Y-up clouds; a scan upside down has its hopper at the top).
+        up: Option<crate::Axis> = None, Any;
+        /// The other ways up are tried on an even sample of at most this many points (ours: the
+        /// stages find a tank's members on a few hundred thousand).
+        up_trial_points: usize = 300_000, AtLeast(10_000);
     }
 }
 

@@ -12,12 +12,33 @@ use crate::tank::{Side, TankCloud, TankFrame};
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
 
-/// The tank frame of the preprocessed points and their inward normals, and how far the scan was
-/// levelled to find it (degrees; 0 for a level scan).
-pub fn run(ctx: &mut Context, points: &[Vec3], normals: &[Vec3]) -> Result<(TankFrame, f32)> {
+/// The tank frame of the preprocessed points and their inward normals, the cloud first turned by
+/// `turn` (which stands its up axis up, [`super::up`]), and how far the scan was levelled beyond
+/// that to find it (degrees; 0 for a level scan). The frame is in the points' own coordinates.
+pub fn run(
+    ctx: &mut Context,
+    points: &[Vec3],
+    normals: &[Vec3],
+    turn: glam::Quat,
+) -> Result<(TankFrame, f32)> {
+    let (frame, levelled_deg) = levelled(ctx, points, normals, turn)?;
+    Ok((frame.rotated(turn.inverse()), levelled_deg))
+}
+
+fn levelled(
+    ctx: &mut Context,
+    points: &[Vec3],
+    normals: &[Vec3],
+    turn: glam::Quat,
+) -> Result<(TankFrame, f32)> {
     let fc = &ctx.cfg.frame;
     let stride = points.len().div_ceil(fc.max_points).max(1);
-    let sub = |v: &[Vec3]| v.iter().step_by(stride).copied().collect::<Vec<_>>();
+    let sub = |v: &[Vec3]| {
+        v.iter()
+            .step_by(stride)
+            .map(|&p| turn * p)
+            .collect::<Vec<_>>()
+    };
     let (mut points, mut normals) = (sub(points), sub(normals));
     // Not in the paper, whose scans are levelled: a scan tilted by a few degrees would have its
     // walls' slice cut at a slant and its decks fail their fits' normal constraints. Without a
@@ -334,7 +355,7 @@ mod tests {
                 let nrm: Vec<Vec3> = t.normals.iter().map(|n| rotate(*n, yaw)).collect();
                 let cfg = Config::default();
                 let mut ctx = Context::new(&cfg, side, &Silent);
-                let (frame, levelled) = run(&mut ctx, &pts, &nrm).unwrap();
+                let (frame, levelled) = run(&mut ctx, &pts, &nrm, glam::Quat::IDENTITY).unwrap();
                 assert_eq!(levelled, 0.0);
                 let x_true = rotate(Vec3::X, yaw);
                 assert!(
@@ -365,7 +386,7 @@ mod tests {
             let nrm: Vec<Vec3> = t.normals.iter().map(|n| r * *n).collect();
             let cfg = Config::default();
             let mut ctx = Context::new(&cfg, Side::Starboard, &Silent);
-            match run(&mut ctx, &pts, &nrm) {
+            match run(&mut ctx, &pts, &nrm, glam::Quat::IDENTITY) {
                 Ok((frame, levelled)) => {
                     assert!(
                         (levelled - tilt_deg).abs() < 0.05,
@@ -410,9 +431,14 @@ mod tests {
             .collect();
         let nrm = vec![Vec3::Z; pts.len()];
         let cfg = Config::default();
-        let err = run(&mut Context::new(&cfg, Side::Port, &Silent), &pts, &nrm)
-            .err()
-            .unwrap();
+        let err = run(
+            &mut Context::new(&cfg, Side::Port, &Silent),
+            &pts,
+            &nrm,
+            glam::Quat::IDENTITY,
+        )
+        .err()
+        .unwrap();
         assert!(
             err.to_string().contains("does not look like a cargo tank"),
             "{err}"

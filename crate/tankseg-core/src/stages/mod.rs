@@ -13,6 +13,7 @@ pub mod labels;
 pub mod preprocess;
 pub mod sample;
 pub mod stringers;
+pub mod up;
 pub mod webframes;
 
 use crate::confidence::Unconfirmed;
