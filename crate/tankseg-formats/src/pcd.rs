@@ -180,7 +180,7 @@ struct Attributes {
 
 impl Attributes {
     fn find(fields: &[Field]) -> Attributes {
-        let at = |n: &str| fields.iter().position(|f| f.name == n);
+        let at = |n: &str| fields.iter().position(|f| f.name.eq_ignore_ascii_case(n));
         let normal = match (at("normal_x"), at("normal_y"), at("normal_z")) {
             (Some(x), Some(y), Some(z)) => Some([x, y, z]),
             _ => None,
@@ -233,7 +233,8 @@ pub fn read(
 ) -> Result<Cloud, FormatError> {
     let mut input = Counted { inner: r, bytes: 0 };
     let h = read_header(&mut input)?;
-    let axis = |a: &str| h.fields.iter().position(|f| f.name == a);
+    // Names in any case: PDAL writes `FIELDS X Y Z`.
+    let axis = |a: &str| h.fields.iter().position(|f| f.name.eq_ignore_ascii_case(a));
     let attrs = Attributes::find(&h.fields);
     let (Some(ix), Some(iy), Some(iz)) = (axis("x"), axis("y"), axis("z")) else {
         return Err(bad("the points have no x, y and z fields"));
@@ -533,6 +534,19 @@ mod tests {
                 assert_eq!(c.offset + p.as_dvec3(), q, "mode {mode}");
             }
         }
+    }
+
+    /// Field names in any case (PDAL writes `FIELDS X Y Z`), attributes too.
+    #[test]
+    fn upper_case_fields_are_read() {
+        let text = "# .PCD v0.7\nVERSION 0.7\nFIELDS X Y Z Intensity\nSIZE 4 4 4 4\n\
+                    TYPE F F F F\nCOUNT 1 1 1 1\nWIDTH 2\nHEIGHT 1\nPOINTS 2\nDATA ascii\n\
+                    1 2 3 40\n4 5 6 50\n";
+        let c = crate::read_bytes(text.as_bytes(), "u.pcd").unwrap();
+        assert_eq!(c.points.len(), 2);
+        assert_eq!(c.offset + c.points[1].as_dvec3(), glam::DVec3::new(4.0, 5.0, 6.0));
+        // (scaled to 0–1 from the file's range)
+        assert_eq!(c.attributes.intensity.as_deref(), Some(&[0.0, 1.0][..]));
     }
 
     #[test]

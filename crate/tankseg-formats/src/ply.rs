@@ -234,7 +234,10 @@ impl Vertices {
                     format!("the vertex property '{name}' is a list"),
                 ));
             };
-            if let Some(axis) = ["x", "y", "z"].iter().position(|a| a == name) {
+            if let Some(axis) = ["x", "y", "z"]
+                .iter()
+                .position(|a| a.eq_ignore_ascii_case(name))
+            {
                 xyz[axis] = k;
             }
             layout.push((stride, *s));
@@ -249,7 +252,7 @@ impl Vertices {
         let find = |names: &[&str]| {
             el.properties
                 .iter()
-                .position(|(n, _)| names.contains(&n.as_str()))
+                .position(|(n, _)| names.iter().any(|m| m.eq_ignore_ascii_case(n)))
         };
         let mut wanted = xyz.to_vec();
         let mut slot = |k: usize| {
@@ -557,6 +560,18 @@ pub fn read_labels(r: &mut dyn BufRead) -> Result<crate::LabelledPoints, FormatE
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Property names in any case, attributes too.
+    #[test]
+    fn upper_case_properties_are_read() {
+        let text = "ply\nformat ascii 1.0\nelement vertex 2\nproperty float X\nproperty float Y\n\
+                    property float Z\nproperty float Intensity\nend_header\n1 2 3 40\n4 5 6 50\n";
+        let c = crate::read_bytes(text.as_bytes(), "u.ply").unwrap();
+        assert_eq!(c.points.len(), 2);
+        assert_eq!(c.offset + c.points[1].as_dvec3(), glam::DVec3::new(4.0, 5.0, 6.0));
+        // (scaled to 0–1 from the file's range)
+        assert_eq!(c.attributes.intensity.as_deref(), Some(&[0.0, 1.0][..]));
+    }
     use crate::DECODE_RECORDS;
 
     fn read_bytes(b: &[u8]) -> Result<Cloud, FormatError> {
