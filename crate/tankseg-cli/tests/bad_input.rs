@@ -89,7 +89,10 @@ fn unknown_up_axis() {
     let o = tankseg(&["segment", "x.ply", "--side", "port", "--up", "w"]);
     assert_eq!(o.status.code(), Some(2));
     let e = stderr(&o);
-    assert!(e.contains("'w' is no axis: auto, z, -z, y, -y, x, -x"), "{e}");
+    assert!(
+        e.contains("'w' is no axis: auto, z, -z, y, -y, x, -x"),
+        "{e}"
+    );
     let dir = tempfile::tempdir().unwrap();
     let cfg = tmp(&dir, "cfg.json");
     std::fs::write(&cfg, r#"{"frame": {"up": "up"}}"#).unwrap();

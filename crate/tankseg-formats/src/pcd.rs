@@ -544,7 +544,10 @@ mod tests {
                     1 2 3 40\n4 5 6 50\n";
         let c = crate::read_bytes(text.as_bytes(), "u.pcd").unwrap();
         assert_eq!(c.points.len(), 2);
-        assert_eq!(c.offset + c.points[1].as_dvec3(), glam::DVec3::new(4.0, 5.0, 6.0));
+        assert_eq!(
+            c.offset + c.points[1].as_dvec3(),
+            glam::DVec3::new(4.0, 5.0, 6.0)
+        );
         // (scaled to 0–1 from the file's range)
         assert_eq!(c.attributes.intensity.as_deref(), Some(&[0.0, 1.0][..]));
     }

@@ -173,40 +173,46 @@ impl Grid {
     }
 
     /// The grid position of the point of `sorted` (the points in grid order) nearest to `p`, with
-    /// its squared distance, among the 27 cells around `p`: exact where that point lies within a
-    /// cell's width of `p`. A neighbouring cell is searched only if it is nearer than the nearest
-    /// point yet.
-    pub fn nearest(&self, sorted: &[Vec3], p: Vec3) -> Option<(f32, usize)> {
+    /// its squared distance, searched ring by ring of cells around `p` up to `rings` rings: exact
+    /// where that point lies within `rings` cells' width of `p`. A ring is searched only while it
+    /// can hold a point nearer than the nearest yet, and a cell only if it can.
+    pub fn nearest(&self, sorted: &[Vec3], p: Vec3, rings: i32) -> Option<(f32, usize)> {
         let q = (p - self.origin) / self.cell;
         let c = IVec3::new(floor_i32(q.x), floor_i32(q.y), floor_i32(q.z));
-        let mut best: Option<(f32, usize)> = None;
-        let scan = |c: IVec3, best: &mut Option<(f32, usize)>| {
-            if c.cmplt(IVec3::ZERO).any() || c.cmpge(self.dims).any() {
-                return;
-            }
-            for j in self.cell_points(c) {
-                let d2 = sorted[j].distance_squared(p);
-                if best.is_none_or(|(b2, _)| d2 < b2) {
-                    *best = Some((d2, j));
-                }
-            }
-        };
-        scan(c, &mut best);
         let f = q - c.as_vec3();
-        let gap = |d: i32, f: f32| match d {
-            -1 => f * self.cell,
-            1 => (1.0 - f) * self.cell,
+        // How far `p` is from cell c + d along one axis.
+        let gap = |d: i32, f: f32| match d.signum() {
+            -1 => (f + (-d - 1) as f32) * self.cell,
+            1 => (1.0 - f + (d - 1) as f32) * self.cell,
             _ => 0.0,
         };
-        for dz in -1..=1 {
-            for dy in -1..=1 {
-                for dx in -1..=1 {
-                    if (dx, dy, dz) == (0, 0, 0) {
-                        continue;
-                    }
-                    let near2 = gap(dx, f.x).powi(2) + gap(dy, f.y).powi(2) + gap(dz, f.z).powi(2);
-                    if best.is_none_or(|(d2, _)| near2 < d2) {
-                        scan(c + IVec3::new(dx, dy, dz), &mut best);
+        let mut best: Option<(f32, usize)> = None;
+        for ring in 0..=rings.max(0) {
+            let reach = (ring - 1).max(0) as f32 * self.cell;
+            if best.is_some_and(|(d2, _)| d2 <= reach * reach) {
+                break;
+            }
+            for dz in -ring..=ring {
+                for dy in -ring..=ring {
+                    for dx in -ring..=ring {
+                        if dx.abs().max(dy.abs()).max(dz.abs()) != ring {
+                            continue;
+                        }
+                        let near2 =
+                            gap(dx, f.x).powi(2) + gap(dy, f.y).powi(2) + gap(dz, f.z).powi(2);
+                        if best.is_some_and(|(d2, _)| near2 >= d2) {
+                            continue;
+                        }
+                        let cell = c + IVec3::new(dx, dy, dz);
+                        if cell.cmplt(IVec3::ZERO).any() || cell.cmpge(self.dims).any() {
+                            continue;
+                        }
+                        for j in self.cell_points(cell) {
+                            let d2 = sorted[j].distance_squared(p);
+                            if best.is_none_or(|(b2, _)| d2 < b2) {
+                                best = Some((d2, j));
+                            }
+                        }
                     }
                 }
             }

@@ -97,10 +97,12 @@ impl NearestIndex {
         }
     }
 
-    /// The grid position of the point nearest to `p` and its squared distance, if one lies in the
-    /// cells around `p` (exact within a cell's width of it).
-    pub fn nearest(&self, p: Vec3) -> Option<(f32, usize)> {
-        self.grid.nearest(&self.sorted, p)
+    /// The grid position of the point nearest to `p` and its squared distance: exact for a point
+    /// within `within_m` of `p` (searched at most [`NEAREST_RINGS`] cells out), else `None` or
+    /// a farther one.
+    pub fn nearest(&self, p: Vec3, within_m: f32) -> Option<(f32, usize)> {
+        let rings = ((within_m / self.grid.cell).ceil() as i32).clamp(1, NEAREST_RINGS);
+        self.grid.nearest(&self.sorted, p, rings)
     }
 
     /// Where `p` falls in the grid's order of cells (queries made in this order read the index's
@@ -116,6 +118,11 @@ impl NearestIndex {
         self.grid.cell
     }
 }
+
+/// The most rings of cells a nearest-point query searches: a cell is about the k-th neighbour
+/// distance, and a point's neighbourhood reaches its mean neighbour distance, within a cell or two
+/// where the scan is as dense as its typical parts and a few where it is sparser.
+const NEAREST_RINGS: i32 = 4;
 
 /// Points per unit of parallel work.
 const CHUNK: usize = 8192;

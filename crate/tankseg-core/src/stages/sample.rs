@@ -166,6 +166,8 @@ struct NearestGrid {
     index: NearestIndex,
     /// In the index's order.
     points: Vec<Segmented>,
+    /// The farthest a segmented point's neighbourhood reaches, m.
+    reach_m: f32,
 }
 
 impl NearestGrid {
@@ -173,7 +175,7 @@ impl NearestGrid {
         let tank = fitted.tank;
         let pc = &ctx.cfg.preprocess;
         let index = NearestIndex::new(&tank.points, pc.neighbours, pc.max_neighbour_distance_m);
-        let points = index
+        let points: Vec<Segmented> = index
             .order
             .par_iter()
             .map(|&t| {
@@ -192,13 +194,22 @@ impl NearestGrid {
                 }
             })
             .collect();
-        NearestGrid { index, points }
+        let reach_m = points
+            .iter()
+            .map(|s: &Segmented| s.reach_m)
+            .filter(|r| r.is_finite())
+            .fold(0.0, f32::max);
+        NearestGrid {
+            index,
+            points,
+            reach_m,
+        }
     }
 
     /// The nearest segmented point to `p`, if `p` is within its neighbourhood: farther out it is
     /// an outlier that SOR would have removed.
     fn nearest(&self, p: Vec3) -> Option<&Segmented> {
-        let (d2, j) = self.index.nearest(p)?;
+        let (d2, j) = self.index.nearest(p, self.reach_m)?;
         let q = &self.points[j];
         (d2 <= q.reach_m * q.reach_m).then_some(q)
     }
@@ -254,32 +265,36 @@ mod tests {
         assert_eq!(take(&cloud, finite).of.len(), finite);
     }
 
-    /// The nearest point as a search of every point finds it, for queries within a cell's width
-    /// of a point (the index's promise), with a few points to a cell.
+    /// The nearest point as a search of every point finds it, for queries within the distance
+    /// asked of it, a cell's width or several (the index's promise).
     #[test]
     fn the_nearest_point_is_the_nearest() {
         let points = plates(60_000);
         let index = NearestIndex::new(&points, 50, 0.75);
         let cell_m = index.cell_m();
-        let mut checked = 0;
+        let mut checked = [0; 2];
         for i in 0..2_000 {
             let f = |k: f32| (i as f32 * k).fract();
-            let q = points[i * 29] + (Vec3::new(f(0.31), f(0.57), f(0.83)) - 0.5) * cell_m;
-            let (d2, j) = index.nearest(q).expect("a point near");
-            let best = points
-                .iter()
-                .map(|p| p.distance_squared(q))
-                .fold(f32::INFINITY, f32::min);
-            if best.sqrt() <= cell_m {
-                assert_eq!(d2, best, "query {q}");
-                let found = points[index.order[j] as usize];
-                assert_eq!(found.distance_squared(q), best);
-                checked += 1;
+            let off = Vec3::new(f(0.31), f(0.57), f(0.83)) - 0.5;
+            for (k, within_m) in [cell_m, 3.0 * cell_m].into_iter().enumerate() {
+                // Off the plates by up to twice the distance asked.
+                let q = points[i * 29] + off * 4.0 * within_m;
+                let best = points
+                    .iter()
+                    .map(|p| p.distance_squared(q))
+                    .fold(f32::INFINITY, f32::min);
+                if best.sqrt() <= within_m {
+                    let (d2, j) = index.nearest(q, within_m).expect("a point near");
+                    assert_eq!(d2, best, "query {q} within {within_m}");
+                    let found = points[index.order[j] as usize];
+                    assert_eq!(found.distance_squared(q), best);
+                    checked[k] += 1;
+                }
             }
         }
-        assert!(checked > 1_500, "{checked}");
-        // Far from every point: nothing within a cell's reach.
-        assert!(index.nearest(Vec3::new(50.0, 50.0, 50.0)).is_none());
-        assert!(index.nearest(Vec3::new(-1e9, 3.0, 1e12)).is_none());
+        assert!(checked.iter().all(|&n| n > 500), "{checked:?}");
+        // Far from every point: nothing within the reach.
+        assert!(index.nearest(Vec3::new(50.0, 50.0, 50.0), cell_m).is_none());
+        assert!(index.nearest(Vec3::new(-1e9, 3.0, 1e12), cell_m).is_none());
     }
 }
