@@ -294,6 +294,52 @@ fn a_scan_not_levelled_is_levelled_or_refused_naming_the_tilt() {
     }
 }
 
+/// Every parameter declared with a range, at either end of it, gives an answer or a clear error
+/// in bounded time and memory (a helper's hunt: a 1 µm hull coverage cell, which its old bound
+/// "positive" allowed, asked for 553 TB and aborted; a 1 km exclusion margin ran for minutes).
+/// The watchdog of `tankseg_tests::segment` bounds each run.
+#[test]
+fn every_ranged_parameter_at_its_ends_gives_an_answer() {
+    use tankseg_core::config::Bound;
+    let scan = paper_tank(40_000, 7);
+    let cloud = Cloud::new(OFFSET, scan.points);
+    let mut failed = Vec::new();
+    let mut runs = 0;
+    for p in Config::parameters() {
+        let Bound::Between(lo, hi) = p.bound else {
+            continue;
+        };
+        for v in [lo, hi] {
+            let mut json = serde_json::to_value(Config::default()).unwrap();
+            let mut at = &mut json;
+            for k in p.key.split('.') {
+                at = &mut at[k];
+            }
+            *at = if at.is_u64() {
+                serde_json::json!(v as u64)
+            } else {
+                serde_json::json!(v)
+            };
+            let cfg: Config = serde_json::from_value(json).unwrap();
+            // Inside its own range; an end that contradicts another parameter's default is
+            // refused as such, an answer too.
+            if let Err(e) = cfg.validate() {
+                assert!(!e.must_be.starts_with("a number"), "{} = {v}: {e}", p.key);
+                continue;
+            }
+            runs += 1;
+            let r = catch_unwind(AssertUnwindSafe(|| {
+                tankseg_tests::segment(&cloud, Side::Starboard, &cfg)
+            }));
+            if r.is_err() {
+                failed.push(format!("{} = {v}: panic", p.key));
+            }
+        }
+    }
+    assert!(runs >= 30, "{runs} runs");
+    assert!(failed.is_empty(), "{failed:#?}");
+}
+
 /// A scan another way up (a Y-up export, one upside down, one on its end) is turned +z up and
 /// says so, and gives the spacings the scan gives the right way up (issue 29 §2: taken +z up, a
 /// Y-up tank gave 3/7 hull surfaces and an upside-down one no hopper, with exit 0). Also tilted

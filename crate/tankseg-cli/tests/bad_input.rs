@@ -524,10 +524,11 @@ fn the_config_command_lists_the_parameters_and_writes_a_file_that_loads() {
     let list = stdout(&o);
     for line in [
         "ransac.inlier_distance_m = 0.1    (a positive number of metres)",
-        "webframes.bins = 100    (a whole number of at least 3)",
+        "webframes.bins = 100    (a number from 3 to 100000)",
+        "hull.coverage_cell_m = 1    (a number of metres from 0.05 to 10)",
         "findings.min_area_m2 = 0.04    (a positive number of square metres)",
         "findings.detection_threshold_m = null    (a positive number of metres)",
-        "findings.statistics.bridge_iterations = 400    (a whole number of at least 1)",
+        "findings.statistics.bridge_iterations = 400    (a number from 1 to 10000)",
         "labels.stiffener_webs.second_direction_share = 0.25    (a share above 0 and at most 1)",
     ] {
         assert!(list.lines().any(|l| l == line), "{line} not in:\n{list}");

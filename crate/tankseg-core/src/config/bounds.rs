@@ -20,6 +20,9 @@ pub enum Bound {
     Angle,
     /// A count of at least this many.
     AtLeast(u64),
+    /// From the first to the second, both included: a size or a count whose extremes would make a
+    /// run allocate without bound or never end (a cell of a micrometre, a margin of a kilometre).
+    Between(f64, f64),
     /// A section of its own: each of its tunables has its bound.
     Section,
 }
@@ -33,6 +36,7 @@ impl Bound {
             Bound::Share => v > 0.0 && v <= 1.0,
             Bound::Angle => v > 0.0 && v < 90.0,
             Bound::AtLeast(n) => v >= n as f64,
+            Bound::Between(lo, hi) => v >= lo && v <= hi,
         }
     }
 
@@ -53,6 +57,7 @@ impl Bound {
             Bound::Share => "a share above 0 and at most 1".into(),
             Bound::Angle => "an angle between 0 and 90 degrees".into(),
             Bound::AtLeast(n) => format!("a whole number of at least {n}"),
+            Bound::Between(lo, hi) => format!("a number{unit} from {lo} to {hi}"),
         }
     }
 }
@@ -102,7 +107,10 @@ macro_rules! number {
     ($($t:ty),*) => {$(
         impl Tunable for $t {
             fn check(&self, key: &str, bound: Bound) -> Result<(), ConfigError> {
-                if bound.holds(*self as f64) {
+                // As written (0.01, not the 0.0099999998 of an f32 widened): a value at the end
+                // of its range is inside it.
+                let v: f64 = self.to_string().parse().unwrap_or(*self as f64);
+                if bound.holds(v) {
                     Ok(())
                 } else {
                     Err(ConfigError {

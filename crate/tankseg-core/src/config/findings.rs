@@ -12,16 +12,17 @@ section! {
         normal_angle_deg: f32 = 35.0, Angle;
         /// Cell of the grid the undeformed reference surface is estimated on (ours: a few hundred
         /// points per cell on a 10 M-point scan, well below the 1.5 m of a dent's radius).
-        reference_cell_m: f32 = 0.5, Positive;
+        reference_cell_m: f32 = 0.5, Between(0.05, 10.0);
         /// First pass: the median of the cells within this radius. A dent of radius ≤ 1.5 m covers
         /// less than a quarter of the window, so the median is not pulled by it (ours).
-        reference_radius_m: f32 = 3.0, Positive;
+        reference_radius_m: f32 = 3.0, Between(0.5, 20.0);
         /// Second pass: the cells' own medians, bridged across those deviating from the first pass
         /// and this margin around them (ours: the flank of a dent beyond the threshold).
-        exclusion_margin_m: f32 = 0.5, NonNegative;
+        exclusion_margin_m: f32 = 0.5, Between(0.0, 10.0);
         /// Cell of the deformation grid (ours: resolves a 0.4 m dent); made coarser on sparse scans so
         /// that a cell holds at least `min_cell_points` points.
-        cell_m: f32 = 0.1, Positive;
+        cell_m: f32 = 0.1, Between(0.01, 2.0);
+        /// ...and at least this many points a cell.
         min_cell_points: usize = 6, AtLeast(1);
         /// Detection threshold: this many σ of the plate's cell deviations (ours: 3σ)…
         detection_sigmas: f32 = 3.0, Positive;
@@ -57,7 +58,7 @@ section! {
         /// Permissible distortion per surface kind.
         limits: DistortionLimits = DistortionLimits::default(), Section;
         /// Cell of the coverage grid (ours).
-        coverage_cell_m: f32 = 0.25, Positive;
+        coverage_cell_m: f32 = 0.25, Between(0.01, 10.0);
         /// Unscanned regions of a surface from this area up are reported as holes (the 0.5 m²).
         min_hole_area_m2: f32 = 0.5, Positive;
         /// A point sees its plate's plating when it lies no farther than this in front of the plate's
@@ -165,7 +166,8 @@ section! {
         depth_fit_min_points: usize = 40, AtLeast(6);
         /// A region's depth fit is repeated at up to about this many places where the plate does
         /// not deviate, and counts their scatter with at least `min_calibration_fits`.
-        calibration_fits: usize = 48, AtLeast(1);
+        calibration_fits: usize = 48, Between(1.0, 10_000.0);
+        /// (see `calibration_fits`)
         min_calibration_fits: usize = 12, AtLeast(2);
         /// A region's depth clears its level of detection by this many of its standard errors to
         /// be reported.
@@ -179,7 +181,7 @@ section! {
         edge_reach_cells: f32 = 2.0, Positive;
         /// The reference is bridged across the cells it leaves out by this many relaxation sweeps
         /// (enough to cross the widest bridged region of a plate).
-        bridge_iterations: usize = 400, AtLeast(1);
+        bridge_iterations: usize = 400, Between(1.0, 10_000.0);
         /// A reference cell counts for the registration smear with this many points (its fourth
         /// moment needs them).
         smear_min_points: usize = 60, AtLeast(5);

@@ -55,11 +55,15 @@ section! {
     /// Salts that give each guided fit its own random stream of [`Config::seed`] (ours: any distinct
     /// values do; fits with several hypotheses sets also mix in their index).
     pub struct SeedStreams {
+        /// The outer side shell's fit, which refines the frame.
         shell: u64 = 0x5e11, Any;
         /// Plus the surface's label code.
         hull: u64 = 0x4011, Any;
+        /// The hopper's fit.
         hopper: u64 = 0x4099e, Any;
+        /// Each webframe's fits.
         webframes: u64 = 0x3eb0, Any;
+        /// Each stringer deck's fit.
         stringers: u64 = 0x57a1, Any;
         /// The largest horizontal plate, which levels a tilted scan.
         level: u64 = 0x1e7e1, Any;
@@ -84,6 +88,8 @@ section! {
     /// search and memory grow faster than the points beyond it. Front ends lower it to what their
     /// memory holds.
     pub struct SamplingConfig {
+        /// Scans of more points are segmented on an even sample of this many, every point then
+        /// labelled (ours: the paper's ~10 M; front ends lower it to their memory).
         max_points: usize = 12_000_000, AtLeast(1);
     }
 }
@@ -93,33 +99,54 @@ impl Config {
     /// must agree with each other.
     pub fn validate(&self) -> Result<(), ConfigError> {
         self.check("", Bound::Section)?;
-        // (key, value) at least (key, value).
+        // (key, value) at most (key, value): each pair a lower and an upper end.
+        // As written: 0.3, not the 0.30000001 of an f32 widened.
+        let f = |v: f32| v.to_string().parse().unwrap_or(v as f64);
+        let c = &self.confidence;
+        let fr = &self.frame;
+        let st = &self.findings.statistics;
         let pairs = [
             (
-                ("sampling.max_points", self.sampling.max_points as f64),
                 ("preprocess.min_points", self.preprocess.min_points as f64),
+                ("sampling.max_points", self.sampling.max_points as f64),
             ),
             (
-                ("frame.max_extent_m", self.frame.max_extent_m as f64),
-                ("frame.min_extent_m", self.frame.min_extent_m as f64),
+                ("frame.min_extent_m", f(fr.min_extent_m)),
+                ("frame.max_extent_m", f(fr.max_extent_m)),
+            ),
+            (
+                ("frame.level_min_tilt_deg", f(fr.level_min_tilt_deg)),
+                ("frame.level_max_tilt_deg", f(fr.level_max_tilt_deg)),
+            ),
+            (
+                ("frame.level_plate_cone_deg", f(fr.level_plate_cone_deg)),
+                ("frame.level_narrow_cone_deg", f(fr.level_narrow_cone_deg)),
+            ),
+            (
+                ("frame.level_narrow_cone_deg", f(fr.level_narrow_cone_deg)),
+                ("frame.level_search_cone_deg", f(fr.level_search_cone_deg)),
+            ),
+            (
+                ("confidence.few_points_share", f(c.few_points_share)),
+                ("confidence.sparse_points_share", f(c.sparse_points_share)),
             ),
             (
                 (
-                    "frame.level_max_tilt_deg",
-                    self.frame.level_max_tilt_deg as f64,
+                    "findings.statistics.min_calibration_fits",
+                    st.min_calibration_fits as f64,
                 ),
                 (
-                    "frame.level_min_tilt_deg",
-                    self.frame.level_min_tilt_deg as f64,
+                    "findings.statistics.calibration_fits",
+                    st.calibration_fits as f64,
                 ),
             ),
         ];
-        for ((key, v), (min_key, min)) in pairs {
-            if v < min {
+        for ((low_key, low), (high_key, high)) in pairs {
+            if low > high {
                 return Err(ConfigError {
-                    key: key.into(),
-                    must_be: format!("at least {min_key} ({min})"),
-                    got: v.to_string(),
+                    key: low_key.into(),
+                    must_be: format!("at most {high_key} ({high})"),
+                    got: low.to_string(),
                 });
             }
         }
@@ -211,7 +238,31 @@ mod tests {
         );
         assert_eq!(
             refusal(|c| c.webframes.bins = 2),
-            "webframes.bins must be a whole number of at least 3 (got 2)"
+            "webframes.bins must be a number from 3 to 100000 (got 2)"
+        );
+        // Sizes and counts whose extremes would allocate without bound or never end (a
+        // helper's hunt: a 1 µm hull coverage cell asked for 553 TB; a 1 km exclusion margin
+        // and a 1e9-sweep bridge ran on for minutes).
+        assert_eq!(
+            refusal(|c| c.hull.coverage_cell_m = 1e-6),
+            "hull.coverage_cell_m must be a number of metres from 0.05 to 10 (got 0.000001)"
+        );
+        assert_eq!(
+            refusal(|c| c.findings.exclusion_margin_m = 1e6),
+            "findings.exclusion_margin_m must be a number of metres from 0 to 10 (got 1000000)"
+        );
+        assert_eq!(
+            refusal(|c| c.findings.statistics.bridge_iterations = 1_000_000_000),
+            "findings.statistics.bridge_iterations must be a number from 1 to 10000 (got 1000000000)"
+        );
+        // Pairs name both ends.
+        assert_eq!(
+            refusal(|c| c.confidence.few_points_share = 0.9),
+            "confidence.few_points_share must be at most confidence.sparse_points_share (0.3) (got 0.9)"
+        );
+        assert_eq!(
+            refusal(|c| c.findings.statistics.calibration_fits = 4),
+            "findings.statistics.min_calibration_fits must be at most findings.statistics.calibration_fits (4) (got 12)"
         );
         assert_eq!(
             refusal(|c| c.findings.limits.hopper_m = -0.01),
@@ -223,7 +274,7 @@ mod tests {
         );
         assert_eq!(
             refusal(|c| c.frame.min_extent_m = 200.0),
-            "frame.max_extent_m must be at least frame.min_extent_m (200) (got 150)"
+            "frame.min_extent_m must be at most frame.max_extent_m (150) (got 200)"
         );
         assert_eq!(
             refusal(|c| c.peaks.reference_points = f32::INFINITY),

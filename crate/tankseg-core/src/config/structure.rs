@@ -42,11 +42,11 @@ section! {
         inlier_distance_m: f32 = 0.1, Positive;
         /// Hypotheses per fit. The paper's guided candidate sets are dominated by the target surface, so
         /// few are needed (ours: 400 leaves a 1e-9 chance of missing a surface holding 20 % of them).
-        iterations: usize = 400, AtLeast(1);
+        iterations: usize = 400, Between(1.0, 100_000.0);
         /// Hypotheses are scored on at most this many candidates; the winner is then refit on all (ours).
-        score_sample: usize = 20_000, AtLeast(1);
+        score_sample: usize = 20_000, Between(100.0, 10_000_000.0);
         /// Least-squares refits of the winner on its inliers (ours: spacing accuracy depends on it).
-        refits: usize = 3, AtLeast(0);
+        refits: usize = 3, Between(0.0, 100.0);
     }
 }
 
@@ -60,7 +60,7 @@ section! {
         shell_normal_angle_deg: f32 = 45.0, Angle;
         /// The frame is estimated on an even sample of at most this many points (ours): the axes come
         /// from statistics and plane fits that millions of points fix far beyond the scan's accuracy.
-        max_points: usize = 2_000_000, AtLeast(1);
+        max_points: usize = 2_000_000, AtLeast(10_000);
         /// Fewest points on the slice to estimate axes from (ours).
         min_slice_points: usize = 100, AtLeast(1);
         /// A slice normal counts as a wall's when |nz| is below this (ours)...
@@ -72,6 +72,7 @@ section! {
         /// Plausible tank extents, m (ours): smaller is a room or a box, larger is not a tank (or not
         /// in metres).
         min_extent_m: f32 = 3.0, Positive;
+        /// ...and at most this, m (ours).
         max_extent_m: f32 = 150.0, Positive;
         /// The hopper decides the longitudinal axis against the extents when its fit across holds more
         /// than this many times the inliers of its fit along (ours).
@@ -124,7 +125,7 @@ section! {
         /// hull may reach across the tank, but fills far less.
         min_coverage: f32 = 0.3, Share;
         /// Side of those cells, m (ours).
-        coverage_cell_m: f32 = 1.0, Positive;
+        coverage_cell_m: f32 = 1.0, Between(0.05, 10.0);
         /// A hull surface (and the hopper) is a plate: its plane holds at least this share of its
         /// candidates... (ours: measured on generated tanks 0.59–1.0, with clutter and drift; a
         /// uniform volume gives 0.32, a pipe 0.41, a sphere 0.2)
@@ -176,7 +177,7 @@ section! {
         /// Candidates' normals with |n·ex| above this. Paper: 0.8.
         min_abs_nx: f32 = 0.8, Share;
         /// Histogram bins over the longitudinal extent. Paper: 100.
-        bins: usize = 100, AtLeast(3);
+        bins: usize = 100, Between(3.0, 100_000.0);
         /// Minimum peak height at `peaks.reference_points`, scaled with the cloud (see the module
         /// doc). Paper: 500.
         min_peak_points: f32 = 500.0, Positive;
@@ -196,7 +197,7 @@ section! {
         max_tilt_deg: f32 = 10.0, Angle;
         /// Plane fits tried per peak, each without the previous fit's inliers, until one is a frame
         /// (ours: the face plates of decks along a bulkhead can outnumber a shallow ring near it).
-        fits_per_peak: usize = 3, AtLeast(1);
+        fits_per_peak: usize = 3, Between(1.0, 100.0);
     }
 }
 
@@ -207,7 +208,7 @@ section! {
         /// Candidates within this distance of the chosen wall. Paper: 4 m.
         wall_band_m: f32 = 4.0, Positive;
         /// Histogram bins over the vertical extent. Paper: 100.
-        bins: usize = 100, AtLeast(3);
+        bins: usize = 100, Between(3.0, 100_000.0);
         /// Minimum peak height at `peaks.reference_points`, scaled with the cloud. Paper: 500.
         min_peak_points: f32 = 500.0, Positive;
         /// Peaks down to this share of that height are tried too (ours: a top deck the drone saw
@@ -223,7 +224,7 @@ section! {
         /// Side of the square cells in which a deck's coverage is counted (ours): the plane fit prefers
         /// the surface covering most of the deck's area over one that merely has most points, so the
         /// many flanges and face plates at nearly the same height cannot outvote a sparsely seen deck.
-        coverage_cell_m: f32 = 0.5, Positive;
+        coverage_cell_m: f32 = 0.5, Between(0.05, 10.0);
         /// A stringer deck runs along its wall: its inliers cover at least this fraction of the wall's
         /// length (ours; flanges of webframes and brackets are short).
         min_length_fraction: f32 = 0.5, Share;
@@ -244,7 +245,7 @@ section! {
         /// four inlier distances off it, at least this (ours: a plate gives tens, scattered returns ~1).
         min_contrast: f32 = 3.0, Positive;
         /// Bins along the wall in which a deck's length is counted, m (ours).
-        length_bin_m: f32 = 1.0, Positive;
+        length_bin_m: f32 = 1.0, Between(0.05, 10.0);
         /// A deck is fitted on its points beyond the longitudinals' webs alone when it has this
         /// many there (ours).
         clear_min_points: usize = 50, AtLeast(3);
@@ -272,10 +273,11 @@ section! {
         /// A hull plate whose points scatter about its plane more than this many times the median
         /// plate's, and by more than `min_scatter_m`, is doubted.
         max_scatter_ratio: f32 = 2.0, Positive;
+        /// ...by more than this, m.
         min_scatter_m: f32 = 0.02, Positive;
         /// A webframe whose points span less than this share of the tank's section is doubted (ring
         /// frames span all of it).
-        min_section_span: f32 = 0.6, Positive;
+        min_section_span: f32 = 0.6, Share;
         /// A webframe spacing farther than this from the median spacing doubts both its webframes
         /// (the paper's spacings agree with the drawing within 0.01 m).
         spacing_tolerance_m: f32 = 0.015, Positive;
@@ -288,7 +290,7 @@ section! {
         /// RANSAC inlier distance so that the noise tails and face plates are painted too).
         distance_m: f32 = 0.15, Positive;
         /// Cell size of the occupancy footprints that bound each structure's extent (ours).
-        footprint_cell_m: f32 = 0.5, Positive;
+        footprint_cell_m: f32 = 0.5, Between(0.05, 10.0);
         /// Hull points must have normals within this angle of the plate's: this keeps the webs of the
         /// longitudinal stiffeners, which stand square to the plate, off the hull (ours).
         hull_normal_angle_deg: f32 = 60.0, Angle;
@@ -357,9 +359,10 @@ section! {
         /// A trace's window moves to the mean of its points at most this many times, or until it
         /// moves less than `mean_shift_settled_m`.
         mean_shift_steps: usize = 8, AtLeast(1);
+        /// A window moving less than this has settled, m.
         mean_shift_settled_m: f32 = 0.001, Positive;
         /// The plate's own level (its mean distance from the plane) is taken in cells this size:
         /// under a dent's radius (0.3 m and more), so a dent lifts the level with it.
-        level_cell_m: f32 = 0.2, Positive;
+        level_cell_m: f32 = 0.2, Between(0.01, 10.0);
     }
 }

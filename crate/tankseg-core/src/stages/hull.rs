@@ -29,6 +29,9 @@ fn coverage(
 ) -> f32 {
     let axes: Vec<usize> = (0..3).filter(|&a| out[a] == 0.0).collect();
     let (r0, r1) = (extent[axes[0]], extent[axes[1]]);
+    // At most 16 M cells, whatever the cloud's extent: coarser cells beyond it.
+    let area = (r0[1] - r0[0]).max(0.0) * (r1[1] - r1[0]).max(0.0);
+    let cell_m = cell_m.max((area / 16.0e6).sqrt());
     let (n0, n1) = (
         (((r0[1] - r0[0]) / cell_m).ceil() as usize).max(1),
         (((r1[1] - r1[0]) / cell_m).ceil() as usize).max(1),
