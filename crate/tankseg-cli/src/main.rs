@@ -293,6 +293,9 @@ fn convert(input: &Path, output: &Path, budget: &Budget) -> Result<(), Failure> 
     let bar = Bar::new();
     let cloud = read_scan(input, budget, &bar)?;
     bar.finish();
+    for note in &cloud.notes {
+        eprintln!("warning: {}", text::printable(note));
+    }
     let points: Vec<glam::DVec3> = cloud
         .points
         .iter()

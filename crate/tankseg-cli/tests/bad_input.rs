@@ -107,6 +107,48 @@ fn unknown_up_axis() {
     assert!(e.contains("unknown axis `up`"), "{e}");
 }
 
+/// A text file's lines that are not points are skipped and said, its cut last line left out and
+/// said, in convert and in segment's report (the reader's notes are the report's warnings).
+#[test]
+fn a_text_file_with_bad_and_cut_lines_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = tmp(&dir, "cut.xyz");
+    let mut text = String::from("x y z\n");
+    for q in small_tank(20_000) {
+        text += &format!("{:.4} {:.4} {:.4}\n", q.x, q.y, q.z);
+    }
+    text += "not a point\n1.5 2.5";
+    std::fs::write(&p, &text).unwrap();
+    let out = tmp(&dir, "out.ply");
+    let o = tankseg(&["convert", p.to_str().unwrap(), out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("warning: 1 lines of the text file are not points and were skipped (the first, line 20002: 'not a point')"),
+        "{e}"
+    );
+    assert!(
+        e.contains("warning: the text file's last line is cut off ('1.5 2.5')"),
+        "{e}"
+    );
+    assert!(e.contains("wrote 20000 points"), "{e}");
+    let report = tmp(&dir, "r.json");
+    let o = tankseg(&[
+        "segment",
+        p.to_str().unwrap(),
+        "--side",
+        "port",
+        "--report",
+        report.to_str().unwrap(),
+    ]);
+    let json = std::fs::read_to_string(&report).unwrap_or_default();
+    assert!(
+        json.contains("last line is cut off"),
+        "{}\n{json}",
+        stderr(&o)
+    );
+}
+
 #[test]
 fn truncated_file() {
     let dir = tempfile::tempdir().unwrap();

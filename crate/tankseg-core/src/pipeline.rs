@@ -103,6 +103,9 @@ pub fn segment(
         last: clock(),
         timings: Vec::new(),
     };
+    for note in &cloud.notes {
+        run.ctx.warn(note.clone());
+    }
     let max_points = cfg.sampling.max_points;
     let (s, labels, findings, points_used, points_segmented) = if cloud.points.len() <= max_points {
         let mut s = run.segment(cloud)?;

@@ -59,6 +59,9 @@ pub struct Cloud {
     /// What the scan carried besides positions, point for point; the pipeline does not use it
     /// (it fits its own normals), the views and writers do.
     pub attributes: Attributes,
+    /// What the reader had to say about the file (lines it skipped, a cut last line): the
+    /// report's warnings carry it.
+    pub notes: Vec<String>,
 }
 
 impl Cloud {
@@ -68,6 +71,7 @@ impl Cloud {
             offset,
             points,
             attributes: Attributes::default(),
+            notes: Vec::new(),
         }
     }
 }

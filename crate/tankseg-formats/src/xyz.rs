@@ -1,6 +1,7 @@
-//! XYZ / CSV / TXT: one point per line, the first three numbers are x, y, z; separated by
-//! whitespace, commas or semicolons; header lines (any line before the first line of numbers) and
-//! `#` or `//` comments are skipped; further columns (intensity, colour) are ignored.
+//! XYZ / CSV / TXT: one point per line, separated by whitespace, commas or semicolons; x, y, z are
+//! the first three numbers, or the columns a header line names (`label,x,y,z`); header lines (any
+//! line before the first point) and `#` or `//` comments are skipped; further columns (intensity,
+//! colour) are ignored.
 
 use crate::{Budget, CloudBuilder, Counted, FormatError, ReadProgress};
 use glam::DVec3;
@@ -16,13 +17,44 @@ fn fields(line: &str) -> impl Iterator<Item = &str> {
         .filter(|s| !s.is_empty())
 }
 
+/// Where a line's x, y and z are: by default its first three fields; a header naming its columns
+/// (`label,x,y,z`, CloudCompare's `//X,Y,Z,R,G,B`) says which.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Columns([usize; 3]);
+
+impl Columns {
+    const FIRST: Columns = Columns([0, 1, 2]);
+
+    /// The columns a header line names x, y and z, if it names all three (any case, `//` before
+    /// the first).
+    fn named(header: &str) -> Option<Columns> {
+        let names: Vec<String> = fields(header.trim_start_matches('/'))
+            .map(|f| f.trim_matches('"').to_ascii_lowercase())
+            .collect();
+        let at = |n: &str| names.iter().position(|f| f == n);
+        Some(Columns([at("x")?, at("y")?, at("z")?]))
+    }
+
+    /// x, y, z of a data line, or `None` when those fields are not all numbers.
+    fn of(self, line: &str) -> Option<DVec3> {
+        let mut xyz = [f64::NAN; 3];
+        let mut found = 0;
+        for (k, f) in fields(line)
+            .enumerate()
+            .take(self.0.iter().max().unwrap() + 1)
+        {
+            if let Some(axis) = self.0.iter().position(|&c| c == k) {
+                xyz[axis] = f.parse().ok()?;
+                found += 1;
+            }
+        }
+        (found == 3).then(|| DVec3::from(xyz))
+    }
+}
+
 /// x, y, z of a data line, or `None` when the line does not start with three numbers.
 fn coordinates(line: &str) -> Option<DVec3> {
-    let mut f = fields(line).map(|s| s.parse::<f64>());
-    match (f.next(), f.next(), f.next()) {
-        (Some(Ok(x)), Some(Ok(y)), Some(Ok(z))) => Some(DVec3::new(x, y, z)),
-        _ => None,
-    }
+    Columns::FIRST.of(line)
 }
 
 fn is_comment(line: &str) -> bool {
@@ -45,8 +77,14 @@ pub fn looks_like_xyz(head: &[u8]) -> bool {
         .any(|l| coordinates(l).is_some())
 }
 
+/// Lines after the first point that are not points are skipped and counted, up to this share of
+/// the points (beyond it the file is not a list of points, and is refused where the first was).
+const MAX_SKIPPED_SHARE: f64 = 0.01;
+
 /// `len` (the file's size, 0 if unknown) sizes the cloud once the first lines show how long a line
-/// is, so the point array is not regrown (and copied) as it fills.
+/// is, so the point array is not regrown (and copied) as it fills. A header line naming the
+/// columns says where x, y and z are; a line that is not a point is skipped (counted, said with the
+/// result); a last line cut off by the end of the file is left out, and said.
 pub fn read(
     r: &mut impl BufRead,
     len: u64,
@@ -58,6 +96,12 @@ pub fn read(
     let mut line = String::new();
     let mut line_no = 0u64;
     let mut header_lines = 0;
+    let mut columns = Columns::FIRST;
+    // The fields of the data lines, and the lines skipped (the first with its number).
+    let mut data_fields = 0;
+    let mut skipped: Vec<(u64, String)> = Vec::new();
+    let mut skipped_count = 0u64;
+    let mut cut = None;
     loop {
         line.clear();
         let n = input.read_line(&mut line).map_err(|e| match e.kind() {
@@ -75,28 +119,50 @@ pub fn read(
             break;
         }
         line_no += 1;
+        let last = !line.ends_with('\n');
         let l = line.trim();
         if is_comment(l) {
             continue;
         }
-        match coordinates(l) {
+        // A last line without its end, shorter than the lines before it: cut off.
+        if last && cloud.len() > 0 && fields(l).count() < data_fields {
+            cut = Some(shorten(l));
+            break;
+        }
+        match columns.of(l) {
             Some(p) => {
+                if cloud.len() == 0 {
+                    data_fields = fields(l).count();
+                }
                 cloud.push(p);
                 if cloud.len().is_multiple_of(4096) {
                     budget.check_read(cloud.len())?;
                 }
             }
-            // Header lines come before the data only, and there are few of them.
-            None if cloud.len() == 0 && header_lines < 20 => header_lines += 1,
+            // Header lines come before the data only, and there are few of them; the last one
+            // may name the columns.
+            None if cloud.len() == 0 && header_lines < 20 => {
+                header_lines += 1;
+                if let Some(named) = Columns::named(l) {
+                    columns = named;
+                }
+            }
             None => {
-                return Err(FormatError::Data {
-                    format: format(),
-                    index: cloud.len() as u64,
-                    reason: format!(
-                        "line {line_no} does not start with three numbers: '{}'",
-                        shorten(l)
-                    ),
-                })
+                skipped_count += 1;
+                if skipped.is_empty() {
+                    skipped.push((line_no, shorten(l)));
+                }
+                if skipped_count as f64 > MAX_SKIPPED_SHARE * cloud.len() as f64 + 10.0 {
+                    let (first, text) = &skipped[0];
+                    return Err(FormatError::Data {
+                        format: format(),
+                        index: cloud.len() as u64,
+                        reason: format!(
+                            "{skipped_count} lines are not points, the first line {first}: '{text}' \
+                             (where x, y and z are three numbers, or the columns a header names)"
+                        ),
+                    });
+                }
             }
         }
         if cloud.len() == 1000 && len > 0 {
@@ -111,6 +177,19 @@ pub fn read(
     if cloud.len() == 0 {
         return Err(FormatError::Other(
             "the text file holds no line of three numbers (x y z)".into(),
+        ));
+    }
+    if let Some((first, text)) = skipped.first() {
+        cloud.note(format!(
+            "{skipped_count} lines of the text file are not points and were skipped (the first, \
+             line {first}: '{text}')"
+        ));
+    }
+    if let Some(text) = cut {
+        cloud.note(format!(
+            "the text file's last line is cut off ('{text}'): it was left out, the {} points \
+             before it read (a file copied or downloaded only in part?)",
+            cloud.len()
         ));
     }
     progress(input.bytes, cloud.len() as u64);
@@ -167,15 +246,51 @@ mod tests {
         );
     }
 
+    /// A line that is not a point is skipped and said; a file of many is refused, saying where
+    /// the first is.
     #[test]
-    fn a_bad_line_says_where() {
-        let e = read_str("1 2 3\n4 five 6\n").unwrap_err().to_string();
+    fn bad_lines_are_skipped_and_said_or_refused() {
+        let c = read_str("1 2 3\n4 five 6\n7 8 9\n").unwrap();
+        assert_eq!(c.points.len(), 2);
         assert_eq!(
-            e,
-            "bad XYZ/CSV data at point 1: line 2 does not start with three numbers: '4 five 6'"
+            c.notes,
+            ["1 lines of the text file are not points and were skipped (the first, line 2: '4 five 6')"]
+        );
+        let many: String = (0..100).map(|i| format!("{i} 2 3\nword\n")).collect();
+        let e = read_str(&many).unwrap_err().to_string();
+        assert!(
+            e.contains("11 lines are not points, the first line 2: 'word'"),
+            "{e}"
         );
         let e = read_str("just words\n").unwrap_err().to_string();
         assert!(e.contains("no line of three numbers"), "{e}");
+    }
+
+    /// A header naming the columns says where x, y and z are (a label column first read as x).
+    #[test]
+    fn named_columns() {
+        let c = read_str("label,x,y,z\n3,1.5,2,3\n4,4,5,6\n").unwrap();
+        assert_eq!(c.offset + c.points[0].as_dvec3(), DVec3::new(1.5, 2.0, 3.0));
+        let c = read_str("//X,Y,Z,R,G,B\n1 2 3 255 0 0\n").unwrap();
+        assert_eq!(c.offset + c.points[0].as_dvec3(), DVec3::new(1.0, 2.0, 3.0));
+        let c = read_str("\"id\";\"Z\";\"Y\";\"X\"\n9;3;2;1\n").unwrap();
+        assert_eq!(c.offset + c.points[0].as_dvec3(), DVec3::new(1.0, 2.0, 3.0));
+    }
+
+    /// A last line cut off by the end of the file is left out and said; a last line that is whole
+    /// but has no end is a point.
+    #[test]
+    fn a_cut_last_line_is_left_out_and_said() {
+        let c = read_str("1 2 3 0.5\n4 5 6 0.7\n7 8").unwrap();
+        assert_eq!(c.points.len(), 2);
+        assert!(
+            c.notes[0].starts_with("the text file's last line is cut off ('7 8')"),
+            "{:?}",
+            c.notes
+        );
+        let c = read_str("1 2 3\n4 5 6").unwrap();
+        assert_eq!(c.points.len(), 2);
+        assert!(c.notes.is_empty());
     }
 
     #[test]
