@@ -121,7 +121,7 @@ pub struct RunArgs {
     pub config: Option<PathBuf>,
     /// Which axis of the scan is up: auto (found from the structure, +z unless the scan is a
     /// whole tank only another way up), or z, -z, y, -y, x, -x.
-    #[arg(long, default_value = "auto")]
+    #[arg(long, default_value = "auto", allow_hyphen_values = true)]
     pub up: Up,
     /// Most points to take on (default: what this machine's memory allows).
     #[arg(long)]

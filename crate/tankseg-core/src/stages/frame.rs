@@ -54,7 +54,8 @@ fn levelled(
         return Err(TanksegError::NotATank {
             reason: format!(
                 "the scan is not level: the flattest of its large plates stands {tilt_deg:.1}° off \
-                 the horizontal, more than the {}° tankseg levels; level it, +z up, and open it again",
+                 the horizontal, more than the {}° tankseg levels; level it, +z up, and open it \
+                 again (a scan on its side or upside down: say which axis is up, --up)",
                 fc.level_max_tilt_deg
             ),
         });

@@ -5,9 +5,11 @@
 //! The structure says which way is up: a tank's bottom has the hopper along one side and its stringer
 //! decks are level, which no other way up gives. So the stages up to the stringer decks are tried on
 //! an even sample of the scan (`frame.up_trial_points`), first as it is (+z up); a tank found whole
-//! that way (seven hull surfaces, webframes and stringer decks) is taken so. Otherwise each other way
-//! is tried, and one is taken only where it finds the tank whole and +z did not; the cloud is turned
-//! before the frame stage, and the report says how (`input.up`). `frame.up` sets it instead.
+//! that way (seven hull surfaces, webframes and stringer decks) is taken so. Otherwise every other
+//! way is tried, and one is taken only where it alone finds the tank whole; the cloud is turned
+//! before the frame stage, and the report says how (`input.up`). Where the trials cannot tell (two
+//! ways whole, or none whole but another finding more than +z), the scan is taken as it is, with a
+//! warning naming the other way. `frame.up` (`--up`) sets it instead.
 
 use super::{frame, hopper, hull, stringers, webframes, Context};
 use crate::progress::Silent;
@@ -27,9 +29,27 @@ impl Trial {
     fn whole(&self) -> bool {
         self.hull == HullSurface::ALL.len() && self.webframes > 0 && self.decks > 0
     }
+
+    /// How much of a tank it found: its hull surfaces, and whether it found webframes and decks.
+    fn score(&self) -> usize {
+        self.hull + usize::from(self.webframes > 0) + usize::from(self.decks > 0)
+    }
+
+    fn said(&self) -> String {
+        format!(
+            "{} of the {} hull surfaces, {} webframes and {} stringer decks",
+            self.hull,
+            HullSurface::ALL.len(),
+            self.webframes,
+            self.decks
+        )
+    }
 }
 
-/// The input axis that is up.
+/// The input axis that is up. Where +z is not a whole tank, the other ways are all tried: one is
+/// taken only where it alone is whole; where several are (a tank on its side whose deep
+/// longitudinals pass for decks), or none is but one finds more of a tank than +z, the scan is
+/// taken as it is and a warning says what the other way found, so that the doubt is the report's.
 pub fn run(ctx: &mut Context, points: &[Vec3], normals: &[Vec3]) -> Axis {
     if let Some(up) = ctx.cfg.frame.up {
         return up;
@@ -37,28 +57,52 @@ pub fn run(ctx: &mut Context, points: &[Vec3], normals: &[Vec3]) -> Axis {
     let stride = points.len().div_ceil(ctx.cfg.frame.up_trial_points).max(1);
     let sub = |v: &[Vec3]| v.iter().step_by(stride).copied().collect::<Vec<_>>();
     let (points, normals) = (sub(points), sub(normals));
-    let try_up = |up: Axis| trial(ctx, &points, &normals, up);
-    let as_given = try_up(Axis::Z);
+    let as_given = trial(ctx, &points, &normals, Axis::Z);
     if as_given.whole() {
         return Axis::Z;
     }
-    let Some(up) = Axis::ALL[1..]
+    let others: Vec<(Axis, Trial)> = Axis::ALL[1..]
         .iter()
-        .copied()
-        .find(|&up| try_up(up).whole())
-    else {
-        return Axis::Z;
-    };
-    ctx.warn(format!(
-        "the scan is not +z up: taken as it is it holds {} of the {} hull surfaces, {} webframes \
-         and {} stringer decks, and only with its {up} axis up is it a whole tank; it was turned \
-         so (report.json input.up; --up sets it)",
-        as_given.hull,
-        HullSurface::ALL.len(),
-        as_given.webframes,
-        as_given.decks
-    ));
-    up
+        .map(|&up| (up, trial(ctx, &points, &normals, up)))
+        .collect();
+    let whole: Vec<Axis> = others
+        .iter()
+        .filter(|(_, t)| t.whole())
+        .map(|o| o.0)
+        .collect();
+    match whole.as_slice() {
+        [up] => {
+            ctx.warn(format!(
+                "the scan is not +z up: taken as it is it holds {}, and only with its {up} axis \
+                 up is it a whole tank; it was turned so (report.json input.up; --up sets it)",
+                as_given.said()
+            ));
+            *up
+        }
+        [] => {
+            let best = others.iter().max_by_key(|(_, t)| t.score());
+            if let Some((up, t)) = best.filter(|(_, t)| t.score() > as_given.score()) {
+                ctx.warn(format!(
+                    "the scan may not be +z up: taken as it is it holds {}, with its {up} axis up \
+                     {}; it was taken as it is: if its {up} axis is up, say so (--up={up})",
+                    as_given.said(),
+                    t.said()
+                ));
+            }
+            Axis::Z
+        }
+        several => {
+            let keys: Vec<&str> = several.iter().map(|a| a.key()).collect();
+            ctx.warn(format!(
+                "the scan may not be +z up: taken as it is it holds {}, and it is a whole tank \
+                 with its {} axis up too, which cannot be told apart; it was taken as it is: say \
+                 which axis is up (--up)",
+                as_given.said(),
+                keys.join(" or ")
+            ));
+            Axis::Z
+        }
+    }
 }
 
 /// The stages up to the stringer decks, taking `up` as up, on their own (their warnings, and a
