@@ -93,6 +93,10 @@ fn unknown_up_axis() {
         e.contains("'w' is no axis: auto, z, -z, y, -y, x, -x"),
         "{e}"
     );
+    // A negative axis as the help writes it (`--up -z`), not taken for a flag: the run goes on to
+    // the scan, missing here.
+    let e = failure(&tankseg(&["segment", "x.ply", "--side", "port", "--up", "-z"]));
+    assert!(e.contains("x.ply: cannot read the file"), "{e}");
     let dir = tempfile::tempdir().unwrap();
     let cfg = tmp(&dir, "cfg.json");
     std::fs::write(&cfg, r#"{"frame": {"up": "up"}}"#).unwrap();
