@@ -95,7 +95,9 @@ fn unknown_up_axis() {
     );
     // A negative axis as the help writes it (`--up -z`), not taken for a flag: the run goes on to
     // the scan, missing here.
-    let e = failure(&tankseg(&["segment", "x.ply", "--side", "port", "--up", "-z"]));
+    let e = failure(&tankseg(&[
+        "segment", "x.ply", "--side", "port", "--up", "-z",
+    ]));
     assert!(e.contains("x.ply: cannot read the file"), "{e}");
     let dir = tempfile::tempdir().unwrap();
     let cfg = tmp(&dir, "cfg.json");

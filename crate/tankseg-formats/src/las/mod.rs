@@ -35,15 +35,14 @@ pub fn read(
     budget: &Budget,
     progress: ReadProgress,
 ) -> Result<Cloud, FormatError> {
-    check_header(&mut source, len)?;
+    // Where the points start as the file says (the `las` crate recomputes it from the VLRs, 2 bytes
+    // off for LAS 1.0's start signature, and not at all for headers it cannot write back, such
+    // as Leica's LAS 1.3 with unscaled bounds: points were then read from byte 0).
+    let data_start = check_header(&mut source, len)?;
     let header = las::Header::new(&mut source).map_err(error)?;
     let expected = header.number_of_points();
     let format = header.point_format();
     let compressed = format.is_compressed;
-    let data_start = header
-        .clone()
-        .into_raw()
-        .map_or(0, |h| h.offset_to_point_data as u64);
     // Never allocate from the header's claim alone: LAZ compresses, but not without bound.
     if compressed {
         let record = format.len() as u64;
@@ -143,8 +142,8 @@ fn take_records(
 
 /// Checks the header's claims before the `las` crate computes or allocates with them (found by
 /// fuzzing: `count × record length` overflows, and an extended VLR's 64-bit length is allocated
-/// before it is read).
-fn check_header(source: &mut impl Source, len: u64) -> Result<(), FormatError> {
+/// before it is read); gives the offset to the point data it states.
+fn check_header(source: &mut impl Source, len: u64) -> Result<u64, FormatError> {
     let raw = las::raw::Header::read_from(&mut *source).map_err(error)?;
     let legacy = raw.number_of_point_records as u64;
     let count = match raw.large_file {
@@ -197,7 +196,7 @@ fn check_header(source: &mut impl Source, len: u64) -> Result<(), FormatError> {
         }
     }
     source.seek(std::io::SeekFrom::Start(0))?;
-    Ok(())
+    Ok(raw.offset_to_point_data as u64)
 }
 
 /// Reads a labels LAS/LAZ back: points, labels, instances (tests and round trips).
@@ -219,6 +218,44 @@ mod tests {
     use super::*;
     use glam::Vec3;
     use std::io::Cursor;
+
+    /// The points start where the header says: LAS 1.0 writers put a 2-byte start signature
+    /// (0xDDCC) after the VLRs, which the `las` crate's recomputed offset does not count (laz-perf's
+    /// point10-1.0.las was refused as truncated, or read 2 bytes off).
+    #[test]
+    fn the_points_start_at_the_offset_the_header_states() {
+        let points: Vec<DVec3> = (0..300)
+            .map(|i| DVec3::new(i as f64 * 0.5, 2.0 + (i % 9) as f64, -(i as f64) * 0.1))
+            .collect();
+        let mut bytes = write_points(Cursor::new(Vec::new()), false, &points)
+            .unwrap()
+            .0
+            .into_inner();
+        let at = u32::from_le_bytes(bytes[96..100].try_into().unwrap()) as usize;
+        let mut with_signature = bytes.clone();
+        with_signature.splice(at..at, [0xDD, 0xCC]);
+        with_signature[96..100].copy_from_slice(&(at as u32 + 2).to_le_bytes());
+        // As LAS 1.0 (whose writers may or may not put the signature), and as the version written.
+        let as_1_0 = |mut b: Vec<u8>| {
+            b[24..26].copy_from_slice(&[1, 0]);
+            b
+        };
+        for (what, file) in [
+            ("a signature", with_signature.clone()),
+            ("1.0, a signature", as_1_0(with_signature)),
+            ("1.0, none", as_1_0(bytes)),
+        ] {
+            let cloud =
+                crate::read_bytes(&file, "signature.las").unwrap_or_else(|e| panic!("{what}: {e}"));
+            assert_eq!(cloud.points.len(), points.len(), "{what}");
+            for (p, q) in cloud.points.iter().zip(&points) {
+                assert!(
+                    (cloud.offset + p.as_dvec3() - *q).length() < 1e-3,
+                    "{what}: {p} vs {q}"
+                );
+            }
+        }
+    }
 
     fn sample() -> (DVec3, Vec<Vec3>, Vec<u8>, Vec<u16>) {
         let offset = DVec3::new(512_345.0, 6_123_456.0, 10.0);
