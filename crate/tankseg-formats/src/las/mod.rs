@@ -227,7 +227,7 @@ mod tests {
         let points: Vec<DVec3> = (0..300)
             .map(|i| DVec3::new(i as f64 * 0.5, 2.0 + (i % 9) as f64, -(i as f64) * 0.1))
             .collect();
-        let mut bytes = write_points(Cursor::new(Vec::new()), false, &points)
+        let bytes = write_points(Cursor::new(Vec::new()), false, &points)
             .unwrap()
             .0
             .into_inner();
