@@ -193,6 +193,32 @@ fn paper_tank(points: usize, seed: u64) -> tankseg_synth::SynthScan {
     .unwrap()
 }
 
+/// `r` found the tank whole (7/7 hull surfaces) with `level`'s spacings, within 0.002 m.
+fn assert_whole_as(r: &tankseg_core::Report, level: &tankseg_core::Report, name: &str) {
+    assert_eq!(
+        r.hull.values().filter(|v| v.is_some()).count(),
+        7,
+        "{name}: {:?}",
+        r.warnings
+    );
+    for (what, got, want) in [
+        ("webframe", &r.webframe_spacings, &level.webframe_spacings),
+        ("stringer", &r.stringer_spacings, &level.stringer_spacings),
+    ] {
+        assert_eq!(
+            got.len(),
+            want.len(),
+            "{name}: {what} {got:?} against {want:?}"
+        );
+        for (a, b) in got.iter().zip(want) {
+            assert!(
+                (a - b).abs() <= 0.002,
+                "{name}: {what} {got:?} against {want:?}"
+            );
+        }
+    }
+}
+
 /// A scan not levelled (the bad-input table's row): tilted up to 12° about any horizontal axis,
 /// it is levelled on its decks and bottom and gives the level scan's structures and spacings,
 /// saying how far it was tilted; tilted 20°, it is refused naming the angle. (Before, a 5° tilt
@@ -246,28 +272,7 @@ fn a_scan_not_levelled_is_levelled_or_refused_naming_the_tilt() {
                     "tilt {tilt:?}: {:?}",
                     r.warnings
                 );
-                assert_eq!(
-                    r.hull.values().filter(|v| v.is_some()).count(),
-                    7,
-                    "tilt {tilt:?}: {:?}",
-                    r.warnings
-                );
-                for (what, got, want) in [
-                    ("webframe", &r.webframe_spacings, &level.webframe_spacings),
-                    ("stringer", &r.stringer_spacings, &level.stringer_spacings),
-                ] {
-                    assert_eq!(
-                        got.len(),
-                        want.len(),
-                        "tilt {tilt:?}: {what} spacings {got:?} against {want:?}"
-                    );
-                    for (a, b) in got.iter().zip(want) {
-                        assert!(
-                            (a - b).abs() <= 0.002,
-                            "tilt {tilt:?}: {what} spacings {got:?} against {want:?}"
-                        );
-                    }
-                }
+                assert_whole_as(&r, &level, &format!("tilt {tilt:?}"));
             }
             Err(e) => {
                 assert!(angle > 15.0, "tilt {tilt:?} ({angle:.1}°): {e}");
@@ -378,28 +383,7 @@ fn a_scan_another_way_up_is_turned_and_says_so() {
             "{name}: {:?}",
             r.warnings
         );
-        assert_eq!(
-            r.hull.values().filter(|v| v.is_some()).count(),
-            7,
-            "{name}: {:?}",
-            r.warnings
-        );
-        for (what, got, want) in [
-            ("webframe", &r.webframe_spacings, &level.webframe_spacings),
-            ("stringer", &r.stringer_spacings, &level.stringer_spacings),
-        ] {
-            assert_eq!(
-                got.len(),
-                want.len(),
-                "{name}: {what} {got:?} against {want:?}"
-            );
-            for (a, b) in got.iter().zip(want) {
-                assert!(
-                    (a - b).abs() <= 0.002,
-                    "{name}: {what} {got:?} against {want:?}"
-                );
-            }
-        }
+        assert_whole_as(&r, &level, name);
         // The report's up is the input's: the frame's z axis is the turned +z.
         let z = glam::DVec3::from(r.frame.z_axis).as_vec3();
         assert!(z.dot(turn * Vec3::Z) > 0.999, "{name}: z axis {z}");

@@ -59,6 +59,22 @@ fn tmp(dir: &tempfile::TempDir, name: &str) -> PathBuf {
     dir.path().join(name)
 }
 
+/// The message of `tankseg segment x.ply --config` with a config file of `json` (x.ply is
+/// missing: a config that loads lets the run go on to say so).
+fn with_config(json: &str) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = tmp(&dir, "cfg.json");
+    std::fs::write(&cfg, json).unwrap();
+    failure(&tankseg(&[
+        "segment",
+        "x.ply",
+        "--side",
+        "port",
+        "--config",
+        cfg.to_str().unwrap(),
+    ]))
+}
+
 #[test]
 fn missing_file() {
     let e = failure(&tankseg(&[
@@ -99,17 +115,7 @@ fn unknown_up_axis() {
         "segment", "x.ply", "--side", "port", "--up", "-z",
     ]));
     assert!(e.contains("x.ply: cannot read the file"), "{e}");
-    let dir = tempfile::tempdir().unwrap();
-    let cfg = tmp(&dir, "cfg.json");
-    std::fs::write(&cfg, r#"{"frame": {"up": "up"}}"#).unwrap();
-    let e = failure(&tankseg(&[
-        "segment",
-        "x.ply",
-        "--side",
-        "port",
-        "--config",
-        cfg.to_str().unwrap(),
-    ]));
+    let e = with_config(r#"{"frame": {"up": "up"}}"#);
     assert!(e.contains("unknown axis `up`"), "{e}");
 }
 
@@ -534,19 +540,7 @@ fn nan_points_are_dropped_with_a_warning_and_a_missing_deck_is_null() {
 
 #[test]
 fn bad_config() {
-    let dir = tempfile::tempdir().unwrap();
-    let cfg = tmp(&dir, "cfg.json");
-    let refusal = |json: &str| {
-        std::fs::write(&cfg, json).unwrap();
-        failure(&tankseg(&[
-            "segment",
-            "x.ply",
-            "--side",
-            "port",
-            "--config",
-            cfg.to_str().unwrap(),
-        ]))
-    };
+    let refusal = with_config;
     let e = refusal(r#"{"ransac": {"inlier_distance_m": -1}}"#);
     assert!(
         e.contains("ransac.inlier_distance_m must be a positive number"),
@@ -592,18 +586,8 @@ fn the_config_command_lists_the_parameters_and_writes_a_file_that_loads() {
     );
     let keys = list.lines().filter(|l| !l.starts_with(' ')).count();
     assert!(keys > 150, "{keys} parameters listed");
-    let dir = tempfile::tempdir().unwrap();
-    let cfg = tmp(&dir, "cfg.json");
-    std::fs::write(&cfg, stdout(&o)).unwrap();
-    let e = failure(&tankseg(&[
-        "segment",
-        "missing.ply",
-        "--side",
-        "port",
-        "--config",
-        cfg.to_str().unwrap(),
-    ]));
-    assert!(e.contains("missing.ply: cannot read the file"), "{e}");
+    let e = with_config(&stdout(&o));
+    assert!(e.contains("x.ply: cannot read the file"), "{e}");
 }
 
 #[test]
