@@ -390,6 +390,112 @@ fn a_scan_another_way_up_is_turned_and_says_so() {
     }
 }
 
+/// A scan in another unit (the bad-input table's row: in feet it panicked, in millimetres it was
+/// refused): feet, millimetres and inches, also Y-up in feet, are read in their unit, converted,
+/// said, and give the metre scan's spacings. Its coordinates come back in metres.
+#[test]
+fn a_scan_in_another_unit_is_converted_and_says_so() {
+    let scan = paper_tank(400_000, 31);
+    let report = |points: Vec<Vec3>, factor: f64| {
+        let cloud = Cloud::new(OFFSET * factor, points);
+        catch_unwind(AssertUnwindSafe(|| {
+            tankseg_tests::segment(&cloud, Side::Starboard, &Config::default())
+        }))
+        .expect("no panic")
+        .map(|seg| seg.report("units", &[]))
+        .expect("a result")
+    };
+    let level = report(scan.points.clone(), 1.0);
+    assert_eq!(level.input.units, tankseg_core::Units::Metres);
+    assert!(
+        !level.warnings.iter().any(|w| w.contains("unit")),
+        "{:?}",
+        level.warnings
+    );
+    let y_up = glam::Mat3::from_rotation_x(-90f32.to_radians());
+    for (name, units, turn, said) in [
+        ("feet", "ft", glam::Mat3::IDENTITY, "the scan is in feet"),
+        (
+            "millimetres",
+            "mm",
+            glam::Mat3::IDENTITY,
+            "only in millimetres",
+        ),
+        ("inches", "in", glam::Mat3::IDENTITY, "only in inches"),
+        ("feet, Y-up", "ft", y_up, "the scan is in feet"),
+    ] {
+        let factor = 1.0 / tankseg_core::Units::from_key(units).unwrap().metres();
+        let points = scan
+            .points
+            .iter()
+            .map(|&p| turn * p * factor as f32)
+            .collect();
+        let r = report(points, factor);
+        assert_eq!(r.input.units.key(), units, "{name}: {:?}", r.warnings);
+        assert!(
+            r.warnings.iter().any(|w| w.contains(said)),
+            "{name}: {:?}",
+            r.warnings
+        );
+        assert_whole_as(&r, &level, name);
+        // Back in metres where the scan was: the frame's origin is the metre scan's.
+        let o = |r: &tankseg_core::Report| glam::DVec3::from(r.frame.origin);
+        let want = (turn.as_dmat3() * (o(&level) - OFFSET)) + OFFSET;
+        assert!(
+            (o(&r) - want).length() < 0.01,
+            "{name}: origin {:?} against {want:?}",
+            r.frame.origin
+        );
+    }
+}
+
+/// The same over random tanks (other sizes and spacings, random poses): in feet or millimetres
+/// every member the truth has is found, in the unit it was written in.
+#[test]
+fn random_tanks_in_other_units_are_found_whole() {
+    let mut wrong = Vec::new();
+    for seed in 0..4u64 {
+        let layout = random_layout(seed + 20);
+        let params = ScanParams {
+            points: 400_000,
+            seed,
+            random_pose: true,
+            ..Default::default()
+        };
+        let side = if seed % 2 == 0 {
+            Side::Port
+        } else {
+            Side::Starboard
+        };
+        let scan = tankseg_synth::generate(&layout, &params, side).unwrap();
+        let units =
+            [tankseg_core::Units::Feet, tankseg_core::Units::Millimetres][seed as usize % 2];
+        let change = Perturbation {
+            scale: (1.0 / units.metres()) as f32,
+            ..Default::default()
+        };
+        let r = segment(change.apply(&scan.points, seed), side);
+        let t = &scan.truth;
+        let whole = matches!(&r, Ok(Ok(s)) if s.hull.found().count() == 7
+            && s.units == units
+            && s.webframes.len() == t.webframe_x.len()
+            && s.stringer_decks.len() == t.stringer_z.len());
+        if !whole {
+            let got = match &r {
+                Ok(Ok(s)) => format!("{} ({:?})", s.units, s.warnings),
+                _ => String::new(),
+            };
+            wrong.push(format!(
+                "seed {seed} in {units} ({} webframes, {} decks): {} {got}",
+                t.webframe_x.len(),
+                t.stringer_z.len(),
+                describe(&r)
+            ));
+        }
+    }
+    assert!(wrong.is_empty(), "{wrong:#?}");
+}
+
 /// A wall at an angle (the bad-input table's row): the inner side's points turned 20° about a
 /// vertical axis through the wall. That surface is null, saying how far off square the best plane
 /// found stands; the rest of the tank is found.

@@ -86,12 +86,17 @@ export function runFile(file) {
   begin({ kind: 'file', name: file.name }, { type: 'segment', file, side: $('side').value });
 }
 
-/// The pipeline's configuration from the address: `?segment-points=N` segments at most N points
-/// whole (bigger scans are segmented on an even sample of N, then every point labelled); the page
-/// caps it at what its memory holds.
+/// The pipeline's configuration: the toolbar's way up and unit where not auto, and from the
+/// address `?segment-points=N`, which segments at most N points whole (bigger scans are segmented
+/// on an even sample of N, then every point labelled); the page caps it at what its memory holds.
 function configJson() {
+  const config = {};
   const n = Number(new URLSearchParams(location.search).get('segment-points'));
-  return Number.isInteger(n) && n > 0 ? JSON.stringify({ sampling: { max_points: n } }) : '';
+  if (Number.isInteger(n) && n > 0) config.sampling = { max_points: n };
+  const frame = {};
+  for (const key of ['up', 'units']) if ($(key).value !== 'auto') frame[key] = $(key).value;
+  if (Object.keys(frame).length) config.frame = frame;
+  return Object.keys(config).length ? JSON.stringify(config) : '';
 }
 
 function begin(info, message) {

@@ -16,6 +16,9 @@ async function chooseFile(file) {
     return;
   }
   state.pendingFile = file;
+  // A new scan's way up and unit are found from it again.
+  $('up').value = 'auto';
+  $('units').value = 'auto';
   $('source').textContent = `${file.name} (${(file.size / 1e6).toFixed(1)} MB)`;
   runFile(file);
 }

@@ -43,6 +43,7 @@ export function renderPanel() {
   }));
   $('warnings').replaceChildren(...r.warnings.map((w) => Object.assign(document.createElement('li'), { textContent: w })));
   $('doubts').replaceChildren(...doubts(r).map((d) => Object.assign(document.createElement('li'), { textContent: d })));
+  $('reading-note').textContent = readingNote(r.input);
   $('side-note').textContent = `Segmented as a ${r.input.side} tank. The side decides which long wall is the outer side shell and where the hopper is, and so which end is fore: a wrong side swaps fore and aft, and the two sides.`;
 
   const rows = spacingRows(r);
@@ -262,4 +263,13 @@ export function bindPanel() {
   };
   $('save-labels').onclick = saveLabels('ply', () => state.viewer.labels_ply());
   $('save-laz').onclick = saveLabels('laz', () => state.viewer.labels_laz());
+}
+
+/// How the scan was read: which axis was up, its unit and levelling (the report's `input`).
+function readingNote({ up = 'z', units = 'm', levelled_deg: tilt = 0 }) {
+  const names = { m: 'metres', ft: 'feet', mm: 'millimetres', in: 'inches' };
+  const axis = up.startsWith('-') ? `−${up.slice(1)}` : `+${up}`;
+  const unit = units === 'm' ? 'in metres' : `in ${names[units] || units}, converted to metres`;
+  const level = tilt > 0 ? `, levelled by ${tilt.toFixed(1)}°` : '';
+  return `Read with its ${axis} axis up, ${unit}${level}. Up and Units in the toolbar set them where the scan says otherwise.`;
 }

@@ -373,6 +373,46 @@ test('a PLY scan fed through the file input gives the same spacings as `tankseg 
   }
 });
 
+test('a Y-up scan in feet is read so, converted, said in the panel; Up and Units in the toolbar override what is found', async () => {
+  const { page } = app;
+  const { scan, native } = portTank();
+  // The port tank as an exporter writes it: Y up (x, z, −y), in feet.
+  const xyz = join(dir, 'port-tank.xyz');
+  cli('convert', scan, xyz);
+  const ft = 1 / 0.3048;
+  const turned = readFileSync(xyz, 'utf8').trim().split('\n').map((line) => {
+    const [x, y, z] = line.split(/\s+/).map(Number);
+    return `${(x * ft).toFixed(4)} ${(z * ft).toFixed(4)} ${(-y * ft).toFixed(4)}`;
+  });
+  const feet = join(dir, 'port-tank-y-up-feet.xyz');
+  writeFileSync(feet, turned.join('\n') + '\n');
+  await openScan(page, feet, 'port');
+  await waitForIdle(page);
+  assert.match(await page.textContent('#reading-note'), /^Read with its \+y axis up, in feet, converted to metres\./);
+  assert.match(await page.textContent('#warnings'), /the scan is in feet/);
+  await assertSpacings(page, 'webframe-table', native.webframe_spacings, 'Δx');
+  await assertSpacings(page, 'stringer-table', native.stringer_spacings, 'Δz');
+  const shown = await page.evaluate(() => window.tankseg.result.report.input);
+  assert.equal(shown.units, 'ft');
+  assert.equal(shown.up, 'y');
+  // Told, the page takes it so: nothing is found, so nothing is said of finding it.
+  await page.selectOption('#up', 'y');
+  await page.selectOption('#units', 'ft');
+  await page.evaluate(() => { window.resultBefore = window.tankseg.result; });
+  await page.click('#run', { force: true });
+  await page.waitForFunction(() => window.tankseg.result && window.tankseg.result !== window.resultBefore, null, { timeout: 180_000, polling: 100 });
+  await waitForIdle(page);
+  assert.match(await page.textContent('#reading-note'), /^Read with its \+y axis up, in feet, converted to metres\./);
+  assert.doesNotMatch(await page.textContent('#warnings'), /the scan is in feet|not \+z up/);
+  await assertSpacings(page, 'webframe-table', native.webframe_spacings, 'Δx');
+  // A new scan is read from itself again.
+  await openScan(page, scan, 'port');
+  await waitForIdle(page);
+  assert.equal(await page.inputValue('#up'), 'auto');
+  assert.equal(await page.inputValue('#units'), 'auto');
+  assert.match(await page.textContent('#reading-note'), /^Read with its \+z axis up, in metres\./);
+});
+
 test('above the point budget (?segment-points) the page segments an even sample and labels every point, as the CLI does; above the GPU budget (?gpu-points) the view draws its level of detail', async () => {
   // A sample dense enough that the bottom's 50 mm dent clears its level of detection (at 300 000
   // points only the webframe's does).

@@ -122,28 +122,63 @@ pub struct RunArgs {
     /// Which axis of the scan is up: auto (found from the structure, +z unless the scan is a
     /// whole tank only another way up), or z, -z, y, -y, x, -x.
     #[arg(long, default_value = "auto", allow_hyphen_values = true)]
-    pub up: Up,
+    pub up: Auto<tankseg_core::Axis>,
+    /// The unit the scan is written in: auto (found from the tank's size and its members'
+    /// spacings), or m, ft, mm, in.
+    #[arg(long, default_value = "auto")]
+    pub units: Auto<tankseg_core::Units>,
     /// Most points to take on (default: what this machine's memory allows).
     #[arg(long)]
     pub max_points: Option<u64>,
 }
 
-/// `--up`: an input axis, or `auto` (none given).
-#[derive(Clone, Copy, Debug, Default)]
-pub struct Up(pub Option<tankseg_core::Axis>);
+/// `--up`, `--units`: one of the choices, or `auto` (found from the scan).
+#[derive(Clone, Copy, Debug)]
+pub struct Auto<T>(pub Option<T>);
 
-impl std::str::FromStr for Up {
+impl<T> Default for Auto<T> {
+    fn default() -> Auto<T> {
+        Auto(None)
+    }
+}
+
+/// A choice `Auto` reads by its key.
+pub trait Keyed: Sized + Copy + 'static {
+    const WHAT: &'static str;
+    const ALL: &'static [Self];
+    fn key(self) -> &'static str;
+}
+
+impl Keyed for tankseg_core::Axis {
+    const WHAT: &'static str = "axis";
+    const ALL: &'static [Self] = &tankseg_core::Axis::ALL;
+    fn key(self) -> &'static str {
+        tankseg_core::Axis::key(self)
+    }
+}
+
+impl Keyed for tankseg_core::Units {
+    const WHAT: &'static str = "unit";
+    const ALL: &'static [Self] = &tankseg_core::Units::ALL;
+    fn key(self) -> &'static str {
+        tankseg_core::Units::key(self)
+    }
+}
+
+impl<T: Keyed> std::str::FromStr for Auto<T> {
     type Err = String;
 
-    fn from_str(s: &str) -> Result<Up, String> {
+    fn from_str(s: &str) -> Result<Auto<T>, String> {
         if s == "auto" {
-            return Ok(Up(None));
+            return Ok(Auto(None));
         }
-        tankseg_core::Axis::from_key(s)
-            .map(|a| Up(Some(a)))
+        T::ALL
+            .iter()
+            .find(|t| t.key() == s)
+            .map(|&t| Auto(Some(t)))
             .ok_or_else(|| {
-                let keys: Vec<&str> = tankseg_core::Axis::ALL.iter().map(|a| a.key()).collect();
-                format!("'{s}' is no axis: auto, {}", keys.join(", "))
+                let keys: Vec<&str> = T::ALL.iter().map(|t| t.key()).collect();
+                format!("'{s}' is no {}: auto, {}", T::WHAT, keys.join(", "))
             })
     }
 }

@@ -7,7 +7,7 @@ use std::path::Path;
 use tankseg_core::Config;
 
 /// The config a run's `--config` file gives (the defaults without one), checked against its
-/// bounds, with `--up` where given.
+/// bounds, with `--up` and `--units` where given.
 pub fn load_config(run: &RunArgs) -> Result<Config, Failure> {
     let mut cfg = match &run.config {
         Some(path) => read_config(path)?,
@@ -15,6 +15,9 @@ pub fn load_config(run: &RunArgs) -> Result<Config, Failure> {
     };
     if let Some(up) = run.up.0 {
         cfg.frame.up = Some(up);
+    }
+    if let Some(units) = run.units.0 {
+        cfg.frame.units = Some(units);
     }
     Ok(cfg)
 }

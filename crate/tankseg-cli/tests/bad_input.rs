@@ -331,14 +331,90 @@ fn over_the_point_budget() {
     assert!(e.contains("this scan holds more than 5000 points"), "{e}");
 }
 
+/// A scan in millimetres (once refused) or feet (once a panic) is read in its unit, said so,
+/// and its report is in metres; `--units` overrides the guess; a cloud no unit makes a tank is
+/// refused, naming `--units`.
 #[test]
-fn millimetres() {
+fn millimetres_and_feet() {
     let dir = tempfile::tempdir().unwrap();
-    let p = tmp(&dir, "mm.ply");
-    let pts: Vec<Vec3> = small_tank(30_000).iter().map(|p| *p * 1000.0).collect();
-    write_ply(&p, &pts);
-    let e = segment_refused(&p);
-    assert!(e.contains("it looks like it is in millimetres"), "{e}");
+    let tank = small_tank(200_000);
+    let run = |name: &str, factor: f32, extra: &[&str]| {
+        let p = tmp(&dir, &format!("{name}.ply"));
+        let pts: Vec<Vec3> = tank.iter().map(|p| *p * factor).collect();
+        write_ply(&p, &pts);
+        let report = tmp(&dir, &format!("{name}.json"));
+        let mut args = vec![
+            "segment",
+            p.to_str().unwrap(),
+            "--side",
+            "port",
+            "--report",
+            report.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        let o = tankseg(&args);
+        let json = std::fs::read_to_string(&report)
+            .ok()
+            .map(|t| serde_json::from_str::<serde_json::Value>(&t).unwrap());
+        (o, json)
+    };
+    let (_, metres) = run("m", 1.0, &[]);
+    let metres = metres.unwrap();
+    assert_eq!(metres["input"]["units"], "m");
+    for (name, factor, units, said) in [
+        (
+            "mm",
+            1000.0,
+            "mm",
+            "which only in millimetres is the size of a cargo tank",
+        ),
+        ("ft", 1.0 / 0.3048, "ft", "the scan is in feet"),
+    ] {
+        let (o, json) = run(name, factor, &[]);
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        assert!(stdout(&o).contains(said), "{name}: {}", stdout(&o));
+        let json = json.unwrap();
+        assert_eq!(json["input"]["units"], units, "{name}");
+        for key in ["webframe_spacings", "stringer_spacings"] {
+            let (got, want) = (
+                json[key].as_array().unwrap(),
+                metres[key].as_array().unwrap(),
+            );
+            assert_eq!(got.len(), want.len(), "{name} {key}");
+            for (a, b) in got.iter().zip(want) {
+                assert!(
+                    (a.as_f64().unwrap() - b.as_f64().unwrap()).abs() < 0.003,
+                    "{name} {key}"
+                );
+            }
+        }
+    }
+    // Told it is in metres, the millimetre scan is no tank, and the message says its size.
+    let (o, _) = run("mm-as-m", 1000.0, &["--units", "m"]);
+    let e = failure(&o);
+    assert!(e.contains("taken in metres (as given), it measures"), "{e}");
+    assert!(e.contains("in millimetres it would measure"), "{e}");
+    // Told it is in millimetres, a metre scan is too small for a tank.
+    let (o, _) = run("m-as-mm", 1.0, &["--units", "mm"]);
+    let e = failure(&o);
+    assert!(
+        e.contains("taken in millimetres (as given), it measures 0.0 m across"),
+        "{e}"
+    );
+    // No unit makes this a tank.
+    let (o, _) = run("huge", 1.0e7, &[]);
+    let e = failure(&o);
+    assert!(
+        e.contains("more than any cargo tank in metres, feet, millimetres or inches"),
+        "{e}"
+    );
+    assert!(e.contains("--units"), "{e}");
+    let (o, _) = run("bad-units", 1.0, &["--units", "yards"]);
+    assert!(
+        stderr(&o).contains("'yards' is no unit: auto, m, ft, mm, in"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 /// Uniform numbers in [0, 1) from a fixed seed.

@@ -15,10 +15,14 @@ pub enum TanksegError {
         coincident: usize,
     },
     #[error(
-        "the cloud spans {extent_m:.0} m, far more than any cargo tank: it looks like it is in millimetres \
-         (or centimetres); convert it to metres and try again"
+        "the cloud spans {extent:.0} across, more than any cargo tank in metres, feet, millimetres \
+         or inches: it is not a tank's scan, or its points lie far apart (a wrong scale, a stray \
+         cluster); if it is a tank in another unit, say which (--units)"
     )]
-    WrongUnits { extent_m: f64 },
+    WrongUnits {
+        /// The bulk's largest side, in the file's own unit.
+        extent: f64,
+    },
     #[error("this does not look like a cargo tank: {reason}")]
     NotATank { reason: String },
     #[error("cancelled")]

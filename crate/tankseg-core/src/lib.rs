@@ -75,7 +75,7 @@ pub use pipeline::{run, segment, Outcome, Scan, Segmentation};
 pub use progress::{Progress, Silent, Stage};
 pub use report::Report;
 pub use stages::labels::Labels;
-pub use tank::{Attributes, Axis, Cloud, Hull, HullSurface, Side, TankFrame};
+pub use tank::{Attributes, Axis, Cloud, Hull, HullSurface, Side, TankFrame, Units};
 
 #[cfg(test)]
 mod memory_tests {

@@ -11,11 +11,14 @@ use crate::report::{
 use crate::stages::findings::{self, Findings};
 use crate::stages::labels::{self, Labeller, Labels};
 use crate::stages::preprocess::Preprocessed;
+use crate::stages::units::{self, Choice};
 use crate::stages::{frame, hopper, hull, preprocess, sample, stringers, up, webframes, Context};
 use crate::tank::{
-    Axis, Cloud, Hull, HullSurface, Side, StringerDeck, Surface, TankCloud, TankFrame, Webframe,
+    Axis, Cloud, Hull, HullSurface, Side, StringerDeck, Surface, TankCloud, TankFrame, Units,
+    Webframe,
 };
 use crate::Class;
+use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::time::Duration;
 
@@ -28,6 +31,8 @@ pub struct Segmentation {
     pub levelled_deg: f32,
     /// The input axis taken as up ([`stages::up`]).
     pub up: Axis,
+    /// The unit the input was in ([`stages::units`]); `offset` and every position are in metres.
+    pub units: Units,
     pub hull: Hull,
     pub webframes: Vec<Webframe>,
     pub stringer_decks: Vec<StringerDeck>,
@@ -106,46 +111,74 @@ pub fn segment(
     for note in &cloud.notes {
         run.ctx.warn(note.clone());
     }
+    let mut choice = units::by_size(cloud, cfg)?;
+    if let Some(said) = units::said_by_size(&choice) {
+        run.ctx.warn(said);
+    }
     let max_points = cfg.sampling.max_points;
-    let (s, labels, findings, points_used, points_segmented) = if cloud.points.len() <= max_points {
-        let mut s = run.segment(cloud)?;
-        let (labels, findings) = (
-            std::mem::take(&mut s.labels),
-            std::mem::take(&mut s.findings),
-        );
-        let used = s.pre.points.len();
-        (s, labels, findings, used, None)
-    } else {
-        let sample = run.stage(Stage::Sample, |_| Ok(sample::take(cloud, max_points)))?;
-        let mut s = run.segment(&sample.cloud)?;
-        let all = run.stage(Stage::LabelAll, |ctx| {
-            let fitted = sample::Fitted {
-                frame: &s.frame,
-                tank: &s.tank,
-                pre: &s.pre,
-                labeller: &s.labeller,
-                labels: &s.labels,
-                deviation: &s.findings.deviation,
-                found: labels::Found {
-                    hull: &s.hull,
-                    webframes: &s.webframes,
-                    decks: &s.decks,
-                },
-            };
-            sample::label_all(ctx, cloud, &sample, &fitted)
-        })?;
-        let findings = Findings {
-            deviation: all.deviation,
-            ..std::mem::take(&mut s.findings)
+    let sample = (cloud.points.len() > max_points)
+        .then(|| run.stage(Stage::Sample, |_| Ok(sample::take(cloud, max_points))))
+        .transpose()?;
+    let segmented = sample.as_ref().map_or(cloud, |s| &s.cloud);
+    // In metres: a copy of the (segmented) points where the scan is in another unit. Where its
+    // members show another unit than its size first suggested, the stages start again in that.
+    let restart = run.mark();
+    let (mut s, scale) = loop {
+        let scale = choice.assumed.metres();
+        let in_metres = match scale {
+            1.0 => Cow::Borrowed(segmented),
+            _ => Cow::Owned(segmented.scaled_positions(scale)),
         };
-        (s, all.labels, findings, all.used, Some(sample.of.len()))
+        match run.segment(&in_metres, &choice)? {
+            Segmenting::Done(s) => break (s, scale),
+            Segmenting::InOtherUnits(units, said) => {
+                run.rewind(restart);
+                said.into_iter().for_each(|w| run.ctx.warn(w));
+                choice = Choice::only(units);
+            }
+        }
+    };
+    let (labels, findings, points_used, points_segmented) = match &sample {
+        None => {
+            let (labels, findings) = (
+                std::mem::take(&mut s.labels),
+                std::mem::take(&mut s.findings),
+            );
+            let used = s.pre.points.len();
+            (labels, findings, used, None)
+        }
+        Some(sample) => {
+            let all = run.stage(Stage::LabelAll, |ctx| {
+                let fitted = sample::Fitted {
+                    scale: scale as f32,
+                    frame: &s.frame,
+                    tank: &s.tank,
+                    pre: &s.pre,
+                    labeller: &s.labeller,
+                    labels: &s.labels,
+                    deviation: &s.findings.deviation,
+                    found: labels::Found {
+                        hull: &s.hull,
+                        webframes: &s.webframes,
+                        decks: &s.decks,
+                    },
+                };
+                sample::label_all(ctx, cloud, sample, &fitted)
+            })?;
+            let findings = Findings {
+                deviation: all.deviation,
+                ..std::mem::take(&mut s.findings)
+            };
+            (all.labels, findings, all.used, Some(sample.of.len()))
+        }
     };
     Ok(Segmentation {
         side,
-        offset: cloud.offset,
+        offset: cloud.offset * scale,
         frame: s.frame,
         levelled_deg: s.levelled_deg,
         up: s.up,
+        units: choice.assumed,
         hull: s.hull,
         webframes: s.webframes,
         stringer_decks: s.decks,
@@ -158,6 +191,13 @@ pub fn segment(
         warnings: run.ctx.into_warnings(),
         timings: run.timings,
     })
+}
+
+/// Where the stages got to: done, or the scan found to be in another unit than it was taken in.
+enum Segmenting {
+    Done(Box<Segmented>),
+    /// With what the trials said of it.
+    InOtherUnits(Units, Vec<String>),
 }
 
 /// What the stages found in the cloud they segmented, and what they found it from.
@@ -258,16 +298,26 @@ struct Stages<'a> {
 }
 
 impl<'a> Stages<'a> {
-    /// The paper's stages, then the labels and the findings, on `cloud`.
-    fn segment(&mut self, cloud: &Cloud) -> Result<Segmented> {
+    /// The paper's stages, then the labels and the findings, on `cloud` (in metres taken as
+    /// `units.assumed`).
+    fn segment(&mut self, cloud: &Cloud, units: &Choice) -> Result<Segmenting> {
         let pre = self.stage(Stage::Preprocess, |ctx| preprocess::run(ctx, cloud))?;
-        let (frame, levelled_deg, up, tank) = self.stage(Stage::Frame, |ctx| {
-            let up = up::run(ctx, &pre.points, &pre.normals);
+        // Which way up and which unit are the frame stage's first question (timed with it).
+        self.ctx.progress(Stage::Frame, 0.0)?;
+        let said = self.ctx.mark();
+        let reading = up::run(&mut self.ctx, &pre.points, &pre.normals, units);
+        if reading.units != units.assumed {
+            return Ok(Segmenting::InOtherUnits(
+                reading.units,
+                self.ctx.said_since(said),
+            ));
+        }
+        let up = reading.up;
+        let (frame, levelled_deg, tank) = self.stage(Stage::Frame, |ctx| {
             let (frame, levelled_deg) = frame::run(ctx, &pre.points, &pre.normals, up.turn_up())?;
             Ok((
                 frame,
                 levelled_deg,
-                up,
                 TankCloud::new(&frame, &pre.points, &pre.normals),
             ))
         })?;
@@ -305,7 +355,7 @@ impl<'a> Stages<'a> {
             candidates,
             &self.ctx.cfg.confidence,
         );
-        Ok(Segmented {
+        Ok(Segmenting::Done(Box::new(Segmented {
             pre,
             frame,
             levelled_deg,
@@ -318,7 +368,20 @@ impl<'a> Stages<'a> {
             labels,
             findings,
             assessment,
-        })
+        })))
+    }
+
+    /// Where the stages stand (warnings, doubts, timings), to go back to.
+    fn mark(&self) -> (usize, usize, Duration) {
+        (self.ctx.mark(), self.timings.len(), self.last)
+    }
+
+    /// Back to `mark`, forgetting what the stages said since; the time they took is counted in
+    /// the next stage's.
+    fn rewind(&mut self, mark: (usize, usize, Duration)) {
+        self.ctx.rewind(mark.0);
+        self.timings.truncate(mark.1);
+        self.last = mark.2;
     }
 
     /// Runs one stage: announces it, runs it, times it.
@@ -435,6 +498,7 @@ impl Segmentation {
                 points_segmented: self.points_segmented.unwrap_or(self.points_read),
                 levelled_deg: self.levelled_deg as f64,
                 up: self.up,
+                units: self.units,
                 sampled: self.points_segmented.is_some(),
                 side: self.side,
             },

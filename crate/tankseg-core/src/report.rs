@@ -1,6 +1,6 @@
 //! `report.json`, exactly as ../shared/contracts/segmentation-output.md fixes it.
 
-use crate::{Axis, Class, HullSurface, Side};
+use crate::{Axis, Class, HullSurface, Side, Units};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -116,6 +116,14 @@ pub struct InputInfo {
     /// read as `"z"`).
     #[serde(default = "z_up")]
     pub up: Axis,
+    /// The unit the input was in, converted to metres (`"m"`; reports written before it read as
+    /// `"m"`).
+    #[serde(default = "metres")]
+    pub units: Units,
+}
+
+fn metres() -> Units {
+    Units::Metres
 }
 
 fn z_up() -> Axis {

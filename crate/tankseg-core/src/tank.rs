@@ -74,6 +74,14 @@ impl Cloud {
             notes: Vec::new(),
         }
     }
+
+    /// Its positions (not its attributes) in another unit: every coordinate times `factor`.
+    pub fn scaled_positions(&self, factor: f64) -> Cloud {
+        Cloud::new(
+            self.offset * factor,
+            self.points.iter().map(|&p| p * factor as f32).collect(),
+        )
+    }
 }
 
 /// Per-point attributes a scan file may carry, each `None` when the file has none.
@@ -230,6 +238,60 @@ impl Axis {
 }
 
 crate::class::by_key!(Axis, "axis");
+
+/// A length unit scans are written in (report.json `input.units`: the input's unit, converted to
+/// metres before any stage).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Units {
+    Metres,
+    Feet,
+    Inches,
+    Millimetres,
+}
+
+impl Units {
+    /// In the order exporters write them: the order a scan's size is read in where two fit.
+    pub const ALL: [Units; 4] = [
+        Units::Metres,
+        Units::Feet,
+        Units::Millimetres,
+        Units::Inches,
+    ];
+
+    pub fn key(self) -> &'static str {
+        match self {
+            Units::Metres => "m",
+            Units::Feet => "ft",
+            Units::Inches => "in",
+            Units::Millimetres => "mm",
+        }
+    }
+
+    pub fn from_key(key: &str) -> Option<Units> {
+        Self::ALL.into_iter().find(|u| u.key() == key)
+    }
+
+    /// One of it, in metres (international foot and inch).
+    pub fn metres(self) -> f64 {
+        match self {
+            Units::Metres => 1.0,
+            Units::Feet => 0.3048,
+            Units::Inches => 0.0254,
+            Units::Millimetres => 0.001,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Units::Metres => "metres",
+            Units::Feet => "feet",
+            Units::Inches => "inches",
+            Units::Millimetres => "millimetres",
+        }
+    }
+}
+
+crate::class::by_key!(Units, "unit");
 
 /// The seven hull surfaces, in the contract's label order. Written in report.json by its
 /// [`HullSurface::key`], and ordered, hashed and looked up (`hull["bottom"]`) by it too.

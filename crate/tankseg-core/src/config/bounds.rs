@@ -150,8 +150,13 @@ impl Tunable for Option<f32> {
     }
 }
 
-/// An optional axis (`frame.up`): any, or absent (found from the structure).
-impl Tunable for Option<crate::Axis> {
+/// A value named by its key (an axis, a unit).
+pub trait Keyed: std::fmt::Display {}
+impl Keyed for crate::Axis {}
+impl Keyed for crate::Units {}
+
+/// An optional choice (`frame.up`, `frame.units`): any, or absent (found from the structure).
+impl<T: Keyed> Tunable for Option<T> {
     fn check(&self, _: &str, _: Bound) -> Result<(), ConfigError> {
         Ok(())
     }
@@ -159,7 +164,7 @@ impl Tunable for Option<crate::Axis> {
     fn parameters(&self, key: &str, bound: Bound, description: &str, out: &mut Vec<Parameter>) {
         out.push(Parameter {
             key: key.into(),
-            default: self.map_or("null".into(), |a| format!("\"{a}\"")),
+            default: self.as_ref().map_or("null".into(), |a| format!("\"{a}\"")),
             bound,
             description: description.into(),
         });

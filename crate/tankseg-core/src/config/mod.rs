@@ -115,6 +115,10 @@ impl Config {
                 ("frame.max_extent_m", f(fr.max_extent_m)),
             ),
             (
+                ("frame.units_min_spacing_m", f(fr.units_min_spacing_m)),
+                ("frame.units_max_spacing_m", f(fr.units_max_spacing_m)),
+            ),
+            (
                 ("frame.level_min_tilt_deg", f(fr.level_min_tilt_deg)),
                 ("frame.level_max_tilt_deg", f(fr.level_max_tilt_deg)),
             ),

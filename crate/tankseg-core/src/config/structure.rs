@@ -26,9 +26,6 @@ section! {
         /// copies of one point cannot cost a million squared distances) and take the labels of the
         /// point they repeat. Real scans never pile 51 returns into a millimetre.
         coincident_m: f32 = 0.001, Positive;
-        /// A cloud whose bulk (central 90 % on each axis) is wider than this is not in metres (ours:
-        /// the largest cargo tanks are ~60 m).
-        max_extent_m: f32 = 500.0, Positive;
         /// A point farther outside the bulk than this share of its largest side (plus
         /// `max_neighbour_distance_m`) is a stray and left out (ours: a tank's own points lie within
         /// a few metres of its bulk, strays from reflections or bad exports hundreds of metres off).
@@ -102,6 +99,16 @@ section! {
         /// The other ways up are tried on an even sample of at most this many points (ours: the
         /// stages find a tank's members on a few hundred thousand).
         up_trial_points: usize = 300_000, AtLeast(10_000);
+        /// The unit the scan is written in: "m", "ft", "in" or "mm"; null (the default) finds it from
+        /// the tank's size (its bulk, the central 90 % on each axis, within `min_extent_m` to
+        /// `max_extent_m` in that unit) and, where two units fit, from its members' spacings
+        /// (ours: exporters write feet, inches and millimetres with nothing in the file saying so).
+        units: Option<crate::Units> = None, Any;
+        /// A tank's webframes and stringer decks stand at least this far apart, m... (ours: tankers'
+        /// web frames and stringers stand 3–6 m apart; metres read as feet put them 1–2 m apart)
+        units_min_spacing_m: f32 = 2.0, Positive;
+        /// ...and at most this (ours: feet read as metres put them 10–20 m apart).
+        units_max_spacing_m: f32 = 8.0, Positive;
     }
 }
 

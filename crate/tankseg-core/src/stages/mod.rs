@@ -13,6 +13,7 @@ pub mod labels;
 pub mod preprocess;
 pub mod sample;
 pub mod stringers;
+pub mod units;
 pub mod up;
 pub mod webframes;
 
@@ -76,6 +77,23 @@ impl<'a> Context<'a> {
     /// The members not confirmed so far, taken out.
     pub fn take_unconfirmed(&mut self) -> Vec<Unconfirmed> {
         std::mem::take(&mut self.unconfirmed)
+    }
+
+    /// Where its warnings and doubts stand, to [`Context::rewind`] to.
+    pub fn mark(&self) -> usize {
+        debug_assert!(self.unconfirmed.is_empty(), "marked after a stage's doubts");
+        self.warnings.len()
+    }
+
+    /// The warnings since `mark`, taken out.
+    pub fn said_since(&mut self, mark: usize) -> Vec<String> {
+        self.warnings.split_off(mark)
+    }
+
+    /// Forgets what was said since `mark`.
+    pub fn rewind(&mut self, mark: usize) {
+        self.warnings.truncate(mark);
+        self.unconfirmed.clear();
     }
 
     pub fn into_warnings(self) -> Vec<String> {

@@ -45,7 +45,6 @@ pub fn run(ctx: &mut Context, cloud: &Cloud) -> Result<Preprocessed> {
     let Some(bulk) = Bulk::of(&cloud.points) else {
         return Err(too_few(0));
     };
-    check_units(&bulk, cfg)?;
     let (valid, margin_m) = usable_points(cloud, &bulk, cfg);
     let valid_len = valid.as_ref().map_or(cloud.points.len(), Vec::len);
     let dropped_invalid = cloud.points.par_iter().filter(|p| !p.is_finite()).count();
@@ -215,15 +214,6 @@ fn on_sparse_surface(n: &Neighbourhood, cfg: &PreprocessConfig) -> bool {
         && n.plane_offset_m < cfg.sparse_surface_max_offset * n.mean_distance
 }
 
-/// A cloud far larger than any tank is in the wrong unit; say so before spending time on it.
-fn check_units(bulk: &Bulk, cfg: &PreprocessConfig) -> Result<()> {
-    let extent = bulk.extent() as f64;
-    if extent > cfg.max_extent_m as f64 {
-        return Err(TanksegError::WrongUnits { extent_m: extent });
-    }
-    Ok(())
-}
-
 /// "1.2 km", "350 m".
 fn distance_words(m: f32) -> String {
     if m >= 1000.0 {
@@ -304,9 +294,9 @@ mod tests {
         }
     }
 
-    /// 0.3 % of the points 9–10 km away on each side pass the units check (the bulk is the
-    /// box's), and are left out before the neighbour search: its grid spans the box alone (they
-    /// once stretched it to 63 m cells, and the search went quadratic: 1.9 s → 196 s).
+    /// 0.3 % of the points 9–10 km away on each side leave the bulk the box's, and are left out
+    /// before the neighbour search: its grid spans the box alone (they once stretched it to 63 m
+    /// cells, and the search went quadratic: 1.9 s → 196 s).
     #[test]
     fn far_strays_are_left_out_and_said() {
         let mut cloud = box_walls(1.0);
@@ -342,20 +332,6 @@ mod tests {
             ),
             "{warnings:?}"
         );
-    }
-
-    #[test]
-    fn millimetres_are_refused_with_a_hint() {
-        let err = preprocess(
-            &box_walls(1000.0),
-            PreprocessConfig {
-                min_points: 100,
-                ..Default::default()
-            },
-        )
-        .err()
-        .unwrap();
-        assert!(err.to_string().contains("millimetres"), "{err}");
     }
 
     #[test]

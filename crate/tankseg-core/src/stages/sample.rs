@@ -56,6 +56,8 @@ fn mix(mut z: u64) -> u64 {
 
 /// What the segmentation of a sample left to label the rest with.
 pub struct Fitted<'a> {
+    /// The scan's unit in metres: the sample was segmented in metres.
+    pub scale: f32,
     pub frame: &'a TankFrame,
     /// The sample's segmented points (tank frame) and their normals.
     pub tank: &'a TankCloud,
@@ -114,7 +116,7 @@ pub fn label_all(
                     deviation[k] = fitted.deviation[s];
                     s += 1;
                 } else if cloud.points[i].is_finite() {
-                    let p = fitted.frame.to_tank(cloud.points[i]);
+                    let p = fitted.frame.to_tank(cloud.points[i] * fitted.scale);
                     queries.push((grid.index.cell_order(p), k as u32, p));
                 }
             }

@@ -10,10 +10,16 @@
 //! before the frame stage, and the report says how (`input.up`). Where the trials cannot tell (two
 //! ways whole, or none whole but another finding more than +z), the scan is taken as it is, with a
 //! warning naming the other way. `frame.up` (`--up`) sets it instead.
+//!
+//! The same trials tell the unit where the scan's size allows two ([`super::units`]): the stages
+//! are tried in each, and the unit taken is the one in which the tank is whole with its webframes
+//! (or stringer decks) as far apart as a tank's. A tank whole in the unit it was taken in, with such
+//! spacings, needs no other trial: its spacings in any other unit follow from them.
 
+use super::units::Choice;
 use super::{frame, hopper, hull, stringers, webframes, Context};
 use crate::progress::Silent;
-use crate::tank::{Axis, HullSurface, TankCloud};
+use crate::tank::{Axis, HullSurface, TankCloud, Units};
 use glam::Vec3;
 
 /// What the stages found taking one axis as up, on the trial's sample.
@@ -22,12 +28,20 @@ struct Trial {
     hull: usize,
     webframes: usize,
     decks: usize,
+    /// The median spacing of the webframes, or of the stringer decks where fewer than two
+    /// webframes were found, m.
+    spacing_m: Option<f32>,
 }
 
 impl Trial {
     /// Seven hull surfaces, webframes and stringer decks.
     fn whole(&self) -> bool {
         self.hull == HullSurface::ALL.len() && self.webframes > 0 && self.decks > 0
+    }
+
+    /// Whole, with its members as far apart as a tank's (where two of a kind give a spacing).
+    fn tank_like(&self, ctx: &Context) -> bool {
+        self.whole() && self.spacing_m.is_none_or(|s| spacing_fits(ctx, s))
     }
 
     /// How much of a tank it found: its hull surfaces, and whether it found webframes and decks.
@@ -46,25 +60,149 @@ impl Trial {
     }
 }
 
-/// The input axis that is up. Where +z is not a whole tank, the other ways are all tried: one is
+fn spacing_fits(ctx: &Context, spacing_m: f32) -> bool {
+    let f = &ctx.cfg.frame;
+    (f.units_min_spacing_m..=f.units_max_spacing_m).contains(&spacing_m)
+}
+
+/// How the scan is to be read: which input axis is up, and which unit it is in.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Reading {
+    pub up: Axis,
+    pub units: Units,
+}
+
+/// The input axis that is up, and the unit among `units`' (`points` and `normals` are in metres
+/// taken as `units.assumed`). Where +z is not a whole tank, the other ways are all tried: one is
 /// taken only where it alone is whole; where several are (a tank on its side whose deep
 /// longitudinals pass for decks), or none is but one finds more of a tank than +z, the scan is
 /// taken as it is and a warning says what the other way found, so that the doubt is the report's.
-pub fn run(ctx: &mut Context, points: &[Vec3], normals: &[Vec3]) -> Axis {
-    if let Some(up) = ctx.cfg.frame.up {
-        return up;
+pub fn run(ctx: &mut Context, points: &[Vec3], normals: &[Vec3], units: &Choice) -> Reading {
+    let axes: Vec<Axis> = ctx.cfg.frame.up.map_or(Axis::ALL.to_vec(), |up| vec![up]);
+    let taken = Reading {
+        up: axes[0],
+        units: units.assumed,
+    };
+    if axes.len() == 1 && units.others.is_empty() {
+        return taken;
     }
     let stride = points.len().div_ceil(ctx.cfg.frame.up_trial_points).max(1);
     let sub = |v: &[Vec3]| v.iter().step_by(stride).copied().collect::<Vec<_>>();
     let (points, normals) = (sub(points), sub(normals));
-    let as_given = trial(ctx, &points, &normals, Axis::Z);
-    if as_given.whole() {
-        return Axis::Z;
+    let as_given = trial(ctx, &points, &normals, axes[0], 1.0);
+    if as_given.tank_like(ctx) {
+        // Its spacings in the other units follow from these.
+        let also: Vec<Units> = units
+            .others
+            .iter()
+            .copied()
+            .filter(|&u| {
+                let to = units.scale_of(u);
+                as_given.spacing_m.is_none_or(|s| spacing_fits(ctx, s * to))
+            })
+            .collect();
+        if let Some(other) = also.first() {
+            ctx.warn(format!(
+                "the scan's unit is not certain: taken in {} it is a tank ({}{}), and in {} it \
+                 could be one too; it was taken in {}: if it is in {}, say so (--units {})",
+                units.assumed.name(),
+                as_given.said(),
+                spacing_words(as_given.spacing_m),
+                other.name(),
+                units.assumed.name(),
+                other.name(),
+                other.key()
+            ));
+        }
+        return taken;
     }
-    let others: Vec<(Axis, Trial)> = Axis::ALL[1..]
-        .iter()
-        .map(|&up| (up, trial(ctx, &points, &normals, up)))
+    // Every unit, every way up.
+    let all: Vec<(Units, Vec<(Axis, Trial)>)> = std::iter::once(units.assumed)
+        .chain(units.others.iter().copied())
+        .map(|u| {
+            let to = units.scale_of(u);
+            let trials = axes
+                .iter()
+                .map(|&up| {
+                    let t = if (u, up) == (taken.units, taken.up) {
+                        as_given
+                    } else {
+                        trial(ctx, &points, &normals, up, to)
+                    };
+                    (up, t)
+                })
+                .collect();
+            (u, trials)
+        })
         .collect();
+    let chosen = choose_units(ctx, units, &all);
+    let trials = &all
+        .iter()
+        .find(|(u, _)| *u == chosen)
+        .expect("a unit tried")
+        .1;
+    Reading {
+        up: choose_axis(ctx, trials),
+        units: chosen,
+    }
+}
+
+/// ", its members 4.85 m apart", or nothing where no spacing was measured.
+fn spacing_words(spacing_m: Option<f32>) -> String {
+    spacing_m.map_or(String::new(), |s| format!(", its members {s:.2} m apart"))
+}
+
+/// The unit in which the tank is tank-like in some way up: the one such unit, else the unit it
+/// was taken in, with a warning where several are.
+fn choose_units(ctx: &mut Context, units: &Choice, all: &[(Units, Vec<(Axis, Trial)>)]) -> Units {
+    let best = |trials: &[(Axis, Trial)]| {
+        trials
+            .iter()
+            .map(|(_, t)| *t)
+            .filter(|t| t.tank_like(ctx))
+            .max_by_key(|t| t.score())
+    };
+    let like: Vec<(Units, Trial)> = all
+        .iter()
+        .filter_map(|(u, trials)| best(trials).map(|t| (*u, t)))
+        .collect();
+    match like.as_slice() {
+        [(u, t)] if *u != units.assumed => {
+            let taken = all[0].1[0].1;
+            ctx.warn(format!(
+                "the scan is in {}: taken in {} it holds {}{}, no tank's, and in {} {}{}; it was \
+                 converted to metres (report.json input.units; --units sets it)",
+                u.name(),
+                units.assumed.name(),
+                taken.said(),
+                spacing_words(taken.spacing_m),
+                u.name(),
+                t.said(),
+                spacing_words(t.spacing_m)
+            ));
+            *u
+        }
+        [_, _, ..] => {
+            let names: Vec<&str> = like.iter().map(|(u, _)| u.name()).collect();
+            ctx.warn(format!(
+                "the scan's unit is not certain: it is a tank in {}; it was taken in {}: say \
+                 which (--units)",
+                names.join(" or "),
+                units.assumed.name()
+            ));
+            units.assumed
+        }
+        _ => units.assumed,
+    }
+}
+
+/// The way up among one unit's trials (the first is the scan as it is): see [`run`].
+fn choose_axis(ctx: &mut Context, trials: &[(Axis, Trial)]) -> Axis {
+    let (given, as_given) = trials[0];
+    if as_given.whole() || trials.len() == 1 {
+        return given;
+    }
+    let others = &trials[1..];
     let whole: Vec<Axis> = others
         .iter()
         .filter(|(_, t)| t.whole())
@@ -89,7 +227,7 @@ pub fn run(ctx: &mut Context, points: &[Vec3], normals: &[Vec3]) -> Axis {
                     t.said()
                 ));
             }
-            Axis::Z
+            given
         }
         several => {
             let keys: Vec<&str> = several.iter().map(|a| a.key()).collect();
@@ -100,14 +238,21 @@ pub fn run(ctx: &mut Context, points: &[Vec3], normals: &[Vec3]) -> Axis {
                 as_given.said(),
                 keys.join(" or ")
             ));
-            Axis::Z
+            given
         }
     }
 }
 
-/// The stages up to the stringer decks, taking `up` as up, on their own (their warnings, and a
-/// cloud they refuse, are the trial's only).
-fn trial(ctx: &Context, points: &[Vec3], normals: &[Vec3], up: Axis) -> Trial {
+/// The stages up to the stringer decks, taking `up` as up and every coordinate times `scale`, on
+/// their own (their warnings, and a cloud they refuse, are the trial's only).
+fn trial(ctx: &Context, points: &[Vec3], normals: &[Vec3], up: Axis, scale: f32) -> Trial {
+    let scaled: Vec<Vec3>;
+    let points = if scale == 1.0 {
+        points
+    } else {
+        scaled = points.iter().map(|&p| p * scale).collect();
+        &scaled
+    };
     let mut scratch = Context::new(ctx.cfg, ctx.side, &Silent);
     let ctx = &mut scratch;
     let mut found = || -> crate::Result<Trial> {
@@ -119,6 +264,8 @@ fn trial(ctx: &Context, points: &[Vec3], normals: &[Vec3], up: Axis) -> Trial {
         }
         let wf = webframes::run(ctx, &tank, &hull)?;
         let decks = stringers::run(ctx, &tank, &hull, &wf)?;
+        let spacing_m = median_gap(wf.webframes.iter().map(|w| w.x))
+            .or_else(|| median_gap(decks.iter().map(|d| d.z)));
         Ok(Trial {
             hull: HullSurface::ALL
                 .iter()
@@ -126,7 +273,17 @@ fn trial(ctx: &Context, points: &[Vec3], normals: &[Vec3], up: Axis) -> Trial {
                 .count(),
             webframes: wf.webframes.len(),
             decks: decks.len(),
+            spacing_m,
         })
     };
     found().unwrap_or_default()
+}
+
+/// The median gap between neighbouring positions; `None` for fewer than two.
+fn median_gap(positions: impl Iterator<Item = f32>) -> Option<f32> {
+    let mut at: Vec<f32> = positions.collect();
+    at.sort_by(f32::total_cmp);
+    let mut gaps: Vec<f32> = at.windows(2).map(|w| w[1] - w[0]).collect();
+    gaps.sort_by(f32::total_cmp);
+    gaps.get(gaps.len() / 2).copied()
 }
