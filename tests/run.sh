@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The project's tests, in two tiers (the README's "Tests" says what each holds):
 #   bash tests/run.sh        `npm test`, what CI runs: unit tests, the malformed corpus, bad input,
-#                            formats, totality, the accuracy tanks, outlines, the wasm and fuzz
-#                            builds, clippy, and the app and sharing in headless Chromium.
+#                            formats, totality, the accuracy tanks, outlines, the conformance
+#                            corpus, the wasm and fuzz builds, clippy, and the app and sharing in
+#                            headless Chromium.
 #   bash tests/run.sh full   `npm run test:full`, before calling an issue resolved: all of the
 #                            above and the layouts, robustness, findings and sampled tests, the
 #                            random-tank sweep, a minute of fuzzing per target, and `tankseg bench`
@@ -58,6 +59,16 @@ if [ "$rust" -ne 0 ] && [ "$f" -eq 0 ]; then part 1 "cargo test failed outside a
 
 cargo check --profile ci --target wasm32-unknown-unknown -p tankseg-core -p tankseg-synth
 part $? "the wasm32 build of tankseg-core / tankseg-synth"
+
+# Other projects' test files (PDAL, laspy, laz-perf, PCL, libE57Format, loaders.gl, …), read by
+# `tankseg convert` as an independent reader read them (tests/conformance/README.md).
+conformance=1
+if cargo build --profile ci -p tankseg-cli --quiet; then
+  python3 tests/conformance/check.py --cli target/ci/tankseg >"$log" 2>&1
+  conformance=$?
+  tail -25 "$log"
+fi
+part "$conformance" "conformance with other projects' files (tests/conformance)"
 # The fuzz targets (not in the workspace: cargo fuzz builds them with nightly) must still build.
 cargo check --release --manifest-path fuzz/Cargo.toml
 part $? "the fuzz targets' build"

@@ -139,12 +139,12 @@ impl CloudBuilder {
         self.cloud.points.reserve(more);
     }
 
-    /// The cloud, its intensities scaled to 0–1 over their own range.
     /// Something the user should know about the file, said with the result.
     pub fn note(&mut self, note: String) {
         self.cloud.notes.push(note);
     }
 
+    /// The cloud, its intensities scaled to 0–1 over their own range.
     pub fn finish(mut self) -> Cloud {
         if self.offset.is_none() {
             self.settle();

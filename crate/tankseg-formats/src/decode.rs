@@ -16,7 +16,7 @@ pub(crate) fn block_records(stride: usize) -> usize {
     (DECODE_BYTES / stride.max(1)).clamp(1, DECODE_RECORDS)
 }
 
-/// Parses a text record's values: the whitespace-separated tokens at `picks` ((token index,
+/// Parses a text record's values: the tokens (separated by whitespace or commas) at `picks` ((token index,
 /// slot), in token order) into `out[slot]`, taken one by one off the line, never collected (a
 /// 40 MB line made a list of 357 MB). The line must hold `required` values at least;
 /// `expected` is the count the message names. `Err` says what is wrong with the line.
@@ -30,7 +30,11 @@ pub(crate) fn text_values(
     let needed = picks.last().map_or(0, |&(k, _)| k + 1).max(required);
     let mut picks = picks.iter().peekable();
     let mut found = 0;
-    for (k, token) in line.split_whitespace().take(needed).enumerate() {
+    // Commas too: PDAL reads, and some tools write, comma-separated ASCII PCDs.
+    let tokens = line
+        .split(|c: char| c.is_whitespace() || c == ',')
+        .filter(|t| !t.is_empty());
+    for (k, token) in tokens.take(needed).enumerate() {
         found = k + 1;
         while let Some(&(_, slot)) = picks.next_if(|&&(at, _)| at == k) {
             out[slot] = token

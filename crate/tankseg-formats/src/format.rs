@@ -1,6 +1,6 @@
 //! The formats read and written: their registry ([`FORMATS`]) and detection from the content.
 
-use crate::{xyz, FormatError};
+use crate::{ptx, xyz, FormatError};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Format {
@@ -9,6 +9,7 @@ pub enum Format {
     Las,
     E57,
     Pcd,
+    Ptx,
     Xyz,
 }
 
@@ -33,6 +34,8 @@ pub enum Signature {
     Magic(&'static str),
     /// Its first non-empty line starts with one of these words.
     FirstLine(&'static [&'static str]),
+    /// Its first lines are a PTX scan's header ([`ptx::looks_like_ptx`]).
+    PtxHeader,
     /// Its first lines are rows of numbers ([`xyz::looks_like_xyz`]).
     Rows,
 }
@@ -46,6 +49,7 @@ impl Signature {
                 let first = text.lines().map(str::trim).find(|l| !l.is_empty());
                 first.is_some_and(|l| words.iter().any(|w| l.starts_with(w)))
             }
+            Signature::PtxHeader => ptx::looks_like_ptx(head),
             Signature::Rows => xyz::looks_like_xyz(head),
         }
     }
@@ -60,13 +64,14 @@ impl FormatInfo {
                 let words: Vec<String> = words.iter().map(|w| format!("'{w}'")).collect();
                 format!("{} (no {} header)", self.name, words.join(" or "))
             }
+            Signature::PtxHeader => format!("{} (no scan header: columns, rows, pose)", self.name),
             Signature::Rows => "a text file of coordinates (no line of numbers)".into(),
         }
     }
 }
 
 /// Every format tankseg reads, in the order lists name them.
-pub const FORMATS: [FormatInfo; 5] = [
+pub const FORMATS: [FormatInfo; 6] = [
     FormatInfo {
         format: Format::Ply,
         name: "PLY",
@@ -94,6 +99,14 @@ pub const FORMATS: [FormatInfo; 5] = [
         extensions: &["pcd"],
         also_reads: &[],
         signature: Signature::FirstLine(&["# .PCD", "VERSION", "FIELDS"]),
+    },
+    // Before XYZ: a PTX file's lines are numbers too.
+    FormatInfo {
+        format: Format::Ptx,
+        name: "PTX",
+        extensions: &["ptx"],
+        also_reads: &[],
+        signature: Signature::PtxHeader,
     },
     FormatInfo {
         format: Format::Xyz,

@@ -10,6 +10,7 @@ pub mod e57;
 pub mod las;
 pub mod pcd;
 pub mod ply;
+pub mod ptx;
 mod scalar;
 pub mod sliced;
 pub mod xyz;
@@ -67,6 +68,7 @@ pub fn read(
         // The e57 crate reads whole pages itself (and seeks often: a buffer would only re-read).
         Format::E57 => e57::read(source, len, budget, progress),
         Format::Pcd => pcd::read(&mut buffered(source), len, budget, progress),
+        Format::Ptx => ptx::read(&mut buffered(source), len, budget, progress),
         Format::Xyz => xyz::read(&mut buffered(source), len, budget, progress),
     }?;
     if cloud.points.is_empty() {
@@ -348,7 +350,7 @@ mod tests {
             detect(b"\x89PNG\r\n\x1a\n", "photo.png")
                 .unwrap_err()
                 .to_string(),
-            "not a point-cloud format tankseg reads (PLY, LAS/LAZ, E57, PCD, XYZ/CSV/TXT)"
+            "not a point-cloud format tankseg reads (PLY, LAS/LAZ, E57, PCD, PTX, XYZ/CSV/TXT)"
         );
         // Named like a format it is not: the signature it lacks, from FORMATS.
         let named = |name: &str| detect(b"\x89PNG\r\n", name).unwrap_err().to_string();

@@ -340,8 +340,10 @@ pub fn read(
                     h.points.saturating_mul(stride as u64)
                 )));
             }
-            // LZF packs point records 1–3×; its limit is about 90×, reached only by repeats.
-            crate::check_expansion(format(), compressed, uncompressed, 20.0)?;
+            // The header's points (within the budget) and fields say what the block unpacks to,
+            // checked above; beyond LZF's own limit (a 3-byte back-reference stands for at most
+            // 264 bytes: 88×) it is damaged. Organised clouds' rows of NaN reach 30–85×.
+            crate::check_expansion(format(), compressed, uncompressed, 88.0)?;
             if compressed > file_len.saturating_sub(input.bytes) {
                 return Err(FormatError::Truncated {
                     expected: h.points,

@@ -1,7 +1,7 @@
 //! Writing points and labels in the formats users open back in their tools.
 
 use crate::format::extension;
-use crate::{e57, las, pcd, ply, robust_origin, xyz, Format, FormatError, FORMATS};
+use crate::{e57, las, pcd, ply, ptx, robust_origin, xyz, Format, FormatError, FORMATS};
 use glam::DVec3;
 use std::io::Seek;
 
@@ -123,6 +123,11 @@ pub(crate) fn write_finite(
         Format::Pcd => {
             let mut w = buffered();
             pcd::write(&mut w, points, true)?;
+            w.flush()?;
+        }
+        Format::Ptx => {
+            let mut w = buffered();
+            ptx::write(&mut w, points)?;
             w.flush()?;
         }
         Format::Xyz => {

@@ -25,14 +25,26 @@ struct Columns([usize; 3]);
 impl Columns {
     const FIRST: Columns = Columns([0, 1, 2]);
 
-    /// The columns a header line names x, y and z, if it names all three (any case, `//` before
-    /// the first).
-    fn named(header: &str) -> Option<Columns> {
+    /// The columns a header line names x, y and z (any case, `//` before the first); `None`
+    /// for a line that names none of them (a title, a date), an error for one that names some of
+    /// them but not each of the three once (`X,Y,X`): which column is which cannot be guessed.
+    fn named(header: &str) -> Option<Result<Columns, String>> {
         let names: Vec<String> = fields(header.trim_start_matches('/'))
             .map(|f| f.trim_matches('"').to_ascii_lowercase())
             .collect();
-        let at = |n: &str| names.iter().position(|f| f == n);
-        Some(Columns([at("x")?, at("y")?, at("z")?]))
+        let count = |n: &str| names.iter().filter(|f| *f == n).count();
+        let counts = ["x", "y", "z"].map(count);
+        if counts == [0; 3] {
+            return None;
+        }
+        if counts != [1; 3] {
+            return Some(Err(format!(
+                "its header '{}' names its columns, but not x, y and z once each",
+                shorten(header)
+            )));
+        }
+        let at = |n: &str| names.iter().position(|f| f == n).expect("counted");
+        Some(Ok(Columns([at("x"), at("y"), at("z")])))
     }
 
     /// x, y, z of a data line, or `None` when those fields are not all numbers.
@@ -143,8 +155,16 @@ pub fn read(
             // may name the columns.
             None if cloud.len() == 0 && header_lines < 20 => {
                 header_lines += 1;
-                if let Some(named) = Columns::named(l) {
-                    columns = named;
+                match Columns::named(l) {
+                    Some(Ok(named)) => columns = named,
+                    Some(Err(reason)) => {
+                        return Err(FormatError::Data {
+                            format: format(),
+                            index: 0,
+                            reason: format!("line {line_no}: {reason}"),
+                        })
+                    }
+                    None => {}
                 }
             }
             None => {
@@ -205,7 +225,8 @@ pub fn write(w: &mut dyn std::io::Write, points: &[DVec3], csv: bool) -> std::io
     Ok(())
 }
 
-fn shorten(s: &str) -> String {
+/// A line as a message quotes it: its first 60 characters.
+pub(crate) fn shorten(s: &str) -> String {
     if s.chars().count() > 60 {
         format!("{}…", s.chars().take(60).collect::<String>())
     } else {
@@ -275,6 +296,18 @@ mod tests {
         assert_eq!(c.offset + c.points[0].as_dvec3(), DVec3::new(1.0, 2.0, 3.0));
         let c = read_str("\"id\";\"Z\";\"Y\";\"X\"\n9;3;2;1\n").unwrap();
         assert_eq!(c.offset + c.points[0].as_dvec3(), DVec3::new(1.0, 2.0, 3.0));
+        // A header naming some of them, not each once (PDAL's badheader.txt), is refused: its
+        // columns were once read as x, y, z in order.
+        let e = read_str("X,Y,X\n\n0, 0, 0\n").unwrap_err().to_string();
+        assert!(
+            e.contains(
+                "line 1: its header 'X,Y,X' names its columns, but not x, y and z once each"
+            ),
+            "{e}"
+        );
+        // A title naming none of them is no header of columns.
+        let c = read_str("Scan exported 2026-12-01\n1 2 3\n").unwrap();
+        assert_eq!(c.points.len(), 1);
     }
 
     /// A last line cut off by the end of the file is left out and said; a last line that is whole

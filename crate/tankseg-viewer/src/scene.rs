@@ -552,6 +552,7 @@ mod tests {
                 sampled: false,
                 levelled_deg: 0.0,
                 up: tankseg_core::Axis::Z,
+                units: tankseg_core::Units::Metres,
             },
             frame: FrameInfo {
                 origin: origin.to_array(),

@@ -38,29 +38,56 @@ pub fn read(
     // Where the points start as the file says (the `las` crate recomputes it from the VLRs, 2 bytes
     // off for LAS 1.0's start signature, and not at all for headers it cannot write back, such
     // as Leica's LAS 1.3 with unscaled bounds: points were then read from byte 0).
-    let data_start = check_header(&mut source, len)?;
-    let header = las::Header::new(&mut source).map_err(error)?;
-    let expected = header.number_of_points();
+    let (data_start, minor) = check_header(&mut source, len)?;
+    // LAS 1.5 (2024) keeps 1.4's header and point formats 6–10, which the `las` crate reads but
+    // refuses under 1.5 ("version 1.5 does not support format 9"): it is shown them as 1.4.
+    let mut source = AsLas14 {
+        inner: source,
+        at: 0,
+        patch: minor == 5,
+    };
+    let header = las::Header::new(&mut source).map_err(|e| match e {
+        // Before any point: the VLRs the header announces run past them (PDAL's
+        // bad_vlr_count.las), or the file ends in its header.
+        las::Error::Io(io) if io.kind() == std::io::ErrorKind::UnexpectedEof => FormatError::Other(
+            "the LAS file ends within the records its header announces before the points (its \
+             VLR count is wrong, or the file is cut off): the header is damaged"
+                .into(),
+        ),
+        other => error(other),
+    })?;
+    let announced = header.number_of_points();
     let format = header.point_format();
     let compressed = format.is_compressed;
     // Never allocate from the header's claim alone: LAZ compresses, but not without bound.
     if compressed {
         let record = format.len() as u64;
         // LASzip packs real scans 5–15×; a hundredfold is a bomb (or not a scan).
-        crate::check_expansion("LAZ", len, expected.saturating_mul(record), 100.0)?;
-    } else {
-        let fits = len.saturating_sub(data_start) / (format.len() as u64).max(1);
-        if fits < expected {
-            return Err(FormatError::Truncated {
-                expected,
-                found: fits,
-            });
-        }
+        crate::check_expansion("LAZ", len, announced.saturating_mul(record), 100.0)?;
+    }
+    // An uncompressed file cut short is read to where it ends, and said (PDAL and laspy read
+    // such files too); one cut before its first point is refused.
+    let fits = match compressed {
+        true => announced,
+        false => len.saturating_sub(data_start) / (format.len() as u64).max(1),
+    };
+    let expected = announced.min(fits);
+    if expected == 0 && announced > 0 {
+        return Err(FormatError::Truncated {
+            expected: announced,
+            found: 0,
+        });
     }
     budget.check(expected)?;
     let layout = RecordLayout::of(&header);
     let mut records = Records::new(&mut source, &header, data_start, len)?;
     let mut cloud = CloudBuilder::with_capacity(expected.min(len).min(1 << 28) as usize);
+    if expected < announced {
+        cloud.note(format!(
+            "the LAS file ends after {expected} of the {announced} points its header announces: \
+             those were read (a file copied or exported only in part?)"
+        ));
+    }
     cloud.enable(true, layout.colour_at.is_some(), false);
     let block_records = records.block_records(&layout).max(1) as u64;
     // Block `k + 1` is read and decoded while block `k` is taken onto the cloud: taken in
@@ -72,7 +99,14 @@ pub fn read(
             return Ok(());
         }
         records.fill(block)?.map_err(|why| {
-            if compressed {
+            if compressed && why.contains("is not supported") {
+                // LASzip's newer item versions (v4, 2024) are not decoded by the `laz` crate.
+                FormatError::Other(format!(
+                    "this LAZ file is compressed in a way tankseg's LAZ reader does not decode \
+                     ({why}): write it as LAS, or as LAZ with its items at version 3 (LAStools' \
+                     laszip, or PDAL)"
+                ))
+            } else if compressed {
                 // A LAZ chunk that does not decode reads as an early end: say what it most likely is.
                 FormatError::Other(format!(
                     "bad LAZ file: points {}–{} of {expected} cannot be decoded ({why}); the file \
@@ -140,35 +174,52 @@ fn take_records(
     }
 }
 
+/// A source whose LAS header says minor version 4 where it says 5 (see [`read`]).
+struct AsLas14<S> {
+    inner: S,
+    at: u64,
+    patch: bool,
+}
+
+/// Where a LAS header keeps its minor version.
+const MINOR_VERSION_AT: u64 = 25;
+
+impl<S: std::io::Read> std::io::Read for AsLas14<S> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        if self.patch && (self.at..self.at + n as u64).contains(&MINOR_VERSION_AT) {
+            buf[(MINOR_VERSION_AT - self.at) as usize] = 4;
+        }
+        self.at += n as u64;
+        Ok(n)
+    }
+}
+
+impl<S: std::io::Seek> std::io::Seek for AsLas14<S> {
+    fn seek(&mut self, to: std::io::SeekFrom) -> std::io::Result<u64> {
+        self.at = self.inner.seek(to)?;
+        Ok(self.at)
+    }
+}
+
 /// Checks the header's claims before the `las` crate computes or allocates with them (found by
 /// fuzzing: `count × record length` overflows, and an extended VLR's 64-bit length is allocated
-/// before it is read); gives the offset to the point data it states.
-fn check_header(source: &mut impl Source, len: u64) -> Result<u64, FormatError> {
+/// before it is read); gives the offset to the point data it states, and the minor version.
+fn check_header(source: &mut impl Source, len: u64) -> Result<(u64, u8), FormatError> {
     let raw = las::raw::Header::read_from(&mut *source).map_err(error)?;
     let legacy = raw.number_of_point_records as u64;
     let count = match raw.large_file {
         Some(lf) if legacy == 0 => lf.number_of_point_records,
         _ => legacy,
     };
-    let compressed = raw.point_data_record_format & 0xC0 != 0;
     let record = raw.point_data_record_length as u64;
-    match count
+    let end = count
         .checked_mul(record)
-        .and_then(|b| b.checked_add(raw.offset_to_point_data as u64))
-    {
-        None => {
-            let why =
-                format!("it announces {count} points of {record} bytes: more than any file holds");
-            return Err(FormatError::Header("LAS", why));
-        }
-        Some(end) if end > len && !compressed => {
-            let found = len.saturating_sub(raw.offset_to_point_data as u64) / record.max(1);
-            return Err(FormatError::Truncated {
-                expected: count,
-                found,
-            });
-        }
-        Some(_) => {}
+        .and_then(|b| b.checked_add(raw.offset_to_point_data as u64));
+    if end.is_none() {
+        let why =
+            format!("it announces {count} points of {record} bytes: more than any file holds");
+        return Err(FormatError::Header("LAS", why));
     }
     if let Some(evlr) = &raw.evlr {
         let mut at = evlr.start_of_first_evlr;
@@ -196,7 +247,7 @@ fn check_header(source: &mut impl Source, len: u64) -> Result<u64, FormatError> 
         }
     }
     source.seek(std::io::SeekFrom::Start(0))?;
-    Ok(raw.offset_to_point_data as u64)
+    Ok((raw.offset_to_point_data as u64, raw.version.minor))
 }
 
 /// Reads a labels LAS/LAZ back: points, labels, instances (tests and round trips).
@@ -808,21 +859,41 @@ mod tests {
         });
     }
 
+    /// A LAZ cut short is an error (not refused as a bomb first); a LAS cut short is read to where
+    /// it ends, and said (PDAL's 1.2-with-color-clipped.las was refused whole), or refused where
+    /// not one point is left.
     #[test]
-    fn truncated_laz_is_an_error() {
-        // Truncated, not refused as a bomb first.
+    fn truncated_files() {
         let pts = scattered(100_000);
-        for compress in [false, true] {
-            let mut bytes = write_points(Cursor::new(Vec::new()), compress, &pts)
+        let file = |compress: bool| {
+            write_points(Cursor::new(Vec::new()), compress, &pts)
                 .unwrap()
                 .0
-                .into_inner();
-            bytes.truncate(bytes.len() * 2 / 3);
-            let e = crate::read_bytes(&bytes, "t.laz").unwrap_err();
-            assert!(
-                e.to_string().contains("truncated") || e.to_string().contains("bad LAS/LAZ"),
-                "{e}"
-            );
+                .into_inner()
+        };
+        let mut laz = file(true);
+        laz.truncate(laz.len() * 2 / 3);
+        let e = crate::read_bytes(&laz, "t.laz").unwrap_err().to_string();
+        assert!(e.contains("truncated") || e.contains("bad LAS/LAZ"), "{e}");
+        let mut las = file(false);
+        let start = u32::from_le_bytes(las[96..100].try_into().unwrap()) as usize;
+        let record = u16::from_le_bytes(las[105..107].try_into().unwrap()) as usize;
+        las.truncate(start + 1000 * record + record / 2);
+        let cloud = crate::read_bytes(&las, "t.las").unwrap();
+        assert_eq!(cloud.points.len(), 1000);
+        assert!(
+            cloud.notes[0].contains("ends after 1000 of the 100000 points"),
+            "{:?}",
+            cloud.notes
+        );
+        for (got, want) in cloud.points.iter().zip(&pts) {
+            assert!((cloud.offset + got.as_dvec3() - *want).length() < 0.002);
         }
+        las.truncate(start + 10);
+        let e = crate::read_bytes(&las, "t.las").unwrap_err().to_string();
+        assert!(
+            e.contains("announces 100000 points but the data ends after 0"),
+            "{e}"
+        );
     }
 }
