@@ -82,6 +82,10 @@ pub fn generate(a: GenerateArgs) -> Result<(), Failure> {
         .flatten()
         .map(|p| p.as_path())
         .collect();
+    // Written in the format its name says (a `.las` once held a PLY).
+    let name = a.out.to_string_lossy().into_owned();
+    tankseg_formats::point_format_of(&name)
+        .map_err(|e| Failure::Output(format!("{}: {e}", a.out.display())))?;
     let out = Output::create(&a.out, &[], &truths)?;
     let truth_out = match &a.truth {
         Some(p) => Some(Output::create(
@@ -96,9 +100,8 @@ pub fn generate(a: GenerateArgs) -> Result<(), Failure> {
         None => None,
     };
     let scan = tankseg_synth::generate(&layout, &params, a.side)?;
-    out.write_buffered(|w| {
-        tankseg_formats::ply::write_points(w, Default::default(), &scan.points)
-    })?;
+    let points: Vec<glam::DVec3> = scan.points.iter().map(|p| p.as_dvec3()).collect();
+    out.write(|file| tankseg_formats::write_points_to(file, &name, &points))?;
     if let Some(out) = truth_out {
         let json = serde_json::to_string_pretty(&scan.truth).expect("truth serialises");
         out.write_bytes((json + "\n").as_bytes())?;

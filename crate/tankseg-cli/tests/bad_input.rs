@@ -216,15 +216,30 @@ fn decompression_bombs() {
         e.contains("bytes of points (") && e.contains("more than any point cloud compresses"),
         "{e}"
     );
-    let pcd = tmp(&dir, "bomb.pcd");
+    // A PCD packed as far as LZF goes (88x) is no bomb: its header's points, within the budget,
+    // bound what it unpacks to (organised clouds' rows of NaN reach 30-85x: PCL's capture0001).
+    let pcd = tmp(&dir, "packed.pcd");
     std::fs::write(&pcd, lzf_bomb(200_000)).unwrap();
-    let e = failure(&tankseg(&[
-        "convert",
-        pcd.to_str().unwrap(),
-        "/tmp/never.ply",
-    ]));
+    let out = tmp(&dir, "packed.xyz");
+    let o = tankseg(&["convert", pcd.to_str().unwrap(), out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read_to_string(&out).unwrap().lines().count(),
+        200_000
+    );
+    // Over the point budget it is refused from its header, before unpacking.
+    let e = failure_with(
+        &tankseg(&[
+            "convert",
+            pcd.to_str().unwrap(),
+            out.to_str().unwrap(),
+            "--max-points",
+            "100000",
+        ]),
+        4,
+    );
     assert!(
-        e.contains("the PCD file's") && e.contains("more than any point cloud compresses"),
+        e.contains("this scan holds 200000 points, more than the budget of 100000"),
         "{e}"
     );
 }

@@ -86,6 +86,7 @@ fn every_format_gives_the_same_spacings() {
         "tank.pcd",
         "tank.xyz",
         "tank.csv",
+        "tank.ptx",
         "las-named.ply",
     ] {
         let target = if out == "las-named.ply" {
@@ -101,6 +102,16 @@ fn every_format_gives_the_same_spacings() {
         tankseg(&["segment", &p(out), "--side", "port", "--report", &report]);
         let (w, s) = spacings(Path::new(&report));
         assert_eq!((w.len(), s.len()), (wf.len(), st.len()), "{out}");
+        // Each is the format its name says (the content is read, not the name: a file must
+        // still be what it claims for other tools).
+        let head = std::fs::read(p(out)).unwrap();
+        let magic: &[u8] = match out.rsplit('.').next().unwrap() {
+            "las" | "laz" => b"LASF",
+            "e57" => b"ASTM-E57",
+            "pcd" => b"# .PCD",
+            _ => b"",
+        };
+        assert!(head.starts_with(magic), "{out}");
         for (a, b) in w.iter().zip(&wf).chain(s.iter().zip(&st)) {
             assert!(
                 (a - b).abs() < 0.002,
@@ -108,6 +119,32 @@ fn every_format_gives_the_same_spacings() {
             );
         }
     }
+}
+
+/// `generate` writes the format its output is named for (a `.las` once held a PLY), and a name
+/// it cannot write is refused before the work.
+#[test]
+fn generate_writes_the_format_its_output_names() {
+    let dir = tempfile::tempdir().unwrap();
+    for (name, magic) in [
+        ("t.las", &b"LASF"[..]),
+        ("t.e57", b"ASTM-E57"),
+        ("t.ply", b"ply"),
+    ] {
+        let path = dir.path().join(name);
+        let path = path.to_str().unwrap();
+        tankseg(&[
+            "generate", "--side", "port", "--points", "20000", "--out", path,
+        ]);
+        assert!(std::fs::read(path).unwrap().starts_with(magic), "{name}");
+    }
+    let o = Command::new(env!("CARGO_BIN_EXE_tankseg"))
+        .args(["generate", "--side", "port", "--out"])
+        .arg(dir.path().join("t.docx"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(3));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("cannot write '.docx'"));
 }
 
 #[test]

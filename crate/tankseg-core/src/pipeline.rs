@@ -133,7 +133,9 @@ pub fn segment(
             Segmenting::Done(s) => break (s, scale),
             Segmenting::InOtherUnits(units, said) => {
                 run.rewind(restart);
-                said.into_iter().for_each(|w| run.ctx.warn(w));
+                if let Some(said) = said {
+                    run.ctx.warn(said);
+                }
                 choice = Choice::only(units);
             }
         }
@@ -197,7 +199,7 @@ pub fn segment(
 enum Segmenting {
     Done(Box<Segmented>),
     /// With what the trials said of it.
-    InOtherUnits(Units, Vec<String>),
+    InOtherUnits(Units, Option<String>),
 }
 
 /// What the stages found in the cloud they segmented, and what they found it from.
@@ -304,13 +306,12 @@ impl<'a> Stages<'a> {
         let pre = self.stage(Stage::Preprocess, |ctx| preprocess::run(ctx, cloud))?;
         // Which way up and which unit are the frame stage's first question (timed with it).
         self.ctx.progress(Stage::Frame, 0.0)?;
-        let said = self.ctx.mark();
         let reading = up::run(&mut self.ctx, &pre.points, &pre.normals, units);
         if reading.units != units.assumed {
-            return Ok(Segmenting::InOtherUnits(
-                reading.units,
-                self.ctx.said_since(said),
-            ));
+            return Ok(Segmenting::InOtherUnits(reading.units, reading.units_said));
+        }
+        if let Some(said) = reading.units_said {
+            self.ctx.warn(said);
         }
         let up = reading.up;
         let (frame, levelled_deg, tank) = self.stage(Stage::Frame, |ctx| {

@@ -166,9 +166,10 @@ pub fn read(
     let header = read_header(r)?;
     let mut cloud = CloudBuilder::default();
     let mut bytes = header.bytes;
+    let mut vertices_read = false;
     for el in &header.elements {
         if el.name != "vertex" {
-            if cloud.len() == 0 && header.elements.iter().any(|e| e.name == "vertex") {
+            if !vertices_read && header.elements.iter().any(|e| e.name == "vertex") {
                 // Elements before the vertices would have to be skipped; no writer we know does that.
                 return Err(FormatError::Header(
                     "PLY",
@@ -177,6 +178,7 @@ pub fn read(
             }
             break; // faces etc. after the vertices are ignored
         }
+        vertices_read = true;
         let v = Vertices::of(el)?;
         let bound = match (header.encoding, file_len) {
             (Encoding::Ascii, Some(len)) => len / 6, // "0 0 0\n" at least

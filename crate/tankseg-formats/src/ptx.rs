@@ -21,19 +21,23 @@ fn numbers(line: &str) -> Option<Vec<f64>> {
     line.split_whitespace().map(|f| f.parse().ok()).collect()
 }
 
-/// Whether a file starts as a PTX scan does: two counts, then 3 × 3 and 4 × 4 numbers.
+/// Whether a file starts as a PTX scan does: two counts, then 3 × 3 and 4 × 4 numbers. Loosely:
+/// two lone words and the pose, or the pose and the transform, are enough, so that a PTX file
+/// with a damaged header is refused as PTX, not read as rows of numbers (its pose as points).
 pub fn looks_like_ptx(head: &[u8]) -> bool {
     let text = String::from_utf8_lossy(head);
     let lines: Vec<&str> = text.lines().map(str::trim).take(10).collect();
-    if lines.len() < 10 {
+    if lines.len() < 6 {
         return false;
     }
-    let count = |l: &str| l.parse::<u64>().is_ok_and(|n| n > 0);
+    let lone = |l: &str| l.split_whitespace().count() == 1;
     let width = |l: &str, n: usize| numbers(l).is_some_and(|v| v.len() == n);
-    count(lines[0])
-        && count(lines[1])
-        && lines[2..6].iter().all(|l| width(l, 3))
-        && lines[6..10].iter().all(|l| width(l, 4))
+    let rows = |at: usize, count: usize, n: usize| {
+        lines.len() >= at + count && lines[at..at + count].iter().all(|l| width(l, n))
+    };
+    // The pose and the transform after one or two lines of counts (both on one line, damaged).
+    let pose_and_transform = (1..=2).any(|at| rows(at, 4, 3) && rows(at + 4, 4, 4));
+    (lone(lines[0]) && lone(lines[1]) && rows(2, 4, 3)) || pose_and_transform
 }
 
 /// Reads a line; `None` at the end of the file.
@@ -58,13 +62,20 @@ struct ScanHeader {
     transform: DMat4,
 }
 
-/// The header of the next scan, `None` at the end of the file (blank lines between scans are
-/// allowed).
+/// What follows a scan (or the start of the file).
+enum Next {
+    Scan(ScanHeader),
+    End,
+    /// The file ends within a scan's header, after this many of its lines.
+    Cut(usize),
+}
+
+/// The header of the next scan (blank lines between scans are allowed).
 fn scan_header(
     input: &mut Counted<impl BufRead>,
     line: &mut String,
     scan: usize,
-) -> Result<Option<ScanHeader>, FormatError> {
+) -> Result<Next, FormatError> {
     let bad = |what: String| {
         FormatError::Other(format!(
             "bad {} header (scan {}): {what}",
@@ -74,11 +85,12 @@ fn scan_header(
     };
     let mut rows: Vec<Vec<f64>> = Vec::with_capacity(10);
     while rows.len() < 10 {
-        if next_line(input, line)?.is_none() {
-            return match rows.len() {
-                0 => Ok(None),
-                n => Err(bad(format!("the file ends after {n} of its 10 lines"))),
-            };
+        let at_end = next_line(input, line)?.is_none() || !line.ends_with('\n');
+        if at_end && (line.trim().is_empty() || rows.len() < 9) {
+            return Ok(match rows.len() {
+                0 if line.trim().is_empty() => Next::End,
+                n => Next::Cut(n),
+            });
         }
         let l = line.trim();
         if l.is_empty() && rows.is_empty() {
@@ -108,15 +120,36 @@ fn scan_header(
             Err(bad(format!("its {what} count is {v}")))
         }
     };
-    let cells = count(rows[0][0], "column")? * count(rows[1][0], "row")?;
+    let (columns, rows_n) = (count(rows[0][0], "column")?, count(rows[1][0], "row")?);
+    let cells = columns.checked_mul(rows_n).ok_or_else(|| {
+        bad(format!(
+            "{columns} × {rows_n} cells: more than any file holds"
+        ))
+    })?;
     let m: Vec<f64> = rows[6..10].concat();
     if m.iter().any(|v| !v.is_finite()) {
         return Err(bad("its transform is not finite".into()));
     }
+    // A registration: rotation and translation, its last column 0 0 0 1 (a column-major export
+    // puts the translation there, and is refused rather than read unmoved).
+    let last = [m[3], m[7], m[11], m[15]];
+    if last != [0.0, 0.0, 0.0, 1.0] {
+        return Err(bad(format!(
+            "its transform's last column is {last:?}, not 0 0 0 1: not a rigid registration \
+             (written column-major, with the translation in the last column?)"
+        )));
+    }
     // `[x y z 1] · M` is the sum of M's rows weighted by x, y, z, 1: the file's rows are the
     // columns of the matrix that multiplies a column vector.
     let transform = DMat4::from_cols_array(&m.try_into().expect("16 numbers"));
-    Ok(Some(ScanHeader { cells, transform }))
+    let det = transform.determinant();
+    if !(0.5..=2.0).contains(&det.abs()) {
+        return Err(bad(format!(
+            "its transform's rotation has determinant {det:.3}, not ±1: it would collapse or \
+             stretch the scan"
+        )));
+    }
+    Ok(Next::Scan(ScanHeader { cells, transform }))
 }
 
 /// Every scan of a PTX file, each registered by its transform; cells with no return are left
@@ -132,12 +165,36 @@ pub fn read(
     let mut line = String::new();
     let mut scans = 0usize;
     let mut attributes_known = false;
-    let mut cut: Option<(u64, u64)> = None;
-    'scans: while let Some(header) = scan_header(&mut input, &mut line, scans)? {
+    let mut fields = 0;
+    let mut cut: Option<String> = None;
+    'scans: loop {
+        let header = match scan_header(&mut input, &mut line, scans)? {
+            Next::Scan(h) => h,
+            Next::End => break,
+            Next::Cut(_) if scans == 0 => {
+                return Err(FormatError::Other(format!(
+                    "bad {} header: the file ends within it",
+                    format()
+                )))
+            }
+            Next::Cut(lines) => {
+                cut = Some(format!(
+                    "within scan {}'s header ({lines} of its 10 lines)",
+                    scans + 1
+                ));
+                break;
+            }
+        };
         scans += 1;
         for cell in 0..header.cells {
-            if next_line(&mut input, &mut line)?.is_none() {
-                cut = Some((cell, header.cells));
+            // The end of the file, or a last line cut short (fewer numbers than the lines before).
+            let ended = next_line(&mut input, &mut line)?.is_none();
+            let short = !line.ends_with('\n') && line.split_whitespace().count() < fields;
+            if ended || short {
+                cut = Some(format!(
+                    "in its scan {scans} after {cell} of the {} cells its header announces",
+                    header.cells
+                ));
                 break 'scans;
             }
             let v = numbers(line.trim())
@@ -152,6 +209,7 @@ pub fn read(
                     ),
                 })?;
             if !attributes_known {
+                fields = v.len();
                 cloud.enable(v.len() >= 4, v.len() >= 7, false);
                 if cloud.len() == 0 && len > 0 {
                     cloud.reserve((len / (line.len() as u64).max(1)) as usize);
@@ -183,10 +241,10 @@ pub fn read(
             format()
         )));
     }
-    if let Some((read, cells)) = cut {
+    if let Some(where_) = cut {
         cloud.note(format!(
-            "the {} file ends in its scan {scans} after {read} of the {cells} cells its header \
-             announces: the {} points before read (a file copied or exported only in part?)",
+            "the {} file ends {where_}: the {} points before read (a file copied or exported \
+             only in part?)",
             format(),
             cloud.len()
         ));
@@ -277,6 +335,65 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("its column count is 0"), "{e}");
+        let ident = "1 0 0 0\n0 1 0 0\n0 0 1 0\n";
+        // The translation in the last column (column-major), a singular transform, counts past
+        // any file: refused, not read unmoved, collapsed or wrapped (a helper's hunt).
+        let e = read_str(&format!(
+            "{HEADER}1 0 0 5\n0 1 0 6\n0 0 1 7\n0 0 0 1\n1 1 1 0.5\n"
+        ))
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("last column is [5.0, 6.0, 7.0, 1.0], not 0 0 0 1"),
+            "{e}"
+        );
+        let e = read_str(&format!(
+            "{HEADER}0 0 0 0\n0 0 0 0\n0 0 0 0\n0 0 0 1\n1 1 1 0.5\n"
+        ))
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("determinant 0.000, not ±1"), "{e}");
+        let e = read_str(&format!(
+            "4294967296\n4294967296\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n{ident}0 0 0 1\n"
+        ))
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("4294967296 × 4294967296 cells: more than any file holds"),
+            "{e}"
+        );
+        // A damaged header is still PTX (refused as such), not rows of numbers.
+        for damaged in ["abc\n2\n", "-5\n2\n", "2 2\n2\n", "2 2\n"] {
+            let file = format!("{damaged}0 0 0\n1 0 0\n0 1 0\n0 0 1\n{ident}0 0 0 1\n1 1 1 0.5\n");
+            assert!(looks_like_ptx(file.as_bytes()), "{damaged:?}");
+            assert!(
+                read_str(&file)
+                    .unwrap_err()
+                    .to_string()
+                    .starts_with("bad PTX header"),
+                "{damaged:?}"
+            );
+        }
+    }
+
+    /// Cut mid-line, or within a later scan's header: the scans before are kept, and said.
+    #[test]
+    fn a_file_cut_anywhere_keeps_what_came_before() {
+        let scan = format!("{HEADER}1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n1 1 1 0.5\n2 2 2 0.5\n3 3 3 0.5\n4 4 4 0.5\n");
+        let cloud = read_str(&format!("{scan}{HEADER}1 0 0 0\n0 1")).unwrap();
+        assert_eq!(cloud.points.len(), 4);
+        assert!(
+            cloud.notes[0].contains("within scan 2's header (7 of its 10 lines)"),
+            "{:?}",
+            cloud.notes
+        );
+        let cloud = read_str(&scan[..scan.len() - 6]).unwrap();
+        assert_eq!(cloud.points.len(), 3);
+        assert!(
+            cloud.notes[0].contains("after 3 of the 4 cells"),
+            "{:?}",
+            cloud.notes
+        );
     }
 
     #[test]

@@ -12,24 +12,55 @@ fn format() -> &'static str {
     crate::Format::Xyz.name()
 }
 
-fn fields(line: &str) -> impl Iterator<Item = &str> {
-    line.split(|c: char| c.is_whitespace() || c == ',' || c == ';')
+fn fields(line: &str, decimal_comma: bool) -> impl Iterator<Item = &str> {
+    line.split(move |c: char| c.is_whitespace() || c == ';' || (c == ',' && !decimal_comma))
         .filter(|s| !s.is_empty())
 }
 
+/// Whether a line writes its numbers with decimal commas, as spreadsheets in much of Europe do
+/// (`49,7982;94,1528;1,5564`): separated by semicolons, tabs or spaces, and some field a number
+/// whose one comma has digits on both sides. Read with commas as separators it gave (49, 7982,
+/// 94) with exit 0.
+fn decimal_commas(line: &str) -> bool {
+    let decimal = |t: &str| {
+        t.split_once(',').is_some_and(|(a, b)| {
+            !b.is_empty()
+                && b.bytes().all(|c| c.is_ascii_digit())
+                && a.trim_start_matches(['-', '+'])
+                    .bytes()
+                    .all(|c| c.is_ascii_digit())
+                && !a.trim_start_matches(['-', '+']).is_empty()
+        })
+    };
+    let tokens: Vec<&str> = fields(line, true).collect();
+    tokens.len() >= 3
+        && tokens.iter().any(|t| decimal(t))
+        && tokens
+            .iter()
+            .take(3)
+            .all(|t| decimal(t) || t.parse::<f64>().is_ok())
+}
+
 /// Where a line's x, y and z are: by default its first three fields; a header naming its columns
-/// (`label,x,y,z`, CloudCompare's `//X,Y,Z,R,G,B`) says which.
+/// (`label,x,y,z`, CloudCompare's `//X,Y,Z,R,G,B`) says which. And whether its numbers have
+/// decimal commas.
 #[derive(Clone, Copy, Debug, PartialEq)]
-struct Columns([usize; 3]);
+struct Columns {
+    at: [usize; 3],
+    decimal_comma: bool,
+}
 
 impl Columns {
-    const FIRST: Columns = Columns([0, 1, 2]);
+    const FIRST: Columns = Columns {
+        at: [0, 1, 2],
+        decimal_comma: false,
+    };
 
     /// The columns a header line names x, y and z (any case, `//` before the first); `None`
     /// for a line that names none of them (a title, a date), an error for one that names some of
     /// them but not each of the three once (`X,Y,X`): which column is which cannot be guessed.
     fn named(header: &str) -> Option<Result<Columns, String>> {
-        let names: Vec<String> = fields(header.trim_start_matches('/'))
+        let names: Vec<String> = fields(header.trim_start_matches('/'), false)
             .map(|f| f.trim_matches('"').to_ascii_lowercase())
             .collect();
         let count = |n: &str| names.iter().filter(|f| *f == n).count();
@@ -44,19 +75,25 @@ impl Columns {
             )));
         }
         let at = |n: &str| names.iter().position(|f| f == n).expect("counted");
-        Some(Ok(Columns([at("x"), at("y"), at("z")])))
+        Some(Ok(Columns {
+            at: [at("x"), at("y"), at("z")],
+            decimal_comma: false,
+        }))
     }
 
     /// x, y, z of a data line, or `None` when those fields are not all numbers.
     fn of(self, line: &str) -> Option<DVec3> {
         let mut xyz = [f64::NAN; 3];
         let mut found = 0;
-        for (k, f) in fields(line)
+        for (k, f) in fields(line, self.decimal_comma)
             .enumerate()
-            .take(self.0.iter().max().unwrap() + 1)
+            .take(self.at.iter().max().unwrap() + 1)
         {
-            if let Some(axis) = self.0.iter().position(|&c| c == k) {
-                xyz[axis] = f.parse().ok()?;
+            if let Some(axis) = self.at.iter().position(|&c| c == k) {
+                xyz[axis] = match self.decimal_comma {
+                    true => f.replacen(',', ".", 1).parse().ok()?,
+                    false => f.parse().ok()?,
+                };
                 found += 1;
             }
         }
@@ -132,19 +169,27 @@ pub fn read(
         }
         line_no += 1;
         let last = !line.ends_with('\n');
-        let l = line.trim();
+        // A byte-order mark before the first line (Excel's UTF-8 CSV) is no part of its words.
+        let l = line.trim().trim_start_matches('\u{feff}');
         if is_comment(l) {
             continue;
         }
+        if cloud.len() == 0 && !columns.decimal_comma && decimal_commas(l) {
+            columns.decimal_comma = true;
+            cloud.note(format!(
+                "the text file writes decimal commas ('{}'): read so",
+                shorten(l)
+            ));
+        }
         // A last line without its end, shorter than the lines before it: cut off.
-        if last && cloud.len() > 0 && fields(l).count() < data_fields {
+        if last && cloud.len() > 0 && fields(l, columns.decimal_comma).count() < data_fields {
             cut = Some(shorten(l));
             break;
         }
         match columns.of(l) {
             Some(p) => {
                 if cloud.len() == 0 {
-                    data_fields = fields(l).count();
+                    data_fields = fields(l, columns.decimal_comma).count();
                 }
                 cloud.push(p);
                 if cloud.len().is_multiple_of(4096) {
@@ -156,7 +201,12 @@ pub fn read(
             None if cloud.len() == 0 && header_lines < 20 => {
                 header_lines += 1;
                 match Columns::named(l) {
-                    Some(Ok(named)) => columns = named,
+                    Some(Ok(named)) => {
+                        columns = Columns {
+                            decimal_comma: columns.decimal_comma,
+                            ..named
+                        }
+                    }
                     Some(Err(reason)) => {
                         return Err(FormatError::Data {
                             format: format(),
@@ -305,6 +355,23 @@ mod tests {
             ),
             "{e}"
         );
+        // Excel's CSV: a byte-order mark, semicolons and decimal commas (a helper's hunt: read as
+        // six fields, (49, 7982, 94)); and the same with tabs, no header.
+        let c = read_str("\u{feff}x;y;z\n49,7982;94,1528;-1,5564\n50;95,5;2\n").unwrap();
+        let p = |c: &Cloud, i: usize| c.offset + c.points[i].as_dvec3();
+        assert!(
+            (p(&c, 0) - DVec3::new(49.7982, 94.1528, -1.5564)).length() < 1e-4,
+            "{}",
+            p(&c, 0)
+        );
+        assert!((p(&c, 1) - DVec3::new(50.0, 95.5, 2.0)).length() < 1e-4);
+        assert!(c.notes[0].contains("decimal commas"), "{:?}", c.notes);
+        let c = read_str("1,5\t2,25\t3\n4\t5,5\t6,75\n").unwrap();
+        assert!((p(&c, 1) - DVec3::new(4.0, 5.5, 6.75)).length() < 1e-4);
+        // Commas and spaces between numbers are separators still.
+        let c = read_str("1.5, 2, 3\n4, 5, 6\n").unwrap();
+        assert!((p(&c, 0) - DVec3::new(1.5, 2.0, 3.0)).length() < 1e-4);
+        assert!(c.notes.is_empty());
         // A title naming none of them is no header of columns.
         let c = read_str("Scan exported 2026-12-01\n1 2 3\n").unwrap();
         assert_eq!(c.points.len(), 1);

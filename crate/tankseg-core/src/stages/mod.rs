@@ -85,11 +85,6 @@ impl<'a> Context<'a> {
         self.warnings.len()
     }
 
-    /// The warnings since `mark`, taken out.
-    pub fn said_since(&mut self, mark: usize) -> Vec<String> {
-        self.warnings.split_off(mark)
-    }
-
     /// Forgets what was said since `mark`.
     pub fn rewind(&mut self, mark: usize) {
         self.warnings.truncate(mark);

@@ -66,10 +66,13 @@ fn spacing_fits(ctx: &Context, spacing_m: f32) -> bool {
 }
 
 /// How the scan is to be read: which input axis is up, and which unit it is in.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Reading {
     pub up: Axis,
     pub units: Units,
+    /// What the trials say of the unit, for the report: a unit other than metres taken, or a
+    /// doubt. Said by the caller, who may start again in that unit.
+    pub units_said: Option<String>,
 }
 
 /// The input axis that is up, and the unit among `units`' (`points` and `normals` are in metres
@@ -79,42 +82,23 @@ pub struct Reading {
 /// taken as it is and a warning says what the other way found, so that the doubt is the report's.
 pub fn run(ctx: &mut Context, points: &[Vec3], normals: &[Vec3], units: &Choice) -> Reading {
     let axes: Vec<Axis> = ctx.cfg.frame.up.map_or(Axis::ALL.to_vec(), |up| vec![up]);
-    let taken = Reading {
-        up: axes[0],
-        units: units.assumed,
-    };
     if axes.len() == 1 && units.others.is_empty() {
-        return taken;
+        return Reading {
+            up: axes[0],
+            units: units.assumed,
+            units_said: None,
+        };
     }
     let stride = points.len().div_ceil(ctx.cfg.frame.up_trial_points).max(1);
     let sub = |v: &[Vec3]| v.iter().step_by(stride).copied().collect::<Vec<_>>();
     let (points, normals) = (sub(points), sub(normals));
     let as_given = trial(ctx, &points, &normals, axes[0], 1.0);
     if as_given.tank_like(ctx) {
-        // Its spacings in the other units follow from these.
-        let also: Vec<Units> = units
-            .others
-            .iter()
-            .copied()
-            .filter(|&u| {
-                let to = units.scale_of(u);
-                as_given.spacing_m.is_none_or(|s| spacing_fits(ctx, s * to))
-            })
-            .collect();
-        if let Some(other) = also.first() {
-            ctx.warn(format!(
-                "the scan's unit is not certain: taken in {} it is a tank ({}{}), and in {} it \
-                 could be one too; it was taken in {}: if it is in {}, say so (--units {})",
-                units.assumed.name(),
-                as_given.said(),
-                spacing_words(as_given.spacing_m),
-                other.name(),
-                units.assumed.name(),
-                other.name(),
-                other.key()
-            ));
-        }
-        return taken;
+        return Reading {
+            up: axes[0],
+            units: units.assumed,
+            units_said: tank_in_assumed_units(ctx, units, &as_given),
+        };
     }
     // Every unit, every way up.
     let all: Vec<(Units, Vec<(Axis, Trial)>)> = std::iter::once(units.assumed)
@@ -123,8 +107,9 @@ pub fn run(ctx: &mut Context, points: &[Vec3], normals: &[Vec3], units: &Choice)
             let to = units.scale_of(u);
             let trials = axes
                 .iter()
-                .map(|&up| {
-                    let t = if (u, up) == (taken.units, taken.up) {
+                .enumerate()
+                .map(|(k, &up)| {
+                    let t = if u == units.assumed && k == 0 {
                         as_given
                     } else {
                         trial(ctx, &points, &normals, up, to)
@@ -135,7 +120,7 @@ pub fn run(ctx: &mut Context, points: &[Vec3], normals: &[Vec3], units: &Choice)
             (u, trials)
         })
         .collect();
-    let chosen = choose_units(ctx, units, &all);
+    let (chosen, units_said) = choose_units(ctx, units, &all);
     let trials = &all
         .iter()
         .find(|(u, _)| *u == chosen)
@@ -144,7 +129,46 @@ pub fn run(ctx: &mut Context, points: &[Vec3], normals: &[Vec3], units: &Choice)
     Reading {
         up: choose_axis(ctx, trials),
         units: chosen,
+        units_said,
     }
+}
+
+/// What to say of a scan that is a tank in the unit it was taken in: its spacings in the other
+/// units its size allows follow from these; where one of them is a tank's too, the unit is not
+/// certain; where the unit is not metres, that it was converted.
+fn tank_in_assumed_units(ctx: &Context, units: &Choice, tank: &Trial) -> Option<String> {
+    let also = units.others.iter().copied().find(|&u| {
+        let to = units.scale_of(u);
+        tank.spacing_m.is_none_or(|s| spacing_fits(ctx, s * to))
+    });
+    let (taken, found) = (units.assumed.name(), tank.said());
+    let spacing = spacing_words(tank.spacing_m);
+    match also {
+        Some(other) => Some(format!(
+            "the scan's unit is not certain: taken in {taken} it is a tank ({found}{spacing}), \
+             and in {} it could be one too; it was taken in {taken}: if it is in {}, say so \
+             (--units {})",
+            other.name(),
+            other.name(),
+            other.key()
+        )),
+        None if units.assumed != Units::Metres && !units.others.is_empty() => Some(format!(
+            "the scan is in {taken}: its size is a tank's in {taken} or {}, and only in {taken} \
+             is it one ({found}{spacing}); it was converted to metres (report.json input.units; \
+             --units sets it)",
+            names(&units.others)
+        )),
+        None => None,
+    }
+}
+
+/// "feet or inches".
+fn names(units: &[Units]) -> String {
+    units
+        .iter()
+        .map(|u| u.name())
+        .collect::<Vec<_>>()
+        .join(" or ")
 }
 
 /// ", its members 4.85 m apart", or nothing where no spacing was measured.
@@ -153,46 +177,85 @@ fn spacing_words(spacing_m: Option<f32>) -> String {
 }
 
 /// The unit in which the tank is tank-like in some way up: the one such unit, else the unit it
-/// was taken in, with a warning where several are.
-fn choose_units(ctx: &mut Context, units: &Choice, all: &[(Units, Vec<(Axis, Trial)>)]) -> Units {
-    let best = |trials: &[(Axis, Trial)]| {
+/// was taken in, with a doubt where several are. Where none is (a crop, a surface unscanned), the
+/// members' spacings alone decide: the one unit in which they stand as far apart as a tank's;
+/// where that is none, or the spacing in the unit taken is no tank's, the doubt is said.
+fn choose_units(
+    ctx: &Context,
+    units: &Choice,
+    all: &[(Units, Vec<(Axis, Trial)>)],
+) -> (Units, Option<String>) {
+    let best = |trials: &[(Axis, Trial)], keep: &dyn Fn(&Trial) -> bool| {
         trials
             .iter()
             .map(|(_, t)| *t)
-            .filter(|t| t.tank_like(ctx))
+            .filter(|t| keep(t))
             .max_by_key(|t| t.score())
     };
-    let like: Vec<(Units, Trial)> = all
-        .iter()
-        .filter_map(|(u, trials)| best(trials).map(|t| (*u, t)))
-        .collect();
-    match like.as_slice() {
-        [(u, t)] if *u != units.assumed => {
-            let taken = all[0].1[0].1;
-            ctx.warn(format!(
-                "the scan is in {}: taken in {} it holds {}{}, no tank's, and in {} {}{}; it was \
-                 converted to metres (report.json input.units; --units sets it)",
-                u.name(),
-                units.assumed.name(),
-                taken.said(),
-                spacing_words(taken.spacing_m),
-                u.name(),
-                t.said(),
-                spacing_words(t.spacing_m)
-            ));
-            *u
+    let by = |keep: &dyn Fn(&Trial) -> bool| -> Vec<(Units, Trial)> {
+        all.iter()
+            .filter_map(|(u, trials)| best(trials, keep).map(|t| (*u, t)))
+            .collect()
+    };
+    let assumed = units.assumed;
+    let taken = best(&all[0].1, &|_| true).unwrap_or_default();
+    let like = by(&|t| t.tank_like(ctx));
+    let spaced = by(&|t| t.spacing_m.is_some_and(|s| spacing_fits(ctx, s)));
+    let found = if like.is_empty() { &spaced } else { &like };
+    let converted = |u: Units, t: &Trial, how: &str| {
+        format!(
+            "the scan is in {}: taken in {} it holds {}{}, no tank's, and in {} {}{}{how}; it was \
+             converted to metres (report.json input.units; --units sets it)",
+            u.name(),
+            assumed.name(),
+            taken.said(),
+            spacing_words(taken.spacing_m),
+            u.name(),
+            t.said(),
+            spacing_words(t.spacing_m),
+        )
+    };
+    match found.as_slice() {
+        [(u, t)] if *u != assumed => {
+            let how = match like.is_empty() {
+                true => " (a tank whole in no unit: its members' spacing decides)",
+                false => "",
+            };
+            (*u, Some(converted(*u, t, how)))
         }
-        [_, _, ..] => {
-            let names: Vec<&str> = like.iter().map(|(u, _)| u.name()).collect();
-            ctx.warn(format!(
-                "the scan's unit is not certain: it is a tank in {}; it was taken in {}: say \
+        [_] => (assumed, None),
+        [] if units.others.is_empty() => (assumed, None),
+        [] => {
+            let why = match taken.spacing_m {
+                Some(s) => format!(
+                    "its members stand {s:.2} m apart taken in {}, no tank's",
+                    assumed.name()
+                ),
+                None => "no members' spacing was measured".to_string(),
+            };
+            let said = format!(
+                "the scan's unit is not certain: in no unit its size allows ({}, {}) is it a whole \
+                 tank, and {why}; it was taken in {}: if it is in another unit, say so (--units)",
+                assumed.name(),
+                names(&units.others),
+                assumed.name()
+            );
+            (assumed, Some(said))
+        }
+        several => {
+            let unit = match several.iter().any(|(u, _)| *u == assumed) {
+                true => assumed,
+                false => several[0].0,
+            };
+            let names: Vec<Units> = several.iter().map(|(u, _)| *u).collect();
+            let said = format!(
+                "the scan's unit is not certain: it could be a tank in {}; it was taken in {}: say \
                  which (--units)",
-                names.join(" or "),
-                units.assumed.name()
-            ));
-            units.assumed
+                self::names(&names),
+                unit.name()
+            );
+            (unit, Some(said))
         }
-        _ => units.assumed,
     }
 }
 

@@ -213,6 +213,15 @@ fn check_header(source: &mut impl Source, len: u64) -> Result<(u64, u8), FormatE
         _ => legacy,
     };
     let record = raw.point_data_record_length as u64;
+    // Coordinates are integers times these: zero puts every point in one place, a NaN nowhere.
+    let scales = [raw.x_scale_factor, raw.y_scale_factor, raw.z_scale_factor];
+    if scales
+        .iter()
+        .any(|s| !s.is_finite() || *s == 0.0 || s.abs() > 1e6)
+    {
+        let why = format!("its scale factors {scales:?} are not usable (a coordinate is an integer times its scale)");
+        return Err(FormatError::Header("LAS", why));
+    }
     let end = count
         .checked_mul(record)
         .and_then(|b| b.checked_add(raw.offset_to_point_data as u64));
@@ -895,5 +904,15 @@ mod tests {
             e.contains("announces 100000 points but the data ends after 0"),
             "{e}"
         );
+        // A scale of 0 or NaN (a helper's hunt: 400 000 points in one place, exit 0).
+        for scale in [0.0, f64::NAN] {
+            let mut bad = file(false);
+            bad[131..139].copy_from_slice(&scale.to_le_bytes());
+            let e = crate::read_bytes(&bad, "t.las").unwrap_err().to_string();
+            assert!(
+                e.contains("its scale factors") && e.contains("are not usable"),
+                "{e}"
+            );
+        }
     }
 }
