@@ -421,7 +421,18 @@ fn a_scan_in_another_unit_is_converted_and_says_so() {
             glam::Mat3::IDENTITY,
             "only in millimetres",
         ),
-        ("inches", "in", glam::Mat3::IDENTITY, "only in inches"),
+        (
+            "inches",
+            "in",
+            glam::Mat3::IDENTITY,
+            "the scan is in inches",
+        ),
+        (
+            "centimetres",
+            "cm",
+            glam::Mat3::IDENTITY,
+            "the scan is in centimetres",
+        ),
         ("feet, Y-up", "ft", y_up, "the scan is in feet"),
     ] {
         let factor = 1.0 / tankseg_core::Units::from_key(units).unwrap().metres();
@@ -449,8 +460,8 @@ fn a_scan_in_another_unit_is_converted_and_says_so() {
     }
 }
 
-/// The same over random tanks (other sizes and spacings, random poses): in feet or millimetres
-/// every member the truth has is found, in the unit it was written in.
+/// The same over random tanks (other sizes and spacings, random poses): in feet, millimetres,
+/// inches or centimetres every member the truth has is found, in the unit it was written in.
 #[test]
 fn random_tanks_in_other_units_are_found_whole() {
     let mut wrong = Vec::new();
@@ -468,8 +479,12 @@ fn random_tanks_in_other_units_are_found_whole() {
             Side::Starboard
         };
         let scan = tankseg_synth::generate(&layout, &params, side).unwrap();
-        let units =
-            [tankseg_core::Units::Feet, tankseg_core::Units::Millimetres][seed as usize % 2];
+        let units = [
+            tankseg_core::Units::Feet,
+            tankseg_core::Units::Millimetres,
+            tankseg_core::Units::Inches,
+            tankseg_core::Units::Centimetres,
+        ][seed as usize];
         let change = Perturbation {
             scale: (1.0 / units.metres()) as f32,
             ..Default::default()

@@ -267,7 +267,7 @@ export function bindPanel() {
 
 /// How the scan was read: which axis was up, its unit and levelling (the report's `input`).
 function readingNote({ up = 'z', units = 'm', levelled_deg: tilt = 0 }) {
-  const names = { m: 'metres', ft: 'feet', mm: 'millimetres', in: 'inches' };
+  const names = { m: 'metres', ft: 'feet', mm: 'millimetres', in: 'inches', cm: 'centimetres' };
   const axis = up.startsWith('-') ? `−${up.slice(1)}` : `+${up}`;
   const unit = units === 'm' ? 'in metres' : `in ${names[units] || units}, converted to metres`;
   const level = tilt > 0 ? `, levelled by ${tilt.toFixed(1)}°` : '';

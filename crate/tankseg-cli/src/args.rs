@@ -124,7 +124,7 @@ pub struct RunArgs {
     #[arg(long, default_value = "auto", allow_hyphen_values = true)]
     pub up: Auto<tankseg_core::Axis>,
     /// The unit the scan is written in: auto (found from the tank's size and its members'
-    /// spacings), or m, ft, mm, in.
+    /// spacings), or m, ft, mm, in, cm.
     #[arg(long, default_value = "auto")]
     pub units: Auto<tankseg_core::Units>,
     /// Most points to take on (default: what this machine's memory allows).

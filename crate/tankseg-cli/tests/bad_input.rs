@@ -420,13 +420,13 @@ fn millimetres_and_feet() {
     let (o, _) = run("huge", 1.0e7, &[]);
     let e = failure(&o);
     assert!(
-        e.contains("more than any cargo tank in metres, feet, millimetres or inches"),
+        e.contains("more than any cargo tank in metres, feet, millimetres, inches or centimetres"),
         "{e}"
     );
     assert!(e.contains("--units"), "{e}");
     let (o, _) = run("bad-units", 1.0, &["--units", "yards"]);
     assert!(
-        stderr(&o).contains("'yards' is no unit: auto, m, ft, mm, in"),
+        stderr(&o).contains("'yards' is no unit: auto, m, ft, mm, in, cm"),
         "{}",
         stderr(&o)
     );

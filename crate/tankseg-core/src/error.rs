@@ -15,8 +15,8 @@ pub enum TanksegError {
         coincident: usize,
     },
     #[error(
-        "the cloud spans {extent:.0} across, more than any cargo tank in metres, feet, millimetres \
-         or inches: it is not a tank's scan, or its points lie far apart (a wrong scale, a stray \
+        "the cloud spans {extent:.0} across, more than any cargo tank in metres, feet, \
+         millimetres, inches or centimetres: it is not a tank's scan, or its points lie far apart (a wrong scale, a stray \
          cluster); if it is a tank in another unit, say which (--units)"
     )]
     WrongUnits {

@@ -247,15 +247,17 @@ pub enum Units {
     Feet,
     Inches,
     Millimetres,
+    Centimetres,
 }
 
 impl Units {
     /// In the order exporters write them: the order a scan's size is read in where two fit.
-    pub const ALL: [Units; 4] = [
+    pub const ALL: [Units; 5] = [
         Units::Metres,
         Units::Feet,
         Units::Millimetres,
         Units::Inches,
+        Units::Centimetres,
     ];
 
     pub fn key(self) -> &'static str {
@@ -264,6 +266,7 @@ impl Units {
             Units::Feet => "ft",
             Units::Inches => "in",
             Units::Millimetres => "mm",
+            Units::Centimetres => "cm",
         }
     }
 
@@ -278,6 +281,7 @@ impl Units {
             Units::Feet => 0.3048,
             Units::Inches => 0.0254,
             Units::Millimetres => 0.001,
+            Units::Centimetres => 0.01,
         }
     }
 
@@ -287,6 +291,7 @@ impl Units {
             Units::Feet => "feet",
             Units::Inches => "inches",
             Units::Millimetres => "millimetres",
+            Units::Centimetres => "centimetres",
         }
     }
 }

@@ -32,12 +32,12 @@ fn decimal_commas(line: &str) -> bool {
                 && !a.trim_start_matches(['-', '+']).is_empty()
         })
     };
-    let tokens: Vec<&str> = fields(line, true).collect();
-    tokens.len() >= 3
+    // The first three fields only: a line may be 40 MB long.
+    let tokens: Vec<&str> = fields(line, true).take(3).collect();
+    tokens.len() == 3
         && tokens.iter().any(|t| decimal(t))
         && tokens
             .iter()
-            .take(3)
             .all(|t| decimal(t) || t.parse::<f64>().is_ok())
 }
 

@@ -99,7 +99,7 @@ section! {
         /// The other ways up are tried on an even sample of at most this many points (ours: the
         /// stages find a tank's members on a few hundred thousand).
         up_trial_points: usize = 300_000, AtLeast(10_000);
-        /// The unit the scan is written in: "m", "ft", "in" or "mm"; null (the default) finds it from
+        /// The unit the scan is written in: "m", "ft", "mm", "in" or "cm"; null (the default) finds it from
         /// the tank's size (its bulk, the central 90 % on each axis, within `min_extent_m` to
         /// `max_extent_m` in that unit) and, where two units fit, from its members' spacings
         /// (ours: exporters write feet, inches and millimetres with nothing in the file saying so).

@@ -138,9 +138,12 @@ mod tests {
         let mm = choice(30_000.0);
         assert_eq!((mm.assumed, mm.others.len()), (Units::Millimetres, 0));
         assert!(said_by_size(&mm).unwrap().contains("millimetres"));
-        // A 30 m tank in inches (1063 for its bulk): nothing else.
+        // A 30 m tank in inches (1063 for its bulk), or a 10.6 m one in centimetres.
         let inches = choice(1181.0);
-        assert_eq!((inches.assumed, inches.others.len()), (Units::Inches, 0));
+        assert_eq!(
+            (inches.assumed, inches.others.as_slice()),
+            (Units::Inches, &[Units::Centimetres][..])
+        );
         // 300 across: 82 m in feet or 6.9 m in inches (its bulk, 270): feet first.
         let ft = choice(300.0);
         assert_eq!(

@@ -213,15 +213,6 @@ fn check_header(source: &mut impl Source, len: u64) -> Result<(u64, u8), FormatE
         _ => legacy,
     };
     let record = raw.point_data_record_length as u64;
-    // Coordinates are integers times these: zero puts every point in one place, a NaN nowhere.
-    let scales = [raw.x_scale_factor, raw.y_scale_factor, raw.z_scale_factor];
-    if scales
-        .iter()
-        .any(|s| !s.is_finite() || *s == 0.0 || s.abs() > 1e6)
-    {
-        let why = format!("its scale factors {scales:?} are not usable (a coordinate is an integer times its scale)");
-        return Err(FormatError::Header("LAS", why));
-    }
     let end = count
         .checked_mul(record)
         .and_then(|b| b.checked_add(raw.offset_to_point_data as u64));
@@ -254,6 +245,15 @@ fn check_header(source: &mut impl Source, len: u64) -> Result<(u64, u8), FormatE
                 }
             }
         }
+    }
+    // Coordinates are integers times these: zero puts every point in one place, a NaN nowhere.
+    let scales = [raw.x_scale_factor, raw.y_scale_factor, raw.z_scale_factor];
+    if scales
+        .iter()
+        .any(|s| !s.is_finite() || *s == 0.0 || s.abs() > 1e6)
+    {
+        let why = format!("its scale factors {scales:?} are not usable (a coordinate is an integer times its scale)");
+        return Err(FormatError::Header("LAS", why));
     }
     source.seek(std::io::SeekFrom::Start(0))?;
     Ok((raw.offset_to_point_data as u64, raw.version.minor))
