@@ -42,3 +42,39 @@ fn repeats(coincident: usize) -> String {
         )
     }
 }
+
+impl TanksegError {
+    /// A refusal of the scan as no tank, with what the trials doubted of how it was read (a way
+    /// up, a unit): taken another way it may be one, and the message should say so.
+    pub fn with_doubts(self, doubts: &[String]) -> TanksegError {
+        match self {
+            TanksegError::NotATank { reason } if !doubts.is_empty() => TanksegError::NotATank {
+                reason: format!("{reason}; but {}", doubts.join("; ")),
+            },
+            e => e,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_refusal_says_what_the_trials_doubted() {
+        let doubt = "the scan may not be +z up: … say so (--up=y)".to_string();
+        let e = TanksegError::NotATank {
+            reason: "it looks like a room".into(),
+        };
+        assert_eq!(
+            e.with_doubts(std::slice::from_ref(&doubt)).to_string(),
+            format!("this does not look like a cargo tank: it looks like a room; but {doubt}")
+        );
+        let few = TanksegError::TooFewPoints {
+            found: 1,
+            needed: 2,
+            coincident: 0,
+        };
+        assert!(!few.with_doubts(&[doubt]).to_string().contains("--up"));
+    }
+}

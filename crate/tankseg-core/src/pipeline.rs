@@ -107,6 +107,7 @@ pub fn segment(
         clock,
         last: clock(),
         timings: Vec::new(),
+        reading_said: Vec::new(),
     };
     for note in &cloud.notes {
         run.ctx.warn(note.clone());
@@ -129,12 +130,16 @@ pub fn segment(
             1.0 => Cow::Borrowed(segmented),
             _ => Cow::Owned(segmented.scaled_positions(scale)),
         };
-        match run.segment(&in_metres, &choice)? {
+        let segmented = run
+            .segment(&in_metres, &choice)
+            .map_err(|e| e.with_doubts(&run.reading_said))?;
+        match segmented {
             Segmenting::Done(s) => break (s, scale),
             Segmenting::InOtherUnits(units, said) => {
                 run.rewind(restart);
                 if let Some(said) = said {
-                    run.ctx.warn(said);
+                    run.ctx.warn(said.clone());
+                    run.reading_said.push(said);
                 }
                 choice = Choice::only(units);
             }
@@ -297,6 +302,9 @@ struct Stages<'a> {
     clock: Clock<'a>,
     last: Duration,
     timings: Vec<(Stage, Duration)>,
+    /// What the trials said of the way up and the unit: also said with a refusal, whose cause
+    /// they may be.
+    reading_said: Vec<String>,
 }
 
 impl<'a> Stages<'a> {
@@ -306,12 +314,13 @@ impl<'a> Stages<'a> {
         let pre = self.stage(Stage::Preprocess, |ctx| preprocess::run(ctx, cloud))?;
         // Which way up and which unit are the frame stage's first question (timed with it).
         self.ctx.progress(Stage::Frame, 0.0)?;
-        let reading = up::run(&mut self.ctx, &pre.points, &pre.normals, units);
+        let reading = up::run(&self.ctx, &pre.points, &pre.normals, units);
         if reading.units != units.assumed {
             return Ok(Segmenting::InOtherUnits(reading.units, reading.units_said));
         }
-        if let Some(said) = reading.units_said {
-            self.ctx.warn(said);
+        for said in [reading.units_said, reading.up_said].into_iter().flatten() {
+            self.ctx.warn(said.clone());
+            self.reading_said.push(said);
         }
         let up = reading.up;
         let (frame, levelled_deg, tank) = self.stage(Stage::Frame, |ctx| {
@@ -381,6 +390,7 @@ impl<'a> Stages<'a> {
     /// the next stage's.
     fn rewind(&mut self, mark: (usize, usize, Duration)) {
         self.ctx.rewind(mark.0);
+        self.reading_said.clear();
         self.timings.truncate(mark.1);
         self.last = mark.2;
     }

@@ -73,6 +73,8 @@ pub struct Reading {
     /// What the trials say of the unit, for the report: a unit other than metres taken, or a
     /// doubt. Said by the caller, who may start again in that unit.
     pub units_said: Option<String>,
+    /// And of the way up: turned, or a doubt.
+    pub up_said: Option<String>,
 }
 
 /// The input axis that is up, and the unit among `units`' (`points` and `normals` are in metres
@@ -80,13 +82,14 @@ pub struct Reading {
 /// taken only where it alone is whole; where several are (a tank on its side whose deep
 /// longitudinals pass for decks), or none is but one finds more of a tank than +z, the scan is
 /// taken as it is and a warning says what the other way found, so that the doubt is the report's.
-pub fn run(ctx: &mut Context, points: &[Vec3], normals: &[Vec3], units: &Choice) -> Reading {
+pub fn run(ctx: &Context, points: &[Vec3], normals: &[Vec3], units: &Choice) -> Reading {
     let axes: Vec<Axis> = ctx.cfg.frame.up.map_or(Axis::ALL.to_vec(), |up| vec![up]);
     if axes.len() == 1 && units.others.is_empty() {
         return Reading {
             up: axes[0],
             units: units.assumed,
             units_said: None,
+            up_said: None,
         };
     }
     let stride = points.len().div_ceil(ctx.cfg.frame.up_trial_points).max(1);
@@ -98,6 +101,7 @@ pub fn run(ctx: &mut Context, points: &[Vec3], normals: &[Vec3], units: &Choice)
             up: axes[0],
             units: units.assumed,
             units_said: tank_in_assumed_units(ctx, units, &as_given),
+            up_said: None,
         };
     }
     // Every unit, every way up.
@@ -126,10 +130,12 @@ pub fn run(ctx: &mut Context, points: &[Vec3], normals: &[Vec3], units: &Choice)
         .find(|(u, _)| *u == chosen)
         .expect("a unit tried")
         .1;
+    let (up, up_said) = choose_axis(trials);
     Reading {
-        up: choose_axis(ctx, trials),
+        up,
         units: chosen,
         units_said,
+        up_said,
     }
 }
 
@@ -260,10 +266,10 @@ fn choose_units(
 }
 
 /// The way up among one unit's trials (the first is the scan as it is): see [`run`].
-fn choose_axis(ctx: &mut Context, trials: &[(Axis, Trial)]) -> Axis {
+fn choose_axis(trials: &[(Axis, Trial)]) -> (Axis, Option<String>) {
     let (given, as_given) = trials[0];
     if as_given.whole() || trials.len() == 1 {
-        return given;
+        return (given, None);
     }
     let others = &trials[1..];
     let whole: Vec<Axis> = others
@@ -273,35 +279,37 @@ fn choose_axis(ctx: &mut Context, trials: &[(Axis, Trial)]) -> Axis {
         .collect();
     match whole.as_slice() {
         [up] => {
-            ctx.warn(format!(
+            let said = format!(
                 "the scan is not +z up: taken as it is it holds {}, and only with its {up} axis \
                  up is it a whole tank; it was turned so (report.json input.up; --up sets it)",
                 as_given.said()
-            ));
-            *up
+            );
+            (*up, Some(said))
         }
         [] => {
             let best = others.iter().max_by_key(|(_, t)| t.score());
-            if let Some((up, t)) = best.filter(|(_, t)| t.score() > as_given.score()) {
-                ctx.warn(format!(
-                    "the scan may not be +z up: taken as it is it holds {}, with its {up} axis up \
-                     {}; it was taken as it is: if its {up} axis is up, say so (--up={up})",
-                    as_given.said(),
-                    t.said()
-                ));
-            }
-            given
+            let said = best
+                .filter(|(_, t)| t.score() > as_given.score())
+                .map(|(up, t)| {
+                    format!(
+                        "the scan may not be +z up: taken as it is it holds {}, with its {up} axis \
+                         up {}; it was taken as it is: if its {up} axis is up, say so (--up={up})",
+                        as_given.said(),
+                        t.said()
+                    )
+                });
+            (given, said)
         }
         several => {
             let keys: Vec<&str> = several.iter().map(|a| a.key()).collect();
-            ctx.warn(format!(
+            let said = format!(
                 "the scan may not be +z up: taken as it is it holds {}, and it is a whole tank \
                  with its {} axis up too, which cannot be told apart; it was taken as it is: say \
                  which axis is up (--up)",
                 as_given.said(),
                 keys.join(" or ")
-            ));
-            given
+            );
+            (given, Some(said))
         }
     }
 }
