@@ -9,6 +9,7 @@ use crate::{
 };
 use glam::DVec3;
 use rayon::prelude::*;
+use std::io::{Read, Seek};
 use tankseg_core::{Class, Cloud};
 
 mod compressed;
@@ -38,14 +39,19 @@ pub fn read(
     // Where the points start as the file says (the `las` crate recomputes it from the VLRs, 2 bytes
     // off for LAS 1.0's start signature, and not at all for headers it cannot write back, such
     // as Leica's LAS 1.3 with unscaled bounds: points were then read from byte 0).
-    let (data_start, minor) = check_header(&mut source, len)?;
     // LAS 1.5 (2024) keeps 1.4's header and point formats 6–10, which the `las` crate reads but
-    // refuses under 1.5 ("version 1.5 does not support format 9"): it is shown them as 1.4.
+    // refuses under 1.5 ("version 1.5 does not support format 9"): it is shown them as 1.4, and
+    // so are the checks (read as 1.5, a header's 64-bit count went unchecked: found by fuzzing).
+    let mut minor = [0u8];
+    source.seek(std::io::SeekFrom::Start(MINOR_VERSION_AT))?;
+    let patch = source.read(&mut minor)? == 1 && minor[0] == 5;
+    source.seek(std::io::SeekFrom::Start(0))?;
     let mut source = AsLas14 {
         inner: source,
         at: 0,
-        patch: minor == 5,
+        patch,
     };
+    let data_start = check_header(&mut source, len)?;
     let header = las::Header::new(&mut source).map_err(|e| match e {
         // Before any point: the VLRs the header announces run past them (PDAL's
         // bad_vlr_count.las), or the file ends in its header.
@@ -204,8 +210,8 @@ impl<S: std::io::Seek> std::io::Seek for AsLas14<S> {
 
 /// Checks the header's claims before the `las` crate computes or allocates with them (found by
 /// fuzzing: `count × record length` overflows, and an extended VLR's 64-bit length is allocated
-/// before it is read); gives the offset to the point data it states, and the minor version.
-fn check_header(source: &mut impl Source, len: u64) -> Result<(u64, u8), FormatError> {
+/// before it is read); gives the offset to the point data it states.
+fn check_header(source: &mut (impl Read + Seek), len: u64) -> Result<u64, FormatError> {
     let raw = las::raw::Header::read_from(&mut *source).map_err(error)?;
     let legacy = raw.number_of_point_records as u64;
     let count = match raw.large_file {
@@ -256,7 +262,7 @@ fn check_header(source: &mut impl Source, len: u64) -> Result<(u64, u8), FormatE
         return Err(FormatError::Header("LAS", why));
     }
     source.seek(std::io::SeekFrom::Start(0))?;
-    Ok((raw.offset_to_point_data as u64, raw.version.minor))
+    Ok(raw.offset_to_point_data as u64)
 }
 
 /// Reads a labels LAS/LAZ back: points, labels, instances (tests and round trips).
