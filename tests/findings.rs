@@ -744,3 +744,102 @@ fn random_dent_free_tanks_show_no_deformation() {
     }
     assert!(wrong.is_empty(), "{}", wrong.join("\n"));
 }
+
+/// Positions from the structure (issue 30 §1, the contract's datum): two flights of one tank —
+/// other seeds (trajectory, noise), the second drifted and missing its fore end — give each dent,
+/// webframe and stringer deck the same `x_from_aft_m` / `y_from_inner_m` / `z_from_bottom_m`, and
+/// the truth's, though the cloud's middle (and so `x`, `z` and the tank frame's origin) moves.
+#[test]
+fn two_flights_give_the_same_positions_from_the_structure() {
+    let side = Side::Port;
+    let dents = Dent::demo(side);
+    let layout = TankLayout::default();
+    let first = run(
+        &layout,
+        &ScanParams {
+            dents: dents.clone(),
+            ..params(1_000_000, 1)
+        },
+        side,
+    );
+    let mut second = tankseg_synth::generate(
+        &layout,
+        &ScanParams {
+            dents: dents.clone(),
+            drift: MILD_DRIFT,
+            ..params(1_000_000, 5)
+        },
+        side,
+    )
+    .unwrap();
+    // The fore bulkhead unseen: every point more than 11 m fore of the tank's middle left out.
+    let t = second.truth.clone();
+    let along = |p: &glam::Vec3| (p.as_dvec3() - DVec3::from(t.origin)).dot(DVec3::from(t.x_axis));
+    second.points.retain(|p| along(p) < 11.0);
+    let second = tankseg_tests::run_scan(second, side, &Config::default());
+    assert!(second.report.hull[&tankseg_core::HullSurface::ForeBulkhead].is_none());
+    let datum = |f: &tankseg_core::report::FromDatum| {
+        [f.x_from_aft_m, f.y_from_inner_m, f.z_from_bottom_m].map(|v| v.expect("every datum found"))
+    };
+    // The truth's: the dent's centre from the truth's hull planes (normals into the tank).
+    let plane = |key: &str| t.hull.iter().find(|(k, _)| k == key).unwrap().1;
+    for dent in &dents {
+        let at = to_input(&t, dent.centre_m) - OFFSET;
+        let truth = ["aft_bulkhead", "inner_side", "bottom"].map(|k| {
+            let [a, b, c, d] = plane(k);
+            DVec3::new(a, b, c).dot(at) + d
+        });
+        let a = datum(&nearest_on_its_plate(&first, dent, 0.3, 0.02).from_datum);
+        let b = datum(&nearest_on_its_plate(&second, dent, 0.3, 0.02).from_datum);
+        println!("{}: first {a:?}, second {b:?}, truth {truth:?}", dent.class);
+        for k in 0..3 {
+            assert!(
+                (a[k] - b[k]).abs() < 0.15,
+                "{}: {a:?} against {b:?}",
+                dent.class
+            );
+            // The deepest point lies off the plate by the dent's depth.
+            assert!(
+                (a[k] - truth[k]).abs() < 0.2,
+                "{}: {a:?} against the truth {truth:?}",
+                dent.class
+            );
+        }
+    }
+    let aft = plane("aft_bulkhead");
+    let truth_aft_x = -aft[3] - DVec3::new(aft[0], aft[1], aft[2]).dot(DVec3::from(t.origin));
+    for (i, (a, b)) in first
+        .report
+        .webframes
+        .iter()
+        .zip(&second.report.webframes)
+        .enumerate()
+    {
+        let (a, b) = (a.x_from_aft_m.unwrap(), b.x_from_aft_m.unwrap());
+        let truth = t.webframe_x[i] - truth_aft_x;
+        assert!(
+            (a - b).abs() < 0.01 && (a - truth).abs() < 0.01,
+            "webframe {}: {a} {b} {truth}",
+            i + 1
+        );
+    }
+    for (i, (a, b)) in first
+        .report
+        .stringer_decks
+        .iter()
+        .zip(&second.report.stringer_decks)
+        .enumerate()
+    {
+        let (a, b) = (a.z_from_bottom_m.unwrap(), b.z_from_bottom_m.unwrap());
+        assert!(
+            (a - b).abs() < 0.01 && (a - t.stringer_z[i]).abs() < 0.01,
+            "deck {}: {a} {b}",
+            i + 1
+        );
+    }
+    let moved = DVec3::from(first.report.frame.origin) - DVec3::from(second.report.frame.origin);
+    println!(
+        "the tank frame's origin moved {:.2} m between the flights",
+        moved.length()
+    );
+}

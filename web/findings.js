@@ -107,6 +107,7 @@ export function renderFindings() {
   fill($('deformation-table'), defs, (d, i) => [
     String(i + 1),
     { text: d.location, cls: 'where' },
+    fromDatum(d),
     { text: signedMm(d.depth_m), cls: grade(d) },
     d.depth_uncertainty_m ? mm(d.depth_uncertainty_m) : '—',
     d.area_m2.toFixed(2),
@@ -128,7 +129,7 @@ export function renderFindings() {
     return biggest ? { surface: h.key, centre: biggest.centre, radius_m: Math.sqrt(biggest.area_m2 / Math.PI) } : null;
   });
   const shown = all.slice(0, HOLES_LISTED);
-  fill($('hole-table'), shown, (h, i) => [String(i + 1), { text: h.location, cls: 'where' }, h.area_m2.toFixed(1)],
+  fill($('hole-table'), shown, (h, i) => [String(i + 1), { text: h.location, cls: 'where' }, fromDatum(h), h.area_m2.toFixed(1)],
     (h) => ({ surface: h.surface, centre: h.centre, radius_m: Math.sqrt(h.area_m2 / Math.PI) }));
   const q = r.scan_quality;
   $('quality-count').textContent = `(${q.length})`;
@@ -143,14 +144,22 @@ export function renderFindings() {
   $('save-findings').disabled = false;
 }
 
+/// Where a finding lies from the structure: "12.35 · 1.20 · 5.40" (— where a datum plate was not
+/// found; report.json's warnings say which).
+function fromDatum(f) {
+  return [f.x_from_aft_m, f.y_from_inner_m, f.z_from_bottom_m].map((v) => (v == null ? '—' : v.toFixed(2))).join(' · ');
+}
+
 /// Holes listed by name (the coverage table counts them all; the CSV has every one).
 const HOLES_LISTED = 12;
 
 function findingsCsv() {
   const r = state.result.report;
   const rows = [['kind', 'surface', 'instance', 'location', 'depth_mm', 'area_m2', 'extent_m', 'limit_mm', 'exceeds_limit',
-    'separation_mm', 'depth_uncertainty_mm', 'level_of_detection_mm', 'verifiable', 'member', 'covered_percent', 'x', 'y', 'z', 'tank_x_m', 'tank_y_m', 'tank_z_m']];
-  const at = (f) => [...f.centre.map((v) => v.toFixed(3)), f.tank_position.x_m.toFixed(3), f.tank_position.y_m.toFixed(3), f.tank_position.z_m.toFixed(3)];
+    'separation_mm', 'depth_uncertainty_mm', 'level_of_detection_mm', 'verifiable', 'member', 'covered_percent', 'x', 'y', 'z', 'tank_x_m', 'tank_y_m', 'tank_z_m',
+    'x_from_aft_m', 'y_from_inner_m', 'z_from_bottom_m']];
+  const datum = (f) => [f.x_from_aft_m, f.y_from_inner_m, f.z_from_bottom_m].map((v) => (v == null ? '' : v.toFixed(3)));
+  const at = (f) => [...f.centre.map((v) => v.toFixed(3)), f.tank_position.x_m.toFixed(3), f.tank_position.y_m.toFixed(3), f.tank_position.z_m.toFixed(3), ...datum(f)];
   for (const d of r.deformations) {
     rows.push(['deformation', d.surface, d.instance ?? '', d.location, (d.depth_m * 1000).toFixed(1), d.area_m2.toFixed(3),
       d.extent_m.map((v) => v.toFixed(2)).join(' x '), (d.limit_m * 1000).toFixed(1), d.exceeds_limit, '',
@@ -158,7 +167,7 @@ function findingsCsv() {
       '', ...at(d)]);
   }
   for (const [surface, c] of Object.entries(r.coverage)) {
-    rows.push(['coverage', surface, '', surfaceName(surface), '', '', '', '', '', '', '', '', '', '', (c.covered_fraction * 100).toFixed(1), '', '', '', '', '', '']);
+    rows.push(['coverage', surface, '', surfaceName(surface), '', '', '', '', '', '', '', '', '', '', (c.covered_fraction * 100).toFixed(1), '', '', '', '', '', '', '', '', '']);
   }
   for (const h of holes(r)) {
     rows.push(['hole', h.surface, '', h.location, '', h.area_m2.toFixed(2), '', '', '', '', '', '', '', '', '', ...at(h)]);

@@ -179,7 +179,13 @@ test('the demo tank\'s dents are in the findings, graded, flown to, marked, colo
     assert.equal(r[12], String(shown[i].verifiable));
     assert.equal(r[13], shown[i].member);
     assert.equal(r[13], shown[i].instance ? `${shown[i].surface}:${shown[i].instance}` : shown[i].surface);
+    // From the structure, as the report gives it, in the CSV and the table.
+    const datum = [shown[i].x_from_aft_m, shown[i].y_from_inner_m, shown[i].z_from_bottom_m];
+    assert.ok(datum.every((v) => typeof v === 'number'), `deformation ${i + 1}: ${datum}`);
+    assert.deepEqual(r.slice(-3).map(Number), datum.map((v) => Number(v.toFixed(3))));
   });
+  const tableDatum = (await tableRows(page, 'deformation-table')).map((row) => row[2]);
+  assert.deepEqual(tableDatum, shown.map((d) => [d.x_from_aft_m, d.y_from_inner_m, d.z_from_bottom_m].map((v) => v.toFixed(2)).join(' · ')));
   const holes = Object.values(report.coverage).reduce((n, c) => n + c.holes.length, 0);
   assert.equal(csv.filter((r) => r[0] === 'hole').length, holes);
   assert.equal(csv.filter((r) => r[0] === 'coverage').length, Object.keys(report.coverage).length);

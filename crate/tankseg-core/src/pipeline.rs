@@ -3,9 +3,10 @@
 use crate::confidence::{self, Assessment};
 use crate::config::Config;
 use crate::error::Result;
+use crate::geometry::Plane;
 use crate::progress::{Progress, Stage};
 use crate::report::{
-    CoverageInfo, DeformationInfo, FrameInfo, HoleInfo, InputInfo, PlaneInfo, Report,
+    CoverageInfo, DeformationInfo, FrameInfo, FromDatum, HoleInfo, InputInfo, PlaneInfo, Report,
     ScanQualityInfo, StringerInfo, TankPosition, UnconfirmedInfo, WebframeInfo,
 };
 use crate::stages::findings::{self, Findings};
@@ -18,6 +19,7 @@ use crate::tank::{
     Webframe,
 };
 use crate::Class;
+use glam::Vec3;
 use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::time::Duration;
@@ -229,7 +231,7 @@ impl Segmentation {
         (self.offset + self.frame.to_local(p).as_dvec3()).to_array()
     }
 
-    fn deformations_report(&self) -> Vec<DeformationInfo> {
+    fn deformations_report(&self, datum: &Datum) -> Vec<DeformationInfo> {
         self.findings
             .deformations
             .iter()
@@ -242,6 +244,7 @@ impl Segmentation {
                 area_m2: d.area_m2 as f64,
                 extent_m: d.extent_m.map(|e| e as f64),
                 tank_position: TankPosition::of(d.centre),
+                from_datum: datum.at(d.centre),
                 location: d.location.clone(),
                 limit_m: crate::report::limit_in_metres(d.limit_m),
                 exceeds_limit: d.exceeds_limit,
@@ -254,7 +257,7 @@ impl Segmentation {
             .collect()
     }
 
-    fn coverage_report(&self) -> BTreeMap<HullSurface, CoverageInfo> {
+    fn coverage_report(&self, datum: &Datum) -> BTreeMap<HullSurface, CoverageInfo> {
         self.findings
             .coverage
             .iter()
@@ -266,6 +269,7 @@ impl Segmentation {
                         centre: self.to_input(h.centre),
                         area_m2: h.area_m2 as f64,
                         tank_position: TankPosition::of(h.centre),
+                        from_datum: datum.at(h.centre),
                         location: h.location.clone(),
                     })
                     .collect();
@@ -278,7 +282,7 @@ impl Segmentation {
             .collect()
     }
 
-    fn scan_quality_report(&self) -> Vec<ScanQualityInfo> {
+    fn scan_quality_report(&self, datum: &Datum) -> Vec<ScanQualityInfo> {
         self.findings
             .double_surfaces
             .iter()
@@ -290,6 +294,7 @@ impl Segmentation {
                 separation_m: d.separation_m as f64,
                 area_m2: d.area_m2 as f64,
                 tank_position: TankPosition::of(d.centre),
+                from_datum: datum.at(d.centre),
                 location: d.location.clone(),
             })
             .collect()
@@ -410,25 +415,68 @@ impl<'a> Stages<'a> {
     }
 }
 
-/// Where positions are measured from in the ship's terms: the aft bulkhead (along the tank) and
-/// the bottom (up), in the tank frame, where they were found (read at the frame's origin).
+/// Where positions are measured from in the ship's terms (the contract's datum): the aft
+/// bulkhead (along the tank), the inner side (across, + toward the outer side shell) and the
+/// bottom (up), as found, in the tank frame.
 struct Datum {
-    aft_x: Option<f32>,
-    bottom_z: Option<f32>,
+    aft: Option<Plane>,
+    inner: Option<Plane>,
+    bottom: Option<Plane>,
+    /// +1 where the outer side shell lies on the tank frame's +y side (a port tank), else −1.
+    outward: f32,
+}
+
+/// Millimetres are what a drawing gives.
+fn round_mm(v: f32) -> f64 {
+    (v as f64 * 1000.0).round() / 1000.0
 }
 
 impl Datum {
+    /// How far `p` lies from `plane` along tank axis `axis`, measured at `p`'s other coordinates.
+    fn along(plane: &Option<Plane>, axis: usize, p: Vec3) -> Option<f32> {
+        let plane = plane.as_ref()?;
+        let n = plane.normal;
+        let on_plane = -(plane.d + n.dot(p) - n[axis] * p[axis]) / n[axis];
+        Some(p[axis] - on_plane).filter(|v| v.is_finite())
+    }
+
+    /// The aft bulkhead's and the bottom's crossing of the frame's axes (webframes and stringer
+    /// decks are planes: their positions are read there too).
+    fn aft_x(&self) -> Option<f32> {
+        Self::along(&self.aft, 0, Vec3::ZERO).map(|v| -v)
+    }
+
+    fn bottom_z(&self) -> Option<f32> {
+        Self::along(&self.bottom, 2, Vec3::ZERO).map(|v| -v)
+    }
+
+    /// A finding's position from the structure.
+    fn at(&self, p: Vec3) -> FromDatum {
+        FromDatum {
+            x_from_aft_m: Self::along(&self.aft, 0, p).map(round_mm),
+            y_from_inner_m: Self::along(&self.inner, 1, p).map(|v| round_mm(v * self.outward)),
+            z_from_bottom_m: Self::along(&self.bottom, 2, p).map(round_mm),
+        }
+    }
+
     /// The warnings for a datum missing where positions need it.
-    fn missing(&self, along: bool, up: bool) -> Vec<String> {
+    fn missing(&self, along: bool, across: bool, up: bool) -> Vec<String> {
         let mut out = Vec::new();
-        if along && self.aft_x.is_none() {
+        if along && self.aft.is_none() {
             out.push(
                 "positions along the tank are not given from the aft bulkhead (x_from_aft_m is \
                  null): it was not found"
                     .to_string(),
             );
         }
-        if up && self.bottom_z.is_none() {
+        if across && self.inner.is_none() {
+            out.push(
+                "positions across the tank are not given from the inner side (y_from_inner_m is \
+                 null): it was not found"
+                    .to_string(),
+            );
+        }
+        if up && self.bottom.is_none() {
             out.push(
                 "heights are not given from the bottom (z_from_bottom_m is null): it was not found"
                     .to_string(),
@@ -440,15 +488,15 @@ impl Datum {
 
 impl Segmentation {
     fn datum(&self) -> Datum {
-        let crossing = |h: HullSurface, axis: usize| {
-            self.hull
-                .get(h)
-                .map(|s| -s.plane.d / s.plane.normal[axis])
-                .filter(|v| v.is_finite())
-        };
+        let plane = |h: HullSurface| self.hull.get(h).map(|s| s.plane);
         Datum {
-            aft_x: crossing(HullSurface::AftBulkhead, 0),
-            bottom_z: crossing(HullSurface::Bottom, 2),
+            aft: plane(HullSurface::AftBulkhead),
+            inner: plane(HullSurface::InnerSide),
+            bottom: plane(HullSurface::Bottom),
+            outward: match self.side {
+                Side::Port => 1.0,
+                Side::Starboard => -1.0,
+            },
         }
     }
 
@@ -489,11 +537,18 @@ impl Segmentation {
             })
             .collect();
         let datum = self.datum();
-        let round_mm = |v: f32| (v as f64 * 1000.0).round() / 1000.0;
-        let from_aft = |x: f32| datum.aft_x.map(|a| round_mm(x - a));
-        let from_bottom = |z: f32| datum.bottom_z.map(|b| round_mm(z - b));
+        let from_aft = |x: f32| datum.aft_x().map(|a| round_mm(x - a));
+        let from_bottom = |z: f32| datum.bottom_z().map(|b| round_mm(z - b));
         let mut warnings = self.warnings.clone();
-        warnings.extend(datum.missing(!self.webframes.is_empty(), !self.stringer_decks.is_empty()));
+        let findings = &self.findings;
+        let placed = !findings.deformations.is_empty()
+            || !findings.double_surfaces.is_empty()
+            || findings.coverage.iter().any(|c| !c.holes.is_empty());
+        warnings.extend(datum.missing(
+            !self.webframes.is_empty() || placed,
+            placed,
+            !self.stringer_decks.is_empty() || placed,
+        ));
         let timings_ms = extra_timings
             .iter()
             .copied()
@@ -550,9 +605,9 @@ impl Segmentation {
                 })
                 .collect(),
             stringer_spacings: self.stringer_spacings(),
-            deformations: self.deformations_report(),
-            coverage: self.coverage_report(),
-            scan_quality: self.scan_quality_report(),
+            deformations: self.deformations_report(&datum),
+            coverage: self.coverage_report(&datum),
+            scan_quality: self.scan_quality_report(&datum),
             unconfirmed: a
                 .unconfirmed
                 .iter()

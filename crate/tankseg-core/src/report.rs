@@ -224,6 +224,21 @@ pub struct UnconfirmedInfo {
     pub why: String,
 }
 
+/// Where a finding lies from the structure (the contract's datum): along `frame.x_axis` from the
+/// aft bulkhead's plane (+ toward the bow), across from the inner side's (+ toward the outer side
+/// shell), up from the bottom's; `null` where that plate was not found (a warning says which).
+/// Two scans of one tank with other coverage give the same, which positions from the cloud's
+/// middle do not.
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct FromDatum {
+    #[serde(default)]
+    pub x_from_aft_m: Option<f64>,
+    #[serde(default)]
+    pub y_from_inner_m: Option<f64>,
+    #[serde(default)]
+    pub z_from_bottom_m: Option<f64>,
+}
+
 /// A position in the tank frame, as `webframes[].x` and `stringer_decks[].z`.
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
 pub struct TankPosition {
@@ -258,6 +273,8 @@ pub struct DeformationInfo {
     pub area_m2: f64,
     pub extent_m: [f64; 2],
     pub tank_position: TankPosition,
+    #[serde(flatten)]
+    pub from_datum: FromDatum,
     pub location: String,
     pub limit_m: f64,
     /// Beyond the limit at 95 %: |depth_m| − depth_uncertainty_m exceeds limit_m.
@@ -304,6 +321,8 @@ pub struct HoleInfo {
     pub centre: [f64; 3],
     pub area_m2: f64,
     pub tank_position: TankPosition,
+    #[serde(flatten)]
+    pub from_datum: FromDatum,
     pub location: String,
 }
 
@@ -317,5 +336,7 @@ pub struct ScanQualityInfo {
     pub separation_m: f64,
     pub area_m2: f64,
     pub tank_position: TankPosition,
+    #[serde(flatten)]
+    pub from_datum: FromDatum,
     pub location: String,
 }
