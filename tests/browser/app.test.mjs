@@ -82,7 +82,7 @@ test('the demo tank\'s dents are in the findings, graded, flown to, marked, colo
     assert.ok(dist(best.d.centre, at) <= 0.3, `${dent.class}: ${dist(best.d.centre, at).toFixed(2)} m off`);
     assert.ok(Math.abs(best.d.depth_m - dent.depth_m) <= 0.015, `${dent.class}: ${best.d.depth_m} vs ${dent.depth_m}`);
     // The row says where, how deep, and that it is beyond the 7–8 mm default limit.
-    const [, where, depth, plusMinus, , limit] = rows[best.i];
+    const [, where, , depth, plusMinus, , limit] = rows[best.i];
     assert.equal(where, best.d.location);
     assert.equal(depth, `${best.d.depth_m >= 0 ? '+' : '−'}${Math.abs(best.d.depth_m * 1000).toFixed(0)}`);
     // Its 95 % ± as the report states it, and the dent's true depth within it.
@@ -101,14 +101,14 @@ test('the demo tank\'s dents are in the findings, graded, flown to, marked, colo
   const regraded = await page.evaluate(() => window.tankseg.result.report.deformations.map((d) => [d.surface, d.exceeds_limit, d.limit_m]));
   assert.deepEqual(regraded.at(-1), ['inner_side', false, 0.1]);
   assert.match(await page.textContent('#deformation-count'), /\(3, 2 beyond the limit\)/);
-  assert.equal((await tableRows(page, 'deformation-table')).at(-1)[5], '100');
+  assert.equal((await tableRows(page, 'deformation-table')).at(-1)[6], '100');
   // A limit within the dent's depth ± (its depth less a millimetre): neither beyond nor within
   // at 95 %, said so.
   const innerMm = Math.abs(inner.d.depth_m * 1000) - 1;
   await page.fill('#limit-inner_side_m', String(innerMm));
   assert.match(await page.textContent('#deformation-count'), /\(3, 2 beyond the limit, 1 cannot be verified\)/);
   const unverified = (await tableRows(page, 'deformation-table')).find((r) => r[1] === inner.d.location);
-  assert.equal(unverified[5], `${innerMm.toFixed(0)} cannot be verified`);
+  assert.equal(unverified[6], `${innerMm.toFixed(0)} cannot be verified`);
   await page.fill('#limit-inner_side_m', '100');
   // Not a number: said so, and graded against the default.
   await page.fill('#limit-inner_side_m', 'abc');

@@ -77,7 +77,7 @@ test('a bundle of the demo tank opens read-only in a fresh page with the same nu
   await page.click('.limits summary');
   await page.fill('#limit-inner_side_m', '100');
   const findings = await tableRows(page, 'deformation-table');
-  assert.ok(findings.length >= 3 && findings.at(-1)[5] === '100', JSON.stringify(findings));
+  assert.ok(findings.length >= 3 && findings.at(-1)[6] === '100', JSON.stringify(findings));
   bundlePath = join(dir, 'demo.tankseg');
   writeFileSync(bundlePath, readFileSync(await share(page, '#share-bundle')));
   await page.fill('#limit-inner_side_m', '8');
