@@ -130,6 +130,11 @@ pub struct RunArgs {
     /// Most points to take on (default: what this machine's memory allows).
     #[arg(long)]
     pub max_points: Option<u64>,
+    /// The ship's frame numbering, from the drawing: the aft-most webframe's frame number and the
+    /// frame spacing in metres (e.g. 62,0.97); positions along the tank are then also given as
+    /// "Fr. 64 + 0.35 m" and webframes named by their frame.
+    #[arg(long)]
+    pub frames: Option<tankseg_core::report::FrameNumbering>,
 }
 
 /// `--up`, `--units`: one of the choices, or `auto` (found from the scan).

@@ -146,6 +146,7 @@ fn display_name(path: &Path) -> String {
 fn read_and_run(
     path: &Path,
     side: Side,
+    run: &RunArgs,
     cfg: &Config,
     budget: &Budget,
     bar: &Bar,
@@ -158,10 +159,11 @@ fn read_and_run(
         cloud: &cloud,
         read_time: Some(t0.elapsed()),
     };
-    let outcome = run_pipeline(&scan, side, cfg, bar).map_err(|e| {
+    let mut outcome = run_pipeline(&scan, side, cfg, bar).map_err(|e| {
         bar.finish();
         Failure::segmenting(path, e)
     })?;
+    outcome.report.number_frames(run.frames.as_ref());
     Ok((cloud, outcome))
 }
 
@@ -196,7 +198,7 @@ pub fn segment(
         None => None,
     };
     let bar = Bar::new();
-    let (cloud, mut outcome) = read_and_run(scan, side, &cfg, budget, &bar)?;
+    let (cloud, mut outcome) = read_and_run(scan, side, run, &cfg, budget, &bar)?;
     let t_write = Instant::now();
     bar.update(Stage::Write, 0.0);
     if let Some(out) = labels_out {
@@ -242,8 +244,14 @@ fn share(a: ShareArgs) -> Result<(), Failure> {
     let cfg = load_config(&a.run)?;
     let out = Output::create(&a.out, &[&a.scan], &[])?;
     let bar = Bar::new();
-    let (cloud, outcome) =
-        read_and_run(&a.scan, a.side, &cfg, &budget(a.run.max_points, &cfg), &bar)?;
+    let (cloud, outcome) = read_and_run(
+        &a.scan,
+        a.side,
+        &a.run,
+        &cfg,
+        &budget(a.run.max_points, &cfg),
+        &bar,
+    )?;
     bar.finish();
     let report = serde_json::to_value(&outcome.report).expect("report serialises");
     let meta = bundle::Meta {

@@ -42,6 +42,14 @@ pub fn print(r: &Report) {
             list(&mut r.webframes.iter().filter_map(|w| w.x_from_aft_m))
         );
     }
+    if r.webframes.iter().any(|w| w.frame_number.is_some()) {
+        let frames: Vec<&str> = r
+            .webframes
+            .iter()
+            .filter_map(|w| w.frame_number.as_deref())
+            .collect();
+        println!("  frames:       {}", frames.join(", "));
+    }
     println!(
         "  spacings (m): {}",
         list(&mut r.webframe_spacings.iter().copied())

@@ -307,3 +307,74 @@ fn labels_las_reads_back_in_laspy() {
     );
     assert_eq!(out.matches(": ok (").count(), 2, "{out}");
 }
+
+/// The ship's frame numbering (`--frames`, issue 30 §2): the generated tank's webframes stand
+/// 4.85 m apart, five frames of 0.97 m, so they are Fr. 62, 67, 72, 77, 82; every finding's position
+/// along the tank reads in frames too, and a numbering that is none is refused before the work.
+#[test]
+fn frames_name_the_webframes_and_place_the_findings() {
+    let tank = Tank::generate("port", 300_000, 4);
+    let p = |name: &str| tank.path(name);
+    let out = tankseg(&[
+        "segment",
+        &p("tank.ply"),
+        "--side",
+        "port",
+        "--frames",
+        "62,0.97",
+        "--report",
+        &p("r.json"),
+    ]);
+    assert!(
+        out.contains("frames:       Fr. 62, Fr. 67, Fr. 72, Fr. 77"),
+        "{out}"
+    );
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(p("r.json")).unwrap()).unwrap();
+    let frames: Vec<&str> = r["webframes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w["frame_number"].as_str().unwrap())
+        .collect();
+    assert_eq!(frames, ["Fr. 62", "Fr. 67", "Fr. 72", "Fr. 77", "Fr. 82"]);
+    assert_eq!(r["frame_numbering"]["frames_per_webframe"], 5.0);
+    // A hole's frame agrees with its distance from the first webframe.
+    let first = r["webframes"][0]["x_from_aft_m"].as_f64().unwrap();
+    let holes: Vec<&serde_json::Value> = r["coverage"]
+        .as_object()
+        .unwrap()
+        .values()
+        .flat_map(|c| c["holes"].as_array().unwrap())
+        .collect();
+    assert!(!holes.is_empty());
+    for h in holes {
+        let from_first = h["x_from_aft_m"].as_f64().unwrap() - first;
+        let said = h["frame_number"].as_str().unwrap();
+        let (frame, rest) = said
+            .strip_prefix("Fr. ")
+            .unwrap()
+            .split_once(" + ")
+            .map_or((said[4..].to_string(), 0.0), |(f, r)| {
+                (f.to_string(), r.trim_end_matches(" m").parse().unwrap())
+            });
+        let at = (frame.parse::<f64>().unwrap() - 62.0) * 0.97 + rest;
+        assert!(
+            (at - from_first).abs() < 0.006,
+            "{said}: {at} against {from_first}"
+        );
+    }
+    let o = Command::new(env!("CARGO_BIN_EXE_tankseg"))
+        .args([
+            "segment",
+            &p("tank.ply"),
+            "--side",
+            "port",
+            "--frames",
+            "62",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("give the first webframe's frame number"));
+}

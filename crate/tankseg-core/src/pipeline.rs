@@ -456,6 +456,7 @@ impl Datum {
             x_from_aft_m: Self::along(&self.aft, 0, p).map(round_mm),
             y_from_inner_m: Self::along(&self.inner, 1, p).map(|v| round_mm(v * self.outward)),
             z_from_bottom_m: Self::along(&self.bottom, 2, p).map(round_mm),
+            frame_number: None,
         }
     }
 
@@ -584,6 +585,7 @@ impl Segmentation {
                     id: format!("webframe:{}", i + 1),
                     x: w.x as f64,
                     x_from_aft_m: from_aft(w.x),
+                    frame_number: None,
                     plane: plane(&w.surface),
                     inliers: w.surface.inliers.len(),
                     confidence: c.into(),
@@ -623,6 +625,7 @@ impl Segmentation {
                     }
                 })
                 .collect(),
+            frame_numbering: None,
             warnings,
             timings_ms,
         }

@@ -30,12 +30,153 @@ pub struct Report {
     /// others' spacing expects where none was found.
     #[serde(default)]
     pub unconfirmed: Vec<UnconfirmedInfo>,
+    /// The ship's frame numbering the positions are also given in, where the user gave it
+    /// (drawing values; [`Report::number_frames`]).
+    #[serde(default)]
+    pub frame_numbering: Option<FrameNumberingInfo>,
     pub warnings: Vec<String>,
     /// Keyed by [`crate::Stage::key`].
     pub timings_ms: BTreeMap<String, f64>,
 }
 
+/// The ship's frame numbering, as a drawing gives it: the frame number of the aft-most webframe
+/// and the frame spacing (issue 30 §2).
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+pub struct FrameNumbering {
+    pub first_frame: i32,
+    pub frame_spacing_m: f64,
+}
+
+impl std::str::FromStr for FrameNumbering {
+    type Err = String;
+
+    /// "62,0.97" (or "62 0.97", "Fr. 62; 0.97 m"): the first webframe's frame and the spacing.
+    fn from_str(text: &str) -> Result<FrameNumbering, String> {
+        let words: Vec<&str> = text
+            .split(|c: char| c == ',' || c == ';' || c.is_whitespace())
+            .map(|w| w.trim_start_matches("Fr.").trim_end_matches('m'))
+            .filter(|w| !w.is_empty())
+            .collect();
+        let usage = || {
+            format!(
+                "'{text}': give the first webframe's frame number and the frame spacing in \
+                 metres, e.g. 62,0.97"
+            )
+        };
+        let [first, spacing] = words.as_slice() else {
+            return Err(usage());
+        };
+        let first_frame: i32 = first.parse().map_err(|_| usage())?;
+        let frame_spacing_m: f64 = spacing.parse().map_err(|_| usage())?;
+        // Ships' frames stand 0.5–1 m apart (some 3.6 m web spacings in frames of 0.9): a
+        // spacing outside 0.1–10 m is no frame spacing in metres.
+        if !(0.1..=10.0).contains(&frame_spacing_m) {
+            return Err(format!(
+                "a frame spacing of {frame_spacing_m} m: frames stand 0.1–10 m apart (in metres)"
+            ));
+        }
+        Ok(FrameNumbering {
+            first_frame,
+            frame_spacing_m,
+        })
+    }
+}
+
+impl FrameNumbering {
+    /// "Fr. 64 + 0.35 m" for a position `from_first_m` along the tank from the first webframe:
+    /// the frame at or aft of it, and how far fore of that frame it lies.
+    pub fn position(&self, from_first_m: f64) -> String {
+        let s = self.frame_spacing_m;
+        let n = (from_first_m / s + 1e-6).floor();
+        let rest = from_first_m - n * s;
+        let frame = self.first_frame as i64 + n as i64;
+        match rest < 0.005 {
+            true => format!("Fr. {frame}"),
+            false => format!("Fr. {frame} + {rest:.2} m"),
+        }
+    }
+
+    /// A webframe's frame: the nearest, with how far off it stands where that is more than
+    /// 5 cm ("Fr. 67 − 0.12 m").
+    pub fn member(&self, from_first_m: f64) -> String {
+        let s = self.frame_spacing_m;
+        let n = (from_first_m / s).round();
+        let off = from_first_m - n * s;
+        let frame = self.first_frame as i64 + n as i64;
+        match off.abs() < 0.05 {
+            true => format!("Fr. {frame}"),
+            false => format!(
+                "Fr. {frame} {} {:.2} m",
+                if off > 0.0 { '+' } else { '−' },
+                off.abs()
+            ),
+        }
+    }
+}
+
+/// What report.json says of the frame numbering it was given.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+pub struct FrameNumberingInfo {
+    pub first_frame: i32,
+    pub frame_spacing_m: f64,
+    /// The webframes' median spacing in frames (5.0: a web frame every fifth frame); `null` with
+    /// fewer than two webframes.
+    pub frames_per_webframe: Option<f64>,
+}
+
 impl Report {
+    /// Every position along the tank also in the ship's frames (`frame_number`: "Fr. 64" on each
+    /// webframe, "Fr. 64 + 0.35 m" on each finding), counted from the aft-most webframe found as
+    /// `numbering.first_frame`; `None` clears them. Without that webframe, or without the aft
+    /// bulkhead the positions are measured from, there is nothing to count from: said.
+    pub fn number_frames(&mut self, numbering: Option<&FrameNumbering>) {
+        let first = self.webframes.first().and_then(|w| w.x_from_aft_m);
+        let numbered = numbering.zip(first);
+        for w in &mut self.webframes {
+            w.frame_number = numbered
+                .zip(w.x_from_aft_m)
+                .map(|((n, x0), x)| n.member(x - x0));
+        }
+        let place = |f: &mut FromDatum| {
+            f.frame_number = numbered
+                .zip(f.x_from_aft_m)
+                .map(|((n, x0), x)| n.position(x - x0));
+        };
+        self.deformations
+            .iter_mut()
+            .for_each(|d| place(&mut d.from_datum));
+        self.scan_quality
+            .iter_mut()
+            .for_each(|d| place(&mut d.from_datum));
+        for c in self.coverage.values_mut() {
+            c.holes.iter_mut().for_each(|h| place(&mut h.from_datum));
+        }
+        const NO_FRAMES: &str = "frame numbers are not given";
+        self.warnings.retain(|w| !w.starts_with(NO_FRAMES));
+        self.frame_numbering = numbering.map(|n| {
+            let mut spacings: Vec<f64> = self.webframe_spacings.clone();
+            spacings.sort_by(f64::total_cmp);
+            FrameNumberingInfo {
+                first_frame: n.first_frame,
+                frame_spacing_m: n.frame_spacing_m,
+                frames_per_webframe: spacings
+                    .get(spacings.len() / 2)
+                    .map(|s| (s / n.frame_spacing_m * 100.0).round() / 100.0),
+            }
+        });
+        if numbering.is_some() && first.is_none() {
+            self.warnings.push(format!(
+                "{NO_FRAMES}: they count from the aft-most webframe, measured from the aft \
+                 bulkhead, and {} was not found",
+                if self.webframes.is_empty() {
+                    "no webframe"
+                } else {
+                    "the aft bulkhead"
+                }
+            ));
+        }
+    }
+
     /// The deformations graded against `limits` instead (the page's limits inputs), by the
     /// pipeline's own rule, and in its order: beyond the limit first, then the deepest. A
     /// deformation on a surface no limit names keeps its grade.
@@ -184,6 +325,9 @@ pub struct WebframeInfo {
     /// Along `frame.x_axis` from the aft bulkhead's plane, m (`null` without it).
     #[serde(default)]
     pub x_from_aft_m: Option<f64>,
+    /// The ship's frame it stands at ("Fr. 62"), where the user gave the frame numbering.
+    #[serde(default)]
+    pub frame_number: Option<String>,
     pub plane: [f64; 4],
     pub inliers: usize,
     #[serde(default)]
@@ -229,7 +373,7 @@ pub struct UnconfirmedInfo {
 /// shell), up from the bottom's; `null` where that plate was not found (a warning says which).
 /// Two scans of one tank with other coverage give the same, which positions from the cloud's
 /// middle do not.
-#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
 pub struct FromDatum {
     #[serde(default)]
     pub x_from_aft_m: Option<f64>,
@@ -237,6 +381,10 @@ pub struct FromDatum {
     pub y_from_inner_m: Option<f64>,
     #[serde(default)]
     pub z_from_bottom_m: Option<f64>,
+    /// Along the tank in the ship's frames ("Fr. 64 + 0.35 m"), where the user gave the frame
+    /// numbering; else `null`.
+    #[serde(default)]
+    pub frame_number: Option<String>,
 }
 
 /// A position in the tank frame, as `webframes[].x` and `stringer_decks[].z`.
@@ -339,4 +487,28 @@ pub struct ScanQualityInfo {
     #[serde(flatten)]
     pub from_datum: FromDatum,
     pub location: String,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn frame_numbers_read_and_said_as_a_drawing_gives_them() {
+        let n: FrameNumbering = "62,0.97".parse().unwrap();
+        assert_eq!(n, "Fr. 62; 0.97 m".parse().unwrap());
+        assert_eq!(n.member(4.85), "Fr. 67");
+        assert_eq!(n.member(4.85 + 0.12), "Fr. 67 + 0.12 m");
+        assert_eq!(n.member(4.85 - 0.12), "Fr. 67 − 0.12 m");
+        assert_eq!(n.position(2.0 * 0.97 + 0.35), "Fr. 64 + 0.35 m");
+        assert_eq!(n.position(-0.5), "Fr. 61 + 0.47 m");
+        assert_eq!(n.position(0.0), "Fr. 62");
+        for bad in ["62", "62,0.97,3", "x,0.97", "62,970"] {
+            assert!(bad.parse::<FrameNumbering>().is_err(), "{bad}");
+        }
+        assert!("62,970"
+            .parse::<FrameNumbering>()
+            .unwrap_err()
+            .contains("in metres"));
+    }
 }

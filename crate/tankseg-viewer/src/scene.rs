@@ -566,6 +566,7 @@ mod tests {
                     id: String::new(),
                     x: wx,
                     x_from_aft_m: None,
+                    frame_number: None,
                     plane: plane(DVec3::X, DVec3::new(wx, 0.0, 0.0)),
                     inliers: 100,
                     confidence: Default::default(),
@@ -587,6 +588,7 @@ mod tests {
             coverage: Default::default(),
             scan_quality: Vec::new(),
             unconfirmed: Vec::new(),
+            frame_numbering: None,
             warnings: vec![],
             timings_ms: Default::default(),
         };
