@@ -5,7 +5,7 @@
 
 import { $, state, store } from './state.js';
 import { requestRender } from './view.js';
-import { baseName, csvText, download, fillRows } from './panel.js';
+import { baseName, csvText, download, fillRows, renderPanel } from './panel.js';
 
 export function loadLimits(page) {
   state.limits = JSON.parse(page.limit_table());
@@ -106,7 +106,7 @@ export function renderFindings() {
   const grade = (d) => (d.exceeds_limit ? 'out' : d.verifiable === false ? 'doubt' : 'ok');
   fill($('deformation-table'), defs, (d, i) => [
     String(i + 1),
-    { text: d.location, cls: 'where' },
+    { text: withFrame(d), cls: 'where' },
     fromDatum(d),
     { text: signedMm(d.depth_m), cls: grade(d) },
     d.depth_uncertainty_m ? mm(d.depth_uncertainty_m) : '—',
@@ -129,7 +129,7 @@ export function renderFindings() {
     return biggest ? { surface: h.key, centre: biggest.centre, radius_m: Math.sqrt(biggest.area_m2 / Math.PI) } : null;
   });
   const shown = all.slice(0, HOLES_LISTED);
-  fill($('hole-table'), shown, (h, i) => [String(i + 1), { text: h.location, cls: 'where' }, fromDatum(h), h.area_m2.toFixed(1)],
+  fill($('hole-table'), shown, (h, i) => [String(i + 1), { text: withFrame(h), cls: 'where' }, fromDatum(h), h.area_m2.toFixed(1)],
     (h) => ({ surface: h.surface, centre: h.centre, radius_m: Math.sqrt(h.area_m2 / Math.PI) }));
   const q = r.scan_quality;
   $('quality-count').textContent = `(${q.length})`;
@@ -142,6 +142,11 @@ export function renderFindings() {
     return li;
   }));
   $('save-findings').disabled = false;
+}
+
+/// A finding's place in words, with its frame where the drawing's numbering is given.
+function withFrame(f) {
+  return f.frame_number ? `${f.location} (${f.frame_number})` : f.location;
 }
 
 /// Where a finding lies from the structure: "12.35 · 1.20 · 5.40" (— where a datum plate was not
@@ -180,6 +185,15 @@ function findingsCsv() {
 
 /// The limits' inputs (remembered between visits) and the deviation legend's scale.
 export function bindFindings() {
+  // The drawing's frame numbering names the result's webframes and places its findings.
+  const frames = $('cad-frames');
+  frames.value = store.get('cad-frames', '');
+  frames.oninput = () => {
+    store.set('cad-frames', frames.value);
+    applyFrames();
+    renderPanel();
+    renderFindings();
+  };
   $('limit-inputs').replaceChildren(...state.limits.map((l) => {
     const label = document.createElement('label');
     label.textContent = l.name;
@@ -214,3 +228,18 @@ function applyDeviationScale() {
   state.viewer.set_deviation_scale_mm(scale);
   requestRender();
 }
+
+/// The drawing's frame numbering onto the result shown; what cannot be meant is said beside it.
+export function applyFrames() {
+  if (!state.result || state.readOnly) return;
+  const error = $('frames-error');
+  try {
+    state.viewer.number_frames($('cad-frames').value);
+    error.hidden = true;
+  } catch (e) {
+    state.viewer.number_frames('');
+    error.textContent = e.message;
+    error.hidden = false;
+  }
+}
+

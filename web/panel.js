@@ -47,8 +47,9 @@ export function renderPanel() {
   $('side-note').textContent = `Segmented as a ${r.input.side} tank. The side decides which long wall is the outer side shell and where the hopper is, and so which end is fore: a wrong side swaps fore and aft, and the two sides.`;
 
   const rows = spacingRows(r);
+  const frames = { webframe: r.webframes.map((w) => w.frame_number), stringer: [] };
   const tableRow = (row) => [
-    String(row.index + 1),
+    frames[row.kind][row.index] ? `${row.index + 1} · ${frames[row.kind][row.index]}` : String(row.index + 1),
     row.position.toFixed(3),
     row.index ? `${state.spacingSymbols[row.kind]}${row.index} ${row.spacing.toFixed(3)}` : '',
     row.deviation == null ? '' : { text: `${row.deviation >= 0 ? '+' : ''}${row.deviation.toFixed(3)}`, cls: row.out ? 'out' : 'ok' },

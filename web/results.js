@@ -5,7 +5,7 @@
 import { $, state, setResult, setStatus, showError, showNotice } from './state.js';
 import { applyColouring, renderLabels, requestRender } from './view.js';
 import { drawingValuesFor, renderLegend, renderPanel } from './panel.js';
-import { renderFindings } from './findings.js';
+import { applyFrames, renderFindings } from './findings.js';
 
 /// The worker's result message: the viewer takes the cloud and the report, the page shows it.
 export function onResult(m) {
@@ -50,6 +50,7 @@ export function show(r) {
   applyColouring();
   showNotice('');
   setStatus('done');
+  applyFrames();
   renderLabels();
   renderPanel();
   renderFindings();

@@ -291,6 +291,27 @@ test('drawing values flag deviations in the tables and the view; report.json, cu
   await settle(page);
 });
 
+test('the drawing\'s frame numbering names the webframes and places the findings in frames; one that is none is said', async () => {
+  const { page } = app;
+  await page.fill('#cad-frames', '62, 0.97');
+  const rows = await tableRows(page, 'webframe-table');
+  assert.deepEqual(rows.map((r) => r[0]), ['1 · Fr. 62', '2 · Fr. 67', '3 · Fr. 72', '4 · Fr. 77', '5 · Fr. 82']);
+  const report = await page.evaluate(() => window.tankseg.result.report);
+  assert.deepEqual(report.frame_numbering, { first_frame: 62, frame_spacing_m: 0.97, frames_per_webframe: 5 });
+  const where = (await tableRows(page, 'deformation-table')).map((r) => r[1]);
+  assert.equal(where.length, report.deformations.length);
+  report.deformations.forEach((d, i) => {
+    assert.match(d.frame_number, /^Fr\. \d+( \+ \d\.\d\d m)?$/);
+    assert.equal(where[i], `${d.location} (${d.frame_number})`);
+  });
+  await page.fill('#cad-frames', '62');
+  assert.match(await page.textContent('#frames-error'), /give the first webframe's frame number and the frame spacing in metres/);
+  assert.equal((await tableRows(page, 'webframe-table'))[0][0], '1');
+  await page.fill('#cad-frames', '');
+  assert.equal(await page.isHidden('#frames-error'), true);
+  assert.equal(await page.evaluate(() => window.tankseg.result.report.frame_numbering), null);
+});
+
 test('a thinly seen top deck is found and shown doubtful, as the CLI says; the demo tank has no doubtful member', async () => {
   const { page } = app;
   const doubtfulCells = (id) => page.$$eval(`#${id} tbody tr td:last-child`, (tds) => tds.map((td) => [td.textContent, td.className, td.title]));

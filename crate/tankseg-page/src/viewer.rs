@@ -258,6 +258,22 @@ impl Viewer {
         Ok(())
     }
 
+    /// Names the result's webframes by the ship's frames and places its findings in them, from
+    /// the drawing's "62, 0.97" (the aft-most webframe's frame, the frame spacing in metres);
+    /// empty clears them. A numbering that is none is an error saying what is wanted.
+    pub fn number_frames(&mut self, text: &str) -> Result<(), JsError> {
+        let numbering: Option<tankseg_core::report::FrameNumbering> = match text.trim() {
+            "" => None,
+            t => Some(t.parse().map_err(|e: String| JsError::new(&e))?),
+        };
+        let scene = self
+            .scene
+            .as_mut()
+            .ok_or_else(|| JsError::new("no segmented cloud: segment a scan first"))?;
+        scene.number_frames(numbering.as_ref());
+        Ok(())
+    }
+
     /// A results bundle (docs/bundle-format.md) of the result shown, decimated to `budget`
     /// points, carrying its report; `meta_json` is the rest of its metadata (info, drawing values,
     /// view) as the page has it.

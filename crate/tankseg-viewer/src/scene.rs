@@ -259,6 +259,11 @@ impl Scene {
         self.report.regrade(limits);
     }
 
+    /// Positions along the tank in the ship's frames too ([`Report::number_frames`]).
+    pub fn number_frames(&mut self, numbering: Option<&tankseg_core::report::FrameNumbering>) {
+        self.report.number_frames(numbering);
+    }
+
     /// The tank frame in local coordinates.
     pub fn frame(&self) -> &TankFrame {
         &self.frame
