@@ -133,7 +133,7 @@ pub struct RunArgs {
     /// The ship's frame numbering, from the drawing: the aft-most webframe's frame number and the
     /// frame spacing in metres (e.g. 62,0.97); positions along the tank are then also given as
     /// "Fr. 64 + 0.35 m" and webframes named by their frame.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub frames: Option<tankseg_core::report::FrameNumbering>,
 }
 

@@ -364,6 +364,32 @@ fn frames_name_the_webframes_and_place_the_findings() {
             "{said}: {at} against {from_first}"
         );
     }
+    // Frames aft of frame 0 are numbered too; a frame spacing the webframes do not stand on
+    // is said (a helper's hunt: 0.48 frames per webframe, silently).
+    let out = tankseg(&[
+        "segment",
+        &p("tank.ply"),
+        "--side",
+        "port",
+        "--frames",
+        "-5,0.97",
+    ]);
+    assert!(
+        out.contains("frames:       Fr. -5, Fr. 0, Fr. 5, Fr. 10, Fr. 15"),
+        "{out}"
+    );
+    let out = tankseg(&[
+        "segment",
+        &p("tank.ply"),
+        "--side",
+        "port",
+        "--frames",
+        "62,10",
+    ]);
+    assert!(
+        out.contains("frame numbers may be wrong: the webframes stand 4.85 m apart, 0.4"),
+        "{out}"
+    );
     let o = Command::new(env!("CARGO_BIN_EXE_tankseg"))
         .args([
             "segment",

@@ -84,33 +84,32 @@ impl std::str::FromStr for FrameNumbering {
 
 impl FrameNumbering {
     /// "Fr. 64 + 0.35 m" for a position `from_first_m` along the tank from the first webframe:
-    /// the frame at or aft of it, and how far fore of that frame it lies.
-    pub fn position(&self, from_first_m: f64) -> String {
+    /// the frame at or aft of it, and how far fore of that frame it lies, to the centimetre
+    /// (within `snap_m` of a frame, that frame alone).
+    fn words(&self, from_first_m: f64, snap_m: f64) -> String {
         let s = self.frame_spacing_m;
-        let n = (from_first_m / s + 1e-6).floor();
-        let rest = from_first_m - n * s;
+        let mut n = (from_first_m / s).floor();
+        let mut rest = from_first_m - n * s;
+        if s - rest < snap_m {
+            n += 1.0;
+            rest -= s;
+        }
         let frame = self.first_frame as i64 + n as i64;
-        match rest < 0.005 {
+        let cm = (rest * 100.0).round() / 100.0;
+        match rest.abs() < snap_m || cm == 0.0 {
             true => format!("Fr. {frame}"),
-            false => format!("Fr. {frame} + {rest:.2} m"),
+            false => format!("Fr. {frame} + {cm:.2} m"),
         }
     }
 
-    /// A webframe's frame: the nearest, with how far off it stands where that is more than
-    /// 5 cm ("Fr. 67 − 0.12 m").
+    /// Any position along the tank.
+    pub fn position(&self, from_first_m: f64) -> String {
+        self.words(from_first_m, 0.005)
+    }
+
+    /// A webframe: the frame it stands at, within the 5 cm a scan and a drawing differ by.
     pub fn member(&self, from_first_m: f64) -> String {
-        let s = self.frame_spacing_m;
-        let n = (from_first_m / s).round();
-        let off = from_first_m - n * s;
-        let frame = self.first_frame as i64 + n as i64;
-        match off.abs() < 0.05 {
-            true => format!("Fr. {frame}"),
-            false => format!(
-                "Fr. {frame} {} {:.2} m",
-                if off > 0.0 { '+' } else { '−' },
-                off.abs()
-            ),
-        }
+        self.words(from_first_m, 0.05)
     }
 }
 
@@ -130,50 +129,53 @@ impl Report {
     /// `numbering.first_frame`; `None` clears them. Without that webframe, or without the aft
     /// bulkhead the positions are measured from, there is nothing to count from: said.
     pub fn number_frames(&mut self, numbering: Option<&FrameNumbering>) {
-        let first = self.webframes.first().and_then(|w| w.x_from_aft_m);
+        // Counted in the tank frame from the aft-most webframe: no other plate is needed.
+        let first = self.webframes.first().map(|w| w.x);
         let numbered = numbering.zip(first);
         for w in &mut self.webframes {
-            w.frame_number = numbered
-                .zip(w.x_from_aft_m)
-                .map(|((n, x0), x)| n.member(x - x0));
+            w.frame_number = numbered.map(|(n, x0)| n.member(w.x - x0));
         }
-        let place = |f: &mut FromDatum| {
-            f.frame_number = numbered
-                .zip(f.x_from_aft_m)
-                .map(|((n, x0), x)| n.position(x - x0));
+        let place = |f: &mut FromDatum, x: f64| {
+            f.frame_number = numbered.map(|(n, x0)| n.position(x - x0));
         };
-        self.deformations
-            .iter_mut()
-            .for_each(|d| place(&mut d.from_datum));
-        self.scan_quality
-            .iter_mut()
-            .for_each(|d| place(&mut d.from_datum));
-        for c in self.coverage.values_mut() {
-            c.holes.iter_mut().for_each(|h| place(&mut h.from_datum));
+        for d in &mut self.deformations {
+            place(&mut d.from_datum, d.tank_position.x_m);
         }
-        const NO_FRAMES: &str = "frame numbers are not given";
-        self.warnings.retain(|w| !w.starts_with(NO_FRAMES));
-        self.frame_numbering = numbering.map(|n| {
-            let mut spacings: Vec<f64> = self.webframe_spacings.clone();
-            spacings.sort_by(f64::total_cmp);
-            FrameNumberingInfo {
-                first_frame: n.first_frame,
-                frame_spacing_m: n.frame_spacing_m,
-                frames_per_webframe: spacings
-                    .get(spacings.len() / 2)
-                    .map(|s| (s / n.frame_spacing_m * 100.0).round() / 100.0),
+        for d in &mut self.scan_quality {
+            place(&mut d.from_datum, d.tank_position.x_m);
+        }
+        for c in self.coverage.values_mut() {
+            for h in &mut c.holes {
+                place(&mut h.from_datum, h.tank_position.x_m);
             }
+        }
+        const NO_FRAMES: &str = "frame numbers";
+        self.warnings.retain(|w| !w.starts_with(NO_FRAMES));
+        let mut spacings: Vec<f64> = self.webframe_spacings.clone();
+        spacings.sort_by(f64::total_cmp);
+        let median = spacings.get(spacings.len() / 2).copied();
+        self.frame_numbering = numbering.map(|n| FrameNumberingInfo {
+            first_frame: n.first_frame,
+            frame_spacing_m: n.frame_spacing_m,
+            frames_per_webframe: median.map(|s| (s / n.frame_spacing_m * 100.0).round() / 100.0),
         });
-        if numbering.is_some() && first.is_none() {
+        let Some(n) = numbering else { return };
+        if first.is_none() {
             self.warnings.push(format!(
-                "{NO_FRAMES}: they count from the aft-most webframe, measured from the aft \
-                 bulkhead, and {} was not found",
-                if self.webframes.is_empty() {
-                    "no webframe"
-                } else {
-                    "the aft bulkhead"
-                }
+                "{NO_FRAMES} are not given: they count from the aft-most webframe, and none was \
+                 found"
             ));
+        } else if let Some(s) = median {
+            // Web frames stand on frames: a spacing in a fraction of frames is a wrong frame
+            // spacing (or a webframe missed).
+            let frames = s / n.frame_spacing_m;
+            if (frames - frames.round()).abs() > 0.1 || frames.round() < 1.0 {
+                self.warnings.push(format!(
+                    "{NO_FRAMES} may be wrong: the webframes stand {s:.2} m apart, {frames:.2} \
+                     frames of {} m, where web frames stand on frames: check the frame spacing",
+                    n.frame_spacing_m
+                ));
+            }
         }
     }
 
@@ -498,11 +500,17 @@ mod tests {
         let n: FrameNumbering = "62,0.97".parse().unwrap();
         assert_eq!(n, "Fr. 62; 0.97 m".parse().unwrap());
         assert_eq!(n.member(4.85), "Fr. 67");
+        assert_eq!(n.member(4.85 - 0.03), "Fr. 67");
         assert_eq!(n.member(4.85 + 0.12), "Fr. 67 + 0.12 m");
-        assert_eq!(n.member(4.85 - 0.12), "Fr. 67 − 0.12 m");
+        // Webframes and findings read alike: the frame at or aft, and how far fore of it.
+        assert_eq!(n.member(4.85 - 0.12), "Fr. 66 + 0.85 m");
         assert_eq!(n.position(2.0 * 0.97 + 0.35), "Fr. 64 + 0.35 m");
         assert_eq!(n.position(-0.5), "Fr. 61 + 0.47 m");
         assert_eq!(n.position(0.0), "Fr. 62");
+        // 3 mm aft of a frame is that frame, not the one before plus a whole spacing (a
+        // helper's hunt: "Fr. 61 + 0.97 m").
+        assert_eq!(n.position(-0.003), "Fr. 62");
+        assert_eq!(n.position(-0.006), "Fr. 61 + 0.96 m");
         for bad in ["62", "62,0.97,3", "x,0.97", "62,970"] {
             assert!(bad.parse::<FrameNumbering>().is_err(), "{bad}");
         }
