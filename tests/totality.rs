@@ -79,19 +79,7 @@ fn clouds_that_are_not_tanks_get_a_clear_error() {
 fn random_tanks_with_harmless_changes_are_found_whole() {
     let mut wrong = Vec::new();
     for seed in 0..6u64 {
-        let layout = random_layout(seed);
-        let params = ScanParams {
-            points: 700_000,
-            seed,
-            random_pose: true,
-            ..Default::default()
-        };
-        let side = if seed % 2 == 0 {
-            Side::Port
-        } else {
-            Side::Starboard
-        };
-        let scan = tankseg_synth::generate(&layout, &params, side).unwrap();
+        let (scan, side) = random_tank(seed, seed, 700_000);
         let far = 10f32.powi(2 + 2 * seed as i32);
         let change = Perturbation {
             yaw_deg: 47.0 * seed as f32,
@@ -118,6 +106,24 @@ fn random_tanks_with_harmless_changes_are_found_whole() {
         }
     }
     assert!(wrong.is_empty(), "{wrong:#?}");
+}
+
+/// A random layout (`random_layout(layout_seed)`) scanned at a random pose with `points` from
+/// `seed`, port for even seeds, starboard for odd ones.
+fn random_tank(layout_seed: u64, seed: u64, points: usize) -> (tankseg_synth::SynthScan, Side) {
+    let params = ScanParams {
+        points,
+        seed,
+        random_pose: true,
+        ..Default::default()
+    };
+    let side = if seed % 2 == 0 {
+        Side::Port
+    } else {
+        Side::Starboard
+    };
+    let scan = tankseg_synth::generate(&random_layout(layout_seed), &params, side).unwrap();
+    (scan, side)
 }
 
 /// A short pass of the pipeline's fuzz target: small tanks tilted, in other units, cropped,
@@ -466,19 +472,7 @@ fn a_scan_in_another_unit_is_converted_and_says_so() {
 fn random_tanks_in_other_units_are_found_whole() {
     let mut wrong = Vec::new();
     for seed in 0..4u64 {
-        let layout = random_layout(seed + 20);
-        let params = ScanParams {
-            points: 400_000,
-            seed,
-            random_pose: true,
-            ..Default::default()
-        };
-        let side = if seed % 2 == 0 {
-            Side::Port
-        } else {
-            Side::Starboard
-        };
-        let scan = tankseg_synth::generate(&layout, &params, side).unwrap();
+        let (scan, side) = random_tank(seed + 20, seed, 400_000);
         let units = [
             tankseg_core::Units::Feet,
             tankseg_core::Units::Millimetres,
