@@ -117,7 +117,7 @@ fn random_tank(layout_seed: u64, seed: u64, points: usize) -> (tankseg_synth::Sy
         random_pose: true,
         ..Default::default()
     };
-    let side = if seed % 2 == 0 {
+    let side = if seed.is_multiple_of(2) {
         Side::Port
     } else {
         Side::Starboard
