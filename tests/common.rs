@@ -162,6 +162,153 @@ pub fn check_instances(case: &Case) {
     }
 }
 
+/// Each hull plate's stiffeners against the truth, where the plate is found: of the stiffeners the
+/// scan sees (with 30 % of its plate's typical points, not lying against a stringer deck's plate)
+/// 80 % (all but one on a small plate) found with their number within 0.05 m, and 70 % confidently (those beside a stringer deck
+/// are doubted); each one found with confidence ≥ 0.5 a true one, its number and position within
+/// 0.02 m of the truth (and the scan's drift), its points' instance IoU ≥ 0.5, its spacing to the
+/// next within 0.02 m, and 90 % of those within 0.01 m (and half the drift); what is found and matches nothing doubted
+/// (below 0.5).
+pub fn check_stiffeners(case: &Case, tol: &Tolerances) {
+    use std::collections::HashMap;
+    let (r, t, scan) = (&case.report, &case.scan.truth, &case.scan);
+    let (labels, instances) = (&case.seg.labels.label, &case.seg.labels.instance);
+    let code = Class::Stiffener.code();
+    let (mut truth_n, mut found_n, mut both) = (HashMap::new(), HashMap::new(), HashMap::new());
+    for k in 0..labels.len() {
+        let ti = (scan.labels[k] == code).then_some(scan.instances[k]);
+        let fi = (labels[k] == code).then_some(instances[k]);
+        if let Some(i) = ti {
+            *truth_n.entry(i).or_insert(0usize) += 1;
+        }
+        if let Some(i) = fi {
+            *found_n.entry(i).or_insert(0usize) += 1;
+        }
+        if let (Some(a), Some(b)) = (ti, fi) {
+            *both.entry((a, b)).or_insert(0usize) += 1;
+        }
+    }
+    let levels = t.layout.stringer_levels();
+    // The scan's drift moves a stiffener seen early against one seen late.
+    let drift = t.scan.drift.translation_m as f64;
+    let position_tol = tol.stiffener_m + drift;
+    for plate in HullSurface::ALL {
+        let key = plate.key();
+        if r.hull[&plate].is_none() {
+            continue;
+        }
+        let truth: Vec<_> = t.stiffeners.iter().filter(|s| s.plate == key).collect();
+        let instance = |n: u16| 1000 * plate.class().code() as u16 + n;
+        let points = |n: u16| truth_n.get(&instance(n)).copied().unwrap_or(0);
+        let mut counts: Vec<usize> = truth.iter().map(|s| points(s.number)).collect();
+        counts.sort_unstable();
+        let typical = counts.get(counts.len() / 2).copied().unwrap_or(0);
+        let on_wall = matches!(plate, HullSurface::OuterSideShell | HullSurface::InnerSide);
+        let seen = |s: &tankseg_synth::StiffenerTruth| {
+            points(s.number) as f64 >= 0.3 * typical as f64
+                && !(on_wall
+                    && levels
+                        .iter()
+                        .any(|&z| (z as f64 - s.position_m).abs() < 0.15))
+        };
+        let found: Vec<_> = r.stiffeners.iter().filter(|s| s.plate == plate).collect();
+        let listing = || {
+            let f: Vec<_> = found
+                .iter()
+                .map(|s| (s.number, s.position_m, s.confidence.value))
+                .collect();
+            let tr: Vec<_> = truth
+                .iter()
+                .map(|s| (s.number, (s.position_m * 1e3).round() / 1e3))
+                .collect();
+            format!("{key}: found {f:?}\n truth {tr:?}")
+        };
+        // Numbers count from the first stiffener found: where the plate's first ones were not,
+        // the truth's numbers run ahead by as many.
+        let lead = truth
+            .iter()
+            .take_while(|s| {
+                !found
+                    .iter()
+                    .any(|f| (f.position_m - s.position_m).abs() <= 0.05)
+            })
+            .count() as u16;
+        let matching = |f: &tankseg_core::report::StiffenerInfo, tol: f64| {
+            truth
+                .iter()
+                .find(|s| s.number == f.number + lead && (s.position_m - f.position_m).abs() <= tol)
+        };
+        let (mut confident, mut matched) = (0, 0);
+        let required: Vec<_> = truth.iter().filter(|s| seen(s)).collect();
+        for s in &required {
+            let f = found.iter().find(|f| {
+                f.number + lead == s.number && (f.position_m - s.position_m).abs() <= 0.05
+            });
+            matched += f.is_some() as usize;
+            confident += f.is_some_and(|f| f.confidence.value >= 0.5) as usize;
+        }
+        assert!(
+            matched as f64 >= (0.8 * required.len() as f64).min(required.len() as f64 - 1.0),
+            "{matched} of {} stiffeners found with their number\n{}",
+            required.len(),
+            listing()
+        );
+        assert!(
+            confident as f64 >= 0.7 * required.len() as f64,
+            "{confident} of {} stiffeners found confidently\n{}",
+            required.len(),
+            listing()
+        );
+        let (mut spacings, mut within_cm) = (0, 0);
+        for (k, f) in found.iter().enumerate() {
+            if f.confidence.value < 0.5 {
+                continue;
+            }
+            let m = matching(f, position_tol);
+            assert!(
+                m.is_some(),
+                "{} at {} m is none of the truth's (within {position_tol} m), confidence {:?}\n{}",
+                f.id,
+                f.position_m,
+                f.confidence,
+                listing()
+            );
+            let (ti, fi) = (instance(f.number + lead), instance(f.number));
+            let (a, b, i) = (
+                truth_n.get(&ti).copied().unwrap_or(0),
+                found_n.get(&fi).copied().unwrap_or(0),
+                both.get(&(ti, fi)).copied().unwrap_or(0),
+            );
+            let iou = i as f64 / (a + b - i).max(1) as f64;
+            assert!(
+                iou >= 0.5,
+                "{}: instance IoU {iou:.2} ({a} true, {b} found)",
+                f.id
+            );
+            let next = found
+                .get(k + 1)
+                .filter(|n| n.number == f.number + 1 && n.confidence.value >= 0.5);
+            if let (Some(n), Some(tn)) = (next, next.and_then(|n| matching(n, position_tol))) {
+                let e = (n.position_m - f.position_m) - (tn.position_m - m.unwrap().position_m);
+                spacings += 1;
+                within_cm += (e.abs() <= 0.01 + 0.5 * drift) as usize;
+                assert!(
+                    e.abs() <= 0.02 + 0.5 * drift,
+                    "{} to {}: spacing off by {e:.4} m\n{}",
+                    f.id,
+                    n.id,
+                    listing()
+                );
+            }
+        }
+        assert!(
+            within_cm as f64 >= 0.9 * spacings as f64,
+            "{key}: {within_cm} of {spacings} spacings within 0.01 m\n{}",
+            listing()
+        );
+    }
+}
+
 /// Largest |found − true| over consecutive spacings; panics if the counts differ.
 pub fn spacing_error(found: &[f64], truth: &[f64], what: &str) -> f64 {
     assert_eq!(
@@ -272,6 +419,8 @@ pub struct Tolerances {
     pub plate_iou: f64,
     pub deck_iou: f64,
     pub stiffener_iou: f64,
+    /// Stiffener positions against the truth (beyond the drift), m ([`check_stiffeners`]).
+    pub stiffener_m: f64,
 }
 
 impl Tolerances {
@@ -287,6 +436,7 @@ impl Tolerances {
         plate_iou: 0.92,
         deck_iou: 0.85,
         stiffener_iou: 0.78,
+        stiffener_m: 0.02,
     };
 }
 
@@ -345,6 +495,7 @@ pub fn check(case: &Case, tol: Tolerances) {
         "stringer deck position error {sp:.4} m"
     );
     check_instances(case);
+    check_stiffeners(case, &tol);
     // The contract's other structure (brackets under the decks, the knuckle shelf) is not a
     // deck's face plate: the brackets stand square to the deck, but away from its free edge.
     let (pred, truth) = (&case.seg.labels.label, &case.scan.labels);

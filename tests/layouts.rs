@@ -138,7 +138,13 @@ fn other_stiffeners() {
             stiffener_spacing_m: spacing,
             ..Default::default()
         };
-        check_layout(layout, seed, Side::Port);
+        // Webs 0.15 m deep blend with their flanges and plate in the normals: seen from the
+        // drone's side, their traces lean 2–3 cm toward it.
+        let tol = Tolerances {
+            stiffener_m: if depth < 0.2 { 0.03 } else { 0.02 },
+            ..Tolerances::REALISTIC
+        };
+        check(&run(&layout, &params(1_200_000, seed), Side::Port), tol);
     }
 }
 

@@ -33,7 +33,7 @@ impl Default for Confidence {
 }
 
 impl Confidence {
-    fn doubt(&mut self, factor: f32, why: String) {
+    pub(crate) fn doubt(&mut self, factor: f32, why: String) {
         self.value *= factor;
         self.doubts.push(why);
     }

@@ -8,6 +8,7 @@
 pub mod class;
 pub mod confidence;
 pub mod config;
+pub mod datum;
 pub mod dbscan;
 pub mod error;
 pub mod footprint;
@@ -22,6 +23,7 @@ pub mod ransac;
 pub mod report;
 pub mod stages;
 pub mod stiffener_webs;
+pub mod stiffeners;
 pub mod tank;
 #[cfg(test)]
 pub(crate) mod testing;

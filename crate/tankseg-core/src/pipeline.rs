@@ -2,24 +2,24 @@
 
 use crate::confidence::{self, Assessment};
 use crate::config::Config;
+use crate::datum::{round_mm, Datum};
 use crate::error::Result;
-use crate::geometry::Plane;
 use crate::progress::{Progress, Stage};
 use crate::report::{
-    CoverageInfo, DeformationInfo, FrameInfo, FromDatum, HoleInfo, InputInfo, PlaneInfo, Report,
-    ScanQualityInfo, StringerInfo, TankPosition, UnconfirmedInfo, WebframeInfo,
+    CoverageInfo, DeformationInfo, FrameInfo, HoleInfo, InputInfo, PlaneInfo, Report,
+    ScanQualityInfo, StiffenerInfo, StringerInfo, TankPosition, UnconfirmedInfo, WebframeInfo,
 };
 use crate::stages::findings::{self, Findings};
 use crate::stages::labels::{self, Labeller, Labels};
 use crate::stages::preprocess::Preprocessed;
 use crate::stages::units::{self, Choice};
 use crate::stages::{frame, hopper, hull, preprocess, sample, stringers, up, webframes, Context};
+use crate::stiffeners::{self, Stiffener};
 use crate::tank::{
     Axis, Cloud, Hull, HullSurface, Side, StringerDeck, Surface, TankCloud, TankFrame, Units,
     Webframe,
 };
 use crate::Class;
-use glam::Vec3;
 use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::time::Duration;
@@ -38,6 +38,8 @@ pub struct Segmentation {
     pub hull: Hull,
     pub webframes: Vec<Webframe>,
     pub stringer_decks: Vec<StringerDeck>,
+    /// Every hull plate's stiffeners, plate by plate, by number ([`crate::stiffeners`]).
+    pub stiffeners: Vec<Stiffener>,
     pub labels: Labels,
     pub findings: Findings,
     /// How far each member found can be relied on, and what was not confirmed.
@@ -191,6 +193,7 @@ pub fn segment(
         hull: s.hull,
         webframes: s.webframes,
         stringer_decks: s.decks,
+        stiffeners: std::mem::take(&mut s.labeller.stiffeners),
         labels,
         findings,
         assessment: s.assessment,
@@ -253,6 +256,25 @@ impl Segmentation {
                 level_of_detection_m: d.level_of_detection_m as f64,
                 depth_uncertainty_m: d.depth_uncertainty_m as f64,
                 cut_off: d.cut_off,
+            })
+            .collect()
+    }
+
+    fn stiffeners_report(&self) -> Vec<StiffenerInfo> {
+        let spacings = stiffeners::spacings_to_next(&self.stiffeners);
+        self.stiffeners
+            .iter()
+            .zip(spacings)
+            .map(|(s, to_next)| StiffenerInfo {
+                id: s.id(),
+                plate: s.plate,
+                number: s.number,
+                instance: s.instance(),
+                position_m: round_mm(s.position_m),
+                measured_from: s.from,
+                spacing_to_next_m: to_next.map(round_mm),
+                points: s.points as usize,
+                confidence: (&s.confidence).into(),
             })
             .collect()
     }
@@ -415,92 +437,7 @@ impl<'a> Stages<'a> {
     }
 }
 
-/// Where positions are measured from in the ship's terms (the contract's datum): the aft
-/// bulkhead (along the tank), the inner side (across, + toward the outer side shell) and the
-/// bottom (up), as found, in the tank frame.
-struct Datum {
-    aft: Option<Plane>,
-    inner: Option<Plane>,
-    bottom: Option<Plane>,
-    /// +1 where the outer side shell lies on the tank frame's +y side (a port tank), else −1.
-    outward: f32,
-}
-
-/// Millimetres are what a drawing gives.
-fn round_mm(v: f32) -> f64 {
-    (v as f64 * 1000.0).round() / 1000.0
-}
-
-impl Datum {
-    /// How far `p` lies from `plane` along tank axis `axis`, measured at `p`'s other coordinates.
-    fn along(plane: &Option<Plane>, axis: usize, p: Vec3) -> Option<f32> {
-        let plane = plane.as_ref()?;
-        let n = plane.normal;
-        let on_plane = -(plane.d + n.dot(p) - n[axis] * p[axis]) / n[axis];
-        Some(p[axis] - on_plane).filter(|v| v.is_finite())
-    }
-
-    /// The aft bulkhead's and the bottom's crossing of the frame's axes (webframes and stringer
-    /// decks are planes: their positions are read there too).
-    fn aft_x(&self) -> Option<f32> {
-        Self::along(&self.aft, 0, Vec3::ZERO).map(|v| -v)
-    }
-
-    fn bottom_z(&self) -> Option<f32> {
-        Self::along(&self.bottom, 2, Vec3::ZERO).map(|v| -v)
-    }
-
-    /// A finding's position from the structure.
-    fn at(&self, p: Vec3) -> FromDatum {
-        FromDatum {
-            x_from_aft_m: Self::along(&self.aft, 0, p).map(round_mm),
-            y_from_inner_m: Self::along(&self.inner, 1, p).map(|v| round_mm(v * self.outward)),
-            z_from_bottom_m: Self::along(&self.bottom, 2, p).map(round_mm),
-            frame_number: None,
-        }
-    }
-
-    /// The warnings for a datum missing where positions need it.
-    fn missing(&self, along: bool, across: bool, up: bool) -> Vec<String> {
-        let mut out = Vec::new();
-        if along && self.aft.is_none() {
-            out.push(
-                "positions along the tank are not given from the aft bulkhead (x_from_aft_m is \
-                 null): it was not found"
-                    .to_string(),
-            );
-        }
-        if across && self.inner.is_none() {
-            out.push(
-                "positions across the tank are not given from the inner side (y_from_inner_m is \
-                 null): it was not found"
-                    .to_string(),
-            );
-        }
-        if up && self.bottom.is_none() {
-            out.push(
-                "heights are not given from the bottom (z_from_bottom_m is null): it was not found"
-                    .to_string(),
-            );
-        }
-        out
-    }
-}
-
 impl Segmentation {
-    fn datum(&self) -> Datum {
-        let plane = |h: HullSurface| self.hull.get(h).map(|s| s.plane);
-        Datum {
-            aft: plane(HullSurface::AftBulkhead),
-            inner: plane(HullSurface::InnerSide),
-            bottom: plane(HullSurface::Bottom),
-            outward: match self.side {
-                Side::Port => 1.0,
-                Side::Starboard => -1.0,
-            },
-        }
-    }
-
     pub fn webframe_spacings(&self) -> Vec<f64> {
         self.webframes
             .windows(2)
@@ -537,7 +474,7 @@ impl Segmentation {
                 (h, info)
             })
             .collect();
-        let datum = self.datum();
+        let datum = Datum::of(&self.hull, self.side);
         let from_aft = |x: f32| datum.aft_x().map(|a| round_mm(x - a));
         let from_bottom = |z: f32| datum.bottom_z().map(|b| round_mm(z - b));
         let mut warnings = self.warnings.clone();
@@ -607,6 +544,7 @@ impl Segmentation {
                 })
                 .collect(),
             stringer_spacings: self.stringer_spacings(),
+            stiffeners: self.stiffeners_report(),
             deformations: self.deformations_report(&datum),
             coverage: self.coverage_report(&datum),
             scan_quality: self.scan_quality_report(&datum),

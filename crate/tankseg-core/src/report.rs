@@ -16,6 +16,10 @@ pub struct Report {
     pub webframe_spacings: Vec<f64>,
     pub stringer_decks: Vec<StringerInfo>,
     pub stringer_spacings: Vec<f64>,
+    /// Each hull plate's stiffeners as members, plate by plate, by number (reports written
+    /// before them: none).
+    #[serde(default)]
+    pub stiffeners: Vec<StiffenerInfo>,
     /// Beyond the limit first, then deepest first (the contract's "Deformations and coverage";
     /// reports written before it read as empty).
     #[serde(default)]
@@ -349,6 +353,29 @@ pub struct StringerInfo {
     pub plane: [f64; 4],
     pub inliers: usize,
     #[serde(default)]
+    pub confidence: ConfidenceInfo,
+}
+
+/// A stiffener on a hull plate (the contract's `stiffeners`).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct StiffenerInfo {
+    /// `stiffener:inner_side:12`.
+    pub id: String,
+    /// The hull plate it stiffens.
+    pub plate: HullSurface,
+    /// 1-based, per plate: side walls, hopper and bulkhead horizontals from the bottom up; deck
+    /// and bottom longitudinals and bulkhead verticals from the inner side outward.
+    pub number: u16,
+    /// Its points' `instance` in the labels: 1000 × the plate's label code + number.
+    pub instance: u16,
+    /// Along the plate's numbering axis from `measured_from`'s plane (from the plate's first
+    /// stiffener where that is `null`: the datum plate was not found), m.
+    pub position_m: f64,
+    pub measured_from: Option<HullSurface>,
+    /// To the next stiffener found on the plate (`null` for its last), m.
+    pub spacing_to_next_m: Option<f64>,
+    /// Web points its position was taken from.
+    pub points: usize,
     pub confidence: ConfidenceInfo,
 }
 

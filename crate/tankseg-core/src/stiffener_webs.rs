@@ -30,8 +30,9 @@ pub struct StiffenerWebs {
 struct Direction {
     /// The webs' normal in the plate's coordinates (the traces run square to it).
     across: Vec2,
-    /// Mean offset (along `across`) of the web points in each strip, keyed by (across, along) index.
-    traces: HashMap<(i32, i32), f32>,
+    /// Mean offset (along `across`) of the web points in each strip, keyed by (across, along)
+    /// index, and their number.
+    traces: HashMap<(i32, i32), (f32, u32)>,
 }
 
 /// Web points of one plate (on a stiffener, above the plate's band, normal square to the plate), in
@@ -193,7 +194,6 @@ impl WebSamples {
                             .or_insert((offset, n));
                     }
                 }
-                let traces = traces.into_iter().map(|(k, (o, _))| (k, o)).collect();
                 Direction { across, traces }
             })
             .collect();
@@ -300,13 +300,184 @@ impl StiffenerWebs {
                 floor_i32(q.dot(d.across.perp()) / cfg.strip_length_m),
             );
             for da in -1..=1 {
-                if let Some(offset) = d.traces.get(&(ia + da, il)) {
+                if let Some((offset, _)) = d.traces.get(&(ia + da, il)) {
                     let e = (a - offset).abs();
                     nearest = Some(nearest.map_or(e, |n| n.min(e)));
                 }
             }
         }
         nearest
+    }
+}
+
+/// A stiffener traced on its plate: where its web stands across the plate's main direction of
+/// webs, and how much of it was traced.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WebLine {
+    /// Along [`StiffenerWebs::across`] from the plate's in-plane origin, at `along_m`, m.
+    pub offset_m: f32,
+    /// The same at 0 along the webs: the offset at `a` along is `intercept_m + drift · a`.
+    pub intercept_m: f32,
+    /// How far across the plate's webs drift per metre along them (all of a plate's alike).
+    pub drift: f32,
+    /// Strips of `strip_length_m` its web was traced in.
+    pub strips: u32,
+    /// Web points its traces were taken from.
+    pub points: u32,
+    /// The middle of the strips it was traced in, along the webs ([`StiffenerWebs::along`]), m.
+    pub along_m: f32,
+}
+
+impl StiffenerWebs {
+    /// How many directions of webs were found on the plate (0–2, the main one first).
+    pub fn directions(&self) -> usize {
+        self.directions.len()
+    }
+
+    /// The in-plane unit vector across direction `d`'s webs, tank frame.
+    pub fn across(&self, d: usize) -> Vec3 {
+        let a = self.directions[d].across;
+        self.u * a.x + self.v * a.y
+    }
+
+    /// The in-plane unit vector along direction `d`'s webs, tank frame.
+    pub fn along(&self, d: usize) -> Vec3 {
+        let a = self.directions[d].across.perp();
+        self.u * a.x + self.v * a.y
+    }
+
+    /// Direction `d`'s stiffeners, across it in order: its traces grouped where they stand
+    /// within `line_gap_m` of each other across the webs; the webs' common drift across as they
+    /// run (the direction, found from the normals, is off by a fraction of a degree: over a 40 m
+    /// plate, centimetres) fitted to all groups at once; each group at the mean (by points) of its
+    /// traces within `line_trim_m` of their median, with that drift taken out; kept where traced
+    /// in `line_min_strips` strips and `line_min_share` of the best-traced one's, and not intruding on the others'
+    /// spacing ([`without_intruders`]).
+    pub fn lines(&self, d: usize) -> Vec<WebLine> {
+        let cfg = &self.cfg;
+        let main = &self.directions[d];
+        let mut traces: Vec<Trace> = (main.traces.iter())
+            .map(|(&(_, along), &(offset, points))| Trace {
+                offset,
+                points,
+                along: (along as f32 + 0.5) * cfg.strip_length_m,
+            })
+            .collect();
+        traces.sort_by(|a, b| a.offset.total_cmp(&b.offset));
+        let mut groups: Vec<&[Trace]> = Vec::new();
+        let mut start = 0;
+        while start < traces.len() {
+            let mut end = start + 1;
+            while end < traces.len()
+                && traces[end].offset - traces[end - 1].offset <= cfg.line_gap_m
+            {
+                end += 1;
+            }
+            groups.push(&traces[start..end]);
+            start = end;
+        }
+        let drift = common_drift(&groups);
+        let mut lines: Vec<WebLine> = groups
+            .iter()
+            .map(|group| {
+                let mut level: Vec<(f32, u32)> = (group.iter())
+                    .map(|t| (t.offset - drift * t.along, t.points))
+                    .collect();
+                level.sort_by(|a, b| a.0.total_cmp(&b.0));
+                let points: u32 = group.iter().map(|t| t.points).sum();
+                let mut half = points / 2;
+                let median = level
+                    .iter()
+                    .find(|t| {
+                        let passed = half < t.1;
+                        half = half.saturating_sub(t.1);
+                        passed
+                    })
+                    .map_or(level[0].0, |t| t.0);
+                // The mean of the traces near the median (by points): each trace is a mean of a
+                // few points, the median of them as noisy as one.
+                let near: Vec<&(f32, u32)> = (level.iter())
+                    .filter(|t| (t.0 - median).abs() <= cfg.line_trim_m)
+                    .collect();
+                let weight: f32 = near.iter().map(|t| t.1 as f32).sum();
+                let intercept = near.iter().map(|t| t.0 * t.1 as f32).sum::<f32>() / weight;
+                let mut along: Vec<f32> = group.iter().map(|t| t.along).collect();
+                along.sort_by(f32::total_cmp);
+                along.dedup();
+                let along_m = 0.5 * (along[0] + along[along.len() - 1]);
+                WebLine {
+                    offset_m: intercept + drift * along_m,
+                    intercept_m: intercept,
+                    drift,
+                    strips: along.len() as u32,
+                    points,
+                    along_m,
+                }
+            })
+            .collect();
+        let best = lines.iter().map(|l| l.strips).max().unwrap_or(0);
+        lines.retain(|l| {
+            l.strips >= cfg.line_min_strips && l.strips as f32 >= cfg.line_min_share * best as f32
+        });
+        without_intruders(&mut lines, cfg.spacing_tolerance);
+        lines
+    }
+}
+
+/// One strip's trace of a web: its offset across the webs, points, and the strip's middle along
+/// them.
+struct Trace {
+    offset: f32,
+    points: u32,
+    along: f32,
+}
+
+/// Takes out of `lines` (by offset) each one standing between two neighbours that are the plate's
+/// typical spacing apart (within `tolerance` of it) and better seen than it: the end of a stringer
+/// deck's face plate on a bulkhead, a pipe bracket; not a stiffener the others' spacing expects.
+fn without_intruders(lines: &mut Vec<WebLine>, tolerance: f32) {
+    let mut gaps: Vec<f32> = lines
+        .windows(2)
+        .map(|w| w[1].offset_m - w[0].offset_m)
+        .collect();
+    if gaps.len() < 2 {
+        return;
+    }
+    let typical = crate::geometry::quantile(&mut gaps, 0.5);
+    let mut k = 1;
+    while k + 1 < lines.len() {
+        let (before, it, after) = (&lines[k - 1], &lines[k], &lines[k + 1]);
+        let span = after.offset_m - before.offset_m;
+        if (span - typical).abs() <= tolerance * typical
+            && it.points < before.points.min(after.points)
+        {
+            lines.remove(k);
+        } else {
+            k += 1;
+        }
+    }
+}
+
+/// The drift across the webs per metre along them that all `groups` of traces share: the
+/// least-squares slope of offset on along within each group, pooled (0 where no group spans two
+/// strips).
+fn common_drift(groups: &[&[Trace]]) -> f32 {
+    let (mut sxy, mut sxx) = (0f64, 0f64);
+    for g in groups {
+        let w: f64 = g.iter().map(|t| t.points as f64).sum();
+        let mean =
+            |f: fn(&Trace) -> f32| g.iter().map(|t| t.points as f64 * f(t) as f64).sum::<f64>() / w;
+        let (mo, ma) = (mean(|t| t.offset), mean(|t| t.along));
+        for t in g.iter() {
+            let (dx, dy) = (t.along as f64 - ma, t.offset as f64 - mo);
+            sxy += t.points as f64 * dx * dy;
+            sxx += t.points as f64 * dx * dx;
+        }
+    }
+    if sxx > 0.0 {
+        (sxy / sxx) as f32
+    } else {
+        0.0
     }
 }
 

@@ -15,6 +15,6 @@ pub mod scan;
 
 pub use layout::{StringerWalls, TankLayout};
 pub use scan::{
-    demo_params, generate, Dent, DentShape, Drift, ScanParams, SynthScan, Truth, Unscanned,
-    DEMO_POINTS, DEMO_SEED,
+    demo_params, generate, Dent, DentShape, Drift, ScanParams, StiffenerTruth, SynthScan, Truth,
+    Unscanned, DEMO_POINTS, DEMO_SEED,
 };

@@ -589,6 +589,7 @@ mod tests {
                 })
                 .to_vec(),
             stringer_spacings: vec![3.0],
+            stiffeners: Vec::new(),
             deformations: Vec::new(),
             coverage: Default::default(),
             scan_quality: Vec::new(),

@@ -371,5 +371,54 @@ section! {
         /// The plate's own level (its mean distance from the plane) is taken in cells this size:
         /// under a dent's radius (0.3 m and more), so a dent lifts the level with it.
         level_cell_m: f32 = 0.2, Between(0.01, 10.0);
+        /// A plate's stiffeners as members ([`crate::stiffener_webs::StiffenerWebs::lines`]): traces of the main
+        /// direction farther apart across the webs than this are of two stiffeners (ours: a web's
+        /// traces agree within a few centimetres; stiffeners stand 0.4 m apart and more).
+        line_gap_m: f32 = 0.15, Positive;
+        /// A stiffener's position is the mean of its traces within this of their median (ours: a
+        /// web's traces spread ±1–2 cm with the noise; a bracket's or a neighbour's stray farther).
+        line_trim_m: f32 = 0.04, Positive;
+        /// A stiffener is a member where its web is traced in this many strips at least...
+        line_min_strips: u32 = 2, AtLeast(1);
+        /// ...and in this share of the strips of the plate's best-traced stiffener (a bracket or a
+        /// pipe support leaves a trace or two; a stiffener runs the plate's length).
+        line_min_share: f32 = 0.25, Share;
+        /// A plate's first or last stiffener farther than this share off the plate's typical
+        /// spacing from its neighbour is doubted: it may be a corner's shelf or bracket (ours:
+        /// drawings space a plate's stiffeners evenly to the centimetre).
+        end_spacing_tolerance: f32 = 0.1, Share;
+        /// A stiffener seen by fewer than this share of its plate's typical stiffener's web points
+        /// is doubted (ours: one hidden behind a stringer deck, traced from a few points a metre,
+        /// lands 3–4 cm off).
+        few_points_share: f32 = 0.3, Share;
+        /// A stiffener within this of a stringer deck or another hull plate running along it is
+        /// doubted: a deck hides it in part and its brackets' points pull its trace (ours: 3 cm off
+        /// at 0.14 m from one); by a corner, the other plate's flanges lean as its web (13 cm off
+        /// at 0.27 m from the deck). A line this close to a webframe running along it is the
+        /// webframe's web meeting the plate, no stiffener.
+        beside_plate_m: f32 = 0.3, Positive;
+        /// A plate's first or last line within this of another hull plate running along it, and off
+        /// the plate's spacing, is that plate's structure (its stiffeners' flanges: they stand as
+        /// deep as their webs, 0.2–0.45 m; a knuckle shelf), not a stiffener.
+        corner_structure_m: f32 = 0.5, Positive;
+        /// A stiffener point takes the number of the stiffener whose web is within this, in the
+        /// plate's plane (ours: a flange reaches 0.05–0.1 m to either side of its web).
+        /// A line between two that stand the plate's typical spacing apart, within this share of
+        /// it, and seen less than either is no stiffener (ours: drawings space a plate's
+        /// stiffeners evenly; the end of a stringer deck's face plate on a bulkhead is such a line).
+        spacing_tolerance: f32 = 0.25, Share;
+        /// A stiffener point takes the number of the stiffener whose web is within this, in the
+        /// plate's plane (ours: a flange reaches 0.05–0.1 m to either side of its web).
+        /// ...and where its web stands square to the plate: the mean sine of its points' lean off
+        /// the plate's normal at least this (ours: a web's ~0.9 (noise and its corners take some);
+        /// a horizontal knuckle shelf in front of a 45° hopper, 0.7).
+        line_min_square: f32 = 0.8, Share;
+        member_reach_m: f32 = 0.25, Positive;
+        /// A line within this of another hull plate it runs along is the corner's structure (a
+        /// knuckle shelf at the hopper's top, 0.01 m from it), not a stiffener (ours: a first
+        /// stiffener may stand 0.2 m from the plate's corner)...
+        line_min_from_plate_m: f32 = 0.1, Positive;
+        /// ...a plate running along the line: |its normal · the line's direction| under this.
+        corner_max_abs_cos: f32 = 0.3, Share;
     }
 }

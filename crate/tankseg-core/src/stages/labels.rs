@@ -6,6 +6,7 @@
 
 use crate::class::Class;
 use crate::config::StiffenerWebConfig;
+use crate::datum::Datum;
 use crate::error::{Result, TanksegError};
 use crate::footprint::Footprint;
 use crate::geometry::Plane;
@@ -14,6 +15,7 @@ use crate::progress::{Stage, WorkCounter};
 use crate::stages::preprocess::Preprocessed;
 use crate::stages::Context;
 use crate::stiffener_webs::{LevelSums, Mergeable, StiffenerWebs, WebSamples};
+use crate::stiffeners::{self, PlateStiffeners, Stiffener};
 use crate::tank::{Hull, StringerDeck, Surface, TankCloud, Webframe};
 use glam::Vec3;
 use rayon::prelude::*;
@@ -22,7 +24,8 @@ use rayon::prelude::*;
 pub struct Labels {
     /// Per input point, in input order: [`Class`] codes.
     pub label: Vec<u8>,
-    /// 1-based webframe or stringer index (0 elsewhere).
+    /// 1-based webframe or stringer index; a stiffener's 1000 × its plate's code + its number
+    /// ([`Stiffener::instance`]); 0 elsewhere.
     pub instance: Vec<u16>,
 }
 
@@ -37,6 +40,8 @@ struct Structure {
     band_m: f32,
     /// For a hull plate: where its stiffeners' webs stand on it (empty until traced).
     webs: Option<StiffenerWebs>,
+    /// For a hull plate: its stiffeners as members, to number their points (none until found).
+    stiffeners: Option<PlateStiffeners>,
 }
 
 /// The structures found, as the labels stage takes them.
@@ -89,6 +94,8 @@ pub fn run(
 /// built once from the segmented points, then asked point by point.
 pub struct Labeller {
     structures: Vec<Structure>,
+    /// Every hull plate's stiffeners, plate by plate ([`HullSurface::ALL`] order), by number.
+    pub stiffeners: Vec<Stiffener>,
     distance_m: f32,
     stiffener_depth_m: f32,
     face_plate_reach_m: f32,
@@ -175,11 +182,13 @@ impl Labeller {
                     is_hull,
                     band_m,
                     webs: None,
+                    stiffeners: None,
                 }
             })
             .collect();
         let mut labeller = Labeller {
             structures,
+            stiffeners: Vec::new(),
             distance_m: lc.distance_m,
             stiffener_depth_m: lc.stiffener_depth_m,
             face_plate_reach_m: lc.face_plate_reach_m,
@@ -190,7 +199,53 @@ impl Labeller {
             cos_web_tilt: lc.stiffener_web_min_tilt_deg.to_radians().cos(),
         };
         labeller.trace_stiffener_webs(tank, &lc.stiffener_webs);
+        labeller.number_stiffeners(&Datum::of(found.hull, ctx.side), &lc.stiffener_webs);
         labeller
+    }
+
+    /// Each hull plate's stiffeners from its traced webs, numbered from the datum.
+    fn number_stiffeners(&mut self, datum: &Datum, cfg: &StiffenerWebConfig) {
+        let hull: Vec<(Class, Plane)> = (self.structures.iter())
+            .filter(|s| s.is_hull)
+            .map(|s| (s.class, s.plane))
+            .collect();
+        let members = |class: Class| -> Vec<Plane> {
+            (self.structures.iter())
+                .filter(|s| s.class == class)
+                .map(|s| s.plane)
+                .collect()
+        };
+        let (decks, webframes) = (members(Class::StringerDeck), members(Class::Webframe));
+        for s in &mut self.structures {
+            let (Some(plate), Some(webs)) = (s.class.hull_surface(), &s.webs) else {
+                continue;
+            };
+            let others: Vec<Plane> = (hull.iter())
+                .filter(|o| o.0 != s.class)
+                .map(|o| o.1)
+                .collect();
+            let around = stiffeners::Around {
+                hull: &others,
+                decks: &decks,
+                webframes: &webframes,
+            };
+            let (found, index) = stiffeners::of_plate(plate, &s.plane, webs, datum, &around, cfg);
+            self.stiffeners.extend(found);
+            s.stiffeners = Some(index);
+        }
+    }
+
+    /// The instance of the stiffener a stiffener point at `p` belongs to, among those of the hull
+    /// plates in `plates` (a bit per structure index): the nearest within reach; 0 for none.
+    fn stiffener_instance(&self, p: Vec3, plates: u8) -> u16 {
+        self.structures
+            .iter()
+            .take(u8::BITS as usize)
+            .enumerate()
+            .filter(|(k, _)| plates & (1 << k) != 0)
+            .filter_map(|(_, s)| s.stiffeners.as_ref()?.nearest(p))
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .map_or(0, |(_, instance)| instance)
     }
 
     /// Traces each hull plate's stiffener webs from the points above the plate's band that this
@@ -346,7 +401,10 @@ impl Labeller {
                     from_plate > 0.0 && self.nearest_web_m(p, in_front_of) < from_plate
                 } =>
             {
-                (Class::Stiffener.code(), 0)
+                (
+                    Class::Stiffener.code(),
+                    self.stiffener_instance(p, in_front_of),
+                )
             }
             // Standing proud of the plate's own level there, in front of it: a flange.
             (Some((_, s)), _)
@@ -356,11 +414,17 @@ impl Labeller {
                             > self.flange_min_height_bands * s.band_m
                     }) =>
             {
-                (Class::Stiffener.code(), 0)
+                (
+                    Class::Stiffener.code(),
+                    self.stiffener_instance(p, in_front_of),
+                )
             }
             (Some((bd, _)), Some((sd, f))) if !near_hull && sd < bd => (f.class.code(), f.instance),
             (Some((_, s)), _) => (s.class.code(), s.instance),
-            (None, _) if near_hull => (Class::Stiffener.code(), 0),
+            (None, _) if near_hull => (
+                Class::Stiffener.code(),
+                self.stiffener_instance(p, in_front_of),
+            ),
             (None, Some((_, f))) => (f.class.code(), f.instance),
             (None, None) => (Class::Other.code(), 0),
         }

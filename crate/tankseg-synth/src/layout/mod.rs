@@ -164,6 +164,24 @@ pub enum Shape {
     Triangle,
 }
 
+/// Where a stiffener stands on its hull plate, in the tank's (layout) coordinates.
+#[derive(Clone, Copy, Debug)]
+pub struct StiffenerRoot {
+    /// The hull plate it stiffens.
+    pub plate: Class,
+    /// 1-based, per plate, in the contract's order.
+    pub number: u16,
+    /// The web's root on the plate's mid-plane, at the stiffener's start.
+    pub root: Vec3,
+    pub run: Vec3,
+    pub run_len_m: f32,
+    /// Into the tank, square to the plate.
+    pub inward: Vec3,
+    /// Along the plate's numbering axis from its datum's mid-plane (the bottom's for side walls
+    /// and hopper, the inner side's for the rest), m.
+    pub position_m: f32,
+}
+
 /// One flat plate: `origin + a·u + b·v` for `a ∈ [0, size.x]`, `b ∈ [0, size.y]`, minus holes.
 #[derive(Clone, Debug)]
 pub struct Plate {

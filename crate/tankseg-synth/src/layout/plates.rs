@@ -1,7 +1,7 @@
 //! The tank's plates: the hull and hopper, the longitudinals and the bulkheads' stiffeners, the
 //! ring webframes with their openings, face plates and manholes, the stringer decks.
 
-use super::{Plate, Polygon, Shape, TankLayout, Wall};
+use super::{Plate, Polygon, Shape, StiffenerRoot, TankLayout, Wall};
 use glam::{Vec2, Vec3};
 use tankseg_core::tank::Side;
 use tankseg_core::Class;
@@ -94,76 +94,116 @@ impl TankLayout {
         plates
     }
 
-    /// T-profile longitudinals on every hull plate: a web square to the plate and a flange.
+    /// T-profile longitudinals on every hull plate: a web square to the plate and a flange, both
+    /// labelled with the stiffener's instance (the contract's 1000 × plate code + number).
     fn longitudinals(&self, side: Side, plates: &mut Vec<Plate>) {
+        let (dep, fl) = (self.stiffener_depth_m, self.stiffener_flange_m);
+        for st in self.stiffeners(side) {
+            let instance = 1000 * st.plate.code() as u16 + st.number;
+            let across = st.run.cross(st.inward).normalize();
+            plates.push(Plate::new(
+                st.root,
+                st.run,
+                st.inward,
+                Vec2::new(st.run_len_m, dep),
+                Class::Stiffener,
+                instance,
+            ));
+            let f0 = st.root + st.inward * dep - across * (fl / 2.0);
+            plates.push(Plate::new(
+                f0,
+                st.run,
+                across,
+                Vec2::new(st.run_len_m, fl),
+                Class::Stiffener,
+                instance,
+            ));
+        }
+    }
+
+    /// Every stiffener of the tank on `side`, numbered per plate as the contract numbers them: side
+    /// walls and hopper from the bottom up, deck, bottom and the bulkheads' verticals from the inner
+    /// side outward.
+    pub fn stiffeners(&self, side: Side) -> Vec<StiffenerRoot> {
         let s = side.outer_sign();
         let (l, w, h) = (self.length(), self.width_m, self.height_m);
         let (hl, hw) = (l / 2.0, w / 2.0);
-        let (dep, fl, sp) = (
-            self.stiffener_depth_m,
-            self.stiffener_flange_m,
-            self.stiffener_spacing_m,
-        );
-        let mut t_profile = |root: Vec3, run: Vec3, run_len: f32, inward: Vec3| {
-            let across = run.cross(inward).normalize();
-            plates.push(Plate::new(
-                root,
-                run,
-                inward,
-                Vec2::new(run_len, dep),
-                Class::Stiffener,
-                0,
-            ));
-            let f0 = root + inward * dep - across * (fl / 2.0);
-            plates.push(Plate::new(
-                f0,
-                run,
-                across,
-                Vec2::new(run_len, fl),
-                Class::Stiffener,
-                0,
-            ));
-        };
+        let sp = self.stiffener_spacing_m;
         let steps = |from: f32, to: f32| {
             let n = ((to - from) / sp).floor() as i32;
             (1..=n).map(move |k| from + k as f32 * sp)
         };
+        let mut out = Vec::new();
+        let mut plate = |class: Class, roots: Vec<(Vec3, f32)>, run: Vec3, run_len_m, inward| {
+            let mut roots = roots;
+            roots.sort_by(|a, b| a.1.total_cmp(&b.1));
+            for (k, (root, position_m)) in roots.into_iter().enumerate() {
+                out.push(StiffenerRoot {
+                    plate: class,
+                    number: k as u16 + 1,
+                    root,
+                    run,
+                    run_len_m,
+                    inward,
+                    position_m,
+                });
+            }
+        };
+        // Across from the inner side (at y = −s·hw), + toward the outer side shell.
+        let from_inner = |y: f32| s * y + hw;
         let x0 = Vec3::new(-hl, 0.0, 0.0);
-        for zk in steps(self.hopper_height_m, h - 0.4) {
-            t_profile(
-                x0 + Vec3::new(0.0, s * hw, zk),
-                Vec3::X,
-                l,
-                Vec3::new(0.0, -s, 0.0),
-            );
-        }
-        for zk in steps(0.0, h - 0.4) {
-            t_profile(
-                x0 + Vec3::new(0.0, -s * hw, zk),
-                Vec3::X,
-                l,
-                Vec3::new(0.0, s, 0.0),
-            );
-        }
+        let wall = |y: f32, from: f32| -> Vec<(Vec3, f32)> {
+            steps(from, h - 0.4)
+                .map(|z| (x0 + Vec3::new(0.0, y, z), z))
+                .collect()
+        };
+        plate(
+            Class::OuterSideShell,
+            wall(s * hw, self.hopper_height_m),
+            Vec3::X,
+            l,
+            Vec3::new(0.0, -s, 0.0),
+        );
+        plate(
+            Class::InnerSide,
+            wall(-s * hw, 0.0),
+            Vec3::X,
+            l,
+            Vec3::new(0.0, s, 0.0),
+        );
         let bottom_from = -hw + if s < 0.0 { self.hopper_width_m } else { 0.0 };
         let bottom_to = hw - if s > 0.0 { self.hopper_width_m } else { 0.0 };
-        for yk in steps(bottom_from, bottom_to - 0.2) {
-            t_profile(x0 + Vec3::new(0.0, yk, 0.0), Vec3::X, l, Vec3::Z);
-        }
-        for yk in steps(-hw, hw - 0.4) {
-            t_profile(x0 + Vec3::new(0.0, yk, h), Vec3::X, l, -Vec3::Z);
-        }
+        let across = |from: f32, to: f32, z: f32| -> Vec<(Vec3, f32)> {
+            steps(from, to)
+                .map(|y| (x0 + Vec3::new(0.0, y, z), from_inner(y)))
+                .collect()
+        };
+        plate(
+            Class::Bottom,
+            across(bottom_from, bottom_to - 0.2, 0.0),
+            Vec3::X,
+            l,
+            Vec3::Z,
+        );
+        plate(Class::Deck, across(-hw, hw - 0.4, h), Vec3::X, l, -Vec3::Z);
         let hop_bottom = Vec3::new(-hl, s * (hw - self.hopper_width_m), 0.0);
         let hop_dir = Vec3::new(0.0, s * self.hopper_width_m, self.hopper_height_m);
         let hop_len = hop_dir.length();
         let hop_in = Vec3::new(0.0, -s * self.hopper_height_m, self.hopper_width_m).normalize();
-        for t in steps(0.0, hop_len - 0.3) {
-            t_profile(hop_bottom + hop_dir / hop_len * t, Vec3::X, l, hop_in);
+        let hopper = steps(0.0, hop_len - 0.3)
+            .map(|t| (hop_bottom + hop_dir / hop_len * t, t))
+            .collect();
+        plate(Class::Hopper, hopper, Vec3::X, l, hop_in);
+        for (class, x, inward) in [
+            (Class::ForeBulkhead, hl, -Vec3::X),
+            (Class::AftBulkhead, -hl, Vec3::X),
+        ] {
+            let verticals = steps(-hw, hw - 0.4)
+                .map(|y| (Vec3::new(x, y, 0.0), from_inner(y)))
+                .collect();
+            plate(class, verticals, Vec3::Z, h, inward);
         }
-        for yk in steps(-hw, hw - 0.4) {
-            t_profile(Vec3::new(hl, yk, 0.0), Vec3::Z, h, -Vec3::X);
-            t_profile(Vec3::new(-hl, yk, 0.0), Vec3::Z, h, Vec3::X);
-        }
+        out
     }
 
     /// The opening of a ring frame, as a convex polygon in the frame's (y + w/2, z) coordinates.

@@ -6,7 +6,7 @@ mod truth;
 pub use params::{
     demo_params, Dent, DentShape, Drift, ScanParams, Unscanned, DEMO_POINTS, DEMO_SEED,
 };
-pub use truth::Truth;
+pub use truth::{StiffenerTruth, Truth};
 
 use crate::layout::{Plate, TankLayout};
 use glam::{DVec3, Vec3};
@@ -279,8 +279,13 @@ fn waviness(hit: Vec3, plate: &Plate, amplitude: f32) -> f32 {
         return 0.0;
     }
     // The plate's own: from what it is and where, not from the flight's seed.
+    // (A stiffener's number left out: numbering them did not change a scan's plates.)
+    let instance = match plate.class {
+        Class::Stiffener => 0,
+        _ => plate.instance,
+    };
     let key = (plate.class.code() as u64) << 48
-        ^ (plate.instance as u64) << 32
+        ^ (instance as u64) << 32
         ^ plate.origin.x.to_bits() as u64
         ^ (plate.origin.y.to_bits() as u64).rotate_left(11)
         ^ (plate.origin.z.to_bits() as u64).rotate_left(22);

@@ -22,8 +22,21 @@ pub struct Truth {
     /// Stringer deck heights above the bottom, top first.
     pub stringer_z: Vec<f64>,
     pub stringer_spacings: Vec<f64>,
+    /// Every stiffener, per plate in the contract's numbering (truths written before it: none).
+    #[serde(default)]
+    pub stiffeners: Vec<StiffenerTruth>,
     pub layout: TankLayout,
     pub scan: ScanParams,
+}
+
+/// A stiffener as report.json's `stiffeners` gives it.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct StiffenerTruth {
+    /// The hull key of its plate.
+    pub plate: String,
+    pub number: u16,
+    /// Along the plate's numbering axis from its datum plate's inner face, m.
+    pub position_m: f64,
 }
 
 /// The truth of a scan of `layout` on `side`, in the input coordinates its world pose (`yaw`,
@@ -93,7 +106,34 @@ pub(super) fn truth(
     ];
     let webframe_x: Vec<f64> = layout.webframe_x().iter().map(|&x| x as f64).collect();
     let stringer_z: Vec<f64> = layout.stringer_levels().iter().map(|&z| z as f64).collect();
+    // Each stiffener's web meets its plate's inner face, `face` in from the mid-plane its root is
+    // on, and is measured from the datum's inner face: up from the bottom's for the side walls and
+    // the hopper, across from the inner side's (+ outward) for the rest.
+    let stiffeners = layout
+        .stiffeners(side)
+        .into_iter()
+        .map(|st| {
+            let inward = st.inward.as_dvec3();
+            let (axis, datum_dir) = match st.plate {
+                tankseg_core::Class::OuterSideShell | tankseg_core::Class::InnerSide => {
+                    (DVec3::Z, DVec3::Z)
+                }
+                tankseg_core::Class::Hopper => {
+                    let up = inward.cross(st.run.as_dvec3()).normalize();
+                    (up * up.z.signum(), DVec3::Z)
+                }
+                _ => (DVec3::new(0.0, s, 0.0), DVec3::new(0.0, s, 0.0)),
+            };
+            StiffenerTruth {
+                plate: st.plate.key().to_string(),
+                number: st.number,
+                position_m: st.position_m as f64
+                    + face * (inward.dot(datum_dir) - 1.0) / axis.dot(datum_dir),
+            }
+        })
+        .collect();
     Truth {
+        stiffeners,
         side,
         origin: offset.to_array(),
         x_axis,
