@@ -709,10 +709,22 @@ fn labels_ply_follows_the_contract() {
     for code in 1..=10u8 {
         assert!(lab.contains(&code), "label {code} present");
     }
-    assert!(lab
-        .iter()
-        .zip(&inst)
-        .all(|(&l, &i)| (l == 8 || l == 9) == (i > 0)));
+    // Webframes and stringer decks numbered from 1; a stiffener 1000 × its plate's code + its
+    // number, or 0 where none was assigned; nothing else numbered.
+    let stiffener = |i: u16| i == 0 || ((1..=7).contains(&(i / 1000)) && i % 1000 > 0);
+    assert!(lab.iter().zip(&inst).all(|(&l, &i)| match l {
+        8 | 9 => i > 0,
+        10 => stiffener(i),
+        _ => i == 0,
+    }));
+    let numbered = (lab.iter().zip(&inst))
+        .filter(|&(&l, &i)| l == 10 && i > 0)
+        .count();
+    let stiffeners = lab.iter().filter(|&&l| l == 10).count();
+    assert!(
+        numbered * 2 > stiffeners,
+        "{numbered} of {stiffeners} stiffener points numbered"
+    );
 }
 
 /// A dent or unscanned patch placed off every plate of its class changed nothing, and the truth
