@@ -162,13 +162,14 @@ pub fn check_instances(case: &Case) {
     }
 }
 
-/// Each hull plate's stiffeners against the truth, where the plate is found: of the stiffeners the
-/// scan sees (with 30 % of its plate's typical points, not lying against a stringer deck's plate)
-/// 80 % (all but one on a small plate) found with their number within 0.05 m, and 70 % confidently (those beside a stringer deck
-/// are doubted); each one found with confidence ≥ 0.5 a true one, its number and position within
-/// 0.02 m of the truth (and the scan's drift), its points' instance IoU ≥ 0.5, its spacing to the
-/// next within 0.02 m, and 90 % of those within 0.01 m (and half the drift); what is found and matches nothing doubted
-/// (below 0.5).
+/// Each hull plate's stiffeners against the truth, where the plate is found. Of the stiffeners the
+/// scan sees (with 30 % of its plate's typical points, not lying against a stringer deck's plate):
+/// `stiffeners_found` (80 %; all but one on a small plate) found with their number within 0.05 m,
+/// `stiffeners_confident` (70 %) confidently (those beside a stringer deck are doubted). Each one
+/// found with confidence ≥ 0.5 is a true one: its number, its position within `stiffener_m`
+/// (0.02 m) and the scan's drift, its points' instance IoU ≥ 0.5, its spacing to the next within
+/// twice `stiffener_spacing_m` (0.01 m) and 90 % of them within it (and half the drift). What is
+/// found and matches nothing is doubted (below 0.5).
 pub fn check_stiffeners(case: &Case, tol: &Tolerances) {
     use std::collections::HashMap;
     let (r, t, scan) = (&case.report, &case.scan.truth, &case.scan);
@@ -192,6 +193,7 @@ pub fn check_stiffeners(case: &Case, tol: &Tolerances) {
     // The scan's drift moves a stiffener seen early against one seen late.
     let drift = t.scan.drift.translation_m as f64;
     let position_tol = tol.stiffener_m + drift;
+    let spacing_tol = tol.stiffener_spacing_m + 0.5 * drift;
     for plate in HullSurface::ALL {
         let key = plate.key();
         if r.hull[&plate].is_none() {
@@ -224,15 +226,17 @@ pub fn check_stiffeners(case: &Case, tol: &Tolerances) {
             format!("{key}: found {f:?}\n truth {tr:?}")
         };
         // Numbers count from the first stiffener found: where the plate's first ones were not,
-        // the truth's numbers run ahead by as many.
-        let lead = truth
+        // the truth's run ahead, by as many as the first confident one found says.
+        let lead = found
             .iter()
-            .take_while(|s| {
-                !found
+            .filter(|f| f.confidence.value >= 0.5)
+            .find_map(|f| {
+                let s = truth
                     .iter()
-                    .any(|f| (f.position_m - s.position_m).abs() <= 0.05)
+                    .find(|s| (f.position_m - s.position_m).abs() <= 0.05)?;
+                Some(s.number.saturating_sub(f.number))
             })
-            .count() as u16;
+            .unwrap_or(0);
         let matching = |f: &tankseg_core::report::StiffenerInfo, tol: f64| {
             truth
                 .iter()
@@ -248,13 +252,14 @@ pub fn check_stiffeners(case: &Case, tol: &Tolerances) {
             confident += f.is_some_and(|f| f.confidence.value >= 0.5) as usize;
         }
         assert!(
-            matched as f64 >= (0.8 * required.len() as f64).min(required.len() as f64 - 1.0),
+            matched as f64
+                >= (tol.stiffeners_found * required.len() as f64).min(required.len() as f64 - 1.0),
             "{matched} of {} stiffeners found with their number\n{}",
             required.len(),
             listing()
         );
         assert!(
-            confident as f64 >= 0.7 * required.len() as f64,
+            confident as f64 >= tol.stiffeners_confident * required.len() as f64,
             "{confident} of {} stiffeners found confidently\n{}",
             required.len(),
             listing()
@@ -291,9 +296,9 @@ pub fn check_stiffeners(case: &Case, tol: &Tolerances) {
             if let (Some(n), Some(tn)) = (next, next.and_then(|n| matching(n, position_tol))) {
                 let e = (n.position_m - f.position_m) - (tn.position_m - m.unwrap().position_m);
                 spacings += 1;
-                within_cm += (e.abs() <= 0.01 + 0.5 * drift) as usize;
+                within_cm += (e.abs() <= spacing_tol) as usize;
                 assert!(
-                    e.abs() <= 0.02 + 0.5 * drift,
+                    e.abs() <= 2.0 * spacing_tol,
                     "{} to {}: spacing off by {e:.4} m\n{}",
                     f.id,
                     n.id,
@@ -303,7 +308,7 @@ pub fn check_stiffeners(case: &Case, tol: &Tolerances) {
         }
         assert!(
             within_cm as f64 >= 0.9 * spacings as f64,
-            "{key}: {within_cm} of {spacings} spacings within 0.01 m\n{}",
+            "{key}: {within_cm} of {spacings} spacings within {spacing_tol} m\n{}",
             listing()
         );
     }
@@ -419,8 +424,12 @@ pub struct Tolerances {
     pub plate_iou: f64,
     pub deck_iou: f64,
     pub stiffener_iou: f64,
-    /// Stiffener positions against the truth (beyond the drift), m ([`check_stiffeners`]).
+    /// Stiffener positions and spacings against the truth (beyond the drift), m, and the share
+    /// of the seen ones found (with their numbers), and found confidently ([`check_stiffeners`]).
     pub stiffener_m: f64,
+    pub stiffener_spacing_m: f64,
+    pub stiffeners_found: f64,
+    pub stiffeners_confident: f64,
 }
 
 impl Tolerances {
@@ -437,6 +446,9 @@ impl Tolerances {
         deck_iou: 0.85,
         stiffener_iou: 0.78,
         stiffener_m: 0.02,
+        stiffener_spacing_m: 0.01,
+        stiffeners_found: 0.8,
+        stiffeners_confident: 0.7,
     };
 }
 

@@ -711,7 +711,7 @@ fn labels_ply_follows_the_contract() {
     }
     // Webframes and stringer decks numbered from 1; a stiffener 1000 × its plate's code + its
     // number, or 0 where none was assigned; nothing else numbered.
-    let stiffener = |i: u16| i == 0 || ((1..=7).contains(&(i / 1000)) && i % 1000 > 0);
+    let stiffener = |i: u16| i == 0 || ((1..=7).contains(&(i / 1000)) && !i.is_multiple_of(1000));
     assert!(lab.iter().zip(&inst).all(|(&l, &i)| match l {
         8 | 9 => i > 0,
         10 => stiffener(i),

@@ -102,11 +102,50 @@ pub struct Around<'a> {
     pub webframes: &'a [Plane],
 }
 
+/// One direction of a plate's webs and its lines, in the tank frame.
+struct Traced<'a> {
+    origin: Vec3,
+    normal: Vec3,
+    across: Vec3,
+    along: Vec3,
+    lines: Vec<WebLine>,
+    cfg: &'a StiffenerWebConfig,
+}
+
+impl Traced<'_> {
+    /// A point on line `l`'s web trace, at the middle of what was traced.
+    fn at(&self, l: &WebLine) -> Vec3 {
+        self.origin + self.across * l.offset_m + self.along * l.along_m
+    }
+
+    /// How far `l` stands from the nearest of `planes` that runs along it; `in_plane`: measured
+    /// in this plate, from where that plane meets it.
+    fn distance_to_nearest(&self, planes: &[Plane], l: &WebLine, in_plane: bool) -> Option<f32> {
+        let p = self.at(l);
+        (planes.iter())
+            .filter(|o| o.normal.dot(self.along).abs() <= self.cfg.corner_max_abs_cos)
+            .map(|o| {
+                let sin = match in_plane {
+                    true => (1.0 - o.normal.dot(self.normal).powi(2)).max(1e-6).sqrt(),
+                    false => 1.0,
+                };
+                o.signed_distance(p).abs() / sin
+            })
+            .min_by(f32::total_cmp)
+    }
+
+    /// Whether `l` stands at least `m` from the nearest of `planes` running along it.
+    fn clear_of(&self, planes: &[Plane], l: &WebLine, in_plane: bool, m: f32) -> bool {
+        self.distance_to_nearest(planes, l, in_plane)
+            .is_none_or(|e| e >= m)
+    }
+}
+
 /// The stiffeners of hull plate `plate` (its plane and traced webs), numbered from `datum`; a
-/// line within `cfg.line_min_from_plate_m` of another hull plate it runs along (`around.hull`) is the
-/// corner's structure, not a stiffener, as one beside a webframe running along it is
-/// the webframe's; a first or last one off the plate's spacing, or one beside a stringer deck
-/// or another hull plate, is doubted.
+/// line within `cfg.line_min_from_plate_m` of another hull plate it runs along (`around.hull`) is
+/// the corner's structure, not a stiffener, as one beside a webframe running along it is the
+/// webframe's; a first or last one off the plate's spacing, or one beside a stringer deck or
+/// another hull plate, is doubted.
 pub fn of_plate(
     plate: HullSurface,
     plane: &Plane,
@@ -115,34 +154,27 @@ pub fn of_plate(
     around: &Around,
     cfg: &StiffenerWebConfig,
 ) -> (Vec<Stiffener>, PlateStiffeners) {
-    let Around {
-        hull: others,
-        decks,
-        webframes,
-    } = *around;
-    let origin = -plane.d * plane.normal;
     // Of the plate's directions of webs, the one with more stiffeners once the corners' and the
     // members' structure is left out (a webframe's web meets a side shell as a vertical web).
     let candidates = (0..webs.directions()).map(|d| {
-        let (across, along) = (webs.across(d), webs.along(d));
-        let at = |l: &WebLine| origin + across * l.offset_m + along * l.along_m;
-        // In the plate, from where the other plate meets it.
-        let from_corner = |o: &Plane, l: &WebLine| {
-            let sin = (1.0 - o.normal.dot(plane.normal).powi(2)).max(1e-6).sqrt();
-            o.signed_distance(at(l)).abs() / sin
+        let mut traced = Traced {
+            origin: -plane.d * plane.normal,
+            normal: plane.normal,
+            across: webs.across(d),
+            along: webs.along(d),
+            lines: webs.lines(d),
+            cfg,
         };
-        let runs_along = |o: &Plane| o.normal.dot(along).abs() <= cfg.corner_max_abs_cos;
-        let mut lines = webs.lines(d);
-        lines.retain(|l| {
-            let corner =
-                |o: &&Plane| runs_along(o) && from_corner(o, l) < cfg.line_min_from_plate_m;
-            let member =
-                |o: &&Plane| runs_along(o) && o.signed_distance(at(l)).abs() < cfg.beside_plate_m;
-            !others.iter().any(|o| corner(&o)) && !webframes.iter().any(|o| member(&o))
-        });
-        (across, along, lines)
+        let lines = std::mem::take(&mut traced.lines);
+        traced.lines = (lines.into_iter())
+            .filter(|l| {
+                traced.clear_of(around.hull, l, true, cfg.line_min_from_plate_m)
+                    && traced.clear_of(around.webframes, l, false, cfg.beside_plate_m)
+            })
+            .collect();
+        traced
     });
-    let Some((across, along, lines)) = candidates.max_by_key(|c| c.2.len()) else {
+    let Some(traced) = candidates.max_by_key(|t| t.lines.len()) else {
         let none = PlateStiffeners {
             across: Vec3::X,
             along: Vec3::Y,
@@ -152,54 +184,18 @@ pub fn of_plate(
         };
         return (Vec::new(), none);
     };
-    let at = |l: &WebLine| origin + across * l.offset_m + along * l.along_m;
-    let drift = lines.first().map_or(0.0, |l| l.drift);
-    // The plates running along the stiffeners.
-    let along_it = |planes: &[Plane]| -> Vec<Plane> {
-        (planes.iter())
-            .filter(|o| o.normal.dot(along).abs() <= cfg.corner_max_abs_cos)
-            .copied()
-            .collect()
-    };
-    let (from, axis) = numbering(plate, across);
-    // The numbering axis, pointing away from its datum (up, outward, forward).
-    let toward = match axis {
-        1 => datum.outward,
-        _ => 1.0,
-    };
-    let sign = if across[axis] * toward >= 0.0 {
-        1.0
-    } else {
-        -1.0
-    };
+    let (from, axis) = numbering(plate, traced.across);
     let datum_plane = match from {
         HullSurface::Bottom => datum.bottom,
         HullSurface::InnerSide => datum.inner,
         _ => datum.aft,
     };
-    let first = lines
-        .iter()
-        .map(|l| sign * l.offset_m)
-        .fold(f32::INFINITY, f32::min);
-    let mut found: Vec<(f32, &WebLine)> = lines
-        .iter()
-        .map(|l| {
-            let position = match Datum::along(&datum_plane, axis, at(l)) {
-                Some(d) => d * toward / across[axis].abs(),
-                None => sign * l.offset_m - first,
-            };
-            (position, l)
-        })
-        .collect();
-    found.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut found = placed(&traced, datum, &datum_plane, axis);
     let mut gaps: Vec<f32> = found.windows(2).map(|w| w[1].0 - w[0].0).collect();
     let typical_gap = (!gaps.is_empty()).then(|| crate::geometry::quantile(&mut gaps, 0.5));
     // A first or last line beside another hull plate and off the plate's spacing is that plate's
     // structure (its stiffener's flange, a knuckle shelf), not this plate's stiffener.
-    let hull_along = along_it(others);
-    let by_corner = |l: &WebLine| {
-        (hull_along.iter()).any(|o| o.signed_distance(at(l)).abs() < cfg.corner_structure_m)
-    };
+    let by_corner = |l: &WebLine| !traced.clear_of(around.hull, l, false, cfg.corner_structure_m);
     if let Some(g) = typical_gap {
         let off = |a: f32, b: f32| ((a - b).abs() - g).abs() > cfg.end_spacing_tolerance * g;
         while found.len() >= 3 && by_corner(found[0].1) && off(found[0].0, found[1].0) {
@@ -212,9 +208,6 @@ pub fn of_plate(
             found.pop();
         }
     }
-    let best_strips = lines.iter().map(|l| l.strips).max().unwrap_or(1).max(1);
-    let mut points: Vec<f32> = lines.iter().map(|l| l.points as f32).collect();
-    let typical_points = crate::geometry::quantile(&mut points, 0.5);
     let mut stiffeners: Vec<Stiffener> = Vec::with_capacity(found.len());
     for (k, &(position_m, l)) in found.iter().enumerate() {
         let number = match (stiffeners.last(), typical_gap) {
@@ -224,66 +217,132 @@ pub fn of_plate(
             }
             (Some(prev), _) => prev.number + 1,
         };
-        let mut confidence = Confidence::default();
-        let traced = l.strips as f32 / best_strips as f32;
-        if traced < 0.5 {
-            confidence.doubt(
-                traced / 0.5,
-                format!(
-                    "its web is traced over {:.0} % of the length of the plate's best-traced \
-                     stiffener",
-                    100.0 * traced
-                ),
-            );
-        }
-        if (l.points as f32) < cfg.few_points_share * typical_points {
-            confidence.doubt(
-                0.45,
-                format!(
-                    "seen by {} web points where the plate's stiffeners have {:.0}: its position \
-                     may be centimetres off",
-                    l.points, typical_points
-                ),
-            );
-        }
-        let beside = |planes: &[Plane]| {
-            planes
-                .iter()
-                .map(|d| d.signed_distance(at(l)).abs())
-                .find(|&e| e < cfg.beside_plate_m)
-        };
-        let (deck, hull) = (beside(&along_it(decks)), beside(&along_it(others)));
-        if let Some(e) = deck {
-            let why = format!(
-                "it stands {e:.2} m from a stringer deck, which hides it in part: its position may \
-                 be centimetres off"
-            );
-            confidence.doubt(0.45, why);
-        } else if let Some(e) = hull {
-            let why = format!(
-                "it stands {e:.2} m from another hull plate, whose stiffeners' flanges its trace \
-                 takes in: its position may be centimetres off"
-            );
-            confidence.doubt(0.45, why);
-        }
-        if datum_plane.is_none() {
-            confidence.doubt(
-                0.8,
-                format!(
-                    "placed from the plate's first stiffener: the {} was not found",
-                    from.class().name().to_lowercase()
-                ),
-            );
-        }
         stiffeners.push(Stiffener {
             plate,
             number,
             position_m,
             from: datum_plane.is_some().then_some(from),
-            at: at(l),
+            at: traced.at(l),
             points: l.points,
-            confidence,
+            confidence: Confidence::default(),
         });
+    }
+    doubt(&mut stiffeners, &found, &traced, around, typical_gap);
+    let mut by_offset: Vec<(f32, u16)> = found
+        .iter()
+        .zip(&stiffeners)
+        .map(|(&(_, l), s)| (l.intercept_m, s.instance()))
+        .collect();
+    by_offset.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let index = PlateStiffeners {
+        across: traced.across,
+        along: traced.along,
+        drift: traced.lines.first().map_or(0.0, |l| l.drift),
+        lines: by_offset,
+        reach_m: cfg.member_reach_m,
+    };
+    (stiffeners, index)
+}
+
+/// Each line with its position along the numbering axis (tank axis `axis`) from `datum_plane`,
+/// by position; from the first line where that plate was not found.
+fn placed<'t>(
+    traced: &'t Traced,
+    datum: &Datum,
+    datum_plane: &Option<Plane>,
+    axis: usize,
+) -> Vec<(f32, &'t WebLine)> {
+    let across = traced.across;
+    // The numbering axis points away from its datum (up, outward, forward).
+    let toward = match axis {
+        1 => datum.outward,
+        _ => 1.0,
+    };
+    let sign = if across[axis] * toward >= 0.0 {
+        1.0
+    } else {
+        -1.0
+    };
+    let first = (traced.lines.iter())
+        .map(|l| sign * l.offset_m)
+        .fold(f32::INFINITY, f32::min);
+    let mut found: Vec<(f32, &WebLine)> = (traced.lines.iter())
+        .map(|l| {
+            let position = match Datum::along(datum_plane, axis, traced.at(l)) {
+                Some(d) => d * toward / across[axis].abs(),
+                None => sign * l.offset_m - first,
+            };
+            (position, l)
+        })
+        .collect();
+    found.sort_by(|a, b| a.0.total_cmp(&b.0));
+    found
+}
+
+/// What makes each of a plate's stiffeners (`found`: its position and line) less reliable.
+fn doubt(
+    stiffeners: &mut [Stiffener],
+    found: &[(f32, &WebLine)],
+    traced: &Traced,
+    around: &Around,
+    typical_gap: Option<f32>,
+) {
+    let cfg = traced.cfg;
+    let best_strips = traced
+        .lines
+        .iter()
+        .map(|l| l.strips)
+        .max()
+        .unwrap_or(1)
+        .max(1);
+    let mut points: Vec<f32> = traced.lines.iter().map(|l| l.points as f32).collect();
+    let typical_points = crate::geometry::quantile(&mut points, 0.5);
+    for (s, &(_, l)) in stiffeners.iter_mut().zip(found) {
+        let c = &mut s.confidence;
+        let traced_share = l.strips as f32 / best_strips as f32;
+        if traced_share < 0.5 {
+            let why = format!(
+                "its web is traced over {:.0} % of the length of the plate's best-traced stiffener",
+                100.0 * traced_share
+            );
+            // A short trace places a line from a few strips: under a third of the best one's
+            // length, not to be relied on.
+            c.doubt((traced_share / 0.5).powi(2), why);
+        }
+        if (l.points as f32) < cfg.few_points_share * typical_points {
+            let why = format!(
+                "seen by {} web points where the plate's stiffeners have {typical_points:.0}: its \
+                 position may be centimetres off",
+                l.points
+            );
+            c.doubt(0.45, why);
+        }
+        let beside = |planes: &[Plane]| {
+            traced
+                .distance_to_nearest(planes, l, false)
+                .filter(|&e| e < cfg.beside_plate_m)
+        };
+        if let Some(e) = beside(around.decks) {
+            let why = format!(
+                "it stands {e:.2} m from a stringer deck, which hides it in part: its position may \
+                 be centimetres off"
+            );
+            c.doubt(0.45, why);
+        } else if let Some(e) = beside(around.hull) {
+            let why = format!(
+                "it stands {e:.2} m from another hull plate, whose stiffeners' flanges its trace \
+                 takes in: its position may be centimetres off"
+            );
+            c.doubt(0.45, why);
+        }
+        if s.from.is_none() {
+            let datum = numbering(s.plate, traced.across).0;
+            let why = format!(
+                "placed from the plate's first stiffener: the {} was not found",
+                datum.class().name().to_lowercase()
+            );
+            c.doubt(0.8, why);
+        }
     }
     // A plate's first or last stiffener off the others' spacing may be the corner's structure.
     if let (Some(g), true) = (typical_gap, stiffeners.len() >= 3) {
@@ -310,20 +369,6 @@ pub fn of_plate(
             stiffeners[w].confidence.doubt(0.9, why);
         }
     }
-    let mut by_offset: Vec<(f32, u16)> = found
-        .iter()
-        .zip(&stiffeners)
-        .map(|(&(_, l), s)| (l.intercept_m, s.instance()))
-        .collect();
-    by_offset.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let index = PlateStiffeners {
-        across,
-        along,
-        drift,
-        lines: by_offset,
-        reach_m: cfg.member_reach_m,
-    };
-    (stiffeners, index)
 }
 
 /// The spacing from each stiffener to the next found on its plate (`None` for a plate's last).

@@ -238,12 +238,8 @@ impl Labeller {
     /// The instance of the stiffener a stiffener point at `p` belongs to, among those of the hull
     /// plates in `plates` (a bit per structure index): the nearest within reach; 0 for none.
     fn stiffener_instance(&self, p: Vec3, plates: u8) -> u16 {
-        self.structures
-            .iter()
-            .take(u8::BITS as usize)
-            .enumerate()
-            .filter(|(k, _)| plates & (1 << k) != 0)
-            .filter_map(|(_, s)| s.stiffeners.as_ref()?.nearest(p))
+        self.among(plates)
+            .filter_map(|s| s.stiffeners.as_ref()?.nearest(p))
             .min_by(|a, b| a.0.total_cmp(&b.0))
             .map_or(0, |(_, instance)| instance)
     }
@@ -341,13 +337,16 @@ impl Labeller {
     /// In-plane distance from `p` to the nearest stiffener web traced on the hull plates in
     /// `plates` (a bit per structure index).
     fn nearest_web_m(&self, p: Vec3, plates: u8) -> f32 {
-        self.structures
-            .iter()
-            .take(u8::BITS as usize)
-            .enumerate()
-            .filter(|(k, _)| plates & (1 << k) != 0)
-            .filter_map(|(_, s)| s.webs.as_ref()?.distance(p))
+        self.among(plates)
+            .filter_map(|s| s.webs.as_ref()?.distance(p))
             .fold(f32::INFINITY, f32::min)
+    }
+
+    /// The structures in `plates` (a bit per structure index).
+    fn among(&self, plates: u8) -> impl Iterator<Item = &Structure> {
+        (self.structures.iter().take(u8::BITS as usize).enumerate())
+            .filter(move |(k, _)| plates & (1 << k) != 0)
+            .map(|(_, s)| s)
     }
 
     /// The class code and instance of a point at `p` with unit normal `n` (tank frame).
