@@ -4,7 +4,7 @@
 use glam::{DVec3, Vec3};
 use tankseg_core::{Config, Side};
 use tankseg_synth::{Drift, ScanParams, TankLayout};
-use tankseg_tests::{check, run, segment, Tolerances};
+use tankseg_tests::{check, check_stiffeners, run, segment, Tolerances};
 
 /// A noisier scan (5 cm): labels a little below the realistic tanks' (mIoU 0.935 seen, hull plates
 /// ≥ 0.925, the stiffeners 0.876), spacings as good.
@@ -400,4 +400,31 @@ fn a_deck_seen_along_a_third_of_the_tank_is_said_not_confirmed() {
         "{}",
         u.why
     );
+}
+
+/// A sparse scan (200–400 k points): a stiffener is seen by tens of points, and the webframes'
+/// roots on a side shell stand in lines too. Whatever is found, what is not doubted is true: at its
+/// number, within 0.04 m, 90 % of its spacings within 0.04 m (nothing need be found; seen: 2–3 cm
+/// where 1.2 M points place them within millimetres).
+#[test]
+fn a_sparse_scans_confident_stiffeners_are_true_ones() {
+    let sparse = Tolerances {
+        stiffener_m: 0.04,
+        stiffener_spacing_m: 0.04,
+        stiffeners_found: 0.0,
+        stiffeners_confident: 0.0,
+        ..Tolerances::REALISTIC
+    };
+    for (points, seed, side) in [
+        (300_000, 41, Side::Port),
+        (200_000, 42, Side::Starboard),
+        (400_000, 43, Side::Starboard),
+    ] {
+        let p = ScanParams {
+            points,
+            seed,
+            ..Default::default()
+        };
+        check_stiffeners(&run(&TankLayout::default(), &p, side), &sparse);
+    }
 }

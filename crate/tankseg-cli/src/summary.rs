@@ -69,6 +69,7 @@ pub fn print(r: &Report) {
         "  spacings (m): {}",
         list(&mut r.stringer_spacings.iter().copied())
     );
+    stiffeners(r);
     doubts(r);
     findings(r);
     for w in &r.warnings {
@@ -81,6 +82,46 @@ pub fn print(r: &Report) {
         .collect();
     let total: f64 = r.timings_ms.values().sum();
     println!("time (ms): {}; total {total:.0}", times.join(", "));
+}
+
+/// Each hull plate's stiffeners: how many, where from its datum, their typical spacing, and how
+/// many are doubtful (report.json lists each with its doubts).
+fn stiffeners(r: &Report) {
+    let doubtful = r
+        .stiffeners
+        .iter()
+        .filter(|s| s.confidence.value < 0.5)
+        .count();
+    println!(
+        "stiffeners: {} ({doubtful} doubtful: see report.json)",
+        r.stiffeners.len()
+    );
+    for plate in HullSurface::ALL {
+        let on: Vec<_> = r.stiffeners.iter().filter(|s| s.plate == plate).collect();
+        let (Some(first), Some(last)) = (on.first(), on.last()) else {
+            continue;
+        };
+        let from = match first.measured_from {
+            Some(HullSurface::Bottom) => "above the bottom",
+            Some(HullSurface::InnerSide) => "from the inner side",
+            Some(_) => "from the aft bulkhead",
+            None => "from the first",
+        };
+        let mut spacings: Vec<f64> = on.iter().filter_map(|s| s.spacing_to_next_m).collect();
+        spacings.sort_by(f64::total_cmp);
+        let spacing = spacings
+            .get(spacings.len() / 2)
+            .map_or(String::new(), |m| format!(", spacing {m:.3} m (median)"));
+        println!(
+            "  {:<17} {} ({}–{}), {:.2}–{:.2} m {from}{spacing}",
+            plate.key(),
+            on.len(),
+            first.number,
+            last.number,
+            first.position_m,
+            last.position_m
+        );
+    }
 }
 
 /// Every member with a doubt, the doubtful ones (confidence below 0.5) marked, and what was

@@ -329,6 +329,18 @@ fn frames_name_the_webframes_and_place_the_findings() {
         out.contains("frames:       Fr. 62, Fr. 67, Fr. 72, Fr. 77"),
         "{out}"
     );
+    // The stiffeners in the summary, per plate from its datum: the bulkheads' verticals stand
+    // 0.8 m apart from the inner side outward.
+    let bulkhead = out
+        .lines()
+        .find(|l| l.starts_with("  fore_bulkhead") && l.contains("from the inner side"))
+        .unwrap_or_else(|| panic!("no fore bulkhead stiffeners in\n{out}"));
+    let spacing: f64 = bulkhead
+        .split("spacing ")
+        .nth(1)
+        .and_then(|t| t.split(' ').next()?.parse().ok())
+        .unwrap_or_else(|| panic!("no spacing in {bulkhead}"));
+    assert!((spacing - 0.8).abs() < 0.005, "{bulkhead}");
     let r: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(p("r.json")).unwrap()).unwrap();
     let frames: Vec<&str> = r["webframes"]

@@ -376,7 +376,8 @@ impl StiffenerWebs {
             groups.push(&traces[start..end]);
             start = end;
         }
-        let drift = common_drift(&groups);
+        // The direction is off by a fraction of a degree: a fit saying more is fitting noise.
+        let drift = common_drift(&groups).clamp(-cfg.max_drift, cfg.max_drift);
         let mut lines: Vec<WebLine> = groups
             .iter()
             .map(|group| {
@@ -418,6 +419,16 @@ impl StiffenerWebs {
         let best = lines.iter().map(|l| l.strips).max().unwrap_or(0);
         lines.retain(|l| {
             l.strips >= cfg.line_min_strips && l.strips as f32 >= cfg.line_min_share * best as f32
+        });
+        // Groups apart in their raw offsets can meet once the drift is taken out: one stiffener,
+        // the better seen kept.
+        lines.sort_by(|a, b| a.intercept_m.total_cmp(&b.intercept_m));
+        lines.dedup_by(|b, a| {
+            let same = (b.intercept_m - a.intercept_m).abs() <= cfg.line_gap_m;
+            if same && b.points > a.points {
+                std::mem::swap(a, b);
+            }
+            same
         });
         without_intruders(&mut lines, cfg.spacing_tolerance);
         lines

@@ -174,7 +174,18 @@ pub fn of_plate(
             .collect();
         traced
     });
-    let Some(traced) = candidates.max_by_key(|t| t.lines.len()) else {
+    // Lines standing farther apart than stiffeners do are no stiffeners: in a sparse scan, the
+    // webframes' roots on a side shell, or where the flight passed.
+    let stiffener_like = |t: &Traced| {
+        let mut gaps: Vec<f32> = (t.lines.windows(2))
+            .map(|w| w[1].offset_m - w[0].offset_m)
+            .collect();
+        gaps.is_empty() || crate::geometry::quantile(&mut gaps, 0.5) <= cfg.max_spacing_m
+    };
+    let Some(traced) = candidates
+        .filter(stiffener_like)
+        .max_by_key(|t| t.lines.len())
+    else {
         let none = PlateStiffeners {
             across: Vec3::X,
             along: Vec3::Y,
@@ -297,8 +308,18 @@ fn doubt(
         .max(1);
     let mut points: Vec<f32> = traced.lines.iter().map(|l| l.points as f32).collect();
     let typical_points = crate::geometry::quantile(&mut points, 0.5);
+    // Numbers count the lines found: where the plate's are all thinly seen, none can be relied on.
+    let sparse = typical_points < cfg.line_min_points as f32;
     for (s, &(_, l)) in stiffeners.iter_mut().zip(found) {
         let c = &mut s.confidence;
+        if sparse {
+            let why = format!(
+                "the plate's stiffeners are seen by {typical_points:.0} web points each (under \
+                 {}): too few to place and number them",
+                cfg.line_min_points
+            );
+            c.doubt(0.45, why);
+        }
         let traced_share = l.strips as f32 / best_strips as f32;
         if traced_share < 0.5 {
             let why = format!(
@@ -309,9 +330,11 @@ fn doubt(
             // length, not to be relied on.
             c.doubt((traced_share / 0.5).powi(2), why);
         }
-        if (l.points as f32) < cfg.few_points_share * typical_points {
+        if (l.points as f32) < cfg.few_points_share * typical_points
+            || l.points < cfg.line_min_points
+        {
             let why = format!(
-                "seen by {} web points where the plate's stiffeners have {typical_points:.0}: its \
+                "seen by {} web points (the plate's stiffeners by {typical_points:.0}): its \
                  position may be centimetres off",
                 l.points
             );
@@ -344,17 +367,32 @@ fn doubt(
             c.doubt(0.8, why);
         }
     }
-    // A plate's first or last stiffener off the others' spacing may be the corner's structure.
+    // Drawings space a plate's stiffeners evenly: one standing off that spacing (by whole
+    // spacings) from each neighbour it has is not where a stiffener would be (a corner's shelf or
+    // bracket; in a sparse scan, a line drawn through a few points).
     if let (Some(g), true) = (typical_gap, stiffeners.len() >= 3) {
-        let n = stiffeners.len();
-        for (end, next) in [(0, 1), (n - 1, n - 2)] {
-            let gap = (stiffeners[end].position_m - stiffeners[next].position_m).abs();
-            if (gap - g).abs() > cfg.end_spacing_tolerance * g && gap < 1.5 * g {
+        let positions: Vec<f32> = stiffeners.iter().map(|s| s.position_m).collect();
+        let off = |gap: f32| {
+            let k = (gap / g).round().max(1.0);
+            (gap / g - k).abs() > cfg.end_spacing_tolerance * k
+        };
+        for k in 0..positions.len() {
+            let gaps = [k.checked_sub(1), Some(k + 1)]
+                .into_iter()
+                .flatten()
+                .filter_map(|j| Some((positions.get(j)? - positions[k]).abs()));
+            let (mut n, mut all_off, mut nearest) = (0, true, f32::INFINITY);
+            for gap in gaps {
+                n += 1;
+                all_off &= off(gap);
+                nearest = nearest.min(gap);
+            }
+            if n > 0 && all_off {
                 let why = format!(
-                    "{gap:.2} m from its neighbour where the plate's stiffeners stand {g:.2} m \
-                     apart: it may be the corner's structure (a shelf, a bracket)"
+                    "{nearest:.2} m from its neighbour where the plate's stiffeners stand {g:.2} m \
+                     apart: it may not be a stiffener (a shelf, a bracket) or be misplaced"
                 );
-                stiffeners[end].confidence.doubt(0.45, why);
+                stiffeners[k].confidence.doubt(0.45, why);
             }
         }
     }

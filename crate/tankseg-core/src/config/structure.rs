@@ -378,19 +378,26 @@ section! {
         /// A stiffener's position is the mean of its traces within this of their median (ours: a
         /// web's traces spread ±1–2 cm with the noise; a bracket's or a neighbour's stray farther).
         line_trim_m: f32 = 0.04, Positive;
+        /// The webs' drift across the plate per metre along them is at most this (ours: the
+        /// direction from shallow webs' normals was seen 1–2° off; 0.05 m/m is 3°).
+        max_drift: f32 = 0.05, Positive;
         /// A stiffener is a member where its web is traced in this many strips at least...
         line_min_strips: u32 = 2, AtLeast(1);
         /// ...and in this share of the strips of the plate's best-traced stiffener (a bracket or a
         /// pipe support leaves a trace or two; a stiffener runs the plate's length).
         line_min_share: f32 = 0.25, Share;
-        /// A plate's first or last stiffener farther than this share off the plate's typical
-        /// spacing from its neighbour is doubted: it may be a corner's shelf or bracket (ours:
-        /// drawings space a plate's stiffeners evenly to the centimetre).
+        /// A stiffener farther than this share off (whole multiples of) the plate's typical
+        /// spacing from each neighbour is doubted: it may be a corner's shelf or bracket, or
+        /// misplaced; so is a first or last line by a corner (ours: drawings space a plate's
+        /// stiffeners evenly to the centimetre).
         end_spacing_tolerance: f32 = 0.1, Share;
         /// A stiffener seen by fewer than this share of its plate's typical stiffener's web points
         /// is doubted (ours: one hidden behind a stringer deck, traced from a few points a metre,
         /// lands 3–4 cm off).
         few_points_share: f32 = 0.3, Share;
+        /// ...as is one seen by fewer web points than this, whatever its plate's (ours: a 10 M
+        /// point scan sees a stiffener by thousands, a sparse one by tens).
+        line_min_points: u32 = 100, AtLeast(1);
         /// A stiffener within this of a stringer deck or another hull plate running along it is
         /// doubted: a deck hides it in part and its brackets' points pull its trace (ours: 3 cm off
         /// at 0.14 m from one); by a corner, the other plate's flanges lean as its web (13 cm off
@@ -401,6 +408,10 @@ section! {
         /// the plate's spacing, is that plate's structure (its stiffeners' flanges: they stand as
         /// deep as their webs, 0.2–0.45 m; a knuckle shelf), not a stiffener.
         corner_structure_m: f32 = 0.5, Positive;
+        /// A plate's lines standing more than this apart (their median spacing) are no stiffeners
+        /// (ours: longitudinals and bulkhead stiffeners stand 0.5–1.1 m apart; a sparse scan's
+        /// side shell shows the webframes' roots 4–5 m apart as lines).
+        max_spacing_m: f32 = 1.6, Positive;
         /// A stiffener point takes the number of the stiffener whose web is within this, in the
         /// plate's plane (ours: a flange reaches 0.05–0.1 m to either side of its web).
         /// A line between two that stand the plate's typical spacing apart, within this share of
