@@ -443,6 +443,13 @@ struct Trace {
     along: f32,
 }
 
+/// A plate's stiffener spacing from the gaps between its lines: the lower quartile, as where
+/// stiffeners were missed, or a shelf stands apart, the median gap is a multiple of it (and a true
+/// stiffener between two found ones would look an intruder).
+pub fn spacing_of(gaps: &mut [f32]) -> f32 {
+    crate::geometry::quantile(gaps, 0.25)
+}
+
 /// Takes out of `lines` (by offset) each one standing between two neighbours that are the plate's
 /// typical spacing apart (within `tolerance` of it) and better seen than it: the end of a stringer
 /// deck's face plate on a bulkhead, a pipe bracket; not a stiffener the others' spacing expects.
@@ -454,7 +461,7 @@ fn without_intruders(lines: &mut Vec<WebLine>, tolerance: f32) {
     if gaps.len() < 2 {
         return;
     }
-    let typical = crate::geometry::quantile(&mut gaps, 0.5);
+    let typical = spacing_of(&mut gaps);
     let mut k = 1;
     while k + 1 < lines.len() {
         let (before, it, after) = (&lines[k - 1], &lines[k], &lines[k + 1]);
@@ -566,6 +573,41 @@ mod tests {
         let webs = samples.finish(&plate(), &StiffenerWebConfig::default(), BAND_M);
         assert!(distance(&webs, 1.5, 0.52).is_some_and(|e| (e - 0.02).abs() < 1e-3));
         assert!(distance(&webs, 0.47, 1.5).is_some_and(|e| (e - 0.03).abs() < 1e-3));
+    }
+
+    fn line(offset_m: f32, points: u32) -> WebLine {
+        WebLine {
+            offset_m,
+            intercept_m: offset_m,
+            drift: 0.0,
+            strips: 10,
+            points,
+            along_m: 0.0,
+        }
+    }
+
+    /// A face plate's end between two of ten stiffeners goes; a stiffener beside one that was missed
+    /// (the gaps 1.6, 0.8, 0.8 and a shelf 0.6 beyond) stays, as the spacing is the closer gaps'.
+    #[test]
+    fn an_intruder_goes_and_a_stiffener_beside_a_missed_one_stays() {
+        let stiffeners: Vec<f32> = (0..10).map(|k| k as f32 * 0.8).collect();
+        let mut lines: Vec<WebLine> = stiffeners.iter().map(|&o| line(o, 1000)).collect();
+        lines.insert(3, line(2.1, 100));
+        without_intruders(&mut lines, 0.25);
+        let kept: Vec<f32> = lines.iter().map(|l| l.offset_m).collect();
+        assert_eq!(kept, stiffeners);
+        let mut lines: Vec<WebLine> = [
+            (0.0, 4000),
+            (1.6, 8000),
+            (2.4, 5000),
+            (3.2, 11000),
+            (3.8, 600),
+        ]
+        .iter()
+        .map(|&(o, n)| line(o, n))
+        .collect();
+        without_intruders(&mut lines, 0.25);
+        assert_eq!(lines.len(), 5);
     }
 
     #[test]

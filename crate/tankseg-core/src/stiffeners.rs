@@ -10,7 +10,7 @@ use crate::confidence::Confidence;
 use crate::config::StiffenerWebConfig;
 use crate::datum::Datum;
 use crate::geometry::Plane;
-use crate::stiffener_webs::{StiffenerWebs, WebLine};
+use crate::stiffener_webs::{spacing_of, StiffenerWebs, WebLine};
 use crate::tank::HullSurface;
 use glam::Vec3;
 
@@ -202,8 +202,13 @@ pub fn of_plate(
         _ => datum.aft,
     };
     let mut found = placed(&traced, datum, &datum_plane, axis);
+    // Behind the datum plate is no stiffener of this plate: a stiffener of that one, in front of
+    // this plate's plane where it runs on past their corner.
+    if datum_plane.is_some() {
+        found.retain(|f| f.0 > 0.0);
+    }
     let mut gaps: Vec<f32> = found.windows(2).map(|w| w[1].0 - w[0].0).collect();
-    let typical_gap = (!gaps.is_empty()).then(|| crate::geometry::quantile(&mut gaps, 0.5));
+    let typical_gap = (!gaps.is_empty()).then(|| spacing_of(&mut gaps));
     // A first or last line beside another hull plate and off the plate's spacing is that plate's
     // structure (its stiffener's flange, a knuckle shelf), not this plate's stiffener.
     let by_corner = |l: &WebLine| !traced.clear_of(around.hull, l, false, cfg.corner_structure_m);
