@@ -190,6 +190,10 @@ pub fn check_stiffeners(case: &Case, tol: &Tolerances) {
         }
     }
     let levels = t.layout.stringer_levels();
+    let mut stats = StiffenerStats {
+        min_iou: 1.0,
+        ..Default::default()
+    };
     // The scan's drift moves a stiffener seen early against one seen late.
     let drift = t.scan.drift.translation_m as f64;
     let position_tol = tol.stiffener_m + drift;
@@ -269,6 +273,7 @@ pub fn check_stiffeners(case: &Case, tol: &Tolerances) {
             if f.confidence.value < 0.5 {
                 continue;
             }
+            stats.confident += 1;
             let m = matching(f, position_tol);
             assert!(
                 m.is_some(),
@@ -285,6 +290,9 @@ pub fn check_stiffeners(case: &Case, tol: &Tolerances) {
                 both.get(&(ti, fi)).copied().unwrap_or(0),
             );
             let iou = i as f64 / (a + b - i).max(1) as f64;
+            stats.min_iou = stats.min_iou.min(iou);
+            let err = (m.unwrap().position_m - f.position_m).abs();
+            stats.position_m = stats.position_m.max(err);
             assert!(
                 iou >= 0.5,
                 "{}: instance IoU {iou:.2} ({a} true, {b} found)",
@@ -297,6 +305,7 @@ pub fn check_stiffeners(case: &Case, tol: &Tolerances) {
                 let e = (n.position_m - f.position_m) - (tn.position_m - m.unwrap().position_m);
                 spacings += 1;
                 within_cm += (e.abs() <= spacing_tol) as usize;
+                stats.spacing_m = stats.spacing_m.max(e.abs());
                 assert!(
                     e.abs() <= 2.0 * spacing_tol,
                     "{} to {}: spacing off by {e:.4} m\n{}",
@@ -311,7 +320,36 @@ pub fn check_stiffeners(case: &Case, tol: &Tolerances) {
             "{key}: {within_cm} of {spacings} spacings within {spacing_tol} m\n{}",
             listing()
         );
+        stats.spacings += spacings;
+        stats.spacings_within += within_cm;
+        stats.found += found.len();
+        stats.seen += required.len();
     }
+    println!(
+        "stiffeners: {} found of {} seen, {} confident: positions within {:.4} m, spacings \
+         within {:.4} m ({} of {} within {spacing_tol:.3} m), instance IoU ≥ {:.2}",
+        stats.found,
+        stats.seen,
+        stats.confident,
+        stats.position_m,
+        stats.spacing_m,
+        stats.spacings_within,
+        stats.spacings,
+        stats.min_iou
+    );
+}
+
+/// What [`check_stiffeners`] saw, for the figures it prints.
+#[derive(Default)]
+struct StiffenerStats {
+    found: usize,
+    seen: usize,
+    confident: usize,
+    position_m: f64,
+    spacing_m: f64,
+    spacings: usize,
+    spacings_within: usize,
+    min_iou: f64,
 }
 
 /// Largest |found − true| over consecutive spacings; panics if the counts differ.
