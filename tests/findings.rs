@@ -31,6 +31,41 @@ fn dents(specs: &[&str]) -> Vec<Dent> {
     specs.iter().map(|s| s.parse().unwrap()).collect()
 }
 
+/// Where a point `position_m` along `plate`'s numbering axis stands among its longitudinals in
+/// the truth, in a location's words ("between L8 and L9"; "at L8" within 0.06 m of one).
+fn among_longitudinals(truth: &Truth, plate: &str, position_m: f64) -> String {
+    let on: Vec<_> = (truth.stiffeners.iter())
+        .filter(|s| s.plate == plate)
+        .collect();
+    if let Some(s) = on
+        .iter()
+        .find(|s| (s.position_m - position_m).abs() <= 0.06)
+    {
+        return format!("at L{}", s.number);
+    }
+    let before = on.iter().rev().find(|s| s.position_m < position_m);
+    let after = on.iter().find(|s| s.position_m > position_m);
+    match (before, after) {
+        (Some(a), Some(b)) => format!("between L{} and L{}", a.number, b.number),
+        _ => panic!("{position_m} m is not between two of the {plate}'s longitudinals"),
+    }
+}
+
+/// `location` says `parts` in that order, then the height above a member (`(words, metres)`)
+/// within 0.1 m.
+fn assert_said(location: &str, parts: &[&str], (above, metres): (&str, f64)) {
+    let mut words: Vec<&str> = location.split(", ").collect();
+    let last = words.pop().unwrap_or_default();
+    assert_eq!(words, parts, "{location}");
+    let said: f64 = (last.strip_suffix(&format!(" m {above}")))
+        .and_then(|m| m.parse().ok())
+        .unwrap_or_else(|| panic!("{location}: no height {above}"));
+    assert!(
+        (said - metres).abs() < 0.1,
+        "{location}: {metres:.2} m {above}"
+    );
+}
+
 /// A tank-frame point of the truth in the report's input coordinates.
 fn to_input(truth: &Truth, p: [f32; 3]) -> DVec3 {
     let [x, y, z] = p.map(|c| c as f64);
@@ -172,9 +207,19 @@ fn every_dent_is_found_on_its_plate_with_its_depth_and_centre() {
         .deformations
         .iter()
         .find(|d| d.surface == "inner_side");
-    assert_eq!(
-        inner.map(|d| d.location.as_str()),
-        Some("inner side, bay between webframes 3 and 4, between stringer decks 3 and 4")
+    // Its longitudinals and its height as the truth has them (the dent's centre 7 m up).
+    let inner = inner.expect("the inner side's dent");
+    let height = inner.from_datum.z_from_bottom_m.expect("the bottom found");
+    assert!((height - 7.0).abs() < 0.1, "{height} m above the bottom");
+    assert_said(
+        &inner.location,
+        &[
+            "inner side",
+            "bay between webframes 3 and 4",
+            &among_longitudinals(&case.scan.truth, "inner_side", height),
+            "between stringer decks 3 and 4",
+        ],
+        ("above stringer deck 4", height - 5.24),
     );
     if let Some(f) = deepest_false(&case, &dents) {
         assert!(f.depth_m.abs() < 0.035, "a false deformation: {f:?}");
@@ -320,9 +365,17 @@ fn an_unscanned_patch_is_a_hole_with_its_area_and_place() {
         "hole of {:.2} m²",
         hole.area_m2
     );
-    assert_eq!(
-        hole.location,
-        "inner side, bay between webframes 2 and 3, between stringer decks 2 and 3"
+    let height = hole.from_datum.z_from_bottom_m.expect("the bottom found");
+    assert!((height - 11.0).abs() < 0.5, "{height} m above the bottom");
+    assert_said(
+        &hole.location,
+        &[
+            "inner side",
+            "bay between webframes 2 and 3",
+            &among_longitudinals(&case.scan.truth, "inner_side", height),
+            "between stringer decks 2 and 3",
+        ],
+        ("above stringer deck 3", height - 8.44),
     );
     assert!(coverage.covered_fraction < 1.0 && coverage.covered_fraction > 0.9);
     assert_eq!(

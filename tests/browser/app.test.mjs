@@ -93,7 +93,7 @@ test('the demo tank\'s dents are in the findings, graded, flown to, marked, colo
     return { dent, ...best };
   });
   const inner = found.find((f) => f.dent.class === 'inner_side');
-  assert.match(inner.d.location, /^inner side, bay between webframes \d and \d, between stringer decks \d and \d$/);
+  assert.match(inner.d.location, /^inner side, bay between webframes \d and \d, between L\d+ and L\d+, between stringer decks \d and \d, \d+\.\d\d m above stringer deck \d$/);
 
   // A limit the inner side's dent is within: graded within it, listed after those beyond.
   await page.click('.limits summary');

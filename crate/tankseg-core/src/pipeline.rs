@@ -378,7 +378,7 @@ impl<'a> Stages<'a> {
             Ok((labeller, labels))
         })?;
         let findings = self.stage(Stage::Findings, |ctx| {
-            findings::run(ctx, &tank, &pre, &labels, found)
+            findings::run(ctx, &tank, &pre, &labels, &labeller, found)
         })?;
         let candidates = self.ctx.take_unconfirmed();
         let assessment = confidence::assess(

@@ -57,6 +57,47 @@ pub struct PlateStiffeners {
     /// (offset across the webs at 0 along them, instance), by offset.
     lines: Vec<(f32, u16)>,
     reach_m: f32,
+    /// Closer than this to a web, a finding is at that stiffener.
+    at_m: f32,
+    /// The plate its numbers count from, and whether they are longitudinals (named "L12").
+    from: HullSurface,
+    longitudinal: bool,
+}
+
+/// Where a point of a plate stands among the plate's stiffeners, in their numbering (for its
+/// location's words).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum AmongStiffeners {
+    /// Within reach of the web of this one.
+    At(u16),
+    Between(u16, u16),
+    /// Between the datum plate the numbers count from and the first stiffener.
+    BeforeFirst(HullSurface, u16),
+    /// Past the last one found.
+    Beyond(u16),
+}
+
+impl AmongStiffeners {
+    /// "between L12 and L13", "at stiffener 3", "between the bottom and L1", "beyond L24".
+    pub fn words(&self, longitudinal: bool) -> String {
+        let name = |n: u16| match longitudinal {
+            true => format!("L{n}"),
+            false => format!("stiffener {n}"),
+        };
+        match *self {
+            AmongStiffeners::At(n) => format!("at {}", name(n)),
+            AmongStiffeners::Between(a, b) if longitudinal => {
+                format!("between {} and {}", name(a), name(b))
+            }
+            AmongStiffeners::Between(a, b) => format!("between stiffeners {a} and {b}"),
+            AmongStiffeners::BeforeFirst(from, n) => format!(
+                "between the {} and {}",
+                from.class().name().to_lowercase(),
+                name(n)
+            ),
+            AmongStiffeners::Beyond(n) => format!("beyond {}", name(n)),
+        }
+    }
 }
 
 impl PlateStiffeners {
@@ -72,6 +113,37 @@ impl PlateStiffeners {
             .map(|&(o, inst)| ((a - o).abs(), inst))
             .filter(|&(e, _)| e <= self.reach_m)
             .min_by(|x, y| x.0.total_cmp(&y.0))
+    }
+
+    /// Where `p` stands among the plate's stiffeners, and whether they are longitudinals; `None`
+    /// for a plate without any.
+    pub fn among(&self, p: Vec3) -> Option<(AmongStiffeners, bool)> {
+        let number = |k: usize| self.lines[k].1 % 1000;
+        if let Some((_, instance)) = self.nearest(p).filter(|n| n.0 <= self.at_m) {
+            return Some((AmongStiffeners::At(instance % 1000), self.longitudinal));
+        }
+        let a = p.dot(self.across) - self.drift * p.dot(self.along);
+        let i = self.lines.partition_point(|l| l.0 < a);
+        let (first, last) = (
+            (0..self.lines.len()).map(number).min()?,
+            (0..self.lines.len()).map(number).max()?,
+        );
+        let among = match (
+            i.checked_sub(1).map(number),
+            self.lines.get(i).map(|_| number(i)),
+        ) {
+            (Some(a), Some(b)) => AmongStiffeners::Between(a.min(b), a.max(b)),
+            (Some(n), None) | (None, Some(n)) if n == first && n != last => {
+                AmongStiffeners::BeforeFirst(self.from, n)
+            }
+            (Some(n), None) | (None, Some(n)) if n == last && n != first => {
+                AmongStiffeners::Beyond(n)
+            }
+            // A single stiffener: which side of it is the datum's is not known here.
+            (Some(n), None) | (None, Some(n)) => AmongStiffeners::Beyond(n),
+            (None, None) => return None,
+        };
+        Some((among, self.longitudinal))
     }
 }
 
@@ -192,6 +264,9 @@ pub fn of_plate(
             drift: 0.0,
             lines: Vec::new(),
             reach_m: cfg.member_reach_m,
+            at_m: cfg.at_stiffener_m,
+            from: plate,
+            longitudinal: false,
         };
         return (Vec::new(), none);
     };
@@ -256,6 +331,12 @@ pub fn of_plate(
         drift: traced.lines.first().map_or(0.0, |l| l.drift),
         lines: by_offset,
         reach_m: cfg.member_reach_m,
+        at_m: cfg.at_stiffener_m,
+        from,
+        // Drawings call the stiffeners running along the tank on its side walls, hopper, deck
+        // and bottom longitudinals.
+        longitudinal: axis != 0
+            && !matches!(plate, HullSurface::ForeBulkhead | HullSurface::AftBulkhead),
     };
     (stiffeners, index)
 }

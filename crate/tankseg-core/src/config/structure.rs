@@ -412,19 +412,21 @@ section! {
         /// (ours: longitudinals and bulkhead stiffeners stand 0.5–1.1 m apart; a sparse scan's
         /// side shell shows the webframes' roots 4–5 m apart as lines).
         max_spacing_m: f32 = 1.6, Positive;
-        /// A stiffener point takes the number of the stiffener whose web is within this, in the
-        /// plate's plane (ours: a flange reaches 0.05–0.1 m to either side of its web).
         /// A line between two that stand the plate's typical spacing apart, within this share of
         /// it, and seen less than either is no stiffener (ours: drawings space a plate's
         /// stiffeners evenly; the end of a stringer deck's face plate on a bulkhead is such a line).
         spacing_tolerance: f32 = 0.25, Share;
-        /// A stiffener point takes the number of the stiffener whose web is within this, in the
-        /// plate's plane (ours: a flange reaches 0.05–0.1 m to either side of its web).
         /// ...and where its web stands square to the plate: the mean sine of its points' lean off
         /// the plate's normal at least this (ours: a web's ~0.9 (noise and its corners take some);
         /// a horizontal knuckle shelf in front of a 45° hopper, 0.7).
         line_min_square: f32 = 0.8, Share;
+        /// A stiffener point takes the number of the stiffener whose web is within this, in the
+        /// plate's plane (ours: a flange reaches 0.05–0.1 m to either side of its web).
         member_reach_m: f32 = 0.25, Positive;
+        /// A finding this close to a stiffener's web, in the plate's plane, is located "at" it
+        /// rather than between it and its neighbour (half a longitudinal's flange, 0.1–0.15 m
+        /// wide).
+        at_stiffener_m: f32 = 0.06, Positive;
         /// A line within this of another hull plate it runs along is the corner's structure (a
         /// knuckle shelf at the hopper's top, 0.01 m from it), not a stiffener (ours: a first
         /// stiffener may stand 0.2 m from the plate's corner)...

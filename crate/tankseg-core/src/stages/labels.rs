@@ -15,7 +15,7 @@ use crate::progress::{Stage, WorkCounter};
 use crate::stages::preprocess::Preprocessed;
 use crate::stages::Context;
 use crate::stiffener_webs::{LevelSums, Mergeable, StiffenerWebs, WebSamples};
-use crate::stiffeners::{self, PlateStiffeners, Stiffener};
+use crate::stiffeners::{self, AmongStiffeners, PlateStiffeners, Stiffener};
 use crate::tank::{Hull, StringerDeck, Surface, TankCloud, Webframe};
 use glam::Vec3;
 use rayon::prelude::*;
@@ -340,6 +340,16 @@ impl Labeller {
         self.among(plates)
             .filter_map(|s| s.webs.as_ref()?.distance(p))
             .fold(f32::INFINITY, f32::min)
+    }
+
+    /// Where `p` (on hull plate `plate`) stands among that plate's stiffeners, and whether they
+    /// are longitudinals; `None` where it has none.
+    pub fn among_stiffeners(&self, plate: Class, p: Vec3) -> Option<(AmongStiffeners, bool)> {
+        (self.structures.iter())
+            .find(|s| s.class == plate)?
+            .stiffeners
+            .as_ref()?
+            .among(p)
     }
 
     /// The structures in `plates` (a bit per structure index).

@@ -17,11 +17,12 @@ mod plate;
 
 use crate::class::Class;
 use crate::config::FindingsConfig;
+use crate::datum::Datum;
 use crate::error::{Result, TanksegError};
 use crate::geometry::Plane;
 use crate::member::{Member, MemberIndex};
 use crate::progress::{Stage, WorkCounter};
-use crate::stages::labels::{Found, Labels};
+use crate::stages::labels::{Found, Labeller, Labels};
 use crate::stages::preprocess::Preprocessed;
 use crate::stages::Context;
 use crate::tank::{HullSurface, TankCloud};
@@ -127,12 +128,14 @@ pub fn run(
     tank: &TankCloud,
     pre: &Preprocessed,
     labels: &Labels,
+    labeller: &Labeller,
     found: Found,
 ) -> Result<Findings> {
     let config = ctx.cfg;
     let cfg = &config.findings;
     let members = members(&found);
-    let where_is = Locator::new(&found);
+    let datum = Datum::of(found.hull, ctx.side);
+    let where_is = Locator::new(&found, &datum, labeller);
 
     let plates = plate_points(tank, pre, labels, &members, cfg);
 
@@ -393,17 +396,23 @@ pub(crate) fn members(found: &Found) -> Vec<(Member, Plane)> {
     hull.chain(webframes).chain(decks).collect()
 }
 
-/// Says where a point is in the tank's structure.
-struct Locator {
+/// Says where a point is in the tank's structure, as a surveyor does: the bay between webframes,
+/// the stiffeners either side ("between L12 and L13"), the band between stringer decks and the
+/// height above the one below, the distance from the inner side.
+struct Locator<'a> {
     webframe_x: Vec<f32>,
     deck_z: Vec<f32>,
+    datum: &'a Datum,
+    stiffeners: Option<&'a Labeller>,
 }
 
-impl Locator {
-    fn new(found: &Found) -> Locator {
+impl<'a> Locator<'a> {
+    fn new(found: &Found, datum: &'a Datum, labeller: &'a Labeller) -> Locator<'a> {
         Locator {
             webframe_x: found.webframes.iter().map(|w| w.x).collect(),
             deck_z: found.decks.iter().map(|d| d.z).collect(),
+            datum,
+            stiffeners: Some(labeller),
         }
     }
 
@@ -416,10 +425,11 @@ impl Locator {
         }
     }
 
-    /// "inner side, bay between webframes 1 and 2, between stringer decks 2 and 3".
+    /// "inner side, bay between webframes 1 and 2, between L12 and L13, between stringer decks 2
+    /// and 3, 0.40 m above stringer deck 3".
     fn words(&self, member: Member, p: Vec3) -> String {
         let mut words = vec![self.name(member)];
-        let bay = !matches!(
+        let across_tank = matches!(
             member.class,
             Class::Webframe | Class::ForeBulkhead | Class::AftBulkhead
         );
@@ -427,13 +437,22 @@ impl Locator {
             member.class,
             Class::Bottom | Class::Deck | Class::StringerDeck
         );
-        if bay {
+        if !across_tank {
             words.push(self.bay(p.x));
         }
-        if horizontal {
-            words.push(format!("y {:+.2} m", p.y));
-        } else {
-            words.push(self.band(p.z));
+        let stiffeners = (self.stiffeners)
+            .filter(|_| member.class.hull_surface().is_some())
+            .and_then(|l| l.among_stiffeners(member.class, p));
+        if let Some((among, longitudinal)) = stiffeners {
+            words.push(among.words(longitudinal));
+        }
+        if !horizontal {
+            words.extend(self.band(p.z));
+        }
+        // Across the tank, where no stiffener says it already.
+        let sides = matches!(member.class, Class::InnerSide | Class::OuterSideShell);
+        if !sides && (horizontal || stiffeners.is_none()) {
+            words.push(self.across(p));
         }
         words.join(", ")
     }
@@ -441,21 +460,40 @@ impl Locator {
     fn bay(&self, x: f32) -> String {
         let w = &self.webframe_x;
         match w.iter().position(|&wx| wx > x) {
-            _ if w.is_empty() => format!("x {:+.2} m", x),
+            _ if w.is_empty() => match Datum::along(&self.datum.aft, 0, Vec3::new(x, 0.0, 0.0)) {
+                Some(d) => format!("{d:.2} m from the aft bulkhead"),
+                None => format!("x {x:+.2} m"),
+            },
             Some(0) => "aft of webframe 1".into(),
             None => format!("fore of webframe {}", w.len()),
             Some(k) => format!("bay between webframes {k} and {}", k + 1),
         }
     }
 
-    /// Decks are numbered top first.
-    fn band(&self, z: f32) -> String {
+    /// The band between stringer decks (numbered top first), and the height above the deck below
+    /// or the bottom.
+    fn band(&self, z: f32) -> Vec<String> {
         let d = &self.deck_z;
-        match d.iter().position(|&dz| dz < z) {
-            _ if d.is_empty() => format!("z {:.2} m", z),
-            Some(0) => "above stringer deck 1".into(),
-            None => format!("below stringer deck {}", d.len()),
-            Some(k) => format!("between stringer decks {k} and {}", k + 1),
+        let mut words = Vec::new();
+        let below = d.iter().position(|&dz| dz < z);
+        match below {
+            None if !d.is_empty() => words.push(format!("below stringer deck {}", d.len())),
+            Some(k) if k > 0 => words.push(format!("between stringer decks {k} and {}", k + 1)),
+            _ => {}
+        }
+        let bottom = Datum::along(&self.datum.bottom, 2, Vec3::new(0.0, 0.0, z));
+        match (below, bottom) {
+            (Some(k), _) => words.push(format!("{:.2} m above stringer deck {}", z - d[k], k + 1)),
+            (None, Some(h)) => words.push(format!("{h:.2} m above the bottom")),
+            (None, None) => words.push(format!("z {z:.2} m")),
+        }
+        words
+    }
+
+    fn across(&self, p: Vec3) -> String {
+        match Datum::along(&self.datum.inner, 1, p) {
+            Some(v) => format!("{:.2} m from the inner side", v * self.datum.outward),
+            None => format!("y {:+.2} m", p.y),
         }
     }
 }
@@ -487,28 +525,74 @@ mod tests {
     }
 
     #[test]
-    fn locations_name_the_bay_and_the_band() {
+    fn locations_name_the_bay_the_band_and_the_heights() {
+        let flat = |normal: Vec3, d: f32| Some(Plane { normal, d });
+        // Bottom at z 0, inner side at y 2 (a starboard tank: outward is −y), aft bulkhead at x −10.
+        let datum = Datum {
+            aft: flat(Vec3::X, 10.0),
+            inner: flat(-Vec3::Y, 2.0),
+            bottom: flat(Vec3::Z, 0.0),
+            outward: -1.0,
+        };
         let at = Locator {
             webframe_x: vec![-5.0, 0.0, 5.0],
             deck_z: vec![15.0, 10.0],
+            datum: &datum,
+            stiffeners: None,
         };
         let m = |class, instance| Member { class, instance };
         let p = Vec3::new(2.0, -9.0, 12.0);
         assert_eq!(
             at.words(m(Class::InnerSide, 0), p),
-            "inner side, bay between webframes 2 and 3, between stringer decks 1 and 2"
+            "inner side, bay between webframes 2 and 3, between stringer decks 1 and 2, 2.00 m \
+             above stringer deck 2"
         );
         assert_eq!(
-            at.words(m(Class::Webframe, 2), Vec3::new(0.0, 3.0, 16.0)),
-            "webframe 2, above stringer deck 1"
+            at.words(m(Class::Webframe, 2), Vec3::new(0.0, 1.0, 16.0)),
+            "webframe 2, 1.00 m above stringer deck 1, 1.00 m from the inner side"
         );
         assert_eq!(
-            at.words(m(Class::Bottom, 0), Vec3::new(7.0, 1.5, 0.0)),
-            "bottom, fore of webframe 3, y +1.50 m"
+            at.words(m(Class::Bottom, 0), Vec3::new(7.0, -1.5, 0.0)),
+            "bottom, fore of webframe 3, 3.50 m from the inner side"
         );
         assert_eq!(
-            at.words(m(Class::AftBulkhead, 0), Vec3::new(-9.0, 0.0, 2.0)),
-            "aft bulkhead, below stringer deck 2"
+            at.words(m(Class::AftBulkhead, 0), Vec3::new(-10.0, 0.0, 2.0)),
+            "aft bulkhead, below stringer deck 2, 2.00 m above the bottom, 2.00 m from the inner \
+             side"
         );
+        let none = Datum {
+            aft: None,
+            inner: None,
+            bottom: None,
+            outward: 1.0,
+        };
+        let bare = Locator {
+            webframe_x: Vec::new(),
+            deck_z: Vec::new(),
+            datum: &none,
+            stiffeners: None,
+        };
+        assert_eq!(
+            bare.words(m(Class::Deck, 0), Vec3::new(1.0, 2.0, 20.0)),
+            "deck, x +1.00 m, y +2.00 m"
+        );
+        assert_eq!(
+            bare.words(m(Class::OuterSideShell, 0), Vec3::new(1.0, 2.0, 3.0)),
+            "outer side shell, x +1.00 m, z 3.00 m"
+        );
+    }
+
+    #[test]
+    fn stiffeners_either_side_are_said_as_drawings_name_them() {
+        use crate::stiffeners::AmongStiffeners::*;
+        use crate::tank::HullSurface;
+        assert_eq!(Between(12, 13).words(true), "between L12 and L13");
+        assert_eq!(Between(3, 4).words(false), "between stiffeners 3 and 4");
+        assert_eq!(At(7).words(true), "at L7");
+        assert_eq!(
+            BeforeFirst(HullSurface::InnerSide, 1).words(true),
+            "between the inner side and L1"
+        );
+        assert_eq!(Beyond(24).words(false), "beyond stiffener 24");
     }
 }
