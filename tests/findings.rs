@@ -896,3 +896,122 @@ fn two_flights_give_the_same_positions_from_the_structure() {
         moved.length()
     );
 }
+
+#[test]
+fn every_member_is_listed_with_what_was_seen_and_the_close_up_survey_counts_them() {
+    // A 4 m wide patch of webframe 3 (x 0) just under the deck (z 22) not scanned: its deck
+    // transverse is seen over ~(18 − 3.9) / 18 of its run, its ring as a whole over ~95 %.
+    let p = ScanParams {
+        unscanned: vec!["webframe:0,0,21.5,2".parse().unwrap()],
+        ..params(1_000_000, 4)
+    };
+    let layout = TankLayout::default();
+    let case = run(&layout, &p, Side::Starboard);
+    let r = &case.report;
+    let truth = &case.scan.truth;
+    let ids: std::collections::BTreeSet<&str> = r.members.iter().map(|m| m.id.as_str()).collect();
+    assert_eq!(ids.len(), r.members.len(), "member ids are unique");
+    assert_eq!(
+        r.members.len(),
+        7 + r.webframes.len() + r.stringer_decks.len() + r.stiffeners.len()
+    );
+    for named in (r.deformations.iter().map(|d| &d.member))
+        .chain(
+            r.coverage
+                .values()
+                .flat_map(|c| c.holes.iter().map(|h| &h.member)),
+        )
+        .chain(r.scan_quality.iter().map(|q| &q.member))
+    {
+        assert!(ids.contains(named.as_str()), "{named} is not a member");
+    }
+    let member = |id: &str| r.members.iter().find(|m| m.id == id).unwrap();
+    // Where each stands from the datum, against the truth.
+    let near = |v: Option<f64>, t: f64, what: &str| {
+        let v = v.unwrap_or_else(|| panic!("{what}: no position"));
+        assert!((v - t).abs() < 0.03, "{what}: {v} m, truth {t} m");
+    };
+    near(
+        member("deck").from_datum.z_from_bottom_m,
+        layout.height_m as f64,
+        "deck",
+    );
+    near(
+        member("outer_side_shell").from_datum.y_from_inner_m,
+        layout.width_m as f64,
+        "outer side shell",
+    );
+    near(
+        member("fore_bulkhead").from_datum.x_from_aft_m,
+        layout.length() as f64,
+        "fore bulkhead",
+    );
+    for (k, x) in truth.webframe_x.iter().enumerate() {
+        let x_from_aft = x + layout.length() as f64 / 2.0;
+        near(
+            member(&format!("webframe:{}", k + 1))
+                .from_datum
+                .x_from_aft_m,
+            x_from_aft,
+            "webframe",
+        );
+    }
+    for (k, z) in truth.stringer_z.iter().enumerate() {
+        near(
+            member(&format!("stringer_deck:{}", k + 1))
+                .from_datum
+                .z_from_bottom_m,
+            *z,
+            "stringer deck",
+        );
+    }
+    // The ring with the patch: its deck part and the gap there.
+    let ring = member("webframe:3");
+    let deck = ring
+        .parts
+        .iter()
+        .find(|p| p.along.key() == "deck")
+        .expect("a deck transverse");
+    let seen = (18.0 - 3.9) / 18.0;
+    assert!(
+        (deck.seen_fraction - seen).abs() < 0.06,
+        "deck transverse {} seen",
+        deck.seen_fraction
+    );
+    let gap = ring.unseen.first().expect("the gap");
+    println!(
+        "webframe 3: {:.3} seen; gap {:?} m: {}",
+        ring.seen_fraction.unwrap(),
+        gap.length_m,
+        gap.location
+    );
+    assert!(
+        (gap.length_m.unwrap() - 3.9).abs() < 0.6,
+        "gap {:?} m",
+        gap.length_m
+    );
+    near(
+        gap.from_datum.y_from_inner_m,
+        layout.width_m as f64 / 2.0,
+        "the gap across the tank",
+    );
+    assert!(gap.location.ends_with("along the deck"), "{}", gap.location);
+    for k in [1, 2, 4, 5] {
+        let f = member(&format!("webframe:{k}")).seen_fraction.unwrap();
+        assert!(f > 0.95, "webframe {k}: {f} seen");
+    }
+    // The close-up survey: every ring seen (95 % of the third), one deck transverse partly.
+    let survey = r.close_up_survey.as_ref().expect("the close-up survey");
+    assert_eq!(survey.seen_share, 0.9);
+    let kind = |k: &str| survey.kinds.iter().find(|x| x.kind == k).unwrap();
+    let said = |k: &str| (kind(k).seen, kind(k).of, kind(k).covers.as_str());
+    assert_eq!(said("web_frame_ring"), (5, 5, "all"));
+    assert_eq!(said("deck_transverse"), (4, 5, "30 %"));
+    assert_eq!(said("bottom_transverse"), (5, 5, "all"));
+    assert_eq!(said("transverse_bulkhead"), (2, 2, "all"));
+    let partly = &kind("deck_transverse").members[2];
+    assert_eq!(
+        (partly.member.as_deref(), partly.status.as_str()),
+        (Some("webframe:3"), "partly_seen")
+    );
+}

@@ -208,25 +208,40 @@ fn webframes(found: &Found, bounds: &TankBox, cfg: &ConfidenceConfig) -> Vec<Con
 /// Webframes the others' even spacing expects between two found ones that stand two or more
 /// spacings apart.
 fn missing_webframes(wf: &[Webframe]) -> Vec<Unconfirmed> {
-    let (spacings, step) = spacings(wf);
+    let xs: Vec<f32> = wf.iter().map(|w| w.x).collect();
+    let (_, step) = spacings(wf);
+    expected_between(&xs)
+        .into_iter()
+        .map(|at_m| {
+            let i = xs.partition_point(|&x| x < at_m).max(1);
+            Unconfirmed {
+                kind: Class::Webframe,
+                at_m,
+                why: format!(
+                    "expected from the other webframes' spacing ({step:.2} m): webframes {i} and \
+                     {} stand {:.2} m apart, and none was found between them",
+                    i + 1,
+                    xs[i] - xs[i - 1]
+                ),
+            }
+        })
+        .collect()
+}
+
+/// Where the even spacing of webframes at `xs` (in any order) expects others between them: in
+/// each gap of two or more whole spacings (within 5 %).
+pub fn expected_between(xs: &[f32]) -> Vec<f32> {
+    let mut xs = xs.to_vec();
+    xs.sort_by(f32::total_cmp);
+    let spacings: Vec<f32> = xs.windows(2).map(|w| w[1] - w[0]).collect();
     if spacings.len() < 2 {
         return Vec::new();
     }
+    let step = quantile(&mut spacings.clone(), 0.5);
     let mut out = Vec::new();
     for (i, &s) in spacings.iter().enumerate() {
         let Some(n) = gap_of(s, step) else { continue };
-        for k in 1..n {
-            out.push(Unconfirmed {
-                kind: Class::Webframe,
-                at_m: wf[i].x + s * k as f32 / n as f32,
-                why: format!(
-                    "expected from the other webframes' spacing ({step:.2} m): webframes {} and \
-                     {} stand {s:.2} m apart, and none was found between them",
-                    i + 1,
-                    i + 2
-                ),
-            });
-        }
+        out.extend((1..n).map(|k| xs[i] + s * k as f32 / n as f32));
     }
     out
 }

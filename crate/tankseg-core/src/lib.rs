@@ -15,6 +15,7 @@ pub mod footprint;
 pub mod geometry;
 pub mod histogram;
 pub mod member;
+pub mod members;
 pub mod neighbours;
 pub mod outline;
 pub mod pipeline;

@@ -230,7 +230,7 @@ struct Segmented {
 
 impl Segmentation {
     /// A tank-frame point in input coordinates.
-    fn to_input(&self, p: glam::Vec3) -> [f64; 3] {
+    pub(crate) fn to_input(&self, p: glam::Vec3) -> [f64; 3] {
         (self.offset + self.frame.to_local(p).as_dvec3()).to_array()
     }
 
@@ -249,7 +249,7 @@ impl Segmentation {
                 tank_position: TankPosition::of(d.centre),
                 from_datum: datum.at(d.centre),
                 location: d.location.clone(),
-                limit_m: crate::report::limit_in_metres(d.limit_m),
+                limit_m: crate::report::as_written(d.limit_m),
                 exceeds_limit: d.exceeds_limit,
                 verifiable: d.verifiable,
                 threshold_m: d.threshold_m as f64,
@@ -293,6 +293,7 @@ impl Segmentation {
                         tank_position: TankPosition::of(h.centre),
                         from_datum: datum.at(h.centre),
                         location: h.location.clone(),
+                        member: c.surface.key().to_string(),
                     })
                     .collect();
                 let info = CoverageInfo {
@@ -310,6 +311,7 @@ impl Segmentation {
             .iter()
             .map(|d| ScanQualityInfo {
                 kind: "double_surface".to_string(),
+                member: d.member.id(),
                 surface: d.member.class,
                 instance: (d.member.instance > 0).then_some(d.member.instance),
                 centre: self.to_input(d.centre),
@@ -493,7 +495,7 @@ impl Segmentation {
             .chain(self.timings.iter().copied())
             .map(|(stage, d)| (stage.key().to_string(), d.as_secs_f64() * 1000.0))
             .collect::<BTreeMap<_, _>>();
-        Report {
+        let mut report = Report {
             tankseg_version: env!("CARGO_PKG_VERSION").to_string(),
             input: InputInfo {
                 name: name.to_string(),
@@ -563,9 +565,20 @@ impl Segmentation {
                     }
                 })
                 .collect(),
+            members: Vec::new(),
+            close_up_survey: None,
             frame_numbering: None,
             warnings,
             timings_ms,
-        }
+        };
+        report.members = crate::members::table(self, &report, &datum);
+        let (seen, not_seen) = findings.close_up_shares;
+        // As the user wrote them: 0.9, not the 0.89999998 of an f32 widened.
+        report.close_up_survey = Some(crate::members::close_up_survey(
+            &report,
+            crate::report::as_written(seen),
+            crate::report::as_written(not_seen),
+        ));
+        report
     }
 }

@@ -34,6 +34,15 @@ pub struct Report {
     /// others' spacing expects where none was found.
     #[serde(default)]
     pub unconfirmed: Vec<UnconfirmedInfo>,
+    /// One row per member (hull surfaces, webframes, stringer decks, stiffeners): where it is from
+    /// the datum, what was seen of it, its holes, deformations and confidence
+    /// ([`crate::members`]; reports written before it: none).
+    #[serde(default)]
+    pub members: Vec<MemberInfo>,
+    /// The members an ESP Code close-up survey names for this tank, each seen, partly seen or not
+    /// (reports written before it: none).
+    #[serde(default)]
+    pub close_up_survey: Option<CloseUpSurveyInfo>,
     /// The ship's frame numbering the positions are also given in, where the user gave it
     /// (drawing values; [`Report::number_frames`]).
     #[serde(default)]
@@ -153,6 +162,35 @@ impl Report {
                 place(&mut h.from_datum, h.tank_position.x_m);
             }
         }
+        // Members carry positions from the aft bulkhead: counted from the first webframe's.
+        let first_from_aft = self.webframes.first().and_then(|w| w.x_from_aft_m);
+        let from_aft = |x: Option<f64>| -> Option<String> {
+            let (n, x0) = numbering.zip(first_from_aft)?;
+            Some(n.position(x? - x0))
+        };
+        let webframe_frames: BTreeMap<String, Option<String>> = (self.webframes.iter())
+            .map(|w| (w.id.clone(), w.frame_number.clone()))
+            .collect();
+        for m in &mut self.members {
+            m.from_datum.frame_number = match webframe_frames.get(&m.id) {
+                Some(named) => named.clone(),
+                None => from_aft(m.from_datum.x_from_aft_m),
+            };
+            for u in &mut m.unseen {
+                u.from_datum.frame_number = from_aft(u.from_datum.x_from_aft_m);
+            }
+        }
+        let member_frames: BTreeMap<&str, Option<String>> = (self.members.iter())
+            .map(|m| (m.id.as_str(), m.from_datum.frame_number.clone()))
+            .collect();
+        for kind in self.close_up_survey.iter_mut().flat_map(|c| &mut c.kinds) {
+            for m in &mut kind.members {
+                m.frame_number = match &m.member {
+                    Some(id) => member_frames.get(id.as_str()).cloned().flatten(),
+                    None => from_aft(m.x_from_aft_m),
+                };
+            }
+        }
         const NO_FRAMES: &str = "frame numbers";
         self.warnings.retain(|w| !w.starts_with(NO_FRAMES));
         let mut spacings: Vec<f64> = self.webframe_spacings.clone();
@@ -189,7 +227,7 @@ impl Report {
     pub fn regrade(&mut self, limits: &crate::config::DistortionLimits) {
         use crate::stages::findings::Grade;
         for d in &mut self.deformations {
-            let limit_m = limit_in_metres(limits.of(d.surface));
+            let limit_m = as_written(limits.of(d.surface));
             let grade = Grade::of(d.depth_m, d.depth_uncertainty_m, d.cut_off, limit_m);
             d.limit_m = limit_m;
             d.exceeds_limit = grade.exceeds_limit;
@@ -481,8 +519,8 @@ fn graded() -> bool {
     true
 }
 
-/// A limit as its user wrote it: 0.1 m, not the 0.10000000149 of its f32 widened.
-pub fn limit_in_metres(limit_m: f32) -> f64 {
+/// A setting as its user wrote it: 0.1 m, not the 0.10000000149 of its f32 widened.
+pub fn as_written(limit_m: f32) -> f64 {
     limit_m.to_string().parse().unwrap_or(limit_m as f64)
 }
 
@@ -495,6 +533,9 @@ pub struct CoverageInfo {
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct HoleInfo {
+    /// The member's id (its hull key); empty in reports written before it.
+    #[serde(default)]
+    pub member: String,
     pub centre: [f64; 3],
     pub area_m2: f64,
     pub tank_position: TankPosition,
@@ -507,6 +548,9 @@ pub struct HoleInfo {
 pub struct ScanQualityInfo {
     /// `double_surface`: the plate is scanned as two parallel layers.
     pub kind: String,
+    /// The member's id (`inner_side`, `webframe:3`); empty in reports written before it.
+    #[serde(default)]
+    pub member: String,
     pub surface: Class,
     pub instance: Option<u16>,
     pub centre: [f64; 3],
@@ -516,6 +560,99 @@ pub struct ScanQualityInfo {
     #[serde(flatten)]
     pub from_datum: FromDatum,
     pub location: String,
+}
+
+/// A member of the tank (the contract's `members`).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct MemberInfo {
+    /// As elsewhere in the report: `inner_side`, `webframe:3`, `stringer_deck:2`,
+    /// `stiffener:inner_side:12`.
+    pub id: String,
+    /// `hull_surface`, `webframe`, `stringer_deck` or `stiffener`.
+    pub kind: String,
+    /// In words: "inner side", "webframe 3", "inner side L12", "aft bulkhead stiffener 4".
+    pub name: String,
+    /// Where it stands from the datum, on the axes it has a place on (a webframe along the tank,
+    /// a stringer deck up, a longitudinal across and up); `null` on the others.
+    #[serde(flatten)]
+    pub from_datum: FromDatum,
+    /// The share of it the scan saw: a hull surface's or stringer deck's covered share of its
+    /// outline, a web frame ring's of its run along the plating, a stiffener's traced length
+    /// against its plate's best-traced one; `null` where not measured.
+    pub seen_fraction: Option<f64>,
+    /// Its unscanned holes (a ring's gaps along the plating).
+    pub holes: usize,
+    pub deformations: usize,
+    pub confidence: ConfidenceInfo,
+    /// A web frame ring's parts along each hull plate (its deck transverse along the deck, its
+    /// bottom transverse along the bottom and hopper).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub parts: Vec<RingPartInfo>,
+    /// Where it was not seen: a ring's gaps, a stringer deck's holes (a hull surface's are its
+    /// `coverage` entry's).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub unseen: Vec<UnseenInfo>,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct RingPartInfo {
+    /// The hull plate this part of the ring stands on.
+    pub along: HullSurface,
+    pub length_m: f64,
+    pub seen_fraction: f64,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct UnseenInfo {
+    /// Its middle, input coordinates.
+    pub centre: [f64; 3],
+    #[serde(flatten)]
+    pub from_datum: FromDatum,
+    /// A ring's gap: its length along the plating, m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub length_m: Option<f64>,
+    /// A hole: its area, m².
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub area_m2: Option<f64>,
+    pub location: String,
+}
+
+/// The close-up survey's question (ESP Code, IMO Res. A.1049(27), Annex B; IACS Rec. 42 for a
+/// remote inspection): of each kind of member it names for a cargo tank, which were seen.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct CloseUpSurveyInfo {
+    /// Seen from this share of a member seen; not seen below `not_seen_share`.
+    pub seen_share: f64,
+    pub not_seen_share: f64,
+    pub kinds: Vec<CloseUpKindInfo>,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct CloseUpKindInfo {
+    /// `web_frame_ring`, `deck_transverse`, `bottom_transverse`, `transverse_bulkhead`.
+    pub kind: String,
+    pub name: String,
+    pub members: Vec<CloseUpMemberInfo>,
+    /// How many of them were seen, of how many the tank has (found, and expected where not).
+    pub seen: usize,
+    pub of: usize,
+    /// What the scan covers of the kind, as the Code's requirements count: `"all"`, `"30 %"`
+    /// (at least 30 % of them seen), `"less than 30 %"`.
+    pub covers: String,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct CloseUpMemberInfo {
+    /// The member's id (`webframe:3`; `null` for one expected and not found).
+    pub member: Option<String>,
+    pub name: String,
+    /// Along the tank from the aft bulkhead, m.
+    pub x_from_aft_m: Option<f64>,
+    #[serde(default)]
+    pub frame_number: Option<String>,
+    pub seen_fraction: f64,
+    /// `seen`, `partly_seen`, `not_seen`.
+    pub status: String,
 }
 
 #[cfg(test)]

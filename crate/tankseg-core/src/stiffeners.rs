@@ -27,8 +27,12 @@ pub struct Stiffener {
     pub from: Option<HullSurface>,
     /// Its web's trace on the plate, at the middle of what was traced (tank frame).
     pub at: Vec3,
+    /// The direction its web runs, tank frame.
+    pub along: Vec3,
     /// Web points its traces were taken from.
     pub points: u32,
+    /// The share of the plate's best-traced stiffener's length its web was traced over.
+    pub seen_fraction: f32,
     pub confidence: Confidence,
 }
 
@@ -299,6 +303,11 @@ pub fn of_plate(
             found.pop();
         }
     }
+    let best_strips = (traced.lines.iter())
+        .map(|l| l.strips)
+        .max()
+        .unwrap_or(1)
+        .max(1);
     let mut stiffeners: Vec<Stiffener> = Vec::with_capacity(found.len());
     for (k, &(position_m, l)) in found.iter().enumerate() {
         let number = match (stiffeners.last(), typical_gap) {
@@ -314,7 +323,9 @@ pub fn of_plate(
             position_m,
             from: datum_plane.is_some().then_some(from),
             at: traced.at(l),
+            along: traced.along,
             points: l.points,
+            seen_fraction: l.strips as f32 / best_strips as f32,
             confidence: Confidence::default(),
         });
     }

@@ -594,6 +594,8 @@ mod tests {
             coverage: Default::default(),
             scan_quality: Vec::new(),
             unconfirmed: Vec::new(),
+            members: Vec::new(),
+            close_up_survey: None,
             frame_numbering: None,
             warnings: vec![],
             timings_ms: Default::default(),

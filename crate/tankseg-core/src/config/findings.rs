@@ -73,6 +73,24 @@ section! {
         double_separation_sigmas: f32 = 4.0, Positive;
         /// Double-surface regions from this area up are reported (ours).
         double_min_area_m2: f32 = 1.0, Positive;
+        /// A web frame ring's coverage is read in the band of its web within this of the hull
+        /// plating it stands on, where every ring has web whatever its opening (ours: rings 1.2–2.4 m
+        /// deep, their manholes' outer edges 0.9 m in; real deck transverses 1.5–4 m deep)…
+        ring_band_m: f32 = 1.0, Between(0.1, 10.0);
+        /// …in steps of this along the plating…
+        ring_step_m: f32 = 0.25, Between(0.01, 10.0);
+        /// …a step seen with at least this many of the ring's points in the band (a stray point is
+        /// not a seen web; a 200 k-point scan puts ~10 in a step).
+        ring_min_points: usize = 3, AtLeast(1);
+        /// Unseen runs along a ring's plating from this length up are its gaps (ours: as a hole's
+        /// 0.5 m², two steps across the band).
+        ring_min_gap_m: f32 = 0.5, Positive;
+        /// A member counts as seen for the close-up survey from this share of it seen, and as not
+        /// seen below `close_up_not_seen_share` (a surveyor's choice; IACS Rec. 42 leaves it to the
+        /// class society: 90 % as the issue asks).
+        close_up_seen_share: f32 = 0.9, Share;
+        /// (see `close_up_seen_share`)
+        close_up_not_seen_share: f32 = 0.1, Share;
         /// The counts and levels its statistics rest on.
         statistics: StatisticsConfig = StatisticsConfig::default(), Section;
     }

@@ -90,12 +90,9 @@ pub fn run(ctx: &mut Context, tank: &TankCloud, hull: &Hull) -> Result<WebframeR
     // The removal band takes a ring's roots on every plate, and all but 0.7 m of a 1.5 m deep
     // ring's webs: the frame is traced through them (its fit still uses the internals alone).
     let roots = hull::in_band(tank, hull, cfg, |_| true, |n| n.x.abs() > w.min_abs_nx);
-    let mut found: Vec<(f32, Webframe)> = Vec::new();
-    // The peaks that gave no webframe, with why (said as unconfirmed unless a webframe stands there).
-    let mut rejected: Vec<(f32, f32, String)> = Vec::new();
-    for (k, &(xp, height, ())) in peaks.iter().enumerate() {
+    // A peak's webframe, or why there is none.
+    let fit_at = |k: usize, xp: f32| -> std::result::Result<Webframe, String> {
         let mut why = "no plane facing along the tank fits the points around it".to_string();
-        ctx.progress(Stage::Webframes, k as f32 / peaks.len() as f32)?;
         let mut window: Vec<u32> = internals
             .par_iter()
             .copied()
@@ -127,18 +124,14 @@ pub fn run(ctx: &mut Context, tank: &TankCloud, hull: &Hull) -> Result<WebframeR
             // The refit on the frame's part may lean further than the fit's constraint allowed.
             let tilt_deg = surface.plane.normal.x.abs().min(1.0).acos().to_degrees();
             if tilt_deg > w.max_tilt_deg {
-                why = format!(
+                return Err(format!(
                     "its plane stands {tilt_deg:.0}° off square to the tank (a webframe within \
                      {:.0}°)",
                     w.max_tilt_deg
-                );
-                break;
+                ));
             }
             if spans_section(pts, &surface, &bounds, w.min_span_fraction) {
-                let score = surface.inliers.len() as f32;
-                found.push((score, Webframe { x: 0.0, surface }));
-                why.clear();
-                break;
+                return Ok(Webframe { x: 0.0, surface });
             }
             why = format!(
                 "its best plane spans less than {:.0} % of the tank's width and height (a ring \
@@ -154,14 +147,34 @@ pub fn run(ctx: &mut Context, tank: &TankCloud, hull: &Hull) -> Result<WebframeR
                 .collect();
             window = off_fit;
         }
-        if !why.is_empty() {
-            rejected.push((xp, height, why));
+        Err(why)
+    };
+    let mut found: Vec<(f32, Webframe)> = Vec::new();
+    // The peaks that gave no webframe, with why (said as unconfirmed unless a webframe stands there).
+    let mut rejected: Vec<(f32, f32, String)> = Vec::new();
+    for (k, &(xp, height, ())) in peaks.iter().enumerate() {
+        ctx.progress(Stage::Webframes, k as f32 / peaks.len() as f32)?;
+        match fit_at(k, xp) {
+            Ok(wf) => found.push((wf.surface.inliers.len() as f32, wf)),
+            Err(why) => rejected.push((xp, height, why)),
+        }
+    }
+    // Beyond the paper: where the others' even spacing expects a webframe and the deck's slice
+    // showed no peak (that part of its deck transverse unseen), the frame is fitted there all
+    // the same: a ring seen everywhere but under the deck's middle is still a webframe.
+    let placed: Vec<f32> = found.iter().map(|(_, wf)| x_of(wf)).collect();
+    for (j, xp) in crate::confidence::expected_between(&placed)
+        .into_iter()
+        .enumerate()
+    {
+        if let Ok(wf) = fit_at(peaks.len() + j, xp) {
+            found.push((wf.surface.inliers.len() as f32, wf));
         }
     }
     // Two peaks may have led to the same plate.
     let found: Vec<(f32, f32, Webframe)> = found
         .into_iter()
-        .map(|(score, wf)| (-wf.surface.plane.d / wf.surface.plane.normal.x, score, wf))
+        .map(|(score, wf)| (x_of(&wf), score, wf))
         .collect();
     let mut webframes: Vec<Webframe> = suppress_close(found, w.min_peak_distance_m)
         .into_iter()
@@ -211,6 +224,11 @@ pub fn run(ctx: &mut Context, tank: &TankCloud, hull: &Hull) -> Result<WebframeR
 }
 
 const NONE_FOUND: &str = "no webframes found";
+
+/// Where a webframe's plane crosses the tank's x axis.
+fn x_of(wf: &Webframe) -> f32 {
+    -wf.surface.plane.d / wf.surface.plane.normal.x
+}
 
 /// The largest connected part of a plane fit among `window`, refit by least squares (Sec. II-E3).
 pub fn largest_part(pts: &[Vec3], window: &[u32], plane: Plane, cfg: &Config) -> Option<Surface> {

@@ -14,6 +14,7 @@
 mod grid;
 mod lod;
 mod plate;
+pub mod ring;
 
 use crate::class::Class;
 use crate::config::FindingsConfig;
@@ -41,6 +42,13 @@ pub struct Findings {
     /// One per hull surface found, in [`HullSurface::ALL`] order.
     pub coverage: Vec<Coverage>,
     pub double_surfaces: Vec<DoubleSurface>,
+    /// What was seen of each webframe's ring ([`ring`]), by webframe.
+    pub rings: Vec<(Member, ring::Ring)>,
+    /// Each stringer deck's covered share of its outline and its holes, by deck.
+    pub decks_seen: Vec<(Member, f32, Vec<Hole>)>,
+    /// A member is seen for the close-up survey from the first share of it seen, not seen below
+    /// the second (`FindingsConfig::close_up_seen_share`).
+    pub close_up_shares: (f32, f32),
 }
 
 #[derive(Clone, Debug)]
@@ -138,6 +146,7 @@ pub fn run(
     let where_is = Locator::new(&found, &datum, labeller);
 
     let plates = plate_points(tank, pre, labels, &members, cfg);
+    let hull: Vec<(HullSurface, Plane)> = found.hull.found().map(|(h, s)| (h, s.plane)).collect();
 
     let counter = WorkCounter::new(ctx.progress_sink(), Stage::Findings, plates.len());
     let results: Vec<Option<plate::PlateFindings>> = plates
@@ -154,6 +163,7 @@ pub fn run(
 
     let mut findings = Findings {
         deviation: vec![f32::NAN; labels.label.len()],
+        close_up_shares: (cfg.close_up_seen_share, cfg.close_up_not_seen_share),
         ..Default::default()
     };
     // The plates whose level of detection is above their limit, each said once.
@@ -208,22 +218,42 @@ pub fn run(
                 area_m2: l.area_m2,
                 location: where_is.words(*member, l.centre),
             }));
-        if let Some(surface) = member.class.hull_surface() {
-            let mut holes: Vec<Hole> = r
-                .holes
-                .iter()
-                .map(|h| Hole {
-                    centre: h.centre,
-                    area_m2: h.area_m2,
-                    location: where_is.words(*member, h.centre),
-                })
-                .collect();
-            holes.sort_by(|a, b| b.area_m2.total_cmp(&a.area_m2));
-            findings.coverage.push(Coverage {
+        let mut holes: Vec<Hole> = r
+            .holes
+            .iter()
+            .map(|h| Hole {
+                centre: h.centre,
+                area_m2: h.area_m2,
+                location: where_is.words(*member, h.centre),
+            })
+            .collect();
+        holes.sort_by(|a, b| b.area_m2.total_cmp(&a.area_m2));
+        match (member.class.hull_surface(), member.class) {
+            (Some(surface), _) => findings.coverage.push(Coverage {
                 surface,
                 covered_fraction: r.covered_fraction,
                 holes,
-            });
+            }),
+            (None, Class::StringerDeck) => {
+                findings
+                    .decks_seen
+                    .push((*member, r.covered_fraction, holes))
+            }
+            // A ring's outline is mostly its opening: its coverage is read along its plating.
+            _ => {
+                let points =
+                    (p.points.iter().chain(&p.facing_away)).map(|&i| tank.points[i as usize]);
+                if let Some(mut ring) = ring::of_webframe(&p.plane, points, &hull, cfg) {
+                    for g in &mut ring.gaps {
+                        g.location = format!(
+                            "{}, along the {}",
+                            where_is.words(*member, g.centre),
+                            g.along.class().name().to_lowercase()
+                        );
+                    }
+                    findings.rings.push((*member, ring));
+                }
+            }
         }
     }
     for &(copy, of) in &pre.copies {

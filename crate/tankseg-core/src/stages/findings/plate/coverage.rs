@@ -56,7 +56,8 @@ pub(super) fn seen(
             }
         })
         .collect();
-    let (covered_fraction, holes) = coverage(&seen, &outline, cfg);
+    let open_m2 = plate.ends.open.map(|o| o.area_m2);
+    let (covered_fraction, holes) = coverage(&seen, &outline, open_m2, cfg);
     let holes = holes
         .into_iter()
         .map(|(c, area_m2)| Hole {
@@ -79,8 +80,15 @@ pub(super) fn seen(
 /// (`outline`: no hole lies beyond where the plate can be, behind the hopper, say); a hole is a
 /// connected region of empty cells inside it of at least `min_hole_area_m2`. Its rim cells hold
 /// points, yet are on average half in the hole: each contributes half a cell per edge it shares
-/// with the hole. (The empty cells alone fell 24 % short of a 5 m² patch's area.)
-fn coverage(seen: &[Vec2], outline: &[HalfPlane], cfg: &FindingsConfig) -> (f32, Vec<(Vec2, f32)>) {
+/// with the hole. (The empty cells alone fell 24 % short of a 5 m² patch's area.) Empty regions
+/// from `open_m2` up are where the plate ends (a stringer deck's, beyond its free edge), not part
+/// of it.
+fn coverage(
+    seen: &[Vec2],
+    outline: &[HalfPlane],
+    open_m2: Option<f32>,
+    cfg: &FindingsConfig,
+) -> (f32, Vec<(Vec2, f32)>) {
     let grid = Grid::covering(seen, cfg.coverage_cell_m);
     let mut occupied = vec![false; grid.len()];
     for &p in seen {
@@ -101,12 +109,19 @@ fn coverage(seen: &[Vec2], outline: &[HalfPlane], cfg: &FindingsConfig) -> (f32,
             contains(&hull, c) && outline.iter().all(|h| h.distance(c) >= 0.0)
         })
         .collect();
-    let total = inside.iter().filter(|&&i| i).count();
+    let mut total = inside.iter().filter(|&&i| i).count();
     let covered = (0..grid.len())
         .filter(|&k| inside[k] && occupied[k])
         .count();
-    let holes = grid
-        .regions(|k| inside[k] && !occupied[k], false)
+    let mut empty = grid.regions(|k| inside[k] && !occupied[k], false);
+    if let Some(open) = open_m2 {
+        let cell = grid.cell_area();
+        let (ends, within): (Vec<_>, Vec<_>) =
+            (empty.into_iter()).partition(|cells| cells.len() as f32 * cell >= open);
+        total -= ends.iter().map(Vec::len).sum::<usize>();
+        empty = within;
+    }
+    let holes = empty
         .into_iter()
         .map(|cells| {
             let centre = cells.iter().map(|&k| grid.centre(k)).sum::<Vec2>() / cells.len() as f32;
