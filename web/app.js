@@ -3,6 +3,7 @@
 //   state.js    the one state object and the page's status
 //   view.js     the render loop, camera input, colouring, the dimension labels
 //   findings.js the deformations, coverage and scan quality, the limits
+//   members.js  the members table and the close-up survey
 //   panel.js    the results tables, the legend, CSV and downloads
 //   results.js  how a result enters the page (from the worker or a bundle)
 //   compute.js  the compute worker's protocol (worker.js runs the pipeline)
@@ -14,6 +15,7 @@ import initPage, * as page from '../pkg/page/tankseg_page.js';
 import { $, state, loadTables, classByKey, setStatus, showError } from './state.js';
 import { bindView, frameAtRest, requestRender } from './view.js';
 import { bindFindings, loadLimits } from './findings.js';
+import { bindMembers } from './members.js';
 import { bindPanel, renderLegend } from './panel.js';
 import { post, startWorker } from './compute.js';
 import { bindShare, embedded, fetchBundle, openBundle } from './share.js';
@@ -42,6 +44,7 @@ async function main() {
   bindView();
   bindInput();
   bindFindings();
+  bindMembers();
   bindPanel();
   bindShare();
   renderLegend();

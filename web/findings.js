@@ -65,7 +65,7 @@ function holes(report) {
 
 /// A findings table: each row whose finding has a place (`focusOf`) flies the camera to it on a
 /// click or Enter.
-function fill(table, items, cells, focusOf) {
+export function fill(table, items, cells, focusOf) {
   fillRows(table, items.map(cells));
   [...table.tBodies[0].rows].forEach((tr, i) => {
     const target = focusOf(items[i]);
@@ -151,7 +151,7 @@ function withFrame(f) {
 
 /// Where a finding lies from the structure: "12.35 · 1.20 · 5.40" (— where a datum plate was not
 /// found; report.json's warnings say which).
-function fromDatum(f) {
+export function fromDatum(f) {
   return [f.x_from_aft_m, f.y_from_inner_m, f.z_from_bottom_m].map((v) => (v == null ? '—' : v.toFixed(2))).join(' · ');
 }
 

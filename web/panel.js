@@ -76,7 +76,7 @@ export function renderPanel() {
 const RELIABLE = 0.5;
 
 /// A member's confidence as a cell: its value, "doubtful" below 0.5, its doubts on hover.
-function confidenceCell(c) {
+export function confidenceCell(c) {
   if (!c) return '';
   const doubtful = c.value < RELIABLE;
   return { text: `${c.value.toFixed(2)}${doubtful ? ' doubtful' : ''}`, cls: doubtful ? 'out' : '', title: c.doubts.join('; ') };

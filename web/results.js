@@ -6,6 +6,7 @@ import { $, state, setResult, setStatus, showError, showNotice } from './state.j
 import { applyColouring, renderLabels, requestRender } from './view.js';
 import { drawingValuesFor, renderLegend, renderPanel } from './panel.js';
 import { applyFrames, renderFindings } from './findings.js';
+import { renderMembers } from './members.js';
 
 /// The worker's result message: the viewer takes the cloud and the report, the page shows it.
 export function onResult(m) {
@@ -54,6 +55,7 @@ export function show(r) {
   renderLabels();
   renderPanel();
   renderFindings();
+  renderMembers();
   renderLegend();
   requestRender();
 }

@@ -312,6 +312,45 @@ test('the drawing\'s frame numbering names the webframes and places the findings
   assert.equal(await page.evaluate(() => window.tankseg.result.report.frame_numbering), null);
 });
 
+test('the members panel lists every member, answers the close-up survey, finds a longitudinal or a frame, flies to it and exports the CSV', async () => {
+  const { page, errors } = app;
+  const report = await page.evaluate(() => window.tankseg.result.report);
+  assert.equal(report.members.length, 7 + report.webframes.length + report.stringer_decks.length + report.stiffeners.length);
+  // The close-up survey as report.json has it.
+  const survey = await tableRows(page, 'closeup-table');
+  assert.deepEqual(survey.map((r) => r.slice(0, 3)), report.close_up_survey.kinds.map((k) => [k.name, `${k.seen} of ${k.of}`, k.covers]));
+  assert.deepEqual(survey.map((r) => r[0]), ['Web frame rings', 'Deck transverses', 'Bottom transverses', 'Transverse bulkheads']);
+  assert.ok(report.close_up_survey.kinds[0].of === 5, 'five rings');
+  assert.match(await page.textContent('#member-count'), new RegExp(`^\\(${report.members.length}\\)$`));
+  // A longitudinal by its number: one row per plate that has a stiffener 12.
+  await page.fill('#member-search', 'L12');
+  const l12 = await tableRows(page, 'member-table');
+  const withL12 = report.members.filter((m) => / L12$/.test(m.name));
+  assert.ok(withL12.length >= 3, `${withL12.length} plates with an L12`);
+  assert.deepEqual(l12.map((r) => r[0]), withL12.map((m) => m.name));
+  // A webframe by its frame, once the drawing's numbering is given.
+  await page.fill('#cad-frames', '62, 0.97');
+  await page.fill('#member-search', 'Fr. 72');
+  const fr72 = await tableRows(page, 'member-table');
+  assert.deepEqual(fr72.map((r) => [r[0], r[2]]), [['webframe 3', 'Fr. 72']]);
+  const ring = (await page.evaluate(() => window.tankseg.result.report)).members.find((m) => m.id === 'webframe:3');
+  assert.equal(fr72[0][3], `${(ring.seen_fraction * 100).toFixed(0)} %`);
+  await page.click('#member-table tbody tr');
+  assert.equal(await page.getAttribute('#member-table tbody tr', 'aria-selected'), 'true');
+  // The CSV has every member, with its place from the datum.
+  const download = page.waitForEvent('download');
+  await page.click('#save-members');
+  const csv = readFileSync(await (await download).path(), 'utf8').trim().split('\n').map((line) => JSON.parse(`[${line}]`));
+  assert.equal(csv.length, report.members.length + 1);
+  const head = csv[0];
+  const row = csv.find((r) => r[0] === 'webframe:3');
+  assert.equal(row[head.indexOf('frame_number')], 'Fr. 72');
+  assert.equal(Number(row[head.indexOf('x_from_aft_m')]), ring.x_from_aft_m);
+  await page.fill('#member-search', '');
+  await page.fill('#cad-frames', '');
+  assert.deepEqual(errors, []);
+});
+
 test('a thinly seen top deck is found and shown doubtful, as the CLI says; the demo tank has no doubtful member', async () => {
   const { page } = app;
   const doubtfulCells = (id) => page.$$eval(`#${id} tbody tr td:last-child`, (tds) => tds.map((td) => [td.textContent, td.className, td.title]));

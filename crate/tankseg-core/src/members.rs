@@ -48,12 +48,17 @@ pub fn table(s: &Segmentation, report: &Report, datum: &Datum) -> Vec<MemberInfo
             .filter(|d| d.member == id)
             .count()
     };
+    let middle = |m: Member| {
+        let c = findings.centres.iter().find(|c| c.0 == m);
+        s.to_input(c.map_or(Vec3::ZERO, |c| c.1))
+    };
     let row = |id: String, kind: &str, name: String, at: FromDatum, confidence: ConfidenceInfo| {
         MemberInfo {
             deformations: deformations(&id),
             id,
             kind: kind.to_string(),
             name,
+            centre: [0.0; 3],
             from_datum: at,
             seen_fraction: None,
             holes: 0,
@@ -94,6 +99,7 @@ pub fn table(s: &Segmentation, report: &Report, datum: &Datum) -> Vec<MemberInfo
             on_axes(at, keep),
             confidence.unwrap_or_default(),
         );
+        m.centre = middle(Member::hull(h.class()));
         if let Some(c) = report.coverage.get(&h) {
             m.seen_fraction = Some(share(c.covered_fraction as f32));
             m.holes = c.holes.len();
@@ -114,6 +120,7 @@ pub fn table(s: &Segmentation, report: &Report, datum: &Datum) -> Vec<MemberInfo
             at,
             w.confidence.clone(),
         );
+        m.centre = middle(member);
         if let Some((_, ring)) = findings.rings.iter().find(|r| r.0 == member) {
             m.seen_fraction = Some(share(ring.seen_fraction));
             m.holes = ring.gaps.len();
@@ -149,6 +156,7 @@ pub fn table(s: &Segmentation, report: &Report, datum: &Datum) -> Vec<MemberInfo
             at,
             d.confidence.clone(),
         );
+        m.centre = middle(member);
         if let Some((_, covered, holes)) = findings.decks_seen.iter().find(|r| r.0 == member) {
             m.seen_fraction = Some(share(*covered));
             m.holes = holes.len();
@@ -189,6 +197,7 @@ pub fn table(s: &Segmentation, report: &Report, datum: &Datum) -> Vec<MemberInfo
             info.confidence.clone(),
         );
         m.seen_fraction = Some(share(st.seen_fraction));
+        m.centre = s.to_input(st.at);
         out.push(m);
     }
     out

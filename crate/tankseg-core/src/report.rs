@@ -572,6 +572,8 @@ pub struct MemberInfo {
     pub kind: String,
     /// In words: "inner side", "webframe 3", "inner side L12", "aft bulkhead stiffener 4".
     pub name: String,
+    /// The middle of its points (a stiffener's: of its traced web), input coordinates.
+    pub centre: [f64; 3],
     /// Where it stands from the datum, on the axes it has a place on (a webframe along the tank,
     /// a stringer deck up, a longitudinal across and up); `null` on the others.
     #[serde(flatten)]

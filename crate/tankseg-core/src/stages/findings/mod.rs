@@ -46,6 +46,8 @@ pub struct Findings {
     pub rings: Vec<(Member, ring::Ring)>,
     /// Each stringer deck's covered share of its outline and its holes, by deck.
     pub decks_seen: Vec<(Member, f32, Vec<Hole>)>,
+    /// The middle of each plate's points, tank frame.
+    pub centres: Vec<(Member, Vec3)>,
     /// A member is seen for the close-up survey from the first share of it seen, not seen below
     /// the second (`FindingsConfig::close_up_seen_share`).
     pub close_up_shares: (f32, f32),
@@ -171,6 +173,10 @@ pub fn run(
     let mut cut_off = Vec::new();
     for ((member, p), r) in plates.iter().zip(&results) {
         let Some(r) = r else { continue };
+        let sum: Vec3 = p.points.iter().map(|&i| tank.points[i as usize]).sum();
+        findings
+            .centres
+            .push((*member, sum / p.points.len().max(1) as f32));
         for (&i, &dev) in p.points.iter().zip(&r.deviation) {
             findings.deviation[pre.used[i as usize] as usize] = dev;
         }

@@ -1,0 +1,79 @@
+// Every member of the tank (report.json's `members`) and the close-up survey's question: which of
+// the web frame rings, deck and bottom transverses and transverse bulkheads the scan saw. The
+// members table searches by name, id or frame; a click flies the camera to the member.
+
+import { $, state } from './state.js';
+import { baseName, confidenceCell, csvText, download } from './panel.js';
+import { fill, fromDatum } from './findings.js';
+
+/// Members listed at once (the search narrows them; the CSV has every one).
+const MEMBERS_LISTED = 60;
+
+const percent = (f) => (f == null ? '—' : `${(f * 100).toFixed(0)} %`);
+const STATUS = { seen: 'seen', partly_seen: 'partly seen', not_seen: 'not seen' };
+
+/// The camera's target for a member: its plate (a stiffener's is the plate it stiffens) and the
+/// middle of its points.
+function target(m) {
+  const [kind, a, b] = m.id.split(':');
+  if (m.kind === 'stiffener') return { surface: a, instance: 0, centre: m.centre, radius_m: 1 };
+  if (m.kind === 'hull_surface') return { surface: m.id, instance: 0, centre: m.centre, radius_m: 5 };
+  return { surface: kind, instance: Number(a ?? b), centre: m.centre, radius_m: 5 };
+}
+
+function matches(m, words) {
+  const text = `${m.name} ${m.id} ${m.frame_number ?? ''}`.toLowerCase();
+  return words.every((w) => text.includes(w));
+}
+
+export function renderMembers() {
+  if (!state.result) return;
+  const r = state.result.report;
+  const survey = r.close_up_survey;
+  $('closeup-count').textContent = survey ? `(seen from ${(survey.seen_share * 100).toFixed(0)} %)` : '';
+  fill($('closeup-table'), survey ? survey.kinds : [], (k) => {
+    const short = k.members.filter((m) => m.status !== 'seen')
+      .map((m) => `${m.frame_number ? `${m.name} (${m.frame_number})` : m.name}: ${percent(m.seen_fraction)} ${STATUS[m.status]}`);
+    return [k.name, `${k.seen} of ${k.of}`, { text: k.covers, cls: k.covers === 'all' ? 'ok' : 'out' }, short.join('; ') || '—'];
+  }, () => null);
+  $('closeup-note').textContent = survey
+    ? 'The members the ESP Code’s close-up survey names for a cargo tank. A web frame ring is measured along the plating it stands on; its deck transverse along the deck, its bottom transverse along the bottom and the hopper. “30 %” means at least 30 % of them seen, as later surveys ask; a webframe the spacing expects and that was not found counts as not seen.'
+    : 'This result was made before the close-up survey was assessed.';
+
+  const words = $('member-search').value.toLowerCase().split(/\s+/).filter(Boolean);
+  const found = (r.members ?? []).filter((m) => matches(m, words));
+  const shown = found.slice(0, MEMBERS_LISTED);
+  $('member-count').textContent = `(${found.length === (r.members ?? []).length ? found.length : `${found.length} of ${r.members.length}`})`;
+  fill($('member-table'), shown, (m) => [
+    { text: m.name, cls: 'where' },
+    fromDatum(m),
+    m.frame_number ?? '—',
+    percent(m.seen_fraction),
+    String(m.holes),
+    String(m.deformations),
+    confidenceCell(m.confidence),
+  ], target);
+  $('member-note').textContent = found.length > shown.length
+    ? `${found.length - shown.length} more: narrow the search (the members CSV has every one).`
+    : 'Seen: a plate’s covered share, a ring’s along its plating, a stiffener’s traced length against its plate’s best-traced one. Click one to see it.';
+  $('save-members').disabled = !(r.members ?? []).length;
+}
+
+function membersCsv() {
+  const r = state.result.report;
+  const rows = [['id', 'kind', 'name', 'x_from_aft_m', 'y_from_inner_m', 'z_from_bottom_m', 'frame_number', 'seen_percent', 'holes', 'deformations', 'confidence', 'doubts']];
+  const m3 = (v) => (v == null ? '' : v.toFixed(3));
+  for (const m of r.members ?? []) {
+    rows.push([m.id, m.kind, m.name, m3(m.x_from_aft_m), m3(m.y_from_inner_m), m3(m.z_from_bottom_m), m.frame_number ?? '',
+      m.seen_fraction == null ? '' : (m.seen_fraction * 100).toFixed(1), String(m.holes), String(m.deformations),
+      m.confidence.value.toFixed(2), m.confidence.doubts.join('; ')]);
+  }
+  return csvText(rows);
+}
+
+export function bindMembers() {
+  $('member-search').oninput = renderMembers;
+  // After the findings' own handler has numbered the frames (bound first).
+  $('cad-frames').addEventListener('input', renderMembers);
+  $('save-members').onclick = () => download(`${baseName()}-members.csv`, new Blob([membersCsv()], { type: 'text/csv' }));
+}
