@@ -3,7 +3,7 @@
 // members table searches by name, id or frame; a click flies the camera to the member.
 
 import { $, state } from './state.js';
-import { baseName, confidenceCell, csvText, download } from './panel.js';
+import { baseName, confidenceCell, download } from './panel.js';
 import { fill, fromDatum } from './findings.js';
 
 /// Members listed at once (the search narrows them; the CSV has every one).
@@ -59,21 +59,9 @@ export function renderMembers() {
   $('save-members').disabled = !(r.members ?? []).length;
 }
 
-function membersCsv() {
-  const r = state.result.report;
-  const rows = [['id', 'kind', 'name', 'x_from_aft_m', 'y_from_inner_m', 'z_from_bottom_m', 'frame_number', 'seen_percent', 'holes', 'deformations', 'confidence', 'doubts']];
-  const m3 = (v) => (v == null ? '' : v.toFixed(3));
-  for (const m of r.members ?? []) {
-    rows.push([m.id, m.kind, m.name, m3(m.x_from_aft_m), m3(m.y_from_inner_m), m3(m.z_from_bottom_m), m.frame_number ?? '',
-      m.seen_fraction == null ? '' : (m.seen_fraction * 100).toFixed(1), String(m.holes), String(m.deformations),
-      m.confidence.value.toFixed(2), m.confidence.doubts.join('; ')]);
-  }
-  return csvText(rows);
-}
-
 export function bindMembers() {
   $('member-search').oninput = renderMembers;
   // After the findings' own handler has numbered the frames (bound first).
   $('cad-frames').addEventListener('input', renderMembers);
-  $('save-members').onclick = () => download(`${baseName()}-members.csv`, new Blob([membersCsv()], { type: 'text/csv' }));
+  $('save-members').onclick = () => download(`${baseName()}-members.csv`, new Blob([state.viewer.members_csv()], { type: 'text/csv' }));
 }

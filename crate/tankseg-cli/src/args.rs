@@ -31,6 +31,11 @@ pub enum Command {
         /// (classification 64 + label, instance in the point source ID, segment colours in RGB).
         #[arg(long)]
         labels: Option<PathBuf>,
+        /// Write the members table here as CSV (every hull surface, webframe, stringer deck and
+        /// stiffener: its place from the datum, frame, seen share, holes, deformations,
+        /// confidence).
+        #[arg(long)]
+        members: Option<PathBuf>,
         #[command(flatten)]
         run: RunArgs,
     },

@@ -218,13 +218,13 @@ pub fn run(
     for r in 0..runs.max(1) {
         reset_peak_rss();
         let t0 = Instant::now();
-        let out = segment(
-            &path,
-            side,
-            Some(&dir.join("report.json")),
-            Some(&dir.join("labels.ply")),
-            &crate::args::RunArgs::default(),
-        )?;
+        let (report, labels) = (dir.join("report.json"), dir.join("labels.ply"));
+        let outputs = crate::Outputs {
+            report: Some(&report),
+            labels: Some(&labels),
+            members: None,
+        };
+        let out = segment(&path, side, &outputs, &crate::args::RunArgs::default())?;
         let total = t0.elapsed().as_secs_f64() * 1000.0;
         for (k, v) in &out.report.timings_ms {
             stage_ms.entry(k.clone()).or_default().push(*v);

@@ -102,8 +102,16 @@ fn run(cli: Cli) -> Result<(), Failure> {
             side,
             report,
             labels,
+            members,
             run,
-        } => segment(&scan, side, report.as_deref(), labels.as_deref(), &run).map(|_| ()),
+        } => {
+            let outputs = Outputs {
+                report: report.as_deref(),
+                labels: labels.as_deref(),
+                members: members.as_deref(),
+            };
+            segment(&scan, side, &outputs, &run).map(|_| ())
+        }
         Command::Generate(args) => generate(args),
         Command::Convert {
             input,
@@ -174,14 +182,21 @@ fn run_pipeline(scan: &Scan, side: Side, cfg: &Config, bar: &Bar) -> tankseg_cor
     tankseg_core::run(scan, side, cfg, bar, &clock)
 }
 
-/// Segments a scan, writing report.json and the labels where asked.
+/// Where `segment` writes its outputs (none: only the summary).
+pub struct Outputs<'a> {
+    pub report: Option<&'a Path>,
+    pub labels: Option<&'a Path>,
+    pub members: Option<&'a Path>,
+}
+
+/// Segments a scan, writing report.json, the labels and the members CSV where asked.
 pub fn segment(
     scan: &Path,
     side: Side,
-    report_path: Option<&Path>,
-    labels_path: Option<&Path>,
+    outputs: &Outputs,
     run: &RunArgs,
 ) -> Result<Outcome, Failure> {
+    let (report_path, labels_path) = (outputs.report, outputs.labels);
     let cfg = load_config(run)?;
     let budget = &budget(run.max_points, &cfg);
     // Every output checked and opened before the work, not after it.
@@ -195,6 +210,11 @@ pub fn segment(
     };
     let report_out = match report_path {
         Some(path) => Some(Output::create(path, &[scan], labels_path.as_slice())?),
+        None => None,
+    };
+    let others: Vec<&Path> = report_path.into_iter().chain(labels_path).collect();
+    let members_out = match outputs.members {
+        Some(path) => Some(Output::create(path, &[scan], &others)?),
         None => None,
     };
     let bar = Bar::new();
@@ -224,6 +244,9 @@ pub fn segment(
     if let Some(out) = report_out {
         let json = serde_json::to_string_pretty(&outcome.report).expect("report serialises");
         out.write_bytes((json + "\n").as_bytes())?;
+    }
+    if let Some(out) = members_out {
+        out.write_bytes(tankseg_core::members::csv(&outcome.report).as_bytes())?;
     }
     bar.finish();
     summary::print(&outcome.report);

@@ -217,4 +217,43 @@ fn findings(r: &Report) {
     for (_, h) in holes.iter().take(3) {
         println!("  {:.1} m²: {}", h.area_m2, printable(&h.location));
     }
+    close_up(r);
+}
+
+/// The close-up survey's answer in a line: of each kind of member, how many seen, and whether
+/// that is all of them or 30 %; the ones not fully seen below it.
+fn close_up(r: &Report) {
+    let Some(survey) = &r.close_up_survey else {
+        return;
+    };
+    let kinds: Vec<String> = (survey.kinds.iter())
+        .map(|k| {
+            format!(
+                "{} {}/{} ({})",
+                k.name.to_lowercase(),
+                k.seen,
+                k.of,
+                k.covers
+            )
+        })
+        .collect();
+    println!(
+        "close-up survey (seen from {:.0} %): {}",
+        survey.seen_share * 100.0,
+        kinds.join(", ")
+    );
+    for k in &survey.kinds {
+        for m in k.members.iter().filter(|m| m.status != "seen") {
+            let frame = m
+                .frame_number
+                .as_ref()
+                .map_or(String::new(), |f| format!(" ({f})"));
+            println!(
+                "  {}: {}{frame} {:.0} % seen",
+                k.name.to_lowercase(),
+                printable(&m.name),
+                m.seen_fraction * 100.0
+            );
+        }
+    }
 }

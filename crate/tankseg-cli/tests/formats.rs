@@ -416,3 +416,56 @@ fn frames_name_the_webframes_and_place_the_findings() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("give the first webframe's frame number"));
 }
+
+/// The members table as CSV (`--members`, issue 30 §4): one row per member of report.json's
+/// `members`, its place from the datum and its frame; the close-up survey said in the summary.
+#[test]
+fn the_members_csv_has_every_member_and_the_summary_the_close_up_survey() {
+    let tank = Tank::generate("starboard", 300_000, 5);
+    let p = |name: &str| tank.path(name);
+    let out = tankseg(&[
+        "segment",
+        &p("tank.ply"),
+        "--side",
+        "starboard",
+        "--frames",
+        "62,0.97",
+        "--report",
+        &p("r.json"),
+        "--members",
+        &p("members.csv"),
+    ]);
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(p("r.json")).unwrap()).unwrap();
+    let members = r["members"].as_array().unwrap();
+    let csv = std::fs::read_to_string(p("members.csv")).unwrap();
+    let rows: Vec<Vec<String>> = csv
+        .lines()
+        .map(|l| serde_json::from_str(&format!("[{l}]")).unwrap())
+        .collect();
+    assert_eq!(rows.len(), members.len() + 1);
+    assert_eq!(rows[0][..4], ["id", "kind", "name", "x_from_aft_m"]);
+    for (row, m) in rows[1..].iter().zip(members) {
+        assert_eq!(row[0], m["id"].as_str().unwrap());
+        if let Some(x) = m["x_from_aft_m"].as_f64() {
+            assert!(
+                (row[3].parse::<f64>().unwrap() - x).abs() < 0.0005,
+                "{row:?}"
+            );
+        }
+    }
+    let webframe = rows.iter().find(|r| r[0] == "webframe:2").unwrap();
+    assert_eq!(webframe[6], "Fr. 67");
+    let survey = &r["close_up_survey"]["kinds"];
+    let rings = &survey[0];
+    let line = format!(
+        "web frame rings {}/{} ({})",
+        rings["seen"],
+        rings["of"],
+        rings["covers"].as_str().unwrap()
+    );
+    assert!(
+        out.contains("close-up survey (seen from 90 %): ") && out.contains(&line),
+        "{out}"
+    );
+}

@@ -323,3 +323,52 @@ fn kind_info(kind: &str, name: &str, members: Vec<CloseUpMemberInfo>) -> CloseUp
         covers: covers.to_string(),
     }
 }
+
+/// The members table as CSV (every cell quoted, as the page's other CSVs): id, kind, name, the
+/// datum position, frame, seen share (%), holes, deformations, confidence and its doubts.
+pub fn csv(report: &Report) -> String {
+    let cell = |v: &str| format!("\"{}\"", v.replace('"', "\"\""));
+    let metres = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:.3}"));
+    let mut out = String::new();
+    let mut line = |cells: Vec<String>| {
+        out.push_str(&cells.iter().map(|c| cell(c)).collect::<Vec<_>>().join(","));
+        out.push('\n');
+    };
+    line(
+        [
+            "id",
+            "kind",
+            "name",
+            "x_from_aft_m",
+            "y_from_inner_m",
+            "z_from_bottom_m",
+            "frame_number",
+            "seen_percent",
+            "holes",
+            "deformations",
+            "confidence",
+            "doubts",
+        ]
+        .map(String::from)
+        .to_vec(),
+    );
+    for m in &report.members {
+        let d = &m.from_datum;
+        line(vec![
+            m.id.clone(),
+            m.kind.clone(),
+            m.name.clone(),
+            metres(d.x_from_aft_m),
+            metres(d.y_from_inner_m),
+            metres(d.z_from_bottom_m),
+            d.frame_number.clone().unwrap_or_default(),
+            m.seen_fraction
+                .map_or(String::new(), |f| format!("{:.1}", f * 100.0)),
+            m.holes.to_string(),
+            m.deformations.to_string(),
+            format!("{:.2}", m.confidence.value),
+            m.confidence.doubts.join("; "),
+        ]);
+    }
+    out
+}

@@ -245,6 +245,11 @@ impl Viewer {
         Ok(serde_json::to_string(self.shown()?.report()).expect("a report serialises"))
     }
 
+    /// The members table of the result shown as CSV ([`tankseg_core::members::csv`]).
+    pub fn members_csv(&self) -> Result<String, JsError> {
+        Ok(tankseg_core::members::csv(self.shown()?.report()))
+    }
+
     /// Grades the deformations of the result shown against `limits_json` (the config's
     /// `findings.limits`: a limit in metres per key), by the pipeline's own rule and in its order.
     pub fn regrade(&mut self, limits_json: &str) -> Result<(), JsError> {
