@@ -491,10 +491,45 @@ impl Tolerances {
 }
 
 /// All of the accuracy requirements for one case, with the tolerances given.
+/// The members table holds every member once, as the report's own lists place them, and the
+/// close-up survey counts every webframe found or expected.
+pub fn check_members(case: &Case) {
+    let r = &case.report;
+    let ids: std::collections::BTreeSet<&str> = r.members.iter().map(|m| m.id.as_str()).collect();
+    assert_eq!(ids.len(), r.members.len(), "member ids are unique");
+    let hull = r.hull.values().filter(|h| h.is_some()).count();
+    let listed = hull + r.webframes.len() + r.stringer_decks.len() + r.stiffeners.len();
+    assert_eq!(r.members.len(), listed, "one row per member");
+    for w in &r.webframes {
+        let m = r
+            .members
+            .iter()
+            .find(|m| m.id == w.id)
+            .expect("a webframe's row");
+        assert_eq!(m.from_datum.x_from_aft_m, w.x_from_aft_m, "{}", w.id);
+        let seen = m.seen_fraction.unwrap_or(0.0);
+        assert!((0.0..=1.0).contains(&seen), "{}: seen {seen}", w.id);
+    }
+    let named = (r.deformations.iter().map(|d| &d.member)).chain(
+        r.coverage
+            .values()
+            .flat_map(|c| c.holes.iter().map(|h| &h.member)),
+    );
+    for id in named {
+        assert!(ids.contains(id.as_str()), "{id} is not a member");
+    }
+    let survey = r.close_up_survey.as_ref().expect("the close-up survey");
+    let expected = (r.unconfirmed.iter())
+        .filter(|u| u.kind == tankseg_core::Class::Webframe)
+        .count();
+    assert_eq!(survey.kinds[0].of, r.webframes.len() + expected);
+}
+
 pub fn check(case: &Case, tol: Tolerances) {
     let r = &case.report;
     let t = &case.scan.truth;
     check_confidence(case);
+    check_members(case);
     let hull = hull_errors(case);
     let yaw_drift = t.scan.drift.yaw_deg.abs() as f64;
     for &(key, angle, offset) in &hull {
