@@ -895,6 +895,34 @@ fn two_flights_give_the_same_positions_from_the_structure() {
         "the tank frame's origin moved {:.2} m between the flights",
         moved.length()
     );
+    // The second flight's missing fore bulkhead: its warning names it, and the close-up survey
+    // counts it not seen rather than leaving it out.
+    let r = &second.report;
+    let about: Vec<&str> = (r.member_warnings.iter())
+        .filter(|w| w.member == "fore_bulkhead")
+        .map(|w| r.warnings[w.warning].as_str())
+        .collect();
+    assert!(
+        about
+            .iter()
+            .any(|w| w.contains("fore_bulkhead") && w.contains("not found")),
+        "{about:?}"
+    );
+    let survey = r.close_up_survey.as_ref().unwrap();
+    let bulkheads = survey
+        .kinds
+        .iter()
+        .find(|k| k.kind == "transverse_bulkhead")
+        .unwrap();
+    assert_eq!(
+        (bulkheads.seen, bulkheads.of, bulkheads.covers.as_str()),
+        (1, 2, "30 %")
+    );
+    let fore = &bulkheads.members[1];
+    assert_eq!(
+        (fore.member.as_deref(), fore.status.as_str()),
+        (None, "not_seen")
+    );
 }
 
 #[test]

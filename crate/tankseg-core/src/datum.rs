@@ -53,28 +53,31 @@ impl Datum {
         }
     }
 
-    /// The warnings for a datum missing where positions need it.
-    pub fn missing(&self, along: bool, across: bool, up: bool) -> Vec<String> {
+    /// The warnings for a datum missing where positions need it, each with the plate missing.
+    pub fn missing(&self, along: bool, across: bool, up: bool) -> Vec<(HullSurface, String)> {
         let mut out = Vec::new();
         if along && self.aft.is_none() {
-            out.push(
+            out.push((
+                HullSurface::AftBulkhead,
                 "positions along the tank are not given from the aft bulkhead (x_from_aft_m is \
                  null): it was not found"
                     .to_string(),
-            );
+            ));
         }
         if across && self.inner.is_none() {
-            out.push(
+            out.push((
+                HullSurface::InnerSide,
                 "positions across the tank are not given from the inner side (y_from_inner_m is \
                  null): it was not found"
                     .to_string(),
-            );
+            ));
         }
         if up && self.bottom.is_none() {
-            out.push(
+            out.push((
+                HullSurface::Bottom,
                 "heights are not given from the bottom (z_from_bottom_m is null): it was not found"
                     .to_string(),
-            );
+            ));
         }
         out
     }

@@ -6,8 +6,9 @@ use crate::datum::{round_mm, Datum};
 use crate::error::Result;
 use crate::progress::{Progress, Stage};
 use crate::report::{
-    CoverageInfo, DeformationInfo, FrameInfo, HoleInfo, InputInfo, PlaneInfo, Report,
-    ScanQualityInfo, StiffenerInfo, StringerInfo, TankPosition, UnconfirmedInfo, WebframeInfo,
+    CoverageInfo, DeformationInfo, FrameInfo, HoleInfo, InputInfo, MemberWarningInfo, PlaneInfo,
+    Report, ScanQualityInfo, StiffenerInfo, StringerInfo, TankPosition, UnconfirmedInfo,
+    WebframeInfo,
 };
 use crate::stages::findings::{self, Findings};
 use crate::stages::labels::{self, Labeller, Labels};
@@ -50,6 +51,8 @@ pub struct Segmentation {
     /// segmented; `None` when every point was.
     pub points_segmented: Option<usize>,
     pub warnings: Vec<String>,
+    /// (index in `warnings`, member id): the members a warning is about.
+    pub warnings_about: Vec<(usize, String)>,
     /// Time per stage, in order.
     pub timings: Vec<(Stage, Duration)>,
 }
@@ -183,6 +186,7 @@ pub fn segment(
             (all.labels, findings, all.used, Some(sample.of.len()))
         }
     };
+    let (warnings, warnings_about) = run.ctx.into_warnings_about();
     Ok(Segmentation {
         side,
         offset: cloud.offset * scale,
@@ -200,7 +204,8 @@ pub fn segment(
         points_read: cloud.points.len(),
         points_used,
         points_segmented,
-        warnings: run.ctx.into_warnings(),
+        warnings,
+        warnings_about,
         timings: run.timings,
     })
 }
@@ -484,11 +489,19 @@ impl Segmentation {
         let placed = !findings.deformations.is_empty()
             || !findings.double_surfaces.is_empty()
             || findings.coverage.iter().any(|c| !c.holes.is_empty());
-        warnings.extend(datum.missing(
+        let mut about = self.warnings_about.clone();
+        for (plate, said) in datum.missing(
             !self.webframes.is_empty() || placed,
             placed,
             !self.stringer_decks.is_empty() || placed,
-        ));
+        ) {
+            about.push((warnings.len(), plate.key().to_string()));
+            warnings.push(said);
+        }
+        let member_warnings = (about.into_iter())
+            .filter(|(k, _)| *k < warnings.len())
+            .map(|(warning, member)| MemberWarningInfo { member, warning })
+            .collect();
         let timings_ms = extra_timings
             .iter()
             .copied()
@@ -567,6 +580,7 @@ impl Segmentation {
                 .collect(),
             members: Vec::new(),
             close_up_survey: None,
+            member_warnings,
             frame_numbering: None,
             warnings,
             timings_ms,

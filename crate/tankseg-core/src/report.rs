@@ -43,6 +43,10 @@ pub struct Report {
     /// (reports written before it: none).
     #[serde(default)]
     pub close_up_survey: Option<CloseUpSurveyInfo>,
+    /// Which members each warning is about: one entry per (member, warning), the warning by its
+    /// index in `warnings` (reports written before it: none).
+    #[serde(default)]
+    pub member_warnings: Vec<MemberWarningInfo>,
     /// The ship's frame numbering the positions are also given in, where the user gave it
     /// (drawing values; [`Report::number_frames`]).
     #[serde(default)]
@@ -560,6 +564,15 @@ pub struct ScanQualityInfo {
     #[serde(flatten)]
     pub from_datum: FromDatum,
     pub location: String,
+}
+
+/// A warning about a member: the contract's "warnings name their member by `member`" (the
+/// `warnings` list stays strings).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct MemberWarningInfo {
+    pub member: String,
+    /// Its index in `warnings`.
+    pub warning: usize,
 }
 
 /// A member of the tank (the contract's `members`).

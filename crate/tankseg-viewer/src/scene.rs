@@ -596,6 +596,7 @@ mod tests {
             unconfirmed: Vec::new(),
             members: Vec::new(),
             close_up_survey: None,
+            member_warnings: Vec::new(),
             frame_numbering: None,
             warnings: vec![],
             timings_ms: Default::default(),

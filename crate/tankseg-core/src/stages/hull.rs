@@ -219,7 +219,7 @@ pub fn run(ctx: &mut Context, tank: &TankCloud) -> Result<Hull> {
         });
     }
     for why in reasons {
-        ctx.warn(not_found(&why.to_string()));
+        ctx.warn_about([why.surface.key()], not_found(&why.to_string()));
     }
     Ok(hull)
 }

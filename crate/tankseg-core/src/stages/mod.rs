@@ -31,6 +31,8 @@ pub struct Context<'a> {
     pub side: Side,
     progress: &'a dyn Progress,
     warnings: Vec<String>,
+    /// (warning index, member id): the members a warning is about.
+    about: Vec<(usize, String)>,
     unconfirmed: Vec<Unconfirmed>,
 }
 
@@ -41,6 +43,7 @@ impl<'a> Context<'a> {
             side,
             progress,
             warnings: Vec::new(),
+            about: Vec::new(),
             unconfirmed: Vec::new(),
         }
     }
@@ -48,6 +51,17 @@ impl<'a> Context<'a> {
     /// Something the user should know about the result (a surface not found, an assumption made).
     pub fn warn(&mut self, message: impl Into<String>) {
         self.warnings.push(message.into());
+    }
+
+    /// A warning about the members `ids` (`inner_side`, `webframe:3`).
+    pub fn warn_about<S: Into<String>>(
+        &mut self,
+        ids: impl IntoIterator<Item = S>,
+        message: String,
+    ) {
+        let k = self.warnings.len();
+        self.about.extend(ids.into_iter().map(|id| (k, id.into())));
+        self.warnings.push(message);
     }
 
     /// Reports how far `stage` has got; an error once the user has cancelled.
@@ -88,10 +102,16 @@ impl<'a> Context<'a> {
     /// Forgets what was said since `mark`.
     pub fn rewind(&mut self, mark: usize) {
         self.warnings.truncate(mark);
+        self.about.retain(|(k, _)| *k < mark);
         self.unconfirmed.clear();
     }
 
     pub fn into_warnings(self) -> Vec<String> {
         self.warnings
+    }
+
+    /// The warnings, and which members each is about (by its index).
+    pub fn into_warnings_about(self) -> (Vec<String>, Vec<(usize, String)>) {
+        (self.warnings, self.about)
     }
 }

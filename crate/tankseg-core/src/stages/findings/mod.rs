@@ -168,9 +168,9 @@ pub fn run(
         close_up_shares: (cfg.close_up_seen_share, cfg.close_up_not_seen_share),
         ..Default::default()
     };
-    // The plates whose level of detection is above their limit, each said once.
-    let mut too_noisy = Vec::new();
-    let mut cut_off = Vec::new();
+    // The plates whose level of detection is above their limit, each said once (with the member).
+    let mut too_noisy: Vec<(Member, String)> = Vec::new();
+    let mut cut_off: Vec<(Member, String)> = Vec::new();
     for ((member, p), r) in plates.iter().zip(&results) {
         let Some(r) = r else { continue };
         let sum: Vec3 = p.points.iter().map(|&i| tank.points[i as usize]).sum();
@@ -185,11 +185,12 @@ pub fn run(
             let u = g.depth_uncertainty_m;
             let grade = Grade::of(g.depth_m as f64, u as f64, g.cut_off, limit_m as f64);
             if g.cut_off {
-                cut_off.push(format!(
+                let at = format!(
                     "{:+.0} mm at {}",
                     g.depth_m * 1000.0,
                     where_is.words(*member, g.centre)
-                ));
+                );
+                cut_off.push((*member, at));
             }
             Deformation {
                 member: *member,
@@ -208,12 +209,13 @@ pub fn run(
             }
         }));
         if r.level_of_detection_m > limit_m {
-            too_noisy.push(format!(
+            let said = format!(
                 "{} {:.0} mm (limit {:.0} mm)",
                 where_is.name(*member),
                 r.level_of_detection_m * 1000.0,
                 limit_m * 1000.0
-            ));
+            );
+            too_noisy.push((*member, said));
         }
         findings
             .double_surfaces
@@ -360,27 +362,41 @@ fn warn(
     ctx: &mut Context,
     members: &[(Member, Plane)],
     findings: &Findings,
-    cut_off: &[String],
-    too_noisy: &[String],
+    cut_off: &[(Member, String)],
+    too_noisy: &[(Member, String)],
     where_is: &Locator,
 ) {
     let cfg = &ctx.cfg.findings;
+    let ids = |said: &[(Member, String)]| {
+        let mut ids: Vec<String> = said.iter().map(|(m, _)| m.id()).collect();
+        ids.dedup();
+        ids
+    };
+    let words = |said: &[(Member, String)]| -> Vec<String> {
+        said.iter().map(|(_, w)| w.clone()).collect()
+    };
     if !cut_off.is_empty() {
-        ctx.warn(format!(
+        ctx.warn_about(
+            ids(cut_off),
+            format!(
             "deformations that run on to where no deformation is read (next to another structure \
              standing on the plate, within {:.1} m of a stringer deck's wall), so they may be \
              deeper and larger than measured, and 'within the limit' cannot be said: {}",
             cfg.stringer_deck_wall_margin_m,
-            cut_off.join("; ")
-        ));
+            words(cut_off).join("; ")
+        ),
+        );
     }
     if !too_noisy.is_empty() {
-        ctx.warn(format!(
+        ctx.warn_about(
+            ids(too_noisy),
+            format!(
             "level of detection (95 %) above the permissible distortion: that these plates are \
              within their limits cannot be verified here, and deformations shallower than their \
              level are not seen: {}",
-            too_noisy.join(", ")
-        ));
+            words(too_noisy).join(", ")
+        ),
+        );
     }
     for (member, _) in members {
         let on: Vec<&DoubleSurface> = findings
@@ -392,16 +408,19 @@ fn warn(
             continue;
         };
         let area: f32 = on.iter().map(|d| d.area_m2).sum();
-        ctx.warn(format!(
-            "scan quality: the {} is scanned as two layers {:.0} mm apart over {:.1} m² in {} \
+        ctx.warn_about(
+            [member.id()],
+            format!(
+                "scan quality: the {} is scanned as two layers {:.0} mm apart over {:.1} m² in {} \
              region(s), the largest at {}: registration drift (a failed loop closure?); no \
              deformations are reported there",
-            where_is.name(*member),
-            largest.separation_m * 1000.0,
-            area,
-            on.len(),
-            largest.location
-        ));
+                where_is.name(*member),
+                largest.separation_m * 1000.0,
+                area,
+                on.len(),
+                largest.location
+            ),
+        );
     }
 }
 
