@@ -1043,3 +1043,84 @@ fn every_member_is_listed_with_what_was_seen_and_the_close_up_survey_counts_them
         (Some("webframe:3"), "partly_seen")
     );
 }
+
+/// `CLASS:X,Y,Z,R` balls not scanned along one ring's deck transverse (x), or all round it.
+fn unscanned_ring(x: f32, whole: bool) -> Vec<tankseg_synth::Unscanned> {
+    let mut balls: Vec<String> = [-8, -4, 0, 4, 8]
+        .iter()
+        .map(|y| format!("webframe:{x},{y},21,2.2"))
+        .collect();
+    if whole {
+        // Up both walls and along the bottom and hopper.
+        for z in [3, 7, 11, 15, 19] {
+            balls.push(format!("webframe:{x},8,{z},3.2"));
+            balls.push(format!("webframe:{x},-8,{z},3.2"));
+        }
+        for y in [-7, -4, 0, 4] {
+            balls.push(format!("webframe:{x},{y},1.5,3.2"));
+        }
+    }
+    balls.iter().map(|b| b.parse().unwrap()).collect()
+}
+
+/// The class the paper's seeding misses (webframes are seeded under the deck's middle): a ring
+/// whose deck transverse was not scanned is still found, from the bottom or from the others'
+/// spacing, and the close-up survey says its deck transverse unseen; a ring not scanned at all
+/// at either end of the tank is expected from the end bay's length, counted not seen, and the
+/// frame numbering said to be in doubt where it would count from the wrong webframe.
+#[test]
+fn a_ring_unseen_in_part_is_found_and_one_unseen_at_an_end_is_expected() {
+    let layout = TankLayout::default();
+    let truth_x = [-9.7f32, -4.85, 0.0, 4.85, 9.7];
+    for (k, &x) in truth_x.iter().enumerate() {
+        let p = ScanParams {
+            unscanned: unscanned_ring(x, false),
+            ..params(600_000, 11 + k as u64)
+        };
+        let case = run(&layout, &p, Side::Starboard);
+        let r = &case.report;
+        assert_eq!(r.webframes.len(), 5, "ring {}: {:?}", k + 1, r.warnings);
+        let deck = (r.close_up_survey.as_ref().unwrap().kinds.iter())
+            .find(|c| c.kind == "deck_transverse")
+            .unwrap();
+        let unseen = &deck.members[k];
+        println!(
+            "ring {}: deck transverse {:.2} seen",
+            k + 1,
+            unseen.seen_fraction
+        );
+        assert!(
+            unseen.seen_fraction < 0.3 && unseen.status != "seen",
+            "{unseen:?}"
+        );
+        assert_eq!(deck.seen, 4);
+    }
+    for (end, x) in [("aft", -9.7f32), ("fore", 9.7)] {
+        let p = ScanParams {
+            unscanned: unscanned_ring(x, true),
+            ..params(600_000, 21)
+        };
+        let mut case = run(&layout, &p, Side::Starboard);
+        let r = &case.report;
+        assert_eq!(r.webframes.len(), 4, "{end}");
+        let rings = &r.close_up_survey.as_ref().unwrap().kinds[0];
+        assert_eq!(
+            (rings.seen, rings.of, rings.covers.as_str()),
+            (4, 5, "30 %"),
+            "{end}"
+        );
+        let missing = rings.members.iter().find(|m| m.member.is_none()).unwrap();
+        let truth_from_aft = x as f64 + layout.length() as f64 / 2.0;
+        let at = missing.x_from_aft_m.unwrap();
+        assert!((at - truth_from_aft).abs() < 0.1, "{end}: expected at {at}");
+        // Counted from webframe 2 as if it were the first, the frames would all be off by one
+        // webframe spacing: said.
+        case.report.number_frames(Some(&"62,0.97".parse().unwrap()));
+        let said = case
+            .report
+            .warnings
+            .iter()
+            .any(|w| w.starts_with("frame numbers count from"));
+        assert_eq!(said, end == "aft", "{end}: {:?}", case.report.warnings);
+    }
+}

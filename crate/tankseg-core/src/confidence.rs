@@ -79,7 +79,8 @@ pub struct Found<'a> {
 pub fn assess(found: &Found, candidates: Vec<Unconfirmed>, cfg: &ConfidenceConfig) -> Assessment {
     let bounds = TankBox::new(found.tank, found.hull);
     let mut unconfirmed = candidates;
-    unconfirmed.extend(missing_webframes(found.webframes));
+    let ends = bulkheads_x(found.hull);
+    unconfirmed.extend(missing_webframes(found.webframes, ends));
     Assessment {
         hull: hull(found, &bounds, cfg),
         webframes: webframes(found, &bounds, cfg),
@@ -205,32 +206,59 @@ fn webframes(found: &Found, bounds: &TankBox, cfg: &ConfidenceConfig) -> Vec<Con
     out
 }
 
-/// Webframes the others' even spacing expects between two found ones that stand two or more
-/// spacings apart.
-fn missing_webframes(wf: &[Webframe]) -> Vec<Unconfirmed> {
+/// Webframes the others' even spacing expects and that were not found: between two found ones
+/// that stand two or more spacings apart, and in an end bay (to the bulkhead at `ends`, aft and
+/// fore x) longer than one and a half.
+fn missing_webframes(wf: &[Webframe], ends: (Option<f32>, Option<f32>)) -> Vec<Unconfirmed> {
     let xs: Vec<f32> = wf.iter().map(|w| w.x).collect();
     let (_, step) = spacings(wf);
-    expected_between(&xs)
+    expected(&xs, ends)
         .into_iter()
         .map(|at_m| {
-            let i = xs.partition_point(|&x| x < at_m).max(1);
-            Unconfirmed {
-                kind: Class::Webframe,
-                at_m,
-                why: format!(
-                    "expected from the other webframes' spacing ({step:.2} m): webframes {i} and \
-                     {} stand {:.2} m apart, and none was found between them",
+            let i = xs.partition_point(|&x| x < at_m);
+            let why = match (i, xs.len()) {
+                (0, _) => format!(
+                    "the aft end bay is {:.2} m long, {:.1} spacings, and none was found in it",
+                    xs[0] - ends.0.unwrap_or(xs[0]),
+                    (xs[0] - ends.0.unwrap_or(xs[0])) / step
+                ),
+                (i, n) if i == n => format!(
+                    "the fore end bay is {:.2} m long, {:.1} spacings, and none was found in it",
+                    ends.1.unwrap_or(xs[n - 1]) - xs[n - 1],
+                    (ends.1.unwrap_or(xs[n - 1]) - xs[n - 1]) / step
+                ),
+                (i, _) => format!(
+                    "webframes {i} and {} stand {:.2} m apart, and none was found between them",
                     i + 1,
                     xs[i] - xs[i - 1]
                 ),
+            };
+            Unconfirmed {
+                kind: Class::Webframe,
+                at_m,
+                why: format!("{EXPECTED} ({step:.2} m): {why}"),
             }
         })
         .collect()
 }
 
-/// Where the even spacing of webframes at `xs` (in any order) expects others between them: in
-/// each gap of two or more whole spacings (within 5 %).
-pub fn expected_between(xs: &[f32]) -> Vec<f32> {
+/// How an unconfirmed webframe the others' spacing expects begins its `why`.
+pub const EXPECTED: &str = "expected from the other webframes' spacing";
+
+/// The aft and fore bulkheads' x at the tank frame's axis, where found.
+pub fn bulkheads_x(hull: &Hull) -> (Option<f32>, Option<f32>) {
+    let x = |h: HullSurface| {
+        let p = hull.get(h)?.plane;
+        Some(-p.d / p.normal.x).filter(|x| x.is_finite())
+    };
+    (x(HullSurface::AftBulkhead), x(HullSurface::ForeBulkhead))
+}
+
+/// Where the even spacing of webframes at `xs` (in any order) expects others: in each gap of two
+/// or more whole spacings (within 5 %), and at whole spacings into an end bay (to the bulkheads
+/// at `ends`, aft and fore x) longer than one and a half spacings, to half a spacing from its
+/// bulkhead.
+pub fn expected(xs: &[f32], (aft, fore): (Option<f32>, Option<f32>)) -> Vec<f32> {
     let mut xs = xs.to_vec();
     xs.sort_by(f32::total_cmp);
     let spacings: Vec<f32> = xs.windows(2).map(|w| w[1] - w[0]).collect();
@@ -239,10 +267,26 @@ pub fn expected_between(xs: &[f32]) -> Vec<f32> {
     }
     let step = quantile(&mut spacings.clone(), 0.5);
     let mut out = Vec::new();
+    if let Some(aft) = aft.filter(|&a| xs[0] - a > 1.5 * step) {
+        let mut x = xs[0] - step;
+        while x > aft + 0.5 * step {
+            out.push(x);
+            x -= step;
+        }
+    }
     for (i, &s) in spacings.iter().enumerate() {
         let Some(n) = gap_of(s, step) else { continue };
         out.extend((1..n).map(|k| xs[i] + s * k as f32 / n as f32));
     }
+    let last = xs[xs.len() - 1];
+    if let Some(fore) = fore.filter(|&f| f - last > 1.5 * step) {
+        let mut x = last + step;
+        while x < fore - 0.5 * step {
+            out.push(x);
+            x += step;
+        }
+    }
+    out.sort_by(f32::total_cmp);
     out
 }
 
@@ -403,8 +447,13 @@ mod tests {
             .iter()
             .map(|&x| webframe(x, 1000))
             .collect();
-        let missing = missing_webframes(&wf);
+        let missing = missing_webframes(&wf, (Some(-2.0), Some(32.0)));
         assert_eq!(missing.len(), 1);
+        // An end bay of 9 m, nearly two spacings, lacks one webframe; one of 5 m, none.
+        let at_ends = missing_webframes(&wf, (Some(-9.0), Some(34.0)));
+        assert_eq!(at_ends.len(), 2, "{at_ends:?}");
+        assert!((at_ends[0].at_m + 4.85).abs() < 1e-3, "{at_ends:?}");
+        assert!(at_ends[0].why.contains("the aft end bay is 9.00 m long"));
         assert!((missing[0].at_m - 24.25).abs() < 1e-3, "{missing:?}");
         assert!(missing[0]
             .why

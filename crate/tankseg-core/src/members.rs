@@ -220,8 +220,9 @@ pub fn close_up_survey(report: &Report, seen_share: f64, not_seen_share: f64) ->
     let webframes: Vec<&MemberInfo> = (report.members.iter())
         .filter(|m| m.kind == "webframe")
         .collect();
+    // A peak that did not verify is no webframe; one the spacing expects is a webframe unseen.
     let expected: Vec<CloseUpMemberInfo> = (report.unconfirmed.iter())
-        .filter(|u| u.kind == Class::Webframe)
+        .filter(|u| u.kind == Class::Webframe && u.why.starts_with(crate::confidence::EXPECTED))
         .map(|u| CloseUpMemberInfo {
             member: None,
             name: "webframe expected by the spacing, not found".to_string(),
@@ -231,6 +232,10 @@ pub fn close_up_survey(report: &Report, seen_share: f64, not_seen_share: f64) ->
             status: "not_seen".to_string(),
         })
         .collect();
+    let unseen_end = [HullSurface::AftBulkhead, HullSurface::ForeBulkhead]
+        .into_iter()
+        .find(|h| report.hull.get(h).is_none_or(|p| p.is_none()))
+        .map(|h| h.class().name().to_lowercase());
     let ring_part = |m: &MemberInfo, plates: Option<&[HullSurface]>| -> f64 {
         let Some(plates) = plates else {
             return m.seen_fraction.unwrap_or(0.0);
@@ -264,7 +269,17 @@ pub fn close_up_survey(report: &Report, seen_share: f64, not_seen_share: f64) ->
             let x = |m: &CloseUpMemberInfo| m.x_from_aft_m.unwrap_or(f64::INFINITY);
             x(a).total_cmp(&x(b))
         });
-        kind_info(kind, name, members)
+        let mut info = kind_info(kind, name, members);
+        // Past a bulkhead not found the scan may stop short of the tank's end, and with rings the
+        // count cannot be known there.
+        if let Some(end) = &unseen_end {
+            info.covers = NOT_KNOWN.to_string();
+            info.note = Some(format!(
+                "the {end} was not found: the scan may stop short of that end of the tank, and \
+                 rings beyond what was seen are not counted"
+            ));
+        }
+        info
     };
     let bulkheads = [HullSurface::AftBulkhead, HullSurface::ForeBulkhead].map(|h| {
         let found = report.members.iter().find(|m| m.id == h.key());
@@ -310,8 +325,9 @@ fn kind_info(kind: &str, name: &str, members: Vec<CloseUpMemberInfo>) -> CloseUp
     let of = members.len();
     // The Code asks for all of a kind, or for 30 % of them, at a survey.
     let covers = match seen {
-        s if of > 0 && s == of => "all",
-        s if of > 0 && 10 * s >= 3 * of => "30 %",
+        _ if of == 0 => NOT_KNOWN,
+        s if s == of => "all",
+        s if 10 * s >= 3 * of => "30 %",
         _ => "less than 30 %",
     };
     CloseUpKindInfo {
@@ -321,8 +337,12 @@ fn kind_info(kind: &str, name: &str, members: Vec<CloseUpMemberInfo>) -> CloseUp
         seen,
         of,
         covers: covers.to_string(),
+        note: (of == 0).then(|| "none of them was found".to_string()),
     }
 }
+
+/// What a kind's `covers` says where the scan cannot tell how many of the kind the tank has.
+const NOT_KNOWN: &str = "not known";
 
 /// The members table as CSV (every cell quoted, as the page's other CSVs): id, kind, name, the
 /// datum position, frame, seen share (%), holes, deformations, confidence and its doubts.

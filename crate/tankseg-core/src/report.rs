@@ -206,6 +206,35 @@ impl Report {
             frames_per_webframe: median.map(|s| (s / n.frame_spacing_m * 100.0).round() / 100.0),
         });
         let Some(n) = numbering else { return };
+        // Counted from the aft-most webframe found, which need not be the tank's.
+        let aft_found = self
+            .hull
+            .get(&HullSurface::AftBulkhead)
+            .is_some_and(|p| p.is_some());
+        let expected_aft = first.is_some_and(|x0| {
+            (self.unconfirmed.iter()).any(|u| {
+                u.kind == Class::Webframe
+                    && u.why.starts_with(crate::confidence::EXPECTED)
+                    && u.x.is_some_and(|x| x < x0)
+            })
+        });
+        if first.is_some() && (!aft_found || expected_aft) {
+            let why = match aft_found {
+                false => {
+                    "the aft bulkhead was not found, so the scan may not reach the tank's \
+                          aft end"
+                }
+                true => {
+                    "a webframe is expected aft of it by the others' spacing and was not \
+                         found"
+                }
+            };
+            self.warnings.push(format!(
+                "{NO_FRAMES} count from the aft-most webframe found (Fr. {}) and {why}: check one \
+                 webframe's frame against the drawing",
+                n.first_frame
+            ));
+        }
         if first.is_none() {
             self.warnings.push(format!(
                 "{NO_FRAMES} are not given: they count from the aft-most webframe, and none was \
@@ -652,8 +681,11 @@ pub struct CloseUpKindInfo {
     pub seen: usize,
     pub of: usize,
     /// What the scan covers of the kind, as the Code's requirements count: `"all"`, `"30 %"`
-    /// (at least 30 % of them seen), `"less than 30 %"`.
+    /// (at least 30 % of them seen), `"less than 30 %"`, or `"not known"` (none found, or the
+    /// scan may stop short of a tank's end: `note` says why).
     pub covers: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub note: Option<String>,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]

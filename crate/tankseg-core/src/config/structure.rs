@@ -177,7 +177,8 @@ section! {
 
 section! {
     pub struct WebframeConfig {
-        /// Candidates within this distance below the deck plane. Paper: 1.5 m.
+        /// Candidates within this distance below the deck plane (and, ours, above the bottom's).
+        /// Paper: 1.5 m.
         deck_band_m: f32 = 1.5, Positive;
         /// Candidates within this half width of the tank's centre line. Paper: |y| < 0.5 m.
         slice_half_width_m: f32 = 0.5, Positive;

@@ -8,7 +8,9 @@
 //! part is traced through the hull's removal band too (off the plates), since the band takes all
 //! but 0.7 m of a 1.5 m deep ring's webs and the decks cut what is left; a fit that is not a frame
 //! (the face plates of decks along a bulkhead, facing along x) is taken out of the window and the
-//! window fitted again.
+//! window fitted again. Peaks are also taken from the same slice above the bottom (a ring whose
+//! deck transverse is unseen at the middle is still seen there), and a frame is fitted wherever
+//! the others' even spacing expects one (between two, or in a long end bay) and no peak gave one.
 
 use crate::config::Config;
 use crate::dbscan::{dbscan, largest_cluster};
@@ -50,41 +52,48 @@ pub fn run(ctx: &mut Context, tank: &TankCloud, hull: &Hull) -> Result<WebframeR
     let cfg = ctx.cfg;
     let w = &cfg.webframes;
     let internals = hull::internals(tank, hull, cfg);
-    let Some(deck) = hull.get(HullSurface::Deck) else {
-        ctx.warn("webframes not searched: they are located from the deck, which was not found");
+    // The paper seeds webframes under the deck's middle; beyond it, above the bottom's middle
+    // too (a ring whose deck transverse the drone did not see there is still a ring).
+    let slices: Vec<&Surface> = [HullSurface::Deck, HullSurface::Bottom]
+        .iter()
+        .filter_map(|&h| hull.get(h))
+        .collect();
+    if slices.is_empty() {
+        ctx.warn(
+            "webframes not searched: they are located from the deck and the bottom, neither of \
+             which was found",
+        );
         ctx.warn(NONE_FOUND);
         return Ok(WebframeResult {
             webframes: Vec::new(),
             remaining: internals,
         });
-    };
+    }
     let bounds = TankBox::new(tank, hull);
     let centre_y = 0.5 * (bounds.min.y + bounds.max.y);
     let pts = &tank.points;
     let nrm = &tank.normals;
-    let near_deck: Vec<f32> = internals
-        .par_iter()
-        .map(|&i| i as usize)
-        .filter(|&i| {
-            let below_deck = deck.plane.signed_distance(pts[i]);
-            (0.0..=w.deck_band_m).contains(&below_deck)
-                && (pts[i].y - centre_y).abs() < w.slice_half_width_m
-                && nrm[i].x.abs() > w.min_abs_nx
-        })
-        .map(|i| pts[i].x)
-        .collect();
-    let hist = Histogram::new(
-        near_deck.iter().copied(),
-        bounds.min.x,
-        bounds.max.x,
-        w.bins,
-    );
     let threshold = scaled_min_height(w.min_peak_points, tank.len(), &cfg.peaks);
-    let peaks: Vec<(f32, f32, ())> = hist
-        .local_maxima(threshold)
-        .into_iter()
-        .map(|b| (hist.centre(b), hist.counts[b] as f32, ()))
-        .collect();
+    let mut peaks: Vec<(f32, f32, ())> = Vec::new();
+    for plate in slices {
+        // The plate's normal points into the tank: its band is in front of it.
+        let near: Vec<f32> = internals
+            .par_iter()
+            .map(|&i| i as usize)
+            .filter(|&i| {
+                let inside = plate.plane.signed_distance(pts[i]);
+                (0.0..=w.deck_band_m).contains(&inside)
+                    && (pts[i].y - centre_y).abs() < w.slice_half_width_m
+                    && nrm[i].x.abs() > w.min_abs_nx
+            })
+            .map(|i| pts[i].x)
+            .collect();
+        let hist = Histogram::new(near.iter().copied(), bounds.min.x, bounds.max.x, w.bins);
+        peaks.extend(
+            (hist.local_maxima(threshold).into_iter())
+                .map(|b| (hist.centre(b), hist.counts[b] as f32, ())),
+        );
+    }
     let peaks = suppress_close(peaks, w.min_peak_distance_m);
 
     // The removal band takes a ring's roots on every plate, and all but 0.7 m of a 1.5 m deep
@@ -159,11 +168,12 @@ pub fn run(ctx: &mut Context, tank: &TankCloud, hull: &Hull) -> Result<WebframeR
             Err(why) => rejected.push((xp, height, why)),
         }
     }
-    // Beyond the paper: where the others' even spacing expects a webframe and the deck's slice
-    // showed no peak (that part of its deck transverse unseen), the frame is fitted there all
-    // the same: a ring seen everywhere but under the deck's middle is still a webframe.
+    // Beyond the paper: where the others' even spacing expects a webframe (between two, or in a
+    // long end bay) and the slices showed no peak (those parts of its transverses unseen), the
+    // frame is fitted there all the same: a ring seen elsewhere is still a webframe.
     let placed: Vec<f32> = found.iter().map(|(_, wf)| x_of(wf)).collect();
-    for (j, xp) in crate::confidence::expected_between(&placed)
+    let ends = crate::confidence::bulkheads_x(hull);
+    for (j, xp) in crate::confidence::expected(&placed, ends)
         .into_iter()
         .enumerate()
     {
