@@ -428,3 +428,59 @@ fn a_sparse_scans_confident_stiffeners_are_true_ones() {
         check_stiffeners(&run(&TankLayout::default(), &p, side), &sparse);
     }
 }
+
+/// A weak line between two stiffeners (a bracket's, a manhole rim's) must not halve a plate's
+/// spacing and double its numbers (a helper's hunt: a 3-webframe tank's bottom numbered 1–33 for
+/// its 17 longitudinals, every location's L number wrong): whatever the webframes, each plate's
+/// confident stiffeners carry the truth's numbers where its first is seen, and no plate's numbers
+/// run past its truth's count.
+#[test]
+fn stiffener_numbers_are_the_drawings_whatever_the_webframes() {
+    for (webframes, seed) in [(3, 2), (7, 4)] {
+        let layout = TankLayout {
+            webframes,
+            ..TankLayout::default()
+        };
+        let p = ScanParams {
+            points: 1_000_000,
+            seed,
+            ..Default::default()
+        };
+        let case = run(&layout, &p, Side::Starboard);
+        let (r, t) = (&case.report, &case.scan.truth);
+        for plate in tankseg_core::HullSurface::ALL {
+            let truth: Vec<_> = t
+                .stiffeners
+                .iter()
+                .filter(|s| s.plate == plate.key())
+                .collect();
+            let found: Vec<_> = r.stiffeners.iter().filter(|s| s.plate == plate).collect();
+            let Some(last) = found.last() else { continue };
+            assert!(
+                last.number as usize <= truth.len(),
+                "{webframes} webframes, {}: numbered to {} for {} stiffeners",
+                plate.key(),
+                last.number,
+                truth.len()
+            );
+            let first_seen = truth
+                .first()
+                .is_some_and(|s| (found[0].position_m - s.position_m).abs() < 0.05);
+            for f in found
+                .iter()
+                .filter(|f| first_seen && f.confidence.value >= 0.5)
+            {
+                let s = truth
+                    .iter()
+                    .find(|s| (s.position_m - f.position_m).abs() < 0.05);
+                assert_eq!(
+                    s.map(|s| s.number),
+                    Some(f.number),
+                    "{webframes} webframes: {} at {} m",
+                    f.id,
+                    f.position_m
+                );
+            }
+        }
+    }
+}

@@ -102,6 +102,10 @@ fn stiffeners(r: &Report) {
             continue;
         };
         let from = match first.measured_from {
+            // The hopper's are placed along its slope.
+            Some(HullSurface::Bottom) if plate == HullSurface::Hopper => {
+                "along the slope from the bottom"
+            }
             Some(HullSurface::Bottom) => "above the bottom",
             Some(HullSurface::InnerSide) => "from the inner side",
             Some(_) => "from the aft bulkhead",

@@ -155,8 +155,16 @@ impl Report {
         let place = |f: &mut FromDatum, x: f64| {
             f.frame_number = numbered.map(|(n, x0)| n.position(x - x0));
         };
+        // A finding on a webframe is at that webframe's frame (its deepest point stands off the
+        // plane by its depth: "Fr. 71 + 0.91 m" for a bulge on Fr. 72).
+        let webframe_frame: BTreeMap<String, Option<String>> = (self.webframes.iter())
+            .map(|w| (w.id.clone(), w.frame_number.clone()))
+            .collect();
         for d in &mut self.deformations {
             place(&mut d.from_datum, d.tank_position.x_m);
+            if let Some(named) = webframe_frame.get(&d.member) {
+                d.from_datum.frame_number = named.clone();
+            }
         }
         for d in &mut self.scan_quality {
             place(&mut d.from_datum, d.tank_position.x_m);
@@ -172,11 +180,8 @@ impl Report {
             let (n, x0) = numbering.zip(first_from_aft)?;
             Some(n.position(x? - x0))
         };
-        let webframe_frames: BTreeMap<String, Option<String>> = (self.webframes.iter())
-            .map(|w| (w.id.clone(), w.frame_number.clone()))
-            .collect();
         for m in &mut self.members {
-            m.from_datum.frame_number = match webframe_frames.get(&m.id) {
+            m.from_datum.frame_number = match webframe_frame.get(&m.id) {
                 Some(named) => named.clone(),
                 None => from_aft(m.from_datum.x_from_aft_m),
             };

@@ -430,7 +430,7 @@ impl StiffenerWebs {
             }
             same
         });
-        without_intruders(&mut lines, cfg.spacing_tolerance);
+        without_intruders(&mut lines, cfg.spacing_tolerance, cfg.few_points_share);
         lines
     }
 }
@@ -450,18 +450,40 @@ pub fn spacing_of(gaps: &mut [f32]) -> f32 {
     crate::geometry::quantile(gaps, 0.25)
 }
 
+/// A plate's stiffener spacing from its lines (position, web points), by position: from the
+/// gaps between the well-seen ones (at least `few_points_share` of the median line's points: a
+/// weak line between two stiffeners, a bracket's or a manhole rim's, would halve it and double
+/// every number — a 3-webframe tank's bottom was numbered 1–33 for 17), from all where fewer than
+/// three are well seen; `None` with a single line.
+pub fn spacing_of_lines(lines: &[(f32, u32)], few_points_share: f32) -> Option<f32> {
+    let mut points: Vec<f32> = lines.iter().map(|l| l.1 as f32).collect();
+    if points.is_empty() {
+        return None;
+    }
+    let typical = crate::geometry::quantile(&mut points, 0.5);
+    let strong: Vec<f32> = (lines.iter())
+        .filter(|l| l.1 as f32 >= few_points_share * typical)
+        .map(|l| l.0)
+        .collect();
+    let positions: Vec<f32> = match strong.len() >= 3 {
+        true => strong,
+        false => lines.iter().map(|l| l.0).collect(),
+    };
+    let mut gaps: Vec<f32> = positions.windows(2).map(|w| w[1] - w[0]).collect();
+    (!gaps.is_empty()).then(|| spacing_of(&mut gaps))
+}
+
 /// Takes out of `lines` (by offset) each one standing between two neighbours that are the plate's
 /// typical spacing apart (within `tolerance` of it) and better seen than it: the end of a stringer
 /// deck's face plate on a bulkhead, a pipe bracket; not a stiffener the others' spacing expects.
-fn without_intruders(lines: &mut Vec<WebLine>, tolerance: f32) {
-    let mut gaps: Vec<f32> = lines
-        .windows(2)
-        .map(|w| w[1].offset_m - w[0].offset_m)
-        .collect();
-    if gaps.len() < 2 {
+fn without_intruders(lines: &mut Vec<WebLine>, tolerance: f32, few_points_share: f32) {
+    if lines.len() < 3 {
         return;
     }
-    let typical = spacing_of(&mut gaps);
+    let placed: Vec<(f32, u32)> = lines.iter().map(|l| (l.offset_m, l.points)).collect();
+    let Some(typical) = spacing_of_lines(&placed, few_points_share) else {
+        return;
+    };
     let mut k = 1;
     while k + 1 < lines.len() {
         let (before, it, after) = (&lines[k - 1], &lines[k], &lines[k + 1]);
@@ -593,7 +615,7 @@ mod tests {
         let stiffeners: Vec<f32> = (0..10).map(|k| k as f32 * 0.8).collect();
         let mut lines: Vec<WebLine> = stiffeners.iter().map(|&o| line(o, 1000)).collect();
         lines.insert(3, line(2.1, 100));
-        without_intruders(&mut lines, 0.25);
+        without_intruders(&mut lines, 0.25, 0.3);
         let kept: Vec<f32> = lines.iter().map(|l| l.offset_m).collect();
         assert_eq!(kept, stiffeners);
         let mut lines: Vec<WebLine> = [
@@ -606,7 +628,7 @@ mod tests {
         .iter()
         .map(|&(o, n)| line(o, n))
         .collect();
-        without_intruders(&mut lines, 0.25);
+        without_intruders(&mut lines, 0.25, 0.3);
         assert_eq!(lines.len(), 5);
     }
 

@@ -10,7 +10,7 @@ use crate::confidence::Confidence;
 use crate::config::StiffenerWebConfig;
 use crate::datum::Datum;
 use crate::geometry::Plane;
-use crate::stiffener_webs::{spacing_of, StiffenerWebs, WebLine};
+use crate::stiffener_webs::{spacing_of_lines, StiffenerWebs, WebLine};
 use crate::tank::HullSurface;
 use glam::Vec3;
 
@@ -94,6 +94,12 @@ impl AmongStiffeners {
                 format!("between {} and {}", name(a), name(b))
             }
             AmongStiffeners::Between(a, b) => format!("between stiffeners {a} and {b}"),
+            // Counted up from the bottom, the plate below the first need not be the bottom (a
+            // side shell stands on the hopper).
+            AmongStiffeners::BeforeFirst(HullSurface::Bottom, n) => format!("below {}", name(n)),
+            AmongStiffeners::BeforeFirst(HullSurface::AftBulkhead, n) => {
+                format!("aft of {}", name(n))
+            }
             AmongStiffeners::BeforeFirst(from, n) => format!(
                 "between the {} and {}",
                 from.class().name().to_lowercase(),
@@ -286,8 +292,8 @@ pub fn of_plate(
     if datum_plane.is_some() {
         found.retain(|f| f.0 > 0.0);
     }
-    let mut gaps: Vec<f32> = found.windows(2).map(|w| w[1].0 - w[0].0).collect();
-    let typical_gap = (!gaps.is_empty()).then(|| spacing_of(&mut gaps));
+    let placed: Vec<(f32, u32)> = found.iter().map(|f| (f.0, f.1.points)).collect();
+    let typical_gap = spacing_of_lines(&placed, cfg.few_points_share);
     // A first or last line beside another hull plate and off the plate's spacing is that plate's
     // structure (its stiffener's flange, a knuckle shelf), not this plate's stiffener.
     let by_corner = |l: &WebLine| !traced.clear_of(around.hull, l, false, cfg.corner_structure_m);
@@ -490,6 +496,21 @@ fn doubt(
                      apart: it may not be a stiffener (a shelf, a bracket) or be misplaced"
                 );
                 stiffeners[k].confidence.doubt(0.45, why);
+            }
+        }
+    }
+    // Numbers count from the first stiffener found: one standing farther from the plate's edge
+    // than a drawing puts the first may have others unseen before it.
+    if let (Some(g), Some(&(_, first))) = (typical_gap, found.first()) {
+        let edge = traced.distance_to_nearest(around.hull, first, true);
+        if let Some(e) = edge.filter(|&e| e > cfg.first_max_spacings * g) {
+            let why = format!(
+                "numbered from the plate's first stiffener found, {e:.2} m ({:.1} spacings) from \
+                 the plate's edge: where stiffeners before it were not seen, every number is off",
+                e / g
+            );
+            for s in stiffeners.iter_mut() {
+                s.confidence.doubt(0.45, why.clone());
             }
         }
     }

@@ -428,6 +428,11 @@ section! {
         /// rather than between it and its neighbour (half a longitudinal's flange, 0.1–0.15 m
         /// wide).
         at_stiffener_m: f32 = 0.06, Positive;
+        /// A plate's first stiffener standing farther than this many of its spacings from where
+        /// the plate meets the next plate on its datum's side may not be its first: the numbers
+        /// are doubted (drawings put the first within a spacing of the plate's edge; ours: one
+        /// spacing on the walls, less on the others).
+        first_max_spacings: f32 = 1.25, Positive;
         /// A line within this of another hull plate it runs along is the corner's structure (a
         /// knuckle shelf at the hopper's top, 0.01 m from it), not a stiffener (ours: a first
         /// stiffener may stand 0.2 m from the plate's corner)...

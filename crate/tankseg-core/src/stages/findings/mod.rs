@@ -451,6 +451,11 @@ pub(crate) fn members(found: &Found) -> Vec<(Member, Plane)> {
     hull.chain(webframes).chain(decks).collect()
 }
 
+/// Metres to the centimetre, as a location says them ("0.00", never "-0.00").
+fn cm(v: f32) -> String {
+    format!("{:.2}", (v * 100.0).round() / 100.0 + 0.0)
+}
+
 /// Says where a point is in the tank's structure, as a surveyor does: the bay between webframes,
 /// the stiffeners either side ("between L12 and L13"), the band between stringer decks and the
 /// height above the one below, the distance from the inner side.
@@ -516,7 +521,7 @@ impl<'a> Locator<'a> {
         let w = &self.webframe_x;
         match w.iter().position(|&wx| wx > x) {
             _ if w.is_empty() => match Datum::along(&self.datum.aft, 0, Vec3::new(x, 0.0, 0.0)) {
-                Some(d) => format!("{d:.2} m from the aft bulkhead"),
+                Some(d) => format!("{} m from the aft bulkhead", cm(d)),
                 None => format!("x {x:+.2} m"),
             },
             Some(0) => "aft of webframe 1".into(),
@@ -538,8 +543,8 @@ impl<'a> Locator<'a> {
         }
         let bottom = Datum::along(&self.datum.bottom, 2, Vec3::new(0.0, 0.0, z));
         match (below, bottom) {
-            (Some(k), _) => words.push(format!("{:.2} m above stringer deck {}", z - d[k], k + 1)),
-            (None, Some(h)) => words.push(format!("{h:.2} m above the bottom")),
+            (Some(k), _) => words.push(format!("{} m above stringer deck {}", cm(z - d[k]), k + 1)),
+            (None, Some(h)) => words.push(format!("{} m above the bottom", cm(h))),
             (None, None) => words.push(format!("z {z:.2} m")),
         }
         words
@@ -547,7 +552,7 @@ impl<'a> Locator<'a> {
 
     fn across(&self, p: Vec3) -> String {
         match Datum::along(&self.datum.inner, 1, p) {
-            Some(v) => format!("{:.2} m from the inner side", v * self.datum.outward),
+            Some(v) => format!("{} m from the inner side", cm(v * self.datum.outward)),
             None => format!("y {:+.2} m", p.y),
         }
     }
@@ -649,5 +654,6 @@ mod tests {
             "between the inner side and L1"
         );
         assert_eq!(Beyond(24).words(false), "beyond stiffener 24");
+        assert_eq!(BeforeFirst(HullSurface::Bottom, 1).words(true), "below L1");
     }
 }
