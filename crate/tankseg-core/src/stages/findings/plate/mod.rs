@@ -176,8 +176,7 @@ pub struct PlateFindings {
 
 pub fn analyse(plate: &PlatePoints, tank_points: &[Vec3], cfg: &FindingsConfig) -> PlateFindings {
     let (uv, d) = plate.project(&plate.points, tank_points);
-    let coarse = Grid::covering(&uv, cfg.reference_cell_m);
-    let buckets = coarse.bucket(&uv);
+    let (coarse, buckets) = reference::coarse_grid(&uv, cfg);
     let values = |k: usize| -> Vec<f32> { buckets.of(k).iter().map(|&i| d[i as usize]).collect() };
 
     let mut median = vec![f32::NAN; coarse.len()];

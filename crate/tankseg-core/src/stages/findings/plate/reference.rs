@@ -4,6 +4,7 @@
 use super::super::grid::{Buckets, Grid};
 use crate::config::FindingsConfig;
 use crate::geometry::quantile;
+use glam::Vec2;
 
 /// `detection_sigmas` σ of `residuals` (from their median absolute deviation), never below
 /// `min_detection_m`.
@@ -46,6 +47,24 @@ pub(super) fn two_layers(values: &mut [f32], cfg: &FindingsConfig) -> Option<f32
     (separation >= cfg.double_min_separation_m
         && separation >= cfg.double_separation_sigmas * sigma)
         .then_some(separation)
+}
+
+/// The reference grid: `reference_cell_m`, coarser where the plate is so sparsely seen that its
+/// cells would hold fewer than `reference_min_points` on average (cells without a median only
+/// cost: at 5 cm a 40 k-point scan's findings took 30 s, bridging empty cells), with the plate's
+/// points bucketed on it.
+pub(super) fn coarse_grid(uv: &[Vec2], cfg: &FindingsConfig) -> (Grid, Buckets) {
+    let grid = Grid::covering(uv, cfg.reference_cell_m);
+    let buckets = grid.bucket(uv);
+    let scanned = (0..grid.len()).filter(|&k| !buckets.of(k).is_empty()).count();
+    let density = uv.len() as f32 / (scanned as f32 * grid.cell_area()).max(1e-6);
+    let cell = (cfg.statistics.reference_min_points as f32 / density).sqrt();
+    if cell <= cfg.reference_cell_m {
+        return (grid, buckets);
+    }
+    let grid = Grid::covering(uv, cell);
+    let buckets = grid.bucket(uv);
+    (grid, buckets)
 }
 
 /// The deformation grid: `cell_m`, coarser where the scan is sparse, so that a cell holds
