@@ -230,10 +230,9 @@ pub fn check_stiffeners(case: &Case, tol: &Tolerances) {
             format!("{key}: found {f:?}\n truth {tr:?}")
         };
         // Numbers count from the first stiffener found: where the plate's first ones were not,
-        // the truth's run ahead, by as many as the first confident one found says.
+        // the truth's run ahead, by as many as the first one found says.
         let lead = found
             .iter()
-            .filter(|f| f.confidence.value >= 0.5)
             .find_map(|f| {
                 let s = truth
                     .iter()
@@ -262,12 +261,25 @@ pub fn check_stiffeners(case: &Case, tol: &Tolerances) {
             required.len(),
             listing()
         );
-        assert!(
-            confident as f64 >= tol.stiffeners_confident * required.len() as f64,
-            "{confident} of {} stiffeners found confidently\n{}",
-            required.len(),
-            listing()
-        );
+        // Numbered from a first stiffener that is not the plate's, every number is off: each
+        // says so (a number a surveyor must not rely on); otherwise most are confident.
+        if lead > 0 {
+            for f in &found {
+                assert!(
+                    f.confidence.value < 0.5,
+                    "{} is numbered {lead} short of the truth, undoubted\n{}",
+                    f.id,
+                    listing()
+                );
+            }
+        } else {
+            assert!(
+                confident as f64 >= tol.stiffeners_confident * required.len() as f64,
+                "{confident} of {} stiffeners found confidently\n{}",
+                required.len(),
+                listing()
+            );
+        }
         let (mut spacings, mut within_cm) = (0, 0);
         for (k, f) in found.iter().enumerate() {
             if f.confidence.value < 0.5 {

@@ -195,7 +195,7 @@ export function baseName() {
   return (state.result.name || 'scan').replace(/\.[^.]+$/, '').replace(/[^\w.-]+/g, '_');
 }
 
-const DRAWING = ['cad-webframe', 'cad-stringers'];
+const DRAWING = ['cad-webframe', 'cad-stringers', 'cad-stiffener'];
 
 /// The drawing values a new result starts with: the demo's are the generator's exact truth (and
 /// say so); a user's scan starts with none, unless it is the same scan run again with values the
@@ -206,6 +206,7 @@ export function drawingValuesFor(result, previous) {
     const { webframe_spacings: w, stringer_spacings: st } = result.truth;
     $('cad-webframe').value = w.length ? w[0].toFixed(2) : '';
     $('cad-stringers').value = st.map((v) => v.toFixed(2)).join(', ');
+    $('cad-stiffener').value = result.truth.layout?.stiffener_spacing_m?.toFixed(2) ?? '';
     for (const id of DRAWING) state.drawingSource[id] = 'truth';
     $('cad-note').textContent = 'Demo tank: the drawing values are the generator’s exact truth.';
   } else if (!(typed && previous && previous.name === result.name)) {
@@ -225,7 +226,7 @@ export function drawingValuesTyped() {
 /// The drawing values the user typed (the bundle's), empty for any they did not.
 export function typedDrawingValues() {
   const typed = (id) => (state.drawingSource[id] === 'user' ? $(id).value : '');
-  return { webframe_spacing_m: typed('cad-webframe'), stringer_spacings_m: typed('cad-stringers'), tolerance_m: $('cad-tolerance').value };
+  return { webframe_spacing_m: typed('cad-webframe'), stringer_spacings_m: typed('cad-stringers'), stiffener_spacing_m: typed('cad-stiffener'), tolerance_m: $('cad-tolerance').value };
 }
 
 /// The drawing values' inputs (the tolerance remembered) and the downloads.

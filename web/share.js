@@ -191,8 +191,9 @@ function enterReadOnly(meta) {
   const cad = meta.cad || {};
   $('cad-webframe').value = cad.webframe_spacing_m || '';
   $('cad-stringers').value = cad.stringer_spacings_m || '';
+  $('cad-stiffener').value = cad.stiffener_spacing_m || '';
   $('cad-tolerance').value = cad.tolerance_m || '0.01';
-  for (const id of ['cad-webframe', 'cad-stringers', 'cad-tolerance']) $(id).readOnly = true;
+  for (const id of ['cad-webframe', 'cad-stringers', 'cad-stiffener', 'cad-tolerance']) $(id).readOnly = true;
   $('cad-note').textContent = 'Drawing values as the sender entered them.';
   showSenderLimits(meta.limits);
 }

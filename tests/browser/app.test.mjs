@@ -348,6 +348,24 @@ test('the members panel lists every member, answers the close-up survey, finds a
   assert.equal(Number(row[head.indexOf('x_from_aft_m')]), ring.x_from_aft_m);
   await page.fill('#member-search', '');
   await page.fill('#cad-frames', '');
+  // The stiffeners per plate, checked against the drawing's spacing (the demo's: its truth).
+  assert.equal(await page.inputValue('#cad-stiffener'), '0.80');
+  const plates = await tableRows(page, 'stiffener-table');
+  const on = (name) => report.stiffeners.filter((s) => plates.find((p) => p[0] === name) && s.plate === report.members.find((m) => m.name === name.toLowerCase())?.id);
+  assert.equal(plates.reduce((n, p) => n + Number(p[1]), 0), report.stiffeners.length);
+  for (const p of plates) {
+    const mine = on(p[0]);
+    assert.equal(Number(p[1]), mine.length, p[0]);
+    assert.equal(p[2], `${mine[0].number}–${mine[mine.length - 1].number}`);
+    assert.match(p[5], /^[+-]0\.0[0-2]\d( \(\d+ beyond\))?$/, `${p[0]}: ${p[5]}`);
+  }
+  // A drawing value 5 cm off: every plate beyond it.
+  await page.fill('#cad-stiffener', '0.75');
+  for (const p of await tableRows(page, 'stiffener-table')) {
+    const worst = Number(p[5].split(' ')[0]);
+    assert.ok(worst > 0.035 && worst < 0.07 && / \(\d+ beyond\)$/.test(p[5]), `${p[0]}: ${p[5]}`);
+  }
+  await page.fill('#cad-stiffener', '0.80');
   assert.deepEqual(errors, []);
 });
 

@@ -106,11 +106,14 @@ pub struct ShareArgs {
     pub tank: String,
     #[arg(long, default_value = "")]
     pub date: String,
-    /// Drawing values: the webframe spacing, and the stringer spacings top first (m).
+    /// Drawing values: the webframe spacing, the stringer spacings top first and the stiffener
+    /// spacing (m).
     #[arg(long, default_value = "")]
     pub cad_webframe: String,
     #[arg(long, default_value = "")]
     pub cad_stringers: String,
+    #[arg(long, default_value = "")]
+    pub cad_stiffener: String,
     #[arg(long, default_value = "0.01")]
     pub tolerance: String,
     #[command(flatten)]

@@ -288,6 +288,7 @@ fn share(a: ShareArgs) -> Result<(), Failure> {
         cad: bundle::Cad {
             webframe_spacing_m: a.cad_webframe,
             stringer_spacings_m: a.cad_stringers,
+            stiffener_spacing_m: a.cad_stiffener,
             tolerance_m: a.tolerance,
         },
         ..Default::default()

@@ -64,6 +64,8 @@ pub struct Info {
 pub struct Cad {
     pub webframe_spacing_m: String,
     pub stringer_spacings_m: String,
+    /// The stiffener spacing (bundles written before it: empty).
+    pub stiffener_spacing_m: String,
     pub tolerance_m: String,
 }
 

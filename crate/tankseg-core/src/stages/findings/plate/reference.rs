@@ -56,7 +56,9 @@ pub(super) fn two_layers(values: &mut [f32], cfg: &FindingsConfig) -> Option<f32
 pub(super) fn coarse_grid(uv: &[Vec2], cfg: &FindingsConfig) -> (Grid, Buckets) {
     let grid = Grid::covering(uv, cfg.reference_cell_m);
     let buckets = grid.bucket(uv);
-    let scanned = (0..grid.len()).filter(|&k| !buckets.of(k).is_empty()).count();
+    let scanned = (0..grid.len())
+        .filter(|&k| !buckets.of(k).is_empty())
+        .count();
     let density = uv.len() as f32 / (scanned as f32 * grid.cell_area()).max(1e-6);
     let cell = (cfg.statistics.reference_min_points as f32 / density).sqrt();
     if cell <= cfg.reference_cell_m {
