@@ -108,6 +108,12 @@ test('a bundle of the demo tank opens read-only in a fresh page with the same nu
   assert.equal(await fresh.isDisabled('#outlines'), false, 'plate outlines to draw');
   // The findings as the sender graded them, and the deviation map to colour by.
   assert.deepEqual(await tableRows(fresh, 'deformation-table'), findings);
+  // The members, the close-up survey and the stiffeners as the sender's page has them (the
+  // stiffeners' drawing check aside: the demo's truth is not sent).
+  for (const id of ['closeup-table', 'member-table']) assert.deepEqual(await tableRows(fresh, id), await tableRows(page, id), id);
+  const noCad = (rows) => rows.map((r) => r.filter((_, i) => i !== 5));
+  assert.deepEqual(noCad(await tableRows(fresh, 'stiffener-table')), noCad(await tableRows(page, 'stiffener-table')));
+  assert.equal((await tableRows(fresh, 'closeup-table')).length, 4);
   assert.equal(await fresh.inputValue('#limit-inner_side_m'), '100');
   assert.equal(await fresh.getAttribute('#limit-inner_side_m', 'readonly'), '');
   assert.equal(await fresh.isDisabled('#colour-by option[value="deviation"]'), false);
@@ -396,6 +402,7 @@ test('the standalone report opens from file:// with no network: canvas, tables, 
     assert.equal(createHash('sha256').update(running[0], 'utf8').digest('base64'), allowed);
     assert.deepEqual(await shownSpacings(viewerPage, 'webframe-table'), webframes);
     assert.deepEqual(await tableRows(viewerPage, 'deformation-table'), await tableRows(page, 'deformation-table'));
+    for (const id of ['closeup-table', 'member-table']) assert.deepEqual(await tableRows(viewerPage, id), await tableRows(page, id), id);
     assert.equal(await viewerPage.isDisabled('#colour-by option[value="deviation"]'), false);
     assert.equal(await viewerPage.isVisible('#readonly'), true);
     assert.equal(await viewerPage.textContent('#info'), `${TITLE} · MT Example · COT 3S · 2026-12-13`);
