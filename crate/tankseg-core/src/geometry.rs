@@ -269,6 +269,16 @@ pub fn floor_i32(x: f32) -> i32 {
 }
 
 /// The `q` quantile (0..=1) of `values`, reordering them. NaN-free input expected.
+/// The tank axis (0 x, 1 y, 2 z) `v` runs most along.
+pub fn main_axis(v: Vec3) -> usize {
+    let a = v.abs();
+    match (a.x >= a.y && a.x >= a.z, a.y >= a.z) {
+        (true, _) => 0,
+        (false, true) => 1,
+        (false, false) => 2,
+    }
+}
+
 pub fn quantile(values: &mut [f32], q: f32) -> f32 {
     if values.is_empty() {
         return f32::NAN;

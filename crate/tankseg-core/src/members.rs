@@ -5,6 +5,7 @@
 //! deck and bottom transverses, the transverse bulkheads), which were seen.
 
 use crate::datum::{round_mm, Datum};
+use crate::geometry::main_axis;
 use crate::member::Member;
 use crate::pipeline::Segmentation;
 use crate::report::{
@@ -28,16 +29,6 @@ fn on_axes(mut at: FromDatum, keep: [bool; 3]) -> FromDatum {
         at.z_from_bottom_m = None;
     }
     at
-}
-
-/// The axis `v` runs most along.
-fn main_axis(v: Vec3) -> usize {
-    let a = v.abs();
-    match (a.x >= a.y && a.x >= a.z, a.y >= a.z) {
-        (true, _) => 0,
-        (false, true) => 1,
-        (false, false) => 2,
-    }
 }
 
 /// The members of a segmentation whose report (so far) is `report`, its datum `datum`.
@@ -101,7 +92,7 @@ pub fn table(s: &Segmentation, report: &Report, datum: &Datum) -> Vec<MemberInfo
         );
         m.centre = middle(Member::hull(h.class()));
         if let Some(c) = report.coverage.get(&h) {
-            m.seen_fraction = Some(share(c.covered_fraction as f32));
+            m.seen_fraction = Some(round_mm(c.covered_fraction as f32));
             m.holes = c.holes.len();
         }
         out.push(m);
@@ -122,13 +113,13 @@ pub fn table(s: &Segmentation, report: &Report, datum: &Datum) -> Vec<MemberInfo
         );
         m.centre = middle(member);
         if let Some((_, ring)) = findings.rings.iter().find(|r| r.0 == member) {
-            m.seen_fraction = Some(share(ring.seen_fraction));
+            m.seen_fraction = Some(round_mm(ring.seen_fraction));
             m.holes = ring.gaps.len();
             m.parts = (ring.parts.iter())
                 .map(|p| RingPartInfo {
                     along: p.along,
                     length_m: round_mm(p.length_m),
-                    seen_fraction: share(p.seen_fraction),
+                    seen_fraction: round_mm(p.seen_fraction),
                 })
                 .collect();
             m.unseen = (ring.gaps.iter())
@@ -158,7 +149,7 @@ pub fn table(s: &Segmentation, report: &Report, datum: &Datum) -> Vec<MemberInfo
         );
         m.centre = middle(member);
         if let Some((_, covered, holes)) = findings.decks_seen.iter().find(|r| r.0 == member) {
-            m.seen_fraction = Some(share(*covered));
+            m.seen_fraction = Some(round_mm(*covered));
             m.holes = holes.len();
             m.unseen = (holes.iter())
                 .map(|h| UnseenInfo {
@@ -175,36 +166,19 @@ pub fn table(s: &Segmentation, report: &Report, datum: &Datum) -> Vec<MemberInfo
     for (st, info) in s.stiffeners.iter().zip(&report.stiffeners) {
         // Placed across the way it runs: a longitudinal across and up, not along the tank.
         let runs = main_axis(st.along);
-        let longitudinal = runs == 0
-            && !matches!(
-                st.plate,
-                HullSurface::ForeBulkhead | HullSurface::AftBulkhead
-            );
-        let name = match longitudinal {
-            true => format!("{} L{}", st.plate.class().name().to_lowercase(), st.number),
-            false => format!(
-                "{} stiffener {}",
-                st.plate.class().name().to_lowercase(),
-                st.number
-            ),
-        };
         let keep = [runs != 0, runs != 1, runs != 2];
         let mut m = row(
             info.id.clone(),
             "stiffener",
-            name,
+            st.name(),
             on_axes(datum.at(st.at), keep),
             info.confidence.clone(),
         );
-        m.seen_fraction = Some(share(st.seen_fraction));
+        m.seen_fraction = Some(round_mm(st.seen_fraction));
         m.centre = s.to_input(st.at);
         out.push(m);
     }
     out
-}
-
-fn share(v: f32) -> f64 {
-    (v as f64 * 1000.0).round() / 1000.0
 }
 
 /// The close-up survey's table from a report's members: each web frame ring, its deck and bottom
@@ -222,7 +196,7 @@ pub fn close_up_survey(report: &Report, seen_share: f64, not_seen_share: f64) ->
         .collect();
     // A peak that did not verify is no webframe; one the spacing expects is a webframe unseen.
     let expected: Vec<CloseUpMemberInfo> = (report.unconfirmed.iter())
-        .filter(|u| u.kind == Class::Webframe && u.why.starts_with(crate::confidence::EXPECTED))
+        .filter(|u| u.expected_webframe())
         .map(|u| CloseUpMemberInfo {
             member: None,
             name: "webframe expected by the spacing, not found".to_string(),
@@ -259,7 +233,7 @@ pub fn close_up_survey(report: &Report, seen_share: f64, not_seen_share: f64) ->
                     name: m.name.clone(),
                     x_from_aft_m: m.from_datum.x_from_aft_m,
                     frame_number: m.from_datum.frame_number.clone(),
-                    seen_fraction: (f * 1000.0).round() / 1000.0,
+                    seen_fraction: round_mm(f as f32),
                     status: status(f).to_string(),
                 }
             })

@@ -499,7 +499,6 @@ impl Segmentation {
             warnings.push(said);
         }
         let member_warnings = (about.into_iter())
-            .filter(|(k, _)| *k < warnings.len())
             .map(|(warning, member)| MemberWarningInfo { member, warning })
             .collect();
         let timings_ms = extra_timings

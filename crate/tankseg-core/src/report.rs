@@ -217,11 +217,7 @@ impl Report {
             .get(&HullSurface::AftBulkhead)
             .is_some_and(|p| p.is_some());
         let expected_aft = first.is_some_and(|x0| {
-            (self.unconfirmed.iter()).any(|u| {
-                u.kind == Class::Webframe
-                    && u.why.starts_with(crate::confidence::EXPECTED)
-                    && u.x.is_some_and(|x| x < x0)
-            })
+            (self.unconfirmed.iter()).any(|u| u.expected_webframe() && u.x.is_some_and(|x| x < x0))
         });
         if first.is_some() && (!aft_found || expected_aft) {
             let why = match aft_found {
@@ -471,6 +467,14 @@ pub struct UnconfirmedInfo {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub z_from_bottom_m: Option<f64>,
     pub why: String,
+}
+
+impl UnconfirmedInfo {
+    /// A webframe the others' spacing expects and that was not found (not a peak that did not
+    /// verify): a webframe unseen.
+    pub fn expected_webframe(&self) -> bool {
+        self.kind == Class::Webframe && self.why.starts_with(crate::confidence::EXPECTED)
+    }
 }
 
 /// Where a finding lies from the structure (the contract's datum): along `frame.x_axis` from the

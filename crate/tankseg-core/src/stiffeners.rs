@@ -46,6 +46,32 @@ impl Stiffener {
     pub fn id(&self) -> String {
         format!("stiffener:{}:{}", self.plate.key(), self.number)
     }
+
+    /// Whether drawings call it a longitudinal.
+    pub fn longitudinal(&self) -> bool {
+        longitudinal(self.plate, self.along)
+    }
+
+    /// "inner side L12", "aft bulkhead stiffener 4".
+    pub fn name(&self) -> String {
+        let plate = self.plate.class().name().to_lowercase();
+        format!("{plate} {}", label(self.longitudinal(), self.number))
+    }
+}
+
+/// Drawings call the stiffeners running along the tank on its side walls, hopper, deck and
+/// bottom (`along`: the way its web runs) longitudinals.
+fn longitudinal(plate: HullSurface, along: Vec3) -> bool {
+    crate::geometry::main_axis(along) == 0
+        && !matches!(plate, HullSurface::ForeBulkhead | HullSurface::AftBulkhead)
+}
+
+/// A stiffener's number as drawings write it: "L12" for a longitudinal, else "stiffener 12".
+fn label(longitudinal: bool, n: u16) -> String {
+    match longitudinal {
+        true => format!("L{n}"),
+        false => format!("stiffener {n}"),
+    }
 }
 
 fn instance(plate: HullSurface, number: u16) -> u16 {
@@ -84,10 +110,7 @@ pub enum AmongStiffeners {
 impl AmongStiffeners {
     /// "between L12 and L13", "at stiffener 3", "between the bottom and L1", "beyond L24".
     pub fn words(&self, longitudinal: bool) -> String {
-        let name = |n: u16| match longitudinal {
-            true => format!("L{n}"),
-            false => format!("stiffener {n}"),
-        };
+        let name = |n: u16| label(longitudinal, n);
         match *self {
             AmongStiffeners::At(n) => format!("at {}", name(n)),
             AmongStiffeners::Between(a, b) if longitudinal => {
@@ -350,10 +373,7 @@ pub fn of_plate(
         reach_m: cfg.member_reach_m,
         at_m: cfg.at_stiffener_m,
         from,
-        // Drawings call the stiffeners running along the tank on its side walls, hopper, deck
-        // and bottom longitudinals.
-        longitudinal: axis != 0
-            && !matches!(plate, HullSurface::ForeBulkhead | HullSurface::AftBulkhead),
+        longitudinal: longitudinal(plate, traced.along),
     };
     (stiffeners, index)
 }
