@@ -54,6 +54,8 @@ async function main() {
     get result() { return state.result; },
     get worker() { return state.workerInfo; },
     get readOnly() { return state.readOnly; },
+    /// The member shown alone in the view (its id), or null.
+    get isolated() { return state.viewer.isolated() ?? null; },
     /// The demo tank's points and seed (the page module's).
     get demo() { return state.demo; },
     /// Camera position, target and up, input coordinates (9 numbers).

@@ -4,7 +4,7 @@
 // the limits change, so the table, report.json, the CSV and a bundle agree.
 
 import { $, state, store } from './state.js';
-import { requestRender } from './view.js';
+import { isolate, requestRender, showMember } from './view.js';
 import { baseName, csvText, download, fillRows, renderPanel } from './panel.js';
 
 export function loadLimits(page) {
@@ -85,9 +85,18 @@ export function fill(table, items, cells, focusOf) {
   });
 }
 
-/// Flies the camera to a finding ({surface, instance, centre, radius_m}) and marks it.
+/// Flies the camera to a finding ({surface, instance, centre, radius_m}) and marks it, every
+/// point shown again unless the finding is on the member shown alone (`member`); or (`whole`: a
+/// member's id) shows that member alone, all of it in view. `then` runs after.
 function focus(row, t) {
-  const ok = state.viewer.focus(t.surface, t.instance || 0, t.centre[0], t.centre[1], t.centre[2], t.radius_m);
+  let ok;
+  if (t.whole) ok = showMember(t.whole);
+  else {
+    const alone = state.viewer.isolated();
+    if (alone && alone !== t.member) isolate('');
+    ok = state.viewer.focus(t.surface, t.instance || 0, t.centre[0], t.centre[1], t.centre[2], t.radius_m);
+  }
+  t.then?.();
   for (const r of document.querySelectorAll('.findings tr[aria-selected="true"]')) r.setAttribute('aria-selected', 'false');
   if (ok) row.setAttribute('aria-selected', 'true');
   requestRender();
@@ -104,7 +113,9 @@ export function renderFindings() {
   $('deformation-count').textContent = `(${defs.length}${beyond ? `, ${beyond} beyond the limit` : ''}`
     + `${unverified ? `, ${unverified} cannot be verified` : ''})`;
   const grade = (d) => (d.exceeds_limit ? 'out' : d.verifiable === false ? 'doubt' : 'ok');
-  fill($('deformation-table'), defs, (d, i) => [
+  // Grouped by member, the members in the order of their worst finding; numbered as graded.
+  const groups = groupByMember(r, defs);
+  fill($('deformation-table'), groups.flatMap((g) => g.items), ({ d, i }) => [
     String(i + 1),
     { text: withFrame(d), cls: 'where' },
     fromDatum(d),
@@ -112,7 +123,11 @@ export function renderFindings() {
     d.depth_uncertainty_m ? mm(d.depth_uncertainty_m) : '—',
     d.area_m2.toFixed(2),
     { text: `${mm(d.limit_m)}${d.exceeds_limit ? ' exceeded' : d.verifiable === false ? ' cannot be verified' : ''}`, cls: grade(d) },
-  ], (d) => ({ surface: d.surface, instance: d.instance, centre: d.centre, radius_m: 0.5 * Math.max(...d.extent_m) + 0.15 }));
+  ], ({ d }) => ({ surface: d.surface, instance: d.instance, member: d.member, centre: d.centre, radius_m: 0.5 * Math.max(...d.extent_m) + 0.15 }));
+  groupHeaders($('deformation-table'), groups, (g) => {
+    const out = g.items.filter(({ d }) => d.exceeds_limit).length;
+    return `${g.name}: ${g.items.length} deformation${g.items.length > 1 ? 's' : ''}${out ? `, ${out} beyond the limit` : ''}`;
+  });
   $('deformation-note').textContent = (defs.length
     ? 'Depth: + into the tank (webframes: towards the bow, stringer decks: up). Click one to see it. '
     : 'No deformation found on any plate. ')
@@ -130,7 +145,7 @@ export function renderFindings() {
   });
   const shown = all.slice(0, HOLES_LISTED);
   fill($('hole-table'), shown, (h, i) => [String(i + 1), { text: withFrame(h), cls: 'where' }, fromDatum(h), h.area_m2.toFixed(1)],
-    (h) => ({ surface: h.surface, centre: h.centre, radius_m: Math.sqrt(h.area_m2 / Math.PI) }));
+    (h) => ({ surface: h.surface, member: h.member, centre: h.centre, radius_m: Math.sqrt(h.area_m2 / Math.PI) }));
   const q = r.scan_quality;
   $('quality-count').textContent = `(${q.length})`;
   $('quality-list').replaceChildren(...(q.length ? q : [null]).map((w) => {
@@ -142,6 +157,36 @@ export function renderFindings() {
     return li;
   }));
   $('save-findings').disabled = false;
+}
+
+/// Findings by the member they are on ({id, name, items: [{d, i}]}, `i` the finding's index in
+/// `list`), in the order of each member's first finding in it.
+function groupByMember(r, list) {
+  const names = Object.fromEntries((r.members ?? []).map((m) => [m.id, m.name]));
+  const groups = new Map();
+  list.forEach((d, i) => {
+    const id = d.member ?? (d.instance ? `${d.surface}:${d.instance}` : d.surface);
+    if (!groups.has(id)) groups.set(id, { id, name: names[id] ?? surfaceName(d.surface), items: [] });
+    groups.get(id).items.push({ d, i });
+  });
+  return [...groups.values()];
+}
+
+/// A header row before each group's first row of a table `fill` filled with the groups' items.
+function groupHeaders(table, groups, text) {
+  const rows = [...table.tBodies[0].rows];
+  let at = 0;
+  for (const g of groups) {
+    const tr = document.createElement('tr');
+    tr.className = 'group';
+    const th = document.createElement('th');
+    th.colSpan = table.tHead.rows[0].cells.length;
+    th.scope = 'rowgroup';
+    th.textContent = text(g);
+    tr.append(th);
+    table.tBodies[0].insertBefore(tr, rows[at]);
+    at += g.items.length;
+  }
 }
 
 /// A finding's place in words, with its frame where the drawing's numbering is given.

@@ -1,10 +1,12 @@
 // Every member of the tank (report.json's `members`) and the close-up survey's question: which of
 // the web frame rings, deck and bottom transverses and transverse bulkheads the scan saw. The
-// members table searches by name, id or frame; a click flies the camera to the member.
+// members table searches by name, id or frame; a click shows the member alone in the view, flies
+// the camera to it and details its findings and coverage.
 
 import { $, state } from './state.js';
 import { baseName, confidenceCell, download } from './panel.js';
 import { fill, fromDatum } from './findings.js';
+import { renderLabels } from './view.js';
 
 /// Members listed at once (the search narrows them; the CSV has every one).
 const MEMBERS_LISTED = 60;
@@ -12,13 +14,54 @@ const MEMBERS_LISTED = 60;
 const percent = (f) => (f == null ? '—' : `${(f * 100).toFixed(0)} %`);
 const STATUS = { seen: 'seen', partly_seen: 'partly seen', not_seen: 'not seen' };
 
-/// The camera's target for a member: its plate (a stiffener's is the plate it stiffens) and the
-/// middle of its points.
+/// A member row's click: the member shown alone, all of it in view, and detailed.
 function target(m) {
-  const [kind, a, b] = m.id.split(':');
-  if (m.kind === 'stiffener') return { surface: a, instance: 0, centre: m.centre, radius_m: 1 };
-  if (m.kind === 'hull_surface') return { surface: m.id, instance: 0, centre: m.centre, radius_m: 5 };
-  return { surface: kind, instance: Number(a ?? b), centre: m.centre, radius_m: 5 };
+  return {
+    whole: m.id,
+    then: () => {
+      state.member = m.id;
+      renderDetail();
+    },
+  };
+}
+
+const item = (text) => Object.assign(document.createElement('li'), { textContent: text });
+const m2 = (v) => `${v.toFixed(1)} m²`;
+const PLATE = (key) => state.hull.find((h) => h.key === key)?.name.toLowerCase() ?? key.replace(/_/g, ' ');
+
+/// What the members panel says of the member clicked: where it is, how much was seen and where
+/// not, its findings, its doubts and the warnings about it.
+function renderDetail() {
+  const box = $('member-detail');
+  const r = state.result?.report;
+  const m = r && state.member && (r.members ?? []).find((x) => x.id === state.member);
+  box.hidden = !m;
+  if (!m) return;
+  const heading = Object.assign(document.createElement('h3'), { textContent: `${m.name} (${m.id})` });
+  const facts = [
+    `From the datum (aft · inner · bottom): ${fromDatum(m)} m${m.frame_number ? `; ${m.frame_number}` : ''}`,
+    `Seen: ${percent(m.seen_fraction)}; confidence ${m.confidence.value.toFixed(2)}${m.confidence.doubts.length ? ` (${m.confidence.doubts.join('; ')})` : ''}`,
+    ...(m.parts ?? []).map((p) => `Along the ${PLATE(p.along)}: ${p.length_m.toFixed(1)} m, ${percent(p.seen_fraction)} seen`),
+  ];
+  const sections = [heading, listOf('', facts)];
+  const holes = Object.entries(r.coverage).flatMap(([, c]) => c.holes).filter((h) => h.member === m.id);
+  const unseen = [...(m.unseen ?? []).map((u) => `${u.location}${u.length_m != null ? `: ${u.length_m.toFixed(1)} m` : ''}${u.area_m2 != null ? `: ${m2(u.area_m2)}` : ''}`),
+    ...holes.map((h) => `${h.location}: ${m2(h.area_m2)}`)];
+  sections.push(listOf(`Not seen (${unseen.length})`, unseen, 'No unscanned hole or gap.'));
+  const defs = r.deformations.filter((d) => d.member === m.id);
+  sections.push(listOf(`Deformations (${defs.length})`, defs.map((d) => `${d.location}: ${d.depth_m >= 0 ? '+' : '−'}${Math.abs(d.depth_m * 1000).toFixed(0)} mm, ${d.area_m2.toFixed(2)} m²${d.exceeds_limit ? ', beyond the limit' : ''}`), 'None found.'));
+  const warned = (r.member_warnings ?? []).filter((w) => w.member === m.id).map((w) => r.warnings[w.warning]).filter(Boolean);
+  if (warned.length) sections.push(listOf('Warnings', warned));
+  box.replaceChildren(...sections);
+}
+
+function listOf(title, lines, none) {
+  const div = document.createElement('div');
+  if (title) div.append(Object.assign(document.createElement('strong'), { textContent: title }));
+  const ul = document.createElement('ul');
+  ul.replaceChildren(...(lines.length ? lines : [none]).map(item));
+  div.append(ul);
+  return div;
 }
 
 function matches(m, words) {
@@ -28,14 +71,36 @@ function matches(m, words) {
 
 const FROM = { bottom: 'above the bottom', inner_side: 'from the inner side', aft_bulkhead: 'from the aft bulkhead' };
 
-/// Each plate's stiffeners in a row: how many, their numbers, where from the plate's datum, the
-/// median spacing and, against the drawing's stiffener spacing, the worst deviation (a gap over
-/// skipped numbers counts as that many spacings) and how many are beyond the tolerance.
-function renderStiffeners(r) {
+/// The drawing's stiffener spacing, if one is given, and the tolerance.
+function stiffenerDrawing() {
   const drawing = Number($('cad-stiffener').value);
-  const hasDrawing = $('cad-stiffener').value.trim() !== '' && Number.isFinite(drawing) && drawing > 0;
-  const tolerance = Number($('cad-tolerance').value) || 0.01;
+  const given = $('cad-stiffener').value.trim() !== '' && Number.isFinite(drawing) && drawing > 0;
+  return { drawing: given ? drawing : null, tolerance: Number($('cad-tolerance').value) || 0.01 };
+}
+
+/// The deviation from the drawing's spacing between stiffener `i` of `all` and the next on its
+/// plate, per spacing (a gap over skipped numbers counts as that many), where both are placed
+/// reliably (a doubted one "may be centimetres off") and the drawing gives one; else null.
+function stiffenerDeviation(all, i, drawing) {
+  const [s, next] = [all[i], all[i + 1]];
+  const reliable = (x) => x.confidence.value >= 0.5;
+  if (drawing == null || !next || next.plate !== s.plate || s.spacing_to_next_m == null || !reliable(s) || !reliable(next)) return null;
+  return s.spacing_to_next_m / Math.max(1, next.number - s.number) - drawing;
+}
+
+/// Each plate's stiffeners in a row: how many, their numbers, where from the plate's datum, the
+/// median spacing and, against the drawing's stiffener spacing, the worst deviation and how many
+/// are beyond the tolerance. The view's stiffener spacings beyond it are marked too.
+function renderStiffeners(r) {
+  const { drawing, tolerance } = stiffenerDrawing();
+  const hasDrawing = drawing != null;
   const all = r.stiffeners ?? [];
+  for (const l of state.dimensions) {
+    if (l.kind !== 'stiffener') continue;
+    const dev = stiffenerDeviation(all, l.index, drawing);
+    l.out = dev != null && Math.abs(dev) > tolerance;
+  }
+  renderLabels();
   const rows = state.hull.map((h) => all.filter((s) => s.plate === h.key)).filter((on) => on.length);
   $('stiffener-count').textContent = `(${all.length})`;
   fill($('stiffener-table'), rows, (on) => {
@@ -45,10 +110,8 @@ function renderStiffeners(r) {
     const median = spacings.length ? spacings[Math.floor(spacings.length / 2)].toFixed(3) : '—';
     let dev = '';
     if (hasDrawing) {
-      // Between stiffeners placed reliably: a doubted one "may be centimetres off".
-      const reliable = (x) => x.confidence.value >= 0.5;
-      const devs = on.slice(0, -1).flatMap((s, i) => (reliable(s) && reliable(on[i + 1])
-        ? [s.spacing_to_next_m / Math.max(1, on[i + 1].number - s.number) - drawing] : []));
+      const from = all.indexOf(first);
+      const devs = on.slice(0, -1).map((_, i) => stiffenerDeviation(all, from + i, drawing)).filter((d) => d != null);
       const worst = devs.reduce((w, d) => (Math.abs(d) > Math.abs(w) ? d : w), 0);
       const out = devs.filter((d) => Math.abs(d) > tolerance).length;
       dev = { text: `${worst >= 0 ? '+' : ''}${worst.toFixed(3)}${out ? ` (${out} beyond)` : ''}`, cls: out ? 'out' : 'ok' };
@@ -94,6 +157,7 @@ export function renderMembers() {
     ? `${found.length - shown.length} more: narrow the search (the members CSV has every one).`
     : 'Seen: a plate’s covered share, a ring’s along its plating, a stiffener’s traced length against its plate’s best-traced one. Click one to see it.';
   $('save-members').disabled = !(r.members ?? []).length;
+  renderDetail();
 }
 
 export function bindMembers() {

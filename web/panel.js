@@ -67,8 +67,8 @@ export function renderPanel() {
   fillRows($('timing-table'), timings);
   for (const id of ['copy-csv', 'save-report', 'save-labels', 'save-laz', 'share']) $(id).disabled = false;
   // The view's dimension labels take the same colours as the deviation cells (label i is spacing
-  // i, i.e. row i + 1).
-  for (const l of state.dimensions) l.out = rows[l.kind][l.index + 1]?.out ?? false;
+  // i, i.e. row i + 1); the stiffeners' are the members panel's.
+  for (const l of state.dimensions) if (rows[l.kind]) l.out = rows[l.kind][l.index + 1]?.out ?? false;
   renderLabels();
 }
 

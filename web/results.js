@@ -3,7 +3,7 @@
 // previous one in place.
 
 import { $, state, setResult, setStatus, showError, showNotice } from './state.js';
-import { applyColouring, renderLabels, requestRender } from './view.js';
+import { applyColouring, isolate, renderLabels, requestRender } from './view.js';
 import { drawingValuesFor, renderLegend, renderPanel } from './panel.js';
 import { applyFrames, renderFindings } from './findings.js';
 import { renderMembers } from './members.js';
@@ -37,11 +37,14 @@ export function show(r) {
   if (!state.readOnly) drawingValuesFor(state.result, previous);
   if (r.view) viewer.set_camera_state(new Float64Array(r.view.flat()));
   state.dimensions = JSON.parse(viewer.dimension_labels());
+  state.member = null;
+  isolate('');
   const { points_read: read, sampled, points_segmented: segmented } = state.result.report.input;
   $('source').textContent = `${r.name}: ${read.toLocaleString('en')} points`
     + (r.shownPoints && r.shownPoints < read ? ` (${r.shownPoints.toLocaleString('en')} shown)` : '')
     + (sampled ? `; above the point budget: an even sample of ${segmented.toLocaleString('en')} segmented, every point labelled` : '');
   $('outlines').disabled = !viewer.has_outlines();
+  $('stiffener-spacings').disabled = !viewer.has_stiffener_spacings();
   for (const o of $('colour-by').options) {
     if (o.value === 'intensity') o.disabled = !r.intensity;
     if (o.value === 'rgb') o.disabled = !r.colour;

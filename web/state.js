@@ -52,6 +52,9 @@ export const state = {
   pagePanic: null,
   /// Classes hidden in the view (bit = class slot).
   hiddenMask: 0,
+  /// The member the members panel details (its id; the view may show it alone: the viewer
+  /// says which member it isolates).
+  member: null,
   /// The view's dimension labels ({kind, index, text}) and whether each is out of tolerance.
   dimensions: [],
   /// The render loop: a frame requested, the camera moving (a sample is drawn), and who waits

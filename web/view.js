@@ -89,6 +89,30 @@ export function applyColouring() {
   requestRender();
 }
 
+/// Shows the member report.json names `id` alone in the view ('' or null: every point again);
+/// false where the result has no points of it.
+export function isolate(id) {
+  const ok = state.viewer.isolate(id ?? '');
+  sayIsolated();
+  return ok;
+}
+
+/// Shows the member `id` alone with the camera where it sees all of it.
+export function showMember(id) {
+  const ok = state.viewer.show_member(id);
+  sayIsolated();
+  return ok;
+}
+
+/// Says which member is shown alone, with the way back.
+function sayIsolated() {
+  const alone = state.viewer.isolated();
+  const member = alone && (state.result?.report.members ?? []).find((m) => m.id === alone);
+  $('isolated').hidden = !alone;
+  $('isolated-name').textContent = alone ? `Showing ${member ? member.name : alone} alone.` : '';
+  requestRender();
+}
+
 /// The dimension labels of the result shown (their text and out-of-tolerance flags).
 export function renderLabels() {
   $('labels').replaceChildren(...state.dimensions.map((l) => {
@@ -178,6 +202,11 @@ export function bindView() {
   };
   $('outlines').onchange = (e) => {
     viewer.set_outlines(e.target.checked);
+    requestRender();
+  };
+  $('show-all').onclick = () => isolate('');
+  $('stiffener-spacings').onchange = (e) => {
+    viewer.set_stiffener_spacings(e.target.checked);
     requestRender();
   };
   new ResizeObserver(() => requestRender()).observe(c);

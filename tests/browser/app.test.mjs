@@ -8,7 +8,7 @@ import { execFileSync } from 'node:child_process';
 import { join } from 'node:path';
 import {
   ROOT, serve, browser, openApp, appSession, waitForIdle, tableRows, shownSpacings, cli, tempDir, colourCounts, canvasPixel, settle, legendColour,
-  openScan,
+  openScan, deformationRows, deformationRow, groupHeaders,
 } from './harness.mjs';
 
 const ARTIFACTS = join(ROOT, 'target', 'browser-artifacts');
@@ -71,7 +71,7 @@ test('the demo tank\'s dents are in the findings, graded, flown to, marked, colo
   assert.equal(truth.scan.dents.length, 3);
   // A tank-frame point of the truth in input coordinates (the demo's offset is zero).
   const input = ([x, y, z]) => [0, 1, 2].map((k) => truth.origin[k] + truth.x_axis[k] * x + truth.y_axis[k] * y + (k === 2 ? z : 0));
-  const rows = await tableRows(page, 'deformation-table');
+  const rows = await deformationRows(page);
   assert.equal(rows.length, report.deformations.length);
   const dist = (a, b) => Math.hypot(...a.map((v, k) => v - b[k]));
   const found = truth.scan.dents.map((dent) => {
@@ -92,6 +92,14 @@ test('the demo tank\'s dents are in the findings, graded, flown to, marked, colo
     assert.match(limit, /^[78] exceeded$/);
     return { dent, ...best };
   });
+  // Grouped by the member each is on, a header naming it and counting them.
+  const names = Object.fromEntries(report.members.map((m) => [m.id, m.name]));
+  const members = [...new Set(report.deformations.map((d) => d.member))];
+  assert.deepEqual(await groupHeaders(page, 'deformation-table'), members.map((id) => {
+    const on = report.deformations.filter((d) => d.member === id);
+    const out = on.filter((d) => d.exceeds_limit).length;
+    return `${names[id]}: ${on.length} deformation${on.length > 1 ? 's' : ''}${out ? `, ${out} beyond the limit` : ''}`;
+  }));
   const inner = found.find((f) => f.dent.class === 'inner_side');
   assert.match(inner.d.location, /^inner side, bay between webframes \d and \d, between L\d+ and L\d+, between stringer decks \d and \d, \d+\.\d\d m above stringer deck \d$/);
 
@@ -101,13 +109,13 @@ test('the demo tank\'s dents are in the findings, graded, flown to, marked, colo
   const regraded = await page.evaluate(() => window.tankseg.result.report.deformations.map((d) => [d.surface, d.exceeds_limit, d.limit_m]));
   assert.deepEqual(regraded.at(-1), ['inner_side', false, 0.1]);
   assert.match(await page.textContent('#deformation-count'), /\(3, 2 beyond the limit\)/);
-  assert.equal((await tableRows(page, 'deformation-table')).at(-1)[6], '100');
+  assert.equal((await deformationRows(page)).at(-1)[6], '100');
   // A limit within the dent's depth ± (its depth less a millimetre): neither beyond nor within
   // at 95 %, said so.
   const innerMm = Math.abs(inner.d.depth_m * 1000) - 1;
   await page.fill('#limit-inner_side_m', String(innerMm));
   assert.match(await page.textContent('#deformation-count'), /\(3, 2 beyond the limit, 1 cannot be verified\)/);
-  const unverified = (await tableRows(page, 'deformation-table')).find((r) => r[1] === inner.d.location);
+  const unverified = (await deformationRows(page)).find((r) => r[1] === inner.d.location);
   assert.equal(unverified[6], `${innerMm.toFixed(0)} cannot be verified`);
   await page.fill('#limit-inner_side_m', '100');
   // Not a number: said so, and graded against the default.
@@ -124,13 +132,13 @@ test('the demo tank\'s dents are in the findings, graded, flown to, marked, colo
   await settle(page);
   assert.equal((await colourCounts(page, [marker]))[0], 0, 'no mark before a click');
   const index = (await page.evaluate(() => window.tankseg.result.report.deformations.findIndex((d) => d.surface === 'inner_side')));
-  await page.click(`#deformation-table tbody tr:nth-child(${index + 1})`);
+  await page.click(deformationRow(index));
   const camera = await page.evaluate(() => window.tankseg.camera());
   const centre = inner.d.centre;
   assert.ok(dist(camera.slice(3, 6), centre) < 0.01, `camera target ${camera.slice(3, 6)} vs ${centre}`);
   const eye = dist(camera.slice(0, 3), centre);
   assert.ok(eye >= 2.9 && eye <= 8.1, `camera ${eye.toFixed(2)} m from the dent`);
-  assert.equal(await page.getAttribute(`#deformation-table tbody tr:nth-child(${index + 1})`, 'aria-selected'), 'true');
+  assert.equal(await page.getAttribute(deformationRow(index), 'aria-selected'), 'true');
   await settle(page);
   assert.ok((await colourCounts(page, [marker]))[0] > 100, 'the dent is ringed');
 
@@ -184,7 +192,7 @@ test('the demo tank\'s dents are in the findings, graded, flown to, marked, colo
     assert.ok(datum.every((v) => typeof v === 'number'), `deformation ${i + 1}: ${datum}`);
     assert.deepEqual(r.slice(-3).map(Number), datum.map((v) => Number(v.toFixed(3))));
   });
-  const tableDatum = (await tableRows(page, 'deformation-table')).map((row) => row[2]);
+  const tableDatum = (await deformationRows(page)).map((row) => row[2]);
   assert.deepEqual(tableDatum, shown.map((d) => [d.x_from_aft_m, d.y_from_inner_m, d.z_from_bottom_m].map((v) => v.toFixed(2)).join(' · ')));
   const holes = Object.values(report.coverage).reduce((n, c) => n + c.holes.length, 0);
   assert.equal(csv.filter((r) => r[0] === 'hole').length, holes);
@@ -298,7 +306,7 @@ test('the drawing\'s frame numbering names the webframes and places the findings
   assert.deepEqual(rows.map((r) => r[0]), ['1 · Fr. 62', '2 · Fr. 67', '3 · Fr. 72', '4 · Fr. 77', '5 · Fr. 82']);
   const report = await page.evaluate(() => window.tankseg.result.report);
   assert.deepEqual(report.frame_numbering, { first_frame: 62, frame_spacing_m: 0.97, frames_per_webframe: 5 });
-  const where = (await tableRows(page, 'deformation-table')).map((r) => r[1]);
+  const where = (await deformationRows(page)).map((r) => r[1]);
   assert.equal(where.length, report.deformations.length);
   report.deformations.forEach((d, i) => {
     assert.match(d.frame_number, /^Fr\. \d+( \+ \d\.\d\d m)?$/);
@@ -335,8 +343,34 @@ test('the members panel lists every member, answers the close-up survey, finds a
   assert.deepEqual(fr72.map((r) => [r[0], r[2]]), [['webframe 3', 'Fr. 72']]);
   const ring = (await page.evaluate(() => window.tankseg.result.report)).members.find((m) => m.id === 'webframe:3');
   assert.equal(fr72[0][3], `${(ring.seen_fraction * 100).toFixed(0)} %`);
+  // A click shows the ring alone (no other class's colour drawn), says so, and details it.
+  const colours = await Promise.all(['Webframe', 'Bottom', 'Inner side', 'Stringer deck'].map((n) => legendColour(page, n)));
   await page.click('#member-table tbody tr');
   assert.equal(await page.getAttribute('#member-table tbody tr', 'aria-selected'), 'true');
+  assert.equal(await page.evaluate(() => window.tankseg.isolated), 'webframe:3');
+  assert.equal(await page.textContent('#isolated-name'), 'Showing webframe 3 alone.');
+  await settle(page);
+  const alone = await colourCounts(page, colours);
+  assert.ok(alone[0] > 200, `the ring is drawn: ${alone}`);
+  assert.deepEqual(alone.slice(1), [0, 0, 0], 'nothing else is');
+  await page.screenshot({ path: join(ARTIFACTS, 'app-member-alone.png') });
+  const detail = await page.$$eval('#member-detail li', (lis) => lis.map((li) => li.textContent));
+  assert.equal(await page.textContent('#member-detail h3'), 'webframe 3 (webframe:3)');
+  assert.ok(detail.includes(`From the datum (aft · inner · bottom): ${ring.x_from_aft_m.toFixed(2)} · — · — m; Fr. 72`), detail.join('\n'));
+  for (const p of ring.parts) {
+    assert.ok(detail.some((l) => l.startsWith('Along the ') && l.endsWith(`: ${p.length_m.toFixed(1)} m, ${(p.seen_fraction * 100).toFixed(0)} % seen`)), `${p.along}: ${detail.join('\n')}`);
+  }
+  assert.equal(detail.filter((l) => l.startsWith('Along the ')).length, ring.parts.length);
+  // A finding on another member shows everything again; so does Show all.
+  await page.click(`${deformationRow(0)}`);
+  assert.equal(await page.evaluate(() => window.tankseg.isolated), null);
+  assert.equal(await page.isVisible('#isolated'), false);
+  await page.click('#member-table tbody tr');
+  await page.click('#show-all');
+  assert.equal(await page.evaluate(() => window.tankseg.isolated), null);
+  await settle(page);
+  const all = await colourCounts(page, colours);
+  assert.ok(all.slice(1).some((n) => n > 200), `the rest drawn again: ${all}`);
   // The CSV has every member, with its place from the datum.
   const download = page.waitForEvent('download');
   await page.click('#save-members');
@@ -366,6 +400,46 @@ test('the members panel lists every member, answers the close-up survey, finds a
     assert.ok(worst > 0.035 && worst < 0.07 && / \(\d+ beyond\)$/.test(p[5]), `${p[0]}: ${p[5]}`);
   }
   await page.fill('#cad-stiffener', '0.80');
+
+  // The stiffener spacings in the view, on request: one label between each two stiffeners found
+  // on a plate, naming them and giving the report's spacing; read near the plate, marked where
+  // the drawing's spacing is not met.
+  const spacings = report.stiffeners.filter((s, i) => s.spacing_to_next_m != null && report.stiffeners[i + 1]?.plate === s.plate);
+  const stiffenerLabels = () => page.$$eval('#labels .dim.stiffener', (ds) => ds.map((d) => ({ text: d.textContent, shown: !d.hidden && Number(d.style.opacity) > 0, out: d.classList.contains('out') })));
+  const labels = await stiffenerLabels();
+  assert.equal(labels.length, spacings.length);
+  const label = (a, b) => (a.id.startsWith('stiffener:') && /L\d+$/.test(report.members.find((m) => m.id === a.id).name)
+    ? `L${a.number}–L${b.number}` : `${a.number}–${b.number}`);
+  assert.deepEqual(labels.map((l) => l.text), spacings.map((s) => {
+    const next = report.stiffeners[report.stiffeners.indexOf(s) + 1];
+    return `${label(s, next)} ${s.spacing_to_next_m.toFixed(2)} m`;
+  }));
+  assert.ok(labels.every((l) => !l.shown), 'not drawn unless asked for');
+  const cyan = '#78e6ff';
+  // Flown to the inner side's dent, 3–8 m from the plate.
+  await page.click(deformationRow(report.deformations.findIndex((d) => d.surface === 'inner_side')));
+  await settle(page);
+  assert.equal((await colourCounts(page, [cyan]))[0], 0);
+  await page.check('#stiffener-spacings');
+  await settle(page);
+  assert.ok((await colourCounts(page, [cyan]))[0] > 50, 'the spacings are drawn');
+  await page.screenshot({ path: join(ARTIFACTS, 'app-stiffener-spacings.png') });
+  const near = (await stiffenerLabels()).filter((l) => l.shown);
+  assert.ok(near.length >= 3 && near.length < labels.length / 2, `${near.length} of ${labels.length} labels read near the inner side`);
+  // Marked where both stiffeners are placed reliably and the spacing per number is off the
+  // drawing's by more than the tolerance.
+  const outAt = (drawing) => spacings.map((s) => {
+    const next = report.stiffeners[report.stiffeners.indexOf(s) + 1];
+    const reliable = s.confidence.value >= 0.5 && next.confidence.value >= 0.5;
+    return reliable && Math.abs(s.spacing_to_next_m / (next.number - s.number) - drawing) > 0.01;
+  });
+  assert.deepEqual((await stiffenerLabels()).map((l) => l.out), outAt(0.8));
+  assert.ok(outAt(0.8).filter(Boolean).length < spacings.length / 10, 'the demo’s spacings are the drawing’s');
+  await page.fill('#cad-stiffener', '0.75');
+  assert.deepEqual((await stiffenerLabels()).map((l) => l.out), outAt(0.75));
+  assert.ok(outAt(0.75).filter(Boolean).length > spacings.length / 2);
+  await page.fill('#cad-stiffener', '0.80');
+  await page.uncheck('#stiffener-spacings');
   assert.deepEqual(errors, []);
 });
 

@@ -86,9 +86,26 @@ export async function waitForIdle(page, { timeout = 180_000 } = {}) {
   await page.waitForFunction(() => ['done', 'idle'].includes(document.body.dataset.state), null, { timeout, polling: 100 });
 }
 
-/// The numbers the page shows in a results table: one row per element, cells as text.
+/// The numbers the page shows in a results table: one row per element, cells as text (a group's
+/// header row is not one).
 export async function tableRows(page, id) {
-  return page.$$eval(`#${id} tbody tr`, (trs) => trs.map((tr) => [...tr.cells].map((td) => td.textContent)));
+  return page.$$eval(`#${id} tbody tr:not(.group)`, (trs) => trs.map((tr) => [...tr.cells].map((td) => td.textContent)));
+}
+
+/// The deformations table's rows in report.json's order (the table groups them by member; its
+/// first column numbers them as the report orders them).
+export async function deformationRows(page) {
+  return (await tableRows(page, 'deformation-table')).sort((a, b) => Number(a[0]) - Number(b[0]));
+}
+
+/// The deformations table's row of report.json's deformation `index`, as a selector.
+export function deformationRow(index) {
+  return `#deformation-table tbody tr:has(td:first-child:text-is("${index + 1}"))`;
+}
+
+/// The groups of a findings table, as their header rows say.
+export async function groupHeaders(page, id) {
+  return page.$$eval(`#${id} tbody tr.group`, (trs) => trs.map((tr) => tr.textContent));
 }
 
 /// Spacings as shown in the page's tables ("Δx1 4.850" → 4.85).

@@ -12,7 +12,7 @@ import { pathToFileURL } from 'node:url';
 import { deflateRawSync, inflateRawSync } from 'node:zlib';
 import {
   ROOT, serve, browser, openApp, appSession, waitForIdle, tableRows, shownSpacings, tempDir, colourCounts, settle, legendColour,
-  cli, openScan,
+  cli, openScan, deformationRows,
 } from './harness.mjs';
 
 const dir = tempDir();
@@ -76,7 +76,7 @@ test('a bundle of the demo tank opens read-only in a fresh page with the same nu
   // The sender grades the inner side against a 100 mm limit: the owner sees that grading.
   await page.click('.limits summary');
   await page.fill('#limit-inner_side_m', '100');
-  const findings = await tableRows(page, 'deformation-table');
+  const findings = await deformationRows(page);
   assert.ok(findings.length >= 3 && findings.at(-1)[6] === '100', JSON.stringify(findings));
   bundlePath = join(dir, 'demo.tankseg');
   writeFileSync(bundlePath, readFileSync(await share(page, '#share-bundle')));

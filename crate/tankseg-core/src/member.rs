@@ -34,6 +34,31 @@ impl Member {
             self.class.key().to_string()
         }
     }
+
+    /// The member a report's id names, as its points are labelled: a hull key, `webframe:3`,
+    /// `stringer_deck:2`, or `stiffener:inner_side:12` (class stiffener, its labels' instance).
+    pub fn from_id(id: &str) -> Option<Member> {
+        let mut parts = id.split(':');
+        let class = Class::from_key(parts.next()?)?;
+        let number = |s: Option<&str>| s?.parse::<u16>().ok().filter(|&n| n > 0);
+        let member = match class {
+            Class::Webframe | Class::StringerDeck => Member {
+                class,
+                instance: number(parts.next())?,
+            },
+            Class::Stiffener => {
+                let plate = crate::HullSurface::from_key(parts.next()?)?;
+                let n = number(parts.next())?.min(999);
+                Member {
+                    class,
+                    instance: crate::stiffeners::instance(plate, n),
+                }
+            }
+            c if c.hull_surface().is_some() => Member::hull(c),
+            _ => return None,
+        };
+        parts.next().is_none().then_some(member)
+    }
 }
 
 /// A value per member, found from a point's label code and instance by two table lookups (scan
@@ -83,5 +108,34 @@ mod tests {
             "stringer_deck:2"
         );
         assert_eq!(Member::hull(Class::InnerSide).id(), "inner_side");
+    }
+
+    /// A report's ids name the members as their points are labelled, and back.
+    #[test]
+    fn an_id_names_its_members_points() {
+        for m in [
+            Member::hull(Class::Hopper),
+            Member::numbered(Class::Webframe, 4),
+            Member::numbered(Class::StringerDeck, 0),
+        ] {
+            assert_eq!(Member::from_id(&m.id()), Some(m));
+        }
+        let l12 = Member::from_id("stiffener:inner_side:12").unwrap();
+        assert_eq!((l12.class, l12.instance), (Class::Stiffener, 4012));
+        for bad in [
+            "",
+            "webframe",
+            "webframe:0",
+            "webframe:x",
+            "webframe:3:1",
+            "stiffener:inner_side",
+            "stiffener:webframe:2",
+            "other",
+            "noise",
+            "deck:1",
+            "hull",
+        ] {
+            assert_eq!(Member::from_id(bad), None, "{bad}");
+        }
     }
 }

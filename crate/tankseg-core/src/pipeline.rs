@@ -239,6 +239,12 @@ impl Segmentation {
         (self.offset + self.frame.to_local(p).as_dvec3()).to_array()
     }
 
+    /// A tank-frame direction in input coordinates (unit).
+    fn direction_to_input(&self, v: glam::Vec3) -> [f64; 3] {
+        let d = self.frame.direction_to_local(v).normalize_or_zero();
+        d.as_dvec3().to_array()
+    }
+
     fn deformations_report(&self, datum: &Datum) -> Vec<DeformationInfo> {
         self.findings
             .deformations
@@ -280,6 +286,8 @@ impl Segmentation {
                 spacing_to_next_m: to_next.map(round_mm),
                 points: s.points as usize,
                 confidence: (&s.confidence).into(),
+                centre: Some(self.to_input(s.at)),
+                direction: Some(self.direction_to_input(s.along)),
             })
             .collect()
     }

@@ -449,6 +449,12 @@ pub struct StiffenerInfo {
     /// Web points its position was taken from.
     pub points: usize,
     pub confidence: ConfidenceInfo,
+    /// The middle of its traced web (input coordinates) and the unit direction the web runs
+    /// there: where the view draws the plate's spacings (absent in reports written before).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub centre: Option<[f64; 3]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub direction: Option<[f64; 3]>,
 }
 
 /// A member considered and not confirmed.

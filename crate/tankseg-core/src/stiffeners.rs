@@ -74,7 +74,16 @@ fn label(longitudinal: bool, n: u16) -> String {
     }
 }
 
-fn instance(plate: HullSurface, number: u16) -> u16 {
+/// A stiffener's number as short as the view's spacings write it: "L12" for a longitudinal, else
+/// "12" (`along`: the way its web runs, tank frame).
+pub fn short_label(plate: HullSurface, along: Vec3, number: u16) -> String {
+    match longitudinal(plate, along) {
+        true => format!("L{number}"),
+        false => number.to_string(),
+    }
+}
+
+pub(crate) fn instance(plate: HullSurface, number: u16) -> u16 {
     1000 * plate.class().code() as u16 + number.min(999)
 }
 

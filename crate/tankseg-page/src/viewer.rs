@@ -84,7 +84,8 @@ impl Viewer {
         self.scene = Some(scene);
     }
 
-    /// The spacing dimensions' labels, JSON: `[{kind: "webframe" | "stringer", index, text}]`,
+    /// The spacing dimensions' labels, JSON: `[{kind: "webframe" | "stringer" | "stiffener",
+    /// index, text}]` (a stiffener spacing's index: its first stiffener's in `stiffeners`),
     /// in the order of [`Viewer::label_positions`].
     pub fn dimension_labels(&self) -> String {
         let labels: Vec<serde_json::Value> = self
@@ -104,7 +105,7 @@ impl Viewer {
             return Vec::new();
         };
         let project = |p| self.renderer.project(p, css_scale);
-        scene.label_positions(project, self.renderer.view_direction())
+        scene.label_positions(project, &self.renderer.showing())
     }
 
     /// Whether the result has plate outlines to draw.
@@ -114,6 +115,21 @@ impl Viewer {
 
     pub fn set_outlines(&mut self, on: bool) {
         self.renderer.outlines = on;
+    }
+
+    /// Whether the result has stiffener spacings to draw (reports written before stiffeners had
+    /// a place have none).
+    pub fn has_stiffener_spacings(&self) -> bool {
+        self.scene().is_some_and(|s| {
+            s.dimension_labels()
+                .iter()
+                .any(|l| l.kind == tankseg_viewer::scene::DimensionKind::Stiffener)
+        })
+    }
+
+    /// Draw each plate's stiffener spacings (their labels show within some 15 m of the eye).
+    pub fn set_stiffener_spacings(&mut self, on: bool) {
+        self.renderer.stiffener_spacings = on;
     }
 
     /// Bit `slot` set = the class is hidden (slots as in the class table).
@@ -133,6 +149,39 @@ impl Viewer {
     /// The deviation shown full blue or red, mm.
     pub fn set_deviation_scale_mm(&mut self, mm: f32) {
         self.renderer.set_deviation_scale(mm / 1000.0);
+    }
+
+    /// Shows the member report.json names `id` alone (`""`: every point again); false, and
+    /// nothing changed, where no member of that id has points in the result shown.
+    pub fn isolate(&mut self, id: &str) -> bool {
+        let Some(scene) = self.scene.as_mut() else {
+            return false;
+        };
+        let done = scene.isolate(Some(id).filter(|id| !id.is_empty()));
+        if done {
+            self.renderer.relabel(scene);
+        }
+        done
+    }
+
+    /// Shows the member report.json names `id` alone and the camera where it sees all of it;
+    /// false, and nothing changed, where it has no points in the result shown.
+    pub fn show_member(&mut self, id: &str) -> bool {
+        let Some(scene) = self.scene.as_mut() else {
+            return false;
+        };
+        let Some(camera) = scene.frame_member(id) else {
+            return false;
+        };
+        scene.isolate(Some(id));
+        self.renderer.relabel(scene);
+        self.renderer.set_camera_state(camera);
+        true
+    }
+
+    /// The id of the member shown alone, if one is.
+    pub fn isolated(&self) -> Option<String> {
+        self.scene()?.isolated().map(str::to_string)
     }
 
     /// Flies to a finding on `surface` (a hull key, `webframe` or `stringer_deck`; `instance`

@@ -9,6 +9,7 @@
 //! order, so that any prefix is an even sample: while the camera moves only the first
 //! [`MOVING_POINT_BUDGET`] are drawn.
 
+pub mod dimensions;
 pub mod lod;
 pub mod order;
 pub mod scene;

@@ -32,12 +32,14 @@ fn shader_constants() -> String {
         .unwrap_or(0);
     format!(
         "#define SLOTS {SLOTS}\n#define NOISE_SLOT {}u\n#define LAST_CODE {last_code}u\n\
-         #define HULL_PLATES {}\n#define MODE_HEIGHT {}\n#define MODE_FILE {}\n#define MODE_DEVIATION {}\n",
+         #define HULL_PLATES {}\n#define MODE_HEIGHT {}\n#define MODE_FILE {}\n#define MODE_DEVIATION {}\n\
+         #define ISOLATED_AWAY {}u\n",
         Class::Noise.slot(),
         tankseg_core::HullSurface::ALL.len(),
         ColourMode::Height as i32,
         ColourMode::File as i32,
         ColourMode::Deviation as i32,
+        crate::scene::ISOLATED_AWAY,
     )
 }
 
@@ -78,7 +80,8 @@ void main() {
     // Class::slot_of_code: codes up to the last are their own slot, anything else is noise.
     uint slot = label > LAST_CODE ? NOISE_SLOT : label;
     bool cut = cutaway && slot >= 1u && slot <= uint(HULL_PLATES) && dot(hull_planes[slot - 1u].xyz, eye) + hull_planes[slot - 1u].w < 0.0;
-    if (cut || ((hidden_mask >> slot) & 1u) == 1u) {
+    // Not the member shown alone, while one is.
+    if (cut || label == ISOLATED_AWAY || ((hidden_mask >> slot) & 1u) == 1u) {
         gl_Position = vec4(2.0, 2.0, 2.0, 1.0);
         gl_PointSize = 0.0;
         return;
@@ -275,6 +278,12 @@ impl PointsLayer {
             self.deviation.fill(&d);
         }
         self.fill_file_colours();
+    }
+
+    /// New labels for the same cloud (a member isolated or shown with the rest again).
+    pub fn refill_labels(&mut self, labels: &[u8]) {
+        let l: Vec<u8> = self.shown.iter().map(|&i| labels[i as usize]).collect();
+        self.labels.fill(&l);
     }
 
     /// The file's own colours, RGB per point in input order (kept, to go with every selection).

@@ -2,7 +2,7 @@
 
 use crate::camera::{self, View};
 use crate::lod::Eye;
-use crate::scene::Scene;
+use crate::scene::{Scene, Showing};
 use crate::{lines, points, MOVING_POINT_BUDGET};
 
 use glam::Vec3;
@@ -32,6 +32,8 @@ pub struct Renderer {
     lines: lines::LinesLayer,
     /// Draw every plate's outline.
     pub outlines: bool,
+    /// Draw each plate's stiffener spacings.
+    pub stiffener_spacings: bool,
     width: u32,
     height: u32,
 }
@@ -56,6 +58,7 @@ impl Renderer {
             camera: camera::OrbitCamera::new(Viewport::new_at_origo(width, height)),
             context,
             outlines: false,
+            stiffener_spacings: false,
             width,
             height,
         })
@@ -74,6 +77,11 @@ impl Renderer {
         let f = scene.frame();
         self.camera.set_tank_frame(f.origin, f.x_axis, f.y_axis);
         self.camera.view(View::Reset);
+    }
+
+    /// Draws `scene`'s labels again after a member was isolated in it or shown with the rest.
+    pub fn relabel(&mut self, scene: &Scene) {
+        self.points.refill_labels(scene.drawn_labels());
     }
 
     /// Points the GPU holds at most; `scene` (the one shown, if any) is uploaded again under it.
@@ -174,12 +182,19 @@ impl Renderer {
         let (z_lo, z_hi) = self.camera.height_range();
         let budget = moving.then_some(MOVING_POINT_BUDGET);
         self.points.draw(camera, z_lo, z_hi, budget);
-        self.lines.upload(&scene.lines(
-            self.view_direction(),
-            self.outlines,
-            self.points.hidden_mask,
-        ));
+        self.lines.upload(&scene.lines(&self.showing()));
         self.lines.draw(self.camera.camera());
+    }
+
+    /// How the camera looks and what the overlays are asked to show.
+    pub fn showing(&self) -> Showing {
+        Showing {
+            view_dir: self.view_direction(),
+            eye: self.camera.state()[0],
+            outlines: self.outlines,
+            stiffener_spacings: self.stiffener_spacings,
+            hidden_mask: self.points.hidden_mask,
+        }
     }
 
     /// The camera for the level of detail: where it is, where it looks, how wide it sees.
@@ -215,7 +230,7 @@ impl Renderer {
 fn cloud_of(scene: &Scene) -> points::Cloud<'_> {
     points::Cloud {
         positions: scene.positions(),
-        labels: scene.labels(),
+        labels: scene.drawn_labels(),
         deviation: scene.deviation(),
     }
 }

@@ -3,70 +3,13 @@
 //! and the plate outlines. The renderer only draws a scene; nothing here touches WebGL, so it is
 //! tested natively.
 
+use crate::dimensions::Spacings;
+pub use crate::dimensions::{DimensionKind, DimensionLabel, Showing};
 use glam::{DVec3, Vec3};
 use tankseg_core::geometry::Plane;
+use tankseg_core::member::Member;
 use tankseg_core::outline::{self, Outline};
 use tankseg_core::{Class, HullSurface, Report, TankFrame};
-
-/// Half length of a dimension's end ticks, m.
-const TICK_M: f32 = 0.6;
-/// Dimensions seen end-on say nothing and pile their labels on one spot: they fade out between
-/// these angles between the dimension and the view direction, degrees.
-const END_ON_DEG: (f32, f32) = (20.0, 30.0);
-
-/// The two kinds of spacing dimension.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum DimensionKind {
-    /// Δx between consecutive webframes, drawn under the deck along the tank.
-    Webframe,
-    /// Δz between consecutive stringer decks, drawn up the tank near the aft end.
-    Stringer,
-}
-
-impl DimensionKind {
-    pub const ALL: [DimensionKind; 2] = [DimensionKind::Webframe, DimensionKind::Stringer];
-
-    pub fn key(self) -> &'static str {
-        match self {
-            DimensionKind::Webframe => "webframe",
-            DimensionKind::Stringer => "stringer",
-        }
-    }
-
-    /// The symbol a spacing of this kind is written with, in the view and the tables.
-    pub fn symbol(self) -> &'static str {
-        match self {
-            DimensionKind::Webframe => "Δx",
-            DimensionKind::Stringer => "Δz",
-        }
-    }
-
-    fn colour(self) -> [u8; 3] {
-        match self {
-            DimensionKind::Webframe => [255, 255, 255],
-            DimensionKind::Stringer => [255, 240, 120],
-        }
-    }
-}
-
-/// One spacing's label: its text and where it sits (local coordinates).
-#[derive(Clone, Debug)]
-pub struct DimensionLabel {
-    pub kind: DimensionKind,
-    /// The spacing's index in the report's list.
-    pub index: usize,
-    pub text: String,
-    pub anchor: Vec3,
-}
-
-/// The dimensions of one kind: their lines and labels, all along one direction.
-#[derive(Clone, Debug)]
-struct Dimensions {
-    kind: DimensionKind,
-    /// Unit direction the dimensions measure along (local coordinates).
-    along: Vec3,
-    lines: Vec<[Vec3; 2]>,
-}
 
 /// A finding marked in the view: a ring on its plate (local coordinates).
 #[derive(Clone, Copy, Debug)]
@@ -92,6 +35,14 @@ pub struct Lines {
     pub colours: Vec<[f32; 4]>,
 }
 
+impl Lines {
+    pub(crate) fn push(&mut self, segment: [Vec3; 2], rgb: [u8; 3], alpha: f32) {
+        let [r, g, b] = rgb.map(|c| c as f32 / 255.0);
+        self.segments.push(segment);
+        self.colours.push([r, g, b, alpha]);
+    }
+}
+
 /// A segmented cloud with its report, and everything the view derives from them.
 pub struct Scene {
     offset: DVec3,
@@ -106,10 +57,16 @@ pub struct Scene {
     /// In label order (bottom … hopper), local, normals toward the tank's inside.
     hull_planes: [Option<Plane>; 7],
     outlines: Vec<Outline>,
-    dimensions: [Dimensions; 2],
-    dimension_labels: Vec<DimensionLabel>,
+    spacings: Spacings,
     marker: Option<Marker>,
+    /// The member shown alone, and the labels drawn then (every other point
+    /// [`ISOLATED_AWAY`]).
+    isolated: Option<(String, Vec<u8>)>,
 }
+
+/// The label code the view draws no point with: every point but the isolated member's, while one
+/// is (no class has it).
+pub const ISOLATED_AWAY: u8 = 254;
 
 impl Scene {
     /// A scene of `positions` (x, y, z per point, relative to `offset`, the input coordinates of
@@ -133,7 +90,7 @@ impl Scene {
             let p = Plane::from_input(found.plane, offset);
             Some(p.oriented_towards_point(frame.origin))
         });
-        let (dimensions, dimension_labels) = dimensions(&report, &frame, offset, &outlines);
+        let spacings = Spacings::of_report(&report, &frame, offset, &outlines, &hull_planes);
         Ok(Scene {
             offset,
             positions,
@@ -144,9 +101,9 @@ impl Scene {
             frame,
             hull_planes,
             outlines,
-            dimensions,
-            dimension_labels,
+            spacings,
             marker: None,
+            isolated: None,
         })
     }
 
@@ -165,6 +122,86 @@ impl Scene {
 
     pub fn labels(&self) -> &[u8] {
         &self.labels
+    }
+
+    /// The labels the view draws with: the points', or while a member is isolated, its points'
+    /// and [`ISOLATED_AWAY`] for the others.
+    pub fn drawn_labels(&self) -> &[u8] {
+        self.isolated.as_ref().map_or(&self.labels, |(_, l)| l)
+    }
+
+    /// Whether point `k` is the member's (a hull surface's: any point of its class).
+    fn is_members(&self, member: Member, k: usize) -> bool {
+        self.labels[k] == member.class.code()
+            && (member.instance == 0 || self.instances[k] == member.instance)
+    }
+
+    /// Shows the member report.json names `id` alone (`None`: every point again); false, and
+    /// nothing changed, for an id that names no member with points here.
+    pub fn isolate(&mut self, id: Option<&str>) -> bool {
+        let Some(id) = id else {
+            self.isolated = None;
+            return true;
+        };
+        let Some(member) = Member::from_id(id) else {
+            return false;
+        };
+        let n = self.labels.len();
+        if !(0..n).any(|k| self.is_members(member, k)) {
+            return false;
+        }
+        let drawn = (0..n)
+            .map(|k| match self.is_members(member, k) {
+                true => self.labels[k],
+                false => ISOLATED_AWAY,
+            })
+            .collect();
+        self.isolated = Some((id.to_string(), drawn));
+        true
+    }
+
+    /// The camera (position, target, up; local) that sees the whole member report.json names
+    /// `id` square from its open side (a stiffener from its plate's): the middle of its points'
+    /// extent in the plate (2–98th percentiles: a stray point labelled so does not push the
+    /// camera away) filling the view's height (a canvas is as wide or wider). `None` where it has no points here. The finding's mark
+    /// goes.
+    pub fn frame_member(&mut self, id: &str) -> Option<[Vec3; 3]> {
+        let member = Member::from_id(id)?;
+        let normal = match member.class {
+            Class::Stiffener => self.plate_normal(id.split(':').nth(1)?, 0)?,
+            c => self.plate_normal(c.key(), member.instance)?,
+        };
+        // Across and up the screen, as the camera will look.
+        let up = self.up_for(normal);
+        let u = normal.cross(up).normalize();
+        let v = u.cross(normal);
+        let points = self.points();
+        let mut on: [Vec<f32>; 3] = Default::default();
+        for k in (0..self.labels.len()).filter(|&k| self.is_members(member, k)) {
+            let p = points[k];
+            for (axis, d) in on.iter_mut().zip([u, v, normal]) {
+                axis.push(p.dot(d));
+            }
+        }
+        if on[0].is_empty() {
+            return None;
+        }
+        let [(u0, u1), (v0, v1), (n0, n1)] = on.map(|mut a| {
+            a.sort_by(f32::total_cmp);
+            let at = |q: f32| a[((a.len() - 1) as f32 * q).round() as usize];
+            (at(0.02), at(0.98))
+        });
+        let centre = u * 0.5 * (u0 + u1) + v * 0.5 * (v0 + v1) + normal * 0.5 * (n0 + n1);
+        let half = 0.5 * (u1 - u0).max(v1 - v0);
+        let fit = half / (0.5 * crate::camera::FIELD_OF_VIEW_DEG.to_radians()).tan();
+        let distance = (1.1 * fit + 0.5 * (n1 - n0)).max(FOCUS_DISTANCE_M.0);
+        self.marker = None;
+        Some([centre + normal * distance, centre, up])
+    }
+
+    /// The id of the member shown alone, if one is.
+    pub fn isolated(&self) -> Option<&str> {
+        self.isolated.as_ref().map(|(id, _)| id.as_str())
     }
 
     pub fn instances(&self) -> &[u16] {
@@ -231,13 +268,17 @@ impl Scene {
         });
         // The ring a fifth or so of the view's height, with the plate around it.
         let distance = (7.0 * radius_m).clamp(FOCUS_DISTANCE_M.0, FOCUS_DISTANCE_M.1);
-        // Looking down on a deck or up at one, the bow is up the screen.
-        let up = if normal.dot(self.frame.z_axis).abs() > 0.8 {
+        Some([centre + normal * distance, centre, self.up_for(normal)])
+    }
+
+    /// The camera's up looking along `-normal`: looking down on a deck or up at one, the bow is
+    /// up the screen.
+    fn up_for(&self, normal: Vec3) -> Vec3 {
+        if normal.dot(self.frame.z_axis).abs() > 0.8 {
             self.frame.x_axis
         } else {
             self.frame.z_axis
-        };
-        Some([centre + normal * distance, centre, up])
+        }
     }
 
     /// Marks a finding in the view (none: no mark).
@@ -279,26 +320,24 @@ impl Scene {
     }
 
     pub fn dimension_labels(&self) -> &[DimensionLabel] {
-        &self.dimension_labels
+        self.spacings.labels()
     }
 
-    /// How much of a kind of dimension shows when the camera looks along `view_dir` (local): 0
-    /// seen end-on, 1 from the side.
     /// Where each dimension label shows: x, y and its opacity, three numbers a label, in the
     /// order of [`Scene::dimension_labels`]. `project` gives a local point's screen position and
-    /// whether it is in view; a label out of view, or whose dimension is seen end-on along
-    /// `view_dir`, has opacity 0.
+    /// whether it is in view; a label out of view, not asked for, or whose dimension is seen
+    /// end-on has opacity 0 ([`Showing`]).
     pub fn label_positions(
         &self,
         project: impl Fn(Vec3) -> (f32, f32, bool),
-        view_dir: Vec3,
+        showing: &Showing,
     ) -> Vec<f32> {
         self.dimension_labels()
             .iter()
             .flat_map(|l| {
                 let (x, y, visible) = project(l.anchor);
                 let opacity = if visible {
-                    self.dimension_opacity(l.kind, view_dir)
+                    self.spacings.label_opacity(l, showing)
                 } else {
                     0.0
                 };
@@ -325,41 +364,18 @@ impl Scene {
         finite.then(|| [local(position), local(target), up.as_vec3()])
     }
 
+    /// How much of the webframe or stringer dimensions shows when the camera looks along
+    /// `view_dir` (local): 0 seen end-on, 1 from the side.
     pub fn dimension_opacity(&self, kind: DimensionKind, view_dir: Vec3) -> f32 {
-        let along = self
-            .dimensions
-            .iter()
-            .find(|d| d.kind == kind)
-            .map(|d| d.along);
-        let Some(along) = along else { return 0.0 };
-        let angle = along
-            .dot(view_dir.normalize_or_zero())
-            .abs()
-            .min(1.0)
-            .acos()
-            .to_degrees();
-        ((angle - END_ON_DEG.0) / (END_ON_DEG.1 - END_ON_DEG.0)).clamp(0.0, 1.0)
+        self.spacings.opacity(kind, view_dir)
     }
 
-    /// The overlay lines seen along `view_dir`: the dimensions (faded end-on) and, with
-    /// `outlines`, the outline of every plate whose class is shown (bit `slot` of `hidden_mask`
-    /// clear), in its class colour.
-    pub fn lines(&self, view_dir: Vec3, outlines: bool, hidden_mask: u32) -> Lines {
+    /// The overlay lines as `showing` says: the dimensions (faded end-on; the stiffeners' on
+    /// request), the marked finding and the outline of every plate whose class is shown, in its
+    /// class colour.
+    pub fn lines(&self, showing: &Showing) -> Lines {
         let mut out = Lines::default();
-        let rgba = |rgb: [u8; 3], alpha: f32| {
-            let [r, g, b] = rgb.map(|c| c as f32 / 255.0);
-            [r, g, b, alpha]
-        };
-        for d in &self.dimensions {
-            let alpha = self.dimension_opacity(d.kind, view_dir);
-            if alpha > 0.0 {
-                out.segments.extend(&d.lines);
-                out.colours.extend(std::iter::repeat_n(
-                    rgba(d.kind.colour(), alpha),
-                    d.lines.len(),
-                ));
-            }
-        }
+        self.spacings.draw(showing, &mut out);
         if let Some(m) = self.marker {
             // A ring a little off the plate on the camera's side, so the plate does not hide it.
             let (a, b) = m.normal.any_orthonormal_pair();
@@ -368,19 +384,17 @@ impl Scene {
                 m.centre + m.normal * 0.03 + (a * t.cos() + b * t.sin()) * m.radius_m
             };
             for k in 0..MARKER_SEGMENTS {
-                out.segments.push([at(k), at(k + 1)]);
-                out.colours.push(rgba(MARKER_RGB, 1.0));
+                out.push([at(k), at(k + 1)], MARKER_RGB, 1.0);
             }
-            out.segments
-                .push([m.centre, m.centre + m.normal * m.radius_m.max(0.5)]);
-            out.colours.push(rgba(MARKER_RGB, 1.0));
+            let stem = [m.centre, m.centre + m.normal * m.radius_m.max(0.5)];
+            out.push(stem, MARKER_RGB, 1.0);
         }
-        if outlines {
-            let shown = |o: &&Outline| (hidden_mask >> o.member.class.slot()) & 1 == 0;
+        if showing.outlines {
+            let shown = |o: &&Outline| (showing.hidden_mask >> o.member.class.slot()) & 1 == 0;
             for o in self.outlines.iter().filter(shown) {
                 for k in 0..4 {
-                    out.segments.push([o.corners[k], o.corners[(k + 1) % 4]]);
-                    out.colours.push(rgba(o.member.class.colour(), 1.0));
+                    let side = [o.corners[k], o.corners[(k + 1) % 4]];
+                    out.push(side, o.member.class.colour(), 1.0);
                 }
             }
         }
@@ -388,121 +402,23 @@ impl Scene {
     }
 }
 
-/// The spacing dimensions of a report (the webframes' Δx and the stringer decks' Δz), placed from
-/// the hull planes and the stringer decks' outlines; local coordinates.
-fn dimensions(
-    report: &Report,
-    frame: &TankFrame,
-    offset: DVec3,
-    outlines: &[Outline],
-) -> ([Dimensions; 2], Vec<DimensionLabel>) {
-    // Where a hull plane crosses a tank axis through the frame origin (tank frame), if it is
-    // found and not nearly parallel to that axis.
-    let crossing = |key: &str, axis: usize, fallback: f32| {
-        report
-            .hull
-            .get(key)
-            .and_then(|s| s.as_ref())
-            .map(|s| frame.plane_to_tank(&Plane::from_input(s.plane, offset)))
-            .filter(|p| p.normal[axis].abs() >= 0.3)
-            .map_or(fallback, |p| -p.d / p.normal[axis])
-    };
-    let at = |x: f32, y: f32, z: f32| frame.to_local(Vec3::new(x, y, z));
-    let mut labels = Vec::new();
-
-    // Δx along the tank, just under the deck, over the tank's centre line.
-    let z_deck = crossing(Class::Deck.key(), 2, 20.0);
-    let y_mid = 0.5
-        * (crossing(Class::OuterSideShell.key(), 1, 0.0)
-            + crossing(Class::InnerSide.key(), 1, 0.0));
-    let wf = &report.webframes;
-    let z_dim = z_deck - 1.0;
-    let xs: Vec<f32> = wf.iter().map(|w| w.x as f32).collect();
-    let webframe_lines = chain(
-        DimensionKind::Webframe,
-        &xs,
-        &report.webframe_spacings,
-        |x, tick| at(x, y_mid, z_dim + tick),
-        &mut labels,
-    );
-
-    // Δz up the tank, over the stringer decks (their outlines say where they run), near the aft
-    // end.
-    let decks = &report.stringer_decks;
-    let deck_corners: Vec<f32> = outlines
-        .iter()
-        .filter(|o| o.member.class == Class::StringerDeck)
-        .flat_map(|o| o.corners.map(|c| frame.to_tank(c).y))
-        .collect();
-    let y_dim = if deck_corners.is_empty() {
-        y_mid
-    } else {
-        deck_corners.iter().sum::<f32>() / deck_corners.len() as f32
-    };
-    let x_aft = crossing(
-        Class::AftBulkhead.key(),
-        0,
-        wf.first().map_or(0.0, |w| w.x as f32 - 3.0),
-    );
-    let x_dim = x_aft + 1.0;
-    let zs: Vec<f32> = decks.iter().map(|d| d.z as f32).collect();
-    let stringer_lines = chain(
-        DimensionKind::Stringer,
-        &zs,
-        &report.stringer_spacings,
-        |z, tick| at(x_dim, y_dim + tick, z),
-        &mut labels,
-    );
-    let sets = [
-        Dimensions {
-            kind: DimensionKind::Webframe,
-            along: frame.x_axis,
-            lines: webframe_lines,
-        },
-        Dimensions {
-            kind: DimensionKind::Stringer,
-            along: frame.z_axis,
-            lines: stringer_lines,
-        },
-    ];
-    (sets, labels)
-}
-
-/// A chain of dimensions along one axis: a tick across it at each position, and a line and a
-/// label between consecutive ones. `at(position, across)` places a point (local coordinates).
-fn chain(
-    kind: DimensionKind,
-    positions: &[f32],
-    spacings: &[f64],
-    at: impl Fn(f32, f32) -> Vec3,
-    labels: &mut Vec<DimensionLabel>,
-) -> Vec<[Vec3; 2]> {
-    let symbol = kind.symbol();
-    let mut lines = Vec::new();
-    for (i, &p) in positions.iter().enumerate() {
-        lines.push([at(p, -TICK_M), at(p, TICK_M)]);
-        if let (Some(&next), Some(s)) = (positions.get(i + 1), spacings.get(i)) {
-            lines.push([at(p, 0.0), at(next, 0.0)]);
-            labels.push(DimensionLabel {
-                kind,
-                index: i,
-                text: format!("{symbol}{} {s:.2} m", i + 1),
-                anchor: at(0.5 * (p + next), 0.0),
-            });
-        }
-    }
-    lines
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use tankseg_core::report::{FrameInfo, InputInfo, PlaneInfo, StringerInfo, WebframeInfo};
+    use tankseg_core::report::{
+        FrameInfo, InputInfo, PlaneInfo, StiffenerInfo, StringerInfo, WebframeInfo,
+    };
     use tankseg_core::{HullSurface, Side};
 
     /// A 20 × 10 × 8 m box tank turned 30° about z and shifted far from the origin, two webframes
     /// and two decks along the side walls, and a cloud of points on its decks and webframes.
     fn scene() -> Scene {
+        scene_with(&[])
+    }
+
+    /// The box tank with longitudinals on its outer side shell at (x, z, number) in the tank
+    /// frame, the webs running along the tank (every other one traced the other way).
+    fn scene_with(longitudinals: &[(f64, f64, u16)]) -> Scene {
         let offset = DVec3::new(500_000.0, 6_200_000.0, 10.0);
         let origin = offset + DVec3::new(3.0, -2.0, 1.0);
         let (s, c) = 30f64.to_radians().sin_cos();
@@ -589,7 +505,27 @@ mod tests {
                 })
                 .to_vec(),
             stringer_spacings: vec![3.0],
-            stiffeners: Vec::new(),
+            stiffeners: longitudinals
+                .iter()
+                .enumerate()
+                .map(|(i, &(sx, sz, number))| {
+                    let next = longitudinals.get(i + 1);
+                    let sign = if i % 2 == 0 { 1.0 } else { -1.0 };
+                    StiffenerInfo {
+                        id: format!("stiffener:outer_side_shell:{number}"),
+                        plate: HullSurface::OuterSideShell,
+                        number,
+                        instance: 3000 + number,
+                        position_m: sz + 4.0,
+                        measured_from: Some(HullSurface::Bottom),
+                        spacing_to_next_m: next.map(|n| n.1 - sz),
+                        points: 500,
+                        confidence: Default::default(),
+                        centre: Some((origin + x * sx + y * -5.0 + DVec3::Z * sz).to_array()),
+                        direction: Some((x * sign).to_array()),
+                    }
+                })
+                .collect(),
             deformations: Vec::new(),
             coverage: Default::default(),
             scan_quality: Vec::new(),
@@ -627,6 +563,95 @@ mod tests {
             }
         }
         Scene::new(positions, labels, instances, offset, report).unwrap()
+    }
+
+    /// Looking along `view_dir` from the tank's middle, nothing asked for but the dimensions.
+    fn looking(view_dir: Vec3) -> Showing {
+        Showing {
+            view_dir,
+            eye: Vec3::ZERO,
+            outlines: false,
+            stiffener_spacings: false,
+            hidden_mask: 0,
+        }
+    }
+
+    /// A plate's stiffener spacings: drawn on request, across the stiffeners where their webs'
+    /// middles are on average, in front of the plate; each label names the two stiffeners and
+    /// shows near the eye only; a number skipped spans the gap; hidden with the plate.
+    #[test]
+    fn stiffener_spacings_are_drawn_across_their_plate_on_request() {
+        let s = scene_with(&[
+            (1.0, -2.0, 1),
+            (-2.0, -1.2, 2),
+            (3.0, -0.4, 3),
+            (6.0, 1.2, 5),
+        ]);
+        let stiffener_labels: Vec<&DimensionLabel> = s
+            .dimension_labels()
+            .iter()
+            .filter(|l| l.kind == DimensionKind::Stiffener)
+            .collect();
+        let texts: Vec<&str> = stiffener_labels.iter().map(|l| l.text.as_str()).collect();
+        assert_eq!(texts, ["L1–L2 0.80 m", "L2–L3 0.80 m", "L3–L5 1.60 m"]);
+        assert_eq!(
+            stiffener_labels.iter().map(|l| l.index).collect::<Vec<_>>(),
+            [0, 1, 2]
+        );
+        // 0.7 m in front of the plate (y = -5), at the webs' median x (3.0 after 1.0), half-way.
+        let anchor = |k: usize| s.frame().to_tank(stiffener_labels[k].anchor);
+        assert!(
+            (anchor(0) - Vec3::new(3.0, -4.3, -1.6)).length() < 1e-3,
+            "{}",
+            anchor(0)
+        );
+        assert!(
+            (anchor(2) - Vec3::new(3.0, -4.3, 0.4)).length() < 1e-3,
+            "{}",
+            anchor(2)
+        );
+        // From the side (looking at the plate), near: shown; not asked for, far or hidden: not.
+        let near = Showing {
+            eye: s.frame().to_local(Vec3::new(3.0, 0.0, 0.0)),
+            stiffener_spacings: true,
+            ..looking(s.frame().direction_to_local(-Vec3::Y))
+        };
+        let opacity = |showing: &Showing| {
+            let at = s.label_positions(|_| (0.0, 0.0, true), showing);
+            let labels = s.dimension_labels();
+            (0..labels.len())
+                .filter(|&k| labels[k].kind == DimensionKind::Stiffener)
+                .map(|k| at[3 * k + 2])
+                .collect::<Vec<f32>>()
+        };
+        assert_eq!(opacity(&near), [1.0; 3]);
+        let plain = s.lines(&looking(near.view_dir)).segments.len();
+        // Four ticks and three lines between them.
+        assert_eq!(s.lines(&near).segments.len() - plain, 4 + 3);
+        assert_eq!(
+            opacity(&Showing {
+                stiffener_spacings: false,
+                ..near
+            }),
+            [0.0; 3]
+        );
+        let far = Showing {
+            eye: s.frame().to_local(Vec3::new(3.0, 30.0, 0.0)),
+            ..near
+        };
+        assert_eq!(opacity(&far), [0.0; 3]);
+        let plate_hidden = Showing {
+            hidden_mask: 1 << Class::OuterSideShell.slot(),
+            ..near
+        };
+        assert_eq!(opacity(&plate_hidden), [0.0; 3]);
+        assert_eq!(s.lines(&plate_hidden).segments.len(), plain);
+        // Seen end-on (looking up the plate, along the spacings): faded out.
+        let up = Showing {
+            view_dir: s.frame().z_axis,
+            ..near
+        };
+        assert_eq!(opacity(&up), [0.0; 3]);
     }
 
     #[test]
@@ -689,9 +714,13 @@ mod tests {
         let half = s.dimension_opacity(DimensionKind::Webframe, tilted);
         assert!((half - 0.5).abs() < 0.01, "{half}");
         // End-on lines are not drawn; outlines only when asked for.
-        let top = s.lines(-Vec3::Z, false, 0);
+        let top = s.lines(&looking(-Vec3::Z));
         assert_eq!(top.segments.len(), 3, "two ticks and one Δx line");
-        assert_eq!(s.lines(-Vec3::Z, true, 0).segments.len(), 3 + 4 * 4);
+        let outlines = Showing {
+            outlines: true,
+            ..looking(-Vec3::Z)
+        };
+        assert_eq!(s.lines(&outlines).segments.len(), 3 + 4 * 4);
         // A hidden class's outlines go with its points.
         let hidden = 1 << s.outlines()[0].member.class.slot();
         let shown = s
@@ -699,10 +728,11 @@ mod tests {
             .iter()
             .filter(|o| o.member.class != s.outlines()[0].member.class)
             .count();
-        assert_eq!(
-            s.lines(-Vec3::Z, true, hidden).segments.len(),
-            3 + 4 * shown
-        );
+        let without = Showing {
+            hidden_mask: hidden,
+            ..outlines
+        };
+        assert_eq!(s.lines(&without).segments.len(), 3 + 4 * shown);
     }
 
     /// The labels the page places over the view: seen from above, the Δx label on screen and
@@ -717,7 +747,11 @@ mod tests {
         camera.set_tank_frame(s.frame().origin, s.frame().x_axis, s.frame().y_axis);
         camera.view(View::Top);
         let [eye, target, _] = camera.state();
-        let at = s.label_positions(|p| camera.project(p), (target - eye).normalize());
+        let showing = Showing {
+            eye,
+            ..looking((target - eye).normalize())
+        };
+        let at = s.label_positions(|p| camera.project(p), &showing);
         assert_eq!(at.len(), 6);
         let (x, y, opacity) = (at[0], at[1], at[2]);
         assert!(
@@ -726,7 +760,7 @@ mod tests {
         );
         assert_eq!(opacity, 1.0);
         assert_eq!(at[5], 0.0, "Δz end-on from above");
-        let hidden = s.label_positions(|_| (0.0, 0.0, false), Vec3::X);
+        let hidden = s.label_positions(|_| (0.0, 0.0, false), &looking(Vec3::X));
         assert!(hidden.chunks(3).all(|l| l[2] == 0.0));
     }
 
@@ -760,10 +794,10 @@ mod tests {
         assert_eq!(up, Vec3::Z);
         let m = s.marker().unwrap();
         assert!((m.radius_m - 0.6).abs() < 1e-6);
-        let with = s.lines(Vec3::Y, false, 0).segments.len();
+        let with = s.lines(&looking(Vec3::Y)).segments.len();
         s.set_marker(None);
         assert_eq!(
-            with - s.lines(Vec3::Y, false, 0).segments.len(),
+            with - s.lines(&looking(Vec3::Y)).segments.len(),
             MARKER_SEGMENTS + 1
         );
         // Stringer deck 2 (z = -1): looked at from above, the bow up the screen.
@@ -778,6 +812,80 @@ mod tests {
         assert!(s.focus("webframe", 3, at, 1.0).is_none());
         assert!(s.focus("webframe", 0, at, 1.0).is_none());
         assert!(s.marker().is_none());
+    }
+
+    /// A member isolated: its points alone keep their label, the rest are drawn as none; an id
+    /// naming nothing here changes nothing; every point again on asking.
+    #[test]
+    fn a_member_is_shown_alone() {
+        let mut s = scene();
+        let webframe_2 =
+            |k: usize| s.labels()[k] == Class::Webframe.code() && s.instances()[k] == 2;
+        let theirs: Vec<bool> = (0..s.labels().len()).map(webframe_2).collect();
+        assert!(s.isolate(Some("webframe:2")));
+        assert_eq!(s.isolated(), Some("webframe:2"));
+        for (k, &l) in s.drawn_labels().iter().enumerate() {
+            let expected = if theirs[k] {
+                Class::Webframe.code()
+            } else {
+                ISOLATED_AWAY
+            };
+            assert_eq!(l, expected, "point {k}");
+        }
+        for nothing in [
+            "stringer_deck:3",
+            "hopper",
+            "webframe:x",
+            "stiffener:deck:1",
+        ] {
+            assert!(!s.isolate(Some(nothing)), "{nothing}");
+            assert_eq!(s.isolated(), Some("webframe:2"));
+        }
+        assert!(s.isolate(Some("stringer_deck:1")));
+        let deck_points = s
+            .drawn_labels()
+            .iter()
+            .filter(|&&l| l != ISOLATED_AWAY)
+            .count();
+        assert_eq!(deck_points, 41 * 5);
+        assert!(s.isolate(None));
+        assert_eq!((s.isolated(), s.drawn_labels()), (None, s.labels()));
+    }
+
+    /// A member framed whole: a 10 × 8 m webframe seen square from the tank's middle, its extent
+    /// filling the view; a stringer deck from above; nothing for a member without points.
+    #[test]
+    fn a_member_is_framed_whole() {
+        let mut s = scene();
+        let to_tank = |s: &Scene, p: Vec3| s.frame().to_tank(p);
+        let [eye, target, up] = s.frame_member("webframe:2").unwrap();
+        let (eye, target) = (to_tank(&s, eye), to_tank(&s, target));
+        assert!(
+            (target - Vec3::new(2.5, 0.0, 0.0)).length() < 0.05,
+            "{target}"
+        );
+        // Half its 10 m width over tan(22.5°), and a tenth more.
+        let fit = 1.1 * 5.0 / 22.5f32.to_radians().tan();
+        assert!(
+            (eye - Vec3::new(2.5 - fit, 0.0, 0.0)).length() < 0.3,
+            "{eye} vs {fit}"
+        );
+        assert_eq!(up, s.frame().z_axis);
+        assert!(s.marker().is_none());
+        let [eye, target, up] = s.frame_member("stringer_deck:2").unwrap();
+        let (eye, target) = (to_tank(&s, eye), to_tank(&s, target));
+        assert!(
+            (target - Vec3::new(0.0, -4.0, -1.0)).length() < 0.05,
+            "{target}"
+        );
+        assert!(
+            eye.z > target.z + 10.0 && (eye.x, eye.y) == (target.x, target.y),
+            "{eye}"
+        );
+        assert!((up - s.frame().x_axis).length() < 1e-6);
+        for nothing in ["hopper", "webframe:9", "stiffener:deck:1", "deck"] {
+            assert!(s.frame_member(nothing).is_none(), "{nothing}");
+        }
     }
 
     #[test]
