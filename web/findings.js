@@ -94,6 +94,11 @@ function focus(row, t) {
   else {
     const alone = state.viewer.isolated();
     if (alone && alone !== t.member) isolate('');
+    // The members panel's detail is of the member clicked there; a finding elsewhere ends it.
+    if (state.member && state.member !== t.member) {
+      state.member = null;
+      $('member-detail').hidden = true;
+    }
     ok = state.viewer.focus(t.surface, t.instance || 0, t.centre[0], t.centre[1], t.centre[2], t.radius_m);
   }
   t.then?.();

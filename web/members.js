@@ -4,7 +4,7 @@
 // the camera to it and details its findings and coverage.
 
 import { $, state } from './state.js';
-import { baseName, confidenceCell, download } from './panel.js';
+import { baseName, confidenceCell, download, drawingValues } from './panel.js';
 import { fill, fromDatum } from './findings.js';
 import { renderLabels } from './view.js';
 
@@ -64,8 +64,12 @@ function listOf(title, lines, none) {
   return div;
 }
 
+/// Search words as typed and the text searched alike: lower case, "Fr. 72", "fr72" and "Fr.72"
+/// one word.
+const searchable = (text) => text.toLowerCase().replace(/\bfr\.?\s*(?=[+-]?\d)/g, 'fr');
+
 function matches(m, words) {
-  const text = `${m.name} ${m.id} ${m.frame_number ?? ''}`.toLowerCase();
+  const text = searchable(`${m.name} ${m.id} ${m.frame_number ?? ''}`);
   return words.every((w) => text.includes(w));
 }
 
@@ -73,9 +77,8 @@ const FROM = { bottom: 'above the bottom', inner_side: 'from the inner side', af
 
 /// The drawing's stiffener spacing, if one is given, and the tolerance.
 function stiffenerDrawing() {
-  const drawing = Number($('cad-stiffener').value);
-  const given = $('cad-stiffener').value.trim() !== '' && Number.isFinite(drawing) && drawing > 0;
-  return { drawing: given ? drawing : null, tolerance: Number($('cad-tolerance').value) || 0.01 };
+  const drawn = drawingValues();
+  return { drawing: drawn.stiffener[0] ?? null, tolerance: drawn.tolerance };
 }
 
 /// The deviation from the drawing's spacing between stiffener `i` of `all` and the next on its
@@ -116,7 +119,9 @@ function renderStiffeners(r) {
       const out = devs.filter((d) => Math.abs(d) > tolerance).length;
       dev = { text: `${worst >= 0 ? '+' : ''}${worst.toFixed(3)}${out ? ` (${out} beyond)` : ''}`, cls: out ? 'out' : 'ok' };
     }
-    const from = FROM[first.measured_from] ?? 'from the first found';
+    // The hopper's stiffeners are placed along its slope (the CLI says so too).
+    const from = first.plate === 'hopper' && first.measured_from === 'bottom' ? 'along the slope from the bottom'
+      : FROM[first.measured_from] ?? 'from the first found';
     const doubtful = on.filter((s) => s.confidence.value < 0.5).length;
     return [state.hull.find((h) => h.key === first.plate).name, String(on.length), `${first.number}–${last.number}`,
       `${first.position_m.toFixed(2)}–${last.position_m.toFixed(2)} ${from}`, median, dev, doubtful ? { text: String(doubtful), cls: 'out' } : '0'];
@@ -140,7 +145,7 @@ export function renderMembers() {
     ? 'The members the ESP Code’s close-up survey names for a cargo tank. A web frame ring is measured along the plating it stands on; its deck transverse along the deck, its bottom transverse along the bottom and the hopper. “30 %” means at least 30 % of them seen, as later surveys ask; a webframe the spacing expects and that was not found counts as not seen.'
     : 'This result was made before the close-up survey was assessed.';
 
-  const words = $('member-search').value.toLowerCase().split(/\s+/).filter(Boolean);
+  const words = searchable($('member-search').value).split(/\s+/).filter(Boolean);
   const found = (r.members ?? []).filter((m) => matches(m, words));
   const shown = found.slice(0, MEMBERS_LISTED);
   $('member-count').textContent = `(${found.length === (r.members ?? []).length ? found.length : `${found.length} of ${r.members.length}`})`;

@@ -4,31 +4,100 @@
 import { $, state, store, showError, showNotice } from './state.js';
 import { renderLabels, requestRender } from './view.js';
 
-function numbers(text) {
-  return text.split(/[,;\s]+/).filter(Boolean).map(Number).filter((v) => Number.isFinite(v));
+/// The tolerance where none that can be meant is typed, m.
+const DEFAULT_TOLERANCE_M = 0.01;
+
+const DRAWN = [
+  ['cad-webframe', 'webframe', 'Webframe spacing'], ['cad-stringers', 'stringers', 'Stringer spacings'],
+  ['cad-stiffener', 'stiffener', 'Stiffener spacing'], ['cad-tolerance', 'tolerance', 'Tolerance'],
+];
+
+/// The drawing values as typed, read as people write them (a decimal comma, a unit, millimetres
+/// without one) by the page module: {webframe, stringers, stiffener: [m], tolerance: m, read:
+/// [{name, said} | {name, error}]}. An input that cannot be meant is marked and compares nothing.
+export function drawingValues() {
+  const out = { read: [] };
+  for (const [id, kind, name] of DRAWN) {
+    const input = $(id);
+    let values = [];
+    try {
+      const r = JSON.parse(state.page.read_drawing_value(kind, input.value));
+      if (r) {
+        values = r.values_m;
+        out.read.push({ name, said: r.said });
+      }
+      input.classList.remove('invalid');
+    } catch (e) {
+      input.classList.add('invalid');
+      out.read.push({ name, error: e.message || String(e) });
+    }
+    out[kind] = values;
+  }
+  out.tolerance = out.tolerance[0] ?? DEFAULT_TOLERANCE_M;
+  return out;
 }
 
-/// The drawing value for spacing i: one value applies to all, a list gives one per spacing.
-function cadValue(list, i) {
-  if (!list.length) return null;
-  return list.length === 1 ? list[0] : list[i] ?? null;
+/// Where the drawing's list of spacings and the members found differ in number: which member the
+/// drawing has and the scan does not, or the other way round, by its place from the datum.
+function countNote(kind, r, list) {
+  const found = kind === 'webframe' ? r.webframes : r.stringer_decks;
+  if (list.length <= 1 || list.length === found.length - 1 || !found.length) return null;
+  const name = kind === 'webframe' ? 'webframe' : 'stringer deck';
+  const member = (id) => (r.members ?? []).find((m) => m.id === id);
+  let pos;
+  let ends = [undefined, undefined];
+  let where;
+  if (kind === 'webframe') {
+    const datum = found.every((w) => w.x_from_aft_m != null);
+    pos = found.map((w) => (datum ? w.x_from_aft_m : w.x));
+    const fore = member('fore_bulkhead')?.x_from_aft_m;
+    if (datum && fore != null) ends = [0, fore];
+    where = (p) => (datum ? `${p.toFixed(2)} m from the aft bulkhead` : `at x ${p.toFixed(2)} m`);
+  } else {
+    // Listed top first: increasing downward.
+    const datum = found.every((d) => d.z_from_bottom_m != null);
+    pos = found.map((d) => -(datum ? d.z_from_bottom_m : d.z));
+    const deck = member('deck')?.z_from_bottom_m;
+    if (datum && deck != null) ends = [-deck, 0];
+    where = (p) => (datum ? `${(-p).toFixed(2)} m above the bottom` : `at z ${(-p).toFixed(2)} m`);
+  }
+  // Each way the drawing lays on the members, where the scan cannot tell which.
+  const ways = JSON.parse(state.page.drawing_count_mismatch(new Float64Array(pos), new Float64Array(list), ends[0], ends[1]));
+  const said = ways.map((m) => [...m.not_found.map((p) => `a ${name} the drawing places ${where(p)} was not found`),
+    ...m.not_drawn.map((i) => `${name} ${i + 1} (${where(pos[i])}) is not on the drawing`)].join('; '));
+  return `The drawing gives ${list.length} ${name} spacings, the scan ${found.length - 1}${said.length ? `: ${said.join(', or ')}` : ''}. `
+    + 'They are not compared until the counts agree.';
 }
 
 /// Every webframe and stringer deck of the report with its spacing to the one before, the drawing
 /// value and the deviation from it (null where there is none), and whether that is out of
-/// tolerance: the one place the tables, the CSV and the view's labels take them from.
+/// tolerance: the one place the tables, the CSV and the view's labels take them from. One value
+/// applies to every spacing, a list gives one per spacing (none where its count differs).
 function spacingRows(report) {
-  const tolerance = Number($('cad-tolerance').value) || 0.01;
+  const drawn = drawingValues();
+  const tolerance = drawn.tolerance;
+  const cadValue = (list, n, i) => (list.length === 1 ? list[0] : list.length === n ? list[i] : null);
   const rows = (kind, items, key, spacings, cad) => items.map((it, i) => {
     const spacing = i ? spacings[i - 1] : null;
-    const drawing = i ? cadValue(cad, i - 1) : null;
+    const drawing = i ? cadValue(cad, spacings.length, i - 1) : null;
     const deviation = spacing != null && drawing != null ? spacing - drawing : null;
     return { kind, index: i, position: it[key], spacing, drawing, deviation, out: deviation != null && Math.abs(deviation) > tolerance, inliers: it.inliers, confidence: it.confidence };
   });
   return {
-    webframe: rows('webframe', report.webframes, 'x', report.webframe_spacings, numbers($('cad-webframe').value)),
-    stringer: rows('stringer', report.stringer_decks, 'z', report.stringer_spacings, numbers($('cad-stringers').value)),
+    webframe: rows('webframe', report.webframes, 'x', report.webframe_spacings, drawn.webframe),
+    stringer: rows('stringer', report.stringer_decks, 'z', report.stringer_spacings, drawn.stringers),
+    notes: [countNote('webframe', report, drawn.webframe), countNote('stringer', report, drawn.stringers)].filter(Boolean),
+    read: drawn.read,
   };
+}
+
+/// What was read of the drawing values, what cannot be meant, and counts that differ.
+function renderDrawingRead(rows) {
+  const lines = [
+    ...rows.read.map((r) => (r.error ? { text: `${r.name}: ${r.error}`, bad: true } : { text: `${r.name}: ${r.said}` })),
+    ...rows.notes.map((text) => ({ text, bad: true })),
+  ];
+  $('cad-read').replaceChildren(...lines.map((l) => Object.assign(document.createElement('li'), { textContent: l.text, className: l.bad ? 'bad' : '' })));
 }
 
 export function renderPanel() {
@@ -47,6 +116,7 @@ export function renderPanel() {
   $('side-note').textContent = `Segmented as a ${r.input.side} tank. The side decides which long wall is the outer side shell and where the hopper is, and so which end is fore: a wrong side swaps fore and aft, and the two sides.`;
 
   const rows = spacingRows(r);
+  renderDrawingRead(rows);
   const frames = { webframe: r.webframes.map((w) => w.frame_number), stringer: [] };
   const tableRow = (row) => [
     frames[row.kind][row.index] ? `${row.index + 1} · ${frames[row.kind][row.index]}` : String(row.index + 1),

@@ -53,8 +53,8 @@ test('the demo tank is segmented on threads in a cross-origin isolated page, spa
   stringers.forEach((s, i) => assert.ok(Math.abs(s - truth.stringer_spacings[i]) <= 0.03, `Δz${i + 1} ${s} vs ${truth.stringer_spacings[i]}`));
   // The dimension labels in the view carry the same numbers.
   const dims = await page.$$eval('#labels .dim', (ds) => ds.map((d) => d.textContent));
-  assert.deepEqual(dims.filter((d) => d.startsWith('Δx')), webframes.map((s, i) => `Δx${i + 1} ${s.toFixed(2)} m`));
-  assert.deepEqual(dims.filter((d) => d.startsWith('Δz')), stringers.map((s, i) => `Δz${i + 1} ${s.toFixed(2)} m`));
+  assert.deepEqual(dims.filter((d) => d.startsWith('Δx')), webframes.map((s, i) => `Δx${i + 1} ${s.toFixed(3)} m`));
+  assert.deepEqual(dims.filter((d) => d.startsWith('Δz')), stringers.map((s, i) => `Δz${i + 1} ${s.toFixed(3)} m`));
   assert.deepEqual(errors, []);
   const foreign = app.requests.filter((u) => !u.startsWith(server.url) && !u.startsWith('blob:') && !u.startsWith('data:'));
   assert.deepEqual(foreign, [], 'no request leaves the page’s own origin');
@@ -268,6 +268,39 @@ test('drawing values flag deviations in the tables and the view; report.json, cu
   await page.fill('#cad-tolerance', '0.1');
   assert.equal(await page.$$eval('#labels .dim.webframe.out', (ds) => ds.length), 0, 'within a 0.1 m tolerance');
   await page.fill('#cad-tolerance', '0.01');
+  // Read as people write them, and said as read: a decimal comma, millimetres without a unit.
+  const read = () => page.$$eval('#cad-read li', (lis) => lis.map((li) => [li.textContent, li.className]));
+  const outLabels = () => page.$$eval('#labels .dim.webframe.out', (ds) => ds.length);
+  for (const [typed, said] of [['4,80', '4.800 m'], ['4800', '4.800 m (read as millimetres)'], ['4800 mm', '4.800 m']]) {
+    await page.fill('#cad-webframe', typed);
+    assert.ok((await read()).some(([t, cls]) => t === `Webframe spacing: ${said}` && cls === ''), `${typed}: ${JSON.stringify(await read())}`);
+    assert.equal(await outLabels(), 4, typed);
+  }
+  // What cannot be meant is refused, said, and compares nothing; a 5 m tolerance too (5 alone
+  // is 5 mm).
+  await page.fill('#cad-webframe', '48.5');
+  assert.equal(await page.getAttribute('#cad-webframe', 'class'), 'invalid');
+  assert.ok((await read()).some(([t, cls]) => /^Webframe spacing: 48\.5 is no webframe spacing in metres/.test(t) && cls === 'bad'), JSON.stringify(await read()));
+  assert.equal(await outLabels(), 0);
+  await page.fill('#cad-webframe', '4.80');
+  await page.fill('#cad-tolerance', '5');
+  assert.ok((await read()).some(([t]) => t === 'Tolerance: 0.005 m (read as millimetres)'));
+  await page.fill('#cad-tolerance', '5 m');
+  assert.ok((await read()).some(([t, cls]) => /^Tolerance: a tolerance of 5\.000 m is not one/.test(t) && cls === 'bad'));
+  await page.fill('#cad-tolerance', '0.01');
+  // A list one short: the webframe the drawing does not have is named by its place, and nothing
+  // is compared. A webframe missing from the middle of the scan is the drawing's own, placed
+  // (the unit test has it).
+  const { webframes } = await page.evaluate(() => window.tankseg.result.report);
+  await page.fill('#cad-webframe', '4.85, 4.85, 4.85');
+  const note = (await read()).find(([t]) => t.startsWith('The drawing gives'));
+  // Its spacings uniform, either end's webframe may be the one: both are said.
+  const [text, cls] = note;
+  assert.equal(cls, 'bad');
+  assert.match(text, /^The drawing gives 3 webframe spacings, the scan 4: .+, or .+\. They are not compared until the counts agree\.$/);
+  for (const k of [0, 4]) assert.ok(text.includes(`webframe ${k + 1} (${webframes[k].x_from_aft_m.toFixed(2)} m from the aft bulkhead) is not on the drawing`), text);
+  assert.equal(await outLabels(), 0);
+  await page.fill('#cad-webframe', '4.80');
   // The report.json download is the report the page shows.
   const download = page.waitForEvent('download');
   await page.click('#save-report', { force: true });
@@ -341,6 +374,10 @@ test('the members panel lists every member, answers the close-up survey, finds a
   await page.fill('#member-search', 'Fr. 72');
   const fr72 = await tableRows(page, 'member-table');
   assert.deepEqual(fr72.map((r) => [r[0], r[2]]), [['webframe 3', 'Fr. 72']]);
+  for (const typed of ['Fr.72', 'fr72']) {
+    await page.fill('#member-search', typed);
+    assert.deepEqual(await tableRows(page, 'member-table'), fr72, typed);
+  }
   const ring = (await page.evaluate(() => window.tankseg.result.report)).members.find((m) => m.id === 'webframe:3');
   assert.equal(fr72[0][3], `${(ring.seen_fraction * 100).toFixed(0)} %`);
   // A click shows the ring alone (no other class's colour drawn), says so, and details it.
@@ -353,6 +390,8 @@ test('the members panel lists every member, answers the close-up survey, finds a
   const alone = await colourCounts(page, colours);
   assert.ok(alone[0] > 200, `the ring is drawn: ${alone}`);
   assert.deepEqual(alone.slice(1), [0, 0, 0], 'nothing else is');
+  const dimensionsShown = () => page.$$eval('#labels .dim', (ds) => ds.filter((d) => !d.hidden && Number(d.style.opacity) > 0).map((d) => d.textContent.slice(0, 2)));
+  assert.ok((await dimensionsShown()).every((d) => d === 'Δx'), 'only its own dimensions: the webframes’ Δx');
   await page.screenshot({ path: join(ARTIFACTS, 'app-member-alone.png') });
   const detail = await page.$$eval('#member-detail li', (lis) => lis.map((li) => li.textContent));
   assert.equal(await page.textContent('#member-detail h3'), 'webframe 3 (webframe:3)');
@@ -362,9 +401,10 @@ test('the members panel lists every member, answers the close-up survey, finds a
   }
   assert.equal(detail.filter((l) => l.startsWith('Along the ')).length, ring.parts.length);
   // A finding on another member shows everything again; so does Show all.
-  await page.click(`${deformationRow(0)}`);
+  await page.click(deformationRow(report.deformations.findIndex((d) => d.member !== 'webframe:3')));
   assert.equal(await page.evaluate(() => window.tankseg.isolated), null);
   assert.equal(await page.isVisible('#isolated'), false);
+  assert.equal(await page.isVisible('#member-detail'), false, 'the detail went with it');
   await page.click('#member-table tbody tr');
   await page.click('#show-all');
   assert.equal(await page.evaluate(() => window.tankseg.isolated), null);
@@ -412,7 +452,7 @@ test('the members panel lists every member, answers the close-up survey, finds a
     ? `L${a.number}–L${b.number}` : `${a.number}–${b.number}`);
   assert.deepEqual(labels.map((l) => l.text), spacings.map((s) => {
     const next = report.stiffeners[report.stiffeners.indexOf(s) + 1];
-    return `${label(s, next)} ${s.spacing_to_next_m.toFixed(2)} m`;
+    return `${label(s, next)} ${s.spacing_to_next_m.toFixed(3)} m`;
   }));
   assert.ok(labels.every((l) => !l.shown), 'not drawn unless asked for');
   const cyan = '#78e6ff';

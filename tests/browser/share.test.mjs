@@ -104,7 +104,7 @@ test('a bundle of the demo tank opens read-only in a fresh page with the same nu
   assert.match(await fresh.textContent('#source'), /300,000 shown/);
   // The viewer derives the overlays from the bundle's own cloud and report: dimensions and outlines.
   const dims = await fresh.$$eval('#labels .dim', (ds) => ds.map((d) => d.textContent));
-  assert.deepEqual(dims.filter((d) => d.startsWith('Δx')), webframes.map((s, i) => `Δx${i + 1} ${s.toFixed(2)} m`));
+  assert.deepEqual(dims.filter((d) => d.startsWith('Δx')), webframes.map((s, i) => `Δx${i + 1} ${s.toFixed(3)} m`));
   assert.equal(await fresh.isDisabled('#outlines'), false, 'plate outlines to draw');
   // The findings as the sender graded them, and the deviation map to colour by.
   assert.deepEqual(await tableRows(fresh, 'deformation-table'), findings);

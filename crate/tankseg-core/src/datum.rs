@@ -21,7 +21,8 @@ pub struct Datum {
 
 /// Millimetres are what a drawing gives.
 pub fn round_mm(v: f32) -> f64 {
-    (v as f64 * 1000.0).round() / 1000.0
+    // + 0.0: a value rounded to zero from below is 0, not -0 ("-0.0" in the JSON).
+    (v as f64 * 1000.0).round() / 1000.0 + 0.0
 }
 
 impl Datum {

@@ -10,6 +10,7 @@ pub mod confidence;
 pub mod config;
 pub mod datum;
 pub mod dbscan;
+pub mod drawing;
 pub mod error;
 pub mod footprint;
 pub mod geometry;

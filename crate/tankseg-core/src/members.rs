@@ -322,7 +322,7 @@ const NOT_KNOWN: &str = "not known";
 /// datum position, frame, seen share (%), holes, deformations, confidence and its doubts.
 pub fn csv(report: &Report) -> String {
     let cell = |v: &str| format!("\"{}\"", v.replace('"', "\"\""));
-    let metres = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:.3}"));
+    let metres = |v: Option<f64>| v.map_or(String::new(), |v| format!("{:.3}", v + 0.0));
     let mut out = String::new();
     let mut line = |cells: Vec<String>| {
         out.push_str(&cells.iter().map(|c| cell(c)).collect::<Vec<_>>().join(","));

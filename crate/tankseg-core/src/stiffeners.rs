@@ -83,6 +83,12 @@ pub fn short_label(plate: HullSurface, along: Vec3, number: u16) -> String {
     }
 }
 
+/// The plate a stiffener's labels' instance is on (see `instance`).
+pub fn plate_of_instance(instance: u16) -> Option<HullSurface> {
+    let code = u8::try_from(instance / 1000).ok()?;
+    crate::Class::from_code(code)?.hull_surface()
+}
+
 pub(crate) fn instance(plate: HullSurface, number: u16) -> u16 {
     1000 * plate.class().code() as u16 + number.min(999)
 }

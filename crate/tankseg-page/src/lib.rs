@@ -84,6 +84,44 @@ pub fn spacing_symbols() -> String {
     serde_json::Value::Object(symbols).to_string()
 }
 
+/// A drawing value as typed (`kind`: `webframe`, `stringers`, `stiffener` or `tolerance`), read
+/// as people write it (`tankseg_core::drawing::read`), JSON: `{"values_m": [..], "said": ".."}`,
+/// or `null` where empty; an error says what cannot be meant.
+#[wasm_bindgen]
+pub fn read_drawing_value(kind: &str, text: &str) -> Result<String, JsError> {
+    use tankseg_core::drawing::{read, DrawingValue};
+    let kind = match kind {
+        "webframe" => DrawingValue::WebframeSpacing,
+        "stringers" => DrawingValue::StringerSpacings,
+        "stiffener" => DrawingValue::StiffenerSpacing,
+        "tolerance" => DrawingValue::Tolerance,
+        other => return Err(JsError::new(&format!("no drawing value {other}"))),
+    };
+    let read = read(kind, text).map_err(|e| JsError::new(&e))?;
+    let json = read.map(|u| serde_json::json!({"values_m": u.values_m, "said": u.said}));
+    Ok(serde_json::Value::from(json).to_string())
+}
+
+/// Where the drawing's spacings and the members found (`positions`, increasing, as the list
+/// orders them) disagree in number (`tankseg_core::drawing::count_mismatch`; `lo`, `hi`: the
+/// tank's ends on that axis where known), JSON: the ways the scan cannot tell apart, `[{"not_found":
+/// [positions], "not_drawn": [indices]}]`, best first; `[]` where they agree.
+#[wasm_bindgen]
+pub fn drawing_count_mismatch(
+    positions: Vec<f64>,
+    spacings: Vec<f64>,
+    lo: Option<f64>,
+    hi: Option<f64>,
+) -> String {
+    let within = lo.zip(hi);
+    let ways = tankseg_core::drawing::count_mismatch(&positions, &spacings, within);
+    let json: Vec<serde_json::Value> = ways
+        .into_iter()
+        .map(|m| serde_json::json!({"not_found": m.not_found, "not_drawn": m.not_drawn}))
+        .collect();
+    serde_json::Value::from(json).to_string()
+}
+
 /// The rule a deformation is found by, with the defaults the page runs on (`detection_sigmas`,
 /// `min_detection_m` of the config's findings), JSON: the findings' note says it.
 #[wasm_bindgen]

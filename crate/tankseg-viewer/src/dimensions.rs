@@ -6,6 +6,7 @@
 use crate::scene::Lines;
 use glam::{DVec3, Vec3};
 use tankseg_core::geometry::Plane;
+use tankseg_core::member::Member;
 use tankseg_core::outline::Outline;
 use tankseg_core::report::StiffenerInfo;
 use tankseg_core::{stiffeners, Class, HullSurface, Report, TankFrame};
@@ -152,21 +153,40 @@ impl Spacings {
             .map_or(0.0, |d| side_on(d.along, view_dir))
     }
 
-    fn shown(&self, set: &Dimensions, showing: &Showing) -> bool {
+    /// Whether a set shows: the stiffeners' when asked for and their plate and the stiffeners
+    /// are; with a member shown `alone`, only its own (a webframe's Δx, a stringer deck's Δz, a
+    /// plate's or its stiffener's plate's stiffener spacings).
+    fn shown(&self, set: &Dimensions, showing: &Showing, alone: Option<Member>) -> bool {
         let hidden = |c: Class| (showing.hidden_mask >> c.slot()) & 1 == 1;
-        match set.plate {
+        let asked = match set.plate {
             Some(plate) => {
                 showing.stiffener_spacings && !hidden(plate.class()) && !hidden(Class::Stiffener)
             }
             None => true,
-        }
+        };
+        let Some(alone) = alone else { return asked };
+        let its = match (set.kind, alone.class) {
+            (DimensionKind::Webframe, Class::Webframe) => true,
+            (DimensionKind::Stringer, Class::StringerDeck) => true,
+            (DimensionKind::Stiffener, Class::Stiffener) => set
+                .plate
+                .is_some_and(|p| stiffeners::plate_of_instance(alone.instance) == Some(p)),
+            (DimensionKind::Stiffener, c) => set.plate.is_some_and(|p| p.class() == c),
+            _ => false,
+        };
+        asked && its
     }
 
     /// How much a label shows (before whether it is in view): as its set, and a stiffener
     /// spacing's only near the eye.
-    pub fn label_opacity(&self, label: &DimensionLabel, showing: &Showing) -> f32 {
+    pub fn label_opacity(
+        &self,
+        label: &DimensionLabel,
+        showing: &Showing,
+        alone: Option<Member>,
+    ) -> f32 {
         let set = &self.sets[label.set];
-        if !self.shown(set, showing) {
+        if !self.shown(set, showing, alone) {
             return 0.0;
         }
         let near = match set.kind {
@@ -181,8 +201,8 @@ impl Spacings {
     }
 
     /// The lines shown, each in its kind's colour faded as its set.
-    pub fn draw(&self, showing: &Showing, out: &mut Lines) {
-        for set in self.sets.iter().filter(|s| self.shown(s, showing)) {
+    pub fn draw(&self, showing: &Showing, alone: Option<Member>, out: &mut Lines) {
+        for set in self.sets.iter().filter(|s| self.shown(s, showing, alone)) {
             let alpha = side_on(set.along, showing.view_dir);
             if alpha > 0.0 {
                 for &line in &set.lines {
@@ -221,7 +241,7 @@ impl Spacings {
         let z_dim = z_deck - 1.0;
         let xs: Vec<f32> = wf.iter().map(|w| w.x as f32).collect();
         let symbol = |kind: DimensionKind| {
-            move |i: usize, s: f64| format!("{}{} {s:.2} m", kind.symbol(), i + 1)
+            move |i: usize, s: f64| format!("{}{} {s:.3} m", kind.symbol(), i + 1)
         };
         self.chain(
             DimensionKind::Webframe,
@@ -264,7 +284,7 @@ impl Spacings {
 
     /// A plate's stiffener spacings: a chain across its stiffeners where their traced webs are on
     /// average along their run, `STIFFENER_OFF_PLATE_M` in front of the plate, each spacing's
-    /// label naming the two ("L3–L4 0.80 m"). Reports written before stiffeners had a place have
+    /// label naming the two ("L3–L4 0.800 m": to the millimetre, as the drawing is checked). Reports written before stiffeners had a place have
     /// none.
     fn stiffeners(
         &mut self,
@@ -334,7 +354,7 @@ impl Spacings {
             Some(plate),
             (&positions, &spacings),
             (|t, tick| base + across * t + run * tick, STIFFENER_TICK_M),
-            |i, s| format!("{}–{} {s:.2} m", name(on[i]), name(on[i + 1])),
+            |i, s| format!("{}–{} {s:.3} m", name(on[i]), name(on[i + 1])),
         );
         // Labels index the report's stiffeners.
         for l in self

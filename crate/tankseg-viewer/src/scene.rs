@@ -59,9 +59,9 @@ pub struct Scene {
     outlines: Vec<Outline>,
     spacings: Spacings,
     marker: Option<Marker>,
-    /// The member shown alone, and the labels drawn then (every other point
-    /// [`ISOLATED_AWAY`]).
-    isolated: Option<(String, Vec<u8>)>,
+    /// The member shown alone (its id and member), and the labels drawn then (every other
+    /// point [`ISOLATED_AWAY`]).
+    isolated: Option<(String, Member, Vec<u8>)>,
 }
 
 /// The label code the view draws no point with: every point but the isolated member's, while one
@@ -127,7 +127,7 @@ impl Scene {
     /// The labels the view draws with: the points', or while a member is isolated, its points'
     /// and [`ISOLATED_AWAY`] for the others.
     pub fn drawn_labels(&self) -> &[u8] {
-        self.isolated.as_ref().map_or(&self.labels, |(_, l)| l)
+        self.isolated.as_ref().map_or(&self.labels, |(.., l)| l)
     }
 
     /// Whether point `k` is the member's (a hull surface's: any point of its class).
@@ -156,7 +156,7 @@ impl Scene {
                 false => ISOLATED_AWAY,
             })
             .collect();
-        self.isolated = Some((id.to_string(), drawn));
+        self.isolated = Some((id.to_string(), member, drawn));
         true
     }
 
@@ -201,7 +201,11 @@ impl Scene {
 
     /// The id of the member shown alone, if one is.
     pub fn isolated(&self) -> Option<&str> {
-        self.isolated.as_ref().map(|(id, _)| id.as_str())
+        self.isolated.as_ref().map(|(id, ..)| id.as_str())
+    }
+
+    fn alone(&self) -> Option<Member> {
+        self.isolated.as_ref().map(|&(_, m, _)| m)
     }
 
     pub fn instances(&self) -> &[u16] {
@@ -337,7 +341,7 @@ impl Scene {
             .flat_map(|l| {
                 let (x, y, visible) = project(l.anchor);
                 let opacity = if visible {
-                    self.spacings.label_opacity(l, showing)
+                    self.spacings.label_opacity(l, showing, self.alone())
                 } else {
                     0.0
                 };
@@ -375,7 +379,7 @@ impl Scene {
     /// class colour.
     pub fn lines(&self, showing: &Showing) -> Lines {
         let mut out = Lines::default();
-        self.spacings.draw(showing, &mut out);
+        self.spacings.draw(showing, self.alone(), &mut out);
         if let Some(m) = self.marker {
             // A ring a little off the plate on the camera's side, so the plate does not hide it.
             let (a, b) = m.normal.any_orthonormal_pair();
@@ -562,6 +566,21 @@ mod tests {
                 }
             }
         }
+        // With longitudinals, the side shell they stand on and their webs.
+        if !longitudinals.is_empty() {
+            for i in 0..=40 {
+                for j in 0..=16 {
+                    let t = Vec3::new(-10.0 + i as f32 * 0.5, -5.0, -4.0 + j as f32 * 0.5);
+                    push(t, Class::OuterSideShell, 0);
+                }
+            }
+        }
+        for &(_, sz, number) in longitudinals {
+            for i in 0..=40 {
+                let t = Vec3::new(-10.0 + i as f32 * 0.5, -4.8, sz as f32);
+                push(t, Class::Stiffener, 3000 + number);
+            }
+        }
         Scene::new(positions, labels, instances, offset, report).unwrap()
     }
 
@@ -593,7 +612,7 @@ mod tests {
             .filter(|l| l.kind == DimensionKind::Stiffener)
             .collect();
         let texts: Vec<&str> = stiffener_labels.iter().map(|l| l.text.as_str()).collect();
-        assert_eq!(texts, ["L1–L2 0.80 m", "L2–L3 0.80 m", "L3–L5 1.60 m"]);
+        assert_eq!(texts, ["L1–L2 0.800 m", "L2–L3 0.800 m", "L3–L5 1.600 m"]);
         assert_eq!(
             stiffener_labels.iter().map(|l| l.index).collect::<Vec<_>>(),
             [0, 1, 2]
@@ -652,6 +671,35 @@ mod tests {
             ..near
         };
         assert_eq!(opacity(&up), [0.0; 3]);
+        // Shown alone, a member keeps only its own dimensions: its plate's stiffener spacings.
+        let mut s = s;
+        let count = |s: &Scene, kind: DimensionKind| {
+            let at = s.label_positions(|_| (0.0, 0.0, true), &near);
+            let labels = s.dimension_labels();
+            (0..labels.len())
+                .filter(|&k| labels[k].kind == kind && at[3 * k + 2] > 0.0)
+                .count()
+        };
+        assert_eq!(count(&s, DimensionKind::Stringer), 1);
+        for (alone, stiffener, stringer) in [
+            ("outer_side_shell", 3, 0),
+            ("stiffener:outer_side_shell:2", 3, 0),
+            ("stringer_deck:1", 0, 1),
+        ] {
+            s.isolate(Some(alone));
+            assert_eq!(s.isolated(), Some(alone), "{alone}");
+            let counts = (
+                count(&s, DimensionKind::Stiffener),
+                count(&s, DimensionKind::Stringer),
+            );
+            assert_eq!(counts, (stiffener, stringer), "{alone}");
+        }
+        s.isolate(Some("webframe:1"));
+        assert_eq!(
+            s.lines(&near).segments.len(),
+            3,
+            "two ticks and the Δx line"
+        );
     }
 
     #[test]
@@ -663,7 +711,7 @@ mod tests {
             .iter()
             .map(|l| l.text.as_str())
             .collect();
-        assert_eq!(texts, ["Δx1 5.00 m", "Δz1 3.00 m"]);
+        assert_eq!(texts, ["Δx1 5.000 m", "Δz1 3.000 m"]);
         // Δx half-way between the webframes, 1 m under the deck, over the centre line.
         let dx = to_tank(s.dimension_labels()[0].anchor);
         assert!((dx - Vec3::new(0.0, 0.0, 3.0)).length() < 1e-3, "{dx}");
