@@ -6,7 +6,7 @@
 
 use glam::DVec3;
 use tankseg_core::report::DeformationInfo;
-use tankseg_core::{Config, Side};
+use tankseg_core::{Config, HullSurface, Side};
 use tankseg_synth::perturb::random_layout;
 use tankseg_synth::{Dent, Drift, ScanParams, TankLayout, Truth};
 use tankseg_tests::{run, run_with, Case, OFFSET};
@@ -1028,12 +1028,21 @@ fn every_member_is_listed_with_what_was_seen_and_the_close_up_survey_counts_them
         let f = member(&format!("webframe:{k}")).seen_fraction.unwrap();
         assert!(f > 0.95, "webframe {k}: {f} seen");
     }
-    // The close-up survey: every ring seen (95 % of the third), one deck transverse partly.
+    // The close-up survey: the third ring, 95 % seen as a whole, is not seen whole for its deck
+    // part (its deck transverse partly seen), which is said; the other rings are.
     let survey = r.close_up_survey.as_ref().expect("the close-up survey");
     assert_eq!(survey.seen_share, 0.9);
     let kind = |k: &str| survey.kinds.iter().find(|x| x.kind == k).unwrap();
     let said = |k: &str| (kind(k).seen, kind(k).of, kind(k).covers.as_str());
-    assert_eq!(said("web_frame_ring"), (5, 5, "all"));
+    assert_eq!(said("web_frame_ring"), (4, 5, "30 %"));
+    let third = &kind("web_frame_ring").members[2];
+    assert_eq!(third.status, "partly_seen");
+    let short = third
+        .least_seen_part
+        .as_ref()
+        .expect("the part short of seen");
+    assert_eq!(short.along, HullSurface::Deck);
+    assert!(short.seen_fraction < 0.9, "{short:?}");
     assert_eq!(said("deck_transverse"), (4, 5, "30 %"));
     assert_eq!(said("bottom_transverse"), (5, 5, "all"));
     assert_eq!(said("transverse_bulkhead"), (2, 2, "all"));
@@ -1094,6 +1103,11 @@ fn a_ring_unseen_in_part_is_found_and_one_unseen_at_an_end_is_expected() {
             "{unseen:?}"
         );
         assert_eq!(deck.seen, 4);
+        // Its ring is not seen whole either, however much of the rest was: the deck part says why.
+        let ring = &r.close_up_survey.as_ref().unwrap().kinds[0].members[k];
+        let least = ring.least_seen_part.as_ref();
+        assert_eq!(ring.status, "partly_seen", "{ring:?}");
+        assert_eq!(least.map(|p| p.along), Some(HullSurface::Deck), "{ring:?}");
     }
     for (end, x) in [("aft", -9.7f32), ("fore", 9.7)] {
         let p = ScanParams {

@@ -48,6 +48,8 @@ async function main() {
   bindPanel();
   bindShare();
   renderLegend();
+  $('help-version').textContent = page.version();
+  $('help-open').onclick = () => $('help').showModal();
   // For tests and scripting: the page's own state, read-only.
   window.tankseg = {
     classes: state.classes,

@@ -2,7 +2,7 @@
 // scan), progress, Cancel, and crashes (a panic or running out of memory restarts it).
 
 import { $, state, setStatus, showError, showNotice, showProgress } from './state.js';
-import { onResult } from './results.js';
+import { onResult, showSource } from './results.js';
 
 /// The demo tank: the generator's default layout, scanned with this many points (seed 1).
 
@@ -36,6 +36,7 @@ function restartWorker() {
 
 function restartAfterCrash(message) {
   showError(`${message}. The worker was restarted; the previous result is kept.`);
+  showSource();
   restartWorker();
   setStatus('idle');
 }
@@ -65,6 +66,8 @@ function onWorkerMessage(m) {
       state.job = null;
       setStatus('idle');
       showError(m.message);
+      // The header names what is shown, not the scan refused.
+      showSource();
       break;
     case 'crash':
       restartAfterCrash(m.message);
@@ -115,6 +118,7 @@ export function cancel() {
   if (!state.job) return;
   restartWorker();
   setStatus('idle');
+  showSource();
   showNotice('Cancelled. The previous result is still shown.');
 }
 

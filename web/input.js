@@ -1,7 +1,7 @@
 // Files into the page: the file picker and drag and drop. A bundle opens read-only; a scan is read
 // and segmented at once.
 
-import { $, state, store, showError } from './state.js';
+import { $, state, store, showError, showNotice } from './state.js';
 import { cancel, runDemo, runFile } from './compute.js';
 import { isBundle, openBundle } from './share.js';
 
@@ -60,7 +60,14 @@ export function bindInput() {
   });
   const side = $('side');
   side.value = store.get('side', 'starboard');
-  side.onchange = () => store.set('side', side.value);
+  side.onchange = () => {
+    store.set('side', side.value);
+    // The result shown keeps its side until it is run again: say so, and how.
+    const shown = state.result && !state.readOnly ? state.result.report.input.side : null;
+    showNotice(shown && shown !== side.value
+      ? `The result shown was segmented as a ${shown} tank. Run segments it again as a ${side.value} tank (fore and aft, and the two sides, change places).`
+      : '');
+  };
   $('run').onclick = () => (state.pendingFile ? runFile(state.pendingFile) : runDemo());
   $('cancel').onclick = cancel;
   $('error-close').onclick = () => { $('error').hidden = true; };

@@ -4,7 +4,7 @@
 // the camera to it and details its findings and coverage.
 
 import { $, state } from './state.js';
-import { baseName, confidenceCell, download, drawingValues } from './panel.js';
+import { baseName, confidenceCell, download, drawingValues, signed } from './panel.js';
 import { fill, fromDatum } from './findings.js';
 import { renderLabels } from './view.js';
 
@@ -117,7 +117,7 @@ function renderStiffeners(r) {
       const devs = on.slice(0, -1).map((_, i) => stiffenerDeviation(all, from + i, drawing)).filter((d) => d != null);
       const worst = devs.reduce((w, d) => (Math.abs(d) > Math.abs(w) ? d : w), 0);
       const out = devs.filter((d) => Math.abs(d) > tolerance).length;
-      dev = { text: `${worst >= 0 ? '+' : ''}${worst.toFixed(3)}${out ? ` (${out} beyond)` : ''}`, cls: out ? 'out' : 'ok' };
+      dev = { text: `${signed(worst)}${out ? ` (${out} beyond)` : ''}`, cls: out ? 'out' : 'ok' };
     }
     // The hopper's stiffeners are placed along its slope (the CLI says so too).
     const from = first.plate === 'hopper' && first.measured_from === 'bottom' ? 'along the slope from the bottom'
@@ -138,7 +138,8 @@ export function renderMembers() {
   $('closeup-count').textContent = survey ? `(seen from ${(survey.seen_share * 100).toFixed(0)} %)` : '';
   fill($('closeup-table'), survey ? survey.kinds : [], (k) => {
     const short = k.members.filter((m) => m.status !== 'seen')
-      .map((m) => `${m.frame_number ? `${m.name} (${m.frame_number})` : m.name}: ${percent(m.seen_fraction)} ${STATUS[m.status]}`);
+      .map((m) => `${m.frame_number ? `${m.name} (${m.frame_number})` : m.name}: ${percent(m.seen_fraction)} ${STATUS[m.status]}`
+        + (m.least_seen_part ? ` (${percent(m.least_seen_part.seen_fraction)} along the ${PLATE(m.least_seen_part.along)})` : ''));
     return [k.name, `${k.seen} of ${k.of}`, { text: k.covers, cls: k.covers === 'all' ? 'ok' : 'out' }, short.join('; ') || '—'];
   }, () => null);
   $('closeup-note').textContent = survey

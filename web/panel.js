@@ -122,7 +122,7 @@ export function renderPanel() {
     frames[row.kind][row.index] ? `${row.index + 1} · ${frames[row.kind][row.index]}` : String(row.index + 1),
     row.position.toFixed(3),
     row.index ? `${state.spacingSymbols[row.kind]}${row.index} ${row.spacing.toFixed(3)}` : '',
-    row.deviation == null ? '' : { text: `${row.deviation >= 0 ? '+' : ''}${row.deviation.toFixed(3)}`, cls: row.out ? 'out' : 'ok' },
+    row.deviation == null ? '' : { text: signed(row.deviation), cls: row.out ? 'out' : 'ok' },
     row.inliers.toLocaleString('en'),
     confidenceCell(row.confidence),
   ];
@@ -140,6 +140,13 @@ export function renderPanel() {
   // i, i.e. row i + 1); the stiffeners' are the members panel's.
   for (const l of state.dimensions) if (rows[l.kind]) l.out = rows[l.kind][l.index + 1]?.out ?? false;
   renderLabels();
+}
+
+/// A deviation, m, to the millimetre with its sign: one that rounds to zero is 0.000, not
+/// "-0.000".
+export function signed(v, digits = 3) {
+  const text = Math.abs(v).toFixed(digits);
+  return Number(text) === 0 ? text : `${v > 0 ? '+' : '-'}${text}`;
 }
 
 /// Below this a member is not to be relied on without looking (report.json's `confidence`).

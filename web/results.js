@@ -26,6 +26,20 @@ export function onResult(m) {
   }
 }
 
+/// The header's line for the result shown (its name and points), as it was before a scan that
+/// was refused or cancelled.
+export function showSource() {
+  const r = state.result;
+  if (!r) {
+    $('source').textContent = '';
+    return;
+  }
+  const { points_read: read, sampled, points_segmented: segmented } = r.report.input;
+  $('source').textContent = `${r.name}: ${read.toLocaleString('en')} points`
+    + (r.shownPoints && r.shownPoints < read ? ` (${r.shownPoints.toLocaleString('en')} shown)` : '')
+    + (sampled ? `; above the point budget: an even sample of ${segmented.toLocaleString('en')} segmented, every point labelled` : '');
+}
+
 /// Shows a result whose cloud the viewer already holds; `view` is a camera to restore (input
 /// coordinates, as a bundle carries it).
 export function show(r) {
@@ -39,10 +53,7 @@ export function show(r) {
   state.dimensions = JSON.parse(viewer.dimension_labels());
   state.member = null;
   isolate('');
-  const { points_read: read, sampled, points_segmented: segmented } = state.result.report.input;
-  $('source').textContent = `${r.name}: ${read.toLocaleString('en')} points`
-    + (r.shownPoints && r.shownPoints < read ? ` (${r.shownPoints.toLocaleString('en')} shown)` : '')
-    + (sampled ? `; above the point budget: an even sample of ${segmented.toLocaleString('en')} segmented, every point labelled` : '');
+  showSource();
   $('outlines').disabled = !viewer.has_outlines();
   $('stiffener-spacings').disabled = !viewer.has_stiffener_spacings();
   for (const o of $('colour-by').options) {

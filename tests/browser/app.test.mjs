@@ -222,6 +222,19 @@ test('the canvas draws the cloud in segment colours, and hiding a class removes 
   assert.ok(shown[0] > 0.5 * before[0], 'webframes drawn again');
 });
 
+test('Help says what to do, the keys and the version the report gives', async () => {
+  const { page } = app;
+  await page.click('#help-open');
+  assert.equal(await page.isVisible('#help'), true);
+  const version = await page.evaluate(() => window.tankseg.result.report.tankseg_version);
+  assert.equal(await page.textContent('#help-version'), version);
+  const keys = await page.$$eval('#help .keys th', (ths) => ths.map((th) => th.textContent));
+  assert.ok(['Drag', 'Wheel, + / −', 'Arrow keys'].every((k) => keys.includes(k)), keys.join(', '));
+  assert.match(await page.textContent('#help'), /Drop a scan/);
+  await page.click('#help button[value="close"]');
+  assert.equal(await page.isVisible('#help'), false);
+});
+
 test('Copy as CSV gives the tables, every cell quoted', async () => {
   const { page } = app;
   await context.grantPermissions(['clipboard-read', 'clipboard-write'], { origin: new URL(server.url).origin });
@@ -431,7 +444,7 @@ test('the members panel lists every member, answers the close-up survey, finds a
     const mine = on(p[0]);
     assert.equal(Number(p[1]), mine.length, p[0]);
     assert.equal(p[2], `${mine[0].number}–${mine[mine.length - 1].number}`);
-    assert.match(p[5], /^[+-]0\.0[0-2]\d( \(\d+ beyond\))?$/, `${p[0]}: ${p[5]}`);
+    assert.match(p[5], /^([+-]0\.0[0-2]\d|0\.000)( \(\d+ beyond\))?$/, `${p[0]}: ${p[5]}`);
   }
   // A drawing value 5 cm off: every plate beyond it.
   await page.fill('#cad-stiffener', '0.75');
@@ -729,7 +742,8 @@ async function userScanHasNoDrawingValues(page) {
   // Typed values give deviations at once.
   await page.fill('#cad-webframe', '5.1');
   const typed = (await tableRows(page, 'webframe-table')).slice(1).map((r) => r[3]);
-  assert.ok(typed.every((d) => /^[+-]\d\.\d{3}$/.test(d)), `deviations: ${typed}`);
+  // A deviation that rounds to nothing is 0.000, not "-0.000".
+  assert.ok(typed.every((d) => /^([+-]\d\.\d{3}|0\.000)$/.test(d) && d !== '-0.000'), `deviations: ${typed}`);
 }
 
 test('LAZ and E57 scans open in the page with the PLY’s spacings; the labels LAZ download reads back', async () => {
@@ -808,6 +822,16 @@ test('a bad file shows the reader’s message and keeps the previous result', as
   assert.match(message, /truncated/);
   assert.deepEqual(await tableRows(page, 'webframe-table'), before);
   assert.ok(await page.evaluate(() => window.tankseg.result.report.webframes.length) > 0);
+  // The header names what is shown, not the file refused.
+  const shown = await page.evaluate(() => window.tankseg.result.name);
+  assert.ok((await page.textContent('#source')).startsWith(`${shown}: `), await page.textContent('#source'));
+  // The side changed with a result shown: it is said that the result keeps its side until Run.
+  const side = await page.evaluate(() => window.tankseg.result.report.input.side);
+  const other = side === 'port' ? 'starboard' : 'port';
+  await page.selectOption('#side', other);
+  assert.equal(await page.textContent('#notice'), `The result shown was segmented as a ${side} tank. Run segments it again as a ${other} tank (fore and aft, and the two sides, change places).`);
+  await page.selectOption('#side', side);
+  assert.equal(await page.isVisible('#notice'), false);
 });
 
 test('a decompression bomb is refused in the page from its header, the previous result kept', async () => {

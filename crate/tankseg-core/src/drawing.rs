@@ -276,7 +276,10 @@ pub fn count_mismatch(
         false => shifts,
     };
     let count = |m: &[Option<usize>]| m.iter().flatten().count();
-    let outcomes: Vec<_> = candidates.iter().map(|&shift| (shift, pairs(shift))).collect();
+    let outcomes: Vec<_> = candidates
+        .iter()
+        .map(|&shift| (shift, pairs(shift)))
+        .collect();
     let most = outcomes.iter().map(|(_, o)| count(&o.0)).max().unwrap_or(0);
     let mean = |o: &(Vec<Option<usize>>, Vec<bool>, f64)| o.2 / count(&o.0).max(1) as f64;
     let closest = outcomes
@@ -287,7 +290,10 @@ pub fn count_mismatch(
     // Every way of laying the drawing as good as the best, within what a spacing is measured to:
     // the scan cannot tell them apart (a uniform spacing with one member missing at an end).
     let mut ways: Vec<(f64, CountMismatch)> = Vec::new();
-    for (_, o) in outcomes.iter().filter(|(_, o)| count(&o.0) == most && mean(o) <= closest + MEASURED_M) {
+    for (_, o) in outcomes
+        .iter()
+        .filter(|(_, o)| count(&o.0) == most && mean(o) <= closest + MEASURED_M)
+    {
         let (matched, used, _) = o;
         let shift = matched
             .iter()
@@ -306,13 +312,19 @@ pub fn count_mismatch(
         let same = |w: &CountMismatch| {
             w.not_drawn == way.not_drawn
                 && w.not_found.len() == way.not_found.len()
-                && w.not_found.iter().zip(&way.not_found).all(|(a, b)| (a - b).abs() <= reach)
+                && w.not_found
+                    .iter()
+                    .zip(&way.not_found)
+                    .all(|(a, b)| (a - b).abs() <= reach)
         };
         if !ways.iter().any(|(_, w)| same(w)) {
             ways.push((mean(o), way));
         }
     }
-    if ways.iter().any(|(_, w)| w.not_found.is_empty() && w.not_drawn.is_empty()) {
+    if ways
+        .iter()
+        .any(|(_, w)| w.not_found.is_empty() && w.not_drawn.is_empty())
+    {
         return Vec::new();
     }
     ways.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -404,7 +416,10 @@ mod tests {
             ways[0].clone()
         };
         // Webframes at 0, 4.85, 9.7, 14.55, 19.4 m; the third not found.
-        assert_eq!(count_mismatch(&[0.0, 4.85, 9.7, 14.55, 19.4], &[4.85; 4], None), vec![]);
+        assert_eq!(
+            count_mismatch(&[0.0, 4.85, 9.7, 14.55, 19.4], &[4.85; 4], None),
+            vec![]
+        );
         let m = one(&[0.0, 4.85, 14.55, 19.4], &[4.85; 4], None);
         assert_eq!(m.not_drawn, Vec::<usize>::new());
         assert_eq!(m.not_found.len(), 1);
@@ -417,13 +432,19 @@ mod tests {
         let ways = count_mismatch(&aft_missing, &[4.851, 4.849, 4.85, 4.85], None);
         let ends: Vec<f64> = ways.iter().map(|w| w.not_found[0]).collect();
         assert_eq!(ends.len(), 2, "{ways:?}");
-        assert!(ends.iter().any(|e| e.abs() < 0.01) && ends.iter().any(|e| (e - 24.25).abs() < 0.01));
+        assert!(
+            ends.iter().any(|e| e.abs() < 0.01) && ends.iter().any(|e| (e - 24.25).abs() < 0.01)
+        );
         // One found that the drawing does not have (a bulkhead's stiffening read as a webframe).
         let m = one(&[0.0, 4.85, 7.0, 9.7], &[4.85, 4.85], None);
         assert_eq!((m.not_found.len(), m.not_drawn.as_slice()), (0, &[2][..]));
         // Per-spacing values: stringer decks 5.53, 5.53, 3.20 apart (top first, as -z), the
         // 3.20 m one's lower deck not found.
-        let m = one(&[-18.0, -12.47, -6.94], &[5.53, 5.53, 3.2], Some((-20.0, 0.0)));
+        let m = one(
+            &[-18.0, -12.47, -6.94],
+            &[5.53, 5.53, 3.2],
+            Some((-20.0, 0.0)),
+        );
         assert!((m.not_found[0] - -3.74).abs() < 1e-9, "{m:?}");
     }
 }

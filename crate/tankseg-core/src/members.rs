@@ -204,6 +204,7 @@ pub fn close_up_survey(report: &Report, seen_share: f64, not_seen_share: f64) ->
             frame_number: None,
             seen_fraction: 0.0,
             status: "not_seen".to_string(),
+            least_seen_part: None,
         })
         .collect();
     let unseen_end = [HullSurface::AftBulkhead, HullSurface::ForeBulkhead]
@@ -228,13 +229,24 @@ pub fn close_up_survey(report: &Report, seen_share: f64, not_seen_share: f64) ->
         let mut members: Vec<CloseUpMemberInfo> = (webframes.iter())
             .map(|m| {
                 let f = ring_part(m, plates);
+                // A whole ring is seen where each of its parts is: a side web half unseen is not
+                // made up for by the rest of the ring.
+                let short = (m.parts.iter())
+                    .filter(|p| plates.is_none_or(|on| on.contains(&p.along)))
+                    .filter(|p| p.seen_fraction < seen_share)
+                    .min_by(|a, b| a.seen_fraction.total_cmp(&b.seen_fraction));
+                let status = match (status(f), short) {
+                    ("seen", Some(_)) => "partly_seen",
+                    (s, _) => s,
+                };
                 CloseUpMemberInfo {
                     member: Some(m.id.clone()),
                     name: m.name.clone(),
                     x_from_aft_m: m.from_datum.x_from_aft_m,
                     frame_number: m.from_datum.frame_number.clone(),
                     seen_fraction: round_mm(f as f32),
-                    status: status(f).to_string(),
+                    status: status.to_string(),
+                    least_seen_part: short.filter(|_| status == "partly_seen").cloned(),
                 }
             })
             .collect();
@@ -268,6 +280,7 @@ pub fn close_up_survey(report: &Report, seen_share: f64, not_seen_share: f64) ->
             frame_number: found.and_then(|m| m.from_datum.frame_number.clone()),
             seen_fraction: f,
             status: status(f).to_string(),
+            least_seen_part: None,
         }
     });
     CloseUpSurveyInfo {

@@ -715,6 +715,10 @@ pub struct CloseUpMemberInfo {
     pub seen_fraction: f64,
     /// `seen`, `partly_seen`, `not_seen`.
     pub status: String,
+    /// Where a ring seen as a whole is partly seen because a part of it is not: its least-seen
+    /// part along the plating.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub least_seen_part: Option<RingPartInfo>,
 }
 
 #[cfg(test)]

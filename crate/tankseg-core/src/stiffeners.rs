@@ -254,6 +254,24 @@ impl Traced<'_> {
             .min_by(f32::total_cmp)
     }
 
+    /// Whether each line stands on the other side of a hull plane running along it than most of
+    /// the plate's lines: past the plate's corner with that plate (its stiffener, seen past the
+    /// corner, or the hopper's beyond its slope).
+    fn past_a_corner(&self, planes: &[Plane]) -> Vec<bool> {
+        let mut past = vec![false; self.lines.len()];
+        let along = |o: &&Plane| o.normal.dot(self.along).abs() <= self.cfg.corner_max_abs_cos;
+        for o in planes.iter().filter(along) {
+            let d: Vec<f32> = (self.lines.iter())
+                .map(|l| o.signed_distance(self.at(l)))
+                .collect();
+            let positive = 2 * d.iter().filter(|&&v| v > 0.0).count() >= d.len();
+            for (p, &v) in past.iter_mut().zip(&d) {
+                *p |= if positive { v < 0.0 } else { v > 0.0 };
+            }
+        }
+        past
+    }
+
     /// Whether `l` stands at least `m` from the nearest of `planes` running along it.
     fn clear_of(&self, planes: &[Plane], l: &WebLine, in_plane: bool, m: f32) -> bool {
         self.distance_to_nearest(planes, l, in_plane)
@@ -285,12 +303,15 @@ pub fn of_plate(
             lines: webs.lines(d),
             cfg,
         };
+        let past = traced.past_a_corner(around.hull);
         let lines = std::mem::take(&mut traced.lines);
-        traced.lines = (lines.into_iter())
-            .filter(|l| {
-                traced.clear_of(around.hull, l, true, cfg.line_min_from_plate_m)
+        traced.lines = (lines.into_iter().zip(past))
+            .filter(|(l, past)| {
+                !past
+                    && traced.clear_of(around.hull, l, true, cfg.line_min_from_plate_m)
                     && traced.clear_of(around.webframes, l, false, cfg.beside_plate_m)
             })
+            .map(|(l, _)| l)
             .collect();
         traced
     });
@@ -546,6 +567,22 @@ fn doubt(
             );
             for s in stiffeners.iter_mut() {
                 s.confidence.doubt(0.45, why.clone());
+            }
+        }
+    }
+    // So the last: where the plate runs on past it farther than a drawing puts the last
+    // stiffener from the edge, more may stand there unseen, and are not counted.
+    if let (Some(g), [_, .., (_, last)]) = (typical_gap, found) {
+        let edge = traced.distance_to_nearest(around.hull, last, true);
+        if let Some(e) = edge.filter(|&e| e > cfg.first_max_spacings * g) {
+            let why = format!(
+                "the plate's last stiffener found, {e:.2} m ({:.1} spacings) from the plate's \
+                 edge: about {} more may stand beyond it unseen, not counted",
+                e / g,
+                (e / g - 0.5).round().max(1.0)
+            );
+            if let Some(s) = stiffeners.last_mut() {
+                s.confidence.doubt(0.9, why);
             }
         }
     }

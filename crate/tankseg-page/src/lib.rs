@@ -32,6 +32,12 @@ pub fn class_table() -> String {
     serde_json::to_string(&Class::table()).expect("the table serialises")
 }
 
+/// tankseg's version, as report.json's `tankseg_version` gives it.
+#[wasm_bindgen]
+pub fn version() -> String {
+    env!("CARGO_PKG_VERSION").to_string()
+}
+
 /// The page's demo tank (`tankseg_synth::demo_params`): its points and seed, JSON.
 #[wasm_bindgen]
 pub fn demo_tank() -> String {
