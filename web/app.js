@@ -16,6 +16,7 @@ import { $, state, loadTables, classByKey, setStatus, showError } from './state.
 import { bindView, frameAtRest, requestRender } from './view.js';
 import { bindFindings, loadLimits } from './findings.js';
 import { bindMembers } from './members.js';
+import { bindSurvey } from './survey.js';
 import { bindPanel, renderLegend } from './panel.js';
 import { post, startWorker } from './compute.js';
 import { bindShare, embedded, fetchBundle, openBundle } from './share.js';
@@ -45,6 +46,7 @@ async function main() {
   bindInput();
   bindFindings();
   bindMembers();
+  bindSurvey();
   bindPanel();
   bindShare();
   renderLegend();

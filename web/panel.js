@@ -88,7 +88,21 @@ function spacingRows(report) {
     stringer: rows('stringer', report.stringer_decks, 'z', report.stringer_spacings, drawn.stringers),
     notes: [countNote('webframe', report, drawn.webframe), countNote('stringer', report, drawn.stringers)].filter(Boolean),
     read: drawn.read,
+    tolerance,
   };
+}
+
+/// The spacings against the drawing, a line per kind ({text, bad}), for the survey's summary.
+export function spacingSummary(report) {
+  const rows = spacingRows(report);
+  const line = (kind, name) => {
+    const compared = rows[kind].filter((x) => x.deviation != null);
+    const found = Math.max(0, rows[kind].length - 1);
+    if (!compared.length) return { text: `${name} spacings: ${found} found, not compared (no drawing value that applies).` };
+    const out = compared.filter((x) => x.out).length;
+    return { text: `${name} spacings: ${compared.length - out} of ${compared.length} within ±${rows.tolerance.toFixed(3)} m of the drawing${out ? `, ${out} beyond` : ''}.`, bad: out > 0 };
+  };
+  return [line('webframe', 'Webframe'), line('stringer', 'Stringer deck'), ...rows.notes.map((text) => ({ text, bad: true }))];
 }
 
 /// What was read of the drawing values, what cannot be meant, and counts that differ.

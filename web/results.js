@@ -7,6 +7,7 @@ import { applyColouring, isolate, renderLabels, requestRender } from './view.js'
 import { drawingValuesFor, renderLegend, renderPanel } from './panel.js';
 import { applyFrames, renderFindings } from './findings.js';
 import { renderMembers } from './members.js';
+import { renderSurvey } from './survey.js';
 
 /// The worker's result message: the viewer takes the cloud and the report, the page shows it.
 export function onResult(m) {
@@ -70,6 +71,7 @@ export function show(r) {
   renderPanel();
   renderFindings();
   renderMembers();
+  renderSurvey();
   renderLegend();
   requestRender();
 }

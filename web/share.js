@@ -7,6 +7,7 @@ import { show } from './results.js';
 import { baseName, download, drawingValuesTyped, typedDrawingValues } from './panel.js';
 import { showSenderLimits, typedLimits } from './findings.js';
 import { stopWorker } from './compute.js';
+import { showSenderInfo, surveyInfo } from './survey.js';
 
 /// Whether a file starts like a bundle (checked before it would go to the scan readers).
 export async function isBundle(file) {
@@ -105,7 +106,7 @@ function escapeHtml(text) {
 function bundleMeta() {
   const cam = state.viewer.camera_state();
   return {
-    info: { title: $('share-name').value, vessel: $('share-vessel').value, tank: $('share-tank').value, date: $('share-date').value },
+    info: { title: $('share-name').value, ...surveyInfo() },
     cad: typedDrawingValues(),
     limits: typedLimits(),
     view: [0, 3, 6].map((k) => Array.from(cam.slice(k, k + 3))),
@@ -188,6 +189,7 @@ function enterReadOnly(meta) {
   $('info').textContent = line; // text, never markup: a bundle is someone else's file
   $('info').hidden = !line;
   if (line) document.title = `${line} — tankseg`;
+  showSenderInfo(info);
   const cad = meta.cad || {};
   $('cad-webframe').value = cad.webframe_spacing_m || '';
   $('cad-stringers').value = cad.stringer_spacings_m || '';

@@ -496,6 +496,58 @@ test('the members panel lists every member, answers the close-up survey, finds a
   assert.deepEqual(errors, []);
 });
 
+test('the survey says who, what and where first, the tank\'s main dimensions from its planes, and a summary that agrees with the tables', async () => {
+  const { page, errors } = app;
+  const { report, truth } = await page.evaluate(() => JSON.parse(JSON.stringify({ report: window.tankseg.result.report, truth: window.tankseg.result.truth })));
+  // The drawing's webframe spacing as the truth has it (an earlier test left another).
+  const drawn = await page.inputValue('#cad-webframe');
+  await page.fill('#cad-webframe', truth.webframe_spacings[0].toFixed(2));
+  const typed = { 'share-vessel': 'MT Example', 'share-imo': '9876543', 'share-tank': 'COT 3S', 'share-inspector': 'A. Inspector', 'share-class': 'DNV', 'share-scanner': 'Ouster OS0-128 on a drone' };
+  await page.click('#share', { force: true });
+  for (const [id, v] of Object.entries(typed)) await page.fill(`#${id}`, v);
+  await page.click('#share-dialog button[value="cancel"]', { force: true });
+  const header = async () => Object.fromEntries(await page.$$eval('#survey-header dt', (dts) => dts.map((dt) => [dt.textContent, dt.nextElementSibling.textContent])));
+  const h = await header();
+  assert.deepEqual([h.Vessel, h['IMO number'], h.Tank, h.Inspector, h['Class society'], h.Scanner], Object.values(typed));
+  assert.equal(h.tankseg, report.tankseg_version);
+  assert.match(h.Scan, new RegExp(`^demo tank: ${report.input.points_read.toLocaleString('en')} points, hull plates \\d+ % covered on average$`));
+  // Length, breadth and height from the hull planes, as the truth built the tank.
+  const [length, breadth, height] = h['Tank (length × breadth × height)'].split(' × ').map(parseFloat);
+  const { width_m: B, height_m: H, end_bay_m: end, webframes, webframe_spacing_m: spacing } = truth.layout;
+  // The layout's length where it gives none: its end bays and webframe spacings.
+  const L = truth.layout.length_m ?? 2 * end + (webframes - 1) * spacing;
+  assert.ok(Math.abs(length - L) < 0.05 && Math.abs(breadth - B) < 0.05 && Math.abs(height - H) < 0.05, `${[length, breadth, height]} vs ${[L, B, H]}`);
+  // The ship and the inspector are remembered for the next survey.
+  assert.equal(await page.evaluate(() => localStorage.getItem('tankseg.share-inspector')), 'A. Inspector');
+  // The summary, as the tables and report.json have it.
+  const summary = () => page.$$eval('#survey-summary li', (lis) => lis.map((li) => [li.textContent, li.className]));
+  const lines = await summary();
+  const plates = new Set(report.stiffeners.map((x) => x.plate)).size;
+  const beyond = report.deformations.filter((d) => d.exceeds_limit).length;
+  // The spacings as the tables grade them (their CAD dev. cells, red beyond the tolerance).
+  const graded = async (id, name) => {
+    const cells = await page.$$eval(`#${id} tbody tr td:nth-child(4)`, (tds) => tds.slice(1).map((td) => td.className));
+    const out = cells.filter((c) => c === 'out').length;
+    return [`${name} spacings: ${cells.length - out} of ${cells.length} within ±0.010 m of the drawing${out ? `, ${out} beyond` : ''}.`, out ? 'bad' : ''];
+  };
+  assert.deepEqual(lines.slice(0, 5), [
+    ['Hull surfaces: 7 of 7 found.', ''],
+    [`Members: ${report.webframes.length} webframes, ${report.stringer_decks.length} stringer decks, ${report.stiffeners.length} stiffeners on ${plates} plates.`, ''],
+    await graded('webframe-table', 'Webframe'),
+    await graded('stringer-table', 'Stringer deck'),
+    [`Deformations: ${report.deformations.length}, ${beyond} beyond the permissible distortion.`, 'bad'],
+  ]);
+  assert.equal(lines[2][0], `Webframe spacings: ${report.webframe_spacings.length} of ${report.webframe_spacings.length} within ±0.010 m of the drawing.`);
+  const closeUp = lines.find(([t]) => t.startsWith('Close-up survey'));
+  assert.equal(closeUp[0], `Close-up survey, seen from 90 %: ${report.close_up_survey.kinds.map((k) => `${k.name.toLowerCase()} ${k.seen} of ${k.of} (${k.covers})`).join('; ')}.`);
+  // A drawing value 5 cm off: the summary follows at once.
+  await page.fill('#cad-webframe', '4.80');
+  const n = report.webframe_spacings.length;
+  assert.deepEqual((await summary())[2], [`Webframe spacings: 0 of ${n} within ±0.010 m of the drawing, ${n} beyond.`, 'bad']);
+  await page.fill('#cad-webframe', drawn);
+  assert.deepEqual(errors, []);
+});
+
 test('a thinly seen top deck is found and shown doubtful, as the CLI says; the demo tank has no doubtful member', async () => {
   const { page } = app;
   const doubtfulCells = (id) => page.$$eval(`#${id} tbody tr td:last-child`, (tds) => tds.map((td) => [td.textContent, td.className, td.title]));

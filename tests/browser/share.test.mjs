@@ -61,6 +61,10 @@ async function share(page, button, points = 300_000) {
   await page.fill('#share-vessel', 'MT Example');
   await page.fill('#share-tank', 'COT 3S');
   await page.fill('#share-date', '2026-12-13');
+  await page.fill('#share-imo', '9876543');
+  await page.fill('#share-inspector', 'A. Inspector');
+  await page.fill('#share-class', 'DNV');
+  await page.fill('#share-scanner', 'Ouster OS0-128');
   await page.fill('#share-budget', String(points));
   const download = page.waitForEvent('download');
   await page.click(button, { force: true });
@@ -88,10 +92,20 @@ test('a bundle of the demo tank opens read-only in a fresh page with the same nu
   assert.equal(sent.cad.webframe_spacing_m, '');
   assert.equal(sent.cad.stringer_spacings_m, '');
 
+  assert.deepEqual([sent.info.imo, sent.info.inspector, sent.info.class_society, sent.info.scanner], ['9876543', 'A. Inspector', 'DNV', 'Ouster OS0-128']);
+
   const fresh = await context.newPage();
   await fresh.goto(server.url);
+  // The owner's own remembered inspector is not the sender's: the bundle's is shown.
+  await fresh.evaluate(() => localStorage.setItem('tankseg.share-inspector', 'someone else'));
+  await fresh.reload();
   await fresh.setInputFiles('#file-input', bundlePath);
   await fresh.waitForFunction(() => window.tankseg && window.tankseg.readOnly && document.body.dataset.state === 'done', null, { polling: 100 });
+  const header = Object.fromEntries(await fresh.$$eval('#survey-header dt', (dts) => dts.map((dt) => [dt.textContent, dt.nextElementSibling.textContent])));
+  assert.deepEqual([header.Vessel, header['IMO number'], header.Tank, header.Date, header.Inspector, header['Class society'], header.Scanner],
+    ['MT Example', '9876543', 'COT 3S', '2026-12-13', 'A. Inspector', 'DNV', 'Ouster OS0-128']);
+  assert.equal(await fresh.getAttribute('#share-inspector', 'readonly'), '');
+  await fresh.evaluate(() => localStorage.removeItem('tankseg.share-inspector'));
   assert.deepEqual(await shownSpacings(fresh, 'webframe-table'), webframes);
   assert.deepEqual(await shownSpacings(fresh, 'stringer-table'), stringers);
   assert.equal(await fresh.isVisible('#readonly'), true, 'read-only badge');

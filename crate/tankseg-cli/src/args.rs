@@ -106,6 +106,16 @@ pub struct ShareArgs {
     pub tank: String,
     #[arg(long, default_value = "")]
     pub date: String,
+    /// The survey's header: the vessel's IMO number, the inspector, the class society, the
+    /// scanner.
+    #[arg(long, default_value = "")]
+    pub imo: String,
+    #[arg(long, default_value = "")]
+    pub inspector: String,
+    #[arg(long, default_value = "")]
+    pub class_society: String,
+    #[arg(long, default_value = "")]
+    pub scanner: String,
     /// Drawing values: the webframe spacing, the stringer spacings top first and the stiffener
     /// spacing (m).
     #[arg(long, default_value = "")]

@@ -284,6 +284,10 @@ fn share(a: ShareArgs) -> Result<(), Failure> {
             vessel: a.vessel,
             tank: a.tank,
             date: a.date,
+            imo: a.imo,
+            inspector: a.inspector,
+            class_society: a.class_society,
+            scanner: a.scanner,
         },
         cad: bundle::Cad {
             webframe_spacing_m: a.cad_webframe,

@@ -209,6 +209,14 @@ fn share_writes_a_bundle_with_the_report_and_the_budget() {
         "100000",
         "--vessel",
         "MT Example",
+        "--imo",
+        "9876543",
+        "--inspector",
+        "A. Inspector",
+        "--class-society",
+        "DNV",
+        "--scanner",
+        "Ouster OS0-128",
         "--cad-webframe",
         "4.85",
     ]);
@@ -216,6 +224,14 @@ fn share_writes_a_bundle_with_the_report_and_the_budget() {
     assert_eq!(b.points.len(), 100_000);
     assert_eq!(b.meta.cloud.source_points, 500_000);
     assert_eq!(b.meta.info.vessel, "MT Example");
+    let info = &b.meta.info;
+    let header = [
+        &info.imo,
+        &info.inspector,
+        &info.class_society,
+        &info.scanner,
+    ];
+    assert_eq!(header, ["9876543", "A. Inspector", "DNV", "Ouster OS0-128"]);
     assert_eq!(b.meta.cad.webframe_spacing_m, "4.85");
     let (wf, st) = spacings(Path::new(&p("report.json")));
     let from_bundle = |k: &str| -> Vec<f64> {

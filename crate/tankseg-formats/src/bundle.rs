@@ -56,6 +56,12 @@ pub struct Info {
     pub vessel: String,
     pub tank: String,
     pub date: String,
+    /// The survey's header (bundles written before it: empty): the vessel's IMO number, who
+    /// inspected, for which class society, and with what scanner.
+    pub imo: String,
+    pub inspector: String,
+    pub class_society: String,
+    pub scanner: String,
 }
 
 /// Drawing values and tolerance, as typed in the page (text, so "4.85" stays "4.85").
