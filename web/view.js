@@ -81,10 +81,12 @@ export function applyColouring() {
       segment: ColourMode.Segment, height: ColourMode.Height, intensity: ColourMode.File, rgb: ColourMode.File, deviation: ColourMode.Deviation,
     }[mode] ?? ColourMode.Segment);
     $('deviation-legend').hidden = mode !== 'deviation';
+    showHeightScale(mode === 'height');
   } catch (e) {
     showError(`cannot colour the points this way: ${e.message || e}`);
     viewer.set_colour_mode(ColourMode.Segment);
     $('deviation-legend').hidden = true;
+    $('height-legend').hidden = true;
   }
   requestRender();
 }
@@ -111,6 +113,16 @@ function sayIsolated() {
   $('isolated').hidden = !alone;
   $('isolated-name').textContent = alone ? `Showing ${member ? member.name : alone} alone.` : '';
   requestRender();
+}
+
+/// The Height colours' scale under the view: the heights shown full blue and full red.
+function showHeightScale(on) {
+  $('height-legend').hidden = !on;
+  if (!on) return;
+  const { lo_m: lo, hi_m: hi, above_bottom: above } = JSON.parse(state.viewer.height_scale());
+  $('height-lo').textContent = `${lo.toFixed(1)} m`;
+  $('height-hi').textContent = `${hi.toFixed(1)} m`;
+  $('height-note').textContent = above ? 'height above the bottom (tank top)' : 'height in the scan’s own z: the bottom was not found';
 }
 
 /// The dimension labels of the result shown (their text and out-of-tolerance flags).

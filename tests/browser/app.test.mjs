@@ -235,6 +235,20 @@ test('Help says what to do, the keys and the version the report gives', async ()
   assert.equal(await page.isVisible('#help'), false);
 });
 
+test('the Height colours show their scale: from the bottom to the deck, in metres above the bottom', async () => {
+  const { page } = app;
+  const { truth } = await page.evaluate(() => ({ truth: window.tankseg.result.truth }));
+  assert.equal(await page.isVisible('#height-legend'), false);
+  await page.selectOption('#colour-by', 'height');
+  assert.equal(await page.isVisible('#height-legend'), true);
+  const [lo, hi] = [await page.textContent('#height-lo'), await page.textContent('#height-hi')].map(parseFloat);
+  // The cloud's lowest and highest points: the bottom and the deck, to their noise and strays.
+  assert.ok(Math.abs(lo) < 0.5 && Math.abs(hi - truth.layout.height_m) < 0.5, `${lo} to ${hi} m, height ${truth.layout.height_m} m`);
+  assert.equal(await page.textContent('#height-note'), 'height above the bottom (tank top)');
+  await page.selectOption('#colour-by', 'segment');
+  assert.equal(await page.isVisible('#height-legend'), false);
+});
+
 test('Copy as CSV gives the tables, every cell quoted', async () => {
   const { page } = app;
   await context.grantPermissions(['clipboard-read', 'clipboard-write'], { origin: new URL(server.url).origin });

@@ -141,6 +141,23 @@ impl Viewer {
         self.renderer.set_colour_mode(mode);
     }
 
+    /// The Height colours' scale, JSON: `{"lo_m", "hi_m", "above_bottom"}` — the heights shown
+    /// full blue and full red, above the bottom's plane where it was found (else the cloud's
+    /// own z).
+    pub fn height_scale(&self) -> String {
+        let (lo, hi) = self.renderer.height_range();
+        let bottom = self.scene().and_then(|s| {
+            let plane = s.hull_planes()[tankseg_core::HullSurface::Bottom.index()]?;
+            let o = s.frame().origin;
+            Some(move |z: f32| plane.signed_distance(glam::Vec3::new(o.x, o.y, z)))
+        });
+        let (lo, hi, above) = match bottom {
+            Some(up) => (up(lo), up(hi), true),
+            None => (lo, hi, false),
+        };
+        serde_json::json!({"lo_m": lo, "hi_m": hi, "above_bottom": above}).to_string()
+    }
+
     /// Whether the result shown has a deviation map (the Deviation colours).
     pub fn has_deviation(&self) -> bool {
         self.scene().is_some_and(|s| s.deviation().is_some())

@@ -217,6 +217,11 @@ impl Renderer {
         (x / css_scale, y / css_scale, visible)
     }
 
+    /// The heights coloured from blue to red in the Height colours (local z).
+    pub fn height_range(&self) -> (f32, f32) {
+        self.camera.height_range()
+    }
+
     /// Camera position, target and up (local coordinates).
     pub fn camera_state(&self) -> [Vec3; 3] {
         self.camera.state()
