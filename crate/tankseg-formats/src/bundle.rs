@@ -1,5 +1,5 @@
-//! The shared-results bundle (`*.tankseg`, format 2.0, documented in `docs/bundle-format.md`):
-//! a report, what the sender typed (title, vessel, tank, date, drawing values, limits), the view,
+//! The shared-results bundle (`*.tankseg`, format 2.1, documented in `docs/bundle-format.md`):
+//! a report, what the sender typed (title, vessel, tank, date, drawing values, limits, notes), the view,
 //! and the labelled cloud with its deviation map, decimated to a point budget, quantised (16 bits
 //! per axis, 0.1 mm deviation steps) and deflated. Format 1.x bundles (no deviation) still open.
 //!
@@ -13,7 +13,8 @@ use serde::{Deserialize, Serialize};
 
 pub const MAGIC: &[u8; 8] = b"TANKSEG\0";
 pub const MAJOR: u16 = 2;
-pub const MINOR: u16 = 0;
+/// 2.1: the inspector's notes.
+pub const MINOR: u16 = 1;
 /// Largest metadata block a reader accepts (a report is a few kB).
 const MAX_META_BYTES: u64 = 16 << 20;
 /// Largest cloud a reader accepts: well above any budget the writer offers.
@@ -46,6 +47,75 @@ pub struct Meta {
     /// Camera as the sender left it, input coordinates: position, target, up.
     pub view: Option<[[f64; 3]; 3]>,
     pub cloud: CloudInfo,
+    /// The inspector's notes (format 2.1; none before).
+    pub notes: Vec<Note>,
+}
+
+/// An inspector's note: a status and words on a finding, a hole or a member, a note at a point of
+/// the view, or a measurement between two points. Free text, shown as text, never as markup.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+#[serde(default)]
+pub struct Note {
+    /// What it is on: `deformation`, `hole`, `member`, `point` or `measurement`.
+    pub on: String,
+    /// Which one, as the page keys it: a member's id; a finding's or hole's surface, instance
+    /// and centre (input coordinates to the millimetre: regrading reorders the findings, their
+    /// places stay); empty for a point or a measurement.
+    pub key: String,
+    /// What it is on, in words, when the note was made ("inner side, bay between webframes 3
+    /// and 4, …").
+    pub about: String,
+    /// One of [`NOTE_STATUSES`].
+    pub status: String,
+    pub text: String,
+    /// A point note's point, a measurement's two: input coordinates.
+    pub points: Vec<[f64; 3]>,
+    /// When it was written (ISO 8601, as the page's clock had it).
+    pub time: String,
+}
+
+/// A note's status: the inspector's word on the finding.
+pub const NOTE_STATUSES: [&str; 4] = ["open", "confirmed", "false", "needs_close_up"];
+/// What notes may hold: far more than a survey writes, far less than would stall a page.
+const MAX_NOTES: usize = 10_000;
+const MAX_NOTE_CHARS: usize = 10_000;
+const NOTE_TARGETS: [&str; 5] = ["deformation", "hole", "member", "point", "measurement"];
+
+/// The first thing wrong with the notes a bundle carries, in words.
+fn check_notes(notes: &[Note]) -> Result<(), String> {
+    if notes.len() > MAX_NOTES {
+        return Err(format!(
+            "it carries {} notes (at most {MAX_NOTES})",
+            notes.len()
+        ));
+    }
+    for (k, n) in notes.iter().enumerate() {
+        let which = k + 1;
+        if !NOTE_TARGETS.contains(&n.on.as_str()) {
+            return Err(format!(
+                "note {which} is on \"{}\", which is nothing a note can be on",
+                n.on
+            ));
+        }
+        if !NOTE_STATUSES.contains(&n.status.as_str()) {
+            return Err(format!(
+                "note {which} has the status \"{}\" (one of {} expected)",
+                n.status,
+                NOTE_STATUSES.join(", ")
+            ));
+        }
+        let longest = [&n.key, &n.about, &n.text, &n.time]
+            .iter()
+            .map(|t| t.chars().count())
+            .max();
+        if longest > Some(MAX_NOTE_CHARS) || n.points.len() > 2 {
+            return Err(format!("note {which} is larger than a note can be"));
+        }
+        if n.points.iter().flatten().any(|v| !v.is_finite()) {
+            return Err(format!("note {which} has a point that is not a number"));
+        }
+    }
+    Ok(())
 }
 
 /// Free text the sender typed; shown as text, never as markup.
@@ -227,6 +297,7 @@ pub fn read(bytes: &[u8]) -> Result<Bundle, FormatError> {
     let meta_end = 16 + meta_len as usize;
     let meta: Meta = serde_json::from_slice(&bytes[16..meta_end])
         .map_err(|e| corrupt(format!("its metadata is not valid ({e})")))?;
+    check_notes(&meta.notes).map_err(corrupt)?;
     let payload_len = u64::from_le_bytes(bytes[meta_end..meta_end + 8].try_into().unwrap());
     let payload = &bytes[meta_end + 8..];
     if payload_len != payload.len() as u64 {
@@ -310,6 +381,13 @@ mod tests {
         let mut meta = Meta::default();
         meta.info.title = "<script>alert(1)</script>".into();
         meta.cad.webframe_spacing_m = "4.85".into();
+        meta.notes = vec![Note {
+            on: "point".into(),
+            status: "needs_close_up".into(),
+            text: "pitting by the <b>drain</b>".into(),
+            points: vec![[500_001.25, 6_000_002.5, 3.0]],
+            ..Note::default()
+        }];
         let keep = decimate(points.len(), 4000);
         let mut out = Vec::new();
         let cloud = Labelled {
@@ -341,6 +419,9 @@ mod tests {
         assert_eq!(b.meta.cloud.source_points, 10_000);
         assert_eq!(b.meta.info.title, "<script>alert(1)</script>");
         assert_eq!(b.meta.cad.webframe_spacing_m, "4.85");
+        assert_eq!(b.meta.notes.len(), 1);
+        assert_eq!(b.meta.notes[0].text, "pitting by the <b>drain</b>");
+        assert_eq!(b.meta.notes[0].points, vec![[500_001.25, 6_000_002.5, 3.0]]);
         // Point k of the bundle is input point keep[k]: label i % 11, x = 0.003 i.
         let keep = decimate(10_000, 4000);
         for (k, &i) in keep.iter().enumerate() {
@@ -396,7 +477,7 @@ mod tests {
         assert!(msg(&good[..good.len() - 10]).contains("holds"), "truncated");
         let mut newer = good.clone();
         newer[8] = 3;
-        assert!(msg(&newer).contains("newer tankseg (bundle format 3.0)"));
+        assert!(msg(&newer).contains("newer tankseg (bundle format 3.1)"));
         assert!(msg(b"PK\x03\x04 a zip file, not ours").contains("not a tankseg bundle"));
         let mut huge_meta = good.clone();
         huge_meta[12..16].copy_from_slice(&u32::MAX.to_le_bytes());
@@ -414,6 +495,33 @@ mod tests {
             lying.extend_from_slice(&good[16 + meta_len..]);
             msg(&lying)
         };
+        // Notes that are not notes.
+        let noting = |notes: serde_json::Value| {
+            let mut meta = serde_json::to_value(&b.meta).unwrap();
+            meta["notes"] = notes;
+            let json = serde_json::to_vec(&meta).unwrap();
+            let meta_len = u32::from_le_bytes(good[12..16].try_into().unwrap()) as usize;
+            let mut lying = good[..12].to_vec();
+            lying.extend_from_slice(&(json.len() as u32).to_le_bytes());
+            lying.extend_from_slice(&json);
+            lying.extend_from_slice(&good[16 + meta_len..]);
+            read(&lying)
+                .map(|b| b.meta.notes.len())
+                .map_err(|e| e.to_string())
+        };
+        let note =
+            |status: &str, on: &str| serde_json::json!([{"on": on, "status": status, "text": "x"}]);
+        assert_eq!(noting(note("confirmed", "deformation")), Ok(1));
+        assert!(noting(note("fixed", "deformation"))
+            .unwrap_err()
+            .contains("note 1 has the status \"fixed\""));
+        assert!(noting(note("open", "ship"))
+            .unwrap_err()
+            .contains("note 1 is on \"ship\""));
+        let many = serde_json::Value::Array(vec![note("open", "point")[0].clone(); 10_001]);
+        assert!(noting(many).unwrap_err().contains("10001 notes"));
+        let far = serde_json::json!([{"on": "point", "status": "open", "points": [[1.0, 2.0, 3.0], [1.0, 2.0, 3.0], [0.0, 0.0, 0.0]]}]);
+        assert!(noting(far).unwrap_err().contains("larger than a note"));
         // 49 M points from a few kB: refused before inflating, naming the ratio.
         let bomb = claiming(49_000_000);
         assert!(

@@ -14,7 +14,9 @@ fn js_error(e: impl std::fmt::Display) -> JsError {
 
 #[wasm_bindgen]
 pub struct Viewer {
-    renderer: Renderer,
+    /// None: no WebGL2 here (an office PC, a remote desktop): the results and their tables
+    /// without the 3D view.
+    renderer: Option<Renderer>,
     scene: Option<Scene>,
 }
 
@@ -44,9 +46,24 @@ impl Viewer {
         };
         renderer.set_point_budget(budget, None);
         Ok(Viewer {
-            renderer,
+            renderer: Some(renderer),
             scene: None,
         })
+    }
+
+    /// A viewer without the 3D view, where WebGL2 cannot start: the result, its report and its
+    /// files as with a view; what draws does nothing.
+    #[wasm_bindgen(js_name = withoutView)]
+    pub fn without_view() -> Viewer {
+        Viewer {
+            renderer: None,
+            scene: None,
+        }
+    }
+
+    /// Whether the 3D view draws (false: [`Viewer::without_view`]).
+    pub fn has_view(&self) -> bool {
+        self.renderer.is_some()
     }
 
     /// Shows a segmentation: `positions` x, y, z per point relative to `offset` (input
@@ -80,7 +97,9 @@ impl Viewer {
     }
 
     fn show(&mut self, scene: Scene) {
-        self.renderer.show(&scene);
+        if let Some(r) = &mut self.renderer {
+            r.show(&scene);
+        }
         self.scene = Some(scene);
     }
 
@@ -101,11 +120,10 @@ impl Viewer {
     /// Where each dimension label shows: x, y (CSS pixels from the canvas's top left) and its
     /// opacity (0: behind the camera, outside the view, or its dimension seen end-on).
     pub fn label_positions(&self, css_scale: f32) -> Vec<f32> {
-        let Some(scene) = self.scene() else {
+        let (Some(scene), Some(r)) = (self.scene(), &self.renderer) else {
             return Vec::new();
         };
-        let project = |p| self.renderer.project(p, css_scale);
-        scene.label_positions(project, &self.renderer.showing())
+        scene.label_positions(|p| r.project(p, css_scale), &r.showing())
     }
 
     /// Whether the result has plate outlines to draw.
@@ -114,7 +132,9 @@ impl Viewer {
     }
 
     pub fn set_outlines(&mut self, on: bool) {
-        self.renderer.outlines = on;
+        if let Some(r) = &mut self.renderer {
+            r.outlines = on;
+        }
     }
 
     /// Whether the result has stiffener spacings to draw (reports written before stiffeners had
@@ -129,23 +149,31 @@ impl Viewer {
 
     /// Draw each plate's stiffener spacings (their labels show within some 15 m of the eye).
     pub fn set_stiffener_spacings(&mut self, on: bool) {
-        self.renderer.stiffener_spacings = on;
+        if let Some(r) = &mut self.renderer {
+            r.stiffener_spacings = on;
+        }
     }
 
     /// Bit `slot` set = the class is hidden (slots as in the class table).
     pub fn set_hidden_mask(&mut self, mask: u32) {
-        self.renderer.set_hidden_mask(mask);
+        if let Some(r) = &mut self.renderer {
+            r.set_hidden_mask(mask);
+        }
     }
 
     pub fn set_colour_mode(&mut self, mode: ColourMode) {
-        self.renderer.set_colour_mode(mode);
+        if let Some(r) = &mut self.renderer {
+            r.set_colour_mode(mode);
+        }
     }
 
     /// The Height colours' scale, JSON: `{"lo_m", "hi_m", "above_bottom"}` — the heights shown
     /// full blue and full red, above the bottom's plane where it was found (else the cloud's
     /// own z).
     pub fn height_scale(&self) -> String {
-        let (lo, hi) = self.renderer.height_range();
+        let Some((lo, hi)) = self.renderer.as_ref().map(Renderer::height_range) else {
+            return "null".into();
+        };
         let bottom = self.scene().and_then(|s| {
             let plane = s.hull_planes()[tankseg_core::HullSurface::Bottom.index()]?;
             let o = s.frame().origin;
@@ -165,7 +193,9 @@ impl Viewer {
 
     /// The deviation shown full blue or red, mm.
     pub fn set_deviation_scale_mm(&mut self, mm: f32) {
-        self.renderer.set_deviation_scale(mm / 1000.0);
+        if let Some(r) = &mut self.renderer {
+            r.set_deviation_scale(mm / 1000.0);
+        }
     }
 
     /// Shows the member report.json names `id` alone (`""`: every point again); false, and
@@ -175,8 +205,8 @@ impl Viewer {
             return false;
         };
         let done = scene.isolate(Some(id).filter(|id| !id.is_empty()));
-        if done {
-            self.renderer.relabel(scene);
+        if let (true, Some(r)) = (done, &mut self.renderer) {
+            r.relabel(scene);
         }
         done
     }
@@ -191,8 +221,10 @@ impl Viewer {
             return false;
         };
         scene.isolate(Some(id));
-        self.renderer.relabel(scene);
-        self.renderer.set_camera_state(camera);
+        if let Some(r) = &mut self.renderer {
+            r.relabel(scene);
+            r.set_camera_state(camera);
+        }
         true
     }
 
@@ -218,7 +250,9 @@ impl Viewer {
         };
         match scene.focus(surface, instance, glam::DVec3::new(x, y, z), radius_m) {
             Some(camera) => {
-                self.renderer.set_camera_state(camera);
+                if let Some(r) = &mut self.renderer {
+                    r.set_camera_state(camera);
+                }
                 true
             }
             None => false,
@@ -234,47 +268,68 @@ impl Viewer {
 
     /// The scan's own colours (intensity as grey, or RGB): 3 bytes per point, input order.
     pub fn set_file_colours(&mut self, rgb: Vec<u8>) -> Result<(), JsError> {
-        self.renderer.set_file_colours(rgb).map_err(js_error)
+        match &mut self.renderer {
+            Some(r) => r.set_file_colours(rgb).map_err(js_error),
+            None => Ok(()),
+        }
     }
 
     pub fn set_cutaway(&mut self, on: bool) {
-        self.renderer.set_cutaway(on);
+        if let Some(r) = &mut self.renderer {
+            r.set_cutaway(on);
+        }
     }
 
     /// Point size in CSS pixels; `pixel_ratio` is the device's.
     pub fn set_point_size(&mut self, size: f32, pixel_ratio: f32) {
-        self.renderer.set_point_size(size, pixel_ratio);
+        if let Some(r) = &mut self.renderer {
+            r.set_point_size(size, pixel_ratio);
+        }
     }
 
     pub fn resize(&mut self, width: u32, height: u32) {
-        self.renderer.resize(width, height);
+        if let Some(r) = &mut self.renderer {
+            r.resize(width, height);
+        }
     }
 
     pub fn orbit(&mut self, dx_px: f32, dy_px: f32) {
-        self.renderer.orbit(dx_px, dy_px);
+        if let Some(r) = &mut self.renderer {
+            r.orbit(dx_px, dy_px);
+        }
     }
 
     pub fn pan(&mut self, dx_px: f32, dy_px: f32) {
-        self.renderer.pan(dx_px, dy_px);
+        if let Some(r) = &mut self.renderer {
+            r.pan(dx_px, dy_px);
+        }
     }
 
     /// Zoom by wheel steps (positive: closer).
     pub fn zoom(&mut self, steps: f32) {
-        self.renderer.zoom(steps);
+        if let Some(r) = &mut self.renderer {
+            r.zoom(steps);
+        }
     }
 
     pub fn view(&mut self, view: View) {
-        self.renderer.view(view);
+        if let Some(r) = &mut self.renderer {
+            r.view(view);
+        }
     }
 
     /// Draws a frame; `moving` draws an even sample of the points.
     pub fn render(&mut self, moving: bool) {
-        self.renderer.render(self.scene.as_ref(), moving);
+        if let Some(r) = &mut self.renderer {
+            r.render(self.scene.as_ref(), moving);
+        }
     }
 
-    /// Camera position, target and up, in input coordinates: 9 numbers.
+    /// Camera position, target and up, in input coordinates: 9 numbers (none without a view).
     pub fn camera_state(&self) -> Vec<f64> {
-        let local = self.renderer.camera_state();
+        let Some(local) = self.renderer.as_ref().map(Renderer::camera_state) else {
+            return Vec::new();
+        };
         let input = match self.scene() {
             Some(scene) => scene.camera_in_input(local),
             None => local.map(|v| v.as_dvec3()),
@@ -289,9 +344,43 @@ impl Viewer {
             return;
         };
         let v = |k: usize| glam::DVec3::new(s[k], s[k + 1], s[k + 2]);
-        if let Some(local) = scene.camera_from_input([v(0), v(3), v(6)]) {
-            self.renderer.set_camera_state(local);
+        if let (Some(local), Some(r)) = (
+            scene.camera_from_input([v(0), v(3), v(6)]),
+            &mut self.renderer,
+        ) {
+            r.set_camera_state(local);
         }
+    }
+
+    /// The point drawn nearest the camera under `x, y` (CSS pixels from the canvas's top left;
+    /// `css_scale` drawing-buffer pixels per CSS pixel), within `radius_css` pixels, in the
+    /// ship's terms (JSON, see [`point_json`]); `null` where no point shown is there.
+    pub fn pick(&self, x: f32, y: f32, css_scale: f32, radius_css: f32) -> String {
+        let (Some(scene), Some(r)) = (self.scene(), &self.renderer) else {
+            return "null".into();
+        };
+        let picked = scene.pick(|p| r.project(p, css_scale), &r.drawn(), [x, y], radius_css);
+        let info = picked.and_then(|k| scene.point_info(k));
+        info.map_or("null".into(), |i| point_json(&i).to_string())
+    }
+
+    /// Two points of the result (indices [`Viewer::pick`] gave): their distance and its
+    /// components along the tank, m to the millimetre (JSON `{distance_m, along_m, across_m,
+    /// up_m, a, b}`, `a` and `b` as [`Viewer::pick`]'s).
+    pub fn measure(&self, a: usize, b: usize) -> Result<String, JsError> {
+        let scene = self.shown()?;
+        let point = |k| {
+            scene
+                .point_info(k)
+                .ok_or_else(|| JsError::new("no such point in the result shown"))
+        };
+        let (a, b) = (point(a)?, point(b)?);
+        let (distance, [along, across, up]) = tankseg_viewer::pick::components(&a, &b);
+        Ok(serde_json::json!({
+            "distance_m": distance, "along_m": along, "across_m": across, "up_m": up,
+            "a": point_json(&a), "b": point_json(&b),
+        })
+        .to_string())
     }
 
     /// The contract's labels PLY of the result shown (input order and coordinates).
@@ -356,23 +445,27 @@ impl Viewer {
 
     /// Points the GPU holds at most (chosen from the device: fewer with a software renderer).
     pub fn point_budget(&self) -> u32 {
-        self.renderer.point_budget()
+        self.renderer.as_ref().map_or(0, Renderer::point_budget)
     }
 
     /// The result shown (if any) is uploaded again under the new budget; the camera stays.
     pub fn set_point_budget(&mut self, points: u32) {
-        self.renderer.set_point_budget(points, self.scene.as_ref());
+        if let Some(r) = &mut self.renderer {
+            r.set_point_budget(points, self.scene.as_ref());
+        }
     }
 
     /// The points on the GPU now: all of the result's, or, for a cloud over the budget, the level
     /// of detail's selection for the camera's last rest.
     pub fn drawn_points(&self) -> usize {
-        self.renderer.drawn_points()
+        self.renderer.as_ref().map_or(0, Renderer::drawn_points)
     }
 
     /// Whether the result is over the point budget and drawn through its level of detail.
     pub fn level_of_detail(&self) -> bool {
-        self.renderer.has_level_of_detail()
+        self.renderer
+            .as_ref()
+            .is_some_and(Renderer::has_level_of_detail)
     }
 
     /// How many points of the result shown carry each label, by contract code (256 entries):
@@ -429,6 +522,25 @@ pub fn read_bundle(bytes: &[u8]) -> Result<OpenedBundle, JsError> {
     let (scene, meta) = files::open_bundle(bytes).map_err(|e| JsError::new(&e))?;
     let meta = serde_json::to_string(&meta).expect("metadata serialises");
     Ok(OpenedBundle { scene, meta })
+}
+
+/// A point picked, JSON: `{index, input: [x, y, z], tank: [x, y, z], x_from_aft_m,
+/// y_from_inner_m, z_from_bottom_m, frame_number, member, member_name, deviation_m}` (null where
+/// not known; metres, the datum's to the millimetre).
+fn point_json(p: &tankseg_viewer::pick::PointInfo) -> serde_json::Value {
+    let (member, name) = p.member.clone().unzip();
+    serde_json::json!({
+        "index": p.index,
+        "input": p.input.to_array(),
+        "tank": p.tank.to_array().map(tankseg_core::datum::round_mm),
+        "x_from_aft_m": p.from_datum.x_from_aft_m,
+        "y_from_inner_m": p.from_datum.y_from_inner_m,
+        "z_from_bottom_m": p.from_datum.z_from_bottom_m,
+        "frame_number": p.from_datum.frame_number,
+        "member": member,
+        "member_name": name,
+        "deviation_m": p.deviation_m.map(tankseg_core::datum::round_mm),
+    })
 }
 
 /// Whether WebGL runs on the CPU (SwiftShader, llvmpipe), by the renderer's name.

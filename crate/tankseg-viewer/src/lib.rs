@@ -12,6 +12,7 @@
 pub mod dimensions;
 pub mod lod;
 pub mod order;
+pub mod pick;
 pub mod scene;
 
 // Everything that touches WebGL exists only in the wasm build; the rest (the camera too) is tested

@@ -2,6 +2,7 @@
 
 use crate::camera::{self, View};
 use crate::lod::Eye;
+use crate::pick::Drawn;
 use crate::scene::{Scene, Showing};
 use crate::{lines, points, MOVING_POINT_BUDGET};
 
@@ -193,6 +194,15 @@ impl Renderer {
             eye: self.camera.state()[0],
             outlines: self.outlines,
             stiffener_spacings: self.stiffener_spacings,
+            hidden_mask: self.points.hidden_mask,
+        }
+    }
+
+    /// What is drawn, for picking a point the user sees.
+    pub fn drawn(&self) -> Drawn {
+        Drawn {
+            eye: self.camera.state()[0],
+            cutaway: self.points.cutaway,
             hidden_mask: self.points.hidden_mask,
         }
     }

@@ -407,7 +407,7 @@ impl Scene {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use tankseg_core::report::{
         FrameInfo, InputInfo, PlaneInfo, StiffenerInfo, StringerInfo, WebframeInfo,
@@ -416,7 +416,7 @@ mod tests {
 
     /// A 20 × 10 × 8 m box tank turned 30° about z and shifted far from the origin, two webframes
     /// and two decks along the side walls, and a cloud of points on its decks and webframes.
-    fn scene() -> Scene {
+    pub(crate) fn scene() -> Scene {
         scene_with(&[])
     }
 
