@@ -7,6 +7,9 @@
 //   panel.js    the results tables, the legend, CSV and downloads
 //   results.js  how a result enters the page (from the worker or a bundle)
 //   compute.js  the compute worker's protocol (worker.js runs the pipeline)
+//   notes.js    the inspector's notes and statuses on findings, members and points
+//   measure.js  picking points in the view: coordinates, distances, point notes
+//   report.js   pictures of the view: Save view as image, the report's snapshots
 //   share.js    bundles, the read-only view, the standalone report
 //   input.js    the file picker, drag and drop, Run and Cancel
 //   offline.js  the service worker
@@ -17,6 +20,9 @@ import { bindView, frameAtRest, requestRender } from './view.js';
 import { bindFindings, loadLimits } from './findings.js';
 import { bindMembers } from './members.js';
 import { bindSurvey } from './survey.js';
+import { bindNotes } from './notes.js';
+import { bindMeasure } from './measure.js';
+import { saveViewImage } from './report.js';
 import { bindPanel, renderLegend } from './panel.js';
 import { post, startWorker } from './compute.js';
 import { bindShare, embedded, fetchBundle, openBundle } from './share.js';
@@ -28,16 +34,26 @@ async function main() {
   const inline = embedded();
   window.addEventListener('error', (e) => showError(`unexpected error: ${e.message}`));
   window.addEventListener('unhandledrejection', (e) => showError(`unexpected error: ${e.reason && e.reason.message ? e.reason.message : e.reason}`));
+  if (inline) document.body.dataset.report = 'true';
   try {
     await initPage(inline ? { module_or_path: inline.wasm } : undefined);
     loadTables(page);
+  } catch (e) {
+    showError(`tankseg cannot start: ${e.message || e}. It needs a current browser (WebAssembly SIMD: Chrome/Edge 91, Firefox 89, Safari 16.4 or later).`);
+    return;
+  }
+  try {
     state.viewer = new page.Viewer($('canvas'));
     // `?gpu-points=N`: hold at most N points on the GPU (the default comes from the device).
     const gpuPoints = Number(new URLSearchParams(location.search).get('gpu-points'));
     if (Number.isInteger(gpuPoints) && gpuPoints > 0) state.viewer.set_point_budget(gpuPoints);
   } catch (e) {
-    showError(`the 3D view cannot start: ${e.message || e}. tankseg needs a current browser (WebGL2 and WebAssembly SIMD: Chrome/Edge 91, Firefox 89, Safari 16.4 or later).`);
-    return;
+    // No WebGL2 (an office PC, a remote desktop): the results, tables and files without the view.
+    state.viewer = page.Viewer.withoutView();
+    document.body.dataset.view = 'none';
+    $('no-view').textContent = `The 3D view cannot start here (${e.message || e}): it needs WebGL2 (Chrome/Edge 91, Firefox 89, Safari 16.4 or later, with graphics acceleration allowed). `
+      + (inline ? 'The report’s tables and pictures are all here.' : 'The tables, the findings and the downloads still work.');
+    $('no-view').hidden = false;
   }
   loadLimits(page);
   state.hiddenMask = 1 << classByKey('noise').slot; // noise hidden by default
@@ -47,11 +63,14 @@ async function main() {
   bindFindings();
   bindMembers();
   bindSurvey();
+  bindNotes();
+  bindMeasure();
   bindPanel();
   bindShare();
   renderLegend();
   $('help-version').textContent = page.version();
   $('help-open').onclick = () => $('help').showModal();
+  $('save-view').onclick = () => saveViewImage().catch((e) => showError(`cannot save the view: ${e.message || e}`));
   // For tests and scripting: the page's own state, read-only.
   window.tankseg = {
     classes: state.classes,
@@ -60,6 +79,9 @@ async function main() {
     get readOnly() { return state.readOnly; },
     /// The member shown alone in the view (its id), or null.
     get isolated() { return state.viewer.isolated() ?? null; },
+    /// The inspector's notes, and the points picked in the view (Measure).
+    get notes() { return state.notes; },
+    get picks() { return state.picks; },
     /// The demo tank's points and seed (the page module's).
     get demo() { return state.demo; },
     /// Camera position, target and up, input coordinates (9 numbers).
@@ -75,7 +97,8 @@ async function main() {
     outOfMemory: () => post({ type: 'oom' }),
   };
   if (inline) {
-    openBundle(inline.bundle, document.title);
+    // Named as what it is: its title is the header's line already.
+    openBundle(inline.bundle, 'the shared result');
     return;
   }
   registerServiceWorker();

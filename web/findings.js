@@ -6,6 +6,7 @@
 import { $, state, store } from './state.js';
 import { isolate, requestRender, showMember } from './view.js';
 import { baseName, csvText, download, fillRows, renderPanel } from './panel.js';
+import { editNote, keyOf, noteOn, otherNotes, statusCell } from './notes.js';
 
 export function loadLimits(page) {
   state.limits = JSON.parse(page.limit_table());
@@ -68,9 +69,10 @@ function holes(report) {
 export function fill(table, items, cells, focusOf) {
   fillRows(table, items.map(cells));
   [...table.tBodies[0].rows].forEach((tr, i) => {
-    const target = focusOf(items[i]);
+    const target = focusOf(items[i], i);
     if (!target) return;
     tr.dataset.focus = '';
+    if (target.note) Object.assign(tr.dataset, { noteOn: target.note.on, noteKey: target.note.key });
     tr.tabIndex = 0;
     tr.title = 'Show it in the view';
     tr.setAttribute('aria-selected', 'false');
@@ -104,6 +106,7 @@ function focus(row, t) {
   t.then?.();
   for (const r of document.querySelectorAll('.findings tr[aria-selected="true"]')) r.setAttribute('aria-selected', 'false');
   if (ok) row.setAttribute('aria-selected', 'true');
+  if (t.note) editNote(t.note, t.noteAnchor ?? row.closest('table'));
   requestRender();
 }
 
@@ -128,7 +131,11 @@ export function renderFindings() {
     d.depth_uncertainty_m ? mm(d.depth_uncertainty_m) : '—',
     d.area_m2.toFixed(2),
     { text: `${mm(d.limit_m)}${d.exceeds_limit ? ' exceeded' : d.verifiable === false ? ' cannot be verified' : ''}`, cls: grade(d) },
-  ], ({ d }) => ({ surface: d.surface, instance: d.instance, member: d.member, centre: d.centre, radius_m: 0.5 * Math.max(...d.extent_m) + 0.15 }));
+    statusCell('deformation', keyOf(d)),
+  ], ({ d, i }) => ({
+    surface: d.surface, instance: d.instance, member: d.member, centre: d.centre, radius_m: 0.5 * Math.max(...d.extent_m) + 0.15,
+    note: { on: 'deformation', key: keyOf(d), about: `deformation ${i + 1}: ${withFrame(d)}` },
+  }));
   groupHeaders($('deformation-table'), groups, (g) => {
     const out = g.items.filter(({ d }) => d.exceeds_limit).length;
     return `${g.name}: ${g.items.length} deformation${g.items.length > 1 ? 's' : ''}${out ? `, ${out} beyond the limit` : ''}`;
@@ -149,8 +156,12 @@ export function renderFindings() {
     return biggest ? { surface: h.key, centre: biggest.centre, radius_m: Math.sqrt(biggest.area_m2 / Math.PI) } : null;
   });
   const shown = all.slice(0, HOLES_LISTED);
-  fill($('hole-table'), shown, (h, i) => [String(i + 1), { text: withFrame(h), cls: 'where' }, fromDatum(h), h.area_m2.toFixed(1)],
-    (h) => ({ surface: h.surface, member: h.member, centre: h.centre, radius_m: Math.sqrt(h.area_m2 / Math.PI) }));
+  fill($('hole-table'), shown, (h, i) => [String(i + 1), { text: withFrame(h), cls: 'where' }, fromDatum(h), h.area_m2.toFixed(1), statusCell('hole', keyOf(h))],
+    (h, i) => ({
+      surface: h.surface, member: h.member, centre: h.centre, radius_m: Math.sqrt(h.area_m2 / Math.PI),
+      note: { on: 'hole', key: keyOf(h), about: `unscanned hole ${i + 1}: ${withFrame(h)}, ${h.area_m2.toFixed(1)} m²` },
+    }));
+  renderLimitsRead();
   const q = r.scan_quality;
   $('quality-count').textContent = `(${q.length})`;
   $('quality-list').replaceChildren(...(q.length ? q : [null]).map((w) => {
@@ -162,6 +173,24 @@ export function renderFindings() {
     return li;
   }));
   $('save-findings').disabled = false;
+}
+
+/// The status cells of the deformation and hole rows, after a note changed.
+function refreshStatuses() {
+  for (const tr of document.querySelectorAll('#deformation-table tr[data-note-key], #hole-table tr[data-note-key]')) {
+    const c = statusCell(tr.dataset.noteOn, tr.dataset.noteKey);
+    const td = tr.cells[tr.cells.length - 1];
+    Object.assign(td, { textContent: c.text, className: c.cls, title: c.title });
+  }
+}
+
+/// The limits that grade the findings, as text (they print, and a shared result shows them
+/// without their inputs).
+function renderLimitsRead() {
+  const applied = limits();
+  $('limits-read').replaceChildren(Object.assign(document.createElement('li'), {
+    textContent: `Permissible distortion applied: ${state.limits.map((l) => `${l.name} ${mm(applied[l.key])} mm`).join(', ')}.`,
+  }));
 }
 
 /// Findings by the member they are on ({id, name, items: [{d, i}]}, `i` the finding's index in
@@ -212,29 +241,41 @@ function findingsCsv() {
   const r = state.result.report;
   const rows = [['kind', 'surface', 'instance', 'location', 'depth_mm', 'area_m2', 'extent_m', 'limit_mm', 'exceeds_limit',
     'separation_mm', 'depth_uncertainty_mm', 'level_of_detection_mm', 'verifiable', 'member', 'covered_percent', 'x', 'y', 'z', 'tank_x_m', 'tank_y_m', 'tank_z_m',
-    'x_from_aft_m', 'y_from_inner_m', 'z_from_bottom_m']];
+    'x_from_aft_m', 'y_from_inner_m', 'z_from_bottom_m', 'status', 'note']];
+  const noted = (on, f) => {
+    const n = noteOn(on, keyOf(f));
+    return n ? [n.status, n.text] : ['', ''];
+  };
   const datum = (f) => [f.x_from_aft_m, f.y_from_inner_m, f.z_from_bottom_m].map((v) => (v == null ? '' : v.toFixed(3)));
   const at = (f) => [...f.centre.map((v) => v.toFixed(3)), f.tank_position.x_m.toFixed(3), f.tank_position.y_m.toFixed(3), f.tank_position.z_m.toFixed(3), ...datum(f)];
   for (const d of r.deformations) {
     rows.push(['deformation', d.surface, d.instance ?? '', d.location, (d.depth_m * 1000).toFixed(1), d.area_m2.toFixed(3),
       d.extent_m.map((v) => v.toFixed(2)).join(' x '), (d.limit_m * 1000).toFixed(1), d.exceeds_limit, '',
       ...[d.depth_uncertainty_m, d.level_of_detection_m].map((v) => (v ? (v * 1000).toFixed(1) : '')), d.verifiable ?? '', d.member ?? '',
-      '', ...at(d)]);
+      '', ...at(d), ...noted('deformation', d)]);
   }
   for (const [surface, c] of Object.entries(r.coverage)) {
-    rows.push(['coverage', surface, '', surfaceName(surface), '', '', '', '', '', '', '', '', '', '', (c.covered_fraction * 100).toFixed(1), '', '', '', '', '', '', '', '', '']);
+    rows.push(['coverage', surface, '', surfaceName(surface), '', '', '', '', '', '', '', '', '', '', (c.covered_fraction * 100).toFixed(1), '', '', '', '', '', '', '', '', '', '', '']);
   }
   for (const h of holes(r)) {
-    rows.push(['hole', h.surface, '', h.location, '', h.area_m2.toFixed(2), '', '', '', '', '', '', '', '', '', ...at(h)]);
+    rows.push(['hole', h.surface, '', h.location, '', h.area_m2.toFixed(2), '', '', '', '', '', '', '', h.member ?? '', '', ...at(h), ...noted('hole', h)]);
   }
   for (const w of r.scan_quality) {
-    rows.push([w.kind, w.surface, w.instance ?? '', w.location, '', w.area_m2.toFixed(2), '', '', '', (w.separation_m * 1000).toFixed(1), '', '', '', '', '', ...at(w)]);
+    rows.push([w.kind, w.surface, w.instance ?? '', w.location, '', w.area_m2.toFixed(2), '', '', '', (w.separation_m * 1000).toFixed(1), '', '', '', '', '', ...at(w), '', '']);
+  }
+  // Notes on members, at points, and measurements (between points A and B: the distance in
+  // depth's place is not a depth; it is in the note's words).
+  for (const n of otherNotes()) {
+    const p = n.points[0];
+    rows.push([`note_${n.on}`, '', '', n.about, '', '', '', '', '', '', '', '', '', n.on === 'member' ? n.key : '', '',
+      ...(p ? p.map((v) => v.toFixed(3)) : ['', '', '']), '', '', '', '', '', '', n.status, n.text]);
   }
   return csvText(rows);
 }
 
 /// The limits' inputs (remembered between visits) and the deviation legend's scale.
 export function bindFindings() {
+  state.onNotesChanged = refreshStatuses;
   // The drawing's frame numbering names the result's webframes and places its findings.
   const frames = $('cad-frames');
   frames.value = store.get('cad-frames', '');

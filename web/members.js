@@ -18,6 +18,8 @@ const STATUS = { seen: 'seen', partly_seen: 'partly seen', not_seen: 'not seen' 
 function target(m) {
   return {
     whole: m.id,
+    note: { on: 'member', key: m.id, about: m.frame_number ? `${m.name} (${m.frame_number})` : m.name },
+    noteAnchor: $('member-detail'),
     then: () => {
       state.member = m.id;
       renderDetail();

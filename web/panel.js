@@ -121,7 +121,8 @@ export function renderPanel() {
   $('hull-count').textContent = `${found}/${state.hull.length}`;
   fillRows($('hull-table'), state.hull.map(({ key, name }) => {
     const s = r.hull[key];
-    return s ? [name, s.plane.map((v) => v.toFixed(3)).join(', '), s.inliers.toLocaleString('en'), confidenceCell(s.confidence)]
+    const covered = r.coverage[key]?.covered_fraction;
+    return s ? [name, 'found', covered == null ? '—' : `${(covered * 100).toFixed(0)} %`, confidenceCell(s.confidence)]
       : [name, { text: 'not found', cls: 'missing' }, '—', ''];
   }));
   $('warnings').replaceChildren(...r.warnings.map((w) => Object.assign(document.createElement('li'), { textContent: w })));
@@ -137,7 +138,6 @@ export function renderPanel() {
     row.position.toFixed(3),
     row.index ? `${state.spacingSymbols[row.kind]}${row.index} ${row.spacing.toFixed(3)}` : '',
     row.deviation == null ? '' : { text: signed(row.deviation), cls: row.out ? 'out' : 'ok' },
-    row.inliers.toLocaleString('en'),
     confidenceCell(row.confidence),
   ];
   $('webframe-count').textContent = `(${r.webframes.length})`;
@@ -145,8 +145,10 @@ export function renderPanel() {
   $('stringer-count').textContent = `(${r.stringer_decks.length})`;
   fillRows($('stringer-table'), rows.stringer.map(tableRow));
 
+  renderAppendix(r);
   const timings = state.stages.filter(({ key }) => key in r.timings_ms).map(({ key }) => [key, `${(r.timings_ms[key] / 1000).toFixed(2)} s`]);
-  timings.push(['total (in the page)', `${(state.result.elapsed / 1000).toFixed(2)} s`]);
+  // A shared result's run was the sender's: only its stages' times are known.
+  if (state.result.elapsed) timings.push(['total (in the page)', `${(state.result.elapsed / 1000).toFixed(2)} s`]);
   if (state.result.memoryBytes) timings.push(['compute memory', `${(state.result.memoryBytes / 2 ** 20).toFixed(0)} MiB`]);
   fillRows($('timing-table'), timings);
   for (const id of ['copy-csv', 'save-report', 'save-labels', 'save-laz', 'share']) $(id).disabled = false;
@@ -154,6 +156,19 @@ export function renderPanel() {
   // i, i.e. row i + 1); the stiffeners' are the members panel's.
   for (const l of state.dimensions) if (rows[l.kind]) l.out = rows[l.kind][l.index + 1]?.out ?? false;
   renderLabels();
+}
+
+/// The appendix: every plane found (hull surfaces, webframes, stringer decks), its equation in
+/// input coordinates and its RANSAC inliers.
+function renderAppendix(r) {
+  // 0.0000, never -0.0000.
+  const coefficient = (v) => (Math.abs(v) < 5e-5 ? 0 : v).toFixed(4);
+  const plane = (name, s) => [name, s.plane.map(coefficient).join(', '), s.inliers.toLocaleString('en')];
+  fillRows($('plane-table'), [
+    ...state.hull.filter(({ key }) => r.hull[key]).map(({ key, name }) => plane(name, r.hull[key])),
+    ...r.webframes.map((w, i) => plane(`webframe ${i + 1}${w.frame_number ? ` (${w.frame_number})` : ''}`, w)),
+    ...r.stringer_decks.map((d, i) => plane(`stringer deck ${i + 1}`, d)),
+  ]);
 }
 
 /// A deviation, m, to the millimetre with its sign: one that rounds to zero is 0.000, not

@@ -8,6 +8,9 @@ import { drawingValuesFor, renderLegend, renderPanel } from './panel.js';
 import { applyFrames, renderFindings } from './findings.js';
 import { renderMembers } from './members.js';
 import { renderSurvey } from './survey.js';
+import { loadNotes, renderNotes } from './notes.js';
+import { clearPicks } from './measure.js';
+import { renderSnapshots } from './report.js';
 
 /// The worker's result message: the viewer takes the cloud and the report, the page shows it.
 export function onResult(m) {
@@ -48,7 +51,9 @@ export function show(r) {
   const counts = new Array(state.classes.length).fill(0);
   viewer.label_counts().forEach((n, code) => { if (n) counts[state.slotOfCode[code]] += n; });
   const previous = state.result;
-  setResult({ ...r, counts, view: undefined });
+  setResult({ ...r, counts, view: undefined, notes: undefined });
+  loadNotes(r.kind === 'bundle' ? (r.notes ?? []) : null);
+  clearPicks();
   if (!state.readOnly) drawingValuesFor(state.result, previous);
   if (r.view) viewer.set_camera_state(new Float64Array(r.view.flat()));
   state.dimensions = JSON.parse(viewer.dimension_labels());
@@ -72,6 +77,8 @@ export function show(r) {
   renderFindings();
   renderMembers();
   renderSurvey();
+  renderNotes();
+  renderSnapshots();
   renderLegend();
   requestRender();
 }

@@ -8,6 +8,7 @@ import { baseName, download, drawingValuesTyped, typedDrawingValues } from './pa
 import { showSenderLimits, typedLimits } from './findings.js';
 import { stopWorker } from './compute.js';
 import { showSenderInfo, surveyInfo } from './survey.js';
+import { takeSnapshots } from './report.js';
 
 /// Whether a file starts like a bundle (checked before it would go to the scan readers).
 export async function isBundle(file) {
@@ -47,7 +48,7 @@ function scriptSafe(text) {
 
 /// The standalone report: index.html with the styles, modules, viewer wasm and bundle inline, and a
 /// Content-Security-Policy that allows no network request at all.
-async function standaloneReport(bundleBytes, title) {
+async function standaloneReport(bundleBytes, title, snapshots) {
   const MODULES = [PAGE_MODULE, ...JSON.parse(await fetchText('web/modules.json'))];
   const [html, css, wasm, ...sources] = await Promise.all([
     fetchText('index.html'),
@@ -83,6 +84,7 @@ import(urls[urls.length - 1]);
   const data = [
     `<script type="application/octet-stream" id="tankseg-page-wasm">${base64(new Uint8Array(wasm))}</script>`,
     `<script type="application/octet-stream" id="tankseg-bundle">${base64(bundleBytes)}</script>`,
+    `<script type="application/json" id="tankseg-snapshots">${scriptSafe(JSON.stringify(snapshots))}</script>`,
     stored,
     boot,
   ].join('\n');
@@ -109,13 +111,46 @@ function bundleMeta() {
     info: { title: $('share-name').value, ...surveyInfo() },
     cad: typedDrawingValues(),
     limits: typedLimits(),
-    view: [0, 3, 6].map((k) => Array.from(cam.slice(k, k + 3))),
+    view: cam.length === 9 ? [0, 3, 6].map((k) => Array.from(cam.slice(k, k + 3))) : null,
+    notes: state.notes,
   };
 }
 
-function writeBundle() {
-  const budget = Math.max(10_000, Math.round(Number($('share-budget').value) || 2_000_000));
-  return state.viewer.write_bundle(JSON.stringify(bundleMeta()), budget);
+/// Points a small report keeps: with its pictures it stays near 5 MB, under most mail gateways'
+/// limits.
+const SMALL_REPORT_POINTS = 150_000;
+
+/// The points a bundle keeps: `points`, else as typed in the dialog.
+function bundleBudget(points) {
+  return points ?? Math.max(10_000, Math.round(Number($('share-budget').value) || 2_000_000));
+}
+
+function writeBundle(points) {
+  return state.viewer.write_bundle(JSON.stringify(bundleMeta()), bundleBudget(points));
+}
+
+const megabytes = (bytes) => `${(bytes / 2 ** 20).toFixed(1)} MB`;
+
+/// Exports the standalone report (`points`: the points it keeps; null: as typed), with its
+/// pictures, and says its size.
+async function exportReport(points) {
+  const said = $('share-size');
+  const title = $('info').textContent || [$('share-name').value, $('share-vessel').value, $('share-tank').value].filter(Boolean).join(' · ');
+  try {
+    said.textContent = 'Taking the pictures…';
+    const snapshots = await takeSnapshots((k, n) => { said.textContent = `Taking the pictures: ${k + 1} of ${n}…`; });
+    const bundle = writeBundle(points);
+    const report = await standaloneReport(bundle, title, snapshots);
+    const name = `${shareName()}${points ? '-small' : ''}.html`;
+    download(name, report);
+    const kept = Math.min(bundleBudget(points), state.viewer.point_count());
+    const pictures = Object.keys(snapshots.findings).length;
+    said.textContent = `${name}: ${megabytes(report.size)} (${kept.toLocaleString('en')} points, ${pictures} picture${pictures === 1 ? '' : 's'} of deformations and an overview). `
+      + (report.size > 10 * 2 ** 20 && !points ? 'Mail gateways often refuse attachments over 10–25 MB: Export small report keeps 150 000 points and every picture.' : '');
+  } catch (e) {
+    said.textContent = '';
+    showError(`cannot export the report: ${e.message || e}`);
+  }
 }
 
 function shareName() {
@@ -131,6 +166,7 @@ function ownWork() {
   if (state.result && state.result.kind === 'file') own.push(`your result of ${state.result.name}`);
   if (state.job && state.job.kind === 'file') own.push(`the run of ${state.job.name} under way (it stops)`);
   if (drawingValuesTyped()) own.push('the drawing values you typed');
+  if (state.notes.length) own.push(`your ${state.notes.length} note${state.notes.length > 1 ? 's' : ''} (remembered for that scan)`);
   return own.length ? own.join(', ') : null;
 }
 
@@ -176,7 +212,7 @@ export async function openBundle(bytes, name) {
   stopWorker();
   state.viewer.show_bundle(opened);
   enterReadOnly(meta);
-  show({ name, kind: 'bundle', offset, truth: null, elapsed: 0, view: meta.view, shownPoints: meta.cloud.points });
+  show({ name, kind: 'bundle', offset, truth: null, elapsed: 0, view: meta.view, shownPoints: meta.cloud.points, notes: meta.notes });
   return true;
 }
 
@@ -196,8 +232,11 @@ function enterReadOnly(meta) {
   $('cad-stiffener').value = cad.stiffener_spacing_m || '';
   $('cad-tolerance').value = cad.tolerance_m || '0.01';
   for (const id of ['cad-webframe', 'cad-stringers', 'cad-stiffener', 'cad-tolerance']) $(id).readOnly = true;
+  $('cad-frames').readOnly = true;
   $('cad-note').textContent = 'Drawing values as the sender entered them.';
   showSenderLimits(meta.limits);
+  // What graded the findings shows, on screen and printed.
+  document.querySelector('details.limits').open = true;
 }
 
 /// The share dialog: save a bundle, or export the standalone report.
@@ -210,14 +249,8 @@ export function bindShare() {
       showError(`cannot write the bundle: ${e.message || e}`);
     }
   };
-  $('share-html').onclick = async () => {
-    try {
-      const title = $('info').textContent || [$('share-name').value, $('share-vessel').value, $('share-tank').value].filter(Boolean).join(' · ');
-      download(`${shareName()}.html`, await standaloneReport(writeBundle(), title));
-    } catch (e) {
-      showError(`cannot export the report: ${e.message || e}`);
-    }
-  };
+  $('share-html').onclick = () => exportReport(null);
+  $('share-small').onclick = () => exportReport(SMALL_REPORT_POINTS);
 }
 
 /// The standalone report carries the page module and the bundle inline (see standaloneReport).

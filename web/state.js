@@ -55,11 +55,20 @@ export const state = {
   /// The member the members panel details (its id; the view may show it alone: the viewer
   /// says which member it isolates).
   member: null,
+  /// The inspector's notes (docs/bundle-format.md `notes`), what the note editor is open on
+  /// ({on, key, about}), and hooks run when they change (the tables' status cells).
+  notes: [],
+  noteTarget: null,
+  onNotesChanged: null,
+  /// The points picked in the view (Viewer.pick's, at most two) and whether Measure is on.
+  picks: [],
+  measuring: false,
   /// The view's dimension labels ({kind, index, text}) and whether each is out of tolerance.
   dimensions: [],
   /// The render loop: a frame requested, the camera moving (a sample is drawn), and who waits
   /// for the next frame drawn at rest.
-  render: { requested: false, moving: false, timer: 0, atRest: [] },
+  /// `overlays`: what else places itself over the canvas after each frame (the marks).
+  render: { requested: false, moving: false, timer: 0, atRest: [], overlays: [] },
 };
 
 /// Loads the tables from the page module.

@@ -13,6 +13,7 @@ export function requestRender() {
     resizeCanvas();
     state.viewer.render(r.moving);
     positionLabels();
+    for (const place of r.overlays) place();
     showDrawn();
     if (!r.moving) r.atRest.splice(0).forEach((resolve) => resolve());
   });
@@ -119,7 +120,12 @@ function sayIsolated() {
 function showHeightScale(on) {
   $('height-legend').hidden = !on;
   if (!on) return;
-  const { lo_m: lo, hi_m: hi, above_bottom: above } = JSON.parse(state.viewer.height_scale());
+  const scale = JSON.parse(state.viewer.height_scale());
+  if (!scale) {
+    $('height-legend').hidden = true;
+    return;
+  }
+  const { lo_m: lo, hi_m: hi, above_bottom: above } = scale;
   $('height-lo').textContent = `${lo.toFixed(1)} m`;
   $('height-hi').textContent = `${hi.toFixed(1)} m`;
   $('height-note').textContent = above ? 'height above the bottom (tank top)' : 'height in the scan’s own z: the bottom was not found';
@@ -139,6 +145,8 @@ export function renderLabels() {
 function positionLabels() {
   if (!state.dimensions.length) return;
   const xy = state.viewer.label_positions(window.devicePixelRatio || 1);
+  // None without a view (no WebGL2): the labels stay hidden.
+  if (!xy.length) return;
   const nodes = $('labels').children;
   for (let i = 0; i < nodes.length; i++) {
     const [x, y, opacity] = [xy[3 * i], xy[3 * i + 1], xy[3 * i + 2]];

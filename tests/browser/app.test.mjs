@@ -190,7 +190,8 @@ test('the demo tank\'s dents are in the findings, graded, flown to, marked, colo
     // From the structure, as the report gives it, in the CSV and the table.
     const datum = [shown[i].x_from_aft_m, shown[i].y_from_inner_m, shown[i].z_from_bottom_m];
     assert.ok(datum.every((v) => typeof v === 'number'), `deformation ${i + 1}: ${datum}`);
-    assert.deepEqual(r.slice(-3).map(Number), datum.map((v) => Number(v.toFixed(3))));
+    assert.deepEqual(r.slice(21, 24).map(Number), datum.map((v) => Number(v.toFixed(3))));
+    assert.deepEqual(r.slice(24), ['', ''], 'no status nor note until the inspector gives one');
   });
   const tableDatum = (await deformationRows(page)).map((row) => row[2]);
   assert.deepEqual(tableDatum, shown.map((d) => [d.x_from_aft_m, d.y_from_inner_m, d.z_from_bottom_m].map((v) => v.toFixed(2)).join(' · ')));

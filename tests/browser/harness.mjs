@@ -43,14 +43,15 @@ export async function serve({ isolation = true, root = join(ROOT, 'dist') } = {}
   return { url: `http://127.0.0.1:${port}/`, close: () => proc.kill() };
 }
 
-/// A fresh Chromium profile; `serviceWorkers: 'block'` keeps the app's service worker out.
-export async function browser({ serviceWorkers = 'allow' } = {}) {
+/// A fresh Chromium profile; `serviceWorkers: 'block'` keeps the app's service worker out; `args`
+/// are Chromium's switches beside ours (`--disable-3d-apis`: no WebGL at all).
+export async function browser({ serviceWorkers = 'allow', args = [] } = {}) {
   const profile = mkdtempSync(join(tmpdir(), 'tankseg-chromium-'));
   return chromium.launchPersistentContext(profile, {
     serviceWorkers,
     executablePath: process.env.CHROMIUM || '/usr/bin/chromium',
     headless: true,
-    args: CHROMIUM_ARGS,
+    args: [...CHROMIUM_ARGS, ...args],
     viewport: { width: 1280, height: 800 },
     acceptDownloads: true,
   });

@@ -409,9 +409,9 @@ test('the standalone report opens from file:// with no network: canvas, tables, 
     await viewerPage.goto(pathToFileURL(htmlPath).href);
     await viewerPage.waitForFunction(() => window.tankseg && document.body.dataset.state === 'done', null, { timeout: 120_000, polling: 100 });
     assert.deepEqual(errors, []);
-    // The document's one script that runs (the rest are data: text/plain, octet-stream) is the
+    // The document's one script that runs (the rest are data: text/plain, octet-stream, json) is the
     // one whose hash the policy allows.
-    const running = await viewerPage.$$eval('script', (ss) => ss.filter((e) => !['text/plain', 'application/octet-stream'].includes(e.type)).map((e) => e.textContent));
+    const running = await viewerPage.$$eval('script', (ss) => ss.filter((e) => !['text/plain', 'application/octet-stream', 'application/json'].includes(e.type)).map((e) => e.textContent));
     assert.equal(running.length, 1, 'one script runs');
     assert.equal(createHash('sha256').update(running[0], 'utf8').digest('base64'), allowed);
     assert.deepEqual(await shownSpacings(viewerPage, 'webframe-table'), webframes);

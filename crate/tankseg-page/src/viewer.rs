@@ -364,6 +364,18 @@ impl Viewer {
         info.map_or("null".into(), |i| point_json(&i).to_string())
     }
 
+    /// Where a point given in input coordinates shows: x, y (CSS pixels from the canvas's top
+    /// left) and 1 where it is in front of the camera and inside the view, else 0; empty without
+    /// a view or a result.
+    pub fn project(&self, x: f64, y: f64, z: f64, css_scale: f32) -> Vec<f32> {
+        let (Some(scene), Some(r)) = (self.scene(), &self.renderer) else {
+            return Vec::new();
+        };
+        let local = (glam::DVec3::new(x, y, z) - scene.offset()).as_vec3();
+        let (sx, sy, visible) = r.project(local, css_scale);
+        vec![sx, sy, f32::from(u8::from(visible))]
+    }
+
     /// Two points of the result (indices [`Viewer::pick`] gave): their distance and its
     /// components along the tank, m to the millimetre (JSON `{distance_m, along_m, across_m,
     /// up_m, a, b}`, `a` and `b` as [`Viewer::pick`]'s).
