@@ -92,6 +92,10 @@ async function main() {
     frameAtRest,
     /// Holds at most `n` points on the GPU from now on (the result shown is uploaded again).
     pointBudget: (n) => { state.viewer.set_point_budget(n); requestRender(); },
+    /// The points drawn while the camera moves (paced by the frame time).
+    movingBudget: () => state.viewer.moving_budget(),
+    /// The last moving frames' intervals, ms.
+    movingFrames: () => state.render.movingFrames ?? [],
     panic: () => post({ type: 'panic' }),
     pagePanic: () => page.panic_for_test(),
     outOfMemory: () => post({ type: 'oom' }),

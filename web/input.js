@@ -4,6 +4,31 @@
 import { $, state, store, showError, showNotice } from './state.js';
 import { cancel, runDemo, runFile } from './compute.js';
 import { isBundle, openBundle } from './share.js';
+import { showSource } from './results.js';
+
+/// Asks which side's tank a new scan is (the last answer first, focused): a starboard tank run as
+/// port has fore and aft swapped, and nothing in a scan says which it is. Resolves to the side, or
+/// null where the user cancels.
+function askSide(file) {
+  const dialog = $('side-dialog');
+  const last = store.get('side', 'starboard');
+  $('side-file').textContent = `${file.name} (${(file.size / 1e6).toFixed(1)} MB)`;
+  const buttons = [$('side-starboard'), $('side-port')];
+  // The last choice first in the row, and focused: Enter takes it.
+  if (last === 'port') buttons.reverse();
+  $('side-cancel').before(...buttons);
+  dialog.showModal();
+  buttons[0].focus();
+  return new Promise((resolve) => {
+    const answer = (side) => () => {
+      dialog.close();
+      resolve(side);
+    };
+    for (const b of buttons) b.onclick = answer(b.dataset.side);
+    $('side-cancel').onclick = answer(null);
+    dialog.oncancel = answer(null);
+  });
+}
 
 async function chooseFile(file) {
   if (!file) return;
@@ -15,11 +40,21 @@ async function chooseFile(file) {
     showError('This page shows a shared result (read-only): open tankseg itself to segment a scan.');
     return;
   }
+  const side = await askSide(file);
+  if (!side) {
+    showSource();
+    return;
+  }
+  $('side').value = side;
+  store.set('side', side);
+  store.set('welcomed', 'yes');
+  $('welcome').hidden = true;
+  showNotice('');
   state.pendingFile = file;
   // A new scan's way up and unit are found from it again.
   $('up').value = 'auto';
   $('units').value = 'auto';
-  $('source').textContent = `${file.name} (${(file.size / 1e6).toFixed(1)} MB)`;
+  $('source').textContent = `${file.name} (${(file.size / 1e6).toFixed(1)} MB), a ${side} tank`;
   runFile(file);
 }
 

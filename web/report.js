@@ -15,8 +15,8 @@ export const MAX_SNAPSHOTS = 24;
 const SNAPSHOT_PX = 800;
 
 /// The view as an image: the canvas, the dimension labels and marks drawn over it, the legend of
-/// the classes shown and a caption; `width` pixels wide (null: the canvas's own size).
-function composite(width, caption) {
+/// the classes shown (`legend`) and a caption; `width` pixels wide (null: the canvas's own size).
+function composite(width, caption, { legend = true } = {}) {
   const canvas = $('canvas');
   const scale = width ? width / canvas.width : 1;
   const out = document.createElement('canvas');
@@ -42,12 +42,12 @@ function composite(width, caption) {
   }
   g.globalAlpha = 1;
   // The legend: the classes drawn, with their colours.
-  const shown = state.classes.filter((c) => !((state.hiddenMask >> c.slot) & 1) && state.result?.counts[c.slot]);
+  const shown = legend ? state.classes.filter((c) => !((state.hiddenMask >> c.slot) & 1) && state.result?.counts[c.slot]) : [];
   const line = 16 * ratio;
   g.font = `${Math.round(12 * ratio)}px system-ui, sans-serif`;
   const legendWidth = 150 * ratio;
   g.fillStyle = 'rgba(16, 18, 24, 0.85)';
-  g.fillRect(out.width - legendWidth - 8 * ratio, 8 * ratio, legendWidth, line * shown.length + 8 * ratio);
+  if (shown.length) g.fillRect(out.width - legendWidth - 8 * ratio, 8 * ratio, legendWidth, line * shown.length + 8 * ratio);
   shown.forEach((c, i) => {
     const y = 12 * ratio + i * line;
     g.fillStyle = c.colour;
@@ -86,13 +86,14 @@ export async function takeSnapshots(progress) {
   if (!v.has_view()) return { overview: null, findings: {} };
   const camera = v.camera_state();
   const alone = v.isolated();
-  const shot = () => composite(SNAPSHOT_PX, null).toDataURL('image/jpeg', 0.82);
+  // A finding's picture needs no legend (its caption names the plate); the overview has one.
+  const shot = (legend) => composite(SNAPSHOT_PX, null, { legend }).toDataURL('image/jpeg', 0.82);
   try {
     isolate('');
     v.clear_marker();
     v.view(state.page.View.Reset);
     await frameAtRest();
-    const overview = shot();
+    const overview = shot(true);
     const findings = {};
     const defs = state.result.report.deformations.slice(0, MAX_SNAPSHOTS);
     for (const [k, d] of defs.entries()) {
@@ -100,7 +101,7 @@ export async function takeSnapshots(progress) {
       const radius = 0.5 * Math.max(...d.extent_m) + 0.15;
       if (!v.focus(d.surface, d.instance || 0, d.centre[0], d.centre[1], d.centre[2], radius)) continue;
       await frameAtRest();
-      findings[keyOf(d)] = shot();
+      findings[keyOf(d)] = shot(false);
     }
     return { overview, findings };
   } finally {

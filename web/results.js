@@ -41,7 +41,8 @@ export function showSource() {
   const { points_read: read, sampled, points_segmented: segmented } = r.report.input;
   $('source').textContent = `${r.name}: ${read.toLocaleString('en')} points`
     + (r.shownPoints && r.shownPoints < read ? ` (${r.shownPoints.toLocaleString('en')} shown)` : '')
-    + (sampled ? `; above the point budget: an even sample of ${segmented.toLocaleString('en')} segmented, every point labelled` : '');
+    + (sampled ? `; above the point budget: an even sample of ${segmented.toLocaleString('en')} segmented, every point labelled` : '')
+    + ` · ${r.report.input.side} tank`;
 }
 
 /// Shows a result whose cloud the viewer already holds; `view` is a camera to restore (input

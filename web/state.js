@@ -63,12 +63,16 @@ export const state = {
   /// The points picked in the view (Viewer.pick's, at most two) and whether Measure is on.
   picks: [],
   measuring: false,
-  /// The view's dimension labels ({kind, index, text}) and whether each is out of tolerance.
+  /// The view's dimension labels ({kind, index, text}) and whether each is out of tolerance, and
+  /// their sizes in CSS pixels ([width, height]).
   dimensions: [],
+  labelSizes: [],
   /// The render loop: a frame requested, the camera moving (a sample is drawn), and who waits
   /// for the next frame drawn at rest.
   /// `overlays`: what else places itself over the canvas after each frame (the marks).
-  render: { requested: false, moving: false, timer: 0, atRest: [], overlays: [] },
+  /// `movingDrawnAt`: when the last frame drawn moving started (its rAF time), for pacing the
+  /// moving budget; `movingFrames`: what the last ones took, ms.
+  render: { requested: false, moving: false, timer: 0, atRest: [], overlays: [], movingDrawnAt: 0, movingFrames: [] },
 };
 
 /// Loads the tables from the page module.

@@ -8,11 +8,16 @@ export function requestRender() {
   const r = state.render;
   if (r.requested) return;
   r.requested = true;
-  requestAnimationFrame(() => {
+  requestAnimationFrame((now) => {
     r.requested = false;
+    // The last moving frame took until this one could start: that is its cost.
+    if (r.movingDrawnAt) paceMovingFrame(now - r.movingDrawnAt);
+    r.movingDrawnAt = 0;
     resizeCanvas();
     state.viewer.render(r.moving);
+    if (r.moving) r.movingDrawnAt = now;
     positionLabels();
+    placeCompass();
     for (const place of r.overlays) place();
     showDrawn();
     if (!r.moving) r.atRest.splice(0).forEach((resolve) => resolve());
@@ -139,8 +144,14 @@ export function renderLabels() {
     d.textContent = l.text;
     return d;
   }));
+  // Their sizes, once (the text does not change while they move), for keeping them apart.
+  state.labelSizes = [...$('labels').children].map((d) => [d.offsetWidth, d.offsetHeight]);
   positionLabels();
 }
+
+/// Which label gives way where two would overlap: a spacing beyond the drawing's tolerance is
+/// kept first, then the webframes' and stringer decks' before the stiffeners'.
+const LABEL_RANK = { webframe: 1, stringer: 1, stiffener: 2 };
 
 function positionLabels() {
   if (!state.dimensions.length) return;
@@ -148,12 +159,75 @@ function positionLabels() {
   // None without a view (no WebGL2): the labels stay hidden.
   if (!xy.length) return;
   const nodes = $('labels').children;
+  const sizes = state.labelSizes ?? [];
+  const order = [...state.dimensions.keys()]
+    .filter((i) => xy[3 * i + 2] > 0)
+    .sort((a, b) => {
+      const rank = (i) => (state.dimensions[i].out ? 0 : LABEL_RANK[state.dimensions[i].kind] ?? 3);
+      return rank(a) - rank(b) || a - b;
+    });
+  // A label that would overlap one kept already moves a line up or down; where both are taken it
+  // is hidden, not drawn over the other.
+  const kept = [];
+  const shift = new Map();
+  for (const i of order) {
+    const [w, h] = sizes[i] ?? [0, 0];
+    const [x, y] = [xy[3 * i], xy[3 * i + 1]];
+    const free = [0, -(h + 3), h + 3].find((dy) => {
+      const box = [x - w / 2 - 2, y + dy - h / 2 - 1, x + w / 2 + 2, y + dy + h / 2 + 1];
+      if (kept.some((k) => box[0] < k[2] && k[0] < box[2] && box[1] < k[3] && k[1] < box[3])) return false;
+      kept.push(box);
+      return true;
+    });
+    if (free !== undefined) shift.set(i, free);
+  }
   for (let i = 0; i < nodes.length; i++) {
-    const [x, y, opacity] = [xy[3 * i], xy[3 * i + 1], xy[3 * i + 2]];
+    const [x, y0, opacity] = [xy[3 * i], xy[3 * i + 1], xy[3 * i + 2]];
+    const y = y0 + (shift.get(i) ?? 0);
     nodes[i].style.transform = `translate(${x.toFixed(1)}px, ${y.toFixed(1)}px) translate(-50%, -50%)`;
     nodes[i].style.opacity = opacity.toFixed(2);
-    nodes[i].hidden = !(opacity > 0);
+    nodes[i].hidden = !shift.has(i);
   }
+}
+
+/// The compass: which way the bow and the ship's port and starboard sides point on the screen.
+/// The tank frame is right-handed with z up and x toward the bow, so +y is port.
+function placeCompass() {
+  const axes = state.viewer.tank_axes(window.devicePixelRatio || 1);
+  const svg = $('compass');
+  svg.hidden = axes.length < 4 || !state.result;
+  if (svg.hidden) return;
+  const longest = Math.max(Math.hypot(axes[0], axes[1]), Math.hypot(axes[2], axes[3]), 1e-6);
+  const arrow = (id, dx, dy) => {
+    const [x, y] = [(dx / longest) * 26, (dy / longest) * 26];
+    Object.entries({ x1: 0, y1: 0, x2: x, y2: y }).forEach(([k, v]) => $(id).setAttribute(k, v.toFixed(1)));
+    // The label beyond the arrow's tip; an axis seen end-on shows its label at the middle.
+    const t = $(`${id}-t`);
+    const len = Math.hypot(x, y);
+    t.setAttribute('x', (len > 4 ? x * (1 + 10 / len) : 0).toFixed(1));
+    t.setAttribute('y', (len > 4 ? y * (1 + 10 / len) : 0).toFixed(1));
+  };
+  arrow('compass-fore', axes[0], axes[1]);
+  arrow('compass-port', axes[2], axes[3]);
+  arrow('compass-stbd', -axes[2], -axes[3]);
+}
+
+/// Moving frames slower than this lower the points drawn while moving; faster than the second,
+/// raise them back (software WebGL: a drag of ten steps took 34 s at the full moving budget).
+const SLOW_FRAME_MS = 50;
+const FAST_FRAME_MS = 20;
+
+/// Paces the moving budget by what a moving frame took (`dt`, ms: from its start to the next
+/// frame's).
+function paceMovingFrame(dt) {
+  const r = state.render;
+  const v = state.viewer;
+  // Pacing starts from the points there are: a budget above them draws them all anyway.
+  const budget = Math.min(v.moving_budget(), v.point_count());
+  r.movingFrames = [...(r.movingFrames ?? []).slice(-19), dt];
+  // At most halved a frame: one slow frame may be the page busy, not the points.
+  if (dt > SLOW_FRAME_MS) v.set_moving_budget(Math.round(budget * Math.max(0.5, Math.min(0.8, SLOW_FRAME_MS / dt))));
+  else if (dt < FAST_FRAME_MS) v.set_moving_budget(Math.round(budget * 1.25));
 }
 
 /// Camera input (drag, wheel, keys, the view buttons) and the view's controls.
@@ -230,4 +304,10 @@ export function bindView() {
     requestRender();
   };
   new ResizeObserver(() => requestRender()).observe(c);
+  // The first visit says what to do; it goes once dismissed or once a scan is opened.
+  $('welcome').hidden = store.get('welcomed', '') === 'yes' || state.readOnly;
+  $('welcome-close').onclick = () => {
+    store.set('welcomed', 'yes');
+    $('welcome').hidden = true;
+  };
 }

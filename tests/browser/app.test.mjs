@@ -8,7 +8,7 @@ import { execFileSync } from 'node:child_process';
 import { join } from 'node:path';
 import {
   ROOT, serve, browser, openApp, appSession, waitForIdle, tableRows, shownSpacings, cli, tempDir, colourCounts, canvasPixel, settle, legendColour,
-  openScan, deformationRows, deformationRow, groupHeaders,
+  openScan, answerSide, deformationRows, deformationRow, groupHeaders,
 } from './harness.mjs';
 
 const ARTIFACTS = join(ROOT, 'target', 'browser-artifacts');
@@ -876,12 +876,43 @@ test('the scan’s own intensity and RGB colour the view on request', async () =
   await page.selectOption('#colour-by', 'segment');
 });
 
+test('every new scan asks which side’s tank it is, the last answer first; cancelled, nothing opens; the side is shown with the result', async () => {
+  const { page } = app;
+  const scan = join(dir, 'which-side.ply');
+  cli('generate', '--side', 'port', '--points', '400000', '--seed', '12', '--out', scan);
+  const before = await page.evaluate(() => [window.tankseg.result.name, document.getElementById('source').textContent]);
+  await page.setInputFiles('#file-input', scan);
+  await page.waitForSelector('#side-dialog[open]');
+  assert.match(await page.textContent('#side-file'), /^which-side\.ply \(/);
+  const last = await page.evaluate(() => localStorage.getItem('tankseg.side') ?? 'starboard');
+  const order = await page.$$eval('#side-dialog .actions button', (bs) => bs.map((b) => b.id));
+  assert.equal(order[0], `side-${last}`, 'the last answer first');
+  assert.equal(await page.evaluate(() => document.activeElement.id), `side-${last}`, 'and focused: Enter takes it');
+  await page.click('#side-cancel');
+  assert.equal(await page.evaluate(() => document.body.dataset.state), 'done', 'nothing runs');
+  assert.deepEqual(await page.evaluate(() => [window.tankseg.result.name, document.getElementById('source').textContent]), before);
+  // Answered: segmented as that side, and said so with the result.
+  await page.setInputFiles('#file-input', scan);
+  await answerSide(page, 'port');
+  await page.waitForFunction(() => document.getElementById('source').textContent.startsWith('which-side.ply:'), null, { timeout: 180_000, polling: 100 });
+  assert.equal(await page.evaluate(() => window.tankseg.result.report.input.side), 'port');
+  assert.match(await page.textContent('#source'), / · port tank$/);
+  assert.equal(await page.inputValue('#side'), 'port');
+  // The next scan offers port first.
+  await page.setInputFiles('#file-input', scan);
+  await page.waitForSelector('#side-dialog[open]');
+  assert.equal(await page.evaluate(() => document.activeElement.id), 'side-port');
+  await page.keyboard.press('Escape');
+  await page.waitForFunction(() => !document.getElementById('side-dialog').open);
+});
+
 test('a bad file shows the reader’s message and keeps the previous result', async () => {
   const { page } = app;
   const before = await tableRows(page, 'webframe-table');
   const bad = join(dir, 'broken.ply');
   writeFileSync(bad, 'ply\nformat binary_little_endian 1.0\nelement vertex 1000000\nproperty float x\nproperty float y\nproperty float z\nend_header\n' + 'x'.repeat(1200));
   await page.setInputFiles('#file-input', bad);
+  await answerSide(page, 'starboard');
   await page.waitForSelector('#error:not([hidden])', { timeout: 60_000 });
   await waitForIdle(page);
   const message = await page.textContent('#error-text');
@@ -910,6 +941,7 @@ test('a decompression bomb is refused in the page from its header, the previous 
   cli('convert', xyz, bomb);
   await page.click('#error-close', { force: true });
   await page.setInputFiles('#file-input', bomb);
+  await answerSide(page, 'starboard');
   await page.waitForSelector('#error:not([hidden])', { timeout: 60_000 });
   await waitForIdle(page);
   assert.match(await page.textContent('#error-text'), /bomb\.laz: the LAZ file's \d+ bytes announce \d+ bytes of points \(\d+× the file\), more than any point cloud compresses/);
@@ -922,8 +954,8 @@ test('Cancel stops a run at once and leaves the previous result; the next run wo
   // Big enough that the run is still going when Cancel is pressed.
   const scan = join(dir, 'cancel-me.ply');
   cli('generate', '--side', 'starboard', '--points', '3000000', '--seed', '9', '--out', scan);
-  await page.selectOption('#side', 'starboard');
   await page.setInputFiles('#file-input', scan);
+  await answerSide(page, 'starboard');
   // Polled on a timer: animation frames may be throttled while the page is busy.
   await page.waitForFunction(() => document.getElementById('progress-stage').textContent === 'outliers + normals', null, { timeout: 120_000, polling: 50 });
   // "At once" is a bound on work, not on this machine's speed: after Cancel no later stage of the
@@ -969,13 +1001,13 @@ test('a scan opened while another runs (the demo\'s run on load first) stops tha
     await page.goto(server.url);
     const running = () => page.evaluate(() => document.body.dataset.state);
     await page.waitForFunction(() => document.body.dataset.state === 'running', null, { timeout: 120_000, polling: 50 });
-    await page.selectOption('#side', 'starboard');
     assert.equal(await running(), 'running', 'the demo still runs');
     await page.setInputFiles('#file-input', first);
+    await answerSide(page, 'starboard');
     await page.waitForFunction(() => document.getElementById('progress-stage').textContent === 'outliers + normals', null, { timeout: 120_000, polling: 50 });
-    await page.selectOption('#side', 'port');
     assert.equal(await running(), 'running', 'first.ply still runs');
     await page.setInputFiles('#file-input', last);
+    await answerSide(page, 'port');
     await waitForIdle(page);
     assert.match(await page.textContent('#source'), /^last\.ply: 400,000 points/);
     await assertSpacings(page, 'webframe-table', native.webframe_spacings, 'Δx');

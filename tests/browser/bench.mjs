@@ -9,7 +9,7 @@
 import { execFileSync } from 'node:child_process';
 import { readFileSync, readdirSync, existsSync, statSync } from 'node:fs';
 import { join } from 'node:path';
-import { serve, browser, openApp, waitForIdle, CLI, tempDir } from './harness.mjs';
+import { serve, browser, openApp, waitForIdle, answerSide, CLI, tempDir } from './harness.mjs';
 
 const arg = (name, d) => {
   const i = process.argv.indexOf(`--${name}`);
@@ -77,9 +77,9 @@ try {
     const nativeWall = performance.now() - n0;
     native.push({ wall: nativeWall, ...JSON.parse(readFileSync(report, 'utf8')).timings_ms });
     console.error(`native run ${i + 1}: ${(nativeWall / 1000).toFixed(2)} s`);
-    await page.selectOption('#side', 'starboard');
     const t0 = performance.now();
     await page.setInputFiles('#file-input', scan);
+    await answerSide(page, 'starboard');
     await page.waitForFunction((name) => document.getElementById('source').textContent.startsWith(name) ||
       !document.getElementById('error').hidden, `bench-${points}.${format}:`, { timeout: 600_000, polling: 200 });
     await waitForIdle(page);

@@ -115,10 +115,16 @@ export async function shownSpacings(page, id) {
   return rows.slice(1).map((r) => Number(r[2].split(' ')[1]));
 }
 
+/// Answers the question every new scan asks: which side's tank it is.
+export async function answerSide(page, side) {
+  await page.waitForSelector('#side-dialog[open]');
+  await page.click(`#side-${side}`);
+}
+
 /// Opens `file` through the file input as the `side` tank and waits until the page shows it.
 export async function openScan(page, file, side) {
-  await page.selectOption('#side', side);
   await page.setInputFiles('#file-input', file);
+  await answerSide(page, side);
   await page.waitForFunction((n) => document.getElementById('source').textContent.startsWith(n), `${basename(file)}:`, { timeout: 180_000, polling: 100 });
 }
 
@@ -136,8 +142,8 @@ export async function legendColour(page, name) {
 }
 
 /// Copies the 3D canvas's pixels (the drawing buffer is preserved) to `window.canvasSnapshot`
-/// ({ px: RGBA bytes, width, height }), for the readers below.
-async function snapshotCanvas(page) {
+/// ({ px: RGBA bytes, width, height }), for the readers below and the tests' own.
+export async function snapshotCanvas(page) {
   await page.evaluate(() => {
     const gl = document.getElementById('canvas');
     const c = document.createElement('canvas');

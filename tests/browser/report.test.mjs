@@ -10,7 +10,7 @@ import { execFileSync } from 'node:child_process';
 import { join } from 'node:path';
 import { pathToFileURL } from 'node:url';
 import {
-  appSession, browser, tableRows, deformationRows, deformationRow, tempDir, settle,
+  appSession, browser, tableRows, deformationRows, deformationRow, tempDir, settle, snapshotCanvas,
 } from './harness.mjs';
 
 const dir = tempDir();
@@ -120,14 +120,11 @@ async function pickOn(name, colourOf) {
   await page.fill('#member-search', name);
   await page.click(`#member-table tbody tr:has(td:first-child:text-is("${name}"))`, { force: true });
   await settle(page);
-  const colour = await page.evaluate((c) => c, colourOf);
+  await snapshotCanvas(page);
   const at = await page.evaluate((hex) => {
+    const { px, width, height } = window.canvasSnapshot;
+    const c = { width, height };
     const gl = document.getElementById('canvas');
-    const c = document.createElement('canvas');
-    [c.width, c.height] = [gl.width, gl.height];
-    const g = c.getContext('2d');
-    g.drawImage(gl, 0, 0);
-    const px = g.getImageData(0, 0, c.width, c.height).data;
     const want = [1, 3, 5].map((i) => parseInt(hex.slice(i, i + 2), 16));
     let best = null;
     for (let i = 0; i < px.length; i += 4) {
@@ -140,7 +137,7 @@ async function pickOn(name, colourOf) {
     const ratio = window.devicePixelRatio || 1;
     const r = gl.getBoundingClientRect();
     return best && { x: r.left + best.x / ratio, y: r.top + best.y / ratio };
-  }, colour);
+  }, colourOf);
   assert.ok(at, `${name} is drawn`);
   const before = (await page.evaluate(() => window.tankseg.picks)).length;
   await page.mouse.click(at.x, at.y);
@@ -192,6 +189,32 @@ test('two points picked on two webframes: their places from the datum, the dista
   await page.uncheck('#measure');
 });
 
+test('Save view as image: the canvas at its size, the legend of the classes shown in their colours', async () => {
+  await settle(page);
+  const download = page.waitForEvent('download');
+  await page.click('#save-view');
+  const file = await (await download).path();
+  const png = readFileSync(file);
+  assert.equal(png.subarray(1, 4).toString(), 'PNG');
+  const size = [png.readUInt32BE(16), png.readUInt32BE(20)];
+  assert.deepEqual(size, await page.$eval('#canvas', (c) => [c.width, c.height]));
+  // The legend's first swatch is the first class shown, in its colour.
+  const swatch = await page.evaluate(async (bytes) => {
+    const img = await createImageBitmap(new Blob([new Uint8Array(bytes)], { type: 'image/png' }));
+    const c = new OffscreenCanvas(img.width, img.height);
+    const g = c.getContext('2d');
+    g.drawImage(img, 0, 0);
+    const r = window.devicePixelRatio || 1;
+    const px = g.getImageData(img.width - 150 * r + 5 * r, 12 * r + 7 * r, 1, 1).data;
+    return `#${[px[0], px[1], px[2]].map((v) => v.toString(16).padStart(2, '0')).join('')}`;
+  }, [...png]);
+  const first = await page.evaluate(() => {
+    const r = window.tankseg.result;
+    return window.tankseg.classes.find((c) => !c.key.includes('noise') && r.counts[c.slot]).colour.toLowerCase();
+  });
+  assert.equal(swatch, first);
+});
+
 let bundle;
 let reportHtml;
 
@@ -233,6 +256,12 @@ test('the report: pictures of each deformation; without WebGL its tables and pic
   const said = await page.textContent('#share-size');
   const size = readFileSync(reportHtml).length;
   assert.ok(said.includes(`${(size / 2 ** 20).toFixed(1)} MB (300,000 points`), said);
+  // The small one, for mail: 150 000 points, every picture, under 6 MB (the README's "about 4.5").
+  const small = page.waitForEvent('download', { timeout: 240_000 });
+  await page.click('#share-small');
+  const smallSize = readFileSync(await (await small).path()).length;
+  assert.ok(smallSize < 6e6, `${smallSize} bytes`);
+  assert.match(await page.textContent('#share-size'), /-small\.html: [\d.]+ MB \(150,000 points/);
   await page.click('#share-dialog button[value="cancel"]');
   const report = await page.evaluate(() => window.tankseg.result.report);
   const pictured = Math.min(report.deformations.length, 24);
@@ -270,7 +299,9 @@ test('the report: pictures of each deformation; without WebGL its tables and pic
     assert.deepEqual(editable, []);
     assert.equal(await p.isVisible('#open-label'), false);
     assert.deepEqual(await p.$$eval('#timing-table td', (tds) => tds.map((t) => t.textContent).filter((t) => t.startsWith('total'))), []);
-    await p.screenshot({ path: join(ARTIFACTS, 'report-without-webgl.png'), fullPage: true });
+    await p.screenshot({ path: join(ARTIFACTS, 'report-without-webgl.png') });
+    await p.$eval('#snapshots', (s) => s.scrollIntoView());
+    await p.screenshot({ path: join(ARTIFACTS, 'report-pictures.png') });
 
     // Printed: A4, every value there as text.
     const pdf = join(dir, 'report.pdf');

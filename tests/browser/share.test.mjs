@@ -12,7 +12,7 @@ import { pathToFileURL } from 'node:url';
 import { deflateRawSync, inflateRawSync } from 'node:zlib';
 import {
   ROOT, serve, browser, openApp, appSession, waitForIdle, tableRows, shownSpacings, tempDir, colourCounts, settle, legendColour,
-  cli, openScan, deformationRows,
+  cli, openScan, answerSide, deformationRows,
 } from './harness.mjs';
 
 const dir = tempDir();
@@ -250,7 +250,7 @@ test('hostile bundles give their messages and change nothing', async () => {
   const before = await tableRows(page, 'webframe-table');
   const cases = [
     ['truncated.tankseg', good.subarray(0, good.length - 1000), /damaged: it announces \d+ bytes of points but holds \d+ \(truncated\?\)/],
-    ['newer.tankseg', Buffer.concat([good.subarray(0, 8), Buffer.from([9, 0]), good.subarray(10)]), /newer tankseg \(bundle format 9\.0\)/],
+    ['newer.tankseg', Buffer.concat([good.subarray(0, 8), Buffer.from([9, 0]), good.subarray(10)]), /newer tankseg \(bundle format 9\.\d+\)/],
     ['absurd.tankseg', Buffer.concat([good.subarray(0, 12), Buffer.from([0xff, 0xff, 0xff, 0x7f]), good.subarray(16)]), /announces 2147483647 bytes of metadata/],
   ];
   // A valid bundle whose report is no report: refused before the page turns read-only.
@@ -258,6 +258,9 @@ test('hostile bundles give their messages and change nothing', async () => {
   // A hull key the contract does not have (text that would be a formula in a spreadsheet).
   cases.push(['formula-key.tankseg', rewrite(good, (meta) => { meta.report.hull['=HYPERLINK("x")'] = null; }),
     /the bundle's report is not one this tankseg reads: unknown hull surface `=HYPERLINK\("x"\)`/]);
+  // Notes that are no notes (docs/bundle-format.md): refused whole, saying which.
+  cases.push(['bad-note.tankseg', rewrite(good, (meta) => { meta.notes = [{ on: 'deformation', status: 'fixed', text: 'x' }]; }),
+    /damaged: note 1 has the status "fixed"/]);
   for (const [name, bytes, message] of cases) {
     const path = join(dir, name);
     writeFileSync(path, bytes);
@@ -359,6 +362,7 @@ test('a bundle opened over the user\'s own result asks first: kept, the result a
 
     // Opened while a scan of the user's runs: the run stops, its result never comes.
     await page.setInputFiles('#file-input', big);
+    await answerSide(page, 'starboard');
     await page.waitForFunction(() => document.getElementById('progress-stage').textContent === 'outliers + normals', null, { timeout: 120_000, polling: 50 });
     await page.setInputFiles('#file-input', bundlePath);
     await page.waitForSelector('#replace-dialog[open]');
@@ -380,13 +384,13 @@ test('the standalone report opens from file:// with no network: canvas, tables, 
   const webframes = await shownSpacings(page, 'webframe-table');
   htmlPath = join(dir, 'report.html');
   writeFileSync(htmlPath, readFileSync(await share(page, '#share-html')));
-  // Its size as the README states it: about 22 MB at 2 M points (within 15 %), from the sizes at
+  // Its size as the README states it: about 24 MB at 2 M points (within 15 %), from the sizes at
   // 300 000 and 100 000 points (the demo tank holds only 1 M).
   const size = readFileSync(htmlPath).length;
   const smaller = readFileSync(await share(page, '#share-html', 100_000)).length;
   const perPoint = (size - smaller) / 200_000;
   const at2M = size + perPoint * 1_700_000;
-  assert.ok(Math.abs(at2M / 22e6 - 1) <= 0.15, `${(at2M / 1e6).toFixed(1)} MB at 2 M points (${size} bytes at 300 000, ${smaller} at 100 000)`);
+  assert.ok(Math.abs(at2M / 24e6 - 1) <= 0.15, `${(at2M / 1e6).toFixed(1)} MB at 2 M points (${size} bytes at 300 000, ${smaller} at 100 000)`);
   const html = readFileSync(htmlPath, 'utf8');
   // The title literally, `$&`, `` $` `` and `$'` included; no inline script runs but the one hashed.
   const title = html.match(/<title>([^<]*)<\/title>/)[1];

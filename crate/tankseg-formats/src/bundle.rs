@@ -484,28 +484,26 @@ mod tests {
         assert!(msg(&huge_meta).contains("metadata"));
         // A bundle that claims more points than it holds.
         let b = read(&good).unwrap();
-        let claiming = |points: u64| {
-            let mut meta = b.meta.clone();
-            meta.cloud.points = points;
+        // The good bundle with its metadata replaced by `meta` (its points as they were).
+        let with_meta = |meta: serde_json::Value| {
             let json = serde_json::to_vec(&meta).unwrap();
             let meta_len = u32::from_le_bytes(good[12..16].try_into().unwrap()) as usize;
             let mut lying = good[..12].to_vec();
             lying.extend_from_slice(&(json.len() as u32).to_le_bytes());
             lying.extend_from_slice(&json);
             lying.extend_from_slice(&good[16 + meta_len..]);
-            msg(&lying)
+            lying
+        };
+        let claiming = |points: u64| {
+            let mut meta = b.meta.clone();
+            meta.cloud.points = points;
+            msg(&with_meta(serde_json::to_value(&meta).unwrap()))
         };
         // Notes that are not notes.
         let noting = |notes: serde_json::Value| {
             let mut meta = serde_json::to_value(&b.meta).unwrap();
             meta["notes"] = notes;
-            let json = serde_json::to_vec(&meta).unwrap();
-            let meta_len = u32::from_le_bytes(good[12..16].try_into().unwrap()) as usize;
-            let mut lying = good[..12].to_vec();
-            lying.extend_from_slice(&(json.len() as u32).to_le_bytes());
-            lying.extend_from_slice(&json);
-            lying.extend_from_slice(&good[16 + meta_len..]);
-            read(&lying)
+            read(&with_meta(meta))
                 .map(|b| b.meta.notes.len())
                 .map_err(|e| e.to_string())
         };

@@ -455,6 +455,39 @@ impl Viewer {
         files::bundle_file(self.shown()?, meta, budget).map_err(js_error)
     }
 
+    /// Points drawn while the camera moves: the page lowers it where a moving frame takes longer
+    /// than it should (a software renderer), and raises it back where there is time.
+    pub fn set_moving_budget(&mut self, points: u32) {
+        if let Some(r) = &mut self.renderer {
+            // Below some 50 000 points a moving tank is no longer recognisable.
+            r.moving_budget = points.clamp(50_000, tankseg_viewer::MOVING_POINT_BUDGET);
+        }
+    }
+
+    pub fn moving_budget(&self) -> u32 {
+        self.renderer.as_ref().map_or(0, |r| r.moving_budget)
+    }
+
+    /// Which way the bow (tank +x) and port (+y: the frame is right-handed, z up) point on the
+    /// screen, for the compass: dx, dy for each (CSS pixels for a tenth of the camera's distance,
+    /// from its target; y down). Empty without a view or a result.
+    pub fn tank_axes(&self, css_scale: f32) -> Vec<f32> {
+        let (Some(scene), Some(r)) = (self.scene(), &self.renderer) else {
+            return Vec::new();
+        };
+        let [eye, target, _] = r.camera_state();
+        let step = (eye - target).length() * 0.1;
+        let (x0, y0, _) = r.project(target, css_scale);
+        let f = scene.frame();
+        [f.x_axis, f.y_axis]
+            .iter()
+            .flat_map(|&axis| {
+                let (x, y, _) = r.project(target + axis * step, css_scale);
+                [x - x0, y - y0]
+            })
+            .collect()
+    }
+
     /// Points the GPU holds at most (chosen from the device: fewer with a software renderer).
     pub fn point_budget(&self) -> u32 {
         self.renderer.as_ref().map_or(0, Renderer::point_budget)

@@ -35,7 +35,23 @@ pub struct OrbitCamera {
     hi: Vec3,
     /// Tank frame origin, horizontal axes and up (local coordinates).
     frame: (Vec3, Vec3, Vec3, Vec3),
+    /// The corners of the box the views frame (local): the tank's own, along its axes, once
+    /// given; until then the cloud's box.
+    framed: [Vec3; 8],
+    /// The view the camera is at, until the user moves it: a resized canvas is framed again.
+    fitted: Option<View>,
 }
+
+/// The corners of a box, `lo`–`hi` along the axes `x`, `y`, `z` from `origin`.
+fn corners(origin: Vec3, [x, y, z]: [Vec3; 3], lo: Vec3, hi: Vec3) -> [Vec3; 8] {
+    std::array::from_fn(|k| {
+        let pick = |bit: usize, axis: usize| if k & bit == 0 { lo[axis] } else { hi[axis] };
+        origin + x * pick(1, 0) + y * pick(2, 1) + z * pick(4, 2)
+    })
+}
+
+/// How much wider than the box's tight fit a view is framed.
+const FRAME_MARGIN: f32 = 1.06;
 
 impl OrbitCamera {
     pub fn new(viewport: Viewport) -> OrbitCamera {
@@ -53,6 +69,13 @@ impl OrbitCamera {
             lo: Vec3::splat(-10.0),
             hi: Vec3::splat(10.0),
             frame: (Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::Z),
+            framed: corners(
+                Vec3::ZERO,
+                [Vec3::X, Vec3::Y, Vec3::Z],
+                Vec3::splat(-10.0),
+                Vec3::splat(10.0),
+            ),
+            fitted: None,
         }
     }
 
@@ -60,8 +83,12 @@ impl OrbitCamera {
         &self.camera
     }
 
+    /// A canvas resized: a view the user has not moved from is framed again for its shape.
     pub fn set_viewport(&mut self, viewport: Viewport) {
         self.camera.set_viewport(viewport);
+        if let Some(view) = self.fitted {
+            self.view(view);
+        }
     }
 
     fn centre(&self) -> Vec3 {
@@ -78,25 +105,69 @@ impl OrbitCamera {
         self.hi = hi;
         let c = self.centre();
         self.frame = (c, Vec3::X, Vec3::Y, Vec3::Z);
+        self.framed = corners(Vec3::ZERO, [Vec3::X, Vec3::Y, Vec3::Z], lo, hi);
         self.look_from(Vec3::new(0.55, -0.65, 0.5).normalize());
+        self.fitted = Some(View::Reset);
     }
 
-    pub fn set_tank_frame(&mut self, origin: Vec3, x_axis: Vec3, y_axis: Vec3) {
+    /// The tank frame (local origin and horizontal axes), and the tank's extent along its axes
+    /// (`lo`–`hi`, tank coordinates) that the views frame.
+    pub fn set_tank_frame(&mut self, origin: Vec3, x_axis: Vec3, y_axis: Vec3, lo: Vec3, hi: Vec3) {
         let (x, y) = (x_axis.normalize_or(Vec3::X), y_axis.normalize_or(Vec3::Y));
-        self.frame = (origin, x, y, x.cross(y).normalize_or(Vec3::Z));
+        let z = x.cross(y).normalize_or(Vec3::Z);
+        self.frame = (origin, x, y, z);
+        if lo.cmple(hi).all() && lo.is_finite() && hi.is_finite() {
+            self.framed = corners(origin, [x, y, z], lo, hi);
+        }
     }
 
-    /// Places the camera on `direction` from the centre, far enough to see the whole cloud.
+    /// Places the camera on `direction` from the framed box's middle, as near as it can be with
+    /// every corner of the box in view at the canvas's shape, up the screen the tank's up (its
+    /// bow, looking straight down).
     fn look_from(&mut self, direction: Vec3) {
-        let r = self.radius();
-        let distance = r / (22.5f32.to_radians().tan()) * 1.05;
-        let c = self.centre();
-        // Looking straight down, the tank's x axis is up on the screen.
+        let c = self.framed.iter().copied().sum::<Vec3>() / 8.0;
         let up = if direction.dot(self.frame.3).abs() > 0.99 {
             self.frame.1
         } else {
             self.frame.3
         };
+        let screen_up = (up - direction * up.dot(direction)).normalize_or(Vec3::Z);
+        let right = screen_up.cross(direction);
+        let vp = self.camera.viewport();
+        let tan_v = (FIELD_OF_VIEW_DEG / 2.0).to_radians().tan();
+        let tan_h = tan_v * vp.width.max(1) as f32 / vp.height.max(1) as f32;
+        // A corner at v from the target is in view from distance D along `direction` where
+        // |v·right| ≤ (D − v·direction) tan_h, and so for up.
+        let fit = |c: Vec3| {
+            (self.framed.iter())
+                .map(|&p| {
+                    let v = p - c;
+                    let toward = v.dot(direction);
+                    (toward + v.dot(right).abs() / tan_h)
+                        .max(toward + v.dot(screen_up).abs() / tan_v)
+                })
+                .fold(1.0f32, f32::max)
+        };
+        // In perspective the nearest corners show largest: the box's middle is not its picture's.
+        // The target moves until the picture is centred, which lets the camera come closer.
+        let mut c = c;
+        for _ in 0..6 {
+            let d = fit(c);
+            let (mut lo, mut hi) = (glam::Vec2::splat(f32::MAX), glam::Vec2::splat(f32::MIN));
+            for &p in &self.framed {
+                let v = p - c;
+                let depth = (d - v.dot(direction)).max(1e-3);
+                let s = glam::Vec2::new(
+                    v.dot(right) / (depth * tan_h),
+                    v.dot(screen_up) / (depth * tan_v),
+                );
+                lo = lo.min(s);
+                hi = hi.max(s);
+            }
+            let mid = (lo + hi) * 0.5;
+            c += (right * mid.x * tan_h + screen_up * mid.y * tan_v) * d;
+        }
+        let distance = fit(c) * FRAME_MARGIN;
         self.camera
             .set_view(cg(c + direction * distance), cg(c), cg(up));
         self.update_clip();
@@ -110,10 +181,12 @@ impl OrbitCamera {
             View::Side => self.look_from(-y),
             View::End => self.look_from(-x),
         }
+        self.fitted = Some(view);
     }
 
     /// Orbits by a drag of `dx`, `dy` pixels (a full-height drag is half a turn).
     pub fn orbit(&mut self, dx: f32, dy: f32, height_px: u32) {
+        self.fitted = None;
         let k = std::f32::consts::PI / height_px.max(1) as f32;
         let z = self.frame.3;
         if gl(self.camera.up()).dot(z) < 0.99 {
@@ -129,6 +202,7 @@ impl OrbitCamera {
 
     /// Moves the target with a drag, so the point under the cursor follows it.
     pub fn pan(&mut self, dx: f32, dy: f32, height_px: u32) {
+        self.fitted = None;
         let distance = gl(self.camera.position() - self.camera.target()).length();
         let metres_per_px = 2.0 * distance * 22.5f32.to_radians().tan() / height_px.max(1) as f32;
         let right = gl(self.camera.right_direction()).normalize();
@@ -139,6 +213,7 @@ impl OrbitCamera {
 
     /// Wheel zoom toward the target: each step 10 % closer (negative: farther).
     pub fn zoom(&mut self, steps: f32) {
+        self.fitted = None;
         let (p, t) = (gl(self.camera.position()), gl(self.camera.target()));
         let d = (p - t).length();
         let new_d = (d * 0.9f32.powf(steps)).clamp(0.2, self.radius() * 20.0);
@@ -170,6 +245,7 @@ impl OrbitCamera {
 
     pub fn set_state(&mut self, [position, target, up]: [Vec3; 3]) {
         if (position - target).length() > 1e-3 {
+            self.fitted = None;
             self.camera
                 .set_view(cg(position), cg(target), cg(up.normalize_or(Vec3::Z)));
             self.update_clip();
@@ -206,22 +282,27 @@ mod tests {
         c
     }
 
-    /// Fitted to a box, every corner of it is in view and its centre mid-screen.
+    /// Fitted to a box, every corner of it is in view and its picture mid-screen.
     #[test]
     fn a_fitted_box_is_all_in_view() {
         let c = camera();
+        let (mut lo, mut hi) = (glam::Vec2::splat(f32::MAX), glam::Vec2::splat(f32::MIN));
         for k in 0..8 {
             let corner = Vec3::new(
                 if k & 1 == 0 { -10.0 } else { 10.0 },
                 if k & 2 == 0 { -5.0 } else { 5.0 },
                 if k & 4 == 0 { 0.0 } else { 8.0 },
             );
-            assert!(c.project(corner).2, "corner {corner} out of view");
+            let (x, y, visible) = c.project(corner);
+            assert!(visible, "corner {corner} out of view");
+            lo = lo.min(glam::Vec2::new(x, y));
+            hi = hi.max(glam::Vec2::new(x, y));
         }
-        let (x, y, visible) = c.project(Vec3::new(0.0, 0.0, 4.0));
+        let mid = (lo + hi) * 0.5;
+        // Centred for the tight fit; the margin, from farther back, shifts it a little.
         assert!(
-            visible && (x - 400.0).abs() < 1.0 && (y - 300.0).abs() < 1.0,
-            "{x}, {y}"
+            (mid - glam::Vec2::new(400.0, 300.0)).length() < 8.0,
+            "{mid}"
         );
         // Behind the camera: not in view.
         let [eye, target, _] = c.state();
@@ -248,6 +329,65 @@ mod tests {
         c.view(View::Side);
         let [eye, target, _] = c.state();
         assert!((eye - target).normalize().dot(-Vec3::Y) > 0.999);
+    }
+
+    /// Where a box's corners show, as shares of the canvas's width and height from its middle
+    /// (1: at the edge): the widest.
+    fn reach(c: &OrbitCamera, corners: &[Vec3; 8]) -> (f32, f32) {
+        let vp = c.camera().viewport();
+        let (w, h) = (vp.width as f32, vp.height as f32);
+        corners.iter().fold((0.0f32, 0.0f32), |(rx, ry), &p| {
+            let (x, y, visible) = c.project(p);
+            assert!(visible, "{p} out of view");
+            (
+                rx.max((x / w - 0.5).abs() * 2.0),
+                ry.max((y / h - 0.5).abs() * 2.0),
+            )
+        })
+    }
+
+    /// Each view frames the tank's own box, turned in the cloud's axes, tightly: every corner in
+    /// view, the box reaching the canvas's edge in one direction (within the margin), on a wide
+    /// canvas and on a narrow one; a canvas resized is framed again, unless the user moved away.
+    #[test]
+    fn views_fill_the_canvas_and_follow_its_shape() {
+        let (s, co) = 20f32.to_radians().sin_cos();
+        let (x, y) = (Vec3::new(co, s, 0.0), Vec3::new(-s, co, 0.0));
+        let origin = Vec3::new(3.0, -2.0, 11.0);
+        let (lo, hi) = (Vec3::new(-12.5, -9.0, -11.0), Vec3::new(12.5, 9.0, 11.0));
+        let box_ = corners(origin, [x, y, Vec3::Z], lo, hi);
+        for (w, h) in [(1280, 720), (400, 720)] {
+            let mut c = OrbitCamera::new(Viewport::new_at_origo(w, h));
+            c.fit(Vec3::splat(-30.0), Vec3::splat(30.0));
+            c.set_tank_frame(origin, x, y, lo, hi);
+            for view in [View::Reset, View::Top, View::Side, View::End] {
+                c.view(view);
+                let (rx, ry) = reach(&c, &box_);
+                let fill = rx.max(ry);
+                assert!(
+                    fill > 0.9 / FRAME_MARGIN && fill <= 1.0,
+                    "{view:?} at {w}×{h}: {rx:.2} × {ry:.2}"
+                );
+            }
+        }
+        let mut c = OrbitCamera::new(Viewport::new_at_origo(1280, 720));
+        c.fit(Vec3::splat(-30.0), Vec3::splat(30.0));
+        c.set_tank_frame(origin, x, y, lo, hi);
+        c.view(View::Side);
+        c.set_viewport(Viewport::new_at_origo(500, 720));
+        let (rx, _) = reach(&c, &box_);
+        assert!(
+            rx > 0.9 / FRAME_MARGIN && rx <= 1.0,
+            "refitted when narrowed: {rx}"
+        );
+        c.orbit(30.0, 0.0, 720);
+        let moved = c.state();
+        c.set_viewport(Viewport::new_at_origo(1280, 720));
+        assert_eq!(
+            c.state(),
+            moved,
+            "a camera the user moved stays where it is"
+        );
     }
 
     /// Orbiting keeps the distance and the tank's up; zooming moves a tenth closer a step, never

@@ -35,6 +35,8 @@ pub struct Renderer {
     pub outlines: bool,
     /// Draw each plate's stiffener spacings.
     pub stiffener_spacings: bool,
+    /// Points drawn while the camera moves (the page lowers it where frames take too long).
+    pub moving_budget: u32,
     width: u32,
     height: u32,
 }
@@ -58,6 +60,7 @@ impl Renderer {
             lines: lines::LinesLayer::new(&context)?,
             camera: camera::OrbitCamera::new(Viewport::new_at_origo(width, height)),
             context,
+            moving_budget: MOVING_POINT_BUDGET,
             outlines: false,
             stiffener_spacings: false,
             width,
@@ -76,7 +79,9 @@ impl Renderer {
         }));
         self.camera.fit(lo, hi);
         let f = scene.frame();
-        self.camera.set_tank_frame(f.origin, f.x_axis, f.y_axis);
+        let (tank_lo, tank_hi) = scene.tank_extent();
+        self.camera
+            .set_tank_frame(f.origin, f.x_axis, f.y_axis, tank_lo, tank_hi);
         self.camera.view(View::Reset);
     }
 
@@ -181,7 +186,7 @@ impl Renderer {
         }
         let camera = self.camera.camera();
         let (z_lo, z_hi) = self.camera.height_range();
-        let budget = moving.then_some(MOVING_POINT_BUDGET);
+        let budget = moving.then_some(self.moving_budget);
         self.points.draw(camera, z_lo, z_hi, budget);
         self.lines.upload(&scene.lines(&self.showing()));
         self.lines.draw(self.camera.camera());

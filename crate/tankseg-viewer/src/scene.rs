@@ -107,6 +107,33 @@ impl Scene {
         })
     }
 
+    /// The tank's extent along its own axes (tank coordinates): the 0.5th to 99.5th percentile
+    /// of an even sample of the points on each axis, so that a few strays far off do not make the
+    /// tank a dot in the views.
+    pub fn tank_extent(&self) -> (Vec3, Vec3) {
+        const SAMPLE: usize = 200_000;
+        let step = (self.points().len() / SAMPLE).max(1);
+        let tank: Vec<Vec3> = (self.points().iter().step_by(step))
+            .filter(|p| p.is_finite())
+            .map(|&p| self.frame.to_tank(p))
+            .collect();
+        if tank.is_empty() {
+            return (Vec3::splat(-1.0), Vec3::splat(1.0));
+        }
+        let mut lo = Vec3::ZERO;
+        let mut hi = Vec3::ZERO;
+        for axis in 0..3 {
+            let mut v: Vec<f32> = tank.iter().map(|p| p[axis]).collect();
+            let at = |v: &mut Vec<f32>, q: f64| {
+                let k = ((v.len() - 1) as f64 * q).round() as usize;
+                *v.select_nth_unstable_by(k, f32::total_cmp).1
+            };
+            lo[axis] = at(&mut v, 0.005);
+            hi[axis] = at(&mut v, 0.995);
+        }
+        (lo, hi)
+    }
+
     pub fn offset(&self) -> DVec3 {
         self.offset
     }
@@ -792,7 +819,9 @@ pub(crate) mod tests {
         let mut camera = OrbitCamera::new(three_d::Viewport::new_at_origo(800, 600));
         let (lo, hi) = crate::bounds(s.positions());
         camera.fit(lo, hi);
-        camera.set_tank_frame(s.frame().origin, s.frame().x_axis, s.frame().y_axis);
+        let (tank_lo, tank_hi) = s.tank_extent();
+        let f = s.frame();
+        camera.set_tank_frame(f.origin, f.x_axis, f.y_axis, tank_lo, tank_hi);
         camera.view(View::Top);
         let [eye, target, _] = camera.state();
         let showing = Showing {
@@ -934,6 +963,34 @@ pub(crate) mod tests {
         for nothing in ["hopper", "webframe:9", "stiffener:deck:1", "deck"] {
             assert!(s.frame_member(nothing).is_none(), "{nothing}");
         }
+    }
+
+    /// The tank's extent along its axes: the box's (its webframes span it, its decks run from
+    /// -10 to 10 m along), and a stray 200 m off changes nothing.
+    #[test]
+    fn the_tank_extent_ignores_a_far_stray() {
+        let s = scene();
+        let (lo, hi) = s.tank_extent();
+        assert!(
+            (lo.x + 10.0).abs() < 0.6 && (hi.x - 10.0).abs() < 0.6,
+            "{lo} – {hi}"
+        );
+        let mut positions = s.positions().to_vec();
+        let far = s.frame().to_local(Vec3::new(200.0, 0.0, 0.0));
+        positions[..3].copy_from_slice(&far.to_array());
+        let strayed = Scene::new(
+            positions,
+            s.labels().to_vec(),
+            s.instances().to_vec(),
+            s.offset(),
+            s.report().clone(),
+        )
+        .unwrap();
+        let (lo2, hi2) = strayed.tank_extent();
+        assert!(
+            (hi2 - hi).length() < 0.6 && (lo2 - lo).length() < 0.6,
+            "{lo2} – {hi2}"
+        );
     }
 
     #[test]
