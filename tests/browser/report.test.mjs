@@ -301,7 +301,7 @@ test('the report: pictures of each deformation; without WebGL its tables and pic
     assert.deepEqual(await p.$$eval('#timing-table td', (tds) => tds.map((t) => t.textContent).filter((t) => t.startsWith('total'))), []);
     await p.screenshot({ path: join(ARTIFACTS, 'report-without-webgl.png') });
     await p.$eval('#snapshots', (s) => s.scrollIntoView());
-    await p.screenshot({ path: join(ARTIFACTS, 'report-pictures.png') });
+    await p.screenshot({ path: join(ARTIFACTS, 'report-pictures.jpg'), type: 'jpeg', quality: 80 });
 
     // Printed: A4, every value there as text.
     const pdf = join(dir, 'report.pdf');
