@@ -79,6 +79,27 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// The paper's Table I for a fleet: sister tanks' webframe, stringer deck and stiffener
+    /// spacings side by side against the drawing, each tank's deviation, beyond the tolerance
+    /// marked. Markdown on standard output unless --csv, --markdown or --html say where.
+    Table {
+        /// report.json files, .tankseg bundles (named by their vessel and tank), or folders
+        /// holding them (a batch's output).
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+        /// The drawing: JSON with webframe_spacing_m, stringer_spacings_m (top first),
+        /// stiffener_spacing_m and tolerance_m, written as in the page ("4,85", "4850 mm",
+        /// "5.53, 5.53, 3.20"). Default: the first bundle's drawing values.
+        #[arg(long)]
+        drawing: Option<PathBuf>,
+        #[arg(long)]
+        csv: Option<PathBuf>,
+        #[arg(long)]
+        markdown: Option<PathBuf>,
+        /// A standalone HTML page, each tank's column linked to its file.
+        #[arg(long)]
+        html: Option<PathBuf>,
+    },
     /// Generate the built-in demo tank (the page's), segment it and compare with its truth.
     Demo {
         #[arg(long, default_value_t = tankseg_synth::DEMO_POINTS)]

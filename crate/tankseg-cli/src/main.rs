@@ -6,6 +6,7 @@ mod bench;
 mod budget;
 mod config;
 mod failure;
+mod fleet;
 mod generate;
 mod output;
 mod summary;
@@ -140,6 +141,21 @@ fn run(cli: Cli) -> Result<(), Failure> {
             ..
         } => bench::formats(points, runs),
         Command::Demo { points, side } => demo(points, side),
+        Command::Table {
+            inputs,
+            drawing,
+            csv,
+            markdown,
+            html,
+        } => fleet::table(
+            &inputs,
+            drawing.as_deref(),
+            &fleet::TableOutputs {
+                csv,
+                markdown,
+                html,
+            },
+        ),
     }
 }
 

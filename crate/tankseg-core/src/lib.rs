@@ -12,6 +12,7 @@ pub mod datum;
 pub mod dbscan;
 pub mod drawing;
 pub mod error;
+pub mod fleet;
 pub mod footprint;
 pub mod geometry;
 pub mod histogram;
