@@ -50,7 +50,7 @@ async function main() {
   } catch (e) {
     // No WebGL2 (an office PC, a remote desktop): the results, tables and files without the view.
     state.viewer = page.Viewer.withoutView();
-    document.body.dataset.view = 'none';
+    document.body.dataset.webgl = 'none';
     $('no-view').textContent = `The 3D view cannot start here (${e.message || e}): it needs WebGL2 (Chrome/Edge 91, Firefox 89, Safari 16.4 or later, with graphics acceleration allowed). `
       + (inline ? 'The report’s tables and pictures are all here.' : 'The tables, the findings and the downloads still work.');
     $('no-view').hidden = false;

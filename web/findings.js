@@ -7,6 +7,7 @@ import { $, state, store } from './state.js';
 import { isolate, requestRender, showMember } from './view.js';
 import { baseName, csvText, download, fillRows, renderPanel } from './panel.js';
 import { editNote, keyOf, noteOn, otherNotes, statusCell } from './notes.js';
+import { renderSurvey } from './survey.js';
 
 export function loadLimits(page) {
   state.limits = JSON.parse(page.limit_table());
@@ -134,14 +135,14 @@ export function renderFindings() {
     statusCell('deformation', keyOf(d)),
   ], ({ d, i }) => ({
     surface: d.surface, instance: d.instance, member: d.member, centre: d.centre, radius_m: 0.5 * Math.max(...d.extent_m) + 0.15,
-    note: { on: 'deformation', key: keyOf(d), about: `deformation ${i + 1}: ${withFrame(d)}` },
+    note: { on: 'deformation', key: keyOf(d), about: withFrame(d) },
   }));
   groupHeaders($('deformation-table'), groups, (g) => {
     const out = g.items.filter(({ d }) => d.exceeds_limit).length;
     return `${g.name}: ${g.items.length} deformation${g.items.length > 1 ? 's' : ''}${out ? `, ${out} beyond the limit` : ''}`;
   });
   $('deformation-note').textContent = (defs.length
-    ? 'Depth: + into the tank (webframes: towards the bow, stringer decks: up). Click one to see it. '
+    ? 'Depth: + into the tank (webframes: towards the bow, stringer decks: up). '
     : 'No deformation found on any plate. ')
     + `A deformation is where a plate deviates from its undeformed shape beyond its detection threshold (${rule.detection_sigmas}σ of the scan’s noise on that plate, at least ${mm(rule.min_detection_m)} mm) and its depth clears the 95 % level of detection there. `
     + '± is the depth’s 95 % uncertainty; “exceeded” holds with it, “cannot be verified” where the limit lies within it.';
@@ -156,10 +157,13 @@ export function renderFindings() {
     return biggest ? { surface: h.key, centre: biggest.centre, radius_m: Math.sqrt(biggest.area_m2 / Math.PI) } : null;
   });
   const shown = all.slice(0, HOLES_LISTED);
+  $('hole-note').textContent = all.length > shown.length
+    ? `The ${shown.length} largest of ${all.length} holes; the findings CSV lists every one.`
+    : '';
   fill($('hole-table'), shown, (h, i) => [String(i + 1), { text: withFrame(h), cls: 'where' }, fromDatum(h), h.area_m2.toFixed(1), statusCell('hole', keyOf(h))],
     (h, i) => ({
       surface: h.surface, member: h.member, centre: h.centre, radius_m: Math.sqrt(h.area_m2 / Math.PI),
-      note: { on: 'hole', key: keyOf(h), about: `unscanned hole ${i + 1}: ${withFrame(h)}, ${h.area_m2.toFixed(1)} m²` },
+      note: { on: 'hole', key: keyOf(h), about: `${withFrame(h)}, ${h.area_m2.toFixed(1)} m²` },
     }));
   renderLimitsRead();
   const q = r.scan_quality;
@@ -275,7 +279,10 @@ function findingsCsv() {
 
 /// The limits' inputs (remembered between visits) and the deviation legend's scale.
 export function bindFindings() {
-  state.onNotesChanged = refreshStatuses;
+  state.onNotesChanged = () => {
+    refreshStatuses();
+    renderSurvey();
+  };
   // The drawing's frame numbering names the result's webframes and places its findings.
   const frames = $('cad-frames');
   frames.value = store.get('cad-frames', '');

@@ -70,7 +70,8 @@ function placeMarks() {
   };
   const marks = [
     ...state.picks.map((p, i) => ({ p: p.input, text: 'AB'[i], cls: 'pick' })),
-    ...state.notes.filter((n) => n.points.length).flatMap((n, k) => n.points.map((p, i) => ({ p, text: `✎${k + 1}${n.points.length > 1 ? 'AB'[i] : ''}`, cls: 'pin' }))),
+    // Numbered as the Notes list numbers them.
+    ...state.notes.flatMap((n, k) => n.points.map((p, i) => ({ p, text: `✎${k + 1}${n.points.length > 1 ? 'AB'[i] : ''}`, cls: 'pin' }))),
   ];
   const layer = $('marks');
   if (layer.children.length !== marks.length) {
@@ -86,7 +87,8 @@ function placeMarks() {
   });
   const line = $('pick-line');
   const [a, b] = state.picks.length === 2 ? state.picks.map((p) => at(p.input)) : [null, null];
-  line.hidden = !(a && b);
+  // An SVG element has no `hidden` property: the attribute itself.
+  line.toggleAttribute('hidden', !(a && b));
   if (a && b) {
     line.setAttribute('x1', a[0]);
     line.setAttribute('y1', a[1]);

@@ -162,7 +162,7 @@ export function renderMembers() {
     confidenceCell(m.confidence),
   ], target);
   $('member-note').textContent = found.length > shown.length
-    ? `${found.length - shown.length} more: narrow the search (the members CSV has every one).`
+    ? `${found.length - shown.length} more (the members CSV has every one; a search narrows the list).`
     : 'Seen: a plate’s covered share, a ring’s along its plating, a stiffener’s traced length against its plate’s best-traced one. Click one to see it.';
   $('save-members').disabled = !(r.members ?? []).length;
   renderDetail();

@@ -25,6 +25,61 @@ export function noteOn(on, key) {
   return state.notes.find((n) => n.on === on && n.key === key) ?? null;
 }
 
+/// A finding's key as parts: its plate, instance and centre.
+function parts(key) {
+  const [surface, instance, ...c] = key.split(' ');
+  return { surface, instance, centre: c.map(Number) };
+}
+
+/// How far a finding may move between two runs of one scan and still be the one a note is on, m:
+/// a run again (another side, other settings) places a dent's deepest point some centimetres
+/// apart, never half a metre.
+const REATTACH_M = 0.5;
+
+/// The notes on deformations and holes onto the result's findings: one whose finding is not there
+/// to the millimetre goes to the nearest on the same plate within REATTACH_M, if any; else it is
+/// kept, said in the Notes list as not found in this result.
+function reattach() {
+  const r = state.result?.report;
+  if (!r) return;
+  const found = {
+    deformation: r.deformations.map(keyOf),
+    hole: Object.entries(r.coverage).flatMap(([surface, c]) => c.holes.map((h) => keyOf({ ...h, surface }))),
+  };
+  for (const n of state.notes) {
+    const keys = found[n.on];
+    if (!keys || keys.includes(n.key)) continue;
+    const want = parts(n.key);
+    let best = null;
+    for (const k of keys) {
+      const p = parts(k);
+      if (p.surface !== want.surface || p.instance !== want.instance || noteOn(n.on, k)) continue;
+      const d = Math.hypot(...p.centre.map((v, i) => v - want.centre[i]));
+      if (d <= REATTACH_M && (!best || d < best.d)) best = { k, d };
+    }
+    if (best) n.key = best.k;
+  }
+}
+
+/// Where a deformation's or hole's note is in the result shown: its number there (1-based, as
+/// the tables number them), or 0 where its finding is not in it; null for other notes.
+function numberOf(n) {
+  const r = state.result?.report;
+  if (!r || !['deformation', 'hole'].includes(n.on)) return null;
+  const list = n.on === 'deformation' ? r.deformations
+    : Object.entries(r.coverage).flatMap(([surface, c]) => c.holes.map((h) => ({ ...h, surface }))).sort((a, b) => b.area_m2 - a.area_m2);
+  return list.findIndex((f) => keyOf(f) === n.key) + 1;
+}
+
+/// What a note is on, numbered as the result shown numbers it now ("deformation 3: inner side,
+/// …"; regrading renumbers), or that its finding is not in this result.
+export function aboutNow(n) {
+  const k = numberOf(n);
+  const what = n.on === 'hole' ? 'unscanned hole' : 'deformation';
+  if (k === null) return n.about;
+  return k ? `${what} ${k}: ${n.about}` : `${what} not found in this result: ${n.about}`;
+}
+
 /// A note's status in words, with a mark where it has words too ("confirmed ✎").
 export function statusText(n) {
   return n ? `${STATUS_WORDS[n.status] ?? n.status}${n.text ? ' ✎' : ''}` : '';
@@ -67,6 +122,8 @@ export function loadNotes(sent) {
   }
   state.noteTarget = null;
   $('note-editor').hidden = true;
+  reattach();
+  save();
 }
 
 /// Opens the editor on `target` ({on, key, about, points?}) below `anchor` (an element of the
@@ -77,7 +134,7 @@ export function editNote(target, anchor) {
   anchor.after(box);
   box.hidden = false;
   const n = noteOn(target.on, target.key);
-  $('note-about').textContent = `Note on ${target.about}`;
+  $('note-about').textContent = `Note on ${n ? aboutNow(n) : target.about}`;
   $('note-status').value = n?.status ?? 'open';
   $('note-text').value = n?.text ?? '';
   for (const id of ['note-status', 'note-text']) $(id).disabled = state.readOnly;
@@ -145,8 +202,9 @@ export function renderNotes() {
       li.textContent = state.readOnly ? 'The sender wrote no notes.' : 'No notes yet.';
       return li;
     }
-    const head = Object.assign(document.createElement('strong'), { textContent: `${STATUS_WORDS[n.status] ?? n.status}: ` });
-    const about = document.createTextNode(n.about);
+    const k = list.indexOf(n) + 1;
+    const head = Object.assign(document.createElement('strong'), { textContent: `✎${k} ${STATUS_WORDS[n.status] ?? n.status}: ` });
+    const about = document.createTextNode(aboutNow(n));
     li.append(head, about);
     if (n.text) li.append(Object.assign(document.createElement('div'), { className: 'note-text', textContent: n.text }));
     if (n.points.length) {
@@ -161,10 +219,11 @@ export function renderNotes() {
   state.onNotesRendered?.();
 }
 
-/// The notes not on a finding's row (on members, points, measurements): the findings CSV's own
-/// rows.
+/// The notes not on a finding's row (on members, points, measurements, findings not in this
+/// result): the findings CSV's own rows.
 export function otherNotes() {
-  return state.notes.filter((n) => !['deformation', 'hole'].includes(n.on));
+  // A finding's note whose finding is not in this result has no row: it is its own.
+  return state.notes.filter((n) => numberOf(n) === null || numberOf(n) === 0);
 }
 
 export function bindNotes() {

@@ -77,11 +77,14 @@ function spacingRows(report) {
   const drawn = drawingValues();
   const tolerance = drawn.tolerance;
   const cadValue = (list, n, i) => (list.length === 1 ? list[0] : list.length === n ? list[i] : null);
+  // Where each stands from the structure: a webframe from the aft bulkhead, a stringer deck
+  // above the bottom (the tank frame's own coordinate where that plate was not found).
+  const DATUM = { x: 'x_from_aft_m', z: 'z_from_bottom_m' };
   const rows = (kind, items, key, spacings, cad) => items.map((it, i) => {
     const spacing = i ? spacings[i - 1] : null;
     const drawing = i ? cadValue(cad, spacings.length, i - 1) : null;
     const deviation = spacing != null && drawing != null ? spacing - drawing : null;
-    return { kind, index: i, position: it[key], spacing, drawing, deviation, out: deviation != null && Math.abs(deviation) > tolerance, inliers: it.inliers, confidence: it.confidence };
+    return { kind, index: i, position: it[key], fromDatum: it[DATUM[key]] ?? null, spacing, drawing, deviation, out: deviation != null && Math.abs(deviation) > tolerance, inliers: it.inliers, confidence: it.confidence };
   });
   return {
     webframe: rows('webframe', report.webframes, 'x', report.webframe_spacings, drawn.webframe),
@@ -135,7 +138,7 @@ export function renderPanel() {
   const frames = { webframe: r.webframes.map((w) => w.frame_number), stringer: [] };
   const tableRow = (row) => [
     frames[row.kind][row.index] ? `${row.index + 1} · ${frames[row.kind][row.index]}` : String(row.index + 1),
-    row.position.toFixed(3),
+    (row.fromDatum ?? row.position).toFixed(3),
     row.index ? `${state.spacingSymbols[row.kind]}${row.index} ${row.spacing.toFixed(3)}` : '',
     row.deviation == null ? '' : { text: signed(row.deviation), cls: row.out ? 'out' : 'ok' },
     confidenceCell(row.confidence),
@@ -253,17 +256,17 @@ export function renderLegend() {
 
 function csv() {
   const r = state.result.report;
-  const rows = [['kind', 'index', 'position_m', 'spacing_m', 'cad_m', 'deviation_m', 'inliers', 'confidence', 'doubts']];
+  const rows = [['kind', 'index', 'position_m', 'from_datum_m', 'spacing_m', 'cad_m', 'deviation_m', 'inliers', 'confidence', 'doubts']];
   const kinds = { webframe: 'webframe', stringer: 'stringer_deck' };
   const spacings = spacingRows(r);
   for (const kind of ['webframe', 'stringer']) {
     for (const row of spacings[kind]) {
-      rows.push([kinds[kind], row.index + 1, row.position.toFixed(4), row.spacing == null ? '' : row.spacing.toFixed(4),
+      rows.push([kinds[kind], row.index + 1, row.position.toFixed(4), row.fromDatum == null ? '' : row.fromDatum.toFixed(4), row.spacing == null ? '' : row.spacing.toFixed(4),
         row.drawing == null ? '' : row.drawing, row.deviation == null ? '' : row.deviation.toFixed(4), row.inliers,
         ...confidenceCsv(row.confidence)]);
     }
   }
-  for (const [k, s] of Object.entries(r.hull)) rows.push(['hull', k, '', '', '', '', s ? s.inliers : 'not found', ...confidenceCsv(s?.confidence)]);
+  for (const [k, s] of Object.entries(r.hull)) rows.push(['hull', k, '', '', '', '', '', s ? s.inliers : 'not found', ...confidenceCsv(s?.confidence)]);
   return csvText(rows);
 }
 

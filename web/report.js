@@ -41,6 +41,7 @@ function composite(width, caption, { legend = true } = {}) {
     g.fillText(el.textContent, x + 5 * ratio, y + (r.height * ratio) / 2);
   }
   g.globalAlpha = 1;
+  drawCompass(g, box, ratio);
   // The legend: the classes drawn, with their colours.
   const shown = legend ? state.classes.filter((c) => !((state.hiddenMask >> c.slot) & 1) && state.result?.counts[c.slot]) : [];
   const line = 16 * ratio;
@@ -62,6 +63,35 @@ function composite(width, caption, { legend = true } = {}) {
     g.fillText(caption, 8 * ratio, out.height - line / 2 - 4 * ratio);
   }
   return out;
+}
+
+/// The compass as the view shows it (its SVG, mapped from its view box onto the image).
+function drawCompass(g, canvasBox, ratio) {
+  const svg = $('compass');
+  if (svg.hasAttribute('hidden')) return;
+  const r = svg.getBoundingClientRect();
+  const [vx, vy, vw, vh] = svg.getAttribute('viewBox').split(/\s+/).map(Number);
+  const at = (x, y) => [
+    (r.left - canvasBox.left + ((x - vx) / vw) * r.width) * ratio,
+    (r.top - canvasBox.top + ((y - vy) / vh) * r.height) * ratio,
+  ];
+  const num = (el, a) => Number(el.getAttribute(a));
+  g.lineWidth = 3 * ratio;
+  g.lineCap = 'round';
+  for (const line of svg.querySelectorAll('line')) {
+    g.strokeStyle = getComputedStyle(line).stroke;
+    g.beginPath();
+    g.moveTo(...at(num(line, 'x1'), num(line, 'y1')));
+    g.lineTo(...at(num(line, 'x2'), num(line, 'y2')));
+    g.stroke();
+  }
+  g.textAlign = 'center';
+  for (const t of svg.querySelectorAll('text')) {
+    if (t.hasAttribute('hidden')) continue;
+    g.fillStyle = getComputedStyle(t).fill;
+    g.fillText(t.textContent, ...at(num(t, 'x'), num(t, 'y')));
+  }
+  g.textAlign = 'start';
 }
 
 function caption() {
@@ -88,6 +118,11 @@ export async function takeSnapshots(progress) {
   const alone = v.isolated();
   // A finding's picture needs no legend (its caption names the plate); the overview has one.
   const shot = (legend) => composite(SNAPSHOT_PX, null, { legend }).toDataURL('image/jpeg', 0.82);
+  // Points drawn larger for the pictures: a dent seen from a few metres in a sampled cloud is
+  // otherwise a scatter of dots.
+  const size = Number($('point-size').value);
+  const ratio = window.devicePixelRatio || 1;
+  v.set_point_size(Math.max(size, 4), ratio);
   try {
     isolate('');
     v.clear_marker();
@@ -105,6 +140,7 @@ export async function takeSnapshots(progress) {
     }
     return { overview, findings };
   } finally {
+    v.set_point_size(size, ratio);
     v.clear_marker();
     if (camera.length) v.set_camera_state(camera);
     isolate(alone ?? '');
@@ -149,7 +185,7 @@ export function renderSnapshots() {
       d.location,
       `depth ${d.depth_m >= 0 ? '+' : '−'}${mm(Math.abs(d.depth_m))} mm${d.depth_uncertainty_m ? ` ± ${mm(d.depth_uncertainty_m)}` : ''}, `
         + `limit ${mm(d.limit_m)} mm: ${grade}; ${d.area_m2.toFixed(2)} m²`,
-      `status: ${n ? statusText(n).replace(' ✎', '') : 'open'}${n?.text ? ` — ${n.text}` : ''}`,
+      `status: ${n ? statusText(n).replace(' ✎', '') : 'open (not reviewed)'}${n?.text ? ` — ${n.text}` : ''}`,
     ];
     cap.replaceChildren(...lines.map((t, k) => Object.assign(document.createElement(k ? 'div' : 'strong'), { textContent: t })));
     fig.append(img, cap);

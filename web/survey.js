@@ -6,6 +6,7 @@
 
 import { $, state, store } from './state.js';
 import { spacingSummary } from './panel.js';
+import { keyOf, noteOn } from './notes.js';
 
 /// The header's fields: the share dialog's input, the bundle's `info` key, the label.
 const FIELDS = [
@@ -59,10 +60,16 @@ function summary(r) {
   const plates = new Set((r.stiffeners ?? []).map((s) => s.plate)).size;
   lines.push({ text: `Members: ${r.webframes.length} webframes, ${r.stringer_decks.length} stringer decks, ${(r.stiffeners ?? []).length} stiffeners on ${plates} plates.` });
   for (const s of spacingSummary(r)) lines.push(s);
-  const defs = r.deformations;
+  // What the inspector has marked false is not counted, and said so.
+  const marked = (d, status) => noteOn('deformation', keyOf(d))?.status === status;
+  const defs = r.deformations.filter((d) => !marked(d, 'false'));
+  const falses = r.deformations.length - defs.length;
   const beyond = defs.filter((d) => d.exceeds_limit).length;
   const unverified = defs.filter((d) => d.verifiable === false).length;
-  lines.push({ text: `Deformations: ${defs.length}${beyond ? `, ${beyond} beyond the permissible distortion` : ', none beyond the permissible distortion'}${unverified ? `, ${unverified} that cannot be verified against it` : ''}.`, bad: beyond > 0 || unverified > 0 });
+  const confirmed = defs.filter((d) => marked(d, 'confirmed')).length;
+  const closeUp = defs.filter((d) => marked(d, 'needs_close_up')).length;
+  const said = [confirmed ? `${confirmed} confirmed` : '', closeUp ? `${closeUp} to see close up` : '', falses ? `${falses} more marked false by the inspector, not counted` : ''].filter(Boolean);
+  lines.push({ text: `Deformations: ${defs.length}${beyond ? `, ${beyond} beyond the permissible distortion` : ', none beyond the permissible distortion'}${unverified ? `, ${unverified} that cannot be verified against it` : ''}${said.length ? ` (${said.join('; ')})` : ''}.`, bad: beyond > 0 || unverified > 0 });
   const survey = r.close_up_survey;
   if (survey) {
     const kinds = survey.kinds.map((k) => `${k.name.toLowerCase()} ${k.seen} of ${k.of} (${k.covers})`);

@@ -166,9 +166,15 @@ function positionLabels() {
       const rank = (i) => (state.dimensions[i].out ? 0 : LABEL_RANK[state.dimensions[i].kind] ?? 3);
       return rank(a) - rank(b) || a - b;
     });
-  // A label that would overlap one kept already moves a line up or down; where both are taken it
-  // is hidden, not drawn over the other.
-  const kept = [];
+  // A label that would overlap one kept already, or a box over the view (the legend, the
+  // compass, the notices), moves a line up or down; where both are taken it is hidden, not drawn
+  // over the other.
+  const stage = $('canvas').getBoundingClientRect();
+  const kept = [...document.querySelectorAll('.stage > .legend-box, .stage > .compass, .stage > .pick-box, .stage > .isolated, .stage > .drawn, .stage > .welcome, .stage > .deviation-legend')]
+    .filter((el) => !el.hasAttribute('hidden'))
+    .map((el) => el.getBoundingClientRect())
+    .filter((r) => r.width > 0)
+    .map((r) => [r.left - stage.left, r.top - stage.top, r.right - stage.left, r.bottom - stage.top]);
   const shift = new Map();
   for (const i of order) {
     const [w, h] = sizes[i] ?? [0, 0];
@@ -195,17 +201,20 @@ function positionLabels() {
 function placeCompass() {
   const axes = state.viewer.tank_axes(window.devicePixelRatio || 1);
   const svg = $('compass');
-  svg.hidden = axes.length < 4 || !state.result;
-  if (svg.hidden) return;
+  const none = axes.length < 4 || !state.result;
+  svg.toggleAttribute('hidden', none);
+  if (none) return;
   const longest = Math.max(Math.hypot(axes[0], axes[1]), Math.hypot(axes[2], axes[3]), 1e-6);
   const arrow = (id, dx, dy) => {
     const [x, y] = [(dx / longest) * 26, (dy / longest) * 26];
     Object.entries({ x1: 0, y1: 0, x2: x, y2: y }).forEach(([k, v]) => $(id).setAttribute(k, v.toFixed(1)));
-    // The label beyond the arrow's tip; an axis seen end-on shows its label at the middle.
+    // The label beyond the arrow's tip; an axis seen end-on has none (its two ends would share
+    // the middle).
     const t = $(`${id}-t`);
     const len = Math.hypot(x, y);
-    t.setAttribute('x', (len > 4 ? x * (1 + 10 / len) : 0).toFixed(1));
-    t.setAttribute('y', (len > 4 ? y * (1 + 10 / len) : 0).toFixed(1));
+    t.toggleAttribute('hidden', len < 6);
+    t.setAttribute('x', (x * (1 + 11 / Math.max(len, 1e-6))).toFixed(1));
+    t.setAttribute('y', (y * (1 + 11 / Math.max(len, 1e-6))).toFixed(1));
   };
   arrow('compass-fore', axes[0], axes[1]);
   arrow('compass-port', axes[2], axes[3]);
@@ -274,7 +283,7 @@ export function bindView() {
   });
   const { View } = state.page;
   const views = { reset: View.Reset, top: View.Top, side: View.Side, end: View.End };
-  for (const b of document.querySelectorAll('[data-view]')) {
+  for (const b of document.querySelectorAll('.view-controls button[data-view]')) {
     b.onclick = () => {
       viewer.view(views[b.dataset.view]);
       requestRender();

@@ -257,13 +257,13 @@ test('Copy as CSV gives the tables, every cell quoted', async () => {
   await page.waitForFunction(() => document.getElementById('notice').textContent.includes('copied as CSV'), null, { polling: 100 });
   const text = await page.evaluate(() => navigator.clipboard.readText());
   const rows = text.trim().split('\n').map((line) => JSON.parse(`[${line}]`));
-  assert.deepEqual(rows[0], ['kind', 'index', 'position_m', 'spacing_m', 'cad_m', 'deviation_m', 'inliers', 'confidence', 'doubts']);
+  assert.deepEqual(rows[0], ['kind', 'index', 'position_m', 'from_datum_m', 'spacing_m', 'cad_m', 'deviation_m', 'inliers', 'confidence', 'doubts']);
   const table = await tableRows(page, 'webframe-table');
   const webframes = rows.filter((r) => r[0] === 'webframe');
   assert.equal(webframes.length, table.length);
   webframes.forEach((r, i) => {
-    assert.equal(Number(r[2]).toFixed(3), table[i][1], `webframe ${i + 1} x`);
-    if (i) assert.equal(Number(r[3]).toFixed(3), table[i][2].split(' ')[1], `Δx${i}`);
+    assert.equal(Number(r[3]).toFixed(3), table[i][1], `webframe ${i + 1} from the aft bulkhead`);
+    if (i) assert.equal(Number(r[4]).toFixed(3), table[i][2].split(' ')[1], `Δx${i}`);
   });
   assert.equal(rows.filter((r) => r[0] === 'stringer_deck').length, 4);
   assert.equal(rows.filter((r) => r[0] === 'hull').length, 7);
@@ -611,10 +611,10 @@ test('a PLY scan fed through the file input gives the same spacings as `tankseg 
   await assertSpacings(page, 'webframe-table', native.webframe_spacings, 'Δx');
   await assertSpacings(page, 'stringer-table', native.stringer_spacings, 'Δz');
   const shownX = (await tableRows(page, 'webframe-table')).map((r) => Number(r[1]));
-  shownX.forEach((x, i) => assert.ok(Math.abs(x - native.webframes[i].x) <= 0.002, `webframe ${i + 1} x: page ${x}, CLI ${native.webframes[i].x}`));
+  shownX.forEach((x, i) => assert.ok(Math.abs(x - native.webframes[i].x_from_aft_m) <= 0.002, `webframe ${i + 1} from aft: page ${x}, CLI ${native.webframes[i].x_from_aft_m}`));
   const shownZ = (await tableRows(page, 'stringer-table')).map((r) => Number(r[1]));
   assert.equal(shownZ.length, native.stringer_decks.length);
-  shownZ.forEach((z, i) => assert.ok(Math.abs(z - native.stringer_decks[i].z) <= 0.002, `stringer deck ${i + 1} z: page ${z}, CLI ${native.stringer_decks[i].z}`));
+  shownZ.forEach((z, i) => assert.ok(Math.abs(z - native.stringer_decks[i].z_from_bottom_m) <= 0.002, `stringer deck ${i + 1} above the bottom: page ${z}, CLI ${native.stringer_decks[i].z_from_bottom_m}`));
 
   // The labels PLY the page writes is the contract's, and agrees with the CLI's point count.
   const download = page.waitForEvent('download');

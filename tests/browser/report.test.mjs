@@ -275,7 +275,7 @@ test('the report: pictures of each deformation; without WebGL its tables and pic
     await p.goto(pathToFileURL(reportHtml).href);
     await p.waitForFunction(() => window.tankseg && document.body.dataset.state === 'done', null, { timeout: 120_000, polling: 100 });
     assert.deepEqual(errors, []);
-    assert.equal(await p.evaluate(() => document.body.dataset.view), 'none', 'no WebGL here');
+    assert.equal(await p.evaluate(() => document.body.dataset.webgl), 'none', 'no WebGL here');
     assert.match(await p.textContent('#no-view'), /needs WebGL2.*tables and pictures/);
     assert.equal(await p.isVisible('#error'), false, 'no error banner: the report works');
     // The tables as the sender's page has them.
@@ -292,6 +292,11 @@ test('the report: pictures of each deformation; without WebGL its tables and pic
     assert.ok(first && first.caption.includes('status: confirmed — dent by the manhole'), first?.caption);
     assert.ok(await p.$eval('#overview img', (img) => img.naturalWidth > 0));
     assert.equal(await p.isVisible('#overview'), true);
+    // A row clicked does what it can without a view: no error.
+    await p.click(deformationRow(0), { force: true });
+    await p.click('#member-table tbody tr', { force: true });
+    assert.equal(await p.isVisible('#error'), false, await p.textContent('#error-text'));
+    assert.deepEqual(errors, []);
     // Read-only: nothing to open, run or edit.
     const editable = await p.$$eval('input, select, textarea', (els) => els
       .filter((e) => e.offsetParent !== null && !e.readOnly && !e.disabled && e.type !== 'search')

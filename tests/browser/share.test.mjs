@@ -156,7 +156,7 @@ test('a bundle\'s text cannot become a spreadsheet formula in Copy as CSV', asyn
   await fresh.click('#copy-csv', { force: true });
   await fresh.waitForFunction(() => document.getElementById('notice').textContent.includes('copied as CSV'), null, { polling: 100 });
   const text = await fresh.evaluate(() => navigator.clipboard.readText());
-  assert.match(text, /^"hull","aft_bulkhead","","","","","\d+","[\d.]+","'=HYPERLINK\(""http:\/\/x\.invalid"",""click""\)"$/m);
+  assert.match(text, /^"hull","aft_bulkhead","","","","","","\d+","[\d.]+","'=HYPERLINK\(""http:\/\/x\.invalid"",""click""\)"$/m);
   formulas.forEach((f, k) => {
     const cell = `"'${f.replaceAll('"', '""')}"`;
     assert.ok(text.includes(`"hull","${keys[k]}",`) && text.includes(`,${cell}\n`), `${JSON.stringify(f)} not quoted as text: ${text.split('\n').filter((l) => l.startsWith('"hull"')).join(' | ')}`);

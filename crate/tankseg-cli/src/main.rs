@@ -235,6 +235,29 @@ pub fn segment(
     };
     let bar = Bar::new();
     let (cloud, mut outcome) = read_and_run(scan, side, run, &cfg, budget, &bar)?;
+    write_outputs(
+        &cloud,
+        &mut outcome,
+        labels_out,
+        report_out,
+        members_out,
+        &bar,
+    )?;
+    bar.finish();
+    summary::print(&outcome.report);
+    Ok(outcome)
+}
+
+/// Writes a segmentation's labels, report.json and members CSV to the outputs opened for them
+/// (the labels first: a point moved to reach LAS's coordinates is a warning in the report).
+pub fn write_outputs(
+    cloud: &Cloud,
+    outcome: &mut Outcome,
+    labels_out: Option<Output>,
+    report_out: Option<Output>,
+    members_out: Option<Output>,
+    bar: &Bar,
+) -> Result<(), Failure> {
     let t_write = Instant::now();
     bar.update(Stage::Write, 0.0);
     if let Some(out) = labels_out {
@@ -264,9 +287,7 @@ pub fn segment(
     if let Some(out) = members_out {
         out.write_bytes(tankseg_core::members::csv(&outcome.report).as_bytes())?;
     }
-    bar.finish();
-    summary::print(&outcome.report);
-    Ok(outcome)
+    Ok(())
 }
 
 /// Reads a scan in any format, with the read stage on the progress bar.
@@ -292,28 +313,52 @@ fn share(a: ShareArgs) -> Result<(), Failure> {
         &bar,
     )?;
     bar.finish();
-    let report = serde_json::to_value(&outcome.report).expect("report serialises");
+    let info = bundle::Info {
+        title: a.title,
+        vessel: a.vessel,
+        tank: a.tank,
+        date: a.date,
+        imo: a.imo,
+        inspector: a.inspector,
+        class_society: a.class_society,
+        scanner: a.scanner,
+    };
+    let cad = bundle::Cad {
+        webframe_spacing_m: a.cad_webframe,
+        stringer_spacings_m: a.cad_stringers,
+        stiffener_spacing_m: a.cad_stiffener,
+        tolerance_m: a.tolerance,
+    };
+    let (bytes, kept) = bundle_bytes(&cloud, &outcome, info, cad, a.points)
+        .map_err(|e| Failure::writing(&a.out, e))?;
+    out.write_bytes(&bytes)?;
+    eprintln!(
+        "wrote {} ({} of {} points, {:.1} MB)",
+        text::printable(&a.out.display().to_string()),
+        kept,
+        cloud.points.len(),
+        bytes.len() as f64 / 1e6
+    );
+    Ok(())
+}
+
+/// A results bundle of a segmentation, an even sample of `points` of its cloud, with what the
+/// sender says of it; and how many points it kept.
+pub fn bundle_bytes(
+    cloud: &Cloud,
+    outcome: &Outcome,
+    info: tankseg_formats::bundle::Info,
+    cad: tankseg_formats::bundle::Cad,
+    points: usize,
+) -> Result<(Vec<u8>, usize), tankseg_formats::FormatError> {
+    use tankseg_formats::bundle;
     let meta = bundle::Meta {
-        report,
-        info: bundle::Info {
-            title: a.title,
-            vessel: a.vessel,
-            tank: a.tank,
-            date: a.date,
-            imo: a.imo,
-            inspector: a.inspector,
-            class_society: a.class_society,
-            scanner: a.scanner,
-        },
-        cad: bundle::Cad {
-            webframe_spacing_m: a.cad_webframe,
-            stringer_spacings_m: a.cad_stringers,
-            stiffener_spacing_m: a.cad_stiffener,
-            tolerance_m: a.tolerance,
-        },
+        report: serde_json::to_value(&outcome.report).expect("report serialises"),
+        info,
+        cad,
         ..Default::default()
     };
-    let keep = bundle::decimate(cloud.points.len(), a.points);
+    let keep = bundle::decimate(cloud.points.len(), points);
     let labels = &outcome.segmentation.labels;
     let mut bytes = Vec::new();
     let labelled = tankseg_formats::Labelled {
@@ -325,16 +370,8 @@ fn share(a: ShareArgs) -> Result<(), Failure> {
             deviation: Some(&outcome.segmentation.findings.deviation),
         },
     };
-    bundle::write(&mut bytes, meta, labelled, &keep).map_err(|e| Failure::writing(&a.out, e))?;
-    out.write_bytes(&bytes)?;
-    eprintln!(
-        "wrote {} ({} of {} points, {:.1} MB)",
-        text::printable(&a.out.display().to_string()),
-        keep.len(),
-        cloud.points.len(),
-        bytes.len() as f64 / 1e6
-    );
-    Ok(())
+    bundle::write(&mut bytes, meta, labelled, &keep)?;
+    Ok((bytes, keep.len()))
 }
 
 fn convert(input: &Path, output: &Path, budget: &Budget) -> Result<(), Failure> {
