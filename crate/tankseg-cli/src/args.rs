@@ -100,6 +100,11 @@ pub enum Command {
         #[arg(long)]
         html: Option<PathBuf>,
     },
+    /// Segment every scan of a manifest (CSV: scan,side,vessel,tank,drawing,frames) into a
+    /// folder, a subfolder per row (report.json, labels.laz, bundle.tankseg, status.json); a
+    /// shard of it on an array-job engine (Kubernetes, Slurm, AWS Batch); rows done for the same
+    /// input are skipped. Exit 2 when only bad scans failed (not worth retrying).
+    Batch(BatchArgs),
     /// Generate the built-in demo tank (the page's), segment it and compare with its truth.
     Demo {
         #[arg(long, default_value_t = tankseg_synth::DEMO_POINTS)]
@@ -107,6 +112,29 @@ pub enum Command {
         #[arg(long, default_value = "starboard")]
         side: Side,
     },
+}
+
+#[derive(Args)]
+pub struct BatchArgs {
+    /// The manifest: CSV with a header; scan paths and drawing files relative to its folder.
+    pub manifest: PathBuf,
+    /// The output folder (shared by every shard).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Take shard I of N (every N-th row from row I, I from 0). Default: the index of a
+    /// Kubernetes Indexed Job (JOB_COMPLETION_INDEX), a Slurm array (SLURM_ARRAY_TASK_ID) or an
+    /// AWS Batch array (AWS_BATCH_JOB_ARRAY_INDEX), else every row.
+    #[arg(long)]
+    pub shard: Option<crate::batch::Shard>,
+    /// How many shards there are, where the engine does not say (a Kubernetes Job's
+    /// completions).
+    #[arg(long)]
+    pub shards: Option<usize>,
+    /// Points kept in each row's bundle (an even sample of the cloud).
+    #[arg(long, default_value_t = 2_000_000)]
+    pub bundle_points: usize,
+    #[command(flatten)]
+    pub run: RunArgs,
 }
 
 #[derive(Args)]

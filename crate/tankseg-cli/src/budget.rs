@@ -21,14 +21,38 @@ pub fn budget(max_points: Option<u64>, cfg: &Config) -> Budget {
     }
 }
 
-/// The points four fifths of this machine's memory take on.
+/// The points four fifths of this machine's memory take on: of its container's where a cgroup
+/// limits it (a Kubernetes pod's `resources.limits.memory`, a Slurm job's `--mem`), which
+/// /proc/meminfo does not say.
 fn machine_points(max_segmented: u64) -> u64 {
-    let total_kib = std::fs::read_to_string("/proc/meminfo").ok().and_then(|m| {
+    let total = std::fs::read_to_string("/proc/meminfo").ok().and_then(|m| {
         let line = m.lines().find(|l| l.starts_with("MemTotal:"))?;
-        line.split_whitespace().nth(1)?.parse::<u64>().ok()
+        Some(line.split_whitespace().nth(1)?.parse::<u64>().ok()? * 1024)
     });
-    match total_kib {
-        Some(kib) => tankseg_core::points_within(kib * 1024 / 5 * 4, max_segmented),
+    let limits = [
+        "/sys/fs/cgroup/memory.max",
+        "/sys/fs/cgroup/memory/memory.limit_in_bytes",
+    ];
+    let limit = (limits.iter())
+        .filter_map(|p| cgroup_limit(&std::fs::read_to_string(p).ok()?))
+        .min();
+    match total.into_iter().chain(limit).min() {
+        Some(bytes) => tankseg_core::points_within(bytes / 5 * 4, max_segmented),
         None => Budget::default().max_points,
+    }
+}
+
+/// A cgroup's memory limit file: bytes, or none for "max" (v2) or v1's huge "no limit".
+fn cgroup_limit(text: &str) -> Option<u64> {
+    text.trim().parse::<u64>().ok().filter(|&b| b < 1 << 60)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_cgroup_limit_is_read_and_no_limit_is_none() {
+        assert_eq!(super::cgroup_limit("4294967296\n"), Some(4 << 30));
+        assert_eq!(super::cgroup_limit("max\n"), None);
+        assert_eq!(super::cgroup_limit("9223372036854771712\n"), None);
     }
 }

@@ -34,6 +34,16 @@ impl Failure {
         }
     }
 
+    /// The failure an exit code says, with `message`.
+    pub fn of_code(code: u8, message: String) -> Failure {
+        match code {
+            2 => Failure::Input(message),
+            3 => Failure::Output(message),
+            4 => Failure::Budget(message),
+            _ => Failure::Internal(message),
+        }
+    }
+
     /// Reading `path` failed.
     pub fn reading(path: &Path, e: FormatError) -> Failure {
         let message = format!("{}: {e}", path.display());

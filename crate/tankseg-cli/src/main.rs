@@ -2,6 +2,7 @@
 
 mod args;
 mod bar;
+mod batch;
 mod bench;
 mod budget;
 mod config;
@@ -53,9 +54,9 @@ fn main() -> ExitCode {
     }
 }
 
-/// Runs a command; a panic in it is a bug, reported as one (exit 70), not with Rust's default
-/// message and exit 101.
-fn guarded(
+/// Runs a command (or a batch's row); a panic in it is a bug, reported as one (exit 70), not
+/// with Rust's default message and exit 101.
+pub fn guarded(
     command: impl FnOnce() -> Result<(), Failure> + std::panic::UnwindSafe,
 ) -> Result<(), Failure> {
     let last_panic = catch_panics();
@@ -73,6 +74,12 @@ fn guarded(
 /// runs too when RUST_BACKTRACE asks for a backtrace).
 fn catch_panics() -> &'static Mutex<String> {
     static LAST: Mutex<String> = Mutex::new(String::new());
+    static HOOKED: std::sync::Once = std::sync::Once::new();
+    HOOKED.call_once(hook_panics);
+    &LAST
+}
+
+fn hook_panics() {
     let default = std::panic::take_hook();
     let backtrace = std::env::var_os("RUST_BACKTRACE").is_some_and(|v| v != "0");
     std::panic::set_hook(Box::new(move |info| {
@@ -86,14 +93,13 @@ fn catch_panics() -> &'static Mutex<String> {
             .location()
             .map(|l| format!(" at {}:{}", l.file(), l.line()))
             .unwrap_or_default();
-        if let Ok(mut last) = LAST.lock() {
+        if let Ok(mut last) = catch_panics().lock() {
             *last = format!("{message}{at}");
         }
         if backtrace {
             default(info);
         }
     }));
-    &LAST
 }
 
 fn run(cli: Cli) -> Result<(), Failure> {
@@ -120,6 +126,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
             max_points,
         } => convert(&input, &output, &budget(max_points, &Config::default())),
         Command::Share(args) => share(args),
+        Command::Batch(args) => batch::batch(&args),
         Command::Config { json } => {
             print_config(json);
             Ok(())
@@ -166,8 +173,9 @@ fn display_name(path: &Path) -> String {
         .unwrap_or_default()
 }
 
-/// Reads a scan and runs the pipeline on it: the frame `segment`, `share` and `bench` share.
-fn read_and_run(
+/// Reads a scan and runs the pipeline on it: the frame `segment`, `share`, `batch` and `bench`
+/// share.
+pub fn read_and_run(
     path: &Path,
     side: Side,
     run: &RunArgs,

@@ -133,13 +133,14 @@ fn the_fleet_table_holds_each_tanks_spacings_against_the_drawing() {
     tankseg(&args);
     let rows = csv(&out);
     assert_eq!(
-        rows[0][..5],
+        rows[0][..6],
         [
             "spacing",
             "drawing_m",
             "sb m",
             "sb deviation m",
-            "sb beyond"
+            "sb beyond",
+            "sb doubted"
         ]
         .map(String::from)
     );
@@ -150,9 +151,15 @@ fn the_fleet_table_holds_each_tanks_spacings_against_the_drawing() {
             .unwrap_or_else(|| panic!("no row {label}"))
     };
     // Every webframe and stringer spacing of every tank, in its row, deviation from the drawing's.
-    for (kind, key, drawn) in [
-        ("Δx", "webframe_spacings", vec![4.85; 4]),
-        ("Δz", "stringer_spacings", vec![5.53, 5.53, 3.2]),
+    // A spacing is doubted where the report doubts either member, and then not said beyond.
+    for (kind, key, members, drawn) in [
+        ("Δx", "webframe_spacings", "webframes", vec![4.85; 4]),
+        (
+            "Δz",
+            "stringer_spacings",
+            "stringer_decks",
+            vec![5.53, 5.53, 3.2],
+        ),
     ] {
         let longest = reports
             .iter()
@@ -164,7 +171,12 @@ fn the_fleet_table_holds_each_tanks_spacings_against_the_drawing() {
             let drawing = drawn.get(i).copied().unwrap_or(4.85);
             assert_eq!(r[1].parse::<f64>().unwrap(), drawing, "{kind}{}", i + 1);
             for (t, rep) in reports.iter().enumerate() {
-                let cells = &r[2 + 3 * t..5 + 3 * t];
+                let cells = &r[2 + 4 * t..6 + 4 * t];
+                let doubted = [i, i + 1].iter().any(|&m| {
+                    rep[members][m]["confidence"]["value"]
+                        .as_f64()
+                        .is_some_and(|v| v < 0.5)
+                });
                 match spacings(rep, key).get(i) {
                     Some(&v) => {
                         let shown: f64 = cells[0].parse().unwrap();
@@ -175,20 +187,27 @@ fn the_fleet_table_holds_each_tanks_spacings_against_the_drawing() {
                         );
                         let dev: f64 = cells[1].parse().unwrap();
                         assert!((dev - (v - drawing)).abs() < 5e-5);
-                        assert_eq!(cells[2], ((v - drawing).abs() > 0.01 + 1e-9).to_string());
+                        let beyond = !doubted && (v - drawing).abs() > 0.01 + 1e-9;
+                        assert_eq!(cells[2], beyond.to_string());
+                        assert_eq!(cells[3], doubted.to_string());
                     }
-                    None => assert_eq!(cells, ["", "", ""], "{kind}{} of tank {t} is none", i + 1),
+                    None => assert_eq!(
+                        cells,
+                        ["", "", "", ""],
+                        "{kind}{} of tank {t} is none",
+                        i + 1
+                    ),
                 }
             }
         }
     }
     // The wide tank's webframes are 5.1 m apart: beyond the drawing in every row it has, and it
     // has no fourth spacing.
-    let wide = |label: &str| row(label)[8..11].to_vec();
+    let wide = |label: &str| row(label)[10..14].to_vec();
     for k in 1..=3 {
-        assert_eq!(wide(&format!("Δx{k}"))[2], "true");
+        assert_eq!(wide(&format!("Δx{k}"))[2..], ["true", "false"]);
     }
-    assert_eq!(wide("Δx4"), ["", "", ""]);
+    assert_eq!(wide("Δx4"), ["", "", "", ""]);
     // A plate's mean stiffener spacing: the demo's longitudinals stand 0.8 m apart.
     let bottom = row("L̄ bottom");
     assert!(
@@ -196,13 +215,14 @@ fn the_fleet_table_holds_each_tanks_spacings_against_the_drawing() {
         "{bottom:?}"
     );
     let page = std::fs::read_to_string(&html).unwrap();
-    assert_eq!(
-        page.matches("<td class=\"out\">").count(),
-        rows.iter()
-            .flat_map(|r| r.iter())
+    let marked = |column: usize| {
+        (rows.iter().skip(1))
+            .flat_map(|r| r.iter().skip(2).skip(column).step_by(4))
             .filter(|c| *c == "true")
             .count()
-    );
+    };
+    assert_eq!(page.matches("<td class=\"out\">").count(), marked(2));
+    assert_eq!(page.matches("<td class=\"doubted\">").count(), marked(3));
     assert!(page.contains("<a href=\"") && page.contains("wide.json"));
 }
 

@@ -91,7 +91,13 @@ pub struct Cell {
     pub value_m: f64,
     /// From the drawing, where it gives this row.
     pub deviation_m: Option<f64>,
+    /// Only where the value is not doubted: a doubted one beyond the tolerance is not verified
+    /// to be, and says so.
     pub beyond_tolerance: bool,
+    /// Measured between members the report doubts (confidence below
+    /// [`Confidence::RELIABLE`](crate::confidence::Confidence::RELIABLE)): not to be relied on
+    /// without looking.
+    pub doubted: bool,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -133,25 +139,41 @@ fn webframe_keys(r: &Report, by_frame: bool) -> Vec<String> {
         .collect()
 }
 
-/// Each plate's stiffener spacings between numbered neighbours (a number skipped spans two
-/// spacings, and is no spacing of the drawing's).
-fn stiffener_spacings(r: &Report, plate: HullSurface) -> Vec<f64> {
+/// A member the report doubts.
+fn doubtful(c: &crate::report::ConfidenceInfo) -> bool {
+    c.value < f64::from(crate::confidence::Confidence::RELIABLE)
+}
+
+/// A plate's mean stiffener spacing between numbered neighbours (a number skipped spans two
+/// spacings, and is no spacing of the drawing's): from the pairs the report relies on where
+/// there are any, else from all, doubted.
+fn mean_stiffener_spacing(r: &Report, plate: HullSurface) -> Option<(f64, bool)> {
     let on: Vec<_> = r.stiffeners.iter().filter(|s| s.plate == plate).collect();
-    on.windows(2)
+    let pairs: Vec<(f64, bool)> = (on.windows(2))
         .filter(|w| w[1].number == w[0].number + 1)
-        .filter_map(|w| w[0].spacing_to_next_m)
-        .collect()
+        .filter_map(|w| {
+            let doubted = doubtful(&w[0].confidence) || doubtful(&w[1].confidence);
+            Some((w[0].spacing_to_next_m?, doubted))
+        })
+        .collect();
+    let reliable: Vec<f64> = pairs.iter().filter(|p| !p.1).map(|p| p.0).collect();
+    let (used, doubted) = match reliable.is_empty() {
+        false => (reliable, false),
+        true => (pairs.iter().map(|p| p.0).collect(), true),
+    };
+    (!used.is_empty()).then(|| (used.iter().sum::<f64>() / used.len() as f64, doubted))
 }
 
 impl FleetTable {
     pub fn of(tanks: &[Tank], drawing: &Drawing) -> FleetTable {
         let tol = drawing.tolerance_m;
-        let cell = |value_m: f64, drawing_m: Option<f64>| {
+        let cell = |value_m: f64, drawing_m: Option<f64>, doubted: bool| {
             let deviation_m = drawing_m.map(|d| value_m - d);
             Cell {
                 value_m,
                 deviation_m,
-                beyond_tolerance: deviation_m.is_some_and(|d| d.abs() > tol + 1e-9),
+                beyond_tolerance: !doubted && deviation_m.is_some_and(|d| d.abs() > tol + 1e-9),
+                doubted,
             }
         };
         let mut rows = Vec::new();
@@ -188,7 +210,10 @@ impl FleetTable {
             let cells = (tanks.iter().zip(&keys))
                 .map(|(t, k)| {
                     let j = k.iter().position(|x| x == key)?;
-                    Some(cell(t.report.webframe_spacings[j], drawing_m))
+                    let w = &t.report.webframes;
+                    let doubted =
+                        (w.get(j).into_iter().chain(w.get(j + 1))).any(|w| doubtful(&w.confidence));
+                    Some(cell(t.report.webframe_spacings[j], drawing_m, doubted))
                 })
                 .collect();
             let label = match by_frame {
@@ -208,7 +233,10 @@ impl FleetTable {
             let cells = (tanks.iter())
                 .map(|t| {
                     let v = *t.report.stringer_spacings.get(i)?;
-                    Some(cell(v, drawing_m))
+                    let s = &t.report.stringer_decks;
+                    let doubted =
+                        (s.get(i).into_iter().chain(s.get(i + 1))).any(|s| doubtful(&s.confidence));
+                    Some(cell(v, drawing_m, doubted))
                 })
                 .collect();
             rows.push(Row {
@@ -219,18 +247,15 @@ impl FleetTable {
             });
         }
         for plate in HullSurface::ALL {
-            let means: Vec<Option<f64>> = (tanks.iter())
-                .map(|t| {
-                    let s = stiffener_spacings(&t.report, plate);
-                    (!s.is_empty()).then(|| s.iter().sum::<f64>() / s.len() as f64)
-                })
+            let means: Vec<Option<(f64, bool)>> = (tanks.iter())
+                .map(|t| mean_stiffener_spacing(&t.report, plate))
                 .collect();
             if means.iter().all(Option::is_none) {
                 continue;
             }
             let cells = means
                 .into_iter()
-                .map(|m| m.map(|v| cell(v, drawing.stiffener_m)))
+                .map(|m| m.map(|(v, doubted)| cell(v, drawing.stiffener_m, doubted)))
                 .collect();
             rows.push(Row {
                 label: format!("L̄ {}", plate.class().name().to_lowercase()),
@@ -256,13 +281,16 @@ impl FleetTable {
         format!(
             "Spacings in metres, each tank's deviation from the drawing in brackets; * beyond the \
              tolerance of ±{:.3} m. Webframe spacings lined up {}; the stringer decks' top first; \
-             L̄ is a plate's mean spacing between numbered neighbouring stiffeners. — : that tank \
-             has no such spacing (fewer members found, or none at that frame).",
+             L̄ is a plate's mean spacing between numbered neighbouring stiffeners (those the report \
+             relies on where there are any). ? : measured between members the report doubts \
+             (confidence below 0.5): not verified, whatever its deviation; look before relying on \
+             it. — : that tank has no such spacing (fewer members found, or none at that frame).",
             self.tolerance_m, self.aligned_by
         )
     }
 
-    /// CSV: a row per spacing, per tank its value, deviation and whether beyond the tolerance.
+    /// CSV: a row per spacing, per tank its value, deviation, whether beyond the tolerance and
+    /// whether doubted.
     pub fn csv(&self) -> String {
         let mut head = vec!["spacing".to_string(), "drawing_m".to_string()];
         for t in &self.tanks {
@@ -270,6 +298,7 @@ impl FleetTable {
                 format!("{t} m"),
                 format!("{t} deviation m"),
                 format!("{t} beyond"),
+                format!("{t} doubted"),
             ]);
         }
         let mut out = csv_line(&head);
@@ -281,8 +310,9 @@ impl FleetTable {
                         format!("{:.4}", c.value_m),
                         opt_m(c.deviation_m),
                         c.beyond_tolerance.to_string(),
+                        c.doubted.to_string(),
                     ]),
-                    None => line.extend(["".into(), "".into(), "".into()]),
+                    None => line.extend(["".into(), "".into(), "".into(), "".into()]),
                 }
             }
             out += &csv_line(&line);
@@ -290,13 +320,18 @@ impl FleetTable {
         out
     }
 
-    /// A cell as the Markdown and HTML tables show it: "4.850 (+0.002)", "4.870 (+0.020)*", "—".
+    /// A cell as the Markdown and HTML tables show it: "4.850 (+0.002)", "4.870 (+0.020)*",
+    /// "0.074 (-0.726)?", "—".
     fn shown(c: &Option<Cell>) -> String {
         match c {
             None => "—".into(),
             Some(c) => {
                 let dev = c.deviation_m.map(|d| format!(" ({})", signed(d)));
-                let mark = if c.beyond_tolerance { "*" } else { "" };
+                let mark = match (c.beyond_tolerance, c.doubted) {
+                    (true, _) => "*",
+                    (false, true) => "?",
+                    _ => "",
+                };
                 format!("{:.3}{}{mark}", c.value_m, dev.unwrap_or_default())
             }
         }
@@ -346,6 +381,7 @@ impl FleetTable {
             for c in &row.cells {
                 let class = match c {
                     Some(c) if c.beyond_tolerance => " class=\"out\"",
+                    Some(c) if c.doubted => " class=\"doubted\"",
                     None => " class=\"none\"",
                     _ => "",
                 };
@@ -358,7 +394,7 @@ impl FleetTable {
              table</title>\n<style>body{{font:14px system-ui,sans-serif;margin:16px}}table{{border-collapse:\
              collapse}}th,td{{border:1px solid #bbb;padding:3px 8px;text-align:right;\
              font-variant-numeric:tabular-nums}}th{{background:#f2f2f2}}td.out{{color:#b00000;\
-             font-weight:600}}td.none{{color:#888}}</style></head><body>\n<h1>Spacings against the \
+             font-weight:600}}td.doubted{{color:#8a5a00;font-style:italic}}td.none{{color:#888}}</style></head><body>\n<h1>Spacings against the \
              drawing</h1>\n<table>\n<tr><th>Spacing</th><th>Drawing</th>{head}</tr>\n{body}</table>\n<p>{}</p>\n</body></html>\n",
             html_text(&self.legend())
         )
