@@ -44,7 +44,8 @@ trap 'rm -f "$log"' EXIT
 # names its test binaries; the full tier runs them all, doc tests included.
 if [ "$tier" = quick ]; then
   targets=(--lib --bins --test bad_input --test formats --test malformed --test totality
-    --test accuracy --test outlines --test fleet --test batch)
+    --test accuracy --test outlines --test fleet --test batch
+    --test compare)
 else
   targets=()
 fi

@@ -105,6 +105,10 @@ pub enum Command {
     /// shard of it on an array-job engine (Kubernetes, Slurm, AWS Batch); rows done for the same
     /// input are skipped. Exit 2 when only bad scans failed (not worth retrying).
     Batch(BatchArgs),
+    /// A survey against the previous one of the same tank: aligned by the structural datum and
+    /// refined on the hull plates; each spacing's change, each deformation new, grown, shrunk,
+    /// unchanged or gone (its depth change ± at 95 %), coverage gained and lost; change.json.
+    Compare(CompareArgs),
     /// Generate the built-in demo tank (the page's), segment it and compare with its truth.
     Demo {
         #[arg(long, default_value_t = tankseg_synth::DEMO_POINTS)]
@@ -133,6 +137,37 @@ pub struct BatchArgs {
     /// Points kept in each row's bundle (an even sample of the cloud).
     #[arg(long, default_value_t = 2_000_000)]
     pub bundle_points: usize,
+    #[command(flatten)]
+    pub run: RunArgs,
+}
+
+#[derive(Args)]
+pub struct CompareArgs {
+    /// The previous survey: a .tankseg bundle (or a scan, with --side).
+    pub previous: PathBuf,
+    /// The current survey: a scan (with --side) or a bundle.
+    pub current: PathBuf,
+    /// Write change.json here (docs/change-format.md).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// The tank's side, for a survey given as a scan.
+    #[arg(long)]
+    pub side: Option<Side>,
+    /// Also write the current survey's bundle here, carrying the previous survey's findings and
+    /// the change (not its points); its vessel, tank and drawing values are the previous
+    /// bundle's unless given.
+    #[arg(long)]
+    pub bundle: Option<PathBuf>,
+    /// Points kept in that bundle.
+    #[arg(long, default_value_t = 2_000_000)]
+    pub points: usize,
+    #[arg(long)]
+    pub vessel: Option<String>,
+    #[arg(long)]
+    pub tank: Option<String>,
+    /// The current survey's date.
+    #[arg(long, default_value = "")]
+    pub date: String,
     #[command(flatten)]
     pub run: RunArgs,
 }

@@ -388,7 +388,7 @@ fn segment_row(row: &Row, folder: &Path, a: &BatchArgs) -> Result<(), Failure> {
         tank: row.tank.clone(),
         ..Default::default()
     };
-    let (bytes, _) = crate::bundle_bytes(&cloud, &outcome, info, cad, a.bundle_points)
+    let (bytes, _) = crate::bundle_bytes(&cloud, &outcome, info, cad, a.bundle_points, None)
         .map_err(|e| Failure::writing(&bundled, e))?;
     bundle_out.write_bytes(&bytes)
 }

@@ -5,6 +5,7 @@ mod bar;
 mod batch;
 mod bench;
 mod budget;
+mod compare;
 mod config;
 mod failure;
 mod fleet;
@@ -127,6 +128,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
         } => convert(&input, &output, &budget(max_points, &Config::default())),
         Command::Share(args) => share(args),
         Command::Batch(args) => batch::batch(&args),
+        Command::Compare(args) => compare::compare(&args),
         Command::Config { json } => {
             print_config(json);
             Ok(())
@@ -337,7 +339,7 @@ fn share(a: ShareArgs) -> Result<(), Failure> {
         stiffener_spacing_m: a.cad_stiffener,
         tolerance_m: a.tolerance,
     };
-    let (bytes, kept) = bundle_bytes(&cloud, &outcome, info, cad, a.points)
+    let (bytes, kept) = bundle_bytes(&cloud, &outcome, info, cad, a.points, None)
         .map_err(|e| Failure::writing(&a.out, e))?;
     out.write_bytes(&bytes)?;
     eprintln!(
@@ -351,19 +353,22 @@ fn share(a: ShareArgs) -> Result<(), Failure> {
 }
 
 /// A results bundle of a segmentation, an even sample of `points` of its cloud, with what the
-/// sender says of it; and how many points it kept.
+/// sender says of it (and the previous survey it was compared with); and how many points it
+/// kept.
 pub fn bundle_bytes(
     cloud: &Cloud,
     outcome: &Outcome,
     info: tankseg_formats::bundle::Info,
     cad: tankseg_formats::bundle::Cad,
     points: usize,
+    previous: Option<tankseg_formats::bundle::Previous>,
 ) -> Result<(Vec<u8>, usize), tankseg_formats::FormatError> {
     use tankseg_formats::bundle;
     let meta = bundle::Meta {
         report: serde_json::to_value(&outcome.report).expect("report serialises"),
         info,
         cad,
+        previous,
         ..Default::default()
     };
     let keep = bundle::decimate(cloud.points.len(), points);

@@ -6,6 +6,7 @@
 //! with its paper section in its doc comment. All tunables are in [`config::Config`].
 
 pub mod class;
+pub mod compare;
 pub mod confidence;
 pub mod config;
 pub mod datum;

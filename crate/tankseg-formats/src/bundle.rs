@@ -13,8 +13,8 @@ use serde::{Deserialize, Serialize};
 
 pub const MAGIC: &[u8; 8] = b"TANKSEG\0";
 pub const MAJOR: u16 = 2;
-/// 2.1: the inspector's notes.
-pub const MINOR: u16 = 1;
+/// 2.1: the inspector's notes; 2.2: the previous survey's findings.
+pub const MINOR: u16 = 2;
 /// Largest metadata block a reader accepts (a report is a few kB).
 const MAX_META_BYTES: u64 = 16 << 20;
 /// Largest cloud a reader accepts: well above any budget the writer offers.
@@ -49,6 +49,19 @@ pub struct Meta {
     pub cloud: CloudInfo,
     /// The inspector's notes (format 2.1; none before).
     pub notes: Vec<Note>,
+    /// The previous survey of the tank, its findings and what changed since (format 2.2; none
+    /// before, or where no survey was compared): not its points.
+    pub previous: Option<Previous>,
+}
+
+/// The previous survey a bundle was compared with: its report, what its sender said of it, and
+/// the change (`change.json`, docs/change-format.md).
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+#[serde(default)]
+pub struct Previous {
+    pub report: serde_json::Value,
+    pub info: Info,
+    pub change: serde_json::Value,
 }
 
 /// An inspector's note: a status and words on a finding, a hole or a member, a note at a point of
