@@ -490,7 +490,7 @@ mod tests {
         assert!(msg(&good[..good.len() - 10]).contains("holds"), "truncated");
         let mut newer = good.clone();
         newer[8] = 3;
-        assert!(msg(&newer).contains("newer tankseg (bundle format 3.1)"));
+        assert!(msg(&newer).contains(&format!("newer tankseg (bundle format 3.{MINOR})")));
         assert!(msg(b"PK\x03\x04 a zip file, not ours").contains("not a tankseg bundle"));
         let mut huge_meta = good.clone();
         huge_meta[12..16].copy_from_slice(&u32::MAX.to_le_bytes());
