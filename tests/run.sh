@@ -88,7 +88,8 @@ if bash scripts/build.sh; then
   # One file at a time: two Chromiums on two cores only make each other time out. A test past
   # its bound (ten times what it takes here) fails rather than holding the run.
   node --test --test-concurrency=1 --test-timeout=300000 --test-reporter=tap \
-    tests/browser/app.test.mjs tests/browser/share.test.mjs tests/browser/report.test.mjs tests/browser/view.test.mjs 2>&1 | tee "$log"
+    tests/browser/app.test.mjs tests/browser/share.test.mjs tests/browser/report.test.mjs tests/browser/view.test.mjs \
+    tests/browser/survey.test.mjs 2>&1 | tee "$log"
   browser=${PIPESTATUS[0]}
   n=$(grep -oE '^# pass [0-9]+' "$log" | awk '{print $3}' | tail -1)
   f=$(grep -oE '^# fail [0-9]+' "$log" | awk '{print $3}' | tail -1)

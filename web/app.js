@@ -9,6 +9,7 @@
 //   compute.js  the compute worker's protocol (worker.js runs the pipeline)
 //   notes.js    the inspector's notes and statuses on findings, members and points
 //   measure.js  picking points in the view: coordinates, distances, point notes
+//   change.js   survey against survey: the comparison, its table, the Change colours
 //   report.js   pictures of the view: Save view as image, the report's snapshots
 //   share.js    bundles, the read-only view, the standalone report
 //   input.js    the file picker, drag and drop, Run and Cancel
@@ -21,6 +22,7 @@ import { bindFindings, loadLimits } from './findings.js';
 import { bindMembers } from './members.js';
 import { bindSurvey } from './survey.js';
 import { bindNotes } from './notes.js';
+import { bindChange } from './change.js';
 import { bindMeasure } from './measure.js';
 import { saveViewImage } from './report.js';
 import { bindPanel, renderLegend } from './panel.js';
@@ -64,6 +66,7 @@ async function main() {
   bindMembers();
   bindSurvey();
   bindNotes();
+  bindChange();
   bindMeasure();
   bindPanel();
   bindShare();
@@ -81,6 +84,8 @@ async function main() {
     get isolated() { return state.viewer.isolated() ?? null; },
     /// The inspector's notes, and the points picked in the view (Measure).
     get notes() { return state.notes; },
+    /// The previous survey compared with ({report, info, change}), or null.
+    get previous() { return state.previous; },
     get picks() { return state.picks; },
     /// The demo tank's points and seed (the page module's).
     get demo() { return state.demo; },

@@ -11,6 +11,7 @@ import { renderSurvey } from './survey.js';
 import { loadNotes, renderNotes } from './notes.js';
 import { clearPicks } from './measure.js';
 import { renderSnapshots } from './report.js';
+import { resetChange } from './change.js';
 
 /// The worker's result message: the viewer takes the cloud and the report, the page shows it.
 export function onResult(m) {
@@ -54,6 +55,7 @@ export function show(r) {
   const previous = state.result;
   setResult({ ...r, counts, view: undefined, notes: undefined });
   loadNotes(r.kind === 'bundle' ? (r.notes ?? []) : null);
+  resetChange(r.kind === 'bundle' ? r.previous : null);
   clearPicks();
   if (!state.readOnly) drawingValuesFor(state.result, previous);
   if (r.view) viewer.set_camera_state(new Float64Array(r.view.flat()));
@@ -67,6 +69,7 @@ export function show(r) {
     if (o.value === 'intensity') o.disabled = !r.intensity;
     if (o.value === 'rgb') o.disabled = !r.colour;
     if (o.value === 'deviation') o.disabled = !viewer.has_deviation();
+    if (o.value === 'change') o.disabled = !viewer.has_change();
   }
   if ($('colour-by').selectedOptions[0].disabled) $('colour-by').value = 'segment';
   applyColouring();

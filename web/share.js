@@ -113,6 +113,7 @@ function bundleMeta() {
     limits: typedLimits(),
     view: cam.length === 9 ? [0, 3, 6].map((k) => Array.from(cam.slice(k, k + 3))) : null,
     notes: state.notes,
+    previous: state.previous,
   };
 }
 
@@ -212,7 +213,7 @@ export async function openBundle(bytes, name) {
   stopWorker();
   state.viewer.show_bundle(opened);
   enterReadOnly(meta);
-  show({ name, kind: 'bundle', offset, truth: null, elapsed: 0, view: meta.view, shownPoints: meta.cloud.points, notes: meta.notes });
+  show({ name, kind: 'bundle', offset, truth: null, elapsed: 0, view: meta.view, shownPoints: meta.cloud.points, notes: meta.notes, previous: meta.previous });
   return true;
 }
 

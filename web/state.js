@@ -45,6 +45,9 @@ export const state = {
   /// memoryBytes, intensity, colour, shownPoints}, and its `report`, read from the viewer each
   /// time (see setResult); it changes only when a new result is complete.
   result: null,
+  /// The previous survey this result was compared with ({report, info, change}: a bundle's
+  /// `previous`), or null.
+  previous: null,
   /// A shared result is shown: no Run, no editing, no worker.
   readOnly: false,
   /// The message of a panic in the page module: the call under way aborted and left the module as

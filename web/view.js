@@ -68,8 +68,8 @@ function resizeCanvas() {
   }
 }
 
-/// Segment colours, height, the scan's own intensity (as grey) or RGB, or the deviation from the
-/// plates (with its legend).
+/// Segment colours, height, the scan's own intensity (as grey) or RGB, the deviation from the
+/// plates, or its change since a previous survey (with their legend).
 export function applyColouring() {
   const { viewer, result } = state;
   const { ColourMode } = state.page;
@@ -84,9 +84,12 @@ export function applyColouring() {
       viewer.set_file_colours(result.colour);
     }
     viewer.set_colour_mode({
-      segment: ColourMode.Segment, height: ColourMode.Height, intensity: ColourMode.File, rgb: ColourMode.File, deviation: ColourMode.Deviation,
+      segment: ColourMode.Segment, height: ColourMode.Height, intensity: ColourMode.File, rgb: ColourMode.File, deviation: ColourMode.Deviation, change: ColourMode.Change,
     }[mode] ?? ColourMode.Segment);
-    $('deviation-legend').hidden = mode !== 'deviation';
+    $('deviation-legend').hidden = mode !== 'deviation' && mode !== 'change';
+    $('deviation-hint').textContent = mode === 'change'
+      ? 'since the previous survey: blue: moved away from the tank · red: into it · grey: not seen in both'
+      : 'blue: away from the tank · red: into it · grey: off the plates';
     showHeightScale(mode === 'height');
   } catch (e) {
     showError(`cannot colour the points this way: ${e.message || e}`);

@@ -674,8 +674,74 @@ fn coverage_changes(rp: &Report, rc: &Report, t: &Rigid) -> Vec<CoverageChange> 
         .collect()
 }
 
+/// The side of the cells [`point_changes`] compares the two surveys' deviations in, m: a few
+/// times the scanners' spacing, under any deformation a survey reports.
+pub const CHANGE_CELL_M: f64 = 0.25;
+/// Points a cell needs in each survey for its change to be said.
+pub const CHANGE_CELL_MIN_POINTS: u32 = 3;
+
+/// Per point of `current`, how much its plate's deviation changed since `previous` (m, + into
+/// the tank), cell by cell: the mean deviation of each survey's points of the same plate in the
+/// same cell of the previous survey's coordinates, the current's minus the previous's; NaN where
+/// either survey has too few points there, or the point lies on no plate.
+pub fn point_changes(previous: &Survey, current: &Survey, t: &Rigid) -> Vec<f32> {
+    let (Some(dp), Some(dc)) = (previous.deviation, current.deviation) else {
+        return vec![f32::NAN; current.points.len()];
+    };
+    let key = |p: DVec3, label: u8| {
+        let c = (p / CHANGE_CELL_M).floor();
+        (label, c.x as i64, c.y as i64, c.z as i64)
+    };
+    type Cells = rustc_hash::FxHashMap<(u8, i64, i64, i64), (f64, u32)>;
+    let mut before = Cells::default();
+    for (i, &d) in dp.iter().enumerate().take(previous.points.len()) {
+        if d.is_finite() {
+            let e = before
+                .entry(key(at(previous, i), previous.labels[i]))
+                .or_default();
+            *e = (e.0 + d as f64, e.1 + 1);
+        }
+    }
+    let keys: Vec<Option<(u8, i64, i64, i64)>> = (0..current.points.len())
+        .into_par_iter()
+        .map(|i| {
+            dc[i]
+                .is_finite()
+                .then(|| key(t.apply(at(current, i)), current.labels[i]))
+        })
+        .collect();
+    let mut now = Cells::default();
+    for (i, k) in keys.iter().enumerate() {
+        if let Some(k) = k {
+            let e = now.entry(*k).or_default();
+            *e = (e.0 + dc[i] as f64, e.1 + 1);
+        }
+    }
+    let mean = |c: &Cells, k| {
+        c.get(k)
+            .filter(|e| e.1 >= CHANGE_CELL_MIN_POINTS)
+            .map(|e| e.0 / e.1 as f64)
+    };
+    keys.par_iter()
+        .map(|k| {
+            let k = k.as_ref()?;
+            Some((mean(&now, k)? - mean(&before, k)?) as f32)
+        })
+        .map(|c| c.unwrap_or(f32::NAN))
+        .collect()
+}
+
 /// What changed from `previous` to `current`; `names`: how each is called (file, vessel, date).
 pub fn compare(previous: &Survey, current: &Survey, names: (&str, &str)) -> Result<Change, String> {
+    compare_aligned(previous, current, names).map(|(change, _)| change)
+}
+
+/// [`compare`], and the alignment it found (for [`point_changes`]).
+pub fn compare_aligned(
+    previous: &Survey,
+    current: &Survey,
+    names: (&str, &str),
+) -> Result<(Change, Rigid), String> {
     let (rp, rc) = (previous.report, current.report);
     if rp.input.side != rc.input.side {
         return Err(format!(
@@ -766,7 +832,7 @@ pub fn compare(previous: &Survey, current: &Survey, names: (&str, &str)) -> Resu
         },
         alignment.residual_rms_m * 1000.0
     );
-    Ok(Change {
+    let change = Change {
         tankseg_version: env!("CARGO_PKG_VERSION").into(),
         previous: names.0.into(),
         current: names.1.into(),
@@ -779,7 +845,8 @@ pub fn compare(previous: &Survey, current: &Survey, names: (&str, &str)) -> Resu
         deformations,
         coverage,
         warnings,
-    })
+    };
+    Ok((change, t))
 }
 
 #[cfg(test)]

@@ -455,6 +455,69 @@ impl Viewer {
         files::bundle_file(self.shown()?, meta, budget).map_err(js_error)
     }
 
+    /// Compares the result shown with a previous survey of the tank, a bundle
+    /// ([`tankseg_core::compare`]): JSON `{change, previous: {report, info, change}}` — the
+    /// change (docs/change-format.md) and what a bundle of this result carries of the previous
+    /// survey (`meta.previous`). The scene's points get their change since (the Change colours).
+    pub fn compare_with(&mut self, bytes: &[u8], previous_name: &str) -> Result<String, JsError> {
+        use tankseg_core::compare::{compare_aligned, point_changes, Survey};
+        let b = bundle::read(bytes).map_err(js_error)?;
+        let report: tankseg_core::Report =
+            serde_json::from_value(b.meta.report.clone()).map_err(|e| {
+                JsError::new(&format!("the previous survey's report cannot be read: {e}"))
+            })?;
+        let scene = self.shown()?;
+        let points: Vec<glam::Vec3> = (scene.positions().chunks_exact(3))
+            .map(glam::Vec3::from_slice)
+            .collect();
+        let current = Survey {
+            report: scene.report(),
+            offset: scene.offset(),
+            points: &points,
+            labels: scene.labels(),
+            instances: scene.instances(),
+            deviation: scene.deviation(),
+        };
+        let previous = Survey {
+            report: &report,
+            offset: b.offset,
+            points: &b.points,
+            labels: &b.labels,
+            instances: &b.instances,
+            deviation: b.deviation.as_deref(),
+        };
+        let i = &b.meta.info;
+        let said: Vec<&str> = [i.vessel.as_str(), i.tank.as_str(), i.date.as_str()]
+            .into_iter()
+            .filter(|s| !s.trim().is_empty())
+            .collect();
+        let named = match said.is_empty() {
+            true => previous_name.to_string(),
+            false => format!("{} ({previous_name})", said.join(" ")),
+        };
+        let current_name = scene.report().input.name.clone();
+        let (change, t) = compare_aligned(&previous, &current, (&named, &current_name))
+            .map_err(|e| JsError::new(&e))?;
+        let per_point = point_changes(&previous, &current, &t);
+        drop(points);
+        let change = serde_json::to_value(&change).expect("change serialises");
+        let out = serde_json::json!({
+            "change": change,
+            "previous": {"report": b.meta.report, "info": b.meta.info, "change": change},
+        });
+        let scene = self.scene.as_mut().expect("shown above");
+        scene.set_change(per_point).map_err(|e| JsError::new(&e))?;
+        if let (Some(r), Some(s)) = (&mut self.renderer, &self.scene) {
+            r.refill(s);
+        }
+        Ok(out.to_string())
+    }
+
+    /// Whether the result shown has been compared with a previous survey (the Change colours).
+    pub fn has_change(&self) -> bool {
+        self.scene().is_some_and(|s| s.change().is_some())
+    }
+
     /// Points drawn while the camera moves: the page lowers it where a moving frame takes longer
     /// than it should (a software renderer), and raises it back where there is time.
     pub fn set_moving_budget(&mut self, points: u32) {

@@ -15,6 +15,8 @@ pub struct Cloud<'a> {
     pub labels: &'a [u8],
     /// m, NaN off plates.
     pub deviation: Option<&'a [f32]>,
+    /// The deviation's change since a previous survey, m, NaN where not compared.
+    pub change: Option<&'a [f32]>,
 }
 
 /// Class slots ([`Class::slot`]): labels 0–10, then 11 for noise.
@@ -131,6 +133,7 @@ pub struct PointsLayer {
     labels: VertexBuffer<u8>,
     file_colours: VertexBuffer<[u8; 4]>,
     deviation: VertexBuffer<f32>,
+    change: VertexBuffer<f32>,
     /// Point indices (input order) on the GPU, in their GPU order (shuffled).
     shown: Vec<u32>,
     total: usize,
@@ -170,6 +173,7 @@ impl PointsLayer {
             labels: VertexBuffer::new(context),
             file_colours: VertexBuffer::new(context),
             deviation: VertexBuffer::new(context),
+            change: VertexBuffer::new(context),
             shown: Vec::new(),
             total: 0,
             lod: None,
@@ -264,20 +268,31 @@ impl PointsLayer {
         let l: Vec<u8> = shown.iter().map(|&i| cloud.labels[i as usize]).collect();
         self.labels.fill(&l);
         drop(l);
-        self.deviation = VertexBuffer::new(&self.context);
-        if let Some(deviation) = cloud.deviation {
-            // NaN reaching a shader is not reliably seen as NaN: off-plate points get a sentinel.
-            let d: Vec<f32> = shown
-                .iter()
+        self.deviation = self.values(cloud.deviation);
+        self.change = self.values(cloud.change);
+        self.fill_file_colours();
+    }
+
+    /// The shown points' values of a per-point map (an empty buffer for none). NaN reaching a
+    /// shader is not reliably seen as NaN: points without a value get a sentinel.
+    fn values(&self, map: Option<&[f32]>) -> VertexBuffer<f32> {
+        let mut buffer = VertexBuffer::new(&self.context);
+        if let Some(map) = map {
+            let d: Vec<f32> = (self.shown.iter())
                 .map(|&i| {
-                    Some(deviation[i as usize])
+                    Some(map[i as usize])
                         .filter(|v| v.is_finite())
                         .unwrap_or(f32::MAX)
                 })
                 .collect();
-            self.deviation.fill(&d);
+            buffer.fill(&d);
         }
-        self.fill_file_colours();
+        buffer
+    }
+
+    /// The same points' values again (a change map given since they were chosen).
+    pub fn refill(&mut self, cloud: Cloud) {
+        self.fill(cloud);
     }
 
     /// New labels for the same cloud (a member isolated or shown with the rest again).
@@ -314,8 +329,14 @@ impl PointsLayer {
         let count = budget.map_or(shown, |b| b.min(shown));
         let file_colours =
             self.colour_mode == ColourMode::File && self.file_colours.vertex_count() == shown;
-        let deviation =
-            self.colour_mode == ColourMode::Deviation && self.deviation.vertex_count() == shown;
+        // The change is drawn as a deviation is, from its own buffer.
+        let values = match self.colour_mode {
+            ColourMode::Deviation => Some(&self.deviation),
+            ColourMode::Change => Some(&self.change),
+            _ => None,
+        }
+        .filter(|b| b.vertex_count() == shown);
+        let deviation = values.is_some();
         let p = if file_colours {
             &self.file_program
         } else if deviation {
@@ -329,7 +350,8 @@ impl PointsLayer {
         p.use_uniform_array("palette", &self.palette);
         let mode = match self.colour_mode {
             ColourMode::File if !file_colours => ColourMode::Segment,
-            ColourMode::Deviation if !deviation => ColourMode::Segment,
+            ColourMode::Deviation | ColourMode::Change if !deviation => ColourMode::Segment,
+            ColourMode::Change => ColourMode::Deviation,
             m => m,
         };
         p.use_uniform("colour_mode", mode as i32);
@@ -355,8 +377,8 @@ impl PointsLayer {
         if file_colours {
             p.use_vertex_attribute("file_rgb", &self.file_colours);
         }
-        if deviation {
-            p.use_vertex_attribute("deviation", &self.deviation);
+        if let Some(values) = values {
+            p.use_vertex_attribute("deviation", values);
         }
         let states = RenderStates {
             depth_test: DepthTest::Less,

@@ -24,6 +24,9 @@ pub enum ColourMode {
     /// By the signed deviation from the plate (blue away from the tank, white, red into it; grey
     /// off plates), once the scene has deviations.
     Deviation = 3,
+    /// By the change of that deviation since a previous survey, coloured as the deviation (grey
+    /// where either survey did not see the plate), once compared.
+    Change = 4,
 }
 
 pub struct Renderer {
@@ -83,6 +86,11 @@ impl Renderer {
         self.camera
             .set_tank_frame(f.origin, f.x_axis, f.y_axis, tank_lo, tank_hi);
         self.camera.view(View::Reset);
+    }
+
+    /// Uploads `scene`'s per-point values again (its change map given).
+    pub fn refill(&mut self, scene: &Scene) {
+        self.points.refill(cloud_of(scene));
     }
 
     /// Draws `scene`'s labels again after a member was isolated in it or shown with the rest.
@@ -252,5 +260,6 @@ fn cloud_of(scene: &Scene) -> points::Cloud<'_> {
         positions: scene.positions(),
         labels: scene.drawn_labels(),
         deviation: scene.deviation(),
+        change: scene.change(),
     }
 }

@@ -52,6 +52,9 @@ pub struct Scene {
     instances: Vec<u16>,
     /// Per point, the signed deviation from its plate (m, NaN off plates), where known.
     deviation: Option<Vec<f32>>,
+    /// Per point, how much that deviation changed since a previous survey (m, NaN where either
+    /// survey did not see the plate), once compared.
+    change: Option<Vec<f32>>,
     report: Report,
     frame: TankFrame,
     /// In label order (bottom … hopper), local, normals toward the tank's inside.
@@ -97,6 +100,7 @@ impl Scene {
             labels,
             instances,
             deviation: None,
+            change: None,
             report,
             frame,
             hull_planes,
@@ -241,15 +245,30 @@ impl Scene {
 
     /// Gives the scene its points' deviations (the findings' map, input order).
     pub fn set_deviation(&mut self, deviation: Vec<f32>) -> Result<(), String> {
-        if deviation.len() != self.labels.len() {
-            return Err("the deviation map does not have one value per point".into());
-        }
-        self.deviation = Some(deviation);
+        self.deviation = Some(self.per_point(deviation, "deviation")?);
         Ok(())
+    }
+
+    /// `values` if it holds one per point.
+    fn per_point(&self, values: Vec<f32>, what: &str) -> Result<Vec<f32>, String> {
+        match values.len() == self.labels.len() {
+            true => Ok(values),
+            false => Err(format!("the {what} map does not have one value per point")),
+        }
     }
 
     pub fn deviation(&self) -> Option<&[f32]> {
         self.deviation.as_deref()
+    }
+
+    /// Gives the scene its points' change since a previous survey (input order).
+    pub fn set_change(&mut self, change: Vec<f32>) -> Result<(), String> {
+        self.change = Some(self.per_point(change, "change")?);
+        Ok(())
+    }
+
+    pub fn change(&self) -> Option<&[f32]> {
+        self.change.as_deref()
     }
 
     /// The unit normal of the plate `surface` (a hull key, `webframe` or `stringer_deck`, with its
