@@ -10,6 +10,7 @@
 //   notes.js    the inspector's notes and statuses on findings, members and points
 //   measure.js  picking points in the view: coordinates, distances, point notes
 //   change.js   survey against survey: the comparison, its table, the Change colours
+//   fleet.js    Open several…: sister tanks' spacings side by side (the fleet table)
 //   report.js   pictures of the view: Save view as image, the report's snapshots
 //   share.js    bundles, the read-only view, the standalone report
 //   input.js    the file picker, drag and drop, Run and Cancel
@@ -23,6 +24,7 @@ import { bindMembers } from './members.js';
 import { bindSurvey } from './survey.js';
 import { bindNotes } from './notes.js';
 import { bindChange } from './change.js';
+import { bindFleet } from './fleet.js';
 import { bindMeasure } from './measure.js';
 import { saveViewImage } from './report.js';
 import { bindPanel, renderLegend } from './panel.js';
@@ -67,6 +69,7 @@ async function main() {
   bindSurvey();
   bindNotes();
   bindChange();
+  bindFleet();
   bindMeasure();
   bindPanel();
   bindShare();

@@ -96,3 +96,29 @@ test('a bundle of the compared result carries the previous survey to the owner, 
   assert.ok(await owner.$eval('#colour-by option[value="change"]', (o) => o.disabled));
   await owner.close();
 });
+
+test('Open several… tables sister tanks against the drawing as tankseg table does, each bundle cell opening its tank', async () => {
+  const sister = join(dir, 'sister.tankseg');
+  const report = join(dir, 'cot4s.json');
+  cli('share', curScan, '--side', 'starboard', '--out', sister, '--points', '200000', '--vessel', 'MT Sister', '--tank', 'COT 3S 2026', '--cad-webframe', '4.85', '--cad-stringers', '5.53, 5.53, 3.20');
+  cli('segment', prevScan, '--side', 'starboard', '--report', report);
+  const files = [sister, prevBundle, report];
+  const markdown = cli('table', ...files).split('\n').filter((l) => l.startsWith('|'));
+  const cells = (line) => line.split('|').slice(1, -1).map((c) => c.trim());
+  const owner = (await openApp(session.context, session.server.url)).page;
+  await owner.setInputFiles('#fleet-file', files);
+  await owner.waitForSelector('#fleet-dialog[open]');
+  const head = await owner.$$eval('#fleet-table thead th', (ths) => ths.map((th) => th.textContent));
+  assert.deepEqual(head, cells(markdown[0]));
+  assert.deepEqual(head.slice(2), ['MT Sister COT 3S 2026', 'MT Sister COT 3S', 'cot4s']);
+  const rows = await tableRows(owner, 'fleet-table');
+  assert.deepEqual(rows.map((r) => r.map((c) => c.replaceAll('−', '-'))), markdown.slice(2).map(cells));
+  assert.ok(rows.some((r) => r[0] === 'Δx1') && rows.some((r) => r[0] === 'Δz3'));
+  // The drawing is the first bundle's (as the CLI's default): 4.85 for every webframe spacing.
+  assert.ok(rows.filter((r) => r[0].startsWith('Δx')).every((r) => r[1] === '4.850'));
+  // A bundle's cell opens its tank; a report.json has no points to open.
+  assert.equal(await owner.$eval('#fleet-table tbody tr td:nth-child(5)', (td) => td.classList.contains('link')), false);
+  await owner.click('#fleet-table tbody tr td:nth-child(3)');
+  await owner.waitForFunction(() => window.tankseg.readOnly && document.getElementById('source').textContent.startsWith('sister.tankseg'), null, { timeout: 120_000, polling: 100 });
+  await owner.close();
+});

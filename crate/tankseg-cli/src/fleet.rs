@@ -5,8 +5,6 @@ use crate::failure::Failure;
 use crate::output::Output;
 use std::path::{Path, PathBuf};
 use tankseg_core::fleet::{Drawing, DrawingText, FleetTable, Tank};
-use tankseg_core::Report;
-use tankseg_formats::bundle;
 
 /// A tank read from a file: its name, report, and the drawing values its bundle carries.
 struct Read {
@@ -40,7 +38,7 @@ pub fn table(
             "no report.json or .tankseg bundle among the inputs".into(),
         ));
     }
-    let drawing = match drawing {
+    let given = match drawing {
         Some(path) => {
             let text = std::fs::read_to_string(path)
                 .map_err(|e| Failure::Input(format!("{}: {e}", path.display())))?;
@@ -51,22 +49,18 @@ pub fn table(
                     path.display()
                 ))
             })?;
-            Drawing::read(&typed).map_err(|e| Failure::Input(format!("{}: {e}", path.display())))?
+            Some((path, typed))
         }
-        // The first bundle's drawing values, as its sender typed them.
-        None => match read.iter().find_map(|r| r.drawing.clone()) {
-            Some(typed) => Drawing::read(&typed).unwrap_or_default(),
-            None => Drawing::default(),
-        },
+        None => None,
     };
-    let drawing = Drawing {
-        tolerance_m: if drawing.tolerance_m > 0.0 {
-            drawing.tolerance_m
-        } else {
-            tankseg_core::fleet::DEFAULT_TOLERANCE_M
-        },
-        ..drawing
-    };
+    let carried = read.iter().filter_map(|r| r.drawing.as_ref());
+    let drawing = Drawing::chosen(given.as_ref().map(|g| &g.1), carried).map_err(|e| {
+        let path = given
+            .as_ref()
+            .map(|g| g.0.display().to_string())
+            .unwrap_or_default();
+        Failure::Input(format!("{path}: {e}"))
+    })?;
     let (tanks, paths): (Vec<Tank>, Vec<PathBuf>) =
         read.into_iter().map(|r| (r.tank, r.path)).unzip();
     let links: Vec<Option<String>> = (paths.iter())
@@ -125,68 +119,12 @@ fn folder(dir: &Path) -> Result<Vec<Read>, Failure> {
 fn tank(path: &Path, folder: Option<String>) -> Result<Read, Failure> {
     let bytes =
         std::fs::read(path).map_err(|e| Failure::Input(format!("{}: {e}", path.display())))?;
-    let file_name = || {
-        let stem = path
-            .file_stem()
-            .unwrap_or_default()
-            .to_string_lossy()
-            .into_owned();
-        folder
-            .clone()
-            .filter(|_| stem == "report" || stem == "bundle")
-            .unwrap_or(stem)
-    };
-    if bytes.starts_with(bundle::MAGIC) {
-        let b =
-            bundle::read(&bytes).map_err(|e| Failure::Input(format!("{}: {e}", path.display())))?;
-        let report: Report = serde_json::from_value(b.meta.report).map_err(|e| {
-            Failure::Input(format!(
-                "{}: its report cannot be read: {e}",
-                path.display()
-            ))
-        })?;
-        let info = &b.meta.info;
-        let name = [info.vessel.as_str(), info.tank.as_str()]
-            .iter()
-            .filter(|s| !s.trim().is_empty())
-            .copied()
-            .collect::<Vec<_>>()
-            .join(" ");
-        let cad = &b.meta.cad;
-        let drawing = DrawingText {
-            webframe_spacing_m: cad.webframe_spacing_m.clone(),
-            stringer_spacings_m: cad.stringer_spacings_m.clone(),
-            stiffener_spacing_m: cad.stiffener_spacing_m.clone(),
-            tolerance_m: cad.tolerance_m.clone(),
-        };
-        let typed = [
-            &drawing.webframe_spacing_m,
-            &drawing.stringer_spacings_m,
-            &drawing.stiffener_spacing_m,
-        ]
-        .iter()
-        .any(|t| !t.trim().is_empty());
-        return Ok(Read {
-            tank: Tank {
-                name: if name.is_empty() { file_name() } else { name },
-                report,
-            },
-            drawing: typed.then_some(drawing),
-            path: path.to_path_buf(),
-        });
-    }
-    let report: Report = serde_json::from_slice(&bytes).map_err(|e| {
-        Failure::Input(format!(
-            "{}: neither a tankseg report.json nor a .tankseg bundle ({e})",
-            path.display()
-        ))
-    })?;
+    let stem = path.file_stem().unwrap_or_default().to_string_lossy();
+    let read = tankseg_formats::fleet::fleet_tank(&bytes, &stem, folder.as_deref())
+        .map_err(|e| Failure::Input(format!("{}: {e}", path.display())))?;
     Ok(Read {
-        tank: Tank {
-            name: file_name(),
-            report,
-        },
-        drawing: None,
+        tank: read.tank,
+        drawing: read.drawing,
         path: path.to_path_buf(),
     })
 }

@@ -62,6 +62,28 @@ impl Drawing {
         })
     }
 
+    /// The table's drawing: the one `given` (typed, or a file), else the first of the tanks'
+    /// own (a bundle's, as its sender typed it; one that does not read is none); the default
+    /// tolerance where neither says one.
+    pub fn chosen<'a>(
+        given: Option<&DrawingText>,
+        carried: impl IntoIterator<Item = &'a DrawingText>,
+    ) -> Result<Drawing, String> {
+        let drawing = match given {
+            Some(typed) => Drawing::read(typed)?,
+            None => (carried.into_iter().next())
+                .map(|t| Drawing::read(t).unwrap_or_default())
+                .unwrap_or_default(),
+        };
+        Ok(Drawing {
+            tolerance_m: match drawing.tolerance_m > 0.0 {
+                true => drawing.tolerance_m,
+                false => DEFAULT_TOLERANCE_M,
+            },
+            ..drawing
+        })
+    }
+
     /// The drawing's value for spacing `i` of `n` from `list`: one for all, or one each.
     fn at(list: &[f64], i: usize, n: usize) -> Option<f64> {
         match list.len() {
@@ -79,14 +101,15 @@ pub struct Tank {
 }
 
 /// What a row measures.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
 pub enum RowKind {
     Webframe,
     StringerDeck,
     Stiffener(HullSurface),
 }
 
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Cell {
     pub value_m: f64,
     /// From the drawing, where it gives this row.
@@ -100,7 +123,7 @@ pub struct Cell {
     pub doubted: bool,
 }
 
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Row {
     /// "Δx1", "Δx Fr. 62–67", "Δz2", "L̄ inner side".
     pub label: String,
@@ -111,7 +134,7 @@ pub struct Row {
 }
 
 /// The fleet table.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct FleetTable {
     pub tanks: Vec<String>,
     pub rows: Vec<Row>,

@@ -7,6 +7,7 @@
 
 pub mod bundle;
 pub mod e57;
+pub mod fleet;
 pub mod las;
 pub mod pcd;
 pub mod ply;

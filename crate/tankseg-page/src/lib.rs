@@ -108,6 +108,55 @@ pub fn read_drawing_value(kind: &str, text: &str) -> Result<String, JsError> {
     Ok(serde_json::Value::from(json).to_string())
 }
 
+/// The fleet table (the paper's Table I for a fleet, `tankseg_core::fleet`) of reports and
+/// bundles opened together (`files`: each file's bytes, `names`: their file names): JSON `{table,
+/// legend, bundles}` — `bundles[k]`: tank k came in a bundle, which the page can open. The
+/// drawing is the first bundle's, as `tankseg table` takes it, else the page's
+/// (`drawing_json`, as `DrawingText`; all empty: none). A file that is neither is an error
+/// naming it.
+#[wasm_bindgen]
+pub fn fleet_table(
+    files: js_sys::Array,
+    names: Vec<String>,
+    drawing_json: &str,
+) -> Result<String, JsError> {
+    use tankseg_core::fleet::{Drawing, DrawingText, FleetTable};
+    let mut read = Vec::new();
+    for (bytes, name) in files.iter().zip(&names) {
+        let bytes = js_sys::Uint8Array::new(&bytes).to_vec();
+        let stem = std::path::Path::new(name)
+            .file_stem()
+            .map_or(name.clone(), |s| s.to_string_lossy().into_owned());
+        let tank = tankseg_formats::fleet::fleet_tank(&bytes, &stem, None)
+            .map_err(|e| JsError::new(&format!("{name}: {e}")))?;
+        read.push(tank);
+    }
+    if read.is_empty() {
+        return Err(JsError::new("no report.json or .tankseg bundle given"));
+    }
+    let typed: DrawingText = serde_json::from_str(drawing_json)
+        .map_err(|e| JsError::new(&format!("bad drawing values: {e}")))?;
+    let carried = read.iter().any(|r| r.drawing.is_some());
+    let given = !carried
+        && [
+            &typed.webframe_spacing_m,
+            &typed.stringer_spacings_m,
+            &typed.stiffener_spacing_m,
+        ]
+        .iter()
+        .any(|t| !t.trim().is_empty());
+    let drawing = Drawing::chosen(
+        given.then_some(&typed),
+        read.iter().filter_map(|r| r.drawing.as_ref()),
+    )
+    .map_err(|e| JsError::new(&e))?;
+    let bundles: Vec<bool> = read.iter().map(|r| r.bundle).collect();
+    let tanks: Vec<_> = read.into_iter().map(|r| r.tank).collect();
+    let table = FleetTable::of(&tanks, &drawing);
+    let json = serde_json::json!({"table": table, "legend": table.legend(), "bundles": bundles});
+    Ok(json.to_string())
+}
+
 /// Where the drawing's spacings and the members found (`positions`, increasing, as the list
 /// orders them) disagree in number (`tankseg_core::drawing::count_mismatch`; `lo`, `hi`: the
 /// tank's ends on that axis where known), JSON: the ways the scan cannot tell apart, `[{"not_found":
