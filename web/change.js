@@ -68,7 +68,8 @@ export function renderChange() {
   for (const d of [...change.deformations].sort((a, b) => order.indexOf(a.status) - order.indexOf(b.status))) {
     const pm = d.change_uncertainty_m == null ? '' : ` ± ${(d.change_uncertainty_m * 1000).toFixed(0)} mm`;
     const read = (v, r) => `${mm(v)}${r ? ' (read)' : ''}`;
-    rows.push([d.status, `Deformation: ${d.location}`, read(d.previous_depth_m, d.previous_read), read(d.current_depth_m, d.current_read), `${mm(d.change_m)}${pm}`, d.status !== 'unchanged']);
+    const what = d.reported ? `Deformation: ${d.location}` : `Changed, not reported: ${d.location}`;
+    rows.push([d.status, what, read(d.previous_depth_m, d.previous_read), read(d.current_depth_m, d.current_read), `${mm(d.change_m)}${pm}`, d.status !== 'unchanged']);
   }
   for (const [kind, list] of [['Webframe spacing', change.webframe_spacings], ['Stringer spacing', change.stringer_spacings]]) {
     for (const s of list) {

@@ -41,14 +41,20 @@ const COLUMNS: [&str; 6] = ["scan", "side", "vessel", "tank", "drawing", "frames
 struct Row {
     /// 0-based among the manifest's rows.
     index: usize,
-    /// The row's folder in the output, named by the scan's path as the manifest writes it.
+    /// The row's folder in the output: the scan's path as the manifest writes it, and a hash
+    /// of where the file is (two manifests' `scans/cot.ply` are two rows).
     folder: String,
+    /// Absolute.
     scan: PathBuf,
+    /// Meaningless where `problem` says the row cannot run.
     side: Side,
     vessel: String,
     tank: String,
     drawing: Option<PathBuf>,
     frames: Option<FrameNumbering>,
+    /// What makes the row unusable (a side or frames that do not read): it fails alone, with
+    /// exit 2, and the others run.
+    problem: Option<String>,
 }
 
 /// What `status.json` records of a row.
@@ -105,10 +111,16 @@ fn shard_of(
     env: &dyn Fn(&str) -> Option<String>,
 ) -> Result<Shard, Failure> {
     if let Some(s) = given {
-        return Ok(s);
+        return match shards {
+            Some(n) if n != s.count => Err(Failure::Input(format!(
+                "--shard {}/{} and --shards {n} disagree on how many shards there are",
+                s.index, s.count
+            ))),
+            _ => Ok(s),
+        };
     }
     let number = |key: &str| -> Result<Option<usize>, Failure> {
-        match env(key) {
+        match env(key).filter(|v| !v.trim().is_empty()) {
             None => Ok(None),
             Some(v) => v
                 .trim()
@@ -132,9 +144,21 @@ fn shard_of(
     } else if let Some(i) = number("AWS_BATCH_JOB_ARRAY_INDEX")? {
         let count = number("AWS_BATCH_JOB_ARRAY_SIZE")?;
         ("AWS_BATCH_JOB_ARRAY_INDEX (an AWS Batch array)", i, count)
+    } else if let Some(n) = shards {
+        return Err(Failure::Input(format!(
+            "--shards {n} says how many shards there are, but not which this is: give --shard \
+             I/{n}, or run under an array-job engine that sets its index"
+        )));
     } else {
         return Ok(Shard { index: 0, count: 1 });
     };
+    if let (Some(n), Some(c)) = (shards, count) {
+        if n != c {
+            return Err(Failure::Input(format!(
+                "--shards {n} disagrees with {engine}'s count of {c}"
+            )));
+        }
+    }
     let count = shards.or(count).ok_or_else(|| {
         Failure::Input(format!(
             "the shard's index comes from {engine}, but not how many shards there are: give \
@@ -242,9 +266,16 @@ fn rank(code: u8) -> u8 {
     }
 }
 
-/// A row's folder in the output: its scan's path as the manifest writes it, made a file name;
-/// the same in every shard and every run, however the rows are ordered or renamed.
-fn folder_name(scan: &str) -> String {
+/// A row's folder in the output: its scan's path as the manifest writes it, made a file name,
+/// and the first hex digits of a hash of the file's absolute path; the same in every shard and
+/// every run, however the rows are ordered or renamed, and another for another file of the same
+/// name.
+fn folder_name(scan: &str, absolute: &Path) -> String {
+    let hash = hex(&Sha256::digest(absolute.to_string_lossy().as_bytes()));
+    format!("{}-{}", slug(scan), &hash[..8])
+}
+
+fn slug(scan: &str) -> String {
     let mut slug = String::new();
     for c in scan.chars() {
         if c.is_ascii_alphanumeric() || c == '_' {
@@ -285,7 +316,10 @@ fn one_row(row: &Row, folder: &Path, a: &BatchArgs) -> Result<Option<Status>, No
         ..Status::default()
     };
     // What decides the outputs; a file that cannot be read fails the row, as segment would.
-    let hashed = sha256_of(&row.scan).and_then(|sha| Ok((sha, settings_hash(row, a)?)));
+    let hashed = match &row.problem {
+        Some(p) => Err(Failure::Input(p.clone())),
+        None => sha256_of(&row.scan).and_then(|sha| Ok((sha, settings_hash(row, a)?))),
+    };
     let (sha, settings) = match hashed {
         Ok(h) => h,
         Err(e) => {
@@ -435,11 +469,10 @@ fn sha256_of(path: &Path) -> Result<String, Failure> {
 /// A hash of everything but the scan that decides a row's outputs: its columns, the drawing's
 /// and the config's contents, the run's options.
 fn settings_hash(row: &Row, a: &BatchArgs) -> Result<String, Failure> {
-    let read = |p: &Option<PathBuf>| -> Result<Vec<u8>, Failure> {
+    let read = |p: &Option<PathBuf>, what: &str| -> Result<Vec<u8>, Failure> {
         match p {
-            Some(p) => {
-                std::fs::read(p).map_err(|e| Failure::Input(format!("{}: {e}", p.display())))
-            }
+            Some(p) => std::fs::read(p)
+                .map_err(|e| Failure::Input(format!("the {what} {}: {e}", p.display()))),
             None => Ok(Vec::new()),
         }
     };
@@ -459,7 +492,10 @@ fn settings_hash(row: &Row, a: &BatchArgs) -> Result<String, Failure> {
         h.update((f.len() as u64).to_le_bytes());
         h.update(f.as_bytes());
     }
-    for bytes in [read(&row.drawing)?, read(&a.run.config)?] {
+    for bytes in [
+        read(&row.drawing, "drawing")?,
+        read(&a.run.config, "config")?,
+    ] {
         h.update((bytes.len() as u64).to_le_bytes());
         h.update(&bytes);
     }
@@ -511,13 +547,17 @@ fn read_manifest(path: &Path) -> Result<Vec<Row>, Failure> {
         }
     };
     let base = path.parent().unwrap_or(Path::new("."));
+    // Absolute, and `..` resolved where the file is there (two spellings of one file are one).
     let relative = |p: &str| {
         let p = Path::new(p);
-        if p.is_absolute() {
+        let joined = if p.is_absolute() {
             p.to_path_buf()
         } else {
             base.join(p)
-        }
+        };
+        std::fs::canonicalize(&joined)
+            .or_else(|_| std::path::absolute(&joined))
+            .unwrap_or(joined)
     };
     let mut rows = Vec::new();
     for record in reader.records() {
@@ -526,25 +566,43 @@ fn read_manifest(path: &Path) -> Result<Vec<Row>, Failure> {
             at(line, e.to_string())
         })?;
         let line = record.position().map_or(0, |p| p.line());
+        // A quote left open takes the lines after it into one field: the rows cannot be known.
+        if record.iter().any(|c| c.contains(['\n', '\r'])) {
+            return Err(at(
+                line,
+                "a quoted field runs on over several lines: a quote (\") is not closed".into(),
+            ));
+        }
         let cell = |name: &str| column(name).and_then(|k| record.get(k)).unwrap_or("");
         let scan = record.get(scan_at).unwrap_or("");
         if scan.is_empty() {
             return Err(at(line, "no scan path".into()));
         }
+        let mut problem = None;
         let side = (record.get(side_at).unwrap_or(""))
             .parse::<Side>()
-            .map_err(|e| at(line, e))?;
+            .unwrap_or_else(|e| {
+                problem = Some(format!("{} line {line}: {e}", path.display()));
+                Side::Port
+            });
         let frames = match cell("frames") {
             "" => None,
-            f => Some(f.parse::<FrameNumbering>().map_err(|e| at(line, e))?),
+            f => f.parse::<FrameNumbering>().map_or_else(
+                |e| {
+                    problem.get_or_insert(format!("{} line {line}: {e}", path.display()));
+                    None
+                },
+                Some,
+            ),
         };
-        let folder = folder_name(scan);
-        if let Some(other) = rows.iter().find(|r: &&Row| r.folder == folder) {
+        let absolute = relative(scan);
+        let folder = folder_name(scan, &absolute);
+        if let Some(other) = (rows.iter()).find(|r: &&Row| r.scan == absolute || r.folder == folder)
+        {
             return Err(at(
                 line,
                 format!(
-                    "the scan {} is listed twice (or its name differs from {}'s only in \
-                     punctuation): each scan has one row",
+                    "the scan {} is listed twice (as {} on an earlier line): each scan has one row",
                     printable(scan),
                     printable(&other.scan.display().to_string())
                 ),
@@ -553,7 +611,7 @@ fn read_manifest(path: &Path) -> Result<Vec<Row>, Failure> {
         rows.push(Row {
             index: rows.len(),
             folder,
-            scan: relative(scan),
+            scan: absolute,
             side,
             vessel: cell("vessel").to_string(),
             tank: cell("tank").to_string(),
@@ -561,6 +619,7 @@ fn read_manifest(path: &Path) -> Result<Vec<Row>, Failure> {
                 .filter(|d| !d.is_empty())
                 .map(relative),
             frames,
+            problem,
         });
     }
     if rows.is_empty() {
@@ -593,6 +652,19 @@ mod tests {
         // The flag wins over the environment.
         let k8s = [("JOB_COMPLETION_INDEX", "2")];
         assert_eq!(shard_of(Some(s(0, 2)), None, &env(&k8s)).unwrap(), s(0, 2));
+        // Counts that disagree, and a count without an index, are refused; an empty index is
+        // none.
+        assert!(shard_of(Some(s(0, 2)), Some(3), &env(&[])).is_err());
+        assert!(shard_of(None, Some(2), &env(&[])).is_err());
+        assert_eq!(
+            shard_of(None, None, &env(&[("JOB_COMPLETION_INDEX", " ")])).unwrap(),
+            s(0, 1)
+        );
+        let slurm_two = [
+            ("SLURM_ARRAY_TASK_ID", "0"),
+            ("SLURM_ARRAY_TASK_COUNT", "2"),
+        ];
+        assert!(shard_of(None, Some(3), &env(&slurm_two)).is_err());
         // A Kubernetes index says no count: --shards must.
         let e = shard_of(None, None, &env(&k8s)).unwrap_err();
         assert!(e.message().contains("--shards"), "{}", e.message());

@@ -85,6 +85,14 @@ fn load(path: &Path, side: Option<Side>, a: &CompareArgs) -> Result<Loaded, Fail
                 path.display()
             ))
         })?;
+        if let Some(side) = side.filter(|s| *s != report.input.side) {
+            return Err(Failure::Input(format!(
+                "{}: --side {} is given, but this bundle is of a {} tank",
+                path.display(),
+                side.name(),
+                report.input.side.name()
+            )));
+        }
         return Ok(Loaded {
             report: Some(report),
             offset: b.offset,
@@ -145,8 +153,20 @@ pub fn compare(a: &CompareArgs) -> Result<(), Failure> {
         ));
     }
     let names = (previous.name(&a.previous), current.name(&a.current));
-    let change = compare_surveys(&previous.survey(), &current.survey(), (&names.0, &names.1))
+    let mut change = compare_surveys(&previous.survey(), &current.survey(), (&names.0, &names.1))
         .map_err(Failure::Input)?;
+    // Both bundles name their tank: two names are two tanks, whatever their plates say.
+    let named = |i: &bundle::Info| {
+        let n = format!("{} {}", i.vessel.trim(), i.tank.trim());
+        Some(n.trim().to_string()).filter(|n| !n.is_empty())
+    };
+    if let (Some(p), Some(c)) = (named(&previous.info), named(&current.info)) {
+        if p != c {
+            change.warnings.push(format!(
+                "the previous survey is of {p}, this one of {c}: is it the same tank?"
+            ));
+        }
+    }
     let json = serde_json::to_string_pretty(&change).expect("change serialises") + "\n";
     out.write_bytes(json.as_bytes())?;
     if let (Some(out), Some((cloud, outcome))) = (bundle_out, &current.segmented) {
@@ -182,9 +202,10 @@ pub fn compare(a: &CompareArgs) -> Result<(), Failure> {
 /// What changed, on stderr: the summary and every change beyond its ±.
 fn print_summary(c: &Change) {
     eprintln!(
-        "aligned by {} ({} iterations, residual {:.1} mm rms over {} plate points)",
+        "aligned by {} ({} iteration{}, residual {:.1} mm rms over {} plate points)",
         c.alignment.method,
         c.alignment.iterations,
+        if c.alignment.iterations == 1 { "" } else { "s" },
         c.alignment.residual_rms_m * 1000.0,
         c.alignment.inliers
     );

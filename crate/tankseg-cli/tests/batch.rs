@@ -71,6 +71,20 @@ fn folders(out: &Path) -> Vec<PathBuf> {
     f
 }
 
+/// A row's folder: its scan's path made a name, then 8 hex digits of where the file is.
+fn row_dir(out: &Path, name: &str) -> PathBuf {
+    let found: Vec<PathBuf> = folders(out)
+        .into_iter()
+        .filter(|p| {
+            let n = p.file_name().unwrap().to_string_lossy().into_owned();
+            n.strip_prefix(&format!("{name}-"))
+                .is_some_and(|h| h.len() == 8 && h.chars().all(|c| c.is_ascii_hexdigit()))
+        })
+        .collect();
+    assert_eq!(found.len(), 1, "{name} in {}: {found:?}", out.display());
+    found[0].clone()
+}
+
 fn modified(path: &Path) -> SystemTime {
     std::fs::metadata(path).unwrap().modified().unwrap()
 }
@@ -157,8 +171,11 @@ fn three_shards_at_once_give_what_one_run_gives_and_a_second_run_does_nothing() 
             .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
             .collect()
     };
+    let stems: Vec<String> = (names(&one).iter())
+        .map(|n| n.rsplit_once('-').unwrap().0.to_string())
+        .collect();
     assert_eq!(
-        names(&one),
+        stems,
         [
             "scans-1p-ply",
             "scans-1s-ply",
@@ -210,7 +227,7 @@ fn three_shards_at_once_give_what_one_run_gives_and_a_second_run_does_nothing() 
         assert_eq!(sa["sha256"], sha, "{name}: the scan's content hash");
     }
     // The frame numbering of the third row is in its report.
-    let third = json(&one.join("scans-2p-ply/report.json"));
+    let third = json(&row_dir(&one, "scans-2p-ply").join("report.json"));
     assert_eq!(third["webframes"][0]["frame_number"], "Fr. 62");
 
     // A second run does nothing: every row skipped, no file touched.
@@ -288,7 +305,7 @@ fn a_bad_scan_is_recorded_and_not_retried_and_a_changed_row_runs_again_alone() {
         err.contains("2 done, 0 skipped (unchanged), 2 failed"),
         "{err}"
     );
-    let status = |row: &str| json(&out.join(row).join("status.json"));
+    let status = |row: &str| json(&row_dir(&out, row).join("status.json"));
     let cut = status("cut-ply");
     assert_eq!(
         (cut["state"].as_str(), cut["exit_code"].as_u64()),
@@ -298,7 +315,7 @@ fn a_bad_scan_is_recorded_and_not_retried_and_a_changed_row_runs_again_alone() {
         cut["error"].as_str().unwrap().contains("truncated"),
         "{cut}"
     );
-    assert!(!out.join("cut-ply/report.json").exists());
+    assert!(!row_dir(&out, "cut-ply").join("report.json").exists());
     let missing = status("missing-ply");
     assert_eq!(missing["exit_code"], 2);
     assert!(
@@ -309,7 +326,7 @@ fn a_bad_scan_is_recorded_and_not_retried_and_a_changed_row_runs_again_alone() {
     // Again: nothing runs; the bad scans are said, not retried, and the exit is still 2.
     let times: Vec<SystemTime> = ["good-ply", "other-ply", "cut-ply", "missing-ply"]
         .iter()
-        .map(|r| modified(&out.join(r).join("status.json")))
+        .map(|r| modified(&row_dir(&out, r).join("status.json")))
         .collect();
     let o = run(&args);
     let err = String::from_utf8_lossy(&o.stderr);
@@ -323,7 +340,7 @@ fn a_bad_scan_is_recorded_and_not_retried_and_a_changed_row_runs_again_alone() {
         2,
         "{err}"
     );
-    let now = |r: &str| modified(&out.join(r).join("status.json"));
+    let now = |r: &str| modified(&row_dir(&out, r).join("status.json"));
     for (r, t) in ["good-ply", "other-ply", "cut-ply", "missing-ply"]
         .iter()
         .zip(&times)
@@ -344,9 +361,10 @@ fn a_bad_scan_is_recorded_and_not_retried_and_a_changed_row_runs_again_alone() {
     assert_eq!(status("good-ply")["vessel"], "A renamed");
     assert_eq!(status("cut-ply")["state"], "done");
     assert_eq!(now("other-ply"), times[1]);
-    let renamed =
-        tankseg_formats::bundle::read(&std::fs::read(out.join("good-ply/bundle.tankseg")).unwrap())
-            .unwrap();
+    let renamed = tankseg_formats::bundle::read(
+        &std::fs::read(row_dir(&out, "good-ply").join("bundle.tankseg")).unwrap(),
+    )
+    .unwrap();
     assert_eq!(renamed.meta.info.vessel, "A renamed");
 }
 
@@ -370,6 +388,10 @@ fn a_manifest_that_cannot_be_read_says_where() {
             "line 2: unknown tank side 'left'",
         ),
         ("scan,side\n", "lists no scans"),
+        (
+            "scan,side,vessel\na.ply,port,\"MT X\nb.ply,starboard,Y\n",
+            "a quote (\") is not closed",
+        ),
         ("scan,side,frames\na.ply,port,62\n", "line 2:"),
     ] {
         let m = d.join("m.csv");
@@ -390,4 +412,71 @@ fn a_manifest_that_cannot_be_read_says_where() {
     );
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--shards N"));
+}
+
+#[test]
+fn a_bad_row_fails_alone_and_two_manifests_scans_of_one_name_are_two_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let out = d.join("fleet");
+    for (ship, side, seed) in [("a", "port", 41), ("b", "starboard", 42)] {
+        let scans = d.join(ship).join("scans");
+        std::fs::create_dir_all(&scans).unwrap();
+        generate(&scans, "cot.ply", side, seed, &[]);
+    }
+    // Ship A's manifest has a row whose side does not read: it fails, the other runs.
+    let a = d.join("a/m.csv");
+    std::fs::write(&a, "scan,side\nscans/cot.ply,port\nscans/other.ply,left\n").unwrap();
+    let o = run(&["batch", a.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("1 done, 0 skipped (unchanged), 1 failed"),
+        "{err}"
+    );
+    let bad = json(&row_dir(&out, "scans-other-ply").join("status.json"));
+    assert!(
+        bad["error"]
+            .as_str()
+            .unwrap()
+            .contains("line 3: unknown tank side 'left'"),
+        "{bad}"
+    );
+    // Ship B's scans/cot.ply is another file: another row folder, both in the fleet table.
+    let b = d.join("b/m.csv");
+    std::fs::write(&b, "scan,side\nscans/cot.ply,starboard\n").unwrap();
+    ok(&["batch", b.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let cots: Vec<PathBuf> = folders(&out)
+        .into_iter()
+        .filter(|p| {
+            p.file_name()
+                .unwrap()
+                .to_string_lossy()
+                .starts_with("scans-cot-ply-")
+        })
+        .collect();
+    assert_eq!(cots.len(), 2, "{cots:?}");
+    let sides: Vec<String> = cots
+        .iter()
+        .map(|c| {
+            json(&c.join("status.json"))["side"]
+                .as_str()
+                .unwrap()
+                .to_string()
+        })
+        .collect();
+    assert_eq!(
+        sides.iter().filter(|s| *s == "port").count(),
+        1,
+        "{sides:?}"
+    );
+    // The status names the file where it is.
+    let scan = json(&cots[0].join("status.json"))["scan"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    assert!(
+        Path::new(&scan).is_absolute() && scan.ends_with("scans/cot.ply"),
+        "{scan}"
+    );
 }

@@ -55,18 +55,24 @@ fn generate(out: &Path, seed: &str, dents: &[&str], extra: &[&str]) {
     ok(&args);
 }
 
+/// The tank scanned twice, from seeds `seeds`: the previous scan with the kept dents and the one
+/// deepened as it was, the current one with it deepened and two added, drifting.
+fn scanned_twice(prev_scan: &Path, cur_scan: &Path, seeds: [&str; 2]) {
+    let mut before: Vec<&str> = KEPT.to_vec();
+    before.push(DEEPENED.0);
+    generate(prev_scan, seeds[0], &before, &[]);
+    let mut after: Vec<&str> = KEPT.to_vec();
+    after.push(DEEPENED.1);
+    after.extend(ADDED.map(|a| a.0));
+    generate(cur_scan, seeds[1], &after, &["--drift", "0.1,0.3"]);
+}
+
 #[test]
 fn a_tank_scanned_twice_reports_exactly_the_dents_that_changed() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let (prev_scan, cur_scan) = (d.join("2024.ply"), d.join("2026.ply"));
-    let mut before: Vec<&str> = KEPT.to_vec();
-    before.push(DEEPENED.0);
-    generate(&prev_scan, "1", &before, &[]);
-    let mut after: Vec<&str> = KEPT.to_vec();
-    after.push(DEEPENED.1);
-    after.extend(ADDED.map(|a| a.0));
-    generate(&cur_scan, "2", &after, &["--drift", "0.1,0.3"]);
+    scanned_twice(&prev_scan, &cur_scan, ["1", "2"]);
     let prev = d.join("2024.tankseg");
     ok(&[
         "share",
@@ -239,20 +245,103 @@ fn surveys_that_cannot_be_compared_say_why() {
         "--out",
         starboard.to_str().unwrap(),
     ]);
-    let o = run(&[
-        "compare",
-        port.to_str().unwrap(),
+    let refused = |args: &[&str], says: &str| {
+        let o = run(args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains(says), "{err}");
+    };
+    let (port_s, out_s) = (port.to_str().unwrap(), out.to_str().unwrap());
+    refused(
+        &[
+            "compare",
+            port_s,
+            starboard.to_str().unwrap(),
+            "--side",
+            "starboard",
+            "--out",
+            out_s,
+        ],
+        "--side starboard is given, but this bundle is of a port tank",
+    );
+    // Two bundles, of a port and a starboard tank.
+    let sb_bundle = d.join("sb.tankseg");
+    ok(&[
+        "share",
         starboard.to_str().unwrap(),
+        "--side",
+        "starboard",
+        "--out",
+        sb_bundle.to_str().unwrap(),
+    ]);
+    refused(
+        &[
+            "compare",
+            port_s,
+            sb_bundle.to_str().unwrap(),
+            "--out",
+            out_s,
+        ],
+        "port tank and this one of a starboard tank",
+    );
+    assert!(!out.exists());
+}
+
+/// A dent the current survey's own detection misses (seed 4 sees the outer side shell too
+/// sparsely to report it) is still found as a change, cell by cell, against the previous survey.
+#[test]
+fn a_dent_neither_survey_reports_is_found_from_the_change_itself() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let (prev_scan, cur_scan, prev) = (d.join("a.ply"), d.join("b.ply"), d.join("a.tankseg"));
+    scanned_twice(&prev_scan, &cur_scan, ["3", "4"]);
+    ok(&[
+        "share",
+        prev_scan.to_str().unwrap(),
+        "--side",
+        "starboard",
+        "--out",
+        prev.to_str().unwrap(),
+    ]);
+    let out = d.join("change.json");
+    ok(&[
+        "compare",
+        prev.to_str().unwrap(),
+        cur_scan.to_str().unwrap(),
         "--side",
         "starboard",
         "--out",
         out.to_str().unwrap(),
     ]);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(
-        err.contains("port tank and this one of a starboard tank"),
-        "{err}"
-    );
-    assert!(!out.exists());
+    let change: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let deformations = change["deformations"].as_array().unwrap();
+    let statuses: Vec<(&str, &str)> = deformations
+        .iter()
+        .map(|x| {
+            (
+                x["surface"].as_str().unwrap(),
+                x["status"].as_str().unwrap(),
+            )
+        })
+        .collect();
+    assert_eq!(deformations.len(), 5, "{statuses:?}");
+    for (surface, status, truth) in [
+        ("outer_side_shell", "new", ADDED[0].1),
+        ("fore_bulkhead", "new", ADDED[1].1),
+        ("inner_side", "grown", DEEPENED.2),
+        ("webframe", "unchanged", 0.0),
+        ("bottom", "unchanged", 0.0),
+    ] {
+        let x = deformations
+            .iter()
+            .find(|x| x["surface"] == surface)
+            .unwrap_or_else(|| panic!("no {surface}: {statuses:?}"));
+        assert_eq!(x["status"], status, "{x}");
+        let (c, pm) = (
+            x["change_m"].as_f64().unwrap(),
+            x["change_uncertainty_m"].as_f64().unwrap(),
+        );
+        assert!((c - truth).abs() <= pm, "{surface}: {c} ± {pm} vs {truth}");
+    }
 }

@@ -46,6 +46,10 @@ pub const READ_MIN_POINTS: usize = 8;
 pub const ICP_MAX_ITERATIONS: usize = 30;
 pub const ICP_POINTS: usize = 100_000;
 pub const ICP_MAX_DISTANCE_M: f64 = 0.3;
+/// A refinement beyond these moved the datum's alignment more than two surveys' datum plates can
+/// disagree where both are well seen (millimetres): one of them is off, and the report says so.
+pub const REFINEMENT_WARNING_M: f64 = 0.03;
+pub const REFINEMENT_WARNING_DEG: f64 = 0.3;
 
 /// One survey: its report and its points (a bundle's sample or a scan's cloud), in its own input
 /// coordinates and units.
@@ -157,6 +161,9 @@ pub struct DeformationChange {
     pub change_uncertainty_m: Option<f64>,
     pub limit_m: f64,
     pub exceeds_limit_now: bool,
+    /// Reported by a survey; false: an area whose deviation changed beyond both surveys'
+    /// detection that neither reports (found cell by cell, its depths read there).
+    pub reported: bool,
 }
 
 #[derive(Clone, Debug, Serialize, PartialEq)]
@@ -495,6 +502,7 @@ fn deformation_changes(previous: &Survey, current: &Survey, t: &Rigid) -> Vec<De
             change_uncertainty_m: None,
             limit_m: c.limit_m,
             exceeds_limit_now: c.exceeds_limit,
+            reported: true,
         };
         match cur_of[i] {
             Some(j) => {
@@ -543,6 +551,7 @@ fn deformation_changes(previous: &Survey, current: &Survey, t: &Rigid) -> Vec<De
             change_uncertainty_m: None,
             limit_m: p.limit_m,
             exceeds_limit_now: false,
+            reported: true,
         };
         match read_depth(current, here, p.surface) {
             None => change.status = "not seen now".into(),
@@ -680,29 +689,61 @@ pub const CHANGE_CELL_M: f64 = 0.25;
 /// Points a cell needs in each survey for its change to be said.
 pub const CHANGE_CELL_MIN_POINTS: u32 = 3;
 
-/// Per point of `current`, how much its plate's deviation changed since `previous` (m, + into
-/// the tank), cell by cell: the mean deviation of each survey's points of the same plate in the
-/// same cell of the previous survey's coordinates, the current's minus the previous's; NaN where
-/// either survey has too few points there, or the point lies on no plate.
-pub fn point_changes(previous: &Survey, current: &Survey, t: &Rigid) -> Vec<f32> {
-    let (Some(dp), Some(dc)) = (previous.deviation, current.deviation) else {
-        return vec![f32::NAN; current.points.len()];
-    };
+/// A cell of a plate: its label and its place in the previous survey's coordinates, in
+/// [`CHANGE_CELL_M`] steps.
+type CellKey = (u8, i64, i64, i64);
+
+/// Deviations of one survey's points in one cell.
+#[derive(Clone, Copy, Default)]
+struct CellStats {
+    sum: f64,
+    sum2: f64,
+    n: u32,
+}
+
+impl CellStats {
+    fn add(&mut self, d: f64) {
+        self.sum += d;
+        self.sum2 += d * d;
+        self.n += 1;
+    }
+
+    fn mean(&self) -> f64 {
+        self.sum / self.n as f64
+    }
+
+    /// The mean's variance (the points' spread over their count), its spread floored at
+    /// [`AREA_MIN_SPREAD_M`]: a few points that agree by chance prove nothing.
+    fn mean_variance(&self) -> f64 {
+        let n = self.n as f64;
+        let var = ((self.sum2 - self.sum * self.sum / n) / (n - 1.0).max(1.0)).max(0.0);
+        var.max(AREA_MIN_SPREAD_M * AREA_MIN_SPREAD_M) / n
+    }
+}
+
+type Cells = rustc_hash::FxHashMap<CellKey, CellStats>;
+
+/// Both surveys' deviations cell by cell, and each current point's cell (`None` off plates).
+struct CellMaps {
+    before: Cells,
+    now: Cells,
+    keys: Vec<Option<CellKey>>,
+}
+
+fn cell_maps(previous: &Survey, current: &Survey, t: &Rigid) -> Option<CellMaps> {
+    let (dp, dc) = (previous.deviation?, current.deviation?);
     let key = |p: DVec3, label: u8| {
         let c = (p / CHANGE_CELL_M).floor();
         (label, c.x as i64, c.y as i64, c.z as i64)
     };
-    type Cells = rustc_hash::FxHashMap<(u8, i64, i64, i64), (f64, u32)>;
     let mut before = Cells::default();
     for (i, &d) in dp.iter().enumerate().take(previous.points.len()) {
         if d.is_finite() {
-            let e = before
-                .entry(key(at(previous, i), previous.labels[i]))
-                .or_default();
-            *e = (e.0 + d as f64, e.1 + 1);
+            let k = key(at(previous, i), previous.labels[i]);
+            before.entry(k).or_default().add(d as f64);
         }
     }
-    let keys: Vec<Option<(u8, i64, i64, i64)>> = (0..current.points.len())
+    let keys: Vec<Option<CellKey>> = (0..current.points.len())
         .into_par_iter()
         .map(|i| {
             dc[i]
@@ -713,22 +754,162 @@ pub fn point_changes(previous: &Survey, current: &Survey, t: &Rigid) -> Vec<f32>
     let mut now = Cells::default();
     for (i, k) in keys.iter().enumerate() {
         if let Some(k) = k {
-            let e = now.entry(*k).or_default();
-            *e = (e.0 + dc[i] as f64, e.1 + 1);
+            now.entry(*k).or_default().add(dc[i] as f64);
         }
     }
+    Some(CellMaps { before, now, keys })
+}
+
+/// Per point of `current`, how much its plate's deviation changed since `previous` (m, + into
+/// the tank), cell by cell: the mean deviation of each survey's points of the same plate in the
+/// same cell of the previous survey's coordinates, the current's minus the previous's; NaN where
+/// either survey has too few points there, or the point lies on no plate.
+pub fn point_changes(previous: &Survey, current: &Survey, t: &Rigid) -> Vec<f32> {
+    let Some(m) = cell_maps(previous, current, t) else {
+        return vec![f32::NAN; current.points.len()];
+    };
     let mean = |c: &Cells, k| {
         c.get(k)
-            .filter(|e| e.1 >= CHANGE_CELL_MIN_POINTS)
-            .map(|e| e.0 / e.1 as f64)
+            .filter(|e| e.n >= CHANGE_CELL_MIN_POINTS)
+            .map(CellStats::mean)
     };
-    keys.par_iter()
+    m.keys
+        .par_iter()
         .map(|k| {
             let k = k.as_ref()?;
-            Some((mean(&now, k)? - mean(&before, k)?) as f32)
+            Some((mean(&m.now, k)? - mean(&m.before, k)?) as f32)
         })
         .map(|c| c.unwrap_or(f32::NAN))
         .collect()
+}
+
+/// A changed area needs its cells' changes beyond this many times their LoD95 (so that among the
+/// tens of thousands of cells of a tank, chance makes none), each of at least
+/// [`AREA_MIN_CHANGE_M`], over at least [`AREA_MIN_CELLS`] touching cells of one plate.
+pub const AREA_LOD_FACTOR: f64 = 2.0;
+pub const AREA_MIN_CHANGE_M: f64 = 0.015;
+/// About 0.4 m² of plate: under any deformation worth a report, over any chance cluster.
+pub const AREA_MIN_CELLS: usize = 6;
+/// Points a cell needs in each survey to be weighed for a changed area.
+pub const AREA_MIN_POINTS: u32 = 5;
+/// The least spread of a cell's deviations reckoned with, m (a scanner's range noise is more).
+pub const AREA_MIN_SPREAD_M: f64 = 0.005;
+
+/// Areas of plate whose deviation changed beyond both surveys' detection where neither survey
+/// reports a deformation (M3C2's idea, cell by cell: a survey's own detection may miss a dent the
+/// other did not have): each as a deformation change, not reported, its depths read in the
+/// cells. `reported`: the deformations compared, their centres in the previous survey's
+/// coordinates.
+fn changed_areas(
+    previous: &Survey,
+    current: &Survey,
+    t: &Rigid,
+    reported: &[(Class, DVec3)],
+) -> Vec<DeformationChange> {
+    let Some(m) = cell_maps(previous, current, t) else {
+        return Vec::new();
+    };
+    let significant: rustc_hash::FxHashMap<CellKey, (f64, f64, f64)> = (m.now.iter())
+        .filter_map(|(k, c)| {
+            let p = m.before.get(k)?;
+            if c.n < AREA_MIN_POINTS || p.n < AREA_MIN_POINTS {
+                return None;
+            }
+            let delta = c.mean() - p.mean();
+            let lod = 1.96 * (c.mean_variance() + p.mean_variance()).sqrt();
+            (delta.abs() > AREA_LOD_FACTOR * lod && delta.abs() >= AREA_MIN_CHANGE_M)
+                .then_some((*k, (delta, p.mean(), lod)))
+        })
+        .collect();
+    let mut seen = rustc_hash::FxHashSet::default();
+    let mut keys: Vec<CellKey> = significant.keys().copied().collect();
+    keys.sort();
+    let mut out = Vec::new();
+    let back = t.inverse();
+    for start in keys {
+        if !seen.insert(start) {
+            continue;
+        }
+        let sign = significant[&start].0.signum();
+        let (mut cluster, mut stack) = (vec![start], vec![start]);
+        while let Some((l, x, y, z)) = stack.pop() {
+            for (dx, dy, dz) in
+                (-1..=1).flat_map(|a| (-1..=1).flat_map(move |b| (-1..=1).map(move |c| (a, b, c))))
+            {
+                let n = (l, x + dx, y + dy, z + dz);
+                if significant.get(&n).is_some_and(|v| v.0.signum() == sign) && seen.insert(n) {
+                    cluster.push(n);
+                    stack.push(n);
+                }
+            }
+        }
+        if cluster.len() < AREA_MIN_CELLS {
+            continue;
+        }
+        let peak = *cluster
+            .iter()
+            .max_by(|a, b| significant[a].0.abs().total_cmp(&significant[b].0.abs()))
+            .expect("a cluster has cells");
+        let (delta, before, lod) = significant[&peak];
+        let centre_prev =
+            (DVec3::new(peak.1 as f64, peak.2 as f64, peak.3 as f64) + 0.5) * CHANGE_CELL_M;
+        let Some(surface) = Class::from_code(peak.0) else {
+            continue;
+        };
+        let near_reported = reported
+            .iter()
+            .any(|(s, c)| *s == surface && c.distance(centre_prev) <= 2.0 * DEFORMATION_MATCH_M);
+        if near_reported {
+            continue;
+        }
+        let now = before + delta;
+        let centre = back.apply(centre_prev) / current.report.input.units.metres();
+        let area_m2 = cluster.len() as f64 * CHANGE_CELL_M * CHANGE_CELL_M;
+        let round = |v: f64| (v * 10000.0).round() / 10000.0 + 0.0;
+        out.push(DeformationChange {
+            status: if before.abs() < AREA_MIN_CHANGE_M {
+                "new"
+            } else {
+                graded(before, now, lod)
+            }
+            .into(),
+            member: String::new(),
+            surface,
+            centre: centre.to_array(),
+            from_datum: from_datum(current.report, centre * current.report.input.units.metres()),
+            location: format!(
+                "{}, an area of {area_m2:.1} m² that neither survey reports as a deformation",
+                surface.name().to_lowercase()
+            ),
+            previous_depth_m: Some(round(before)),
+            current_depth_m: Some(round(now)),
+            previous_read: true,
+            current_read: true,
+            change_m: Some(round(delta)),
+            change_uncertainty_m: Some(round(lod)),
+            limit_m: 0.0,
+            exceeds_limit_now: false,
+            reported: false,
+        });
+    }
+    out
+}
+
+/// A point's place from a survey's datum planes (metres, its input coordinates): its distance
+/// from the aft bulkhead, the inner side and the bottom, each along that plate's normal.
+fn from_datum(r: &Report, p: DVec3) -> FromDatum {
+    let scale = r.input.units.metres();
+    let from = |s: HullSurface| {
+        let plane = r.hull.get(&s)?.as_ref()?.plane;
+        let n = DVec3::from_slice(&plane[..3]);
+        Some((((n.dot(p) + plane[3] * scale) / n.length()) * 1000.0).round() / 1000.0 + 0.0)
+    };
+    FromDatum {
+        x_from_aft_m: from(HullSurface::AftBulkhead),
+        y_from_inner_m: from(HullSurface::InnerSide),
+        z_from_bottom_m: from(HullSurface::Bottom),
+        frame_number: None,
+    }
 }
 
 /// What changed from `previous` to `current`; `names`: how each is called (file, vessel, date).
@@ -760,6 +941,37 @@ pub fn compare_aligned(
                 .into(),
         );
     }
+    for (r, which) in [(rp, "previous"), (rc, "current")] {
+        for s in [
+            HullSurface::AftBulkhead,
+            HullSurface::InnerSide,
+            HullSurface::Bottom,
+        ] {
+            let doubted = (r.hull.get(&s).and_then(|p| p.as_ref())).filter(|p| {
+                p.confidence.value < f64::from(crate::confidence::Confidence::RELIABLE)
+            });
+            if let Some(p) = doubted {
+                warnings.push(format!(
+                    "the {which} survey's {} is doubted (confidence {:.2}): the alignment by the \
+                     datum and every place measured from it (the members' moved_m) may be off by \
+                     as much as that plate is",
+                    s.class().name().to_lowercase(),
+                    p.confidence.value
+                ));
+            }
+        }
+    }
+    if alignment.refinement_translation_m > REFINEMENT_WARNING_M
+        || alignment.refinement_rotation_deg > REFINEMENT_WARNING_DEG
+    {
+        warnings.push(format!(
+            "the refinement on the hull plates moved the datum's alignment by {:.3} m and {:.2}°: \
+             a datum plate of one survey is likely off (not fully seen, or another plate taken \
+             for it); the members' places from the datum (moved_m) differ by as much, their \
+             spacings do not",
+            alignment.refinement_translation_m, alignment.refinement_rotation_deg
+        ));
+    }
     if alignment.method == "datum" {
         warnings.push(
             "the refinement on the hull plates found too few common points or was not \
@@ -785,7 +997,22 @@ pub fn compare_aligned(
     let (deck_changes, s_match) = member_changes(&sp, &sc);
     let stringer_spacings =
         spacing_changes(&sc, &rc.stringer_spacings, &rp.stringer_spacings, &s_match);
-    let deformations = deformation_changes(previous, current, &t);
+    let mut deformations = deformation_changes(previous, current, &t);
+    let compared: Vec<(Class, DVec3)> = (deformations.iter())
+        .map(|d| {
+            let scale = match d.status.as_str() {
+                "not seen now" => rp.input.units.metres(),
+                _ => rc.input.units.metres(),
+            };
+            let c = DVec3::from_array(d.centre) * scale;
+            let in_previous = match d.status.as_str() {
+                "not seen now" => c,
+                _ => t.apply(c),
+            };
+            (d.surface, in_previous)
+        })
+        .collect();
+    deformations.extend(changed_areas(previous, current, &t, &compared));
     let coverage = coverage_changes(rp, rc, &t);
     let count = |s: &str| deformations.iter().filter(|d| d.status == s).count();
     let mut summary = ChangeSummary {

@@ -9,9 +9,10 @@ use crate::drawing::{self, DrawingValue};
 use crate::report::Report;
 use crate::HullSurface;
 
-/// The drawing's values as typed (text, as the page and bundles keep them).
+/// The drawing's values as typed (text, as the page and bundles keep them). A key it does not
+/// have is refused: a misspelt one would otherwise be a value silently missing.
 #[derive(Clone, Debug, Default, serde::Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct DrawingText {
     pub webframe_spacing_m: String,
     pub stringer_spacings_m: String,
