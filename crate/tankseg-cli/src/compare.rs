@@ -3,9 +3,6 @@
 //! survey's bundle may carry the previous survey's findings.
 
 use crate::args::CompareArgs;
-use crate::bar::Bar;
-use crate::budget::budget;
-use crate::config::load_config;
 use crate::failure::Failure;
 use crate::output::Output;
 use crate::text::printable;
@@ -112,17 +109,7 @@ fn load(path: &Path, side: Option<Side>, a: &CompareArgs) -> Result<Loaded, Fail
             path.display()
         ))
     })?;
-    let cfg = load_config(&a.run)?;
-    let bar = Bar::new();
-    let (cloud, outcome) = crate::read_and_run(
-        path,
-        side,
-        &a.run,
-        &cfg,
-        &budget(a.run.max_points, &cfg),
-        &bar,
-    )?;
-    bar.finish();
+    let (cloud, outcome) = crate::segment_scan(path, side, &a.run)?;
     Ok(Loaded {
         report: None,
         offset: DVec3::ZERO,

@@ -309,20 +309,21 @@ fn read_scan(scan: &Path, budget: &Budget, bar: &Bar) -> Result<Cloud, Failure> 
     .map_err(|e| Failure::reading(scan, e))
 }
 
+/// Reads and segments a scan with its run's config and budget, the progress bar on stderr.
+pub fn segment_scan(path: &Path, side: Side, run: &RunArgs) -> Result<(Cloud, Outcome), Failure> {
+    let cfg = load_config(run)?;
+    let bar = Bar::new();
+    let done = read_and_run(path, side, run, &cfg, &budget(run.max_points, &cfg), &bar);
+    bar.finish();
+    done
+}
+
 fn share(a: ShareArgs) -> Result<(), Failure> {
     use tankseg_formats::bundle;
-    let cfg = load_config(&a.run)?;
+    // A bad config is said before the output is checked, as segment says it.
+    load_config(&a.run)?;
     let out = Output::create(&a.out, &[&a.scan], &[])?;
-    let bar = Bar::new();
-    let (cloud, outcome) = read_and_run(
-        &a.scan,
-        a.side,
-        &a.run,
-        &cfg,
-        &budget(a.run.max_points, &cfg),
-        &bar,
-    )?;
-    bar.finish();
+    let (cloud, outcome) = segment_scan(&a.scan, a.side, &a.run)?;
     let info = bundle::Info {
         title: a.title,
         vessel: a.vessel,

@@ -4,40 +4,10 @@
 //! same file; a row whose settings change runs again, alone.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
+use common::{ok, run, tankseg};
 use std::time::{Duration, SystemTime};
 use tankseg_tests::bound::output_within;
-
-fn tankseg() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_tankseg"));
-    // The engines' variables of the machine running the tests are not the test's.
-    for v in [
-        "JOB_COMPLETION_INDEX",
-        "SLURM_ARRAY_TASK_ID",
-        "SLURM_ARRAY_TASK_MIN",
-        "SLURM_ARRAY_TASK_STEP",
-        "SLURM_ARRAY_TASK_COUNT",
-        "AWS_BATCH_JOB_ARRAY_INDEX",
-        "AWS_BATCH_JOB_ARRAY_SIZE",
-    ] {
-        c.env_remove(v);
-    }
-    c
-}
-
-fn run(args: &[&str]) -> Output {
-    output_within(tankseg().args(args), Duration::from_secs(300))
-}
-
-fn ok(args: &[&str]) -> String {
-    let o = run(args);
-    assert!(
-        o.status.success(),
-        "tankseg {args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
 
 fn generate(dir: &Path, name: &str, side: &str, seed: u64, extra: &[&str]) {
     let out = dir.join(name);

@@ -4,26 +4,8 @@
 //! truth, nothing else changed; the current survey's bundle carries the previous findings.
 
 use std::path::Path;
-use std::process::{Command, Output};
-use std::time::Duration;
-use tankseg_tests::bound::output_within;
-
-fn run(args: &[&str]) -> Output {
-    output_within(
-        Command::new(env!("CARGO_BIN_EXE_tankseg")).args(args),
-        Duration::from_secs(300),
-    )
-}
-
-fn ok(args: &[&str]) -> String {
-    let o = run(args);
-    assert!(
-        o.status.success(),
-        "tankseg {args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+mod common;
+use common::{ok, run};
 
 /// Both surveys' dents (a starboard tank: its inner side at y +9 m, outer side shell at −9 m).
 const KEPT: [&str; 2] = ["webframe:0,8,11,0.6,0.05", "bottom:-3,2,0,1.0,-0.05"];

@@ -4,26 +4,8 @@
 //! marks are where the tolerance says, and tanks numbered from other frames line up by frame.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-use std::time::Duration;
-use tankseg_tests::bound::output_within;
-
-fn run(args: &[&str]) -> Output {
-    output_within(
-        Command::new(env!("CARGO_BIN_EXE_tankseg")).args(args),
-        Duration::from_secs(180),
-    )
-}
-
-fn tankseg(args: &[&str]) -> String {
-    let o = run(args);
-    assert!(
-        o.status.success(),
-        "tankseg {args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
+mod common;
+use common::{run, stdout_of};
 
 /// Generates and segments a tank; `extra` are generator options, `frames` the numbering.
 fn tank(
@@ -42,7 +24,7 @@ fn tank(
     ];
     args.extend(extra);
     args.extend(["--out", scan.to_str().unwrap()]);
-    tankseg(&args);
+    stdout_of(&args);
     let mut args = vec![
         "segment",
         scan.to_str().unwrap(),
@@ -54,7 +36,7 @@ fn tank(
     if let Some(f) = frames {
         args.extend(["--frames", f]);
     }
-    tankseg(&args);
+    stdout_of(&args);
     report
 }
 
@@ -130,7 +112,7 @@ fn the_fleet_table_holds_each_tanks_spacings_against_the_drawing() {
         out.to_str().unwrap(),
     ]);
     args.extend(["--html", html.to_str().unwrap()]);
-    tankseg(&args);
+    stdout_of(&args);
     let rows = csv(&out);
     assert_eq!(
         rows[0][..6],
@@ -243,7 +225,7 @@ fn tanks_numbered_from_other_frames_line_up_by_frame_and_a_bundle_names_its_tank
     );
     let scan = d.join("four.ply");
     let bundle = d.join("four.tankseg");
-    tankseg(&[
+    stdout_of(&[
         "share",
         scan.to_str().unwrap(),
         "--side",
@@ -261,7 +243,7 @@ fn tanks_numbered_from_other_frames_line_up_by_frame_and_a_bundle_names_its_tank
         "--frames",
         "67,0.97",
     ]);
-    let table = tankseg(&["table", first.to_str().unwrap(), bundle.to_str().unwrap()]);
+    let table = stdout_of(&["table", first.to_str().unwrap(), bundle.to_str().unwrap()]);
     let lines: Vec<&str> = table.lines().collect();
     assert!(
         lines[0].contains("| five | MT Sister COT 4S |"),
