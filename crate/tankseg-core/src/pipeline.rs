@@ -158,7 +158,7 @@ pub fn segment(
                 std::mem::take(&mut s.labels),
                 std::mem::take(&mut s.findings),
             );
-            let used = s.pre.points.len();
+            let used = s.pre.used.len();
             (labels, findings, used, None)
         }
         Some(sample) => {
@@ -353,7 +353,7 @@ impl<'a> Stages<'a> {
     /// The paper's stages, then the labels and the findings, on `cloud` (in metres taken as
     /// `units.assumed`).
     fn segment(&mut self, cloud: &Cloud, units: &Choice) -> Result<Segmenting> {
-        let pre = self.stage(Stage::Preprocess, |ctx| preprocess::run(ctx, cloud))?;
+        let mut pre = self.stage(Stage::Preprocess, |ctx| preprocess::run(ctx, cloud))?;
         // Which way up and which unit are the frame stage's first question (timed with it).
         self.ctx.progress(Stage::Frame, 0.0)?;
         let reading = up::run(&self.ctx, &pre.points, &pre.normals, units);
@@ -370,7 +370,11 @@ impl<'a> Stages<'a> {
             Ok((
                 frame,
                 levelled_deg,
-                TankCloud::new(&frame, &pre.points, &pre.normals),
+                TankCloud::turned(
+                    &frame,
+                    std::mem::take(&mut pre.points),
+                    std::mem::take(&mut pre.normals),
+                ),
             ))
         })?;
         let mut hull = self.stage(Stage::Hull, |ctx| hull::run(ctx, &tank))?;

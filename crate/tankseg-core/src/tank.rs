@@ -518,6 +518,15 @@ impl TankCloud {
         }
     }
 
+    /// [`TankCloud::new`] from points and normals not needed in the scan's frame any more: turned
+    /// in place (fresh arrays of 10 M points cost their page faults, ~0.1 s).
+    pub fn turned(frame: &TankFrame, mut points: Vec<Vec3>, mut normals: Vec<Vec3>) -> TankCloud {
+        use rayon::prelude::*;
+        points.par_iter_mut().for_each(|p| *p = frame.to_tank(*p));
+        (normals.par_iter_mut()).for_each(|n| *n = frame.direction_to_tank(*n));
+        TankCloud { points, normals }
+    }
+
     pub fn len(&self) -> usize {
         self.points.len()
     }

@@ -24,7 +24,7 @@ mod sums;
 
 use crate::geometry::floor_i32;
 use crate::progress::{Progress, Stage, WorkCounter};
-use glam::{Vec3, Vec3A};
+use glam::Vec3;
 use grid::Grid;
 use rayon::prelude::*;
 use search::{search_cell, Out, Points, Scratch};
@@ -63,6 +63,10 @@ pub struct Neighbourhood {
 /// `order[j]` (grid order keeps neighbours close in memory for every later stage too).
 pub struct NeighbourStats {
     pub order: Vec<u32>,
+    /// The points in grid order (input point `order[j]` at `j`), as the search read them: later
+    /// stages take them from here in order rather than from the input by `order`, a gather
+    /// scattered over all memory.
+    pub points: Vec<Vec3>,
     pub mean_distance: Vec<f32>,
     pub normals: Vec<Vec3>,
     pub on_surface: Vec<bool>,
@@ -154,11 +158,10 @@ pub fn neighbour_stats(
     }
     let (grid, order, inside) = (binned.grid, binned.order, binned.inside);
     let n = order.len();
-    let in_order: Vec<Vec3A> = order
-        .par_iter()
-        .map(|&i| points[i as usize].into())
-        .collect();
-    let sorted = Points(&in_order);
+    let mut in_order: Vec<Vec3> = Vec::with_capacity(n + 1);
+    in_order.par_extend(order.par_iter().map(|&i| points[i as usize]));
+    in_order.push(Vec3::ZERO);
+    let sorted = Points::new(&in_order);
 
     let counter = WorkCounter::new(progress, Stage::Preprocess, n);
     let mut mean_distance = vec![f32::INFINITY; n];
@@ -212,8 +215,10 @@ pub fn neighbour_stats(
     if counter.cancelled() {
         return None;
     }
+    in_order.truncate(n);
     Some(NeighbourStats {
         order,
+        points: in_order,
         mean_distance,
         normals,
         on_surface,

@@ -8,7 +8,7 @@ use super::grid::Grid;
 use super::sums::{Columns, Sums};
 use super::{Neighbourhood, Query};
 use crate::geometry::smallest_eigenvector;
-use glam::{IVec3, Vec3, Vec3A};
+use glam::{IVec3, Vec3, Vec3A, Vec4};
 
 /// A cell's search radius is this factor × the k-th distance its density suggests: large enough
 /// that few points need a second, wider search, small enough to keep the candidates few (measured
@@ -17,13 +17,25 @@ const RADIUS_MARGIN: f32 = 1.0;
 /// Counting passes allowed to find the k-th distance before the rest is ordered explicitly.
 const MAX_COUNTS: usize = 12;
 
-/// The points in grid order, as SIMD vectors (16 bytes each: one load per point in the gather).
-pub struct Points<'a>(pub &'a [Vec3A]);
+/// The points in grid order as flat coordinates, 12 bytes a point, with one point's padding after
+/// the last: the gather loads each as one unaligned 16-byte SIMD vector (its fourth lane the next
+/// point's x, which no 3-D operation reads).
+pub struct Points<'a>(&'a [f32]);
 
-impl Points<'_> {
+impl<'a> Points<'a> {
+    /// `padded` holds one point more than are searched.
+    pub fn new(padded: &'a [Vec3]) -> Points<'a> {
+        Points(bytemuck::cast_slice(padded))
+    }
+
     #[inline]
     pub fn at(&self, i: usize) -> Vec3 {
-        self.0[i].into()
+        Vec3::from_slice(&self.0[3 * i..3 * i + 3])
+    }
+
+    #[inline]
+    fn simd(&self, i: usize) -> Vec3A {
+        Vec3A::from_vec4(Vec4::from_slice(&self.0[3 * i..3 * i + 4]))
     }
 }
 
@@ -192,8 +204,8 @@ fn gather(
             }
             continue;
         }
-        for &q in &pts.0[from..to] {
-            let q = q - centre_a;
+        for i in from..to {
+            let q = pts.simd(i) - centre_a;
             let d = ((q - box_centre_a).abs() - box_half_a).max(Vec3A::ZERO);
             debug_assert!(m < s.x.len() && m < s.y.len() && m < s.z.len());
             // SAFETY: m counts the candidates kept so far, at most those visited, fewer than

@@ -11,7 +11,7 @@
 use crate::config::PreprocessConfig;
 use crate::error::{Result, TanksegError};
 use crate::geometry::{sampled_trimmed_mean, Bulk};
-use crate::neighbours::{neighbour_stats, Neighbourhood, Query};
+use crate::neighbours::{neighbour_stats, NeighbourStats, Neighbourhood, Query};
 use crate::stages::Context;
 use crate::tank::Cloud;
 use glam::Vec3;
@@ -23,6 +23,8 @@ pub struct Preprocessed {
     /// Points that only repeat others (within `preprocess.coincident_m`, beyond k + 1 of them),
     /// each with the point it repeats (input indices): not used, labelled as that point.
     pub copies: Vec<(u32, u32)>,
+    /// The kept points, in grid order (with `normals`: moved into the tank cloud, turned to the
+    /// tank's frame, once the frame stage has found it).
     pub points: Vec<Vec3>,
     /// Unit normals, pointing into the tank.
     pub normals: Vec<Vec3>,
@@ -53,7 +55,7 @@ pub fn run(ctx: &mut Context, cloud: &Cloud) -> Result<Preprocessed> {
         return Err(too_few(valid_len));
     }
     let copied: Vec<Vec3>;
-    let points: &[Vec3] = match &valid {
+    let searched_points: &[Vec3] = match &valid {
         None => &cloud.points,
         Some(valid) => {
             copied = valid
@@ -84,33 +86,48 @@ pub fn run(ctx: &mut Context, cloud: &Cloud) -> Result<Preprocessed> {
         on_surface: &on_surface,
         quantum_m: cfg.coincident_m,
     };
-    let stats =
-        neighbour_stats(points, &query, ctx.progress_sink()).ok_or(TanksegError::Cancelled)?;
+    let stats = neighbour_stats(searched_points, &query, ctx.progress_sink())
+        .ok_or(TanksegError::Cancelled)?;
     let limit = sor_limit(&stats.mean_distance, cfg.outlier_std_ratio);
 
     // Entry j of the statistics is about point `order[j]` (grid order, which the kept points keep).
-    // Paper's SOR, except that points on a sparsely seen plate are not noise.
-    let outlier = |j: usize| stats.mean_distance[j] > limit && !stats.on_surface[j];
-    let searched = stats.order.len();
-    let kept: Vec<u32> = (0..searched as u32)
-        .into_par_iter()
-        .filter(|&j| !outlier(j as usize) && stats.normals[j as usize].is_finite())
-        .collect();
-    let dropped_outliers = (0..searched)
-        .into_par_iter()
-        .filter(|&j| outlier(j))
-        .count();
-    let dropped_no_normal = searched - dropped_outliers - kept.len();
-    if kept.len() < cfg.min_points {
+    // Paper's SOR, except that points on a sparsely seen plate are not noise. The kept entries
+    // are moved down in place (entry t comes from at or after t): the search's own arrays become
+    // the output, in grid order, rather than a copy gathered from the input all over memory.
+    let NeighbourStats {
+        order: mut used,
+        points: mut kept_points,
+        mut mean_distance,
+        mut normals,
+        on_surface,
+        copies,
+    } = stats;
+    let searched = used.len();
+    let (mut kept, mut dropped_outliers) = (0, 0);
+    for j in 0..searched {
+        if mean_distance[j] > limit && !on_surface[j] {
+            dropped_outliers += 1;
+        } else if normals[j].is_finite() {
+            (used[kept], kept_points[kept]) = (used[j], kept_points[j]);
+            (mean_distance[kept], normals[kept]) = (mean_distance[j], normals[j]);
+            kept += 1;
+        }
+    }
+    drop(on_surface);
+    let dropped_no_normal = searched - dropped_outliers - kept;
+    if kept < cfg.min_points {
         return Err(TanksegError::TooFewPoints {
-            found: kept.len(),
+            found: kept,
             needed: cfg.min_points,
-            coincident: stats.copies.len(),
+            coincident: copies.len(),
         });
     }
+    used.truncate(kept);
+    kept_points.truncate(kept);
+    mean_distance.truncate(kept);
+    normals.truncate(kept);
     let input = |i: u32| valid.as_ref().map_or(i, |v| v[i as usize]);
-    let copies: Vec<(u32, u32)> = stats
-        .copies
+    let copies: Vec<(u32, u32)> = copies
         .iter()
         .map(|&(c, of)| (input(c), input(of)))
         .collect();
@@ -128,38 +145,35 @@ pub fn run(ctx: &mut Context, cloud: &Cloud) -> Result<Preprocessed> {
             "{dropped_invalid} points with NaN or infinite coordinates were dropped"
         ));
     }
-    let mut out = Preprocessed {
-        used: vec![0; kept.len()],
+    // Normals point toward the middle of the cloud: inside a tank that is the inward side of every
+    // wall. A trimmed mean, not the mean: one return kilometres away must not move it.
+    let centroid = Vec3::from(
+        [0, 1, 2].map(|axis| sampled_trimmed_mean(searched_points, 500_000, |p| p[axis], 0.01)),
+    );
+    const PART: usize = 1 << 16;
+    normals
+        .par_chunks_mut(PART)
+        .zip(kept_points.par_chunks(PART))
+        .zip(used.par_chunks_mut(PART))
+        .for_each(|((nrm, pts), used)| {
+            for ((n, &p), u) in nrm.iter_mut().zip(pts).zip(used) {
+                if n.dot(centroid - p) < 0.0 {
+                    *n = -*n;
+                }
+                *u = input(*u);
+            }
+        });
+    Ok(Preprocessed {
+        used,
         copies,
-        points: vec![Vec3::ZERO; kept.len()],
-        normals: vec![Vec3::ZERO; kept.len()],
-        mean_distance: kept
-            .par_iter()
-            .map(|&j| stats.mean_distance[j as usize])
-            .collect(),
+        points: kept_points,
+        normals,
+        mean_distance,
         dropped_invalid,
         dropped_strays,
         dropped_outliers,
         dropped_no_normal,
-    };
-    const PART: usize = 1 << 16;
-    // Normals point toward the middle of the cloud: inside a tank that is the inward side of every
-    // wall. A trimmed mean, not the mean: one return kilometres away must not move it.
-    let centroid =
-        Vec3::from([0, 1, 2].map(|axis| sampled_trimmed_mean(points, 500_000, |p| p[axis], 0.01)));
-    kept.par_chunks(PART)
-        .zip(out.used.par_chunks_mut(PART))
-        .zip(out.points.par_chunks_mut(PART))
-        .zip(out.normals.par_chunks_mut(PART))
-        .for_each(|(((kept, used), pts), nrm)| {
-            for (t, &j) in kept.iter().enumerate() {
-                let i = stats.order[j as usize] as usize;
-                let (p, n) = (points[i], stats.normals[j as usize]);
-                let inward = if n.dot(centroid - p) < 0.0 { -n } else { n };
-                (used[t], pts[t], nrm[t]) = (input(i as u32), p, inward);
-            }
-        });
-    Ok(out)
+    })
 }
 
 /// The points the neighbour search is given, by input index (`None` when all are, the usual
