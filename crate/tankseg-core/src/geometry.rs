@@ -193,71 +193,109 @@ const NEWTON_STEPS: usize = 24;
 /// Returns the eigenvector and the surface variation λ_min / (λ0 + λ1 + λ2) (0 on a perfect plane,
 /// 1/3 for an isotropic blob), or `None` for degenerate neighbourhoods (a line or a single point).
 pub fn smallest_eigenvector(cov: [f32; 6]) -> Option<(Vec3, f32)> {
-    // cov = [xx, xy, xz, yy, yz, zz]. Scale to unit magnitude for conditioning.
-    let [a00, a01, a02, a11, a12, a22] = cov.map(|v| v as f64);
-    let scale = a00
-        .abs()
-        .max(a01.abs())
-        .max(a02.abs())
-        .max(a11.abs())
-        .max(a12.abs())
-        .max(a22.abs());
-    if !(scale > 0.0) {
-        return None;
-    }
-    let inv = 1.0 / scale;
-    let (a00, a01, a02, a11, a12, a22) = (
-        a00 * inv,
-        a01 * inv,
-        a02 * inv,
-        a11 * inv,
-        a12 * inv,
-        a22 * inv,
-    );
-    // Smallest eigenvalue: Newton's method on the characteristic cubic from 0. The matrix is
-    // positive semi-definite, so 0 lies left of the smallest root, where the cubic rises and is
-    // concave: every step lands short of the root, never past it. On a planar neighbourhood the
-    // smallest root is far below the others and a few steps suffice; no trigonometry.
-    let c2 = a00 + a11 + a22;
-    let q = c2 / 3.0;
-    let spread = (a00 - q).powi(2)
-        + (a11 - q).powi(2)
-        + (a22 - q).powi(2)
-        + 2.0 * (a01 * a01 + a02 * a02 + a12 * a12);
-    if spread < 1e-24 {
-        return None; // isotropic: no preferred direction
-    }
-    let c1 = a00 * a11 + a00 * a22 + a11 * a22 - a01 * a01 - a02 * a02 - a12 * a12;
-    let c0 = a00 * (a11 * a22 - a12 * a12) - a01 * (a01 * a22 - a12 * a02)
-        + a02 * (a01 * a12 - a11 * a02);
-    let mut lambda_min = 0f64;
+    smallest_eigenvectors([cov])[0]
+}
+
+/// [`smallest_eigenvector`] of `N` covariances at once, with the same result for each: their
+/// Newton iterations interleaved, so that one's divisions run while another's wait (each alone is
+/// a chain of dependent divisions, most of the solver's time).
+pub fn smallest_eigenvectors<const N: usize>(covs: [[f32; 6]; N]) -> [Option<(Vec3, f32)>; N] {
+    let cubics = covs.map(Cubic::of);
+    let mut lambda = [0f64; N];
+    let mut done = cubics.map(|c| c.is_none());
     for _ in 0..NEWTON_STEPS {
-        let value = ((lambda_min - c2) * lambda_min + c1) * lambda_min - c0;
-        let slope = (3.0 * lambda_min - 2.0 * c2) * lambda_min + c1;
-        if !(slope > 1e-300) {
+        if done.iter().all(|&d| d) {
             break;
+        }
+        for ((c, l), d) in cubics.iter().zip(&mut lambda).zip(&mut done) {
+            if let (Some(c), false) = (c, *d) {
+                *d = c.newton_step(l);
+            }
+        }
+    }
+    let mut out = [None; N];
+    for ((o, c), &l) in out.iter_mut().zip(&cubics).zip(&lambda) {
+        *o = c.as_ref().and_then(|c| c.eigenvector(l));
+    }
+    out
+}
+
+/// A covariance scaled to unit magnitude (for conditioning) and its characteristic cubic
+/// λ³ − c2 λ² + c1 λ − c0.
+#[derive(Clone, Copy)]
+struct Cubic {
+    /// [xx, xy, xz, yy, yz, zz].
+    a: [f64; 6],
+    c2: f64,
+    c1: f64,
+    c0: f64,
+}
+
+impl Cubic {
+    /// `None` for a zero or isotropic covariance (no preferred direction).
+    fn of(cov: [f32; 6]) -> Option<Cubic> {
+        let a = cov.map(|v| v as f64);
+        let scale = a.iter().fold(0f64, |m, v| m.max(v.abs()));
+        if !(scale > 0.0) {
+            return None;
+        }
+        let inv = 1.0 / scale;
+        let [a00, a01, a02, a11, a12, a22] = a.map(|v| v * inv);
+        let c2 = a00 + a11 + a22;
+        let q = c2 / 3.0;
+        let spread = (a00 - q).powi(2)
+            + (a11 - q).powi(2)
+            + (a22 - q).powi(2)
+            + 2.0 * (a01 * a01 + a02 * a02 + a12 * a12);
+        if spread < 1e-24 {
+            return None;
+        }
+        Some(Cubic {
+            a: [a00, a01, a02, a11, a12, a22],
+            c2,
+            c1: a00 * a11 + a00 * a22 + a11 * a22 - a01 * a01 - a02 * a02 - a12 * a12,
+            c0: a00 * (a11 * a22 - a12 * a12) - a01 * (a01 * a22 - a12 * a02)
+                + a02 * (a01 * a12 - a11 * a02),
+        })
+    }
+
+    /// One step of Newton's method towards the smallest root, from `lambda` (0 to start); whether
+    /// it has converged. The matrix is positive semi-definite, so 0 lies left of the smallest
+    /// root, where the cubic rises and is concave: every step lands short of the root, never
+    /// past it. On a planar neighbourhood the smallest root is far below the others and a few
+    /// steps suffice; no trigonometry.
+    #[inline]
+    fn newton_step(&self, lambda: &mut f64) -> bool {
+        let (c2, c1, c0, l) = (self.c2, self.c1, self.c0, *lambda);
+        let value = ((l - c2) * l + c1) * l - c0;
+        let slope = (3.0 * l - 2.0 * c2) * l + c1;
+        if !(slope > 1e-300) {
+            return true;
         }
         let step = value / slope;
-        lambda_min -= step;
-        if step.abs() <= 1e-8 * c2 {
-            break;
+        *lambda = l - step;
+        step.abs() <= 1e-8 * c2
+    }
+
+    /// The eigenvector of eigenvalue `lambda`: the largest cross product of two rows of
+    /// (A − λI); and the surface variation.
+    fn eigenvector(&self, lambda: f64) -> Option<(Vec3, f32)> {
+        let [a00, a01, a02, a11, a12, a22] = self.a;
+        let r0 = DVec3::new(a00 - lambda, a01, a02);
+        let r1 = DVec3::new(a01, a11 - lambda, a12);
+        let r2 = DVec3::new(a02, a12, a22 - lambda);
+        let candidates = [r0.cross(r1), r0.cross(r2), r1.cross(r2)];
+        let best = candidates
+            .into_iter()
+            .max_by(|a, b| a.length_squared().total_cmp(&b.length_squared()))
+            .unwrap();
+        let len = best.length();
+        if !(len > 1e-12) {
+            return None;
         }
+        let variation = (lambda / self.c2).clamp(0.0, 1.0 / 3.0) as f32;
+        Some(((best / len).as_vec3(), variation))
     }
-    // Eigenvector: the largest cross product of two rows of (A - λI).
-    let r0 = DVec3::new(a00 - lambda_min, a01, a02);
-    let r1 = DVec3::new(a01, a11 - lambda_min, a12);
-    let r2 = DVec3::new(a02, a12, a22 - lambda_min);
-    let candidates = [r0.cross(r1), r0.cross(r2), r1.cross(r2)];
-    let best = candidates
-        .into_iter()
-        .max_by(|a, b| a.length_squared().total_cmp(&b.length_squared()))
-        .unwrap();
-    let len = best.length();
-    if !(len > 1e-12) {
-        return None;
-    }
-    let variation = (lambda_min / c2).clamp(0.0, 1.0 / 3.0) as f32;
-    Some(((best / len).as_vec3(), variation))
 }
 
 /// `x.floor() as i32` without the library call that `floor` costs on baseline x86-64 (it runs for

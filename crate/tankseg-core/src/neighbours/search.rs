@@ -7,7 +7,7 @@
 use super::grid::Grid;
 use super::sums::{Columns, Sums};
 use super::{Neighbourhood, Query};
-use crate::geometry::smallest_eigenvector;
+use crate::geometry::smallest_eigenvectors;
 use glam::{IVec3, Vec3, Vec3A, Vec4};
 
 /// A cell's search radius is this factor × the k-th distance its density suggests: large enough
@@ -65,6 +65,9 @@ pub struct Scratch {
     pending: Vec<usize>,
     /// Runs of grid positions the current cell's candidates come from.
     runs: Vec<(usize, usize)>,
+    /// Points of the current cell answered (grid position, what was found), their normals still
+    /// to find.
+    answered: Vec<(usize, Answered)>,
 }
 
 impl Scratch {
@@ -124,12 +127,7 @@ pub fn search_cell(
             let i = s.pending[t];
             let p = pts.at(i) - centre;
             match answer(s, p, base + i - points.start, radius, query, isolated) {
-                Ok(found) => {
-                    let j = i - out.first;
-                    out.mean[j] = found.mean_distance;
-                    out.normal[j] = found.normal;
-                    out.on_surface[j] = (query.on_surface)(&found);
-                }
+                Ok(answered) => s.answered.push((i, answered)),
                 Err(found) => {
                     fewest = fewest.min(found);
                     s.pending[still] = i;
@@ -138,6 +136,7 @@ pub fn search_cell(
             }
         }
         s.pending.truncate(still);
+        finish(s, query, out);
         if s.pending.is_empty() {
             break;
         }
@@ -241,7 +240,7 @@ fn answer(
     radius: f32,
     query: &Query,
     isolated: bool,
-) -> Result<Neighbourhood, usize> {
+) -> Result<Answered, usize> {
     let k = query.k;
     let n = s.x.len();
     s.d2.resize(n, 0.0);
@@ -311,14 +310,11 @@ fn answer(
     };
     let (sum_d, sum, sq) = sums.total();
     let mean_distance = (sum_d + (k - take) as f32 * query.reach_m) / k as f32;
-    let mut found = Neighbourhood {
-        mean_distance,
-        normal: Vec3::NAN,
-        surface_variation: f32::NAN,
-        plane_offset_m: f32::NAN,
-    };
     if take < 3 {
-        return Ok(found);
+        return Ok(Answered {
+            mean_distance,
+            moments: None,
+        });
     }
     let t = take as f32;
     let m = sum / t;
@@ -330,12 +326,54 @@ fn answer(
         sq[4] / t - m.y * m.z,
         sq[5] / t - m.z * m.z,
     ];
-    if let Some((normal, variation)) = smallest_eigenvector(cov) {
-        found.normal = normal;
-        found.surface_variation = variation;
-        // m - p is the neighbours' centroid relative to p: its normal component is p's distance
-        // to their plane.
-        found.plane_offset_m = normal.dot(m - p).abs();
+    Ok(Answered {
+        mean_distance,
+        moments: Some((cov, m - p)),
+    })
+}
+
+/// A point's k nearest measured, all but its normal.
+#[derive(Clone, Copy)]
+pub struct Answered {
+    mean_distance: f32,
+    /// Their covariance ([xx, xy, xz, yy, yz, zz]) and their centroid relative to the point;
+    /// `None` for fewer than three.
+    moments: Option<([f32; 6], Vec3)>,
+}
+
+/// Points answered at a time in [`finish`]: their normals' solvers interleaved.
+const BATCH: usize = 4;
+
+/// The normals of the points answered in `s`, [`BATCH`] at a time, and so their
+/// neighbourhoods, written into `out`.
+fn finish(s: &mut Scratch, query: &Query, out: &mut Out) {
+    for batch in s.answered.chunks(BATCH) {
+        let mut covs = [[0f32; 6]; BATCH];
+        for (c, a) in covs.iter_mut().zip(batch) {
+            if let Some((cov, _)) = a.1.moments {
+                *c = cov;
+            }
+        }
+        let normals = smallest_eigenvectors(covs);
+        for (&(at, a), normal) in batch.iter().zip(normals) {
+            let mut found = Neighbourhood {
+                mean_distance: a.mean_distance,
+                normal: Vec3::NAN,
+                surface_variation: f32::NAN,
+                plane_offset_m: f32::NAN,
+            };
+            if let (Some((_, offset)), Some((normal, variation))) = (a.moments, normal) {
+                found.normal = normal;
+                found.surface_variation = variation;
+                // The neighbours' centroid relative to the point: its normal component is the
+                // point's distance to their plane.
+                found.plane_offset_m = normal.dot(offset).abs();
+            }
+            let j = at - out.first;
+            out.mean[j] = found.mean_distance;
+            out.normal[j] = found.normal;
+            out.on_surface[j] = (query.on_surface)(&found);
+        }
     }
-    Ok(found)
+    s.answered.clear();
 }
