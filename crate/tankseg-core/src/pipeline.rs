@@ -391,14 +391,17 @@ impl<'a> Stages<'a> {
             webframes: &wf.webframes,
             decks: &decks,
         };
-        let (labeller, labels) = self.stage(Stage::Labels, |ctx| {
+        let (labeller, labels, in_tank_order) = self.stage(Stage::Labels, |ctx| {
             let labeller = Labeller::new(ctx, &tank, found);
-            let labels = labels::run(ctx, &tank, &pre, cloud.points.len(), &labeller)?;
-            Ok((labeller, labels))
+            let (labels, in_tank_order) =
+                labels::run(ctx, &tank, &pre, cloud.points.len(), &labeller)?;
+            Ok((labeller, labels, in_tank_order))
         })?;
         let findings = self.stage(Stage::Findings, |ctx| {
-            findings::run(ctx, &tank, &pre, &labels, &labeller, found)
+            let n_input = labels.label.len();
+            findings::run(ctx, &tank, &pre, (n_input, &in_tank_order), &labeller, found)
         })?;
+        drop(in_tank_order);
         let candidates = self.ctx.take_unconfirmed();
         let assessment = confidence::assess(
             &confidence::Found {

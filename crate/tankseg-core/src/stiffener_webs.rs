@@ -65,6 +65,19 @@ impl Mergeable for LevelSums {
     }
 }
 
+impl Mergeable for Vec<u32> {
+    fn merge(mut self, mut other: Vec<u32>) -> Vec<u32> {
+        self.append(&mut other);
+        self
+    }
+}
+
+impl<A: Mergeable, B: Mergeable> Mergeable for (A, B) {
+    fn merge(self, other: (A, B)) -> (A, B) {
+        (self.0.merge(other.0), self.1.merge(other.1))
+    }
+}
+
 impl Mergeable for WebSamples {
     fn merge(mut self, mut other: WebSamples) -> WebSamples {
         self.points.append(&mut other.points);

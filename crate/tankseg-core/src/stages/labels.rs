@@ -53,14 +53,15 @@ pub struct Found<'a> {
 }
 
 /// Labels for `n_input` points: tank-cloud point i is input point `pre.used[i]`; each of
-/// `pre.copies` is labelled as the point it repeats; all other input points are noise.
+/// `pre.copies` is labelled as the point it repeats; all other input points are noise. With them,
+/// the tank cloud's own (class code, instance) in its order, as the findings read them.
 pub fn run(
     ctx: &mut Context,
     tank: &TankCloud,
     pre: &Preprocessed,
     n_input: usize,
     labeller: &Labeller,
-) -> Result<Labels> {
+) -> Result<(Labels, Vec<(u8, u16)>)> {
     let counter = WorkCounter::new(ctx.progress_sink(), Stage::Labels, tank.len());
     let per_point: Vec<(u8, u16)> = tank
         .points
@@ -87,7 +88,7 @@ pub fn run(
         label[copy as usize] = label[of as usize];
         instance[copy as usize] = instance[of as usize];
     }
-    Ok(Labels { label, instance })
+    Ok((Labels { label, instance }, per_point))
 }
 
 /// The structures found, ready to label any point from its position and normal (tank frame):
@@ -252,63 +253,72 @@ impl Labeller {
     /// above it, which leaves out a shallow stiffener's flange (a dent lifts the first level with
     /// it, so its points stay in).
     fn trace_stiffener_webs(&mut self, tank: &TankCloud, cfg: &StiffenerWebConfig) {
-        let samples = self.per_hull_plate(tank, |part: &mut WebSamples, s, p, n, d| {
-            if d.abs() > self.stiffener_depth_m || !s.footprint.contains(p) {
+        // With the webs' samples, each plate's own points (on its plane, normals along its own),
+        // which the second pass then reads alone.
+        let samples = self.per_hull_plate(tank, |part: &mut (WebSamples, Vec<u32>), s, i, d| {
+            let (p, n) = (tank.points[i], tank.normals[i]);
+            let near = d.abs() <= self.stiffener_depth_m.max(self.distance_m);
+            if !near || !s.footprint.contains(p) {
                 return;
             }
             let cos = n.dot(s.plane.normal).abs();
             if cos >= self.cos_off_band && d.abs() <= self.distance_m {
-                part.add_plate_point(&s.plane, p, d, cfg);
+                part.0.add_plate_point(&s.plane, p, d, cfg);
+                part.1.push(i as u32);
+            }
+            if d.abs() > self.stiffener_depth_m {
+                return;
             }
             // Above the band, not on another member: a web, once its normal leans.
             if cos < self.cos_web_tilt && d > s.band_m {
                 let l = self.label(p, n).0;
                 if l == Class::Stiffener.code() || l == s.class.code() {
-                    part.add(&s.plane, p, n, d);
+                    part.0.add(&s.plane, p, n, d);
                 }
             }
         });
-        for (part, k) in samples {
-            let s = &mut self.structures[k];
-            s.webs = Some(part.finish(&s.plane, cfg, s.band_m));
-        }
-        let levels = self.per_hull_plate(tank, |part: &mut LevelSums, s, p, n, d| {
-            let on_level = |w: &StiffenerWebs| d <= w.level(p) + s.band_m;
-            if d.abs() <= self.distance_m
-                && n.dot(s.plane.normal).abs() >= self.cos_off_band
-                && s.footprint.contains(p)
-                && s.webs.as_ref().is_some_and(on_level)
-            {
-                part.add(&s.plane, p, d, cfg);
-            }
-        });
-        for (part, k) in levels {
-            if let Some(w) = self.structures[k].webs.as_mut() {
-                w.set_level(part);
-            }
+        let traced: Vec<(usize, StiffenerWebs, LevelSums)> = samples
+            .into_par_iter()
+            .map(|((part, own), k)| {
+                let s = &self.structures[k];
+                let webs = part.finish(&s.plane, cfg, s.band_m);
+                let mut level = LevelSums::default();
+                for &i in &own {
+                    let p = tank.points[i as usize];
+                    let d = s.plane.signed_distance(p);
+                    if d <= webs.level(p) + s.band_m {
+                        level.add(&s.plane, p, d, cfg);
+                    }
+                }
+                (k, webs, level)
+            })
+            .collect();
+        for (k, mut webs, level) in traced {
+            webs.set_level(level);
+            self.structures[k].webs = Some(webs);
         }
     }
 
-    /// One parallel pass over `tank`: `visit(part, plate, p, n, d)` for every point and hull
-    /// plate, `d` the point's signed distance from it; the parts merged, with each plate's index.
+    /// One parallel pass over `tank`: `visit(part, plate, i, d)` for every point i and hull plate,
+    /// `d` the point's signed distance from it; the parts merged, with each plate's index.
     fn per_hull_plate<T: Mergeable>(
         &self,
         tank: &TankCloud,
-        visit: impl Fn(&mut T, &Structure, Vec3, Vec3, f32) + Sync,
+        visit: impl Fn(&mut T, &Structure, usize, f32) + Sync,
     ) -> Vec<(T, usize)> {
         let hull: Vec<usize> = (0..self.structures.len())
             .filter(|&k| self.structures[k].is_hull)
             .collect();
-        let parts = tank
-            .points
-            .par_chunks(1 << 16)
-            .zip(tank.normals.par_chunks(1 << 16))
-            .map(|(pc, nc)| {
+        const CHUNK: usize = 1 << 16;
+        let parts = (0..tank.len().div_ceil(CHUNK))
+            .into_par_iter()
+            .map(|c| {
                 let mut parts = vec![T::default(); hull.len()];
-                for (&p, &n) in pc.iter().zip(nc) {
+                for i in c * CHUNK..((c + 1) * CHUNK).min(tank.len()) {
+                    let p = tank.points[i];
                     for (part, &k) in parts.iter_mut().zip(&hull) {
                         let s = &self.structures[k];
-                        visit(part, s, p, n, s.plane.signed_distance(p));
+                        visit(part, s, i, s.plane.signed_distance(p));
                     }
                 }
                 parts
@@ -557,7 +567,7 @@ mod tests {
             dropped_no_normal: 0,
         };
         let n_input = 2 * n + 1;
-        let labels = run(&mut ctx, &cloud, &pre, n_input, &l).unwrap();
+        let (labels, in_tank_order) = run(&mut ctx, &cloud, &pre, n_input, &l).unwrap();
         for i in 0..n {
             let want = l.label(cloud.points[i], cloud.normals[i]);
             assert_eq!(
@@ -565,6 +575,7 @@ mod tests {
                 want,
                 "point {i}"
             );
+            assert_eq!(in_tank_order[i], want, "point {i}");
         }
         for (copy, of) in &pre.copies {
             let (c, o) = (*copy as usize, *of as usize);

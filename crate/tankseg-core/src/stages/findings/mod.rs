@@ -23,7 +23,7 @@ use crate::error::{Result, TanksegError};
 use crate::geometry::Plane;
 use crate::member::{Member, MemberIndex};
 use crate::progress::{Stage, WorkCounter};
-use crate::stages::labels::{Found, Labeller, Labels};
+use crate::stages::labels::{Found, Labeller};
 use crate::stages::preprocess::Preprocessed;
 use crate::stages::Context;
 use crate::tank::{HullSurface, TankCloud};
@@ -132,12 +132,13 @@ pub struct DoubleSurface {
     pub location: String,
 }
 
-/// The findings of every plate `found`; `labels` are the labels stage's (input order).
+/// The findings of every plate `found`, from the labels stage's (class code, instance) of each
+/// tank-cloud point, `in_tank_order`; `n_input` points were read.
 pub fn run(
     ctx: &mut Context,
     tank: &TankCloud,
     pre: &Preprocessed,
-    labels: &Labels,
+    (n_input, in_tank_order): (usize, &[(u8, u16)]),
     labeller: &Labeller,
     found: Found,
 ) -> Result<Findings> {
@@ -147,7 +148,7 @@ pub fn run(
     let datum = Datum::of(found.hull, ctx.side);
     let where_is = Locator::new(&found, &datum, labeller);
 
-    let plates = plate_points(tank, pre, labels, &members, cfg);
+    let plates = plate_points(tank, in_tank_order, &members, cfg);
     let hull: Vec<(HullSurface, Plane)> = found.hull.found().map(|(h, s)| (h, s.plane)).collect();
 
     let counter = WorkCounter::new(ctx.progress_sink(), Stage::Findings, plates.len());
@@ -164,7 +165,7 @@ pub fn run(
     }
 
     let mut findings = Findings {
-        deviation: vec![f32::NAN; labels.label.len()],
+        deviation: vec![f32::NAN; n_input],
         close_up_shares: (cfg.close_up_seen_share, cfg.close_up_not_seen_share),
         ..Default::default()
     };
@@ -281,8 +282,7 @@ pub fn run(
 /// those facing the plate's way and those facing another, with where the plate ends.
 fn plate_points(
     tank: &TankCloud,
-    pre: &Preprocessed,
-    labels: &Labels,
+    in_tank_order: &[(u8, u16)],
     members: &[(Member, Plane)],
     cfg: &FindingsConfig,
 ) -> Vec<(Member, PlatePoints)> {
@@ -296,8 +296,8 @@ fn plate_points(
         .map(|chunk| {
             let mut out = vec![(Vec::new(), Vec::new()); members.len()];
             for i in chunk {
-                let u = pre.used[i] as usize;
-                if let Some(&s) = slots.get(labels.label[u], labels.instance[u]) {
+                let (label, instance) = in_tank_order[i];
+                if let Some(&s) = slots.get(label, instance) {
                     if tank.normals[i].dot(members[s].1.normal).abs() >= min_cos {
                         out[s].0.push(i as u32);
                     } else {
