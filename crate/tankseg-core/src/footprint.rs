@@ -10,7 +10,9 @@ use rustc_hash::FxHashSet;
 pub struct Footprint {
     u: Vec3,
     v: Vec3,
-    cell: f32,
+    /// 1 / the cell's side: a point's cell is found by a product, not a division (asked several
+    /// times for each of ten million points; exact for the default 0.5 m).
+    per_m: f32,
     cells: Cells,
 }
 
@@ -54,7 +56,8 @@ impl Footprint {
     /// The footprint cell of a point, for [`Footprint::grow_cells`].
     pub fn cells(plane: &Plane, cell: f32) -> impl Fn(Vec3) -> (i32, i32) {
         let (u, v) = Self::axes(plane);
-        move |p| (floor_i32(p.dot(u) / cell), floor_i32(p.dot(v) / cell))
+        let per_m = 1.0 / cell;
+        move |p| (floor_i32(p.dot(u) * per_m), floor_i32(p.dot(v) * per_m))
     }
 
     /// [`Footprint::grow`] from the cells of the seeds and of the support (in parts, as the
@@ -67,7 +70,12 @@ impl Footprint {
     ) -> Footprint {
         let (u, v) = Self::axes(plane);
         let support = || support.clone().into_iter().flatten().copied();
-        let footprint = |cells| Footprint { u, v, cell, cells };
+        let footprint = |cells| Footprint {
+            u,
+            v,
+            per_m: 1.0 / cell,
+            cells,
+        };
         if seeds.is_empty() {
             return footprint(Cells::Sparse(FxHashSet::default()));
         }
@@ -130,8 +138,8 @@ impl Footprint {
     #[inline]
     pub fn contains(&self, p: Vec3) -> bool {
         let c = (
-            floor_i32(p.dot(self.u) / self.cell),
-            floor_i32(p.dot(self.v) / self.cell),
+            floor_i32(p.dot(self.u) * self.per_m),
+            floor_i32(p.dot(self.v) * self.per_m),
         );
         match &self.cells {
             Cells::Dense {
