@@ -321,9 +321,21 @@ pub fn quantile(values: &mut [f32], q: f32) -> f32 {
     if values.is_empty() {
         return f32::NAN;
     }
-    let k = ((values.len() - 1) as f32 * q.clamp(0.0, 1.0)).round() as usize;
-    let (_, v, _) = values.select_nth_unstable_by(k, f32::total_cmp);
+    let (_, v, _) = values.select_nth_unstable_by(quantile_rank(values.len(), q), f32::total_cmp);
     *v
+}
+
+/// [`quantile`] of values already sorted (by `total_cmp`): the same value, without reordering.
+pub fn quantile_of_sorted(sorted: &[f32], q: f32) -> f32 {
+    if sorted.is_empty() {
+        return f32::NAN;
+    }
+    sorted[quantile_rank(sorted.len(), q)]
+}
+
+/// Which of `n` ordered values is their `q` quantile.
+fn quantile_rank(n: usize, q: f32) -> usize {
+    ((n - 1) as f32 * q.clamp(0.0, 1.0)).round() as usize
 }
 
 /// Sample size for the bounds, extents and extremities stages read off a cloud: millions of

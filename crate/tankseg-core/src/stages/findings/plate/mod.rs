@@ -21,7 +21,7 @@ mod reference;
 use super::grid::Grid;
 use super::lod::{self, Uncertainty};
 use crate::config::FindingsConfig;
-use crate::geometry::{quantile, Plane};
+use crate::geometry::{quantile, quantile_of_sorted, Plane};
 use depth::Around;
 use edges::edges;
 use glam::{Vec2, Vec3};
@@ -187,9 +187,12 @@ pub fn analyse(plate: &PlatePoints, tank_points: &[Vec3], cfg: &FindingsConfig) 
             continue;
         }
         let mut v = values(k);
-        *m = quantile(&mut v, 0.5);
         if n >= cfg.statistics.layer_test_min_points {
+            // The layer test sorts them: the median is then read off.
             layers[k] = two_layers(&mut v, cfg);
+            *m = quantile_of_sorted(&v, 0.5);
+        } else {
+            *m = quantile(&mut v, 0.5);
         }
     }
     let double: Vec<bool> = layers.iter().map(Option::is_some).collect();

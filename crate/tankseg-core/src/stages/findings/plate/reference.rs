@@ -21,6 +21,7 @@ pub(super) fn threshold(mut residuals: Vec<f32>, cfg: &FindingsConfig) -> f32 {
 /// The separation of two layers in a cell's distances, if they are two: the split of the sorted
 /// values with the largest between-layer variance (Otsu's), each side holding at least
 /// `statistics.min_layer_share`, the means far enough apart in metres and in the layers' own σ.
+/// Leaves `values` sorted (by `total_cmp`).
 pub(super) fn two_layers(values: &mut [f32], cfg: &FindingsConfig) -> Option<f32> {
     values.sort_unstable_by(f32::total_cmp);
     let n = values.len();
