@@ -30,7 +30,9 @@ if (!text.includes(begin) || !text.includes(end)) {
 
 function run(cmd, args) {
   console.error(`$ ${[cmd, ...args].join(' ')}`);
-  return execFileSync(cmd, args, { cwd: root, encoding: 'utf8', stdio: ['ignore', 'pipe', 'inherit'], maxBuffer: 1 << 28 });
+  const out = execFileSync(cmd, args, { cwd: root, encoding: 'utf8', stdio: ['ignore', 'pipe', 'inherit'], maxBuffer: 1 << 28 });
+  process.stderr.write(out);
+  return out;
 }
 
 /// A number a line of `out` gives after `pattern` (a RegExp with one group).
