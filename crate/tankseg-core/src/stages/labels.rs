@@ -568,14 +568,15 @@ mod tests {
         };
         let n_input = 2 * n + 1;
         let (labels, in_tank_order) = run(&mut ctx, &cloud, &pre, n_input, &l).unwrap();
-        for i in 0..n {
+        assert_eq!(in_tank_order.len(), n);
+        for (i, &in_tank) in in_tank_order.iter().enumerate() {
             let want = l.label(cloud.points[i], cloud.normals[i]);
             assert_eq!(
                 (labels.label[2 * i], labels.instance[2 * i]),
                 want,
                 "point {i}"
             );
-            assert_eq!(in_tank_order[i], want, "point {i}");
+            assert_eq!(in_tank, want, "point {i}");
         }
         for (copy, of) in &pre.copies {
             let (c, o) = (*copy as usize, *of as usize);
