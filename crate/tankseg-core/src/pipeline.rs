@@ -399,7 +399,14 @@ impl<'a> Stages<'a> {
         })?;
         let findings = self.stage(Stage::Findings, |ctx| {
             let n_input = labels.label.len();
-            findings::run(ctx, &tank, &pre, (n_input, &in_tank_order), &labeller, found)
+            findings::run(
+                ctx,
+                &tank,
+                &pre,
+                (n_input, &in_tank_order),
+                &labeller,
+                found,
+            )
         })?;
         drop(in_tank_order);
         let candidates = self.ctx.take_unconfirmed();
