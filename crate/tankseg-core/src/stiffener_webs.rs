@@ -22,8 +22,7 @@ pub struct StiffenerWebs {
     v: Vec3,
     cfg: StiffenerWebConfig,
     directions: Vec<Direction>,
-    /// Mean distance of the plate's points from its plane, by cell of `level_cell_m`.
-    level: HashMap<(i32, i32), f32>,
+    level: Level,
 }
 
 #[derive(Clone, Debug)]
@@ -42,27 +41,98 @@ pub struct WebSamples {
     /// In-plane position, in-plane normal (not normalised: its length says how square to the
     /// plate the point's normal stands) and distance from the plane.
     points: Vec<(Vec2, Vec2, f32)>,
-    level: LevelSums,
 }
 
-/// Sum and count of a plate's points' distances from its plane, by level cell.
-#[derive(Clone, Default)]
-pub struct LevelSums(HashMap<(i32, i32), (f32, u32)>);
+/// A plate's own level: the mean distance of its points from its plane, by cell of
+/// `level_cell_m`. A dense array over the cells' bounds (read for every point near the plate), or
+/// a map where the bounds are far larger than the cells in them (coplanar points kilometres apart).
+#[derive(Clone, Debug)]
+pub enum Level {
+    Dense {
+        min: (i32, i32),
+        width: i32,
+        height: i32,
+        /// NaN where no point was seen.
+        mean: Vec<f32>,
+    },
+    Sparse(HashMap<(i32, i32), f32>),
+}
+
+/// Most cells a level's dense array spans (16 MB): a plate of 400 m × 400 m at 0.2 m.
+const MAX_DENSE_LEVEL_CELLS: i64 = 1 << 22;
+
+impl Default for Level {
+    fn default() -> Level {
+        Level::Sparse(HashMap::default())
+    }
+}
+
+impl Level {
+    /// The level of plate points at `p`, `d` from `plane`, summed in the order given (so the
+    /// same whatever the thread count).
+    pub fn of(
+        plane: &Plane,
+        points: impl Iterator<Item = (Vec3, f32)>,
+        cfg: &StiffenerWebConfig,
+    ) -> Level {
+        let (u, v) = Footprint::axes(plane);
+        let cells: Vec<((i32, i32), f32)> =
+            points.map(|(p, d)| (level_cell(u, v, p, cfg), d)).collect();
+        let (mut lo, mut hi) = ((i32::MAX, i32::MAX), (i32::MIN, i32::MIN));
+        for &(c, _) in &cells {
+            lo = (lo.0.min(c.0), lo.1.min(c.1));
+            hi = (hi.0.max(c.0), hi.1.max(c.1));
+        }
+        let size = (hi.0 as i64 - lo.0 as i64 + 1, hi.1 as i64 - lo.1 as i64 + 1);
+        if cells.is_empty() || size.0 * size.1 > MAX_DENSE_LEVEL_CELLS {
+            let mut sums: HashMap<(i32, i32), (f32, u32)> = HashMap::default();
+            for (c, d) in cells {
+                let s = sums.entry(c).or_default();
+                *s = (s.0 + d, s.1 + 1);
+            }
+            let means = sums.into_iter().map(|(c, (sum, n))| (c, sum / n as f32));
+            return Level::Sparse(means.collect());
+        }
+        let (width, height) = (size.0 as i32, size.1 as i32);
+        let mut sums = vec![(0f32, 0u32); (width * height) as usize];
+        for (c, d) in cells {
+            let s = &mut sums[((c.1 - lo.1) * width + (c.0 - lo.0)) as usize];
+            *s = (s.0 + d, s.1 + 1);
+        }
+        let mean = sums.into_iter().map(|(sum, n)| sum / n as f32).collect();
+        Level::Dense {
+            min: lo,
+            width,
+            height,
+            mean,
+        }
+    }
+
+    fn get(&self, c: (i32, i32)) -> Option<f32> {
+        match self {
+            Level::Dense {
+                min,
+                width,
+                height,
+                mean,
+            } => {
+                let (x, y) = (c.0 as i64 - min.0 as i64, c.1 as i64 - min.1 as i64);
+                let inside = x >= 0 && y >= 0 && x < *width as i64 && y < *height as i64;
+                let m = if inside {
+                    mean[(y * *width as i64 + x) as usize]
+                } else {
+                    f32::NAN
+                };
+                (!m.is_nan()).then_some(m)
+            }
+            Level::Sparse(means) => means.get(&c).copied(),
+        }
+    }
+}
 
 /// What each thread of a pass over the points gathers, merged at the end.
 pub trait Mergeable: Clone + Default + Send {
     fn merge(self, other: Self) -> Self;
-}
-
-impl Mergeable for LevelSums {
-    fn merge(mut self, other: LevelSums) -> LevelSums {
-        for (key, (sum, n)) in other.0 {
-            let s = self.0.entry(key).or_default();
-            s.0 += sum;
-            s.1 += n;
-        }
-        self
-    }
 }
 
 impl Mergeable for Vec<u32> {
@@ -81,25 +151,7 @@ impl<A: Mergeable, B: Mergeable> Mergeable for (A, B) {
 impl Mergeable for WebSamples {
     fn merge(mut self, mut other: WebSamples) -> WebSamples {
         self.points.append(&mut other.points);
-        self.level = self.level.merge(other.level);
         self
-    }
-}
-
-impl LevelSums {
-    /// A point of the plate at `p`, `d` from its plane.
-    pub fn add(&mut self, plane: &Plane, p: Vec3, d: f32, cfg: &StiffenerWebConfig) {
-        let (u, v) = Footprint::axes(plane);
-        let s = self.0.entry(level_cell(u, v, p, cfg)).or_default();
-        s.0 += d;
-        s.1 += 1;
-    }
-
-    fn means(self) -> HashMap<(i32, i32), f32> {
-        self.0
-            .into_iter()
-            .map(|(key, (sum, n))| (key, sum / n as f32))
-            .collect()
     }
 }
 
@@ -114,24 +166,18 @@ impl WebSamples {
         ));
     }
 
-    /// A point of the plate itself, `d` from its plane.
-    pub fn add_plate_point(&mut self, plane: &Plane, p: Vec3, d: f32, cfg: &StiffenerWebConfig) {
-        self.level.add(plane, p, d, cfg);
-    }
-
     /// The plate's web directions, then a trace per strip holding enough of their points: of the
-    /// points standing more than `band_m` above the plate's level where they stand (a dent or a
+    /// points standing more than `band_m` above the plate's `level` where they stand (a dent or a
     /// bulge, whose flanks lean as a web's normals do, lifts the level with it).
-    pub fn finish(self, plane: &Plane, cfg: &StiffenerWebConfig, band_m: f32) -> StiffenerWebs {
-        let level = self.level.means();
+    pub fn finish(
+        self,
+        plane: &Plane,
+        cfg: &StiffenerWebConfig,
+        band_m: f32,
+        level: Level,
+    ) -> StiffenerWebs {
         let points: Vec<(Vec2, Vec2)> = (self.points.into_iter())
-            .filter(|&(q, _, d)| {
-                d - level
-                    .get(&level_cell_in_plane(q, cfg))
-                    .copied()
-                    .unwrap_or(0.0)
-                    > band_m
-            })
+            .filter(|&(q, _, d)| d - level.get(level_cell_in_plane(q, cfg)).unwrap_or(0.0) > band_m)
             .map(|(q, m, _)| (q, m))
             .collect();
         let bins = (180.0 / cfg.angle_bin_deg).round() as usize;
@@ -290,15 +336,14 @@ impl StiffenerWebs {
     /// none were seen).
     pub fn level(&self, p: Vec3) -> f32 {
         self.level
-            .get(&level_cell(self.u, self.v, p, &self.cfg))
-            .copied()
+            .get(level_cell(self.u, self.v, p, &self.cfg))
             .unwrap_or(0.0)
     }
 
-    /// Takes the plate's level from `sums` instead (a second pass that leaves out what stands
-    /// proud of the first level: a flange at a shallow stiffener's depth).
-    pub fn set_level(&mut self, sums: LevelSums) {
-        self.level = sums.means();
+    /// Takes the plate's level from a second pass instead (one that leaves out what stands proud
+    /// of the first level: a flange at a shallow stiffener's depth).
+    pub fn set_level(&mut self, level: Level) {
+        self.level = level;
     }
 
     /// In-plane distance from `p` to the nearest web trace in its strip or the strips beside it;
@@ -564,7 +609,12 @@ mod tests {
                 samples.add(&plate(), Vec3::new(x, y + wobble, z), n, z);
             }
         }
-        let webs = samples.finish(&plate(), &StiffenerWebConfig::default(), BAND_M);
+        let webs = samples.finish(
+            &plate(),
+            &StiffenerWebConfig::default(),
+            BAND_M,
+            Level::default(),
+        );
         for y in [0.4, 1.2] {
             let e = distance(&webs, 5.0, y + 0.03).expect("a trace next to the web");
             assert!(
@@ -589,7 +639,12 @@ mod tests {
             let p = Vec3::new(i as f32 * 0.005, 0.4 + spread, 0.1);
             samples.add(&plate(), p, Vec3::Y, p.z);
         }
-        let webs = samples.finish(&plate(), &StiffenerWebConfig::default(), BAND_M);
+        let webs = samples.finish(
+            &plate(),
+            &StiffenerWebConfig::default(),
+            BAND_M,
+            Level::default(),
+        );
         for y in [0.34, 0.46] {
             let e = distance(&webs, 1.0, y).expect("a trace beside the web");
             assert!((e - 0.06).abs() < 0.003, "distance {e} at y = {y}");
@@ -605,7 +660,12 @@ mod tests {
             samples.add(&plate(), Vec3::new(t, 0.5, 0.1), Vec3::Y, 0.1);
             samples.add(&plate(), Vec3::new(0.5, t, 0.1), Vec3::X, 0.1);
         }
-        let webs = samples.finish(&plate(), &StiffenerWebConfig::default(), BAND_M);
+        let webs = samples.finish(
+            &plate(),
+            &StiffenerWebConfig::default(),
+            BAND_M,
+            Level::default(),
+        );
         assert!(distance(&webs, 1.5, 0.52).is_some_and(|e| (e - 0.02).abs() < 1e-3));
         assert!(distance(&webs, 0.47, 1.5).is_some_and(|e| (e - 0.03).abs() < 1e-3));
     }
@@ -647,7 +707,12 @@ mod tests {
 
     #[test]
     fn no_web_points_no_traces() {
-        let webs = WebSamples::default().finish(&plate(), &StiffenerWebConfig::default(), BAND_M);
+        let webs = WebSamples::default().finish(
+            &plate(),
+            &StiffenerWebConfig::default(),
+            BAND_M,
+            Level::default(),
+        );
         assert!(distance(&webs, 0.0, 0.0).is_none());
     }
 }

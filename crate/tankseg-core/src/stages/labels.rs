@@ -14,7 +14,7 @@ use crate::member::Member;
 use crate::progress::{Stage, WorkCounter};
 use crate::stages::preprocess::Preprocessed;
 use crate::stages::Context;
-use crate::stiffener_webs::{LevelSums, Mergeable, StiffenerWebs, WebSamples};
+use crate::stiffener_webs::{Level, Mergeable, StiffenerWebs, WebSamples};
 use crate::stiffeners::{self, AmongStiffeners, PlateStiffeners, Stiffener};
 use crate::tank::{Hull, StringerDeck, Surface, TankCloud, Webframe};
 use glam::Vec3;
@@ -263,7 +263,6 @@ impl Labeller {
             }
             let cos = n.dot(s.plane.normal).abs();
             if cos >= self.cos_off_band && d.abs() <= self.distance_m {
-                part.0.add_plate_point(&s.plane, p, d, cfg);
                 part.1.push(i as u32);
             }
             if d.abs() > self.stiffener_depth_m {
@@ -277,19 +276,20 @@ impl Labeller {
                 }
             }
         });
-        let traced: Vec<(usize, StiffenerWebs, LevelSums)> = samples
+        let traced: Vec<(usize, StiffenerWebs, Level)> = samples
             .into_par_iter()
             .map(|((part, own), k)| {
                 let s = &self.structures[k];
-                let webs = part.finish(&s.plane, cfg, s.band_m);
-                let mut level = LevelSums::default();
-                for &i in &own {
-                    let p = tank.points[i as usize];
-                    let d = s.plane.signed_distance(p);
-                    if d <= webs.level(p) + s.band_m {
-                        level.add(&s.plane, p, d, cfg);
-                    }
-                }
+                let own = || {
+                    own.iter().map(|&i| {
+                        let p = tank.points[i as usize];
+                        (p, s.plane.signed_distance(p))
+                    })
+                };
+                let first = Level::of(&s.plane, own(), cfg);
+                let webs = part.finish(&s.plane, cfg, s.band_m, first);
+                let at_level = |&(p, d): &(Vec3, f32)| d <= webs.level(p) + s.band_m;
+                let level = Level::of(&s.plane, own().filter(at_level), cfg);
                 (k, webs, level)
             })
             .collect();
