@@ -17,7 +17,7 @@ use crate::stages::Context;
 use crate::stiffener_webs::{Level, Mergeable, StiffenerWebs, WebSamples};
 use crate::stiffeners::{self, AmongStiffeners, PlateStiffeners, Stiffener};
 use crate::tank::{Hull, StringerDeck, Surface, TankCloud, Webframe};
-use glam::Vec3;
+use glam::{Vec3, Vec4};
 use rayon::prelude::*;
 
 #[derive(Default)]
@@ -95,6 +95,10 @@ pub fn run(
 /// built once from the segmented points, then asked point by point.
 pub struct Labeller {
     structures: Vec<Structure>,
+    /// The structures' planes four at a time, to find with a few products those near a point.
+    planes: Vec<PlaneBlock>,
+    /// Farthest from its plane a point can be to be labelled by a structure, m.
+    reach_m: f32,
     /// Every hull plate's stiffeners, plate by plate ([`HullSurface::ALL`] order), by number.
     pub stiffeners: Vec<Stiffener>,
     distance_m: f32,
@@ -187,8 +191,14 @@ impl Labeller {
                 }
             })
             .collect();
+        let planes = PlaneBlock::of(&structures);
         let mut labeller = Labeller {
             structures,
+            planes,
+            reach_m: lc
+                .distance_m
+                .max(lc.face_plate_reach_m)
+                .max(lc.stiffener_depth_m),
             stiffeners: Vec::new(),
             distance_m: lc.distance_m,
             stiffener_depth_m: lc.stiffener_depth_m,
@@ -369,6 +379,23 @@ impl Labeller {
             .map(|(_, s)| s)
     }
 
+    /// The indices of the structures whose planes lie within reach of `p`, in order: no other
+    /// can label it.
+    fn near(&self, p: Vec3) -> impl Iterator<Item = usize> + '_ {
+        let (x, y, z) = (Vec4::splat(p.x), Vec4::splat(p.y), Vec4::splat(p.z));
+        let reach = Vec4::splat(self.reach_m);
+        self.planes.iter().enumerate().flat_map(move |(b, planes)| {
+            // As Plane::signed_distance, lane by lane (the same products in the same order).
+            let d = planes.x * x + planes.y * y + planes.z * z + planes.d;
+            let mut near = d.abs().cmple(reach).bitmask();
+            std::iter::from_fn(move || {
+                let j = near.trailing_zeros();
+                near &= near.wrapping_sub(1);
+                (j < 4).then_some(4 * b + j as usize)
+            })
+        })
+    }
+
     /// The class code and instance of a point at `p` with unit normal `n` (tank frame).
     pub fn label(&self, p: Vec3, n: Vec3) -> (u8, u16) {
         let mut best: Option<(f32, &Structure)> = None;
@@ -378,7 +405,8 @@ impl Labeller {
         // The nearest member plate this point stands square to: its face plate, unless the
         // point is a stiffener on a hull plate passing through the member.
         let mut square_to: Option<(f32, &Structure)> = None;
-        for (k, s) in self.structures.iter().enumerate() {
+        for k in self.near(p) {
+            let s = &self.structures[k];
             let d = s.plane.signed_distance(p);
             let ad = d.abs();
             if s.is_hull && d > 0.0 && d <= self.stiffener_depth_m && s.footprint.contains(p) {
@@ -447,6 +475,37 @@ impl Labeller {
             (None, Some((_, f))) => (f.class.code(), f.instance),
             (None, None) => (Class::Other.code(), 0),
         }
+    }
+}
+
+/// Four structures' planes, lane by lane (NaN lanes past the last: near no point).
+struct PlaneBlock {
+    x: Vec4,
+    y: Vec4,
+    z: Vec4,
+    d: Vec4,
+}
+
+impl PlaneBlock {
+    fn of(structures: &[Structure]) -> Vec<PlaneBlock> {
+        structures
+            .chunks(4)
+            .map(|four| {
+                let lane = |f: fn(&Plane) -> f32| {
+                    let mut v = [f32::NAN; 4];
+                    for (v, s) in v.iter_mut().zip(four) {
+                        *v = f(&s.plane);
+                    }
+                    Vec4::from_array(v)
+                };
+                PlaneBlock {
+                    x: lane(|p| p.normal.x),
+                    y: lane(|p| p.normal.y),
+                    z: lane(|p| p.normal.z),
+                    d: lane(|p| p.d),
+                }
+            })
+            .collect()
     }
 }
 
