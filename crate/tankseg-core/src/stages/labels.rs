@@ -141,6 +141,7 @@ impl Labeller {
             .iter()
             .map(|m| Footprint::cells(&m.1.plane, lc.footprint_cell_m))
             .collect();
+        let planes = PlaneBlock::of(&members.iter().map(|m| m.1.plane).collect::<Vec<_>>());
         let chunks: Vec<Vec<Vec<(i32, i32)>>> = tank
             .points
             .par_chunks(1 << 16)
@@ -148,11 +149,8 @@ impl Labeller {
             .map(|(pc, nc)| {
                 let mut support = vec![Vec::new(); members.len()];
                 for (p, n) in pc.iter().zip(nc) {
-                    for (k, m) in members.iter().enumerate() {
-                        let pl = &m.1.plane;
-                        if pl.signed_distance(*p).abs() <= lc.distance_m
-                            && n.dot(pl.normal).abs() > lc.support_min_abs_cos
-                        {
+                    for k in PlaneBlock::near(&planes, *p, lc.distance_m) {
+                        if n.dot(members[k].1.plane.normal).abs() > lc.support_min_abs_cos {
                             support[k].push(to_cell[k](*p));
                         }
                     }
@@ -191,7 +189,7 @@ impl Labeller {
                 }
             })
             .collect();
-        let planes = PlaneBlock::of(&structures);
+        let planes = PlaneBlock::of(&structures.iter().map(|s| s.plane).collect::<Vec<_>>());
         let mut labeller = Labeller {
             structures,
             planes,
@@ -265,10 +263,10 @@ impl Labeller {
     fn trace_stiffener_webs(&mut self, tank: &TankCloud, cfg: &StiffenerWebConfig) {
         // With the webs' samples, each plate's own points (on its plane, normals along its own),
         // which the second pass then reads alone.
-        let samples = self.per_hull_plate(tank, |part: &mut (WebSamples, Vec<u32>), s, i, d| {
+        let reach_m = self.stiffener_depth_m.max(self.distance_m);
+        let visit = |part: &mut (WebSamples, Vec<u32>), s: &Structure, i: usize, d: f32| {
             let (p, n) = (tank.points[i], tank.normals[i]);
-            let near = d.abs() <= self.stiffener_depth_m.max(self.distance_m);
-            if !near || !s.footprint.contains(p) {
+            if !s.footprint.contains(p) {
                 return;
             }
             let cos = n.dot(s.plane.normal).abs();
@@ -285,7 +283,8 @@ impl Labeller {
                     part.0.add(&s.plane, p, n, d);
                 }
             }
-        });
+        };
+        let samples = self.per_hull_plate(tank, reach_m, visit);
         let traced: Vec<(usize, StiffenerWebs, Level)> = samples
             .into_par_iter()
             .map(|((part, own), k)| {
@@ -309,16 +308,20 @@ impl Labeller {
         }
     }
 
-    /// One parallel pass over `tank`: `visit(part, plate, i, d)` for every point i and hull plate,
-    /// `d` the point's signed distance from it; the parts merged, with each plate's index.
+    /// One parallel pass over `tank`: `visit(part, plate, i, d)` for every point i and hull plate
+    /// within `reach_m` of each other, `d` the point's signed distance from it; the parts merged,
+    /// with each plate's index.
     fn per_hull_plate<T: Mergeable>(
         &self,
         tank: &TankCloud,
+        reach_m: f32,
         visit: impl Fn(&mut T, &Structure, usize, f32) + Sync,
     ) -> Vec<(T, usize)> {
         let hull: Vec<usize> = (0..self.structures.len())
             .filter(|&k| self.structures[k].is_hull)
             .collect();
+        let planes: Vec<Plane> = hull.iter().map(|&k| self.structures[k].plane).collect();
+        let planes = PlaneBlock::of(&planes);
         const CHUNK: usize = 1 << 16;
         let parts = (0..tank.len().div_ceil(CHUNK))
             .into_par_iter()
@@ -326,9 +329,9 @@ impl Labeller {
                 let mut parts = vec![T::default(); hull.len()];
                 for i in c * CHUNK..((c + 1) * CHUNK).min(tank.len()) {
                     let p = tank.points[i];
-                    for (part, &k) in parts.iter_mut().zip(&hull) {
-                        let s = &self.structures[k];
-                        visit(part, s, i, s.plane.signed_distance(p));
+                    for h in PlaneBlock::near(&planes, p, reach_m) {
+                        let s = &self.structures[hull[h]];
+                        visit(&mut parts[h], s, i, s.plane.signed_distance(p));
                     }
                 }
                 parts
@@ -382,18 +385,7 @@ impl Labeller {
     /// The indices of the structures whose planes lie within reach of `p`, in order: no other
     /// can label it.
     fn near(&self, p: Vec3) -> impl Iterator<Item = usize> + '_ {
-        let (x, y, z) = (Vec4::splat(p.x), Vec4::splat(p.y), Vec4::splat(p.z));
-        let reach = Vec4::splat(self.reach_m);
-        self.planes.iter().enumerate().flat_map(move |(b, planes)| {
-            // As Plane::signed_distance, lane by lane (the same products in the same order).
-            let d = planes.x * x + planes.y * y + planes.z * z + planes.d;
-            let mut near = d.abs().cmple(reach).bitmask();
-            std::iter::from_fn(move || {
-                let j = near.trailing_zeros();
-                near &= near.wrapping_sub(1);
-                (j < 4).then_some(4 * b + j as usize)
-            })
-        })
+        PlaneBlock::near(&self.planes, p, self.reach_m)
     }
 
     /// The class code and instance of a point at `p` with unit normal `n` (tank frame).
@@ -487,14 +479,14 @@ struct PlaneBlock {
 }
 
 impl PlaneBlock {
-    fn of(structures: &[Structure]) -> Vec<PlaneBlock> {
-        structures
+    fn of(planes: &[Plane]) -> Vec<PlaneBlock> {
+        planes
             .chunks(4)
             .map(|four| {
                 let lane = |f: fn(&Plane) -> f32| {
                     let mut v = [f32::NAN; 4];
-                    for (v, s) in v.iter_mut().zip(four) {
-                        *v = f(&s.plane);
+                    for (v, plane) in v.iter_mut().zip(four) {
+                        *v = f(plane);
                     }
                     Vec4::from_array(v)
                 };
@@ -506,6 +498,22 @@ impl PlaneBlock {
                 }
             })
             .collect()
+    }
+
+    /// The indices of the planes in `blocks` within `reach_m` of `p`, in order.
+    fn near(blocks: &[PlaneBlock], p: Vec3, reach_m: f32) -> impl Iterator<Item = usize> + '_ {
+        let (x, y, z) = (Vec4::splat(p.x), Vec4::splat(p.y), Vec4::splat(p.z));
+        let reach = Vec4::splat(reach_m);
+        blocks.iter().enumerate().flat_map(move |(b, planes)| {
+            // As Plane::signed_distance, lane by lane (the same products in the same order).
+            let d = planes.x * x + planes.y * y + planes.z * z + planes.d;
+            let mut near = d.abs().cmple(reach).bitmask();
+            std::iter::from_fn(move || {
+                let j = near.trailing_zeros();
+                near &= near.wrapping_sub(1);
+                (j < 4).then_some(4 * b + j as usize)
+            })
+        })
     }
 }
 
