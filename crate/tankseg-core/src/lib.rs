@@ -25,6 +25,7 @@ pub mod pipeline;
 pub mod progress;
 pub mod ransac;
 pub mod report;
+pub mod scatter;
 pub mod stages;
 pub mod stiffener_webs;
 pub mod stiffeners;

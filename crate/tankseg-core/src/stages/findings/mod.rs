@@ -23,6 +23,7 @@ use crate::error::{Result, TanksegError};
 use crate::geometry::Plane;
 use crate::member::{Member, MemberIndex};
 use crate::progress::{Stage, WorkCounter};
+use crate::scatter::scatter_u32;
 use crate::stages::labels::{Found, Labeller};
 use crate::stages::preprocess::Preprocessed;
 use crate::stages::Context;
@@ -152,10 +153,15 @@ pub fn run(
     let hull: Vec<(HullSurface, Plane)> = found.hull.found().map(|(h, s)| (h, s.plane)).collect();
 
     let counter = WorkCounter::new(ctx.progress_sink(), Stage::Findings, plates.len());
-    let results: Vec<Option<plate::PlateFindings>> = plates
+    // Each plate's findings, and the centre of its points.
+    let results: Vec<Option<(plate::PlateFindings, Vec3)>> = plates
         .par_iter()
         .map(|(_, p)| {
-            let out = (!p.points.is_empty()).then(|| plate::analyse(p, &tank.points, cfg));
+            let out = (!p.points.is_empty()).then(|| {
+                let sum: Vec3 = p.points.iter().map(|&i| tank.points[i as usize]).sum();
+                let centre = sum / p.points.len() as f32;
+                (plate::analyse(p, &tank.points, cfg), centre)
+            });
             counter.add(1);
             out
         })
@@ -164,8 +170,16 @@ pub fn run(
         return Err(TanksegError::Cancelled);
     }
 
+    // Each plate's deviations at its points' input positions (plates share no point).
+    let writes = (plates.par_iter().zip(&results))
+        .filter_map(|((_, p), r)| Some((p, &r.as_ref()?.0)))
+        .flat_map_iter(|(p, r)| {
+            (p.points.iter().zip(&r.deviation))
+                .map(|(&i, &dev)| (pre.used[i as usize], dev.to_bits()))
+        });
+    let deviation = scatter_u32(n_input, f32::NAN.to_bits(), writes);
     let mut findings = Findings {
-        deviation: vec![f32::NAN; n_input],
+        deviation: deviation.into_par_iter().map(f32::from_bits).collect(),
         close_up_shares: (cfg.close_up_seen_share, cfg.close_up_not_seen_share),
         ..Default::default()
     };
@@ -173,14 +187,8 @@ pub fn run(
     let mut too_noisy: Vec<(Member, String)> = Vec::new();
     let mut cut_off: Vec<(Member, String)> = Vec::new();
     for ((member, p), r) in plates.iter().zip(&results) {
-        let Some(r) = r else { continue };
-        let sum: Vec3 = p.points.iter().map(|&i| tank.points[i as usize]).sum();
-        findings
-            .centres
-            .push((*member, sum / p.points.len().max(1) as f32));
-        for (&i, &dev) in p.points.iter().zip(&r.deviation) {
-            findings.deviation[pre.used[i as usize] as usize] = dev;
-        }
+        let Some((r, centre)) = r else { continue };
+        findings.centres.push((*member, *centre));
         let limit_m = cfg.limits.of(member.class);
         findings.deformations.extend(r.regions.iter().map(|g| {
             let u = g.depth_uncertainty_m;
