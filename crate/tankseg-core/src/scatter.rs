@@ -1,6 +1,7 @@
 //! Values written to their own positions of a new array from all threads at once: how per-point
 //! results in the tank cloud's order go back to the input's order (tank point i is input point
-//! `used[i]`, a scatter over all memory that one thread alone takes ~50 ms for 10 M points).
+//! `used[i]`, a scatter over all memory: one thread alone took ~80 ms for the deviations of 10 M
+//! points).
 
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU32, Ordering};
@@ -17,7 +18,8 @@ pub fn scatter_u32(
         .map(|_| AtomicU32::new(fill))
         .collect();
     writes.for_each(|(at, v)| out[at as usize].store(v, Ordering::Relaxed));
-    out.into_par_iter().map(AtomicU32::into_inner).collect()
+    // In place (same size and alignment): no second array of n words.
+    out.into_iter().map(AtomicU32::into_inner).collect()
 }
 
 #[cfg(test)]

@@ -12,7 +12,6 @@ use crate::footprint::Footprint;
 use crate::geometry::Plane;
 use crate::member::Member;
 use crate::progress::{Stage, WorkCounter};
-use crate::scatter::scatter_u32;
 use crate::stages::preprocess::Preprocessed;
 use crate::stages::Context;
 use crate::stiffener_webs::{Level, Mergeable, StiffenerWebs, WebSamples};
@@ -79,15 +78,12 @@ pub fn run(
     if counter.cancelled() {
         return Err(TanksegError::Cancelled);
     }
-    // (code, instance) as one word: code in the low byte.
-    let noise = Class::Noise.code() as u32;
-    let writes =
-        (pre.used.par_iter().zip(&per_point)).map(|(&u, &(l, k))| (u, l as u32 | (k as u32) << 8));
-    let words = scatter_u32(n_input, noise, writes);
-    let (mut label, mut instance): (Vec<u8>, Vec<u16>) = words
-        .par_iter()
-        .map(|&w| (w as u8, (w >> 8) as u16))
-        .unzip();
+    let mut label = vec![Class::Noise.code(); n_input];
+    let mut instance = vec![0u16; n_input];
+    for (&u, &(l, k)) in pre.used.iter().zip(&per_point) {
+        label[u as usize] = l;
+        instance[u as usize] = k;
+    }
     for &(copy, of) in &pre.copies {
         label[copy as usize] = label[of as usize];
         instance[copy as usize] = instance[of as usize];

@@ -179,7 +179,7 @@ pub fn run(
         });
     let deviation = scatter_u32(n_input, f32::NAN.to_bits(), writes);
     let mut findings = Findings {
-        deviation: deviation.into_par_iter().map(f32::from_bits).collect(),
+        deviation: deviation.into_iter().map(f32::from_bits).collect(),
         close_up_shares: (cfg.close_up_seen_share, cfg.close_up_not_seen_share),
         ..Default::default()
     };
