@@ -31,7 +31,7 @@ struct Direction {
     across: Vec2,
     /// Mean offset (along `across`) of the web points in each strip, keyed by (across, along)
     /// index, and their number.
-    traces: HashMap<(i32, i32), (f32, u32)>,
+    traces: CellMap<(f32, u32)>,
 }
 
 /// Web points of one plate (on a stiffener, above the plate's band, normal square to the plate), in
@@ -44,28 +44,9 @@ pub struct WebSamples {
 }
 
 /// A plate's own level: the mean distance of its points from its plane, by cell of
-/// `level_cell_m`. A dense array over the cells' bounds (read for every point near the plate), or
-/// a map where the bounds are far larger than the cells in them (coplanar points kilometres apart).
-#[derive(Clone, Debug)]
-pub enum Level {
-    Dense {
-        min: (i32, i32),
-        width: i32,
-        height: i32,
-        /// NaN where no point was seen.
-        mean: Vec<f32>,
-    },
-    Sparse(HashMap<(i32, i32), f32>),
-}
-
-/// Most cells a level's dense array spans (16 MB): a plate of 400 m × 400 m at 0.2 m.
-const MAX_DENSE_LEVEL_CELLS: i64 = 1 << 22;
-
-impl Default for Level {
-    fn default() -> Level {
-        Level::Sparse(HashMap::default())
-    }
-}
+/// `level_cell_m`.
+#[derive(Clone, Debug, Default)]
+pub struct Level(CellMap<f32>);
 
 impl Level {
     /// The level of plate points at `p`, `d` from `plane`, summed in the order given (so the
@@ -76,56 +57,116 @@ impl Level {
         cfg: &StiffenerWebConfig,
     ) -> Level {
         let (u, v) = Footprint::axes(plane);
-        let cells: Vec<((i32, i32), f32)> =
-            points.map(|(p, d)| (level_cell(u, v, p, cfg), d)).collect();
+        let cells: Vec<((i32, i32), (f32, u32))> = points
+            .map(|(p, d)| (level_cell(u, v, p, cfg), (d, 1)))
+            .collect();
+        let sums = CellMap::of(&cells, |a, b| (a.0 + b.0, a.1 + b.1));
+        Level(sums.map(|(sum, n)| sum / n as f32))
+    }
+}
+
+/// Values by 2-D cell: a dense array over the cells' bounds (read for every point near a plate),
+/// or a map where the bounds are far larger than the cells in them (coplanar points kilometres
+/// apart).
+#[derive(Clone, Debug)]
+enum CellMap<V> {
+    Dense {
+        min: (i32, i32),
+        width: i32,
+        height: i32,
+        values: Vec<Option<V>>,
+    },
+    Sparse(HashMap<(i32, i32), V>),
+}
+
+/// Most cells a [`CellMap`]'s dense array spans: a plate of 400 m × 400 m at 0.2 m.
+const MAX_DENSE_CELLS: i64 = 1 << 22;
+
+impl<V> Default for CellMap<V> {
+    fn default() -> CellMap<V> {
+        CellMap::Sparse(HashMap::default())
+    }
+}
+
+impl<V: Copy> CellMap<V> {
+    /// The values of `entries`, those of one cell merged in the order given.
+    fn of(entries: &[((i32, i32), V)], merge: impl Fn(V, V) -> V) -> CellMap<V> {
         let (mut lo, mut hi) = ((i32::MAX, i32::MAX), (i32::MIN, i32::MIN));
-        for &(c, _) in &cells {
+        for &(c, _) in entries {
             lo = (lo.0.min(c.0), lo.1.min(c.1));
             hi = (hi.0.max(c.0), hi.1.max(c.1));
         }
         let size = (hi.0 as i64 - lo.0 as i64 + 1, hi.1 as i64 - lo.1 as i64 + 1);
-        if cells.is_empty() || size.0 * size.1 > MAX_DENSE_LEVEL_CELLS {
-            let mut sums: HashMap<(i32, i32), (f32, u32)> = HashMap::default();
-            for (c, d) in cells {
-                let s = sums.entry(c).or_default();
-                *s = (s.0 + d, s.1 + 1);
+        if entries.is_empty() || size.0 * size.1 > MAX_DENSE_CELLS {
+            let mut map: HashMap<(i32, i32), V> = HashMap::default();
+            for &(c, v) in entries {
+                map.entry(c).and_modify(|m| *m = merge(*m, v)).or_insert(v);
             }
-            let means = sums.into_iter().map(|(c, (sum, n))| (c, sum / n as f32));
-            return Level::Sparse(means.collect());
+            return CellMap::Sparse(map);
         }
         let (width, height) = (size.0 as i32, size.1 as i32);
-        let mut sums = vec![(0f32, 0u32); (width * height) as usize];
-        for (c, d) in cells {
-            let s = &mut sums[((c.1 - lo.1) * width + (c.0 - lo.0)) as usize];
-            *s = (s.0 + d, s.1 + 1);
+        let mut values: Vec<Option<V>> = vec![None; (width * height) as usize];
+        for &(c, v) in entries {
+            let slot = &mut values[((c.1 - lo.1) * width + (c.0 - lo.0)) as usize];
+            *slot = Some(slot.map_or(v, |m| merge(m, v)));
         }
-        let mean = sums.into_iter().map(|(sum, n)| sum / n as f32).collect();
-        Level::Dense {
+        CellMap::Dense {
             min: lo,
             width,
             height,
-            mean,
+            values,
         }
     }
 
-    fn get(&self, c: (i32, i32)) -> Option<f32> {
+    fn get(&self, c: (i32, i32)) -> Option<V> {
         match self {
-            Level::Dense {
+            CellMap::Dense {
                 min,
                 width,
                 height,
-                mean,
+                values,
             } => {
                 let (x, y) = (c.0 as i64 - min.0 as i64, c.1 as i64 - min.1 as i64);
                 let inside = x >= 0 && y >= 0 && x < *width as i64 && y < *height as i64;
-                let m = if inside {
-                    mean[(y * *width as i64 + x) as usize]
+                if inside {
+                    values[(y * *width as i64 + x) as usize]
                 } else {
-                    f32::NAN
-                };
-                (!m.is_nan()).then_some(m)
+                    None
+                }
             }
-            Level::Sparse(means) => means.get(&c).copied(),
+            CellMap::Sparse(map) => map.get(&c).copied(),
+        }
+    }
+
+    fn map<W>(self, f: impl Fn(V) -> W) -> CellMap<W> {
+        match self {
+            CellMap::Dense {
+                min,
+                width,
+                height,
+                values,
+            } => CellMap::Dense {
+                min,
+                width,
+                height,
+                values: values.into_iter().map(|v| v.map(&f)).collect(),
+            },
+            CellMap::Sparse(map) => {
+                CellMap::Sparse(map.into_iter().map(|(c, v)| (c, f(v))).collect())
+            }
+        }
+    }
+
+    /// Every cell holding a value, with it (in no particular order).
+    fn iter(&self) -> Box<dyn Iterator<Item = ((i32, i32), V)> + '_> {
+        match self {
+            CellMap::Dense {
+                min, width, values, ..
+            } => Box::new(values.iter().enumerate().filter_map(move |(k, v)| {
+                let (x, y) = (k as i32 % width, k as i32 / width);
+                v.map(|v| ((min.0 + x, min.1 + y), v))
+            })),
+            CellMap::Sparse(map) => Box::new(map.iter().map(|(&c, &v)| (c, v))),
         }
     }
 }
@@ -177,15 +218,20 @@ impl WebSamples {
         level: Level,
     ) -> StiffenerWebs {
         let points: Vec<(Vec2, Vec2)> = (self.points.into_iter())
-            .filter(|&(q, _, d)| d - level.get(level_cell_in_plane(q, cfg)).unwrap_or(0.0) > band_m)
+            .filter(|&(q, _, d)| {
+                d - level.0.get(level_cell_in_plane(q, cfg)).unwrap_or(0.0) > band_m
+            })
             .map(|(q, m, _)| (q, m))
             .collect();
         let bins = (180.0 / cfg.angle_bin_deg).round() as usize;
-        let angle_deg = |m: Vec2| m.y.atan2(m.x).to_degrees().rem_euclid(180.0);
+        // Each point's in-plane normal's angle, once (read again for each direction found).
+        let angles: Vec<f32> = (points.iter())
+            .map(|&(_, m)| m.y.atan2(m.x).to_degrees().rem_euclid(180.0))
+            .collect();
         let bin_of = |a: f32| ((a / cfg.angle_bin_deg) as usize).min(bins - 1);
         let mut histogram = vec![0f32; bins];
-        for &(_, m) in &points {
-            histogram[bin_of(angle_deg(m))] += m.length_squared();
+        for (&(_, m), &a) in points.iter().zip(&angles) {
+            histogram[bin_of(a)] += m.length_squared();
         }
         // Each bin with its neighbours, as the angle of a direction falls across bin edges.
         let smoothed: Vec<f32> = (0..bins)
@@ -215,8 +261,7 @@ impl WebSamples {
             .map(|b| {
                 // The weighted mean angle of the peak's three bins (doubled, as angles mod 180°).
                 let mut sum = Vec2::ZERO;
-                for &(_, m) in &points {
-                    let a = angle_deg(m);
+                for (&(_, m), &a) in points.iter().zip(&angles) {
                     let gap = (a - (b as f32 + 0.5) * cfg.angle_bin_deg).abs();
                     if gap.min(180.0 - gap) <= 1.5 * cfg.angle_bin_deg {
                         let doubled = (2.0 * a).to_radians();
@@ -253,7 +298,11 @@ impl WebSamples {
                             .or_insert((offset, n));
                     }
                 }
-                Direction { across, traces }
+                let traces: Vec<_> = traces.into_iter().collect();
+                Direction {
+                    across,
+                    traces: CellMap::of(&traces, |kept, _| kept),
+                }
             })
             .collect();
         let (u, v) = Footprint::axes(plane);
@@ -335,7 +384,7 @@ impl StiffenerWebs {
     /// The plate's own level around `p`: its points' mean distance from the plane there (0 where
     /// none were seen).
     pub fn level(&self, p: Vec3) -> f32 {
-        self.level
+        (self.level.0)
             .get(level_cell(self.u, self.v, p, &self.cfg))
             .unwrap_or(0.0)
     }
@@ -358,7 +407,7 @@ impl StiffenerWebs {
                 floor_i32(q.dot(d.across.perp()) / cfg.strip_length_m),
             );
             for da in -1..=1 {
-                if let Some((offset, _)) = d.traces.get(&(ia + da, il)) {
+                if let Some((offset, _)) = d.traces.get((ia + da, il)) {
                     let e = (a - offset).abs();
                     nearest = Some(nearest.map_or(e, |n| n.min(e)));
                 }
@@ -415,7 +464,7 @@ impl StiffenerWebs {
         let cfg = &self.cfg;
         let main = &self.directions[d];
         let mut traces: Vec<Trace> = (main.traces.iter())
-            .map(|(&(_, along), &(offset, points))| Trace {
+            .map(|((_, along), (offset, points))| Trace {
                 offset,
                 points,
                 along: (along as f32 + 0.5) * cfg.strip_length_m,
