@@ -86,7 +86,9 @@ impl Footprint {
         }
         // One cell of margin for the dilation; i64, as the bounds may span all of i32.
         let size = (hi.0 as i64 - lo.0 as i64 + 3, hi.1 as i64 - lo.1 as i64 + 3);
-        if size.0 * size.1 > MAX_DENSE_CELLS {
+        // The bitmap's margin must not run past i32's ends either (cells of points a world away).
+        let at_end = [lo.0, lo.1].contains(&i32::MIN) || [hi.0, hi.1].contains(&i32::MAX);
+        if at_end || size.0.saturating_mul(size.1) > MAX_DENSE_CELLS {
             return footprint(Cells::Sparse(grow_sparse(seeds, support())));
         }
         let min = (lo.0 - 1, lo.1 - 1);
@@ -187,6 +189,24 @@ fn grow_sparse(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn seeds_a_world_apart_neither_overflow_nor_merge() {
+        let plane = Plane::from_point_normal(Vec3::ZERO, Vec3::Z);
+        let seeds = [
+            Vec3::new(-1e30, -1e30, 0.0),
+            Vec3::new(1e30, 1e30, 0.0),
+            Vec3::ZERO,
+        ];
+        let f = Footprint::grow(&plane, 0.5, &seeds, &seeds);
+        for p in seeds {
+            assert!(f.contains(p), "{p}");
+        }
+        assert!(!f.contains(Vec3::new(10.0, 10.0, 0.0)));
+        let edge = [Vec3::new(1e30, 0.0, 0.0), Vec3::new(1e30, 0.5, 0.0)];
+        let f = Footprint::grow(&plane, 0.5, &edge, &edge);
+        assert!(edge.iter().all(|&p| f.contains(p)));
+    }
 
     #[test]
     fn grows_from_seeds_only_into_connected_support() {

@@ -97,7 +97,8 @@ impl<V: Copy> CellMap<V> {
             hi = (hi.0.max(c.0), hi.1.max(c.1));
         }
         let size = (hi.0 as i64 - lo.0 as i64 + 1, hi.1 as i64 - lo.1 as i64 + 1);
-        if entries.is_empty() || size.0 * size.1 > MAX_DENSE_CELLS {
+        // Saturating: cells of points a world away span all of i32 on both axes.
+        if entries.is_empty() || size.0.saturating_mul(size.1) > MAX_DENSE_CELLS {
             let mut map: HashMap<(i32, i32), V> = HashMap::default();
             for &(c, v) in entries {
                 map.entry(c).and_modify(|m| *m = merge(*m, v)).or_insert(v);
@@ -752,6 +753,31 @@ mod tests {
         .collect();
         without_intruders(&mut lines, 0.25, 0.3);
         assert_eq!(lines.len(), 5);
+    }
+
+    #[test]
+    fn cells_at_the_ends_of_i32_are_kept_apart() {
+        let far = [
+            ((i32::MIN, i32::MIN), 1.0),
+            ((i32::MAX, i32::MAX), 2.0),
+            ((0, 0), 3.0),
+        ];
+        let map = CellMap::of(&far, |a: f32, b| a + b);
+        for &(c, v) in &far {
+            assert_eq!(map.get(c), Some(v));
+        }
+        assert_eq!(map.get((1, 0)), None);
+        let edge = [
+            ((i32::MAX, 7), 1.0),
+            ((i32::MAX - 1, 7), 2.0),
+            ((i32::MAX, 7), 3.0),
+        ];
+        let map = CellMap::of(&edge, |a: f32, b| a + b);
+        assert_eq!(map.get((i32::MAX, 7)), Some(4.0));
+        assert_eq!(map.get((i32::MIN, 7)), None);
+        let mut cells: Vec<_> = map.iter().collect();
+        cells.sort_by_key(|c| c.0);
+        assert_eq!(cells, vec![((i32::MAX - 1, 7), 2.0), ((i32::MAX, 7), 4.0)]);
     }
 
     #[test]
