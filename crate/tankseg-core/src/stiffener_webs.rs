@@ -70,10 +70,10 @@ impl Level {
 /// apart).
 #[derive(Clone, Debug)]
 enum CellMap<V> {
+    /// Rows of `width` cells from cell `min`.
     Dense {
         min: (i32, i32),
         width: i32,
-        height: i32,
         values: Vec<Option<V>>,
     },
     Sparse(HashMap<(i32, i32), V>),
@@ -114,23 +114,18 @@ impl<V: Copy> CellMap<V> {
         CellMap::Dense {
             min: lo,
             width,
-            height,
             values,
         }
     }
 
     fn get(&self, c: (i32, i32)) -> Option<V> {
         match self {
-            CellMap::Dense {
-                min,
-                width,
-                height,
-                values,
-            } => {
+            CellMap::Dense { min, width, values } => {
                 let (x, y) = (c.0 as i64 - min.0 as i64, c.1 as i64 - min.1 as i64);
-                let inside = x >= 0 && y >= 0 && x < *width as i64 && y < *height as i64;
+                let (width, height) = (*width as i64, values.len() as i64 / *width as i64);
+                let inside = x >= 0 && y >= 0 && x < width && y < height;
                 if inside {
-                    values[(y * *width as i64 + x) as usize]
+                    values[(y * width + x) as usize]
                 } else {
                     None
                 }
@@ -141,15 +136,9 @@ impl<V: Copy> CellMap<V> {
 
     fn map<W>(self, f: impl Fn(V) -> W) -> CellMap<W> {
         match self {
-            CellMap::Dense {
+            CellMap::Dense { min, width, values } => CellMap::Dense {
                 min,
                 width,
-                height,
-                values,
-            } => CellMap::Dense {
-                min,
-                width,
-                height,
                 values: values.into_iter().map(|v| v.map(&f)).collect(),
             },
             CellMap::Sparse(map) => {
@@ -161,12 +150,12 @@ impl<V: Copy> CellMap<V> {
     /// Every cell holding a value, with it (in no particular order).
     fn iter(&self) -> Box<dyn Iterator<Item = ((i32, i32), V)> + '_> {
         match self {
-            CellMap::Dense {
-                min, width, values, ..
-            } => Box::new(values.iter().enumerate().filter_map(move |(k, v)| {
-                let (x, y) = (k as i32 % width, k as i32 / width);
-                v.map(|v| ((min.0 + x, min.1 + y), v))
-            })),
+            CellMap::Dense { min, width, values } => {
+                Box::new(values.iter().enumerate().filter_map(move |(k, v)| {
+                    let (x, y) = (k as i32 % width, k as i32 / width);
+                    v.map(|v| ((min.0 + x, min.1 + y), v))
+                }))
+            }
             CellMap::Sparse(map) => Box::new(map.iter().map(|(&c, &v)| (c, v))),
         }
     }
