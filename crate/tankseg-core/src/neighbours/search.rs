@@ -54,9 +54,8 @@ pub struct Scratch {
     x: Vec<f32>,
     y: Vec<f32>,
     z: Vec<f32>,
-    /// Squared distance and distance of each candidate to the current point.
+    /// Squared distance of each candidate to the current point.
     d2: Vec<f32>,
-    dist: Vec<f32>,
     /// Candidates near the k-th distance, to be ordered, packed as `squared distance bits << 32 |
     /// candidate`: non-negative floats order like their bits, so one integer compare orders them
     /// (ties by index).
@@ -77,7 +76,6 @@ impl Scratch {
             y: &self.y,
             z: &self.z,
             d2: &self.d2,
-            dist: &self.dist,
         }
     }
 }
@@ -244,14 +242,12 @@ fn answer(
     let k = query.k;
     let n = s.x.len();
     s.d2.resize(n, 0.0);
-    s.dist.resize(n, 0.0);
     let r2 = radius * radius;
     let mut within = 0u32;
     let columns = s.x[..n].iter().zip(&s.y[..n]).zip(&s.z[..n]);
-    for ((d2, dist), ((&x, &y), &z)) in s.d2[..n].iter_mut().zip(&mut s.dist[..n]).zip(columns) {
+    for (d2, ((&x, &y), &z)) in s.d2[..n].iter_mut().zip(columns) {
         let (dx, dy, dz) = (x - p.x, y - p.y, z - p.z);
         *d2 = dx * dx + dy * dy + dz * dz;
-        *dist = d2.sqrt();
         within += (*d2 <= r2) as u32;
     }
     // Never its own neighbour.

@@ -5,14 +5,14 @@
 use glam::{Vec3, Vec4};
 
 /// A cell's candidates as columns: coordinates (relative to the cell's centre) and, for the
-/// current point, each one's squared distance and distance.
+/// current point, each one's squared distance (the distances themselves are taken only in the
+/// sums, where the square roots overlap the products).
 #[derive(Clone, Copy)]
 pub struct Columns<'a> {
     pub x: &'a [f32],
     pub y: &'a [f32],
     pub z: &'a [f32],
     pub d2: &'a [f32],
-    pub dist: &'a [f32],
 }
 
 /// Sums over the taken neighbours: distances, coordinates and their products
@@ -34,14 +34,15 @@ impl Sums {
         fn fours(v: &[f32], whole: usize) -> impl Iterator<Item = Vec4> + '_ {
             v[..whole].chunks_exact(4).map(Vec4::from_slice)
         }
-        let columns = fours(cols.d2, whole).zip(fours(cols.dist, whole)).zip(
+        let columns = fours(cols.d2, whole).zip(
             fours(cols.x, whole)
                 .zip(fours(cols.y, whole))
                 .zip(fours(cols.z, whole)),
         );
-        for ((d2, dist), ((x, y), z)) in columns {
+        for (d2, ((x, y), z)) in columns {
             let inside = d2.cmple(t4);
             let taken = |v: Vec4| Vec4::select(inside, v, Vec4::ZERO);
+            let dist = Vec4::from_array(d2.to_array().map(f32::sqrt));
             acc.add(taken(dist), [taken(x), taken(y), taken(z)], [x, y, z]);
         }
         for j in whole..n {
@@ -74,7 +75,7 @@ impl Sums {
     pub fn add_one(&mut self, cols: Columns, j: usize) {
         let one = |v: f32| Vec4::new(v, 0.0, 0.0, 0.0);
         let q = [one(cols.x[j]), one(cols.y[j]), one(cols.z[j])];
-        self.add(one(cols.dist[j]), q, q);
+        self.add(one(cols.d2[j].sqrt()), q, q);
     }
 
     /// (sum of distances, sum of coordinates, sums of products).
