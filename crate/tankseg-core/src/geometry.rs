@@ -199,6 +199,7 @@ pub fn smallest_eigenvector(cov: [f32; 6]) -> Option<(Vec3, f32)> {
 /// [`smallest_eigenvector`] of `N` covariances at once, with the same result for each: their
 /// Newton iterations interleaved, so that one's divisions run while another's wait (each alone is
 /// a chain of dependent divisions, most of the solver's time).
+#[inline(always)]
 pub fn smallest_eigenvectors<const N: usize>(covs: [[f32; 6]; N]) -> [Option<(Vec3, f32)>; N] {
     let cubics = covs.map(Cubic::of);
     let mut lambda = [0f64; N];
@@ -233,6 +234,7 @@ struct Cubic {
 
 impl Cubic {
     /// `None` for a zero or isotropic covariance (no preferred direction).
+    #[inline(always)]
     fn of(cov: [f32; 6]) -> Option<Cubic> {
         let a = cov.map(|v| v as f64);
         let scale = a.iter().fold(0f64, |m, v| m.max(v.abs()));
@@ -264,7 +266,7 @@ impl Cubic {
     /// root, where the cubic rises and is concave: every step lands short of the root, never
     /// past it. On a planar neighbourhood the smallest root is far below the others and a few
     /// steps suffice; no trigonometry.
-    #[inline]
+    #[inline(always)]
     fn newton_step(&self, lambda: &mut f64) -> bool {
         let (c2, c1, c0, l) = (self.c2, self.c1, self.c0, *lambda);
         let value = ((l - c2) * l + c1) * l - c0;
@@ -279,6 +281,7 @@ impl Cubic {
 
     /// The eigenvector of eigenvalue `lambda`: the largest cross product of two rows of
     /// (A − λI); and the surface variation.
+    #[inline(always)]
     fn eigenvector(&self, lambda: f64) -> Option<(Vec3, f32)> {
         let [a00, a01, a02, a11, a12, a22] = self.a;
         let r0 = DVec3::new(a00 - lambda, a01, a02);

@@ -138,6 +138,16 @@ pub fn neighbour_stats(
     query: &Query,
     progress: &dyn Progress,
 ) -> Option<NeighbourStats> {
+    stats_of(points, query, progress, wide_vectors())
+}
+
+/// [`neighbour_stats`], searching with the wide build where `wide` (see [`search_chunk`]).
+fn stats_of(
+    points: &[Vec3],
+    query: &Query,
+    progress: &dyn Progress,
+    wide: bool,
+) -> Option<NeighbourStats> {
     let dense = DENSE_CELL * (query.k + 1);
     let mut binned = Grid::sort(points, query.k, query.reach_m, dense);
     let copies = coincident(points, &binned, query);
@@ -201,16 +211,9 @@ pub fn neighbour_stats(
         if counter.cancelled() {
             return;
         }
-        let mut scratch = Scratch::default();
-        let end = out.first + out.mean.len();
-        let mut i = out.first;
-        while i < end {
-            let c = cell_at(i);
-            let to = grid.cell_points(c).end;
-            search_cell(&grid, &sorted, c, i..to, query, &mut scratch, &mut out);
-            i = to;
-        }
-        counter.add(out.mean.len());
+        let len = out.mean.len();
+        search_chunk(&grid, &sorted, query, &mut out, wide);
+        counter.add(len);
     });
     if counter.cancelled() {
         return None;
@@ -224,6 +227,49 @@ pub fn neighbour_stats(
         on_surface,
         copies,
     })
+}
+
+/// Whether this processor runs [`search_chunk`]'s wide build (x86-64 with AVX2).
+fn wide_vectors() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    return std::is_x86_feature_detected!("avx2");
+    #[cfg(not(target_arch = "x86_64"))]
+    false
+}
+
+/// Searches the cells of one chunk (`out`'s grid positions, whole cells). The search is compiled
+/// twice on x86-64, as the baseline (SSE2) and with AVX2, which `wide` takes: the plain loops over
+/// a cell's candidates (distances, counts) then run eight wide. The answers are the same bit for
+/// bit: each candidate's distance and each count is the same whatever the width, and the sums
+/// stay four wide in the same order, as in the page (SIMD128).
+fn search_chunk(grid: &Grid, sorted: &Points, query: &Query, out: &mut Out, wide: bool) {
+    #[inline(always)]
+    fn cells(grid: &Grid, sorted: &Points, query: &Query, out: &mut Out) {
+        let mut scratch = Scratch::default();
+        let end = out.first + out.mean.len();
+        let mut i = out.first;
+        while i < end {
+            let c = grid.coords(sorted.at(i)).expect("inside");
+            let to = grid.cell_points(c).end;
+            search_cell(grid, sorted, c, i..to, query, &mut scratch, out);
+            i = to;
+        }
+    }
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn cells_avx2(grid: &Grid, sorted: &Points, query: &Query, out: &mut Out) {
+        cells(grid, sorted, query, out)
+    }
+    #[cfg(target_arch = "x86_64")]
+    if wide {
+        // SAFETY: `wide` is true only where the processor has AVX2 (`wide_vectors`).
+        #[allow(unsafe_code)]
+        unsafe {
+            return cells_avx2(grid, sorted, query, out);
+        }
+    }
+    let _ = wide;
+    cells(grid, sorted, query, out)
 }
 
 /// Cells holding more points than this many times k + 1 are looked through for coincident
@@ -348,6 +394,43 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn the_wide_build_answers_as_the_baseline_bit_for_bit() {
+        if !wide_vectors() {
+            eprintln!("no AVX2 here: one build only");
+            return;
+        }
+        // Two noisy plates at a corner, with strays and duplicates: every case of the search.
+        let mut rnd = uniform(31);
+        let mut pts = Vec::new();
+        for i in 0..20_000 {
+            let (u, v, w) = (rnd() * 3.0, rnd() * 3.0, (rnd() - 0.5) * 0.01);
+            pts.push(if i % 2 == 0 {
+                Vec3::new(u, v, w)
+            } else {
+                Vec3::new(u, w, v)
+            });
+            if i % 50 == 0 {
+                pts.push(*pts.last().unwrap());
+            }
+        }
+        pts.extend((0..30).map(|_| Vec3::new(rnd() * 3.0, rnd() * 3.0, 0.5 + rnd())));
+        let [narrow, wide] = [false, true].map(|w| stats_of(&pts, &query(50), &Silent, w).unwrap());
+        assert_eq!(narrow.order, wide.order);
+        let bits = |s: &NeighbourStats| -> Vec<u32> {
+            (s.mean_distance.iter().map(|d| d.to_bits()))
+                .chain(
+                    s.normals
+                        .iter()
+                        .flat_map(|n| n.to_array().map(f32::to_bits)),
+                )
+                .collect()
+        };
+        assert_eq!(bits(&narrow), bits(&wide));
+        assert!(narrow.normals.iter().filter(|n| n.is_finite()).count() > 19_000);
+        assert_eq!(narrow.on_surface, wide.on_surface);
     }
 
     #[test]

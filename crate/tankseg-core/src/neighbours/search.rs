@@ -85,7 +85,9 @@ impl Scratch {
 /// The cell's candidates are the points within the search radius R of the box around the cell's
 /// points: for each of them that holds every point within R. A point with at least k neighbours
 /// within R therefore has its exact k nearest among them; the others (rare) are searched again with
-/// a larger R, up to the query's reach.
+/// a larger R, up to the query's reach. (Inlined whole into its caller, which is compiled for
+/// two instruction sets.)
+#[inline(always)]
 pub fn search_cell(
     grid: &Grid,
     pts: &Points,
@@ -150,6 +152,7 @@ pub fn search_cell(
 
 /// Collects into `s` the cell's own points and the points within `radius` of the box (centre and
 /// half size, relative to the cell's centre); returns where the cell's own points start among them.
+#[inline(always)]
 fn gather(
     grid: &Grid,
     pts: &Points,
@@ -230,7 +233,8 @@ fn gather(
 /// No sorting: the k nearest are the candidates up to a squared distance at which exactly k lie,
 /// found by counting (on a surface the count grows about linearly with it, so interpolation homes
 /// in quickly); the last few, between two counts, are ordered explicitly. Every pass over the
-/// candidates is a plain loop over flat arrays, four candidates at a time.
+/// candidates is a plain loop over flat arrays, four or eight candidates at a time.
+#[inline(always)]
 fn answer(
     s: &mut Scratch,
     p: Vec3,
@@ -342,6 +346,7 @@ const BATCH: usize = 4;
 
 /// The normals of the points answered in `s`, [`BATCH`] at a time, and so their
 /// neighbourhoods, written into `out`.
+#[inline(always)]
 fn finish(s: &mut Scratch, query: &Query, out: &mut Out) {
     for batch in s.answered.chunks(BATCH) {
         let mut covs = [[0f32; 6]; BATCH];
