@@ -136,7 +136,8 @@ impl Labeller {
         );
 
         // Support of each footprint: the cells of every point on its plane whose normal agrees,
-        // in one pass.
+        // in one pass. Points next to each other in the cloud's (grid) order mostly share a cell,
+        // and a footprint takes its cells as a set: a cell is listed again only after another.
         let to_cell: Vec<_> = members
             .iter()
             .map(|m| Footprint::cells(&m.1.plane, lc.footprint_cell_m))
@@ -151,7 +152,10 @@ impl Labeller {
                 for (p, n) in pc.iter().zip(nc) {
                     for k in PlaneBlock::near(&planes, *p, lc.distance_m) {
                         if n.dot(members[k].1.plane.normal).abs() > lc.support_min_abs_cos {
-                            support[k].push(to_cell[k](*p));
+                            let c = to_cell[k](*p);
+                            if support[k].last() != Some(&c) {
+                                support[k].push(c);
+                            }
                         }
                     }
                 }
@@ -164,11 +168,12 @@ impl Labeller {
             .map(|(k, &(member, s))| {
                 let Member { class, instance } = member;
                 let is_hull = class.hull_surface().is_some();
-                let seeds: Vec<(i32, i32)> = s
+                let mut seeds: Vec<(i32, i32)> = s
                     .inliers
                     .iter()
                     .map(|&i| to_cell[k](tank.points[i as usize]))
                     .collect();
+                seeds.dedup();
                 let support = chunks.iter().map(|c| c[k].as_slice());
                 let footprint =
                     Footprint::grow_cells(&s.plane, lc.footprint_cell_m, &seeds, support);
