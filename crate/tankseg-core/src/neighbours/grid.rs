@@ -3,6 +3,7 @@
 //! flat arrays with no hashing. Cells are about the typical k-th neighbour distance.
 
 use crate::geometry::{floor_i32, robust_box, Tails};
+use crate::scatter::scatter_u32;
 use glam::{IVec3, Vec3};
 use rayon::prelude::*;
 use rustc_hash::FxHashMap as HashMap;
@@ -71,20 +72,46 @@ impl Grid {
                 None => (u32::MAX, slabs as u32),
             })
             .unzip();
+        // Each point's index and cell, by slab (the slabs' sort then reads its points' cells in a
+        // run: by index they lie all over the input). Counted and placed by parts of the input in
+        // parallel, each part's points after the parts before it in every slab: a stable sort.
+        const PART: usize = 1 << 16;
+        let mut part_next: Vec<Vec<u32>> = slab_of
+            .par_chunks(PART)
+            .map(|part| {
+                let mut count = vec![0u32; slabs + 1];
+                for &z in part {
+                    count[z as usize] += 1;
+                }
+                count
+            })
+            .collect();
         let mut slab_start = vec![0usize; slabs + 2];
-        for &z in &slab_of {
-            slab_start[z as usize + 1] += 1;
+        for z in 0..=slabs {
+            let mut at = slab_start[z];
+            for next in &mut part_next {
+                (at, next[z]) = (at + next[z] as usize, at as u32);
+            }
+            slab_start[z + 1] = at;
         }
-        for z in 1..slab_start.len() {
-            slab_start[z] += slab_start[z - 1];
-        }
-        let mut by_slab = vec![0u32; n];
-        let mut next = slab_start.clone();
-        for (i, &z) in slab_of.iter().enumerate() {
-            let slot = &mut next[z as usize];
-            by_slab[*slot] = i as u32;
-            *slot += 1;
-        }
+        let placed = |value: &(dyn Fn(usize) -> u32 + Sync)| {
+            let writes = slab_of.par_chunks(PART).zip(&part_next).enumerate();
+            scatter_u32(
+                n,
+                0,
+                writes.flat_map_iter(|(p, (part, next))| {
+                    let mut next = next.clone();
+                    part.iter().enumerate().map(move |(j, &z)| {
+                        let slot = &mut next[z as usize];
+                        *slot += 1;
+                        (*slot - 1, value(p * PART + j))
+                    })
+                }),
+            )
+        };
+        let by_slab = placed(&|i| i as u32);
+        let cell_by_slab = placed(&|i| cell_of[i]);
+        drop((cell_of, slab_of, part_next));
         let inside = slab_start[slabs];
         let mut order = vec![0u32; n];
         order[inside..].copy_from_slice(&by_slab[inside..]);
@@ -103,24 +130,30 @@ impl Grid {
             .zip(order_parts)
             .enumerate()
             .map(|(z, (st, out))| {
-                let members = &by_slab[slab_start[z]..slab_start[z + 1]];
+                let run = slab_start[z]..slab_start[z + 1];
+                let (members, cells_of) = (&by_slab[run.clone()], &cell_by_slab[run]);
                 let base = z * slab_cells;
-                let mut count = vec![0u32; slab_cells + 1];
-                for &i in members {
-                    count[cell_of[i as usize] as usize - base + 1] += 1;
+                let first = slab_start[z] as u32;
+                if members.is_empty() {
+                    st.fill(first);
+                    return Vec::new();
                 }
-                let full: Vec<usize> = (0..slab_cells)
-                    .filter(|&c| count[c + 1] as usize > dense)
-                    .map(|c| base + c)
-                    .collect();
-                for c in 1..count.len() {
-                    count[c] += count[c - 1];
+                let mut count = vec![0u32; slab_cells];
+                for &c in cells_of {
+                    count[c as usize - base] += 1;
                 }
-                for (c, s) in st.iter_mut().enumerate() {
-                    *s = (slab_start[z] as u32) + count[c];
+                // One pass over the slab's cells (most of them empty): each cell's start, the
+                // dense ones, and each count turned into the cell's next free slot.
+                let (mut full, mut running) = (Vec::new(), 0u32);
+                for (c, (s, n)) in st.iter_mut().zip(&mut count).enumerate() {
+                    if *n as usize > dense {
+                        full.push(base + c);
+                    }
+                    *s = first + running;
+                    (running, *n) = (running + *n, running);
                 }
-                for &i in members {
-                    let slot = &mut count[cell_of[i as usize] as usize - base];
+                for (&i, &c) in members.iter().zip(cells_of) {
+                    let slot = &mut count[c as usize - base];
                     out[*slot as usize] = i;
                     *slot += 1;
                 }
