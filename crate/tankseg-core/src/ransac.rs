@@ -140,13 +140,25 @@ pub fn fit_plane(
         .map(|(h, plane)| (score(plane, &sample, dist, scoring), std::cmp::Reverse(h)))
         .max()?;
     let mut plane = hypotheses[best.1 .0];
-    let mut inliers = inliers_of(points, candidates, &plane, dist);
+    // The refits read the candidates' points again and again: gathered once into a run (by
+    // index they lie all over the cloud), and the inliers found as positions in it.
+    let gathered: Vec<Vec3> = candidates.par_iter().map(|&i| points[i as usize]).collect();
+    let within = |plane: &Plane| -> Vec<u32> {
+        (0..gathered.len() as u32)
+            .into_par_iter()
+            .filter(|&j| plane.signed_distance(gathered[j as usize]).abs() <= dist)
+            .collect()
+    };
+    let mut inliers = within(&plane);
     for _ in 0..cfg.refits {
-        match Moments::of(points, &inliers).plane() {
+        match Moments::of(&gathered, &inliers).plane() {
             Some(refit) => plane = refit.oriented_towards(plane.normal),
             None => break,
         }
-        inliers = inliers_of(points, candidates, &plane, dist);
+        inliers = within(&plane);
+    }
+    for i in &mut inliers {
+        *i = candidates[*i as usize];
     }
     (!inliers.is_empty()).then_some(PlaneFit { plane, inliers })
 }
