@@ -99,22 +99,32 @@ pub fn run(ctx: &mut Context, tank: &TankCloud, hull: &Hull) -> Result<WebframeR
     // The removal band takes a ring's roots on every plate, and all but 0.7 m of a 1.5 m deep
     // ring's webs: the frame is traced through them (its fit still uses the internals alone).
     let roots = hull::in_band(tank, hull, cfg, |_| true, |n| n.x.abs() > w.min_abs_nx);
+    // Every peak's window reads the internals' and the roots' x: gathered once, in their order
+    // (NaN for an internal point not facing along the tank, which no window takes).
+    let along = |of: &[u32], facing: bool| -> Vec<f32> {
+        of.par_iter()
+            .map(|&i| {
+                let (p, n) = (pts[i as usize], nrm[i as usize]);
+                if !facing || n.x.abs() > w.min_abs_nx {
+                    p.x
+                } else {
+                    f32::NAN
+                }
+            })
+            .collect()
+    };
+    let (internals_x, roots_x) = (along(&internals, true), along(&roots, false));
+    let in_window = |of: &[u32], x: &[f32], xp: f32| -> Vec<u32> {
+        (of.par_iter().zip(x))
+            .filter(|&(_, &x)| (x - xp).abs() <= w.window_m)
+            .map(|(&i, _)| i)
+            .collect()
+    };
     // A peak's webframe, or why there is none.
     let fit_at = |k: usize, xp: f32| -> std::result::Result<Webframe, String> {
         let mut why = "no plane facing along the tank fits the points around it".to_string();
-        let mut window: Vec<u32> = internals
-            .par_iter()
-            .copied()
-            .filter(|&i| {
-                (pts[i as usize].x - xp).abs() <= w.window_m
-                    && nrm[i as usize].x.abs() > w.min_abs_nx
-            })
-            .collect();
-        let band: Vec<u32> = roots
-            .iter()
-            .copied()
-            .filter(|&i| (pts[i as usize].x - xp).abs() <= w.window_m)
-            .collect();
+        let mut window = in_window(&internals, &internals_x, xp);
+        let band = in_window(&roots, &roots_x, xp);
         // A window may hold another plate facing along x with more points than the frame's (the
         // face plates on the free edges of decks along a bulkhead): a fit that is not a frame is
         // taken out and the window fitted again.
