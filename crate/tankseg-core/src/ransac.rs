@@ -134,10 +134,17 @@ pub fn fit_plane(
         })
         .collect();
     let dist = cfg.inlier_distance_m;
+    let columns = Columns::of(&sample);
     let best = hypotheses
         .par_iter()
         .enumerate()
-        .map(|(h, plane)| (score(plane, &sample, dist, scoring), std::cmp::Reverse(h)))
+        .map(|(h, plane)| {
+            let score = match scoring {
+                Scoring::Inliers => (columns.within(plane, dist), 0),
+                Scoring::Coverage { cell_m } => coverage(plane, &sample, dist, cell_m),
+            };
+            (score, std::cmp::Reverse(h))
+        })
         .max()?;
     let mut plane = hypotheses[best.1 .0];
     // The refits read the candidates' points again and again: gathered once into a run (by
@@ -179,29 +186,47 @@ fn spatially_even(points: &[Vec3], candidates: &[u32], cell_m: f32) -> Vec<u32> 
         .collect()
 }
 
-fn score(plane: &Plane, sample: &[Vec3], dist: f32, scoring: Scoring) -> (usize, usize) {
-    match scoring {
-        Scoring::Inliers => (
-            sample
-                .iter()
-                .filter(|p| plane.signed_distance(**p).abs() <= dist)
-                .count(),
-            0,
-        ),
-        Scoring::Coverage { cell_m } => {
-            let (u, v) = plane.normal.any_orthonormal_pair();
-            let mut cells = HashSet::default();
-            let mut count = 0;
-            for p in sample
-                .iter()
-                .filter(|p| plane.signed_distance(**p).abs() <= dist)
-            {
-                count += 1;
-                cells.insert((floor_i32(p.dot(u) / cell_m), floor_i32(p.dot(v) / cell_m)));
-            }
-            (cells.len(), count)
+/// The scoring sample as coordinate columns: every hypothesis counts its inliers among them in a
+/// plain loop, several points at a time (400 hypotheses × 20 000 points for each plane fitted).
+struct Columns {
+    x: Vec<f32>,
+    y: Vec<f32>,
+    z: Vec<f32>,
+}
+
+impl Columns {
+    fn of(points: &[Vec3]) -> Columns {
+        Columns {
+            x: points.iter().map(|p| p.x).collect(),
+            y: points.iter().map(|p| p.y).collect(),
+            z: points.iter().map(|p| p.z).collect(),
         }
     }
+
+    /// How many lie within `dist` of `plane`: [`Plane::signed_distance`]'s products and sums, in
+    /// its order, so the same count.
+    fn within(&self, plane: &Plane, dist: f32) -> usize {
+        let (n, d) = (plane.normal, plane.d);
+        let columns = self.x.iter().zip(&self.y).zip(&self.z);
+        columns
+            .map(|((&x, &y), &z)| ((n.x * x + n.y * y + n.z * z + d).abs() <= dist) as u32)
+            .sum::<u32>() as usize
+    }
+}
+
+/// The sample's cells that `plane`'s inliers fall in, and the inliers.
+fn coverage(plane: &Plane, sample: &[Vec3], dist: f32, cell_m: f32) -> (usize, usize) {
+    let (u, v) = plane.normal.any_orthonormal_pair();
+    let mut cells = HashSet::default();
+    let mut count = 0;
+    for p in sample
+        .iter()
+        .filter(|p| plane.signed_distance(**p).abs() <= dist)
+    {
+        count += 1;
+        cells.insert((floor_i32(p.dot(u) / cell_m), floor_i32(p.dot(v) / cell_m)));
+    }
+    (cells.len(), count)
 }
 
 /// The candidates within `dist` of `plane`.
