@@ -24,6 +24,37 @@ use crate::progress::{Progress, Stage};
 use crate::tank::Side;
 use crate::Class;
 
+/// Points by index with one coordinate each, gathered once in their order: a stage that takes
+/// window after window of the same points along an axis then reads them in a run, not by index
+/// all over the cloud.
+pub struct Along<'a> {
+    indices: &'a [u32],
+    at: Vec<f32>,
+}
+
+impl<'a> Along<'a> {
+    /// `at(i)` for each of `indices` (NaN: in no window).
+    pub fn new(indices: &'a [u32], at: impl Fn(usize) -> f32 + Sync) -> Along<'a> {
+        use rayon::prelude::*;
+        let at = indices.par_iter().map(|&i| at(i as usize)).collect();
+        Along { indices, at }
+    }
+
+    /// Each index's coordinate, in their order.
+    pub fn values(&self) -> &[f32] {
+        &self.at
+    }
+
+    /// The indices within `half` of `centre`, in their order.
+    pub fn window(&self, centre: f32, half: f32) -> Vec<u32> {
+        use rayon::prelude::*;
+        (self.indices.par_iter().zip(&self.at))
+            .filter(|&(_, &a)| (a - centre).abs() <= half)
+            .map(|(&i, _)| i)
+            .collect()
+    }
+}
+
 /// What every stage gets besides its input.
 pub struct Context<'a> {
     pub cfg: &'a Config,

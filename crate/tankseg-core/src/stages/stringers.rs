@@ -23,7 +23,7 @@ use crate::histogram::{scaled_min_height, suppress_close, Histogram};
 use crate::progress::Stage;
 use crate::ransac::{fit_plane, inliers_of, NormalConstraint, Scoring};
 use crate::stages::webframes::{self, WebframeResult};
-use crate::stages::{hull, Context};
+use crate::stages::{hull, Along, Context};
 use crate::tank::{Hull, HullSurface, StringerDeck, Surface, TankBox, TankCloud};
 use crate::Class;
 use glam::Vec3;
@@ -170,9 +170,13 @@ fn decks_along(
     let cfg = ctx.cfg;
     let s = &cfg.stringers;
     let pts = &tank.points;
-    let wall_cands = &wall.candidates;
+    // Every peak's window reads the wall's candidates' and band's heights.
+    let (cands_z, band_z) = (
+        Along::new(&wall.candidates, |i| pts[i].z),
+        Along::new(&wall.in_band, |i| pts[i].z),
+    );
     let hist = Histogram::new(
-        wall_cands.iter().map(|&i| pts[i as usize].z),
+        cands_z.values().iter().copied(),
         bounds.min.z,
         bounds.max.z,
         s.bins,
@@ -188,11 +192,7 @@ fn decks_along(
             (done as f32 + k as f32 / peaks.len() as f32) / walls as f32,
         )?;
         let zp = hist.centre(bin);
-        let window: Vec<u32> = wall_cands
-            .iter()
-            .copied()
-            .filter(|&i| (pts[i as usize].z - zp).abs() <= s.window_m)
-            .collect();
+        let window = cands_z.window(zp, s.window_m);
         let con = [NormalConstraint::within(Vec3::Z, s.max_tilt_deg)];
         let scoring = Scoring::Coverage {
             cell_m: s.coverage_cell_m,
@@ -200,11 +200,7 @@ fn decks_along(
         let seed = cfg.seed ^ cfg.streams.stringers ^ ((k as u64) << 24) ^ (wall_index << 40);
         // The fit sees the plate's part in the band too: all that is there of a narrow deck.
         let mut fit_window = window.clone();
-        fit_window.extend(
-            wall.in_band
-                .iter()
-                .filter(|&&i| (pts[i as usize].z - zp).abs() <= s.window_m),
-        );
+        fit_window.extend(band_z.window(zp, s.window_m));
         let mut reject =
             |why: String, points: usize| rejected.push(Rejected { z: zp, points, why });
         // Beyond the longitudinals' webs where the window has enough there, else all of it.

@@ -20,7 +20,7 @@ use crate::geometry::{quantile, Moments, Plane};
 use crate::histogram::{scaled_min_height, suppress_close, Histogram};
 use crate::progress::Stage;
 use crate::ransac::{fit_plane, inliers_of, NormalConstraint, Scoring};
-use crate::stages::{hull, Context};
+use crate::stages::{hull, Along, Context};
 use crate::tank::{Hull, HullSurface, Surface, TankBox, TankCloud, Webframe};
 use crate::Class;
 use glam::{Vec2, Vec3};
@@ -99,32 +99,21 @@ pub fn run(ctx: &mut Context, tank: &TankCloud, hull: &Hull) -> Result<WebframeR
     // The removal band takes a ring's roots on every plate, and all but 0.7 m of a 1.5 m deep
     // ring's webs: the frame is traced through them (its fit still uses the internals alone).
     let roots = hull::in_band(tank, hull, cfg, |_| true, |n| n.x.abs() > w.min_abs_nx);
-    // Every peak's window reads the internals' and the roots' x: gathered once, in their order
-    // (NaN for an internal point not facing along the tank, which no window takes).
-    let along = |of: &[u32], facing: bool| -> Vec<f32> {
-        of.par_iter()
-            .map(|&i| {
-                let (p, n) = (pts[i as usize], nrm[i as usize]);
-                if !facing || n.x.abs() > w.min_abs_nx {
-                    p.x
-                } else {
-                    f32::NAN
-                }
-            })
-            .collect()
+    // Every peak's window reads the internals' and the roots' x (an internal point not facing
+    // along the tank is in none).
+    let facing = |i: usize| match nrm[i].x.abs() > w.min_abs_nx {
+        true => pts[i].x,
+        false => f32::NAN,
     };
-    let (internals_x, roots_x) = (along(&internals, true), along(&roots, false));
-    let in_window = |of: &[u32], x: &[f32], xp: f32| -> Vec<u32> {
-        (of.par_iter().zip(x))
-            .filter(|&(_, &x)| (x - xp).abs() <= w.window_m)
-            .map(|(&i, _)| i)
-            .collect()
-    };
+    let (internals_x, roots_x) = (
+        Along::new(&internals, facing),
+        Along::new(&roots, |i| pts[i].x),
+    );
     // A peak's webframe, or why there is none.
     let fit_at = |k: usize, xp: f32| -> std::result::Result<Webframe, String> {
         let mut why = "no plane facing along the tank fits the points around it".to_string();
-        let mut window = in_window(&internals, &internals_x, xp);
-        let band = in_window(&roots, &roots_x, xp);
+        let mut window = internals_x.window(xp, w.window_m);
+        let band = roots_x.window(xp, w.window_m);
         // A window may hold another plate facing along x with more points than the frame's (the
         // face plates on the free edges of decks along a bulkhead): a fit that is not a frame is
         // taken out and the window fitted again.
