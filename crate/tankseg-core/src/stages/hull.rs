@@ -64,17 +64,41 @@ impl std::fmt::Display for NotFound {
     }
 }
 
+/// The points facing each cardinal surface (in [`HullSurface::CARDINAL`]'s order) from inside
+/// the tank: in its half, normals toward it. One pass over the cloud for all six.
+fn facing(tank: &TankCloud, side: Side, cfg: &Config) -> [Vec<u32>; 6] {
+    let outs = HullSurface::CARDINAL.map(|s| s.outward(side));
+    let cos = cfg.hull.normal_angle_deg.to_radians().cos();
+    const CHUNK: usize = 1 << 16;
+    let parts: Vec<[Vec<u32>; 6]> = (tank.points.par_chunks(CHUNK))
+        .zip(tank.normals.par_chunks(CHUNK))
+        .enumerate()
+        .map(|(c, (points, normals))| {
+            let mut part: [Vec<u32>; 6] = Default::default();
+            for (j, (&p, &n)) in points.iter().zip(normals).enumerate() {
+                for (facing, &out) in part.iter_mut().zip(&outs) {
+                    if p.dot(out) > 0.0 && n.dot(-out) > cos {
+                        facing.push((c * CHUNK + j) as u32);
+                    }
+                }
+            }
+            part
+        })
+        .collect();
+    std::array::from_fn(|k| parts.iter().flat_map(|p| p[k].iter().copied()).collect())
+}
+
+/// Fits hull surface `surface` among the points `half` facing it.
 pub fn fit(
     tank: &TankCloud,
     surface: HullSurface,
+    half: Vec<u32>,
     side: Side,
     cfg: &Config,
     extent: &CloudExtent,
 ) -> std::result::Result<Surface, NotFound> {
     let not_found = |why: String| NotFound { surface, why };
     let out = surface.outward(side);
-    let cos = cfg.hull.normal_angle_deg.to_radians().cos();
-    let half: Vec<u32> = tank.select(|p, n| p.dot(out) > 0.0 && n.dot(-out) > cos);
     if half.len() < cfg.hull.min_candidates {
         return Err(not_found(format!(
             "only {} points face it from inside the tank; the scan may not cover it",
@@ -197,9 +221,9 @@ pub fn run(ctx: &mut Context, tank: &TankCloud) -> Result<Hull> {
     let mut hull = Hull::default();
     let extent = cloud_extent(tank);
     let (side, cfg) = (ctx.side, ctx.cfg);
-    let fits: Vec<_> = HullSurface::CARDINAL
-        .par_iter()
-        .map(|&s| (s, fit(tank, s, side, cfg, &extent)))
+    let fits: Vec<_> = (HullSurface::CARDINAL.into_par_iter())
+        .zip(facing(tank, side, cfg))
+        .map(|(s, half)| (s, fit(tank, s, half, side, cfg, &extent)))
         .collect();
     let mut reasons = Vec::new();
     for (surface, result) in fits {
@@ -317,11 +341,15 @@ mod tests {
             points: keep.iter().map(|&i| cloud.points[i]).collect(),
             normals: keep.iter().map(|&i| cloud.normals[i]).collect(),
         };
+        let cfg = Config::default();
+        let deck = HullSurface::CARDINAL.iter().position(|&s| s == HullSurface::Deck);
+        let half = facing(&cloud, tank.side, &cfg)[deck.unwrap()].clone();
         let err = fit(
             &cloud,
             HullSurface::Deck,
+            half,
             tank.side,
-            &Config::default(),
+            &cfg,
             &cloud_extent(&cloud),
         )
         .err()
