@@ -134,13 +134,13 @@ pub fn fit_plane(
         })
         .collect();
     let dist = cfg.inlier_distance_m;
-    let columns = Columns::of(&sample);
+    let columns = matches!(scoring, Scoring::Inliers).then(|| Columns::of(&sample));
     let best = hypotheses
         .par_iter()
         .enumerate()
         .map(|(h, plane)| {
             let score = match scoring {
-                Scoring::Inliers => (columns.within(plane, dist), 0),
+                Scoring::Inliers => (columns.as_ref().expect("built").within(plane, dist), 0),
                 Scoring::Coverage { cell_m } => coverage(plane, &sample, dist, cell_m),
             };
             (score, std::cmp::Reverse(h))

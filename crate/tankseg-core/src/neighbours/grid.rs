@@ -75,9 +75,13 @@ impl Grid {
         // Each point's index and cell, by slab (the slabs' sort then reads its points' cells in a
         // run: by index they lie all over the input). Counted and placed by parts of the input in
         // parallel, each part's points after the parts before it in every slab: a stable sort.
-        const PART: usize = 1 << 16;
+        // Parts of at least 64 k points, few enough that their counts by slab stay small (a tall,
+        // thin cloud has many slabs): at most 4 M counts.
+        let part_len = n
+            .div_ceil(((1usize << 22) / (slabs + 1)).max(1))
+            .max(1 << 16);
         let mut part_next: Vec<Vec<u32>> = slab_of
-            .par_chunks(PART)
+            .par_chunks(part_len)
             .map(|part| {
                 let mut count = vec![0u32; slabs + 1];
                 for &z in part {
@@ -95,7 +99,7 @@ impl Grid {
             slab_start[z + 1] = at;
         }
         let placed = |value: &(dyn Fn(usize) -> u32 + Sync)| {
-            let writes = slab_of.par_chunks(PART).zip(&part_next).enumerate();
+            let writes = slab_of.par_chunks(part_len).zip(&part_next).enumerate();
             scatter_u32(
                 n,
                 0,
@@ -104,7 +108,7 @@ impl Grid {
                     part.iter().enumerate().map(move |(j, &z)| {
                         let slot = &mut next[z as usize];
                         *slot += 1;
-                        (*slot - 1, value(p * PART + j))
+                        (*slot - 1, value(p * part_len + j))
                     })
                 }),
             )

@@ -241,7 +241,8 @@ fn wide_vectors() -> bool {
 /// twice on x86-64, as the baseline (SSE2) and with AVX2, which `wide` takes: the plain loops over
 /// a cell's candidates (distances, counts) then run eight wide. The answers are the same bit for
 /// bit: each candidate's distance and each count is the same whatever the width, and the sums
-/// stay four wide in the same order, as in the page (SIMD128).
+/// stay four wide in the same order, as in the wasm build for the page (SIMD128). Callees not
+/// inlined (the grid's lookups, the sums) stay baseline code: the same results either way.
 fn search_chunk(grid: &Grid, sorted: &Points, query: &Query, out: &mut Out, wide: bool) {
     #[inline(always)]
     fn cells(grid: &Grid, sorted: &Points, query: &Query, out: &mut Out) {
@@ -261,8 +262,8 @@ fn search_chunk(grid: &Grid, sorted: &Points, query: &Query, out: &mut Out, wide
         cells(grid, sorted, query, out)
     }
     #[cfg(target_arch = "x86_64")]
-    if wide {
-        // SAFETY: `wide` is true only where the processor has AVX2 (`wide_vectors`).
+    if wide && wide_vectors() {
+        // SAFETY: the processor has AVX2 (checked just above; the check is cached).
         #[allow(unsafe_code)]
         unsafe {
             return cells_avx2(grid, sorted, query, out);
@@ -402,7 +403,8 @@ mod tests {
             eprintln!("no AVX2 here: one build only");
             return;
         }
-        // Two noisy plates at a corner, with strays and duplicates: every case of the search.
+        // Two noisy plates at a corner, with strays, duplicates (ties at distance 0) and a point
+        // repeated beyond k + 1 times (the copies, and the grid sorted again without them).
         let mut rnd = uniform(31);
         let mut pts = Vec::new();
         for i in 0..20_000 {
@@ -417,7 +419,18 @@ mod tests {
             }
         }
         pts.extend((0..30).map(|_| Vec3::new(rnd() * 3.0, rnd() * 3.0, 0.5 + rnd())));
-        let [narrow, wide] = [false, true].map(|w| stats_of(&pts, &query(50), &Silent, w).unwrap());
+        pts.extend(std::iter::repeat_n(pts[777], 150));
+        // A verdict that reads the last bits of the statistics the outputs do not keep.
+        let verdict = |n: &Neighbourhood| {
+            (n.surface_variation.to_bits() ^ n.plane_offset_m.to_bits()) & 1 == 1
+        };
+        let q = Query {
+            on_surface: &verdict,
+            ..query(50)
+        };
+        let [narrow, wide] = [false, true].map(|w| stats_of(&pts, &q, &Silent, w).unwrap());
+        assert_eq!(narrow.copies.len(), 151 - 51);
+        assert_eq!(narrow.copies, wide.copies);
         assert_eq!(narrow.order, wide.order);
         let bits = |s: &NeighbourStats| -> Vec<u32> {
             (s.mean_distance.iter().map(|d| d.to_bits()))
@@ -430,6 +443,7 @@ mod tests {
         };
         assert_eq!(bits(&narrow), bits(&wide));
         assert!(narrow.normals.iter().filter(|n| n.is_finite()).count() > 19_000);
+        assert!(narrow.on_surface.contains(&true) && narrow.on_surface.contains(&false));
         assert_eq!(narrow.on_surface, wide.on_surface);
     }
 

@@ -85,8 +85,8 @@ impl Scratch {
 /// The cell's candidates are the points within the search radius R of the box around the cell's
 /// points: for each of them that holds every point within R. A point with at least k neighbours
 /// within R therefore has its exact k nearest among them; the others (rare) are searched again with
-/// a larger R, up to the query's reach. (Inlined whole into its caller, which is compiled for
-/// two instruction sets.)
+/// a larger R, up to the query's reach. (Inlined into its caller, which is compiled for two
+/// instruction sets.)
 #[inline(always)]
 pub fn search_cell(
     grid: &Grid,

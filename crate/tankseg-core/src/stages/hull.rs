@@ -342,7 +342,9 @@ mod tests {
             normals: keep.iter().map(|&i| cloud.normals[i]).collect(),
         };
         let cfg = Config::default();
-        let deck = HullSurface::CARDINAL.iter().position(|&s| s == HullSurface::Deck);
+        let deck = HullSurface::CARDINAL
+            .iter()
+            .position(|&s| s == HullSurface::Deck);
         let half = facing(&cloud, tank.side, &cfg)[deck.unwrap()].clone();
         let err = fit(
             &cloud,

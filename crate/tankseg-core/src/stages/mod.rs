@@ -33,10 +33,13 @@ pub struct Along<'a> {
 }
 
 impl<'a> Along<'a> {
-    /// `at(i)` for each of `indices` (NaN: in no window).
-    pub fn new(indices: &'a [u32], at: impl Fn(usize) -> f32 + Sync) -> Along<'a> {
+    /// `coordinate(i)` for each of `indices` (NaN: in no window).
+    pub fn new(indices: &'a [u32], coordinate: impl Fn(usize) -> f32 + Sync) -> Along<'a> {
         use rayon::prelude::*;
-        let at = indices.par_iter().map(|&i| at(i as usize)).collect();
+        let at = indices
+            .par_iter()
+            .map(|&i| coordinate(i as usize))
+            .collect();
         Along { indices, at }
     }
 

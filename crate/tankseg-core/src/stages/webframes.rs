@@ -101,9 +101,12 @@ pub fn run(ctx: &mut Context, tank: &TankCloud, hull: &Hull) -> Result<WebframeR
     let roots = hull::in_band(tank, hull, cfg, |_| true, |n| n.x.abs() > w.min_abs_nx);
     // Every peak's window reads the internals' and the roots' x (an internal point not facing
     // along the tank is in none).
-    let facing = |i: usize| match nrm[i].x.abs() > w.min_abs_nx {
-        true => pts[i].x,
-        false => f32::NAN,
+    let facing = |i: usize| {
+        if nrm[i].x.abs() > w.min_abs_nx {
+            pts[i].x
+        } else {
+            f32::NAN
+        }
     };
     let (internals_x, roots_x) = (
         Along::new(&internals, facing),
