@@ -25,7 +25,9 @@ pub struct Sums {
 }
 
 impl Sums {
-    /// Sums over every candidate within squared distance `t`.
+    /// Sums over every candidate within squared distance `t` (inlined into the search, which is
+    /// compiled for two instruction sets).
+    #[inline(always)]
     pub fn within(cols: Columns, t: f32) -> Sums {
         let mut acc = Sums::default();
         let n = cols.x.len();
