@@ -242,7 +242,7 @@ fn wide_vectors() -> bool {
 /// a cell's candidates (distances, counts) then run eight wide. The answers are the same bit for
 /// bit: each candidate's distance and each count is the same whatever the width, and the sums
 /// stay four wide in the same order, as in the wasm build for the page (SIMD128). Callees not
-/// inlined (the grid's lookups, the sums) stay baseline code: the same results either way.
+/// inlined (the grid's lookups) stay baseline code: the same results either way.
 fn search_chunk(grid: &Grid, sorted: &Points, query: &Query, out: &mut Out, wide: bool) {
     #[inline(always)]
     fn cells(grid: &Grid, sorted: &Points, query: &Query, out: &mut Out) {
