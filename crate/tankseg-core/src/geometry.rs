@@ -309,7 +309,6 @@ pub fn floor_i32(x: f32) -> i32 {
     t.saturating_sub((x < t as f32) as i32)
 }
 
-/// The `q` quantile (0..=1) of `values`, reordering them. NaN-free input expected.
 /// The tank axis (0 x, 1 y, 2 z) `v` runs most along.
 pub fn main_axis(v: Vec3) -> usize {
     let a = v.abs();
@@ -320,12 +319,99 @@ pub fn main_axis(v: Vec3) -> usize {
     }
 }
 
+/// The `q` quantile (0..=1) of `values`, reordering them. NaN-free input expected.
 pub fn quantile(values: &mut [f32], q: f32) -> f32 {
     if values.is_empty() {
         return f32::NAN;
     }
-    let (_, v, _) = values.select_nth_unstable_by(quantile_rank(values.len(), q), f32::total_cmp);
-    *v
+    let rank = quantile_rank(values.len(), q);
+    select_total(values, rank);
+    values[rank]
+}
+
+/// `f32::total_cmp`'s order as unsigned integers (its own transform of the bits, sign bit
+/// flipped): sorting and selecting these is 2–3× faster than through `total_cmp`, which
+/// transforms both values at every comparison (findings sort and select every plate point's
+/// distances several times). Its own inverse but for the sign bit: see [`from_total_order`].
+#[inline]
+fn total_order(bits: u32) -> u32 {
+    bits ^ ((((bits as i32) >> 31) as u32) >> 1) ^ 0x8000_0000
+}
+
+#[inline]
+fn from_total_order(key: u32) -> u32 {
+    let bits = key ^ 0x8000_0000;
+    bits ^ ((((bits as i32) >> 31) as u32) >> 1)
+}
+
+/// Runs `f` on `values` turned into their [`total_order`] keys in place, and turns them back.
+fn on_total_order_keys<R>(values: &mut [f32], f: impl FnOnce(&mut [u32]) -> R) -> R {
+    let keys: &mut [u32] = bytemuck::cast_slice_mut(values);
+    for k in keys.iter_mut() {
+        *k = total_order(*k);
+    }
+    let out = f(keys);
+    for k in keys.iter_mut() {
+        *k = from_total_order(*k);
+    }
+    out
+}
+
+/// Sorts `values` as `sort_unstable_by(f32::total_cmp)` does (the same result bit for bit:
+/// values equal in that order are equal bits), faster.
+pub fn sort_total(values: &mut [f32]) {
+    // From a few hundred values on, a radix sort of the keys beats comparing them.
+    const RADIX_FROM: usize = 256;
+    on_total_order_keys(values, |keys| {
+        if keys.len() >= RADIX_FROM {
+            radix_sort(keys)
+        } else {
+            keys.sort_unstable()
+        }
+    });
+}
+
+/// Reorders `values` as `select_nth_unstable_by(rank, f32::total_cmp)` does: `values[rank]` the
+/// value of that rank, none before it above it, none after it below it.
+pub fn select_total(values: &mut [f32], rank: usize) {
+    on_total_order_keys(values, |keys| {
+        keys.select_nth_unstable(rank);
+    });
+}
+
+/// Least significant digit first, a byte a pass; a pass whose byte all keys share is skipped.
+fn radix_sort(keys: &mut [u32]) {
+    let mut counts = [[0u32; 256]; 4];
+    for &k in keys.iter() {
+        for (d, c) in counts.iter_mut().enumerate() {
+            c[(k >> (8 * d)) as usize & 255] += 1;
+        }
+    }
+    let mut spare = vec![0u32; keys.len()];
+    let (mut from, mut to): (&mut [u32], &mut [u32]) = (keys, &mut spare);
+    let mut in_spare = false;
+    for (d, c) in counts.iter_mut().enumerate() {
+        let shift = 8 * d;
+        if c[(from[0] >> shift) as usize & 255] as usize == from.len() {
+            continue;
+        }
+        let mut start = 0;
+        for c in c.iter_mut() {
+            let n = *c;
+            *c = start;
+            start += n;
+        }
+        for &k in from.iter() {
+            let digit = (k >> shift) as usize & 255;
+            to[c[digit] as usize] = k;
+            c[digit] += 1;
+        }
+        std::mem::swap(&mut from, &mut to);
+        in_spare = !in_spare;
+    }
+    if in_spare {
+        to.copy_from_slice(from);
+    }
 }
 
 /// [`quantile`] of values already sorted (by `total_cmp`): the same value, without reordering.
@@ -455,6 +541,69 @@ pub fn sampled_trimmed_mean(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Values of every kind, duplicates among them, in sizes either side of the radix sort's.
+    fn awkward_values(n: usize, seed: u64) -> Vec<f32> {
+        let mut state = seed | 1;
+        let special = [
+            0.0,
+            -0.0,
+            f32::NAN,
+            -f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::MIN_POSITIVE / 4.0,
+            -1e-40,
+            f32::MAX,
+            f32::MIN,
+        ];
+        (0..n)
+            .map(|_| {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                match state % 10 {
+                    0 => special[(state >> 8) as usize % special.len()],
+                    1 => ((state >> 20) % 7) as f32 * 0.25 - 0.5,
+                    _ => f32::from_bits((state >> 16) as u32) % 1e3,
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn sorting_and_selecting_by_keys_is_the_total_order_bit_for_bit() {
+        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<u32>>();
+        for (n, seed) in [
+            (1, 3),
+            (2, 5),
+            (17, 7),
+            (255, 11),
+            (256, 13),
+            (700, 17),
+            (5000, 19),
+        ] {
+            let values = awkward_values(n, seed);
+            let mut expected = values.clone();
+            expected.sort_unstable_by(f32::total_cmp);
+            let mut sorted = values.clone();
+            sort_total(&mut sorted);
+            assert_eq!(bits(&sorted), bits(&expected), "{n} values");
+            for rank in [0, n / 3, n / 2, n - 1] {
+                let mut selected = values.clone();
+                select_total(&mut selected, rank);
+                assert_eq!(selected[rank].to_bits(), expected[rank].to_bits());
+                assert!(selected[..rank]
+                    .iter()
+                    .all(|v| v.total_cmp(&selected[rank]).is_le()));
+                assert!(selected[rank..]
+                    .iter()
+                    .all(|v| v.total_cmp(&selected[rank]).is_ge()));
+                selected.sort_unstable_by(f32::total_cmp);
+                assert_eq!(bits(&selected), bits(&expected), "the same values");
+            }
+        }
+    }
 
     #[test]
     fn least_squares_plane_recovers_tilted_plane() {

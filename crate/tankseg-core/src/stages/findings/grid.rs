@@ -30,10 +30,10 @@ impl Buckets {
 
 impl Grid {
     /// The grid of `cell` (or coarser, see [`MAX_CELLS`]) over the bounds of `uv`.
-    pub fn covering(uv: &[Vec2], cell: f32) -> Grid {
-        let (lo, hi) = uv.iter().fold(
+    pub fn covering(uv: impl IntoIterator<Item = Vec2>, cell: f32) -> Grid {
+        let (lo, hi) = uv.into_iter().fold(
             (Vec2::splat(f32::MAX), Vec2::splat(f32::MIN)),
-            |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+            |(lo, hi), p| (lo.min(p), hi.max(p)),
         );
         let size = (hi - lo).max(Vec2::splat(0.0));
         let cell = cell.max(((size.x + cell) * (size.y + cell) / MAX_CELLS).sqrt());
@@ -66,6 +66,7 @@ impl Grid {
     }
 
     /// The cell holding `p` (points outside go to the nearest edge cell).
+    #[inline]
     pub fn cell_of(&self, p: Vec2) -> usize {
         let q = (p - self.min) / self.cell;
         let x = floor_i32(q.x).clamp(0, self.nx as i32 - 1) as usize;
@@ -73,6 +74,7 @@ impl Grid {
         y * self.nx + x
     }
 
+    #[inline]
     pub fn centre(&self, k: usize) -> Vec2 {
         let (x, y) = (k % self.nx, k / self.nx);
         self.min + (Vec2::new(x as f32, y as f32) + 0.5) * self.cell
@@ -181,24 +183,32 @@ impl Grid {
 
     /// Bilinear interpolation of per-cell values (taken at the cell centres) at `p`; NaN cells
     /// are left out, NaN where all four are.
+    // Inlined, and its NaN test a select rather than a branch: it runs twice for every plate
+    // point (its deviations from the two references).
+    #[inline(always)]
     pub fn interpolate(&self, values: &[f32], p: Vec2) -> f32 {
         let q = (p - self.min) / self.cell - 0.5;
         let (x0, y0) = (floor_i32(q.x), floor_i32(q.y));
         let (fx, fy) = (q.x - x0 as f32, q.y - y0 as f32);
+        let (last_x, last_y) = (self.nx as i32 - 1, self.ny as i32 - 1);
+        // `clamp`, without its check that the grid has cells.
+        let (xa, xb) = (
+            x0.max(0).min(last_x) as usize,
+            (x0 + 1).max(0).min(last_x) as usize,
+        );
+        let ya = y0.max(0).min(last_y) as usize * self.nx;
+        let yb = (y0 + 1).max(0).min(last_y) as usize * self.nx;
         let (mut sum, mut weight) = (0.0, 0.0);
-        for (dx, dy, w) in [
-            (0, 0, (1.0 - fx) * (1.0 - fy)),
-            (1, 0, fx * (1.0 - fy)),
-            (0, 1, (1.0 - fx) * fy),
-            (1, 1, fx * fy),
+        for (k, w) in [
+            (ya + xa, (1.0 - fx) * (1.0 - fy)),
+            (ya + xb, fx * (1.0 - fy)),
+            (yb + xa, (1.0 - fx) * fy),
+            (yb + xb, fx * fy),
         ] {
-            let x = (x0 + dx).clamp(0, self.nx as i32 - 1) as usize;
-            let y = (y0 + dy).clamp(0, self.ny as i32 - 1) as usize;
-            let v = values[y * self.nx + x];
-            if v.is_finite() {
-                sum += w * v;
-                weight += w;
-            }
+            let v = values[k];
+            let finite = v.is_finite();
+            sum = if finite { sum + w * v } else { sum };
+            weight = if finite { weight + w } else { weight };
         }
         if weight > 0.0 {
             sum / weight
@@ -215,7 +225,7 @@ mod tests {
     #[test]
     fn regions_connect_through_edges_and_optionally_corners() {
         let uv = [Vec2::ZERO, Vec2::new(0.95, 0.95)];
-        let g = Grid::covering(&uv, 0.1);
+        let g = Grid::covering(uv, 0.1);
         assert_eq!((g.nx, g.ny), (10, 10));
         let on = |k: usize| [0, 1, 11, 22, 99].contains(&k);
         assert_eq!(g.regions(on, false).len(), 3); // {0,1,11}, {22}, {99}

@@ -20,7 +20,7 @@
 
 use super::grid::{Buckets, Grid};
 use crate::config::StatisticsConfig;
-use crate::geometry::quantile;
+use crate::geometry::{quantile, select_total, sort_total};
 
 /// Two-sided 95 % of a normal distribution.
 pub const Z95: f32 = 1.96;
@@ -62,12 +62,12 @@ fn median(values: &mut [f32]) -> f32 {
     if n == 0 {
         return f32::NAN;
     }
-    let (lower, upper, _) = values.select_nth_unstable_by(n / 2, f32::total_cmp);
-    let upper = *upper;
+    select_total(values, n / 2);
+    let upper = values[n / 2];
     if n % 2 == 1 {
         upper
     } else {
-        let lower = lower.iter().copied().fold(f32::MIN, f32::max);
+        let lower = values[..n / 2].iter().copied().fold(f32::MIN, f32::max);
         0.5 * (lower + upper)
     }
 }
@@ -75,36 +75,104 @@ fn median(values: &mut [f32]) -> f32 {
 /// The robust σ of `values` around their median (median absolute deviation × 1.4826), corrected
 /// for the median being their own (about 1 − 0.9/n of σ for a few normal values).
 fn spread_about_median(values: &mut [f32]) -> f32 {
+    median_and_spread(values).1
+}
+
+/// Up to this many values, [`median_and_spread`] sorts them once rather than selecting twice.
+const SORTED_UP_TO: usize = 64;
+
+/// The median of `values` and their [`spread_about_median`] (NaN for fewer than two), reordering
+/// or overwriting them.
+fn median_and_spread(values: &mut [f32]) -> (f32, f32) {
     let n = values.len();
     if n < 2 {
-        return f32::NAN;
+        return (median(values), f32::NAN);
+    }
+    let correction = 1.0 - 0.9 / n as f32;
+    if n <= SORTED_UP_TO {
+        sort_total(values);
+        if !values[0].is_nan() && !values[n - 1].is_nan() {
+            let (m, mad) = sorted_median_and_mad(values);
+            return (m, 1.4826 * mad / correction);
+        }
     }
     let m = median(values);
     for v in values.iter_mut() {
         *v = (*v - m).abs();
     }
-    1.4826 * median(values) / (1.0 - 0.9 / n as f32)
+    (m, 1.4826 * median(values) / correction)
+}
+
+/// [`median`] of sorted NaN-free `v`, and the [`median`] of their absolute deviations from it,
+/// the same values bit for bit: the deviations below the median and those above are each already
+/// in order, so their middle is found by merging the two runs up to it.
+fn sorted_median_and_mad(v: &[f32]) -> (f32, f32) {
+    let n = v.len();
+    let half = n / 2;
+    let middle = |upper: f32, lower: &[f32]| {
+        if n % 2 == 1 {
+            upper
+        } else {
+            0.5 * (lower.iter().copied().fold(f32::MIN, f32::max) + upper)
+        }
+    };
+    let m = middle(v[half], &v[..half]);
+    // From the median outwards, below it and above it.
+    let split = v.partition_point(|&x| x < m);
+    let (mut below, mut above) = (split, split);
+    let mut next = || {
+        let up = v.get(above).map(|&x| (x - m).abs());
+        let down = below.checked_sub(1).map(|i| (v[i] - m).abs());
+        match (down, up) {
+            (Some(d), Some(u)) if d < u => {
+                below -= 1;
+                d
+            }
+            (Some(d), None) => {
+                below -= 1;
+                d
+            }
+            // At most n deviations are taken: `up` is there.
+            (_, u) => {
+                above += 1;
+                u.unwrap_or(f32::NAN)
+            }
+        }
+    };
+    let mut previous = f32::MIN;
+    for _ in 0..half {
+        previous = next();
+    }
+    let mad = middle(next(), &[previous]);
+    (m, mad)
 }
 
 impl Uncertainty {
     pub fn measure(x: &Inputs) -> Uncertainty {
         let coarse = x.coarse;
-        // Per reference cell, its own standard error where it is the reference.
+        // Per reference cell where it is the reference: its deviations' median and spread, and
+        // its own standard error.
         let mut values = Vec::new();
-        let own_se: Vec<f32> = (0..coarse.len())
+        let centre_spread: Vec<Option<(f32, f32)>> = (0..coarse.len())
             .map(|k| {
                 let b = x.buckets.of(k);
                 if !x.known[k] || b.len() < 2 {
-                    return f32::NAN;
+                    return None;
                 }
                 values.clear();
                 values.extend(b.iter().map(|&i| x.deviation[i as usize]));
-                MEDIAN_SE * spread_about_median(&mut values) / (b.len() as f32).sqrt()
+                Some(median_and_spread(&mut values))
+            })
+            .collect();
+        let own_se: Vec<f32> = (centre_spread.iter().enumerate())
+            .map(|(k, cs)| match cs {
+                Some((_, spread)) => MEDIAN_SE * spread / (x.buckets.of(k).len() as f32).sqrt(),
+                None => f32::NAN,
             })
             .collect();
         let mut known_se: Vec<f32> = own_se.iter().copied().filter(|v| v.is_finite()).collect();
         let typical_se = quantile(&mut known_se, 0.5);
-        let registration_m = 3f32.sqrt() * smear(x);
+        let registration_m = 3f32.sqrt() * smear(x, &centre_spread);
         let lags = bridge_sigma(coarse, x.known, x.median, x.cfg);
         let distance = distance_to(coarse, x.known);
         let reference_se: Vec<f32> = (0..coarse.len())
@@ -174,24 +242,22 @@ impl Uncertainty {
 }
 
 /// σᵤ of the registration smear: from the fourth cumulant of the deviations in the known
-/// reference cells (unbiased k-statistics, each cell's points trimmed at 4 σ of its own), pooled
+/// reference cells (unbiased k-statistics, each cell's points trimmed at 4 σ of its own:
+/// `centre_spread`, per reference cell where it is the reference), pooled
 /// over the plate; 0 unless the distances are flat-topped beyond doubt (the cells' mean excess
 /// kurtosis below zero by `statistics.smear_significance` of its standard error: near zero the fourth
 /// root would turn the estimate's noise into centimetres).
-fn smear(x: &Inputs) -> f32 {
+fn smear(x: &Inputs, centre_spread: &[Option<(f32, f32)>]) -> f32 {
     let (mut k4_sum, mut weight) = (0.0f64, 0.0f64);
     let mut excess = Vec::new();
     let mut values = Vec::new();
-    for k in 0..x.coarse.len() {
+    for (k, cs) in centre_spread.iter().enumerate() {
         let b = x.buckets.of(k);
-        if !x.known[k] || b.len() < x.cfg.smear_min_points {
+        let Some((centre, sigma)) = cs.filter(|_| b.len() >= x.cfg.smear_min_points) else {
             continue;
-        }
+        };
         values.clear();
         values.extend(b.iter().map(|&i| x.deviation[i as usize]));
-        let mut scratch = values.clone();
-        let centre = median(&mut scratch);
-        let sigma = spread_about_median(&mut scratch);
         values.retain(|&v| (v - centre).abs() <= 4.0 * sigma);
         let n = values.len();
         if n < x.cfg.smear_min_points {
@@ -345,9 +411,44 @@ mod tests {
         assert!((sum / 1000.0 - 1.0).abs() < 0.05, "{}", sum / 1000.0);
     }
 
+    /// The sorted path (up to [`SORTED_UP_TO`] values) gives what selecting twice gives, bit for
+    /// bit: ties, zeros of both signs and even counts included.
+    #[test]
+    fn the_median_and_spread_of_sorted_values_are_those_selected() {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        for case in 0..4000 {
+            let n = 2 + case % (SORTED_UP_TO - 1);
+            let values: Vec<f32> = (0..n)
+                .map(|_| {
+                    state ^= state << 13;
+                    state ^= state >> 7;
+                    state ^= state << 17;
+                    match state % 8 {
+                        0 => 0.0,
+                        1 => -0.0,
+                        2 => ((state >> 12) % 5) as f32 * 0.001,
+                        _ => ((state >> 20) as f32 / (1u64 << 44) as f32 - 0.5) * 0.03,
+                    }
+                })
+                .collect();
+            let mut selected = values.clone();
+            let m = median(&mut selected);
+            for v in selected.iter_mut() {
+                *v = (*v - m).abs();
+            }
+            let spread = 1.4826 * median(&mut selected) / (1.0 - 0.9 / n as f32);
+            let (m2, spread2) = median_and_spread(&mut values.clone());
+            assert_eq!(
+                (m.to_bits(), spread.to_bits()),
+                (m2.to_bits(), spread2.to_bits()),
+                "{values:?}"
+            );
+        }
+    }
+
     #[test]
     fn distances_to_known_cells_and_bridge_lags() {
-        let g = Grid::covering(&[Vec2::ZERO, Vec2::new(4.9, 4.9)], 1.0);
+        let g = Grid::covering([Vec2::ZERO, Vec2::new(4.9, 4.9)], 1.0);
         assert_eq!((g.nx, g.ny), (5, 5));
         let known: Vec<bool> = (0..g.len()).map(|k| k % 5 == 0).collect();
         let d = distance_to(&g, &known);

@@ -25,20 +25,21 @@ pub(super) fn seen(
     // point's normal bends near a stiffener's root), but not those standing off it beyond the
     // plating band (a stiffener's flange).
     // (In front of the reference where there is one, of the plane where not.)
+    // (Those facing its way are read twice rather than gathered: there are millions.)
     let off = |deviation: f32, d: f32| if deviation.is_finite() { deviation } else { d };
-    let facing = uv
-        .iter()
-        .zip(deviation.iter().zip(d))
-        .map(|(&p, (&dev, &d))| (p, off(dev, d)));
-    let away = away_uv
-        .iter()
-        .zip(away_d)
-        .map(|(&p, &d)| (p, off(d - coarse.interpolate(reference, p), d)));
-    let seen: Vec<Vec2> = facing
-        .chain(away)
-        .filter(|&(_, off)| off <= cfg.plating_band_m)
+    let within_band = |&(_, off): &(Vec2, f32)| off <= cfg.plating_band_m;
+    let away: Vec<Vec2> = (away_uv.iter().zip(away_d))
+        .map(|(&p, &d)| (p, off(d - coarse.interpolate(reference, p), d)))
+        .filter(within_band)
         .map(|(p, _)| p)
         .collect();
+    let seen = || {
+        (uv.iter().zip(deviation.iter().zip(d)))
+            .map(|(&p, (&dev, &d))| (p, off(dev, d)))
+            .filter(within_band)
+            .map(|(p, _)| p)
+            .chain(away.iter().copied())
+    };
     // The neighbours' planes, each signed so that the plate's points lie on its inner side.
     let outline: Vec<HalfPlane> = plate
         .outline
@@ -57,7 +58,7 @@ pub(super) fn seen(
         })
         .collect();
     let open_m2 = plate.ends.open.map(|o| o.area_m2);
-    let (covered_fraction, holes) = coverage(&seen, &outline, open_m2, cfg);
+    let (covered_fraction, holes) = coverage(seen, &outline, open_m2, cfg);
     let holes = holes
         .into_iter()
         .map(|(c, area_m2)| Hole {
@@ -76,22 +77,22 @@ pub(super) fn seen(
 }
 
 /// The covered fraction of the plate's outline, and its holes (centre, area): the outline is the
-/// convex hull of the cells holding points of `seen`, cut by the neighbouring plates' planes
+/// convex hull of the cells holding points of `seen` (each call the same points), cut by the neighbouring plates' planes
 /// (`outline`: no hole lies beyond where the plate can be, behind the hopper, say); a hole is a
 /// connected region of empty cells inside it of at least `min_hole_area_m2`. Its rim cells hold
 /// points, yet are on average half in the hole: each contributes half a cell per edge it shares
 /// with the hole. (The empty cells alone fell 24 % short of a 5 m² patch's area.) Empty regions
 /// from `open_m2` up are where the plate ends (a stringer deck's, beyond its free edge), not part
 /// of it.
-fn coverage(
-    seen: &[Vec2],
+fn coverage<Seen: Iterator<Item = Vec2>>(
+    seen: impl Fn() -> Seen,
     outline: &[HalfPlane],
     open_m2: Option<f32>,
     cfg: &FindingsConfig,
 ) -> (f32, Vec<(Vec2, f32)>) {
-    let grid = Grid::covering(seen, cfg.coverage_cell_m);
+    let grid = Grid::covering(seen(), cfg.coverage_cell_m);
     let mut occupied = vec![false; grid.len()];
-    for &p in seen {
+    for p in seen() {
         occupied[grid.cell_of(p)] = true;
     }
     let corners: Vec<Vec2> = (0..grid.len())

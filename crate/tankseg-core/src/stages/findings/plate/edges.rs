@@ -38,11 +38,13 @@ pub(super) fn edges(
     let empty: Vec<bool> = (0..fine.len())
         .map(|k| {
             let (x, y) = ((k % fine.nx) as i64, (k / fine.nx) as i64);
-            let around = (-1..=1)
-                .flat_map(|dy| (-1..=1).map(move |dx| (dx, dy)))
-                .filter(|&(dx, dy)| (dx, dy) != (0, 0) && none(x + dx, y + dy))
-                .count();
-            none(x, y) && around >= 4
+            let around = || {
+                (-1..=1)
+                    .flat_map(|dy| (-1..=1).map(move |dx| (dx, dy)))
+                    .filter(|&(dx, dy)| (dx, dy) != (0, 0) && none(x + dx, y + dy))
+                    .count()
+            };
+            none(x, y) && around() >= 4
         })
         .collect();
     let to_empty = lod::distance_to(fine, &empty);

@@ -3,7 +3,7 @@
 
 use super::super::grid::{Buckets, Grid};
 use crate::config::FindingsConfig;
-use crate::geometry::quantile;
+use crate::geometry::{quantile, sort_total};
 use glam::Vec2;
 
 /// `detection_sigmas` σ of `residuals` (from their median absolute deviation), never below
@@ -23,7 +23,7 @@ pub(super) fn threshold(mut residuals: Vec<f32>, cfg: &FindingsConfig) -> f32 {
 /// `statistics.min_layer_share`, the means far enough apart in metres and in the layers' own σ.
 /// Leaves `values` sorted (by `total_cmp`).
 pub(super) fn two_layers(values: &mut [f32], cfg: &FindingsConfig) -> Option<f32> {
-    values.sort_unstable_by(f32::total_cmp);
+    sort_total(values);
     let n = values.len();
     let total: f64 = values.iter().map(|&v| v as f64).sum();
     let total_sq: f64 = values.iter().map(|&v| (v as f64).powi(2)).sum();
@@ -55,7 +55,7 @@ pub(super) fn two_layers(values: &mut [f32], cfg: &FindingsConfig) -> Option<f32
 /// cost: at 5 cm a 40 k-point scan's findings took 30 s, bridging empty cells), with the plate's
 /// points bucketed on it.
 pub(super) fn coarse_grid(uv: &[Vec2], cfg: &FindingsConfig) -> (Grid, Buckets) {
-    let grid = Grid::covering(uv, cfg.reference_cell_m);
+    let grid = Grid::covering(uv.iter().copied(), cfg.reference_cell_m);
     let buckets = grid.bucket(uv);
     let scanned = (0..grid.len())
         .filter(|&k| !buckets.of(k).is_empty())
@@ -65,7 +65,7 @@ pub(super) fn coarse_grid(uv: &[Vec2], cfg: &FindingsConfig) -> (Grid, Buckets) 
     if cell <= cfg.reference_cell_m {
         return (grid, buckets);
     }
-    let grid = Grid::covering(uv, cell);
+    let grid = Grid::covering(uv.iter().copied(), cell);
     let buckets = grid.bucket(uv);
     (grid, buckets)
 }
