@@ -91,7 +91,8 @@ fn median_and_spread(values: &mut [f32]) -> (f32, f32) {
     let correction = 1.0 - 0.9 / n as f32;
     if n <= SORTED_UP_TO {
         sort_total(values);
-        if !values[0].is_nan() && !values[n - 1].is_nan() {
+        // (Sorted, the infinities and NaNs are at the ends.)
+        if values[0].is_finite() && values[n - 1].is_finite() {
             let (m, mad) = sorted_median_and_mad(values);
             return (m, 1.4826 * mad / correction);
         }
@@ -103,47 +104,32 @@ fn median_and_spread(values: &mut [f32]) -> (f32, f32) {
     (m, 1.4826 * median(values) / correction)
 }
 
-/// [`median`] of sorted NaN-free `v`, and the [`median`] of their absolute deviations from it,
-/// the same values bit for bit: the deviations below the median and those above are each already
-/// in order, so their middle is found by merging the two runs up to it.
+/// [`median`] of sorted finite `v`, and the [`median`] of their absolute deviations from it,
+/// the same values bit for bit: the k smallest deviations are the k sorted values around the
+/// median whose farther end is nearest it, so the k-th smallest is the least, over the runs of k
+/// values, of the deviation at the farther end.
 fn sorted_median_and_mad(v: &[f32]) -> (f32, f32) {
     let n = v.len();
     let half = n / 2;
-    let middle = |upper: f32, lower: &[f32]| {
+    let middle = |upper: f32, lower: f32| {
         if n % 2 == 1 {
             upper
         } else {
-            0.5 * (lower.iter().copied().fold(f32::MIN, f32::max) + upper)
+            0.5 * (lower + upper)
         }
     };
-    let m = middle(v[half], &v[..half]);
-    // From the median outwards, below it and above it.
-    let split = v.partition_point(|&x| x < m);
-    let (mut below, mut above) = (split, split);
-    let mut next = || {
-        let up = v.get(above).map(|&x| (x - m).abs());
-        let down = below.checked_sub(1).map(|i| (v[i] - m).abs());
-        match (down, up) {
-            (Some(d), Some(u)) if d < u => {
-                below -= 1;
-                d
-            }
-            (Some(d), None) => {
-                below -= 1;
-                d
-            }
-            // At most n deviations are taken: `up` is there.
-            (_, u) => {
-                above += 1;
-                u.unwrap_or(f32::NAN)
-            }
-        }
+    let m = middle(v[half], v[..half].iter().copied().fold(f32::MIN, f32::max));
+    let kth_deviation = |k: usize| {
+        (0..=n - k)
+            .map(|a| (v[a] - m).abs().max((v[a + k - 1] - m).abs()))
+            .fold(f32::INFINITY, f32::min)
     };
-    let mut previous = f32::MIN;
-    for _ in 0..half {
-        previous = next();
-    }
-    let mad = middle(next(), &[previous]);
+    let upper = kth_deviation(half + 1);
+    let mad = if n % 2 == 1 {
+        upper
+    } else {
+        middle(upper, kth_deviation(half))
+    };
     (m, mad)
 }
 
@@ -427,6 +413,7 @@ mod tests {
                         0 => 0.0,
                         1 => -0.0,
                         2 => ((state >> 12) % 5) as f32 * 0.001,
+                        3 if case % 40 == 0 => f32::INFINITY,
                         _ => ((state >> 20) as f32 / (1u64 << 44) as f32 - 0.5) * 0.03,
                     }
                 })
