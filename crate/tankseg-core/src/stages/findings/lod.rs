@@ -20,7 +20,7 @@
 
 use super::grid::{Buckets, Grid};
 use crate::config::StatisticsConfig;
-use crate::geometry::{quantile, select_total, sort_total};
+use crate::geometry::{quantile, quantile_of_sorted, select_total, sort_total};
 
 /// Two-sided 95 % of a normal distribution.
 pub const Z95: f32 = 1.96;
@@ -51,8 +51,10 @@ pub struct Inputs<'a> {
     pub fine_buckets: &'a Buckets,
     /// Per point: its deviation from the reference.
     pub deviation: &'a [f32],
-    /// Per deformation cell: the median deviation (NaN where too few points or masked).
+    /// Per deformation cell: the median deviation (NaN where too few points or masked), and the
+    /// [`spread_about_median`] of its points' deviations where it has a median.
     pub cell_deviation: &'a [f32],
+    pub cell_spread: &'a [f32],
     pub cfg: &'a StatisticsConfig,
 }
 
@@ -78,8 +80,24 @@ fn spread_about_median(values: &mut [f32]) -> f32 {
     median_and_spread(values).1
 }
 
-/// Up to this many values, [`median_and_spread`] sorts them once rather than selecting twice.
+/// Up to this many values, their statistics are read off them sorted once rather than selected
+/// twice.
 const SORTED_UP_TO: usize = 64;
+
+/// Whether `values` are few and finite: then sorted, their statistics are read off them.
+fn sorted_if_small(values: &mut [f32]) -> bool {
+    let n = values.len();
+    (2..=SORTED_UP_TO).contains(&n) && {
+        sort_total(values);
+        // (Sorted, the infinities and NaNs are at the ends.)
+        values[0].is_finite() && values[n - 1].is_finite()
+    }
+}
+
+/// [`spread_about_median`] from the median absolute deviation of `n` values.
+fn spread_of(mad: f32, n: usize) -> f32 {
+    1.4826 * mad / (1.0 - 0.9 / n as f32)
+}
 
 /// The median of `values` and their [`spread_about_median`] (NaN for fewer than two), reordering
 /// or overwriting them.
@@ -88,20 +106,29 @@ fn median_and_spread(values: &mut [f32]) -> (f32, f32) {
     if n < 2 {
         return (median(values), f32::NAN);
     }
-    let correction = 1.0 - 0.9 / n as f32;
-    if n <= SORTED_UP_TO {
-        sort_total(values);
-        // (Sorted, the infinities and NaNs are at the ends.)
-        if values[0].is_finite() && values[n - 1].is_finite() {
-            let (m, mad) = sorted_median_and_mad(values);
-            return (m, 1.4826 * mad / correction);
-        }
+    if sorted_if_small(values) {
+        let (m, mad) = sorted_median_and_mad(values);
+        return (m, spread_of(mad, n));
     }
     let m = median(values);
     for v in values.iter_mut() {
         *v = (*v - m).abs();
     }
-    (m, 1.4826 * median(values) / correction)
+    (m, spread_of(median(values), n))
+}
+
+/// A deformation cell's median as [`quantile`] reads it (the upper of the middle two), and the
+/// [`spread_about_median`] of `values`, reordering or overwriting them.
+pub fn cell_median_and_spread(values: &mut [f32]) -> (f32, f32) {
+    if sorted_if_small(values) {
+        let (_, mad) = sorted_median_and_mad(values);
+        return (
+            quantile_of_sorted(values, 0.5),
+            spread_of(mad, values.len()),
+        );
+    }
+    let median = quantile(values, 0.5);
+    (median, spread_about_median(values))
 }
 
 /// [`median`] of sorted finite `v`, and the [`median`] of their absolute deviations from it,
@@ -178,20 +205,8 @@ impl Uncertainty {
         // Per deformation cell: the spread of its points around its median, pooled over the
         // 3 × 3 cells around, weighted by their points.
         let fine = x.fine;
-        let own_spread: Vec<f32> = (0..fine.len())
-            .map(|k| {
-                if !x.cell_deviation[k].is_finite() {
-                    return f32::NAN;
-                }
-                values.clear();
-                values.extend(
-                    x.fine_buckets
-                        .of(k)
-                        .iter()
-                        .map(|&i| x.deviation[i as usize]),
-                );
-                spread_about_median(&mut values)
-            })
+        let own_spread: Vec<f32> = (x.cell_deviation.iter().zip(x.cell_spread))
+            .map(|(m, &s)| if m.is_finite() { s } else { f32::NAN })
             .collect();
         let lod: Vec<f32> = (0..fine.len())
             .map(|k| {

@@ -25,7 +25,7 @@ use crate::geometry::{quantile, quantile_of_sorted, Plane};
 use depth::Around;
 use edges::edges;
 use glam::{Vec2, Vec3};
-use reference::{bridge, cell_medians, fine_grid, threshold, two_layers};
+use reference::{bridge, fine_grid, per_cell, threshold, two_layers};
 
 /// A plate with the points that lie on it (tank-cloud indices, tank frame).
 pub struct PlatePoints {
@@ -222,11 +222,14 @@ pub fn analyse(plate: &PlatePoints, tank_points: &[Vec3], cfg: &FindingsConfig) 
             .map(|(&p, &dk)| dk - coarse.interpolate(reference, p))
             .collect()
     };
-    let medians_of = |deviation: &[f32]| {
-        let masked = |k: usize| masked_double[coarse.cell_of(fine.centre(k))];
-        cell_medians(&fine, &fine_buckets, deviation, masked, cfg)
-    };
-    let first_cells = medians_of(&deviation_from(&first));
+    let masked = |k: usize| masked_double[coarse.cell_of(fine.centre(k))];
+    let first_cells = per_cell(
+        (&fine, &fine_buckets),
+        &deviation_from(&first),
+        masked,
+        cfg,
+        (f32::NAN, |v: &mut [f32]| quantile(v, 0.5)),
+    );
     let first_threshold = threshold(
         first_cells
             .iter()
@@ -283,7 +286,16 @@ pub fn analyse(plate: &PlatePoints, tank_points: &[Vec3], cfg: &FindingsConfig) 
         cfg.statistics.bridge_iterations,
     );
     let deviation = deviation_from(&reference);
-    let cell_deviation = medians_of(&deviation);
+    // (With their spread, which the level of detection needs.)
+    let (cell_deviation, cell_spread): (Vec<f32>, Vec<f32>) = per_cell(
+        (&fine, &fine_buckets),
+        &deviation,
+        masked,
+        cfg,
+        ((f32::NAN, f32::NAN), lod::cell_median_and_spread),
+    )
+    .into_iter()
+    .unzip();
     let threshold_m = cfg.detection_threshold_m.unwrap_or_else(|| {
         threshold(
             cell_deviation
@@ -304,6 +316,7 @@ pub fn analyse(plate: &PlatePoints, tank_points: &[Vec3], cfg: &FindingsConfig) 
         fine_buckets: &fine_buckets,
         deviation: &deviation,
         cell_deviation: &cell_deviation,
+        cell_spread: &cell_spread,
         cfg: &cfg.statistics,
     });
     let maps = Maps {

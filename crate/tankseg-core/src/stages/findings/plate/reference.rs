@@ -88,22 +88,24 @@ pub(super) fn fine_grid(
     )
 }
 
-/// The median of `values` per cell of `grid` (NaN where a cell holds too few, or `masked`).
-pub(super) fn cell_medians(
-    grid: &Grid,
-    buckets: &Buckets,
+/// `statistic` of `values` per cell of `grid` (`none` where a cell holds too few, or `masked`).
+pub(super) fn per_cell<T: Copy>(
+    (grid, buckets): (&Grid, &Buckets),
     values: &[f32],
     masked: impl Fn(usize) -> bool,
     cfg: &FindingsConfig,
-) -> Vec<f32> {
+    (none, statistic): (T, impl Fn(&mut [f32]) -> T),
+) -> Vec<T> {
+    let mut v = Vec::new();
     (0..grid.len())
         .map(|k| {
             let b = buckets.of(k);
             if b.len() < cfg.min_cell_points.min(cfg.statistics.reference_min_points) || masked(k) {
-                return f32::NAN;
+                return none;
             }
-            let mut v: Vec<f32> = b.iter().map(|&i| values[i as usize]).collect();
-            quantile(&mut v, 0.5)
+            v.clear();
+            v.extend(b.iter().map(|&i| values[i as usize]));
+            statistic(&mut v)
         })
         .collect()
 }
