@@ -153,14 +153,23 @@ pub fn run(
     let hull: Vec<(HullSurface, Plane)> = found.hull.found().map(|(h, s)| (h, s.plane)).collect();
 
     let counter = WorkCounter::new(ctx.progress_sink(), Stage::Findings, plates.len());
-    // Each plate's findings, and the centre of its points.
-    let results: Vec<Option<(plate::PlateFindings, Vec3)>> = plates
+    // Each plate's findings, the centre of its points, and a webframe's ring.
+    type Analysed = (plate::PlateFindings, Vec3, Option<ring::Ring>);
+    let results: Vec<Option<Analysed>> = plates
         .par_iter()
-        .map(|(_, p)| {
+        .map(|(member, p)| {
             let out = (!p.points.is_empty()).then(|| {
                 let sum: Vec3 = p.points.iter().map(|&i| tank.points[i as usize]).sum();
                 let centre = sum / p.points.len() as f32;
-                (plate::analyse(p, &tank.points, cfg), centre)
+                // A ring's outline is mostly its opening: its coverage is read along its plating.
+                let ring = (member.class == Class::Webframe)
+                    .then(|| {
+                        let points = (p.points.iter().chain(&p.facing_away))
+                            .map(|&i| tank.points[i as usize]);
+                        ring::of_webframe(&p.plane, points, &hull, cfg)
+                    })
+                    .flatten();
+                (plate::analyse(p, &tank.points, cfg), centre, ring)
             });
             counter.add(1);
             out
@@ -186,9 +195,9 @@ pub fn run(
     // The plates whose level of detection is above their limit, each said once (with the member).
     let mut too_noisy: Vec<(Member, String)> = Vec::new();
     let mut cut_off: Vec<(Member, String)> = Vec::new();
-    for ((member, p), r) in plates.iter().zip(&results) {
-        let Some((r, centre)) = r else { continue };
-        findings.centres.push((*member, *centre));
+    for ((member, _), r) in plates.iter().zip(results) {
+        let Some((r, centre, ring)) = r else { continue };
+        findings.centres.push((*member, centre));
         let limit_m = cfg.limits.of(member.class);
         findings.deformations.extend(r.regions.iter().map(|g| {
             let u = g.depth_uncertainty_m;
@@ -256,11 +265,8 @@ pub fn run(
                     .decks_seen
                     .push((*member, r.covered_fraction, holes))
             }
-            // A ring's outline is mostly its opening: its coverage is read along its plating.
             _ => {
-                let points =
-                    (p.points.iter().chain(&p.facing_away)).map(|&i| tank.points[i as usize]);
-                if let Some(mut ring) = ring::of_webframe(&p.plane, points, &hull, cfg) {
+                if let Some(mut ring) = ring {
                     for g in &mut ring.gaps {
                         g.location = format!(
                             "{}, along the {}",
