@@ -70,10 +70,12 @@ impl Level {
 /// apart).
 #[derive(Clone, Debug)]
 enum CellMap<V> {
-    /// Rows of `width` cells from cell `min`.
+    /// `height` rows of `width` cells from cell `min` (the height kept: a division at every
+    /// lookup cost the labels stage a tenth of its time).
     Dense {
         min: (i32, i32),
         width: i32,
+        height: i32,
         values: Vec<Option<V>>,
     },
     Sparse(HashMap<(i32, i32), V>),
@@ -114,15 +116,21 @@ impl<V: Copy> CellMap<V> {
         CellMap::Dense {
             min: lo,
             width,
+            height,
             values,
         }
     }
 
     fn get(&self, c: (i32, i32)) -> Option<V> {
         match self {
-            CellMap::Dense { min, width, values } => {
+            CellMap::Dense {
+                min,
+                width,
+                height,
+                values,
+            } => {
                 let (x, y) = (c.0 as i64 - min.0 as i64, c.1 as i64 - min.1 as i64);
-                let (width, height) = (*width as i64, values.len() as i64 / *width as i64);
+                let (width, height) = (*width as i64, *height as i64);
                 let inside = x >= 0 && y >= 0 && x < width && y < height;
                 if inside {
                     values[(y * width + x) as usize]
@@ -136,9 +144,15 @@ impl<V: Copy> CellMap<V> {
 
     fn map<W>(self, f: impl Fn(V) -> W) -> CellMap<W> {
         match self {
-            CellMap::Dense { min, width, values } => CellMap::Dense {
+            CellMap::Dense {
                 min,
                 width,
+                height,
+                values,
+            } => CellMap::Dense {
+                min,
+                width,
+                height,
                 values: values.into_iter().map(|v| v.map(&f)).collect(),
             },
             CellMap::Sparse(map) => {
@@ -150,12 +164,12 @@ impl<V: Copy> CellMap<V> {
     /// Every cell holding a value, with it (in no particular order).
     fn iter(&self) -> Box<dyn Iterator<Item = ((i32, i32), V)> + '_> {
         match self {
-            CellMap::Dense { min, width, values } => {
-                Box::new(values.iter().enumerate().filter_map(move |(k, v)| {
-                    let (x, y) = (k as i32 % width, k as i32 / width);
-                    v.map(|v| ((min.0 + x, min.1 + y), v))
-                }))
-            }
+            CellMap::Dense {
+                min, width, values, ..
+            } => Box::new(values.iter().enumerate().filter_map(move |(k, v)| {
+                let (x, y) = (k as i32 % width, k as i32 / width);
+                v.map(|v| ((min.0 + x, min.1 + y), v))
+            })),
             CellMap::Sparse(map) => Box::new(map.iter().map(|(&c, &v)| (c, v))),
         }
     }
