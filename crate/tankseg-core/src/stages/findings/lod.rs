@@ -341,43 +341,42 @@ pub fn distance_to(grid: &Grid, known: &[bool]) -> Vec<f32> {
         .iter()
         .map(|&k| if k { 0.0 } else { f32::INFINITY })
         .collect();
-    let diagonal = std::f32::consts::SQRT_2;
-    for y in 0..ny {
-        for x in 0..nx {
-            let k = y * nx + x;
-            let mut v = d[k];
+    if nx == 0 {
+        return d;
+    }
+    // Each pass row by row: first from the row before it, all of the row at once, then along the
+    // row, cell after cell (the same minima as cell by cell, without a chain through the row's
+    // four terms).
+    let from_row = |row: &mut [f32], before: &[f32]| {
+        let diagonal = std::f32::consts::SQRT_2;
+        for (x, v) in row.iter_mut().enumerate() {
+            let mut m = v.min(before[x] + 1.0);
             if x > 0 {
-                v = v.min(d[k - 1] + 1.0);
+                m = m.min(before[x - 1] + diagonal);
             }
-            if y > 0 {
-                v = v.min(d[k - nx] + 1.0);
-                if x > 0 {
-                    v = v.min(d[k - nx - 1] + diagonal);
-                }
-                if x + 1 < nx {
-                    v = v.min(d[k - nx + 1] + diagonal);
-                }
+            if x + 1 < before.len() {
+                m = m.min(before[x + 1] + diagonal);
             }
-            d[k] = v;
+            *v = m;
+        }
+    };
+    for y in 0..ny {
+        let (done, rest) = d.split_at_mut(y * nx);
+        let row = &mut rest[..nx];
+        if y > 0 {
+            from_row(row, &done[(y - 1) * nx..]);
+        }
+        for x in 1..nx {
+            row[x] = row[x].min(row[x - 1] + 1.0);
         }
     }
     for y in (0..ny).rev() {
-        for x in (0..nx).rev() {
-            let k = y * nx + x;
-            let mut v = d[k];
-            if x + 1 < nx {
-                v = v.min(d[k + 1] + 1.0);
-            }
-            if y + 1 < ny {
-                v = v.min(d[k + nx] + 1.0);
-                if x + 1 < nx {
-                    v = v.min(d[k + nx + 1] + diagonal);
-                }
-                if x > 0 {
-                    v = v.min(d[k + nx - 1] + diagonal);
-                }
-            }
-            d[k] = v;
+        let (row, after) = d[y * nx..].split_at_mut(nx);
+        if y + 1 < ny {
+            from_row(row, &after[..nx]);
+        }
+        for x in (0..nx - 1).rev() {
+            row[x] = row[x].min(row[x + 1] + 1.0);
         }
     }
     d
@@ -445,6 +444,78 @@ mod tests {
                 (m2.to_bits(), spread2.to_bits()),
                 "{values:?}"
             );
+        }
+    }
+
+    /// Row by row, the chamfer gives what it gives cell by cell (the two passes as first
+    /// written), on grids of every shape with scattered and clustered known cells.
+    #[test]
+    fn the_chamfer_by_rows_is_the_chamfer_cell_by_cell() {
+        let cell_by_cell = |nx: usize, ny: usize, known: &[bool]| {
+            let mut d: Vec<f32> = (known.iter())
+                .map(|&k| if k { 0.0 } else { f32::INFINITY })
+                .collect();
+            let diagonal = std::f32::consts::SQRT_2;
+            for k in 0..nx * ny {
+                let (x, y) = (k % nx, k / nx);
+                let mut v = d[k];
+                if x > 0 {
+                    v = v.min(d[k - 1] + 1.0);
+                }
+                if y > 0 {
+                    v = v.min(d[k - nx] + 1.0);
+                    if x > 0 {
+                        v = v.min(d[k - nx - 1] + diagonal);
+                    }
+                    if x + 1 < nx {
+                        v = v.min(d[k - nx + 1] + diagonal);
+                    }
+                }
+                d[k] = v;
+            }
+            for k in (0..nx * ny).rev() {
+                let (x, y) = (k % nx, k / nx);
+                let mut v = d[k];
+                if x + 1 < nx {
+                    v = v.min(d[k + 1] + 1.0);
+                }
+                if y + 1 < ny {
+                    v = v.min(d[k + nx] + 1.0);
+                    if x + 1 < nx {
+                        v = v.min(d[k + nx + 1] + diagonal);
+                    }
+                    if x > 0 {
+                        v = v.min(d[k + nx - 1] + diagonal);
+                    }
+                }
+                d[k] = v;
+            }
+            d
+        };
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        for (nx, ny) in [(1, 1), (1, 7), (9, 1), (2, 2), (13, 8), (40, 31)] {
+            for share in [0, 1, 5, 50] {
+                let known: Vec<bool> = (0..nx * ny)
+                    .map(|_| {
+                        state ^= state << 13;
+                        state ^= state >> 7;
+                        state ^= state << 17;
+                        (state % 100) < share
+                    })
+                    .collect();
+                let g = Grid {
+                    min: Vec2::ZERO,
+                    cell: 1.0,
+                    nx,
+                    ny,
+                };
+                let (got, want) = (distance_to(&g, &known), cell_by_cell(nx, ny, &known));
+                assert_eq!(
+                    got.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                    want.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                    "{nx} × {ny}, {share} %"
+                );
+            }
         }
     }
 

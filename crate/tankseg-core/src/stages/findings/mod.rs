@@ -323,7 +323,7 @@ fn plate_points(
         })
         .collect();
     let plates: Vec<(Member, PlatePoints)> = members
-        .iter()
+        .par_iter()
         .enumerate()
         .map(|(s, &(member, plane))| {
             let (u, v) = crate::outline::in_plane_axes(plane.normal);
