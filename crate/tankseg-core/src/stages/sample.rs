@@ -95,9 +95,11 @@ pub fn label_all(
     let mut label = vec![noise; n];
     let mut instance = vec![0u16; n];
     let mut deviation = vec![f32::NAN; n];
-    // Chunks of a million points, each labelled in cell order: the queries' grid cells and
-    // footprints then stay in cache (a scan's points come in any order).
-    const CHUNK: usize = 1 << 20;
+    // Chunks of four million points, each labelled in cell order: the queries' grid cells and
+    // footprints then stay in cache (a scan's points come in any order). Dense enough that
+    // queries one after another share the grid's rows (a million to a chunk spread them over the
+    // tank: each query missed the cache on every row of cells it read).
+    const CHUNK: usize = 1 << 22;
     let counter = WorkCounter::new(ctx.progress_sink(), Stage::LabelAll, n);
     label
         .par_chunks_mut(CHUNK)
@@ -107,7 +109,9 @@ pub fn label_all(
         .for_each(|(c, ((label, instance), deviation))| {
             let start = c * CHUNK;
             let mut s = sample.of.partition_point(|&i| (i as usize) < start);
-            let mut queries: Vec<(usize, u32, Vec3)> = Vec::with_capacity(label.len());
+            let to_tank = |i: usize| fitted.frame.to_tank(cloud.points[i] * fitted.scale);
+            // (cell, position in the chunk), packed to sort as one word.
+            let mut queries: Vec<u64> = Vec::new();
             for k in 0..label.len() {
                 let i = start + k;
                 if sample.of.get(s) == Some(&(i as u32)) {
@@ -116,16 +120,17 @@ pub fn label_all(
                     deviation[k] = fitted.deviation[s];
                     s += 1;
                 } else if cloud.points[i].is_finite() {
-                    let p = fitted.frame.to_tank(cloud.points[i] * fitted.scale);
-                    queries.push((grid.index.cell_order(p), k as u32, p));
+                    let cell = grid.index.cell_order(to_tank(i)).min(u32::MAX as usize);
+                    queries.push((cell as u64) << 32 | k as u64);
                 }
             }
-            queries.sort_unstable_by_key(|q| q.0);
-            for (done, &(_, k, p)) in queries.iter().enumerate() {
+            queries.sort_unstable();
+            for (done, &q) in queries.iter().enumerate() {
                 if done % 65536 == 0 && !counter.add(65536) {
                     return;
                 }
-                let k = k as usize;
+                let k = q as u32 as usize;
+                let p = to_tank(start + k);
                 let Some(q) = grid.nearest(p) else { continue };
                 let (l, m) = fitted.labeller.label(p, q.normal);
                 label[k] = l;
