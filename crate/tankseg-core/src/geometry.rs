@@ -363,7 +363,8 @@ pub fn sort_total(values: &mut [f32]) {
     // From a few hundred values on, a radix sort of the keys beats comparing them.
     const RADIX_FROM: usize = 256;
     on_total_order_keys(values, |keys| {
-        if keys.len() >= RADIX_FROM {
+        // (Its counts are 32-bit.)
+        if (RADIX_FROM..=u32::MAX as usize).contains(&keys.len()) {
             radix_sort(keys)
         } else {
             keys.sort_unstable()

@@ -95,19 +95,21 @@ pub fn label_all(
     let mut label = vec![noise; n];
     let mut instance = vec![0u16; n];
     let mut deviation = vec![f32::NAN; n];
-    // Chunks of four million points, each labelled in cell order: the queries' grid cells and
-    // footprints then stay in cache (a scan's points come in any order). Dense enough that
+    // Chunks of up to four million points, each labelled in cell order: the queries' grid cells
+    // and footprints then stay in cache (a scan's points come in any order). Dense enough that
     // queries one after another share the grid's rows (a million to a chunk spread them over the
-    // tank: each query missed the cache on every row of cells it read).
-    const CHUNK: usize = 1 << 22;
+    // tank), and at least two chunks a thread, of one size, so that every thread has work.
+    const MOST: usize = 1 << 22;
+    let chunks = n.div_ceil(MOST).max(2 * rayon::current_num_threads());
+    let chunk = n.div_ceil(chunks).max(1);
     let counter = WorkCounter::new(ctx.progress_sink(), Stage::LabelAll, n);
     label
-        .par_chunks_mut(CHUNK)
-        .zip(instance.par_chunks_mut(CHUNK))
-        .zip(deviation.par_chunks_mut(CHUNK))
+        .par_chunks_mut(chunk)
+        .zip(instance.par_chunks_mut(chunk))
+        .zip(deviation.par_chunks_mut(chunk))
         .enumerate()
         .for_each(|(c, ((label, instance), deviation))| {
-            let start = c * CHUNK;
+            let start = c * chunk;
             let mut s = sample.of.partition_point(|&i| (i as usize) < start);
             let to_tank = |i: usize| fitted.frame.to_tank(cloud.points[i] * fitted.scale);
             // (cell, position in the chunk), packed to sort as one word.

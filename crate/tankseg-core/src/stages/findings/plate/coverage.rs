@@ -77,8 +77,9 @@ pub(super) fn seen(
 }
 
 /// The covered fraction of the plate's outline, and its holes (centre, area): the outline is the
-/// convex hull of the cells holding points of `seen` (each call the same points), cut by the neighbouring plates' planes
-/// (`outline`: no hole lies beyond where the plate can be, behind the hopper, say); a hole is a
+/// convex hull of the cells holding points of `seen` (each call the same points), cut by the
+/// neighbouring plates' planes (`outline`: no hole lies beyond where the plate can be, behind the
+/// hopper, say); a hole is a
 /// connected region of empty cells inside it of at least `min_hole_area_m2`. Its rim cells hold
 /// points, yet are on average half in the hole: each contributes half a cell per edge it shares
 /// with the hole. (The empty cells alone fell 24 % short of a 5 m² patch's area.) Empty regions
