@@ -95,12 +95,18 @@ pub fn label_all(
     let mut label = vec![noise; n];
     let mut instance = vec![0u16; n];
     let mut deviation = vec![f32::NAN; n];
-    // Chunks of up to four million points, each labelled in cell order: the queries' grid cells
-    // and footprints then stay in cache (a scan's points come in any order). Dense enough that
-    // queries one after another share the grid's rows (a million to a chunk spread them over the
-    // tank), and at least two chunks a thread, of one size, so that every thread has work.
-    const MOST: usize = 1 << 22;
-    let chunks = n.div_ceil(MOST).max(2 * rayon::current_num_threads());
+    // Chunks of about a million queries (up to four million points), each labelled in cell order:
+    // the queries' grid cells and footprints then stay in cache (a scan's points come in any
+    // order). Fewer spread the queries over the tank (16 M points, 4 M of them queries: label_all
+    // 3160 ms in chunks of a million points, 2935 in four); more, and the chunk's labels, written
+    // in that order, leave the cache (100 M points, 88 M queries: 40.4 s in a million, 43.2 in
+    // four; one run each). At least two chunks a thread, of one size, so that every thread has
+    // work.
+    let queries = n.saturating_sub(sample.of.len()).max(1);
+    let most = ((1usize << 20) as f64 * n as f64 / queries as f64).clamp(1.0, (1 << 22) as f64);
+    let chunks = n
+        .div_ceil(most as usize)
+        .max(2 * rayon::current_num_threads());
     let chunk = n.div_ceil(chunks).max(1);
     let counter = WorkCounter::new(ctx.progress_sink(), Stage::LabelAll, n);
     label
