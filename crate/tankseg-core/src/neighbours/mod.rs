@@ -168,9 +168,9 @@ fn stats_of(
     }
     let (grid, order, inside) = (binned.grid, binned.order, binned.inside);
     let n = order.len();
-    let mut in_order: Vec<Vec3> = Vec::with_capacity(n + 1);
+    let mut in_order: Vec<Vec3> = Vec::with_capacity(n + search::PADDING);
     in_order.par_extend(order.par_iter().map(|&i| points[i as usize]));
-    in_order.push(Vec3::ZERO);
+    in_order.extend([Vec3::ZERO; search::PADDING]);
     let sorted = Points::new(&in_order);
 
     let counter = WorkCounter::new(progress, Stage::Preprocess, n);
@@ -239,27 +239,30 @@ fn wide_vectors() -> bool {
 
 /// Searches the cells of one chunk (`out`'s grid positions, whole cells). The search is compiled
 /// twice on x86-64, as the baseline (SSE2) and with AVX2, which `wide` takes: the plain loops over
-/// a cell's candidates (distances, counts) then run eight wide. The answers are the same bit for
-/// bit: each candidate's distance and each count is the same whatever the width, and the sums
-/// stay four wide in the same order, as in the wasm build for the page (SIMD128). Callees not
-/// inlined (the grid's lookups) stay baseline code: the same results either way.
+/// a cell's candidates (distances, counts) then run eight wide, and the gather tests eight points
+/// at a time for candidates, packing those kept with a lane permutation (written with AVX2's
+/// intrinsics: no compiler vectorises that compaction). The answers are the same bit for bit: the
+/// same candidates in the same order, each candidate's distance and each count the same whatever
+/// the width, and the sums four wide in the same order, as in the wasm build for the page
+/// (SIMD128). Callees not inlined (the grid's lookups) stay baseline code: the same results
+/// either way.
 fn search_chunk(grid: &Grid, sorted: &Points, query: &Query, out: &mut Out, wide: bool) {
     #[inline(always)]
-    fn cells(grid: &Grid, sorted: &Points, query: &Query, out: &mut Out) {
+    fn cells<const WIDE: bool>(grid: &Grid, sorted: &Points, query: &Query, out: &mut Out) {
         let mut scratch = Scratch::default();
         let end = out.first + out.mean.len();
         let mut i = out.first;
         while i < end {
             let c = grid.coords(sorted.at(i)).expect("inside");
             let to = grid.cell_points(c).end;
-            search_cell(grid, sorted, c, i..to, query, &mut scratch, out);
+            search_cell::<WIDE>(grid, sorted, c, i..to, query, &mut scratch, out);
             i = to;
         }
     }
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     fn cells_avx2(grid: &Grid, sorted: &Points, query: &Query, out: &mut Out) {
-        cells(grid, sorted, query, out)
+        cells::<true>(grid, sorted, query, out)
     }
     #[cfg(target_arch = "x86_64")]
     if wide && wide_vectors() {
@@ -270,7 +273,7 @@ fn search_chunk(grid: &Grid, sorted: &Points, query: &Query, out: &mut Out, wide
         }
     }
     let _ = wide;
-    cells(grid, sorted, query, out)
+    cells::<false>(grid, sorted, query, out)
 }
 
 /// Cells holding more points than this many times k + 1 are looked through for coincident

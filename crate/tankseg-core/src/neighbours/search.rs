@@ -17,13 +17,17 @@ const RADIUS_MARGIN: f32 = 1.0;
 /// Counting passes allowed to find the k-th distance before the rest is ordered explicitly.
 const MAX_COUNTS: usize = 12;
 
-/// The points in grid order as flat coordinates, 12 bytes a point, with one point's padding after
+/// The points in grid order as flat coordinates, 12 bytes a point, with [`PADDING`] points after
 /// the last: the gather loads each as one unaligned 16-byte SIMD vector (its fourth lane the next
-/// point's x, which no 3-D operation reads).
+/// point's x, which no 3-D operation reads), or eight at a time in the AVX2 build (the lanes past
+/// a run's end unused).
 pub struct Points<'a>(&'a [f32]);
 
+/// Points after the last that [`Points`] holds.
+pub const PADDING: usize = 8;
+
 impl<'a> Points<'a> {
-    /// `padded` holds one point more than are searched.
+    /// `padded` holds [`PADDING`] points more than are searched.
     pub fn new(padded: &'a [Vec3]) -> Points<'a> {
         Points(bytemuck::cast_slice(padded))
     }
@@ -31,11 +35,6 @@ impl<'a> Points<'a> {
     #[inline]
     pub fn at(&self, i: usize) -> Vec3 {
         Vec3::from_slice(&self.0[3 * i..3 * i + 3])
-    }
-
-    #[inline]
-    fn simd(&self, i: usize) -> Vec3A {
-        Vec3A::from_vec4(Vec4::from_slice(&self.0[3 * i..3 * i + 4]))
     }
 }
 
@@ -88,7 +87,7 @@ impl Scratch {
 /// a larger R, up to the query's reach. (Inlined into its caller, which is compiled for two
 /// instruction sets.)
 #[inline(always)]
-pub fn search_cell(
+pub fn search_cell<const WIDE: bool>(
     grid: &Grid,
     pts: &Points,
     c: IVec3,
@@ -111,7 +110,7 @@ pub fn search_cell(
             hi = hi.max(p);
         }
         let (box_centre, box_half) = ((lo + hi) * 0.5, (hi - lo) * 0.5);
-        let base = gather(
+        let base = gather::<WIDE>(
             grid,
             pts,
             &points,
@@ -152,8 +151,9 @@ pub fn search_cell(
 
 /// Collects into `s` the cell's own points and the points within `radius` of the box (centre and
 /// half size, relative to the cell's centre); returns where the cell's own points start among them.
+/// `WIDE`: in the AVX2 build (the caller has the feature), eight points are tested at a time.
 #[inline(always)]
-fn gather(
+fn gather<const WIDE: bool>(
     grid: &Grid,
     pts: &Points,
     own: &std::ops::Range<usize>,
@@ -184,45 +184,190 @@ fn gather(
         }
     }
     // Branch-free compaction: every candidate is written, the count moves on only for those kept.
-    s.x.resize(total + 1, 0.0);
-    s.y.resize(total + 1, 0.0);
-    s.z.resize(total + 1, 0.0);
-    let r2 = radius * radius;
-    let (centre_a, box_centre_a, box_half_a) = (
-        Vec3A::from(centre),
-        Vec3A::from(box_centre),
-        Vec3A::from(box_half),
-    );
+    // Room past the last for a store of eight (the wide build) or one.
+    s.x.resize(total + 8, 0.0);
+    s.y.resize(total + 8, 0.0);
+    s.z.resize(total + 8, 0.0);
+    let test = BoxTest {
+        centre,
+        box_centre,
+        box_half,
+        r2: radius * radius,
+    };
     let (mut m, mut base) = (0, 0);
+    let (xs, ys, zs) = (&mut s.x[..], &mut s.y[..], &mut s.z[..]);
     for &(from, to) in &s.runs {
         if from == own.start && to == own.end {
             base = m;
             for i in from..to {
                 let q = pts.at(i) - centre;
-                (s.x[m], s.y[m], s.z[m]) = (q.x, q.y, q.z);
+                (xs[m], ys[m], zs[m]) = (q.x, q.y, q.z);
                 m += 1;
             }
             continue;
         }
-        for i in from..to {
-            let q = pts.simd(i) - centre_a;
-            let d = ((q - box_centre_a).abs() - box_half_a).max(Vec3A::ZERO);
-            debug_assert!(m < s.x.len() && m < s.y.len() && m < s.z.len());
-            // SAFETY: m counts the candidates kept so far, at most those visited, fewer than
-            // `total + 1`, the arrays' length (checked bounds here cost 5 % of the whole search).
+        let columns = (&mut *xs, &mut *ys, &mut *zs);
+        #[cfg(target_arch = "x86_64")]
+        if WIDE {
+            // SAFETY: only the AVX2 build sets `WIDE` (see `search_chunk`); the columns have
+            // room for eight past every point visited.
             #[allow(unsafe_code)]
             unsafe {
-                *s.x.get_unchecked_mut(m) = q.x;
-                *s.y.get_unchecked_mut(m) = q.y;
-                *s.z.get_unchecked_mut(m) = q.z;
+                m = wide::keep_within(pts.0, from..to, &test, columns, m);
             }
-            m += (d.length_squared() <= r2) as usize;
+            continue;
         }
+        m = keep_within(&test, pts.0, from..to, columns, m);
     }
     s.x.truncate(m);
     s.y.truncate(m);
     s.z.truncate(m);
     base
+}
+
+/// Which candidates [`gather`] keeps: those within `r2` (squared) of the box (centre and half
+/// size relative to the cell's `centre`).
+struct BoxTest {
+    centre: Vec3,
+    box_centre: Vec3,
+    box_half: Vec3,
+    r2: f32,
+}
+
+/// Tests points `run` of `points` (flat coordinates, at least one float after the last), writing
+/// those kept, relative to the cell's centre, into the columns from candidate `m` on; returns
+/// the new `m`. Panics unless the columns have room for one past every point of the run from
+/// `m`.
+#[inline(always)]
+fn keep_within(
+    test: &BoxTest,
+    points: &[f32],
+    run: std::ops::Range<usize>,
+    (xs, ys, zs): (&mut [f32], &mut [f32], &mut [f32]),
+    mut m: usize,
+) -> usize {
+    let (centre, box_centre, box_half) = (
+        Vec3A::from(test.centre),
+        Vec3A::from(test.box_centre),
+        Vec3A::from(test.box_half),
+    );
+    let len = run.len();
+    // The run's coordinates, with the padding a 16-byte load of its last point reads.
+    let run = &points[3 * run.start..3 * run.end + 1];
+    assert!(m + len < xs.len().min(ys.len()).min(zs.len()));
+    for i in 0..len {
+        // SAFETY: 3 i + 4 ≤ 3 len + 1, the run's length; m counts the candidates kept so far, at
+        // most those visited, so stays below the columns' length (asserted; checked bounds here
+        // cost 5 % of the whole search).
+        #[allow(unsafe_code)]
+        unsafe {
+            let q =
+                Vec3A::from_vec4(Vec4::from_slice(run.get_unchecked(3 * i..3 * i + 4))) - centre;
+            let d = ((q - box_centre).abs() - box_half).max(Vec3A::ZERO);
+            *xs.get_unchecked_mut(m) = q.x;
+            *ys.get_unchecked_mut(m) = q.y;
+            *zs.get_unchecked_mut(m) = q.z;
+            m += (d.length_squared() <= test.r2) as usize;
+        }
+    }
+    m
+}
+
+/// [`keep_within`] in AVX2, eight points at a time, with the same operations in the same order
+/// per point as the scalar loop (so the same candidates, to the bit).
+#[cfg(target_arch = "x86_64")]
+mod wide {
+    use super::BoxTest;
+    use std::arch::x86_64::*;
+
+    /// Lane indices that pack the lanes set in an 8-bit mask to the front, in order.
+    const PACK: [[u32; 8]; 256] = {
+        let mut table = [[0u32; 8]; 256];
+        let mut mask = 0;
+        while mask < 256 {
+            let (mut lane, mut to) = (0, 0);
+            while lane < 8 {
+                if mask & (1 << lane) != 0 {
+                    table[mask][to] = lane as u32;
+                    to += 1;
+                }
+                lane += 1;
+            }
+            mask += 1;
+        }
+        table
+    };
+
+    /// [`super::keep_within`] eight points at a time: `points` has [`super::PADDING`] points
+    /// after the last, and the columns room for eight past every point of the run from `m`
+    /// (both asserted).
+    ///
+    /// # Safety
+    /// The processor has AVX2.
+    #[target_feature(enable = "avx2")]
+    #[allow(unsafe_code)]
+    pub unsafe fn keep_within(
+        points: &[f32],
+        run: std::ops::Range<usize>,
+        test: &BoxTest,
+        (xs, ys, zs): (&mut [f32], &mut [f32], &mut [f32]),
+        mut m: usize,
+    ) -> usize {
+        let len = run.len();
+        let blocks = len.div_ceil(8);
+        // Every block's 24 floats, the last one's past the run included.
+        assert!(3 * (run.start + 8 * blocks) <= points.len());
+        assert!(m + len + 8 <= xs.len().min(ys.len()).min(zs.len()));
+        let splat = |v: glam::Vec3| [v.x, v.y, v.z].map(|c| _mm256_set1_ps(c));
+        let (centre, box_centre, box_half) = (
+            splat(test.centre),
+            splat(test.box_centre),
+            splat(test.box_half),
+        );
+        let (r2, magnitude) = (
+            _mm256_set1_ps(test.r2),
+            _mm256_castsi256_ps(_mm256_set1_epi32(0x7fff_ffff)),
+        );
+        for b in 0..blocks {
+            // SAFETY: block b's 24 floats lie in `points`; each store writes eight floats from
+            // candidate m, at most the run's points before it past the first m (both asserted).
+            #[allow(unsafe_code)]
+            unsafe {
+                let p = points.as_ptr().add(3 * (run.start + 8 * b));
+                let half = |j: usize| _mm_loadu_ps(p.add(4 * j));
+                // Points 0-3 in the low halves, 4-7 in the high halves.
+                let m03 = _mm256_set_m128(half(3), half(0));
+                let m14 = _mm256_set_m128(half(4), half(1));
+                let m25 = _mm256_set_m128(half(5), half(2));
+                let xy = _mm256_shuffle_ps::<0b10_01_11_10>(m14, m25);
+                let yz = _mm256_shuffle_ps::<0b01_00_10_01>(m03, m14);
+                let q = [
+                    _mm256_shuffle_ps::<0b10_00_11_00>(m03, xy),
+                    _mm256_shuffle_ps::<0b11_01_10_00>(yz, xy),
+                    _mm256_shuffle_ps::<0b11_00_11_01>(yz, m25),
+                ];
+                let mut d = [_mm256_setzero_ps(); 3];
+                let mut q_rel = [_mm256_setzero_ps(); 3];
+                for a in 0..3 {
+                    q_rel[a] = _mm256_sub_ps(q[a], centre[a]);
+                    let off = _mm256_and_ps(_mm256_sub_ps(q_rel[a], box_centre[a]), magnitude);
+                    let gap = _mm256_max_ps(_mm256_sub_ps(off, box_half[a]), _mm256_setzero_ps());
+                    d[a] = _mm256_mul_ps(gap, gap);
+                }
+                let d2 = _mm256_add_ps(_mm256_add_ps(d[0], d[1]), d[2]);
+                let within = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(d2, r2)) as usize;
+                // Lanes past the run's end are not its points.
+                let kept = within & (0xff >> (8 * (b + 1)).saturating_sub(len));
+                let pack = _mm256_loadu_si256(PACK[kept].as_ptr().cast());
+                for (a, column) in [&mut *xs, &mut *ys, &mut *zs].into_iter().enumerate() {
+                    let packed = _mm256_permutevar8x32_ps(q_rel[a], pack);
+                    _mm256_storeu_ps(column.as_mut_ptr().add(m), packed);
+                }
+                m += kept.count_ones() as usize;
+            }
+        }
+        m
+    }
 }
 
 /// What the k nearest of point `p` (relative to the cell's centre; candidate `me`) say; or, if
@@ -377,4 +522,72 @@ fn finish(s: &mut Scratch, query: &Query, out: &mut Out) {
         }
     }
     s.answered.clear();
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    #[cfg(target_arch = "x86_64")]
+    fn the_wide_candidate_test_keeps_what_the_narrow_one_keeps_bit_for_bit() {
+        if !std::is_x86_feature_detected!("avx2") {
+            eprintln!("no AVX2 here: one build only");
+            return;
+        }
+        // Runs of every length up to 40 at every offset of a block, boxes of several sizes, and
+        // radii exactly at some point's distance (a tie the two must break alike).
+        let mut seed = 7u64;
+        let mut rnd = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let n = 200;
+        let points: Vec<f32> = (0..3 * (n + PADDING)).map(|_| rnd() * 2.0 - 1.0).collect();
+        let mut kept_any = 0;
+        for trial in 0..400 {
+            let from = trial % 50;
+            let to = from + trial % 41;
+            let centre = Vec3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5) * 0.2;
+            let box_centre = Vec3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5) * 0.3;
+            let box_half = Vec3::new(rnd(), rnd(), rnd()) * 0.3;
+            let mut test = BoxTest {
+                centre,
+                box_centre,
+                box_half,
+                r2: (rnd() * 0.8).powi(2),
+            };
+            if trial % 3 == 0 && to > from {
+                // The radius exactly at the distance of one of the run's points, as the
+                // narrow loop computes it.
+                let q = Vec3A::from(Vec3::from_slice(
+                    &points[3 * (from + trial % (to - from))..],
+                )) - Vec3A::from(centre);
+                let d =
+                    ((q - Vec3A::from(box_centre)).abs() - Vec3A::from(box_half)).max(Vec3A::ZERO);
+                test.r2 = d.length_squared();
+            }
+            let start = trial % 5;
+            let columns = || std::array::from_fn(|_| vec![f32::NAN; start + 48]);
+            let ([mut x1, mut y1, mut z1], [mut x2, mut y2, mut z2]): (
+                [Vec<f32>; 3],
+                [Vec<f32>; 3],
+            ) = (columns(), columns());
+            let narrow = keep_within(&test, &points, from..to, (&mut x1, &mut y1, &mut z1), start);
+            // SAFETY: the processor has AVX2 (checked above).
+            #[allow(unsafe_code)]
+            let wide = unsafe {
+                wide::keep_within(&points, from..to, &test, (&mut x2, &mut y2, &mut z2), start)
+            };
+            assert_eq!(narrow, wide, "trial {trial}");
+            let bits = |v: &[f32]| v[..narrow].iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+            for (a, b) in [(&x1, &x2), (&y1, &y2), (&z1, &z2)] {
+                assert_eq!(bits(a), bits(b), "trial {trial}");
+            }
+            kept_any += narrow - start;
+        }
+        assert!(kept_any > 1000, "the trials keep points ({kept_any})");
+    }
 }
