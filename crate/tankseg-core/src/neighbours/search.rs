@@ -213,11 +213,11 @@ fn gather<const WIDE: bool>(
             // room for eight past every point visited.
             #[allow(unsafe_code)]
             unsafe {
-                m = wide::keep_within(pts.0, from..to, &test, columns, m);
+                m = wide::keep_within(&test, pts.0, from..to, columns, m);
             }
             continue;
         }
-        m = keep_within(&test, pts.0, from..to, columns, m);
+        m = keep_within_baseline(&test, pts.0, from..to, columns, m);
     }
     s.x.truncate(m);
     s.y.truncate(m);
@@ -234,11 +234,53 @@ struct BoxTest {
     r2: f32,
 }
 
+impl BoxTest {
+    /// The test's vectors and squared radius, each number broadcast to a SIMD vector by `splat`
+    /// (the wide candidate tests).
+    #[cfg(any(
+        target_arch = "x86_64",
+        all(target_arch = "wasm32", target_feature = "simd128")
+    ))]
+    #[inline(always)]
+    fn broadcast<V>(&self, splat: impl Fn(f32) -> V) -> ([[V; 3]; 3], V) {
+        let vector = |v: Vec3| [v.x, v.y, v.z].map(&splat);
+        (
+            [self.centre, self.box_centre, self.box_half].map(vector),
+            splat(self.r2),
+        )
+    }
+
+    /// The points of `run` and their blocks of `LANES`, checked: every block's coordinates lie
+    /// in `points` (the last one's past the run included), and columns of `lengths` have room
+    /// for a block's store past every point of the run from candidate `m`.
+    #[cfg(any(
+        target_arch = "x86_64",
+        all(target_arch = "wasm32", target_feature = "simd128")
+    ))]
+    #[inline(always)]
+    fn blocks<const LANES: usize>(
+        points: &[f32],
+        run: &std::ops::Range<usize>,
+        lengths: [usize; 3],
+        m: usize,
+    ) -> (usize, usize) {
+        let blocks = run.len().div_ceil(LANES);
+        assert!(3 * (run.start + LANES * blocks) <= points.len());
+        assert!(m + run.len() + LANES <= lengths.into_iter().min().unwrap_or(0));
+        (run.len(), blocks)
+    }
+}
+
 /// Tests points `run` of `points` (flat coordinates, at least one float after the last), writing
 /// those kept, relative to the cell's centre, into the columns from candidate `m` on; returns
 /// the new `m`. Panics unless the columns have room for one past every point of the run from
 /// `m`.
 #[inline(always)]
+// The page's build uses its own (`simd128`).
+#[cfg_attr(
+    all(target_arch = "wasm32", target_feature = "simd128"),
+    allow(dead_code)
+)]
 fn keep_within(
     test: &BoxTest,
     points: &[f32],
@@ -273,6 +315,109 @@ fn keep_within(
     m
 }
 
+/// For each mask of eight lanes, the lanes set in it in order, then zeros: the permutation that
+/// packs them to the front (the wide candidate tests' compaction).
+#[cfg(any(
+    target_arch = "x86_64",
+    all(target_arch = "wasm32", target_feature = "simd128")
+))]
+const PACKING: [[u8; 8]; 256] = {
+    let mut table = [[0u8; 8]; 256];
+    let mut mask = 0;
+    while mask < 256 {
+        let (mut lane, mut to) = (0, 0);
+        while lane < 8 {
+            if mask & (1 << lane) != 0 {
+                table[mask][to] = lane as u8;
+                to += 1;
+            }
+            lane += 1;
+        }
+        mask += 1;
+    }
+    table
+};
+
+// The baseline build's candidate test: four points at a time in the page's (SIMD128, which can
+// pack lanes), one at a time elsewhere.
+#[cfg(not(all(target_arch = "wasm32", target_feature = "simd128")))]
+use keep_within as keep_within_baseline;
+#[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+use simd128::keep_within as keep_within_baseline;
+
+/// [`keep_within`] four points at a time in SIMD128, with the operations glam's `Vec3A` does
+/// there in the same order per point (so the same candidates, to the bit).
+#[cfg(all(target_arch = "wasm32", target_feature = "simd128"))]
+mod simd128 {
+    use super::BoxTest;
+    use std::arch::wasm32::*;
+
+    /// [`super::PACKING`]'s first sixteen as byte indices, for a byte shuffle.
+    const PACK: [[u8; 16]; 16] = {
+        let mut table = [[0u8; 16]; 16];
+        let mut byte = 0;
+        while byte < 16 * 16 {
+            let (mask, at) = (byte / 16, byte % 16);
+            table[mask][at] = 4 * super::PACKING[mask][at / 4] + (at % 4) as u8;
+            byte += 1;
+        }
+        table
+    };
+
+    /// [`super::keep_within`] four points at a time: `points` has [`super::PADDING`] points
+    /// after the last, and the columns room for eight past every point of the run from `m`
+    /// (both asserted).
+    #[inline(always)]
+    pub fn keep_within(
+        test: &BoxTest,
+        points: &[f32],
+        run: std::ops::Range<usize>,
+        (xs, ys, zs): (&mut [f32], &mut [f32], &mut [f32]),
+        mut m: usize,
+    ) -> usize {
+        let (len, blocks) = BoxTest::blocks::<4>(points, &run, [xs.len(), ys.len(), zs.len()], m);
+        let ([centre, box_centre, box_half], r2) = test.broadcast(|c| f32x4_splat(c));
+        let zero = f32x4_splat(0.0);
+        for b in 0..blocks {
+            // SAFETY: block b's 12 floats lie in `points`; each store writes four floats from
+            // candidate m, at most the run's points before it past the first m (both asserted).
+            #[allow(unsafe_code)]
+            unsafe {
+                let p = points.as_ptr().add(3 * (run.start + 4 * b));
+                let load = |j: usize| v128_load(p.add(4 * j).cast());
+                // x0 y0 z0 x1 | y1 z1 x2 y2 | z2 x3 y3 z3
+                let (a, bc, c) = (load(0), load(1), load(2));
+                let q = [
+                    i32x4_shuffle::<0, 1, 2, 5>(i32x4_shuffle::<0, 3, 6, 0>(a, bc), c),
+                    i32x4_shuffle::<0, 1, 2, 6>(i32x4_shuffle::<1, 4, 7, 0>(a, bc), c),
+                    i32x4_shuffle::<0, 1, 4, 7>(i32x4_shuffle::<2, 5, 0, 0>(a, bc), c),
+                ];
+                let mut d = [zero; 3];
+                let mut q_rel = [zero; 3];
+                for a in 0..3 {
+                    q_rel[a] = f32x4_sub(q[a], centre[a]);
+                    let off = f32x4_abs(f32x4_sub(q_rel[a], box_centre[a]));
+                    let gap = f32x4_pmax(f32x4_sub(off, box_half[a]), zero);
+                    d[a] = f32x4_mul(gap, gap);
+                }
+                let d2 = f32x4_add(f32x4_add(d[0], d[1]), d[2]);
+                let within = i32x4_bitmask(f32x4_le(d2, r2)) as usize;
+                // Lanes past the run's end are not its points.
+                let kept = within & (0xf >> (4 * (b + 1)).saturating_sub(len));
+                let pack = v128_load(PACK[kept].as_ptr().cast());
+                for (a, column) in [&mut *xs, &mut *ys, &mut *zs].into_iter().enumerate() {
+                    v128_store(
+                        column.as_mut_ptr().add(m).cast(),
+                        i8x16_swizzle(q_rel[a], pack),
+                    );
+                }
+                m += kept.count_ones() as usize;
+            }
+        }
+        m
+    }
+}
+
 /// [`keep_within`] in AVX2, eight points at a time, with the same operations in the same order
 /// per point as the scalar loop (so the same candidates, to the bit).
 #[cfg(target_arch = "x86_64")]
@@ -280,23 +425,7 @@ mod wide {
     use super::BoxTest;
     use std::arch::x86_64::*;
 
-    /// Lane indices that pack the lanes set in an 8-bit mask to the front, in order.
-    const PACK: [[u32; 8]; 256] = {
-        let mut table = [[0u32; 8]; 256];
-        let mut mask = 0;
-        while mask < 256 {
-            let (mut lane, mut to) = (0, 0);
-            while lane < 8 {
-                if mask & (1 << lane) != 0 {
-                    table[mask][to] = lane as u32;
-                    to += 1;
-                }
-                lane += 1;
-            }
-            mask += 1;
-        }
-        table
-    };
+    use super::PACKING;
 
     /// [`super::keep_within`] eight points at a time: `points` has [`super::PADDING`] points
     /// after the last, and the columns room for eight past every point of the run from `m`
@@ -307,27 +436,15 @@ mod wide {
     #[target_feature(enable = "avx2")]
     #[allow(unsafe_code)]
     pub unsafe fn keep_within(
+        test: &BoxTest,
         points: &[f32],
         run: std::ops::Range<usize>,
-        test: &BoxTest,
         (xs, ys, zs): (&mut [f32], &mut [f32], &mut [f32]),
         mut m: usize,
     ) -> usize {
-        let len = run.len();
-        let blocks = len.div_ceil(8);
-        // Every block's 24 floats, the last one's past the run included.
-        assert!(3 * (run.start + 8 * blocks) <= points.len());
-        assert!(m + len + 8 <= xs.len().min(ys.len()).min(zs.len()));
-        let splat = |v: glam::Vec3| [v.x, v.y, v.z].map(|c| _mm256_set1_ps(c));
-        let (centre, box_centre, box_half) = (
-            splat(test.centre),
-            splat(test.box_centre),
-            splat(test.box_half),
-        );
-        let (r2, magnitude) = (
-            _mm256_set1_ps(test.r2),
-            _mm256_castsi256_ps(_mm256_set1_epi32(0x7fff_ffff)),
-        );
+        let (len, blocks) = BoxTest::blocks::<8>(points, &run, [xs.len(), ys.len(), zs.len()], m);
+        let ([centre, box_centre, box_half], r2) = test.broadcast(|c| _mm256_set1_ps(c));
+        let magnitude = _mm256_castsi256_ps(_mm256_set1_epi32(0x7fff_ffff));
         for b in 0..blocks {
             // SAFETY: block b's 24 floats lie in `points`; each store writes eight floats from
             // candidate m, at most the run's points before it past the first m (both asserted).
@@ -358,7 +475,7 @@ mod wide {
                 let within = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(d2, r2)) as usize;
                 // Lanes past the run's end are not its points.
                 let kept = within & (0xff >> (8 * (b + 1)).saturating_sub(len));
-                let pack = _mm256_loadu_si256(PACK[kept].as_ptr().cast());
+                let pack = _mm256_cvtepu8_epi32(_mm_loadl_epi64(PACKING[kept].as_ptr().cast()));
                 for (a, column) in [&mut *xs, &mut *ys, &mut *zs].into_iter().enumerate() {
                     let packed = _mm256_permutevar8x32_ps(q_rel[a], pack);
                     _mm256_storeu_ps(column.as_mut_ptr().add(m), packed);
@@ -579,7 +696,7 @@ mod tests {
             // SAFETY: the processor has AVX2 (checked above).
             #[allow(unsafe_code)]
             let wide = unsafe {
-                wide::keep_within(&points, from..to, &test, (&mut x2, &mut y2, &mut z2), start)
+                wide::keep_within(&test, &points, from..to, (&mut x2, &mut y2, &mut z2), start)
             };
             assert_eq!(narrow, wide, "trial {trial}");
             let bits = |v: &[f32]| v[..narrow].iter().map(|f| f.to_bits()).collect::<Vec<_>>();
