@@ -27,7 +27,7 @@ use crate::progress::{Progress, Stage, WorkCounter};
 use glam::Vec3;
 use grid::Grid;
 use rayon::prelude::*;
-use search::{search_cell, Out, Points, Scratch};
+use search::{search_cell, Avx2, Out, Points, Scratch};
 
 /// What is asked of the search.
 pub struct Query<'a> {
@@ -138,7 +138,7 @@ pub fn neighbour_stats(
     query: &Query,
     progress: &dyn Progress,
 ) -> Option<NeighbourStats> {
-    stats_of(points, query, progress, wide_vectors())
+    stats_of(points, query, progress, true)
 }
 
 /// [`neighbour_stats`], searching with the wide build where `wide` (see [`search_chunk`]).
@@ -229,16 +229,9 @@ fn stats_of(
     })
 }
 
-/// Whether this processor runs [`search_chunk`]'s wide build (x86-64 with AVX2).
-fn wide_vectors() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    return std::is_x86_feature_detected!("avx2");
-    #[cfg(not(target_arch = "x86_64"))]
-    false
-}
-
 /// Searches the cells of one chunk (`out`'s grid positions, whole cells). The search is compiled
-/// twice on x86-64, as the baseline (SSE2) and with AVX2, which `wide` takes: the plain loops over
+/// twice on x86-64, as the baseline (SSE2) and with AVX2, which `wide` takes where the processor
+/// has it ([`Avx2::detect`]): the plain loops over
 /// a cell's candidates (distances, counts) then run eight wide, and the gather tests eight points
 /// at a time for candidates, packing those kept with a lane permutation (written with AVX2's
 /// intrinsics: no compiler vectorises that compaction). The answers are the same bit for bit: the
@@ -248,8 +241,14 @@ fn wide_vectors() -> bool {
 /// either way.
 fn search_chunk(grid: &Grid, sorted: &Points, query: &Query, out: &mut Out, wide: bool) {
     #[inline(always)]
-    fn cells<const WIDE: bool>(grid: &Grid, sorted: &Points, query: &Query, out: &mut Out) {
-        let mut scratch = Scratch::default();
+    fn cells<const WIDE: bool>(
+        grid: &Grid,
+        sorted: &Points,
+        query: &Query,
+        out: &mut Out,
+        wide: Option<Avx2>,
+    ) {
+        let mut scratch = Scratch::new(wide);
         let end = out.first + out.mean.len();
         let mut i = out.first;
         while i < end {
@@ -261,19 +260,16 @@ fn search_chunk(grid: &Grid, sorted: &Points, query: &Query, out: &mut Out, wide
     }
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn cells_avx2(grid: &Grid, sorted: &Points, query: &Query, out: &mut Out) {
-        cells::<true>(grid, sorted, query, out)
+    fn cells_avx2(grid: &Grid, sorted: &Points, query: &Query, out: &mut Out, avx2: Avx2) {
+        cells::<true>(grid, sorted, query, out, Some(avx2))
     }
-    #[cfg(target_arch = "x86_64")]
-    if wide && wide_vectors() {
-        // SAFETY: the processor has AVX2 (checked just above; the check is cached).
+    match Avx2::detect().filter(|_| wide) {
+        // SAFETY: the token exists, so the processor has AVX2.
+        #[cfg(target_arch = "x86_64")]
         #[allow(unsafe_code)]
-        unsafe {
-            return cells_avx2(grid, sorted, query, out);
-        }
+        Some(avx2) => unsafe { cells_avx2(grid, sorted, query, out, avx2) },
+        _ => cells::<false>(grid, sorted, query, out, None),
     }
-    let _ = wide;
-    cells::<false>(grid, sorted, query, out)
 }
 
 /// Cells holding more points than this many times k + 1 are looked through for coincident
@@ -402,7 +398,7 @@ mod tests {
 
     #[test]
     fn the_wide_build_answers_as_the_baseline_bit_for_bit() {
-        if !wide_vectors() {
+        if Avx2::detect().is_none() {
             eprintln!("no AVX2 here: one build only");
             return;
         }

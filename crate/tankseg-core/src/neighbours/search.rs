@@ -19,8 +19,8 @@ const MAX_COUNTS: usize = 12;
 
 /// The points in grid order as flat coordinates, 12 bytes a point, with [`PADDING`] points after
 /// the last: the gather loads each as one unaligned 16-byte SIMD vector (its fourth lane the next
-/// point's x, which no 3-D operation reads), or eight at a time in the AVX2 build (the lanes past
-/// a run's end unused).
+/// point's x, which no 3-D operation reads), or eight at a time in the AVX2 build and four in the
+/// page's (SIMD128), the lanes past a run's end unused.
 pub struct Points<'a>(&'a [f32]);
 
 /// Points after the last that [`Points`] holds.
@@ -49,6 +49,9 @@ pub struct Out<'a> {
 /// Reused state of one thread's searches.
 #[derive(Default)]
 pub struct Scratch {
+    /// Whether the candidates are tested eight at a time (AVX2; off x86-64 never).
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+    wide: Option<Avx2>,
     /// The current cell's candidates, relative to its centre.
     x: Vec<f32>,
     y: Vec<f32>,
@@ -69,6 +72,14 @@ pub struct Scratch {
 }
 
 impl Scratch {
+    /// Scratch for searches whose candidates are tested eight at a time with `wide`.
+    pub fn new(wide: Option<Avx2>) -> Scratch {
+        Scratch {
+            wide,
+            ..Scratch::default()
+        }
+    }
+
     fn columns(&self) -> Columns<'_> {
         Columns {
             x: &self.x,
@@ -151,7 +162,8 @@ pub fn search_cell<const WIDE: bool>(
 
 /// Collects into `s` the cell's own points and the points within `radius` of the box (centre and
 /// half size, relative to the cell's centre); returns where the cell's own points start among them.
-/// `WIDE`: in the AVX2 build (the caller has the feature), eight points are tested at a time.
+/// `WIDE` (the copy inlined into the AVX2 build) with [`Scratch::wide`]'s token: eight points are
+/// tested at a time. (A copy of its own, so that the AVX2 test's one call is inlined there.)
 #[inline(always)]
 fn gather<const WIDE: bool>(
     grid: &Grid,
@@ -195,6 +207,8 @@ fn gather<const WIDE: bool>(
         r2: radius * radius,
     };
     let (mut m, mut base) = (0, 0);
+    #[cfg(target_arch = "x86_64")]
+    let avx2 = s.wide;
     let (xs, ys, zs) = (&mut s.x[..], &mut s.y[..], &mut s.z[..]);
     for &(from, to) in &s.runs {
         if from == own.start && to == own.end {
@@ -208,9 +222,8 @@ fn gather<const WIDE: bool>(
         }
         let columns = (&mut *xs, &mut *ys, &mut *zs);
         #[cfg(target_arch = "x86_64")]
-        if WIDE {
-            // SAFETY: only the AVX2 build sets `WIDE` (see `search_chunk`); the columns have
-            // room for eight past every point visited.
+        if WIDE && avx2.is_some() {
+            // SAFETY: the token exists, so the processor has AVX2.
             #[allow(unsafe_code)]
             unsafe {
                 m = wide::keep_within(&test, pts.0, from..to, columns, m);
@@ -223,6 +236,30 @@ fn gather<const WIDE: bool>(
     s.y.truncate(m);
     s.z.truncate(m);
     base
+}
+
+/// Proof that this processor has AVX2, which the search's wide build needs: only
+/// [`Avx2::detect`] makes one, so code holding one may run AVX2 instructions.
+#[derive(Clone, Copy)]
+pub struct Avx2(Detected);
+
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+struct Detected;
+
+/// Off x86-64 there is no such processor: no token can be made.
+#[cfg(not(target_arch = "x86_64"))]
+#[derive(Clone, Copy)]
+enum Detected {}
+
+impl Avx2 {
+    /// The token, where the processor has AVX2 (the check is cached).
+    pub fn detect() -> Option<Avx2> {
+        #[cfg(target_arch = "x86_64")]
+        return std::is_x86_feature_detected!("avx2").then_some(Avx2(Detected));
+        #[cfg(not(target_arch = "x86_64"))]
+        None
+    }
 }
 
 /// Which candidates [`gather`] keeps: those within `r2` (squared) of the box (centre and half
@@ -648,12 +685,13 @@ mod tests {
     #[test]
     #[cfg(target_arch = "x86_64")]
     fn the_wide_candidate_test_keeps_what_the_narrow_one_keeps_bit_for_bit() {
-        if !std::is_x86_feature_detected!("avx2") {
+        if Avx2::detect().is_none() {
             eprintln!("no AVX2 here: one build only");
             return;
         }
-        // Runs of every length up to 40 at every offset of a block, boxes of several sizes, and
-        // radii exactly at some point's distance (a tie the two must break alike).
+        // Runs of every length up to 40, from points 0 to 49 or ending at the last point (the
+        // padding read), boxes of several sizes, and radii exactly at some point's distance (a
+        // tie the two must break alike).
         let mut seed = 7u64;
         let mut rnd = move || {
             seed = seed
@@ -665,8 +703,9 @@ mod tests {
         let points: Vec<f32> = (0..3 * (n + PADDING)).map(|_| rnd() * 2.0 - 1.0).collect();
         let mut kept_any = 0;
         for trial in 0..400 {
-            let from = trial % 50;
-            let to = from + trial % 41;
+            let len = trial % 41;
+            let from = if trial % 4 == 1 { n - len } else { trial % 50 };
+            let to = from + len;
             let centre = Vec3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5) * 0.2;
             let box_centre = Vec3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5) * 0.3;
             let box_half = Vec3::new(rnd(), rnd(), rnd()) * 0.3;
